@@ -1,0 +1,1 @@
+"""ASP encodings shipped with CPMP (package data)."""

@@ -1,0 +1,1 @@
+"""The motion half of CPMP: worlds, collision checking, roadmaps and fact extraction."""

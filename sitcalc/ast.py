@@ -1,0 +1,396 @@
+"""The typed AST of `.sc` theories: frozen dataclasses with tuples, every node with its position.
+
+The parser (`parse.py`) builds these nodes from the text and nothing else. The checker
+(`check.py`) returns a *checked* copy of the same nodes in which
+
+* every `App` whose symbol is a fluent or rigid carries no situation among its `args`: the
+  situation argument is moved to `App.sit` (`None` when it was suppressed);
+* every `Var` carries `domain`, the tuple of values it ranges over (sorted, deterministic),
+  and `kind` (`"object"`, `"action"` or `"situation"`);
+* every `App` carries `kind`: one of `SymbolKind`'s values.
+
+Values of sorts are `str` (constants) or `int` (integers).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+
+Value = str | int
+
+
+@dataclass(frozen=True)
+class Pos:
+    file: str
+    line: int
+    column: int
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}"
+
+
+NOPOS = Pos("<none>", 0, 0)
+
+
+class SymbolKind(str, Enum):
+    UNKNOWN = "unknown"  # set by the parser; the checker resolves it
+    CONSTANT = "constant"
+    FLUENT = "fluent"  # relational fluent
+    FUNCTIONAL = "functional"  # functional fluent (has a value sort)
+    RIGID = "rigid"
+    ACTION = "action"
+
+
+# --------------------------------------------------------------------------- terms
+
+
+@dataclass(frozen=True)
+class Var:
+    name: str
+    pos: Pos = field(default=NOPOS, compare=False)
+    domain: tuple[Value, ...] | None = None  # filled by the checker
+    kind: str = "object"  # "object" | "action" | "situation"
+
+
+@dataclass(frozen=True)
+class Int:
+    value: int
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class App:
+    """A name with arguments: constant, fluent, rigid or action term (`push(B)`, `locked`)."""
+
+    name: str
+    args: tuple[Term, ...] = ()
+    pos: Pos = field(default=NOPOS, compare=False)
+    sit: Sit | None = None  # situation argument of a fluent (checked AST only)
+    kind: SymbolKind = SymbolKind.UNKNOWN
+
+
+@dataclass(frozen=True)
+class Arith:
+    """Integer arithmetic `left op right` with op in `+ -`."""
+
+    op: str
+    left: Term
+    right: Term
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class S0:
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class Do:
+    """`do(A, S)`; also the list form `do([a1, ..., an], s0)` (`actions` holds all of them)."""
+
+    actions: tuple[Term, ...]
+    sit: Sit
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+Sit = S0 | Do | Var
+Term = Var | Int | App | Arith | S0 | Do
+
+
+# --------------------------------------------------------------------------- formulas
+
+
+@dataclass(frozen=True)
+class BoolConst:
+    value: bool
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class Atom:
+    """A relational fluent or rigid atom, or a 0-ary one (`locked`, `pressed(B, S)`)."""
+
+    term: App
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class Compare:
+    """`left op right` with op in `= != < <= > >=`."""
+
+    op: str
+    left: Term
+    right: Term
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class SetLit:
+    """An inline value set `{a, b, 3}`."""
+
+    items: tuple[Term, ...]
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class SortName:
+    name: str
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class Member:
+    """`term in {a, b}` or `term in sortname`."""
+
+    term: Term
+    collection: SetLit | SortName
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class Not:
+    body: Formula
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class And:
+    parts: tuple[Formula, ...]
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class Or:
+    parts: tuple[Formula, ...]
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class Implies:
+    left: Formula
+    right: Formula
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class Iff:
+    left: Formula
+    right: Formula
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class VarDecl:
+    """A quantified variable, with its written sort (`X: button`) or `None`."""
+
+    name: str
+    sort: SortRef | None = None
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class Quant:
+    """`forall`/`exists` over `vars`. In the checked AST, body's `Var`s carry their domains."""
+
+    kind: str  # "forall" | "exists"
+    vars: tuple[VarDecl, ...]
+    body: Formula
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+Formula = BoolConst | Atom | Compare | Member | Not | And | Or | Implies | Iff | Quant
+
+
+# --------------------------------------------------------------------------- sorts
+
+
+@dataclass(frozen=True)
+class RangeLit:
+    """An integer range `lo..hi`."""
+
+    lo: int
+    hi: int
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class UnionSort:
+    """`s1 + s2 + ...` where each part is a sort name, an inline set or a range."""
+
+    parts: tuple[SortRef, ...]
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+SortRef = SortName | SetLit | RangeLit | UnionSort
+
+
+# --------------------------------------------------------------------------- statements
+
+
+@dataclass(frozen=True)
+class SortDecl:
+    name: str
+    expr: SortRef
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class FluentDecl:
+    """`fluent f(s1, s2).`, `fluent f : s.` (functional), `shared f(s).` (shared=True)."""
+
+    name: str
+    args: tuple[SortRef, ...]
+    value: SortRef | None = None
+    shared: bool = False
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class RigidDecl:
+    name: str
+    args: tuple[SortRef, ...]
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class ActionDecl:
+    name: str
+    args: tuple[SortRef, ...]
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class Fact:
+    """A bare literal statement: a rigid fact `adjacent(r1, r2).` or an initial-situation
+    literal with explicit `s0` (`pressed(key1, s0).`, `~locked(s0).`, `floor(s0) = 2.`)."""
+
+    formula: Formula
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class PossAxiom:
+    """`poss(action, S) <-> body.`"""
+
+    action: App
+    sit: Var
+    body: Formula
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class SSAxiom:
+    """`f(args, do(A, S)) <-> body.` or `f(args, do(A, S)) = Y <-> body.` (value is Y)."""
+
+    fluent: App  # args without the situation
+    action_var: Var
+    sit: Var
+    value: Term | None
+    body: Formula
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class Effect:
+    """One effect literal: `f(args)` (positive), `~f(args)`, or `f(args) = value`."""
+
+    fluent: App
+    positive: bool = True
+    value: Term | None = None
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class EffectAxiom:
+    """`action causes e1 & e2 if condition.`"""
+
+    action: App
+    effects: tuple[Effect, ...]
+    condition: Formula | None = None
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class Initially:
+    formula: Formula
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class Always:
+    formula: Formula
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class Goal:
+    formula: Formula
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class Include:
+    path: str
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+Statement = (
+    SortDecl
+    | FluentDecl
+    | RigidDecl
+    | ActionDecl
+    | Fact
+    | PossAxiom
+    | SSAxiom
+    | EffectAxiom
+    | Initially
+    | Always
+    | Goal
+    | Include
+)
+
+
+@dataclass(frozen=True)
+class TheoryFile:
+    """The statements of a file with its includes resolved in place (in order).
+
+    `Include` statements stay in the list (so positions of what they bring in are kept in
+    the included statements themselves); `sources` maps each file read to its text, for
+    error messages that show the line.
+    """
+
+    path: str
+    statements: tuple[Statement, ...]
+    sources: tuple[tuple[str, str], ...] = ()
+
+
+# --------------------------------------------------------------------------- queries
+
+
+@dataclass(frozen=True)
+class PlanQuery:
+    """`?- GOAL.`"""
+
+    goal: Formula
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class HoldsQuery:
+    """`?- holds(PHI, do([a1, ..., an], s0)).`"""
+
+    formula: Formula
+    actions: tuple[App, ...]
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+@dataclass(frozen=True)
+class LegalQuery:
+    """`?- legal(do([a1, ..., an], s0)).`"""
+
+    actions: tuple[App, ...]
+    pos: Pos = field(default=NOPOS, compare=False)
+
+
+Query = PlanQuery | HoldsQuery | LegalQuery

@@ -1,0 +1,107 @@
+"""The one exceptions module of CPMP: every error a user can cause is a `CpmpError`.
+
+Errors about a theory carry a position and render as
+
+    file:line:column: error: message
+        the offending source line
+              ^
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .ast import Pos
+
+
+class CpmpError(Exception):
+    """Base of every error the command line reports (exit 2) instead of a traceback."""
+
+    def render(self) -> str:
+        return f"error: {self}"
+
+
+@dataclass
+class SourceError(CpmpError):
+    """An error located in a source text (theory file, query string, world file)."""
+
+    message: str
+    pos: Pos | None = None
+    line_text: str | None = None
+
+    def __post_init__(self) -> None:
+        super().__init__(self.message)
+
+    def __str__(self) -> str:
+        return self.render()
+
+    def render(self) -> str:
+        if self.pos is None:
+            return f"error: {self.message}"
+        head = f"{self.pos}: error: {self.message}"
+        text = self.line_text
+        if text is None:
+            text = _read_line(self.pos)
+        if text is None:
+            return head
+        caret = " " * max(self.pos.column - 1, 0) + "^"
+        return f"{head}\n    {text.rstrip()}\n    {caret}"
+
+
+def _read_line(pos: Pos) -> str | None:
+    try:
+        with open(pos.file, encoding="utf-8") as handle:
+            for number, line in enumerate(handle, start=1):
+                if number == pos.line:
+                    return line.rstrip("\n").expandtabs(1)
+    except OSError:
+        return None
+    return None
+
+
+class ParseError(SourceError):
+    """The text is not in the `.sc` grammar (or a query is malformed)."""
+
+
+class IncludeError(SourceError):
+    """An `include` names a missing file or closes a cycle."""
+
+
+class CheckError(SourceError):
+    """A semantic error: unknown symbol, arity, sort, variable, situation, axiom form."""
+
+
+@dataclass
+class CheckErrors(CpmpError):
+    """Several semantic errors found in one pass (rendered one after the other)."""
+
+    errors: tuple[SourceError, ...]
+
+    def __post_init__(self) -> None:
+        super().__init__(self.render())
+
+    def __str__(self) -> str:
+        return self.render()
+
+    def render(self) -> str:
+        return "\n".join(error.render() for error in self.errors)
+
+
+class QueryError(SourceError):
+    """A query names unknown symbols or is not ground where it must be."""
+
+
+class SolveError(CpmpError):
+    """The solver was asked something it cannot do (bad option, bad program)."""
+
+
+class WorldError(SourceError):
+    """A world description is invalid (names the key and the line)."""
+
+
+class MotionError(CpmpError):
+    """The motion layer failed (robot model, collision backend, roadmap cache)."""
+
+
+class ValidationError(CpmpError):
+    """A trajectory failed validation by replay (names the step and the waypoint)."""

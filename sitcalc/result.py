@@ -1,0 +1,103 @@
+"""Results of solving and querying: status enum and frozen result objects."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any
+
+
+class Status(str, Enum):
+    PLAN_FOUND = "PLAN_FOUND"
+    NO_PLAN_WITHIN_HORIZON = "NO_PLAN_WITHIN_HORIZON"
+    UNSOLVABLE = "UNSOLVABLE"
+    TIMEOUT = "TIMEOUT"
+
+
+@dataclass(frozen=True)
+class StepStats:
+    horizon: int
+    ground_seconds: float
+    solve_seconds: float
+    result: str  # "SAT" | "UNSAT" | "UNKNOWN"
+
+
+@dataclass(frozen=True)
+class Stats:
+    horizon: int | None = None
+    ground_rules: int = 0
+    atoms: int = 0
+    ground_seconds: float = 0.0
+    solve_seconds: float = 0.0
+    total_seconds: float = 0.0
+    steps: tuple[StepStats, ...] = ()
+    extra: tuple[tuple[str, Any], ...] = ()
+
+    def to_json(self) -> dict[str, Any]:
+        data: dict[str, Any] = {
+            "horizon": self.horizon,
+            "ground_rules": self.ground_rules,
+            "atoms": self.atoms,
+            "ground_seconds": round(self.ground_seconds, 6),
+            "solve_seconds": round(self.solve_seconds, 6),
+            "total_seconds": round(self.total_seconds, 6),
+            "steps": [
+                {
+                    "horizon": s.horizon,
+                    "ground_seconds": round(s.ground_seconds, 6),
+                    "solve_seconds": round(s.solve_seconds, 6),
+                    "result": s.result,
+                }
+                for s in self.steps
+            ],
+        }
+        data.update(dict(self.extra))
+        return data
+
+
+@dataclass(frozen=True)
+class Result:
+    """The outcome of `sitcalc.solve`. `plans` holds one or more plans of length `horizon`,
+    each a tuple of ground action terms in `.sc` syntax (`"move(d,table)"`)."""
+
+    status: Status
+    horizon: int | None = None
+    plans: tuple[tuple[str, ...], ...] = ()
+    stats: Stats = field(default_factory=Stats)
+    reason: str = ""  # why UNSOLVABLE / NO_PLAN / TIMEOUT, in words
+
+    @property
+    def plan(self) -> tuple[str, ...] | None:
+        return self.plans[0] if self.plans else None
+
+    def to_json(self) -> dict[str, Any]:
+        data: dict[str, Any] = {
+            "status": self.status.value,
+            "horizon": self.horizon,
+            "plan": list(self.plan) if self.plan is not None else None,
+            "stats": self.stats.to_json(),
+        }
+        if len(self.plans) > 1:
+            data["plans"] = [list(p) for p in self.plans]
+        if self.reason:
+            data["reason"] = self.reason
+        return data
+
+
+@dataclass(frozen=True)
+class QueryAnswer:
+    """The answer to a projection or legality query."""
+
+    answer: bool
+    kind: str  # "holds" | "legal"
+    index: int | None = None  # legality: 0-based position of the first failing action
+    action: str | None = None
+    reason: str | None = None  # "precondition" or "constraint: <where>" etc.
+
+    def to_json(self) -> dict[str, Any]:
+        data: dict[str, Any] = {"answer": self.answer, "query": self.kind}
+        if self.index is not None:
+            data["index"] = self.index
+            data["action"] = self.action
+            data["reason"] = self.reason
+        return data
