@@ -1,0 +1,111 @@
+"""sitcalc: Situation Calculus Basic Action Theories, compiled to ASP and solved with clingo.
+
+The pipeline, one module a stage::
+
+    parse (grammar.lark, parse.py) -> AST (ast.py) -> check (check.py) -> Theory (theory.py)
+    -> compile (compile.py, encodings/sitcalc.lp) -> Program (program.py)
+    -> solve (solve.py) -> decode (decode.py) -> Result (result.py)
+
+Quick use::
+
+    import sitcalc
+    theory = sitcalc.load("examples/phone/phone.sc")
+    result = sitcalc.solve(theory)                      # shortest plan for the file's goals
+    print(result.status, result.plan)
+    sitcalc.query(theory, "holds(pressed(key1), do([push(key1)], s0))").answer
+
+Grounding API (the motion layer adds roadmap facts this way)::
+
+    program = sitcalc.compile_program(theory)
+    program = program.add("base", "region(r1).")
+    result = sitcalc.solve_program(program, theory=theory)
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from .ast import Formula, Query
+from .errors import CpmpError
+from .program import Program
+from .result import QueryAnswer, Result, Stats, Status
+from .theory import Theory
+
+__all__ = [
+    "CpmpError",
+    "Program",
+    "QueryAnswer",
+    "Result",
+    "Stats",
+    "Status",
+    "Theory",
+    "compile_program",
+    "compile_text",
+    "load",
+    "loads",
+    "query",
+    "solve",
+    "solve_program",
+]
+
+__version__ = "0.1.0"
+
+
+def load(path: str | Path) -> Theory:
+    """Parse and check a `.sc` theory file (includes resolved relative to it)."""
+    from .check import check
+    from .parse import parse_file
+
+    return check(parse_file(path))
+
+
+def loads(text: str, file: str = "<string>") -> Theory:
+    """Parse and check a theory given as text."""
+    from .check import check
+    from .parse import parse_text
+
+    return check(parse_text(text, file))
+
+
+def compile_program(theory: Theory, goal: Formula | str | None = None) -> Program:
+    """The theory compiled to ASP (parts base, step(t), check(t)), ready to extend."""
+    from .compile import compile_theory
+
+    return compile_theory(theory, _goal(theory, goal))
+
+
+def compile_text(theory: Theory, goal: Formula | str | None = None) -> str:
+    """The compiled program as clingo reads it (what `cpmp compile` prints)."""
+    return compile_program(theory, goal).text()
+
+
+def solve(theory: Theory, goal: Formula | str | None = None, **options: Any) -> Result:
+    """A shortest plan for `goal` (default: the theory's goals). Options: max_horizon,
+    min_horizon, timeout, models, clingo_args, on_step."""
+    from . import solve as _solve
+
+    return _solve.solve(theory, goal, **options)
+
+
+def solve_program(program: Program, **options: Any) -> Result:
+    """Solve an (extended) program with the incremental horizon loop."""
+    from . import solve as _solve
+
+    return _solve.solve_program(program, **options)
+
+
+def query(theory: Theory, text: str | Query, **options: Any) -> QueryAnswer | Result:
+    """Answer `holds(PHI, do([...], s0))`, `legal(do([...], s0))` or plan for a goal."""
+    from . import query as _query
+
+    return _query.query(theory, text, **options)
+
+
+def _goal(theory: Theory, goal: Formula | str | None) -> Formula | None:
+    if goal is None or not isinstance(goal, str):
+        return goal
+    from .check import check_formula
+    from .parse import parse_formula
+
+    return check_formula(theory, parse_formula(goal), where="goal")

@@ -1,0 +1,5 @@
+"""`python -m sitcalc` behaves as `cpmp`."""
+
+from .cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,334 @@
+"""The `cpmp` command line: a thin orchestrator over the pipeline stages.
+
+Subcommands of this package: `check`, `compile`, `solve`, `query`, `translate`. Other packages
+(the motion layer, the REPL) add theirs through the entry-point group `cpmp.commands`: each
+entry point names `register(subparsers)`, which adds a subparser and sets `run=function(args)`.
+`sitcalc` itself never imports them.
+
+Exit codes: 0 plan found / query answered, 1 no plan (any other status), 2 any error in the
+input or the command (message on stderr, no traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import traceback
+from collections.abc import Callable, Sequence
+from importlib.metadata import entry_points
+from pathlib import Path
+from typing import Any
+
+from .errors import CpmpError, SourceError
+from .result import QueryAnswer, Result, Status
+
+EXIT_OK = 0
+EXIT_NO_PLAN = 1
+EXIT_ERROR = 2
+
+
+class UsageError(CpmpError):
+    """A command-line usage error (bad option value, wrong number of files)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports usage errors as `UsageError` (exit 2, our format)."""
+
+    def error(self, message: str) -> Any:  # type: ignore[override]
+        raise UsageError(f"{self.prog}: {message}")
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {value}")
+    return value
+
+
+def _at_least_one(text: str) -> int:
+    value = _positive_int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError("expected a number >= 1")
+    return value
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text}")
+    return value
+
+
+def _print_json(data: Any) -> None:
+    sys.stdout.write(json.dumps(data, indent=None, sort_keys=False) + "\n")
+    sys.stdout.flush()
+
+
+def _error_json(error: BaseException) -> dict[str, Any]:
+    data: dict[str, Any] = {"status": "ERROR", "error": {"message": str(error)}}
+    if isinstance(error, SourceError):
+        data["error"]["message"] = error.message
+        if error.pos is not None:
+            data["error"].update(
+                file=error.pos.file, line=error.pos.line, column=error.pos.column
+            )
+    return data
+
+
+def _load_theory(paths: Sequence[str]) -> Any:
+    """Load a `.sc` theory, or a PDDL domain + problem pair."""
+    from . import load
+
+    if len(paths) == 1:
+        if paths[0].lower().endswith(".pddl"):
+            raise UsageError(
+                f"{paths[0]}: a PDDL domain needs its problem file too: "
+                "cpmp solve DOMAIN.pddl PROBLEM.pddl"
+            )
+        return load(paths[0])
+    if len(paths) == 2:
+        from . import pddl
+
+        return pddl.load_pddl(paths[0], paths[1])
+    raise UsageError(f"expected THEORY.sc or DOMAIN.pddl PROBLEM.pddl, got {len(paths)} files")
+
+
+def _check_readable(paths: Sequence[str]) -> None:
+    for path in paths:
+        if not Path(path).is_file():
+            raise UsageError(f"{path}: no such file")
+
+
+def _solve_options(args: argparse.Namespace) -> dict[str, Any]:
+    if args.min_horizon > args.max_horizon:
+        raise UsageError(
+            f"--min-horizon {args.min_horizon} is larger than --max-horizon {args.max_horizon}"
+        )
+    return {
+        "max_horizon": args.max_horizon,
+        "min_horizon": args.min_horizon,
+        "timeout": args.timeout,
+        "models": args.models,
+    }
+
+
+def add_solve_options(parser: argparse.ArgumentParser) -> None:
+    """The options shared by `solve`, `plan` and the REPL's planner."""
+    parser.add_argument("--goal", metavar="FORMULA", help="replace the file's goals")
+    parser.add_argument("--max-horizon", type=_positive_int, default=50, metavar="N")
+    parser.add_argument("--min-horizon", type=_positive_int, default=0, metavar="N")
+    parser.add_argument("--timeout", type=_seconds, default=None, metavar="S",
+                        help="wall-clock seconds for the whole solve")
+    parser.add_argument("--models", type=_at_least_one, default=1, metavar="N",
+                        help="several different plans of the shortest length")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def print_result(result: Result, args: argparse.Namespace, extra: dict[str, Any] | None = None,
+                 formatter: Callable[[tuple[str, ...]], list[str]] | None = None) -> int:
+    plans = [list(formatter(p)) if formatter else list(p) for p in result.plans]
+    if args.json:
+        data = result.to_json()
+        if formatter is not None and plans:
+            data["plan"] = plans[0]
+            if len(plans) > 1:
+                data["plans"] = plans
+        if extra:
+            data.update(extra)
+        _print_json(data)
+    else:
+        out = sys.stdout
+        out.write(f"status: {result.status.value}\n")
+        out.write(f"horizon: {result.horizon if result.horizon is not None else '-'}\n")
+        if result.reason:
+            out.write(f"reason: {result.reason}\n")
+        for number, plan in enumerate(plans, start=1):
+            if len(plans) > 1:
+                out.write(f"plan {number}:\n")
+            for action in plan:
+                out.write(f"{action}\n")
+        out.flush()
+    return EXIT_OK if result.status is Status.PLAN_FOUND else EXIT_NO_PLAN
+
+
+# --------------------------------------------------------------------------- commands
+
+
+def run_check(args: argparse.Namespace) -> int:
+    _check_readable(args.files)
+    theory = _load_theory(args.files)
+    if args.json:
+        _print_json({
+            "ok": True,
+            "sorts": len(theory.sorts),
+            "fluents": len(theory.fluents),
+            "actions": len(theory.actions),
+        })
+    else:
+        sys.stdout.write(
+            f"{theory.path}: ok ({len(theory.sorts)} sorts, {len(theory.fluents)} fluents, "
+            f"{len(theory.actions)} actions)\n"
+        )
+    return EXIT_OK
+
+
+def run_compile(args: argparse.Namespace) -> int:
+    from . import compile_text
+
+    _check_readable(args.files)
+    theory = _load_theory(args.files)
+    text = compile_text(theory, args.goal)
+    if args.output:
+        Path(args.output).write_text(text, encoding="utf-8")
+    else:
+        sys.stdout.write(text)
+    return EXIT_OK
+
+
+def run_solve(args: argparse.Namespace) -> int:
+    from . import solve
+
+    _check_readable(args.files)
+    options = _solve_options(args)
+    theory = _load_theory(args.files)
+    formatter = None
+    if args.plan_format == "ipc":
+        if len(args.files) != 2:
+            raise UsageError("--plan-format ipc needs a PDDL domain and problem")
+        from . import pddl
+
+        def formatter(plan: tuple[str, ...]) -> list[str]:
+            return list(pddl.plan_to_ipc(plan, theory))
+
+    result = solve(theory, args.goal, **options)
+    return print_result(result, args, formatter=formatter)
+
+
+def run_query(args: argparse.Namespace) -> int:
+    from . import query
+
+    _check_readable([args.theory])
+    theory = _load_theory([args.theory])
+    answer = query(theory, args.query)
+    if isinstance(answer, Result):
+        return print_result(answer, args)
+    assert isinstance(answer, QueryAnswer)
+    if args.json:
+        _print_json(answer.to_json())
+    else:
+        line = "true" if answer.answer else "false"
+        if answer.index is not None:
+            line += f" (action {answer.index}, {answer.action}: {answer.reason})"
+        elif answer.reason:
+            line += f" ({answer.reason})"
+        sys.stdout.write(line + "\n")
+    return EXIT_OK
+
+
+def run_translate(args: argparse.Namespace) -> int:
+    from . import pddl
+
+    _check_readable([args.domain, args.problem])
+    text = pddl.translate(args.domain, args.problem)
+    if args.output:
+        Path(args.output).write_text(text, encoding="utf-8")
+    else:
+        sys.stdout.write(text)
+    return EXIT_OK
+
+
+# --------------------------------------------------------------------------- parser
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="cpmp", description=__doc__.split("\n\n")[0])
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"cpmp {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+
+    p = sub.add_parser("check", help="parse and check a theory")
+    p.add_argument("files", nargs="+", metavar="FILE", help="THEORY.sc | DOMAIN.pddl PROBLEM.pddl")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=run_check)
+
+    p = sub.add_parser("compile", help="print the theory compiled to ASP")
+    p.add_argument("files", nargs="+", metavar="FILE", help="THEORY.sc | DOMAIN.pddl PROBLEM.pddl")
+    p.add_argument("--goal", metavar="FORMULA")
+    p.add_argument("-o", "--output", metavar="OUT.lp")
+    p.set_defaults(run=run_compile)
+
+    p = sub.add_parser("solve", help="find a shortest plan")
+    p.add_argument("files", nargs="+", metavar="FILE", help="THEORY.sc | DOMAIN.pddl PROBLEM.pddl")
+    add_solve_options(p)
+    p.add_argument("--plan-format", choices=("sc", "ipc"), default="sc",
+                   help="print plans as .sc terms or as IPC '(move a b)' lines")
+    p.set_defaults(run=run_solve)
+
+    p = sub.add_parser("query", help="projection, legality or planning query")
+    p.add_argument("theory", metavar="THEORY.sc")
+    p.add_argument("query", metavar="QUERY", help="'holds(PHI, do([...], s0))' | 'legal(...)' | goal")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=run_query)
+
+    p = sub.add_parser("translate", help="translate PDDL into a .sc theory")
+    p.add_argument("domain", metavar="DOMAIN.pddl")
+    p.add_argument("problem", metavar="PROBLEM.pddl")
+    p.add_argument("-o", "--output", metavar="OUT.sc")
+    p.set_defaults(run=run_translate)
+
+    for entry in sorted(entry_points(group="cpmp.commands"), key=lambda e: e.name):
+        try:
+            register = entry.load()
+        except Exception as error:  # a broken plugin must not break the other commands
+            sys.stderr.write(f"cpmp: warning: command {entry.name!r} unavailable: {error}\n")
+            continue
+        register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    wants_json = "--json" in argv
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if not getattr(args, "run", None):
+            parser.print_help(sys.stderr)
+            return EXIT_ERROR
+        return int(args.run(args))
+    except CpmpError as error:
+        return _fail(error, wants_json)
+    except KeyboardInterrupt:
+        sys.stderr.write("cpmp: interrupted\n")
+        return 130
+    except RecursionError:
+        return _fail(CpmpError("input nests too deeply to process"), wants_json)
+    except OSError as error:
+        return _fail(CpmpError(f"{error.filename or ''}: {error.strerror or error}"), wants_json)
+    except Exception as error:  # a bug: say so in one line, traceback only on request
+        if os.environ.get("CPMP_DEBUG"):
+            traceback.print_exc()
+        return _fail(CpmpError(f"internal error: {type(error).__name__}: {error}"), wants_json)
+
+
+def _fail(error: CpmpError, wants_json: bool) -> int:
+    sys.stderr.write(error.render() + "\n")
+    if wants_json:
+        _print_json(_error_json(error))
+    return EXIT_ERROR
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
