@@ -1,0 +1,187 @@
+"""The `cpmp` command line: exit codes, JSON shape, error rendering, no tracebacks."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from sitcalc.cli import main
+
+LIGHTS = """\
+sort lamp = {l1, l2}.
+fluent on(lamp).
+action toggle(lamp).
+toggle(L) causes on(L) if ~on(L).
+toggle(L) causes ~on(L) if on(L).
+initially ~on(L).
+goal on(l1) & on(l2).
+"""
+
+STUCK = """\
+fluent a.
+fluent b.
+action flip.
+flip causes a.
+goal b.
+"""
+
+
+@pytest.fixture
+def lights(tmp_path: Path) -> Path:
+    path = tmp_path / "lights.sc"
+    path.write_text(LIGHTS)
+    return path
+
+
+def run(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+    code = main(argv)
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def test_solve_prints_status_horizon_and_plan(lights: Path, capsys) -> None:
+    code, out, err = run(["solve", str(lights)], capsys)
+    assert code == 0, err
+    lines = out.splitlines()
+    assert lines[0] == "status: PLAN_FOUND"
+    assert lines[1] == "horizon: 2"
+    assert sorted(lines[2:]) == ["toggle(l1)", "toggle(l2)"]
+
+
+def test_solve_json_is_one_object(lights: Path, capsys) -> None:
+    code, out, _ = run(["solve", str(lights), "--json"], capsys)
+    assert code == 0
+    data = json.loads(out)
+    assert data["status"] == "PLAN_FOUND"
+    assert data["horizon"] == 2
+    assert sorted(data["plan"]) == ["toggle(l1)", "toggle(l2)"]
+    assert data["stats"]["horizon"] == 2
+    assert data["stats"]["ground_rules"] > 0
+    assert len(data["stats"]["steps"]) >= 2
+
+
+def test_goal_option_replaces_file_goals(lights: Path, capsys) -> None:
+    code, out, _ = run(["solve", str(lights), "--goal", "on(l2)", "--json"], capsys)
+    assert code == 0
+    assert json.loads(out)["plan"] == ["toggle(l2)"]
+
+
+def test_models_gives_several_plans_of_the_same_length(lights: Path, capsys) -> None:
+    code, out, _ = run(["solve", str(lights), "--models", "5", "--json"], capsys)
+    assert code == 0
+    data = json.loads(out)
+    plans = data["plans"]
+    assert len(plans) == 2  # toggle l1 then l2, or l2 then l1: exactly two shortest plans
+    assert len({tuple(p) for p in plans}) == 2
+    assert all(len(p) == 2 for p in plans)
+
+
+def test_no_plan_within_horizon_exits_1(lights: Path, capsys) -> None:
+    code, out, _ = run(["solve", str(lights), "--max-horizon", "1", "--json"], capsys)
+    assert code == 1
+    data = json.loads(out)
+    assert data["status"] == "NO_PLAN_WITHIN_HORIZON"
+    assert data["horizon"] is None
+    assert data["plan"] is None
+
+
+def test_unsolvable_goal_on_unchangeable_fluent(tmp_path: Path, capsys) -> None:
+    path = tmp_path / "stuck.sc"
+    path.write_text(STUCK)
+    code, out, _ = run(["solve", str(path), "--json"], capsys)
+    assert code == 1
+    assert json.loads(out)["status"] == "UNSOLVABLE"
+
+
+def test_parse_error_is_located_and_exits_2(tmp_path: Path, capsys) -> None:
+    path = tmp_path / "bad.sc"
+    path.write_text("fluent on.\naction flip\nflip causes on.\n")
+    code, out, err = run(["solve", str(path)], capsys)
+    assert code == 2
+    assert out == ""
+    first = err.splitlines()[0]
+    assert first.startswith(f"{path}:")
+    assert ": error: " in first
+    assert "Traceback" not in err
+    assert "^" in err
+
+
+def test_error_with_json_keeps_stdout_json(tmp_path: Path, capsys) -> None:
+    path = tmp_path / "bad.sc"
+    path.write_text("fluent on.\ngoal off.\n")
+    code, out, err = run(["solve", str(path), "--json"], capsys)
+    assert code == 2
+    data = json.loads(out)
+    assert data["status"] == "ERROR"
+    assert data["error"]["file"] == str(path)
+    assert data["error"]["line"] == 2
+    assert "off" in err
+
+
+def test_missing_file_and_bad_option_exit_2(lights: Path, capsys) -> None:
+    code, _, err = run(["solve", "does-not-exist.sc"], capsys)
+    assert code == 2 and "no such file" in err
+    code, _, err = run(["solve", str(lights), "--max-horizon", "many"], capsys)
+    assert code == 2 and "max-horizon" in err
+    code, _, err = run(["solve", str(lights), "--min-horizon", "5", "--max-horizon", "2"], capsys)
+    assert code == 2 and "min-horizon" in err
+    code, _, err = run(["frobnicate"], capsys)
+    assert code == 2 and "Traceback" not in err
+
+
+def test_query_holds_and_legal(lights: Path, capsys) -> None:
+    code, out, _ = run(["query", str(lights), "?- holds(on(l1), do([toggle(l1)], s0)).",
+                        "--json"], capsys)
+    assert code == 0
+    assert json.loads(out)["answer"] is True
+    code, out, _ = run(["query", str(lights), "holds(on(l1), do([toggle(l1), toggle(l1)], s0))",
+                        "--json"], capsys)
+    assert json.loads(out)["answer"] is False
+    code, out, _ = run(["query", str(lights), "legal(do([toggle(l1), toggle(l2)], s0))",
+                        "--json"], capsys)
+    assert json.loads(out)["answer"] is True
+
+
+def test_query_legal_names_the_failing_action(tmp_path: Path, capsys) -> None:
+    path = tmp_path / "door.sc"
+    path.write_text(
+        "fluent open.\naction push.\naction enter.\n"
+        "poss(enter, S) <-> open(S).\npush causes open.\n"
+    )
+    code, out, _ = run(["query", str(path), "legal(do([push, enter, enter], s0))", "--json"],
+                       capsys)
+    assert json.loads(out)["answer"] is True
+    code, out, _ = run(["query", str(path), "legal(do([enter, push], s0))", "--json"], capsys)
+    data = json.loads(out)
+    assert data["answer"] is False
+    assert data["index"] == 0
+    assert data["action"] == "enter"
+    assert "precondition" in data["reason"]
+
+
+def test_query_with_unknown_action_is_an_error(lights: Path, capsys) -> None:
+    code, _, err = run(["query", str(lights), "holds(on(l1), do([jump(l1)], s0))"], capsys)
+    assert code == 2
+    assert "jump" in err and "Traceback" not in err
+
+
+def test_compile_prints_the_three_parts(lights: Path, capsys) -> None:
+    code, out, _ = run(["compile", str(lights)], capsys)
+    assert code == 0
+    for part in ("#program base.", "#program step(t).", "#program check(t)."):
+        assert part in out
+    code2, out2, _ = run(["compile", str(lights)], capsys)
+    assert out2 == out  # deterministic
+
+
+def test_python_dash_m_sitcalc_behaves_as_cpmp(lights: Path) -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "sitcalc", "solve", str(lights), "--json"],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["status"] == "PLAN_FOUND"
