@@ -1,0 +1,354 @@
+"""The incremental solver and the decoder.
+
+The first half drives `solve_program` with hand-written programs in the vocabulary of
+docs/asp.md (a walk on a graph), so it does not depend on the compiler. The second half
+solves real theories through parse -> check -> compile.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from dataclasses import replace
+
+import clingo
+import pytest
+
+from sitcalc.ast import (
+    And,
+    App,
+    Atom,
+    BoolConst,
+    Effect,
+    EffectAxiom,
+    Not,
+    SymbolKind,
+    TheoryFile,
+)
+from sitcalc.decode import decode_plan, decode_state
+from sitcalc.errors import SolveError
+from sitcalc.program import Program
+from sitcalc.result import Status, StepStats
+from sitcalc.solve import (
+    changeable_fluents,
+    solve_program,
+    static_goal_fluents,
+)
+from sitcalc.theory import Signature, Theory
+
+# --------------------------------------------------------------------------- a graph walk
+
+WALK_BASE = """\
+action(move(X,Y)) :- edge(X,Y).
+fluent(at(X)) :- node(X).
+holds(at(S),0) :- start(S).
+"""
+LOOPFREE = "#external loopfree.\n"
+WALK_STEP = """\
+{ occurs(A,t) : action(A) } = 1.
+poss(move(X,Y),t) :- edge(X,Y), holds(at(X),t-1).
+:- occurs(A,t), not poss(A,t).
+holds(at(Y),t) :- occurs(move(X,Y),t).
+holds(F,t) :- holds(F,t-1), fluent(F), not changed(F,t).
+changed(at(X),t) :- occurs(move(X,Y),t).
+diff(T,t) :- T = 0..t-1, fluent(F), holds(F,T), not holds(F,t).
+diff(T,t) :- T = 0..t-1, fluent(F), holds(F,t), not holds(F,T).
+:- loopfree, T = 0..t-1, not diff(T,t).
+"""
+WALK_CHECK = """\
+#external query(t).
+goal(t) :- holds(at(G),t), target(G).
+:- query(t), not goal(t).
+"""
+
+CYCLE = "node(a;b;c;d). edge(a,b). edge(b,c). edge(c,a). start(a).\n"
+GRID = """\
+node((X,Y)) :- X = 0..2, Y = 0..2.
+edge((X,Y),(X+1,Y)) :- node((X,Y)), X < 2.
+edge((X,Y),(X,Y+1)) :- node((X,Y)), Y < 2.
+start((0,0)). target((2,2)).
+"""
+# Pigeonhole 13 -> 12: hard for any CDCL solver, so every solve call runs into the time-out.
+PIGEONHOLE = "p(1..13). h(1..12). 1 { in(P,H) : h(H) } 1 :- p(P). :- h(H), 2 { in(P,H) : p(P) }.\n"
+
+
+def walk(facts: str, loopfree: bool = True) -> Program:
+    base = (LOOPFREE if loopfree else "") + WALK_BASE + facts
+    return Program().add("base", base).add("step", WALK_STEP).add("check", WALK_CHECK)
+
+
+def test_shortest_plan_at_the_first_horizon_with_a_model() -> None:
+    result = solve_program(walk(CYCLE + "target(c)."))
+    assert result.status is Status.PLAN_FOUND
+    assert result.horizon == 2
+    assert result.plan == ("move(a,b)", "move(b,c)")
+    assert [s.result for s in result.stats.steps] == ["UNSAT", "UNSAT", "SAT"]
+
+
+def test_goal_true_in_s0_is_the_empty_plan() -> None:
+    result = solve_program(walk(CYCLE + "target(a)."))
+    assert result.status is Status.PLAN_FOUND
+    assert result.horizon == 0
+    assert result.plans == ((),)
+
+
+def test_min_horizon_skips_shorter_plans() -> None:
+    result = solve_program(walk(CYCLE + "target(a)."), min_horizon=2)
+    assert result.status is Status.PLAN_FOUND
+    assert result.horizon == 3
+    assert result.plan == ("move(a,b)", "move(b,c)", "move(c,a)")
+    assert [s.horizon for s in result.stats.steps] == [2, 3]  # nothing solved below 2
+
+
+def test_min_horizon_equal_to_plan_length() -> None:
+    result = solve_program(walk(CYCLE + "target(c)."), min_horizon=2, max_horizon=2)
+    assert result.status is Status.PLAN_FOUND
+    assert result.horizon == 2
+
+
+def test_models_gives_distinct_plans_of_the_shortest_length() -> None:
+    result = solve_program(walk(GRID), models=3)
+    assert result.status is Status.PLAN_FOUND
+    assert len(result.plans) == 3
+    assert len(set(result.plans)) == 3
+    assert all(len(plan) == 4 for plan in result.plans)
+
+
+def test_models_returns_all_plans_when_fewer_exist() -> None:
+    result = solve_program(walk(GRID), models=100)
+    assert result.status is Status.PLAN_FOUND
+    assert result.horizon == 4
+    assert len(set(result.plans)) == len(result.plans) == 6  # C(4, 2) monotone paths
+
+
+def test_models_projects_on_actions_when_callers_add_choices() -> None:
+    # A caller's free choice in every step must not yield the same plan twice.
+    program = walk(GRID).add("step", "{ noise(t) }.")
+    result = solve_program(program, models=100)
+    assert len(result.plans) == 6
+    assert len(set(result.plans)) == 6
+
+
+def test_timeout_on_a_hard_instance() -> None:
+    result = solve_program(walk(CYCLE + "target(c)." + PIGEONHOLE), timeout=0.2)
+    assert result.status is Status.TIMEOUT
+    assert "time-out" in result.reason
+    assert result.plans == ()
+
+
+def test_no_plan_within_horizon() -> None:
+    result = solve_program(walk(GRID), max_horizon=3)
+    assert result.status is Status.NO_PLAN_WITHIN_HORIZON
+    assert result.horizon is None
+    assert result.stats.horizon == 3
+    assert "0..3" in result.reason
+
+
+def test_unsolvable_by_the_loop_free_test() -> None:
+    # d is not reachable; the reachable states form a 3-cycle a -> b -> c -> a.
+    result = solve_program(walk(CYCLE + "target(d)."), max_horizon=50)
+    assert result.status is Status.UNSOLVABLE
+    assert result.stats.horizon == 3  # 3 states: no loop-free execution of length 3
+    assert dict(result.stats.extra)["loopfree_horizon"] == 3
+    assert "loop-free" in result.reason
+
+
+def test_without_loopfree_external_only_dead_ends_prove_unsolvability() -> None:
+    cycle = solve_program(walk(CYCLE + "target(d).", loopfree=False), max_horizon=8)
+    assert cycle.status is Status.NO_PLAN_WITHIN_HORIZON
+    dead_end = "node(a;b;d). edge(a,b). start(a). target(d)."
+    result = solve_program(walk(dead_end, loopfree=False))
+    assert result.status is Status.UNSOLVABLE
+    assert result.stats.horizon == 2  # no execution of length 2 at all
+
+
+def test_loop_check_can_be_turned_off() -> None:
+    result = solve_program(walk(CYCLE + "target(d)."), max_horizon=6, loop_check=False)
+    assert result.status is Status.NO_PLAN_WITHIN_HORIZON
+    assert dict(result.stats.extra)["loopfree_checks"] == 0
+
+
+def test_loop_free_test_with_min_horizon_refutes_the_skipped_horizons() -> None:
+    result = solve_program(walk(CYCLE + "target(d)."), min_horizon=5)
+    assert result.status is Status.UNSOLVABLE
+    assert [s.horizon for s in result.stats.steps] == [5]
+
+
+def test_loop_free_test_with_min_horizon_and_a_shorter_plan_is_not_unsolvable() -> None:
+    # plans of length 0 and 3, 6, ... exist; asked for >= 4: only plans with loops remain.
+    result = solve_program(walk(CYCLE + "target(a)."), min_horizon=4, max_horizon=5)
+    assert result.status is Status.NO_PLAN_WITHIN_HORIZON
+    found = solve_program(walk(CYCLE + "target(a)."), min_horizon=4)
+    assert found.status is Status.PLAN_FOUND
+    assert found.horizon == 6
+
+
+def test_stats_are_populated_and_on_step_sees_every_solved_horizon() -> None:
+    seen: list[StepStats] = []
+    result = solve_program(walk(GRID), on_step=seen.append)
+    stats = result.stats
+    assert stats.horizon == 4
+    assert stats.ground_rules > 0 and stats.atoms > 0
+    assert [s.horizon for s in stats.steps] == [0, 1, 2, 3, 4]
+    assert list(stats.steps) == seen
+    assert all(s.ground_seconds >= 0 and s.solve_seconds >= 0 for s in stats.steps)
+    assert stats.total_seconds >= stats.ground_seconds
+    assert stats.solve_seconds >= sum(s.solve_seconds for s in stats.steps)
+    extra = dict(stats.extra)
+    assert extra["loopfree_checks"] == 4 and extra["loopfree_external"] is True
+    data = result.to_json()
+    assert data["status"] == "PLAN_FOUND" and len(data["plan"]) == 4
+
+
+def test_ground_size_grows_with_the_horizon() -> None:
+    short = solve_program(walk(GRID), max_horizon=1).stats
+    longer = solve_program(walk(GRID), max_horizon=3).stats
+    assert longer.ground_rules > short.ground_rules
+    assert longer.atoms > short.atoms
+
+
+def test_clingo_args_pass_through() -> None:
+    result = solve_program(walk(GRID), clingo_args=["--configuration=trendy", "--seed=3"])
+    assert result.status is Status.PLAN_FOUND and result.horizon == 4
+    with pytest.raises(SolveError, match="clingo rejected"):
+        solve_program(walk(GRID), clingo_args=["--no-such-option"])
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        {"max_horizon": -1},
+        {"min_horizon": 3, "max_horizon": 2},
+        {"timeout": 0},
+        {"timeout": -1.0},
+        {"models": 0},
+    ],
+)
+def test_bad_options_are_solve_errors(options: dict[str, object]) -> None:
+    with pytest.raises(SolveError):
+        solve_program(walk(GRID), **options)  # type: ignore[arg-type]
+
+
+def test_invalid_program_is_a_solve_error() -> None:
+    with pytest.raises(SolveError, match="not valid clingo input"):
+        solve_program(walk(GRID).add("step", "this is not asp"))
+
+
+def test_program_without_query_external_is_a_solve_error() -> None:
+    program = Program().add("base", WALK_BASE + CYCLE).add("step", WALK_STEP)
+    with pytest.raises(SolveError, match="query"):
+        solve_program(program)
+
+
+# --------------------------------------------------------------------------- static goals
+
+
+def _fluent(name: str) -> Signature:
+    return Signature(name, SymbolKind.FLUENT, (), ())
+
+
+STUCK_THEORY = Theory(
+    path="<stuck>",
+    source=TheoryFile("<stuck>", ()),
+    sorts=(),
+    constants=(),
+    symbols=(_fluent("a"), _fluent("b"), Signature("flip", SymbolKind.ACTION, (), ())),
+    rigid_facts=(),
+    poss=(),
+    ssas=(),
+    effects=(),
+    init_true=(),
+    init_values=(),
+    constraints=(),
+    goals=(),
+)
+# A counter 0..99 that `tick` advances (a long loop-free run) and the fluent b that nothing
+# changes. The theory object above only tells the solver which fluents are static.
+COUNTER_BASE = "#external loopfree.\naction(tick). fluent(b).\nval(c,0,0).\n"
+COUNTER_STEP = """\
+{ occurs(A,t) : action(A) } = 1.
+val(c,(V+1)\\100,t) :- val(c,V,t-1), occurs(tick,t).
+holds(b,t) :- holds(b,t-1).
+"""
+COUNTER_CHECK = "#external query(t).\ngoal(t) :- holds(b,t).\n:- query(t), not goal(t).\n"
+
+
+def test_static_goal_false_in_s0_is_unsolvable_without_search() -> None:
+    program = (Program().add("base", COUNTER_BASE).add("step", COUNTER_STEP)
+               .add("check", COUNTER_CHECK))
+    goal = Atom(App("b", kind=SymbolKind.FLUENT))
+    result = solve_program(program, STUCK_THEORY, goal=goal, loop_check=False)
+    assert result.status is Status.UNSOLVABLE
+    assert result.stats.horizon == 0
+    assert "no action can change (b)" in result.reason
+    assert dict(result.stats.extra)["static_goal"] is True
+    # Without the theory the solver cannot know: it searches up to the horizon.
+    blind = solve_program(program, max_horizon=5, loop_check=False)
+    assert blind.status is Status.NO_PLAN_WITHIN_HORIZON
+
+
+def test_static_goal_with_min_horizon() -> None:
+    program = (Program().add("base", COUNTER_BASE).add("step", COUNTER_STEP)
+               .add("check", COUNTER_CHECK))
+    goal = Atom(App("b", kind=SymbolKind.FLUENT))
+    result = solve_program(program, STUCK_THEORY, goal=goal, min_horizon=3, loop_check=False)
+    assert result.status is Status.UNSOLVABLE
+
+
+def test_static_goal_true_in_s0_is_solvable() -> None:
+    program = (Program().add("base", COUNTER_BASE + "holds(b,0).").add("step", COUNTER_STEP)
+               .add("check", COUNTER_CHECK))
+    goal = Atom(App("b", kind=SymbolKind.FLUENT))
+    result = solve_program(program, STUCK_THEORY, goal=goal, min_horizon=3)
+    assert result.status is Status.PLAN_FOUND
+    assert result.plan == ("tick", "tick", "tick")
+
+
+def test_static_goal_fluents() -> None:
+    goal_b = Atom(App("b", kind=SymbolKind.FLUENT))
+    goal_a = Atom(App("a", kind=SymbolKind.FLUENT))
+    assert static_goal_fluents(STUCK_THEORY, goal_b) == ("b",)
+    assert static_goal_fluents(STUCK_THEORY, BoolConst(False)) == ()
+    assert changeable_fluents(STUCK_THEORY) == frozenset()
+    flip = EffectAxiom(App("flip", kind=SymbolKind.ACTION), (Effect(App("a")),))
+    theory = replace(STUCK_THEORY, effects=(flip,))
+    assert changeable_fluents(theory) == frozenset({"a"})
+    assert static_goal_fluents(theory, goal_a) is None
+    assert static_goal_fluents(theory, Not(And((goal_b, goal_a)))) is None
+    assert static_goal_fluents(theory, Not(goal_b)) == ("b",)
+
+
+# --------------------------------------------------------------------------- decoder
+
+
+def test_decode_plan_orders_by_step_and_prints_sc_syntax() -> None:
+    symbols = [clingo.parse_term(s) for s in
+               ("occurs(goto(-1),3)", "holds(p,1)", "occurs(move(d,table),1)", "occurs(wait,2)")]
+    assert decode_plan(symbols) == ("move(d,table)", "wait", "goto(-1)")
+    assert decode_plan([], 0) == ()
+
+
+def test_decode_plan_rejects_gaps_and_double_actions() -> None:
+    with pytest.raises(SolveError, match="step 2"):
+        decode_plan([clingo.parse_term("occurs(a,1)"), clingo.parse_term("occurs(a,3)")])
+    with pytest.raises(SolveError, match="several actions"):
+        decode_plan([clingo.parse_term("occurs(a,1)"), clingo.parse_term("occurs(b,1)")])
+
+
+def test_decode_state_reads_holds_and_val_at_one_step() -> None:
+    symbols = [clingo.parse_term(s) for s in
+               ("holds(on(a,b),2)", "holds(locked,2)", "holds(on(b,c),1)",
+                "val(floor,3,2)", "val(holder(b1),hand,2)", "val(floor,1,1)")]
+    state = decode_state(symbols, 2)
+    assert state.true == frozenset({("on", ("a", "b")), ("locked", ())})
+    assert state.value_map() == {("floor", ()): 3, ("holder", ("b1",)): "hand"}
+    with pytest.raises(SolveError, match="two values"):
+        decode_state(symbols + [clingo.parse_term("val(floor,4,2)")], 2)
+
+
+# --------------------------------------------------------------------------- real theories
+
+HAVE_PIPELINE = all(
+    importlib.util.find_spec(name) is not None
+    for name in ("sitcalc.parse", "sitcalc.check", "sitcalc.compile")
+)
+needs_pipeline = pytest.mark.skipif(not HAVE_PIPELINE, reason="parser/checker/compiler absent")
