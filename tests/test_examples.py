@@ -1,0 +1,65 @@
+"""The shipped example theories: clingo's plan length is the oracle's optimum, and every plan
+clingo returns is executable by the reference interpreter and reaches the goal."""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+
+import pytest
+
+import sitcalc
+from sitcalc.evaluate import execute, goal_holds, ground_actions
+from sitcalc.oracle import OracleResult, shortest_plan
+from sitcalc.result import Status
+from sitcalc.theory import Theory
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLES = ROOT / "examples"
+BLOCKS = sorted((EXAMPLES / "blocks").glob("*.sc"))
+NAMED = [EXAMPLES / "phone" / "phone.sc", EXAMPLES / "glasshouse" / "glasshouse.sc"]
+ALL = NAMED + BLOCKS
+
+
+@cache
+def loaded(path: Path) -> Theory:
+    if not path.exists():
+        pytest.skip(f"{path.relative_to(ROOT)} is not written yet")
+    return sitcalc.load(path)
+
+
+@cache
+def optimum(path: Path) -> OracleResult:
+    return shortest_plan(loaded(path), max_depth=40, max_states=300_000)
+
+
+def _id(path: Path) -> str:
+    return str(path.relative_to(EXAMPLES))
+
+
+@pytest.mark.parametrize("path", ALL, ids=_id)
+def test_example_plan_is_optimal_and_valid(path: Path) -> None:
+    theory = loaded(path)
+    oracle = optimum(path)
+    assert oracle.found, f"the oracle finds no plan for {_id(path)} ({oracle})"
+    assert oracle.length is not None
+    result = sitcalc.solve(theory, max_horizon=oracle.length + 2, models=2)
+    assert result.status == Status.PLAN_FOUND, result.reason
+    assert result.horizon == oracle.length
+    for plan in result.plans:
+        assert len(plan) == oracle.length
+        run = execute(theory, plan)
+        assert run.ok, f"{plan} fails at step {run.index}: {run.failure}"
+        assert goal_holds(theory, run.final)
+    assert len(result.plans) == min(2, oracle.count)
+
+
+def test_blocks_forms_agree() -> None:
+    if len(BLOCKS) < 2:
+        pytest.skip("the two blocks-world forms are not written yet")
+    lengths = {_id(path): optimum(path).length for path in BLOCKS}
+    assert len(set(lengths.values())) == 1, lengths
+    actions = {_id(path): {a[0] for a in ground_actions(loaded(path))}
+               for path in BLOCKS}
+    assert len({frozenset(a) for a in actions.values()}) == 1, actions
+
