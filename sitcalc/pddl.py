@@ -1,0 +1,1752 @@
+"""PDDL front end: a domain and a problem file in, a readable `.sc` theory out.
+
+    text = translate("domain.pddl", "problem.pddl")       # the .sc theory as text
+    theory = load_pddl("domain.pddl", "problem.pddl")     # parsed and checked Theory
+    plan_to_ipc(result.plan, theory)                      # ["(pick-up a)", "(stack a b)"]
+
+Supported: `:strips :typing :negative-preconditions :equality :disjunctive-preconditions
+:existential-preconditions :universal-preconditions :quantified-preconditions
+:conditional-effects :adl` and domain constants. `:action-costs` is read and ignored with a
+warning (plans are shortest by step count). Every other requirement, and every construct that
+needs one (numeric fluents, durative actions, derived predicates, timed initial literals,
+preferences, constraints, non-determinism), is refused before anything else is done, with
+`file:line:column` and the requirement's name.
+
+The reader is a small s-expression parser with positions (see docs/pddl.md for why the `pddl`
+package is not used here: its objects carry no positions, its keywords are case-sensitive and
+it cannot read quantified goals). The benchmark validates plans with the `pddl` package, an
+independent reading of the same files.
+
+Mapping (docs/pddl.md has the details):
+* types -> sorts (a supertype is the union of its subtypes), objects and constants -> members;
+* predicates no action changes (static) -> `rigid` with facts; the others -> relational fluents;
+* a parameter guarded by a positive static atom (`(truck ?t)`, `(in-city ?l ?c)`) ranges only
+  over the objects that can satisfy it (the untyped IPC domains use such "type predicates");
+  a guard that this makes always true is dropped;
+* argument sorts of fluents and rigids are the union of what actually fills the position, so
+  a variable's range is never narrowed by the predicates it appears in;
+* actions -> `action` + `poss` axiom + effect axioms (`when` -> `if`, `forall` -> free
+  variables), init -> `initially`, goal -> `goal`.
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+import sys
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from .ast import Pos
+from .errors import CpmpError, ParseError
+
+if TYPE_CHECKING:
+    from .theory import Theory
+
+__all__ = [
+    "NameMap",
+    "Translation",
+    "is_pddl",
+    "load_pddl",
+    "name_map_of",
+    "plan_to_ipc",
+    "translate",
+    "translate_full",
+]
+
+SUPPORTED_REQUIREMENTS = (
+    ":strips",
+    ":typing",
+    ":negative-preconditions",
+    ":equality",
+    ":disjunctive-preconditions",
+    ":existential-preconditions",
+    ":universal-preconditions",
+    ":quantified-preconditions",
+    ":conditional-effects",
+    ":adl",
+)
+IGNORED_REQUIREMENTS = (":action-costs",)
+KNOWN_UNSUPPORTED = (
+    ":numeric-fluents",
+    ":fluents",
+    ":object-fluents",
+    ":durative-actions",
+    ":duration-inequalities",
+    ":continuous-effects",
+    ":derived-predicates",
+    ":timed-initial-literals",
+    ":timed-initial-fluents",
+    ":preferences",
+    ":constraints",
+    ":non-deterministic",
+    ":probabilistic-effects",
+    ":rewards",
+    ":time",
+)
+
+# Words that may not be used as `.sc` names (keywords, reserved situation symbols, and a few
+# words the ASP back end or the query language treats specially).
+RESERVED = frozenset(
+    "sort fluent action rigid shared poss do initially always goal causes if in forall exists "
+    "true false include s0 holds legal not".split()
+)
+
+
+# =========================================================================== s-expressions
+
+
+@dataclass(frozen=True)
+class Sym:
+    """An atom of the s-expression: `text` lowercased (PDDL is case-insensitive)."""
+
+    text: str
+    pos: Pos
+
+
+@dataclass(frozen=True)
+class SList:
+    items: tuple[SExpr, ...]
+    pos: Pos
+
+    def head(self) -> str | None:
+        if self.items and isinstance(self.items[0], Sym):
+            return self.items[0].text
+        return None
+
+
+SExpr = Sym | SList
+
+_TOKEN = re.compile(r"\s+|;[^\n]*|\(|\)|[^\s();]+")
+
+
+def read_sexprs(text: str, file: str) -> list[SExpr]:
+    """All top-level s-expressions of `text` with 1-based line/column positions."""
+    stack: list[tuple[Pos, list[SExpr]]] = [(Pos(file, 1, 1), [])]
+    line, line_start = 1, 0
+    for match in _TOKEN.finditer(text):
+        token = match.group()
+        start = match.start()
+        pos = Pos(file, line, start - line_start + 1)
+        if token[0].isspace() or token[0] == ";":
+            newlines = token.count("\n")
+            if newlines:
+                line += newlines
+                line_start = start + token.rindex("\n") + 1
+            continue
+        if token == "(":
+            stack.append((pos, []))
+        elif token == ")":
+            if len(stack) == 1:
+                raise ParseError("unbalanced ')': no '(' to close", pos)
+            open_pos, items = stack.pop()
+            stack[-1][1].append(SList(tuple(items), open_pos))
+        else:
+            stack[-1][1].append(Sym(token.lower(), pos))
+    if len(stack) > 1:
+        raise ParseError("'(' is never closed", stack[-1][0])
+    return stack[0][1]
+
+
+# =========================================================================== the PDDL model
+
+# Terms of formulas: ("?", name) is a variable, ("c", name) an object.
+Term = tuple[str, str]
+
+
+@dataclass(frozen=True)
+class FTrue:
+    pass
+
+
+@dataclass(frozen=True)
+class FFalse:
+    pass
+
+
+@dataclass(frozen=True)
+class FAtom:
+    pred: str
+    args: tuple[Term, ...]
+
+
+@dataclass(frozen=True)
+class FEq:
+    left: Term
+    right: Term
+
+
+@dataclass(frozen=True)
+class FNot:
+    body: Formula
+
+
+@dataclass(frozen=True)
+class FAnd:
+    parts: tuple[Formula, ...]
+
+
+@dataclass(frozen=True)
+class FOr:
+    parts: tuple[Formula, ...]
+
+
+@dataclass(frozen=True)
+class FImply:
+    left: Formula
+    right: Formula
+
+
+@dataclass(frozen=True)
+class FQuant:
+    kind: str  # "forall" | "exists"
+    vars: tuple[tuple[str, frozenset[str]], ...]  # variable -> its objects
+    body: Formula
+
+
+Formula = FTrue | FFalse | FAtom | FEq | FNot | FAnd | FOr | FImply | FQuant
+TRUE = FTrue()
+FALSE = FFalse()
+
+
+@dataclass(frozen=True)
+class Literal:
+    positive: bool
+    pred: str
+    args: tuple[Term, ...]
+
+
+@dataclass(frozen=True)
+class CondEffect:
+    """`forall vars: when cond: literals` (vars empty and cond TRUE for plain effects)."""
+
+    vars: tuple[tuple[str, frozenset[str]], ...]
+    cond: Formula
+    literals: tuple[Literal, ...]
+
+
+@dataclass(frozen=True)
+class ActionDef:
+    name: str
+    params: tuple[tuple[str, frozenset[str]], ...]
+    pre: Formula
+    effects: tuple[CondEffect, ...]
+    pos: Pos
+
+
+@dataclass(frozen=True)
+class PredicateDef:
+    name: str
+    arity: int
+    pos: Pos
+
+
+@dataclass
+class Task:
+    """A grounded-in-objects reading of a domain + problem (what the translation works on)."""
+
+    domain_name: str
+    problem_name: str
+    types: list[str]  # declared types in order (without "object")
+    type_parents: dict[str, set[str]]
+    objects: list[str]  # constants then objects, in order of declaration
+    object_types: dict[str, set[str]]  # directly declared types ("object" if untyped)
+    predicates: dict[str, PredicateDef]
+    actions: list[ActionDef]
+    init: set[tuple[str, tuple[str, ...]]]
+    goal: Formula
+    warnings: list[str] = field(default_factory=list)
+
+    def type_objects(self, type_name: str) -> frozenset[str]:
+        if type_name == "object":
+            return frozenset(self.objects)
+        return self._type_sets()[type_name]
+
+    def _type_sets(self) -> dict[str, frozenset[str]]:
+        cache = getattr(self, "_cache_type_sets", None)
+        if cache is not None:
+            return cache
+        members: dict[str, set[str]] = {t: set() for t in self.types}
+        for obj, tags in self.object_types.items():
+            for tag in tags:
+                for anc in self.ancestors(tag):
+                    if anc in members:
+                        members[anc].add(obj)
+        result = {t: frozenset(s) for t, s in members.items()}
+        self._cache_type_sets = result
+        return result
+
+    def ancestors(self, type_name: str) -> set[str]:
+        seen = {type_name}
+        todo = [type_name]
+        while todo:
+            for parent in self.type_parents.get(todo.pop(), ()):
+                if parent not in seen:
+                    seen.add(parent)
+                    todo.append(parent)
+        return seen
+
+
+# =========================================================================== reading PDDL
+
+
+class _Reader:
+    """Builds a `Task` from the s-expressions of a domain and a problem file."""
+
+    def __init__(self, domain_file: str, domain_text: str, problem_file: str,
+                 problem_text: str) -> None:
+        self.domain_file = domain_file
+        self.problem_file = problem_file
+        self.domain_sx = self._define(read_sexprs(domain_text, domain_file), domain_file,
+                                      "domain")
+        self.problem_sx = self._define(read_sexprs(problem_text, problem_file), problem_file,
+                                       "problem")
+        self.warnings: list[str] = []
+        self.action_costs = False
+        self.types: list[str] = []
+        self.type_parents: dict[str, set[str]] = {}
+        self.typing = False
+        self.objects: list[str] = []
+        self.object_types: dict[str, set[str]] = {}
+        self.object_pos: dict[str, Pos] = {}
+        self.constants: set[str] = set()
+        self.predicates: dict[str, PredicateDef] = {}
+        self.pred_types: dict[str, tuple[frozenset[str], ...]] = {}
+
+    # ----------------------------------------------------------------- helpers
+
+    @staticmethod
+    def _define(exprs: list[SExpr], file: str, kind: str) -> SList:
+        if not exprs:
+            raise ParseError(f"empty file: expected (define ({kind} NAME) ...)", Pos(file, 1, 1))
+        top = exprs[0]
+        if not isinstance(top, SList) or top.head() != "define":
+            raise ParseError(f"expected (define ({kind} NAME) ...)", top.pos)
+        if len(exprs) > 1:
+            raise ParseError("text after the end of the definition", exprs[1].pos)
+        if len(top.items) < 2 or not isinstance(top.items[1], SList) \
+                or top.items[1].head() != kind or len(top.items[1].items) != 2 \
+                or not isinstance(top.items[1].items[1], Sym):
+            where = top.items[1].pos if len(top.items) > 1 else top.pos
+            raise ParseError(f"expected ({kind} NAME) after define", where)
+        return top
+
+    @staticmethod
+    def _name_of(define: SList) -> str:
+        header = define.items[1]
+        assert isinstance(header, SList)
+        name = header.items[1]
+        assert isinstance(name, Sym)
+        return name.text
+
+    @staticmethod
+    def _sections(define: SList) -> list[SList]:
+        out = []
+        for item in define.items[2:]:
+            if not isinstance(item, SList) or not item.head() or not item.head().startswith(":"):
+                raise ParseError("expected a section such as (:action ...) or (:init ...)",
+                                 item.pos)
+            out.append(item)
+        return out
+
+    def _warn(self, pos: Pos | None, message: str) -> None:
+        self.warnings.append(f"{pos}: warning: {message}" if pos else f"warning: {message}")
+
+    @staticmethod
+    def _refuse(requirement: str, pos: Pos, what: str) -> ParseError:
+        return ParseError(f"{what} needs the PDDL requirement {requirement}, which cpmp does "
+                          "not support (supported: " + " ".join(SUPPORTED_REQUIREMENTS)
+                          + "; :action-costs is ignored)", pos)
+
+    # ----------------------------------------------------------------- requirements
+
+    def check_requirements(self) -> None:
+        """Refuse unsupported requirements and constructs before reading anything else."""
+        for define in (self.domain_sx, self.problem_sx):
+            for section in self._sections(define):
+                if section.head() == ":requirements":
+                    for key in section.items[1:]:
+                        if not isinstance(key, Sym):
+                            raise ParseError("expected a requirement such as :strips", key.pos)
+                        if key.text in SUPPORTED_REQUIREMENTS:
+                            continue
+                        if key.text in IGNORED_REQUIREMENTS:
+                            self.action_costs = True
+                            self._warn(key.pos, ":action-costs is read and ignored: action "
+                                       "costs are dropped and plans are shortest by number "
+                                       "of steps")
+                            continue
+                        if key.text in KNOWN_UNSUPPORTED:
+                            raise ParseError(f"requirement {key.text} is not supported by cpmp "
+                                             "(supported: " + " ".join(SUPPORTED_REQUIREMENTS)
+                                             + "; :action-costs is ignored)", key.pos)
+                        raise ParseError(f"unknown requirement {key.text}", key.pos)
+        # constructs that need an unsupported requirement even when it is not declared
+        for define in (self.domain_sx, self.problem_sx):
+            for section in self._sections(define):
+                head = section.head()
+                if head in (":durative-action",):
+                    raise self._refuse(":durative-actions", section.pos, "a durative action")
+                if head == ":derived":
+                    raise self._refuse(":derived-predicates", section.pos, "a derived predicate")
+                if head == ":constraints":
+                    raise self._refuse(":constraints", section.pos, "a constraints section")
+                if head == ":functions":
+                    self._check_functions(section)
+        for sx in self._walk(self.domain_sx):
+            self._check_construct(sx)
+        for section in self._sections(self.problem_sx):
+            if section.head() == ":init":
+                for element in section.items[1:]:
+                    self._check_init_element(element)
+            elif section.head() in (":goal",):
+                for sx in self._walk(section):
+                    self._check_construct(sx)
+
+    def _check_functions(self, section: SList) -> None:
+        items = section.items[1:]
+        i = 0
+        while i < len(items):
+            item = items[i]
+            if isinstance(item, SList) and item.head() == "total-cost" and len(item.items) == 1:
+                if not self.action_costs:
+                    self._warn(item.pos, "(total-cost) without :action-costs: read and ignored")
+                    self.action_costs = True
+                i += 1
+                continue
+            if isinstance(item, Sym) and item.text == "-":
+                i += 2  # "- number"
+                continue
+            raise self._refuse(":numeric-fluents", item.pos, "a numeric function")
+
+    def _walk(self, sx: SExpr) -> Iterator[SList]:
+        if isinstance(sx, SList):
+            yield sx
+            for item in sx.items:
+                yield from self._walk(item)
+
+    def _check_construct(self, sx: SList) -> None:
+        head = sx.head()
+        if head in ("<", ">", "<=", ">="):
+            raise self._refuse(":numeric-fluents", sx.pos, f"the numeric comparison ({head} ...)")
+        if head in ("assign", "scale-up", "scale-down", "increase", "decrease"):
+            if head == "increase" and len(sx.items) == 3 and isinstance(sx.items[1], SList) \
+                    and sx.items[1].head() == "total-cost":
+                if not self.action_costs:
+                    self._warn(sx.pos, "(increase (total-cost) ...) without :action-costs: "
+                               "read and ignored")
+                    self.action_costs = True
+                return
+            raise self._refuse(":numeric-fluents", sx.pos, f"the numeric effect ({head} ...)")
+        if head == "=" and any(isinstance(a, SList) for a in sx.items[1:]):
+            raise self._refuse(":numeric-fluents", sx.pos, "a numeric comparison (= ...)")
+        if head == "preference":
+            raise self._refuse(":preferences", sx.pos, "a preference")
+        if head == "oneof":
+            raise self._refuse(":non-deterministic", sx.pos, "a (oneof ...) effect")
+        if head == "probabilistic":
+            raise self._refuse(":probabilistic-effects", sx.pos, "a probabilistic effect")
+        if head in ("at", "over") and len(sx.items) == 3 and isinstance(sx.items[1], Sym) \
+                and sx.items[1].text in ("start", "end", "all"):
+            raise self._refuse(":durative-actions", sx.pos, f"a timed condition ({head} ...)")
+
+    def _check_init_element(self, element: SExpr) -> None:
+        if not isinstance(element, SList):
+            return
+        head = element.head()
+        if head == "at" and len(element.items) == 3 and isinstance(element.items[1], Sym) \
+                and _is_number(element.items[1].text) and isinstance(element.items[2], SList):
+            raise self._refuse(":timed-initial-literals", element.pos, "a timed initial literal")
+        if head == "=" and len(element.items) == 3 and isinstance(element.items[1], SList):
+            fn = element.items[1]
+            if fn.head() == "total-cost" and len(fn.items) == 1:
+                return
+            raise self._refuse(":numeric-fluents", element.pos, "an initial numeric value")
+
+    # ----------------------------------------------------------------- domain
+
+    def read(self) -> Task:
+        self.check_requirements()
+        actions_sx: list[SList] = []
+        for section in self._sections(self.domain_sx):
+            head = section.head()
+            if head == ":requirements":
+                continue
+            elif head == ":types":
+                self._read_types(section)
+            elif head == ":constants":
+                self._read_objects(section, constant=True)
+            elif head == ":predicates":
+                self._read_predicates(section)
+            elif head == ":functions":
+                continue
+            elif head == ":action":
+                actions_sx.append(section)
+            else:
+                raise ParseError(f"unknown domain section {head}", section.pos)
+        problem_domain = None
+        init_sx: SList | None = None
+        goal_sx: SList | None = None
+        for section in self._sections(self.problem_sx):
+            head = section.head()
+            if head == ":domain":
+                if len(section.items) != 2 or not isinstance(section.items[1], Sym):
+                    raise ParseError("expected (:domain NAME)", section.pos)
+                problem_domain = section.items[1]
+            elif head == ":requirements":
+                continue
+            elif head == ":objects":
+                self._read_objects(section, constant=False)
+            elif head == ":init":
+                init_sx = section
+            elif head == ":goal":
+                goal_sx = section
+            elif head == ":metric":
+                if not self.action_costs:
+                    self._warn(section.pos, "the :metric is ignored: plans are shortest by "
+                               "number of steps")
+            else:
+                raise ParseError(f"unknown problem section {head}", section.pos)
+        domain_name = self._name_of(self.domain_sx)
+        if problem_domain is not None and problem_domain.text != domain_name:
+            self._warn(problem_domain.pos, f"the problem names domain {problem_domain.text!r}, "
+                       f"the domain file defines {domain_name!r}")
+        if goal_sx is None:
+            raise ParseError("the problem has no (:goal ...)", self.problem_sx.pos)
+        actions = [self._read_action(a) for a in actions_sx]
+        names = [a.name for a in actions]
+        for action, sx in zip(actions, actions_sx, strict=True):
+            if names.count(action.name) > 1:
+                raise ParseError(f"action {action.name} is defined twice", sx.pos)
+        init = self._read_init(init_sx) if init_sx is not None else set()
+        if len(goal_sx.items) != 2:
+            raise ParseError("expected (:goal FORMULA)", goal_sx.pos)
+        goal = self._formula(goal_sx.items[1], {}, in_problem=True)
+        return Task(
+            domain_name=domain_name,
+            problem_name=self._name_of(self.problem_sx),
+            types=list(self.types),
+            type_parents=self.type_parents,
+            objects=list(self.objects),
+            object_types=self.object_types,
+            predicates=self.predicates,
+            actions=actions,
+            init=init,
+            goal=goal,
+            warnings=self.warnings,
+        )
+
+    def _typed_list(self, items: Sequence[SExpr], variables: bool
+                    ) -> list[tuple[Sym, list[Sym]]]:
+        """`a b - t c - (either t1 t2) d` -> [(a,[t]), (b,[t]), (c,[t1,t2]), (d,[])]."""
+        out: list[tuple[Sym, list[Sym]]] = []
+        pending: list[Sym] = []
+        i = 0
+        while i < len(items):
+            item = items[i]
+            if isinstance(item, Sym) and item.text == "-":
+                if i + 1 >= len(items):
+                    raise ParseError("expected a type after '-'", item.pos)
+                if not pending:
+                    raise ParseError("'-' with no names before it", item.pos)
+                type_sx = items[i + 1]
+                types = self._type_ref(type_sx)
+                out.extend((name, types) for name in pending)
+                pending = []
+                i += 2
+                continue
+            if not isinstance(item, Sym):
+                raise ParseError("expected a name" + (" such as ?x" if variables else ""),
+                                 item.pos)
+            if variables and not item.text.startswith("?"):
+                raise ParseError(f"expected a variable such as ?x, got {item.text}", item.pos)
+            if not variables and item.text.startswith("?"):
+                raise ParseError(f"expected a name, got the variable {item.text}", item.pos)
+            if variables and len(item.text) == 1:
+                raise ParseError("a variable needs a name after '?'", item.pos)
+            pending.append(item)
+            i += 1
+        out.extend((name, []) for name in pending)
+        return out
+
+    def _type_ref(self, sx: SExpr) -> list[Sym]:
+        if isinstance(sx, Sym):
+            return [sx]
+        if sx.head() == "either" and len(sx.items) > 1 \
+                and all(isinstance(t, Sym) for t in sx.items[1:]):
+            return [t for t in sx.items[1:] if isinstance(t, Sym)]
+        raise ParseError("expected a type name or (either TYPE ...)", sx.pos)
+
+    def _read_types(self, section: SList) -> None:
+        self.typing = True
+        entries = self._typed_list(section.items[1:], variables=False)
+        for name, parents in entries:
+            if name.text == "object":
+                continue
+            if name.text not in self.type_parents:
+                self.types.append(name.text)
+                self.type_parents[name.text] = set()
+            for parent in parents:
+                if parent.text != "object":
+                    self.type_parents[name.text].add(parent.text)
+        for _name, parents in entries:
+            for parent in parents:
+                if parent.text != "object" and parent.text not in self.type_parents:
+                    # a parent used but not declared on its own: declare it
+                    self.types.append(parent.text)
+                    self.type_parents[parent.text] = set()
+        for t in self.types:
+            if t in self._ancestors_strict(t):
+                raise ParseError(f"type {t} is its own supertype (cycle in :types)",
+                                 section.pos)
+
+    def _ancestors_strict(self, type_name: str) -> set[str]:
+        seen: set[str] = set()
+        todo = list(self.type_parents.get(type_name, ()))
+        while todo:
+            t = todo.pop()
+            if t not in seen:
+                seen.add(t)
+                todo.extend(self.type_parents.get(t, ()))
+        return seen
+
+    def _check_type(self, sym: Sym) -> str:
+        if sym.text == "object" or sym.text in self.type_parents:
+            return sym.text
+        if not self.typing:
+            raise ParseError(f"type {sym.text} is used but the domain declares no :types", sym.pos)
+        raise ParseError(f"unknown type {sym.text}", sym.pos)
+
+    def _read_objects(self, section: SList, constant: bool) -> None:
+        for name, types in self._typed_list(section.items[1:], variables=False):
+            tags = {self._check_type(t) for t in types} or {"object"}
+            if name.text in self.object_types:
+                self.object_types[name.text] |= tags
+                continue
+            self.objects.append(name.text)
+            self.object_types[name.text] = tags
+            self.object_pos[name.text] = name.pos
+            if constant:
+                self.constants.add(name.text)
+
+    def _read_predicates(self, section: SList) -> None:
+        for item in section.items[1:]:
+            if not isinstance(item, SList) or not item.head() or item.head() == "=":
+                raise ParseError("expected a predicate such as (on ?x ?y)", item.pos)
+            name = item.items[0]
+            assert isinstance(name, Sym)
+            if name.text in self.predicates:
+                raise ParseError(f"predicate {name.text} is declared twice", name.pos)
+            params = self._typed_list(item.items[1:], variables=True)
+            for _var, types in params:
+                for t in types:
+                    self._check_type(t)
+            self.predicates[name.text] = PredicateDef(name.text, len(params), name.pos)
+
+    def _var_domain(self, types: list[Sym]) -> frozenset[str]:
+        if not types:
+            return frozenset(self.objects)
+        out: set[str] = set()
+        for t in types:
+            name = self._check_type(t)
+            out |= self._objects_of_type(name)
+        return frozenset(out)
+
+    def _objects_of_type(self, type_name: str) -> set[str]:
+        if type_name == "object":
+            return set(self.objects)
+        return {o for o, tags in self.object_types.items()
+                if any(type_name in ({t} | self._ancestors_strict(t)) for t in tags)}
+
+    def _read_action(self, sx: SList) -> ActionDef:
+        items = sx.items
+        if len(items) < 2 or not isinstance(items[1], Sym):
+            raise ParseError("expected (:action NAME :parameters (...) ...)", sx.pos)
+        name = items[1].text
+        params: list[tuple[str, frozenset[str]]] = []
+        pre_sx: SExpr | None = None
+        eff_sx: SExpr | None = None
+        i = 2
+        while i < len(items):
+            key = items[i]
+            if not isinstance(key, Sym) or not key.text.startswith(":"):
+                raise ParseError("expected :parameters, :precondition or :effect", key.pos)
+            if i + 1 >= len(items):
+                raise ParseError(f"{key.text} needs a value", key.pos)
+            value = items[i + 1]
+            if key.text == ":parameters":
+                if not isinstance(value, SList):
+                    raise ParseError("expected a parameter list such as (?x ?y)", value.pos)
+                seen: set[str] = set()
+                for var, types in self._typed_list(value.items, variables=True):
+                    if var.text in seen:
+                        raise ParseError(f"parameter {var.text} is declared twice", var.pos)
+                    seen.add(var.text)
+                    params.append((var.text[1:], self._var_domain(types)))
+            elif key.text == ":precondition":
+                pre_sx = value
+            elif key.text == ":effect":
+                eff_sx = value
+            else:
+                raise ParseError(f"unknown action key {key.text}", key.pos)
+            i += 2
+        scope = {p: d for p, d in params}
+        pre = TRUE if pre_sx is None else self._formula(pre_sx, scope, in_problem=False)
+        effects = [] if eff_sx is None else self._effects(eff_sx, scope, (), TRUE)
+        return ActionDef(name, tuple(params), pre, tuple(effects), sx.pos)
+
+    def _term(self, sym: SExpr, scope: Mapping[str, frozenset[str]], in_problem: bool) -> Term:
+        if not isinstance(sym, Sym):
+            raise ParseError("expected a variable or an object name", sym.pos)
+        if sym.text.startswith("?"):
+            if sym.text[1:] not in scope:
+                raise ParseError(f"variable {sym.text} is not a parameter or bound by a "
+                                 "quantifier here", sym.pos)
+            return ("?", sym.text[1:])
+        if sym.text not in self.object_types or (not in_problem
+                                                 and sym.text not in self.constants):
+            where = "object or constant" if in_problem else "domain constant"
+            raise ParseError(f"unknown {where} {sym.text}", sym.pos)
+        return ("c", sym.text)
+
+    def _atom(self, sx: SList, scope: Mapping[str, frozenset[str]], in_problem: bool
+              ) -> FAtom | FEq:
+        head = sx.head()
+        if head is None:
+            raise ParseError("expected a predicate name", sx.pos)
+        args = tuple(self._term(a, scope, in_problem) for a in sx.items[1:])
+        if head == "=":
+            if len(args) != 2:
+                raise ParseError("(= ...) takes two terms", sx.pos)
+            return FEq(args[0], args[1])
+        pred = self.predicates.get(head)
+        if pred is None:
+            raise ParseError(f"unknown predicate {head}", sx.items[0].pos)
+        if pred.arity != len(args):
+            raise ParseError(f"predicate {head} takes {pred.arity} argument"
+                             f"{'' if pred.arity == 1 else 's'}, got {len(args)}", sx.pos)
+        return FAtom(head, args)
+
+    def _quant_vars(self, sx: SExpr, scope: Mapping[str, frozenset[str]]
+                    ) -> tuple[tuple[str, frozenset[str]], ...]:
+        if not isinstance(sx, SList):
+            raise ParseError("expected a variable list such as (?x - block)", sx.pos)
+        out = []
+        for var, types in self._typed_list(sx.items, variables=True):
+            out.append((var.text[1:], self._var_domain(types)))
+        return tuple(out)
+
+    def _formula(self, sx: SExpr, scope: Mapping[str, frozenset[str]], in_problem: bool
+                 ) -> Formula:
+        if not isinstance(sx, SList):
+            raise ParseError("expected a formula in parentheses", sx.pos)
+        if not sx.items:
+            return TRUE
+        head = sx.head()
+        rest = sx.items[1:]
+        if head == "and":
+            return FAnd(tuple(self._formula(p, scope, in_problem) for p in rest))
+        if head == "or":
+            return FOr(tuple(self._formula(p, scope, in_problem) for p in rest))
+        if head == "not":
+            if len(rest) != 1:
+                raise ParseError("(not ...) takes one formula", sx.pos)
+            return FNot(self._formula(rest[0], scope, in_problem))
+        if head == "imply":
+            if len(rest) != 2:
+                raise ParseError("(imply ...) takes two formulas", sx.pos)
+            return FImply(self._formula(rest[0], scope, in_problem),
+                          self._formula(rest[1], scope, in_problem))
+        if head in ("exists", "forall"):
+            if len(rest) != 2:
+                raise ParseError(f"({head} (VARS) FORMULA) takes a variable list and a "
+                                 "formula", sx.pos)
+            qvars = self._quant_vars(rest[0], scope)
+            inner = dict(scope)
+            inner.update(qvars)
+            return FQuant(head, qvars, self._formula(rest[1], inner, in_problem))
+        if head in ("when",):
+            raise ParseError("(when ...) is an effect, not a condition", sx.pos)
+        return self._atom(sx, scope, in_problem)
+
+    def _effects(self, sx: SExpr, scope: Mapping[str, frozenset[str]],
+                 qvars: tuple[tuple[str, frozenset[str]], ...], cond: Formula
+                 ) -> list[CondEffect]:
+        if not isinstance(sx, SList):
+            raise ParseError("expected an effect in parentheses", sx.pos)
+        if not sx.items:
+            return []
+        head = sx.head()
+        rest = sx.items[1:]
+        if head == "and":
+            out: list[CondEffect] = []
+            for part in rest:
+                out.extend(self._effects(part, scope, qvars, cond))
+            return _merge_effects(out)
+        if head == "forall":
+            if len(rest) != 2:
+                raise ParseError("(forall (VARS) EFFECT) takes a variable list and an effect",
+                                 sx.pos)
+            new = self._quant_vars(rest[0], scope)
+            inner = dict(scope)
+            inner.update(new)
+            return self._effects(rest[1], inner, qvars + new, cond)
+        if head == "when":
+            if len(rest) != 2:
+                raise ParseError("(when CONDITION EFFECT) takes a condition and an effect",
+                                 sx.pos)
+            condition = self._formula(rest[0], scope, in_problem=False)
+            both = condition if isinstance(cond, FTrue) else FAnd((cond, condition))
+            return self._effects(rest[1], scope, qvars, both)
+        if head == "increase":  # (increase (total-cost) ...), allowed by check_requirements
+            return []
+        if head == "not":
+            if len(rest) != 1 or not isinstance(rest[0], SList):
+                raise ParseError("(not ...) in an effect takes one atom", sx.pos)
+            atom = self._atom(rest[0], scope, in_problem=False)
+            positive = False
+        else:
+            atom = self._atom(sx, scope, in_problem=False)
+            positive = True
+        if isinstance(atom, FEq):
+            raise ParseError("an effect cannot assert an equality", sx.pos)
+        return [CondEffect(qvars, cond, (Literal(positive, atom.pred, atom.args),))]
+
+    def _read_init(self, section: SList) -> set[tuple[str, tuple[str, ...]]]:
+        out: set[tuple[str, tuple[str, ...]]] = set()
+        for element in section.items[1:]:
+            if not isinstance(element, SList):
+                raise ParseError("expected a ground atom such as (on a b)", element.pos)
+            head = element.head()
+            if head == "=":  # (= (total-cost) 0): allowed by check_requirements
+                continue
+            if head == "not":  # closed world: negative initial literals say nothing new
+                if len(element.items) != 2 or not isinstance(element.items[1], SList):
+                    raise ParseError("(not ...) takes one atom", element.pos)
+                self._atom(element.items[1], {}, in_problem=True)
+                continue
+            atom = self._atom(element, {}, in_problem=True)
+            assert isinstance(atom, FAtom)
+            out.add((atom.pred, tuple(a[1] for a in atom.args)))
+        return out
+
+
+def _merge_effects(effects: list[CondEffect]) -> list[CondEffect]:
+    """Join effects with the same variables and condition (keeps first-seen order)."""
+    out: list[CondEffect] = []
+    index: dict[tuple[object, object], int] = {}
+    for eff in effects:
+        key = (eff.vars, eff.cond)
+        if key in index:
+            i = index[key]
+            old = out[i]
+            lits = old.literals + tuple(x for x in eff.literals if x not in old.literals)
+            out[i] = CondEffect(old.vars, old.cond, lits)
+        else:
+            index[key] = len(out)
+            out.append(eff)
+    return out
+
+
+def _is_number(text: str) -> bool:
+    return re.fullmatch(r"-?[0-9]+(\.[0-9]+)?", text) is not None
+
+
+# =========================================================================== analysis
+
+
+def _variables(f: Formula) -> set[str]:
+    """Free variables of a formula."""
+    if isinstance(f, FAtom):
+        return {a[1] for a in f.args if a[0] == "?"}
+    if isinstance(f, FEq):
+        return {a[1] for a in (f.left, f.right) if a[0] == "?"}
+    if isinstance(f, FNot):
+        return _variables(f.body)
+    if isinstance(f, FAnd | FOr):
+        out: set[str] = set()
+        for p in f.parts:
+            out |= _variables(p)
+        return out
+    if isinstance(f, FImply):
+        return _variables(f.left) | _variables(f.right)
+    if isinstance(f, FQuant):
+        return _variables(f.body) - {v for v, _ in f.vars}
+    return set()
+
+
+def _conjuncts(f: Formula) -> list[Formula]:
+    if isinstance(f, FAnd):
+        out: list[Formula] = []
+        for p in f.parts:
+            out.extend(_conjuncts(p))
+        return out
+    if isinstance(f, FTrue):
+        return []
+    return [f]
+
+
+def _mk_and(parts: Iterable[Formula]) -> Formula:
+    flat: list[Formula] = []
+    for p in parts:
+        if isinstance(p, FFalse):
+            return FALSE
+        if isinstance(p, FTrue):
+            continue
+        for q in (p.parts if isinstance(p, FAnd) else (p,)):
+            if q not in flat:
+                flat.append(q)
+    if not flat:
+        return TRUE
+    return flat[0] if len(flat) == 1 else FAnd(tuple(flat))
+
+
+def _mk_or(parts: Iterable[Formula]) -> Formula:
+    flat: list[Formula] = []
+    for p in parts:
+        if isinstance(p, FTrue):
+            return TRUE
+        if isinstance(p, FFalse):
+            continue
+        for q in (p.parts if isinstance(p, FOr) else (p,)):
+            if q not in flat:
+                flat.append(q)
+    if not flat:
+        return FALSE
+    return flat[0] if len(flat) == 1 else FOr(tuple(flat))
+
+
+def _mk_not(f: Formula) -> Formula:
+    if isinstance(f, FTrue):
+        return FALSE
+    if isinstance(f, FFalse):
+        return TRUE
+    if isinstance(f, FNot):
+        return f.body
+    return FNot(f)
+
+
+class _Simplifier:
+    """Evaluates static atoms, narrows variable ranges by static guards, folds constants."""
+
+    def __init__(self, static: Mapping[str, frozenset[tuple[str, ...]]], infer: bool) -> None:
+        self.static = static
+        self.infer = infer
+
+    # a formula, with the ranges of the variables in scope
+    def formula(self, f: Formula, env: Mapping[str, frozenset[str]]) -> Formula:
+        if isinstance(f, FTrue | FFalse):
+            return f
+        if isinstance(f, FAtom):
+            facts = self.static.get(f.pred)
+            if facts is None:
+                return f
+            if all(a[0] == "c" for a in f.args):
+                return TRUE if tuple(a[1] for a in f.args) in facts else FALSE
+            if not any(self._consistent(f, t, env) for t in facts):
+                return FALSE
+            if self._entailed(f, env):
+                return TRUE
+            return f
+        if isinstance(f, FEq):
+            return self._equality(f, env)
+        if isinstance(f, FNot):
+            return _mk_not(self.formula(f.body, env))
+        if isinstance(f, FAnd):
+            return _mk_and(self.formula(p, env) for p in f.parts)
+        if isinstance(f, FOr):
+            return _mk_or(self.formula(p, env) for p in f.parts)
+        if isinstance(f, FImply):
+            left = self.formula(f.left, env)
+            right = self.formula(f.right, env)
+            if isinstance(left, FTrue):
+                return right
+            if isinstance(left, FFalse) or isinstance(right, FTrue):
+                return TRUE
+            if isinstance(right, FFalse):
+                return _mk_not(left)
+            return FImply(left, right)
+        if isinstance(f, FQuant):
+            return self._quant(f, env)
+        raise AssertionError(f)
+
+    def _equality(self, f: FEq, env: Mapping[str, frozenset[str]]) -> Formula:
+        left, right = f.left, f.right
+        if left == right:
+            return TRUE
+        if left[0] == "c" and right[0] == "c":
+            return FALSE  # unique names
+        if left[0] == "c":
+            left, right = right, left
+        if right[0] == "c":
+            return FEq(left, right) if right[1] in env[left[1]] else FALSE
+        if not env[left[1]] & env[right[1]]:
+            return FALSE
+        return FEq(left, right)
+
+    def _consistent(self, atom: FAtom, fact: tuple[str, ...],
+                    env: Mapping[str, frozenset[str]]) -> bool:
+        binding: dict[str, str] = {}
+        for (kind, name), value in zip(atom.args, fact, strict=True):
+            if kind == "c":
+                if name != value:
+                    return False
+            else:
+                if value not in env[name] or binding.setdefault(name, value) != value:
+                    return False
+        return True
+
+    def _entailed(self, atom: FAtom, env: Mapping[str, frozenset[str]]) -> bool:
+        """Every binding of the atom's variables makes it true."""
+        facts = self.static[atom.pred]
+        names = sorted({a[1] for a in atom.args if a[0] == "?"})
+        size = 1
+        for n in names:
+            size *= len(env[n])
+            if size > len(facts):
+                return False
+        for values in itertools.product(*(sorted(env[n]) for n in names)):
+            binding = dict(zip(names, values, strict=True))
+            key = tuple(binding[a[1]] if a[0] == "?" else a[1] for a in atom.args)
+            if key not in facts:
+                return False
+        return True
+
+    def narrow(self, names: Sequence[str], body: Formula, env: dict[str, frozenset[str]]
+               ) -> None:
+        """Shrink the ranges of `names` in `env` to the values that can satisfy the positive
+        and negative static literals among the conjuncts of `body` (arc consistency)."""
+        if not self.infer or not names:
+            return
+        targets = set(names)
+        guards: list[tuple[bool, FAtom]] = []
+        for c in _conjuncts(body):
+            if isinstance(c, FAtom) and c.pred in self.static:
+                guards.append((True, c))
+            elif isinstance(c, FNot) and isinstance(c.body, FAtom) \
+                    and c.body.pred in self.static and len(c.body.args) == 1:
+                guards.append((False, c.body))
+        if not guards:
+            return
+        changed = True
+        while changed:
+            changed = False
+            for positive, atom in guards:
+                mine = [i for i, a in enumerate(atom.args) if a[0] == "?" and a[1] in targets]
+                if not mine:
+                    continue
+                facts = self.static[atom.pred]
+                if positive:
+                    support = [t for t in facts if self._consistent(atom, t, env)]
+                    for i in mine:
+                        var = atom.args[i][1]
+                        new = env[var] & {t[i] for t in support}
+                        if new != env[var]:
+                            env[var] = frozenset(new)
+                            changed = True
+                else:
+                    var = atom.args[0][1]
+                    new = env[var] - {t[0] for t in facts}
+                    if new != env[var]:
+                        env[var] = frozenset(new)
+                        changed = True
+
+    def _quant(self, f: FQuant, env: Mapping[str, frozenset[str]]) -> Formula:
+        inner = dict(env)
+        inner.update(f.vars)
+        names = [v for v, _ in f.vars]
+        if f.kind == "exists":
+            self.narrow(names, f.body, inner)
+            body_for_narrow = None
+        else:
+            body_for_narrow = f.body.left if isinstance(f.body, FImply) else None
+            if body_for_narrow is not None:
+                self.narrow(names, body_for_narrow, inner)
+        if any(not inner[v] for v in names):
+            return FALSE if f.kind == "exists" else TRUE
+        body = self.formula(f.body, inner)
+        used = _variables(body)
+        kept = tuple((v, inner[v]) for v in names if v in used)
+        if isinstance(body, FTrue | FFalse) or not kept:
+            return body
+        return FQuant(f.kind, kept, body)
+
+
+@dataclass
+class _Action:
+    """An action after simplification: ranges are object sets."""
+
+    name: str
+    params: list[tuple[str, frozenset[str]]]
+    pre: Formula
+    effects: list[CondEffect]
+
+
+def _simplify_task(task: Task, infer: bool) -> tuple[list[_Action], Formula, set[str],
+                                                      list[str]]:
+    """Simplified actions, goal, the set of static predicates, notes for the header."""
+    changed: set[str] = set()
+    for action in task.actions:
+        for eff in action.effects:
+            for lit in eff.literals:
+                changed.add(lit.pred)
+    static_names = {p for p in task.predicates if p not in changed}
+    static = {p: frozenset(args for name, args in task.init if name == p) for p in static_names}
+    simp = _Simplifier(static, infer)
+    notes: list[str] = []
+    actions: list[_Action] = []
+    for action in task.actions:
+        env = dict(action.params)
+        simp.narrow([p for p, _ in action.params], action.pre, env)
+        empty = [p for p, _ in action.params if not env[p]]
+        if empty:
+            notes.append(f"action {action.name} dropped: no object can fill ?{empty[0]}")
+            continue
+        pre = simp.formula(action.pre, env)
+        if isinstance(pre, FFalse):
+            notes.append(f"action {action.name} dropped: its precondition can never hold")
+            continue
+        effects: list[CondEffect] = []
+        for eff in action.effects:
+            inner = dict(env)
+            inner.update(eff.vars)
+            names = [v for v, _ in eff.vars]
+            simp.narrow(names, eff.cond, inner)
+            if any(not inner[v] for v in names):
+                continue
+            cond = simp.formula(eff.cond, inner)
+            if isinstance(cond, FFalse):
+                continue
+            used = {a[1] for lit in eff.literals for a in lit.args if a[0] == "?"}
+            used |= _variables(cond)
+            effects.append(CondEffect(tuple((v, inner[v]) for v in names if v in used), cond,
+                                      eff.literals))
+        actions.append(_Action(action.name, [(p, env[p]) for p, _ in action.params], pre,
+                               _merge_effects(effects)))
+    goal = simp.formula(task.goal, {})
+    return actions, goal, static_names, notes
+
+
+# =========================================================================== names
+
+
+def _sc_name(name: str) -> str:
+    text = name.lower().replace("-", "_")
+    text = re.sub(r"[^a-z0-9_]", "_", text)
+    return text
+
+
+class _Names:
+    """One namespace of `.sc` names: deterministic, collision-free, keyword-free."""
+
+    def __init__(self) -> None:
+        self.taken: set[str] = set(RESERVED)
+        self.by_key: dict[tuple[str, str], str] = {}
+
+    def get(self, category: str, pddl: str, prefix: str, suffix: str | None = None) -> str:
+        """The name for PDDL name `pddl` of `category` (the same for the same pair)."""
+        key = (category, pddl)
+        if key in self.by_key:
+            return self.by_key[key]
+        base = _sc_name(pddl)
+        if not base or not base[0].isalpha():
+            base = prefix + base
+        suffix = suffix or category
+        candidate = base
+        if candidate in self.taken:
+            candidate = f"{base}_{suffix}"
+        number = 2
+        while candidate in self.taken:
+            candidate = f"{base}_{suffix}{number}"
+            number += 1
+        self.taken.add(candidate)
+        self.by_key[key] = candidate
+        return candidate
+
+
+def _var_name(pddl: str, taken: set[str]) -> str:
+    base = _sc_name(pddl)
+    base = base[0].upper() + base[1:] if base and base[0].isalpha() else "V" + base
+    candidate = base
+    number = 2
+    while candidate in taken:
+        candidate = f"{base}{number}"
+        number += 1
+    taken.add(candidate)
+    return candidate
+
+
+@dataclass(frozen=True)
+class NameMap:
+    """How `.sc` names map back to PDDL names (for printing plans)."""
+
+    actions: tuple[tuple[str, str], ...] = ()  # sc -> pddl
+    objects: tuple[tuple[str, str], ...] = ()  # sc -> pddl
+
+    def action(self, sc: str) -> str:
+        return dict(self.actions).get(sc, sc)
+
+    def obj(self, sc: str) -> str:
+        return dict(self.objects).get(sc, sc)
+
+    def header_lines(self) -> list[str]:
+        lines = [f"%@pddl action {sc} {pddl}" for sc, pddl in self.actions]
+        lines += [f"%@pddl object {sc} {pddl}" for sc, pddl in self.objects if sc != pddl]
+        return lines
+
+    @staticmethod
+    def from_text(text: str) -> NameMap | None:
+        actions: list[tuple[str, str]] = []
+        objects: list[tuple[str, str]] = []
+        found = False
+        for match in re.finditer(r"^%@pddl (action|object) (\S+) (\S+)\s*$", text, re.M):
+            found = True
+            (actions if match.group(1) == "action" else objects).append(
+                (match.group(2), match.group(3)))
+        return NameMap(tuple(actions), tuple(objects)) if found else None
+
+
+# =========================================================================== writing .sc
+
+
+@dataclass(frozen=True)
+class Translation:
+    text: str
+    names: NameMap
+    warnings: tuple[str, ...]
+    static_predicates: tuple[str, ...]
+    notes: tuple[str, ...]
+
+
+class _Writer:
+    def __init__(self, task: Task, actions: list[_Action], goal: Formula, static: set[str],
+                 notes: list[str], domain_file: str, problem_file: str) -> None:
+        self.task = task
+        self.actions = actions
+        self.goal = goal
+        self.static = static
+        self.notes = list(notes)
+        self.domain_file = domain_file
+        self.problem_file = problem_file
+        self.names = _Names()
+        # usage sets per predicate position
+        self.usage: dict[str, list[list[frozenset[str]]]] = {}
+        self.read: set[str] = set()
+        self.set_names: dict[frozenset[str], str] = {}
+        self.sort_decls: list[tuple[str, str]] = []  # (name, expression), in order
+        self.declared_sorts: set[str] = set()
+        self.type_sort: dict[str, str] = {}
+        self.context = "goal"
+
+    # ----------------------------------------------------------------- usages
+
+    def _term_set(self, term: Term, env: Mapping[str, frozenset[str]]) -> frozenset[str]:
+        return frozenset((term[1],)) if term[0] == "c" else env[term[1]]
+
+    def _use_atom(self, pred: str, args: tuple[Term, ...], env: Mapping[str, frozenset[str]]
+                  ) -> None:
+        slots = self.usage.setdefault(pred, [[] for _ in args])
+        for i, a in enumerate(args):
+            s = self._term_set(a, env)
+            if s not in slots[i]:
+                slots[i].append(s)
+
+    def _use_formula(self, f: Formula, env: Mapping[str, frozenset[str]]) -> None:
+        if isinstance(f, FAtom):
+            self.read.add(f.pred)
+            self._use_atom(f.pred, f.args, env)
+        elif isinstance(f, FNot):
+            self._use_formula(f.body, env)
+        elif isinstance(f, FAnd | FOr):
+            for p in f.parts:
+                self._use_formula(p, env)
+        elif isinstance(f, FImply):
+            self._use_formula(f.left, env)
+            self._use_formula(f.right, env)
+        elif isinstance(f, FQuant):
+            inner = dict(env)
+            inner.update(f.vars)
+            self._use_formula(f.body, inner)
+
+    def collect_usage(self) -> None:
+        for a in self.actions:
+            env = dict(a.params)
+            self._use_formula(a.pre, env)
+            for eff in a.effects:
+                inner = dict(env)
+                inner.update(eff.vars)
+                self._use_formula(eff.cond, inner)
+        self._use_formula(self.goal, {})
+        # written predicates that something reads: their effect literals count too
+        for a in self.actions:
+            env = dict(a.params)
+            for eff in a.effects:
+                inner = dict(env)
+                inner.update(eff.vars)
+                for lit in eff.literals:
+                    if lit.pred in self.read:
+                        self._use_atom(lit.pred, lit.args, inner)
+        for a in self.actions:
+            kept = []
+            for eff in a.effects:
+                lits = tuple(x for x in eff.literals if x.pred in self.read)
+                if lits:
+                    kept.append(CondEffect(eff.vars, eff.cond, lits))
+            a.effects = kept
+        mentioned: set[str] = set()
+        for action in self.task.actions:
+            mentioned |= {pred for pred, _ in _atoms_of(action.pre)}
+            for eff in action.effects:
+                mentioned |= {pred for pred, _ in _atoms_of(eff.cond)}
+        mentioned |= {pred for pred, _ in _atoms_of(self.task.goal)}
+        for p in self.task.predicates:
+            if p in self.read:
+                continue
+            if p in self.static and p in mentioned:
+                self.notes.append(f"static predicate {p}: every use is decided by the "
+                                  "parameter sorts or the initial state, so it is not declared")
+            else:
+                self.notes.append(f"predicate {p} is not declared: no precondition, effect "
+                                  "condition or goal reads it")
+
+    # ----------------------------------------------------------------- sorts
+
+    def _assign_names(self) -> None:
+        """Reserve names: predicates and actions first, then objects, then types."""
+        for p in self.task.predicates:
+            if p in self.read:
+                self.names.get("pred", p, "p_")
+        for a in self.actions:
+            self.names.get("act", a.name, "a_")
+        for o in self.task.objects:
+            self.names.get("obj", o, "o_")
+
+    def obj(self, o: str) -> str:
+        return self.names.get("obj", o, "o_")
+
+    def _declare(self, name: str, expr: str) -> str:
+        if name not in self.declared_sorts:
+            self.declared_sorts.add(name)
+            self.sort_decls.append((name, expr))
+        return name
+
+    def _set_literal(self, objs: frozenset[str]) -> str:
+        order = {o: i for i, o in enumerate(self.task.objects)}
+        return "{" + ", ".join(self.obj(o) for o in sorted(objs, key=order.__getitem__)) + "}"
+
+    def _type_name(self, t: str) -> str:
+        """Declare the sort of PDDL type `t` (and the subtypes it is made of)."""
+        if t in self.type_sort:
+            return self.type_sort[t]
+        name = self.names.get("sort", t, "t_")
+        self.type_sort[t] = name
+        if t == "object":
+            parts_types = [u for u in self.task.types
+                           if not (self.task.type_parents.get(u, set()) - {"object"})]
+            direct = frozenset(o for o, tags in self.task.object_types.items()
+                               if tags == {"object"})
+        else:
+            parts_types = [u for u in self.task.types if t in self.task.type_parents.get(u, ())]
+            direct = frozenset(o for o, tags in self.task.object_types.items() if t in tags)
+        parts: list[str] = []
+        covered: set[str] = set()
+        for u in parts_types:
+            objs = self.task.type_objects(u)
+            if objs and not objs <= covered:
+                parts.append(self._type_name(u))
+                covered |= objs
+        rest = direct - covered
+        if rest or not parts:
+            parts.append(self._set_literal(rest))
+        self._declare(name, " + ".join(parts))
+        return name
+
+    def sort_of(self, objs: frozenset[str], hint: str) -> str:
+        """The name of a sort holding exactly `objs` (declaring it when needed)."""
+        if objs in self.set_names:
+            return self.set_names[objs]
+        for t in self.task.types + ["object"]:
+            if (t == "object" or t in self.task.type_parents) \
+                    and self.task.type_objects(t) == objs:
+                name = self._type_name(t)
+                self.set_names[objs] = name
+                return name
+        for p in self.task.predicates:
+            if p in self.static and self.task.predicates[p].arity == 1:
+                facts = frozenset(args[0] for name, args in self.task.init if name == p)
+                if facts == objs:
+                    name = self.names.get("guard", p + "_objs" if p in self.read else p, "t_",
+                                          "sort")
+                    self.set_names[objs] = name
+                    return self._declare(name, self._set_literal(objs))
+        name = self.names.get("fresh", hint, "t_", "sort")
+        self.set_names[objs] = name
+        return self._declare(name, self._set_literal(objs))
+
+    def position_sort(self, pred: str, index: int) -> str:
+        usages = self.usage[pred][index]
+        union = frozenset().union(*usages)
+        if union in self.set_names:
+            return self.set_names[union]
+        for t in self.task.types + ["object"]:
+            if self.task.type_objects(t) == union:
+                return self.sort_of(union, pred)
+        maximal = [s for s in usages if not any(s < other for other in usages)]
+        maximal = list(dict.fromkeys(maximal))
+        singletons = frozenset().union(*(s for s in maximal if len(s) == 1 and s not in
+                                         self.set_names))
+        named = [s for s in maximal if s in self.set_names or len(s) > 1]
+        parts = [self.set_names[s] if s in self.set_names else self.sort_of(s, f"{pred}_set")
+                 for s in named]
+        rest = singletons - frozenset().union(*named) if named else singletons
+        if rest:
+            parts.append(self._set_literal(rest))
+        if len(parts) == 1 and not rest:
+            return parts[0]
+        name = self.names.get("fresh", f"{pred}_arg{index + 1}", "t_", "sort")
+        self.set_names[union] = name
+        return self._declare(name, " + ".join(parts))
+
+    # ----------------------------------------------------------------- formulas
+
+    def term(self, t: Term, vmap: Mapping[str, str]) -> str:
+        return vmap[t[1]] if t[0] == "?" else self.obj(t[1])
+
+    def atom(self, pred: str, args: tuple[Term, ...], vmap: Mapping[str, str]) -> str:
+        name = self.names.get("pred", pred, "p_")
+        if not args:
+            return name
+        return f"{name}(" + ", ".join(self.term(a, vmap) for a in args) + ")"
+
+    # precedence: 0 <->, 1 ->, 2 |, 3 &, 4 ~ and atoms
+    def formula(self, f: Formula, vmap: dict[str, str], taken: set[str], ctx: int = 0) -> str:
+        if isinstance(f, FTrue):
+            return "true"
+        if isinstance(f, FFalse):
+            return "false"
+        if isinstance(f, FAtom):
+            return self.atom(f.pred, f.args, vmap)
+        if isinstance(f, FEq):
+            return f"{self.term(f.left, vmap)} = {self.term(f.right, vmap)}"
+        if isinstance(f, FNot):
+            if isinstance(f.body, FEq):
+                return f"{self.term(f.body.left, vmap)} != {self.term(f.body.right, vmap)}"
+            return "~" + self.formula(f.body, vmap, taken, 4)
+        if isinstance(f, FAnd):
+            text = " & ".join(self.formula(p, vmap, taken, 4) for p in f.parts)
+            return f"({text})" if ctx > 3 else text
+        if isinstance(f, FOr):
+            text = " | ".join(self.formula(p, vmap, taken, 3) for p in f.parts)
+            return f"({text})" if ctx > 2 else text
+        if isinstance(f, FImply):
+            text = (self.formula(f.left, vmap, taken, 2) + " -> "
+                    + self.formula(f.right, vmap, taken, 2))
+            return f"({text})" if ctx > 1 else text
+        if isinstance(f, FQuant):
+            inner = dict(vmap)
+            decls = []
+            for v, objs in f.vars:
+                name = _var_name(v, taken)
+                inner[v] = name
+                decls.append(f"{name}: {self.sort_of(objs, f'{self.context}_{v}')}")
+            text = f"{f.kind} {', '.join(decls)}. " + self.formula(f.body, inner, taken, 0)
+            return f"({text})" if ctx > 0 else text
+        raise AssertionError(f)
+
+    # ----------------------------------------------------------------- the theory
+
+    def write(self) -> tuple[str, NameMap]:
+        self.collect_usage()
+        self._assign_names()
+        task = self.task
+        # resolve every sort before writing anything (declarations come first in the text)
+        action_sorts: dict[str, list[str]] = {}
+        for a in self.actions:
+            declared = []
+            for p, objs in a.params:
+                declared.append(self.sort_of(objs, f"{a.name}_{p}"))
+            action_sorts[a.name] = declared
+        read_preds = [p for p in task.predicates if p in self.read]
+        pred_sorts: dict[str, list[str]] = {}
+        for p in read_preds:
+            pred_sorts[p] = [self.position_sort(p, i) for i in range(task.predicates[p].arity)]
+        # quantifier and effect-variable sorts are declared while writing the axioms: write
+        # them into a buffer first
+        body: list[str] = []
+        for a in self.actions:
+            body.extend(self._action_text(a, pred_sorts))
+        self.context = "goal"
+        goal_taken = {"S"}
+        goal_lines = [f"goal {self.formula(c, {}, goal_taken)}."
+                      for c in (_conjuncts(self.goal) or [TRUE])]
+
+        out: list[str] = []
+        out.append(f"% Translated by cpmp from {Path(self.domain_file).name} "
+                   f"(domain {task.domain_name}) and {Path(self.problem_file).name} "
+                   f"(problem {task.problem_name}).")
+        out.append("% PDDL names of the actions and objects whose .sc name differs "
+                   "(for IPC plans):")
+        names = NameMap(
+            tuple((self.names.get("act", a.name, "a_"), a.name) for a in self.actions),
+            tuple((self.obj(o), o) for o in task.objects if self.obj(o) != o),
+        )
+        out.extend(names.header_lines())
+        for note in self.notes:
+            out.append(f"% {note}")
+        out.append("")
+        out.append("% ---- sorts (PDDL types, and the objects a parameter can take)")
+        for name, expr in self.sort_decls:
+            out.append(f"sort {name} = {expr}.")
+        out.append("")
+        static_read = [p for p in read_preds if p in self.static]
+        if static_read:
+            out.append("% ---- static predicates (no action changes them)")
+            for p in static_read:
+                out.append(self._decl("rigid", p, pred_sorts[p]))
+                facts = self._facts(p, pred_sorts[p])
+                for chunk in _chunks(facts, 6):
+                    out.append("  ".join(f"{x}." for x in chunk))
+            out.append("")
+        fluents = [p for p in read_preds if p not in self.static]
+        if fluents:
+            out.append("% ---- fluents")
+            for p in fluents:
+                out.append(self._decl("fluent", p, pred_sorts[p]))
+            out.append("")
+        out.append("% ---- actions")
+        for a in self.actions:
+            out.append(self._decl("action", a.name, action_sorts[a.name], "act"))
+        out.append("")
+        out.extend(body)
+        out.append("% ---- initial situation (closed world: every other fluent is false)")
+        for p in fluents:
+            facts = self._facts(p, pred_sorts[p])
+            if facts:
+                out.append("initially " + " & ".join(facts) + ".")
+        out.append("")
+        out.append("% ---- goal")
+        out.extend(goal_lines)
+        return "\n".join(out) + "\n", names
+
+    def _decl(self, keyword: str, pred: str, sorts: Sequence[str], category: str = "pred"
+              ) -> str:
+        name = self.names.get(category, pred, "p_" if category == "pred" else "a_")
+        return f"{keyword} {name}({', '.join(sorts)})." if sorts else f"{keyword} {name}."
+
+    def _facts(self, pred: str, sorts: Sequence[str]) -> list[str]:
+        members = [self._sort_members(s) for s in sorts]
+        order = {o: i for i, o in enumerate(self.task.objects)}
+        rows = sorted((args for name, args in self.task.init if name == pred),
+                      key=lambda args: [order[a] for a in args])
+        out = []
+        for args in rows:
+            if all(a in m for a, m in zip(args, members, strict=True)):
+                out.append(self.atom(pred, tuple(("c", a) for a in args), {}))
+        return out
+
+    def _sort_members(self, name: str) -> frozenset[str]:
+        for objs, n in self.set_names.items():
+            if n == name:
+                return objs
+        for t, n in self.type_sort.items():
+            if n == name:
+                return self.task.type_objects(t)
+        raise AssertionError(name)
+
+    def _action_text(self, a: _Action, pred_sorts: Mapping[str, list[str]]) -> list[str]:
+        self.context = a.name
+        out = [f"% {a.name}"]
+        taken = {"S"}
+        vmap = {p: _var_name(p, taken) for p, _ in a.params}
+        name = self.names.get("act", a.name, "a_")
+        head = f"{name}({', '.join(vmap[p] for p, _ in a.params)})" if a.params else name
+        if not isinstance(a.pre, FTrue):
+            out.append(f"poss({head}, S) <-> {self.formula(a.pre, dict(vmap), set(taken))}.")
+        env = dict(a.params)
+        for eff in a.effects:
+            etaken = set(taken)
+            emap = dict(vmap)
+            inner = dict(env)
+            inner.update(eff.vars)
+            lit_vars = {x[1] for lit in eff.literals for x in lit.args if x[0] == "?"}
+            free = [(v, objs) for v, objs in eff.vars if v in lit_vars]
+            only_cond = tuple((v, objs) for v, objs in eff.vars if v not in lit_vars)
+            cond = eff.cond
+            if only_cond:
+                cond = FQuant("exists", only_cond, cond)
+            for v, _objs in free:
+                emap[v] = _var_name(v, etaken)
+            guards: list[str] = []
+            for v, objs in free:
+                implied = self._implied_range(v, eff, pred_sorts)
+                if implied != objs:
+                    guards.append(f"{emap[v]} in {self.sort_of(objs, f'{a.name}_{v}')}")
+            lits = " & ".join(("" if lit.positive else "~") + self.atom(lit.pred, lit.args, emap)
+                              for lit in eff.literals)
+            cond_text = "" if isinstance(cond, FTrue) else self.formula(cond, emap, etaken, 4)
+            conds = guards + ([cond_text] if cond_text else [])
+            suffix = f" if {' & '.join(conds)}" if conds else ""
+            out.append(f"{head} causes {lits}{suffix}.")
+        out.append("")
+        return out
+
+    def _implied_range(self, var: str, eff: CondEffect, pred_sorts: Mapping[str, list[str]]
+                       ) -> frozenset[str]:
+        """What `.sc` lets a free effect variable range over: the intersection of the sorts
+        of the argument positions it fills in the axiom."""
+        result: frozenset[str] | None = None
+        atoms: list[tuple[str, tuple[Term, ...]]] = [(x.pred, x.args) for x in eff.literals]
+        atoms.extend(_atoms_of(eff.cond))
+        for pred, args in atoms:
+            for i, t in enumerate(args):
+                if t == ("?", var):
+                    objs = self._sort_members(pred_sorts[pred][i])
+                    result = objs if result is None else result & objs
+        return result if result is not None else frozenset(self.task.objects)
+
+
+def _atoms_of(f: Formula) -> Iterator[tuple[str, tuple[Term, ...]]]:
+    """Atoms in which the formula's free variables occur (not those under a quantifier that
+    rebinds them; a conservative over-approximation is fine: it only adds `in` guards)."""
+    if isinstance(f, FAtom):
+        yield (f.pred, f.args)
+    elif isinstance(f, FNot):
+        yield from _atoms_of(f.body)
+    elif isinstance(f, FAnd | FOr):
+        for p in f.parts:
+            yield from _atoms_of(p)
+    elif isinstance(f, FImply):
+        yield from _atoms_of(f.left)
+        yield from _atoms_of(f.right)
+    elif isinstance(f, FQuant):
+        bound = {v for v, _ in f.vars}
+        for pred, args in _atoms_of(f.body):
+            yield (pred, tuple(("q", a[1]) if a[0] == "?" and a[1] in bound else a
+                               for a in args))
+
+
+def _chunks(items: Sequence[str], size: int) -> Iterator[Sequence[str]]:
+    for i in range(0, len(items), size):
+        yield items[i:i + size]
+
+
+# =========================================================================== public API
+
+
+def _read_text(path: str | Path) -> str:
+    try:
+        return Path(path).read_text(encoding="utf-8", errors="replace")
+    except OSError as error:
+        raise CpmpError(f"{path}: {error.strerror or error}") from None
+
+
+def read_task(domain_path: str | Path, problem_path: str | Path) -> Task:
+    """Read and check a PDDL domain + problem (raises `ParseError` with positions)."""
+    reader = _Reader(str(domain_path), _read_text(domain_path), str(problem_path),
+                     _read_text(problem_path))
+    return reader.read()
+
+
+def translate_full(domain_path: str | Path, problem_path: str | Path, *,
+                   infer_sorts: bool = True,
+                   warn: Callable[[str], None] | None = None) -> Translation:
+    """Translate and return the text with its name map, warnings and notes.
+
+    `infer_sorts=False` gives the literal translation (parameters range over their PDDL
+    types; static guards stay in the preconditions). Warnings go to `warn` (default: stderr).
+    """
+    task = read_task(domain_path, problem_path)
+    actions, goal, static, notes = _simplify_task(task, infer_sorts)
+    writer = _Writer(task, actions, goal, static, notes, str(domain_path), str(problem_path))
+    text, names = writer.write()
+    sink = warn if warn is not None else (lambda line: sys.stderr.write(line + "\n"))
+    for line in task.warnings:
+        sink(line)
+    static_read = tuple(p for p in task.predicates if p in static and p in writer.read)
+    return Translation(text, names, tuple(task.warnings), static_read, tuple(writer.notes))
+
+
+def translate(domain_path: str | Path, problem_path: str | Path, *,
+              infer_sorts: bool = True) -> str:
+    """The `.sc` theory of a PDDL domain + problem, as text."""
+    return translate_full(domain_path, problem_path, infer_sorts=infer_sorts).text
+
+
+def sc_file_name(problem_path: str | Path) -> str:
+    """The file name the translated text is parsed under: `cpmp translate D P -o P.pddl.sc`
+    writes exactly the text positions in messages refer to."""
+    return f"{problem_path}.sc"
+
+
+_NAME_MAPS: dict[int, tuple[object, NameMap]] = {}
+
+
+def load_pddl(domain_path: str | Path, problem_path: str | Path, *,
+              infer_sorts: bool = True) -> Theory:
+    """Translate, parse and check: the `Theory` of a PDDL domain + problem."""
+    from .check import check
+    from .parse import parse_text
+
+    translation = translate_full(domain_path, problem_path, infer_sorts=infer_sorts)
+    theory = check(parse_text(translation.text, sc_file_name(problem_path)))
+    _remember(theory, translation.names)
+    return theory
+
+
+def _remember(theory: object, names: NameMap) -> None:
+    if len(_NAME_MAPS) > 256:
+        _NAME_MAPS.clear()
+    _NAME_MAPS[id(theory)] = (theory, names)
+
+
+def name_map_of(source: NameMap | Theory | Mapping[str, str] | None) -> NameMap:
+    """The name map of a theory made by `load_pddl` (or read from its `%@pddl` header)."""
+    if source is None:
+        return NameMap()
+    if isinstance(source, NameMap):
+        return source
+    if isinstance(source, Mapping):
+        return NameMap(tuple(source.items()), tuple(source.items()))
+    entry = _NAME_MAPS.get(id(source))
+    if entry is not None and entry[0] is source:
+        return entry[1]
+    tf = getattr(source, "source", None)
+    for _path, text in getattr(tf, "sources", ()) or ():
+        found = NameMap.from_text(text)
+        if found is not None:
+            return found
+    return NameMap()
+
+
+_ACTION_TERM = re.compile(r"\s*([A-Za-z0-9_]+)\s*(?:\((.*)\))?\s*$")
+
+
+def plan_to_ipc(plan: Iterable[str], names: NameMap | Theory | Mapping[str, str] | None = None
+                ) -> list[str]:
+    """`["pick_up(a)", "stack(a,b)"]` -> `["(pick-up a)", "(stack a b)"]` in PDDL names."""
+    mapping = name_map_of(names)
+    out = []
+    for step in plan:
+        match = _ACTION_TERM.match(step)
+        if match is None:
+            raise CpmpError(f"not a ground action term: {step!r}")
+        action = mapping.action(match.group(1))
+        args = [mapping.obj(a.strip()) for a in (match.group(2) or "").split(",") if a.strip()]
+        out.append("(" + " ".join([action, *args]) + ")")
+    return out
+
+
+def is_pddl(path: str | Path) -> bool:
+    """A `.pddl` file, or a file whose text starts with `(define` (after comments)."""
+    p = Path(path)
+    if p.suffix.lower() == ".pddl":
+        return True
+    try:
+        with p.open(encoding="utf-8", errors="replace") as handle:
+            head = handle.read(4096)
+    except OSError:
+        return False
+    head = re.sub(r";[^\n]*", "", head)
+    return re.match(r"\s*\(\s*define\b", head, re.I) is not None
