@@ -1,0 +1,266 @@
+"""The collision interface of the motion layer: one answer type, three interchangeable backends.
+
+A *state* is a robot configuration `q` (a sequence of `dof` floats, radians for revolute joints,
+metres for prismatic ones). `CollisionChecker.contact(q)` answers three questions at once:
+
+* `static`: is `q` forbidden whatever the situation? It is when `q` is outside the joint
+  limits, when a robot link meets a static obstacle, when two non-adjacent links meet
+  (self-collision), or when a link that is not the hand meets an object (button, switch).
+* `movable`: which movable-state obstacles (present only while a formula over fluents holds,
+  e.g. a door while `~door_open(d1)`) the robot meets at `q`. Whether that is a collision
+  depends on the situation; the CPMP layer decides.
+* `labels`: the ground shared-fluent atoms true at `q`, from the world's labeling functions
+  (hand position by forward kinematics against the object's face). They are computed by the
+  same numpy code for every backend, so backends differ only in geometry.
+
+The hand may touch objects: hand-object contact is neither `static` nor `movable`.
+
+Backends (`make_checker(world, backend)`):
+
+* `"fast"`: vectorised numpy (capsule-vs-primitive distances over a whole batch of states);
+  the roadmap's path. Generated arms only; for URDF robots it falls back to `"fcl"`.
+* `"fcl"`: python-fcl narrow phase with link poses from numpy forward kinematics and a
+  `DynamicAABBTreeCollisionManager` broad phase for the scene.
+* `"pybullet"`: pybullet in DIRECT mode (one private physics client per checker).
+
+All three implement `CollisionChecker` and give the same answers (up to states within a
+fraction of a millimetre of contact, see tests/test_motion_collision.py).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
+
+import numpy as np
+
+from sitcalc.errors import MotionError
+
+if TYPE_CHECKING:
+    from .world import World
+
+BACKENDS = ("fast", "fcl", "pybullet")
+
+
+@dataclass(frozen=True)
+class Contact:
+    """What the robot meets in one configuration (see the module docstring)."""
+
+    static: bool
+    movable: frozenset[str]
+    labels: frozenset[str]
+
+
+@dataclass(frozen=True)
+class EdgeContact:
+    """What the robot meets along a straight joint-space segment.
+
+    `static` and `movable` are the union over every interpolated state (end points
+    included); `labels_seen[i]` is the label set of the i-th interpolated state, in order
+    from `q1` (index 0) to `q2` (last index); see `interpolate` for the states.
+    """
+
+    static: bool
+    movable: frozenset[str]
+    labels_seen: tuple[frozenset[str], ...]
+
+
+@dataclass(frozen=True)
+class ContactArrays:
+    """Array form of a batch of contacts (no per-state Python objects; for speed).
+
+    `static[i]` is `Contact.static` of state i; bit j of `movable[i]` says that state i meets
+    `movable_names[j]`; bit j of `labels[i]` says that `label_atoms[j]` holds in state i.
+    """
+
+    static: np.ndarray  # bool[N]
+    movable: np.ndarray  # int64[N] bit masks over movable_names
+    labels: np.ndarray  # int64[N] bit masks over label_atoms
+    movable_names: tuple[str, ...]
+    label_atoms: tuple[str, ...]
+
+    def contact(self, i: int) -> Contact:
+        return Contact(
+            bool(self.static[i]),
+            mask_names(int(self.movable[i]), self.movable_names),
+            mask_names(int(self.labels[i]), self.label_atoms),
+        )
+
+    def contacts(self) -> list[Contact]:
+        movable_sets = _MaskCache(self.movable_names)
+        label_sets = _MaskCache(self.label_atoms)
+        return [
+            Contact(bool(s), movable_sets(m), label_sets(lab))
+            for s, m, lab in zip(
+                self.static.tolist(), self.movable.tolist(), self.labels.tolist(), strict=True
+            )
+        ]
+
+
+@runtime_checkable
+class CollisionChecker(Protocol):
+    """The one interface of every backend (plain values in and out)."""
+
+    dof: int
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    movable_names: tuple[str, ...]
+    label_atoms: tuple[str, ...]
+
+    def contact(self, q: Sequence[float]) -> Contact: ...
+
+    def contacts(self, qs: np.ndarray) -> list[Contact]: ...
+
+    def contact_arrays(self, qs: np.ndarray) -> ContactArrays: ...
+
+    def edge_contacts(
+        self, q1: Sequence[float], q2: Sequence[float], resolution: float
+    ) -> EdgeContact: ...
+
+    def segment_clear(
+        self,
+        q1: Sequence[float],
+        q2: Sequence[float],
+        resolution: float,
+        movable_ok: frozenset[str] = frozenset(),
+    ) -> bool: ...
+
+    def close(self) -> None: ...
+
+
+def make_checker(world: World, backend: str = "fast", margin: float = 0.0) -> CollisionChecker:
+    """A collision checker for `world`.
+
+    `margin` (metres) inflates the robot's links (negative: shrinks them) for the
+    obstacle and self-collision tests; it is 0 in normal use and lets tests find the states
+    that lie within a band around contact. Labels never depend on it.
+    """
+    if backend == "fast":
+        if world.robot.generated is None:
+            from .fcl_backend import FclChecker
+
+            return FclChecker(world, margin=margin)
+        from .geometry import FastChecker
+
+        return FastChecker(world, margin=margin)
+    if backend == "fcl":
+        from .fcl_backend import FclChecker
+
+        return FclChecker(world, margin=margin)
+    if backend == "pybullet":
+        from .pybullet_backend import PybulletChecker
+
+        return PybulletChecker(world, margin=margin)
+    raise MotionError(
+        f"unknown collision backend {backend!r} (choose one of {', '.join(BACKENDS)})"
+    )
+
+
+# --------------------------------------------------------------------------- shared helpers
+
+
+def interpolate(q1: Sequence[float], q2: Sequence[float], resolution: float) -> np.ndarray:
+    """The states checked along the segment q1 -> q2: `n + 1` evenly spaced states, end points
+    included, with `n = max(1, ceil(max_j |q2_j - q1_j| / resolution))`, so that no joint moves
+    more than `resolution` between two consecutive states."""
+    if not resolution > 0:
+        raise MotionError(f"edge resolution must be positive, not {resolution}")
+    a = np.asarray(q1, dtype=float)
+    b = np.asarray(q2, dtype=float)
+    span = float(np.max(np.abs(b - a))) if a.size else 0.0
+    n = max(1, math.ceil(span / resolution - 1e-12))
+    t = np.linspace(0.0, 1.0, n + 1)[:, None]
+    return a[None, :] + t * (b - a)[None, :]
+
+
+def mask_names(mask: int, names: tuple[str, ...]) -> frozenset[str]:
+    return frozenset(name for j, name in enumerate(names) if mask >> j & 1)
+
+
+class _MaskCache:
+    """Interns the frozensets of bit masks (many states share few label sets)."""
+
+    def __init__(self, names: tuple[str, ...]) -> None:
+        self.names = names
+        self.cache: dict[int, frozenset[str]] = {}
+
+    def __call__(self, mask: int) -> frozenset[str]:
+        found = self.cache.get(mask)
+        if found is None:
+            found = mask_names(mask, self.names)
+            self.cache[mask] = found
+        return found
+
+
+class CheckerBase:
+    """Shared implementation of the interface on top of `contact_arrays` (backends subclass it)."""
+
+    dof: int
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    movable_names: tuple[str, ...]
+    label_atoms: tuple[str, ...]
+
+    def contact_arrays(self, qs: np.ndarray) -> ContactArrays:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _as_batch(self, qs: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
+        arr = np.asarray(qs, dtype=float)
+        if arr.ndim == 1:
+            arr = arr[None, :]
+        if arr.ndim != 2 or arr.shape[1] != self.dof:
+            raise MotionError(
+                f"configurations must have {self.dof} joint values, got shape {arr.shape}"
+            )
+        return arr
+
+    def limits_violated(self, qs: np.ndarray) -> np.ndarray:
+        lower = np.asarray(self.lower)
+        upper = np.asarray(self.upper)
+        return np.any((qs < lower - 1e-12) | (qs > upper + 1e-12), axis=1) | ~np.all(
+            np.isfinite(qs), axis=1
+        )
+
+    def contact(self, q: Sequence[float]) -> Contact:
+        return self.contact_arrays(self._as_batch(np.asarray(q, dtype=float))).contact(0)
+
+    def contacts(self, qs: np.ndarray) -> list[Contact]:
+        return self.contact_arrays(self._as_batch(qs)).contacts()
+
+    def edge_contacts(
+        self, q1: Sequence[float], q2: Sequence[float], resolution: float
+    ) -> EdgeContact:
+        states = interpolate(q1, q2, resolution)
+        arrays = self.contact_arrays(self._as_batch(states))
+        movable = 0
+        for m in np.unique(arrays.movable).tolist():
+            movable |= int(m)
+        label_sets = _MaskCache(self.label_atoms)
+        return EdgeContact(
+            bool(arrays.static.any()),
+            mask_names(movable, self.movable_names),
+            tuple(label_sets(m) for m in arrays.labels.tolist()),
+        )
+
+    def segment_clear(
+        self,
+        q1: Sequence[float],
+        q2: Sequence[float],
+        resolution: float,
+        movable_ok: frozenset[str] = frozenset(),
+    ) -> bool:
+        """True when no interpolated state is `static` and every movable-state obstacle met
+        along the segment is in `movable_ok` (e.g. the doors that are open)."""
+        edge = self.edge_contacts(q1, q2, resolution)
+        return not edge.static and edge.movable <= movable_ok
+
+    def close(self) -> None:
+        return None
+
+    def __enter__(self) -> CheckerBase:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,438 @@
+"""Vectorised geometry in numpy: exact distances and the "fast" collision backend.
+
+The fast backend handles generated arms, whose links are capsules (segments with radii) and
+whose hand is a sphere (a zero-length capsule). For a batch of B configurations it computes
+every link segment by closed-form forward kinematics, prunes capsule/obstacle pairs whose
+axis-aligned bounding boxes do not overlap, and computes exact distances for the rest:
+
+* segment-box: the squared distance from a point of the segment to a box is a piecewise
+  quadratic in the segment parameter, with breakpoints where a coordinate crosses a face
+  plane; its minimum lies at a breakpoint, an end, or the stationary point of one piece, and
+  all of these are evaluated (exact);
+* segment-sphere: closest point on the segment (exact);
+* segment-segment (self-collision): Ericson's closest points (exact);
+* segment-cylinder: the distance to a convex set is convex along a line: golden-section
+  search (60 steps, error below 1e-12 of the segment length);
+* meshes (convex hulls) are left to fcl for the pairs that survive the pruning.
+
+The labeling functions (`LabelFunctions`) live here too: every backend uses them, so labels
+are identical whatever the backend.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .collision import CheckerBase, ContactArrays
+from .robot import Kinematics, arm_segments, rpy_matrix
+from .world import World
+
+_EPS = 1e-12
+
+
+# --------------------------------------------------------------------------- distances
+
+
+def point_box_distance(points: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """Distance from points (..., 3) in a box's frame to the solid box of half extents."""
+    excess = np.maximum(np.abs(points) - half, 0.0)
+    return np.sqrt(np.einsum("...i,...i->...", excess, excess))
+
+
+def segment_box_distance(p0: np.ndarray, p1: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """Exact distance from segments p0->p1 (T, 3), in each box's frame, to solid boxes
+    centred at the origin with half extents `half` (T, 3)."""
+    d = p1 - p0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lo = (-half - p0) / d
+        hi = (half - p0) / d
+    breaks = np.concatenate([lo, hi], axis=1)
+    breaks = np.where(np.isfinite(breaks), breaks, 0.0)
+    ts = np.concatenate(
+        [np.zeros((len(p0), 1)), np.ones((len(p0), 1)), np.clip(breaks, 0.0, 1.0)], axis=1
+    )
+    ts.sort(axis=1)  # (T, 8)
+    a = ts[:, :-1]
+    b = ts[:, 1:]
+    mid = 0.5 * (a + b)  # (T, 7)
+    pm = p0[:, None, :] + mid[:, :, None] * d[:, None, :]  # (T, 7, 3)
+    hb = half[:, None, :]
+    bound = np.where(pm > hb, hb, np.where(pm < -hb, -hb, np.nan))
+    active = ~np.isnan(bound)
+    off = np.where(active, p0[:, None, :] - np.nan_to_num(bound), 0.0)
+    dd = np.where(active, d[:, None, :], 0.0)
+    num = -np.einsum("tki,tki->tk", dd, off)
+    den = np.einsum("tki,tki->tk", dd, dd)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        star = np.where(den > _EPS, num / den, a)
+    star = np.clip(star, a, b)
+    cand = np.concatenate([ts, star], axis=1)  # (T, 15)
+    pts = p0[:, None, :] + cand[:, :, None] * d[:, None, :]
+    return point_box_distance(pts, hb).min(axis=1)
+
+
+def segment_point_distance(p0: np.ndarray, p1: np.ndarray, c: np.ndarray) -> np.ndarray:
+    d = p1 - p0
+    dd = np.einsum("...i,...i->...", d, d)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(dd > _EPS, np.einsum("...i,...i->...", c - p0, d) / dd, 0.0)
+    t = np.clip(t, 0.0, 1.0)
+    diff = p0 + t[..., None] * d - c
+    return np.sqrt(np.einsum("...i,...i->...", diff, diff))
+
+
+def segment_segment_distance(
+    p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray
+) -> np.ndarray:
+    """Exact distance between segments p1->q1 and p2->q2 (..., 3) (Ericson, 5.1.9)."""
+    d1 = q1 - p1
+    d2 = q2 - p2
+    r = p1 - p2
+    a = np.einsum("...i,...i->...", d1, d1)
+    e = np.einsum("...i,...i->...", d2, d2)
+    f = np.einsum("...i,...i->...", d2, r)
+    c = np.einsum("...i,...i->...", d1, r)
+    b = np.einsum("...i,...i->...", d1, d2)
+    a_ok = a > _EPS
+    e_ok = e > _EPS
+    safe_a = np.where(a_ok, a, 1.0)
+    safe_e = np.where(e_ok, e, 1.0)
+    denom = a * e - b * b
+    s_general = np.where(
+        denom > _EPS * np.maximum(a * e, 1.0),
+        np.clip((b * f - c * e) / np.where(denom > 0, denom, 1.0), 0.0, 1.0),
+        0.0,
+    )
+    t_general = (b * s_general + f) / safe_e
+    s_low = np.clip(-c / safe_a, 0.0, 1.0)
+    s_high = np.clip((b - c) / safe_a, 0.0, 1.0)
+    s = np.where(t_general < 0, s_low, np.where(t_general > 1, s_high, s_general))
+    t = np.clip(t_general, 0.0, 1.0)
+    # degenerate cases
+    s = np.where(~e_ok, s_low, s)
+    t = np.where(~e_ok, 0.0, t)
+    s = np.where(~a_ok, 0.0, s)
+    t = np.where(~a_ok, np.clip(f / safe_e, 0.0, 1.0), t)
+    s = np.where(~a_ok & ~e_ok, 0.0, s)
+    t = np.where(~a_ok & ~e_ok, 0.0, t)
+    diff = (p1 + s[..., None] * d1) - (p2 + t[..., None] * d2)
+    return np.sqrt(np.einsum("...i,...i->...", diff, diff))
+
+
+def _point_cylinder_distance(
+    points: np.ndarray, radius: np.ndarray, half: np.ndarray
+) -> np.ndarray:
+    rho = np.sqrt(points[..., 0] ** 2 + points[..., 1] ** 2)
+    dr = np.maximum(rho - radius, 0.0)
+    dz = np.maximum(np.abs(points[..., 2]) - half, 0.0)
+    return np.sqrt(dr * dr + dz * dz)
+
+
+def segment_cylinder_distance(
+    p0: np.ndarray, p1: np.ndarray, radius: np.ndarray, half: np.ndarray, steps: int = 60
+) -> np.ndarray:
+    """Distance from segments (T, 3), in each cylinder's frame (axis z, centred), to solid
+    cylinders of `radius` and half length `half` (T,): golden-section search on a convex
+    function of the segment parameter."""
+    d = p1 - p0
+
+    def f(t: np.ndarray) -> np.ndarray:
+        return _point_cylinder_distance(p0 + t[:, None] * d, radius, half)
+
+    ratio = (math.sqrt(5) - 1) / 2
+    lo = np.zeros(len(p0))
+    hi = np.ones(len(p0))
+    x1 = hi - ratio * (hi - lo)
+    x2 = lo + ratio * (hi - lo)
+    f1, f2 = f(x1), f(x2)
+    for _ in range(steps):
+        left = f1 <= f2
+        hi = np.where(left, x2, hi)
+        lo = np.where(left, lo, x1)
+        nx1 = hi - ratio * (hi - lo)
+        nx2 = lo + ratio * (hi - lo)
+        # reuse one evaluation per step
+        x2_new = np.where(left, x1, nx2)
+        x1_new = np.where(left, nx1, x2)
+        f2_new = np.where(left, f1, np.nan)
+        f1_new = np.where(left, np.nan, f2)
+        need1 = np.isnan(f1_new)
+        need2 = np.isnan(f2_new)
+        if need1.any():
+            f1_new[need1] = f(x1_new)[need1]
+        if need2.any():
+            f2_new[need2] = f(x2_new)[need2]
+        x1, x2, f1, f2 = x1_new, x2_new, f1_new, f2_new
+    ends = np.minimum(f(np.zeros(len(p0))), f(np.ones(len(p0))))
+    return np.minimum(np.minimum(f1, f2), ends)
+
+
+# --------------------------------------------------------------------------- labels
+
+
+class LabelFunctions:
+    """The world's labeling functions, vectorised over hand points.
+
+    `hand_near` (atom, object, distance): with the hand point `p`, the touchable face's
+    centre `c`, unit normal `n`, spanning axes `u`, `v` and half extents `hu`, `hv`:
+    `du = (p-c).u`, `dv = (p-c).v`, `dn = (p-c).n`. The atom holds when
+    `sqrt(max(|du|-hu,0)^2 + max(|dv|-hv,0)^2 + max(dn,0)^2) <= hand_radius + distance`
+    and `dn >= -depth` (the hand point is not behind the object; `depth` is the box's extent
+    along `n`).
+    """
+
+    def __init__(self, world: World) -> None:
+        self.atoms = tuple(label.atom for label in world.labels)
+        rows = []
+        for label in world.labels:
+            obj = world.object(label.object)
+            centre, normal, u, v, hu, hv = obj.face()
+            rot = rpy_matrix(obj.pose.rpy)
+            axis = int(np.argmax(np.abs(rot.T @ np.asarray(normal))))
+            depth = obj.size[axis]
+            rows.append(
+                (centre, normal, u, v, hu, hv, depth, world.robot.hand_radius + label.distance)
+            )
+        count = len(rows)
+        self.centre = np.array([r[0] for r in rows], dtype=float).reshape(count, 3)
+        self.normal = np.array([r[1] for r in rows], dtype=float).reshape(count, 3)
+        self.u = np.array([r[2] for r in rows], dtype=float).reshape(count, 3)
+        self.v = np.array([r[3] for r in rows], dtype=float).reshape(count, 3)
+        self.half_u = np.array([r[4] for r in rows], dtype=float)
+        self.half_v = np.array([r[5] for r in rows], dtype=float)
+        self.depth = np.array([r[6] for r in rows], dtype=float)
+        self.threshold = np.array([r[7] for r in rows], dtype=float)
+        self.bits = (
+            (np.int64(1) << np.arange(count, dtype=np.int64)) if count else np.zeros(0, np.int64)
+        )
+        if count > 62:
+            raise ValueError("at most 62 labeled atoms per world are supported")
+
+    def truth(self, hand: np.ndarray) -> np.ndarray:
+        """(B, L) booleans: label j holds at hand point i."""
+        if not self.atoms:
+            return np.zeros((len(hand), 0), dtype=bool)
+        diff = hand[:, None, :] - self.centre[None, :, :]
+        du = np.einsum("bli,li->bl", diff, self.u)
+        dv = np.einsum("bli,li->bl", diff, self.v)
+        dn = np.einsum("bli,li->bl", diff, self.normal)
+        eu = np.maximum(np.abs(du) - self.half_u, 0.0)
+        ev = np.maximum(np.abs(dv) - self.half_v, 0.0)
+        en = np.maximum(dn, 0.0)
+        dist = np.sqrt(eu * eu + ev * ev + en * en)
+        return (dist <= self.threshold) & (dn >= -self.depth)
+
+    def masks(self, hand: np.ndarray) -> np.ndarray:
+        """(B,) int64 bit masks over `atoms`."""
+        truth = self.truth(hand)
+        if truth.shape[1] == 0:
+            return np.zeros(len(hand), dtype=np.int64)
+        return (truth.astype(np.int64) * self.bits[None, :]).sum(axis=1)
+
+
+# --------------------------------------------------------------------------- scene
+
+
+class Scene:
+    """The world's solids as arrays, grouped by shape. Each solid has an owner: `static`
+    (code -1), a movable-state obstacle (its bit index >= 0), or an object (code -2: only the
+    hand may touch it)."""
+
+    STATIC = -1
+    OBJECT = -2
+
+    def __init__(self, world: World) -> None:
+        self.movable_names = world.movable_names
+        boxes: list[tuple] = []
+        spheres: list[tuple] = []
+        cylinders: list[tuple] = []
+        meshes: list[tuple] = []
+        for obstacle in world.obstacles:
+            owner = self.movable_names.index(obstacle.name) if obstacle.movable else self.STATIC
+            rot = rpy_matrix(obstacle.pose.rpy)
+            centre = np.asarray(obstacle.pose.xyz, dtype=float)
+            shape = obstacle.shape
+            if shape.kind == "box":
+                boxes.append((centre, rot, np.asarray(shape.size) / 2, owner, obstacle.name))
+            elif shape.kind == "sphere":
+                spheres.append((centre, shape.radius, owner, obstacle.name))
+            elif shape.kind == "cylinder":
+                cylinders.append(
+                    (centre, rot, shape.radius, shape.length / 2, owner, obstacle.name)
+                )
+            else:
+                meshes.append((obstacle, owner))
+        for obj in world.objects:
+            rot = rpy_matrix(obj.pose.rpy)
+            boxes.append(
+                (
+                    np.asarray(obj.pose.xyz, float),
+                    rot,
+                    np.asarray(obj.size) / 2,
+                    self.OBJECT,
+                    obj.name,
+                )
+            )
+        self.box_centre = np.array([b[0] for b in boxes]).reshape(-1, 3)
+        self.box_rot = np.array([b[1] for b in boxes]).reshape(-1, 3, 3)
+        self.box_half = np.array([b[2] for b in boxes]).reshape(-1, 3)
+        self.box_owner = np.array([b[3] for b in boxes], dtype=np.int64)
+        extent = np.einsum("mij,mj->mi", np.abs(self.box_rot), self.box_half)
+        self.box_lo = self.box_centre - extent
+        self.box_hi = self.box_centre + extent
+        self.sphere_centre = np.array([s[0] for s in spheres]).reshape(-1, 3)
+        self.sphere_radius = np.array([s[1] for s in spheres], dtype=float)
+        self.sphere_owner = np.array([s[2] for s in spheres], dtype=np.int64)
+        self.cyl_centre = np.array([c[0] for c in cylinders]).reshape(-1, 3)
+        self.cyl_rot = np.array([c[1] for c in cylinders]).reshape(-1, 3, 3)
+        self.cyl_radius = np.array([c[2] for c in cylinders], dtype=float)
+        self.cyl_half = np.array([c[3] for c in cylinders], dtype=float)
+        self.cyl_owner = np.array([c[4] for c in cylinders], dtype=np.int64)
+        axis = self.cyl_rot[:, :, 2]
+        cyl_extent = np.abs(axis) * self.cyl_half[:, None] + self.cyl_radius[:, None] * np.sqrt(
+            np.maximum(1.0 - axis * axis, 0.0)
+        )
+        self.cyl_lo = self.cyl_centre - cyl_extent
+        self.cyl_hi = self.cyl_centre + cyl_extent
+        self.meshes = meshes
+
+
+def _overlap(lo: np.ndarray, hi: np.ndarray, olo: np.ndarray, ohi: np.ndarray) -> np.ndarray:
+    """(B, K, M) AABB overlap of capsules (B, K, 3) and solids (M, 3)."""
+    return np.all(
+        (lo[:, :, None, :] <= ohi[None, None, :, :]) & (hi[:, :, None, :] >= olo[None, None, :, :]),
+        axis=3,
+    )
+
+
+class FastChecker(CheckerBase):
+    """The vectorised numpy backend for generated arms (see the module docstring)."""
+
+    def __init__(self, world: World, margin: float = 0.0) -> None:
+        arm = world.robot.generated
+        if arm is None:
+            raise ValueError("the fast backend needs a generated arm")
+        self.world = world
+        self.arm = arm
+        self.margin = margin
+        self.kin = Kinematics(world.robot)
+        self.base = self.kin.base
+        self.dof = arm.joints
+        self.lower = world.robot.lower
+        self.upper = world.robot.upper
+        self.movable_names = world.movable_names
+        self.label_atoms = world.label_atoms
+        self.labels = LabelFunctions(world)
+        self.scene = Scene(world)
+        radii = np.array(arm.link_radii + (arm.hand_radius,), dtype=float)
+        self.radii = np.maximum(radii + margin, 0.0)
+        self.hand = arm.joints  # index of the hand capsule
+        self.pairs = self._self_pairs(world)
+        self._mesh_checker = None
+
+    def _self_pairs(self, world: World) -> np.ndarray:
+        if not world.robot.self_collision:
+            return np.zeros((0, 2), dtype=np.int64)
+        names = ("link_" + str(k + 1) for k in range(self.arm.joints))
+        link_names = tuple(names) + ("hand",)
+        ignore = {frozenset(p) for p in world.robot.self_collision_ignore}
+        count = len(link_names)
+        pairs = [
+            (i, j)
+            for i in range(count)
+            for j in range(i + 2, count)
+            if frozenset((link_names[i], link_names[j])) not in ignore
+        ]
+        return np.array(pairs, dtype=np.int64).reshape(-1, 2)
+
+    def segments(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return arm_segments(self.arm, self.base, qs)
+
+    def contact_arrays(self, qs: np.ndarray) -> ContactArrays:
+        qs = self._as_batch(qs)
+        count = len(qs)
+        starts, ends = self.segments(qs)
+        static = self.limits_violated(qs)
+        movable = np.zeros(count, dtype=np.int64)
+        radii = self.radii
+        if len(self.pairs):
+            i, j = self.pairs[:, 0], self.pairs[:, 1]
+            dist = segment_segment_distance(starts[:, i], ends[:, i], starts[:, j], ends[:, j])
+            static |= np.any(dist <= (radii[i] + radii[j])[None, :], axis=1)
+        lo = np.minimum(starts, ends) - radii[None, :, None]
+        hi = np.maximum(starts, ends) + radii[None, :, None]
+        scene = self.scene
+        if len(scene.box_owner):
+            near = _overlap(lo, hi, scene.box_lo, scene.box_hi)
+            near[:, self.hand, scene.box_owner == Scene.OBJECT] = False
+            b, k, m = np.nonzero(near)
+            if len(b):
+                rot_t = scene.box_rot[m].transpose(0, 2, 1)
+                c = scene.box_centre[m]
+                p0 = np.einsum("tij,tj->ti", rot_t, starts[b, k] - c)
+                p1 = np.einsum("tij,tj->ti", rot_t, ends[b, k] - c)
+                hit = segment_box_distance(p0, p1, scene.box_half[m]) <= radii[k]
+                self._record(hit, b, scene.box_owner[m], static, movable)
+        if len(scene.sphere_owner):
+            near = _overlap(
+                lo,
+                hi,
+                scene.sphere_centre - scene.sphere_radius[:, None],
+                scene.sphere_centre + scene.sphere_radius[:, None],
+            )
+            b, k, m = np.nonzero(near)
+            if len(b):
+                dist = segment_point_distance(starts[b, k], ends[b, k], scene.sphere_centre[m])
+                hit = dist <= radii[k] + scene.sphere_radius[m]
+                self._record(hit, b, scene.sphere_owner[m], static, movable)
+        if len(scene.cyl_owner):
+            near = _overlap(lo, hi, scene.cyl_lo, scene.cyl_hi)
+            b, k, m = np.nonzero(near)
+            if len(b):
+                rot_t = scene.cyl_rot[m].transpose(0, 2, 1)
+                c = scene.cyl_centre[m]
+                p0 = np.einsum("tij,tj->ti", rot_t, starts[b, k] - c)
+                p1 = np.einsum("tij,tj->ti", rot_t, ends[b, k] - c)
+                dist = segment_cylinder_distance(p0, p1, scene.cyl_radius[m], scene.cyl_half[m])
+                hit = dist <= radii[k]
+                self._record(hit, b, scene.cyl_owner[m], static, movable)
+        if scene.meshes:
+            self._meshes(starts, ends, lo, hi, static, movable)
+        labels = self.labels.masks(ends[:, self.hand])
+        return ContactArrays(static, movable, labels, self.movable_names, self.label_atoms)
+
+    @staticmethod
+    def _record(
+        hit: np.ndarray, b: np.ndarray, owner: np.ndarray, static: np.ndarray, movable: np.ndarray
+    ) -> None:
+        if not hit.any():
+            return
+        hb = b[hit]
+        ho = owner[hit]
+        fixed = ho < 0
+        static[hb[fixed]] = True
+        if (~fixed).any():
+            np.bitwise_or.at(movable, hb[~fixed], np.int64(1) << ho[~fixed])
+
+    def _meshes(
+        self,
+        starts: np.ndarray,
+        ends: np.ndarray,
+        lo: np.ndarray,
+        hi: np.ndarray,
+        static: np.ndarray,
+        movable: np.ndarray,
+    ) -> None:
+        from .fcl_backend import MeshPairs
+
+        if self._mesh_checker is None:
+            self._mesh_checker = MeshPairs(self.scene.meshes)
+        checker = self._mesh_checker
+        near = _overlap(lo, hi, checker.lo, checker.hi)
+        b, k, m = np.nonzero(near)
+        if not len(b):
+            return
+        hit = checker.capsule_hits(starts[b, k], ends[b, k], self.radii[k], m)
+        self._record(hit, b, checker.owner[m], static, movable)
