@@ -1,0 +1,905 @@
+"""Parser of `.sc` theories: text -> the AST of `ast.py` (nothing else happens here).
+
+The grammar is `grammar.lark` (LALR). A lark `Transformer` builds the frozen AST nodes, each
+with the position of its first token. Syntax errors become `ParseError`s that name
+`file:line:column` in a theory author's words; `include` statements are resolved here, relative
+to the including file, and spliced in place after the `Include` statement.
+
+Conventions of the parser output (the checker refines them, see `ast.py`):
+
+* Every fluent/rigid/action/constant occurrence is an `App` with `kind=UNKNOWN`; a trailing
+  situation argument (`S0`, `Do` or a `Var`) stays in `App.args`, except in the head of a
+  successor state axiom, whose `SSAxiom.fluent` carries the arguments without `do(A, S)`.
+* `do(A, S)` is `Do((A,), S)`; `do([a1, ..., an], S)` is `Do((a1, ..., an), S)` (a1 first);
+  `do([], S)` is `S` itself.
+* `X in 1..3` (a range after `in`) is `Member(X, SetLit((1, 2, 3)))`.
+* Chains of `&` / `|` are flattened into one `And` / `Or`, parenthesised ones included;
+  `->` and `<->` associate to the right.
+* In `exists X, Y: room, Z. phi` a variable without a written sort takes the sort of the next
+  variable that has one (X and Y are rooms); Z, with none after it, has `sort=None`.
+* A file included a second time (not in a cycle) is not spliced again: include-once.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from lark import Lark, Token, Transformer
+from lark.exceptions import (
+    UnexpectedCharacters,
+    UnexpectedEOF,
+    UnexpectedInput,
+    UnexpectedToken,
+)
+
+from .ast import (
+    S0,
+    ActionDecl,
+    Always,
+    And,
+    App,
+    Arith,
+    Atom,
+    BoolConst,
+    Compare,
+    Do,
+    Effect,
+    EffectAxiom,
+    Fact,
+    FluentDecl,
+    Formula,
+    Goal,
+    HoldsQuery,
+    Iff,
+    Implies,
+    Include,
+    Initially,
+    Int,
+    LegalQuery,
+    Member,
+    Not,
+    Or,
+    PlanQuery,
+    Pos,
+    PossAxiom,
+    Quant,
+    Query,
+    RangeLit,
+    RigidDecl,
+    SetLit,
+    Sit,
+    SortDecl,
+    SortName,
+    SortRef,
+    SSAxiom,
+    Statement,
+    Term,
+    TheoryFile,
+    UnionSort,
+    Var,
+    VarDecl,
+)
+from .errors import IncludeError, ParseError, QueryError, SourceError
+
+__all__ = [
+    "KEYWORDS",
+    "parse_file",
+    "parse_formula",
+    "parse_query",
+    "parse_statements",
+    "parse_term",
+    "parse_text",
+]
+
+KEYWORDS = frozenset(
+    "sort fluent action rigid shared poss do initially always goal causes if in forall exists "
+    "true false include s0".split()
+)
+
+_STARTS = ("start", "formula_text", "term_text", "query_text")
+_GRAMMAR = Path(__file__).with_name("grammar.lark")
+_PARSER: Lark | None = None
+_BUILDER: _Builder | None = None
+_LOCK = threading.Lock()
+
+
+def _parser() -> Lark:
+    """The one Lark parser of the process, built on first use, with the AST builder run
+    inside it (one pass, no parse tree)."""
+    global _PARSER, _BUILDER
+    if _PARSER is None:
+        _BUILDER = _Builder()
+        _PARSER = Lark(
+            _GRAMMAR.read_text(encoding="utf-8"),
+            parser="lalr",
+            lexer="contextual",
+            maybe_placeholders=True,
+            transformer=_BUILDER,
+            start=list(_STARTS),
+        )
+    return _PARSER
+
+
+# --------------------------------------------------------------------------- helpers
+
+_FORMULAS = (BoolConst, Atom, Compare, Member, Not, And, Or, Implies, Iff, Quant)
+_TERMS = (Var, Int, App, Arith, S0, Do)
+
+
+@dataclass(frozen=True)
+class _RawApp:
+    """`name(args)` where some argument is a formula: valid only as `holds(PHI, SIT)` in a
+    query. Anywhere else it is reported at the first formula argument."""
+
+    name: str
+    args: tuple[Any, ...]
+    pos: Pos
+
+
+def _lines(text: str) -> list[str]:
+    return [line.rstrip("\r") for line in text.split("\n")]
+
+
+def _describe(node: Any) -> str:
+    if isinstance(node, Var):
+        return f"the variable '{node.name}'"
+    if isinstance(node, Int):
+        return f"the integer {node.value}"
+    if isinstance(node, Arith):
+        return f"an arithmetic term ('{node.op}')"
+    if isinstance(node, S0):
+        return "the situation 's0'"
+    if isinstance(node, Do):
+        return "a situation 'do(...)'"
+    if isinstance(node, App | _RawApp):
+        return f"'{node.name}(...)'" if node.args else f"'{node.name}'"
+    if isinstance(node, Quant):
+        return f"a formula ('{node.kind}')"
+    if isinstance(node, Not):
+        return "a formula ('~')"
+    if isinstance(node, And | Or | Implies | Iff):
+        op = {And: "&", Or: "|", Implies: "->", Iff: "<->"}[type(node)]
+        return f"a formula ('{op}')"
+    if isinstance(node, Compare | Member):
+        return "a comparison"
+    if isinstance(node, BoolConst):
+        return f"'{'true' if node.value else 'false'}'"
+    return "a formula"
+
+
+@dataclass(frozen=True)
+class _Paren:
+    """A parenthesised expression: its node and the position of the '('."""
+
+    node: Any
+    pos: Pos
+
+
+def _bare(node: Any) -> Any:
+    while isinstance(node, _Paren):
+        node = node.node
+    return node
+
+
+class _Builder(Transformer[Token, Any]):
+    """Builds AST nodes bottom-up, called by the LALR parser as it reduces (no parse tree).
+
+    Formulas and terms share one expression grammar: a node is converted to what its parent
+    needs by `formula()` / `term()`, which report a mismatch at the node's position. Each
+    node's position is that of its first token: a kept token (keyword, '(', '~', ...) or
+    the position of the first child node.
+    """
+
+    def __init__(self) -> None:
+        super().__init__(visit_tokens=False)
+        self.file = "<none>"
+        self.text = ""
+        self._line_cache: list[str] | None = None
+
+    def reset(self, file: str, text: str) -> None:
+        self.file = file
+        self.text = text
+        self._line_cache = None
+
+    # ------------------------------------------------------------------ errors, positions
+
+    def line(self, number: int) -> str | None:
+        if self._line_cache is None:
+            self._line_cache = _lines(self.text)
+        if 1 <= number <= len(self._line_cache):
+            return self._line_cache[number - 1].expandtabs(1)
+        return None
+
+    def error(self, message: str, pos: Pos, cls: type[SourceError] = ParseError) -> SourceError:
+        return cls(message, pos, self.line(pos.line))
+
+    def at(self, first: Any) -> Pos:
+        """The position of a token or of the first token of a node."""
+        if isinstance(first, Token):
+            return Pos(self.file, first.line or 1, first.column or 1)
+        return first.pos  # type: ignore[no-any-return]
+
+    def name(self, token: Token) -> str:
+        value = str(token)
+        if value in KEYWORDS:
+            raise self.error(
+                f"'{value}' is reserved and cannot be used as a name", self.at(token)
+            )
+        return value
+
+    # ------------------------------------------------------------------ conversions
+
+    def formula(self, node: Any) -> Formula:
+        node = _bare(node)
+        if isinstance(node, _FORMULAS):
+            return node
+        if isinstance(node, App):
+            return Atom(node, node.pos)
+        if isinstance(node, _RawApp):
+            raise self._raw_error(node)
+        raise self.error(f"expected a formula here, found {_describe(node)}", node.pos)
+
+    def term(self, node: Any) -> Term:
+        node = _bare(node)
+        if isinstance(node, _TERMS):
+            return node
+        if isinstance(node, _RawApp):
+            raise self._raw_error(node)
+        raise self.error(f"expected a term here, found {_describe(node)}", node.pos)
+
+    def _raw_error(self, node: _RawApp) -> SourceError:
+        bad = next(arg for arg in node.args if not isinstance(arg, _TERMS))
+        if isinstance(bad, _RawApp):
+            return self._raw_error(bad)
+        return self.error(
+            f"an argument of '{node.name}' must be a term, found {_describe(bad)}", bad.pos
+        )
+
+    # ------------------------------------------------------------------ entry points
+
+    def start(self, children: list[Any]) -> tuple[Statement, ...]:
+        return tuple(children)
+
+    def formula_text(self, children: list[Any]) -> Formula:
+        return self.formula(children[0])
+
+    def term_text(self, children: list[Any]) -> Term:
+        return self.term(children[0])
+
+    def query_text(self, children: list[Any]) -> Query:
+        prefix, raw = children
+        node = _bare(raw)
+        pos = self.at(prefix if prefix is not None else raw)
+        if isinstance(node, App | _RawApp):
+            if node.name == "holds" and len(node.args) == 2:
+                sit = node.args[1]
+                if isinstance(sit, S0 | Do | Var):
+                    return HoldsQuery(self.formula(node.args[0]), self._query_actions(sit), pos)
+            if node.name == "legal" and len(node.args) == 1:
+                sit = node.args[0]
+                if isinstance(sit, S0 | Do | Var):
+                    return LegalQuery(self._query_actions(sit), pos)
+        return PlanQuery(self.formula(node), pos)
+
+    def _query_actions(self, sit: Sit) -> tuple[App, ...]:
+        if isinstance(sit, S0):
+            return ()
+        if isinstance(sit, Var):
+            raise self.error(
+                f"the situation of a query must be s0 or do([...], s0), not the variable "
+                f"'{sit.name}'",
+                sit.pos,
+                QueryError,
+            )
+        actions = self._query_actions(sit.sit)
+        for action in sit.actions:
+            if not isinstance(action, App):
+                raise self.error(
+                    f"expected a ground action term such as push(key1), found {_describe(action)}",
+                    action.pos,
+                    QueryError,
+                )
+        return actions + tuple(sit.actions)  # type: ignore[arg-type]
+
+    # ------------------------------------------------------------------ sorts
+
+    def sort_name(self, children: list[Token]) -> SortName:
+        return SortName(self.name(children[0]), self.at(children[0]))
+
+    def setlit(self, children: list[Any]) -> SetLit:
+        brace, *items = children
+        return SetLit(tuple(item for item in items if item is not None), self.at(brace))
+
+    def const(self, children: list[Token]) -> App:
+        return App(self.name(children[0]), (), self.at(children[0]))
+
+    def int(self, children: list[Token]) -> Int:
+        return Int(int(children[0]), self.at(children[0]))
+
+    def range(self, children: list[Token]) -> RangeLit:
+        return RangeLit(int(children[0]), int(children[1]), self.at(children[0]))
+
+    def union_sort(self, children: list[Any]) -> UnionSort:
+        parts: list[SortRef] = []
+        for child in children:
+            if isinstance(child, Token):  # the '+'
+                continue
+            parts.extend(child.parts if isinstance(child, UnionSort) else (child,))
+        return UnionSort(tuple(parts), self.at(children[0]))
+
+    def sortargs(self, children: list[Any]) -> tuple[SortRef, ...]:
+        return tuple(children[1:])
+
+    # ------------------------------------------------------------------ declarations
+
+    def sort_decl(self, children: list[Any]) -> SortDecl:
+        keyword, name, _eq, expr = children
+        return SortDecl(self.name(name), expr, self.at(keyword))
+
+    def fluent_decl(self, children: list[Any]) -> FluentDecl:
+        keyword, name, args, value = children
+        return FluentDecl(
+            self.name(name),
+            args or (),
+            value,
+            shared=keyword.type == "SHARED",
+            pos=self.at(keyword),
+        )
+
+    def rigid_decl(self, children: list[Any]) -> RigidDecl:
+        keyword, name, args = children
+        return RigidDecl(self.name(name), args or (), self.at(keyword))
+
+    def action_decl(self, children: list[Any]) -> ActionDecl:
+        keyword, name, args = children
+        return ActionDecl(self.name(name), args or (), self.at(keyword))
+
+    def include(self, children: list[Token]) -> Include:
+        keyword, string = children
+        path = str(string)[1:-1]
+        if not path:
+            raise self.error("the included file name is empty", self.at(string))
+        return Include(path, self.at(keyword))
+
+    # ------------------------------------------------------------------ axioms
+
+    def initially(self, children: list[Any]) -> Initially:
+        return Initially(self.formula(children[1]), self.at(children[0]))
+
+    def always(self, children: list[Any]) -> Always:
+        return Always(self.formula(children[1]), self.at(children[0]))
+
+    def goal(self, children: list[Any]) -> Goal:
+        return Goal(self.formula(children[1]), self.at(children[0]))
+
+    def poss_axiom(self, children: list[Any]) -> PossAxiom:
+        keyword, _lpar, action, sit, body = children
+        action = self.term(action)
+        if not isinstance(action, App):
+            raise self.error(
+                f"a precondition axiom is written poss(a(X), S) with an action term a(X), "
+                f"found {_describe(action)}",
+                action.pos,
+            )
+        sit = self.term(sit)
+        if not isinstance(sit, Var):
+            raise self.error(
+                f"the situation of a precondition axiom must be a variable (poss(a, S)), "
+                f"found {_describe(sit)}",
+                sit.pos,
+            )
+        return PossAxiom(action, sit, self.formula(body), self.at(keyword))
+
+    def effect_axiom(self, children: list[Any]) -> EffectAxiom:
+        action, effects, condition = children
+        pos = self.at(action)
+        action = self.term(action)
+        if not isinstance(action, App):
+            raise self.error(
+                f"expected an action term before 'causes', found {_describe(action)}",
+                action.pos,
+            )
+        return EffectAxiom(
+            action,
+            self._effects(effects),
+            None if condition is None else self.formula(condition),
+            pos,
+        )
+
+    def _effects(self, node: Any) -> tuple[Effect, ...]:
+        formula = self.formula(node)
+        parts = formula.parts if isinstance(formula, And) else (formula,)
+        effects = []
+        for part in parts:
+            if isinstance(part, Atom):
+                effects.append(Effect(part.term, True, None, part.pos))
+            elif isinstance(part, Not) and isinstance(part.body, Atom):
+                effects.append(Effect(part.body.term, False, None, part.pos))
+            elif isinstance(part, Compare) and part.op == "=" and isinstance(part.left, App):
+                effects.append(Effect(part.left, True, part.right, part.pos))
+            else:
+                raise self.error(
+                    "an effect must be a fluent literal f(X) or ~f(X), or an assignment "
+                    f"f(X) = value (effects are joined by '&'), found {_describe(part)}",
+                    part.pos,
+                )
+        return tuple(effects)
+
+    def bare(self, children: list[Any]) -> Statement:
+        pos = self.at(children[0])
+        node = _bare(children[0])
+        if isinstance(node, Iff):
+            ssa = self._ssa(node, pos)
+            if ssa is not None:
+                return ssa
+            raise self.error(
+                "a statement 'F <-> G' must be a successor state axiom such as "
+                "f(X, do(A, S)) <-> ... or f(do(A, S)) = Y <-> ...; precondition axioms "
+                "are written poss(a(X), S) <-> ...",
+                pos,
+            )
+        if isinstance(node, App | _RawApp):
+            return Fact(self.formula(node), pos)
+        if isinstance(node, Not) and isinstance(node.body, Atom):
+            return Fact(node, pos)
+        if isinstance(node, Compare) and node.op == "=" and isinstance(node.left, App):
+            return Fact(node, pos)
+        raise self.error(
+            f"a statement without a keyword must be a fact such as adjacent(r1, r2). or "
+            f"~locked(s0). or floor(s0) = 2., found {_describe(node)}; put 'initially', "
+            f"'always' or 'goal' before a formula",
+            pos,
+        )
+
+    def _ssa(self, node: Iff, pos: Pos) -> SSAxiom | None:
+        head = node.left
+        value: Term | None = None
+        if isinstance(head, Atom):
+            app = head.term
+        elif isinstance(head, Compare) and head.op == "=" and isinstance(head.left, App):
+            app, value = head.left, head.right
+        else:
+            return None
+        if not app.args or not isinstance(app.args[-1], Do):
+            return None
+        do = app.args[-1]
+        if (
+            len(do.actions) != 1
+            or not isinstance(do.actions[0], Var)
+            or not isinstance(do.sit, Var)
+        ):
+            raise self.error(
+                "the situation in the head of a successor state axiom must be do(A, S) with "
+                "variables A and S",
+                do.pos,
+            )
+        fluent = App(app.name, app.args[:-1], app.pos)
+        return SSAxiom(fluent, do.actions[0], do.sit, value, node.right, pos)
+
+    # ------------------------------------------------------------------ formulas
+
+    def paren(self, children: list[Any]) -> _Paren:
+        lpar, node = children
+        return _Paren(node, self.at(lpar))
+
+    def iff(self, children: list[Any]) -> Iff:
+        left, right = children
+        return Iff(self.formula(left), self.formula(right), self.at(left))
+
+    def implies(self, children: list[Any]) -> Implies:
+        left, right = children
+        return Implies(self.formula(left), self.formula(right), self.at(left))
+
+    def or_(self, children: list[Any]) -> Or:
+        parts: list[Formula] = []
+        for child in children:
+            formula = self.formula(child)
+            parts.extend(formula.parts if isinstance(formula, Or) else (formula,))
+        return Or(tuple(parts), self.at(children[0]))
+
+    def and_(self, children: list[Any]) -> And:
+        parts: list[Formula] = []
+        for child in children:
+            formula = self.formula(child)
+            parts.extend(formula.parts if isinstance(formula, And) else (formula,))
+        return And(tuple(parts), self.at(children[0]))
+
+    def not_(self, children: list[Any]) -> Not:
+        tilde, body = children
+        return Not(self.formula(body), self.at(tilde))
+
+    def quant(self, children: list[Any]) -> Quant:
+        keyword, *decls, body = children
+        written: list[VarDecl] = decls
+        sorted_decls: list[VarDecl] = []
+        pending: SortRef | None = None
+        for decl in reversed(written):
+            if decl.sort is not None:
+                pending = decl.sort
+                sorted_decls.append(decl)
+            else:
+                sorted_decls.append(VarDecl(decl.name, pending, decl.pos))
+        sorted_decls.reverse()
+        return Quant(str(keyword), tuple(sorted_decls), self.formula(body), self.at(keyword))
+
+    def vardecl(self, children: list[Any]) -> VarDecl:
+        var, sort = children
+        return VarDecl(str(var), sort, self.at(var))
+
+    def compare(self, children: list[Any]) -> Compare:
+        left, op, right = children
+        return Compare(str(op), self.term(left), self.term(right), self.at(left))
+
+    def member(self, children: list[Any]) -> Member:
+        term, collection = children
+        if isinstance(collection, RangeLit):
+            collection = SetLit(
+                tuple(
+                    Int(value, collection.pos)
+                    for value in range(collection.lo, collection.hi + 1)
+                ),
+                collection.pos,
+            )
+        return Member(self.term(term), collection, self.at(term))
+
+    def true(self, children: list[Token]) -> BoolConst:
+        return BoolConst(True, self.at(children[0]))
+
+    def false(self, children: list[Token]) -> BoolConst:
+        return BoolConst(False, self.at(children[0]))
+
+    # ------------------------------------------------------------------ terms
+
+    def var(self, children: list[Token]) -> Var:
+        return Var(str(children[0]), self.at(children[0]))
+
+    def s0(self, children: list[Token]) -> S0:
+        return S0(self.at(children[0]))
+
+    def arith(self, children: list[Any]) -> Arith:
+        left, op, right = children
+        return Arith(str(op), self.term(left), self.term(right), self.at(left))
+
+    def do_one(self, children: list[Any]) -> Do:
+        keyword, _lpar, action, sit = children
+        return Do((self.term(action),), self._sit(sit), self.at(keyword))
+
+    def do_list(self, children: list[Any]) -> Sit:
+        keyword, _lpar, *actions, sit = children
+        terms = tuple(self.term(action) for action in actions if action is not None)
+        situation = self._sit(sit)
+        if not terms:
+            return situation
+        return Do(terms, situation, self.at(keyword))
+
+    def _sit(self, node: Any) -> Sit:
+        term = self.term(node)
+        if not isinstance(term, S0 | Do | Var):
+            raise self.error(
+                f"expected a situation (s0, do(A, S) or a variable), found {_describe(term)}",
+                term.pos,
+            )
+        return term
+
+    def app(self, children: list[Any]) -> App | _RawApp:
+        name_token = children[0]
+        args = [_bare(arg) for arg in children[2:]]
+        pos = self.at(name_token)
+        name = self.name(name_token)
+        if all(isinstance(arg, _TERMS) for arg in args):
+            return App(name, tuple(args), pos)
+        return _RawApp(name, tuple(args), pos)
+
+
+# --------------------------------------------------------------------------- errors
+
+_STATEMENT_KEYWORDS = frozenset(
+    "SORT FLUENT SHARED RIGID ACTION INCLUDE INITIALLY ALWAYS GOAL POSS".split()
+)
+_NAMED_TERMINALS = {
+    "NAME": "a name",
+    "VAR": "a variable",
+    "INT": "an integer",
+    "STRING": 'a file name in double quotes',
+    "$END": "end of input",
+}
+_COMMENTS = re.compile(r'"[^"\n]*"|%[^\n]*|/\*[\s\S]*?\*/')
+_MAX_EXPECTED = 4
+
+
+def _terminal_text(name: str) -> str:
+    if name in _NAMED_TERMINALS:
+        return _NAMED_TERMINALS[name]
+    for terminal in _parser().terminals:
+        if terminal.name == name and terminal.pattern.type == "str":
+            return f"'{terminal.pattern.value}'"
+    return name.lower().lstrip("_")
+
+
+def _token_text(token: Token) -> str:
+    if token.type == "$END":
+        return "end of input"
+    if token.type == "STRING":
+        return str(token)
+    return f"'{token}'"
+
+
+def _code_end_before(text: str, offset: int) -> int | None:
+    """Offset just after the last character of code (not space, not comment) before
+    `offset`, or None when there is none."""
+
+    def blank(match: re.Match[str]) -> str:
+        found = match.group()
+        if found.startswith('"'):
+            return found
+        return re.sub(r"[^\n]", " ", found)
+
+    code = _COMMENTS.sub(blank, text[:offset])
+    stripped = code.rstrip()
+    return len(stripped) if stripped else None
+
+
+def _offset_pos(file: str, text: str, offset: int) -> Pos:
+    line = text.count("\n", 0, offset) + 1
+    column = offset - (text.rfind("\n", 0, offset) + 1) + 1
+    return Pos(file, line, column)
+
+
+def _syntax_error(exc: UnexpectedInput, file: str, text: str, start: str) -> ParseError:
+    lines = _lines(text)
+
+    def make(message: str, pos: Pos) -> ParseError:
+        line = lines[pos.line - 1].expandtabs(1) if 1 <= pos.line <= len(lines) else None
+        return ParseError(message, pos, line)
+
+    if isinstance(exc, UnexpectedCharacters):
+        offset = exc.pos_in_stream or 0
+        pos = Pos(file, exc.line, exc.column)
+        if text.startswith("/*", offset):
+            return make("unterminated comment: '/*' has no matching '*/'", pos)
+        if text.startswith('"', offset):
+            return make("unterminated string: a file name in double quotes must end on the "
+                        "same line", pos)
+        return make(f"unexpected character '{text[offset]}'", pos)
+
+    if isinstance(exc, UnexpectedEOF):
+        offset = len(text.rstrip())
+        return make("unexpected end of input", _offset_pos(file, text, offset))
+
+    assert isinstance(exc, UnexpectedToken)
+    token: Token = exc.token
+    expected = _expected(exc)
+    at_end = token.type == "$END"
+    if at_end:
+        end = _code_end_before(text, len(text))
+        token_pos = _offset_pos(file, text, end if end is not None else 0)
+    else:
+        token_pos = Pos(file, token.line or 1, token.column or 1)
+
+    if "_DOT" in expected and start == "start" and _ends_statement(exc):
+        start_offset = len(text) if at_end else (token.start_pos or 0)
+        end = _code_end_before(text, start_offset)
+        previous_line = text.count("\n", 0, end) + 1 if end is not None else 0
+        if (
+            at_end
+            or token.type in _STATEMENT_KEYWORDS
+            or (token.line is not None and token.line > previous_line)
+        ):
+            pos = _offset_pos(file, text, end) if end is not None else token_pos
+            return make("expected '.' at end of statement", pos)
+        return make(f"unexpected {_token_text(token)}, expected '.' at end of statement",
+                    token_pos)
+
+    if not at_end and token.type not in expected:
+        value = str(token)
+        if value in KEYWORDS and "NAME" in expected:
+            return make(f"'{value}' is reserved and cannot be used as a name", token_pos)
+        if token.type == "VAR" and "NAME" in expected and "VAR" not in expected:
+            return make(
+                f"expected a name starting with a lower-case letter, found '{value}' (a name "
+                f"starting with an upper-case letter or '_' is a variable)",
+                token_pos,
+            )
+        if token.type == "NAME" and "VAR" in expected and "NAME" not in expected:
+            return make(
+                f"expected a variable (starting with an upper-case letter or '_'), found "
+                f"'{value}'",
+                token_pos,
+            )
+
+    message = f"unexpected {_token_text(token)}"
+    wanted = _expected_words(expected)
+    if 0 < len(wanted) <= _MAX_EXPECTED:
+        if len(wanted) == 1:
+            message += f", expected {wanted[0]}"
+        else:
+            message += f", expected {', '.join(wanted[:-1])} or {wanted[-1]}"
+    return make(message, token_pos)
+
+
+_FORMULA_START = frozenset(
+    "NAME VAR INT S0 DO TRUE FALSE LPAR NOT FORALL EXISTS".split()
+)
+_TERM_START = frozenset("NAME VAR INT S0 DO TRUE FALSE LPAR".split())
+
+
+def _expected(exc: UnexpectedToken) -> set[str]:
+    """The terminals the parser could have taken where it failed (keywords included, which
+    the contextual lexer's own `expected` set leaves out)."""
+    interactive = getattr(exc, "interactive_parser", None)
+    if interactive is None:
+        return set(exc.expected)
+    return {name for name in interactive.choices() if name.isupper() and _takes(exc, name)}
+
+
+def _takes(exc: UnexpectedToken, terminal: str) -> bool:
+    """Does the parser, where it failed, take `terminal` (trying it on a copy)? The AST
+    builder runs during reductions; an error it raises on the trial means 'no'."""
+    trial = exc.interactive_parser.copy()
+    try:
+        trial.feed_token(Token(terminal, ""))
+    except (UnexpectedInput, SourceError):
+        return False
+    return True
+
+
+def _expected_words(expected: set[str]) -> list[str]:
+    rest = set(expected)
+    words: list[str] = []
+    if {"NAME", "VAR", "NOT"} <= rest:
+        rest -= _FORMULA_START
+        words.append("a formula")
+    elif {"NAME", "VAR", "INT"} <= rest:
+        rest -= _TERM_START
+        words.append("a term")
+    words.extend(sorted({_terminal_text(name) for name in rest}))
+    return words
+
+
+def _ends_statement(exc: UnexpectedToken) -> bool:
+    """Would a '.' here complete a statement (rather than, say, a quantifier prefix)?"""
+    interactive = getattr(exc, "interactive_parser", None)
+    if interactive is None:
+        return True
+    trial = interactive.copy()
+    try:
+        trial.feed_token(Token("_DOT", "."))
+        trial.feed_token(Token("$END", ""))
+    except UnexpectedInput:
+        return False
+    except SourceError:  # syntactically complete; the builder objects to its content
+        return True
+    return True
+
+
+# --------------------------------------------------------------------------- parsing
+
+def _parse(text: str, file: str, start: str) -> Any:
+    parser = _parser()
+    assert _BUILDER is not None
+    with _LOCK:
+        _BUILDER.reset(file, text)
+        try:
+            return parser.parse(text, start=start)
+        except UnexpectedInput as exc:
+            raise _syntax_error(exc, file, text, start) from None
+
+
+def _read(path: str) -> str:
+    with open(path, encoding="utf-8-sig") as handle:
+        return handle.read()
+
+
+class _Loader:
+    """Resolves includes: each file once, cycles reported at the include that closes them."""
+
+    def __init__(self) -> None:
+        self.sources: list[tuple[str, str]] = []
+        self.seen: set[str] = set()
+
+    def load(
+        self, text: str, file: str, base_dir: str, chain: tuple[tuple[str, str], ...]
+    ) -> list[Statement]:
+        self.sources.append((file, text))
+        statements: list[Statement] = []
+        for statement in _parse(text, file, "start"):
+            statements.append(statement)
+            if isinstance(statement, Include):
+                statements.extend(self._include(statement, text, base_dir, chain))
+        return statements
+
+    def _include(
+        self,
+        statement: Include,
+        text: str,
+        base_dir: str,
+        chain: tuple[tuple[str, str], ...],
+    ) -> list[Statement]:
+        line = _lines(text)[statement.pos.line - 1].expandtabs(1)
+        target = os.path.normpath(os.path.join(base_dir, statement.path))
+        real = os.path.realpath(target)
+        for index, (seen_real, _display) in enumerate(chain):
+            if seen_real == real:
+                names = [display for _real, display in chain[index:]] + [target]
+                raise IncludeError(
+                    "include cycle: " + " -> ".join(names), statement.pos, line
+                )
+        if real in self.seen:
+            return []
+        try:
+            included = _read(target)
+        except FileNotFoundError:
+            raise IncludeError(
+                f"included file '{statement.path}' not found (looked for {target})",
+                statement.pos,
+                line,
+            ) from None
+        except (OSError, UnicodeDecodeError) as exc:
+            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+            raise IncludeError(
+                f"cannot read included file '{statement.path}': {reason}", statement.pos, line
+            ) from None
+        self.seen.add(real)
+        return self.load(
+            included, target, os.path.dirname(target) or ".", chain + ((real, target),)
+        )
+
+
+def _theory(text: str, file: str, base_dir: str, real: str | None) -> TheoryFile:
+    loader = _Loader()
+    chain: tuple[tuple[str, str], ...] = ()
+    if real is not None:
+        loader.seen.add(real)
+        chain = ((real, file),)
+    statements = loader.load(text, file, base_dir, chain)
+    return TheoryFile(file, tuple(statements), tuple(loader.sources))
+
+
+def parse_file(path: str | Path) -> TheoryFile:
+    """Parse a theory file and the files it includes (relative to the including file)."""
+    file = str(path)
+    try:
+        text = _read(file)
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise SourceError(f"cannot read theory file '{file}': {reason}") from None
+    return _theory(text, file, os.path.dirname(file) or ".", os.path.realpath(file))
+
+
+def parse_text(text: str, file: str = "<string>", base_dir: str | None = None) -> TheoryFile:
+    """Parse theory text; includes resolve relative to `base_dir` (default: the directory of
+    `file` when it names a file, else the current directory)."""
+    if base_dir is None:
+        base_dir = "." if file.startswith("<") else (os.path.dirname(file) or ".")
+    real = None if file.startswith("<") else os.path.realpath(file)
+    return _theory(text, file, base_dir, real)
+
+
+def parse_statements(text: str, file: str = "<input>") -> tuple[Statement, ...]:
+    """Parse statements typed at a prompt; includes resolve relative to the current directory
+    and are spliced in after their `Include`."""
+    return _theory(text, file, ".", None).statements
+
+
+def parse_formula(text: str, file: str = "<goal>") -> Formula:
+    """Parse one formula (`--goal`), with an optional final '.'."""
+    result: Formula = _parse(text, file, "formula_text")
+    return result
+
+
+def parse_query(text: str, file: str = "<query>") -> Query:
+    """Parse `?- GOAL.`, `?- holds(PHI, do([...], s0)).` or `?- legal(do([...], s0)).`; the
+    leading `?-` and the final '.' are optional."""
+    result: Query = _parse(text, file, "query_text")
+    return result
+
+
+def parse_term(text: str, file: str = "<term>") -> Term:
+    """Parse one term, for instance an action `push(key1)` (optional final '.')."""
+    result: Term = _parse(text, file, "term_text")
+    return result
