@@ -1,0 +1,623 @@
+"""The roadmap: OMPL's PRM / PRM* grown to a fixed vertex count, as plain numpy arrays.
+
+`build_roadmap(world, checker)` returns a `Roadmap` (see its docstring for the arrays). The
+OMPL objects live only inside `_grow` and are released before it returns, so the bindings
+print no reference-leak warnings at exit.
+
+How the graph is built (and why it is still PRM):
+
+* OMPL's `PRM` (or `PRMstar`) grows the roadmap with `growRoadmapPtc` until it has exactly
+  `vertices` milestones: OMPL samples, finds the k nearest milestones (its GNAT) and adds an
+  edge to each one its motion validator accepts. Nothing else is added (no `solve`, so no
+  expansion step).
+* Samples come from a Python `ValidStateSampler` that serves states from a buffer: uniform
+  candidates (numpy, seeded by `[roadmap] seed`) are checked 4096 at a time with one
+  `checker.contact_arrays` call and the valid ones (`not static`) are served in order. This is
+  rejection sampling, the distribution of OMPL's `UniformValidStateSampler`, with the validity
+  checks batched. The start configuration is served first, so it is vertex 0.
+* Edge checks are deferred: the motion validator accepts every candidate edge and all edges are
+  checked after the growth, in numpy batches over the interpolated states of many edges at
+  once (`motion.collision.interpolate`'s states). During `growRoadmap` PRM connects each new
+  milestone to its k nearest earlier milestones whatever their edges are, so deferring the
+  check gives exactly the graph that checking each edge inside the validator gives
+  (`edge_check="inline"` does that; a test compares the two).
+* `lazyprm` (OMPL's LazyPRM is not in the Python bindings) is emulated honestly: the graph
+  is grown over `vertices` samples that are not checked at all (vertices or edges), then
+  everything is checked in batches and invalid vertices and edges are removed, which is
+  LazyPRM's roadmap once fully validated. It has fewer than `vertices` valid vertices.
+
+A vertex is valid when its contact is not `static`; movable-state obstacles do not invalidate
+it (the arrays record which ones it meets). An edge is valid when no interpolated state is
+`static`; its movable obstacles (end points included) and its label changes are recorded.
+"""
+
+from __future__ import annotations
+
+import gc
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from sitcalc.errors import MotionError
+
+from .extract import LabeledGraph
+from .progress import Progress
+
+if TYPE_CHECKING:
+    from .collision import CollisionChecker
+    from .world import World
+
+PLANNERS = ("prm", "prmstar", "lazyprm")
+SAMPLE_BATCH = 4096
+EDGE_BATCH_STATES = 131072  # interpolated states per collision batch (memory bound)
+MAX_CHANGES = 2  # edge_changes saturates here: 2 means "two or more"
+
+
+@dataclass(frozen=True)
+class Settings:
+    """The roadmap settings that determine the graph (a cache key part)."""
+
+    planner: str = "prm"
+    vertices: int = 1000
+    seed: int = 0
+    resolution: float = 0.05
+    neighbours: int = 10
+
+    @classmethod
+    def from_world(cls, world: World, **overrides: Any) -> Settings:
+        rm = world.roadmap
+        values = {
+            "planner": rm.planner,
+            "vertices": rm.vertices,
+            "seed": rm.seed,
+            "resolution": rm.resolution,
+            "neighbours": rm.neighbours,
+        }
+        values.update({k: v for k, v in overrides.items() if v is not None})
+        settings = cls(**values)
+        settings.validate()
+        return settings
+
+    def validate(self) -> None:
+        if self.planner not in PLANNERS:
+            raise MotionError(
+                f"unknown planner {self.planner!r} (choose one of {', '.join(PLANNERS)})"
+            )
+        if self.vertices < 1:
+            raise MotionError(f"a roadmap needs at least one vertex, not {self.vertices}")
+        if not self.resolution > 0:
+            raise MotionError(f"edge resolution must be positive, not {self.resolution}")
+        if self.neighbours < 1:
+            raise MotionError(f"neighbours must be at least 1, not {self.neighbours}")
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "planner": self.planner,
+            "vertices": self.vertices,
+            "seed": self.seed,
+            "resolution": self.resolution,
+            "neighbours": self.neighbours,
+        }
+
+
+@dataclass(frozen=True)
+class BuildStats:
+    planner: str
+    backend: str
+    samples: int  # candidates drawn and checked (in batches); lazyprm: vertices sampled
+    rejected_samples: int  # of which static (not added; lazyprm: removed afterwards)
+    attempted_edges: int  # candidate edges OMPL proposed
+    rejected_edges: int  # of which static along the edge (removed)
+    edge_states: int  # interpolated states checked for the edges
+    seconds: tuple[tuple[str, float], ...]
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "planner": self.planner,
+            "backend": self.backend,
+            "samples": self.samples,
+            "rejected_samples": self.rejected_samples,
+            "attempted_edges": self.attempted_edges,
+            "rejected_edges": self.rejected_edges,
+            "edge_states": self.edge_states,
+            "seconds": dict(self.seconds),
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class Roadmap:
+    """A roadmap as plain arrays. Vertex 0 is the start configuration.
+
+    `vertex_labels[v]` / `edge` masks are bit masks: bit j of `vertex_labels[v]` says that
+    `label_atoms[j]` holds at vertex v; bit j of `vertex_movable[v]` / `edge_movable[e]` that
+    `movable_names[j]` is met there (for an edge: anywhere along it, end points included).
+    `edges` holds `i < j` pairs sorted lexicographically; `edge_changes[e]` counts the label
+    changes along edge e at the checking resolution (0, 1, or 2 for "two or more").
+    """
+
+    settings: Settings
+    vertices: np.ndarray  # float64 [V, dof]
+    edges: np.ndarray  # int64 [E, 2]
+    vertex_labels: np.ndarray  # int64 [V]
+    vertex_movable: np.ndarray  # int64 [V]
+    edge_movable: np.ndarray  # int64 [E]
+    edge_changes: np.ndarray  # int8 [E]
+    label_atoms: tuple[str, ...]
+    movable_names: tuple[str, ...]
+    stats: BuildStats
+    start: int = 0
+
+    @property
+    def dof(self) -> int:
+        return int(self.vertices.shape[1])
+
+    @property
+    def num_vertices(self) -> int:
+        return int(len(self.vertices))
+
+    @property
+    def num_edges(self) -> int:
+        return int(len(self.edges))
+
+    def labels_of(self, vertex: int) -> frozenset[str]:
+        return _names(int(self.vertex_labels[vertex]), self.label_atoms)
+
+    def movable_of(self, vertex: int) -> frozenset[str]:
+        return _names(int(self.vertex_movable[vertex]), self.movable_names)
+
+    def edge_index(self, i: int, j: int) -> int:
+        """The id of edge {i, j}, or -1."""
+        a, b = (i, j) if i < j else (j, i)
+        key = a * self.num_vertices + b
+        keys = self.edges[:, 0] * self.num_vertices + self.edges[:, 1]
+        pos = int(np.searchsorted(keys, key))
+        return pos if pos < len(keys) and int(keys[pos]) == key else -1
+
+    def adjacency(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """CSR form `(indptr, neighbour, edge_id)`: vertex v's neighbours are
+        `neighbour[indptr[v]:indptr[v+1]]`, reached through edges `edge_id[...]`."""
+        n = self.num_vertices
+        ends = np.concatenate([self.edges[:, 0], self.edges[:, 1]])
+        other = np.concatenate([self.edges[:, 1], self.edges[:, 0]])
+        ids = np.concatenate([np.arange(self.num_edges)] * 2)
+        order = np.lexsort((other, ends))
+        indptr = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(np.bincount(ends, minlength=n), out=indptr[1:])
+        return indptr, other[order], ids[order]
+
+    def graph(self) -> LabeledGraph:
+        """The labeled graph extraction works on (masks interned to set tables)."""
+        label_masks, vlab, elab = _intern(self.vertex_labels, np.zeros(0, np.int64))
+        obstacle_masks, vmov, emov = _intern(self.vertex_movable, self.edge_movable)
+        return LabeledGraph(
+            vertex_label=vlab,
+            vertex_movable=vmov,
+            edges=self.edges,
+            edge_movable=emov,
+            edge_changes=self.edge_changes,
+            label_sets=tuple(_names(int(m), self.label_atoms) for m in label_masks),
+            obstacle_sets=tuple(_names(int(m), self.movable_names) for m in obstacle_masks),
+            start=self.start,
+        )
+
+
+def _names(mask: int, names: tuple[str, ...]) -> frozenset[str]:
+    return frozenset(name for j, name in enumerate(names) if mask >> j & 1)
+
+
+def _intern(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Distinct masks of `a` and `b` (0 first) and both arrays as indices into them."""
+    both = np.concatenate([np.zeros(1, np.int64), a.astype(np.int64), b.astype(np.int64)])
+    masks, inverse = np.unique(both, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    return masks, inverse[1:1 + len(a)], inverse[1 + len(a):]
+
+
+# --------------------------------------------------------------------------- start
+
+
+def start_configuration(world: World) -> np.ndarray:
+    """`[robot] start` when the world gives one, else zeros (the arm straight up), else the
+    middle of the joint limits when zero is outside them."""
+    lower = np.asarray(world.robot.lower, dtype=float)
+    upper = np.asarray(world.robot.upper, dtype=float)
+    given = getattr(world.robot, "start", None)
+    if given is not None and len(given) > 0:
+        start = np.asarray(given, dtype=float)
+        if start.shape != lower.shape:
+            raise MotionError(
+                f"the start configuration has {start.size} joint values, the robot {lower.size}"
+            )
+        return start
+    zeros = np.zeros_like(lower)
+    if np.all(zeros >= lower) and np.all(zeros <= upper):
+        return zeros
+    return (lower + upper) / 2
+
+
+# --------------------------------------------------------------------------- building
+
+
+def build_roadmap(
+    world: World,
+    checker: CollisionChecker,
+    settings: Settings | None = None,
+    *,
+    backend: str = "",
+    progress: bool | None = None,
+    edge_check: str = "deferred",
+    start: np.ndarray | None = None,
+) -> Roadmap:
+    """Grow, extract and check the roadmap of `world` (see the module docstring).
+
+    `edge_check`: "deferred" (default, batched after the growth) or "inline" (each edge
+    checked by the OMPL motion validator as PRM proposes it; slow, for comparison).
+    """
+    settings = settings or Settings.from_world(world)
+    settings.validate()
+    if edge_check not in ("deferred", "inline"):
+        raise MotionError(f"unknown edge_check {edge_check!r}")
+    dof = int(checker.dof)
+    lower = np.asarray(checker.lower, dtype=float)
+    upper = np.asarray(checker.upper, dtype=float)
+    q0 = start_configuration(world) if start is None else np.asarray(start, dtype=float)
+    if q0.shape != (dof,):
+        raise MotionError(f"start configuration {q0.tolist()} does not have {dof} joint values")
+    first = checker.contact_arrays(q0[None, :])
+    if bool(first.static[0]):
+        raise MotionError(
+            f"the start configuration {[round(x, 4) for x in q0.tolist()]} is in collision "
+            "(a static obstacle, self-collision, a non-hand contact or outside the joint limits)"
+        )
+    seconds: dict[str, float] = {}
+    lazy = settings.planner == "lazyprm"
+    source = _SampleSource(checker, lower, upper, q0, settings.seed, filter_valid=not lazy)
+
+    inline: Callable[[np.ndarray, np.ndarray], bool] | None = None
+    if edge_check == "inline" and not lazy:
+        def inline(a: np.ndarray, b: np.ndarray) -> bool:
+            return not checker.edge_contacts(a, b, settings.resolution).static
+
+    t0 = time.perf_counter()
+    vertices, edges = _grow(dof, lower, upper, settings, source, inline, progress)
+    seconds["sample"] = time.perf_counter() - t0
+    attempted = len(edges)
+
+    t0 = time.perf_counter()
+    arrays = checker.contact_arrays(vertices)
+    static = np.asarray(arrays.static, dtype=bool)
+    vlab = np.asarray(arrays.labels, dtype=np.int64)
+    vmov = np.asarray(arrays.movable, dtype=np.int64)
+    samples, rejected_samples = source.drawn, source.rejected
+    if lazy:
+        samples = len(vertices)
+        rejected_samples = int(np.count_nonzero(static))
+        keep = ~static
+        index = np.full(len(vertices), -1, dtype=np.int64)
+        index[keep] = np.arange(int(np.count_nonzero(keep)))
+        edges = index[edges]
+        edges = edges[(edges >= 0).all(axis=1)] if len(edges) else edges
+        vertices, vlab, vmov = vertices[keep], vlab[keep], vmov[keep]
+    elif static.any():  # pragma: no cover - the sampler only serves valid states
+        raise MotionError("internal error: a roadmap vertex is in collision")
+    seconds["label"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    estatic, emov, echanges, states = check_edges(
+        checker, vertices, edges, vlab, vmov, settings.resolution, progress
+    )
+    keep_edges = ~estatic
+    seconds["edges"] = time.perf_counter() - t0
+    stats = BuildStats(
+        planner=settings.planner,
+        backend=backend,
+        samples=samples,
+        rejected_samples=rejected_samples,
+        attempted_edges=attempted,
+        rejected_edges=int(np.count_nonzero(estatic)),
+        edge_states=states,
+        seconds=tuple(seconds.items()),
+    )
+    return Roadmap(
+        settings=settings,
+        vertices=np.ascontiguousarray(vertices, dtype=np.float64),
+        edges=np.ascontiguousarray(edges[keep_edges], dtype=np.int64).reshape(-1, 2),
+        vertex_labels=vlab,
+        vertex_movable=vmov,
+        edge_movable=emov[keep_edges],
+        edge_changes=echanges[keep_edges],
+        label_atoms=tuple(arrays.label_atoms),
+        movable_names=tuple(arrays.movable_names),
+        stats=stats,
+        start=0,
+    )
+
+
+class _SampleSource:
+    """Serves the start configuration, then uniform samples (only valid ones unless lazy)."""
+
+    def __init__(self, checker: CollisionChecker, lower: np.ndarray, upper: np.ndarray,
+                 start: np.ndarray, seed: int, filter_valid: bool) -> None:
+        self.checker = checker
+        self.lower = lower
+        self.upper = upper
+        self.rng = np.random.default_rng(seed)
+        self.filter_valid = filter_valid
+        self.buffer: list[list[float]] = [start.tolist()]
+        self.served: list[list[float]] = []
+        self.drawn = 1
+        self.rejected = 0
+
+    def next(self) -> list[float]:
+        while not self.buffer:
+            self._refill()
+        q = self.buffer.pop()
+        self.served.append(q)
+        return q
+
+    def _refill(self) -> None:
+        qs = self.rng.uniform(self.lower, self.upper, size=(SAMPLE_BATCH, len(self.lower)))
+        self.drawn += len(qs)
+        if self.filter_valid:
+            static = np.asarray(self.checker.contact_arrays(qs).static, dtype=bool)
+            self.rejected += int(np.count_nonzero(static))
+            qs = qs[~static]
+            if self.drawn > 200 * SAMPLE_BATCH and len(self.served) + len(qs) <= 1:
+                raise MotionError(
+                    f"no collision-free configuration in {self.drawn} samples: the robot "
+                    "collides everywhere (check the obstacles, limits and self-collision)"
+                )
+        self.buffer = qs[::-1].tolist()  # pop() serves them in drawing order
+
+
+def _ompl_seed(seed: int) -> int:
+    """OMPL ignores seed 0; map any integer to 1..2^31-1."""
+    return seed % 2147483646 + 1
+
+
+def _grow(
+    dof: int,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    settings: Settings,
+    source: _SampleSource,
+    inline: Callable[[np.ndarray, np.ndarray], bool] | None,
+    progress: bool | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Run OMPL's PRM growth; return vertices in serving order (start first) and edges
+    `i < j` in that numbering. Every OMPL object is released before returning."""
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
+
+    target = settings.vertices
+    failure: list[BaseException] = []
+    keep: dict[str, Any] = {}
+    previous_level = ou.getLogLevel()
+    try:
+        ou.setLogLevel(ou.LOG_NONE)  # setSeed complains when an earlier build drew numbers
+        ou.RNG.setSeed(_ompl_seed(settings.seed))
+        ou.setLogLevel(ou.LOG_WARN)
+
+        space = ob.RealVectorStateSpace(dof)
+        bounds = ob.RealVectorBounds(dof)
+        for k in range(dof):
+            bounds.setLow(k, float(lower[k]))
+            bounds.setHigh(k, float(upper[k]))
+        space.setBounds(bounds)
+        si = ob.SpaceInformation(space)
+        keep.update(space=space, bounds=bounds, si=si)
+
+        checker = source.checker
+
+        def is_valid(state: Any) -> bool:  # used only if OMPL asks outside the sampler
+            q = np.array([state[k] for k in range(dof)])
+            return not bool(checker.contact_arrays(q[None, :]).static[0])
+
+        class BufferSampler(ob.ValidStateSampler):
+            def sample(self, state: Any) -> bool:
+                if failure:
+                    return False
+                try:
+                    q = source.next()
+                except BaseException as error:  # re-raised after the growth stops
+                    failure.append(error)
+                    return False
+                for k in range(dof):
+                    state[k] = q[k]
+                return True
+
+            def sampleNear(self, state: Any, near: Any, distance: float) -> bool:  # noqa: N802
+                return False
+
+        class Validator(ob.MotionValidator):
+            def checkMotion(self, s1: Any, s2: Any) -> bool:  # noqa: N802
+                if inline is None or failure:
+                    return True
+                try:
+                    a = np.array([s1[k] for k in range(dof)])
+                    b = np.array([s2[k] for k in range(dof)])
+                    return inline(a, b)
+                except BaseException as error:
+                    failure.append(error)
+                    return False
+
+        samplers: list[Any] = []
+
+        def allocate(info: Any) -> Any:
+            sampler = BufferSampler(info)
+            samplers.append(sampler)
+            return sampler
+
+        si.setStateValidityChecker(is_valid)
+        si.setValidStateSamplerAllocator(allocate)
+        validator = Validator(si)
+        si.setMotionValidator(validator)
+        si.setup()
+        pdef = ob.ProblemDefinition(si)
+        if settings.planner == "prmstar":
+            planner = og.PRMstar(si)
+        else:
+            planner = og.PRM(si)
+            planner.setMaxNearestNeighbors(settings.neighbours)
+        planner.setProblemDefinition(pdef)
+        planner.setup()
+        keep.update(validator=validator, pdef=pdef, planner=planner, samplers=samplers)
+
+        bar = Progress(target, "roadmap: sampling", progress, unit="vertex")
+        keep["bar"] = bar
+
+        def done() -> bool:
+            count = planner.milestoneCount()
+            if count & 255 == 0:
+                bar.set(count)
+            return bool(failure) or count >= target
+
+        ptc = ob.PlannerTerminationCondition(done)
+        keep["ptc"] = ptc
+        planner.growRoadmapPtc(ptc)
+        bar.set(planner.milestoneCount())
+        bar.close()
+        if failure:
+            raise failure[0]
+        if planner.milestoneCount() != target:  # pragma: no cover - defensive
+            raise MotionError(
+                f"OMPL stopped at {planner.milestoneCount()} of {target} roadmap vertices"
+            )
+
+        data = ob.PlannerData(si)
+        keep["data"] = data
+        planner.getPlannerData(data)
+        count = data.numVertices()
+        coords = np.empty((count, dof))
+        for i in range(count):
+            state = data.getVertex(i).getState()
+            coords[i] = [state[k] for k in range(dof)]
+        pairs: list[tuple[int, int]] = []
+        for i in range(count):
+            pairs.extend((i, j) for j in data.getEdges(i) if i < j)
+    finally:
+        keep.clear()
+        gc.collect()
+        ou.setLogLevel(previous_level)
+
+    served = np.asarray(source.served, dtype=float).reshape(-1, dof)
+    if len(served) != target or count != target:
+        raise MotionError(
+            f"internal error: OMPL returned {count} vertices for {len(served)} samples"
+        )
+    # PlannerData numbers vertices in its own order: map them back to the serving order.
+    order = {row.tobytes(): k for k, row in enumerate(served)}
+    if len(order) != len(served):  # pragma: no cover - equal random floats
+        raise MotionError("internal error: two roadmap samples are identical")
+    try:
+        index = np.array([order[row.tobytes()] for row in coords], dtype=np.int64)
+    except KeyError:  # pragma: no cover - defensive
+        raise MotionError("internal error: OMPL returned a state that was never sampled") from None
+    edges = index[np.asarray(pairs, dtype=np.int64).reshape(-1, 2)]
+    edges = np.sort(edges, axis=1)
+    edges = edges[np.lexsort((edges[:, 1], edges[:, 0]))]
+    return served, edges
+
+
+# --------------------------------------------------------------------------- edge checks
+
+
+def check_edges(
+    checker: CollisionChecker,
+    vertices: np.ndarray,
+    edges: np.ndarray,
+    vertex_labels: np.ndarray,
+    vertex_movable: np.ndarray,
+    resolution: float,
+    progress: bool | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Check every edge at `resolution` in batches of interpolated states.
+
+    The states of edge (i, j) are those of `motion.collision.interpolate`: `n + 1` evenly
+    spaced states with `n = max(1, ceil(max |q_j - q_i| / resolution))`; the end points are
+    the vertices (already checked), so only the `n - 1` interior states are checked here.
+    Returns `(static[E], movable_mask[E], changes[E], interior states checked)`.
+    """
+    count = len(edges)
+    static = np.zeros(count, dtype=bool)
+    movable = np.zeros(count, dtype=np.int64)
+    changes = np.zeros(count, dtype=np.int8)
+    if count == 0:
+        return static, movable, changes, 0
+    u, v = edges[:, 0], edges[:, 1]
+    movable[:] = vertex_movable[u] | vertex_movable[v]
+    span = np.max(np.abs(vertices[v] - vertices[u]), axis=1)
+    steps = np.maximum(1, np.ceil(span / resolution - 1e-12)).astype(np.int64)
+    interior = steps - 1
+    total_states = int(interior.sum())
+    # Edges without interior states: the label changes at most once, between the ends.
+    direct = (vertex_labels[u] != vertex_labels[v]).astype(np.int8)
+    changes[:] = direct
+    cumulative = np.cumsum(interior)
+    bar = Progress(total_states, "roadmap: edges", progress, unit="state")
+    start = 0
+    with bar:
+        while start < count:
+            # a chunk of edges whose interior states fit in one batch (at least one edge)
+            base = cumulative[start - 1] if start else 0
+            stop = int(np.searchsorted(cumulative, base + EDGE_BATCH_STATES, side="right"))
+            stop = max(stop, start + 1)
+            _check_chunk(checker, vertices, u, v, steps, interior, vertex_labels,
+                         np.arange(start, min(stop, count)), static, movable, changes)
+            bar.update(int(interior[start:stop].sum()))
+            start = stop
+    return static, movable, changes, total_states
+
+
+def _check_chunk(
+    checker: CollisionChecker,
+    vertices: np.ndarray,
+    u: np.ndarray,
+    v: np.ndarray,
+    steps: np.ndarray,
+    interior: np.ndarray,
+    labels: np.ndarray,
+    ids: np.ndarray,
+    static: np.ndarray,
+    movable: np.ndarray,
+    changes: np.ndarray,
+) -> None:
+    ids = ids[interior[ids] > 0]
+    if len(ids) == 0:
+        return
+    counts = interior[ids]
+    owner = np.repeat(np.arange(len(ids)), counts)  # chunk-local edge of each state
+    offsets = np.zeros(len(ids), dtype=np.int64)
+    np.cumsum(counts[:-1], out=offsets[1:])
+    k = np.arange(len(owner)) - offsets[owner] + 1  # 1 .. n-1 within its edge
+    t = k * (1.0 / steps[ids][owner])  # as np.linspace computes them
+    a = vertices[u[ids]][owner]
+    b = vertices[v[ids]][owner]
+    states = a + t[:, None] * (b - a)
+    arrays = checker.contact_arrays(states)
+    s_static = np.asarray(arrays.static, dtype=bool)
+    s_movable = np.asarray(arrays.movable, dtype=np.int64)
+    s_labels = np.asarray(arrays.labels, dtype=np.int64)
+    static[ids] = np.logical_or.reduceat(s_static, offsets)
+    movable[ids] |= np.bitwise_or.reduceat(s_movable, offsets)
+    # label sequence: label(u), interior states..., label(v); count the changes
+    previous = np.empty_like(s_labels)
+    previous[1:] = s_labels[:-1]
+    previous[offsets] = labels[u[ids]]
+    flips = (s_labels != previous).astype(np.int64)
+    last = s_labels[offsets + counts - 1]
+    total = np.add.reduceat(flips, offsets) + (last != labels[v[ids]])
+    changes[ids] = np.minimum(total, MAX_CHANGES).astype(np.int8)
+
+
+def ompl_version() -> str:
+    try:
+        import ompl
+
+        return str(getattr(ompl, "__version__", "unknown"))
+    except ImportError:  # pragma: no cover
+        return "missing"
