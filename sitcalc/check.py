@@ -138,7 +138,7 @@ def show(term: object) -> str:
     if isinstance(term, S0):
         return "s0"
     if isinstance(term, Do):
-        if len(term.actions) == 1 and not isinstance(term.sit, S0):
+        if len(term.actions) == 1:
             return f"do({show(term.actions[0])}, {show(term.sit)})"
         return f"do([{', '.join(show(a) for a in term.actions)}], {show(term.sit)})"
     return str(term)
@@ -553,9 +553,7 @@ class _Stmt:
                                               and isinstance(last, Var)):
                 sit = args.pop()
         if len(args) != sym.arity:
-            extra = " (and, for a fluent, an optional situation)" if sym.kind in (
-                K.FLUENT, K.FUNCTIONAL) else ""
-            self.errors.add(f"{sym.word} {sym.name} {sym.takes()}{extra}, but is given "
+            self.errors.add(f"{sym.word} {sym.name} {sym.takes()}, but is given "
                             f"{len(args)}", app.pos)
             return App(app.name, self.poisoned_args(args), app.pos, None, sym.kind)
         checked = tuple(
@@ -789,6 +787,7 @@ class _Stmt:
         for d in f.vars:
             if d.name in scope:
                 self.errors.add(f"{d.name} is quantified twice here", d.pos)
+                scope[d.name].poisoned = True
             elif self._find(d.name) is not None:
                 self.errors.add(f"{d.name} is already a variable here; give the quantified "
                                 f"variable another name", d.pos)
@@ -884,9 +883,9 @@ class _Stmt:
                             f"value in common", b.pos)
             return
         if b.int_pos is not None and any(isinstance(v, str) for v in domain):
-            self.errors.add(f"{b.name} is used as an integer but can be "
-                            f"{', '.join(str(v) for v in _sorted(domain) if isinstance(v, str))}",
-                            b.int_pos)
+            others = ", ".join(str(v) for v in _sorted(domain) if isinstance(v, str))
+            self.errors.add(f"{b.name} is used as an integer but can be {others}, which are "
+                            f"not integers", b.int_pos)
             return
         b.domain = _sorted(domain)
 
@@ -942,6 +941,7 @@ class _Checker:
         self.constraints: list[Always] = []
         self.goals: list[Goal] = []
         self.init_literals: list[_InitLiteral] = []
+        self.init_broken: set[str] = set()  # fluents in initial statements with errors
 
     # ----------------------------------------------------------------- entry
     def run(self) -> Theory:
@@ -977,7 +977,8 @@ class _Checker:
                 values = self.sort_eval.values(st.expr, index, introduce=True,
                                                defining=st.name)
                 if values is not None and not values:
-                    self.errors.add(f"sort {st.name} has no values", st.pos)
+                    self.errors.add(f"sort {st.name} has no values",
+                                    getattr(st.expr, "pos", st.pos))
                     values = None
                 info.values = values
             elif isinstance(st, FluentDecl | RigidDecl | ActionDecl):
@@ -1238,18 +1239,20 @@ class _Checker:
 
     # ----------------------------------------------------------------- initial situation
     def _initially(self, index: int, st: Initially) -> None:
-        sc = _Stmt(self, index, "an initial statement", sit_mode="initial")
-        before = len(self.errors)
-        checked: Formula = self._closed(sc, st.formula)
-        if len(self.errors) == before:
-            self._literals(checked, fact=False)
+        self._initial_statement(index, st.formula, "an initial statement", fact=False)
 
     def _fact(self, index: int, st: Fact) -> None:
-        sc = _Stmt(self, index, "a fact", sit_mode="initial")
+        self._initial_statement(index, st.formula, "a fact", fact=True)
+
+    def _initial_statement(self, index: int, formula: Formula, where: str, fact: bool) -> None:
+        sc = _Stmt(self, index, where, sit_mode="initial")
         before = len(self.errors)
-        checked: Formula = self._closed(sc, st.formula)
+        checked: Formula = self._closed(sc, formula)
         if len(self.errors) == before:
-            self._literals(checked, fact=True)
+            self._literals(checked, fact=fact)
+        if len(self.errors) != before:
+            # a value it may give is unknown: do not also say that it gives none
+            self.init_broken.update(n.name for n in _nodes(formula) if isinstance(n, App))
 
     def _literals(self, f: Formula, *, fact: bool) -> None:
         what = "a fact" if fact else "initially"
@@ -1375,7 +1378,8 @@ class _Checker:
     def _missing_values(self, init_values: tuple[tuple[GroundAtom, Value], ...]) -> None:
         given = {atom for atom, _ in init_values}
         for sym in self.tables.symbols.values():
-            if sym.kind != K.FUNCTIONAL or any(a is None for a in sym.args):
+            if sym.kind != K.FUNCTIONAL or sym.shared or sym.name in self.init_broken or any(
+                    a is None for a in sym.args):
                 continue
             missing: list[GroundAtom] = []
             for combo in itertools.product(*(_sorted(a or ()) for a in sym.args)):
@@ -1399,14 +1403,15 @@ class _Checker:
                 init_values: tuple[tuple[GroundAtom, Value], ...]) -> Theory:
         assert self.tf is not None
         t = self.tables
-        sorts = tuple(sorted((name, _sorted(info.values or ()))
-                             for name, info in t.sorts.items()))
+        # declaration order (deterministic: the same text gives the same order)
+        sorts = tuple((info.name, _sorted(info.values or ()))
+                      for info in sorted(t.sorts.values(), key=lambda i: i.index))
         symbols = tuple(
             Signature(sym.name, sym.kind, tuple(_sorted(a or ()) for a in sym.args),
                       sym.arg_sorts,
                       _sorted(sym.value) if sym.value is not None else None,
                       sym.value_sort, sym.shared, sym.pos)
-            for sym in sorted(t.symbols.values(), key=lambda s: s.name))
+            for sym in sorted(t.symbols.values(), key=lambda s: s.index))
         return Theory(
             path=self.tf.path,
             source=self.tf,
@@ -1455,6 +1460,19 @@ def _vars(node: object) -> Iterator[Var]:
         yield from _vars(node.right)
 
 
+def _nodes(node: object) -> Iterator[object]:
+    """Every AST node under `node`."""
+    if isinstance(node, tuple):
+        for item in node:
+            yield from _nodes(item)
+        return
+    if isinstance(node, Pos) or not is_dataclass(node):
+        return
+    yield node
+    for f in fields(node):
+        yield from _nodes(getattr(node, f.name))
+
+
 def _unique_vars(variables: Iterable[Var]) -> list[Var]:
     seen: dict[str, Var] = {}
     for v in variables:
@@ -1500,22 +1518,33 @@ def check(tf: TheoryFile) -> Theory:
     return _Checker(tf).run()
 
 
-def extend(theory: Theory, statements: tuple[Statement, ...]) -> Theory:
-    """The theory rechecked with `statements` appended (for a REPL that adds statements)."""
+def extend(theory: Theory, statements: tuple[Statement, ...], *,
+           sources: tuple[tuple[str, str], ...] = ()) -> Theory:
+    """The theory rechecked with `statements` appended (for a REPL that adds statements).
+
+    `sources` are `(file, text)` pairs of the new statements' text, for error lines.
+    """
     src = theory.source
-    return check(TheoryFile(src.path, src.statements + tuple(statements), src.sources))
+    return check(TheoryFile(src.path, src.statements + tuple(statements),
+                            src.sources + tuple(sources)))
 
 
 def check_formula(theory: Theory, formula: Formula, *, where: str = "goal",
-                  text: str | None = None) -> Formula:
+                  text: str | None = None, free_vars: bool | None = None) -> Formula:
     """Check a goal or query formula against a checked theory.
 
-    No situation terms are allowed (the situation is implicit) and every variable must be
-    quantified: a free variable in a goal is an error. `text`, when given, is the source the
-    formula was read from (for the line shown under an error).
+    No situation terms are allowed (the situation is implicit). In a goal or a query
+    (`where` is "goal" or "query") every variable must be quantified: a free variable is an
+    error, since a planner user would otherwise not know whether it is meant for some or for
+    every value. With `free_vars=True` (or any other `where`, e.g. "formula" or "a state
+    constraint") free variables are universally quantified over their inferred sorts, as in
+    a theory's statements. `text`, when given, is the source the formula was read from (for
+    the line shown under an error).
     """
+    if free_vars is None:
+        free_vars = where not in ("goal", "query")
     ck = _Checker(theory.source, _Tables.of_theory(theory), text)
-    sc = _Stmt(ck, _EVERYTHING, where, free="error")
+    sc = _Stmt(ck, _EVERYTHING, where, free="universal" if free_vars else "error")
     checked = sc.formula(formula)
     sc.resolve()
     ck.errors.raise_if_any()
