@@ -46,7 +46,10 @@ BACKENDS = ("fast", "fcl", "pybullet")
 
 @dataclass(frozen=True)
 class Contact:
-    """What the robot meets in one configuration (see the module docstring)."""
+    """What the robot meets in one configuration (see the module docstring).
+
+    When `static` holds the state is forbidden in every situation and `movable` is empty
+    (backends stop looking at the first static contact)."""
 
     static: bool
     movable: frozenset[str]
@@ -205,6 +208,11 @@ class CheckerBase:
 
     def contact_arrays(self, qs: np.ndarray) -> ContactArrays:  # pragma: no cover - abstract
         raise NotImplementedError
+
+    def _arrays(self, static: np.ndarray, movable: np.ndarray, labels: np.ndarray) -> ContactArrays:
+        """Package a batch; `movable` is cleared where `static` holds (see `Contact`)."""
+        movable[static] = 0
+        return ContactArrays(static, movable, labels, self.movable_names, self.label_atoms)
 
     def _as_batch(self, qs: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
         arr = np.asarray(qs, dtype=float)

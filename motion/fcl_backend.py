@@ -350,7 +350,7 @@ class FclChecker(CheckerBase):
             static[i] |= hit_static
             movable[i] = hit_movable
         labels = self.labels.masks(hands)
-        return ContactArrays(static, movable, labels, self.movable_names, self.label_atoms)
+        return self._arrays(static, movable, labels)
 
     def _check(self) -> tuple[bool, int]:
         state = {"static": False, "movable": 0}
@@ -372,8 +372,10 @@ class FclChecker(CheckerBase):
             if owner == _Owner.OBJECT:
                 if link not in hand_links:
                     state["static"] = True
+                    return True
             elif owner == _Owner.STATIC:
                 state["static"] = True
+                return True
             else:
                 state["movable"] |= 1 << owner
             return False

@@ -25,6 +25,8 @@ import math
 
 import numpy as np
 
+from sitcalc.errors import MotionError
+
 from .collision import CheckerBase, ContactArrays
 from .robot import Kinematics, arm_segments, rpy_matrix
 from .world import World
@@ -173,28 +175,35 @@ def segment_cylinder_distance(
 
 
 class LabelFunctions:
-    """The world's labeling functions, vectorised over hand points.
+    """The world's labeling functions, vectorised over hand points `p` (B, 3).
 
-    `hand_near` (atom, object, distance): with the hand point `p`, the touchable face's
-    centre `c`, unit normal `n`, spanning axes `u`, `v` and half extents `hu`, `hv`:
-    `du = (p-c).u`, `dv = (p-c).v`, `dn = (p-c).n`. The atom holds when
+    `hand_near` (object, distance): with the touchable face's centre `c`, unit normal `n`,
+    spanning axes `u`, `v` and half extents `hu`, `hv`: `du = (p-c).u`, `dv = (p-c).v`,
+    `dn = (p-c).n`. The atom holds when
     `sqrt(max(|du|-hu,0)^2 + max(|dv|-hv,0)^2 + max(dn,0)^2) <= hand_radius + distance`
     and `dn >= -depth` (the hand point is not behind the object; `depth` is the box's extent
     along `n`).
+
+    `hand_in` (min, max): the atom holds when `min <= p < max` on every axis.
     """
 
     def __init__(self, world: World) -> None:
         self.atoms = tuple(label.atom for label in world.labels)
+        if len(self.atoms) > 62:
+            raise MotionError("at most 62 labeled atoms per world are supported")
+        near = [j for j, label in enumerate(world.labels) if label.kind == "hand_near"]
+        inside = [j for j, label in enumerate(world.labels) if label.kind == "hand_in"]
+        self.near_index = np.array(near, dtype=np.int64)
+        self.in_index = np.array(inside, dtype=np.int64)
         rows = []
-        for label in world.labels:
+        for j in near:
+            label = world.labels[j]
             obj = world.object(label.object)
             centre, normal, u, v, hu, hv = obj.face()
             rot = rpy_matrix(obj.pose.rpy)
             axis = int(np.argmax(np.abs(rot.T @ np.asarray(normal))))
-            depth = obj.size[axis]
-            rows.append(
-                (centre, normal, u, v, hu, hv, depth, world.robot.hand_radius + label.distance)
-            )
+            threshold = world.robot.hand_radius + label.distance
+            rows.append((centre, normal, u, v, hu, hv, obj.size[axis], threshold))
         count = len(rows)
         self.centre = np.array([r[0] for r in rows], dtype=float).reshape(count, 3)
         self.normal = np.array([r[1] for r in rows], dtype=float).reshape(count, 3)
@@ -204,25 +213,27 @@ class LabelFunctions:
         self.half_v = np.array([r[5] for r in rows], dtype=float)
         self.depth = np.array([r[6] for r in rows], dtype=float)
         self.threshold = np.array([r[7] for r in rows], dtype=float)
-        self.bits = (
-            (np.int64(1) << np.arange(count, dtype=np.int64)) if count else np.zeros(0, np.int64)
-        )
-        if count > 62:
-            raise ValueError("at most 62 labeled atoms per world are supported")
+        self.lo = np.array([world.labels[j].region_min for j in inside], dtype=float).reshape(-1, 3)
+        self.hi = np.array([world.labels[j].region_max for j in inside], dtype=float).reshape(-1, 3)
+        self.bits = np.int64(1) << np.arange(len(self.atoms), dtype=np.int64)
 
     def truth(self, hand: np.ndarray) -> np.ndarray:
         """(B, L) booleans: label j holds at hand point i."""
-        if not self.atoms:
-            return np.zeros((len(hand), 0), dtype=bool)
-        diff = hand[:, None, :] - self.centre[None, :, :]
-        du = np.einsum("bli,li->bl", diff, self.u)
-        dv = np.einsum("bli,li->bl", diff, self.v)
-        dn = np.einsum("bli,li->bl", diff, self.normal)
-        eu = np.maximum(np.abs(du) - self.half_u, 0.0)
-        ev = np.maximum(np.abs(dv) - self.half_v, 0.0)
-        en = np.maximum(dn, 0.0)
-        dist = np.sqrt(eu * eu + ev * ev + en * en)
-        return (dist <= self.threshold) & (dn >= -self.depth)
+        out = np.zeros((len(hand), len(self.atoms)), dtype=bool)
+        if len(self.near_index):
+            diff = hand[:, None, :] - self.centre[None, :, :]
+            du = np.einsum("bli,li->bl", diff, self.u)
+            dv = np.einsum("bli,li->bl", diff, self.v)
+            dn = np.einsum("bli,li->bl", diff, self.normal)
+            eu = np.maximum(np.abs(du) - self.half_u, 0.0)
+            ev = np.maximum(np.abs(dv) - self.half_v, 0.0)
+            en = np.maximum(dn, 0.0)
+            dist = np.sqrt(eu * eu + ev * ev + en * en)
+            out[:, self.near_index] = (dist <= self.threshold) & (dn >= -self.depth)
+        if len(self.in_index):
+            p = hand[:, None, :]
+            out[:, self.in_index] = np.all((p >= self.lo[None]) & (p < self.hi[None]), axis=2)
+        return out
 
     def masks(self, hand: np.ndarray) -> np.ndarray:
         """(B,) int64 bit masks over `atoms`."""
@@ -401,7 +412,7 @@ class FastChecker(CheckerBase):
         if scene.meshes:
             self._meshes(starts, ends, lo, hi, static, movable)
         labels = self.labels.masks(ends[:, self.hand])
-        return ContactArrays(static, movable, labels, self.movable_names, self.label_atoms)
+        return self._arrays(static, movable, labels)
 
     @staticmethod
     def _record(

@@ -19,7 +19,7 @@ import math
 import re
 import tomllib
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -29,7 +29,7 @@ from sitcalc.errors import CpmpError, MotionError, WorldError
 SCHEMA_VERSION = 1
 PLANNERS = ("prm", "prmstar", "lazyprm")
 SHAPES = ("box", "sphere", "cylinder", "mesh")
-LABEL_KINDS = ("hand_near",)
+LABEL_KINDS = ("hand_near", "hand_in")
 MIN_JOINTS, MAX_JOINTS = 2, 9
 
 Vec3 = tuple[float, float, float]
@@ -112,13 +112,19 @@ class WorldObject:
 
 @dataclass(frozen=True)
 class Label:
-    """The labeling function of one ground shared atom. `hand_near`: the atom holds when the
-    hand's surface is within `distance` of the object's touchable face (docs/world.md)."""
+    """The labeling function of one ground shared atom (docs/world.md).
+
+    `hand_near`: the atom holds when the hand's surface is within `distance` of the touchable
+    face of the object named `object`. `hand_in`: the atom holds when the hand point lies in
+    the axis-aligned box `[region_min, region_max)` (half-open, so boxes can tile space);
+    `object` is "" and `distance` 0 then."""
 
     atom: str
     kind: str
     object: str
     distance: float
+    region_min: Vec3 | None = None
+    region_max: Vec3 | None = None
     pos: Pos | None = field(default=None, compare=False, hash=False, repr=False)
 
 
@@ -155,6 +161,7 @@ class Robot:
     hand_offset: Vec3 = (0.0, 0.0, 0.0)
     hand_radius: float = 0.0
     joint_names: tuple[str, ...] = ()
+    start: tuple[float, ...] | None = None
     self_collision: bool = True
     self_collision_ignore: tuple[tuple[str, str], ...] = ()
 
@@ -230,7 +237,14 @@ class World:
                 for o in self.objects
             ],
             "labels": [
-                {"atom": la.atom, "kind": la.kind, "object": la.object, "distance": la.distance}
+                {
+                    "atom": la.atom,
+                    "kind": la.kind,
+                    "object": la.object,
+                    "distance": la.distance,
+                    "min": la.region_min,
+                    "max": la.region_max,
+                }
                 for la in self.labels
             ],
         }
@@ -635,6 +649,16 @@ def _robot(source: _Source) -> Robot:
         robot = _generated_robot(table, base, self_collision, ignore)
     else:
         robot = _urdf_robot(table, base, self_collision, ignore)
+    if table.has("start"):
+        start = table.numbers("start", robot.dof)
+        for k, value in enumerate(start):
+            if not robot.lower[k] <= value <= robot.upper[k]:
+                raise table.error(
+                    "start",
+                    f"[robot]: 'start' value {value:g} of joint {k + 1} is outside its "
+                    f"limits [{robot.lower[k]:g}, {robot.upper[k]:g}]",
+                )
+        robot = replace(robot, start=start)
     table.finish()
     return robot
 
@@ -882,12 +906,26 @@ def _labels(source: _Source, objects: tuple[WorldObject, ...]) -> tuple[Label, .
                 + ", ".join(LABEL_KINDS)
                 + ")",
             )
+        if kind == "hand_in":
+            lo = table.vec3("min")
+            hi = table.vec3("max")
+            if not all(a < b for a, b in zip(lo, hi, strict=True)):
+                raise table.error("max", f"{table.title}: 'max' must exceed 'min' on every axis")
+            for key in ("object", "distance"):
+                if table.has(key):
+                    raise table.error(key, f"{table.title}: '{key}' is for kind 'hand_near'")
+            table.finish()
+            out.append(Label(atom, kind, "", 0.0, lo, hi, table.where()))
+            continue
+        for key in ("min", "max"):
+            if table.has(key):
+                raise table.error(key, f"{table.title}: '{key}' is for kind 'hand_in'")
         obj = table.string("object")
         if obj not in object_names:
             raise table.error("object", f"{table.title}: no [[object]] named {obj!r}")
         distance = table.number("distance", 0.02, nonneg=True)
         table.finish()
-        out.append(Label(atom, kind, obj, distance, table.where()))
+        out.append(Label(atom, kind, obj, distance, pos=table.where()))
     return tuple(out)
 
 
