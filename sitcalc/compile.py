@@ -1,0 +1,1470 @@
+"""The compiler: a checked `Theory` -> an ASP `Program` in the parts `base`, `step(t)`, `check(t)`.
+
+The vocabulary of the emitted program is documented in docs/asp.md; the fixed rules (action
+choice, explanation closure, functional fluents, loop-freedom, the goal switch) are in
+`encodings/sitcalc.lp` and are merged into the parts here. What this module emits:
+
+* base: sorts and anonymous domains, the ground fluent/functional/shared atoms, rigid facts,
+  the initial state, relaxed reachability (`r_true/r_false/r_val/r_occ`, so that `action/1`
+  holds only for actions that can ever be executed), state constraints at state 0, and the
+  auxiliary predicates that do not depend on the step.
+* step(t): `poss/2` from the precondition axioms, `cause_pos/cause_neg/assign` from effect
+  axioms, `holds/val` from successor state axioms, state constraints at state `t`.
+* check(t): `goal(t)`.
+
+First-order formulas become normal rules by the Lloyd-Topor transformation: conjunctions are
+rule bodies, disjunctions several rules, negation `not`, universal quantifiers (and negated
+existential ones) `not aux_<n>_<hint>(...)` over an auxiliary predicate that collects the
+counterexamples. Every variable gets a domain literal (`sort(S, X)` or `dom(K, X)`) unless a
+positive literal already binds it within its domain, so every rule is safe. The output is
+deterministic: same theory, same text.
+"""
+
+from __future__ import annotations
+
+import importlib.resources
+import re
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass, fields, is_dataclass
+from pathlib import Path
+
+from .ast import (
+    S0,
+    Always,
+    And,
+    App,
+    Arith,
+    Atom,
+    BoolConst,
+    Compare,
+    Do,
+    Effect,
+    EffectAxiom,
+    Formula,
+    Goal,
+    Iff,
+    Implies,
+    Int,
+    Member,
+    Not,
+    Or,
+    Pos,
+    PossAxiom,
+    Quant,
+    RangeLit,
+    SetLit,
+    SortName,
+    SortRef,
+    SSAxiom,
+    SymbolKind,
+    Term,
+    UnionSort,
+    Value,
+    Var,
+    VarDecl,
+)
+from .errors import CheckError
+from .program import PARTS, Program
+from .theory import Signature, Theory
+
+__all__ = ["compile_theory", "compile_text", "fixed_parts", "show_formula", "show_term"]
+
+
+# =========================================================================== ASP terms
+
+
+@dataclass(frozen=True)
+class AVar:
+    name: str
+
+
+@dataclass(frozen=True)
+class ASym:
+    """A constant (`key1`) or an integer."""
+
+    value: str | int
+
+
+@dataclass(frozen=True)
+class AParam:
+    """The parameter `t` of the parts step(t) and check(t)."""
+
+
+@dataclass(frozen=True)
+class AFun:
+    name: str
+    args: tuple[ATerm, ...]
+
+
+@dataclass(frozen=True)
+class ABin:
+    op: str  # "+" | "-"
+    left: ATerm
+    right: ATerm
+
+
+ATerm = AVar | ASym | AParam | AFun | ABin
+
+T = AParam()
+PREV = ABin("-", T, ASym(1))
+ZERO = ASym(0)
+
+
+def fun(name: str, args: Sequence[ATerm]) -> ATerm:
+    return AFun(name, tuple(args)) if args else ASym(name)
+
+
+def render_term(term: ATerm) -> str:
+    if isinstance(term, AVar):
+        return term.name
+    if isinstance(term, ASym):
+        return str(term.value)
+    if isinstance(term, AParam):
+        return "t"
+    if isinstance(term, AFun):
+        return f"{term.name}({','.join(render_term(a) for a in term.args)})"
+    right = render_term(term.right)
+    if isinstance(term.right, ABin) or (
+        isinstance(term.right, ASym) and isinstance(term.right.value, int) and term.right.value < 0
+    ):
+        right = f"({right})"
+    return f"{render_term(term.left)}{term.op}{right}"
+
+
+def term_vars(term: ATerm) -> Iterator[str]:
+    if isinstance(term, AVar):
+        yield term.name
+    elif isinstance(term, AFun):
+        for arg in term.args:
+            yield from term_vars(arg)
+    elif isinstance(term, ABin):
+        yield from term_vars(term.left)
+        yield from term_vars(term.right)
+
+
+def has_param(term: ATerm) -> bool:
+    if isinstance(term, AParam):
+        return True
+    if isinstance(term, AFun):
+        return any(has_param(a) for a in term.args)
+    if isinstance(term, ABin):
+        return has_param(term.left) or has_param(term.right)
+    return False
+
+
+def has_sym(term: ATerm, name: str) -> bool:
+    if isinstance(term, ASym):
+        return term.value == name
+    if isinstance(term, AFun):
+        return any(has_sym(a, name) for a in term.args)
+    if isinstance(term, ABin):
+        return has_sym(term.left, name) or has_sym(term.right, name)
+    return False
+
+
+def subst(term: ATerm, mapping: dict[str, ATerm]) -> ATerm:
+    if isinstance(term, AVar):
+        return mapping.get(term.name, term)
+    if isinstance(term, AFun):
+        return AFun(term.name, tuple(subst(a, mapping) for a in term.args))
+    if isinstance(term, ABin):
+        return ABin(term.op, subst(term.left, mapping), subst(term.right, mapping))
+    return term
+
+
+def replace_sym(term: ATerm, name: str, by: ATerm) -> ATerm:
+    if isinstance(term, ASym) and term.value == name:
+        return by
+    if isinstance(term, AFun):
+        return AFun(term.name, tuple(replace_sym(a, name, by) for a in term.args))
+    if isinstance(term, ABin):
+        return ABin(term.op, replace_sym(term.left, name, by), replace_sym(term.right, name, by))
+    return term
+
+
+def ground_value(term: ATerm) -> ATerm | None:
+    """The term with integer arithmetic evaluated, if it is ground (else None)."""
+    if isinstance(term, ASym):
+        return term
+    if isinstance(term, AFun):
+        args = [ground_value(a) for a in term.args]
+        if any(a is None for a in args):
+            return None
+        return AFun(term.name, tuple(a for a in args if a is not None))
+    if isinstance(term, ABin):
+        left, right = ground_value(term.left), ground_value(term.right)
+        if isinstance(left, ASym) and isinstance(right, ASym):
+            a, b = left.value, right.value
+            if isinstance(a, int) and isinstance(b, int):
+                return ASym(a + b if term.op == "+" else a - b)
+        return None
+    return None
+
+
+# =========================================================================== literals and rules
+
+
+NEGATED_OP = {"=": "!=", "!=": "=", "<": ">=", ">=": "<", ">": "<=", "<=": ">"}
+
+
+@dataclass(frozen=True)
+class Lit:
+    """`pred(args)` ("pos"), `not pred(args)` ("neg"), a comparison ("cmp": args = left,
+    right) or a conditional literal `pred(args) : cond` ("cond", with its local variables)."""
+
+    kind: str
+    pred: str = ""
+    args: tuple[ATerm, ...] = ()
+    op: str = ""
+    cond: tuple[Lit, ...] = ()
+    local: tuple[str, ...] = ()
+
+    def atom_text(self) -> str:
+        if not self.args:
+            return self.pred
+        return f"{self.pred}({','.join(render_term(a) for a in self.args)})"
+
+    def text(self) -> str:
+        if self.kind == "pos":
+            return self.atom_text()
+        if self.kind == "neg":
+            return "not " + self.atom_text()
+        if self.kind == "cmp":
+            return f"{render_term(self.args[0])} {self.op} {render_term(self.args[1])}"
+        return self.atom_text() + " : " + ", ".join(c.text() for c in self.cond)
+
+    def vars(self) -> Iterator[str]:
+        local = set(self.local)
+        for arg in self.args:
+            for name in term_vars(arg):
+                if name not in local:
+                    yield name
+        for c in self.cond:
+            for name in c.vars():
+                if name not in local:
+                    yield name
+
+    def map_terms(self, func: Callable[[ATerm], ATerm]) -> Lit:
+        return Lit(self.kind, self.pred, tuple(func(a) for a in self.args), self.op,
+                   tuple(c.map_terms(func) for c in self.cond), self.local)
+
+    def has_param(self) -> bool:
+        return any(has_param(a) for a in self.args) or any(c.has_param() for c in self.cond)
+
+    def has_sym(self, name: str) -> bool:
+        return any(has_sym(a, name) for a in self.args) or any(c.has_sym(name) for c in self.cond)
+
+
+def pos(pred: str, *args: ATerm) -> Lit:
+    return Lit("pos", pred, tuple(args))
+
+
+def cmp(op: str, left: ATerm, right: ATerm) -> Lit:
+    return Lit("cmp", args=(left, right), op=op)
+
+
+def negate(lit: Lit) -> Lit:
+    if lit.kind == "pos":
+        return Lit("neg", lit.pred, lit.args)
+    if lit.kind == "neg":
+        return Lit("pos", lit.pred, lit.args)
+    if lit.kind == "cmp":
+        return Lit("cmp", args=lit.args, op=NEGATED_OP[lit.op])
+    raise AssertionError("a conditional literal cannot be negated")
+
+
+@dataclass(frozen=True)
+class Rule:
+    head: Lit | None
+    body: tuple[Lit, ...]
+
+    def text(self) -> str:
+        # a conditional literal's condition would swallow the literals after a `,`
+        sep = "; " if any(lit.kind == "cond" for lit in self.body) else ", "
+        body = sep.join(lit.text() for lit in self.body)
+        if self.head is None:
+            return f":- {body}."
+        if not body:
+            return f"{self.head.text()}."
+        return f"{self.head.text()} :- {body}."
+
+    def map_terms(self, func: Callable[[ATerm], ATerm]) -> Rule:
+        head = self.head.map_terms(func) if self.head is not None else None
+        return Rule(head, tuple(lit.map_terms(func) for lit in self.body))
+
+    def lits(self) -> Iterator[Lit]:
+        if self.head is not None:
+            yield self.head
+        yield from self.body
+
+
+# =========================================================================== domains
+
+
+@dataclass(frozen=True)
+class ActionDom:
+    """The domain of an action variable: the ground actions."""
+
+
+ACTIONS = ActionDom()
+Dom = tuple[Value, ...] | ActionDom
+
+
+def value_key(value: Value) -> tuple[int, int, str]:
+    return (0, value, "") if isinstance(value, int) else (1, 0, value)
+
+
+def sort_values(values: Iterable[Value]) -> tuple[Value, ...]:
+    return tuple(sorted(set(values), key=value_key))
+
+
+def subdomain(small: Dom, big: Dom) -> bool:
+    if isinstance(small, ActionDom) or isinstance(big, ActionDom):
+        return isinstance(small, ActionDom) and isinstance(big, ActionDom)
+    return set(small) <= set(big)
+
+
+def value_term(value: Value) -> ASym:
+    return ASym(value)
+
+
+VAR_RE = re.compile(r"_*[A-Z][A-Za-z0-9_']*")
+
+
+# =========================================================================== AST helpers
+
+
+def _children(node: object) -> Iterator[object]:
+    if isinstance(node, tuple):
+        yield from node
+    elif is_dataclass(node) and not isinstance(node, type):
+        for f in fields(node):
+            if f.name == "pos":
+                continue
+            yield getattr(node, f.name)
+
+
+def all_var_names(node: object) -> set[str]:
+    """Every variable name written anywhere in `node` (a statement, formula or term)."""
+    names: set[str] = set()
+    stack = [node]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, Var):
+            names.add(item.name)
+        elif isinstance(item, VarDecl):
+            names.add(item.name)
+        stack.extend(_children(item))
+    return names
+
+
+def term_var_nodes(term: Term | None) -> Iterator[Var]:
+    """Object and action variables of a term (situation arguments are not looked into)."""
+    if isinstance(term, Var):
+        if term.kind != "situation":
+            yield term
+    elif isinstance(term, App):
+        for arg in term.args:
+            yield from term_var_nodes(arg)
+    elif isinstance(term, Arith):
+        yield from term_var_nodes(term.left)
+        yield from term_var_nodes(term.right)
+
+
+def formula_terms(phi: Formula) -> Iterator[Term]:
+    if isinstance(phi, Atom):
+        yield phi.term
+    elif isinstance(phi, Compare):
+        yield phi.left
+        yield phi.right
+    elif isinstance(phi, Member):
+        yield phi.term
+        if isinstance(phi.collection, SetLit):
+            yield from phi.collection.items
+
+
+def subformulas(phi: Formula) -> tuple[Formula, ...]:
+    if isinstance(phi, Not):
+        return (phi.body,)
+    if isinstance(phi, And | Or):
+        return phi.parts
+    if isinstance(phi, Implies | Iff):
+        return (phi.left, phi.right)
+    if isinstance(phi, Quant):
+        return (phi.body,)
+    return ()
+
+
+def free_var_nodes(phi: Formula | None, bound: frozenset[str] = frozenset()) -> Iterator[Var]:
+    """The free (object and action) variables of `phi`, in order of occurrence."""
+    if phi is None:
+        return
+    for term in formula_terms(phi):
+        for var in term_var_nodes(term):
+            if var.name not in bound:
+                yield var
+    if isinstance(phi, Quant):
+        bound = bound | {d.name for d in phi.vars}
+    for sub in subformulas(phi):
+        yield from free_var_nodes(sub, bound)
+
+
+def find_var(phi: Formula, name: str) -> Var | None:
+    """The first occurrence of variable `name` free in `phi`."""
+    for var in free_var_nodes(phi):
+        if var.name == name:
+            return var
+    return None
+
+
+def unique(items: Iterable[str]) -> list[str]:
+    seen: dict[str, None] = {}
+    for item in items:
+        seen.setdefault(item, None)
+    return list(seen)
+
+
+# =========================================================================== unparsing
+
+
+def show_term(term: Term | None) -> str:
+    if term is None:
+        return "?"
+    if isinstance(term, Var):
+        return term.name
+    if isinstance(term, Int):
+        return str(term.value)
+    if isinstance(term, App):
+        args = [show_term(a) for a in term.args]
+        if term.sit is not None:
+            args.append(show_term(term.sit))
+        return f"{term.name}({', '.join(args)})" if args else term.name
+    if isinstance(term, Arith):
+        return f"{show_term(term.left)} {term.op} {show_term(term.right)}"
+    if isinstance(term, S0):
+        return "s0"
+    if isinstance(term, Do):
+        if len(term.actions) == 1:
+            return f"do({show_term(term.actions[0])}, {show_term(term.sit)})"
+        return f"do([{', '.join(show_term(a) for a in term.actions)}], {show_term(term.sit)})"
+    return str(term)
+
+
+def show_sort(ref: SortRef | None) -> str:
+    if ref is None:
+        return "?"
+    if isinstance(ref, SortName):
+        return ref.name
+    if isinstance(ref, SetLit):
+        return "{" + ", ".join(show_term(i) for i in ref.items) + "}"
+    if isinstance(ref, RangeLit):
+        return f"{ref.lo}..{ref.hi}"
+    return " + ".join(show_sort(p) for p in ref.parts)
+
+
+_PREC = {Iff: 1, Implies: 2, Or: 3, And: 4, Not: 5}
+
+
+def show_formula(phi: Formula, prec: int = 0) -> str:
+    if isinstance(phi, BoolConst):
+        return "true" if phi.value else "false"
+    if isinstance(phi, Atom):
+        return show_term(phi.term)
+    if isinstance(phi, Compare):
+        return f"{show_term(phi.left)} {phi.op} {show_term(phi.right)}"
+    if isinstance(phi, Member):
+        coll = phi.collection
+        text = coll.name if isinstance(coll, SortName) else show_sort(coll)
+        return f"{show_term(phi.term)} in {text}"
+    if isinstance(phi, Quant):
+        decls = ", ".join(d.name + (f": {show_sort(d.sort)}" if d.sort else "") for d in phi.vars)
+        text = f"{phi.kind} {decls}. {show_formula(phi.body, 0)}"
+        return f"({text})" if prec > 0 else text
+    mine = _PREC[type(phi)]
+    if isinstance(phi, Not):
+        text = "~" + show_formula(phi.body, mine + 1)
+    elif isinstance(phi, And | Or):
+        sep = " & " if isinstance(phi, And) else " | "
+        text = sep.join(show_formula(p, mine + 1) for p in phi.parts)
+    else:
+        assert isinstance(phi, Implies | Iff)
+        sep = " -> " if isinstance(phi, Implies) else " <-> "
+        text = show_formula(phi.left, mine + 1) + sep + show_formula(phi.right, mine)
+    return f"({text})" if mine < prec else text
+
+
+def show_effect(effect: Effect) -> str:
+    text = show_term(effect.fluent)
+    if effect.value is not None:
+        return f"{text} = {show_term(effect.value)}"
+    return text if effect.positive else "~" + text
+
+
+def show_statement(stmt: object) -> str:
+    if isinstance(stmt, PossAxiom):
+        return f"poss({show_term(stmt.action)}, {stmt.sit.name}) <-> {show_formula(stmt.body)}"
+    if isinstance(stmt, SSAxiom):
+        args = [show_term(a) for a in stmt.fluent.args]
+        args.append(f"do({stmt.action_var.name}, {stmt.sit.name})")
+        head = f"{stmt.fluent.name}({', '.join(args)})"
+        if stmt.value is not None:
+            head += f" = {show_term(stmt.value)}"
+        return f"{head} <-> {show_formula(stmt.body)}"
+    if isinstance(stmt, EffectAxiom):
+        text = f"{show_term(stmt.action)} causes {' & '.join(map(show_effect, stmt.effects))}"
+        if stmt.condition is not None:
+            text += f" if {show_formula(stmt.condition)}"
+        return text
+    if isinstance(stmt, Always):
+        return f"always {show_formula(stmt.formula)}"
+    if isinstance(stmt, Goal):
+        return f"goal {show_formula(stmt.formula)}"
+    return type(stmt).__name__
+
+
+def _comment(pos: Pos | None, text: str) -> str:
+    text = " ".join(text.split())
+    if len(text) > 160:
+        text = text[:157] + "..."
+    where = f"{pos.file}:{pos.line}: " if pos is not None and pos.line > 0 else ""
+    return f"% {where}{text}"
+
+
+# =========================================================================== the fixed encoding
+
+
+_HEADER = re.compile(r"^#program\s+(base|step|check)\s*(\(\s*t\s*\))?\s*\.\s*$", re.MULTILINE)
+
+
+def _encoding_text() -> str:
+    try:
+        resource = importlib.resources.files("encodings").joinpath("sitcalc.lp")
+        if resource.is_file():
+            return resource.read_text(encoding="utf-8")
+    except (ModuleNotFoundError, OSError):  # pragma: no cover - depends on the installation
+        pass
+    # The standard library has a package named `encodings` that shadows ours; the project's
+    # `encodings/` directory lies next to the `sitcalc` package (source tree and installed).
+    path = Path(__file__).resolve().parent.parent / "encodings" / "sitcalc.lp"
+    try:
+        return path.read_text(encoding="utf-8")
+    except OSError as error:  # pragma: no cover - a broken installation
+        raise CheckError(f"cannot read the fixed encoding {path}: {error}") from None
+
+
+def fixed_parts() -> dict[str, str]:
+    """The rules of `encodings/sitcalc.lp`, split by `#program` into base, step and check."""
+    text = _encoding_text()
+    parts = {part: "" for part in PARTS}
+    matches = list(_HEADER.finditer(text))
+    if not matches:
+        parts["base"] = text
+        return parts
+    parts["base"] = text[: matches[0].start()]
+    for i, match in enumerate(matches):
+        end = matches[i + 1].start() if i + 1 < len(matches) else len(text)
+        parts[match.group(1)] += text[match.end():end]
+    return {part: body.strip("\n") + "\n" for part, body in parts.items()}
+
+
+# =========================================================================== the compiler
+
+
+class Ctx:
+    """Where a formula is compiled: the state it is evaluated in, the part its auxiliary
+    rules go to, the variable names in scope, and whether it is the relaxed (reachability)
+    reading."""
+
+    def __init__(self, time: ATerm, part: str, names: dict[str, str], relaxed: bool = False):
+        self.time = time
+        self.part = part
+        self.names = names
+        self.relaxed = relaxed
+
+    def with_names(self, names: dict[str, str]) -> Ctx:
+        return Ctx(self.time, self.part, names, self.relaxed)
+
+
+class Stmt:
+    """The compilation of one statement: its variables (ASP names and domains) and rules."""
+
+    def __init__(self, user_names: set[str]):
+        self.user_names = user_names
+        self.assigned: set[str] = set()
+        self.env: dict[str, Dom] = {}
+        self.names: dict[str, str] = {}
+        self.rules: list[tuple[str, Rule]] = []
+
+    def fresh(self, base: str, own: bool = False) -> str:
+        stem = base if VAR_RE.fullmatch(base) else "V" + base.lstrip("_")
+        if not VAR_RE.fullmatch(stem):
+            stem = "V"
+        candidates = [stem] if (own or stem not in self.user_names) else []
+        index = 1
+        while True:
+            for name in candidates:
+                if name not in self.assigned:
+                    self.assigned.add(name)
+                    return name
+            candidates = [f"{stem}{index}"]
+            if candidates[0] in self.user_names:
+                candidates = []
+            index += 1
+
+    def declare(self, var: Var) -> str:
+        """A statement-level (free) variable: its ASP name and domain."""
+        if var.name in self.names:
+            return self.names[var.name]
+        name = self.fresh(var.name, own=True)
+        self.names[var.name] = name
+        self.env[name] = var_domain(var)
+        return name
+
+    def local(self, base: str, dom: Dom, own: bool = False) -> str:
+        name = self.fresh(base, own)
+        self.env[name] = dom
+        return name
+
+    def new_pass(self) -> None:
+        """Start compiling the statement again (another reading, other rules): local
+        variable names may be reused."""
+        self.assigned = set(self.names.values())
+
+
+def var_domain(var: Var) -> Dom:
+    if var.kind == "action":
+        return ACTIONS
+    if var.domain is None:
+        raise CheckError(f"internal: variable {var.name} has no domain (is the theory checked?)",
+                         var.pos)
+    return tuple(var.domain)
+
+
+class Compiler:
+    def __init__(self, theory: Theory):
+        self.theory = theory
+        self.sigs = theory.symbol_map
+        self.sort_map = theory.sort_map
+        self.sort_by_set: dict[frozenset[Value], str] = {}
+        for name, values in theory.sorts:
+            self.sort_by_set.setdefault(frozenset(values), name)
+        self.doms: dict[frozenset[Value], int] = {}
+        self.dom_values: dict[int, tuple[Value, ...]] = {}
+        self.aux_count = 0
+        self.aux_types: dict[str, tuple[Dom | None, ...]] = {}
+        self.blocks: dict[str, list[str]] = {part: [] for part in PARTS}
+        self.uses_t = False
+        changed = {e.fluent.name for ax in theory.effects for e in ax.effects}
+        changed |= {ssa.fluent.name for ssa in theory.ssas}
+        changed |= {s.name for s in theory.fluents if s.shared}
+        self.static = frozenset(s.name for s in theory.fluents if s.name not in changed)
+        self.ssa_defined = frozenset(ssa.fluent.name for ssa in theory.ssas)
+
+    # ------------------------------------------------------------------ symbols and domains
+
+    def sig(self, name: str, pos: Pos | None = None) -> Signature:
+        sig = self.sigs.get(name)
+        if sig is None:
+            raise CheckError(f"internal: unknown symbol {name}", pos)
+        return sig
+
+    def domain_lit(self, dom: Dom, var: str) -> Lit | None:
+        """The literal that ranges `var` over `dom` (None for an empty domain)."""
+        if isinstance(dom, ActionDom):
+            return pos("action", AVar(var))
+        if not dom:
+            return None
+        key = frozenset(dom)
+        name = self.sort_by_set.get(key)
+        if name is not None:
+            return pos("sort", ASym(name), AVar(var))
+        return pos("dom", ASym(self.dom_id(dom)), AVar(var))
+
+    def dom_id(self, dom: Sequence[Value]) -> int:
+        key = frozenset(dom)
+        if key not in self.doms:
+            self.doms[key] = len(self.doms) + 1
+            self.dom_values[self.doms[key]] = sort_values(dom)
+        return self.doms[key]
+
+    def set_lit(self, values: Sequence[Value], term: ATerm) -> Lit | None:
+        if not values:
+            return None
+        name = self.sort_by_set.get(frozenset(values))
+        if name is not None:
+            return pos("sort", ASym(name), term)
+        return pos("dom", ASym(self.dom_id(values)), term)
+
+    def lit_domain(self, lit: Lit) -> tuple[Value, ...] | None:
+        """The value set a `sort/2` or `dom/2` literal ranges over."""
+        key = lit.args[0]
+        assert isinstance(key, ASym)
+        if lit.pred == "sort":
+            return self.sort_map.get(str(key.value), ())
+        return self.dom_values.get(int(key.value), ())
+
+    def fluent_typed(self, term: ATerm) -> list[tuple[str, Dom]]:
+        if not isinstance(term, AFun):
+            return []
+        sig = self.sigs.get(term.name)
+        if sig is None or len(sig.args) != len(term.args):
+            return []
+        return [(a.name, tuple(d)) for a, d in zip(term.args, sig.args, strict=True)
+                if isinstance(a, AVar)]
+
+    def typed(self, lit: Lit) -> list[tuple[str, Dom]]:
+        """The variables a positive literal binds, each with the domain it stays within."""
+        p, args = lit.pred, lit.args
+        if p in ("holds", "r_true", "r_false", "fluent", "inertial", "shared", "functional",
+                 "cause_pos", "cause_neg"):
+            return self.fluent_typed(args[0])
+        if p in ("val", "r_val", "value", "assign"):
+            out = self.fluent_typed(args[0])
+            if isinstance(args[0], AFun | ASym) and isinstance(args[1], AVar):
+                name = args[0].name if isinstance(args[0], AFun) else str(args[0].value)
+                sig = self.sigs.get(name)
+                if sig is not None and sig.value is not None and p != "assign":
+                    out.append((args[1].name, tuple(sig.value)))
+            return out
+        if p in ("occurs", "poss", "r_occ", "action"):
+            if isinstance(args[0], AVar):
+                return [(args[0].name, ACTIONS)]
+            return self.fluent_typed(args[0])
+        if p == "rigid":
+            return self.fluent_typed(args[0])
+        if p in ("sort", "dom") and isinstance(args[1], AVar):
+            values = self.lit_domain(lit)
+            return [(args[1].name, tuple(values or ()))]
+        types = self.aux_types.get(p)
+        if types is not None:
+            return [(a.name, d) for a, d in zip(args, types, strict=False)
+                    if isinstance(a, AVar) and d is not None]
+        return []
+
+    # ------------------------------------------------------------------ rules
+
+    def finalize(self, st: Stmt, head: Lit | None, body: Iterable[Lit],
+                 optional_occurs: str | None = None) -> Rule | None:
+        """Simplify a rule (substitute equalities, fold ground comparisons) and add the
+        domain literals that make it safe. None: the body can never be true."""
+        lits = list(body)
+        while True:
+            step = self._simplify_once(st, head, lits)
+            if step is None:
+                return None
+            if step is False:
+                break
+            head, lits = step
+        deduped: list[Lit] = []
+        for lit in lits:
+            if lit not in deduped:
+                deduped.append(lit)
+        lits = deduped
+        if optional_occurs is not None:
+            occ = pos("occurs", AVar(optional_occurs), T)
+            if occ in lits:
+                others = [v for lit in lits if lit != occ for v in lit.vars()]
+                if head is not None:
+                    others.extend(head.vars())
+                if optional_occurs not in others:
+                    lits.remove(occ)
+        guaranteed: set[str] = set()
+        for lit in lits:
+            if lit.kind == "pos":
+                for name, dom in self.typed(lit):
+                    if name in st.env and subdomain(dom, st.env[name]):
+                        guaranteed.add(name)
+        wanted = unique(
+            [v for v in (head.vars() if head is not None else ())]
+            + [v for lit in lits for v in lit.vars()]
+        )
+        for name in wanted:
+            if name in guaranteed:
+                continue
+            if name not in st.env:
+                raise CheckError(f"internal: ASP variable {name} has no domain")
+            dlit = self.domain_lit(st.env[name], name)
+            if dlit is None:
+                return None
+            lits.append(dlit)
+        return Rule(head, tuple(lits))
+
+    def _simplify_once(self, st: Stmt, head: Lit | None, lits: list[Lit]
+                       ) -> tuple[Lit | None, list[Lit]] | None | bool:
+        """One simplification: a new (head, body), None (false body) or False (no change)."""
+        for i, lit in enumerate(lits):
+            rest = lits[:i] + lits[i + 1:]
+            if lit.kind == "cmp":
+                folded = fold_compare(lit)
+                if folded is True:
+                    return head, rest
+                if folded is False:
+                    return None
+                if lit.op == "=":
+                    found = self._substitution(st, lit)
+                    if found is False:
+                        return None
+                    if found is not None:
+                        name, term = found
+                        mapping = {name: term}
+
+                        def apply(t: ATerm, m: dict[str, ATerm] = mapping) -> ATerm:
+                            return subst(t, m)
+
+                        new_head = head.map_terms(apply) if head is not None else None
+                        return new_head, [x.map_terms(apply) for x in rest]
+            elif lit.kind in ("pos", "neg") and lit.pred in ("sort", "dom"):
+                value = ground_value(lit.args[1])
+                if isinstance(value, ASym) or isinstance(value, AFun):
+                    values = self.lit_domain(lit) or ()
+                    inside = isinstance(value, ASym) and value.value in values
+                    if inside == (lit.kind == "pos"):
+                        return head, rest
+                    return None
+        return False
+
+    def _substitution(self, st: Stmt, lit: Lit) -> tuple[str, ATerm] | None | bool:
+        left, right = lit.args
+        for var, term in ((left, right), (right, left)):
+            if not isinstance(var, AVar) or var.name in set(term_vars(term)):
+                continue
+            dom = st.env.get(var.name)
+            if dom is None:
+                continue
+            if isinstance(dom, ActionDom):
+                if isinstance(term, AFun | ASym):
+                    return var.name, term
+                if isinstance(term, AVar) and isinstance(st.env.get(term.name), ActionDom):
+                    return var.name, term
+                continue
+            value = ground_value(term)
+            if isinstance(value, ASym):
+                if value.value in dom:
+                    return var.name, value
+                return False
+            if isinstance(term, AVar):
+                other = st.env.get(term.name)
+                if other is not None and subdomain(other, dom):
+                    return var.name, term
+        return None
+
+    def add_rule(self, st: Stmt, part: str, head: Lit | None, body: Iterable[Lit],
+                 optional_occurs: str | None = None) -> None:
+        rule = self.finalize(st, head, body, optional_occurs)
+        if rule is not None:
+            st.rules.append((part, rule))
+
+    def emit(self, comment: str, st: Stmt) -> None:
+        """Append the statement's rules, grouped by part, each group under `comment`."""
+        texts: dict[str, list[str]] = {part: [] for part in PARTS}
+        for part, rule in st.rules:
+            if part != "base" and any(lit.has_sym("t") for lit in rule.lits()):
+                rule = self._escape_t(rule)
+            texts[part].append(rule.text())
+        for part in PARTS:
+            if texts[part]:
+                self.blocks[part].append(comment + "\n" + "\n".join(texts[part]))
+
+    def _escape_t(self, rule: Rule) -> Rule:
+        """The user's constant `t` would be replaced by the step number in step(t) and
+        check(t): read it from the base fact `const_t(t)` instead."""
+        self.uses_t = True
+        used = {v for lit in rule.lits() for v in lit.vars()}
+        name = "CONST_T"
+        while name in used:
+            name += "_"
+        var = AVar(name)
+
+        def swap(term: ATerm) -> ATerm:
+            return replace_sym(term, "t", var)
+
+        rule = rule.map_terms(swap)
+        return Rule(rule.head, rule.body + (pos("const_t", var),))
+
+    # ------------------------------------------------------------------ terms
+
+    def when(self, app: App, ctx: Ctx) -> ATerm | None:
+        """The state a fluent occurrence is read in; None: read it relaxed (reachability).
+        A fluent no axiom changes is read in state 0."""
+        sit = app.sit
+        if isinstance(sit, Do):
+            raise CheckError("a situation term other than s0 or the axiom's situation "
+                             f"cannot stand here: {show_term(app)}", app.pos)
+        if app.name in self.static or isinstance(sit, S0):
+            return ZERO
+        return None if ctx.relaxed else ctx.time
+
+    def kind_of(self, app: App) -> SymbolKind:
+        if app.kind != SymbolKind.UNKNOWN:
+            return app.kind
+        sig = self.sigs.get(app.name)
+        return sig.kind if sig is not None else SymbolKind.CONSTANT
+
+    def term(self, st: Stmt, term: Term, ctx: Ctx) -> tuple[ATerm, list[Lit]]:
+        """The ASP term for `term` and the lookups (`val/3` literals) it needs."""
+        if isinstance(term, Var):
+            if term.kind == "situation":
+                raise CheckError(f"a situation cannot stand here: {term.name}", term.pos)
+            name = ctx.names.get(term.name)
+            if name is None:
+                name = st.declare(term)
+                ctx.names.setdefault(term.name, name)
+            return AVar(name), []
+        if isinstance(term, Int):
+            return ASym(term.value), []
+        if isinstance(term, Arith):
+            left, ll = self.term(st, term.left, ctx)
+            right, rl = self.term(st, term.right, ctx)
+            return ABin(term.op, left, right), ll + rl
+        if isinstance(term, App):
+            kind = self.kind_of(term)
+            if kind == SymbolKind.CONSTANT:
+                if term.args:
+                    raise CheckError(f"internal: constant {term.name} with arguments", term.pos)
+                return ASym(term.name), []
+            args, looks = self.terms(st, term.args, ctx)
+            if kind == SymbolKind.ACTION:
+                return fun(term.name, args), looks
+            if kind == SymbolKind.FUNCTIONAL:
+                sig = self.sig(term.name, term.pos)
+                flu = fun(term.name, args)
+                var = st.local("V", tuple(sig.value or ()))
+                time = self.when(term, ctx)
+                if time is None:
+                    look = pos("r_val", flu, AVar(var))
+                else:
+                    look = pos("val", flu, AVar(var), time)
+                return AVar(var), looks + [look]
+            raise CheckError(f"{term.name} is a {kind.value}, not a term", term.pos)
+        raise CheckError(f"a situation cannot stand here: {show_term(term)}",
+                         getattr(term, "pos", None))
+
+    def terms(self, st: Stmt, terms: Sequence[Term], ctx: Ctx) -> tuple[list[ATerm], list[Lit]]:
+        out: list[ATerm] = []
+        looks: list[Lit] = []
+        for t in terms:
+            a, lk = self.term(st, t, ctx)
+            out.append(a)
+            looks.extend(lk)
+        return out, looks
+
+    # ------------------------------------------------------------------ formulas
+
+    def bodies(self, st: Stmt, phi: Formula, ctx: Ctx, positive: bool) -> list[list[Lit]]:
+        """Lloyd-Topor: rule bodies whose disjunction is `phi` (or `~phi`)."""
+        if isinstance(phi, BoolConst):
+            return [[]] if phi.value == positive else []
+        if isinstance(phi, Atom):
+            return self.atom(st, phi, ctx, positive)
+        if isinstance(phi, Compare):
+            return self.compare(st, phi, ctx, positive)
+        if isinstance(phi, Member):
+            return self.member(st, phi, ctx, positive)
+        if isinstance(phi, Not):
+            return self.bodies(st, phi.body, ctx, not positive)
+        if isinstance(phi, And | Or):
+            conj = isinstance(phi, And) == positive
+            parts = [self.bodies(st, p, ctx, positive) for p in phi.parts]
+            if conj:
+                return self.conjoin(st, parts, list(phi.parts), ctx)
+            return [b for alts in parts for b in alts]
+        if isinstance(phi, Implies):
+            return self.bodies(st, Or((Not(phi.left), phi.right)), ctx, positive)
+        if isinstance(phi, Iff):
+            a, b = phi.left, phi.right
+            if positive:
+                alt = Or((And((a, b)), And((Not(a), Not(b)))))
+            else:
+                alt = Or((And((a, Not(b))), And((Not(a), b))))
+            return self.bodies(st, alt, ctx, True)
+        if isinstance(phi, Quant):
+            return self.quant(st, phi, ctx, positive)
+        raise CheckError(f"internal: not a formula: {phi!r}")
+
+    def atom(self, st: Stmt, phi: Atom, ctx: Ctx, positive: bool) -> list[list[Lit]]:
+        app = phi.term
+        kind = self.kind_of(app)
+        args, looks = self.terms(st, app.args, ctx)
+        term = fun(app.name, args)
+        if kind == SymbolKind.RIGID:
+            lit = pos("rigid", term)
+            return [looks + [lit if positive else negate(lit)]]
+        if kind != SymbolKind.FLUENT:
+            raise CheckError(f"{app.name} is not a relational fluent or rigid", app.pos)
+        time = self.when(app, ctx)
+        if time is None:
+            return [looks + [pos("r_true" if positive else "r_false", term)]]
+        lit = pos("holds", term, time)
+        return [looks + [lit if positive else negate(lit)]]
+
+    def functional_app(self, term: Term) -> bool:
+        return isinstance(term, App) and self.kind_of(term) == SymbolKind.FUNCTIONAL
+
+    def compare(self, st: Stmt, phi: Compare, ctx: Ctx, positive: bool) -> list[list[Lit]]:
+        if phi.op in ("=", "!="):
+            for side, other in ((phi.left, phi.right), (phi.right, phi.left)):
+                if not self.functional_app(side) or self.functional_app(other):
+                    continue
+                assert isinstance(side, App)
+                want = (phi.op == "=") == positive
+                time = self.when(side, ctx)
+                if time is None and not want:
+                    break
+                args, looks = self.terms(st, side.args, ctx)
+                value, vlooks = self.term(st, other, ctx)
+                flu = fun(side.name, args)
+                lit = pos("r_val", flu, value) if time is None else pos("val", flu, value, time)
+                return [looks + vlooks + [lit if want else negate(lit)]]
+        left, ll = self.term(st, phi.left, ctx)
+        right, rl = self.term(st, phi.right, ctx)
+        lit = cmp(phi.op, left, right)
+        if not positive:
+            lit = negate(lit)
+        folded = fold_compare(lit)
+        if folded is not None:
+            return [ll + rl] if folded else []
+        return [ll + rl + [lit]]
+
+    def member(self, st: Stmt, phi: Member, ctx: Ctx, positive: bool) -> list[list[Lit]]:
+        coll = phi.collection
+        if isinstance(coll, SortName):
+            values: tuple[Value, ...] | None = self.sort_map.get(coll.name)
+            if values is None:
+                raise CheckError(f"internal: unknown sort {coll.name}", coll.pos)
+        else:
+            consts: list[Value] = []
+            for item in coll.items:
+                if isinstance(item, Int):
+                    consts.append(item.value)
+                elif isinstance(item, App) and not item.args and self.sigs.get(item.name) is None:
+                    consts.append(item.name)
+                else:
+                    alt = Or(tuple(Compare("=", phi.term, i, phi.pos) for i in coll.items))
+                    return self.bodies(st, alt, ctx, positive)
+            values = sort_values(consts)
+        term, looks = self.term(st, phi.term, ctx)
+        lit = self.set_lit(values, term)
+        if lit is None:  # the empty set
+            return [] if positive else [looks]
+        return [looks + [lit if positive else negate(lit)]]
+
+    def conjoin(self, st: Stmt, parts: list[list[list[Lit]]], asts: list[Formula], ctx: Ctx
+                ) -> list[list[Lit]]:
+        """The bodies of a conjunction. One conjunct with several alternatives is distributed
+        (several rules); further ones become auxiliary predicates."""
+        distributed = False
+        alts: list[list[list[Lit]]] = []
+        for bodies, ast in zip(parts, asts, strict=True):
+            if not bodies:
+                return []
+            if len(bodies) > 1:
+                if distributed:
+                    aux = self.make_aux(st, bodies, self.free(st, ast, ctx), ctx, "or")
+                    if aux is None:
+                        return []
+                    bodies = [[aux]]
+                distributed = True
+            alts.append(bodies)
+        result: list[list[Lit]] = [[]]
+        for bodies in alts:
+            result = [r + b for r in result for b in bodies]
+        return result
+
+    def free(self, st: Stmt, phi: Formula, ctx: Ctx) -> list[str]:
+        """ASP names of the free variables of `phi` in scope `ctx`, in order of occurrence."""
+        out: list[str] = []
+        for var in free_var_nodes(phi):
+            name = ctx.names.get(var.name)
+            if name is None:
+                name = st.declare(var)
+                ctx.names.setdefault(var.name, name)
+            out.append(name)
+        return unique(out)
+
+    def bind(self, st: Stmt, phi: Quant, ctx: Ctx) -> tuple[Ctx, list[str]]:
+        names = dict(ctx.names)
+        bound: list[str] = []
+        for decl in phi.vars:
+            var = find_var(phi.body, decl.name)
+            if var is not None:
+                dom = var_domain(var)
+            elif decl.sort is not None:
+                dom = self.resolve_sort(decl.sort)
+            else:
+                raise CheckError(f"internal: quantified variable {decl.name} has no sort",
+                                 decl.pos)
+            name = st.local(decl.name, dom, own=True)
+            names[decl.name] = name
+            bound.append(name)
+        return ctx.with_names(names), bound
+
+    def resolve_sort(self, ref: SortRef) -> tuple[Value, ...]:
+        if isinstance(ref, SortName):
+            return self.sort_map.get(ref.name, ())
+        if isinstance(ref, RangeLit):
+            return tuple(range(ref.lo, ref.hi + 1))
+        if isinstance(ref, SetLit):
+            out: list[Value] = []
+            for item in ref.items:
+                if isinstance(item, Int):
+                    out.append(item.value)
+                elif isinstance(item, App):
+                    out.append(item.name)
+            return sort_values(out)
+        assert isinstance(ref, UnionSort)
+        return sort_values(v for p in ref.parts for v in self.resolve_sort(p))
+
+    def quant(self, st: Stmt, phi: Quant, ctx: Ctx, positive: bool) -> list[list[Lit]]:
+        free = self.free(st, phi, ctx)
+        inner, bound = self.bind(st, phi, ctx)
+        if (phi.kind == "exists") == positive:  # exists X. phi, or ~forall X. phi
+            return self.bodies(st, phi.body, inner, positive)
+        # forall X. phi: every X satisfies phi; ~exists X. phi: every X satisfies ~phi
+        body_positive = phi.kind == "forall"
+        hint = phi.kind
+        if ctx.relaxed:
+            # monotone reading for reachability: aux(F, X) : dom(X)
+            doms = [st.env[v] for v in bound]
+            if any(isinstance(d, ActionDom) or not d for d in doms):
+                return [[]]
+            bodies = self.bodies(st, phi.body, inner, body_positive)
+            aux = self.make_aux(st, bodies, free + bound, ctx, "all")
+            if aux is None:
+                return []
+            cond = tuple(lit for v in bound if (lit := self.domain_lit(st.env[v], v)))
+            return [[Lit("cond", aux.pred, aux.args, cond=cond, local=tuple(bound))]]
+        counter = self.bodies(st, phi.body, inner, not body_positive)
+        aux = self.make_aux(st, counter, free, ctx, hint)
+        if aux is None:  # no counterexample
+            return [[]]
+        return [[negate(aux)]]
+
+    def make_aux(self, st: Stmt, bodies: list[list[Lit]], head_vars: list[str], ctx: Ctx,
+                 hint: str) -> Lit | None:
+        """A new auxiliary predicate defined by `bodies`, over `head_vars` (and the step when a
+        body depends on it). None when no body can be true."""
+        if not bodies:
+            return None
+        timed = any(lit.has_param() for body in bodies for lit in body)
+        self.aux_count += 1
+        name = f"aux_{self.aux_count}_{hint}"
+        args = tuple(AVar(v) for v in head_vars) + ((T,) if timed else ())
+        self.aux_types[name] = tuple(st.env[v] for v in head_vars) + ((None,) if timed else ())
+        head = Lit("pos", name, args)
+        part = ctx.part if timed else "base"
+        rules = [r for b in bodies if (r := self.finalize(st, head, b)) is not None]
+        if not rules:
+            return None
+        st.rules.extend((part, r) for r in rules)
+        return head
+
+    # ------------------------------------------------------------------ statements
+
+    def stmt(self, *nodes: object, free: Iterable[Var] = ()) -> Stmt:
+        names: set[str] = set()
+        for node in nodes:
+            names |= all_var_names(node)
+        st = Stmt(names)
+        for var in free:
+            st.declare(var)
+        return st
+
+    def ctx(self, st: Stmt, time: ATerm, part: str, relaxed: bool = False) -> Ctx:
+        st.new_pass()
+        return Ctx(time, part, dict(st.names), relaxed)
+
+    def compile_declarations(self) -> None:
+        th = self.theory
+        lines = []
+        for name, values in th.sorts:
+            if values:
+                lines.append(f"sort({name},{pool(values)}).")
+        if lines:
+            self.blocks["base"].append("% sorts\n" + "\n".join(lines))
+        st = Stmt(set())
+        for sig in th.symbols:
+            if sig.kind not in (SymbolKind.FLUENT, SymbolKind.FUNCTIONAL):
+                continue
+            args = []
+            for i, dom in enumerate(sig.args):  # rules are finalized one by one: reuse names
+                st.env[f"X{i + 1}"] = tuple(dom)
+                args.append(AVar(f"X{i + 1}"))
+            term = fun(sig.name, args)
+            if sig.kind == SymbolKind.FLUENT:
+                self.add_rule(st, "base", pos("fluent", term), [])
+                decl = pos("fluent", term)
+            else:
+                self.add_rule(st, "base", pos("functional", term), [])
+                decl = pos("functional", term)
+                st.env["V"] = tuple(sig.value or ())
+                self.add_rule(st, "base", pos("value", term, AVar("V")), [decl] if args else [])
+            guard = [decl] if args else []
+            if sig.name not in self.ssa_defined:
+                self.add_rule(st, "base", pos("inertial", term), guard)
+            if sig.shared:
+                self.add_rule(st, "base", pos("shared", term), guard)
+        self.emit("% fluents (inertial: defined by effect axioms, not by a successor state "
+                  "axiom)", st)
+        if th.rigid_facts:
+            facts = sorted(th.rigid_facts, key=atom_key)
+            self.blocks["base"].append(
+                "% rigid facts\n" + "\n".join(f"rigid({ground_text(a)})." for a in facts))
+        init = [f"holds({ground_text(a)},0)." for a in sorted(th.init_true, key=atom_key)]
+        init += [f"val({ground_text(a)},{value_text(v)},0)."
+                 for a, v in sorted(th.init_values, key=lambda p: atom_key(p[0]))]
+        if init:
+            self.blocks["base"].append("% initial situation s0\n" + "\n".join(init))
+
+    def compile_actions(self) -> None:
+        by_action: dict[str, list[PossAxiom]] = {}
+        for ax in self.theory.poss:
+            by_action.setdefault(ax.action.name, []).append(ax)
+        for sig in self.theory.actions:
+            axioms = by_action.get(sig.name, [])
+            for ax in axioms:
+                self.compile_poss(ax)
+            self.compile_default_poss(sig, axioms)
+
+    def compile_default_poss(self, sig: Signature, axioms: list[PossAxiom]) -> None:
+        """Ground actions of `sig` that no precondition axiom covers: always possible."""
+        variables = tuple(Var(f"X{i + 1}", domain=tuple(d)) for i, d in enumerate(sig.args))
+        matches: list[Formula] = []
+        for ax in axioms:
+            conds: list[Formula] = []
+            seen: dict[str, int] = {}
+            for i, arg in enumerate(ax.action.args):
+                if isinstance(arg, Var) and arg.name not in seen:
+                    seen[arg.name] = i
+                elif isinstance(arg, Var):
+                    conds.append(Compare("=", variables[i], variables[seen[arg.name]]))
+                else:
+                    conds.append(Compare("=", variables[i], arg))
+            if not conds:
+                return  # an axiom covers every ground action of the symbol
+            matches.append(And(tuple(conds)))
+        uncovered: Formula = Not(Or(tuple(matches))) if matches else BoolConst(True)
+        st = self.stmt(*variables, free=variables)
+        head = fun(sig.name, [AVar(st.names[v.name]) for v in variables])
+        for body in self.bodies(st, uncovered, self.ctx(st, ZERO, "base", True), True):
+            self.add_rule(st, "base", pos("r_occ", head), body)
+        for body in self.bodies(st, uncovered, self.ctx(st, PREV, "step"), True):
+            self.add_rule(st, "step", pos("poss", head, T), [pos("action", head)] + body)
+        what = "no precondition axiom" if not axioms else "not covered by its axiom"
+        self.emit(f"% action {sig.name}: {what}, always possible", st)
+
+    def compile_poss(self, ax: PossAxiom) -> None:
+        free = list(term_var_nodes(ax.action)) + list(free_var_nodes(ax.body))
+        st = self.stmt(ax.action, ax.body, free=free)
+        ctx = self.ctx(st, ZERO, "base", relaxed=True)
+        head, looks = self.term(st, ax.action, ctx)
+        for body in self.bodies(st, ax.body, ctx, True):
+            self.add_rule(st, "base", pos("r_occ", head), looks + body)
+        ctx = self.ctx(st, PREV, "step")
+        head, looks = self.term(st, ax.action, ctx)
+        for body in self.bodies(st, ax.body, ctx, True):
+            self.add_rule(st, "step", pos("poss", head, T), [pos("action", head)] + looks + body)
+        self.emit(_comment(ax.pos, show_statement(ax)), st)
+
+    def compile_effect(self, ax: EffectAxiom) -> None:
+        free = list(term_var_nodes(ax.action))
+        for e in ax.effects:
+            free.extend(term_var_nodes(e.fluent))
+            free.extend(term_var_nodes(e.value))
+        free.extend(free_var_nodes(ax.condition))
+        st = self.stmt(ax.action, ax.effects, ax.condition, free=free)
+        condition = ax.condition if ax.condition is not None else BoolConst(True)
+        for relaxed in (False, True):
+            if relaxed:
+                ctx, part, occurs = self.ctx(st, ZERO, "base", True), "base", "r_occ"
+            else:
+                ctx, part, occurs = self.ctx(st, PREV, "step"), "step", "occurs"
+            action, alooks = self.term(st, ax.action, ctx)
+            occ = pos(occurs, action, T) if not relaxed else pos(occurs, action)
+            conds = self.bodies(st, condition, ctx, True)
+            for effect in ax.effects:
+                sig = self.sig(effect.fluent.name, effect.pos)
+                args, looks = self.terms(st, effect.fluent.args, ctx)
+                flu = fun(effect.fluent.name, args)
+                extra: list[Lit] = []
+                if sig.kind == SymbolKind.FUNCTIONAL:
+                    if effect.value is None:
+                        raise CheckError(f"internal: effect on {sig.name} without a value",
+                                         effect.pos)
+                    value, vlooks = self.term(st, effect.value, ctx)
+                    looks = looks + vlooks
+                    if relaxed:
+                        head = pos("r_val", flu, value)
+                        extra = [pos("value", flu, value)]
+                    else:
+                        head = pos("assign", flu, value, T)
+                elif relaxed:
+                    head = pos("r_true" if effect.positive else "r_false", flu)
+                else:
+                    head = pos("cause_pos" if effect.positive else "cause_neg", flu, T)
+                for cond in conds:
+                    self.add_rule(st, part, head, [occ] + alooks + looks + cond + extra)
+        self.emit(_comment(ax.pos, show_statement(ax)), st)
+
+    def compile_ssa(self, ax: SSAxiom) -> None:
+        free = list(term_var_nodes(ax.fluent)) + list(term_var_nodes(ax.value))
+        free.append(Var(ax.action_var.name, ax.action_var.pos, None, "action"))
+        free.extend(free_var_nodes(ax.body))
+        st = self.stmt(ax.fluent, ax.action_var, ax.value, ax.body, free=free)
+        action = st.names[ax.action_var.name]
+        sig = self.sig(ax.fluent.name, ax.fluent.pos)
+        # exact reading
+        ctx = self.ctx(st, PREV, "step")
+        args, looks = self.terms(st, ax.fluent.args, ctx)
+        flu = fun(ax.fluent.name, args)
+        occ = pos("occurs", AVar(action), T)
+        if sig.kind == SymbolKind.FUNCTIONAL:
+            if ax.value is None:
+                raise CheckError(f"internal: axiom for {sig.name} without a value", ax.pos)
+            value, vlooks = self.term(st, ax.value, ctx)
+            head = pos("val", flu, value, T)
+            looks = looks + vlooks
+        else:
+            head = pos("holds", flu, T)
+        for body in self.bodies(st, ax.body, ctx, True):
+            self.add_rule(st, "step", head, [occ] + looks + body, optional_occurs=action)
+        # relaxed reading
+        ctx = self.ctx(st, ZERO, "base", True)
+        args, looks = self.terms(st, ax.fluent.args, ctx)
+        flu = fun(ax.fluent.name, args)
+        rocc = pos("r_occ", AVar(action))
+        if sig.kind == SymbolKind.FUNCTIONAL:
+            assert ax.value is not None
+            value, vlooks = self.term(st, ax.value, ctx)
+            heads = [(pos("r_val", flu, value), True, [pos("value", flu, value)] + vlooks)]
+        else:
+            heads = [(pos("r_true", flu), True, []), (pos("r_false", flu), False, [])]
+        for rhead, positive, extra in heads:
+            for body in self.bodies(st, ax.body, ctx, positive):
+                self.add_rule(st, "base", rhead, [rocc] + looks + body + extra,
+                              optional_occurs=None)
+        self.emit(_comment(ax.pos, show_statement(ax)), st)
+
+    def compile_constraint(self, ax: Always) -> None:
+        st = self.stmt(ax.formula, free=free_var_nodes(ax.formula))
+        for body in self.bodies(st, ax.formula, self.ctx(st, ZERO, "base"), False):
+            self.add_rule(st, "base", None, body)
+        mark = len(st.rules)
+        step_bodies = self.bodies(st, ax.formula, self.ctx(st, T, "step"), False)
+        if any(lit.has_param() for body in step_bodies for lit in body):
+            for body in step_bodies:
+                self.add_rule(st, "step", None, body)
+        else:  # mentions no fluent an action changes: state 0 decides it
+            del st.rules[mark:]
+        self.emit(_comment(ax.pos, show_statement(ax)), st)
+
+    def compile_goal(self, goal: Formula | None) -> None:
+        if goal is None:
+            formulas = tuple(g.formula for g in self.theory.goals)
+            if not formulas:
+                goal = BoolConst(True)
+            else:
+                goal = formulas[0] if len(formulas) == 1 else And(formulas)
+            pos_ = self.theory.goals[0].pos if self.theory.goals else None
+        else:
+            pos_ = getattr(goal, "pos", None)
+        free = unique(v.name for v in free_var_nodes(goal))
+        if free:  # free variables of a goal are universally quantified
+            goal = Quant("forall", tuple(VarDecl(n) for n in free), goal)
+        st = self.stmt(goal)
+        for body in self.bodies(st, goal, self.ctx(st, ZERO, "base", True), True):
+            self.add_rule(st, "base", pos("goal_reachable"), body)
+        for body in self.bodies(st, goal, self.ctx(st, T, "check"), True):
+            self.add_rule(st, "check", pos("goal", T), body)
+        self.emit(_comment(pos_, "goal " + show_formula(goal)), st)
+
+    def compile(self, goal: Formula | None) -> Program:
+        self.compile_declarations()
+        self.compile_actions()
+        for ssa in self.theory.ssas:
+            self.compile_ssa(ssa)
+        for effect in self.theory.effects:
+            self.compile_effect(effect)
+        for constraint in self.theory.constraints:
+            self.compile_constraint(constraint)
+        self.compile_goal(goal)
+        base = self.blocks["base"]
+        extra: list[str] = []
+        if self.dom_values:
+            extra.append("% domains of variables and value sets that are no declared sort\n"
+                         + "\n".join(f"dom({k},{pool(v)})." for k, v in
+                                     sorted(self.dom_values.items())))
+        if self.uses_t:
+            extra.append("% the constant t (the name t stands for the step in step(t))\n"
+                         "const_t(t).")
+        head_blocks = 1 if base and base[0].startswith("% sorts") else 0
+        base = base[:head_blocks] + extra + base[head_blocks:]
+        fixed = fixed_parts()
+        chunks = {
+            "base": [fixed["base"], *base],
+            "step": [fixed["step"], *self.blocks["step"]],
+            "check": [fixed["check"], *self.blocks["check"]],
+        }
+        program = Program()
+        for part in PARTS:
+            program = program.add(part, [c + ("\n" if not c.endswith("\n") else "")
+                                         for c in chunks[part]])
+        return program
+
+
+# =========================================================================== helpers
+
+
+def fold_compare(lit: Lit) -> bool | None:
+    """The truth of a ground comparison (None when it is not ground or not decidable here)."""
+    left, right = (ground_value(a) for a in lit.args)
+    if left is None or right is None:
+        return None
+    if lit.op in ("=", "!="):
+        return (left == right) == (lit.op == "=")
+    if isinstance(left, ASym) and isinstance(right, ASym):
+        a, b = left.value, right.value
+        if isinstance(a, int) and isinstance(b, int):
+            return {"<": a < b, "<=": a <= b, ">": a > b, ">=": a >= b}[lit.op]
+    return None
+
+
+def value_text(value: Value) -> str:
+    return str(value)
+
+
+def ground_text(atom: tuple[str, tuple[Value, ...]]) -> str:
+    name, args = atom
+    if not args:
+        return name
+    return f"{name}({','.join(value_text(a) for a in args)})"
+
+
+def atom_key(atom: tuple[str, tuple[Value, ...]]) -> tuple[str, tuple[tuple[int, int, str], ...]]:
+    return atom[0], tuple(value_key(v) for v in atom[1])
+
+
+def pool(values: Sequence[Value]) -> str:
+    """`0..3` for an integer range, `(a;b;c)` (one value: `a`) otherwise."""
+    values = sort_values(values)
+    if len(values) >= 3 and all(isinstance(v, int) for v in values):
+        ints = [int(v) for v in values]
+        if ints == list(range(ints[0], ints[-1] + 1)):
+            return f"{ints[0]}..{ints[-1]}"
+    if len(values) == 1:
+        return value_text(values[0])
+    return "(" + ";".join(value_text(v) for v in values) + ")"
+
+
+# =========================================================================== API
+
+
+def compile_theory(theory: Theory, goal: Formula | None = None) -> Program:
+    """The theory as an ASP program: its own rules in base/step/check merged with the fixed
+    parts of `encodings/sitcalc.lp`. `goal` (checked) replaces the theory's goals; with
+    neither, the goal is `true`."""
+    return Compiler(theory).compile(goal)
+
+
+def compile_text(theory: Theory, goal: Formula | None = None) -> str:
+    """The whole program as text (what `cpmp compile` prints)."""
+    return compile_theory(theory, goal).text()
