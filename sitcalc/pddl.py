@@ -1314,14 +1314,17 @@ class _Writer:
     # ----------------------------------------------------------------- sorts
 
     def _assign_names(self) -> None:
-        """Reserve names: predicates and actions first, then objects, then types."""
-        for p in self.task.predicates:
-            if p in self.read:
-                self.names.get("pred", p, "p_")
-        for a in self.actions:
-            self.names.get("act", a.name, "a_")
-        for o in self.task.objects:
-            self.names.get("obj", o, "o_")
+        """Reserve names: predicates, actions, objects (in that order), and within each,
+        first the PDDL names that are valid `.sc` names as they stand, so that a name that
+        needs no change keeps it and a mapped name gives way on a clash."""
+        entries = [("pred", p, "p_") for p in self.task.predicates if p in self.read]
+        entries += [("act", a.name, "a_") for a in self.actions]
+        entries += [("obj", o, "o_") for o in self.task.objects]
+        for category, name, prefix in entries:
+            if _sc_name(name) == name and name[0].isalpha() and name not in self.names.taken:
+                self.names.get(category, name, prefix)
+        for category, name, prefix in entries:
+            self.names.get(category, name, prefix)
 
     def obj(self, o: str) -> str:
         return self.names.get("obj", o, "o_")

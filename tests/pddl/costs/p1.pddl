@@ -1,0 +1,6 @@
+(define (problem costs-1)
+  (:domain costs)
+  (:objects n1 n2 n3 - node)
+  (:init (at n1) (edge n1 n2) (edge n2 n3) (= (total-cost) 0))
+  (:goal (at n3))
+  (:metric minimize (total-cost)))

@@ -1,0 +1,7 @@
+(define (problem gripper-constants-1)
+  (:domain gripper-constants)
+  (:objects rooma roomb ball1 ball2 ball3)
+  (:init (room rooma) (room roomb) (ball ball1) (ball ball2) (ball ball3)
+         (at-robby rooma) (free left) (free right)
+         (at ball1 rooma) (at ball2 rooma) (at ball3 rooma))
+  (:goal (and (at ball1 roomb) (at ball2 roomb) (at ball3 roomb))))

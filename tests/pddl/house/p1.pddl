@@ -1,0 +1,7 @@
+(define (problem house-1)
+  (:domain house)
+  (:objects kitchen study - room brass - key)
+  (:init (at hall) (door hall kitchen) (door hall study)
+         (locked hall study) (locked study hall)
+         (fits brass hall study) (fits brass study hall) (key-at brass kitchen))
+  (:goal (and (done) (at hall))))

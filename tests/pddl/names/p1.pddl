@@ -1,0 +1,5 @@
+(define (problem NAMES-1)
+  (:domain Names-Test)
+  (:objects B-1 b_1 - Block P-1 s0 - Place)
+  (:INIT (In B-1 P-1) (In b_1 s0) (s0 P-1))
+  (:GOAL (AND (Goal B-1) (Goal b_1) (In B-1 s0))))

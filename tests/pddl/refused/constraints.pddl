@@ -1,0 +1,6 @@
+(define (problem constrained)
+  (:domain plain)
+  (:requirements :constraints)
+  (:objects a)
+  (:init)
+  (:goal (at a)))

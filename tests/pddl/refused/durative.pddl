@@ -1,0 +1,5 @@
+(define (domain timed)
+  (:requirements :strips :durative-actions)
+  (:predicates (done))
+  (:durative-action work :parameters () :duration (= ?duration 2)
+    :condition (at start (not (done))) :effect (at end (done))))

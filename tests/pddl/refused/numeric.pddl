@@ -1,0 +1,6 @@
+(define (domain fuel)
+  (:requirements :strips :numeric-fluents)
+  (:predicates (at ?x))
+  (:functions (fuel))
+  (:action go :parameters (?x) :precondition (> (fuel) 0)
+    :effect (and (at ?x) (decrease (fuel) 1))))

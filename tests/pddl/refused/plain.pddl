@@ -1,0 +1,4 @@
+(define (domain plain)
+  (:requirements :strips)
+  (:predicates (at ?x))
+  (:action go :parameters (?x) :precondition () :effect (at ?x)))

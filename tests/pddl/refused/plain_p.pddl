@@ -1,0 +1,5 @@
+(define (problem plain-1)
+  (:domain plain)
+  (:objects a b)
+  (:init)
+  (:goal (and (at a) (at b))))

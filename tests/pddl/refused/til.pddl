@@ -1,0 +1,5 @@
+(define (problem til-1)
+  (:domain plain)
+  (:objects a)
+  (:init (at 10 (at a)))
+  (:goal (at a)))

@@ -1,0 +1,6 @@
+(define (domain sneaky)
+  (:requirements :strips)
+  (:predicates (at ?x))
+  (:action go :parameters (?x)
+    :precondition (at ?x)
+    :effect (and (at ?x) (increase (fuel ?x) 1))))

@@ -1,0 +1,7 @@
+(define (problem transport-1)
+  (:domain transport)
+  (:objects t1 - truck c1 - car pkg - package north south - location)
+  (:init (at t1 garage) (at c1 north) (at pkg north)
+         (road garage north) (road north garage) (road north south) (road south north))
+  (:goal (and (at pkg south)
+              (forall (?v - vehicle) (and (at ?v garage) (parked ?v))))))

@@ -1,0 +1,382 @@
+"""The PDDL front end: translation, refused requirements, names, IPC plans, round trips.
+
+Round trips solve the translated theory with cpmp and check the plan twice, independently
+of the translation: by replaying it in `benchmarks/pddl_sim.py` (a plain simulation of PDDL
+semantics over the `pddl` package's reading of the files) and by comparing its length with
+a breadth-first search over the same semantics.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+from sitcalc import pddl
+from sitcalc.errors import CpmpError, ParseError
+from sitcalc.result import Status
+
+HERE = Path(__file__).parent
+DOMAINS = HERE / "pddl"
+IPC = HERE.parent.parent / "shared" / "benchmarks" / "ipc"
+SMALL = ["briefcase", "transport", "house", "gripper2", "costs", "names"]
+
+
+def _load_sim() -> ModuleType:
+    path = HERE.parent / "benchmarks" / "pddl_sim.py"
+    spec = importlib.util.spec_from_file_location("pddl_sim", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["pddl_sim"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+sim = _load_sim()
+
+
+def files(name: str) -> tuple[Path, Path]:
+    return DOMAINS / name / "domain.pddl", DOMAINS / name / "p1.pddl"
+
+
+def solve_pddl(domain: Path, problem: Path, **options: object) -> tuple[list[str], int | None]:
+    from sitcalc.solve import solve
+
+    theory = pddl.load_pddl(domain, problem, **options)  # type: ignore[arg-type]
+    result = solve(theory, max_horizon=30, timeout=60)
+    assert result.status is Status.PLAN_FOUND, result.reason
+    return pddl.plan_to_ipc(result.plan or (), theory), result.horizon
+
+
+# --------------------------------------------------------------------------- translation
+
+
+def test_strips_untyped_type_predicates_become_sorts() -> None:
+    text = pddl.translate(*files("gripper2"))
+    # (room ?r), (ball ?b) are static unary "type predicates": they become sorts
+    assert "sort room = {rooma, roomb}." in text
+    assert "sort ball = {ball1, ball2, ball3}." in text
+    assert "action move(room, room)." in text
+    assert "rigid room" not in text and "room(From)" not in text
+    # domain constants take part like objects
+    assert "poss(pick_left(Obj, Room), S) <-> at(Obj, Room) & at_robby(Room) & free(left)." \
+        in text
+    assert "fluent carry(ball, " in text
+
+
+def test_literal_translation_keeps_guards() -> None:
+    text = pddl.translate(*files("gripper2"), infer_sorts=False)
+    assert "action move(object, object)." in text
+    assert "rigid room(object)." in text
+    assert "room(From) & room(To) & at_robby(From)" in text
+
+
+def test_typing_hierarchy_and_either() -> None:
+    text = pddl.translate(*files("transport"))
+    assert "sort vehicle = truck + car." in text
+    assert "sort locatable = vehicle + package." in text
+    assert "sort location = {garage, north, south}." in text  # the constant is a member
+    assert "fluent parked(vehicle)." in text  # (either truck car) = vehicle's objects
+    assert "action drive(vehicle, location, location)." in text
+    assert "goal forall V: vehicle. at(V, garage) & parked(V)." in text
+
+
+def test_static_predicates_are_rigid_with_facts() -> None:
+    translation = pddl.translate_full(*files("transport"))
+    assert translation.static_predicates == ("road",)
+    assert "rigid road(location, location)." in translation.text
+    assert "road(garage, north)." in translation.text
+    assert "fluent road" not in translation.text
+    assert "fluent at(locatable, location)." in translation.text
+
+
+def test_negative_disjunctive_quantified_preconditions_and_equality() -> None:
+    text = pddl.translate(*files("house"))
+    assert ("poss(walk(A, B), S) <-> at(A) & A != B & (door(A, B) | door(B, A)) & "
+            "(~locked(A, B) | (exists K: key. holding(K) & fits(K, A, B)))." in text)
+    assert "poss(finish, S) <-> forall R: room. R != hall -> visited(R)." in text
+    assert "rigid locked(room, room)." in text
+
+
+def test_conditional_and_forall_effects() -> None:
+    text = pddl.translate(*files("briefcase"))
+    assert "move(M, L) causes is_at(L) & ~is_at(M)." in text
+    assert "move(M, L) causes at(X, L) & ~at(X, M) if in_pred(X)." in text
+    assert "poss(move(M, L), S) <-> is_at(M) & M != L." in text
+
+
+def test_forall_effect_narrower_than_the_fluent_gets_a_membership_guard(tmp_path: Path
+                                                                        ) -> None:
+    domain = tmp_path / "d.pddl"
+    domain.write_text("""(define (domain d) (:requirements :adl)
+      (:types a b - thing)
+      (:predicates (mark ?x - thing) (go))
+      (:action press :parameters () :precondition (go)
+        :effect (forall (?x - a) (mark ?x)))
+      (:action reset :parameters (?y - b) :precondition (go) :effect (not (mark ?y))))""")
+    problem = tmp_path / "p.pddl"
+    problem.write_text("""(define (problem p) (:domain d) (:objects a1 a2 - a b1 - b)
+      (:init (go)) (:goal (and (mark a1) (mark a2) (not (mark b1)))))""")
+    text = pddl.translate(domain, problem)
+    assert "press causes mark(X) if X in a." in text
+    plan, horizon = solve_pddl(domain, problem)
+    assert horizon == 1 and plan == ["(press)"]
+
+
+def test_translation_is_deterministic_and_checks() -> None:
+    for name in SMALL:
+        first = pddl.translate(*files(name))
+        assert first == pddl.translate(*files(name))
+        theory = pddl.load_pddl(*files(name))
+        assert theory.actions
+
+
+def test_unread_and_never_true_parts_are_dropped_with_a_note() -> None:
+    translation = pddl.translate_full(*files("names"))
+    assert any("predicate s0 is not declared" in n for n in translation.notes)
+    assert "s0_pred" not in translation.text
+
+
+# --------------------------------------------------------------------------- round trips
+
+
+@pytest.mark.parametrize("name", SMALL)
+@pytest.mark.parametrize("infer", [True, False])
+def test_round_trip_plans_are_valid_and_shortest(name: str, infer: bool) -> None:
+    domain, problem = files(name)
+    plan, horizon = solve_pddl(domain, problem, infer_sorts=infer)
+    verdict = sim.validate(domain, problem, plan)
+    assert verdict.valid, verdict.message
+    assert horizon == len(plan) == sim.shortest_plan_length(domain, problem)
+
+
+def test_unsolvable_problem_is_reported(tmp_path: Path) -> None:
+    from sitcalc.solve import solve
+
+    domain, _ = files("house")
+    problem = tmp_path / "p.pddl"
+    problem.write_text("""(define (problem stuck) (:domain house)
+      (:objects study - room k - key)
+      (:init (at hall) (door hall study) (locked hall study))
+      (:goal (at study)))""")
+    assert sim.shortest_plan_length(domain, problem) is None
+    result = solve(pddl.load_pddl(domain, problem), max_horizon=10, timeout=60)
+    assert result.status in (Status.UNSOLVABLE, Status.NO_PLAN_WITHIN_HORIZON)
+    assert result.plan is None
+
+
+# --------------------------------------------------------------------------- refusals
+
+
+REFUSED = [
+    ("numeric.pddl", "plain_p.pddl", ":numeric-fluents", "numeric.pddl:2:26"),
+    ("durative.pddl", "plain_p.pddl", ":durative-actions", "durative.pddl:2:26"),
+    ("derived.pddl", "plain_p.pddl", ":derived-predicates", "derived.pddl:2:26"),
+    ("undeclared_numeric.pddl", "plain_p.pddl", ":numeric-fluents",
+     "undeclared_numeric.pddl:6:26"),
+    ("plain.pddl", "til.pddl", ":timed-initial-literals", "til.pddl:4:10"),
+    ("plain.pddl", "constraints.pddl", ":constraints", "constraints.pddl:3:18"),
+]
+
+
+@pytest.mark.parametrize(("domain", "problem", "requirement", "where"), REFUSED)
+def test_unsupported_requirements_are_refused_with_position(
+        domain: str, problem: str, requirement: str, where: str) -> None:
+    with pytest.raises(ParseError) as info:
+        pddl.translate(DOMAINS / "refused" / domain, DOMAINS / "refused" / problem)
+    error = info.value
+    assert requirement in error.message
+    assert str(error.pos).endswith(where)
+    rendered = error.render()
+    assert rendered.splitlines()[0].endswith(error.message)
+    assert "^" in rendered.splitlines()[-1]
+
+
+def test_refused_before_anything_else(tmp_path: Path) -> None:
+    # an unknown predicate later in the file does not hide the unsupported requirement
+    domain = tmp_path / "d.pddl"
+    domain.write_text("(define (domain d)\n (:requirements :strips :preferences)\n"
+                      " (:action a :parameters () :precondition (nope) :effect ()))")
+    with pytest.raises(ParseError, match=":preferences") as info:
+        pddl.translate(domain, DOMAINS / "refused" / "plain_p.pddl")
+    assert (info.value.pos.line, info.value.pos.column) == (2, 25)
+
+
+def test_plain_problem_is_accepted() -> None:
+    text = pddl.translate(DOMAINS / "refused" / "plain.pddl",
+                          DOMAINS / "refused" / "plain_p.pddl")
+    assert "goal at(a)." in text
+
+
+def test_action_costs_are_ignored_with_a_warning(capsys: pytest.CaptureFixture[str]) -> None:
+    domain, problem = files("costs")
+    text = pddl.translate(domain, problem)
+    err = capsys.readouterr().err
+    assert re.search(r"costs/domain\.pddl:3:34: warning: :action-costs is read and ignored",
+                     err)
+    assert "total" not in text and "increase" not in text
+    plan, horizon = solve_pddl(domain, problem)
+    assert horizon == 1 and plan == ["(jump n1 n3)"]  # shortest by steps, not by cost
+
+
+# --------------------------------------------------------------------------- errors
+
+
+BAD_DOMAINS = [
+    ("(define (domain d) (:predicates (p ?x))\n (:action a :parameters (?x)"
+     " :precondition (q ?x) :effect (p ?x)))", "unknown predicate q", (2, 45)),
+    ("(define (domain d) (:predicates (p ?x))\n (:action a :parameters (?x)"
+     " :precondition (p ?x ?x) :effect (p ?x)))", "predicate p takes 1 argument", (2, 44)),
+    ("(define (domain d) (:requirements :typing) (:types t)\n (:predicates (p ?x - u)))",
+     "unknown type u", (2, 23)),
+    ("(define (domain d) (:predicates (p ?x))\n (:action a :parameters ()"
+     " :precondition (p ?y) :effect ()))", "variable ?y is not a parameter", (2, 45)),
+    ("(define (domain d) (:predicates (p ?x))\n (:action a :parameters ()"
+     " :precondition (p c) :effect ()))", "unknown domain constant c", (2, 45)),
+    ("(define (domain d) (:predicates (p ?x))", "'(' is never closed", (1, 1)),
+    ("(define (domain d) (:requirements :strips :foo))", "unknown requirement :foo",
+     (1, 43)),
+    ("(define (domain d) (:predicates (p))\n (:action a :effect (= a b)))",
+     "unknown domain constant a", (2, 24)),
+]
+
+
+@pytest.mark.parametrize(("text", "message", "where"), BAD_DOMAINS)
+def test_pddl_errors_have_positions(tmp_path: Path, text: str, message: str,
+                                    where: tuple[int, int]) -> None:
+    domain = tmp_path / "d.pddl"
+    domain.write_text(text)
+    with pytest.raises(ParseError) as info:
+        pddl.translate(domain, DOMAINS / "refused" / "plain_p.pddl")
+    assert message in info.value.message
+    assert info.value.pos.file == str(domain)
+    assert (info.value.pos.line, info.value.pos.column) == where
+
+
+def test_problem_errors_have_positions(tmp_path: Path) -> None:
+    problem = tmp_path / "p.pddl"
+    problem.write_text("(define (problem p) (:domain plain)\n (:objects a)\n"
+                       " (:init (at b))\n (:goal (at a)))")
+    with pytest.raises(ParseError, match="unknown object or constant b") as info:
+        pddl.translate(DOMAINS / "refused" / "plain.pddl", problem)
+    assert (info.value.pos.line, info.value.pos.column) == (3, 13)
+
+
+def test_missing_file_is_a_cpmp_error(tmp_path: Path) -> None:
+    with pytest.raises(CpmpError):
+        pddl.translate(tmp_path / "none.pddl", tmp_path / "none2.pddl")
+
+
+# --------------------------------------------------------------------------- names
+
+
+def test_names_are_mapped_deterministically() -> None:
+    translation = pddl.translate_full(*files("names"))
+    text = translation.text
+    names = translation.names
+    # upper case is lowered, '-' becomes '_', a valid name keeps itself, clashes give way
+    assert names.action("move_block") == "move_block"
+    assert names.action("move_block_act") == "move-block"
+    assert names.obj("b_1") == "b_1"
+    assert names.obj("b_1_obj") == "b-1"
+    assert names.obj("p_1") == "p-1"
+    # keywords and reserved words are never used as names
+    assert names.obj("s0_obj") == "s0" and names.obj("do_obj") == "do"
+    assert "fluent in_pred(block, place)." in text
+    assert "fluent goal_pred(block)." in text
+    assert "fluent sort_pred." in text
+    assert "%@pddl action move_block_act move-block" in text
+
+
+def test_plan_to_ipc_uses_pddl_names() -> None:
+    translation = pddl.translate_full(*files("names"))
+    plan = ("move_block_act(b_1_obj,p_1,s0_obj)", "move_block(b_1)", "move_block_act")
+    assert pddl.plan_to_ipc(plan, translation.names) == [
+        "(move-block b-1 p-1 s0)", "(move_block b_1)", "(move-block)"]
+
+
+def test_plan_to_ipc_reads_the_map_from_a_theory() -> None:
+    from sitcalc.check import check
+    from sitcalc.parse import parse_text
+
+    domain, problem = files("names")
+    direct = pddl.load_pddl(domain, problem)
+    assert pddl.plan_to_ipc(["move_block_act(b_1_obj, p_1, s0_obj)"], direct) == [
+        "(move-block b-1 p-1 s0)"]
+    # a theory loaded from the translated text finds the map in its %@pddl header
+    text = pddl.translate(domain, problem)
+    reloaded = check(parse_text(text, "names.sc"))
+    assert pddl.name_map_of(reloaded).action("move_block_act") == "move-block"
+    assert pddl.plan_to_ipc(["move_block_act(b_1_obj,p_1,s0_obj)"], reloaded) == [
+        "(move-block b-1 p-1 s0)"]
+
+
+def test_names_round_trip() -> None:
+    domain, problem = files("names")
+    plan, horizon = solve_pddl(domain, problem)
+    assert sim.validate(domain, problem, plan).valid
+    assert any(step.startswith("(move-block b-1 ") for step in plan)
+
+
+def test_is_pddl(tmp_path: Path) -> None:
+    assert pddl.is_pddl(DOMAINS / "costs" / "domain.pddl")
+    other = tmp_path / "blocks.txt"
+    other.write_text("; a comment\n  (DEFINE (domain x))")
+    assert pddl.is_pddl(other)
+    theory = tmp_path / "t.sc"
+    theory.write_text("sort s = {a}.")
+    assert not pddl.is_pddl(theory)
+    assert not pddl.is_pddl(tmp_path / "missing")
+
+
+# --------------------------------------------------------------------------- IPC instances
+
+
+def _optimal() -> dict[tuple[str, str], int]:
+    table = IPC / "optimal.tsv"
+    rows = [line.split("\t") for line in table.read_text().splitlines()[1:] if line.strip()]
+    return {(d, p): int(n) for d, p, n in rows}
+
+
+IPC_FAST = [("blocks", "probBLOCKS-4-0"), ("miconic", "s2-0"), ("gripper", "prob01")]
+IPC_SLOW = [("blocks", "probBLOCKS-6-0"), ("logistics00", "probLOGISTICS-4-2"),
+            ("miconic", "s5-0"), ("gripper", "prob02")]
+
+
+def _ipc_round_trip(domain_name: str, problem_name: str) -> None:
+    if not IPC.is_dir():
+        pytest.skip("IPC instances not available")
+    domain = IPC / domain_name / "domain.pddl"
+    problem = IPC / domain_name / f"{problem_name}.pddl"
+    plan, horizon = solve_pddl(domain, problem)
+    verdict = sim.validate(domain, problem, plan)
+    assert verdict.valid, verdict.message
+    assert horizon == len(plan) == _optimal()[(domain_name, problem_name)]
+
+
+@pytest.mark.parametrize(("domain_name", "problem_name"), IPC_FAST)
+def test_ipc_instances_solved_to_optimal_length(domain_name: str, problem_name: str) -> None:
+    _ipc_round_trip(domain_name, problem_name)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("domain_name", "problem_name"), IPC_SLOW)
+def test_larger_ipc_instances(domain_name: str, problem_name: str) -> None:
+    _ipc_round_trip(domain_name, problem_name)
+
+
+def test_every_shipped_ipc_instance_translates_and_checks() -> None:
+    if not IPC.is_dir():
+        pytest.skip("IPC instances not available")
+    count = 0
+    for domain in sorted(IPC.glob("*/domain.pddl")):
+        for problem in sorted(domain.parent.glob("*.pddl")):
+            if problem.name != "domain.pddl":
+                theory = pddl.load_pddl(domain, problem)
+                assert theory.actions
+                count += 1
+    assert count == len(_optimal())
