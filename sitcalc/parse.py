@@ -25,6 +25,7 @@ from __future__ import annotations
 import os
 import re
 import threading
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -36,6 +37,8 @@ from lark.exceptions import (
     UnexpectedInput,
     UnexpectedToken,
 )
+from lark.lexer import Lexer
+from lark.parsers.lalr_analysis import Shift
 
 from .ast import (
     S0,
@@ -110,19 +113,82 @@ _LOCK = threading.Lock()
 
 def _parser() -> Lark:
     """The one Lark parser of the process, built on first use, with the AST builder run
-    inside it (one pass, no parse tree)."""
+    inside it (one pass, no parse tree) and the lexer below."""
     global _PARSER, _BUILDER
     if _PARSER is None:
         _BUILDER = _Builder()
         _PARSER = Lark(
             _GRAMMAR.read_text(encoding="utf-8"),
             parser="lalr",
-            lexer="contextual",
+            lexer=_Lexer,
             maybe_placeholders=True,
             transformer=_BUILDER,
             start=list(_STARTS),
         )
     return _PARSER
+
+
+# --------------------------------------------------------------------------- lexer
+# The tokens are those of grammar.lark (same names). This lexer is used instead of lark's
+# because it is several times faster, and because two lexical rules are context-dependent:
+# a keyword is a keyword only as a whole word and everywhere (so `fluent do.` is reported,
+# and `q\ninitially` is never `q in itially`), and `-` followed by digits is a negative
+# integer except right after a term, where it is subtraction (`X-1` is `X - 1`).
+
+_SCAN = re.compile(
+    r"""(?P<WS>[ \t\f\r\n]+)
+      | (?P<LINE_COMMENT>%[^\n]*)
+      | (?P<BLOCK_COMMENT>/\*[\s\S]*?\*/)
+      | (?P<WORD>[a-z][A-Za-z0-9_]*)
+      | (?P<VAR>[A-Z_][A-Za-z0-9_]*)
+      | (?P<INT>-?[0-9]+)
+      | (?P<STRING>"[^"\n]*")
+      | (?P<PUNCT><->|->|\?-|!=|<=|>=|\.\.|[.,:()\[\]{}|&~=<>+\-])
+    """,
+    re.VERBOSE,
+)
+_ENDS_TERM = frozenset("NAME VAR INT S0 TRUE FALSE _RPAR _RBRACK _RBRACE".split())
+
+
+class _Lexer(Lexer):
+    def __init__(self, lexer_conf: Any) -> None:
+        self.strings: dict[str, str] = {
+            terminal.pattern.value: terminal.name
+            for terminal in lexer_conf.terminals
+            if terminal.pattern.type == "str"
+        }
+
+    def lex(self, data: str) -> Iterator[Token]:  # type: ignore[override]
+        strings = self.strings
+        match = _SCAN.match
+        pos, line, line_start, end = 0, 1, 0, len(data)
+        previous = ""
+        while pos < end:
+            found = match(data, pos)
+            if found is None:
+                raise UnexpectedCharacters(data, pos, line, pos - line_start + 1)
+            kind = found.lastgroup
+            value = found.group()
+            if kind == "WS" or kind == "LINE_COMMENT" or kind == "BLOCK_COMMENT":
+                newlines = value.count("\n")
+                if newlines:
+                    line += newlines
+                    line_start = pos + value.rindex("\n") + 1
+                pos = found.end()
+                continue
+            if kind == "WORD":
+                kind = strings.get(value, "NAME")
+            elif kind == "PUNCT":
+                kind = strings[value]
+            elif kind == "INT" and value[0] == "-" and previous in _ENDS_TERM:
+                kind, value = "MINUS", "-"
+            column = pos - line_start + 1
+            length = len(value)
+            yield Token(
+                kind, value, pos, line, column, line, column + length, pos + length
+            )
+            previous = kind
+            pos += length
 
 
 # --------------------------------------------------------------------------- helpers
@@ -234,23 +300,23 @@ class _Builder(Transformer[Token, Any]):
 
     # ------------------------------------------------------------------ conversions
 
-    def formula(self, node: Any) -> Formula:
-        node = _bare(node)
+    def formula(self, written: Any) -> Formula:
+        node = _bare(written)
         if isinstance(node, _FORMULAS):
             return node
         if isinstance(node, App):
             return Atom(node, node.pos)
         if isinstance(node, _RawApp):
             raise self._raw_error(node)
-        raise self.error(f"expected a formula here, found {_describe(node)}", node.pos)
+        raise self.error(f"expected a formula here, found {_describe(node)}", written.pos)
 
-    def term(self, node: Any) -> Term:
-        node = _bare(node)
+    def term(self, written: Any) -> Term:
+        node = _bare(written)
         if isinstance(node, _TERMS):
             return node
         if isinstance(node, _RawApp):
             raise self._raw_error(node)
-        raise self.error(f"expected a term here, found {_describe(node)}", node.pos)
+        raise self.error(f"expected a term here, found {_describe(node)}", written.pos)
 
     def _raw_error(self, node: _RawApp) -> SourceError:
         bad = next(arg for arg in node.args if not isinstance(arg, _TERMS))
@@ -785,9 +851,64 @@ def _parse(text: str, file: str, start: str) -> Any:
     with _LOCK:
         _BUILDER.reset(file, text)
         try:
+            return _fast_parse(parser, text, start)
+        except _Retry:
+            pass
+        try:  # lark's own loop: it raises the exception that `_syntax_error` explains
             return parser.parse(text, start=start)
         except UnexpectedInput as exc:
             raise _syntax_error(exc, file, text, start) from None
+
+
+class _Retry(Exception):
+    """The fast loop met a syntax error (or cannot run): parse again with lark's loop."""
+
+
+def _fast_parse(parser: Lark, text: str, start: str) -> Any:
+    """Lark's LALR loop without its per-token bookkeeping, on lark's own tables and
+    callbacks (about a third faster on large files). Any syntax error, and any lark whose
+    internals differ, falls back to `Lark.parse` through `_Retry`."""
+    try:
+        core = parser.parser.parser.parser  # ParsingFrontend -> LALR_Parser -> _Parser
+        table = core.parse_table
+        states = table.states
+        callbacks = core.callbacks
+        state_stack = [table.start_states[start]]
+        end_state = table.end_states[start]
+        lexer = _Lexer(parser.lexer_conf)
+    except (AttributeError, KeyError, TypeError):
+        raise _Retry() from None
+    value_stack: list[Any] = []
+
+    def feed(kind: str, token: Any) -> Any:
+        while True:
+            try:
+                action, arg = states[state_stack[-1]][kind]
+            except KeyError:
+                raise _Retry() from None
+            if action is Shift:
+                state_stack.append(arg)
+                value_stack.append(token)
+                return None
+            size = len(arg.expansion)
+            if size:
+                children = value_stack[-size:]
+                del state_stack[-size:]
+                del value_stack[-size:]
+            else:
+                children = []
+            value = callbacks[arg](children)
+            state_stack.append(states[state_stack[-1]][arg.origin.name][1])
+            value_stack.append(value)
+            if kind == "$END" and state_stack[-1] == end_state:
+                return value
+
+    try:
+        for token in lexer.lex(text):
+            feed(token.type, token)
+    except UnexpectedCharacters:
+        raise _Retry() from None
+    return feed("$END", None)
 
 
 def _read(path: str) -> str:
