@@ -27,11 +27,13 @@ Decisions where the language contract is silent are commented where they are mad
 from __future__ import annotations
 
 import difflib
+import functools
 import itertools
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, fields, is_dataclass, replace
 
 from .ast import (
+    NOPOS,
     S0,
     ActionDecl,
     Always,
@@ -106,7 +108,13 @@ def _value_key(value: Value) -> tuple[int, int, str]:
 
 
 def _sorted(values: Iterable[Value]) -> tuple[Value, ...]:
-    return tuple(sorted(set(values), key=_value_key))
+    return _sorted_set(values if isinstance(values, frozenset) else frozenset(values))
+
+
+@functools.lru_cache(maxsize=4096)
+def _sorted_set(values: frozenset[Value]) -> tuple[Value, ...]:
+    # the same domains recur in every statement of a theory: sort each one once
+    return tuple(sorted(values, key=_value_key))
 
 
 def _atom_key(atom: GroundAtom) -> tuple[str, tuple[tuple[int, int, str], ...]]:
@@ -168,10 +176,14 @@ def _suggest(name: str, candidates: Iterable[str]) -> str:
 
 
 def _set_of(values: Iterable[Value], pos: Pos) -> SetLit:
-    items: list[Term] = []
-    for v in _sorted(values):
-        items.append(Int(v, pos) if isinstance(v, int) else App(v, (), pos, None, K.CONSTANT))
-    return SetLit(tuple(items), pos)
+    """A checked `SetLit` of sorted values; its items carry no position of their own."""
+    return SetLit(_set_items(_sorted(values)), pos)
+
+
+@functools.lru_cache(maxsize=4096)
+def _set_items(values: tuple[Value, ...]) -> tuple[Term, ...]:
+    return tuple(Int(v) if isinstance(v, int) else App(v, (), NOPOS, None, K.CONSTANT)
+                 for v in values)
 
 
 class _Errors:
@@ -904,14 +916,16 @@ class _Stmt:
             return node
         if isinstance(node, tuple):
             return tuple(self.finish(x) for x in node)
-        if isinstance(node, Pos) or not is_dataclass(node):
-            return node
+        if isinstance(node, Pos | SetLit | Int | BoolConst | S0) or not is_dataclass(node):
+            return node  # (checked sets hold values only, never variables)
         changes = {}
-        for f in fields(node):
-            value = getattr(node, f.name)
+        for name in _field_names(type(node)):
+            value = getattr(node, name)
+            if isinstance(value, str | Pos | SymbolKind | int | bool) or value is None:
+                continue
             new = self.finish(value)
             if new is not value:
-                changes[f.name] = new
+                changes[name] = new
         return replace(node, **changes) if changes else node  # type: ignore[type-var]
 
 
@@ -1458,6 +1472,11 @@ def _vars(node: object) -> Iterator[Var]:
     elif isinstance(node, Arith):
         yield from _vars(node.left)
         yield from _vars(node.right)
+
+
+@functools.cache
+def _field_names(cls: type) -> tuple[str, ...]:
+    return tuple(f.name for f in fields(cls))
 
 
 def _nodes(node: object) -> Iterator[object]:
