@@ -179,7 +179,9 @@ class _Lexer(Lexer):
             if kind == "WORD":
                 kind = strings.get(value, "NAME")
             elif kind == "PUNCT":
-                kind = strings[value]
+                kind = strings.get(value, "")
+                if not kind:  # a character grammar.lark does not know
+                    raise UnexpectedCharacters(data, pos, line, pos - line_start + 1)
             elif kind == "INT" and value[0] == "-" and previous in _ENDS_TERM:
                 kind, value = "MINUS", "-"
             column = pos - line_start + 1

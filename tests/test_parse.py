@@ -979,3 +979,25 @@ def test_a_5000_line_theory_parses_quickly() -> None:
     elapsed = time.process_time() - started
     assert len(theory.statements) == 5003
     assert elapsed < 2.0, f"{elapsed:.2f} s of CPU"
+
+
+# --------------------------------------------------------------------------- the grammar file
+
+
+def test_grammar_lark_stands_alone_with_lark_s_own_lexer() -> None:
+    """grammar.lark is the whole language: lark's contextual lexer and tree mode, with the
+    same builder applied afterwards, give the same statements as the fast path."""
+    from lark import Lark
+
+    from sitcalc.parse import _GRAMMAR, _Builder
+
+    plain = Lark(_GRAMMAR.read_text(), parser="lalr", maybe_placeholders=True)
+    for path in EXAMPLE_FILES:
+        text = path.read_text(encoding="utf-8")
+        builder = _Builder()
+        builder.reset(str(path), text)
+        statements = builder.transform(plain.parse(text))
+        fast = parse_text(text, str(path)).statements
+        ours = [s for s in fast if s.pos.file == str(path)]  # without included ones
+        assert list(statements) == ours
+        assert [s.pos for s in statements] == [s.pos for s in ours]

@@ -22,7 +22,8 @@
  *     go(small) switch_on(shower) switch_off(shower) open(d2) go(bean) switch_on(light)
  *
  * but the arm is not long enough to reach the light switch that way (the paper's missing
- * downward solution). With the motion layer the plan goes through d1 (7 actions):
+ * downward solution). With the motion layer the plan is expected to go through d1
+ * (7 actions):
  *     go(small) switch_on(shower) switch_off(shower) go(main) open(d1) go(bean)
  *     switch_on(light)
  *
