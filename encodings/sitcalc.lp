@@ -23,9 +23,13 @@ r_false(F) :- fluent(F), not holds(F,0).
 r_val(F,V) :- val(F,V,0).
 action(A)  :- r_occ(A).
 
-#show occurs/2.
+#show.
 
 #program step(t).
+% Answer sets show the plan (and nothing else: `#show.` in base). A show term per step, not
+% `#show occurs/2.`, which clingo reports as unused when base is grounded alone.
+#show occurs(A,t) : occurs(A,t).
+
 % One action a step, and only a possible one (poss/2 is evaluated in state t-1).
 1 { occurs(A,t) : action(A) } 1.
 :- occurs(A,t), not poss(A,t).

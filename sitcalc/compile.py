@@ -760,6 +760,8 @@ class Compiler:
             if lit not in deduped:
                 deduped.append(lit)
         lits = deduped
+        if head is not None and head in lits:  # `h :- h, ...` derives nothing
+            return None
         if optional_occurs is not None:
             occ = pos("occurs", AVar(optional_occurs), T)
             if occ in lits:
@@ -1286,6 +1288,16 @@ class Compiler:
                 args, looks = self.terms(st, effect.fluent.args, ctx)
                 flu = fun(effect.fluent.name, args)
                 extra: list[Lit] = []
+                declared = pos("functional" if sig.kind == SymbolKind.FUNCTIONAL else "fluent",
+                               flu)
+                if not self.in_sorts(st, args, sig):
+                    # an effect on an atom outside the fluent's argument sorts: not executable
+                    if relaxed:
+                        extra.append(declared)
+                    else:
+                        for cond in conds:
+                            self.add_rule(st, part, None,
+                                          [occ] + alooks + looks + cond + [negate(declared)])
                 if sig.kind == SymbolKind.FUNCTIONAL:
                     if effect.value is None:
                         raise CheckError(f"internal: effect on {sig.name} without a value",
@@ -1304,6 +1316,20 @@ class Compiler:
                 for cond in conds:
                     self.add_rule(st, part, head, [occ] + alooks + looks + cond + extra)
         self.emit(_comment(ax.pos, show_statement(ax)), st)
+
+    def in_sorts(self, st: Stmt, args: Sequence[ATerm], sig: Signature) -> bool:
+        """Whether the arguments surely lie in the argument sorts of `sig`."""
+        for arg, dom in zip(args, sig.args, strict=True):
+            if isinstance(arg, AVar):
+                have = st.env.get(arg.name)
+                if have is None or not subdomain(have, tuple(dom)):
+                    return False
+            elif isinstance(arg, ASym):
+                if arg.value not in dom:
+                    return False
+            else:
+                return False
+        return True
 
     def compile_ssa(self, ax: SSAxiom) -> None:
         free = list(term_var_nodes(ax.fluent)) + list(term_var_nodes(ax.value))

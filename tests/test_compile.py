@@ -1,0 +1,499 @@
+"""The compiler: checked theories -> ASP, solved here directly with clingo.
+
+Each test compiles a small theory, grounds `base`, `step(1..n)` and `check(n)` with
+`query(n)` true (docs/asp.md) and asserts plans, plan lengths or the truth of formulas.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from dataclasses import replace
+
+import clingo
+import pytest
+
+from sitcalc.ast import Always, BoolConst
+from sitcalc.check import check, check_formula
+from sitcalc.compile import compile_text, compile_theory, fixed_parts
+from sitcalc.evaluate import State, holds
+from sitcalc.parse import parse_formula, parse_text
+from sitcalc.program import Program
+from sitcalc.theory import Theory
+
+# --------------------------------------------------------------------------- helpers
+
+
+def theory(text: str) -> Theory:
+    return check(parse_text(text, "t.sc"))
+
+
+def goal(th: Theory, text: str):  # noqa: ANN201 - a checked Formula
+    return check_formula(th, parse_formula(text), where="formula")
+
+
+def control(program: Program, n: int, *, query: bool = True, loopfree: bool = False,
+            args: Sequence[str] = ()) -> clingo.Control:
+    messages: list[str] = []
+    ctl = clingo.Control(["0", "--project", *args],
+                         logger=lambda code, msg: messages.append(msg), message_limit=20)
+    ctl.add("base", [], program.part_text("base"))
+    ctl.add("step", ["t"], program.part_text("step"))
+    ctl.add("check", ["t"], program.part_text("check"))
+    parts = [("base", [])] + [("step", [clingo.Number(t)]) for t in range(1, n + 1)]
+    parts.append(("check", [clingo.Number(n)]))
+    ctl.ground(parts)
+    ctl.assign_external(clingo.Function("query", [clingo.Number(n)]), query)
+    ctl.assign_external(clingo.Function("loopfree"), loopfree)
+    assert not [m for m in messages if "warning" in m or "info" in m], messages
+    return ctl
+
+
+def models(program: Program, n: int, **kw: object) -> list[list[clingo.Symbol]]:
+    ctl = control(program, n, **kw)  # type: ignore[arg-type]
+    found: list[list[clingo.Symbol]] = []
+    ctl.solve(on_model=lambda m: found.append(list(m.symbols(atoms=True))))
+    return found
+
+
+def plans(program: Program, n: int, **kw: object) -> set[tuple[str, ...]]:
+    """Every plan of exactly length n."""
+    out: set[tuple[str, ...]] = set()
+    for symbols in models(program, n, **kw):
+        steps = {s.arguments[1].number: str(s.arguments[0])
+                 for s in symbols if s.name == "occurs"}
+        assert sorted(steps) == list(range(1, n + 1))
+        out.add(tuple(steps[t] for t in range(1, n + 1)))
+    return out
+
+
+def shortest(program: Program, limit: int = 8) -> tuple[int, set[tuple[str, ...]]] | None:
+    for n in range(limit + 1):
+        found = plans(program, n)
+        if found:
+            return n, found
+    return None
+
+
+def base_atoms(program: Program) -> set[str]:
+    """The atoms of the (unique) model of base and check(0), goal not required."""
+    found = models(program, 0, query=False)
+    assert len(found) == 1
+    return {str(s) for s in found[0]}
+
+
+# --------------------------------------------------------------------------- theories
+
+SWITCH = """
+fluent on.
+action flip.
+flip causes on if ~on.
+flip causes ~on if on.
+goal on.
+"""
+
+PHONE = """
+sort button = {key1, key2, unlock, lock, num_a, num_b, call}.
+sort key = {key1, key2}.
+sort number = {num_a, num_b}.
+fluent locked.
+fluent pressed(key).
+fluent selected : number + {none}.
+fluent called(number).
+action push(button).
+poss(push(B), S) <-> ~locked(S) | B in {key1, key2, unlock, lock}.
+push(K) causes pressed(K).
+push(unlock) causes ~locked if pressed(key1) & pressed(key2).
+push(lock) causes locked & selected = none.
+push(N) causes selected = N.
+push(call) causes called(N) if selected = N.
+push(call) causes selected = none if selected != none.
+always locked -> selected = none.
+initially locked & selected = none.
+goal forall N: number. called(N).
+"""
+
+BLOCKS_HEAD = """
+sort block = {a, b, c}.
+sort place = block + {table}.
+fluent on(block, place).
+action move(block, place).
+poss(move(X, Y), S) <-> X != Y & ~on(X, Y, S) & ~(exists Z: block. on(Z, X, S))
+    & (Y = table | ~(exists Z: block. on(Z, Y, S))).
+initially on(a, table) & on(b, table) & on(c, a).
+goal on(a, b) & on(b, c).
+"""
+
+BLOCKS_EFFECTS = BLOCKS_HEAD + """
+move(X, Y) causes on(X, Y).
+move(X, Y) causes ~on(X, Z) if Z != Y.
+"""
+
+BLOCKS_SSA = BLOCKS_HEAD + """
+on(X, Y, do(A, S)) <-> A = move(X, Y) | on(X, Y, S) & ~(exists Z: place. A = move(X, Z)).
+"""
+
+
+# --------------------------------------------------------------------------- program shape
+
+
+def test_program_has_three_parts_and_fixed_rules() -> None:
+    th = theory(PHONE)
+    program = compile_theory(th)
+    text = compile_text(th)
+    assert text == program.text()
+    assert text.count("#program base.") == 1
+    assert text.count("#program step(t).") == 1
+    assert text.count("#program check(t).") == 1
+    fixed = fixed_parts()
+    assert "#external loopfree." in fixed["base"]
+    assert "#external query(t)." in fixed["check"]
+    assert "1 { occurs(A,t) : action(A) } 1." in fixed["step"]
+    for part in ("base", "step", "check"):
+        assert program.part_text(part).startswith(fixed[part].rstrip("\n").split("\n")[0])
+    assert "goal(t) :- not aux_" in program.part_text("check")
+    assert "poss(push(B),t) :- action(push(B)), not holds(locked,t-1)." in text
+
+
+def test_compilation_is_deterministic() -> None:
+    first = compile_text(theory(PHONE))
+    second = compile_text(theory(PHONE))
+    third = compile_text(check(parse_text(PHONE, "t.sc")))
+    assert first == second == third
+
+
+def test_comments_name_file_and_line() -> None:
+    text = compile_text(theory(PHONE))
+    assert "% t.sc:10: poss(push(B), S) <-> ~locked | B in {key1, key2, lock, unlock}" in text
+    assert "% t.sc:11: push(K) causes pressed(K)" in text
+
+
+def test_no_goal_means_true_and_goal_argument_replaces() -> None:
+    th = theory(SWITCH.replace("goal on.", ""))
+    assert "goal(t)." in compile_text(th)
+    assert shortest(compile_theory(th)) == (0, {()})
+    th = theory(SWITCH)
+    assert shortest(compile_theory(th))[0] == 1  # type: ignore[index]
+    assert shortest(compile_theory(th, goal(th, "~on"))) == (0, {()})
+
+
+# --------------------------------------------------------------------------- planning
+
+
+def test_phone_shortest_plan() -> None:
+    result = shortest(compile_theory(theory(PHONE)))
+    assert result is not None
+    n, found = result
+    assert n == 7
+    expected = {
+        ("push(key1)", "push(key2)", "push(unlock)", "push(num_a)", "push(call)",
+         "push(num_b)", "push(call)"),
+        ("push(key2)", "push(key1)", "push(unlock)", "push(num_a)", "push(call)",
+         "push(num_b)", "push(call)"),
+        ("push(key1)", "push(key2)", "push(unlock)", "push(num_b)", "push(call)",
+         "push(num_a)", "push(call)"),
+        ("push(key2)", "push(key1)", "push(unlock)", "push(num_b)", "push(call)",
+         "push(num_a)", "push(call)"),
+    }
+    assert found == expected
+
+
+def test_effect_axioms_and_ssas_give_the_same_plans() -> None:
+    effects = compile_theory(theory(BLOCKS_EFFECTS))
+    ssa = compile_theory(theory(BLOCKS_SSA))
+    result = shortest(effects)
+    assert result is not None and result[0] == 3
+    assert result[1] == {("move(c,table)", "move(b,c)", "move(a,b)")}
+    for n in range(0, 5):
+        assert plans(effects, n) == plans(ssa, n), n
+
+
+def test_blocks_ssa_frame_rule() -> None:
+    text = compile_text(theory(BLOCKS_SSA))
+    assert "holds(on(X,Y),t) :- occurs(move(X,Y),t)." in text
+    assert "holds(on(X,Y),t) :- occurs(A,t), holds(on(X,Y),t-1), not aux_" in text
+
+
+def test_causes_and_cancels_leaves_true() -> None:
+    th = theory("""
+        fluent p.
+        fluent q.
+        action a.
+        action b.
+        a causes p & ~p.
+        b causes ~q & q.
+        initially q.
+        goal p & q.
+    """)
+    assert shortest(compile_theory(th)) == (1, {("a",)})
+
+
+def test_two_values_make_an_action_not_executable() -> None:
+    th = theory("""
+        sort n = 0..3.
+        fluent q.
+        fluent f : n.
+        action a.
+        action setq.
+        a causes f = 1.
+        a causes f = 2 if q.
+        setq causes q.
+        initially f = 0.
+    """)
+    program = compile_theory(th, goal(th, "f = 1"))
+    assert shortest(program) == (1, {("a",)})
+    assert plans(program, 2) == {("a", "a"), ("a", "setq")}  # after setq: 1 and 2 at once
+    program = compile_theory(th, goal(th, "f = 2"))
+    assert shortest(program) is None
+
+
+def test_value_outside_the_sort_is_not_executable() -> None:
+    th = theory("""
+        sort n = 0..2.
+        fluent count : n.
+        action inc.
+        action dec.
+        inc causes count = C + 1 if count = C.
+        dec causes count = C - 1 if count = C.
+        initially count = 0.
+    """)
+    program = compile_theory(th, goal(th, "count = 2"))
+    assert shortest(program) == (2, {("inc", "inc")})
+    assert plans(program, 3) == set()  # count = 3 is outside 0..2, and dec leaves 2
+    program = compile_theory(th, goal(th, "count = 0"))
+    assert plans(program, 1) == set()  # dec at 0 would give -1
+    assert plans(program, 2) == {("inc", "dec")}
+
+
+def test_functional_ssa_needs_exactly_one_value() -> None:
+    th = theory("""
+        sort level = 0..2.
+        fluent floor : level.
+        action goto(level).
+        action stay.
+        floor(do(A, S)) = Y <-> A = goto(Y) | floor(S) = Y & A = stay.
+        initially floor = 0.
+    """)
+    program = compile_theory(th, goal(th, "floor = 2"))
+    assert shortest(program) == (1, {("goto(2)",)})
+    assert plans(program, 2) == {("goto(2)", "stay"), ("goto(0)", "goto(2)"),
+                                 ("goto(1)", "goto(2)"), ("goto(2)", "goto(2)"),
+                                 ("stay", "goto(2)")}
+    th = theory("""
+        sort level = 0..2.
+        fluent floor : level.
+        action up.
+        action noop.
+        floor(do(A, S)) = Y <-> A = up & Y = floor(S) + 1 | A = noop & floor(S) = Y.
+        initially floor = 1.
+    """)
+    program = compile_theory(th, goal(th, "floor = 2"))
+    assert plans(program, 1) == {("up",)}
+    assert plans(program, 2) == {("up", "noop"), ("noop", "up")}  # up at 2: no value
+
+
+def test_state_constraints_at_every_state() -> None:
+    th = theory("""
+        fluent p.
+        fluent q.
+        action setp.
+        action setq.
+        action clearp.
+        setp causes p.
+        setq causes q.
+        clearp causes ~p.
+        always ~(p & q).
+        goal q.
+    """)
+    program = compile_theory(th)
+    assert shortest(program) == (1, {("setq",)})
+    program = compile_theory(th, goal(th, "p & q"))
+    assert shortest(program) is None
+    program = compile_theory(th, goal(th, "q & ~p"))
+    assert plans(program, 3) == {("setp", "clearp", "setq"), ("setq", "clearp", "clearp"),
+                                 ("clearp", "clearp", "setq"), ("clearp", "setq", "clearp"),
+                                 ("setq", "setq", "clearp"), ("setq", "clearp", "setq"),
+                                 ("clearp", "setq", "setq"), ("setq", "setq", "setq")}
+    # at state 0: a theory whose initial state violates a constraint has no model
+    bad = replace(th, constraints=th.constraints + (Always(BoolConst(False)),))
+    assert models(compile_theory(bad), 0, query=False) == []
+
+
+def test_preconditions_and_actions_without_axiom() -> None:
+    th = theory("""
+        sort room = {r1, r2, r3}.
+        rigid adjacent(room, room).
+        adjacent(r1, r2). adjacent(r2, r3).
+        fluent at(room).
+        fluent rung.
+        action go(room, room).
+        action ring.
+        poss(go(X, Y), S) <-> at(X, S) & adjacent(X, Y).
+        go(X, Y) causes at(Y) & ~at(X).
+        ring causes rung.
+        initially at(r1).
+        goal at(r3) & rung.
+    """)
+    program = compile_theory(th)
+    n, found = shortest(program)  # type: ignore[misc]
+    assert n == 3
+    assert found == {("ring", "go(r1,r2)", "go(r2,r3)"), ("go(r1,r2)", "ring", "go(r2,r3)"),
+                     ("go(r1,r2)", "go(r2,r3)", "ring")}
+    # relaxed reachability: only actions that can ever be executed are actions
+    actions = {a for a in base_atoms(program) if a.startswith("action(")}
+    assert actions == {"action(go(r1,r2))", "action(go(r2,r3))", "action(ring)"}
+
+
+def test_goal_reachable_is_a_sound_relaxation() -> None:
+    th = theory("""
+        fluent p.
+        fluent q.
+        action a.
+        poss(a, S) <-> q(S).
+        a causes p.
+        goal p.
+    """)
+    atoms = base_atoms(compile_theory(th))
+    assert "goal_reachable" not in atoms  # q never holds, so a never happens
+    assert "action(a)" not in atoms
+    atoms = base_atoms(compile_theory(theory(PHONE)))
+    assert "goal_reachable" in atoms
+
+
+def test_loopfree_external() -> None:
+    th = theory(SWITCH.replace("goal on.", ""))
+    program = compile_theory(th)
+    # executions of length n without a goal: flip^n; loop-free only for n <= 1
+    assert plans(program, 2, query=False) == {("flip", "flip")}
+    assert plans(program, 1, query=False, loopfree=True) == {("flip",)}
+    assert plans(program, 2, query=False, loopfree=True) == set()
+
+
+def test_constant_named_t() -> None:
+    th = theory("""
+        sort thing = {t, u}.
+        fluent got(thing).
+        action take(thing).
+        take(X) causes got(X).
+        goal got(t).
+    """)
+    program = compile_theory(th)
+    assert shortest(program) == (1, {("take(t)",)})
+
+
+def test_effect_outside_the_argument_sort_is_not_executable() -> None:
+    th = theory("""
+        sort lvl = 0..2.
+        fluent at(lvl).
+        action up.
+        up causes at(N + 1) & ~at(N) if at(N).
+        initially at(0).
+    """)
+    program = compile_theory(th, goal(th, "at(2)"))
+    assert shortest(program) == (2, {("up", "up")})
+    assert plans(compile_theory(th, goal(th, "true")), 3) == set()
+
+
+# --------------------------------------------------------------------------- formulas
+
+FORMULA_THEORY = """
+sort obj = {a, b, c}.
+sort num = 0..2.
+rigid r(obj, obj).
+r(a, b). r(b, c). r(c, c).
+fluent p(obj).
+fluent q(obj, obj).
+fluent n : num.
+action noop.
+"""
+
+FORMULAS = [
+    "p(a)",
+    "~p(a) | p(b)",
+    "p(a) -> p(b)",
+    "p(a) <-> p(b)",
+    "~(p(a) <-> ~p(c))",
+    "exists X: obj. p(X)",
+    "forall X: obj. p(X)",
+    "~exists X: obj. p(X) & q(X, X)",
+    "forall X: obj. p(X) -> exists Y: obj. q(X, Y) & p(Y)",
+    "exists X: obj. forall Y: obj. q(X, Y) | r(X, Y)",
+    "forall X, Y: obj. q(X, Y) -> q(Y, X)",
+    "forall X: obj. (exists Y: obj. q(X, Y)) <-> p(X)",
+    "~forall X: obj. r(X, X) -> p(X)",
+    "(exists X: obj. p(X)) & (exists X: obj. ~p(X))",
+    "forall X: obj. X in {a, b} -> p(X)",
+    "exists X: obj. ~(X in {a}) & p(X) & ~q(X, a)",
+    "n = 1",
+    "n != 1 & p(a)",
+    "n >= 1 -> p(c)",
+    "~(n + 1 > 2) | q(a, a)",
+    "exists X: num. X = n + 1 & X < 2",
+    "forall X: num. X < n -> exists Y: obj. q(Y, Y)",
+    "n in {0, 2} <-> p(b)",
+    "(p(a) | p(b)) & (p(c) | q(a, b)) & (q(b, a) | n = 0)",
+    "exists X: obj. exists Y: obj. X != Y & q(X, Y) & ~(exists Z: obj. q(Y, Z))",
+    "true & ~false",
+    "false | p(a) & (forall X: obj. ~q(X, X))",
+]
+
+
+def _states() -> list[tuple[frozenset[tuple[str, tuple[str, ...]]], int]]:
+    objs = ("a", "b", "c")
+    atoms = [("p", (x,)) for x in objs] + [("q", (x, y)) for x in objs for y in objs]
+    chosen: list[tuple[frozenset[tuple[str, tuple[str, ...]]], int]] = []
+    # a fixed, varied sample of states (every subset of p, a few of q)
+    q_sets = [(), (("q", ("a", "a")),), (("q", ("a", "b")), ("q", ("b", "a"))),
+              (("q", ("a", "b")), ("q", ("b", "c")), ("q", ("c", "c"))),
+              tuple(a for a in atoms if a[0] == "q")]
+    for bits in itertools.product((0, 1), repeat=3):
+        p_set = tuple(("p", (x,)) for x, bit in zip(objs, bits, strict=True) if bit)
+        for i, q_set in enumerate(q_sets):
+            chosen.append((frozenset(p_set + q_set), (sum(bits) + i) % 3))
+    return chosen
+
+
+def _state_theory(true: frozenset[tuple[str, tuple[str, ...]]], n: int) -> Theory:
+    lits = [f"{name}({', '.join(args)})" for name, args in sorted(true)]
+    text = FORMULA_THEORY + f"initially n = {n}.\n"
+    if lits:
+        text += "initially " + " & ".join(lits) + ".\n"
+    return theory(text)
+
+
+@pytest.mark.parametrize("formula", FORMULAS)
+def test_lloyd_topor_agrees_with_the_reference_semantics(formula: str) -> None:
+    for true, n in _states():
+        th = _state_theory(true, n)
+        phi = goal(th, formula)
+        atoms = base_atoms(compile_theory(th, phi))
+        state = State.make(set(true), {("n", ()): n})
+        expected = holds(th, phi, state)
+        assert ("goal(0)" in atoms) == expected, (formula, sorted(true), n)
+        if expected:  # the relaxation over-approximates
+            assert "goal_reachable" in atoms
+
+
+def test_lloyd_topor_hand_checked_cases() -> None:
+    th = _state_theory(frozenset({("p", ("a",)), ("q", ("a", "b")), ("p", ("b",))}), 1)
+
+    def true_at_0(text: str) -> bool:
+        return "goal(0)" in base_atoms(compile_theory(th, goal(th, text)))
+
+    assert true_at_0("forall X: obj. r(X, X) -> ~p(X)")  # only r(c, c); p(c) is false
+    assert not true_at_0("forall X: obj. p(X)")
+    assert true_at_0("exists X: obj. p(X) & q(X, b)")
+    assert not true_at_0("exists X: obj. p(X) & q(b, X)")
+    assert true_at_0("forall X: obj. p(X) -> exists Y: obj. r(X, Y)")
+    assert true_at_0("n = 1 & n < 2 & n + 1 = 2")
+    assert not true_at_0("exists X: num. X > n & X < 2")
+
+
+def test_forall_becomes_not_aux_over_counterexamples() -> None:
+    th = theory(FORMULA_THEORY + "noop causes ~p(X) & q(X, X) if p(X).\ninitially n = 0.")
+    text = compile_theory(th, goal(th, "forall X: obj. p(X)")).part_text("check")
+    assert "aux_2_forall(t) :- not holds(p(X),t), sort(obj,X)." in text
+    assert "goal(t) :- not aux_2_forall(t)." in text
+    text = compile_theory(th, goal(th, "~exists X: obj. p(X) & q(X, X)")).part_text("check")
+    assert "aux_2_exists(t) :- holds(p(X),t), holds(q(X,X),t)." in text
+    assert "goal(t) :- not aux_2_exists(t)." in text
