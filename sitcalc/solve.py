@@ -24,6 +24,11 @@ When is a problem UNSOLVABLE?  Only when it is proven:
   exists. "False in `s0`" is read from the answer set at horizon 0 (`goal(0)` absent and
   `query(0)` unsatisfiable), i.e. by the same semantics as the planner.
 
+* The relaxation test (compiled programs). The compiler's base part derives
+  `goal_reachable` when the goal holds in the delete relaxation, an over-approximation of
+  every reachable state. If the program has rules for it and clingo's grounding derives
+  nothing, the goal holds in no reachable state: UNSOLVABLE before any solve call.
+
 Otherwise, when `max_horizon` is reached: NO_PLAN_WITHIN_HORIZON. `timeout` bounds the wall
 time of the whole call: each solve runs asynchronously and is cancelled at the deadline, and
 the deadline is checked between grounding steps (a single grounding step cannot be
@@ -32,6 +37,7 @@ interrupted) -> TIMEOUT.
 
 from __future__ import annotations
 
+import re
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
@@ -373,6 +379,19 @@ class _Run:
         )
 
 
+_GOAL_REACHABLE_RULE = re.compile(r"^\s*goal_reachable\s*(?::-|\.)", re.MULTILINE)
+GOAL_REACHABLE = Function("goal_reachable")
+
+
+def _relaxed_unreachable(program: Program, session: Session) -> bool:
+    """Whether the program's relaxed-reachability rules (docs/asp.md: `goal_reachable` in
+    base) exist and cannot derive `goal_reachable`. They over-approximate every reachable
+    state, so the goal then holds in none."""
+    if not _GOAL_REACHABLE_RULE.search(program.part_text("base")):
+        return False
+    return session.ctl.symbolic_atoms[GOAL_REACHABLE] is None
+
+
 def _validate(max_horizon: int, min_horizon: int, timeout: float | None, models: int) -> None:
     if not isinstance(max_horizon, int) or max_horizon < 0:
         raise SolveError(f"max_horizon must be a non-negative integer, not {max_horizon!r}")
@@ -430,6 +449,11 @@ def solve_program(
         return finish(Status.TIMEOUT, f"time-out after {timeout:g} s at horizon {t} "
                                       f"while {doing}")
 
+    if _relaxed_unreachable(program, session):
+        return finish(Status.UNSOLVABLE,
+                      "the goal is unreachable even in the delete relaxation (fluents, once "
+                      "made true, false or given a value, keep it): goal_reachable is false",
+                      relaxed_unreachable=True)
     refuted: set[int] = set()  # horizons proven to have no plan
     loop_test = loop_check
     loop_note = ""

@@ -352,3 +352,141 @@ HAVE_PIPELINE = all(
     for name in ("sitcalc.parse", "sitcalc.check", "sitcalc.compile")
 )
 needs_pipeline = pytest.mark.skipif(not HAVE_PIPELINE, reason="parser/checker/compiler absent")
+
+LIGHTS = """\
+sort lamp = {l1, l2, l3}.
+fluent on(lamp).
+action toggle(lamp).
+toggle(L) causes on(L) if ~on(L).
+toggle(L) causes ~on(L) if on(L).
+initially ~on(L).
+goal on(l1) & on(l2).
+"""
+# A counter to 3 and a lamp that `inc` switches off and that cannot be lit at 3. The
+# relaxation (which never switches off) reaches the goal; the 7 reachable states do not.
+COUNTER = """\
+sort n = 0..3.
+fluent count : n.
+fluent lit.
+action inc.
+action light.
+poss(inc, S) <-> count < 3.
+poss(light, S) <-> count < 3 & ~lit.
+inc causes count = count + 1 & ~lit.
+light causes lit.
+initially count = 0.
+goal count = 3 & lit.
+"""
+LADDER = """\
+sort n = 0..40.
+fluent count : n.
+action inc.
+poss(inc, S) <-> count < 40.
+inc causes count = count + 1.
+initially count = 0.
+goal count = 30.
+"""
+FRAME_ONLY = """\
+fluent b.
+fluent c.
+action flip.
+flip causes c if ~c.
+flip causes ~c if c.
+b(do(A, S)) <-> b(S).
+goal b.
+"""
+
+
+def load(text: str, file: str = "test.sc") -> Theory:
+    from sitcalc.check import check
+    from sitcalc.parse import parse_text
+
+    return check(parse_text(text, file))
+
+
+@needs_pipeline
+def test_theory_shortest_plan_and_goal_text() -> None:
+    from sitcalc.solve import solve
+
+    theory = load(LIGHTS)
+    result = solve(theory)
+    assert result.status is Status.PLAN_FOUND and result.horizon == 2
+    assert sorted(result.plan or ()) == ["toggle(l1)", "toggle(l2)"]
+    other = solve(theory, "?- on(l3) & ~on(l1).")
+    assert other.status is Status.PLAN_FOUND and other.plan == ("toggle(l3)",)
+
+
+@needs_pipeline
+def test_theory_models_and_min_horizon() -> None:
+    from sitcalc.solve import solve
+
+    theory = load(LIGHTS)
+    result = solve(theory, models=5)
+    assert set(result.plans) == {("toggle(l1)", "toggle(l2)"), ("toggle(l2)", "toggle(l1)")}
+    later = solve(theory, "on(l1) & on(l2) & ~on(l3)", min_horizon=3)
+    assert later.status is Status.PLAN_FOUND
+    assert later.horizon == 4  # two toggles, or four: parity forbids length 3
+    assert [s.horizon for s in later.stats.steps] == [3, 4]
+
+
+@needs_pipeline
+def test_theory_unsolvable_by_the_loop_free_test() -> None:
+    from sitcalc.solve import solve
+
+    result = solve(load(COUNTER))
+    assert result.status is Status.UNSOLVABLE, result.reason
+    assert result.stats.horizon == 7  # the longest execution has 6 actions
+    assert "relaxed_unreachable" not in dict(result.stats.extra)
+    within = solve(load(COUNTER), max_horizon=6)
+    assert within.status is Status.NO_PLAN_WITHIN_HORIZON
+
+
+@needs_pipeline
+def test_theory_unsolvable_by_relaxed_reachability() -> None:
+    from sitcalc.solve import solve
+
+    theory = load("fluent a. fluent b. action flip. flip causes a. goal b.\n")
+    result = solve(theory)
+    assert result.status is Status.UNSOLVABLE
+    assert dict(result.stats.extra).get("relaxed_unreachable") is True
+    assert result.stats.steps == ()  # decided before any solve call
+
+
+@needs_pipeline
+def test_theory_unsolvable_by_the_static_goal_test() -> None:
+    from sitcalc.compile import compile_theory
+
+    theory = load(FRAME_ONLY)
+    assert changeable_fluents(theory) == frozenset({"c"})  # b's SSA is the frame axiom
+    assert static_goal_fluents(theory, theory.goals[0].formula) == ("b",)
+    program = compile_theory(theory)
+    # Without the compiler's relaxed reachability the static-goal test must decide alone.
+    base = "\n".join(line for line in program.part_text("base").splitlines()
+                     if not line.startswith("goal_reachable"))
+    bare = Program(base=(base,), step=program.step, check=program.check)
+    result = solve_program(bare, theory, loop_check=False)
+    assert result.status is Status.UNSOLVABLE
+    assert dict(result.stats.extra)["static_goal"] is True
+
+
+@needs_pipeline
+def test_theory_timeout_and_no_plan_within_horizon() -> None:
+    from sitcalc.solve import solve
+
+    theory = load(LADDER)
+    assert solve(theory, max_horizon=10).status is Status.NO_PLAN_WITHIN_HORIZON
+    assert solve(theory, timeout=1e-4).status is Status.TIMEOUT
+    found = solve(theory)
+    assert found.status is Status.PLAN_FOUND and found.horizon == 30
+    assert found.plan == ("inc",) * 30
+
+
+@needs_pipeline
+def test_theory_stats() -> None:
+    from sitcalc.solve import solve
+
+    result = solve(load(LIGHTS))
+    stats = result.stats
+    assert stats.horizon == 2 and len(stats.steps) == 3
+    assert stats.ground_rules > 0 and stats.atoms > 0
+    assert dict(stats.extra)["loopfree_external"] is True
