@@ -34,8 +34,11 @@ it (the arrays record which ones it meets). An edge is valid when no interpolate
 from __future__ import annotations
 
 import gc
+import itertools
+import multiprocessing
+import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -113,6 +116,8 @@ class BuildStats:
     rejected_edges: int  # of which static along the edge (removed)
     edge_states: int  # interpolated states checked for the edges
     seconds: tuple[tuple[str, float], ...]
+    split_edges: int = 0  # edges whose label changed more than once, split into chains
+    split_vertices: int = 0  # vertices added by splitting them (after the sampled ones)
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -123,6 +128,8 @@ class BuildStats:
             "attempted_edges": self.attempted_edges,
             "rejected_edges": self.rejected_edges,
             "edge_states": self.edge_states,
+            "split_edges": self.split_edges,
+            "split_vertices": self.split_vertices,
             "seconds": dict(self.seconds),
         }
 
@@ -250,11 +257,15 @@ def build_roadmap(
     progress: bool | None = None,
     edge_check: str = "deferred",
     start: np.ndarray | None = None,
+    workers: int | None = None,
+    split: bool = True,
 ) -> Roadmap:
     """Grow, extract and check the roadmap of `world` (see the module docstring).
 
     `edge_check`: "deferred" (default, batched after the growth) or "inline" (each edge
     checked by the OMPL motion validator as PRM proposes it; slow, for comparison).
+    `workers`: processes for the edge checks (see `check_edges`). `split`: replace edges
+    whose label changes more than once by chains through new vertices (`split_label_edges`).
     """
     settings = settings or Settings.from_world(world)
     settings.validate()
@@ -307,28 +318,42 @@ def build_roadmap(
 
     t0 = time.perf_counter()
     estatic, emov, echanges, states = check_edges(
-        checker, vertices, edges, vlab, vmov, settings.resolution, progress
+        checker, vertices, edges, vlab, vmov, settings.resolution, progress, workers
     )
     keep_edges = ~estatic
+    rejected_edges = int(np.count_nonzero(estatic))
+    edges, emov, echanges = edges[keep_edges], emov[keep_edges], echanges[keep_edges]
     seconds["edges"] = time.perf_counter() - t0
+
+    split_edges = split_vertices = 0
+    if split:
+        t0 = time.perf_counter()
+        before = len(vertices)
+        vertices, vlab, vmov, edges, emov, echanges, split_edges = split_label_edges(
+            checker, vertices, vlab, vmov, edges, emov, echanges, settings.resolution
+        )
+        split_vertices = len(vertices) - before
+        seconds["split"] = time.perf_counter() - t0
     stats = BuildStats(
         planner=settings.planner,
         backend=backend,
         samples=samples,
         rejected_samples=rejected_samples,
         attempted_edges=attempted,
-        rejected_edges=int(np.count_nonzero(estatic)),
+        rejected_edges=rejected_edges,
         edge_states=states,
         seconds=tuple(seconds.items()),
+        split_edges=split_edges,
+        split_vertices=split_vertices,
     )
     return Roadmap(
         settings=settings,
         vertices=np.ascontiguousarray(vertices, dtype=np.float64),
-        edges=np.ascontiguousarray(edges[keep_edges], dtype=np.int64).reshape(-1, 2),
+        edges=np.ascontiguousarray(edges, dtype=np.int64).reshape(-1, 2),
         vertex_labels=vlab,
         vertex_movable=vmov,
-        edge_movable=emov[keep_edges],
-        edge_changes=echanges[keep_edges],
+        edge_movable=emov,
+        edge_changes=echanges,
         label_atoms=tuple(arrays.label_atoms),
         movable_names=tuple(arrays.movable_names),
         stats=stats,
@@ -534,6 +559,7 @@ def check_edges(
     vertex_movable: np.ndarray,
     resolution: float,
     progress: bool | None = None,
+    workers: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """Check every edge at `resolution` in batches of interpolated states.
 
@@ -541,6 +567,10 @@ def check_edges(
     spaced states with `n = max(1, ceil(max |q_j - q_i| / resolution))`; the end points are
     the vertices (already checked), so only the `n - 1` interior states are checked here.
     Returns `(static[E], movable_mask[E], changes[E], interior states checked)`.
+
+    Large jobs are split over `workers` forked processes (default: `$CPMP_WORKERS`, else the
+    usable CPUs, at most 2, when there are at least `PARALLEL_STATES` states); each batch is
+    checked by the same code either way, so the result does not depend on the split.
     """
     count = len(edges)
     static = np.zeros(count, dtype=bool)
@@ -555,63 +585,202 @@ def check_edges(
     interior = steps - 1
     total_states = int(interior.sum())
     # Edges without interior states: the label changes at most once, between the ends.
-    direct = (vertex_labels[u] != vertex_labels[v]).astype(np.int8)
-    changes[:] = direct
+    changes[:] = (vertex_labels[u] != vertex_labels[v]).astype(np.int8)
     cumulative = np.cumsum(interior)
-    bar = Progress(total_states, "roadmap: edges", progress, unit="state")
+    chunks: list[tuple[int, int]] = []
     start = 0
-    with bar:
-        while start < count:
-            # a chunk of edges whose interior states fit in one batch (at least one edge)
-            base = cumulative[start - 1] if start else 0
-            stop = int(np.searchsorted(cumulative, base + EDGE_BATCH_STATES, side="right"))
-            stop = max(stop, start + 1)
-            _check_chunk(checker, vertices, u, v, steps, interior, vertex_labels,
-                         np.arange(start, min(stop, count)), static, movable, changes)
-            bar.update(int(interior[start:stop].sum()))
-            start = stop
+    while start < count:
+        # a run of edges whose interior states fit in one batch (at least one edge)
+        base = int(cumulative[start - 1]) if start else 0
+        stop = int(np.searchsorted(cumulative, base + EDGE_BATCH_STATES, side="right"))
+        stop = min(max(stop, start + 1), count)
+        chunks.append((start, stop))
+        start = stop
+    job = _EdgeJob(checker, vertices, u, v, steps, interior, vertex_labels)
+    workers = _workers(workers, total_states)
+    with Progress(total_states, "roadmap: edges", progress, unit="state") as bar:
+        for first, stop, s_static, s_movable, s_changes in _run_chunks(job, chunks, workers):
+            ids = slice(first, stop)
+            static[ids] = s_static
+            movable[ids] |= s_movable
+            changes[ids] = np.where(interior[ids] > 0, s_changes, changes[ids])
+            bar.update(int(interior[ids].sum()))
     return static, movable, changes, total_states
 
 
-def _check_chunk(
-    checker: CollisionChecker,
-    vertices: np.ndarray,
-    u: np.ndarray,
-    v: np.ndarray,
-    steps: np.ndarray,
-    interior: np.ndarray,
-    labels: np.ndarray,
-    ids: np.ndarray,
-    static: np.ndarray,
-    movable: np.ndarray,
-    changes: np.ndarray,
-) -> None:
-    ids = ids[interior[ids] > 0]
-    if len(ids) == 0:
+PARALLEL_STATES = 1_000_000
+
+
+def _workers(requested: int | None, states: int) -> int:
+    if requested is None:
+        env = os.environ.get("CPMP_WORKERS", "").strip()
+        if env:
+            try:
+                requested = max(1, int(env))
+            except ValueError:
+                raise MotionError(f"CPMP_WORKERS must be a whole number, not {env!r}") from None
+        elif states >= PARALLEL_STATES:
+            try:
+                requested = min(2, len(os.sched_getaffinity(0)))
+            except AttributeError:  # pragma: no cover - not Linux
+                requested = min(2, os.cpu_count() or 1)
+        else:
+            requested = 1
+    if requested > 1 and "fork" not in multiprocessing.get_all_start_methods():
+        return 1  # pragma: no cover - no fork (Windows): serial
+    return max(1, requested)
+
+
+@dataclass(frozen=True, eq=False)
+class _EdgeJob:
+    checker: Any
+    vertices: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    steps: np.ndarray
+    interior: np.ndarray
+    labels: np.ndarray
+
+
+_JOB: _EdgeJob | None = None  # the job forked workers inherit
+
+
+def _run_chunks(
+    job: _EdgeJob, chunks: list[tuple[int, int]], workers: int
+) -> Iterator[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]]:
+    if workers <= 1 or len(chunks) < 2:
+        for first, stop in chunks:
+            yield (first, stop, *_check_chunk(job, first, stop))
         return
-    counts = interior[ids]
+    global _JOB
+    from concurrent.futures import ProcessPoolExecutor
+
+    _JOB = job
+    try:
+        context = multiprocessing.get_context("fork")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+            yield from pool.map(_forked_chunk, chunks)
+    finally:
+        _JOB = None
+
+
+def _forked_chunk(bounds: tuple[int, int]) -> tuple[int, int, np.ndarray, np.ndarray, np.ndarray]:
+    assert _JOB is not None
+    first, stop = bounds
+    return (first, stop, *_check_chunk(_JOB, first, stop))
+
+
+def _check_chunk(job: _EdgeJob, first: int, stop: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(static, movable mask, label changes) of edges first..stop-1 from their interior
+    states (all False / 0 / 0 for edges without interior states)."""
+    size = stop - first
+    static = np.zeros(size, dtype=bool)
+    movable = np.zeros(size, dtype=np.int64)
+    changes = np.zeros(size, dtype=np.int8)
+    local = np.flatnonzero(job.interior[first:stop] > 0)
+    if len(local) == 0:
+        return static, movable, changes
+    ids = local + first
+    u, v = job.u[ids], job.v[ids]
+    counts = job.interior[ids]
     owner = np.repeat(np.arange(len(ids)), counts)  # chunk-local edge of each state
     offsets = np.zeros(len(ids), dtype=np.int64)
     np.cumsum(counts[:-1], out=offsets[1:])
     k = np.arange(len(owner)) - offsets[owner] + 1  # 1 .. n-1 within its edge
-    t = k * (1.0 / steps[ids][owner])  # as np.linspace computes them
-    a = vertices[u[ids]][owner]
-    b = vertices[v[ids]][owner]
+    t = k * (1.0 / job.steps[ids][owner])  # as np.linspace computes them
+    a = job.vertices[u][owner]
+    b = job.vertices[v][owner]
     states = a + t[:, None] * (b - a)
-    arrays = checker.contact_arrays(states)
+    arrays = job.checker.contact_arrays(states)
     s_static = np.asarray(arrays.static, dtype=bool)
     s_movable = np.asarray(arrays.movable, dtype=np.int64)
     s_labels = np.asarray(arrays.labels, dtype=np.int64)
-    static[ids] = np.logical_or.reduceat(s_static, offsets)
-    movable[ids] |= np.bitwise_or.reduceat(s_movable, offsets)
+    static[local] = np.logical_or.reduceat(s_static, offsets)
+    movable[local] = np.bitwise_or.reduceat(s_movable, offsets)
     # label sequence: label(u), interior states..., label(v); count the changes
     previous = np.empty_like(s_labels)
     previous[1:] = s_labels[:-1]
-    previous[offsets] = labels[u[ids]]
+    previous[offsets] = job.labels[u]
     flips = (s_labels != previous).astype(np.int64)
     last = s_labels[offsets + counts - 1]
-    total = np.add.reduceat(flips, offsets) + (last != labels[v[ids]])
-    changes[ids] = np.minimum(total, MAX_CHANGES).astype(np.int8)
+    total = np.add.reduceat(flips, offsets) + (last != job.labels[v])
+    changes[local] = np.minimum(total, MAX_CHANGES).astype(np.int8)
+    return static, movable, changes
+
+
+def split_label_edges(
+    checker: CollisionChecker,
+    vertices: np.ndarray,
+    vlab: np.ndarray,
+    vmov: np.ndarray,
+    edges: np.ndarray,
+    emov: np.ndarray,
+    echanges: np.ndarray,
+    resolution: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+    """Split every valid edge whose label changes more than once along it.
+
+    Such an edge passes through a valuation that neither end point has (the hand brushes a
+    button on the way), so no single action explains it. Its checked states are grouped in
+    runs of equal labels; the middle state of every run between the first and the last one
+    becomes a new vertex, and the edge is replaced by the chain through them. Every new vertex
+    is a checked, collision-free state of the edge; the new edges are checked again at
+    `resolution` (their own interpolation), and one that still changes its label more than
+    once stays in the graph marked so (extraction drops it). New vertices get ids after the
+    existing ones, in edge order; edges are re-sorted.
+    """
+    from .collision import interpolate
+
+    ambiguous = np.flatnonzero(echanges >= MAX_CHANGES)
+    if len(ambiguous) == 0:
+        return vertices, vlab, vmov, edges, emov, echanges, 0
+    paths = [interpolate(vertices[edges[e, 0]], vertices[edges[e, 1]], resolution)
+             for e in ambiguous]
+    interior = np.concatenate([p[1:-1] for p in paths])
+    labels = np.asarray(checker.contact_arrays(interior).labels, dtype=np.int64)
+    new_states: list[np.ndarray] = []
+    chains: list[tuple[int, ...]] = []
+    offset = 0
+    next_id = len(vertices)
+    for e, path in zip(ambiguous.tolist(), paths, strict=True):
+        count = len(path) - 2
+        u, v = int(edges[e, 0]), int(edges[e, 1])
+        sequence = [int(vlab[u]), *labels[offset:offset + count].tolist(), int(vlab[v])]
+        offset += count
+        starts = [0] + [k for k in range(1, len(sequence)) if sequence[k] != sequence[k - 1]]
+        ends = starts[1:] + [len(sequence)]
+        chain = [u]
+        for first, stop in list(zip(starts, ends, strict=True))[1:-1]:
+            new_states.append(path[(first + stop - 1) // 2])
+            chain.append(next_id)
+            next_id += 1
+        chain.append(v)
+        chains.append(tuple(chain))
+    if not new_states:  # pragma: no cover - an ambiguous edge always has a middle run
+        return vertices, vlab, vmov, edges, emov, echanges, 0
+    added = np.asarray(new_states, dtype=float)
+    arrays = checker.contact_arrays(added)
+    keep_added = ~np.asarray(arrays.static, dtype=bool)  # checked states: always True
+    vertices = np.concatenate([vertices, added])
+    vlab = np.concatenate([vlab, np.asarray(arrays.labels, dtype=np.int64)])
+    vmov = np.concatenate([vmov, np.asarray(arrays.movable, dtype=np.int64)])
+    pairs = np.asarray(
+        [(min(a, b), max(a, b)) for chain in chains for a, b in itertools.pairwise(chain)],
+        dtype=np.int64,
+    )
+    bad = np.flatnonzero(~keep_added) + len(vertices) - len(added)
+    if len(bad):  # pragma: no cover - defensive: drop edges to a state found static
+        pairs = pairs[~np.isin(pairs, bad).any(axis=1)]
+    p_static, p_mov, p_changes, _ = check_edges(checker, vertices, pairs, vlab, vmov, resolution,
+                                                workers=1)
+    pairs, p_mov, p_changes = pairs[~p_static], p_mov[~p_static], p_changes[~p_static]
+    keep = np.ones(len(edges), dtype=bool)
+    keep[ambiguous] = False
+    edges = np.concatenate([edges[keep], pairs])
+    emov = np.concatenate([emov[keep], p_mov])
+    echanges = np.concatenate([echanges[keep], p_changes])
+    order = np.lexsort((edges[:, 1], edges[:, 0]))
+    return vertices, vlab, vmov, edges[order], emov[order], echanges[order], len(ambiguous)
 
 
 def ompl_version() -> str:

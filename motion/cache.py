@@ -1,0 +1,267 @@
+"""The on-disk roadmap cache.
+
+A roadmap is stored as `<cache>/roadmaps/<key>.npz` (the arrays, plus the metadata as a JSON
+byte array; no pickles) with a sidecar `<key>.json` holding the format, the key, the file size
+and its SHA-256. `<cache>` is `$CPMP_CACHE_DIR`, else `$XDG_CACHE_HOME/cpmp`, else
+`~/.cache/cpmp` (the same directory the robot models use).
+
+The key is a SHA-256 over `World.content_key()` (the geometry), the roadmap settings, the
+collision backend and the code version: a hash of the source of every module that decides
+what a roadmap contains (the roadmap builder, the collision backends, robot models, world
+loading) and the OMPL version. Changing any of them makes a new key; stale files are simply
+never read again.
+
+A second run with the same key loads the file. A truncated or corrupt file (size or checksum
+mismatch, a broken zip, missing or inconsistent arrays, a missing sidecar) is reported with a
+warning on stderr and rebuilt. An unwritable cache directory is a warning, not an error.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sys
+import time
+import zipfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .roadmap import BuildStats, Roadmap, Settings, build_roadmap, ompl_version
+
+if TYPE_CHECKING:
+    from .collision import CollisionChecker
+    from .world import World
+
+FORMAT = 1
+_NOT_CODE = frozenset({"extract.py", "efspace.py", "cli.py", "progress.py", "cache.py",
+                       "__init__.py"})
+_ARRAYS = ("vertices", "edges", "vertex_labels", "vertex_movable", "edge_movable",
+           "edge_changes")
+
+
+def cache_root() -> Path:
+    env = os.environ.get("CPMP_CACHE_DIR")
+    if env:
+        return Path(env)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "cpmp"
+
+
+@lru_cache(maxsize=1)
+def code_version() -> str:
+    """Hash of the motion modules that decide a roadmap's content, and of OMPL's version."""
+    digest = hashlib.sha256(f"format {FORMAT}; ompl {ompl_version()}".encode())
+    package = Path(__file__).resolve().parent
+    for path in sorted(package.rglob("*.py")):
+        if path.name in _NOT_CODE:
+            continue
+        digest.update(str(path.relative_to(package)).encode())
+        digest.update(hashlib.sha256(path.read_bytes()).digest())
+    return digest.hexdigest()[:16]
+
+
+def cache_key(world: World, settings: Settings, backend: str) -> str:
+    data = {
+        "world": world.content_key(),
+        "settings": settings.to_json(),
+        "backend": backend,
+        "start": _start_key(world),
+        "code": code_version(),
+        "format": FORMAT,
+    }
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:40]
+
+
+def _start_key(world: World) -> list[float] | None:
+    start = getattr(world.robot, "start", None)
+    return None if start is None else [float(x) for x in start]
+
+
+@dataclass(frozen=True)
+class CacheInfo:
+    """How a roadmap was obtained: `status` is "hit", "built" (a miss), "rebuilt" (the file
+    was corrupt) or "off" (caching disabled)."""
+
+    status: str
+    path: str | None
+    seconds: float
+    warning: str | None = None
+
+    @property
+    def hit(self) -> bool:
+        return self.status == "hit"
+
+
+class CorruptCache(Exception):
+    """The cached file is unusable (the message says why)."""
+
+
+def paths_for(key: str, root: Path | None = None) -> tuple[Path, Path]:
+    directory = (root or cache_root()) / "roadmaps"
+    return directory / f"{key}.npz", directory / f"{key}.json"
+
+
+def _file_sha256(path: Path) -> tuple[str, int]:
+    digest = hashlib.sha256()
+    size = 0
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+            size += len(block)
+    return digest.hexdigest(), size
+
+
+def save(roadmap: Roadmap, key: str, root: Path | None = None) -> Path:
+    """Write the roadmap atomically (temporary files renamed into place); returns the path."""
+    npz, sidecar = paths_for(key, root)
+    npz.parent.mkdir(parents=True, exist_ok=True)
+    meta = {
+        "format": FORMAT,
+        "key": key,
+        "settings": roadmap.settings.to_json(),
+        "stats": roadmap.stats.to_json(),
+        "label_atoms": list(roadmap.label_atoms),
+        "movable_names": list(roadmap.movable_names),
+        "start": roadmap.start,
+    }
+    tmp = npz.with_name(f".{npz.stem}.{os.getpid()}.tmp.npz")
+    arrays = {name: getattr(roadmap, name) for name in _ARRAYS}
+    np.savez(tmp, meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8), **arrays)
+    digest, size = _file_sha256(tmp)
+    os.replace(tmp, npz)
+    tmp_side = sidecar.with_name(f".{sidecar.stem}.{os.getpid()}.tmp.json")
+    tmp_side.write_text(
+        json.dumps({"format": FORMAT, "key": key, "size": size, "sha256": digest}),
+        encoding="utf-8",
+    )
+    os.replace(tmp_side, sidecar)
+    return npz
+
+
+def load(key: str, root: Path | None = None) -> Roadmap | None:
+    """The cached roadmap, None when there is none; raises `CorruptCache` when the file is
+    there but unusable."""
+    npz, sidecar = paths_for(key, root)
+    if not npz.exists():
+        return None
+    try:
+        side = json.loads(sidecar.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise CorruptCache("its checksum file is missing") from None
+    except (OSError, ValueError) as error:
+        raise CorruptCache(f"its checksum file is unreadable: {error}") from None
+    if not isinstance(side, dict) or side.get("format") != FORMAT or side.get("key") != key:
+        raise CorruptCache("its checksum file does not match")
+    digest, size = _file_sha256(npz)
+    if size != side.get("size"):
+        raise CorruptCache(f"it is truncated ({size} of {side.get('size')} bytes)")
+    if digest != side.get("sha256"):
+        raise CorruptCache("its checksum does not match")
+    try:
+        with np.load(npz, allow_pickle=False) as data:
+            meta = json.loads(bytes(data["meta"]).decode())
+            arrays = {name: np.array(data[name]) for name in _ARRAYS}
+    except (zipfile.BadZipFile, KeyError, ValueError, OSError, EOFError) as error:
+        raise CorruptCache(f"it cannot be read: {error}") from None
+    return _from_arrays(meta, arrays, key)
+
+
+def _from_arrays(meta: dict[str, Any], arrays: dict[str, np.ndarray], key: str) -> Roadmap:
+    try:
+        if meta["format"] != FORMAT or meta["key"] != key:
+            raise CorruptCache("its metadata does not match its key")
+        settings = Settings(**meta["settings"])
+        raw = meta["stats"]
+        stats = BuildStats(
+            planner=raw["planner"],
+            backend=raw["backend"],
+            samples=int(raw["samples"]),
+            rejected_samples=int(raw["rejected_samples"]),
+            attempted_edges=int(raw["attempted_edges"]),
+            rejected_edges=int(raw["rejected_edges"]),
+            edge_states=int(raw["edge_states"]),
+            seconds=tuple((str(k), float(v)) for k, v in raw["seconds"].items()),
+            split_edges=int(raw.get("split_edges", 0)),
+            split_vertices=int(raw.get("split_vertices", 0)),
+        )
+        roadmap = Roadmap(
+            settings=settings,
+            vertices=arrays["vertices"].astype(np.float64, copy=False),
+            edges=arrays["edges"].astype(np.int64, copy=False).reshape(-1, 2),
+            vertex_labels=arrays["vertex_labels"].astype(np.int64, copy=False),
+            vertex_movable=arrays["vertex_movable"].astype(np.int64, copy=False),
+            edge_movable=arrays["edge_movable"].astype(np.int64, copy=False),
+            edge_changes=arrays["edge_changes"].astype(np.int8, copy=False),
+            label_atoms=tuple(meta["label_atoms"]),
+            movable_names=tuple(meta["movable_names"]),
+            stats=stats,
+            start=int(meta["start"]),
+        )
+    except (KeyError, TypeError, ValueError) as error:
+        raise CorruptCache(f"its metadata is incomplete: {error}") from None
+    v, e = roadmap.num_vertices, roadmap.num_edges
+    if (
+        roadmap.vertices.ndim != 2
+        or len(roadmap.vertex_labels) != v
+        or len(roadmap.vertex_movable) != v
+        or len(roadmap.edge_movable) != e
+        or len(roadmap.edge_changes) != e
+        or (e and (roadmap.edges.min() < 0 or roadmap.edges.max() >= v))
+        or not 0 <= roadmap.start < max(v, 1)
+    ):
+        raise CorruptCache("its arrays are inconsistent")
+    return roadmap
+
+
+def _warn(message: str) -> None:
+    sys.stderr.write(f"cpmp: warning: {message}\n")
+    sys.stderr.flush()
+
+
+def load_or_build(
+    world: World,
+    make_checker: Callable[[], CollisionChecker],
+    settings: Settings | None = None,
+    *,
+    backend: str = "fast",
+    use_cache: bool = True,
+    progress: bool | None = None,
+    root: Path | None = None,
+) -> tuple[Roadmap, CacheInfo]:
+    """The roadmap of `world` from the cache, or built (and cached). `make_checker` is called
+    only when a build is needed; the checker is closed afterwards."""
+    settings = settings or Settings.from_world(world)
+    settings.validate()
+    t0 = time.perf_counter()
+    key = cache_key(world, settings, backend) if use_cache else None
+    warning: str | None = None
+    if key is not None:
+        npz, _ = paths_for(key, root)
+        try:
+            found = load(key, root)
+        except CorruptCache as error:
+            warning = f"roadmap cache {npz} is unusable ({error}); rebuilding it"
+            _warn(warning)
+            found = None
+        if found is not None:
+            return found, CacheInfo("hit", str(npz), time.perf_counter() - t0)
+    checker = make_checker()
+    try:
+        roadmap = build_roadmap(world, checker, settings, backend=backend, progress=progress)
+    finally:
+        checker.close()
+    path: str | None = None
+    status = "off"
+    if key is not None:
+        status = "rebuilt" if warning else "built"
+        try:
+            path = str(save(roadmap, key, root))
+        except OSError as error:
+            _warn(f"cannot write the roadmap cache under {(root or cache_root())}: {error}")
+    return roadmap, CacheInfo(status, path, time.perf_counter() - t0, warning)

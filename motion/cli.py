@@ -1,0 +1,268 @@
+"""`cpmp roadmap WORLD.toml`: build or load the roadmap, extract the CPMP facts, print statistics.
+
+    cpmp roadmap WORLD.toml [--theory THEORY.sc] [--json] [--backend fast|pybullet|fcl]
+                 [--no-cache] [--efspace CELL] [--facts OUT.lp]
+                 [--vertices N] [--seed N] [--planner prm|prmstar|lazyprm] [--progress]
+
+Registered through the entry-point group `cpmp.commands` (`roadmap = "motion.cli:register"`).
+Errors are `CpmpError`s (`WorldError`, `MotionError`); the `cpmp` driver prints them and
+exits 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from sitcalc.errors import CpmpError, MotionError, WorldError
+
+BACKENDS = ("fast", "pybullet", "fcl")
+
+
+def _cell(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a cell size in metres, got {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"the cell size must be positive, not {value:g}")
+    return value
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {value}")
+    return value
+
+
+def _integer(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+
+
+def register(subparsers: Any) -> None:
+    """Add the `roadmap` subcommand (entry point of the group `cpmp.commands`)."""
+    p = subparsers.add_parser(
+        "roadmap",
+        help="build or load a world's roadmap and extract its motion facts",
+        description="Build (or load from the cache) the roadmap of a world, extract regions, "
+        "links and transitions (docs/motion-facts.md) and print their statistics.",
+    )
+    p.add_argument("world", metavar="WORLD.toml")
+    p.add_argument("--theory", metavar="THEORY.sc",
+                   help="check that the world labels every ground atom of the theory's shared "
+                   "fluents")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--backend", choices=BACKENDS, default="fast",
+                   help="collision backend (default: fast)")
+    p.add_argument("--no-cache", action="store_true", help="always build; do not read or "
+                   "write the roadmap cache")
+    p.add_argument("--efspace", type=_cell, metavar="CELL",
+                   help="also project to EF-Space with cubic hand cells of CELL metres")
+    p.add_argument("--facts", metavar="OUT.lp", help="write the extracted facts to a file")
+    p.add_argument("--vertices", type=_count, metavar="N", help="override [roadmap] vertices")
+    p.add_argument("--seed", type=_integer, metavar="N", help="override [roadmap] seed")
+    p.add_argument("--planner", choices=("prm", "prmstar", "lazyprm"),
+                   help="override [roadmap] planner")
+    p.add_argument("--progress", action="store_true", default=None,
+                   help="show progress bars even when stderr is not a terminal")
+    p.set_defaults(run=run_roadmap)
+
+
+def shared_atoms(theory: Any) -> tuple[str, ...]:
+    """Every ground atom of every shared fluent of a checked theory, as ASP text."""
+    from .extract import asp_atom
+
+    out: list[str] = []
+    for sig in theory.shared:
+        if getattr(sig, "value", None) is not None:
+            raise MotionError(
+                f"shared fluent {sig.name!r} is functional; labels give truth values, so only "
+                "relational fluents can be shared"
+            )
+        for combo in itertools.product(*sig.args):
+            text = sig.name if not combo else f"{sig.name}({','.join(str(x) for x in combo)})"
+            out.append(asp_atom(text))
+    return tuple(sorted(set(out)))
+
+
+def check_coverage(theory: Any, world: Any) -> dict[str, Any]:
+    """The world must label every ground shared atom; labels the theory does not share are
+    reported (they are harmless: extraction ignores nothing, the planner never reads them)."""
+    from .extract import asp_atom
+
+    needed = shared_atoms(theory)
+    labeled = {asp_atom(a) for a in world.label_atoms}
+    missing = [a for a in needed if a not in labeled]
+    extra = sorted(labeled - set(needed))
+    if missing:
+        raise WorldError(
+            f"{world.file}: the world has no [[label]] for "
+            + ", ".join(missing)
+            + f" (shared in {theory.path}); every ground atom of a shared fluent needs a "
+            "labeling function"
+        )
+    return {"theory": str(theory.path), "shared_atoms": list(needed), "unshared_labels": extra}
+
+
+def run_roadmap(args: argparse.Namespace) -> int:
+    from sitcalc.program import Program
+
+    from .cache import load_or_build
+    from .collision import make_checker
+    from .efspace import hand_positions, project
+    from .extract import extract
+    from .roadmap import Settings
+    from .world import load_world
+
+    t_total = time.perf_counter()
+    if not Path(args.world).is_file():
+        raise WorldError(f"no world file {args.world!r}")
+    world = load_world(args.world)
+    coverage: dict[str, Any] | None = None
+    if args.theory:
+        if not Path(args.theory).is_file():
+            raise CpmpError(f"{args.theory}: no such file")
+        import sitcalc
+
+        coverage = check_coverage(sitcalc.load(args.theory), world)
+    settings = Settings.from_world(
+        world, vertices=args.vertices, seed=args.seed, planner=args.planner
+    )
+    roadmap, info = load_or_build(
+        world,
+        lambda: make_checker(world, args.backend),
+        settings,
+        backend=args.backend,
+        use_cache=not args.no_cache,
+        progress=args.progress,
+    )
+    seconds: dict[str, float] = {}
+    if info.hit:
+        seconds["load"] = info.seconds
+    else:
+        seconds["build"] = info.seconds
+        seconds.update({f"build.{k}": v for k, v in roadmap.stats.seconds})
+    obstacles = [(o.name, o.condition_text or "") for o in world.movable_obstacles]
+    graph = roadmap.graph()
+    extraction = extract(graph, obstacles, world.label_atoms)
+    ex_seconds = dict(extraction.stats.seconds)
+    seconds["label"] = ex_seconds.get("label", 0.0)
+    seconds["contract"] = ex_seconds.get("contract", 0.0)
+
+    ef_data: dict[str, Any] | None = None
+    cell = args.efspace if args.efspace is not None else world.roadmap.efspace
+    if cell is not None:
+        t0 = time.perf_counter()
+        ef = project(graph, hand_positions(world, roadmap.vertices), cell)
+        ef_extraction = extract(ef.graph, obstacles, world.label_atoms)
+        if ef_extraction.facts() != extraction.facts():  # pragma: no cover - a bug
+            raise MotionError("internal error: EF-Space changed the extracted facts")
+        seconds["efspace"] = time.perf_counter() - t0
+        ef_data = {
+            **ef.stats.to_json(),
+            "regions_before": extraction.stats.regions,
+            "regions_after": ef_extraction.stats.regions,
+            "transition_edges_before": _direct_transition_edges(extraction),
+            "transition_edges_after": ef_extraction.stats.transition_edges,
+        }
+
+    t0 = time.perf_counter()
+    program = extraction.add_to(Program())
+    facts_text = program.part_text("base")
+    seconds["emit"] = time.perf_counter() - t0
+    if args.facts:
+        try:
+            Path(args.facts).write_text(facts_text + "\n", encoding="utf-8")
+        except OSError as error:
+            raise CpmpError(f"{args.facts}: cannot write: {error.strerror or error}") from None
+    seconds["total"] = time.perf_counter() - t_total
+    report = _report(args, world, roadmap, info, extraction, coverage, ef_data, seconds)
+    if args.json:
+        sys.stdout.write(json.dumps(report) + "\n")
+    else:
+        sys.stdout.write(_text(report))
+    sys.stdout.flush()
+    return 0
+
+
+def _direct_transition_edges(extraction: Any) -> int:
+    return len({e for ids in extraction.map.transition_edges.values() for e in ids})
+
+
+def _report(args: argparse.Namespace, world: Any, roadmap: Any, info: Any, extraction: Any,
+            coverage: dict[str, Any] | None, ef_data: dict[str, Any] | None,
+            seconds: dict[str, float]) -> dict[str, Any]:
+    stats = extraction.stats
+    switched = {atom: n for atom, n in stats.per_atom}
+    return {
+        "world": world.file,
+        "name": world.name,
+        "backend": args.backend,
+        "settings": roadmap.settings.to_json(),
+        "cache": {"status": info.status, "path": info.path},
+        "vertices": roadmap.num_vertices,
+        "edges": roadmap.num_edges,
+        "regions": stats.regions,
+        "links": stats.links,
+        "transitions": stats.transitions,
+        "transition_edges": _direct_transition_edges(extraction),
+        "transitions_per_atom": switched,
+        "never_switched": [a for a, n in switched.items() if n == 0],
+        "ambiguous_edges": stats.ambiguous_edges,
+        "pruned_regions": stats.pruned_regions,
+        "start_region": extraction.start_region,
+        "facts": len(extraction.facts()),
+        "build": roadmap.stats.to_json(),
+        "efspace": ef_data,
+        "theory": coverage,
+        "seconds": {k: round(v, 4) for k, v in seconds.items()},
+    }
+
+
+def _text(r: dict[str, Any]) -> str:
+    s = r["settings"]
+    lines = [
+        f"world: {r['world']} ({r['name']})",
+        f"roadmap: {s['planner']}, {s['vertices']} vertices, seed {s['seed']}, resolution "
+        f"{s['resolution']:g}, {s['neighbours']} neighbours, backend {r['backend']}",
+        f"cache: {r['cache']['status']}" + (f" {r['cache']['path']}" if r["cache"]["path"] else ""),
+        f"vertices: {r['vertices']}",
+        f"edges: {r['edges']}",
+        f"regions: {r['regions']} (start {r['start_region']}, {r['pruned_regions']} unreachable "
+        "pruned)",
+        f"links: {r['links']}",
+        f"transitions: {r['transitions']} ({r['transition_edges']} roadmap edges; "
+        f"{r['ambiguous_edges']} edges with several label changes dropped)",
+        "transitions per shared atom (roadmap edges switching it):",
+    ]
+    for atom, n in r["transitions_per_atom"].items():
+        lines.append(f"  {atom}: {n}" + ("  (never reached)" if n == 0 else ""))
+    if r["efspace"] is not None:
+        e = r["efspace"]
+        lines.append(
+            f"efspace (cell {e['cell']:g} m): vertices {e['vertices']} -> {e['nodes']} "
+            f"({e['cells']} cells), edges {e['edges']} -> {e['node_edges']}, regions "
+            f"{e['regions_before']} -> {e['regions_after']}, transition edges "
+            f"{e['transition_edges_before']} -> {e['transition_edges_after']}"
+        )
+    if r["theory"] is not None:
+        t = r["theory"]
+        line = f"theory: {t['theory']}: all {len(t['shared_atoms'])} shared atoms are labeled"
+        if t["unshared_labels"]:
+            line += f"; labels not shared by the theory: {', '.join(t['unshared_labels'])}"
+        lines.append(line)
+    lines.append(f"facts: {r['facts']}")
+    lines.append("seconds: " + ", ".join(f"{k} {v:.3f}" for k, v in r["seconds"].items()))
+    return "\n".join(lines) + "\n"
