@@ -9,19 +9,43 @@ Public API (others call exactly these):
 
 The checked AST (see `ast.py`) differs from the parser's in these ways:
 
-* every `App` has its `kind`; the situation argument of a fluent is moved out of `args`
-  into `App.sit`. In the bodies of precondition and successor state axioms `App.sit` is
-  always `None` (the situation is the axiom's `S`); everywhere else in a `Theory` it is
-  `None` too (situations are only allowed there as `s0` in initial statements, which the
-  checker turns into `Theory.init_true` / `init_values`);
+* every `App` has its `kind`; the situation argument of a fluent is moved out of `args`. In
+  a `Theory` `App.sit` is always `None`: in precondition and successor state axioms the
+  situation is the axiom's `S` (written or suppressed, the same), elsewhere no situation
+  may be written, and initial statements (`s0`) become `Theory.init_true`/`init_values`;
 * every `Var` has `kind` (`"object"`, `"action"`, `"situation"`) and, for objects, `domain`:
-  the sorted tuple of values it ranges over (the intersection of the sorts of every
-  position it fills and of its written sort). Action variables have `domain=None`;
-* every `VarDecl` of a `Quant` has as `sort` a `SetLit` of its variable's domain (sorted
-  values), whatever was written (`None` for a quantified action variable);
-* every `Member` collection is a `SetLit` of sorted values (a sort name is expanded).
+  the sorted tuple (integers ascending, then constants) of the values it ranges over, the
+  intersection of the sorts of every position it fills and of its written sort. Action
+  variables (`domain=None`) occur only in successor state axioms; situation variables only
+  as `PossAxiom.sit` and `SSAxiom.sit`;
+* every `VarDecl` of a `Quant` has as `sort` a `SetLit` of its variable's domain, whatever
+  was written (`None` for a quantified action variable), and every `Member` collection is a
+  `SetLit` of sorted values (a sort name is expanded). Their items carry no position.
 
-Decisions where the language contract is silent are commented where they are made.
+Decisions where the language contract is silent:
+
+* Names: constants, fluents, rigids and actions share one namespace (a constant may not be
+  named like a symbol); sort names are a namespace of their own. `s0`, `do`, `poss` are
+  reserved. Every use must come after its declaration (after includes are spliced in).
+* Sorts of variables come only from argument positions, functional fluent values (also
+  `f(..) = Y` and `Y = f(..)`) and written sorts: `X = c`, `X = Y` and `X in {..}` do not
+  sort a variable. A variable in arithmetic or in `< <= > >=` must have integer values only.
+  A functional fluent may be compared, used in arithmetic or be an effect's value, but not
+  be an argument of another symbol.
+* Free variables: universally quantified in effect axioms, `initially`, `always` and facts
+  with `s0`. In a precondition or successor state axiom a free variable must be an argument
+  of the head (`exists` is required otherwise: the universal reading of a body-only variable
+  is almost never what the author meant). A goal (statement or `check_formula`) may not
+  have free variables. A name may not be both free and quantified in one statement, nor be
+  quantified again inside its own scope.
+* Axiom heads: `poss(a(X1, ..), S)` and `f(X1, .., do(A, S)) (= Y)` take distinct variables.
+  Effects may cause shared fluents; rigids never change and cannot be effects.
+* Initial situation: `initially` takes a conjunction (optionally under `forall`) of
+  relational literals and `f(..) = v` with `v` a constant, integer, variable or integer
+  arithmetic; a fact is a ground rigid atom or such a literal with explicit `s0`. Rigid facts
+  are positive (closed world). A shared fluent must be relational and needs no value.
+* Orders in `Theory`: sorts and symbols in declaration order, ground atoms and values sorted,
+  axioms in statement order, so the same text always gives the same theory.
 """
 
 from __future__ import annotations
@@ -1230,6 +1254,9 @@ class _Checker:
             if eff.value is None or not eff.positive:
                 self.errors.add(f"{sym.name} is a functional fluent: an effect gives it a value "
                                 f"({sym.name} = ...)", app.pos)
+            elif sc._peek(eff.value) == K.FUNCTIONAL:
+                # `f = g`: the value another functional fluent has (checked when done)
+                value = sc.term(eff.value, None, _CMP)
             else:
                 value = sc.term(eff.value, _Position(sym.value, sym.value_sort or "?",
                                                      f"the value of {sym.name}"), _ARG)

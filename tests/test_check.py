@@ -567,6 +567,20 @@ goal exists X: b, Y. holder(X) = Y & Y != table.
     assert domains == {"X": ("b1", "b2"), "Y": ("hand", "table")}
 
 
+def test_effect_value_may_be_another_functional_fluent() -> None:
+    theory = load("fluent n : 0..3.\nfluent m : 0..3.\naction a.\na causes n = m & m = n + 1.\n"
+                  "initially n = 0 & m = 2.\n")
+    first, second = theory.effects[0].effects
+    assert first.value == App("m", (), kind=K.FUNCTIONAL)
+    assert isinstance(second.value, Arith) and second.value.left == App("n", (),
+                                                                        kind=K.FUNCTIONAL)
+    # but not an argument of another symbol, nor a relational fluent as a value
+    one_error("fluent n : 0..3.\nfluent p(0..3).\naction a.\na causes p(n).\n"
+              "initially n = 0.\n", 4, 12, "functional fluent n cannot be argument 1 of p")
+    one_error("fluent n : 0..3.\nfluent on.\naction a.\na causes n = on.\n"
+              "initially n = 0.\n", 4, 14, "fluent on is true or false")
+
+
 def test_situations_are_split_off_and_suppressed_means_s(phone: Theory) -> None:
     explicit = load("fluent on.\naction a.\nposs(a, S) <-> on(S).\n"
                     "on(do(A, S)) <-> A = a | on(S).\n")
