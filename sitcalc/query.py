@@ -14,6 +14,8 @@ fluent, or a value outside its sort).
 from __future__ import annotations
 
 import re
+import sys
+import types
 from collections.abc import Sequence
 from typing import Any
 
@@ -242,3 +244,18 @@ def holds(theory: Theory, formula: Formula, actions: Sequence[GroundAtom], *,
     if outcome.result == "UNKNOWN":  # pragma: no cover - no time limit here
         raise SolveError("clingo gave no answer to the projection query")
     return QueryAnswer(outcome.result == "SAT", "holds")
+
+
+# --------------------------------------------------------------------------- sitcalc.query(...)
+
+
+class _CallableModule(types.ModuleType):
+    """Importing the submodule `sitcalc.query` rebinds the package attribute `sitcalc.query`
+    (the API function) to this module; calling the module calls `query`."""
+
+    def __call__(self, theory: Theory, text_or_query: str | Query,
+                 **solve_options: Any) -> QueryAnswer | Result:
+        return query(theory, text_or_query, **solve_options)
+
+
+sys.modules[__name__].__class__ = _CallableModule

@@ -38,7 +38,10 @@ interrupted) -> TIMEOUT.
 from __future__ import annotations
 
 import re
+import sys
 import time
+import types
+from collections import deque
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -111,9 +114,10 @@ class Session:
 
     def __init__(self, program: Program, clingo_args: Sequence[str] = (),
                  extra_step: str = _PROJECT) -> None:
-        self.messages: list[str] = []
+        self.messages: deque[str] = deque(maxlen=50)  # the latest clingo messages
         try:
-            self.ctl = clingo.Control(list(clingo_args), logger=self._log, message_limit=100)
+            self.ctl = clingo.Control(list(clingo_args), logger=self._log,
+                                      message_limit=1_000_000)
         except RuntimeError as error:
             raise SolveError(f"clingo rejected the arguments {list(clingo_args)}: "
                              f"{_first_line(error)}") from None
@@ -134,7 +138,7 @@ class Session:
                              + self._recent()) from None
 
     def _recent(self) -> str:
-        return "\n".join(self.messages[-10:]) or "(clingo gave no message)"
+        return "\n".join(list(self.messages)[-10:]) or "(clingo gave no message)"
 
     def ground(self, parts: Sequence[tuple[str, Sequence[int]]]) -> float:
         start = time.perf_counter()
@@ -582,3 +586,19 @@ def parse_goal(theory: Theory, text: str) -> Formula:
     if text.endswith("."):
         text = text[:-1].rstrip()
     return check_formula(theory, parse_formula(text), where="goal")
+
+
+# --------------------------------------------------------------------------- sitcalc.solve(...)
+
+
+class _CallableModule(types.ModuleType):
+    """Importing the submodule `sitcalc.solve` rebinds the package attribute `sitcalc.solve`
+    (the API function) to this module; calling the module calls `solve`, so both readings of
+    `sitcalc.solve` keep working whatever was imported first."""
+
+    def __call__(self, theory: Theory, goal: Formula | str | None = None,
+                 **options: Any) -> Result:
+        return solve(theory, goal, **options)
+
+
+sys.modules[__name__].__class__ = _CallableModule
