@@ -18,7 +18,15 @@ from sitcalc.errors import MotionError
 
 from .collision import CheckerBase, ContactArrays
 from .geometry import LabelFunctions
-from .robot import Geom, Kinematics, arm_link_names, arm_segments, load_mesh, rpy_matrix, transform
+from .robot import (
+    Geom,
+    Kinematics,
+    arm_link_names,
+    arm_segments,
+    load_mesh_parts,
+    rpy_matrix,
+    transform,
+)
 from .world import Obstacle, Shape, World
 
 _Z = np.array([0.0, 0.0, 1.0])
@@ -27,61 +35,73 @@ _Z = np.array([0.0, 0.0, 1.0])
 # --------------------------------------------------------------------------- shapes
 
 
-_HULLS: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+_HULLS: dict[tuple, list[tuple[np.ndarray, np.ndarray]]] = {}
 
 
-def convex_hull(path: str, scale: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices (V, 3) and triangles (T, 3) of the convex hull of a scaled mesh file."""
+def convex_hulls(path: str, scale: Sequence[float]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Vertices (V, 3) and triangles (T, 3) of the convex hull of each part of a scaled mesh
+    file (`load_mesh_parts`: pybullet's split of an OBJ file into shapes)."""
     key = (path, tuple(scale))
     found = _HULLS.get(key)
     if found is not None:
         return found
     from scipy.spatial import ConvexHull, QhullError
 
-    verts, _ = load_mesh(path)
-    verts = verts * np.asarray(scale, dtype=float)
-    try:
-        hull = ConvexHull(verts)
-    except QhullError as exc:
-        raise MotionError(f"mesh {path!r} has no 3-d convex hull (is it flat?): {exc}") from None
-    used = np.unique(hull.simplices)
-    remap = -np.ones(len(verts), dtype=np.int64)
-    remap[used] = np.arange(len(used))
-    result = (verts[used], remap[hull.simplices])
-    _HULLS[key] = result
-    return result
+    hulls = []
+    for verts in load_mesh_parts(path):
+        verts = verts * np.asarray(scale, dtype=float)
+        try:
+            hull = ConvexHull(verts)
+        except (QhullError, ValueError):
+            try:
+                hull = ConvexHull(verts, qhull_options="QJ")  # flat or tiny part: joggle
+            except (QhullError, ValueError):
+                continue
+        used = np.unique(hull.simplices)
+        remap = -np.ones(len(verts), dtype=np.int64)
+        remap[used] = np.arange(len(used))
+        hulls.append((verts[used], remap[hull.simplices]))
+    if not hulls:
+        raise MotionError(f"mesh {path!r} has no 3-d convex hull (is it flat?)")
+    _HULLS[key] = hulls
+    return hulls
 
 
-def _convex(path: str, scale: Sequence[float]) -> fcl.Convex:
-    verts, tris = convex_hull(path, scale)
+def _convex(verts: np.ndarray, tris: np.ndarray) -> fcl.Convex:
     faces = np.hstack([np.full((len(tris), 1), 3, dtype=np.int64), tris]).ravel()
     return fcl.Convex(verts.astype(float), len(tris), faces.astype(np.int64))
 
 
-def shape_geometry(shape: Shape) -> fcl.CollisionGeometry:
+def mesh_geometries(path: str, scale: Sequence[float]) -> list[fcl.CollisionGeometry]:
+    return [_convex(v, t) for v, t in convex_hulls(path, scale)]
+
+
+def shape_geometries(shape: Shape) -> list[fcl.CollisionGeometry]:
+    """The fcl solids of a world shape (several for a mesh of several parts)."""
     if shape.kind == "box":
-        return fcl.Box(*shape.size)
+        return [fcl.Box(*shape.size)]
     if shape.kind == "sphere":
-        return fcl.Sphere(shape.radius)
+        return [fcl.Sphere(shape.radius)]
     if shape.kind == "cylinder":
-        return fcl.Cylinder(shape.radius, shape.length)
+        return [fcl.Cylinder(shape.radius, shape.length)]
     if shape.kind == "mesh":
         assert shape.mesh is not None
-        return _convex(shape.mesh, shape.scale)
+        return mesh_geometries(shape.mesh, shape.scale)
     raise MotionError(f"unknown shape {shape.kind!r}")
 
 
-def geom_geometry(geom: Geom, inflate: float = 0.0) -> fcl.CollisionGeometry:
+def geom_geometries(geom: Geom) -> list[fcl.CollisionGeometry]:
+    """The fcl solids of a URDF collision element."""
     if geom.kind == "box":
-        return fcl.Box(*geom.size)
+        return [fcl.Box(*geom.size)]
     if geom.kind == "sphere":
-        return fcl.Sphere(geom.radius + inflate)
+        return [fcl.Sphere(geom.radius)]
     if geom.kind == "cylinder":
-        return fcl.Cylinder(geom.radius, geom.length)
+        return [fcl.Cylinder(geom.radius, geom.length)]
     if geom.kind == "capsule":
-        return fcl.Capsule(geom.radius + inflate, geom.length)
+        return [fcl.Capsule(geom.radius, geom.length)]
     assert geom.mesh is not None
-    return _convex(geom.mesh, geom.scale)
+    return mesh_geometries(geom.mesh, geom.scale)
 
 
 def _tf(matrix: np.ndarray) -> fcl.Transform:
@@ -122,9 +142,9 @@ def scene_solids(world: World) -> list[tuple[fcl.CollisionObject, int, int]]:
     solids: list[tuple[fcl.CollisionObject, int, int]] = []
     for obstacle in world.obstacles:
         owner = movable.index(obstacle.name) if obstacle.movable else _Owner.STATIC
-        geometry = shape_geometry(obstacle.shape)
         matrix = transform(obstacle.pose.xyz, obstacle.pose.rpy)
-        solids.append((fcl.CollisionObject(geometry, _tf(matrix)), id(geometry), owner))
+        for geometry in shape_geometries(obstacle.shape):
+            solids.append((fcl.CollisionObject(geometry, _tf(matrix)), id(geometry), owner))
     for obj in world.objects:
         geometry = fcl.Box(*obj.size)
         matrix = transform(obj.pose.xyz, obj.pose.rpy)
@@ -142,16 +162,14 @@ class MeshPairs:
         hi: list[np.ndarray] = []
         for obstacle, owner in meshes:
             assert obstacle.shape.mesh is not None
-            verts, _ = convex_hull(obstacle.shape.mesh, obstacle.shape.scale)
             rot = rpy_matrix(obstacle.pose.rpy)
-            world_verts = verts @ rot.T + np.asarray(obstacle.pose.xyz)
-            lo.append(world_verts.min(axis=0))
-            hi.append(world_verts.max(axis=0))
-            geometry = shape_geometry(obstacle.shape)
-            self.objects.append(
-                fcl.CollisionObject(geometry, _tf(transform(obstacle.pose.xyz, obstacle.pose.rpy)))
-            )
-            owners.append(owner)
+            matrix = transform(obstacle.pose.xyz, obstacle.pose.rpy)
+            for verts, tris in convex_hulls(obstacle.shape.mesh, obstacle.shape.scale):
+                world_verts = verts @ rot.T + np.asarray(obstacle.pose.xyz)
+                lo.append(world_verts.min(axis=0))
+                hi.append(world_verts.max(axis=0))
+                self.objects.append(fcl.CollisionObject(_convex(verts, tris), _tf(matrix)))
+                owners.append(owner)
         self.owner = np.array(owners, dtype=np.int64)
         self.lo = np.array(lo).reshape(-1, 3)
         self.hi = np.array(hi).reshape(-1, 3)
@@ -226,8 +244,9 @@ def self_collision_pairs(
 
     def objects(i: int) -> list[fcl.CollisionObject]:
         return [
-            fcl.CollisionObject(geom_geometry(g), _tf(frames[i + 1] @ transform(g.xyz, g.rpy)))
+            fcl.CollisionObject(geometry, _tf(frames[i + 1] @ transform(g.xyz, g.rpy)))
             for g in model.link_geoms(i)
+            for geometry in geom_geometries(g)
         ]
 
     placed = {i: objects(i) for i in links}
@@ -299,10 +318,10 @@ class FclChecker(CheckerBase):
             model = self.kin.model
             for link in range(-1, len(model.links)):
                 for geom in model.link_geoms(link):
-                    geometry = geom_geometry(geom)
-                    obj = fcl.CollisionObject(geometry, fcl.Transform())
-                    self._parts.append((obj, link, transform(geom.xyz, geom.rpy)))
-                    self._link_of[id(geometry)] = link
+                    for geometry in geom_geometries(geom):
+                        obj = fcl.CollisionObject(geometry, fcl.Transform())
+                        self._parts.append((obj, link, transform(geom.xyz, geom.rpy)))
+                        self._link_of[id(geometry)] = link
             hand_links = set(self.kin.hand_links)
         self._hand_links = frozenset(hand_links)
         self._robot.registerObjects([p[0] for p in self._parts])

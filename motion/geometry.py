@@ -22,6 +22,7 @@ are identical whatever the backend.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -30,6 +31,9 @@ from sitcalc.errors import MotionError
 from .collision import CheckerBase, ContactArrays
 from .robot import Kinematics, arm_segments, rpy_matrix
 from .world import World
+
+if TYPE_CHECKING:
+    from .fcl_backend import MeshPairs
 
 _EPS = 1e-12
 
@@ -312,10 +316,12 @@ class Scene:
 
 def _overlap(lo: np.ndarray, hi: np.ndarray, olo: np.ndarray, ohi: np.ndarray) -> np.ndarray:
     """(B, K, M) AABB overlap of capsules (B, K, 3) and solids (M, 3)."""
-    return np.all(
-        (lo[:, :, None, :] <= ohi[None, None, :, :]) & (hi[:, :, None, :] >= olo[None, None, :, :]),
-        axis=3,
-    )
+    out = lo[:, :, None, 0] <= ohi[None, None, :, 0]
+    out &= hi[:, :, None, 0] >= olo[None, None, :, 0]
+    for axis in (1, 2):
+        out &= lo[:, :, None, axis] <= ohi[None, None, :, axis]
+        out &= hi[:, :, None, axis] >= olo[None, None, :, axis]
+    return out
 
 
 class FastChecker(CheckerBase):
@@ -341,7 +347,11 @@ class FastChecker(CheckerBase):
         self.radii = np.maximum(radii + margin, 0.0)
         self.hand = arm.joints  # index of the hand capsule
         self.pairs = self._self_pairs(world)
-        self._mesh_checker = None
+        self._pair_mask = np.zeros((len(radii), len(radii)), dtype=bool)
+        self._pair_mask[self.pairs[:, 0], self.pairs[:, 1]] = True
+        self._mesh_checker: MeshPairs | None = None
+        self._moving = np.arange(1, arm.joints + 1, dtype=np.int64)
+        self._fixed_static, self._fixed_movable = self._fixed_link()
 
     def _self_pairs(self, world: World) -> np.ndarray:
         if not world.robot.self_collision:
@@ -361,23 +371,83 @@ class FastChecker(CheckerBase):
     def segments(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return arm_segments(self.arm, self.base, qs)
 
+    CHUNK = 8192  # states per numpy pass (keeps the temporaries in cache)
+
     def contact_arrays(self, qs: np.ndarray) -> ContactArrays:
         qs = self._as_batch(qs)
         count = len(qs)
+        static = np.empty(count, dtype=bool)
+        movable = np.empty(count, dtype=np.int64)
+        labels = np.empty(count, dtype=np.int64)
+        for lo in range(0, count, self.CHUNK):
+            hi = min(lo + self.CHUNK, count)
+            static[lo:hi], movable[lo:hi], labels[lo:hi] = self._chunk(qs[lo:hi])
+        return self._arrays(static, movable, labels)
+
+    def _chunk(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        count = len(qs)
         starts, ends = self.segments(qs)
+        labels = self.labels.masks(ends[:, self.hand])
         static = self.limits_violated(qs)
-        movable = np.zeros(count, dtype=np.int64)
         radii = self.radii
         if len(self.pairs):
-            i, j = self.pairs[:, 0], self.pairs[:, 1]
-            dist = segment_segment_distance(starts[:, i], ends[:, i], starts[:, j], ends[:, j])
-            static |= np.any(dist <= (radii[i] + radii[j])[None, :], axis=1)
+            lo = np.minimum(starts, ends) - radii[None, :, None]
+            hi = np.maximum(starts, ends) + radii[None, :, None]
+            # AABB overlap of every capsule pair (B, K, K), one axis at a time, no gathers
+            near = lo[:, :, None, 0] <= hi[:, None, :, 0]
+            near &= hi[:, :, None, 0] >= lo[:, None, :, 0]
+            for axis in (1, 2):
+                near &= lo[:, :, None, axis] <= hi[:, None, :, axis]
+                near &= hi[:, :, None, axis] >= lo[:, None, :, axis]
+            near &= self._pair_mask[None]
+            b, pi, pj = np.nonzero(near)
+            if len(b):
+                dist = segment_segment_distance(
+                    starts[b, pi], ends[b, pi], starts[b, pj], ends[b, pj]
+                )
+                static[b[dist <= radii[pi] + radii[pj]]] = True
+        movable = np.full(count, self._fixed_movable, dtype=np.int64)
+        if self._fixed_static:
+            static[:] = True
+            return static, movable, labels
+        live = np.flatnonzero(~static)
+        if len(live):
+            ks = self._moving
+            sub_static = np.zeros(len(live), dtype=bool)
+            sub_movable = np.zeros(len(live), dtype=np.int64)
+            self._scene(starts[live][:, ks], ends[live][:, ks], ks, sub_static, sub_movable)
+            static[live] |= sub_static
+            movable[live] |= sub_movable
+        return static, movable, labels
+
+    def _fixed_link(self) -> tuple[bool, int]:
+        """Link 1 (the column) only spins about its own axis: its contacts with the scene do
+        not depend on the configuration, so they are computed once."""
+        starts, ends = self.segments(np.zeros((1, self.dof)))
+        static = np.zeros(1, dtype=bool)
+        movable = np.zeros(1, dtype=np.int64)
+        ks = np.array([0], dtype=np.int64)
+        self._scene(starts[:, ks], ends[:, ks], ks, static, movable)
+        return bool(static[0]), int(movable[0])
+
+    def _scene(
+        self,
+        starts: np.ndarray,
+        ends: np.ndarray,
+        ks: np.ndarray,
+        static: np.ndarray,
+        movable: np.ndarray,
+    ) -> None:
+        """Capsules `ks` (their segments (B, len(ks), 3)) against the scene, in place."""
+        radii = self.radii[ks]
         lo = np.minimum(starts, ends) - radii[None, :, None]
         hi = np.maximum(starts, ends) + radii[None, :, None]
         scene = self.scene
+        hand_col = np.flatnonzero(ks == self.hand)
         if len(scene.box_owner):
             near = _overlap(lo, hi, scene.box_lo, scene.box_hi)
-            near[:, self.hand, scene.box_owner == Scene.OBJECT] = False
+            if len(hand_col):
+                near[:, hand_col[0], scene.box_owner == Scene.OBJECT] = False
             b, k, m = np.nonzero(near)
             if len(b):
                 rot_t = scene.box_rot[m].transpose(0, 2, 1)
@@ -410,9 +480,7 @@ class FastChecker(CheckerBase):
                 hit = dist <= radii[k]
                 self._record(hit, b, scene.cyl_owner[m], static, movable)
         if scene.meshes:
-            self._meshes(starts, ends, lo, hi, static, movable)
-        labels = self.labels.masks(ends[:, self.hand])
-        return self._arrays(static, movable, labels)
+            self._meshes(starts, ends, lo, hi, radii, static, movable)
 
     @staticmethod
     def _record(
@@ -433,17 +501,18 @@ class FastChecker(CheckerBase):
         ends: np.ndarray,
         lo: np.ndarray,
         hi: np.ndarray,
+        radii: np.ndarray,
         static: np.ndarray,
         movable: np.ndarray,
     ) -> None:
-        from .fcl_backend import MeshPairs
-
         if self._mesh_checker is None:
+            from .fcl_backend import MeshPairs
+
             self._mesh_checker = MeshPairs(self.scene.meshes)
         checker = self._mesh_checker
         near = _overlap(lo, hi, checker.lo, checker.hi)
         b, k, m = np.nonzero(near)
         if not len(b):
             return
-        hit = checker.capsule_hits(starts[b, k], ends[b, k], self.radii[k], m)
+        hit = checker.capsule_hits(starts[b, k], ends[b, k], radii[k], m)
         self._record(hit, b, checker.owner[m], static, movable)

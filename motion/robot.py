@@ -446,18 +446,18 @@ def arm_segments(arm: GeneratedArm, base: np.ndarray, qs: np.ndarray) -> tuple[n
     dirs[:, 1:, 0] = sin_t * np.cos(yaw)[:, None]
     dirs[:, 1:, 1] = sin_t * np.sin(yaw)[:, None]
     dirs[:, 1:, 2] = np.cos(theta)
-    steps = dirs * lengths[None, :, None]
-    points = np.zeros((count, n + 1, 3))
-    np.cumsum(steps, axis=1, out=points[:, 1:])
+    dirs *= lengths[None, :, None]
+    points = np.empty((count, n + 2, 3))  # joints 1..n, the tip, and the tip again (hand)
+    points[:, 0] = 0.0
+    np.cumsum(dirs, axis=1, out=points[:, 1 : n + 1])
+    points[:, n + 1] = points[:, n]
     rot = base[:3, :3]
-    shift = base[:3, 3]
-    world = points @ rot.T + shift
-    starts = np.empty((count, n + 1, 3))
-    ends = np.empty((count, n + 1, 3))
-    starts[:, :n] = world[:, :n]
-    ends[:, :n] = world[:, 1:]
-    starts[:, n] = world[:, n]
-    ends[:, n] = world[:, n]
+    if not np.array_equal(rot, np.eye(3)):
+        points = points @ rot.T
+    points += base[:3, 3]
+    # segment k runs from point k to point k+1; the hand (k = n) from the tip to the tip
+    starts = points[:, : n + 1]
+    ends = points[:, 1:]
     return starts, ends
 
 
@@ -527,6 +527,40 @@ def load_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     if suffix == ".stl":
         return _load_stl(data, path)
     raise MotionError(f"mesh {str(path)!r}: only .obj and .stl meshes are supported")
+
+
+def load_mesh_parts(path: str | Path) -> list[np.ndarray]:
+    """The vertices of each part of a mesh file, as pybullet splits it for collision: an OBJ
+    file's shapes (a new shape starts at an `o` or `g` line once the current one has faces),
+    each used as its own convex hull; an STL file is one part."""
+    path = Path(path)
+    if path.suffix.lower() != ".obj":
+        return [load_mesh(path)[0]]
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError as exc:
+        raise MotionError(f"cannot read mesh {str(path)!r}: {exc}") from None
+    verts: list[tuple[float, float, float]] = []
+    parts: list[set[int]] = [set()]
+    for line in text.splitlines():
+        tokens = line.split()
+        if not tokens:
+            continue
+        if tokens[0] == "v" and len(tokens) >= 4:
+            verts.append((float(tokens[1]), float(tokens[2]), float(tokens[3])))
+        elif tokens[0] in ("o", "g") and parts[-1]:
+            parts.append(set())
+        elif tokens[0] == "f":
+            for token in tokens[1:]:
+                i = int(token.split("/")[0])
+                parts[-1].add(i - 1 if i > 0 else len(verts) + i)
+    if not verts:
+        raise MotionError(f"mesh {str(path)!r} has no vertices")
+    array = np.asarray(verts, dtype=float)
+    used = [sorted(part) for part in parts if part]
+    if not used:
+        return [array]
+    return [array[idx] for idx in used]
 
 
 def _load_obj(text: str, path: Path) -> tuple[np.ndarray, np.ndarray]:

@@ -1,1 +1,0 @@
-"""ASP encodings shipped with CPMP (package data)."""
