@@ -83,23 +83,23 @@ def compile_text(theory: Theory, goal: Formula | str | None = None) -> str:
 def solve(theory: Theory, goal: Formula | str | None = None, **options: Any) -> Result:
     """A shortest plan for `goal` (default: the theory's goals). Options: max_horizon,
     min_horizon, timeout, models, clingo_args, on_step."""
-    from . import solve as _solve
+    from .solve import solve as _solve
 
-    return _solve.solve(theory, goal, **options)
+    return _solve(theory, goal, **options)
 
 
 def solve_program(program: Program, **options: Any) -> Result:
     """Solve an (extended) program with the incremental horizon loop."""
-    from . import solve as _solve
+    from .solve import solve_program as _solve_program
 
-    return _solve.solve_program(program, **options)
+    return _solve_program(program, **options)
 
 
 def query(theory: Theory, text: str | Query, **options: Any) -> QueryAnswer | Result:
     """Answer `holds(PHI, do([...], s0))`, `legal(do([...], s0))` or plan for a goal."""
-    from . import query as _query
+    from .query import query as _query
 
-    return _query.query(theory, text, **options)
+    return _query(theory, text, **options)
 
 
 def _goal(theory: Theory, goal: Formula | str | None) -> Formula | None:

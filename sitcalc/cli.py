@@ -21,7 +21,7 @@ from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
-from .errors import CpmpError, SourceError
+from .errors import CheckErrors, CpmpError, SourceError
 from .result import QueryAnswer, Result, Status
 
 EXIT_OK = 0
@@ -75,15 +75,23 @@ def _print_json(data: Any) -> None:
     sys.stdout.flush()
 
 
-def _error_json(error: BaseException) -> dict[str, Any]:
-    data: dict[str, Any] = {"status": "ERROR", "error": {"message": str(error)}}
-    if isinstance(error, SourceError):
-        data["error"]["message"] = error.message
-        if error.pos is not None:
-            data["error"].update(
-                file=error.pos.file, line=error.pos.line, column=error.pos.column
-            )
+def _located(error: SourceError) -> dict[str, Any]:
+    data: dict[str, Any] = {"message": error.message}
+    if error.pos is not None:
+        data.update(file=error.pos.file, line=error.pos.line, column=error.pos.column)
     return data
+
+
+def _error_json(error: BaseException) -> dict[str, Any]:
+    """`{"status": "ERROR", "error": {...first error...}, "errors": [...all...]}`."""
+    errors: list[dict[str, Any]]
+    if isinstance(error, CheckErrors) and error.errors:
+        errors = [_located(e) for e in error.errors]
+    elif isinstance(error, SourceError):
+        errors = [_located(error)]
+    else:
+        errors = [{"message": str(error)}]
+    return {"status": "ERROR", "error": errors[0], "errors": errors}
 
 
 def _load_theory(paths: Sequence[str]) -> Any:
