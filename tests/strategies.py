@@ -368,28 +368,36 @@ def theories(draw: Any, ssa: bool = True, functional: bool = True,
     sig = _Sig(sorts, tuple(obj_sorts), relational, func, tuple(rigids))
     rigid_names = frozenset(name for name, _ in rigids)
 
-    def fml(scope: Mapping[str, str], depth: int = 2, sit: str = "") -> str:
-        return render(_formula(draw, sig, scope, depth), sit, rigid_names)
-
-    # precondition axioms
-    for act in actions:
-        if draw(st.integers(0, 2)) == 0:
-            scope = {"X": act.arg} if act.arg else {}
-            head = _action_term(act, ("v", "X"))
-            sit = draw(st.sampled_from(["", "S"]))
-            lines.append(f"poss({head}, S) <-> {fml(scope, 2, sit)}.")
-
-    # effect axioms
+    # effect axioms; `produced` collects ground literals some action may make true
+    produced: list[Fml] = []
     effect_fluents = [f for f in fluents if not f.ssa]
     if effect_fluents:
         for act in actions:
-            for _ in range(draw(st.integers(0, 2))):
-                lines.append(_effect_axiom(draw, sig, act, effect_fluents, rigid_names))
+            for _ in range(draw(st.sampled_from([1, 1, 2, 0]))):
+                lines.append(_effect_axiom(draw, sig, act, effect_fluents, rigid_names,
+                                           produced))
 
     # successor state axioms
     for fl in fluents:
         if fl.ssa:
             lines.append(_ssa(draw, sig, fl, actions, rigid_names))
+            produced.extend(_all_literals(sig, fl))
+
+    # precondition axioms (after the effects: some depend on what an action can achieve)
+    poss_lines: list[str] = []
+    for act in actions:
+        if draw(st.integers(0, 2)) == 0:
+            scope = {"X": act.arg} if act.arg else {}
+            head = _action_term(act, ("v", "X"))
+            sit = draw(st.sampled_from(["", "S"]))
+            body = _formula(draw, sig, scope, draw(st.integers(0, 2)))
+            if produced and draw(st.booleans()):
+                body = draw(st.sampled_from(produced))  # needs an earlier step
+                if draw(st.booleans()):
+                    body = ("and", body, _formula(draw, sig, scope, 1))
+            poss_lines.append(f"poss({head}, S) <-> {render(body, sit, rigid_names)}.")
+
+    lines.extend(poss_lines)
 
     # initial situation
     init_true: set[GroundAtom] = set()
@@ -410,14 +418,36 @@ def theories(draw: Any, ssa: bool = True, functional: bool = True,
 
     # state constraint, true in s0
     if constraints and draw(st.integers(0, 2)) == 0:
-        phi = _formula(draw, sig, {}, 2)
-        if not evaluate(gen, phi, gen.init_true, gen.init_values):
-            phi = ("not", phi)
+        if draw(st.integers(0, 2)) != 2:
+            # a mutual exclusion ~(l1 & l2), like the glasshouse's shower and doors
+            one, two = _leaf(draw, sig, {}), _leaf(draw, sig, {})
+            if evaluate(gen, ("and", one, two), gen.init_true, gen.init_values):
+                two = ("not", two)
+            phi = ("not", ("and", one, two))
+        else:
+            phi = _formula(draw, sig, {}, 2)
+            if not evaluate(gen, phi, gen.init_true, gen.init_values):
+                phi = ("not", phi)
         lines.append(f"always {render(phi, '', rigid_names)}.")
 
     # goal(s)
-    for _ in range(draw(st.sampled_from([0, 1, 1, 1, 2]))):
-        if draw(st.booleans()):  # conjunction of literals: the usual planning goal
+    for _ in range(draw(st.sampled_from([1, 1, 1, 2, 0]))):
+        achievable = [lit for lit in produced
+                      if not evaluate(gen, lit, gen.init_true, gen.init_values)]
+        if achievable and draw(st.integers(0, 3)) != 3:
+            # literals some effect can make true, at least one false in s0
+            lits = [draw(st.sampled_from(achievable))]
+            pool = achievable if draw(st.booleans()) else produced
+            for extra in draw(st.lists(st.sampled_from(pool), max_size=3)):
+                if extra[0] == "fcmp" and any(x[:3] == extra[:3] for x in lits):
+                    continue  # n = 1 & n = 2
+                negation = extra[1] if extra[0] == "not" else ("not", extra)
+                if negation not in lits and extra not in lits:
+                    lits.append(extra)
+            phi = lits[0]
+            for lit in lits[1:]:
+                phi = ("and", phi, lit)
+        elif draw(st.booleans()):  # conjunction of literals: the usual planning goal
             lits = []
             for _ in range(draw(st.integers(1, 3))):
                 leaf = _leaf(draw, sig, {})
@@ -433,8 +463,29 @@ def theories(draw: Any, ssa: bool = True, functional: bool = True,
     return gen
 
 
+def _all_literals(sig: _Sig, fl: FluentM, positive: bool | None = None,
+                  arg: ArgT | str = "all") -> list[Fml]:
+    """Ground literals of `fl` (all atoms, or the one named by a constant `arg`)."""
+    if fl.arg is None:
+        args: list[ArgT] = [None]
+    elif arg != "all" and isinstance(arg, tuple) and arg[0] == "c":
+        args = [arg]
+    else:
+        args = [("c", v) for v in sig.sorts[fl.arg]]
+    out: list[Fml] = []
+    for a in args:
+        if fl.value is not None:
+            out.extend(("fcmp", fl.name, a, "=", k) for k in sig.sorts[fl.value])
+            continue
+        if positive in (True, None):
+            out.append(("lit", fl.name, a))
+        if positive in (False, None):
+            out.append(("not", ("lit", fl.name, a)))
+    return out
+
+
 def _effect_axiom(draw: Any, sig: _Sig, act: ActionM, fluents: list[FluentM],
-                  rigid: frozenset[str]) -> str:
+                  rigid: frozenset[str], produced: list[Fml]) -> str:
     scope: dict[str, str] = {"X": act.arg} if act.arg else {}
     free: dict[str, str] = {}  # variables free in the effects (for every value)
     chosen = draw(st.lists(st.sampled_from(fluents), min_size=1, max_size=2,
@@ -457,8 +508,11 @@ def _effect_axiom(draw: Any, sig: _Sig, act: ActionM, fluents: list[FluentM],
                 arg = ("c", draw(st.sampled_from(sig.sorts[fl.arg])))
         target = _app(fl.name, arg, "")
         if fl.value is None:
-            effects.append(target if draw(st.booleans()) else f"~{target}")
+            positive = draw(st.booleans())
+            effects.append(target if positive else f"~{target}")
+            produced.extend(_all_literals(sig, fl, positive, arg))
         else:
+            produced.extend(_all_literals(sig, fl, None, arg))
             top = max(int(v) for v in sig.sorts[fl.value])
             options = [f"{target} + 1", f"{target} - 1",
                        str(draw(st.integers(0, top)))]
@@ -467,9 +521,9 @@ def _effect_axiom(draw: Any, sig: _Sig, act: ActionM, fluents: list[FluentM],
             effects.append(f"{target} = {draw(st.sampled_from(options))}")
     text = f"{_action_term(act, ('v', 'X'))} causes {' & '.join(effects)}"
     roll = draw(st.integers(0, 5))
-    if roll >= 2:
+    if roll >= 3:
         cond_scope = {**scope, **free}
-        phi = _formula(draw, sig, cond_scope, 2)
+        phi = _formula(draw, sig, cond_scope, draw(st.sampled_from([0, 1, 1, 2])))
         if roll == 5:
             # a variable free only in the condition: for some value of it
             sort = draw(st.sampled_from(sig.obj_sorts))
@@ -569,6 +623,80 @@ def _initial_functional(draw: Any, fl: FluentM, vals: dict[GroundAtom, Value]) -
 
 
 @st.composite
+def chain_theories(draw: Any) -> GenTheory:
+    """Theories whose plans need several steps: stage `i` is possible only after stage
+    `i-1`, stages may consume earlier ones, a counter may have to reach its top, some
+    stages are written as successor state axioms; distractor actions undo progress."""
+    k = draw(st.integers(2, 4))
+    lines = ["% generated by tests/strategies.py (chain)", "sort s1 = {c1, c2}."]
+    top = draw(st.integers(0, 3))
+    fluents = [FluentM(f"g{i}", None, None, draw(st.integers(0, 3)) == 0)
+               for i in range(1, k + 1)]
+    fluents.append(FluentM("h", "s1"))
+    if top:
+        lines.append(f"sort lvl = 0..{top}.")
+        fluents.append(FluentM("n", None, "lvl"))
+    actions = [ActionM(f"st{i}", None) for i in range(1, k + 1)]
+    actions.append(ActionM("mark", "s1"))
+    actions.append(ActionM("undo", None))
+    if top:
+        actions.append(ActionM("tick", None))
+    for fl in fluents:
+        lines.append(f"fluent {fl.name}{f'({fl.arg})' if fl.arg else ''}"
+                     f"{f' : {fl.value}' if fl.value else ''}.")
+    for act in actions:
+        lines.append(f"action {act.name}{f'({act.arg})' if act.arg else ''}.")
+    consumes = {i: draw(st.booleans()) for i in range(2, k + 1)}
+    undone = draw(st.integers(1, k))
+    for i in range(1, k + 1):
+        need = [f"g{i - 1}"] if i > 1 else []
+        if draw(st.integers(0, 3)) == 0:
+            need.append("h(c1)" if draw(st.booleans()) else "exists X: s1. h(X)")
+        if need:
+            lines.append(f"poss(st{i}, S) <-> {' & '.join(need)}.")
+    for i in range(1, k + 1):
+        fl = fluents[i - 1]
+        makers = [f"st{i}"]
+        breakers = [f"st{j}" for j in range(i + 1, k + 1) if consumes.get(j) and j - 1 == i]
+        if i == undone:
+            breakers.append("undo")
+        if fl.ssa:
+            body = " | ".join([f"A = {m}" for m in makers]
+                              + [f"g{i}(S)" + "".join(f" & A != {b}" for b in breakers)])
+            lines.append(f"g{i}(do(A, S)) <-> {body}.")
+        else:
+            for m in makers:
+                lines.append(f"{m} causes g{i}.")
+            for b in breakers:
+                cond = " if h(c2)" if b == "undo" and draw(st.booleans()) else ""
+                lines.append(f"{b} causes ~g{i}{cond}.")
+    lines.append("mark(X) causes h(X).")
+    lines.append("undo causes ~h(Y).")
+    if top:
+        cond = draw(st.sampled_from(["", " if n < " + str(top), f" if g{k}"]))
+        lines.append(f"tick causes n = n + 1{cond}.")
+        lines.append("undo causes n = 0.")
+        lines.append("initially n = 0.")
+    goal = [f"g{k}"]
+    if top and draw(st.booleans()):
+        goal.append(f"n = {top}")
+    if draw(st.booleans()):
+        goal.append("h(c2)" if draw(st.booleans()) else "forall X: s1. h(X)")
+    if k > 2 and draw(st.booleans()):
+        goal.append("g1")
+    if draw(st.integers(0, 2)) == 0:
+        lines.append(f"always ~(g{k} & h(c1))" + ".")
+    lines.append(f"goal {' & '.join(goal)}.")
+    sorts: dict[str, tuple[Value, ...]] = {"s1": ("c1", "c2")}
+    init_values: dict[GroundAtom, Value] = {}
+    if top:
+        sorts["lvl"] = tuple(range(top + 1))
+        init_values[("n", ())] = 0
+    return GenTheory("\n".join(lines) + "\n", sorts, tuple(fluents), tuple(actions),
+                     init_values=init_values)
+
+
+@st.composite
 def action_sequences(draw: Any, gen: GenTheory, max_size: int = 4) -> tuple[str, ...]:
     return tuple(draw(st.lists(st.sampled_from(gen.ground_actions()), max_size=max_size)))
 
@@ -604,6 +732,7 @@ __all__ = [
     "holds_formulas",
     "render",
     "sorted_vars",
+    "chain_theories",
     "theories",
 ]
 

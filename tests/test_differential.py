@@ -15,14 +15,25 @@ checker are exercised too. For each theory:
 from __future__ import annotations
 
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
-from strategies import GenTheory, action_sequences, evaluate, holds_formulas, render, theories
+from strategies import (
+    GenTheory,
+    action_sequences,
+    chain_theories,
+    evaluate,
+    holds_formulas,
+    render,
+    theories,
+)
 
-import sitcalc
-from sitcalc.evaluate import execute, goal_holds
+from sitcalc.check import check, check_formula
+from sitcalc.evaluate import execute, goal_holds, holds
 from sitcalc.oracle import OracleResult, shortest_plan
+from sitcalc.parse import parse_formula, parse_text
+from sitcalc.query import query
 from sitcalc.result import QueryAnswer, Status
+from sitcalc.solve import solve
 from sitcalc.theory import Theory
 
 MAX_DEPTH = 12
@@ -37,7 +48,7 @@ SETTINGS = dict(
 
 
 def load(gen: GenTheory) -> Theory:
-    return sitcalc.loads(gen.text, "random.sc")
+    return check(parse_text(gen.text, "random.sc"))
 
 
 def oracle_of(theory: Theory) -> OracleResult:
@@ -55,16 +66,17 @@ def check_against_oracle(gen: GenTheory) -> None:
     theory = load(gen)
     oracle = oracle_of(theory)
     assume(oracle.found or oracle.exhausted)
+    event(f"oracle length {oracle.length}" if oracle.found else "no plan exists")
     if oracle.found:
         assert oracle.length is not None
-        result = sitcalc.solve(theory, max_horizon=oracle.length)
+        result = solve(theory, max_horizon=oracle.length)
         assert result.status == Status.PLAN_FOUND, (
             f"oracle plan {oracle.plan} (length {oracle.length}); clingo: "
             f"{result.status.value} {result.reason}")
         assert result.horizon == oracle.length
         assert result.plan is not None
         assert_valid_plan(theory, result.plan, oracle.length)
-        several = sitcalc.solve(theory, max_horizon=oracle.length,
+        several = solve(theory, max_horizon=oracle.length,
                                 min_horizon=oracle.length, models=3)
         assert several.status == Status.PLAN_FOUND and several.horizon == oracle.length
         for plan in several.plans:
@@ -75,13 +87,13 @@ def check_against_oracle(gen: GenTheory) -> None:
     else:
         # no plan at any length: the loop-free test must fire by horizon `states`
         horizon = min(oracle.states, UNSOLVABLE_HORIZON)
-        result = sitcalc.solve(theory, max_horizon=horizon)
+        result = solve(theory, max_horizon=horizon)
         expected = ({Status.UNSOLVABLE} if horizon == oracle.states
                     else {Status.UNSOLVABLE, Status.NO_PLAN_WITHIN_HORIZON})
         assert result.status in expected, (
             f"oracle: no plan exists ({oracle.states} reachable states); clingo: "
             f"{result.status.value} {result.reason} plan={result.plan}")
-        short = sitcalc.solve(theory, max_horizon=min(oracle.depth, 2))
+        short = solve(theory, max_horizon=min(oracle.depth, 2))
         assert short.status in (Status.UNSOLVABLE, Status.NO_PLAN_WITHIN_HORIZON)
 
 
@@ -94,6 +106,19 @@ def test_clingo_agrees_with_oracle(gen: GenTheory) -> None:
 @settings(max_examples=60, **SETTINGS)
 @given(gen=theories(ssa=False, functional=False, constraints=False))
 def test_clingo_agrees_with_oracle_plain_effects(gen: GenTheory) -> None:
+    check_against_oracle(gen)
+
+
+@settings(max_examples=40, **SETTINGS)
+@given(gen=chain_theories())
+def test_clingo_agrees_with_oracle_on_long_plans(gen: GenTheory) -> None:
+    check_against_oracle(gen)
+
+
+@pytest.mark.slow
+@settings(max_examples=400, **SETTINGS)
+@given(gen=chain_theories())
+def test_clingo_agrees_with_oracle_on_long_plans_many(gen: GenTheory) -> None:
     check_against_oracle(gen)
 
 
@@ -112,13 +137,14 @@ def do_list(actions: tuple[str, ...]) -> str:
 
 
 def check_queries(data: st.DataObject) -> None:
-    gen = data.draw(theories(), label="theory")
+    gen = data.draw(st.one_of(theories(), theories(), chain_theories()), label="theory")
     theory = load(gen)
-    actions = data.draw(action_sequences(gen), label="actions")
+    actions = data.draw(action_sequences(gen, max_size=6), label="actions")
     run = execute(theory, actions)
-    answer = sitcalc.query(theory, f"legal({do_list(actions)})")
+    answer = query(theory, f"legal({do_list(actions)})")
     assert isinstance(answer, QueryAnswer) and answer.kind == "legal"
     assert answer.answer == run.ok, (actions, run.failure, answer)
+    event(f"legal: {run.ok}" if run.ok else f"illegal: {run.failure.kind}")  # type: ignore[union-attr]
     if not run.ok:
         assert run.failure is not None
         assert answer.index == run.index, (actions, run.failure, answer)
@@ -132,14 +158,10 @@ def check_queries(data: st.DataObject) -> None:
     text = render(phi, "", rigid)
     state = run.final
     expected = evaluate(gen, phi, state.true, dict(state.values))
-    answer = sitcalc.query(theory, f"holds({text}, {do_list(actions)})")
+    answer = query(theory, f"holds({text}, {do_list(actions)})")
     assert isinstance(answer, QueryAnswer) and answer.kind == "holds"
     assert answer.answer == expected, (text, actions, state.describe())
     # the reference interpreter agrees with the formula model too
-    from sitcalc.check import check_formula
-    from sitcalc.parse import parse_formula
-
-    from sitcalc.evaluate import holds
 
     checked = check_formula(theory, parse_formula(text), where="goal")
     assert holds(theory, checked, state) == expected

@@ -3,6 +3,7 @@ clingo returns is executable by the reference interpreter and reaches the goal."
 
 from __future__ import annotations
 
+import re
 from functools import cache
 from pathlib import Path
 
@@ -12,11 +13,14 @@ import sitcalc
 from sitcalc.evaluate import execute, goal_holds, ground_actions
 from sitcalc.oracle import OracleResult, shortest_plan
 from sitcalc.result import Status
+from sitcalc.solve import solve
 from sitcalc.theory import Theory
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "examples"
-BLOCKS = sorted((EXAMPLES / "blocks").glob("*.sc"))
+# the blocks theories with a goal (blocks_decls.sc only holds the shared declarations)
+BLOCKS = sorted(p for p in (EXAMPLES / "blocks").glob("*.sc")
+                if re.search(r"^\s*goal\b", p.read_text(encoding="utf-8"), re.M))
 NAMED = [EXAMPLES / "phone" / "phone.sc", EXAMPLES / "glasshouse" / "glasshouse.sc"]
 ALL = NAMED + BLOCKS
 
@@ -43,7 +47,7 @@ def test_example_plan_is_optimal_and_valid(path: Path) -> None:
     oracle = optimum(path)
     assert oracle.found, f"the oracle finds no plan for {_id(path)} ({oracle})"
     assert oracle.length is not None
-    result = sitcalc.solve(theory, max_horizon=oracle.length + 2, models=2)
+    result = solve(theory, max_horizon=oracle.length + 2, models=2)
     assert result.status == Status.PLAN_FOUND, result.reason
     assert result.horizon == oracle.length
     for plan in result.plans:

@@ -5,6 +5,8 @@ from __future__ import annotations
 import pytest
 
 import sitcalc
+from sitcalc.ast import Formula
+from sitcalc.check import check_formula
 from sitcalc.errors import QueryError
 from sitcalc.evaluate import (
     Failure,
@@ -20,6 +22,7 @@ from sitcalc.evaluate import (
     violated_constraint,
 )
 from sitcalc.oracle import shortest_plan
+from sitcalc.parse import parse_formula
 from sitcalc.theory import Theory
 
 PHONE = """
@@ -41,11 +44,9 @@ def load(text: str) -> Theory:
     return sitcalc.loads(text, "test.sc")
 
 
-def formula(theory: Theory, text: str):  # -> checked Formula
-    from sitcalc.check import check_formula
-    from sitcalc.parse import parse_formula
-
-    return check_formula(theory, parse_formula(text), where="goal")
+def formula(theory: Theory, text: str) -> Formula:
+    """A checked formula; free variables universally quantified (as in a statement)."""
+    return check_formula(theory, parse_formula(text), where="formula", free_vars=True)
 
 
 def state_of(theory: Theory, actions: list[str]) -> State:
