@@ -962,7 +962,7 @@ def load_world(path: str | Path) -> World:
     path = Path(path)
     if not path.is_file():
         raise WorldError(f"no world file {str(path)!r}", pos=None)
-    source = _read_source(path.resolve() if not path.is_absolute() else path)
+    source = _read_source(path)
     for key in source.data:
         if key not in _TOP_KEYS:
             pos = source.positions.get((key,), Pos(source.file, 1, 1))
