@@ -22,6 +22,13 @@ Semantics (Reiter, *Knowledge in Action*)
    holds in `state` with `A` bound to the action; a functional `f(x) = Y <-> phi` gives the
    unique `Y` for which `phi` holds (none or several: the action is not executable, kind
    `"conflict"`).
+
+   Variables range over the intersection of the sorts of the positions they fill, so a
+   head variable may range over fewer values than its argument position
+   (`push(K) causes pressed(K)` with `pressed(key)` speaks of the keys only). A precondition
+   or successor state axiom is a complete definition: for instances outside its head
+   variables' ranges the right-hand side is false (the action is not possible; the
+   relational fluent is false; the functional fluent has no value, a conflict).
 3. Fluents defined by effect axioms (explanation closure): `F` is true afterwards iff some
    effect axiom causes `F` with its condition true in `state`, or `F` was true and no effect
    cancels it; causing and cancelling at once leaves `F` true (`γ+ ∨ (F ∧ ¬γ−)`).
@@ -572,11 +579,15 @@ def constraints_hold(theory: Theory, state: State) -> bool:
 
 def _match(pattern: Sequence[Term], values: Sequence[EnvValue], env: dict[str, EnvValue],
            ev: _Eval) -> bool:
-    """Bind the variables of argument patterns to ground values; False if they clash."""
+    """Bind the variables of argument patterns to ground values; False if they clash or a
+    value lies outside a variable's range (`push(K) causes pressed(K)` with `K` in the
+    intersection of button and key speaks only of the keys)."""
     if len(pattern) != len(values):
         return False
     for term, value in zip(pattern, values, strict=True):
         if isinstance(term, Var):
+            if term.domain is not None and term.kind == "object" and value not in term.domain:
+                return False  # the variable ranges over the intersection of its sorts
             if term.name in env:
                 if env[term.name] != value:
                     return False
@@ -597,7 +608,11 @@ def _possible(ev: _Eval, action: GroundAction) -> Failure | None:
         return None
     env: dict[str, EnvValue] = {}
     if not _match(axiom.action.args, action[1], env, ev):
-        return None  # the axiom is about other instances of the action
+        # the axiom defines poss for the whole action symbol; outside the ranges of its
+        # head variables its right-hand side cannot hold
+        return Failure("precondition",
+                       f"{atom_str(action)} is not possible: its arguments lie outside the "
+                       "ranges of the precondition axiom's variables", axiom.pos)
     if ev.closed(axiom.body, env):
         return None
     return Failure("precondition",
@@ -623,7 +638,10 @@ def _ssa_successor(ev: _Eval, action: GroundAction, true: set[GroundAtom],
                 continue
             value_term = axiom.value
             if not matched:
-                continue  # keeps its value: the axiom does not speak of this atom
+                return Failure("conflict",
+                               f"the successor state axiom of {name} gives {atom_str(atom)} "
+                               f"no value: it lies outside the ranges of the axiom's variables",
+                               axiom.pos)
             found: list[Value] = []
             for candidate in sig.value or ():
                 local = dict(env)
