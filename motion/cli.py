@@ -127,6 +127,12 @@ def run_roadmap(args: argparse.Namespace) -> int:
     from .world import load_world
 
     t_total = time.perf_counter()
+    try:  # OMPL objects are released by the builder; this only guards the user's terminal
+        from .quiet import silence_at_exit
+
+        silence_at_exit()
+    except ImportError:  # pragma: no cover - motion A's helper
+        pass
     if not Path(args.world).is_file():
         raise WorldError(f"no world file {args.world!r}")
     world = load_world(args.world)

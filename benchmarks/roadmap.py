@@ -1,0 +1,238 @@
+"""Collision-check throughput, roadmap build + extraction time and memory, 2..9 joints.
+
+    python benchmarks/roadmap.py [--vertices N] [--table-vertices N] [--skip-table]
+                                 [--json OUT.json]
+
+1. Collision checks per second on the phone world for each backend (`contact_arrays` on
+   random configurations), for the roadmap's own path (`check_edges`: the interpolated states
+   of many edges in one batch, as the builder runs it, serial and forked), and for a naive
+   loop that sets every joint with pybullet's `resetJointState` and asks `getContactPoints`
+   one configuration at a time. Ratios are against the naive loop (target: >= 10x).
+2. Build + extract of the phone world at `--vertices` (default 80,000, the paper's), each in a
+   fresh process, without the cache: seconds per stage and peak resident memory (the process
+   and its forked edge-check workers, `getrusage`).
+3. The table for the 2..9-joint variants (`examples/phone/world_j*.toml`): vertices, edges,
+   regions, transitions, transition edges, seconds.
+
+No assertions: numbers to read and compare between commits.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import numpy as np  # noqa: E402
+
+PHONE = ROOT / "examples" / "phone" / "world.toml"
+
+
+# --------------------------------------------------------------------------- throughput
+
+
+def _rate(fn: Any, count: int, budget: float = 3.0) -> float:
+    """States per second of `fn(count)` repeated for about `budget` seconds."""
+    done = 0
+    t0 = time.perf_counter()
+    while True:
+        fn(count)
+        done += count
+        elapsed = time.perf_counter() - t0
+        if elapsed >= budget:
+            return done / elapsed
+
+
+def naive_pybullet_rate(world: Any, qs: np.ndarray, budget: float = 3.0) -> float:
+    """One configuration at a time: resetJointState per joint, then contact queries."""
+    from motion.quiet import import_pybullet, silenced
+    from motion.robot import Kinematics, matrix_quaternion, robot_urdf_path, rpy_matrix
+
+    p = import_pybullet()
+    with silenced((1, 2)):
+        cid = p.connect(p.DIRECT)
+        robot = p.loadURDF(str(robot_urdf_path(world.robot)), basePosition=world.robot.base.xyz,
+                           useFixedBase=True, physicsClientId=cid)
+    for thing in list(world.obstacles) + list(world.objects):
+        shape = getattr(thing, "shape", None)
+        half = [s / 2 for s in (shape.size if shape is not None else thing.size)]
+        if shape is not None and shape.kind != "box":
+            continue  # the phone world has boxes only
+        col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=cid)
+        p.createMultiBody(0.0, col, basePosition=thing.pose.xyz,
+                          baseOrientation=matrix_quaternion(rpy_matrix(thing.pose.rpy)),
+                          physicsClientId=cid)
+    joints = list(Kinematics(world.robot).model.movable)
+    done = 0
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < budget:
+        for q in qs:
+            for joint, value in zip(joints, q.tolist(), strict=True):
+                p.resetJointState(robot, joint, value, physicsClientId=cid)
+            p.performCollisionDetection(physicsClientId=cid)
+            hit = bool(p.getContactPoints(bodyA=robot, physicsClientId=cid))
+            del hit
+            done += 1
+            if done % 256 == 0 and time.perf_counter() - t0 >= budget:
+                break
+    elapsed = time.perf_counter() - t0
+    p.disconnect(physicsClientId=cid)
+    return done / elapsed
+
+
+def throughput() -> list[tuple[str, float]]:
+    from motion.collision import make_checker
+    from motion.roadmap import Settings, build_roadmap, check_edges
+    from motion.world import load_world
+
+    world = load_world(PHONE)
+    rng = np.random.default_rng(0)
+    rows: list[tuple[str, float]] = []
+    for backend in ("fast", "fcl", "pybullet"):
+        checker = make_checker(world, backend)
+        size = 4096 if backend == "fast" else 256
+        qs = rng.uniform(checker.lower, checker.upper, (size, checker.dof))
+        checker.contact_arrays(qs[:8])  # warm up
+        rows.append((f"{backend} backend, contact_arrays on random states",
+                     _rate(lambda n, c=checker, q=qs: c.contact_arrays(q[:n]), size)))
+        checker.close()
+    checker = make_checker(world, "fast")
+    roadmap = build_roadmap(world, checker, Settings.from_world(world, vertices=4000),
+                            progress=False, split=False)
+    edges = roadmap.edges
+    for workers in (1, 2):
+        t0 = time.perf_counter()
+        *_, states = check_edges(checker, roadmap.vertices, edges, roadmap.vertex_labels,
+                                 roadmap.vertex_movable, roadmap.settings.resolution,
+                                 workers=workers)
+        rows.append((f"roadmap edge checks (fast, batched over edges, {workers} process"
+                     f"{'es' if workers > 1 else ''})", states / (time.perf_counter() - t0)))
+    qs = rng.uniform(checker.lower, checker.upper, (512, checker.dof))
+    rows.append(("naive pybullet loop (resetJointState + getContactPoints)",
+                 naive_pybullet_rate(world, qs)))
+    return rows
+
+
+# --------------------------------------------------------------------------- one build
+
+
+def one_build(world_path: str, vertices: int | None) -> dict[str, Any]:
+    """Build (no cache) and extract in this process; report seconds and peak memory."""
+    from motion.collision import make_checker
+    from motion.extract import extract
+    from motion.roadmap import Settings, build_roadmap
+    from motion.world import load_world
+
+    t0 = time.perf_counter()
+    world = load_world(world_path)
+    checker = make_checker(world, "fast")
+    settings = Settings.from_world(world, vertices=vertices)
+    t1 = time.perf_counter()
+    roadmap = build_roadmap(world, checker, settings, progress=False)
+    t2 = time.perf_counter()
+    ex = extract(roadmap.graph(), [(o.name, o.condition_text or "") for o in
+                                   world.movable_obstacles], world.label_atoms)
+    t3 = time.perf_counter()
+    text = ex.text()
+    t4 = time.perf_counter()
+    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    return {
+        "world": world_path,
+        "joints": roadmap.dof,
+        "vertices": roadmap.num_vertices,
+        "edges": roadmap.num_edges,
+        "regions": ex.stats.regions,
+        "links": ex.stats.links,
+        "transitions": ex.stats.transitions,
+        "transition_edges": ex.stats.transition_edges,
+        "atoms_reached": sum(1 for _, n in ex.stats.per_atom if n > 0),
+        "atoms": len(ex.stats.per_atom),
+        "facts_bytes": len(text),
+        "seconds": {
+            "setup": t1 - t0,
+            **dict(roadmap.stats.seconds),
+            "extract": t3 - t2,
+            "emit": t4 - t3,
+            "build+extract": t4 - t1,
+        },
+        "peak_rss_mib": own,
+        "peak_rss_workers_mib": kids,
+    }
+
+
+def fresh(world: Path, vertices: int | None) -> dict[str, Any]:
+    args = [sys.executable, str(Path(__file__).resolve()), "--one", str(world)]
+    if vertices is not None:
+        args += ["--vertices", str(vertices)]
+    done = subprocess.run(args, capture_output=True, text=True, cwd=ROOT)
+    if done.returncode != 0:
+        raise SystemExit(f"build of {world} failed:\n{done.stderr}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--vertices", type=int, default=None,
+                        help="phone-world roadmap size (default: the world's, 80000)")
+    parser.add_argument("--table-vertices", type=int, default=None,
+                        help="roadmap size for the 2..9-joint table (default: the worlds')")
+    parser.add_argument("--skip-table", action="store_true")
+    parser.add_argument("--skip-throughput", action="store_true")
+    parser.add_argument("--json", metavar="OUT.json")
+    parser.add_argument("--one", metavar="WORLD", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.one:
+        print(json.dumps(one_build(args.one, args.vertices)))
+        return 0
+    out: dict[str, Any] = {"cpus": len(os.sched_getaffinity(0))}
+    if not args.skip_throughput:
+        rows = throughput()
+        naive = rows[-1][1]
+        print(f"{'collision checks':<72} {'states/s':>10} {'x naive':>8}")
+        for name, rate in rows:
+            print(f"{name:<72} {rate:>10.0f} {rate / naive:>8.1f}")
+        out["throughput"] = {name: rate for name, rate in rows}
+        print()
+    phone = fresh(PHONE, args.vertices)
+    out["phone"] = phone
+    s = phone["seconds"]
+    print(f"phone world, {phone['vertices']} vertices, {phone['edges']} edges: build+extract "
+          f"{s['build+extract']:.1f} s (sample {s['sample']:.1f}, label {s['label']:.1f}, edges "
+          f"{s['edges']:.1f}, split {s.get('split', 0):.1f}, extract {s['extract']:.2f}, emit "
+          f"{s['emit']:.2f}); peak RSS {phone['peak_rss_mib']:.0f} MiB (edge workers "
+          f"{phone['peak_rss_workers_mib']:.0f} MiB each at most); {phone['regions']} regions, "
+          f"{phone['transitions']} transitions over {phone['transition_edges']} edges, "
+          f"{phone['atoms_reached']}/{phone['atoms']} buttons reached")
+    if not args.skip_table:
+        print()
+        print(f"{'joints':>6} {'vertices':>9} {'edges':>9} {'regions':>8} {'trans':>6} "
+              f"{'t.edges':>8} {'buttons':>8} {'seconds':>8} {'MiB':>6}")
+        table = []
+        for k in range(2, 10):
+            path = ROOT / "examples" / "phone" / f"world_j{k}.toml"
+            if not path.is_file():
+                continue
+            row = fresh(path, args.table_vertices)
+            table.append(row)
+            print(f"{row['joints']:>6} {row['vertices']:>9} {row['edges']:>9} "
+                  f"{row['regions']:>8} {row['transitions']:>6} {row['transition_edges']:>8} "
+                  f"{row['atoms_reached']:>5}/{row['atoms']:<2} "
+                  f"{row['seconds']['build+extract']:>8.1f} {row['peak_rss_mib']:>6.0f}")
+        out["table"] = table
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=1), encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
