@@ -126,6 +126,30 @@ def _segment_transform(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.nda
     return rot, (a + b) / 2
 
 
+def segment_rotations(axes: np.ndarray) -> np.ndarray:
+    """Rotations (..., 3, 3) taking z onto each direction of `axes` (..., 3) (identity for a
+    zero axis), vectorised `_segment_transform`."""
+    length = np.linalg.norm(axes, axis=-1, keepdims=True)
+    z = np.where(length > 1e-12, axes / np.where(length > 1e-12, length, 1.0), _Z)
+    c = z[..., 2]
+    vx, vy = -z[..., 1], z[..., 0]  # v = e_z x z = (-z_y, z_x, 0)
+    s2 = vx * vx + vy * vy
+    k = np.where(s2 > 1e-24, (1 - c) / np.where(s2 > 1e-24, s2, 1.0), 0.0)
+    out = np.zeros(axes.shape[:-1] + (3, 3))
+    out[..., 0, 0] = 1 - k * vy * vy
+    out[..., 0, 1] = k * vx * vy
+    out[..., 0, 2] = vy
+    out[..., 1, 0] = k * vx * vy
+    out[..., 1, 1] = 1 - k * vx * vx
+    out[..., 1, 2] = -vx
+    out[..., 2, 0] = -vy
+    out[..., 2, 1] = vx
+    out[..., 2, 2] = 1 - k * s2
+    flip = (s2 <= 1e-24) & (c < 0)  # pointing straight down: rotate pi about x
+    out[flip] = np.diag([1.0, -1.0, -1.0])
+    return out
+
+
 # --------------------------------------------------------------------------- the scene
 
 
@@ -329,46 +353,36 @@ class FclChecker(CheckerBase):
         self._pairs = frozenset(self_collision_pairs(world, self.kin))
         self._request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
 
-    def _place(
-        self,
-        q: np.ndarray,
-        starts: np.ndarray | None,
-        ends: np.ndarray | None,
-        frames: np.ndarray | None,
-    ) -> None:
-        for obj, link, offset in self._parts:
-            if starts is not None and ends is not None:
-                rot, mid = _segment_transform(starts[link], ends[link])
-                obj.setTransform(fcl.Transform(rot, mid))
-            else:
-                assert frames is not None
-                obj.setTransform(_tf(frames[link + 1] @ offset))
-        self._robot.update()
+    def _poses(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World rotations (B, parts, 3, 3) and translations (B, parts, 3) of every robot
+        part, vectorised."""
+        arm = self.world.robot.generated
+        if arm is not None:
+            starts, ends = arm_segments(arm, self.kin.base, qs)
+            links = np.array([link for _, link, _ in self._parts])
+            rots = segment_rotations(ends[:, links] - starts[:, links])
+            return rots, (starts[:, links] + ends[:, links]) / 2
+        frames = self.kin.link_transforms(qs)
+        links = np.array([link + 1 for _, link, _ in self._parts])
+        offsets = np.array([offset for _, _, offset in self._parts])
+        placed = np.einsum("bpij,pjk->bpik", frames[:, links], offsets)
+        return placed[:, :, :3, :3], placed[:, :, :3, 3]
 
     def contact_arrays(self, qs: np.ndarray) -> ContactArrays:
         qs = self._as_batch(qs)
         count = len(qs)
         static = self.limits_violated(qs)
         movable = np.zeros(count, dtype=np.int64)
-        arm = self.world.robot.generated
-        if arm is not None:
-            starts, ends = arm_segments(arm, self.kin.base, qs)
-            frames = None
-        else:
-            starts = ends = None
-            frames = self.kin.link_transforms(qs)
-        hands = self.kin.hand_points(qs)
+        rots, shifts = self._poses(qs)
+        objects = [obj for obj, _, _ in self._parts]
         for i in range(count):
-            self._place(
-                qs[i],
-                None if starts is None else starts[i],
-                None if ends is None else ends[i],
-                None if frames is None else frames[i],
-            )
+            for p, obj in enumerate(objects):
+                obj.setTransform(fcl.Transform(rots[i, p], shifts[i, p]))
+            self._robot.update()
             hit_static, hit_movable = self._check()
             static[i] |= hit_static
             movable[i] = hit_movable
-        labels = self.labels.masks(hands)
+        labels = self.labels.masks(self.kin.hand_points(qs))
         return self._arrays(static, movable, labels)
 
     def _check(self) -> tuple[bool, int]:
