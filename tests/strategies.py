@@ -185,11 +185,31 @@ def evaluate(
     if tag == "iff":
         return evaluate(gen, f[1], true, values, env) == evaluate(gen, f[2], true, values, env)
     if tag == "q":
-        results = (
-            evaluate(gen, f[4], true, values, {**env, f[2]: v}) for v in gen.sorts[f[3]]
-        )
+        domain = [v for v in gen.sorts[f[3]]
+                  if all(v in gen.sorts[s] for s in _positions(gen, f[4], f[2]))]
+        results = (evaluate(gen, f[4], true, values, {**env, f[2]: v}) for v in domain)
         return all(results) if f[1] == "forall" else any(results)
     raise AssertionError(f"cannot evaluate {tag}")
+
+
+def _positions(gen: GenTheory, f: Fml, var: str) -> set[str]:
+    """The sorts of the argument positions `var` fills in `f` (its range is their
+    intersection with its quantifier's sort)."""
+    tag = f[0]
+    if tag in ("lit", "fcmp"):
+        if f[2] != ("v", var):
+            return set()
+        if f[1] in gen.rigids:
+            return {gen.rigids[f[1]]}
+        sort = gen.fluent(f[1]).arg
+        return {sort} if sort else set()
+    if tag == "not":
+        return _positions(gen, f[1], var)
+    if tag in ("and", "or", "imp", "iff"):
+        return _positions(gen, f[1], var) | _positions(gen, f[2], var)
+    if tag == "q":
+        return set() if f[2] == var else _positions(gen, f[4], var)
+    return set()
 
 
 def sorted_vars(f: Fml) -> set[str]:
@@ -237,10 +257,26 @@ class _Sig:
     rigids: tuple[tuple[str, str], ...]  # (name, sort)
 
 
+def _compatible(sorts: Mapping[str, tuple[Value, ...]], one: str | None,
+                two: str | None) -> bool:
+    """Two argument sorts a variable may fill both (same sort, or overlapping object sorts)."""
+    if one is None or two is None:
+        return False
+    if one == two:
+        return True
+    if "lvl" in (one, two):
+        return False
+    return bool(set(sorts[one]) & set(sorts[two]))
+
+
 def _arg_for(draw: Any, sig: _Sig, sort: str | None, scope: Mapping[str, str]) -> ArgT:
     if sort is None:
         return None
-    candidates = [name for name, s in scope.items() if s == sort]
+    # a variable may fill a position of another, overlapping sort: its range is then the
+    # intersection. Not P, the head variable of a successor state axiom (that would leave
+    # the axiom defining only part of the fluent).
+    candidates = [name for name, s in scope.items()
+                  if s == sort or (name != "P" and _compatible(sig.sorts, s, sort))]
     if candidates and draw(st.booleans()):
         return ("v", draw(st.sampled_from(sorted(candidates))))
     return ("c", draw(st.sampled_from(sig.sorts[sort])))
@@ -321,6 +357,11 @@ def theories(draw: Any, ssa: bool = True, functional: bool = True,
         name = f"s{i + 1}"
         size = draw(st.integers(1, 3))
         sorts[name] = OBJ_CONSTS[name][:size]
+        if i == 1 and draw(st.booleans()):
+            # overlapping sorts: some constants of s1 (and maybe one of its own)
+            shared = draw(st.lists(st.sampled_from(sorts["s1"]), min_size=1, unique=True))
+            own = ("d1",) if draw(st.booleans()) else ()
+            sorts[name] = tuple(sorted(shared)) + own
         obj_sorts.append(name)
         lines.append(f"sort {name} = {{{', '.join(str(v) for v in sorts[name])}}}.")
     has_lvl = functional and draw(st.integers(0, 2)) > 0
@@ -495,7 +536,7 @@ def _effect_axiom(draw: Any, sig: _Sig, act: ActionM, fluents: list[FluentM],
         arg: ArgT = None
         if fl.arg is not None:
             options = ["const", "free"]
-            if act.arg == fl.arg:
+            if _compatible(sig.sorts, act.arg, fl.arg):
                 options += ["param", "param"]
             how = draw(st.sampled_from(options))
             if how == "param":
