@@ -19,7 +19,7 @@ import math
 import re
 import tomllib
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -792,8 +792,41 @@ def _shape(table: _Table) -> Shape:
     return Shape("mesh", mesh=mesh, scale=scale)  # type: ignore[arg-type]
 
 
+def _value_start(table: _Table, key: str, raw: str) -> Pos | None:
+    """Where the text of the one-line string value at `key` starts (the character after the
+    opening quote), when the value is written literally (no escapes); else None."""
+    where = table.where(key)
+    try:
+        line = Path(where.file).read_text(encoding="utf-8").splitlines()[where.line - 1]
+    except (OSError, IndexError):
+        return None
+    equals = line.find("=", where.column - 1)
+    if equals < 0:
+        return None
+    quote = min((i for i in (line.find('"', equals), line.find("'", equals)) if i >= 0), default=-1)
+    if quote < 0 or line[quote + 1 : quote + 1 + len(raw)] != raw:
+        return None
+    return Pos(where.file, where.line, quote + 2)
+
+
+def _shift(node: Any, start: Pos, file: str) -> Any:
+    """A copy of an AST with every position of the parsed string (`file`, line 1) moved to
+    where that string stands in the world file."""
+    if isinstance(node, Pos):
+        if node.file == file and node.line == 1:
+            return Pos(start.file, start.line, start.column + node.column - 1)
+        return node
+    if isinstance(node, tuple):
+        return tuple(_shift(item, start, file) for item in node)
+    if is_dataclass(node) and not isinstance(node, type):
+        changes = {f.name: _shift(getattr(node, f.name), start, file) for f in fields(node)}
+        return replace(node, **changes)
+    return node
+
+
 def _parse_condition(text: str, table: _Table) -> Any:
-    """Parse a `present_while` formula with the theory parser when it is available."""
+    """Parse a `present_while` formula with the theory parser when it is available; its
+    positions (and a syntax error's) point into the world file."""
     try:
         from sitcalc import parse as sc_parse
     except ImportError:
@@ -801,15 +834,23 @@ def _parse_condition(text: str, table: _Table) -> Any:
     parse_formula: Callable[..., Any] | None = getattr(sc_parse, "parse_formula", None)
     if parse_formula is None:
         return None
+    raw = table.data["present_while"]
+    start = _value_start(table, "present_while", raw)
+    pseudo = f"<present_while of {table.title}>"
     try:
-        return parse_formula(text)
+        formula = parse_formula(raw, pseudo)
     except CpmpError as exc:
         message = getattr(exc, "message", str(exc))
-        raise table.error(
-            "present_while", f"{table.title}: 'present_while' is not a formula: {message}"
+        pos = getattr(exc, "pos", None)
+        where = table.where("present_while")
+        if start is not None and isinstance(pos, Pos) and pos.line == 1:
+            where = Pos(start.file, start.line, start.column + pos.column - 1)
+        raise WorldError(
+            f"{table.title}: 'present_while' is not a formula: {message}", pos=where
         ) from None
     except TypeError:
         return None
+    return _shift(formula, start, pseudo) if start is not None else formula
 
 
 def _obstacles(source: _Source, names: set[str]) -> tuple[Obstacle, ...]:

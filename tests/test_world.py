@@ -354,3 +354,24 @@ def test_example_keys_differ() -> None:
         load_world(PHONE / "world_j5.toml").content_key()
         == load_world(PHONE / "world.toml").content_key()
     )
+
+
+def test_present_while_is_parsed_with_world_positions() -> None:
+    world = load_world(GLASSHOUSE)
+    d1 = next(o for o in world.obstacles if o.name == "d1")
+    text = GLASSHOUSE.read_text(encoding="utf-8")
+    line = line_of(text, 'present_while = "~door_open(d1)"')
+    assert d1.condition is not None
+    assert d1.condition.pos.line == line
+    assert d1.condition.pos.column == text.splitlines()[line - 1].index("~") + 1
+
+
+def test_present_while_syntax_error(tmp_path: Path) -> None:
+    text = MINIMAL + (
+        '[[obstacle]]\nname = "d"\nshape = "sphere"\nradius = 1\n'
+        'present_while = "~door_open(d1) &"\n'
+    )
+    err = error_of(write(tmp_path, text))
+    assert "'present_while' is not a formula" in err.message
+    assert err.pos is not None and err.pos.line == 8
+    assert err.pos.column == len('present_while = "~door_open(d1) &') + 1
