@@ -373,5 +373,5 @@ def test_present_while_syntax_error(tmp_path: Path) -> None:
     )
     err = error_of(write(tmp_path, text))
     assert "'present_while' is not a formula" in err.message
-    assert err.pos is not None and err.pos.line == 8
+    assert err.pos is not None and err.pos.line == len(text.splitlines())
     assert err.pos.column == len('present_while = "~door_open(d1) &') + 1
