@@ -1,0 +1,1352 @@
+"""`cpmp repl [THEORY.sc] [WORLD.toml]`: an interactive session over the same engine.
+
+What a line typed at the prompt can be (docs/repl.md has the full reference):
+
+* a query, as in the language: `?- GOAL.` plans (shortest first), `?- holds(PHI, do([...],
+  s0)).` and `?- legal(do([...], s0)).` answer true or false with the reason;
+* a theory statement (`fluent f.`, `push(B) causes pressed(B).`, `initially ...`), added to
+  the session's theory and checked like a file (`sitcalc.check.extend`); an error leaves the
+  theory unchanged;
+* a command: `:load`, `:reload`, `:world`, `:horizon`, `:step`, `:models`, `:next`,
+  `:solve`, `:show`, `:program`, `:stats`, `:time`, `:help`, `:quit`.
+
+A statement or query may run over several lines: input is collected until a line ends with
+`.` (outside comments). Errors name `<input>:LINE:COLUMN` (LINE counts the lines read in this
+session) and show the typed line with a caret.
+
+Plan queries keep their clingo control: `Planner` holds the grounded program of the current
+`?- GOAL.` so that `:step` grounds only `step(t+1)`/`check(t+1)` and solves again, and
+`:next` adds a nogood against the plans already shown and solves again on the same control
+(clingo multi-shot, the compiled `Program` and the solver's `Session`: no second
+implementation of the semantics). Projection and legality queries go through the queries
+module, exactly as `cpmp query` does.
+
+Ctrl-C during a solve cancels clingo's solve handle and returns to the prompt; the session
+(theory, grounded program) is kept. On a terminal, prompt_toolkit gives line editing,
+history (`$CPMP_HISTORY`, default `~/.cache/cpmp/repl_history`) and tab completion; when
+stdin is not a terminal, lines are read plainly, with no prompt and no escape codes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import importlib
+import io
+import os
+import re
+import shlex
+import sys
+import time
+import traceback
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass, field, fields, is_dataclass
+from importlib.metadata import entry_points
+from pathlib import Path
+from types import ModuleType
+from typing import Any, Protocol, TextIO
+
+import clingo
+from clingo import Function
+
+from .ast import (
+    ActionDecl,
+    App,
+    Fact,
+    FluentDecl,
+    Formula,
+    HoldsQuery,
+    Include,
+    Initially,
+    LegalQuery,
+    PlanQuery,
+    RigidDecl,
+    SortDecl,
+    SortName,
+    Statement,
+    SymbolKind,
+)
+from .errors import CheckErrors, CpmpError, SolveError, SourceError
+from .program import Program
+from .result import QueryAnswer, Result, Stats, Status, StepStats
+from .theory import Signature, Theory
+
+__all__ = [
+    "INPUT",
+    "Planner",
+    "Repl",
+    "World",
+    "add_arguments",
+    "history_path",
+    "main",
+    "open_world_plugin",
+    "register",
+    "run",
+]
+
+INPUT = "<input>"  # the file name of text typed in the session
+EXIT_OK = 0
+EXIT_ERROR = 2
+WORLD_GROUP = "cpmp.repl_world"
+PROMPT = "cpmp> "
+CONTINUATION = "  ... "
+POLL_SECONDS = 0.05  # how often a running solve looks for Ctrl-C
+
+
+# --------------------------------------------------------------------------- engine modules
+
+
+def _engine(new: str, old: str) -> ModuleType:
+    """The solver/queries module under its new name (`solver`, `queries`) or its old one."""
+    try:
+        return importlib.import_module(f"sitcalc.{new}")
+    except ModuleNotFoundError as error:
+        if error.name != f"sitcalc.{new}":
+            raise
+        return importlib.import_module(f"sitcalc.{old}")
+
+
+def _solver() -> ModuleType:
+    return _engine("solver", "solve")
+
+
+def _queries() -> ModuleType:
+    return _engine("queries", "query")
+
+
+# --------------------------------------------------------------------------- the planner
+
+
+class Interrupted(Exception):
+    """Ctrl-C stopped a solve; the planner is consistent and usable afterwards."""
+
+    def __init__(self, horizon: int | None) -> None:
+        super().__init__(f"interrupted at horizon {horizon}")
+        self.horizon = horizon
+
+
+@dataclass
+class _Outcome:
+    result: str  # "SAT" | "UNSAT" | "UNKNOWN"
+    models: list[list[clingo.Symbol]] = field(default_factory=list)
+    seconds: float = 0.0
+    interrupted: bool = False
+
+
+_GOAL_REACHABLE_RULE = re.compile(r"^\s*goal_reachable\s*(?::-|\.)", re.MULTILINE)
+
+
+class Planner:
+    """The grounded program of one plan query, kept across `:step` and `:next`.
+
+    Built on the solver's `Session` (one clingo `Control` holding the compiled program): the
+    horizon loop grounds `base` once and `step(t)`/`check(t)` once each, moves the external
+    `query(t)` along, and runs the solver's termination tests (relaxed reachability, the
+    loop-free test, the static-goal test), so its statuses agree with `sitcalc.solve`.
+    `ground_log` lists every part ever grounded, in order: no part appears twice.
+    """
+
+    def __init__(self, theory: Theory, goal: Formula, *, clingo_args: Sequence[str] = (),
+                 program: Program | None = None) -> None:
+        from .compile import compile_theory
+
+        solver = _solver()
+        self._solver = solver
+        self.goal = goal
+        self.program = program if program is not None else compile_theory(theory, goal)
+        self.session = solver.Session(self.program, clingo_args)
+        self.static: tuple[str, ...] | None = solver.static_goal_fluents(theory, goal)
+        self.ground_log: list[str] = []
+        self.ground_calls = 0
+        self.solve_calls = 0
+        self.ground_seconds = 0.0
+        self.solve_seconds = 0.0
+        self.steps: list[StepStats] = []
+        self.horizon: int | None = None  # the horizon solved last
+        self.active: int | None = None  # the horizon whose query(t) is not yet released
+        self.plans: list[tuple[str, ...]] = []  # plans found at `horizon` so far
+        self.last: Result | None = None
+        self.busy = False  # an operation is running (Ctrl-C outside a solve drops the planner)
+        self._unblocked: list[list[clingo.Symbol]] = []  # occurs atoms of plans to block
+        self._pending_ground = 0.0
+        self._ground([("base", [])])
+        self.has_loopfree = self.session.is_external(solver.LOOPFREE)
+        self.unreachable = (bool(_GOAL_REACHABLE_RULE.search(self.program.part_text("base")))
+                            and self.session.ctl.symbolic_atoms[Function("goal_reachable")]
+                            is None)
+
+    # ---- grounding
+
+    @property
+    def grounded_steps(self) -> int:
+        return int(self.session.grounded_steps)
+
+    @property
+    def grounded_checks(self) -> tuple[int, ...]:
+        return tuple(sorted(self.session.grounded_checks))
+
+    def _ground(self, parts: Sequence[tuple[str, Sequence[int]]]) -> None:
+        seconds = self.session.ground(parts)
+        self.ground_calls += 1
+        self.ground_seconds += seconds
+        self._pending_ground += seconds
+        for name, args in parts:
+            self.ground_log.append(f"{name}({', '.join(map(str, args))})" if args else name)
+
+    def _move_to(self, t: int) -> None:
+        """Ground what horizon `t` needs that is not ground yet; release the old query."""
+        parts: list[tuple[str, Sequence[int]]] = [
+            ("step", [k]) for k in range(self.grounded_steps + 1, t + 1)]
+        if t not in self.session.grounded_checks:
+            parts.append(("check", [t]))
+        if parts:
+            self._ground(parts)
+        if self.active is not None and self.active != t:
+            self.session.release(self._solver.query_atom(self.active))
+        self.active = t
+        if not self.session.is_external(self._solver.query_atom(t)):
+            raise SolveError(f"the program does not declare `#external query({t}).` in its "
+                             "check part (docs/asp.md), so it cannot ask for the goal")
+
+    # ---- solving
+
+    def _solve(self, *, models: int, keep: Iterable[str], project: bool = False) -> _Outcome:
+        """One solve call, interruptible: the handle is polled so that Ctrl-C (a
+        KeyboardInterrupt in the main thread) cancels the search."""
+        keep = frozenset(keep)
+        ctl = self.session.ctl
+        config = ctl.configuration.solve
+        config.models = str(models)
+        config.project = "project" if project else "no"
+        copied: list[list[clingo.Symbol]] = []
+
+        def on_model(model: clingo.Model) -> None:
+            copied.append([s for s in model.symbols(atoms=True) if s.name in keep])
+
+        start = time.perf_counter()
+        interrupted = False
+        try:
+            with ctl.solve(on_model=on_model, async_=True) as handle:
+                try:
+                    while not handle.wait(POLL_SECONDS):
+                        pass
+                except KeyboardInterrupt:
+                    handle.cancel()
+                    interrupted = True
+                result = handle.get()
+        except RuntimeError:
+            raise SolveError("solving failed:\n" + self.session._recent()) from None
+        seconds = time.perf_counter() - start
+        self.solve_calls += 1
+        self.solve_seconds += seconds
+        if result.unsatisfiable and not interrupted:
+            status = "UNSAT"
+        elif result.satisfiable and not interrupted:
+            status = "SAT"
+        else:
+            status = "UNKNOWN"
+        return _Outcome(status, copied, seconds, interrupted)
+
+    def _solve_at(self, t: int, models: int) -> _Outcome:
+        query = self._solver.query_atom(t)
+        self.session.assign(query, True)
+        try:
+            outcome = self._solve(models=models, keep=("occurs",), project=models > 1)
+        finally:
+            self.session.assign(query, False)
+        self.horizon = t
+        self.steps.append(StepStats(t, self._pending_ground, outcome.seconds, outcome.result))
+        self._pending_ground = 0.0
+        if outcome.interrupted:
+            self.plans = []
+            self._unblocked = []
+            raise Interrupted(t)
+        return outcome
+
+    def _probe(self, t: int) -> _Outcome:
+        """The solver's termination test at `t`: any (loop-free) execution of length t?"""
+        loopfree = self._solver.LOOPFREE
+        if self.has_loopfree:
+            self.session.assign(loopfree, True)
+        try:
+            outcome = self._solve(models=1, keep=("goal",) if t == 0 else ())
+        finally:
+            if self.has_loopfree:
+                self.session.assign(loopfree, False)
+        if outcome.interrupted:
+            raise Interrupted(t)
+        return outcome
+
+    # ---- results
+
+    def _result(self, status: Status, reason: str = "", plans: Sequence[tuple[str, ...]] = ()
+                ) -> Result:
+        rules, atoms = self.session.size()
+        stats = Stats(
+            horizon=self.horizon,
+            ground_rules=rules,
+            atoms=atoms,
+            ground_seconds=self.ground_seconds,
+            solve_seconds=self.solve_seconds,
+            total_seconds=self.ground_seconds + self.solve_seconds,
+            steps=tuple(self.steps),
+            extra=(("grounded_steps", self.grounded_steps), ("ground_calls", self.ground_calls),
+                   ("solve_calls", self.solve_calls)),
+        )
+        horizon = self.horizon if status is Status.PLAN_FOUND else None
+        self.last = Result(status, horizon, tuple(plans), stats, reason)
+        return self.last
+
+    def _found(self, t: int, outcome: _Outcome) -> Result:
+        from .decode import decode_plan
+
+        plans = [decode_plan(model, t) for model in outcome.models]
+        self.plans.extend(plans)
+        self._unblocked.extend(outcome.models)
+        return self._result(Status.PLAN_FOUND, "", plans)
+
+    def _unknown(self, t: int) -> Result:
+        return self._result(Status.TIMEOUT, f"clingo stopped without an answer at horizon {t}")
+
+    # ---- the operations of the REPL
+
+    def plan(self, *, horizon: int | None = None, max_horizon: int = 50, models: int = 1
+             ) -> Result:
+        """A shortest plan (`horizon` None: t = 0, 1, ..., max_horizon) or a plan of exactly
+        `horizon` steps."""
+        if self.unreachable:
+            return self._result(
+                Status.UNSOLVABLE, "the goal is unreachable even in the delete relaxation "
+                "(fluents, once made true, false or given a value, keep it): goal_reachable "
+                "is false")
+        if horizon is not None:
+            return self.at(horizon, models)
+        for t in range(0, max_horizon + 1):
+            self._move_to(t)
+            outcome = self._solve_at(t, models)
+            if outcome.result == "SAT":
+                return self._found(t, outcome)
+            if outcome.result == "UNKNOWN":
+                return self._unknown(t)
+            probe = self._probe(t)
+            if probe.result == "UNSAT":
+                kind = "loop-free execution" if self.has_loopfree else "execution"
+                what = ("the initial state violates the program's constraints" if t == 0 else
+                        f"no {kind} of length {t} exists, so every longer plan would revisit "
+                        f"a state and could be shortened, and no plan of length 0..{t - 1} "
+                        "exists")
+                return self._result(Status.UNSOLVABLE, what)
+            if (t == 0 and self.static is not None and probe.result == "SAT"
+                    and not any(s.name == "goal" for s in probe.models[0])):
+                names = ", ".join(self.static) if self.static else "none"
+                return self._result(Status.UNSOLVABLE,
+                                    "the goal is false in s0 and mentions only fluents that "
+                                    f"no action can change ({names})")
+        return self._result(Status.NO_PLAN_WITHIN_HORIZON, f"no plan of length 0..{max_horizon}")
+
+    def at(self, t: int, models: int = 1) -> Result:
+        """Plans of exactly `t` steps, grounding only what is missing."""
+        if self.active is not None and t < self.active:
+            raise CpmpError(f"horizon {t} is behind this query's horizon {self.active}; "
+                            "type the query again")
+        self.plans = []
+        self._unblocked = []
+        self._move_to(t)
+        outcome = self._solve_at(t, models)
+        if outcome.result == "SAT":
+            return self._found(t, outcome)
+        if outcome.result == "UNKNOWN":
+            return self._unknown(t)
+        return self._result(Status.NO_PLAN_WITHIN_HORIZON, f"no plan of length {t}")
+
+    def step(self, models: int = 1) -> Result:
+        """One more horizon: ground step(t+1) and check(t+1), move query, solve again."""
+        t = 0 if self.active is None else self.active + 1
+        return self.at(t, models)
+
+    def next(self, models: int = 1) -> Result:
+        """More plans of the current length: block those shown (a nogood on their occurs
+        atoms, guarded by query(t) so that it vanishes with the horizon) and solve again."""
+        if self.active is None:
+            raise CpmpError("no horizon solved yet for this query")
+        t = self.active
+        query = self.session.ctl.symbolic_atoms[self._solver.query_atom(t)]
+        with self.session.ctl.backend() as backend:
+            for model in self._unblocked:
+                literals = [query.literal]
+                for symbol in model:
+                    atom = self.session.ctl.symbolic_atoms[symbol]
+                    if atom is not None:
+                        literals.append(atom.literal)
+                backend.add_rule([], literals)
+        self._unblocked = []
+        outcome = self._solve_at(t, models)
+        if outcome.result == "SAT":
+            return self._found(t, outcome)
+        if outcome.result == "UNKNOWN":
+            return self._unknown(t)
+        shown = len(self.plans)
+        return self._result(Status.NO_PLAN_WITHIN_HORIZON,
+                            f"no more plans of length {t} ({shown} shown)")
+
+
+# --------------------------------------------------------------------------- worlds
+
+
+class World(Protocol):
+    """What a `cpmp.repl_world` plug-in's `open_world(theory, path)` returns."""
+
+    def plan(self, goal: Formula, **options: Any) -> Result: ...
+
+    def describe(self) -> str: ...
+
+
+WorldOpener = Callable[[Theory, str], World]
+
+
+def open_world_plugin() -> WorldOpener:
+    """The `world` entry point of the group `cpmp.repl_world` (the motion package's)."""
+    found = [e for e in entry_points(group=WORLD_GROUP) if e.name == "world"]
+    if not found:
+        raise CpmpError("the motion extra is not installed: :world needs the plug-in "
+                        f"'world' in the entry-point group {WORLD_GROUP} "
+                        "(pip install 'cpmp[motion]')")
+    try:
+        opener: WorldOpener = found[0].load()
+    except Exception as error:
+        raise CpmpError(f"the world plug-in {found[0].value} cannot be loaded: "
+                        f"{type(error).__name__}: {error}") from None
+    return opener
+
+
+# --------------------------------------------------------------------------- text helpers
+
+def _scan(text: str) -> tuple[str, bool]:
+    """The text with comments blanked (strings kept), and whether it ends inside `/*`."""
+    out: list[str] = []
+    i, n = 0, len(text)
+    while i < n:
+        c = text[i]
+        if c == '"':
+            end = text.find('"', i + 1)
+            newline = text.find("\n", i + 1)
+            if end < 0 or (0 <= newline < end):
+                end = (newline if newline >= 0 else n) - 1
+            out.append(text[i:end + 1])
+            i = end + 1
+        elif c == "%":
+            end = text.find("\n", i)
+            i = n if end < 0 else end
+            out.append(" ")
+        elif text.startswith("/*", i):
+            end = text.find("*/", i + 2)
+            if end < 0:
+                return "".join(out), True
+            out.append(" " + "\n" * text.count("\n", i, end))
+            i = end + 2
+        else:
+            out.append(c)
+            i += 1
+    return "".join(out), False
+
+
+def strip_comments(text: str) -> str:
+    """The text with comments blanked (strings kept)."""
+    return _scan(text)[0]
+
+
+def is_complete(text: str) -> bool:
+    """Whether typed input is a whole command, query or statement set (ends with '.')."""
+    code, open_comment = _scan(text)
+    if open_comment:
+        return False
+    code = code.strip()
+    return not code or code.startswith(":") or code.endswith(".")
+
+
+def _ranges(values: Iterable[int]) -> str:
+    items = sorted(set(values))
+    out: list[str] = []
+    start = prev = None
+    for v in items + [None]:  # type: ignore[list-item]
+        if start is not None and v is not None and prev is not None and v == prev + 1:
+            prev = v
+            continue
+        if start is not None:
+            out.append(str(start) if start == prev else f"{start}..{prev}")
+        start = prev = v
+    return ", ".join(out)
+
+
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
+
+
+def _values_text(values: Iterable[object]) -> str:
+    return "{" + ", ".join(str(v) for v in values) + "}"
+
+
+def _walk(node: object) -> Iterator[object]:
+    yield node
+    if isinstance(node, tuple):
+        for item in node:
+            yield from _walk(item)
+    elif is_dataclass(node) and not isinstance(node, type):
+        for f in fields(node):
+            if f.name != "pos":
+                yield from _walk(getattr(node, f.name))
+
+
+def _mentions(node: object, name: str) -> bool:
+    for sub in _walk(node):
+        if isinstance(sub, App | SortName) and sub.name == name:
+            return True
+        if isinstance(sub, SortDecl | FluentDecl | RigidDecl | ActionDecl) and sub.name == name:
+            return True
+    return False
+
+
+def statement_text(stmt: Statement) -> str:
+    """A statement in `.sc` syntax, as written (situations included), with its period."""
+    from .compile import show_formula, show_sort, show_statement
+
+    def args(refs: Sequence[Any]) -> str:
+        return "(" + ", ".join(show_sort(r) for r in refs) + ")" if refs else ""
+
+    if isinstance(stmt, SortDecl):
+        return f"sort {stmt.name} = {show_sort(stmt.expr)}."
+    if isinstance(stmt, FluentDecl):
+        word = "shared" if stmt.shared else "fluent"
+        value = f" : {show_sort(stmt.value)}" if stmt.value is not None else ""
+        return f"{word} {stmt.name}{args(stmt.args)}{value}."
+    if isinstance(stmt, RigidDecl):
+        return f"rigid {stmt.name}{args(stmt.args)}."
+    if isinstance(stmt, ActionDecl):
+        return f"action {stmt.name}{args(stmt.args)}."
+    if isinstance(stmt, Fact):
+        return f"{show_formula(stmt.formula)}."
+    if isinstance(stmt, Initially):
+        return f"initially {show_formula(stmt.formula)}."
+    if isinstance(stmt, Include):
+        return f'include "{stmt.path}".'
+    return show_statement(stmt) + "."
+
+
+def signature_text(sig: Signature) -> str:
+    """The declaration of a checked symbol."""
+    args = "(" + ", ".join(sig.arg_sorts) + ")" if sig.arg_sorts else ""
+    if sig.kind is SymbolKind.ACTION:
+        return f"action {sig.name}{args}."
+    if sig.kind is SymbolKind.RIGID:
+        return f"rigid {sig.name}{args}."
+    word = "shared" if sig.shared else "fluent"
+    value = f" : {sig.value_sort}" if sig.kind is SymbolKind.FUNCTIONAL else ""
+    return f"{word} {sig.name}{args}{value}."
+
+
+def _atom_text(atom: tuple[str, tuple[object, ...]]) -> str:
+    name, args = atom
+    return f"{name}({','.join(str(a) for a in args)})" if args else name
+
+
+def _where(stmt: Statement) -> str:
+    pos = getattr(stmt, "pos", None)
+    return f"   % {pos.file}:{pos.line}" if pos is not None and pos.line > 0 else ""
+
+
+def answer_line(answer: QueryAnswer) -> str:
+    """A projection/legality answer, in the words `cpmp query` prints."""
+    line = "true" if answer.answer else "false"
+    if answer.index is not None:
+        line += f" (action {answer.index}, {answer.action}: {answer.reason})"
+    elif answer.reason:
+        line += f" ({answer.reason})"
+    return line
+
+
+def result_lines(result: Result) -> list[str]:
+    """A plan result: the status and horizon, then each plan one action a line."""
+    if result.status is not Status.PLAN_FOUND:
+        return [f"{result.status.value}: {result.reason}" if result.reason
+                else result.status.value]
+    head = f"PLAN_FOUND (horizon {result.horizon})"
+    plans = result.plans
+    if len(plans) > 1:
+        head += f", {len(plans)} plans"
+    lines = [head]
+    for number, plan in enumerate(plans, start=1):
+        if len(plans) > 1:
+            lines.append(f"plan {number}:")
+        if not plan:
+            lines.append("  (the empty plan: the goal holds in s0)")
+        lines.extend(f"  {i}. {action}" for i, action in enumerate(plan, start=1))
+    if result.reason:
+        lines.append(f"note: {result.reason}")
+    return lines
+
+
+# --------------------------------------------------------------------------- the session
+
+_KEYWORDS = ("holds", "legal", "do", "s0", "forall", "exists", "true", "false", "initially",
+             "always", "goal", "causes", "if", "in", "poss", "sort", "fluent", "action",
+             "rigid", "shared", "include")
+
+
+@dataclass(frozen=True)
+class _Command:
+    name: str
+    usage: str
+    help: str
+    run: Callable[[Repl, list[str]], None]
+
+
+class _Quit(Exception):
+    pass
+
+
+class Repl:
+    """The state of one session and the handling of each complete input.
+
+    `execute(text, line)` handles one input (a command, a query or statements) whose first
+    line is line `line` of the session; it returns False when it reported an error. Output
+    goes to `out`, errors to `err`.
+    """
+
+    def __init__(self, out: TextIO, err: TextIO, *, max_horizon: int = 50, models: int = 1,
+                 world_opener: WorldOpener | None = None) -> None:
+        from .check import check
+        from .parse import parse_text
+
+        self.out = out
+        self.err = err
+        self.empty = check(parse_text("", "<empty>"))
+        self.theory: Theory = self.empty
+        self.theory_path: str | None = None
+        self.typed: list[Statement] = []  # statements added at the prompt (for :reload)
+        self.lines: list[str] = []  # every line read, for error lines
+        self.horizon: int | None = None  # None: auto
+        self.max_horizon = max_horizon
+        self.models = models
+        self.timing = False
+        self.world: World | None = None
+        self.world_path: str | None = None
+        self._world_opener = world_opener
+        self.planner: Planner | None = None
+        self.query_text: str | None = None
+        self.last: Result | None = None
+        self.quit = False
+        self.commands = {c.name: c for c in _COMMANDS}
+
+    # ---- output
+
+    def say(self, *lines: str) -> None:
+        for line in lines:
+            self.out.write(line + "\n")
+        self.out.flush()
+
+    def complain(self, text: str) -> None:
+        self.err.write(text.rstrip("\n") + "\n")
+        self.err.flush()
+
+    def _render(self, error: CpmpError) -> str:
+        items = error.errors if isinstance(error, CheckErrors) else (error,)
+        for item in items:
+            if (isinstance(item, SourceError) and item.pos is not None
+                    and item.pos.file == INPUT and 1 <= item.pos.line <= len(self.lines)):
+                item.line_text = self.lines[item.pos.line - 1].expandtabs(1)
+        if isinstance(error, CheckErrors):
+            return "\n".join(item.render() for item in error.errors)
+        return error.render()
+
+    # ---- input
+
+    def read_line(self, line: str) -> int:
+        """Record a line read; its number in the session."""
+        self.lines.append(line.rstrip("\n"))
+        return len(self.lines)
+
+    def _padded(self, text: str, first: int) -> str:
+        return "\n" * (first - 1) + text
+
+    def execute(self, text: str, first: int = 1) -> bool:
+        """Handle one complete input; False if it reported an error."""
+        start = time.perf_counter()
+        code = strip_comments(text).strip()
+        if not code:
+            return True
+        timed = not code.startswith(":t")
+        try:
+            if code.startswith(":"):
+                self._command(text.strip())
+            elif code.startswith("?-"):
+                self._query(self._padded(text, first))
+            else:
+                self._statements(self._padded(text, first))
+            return True
+        except _Quit:
+            self.quit = True
+            return True
+        except Interrupted as stop:
+            self.say(f"interrupted at horizon {stop.horizon}")
+            return True
+        except KeyboardInterrupt:
+            dropped = self.planner is not None and self.planner.busy
+            if dropped:
+                self.planner = None
+            self.say("interrupted" + (" (the current query was dropped)" if dropped else ""))
+            return True
+        except CpmpError as error:
+            self.complain(self._render(error))
+            return False
+        except RecursionError:
+            self.complain("error: input nests too deeply to process")
+            return False
+        except OSError as error:
+            self.complain(f"error: {error.filename or ''}: {error.strerror or error}")
+            return False
+        except Exception as error:  # a bug: one line, the session goes on
+            if os.environ.get("CPMP_DEBUG"):
+                traceback.print_exc(file=self.err)
+            self.complain(f"error: internal error: {type(error).__name__}: {error}")
+            return False
+        finally:
+            if self.timing and timed:
+                self.say(f"time: {time.perf_counter() - start:.3f} s")
+
+    # ---- statements
+
+    def _statements(self, text: str) -> None:
+        from .check import extend
+        from .parse import parse_statements
+
+        statements = parse_statements(text, INPUT)
+        if not statements:
+            return
+        theory = extend(self.theory, statements, sources=((INPUT, "\n".join(self.lines)),))
+        self._set_theory(theory)
+        self.typed.extend(statements)
+        self.say("ok")
+
+    def _set_theory(self, theory: Theory) -> None:
+        self.theory = theory
+        self.planner = None
+        self.query_text = None
+        if self.world is not None and self.world_path is not None:
+            try:
+                self.world = self._opener()(theory, self.world_path)
+            except CpmpError as error:
+                self.world = None
+                self.complain(self._render(error))
+                self.complain(f"the world {self.world_path} was unloaded")
+                self.world_path = None
+
+    # ---- queries
+
+    def _query(self, text: str) -> None:
+        from .check import check_formula
+        from .parse import parse_query
+
+        parsed = parse_query(text, INPUT)
+        if isinstance(parsed, PlanQuery):
+            goal = check_formula(self.theory, parsed.goal, where="goal", text=text)
+            self._plan(goal, " ".join(text.split()))
+            return
+        assert isinstance(parsed, HoldsQuery | LegalQuery)
+        answer = _queries().query(self.theory, parsed)
+        assert isinstance(answer, QueryAnswer)
+        self.say(answer_line(answer))
+
+    def _plan(self, goal: Formula, shown: str) -> None:
+        self.planner = None
+        self.query_text = shown
+        if self.world is not None:
+            if self.horizon is None:
+                options = {"max_horizon": self.max_horizon, "min_horizon": 0}
+            else:
+                options = {"max_horizon": self.horizon, "min_horizon": self.horizon}
+            result = self.world.plan(goal, models=self.models, **options)
+            self.last = result
+            self.say(*result_lines(result))
+            return
+        planner = Planner(self.theory, goal)
+        self.planner = planner
+        self._run(planner, lambda: planner.plan(horizon=self.horizon,
+                                                max_horizon=self.max_horizon,
+                                                models=self.models))
+
+    def _run(self, planner: Planner, operation: Callable[[], Result]) -> None:
+        planner.busy = True
+        try:
+            result = operation()
+        except Interrupted:
+            planner.busy = False
+            raise
+        planner.busy = False
+        self.last = result
+        self.say(*result_lines(result))
+
+    def _current(self, what: str) -> Planner:
+        if self.world is not None and self.planner is None:
+            raise CpmpError(f":{what} works on the theory's grounded program; with a world "
+                            "loaded, ?- queries are planned by the world (:world off to "
+                            "plan on the theory alone)")
+        if self.planner is None:
+            raise CpmpError(f":{what} needs a current plan query: type ?- GOAL. first")
+        return self.planner
+
+    # ---- commands
+
+    def _command(self, line: str) -> None:
+        try:
+            words = shlex.split(line)
+        except ValueError as error:
+            raise CpmpError(f"cannot read the command: {error}") from None
+        name = words[0][1:]
+        command = self.commands.get(name)
+        if command is None:
+            matches = [c for c in self.commands if c.startswith(name)] if name else []
+            if len(matches) == 1:
+                command = self.commands[matches[0]]
+            elif matches:
+                raise CpmpError(f"ambiguous command :{name}: "
+                                + ", ".join(f":{m}" for m in sorted(matches)))
+            else:
+                close = difflib.get_close_matches(name, list(self.commands), n=1)
+                hint = f"; did you mean :{close[0]}?" if close else "; :help lists them"
+                raise CpmpError(f"unknown command :{name}{hint}")
+        command.run(self, words[1:])
+
+    def _opener(self) -> WorldOpener:
+        return self._world_opener if self._world_opener is not None else open_world_plugin()
+
+    def load(self, path: str) -> None:
+        from . import load
+
+        if not Path(path).is_file():
+            raise CpmpError(f"{path}: no such file")
+        theory = load(path)
+        self.theory_path = path
+        self.typed = []
+        self._set_theory(theory)
+        self.say(f"loaded {path}: {self._summary(theory)}")
+
+    def open_world(self, path: str) -> None:
+        opener = self._opener()
+        if not Path(path).is_file():
+            raise CpmpError(f"{path}: no such file")
+        try:
+            world = opener(self.theory, path)
+        except CpmpError:
+            raise
+        except Exception as error:
+            raise CpmpError(f"the world plug-in failed on {path}: "
+                            f"{type(error).__name__}: {error}") from None
+        self.world = world
+        self.world_path = path
+        self.planner = None
+        self.say(world.describe())
+
+    @staticmethod
+    def _summary(theory: Theory) -> str:
+        return (f"{_plural(len(theory.sorts), 'sort')}, {_plural(len(theory.fluents), 'fluent')}, "
+                f"{_plural(len(theory.actions), 'action')}")
+
+    def symbols(self) -> list[str]:
+        """The names completion offers: the theory's sorts, symbols, constants, keywords."""
+        names = {name for name, _ in self.theory.sorts}
+        names.update(s.name for s in self.theory.symbols)
+        names.update(self.theory.constants)
+        names.update(_KEYWORDS)
+        return sorted(names)
+
+    def completions(self, text: str) -> list[str]:
+        """Completions of the last word of `text` (commands after ':', else symbols)."""
+        stripped = text.lstrip()
+        if stripped.startswith(":") and " " not in stripped:
+            return [f":{c}" for c in sorted(self.commands) if f":{c}".startswith(stripped)]
+        if stripped.startswith(":"):
+            command = stripped.split()[0][1:]
+            word = "" if stripped.endswith(" ") else stripped.split()[-1]
+            if command == "horizon":
+                return [w for w in ("auto",) if w.startswith(word)]
+            if command == "time":
+                return [w for w in ("on", "off") if w.startswith(word)]
+            if command == "world":
+                return [w for w in ("off",) if w.startswith(word)]
+            if command != "show":
+                return []
+        else:
+            match = re.search(r"[A-Za-z0-9_]*$", text)
+            word = match.group() if match else ""
+        if not word:
+            return []
+        return [name for name in self.symbols() if name.startswith(word) and name != word]
+
+    # the command implementations
+
+    def cmd_load(self, args: list[str]) -> None:
+        if len(args) != 1:
+            raise CpmpError("usage: :load FILE")
+        self.load(args[0])
+
+    def cmd_reload(self, args: list[str]) -> None:
+        from . import load
+        from .check import extend
+
+        if args:
+            raise CpmpError("usage: :reload")
+        if self.theory_path is None:
+            raise CpmpError("no theory file to reload: :load FILE first")
+        theory = load(self.theory_path)
+        if self.typed:
+            theory = extend(theory, tuple(self.typed), sources=((INPUT, "\n".join(self.lines)),))
+        self._set_theory(theory)
+        extra = f" and {_plural(len(self.typed), 'typed statement')}" if self.typed else ""
+        self.say(f"reloaded {self.theory_path}{extra}: {self._summary(theory)}")
+
+    def cmd_world(self, args: list[str]) -> None:
+        if not args:
+            self.say(self.world.describe() if self.world is not None else "no world loaded")
+            return
+        if len(args) != 1:
+            raise CpmpError("usage: :world FILE | :world off")
+        if args[0] == "off":
+            self.world = None
+            self.world_path = None
+            self.say("world unloaded")
+            return
+        self.open_world(args[0])
+
+    def cmd_horizon(self, args: list[str]) -> None:
+        if len(args) > 2 or (len(args) == 2 and args[0] != "auto"):
+            raise CpmpError("usage: :horizon N | :horizon auto [MAX]")
+        if args and args[0] == "auto":
+            if len(args) == 2:
+                self.max_horizon = _number(args[1], "the maximum horizon")
+            self.horizon = None
+        elif args:
+            self.horizon = _number(args[0], "the horizon")
+        if self.horizon is None:
+            self.say(f"horizon: auto (0..{self.max_horizon})")
+        else:
+            self.say(f"horizon: {self.horizon} (fixed)")
+
+    def cmd_models(self, args: list[str]) -> None:
+        if len(args) > 1:
+            raise CpmpError("usage: :models N")
+        if args:
+            models = _number(args[0], "the number of models")
+            if models < 1:
+                raise CpmpError("the number of models must be at least 1")
+            self.models = models
+        self.say(f"models: {self.models}")
+
+    def cmd_step(self, args: list[str]) -> None:
+        if args:
+            raise CpmpError("usage: :step")
+        planner = self._current("step")
+        self._run(planner, lambda: planner.step(self.models))
+
+    def cmd_next(self, args: list[str]) -> None:
+        if args:
+            raise CpmpError("usage: :next")
+        planner = self._current("next")
+        self._run(planner, lambda: planner.next(self.models))
+
+    def cmd_solve(self, args: list[str]) -> None:
+        if args:
+            raise CpmpError("usage: :solve")
+        goal = _solver().goal_formula(self.theory)
+        self._plan(goal, "(the theory's goals)")
+
+    def cmd_show(self, args: list[str]) -> None:
+        if len(args) > 1:
+            raise CpmpError("usage: :show [NAME]")
+        self.say(*(self._show_one(args[0]) if args else self._show_all()))
+
+    def _show_all(self) -> list[str]:
+        theory = self.theory
+        lines: list[str] = []
+        written = {s.name: s for s in theory.source.statements if isinstance(s, SortDecl)}
+        for name, values in theory.sorts:
+            decl = written.get(name)
+            lines.append(statement_text(decl) if decl is not None
+                         else f"sort {name} = {_values_text(values)}.")
+        lines.extend(signature_text(sig) for sig in theory.symbols)
+        if not lines:
+            lines.append("(the theory is empty)")
+        return lines
+
+    def _show_one(self, name: str) -> list[str]:
+        theory = self.theory
+        statements = theory.source.statements
+        sorts = theory.sort_map
+        sig = theory.symbol_map.get(name)
+        lines: list[str] = []
+        if name in sorts:
+            decl = next((s for s in statements if isinstance(s, SortDecl) and s.name == name),
+                        None)
+            lines.append(statement_text(decl) if decl is not None
+                         else f"sort {name} = {_values_text(sorts[name])}.")
+            lines.append(f"% values: {_values_text(sorts[name])}")
+            users = [s for s in statements if not isinstance(s, SortDecl | Include)
+                     and _mentions(s, name)]
+            lines.extend(statement_text(s) + _where(s) for s in users)
+            return lines
+        if sig is not None:
+            lines.append(signature_text(sig) + (f"   % {sig.pos.file}:{sig.pos.line}"
+                                                if sig.pos is not None else ""))
+            declarations = SortDecl | FluentDecl | RigidDecl | ActionDecl | Include
+            lines.extend(statement_text(s) + _where(s) for s in statements
+                         if not isinstance(s, declarations) and _mentions(s, name))
+            if sig.kind is SymbolKind.FLUENT:
+                true = [_atom_text(a) for a in theory.init_true if a[0] == name]
+                lines.append("% true in s0: " + (", ".join(true) if true else "none"))
+            elif sig.kind is SymbolKind.FUNCTIONAL:
+                values = [f"{_atom_text(a)} = {v}" for a, v in theory.init_values if a[0] == name]
+                lines.append("% in s0: " + (", ".join(values) if values else "no value"))
+            elif sig.kind is SymbolKind.RIGID:
+                facts = [_atom_text(a) for a in theory.rigid_facts if a[0] == name]
+                lines.append("% facts: " + (", ".join(facts) if facts else "none"))
+            return lines
+        if name in theory.constants:
+            member = [s for s, values in theory.sorts if name in values]
+            return [f"constant {name}, in " + (", ".join(member) if member else "no sort")]
+        candidates = list(sorts) + list(theory.symbol_map) + list(theory.constants)
+        close = difflib.get_close_matches(name, candidates, n=1)
+        hint = f"; did you mean {close[0]}?" if close else ""
+        raise CpmpError(f"{name} is not a sort, symbol or constant of the theory{hint}")
+
+    def cmd_program(self, args: list[str]) -> None:
+        if args:
+            raise CpmpError("usage: :program")
+        if self.planner is not None:
+            text = self.planner.program.text()
+        else:
+            from . import compile_text
+
+            text = compile_text(self.theory)
+        self.out.write(text if text.endswith("\n") else text + "\n")
+        self.out.flush()
+
+    def cmd_stats(self, args: list[str]) -> None:
+        if args:
+            raise CpmpError("usage: :stats")
+        theory = self.theory
+        where = self.theory_path or "(no file)"
+        lines = [f"theory: {where}: {self._summary(theory)}, "
+                 f"{_plural(len(self.typed), 'typed statement')}"]
+        planner = self.planner
+        if self.query_text is not None:
+            lines.append(f"query: {self.query_text}")
+        if self.last is not None and self.query_text is not None:
+            result = self.last
+            at = f" at horizon {result.horizon}" if result.horizon is not None else ""
+            lines.append(f"status: {result.status.value}{at}")
+        if planner is not None:
+            steps = planner.grounded_steps
+            parts = ["base"]
+            if steps:
+                parts.append(f"step({_ranges(range(1, steps + 1))})")
+            if planner.grounded_checks:
+                parts.append(f"check({_ranges(planner.grounded_checks)})")
+            lines.append("grounded: " + ", ".join(parts))
+            lines.append(f"ground calls: {planner.ground_calls}")
+            lines.append(f"solve calls: {planner.solve_calls}")
+            if planner.plans:
+                lines.append(f"plans shown at horizon {planner.horizon}: {len(planner.plans)}")
+            rules, atoms = planner.session.size()
+            lines.append(f"ground rules: {rules}")
+            lines.append(f"atoms: {atoms}")
+            if self.timing:
+                lines.append(f"ground seconds: {planner.ground_seconds:.3f}")
+                lines.append(f"solve seconds: {planner.solve_seconds:.3f}")
+        elif self.last is not None and self.query_text is not None:
+            stats = self.last.stats
+            lines.append(f"ground rules: {stats.ground_rules}")
+            lines.append(f"atoms: {stats.atoms}")
+            if self.timing:
+                lines.append(f"total seconds: {stats.total_seconds:.3f}")
+        horizon = "auto" if self.horizon is None else f"{self.horizon} (fixed)"
+        lines.append(f"settings: horizon {horizon}, max horizon {self.max_horizon}, "
+                     f"models {self.models}, timing {'on' if self.timing else 'off'}"
+                     + (f", world {self.world_path}" if self.world is not None else ""))
+        self.say(*lines)
+
+    def cmd_time(self, args: list[str]) -> None:
+        if len(args) > 1 or (args and args[0] not in ("on", "off")):
+            raise CpmpError("usage: :time [on|off]")
+        self.timing = (not self.timing) if not args else args[0] == "on"
+        self.say(f"timing: {'on' if self.timing else 'off'}")
+
+    def cmd_help(self, args: list[str]) -> None:
+        width = max(len(c.usage) for c in _COMMANDS)
+        lines = [
+            "?- GOAL.                       plan: a shortest plan for GOAL",
+            "?- holds(PHI, do([...], s0)).  projection: true or false",
+            "?- legal(do([...], s0)).       executability, naming the first failing action",
+            "a statement (fluent f. ...)    add it to the session's theory",
+            "",
+        ]
+        lines.extend(f"{c.usage.ljust(width)}  {c.help}" for c in _COMMANDS)
+        lines.append("")
+        lines.append("Commands may be abbreviated (:q, :h). Ctrl-C stops a solve; Ctrl-D quits.")
+        self.say(*lines)
+
+    def cmd_quit(self, args: list[str]) -> None:
+        raise _Quit()
+
+
+def _number(text: str, what: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise CpmpError(f"{what} must be a whole number, not {text!r}") from None
+    if value < 0:
+        raise CpmpError(f"{what} must be >= 0, not {value}")
+    return value
+
+
+_COMMANDS = (
+    _Command("load", ":load FILE", "load a theory file (replaces the session's theory)",
+             Repl.cmd_load),
+    _Command("reload", ":reload", "read the file again and re-add the typed statements",
+             Repl.cmd_reload),
+    _Command("world", ":world [FILE|off]", "load a world (motion plug-in), show it, unload it",
+             Repl.cmd_world),
+    _Command("horizon", ":horizon [N|auto [MAX]]", "plan only at exactly N steps, or 0..MAX",
+             Repl.cmd_horizon),
+    _Command("step", ":step", "one more horizon on the current query (same ground program)",
+             Repl.cmd_step),
+    _Command("models", ":models [N]", "plans to find in each solve", Repl.cmd_models),
+    _Command("next", ":next", "the next plans of the same length", Repl.cmd_next),
+    _Command("solve", ":solve", "plan for the theory's own goals", Repl.cmd_solve),
+    _Command("show", ":show [NAME]", "the declarations, or one symbol and its axioms",
+             Repl.cmd_show),
+    _Command("program", ":program", "the compiled ASP program (of the current query)",
+             Repl.cmd_program),
+    _Command("stats", ":stats", "grounding and solving statistics", Repl.cmd_stats),
+    _Command("time", ":time [on|off]", "toggle timing output", Repl.cmd_time),
+    _Command("help", ":help", "this text", Repl.cmd_help),
+    _Command("quit", ":quit", "leave (so does Ctrl-D)", Repl.cmd_quit),
+)
+
+
+# --------------------------------------------------------------------------- line reading
+
+
+class _Reader(Protocol):
+    def read(self, continuation: bool) -> str: ...
+
+
+class _PlainReader:
+    """Lines of a stream (a script piped in): no prompt, no escape codes."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+
+    def read(self, continuation: bool) -> str:
+        line = self.stream.readline()
+        if not line:
+            raise EOFError
+        return line.rstrip("\r\n")
+
+
+def history_path() -> Path:
+    """Where the history is kept between sessions: `$CPMP_HISTORY` or the cache directory."""
+    env = os.environ.get("CPMP_HISTORY")
+    if env:
+        return Path(env).expanduser()
+    cache = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(cache) / "cpmp" / "repl_history"
+
+
+class _TerminalReader:
+    """prompt_toolkit: line editing, persistent history, completion."""
+
+    def __init__(self, repl: Repl) -> None:
+        from prompt_toolkit import PromptSession
+        from prompt_toolkit.completion import Completer, Completion, PathCompleter
+        from prompt_toolkit.document import Document
+        from prompt_toolkit.history import FileHistory, History, InMemoryHistory
+
+        paths = PathCompleter(expanduser=True)
+
+        class _Completer(Completer):
+            def get_completions(self, document: Document, complete_event: Any
+                                ) -> Iterator[Completion]:
+                text = document.text_before_cursor
+                words = text.split()
+                if (text.lstrip().startswith((":load", ":world")) and len(words) >= 1
+                        and (len(words) > 1 or text.endswith(" "))):
+                    arg = text.split(None, 1)[1] if len(words) > 1 else ""
+                    yield from paths.get_completions(Document(arg, len(arg)), complete_event)
+                    return
+                match = re.search(r":?[A-Za-z0-9_]*$", text)
+                word = match.group() if match else ""
+                if ":" in word and not text.lstrip().startswith(":"):
+                    word = word.split(":")[-1]
+                for option in repl.completions(text):
+                    yield Completion(option, start_position=-len(word))
+
+        history: History
+        try:
+            path = history_path()
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.touch(exist_ok=True)
+            history = FileHistory(str(path))
+        except OSError:
+            history = InMemoryHistory()
+        self.session: Any = PromptSession(history=history, completer=_Completer(),
+                                          complete_while_typing=False)
+
+    def read(self, continuation: bool) -> str:
+        line: str = self.session.prompt(CONTINUATION if continuation else PROMPT)
+        return line
+
+
+def _loop(repl: Repl, reader: _Reader, strict: bool, interactive: bool) -> int:
+    pending: list[str] = []
+    first = 0
+    failed = False
+    while not repl.quit:
+        try:
+            line = reader.read(bool(pending))
+        except KeyboardInterrupt:  # Ctrl-C at the prompt: drop the unfinished input
+            pending = []
+            continue
+        except EOFError:
+            if pending:
+                failed |= not repl.execute("\n".join(pending), first)
+            if interactive:
+                repl.say("")
+            break
+        number = repl.read_line(line)
+        if not pending:
+            first = number
+        pending.append(line)
+        text = "\n".join(pending)
+        if not is_complete(text):
+            continue
+        pending = []
+        if not repl.execute(text, first):
+            failed = True
+            if strict:
+                return EXIT_ERROR
+    return EXIT_ERROR if failed and strict else EXIT_OK
+
+
+# --------------------------------------------------------------------------- command line
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {value}")
+    return value
+
+
+def _at_least_one(text: str) -> int:
+    value = _count(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError("expected a number >= 1")
+    return value
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("theory", nargs="?", metavar="THEORY.sc", help="the theory to start with")
+    parser.add_argument("world", nargs="?", metavar="WORLD.toml",
+                        help="a world for the motion plug-in (like :world)")
+    parser.add_argument("--max-horizon", type=_count, default=50, metavar="N",
+                        help="largest horizon of ?- queries in auto mode (default 50)")
+    parser.add_argument("--horizon", type=_count, default=None, metavar="N",
+                        help="plan only at exactly N steps (like :horizon N)")
+    parser.add_argument("--models", type=_at_least_one, default=1, metavar="N",
+                        help="plans to find in each solve (like :models N)")
+    parser.add_argument("--strict", action="store_true",
+                        help="stop at the first error, with exit code 2 (for scripts)")
+    parser.add_argument("--plain", action="store_true",
+                        help="read plain lines even on a terminal (no line editing)")
+
+
+def register(subparsers: Any) -> None:
+    """Add `cpmp repl` (the `cpmp.commands` entry point names this function)."""
+    parser = subparsers.add_parser(
+        "repl", help="interactive session: queries, statements and :commands",
+        description="An interactive session over the sitcalc engine. :help lists the "
+                    "commands.")
+    add_arguments(parser)
+    parser.set_defaults(run=run)
+
+
+def _interactive(stdin: TextIO, stdout: TextIO, plain: bool) -> bool:
+    if plain or stdin is not sys.stdin or stdout is not sys.stdout:
+        return False
+    try:
+        if not (stdin.isatty() and stdout.isatty()):
+            return False
+    except (AttributeError, ValueError):
+        return False
+    try:
+        import prompt_toolkit  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def run(args: argparse.Namespace, *, stdin: TextIO | None = None, stdout: TextIO | None = None,
+        stderr: TextIO | None = None, world_opener: WorldOpener | None = None) -> int:
+    """Run a session (the `run` of `cpmp repl`). Exit code 0 at EOF or `:quit`; with
+    `--strict`, 2 at the first error (a bad theory or world on the command line included)."""
+    stdin = stdin if stdin is not None else sys.stdin
+    stdout = stdout if stdout is not None else sys.stdout
+    stderr = stderr if stderr is not None else sys.stderr
+    repl = Repl(stdout, stderr, max_horizon=args.max_horizon, models=args.models,
+                world_opener=world_opener)
+    repl.horizon = args.horizon
+    interactive = _interactive(stdin, stdout, args.plain)
+    if interactive:
+        repl.say("cpmp repl: ?- GOAL. plans, :help lists the commands, Ctrl-D quits")
+    if args.theory is not None:
+        if not _startup(repl, lambda: repl.load(args.theory), interactive) and args.strict:
+            return EXIT_ERROR
+        repl.theory_path = args.theory  # :reload tries again after a fix
+    if args.world is not None:
+        if not _startup(repl, lambda: repl.open_world(args.world), interactive) and args.strict:
+            return EXIT_ERROR
+    reader: _Reader = _TerminalReader(repl) if interactive else _PlainReader(stdin)
+    return _loop(repl, reader, args.strict, interactive)
+
+
+def _startup(repl: Repl, action: Callable[[], None], interactive: bool) -> bool:
+    out = repl.out
+    if not interactive:  # scripts see only the answers to their own lines
+        repl.out = io.StringIO()
+    try:
+        action()
+        return True
+    except CpmpError as error:
+        repl.complain(repl._render(error))
+        return False
+    finally:
+        repl.out = out
+
+
+def main(argv: Sequence[str] | None = None, *, stdin: TextIO | None = None,
+         stdout: TextIO | None = None, stderr: TextIO | None = None,
+         world_opener: WorldOpener | None = None) -> int:
+    """`cpmp repl` as a function (tests pass streams; `world_opener` replaces the plug-in)."""
+    parser = argparse.ArgumentParser(prog="cpmp repl")
+    add_arguments(parser)
+    try:
+        args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
+    except SystemExit as stop:
+        return int(stop.code or 0)
+    return run(args, stdin=stdin, stdout=stdout, stderr=stderr, world_opener=world_opener)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
