@@ -220,24 +220,46 @@ class LabelFunctions:
         self.lo = np.array([world.labels[j].region_min for j in inside], dtype=float).reshape(-1, 3)
         self.hi = np.array([world.labels[j].region_max for j in inside], dtype=float).reshape(-1, 3)
         self.bits = np.int64(1) << np.arange(len(self.atoms), dtype=np.int64)
+        # a box holding every point within `threshold` of some face (for pruning)
+        corners = []
+        for k in range(count):
+            for su in (-1.0, 1.0):
+                for sv in (-1.0, 1.0):
+                    corners.append(
+                        self.centre[k]
+                        + su * self.half_u[k] * self.u[k]
+                        + sv * self.half_v[k] * self.v[k]
+                    )
+        reach = float(self.threshold.max()) + 1e-9 if count else 0.0
+        pts = np.array(corners).reshape(-1, 3)
+        self.zone_lo = (pts.min(axis=0) - reach) if count else np.zeros(3)
+        self.zone_hi = (pts.max(axis=0) + reach) if count else np.zeros(3)
 
     def truth(self, hand: np.ndarray) -> np.ndarray:
         """(B, L) booleans: label j holds at hand point i."""
         out = np.zeros((len(hand), len(self.atoms)), dtype=bool)
         if len(self.near_index):
-            diff = hand[:, None, :] - self.centre[None, :, :]
-            du = np.einsum("bli,li->bl", diff, self.u)
-            dv = np.einsum("bli,li->bl", diff, self.v)
-            dn = np.einsum("bli,li->bl", diff, self.normal)
-            eu = np.maximum(np.abs(du) - self.half_u, 0.0)
-            ev = np.maximum(np.abs(dv) - self.half_v, 0.0)
-            en = np.maximum(dn, 0.0)
-            dist = np.sqrt(eu * eu + ev * ev + en * en)
-            out[:, self.near_index] = (dist <= self.threshold) & (dn >= -self.depth)
+            # only hand points inside the box around every face's zone can touch one
+            inside = np.all((hand >= self.zone_lo) & (hand <= self.zone_hi), axis=1)
+            rows = np.flatnonzero(inside)
+            if len(rows):
+                out[rows[:, None], self.near_index[None, :]] = self._near(hand[rows])
         if len(self.in_index):
             p = hand[:, None, :]
             out[:, self.in_index] = np.all((p >= self.lo[None]) & (p < self.hi[None]), axis=2)
         return out
+
+    def _near(self, hand: np.ndarray) -> np.ndarray:
+        """(B, near labels) truth of the `hand_near` labels."""
+        diff = hand[:, None, :] - self.centre[None, :, :]
+        du = np.einsum("bli,li->bl", diff, self.u)
+        dv = np.einsum("bli,li->bl", diff, self.v)
+        dn = np.einsum("bli,li->bl", diff, self.normal)
+        eu = np.maximum(np.abs(du) - self.half_u, 0.0)
+        ev = np.maximum(np.abs(dv) - self.half_v, 0.0)
+        en = np.maximum(dn, 0.0)
+        dist = np.sqrt(eu * eu + ev * ev + en * en)
+        return (dist <= self.threshold) & (dn >= -self.depth)
 
     def masks(self, hand: np.ndarray) -> np.ndarray:
         """(B,) int64 bit masks over `atoms`."""
@@ -394,13 +416,17 @@ class FastChecker(CheckerBase):
             lo = np.minimum(starts, ends) - radii[None, :, None]
             hi = np.maximum(starts, ends) + radii[None, :, None]
             # AABB overlap of every capsule pair (B, K, K), one axis at a time, no gathers
-            near = lo[:, :, None, 0] <= hi[:, None, :, 0]
-            near &= hi[:, :, None, 0] >= lo[:, None, :, 0]
+            # (pairs are i < j - 1: rows 0..K-3 against columns 2..K-1)
+            a_lo, a_hi = lo[:, :-2, None], hi[:, :-2, None]
+            b_lo, b_hi = lo[:, None, 2:], hi[:, None, 2:]
+            near = a_lo[..., 0] <= b_hi[..., 0]
+            near &= a_hi[..., 0] >= b_lo[..., 0]
             for axis in (1, 2):
-                near &= lo[:, :, None, axis] <= hi[:, None, :, axis]
-                near &= hi[:, :, None, axis] >= lo[:, None, :, axis]
-            near &= self._pair_mask[None]
+                near &= a_lo[..., axis] <= b_hi[..., axis]
+                near &= a_hi[..., axis] >= b_lo[..., axis]
+            near &= self._pair_mask[None, :-2, 2:]
             b, pi, pj = np.nonzero(near)
+            pj = pj + 2
             if len(b):
                 dist = segment_segment_distance(
                     starts[b, pi], ends[b, pi], starts[b, pj], ends[b, pj]

@@ -433,7 +433,8 @@ def arm_segments(arm: GeneratedArm, base: np.ndarray, qs: np.ndarray) -> tuple[n
 
     Returns `(starts, ends)`, each (B, joints + 1, 3): segment k < joints is link k+1's axis
     (from its joint to the next joint), segment `joints` is the hand (start == end == tip).
-    `base` is the 4x4 world transform of the base.
+    `base` is the 4x4 world transform of the base. The two arrays are views of one buffer:
+    read them, do not write into them.
     """
     qs = np.atleast_2d(np.asarray(qs, dtype=float))
     count, n = qs.shape
