@@ -144,8 +144,10 @@ def one_build(world_path: str, vertices: int | None) -> dict[str, Any]:
     t3 = time.perf_counter()
     text = ex.text()
     t4 = time.perf_counter()
-    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    own, kids = me.ru_maxrss / 1024, children.ru_maxrss / 1024
+    cpu = me.ru_utime + me.ru_stime + children.ru_utime + children.ru_stime
     return {
         "world": world_path,
         "joints": roadmap.dof,
@@ -165,6 +167,8 @@ def one_build(world_path: str, vertices: int | None) -> dict[str, Any]:
             "emit": t4 - t3,
             "build+extract": t4 - t1,
         },
+        "cpu_seconds": cpu,  # whole process incl. imports and workers: for a loaded machine
+        "load_average": os.getloadavg()[0],
         "peak_rss_mib": own,
         "peak_rss_workers_mib": kids,
     }
@@ -209,7 +213,8 @@ def main() -> int:
     print(f"phone world, {phone['vertices']} vertices, {phone['edges']} edges: build+extract "
           f"{s['build+extract']:.1f} s (sample {s['sample']:.1f}, label {s['label']:.1f}, edges "
           f"{s['edges']:.1f}, split {s.get('split', 0):.1f}, extract {s['extract']:.2f}, emit "
-          f"{s['emit']:.2f}); peak RSS {phone['peak_rss_mib']:.0f} MiB (edge workers "
+          f"{s['emit']:.2f}; {phone['cpu_seconds']:.1f} s CPU in all, load average "
+          f"{phone['load_average']:.1f}); peak RSS {phone['peak_rss_mib']:.0f} MiB (edge workers "
           f"{phone['peak_rss_workers_mib']:.0f} MiB each at most); {phone['regions']} regions, "
           f"{phone['transitions']} transitions over {phone['transition_edges']} edges, "
           f"{phone['atoms_reached']}/{phone['atoms']} buttons reached")

@@ -38,6 +38,7 @@ import itertools
 import multiprocessing
 import os
 import time
+import traceback
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -403,6 +404,126 @@ def _ompl_seed(seed: int) -> int:
     return seed % 2147483646 + 1
 
 
+def _grow_ompl(
+    keep: dict[str, Any],
+    failure: list[BaseException],
+    dof: int,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    settings: Settings,
+    source: _SampleSource,
+    inline: Callable[[np.ndarray, np.ndarray], bool] | None,
+    progress: bool | None,
+) -> tuple[np.ndarray, list[tuple[int, int]], int]:
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
+
+    target = settings.vertices
+    ou.setLogLevel(ou.LOG_NONE)  # setSeed complains when an earlier build drew numbers
+    ou.RNG.setSeed(_ompl_seed(settings.seed))
+    ou.setLogLevel(ou.LOG_WARN)
+
+    space = ob.RealVectorStateSpace(dof)
+    bounds = ob.RealVectorBounds(dof)
+    for k in range(dof):
+        bounds.setLow(k, float(lower[k]))
+        bounds.setHigh(k, float(upper[k]))
+    space.setBounds(bounds)
+    si = ob.SpaceInformation(space)
+    keep.update(space=space, bounds=bounds, si=si)
+
+    checker = source.checker
+
+    def is_valid(state: Any) -> bool:  # used only if OMPL asks outside the sampler
+        q = np.array([state[k] for k in range(dof)])
+        return not bool(checker.contact_arrays(q[None, :]).static[0])
+
+    class BufferSampler(ob.ValidStateSampler):
+        def sample(self, state: Any) -> bool:
+            if failure:
+                return False
+            try:
+                q = source.next()
+            except BaseException as error:  # re-raised after the growth stops
+                failure.append(error)
+                return False
+            for k in range(dof):
+                state[k] = q[k]
+            return True
+
+        def sampleNear(self, state: Any, near: Any, distance: float) -> bool:  # noqa: N802
+            return False
+
+    class Validator(ob.MotionValidator):
+        def checkMotion(self, s1: Any, s2: Any) -> bool:  # noqa: N802
+            if inline is None or failure:
+                return True
+            try:
+                a = np.array([s1[k] for k in range(dof)])
+                b = np.array([s2[k] for k in range(dof)])
+                return inline(a, b)
+            except BaseException as error:
+                failure.append(error)
+                return False
+
+    samplers: list[Any] = []
+
+    def allocate(info: Any) -> Any:
+        sampler = BufferSampler(info)
+        samplers.append(sampler)
+        return sampler
+
+    si.setStateValidityChecker(is_valid)
+    si.setValidStateSamplerAllocator(allocate)
+    validator = Validator(si)
+    si.setMotionValidator(validator)
+    si.setup()
+    pdef = ob.ProblemDefinition(si)
+    if settings.planner == "prmstar":
+        planner = og.PRMstar(si)
+    else:
+        planner = og.PRM(si)
+        planner.setMaxNearestNeighbors(settings.neighbours)
+    planner.setProblemDefinition(pdef)
+    planner.setup()
+    keep.update(validator=validator, pdef=pdef, planner=planner, samplers=samplers)
+
+    bar = Progress(target, "roadmap: sampling", progress, unit="vertex")
+    keep["bar"] = bar
+
+    def done() -> bool:
+        count = planner.milestoneCount()
+        if count & 255 == 0:
+            bar.set(count)
+        return bool(failure) or count >= target
+
+    ptc = ob.PlannerTerminationCondition(done)
+    keep["ptc"] = ptc
+    planner.growRoadmapPtc(ptc)
+    bar.set(planner.milestoneCount())
+    bar.close()
+    if failure:
+        raise failure[0]
+    if planner.milestoneCount() != target:  # pragma: no cover - defensive
+        raise MotionError(
+            f"OMPL stopped at {planner.milestoneCount()} of {target} roadmap vertices"
+        )
+
+    data = ob.PlannerData(si)
+    keep["data"] = data
+    planner.getPlannerData(data)
+    count = data.numVertices()
+    coords = np.empty((count, dof))
+    for i in range(count):
+        state = data.getVertex(i).getState()
+        coords[i] = [state[k] for k in range(dof)]
+    pairs: list[tuple[int, int]] = []
+    for i in range(count):
+        pairs.extend((i, j) for j in data.getEdges(i) if i < j)
+    return coords, pairs, count
+
+
 def _grow(
     dof: int,
     lower: np.ndarray,
@@ -413,9 +534,13 @@ def _grow(
     progress: bool | None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Run OMPL's PRM growth; return vertices in serving order (start first) and edges
-    `i < j` in that numbering. Every OMPL object is released before returning."""
-    from ompl import base as ob
-    from ompl import geometric as og
+    `i < j` in that numbering.
+
+    Every OMPL object is released before returning, on errors too: the objects live in
+    `_grow_ompl`'s frame and in `keep`; an exception's traceback would keep that frame (and
+    through the sampler, the planner) alive, so its frames' locals are cleared (the line
+    information stays) before it propagates.
+    """
     from ompl import util as ou
 
     target = settings.vertices
@@ -423,108 +548,18 @@ def _grow(
     keep: dict[str, Any] = {}
     previous_level = ou.getLogLevel()
     try:
-        ou.setLogLevel(ou.LOG_NONE)  # setSeed complains when an earlier build drew numbers
-        ou.RNG.setSeed(_ompl_seed(settings.seed))
-        ou.setLogLevel(ou.LOG_WARN)
-
-        space = ob.RealVectorStateSpace(dof)
-        bounds = ob.RealVectorBounds(dof)
-        for k in range(dof):
-            bounds.setLow(k, float(lower[k]))
-            bounds.setHigh(k, float(upper[k]))
-        space.setBounds(bounds)
-        si = ob.SpaceInformation(space)
-        keep.update(space=space, bounds=bounds, si=si)
-
-        checker = source.checker
-
-        def is_valid(state: Any) -> bool:  # used only if OMPL asks outside the sampler
-            q = np.array([state[k] for k in range(dof)])
-            return not bool(checker.contact_arrays(q[None, :]).static[0])
-
-        class BufferSampler(ob.ValidStateSampler):
-            def sample(self, state: Any) -> bool:
-                if failure:
-                    return False
-                try:
-                    q = source.next()
-                except BaseException as error:  # re-raised after the growth stops
-                    failure.append(error)
-                    return False
-                for k in range(dof):
-                    state[k] = q[k]
-                return True
-
-            def sampleNear(self, state: Any, near: Any, distance: float) -> bool:  # noqa: N802
-                return False
-
-        class Validator(ob.MotionValidator):
-            def checkMotion(self, s1: Any, s2: Any) -> bool:  # noqa: N802
-                if inline is None or failure:
-                    return True
-                try:
-                    a = np.array([s1[k] for k in range(dof)])
-                    b = np.array([s2[k] for k in range(dof)])
-                    return inline(a, b)
-                except BaseException as error:
-                    failure.append(error)
-                    return False
-
-        samplers: list[Any] = []
-
-        def allocate(info: Any) -> Any:
-            sampler = BufferSampler(info)
-            samplers.append(sampler)
-            return sampler
-
-        si.setStateValidityChecker(is_valid)
-        si.setValidStateSamplerAllocator(allocate)
-        validator = Validator(si)
-        si.setMotionValidator(validator)
-        si.setup()
-        pdef = ob.ProblemDefinition(si)
-        if settings.planner == "prmstar":
-            planner = og.PRMstar(si)
-        else:
-            planner = og.PRM(si)
-            planner.setMaxNearestNeighbors(settings.neighbours)
-        planner.setProblemDefinition(pdef)
-        planner.setup()
-        keep.update(validator=validator, pdef=pdef, planner=planner, samplers=samplers)
-
-        bar = Progress(target, "roadmap: sampling", progress, unit="vertex")
-        keep["bar"] = bar
-
-        def done() -> bool:
-            count = planner.milestoneCount()
-            if count & 255 == 0:
-                bar.set(count)
-            return bool(failure) or count >= target
-
-        ptc = ob.PlannerTerminationCondition(done)
-        keep["ptc"] = ptc
-        planner.growRoadmapPtc(ptc)
-        bar.set(planner.milestoneCount())
-        bar.close()
-        if failure:
-            raise failure[0]
-        if planner.milestoneCount() != target:  # pragma: no cover - defensive
-            raise MotionError(
-                f"OMPL stopped at {planner.milestoneCount()} of {target} roadmap vertices"
-            )
-
-        data = ob.PlannerData(si)
-        keep["data"] = data
-        planner.getPlannerData(data)
-        count = data.numVertices()
-        coords = np.empty((count, dof))
-        for i in range(count):
-            state = data.getVertex(i).getState()
-            coords[i] = [state[k] for k in range(dof)]
-        pairs: list[tuple[int, int]] = []
-        for i in range(count):
-            pairs.extend((i, j) for j in data.getEdges(i) if i < j)
+        coords, pairs, count = _grow_ompl(keep, failure, dof, lower, upper, settings, source,
+                                          inline, progress)
+    except BaseException as error:
+        traceback.clear_frames(error.__traceback__)
+        raise
     finally:
+        for error in failure:
+            traceback.clear_frames(error.__traceback__)
+        failure.clear()
+        bar = keep.get("bar")
+        if bar is not None:
+            bar.close()
         keep.clear()
         gc.collect()
         ou.setLogLevel(previous_level)

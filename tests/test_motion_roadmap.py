@@ -258,6 +258,18 @@ def test_no_ompl_leak_warnings_at_exit(tmp_path: Path) -> None:
         "from motion.collision import make_checker\n"
         "from motion.roadmap import build_roadmap, Settings\n"
         f"w = load_world({str(world)!r})\n"
+        "c = make_checker(w, 'fast')\n"
+        "real, calls = c.contact_arrays, []\n"
+        "def failing(qs):\n"
+        "    calls.append(1)\n"
+        "    if len(calls) > 2:\n"
+        "        raise RuntimeError('checker broke')\n"
+        "    return real(qs)\n"
+        "c.contact_arrays = failing\n"
+        "try:\n"
+        "    build_roadmap(w, c, Settings(vertices=5000, seed=2))\n"
+        "except RuntimeError as error:\n"
+        "    print('failed:', error)\n"
         "r = build_roadmap(w, make_checker(w, 'fast'), Settings(vertices=80, seed=2))\n"
         "print(r.num_vertices)\n"
     )
@@ -265,7 +277,8 @@ def test_no_ompl_leak_warnings_at_exit(tmp_path: Path) -> None:
                           text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert "leak" not in done.stderr.lower()
-    assert int(done.stdout.split()[-1]) >= 80
+    assert "failed: checker broke" in done.stdout  # an error inside OMPL's growth...
+    assert int(done.stdout.split()[-1]) >= 80  # ...and a build after it: no leak either
 
 
 class _Entry:
