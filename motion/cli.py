@@ -2,7 +2,8 @@
 
     cpmp roadmap WORLD.toml [--theory THEORY.sc] [--json] [--backend fast|pybullet|fcl]
                  [--no-cache] [--efspace CELL] [--facts OUT.lp]
-                 [--vertices N] [--seed N] [--planner prm|prmstar|lazyprm] [--progress]
+                 [--vertices N] [--seed N] [--planner prm|prmstar|lazyprm] [--no-split]
+                 [--progress]
 
 Registered through the entry-point group `cpmp.commands` (`roadmap = "motion.cli:register"`).
 Errors are `CpmpError`s (`WorldError`, `MotionError`); the `cpmp` driver prints them and
@@ -75,6 +76,9 @@ def register(subparsers: Any) -> None:
     p.add_argument("--seed", type=_integer, metavar="N", help="override [roadmap] seed")
     p.add_argument("--planner", choices=("prm", "prmstar", "lazyprm"),
                    help="override [roadmap] planner")
+    p.add_argument("--no-split", action="store_true",
+                   help="keep edges whose label changes twice (extraction drops them) instead of "
+                   "splitting them at the label runs")
     p.add_argument("--progress", action="store_true", default=None,
                    help="show progress bars even when stderr is not a terminal")
     p.set_defaults(run=run_roadmap)
@@ -144,7 +148,8 @@ def run_roadmap(args: argparse.Namespace) -> int:
 
         coverage = check_coverage(sitcalc.load(args.theory), world)
     settings = Settings.from_world(
-        world, vertices=args.vertices, seed=args.seed, planner=args.planner
+        world, vertices=args.vertices, seed=args.seed, planner=args.planner,
+        split=False if args.no_split else None,
     )
     roadmap, info = load_or_build(
         world,
@@ -242,7 +247,8 @@ def _text(r: dict[str, Any]) -> str:
     lines = [
         f"world: {r['world']} ({r['name']})",
         f"roadmap: {s['planner']}, {s['vertices']} vertices, seed {s['seed']}, resolution "
-        f"{s['resolution']:g}, {s['neighbours']} neighbours, backend {r['backend']}",
+        f"{s['resolution']:g}, {s['neighbours']} neighbours, backend {r['backend']}"
+        + ("" if s["split"] else ", edges not split"),
         f"cache: {r['cache']['status']}" + (f" {r['cache']['path']}" if r["cache"]["path"] else ""),
         f"vertices: {r['vertices']}",
         f"edges: {r['edges']}",

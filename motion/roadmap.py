@@ -69,6 +69,7 @@ class Settings:
     seed: int = 0
     resolution: float = 0.05
     neighbours: int = 10
+    split: bool = True  # split edges that brush a label (see split_label_edges)
 
     @classmethod
     def from_world(cls, world: World, **overrides: Any) -> Settings:
@@ -79,6 +80,7 @@ class Settings:
             "seed": rm.seed,
             "resolution": rm.resolution,
             "neighbours": rm.neighbours,
+            "split": bool(getattr(rm, "split", True)),
         }
         values.update({k: v for k, v in overrides.items() if v is not None})
         settings = cls(**values)
@@ -104,6 +106,7 @@ class Settings:
             "seed": self.seed,
             "resolution": self.resolution,
             "neighbours": self.neighbours,
+            "split": self.split,
         }
 
 
@@ -259,14 +262,15 @@ def build_roadmap(
     edge_check: str = "deferred",
     start: np.ndarray | None = None,
     workers: int | None = None,
-    split: bool = True,
+    split: bool | None = None,
 ) -> Roadmap:
     """Grow, extract and check the roadmap of `world` (see the module docstring).
 
     `edge_check`: "deferred" (default, batched after the growth) or "inline" (each edge
     checked by the OMPL motion validator as PRM proposes it; slow, for comparison).
-    `workers`: processes for the edge checks (see `check_edges`). `split`: replace edges
-    whose label changes more than once by chains through new vertices (`split_label_edges`).
+    `workers`: processes for the edge checks (see `check_edges`). `split` (default:
+    `settings.split`): replace edges whose label changes more than once by chains through new
+    vertices (`split_label_edges`).
     """
     settings = settings or Settings.from_world(world)
     settings.validate()
@@ -327,7 +331,7 @@ def build_roadmap(
     seconds["edges"] = time.perf_counter() - t0
 
     split_edges = split_vertices = 0
-    if split:
+    if settings.split if split is None else split:
         t0 = time.perf_counter()
         before = len(vertices)
         vertices, vlab, vmov, edges, emov, echanges, split_edges = split_label_edges(

@@ -340,8 +340,9 @@ def test_cli_theory_coverage(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
     assert "touching(b2)" in err and "Traceback" not in err
     theory.write_text(THEORY.replace("{b1, b2}", "{b1}"), encoding="utf-8")
     assert _cpmp(monkeypatch, "roadmap", str(world), "--theory", str(theory), "--json",
-                 "--no-cache", "--vertices", "50") == 0
+                 "--no-cache", "--vertices", "50", "--no-split") == 0
     report = json.loads(capsys.readouterr().out)
+    assert report["settings"]["split"] is False and report["build"]["split_vertices"] == 0
     assert report["theory"]["shared_atoms"] == ["touching(b1)"]
     assert report["cache"]["status"] == "off"
 
