@@ -121,7 +121,12 @@ def render(f: Fml, sit: str = "", rigid: frozenset[str] = frozenset()) -> str:
         op = {"and": "&", "or": "|", "imp": "->", "iff": "<->"}[tag]
         return f"{_wrap(f[1], sit, rigid)} {op} {_wrap(f[2], sit, rigid)}"
     if tag == "q":
-        return f"({f[1]} {f[2]}: {f[3]}. {render(f[4], sit, rigid)})"
+        names, body = [f[2]], f[4]
+        while (len(f) > 5 and f[5] and body[0] == "q" and body[1] == f[1]
+               and body[3] == f[3]):
+            names.append(body[2])  # `exists Z0, Z1: s1. ...`
+            body = body[4]
+        return f"({f[1]} {', '.join(names)}: {f[3]}. {render(body, sit, rigid)})"
     if tag == "raw":
         return str(f[1])
     raise AssertionError(tag)
@@ -321,7 +326,7 @@ def _formula(draw: Any, sig: _Sig, scope: Mapping[str, str], depth: int,
              quant: bool = True) -> Fml:
     if depth <= 0 or draw(st.integers(0, 2)) == 0:
         return _leaf(draw, sig, scope)
-    options = ["not", "and", "and", "or", "or", "imp"]
+    options = ["not", "and", "and", "or", "or", "imp", "iff"]
     if quant and sig.obj_sorts:
         options.append("q")
     kind = draw(st.sampled_from(options))
@@ -336,7 +341,8 @@ def _formula(draw: Any, sig: _Sig, scope: Mapping[str, str], depth: int,
             fl = [f for f in sig.relational if f.arg == sort]
             if fl:
                 body = ("and", ("lit", fl[0].name, ("v", var)), body)
-        return ("q", draw(st.sampled_from(["exists", "forall"])), var, sort, body)
+        return ("q", draw(st.sampled_from(["exists", "forall"])), var, sort, body,
+                draw(st.booleans()))
     return (kind, _formula(draw, sig, scope, depth - 1, quant),
             _formula(draw, sig, scope, depth - 1, quant))
 

@@ -129,6 +129,134 @@ def test_clingo_agrees_with_oracle_many(gen: GenTheory) -> None:
     check_against_oracle(gen)
 
 
+# --------------------------------------------------------------------------- corners
+# Hand-written theories for the semantic corners of SC-LANGUAGE.md: causing and cancelling
+# at once, two values or a value out of range (not executable), constraints, arithmetic,
+# two-argument symbols, free and quantified variables in conditions, action equalities.
+
+CORNERS = {
+    # K ranges over button & key: push(u) presses nothing (phone.sc relies on this)
+    "intersection-effect": """
+sort button = {k1, k2, u}. sort key = {k1, k2}.
+fluent pressed(key). fluent done. action push(button).
+push(K) causes pressed(K). push(u) causes done if pressed(k1) & pressed(k2).
+goal done.
+""",
+    # X ranges over s1 & s2: a(c1) lies outside the axiom's range and is not possible
+    "intersection-poss": """
+sort s1 = {c1, c2}. sort s2 = {c2}.
+fluent f2(s2). fluent g. action a(s1).
+poss(a(X), S) <-> ~f2(X).
+a(X) causes g.
+goal g.
+""",
+    'cause-cancel': """
+fluent f. fluent g. action a. action b.
+a causes f & ~f. b causes g. b causes ~g. goal f & g.
+""",
+    'two-values': """
+fluent n : 0..3. fluent g. action a. action b.
+a causes n = 1. a causes n = 2 if g. b causes g. initially n = 0. goal n = 2.
+""",
+    'range': """
+fluent n : 0..2. action inc. action dbl.
+inc causes n = n + 1. dbl causes n = n + n. initially n = 1.
+goal n = 2 & false | n = 0 | n + 1 = 3 & n = 2.
+""",
+    'two-functional': """
+sort lvl = 0..3. fluent n : lvl. fluent m : lvl. action copy. action inc.
+copy causes m = n. inc causes n = n + 1 & m = m - 1 if m > 0. initially n = 0 & m = 3.
+goal m = 2 & n = 2.
+""",
+    'binary': """
+sort b = {x, y, z}. sort p = b + {t}.
+fluent on(b, p). action mv(b, p).
+poss(mv(X, Y), S) <-> X != Y & ~(exists Z: b. on(Z, X)) & ~(exists Z: b. on(Z, Y) & Y != t).
+mv(X, Y) causes on(X, Y).
+mv(X, Y) causes ~on(X, Z) if Z != Y.
+initially on(x, t) & on(y, x) & on(z, t).
+goal on(x, y) & on(y, z).
+""",
+    'arith-arg': """
+sort pos = 0..3. fluent at(pos). action right. action left.
+right causes at(P + 1) & ~at(P) if at(P) & P < 3.
+left causes at(P - 1) & ~at(P) if at(P) & P > 0.
+initially at(0). goal at(3).
+""",
+    'cond-free-var': """
+sort s = {a, b}. fluent f(s). fluent g. action set(s). action chk.
+set(X) causes f(X). chk causes g if ~f(Y). goal g & f(a) & f(b).
+""",
+    'effect-when-forall': """
+sort s = {a, b}. fluent f(s). fluent g. action set(s). action chk. action clr.
+set(X) causes f(X). clr causes ~f(X). chk causes g if forall X: s. f(X). goal g & ~f(a).
+""",
+    'action-var-equality': """
+sort s = {a, b}. fluent f(s). action set(s). action tog.
+f(X, do(A, S)) <-> A = set(X) | f(X, S) & A != tog & ~(A = set(b) & X = a).
+goal f(a) & f(b).
+""",
+    'iff-goal': """
+fluent p. fluent q. action a. action b. a causes p. b causes q if p. b causes ~p.
+goal (p <-> ~q) & q.
+""",
+    'constraint-blocks': """
+fluent p. fluent q. action a. action b. action c.
+a causes p. b causes q. c causes ~p. always ~(p & q). goal p & q | q & ~p.
+""",
+    'neg-int': """
+fluent n : -2..1. action dec. dec causes n = n - 1. initially n = 1. goal n = -2.
+""",
+    'member-range': """
+fluent n : 0..4. action inc. inc causes n = n + 1. initially n = 0. goal n in 3..4.
+""",
+    'value-set-inline': """
+fluent h : {hand, table}. action pick. action put.
+pick causes h = hand. put causes h = table. initially h = table. goal h = hand.
+""",
+    'union-value': """
+sort num = {na, nb}. fluent sel : num + {none}. action push(num). action clr.
+push(N) causes sel = N. clr causes sel = none. initially sel = none. goal sel = nb.
+""",
+    'exists-two': """
+sort s = {a, b}. fluent e(s, s). action link(s, s).
+poss(link(X, Y), S) <-> X != Y. link(X, Y) causes e(X, Y).
+goal forall X, Y: s. X = Y | e(X, Y).
+""",
+    'ssa-functional-goto': """
+sort lvl = 0..3. fluent floor : lvl. action goto(lvl). action up.
+floor(do(A, S)) = Y <-> A = goto(Y) & Y != 3 | A = up & Y = floor(S) + 1
+    | floor(S) = Y & ~(exists Z: lvl. A = goto(Z)) & A != up.
+initially floor = 0. goal floor = 3.
+""",
+    'implies-poss': """
+fluent p. fluent q. action a. action b. poss(a, S) <-> p(S) -> q(S). a causes q. b causes p.
+initially q. goal p & q.
+""",
+}
+
+
+def check_corner(text: str, name: str) -> None:
+    theory = check(parse_text(text, f"{name}.sc"))
+    oracle = shortest_plan(theory, max_depth=15)
+    assert oracle.found or oracle.exhausted
+    bound = oracle.length if oracle.length is not None else min(oracle.states, 16)
+    result = solve(theory, max_horizon=bound, models=3)
+    if oracle.length is None:
+        assert result.status == Status.UNSOLVABLE, result
+        return
+    assert result.status == Status.PLAN_FOUND and result.horizon == oracle.length, (
+        oracle, result)
+    for plan in result.plans:
+        assert_valid_plan(theory, plan, oracle.length)
+    assert len(result.plans) == min(3, oracle.count)
+
+
+@pytest.mark.parametrize("name", sorted(CORNERS))
+def test_corner_theories(name: str) -> None:
+    check_corner(CORNERS[name], name)
+
+
 # --------------------------------------------------------------------------- queries
 
 
