@@ -3,35 +3,36 @@
 `solve_program` grounds `base` and `check(0)`, then for `t = 1, 2, ...` grounds `step(t)` and
 `check(t)`, releases `query(t-1)`, assigns `query(t)` true and solves. The first horizon with
 an answer set gives a shortest plan (docs/asp.md: a model of `base ∪ step(1..n) ∪ check(n)`
-with `query(n)` true is exactly a plan of length `n`). clingo stays behind this module:
-callers get a `Result` of plain values.
+with `query(n)` true is exactly a plan of length `n`). With `min_horizon = m` the horizons
+below `m` are ground but not solved. clingo stays behind this module: callers get a
+`Result` of plain values.
 
-When is a problem UNSOLVABLE?  Only when it is proven:
+UNSOLVABLE is reported only when proven, by one of three tests:
 
-* The loop-free test (the termination test of SAT planning). After horizon `n` has no plan,
-  solve once more with `query(n)` false and the external `loopfree` true: is there any
-  execution of length `n` whose states `0..n` are pairwise different? If not, every longer
-  execution revisits a state, so every plan can be shortened by cutting out the loop to a
-  plan of length `< n`; no plan of length `0..n` exists (they were all refuted), so there is
-  no plan at all. A program that does not declare `#external loopfree.` still gets a sound
-  (weaker) test: "no execution of length `n` at all". The test runs after every refuted
-  horizon; it is one extra solve call on the already ground program (see
-  `Stats.extra["loopfree_seconds"]` for its cost). The argument needs horizons `0..n-1`
-  refuted: with `min_horizon > 0` the horizons below it are solved only once the test fires.
-* The static-goal test (needs `theory`). If the goal mentions no fluent that an action can
-  change (a fluent with no effect axiom on it, or whose successor state axiom is the frame
-  axiom alone; shared fluents count as changeable) and the goal is false in `s0`, no plan
-  exists. "False in `s0`" is read from the answer set at horizon 0 (`goal(0)` absent and
-  `query(0)` unsatisfiable), i.e. by the same semantics as the planner.
-
-* The relaxation test (compiled programs). The compiler's base part derives
+* Relaxed reachability (compiled programs). The compiler's base part derives
   `goal_reachable` when the goal holds in the delete relaxation, an over-approximation of
-  every reachable state. If the program has rules for it and clingo's grounding derives
-  nothing, the goal holds in no reachable state: UNSOLVABLE before any solve call.
+  every reachable state. If the program has rules for it and grounding base derives nothing,
+  the goal holds in no reachable state. Decided before any solve call.
+* Loop-freedom (the termination test of SAT planning). After horizon `n` has no plan, solve
+  once more with `query(n)` false and the external `loopfree` true: is there an execution of
+  length `n` whose states `0..n` are pairwise different? If not, every longer execution
+  revisits a state, so every plan can be shortened, by cutting out a loop, to a loop-free
+  plan of length `< n`; no plan of length `0..n` exists, so there is no plan at all. It runs
+  after every refuted horizon: one more solve call on the program already ground (its cost
+  is in `Stats.extra["loopfree_seconds"]`; measured at 4-35 % of the solve time on the
+  examples and IPC blocks/gripper/logistics/miconic instances, less on the harder ones). A
+  program without `#external loopfree.` gets a weaker sound test: no execution of length
+  `n` at all. With `min_horizon > 0` the argument needs the skipped horizons refuted too:
+  they are solved when the test fires; if one has a plan, the search goes on without it.
+* Static goal (needs `theory` and `goal`). If the goal mentions no fluent an action can
+  change (no effect axiom on it, or a successor state axiom that is the bare frame axiom;
+  shared fluents count as changeable) and it is false in `s0`, no plan exists. "False in
+  `s0`" is read from the answer set at horizon 0 (`query(0)` unsatisfiable, `goal(0)`
+  absent from a model without the query), by the same semantics as the planner.
 
-Otherwise, when `max_horizon` is reached: NO_PLAN_WITHIN_HORIZON. `timeout` bounds the wall
-time of the whole call: each solve runs asynchronously and is cancelled at the deadline, and
-the deadline is checked between grounding steps (a single grounding step cannot be
+Otherwise, at `max_horizon`: NO_PLAN_WITHIN_HORIZON. `timeout` bounds the wall time of the
+whole call: every solve runs asynchronously and is cancelled at the deadline, and the
+deadline is checked before and after each grounding step (one grounding step cannot be
 interrupted) -> TIMEOUT.
 """
 
@@ -90,6 +91,7 @@ __all__ = [
 # occurs/2.` in `base` would be evaluated before any occurs/2 atom exists in multi-shot
 # grounding and project on nothing.)
 _PROJECT = "#project occurs/2."
+_POLL = 0.1  # seconds between checks of the deadline and of Ctrl-C while clingo solves
 
 
 # --------------------------------------------------------------------------- clingo session
@@ -182,12 +184,22 @@ class Session:
         try:
             with self.ctl.solve(on_model=on_model, async_=True,
                                 assumptions=list(assumptions)) as handle:
-                if deadline is None:
-                    handle.wait()
-                else:
-                    if not handle.wait(max(deadline - time.perf_counter(), 0.0)):
+                try:
+                    # Short waits, so Python sees Ctrl-C between them.
+                    while True:
+                        if deadline is None:
+                            if handle.wait(_POLL):
+                                break
+                            continue
+                        remaining = deadline - time.perf_counter()
+                        if remaining <= 0 or handle.wait(min(_POLL, remaining)):
+                            break
+                    if not handle.wait(0):
                         handle.cancel()
                         timed_out = True
+                except KeyboardInterrupt:
+                    handle.cancel()
+                    raise
                 result = handle.get()
         except RuntimeError:
             raise SolveError("solving failed:\n" + self._recent()) from None
@@ -424,8 +436,9 @@ def solve_program(
 ) -> Result:
     """A shortest plan of `program` of length in `min_horizon..max_horizon`.
 
-    `theory` (the theory the program was compiled from) enables the static-goal test; `goal`
-    is the goal the program was compiled with when it is not the theory's own. `models=N`
+    `theory` (the theory the program was compiled from) and `goal` (the checked formula the
+    program was compiled with: `goal_formula(theory, ...)`) enable the static-goal test; it
+    is skipped unless both are given, since the wrong goal would make it unsound. `models=N`
     asks for up to N different plans of the shortest length. `on_step` is called with each
     solved horizon's statistics. `clingo_args` go to `clingo.Control` (for example
     `["--heuristic=Domain"]`, `["--configuration=trendy"]`). `loop_check=False` turns the
@@ -440,8 +453,8 @@ def solve_program(
     has_loopfree = session.is_external(LOOPFREE)
 
     static: tuple[str, ...] | None = None
-    if theory is not None:
-        static = static_goal_fluents(theory, goal_formula(theory, goal))
+    if theory is not None and goal is not None:
+        static = static_goal_fluents(theory, goal)
 
     def finish(status: Status, reason: str, horizon: int | None = None,
                plans: Sequence[Sequence[str]] = (), **extra: Any) -> Result:
@@ -572,7 +585,7 @@ def solve(theory: Theory, goal: Formula | str | None = None, **options: Any) -> 
 
     formula = parse_goal(theory, goal) if isinstance(goal, str) else goal
     program = compile_theory(theory, formula)
-    return solve_program(program, theory, goal=formula, **options)
+    return solve_program(program, theory, goal=goal_formula(theory, formula), **options)
 
 
 def parse_goal(theory: Theory, text: str) -> Formula:

@@ -464,9 +464,13 @@ def test_theory_unsolvable_by_the_static_goal_test() -> None:
     base = "\n".join(line for line in program.part_text("base").splitlines()
                      if not line.startswith("goal_reachable"))
     bare = Program(base=(base,), step=program.step, check=program.check)
-    result = solve_program(bare, theory, loop_check=False)
+    goal = theory.goals[0].formula
+    result = solve_program(bare, theory, goal=goal, loop_check=False)
     assert result.status is Status.UNSOLVABLE
     assert dict(result.stats.extra)["static_goal"] is True
+    # Without the goal the program was compiled with, the test is not run.
+    blind = solve_program(bare, theory, loop_check=False, max_horizon=3)
+    assert blind.status is Status.NO_PLAN_WITHIN_HORIZON
 
 
 @needs_pipeline
