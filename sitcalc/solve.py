@@ -498,8 +498,7 @@ def solve_program(
         run.record(t, outcome.seconds, outcome.result)
 
         if outcome.result == "SAT":
-            if t < min_horizon:  # static goal true in s0: plans exist; keep going
-                refuted.discard(t)
+            if t < min_horizon:  # static goal true in s0 (solved only for that test)
                 continue
             plans = [decode_plan(m, t) for m in outcome.models]
             reason = ""
@@ -593,12 +592,10 @@ def parse_goal(theory: Theory, text: str) -> Formula:
     from .check import check_formula
     from .parse import parse_formula
 
-    text = text.strip()
-    if text.startswith("?-"):
-        text = text[2:].strip()
-    if text.endswith("."):
-        text = text[:-1].rstrip()
-    return check_formula(theory, parse_formula(text), where="goal")
+    body = text.strip()
+    if body.startswith("?-"):
+        body = " " * (len(text) - len(text.lstrip()) + 2) + body[2:]  # keep the columns
+    return check_formula(theory, parse_formula(body), where="goal", text=text)
 
 
 # --------------------------------------------------------------------------- sitcalc.solve(...)
