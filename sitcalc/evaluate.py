@@ -230,6 +230,35 @@ class _Context:
     effects_by_action: dict[str, tuple[EffectAxiom, ...]]
     action_set: frozenset[GroundAction] = frozenset()
     atoms: dict[str, tuple[GroundAtom, ...]] = field(default_factory=dict)
+    free: dict[int, tuple[Var, ...]] = field(default_factory=dict)  # id(formula/axiom) -> vars
+    owned: frozenset[int] = frozenset()  # ids of the theory's own formulas
+
+    def free_vars(self, phi: Formula) -> tuple[Var, ...]:
+        """`free_vars(phi)`, cached (the theory keeps its formulas alive, so ids are stable;
+        formulas from elsewhere are not cached)."""
+        key = id(phi)
+        cached = self.free.get(key)
+        if cached is None:
+            cached = free_vars(phi)
+            if key in self.owned:
+                self.free[key] = cached
+        return cached
+
+    def effect_vars(self, axiom: EffectAxiom) -> tuple[Var, ...]:
+        """Every variable of an effect axiom (condition, effects), first occurrence order."""
+        key = id(axiom)
+        cached = self.free.get(key)
+        if cached is None:
+            parts: list[Var] = []
+            if axiom.condition is not None:
+                parts += free_vars(axiom.condition)
+            for eff in axiom.effects:
+                parts += term_vars(eff.fluent)
+                if eff.value is not None:
+                    parts += term_vars(eff.value)
+            cached = _unique(parts)
+            self.free[key] = cached
+        return cached
 
 
 _CACHE: dict[int, _Context] = {}
@@ -259,6 +288,12 @@ def _context(theory: Theory) -> _Context:
         poss=poss,
         ssa=ssa,
         effects_by_action={k: tuple(v) for k, v in by_action.items()},
+        owned=frozenset(
+            [id(ax.body) for ax in theory.poss]
+            + [id(ax.body) for ax in theory.ssas]
+            + [id(c.formula) for c in theory.constraints]
+            + [id(g.formula) for g in theory.goals]
+        ),
     )
     if len(_CACHE) >= _CACHE_LIMIT:
         _CACHE.clear()
@@ -397,7 +432,7 @@ class _Eval:
 
     def closed(self, phi: Formula, env: Env) -> bool:
         """`phi` with its free variables not in `env` universally quantified."""
-        free = [v for v in free_vars(phi) if v.name not in env]
+        free = [v for v in self.ctx.free_vars(phi) if v.name not in env]
         if not free:
             return self.formula(phi, env)
         names = [v.name for v in free]
@@ -670,19 +705,7 @@ def _effect_successor(ev: _Eval, action: GroundAction, true: set[GroundAtom],
         env0: dict[str, EnvValue] = {}
         if not _match(axiom.action.args, action[1], env0, ev):
             continue
-        rest: list[Var] = []
-        seen = set(env0)
-        parts: list[Var] = []
-        if axiom.condition is not None:
-            parts += free_vars(axiom.condition)
-        for eff in axiom.effects:
-            parts += term_vars(eff.fluent)
-            if eff.value is not None:
-                parts += term_vars(eff.value)
-        for v in _unique(parts):
-            if v.name not in seen:
-                seen.add(v.name)
-                rest.append(v)
+        rest = [v for v in ctx.effect_vars(axiom) if v.name not in env0]
         names = [v.name for v in rest]
         domains = [_var_domain(ctx, v) for v in rest]
         for env in _bindings(env0, names, domains):
