@@ -10,11 +10,18 @@ from pathlib import Path
 import pytest
 
 import sitcalc
-from sitcalc.evaluate import execute, goal_holds, ground_actions
+from sitcalc.evaluate import (
+    State,
+    execute,
+    goal_holds,
+    ground_actions,
+    initial_state,
+    progress,
+)
 from sitcalc.oracle import OracleResult, shortest_plan
 from sitcalc.result import Status
 from sitcalc.solve import solve
-from sitcalc.theory import Theory
+from sitcalc.theory import GroundAtom, Theory
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "examples"
@@ -67,3 +74,31 @@ def test_blocks_forms_agree() -> None:
                for path in BLOCKS}
     assert len({frozenset(a) for a in actions.values()}) == 1, actions
 
+
+
+def _transitions(theory: Theory) -> dict[State, frozenset[tuple[GroundAtom, State]]]:
+    """The reachable transition system from s0, by the reference interpreter."""
+    start = initial_state(theory)
+    edges: dict[State, frozenset[tuple[GroundAtom, State]]] = {}
+    todo = [start]
+    while todo:
+        state = todo.pop()
+        if state in edges:
+            continue
+        out = set()
+        for action in ground_actions(theory):
+            nxt = progress(theory, state, action)
+            if isinstance(nxt, State):
+                out.add((action, nxt))
+                todo.append(nxt)
+        edges[state] = frozenset(out)
+    return edges
+
+
+def test_blocks_forms_have_the_same_transition_system() -> None:
+    if len(BLOCKS) < 2:
+        pytest.skip("the two blocks-world forms are not written yet")
+    systems = [_transitions(loaded(path)) for path in BLOCKS]
+    # four blocks on a table: 73 configurations, all reachable
+    assert all(len(system) == 73 for system in systems), [len(s) for s in systems]
+    assert all(system == systems[0] for system in systems[1:])
