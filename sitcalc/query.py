@@ -17,6 +17,7 @@ import re
 import sys
 import types
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from .ast import App, Arith, Formula, HoldsQuery, Int, LegalQuery, PlanQuery, Query, Var
@@ -25,7 +26,7 @@ from .errors import QueryError, SolveError
 from .evaluate import Failure, State, atom_str, ground_actions, progress
 from .program import Program
 from .result import QueryAnswer, Result
-from .solve import Session, query_atom
+from .solve import LOOPFREE, Session, query_atom
 from .theory import GroundAtom, Theory
 
 __all__ = ["Replay", "execute_program", "holds", "legal", "query"]
@@ -114,23 +115,24 @@ def _line(text: str | None, term: App) -> str | None:
 # --------------------------------------------------------------------------- execution by ASP
 
 
+@dataclass
 class Replay:
     """How far clingo could execute a fixed action sequence.
 
-    `executable` is the number of actions executed (all of them when `ok`); `state` is the
-    state after them, decoded from the answer set; `session` stays ground up to that step
-    (with `check` ground at the last step when the whole sequence is executable).
+    `executable` actions were executed (all `total` of them when `ok`). When the sequence is
+    executable, `session` is ground for all of it, `check(total)` included, ready for the
+    goal query; otherwise `state` is the state before the first failing action (None: the
+    initial state itself has no answer set).
     """
 
-    def __init__(self, session: Session, executable: int, total: int, state: State | None):
-        self.session = session
-        self.executable = executable
-        self.total = total
-        self.state = state
+    executable: int
+    total: int
+    session: Session | None = None
+    state: State | None = None
 
     @property
     def ok(self) -> bool:
-        return self.state is not None and self.executable == self.total
+        return self.executable == self.total and self.session is not None
 
 
 def _fixed(program: Program, actions: Sequence[GroundAtom]) -> Program:
@@ -138,27 +140,52 @@ def _fixed(program: Program, actions: Sequence[GroundAtom]) -> Program:
     return program.add_facts("base", facts) if facts else program
 
 
-def execute_program(program: Program, actions: Sequence[GroundAtom],
-                    clingo_args: Sequence[str] = ()) -> Replay:
-    """Ground `program` one step at a time with the occurrences fixed; stop at the first step
-    without an answer set. The check part is ground at the last executable step."""
+def _replay_session(program: Program, clingo_args: Sequence[str]) -> Session:
     # An occurrence fact for an action the program does not list (the compiler lists only
     # the relaxed-reachable ones) must not be executable either.
-    session = Session(_fixed(program, actions), clingo_args,
-                      extra_step=":- occurs(A,t), not action(A).")
+    session = Session(program, clingo_args, extra_step=":- occurs(A,t), not action(A).")
     session.ground([("base", [])])
-    outcome = session.solve(keep=STATE_ATOMS)
-    if outcome.result != "SAT":
-        return Replay(session, 0, len(actions), None)  # the initial state is invalid
-    state = decode_state(outcome.models[0], 0)
-    for step in range(1, len(actions) + 1):
+    if session.is_external(LOOPFREE):
+        session.release(LOOPFREE)  # false for good: later steps ground without its rules
+    return session
+
+
+def _advance(session: Session, steps: range) -> int | None:
+    """Ground and solve one step at a time; the first step without an answer set, if any.
+
+    Solving after every step matters: clingo's grounder then knows the state each step
+    leads to (the solver fixes it at the top level), so a step grounds only the atoms of one
+    state, not of every state the choice rule might reach."""
+    for step in steps:
         session.ground([("step", [step])])
-        outcome = session.solve(keep=STATE_ATOMS)
-        if outcome.result != "SAT":
-            return Replay(session, step - 1, len(actions), state)
-        state = decode_state(outcome.models[0], step)
-    session.ground([("check", [len(actions)])])
-    return Replay(session, len(actions), len(actions), state)
+        if session.solve(keep=()).result != "SAT":
+            return step
+    return None
+
+
+def execute_program(program: Program, actions: Sequence[GroundAtom],
+                    clingo_args: Sequence[str] = ()) -> Replay:
+    """Run `program` with the occurrences fixed by facts `occurs(ai, i)`, one step at a
+    time; the first step without an answer set is the first failing action. The state
+    before it is decoded from a second run up to the step before (copying the atoms of every
+    model on the way would cost time quadratic in the length)."""
+    fixed = _fixed(program, actions)
+    n = len(actions)
+    session = _replay_session(fixed, clingo_args)
+    if session.solve(keep=()).result != "SAT":
+        return Replay(0, n)  # the initial state itself is invalid
+    failed = _advance(session, range(1, n + 1))
+    if failed is None:
+        session.ground([("check", [n])])
+        return Replay(n, n, session=session)
+    executed = failed - 1
+    before = _replay_session(fixed, clingo_args)
+    if _advance(before, range(1, executed + 1)) is not None:  # pragma: no cover
+        raise SolveError("clingo's answer changed between two runs of the same steps")
+    outcome = before.solve(keep=STATE_ATOMS)
+    if outcome.result != "SAT":  # pragma: no cover - it was satisfiable just now
+        raise SolveError(f"clingo gave no state after {executed} actions")
+    return Replay(executed, n, state=decode_state(outcome.models[0], executed))
 
 
 # --------------------------------------------------------------------------- why an action fails
@@ -237,10 +264,12 @@ def holds(theory: Theory, formula: Formula, actions: Sequence[GroundAtom], *,
     if not run.ok:
         return _failure_answer("holds", theory, run, actions, prefix="not executable: ")
     n = len(actions)
-    if not run.session.is_external(query_atom(n)):
+    session = run.session
+    assert session is not None
+    if not session.is_external(query_atom(n)):
         raise SolveError(f"the program does not declare `#external query({n}).`")
-    run.session.assign(query_atom(n), True)
-    outcome = run.session.solve(keep=())
+    session.assign(query_atom(n), True)
+    outcome = session.solve(keep=())
     if outcome.result == "UNKNOWN":  # pragma: no cover - no time limit here
         raise SolveError("clingo gave no answer to the projection query")
     return QueryAnswer(outcome.result == "SAT", "holds")
