@@ -318,10 +318,27 @@ def sort_values(values: Iterable[Value]) -> tuple[Value, ...]:
     return tuple(sorted(set(values), key=value_key))
 
 
+_SETS: dict[int, tuple[tuple[Value, ...], frozenset[Value]]] = {}
+
+
+def value_set(dom: tuple[Value, ...]) -> frozenset[Value]:
+    """`frozenset(dom)`, cached: the checker shares one tuple per value set."""
+    hit = _SETS.get(id(dom))
+    if hit is not None and hit[0] is dom:
+        return hit[1]
+    if len(_SETS) > 100_000:
+        _SETS.clear()
+    result = frozenset(dom)
+    _SETS[id(dom)] = (dom, result)
+    return result
+
+
 def subdomain(small: Dom, big: Dom) -> bool:
     if isinstance(small, ActionDom) or isinstance(big, ActionDom):
         return isinstance(small, ActionDom) and isinstance(big, ActionDom)
-    return set(small) <= set(big)
+    if small is big:
+        return True
+    return value_set(small) <= value_set(big)
 
 
 def value_term(value: Value) -> ASym:
@@ -334,14 +351,16 @@ VAR_RE = re.compile(r"_*[A-Z][A-Za-z0-9_']*")
 # =========================================================================== AST helpers
 
 
+_SKIPPED = frozenset({"pos", "domain", "sort", "kind"})  # hold no variables
+
+
 def _children(node: object) -> Iterator[object]:
     if isinstance(node, tuple):
         yield from node
     elif is_dataclass(node) and not isinstance(node, type):
         for f in fields(node):
-            if f.name == "pos":
-                continue
-            yield getattr(node, f.name)
+            if f.name not in _SKIPPED:
+                yield getattr(node, f.name)
 
 
 def all_var_names(node: object) -> set[str]:
@@ -450,13 +469,26 @@ def show_term(term: Term | None) -> str:
     return str(term)
 
 
-def show_sort(ref: SortRef | None) -> str:
+SortNames = dict[frozenset[Value], str]
+
+
+def show_sort(ref: SortRef | None, sorts: SortNames | None = None) -> str:
+    """A sort as written; a value set that is a declared sort (`sorts`) by its name."""
     if ref is None:
         return "?"
     if isinstance(ref, SortName):
         return ref.name
     if isinstance(ref, SetLit):
-        return "{" + ", ".join(show_term(i) for i in ref.items) + "}"
+        values = [i.value if isinstance(i, Int) else i.name for i in ref.items
+                  if isinstance(i, Int | App)]
+        if sorts is not None and len(values) == len(ref.items):
+            name = sorts.get(frozenset(values))
+            if name is not None:
+                return name
+        items = [show_term(i) for i in ref.items]
+        if len(items) > 8:
+            items = items[:3] + ["..."] + items[-2:]
+        return "{" + ", ".join(items) + "}"
     if isinstance(ref, RangeLit):
         return f"{ref.lo}..{ref.hi}"
     return " + ".join(show_sort(p) for p in ref.parts)
@@ -465,7 +497,7 @@ def show_sort(ref: SortRef | None) -> str:
 _PREC = {Iff: 1, Implies: 2, Or: 3, And: 4, Not: 5}
 
 
-def show_formula(phi: Formula, prec: int = 0) -> str:
+def show_formula(phi: Formula, prec: int = 0, sorts: SortNames | None = None) -> str:
     if isinstance(phi, BoolConst):
         return "true" if phi.value else "false"
     if isinstance(phi, Atom):
@@ -474,22 +506,24 @@ def show_formula(phi: Formula, prec: int = 0) -> str:
         return f"{show_term(phi.left)} {phi.op} {show_term(phi.right)}"
     if isinstance(phi, Member):
         coll = phi.collection
-        text = coll.name if isinstance(coll, SortName) else show_sort(coll)
+        text = coll.name if isinstance(coll, SortName) else show_sort(coll, sorts)
         return f"{show_term(phi.term)} in {text}"
     if isinstance(phi, Quant):
-        decls = ", ".join(d.name + (f": {show_sort(d.sort)}" if d.sort else "") for d in phi.vars)
-        text = f"{phi.kind} {decls}. {show_formula(phi.body, 0)}"
+        decls = ", ".join(d.name + (f": {show_sort(d.sort, sorts)}" if d.sort else "")
+                          for d in phi.vars)
+        text = f"{phi.kind} {decls}. {show_formula(phi.body, 0, sorts)}"
         return f"({text})" if prec > 0 else text
     mine = _PREC[type(phi)]
     if isinstance(phi, Not):
-        text = "~" + show_formula(phi.body, mine + 1)
+        text = "~" + show_formula(phi.body, mine + 1, sorts)
     elif isinstance(phi, And | Or):
         sep = " & " if isinstance(phi, And) else " | "
-        text = sep.join(show_formula(p, mine + 1) for p in phi.parts)
+        text = sep.join(show_formula(p, mine + 1, sorts) for p in phi.parts)
     else:
         assert isinstance(phi, Implies | Iff)
         sep = " -> " if isinstance(phi, Implies) else " <-> "
-        text = show_formula(phi.left, mine + 1) + sep + show_formula(phi.right, mine)
+        text = (show_formula(phi.left, mine + 1, sorts) + sep
+                + show_formula(phi.right, mine, sorts))
     return f"({text})" if mine < prec else text
 
 
@@ -500,25 +534,28 @@ def show_effect(effect: Effect) -> str:
     return text if effect.positive else "~" + text
 
 
-def show_statement(stmt: object) -> str:
+def show_statement(stmt: object, sorts: SortNames | None = None) -> str:
+    def show(phi: Formula) -> str:
+        return show_formula(phi, 0, sorts)
+
     if isinstance(stmt, PossAxiom):
-        return f"poss({show_term(stmt.action)}, {stmt.sit.name}) <-> {show_formula(stmt.body)}"
+        return f"poss({show_term(stmt.action)}, {stmt.sit.name}) <-> {show(stmt.body)}"
     if isinstance(stmt, SSAxiom):
         args = [show_term(a) for a in stmt.fluent.args]
         args.append(f"do({stmt.action_var.name}, {stmt.sit.name})")
         head = f"{stmt.fluent.name}({', '.join(args)})"
         if stmt.value is not None:
             head += f" = {show_term(stmt.value)}"
-        return f"{head} <-> {show_formula(stmt.body)}"
+        return f"{head} <-> {show(stmt.body)}"
     if isinstance(stmt, EffectAxiom):
         text = f"{show_term(stmt.action)} causes {' & '.join(map(show_effect, stmt.effects))}"
         if stmt.condition is not None:
-            text += f" if {show_formula(stmt.condition)}"
+            text += f" if {show(stmt.condition)}"
         return text
     if isinstance(stmt, Always):
-        return f"always {show_formula(stmt.formula)}"
+        return f"always {show(stmt.formula)}"
     if isinstance(stmt, Goal):
-        return f"goal {show_formula(stmt.formula)}"
+        return f"goal {show(stmt.formula)}"
     return type(stmt).__name__
 
 
@@ -674,23 +711,22 @@ class Compiler:
             return pos("action", AVar(var))
         if not dom:
             return None
-        key = frozenset(dom)
-        name = self.sort_by_set.get(key)
+        name = self.sort_by_set.get(value_set(dom))
         if name is not None:
             return pos("sort", ASym(name), AVar(var))
         return pos("dom", ASym(self.dom_id(dom)), AVar(var))
 
-    def dom_id(self, dom: Sequence[Value]) -> int:
-        key = frozenset(dom)
+    def dom_id(self, dom: tuple[Value, ...]) -> int:
+        key = value_set(dom)
         if key not in self.doms:
             self.doms[key] = len(self.doms) + 1
             self.dom_values[self.doms[key]] = sort_values(dom)
         return self.doms[key]
 
-    def set_lit(self, values: Sequence[Value], term: ATerm) -> Lit | None:
+    def set_lit(self, values: tuple[Value, ...], term: ATerm) -> Lit | None:
         if not values:
             return None
-        name = self.sort_by_set.get(frozenset(values))
+        name = self.sort_by_set.get(value_set(values))
         if name is not None:
             return pos("sort", ASym(name), term)
         return pos("dom", ASym(self.dom_id(values)), term)
@@ -819,7 +855,7 @@ class Compiler:
                 value = ground_value(lit.args[1])
                 if isinstance(value, ASym) or isinstance(value, AFun):
                     values = self.lit_domain(lit) or ()
-                    inside = isinstance(value, ASym) and value.value in values
+                    inside = isinstance(value, ASym) and value.value in value_set(values)
                     if inside == (lit.kind == "pos"):
                         return head, rest
                     return None
@@ -841,7 +877,7 @@ class Compiler:
                 continue
             value = ground_value(term)
             if isinstance(value, ASym):
-                if value.value in dom:
+                if value.value in value_set(dom):
                     return var.name, value
                 return False
             if isinstance(term, AVar):
@@ -1265,7 +1301,7 @@ class Compiler:
         head, looks = self.term(st, ax.action, ctx)
         for body in self.bodies(st, ax.body, ctx, True):
             self.add_rule(st, "step", pos("poss", head, T), [pos("action", head)] + looks + body)
-        self.emit(_comment(ax.pos, show_statement(ax)), st)
+        self.emit(_comment(ax.pos, show_statement(ax, self.sort_by_set)), st)
 
     def compile_effect(self, ax: EffectAxiom) -> None:
         free = list(term_var_nodes(ax.action))
@@ -1315,17 +1351,17 @@ class Compiler:
                     head = pos("cause_pos" if effect.positive else "cause_neg", flu, T)
                 for cond in conds:
                     self.add_rule(st, part, head, [occ] + alooks + looks + cond + extra)
-        self.emit(_comment(ax.pos, show_statement(ax)), st)
+        self.emit(_comment(ax.pos, show_statement(ax, self.sort_by_set)), st)
 
     def in_sorts(self, st: Stmt, args: Sequence[ATerm], sig: Signature) -> bool:
         """Whether the arguments surely lie in the argument sorts of `sig`."""
         for arg, dom in zip(args, sig.args, strict=True):
             if isinstance(arg, AVar):
                 have = st.env.get(arg.name)
-                if have is None or not subdomain(have, tuple(dom)):
+                if have is None or not subdomain(have, dom):
                     return False
             elif isinstance(arg, ASym):
-                if arg.value not in dom:
+                if arg.value not in value_set(dom):
                     return False
             else:
                 return False
@@ -1368,7 +1404,7 @@ class Compiler:
             for body in self.bodies(st, ax.body, ctx, positive):
                 self.add_rule(st, "base", rhead, [rocc] + looks + body + extra,
                               optional_occurs=None)
-        self.emit(_comment(ax.pos, show_statement(ax)), st)
+        self.emit(_comment(ax.pos, show_statement(ax, self.sort_by_set)), st)
 
     def compile_constraint(self, ax: Always) -> None:
         st = self.stmt(ax.formula, free=free_var_nodes(ax.formula))
@@ -1381,7 +1417,7 @@ class Compiler:
                 self.add_rule(st, "step", None, body)
         else:  # mentions no fluent an action changes: state 0 decides it
             del st.rules[mark:]
-        self.emit(_comment(ax.pos, show_statement(ax)), st)
+        self.emit(_comment(ax.pos, show_statement(ax, self.sort_by_set)), st)
 
     def compile_goal(self, goal: Formula | None) -> None:
         if goal is None:
@@ -1401,7 +1437,7 @@ class Compiler:
             self.add_rule(st, "base", pos("goal_reachable"), body)
         for body in self.bodies(st, goal, self.ctx(st, T, "check"), True):
             self.add_rule(st, "check", pos("goal", T), body)
-        self.emit(_comment(pos_, "goal " + show_formula(goal)), st)
+        self.emit(_comment(pos_, "goal " + show_formula(goal, 0, self.sort_by_set)), st)
 
     def compile(self, goal: Formula | None) -> Program:
         self.compile_declarations()
