@@ -135,6 +135,34 @@ def test_clingo_agrees_with_oracle_many(gen: GenTheory) -> None:
 # two-argument symbols, free and quantified variables in conditions, action equalities.
 
 CORNERS = {
+    "shared-fluent": """
+sort b = {k1, k2}. shared touching(b). fluent pressed(b). action reach(b). action push(b).
+reach(B) causes touching(B) & ~touching(C) if C != B.
+poss(push(B), S) <-> touching(B).
+push(B) causes pressed(B).
+goal pressed(k1) & pressed(k2).
+""",
+    "mixed-sort": """
+sort lvl = 0..1. sort thing = {a} + lvl.
+fluent at(thing). fluent n : thing. action put(thing).
+put(X) causes at(X) & n = X. initially n = a. goal at(0) & at(a) & n = 1.
+""",
+    "functional-comparisons": """
+sort lvl = 0..2. fluent n : lvl. fluent m : lvl. action incn. action incm.
+incn causes n = n + 1 if n < 2. incm causes m = m + 1 if m < 2. initially n = 0 & m = 0.
+goal n > m & m >= 1.
+""",
+    "free-value-variable": """
+sort lvl = 0..3. fluent n : lvl. action set(lvl). action inc.
+set(X) causes n = X if X < 2. inc causes n = C + 1 if n = C. initially n = 0. goal n = 3.
+""",
+    "rigid-in-effect": """
+sort r = {r1, r2, r3}. rigid adj(r, r). adj(r1, r2). adj(r2, r3). adj(r2, r1). adj(r3, r2).
+fluent at(r). action go(r).
+poss(go(Y), S) <-> exists X: r. at(X) & adj(X, Y).
+go(Y) causes at(Y) & ~at(X) if X != Y.
+initially at(r1). goal at(r3).
+""",
     # K ranges over button & key: push(u) presses nothing (phone.sc relies on this)
     "intersection-effect": """
 sort button = {k1, k2, u}. sort key = {k1, k2}.
