@@ -177,7 +177,10 @@ class Session:
         copied: list[list[clingo.Symbol]] = []
 
         def on_model(model: clingo.Model) -> None:
-            copied.append([s for s in model.symbols(atoms=True) if s.name in keep])
+            if keep:
+                copied.append([s for s in model.symbols(atoms=True) if s.name in keep])
+            else:
+                copied.append([])
 
         start = time.perf_counter()
         timed_out = False
