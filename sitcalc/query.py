@@ -22,7 +22,7 @@ from typing import Any
 
 from .ast import App, Arith, Formula, HoldsQuery, Int, LegalQuery, PlanQuery, Query, Var
 from .decode import STATE_ATOMS, decode_state
-from .errors import QueryError, SolveError
+from .errors import CpmpError, QueryError, SolveError
 from .evaluate import Failure, State, atom_str, ground_actions, progress
 from .program import Program
 from .result import QueryAnswer, Result
@@ -200,7 +200,10 @@ _ATOM_PATTERNS = (
 
 def _reason(theory: Theory, state: State, action: GroundAtom) -> str:
     """Why `action` is not executable in `state`, in the words of the query contract."""
-    outcome = progress(theory, state, action)
+    try:
+        outcome = progress(theory, state, action)
+    except CpmpError as error:  # the reference interpreter cannot evaluate it
+        return f"not executable ({error})"
     if not isinstance(outcome, Failure):
         return ("not executable (the compiled program has no successor state, though the "
                 "reference interpreter finds one)")

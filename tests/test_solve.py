@@ -393,7 +393,10 @@ action flip.
 flip causes c if ~c.
 flip causes ~c if c.
 b(do(A, S)) <-> b(S).
-goal b.
+fluent level : 0..2.
+level(do(A, S)) = Y <-> level(S) = Y.
+initially level = 0.
+goal b | level = 2.
 """
 
 
@@ -458,7 +461,7 @@ def test_theory_unsolvable_by_the_static_goal_test() -> None:
 
     theory = load(FRAME_ONLY)
     assert changeable_fluents(theory) == frozenset({"c"})  # b's SSA is the frame axiom
-    assert static_goal_fluents(theory, theory.goals[0].formula) == ("b",)
+    assert static_goal_fluents(theory, theory.goals[0].formula) == ("b", "level")
     program = compile_theory(theory)
     # Without the compiler's relaxed reachability the static-goal test must decide alone.
     base = "\n".join(line for line in program.part_text("base").splitlines()
