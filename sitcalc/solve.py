@@ -19,8 +19,9 @@ UNSOLVABLE is reported only when proven, by one of three tests:
   revisits a state, so every plan can be shortened, by cutting out a loop, to a loop-free
   plan of length `< n`; no plan of length `0..n` exists, so there is no plan at all. It runs
   after every refuted horizon: one more solve call on the program already ground (its cost
-  is in `Stats.extra["loopfree_seconds"]`; measured at 4-35 % of the solve time on the
-  examples and IPC blocks/gripper/logistics/miconic instances, less on the harder ones). A
+  is in `Stats.extra["loopfree_seconds"]`. Measured: at most 15 ms on the shipped examples,
+  though up to three quarters of their tiny solve time; 3-34 % of the solve time on IPC
+  blocks/gripper/logistics/miconic instances, the smaller share the harder the instance). A
   program without `#external loopfree.` gets a weaker sound test: no execution of length
   `n` at all. With `min_horizon > 0` the argument needs the skipped horizons refuted too:
   they are solved when the test fires; if one has a plan, the search goes on without it.
