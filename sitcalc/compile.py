@@ -612,14 +612,16 @@ class Ctx:
     rules go to, the variable names in scope, and whether it is the relaxed (reachability)
     reading."""
 
-    def __init__(self, time: ATerm, part: str, names: dict[str, str], relaxed: bool = False):
+    def __init__(self, time: ATerm, part: str, names: dict[str, str], relaxed: bool = False,
+                 action: str | None = None):
         self.time = time
         self.part = part
         self.names = names
         self.relaxed = relaxed
+        self.action = action  # successor state axioms: the variable of the action done at t
 
     def with_names(self, names: dict[str, str]) -> Ctx:
-        return Ctx(self.time, self.part, names, self.relaxed)
+        return Ctx(self.time, self.part, names, self.relaxed, self.action)
 
 
 class Stmt:
@@ -838,6 +840,11 @@ class Compiler:
                     return head, rest
                 if folded is False:
                     return None
+                split = split_compare(lit)
+                if split is not None:
+                    if split is False:
+                        return None
+                    return head, lits[:i] + split + lits[i + 1:]
                 if lit.op == "=":
                     found = self._substitution(st, lit)
                     if found is False:
@@ -895,7 +902,7 @@ class Compiler:
     def emit(self, comment: str, st: Stmt) -> None:
         """Append the statement's rules, grouped by part, each group under `comment`."""
         texts: dict[str, list[str]] = {part: [] for part in PARTS}
-        for part, rule in st.rules:
+        for part, rule in used_rules(st.rules):
             if part != "base" and any(lit.has_sym("t") for lit in rule.lits()):
                 rule = self._escape_t(rule)
             texts[part].append(rule.text())
@@ -1183,6 +1190,13 @@ class Compiler:
         body depends on it). None when no body can be true."""
         if not bodies:
             return None
+        act = ctx.action
+        if act is not None and act in head_vars:
+            # The action of step t is unique: bind it inside instead of passing it in, so the
+            # caller's rule need not range over every action.
+            head_vars = [v for v in head_vars if v != act]
+            bind = pos("r_occ", AVar(act)) if ctx.relaxed else pos("occurs", AVar(act), T)
+            bodies = [b + [bind] if any(act in lit.vars() for lit in b) else b for b in bodies]
         timed = any(lit.has_param() for body in bodies for lit in body)
         self.aux_count += 1
         name = f"aux_{self.aux_count}_{hint}"
@@ -1376,6 +1390,7 @@ class Compiler:
         sig = self.sig(ax.fluent.name, ax.fluent.pos)
         # exact reading
         ctx = self.ctx(st, PREV, "step")
+        ctx.action = action
         args, looks = self.terms(st, ax.fluent.args, ctx)
         flu = fun(ax.fluent.name, args)
         occ = pos("occurs", AVar(action), T)
@@ -1391,6 +1406,7 @@ class Compiler:
             self.add_rule(st, "step", head, [occ] + looks + body, optional_occurs=action)
         # relaxed reading
         ctx = self.ctx(st, ZERO, "base", True)
+        ctx.action = action
         args, looks = self.terms(st, ax.fluent.args, ctx)
         flu = fun(ax.fluent.name, args)
         rocc = pos("r_occ", AVar(action))
@@ -1488,6 +1504,36 @@ def fold_compare(lit: Lit) -> bool | None:
         if isinstance(a, int) and isinstance(b, int):
             return {"<": a < b, "<=": a <= b, ">": a > b, ">=": a >= b}[lit.op]
     return None
+
+
+def used_rules(rules: list[tuple[str, Rule]]) -> list[tuple[str, Rule]]:
+    """The rules without those of auxiliary predicates no other rule reads (their user was
+    simplified away)."""
+    rules = list(rules)
+    while True:
+        read = {lit.pred for _, rule in rules for lit in rule.body}
+        kept = [(part, rule) for part, rule in rules
+                if rule.head is None or not rule.head.pred.startswith("aux_")
+                or rule.head.pred in read]
+        if len(kept) == len(rules):
+            return kept
+        rules = kept
+
+
+def split_compare(lit: Lit) -> list[Lit] | None | bool:
+    """`f(a, b) = f(c, d)` as `a = c, b = d` (unique names); `f(a, b) != f(a, d)` as
+    `b != d`. False: never true; None: nothing to split."""
+    left, right = lit.args
+    if lit.op not in ("=", "!=") or not (isinstance(left, AFun) and isinstance(right, AFun)):
+        return None
+    if left.name != right.name or len(left.args) != len(right.args):
+        return False if lit.op == "=" else []
+    pairs = [(a, b) for a, b in zip(left.args, right.args, strict=True) if a != b]
+    if lit.op == "=":
+        return [cmp("=", a, b) for a, b in pairs]
+    if len(pairs) == 1:
+        return [cmp("!=", *pairs[0])]
+    return None if pairs else False
 
 
 def value_text(value: Value) -> str:

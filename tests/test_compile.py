@@ -211,7 +211,11 @@ def test_effect_axioms_and_ssas_give_the_same_plans() -> None:
 def test_blocks_ssa_frame_rule() -> None:
     text = compile_text(theory(BLOCKS_SSA))
     assert "holds(on(X,Y),t) :- occurs(move(X,Y),t)." in text
-    assert "holds(on(X,Y),t) :- occurs(A,t), holds(on(X,Y),t-1), not aux_" in text
+    # the action of step t is unique: the frame rule does not range over the actions
+    frame = [line for line in text.splitlines() if line.startswith("holds(on(X,Y),t) :- h")]
+    assert len(frame) == 1 and "occurs" not in frame[0], frame
+    aux = frame[0].split("not ")[1].split("(")[0]
+    assert f"{aux}(X,t) :- occurs(move(X,Z),t)." in text
 
 
 def test_causes_and_cancels_leaves_true() -> None:
