@@ -802,7 +802,7 @@ class Repl:
         except ValueError as error:
             raise CpmpError(f"cannot read the command: {error}") from None
         name = words[0][1:]
-        command = self.commands.get(name)
+        command = self.commands.get(_ALIASES.get(name, name))
         if command is None:
             matches = [c for c in self.commands if c.startswith(name)] if name else []
             if len(matches) == 1:
@@ -1107,6 +1107,8 @@ def _number(text: str, what: str) -> int:
     return value
 
 
+_ALIASES = {"h": "help", "?": "help", "q": "quit", "exit": "quit"}
+
 _COMMANDS = (
     _Command("load", ":load FILE", "load a theory file (replaces the session's theory)",
              Repl.cmd_load),
@@ -1221,18 +1223,22 @@ def _loop(repl: Repl, reader: _Reader, strict: bool, interactive: bool) -> int:
             if interactive:
                 repl.say("")
             break
-        number = repl.read_line(line)
-        if not pending:
-            first = number
-        pending.append(line)
-        text = "\n".join(pending)
-        if not is_complete(text):
-            continue
-        pending = []
-        if not repl.execute(text, first):
-            failed = True
-            if strict:
-                return EXIT_ERROR
+        try:  # a Ctrl-C between two inputs must not end the session either
+            number = repl.read_line(line)
+            if not pending:
+                first = number
+            pending.append(line)
+            text = "\n".join(pending)
+            if not is_complete(text):
+                continue
+            pending = []
+            if not repl.execute(text, first):
+                failed = True
+                if strict:
+                    return EXIT_ERROR
+        except KeyboardInterrupt:
+            pending = []
+            repl.say("interrupted")
     return EXIT_ERROR if failed and strict else EXIT_OK
 
 
