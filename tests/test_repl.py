@@ -683,3 +683,23 @@ def test_terminal_session_with_completion_and_ctrl_c(tmp_path: Path) -> None:
         except (ProcessLookupError, ChildProcessError):
             pass
         os.close(fd)
+
+
+def test_cpmp_repl_through_the_cli_plugin_mechanism(lights: Path, monkeypatch: pytest.MonkeyPatch,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    import sitcalc.cli as cli
+
+    class EntryPoint:
+        name = "repl"
+        value = "sitcalc.repl:register"
+
+        def load(self) -> Any:
+            return register
+
+    monkeypatch.setattr(cli, "entry_points",
+                        lambda group: [EntryPoint()] if group == "cpmp.commands" else [])
+    monkeypatch.setattr(sys, "stdin", io.StringIO("?- on(l1).\n:quit\n"))
+    assert cli.main(["repl", str(lights)]) == 0
+    assert capsys.readouterr().out == "PLAN_FOUND (horizon 1)\n  1. toggle(l1)\n"
+    monkeypatch.setattr(sys, "stdin", io.StringIO("?- on(l9).\n"))
+    assert cli.main(["repl", str(lights), "--strict"]) == 2
