@@ -465,16 +465,16 @@ def is_complete(text: str) -> bool:
 
 
 def _ranges(values: Iterable[int]) -> str:
+    """`0..3, 5` for {0, 1, 2, 3, 5}."""
     items = sorted(set(values))
     out: list[str] = []
-    start = prev = None
-    for v in items + [None]:  # type: ignore[list-item]
-        if start is not None and v is not None and prev is not None and v == prev + 1:
-            prev = v
-            continue
-        if start is not None:
-            out.append(str(start) if start == prev else f"{start}..{prev}")
-        start = prev = v
+    i = 0
+    while i < len(items):
+        j = i
+        while j + 1 < len(items) and items[j + 1] == items[j] + 1:
+            j += 1
+        out.append(str(items[i]) if i == j else f"{items[i]}..{items[j]}")
+        i = j + 1
     return ", ".join(out)
 
 
