@@ -619,8 +619,7 @@ class Repl:
 
         self.out = out
         self.err = err
-        self.empty = check(parse_text("", "<empty>"))
-        self.theory: Theory = self.empty
+        self.theory: Theory = check(parse_text("", "<empty>"))
         self.theory_path: str | None = None
         self.typed: list[Statement] = []  # statements added at the prompt (for :reload)
         self.lines: list[str] = []  # every line read, for error lines
@@ -677,7 +676,7 @@ class Repl:
         timed = not code.startswith(":t")
         try:
             if code.startswith(":"):
-                self._command(text.strip())
+                self._command(code)
             elif code.startswith("?-"):
                 self._query(self._padded(text, first))
             else:
