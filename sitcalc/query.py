@@ -5,7 +5,7 @@ Projection and legality are answered by clingo on the compiled program, the same
 as the planner: the actions are fixed by facts `occurs(ai, i)` and the program is ground
 one step at a time. The prefix `a1 .. ai` is executable iff `base ∪ step(1..i)` has an answer
 set, so the first step without one is the first failing action. Why it fails is then read
-off the state before it (decoded from the last answer set) by the reference interpreter
+off the state before it (decoded from clingo's answer set) by the reference interpreter
 (`sitcalc.evaluate.progress`): `"precondition"`, `"constraint <file:line>"` (the violated
 `always` statement) or `"conflicting values for <atom>"` (two values for a functional
 fluent, or a value outside its sort).
