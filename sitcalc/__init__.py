@@ -4,7 +4,7 @@ The pipeline, one module a stage::
 
     parse (grammar.lark, parse.py) -> AST (ast.py) -> check (check.py) -> Theory (theory.py)
     -> compile (compile.py, encodings/sitcalc.lp) -> Program (program.py)
-    -> solve (solve.py) -> decode (decode.py) -> Result (result.py)
+    -> solve (solver.py) -> decode (decode.py) -> Result (result.py)
 
 Quick use::
 
@@ -83,21 +83,21 @@ def compile_text(theory: Theory, goal: Formula | str | None = None) -> str:
 def solve(theory: Theory, goal: Formula | str | None = None, **options: Any) -> Result:
     """A shortest plan for `goal` (default: the theory's goals). Options: max_horizon,
     min_horizon, timeout, models, clingo_args, on_step."""
-    from .solve import solve as _solve
+    from .solver import solve as _solve
 
     return _solve(theory, goal, **options)
 
 
 def solve_program(program: Program, **options: Any) -> Result:
     """Solve an (extended) program with the incremental horizon loop."""
-    from .solve import solve_program as _solve_program
+    from .solver import solve_program as _solve_program
 
     return _solve_program(program, **options)
 
 
 def query(theory: Theory, text: str | Query, **options: Any) -> QueryAnswer | Result:
     """Answer `holds(PHI, do([...], s0))`, `legal(do([...], s0))` or plan for a goal."""
-    from .query import query as _query
+    from .queries import query as _query
 
     return _query(theory, text, **options)
 

@@ -286,7 +286,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("query", help="projection, legality or planning query")
     p.add_argument("theory", metavar="THEORY.sc")
-    p.add_argument("query", metavar="QUERY", help="'holds(PHI, do([...], s0))' | 'legal(...)' | goal")
+    p.add_argument("query", metavar="QUERY",
+                   help="'holds(PHI, do([...], s0))' | 'legal(do([...], s0))' | a goal")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=run_query)
 

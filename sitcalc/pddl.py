@@ -1129,6 +1129,302 @@ def _simplify_task(task: Task, infer: bool) -> tuple[list[_Action], Formula, set
     return actions, goal, static_names, notes
 
 
+# =========================================================================== state invariants
+#
+# "At most one atom of a group is true in every reachable state" (the mutex groups of Fast
+# Downward's translator, Helmert 2009), found by generate-and-verify: lifted candidates
+# (a predicate with one "counted" argument, extended by the predicates an unbalanced action
+# deletes), each verified by induction over a relaxed-reachability grounding of the task.
+# A verified invariant holds in every reachable state, so adding it as an `always` constraint
+# changes no plan; it only lets the solver refute short horizons much faster.
+
+GAtom = tuple[str, tuple[str, ...]]
+
+
+@dataclass(frozen=True)
+class _GroundEffect:
+    cond: frozenset[GAtom]  # fluent atoms certainly true when the effect fires
+    adds: tuple[GAtom, ...]
+    dels: tuple[GAtom, ...]
+    conditional: bool
+
+
+@dataclass(frozen=True)
+class _GroundAction:
+    pre: frozenset[GAtom]  # fluent atoms the precondition certainly requires
+    effects: tuple[_GroundEffect, ...]
+
+
+@dataclass(frozen=True)
+class _Part:
+    pred: str
+    params: tuple[int, ...]  # argument position of each invariant parameter
+    counted: int | None  # the one argument position the group ranges over, if any
+
+
+Invariant = tuple[_Part, ...]
+
+
+class _TooBig(Exception):
+    pass
+
+
+def _term_value(term: Term, env: Mapping[str, str]) -> str:
+    return env[term[1]] if term[0] == "?" else term[1]
+
+
+def _static_truth(f: Formula, env: Mapping[str, str],
+                  static: Mapping[str, frozenset[tuple[str, ...]]]) -> bool | None:
+    """True/False when `f` is decided by static facts and equality alone, else None."""
+    if isinstance(f, FTrue):
+        return True
+    if isinstance(f, FFalse):
+        return False
+    if isinstance(f, FAtom) and f.pred in static:
+        return tuple(_term_value(a, env) for a in f.args) in static[f.pred]
+    if isinstance(f, FEq):
+        return _term_value(f.left, env) == _term_value(f.right, env)
+    if isinstance(f, FNot):
+        inner = _static_truth(f.body, env, static)
+        return None if inner is None else not inner
+    return None
+
+
+def _required(f: Formula, env: Mapping[str, str],
+              static: Mapping[str, frozenset[tuple[str, ...]]]
+              ) -> tuple[bool, frozenset[GAtom]]:
+    """(can be true, fluent atoms it certainly requires) of a ground formula."""
+    atoms: set[GAtom] = set()
+    for c in _conjuncts(f):
+        truth = _static_truth(c, env, static)
+        if truth is False:
+            return False, frozenset()
+        if truth is None and isinstance(c, FAtom):
+            atoms.add((c.pred, tuple(_term_value(a, env) for a in c.args)))
+    return True, frozenset(atoms)
+
+
+def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[tuple[str, ...]]],
+                    init: Iterable[GAtom], limit: int = 50_000) -> list[_GroundAction]:
+    """The ground actions relaxed reachability allows (positive fluent atoms of the
+    precondition's top conjunction must be reachable; everything else is ignored, which
+    over-approximates). Raises _TooBig past `limit` ground actions."""
+    reached: set[GAtom] = set(init)
+    by_pred: dict[str, set[tuple[str, ...]]] = {}
+    for pred, args in reached:
+        by_pred.setdefault(pred, set()).add(args)
+    done: dict[tuple[str, tuple[str, ...]], _GroundAction] = {}
+
+    def bindings(action: _Action) -> Iterator[dict[str, str]]:
+        domains = dict(action.params)
+        atoms = [c for c in _conjuncts(action.pre) if isinstance(c, FAtom)]
+        atoms.sort(key=lambda a: (a.pred not in static, -len(a.args)))
+
+        def extend(i: int, env: dict[str, str]) -> Iterator[dict[str, str]]:
+            if i == len(atoms):
+                rest = [p for p, _ in action.params if p not in env]
+                for values in itertools.product(*(sorted(domains[p]) for p in rest)):
+                    yield {**env, **dict(zip(rest, values, strict=True))}
+                return
+            atom = atoms[i]
+            pool = static[atom.pred] if atom.pred in static else by_pred.get(atom.pred, set())
+            for fact in sorted(pool):
+                new = dict(env)
+                for (kind, name), value in zip(atom.args, fact, strict=True):
+                    if kind == "c":
+                        if name != value:
+                            break
+                    elif name in new:
+                        if new[name] != value:
+                            break
+                    elif value in domains[name]:
+                        new[name] = value
+                    else:
+                        break
+                else:
+                    yield from extend(i + 1, new)
+
+        yield from extend(0, {})
+
+    changed = True
+    while changed:
+        changed = False
+        for action in actions:
+            for env in bindings(action):
+                key = (action.name, tuple(env[p] for p, _ in action.params))
+                ground = done.get(key)
+                if ground is None:
+                    possible, pre = _required(action.pre, env, static)
+                    if not possible:
+                        continue
+                    effects = []
+                    for eff in action.effects:
+                        names = [v for v, _ in eff.vars]
+                        for values in itertools.product(*(sorted(d) for _, d in eff.vars)):
+                            inner = {**env, **dict(zip(names, values, strict=True))}
+                            fires, cond = _required(eff.cond, inner, static)
+                            if not fires:
+                                continue
+                            adds = tuple((x.pred, tuple(_term_value(a, inner) for a in x.args))
+                                         for x in eff.literals if x.positive)
+                            dels = tuple((x.pred, tuple(_term_value(a, inner) for a in x.args))
+                                         for x in eff.literals if not x.positive)
+                            conditional = bool(eff.vars) or not isinstance(eff.cond, FTrue)
+                            effects.append(_GroundEffect(cond, adds, dels, conditional))
+                    ground = _GroundAction(pre, tuple(effects))
+                    done[key] = ground
+                    if len(done) > limit:
+                        raise _TooBig
+                for eff in ground.effects:
+                    if not eff.cond <= reached:
+                        continue
+                    for atom in eff.adds:
+                        if atom not in reached:
+                            reached.add(atom)
+                            by_pred.setdefault(atom[0], set()).add(atom[1])
+                            changed = True
+    return [done[key] for key in sorted(done)]
+
+
+def _match(part: _Part, atom: GAtom) -> tuple[str, ...] | None:
+    """The invariant parameters `atom` instantiates in `part`, or None."""
+    if atom[0] != part.pred:
+        return None
+    return tuple(atom[1][i] for i in part.params)
+
+
+def _group_key(inv: Invariant, atom: GAtom) -> list[tuple[str, ...]]:
+    keys = []
+    for part in inv:
+        key = _match(part, atom)
+        if key is not None:
+            keys.append(key)
+    return keys
+
+
+def _check_invariant(inv: Invariant, ground: Sequence[_GroundAction], init: Iterable[GAtom]
+                     ) -> tuple[bool, list[tuple[_GroundAction, _GroundEffect, GAtom]]]:
+    """(holds in init and is preserved by every action, the unbalanced adds)."""
+    count: dict[tuple[str, ...], int] = {}
+    for atom in init:
+        for key in _group_key(inv, atom):
+            count[key] = count.get(key, 0) + 1
+            if count[key] > 1:
+                return False, []
+    unbalanced = []
+    preds = {p.pred for p in inv}
+
+    def heavy(atoms: Iterable[GAtom]) -> bool:
+        # two atoms of one group required at once: by the induction hypothesis (at most one
+        # is true) this never happens, so the action or effect never applies
+        seen: set[tuple[str, ...]] = set()
+        for atom in atoms:
+            if atom[0] in preds:
+                for key in _group_key(inv, atom):
+                    if key in seen:
+                        return True
+                    seen.add(key)
+        return False
+
+    for action in ground:
+        if heavy(action.pre):
+            continue
+        effects = [e for e in action.effects if not heavy(action.pre | e.cond)]
+        added: dict[tuple[str, ...], set[GAtom]] = {}
+        for eff in effects:
+            for atom in eff.adds:
+                if atom[0] in preds:
+                    for key in _group_key(inv, atom):
+                        added.setdefault(key, set()).add(atom)
+        if not added:
+            continue
+        all_adds = {a for eff in effects for a in eff.adds}
+        certain_dels = {a for eff in effects if not eff.conditional for a in eff.dels}
+        if any(len(atoms) > 1 for atoms in added.values()):
+            return False, []
+        for eff in effects:
+            for atom in eff.adds:
+                if atom[0] not in preds:
+                    continue
+                for key in _group_key(inv, atom):
+                    known = action.pre | eff.cond
+                    dels = certain_dels | set(eff.dels)
+                    ok = False
+                    for r in known:
+                        if key in _group_key(inv, r) and (
+                                r == atom or (r in dels and r not in all_adds)):
+                            ok = True
+                            break
+                    if not ok:
+                        unbalanced.append((action, eff, atom))
+    return not unbalanced, unbalanced
+
+
+def _refinements(inv: Invariant, action: _GroundAction, eff: _GroundEffect, atom: GAtom,
+                 fluents: Mapping[str, int]) -> list[Invariant]:
+    """Candidates with one more part: a predicate the action requires and deletes, mapped so
+    that it would balance the unbalanced add of `atom`."""
+    key = next(k for k in _group_key(inv, atom))
+    dels = {a for e in action.effects if not e.conditional for a in e.dels} | set(eff.dels)
+    out = []
+    have = {p.pred for p in inv}
+    for r in sorted((action.pre | eff.cond) & dels):
+        pred, args = r
+        if pred in have or pred not in fluents:
+            continue
+        choices = [[j for j, a in enumerate(args) if a == value] for value in key]
+        for params in itertools.product(*choices):
+            if len(set(params)) != len(params):
+                continue
+            rest = [j for j in range(len(args)) if j not in params]
+            if len(rest) > 1:
+                continue
+            part = _Part(pred, tuple(params), rest[0] if rest else None)
+            out.append(tuple(sorted(inv + (part,), key=lambda p: (p.pred, p.params))))
+    return out
+
+
+def find_invariants(actions: Sequence[_Action], static: Mapping[str, frozenset[tuple[str, ...]]],
+                    init: Iterable[GAtom], fluents: Mapping[str, int],
+                    max_candidates: int = 300) -> list[Invariant]:
+    """Verified at-most-one invariants (each a tuple of parts), in a deterministic order."""
+    init = [a for a in init if a[0] in fluents]
+    try:
+        ground = _ground_relaxed(actions, static, init)
+    except _TooBig:
+        return []
+    queue: list[Invariant] = []
+    for pred, arity in fluents.items():
+        for counted in range(arity):
+            params = tuple(j for j in range(arity) if j != counted)
+            queue.append((_Part(pred, params, counted),))
+    seen = set(queue)
+    found: list[Invariant] = []
+    explored = 0
+    while queue and explored < max_candidates:
+        inv = queue.pop(0)
+        explored += 1
+        ok, unbalanced = _check_invariant(inv, ground, init)
+        if ok:
+            if not any(set(inv) <= set(other) for other in found):
+                found = [f for f in found if not set(f) <= set(inv)]
+                found.append(inv)
+            continue
+        if unbalanced and len(inv) < 4:
+            # refine from the first few unbalanced adds (of different predicates or actions):
+            # one of them may only be balanced by a part the others cannot give
+            tried = 0
+            for action, eff, atom in unbalanced:
+                for new in _refinements(inv, action, eff, atom, fluents):
+                    if new not in seen:
+                        seen.add(new)
+                        queue.append(new)
+                tried += 1
+                if tried >= 3:
+                    break
+    return found
+
+
 # =========================================================================== names
 
 
@@ -1218,11 +1514,15 @@ class Translation:
     warnings: tuple[str, ...]
     static_predicates: tuple[str, ...]
     notes: tuple[str, ...]
+    predicates: tuple[tuple[str, str], ...] = ()  # PDDL predicate -> its .sc fluent/rigid
 
 
 class _Writer:
     def __init__(self, task: Task, actions: list[_Action], goal: Formula, static: set[str],
-                 notes: list[str], domain_file: str, problem_file: str) -> None:
+                 notes: list[str], domain_file: str, problem_file: str,
+                 invariants: bool = True) -> None:
+        self.want_invariants = invariants
+        self.invariants: list[Invariant] = []
         self.task = task
         self.actions = actions
         self.goal = goal
@@ -1529,9 +1829,52 @@ class _Writer:
             if facts:
                 out.append("initially " + " & ".join(facts) + ".")
         out.append("")
+        inv_lines = self._invariant_lines()
+        if inv_lines:
+            out.append("% ---- state invariants: true in every reachable state (checked by "
+                       "induction over the")
+            out.append("% actions), so they change no plan; they let the solver refute short "
+                       "horizons early")
+            out.extend(inv_lines)
+            out.append("")
         out.append("% ---- goal")
         out.extend(goal_lines)
         return "\n".join(out) + "\n", names
+
+    def _invariant_lines(self) -> list[str]:
+        if not self.want_invariants:
+            return []
+        fluents = {p: self.task.predicates[p].arity for p in self.task.predicates
+                   if p in self.read and p not in self.static}
+        static = {p: frozenset(args for name, args in self.task.init if name == p)
+                  for p in self.static}
+        self.invariants = find_invariants(self.actions, static, self.task.init, fluents)
+        lines: list[str] = []
+        seen: set[str] = set()
+        for inv in self.invariants:
+            k = len(inv[0].params)
+            params = ["X", "Y", "Z", "W"][:k] if k <= 4 else [f"X{i + 1}" for i in range(k)]
+
+            def atom(part: _Part, counted: str, params: list[str] = params) -> str:
+                args: list[Term] = [("?", "")] * self.task.predicates[part.pred].arity
+                for value, position in zip(params, part.params, strict=True):
+                    args[position] = ("?", value)
+                if part.counted is not None:
+                    args[part.counted] = ("?", counted)
+                return self.atom(part.pred, tuple(args), {v: v for v in params + ["C", "D"]})
+
+            for i, first in enumerate(inv):
+                for second in inv[i:]:
+                    if first is second:
+                        if first.counted is None:
+                            continue
+                        text = f"always {atom(first, 'C')} & {atom(first, 'D')} -> C = D."
+                    else:
+                        text = f"always ~({atom(first, 'C')} & {atom(second, 'D')})."
+                    if text not in seen:
+                        seen.add(text)
+                        lines.append(text)
+        return lines
 
     def _decl(self, keyword: str, pred: str, sorts: Sequence[str], category: str = "pred"
               ) -> str:
@@ -1653,7 +1996,7 @@ def read_task(domain_path: str | Path, problem_path: str | Path) -> Task:
 
 
 def translate_full(domain_path: str | Path, problem_path: str | Path, *,
-                   infer_sorts: bool = True,
+                   infer_sorts: bool = True, invariants: bool = True,
                    warn: Callable[[str], None] | None = None) -> Translation:
     """Translate and return the text with its name map, warnings and notes.
 
@@ -1662,13 +2005,17 @@ def translate_full(domain_path: str | Path, problem_path: str | Path, *,
     """
     task = read_task(domain_path, problem_path)
     actions, goal, static, notes = _simplify_task(task, infer_sorts)
-    writer = _Writer(task, actions, goal, static, notes, str(domain_path), str(problem_path))
+    writer = _Writer(task, actions, goal, static, notes, str(domain_path), str(problem_path),
+                     invariants)
     text, names = writer.write()
     sink = warn if warn is not None else (lambda line: sys.stderr.write(line + "\n"))
     for line in task.warnings:
         sink(line)
     static_read = tuple(p for p in task.predicates if p in static and p in writer.read)
-    return Translation(text, names, tuple(task.warnings), static_read, tuple(writer.notes))
+    predicates = tuple((p, writer.names.get("pred", p, "p_")) for p in task.predicates
+                       if p in writer.read)
+    return Translation(text, names, tuple(task.warnings), static_read, tuple(writer.notes),
+                       predicates)
 
 
 def translate(domain_path: str | Path, problem_path: str | Path, *,

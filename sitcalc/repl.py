@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import argparse
 import difflib
-import importlib
 import io
 import os
 import re
@@ -96,22 +95,16 @@ POLL_SECONDS = 0.05  # how often a running solve looks for Ctrl-C
 # --------------------------------------------------------------------------- engine modules
 
 
-def _engine(new: str, old: str) -> ModuleType:
-    """The solver/queries module under its new name (`solver`, `queries`) or its old one."""
-    try:
-        return importlib.import_module(f"sitcalc.{new}")
-    except ModuleNotFoundError as error:
-        if error.name != f"sitcalc.{new}":
-            raise
-        return importlib.import_module(f"sitcalc.{old}")
-
-
 def _solver() -> ModuleType:
-    return _engine("solver", "solve")
+    from . import solver
+
+    return solver
 
 
 def _queries() -> ModuleType:
-    return _engine("queries", "query")
+    from . import queries
+
+    return queries
 
 
 # --------------------------------------------------------------------------- the planner

@@ -7,7 +7,7 @@ checker are exercised too. For each theory:
 * every plan clingo returns (also with `models=3`) is executable and reaches the goal, the
   plans are different, and there are as many as the oracle counts (up to 3);
 * when the oracle exhausted the reachable states without a plan, clingo says UNSOLVABLE
-  (solve.py's loop-free test is complete once the horizon reaches the number of reachable
+  (solver.py's loop-free test is complete once the horizon reaches the number of reachable
   states) and never PLAN_FOUND; UNSOLVABLE is never claimed when a plan exists;
 * `legal(...)` and `holds(...)` queries agree with `evaluate.execute` on random sequences.
 """
@@ -31,9 +31,9 @@ from sitcalc.check import check, check_formula
 from sitcalc.evaluate import execute, goal_holds, holds
 from sitcalc.oracle import OracleResult, shortest_plan
 from sitcalc.parse import parse_formula, parse_text
-from sitcalc.query import query
+from sitcalc.queries import query
 from sitcalc.result import QueryAnswer, Status
-from sitcalc.solve import solve
+from sitcalc.solver import solve
 from sitcalc.theory import Theory
 
 MAX_DEPTH = 12

@@ -20,7 +20,7 @@ from sitcalc.evaluate import (
 )
 from sitcalc.oracle import OracleResult, shortest_plan
 from sitcalc.result import Status
-from sitcalc.solve import solve
+from sitcalc.solver import solve
 from sitcalc.theory import GroundAtom, Theory
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -47,7 +47,7 @@ def theory() -> Theory:
 
 
 def ask(theory: Theory, text: str) -> QueryAnswer:
-    from sitcalc.query import query
+    from sitcalc.queries import query
 
     answer = query(theory, text)
     assert isinstance(answer, QueryAnswer)
@@ -159,7 +159,7 @@ def test_legal_agrees_with_the_reference_interpreter(theory: Theory) -> None:
 
 
 def test_plan_query_returns_a_result(theory: Theory) -> None:
-    from sitcalc.query import query
+    from sitcalc.queries import query
 
     result = query(theory, "?- on(l3) & level = 1.", max_horizon=5)
     assert isinstance(result, Result)
@@ -186,7 +186,7 @@ def test_bad_queries_raise_located_errors(theory: Theory, text: str, message: st
 
 def test_parsed_query_objects_are_accepted(theory: Theory) -> None:
     from sitcalc.parse import parse_query
-    from sitcalc.query import query
+    from sitcalc.queries import query
 
     answer = query(theory, parse_query("legal(do([toggle(l3)], s0))"))
     assert isinstance(answer, QueryAnswer) and answer.index == 0

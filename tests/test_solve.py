@@ -28,7 +28,7 @@ from sitcalc.decode import decode_plan, decode_state
 from sitcalc.errors import SolveError
 from sitcalc.program import Program
 from sitcalc.result import Status, StepStats
-from sitcalc.solve import (
+from sitcalc.solver import (
     changeable_fluents,
     solve_program,
     static_goal_fluents,
@@ -409,7 +409,7 @@ def load(text: str, file: str = "test.sc") -> Theory:
 
 @needs_pipeline
 def test_theory_shortest_plan_and_goal_text() -> None:
-    from sitcalc.solve import solve
+    from sitcalc.solver import solve
 
     theory = load(LIGHTS)
     result = solve(theory)
@@ -421,7 +421,7 @@ def test_theory_shortest_plan_and_goal_text() -> None:
 
 @needs_pipeline
 def test_theory_models_and_min_horizon() -> None:
-    from sitcalc.solve import solve
+    from sitcalc.solver import solve
 
     theory = load(LIGHTS)
     result = solve(theory, models=5)
@@ -434,7 +434,7 @@ def test_theory_models_and_min_horizon() -> None:
 
 @needs_pipeline
 def test_theory_unsolvable_by_the_loop_free_test() -> None:
-    from sitcalc.solve import solve
+    from sitcalc.solver import solve
 
     result = solve(load(COUNTER))
     assert result.status is Status.UNSOLVABLE, result.reason
@@ -446,7 +446,7 @@ def test_theory_unsolvable_by_the_loop_free_test() -> None:
 
 @needs_pipeline
 def test_theory_unsolvable_by_relaxed_reachability() -> None:
-    from sitcalc.solve import solve
+    from sitcalc.solver import solve
 
     theory = load("fluent a. fluent b. action flip. flip causes a. goal b.\n")
     result = solve(theory)
@@ -478,7 +478,7 @@ def test_theory_unsolvable_by_the_static_goal_test() -> None:
 
 @needs_pipeline
 def test_theory_timeout_and_no_plan_within_horizon() -> None:
-    from sitcalc.solve import solve
+    from sitcalc.solver import solve
 
     theory = load(LADDER)
     assert solve(theory, max_horizon=10).status is Status.NO_PLAN_WITHIN_HORIZON
@@ -490,7 +490,7 @@ def test_theory_timeout_and_no_plan_within_horizon() -> None:
 
 @needs_pipeline
 def test_theory_stats() -> None:
-    from sitcalc.solve import solve
+    from sitcalc.solver import solve
 
     result = solve(load(LIGHTS))
     stats = result.stats

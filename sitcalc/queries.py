@@ -14,8 +14,6 @@ fluent, or a value outside its sort).
 from __future__ import annotations
 
 import re
-import sys
-import types
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -26,7 +24,7 @@ from .errors import CpmpError, QueryError, SolveError
 from .evaluate import Failure, State, atom_str, ground_actions, progress
 from .program import Program
 from .result import QueryAnswer, Result
-from .solve import LOOPFREE, Session, query_atom
+from .solver import LOOPFREE, Session, query_atom
 from .theory import GroundAtom, Theory
 
 __all__ = ["Replay", "execute_program", "holds", "legal", "query"]
@@ -51,7 +49,7 @@ def query(theory: Theory, text_or_query: str | Query, **solve_options: Any
         parsed = text_or_query
     if isinstance(parsed, PlanQuery):
         from .check import check_formula
-        from .solve import solve
+        from .solver import solve
 
         goal = check_formula(theory, parsed.goal, where="goal", text=text)
         return solve(theory, goal, **solve_options)
@@ -276,18 +274,3 @@ def holds(theory: Theory, formula: Formula, actions: Sequence[GroundAtom], *,
     if outcome.result == "UNKNOWN":  # pragma: no cover - no time limit here
         raise SolveError("clingo gave no answer to the projection query")
     return QueryAnswer(outcome.result == "SAT", "holds")
-
-
-# --------------------------------------------------------------------------- sitcalc.query(...)
-
-
-class _CallableModule(types.ModuleType):
-    """Importing the submodule `sitcalc.query` rebinds the package attribute `sitcalc.query`
-    (the API function) to this module; calling the module calls `query`."""
-
-    def __call__(self, theory: Theory, text_or_query: str | Query,
-                 **solve_options: Any) -> QueryAnswer | Result:
-        return query(theory, text_or_query, **solve_options)
-
-
-sys.modules[__name__].__class__ = _CallableModule

@@ -40,9 +40,7 @@ interrupted) -> TIMEOUT.
 from __future__ import annotations
 
 import re
-import sys
 import time
-import types
 from collections import deque
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
@@ -600,19 +598,3 @@ def parse_goal(theory: Theory, text: str) -> Formula:
     if body.startswith("?-"):
         body = " " * (len(text) - len(text.lstrip()) + 2) + body[2:]  # keep the columns
     return check_formula(theory, parse_formula(body), where="goal", text=text)
-
-
-# --------------------------------------------------------------------------- sitcalc.solve(...)
-
-
-class _CallableModule(types.ModuleType):
-    """Importing the submodule `sitcalc.solve` rebinds the package attribute `sitcalc.solve`
-    (the API function) to this module; calling the module calls `solve`, so both readings of
-    `sitcalc.solve` keep working whatever was imported first."""
-
-    def __call__(self, theory: Theory, goal: Formula | str | None = None,
-                 **options: Any) -> Result:
-        return solve(theory, goal, **options)
-
-
-sys.modules[__name__].__class__ = _CallableModule
