@@ -501,3 +501,81 @@ def test_forall_becomes_not_aux_over_counterexamples() -> None:
     text = compile_theory(th, goal(th, "~exists X: obj. p(X) & q(X, X)")).part_text("check")
     assert "aux_2_exists(t) :- holds(p(X),t), holds(q(X,X),t)." in text
     assert "goal(t) :- not aux_2_exists(t)." in text
+
+
+def test_functional_effects_and_ssa_agree() -> None:
+    head = """
+        sort level = 0..3.
+        fluent floor : level.
+        fluent lit.
+        action goto(level).
+        action press.
+        poss(goto(L), S) <-> L != floor(S).
+        initially floor = 0.
+        goal floor = 2 & lit.
+    """
+    effects = theory(head + """
+        goto(L) causes floor = L.
+        press causes lit if floor = 3.
+    """)
+    ssa = theory(head + """
+        floor(do(A, S)) = Y <-> A = goto(Y) | floor(S) = Y & ~exists L: level. A = goto(L).
+        lit(do(A, S)) <-> A = press & floor(S) = 3 | lit(S).
+    """)
+    first, second = compile_theory(effects), compile_theory(ssa)
+    assert shortest(first) == (3, {("goto(3)", "press", "goto(2)")})
+    for n in range(4):
+        assert plans(first, n) == plans(second, n), n
+
+
+def test_static_fluents_and_step_independent_auxiliaries() -> None:
+    th = theory("""
+        sort obj = {a, b, c}.
+        fluent big(obj).
+        fluent held(obj).
+        action take(obj).
+        poss(take(X), S) <-> big(X, S) & forall Y: obj. big(Y, S) -> Y = X | ~held(Y, S).
+        take(X) causes held(X).
+        initially big(a) & big(b).
+        goal held(a) & held(b).
+    """)
+    program = compile_theory(th)
+    step = program.part_text("step")
+    # big is static (no axiom changes it): read in state 0, never at t-1
+    assert "holds(big(X),0)" in step and "holds(big(X),t-1)" not in step
+    # only big objects can be taken, so only those are actions
+    assert {a for a in base_atoms(program) if a.startswith("action(")} == {
+        "action(take(a))", "action(take(b))"}
+    # take(a) needs ~held(b) and take(b) needs ~held(a): one of them, never both
+    assert shortest(program) is None
+    assert plans(compile_theory(th, goal(th, "held(a) | held(b)")), 1) == {
+        ("take(a)",), ("take(b)",)}
+    th2 = theory("""
+        sort obj = {a, b, c}.
+        rigid big(obj).
+        big(a). big(b).
+        fluent held(obj).
+        action take(obj).
+        poss(take(X), S) <-> forall Y: obj. big(Y) -> held(Y, S) | Y = X.
+        take(X) causes held(X).
+        goal held(c).
+    """)
+    program = compile_theory(th2)
+    # forall over a rigid-only body with a fluent: the auxiliary needs the step
+    assert "aux_" in program.part_text("step")
+    assert shortest(program) is None  # take(c) needs a and b held; take(a) needs b held
+
+
+def test_uncommon_variable_names() -> None:
+    th = theory("""
+        sort obj = {a, b}.
+        fluent p(obj).
+        action mk(obj).
+        poss(mk(_x), S) <-> ~p(_x, S).
+        mk(_x) causes p(_x).
+        goal p(a) & p(b).
+    """)
+    program = compile_theory(th)
+    rules = [line for line in program.text().splitlines() if not line.startswith("%")]
+    assert not [line for line in rules if "_x" in line]
+    assert shortest(program) == (2, {("mk(a)", "mk(b)"), ("mk(b)", "mk(a)")})
