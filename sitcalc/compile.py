@@ -22,7 +22,6 @@ deterministic: same theory, same text.
 
 from __future__ import annotations
 
-import importlib.resources
 import re
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, fields, is_dataclass
@@ -63,8 +62,9 @@ from .ast import (
     Var,
     VarDecl,
 )
-from .errors import CheckError
+from .errors import CheckError, CpmpError
 from .program import PARTS, Program
+from .resources import encoding_text
 from .theory import Signature, Theory
 
 __all__ = ["compile_theory", "compile_text", "fixed_parts", "show_formula", "show_term"]
@@ -575,18 +575,15 @@ _HEADER = re.compile(r"^#program\s+(base|step|check)\s*(\(\s*t\s*\))?\s*\.\s*$",
 
 def _encoding_text() -> str:
     try:
-        resource = importlib.resources.files("encodings").joinpath("sitcalc.lp")
-        if resource.is_file():
-            return resource.read_text(encoding="utf-8")
-    except (ModuleNotFoundError, OSError):  # pragma: no cover - depends on the installation
-        pass
-    # The standard library has a package named `encodings` that shadows ours; the project's
-    # `encodings/` directory lies next to the `sitcalc` package (source tree and installed).
-    path = Path(__file__).resolve().parent.parent / "encodings" / "sitcalc.lp"
-    try:
-        return path.read_text(encoding="utf-8")
-    except OSError as error:  # pragma: no cover - a broken installation
-        raise CheckError(f"cannot read the fixed encoding {path}: {error}") from None
+        return encoding_text("sitcalc.lp")
+    except OSError:
+        # An editable install makes `cpmp_encodings` a namespace package whose resource
+        # reader fails (NotADirectoryError); the source tree has the file next to sitcalc/.
+        path = Path(__file__).resolve().parent.parent / "encodings" / "sitcalc.lp"
+        try:
+            return path.read_text(encoding="utf-8")
+        except OSError as error:  # pragma: no cover - a broken installation
+            raise CpmpError(f"the encoding sitcalc.lp is missing: {error}") from None
 
 
 def fixed_parts() -> dict[str, str]:
@@ -1162,7 +1159,10 @@ class Compiler:
     def quant(self, st: Stmt, phi: Quant, ctx: Ctx, positive: bool) -> list[list[Lit]]:
         free = self.free(st, phi, ctx)
         inner, bound = self.bind(st, phi, ctx)
-        if (phi.kind == "exists") == positive:  # exists X. phi, or ~forall X. phi
+        existential = (phi.kind == "exists") == positive  # exists X. phi, ~forall X. phi
+        if any(not isinstance(st.env[v], ActionDom) and not st.env[v] for v in bound):
+            return [] if existential else [[]]  # over an empty sort
+        if existential:
             return self.bodies(st, phi.body, inner, positive)
         # forall X. phi: every X satisfies phi; ~exists X. phi: every X satisfies ~phi
         body_positive = phi.kind == "forall"
