@@ -32,12 +32,15 @@ Decisions where the language contract is silent:
   sort a variable. A variable in arithmetic or in `< <= > >=` must have integer values only.
   A functional fluent may be compared, used in arithmetic or be an effect's value, but not
   be an argument of another symbol.
-* Free variables: universally quantified in effect axioms, `initially`, `always` and facts
-  with `s0`. In a precondition or successor state axiom a free variable must be an argument
-  of the head (`exists` is required otherwise: the universal reading of a body-only variable
-  is almost never what the author meant). A goal (statement or `check_formula`) may not
-  have free variables. A name may not be both free and quantified in one statement, nor be
-  quantified again inside its own scope.
+* Free variables (the contract: universally quantified over the statement): in effect
+  axioms, `initially`, `always`, facts with `s0`, goals and query formulas they are read
+  universally (a goal `on(X, table)` asks for every X). In a precondition or successor state
+  axiom, a variable of the body that is not an argument of the head is read existentially,
+  `poss(a(X), S) <-> p(X, Y)` as `poss(a(X), S) <-> exists Y. p(X, Y)`: that is the universal
+  closure of the "if" half of the axiom, as in Prolog and Golog, and the only reading under
+  which the "iff" makes sense. The checked axiom carries that `exists` explicitly. A name may
+  not be both free and quantified in one statement, nor be quantified again inside its own
+  scope.
 * Axiom heads: `poss(a(X1, ..), S)` and `f(X1, .., do(A, S)) (= Y)` take distinct variables.
   Effects may cause shared fluents; rigids never change and cannot be effects.
 * Initial situation: `initially` takes a conjunction (optionally under `forall`) of
@@ -478,9 +481,19 @@ class _Stmt:
         self.action_vars = action_vars
         self.binders: list[_Binder] = []
         self.free: dict[str, _Binder] = {}
+        self.body_free: list[_Binder] = []  # free variables first met in the formula
         self.scopes: list[dict[str, _Binder]] = []
         self.quantified_names: dict[str, int] = {}  # name -> first quantified binder
         self.poison = 0
+
+    def quantify_free(self, formula: Formula, kind: str) -> Formula:
+        """Bind the formula's own free object variables (checked) by one `kind` quantifier."""
+        decls = tuple(VarDecl(b.name, _set_of(b.domain, b.pos), b.pos)
+                      for b in self.body_free
+                      if not b.poisoned and b.kind == "object" and b.domain is not None)
+        if not decls:
+            return formula
+        return Quant(kind, decls, formula, getattr(formula, "pos", NOPOS))
 
     # ----------------------------------------------------------------- variables
     def _new(self, name: str, pos: Pos, **kw: object) -> _Binder:
@@ -512,6 +525,8 @@ class _Stmt:
                 self.errors.add(f"variable {var.name} in {self.where} is not an argument of "
                                 f"{self.head}; quantify it (exists {var.name}. ...)", var.pos)
                 b.poisoned = True
+            else:
+                self.body_free.append(b)
         if self.poison:
             b.poisoned = True
         return b
@@ -1092,8 +1107,8 @@ class _Checker:
             formula = self._closed(sc, st.formula)
             self.constraints.append(Always(formula, st.pos))
         elif isinstance(st, Goal):
-            sc = _Stmt(self, index, "goal", free="error")
-            formula = self._closed(sc, st.formula)
+            sc = _Stmt(self, index, "goal")
+            formula = sc.quantify_free(self._closed(sc, st.formula), "forall")
             self.goals.append(Goal(formula, st.pos))
         # declarations were handled by _declare; includes are resolved by the parser
         elif not isinstance(st, SortDecl | FluentDecl | RigidDecl | ActionDecl | Include):
@@ -1145,7 +1160,7 @@ class _Checker:
         if not isinstance(st.sit, Var):
             self.errors.add(f"the situation of a precondition axiom must be a variable "
                             f"(poss({app.name}, S))", getattr(st.sit, "pos", st.pos))
-        sc = _Stmt(self, index, where, sit_mode="poss", sit_var=sit_name, free="head",
+        sc = _Stmt(self, index, where, sit_mode="poss", sit_var=sit_name, free="exists",
                    head=app.name)
         sc.head_var(Var(sit_name, getattr(st.sit, "pos", st.pos)), fixed="situation")
         form = f"poss({app.name}({', '.join(f'X{k + 1}' for k in range(sym.arity))}), S)" \
@@ -1161,7 +1176,8 @@ class _Checker:
         checked = PossAxiom(App(app.name, args or (), app.pos, None, K.ACTION),
                             Var(sit_name, getattr(st.sit, "pos", st.pos), None, "situation"),
                             body, st.pos)
-        self.poss[app.name] = sc.finish(checked)  # type: ignore[assignment]
+        finished: PossAxiom = sc.finish(checked)  # type: ignore[assignment]
+        self.poss[app.name] = replace(finished, body=sc.quantify_free(finished.body, "exists"))
 
     def _ssa(self, index: int, st: SSAxiom) -> None:
         head = st.fluent
@@ -1178,7 +1194,7 @@ class _Checker:
         sym = res
         a_name, s_name = st.action_var.name, st.sit.name
         where = f"the successor state axiom for {sym.name}"
-        sc = _Stmt(self, index, where, sit_mode="ssa", sit_var=s_name, free="head",
+        sc = _Stmt(self, index, where, sit_mode="ssa", sit_var=s_name, free="exists",
                    head=f"the head {sym.name}(..., do({a_name}, {s_name}))",
                    action_vars=True)
         if a_name == s_name:
@@ -1220,7 +1236,8 @@ class _Checker:
         checked = SSAxiom(App(head.name, args or (), head.pos, None, sym.kind),
                           Var(a_name, st.action_var.pos, None, "action"),
                           Var(s_name, st.sit.pos, None, "situation"), value, body, st.pos)
-        self.ssas[sym.name] = sc.finish(checked)  # type: ignore[assignment]
+        finished: SSAxiom = sc.finish(checked)  # type: ignore[assignment]
+        self.ssas[sym.name] = replace(finished, body=sc.quantify_free(finished.body, "exists"))
 
     def _effect(self, index: int, st: EffectAxiom) -> None:
         sc = _Stmt(self, index, "an effect axiom")
@@ -1579,22 +1596,18 @@ def check_formula(theory: Theory, formula: Formula, *, where: str = "goal",
                   text: str | None = None, free_vars: bool | None = None) -> Formula:
     """Check a goal or query formula against a checked theory.
 
-    No situation terms are allowed (the situation is implicit). In a goal or a query
-    (`where` is "goal" or "query") every variable must be quantified: a free variable is an
-    error, since a planner user would otherwise not know whether it is meant for some or for
-    every value. With `free_vars=True` (or any other `where`, e.g. "formula" or "a state
-    constraint") free variables are universally quantified over their inferred sorts, as in
-    a theory's statements. `text`, when given, is the source the formula was read from (for
-    the line shown under an error).
+    No situation terms are allowed (the situation is implicit). Free variables are
+    universally quantified over their inferred sorts, as in a theory's statements; the
+    checked formula binds them with an explicit `forall`. With `free_vars=False` a free
+    variable is an error instead. `text`, when given, is the source the formula was read
+    from (for the line shown under an error).
     """
-    if free_vars is None:
-        free_vars = where not in ("goal", "query")
     ck = _Checker(theory.source, _Tables.of_theory(theory), text)
-    sc = _Stmt(ck, _EVERYTHING, where, free="universal" if free_vars else "error")
+    sc = _Stmt(ck, _EVERYTHING, where, free="error" if free_vars is False else "universal")
     checked = sc.formula(formula)
     sc.resolve()
     ck.errors.raise_if_any()
-    return sc.finish(checked)  # type: ignore[return-value]
+    return sc.quantify_free(sc.finish(checked), "forall")  # type: ignore[arg-type]
 
 
 def check_action(theory: Theory, term: Term, *, text: str | None = None) -> App:

@@ -274,10 +274,20 @@ def test_quantified_twice_and_shadowing() -> None:
               "X is quantified twice")
 
 
-def test_free_variable_in_ssa_body() -> None:
-    one_error("sort b = {b1}.\nfluent p(b).\naction a(b).\n"
-              "p(X, do(A, S)) <-> A = a(Y) | p(X, S).\n", 4, 26,
-              "variable Y in the successor state axiom for p is not an argument of the head")
+def test_body_only_variables_of_poss_and_ssa_are_existential() -> None:
+    theory = check(parse_text(
+        "sort block = {a, b}.\nfluent on(block, block).\naction pickup(block).\n"
+        "poss(pickup(X), S) <-> ~on(Y, X).\n"
+        "fluent p(block).\np(X, do(A, S)) <-> A = pickup(Y) & on(X, Y) | p(X, S).\n",
+        "t.sc"))
+    (poss,) = theory.poss
+    assert isinstance(poss.body, Quant) and poss.body.kind == "exists"
+    assert [d.name for d in poss.body.vars] == ["Y"]
+    (ssa,) = theory.ssas
+    assert isinstance(ssa.body, Quant) and ssa.body.kind == "exists"
+    assert [d.name for d in ssa.body.vars] == ["Y"]
+    y = [v for v in _walk(ssa.body) if isinstance(v, Var) and v.name == "Y"]
+    assert y and all(v.domain == ("a", "b") for v in y)
 
 
 def test_action_variable_with_a_sort() -> None:
@@ -409,9 +419,19 @@ def test_check_formula_gives_domains_and_kinds(phone: Theory) -> None:
     assert phi.body.term.kind == K.FLUENT
 
 
-def test_check_formula_rejects_free_variables_in_goals(phone: Theory) -> None:
+def test_free_variables_of_goals_are_universal(phone: Theory) -> None:
+    phi = check_formula(phone, parse_formula("pressed(K)", "<goal>"), text="pressed(K)")
+    assert isinstance(phi, Quant) and phi.kind == "forall"
+    assert [d.name for d in phi.vars] == ["K"]
+    theory = check(parse_text("sort b = {b1, b2}.\nfluent p(b).\ngoal p(B).\n", "g.sc"))
+    (goal,) = theory.goals
+    assert isinstance(goal.formula, Quant) and goal.formula.kind == "forall"
+
+
+def test_check_formula_rejects_free_variables_on_request(phone: Theory) -> None:
     with pytest.raises(CheckErrors) as info:
-        check_formula(phone, parse_formula("pressed(B)", "<goal>"), text="pressed(B)")
+        check_formula(phone, parse_formula("pressed(B)", "<goal>"), text="pressed(B)",
+                      free_vars=False)
     (error,) = info.value.errors
     assert "goal has a free variable B; quantify it" in error.message
     assert error.render().splitlines()[1:] == ["    pressed(B)", "            ^"]
@@ -422,7 +442,7 @@ def test_check_formula_free_variables_on_request(phone: Theory) -> None:
     variables = [v for v in _walk(phi) if isinstance(v, Var)]
     assert {v.domain for v in variables} == {phone.sort_map["button"]}
     phi2 = check_formula(phone, parse_formula("pressed(B)"), where="formula")
-    assert isinstance(phi2, Atom)
+    assert isinstance(phi2, Quant) and isinstance(phi2.body, Atom)
 
 
 def test_check_formula_rejects_situations_and_unknown_symbols(phone: Theory) -> None:

@@ -267,7 +267,9 @@ def test_holds_with_action_variable_and_free_variables() -> None:
     assert holds(theory, phi, s0)  # B free: for every button
     s1 = state_of(theory, ["push(key2)"])
     assert not holds(theory, phi, s1)
-    assert holds(theory, phi, s1, {"B": "key1"})
+    open_phi = phi.body  # the checked formula binds B by forall; its body has B free
+    assert holds(theory, open_phi, s1, {"B": "key1"})
+    assert not holds(theory, open_phi, s1, {"B": "key2"})
     assert holds(theory, formula(theory, "exists B: button. pressed(B)"), s1)
     assert not holds(theory, formula(theory, "forall B: button. pressed(B)"), s1)
 

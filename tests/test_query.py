@@ -69,6 +69,9 @@ def ask(theory: Theory, text: str) -> QueryAnswer:
         ("holds(forall L: lamp. ~on(L), s0)", True),
         ("holds(forall L: lamp. ~on(L), do([], s0))", True),
         ("holds(on(l3) <-> on(l1), do([toggle(l1), toggle(l3)], s0))", True),
+        # a free variable is universally quantified (SC-LANGUAGE.md, Formulas)
+        ("holds(~on(L), s0)", True),
+        ("holds(~on(L), do([toggle(l2)], s0))", False),
     ],
 )
 def test_holds(theory: Theory, text: str, expected: bool) -> None:
@@ -172,7 +175,6 @@ def test_plan_query_returns_a_result(theory: Theory) -> None:
         ("legal(do([toggle(X)], s0))", "ground"),
         ("legal(do([toggle(l4)], s0))", "l4"),
         ("legal(do([push(l1)], s0))", "push"),
-        ("holds(on(L), s0)", "L"),
         ("holds(on(l1, l2), s0)", ""),
     ],
 )
