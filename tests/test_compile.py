@@ -7,8 +7,12 @@ Each test compiles a small theory, grounds `base`, `step(1..n)` and `check(n)` w
 from __future__ import annotations
 
 import itertools
+import os
+import subprocess
+import sys
 from collections.abc import Sequence
 from dataclasses import replace
+from pathlib import Path
 
 import clingo
 import pytest
@@ -160,6 +164,21 @@ def test_compilation_is_deterministic() -> None:
     second = compile_text(theory(PHONE))
     third = compile_text(check(parse_text(PHONE, "t.sc")))
     assert first == second == third
+
+
+def test_compilation_does_not_depend_on_hash_seeds(tmp_path: Path) -> None:
+    source = tmp_path / "phone.sc"
+    source.write_text(PHONE + "\n" + BLOCKS_SSA.replace("goal", "always true. %"))
+    script = ("import sys; from sitcalc.parse import parse_file; from sitcalc.check import check;"
+              " from sitcalc.compile import compile_text;"
+              " sys.stdout.write(compile_text(check(parse_file(sys.argv[1]))))")
+    outputs = set()
+    for seed in ("1", "2", "3"):
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        done = subprocess.run([sys.executable, "-c", script, str(source)], env=env,
+                              capture_output=True, text=True, check=True)
+        outputs.add(done.stdout)
+    assert len(outputs) == 1 and "#program check(t)." in outputs.pop()
 
 
 def test_comments_name_file_and_line() -> None:
