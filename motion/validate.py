@@ -1,0 +1,660 @@
+"""Validation by replay: an independent check of a decoded CPMP trajectory.
+
+`validate(traj, theory, world)` replays the trajectory at fine resolution in pybullet and
+checks it against the theory's semantics, without reading anything the planner computed
+(no regions, no motion facts, no roadmap):
+
+* the plan is executed with the plain-Python semantics (`sitcalc.evaluate.execute`); the
+  situations `s0 .. sn` give, per situation, the shared-fluent valuation (the ground shared
+  atoms that are true, restricted to the atoms the world labels) and the movable-state
+  obstacles present (each obstacle's `present_while` formula, checked against the theory and
+  evaluated with `sitcalc.evaluate.holds`);
+* every consecutive waypoint pair is interpolated so that no joint moves more than
+  `resolution` between checked states (`motion.collision.interpolate`), and every state is
+  placed in pybullet (DIRECT mode, a private client): no link may meet a static obstacle, a
+  present movable-state obstacle, or another link (self-collision); the hand (and the links
+  below it) may touch only objects that a `hand_near` label refers to; any other link meeting
+  an object is a collision; the joint limits must hold;
+* the labels (the world's labeling functions at the hand point, which pybullet's forward
+  kinematics places) must equal the valuation of the robot's current situation everywhere,
+  except that each plan step whose action changes shared atoms changes the labels exactly
+  once, directly from the valuation before to the valuation after, between two waypoints of
+  that step; a step whose action changes no shared atom does not move the robot (it has no
+  waypoints, or only copies of the current configuration).
+
+Which situation the robot is in: the waypoints of step k (1-based) move the robot inside
+`s(k-1)` to the start of the chosen transition and across it (motion/trajectory.py); the
+label change is the moment the action happens, so states of step k from the change on are in
+`s(k)`. Step 0 (the start) is in `s0`; moves tagged `len(plan) + 1` are in `s(n)`.
+
+A failure raises `sitcalc.errors.ValidationError` naming the plan step, the action, the
+waypoint index and what went wrong; success returns a `ValidationReport`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from sitcalc.errors import CpmpError, MotionError, ValidationError
+from sitcalc.evaluate import State, atom_str, execute, ground_atoms, holds
+from sitcalc.theory import Theory
+
+from .collision import interpolate, make_checker
+from .geometry import LabelFunctions
+from .roadmap import start_configuration
+from .trajectory import Trajectory
+from .world import World
+
+START_TOLERANCE = 1e-6  # radians: the first waypoint must be the world's start configuration
+STILL_TOLERANCE = 1e-6  # radians: a step without shared effects must not move the robot
+
+
+@dataclass(frozen=True)
+class ValidationReport:
+    """What a successful replay checked.
+
+    `states`: configurations checked (waypoints and interpolated states); `segments`:
+    consecutive waypoint pairs replayed; `label_changes`: label changes seen (one per plan step
+    with shared effects); `transitions`: where they were, `(step, waypoint before, waypoint
+    after)`; `steps`: plan length; `goal_reached`: the theory's goals hold after the plan;
+    `seconds`: wall time of the replay."""
+
+    states: int
+    segments: int
+    label_changes: int
+    transitions: tuple[tuple[int, int, int], ...]
+    steps: int
+    goal_reached: bool
+    seconds: float
+    resolution: float
+    backend: str
+
+
+# --------------------------------------------------------------------------- pybullet replay
+
+
+class PybulletReplay:
+    """A pybullet scene (DIRECT mode) that names what the robot meets in a configuration.
+
+    It reuses the pybullet backend's loading (robot URDF with a fixed base, one static body per
+    obstacle and object) and asks `getClosestPoints` for every pair within 0, without stopping
+    at the first contact, so a failure can say which link met which body."""
+
+    def __init__(self, world: World) -> None:
+        from .pybullet_backend import PybulletChecker
+
+        self.world = world
+        self.checker = PybulletChecker(world)
+        self.p = self.checker.p
+        model = self.checker.kin.model
+        self.link_names = list(model.links)
+        self.root_name = model.root
+        self.hand_index = self.checker.kin.hand_index
+        self.hand_offset = np.asarray(world.robot.hand_offset, dtype=float)
+        n_obstacles = len(world.obstacles)
+        self.bodies: list[tuple[int, str, str, str | None]] = []  # (id, kind, name, condition)
+        for index, (body, _owner) in enumerate(self.checker.scene):
+            if index < n_obstacles:
+                obstacle = world.obstacles[index]
+                kind = "movable" if obstacle.movable else "static"
+                self.bodies.append((body, kind, obstacle.name, obstacle.condition_text))
+            else:
+                obj = world.objects[index - n_obstacles]
+                self.bodies.append((body, "object", obj.name, None))
+
+    def link_name(self, index: int) -> str:
+        return self.root_name if index < 0 else self.link_names[index]
+
+    def set(self, q: np.ndarray) -> None:
+        self.checker._set(np.asarray(q, dtype=float))
+
+    def hand_point(self) -> np.ndarray:
+        """The hand point of the configuration last `set`, from pybullet's kinematics."""
+        p = self.p
+        cid = self.checker.client
+        if self.hand_index < 0:
+            pos, orn = p.getBasePositionAndOrientation(self.checker.body, physicsClientId=cid)
+        else:
+            state = p.getLinkState(
+                self.checker.body,
+                self.hand_index,
+                computeForwardKinematics=True,
+                physicsClientId=cid,
+            )
+            pos, orn = state[4], state[5]
+        rot = np.asarray(p.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        return np.asarray(pos, dtype=float) + rot @ self.hand_offset
+
+    def meets(self) -> list[tuple[str, str, str, str | None]]:
+        """Every (link, body kind, body name, condition) in contact in the configuration last
+        `set`; self-collisions are `(link, "self", other link, None)`."""
+        p = self.p
+        cid = self.checker.client
+        robot = self.checker.body
+        found: list[tuple[str, str, str, str | None]] = []
+        seen: set[tuple[int, int]] = set()
+        for body, kind, name, condition in self.bodies:
+            for point in p.getClosestPoints(robot, body, 0.0, physicsClientId=cid):
+                if point[8] > 0.0 or (point[3], body) in seen:
+                    continue
+                seen.add((point[3], body))
+                found.append((self.link_name(point[3]), kind, name, condition))
+        for a, b in self.checker.pairs:
+            points = p.getClosestPoints(
+                robot, robot, 0.0, linkIndexA=a, linkIndexB=b, physicsClientId=cid
+            )
+            if any(point[8] <= 0.0 for point in points):
+                found.append((self.link_name(a), "self", self.link_name(b), None))
+        return found
+
+    def is_hand_link(self, link: str) -> bool:
+        names = {self.link_name(i) for i in self.checker.hand_links}
+        return link in names
+
+    def close(self) -> None:
+        self.checker.close()
+
+
+# --------------------------------------------------------------------------- the situations
+
+
+@dataclass(frozen=True)
+class _Situations:
+    states: tuple[State, ...]
+    valuations: tuple[frozenset[str], ...]  # shared labeled atoms true in s_k
+    present: tuple[frozenset[str], ...]  # movable-state obstacles present in s_k
+
+
+def shared_atoms(theory: Theory) -> tuple[str, ...]:
+    """Every ground atom of the theory's shared fluents, in `.sc` syntax."""
+    out: list[str] = []
+    for sig in theory.shared:
+        out.extend(atom_str(a) for a in ground_atoms(theory, sig.name))
+    return tuple(out)
+
+
+def valuation(theory: Theory, state: State, atoms: frozenset[str]) -> frozenset[str]:
+    """The shared atoms among `atoms` that are true in `state`."""
+    names = {sig.name for sig in theory.shared}
+    return frozenset(s for s in (atom_str(a) for a in state.true if a[0] in names) if s in atoms)
+
+
+def obstacle_conditions(theory: Theory, world: World) -> dict[str, object]:
+    """Each movable-state obstacle's `present_while`, checked against `theory`."""
+    from sitcalc.check import check_formula
+
+    out: dict[str, object] = {}
+    for obstacle in world.movable_obstacles:
+        formula = obstacle.condition
+        if formula is None:
+            from sitcalc.parse import parse_formula
+
+            formula = parse_formula(
+                obstacle.condition_text or "", f"<present_while of {obstacle.name}>"
+            )
+        try:
+            out[obstacle.name] = check_formula(
+                theory, formula, where="obstacle", text=obstacle.condition_text, free_vars=True
+            )
+        except CpmpError as exc:
+            raise ValidationError(
+                f"the obstacle {obstacle.name!r} of the world: its present_while "
+                f"{obstacle.condition_text!r} does not fit the theory: {exc}"
+            ) from None
+    return out
+
+
+def situations(
+    theory: Theory, world: World, plan: Sequence[str], labeled: frozenset[str]
+) -> _Situations:
+    try:
+        run = execute(theory, list(plan))
+    except CpmpError as exc:
+        raise ValidationError(f"the plan cannot be read: {exc}") from None
+    if not run.ok:
+        assert run.index is not None
+        raise ValidationError(
+            f"plan step {run.index + 1} ({plan[run.index]}): the action is not executable "
+            f"in its situation: {run.failure}"
+        )
+    conditions = obstacle_conditions(theory, world)
+    present = tuple(
+        frozenset(name for name, phi in conditions.items() if holds(theory, phi, state))  # type: ignore[arg-type]
+        for state in run.states
+    )
+    values = tuple(valuation(theory, state, labeled) for state in run.states)
+    return _Situations(run.states, values, present)
+
+
+# --------------------------------------------------------------------------- validation
+
+
+def _atoms(atoms: frozenset[str] | set[str]) -> str:
+    return "{" + ", ".join(sorted(atoms)) + "}" if atoms else "{}"
+
+
+def _difference(seen: frozenset[str], expected: frozenset[str]) -> str:
+    parts = []
+    extra = seen - expected
+    missing = expected - seen
+    if extra:
+        parts.append(f"{', '.join(sorted(extra))} true but expected false")
+    if missing:
+        parts.append(f"{', '.join(sorted(missing))} false but expected true")
+    return "; ".join(parts)
+
+
+class _Validator:
+    def __init__(
+        self, traj: Trajectory, theory: Theory, world: World, resolution: float, backend: str
+    ) -> None:
+        self.traj = traj
+        self.theory = theory
+        self.world = world
+        self.resolution = resolution
+        self.backend = backend
+        self.plan = tuple(traj.plan)
+        self.n = len(self.plan)
+        self.labels = LabelFunctions(world)
+        shared = shared_atoms(theory)
+        label_atoms = set(world.label_atoms)
+        unlabeled = [a for a in shared if a not in label_atoms]
+        if unlabeled:
+            raise ValidationError(
+                "the world gives no labeling function for the shared atom(s) "
+                f"{', '.join(unlabeled)}, so the replay cannot check them"
+            )
+        self.compared = frozenset(shared)
+        self.compared_index = [j for j, a in enumerate(world.label_atoms) if a in self.compared]
+        self.touchable = frozenset(
+            label.object for label in world.labels if label.kind == "hand_near"
+        )
+        self.sit = situations(theory, world, self.plan, self.compared)
+        from .robot import Kinematics
+
+        kin = Kinematics(world.robot)
+        model = kin.model
+        self.hand_link_names = frozenset(
+            model.root if i < 0 else model.links[i] for i in kin.hand_links
+        )
+        self.states = 0
+        self.segments = 0
+        self.observed: list[tuple[int, int, int]] = []
+
+    # ------------------------------------------------------------------ naming
+
+    def where(self, step: int, index: int, detail: str = "") -> str:
+        if 1 <= step <= self.n:
+            head = f"plan step {step} ({self.plan[step - 1]})"
+        elif step == 0:
+            head = "the start (step 0)"
+        else:
+            head = f"after the plan (step {step})"
+        return f"{head}, waypoint {index}{detail}"
+
+    def fail(self, step: int, index: int, message: str, detail: str = "") -> None:
+        raise ValidationError(f"{self.where(step, index, detail)}: {message}")
+
+    # ------------------------------------------------------------------ structure
+
+    def check_structure(self) -> None:
+        traj = self.traj
+        dof = self.world.robot.dof
+        if not traj.waypoints:
+            raise ValidationError("the trajectory has no waypoints")
+        if len(traj.joint_names) != dof:
+            raise ValidationError(
+                f"the trajectory has {len(traj.joint_names)} joints, the world's robot {dof}"
+            )
+        previous = 0
+        for index, w in enumerate(traj.waypoints):
+            if len(w.q) != dof:
+                self.fail(w.step, index, f"{len(w.q)} joint values, the robot has {dof}")
+            if not all(np.isfinite(w.q)):
+                self.fail(w.step, index, "a joint value is not finite")
+            if w.step < previous:
+                self.fail(w.step, index, f"steps go backwards (from {previous} to {w.step})")
+            if w.step > self.n + 1:
+                self.fail(w.step, index, f"step {w.step} is beyond the plan of {self.n} steps")
+            expected = self.plan[w.step - 1] if 1 <= w.step <= self.n else None
+            if w.action != expected:
+                self.fail(
+                    w.step, index, f"tagged with action {w.action!r}, the plan has {expected!r}"
+                )
+            previous = w.step
+        first = traj.waypoints[0]
+        if first.step != 0:
+            self.fail(
+                first.step, 0, "the trajectory must start with the start configuration (step 0)"
+            )
+        start = start_configuration(self.world)
+        gap = float(np.max(np.abs(np.asarray(first.q) - start)))
+        if gap > START_TOLERANCE:
+            self.fail(
+                0,
+                0,
+                f"the first waypoint is not the world's start configuration "
+                f"{tuple(round(float(x), 6) for x in start)} (off by {gap:.3g} rad)",
+            )
+
+    # ------------------------------------------------------------------ replay
+
+    def run(self) -> ValidationReport:
+        began = time.perf_counter()
+        self.check_structure()
+        traj = self.traj
+        sit = self.sit
+        replay = PybulletReplay(self.world)
+        screen = None if self.backend == "pybullet" else make_checker(self.world, self.backend)
+        try:
+            waypoints = traj.waypoints
+            shared_steps = {
+                k for k in range(1, self.n + 1) if sit.valuations[k - 1] != sit.valuations[k]
+            }
+            changed: set[int] = set()
+            # the start
+            self.check_states(
+                replay,
+                screen,
+                np.asarray(waypoints[0].q)[None, :],
+                0,
+                0,
+                None,
+                changed,
+                shared_steps,
+            )
+            for i in range(len(waypoints) - 1):
+                a, b = waypoints[i], waypoints[i + 1]
+                step = b.step
+                if step > a.step:
+                    self.finish_steps(a.step, step, changed, shared_steps, i)
+                    self.check_still(replay, a, i, a.step, step - 1)
+                qa, qb = np.asarray(a.q, dtype=float), np.asarray(b.q, dtype=float)
+                states = interpolate(qa, qb, self.resolution)[1:]
+                self.segments += 1
+                self.check_states(replay, screen, states, step, i + 1, i, changed, shared_steps)
+                if 1 <= step <= self.n and step not in shared_steps:
+                    moved = float(np.max(np.abs(qb - qa)))
+                    if moved > STILL_TOLERANCE:
+                        self.fail(
+                            step,
+                            i + 1,
+                            f"the action changes no shared fluent, so it must not move the "
+                            f"robot, but it moves {moved:.3g} rad from waypoint {i}",
+                        )
+            self.finish_steps(
+                waypoints[-1].step, self.n + 1, changed, shared_steps, len(waypoints) - 1
+            )
+            self.check_still(replay, waypoints[-1], len(waypoints) - 1, waypoints[-1].step, self.n)
+        finally:
+            replay.close()
+            if screen is not None:
+                screen.close()
+        self.compare_transitions()
+        self.compare_recorded_labels(replay)
+        final = sit.states[-1]
+        from sitcalc.evaluate import goal_holds
+
+        return ValidationReport(
+            states=self.states,
+            segments=self.segments,
+            label_changes=len(self.observed),
+            transitions=tuple(self.observed),
+            steps=self.n,
+            goal_reached=goal_holds(self.theory, final),
+            seconds=time.perf_counter() - began,
+            resolution=self.resolution,
+            backend=self.backend,
+        )
+
+    def finish_steps(
+        self, done: int, upto: int, changed: set[int], shared_steps: set[int], index: int
+    ) -> None:
+        """Steps `done .. upto-1` are over: each one with shared effects must have changed the
+        labels."""
+        for k in range(max(done, 1), min(upto, self.n + 1)):
+            if k in shared_steps and k not in changed:
+                before, after = self.sit.valuations[k - 1], self.sit.valuations[k]
+                has = self.traj.waypoints_of_step(k)
+                what = (
+                    f"the labels stay {_atoms(before)} up to waypoint {has[-1]}"
+                    if has
+                    else "the step has no waypoints"
+                )
+                raise ValidationError(
+                    f"plan step {k} ({self.plan[k - 1]}): missing label change: the action "
+                    f"changes the shared atoms from {_atoms(before)} to {_atoms(after)}, but "
+                    f"{what}"
+                )
+
+    def check_states(
+        self,
+        replay: PybulletReplay,
+        screen: object,
+        states: np.ndarray,
+        step: int,
+        index: int,
+        previous: int | None,
+        changed: set[int],
+        shared_steps: set[int],
+    ) -> None:
+        """Check the interpolated `states` of the segment ending at waypoint `index` (tagged
+        `step`); `previous` is the segment's first waypoint (None for the start)."""
+        sit = self.sit
+        count = len(states)
+        hands = np.empty((count, 3))
+        contacts: list[list[tuple[str, str, str, str | None]] | None] = [None] * count
+        screened = None
+        if screen is not None:
+            screened = screen.contact_arrays(states)  # type: ignore[attr-defined]
+        lower = np.asarray(self.world.robot.lower)
+        upper = np.asarray(self.world.robot.upper)
+        for j in range(count):
+            replay.set(states[j])
+            hands[j] = replay.hand_point()
+            if screened is None or screened.static[j] or screened.movable[j]:
+                contacts[j] = replay.meets()
+        truth = self.labels.truth(hands)[:, self.compared_index]
+        compared_atoms = [self.world.label_atoms[j] for j in self.compared_index]
+        label_sets: dict[bytes, frozenset[str]] = {}
+        for j in range(count):
+            self.states += 1
+            row = truth[j]
+            key = row.tobytes()
+            seen = label_sets.get(key)
+            if seen is None:
+                seen = frozenset(a for a, t in zip(compared_atoms, row.tolist(), strict=True) if t)
+                label_sets[key] = seen
+            detail = (
+                f" (state {j + 1} of {count} between waypoints {previous} and {index})"
+                if previous is not None
+                else ""
+            )
+            # which situation the robot is in, and what the labels must be
+            situation = self.situation_of(step, changed, shared_steps)
+            expected = sit.valuations[situation]
+            if seen != expected:
+                if step in shared_steps and step not in changed and seen == sit.valuations[step]:
+                    changed.add(step)
+                    assert previous is not None
+                    self.observed.append((step, previous, index))
+                    situation = step
+                elif step in shared_steps and step in changed and seen == sit.valuations[step - 1]:
+                    self.fail(
+                        step,
+                        index,
+                        "the labels change back to "
+                        f"{_atoms(seen)}: a second label change in one step",
+                        detail,
+                    )
+                elif step in shared_steps:
+                    after = sit.valuations[step]
+                    target = after if step in changed else expected
+                    self.fail(
+                        step,
+                        index,
+                        f"label mismatch: {_difference(seen, target)} (the action changes "
+                        f"{_atoms(sit.valuations[step - 1])} to {_atoms(after)}; the labels "
+                        f"here are {_atoms(seen)})",
+                        detail,
+                    )
+                else:
+                    why = (
+                        "the start configuration's labels are not the valuation of s0"
+                        if step == 0 and previous is None
+                        else "label change where the plan has none"
+                    )
+                    self.fail(step, index, f"{why}: {_difference(seen, expected)}", detail)
+            # what the robot meets in that situation
+            q = states[j]
+            if np.any(q < lower - 1e-12) or np.any(q > upper + 1e-12):
+                self.fail(step, index, "the configuration is outside the joint limits", detail)
+            met = contacts[j]
+            if met:
+                self.check_contacts(met, step, index, situation, changed, shared_steps, detail)
+            elif screened is not None and screened.static[j]:
+                self.fail(
+                    step,
+                    index,
+                    f"collision (backend {self.backend!r}; pybullet sees no contact)",
+                    detail,
+                )
+
+    def situation_of(self, step: int, changed: set[int], shared_steps: set[int]) -> int:
+        """The situation of a state of a segment tagged `step`: before the step's label
+        change `s(step-1)`, after it `s(step)`. (A step without shared effects may only repeat
+        the configuration; `check_still` checks it in `s(step)` too.)"""
+        if step == 0:
+            return 0
+        if step > self.n:
+            return self.n
+        if step in shared_steps and step in changed:
+            return step
+        return step - 1
+
+    def check_still(
+        self, replay: PybulletReplay, waypoint: object, index: int, first: int, last: int
+    ) -> None:
+        """The robot stands at `waypoint` while the actions of steps `first+1 .. last` (none of
+        which moves it) happen: it must be free in situations `s(first) .. s(last)`."""
+        first = max(first, 0)
+        last = min(last, self.n)
+        if last < first:
+            return
+        q = np.asarray(waypoint.q, dtype=float)  # type: ignore[attr-defined]
+        replay.set(q)
+        met = replay.meets()
+        for situation in range(first, last + 1):
+            present = self.sit.present[situation]
+            for link, kind, name, condition in met:
+                if kind == "movable" and name in present:
+                    label = (
+                        f"plan step {situation} ({self.plan[situation - 1]})"
+                        if situation
+                        else "the start"
+                    )
+                    raise ValidationError(
+                        f"{label}, waypoint {index}: collision: the robot stands still while "
+                        f"the obstacle {name!r} is present in situation s{situation} (present "
+                        f"while {condition}); {link} meets it"
+                    )
+
+    def check_contacts(
+        self,
+        met: list[tuple[str, str, str, str | None]],
+        step: int,
+        index: int,
+        situation: int,
+        changed: set[int],
+        shared_steps: set[int],
+        detail: str,
+    ) -> None:
+        present = self.sit.present[situation]
+        for link, kind, name, condition in met:
+            if kind == "static":
+                self.fail(step, index, f"collision: {link} meets the obstacle {name!r}", detail)
+            if kind == "self":
+                self.fail(step, index, f"self-collision: {link} meets {name}", detail)
+            if kind == "object":
+                if link not in self.hand_link_names:
+                    self.fail(
+                        step,
+                        index,
+                        f"collision: {link} (not the hand) touches the object {name!r}",
+                        detail,
+                    )
+                if name not in self.touchable:
+                    self.fail(
+                        step,
+                        index,
+                        f"collision: the hand touches the object {name!r}, which no "
+                        "label refers to",
+                        detail,
+                    )
+            if kind == "movable" and name in present:
+                self.fail(
+                    step,
+                    index,
+                    f"collision: {link} meets the obstacle {name!r}, present in situation "
+                    f"s{situation} (present while {condition})",
+                    detail,
+                )
+
+    def compare_transitions(self) -> None:
+        declared = sorted(self.traj.transitions)
+        observed = sorted(self.observed)
+        if declared != observed:
+            raise ValidationError(
+                f"the trajectory's transitions {declared} are not where the replay sees the "
+                f"labels change: {observed}"
+            )
+
+    def compare_recorded_labels(self, replay: PybulletReplay) -> None:
+        """When the trajectory records labels per waypoint, they must be the replay's."""
+        recorded = self.traj.labels
+        if not recorded:
+            return
+        if len(recorded) != len(self.traj.waypoints):
+            raise ValidationError(
+                f"the trajectory records labels for {len(recorded)} of its "
+                f"{len(self.traj.waypoints)} waypoints"
+            )
+        from .robot import Kinematics
+
+        kin = Kinematics(self.world.robot)
+        qs = np.array([w.q for w in self.traj.waypoints], dtype=float)
+        truth = self.labels.truth(kin.hand_points(qs))
+        for index, (row, rec) in enumerate(zip(truth, recorded, strict=True)):
+            seen = frozenset(a for a, t in zip(self.world.labels, row.tolist(), strict=True) if t)
+            atoms = frozenset(la.atom for la in seen) & self.compared
+            if atoms != frozenset(rec) & self.compared:
+                w = self.traj.waypoints[index]
+                self.fail(
+                    w.step,
+                    index,
+                    f"the recorded labels {_atoms(set(rec))} are not the replay's {_atoms(atoms)}",
+                )
+
+
+def validate(
+    traj: Trajectory,
+    theory: Theory,
+    world: World,
+    *,
+    resolution: float = 0.01,
+    backend: str = "pybullet",
+) -> ValidationReport:
+    """Replay `traj` and check it against `theory` in `world` (see the module docstring).
+
+    `backend` "pybullet" checks every state in pybullet; "fast" or "fcl" screen the states
+    with that backend and ask pybullet only about the states it finds in contact (faster,
+    less independent of the planner). Raises `ValidationError` on the first violation."""
+    if not resolution > 0:
+        raise ValidationError(f"the replay resolution must be positive, not {resolution}")
+    if backend not in ("pybullet", "fast", "fcl"):
+        raise MotionError(f"unknown collision backend {backend!r} (pybullet, fast or fcl)")
+    return _Validator(traj, theory, world, resolution, backend).run()
