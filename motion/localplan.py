@@ -1,0 +1,313 @@
+"""LocalMotionPlan: a CPMP result (plan + transition per step) -> a joint-space trajectory.
+
+For each plan step k whose action changes shared atoms, the result names the transition X
+that realizes it (`CpmpResult.steps`). The decoder
+
+1. searches the roadmap (Dijkstra over joint-space edge lengths, `Roadmap.adjacency()`) from
+   the current configuration to the start vertex of one of X's arcs
+   (`ExtractionMap.transition_arcs[X]`), using only what is valid in state k-1: vertices of
+   regions whose label is the valuation of k-1 and that no present obstacle blocks, edges
+   with no label change whose movable obstacles are all absent (links included) and no
+   transition edge; the cost of an arc is added, so the arc with the shortest total is taken;
+2. re-checks every roadmap edge of that path and the arc at the fine `resolution` with the
+   collision checker (the roadmap checked them at its own, coarser resolution); an edge that
+   fails is removed and the search is repeated; the arc must change the label exactly once,
+   from the valuation of k-1 to that of k, and meet no obstacle present in k-1 or k;
+3. smooths the path (shortcuts): greedily replaces sub-paths by straight segments that are
+   free at the fine resolution, meet no obstacle present in k-1 and keep the label of k-1 in
+   every checked state; the arc itself is kept as it is, so the label changes exactly there;
+4. crosses the arc. The arc's end is in state k; the next step starts from it.
+
+Steps whose action changes no shared atom do not move the robot (no waypoints). The output
+is a `motion.trajectory.Trajectory`: step 0 is the start configuration; the waypoints of step
+k are the path and the arc end, tagged with action k; `transitions` lists the arcs.
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from sitcalc.errors import MotionError
+
+from .collision import interpolate, make_checker
+from .trajectory import Trajectory, Waypoint
+
+if TYPE_CHECKING:
+    from .collision import CollisionChecker
+    from .cpmp import CpmpProblem, CpmpResult
+
+DEFAULT_RESOLUTION = 0.01  # radians between checked states (the validator's default)
+MAX_RETRIES = 200  # edges removed and searches repeated per step before giving up
+
+
+@dataclass(frozen=True)
+class LocalPlanStats:
+    steps_moved: int
+    roadmap_waypoints: int  # path vertices before smoothing (arc ends included)
+    waypoints: int  # after smoothing
+    removed_edges: int  # roadmap edges that failed the fine re-check
+    path_length: float  # joint-space length of the smoothed trajectory
+    raw_length: float  # ... and of the roadmap path
+
+    def to_json(self) -> dict[str, Any]:
+        return {"steps_moved": self.steps_moved, "roadmap_waypoints": self.roadmap_waypoints,
+                "waypoints": self.waypoints, "removed_edges": self.removed_edges,
+                "path_length": round(self.path_length, 4),
+                "roadmap_path_length": round(self.raw_length, 4)}
+
+
+class _Decoder:
+    def __init__(self, problem: CpmpProblem, checker: CollisionChecker, resolution: float,
+                 smooth: bool) -> None:
+        self.problem = problem
+        self.rm = problem.roadmap
+        self.ex = problem.extraction
+        self.checker = checker
+        self.resolution = resolution
+        self.smooth_on = smooth
+        rm = self.rm
+        self.q = np.asarray(rm.vertices, dtype=float)
+        self.indptr, self.nbr, self.eid = (a.tolist() for a in rm.adjacency())
+        edges = np.asarray(rm.edges, dtype=np.int64).reshape(-1, 2)
+        self.edge_len = np.linalg.norm(self.q[edges[:, 0]] - self.q[edges[:, 1]], axis=1)
+        labels = np.asarray(rm.vertex_labels, dtype=np.int64)
+        self.stable_label = ((labels[edges[:, 0]] == labels[edges[:, 1]])
+                             & (np.asarray(rm.edge_changes) == 0))
+        self.edge_movable = np.asarray(rm.edge_movable, dtype=np.int64)
+        self.vertex_region = np.asarray(self.ex.map.vertex_region, dtype=np.int64)
+        self.removed = np.zeros(len(edges), dtype=bool)
+        self.removed_count = 0
+        # bit masks in the checker's orders (they follow the world's, but do not rely on it)
+        self.c_label_bit = {a: 1 << j for j, a in enumerate(checker.label_atoms)}
+        self.c_movable_bit = {o: 1 << j for j, o in enumerate(checker.movable_names)}
+        self.r_movable_bit = {o: 1 << j for j, o in enumerate(rm.movable_names)}
+
+    # ------------------------------------------------------------------ masks
+
+    def _mask(self, bits: dict[str, int], names: frozenset[str]) -> int:
+        out = 0
+        for name in names:
+            out |= bits.get(name, 0)
+        return out
+
+    def usable_regions(self, valuation: frozenset[str], present: frozenset[str]) -> np.ndarray:
+        ok = np.array([r.label == valuation and not (r.blocked & present)
+                       for r in self.ex.regions], dtype=bool)
+        return ok
+
+    def usable_vertices(self, valuation: frozenset[str], present: frozenset[str]
+                        ) -> np.ndarray:
+        ok = self.usable_regions(valuation, present)
+        vr = self.vertex_region
+        return np.where(vr >= 0, ok[np.maximum(vr, 0)], False)
+
+    # ------------------------------------------------------------------ search
+
+    def search(self, source: int, usable: np.ndarray, present_mask: int,
+               arcs: dict[int, list[tuple[int, int]]]) -> tuple[list[int], tuple[int, int]]:
+        """Dijkstra from `source` to the arc start with the least path + arc length."""
+        rm_edges = self.edge_movable
+        allowed = (self.stable_label & ((rm_edges & present_mask) == 0) & ~self.removed)
+        allowed_l = allowed.tolist()
+        usable_l = usable.tolist()
+        lengths = self.edge_len.tolist()
+        indptr, nbr, eid = self.indptr, self.nbr, self.eid
+        arc_cost = {v: min(float(np.linalg.norm(self.q[b] - self.q[v])) for _, b in pairs)
+                    for v, pairs in arcs.items()}
+        dist = {source: 0.0}
+        prev: dict[int, int] = {}
+        heap = [(0.0, source)]
+        best = float("inf")
+        best_v = -1
+        done: set[int] = set()
+        while heap:
+            d, u = heapq.heappop(heap)
+            if u in done:
+                continue
+            if d >= best:
+                break
+            done.add(u)
+            if u in arc_cost and d + arc_cost[u] < best:
+                best = d + arc_cost[u]
+                best_v = u
+            for k in range(indptr[u], indptr[u + 1]):
+                e = eid[k]
+                if not allowed_l[e]:
+                    continue
+                w = nbr[k]
+                if not usable_l[w] or w in done:
+                    continue
+                nd = d + lengths[e]
+                if nd < dist.get(w, float("inf")):
+                    dist[w] = nd
+                    prev[w] = u
+                    heapq.heappush(heap, (nd, w))
+        if best_v < 0:
+            raise MotionError("no roadmap path to the chosen transition (the motion facts and "
+                              "the roadmap disagree)")
+        path = [best_v]
+        while path[-1] != source:
+            path.append(prev[path[-1]])
+        path.reverse()
+        a = best_v
+        b = min((b for _, b in arcs[a]), key=lambda b: float(np.linalg.norm(self.q[b] - self.q[a])))
+        return path, (a, b)
+
+    # ------------------------------------------------------------------ fine checks
+
+    def _states(self, qa: np.ndarray, qb: np.ndarray) -> Any:
+        return self.checker.contact_arrays(interpolate(qa, qb, self.resolution))
+
+    def segment_ok(self, qa: np.ndarray, qb: np.ndarray, label_mask: int,
+                   present_mask: int) -> bool:
+        arrays = self._states(qa, qb)
+        return bool(not arrays.static.any()
+                    and not (np.asarray(arrays.movable) & present_mask).any()
+                    and (np.asarray(arrays.labels) == label_mask).all())
+
+    def arc_ok(self, qa: np.ndarray, qb: np.ndarray, before: int, after: int,
+               present_mask: int) -> bool:
+        arrays = self._states(qa, qb)
+        labels = np.asarray(arrays.labels).tolist()
+        if arrays.static.any() or (np.asarray(arrays.movable) & present_mask).any():
+            return False
+        if labels[0] != before or labels[-1] != after:
+            return False
+        changes = sum(1 for x, y in zip(labels, labels[1:], strict=False) if x != y)
+        return changes == 1
+
+    # ------------------------------------------------------------------ one step
+
+    def step(self, current: int, transition: str, val_before: frozenset[str],
+             val_after: frozenset[str], present_before: frozenset[str],
+             present_after: frozenset[str]) -> tuple[list[np.ndarray], list[int], int]:
+        """Waypoints (configurations after `current`) for one step, their roadmap vertices
+        (-1 for none), and the arc end vertex."""
+        usable = self.usable_vertices(val_before, present_before)
+        usable[current] = True
+        r_present = self._mask(self.r_movable_bit, present_before)
+        c_present = self._mask(self.c_movable_bit, present_before)
+        c_present_both = self._mask(self.c_movable_bit, present_before | present_after)
+        r_present_both = self._mask(self.r_movable_bit, present_before | present_after)
+        label_before = self._mask(self.c_label_bit, val_before)
+        label_after = self._mask(self.c_label_bit, val_after)
+        arcs: dict[int, list[tuple[int, int]]] = {}
+        for a, b in self.ex.map.transition_arcs.get(transition, ()):
+            e = self.rm.edge_index(a, b)
+            if e >= 0 and int(self.edge_movable[e]) & r_present_both:
+                continue
+            arcs.setdefault(a, []).append((a, b))
+        for _ in range(MAX_RETRIES):
+            if not arcs:
+                break
+            path, (a, b) = self.search(current, usable, r_present, arcs)
+            bad = False
+            for u, w in zip(path, path[1:], strict=False):
+                if not self.segment_ok(self.q[u], self.q[w], label_before, c_present):
+                    e = self.rm.edge_index(u, w)
+                    self.removed[e] = True
+                    self.removed_count += 1
+                    bad = True
+            if bad:
+                continue
+            if not self.arc_ok(self.q[a], self.q[b], label_before, label_after, c_present_both):
+                arcs[a] = [p for p in arcs[a] if p != (a, b)]
+                if not arcs[a]:
+                    del arcs[a]
+                continue
+            self.raw_points += len(path)  # path minus current, plus the arc end
+            self.raw_length += sum(float(np.linalg.norm(self.q[w] - self.q[u]))
+                                   for u, w in zip(path + [b], path[1:] + [b], strict=False))
+            points = [self.q[v] for v in path]
+            if self.smooth_on:
+                points = self.shortcut(points, label_before, c_present)
+            return points[1:] + [self.q[b]], [], b
+        raise MotionError(f"transition {transition}: no arc of it passes the check at "
+                          f"resolution {self.resolution:g} from the robot's configuration")
+
+    def shortcut(self, points: list[np.ndarray], label_mask: int, present_mask: int
+                 ) -> list[np.ndarray]:
+        """Greedy shortcutting: from each kept point, jump to the farthest later point that a
+        valid straight segment reaches (consecutive points are valid already)."""
+        out = [points[0]]
+        i = 0
+        m = len(points) - 1
+        while i < m:
+            j = m
+            while j > i + 1 and not self.segment_ok(points[i], points[j], label_mask,
+                                                    present_mask):
+                j -= 1
+            out.append(points[j])
+            i = j
+        return out
+
+    raw_points = 0
+    raw_length = 0.0
+
+
+def local_plan(problem: CpmpProblem, result: CpmpResult, *, resolution: float = DEFAULT_RESOLUTION,
+               smooth: bool = True, checker: CollisionChecker | None = None,
+               theory_path: str | None = None, world_path: str | None = None
+               ) -> tuple[Trajectory, LocalPlanStats]:
+    """Decode a CPMP result into a trajectory (see the module docstring)."""
+    if result.plan is None:
+        raise MotionError("there is no plan to decode")
+    if not resolution > 0:
+        raise MotionError(f"the decoding resolution must be positive, not {resolution}")
+    own = checker is None
+    checker = checker or make_checker(problem.world, problem.backend)
+    try:
+        decoder = _Decoder(problem, checker, resolution, smooth)
+        rm = problem.roadmap
+        current = int(rm.start)
+        waypoints = [Waypoint(tuple(float(x) for x in rm.vertices[current]), 0, None)]
+        labels = [tuple(sorted(result.valuations[0])) if result.valuations else ()]
+        transitions: list[tuple[int, int, int]] = []
+        moved = 0
+        for motion in result.steps:
+            k = motion.step
+            if motion.transition is None:
+                continue
+            moved += 1
+            points, _, end = decoder.step(
+                current, motion.transition, result.valuations[k - 1], result.valuations[k],
+                result.present[k - 1], result.present[k])
+            for index, q in enumerate(points):
+                waypoints.append(Waypoint(tuple(float(x) for x in q), k, motion.action))
+                last = index == len(points) - 1
+                labels.append(tuple(sorted(result.valuations[k if last else k - 1])))
+            transitions.append((k, len(waypoints) - 2, len(waypoints) - 1))
+            current = end
+        traj = Trajectory(
+            joint_names=tuple(problem.world.robot.joint_names),
+            waypoints=tuple(waypoints),
+            plan=tuple(result.plan),
+            theory=theory_path or str(problem.theory.path),
+            world=world_path or str(problem.world.file),
+            transitions=tuple(transitions),
+            labels=tuple(labels),
+        )
+        stats = LocalPlanStats(
+            steps_moved=moved,
+            roadmap_waypoints=decoder.raw_points,
+            waypoints=len(waypoints),
+            removed_edges=decoder.removed_count,
+            path_length=_length(traj.waypoints),
+            raw_length=decoder.raw_length,
+        )
+        return traj, stats
+    finally:
+        if own:
+            checker.close()
+
+
+def _length(waypoints: Sequence[Waypoint]) -> float:
+    qs = np.asarray([w.q for w in waypoints], dtype=float)
+    if len(qs) < 2:
+        return 0.0
+    return float(np.linalg.norm(np.diff(qs, axis=0), axis=1).sum())
