@@ -15,7 +15,7 @@ Values of sorts are `str` (constants) or `int` (integers).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 
 Value = str | int
 
@@ -33,7 +33,7 @@ class Pos:
 NOPOS = Pos("<none>", 0, 0)
 
 
-class SymbolKind(str, Enum):
+class SymbolKind(StrEnum):
     UNKNOWN = "unknown"  # set by the parser; the checker resolves it
     CONSTANT = "constant"
     FLUENT = "fluent"  # relational fluent

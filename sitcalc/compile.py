@@ -25,7 +25,6 @@ from __future__ import annotations
 import re
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, fields, is_dataclass
-from pathlib import Path
 
 from .ast import (
     S0,
@@ -62,7 +61,7 @@ from .ast import (
     Var,
     VarDecl,
 )
-from .errors import CheckError, CpmpError
+from .errors import CheckError
 from .program import PARTS, Program
 from .resources import encoding_text
 from .theory import Signature, Theory
@@ -574,16 +573,7 @@ _HEADER = re.compile(r"^#program\s+(base|step|check)\s*(\(\s*t\s*\))?\s*\.\s*$",
 
 
 def _encoding_text() -> str:
-    try:
-        return encoding_text("sitcalc.lp")
-    except OSError:
-        # An editable install makes `cpmp_encodings` a namespace package whose resource
-        # reader fails (NotADirectoryError); the source tree has the file next to sitcalc/.
-        path = Path(__file__).resolve().parent.parent / "encodings" / "sitcalc.lp"
-        try:
-            return path.read_text(encoding="utf-8")
-        except OSError as error:  # pragma: no cover - a broken installation
-            raise CpmpError(f"the encoding sitcalc.lp is missing: {error}") from None
+    return encoding_text("sitcalc.lp")
 
 
 def fixed_parts() -> dict[str, str]:

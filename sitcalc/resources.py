@@ -21,10 +21,11 @@ def encoding_text(name: str) -> str:
         resource = importlib.resources.files("cpmp_encodings").joinpath(name)
         if resource.is_file():
             return resource.read_text(encoding="utf-8")
-    except ModuleNotFoundError:
+    except (ModuleNotFoundError, OSError):  # not installed, or an editable namespace stub
         pass
     path = _SOURCE_TREE / name
     try:
         return path.read_text(encoding="utf-8")
     except OSError as error:
-        raise CpmpError(f"the encoding {name!r} is missing from this installation: {error}") from None
+        message = f"the encoding {name!r} is missing from this installation: {error}"
+        raise CpmpError(message) from None

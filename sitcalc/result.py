@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from typing import Any
 
 
-class Status(str, Enum):
+class Status(StrEnum):
     PLAN_FOUND = "PLAN_FOUND"
     NO_PLAN_WITHIN_HORIZON = "NO_PLAN_WITHIN_HORIZON"
     UNSOLVABLE = "UNSOLVABLE"
