@@ -1,0 +1,225 @@
+"""`cpmp plan THEORY.sc WORLD.toml`: plan with motion, decode, validate, show.
+
+    cpmp plan THEORY.sc WORLD.toml [--goal F] [--max-horizon N] [--min-horizon N]
+              [--timeout S] [--models N] [--json] [--out TRAJ.json] [--render OUT.gif]
+              [--gui] [--backend fast|pybullet|fcl] [--no-cache] [--vertices N]
+              [--factored]
+
+Stages: load the theory and the world, build (or load from the cache) the roadmap, extract
+the motion facts, diagnose (invalidated actions, before solving), solve the combination
+T(ATM, BAT) (motion/cpmp.py), decode the plan into a trajectory (motion/localplan.py),
+validate it by replay (motion/validate.py), write it (`--out`), render it (`--render`,
+`--gui`). A plan is reported as found only after it validated.
+
+Registered through the entry-point group `cpmp.commands` (`plan = "motion.plan_cli:register"`).
+Exit codes as for `cpmp solve`: 0 plan found (and validated), 1 no plan / time-out, 2 any
+error (a failed validation included), message on stderr without traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from sitcalc.cli import UsageError, add_solve_options, print_result
+from sitcalc.errors import CpmpError, WorldError
+from sitcalc.result import Status
+
+BACKENDS = ("fast", "pybullet", "fcl")
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {value}")
+    return value
+
+
+def register(subparsers: Any) -> None:
+    """Add the `plan` subcommand (entry point of the group `cpmp.commands`)."""
+    p = subparsers.add_parser(
+        "plan",
+        help="plan with motion: a validated joint trajectory that achieves the goal",
+        description="Combine a theory with a world's roadmap (CPMP), find a shortest plan the "
+        "robot can realize, decode it into a joint trajectory and validate it by replay.",
+    )
+    p.add_argument("theory", metavar="THEORY.sc")
+    p.add_argument("world", metavar="WORLD.toml")
+    add_solve_options(p)
+    p.add_argument("--out", metavar="TRAJ.json", help="write the trajectory (JSON)")
+    p.add_argument("--render", metavar="OUT.gif", help="render the trajectory to a GIF")
+    p.add_argument("--gui", action="store_true", help="play the trajectory in pybullet's window")
+    p.add_argument("--backend", choices=BACKENDS, default="fast",
+                   help="collision backend of the roadmap and the decoder (default: fast)")
+    p.add_argument("--no-cache", action="store_true",
+                   help="always build the roadmap; do not read or write the cache")
+    p.add_argument("--vertices", type=_count, metavar="N", help="override [roadmap] vertices")
+    p.add_argument("--no-smooth", action="store_true", help="keep the roadmap path as it is")
+    p.add_argument("--factored", action="store_true",
+                   help="factored planning (from the factored-planning issue)")
+    p.set_defaults(run=run_plan)
+
+
+def _tty() -> bool:
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
+def _note(text: str) -> None:
+    if _tty():
+        sys.stderr.write(f"cpmp plan: {text}\n")
+        sys.stderr.flush()
+
+
+def _factored_module() -> Any:
+    """The factored planner with motion: `motion.factored.plan(problem, goal, **options)`
+    returning a `CpmpResult`. (`sitcalc.factored` plans the logic only.)"""
+    if importlib.util.find_spec("motion.factored") is None:
+        return None
+    module = importlib.import_module("motion.factored")
+    return module if hasattr(module, "plan") else None
+
+
+def _optional(module: str) -> Any:
+    if importlib.util.find_spec(module) is None:
+        return None
+    return importlib.import_module(module)
+
+
+def run_plan(args: argparse.Namespace) -> int:
+    from .cpmp import diagnose, load_problem, plan
+    from .localplan import local_plan
+    from .trajectory import write_trajectory
+
+    if args.min_horizon > args.max_horizon:
+        raise UsageError(
+            f"--min-horizon {args.min_horizon} is larger than --max-horizon {args.max_horizon}"
+        )
+    factored = None
+    if args.factored:
+        factored = _factored_module()
+        if factored is None:
+            logic = importlib.util.find_spec("sitcalc.factored") is not None
+            raise UsageError("--factored: factored planning with motion is not available yet"
+                             + (" (sitcalc.factored plans the logic only)" if logic else ""))
+    if not Path(args.theory).is_file():
+        raise CpmpError(f"{args.theory}: no such file")
+    if not Path(args.world).is_file():
+        raise WorldError(f"no world file {args.world!r}")
+    try:
+        from .quiet import silence_at_exit
+
+        silence_at_exit()
+    except ImportError:  # pragma: no cover
+        pass
+
+    t_start = time.perf_counter()
+    _note("loading the theory and the world, building or loading the roadmap")
+    problem = load_problem(args.theory, args.world, backend=args.backend,
+                           use_cache=not args.no_cache, vertices=args.vertices)
+    seconds: dict[str, float] = dict(problem.seconds)
+    t0 = time.perf_counter()
+    diagnostics = diagnose(problem)
+    seconds["diagnose"] = time.perf_counter() - t0
+    if diagnostics.invalidated and not args.json:
+        names = ", ".join(a.action for a in diagnostics.invalidated)
+        sys.stderr.write(f"cpmp plan: note: no transition of the roadmap can realize {names}\n")
+
+    def on_step(step: Any) -> None:
+        _note(f"horizon {step.horizon}: {step.result} ({step.solve_seconds:.2f} s)")
+
+    options = {"max_horizon": args.max_horizon, "min_horizon": args.min_horizon,
+               "timeout": args.timeout, "models": args.models, "on_step": on_step}
+    planner = factored.plan if factored is not None else plan
+    result = planner(problem, args.goal, diagnostics=diagnostics, **options)
+    seconds.update(dict(result.seconds))
+
+    extra: dict[str, Any] = {
+        "trajectory": None,
+        "roadmap": problem.roadmap_stats(),
+        "diagnostics": result.diagnostics.to_json(),
+        "motion": {"start_region": result.start_region,
+                   "steps": [s.to_json() for s in result.steps]},
+    }
+    validation: dict[str, Any] | None = None
+    traj = None
+    if result.status is Status.PLAN_FOUND:
+        _note("decoding the plan into a trajectory")
+        t0 = time.perf_counter()
+        traj, lp_stats = local_plan(problem, result, smooth=not args.no_smooth,
+                                    theory_path=args.theory, world_path=args.world)
+        seconds["decode"] = time.perf_counter() - t0
+        extra["localplan"] = lp_stats.to_json()
+        validate = _optional("motion.validate")
+        if validate is not None:
+            _note("validating the trajectory by replay")
+            t0 = time.perf_counter()
+            report = validate.validate(traj, problem.theory, problem.world)
+            seconds["validate"] = time.perf_counter() - t0
+            validation = {"validated": True, "states": report.states,
+                          "label_changes": report.label_changes,
+                          "resolution": report.resolution, "backend": report.backend}
+        else:
+            validation = {"validated": False, "reason": "motion.validate is not installed"}
+        if args.out:
+            try:
+                write_trajectory(args.out, traj)
+            except OSError as error:
+                raise CpmpError(f"{args.out}: cannot write: {error.strerror or error}") from None
+            extra["trajectory"] = args.out
+        if args.render or args.gui:
+            render = _optional("motion.render")
+            if render is None:
+                raise CpmpError("--render/--gui: motion.render is not available yet")
+            if args.render:
+                _note(f"rendering {args.render}")
+                t0 = time.perf_counter()
+                render.render_gif(traj, problem.world, args.render)
+                seconds["render"] = time.perf_counter() - t0
+                extra["render"] = args.render
+            if args.gui:
+                play = getattr(render, "play_gui", None) or getattr(render, "show_gui", None)
+                if play is None:
+                    raise CpmpError("--gui: motion.render has no GUI player yet")
+                play(traj, problem.world)
+    extra["validation"] = validation
+    seconds["total"] = time.perf_counter() - t_start
+    extra["seconds"] = {k: round(v, 4) for k, v in seconds.items()}
+    code = print_result(result.result, args, extra)
+    if not args.json:
+        _print_text(result, extra)
+    return code
+
+
+def _print_text(result: Any, extra: dict[str, Any]) -> None:
+    out = sys.stdout
+    diag = extra["diagnostics"]
+    if diag.get("invalidated_actions"):
+        out.write("invalidated actions (no transition realizes them): "
+                  + ", ".join(a["action"] for a in diag["invalidated_actions"]) + "\n")
+    if diag.get("message"):
+        out.write(f"diagnosis: {diag['message']}\n")
+    if extra.get("validation") is not None:
+        v = extra["validation"]
+        out.write("validated: " + ("yes" if v.get("validated") else f"no ({v.get('reason')})")
+                  + "\n")
+    if extra.get("trajectory"):
+        out.write(f"trajectory: {extra['trajectory']}\n")
+    if extra.get("render"):
+        out.write(f"render: {extra['render']}\n")
+    r = extra["roadmap"]
+    out.write(f"roadmap: {r['vertices']} vertices, {r['edges']} edges, {r['regions']} regions, "
+              f"{r['transitions']} transitions (cache {r['cache']})\n")
+    out.write("seconds: " + ", ".join(f"{k} {v:.2f}" for k, v in extra["seconds"].items())
+              + "\n")
+    out.flush()

@@ -1,0 +1,310 @@
+"""CPMP: the combination T(ATM, BAT) (encodings/cpmp.lp, motion/cpmp.py) and `cpmp plan`.
+
+Roadmaps are small (3000-5000 vertices) and cached for the session under pytest's base
+temporary directory, shared with tests/test_localplan.py.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+import sitcalc
+from sitcalc.errors import WorldError
+from sitcalc.result import Status
+
+pytest.importorskip("ompl")
+
+ROOT = Path(__file__).resolve().parent.parent
+PHONE = ROOT / "examples" / "phone"
+GLASS = ROOT / "examples" / "glasshouse"
+
+
+@pytest.fixture(scope="module", autouse=True)
+def cache_dir(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    path = tmp_path_factory.getbasetemp() / "cpmp_cache"
+    path.mkdir(exist_ok=True)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("CPMP_CACHE_DIR", str(path))
+        yield path
+
+
+@pytest.fixture(scope="module")
+def phone(cache_dir: Path) -> Any:
+    from motion.cpmp import load_problem
+
+    return load_problem(PHONE / "phone_motion.sc", PHONE / "world.toml", vertices=3000)
+
+
+@pytest.fixture(scope="module")
+def phone_result(phone: Any) -> Any:
+    from motion.cpmp import plan
+
+    return plan(phone)
+
+
+@pytest.fixture(scope="module")
+def glass(cache_dir: Path) -> Any:
+    from motion.cpmp import load_problem
+
+    return load_problem(GLASS / "glasshouse.sc", GLASS / "world.toml", vertices=5000)
+
+
+OUT_OF_REACH_THEORY = """
+sort button = {key1, out_of_reach}.
+shared touching(button).
+fluent pressed(button).
+action push(button).
+action release(button).
+poss(release(B), S) <-> touching(B, S).
+push(B) causes touching(B) & pressed(B).
+release(B) causes ~touching(B).
+goal pressed(out_of_reach).
+"""
+
+
+@pytest.fixture(scope="module")
+def out_of_reach(cache_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> Any:
+    from motion.cpmp import load_problem
+
+    theory = tmp_path_factory.mktemp("oor") / "oor.sc"
+    theory.write_text(OUT_OF_REACH_THEORY)
+    return load_problem(theory, PHONE / "world_out_of_reach.toml", vertices=3000)
+
+
+# --------------------------------------------------------------------------- the phone
+
+
+def test_phone_logic_alone_needs_no_release() -> None:
+    result = sitcalc.solve(sitcalc.load(PHONE / "phone_motion.sc"))
+    assert result.status is Status.PLAN_FOUND
+    assert len(result.plan) == 9
+    assert not any(a.startswith("release") for a in result.plan)
+
+
+def test_phone_with_motion_realizes_every_push(phone: Any, phone_result: Any) -> None:
+    r = phone_result
+    assert r.status is Status.PLAN_FOUND
+    assert len(r.plan) == 17  # 9 pushes, 8 releases: the hand touches one button at a time
+    assert [a for a in r.plan if a.startswith("push")].__len__() == 9
+    by_id = {x.id: x for x in phone.extraction.transitions}
+    for step in r.steps:
+        button = step.action[step.action.index("(") + 1:-1]
+        assert step.transition is not None, step
+        x = by_id[step.transition]
+        if step.action.startswith("push"):
+            assert x.on == {f"touching({button})"} and not x.off
+        else:
+            assert x.off == {f"touching({button})"} and not x.on
+        assert step.source == x.source and step.region == x.target
+    # the chain of regions is connected: each step starts where the last ended
+    region = r.start_region
+    for step in r.steps:
+        assert step.source == region  # the phone world has no links: no moves between regions
+        region = step.region
+    # the states' valuations follow the plan
+    assert r.valuations[0] == frozenset()
+    assert all(len(v) <= 1 for v in r.valuations)
+
+
+def test_phone_plan_validates_by_replay(phone: Any, phone_result: Any) -> None:
+    validate = pytest.importorskip("motion.validate")
+    from motion.localplan import local_plan
+
+    traj, _ = local_plan(phone, phone_result)
+    report = validate.validate(traj, phone.theory, phone.world)
+    assert report.label_changes == 17
+    assert report.goal_reached
+
+
+def test_present_rules_come_from_present_while(glass: Any) -> None:
+    from motion.cpmp import motion_program
+
+    program = motion_program(glass)
+    base, step = program.part_text("base"), program.part_text("step")
+    assert "present(d1,0) :- not holds(door_open(d1),0)." in base
+    assert "present(d1,t) :- not holds(door_open(d1),t)." in step
+    assert "present(d2,t) :- not holds(door_open(d2),t)." in step
+
+
+# --------------------------------------------------------------------------- the glasshouse
+
+
+def test_glasshouse_goes_through_the_reachable_door(glass: Any) -> None:
+    from motion.cpmp import plan
+
+    r = plan(glass)
+    assert r.status is Status.PLAN_FOUND
+    assert len(r.plan) == 7
+    assert "open(d1)" in r.plan and "go(bean)" in r.plan
+    assert "open(d2)" not in r.plan
+    moved = {s.action for s in r.steps if s.transition is not None}
+    assert moved == {"go(small)", "go(main)", "go(bean)"}
+    # d1 is absent in the state in which go(bean) is done, and after it
+    k = r.plan.index("go(bean)") + 1
+    assert "d1" not in r.present[k - 1] and "d1" not in r.present[k]
+    assert r.present[0] == {"d1", "d2"}
+
+
+def test_glasshouse_logic_plan_has_no_downward_solution(glass: Any) -> None:
+    """The paper's missing downward solution: the logic-only plan goes through d2, which the
+    arm cannot reach; fixing that plan in the motion encoding is unsatisfiable."""
+    from motion.cpmp import check_plan
+
+    logic = sitcalc.solve(glass.theory)
+    assert logic.status is Status.PLAN_FOUND and len(logic.plan) == 6
+    assert "open(d2)" in logic.plan
+    blocked = check_plan(glass, logic.plan)
+    assert blocked is not None
+    assert logic.plan[blocked - 1] == "go(bean)"
+    # and the motion plan itself passes the same check
+    from motion.cpmp import plan
+
+    assert check_plan(glass, plan(glass).plan) is None
+
+
+# --------------------------------------------------------------------------- diagnostics
+
+
+def test_out_of_reach_button_is_an_invalidated_action(out_of_reach: Any) -> None:
+    from motion.cpmp import diagnose, plan
+
+    diag = diagnose(out_of_reach)
+    names = [a.action for a in diag.invalidated]
+    assert "push(out_of_reach)" in names and "release(out_of_reach)" in names
+    assert "push(key1)" not in names
+    assert "touching(out_of_reach)" in diag.never_switched
+    r = plan(out_of_reach, diagnostics=diag, max_horizon=4)
+    assert r.status is not Status.PLAN_FOUND
+    d = r.diagnostics
+    assert d.logic_status == "PLAN_FOUND"
+    assert d.logic_plan == ("push(out_of_reach)",)
+    assert d.blocked_step == 1 and d.blocked_action == "push(out_of_reach)"
+    assert "motion side blocks it" in d.message
+
+
+def test_unlabeled_shared_atom_is_an_error_naming_it(tmp_path: Path) -> None:
+    from motion.cpmp import make_problem
+    from motion.world import load_world
+
+    theory = sitcalc.loads("sort button = {key1, nowhere}.\nshared touching(button).\n"
+                           "action push(button).\npush(B) causes touching(B).\n")
+    with pytest.raises(WorldError, match=r"touching\(nowhere\)"):
+        make_problem(theory, load_world(PHONE / "world.toml"), vertices=50)
+
+
+def test_phone_sc_without_shared_fluents_plans_without_motion_steps(phone: Any) -> None:
+    """A theory that shares nothing: every action leaves the robot where it is."""
+    from motion.cpmp import make_problem, plan
+
+    problem = make_problem(sitcalc.load(PHONE / "phone.sc"), phone.world, vertices=3000)
+    r = plan(problem)
+    assert r.status is Status.PLAN_FOUND and len(r.plan) == 9
+    assert all(s.transition is None for s in r.steps)
+
+
+# --------------------------------------------------------------------------- cpmp plan
+
+
+def _cpmp(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
+          *argv: str) -> tuple[int, str, str]:
+    from motion import plan_cli
+    from sitcalc import cli
+
+    class EntryPoint:
+        name = "plan"
+
+        def load(self) -> Any:
+            return plan_cli.register
+
+    monkeypatch.setattr(cli, "entry_points",
+                        lambda group: [EntryPoint()] if group == "cpmp.commands" else [])
+    code = cli.main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_cli_json_shape(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
+                        tmp_path: Path, glass: Any) -> None:
+    out_file = tmp_path / "traj.json"
+    code, out, err = _cpmp(monkeypatch, capsys, "plan", str(GLASS / "glasshouse.sc"),
+                           str(GLASS / "world.toml"), "--vertices", "5000", "--json",
+                           "--out", str(out_file))
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["status"] == "PLAN_FOUND"
+    assert len(data["plan"]) == 7
+    assert data["trajectory"] == str(out_file) and out_file.is_file()
+    assert data["roadmap"]["vertices"] >= 5000 and data["roadmap"]["transitions"] > 0
+    assert data["diagnostics"]["invalidated_actions"] == []
+    for stage in ("roadmap", "extract", "solve", "decode", "total"):
+        assert stage in data["seconds"]
+    if "validate" in data["seconds"]:
+        assert data["validation"]["validated"] is True
+    from motion.trajectory import read_trajectory
+
+    traj = read_trajectory(out_file)
+    assert traj.plan == tuple(data["plan"])
+    assert [t[0] for t in traj.transitions] == [1, 4, 6]
+
+
+def test_cli_no_plan_exits_1(monkeypatch: pytest.MonkeyPatch,
+                             capsys: pytest.CaptureFixture[str], out_of_reach: Any) -> None:
+    code, out, err = _cpmp(monkeypatch, capsys, "plan", out_of_reach.theory.path,
+                           str(PHONE / "world_out_of_reach.toml"), "--vertices", "3000",
+                           "--max-horizon", "3", "--json")
+    assert code == 1, err
+    data = json.loads(out)
+    assert data["status"] != "PLAN_FOUND"
+    assert data["diagnostics"]["logic_only"]["blocked_action"] == "push(out_of_reach)"
+    names = [a["action"] for a in data["diagnostics"]["invalidated_actions"]]
+    assert "push(out_of_reach)" in names
+
+
+def test_cli_errors_exit_2_without_traceback(monkeypatch: pytest.MonkeyPatch,
+                                             capsys: pytest.CaptureFixture[str],
+                                             tmp_path: Path) -> None:
+    bad_world = tmp_path / "bad.toml"
+    bad_world.write_text("[robot]\njoints = 12\nlink_lengths = [1]\n")
+    code, out, err = _cpmp(monkeypatch, capsys, "plan", str(PHONE / "phone_motion.sc"),
+                           str(bad_world))
+    assert code == 2 and "Traceback" not in err and "bad.toml" in err
+    theory = tmp_path / "unlabeled.sc"
+    theory.write_text("sort button = {key1, nowhere}.\nshared touching(button).\n"
+                      "action push(button).\npush(B) causes touching(B).\n")
+    code, out, err = _cpmp(monkeypatch, capsys, "plan", str(theory), str(PHONE / "world.toml"),
+                           "--vertices", "50", "--json")
+    assert code == 2 and "Traceback" not in err and "touching(nowhere)" in err
+    assert json.loads(out)["status"] == "ERROR"
+    code, out, err = _cpmp(monkeypatch, capsys, "plan", str(PHONE / "phone_motion.sc"),
+                           str(tmp_path / "missing.toml"))
+    assert code == 2 and "missing.toml" in err
+
+
+def test_cli_factored_not_available(monkeypatch: pytest.MonkeyPatch,
+                                    capsys: pytest.CaptureFixture[str]) -> None:
+    from motion import plan_cli
+
+    if plan_cli._factored_module() is not None:
+        pytest.skip("factored planning with motion is installed")
+    code, _, err = _cpmp(monkeypatch, capsys, "plan", str(PHONE / "phone_motion.sc"),
+                         str(PHONE / "world.toml"), "--factored")
+    assert code == 2 and "not available yet" in err
+
+
+def test_repl_world_plugin(phone: Any, tmp_path: Path) -> None:
+    from motion.repl_world import open_world
+    from sitcalc.solver import parse_goal
+
+    world_file = tmp_path / "small.toml"  # the phone world with the test's roadmap size
+    world_file.write_text(f'extends = "{PHONE / "world.toml"}"\n[roadmap]\nvertices = 3000\n')
+    world = open_world(phone.theory, str(world_file))
+    assert "regions" in world.describe()
+    result = world.plan(parse_goal(phone.theory, "called(num_a)"), max_horizon=20, models=1,
+                        unknown_option=True)
+    assert result.status is Status.PLAN_FOUND
+    assert any(a.startswith("release(") for a in result.plan)
