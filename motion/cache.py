@@ -6,9 +6,9 @@ and its SHA-256. `<cache>` is `$CPMP_CACHE_DIR`, else `$XDG_CACHE_HOME/cpmp`, el
 `~/.cache/cpmp` (the same directory the robot models use).
 
 The key is a SHA-256 over `World.content_key()` (the geometry), the roadmap settings, the
-collision backend and the code version: a hash of the source of every module that decides
-what a roadmap contains (the roadmap builder, the collision backends, robot models, world
-loading) and the OMPL version. Changing any of them makes a new key; stale files are simply
+collision backend and the code version: a hash of the source of the modules that decide what
+a roadmap contains (`CODE_MODULES`: the roadmap builder, the collision backends, robot models,
+world loading) and the OMPL version. Changing any of them makes a new key; stale files are simply
 never read again.
 
 A second run with the same key loads the file. A truncated or corrupt file (size or checksum
@@ -39,8 +39,11 @@ if TYPE_CHECKING:
     from .world import World
 
 FORMAT = 1
-_NOT_CODE = frozenset({"extract.py", "efspace.py", "cli.py", "progress.py", "cache.py",
-                       "__init__.py"})
+# The modules that decide what a roadmap contains (sampling, checking, geometry, models). Other
+# motion modules (extraction, planning, rendering, the command line) do not, and editing them
+# must not throw the cache away.
+CODE_MODULES = ("roadmap.py", "collision.py", "geometry.py", "robot.py", "world.py",
+                "fcl_backend.py", "pybullet_backend.py")
 _ARRAYS = ("vertices", "edges", "vertex_labels", "vertex_movable", "edge_movable",
            "edge_changes")
 
@@ -58,11 +61,11 @@ def code_version() -> str:
     """Hash of the motion modules that decide a roadmap's content, and of OMPL's version."""
     digest = hashlib.sha256(f"format {FORMAT}; ompl {ompl_version()}".encode())
     package = Path(__file__).resolve().parent
-    for path in sorted(package.rglob("*.py")):
-        if path.name in _NOT_CODE:
-            continue
-        digest.update(str(path.relative_to(package)).encode())
-        digest.update(hashlib.sha256(path.read_bytes()).digest())
+    for name in CODE_MODULES:
+        path = package / name
+        if path.is_file():
+            digest.update(name.encode())
+            digest.update(hashlib.sha256(path.read_bytes()).digest())
     return digest.hexdigest()[:16]
 
 
