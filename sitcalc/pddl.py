@@ -2019,9 +2019,10 @@ def translate_full(domain_path: str | Path, problem_path: str | Path, *,
 
 
 def translate(domain_path: str | Path, problem_path: str | Path, *,
-              infer_sorts: bool = True) -> str:
+              infer_sorts: bool = True, invariants: bool = True) -> str:
     """The `.sc` theory of a PDDL domain + problem, as text."""
-    return translate_full(domain_path, problem_path, infer_sorts=infer_sorts).text
+    return translate_full(domain_path, problem_path, infer_sorts=infer_sorts,
+                          invariants=invariants).text
 
 
 def sc_file_name(problem_path: str | Path) -> str:
@@ -2034,12 +2035,13 @@ _NAME_MAPS: dict[int, tuple[object, NameMap]] = {}
 
 
 def load_pddl(domain_path: str | Path, problem_path: str | Path, *,
-              infer_sorts: bool = True) -> Theory:
+              infer_sorts: bool = True, invariants: bool = True) -> Theory:
     """Translate, parse and check: the `Theory` of a PDDL domain + problem."""
     from .check import check
     from .parse import parse_text
 
-    translation = translate_full(domain_path, problem_path, infer_sorts=infer_sorts)
+    translation = translate_full(domain_path, problem_path, infer_sorts=infer_sorts,
+                                 invariants=invariants)
     theory = check(parse_text(translation.text, sc_file_name(problem_path)))
     _remember(theory, translation.names)
     return theory

@@ -44,7 +44,7 @@ def files(name: str) -> tuple[Path, Path]:
 
 
 def solve_pddl(domain: Path, problem: Path, **options: object) -> tuple[list[str], int | None]:
-    from sitcalc.solve import solve
+    from sitcalc.solver import solve
 
     theory = pddl.load_pddl(domain, problem, **options)  # type: ignore[arg-type]
     result = solve(theory, max_horizon=30, timeout=60)
@@ -141,21 +141,92 @@ def test_unread_and_never_true_parts_are_dropped_with_a_note() -> None:
     assert "s0_pred" not in translation.text
 
 
+# --------------------------------------------------------------------------- invariants
+
+
+def _invariants(text: str) -> list[str]:
+    return [line for line in text.splitlines() if line.startswith("always ")]
+
+
+def test_blocks_invariants_are_found() -> None:
+    text = pddl.translate(IPC / "blocks" / "domain.pddl", IPC / "blocks" / "probBLOCKS-4-0.pddl")
+    found = set(_invariants(text))
+    assert {
+        "always ~(handempty & holding(D)).",          # the hand holds at most one block
+        "always holding(C) & holding(D) -> C = D.",
+        "always on(X, C) & on(X, D) -> C = D.",       # a block is on at most one thing
+        "always on(C, X) & on(D, X) -> C = D.",       # at most one block on another
+        "always ~(clear(X) & on(D, X)).",
+        "always ~(holding(X) & ontable(X)).",
+    } <= found
+
+
+def test_logistics_invariants_are_found() -> None:
+    text = pddl.translate(IPC / "logistics00" / "domain.pddl",
+                          IPC / "logistics00" / "probLOGISTICS-4-0.pddl")
+    assert set(_invariants(text)) == {
+        "always at(X, C) & at(X, D) -> C = D.",
+        "always ~(at(X, C) & in_pred(X, D)).",
+        "always in_pred(X, C) & in_pred(X, D) -> C = D.",
+    }
+
+
+def test_invariants_are_not_claimed_when_an_add_is_unbalanced() -> None:
+    # briefcase: `move` adds at(X, L) under a condition that does not require at(X, M), so
+    # "a portable is at one place" cannot be proved by induction and must not be claimed
+    text = pddl.translate(*files("briefcase"))
+    assert not any("at(X, C) & at(X, D)" in line for line in _invariants(text))
+    assert "always is_at(C) & is_at(D) -> C = D." in text
+
+
+@pytest.mark.parametrize("name", ["gripper2", "house", "transport", "briefcase", "names"])
+def test_invariants_hold_in_every_reachable_state(name: str) -> None:
+    """Every claimed invariant holds in every state reachable in the theory without them,
+    and the invariants remove no optimal plan (the oracle counts them)."""
+    from sitcalc import evaluate
+    from sitcalc.oracle import shortest_plan
+
+    domain, problem = files(name)
+    theory = pddl.load_pddl(domain, problem)
+    plain = pddl.load_pddl(domain, problem, invariants=False)
+    assert len(theory.constraints) > len(plain.constraints) == 0
+    actions = evaluate.ground_actions(plain)
+    start = evaluate.initial_state(plain)
+    seen = {start}
+    frontier = [start]
+    while frontier:
+        state = frontier.pop()
+        assert evaluate.constraints_hold(theory, state), state
+        for action in actions:
+            successor = evaluate.progress(plain, state, action)
+            if isinstance(successor, evaluate.State) and successor not in seen:
+                seen.add(successor)
+                frontier.append(successor)
+    with_inv, without = shortest_plan(theory), shortest_plan(plain)
+    assert (with_inv.length, with_inv.count) == (without.length, without.count)
+
+
+def test_invariants_can_be_turned_off() -> None:
+    text = pddl.translate(*files("gripper2"), invariants=False)
+    assert not _invariants(text)
+
+
 # --------------------------------------------------------------------------- round trips
 
 
 @pytest.mark.parametrize("name", SMALL)
-@pytest.mark.parametrize("infer", [True, False])
-def test_round_trip_plans_are_valid_and_shortest(name: str, infer: bool) -> None:
+@pytest.mark.parametrize(("infer", "invariants"), [(True, True), (False, False)])
+def test_round_trip_plans_are_valid_and_shortest(name: str, infer: bool, invariants: bool
+                                                 ) -> None:
     domain, problem = files(name)
-    plan, horizon = solve_pddl(domain, problem, infer_sorts=infer)
+    plan, horizon = solve_pddl(domain, problem, infer_sorts=infer, invariants=invariants)
     verdict = sim.validate(domain, problem, plan)
     assert verdict.valid, verdict.message
     assert horizon == len(plan) == sim.shortest_plan_length(domain, problem)
 
 
 def test_unsolvable_problem_is_reported(tmp_path: Path) -> None:
-    from sitcalc.solve import solve
+    from sitcalc.solver import solve
 
     domain, _ = files("house")
     problem = tmp_path / "p.pddl"
