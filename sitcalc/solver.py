@@ -76,6 +76,7 @@ from .result import Result, Stats, Status, StepStats
 from .theory import Theory
 
 __all__ = [
+    "IncrementalPlanner",
     "SolveOutcome",
     "Session",
     "changeable_fluents",
@@ -163,6 +164,23 @@ class Session:
 
     def release(self, symbol: clingo.Symbol) -> None:
         self.ctl.release_external(symbol)
+
+    def forbid(self, guard: clingo.Symbol, models: Iterable[Sequence[clingo.Symbol]]) -> None:
+        """For each model (a list of atoms), the integrity constraint `:- guard, atom1, ...`,
+        added through clingo's backend (no grounding). Atoms unknown to the program are
+        left out; `guard` must be an atom of the program."""
+        atoms = self.ctl.symbolic_atoms
+        head = atoms[guard]
+        if head is None:
+            raise SolveError(f"cannot forbid models under {guard}: it is not in the program")
+        with self.ctl.backend() as backend:
+            for model in models:
+                literals = [head.literal]
+                for symbol in model:
+                    atom = atoms[symbol]
+                    if atom is not None:
+                        literals.append(atom.literal)
+                backend.add_rule([], literals)
 
     def solve(self, *, models: int = 1, keep: Iterable[str] = PLAN_ATOMS,
               deadline: float | None = None, project: bool = False,
@@ -347,58 +365,10 @@ def static_goal_fluents(theory: Theory, goal: Formula) -> tuple[str, ...] | None
 # --------------------------------------------------------------------------- the horizon loop
 
 
-@dataclass
-class _Run:
-    session: Session
-    start: float
-    deadline: float | None
-    timeout: float | None
-    on_step: Callable[[StepStats], None] | None
-    steps: list[StepStats] = field(default_factory=list)
-    ground_seconds: float = 0.0
-    solve_seconds: float = 0.0
-    pending_ground: float = 0.0
-    loop_checks: int = 0
-    loop_seconds: float = 0.0
-    last_horizon: int | None = None
-
-    def expired(self) -> bool:
-        return self.deadline is not None and time.perf_counter() >= self.deadline
-
-    def ground(self, parts: Sequence[tuple[str, Sequence[int]]]) -> None:
-        seconds = self.session.ground(parts)
-        self.ground_seconds += seconds
-        self.pending_ground += seconds
-
-    def record(self, horizon: int, solve_seconds: float, result: str) -> None:
-        step = StepStats(horizon, self.pending_ground, solve_seconds, result)
-        self.pending_ground = 0.0
-        self.steps.append(step)
-        self.last_horizon = horizon
-        if self.on_step is not None:
-            self.on_step(step)
-
-    def stats(self, horizon: int | None, extra: dict[str, Any]) -> Stats:
-        rules, atoms = self.session.size()
-        data = {
-            "loopfree_checks": self.loop_checks,
-            "loopfree_seconds": round(self.loop_seconds, 6),
-        }
-        data.update(extra)
-        return Stats(
-            horizon=horizon if horizon is not None else self.last_horizon,
-            ground_rules=rules,
-            atoms=atoms,
-            ground_seconds=self.ground_seconds,
-            solve_seconds=self.solve_seconds,
-            total_seconds=time.perf_counter() - self.start,
-            steps=tuple(self.steps),
-            extra=tuple(data.items()),
-        )
-
-
 _GOAL_REACHABLE_RULE = re.compile(r"^\s*goal_reachable\s*(?::-|\.)", re.MULTILINE)
 GOAL_REACHABLE = Function("goal_reachable")
+_RELAXED_REASON = ("the goal is unreachable even in the delete relaxation (fluents, once made "
+                   "true, false or given a value, keep it): goal_reachable is false")
 
 
 def _relaxed_unreachable(program: Program, session: Session) -> bool:
@@ -411,16 +381,436 @@ def _relaxed_unreachable(program: Program, session: Session) -> bool:
 
 
 def _validate(max_horizon: int, min_horizon: int, timeout: float | None, models: int) -> None:
-    if not isinstance(max_horizon, int) or max_horizon < 0:
-        raise SolveError(f"max_horizon must be a non-negative integer, not {max_horizon!r}")
-    if not isinstance(min_horizon, int) or min_horizon < 0:
-        raise SolveError(f"min_horizon must be a non-negative integer, not {min_horizon!r}")
+    _validate_max(max_horizon)
+    _validate_min(min_horizon)
     if min_horizon > max_horizon:
         raise SolveError(f"min_horizon {min_horizon} is larger than max_horizon {max_horizon}")
+    _validate_timeout(timeout)
+    _validate_models(models)
+
+
+def _validate_max(max_horizon: int) -> None:
+    if not isinstance(max_horizon, int) or max_horizon < 0:
+        raise SolveError(f"max_horizon must be a non-negative integer, not {max_horizon!r}")
+
+
+def _validate_min(min_horizon: int) -> None:
+    if not isinstance(min_horizon, int) or min_horizon < 0:
+        raise SolveError(f"min_horizon must be a non-negative integer, not {min_horizon!r}")
+
+
+def _validate_timeout(timeout: float | None) -> None:
     if timeout is not None and not timeout > 0:
         raise SolveError(f"timeout must be a positive number of seconds, not {timeout!r}")
+
+
+def _validate_models(models: int) -> None:
     if not isinstance(models, int) or models < 1:
         raise SolveError(f"models must be a positive integer, not {models!r}")
+
+
+class IncrementalPlanner:
+    """One program on one clingo `Control`, searched horizon by horizon and kept for more.
+
+    `base` is ground once (at construction) and `step(t)`/`check(t)` once each, as horizons
+    are reached; `query(t)` is assigned true to solve at `t` and released once `t` is behind
+    the planner and decided. `ground_log` lists every part ever ground, in order: no part
+    appears twice. The operations, each returning a `Result`:
+
+    * `search(max_horizon)`: the shortest-plan loop with the three UNSOLVABLE tests (module
+      docstring), from the first horizon not yet decided; a second call resumes where the
+      first stopped (after NO_PLAN_WITHIN_HORIZON, TIMEOUT, or a plan found at `t`: at `t+1`).
+      `solve_program` is one `search`.
+    * `solve_at(t)`: plans of exactly `t` steps (no termination tests), grounding only what is
+      missing; `step()`: `solve_at` the next horizon; `advance()` only grounds it.
+    * `next_plan()`: more plans of the current horizon: the plans found there are blocked
+      (`block_plans`) and the same horizon is solved again.
+
+    Every solve is interruptible: Ctrl-C (KeyboardInterrupt) cancels clingo's solve handle,
+    `interrupted` records the horizon, and the KeyboardInterrupt is re-raised; the planner
+    stays consistent (query and loop-free externals false again) and usable. A
+    KeyboardInterrupt with `interrupted` None came from elsewhere (grounding, which clingo
+    cannot interrupt) and leaves the planner in an unknown state. `timeout` bounds the
+    planner's whole life from construction; each operation may also take its own.
+    """
+
+    def __init__(self, program: Program, theory: Theory | None = None, *,
+                 goal: Formula | None = None, min_horizon: int = 0,
+                 timeout: float | None = None,
+                 on_step: Callable[[StepStats], None] | None = None,
+                 clingo_args: Sequence[str] = (), loop_check: bool = True) -> None:
+        _validate_min(min_horizon)
+        _validate_timeout(timeout)
+        self.start = time.perf_counter()
+        self.timeout = timeout
+        self.deadline = self.start + timeout if timeout is not None else None
+        self.program = program
+        self.min_horizon = min_horizon
+        self.on_step = on_step
+        self.loop_check = loop_check
+        self.static: tuple[str, ...] | None = None  # the static goal's fluents, if it is one
+        if theory is not None and goal is not None:
+            self.static = static_goal_fluents(theory, goal)
+        self.ground_log: list[str] = []
+        self.ground_calls = 0
+        self.solve_calls = 0
+        self.ground_seconds = 0.0
+        self.solve_seconds = 0.0
+        self.loop_checks = 0
+        self.loop_seconds = 0.0
+        self.steps: list[StepStats] = []
+        self.horizon: int | None = None  # the horizon solved last
+        self.active: int | None = None  # the horizon ground up to, whose query(t) is live
+        self.plans: list[tuple[str, ...]] = []  # the plans found at `active` so far
+        self.interrupted: int | None = None  # the horizon of a solve Ctrl-C cancelled
+        self.last: Result | None = None
+        self._pending_ground = 0.0
+        self._refuted: set[int] = set()  # horizons proven to have no plan
+        self._found: set[int] = set()  # horizons with a plan
+        self._live: set[int] = set()  # horizons whose query(t) is ground and not released
+        self._unblocked: list[list[clingo.Symbol]] = []  # plans found, not yet blocked
+        self._loop_test = loop_check
+        self._loop_note = ""
+        self._proof: tuple[str, dict[str, Any]] | None = None  # why UNSOLVABLE, once proven
+        self.session = Session(program, clingo_args)
+        self._ground([("base", [])])
+        self.has_loopfree = self.session.is_external(LOOPFREE)
+        self.relaxed_unreachable = _relaxed_unreachable(program, self.session)
+        if self.relaxed_unreachable:
+            self._proof = (_RELAXED_REASON, {"relaxed_unreachable": True})
+
+    # ---- grounding
+
+    @property
+    def grounded_steps(self) -> int:
+        return int(self.session.grounded_steps)
+
+    @property
+    def grounded_checks(self) -> tuple[int, ...]:
+        return tuple(sorted(self.session.grounded_checks))
+
+    def _ground(self, parts: Sequence[tuple[str, Sequence[int]]]) -> None:
+        seconds = self.session.ground(parts)
+        self.ground_calls += 1
+        self.ground_seconds += seconds
+        self._pending_ground += seconds
+        for name, args in parts:
+            self.ground_log.append(f"{name}({', '.join(map(str, args))})" if args else name)
+
+    def _move_to(self, t: int) -> None:
+        """Ground what horizon `t` needs that is not ground yet (one ground call); release
+        the queries of the decided horizons behind it."""
+        if self.active is not None and t < self.active:
+            raise SolveError(f"horizon {t} is behind the planner's horizon {self.active} "
+                             "(its query has moved on): start a new planner")
+        parts: list[tuple[str, Sequence[int]]] = [
+            ("step", [k]) for k in range(self.grounded_steps + 1, t + 1)]
+        new_check = t not in self.session.grounded_checks
+        if new_check:
+            parts.append(("check", [t]))
+        if parts:
+            self._ground(parts)
+        if new_check:
+            self._live.add(t)
+        for k in sorted(self._live):
+            if k < t and (k in self._refuted or k in self._found):
+                self.session.release(query_atom(k))
+                self._live.discard(k)
+        if t != self.active:
+            self.plans = []
+            self._unblocked = []
+        self.active = t
+
+    def _require_query(self, t: int) -> None:
+        if not self.session.is_external(query_atom(t)):
+            raise SolveError(f"the program does not declare `#external query({t}).` in its "
+                             "check part (docs/asp.md), so it cannot ask for the goal")
+
+    def advance(self) -> int:
+        """Ground the next horizon (step(t+1) and check(t+1)) and move the query there,
+        without solving; the new horizon."""
+        t = 0 if self.active is None else self.active + 1
+        self._move_to(t)
+        self._require_query(t)
+        return t
+
+    # ---- solving
+
+    def _solve(self, horizon: int, *, models: int = 1, keep: Iterable[str] = PLAN_ATOMS,
+               deadline: float | None = None, project: bool = False) -> SolveOutcome:
+        start = time.perf_counter()
+        try:
+            outcome = self.session.solve(models=models, keep=keep, deadline=deadline,
+                                         project=project)
+        except KeyboardInterrupt:
+            self.solve_calls += 1
+            self.solve_seconds += time.perf_counter() - start
+            self.interrupted = horizon
+            raise
+        self.solve_calls += 1
+        self.solve_seconds += outcome.seconds
+        return outcome
+
+    def _solve_query(self, t: int, models: int, deadline: float | None) -> SolveOutcome:
+        """Solve with `query(t)` true: one step of the statistics."""
+        query = query_atom(t)
+        self.session.assign(query, True)
+        try:
+            outcome = self._solve(t, models=models, deadline=deadline, project=models > 1)
+        finally:
+            self.session.assign(query, False)
+            self.horizon = t
+        step = StepStats(t, self._pending_ground, outcome.seconds, outcome.result)
+        self._pending_ground = 0.0
+        self.steps.append(step)
+        if self.on_step is not None:
+            self.on_step(step)
+        return outcome
+
+    def _solve_below(self, k: int, t: int, deadline: float | None) -> SolveOutcome:
+        """Solve with `query(k)` true, refuting a horizon below `min_horizon` while at `t`
+        (not a step of the statistics)."""
+        query = query_atom(k)
+        self.session.assign(query, True)
+        try:
+            return self._solve(t, deadline=deadline)
+        finally:
+            self.session.assign(query, False)
+
+    def _probe(self, t: int, deadline: float | None) -> SolveOutcome:
+        """The termination test at `t`: is there any (loop-free) execution of length t?"""
+        if self.has_loopfree:
+            self.session.assign(LOOPFREE, True)
+        try:
+            probe = self._solve(t, keep={"goal"} if t == 0 else (), deadline=deadline)
+        finally:
+            if self.has_loopfree:
+                self.session.assign(LOOPFREE, False)
+        self.loop_checks += 1
+        self.loop_seconds += probe.seconds
+        return probe
+
+    def block_plans(self) -> None:
+        """Forbid the plans found at the current horizon `t` (each as the constraint
+        `:- query(t), occurs(a1,1), ..., occurs(at,t).`, added through clingo's backend,
+        no grounding): the next solve at `t` finds others. The constraints mention
+        `query(t)`, so they are void at every other horizon."""
+        if self.active is None or not self._unblocked:
+            return
+        self.session.forbid(query_atom(self.active), self._unblocked)
+        self._unblocked = []
+
+    # ---- results
+
+    def _deadline(self, timeout: float | None) -> tuple[float | None, float | None]:
+        """The deadline of an operation and the time-out it stands for."""
+        _validate_timeout(timeout)
+        if timeout is None:
+            return self.deadline, self.timeout
+        deadline = time.perf_counter() + timeout
+        if self.deadline is not None and self.deadline <= deadline:
+            return self.deadline, self.timeout
+        return deadline, timeout
+
+    def stats(self, horizon: int | None = None, extra: dict[str, Any] | None = None) -> Stats:
+        """The statistics so far (`horizon`: the plan's length; default the last solved)."""
+        rules, atoms = self.session.size()
+        data: dict[str, Any] = {
+            "loopfree_checks": self.loop_checks,
+            "loopfree_seconds": round(self.loop_seconds, 6),
+        }
+        data.update(extra or {})
+        return Stats(
+            horizon=horizon if horizon is not None else self.horizon,
+            ground_rules=rules,
+            atoms=atoms,
+            ground_seconds=self.ground_seconds,
+            solve_seconds=self.solve_seconds,
+            total_seconds=time.perf_counter() - self.start,
+            steps=tuple(self.steps),
+            extra=tuple(data.items()),
+        )
+
+    def _finish(self, status: Status, reason: str, models: int, horizon: int | None = None,
+                plans: Sequence[Sequence[str]] = (), **extra: Any) -> Result:
+        stats = self.stats(horizon, {"loopfree_external": self.has_loopfree,
+                                     "models_requested": models, **extra})
+        self.last = Result(status, horizon, tuple(tuple(p) for p in plans), stats, reason)
+        return self.last
+
+    def _unsolvable(self, models: int) -> Result:
+        assert self._proof is not None
+        reason, extra = self._proof
+        return self._finish(Status.UNSOLVABLE, reason, models, **extra)
+
+    def _prove(self, models: int, reason: str, **extra: Any) -> Result:
+        self._proof = (reason, extra)
+        return self._unsolvable(models)
+
+    def _found_plans(self, t: int, outcome: SolveOutcome, models: int) -> Result:
+        plans = [decode_plan(model, t) for model in outcome.models]
+        self._found.add(t)
+        self.plans.extend(plans)
+        self._unblocked.extend(outcome.models)
+        reason = ""
+        if outcome.timed_out and models > 1:
+            reason = f"time-out after {len(plans)} of {models} plans"
+        return self._finish(Status.PLAN_FOUND, reason, models, t, plans)
+
+    def _timed_out(self, models: int, timeout: float | None, t: int, doing: str) -> Result:
+        return self._finish(Status.TIMEOUT, f"time-out after {timeout:g} s at horizon {t} "
+                                             f"while {doing}", models)
+
+    def _unknown(self, models: int, timeout: float | None, t: int,
+                 outcome: SolveOutcome) -> Result:
+        if outcome.timed_out:
+            return self._timed_out(models, timeout, t, "solving")
+        return self._finish(Status.TIMEOUT, f"clingo stopped without an answer at horizon {t} "
+                                            "(a search limit in clingo_args?)", models)
+
+    @staticmethod
+    def _expired(deadline: float | None) -> bool:
+        return deadline is not None and time.perf_counter() >= deadline
+
+    # ---- the operations
+
+    def search(self, max_horizon: int = 50, *, models: int = 1,
+               timeout: float | None = None) -> Result:
+        """A shortest plan of length `min_horizon..max_horizon`, searched from the first
+        horizon not yet decided (0 at first); up to `models` different plans of that length.
+        The statuses and reasons are those of `solve_program`."""
+        _validate_max(max_horizon)
+        _validate_models(models)
+        self.interrupted = None
+        deadline, limit = self._deadline(timeout)
+        if self._proof is not None:
+            return self._unsolvable(models)
+        first = 0
+        if self.active is not None:
+            decided = self.active in self._refuted or self.active in self._found
+            first = self.active + 1 if decided else self.active
+        if first > max_horizon:
+            raise SolveError(f"max_horizon {max_horizon} is behind the planner's next "
+                             f"horizon {first}")
+        static = self.static
+        for t in range(first, max_horizon + 1):
+            if t > 0 and self._expired(deadline):
+                return self._timed_out(models, limit, t, "grounding")
+            self._move_to(t)
+            if t > 0 and self._expired(deadline):
+                return self._timed_out(models, limit, t, "grounding")
+            self._require_query(t)
+            if not (t >= self.min_horizon or (t == 0 and static is not None)):
+                continue
+
+            outcome = self._solve_query(t, models, deadline)
+            if outcome.result == "SAT":
+                if t < self.min_horizon:  # static goal true in s0 (solved only for that test)
+                    continue
+                return self._found_plans(t, outcome, models)
+            if outcome.result == "UNKNOWN":
+                return self._unknown(models, limit, t, outcome)
+            self._refuted.add(t)
+
+            # ---- termination tests: is there any (loop-free) execution of length t?
+            if not (self._loop_test or (t == 0 and static is not None)):
+                continue
+            probe = self._probe(t, deadline)
+            if probe.result == "UNKNOWN":
+                if probe.timed_out:
+                    return self._timed_out(models, limit, t, "testing for termination "
+                                                             "(loop-free executions)")
+                continue
+            if probe.result == "SAT":
+                if t == 0 and static is not None:
+                    goal_true = any(s.name == "goal" for s in probe.models[0])
+                    if not goal_true:
+                        names = ", ".join(static) if static else "none"
+                        return self._prove(models, "the goal is false in s0 and mentions only "
+                                           f"fluents that no action can change ({names})",
+                                           static_goal=True)
+                continue
+            if not self._loop_test:
+                continue
+            # probe UNSAT: every plan could be shortened to one of length < t.
+            for k in [k for k in range(t) if k not in self._refuted]:
+                if k not in self._live:  # released or never ground: cannot be refuted
+                    break
+                lower = self._solve_below(k, t, deadline)
+                if lower.result == "UNKNOWN":
+                    if lower.timed_out:
+                        return self._timed_out(models, limit, t,
+                                               f"refuting horizon {k} below min_horizon")
+                    break
+                if lower.result == "SAT":
+                    break
+                self._refuted.add(k)
+            if all(k in self._refuted for k in range(t)):
+                kind = "loop-free execution" if self.has_loopfree else "execution"
+                what = ("the initial state violates the program's constraints" if t == 0 else
+                        f"no {kind} of length {t} exists, so every longer plan would revisit "
+                        f"a state and could be shortened, and no plan of length 0..{t - 1} "
+                        "exists")
+                return self._prove(models, what, loopfree_horizon=t)
+            # A plan shorter than min_horizon exists; longer ones all contain loops.
+            self._loop_test = False
+            self._loop_note = (f"; every execution of length {t} or more revisits a state "
+                               f"(plans exist only below min_horizon {self.min_horizon} or "
+                               "with loops)")
+
+        low = max(self.min_horizon, first)
+        return self._finish(Status.NO_PLAN_WITHIN_HORIZON,
+                            f"no plan of length {low}..{max_horizon}" + self._loop_note, models)
+
+    def solve_at(self, horizon: int, *, models: int = 1, timeout: float | None = None
+                 ) -> Result:
+        """Plans of exactly `horizon` steps (not behind the current horizon), grounding only
+        what is missing; no termination tests (UNSOLVABLE only if already proven)."""
+        if not isinstance(horizon, int) or horizon < 0:
+            raise SolveError(f"the horizon must be a non-negative integer, not {horizon!r}")
+        _validate_models(models)
+        self.interrupted = None
+        deadline, limit = self._deadline(timeout)
+        if self._proof is not None:
+            return self._unsolvable(models)
+        if self._expired(deadline):
+            return self._timed_out(models, limit, horizon, "grounding")
+        self._move_to(horizon)
+        self._require_query(horizon)
+        self.plans = []
+        self._unblocked = []
+        outcome = self._solve_query(horizon, models, deadline)
+        if outcome.result == "SAT":
+            return self._found_plans(horizon, outcome, models)
+        if outcome.result == "UNKNOWN":
+            return self._unknown(models, limit, horizon, outcome)
+        if horizon not in self._found:  # else only the plans blocked by next_plan are left
+            self._refuted.add(horizon)
+        return self._finish(Status.NO_PLAN_WITHIN_HORIZON, f"no plan of length {horizon}",
+                            models)
+
+    def step(self, *, models: int = 1, timeout: float | None = None) -> Result:
+        """One more horizon: ground step(t+1) and check(t+1), move the query, solve."""
+        t = 0 if self.active is None else self.active + 1
+        return self.solve_at(t, models=models, timeout=timeout)
+
+    def next_plan(self, *, models: int = 1, timeout: float | None = None) -> Result:
+        """More plans of the current horizon: block those found there and solve again;
+        NO_PLAN_WITHIN_HORIZON when there are no more."""
+        _validate_models(models)
+        self.interrupted = None
+        if self.active is None:
+            raise SolveError("no horizon solved yet for this query")
+        deadline, limit = self._deadline(timeout)
+        t = self.active
+        self.block_plans()
+        outcome = self._solve_query(t, models, deadline)
+        if outcome.result == "SAT":
+            return self._found_plans(t, outcome, models)
+        if outcome.result == "UNKNOWN":
+            return self._unknown(models, limit, t, outcome)
+        return self._finish(Status.NO_PLAN_WITHIN_HORIZON,
+                            f"no more plans of length {t} ({len(self.plans)} shown)", models)
 
 
 def solve_program(
@@ -436,7 +826,8 @@ def solve_program(
     clingo_args: Sequence[str] = (),
     loop_check: bool = True,
 ) -> Result:
-    """A shortest plan of `program` of length in `min_horizon..max_horizon`.
+    """A shortest plan of `program` of length in `min_horizon..max_horizon`: one
+    `IncrementalPlanner.search`.
 
     `theory` (the theory the program was compiled from) and `goal` (the checked formula the
     program was compiled with: `goal_formula(theory, ...)`) enable the static-goal test; it
@@ -447,130 +838,10 @@ def solve_program(
     loop-free test off (then UNSOLVABLE comes only from the static-goal test).
     """
     _validate(max_horizon, min_horizon, timeout, models)
-    start = time.perf_counter()
-    deadline = start + timeout if timeout is not None else None
-    session = Session(program, clingo_args)
-    run = _Run(session, start, deadline, timeout, on_step)
-    run.ground([("base", []), ("check", [0])])
-    has_loopfree = session.is_external(LOOPFREE)
-
-    static: tuple[str, ...] | None = None
-    if theory is not None and goal is not None:
-        static = static_goal_fluents(theory, goal)
-
-    def finish(status: Status, reason: str, horizon: int | None = None,
-               plans: Sequence[Sequence[str]] = (), **extra: Any) -> Result:
-        stats = run.stats(horizon, {"loopfree_external": has_loopfree,
-                                    "models_requested": models, **extra})
-        return Result(status, horizon, tuple(tuple(p) for p in plans), stats, reason)
-
-    def timeout_result(t: int, doing: str) -> Result:
-        return finish(Status.TIMEOUT, f"time-out after {timeout:g} s at horizon {t} "
-                                      f"while {doing}")
-
-    if _relaxed_unreachable(program, session):
-        return finish(Status.UNSOLVABLE,
-                      "the goal is unreachable even in the delete relaxation (fluents, once "
-                      "made true, false or given a value, keep it): goal_reachable is false",
-                      relaxed_unreachable=True)
-    refuted: set[int] = set()  # horizons proven to have no plan
-    loop_test = loop_check
-    loop_note = ""
-
-    for t in range(0, max_horizon + 1):
-        if t > 0:
-            if run.expired():
-                return timeout_result(t, "grounding")
-            run.ground([("step", [t]), ("check", [t])])
-            if t - 1 in refuted:
-                session.release(query_atom(t - 1))
-            if run.expired():
-                return timeout_result(t, "grounding")
-        if not session.is_external(query_atom(t)):
-            raise SolveError(f"the program does not declare `#external query({t}).` in its "
-                             "check part (docs/asp.md), so it cannot ask for the goal")
-        solve_now = t >= min_horizon or (t == 0 and static is not None)
-        if not solve_now:
-            continue
-
-        session.assign(query_atom(t), True)
-        outcome = session.solve(models=models, deadline=deadline, project=models > 1)
-        session.assign(query_atom(t), False)
-        run.solve_seconds += outcome.seconds
-        run.record(t, outcome.seconds, outcome.result)
-
-        if outcome.result == "SAT":
-            if t < min_horizon:  # static goal true in s0 (solved only for that test)
-                continue
-            plans = [decode_plan(m, t) for m in outcome.models]
-            reason = ""
-            if outcome.timed_out and models > 1:
-                reason = f"time-out after {len(plans)} of {models} plans"
-            return finish(Status.PLAN_FOUND, reason, t, plans)
-        if outcome.result == "UNKNOWN":
-            if outcome.timed_out:
-                return timeout_result(t, "solving")
-            return finish(Status.TIMEOUT, f"clingo stopped without an answer at horizon {t} "
-                                          "(a search limit in clingo_args?)")
-        refuted.add(t)
-
-        # ---- termination tests: is there any (loop-free) execution of length t?
-        if not (loop_test or (t == 0 and static is not None)):
-            continue
-        if has_loopfree:
-            session.assign(LOOPFREE, True)
-        keep = {"goal"} if t == 0 else set()
-        probe = session.solve(models=1, keep=keep, deadline=deadline)
-        if has_loopfree:
-            session.assign(LOOPFREE, False)
-        run.solve_seconds += probe.seconds
-        run.loop_checks += 1
-        run.loop_seconds += probe.seconds
-        if probe.result == "UNKNOWN":
-            if probe.timed_out:
-                return timeout_result(t, "testing for termination (loop-free executions)")
-            continue
-        if probe.result == "SAT":
-            if t == 0 and static is not None:
-                goal_true = any(s.name == "goal" for s in probe.models[0])
-                if not goal_true:
-                    names = ", ".join(static) if static else "none"
-                    return finish(Status.UNSOLVABLE,
-                                  "the goal is false in s0 and mentions only fluents that no "
-                                  f"action can change ({names})", static_goal=True)
-            if t < min_horizon and t in refuted:
-                session.release(query_atom(t))
-            continue
-        if not loop_test:
-            continue
-        # probe UNSAT: every plan could be shortened to one of length < t.
-        missing = [k for k in range(t) if k not in refuted]
-        for k in missing:
-            session.assign(query_atom(k), True)
-            lower = session.solve(models=1, deadline=deadline)
-            session.assign(query_atom(k), False)
-            run.solve_seconds += lower.seconds
-            if lower.result == "UNKNOWN":
-                if lower.timed_out:
-                    return timeout_result(t, f"refuting horizon {k} below min_horizon")
-                break
-            if lower.result == "SAT":
-                break
-            refuted.add(k)
-        if all(k in refuted for k in range(t)):
-            kind = "loop-free execution" if has_loopfree else "execution"
-            what = ("the initial state violates the program's constraints" if t == 0 else
-                    f"no {kind} of length {t} exists, so every longer plan would revisit "
-                    f"a state and could be shortened, and no plan of length 0..{t - 1} exists")
-            return finish(Status.UNSOLVABLE, what, loopfree_horizon=t)
-        # A plan shorter than min_horizon exists; longer ones all contain loops.
-        loop_test = False
-        loop_note = (f"; every execution of length {t} or more revisits a state (plans exist "
-                     f"only below min_horizon {min_horizon} or with loops)")
-
-    low = min_horizon
-    return finish(Status.NO_PLAN_WITHIN_HORIZON,
-                  f"no plan of length {low}..{max_horizon}" + loop_note)
+    planner = IncrementalPlanner(program, theory, goal=goal, min_horizon=min_horizon,
+                                 timeout=timeout, on_step=on_step, clingo_args=clingo_args,
+                                 loop_check=loop_check)
+    return planner.search(max_horizon, models=models)
 
 
 # --------------------------------------------------------------------------- theories
