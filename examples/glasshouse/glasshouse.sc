@@ -22,8 +22,9 @@
  *     go(small) switch_on(shower) switch_off(shower) open(d2) go(bean) switch_on(light)
  *
  * but the arm is not long enough to reach the light switch that way (the paper's missing
- * downward solution). With the motion layer the plan is expected to go through d1
- * (7 actions):
+ * downward solution): with motion (cpmp plan glasshouse.sc world.toml) that plan is refused
+ * at go(bean), since no roadmap transition leads from the small room into the bean room.
+ * The plan with motion goes through d1 (7 actions, measured with 5000 roadmap vertices):
  *     go(small) switch_on(shower) switch_off(shower) go(main) open(d1) go(bean)
  *     switch_on(light)
  *
