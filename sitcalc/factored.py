@@ -503,6 +503,7 @@ class _Model:
     actions: list[_GAction]
     constraints: list[GF]
     goal: list[GF]  # ground goal conjuncts
+    mutex: list[frozenset[Key]] = field(default_factory=list)  # at most one true in each
 
 
 def _effect_vars(axiom: EffectAxiom) -> list[Var]:
@@ -660,8 +661,67 @@ def _ground_model(theory: Theory, goal: Formula | None) -> _Model:
             constraints.append(g)
     gg = gr.closed(goal_formula(theory, goal), {})
     conjuncts = list(gg[1]) if gg[0] == "and" else [gg]
-    return _Model(theory, atoms, domains, {a: init_of(a) for a in atoms}, actions,
-                  constraints, conjuncts)
+    model = _Model(theory, atoms, domains, {a: init_of(a) for a in atoms}, actions,
+                   constraints, conjuncts)
+    model.mutex = _mutex_groups(model)
+    return model
+
+
+def _satisfiable(phi: GF, group: set[Key], domains: Mapping[Key, tuple[Any, ...]],
+                 limit: int = 14) -> bool:
+    """Whether `phi` has a model with at most one atom of `group` true (brute force over
+    its atoms; more than `limit` atoms: assumed satisfiable)."""
+    atoms = sorted(g_atoms(phi), key=repr)
+    if len(atoms) > limit:
+        return True
+    choices = [domains.get(a, (False, True)) for a in atoms]
+    for combo in itertools.product(*choices):
+        val = dict(zip(atoms, combo, strict=True))
+        if sum(1 for a in atoms if a in group and val[a] is True) > 1:
+            continue
+        if g_eval(phi, val):
+            return True
+    return False
+
+
+def _mutex_groups(model: _Model) -> list[frozenset[Key]]:
+    """Invariants "at most one of these atoms is true" (for the atoms of one relational
+    fluent symbol): true initially and kept by every ground action. They keep the env
+    actions of the factored planner from putting the hand into two rooms at once."""
+    by_symbol: dict[str, list[Key]] = {}
+    for key in model.atoms:
+        if key not in model.domains:
+            by_symbol.setdefault(key[0], []).append(key)
+    groups = []
+    for atoms in by_symbol.values():
+        group = set(atoms)
+        if len(group) < 2 or sum(1 for a in atoms if model.init[a]) > 1:
+            continue
+        ok = True
+        for action in model.actions:
+            adds: dict[Key, GF] = {}
+            dels: dict[Key, GF] = {}
+            for cond, key, kind, _ in action.effects:
+                if key in group and kind == "pos":
+                    adds[key] = g_or([adds.get(key, FALSE), cond])
+                elif key in group and kind == "neg":
+                    dels[key] = g_or([dels.get(key, FALSE), cond])
+            for x, cx in adds.items():
+                for y in atoms:
+                    if y == x:
+                        continue
+                    after = g_or([g_and([("atom", y), g_not(dels.get(y, FALSE))]),
+                                  adds.get(y, FALSE)])
+                    if _satisfiable(g_and([action.poss, cx, after]), group, model.domains):
+                        ok = False
+                        break
+                if not ok:
+                    break
+            if not ok:
+                break
+        if ok:
+            groups.append(frozenset(group))
+    return groups
 
 
 # --------------------------------------------------------------------------- partition
@@ -987,8 +1047,8 @@ class _Namer:
         return f"{self.p}f{i}"
 
 
-def _valuations(atoms: Sequence[Key], domains: Mapping[Key, tuple[Any, ...]]
-                ) -> list[dict[Key, Any]]:
+def _valuations(atoms: Sequence[Key], domains: Mapping[Key, tuple[Any, ...]],
+                mutex: Sequence[frozenset[Key]] = ()) -> list[dict[Key, Any]]:
     choices = [domains.get(a, (False, True)) for a in atoms]
     total = 1
     for c in choices:
@@ -996,7 +1056,12 @@ def _valuations(atoms: Sequence[Key], domains: Mapping[Key, tuple[Any, ...]]
     if total > VALUATION_LIMIT:
         raise _GiveUp(f"{len(atoms)} shared fluents have {total} valuations "
                       f"(limit {VALUATION_LIMIT})")
-    return [dict(zip(atoms, combo, strict=True)) for combo in itertools.product(*choices)]
+    out = []
+    for combo in itertools.product(*choices):
+        val = dict(zip(atoms, combo, strict=True))
+        if all(sum(1 for a in group if val.get(a) is True) <= 1 for group in mutex):
+            out.append(val)
+    return out
 
 
 def _val_gf(val: Mapping[Key, Any], domains: Mapping[Key, tuple[Any, ...]]) -> GF:
@@ -1142,10 +1207,11 @@ class _Planner:
                 final_lines.append(f"{name} causes ~{p}last.")
         phi = g_and(goal_parts)
         if not is_root:
+            vals_env = _valuations(shared, self.domains, self.tree.model.mutex)
             lines.append(f"fluent {p}envc : 0..{self.depth}.")
             lines.append(f"fluent {p}last.")
             init.append(f"{p}envc = 0")
-            for k, val in enumerate(_valuations(shared, self.domains)):
+            for k, val in enumerate(vals_env):
                 name = f"{p}e{k}"
                 tokens[name] = ("env", k)
                 here = g_text(_val_gf(val, self.domains), names)
@@ -1164,7 +1230,8 @@ class _Planner:
         if is_root:
             goal_text = g_text(phi, names)
         else:
-            projected = g_or(g_subst(phi, v) for v in _valuations(shared, self.domains))
+            vals = _valuations(shared, self.domains, self.tree.model.mutex)
+            projected = g_or(g_subst(phi, v) for v in vals)
             goal_text = f"~{p}last & {g_text(projected, names)}"
         lines.append(f"goal {goal_text}.")
         return "\n".join(lines) + "\n", tokens, constraints, phi, shared, keys
