@@ -258,6 +258,7 @@ class Task:
     init: set[tuple[str, tuple[str, ...]]]
     goal: Formula
     warnings: list[str] = field(default_factory=list)
+    constants: frozenset[str] = frozenset()  # the domain's constants
 
     def type_objects(self, type_name: str) -> frozenset[str]:
         if type_name == "object":
@@ -536,6 +537,7 @@ class _Reader:
             init=init,
             goal=goal,
             warnings=self.warnings,
+            constants=frozenset(self.constants),
         )
 
     def _typed_list(self, items: Sequence[SExpr], variables: bool
@@ -1520,8 +1522,11 @@ class Translation:
 class _Writer:
     def __init__(self, task: Task, actions: list[_Action], goal: Formula, static: set[str],
                  notes: list[str], domain_file: str, problem_file: str,
-                 invariants: bool = True) -> None:
+                 invariants: bool = True, symmetry: bool = False) -> None:
         self.want_invariants = invariants
+        self.want_symmetry = symmetry
+        self.symmetry_clauses: dict[str, list[str]] = {}  # action -> poss conjuncts
+        self.symmetric_pairs: list[tuple[str, str]] = []
         self.invariants: list[Invariant] = []
         self.task = task
         self.actions = actions
@@ -1777,6 +1782,7 @@ class _Writer:
             pred_sorts[p] = [self.position_sort(p, i) for i in range(task.predicates[p].arity)]
         # quantifier and effect-variable sorts are declared while writing the axioms: write
         # them into a buffer first
+        symmetry_decls = self._symmetry(pred_sorts) if self.want_symmetry else []
         body: list[str] = []
         for a in self.actions:
             body.extend(self._action_text(a, pred_sorts))
@@ -1812,6 +1818,11 @@ class _Writer:
                 for chunk in _chunks(facts, 6):
                     out.append("  ".join(f"{x}." for x in chunk))
             out.append("")
+        if symmetry_decls:
+            out.append("% ---- interchangeable objects (swapping two changes no static fact "
+                       "and not the goal)")
+            out.extend(symmetry_decls)
+            out.append("")
         fluents = [p for p in read_preds if p not in self.static]
         if fluents:
             out.append("% ---- fluents")
@@ -1840,6 +1851,152 @@ class _Writer:
         out.append("% ---- goal")
         out.extend(goal_lines)
         return "\n".join(out) + "\n", names
+
+    # ----------------------------------------------------------------- symmetry
+
+    def _swap_formula(self, f: Formula, a: str, b: str) -> Formula:
+        def term(t: Term) -> Term:
+            if t[0] == "c" and t[1] in (a, b):
+                return ("c", b if t[1] == a else a)
+            return t
+
+        if isinstance(f, FAtom):
+            return FAtom(f.pred, tuple(term(x) for x in f.args))
+        if isinstance(f, FEq):
+            return FEq(term(f.left), term(f.right))
+        if isinstance(f, FNot):
+            return FNot(self._swap_formula(f.body, a, b))
+        if isinstance(f, FAnd):
+            return FAnd(tuple(self._swap_formula(x, a, b) for x in f.parts))
+        if isinstance(f, FOr):
+            return FOr(tuple(self._swap_formula(x, a, b) for x in f.parts))
+        if isinstance(f, FImply):
+            return FImply(self._swap_formula(f.left, a, b), self._swap_formula(f.right, a, b))
+        if isinstance(f, FQuant):
+            return FQuant(f.kind, f.vars, self._swap_formula(f.body, a, b))
+        return f
+
+    def _symmetric_pairs(self, limit: int = 2000) -> list[tuple[str, str]]:
+        """Pairs (o, o') of objects, o first in the problem's order, that the task cannot tell
+        apart except by the initial state: same types, not domain constants, swapping them
+        maps the static facts and the goal onto themselves."""
+        task = self.task
+        static_facts = {p: frozenset(args for name, args in task.init if name == p)
+                        for p in self.static}
+        mentions: dict[str, list[tuple[str, tuple[str, ...]]]] = {}
+        for p, facts in static_facts.items():
+            for args in facts:
+                for o in set(args):
+                    mentions.setdefault(o, []).append((p, args))
+        goal_parts = frozenset(_conjuncts(self.goal))
+        groups: dict[frozenset[str], list[str]] = {}
+        for o in task.objects:
+            if o not in task.constants:
+                groups.setdefault(frozenset(task.object_types[o]), []).append(o)
+        pairs: list[tuple[str, str]] = []
+        for members in groups.values():
+            for i, a in enumerate(members):
+                for b in members[i + 1:]:
+                    swap = {a: b, b: a}
+                    ok = True
+                    for p, args in mentions.get(a, []) + mentions.get(b, []):
+                        if tuple(swap.get(x, x) for x in args) not in static_facts[p]:
+                            ok = False
+                            break
+                    if ok and frozenset(_conjuncts(self._swap_formula(self.goal, a, b))) \
+                            != goal_parts:
+                        ok = False
+                    if ok:
+                        pairs.append((a, b))
+                        if len(pairs) > limit:
+                            return []
+        return pairs
+
+    def _symmetry(self, pred_sorts: Mapping[str, list[str]]) -> list[str]:
+        """Declarations for symmetry breaking; fills `symmetry_clauses` (poss conjuncts)."""
+        pairs = self._symmetric_pairs()
+        if not pairs:
+            return []
+        paired = {o for pair in pairs for o in pair}
+        fluents = [p for p in self.task.predicates if p in self.read and p not in self.static]
+        members = {p: [self._sort_members(s) for s in pred_sorts[p]] for p in fluents}
+        plans: list[tuple[_Action, int, frozenset[str]]] = []
+        for a in self.actions:
+            for i, (_p, dom) in enumerate(a.params):
+                cls = dom & paired
+                if not any(x in dom and y in dom for x, y in pairs):
+                    continue
+                # every fluent position the clause mentions must hold the whole parameter
+                # range, or the .sc reading (a variable ranges over the intersection of the
+                # positions it fills) would narrow the action
+                if all(not (m & cls) or dom <= m for p in fluents for m in members[p]):
+                    plans.append((a, i, dom))
+        if not plans:
+            return []
+        self.symmetric_pairs = pairs
+        sw_objs = frozenset().union(*(dom for _a, _i, dom in plans))
+        sw_sort = self.sort_of(sw_objs, "swappable_objects")
+        rigid = self.names.get("symmetry", "swappable", "p_", "pred")
+        for a, i, dom in plans:
+            self.symmetry_clauses.setdefault(a.name, []).append(
+                self._symmetry_clause(a, i, dom, rigid, fluents, members, paired))
+        facts = [f"{rigid}({self.obj(x)}, {self.obj(y)})." for x, y in pairs
+                 if x in sw_objs and y in sw_objs]
+        lines = [f"rigid {rigid}({sw_sort}, {sw_sort})."]
+        lines += ["  ".join(chunk) for chunk in _chunks(facts, 6)]
+        return lines
+
+    def _symmetry_clause(self, a: _Action, index: int, dom: frozenset[str], rigid: str,
+                         fluents: Sequence[str], members: Mapping[str, list[frozenset[str]]],
+                         paired: frozenset[str] | set[str]) -> str:
+        taken = {"S"}
+        vmap = {p: _var_name(p, taken) for p, _ in a.params}
+        x = vmap[a.params[index][0]]
+        o = _var_name("o", taken)
+        cls = dom & frozenset(paired)
+        conds = [f"{rigid}({o}, {x})"]
+        for j in range(index):
+            if a.params[j][1] & cls:
+                conds.append(f"{o} != {vmap[a.params[j][0]]}")
+        for p in fluents:
+            q = [k for k, m in enumerate(members[p]) if m & cls]
+            if not q:
+                continue
+            patterns: list[tuple[str, ...]] = []
+            for labels in itertools.product(("O", "X", "_"), repeat=len(q)):
+                if "O" not in labels and "X" not in labels:
+                    continue
+                mirror = tuple({"O": "X", "X": "O"}.get(lab, lab) for lab in labels)
+                if mirror in patterns or labels in patterns:
+                    continue
+                patterns.append(labels)
+            for labels in patterns:
+                names: list[str] = []
+                decls: list[str] = []
+                guards: list[str] = []
+                left: list[str] = []
+                right: list[str] = []
+                for k in range(len(members[p])):
+                    if k in q and labels[q.index(k)] != "_":
+                        lab = labels[q.index(k)]
+                        left.append(o if lab == "O" else x)
+                        right.append(x if lab == "O" else o)
+                        continue
+                    v = _var_name("v", taken)
+                    names.append(v)
+                    decls.append(f"{v}: {self.sort_of(members[p][k], f'{p}_arg{k + 1}')}")
+                    if k in q:
+                        guards += [f"{v} != {o}", f"{v} != {x}"]
+                    left.append(v)
+                    right.append(v)
+                pred = self.names.get("pred", p, "p_")
+                body = f"({pred}({', '.join(left)}) <-> {pred}({', '.join(right)}))"
+                if guards:
+                    body = f"({' & '.join(guards)} -> {body})"
+                if decls:
+                    body = f"(forall {', '.join(decls)}. {body})"
+                conds.append(body)
+        return f"~(exists {o}: {self.sort_of(cls, f'{a.name}_swappable')}. {' & '.join(conds)})"
 
     def _invariant_lines(self) -> list[str]:
         if not self.want_invariants:
@@ -1908,7 +2065,16 @@ class _Writer:
         vmap = {p: _var_name(p, taken) for p, _ in a.params}
         name = self.names.get("act", a.name, "a_")
         head = f"{name}({', '.join(vmap[p] for p, _ in a.params)})" if a.params else name
-        if not isinstance(a.pre, FTrue):
+        clauses = self.symmetry_clauses.get(a.name, [])
+        if clauses:
+            out.append("% symmetry breaking: in a state that swapping two interchangeable "
+                       "objects O < X leaves")
+            out.append("% unchanged, only the action with O (not X) at the first place either "
+                       "occurs is kept")
+            parts = [] if isinstance(a.pre, FTrue) else [
+                self.formula(a.pre, dict(vmap), set(taken), 3)]
+            out.append(f"poss({head}, S) <-> {' & '.join(parts + clauses)}.")
+        elif not isinstance(a.pre, FTrue):
             out.append(f"poss({head}, S) <-> {self.formula(a.pre, dict(vmap), set(taken))}.")
         env = dict(a.params)
         for eff in a.effects:
@@ -1996,7 +2162,7 @@ def read_task(domain_path: str | Path, problem_path: str | Path) -> Task:
 
 
 def translate_full(domain_path: str | Path, problem_path: str | Path, *,
-                   infer_sorts: bool = True, invariants: bool = True,
+                   infer_sorts: bool = True, invariants: bool = True, symmetry: bool = False,
                    warn: Callable[[str], None] | None = None) -> Translation:
     """Translate and return the text with its name map, warnings and notes.
 
@@ -2006,7 +2172,7 @@ def translate_full(domain_path: str | Path, problem_path: str | Path, *,
     task = read_task(domain_path, problem_path)
     actions, goal, static, notes = _simplify_task(task, infer_sorts)
     writer = _Writer(task, actions, goal, static, notes, str(domain_path), str(problem_path),
-                     invariants)
+                     invariants, symmetry)
     text, names = writer.write()
     sink = warn if warn is not None else (lambda line: sys.stderr.write(line + "\n"))
     for line in task.warnings:
@@ -2019,10 +2185,11 @@ def translate_full(domain_path: str | Path, problem_path: str | Path, *,
 
 
 def translate(domain_path: str | Path, problem_path: str | Path, *,
-              infer_sorts: bool = True, invariants: bool = True) -> str:
+              infer_sorts: bool = True, invariants: bool = True, symmetry: bool = False
+              ) -> str:
     """The `.sc` theory of a PDDL domain + problem, as text."""
     return translate_full(domain_path, problem_path, infer_sorts=infer_sorts,
-                          invariants=invariants).text
+                          invariants=invariants, symmetry=symmetry).text
 
 
 def sc_file_name(problem_path: str | Path) -> str:
@@ -2035,13 +2202,18 @@ _NAME_MAPS: dict[int, tuple[object, NameMap]] = {}
 
 
 def load_pddl(domain_path: str | Path, problem_path: str | Path, *,
-              infer_sorts: bool = True, invariants: bool = True) -> Theory:
-    """Translate, parse and check: the `Theory` of a PDDL domain + problem."""
+              infer_sorts: bool = True, invariants: bool = True, symmetry: bool = True
+              ) -> Theory:
+    """Translate, parse and check: the `Theory` of a PDDL domain + problem, for planning.
+
+    Unlike `translate`, symmetry breaking is on by default: of plans that differ only by
+    swapping interchangeable objects, one is kept (shortest plans stay shortest; `models=N`
+    then counts plans up to such swaps)."""
     from .check import check
     from .parse import parse_text
 
     translation = translate_full(domain_path, problem_path, infer_sorts=infer_sorts,
-                                 invariants=invariants)
+                                 invariants=invariants, symmetry=symmetry)
     theory = check(parse_text(translation.text, sc_file_name(problem_path)))
     _remember(theory, translation.names)
     return theory

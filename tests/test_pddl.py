@@ -23,7 +23,7 @@ from sitcalc.result import Status
 HERE = Path(__file__).parent
 DOMAINS = HERE / "pddl"
 IPC = HERE.parent.parent / "shared" / "benchmarks" / "ipc"
-SMALL = ["briefcase", "transport", "house", "gripper2", "costs", "names"]
+SMALL = ["briefcase", "transport", "house", "gripper2", "costs", "names", "symblocks"]
 
 
 def _load_sim() -> ModuleType:
@@ -179,7 +179,8 @@ def test_invariants_are_not_claimed_when_an_add_is_unbalanced() -> None:
     assert "always is_at(C) & is_at(D) -> C = D." in text
 
 
-@pytest.mark.parametrize("name", ["gripper2", "house", "transport", "briefcase", "names"])
+@pytest.mark.parametrize("name", ["gripper2", "house", "transport", "briefcase", "names",
+                                  "symblocks"])
 def test_invariants_hold_in_every_reachable_state(name: str) -> None:
     """Every claimed invariant holds in every state reachable in the theory without them,
     and the invariants remove no optimal plan (the oracle counts them)."""
@@ -187,8 +188,8 @@ def test_invariants_hold_in_every_reachable_state(name: str) -> None:
     from sitcalc.oracle import shortest_plan
 
     domain, problem = files(name)
-    theory = pddl.load_pddl(domain, problem)
-    plain = pddl.load_pddl(domain, problem, invariants=False)
+    theory = pddl.load_pddl(domain, problem, symmetry=False)
+    plain = pddl.load_pddl(domain, problem, invariants=False, symmetry=False)
     assert len(theory.constraints) > len(plain.constraints) == 0
     actions = evaluate.ground_actions(plain)
     start = evaluate.initial_state(plain)
@@ -211,6 +212,41 @@ def test_invariants_can_be_turned_off() -> None:
     assert not _invariants(text)
 
 
+# --------------------------------------------------------------------------- symmetry
+
+
+def test_interchangeable_objects_are_found() -> None:
+    gripper = pddl.translate(IPC / "gripper" / "domain.pddl", IPC / "gripper" / "prob01.pddl",
+                             symmetry=True)
+    assert "swappable(ball4, ball3)." in gripper and "swappable(left, right)." in gripper
+    assert "swappable(rooma" not in gripper  # the goal tells the rooms apart
+    # domain constants are never swapped
+    assert "swappable(left" not in pddl.translate(*files("gripper2"), symmetry=True)
+    # the goal tells these blocks apart: no symmetry, nothing added
+    blocks = pddl.translate(IPC / "blocks" / "domain.pddl",
+                            IPC / "blocks" / "probBLOCKS-4-0.pddl", symmetry=True)
+    assert "swappable" not in blocks
+
+
+def test_translate_is_faithful_and_load_breaks_symmetry() -> None:
+    assert "swappable" not in pddl.translate(*files("symblocks"))
+    theory = pddl.load_pddl(*files("symblocks"))
+    assert "swappable" in theory.symbol_map
+
+
+@pytest.mark.parametrize("name", ["symblocks", "gripper2"])
+def test_symmetry_breaking_keeps_the_optimum(name: str) -> None:
+    from sitcalc.oracle import shortest_plan
+
+    domain, problem = files(name)
+    broken = shortest_plan(pddl.load_pddl(domain, problem, symmetry=True))
+    plain = shortest_plan(pddl.load_pddl(domain, problem, symmetry=False))
+    assert broken.length == plain.length == sim.shortest_plan_length(domain, problem)
+    assert 0 < broken.count < plain.count  # fewer plans: symmetric copies are cut
+    plan, horizon = solve_pddl(domain, problem)
+    assert sim.validate(domain, problem, plan).valid and horizon == plain.length
+
+
 # --------------------------------------------------------------------------- round trips
 
 
@@ -219,7 +255,8 @@ def test_invariants_can_be_turned_off() -> None:
 def test_round_trip_plans_are_valid_and_shortest(name: str, infer: bool, invariants: bool
                                                  ) -> None:
     domain, problem = files(name)
-    plan, horizon = solve_pddl(domain, problem, infer_sorts=infer, invariants=invariants)
+    plan, horizon = solve_pddl(domain, problem, infer_sorts=infer, invariants=invariants,
+                               symmetry=invariants)
     verdict = sim.validate(domain, problem, plan)
     assert verdict.valid, verdict.message
     assert horizon == len(plan) == sim.shortest_plan_length(domain, problem)
