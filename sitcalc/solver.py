@@ -676,9 +676,13 @@ class IncrementalPlanner:
 
     def search(self, max_horizon: int = 50, *, models: int = 1,
                timeout: float | None = None) -> Result:
-        """A shortest plan of length `min_horizon..max_horizon`, searched from the first
-        horizon not yet decided (0 at first); up to `models` different plans of that length.
-        The statuses and reasons are those of `solve_program`."""
+        """A shortest plan of length `min_horizon..max_horizon`; up to `models` different
+        plans of that length. The statuses and reasons are those of `solve_program`.
+
+        The search starts at the current horizon (0 at first; the next one once the current
+        is decided): the planner never goes back, so after `solve_at` or `advance` skipped
+        horizons the plan is the shortest from there on, and a second call resumes the
+        first (NO_PLAN_WITHIN_HORIZON at `n`: from `n+1`; a plan at `t`: from `t+1`)."""
         _validate_max(max_horizon)
         _validate_models(models)
         self.interrupted = None
@@ -734,8 +738,8 @@ class IncrementalPlanner:
                 continue
             # probe UNSAT: every plan could be shortened to one of length < t.
             for k in [k for k in range(t) if k not in self._refuted]:
-                if k not in self._live:  # released or never ground: cannot be refuted
-                    break
+                if k >= self.min_horizon or k not in self._live:
+                    break  # a plan was found there, or a resumed search skipped it
                 lower = self._solve_below(k, t, deadline)
                 if lower.result == "UNKNOWN":
                     if lower.timed_out:
@@ -752,11 +756,14 @@ class IncrementalPlanner:
                         f"a state and could be shortened, and no plan of length 0..{t - 1} "
                         "exists")
                 return self._prove(models, what, loopfree_horizon=t)
-            # A plan shorter than min_horizon exists; longer ones all contain loops.
+            # A plan shorter than t exists (or may: a resumed search skipped horizons); the
+            # longer ones all contain loops.
             self._loop_test = False
-            self._loop_note = (f"; every execution of length {t} or more revisits a state "
-                               f"(plans exist only below min_horizon {self.min_horizon} or "
-                               "with loops)")
+            if min(k for k in range(t) if k not in self._refuted) < self.min_horizon:
+                why = f"plans exist only below min_horizon {self.min_horizon} or with loops"
+            else:
+                why = f"a plan without loops would be shorter than {t}"
+            self._loop_note = f"; every execution of length {t} or more revisits a state ({why})"
 
         low = max(self.min_horizon, first)
         return self._finish(Status.NO_PLAN_WITHIN_HORIZON,

@@ -29,6 +29,7 @@ from sitcalc.errors import SolveError
 from sitcalc.program import Program
 from sitcalc.result import Status, StepStats
 from sitcalc.solver import (
+    IncrementalPlanner,
     changeable_fluents,
     solve_program,
     static_goal_fluents,
@@ -497,3 +498,139 @@ def test_theory_stats() -> None:
     assert stats.horizon == 2 and len(stats.steps) == 3
     assert stats.ground_rules > 0 and stats.atoms > 0
     assert dict(stats.extra)["loopfree_external"] is True
+
+
+# --------------------------------------------------------------------------- the planner object
+
+# At horizon 2 only (the shortest plan's), a pigeonhole problem (13 -> 12) that clingo cannot
+# refute in the tests' lifetime; every other horizon is easy.
+HARD_AT_2 = """\
+1 { in(P,H,t) : h(H) } 1 :- p(P), query(t), t = 2.
+:- h(H), query(t), t = 2, 2 { in(P,H,t) : p(P) }.
+"""
+
+
+def hard_walk() -> Program:
+    return walk(CYCLE + "target(c). p(1..13). h(1..12).").add("check", HARD_AT_2)
+
+
+def test_planner_search_resumes_on_the_same_control() -> None:
+    planner = IncrementalPlanner(walk(CYCLE + "target(d)."))
+    first = planner.search(2)
+    assert first.status is Status.NO_PLAN_WITHIN_HORIZON
+    assert first.reason == "no plan of length 0..2"
+    control = planner.session.ctl
+    again = planner.search(50)  # from horizon 3 on; 0..2 stay refuted
+    assert planner.session.ctl is control
+    whole = solve_program(walk(CYCLE + "target(d)."))
+    assert (again.status, again.reason, again.stats.horizon) == (
+        whole.status, whole.reason, whole.stats.horizon)
+    assert [s.horizon for s in again.stats.steps] == [0, 1, 2, 3]
+    assert dict(again.stats.extra)["loopfree_horizon"] == 3
+    assert planner.ground_log == ["base", "check(0)", "step(1)", "check(1)", "step(2)",
+                                  "check(2)", "step(3)", "check(3)"]
+
+
+def test_planner_step_after_a_plan_and_search_after_step() -> None:
+    planner = IncrementalPlanner(walk(CYCLE + "target(c)."))
+    found = planner.search()
+    assert found.status is Status.PLAN_FOUND and found.horizon == 2
+    assert planner.step().reason == "no plan of length 3"
+    assert planner.active == 3 and planner.grounded_steps == 3
+    assert planner.step().status is Status.NO_PLAN_WITHIN_HORIZON
+    later = planner.step()
+    assert later.status is Status.PLAN_FOUND and later.horizon == 5
+    assert later.plan == ("move(a,b)", "move(b,c)", "move(c,a)", "move(a,b)", "move(b,c)")
+    resumed = planner.search(20)  # the shortest plan longer than 5
+    assert resumed.status is Status.PLAN_FOUND and resumed.horizon == 8
+    assert len(set(planner.ground_log)) == len(planner.ground_log)  # nothing ground twice
+    assert planner.grounded_checks == tuple(range(9))
+    with pytest.raises(SolveError, match="behind"):
+        planner.solve_at(4)
+
+
+def test_planner_solve_at_grounds_only_what_the_horizon_needs() -> None:
+    planner = IncrementalPlanner(walk(GRID))
+    result = planner.solve_at(4, models=10)
+    assert result.status is Status.PLAN_FOUND and len(result.plans) == 6
+    assert planner.ground_log == ["base", "step(1)", "step(2)", "step(3)", "step(4)", "check(4)"]
+    assert planner.advance() == 5
+    assert planner.ground_log[-2:] == ["step(5)", "check(5)"]
+    resumed = planner.search(5)  # 5 was ground, not solved; 0..3 were never searched
+    assert resumed.status is Status.NO_PLAN_WITHIN_HORIZON
+    assert resumed.reason == ("no plan of length 5..5; every execution of length 5 or more "
+                              "revisits a state (a plan without loops would be shorter than 5)")
+
+
+def test_planner_next_plan_until_exhausted_without_grounding() -> None:
+    planner = IncrementalPlanner(walk(GRID))
+    seen = list(planner.search().plans)
+    log = list(planner.ground_log)
+    while True:
+        more = planner.next_plan(models=2)
+        if more.status is not Status.PLAN_FOUND:
+            break
+        assert more.horizon == 4 and 1 <= len(more.plans) <= 2
+        seen.extend(more.plans)
+    assert len(seen) == len(set(seen)) == 6  # every monotone path once
+    assert more.status is Status.NO_PLAN_WITHIN_HORIZON
+    assert more.reason == "no more plans of length 4 (6 shown)"
+    assert planner.next_plan().reason == "no more plans of length 4 (6 shown)"
+    assert planner.ground_log == log  # blocking goes through the backend, no grounding
+    assert sorted(planner.plans) == sorted(seen)
+
+
+def test_planner_blocked_plans_do_not_reach_other_horizons() -> None:
+    planner = IncrementalPlanner(walk(CYCLE + "target(a)."))
+    assert planner.search().plans == ((),)
+    assert planner.next_plan().status is Status.NO_PLAN_WITHIN_HORIZON  # one empty plan
+    for _ in range(2):
+        assert planner.step().status is Status.NO_PLAN_WITHIN_HORIZON
+    assert planner.step().plan == ("move(a,b)", "move(b,c)", "move(c,a)")
+
+
+def test_planner_next_plan_needs_a_horizon_and_unsolvable_is_kept() -> None:
+    planner = IncrementalPlanner(walk(CYCLE + "target(d)."))
+    with pytest.raises(SolveError, match="no horizon solved yet"):
+        planner.next_plan()
+    assert planner.search().status is Status.UNSOLVABLE
+    assert planner.step().status is Status.UNSOLVABLE  # proven: no horizon has a plan
+
+
+def test_planner_ctrl_c_cancels_the_solve_and_the_planner_stays_usable() -> None:
+    import _thread
+    import threading
+    import time
+
+    planner = IncrementalPlanner(hard_walk())
+    timer = threading.Timer(0.3, _thread.interrupt_main)  # Ctrl-C, as a terminal sends it
+    start = time.perf_counter()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            planner.search()  # 0 and 1 refuted; horizon 2: the pigeonhole problem
+    finally:
+        timer.cancel()
+    assert 0.3 <= time.perf_counter() - start < 5
+    assert planner.interrupted == 2 and planner.active == 2
+    # query(2) is false again: horizon 3 is easy, on the same control, nothing ground twice
+    assert planner.step(timeout=10).reason == "no plan of length 3"
+    assert planner.interrupted is None
+    assert planner.step(timeout=10).status is Status.NO_PLAN_WITHIN_HORIZON
+    assert planner.step(timeout=10).plan == ("move(a,b)", "move(b,c)", "move(c,a)",
+                                             "move(a,b)", "move(b,c)")
+    assert len(set(planner.ground_log)) == len(planner.ground_log)
+
+
+def test_planner_timeout_of_one_operation_and_of_the_planner() -> None:
+    planner = IncrementalPlanner(hard_walk())
+    result = planner.solve_at(2, timeout=0.2)
+    assert result.status is Status.TIMEOUT
+    assert result.reason == "time-out after 0.2 s at horizon 2 while solving"
+    assert planner.step(timeout=10).status is Status.NO_PLAN_WITHIN_HORIZON  # usable again
+    whole = IncrementalPlanner(hard_walk(), timeout=0.3)
+    stopped = whole.search()  # the planner's own deadline, from construction
+    assert stopped.status is Status.TIMEOUT and "time-out after 0.3 s" in stopped.reason
+    assert whole.search(timeout=10).status is Status.TIMEOUT  # still bounded by the planner's
+    with pytest.raises(SolveError, match="timeout"):
+        planner.step(timeout=0)
