@@ -14,12 +14,11 @@ A statement or query may run over several lines: input is collected until a line
 `.` (outside comments). Errors name `<input>:LINE:COLUMN` (LINE counts the lines read in this
 session) and show the typed line with a caret.
 
-Plan queries keep their clingo control: `Planner` holds the grounded program of the current
-`?- GOAL.` so that `:step` grounds only `step(t+1)`/`check(t+1)` and solves again, and
-`:next` adds a nogood against the plans already shown and solves again on the same control
-(clingo multi-shot, the compiled `Program` and the solver's `Session`: no second
-implementation of the semantics). Projection and legality queries go through the queries
-module, exactly as `cpmp query` does.
+Plan queries keep their clingo control: the solver's `IncrementalPlanner` holds the grounded
+program of the current `?- GOAL.` (its horizon loop and termination tests, not a copy of
+them), so that `:step` grounds only `step(t+1)`/`check(t+1)` and solves again, and `:next`
+blocks the plans already shown and solves again on the same control. Projection and
+legality queries go through the queries module, exactly as `cpmp query` does.
 
 Ctrl-C during a solve cancels clingo's solve handle and returns to the prompt; the session
 (theory, grounded program) is kept. On a terminal, prompt_toolkit gives line editing,
@@ -39,14 +38,11 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from dataclasses import dataclass, field, fields, is_dataclass
+from dataclasses import dataclass, fields, is_dataclass
 from importlib.metadata import entry_points
 from pathlib import Path
 from types import ModuleType
 from typing import Any, Protocol, TextIO
-
-import clingo
-from clingo import Function
 
 from .ast import (
     ActionDecl,
@@ -65,20 +61,21 @@ from .ast import (
     Statement,
     SymbolKind,
 )
-from .errors import CheckErrors, CpmpError, SolveError, SourceError
-from .program import Program
-from .result import QueryAnswer, Result, Stats, Status, StepStats
+from .errors import CheckErrors, CpmpError, SourceError
+from .result import QueryAnswer, Result, Status
+from .solver import IncrementalPlanner, goal_formula
 from .theory import Signature, Theory
 
 __all__ = [
     "INPUT",
-    "Planner",
+    "Interrupted",
     "Repl",
     "World",
     "add_arguments",
     "history_path",
     "main",
     "open_world_plugin",
+    "planner_for",
     "register",
     "run",
 ]
@@ -89,16 +86,9 @@ EXIT_ERROR = 2
 WORLD_GROUP = "cpmp.repl_world"
 PROMPT = "cpmp> "
 CONTINUATION = "  ... "
-POLL_SECONDS = 0.05  # how often a running solve looks for Ctrl-C
 
 
 # --------------------------------------------------------------------------- engine modules
-
-
-def _solver() -> ModuleType:
-    from . import solver
-
-    return solver
 
 
 def _queries() -> ModuleType:
@@ -111,276 +101,24 @@ def _queries() -> ModuleType:
 
 
 class Interrupted(Exception):
-    """Ctrl-C stopped a solve; the planner is consistent and usable afterwards."""
+    """Ctrl-C stopped an operation on the current query: a solve at `horizon` (the planner
+    stays usable), or, with `horizon` None, grounding (the query was dropped)."""
 
     def __init__(self, horizon: int | None) -> None:
-        super().__init__(f"interrupted at horizon {horizon}")
+        super().__init__(f"interrupted at horizon {horizon}" if horizon is not None
+                         else "interrupted (the current query was dropped)")
         self.horizon = horizon
 
 
-@dataclass
-class _Outcome:
-    result: str  # "SAT" | "UNSAT" | "UNKNOWN"
-    models: list[list[clingo.Symbol]] = field(default_factory=list)
-    seconds: float = 0.0
-    interrupted: bool = False
+def planner_for(theory: Theory, goal: Formula, *, clingo_args: Sequence[str] = ()
+                ) -> IncrementalPlanner:
+    """The planner of one `?- GOAL.`: the theory compiled with GOAL on the solver's
+    `IncrementalPlanner` (its horizon loop and termination tests, kept across `:step` and
+    `:next`), with the static-goal test on."""
+    from .compile import compile_theory
 
-
-_GOAL_REACHABLE_RULE = re.compile(r"^\s*goal_reachable\s*(?::-|\.)", re.MULTILINE)
-
-
-class Planner:
-    """The grounded program of one plan query, kept across `:step` and `:next`.
-
-    Built on the solver's `Session` (one clingo `Control` holding the compiled program): the
-    horizon loop grounds `base` once and `step(t)`/`check(t)` once each, moves the external
-    `query(t)` along, and runs the solver's termination tests (relaxed reachability, the
-    loop-free test, the static-goal test), so its statuses agree with `sitcalc.solve`.
-    `ground_log` lists every part ever grounded, in order: no part appears twice.
-    """
-
-    def __init__(self, theory: Theory, goal: Formula, *, clingo_args: Sequence[str] = (),
-                 program: Program | None = None) -> None:
-        from .compile import compile_theory
-
-        solver = _solver()
-        self._solver = solver
-        self.goal = goal
-        self.program = program if program is not None else compile_theory(theory, goal)
-        self.session = solver.Session(self.program, clingo_args)
-        self.static: tuple[str, ...] | None = solver.static_goal_fluents(theory, goal)
-        self.ground_log: list[str] = []
-        self.ground_calls = 0
-        self.solve_calls = 0
-        self.ground_seconds = 0.0
-        self.solve_seconds = 0.0
-        self.steps: list[StepStats] = []
-        self.horizon: int | None = None  # the horizon solved last
-        self.active: int | None = None  # the horizon whose query(t) is not yet released
-        self.plans: list[tuple[str, ...]] = []  # plans found at `horizon` so far
-        self.last: Result | None = None
-        self.busy = False  # an operation is running (Ctrl-C outside a solve drops the planner)
-        self._unblocked: list[list[clingo.Symbol]] = []  # occurs atoms of plans to block
-        self._pending_ground = 0.0
-        self._ground([("base", [])])
-        self.has_loopfree = self.session.is_external(solver.LOOPFREE)
-        self.unreachable = (bool(_GOAL_REACHABLE_RULE.search(self.program.part_text("base")))
-                            and self.session.ctl.symbolic_atoms[Function("goal_reachable")]
-                            is None)
-
-    # ---- grounding
-
-    @property
-    def grounded_steps(self) -> int:
-        return int(self.session.grounded_steps)
-
-    @property
-    def grounded_checks(self) -> tuple[int, ...]:
-        return tuple(sorted(self.session.grounded_checks))
-
-    def _ground(self, parts: Sequence[tuple[str, Sequence[int]]]) -> None:
-        seconds = self.session.ground(parts)
-        self.ground_calls += 1
-        self.ground_seconds += seconds
-        self._pending_ground += seconds
-        for name, args in parts:
-            self.ground_log.append(f"{name}({', '.join(map(str, args))})" if args else name)
-
-    def _move_to(self, t: int) -> None:
-        """Ground what horizon `t` needs that is not ground yet; release the old query."""
-        parts: list[tuple[str, Sequence[int]]] = [
-            ("step", [k]) for k in range(self.grounded_steps + 1, t + 1)]
-        if t not in self.session.grounded_checks:
-            parts.append(("check", [t]))
-        if parts:
-            self._ground(parts)
-        if self.active is not None and self.active != t:
-            self.session.release(self._solver.query_atom(self.active))
-        self.active = t
-        if not self.session.is_external(self._solver.query_atom(t)):
-            raise SolveError(f"the program does not declare `#external query({t}).` in its "
-                             "check part (docs/asp.md), so it cannot ask for the goal")
-
-    # ---- solving
-
-    def _solve(self, *, models: int, keep: Iterable[str], project: bool = False) -> _Outcome:
-        """One solve call, interruptible: the handle is polled so that Ctrl-C (a
-        KeyboardInterrupt in the main thread) cancels the search."""
-        keep = frozenset(keep)
-        ctl = self.session.ctl
-        config = ctl.configuration.solve
-        config.models = str(models)
-        config.project = "project" if project else "no"
-        copied: list[list[clingo.Symbol]] = []
-
-        def on_model(model: clingo.Model) -> None:
-            copied.append([s for s in model.symbols(atoms=True) if s.name in keep])
-
-        start = time.perf_counter()
-        interrupted = False
-        try:
-            with ctl.solve(on_model=on_model, async_=True) as handle:
-                try:
-                    while not handle.wait(POLL_SECONDS):
-                        pass
-                except KeyboardInterrupt:
-                    handle.cancel()
-                    interrupted = True
-                result = handle.get()
-        except RuntimeError:
-            raise SolveError("solving failed:\n" + self.session._recent()) from None
-        seconds = time.perf_counter() - start
-        self.solve_calls += 1
-        self.solve_seconds += seconds
-        if result.unsatisfiable and not interrupted:
-            status = "UNSAT"
-        elif result.satisfiable and not interrupted:
-            status = "SAT"
-        else:
-            status = "UNKNOWN"
-        return _Outcome(status, copied, seconds, interrupted)
-
-    def _solve_at(self, t: int, models: int) -> _Outcome:
-        query = self._solver.query_atom(t)
-        self.session.assign(query, True)
-        try:
-            outcome = self._solve(models=models, keep=("occurs",), project=models > 1)
-        finally:
-            self.session.assign(query, False)
-        self.horizon = t
-        self.steps.append(StepStats(t, self._pending_ground, outcome.seconds, outcome.result))
-        self._pending_ground = 0.0
-        if outcome.interrupted:
-            self.plans = []
-            self._unblocked = []
-            raise Interrupted(t)
-        return outcome
-
-    def _probe(self, t: int) -> _Outcome:
-        """The solver's termination test at `t`: any (loop-free) execution of length t?"""
-        loopfree = self._solver.LOOPFREE
-        if self.has_loopfree:
-            self.session.assign(loopfree, True)
-        try:
-            outcome = self._solve(models=1, keep=("goal",) if t == 0 else ())
-        finally:
-            if self.has_loopfree:
-                self.session.assign(loopfree, False)
-        if outcome.interrupted:
-            raise Interrupted(t)
-        return outcome
-
-    # ---- results
-
-    def _result(self, status: Status, reason: str = "", plans: Sequence[tuple[str, ...]] = ()
-                ) -> Result:
-        rules, atoms = self.session.size()
-        stats = Stats(
-            horizon=self.horizon,
-            ground_rules=rules,
-            atoms=atoms,
-            ground_seconds=self.ground_seconds,
-            solve_seconds=self.solve_seconds,
-            total_seconds=self.ground_seconds + self.solve_seconds,
-            steps=tuple(self.steps),
-            extra=(("grounded_steps", self.grounded_steps), ("ground_calls", self.ground_calls),
-                   ("solve_calls", self.solve_calls)),
-        )
-        horizon = self.horizon if status is Status.PLAN_FOUND else None
-        self.last = Result(status, horizon, tuple(plans), stats, reason)
-        return self.last
-
-    def _found(self, t: int, outcome: _Outcome) -> Result:
-        from .decode import decode_plan
-
-        plans = [decode_plan(model, t) for model in outcome.models]
-        self.plans.extend(plans)
-        self._unblocked.extend(outcome.models)
-        return self._result(Status.PLAN_FOUND, "", plans)
-
-    def _unknown(self, t: int) -> Result:
-        return self._result(Status.TIMEOUT, f"clingo stopped without an answer at horizon {t}")
-
-    # ---- the operations of the REPL
-
-    def plan(self, *, horizon: int | None = None, max_horizon: int = 50, models: int = 1
-             ) -> Result:
-        """A shortest plan (`horizon` None: t = 0, 1, ..., max_horizon) or a plan of exactly
-        `horizon` steps."""
-        if self.unreachable:
-            return self._result(
-                Status.UNSOLVABLE, "the goal is unreachable even in the delete relaxation "
-                "(fluents, once made true, false or given a value, keep it): goal_reachable "
-                "is false")
-        if horizon is not None:
-            return self.at(horizon, models)
-        for t in range(0, max_horizon + 1):
-            self._move_to(t)
-            outcome = self._solve_at(t, models)
-            if outcome.result == "SAT":
-                return self._found(t, outcome)
-            if outcome.result == "UNKNOWN":
-                return self._unknown(t)
-            probe = self._probe(t)
-            if probe.result == "UNSAT":
-                kind = "loop-free execution" if self.has_loopfree else "execution"
-                what = ("the initial state violates the program's constraints" if t == 0 else
-                        f"no {kind} of length {t} exists, so every longer plan would revisit "
-                        f"a state and could be shortened, and no plan of length 0..{t - 1} "
-                        "exists")
-                return self._result(Status.UNSOLVABLE, what)
-            if (t == 0 and self.static is not None and probe.result == "SAT"
-                    and not any(s.name == "goal" for s in probe.models[0])):
-                names = ", ".join(self.static) if self.static else "none"
-                return self._result(Status.UNSOLVABLE,
-                                    "the goal is false in s0 and mentions only fluents that "
-                                    f"no action can change ({names})")
-        return self._result(Status.NO_PLAN_WITHIN_HORIZON, f"no plan of length 0..{max_horizon}")
-
-    def at(self, t: int, models: int = 1) -> Result:
-        """Plans of exactly `t` steps, grounding only what is missing."""
-        if self.active is not None and t < self.active:
-            raise CpmpError(f"horizon {t} is behind this query's horizon {self.active}; "
-                            "type the query again")
-        self.plans = []
-        self._unblocked = []
-        self._move_to(t)
-        outcome = self._solve_at(t, models)
-        if outcome.result == "SAT":
-            return self._found(t, outcome)
-        if outcome.result == "UNKNOWN":
-            return self._unknown(t)
-        return self._result(Status.NO_PLAN_WITHIN_HORIZON, f"no plan of length {t}")
-
-    def step(self, models: int = 1) -> Result:
-        """One more horizon: ground step(t+1) and check(t+1), move query, solve again."""
-        t = 0 if self.active is None else self.active + 1
-        return self.at(t, models)
-
-    def next(self, models: int = 1) -> Result:
-        """More plans of the current length: block those shown (a nogood on their occurs
-        atoms, guarded by query(t) so that it vanishes with the horizon) and solve again."""
-        if self.active is None:
-            raise CpmpError("no horizon solved yet for this query")
-        t = self.active
-        query = self.session.ctl.symbolic_atoms[self._solver.query_atom(t)]
-        with self.session.ctl.backend() as backend:
-            for model in self._unblocked:
-                literals = [query.literal]
-                for symbol in model:
-                    atom = self.session.ctl.symbolic_atoms[symbol]
-                    if atom is not None:
-                        literals.append(atom.literal)
-                backend.add_rule([], literals)
-        self._unblocked = []
-        outcome = self._solve_at(t, models)
-        if outcome.result == "SAT":
-            return self._found(t, outcome)
-        if outcome.result == "UNKNOWN":
-            return self._unknown(t)
-        shown = len(self.plans)
-        return self._result(Status.NO_PLAN_WITHIN_HORIZON,
-                            f"no more plans of length {t} ({shown} shown)")
+    program = compile_theory(theory, goal)
+    return IncrementalPlanner(program, theory, goal=goal, clingo_args=clingo_args)
 
 
 # --------------------------------------------------------------------------- worlds
@@ -623,7 +361,7 @@ class Repl:
         self.world: World | None = None
         self.world_path: str | None = None
         self._world_opener = world_opener
-        self.planner: Planner | None = None
+        self.planner: IncrementalPlanner | None = None
         self.query_text: str | None = None
         self.last: Result | None = None
         self.quit = False
@@ -679,13 +417,10 @@ class Repl:
             self.quit = True
             return True
         except Interrupted as stop:
-            self.say(f"interrupted at horizon {stop.horizon}")
+            self.say(str(stop))
             return True
         except KeyboardInterrupt:
-            dropped = self.planner is not None and self.planner.busy
-            if dropped:
-                self.planner = None
-            self.say("interrupted" + (" (the current query was dropped)" if dropped else ""))
+            self.say("interrupted")
             return True
         except CpmpError as error:
             self.complain(self._render(error))
@@ -760,24 +495,27 @@ class Repl:
             self.last = result
             self.say(*result_lines(result))
             return
-        planner = Planner(self.theory, goal)
+        planner = planner_for(self.theory, goal)
         self.planner = planner
-        self._run(planner, lambda: planner.plan(horizon=self.horizon,
-                                                max_horizon=self.max_horizon,
-                                                models=self.models))
+        horizon, models = self.horizon, self.models
+        if horizon is None:
+            self._run(planner, lambda: planner.search(self.max_horizon, models=models))
+        else:
+            self._run(planner, lambda: planner.solve_at(horizon, models=models))
 
-    def _run(self, planner: Planner, operation: Callable[[], Result]) -> None:
-        planner.busy = True
+    def _run(self, planner: IncrementalPlanner, operation: Callable[[], Result]) -> None:
         try:
             result = operation()
-        except Interrupted:
-            planner.busy = False
-            raise
-        planner.busy = False
+        except KeyboardInterrupt:
+            if planner.interrupted is not None:  # a cancelled solve: the planner is usable
+                raise Interrupted(planner.interrupted) from None
+            if self.planner is planner:  # cut elsewhere (grounding): its state is unknown
+                self.planner = None
+            raise Interrupted(None) from None
         self.last = result
         self.say(*result_lines(result))
 
-    def _current(self, what: str) -> Planner:
+    def _current(self, what: str) -> IncrementalPlanner:
         if self.world is not None and self.planner is None:
             raise CpmpError(f":{what} works on the theory's grounded program; with a world "
                             "loaded, ?- queries are planned by the world (:world off to "
@@ -937,18 +675,18 @@ class Repl:
         if args:
             raise CpmpError("usage: :step")
         planner = self._current("step")
-        self._run(planner, lambda: planner.step(self.models))
+        self._run(planner, lambda: planner.step(models=self.models))
 
     def cmd_next(self, args: list[str]) -> None:
         if args:
             raise CpmpError("usage: :next")
         planner = self._current("next")
-        self._run(planner, lambda: planner.next(self.models))
+        self._run(planner, lambda: planner.next_plan(models=self.models))
 
     def cmd_solve(self, args: list[str]) -> None:
         if args:
             raise CpmpError("usage: :solve")
-        goal = _solver().goal_formula(self.theory)
+        goal = goal_formula(self.theory)
         self._plan(goal, "(the theory's goals)")
 
     def cmd_show(self, args: list[str]) -> None:

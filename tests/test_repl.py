@@ -313,6 +313,54 @@ def test_next_after_step_and_models(lights: Path) -> None:
     assert all(len(plan) == 4 for plan in more)
 
 
+def test_the_repl_plans_on_the_solvers_incremental_planner(lights: Path) -> None:
+    from sitcalc.solver import IncrementalPlanner
+
+    repl = new_repl(lights)
+    feed(repl, "?- on(l1) & on(l2).")
+    assert isinstance(repl.planner, IncrementalPlanner)
+    assert repl.planner.static is None  # the static-goal test was asked and does not apply
+    assert repl.last is not None and repl.last.stats.horizon == 2
+
+
+def test_ctrl_c_in_a_solve_keeps_the_query_and_in_grounding_drops_it(
+        lights: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    repl = new_repl(lights)
+    feed(repl, "?- on(l1) & on(l2).")
+    planner = repl.planner
+    assert planner is not None
+
+    def cancelled_solve(**options: Any) -> Result:
+        planner.interrupted = 3  # what the planner records when Ctrl-C cancels its solve
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(planner, "step", cancelled_solve)
+    ok, out, _ = feed(repl, ":step")
+    assert ok and out == "interrupted at horizon 3\n"
+    assert repl.planner is planner  # kept: :next and :step go on
+
+    def cut_grounding(**options: Any) -> Result:
+        planner.interrupted = None
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(planner, "step", cut_grounding)
+    ok, out, _ = feed(repl, ":step")
+    assert ok and out == "interrupted (the current query was dropped)\n"
+    assert repl.planner is None
+    ok, _, err = feed(repl, ":next")
+    assert not ok and "needs a current plan query" in err
+
+
+def test_next_after_a_proof_of_unsolvability(tmp_path: Path) -> None:
+    stuck = tmp_path / "stuck.sc"
+    stuck.write_text(STUCK)
+    code, out, err = session(":solve\n:step\n:next\n", stuck)
+    lines = out.splitlines()
+    assert lines[0].startswith("UNSOLVABLE: the goal is unreachable even in the delete")
+    assert lines[1] == lines[0]  # :step: proven for every horizon
+    assert err == "error: no horizon solved yet for this query\n"
+
+
 def test_step_and_next_need_a_query() -> None:
     code, out, err = session(":step\n:next\n", PHONE)
     assert code == 0 and out == ""
