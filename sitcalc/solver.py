@@ -4,8 +4,10 @@
 `check(t)`, releases `query(t-1)`, assigns `query(t)` true and solves. The first horizon with
 an answer set gives a shortest plan (docs/asp.md: a model of `base ∪ step(1..n) ∪ check(n)`
 with `query(n)` true is exactly a plan of length `n`). With `min_horizon = m` the horizons
-below `m` are ground but not solved. clingo stays behind this module: callers get a
-`Result` of plain values.
+below `m` are ground but not solved. The loop is `IncrementalPlanner.search`; the planner
+object keeps the control for more (the REPL's `:step` and `:next`: `step`, `solve_at`,
+`next_plan`), and `solve_program` is one search on a fresh planner. clingo stays behind this
+module: callers get a `Result` of plain values.
 
 UNSOLVABLE is reported only when proven, by one of three tests:
 
