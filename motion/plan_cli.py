@@ -63,6 +63,9 @@ def register(subparsers: Any) -> None:
                    help="always build the roadmap; do not read or write the cache")
     p.add_argument("--vertices", type=_count, metavar="N", help="override [roadmap] vertices")
     p.add_argument("--no-smooth", action="store_true", help="keep the roadmap path as it is")
+    p.add_argument("--no-loop-check", action="store_true",
+                   help="skip the solver's loop-free termination test (faster on big roadmaps; "
+                   "no UNSOLVABLE then, only NO_PLAN_WITHIN_HORIZON)")
     p.add_argument("--factored", action="store_true",
                    help="factored planning (from the factored-planning issue)")
     p.set_defaults(run=run_plan)
@@ -139,7 +142,8 @@ def run_plan(args: argparse.Namespace) -> int:
         _note(f"horizon {step.horizon}: {step.result} ({step.solve_seconds:.2f} s)")
 
     options = {"max_horizon": args.max_horizon, "min_horizon": args.min_horizon,
-               "timeout": args.timeout, "models": args.models, "on_step": on_step}
+               "timeout": args.timeout, "models": args.models, "on_step": on_step,
+               "loop_check": not args.no_loop_check}
     planner = factored.plan if factored is not None else plan
     result = planner(problem, args.goal, diagnostics=diagnostics, **options)
     seconds.update(dict(result.seconds))
