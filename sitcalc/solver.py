@@ -25,8 +25,9 @@ UNSOLVABLE is reported only when proven, by one of three tests:
   though up to three quarters of their tiny solve time; 3-34 % of the solve time on IPC
   blocks/gripper/logistics/miconic instances, the smaller share the harder the instance). A
   program without `#external loopfree.` gets a weaker sound test: no execution of length
-  `n` at all. With `min_horizon > 0` the argument needs the skipped horizons refuted too:
-  they are solved when the test fires; if one has a plan, the search goes on without it.
+  `n` at all. With `min_horizon > 0` the argument needs the skipped horizons refuted too,
+  which cannot be done once later steps are ground (each step must hold an action, so a
+  short plan into a dead end would be missed): then no UNSOLVABLE is concluded.
 * Static goal (needs `theory` and `goal`). If the goal mentions no fluent an action can
   change (no effect axiom on it, or a successor state axiom that is the bare frame axiom;
   shared fluents count as changeable) and it is false in `s0`, no plan exists. "False in
@@ -569,16 +570,6 @@ class IncrementalPlanner:
             self.on_step(step)
         return outcome
 
-    def _solve_below(self, k: int, t: int, deadline: float | None) -> SolveOutcome:
-        """Solve with `query(k)` true, refuting a horizon below `min_horizon` while at `t`
-        (not a step of the statistics)."""
-        query = query_atom(k)
-        self.session.assign(query, True)
-        try:
-            return self._solve(t, deadline=deadline)
-        finally:
-            self.session.assign(query, False)
-
     def _probe(self, t: int, deadline: float | None) -> SolveOutcome:
         """The termination test at `t`: is there any (loop-free) execution of length t?"""
         if self.has_loopfree:
@@ -738,19 +729,10 @@ class IncrementalPlanner:
                 continue
             if not self._loop_test:
                 continue
-            # probe UNSAT: every plan could be shortened to one of length < t.
-            for k in [k for k in range(t) if k not in self._refuted]:
-                if k >= self.min_horizon or k not in self._live:
-                    break  # a plan was found there, or a resumed search skipped it
-                lower = self._solve_below(k, t, deadline)
-                if lower.result == "UNKNOWN":
-                    if lower.timed_out:
-                        return self._timed_out(models, limit, t,
-                                               f"refuting horizon {k} below min_horizon")
-                    break
-                if lower.result == "SAT":
-                    break
-                self._refuted.add(k)
+            # probe UNSAT: every plan could be shortened to one of length < t. Horizons below
+            # min_horizon that were skipped cannot be refuted now: with steps 1..t ground,
+            # every step must hold an action, so a plan of length k < t that ends in a dead
+            # end would be missed. Without them the proof is incomplete.
             if all(k in self._refuted for k in range(t)):
                 kind = "loop-free execution" if self.has_loopfree else "execution"
                 what = ("the initial state violates the program's constraints" if t == 0 else

@@ -168,10 +168,23 @@ def test_loop_check_can_be_turned_off() -> None:
     assert dict(result.stats.extra)["loopfree_checks"] == 0
 
 
-def test_loop_free_test_with_min_horizon_refutes_the_skipped_horizons() -> None:
-    result = solve_program(walk(CYCLE + "target(d)."), min_horizon=5)
-    assert result.status is Status.UNSOLVABLE
-    assert [s.horizon for s in result.stats.steps] == [5]
+def test_loop_free_test_does_not_conclude_over_skipped_horizons() -> None:
+    # The horizons below min_horizon were never solved; once later steps are ground they
+    # cannot be refuted (every step must hold an action), so no UNSOLVABLE is claimed.
+    result = solve_program(walk(CYCLE + "target(d)."), min_horizon=5, max_horizon=8)
+    assert result.status is Status.NO_PLAN_WITHIN_HORIZON
+    assert [s.horizon for s in result.stats.steps] == [5, 6, 7, 8]
+    assert "revisits a state" in result.reason
+
+
+def test_a_short_plan_into_a_dead_end_is_not_taken_for_a_refutation() -> None:
+    # a -> b is a plan of length 1 and b is a dead end; a -> c -> c ... runs on. With steps
+    # 1..2 ground, "no plan of length 1" would be concluded wrongly (a -> b cannot go on).
+    dead_end = walk("node(a;b;c). edge(a,b). edge(a,c). edge(c,c). start(a). target(b).")
+    assert solve_program(dead_end).horizon == 1
+    result = solve_program(dead_end, min_horizon=2, max_horizon=4)
+    assert result.status is Status.NO_PLAN_WITHIN_HORIZON
+    assert "0..1" not in result.reason
 
 
 def test_loop_free_test_with_min_horizon_and_a_shorter_plan_is_not_unsolvable() -> None:
