@@ -1,0 +1,128 @@
+"""The paper's experiment (examples/phone/experiment.py): one small arm end to end, the table,
+the options, and a failing stage as a row rather than a crash."""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+SCRIPT = ROOT / "examples" / "phone" / "experiment.py"
+
+
+def _module() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("phone_experiment", SCRIPT)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["phone_experiment"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+experiment = _module()
+
+HEADER = [
+    "joints",
+    "vertices",
+    "edges",
+    "transitions",
+    "realized actions",
+    "plan length",
+    "roadmap s",
+    "extract s",
+    "solve s",
+    "decode s",
+    "validate s",
+    "validated",
+    "note",
+]
+
+
+@pytest.fixture(autouse=True)
+def _cache(tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("CPMP_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "cpmp-cache"))
+
+
+def test_parse_joints() -> None:
+    assert experiment.parse_joints("2-9") == tuple(range(2, 10))
+    assert experiment.parse_joints("3,5-6") == (3, 5, 6)
+    for bad in ("1-3", "10", "x", ""):
+        with pytest.raises(argparse.ArgumentTypeError):
+            experiment.parse_joints(bad)
+
+
+def test_one_small_arm_runs_every_stage_and_validates(capsys: pytest.CaptureFixture[str]) -> None:
+    # 4 joints and 1500 vertices (seed 1, deterministic) reach every button
+    code = experiment.main(["--joints", "4", "--vertices", "1500"])
+    out = capsys.readouterr().out
+    lines = out.strip().splitlines()
+    assert code == 0
+    assert len(lines) == 2
+    for column in HEADER:
+        assert column in lines[0]
+    cells = lines[1].split()
+    assert cells[0] == "4"
+    assert int(cells[1]) >= 1500  # vertices (the builder may split label edges)
+    assert int(cells[2]) > 0 and int(cells[3]) > 0  # edges, transitions
+    assert cells[4] == "16/16"  # every push and release is realized
+    assert cells[5] == "17"  # 9 pushes and 8 releases
+    assert all(float(c) >= 0 for c in cells[6:11])
+    assert cells[11] == "yes"
+
+
+def test_markdown_table() -> None:
+    row = experiment.Row(
+        joints=4,
+        world="world_j4.toml",
+        vertices=1500,
+        edges=9000,
+        transitions=40,
+        realized=(16, 16),
+        plan_length=17,
+        seconds=(("roadmap", 1.0), ("solve", 2.5)),
+        validated=True,
+        status="validated",
+    )
+    lines = experiment.format_table([row], markdown=True).splitlines()
+    assert lines[0] == "| " + " | ".join(HEADER) + " |"
+    assert lines[1].startswith("|---:")
+    assert lines[2] == "| 4 | 1500 | 9000 | 40 | 16/16 | 17 | 1.00 | - | 2.50 | - | - | yes |  |"
+
+
+def test_a_failing_stage_is_a_row_not_a_crash(tmp_path: Path) -> None:
+    broken = tmp_path / "broken.sc"
+    broken.write_text("sort button = {key1}.\nfluent nonsense(\n", encoding="utf-8")
+    row = experiment.run_arm(4, vertices=200, theory=broken)
+    assert row.status == "error" and not row.validated
+    assert row.note.startswith("roadmap: ")  # loading is part of the first stage
+    table = experiment.format_table([row])
+    assert "error" not in table.splitlines()[0]
+    assert "no" in table.splitlines()[1].split()
+
+
+def test_rows_without_a_plan_say_why() -> None:
+    row = experiment.Row(
+        joints=2,
+        world="world_j2.toml",
+        vertices=10,
+        status="no plan",
+        note="UNSOLVABLE: the motion side blocks it",
+    )
+    cells = experiment.format_table([row]).splitlines()[1]
+    assert "UNSOLVABLE" in cells and " no " in cells
+
+
+@pytest.mark.slow
+def test_every_arm_at_the_worlds_size(capsys: pytest.CaptureFixture[str]) -> None:
+    code = experiment.main(["--joints", "2-9"])
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert code == 0
+    assert len(lines) == 9
+    # 3 to 9 joints reach every button (docs/world.md): those arms validate
+    for line in lines[2:]:
+        assert " yes" in line, line
