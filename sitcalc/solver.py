@@ -20,10 +20,14 @@ UNSOLVABLE is reported only when proven, by one of three tests:
   length `n` whose states `0..n` are pairwise different? If not, every longer execution
   revisits a state, so every plan can be shortened, by cutting out a loop, to a loop-free
   plan of length `< n`; no plan of length `0..n` exists, so there is no plan at all. It runs
-  after every refuted horizon: one more solve call on the program already ground (its cost
-  is in `Stats.extra["loopfree_seconds"]`. Measured: at most 15 ms on the shipped examples,
-  though up to three quarters of their tiny solve time; 3-34 % of the solve time on IPC
-  blocks/gripper/logistics/miconic instances, the smaller share the harder the instance). A
+  after a refuted horizon while its total cost stays within `LOOP_BUDGET` of the query
+  solving time plus `LOOP_SLACK` (skips counted in `Stats.extra["loopfree_skipped"]`): one
+  more solve call on the program already ground (its cost is in
+  `Stats.extra["loopfree_seconds"]`). On a CPMP program with a full roadmap a single test
+  cost more than the queries (48 of 61 s on the 80,000-vertex phone). Measured: at most
+  15 ms on the shipped examples, though up to three quarters of their tiny solve time;
+  3-34 % of the solve time on IPC blocks/gripper/logistics/miconic instances, the smaller
+  share the harder the instance. A
   program without `#external loopfree.` gets a weaker sound test: no execution of length
   `n` at all. With `min_horizon > 0` the argument needs the skipped horizons refuted too,
   which cannot be done once later steps are ground (each step must hold an action, so a
@@ -256,6 +260,8 @@ def query_atom(t: int) -> clingo.Symbol:
 
 
 LOOPFREE = Function("loopfree")
+LOOP_BUDGET = 0.5  # the loop-free tests may cost at most half the query solving time ...
+LOOP_SLACK = 0.25  # ... plus this many seconds (so small programs test at every horizon)
 
 
 # --------------------------------------------------------------------------- static goals
@@ -461,6 +467,7 @@ class IncrementalPlanner:
         self.solve_seconds = 0.0
         self.loop_checks = 0
         self.loop_seconds = 0.0
+        self.loop_skipped = 0  # loop-free tests skipped to stay within the time budget
         self.steps: list[StepStats] = []
         self.horizon: int | None = None  # the horizon solved last
         self.active: int | None = None  # the horizon ground up to, whose query(t) is live
@@ -570,6 +577,15 @@ class IncrementalPlanner:
             self.on_step(step)
         return outcome
 
+    def _within_loop_budget(self) -> bool:
+        """The loop-free test runs while its total cost stays within `LOOP_BUDGET` of the
+        time spent solving the queries (plus `LOOP_SLACK` seconds): on large programs (a
+        roadmap's regions in every state) each test can cost more than the query itself.
+        Skipping a test is sound: it only delays the proof, since every refuted horizon
+        stays refuted and a later test concludes from all of them."""
+        solving = sum(step.solve_seconds for step in self.steps)
+        return self.loop_seconds <= LOOP_BUDGET * solving + LOOP_SLACK
+
     def _probe(self, t: int, deadline: float | None) -> SolveOutcome:
         """The termination test at `t`: is there any (loop-free) execution of length t?"""
         if self.has_loopfree:
@@ -611,6 +627,7 @@ class IncrementalPlanner:
         data: dict[str, Any] = {
             "loopfree_checks": self.loop_checks,
             "loopfree_seconds": round(self.loop_seconds, 6),
+            "loopfree_skipped": self.loop_skipped,
         }
         data.update(extra or {})
         return Stats(
@@ -711,6 +728,9 @@ class IncrementalPlanner:
 
             # ---- termination tests: is there any (loop-free) execution of length t?
             if not (self._loop_test or (t == 0 and static is not None)):
+                continue
+            if t > 0 and not self._within_loop_budget():
+                self.loop_skipped += 1
                 continue
             probe = self._probe(t, deadline)
             if probe.result == "UNKNOWN":

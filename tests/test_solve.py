@@ -647,3 +647,18 @@ def test_planner_timeout_of_one_operation_and_of_the_planner() -> None:
     assert whole.search(timeout=10).status is Status.TIMEOUT  # still bounded by the planner's
     with pytest.raises(SolveError, match="timeout"):
         planner.step(timeout=0)
+
+
+def test_loop_free_tests_stay_within_their_time_budget(monkeypatch: pytest.MonkeyPatch) -> None:
+    import sitcalc.solver as solver
+
+    monkeypatch.setattr(solver, "LOOP_BUDGET", 0.0)
+    monkeypatch.setattr(solver, "LOOP_SLACK", 0.0)
+    # no budget at all: only the test at horizon 0 runs
+    result = solve_program(walk(CYCLE + "target(d)."), max_horizon=6)
+    extra = dict(result.stats.extra)
+    assert extra["loopfree_checks"] == 1
+    assert extra["loopfree_skipped"] == 6  # horizons 1..6; horizon 0 is always tested
+    assert result.status is Status.NO_PLAN_WITHIN_HORIZON  # sound: only the proof is lost
+    monkeypatch.setattr(solver, "LOOP_SLACK", 1e9)
+    assert solve_program(walk(CYCLE + "target(d)."), max_horizon=6).status is Status.UNSOLVABLE
