@@ -531,28 +531,17 @@ def _fixed(program: Program, actions: Iterable[str]) -> Program:
                                       for k, a in enumerate(actions, start=1)])
 
 
-def _decode(program: Program, actions: tuple[str, ...], start_region: str,
-            timeout: float | None) -> tuple[tuple[StepMotion, ...], tuple[frozenset[str], ...],
-                                            tuple[frozenset[str], ...]]:
-    """Solve the found horizon once more with the plan fixed and read at/use/present/sval."""
-    from sitcalc.solver import query_atom
-
+def _decode(atoms: Iterable[str], actions: tuple[str, ...], start_region: str
+            ) -> tuple[tuple[StepMotion, ...], tuple[frozenset[str], ...],
+                       tuple[frozenset[str], ...]]:
+    """Read at/use/present/sval of the plan's model (kept by the solver: `Result.atoms`)."""
     n = len(actions)
-    session = _session(_fixed(program, actions))
-    session.ground([("base", []), ("check", [0])] + [("step", [t]) for t in range(1, n + 1)]
-                   + [("check", [n])])
-    session.assign(query_atom(n), True)
-    deadline = None if timeout is None else time.perf_counter() + timeout
-    outcome = session.solve(models=1, keep=_DECODE_ATOMS, deadline=deadline)
-    if outcome.result != "SAT":
-        raise SolveError(f"internal: the plan found at horizon {n} has no motion when fixed "
-                         f"({outcome.result})")
-    symbols = outcome.models[0]
     at: dict[int, str] = {}
     use: dict[int, str] = {}
     present: dict[int, set[str]] = {t: set() for t in range(n + 1)}
     sval: dict[int, set[str]] = {t: set() for t in range(n + 1)}
-    for s in symbols:
+    for text in atoms:
+        s = clingo.parse_term(text)
         args = s.arguments
         if len(args) != 2 or args[1].type != clingo.SymbolType.Number:
             continue
@@ -567,12 +556,7 @@ def _decode(program: Program, actions: tuple[str, ...], start_region: str,
             sval[t].add(str(args[0]))
     if at.get(0) != start_region:
         raise SolveError(f"internal: the robot does not start in {start_region}")
-    sources = {}
-    steps = []
-    for t in range(1, n + 1):
-        x = use.get(t)
-        sources[t] = None
-        steps.append(StepMotion(t, actions[t - 1], x, None, at[t]))
+    steps = [StepMotion(t, actions[t - 1], use.get(t), None, at[t]) for t in range(1, n + 1)]
     return (tuple(steps), tuple(frozenset(present[t]) for t in range(n + 1)),
             tuple(frozenset(sval[t]) for t in range(n + 1)))
 
@@ -624,7 +608,8 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None,
         on_stage("solving")
     t0 = time.perf_counter()
     result = sitcalc.solve_program(program, theory=problem.theory,
-                                   goal=goal_formula(problem.theory, formula), **solve_options)
+                                   goal=goal_formula(problem.theory, formula),
+                                   keep_atoms=_DECODE_ATOMS, **solve_options)
     seconds.append(("solve", time.perf_counter() - t0))
     start = problem.extraction.start_region
     if result.status is not Status.PLAN_FOUND or result.plan is None:
@@ -635,8 +620,7 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None,
         return CpmpResult(result.status, None, result, start, diagnostics=diag,
                           seconds=tuple(seconds))
     t0 = time.perf_counter()
-    steps, present, valuations = _decode(program, result.plan, start,
-                                         solve_options.get("timeout"))
+    steps, present, valuations = _decode(result.atoms[0], result.plan, start)
     steps = _with_sources(steps, problem.extraction)
     seconds.append(("decode_regions", time.perf_counter() - t0))
     return CpmpResult(result.status, result.plan, result, start, steps, present, valuations,

@@ -65,6 +65,9 @@ class Result:
     plans: tuple[tuple[str, ...], ...] = ()
     stats: Stats = field(default_factory=Stats)
     reason: str = ""  # why UNSOLVABLE / NO_PLAN / TIMEOUT, in words
+    # for each plan, the atoms of its model whose predicates the caller asked to keep
+    # (`solve_program(..., keep_atoms=...)`), as text: e.g. a motion layer's `at(r3,2)`
+    atoms: tuple[tuple[str, ...], ...] = ()
 
     @property
     def plan(self) -> tuple[str, ...] | None:

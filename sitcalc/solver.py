@@ -447,7 +447,8 @@ class IncrementalPlanner:
                  goal: Formula | None = None, min_horizon: int = 0,
                  timeout: float | None = None,
                  on_step: Callable[[StepStats], None] | None = None,
-                 clingo_args: Sequence[str] = (), loop_check: bool = True) -> None:
+                 clingo_args: Sequence[str] = (), loop_check: bool = True,
+                 keep_atoms: Sequence[str] = ()) -> None:
         _validate_min(min_horizon)
         _validate_timeout(timeout)
         self.start = time.perf_counter()
@@ -457,6 +458,7 @@ class IncrementalPlanner:
         self.min_horizon = min_horizon
         self.on_step = on_step
         self.loop_check = loop_check
+        self.keep_atoms = frozenset(keep_atoms)  # predicates copied into Result.atoms
         self.static: tuple[str, ...] | None = None  # the static goal's fluents, if it is one
         if theory is not None and goal is not None:
             self.static = static_goal_fluents(theory, goal)
@@ -566,7 +568,8 @@ class IncrementalPlanner:
         query = query_atom(t)
         self.session.assign(query, True)
         try:
-            outcome = self._solve(t, models=models, deadline=deadline, project=models > 1)
+            outcome = self._solve(t, models=models, deadline=deadline, project=models > 1,
+                                  keep=PLAN_ATOMS | self.keep_atoms)
         finally:
             self.session.assign(query, False)
             self.horizon = t
@@ -642,10 +645,12 @@ class IncrementalPlanner:
         )
 
     def _finish(self, status: Status, reason: str, models: int, horizon: int | None = None,
-                plans: Sequence[Sequence[str]] = (), **extra: Any) -> Result:
+                plans: Sequence[Sequence[str]] = (), atoms: tuple[tuple[str, ...], ...] = (),
+                **extra: Any) -> Result:
         stats = self.stats(horizon, {"loopfree_external": self.has_loopfree,
                                      "models_requested": models, **extra})
-        self.last = Result(status, horizon, tuple(tuple(p) for p in plans), stats, reason)
+        self.last = Result(status, horizon, tuple(tuple(p) for p in plans), stats, reason,
+                           atoms)
         return self.last
 
     def _unsolvable(self, models: int) -> Result:
@@ -659,13 +664,15 @@ class IncrementalPlanner:
 
     def _found_plans(self, t: int, outcome: SolveOutcome, models: int) -> Result:
         plans = [decode_plan(model, t) for model in outcome.models]
+        atoms = tuple(tuple(sorted(str(a) for a in model if a.name in self.keep_atoms))
+                      for model in outcome.models) if self.keep_atoms else ()
         self._found.add(t)
         self.plans.extend(plans)
         self._unblocked.extend(outcome.models)
         reason = ""
         if outcome.timed_out and models > 1:
             reason = f"time-out after {len(plans)} of {models} plans"
-        return self._finish(Status.PLAN_FOUND, reason, models, t, plans)
+        return self._finish(Status.PLAN_FOUND, reason, models, t, plans, atoms)
 
     def _timed_out(self, models: int, timeout: float | None, t: int, doing: str) -> Result:
         return self._finish(Status.TIMEOUT, f"time-out after {timeout:g} s at horizon {t} "
@@ -836,6 +843,7 @@ def solve_program(
     on_step: Callable[[StepStats], None] | None = None,
     clingo_args: Sequence[str] = (),
     loop_check: bool = True,
+    keep_atoms: Sequence[str] = (),
 ) -> Result:
     """A shortest plan of `program` of length in `min_horizon..max_horizon`: one
     `IncrementalPlanner.search`.
@@ -847,11 +855,13 @@ def solve_program(
     solved horizon's statistics. `clingo_args` go to `clingo.Control` (for example
     `["--heuristic=Domain"]`, `["--configuration=trendy"]`). `loop_check=False` turns the
     loop-free test off (then UNSOLVABLE comes only from the static-goal test).
+    `keep_atoms` names predicates whose atoms in each plan's model are returned in
+    `Result.atoms` (as text), e.g. the regions a motion layer added.
     """
     _validate(max_horizon, min_horizon, timeout, models)
     planner = IncrementalPlanner(program, theory, goal=goal, min_horizon=min_horizon,
                                  timeout=timeout, on_step=on_step, clingo_args=clingo_args,
-                                 loop_check=loop_check)
+                                 loop_check=loop_check, keep_atoms=keep_atoms)
     return planner.search(max_horizon, models=models)
 
 

@@ -662,3 +662,11 @@ def test_loop_free_tests_stay_within_their_time_budget(monkeypatch: pytest.Monke
     assert result.status is Status.NO_PLAN_WITHIN_HORIZON  # sound: only the proof is lost
     monkeypatch.setattr(solver, "LOOP_SLACK", 1e9)
     assert solve_program(walk(CYCLE + "target(d)."), max_horizon=6).status is Status.UNSOLVABLE
+
+
+def test_keep_atoms_returns_the_plans_model_atoms() -> None:
+    result = solve_program(walk(CYCLE + "target(c)."), keep_atoms=("holds",))
+    assert result.plan == ("move(a,b)", "move(b,c)")
+    (atoms,) = result.atoms
+    assert set(atoms) == {"holds(at(a),0)", "holds(at(b),1)", "holds(at(c),2)"}
+    assert solve_program(walk(CYCLE + "target(c).")).atoms == ()
