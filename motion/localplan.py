@@ -25,12 +25,13 @@ k are the path and the arc end, tagged with action k; `transitions` lists the ar
 
 from __future__ import annotations
 
-import heapq
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
 from sitcalc.errors import MotionError
 
@@ -72,8 +73,8 @@ class _Decoder:
         self.smooth_on = smooth
         rm = self.rm
         self.q = np.asarray(rm.vertices, dtype=float)
-        self.indptr, self.nbr, self.eid = (a.tolist() for a in rm.adjacency())
         edges = np.asarray(rm.edges, dtype=np.int64).reshape(-1, 2)
+        self.edge_from, self.edge_to = edges[:, 0], edges[:, 1]
         self.edge_len = np.linalg.norm(self.q[edges[:, 0]] - self.q[edges[:, 1]], axis=1)
         labels = np.asarray(rm.vertex_labels, dtype=np.int64)
         self.stable_label = ((labels[edges[:, 0]] == labels[edges[:, 1]])
@@ -110,49 +111,28 @@ class _Decoder:
 
     def search(self, source: int, usable: np.ndarray, present_mask: int,
                arcs: dict[int, list[tuple[int, int]]]) -> tuple[list[int], tuple[int, int]]:
-        """Dijkstra from `source` to the arc start with the least path + arc length."""
-        rm_edges = self.edge_movable
-        allowed = (self.stable_label & ((rm_edges & present_mask) == 0) & ~self.removed)
-        allowed_l = allowed.tolist()
-        usable_l = usable.tolist()
-        lengths = self.edge_len.tolist()
-        indptr, nbr, eid = self.indptr, self.nbr, self.eid
-        arc_cost = {v: min(float(np.linalg.norm(self.q[b] - self.q[v])) for _, b in pairs)
-                    for v, pairs in arcs.items()}
-        dist = {source: 0.0}
-        prev: dict[int, int] = {}
-        heap = [(0.0, source)]
-        best = float("inf")
-        best_v = -1
-        done: set[int] = set()
-        while heap:
-            d, u = heapq.heappop(heap)
-            if u in done:
-                continue
-            if d >= best:
-                break
-            done.add(u)
-            if u in arc_cost and d + arc_cost[u] < best:
-                best = d + arc_cost[u]
-                best_v = u
-            for k in range(indptr[u], indptr[u + 1]):
-                e = eid[k]
-                if not allowed_l[e]:
-                    continue
-                w = nbr[k]
-                if not usable_l[w] or w in done:
-                    continue
-                nd = d + lengths[e]
-                if nd < dist.get(w, float("inf")):
-                    dist[w] = nd
-                    prev[w] = u
-                    heapq.heappush(heap, (nd, w))
+        """Dijkstra from `source` to the arc start with the least path + arc length, over the
+        stable edges between usable vertices whose obstacles are absent (scipy's csgraph:
+        on the 80,000-vertex phone roadmap a pure-Python search took seconds a step)."""
+        e0, e1 = self.edge_from, self.edge_to
+        allowed = (self.stable_label & ((self.edge_movable & present_mask) == 0)
+                   & ~self.removed & usable[e0] & usable[e1])
+        n = len(self.q)
+        # a tiny floor keeps zero-length edges (coincident samples) from vanishing as zeros
+        weights = np.maximum(self.edge_len[allowed], 1e-12)
+        graph = csr_matrix((weights, (e0[allowed], e1[allowed])), shape=(n, n))
+        dist, pred = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
+        best, best_v = float("inf"), -1
+        for v, pairs in sorted(arcs.items()):
+            cost = dist[v] + min(float(np.linalg.norm(self.q[b] - self.q[v])) for _, b in pairs)
+            if cost < best:
+                best, best_v = cost, v
         if best_v < 0:
             raise MotionError("no roadmap path to the chosen transition (the motion facts and "
                               "the roadmap disagree)")
         path = [best_v]
         while path[-1] != source:
-            path.append(prev[path[-1]])
+            path.append(int(pred[path[-1]]))
         path.reverse()
         a = best_v
         b = min((b for _, b in arcs[a]), key=lambda b: float(np.linalg.norm(self.q[b] - self.q[a])))
