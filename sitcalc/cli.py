@@ -219,7 +219,13 @@ def run_solve(args: argparse.Namespace) -> int:
         def formatter(plan: tuple[str, ...]) -> list[str]:
             return list(pddl.plan_to_ipc(plan, theory))
 
-    result = solve(theory, args.goal, **options)
+    if args.factored:
+        from .factored import solve_factored
+
+        result = solve_factored(theory, args.goal, depth=args.depth,
+                                max_horizon=args.max_horizon, timeout=args.timeout)
+    else:
+        result = solve(theory, args.goal, **options)
     return print_result(result, args, formatter=formatter)
 
 
@@ -282,6 +288,10 @@ def build_parser() -> argparse.ArgumentParser:
     add_solve_options(p)
     p.add_argument("--plan-format", choices=("sc", "ipc"), default="sc",
                    help="print plans as .sc terms or as IPC '(move a b)' lines")
+    p.add_argument("--factored", action="store_true",
+                   help="FactoredPlan over a tree decomposition (plans may be longer)")
+    p.add_argument("--depth", type=_at_least_one, default=2, metavar="N",
+                   help="with --factored: interactions per node (default 2)")
     p.set_defaults(run=run_solve)
 
     p = sub.add_parser("query", help="projection, legality or planning query")

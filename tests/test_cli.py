@@ -185,3 +185,14 @@ def test_python_dash_m_sitcalc_behaves_as_cpmp(lights: Path) -> None:
     )
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["status"] == "PLAN_FOUND"
+
+
+def test_solve_factored_returns_a_validated_plan(lights: Path, capsys) -> None:
+    code, out, err = run(["solve", str(lights), "--factored", "--json"], capsys)
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["status"] == "PLAN_FOUND"
+    assert sorted(data["plan"]) == ["toggle(l1)", "toggle(l2)"]
+    assert data["stats"]["validated"] is True
+    code, _, err = run(["solve", str(lights), "--factored", "--depth", "0"], capsys)
+    assert code == 2 and "depth" in err
