@@ -93,16 +93,12 @@ def _factored_module() -> Any:
     return module if hasattr(module, "plan") else None
 
 
-def _optional(module: str) -> Any:
-    if importlib.util.find_spec(module) is None:
-        return None
-    return importlib.import_module(module)
-
-
 def run_plan(args: argparse.Namespace) -> int:
     from .cpmp import diagnose, load_problem, plan
     from .localplan import local_plan
+    from .render import render_gif, show_gui
     from .trajectory import write_trajectory
+    from .validate import validate
 
     if args.min_horizon > args.max_horizon:
         raise UsageError(
@@ -164,38 +160,27 @@ def run_plan(args: argparse.Namespace) -> int:
                                     theory_path=args.theory, world_path=args.world)
         seconds["decode"] = time.perf_counter() - t0
         extra["localplan"] = lp_stats.to_json()
-        validate = _optional("motion.validate")
-        if validate is not None:
-            _note("validating the trajectory by replay")
-            t0 = time.perf_counter()
-            report = validate.validate(traj, problem.theory, problem.world)
-            seconds["validate"] = time.perf_counter() - t0
-            validation = {"validated": True, "states": report.states,
-                          "label_changes": report.label_changes,
-                          "resolution": report.resolution, "backend": report.backend}
-        else:
-            validation = {"validated": False, "reason": "motion.validate is not installed"}
+        _note("validating the trajectory by replay")
+        t0 = time.perf_counter()
+        report = validate(traj, problem.theory, problem.world)  # raises ValidationError
+        seconds["validate"] = time.perf_counter() - t0
+        validation = {"validated": True, "states": report.states,
+                      "label_changes": report.label_changes,
+                      "resolution": report.resolution, "backend": report.backend}
         if args.out:
             try:
                 write_trajectory(args.out, traj)
             except OSError as error:
                 raise CpmpError(f"{args.out}: cannot write: {error.strerror or error}") from None
             extra["trajectory"] = args.out
-        if args.render or args.gui:
-            render = _optional("motion.render")
-            if render is None:
-                raise CpmpError("--render/--gui: motion.render is not available yet")
-            if args.render:
-                _note(f"rendering {args.render}")
-                t0 = time.perf_counter()
-                render.render_gif(traj, problem.world, args.render)
-                seconds["render"] = time.perf_counter() - t0
-                extra["render"] = args.render
-            if args.gui:
-                play = getattr(render, "play_gui", None) or getattr(render, "show_gui", None)
-                if play is None:
-                    raise CpmpError("--gui: motion.render has no GUI player yet")
-                play(traj, problem.world)
+        if args.render:
+            _note(f"rendering {args.render}")
+            t0 = time.perf_counter()
+            render_gif(traj, problem.world, args.render, theory=problem.theory)
+            seconds["render"] = time.perf_counter() - t0
+            extra["render"] = args.render
+        if args.gui:
+            show_gui(traj, problem.world, theory=problem.theory)
     extra["validation"] = validation
     seconds["total"] = time.perf_counter() - t_start
     extra["seconds"] = {k: round(v, 4) for k, v in seconds.items()}

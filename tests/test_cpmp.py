@@ -17,8 +17,6 @@ import sitcalc
 from sitcalc.errors import WorldError
 from sitcalc.result import Status
 
-pytest.importorskip("ompl")
-
 ROOT = Path(__file__).resolve().parent.parent
 PHONE = ROOT / "examples" / "phone"
 GLASS = ROOT / "examples" / "glasshouse"
@@ -112,7 +110,7 @@ def test_phone_with_motion_realizes_every_push(phone: Any, phone_result: Any) ->
 
 
 def test_phone_plan_validates_by_replay(phone: Any, phone_result: Any) -> None:
-    validate = pytest.importorskip("motion.validate")
+    from motion import validate
     from motion.localplan import local_plan
 
     traj, _ = local_plan(phone, phone_result)

@@ -34,8 +34,6 @@ ALL = NAMED + BLOCKS
 
 @cache
 def loaded(path: Path) -> Theory:
-    if not path.exists():
-        pytest.skip(f"{path.relative_to(ROOT)} is not written yet")
     return sitcalc.load(path)
 
 
@@ -66,8 +64,7 @@ def test_example_plan_is_optimal_and_valid(path: Path) -> None:
 
 
 def test_blocks_forms_agree() -> None:
-    if len(BLOCKS) < 2:
-        pytest.skip("the two blocks-world forms are not written yet")
+    assert len(BLOCKS) == 2, BLOCKS
     lengths = {_id(path): optimum(path).length for path in BLOCKS}
     assert len(set(lengths.values())) == 1, lengths
     actions = {_id(path): {a[0] for a in ground_actions(loaded(path))}
@@ -96,8 +93,7 @@ def _transitions(theory: Theory) -> dict[State, frozenset[tuple[GroundAtom, Stat
 
 
 def test_blocks_forms_have_the_same_transition_system() -> None:
-    if len(BLOCKS) < 2:
-        pytest.skip("the two blocks-world forms are not written yet")
+    assert len(BLOCKS) == 2, BLOCKS
     systems = [_transitions(loaded(path)) for path in BLOCKS]
     # four blocks on a table: 73 configurations, all reachable
     assert all(len(system) == 73 for system in systems), [len(s) for s in systems]

@@ -19,8 +19,6 @@ import pytest
 from sitcalc.errors import CpmpError
 from sitcalc.result import Status
 
-pytest.importorskip("ompl")
-
 ROOT = Path(__file__).resolve().parent.parent
 PHONE = ROOT / "examples" / "phone"
 GLASS = ROOT / "examples" / "glasshouse"

@@ -245,8 +245,6 @@ def _touchable(world: object, checker: object, samples: int = 60000) -> set[str]
 
 def test_phone_transitions_for_every_reachable_button_and_none_out_of_reach() -> None:
     path = ROOT / "examples" / "phone" / "world_out_of_reach.toml"
-    if not path.is_file():
-        pytest.skip("motion A's out-of-reach phone world is missing")
     world, checker, ex = _build(path, 2000)
     reachable = _touchable(world, checker)
     buttons = {f"touching({b})" for b in
@@ -266,8 +264,6 @@ def test_phone_transitions_for_every_reachable_button_and_none_out_of_reach() ->
 
 def test_glasshouse_doors_make_links_and_blocked_regions() -> None:
     path = ROOT / "examples" / "glasshouse" / "world.toml"
-    if not path.is_file():
-        pytest.skip("motion A's glasshouse world is missing")
     world, _, ex = _build(path, 1500)
     doors = set(world.movable_names)
     assert doors
