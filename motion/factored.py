@@ -1,0 +1,490 @@
+"""Factored planning with a world: PartitionKBtoTree and FactoredPlan over T(ATM, BAT).
+
+    problem = load_problem("examples/glasshouse/glasshouse.sc", "examples/glasshouse/world.toml")
+    result = plan(problem)                  # CpmpResult, like motion.cpmp.plan
+    cliques = partition_hook(theory, "examples/glasshouse/world.toml")   # for cpmp partition
+
+`sitcalc.factored` plans the logic only; it knows nothing of regions and transitions. This
+module puts the roadmap into the theory before factoring it, as the paper's BAT' does:
+
+* **BAT' (`motion_theory`).** Every ground action that may switch shared atoms gets a
+  *motion guard* conjoined to its precondition: either its shared effects are already in
+  place (it needs no motion: every atom it may make true is true, every atom it may make
+  false is false), or the shared valuation is the label of the source region of a transition
+  that can realize it (`trans_on` within the atoms it may make true, `trans_off` within those
+  it may make false), and the movable obstacles that region and that transition meet are
+  absent (their `present_while` formulas are false). An invalidated action of
+  `motion.cpmp.diagnose` (no transition at all) keeps only the first alternative: it is
+  dropped wherever it would need motion. The guard is a necessary condition of the motion
+  encoding (docs/cpmp.md), not a sufficient one: it does not see whether the robot can reach
+  the source region inside the current state, nor the target region's obstacles.
+* **FactoredPlan.** `sitcalc.factored.solve_factored` on BAT'. Since the guards read the
+  shared atoms of the transition's source label, the interaction graph of BAT' joins the
+  atoms that one room's transitions tie together: the tree reflects the geometry.
+* **Check and decode.** The root plan is fixed in the motion program of the *original*
+  problem (`motion.cpmp.check_plan`); the first step motion cannot realize is named in a
+  NO_PLAN_WITHIN_HORIZON result (or, with `fallback=True`, the monolithic `motion.cpmp.plan`
+  runs and the result says so). A realizable plan is decoded exactly as `motion.cpmp.plan`
+  decodes its own (one solve with the plan fixed, keeping `at/use/present/sval`), so `cpmp
+  plan --factored` runs LocalPlan and the validation unchanged.
+
+`partition_hook(theory, world_path)` gives `sitcalc.factored.partition` the extra cliques a
+world adds: for every class of source regions with one label (a room of the glasshouse), the
+shared atoms of that label, the atoms its transitions switch, and the fluents of the
+`present_while` formulas of the obstacles those transitions and regions meet.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import sitcalc
+from sitcalc.ast import And, App, BoolConst, Compare, Formula, Int, Or, PossAxiom, SymbolKind, Var
+from sitcalc.errors import CpmpError, SolveError
+from sitcalc.result import Result, Status
+from sitcalc.theory import GroundAtom, Theory
+
+from .cpmp import (
+    CpmpProblem,
+    CpmpResult,
+    Diagnostics,
+    check_plan,
+    diagnose,
+    motion_program,
+    shared_effects,
+)
+
+__all__ = [
+    "Alternative",
+    "MotionGuard",
+    "guarded_precondition",
+    "motion_guards",
+    "motion_theory",
+    "partition_hook",
+    "partition_problem",
+    "partition_world",
+    "plan",
+    "world_cliques",
+]
+
+_DECODE_ATOMS = frozenset({"occurs", "at", "use", "present", "sval"})
+_FACTORED_OPTIONS = ("max_horizon", "timeout", "clingo_args", "heuristic")
+
+
+# --------------------------------------------------------------------------- motion guards
+
+
+@dataclass(frozen=True)
+class Alternative:
+    """One way an action can be realized: the shared atoms fixed (`values`: the whole
+    source label of a transition, or, without motion, the atoms the action may switch),
+    the movable obstacles that must be absent, and the label it stands for."""
+
+    values: tuple[tuple[GroundAtom, bool], ...]
+    clear: tuple[str, ...]
+    label: str  # "{hand_in(main)}" or "(no motion)"
+
+
+@dataclass(frozen=True)
+class MotionGuard:
+    """The motion guard of one ground action (module text): `text` in .sc syntax."""
+
+    action: str
+    args: tuple[Any, ...]
+    alternatives: tuple[Alternative, ...]
+    text: str
+    invalidated: bool  # no transition can realize it (it may only run without motion)
+
+    @property
+    def sources(self) -> tuple[str, ...]:
+        return tuple(dict.fromkeys(a.label for a in self.alternatives
+                                   if a.label != NO_MOTION))
+
+    def to_json(self) -> dict[str, Any]:
+        return {"action": self.action, "guard": self.text, "sources": list(self.sources),
+                "invalidated": self.invalidated}
+
+
+NO_MOTION = "(no motion)"
+
+
+def _shared_atoms(theory: Theory) -> dict[str, GroundAtom]:
+    """The ground shared atoms: their clingo form (as the world labels them) -> the atom."""
+    from sitcalc.evaluate import atom_str, ground_atoms
+
+    from .extract import asp_atom
+
+    out: dict[str, GroundAtom] = {}
+    for sig in theory.shared:
+        for atom in ground_atoms(theory, sig.name):
+            out[asp_atom(atom_str(atom))] = (atom[0], tuple(atom[1]))
+    return out
+
+
+def _obstacle_texts(problem: CpmpProblem) -> dict[str, str]:
+    """Movable obstacle name (as the world and its clingo form write it) -> present_while."""
+    from .extract import asp_name
+
+    out: dict[str, str] = {}
+    for obstacle in problem.world.movable_obstacles:
+        text = obstacle.condition_text or "false"
+        out[obstacle.name] = text
+        out[asp_name(obstacle.name)] = text
+    return out
+
+
+def _conj(parts: Iterable[str]) -> str:
+    items = [f"({p})" for p in parts]
+    return " & ".join(items) if items else "true"
+
+
+def _values_text(values: Iterable[tuple[GroundAtom, bool]]) -> list[str]:
+    from sitcalc.evaluate import atom_str
+
+    return [atom_str(a) if v else f"~{atom_str(a)}" for a, v in values]
+
+
+def motion_guards(problem: CpmpProblem) -> tuple[MotionGuard, ...]:
+    """The motion guard of every ground action with shared effects (module text)."""
+    from sitcalc.evaluate import atom_str, ground_actions
+
+    atoms = _shared_atoms(problem.theory)
+    labeled = set(problem.extraction.atoms)
+    obstacles = _obstacle_texts(problem)
+    regions = {r.id: r for r in problem.extraction.regions}
+    args_of = {atom_str((n, tuple(a))): tuple(a) for n, a in ground_actions(problem.theory)}
+    guards: list[MotionGuard] = []
+    for action, (may_on, may_off) in sorted(shared_effects(problem.theory).items()):
+        may_on = frozenset(a for a in may_on if a in labeled)
+        may_off = frozenset(a for a in may_off if a in labeled)
+        if not may_on and not may_off:
+            continue
+        alternatives: list[Alternative] = []
+        if not may_on & may_off:
+            still = [(atoms[a], True) for a in sorted(may_on) if a in atoms]
+            still += [(atoms[a], False) for a in sorted(may_off) if a in atoms]
+            alternatives.append(Alternative(tuple(still), (), NO_MOTION))
+        seen: set[tuple[Any, ...]] = set()
+        for x in problem.extraction.transitions:
+            if not (x.on <= may_on and x.off <= may_off):
+                continue
+            source = regions[x.source]
+            if not source.label <= set(atoms):  # an unshared label is never usable
+                continue
+            values = tuple((atoms[a], a in source.label) for a in sorted(atoms))
+            clear = tuple(sorted(o for o in set(source.blocked) | set(x.needs_clear)
+                                 if o in obstacles))
+            if (values, clear) in seen:
+                continue
+            seen.add((values, clear))
+            label = "{" + ", ".join(sorted(atom_str(atoms[a]) for a in source.label)) + "}"
+            alternatives.append(Alternative(values, clear, label))
+        texts = [_conj(_values_text(alt.values)
+                       + [f"~({obstacles[o]})" for o in alt.clear]) for alt in alternatives]
+        body = " | ".join(f"({t})" for t in texts) or "false"
+        invalidated = not any(a.label != NO_MOTION for a in alternatives)
+        guards.append(MotionGuard(action, args_of.get(action, ()), tuple(alternatives), body,
+                                  invalidated))
+    return tuple(guards)
+
+
+def _checked(theory: Theory, text: str, action: str) -> Formula:
+    from sitcalc.check import check_formula
+    from sitcalc.parse import parse_formula
+
+    try:
+        return check_formula(theory, parse_formula(text, f"<motion guard of {action}>"),
+                             where="a motion guard", text=text, free_vars=False)
+    except CpmpError as error:
+        message = getattr(error, "message", None) or str(error)
+        raise SolveError(f"internal: the motion guard of {action} does not check: "
+                         f"{message}") from None
+
+
+def _constant(value: Any) -> Any:
+    if isinstance(value, bool):
+        raise SolveError(f"internal: {value!r} is not a constant")
+    if isinstance(value, int):
+        return Int(value)
+    return App(str(value), (), kind=SymbolKind.CONSTANT)
+
+
+def guarded_precondition(problem: CpmpProblem, guard: MotionGuard) -> str:
+    """The precondition of `guard.action` in BAT', as ground .sc text: for each alternative,
+    its shared values and absent obstacles, and the original precondition *partially
+    evaluated* with those shared values (sitcalc.factored's grounder), so an alternative
+    mentions only the fluents that matter from that source label (from the main room,
+    `go(bean)` reads door d1, not d2)."""
+    from sitcalc import factored as F
+
+    theory = problem.theory
+    obstacles = _obstacle_texts(problem)
+    axiom = next((ax for ax in theory.poss if ax.action.name == guard.action.split("(")[0]),
+                 None)
+    texts: list[str] = []
+    for alt in guard.alternatives:
+        known = dict(alt.values)
+        pre = F.TRUE
+        if axiom is not None:
+            gr = F._Grounder(theory, known)
+            env: dict[str, Any] = {}
+            if not gr.match(axiom.action.args, guard.args, env):
+                continue
+            pre = gr.closed(axiom.body, env)
+        if pre == F.FALSE:
+            continue
+        parts = _values_text(alt.values) + [f"~({obstacles[o]})" for o in alt.clear]
+        if pre != F.TRUE:
+            parts.append(F.g_show(pre))
+        texts.append(_conj(parts))
+    return " | ".join(f"({t})" for t in texts) or "false"
+
+
+def motion_theory(problem: CpmpProblem,
+                  guards: Sequence[MotionGuard] | None = None) -> Theory:
+    """BAT': the problem's theory with every guarded ground action's precondition replaced by
+    `guarded_precondition` (a derived `Theory`; the file is not changed). Ground actions
+    without shared effects keep their precondition."""
+    from sitcalc.evaluate import atom_str, ground_actions
+
+    theory = problem.theory
+    guards = motion_guards(problem) if guards is None else guards
+    by_action = {g.action: g for g in guards}
+    if not by_action:
+        return theory
+    poss = {ax.action.name: ax for ax in theory.poss}
+    names = {name for name, args in ground_actions(theory)
+             if atom_str((name, tuple(args))) in by_action}
+    new_poss: list[PossAxiom] = [ax for ax in theory.poss if ax.action.name not in names]
+    for sig in theory.actions:
+        if sig.name not in names:
+            continue
+        axiom = poss.get(sig.name)
+        if axiom is None:
+            params = tuple(Var(f"MOTION_A{i}", domain=tuple(dom))
+                           for i, dom in enumerate(sig.args))
+            axiom = PossAxiom(App(sig.name, params, kind=SymbolKind.ACTION),
+                              Var("S", kind="situation"), BoolConst(True))
+        cases: list[Formula] = []
+        for name, args in ground_actions(theory):
+            if name != sig.name:
+                continue
+            tests: tuple[Formula, ...] = tuple(
+                Compare("=", p, _constant(v))
+                for p, v in zip(axiom.action.args, args, strict=True))
+            guard = by_action.get(atom_str((name, tuple(args))))
+            if guard is None:
+                cases.append(And(tests + (axiom.body,)))
+            else:
+                text = guarded_precondition(problem, guard)
+                cases.append(And(tests + (_checked(theory, text, guard.action),)))
+        new_poss.append(replace(axiom, body=Or(tuple(cases))))
+    return replace(theory, poss=tuple(new_poss))
+
+
+# --------------------------------------------------------------------------- partition hook
+
+
+def world_cliques(problem: CpmpProblem) -> tuple[frozenset[GroundAtom], ...]:
+    """The interaction groups the world adds (module text): one clique per label class of
+    transition source regions (a room), as ground fluent atoms `(name, args)`."""
+    atoms = _shared_atoms(problem.theory)
+    obstacles = _obstacle_texts(problem)
+    regions = {r.id: r for r in problem.extraction.regions}
+    fluents_of: dict[str, frozenset[GroundAtom]] = {}
+    groups: dict[frozenset[str], set[GroundAtom]] = {}
+    for x in problem.extraction.transitions:
+        source = regions[x.source]
+        if not source.label <= set(atoms):  # never usable with this theory
+            continue
+        group = groups.setdefault(frozenset(source.label), set())
+        group |= {atoms[a] for a in set(source.label) | set(x.on) | set(x.off) if a in atoms}
+        for o in set(source.blocked) | set(x.needs_clear):
+            if o in obstacles:
+                if o not in fluents_of:
+                    fluents_of[o] = _condition_atoms(problem.theory, obstacles[o])
+                group |= fluents_of[o]
+    return tuple(frozenset(g) for _, g in sorted(groups.items(), key=lambda kv: sorted(kv[0]))
+                 if len(g) > 1)
+
+
+def _condition_atoms(theory: Theory, text: str) -> frozenset[GroundAtom]:
+    """The ground fluent atoms a present_while formula mentions (ground it with
+    sitcalc.factored's grounder: quantifiers expanded)."""
+    from sitcalc import factored as F
+    from sitcalc.check import check_formula
+    from sitcalc.parse import parse_formula
+
+    formula = check_formula(theory, parse_formula(text, "<present_while>"),
+                            where="a present_while formula", text=text)
+    try:
+        g = F._Grounder(theory).closed(formula, {})
+    except Exception:  # noqa: BLE001 - an ungroundable condition adds no clique
+        return frozenset()
+    return frozenset(a for a in F.g_atoms(g) if isinstance(a, tuple) and a[0] != "$ph")
+
+
+def partition_hook(theory: Theory, world_path: str | Path, *, vertices: int | None = None,
+                   backend: str = "fast") -> tuple[frozenset[GroundAtom], ...]:
+    """The extra cliques `cpmp partition THEORY.sc WORLD.toml` adds (`world_cliques` of the
+    world's roadmap, built or read from the cache)."""
+    from sitcalc.errors import WorldError
+
+    from .cpmp import make_problem
+    from .world import load_world
+
+    if not Path(world_path).is_file():
+        raise WorldError(f"no world file {str(world_path)!r}")
+    problem = make_problem(theory, load_world(world_path), backend=backend, vertices=vertices)
+    return world_cliques(problem)
+
+
+def partition_world(theory: Theory, world_path: str | Path, *, heuristic: str = "min-fill",
+                    goal: Formula | str | None = None, vertices: int | None = None,
+                    backend: str = "fast") -> Any:
+    """PartitionKBtoTree of BAT' (the theory with its motion guards) plus the world's
+    cliques: the partition FactoredPlan with this world uses (`sitcalc.factored.Partition`).
+    On the glasshouse, door d2 (which no transition needs) leaves the root."""
+    from sitcalc.errors import WorldError
+
+    from .cpmp import make_problem
+    from .world import load_world
+
+    if not Path(world_path).is_file():
+        raise WorldError(f"no world file {str(world_path)!r}")
+    problem = make_problem(theory, load_world(world_path), backend=backend, vertices=vertices)
+    return partition_problem(problem, heuristic=heuristic, goal=goal)
+
+
+def partition_problem(problem: CpmpProblem, *, heuristic: str = "min-fill",
+                      goal: Formula | str | None = None) -> Any:
+    """`partition_world` of a loaded problem."""
+    from sitcalc.factored import partition
+
+    cliques = world_cliques(problem)
+    return partition(motion_theory(problem), heuristic=heuristic, goal=goal,
+                     motion_hook=lambda _theory: cliques)
+
+
+# --------------------------------------------------------------------------- FactoredPlan
+
+
+def _with_extra(result: Result, status: Status | None = None, reason: str | None = None,
+                plans: tuple[tuple[str, ...], ...] | None = None,
+                **extra: Any) -> Result:
+    data = dict(result.stats.extra)
+    data.update(extra)
+    st = replace(result.stats, extra=tuple(data.items()))
+    return replace(result, status=status or result.status,
+                   reason=result.reason if reason is None else reason,
+                   plans=result.plans if plans is None else plans, stats=st)
+
+
+def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
+         diagnostics: Diagnostics | None = None, depth: int = 2, fallback: bool = False,
+         **solve_options: Any) -> CpmpResult:
+    """FactoredPlan over BAT' (module text); returns the `CpmpResult` `motion.cpmp.plan`
+    returns. `solve_options`: `max_horizon`, `timeout`, `clingo_args`, `heuristic` go to
+    `sitcalc.factored.solve_factored`; the monolithic options (`min_horizon`, `models`,
+    `on_step`, `loop_check`) are used only by the fallback.
+
+    `stats.extra` of the result: everything `solve_factored` reports plus `motion_guards`
+    (how many ground actions got one), `motion_checked` (the plan was fixed in the motion
+    encoding and realized), and, when it was not, `motion_blocked_step`; with a fallback,
+    `factored_fallback` (the reason) and the monolithic plan."""
+    from sitcalc.factored import solve_factored
+    from sitcalc.solver import goal_formula
+
+    from . import cpmp as C
+
+    seconds: list[tuple[str, float]] = []
+    t0 = time.perf_counter()
+    diag = diagnostics if diagnostics is not None else diagnose(problem)
+    formula = C._goal(problem.theory, goal)
+    guards = motion_guards(problem)
+    derived = motion_theory(problem, guards)
+    seconds.append(("bat_prime", time.perf_counter() - t0))
+    t0 = time.perf_counter()
+    options = {k: v for k, v in solve_options.items() if k in _FACTORED_OPTIONS}
+    logic = solve_factored(derived, formula, depth=depth, **options)
+    seconds.append(("factored", time.perf_counter() - t0))
+    start = problem.extraction.start_region
+    info = {"motion_guards": len(guards),
+            "motion_invalidated": [g.action for g in guards if g.invalidated]}
+
+    def give_up(result: Result, reason: str) -> CpmpResult:
+        if fallback and result.status is not Status.TIMEOUT:
+            t1 = time.perf_counter()
+            mono = C.plan(problem, formula, diagnostics=diag, **solve_options)
+            seconds.append(("fallback", time.perf_counter() - t1))
+            merged = _with_extra(mono.result, reason=f"factored planning failed ({reason}); "
+                                 "monolithic plan", factored_fallback=reason, **info)
+            return replace(mono, result=merged, seconds=tuple(seconds) + mono.seconds)
+        status = result.status if result.status is not Status.PLAN_FOUND \
+            else Status.NO_PLAN_WITHIN_HORIZON
+        out = _with_extra(result, status, reason, (), **info)
+        out = replace(out, horizon=None)
+        return CpmpResult(status, None, out, start, diagnostics=diag, seconds=tuple(seconds))
+
+    if logic.status is not Status.PLAN_FOUND or logic.plan is None:
+        return give_up(logic, logic.reason or logic.status.value)
+    actions = tuple(logic.plan)
+    t0 = time.perf_counter()
+    program = motion_program(problem, formula)
+    blocked = check_plan(problem, actions, program)
+    seconds.append(("motion_check", time.perf_counter() - t0))
+    if blocked is not None:
+        reason = (f"the factored plan of {len(actions)} actions cannot be realized by motion: "
+                  f"step {blocked}, {actions[blocked - 1]} (the motion guards of BAT' are "
+                  "necessary, not sufficient: the robot cannot reach the transition's source "
+                  "in that state)")
+        return give_up(_with_extra(logic, motion_blocked_step=blocked,
+                                   motion_blocked_action=actions[blocked - 1]), reason)
+    t0 = time.perf_counter()
+    fixed = C._fixed(program, actions)
+    n = len(actions)
+    decoded = sitcalc.solve_program(fixed, theory=problem.theory,
+                                    goal=goal_formula(problem.theory, formula),
+                                    keep_atoms=_DECODE_ATOMS, min_horizon=n, max_horizon=n,
+                                    loop_check=False)
+    if decoded.status is not Status.PLAN_FOUND or not decoded.atoms:
+        # check_plan realizes every step; only the goal can fail here, which the factored
+        # planner validated on the theory: an internal error
+        raise SolveError(f"internal: the realized factored plan does not reach the goal in the "
+                         f"motion encoding ({decoded.status.value}): {' '.join(actions)}")
+    steps, present, valuations = C._decode(decoded.atoms[0], actions, start)
+    steps = C._with_sources(steps, problem.extraction)
+    seconds.append(("decode_regions", time.perf_counter() - t0))
+    result = _with_extra(logic, motion_checked=True, **info)
+    return CpmpResult(Status.PLAN_FOUND, actions, result, start, steps, present, valuations,
+                      diag, tuple(seconds))
+
+
+def compare(problem: CpmpProblem, goal: Formula | str | None = None, *, depth: int = 2,
+            **solve_options: Any) -> Mapping[str, Any]:
+    """Monolithic vs factored on one problem: status, plan length, seconds (for the docs and
+    the tests)."""
+    from . import cpmp as C
+
+    diag = diagnose(problem)
+    t0 = time.perf_counter()
+    mono = C.plan(problem, goal, diagnostics=diag, **solve_options)
+    t_mono = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    fact = plan(problem, goal, diagnostics=diag, depth=depth, **solve_options)
+    t_fact = time.perf_counter() - t0
+    extra = dict(fact.result.stats.extra)
+    return {
+        "monolithic": {"status": mono.status.value,
+                       "length": None if mono.plan is None else len(mono.plan),
+                       "seconds": round(t_mono, 3), "rules": mono.result.stats.ground_rules},
+        "factored": {"status": fact.status.value,
+                     "length": None if fact.plan is None else len(fact.plan),
+                     "seconds": round(t_fact, 3), "rules": fact.result.stats.ground_rules,
+                     "treewidth": extra.get("treewidth"), "nodes": extra.get("nodes"),
+                     "reason": fact.result.reason},
+    }
