@@ -4,9 +4,11 @@ Prints PartitionKBtoTree's tree (the paper's figure 2): every node's fluents and
 actions, the fluents shared on every edge, and the width. Registered through the entry-point
 group `cpmp.commands` (`partition = "sitcalc.partition_cli:register"`).
 
-A world file is accepted only when a motion hook is installed (the CPMP layer provides
-`motion.cpmp.partition_hook(theory, world_path)`, returning extra cliques of ground fluent
-atoms for regions and transitions); until then it is an error (exit 2).
+With a world, the partition is the motion layer's (`sitcalc` never imports `motion`): it is
+found through the entry-point group `cpmp.partition_world` (entry point `world`, a function
+`partition_world(theory, world_path, *, heuristic, goal) -> Partition`: the theory restricted
+to the actions the world's roadmap can realize, plus the world's regions and transitions as
+extra cliques). Without it a world is an error (exit 2).
 """
 
 from __future__ import annotations
@@ -14,11 +16,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
 from .errors import CpmpError
-from .factored import HEURISTICS, MotionHook, partition
+from .factored import HEURISTICS, partition
 
 EXIT_OK = 0
 
@@ -27,21 +30,12 @@ class PartitionUsageError(CpmpError):
     """A usage error of `cpmp partition` (missing file, world without motion hook)."""
 
 
-def _motion_hook(world: str) -> MotionHook:
-    try:
-        from motion import cpmp as motion_cpmp  # type: ignore[attr-defined]
-    except Exception:  # noqa: BLE001 - the CPMP layer is optional and may be missing
-        motion_cpmp = None
-    hook = getattr(motion_cpmp, "partition_hook", None) if motion_cpmp is not None else None
-    if hook is None:
-        raise PartitionUsageError(
-            f"{world}: world partitions arrive with the CPMP layer (motion.cpmp.partition_hook "
-            "is not available yet); run cpmp partition THEORY.sc without the world")
-
-    def run(theory: Any) -> Any:
-        return hook(theory, world)
-
-    return run
+def _world_partitioner() -> Any:
+    for entry in entry_points(group="cpmp.partition_world", name="world"):
+        return entry.load()
+    raise PartitionUsageError("partitions with a world need the motion layer (the entry point "
+                              "cpmp.partition_world is not installed); run cpmp partition "
+                              "THEORY.sc without the world")
 
 
 def run_partition(args: argparse.Namespace) -> int:
@@ -50,9 +44,12 @@ def run_partition(args: argparse.Namespace) -> int:
     for path in [args.theory] + ([args.world] if args.world else []):
         if not Path(path).is_file():
             raise PartitionUsageError(f"{path}: no such file")
-    hook = _motion_hook(args.world) if args.world else None
+    partition_world = _world_partitioner() if args.world else None
     theory = load(args.theory)
-    part = partition(theory, heuristic=args.heuristic, goal=args.goal, motion_hook=hook)
+    if partition_world is not None:
+        part = partition_world(theory, args.world, heuristic=args.heuristic, goal=args.goal)
+    else:
+        part = partition(theory, heuristic=args.heuristic, goal=args.goal)
     if args.json:
         sys.stdout.write(json.dumps(part.to_json()) + "\n")
     else:
@@ -65,7 +62,7 @@ def register(subparsers: Any) -> None:
                               help="partition a theory into a tree (PartitionKBtoTree)")
     p.add_argument("theory", metavar="THEORY.sc")
     p.add_argument("world", nargs="?", metavar="WORLD.toml", default=None,
-                   help="a world (needs the CPMP layer's motion hook)")
+                   help="a world: partition BAT' with its regions and transitions")
     p.add_argument("--heuristic", choices=HEURISTICS, default="min-fill",
                    help="tree decomposition heuristic (default min-fill)")
     p.add_argument("--goal", metavar="FORMULA", help="replace the file's goals")

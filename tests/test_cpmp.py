@@ -283,17 +283,6 @@ def test_cli_errors_exit_2_without_traceback(monkeypatch: pytest.MonkeyPatch,
     assert code == 2 and "missing.toml" in err
 
 
-def test_cli_factored_not_available(monkeypatch: pytest.MonkeyPatch,
-                                    capsys: pytest.CaptureFixture[str]) -> None:
-    from motion import plan_cli
-
-    if plan_cli._factored_module() is not None:
-        pytest.skip("factored planning with motion is installed")
-    code, _, err = _cpmp(monkeypatch, capsys, "plan", str(PHONE / "phone_motion.sc"),
-                         str(PHONE / "world.toml"), "--factored")
-    assert code == 2 and "not available yet" in err
-
-
 def test_repl_world_plugin(phone: Any, tmp_path: Path) -> None:
     from motion.repl_world import open_world
     from sitcalc.solver import parse_goal

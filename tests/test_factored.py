@@ -258,11 +258,7 @@ def test_cpmp_partition_errors_exit_2(tmp_path: Path, capsys: pytest.CaptureFixt
     world.write_text("", encoding="utf-8")
     code = main(["partition", str(GLASSHOUSE), str(world)])
     err = capsys.readouterr().err
-    import motion
-
-    if not hasattr(motion, "cpmp") or not hasattr(getattr(motion, "cpmp", None),
-                                                   "partition_hook"):
-        assert code == 2 and "world partitions arrive with the CPMP layer" in err
+    assert code == 2 and "Traceback" not in err  # an empty world is an error, located
     bad = tmp_path / "bad.sc"
     bad.write_text("fluent f(.", encoding="utf-8")
     assert main(["partition", str(bad)]) == 2

@@ -139,30 +139,22 @@ def test_world_partition_reflects_the_rooms(glass: Any) -> None:
     assert "door_open(d2)" in logic.nodes[logic.root].fluents  # the logic alone joins d2
 
 
-def test_cpmp_partition_with_a_world(monkeypatch: pytest.MonkeyPatch,
-                                     capsys: pytest.CaptureFixture[str],
-                                     glass_world: Path, glass: Any) -> None:
-    """`cpmp partition THEORY WORLD` through partition_cli's hook (motion.cpmp.partition_hook
-    is where it looks; the integrator wires motion.factored's there)."""
-    import motion.cpmp
-    from motion.factored import partition_hook
+def test_cpmp_partition_with_a_world(capsys: pytest.CaptureFixture[str],
+                                     glass_world: Path) -> None:
+    """`cpmp partition THEORY WORLD` prints the partition FactoredPlan uses with the world
+    (found through the entry point cpmp.partition_world): door d2, which no transition
+    needs, leaves the root."""
     from sitcalc.partition_cli import run_partition
 
-    monkeypatch.setattr(motion.cpmp, "partition_hook", partition_hook, raising=False)
     args = argparse.Namespace(theory=str(GLASS / "glasshouse.sc"), world=str(glass_world),
                               heuristic="min-fill", goal=None, json=True)
     assert run_partition(args) == 0
     data = json.loads(capsys.readouterr().out)
-    assert data["width"] == 4 and len(data["nodes"]) == 4  # the hook only adds cliques
+    assert data["width"] == 3 and len(data["nodes"]) == 5
     args.json = False
     assert run_partition(args) == 0
     out = capsys.readouterr().out
-    assert "tree: 4 nodes, width 4" in out and "--[hand_in(bean)]--" in out
-    # the partition FactoredPlan uses with this world (what run_partition should print)
-    from motion.factored import partition_world
-
-    text = partition_world(glass.theory, glass_world).render()
-    assert "tree: 5 nodes, width 3" in text and "--[hand_in(bean)]-- node" in text
+    assert "tree: 5 nodes, width 3" in out and "--[hand_in(bean)]-- node" in out
 
 
 # --------------------------------------------------------------------------- FactoredPlan
