@@ -50,6 +50,7 @@ __all__ = [
     "Translation",
     "is_pddl",
     "load_pddl",
+    "lower_bound",
     "name_map_of",
     "plan_to_ipc",
     "translate",
@@ -1425,6 +1426,115 @@ def find_invariants(actions: Sequence[_Action], static: Mapping[str, frozenset[t
                 if tried >= 3:
                     break
     return found
+
+
+# =========================================================================== lower bound
+
+
+def _lmcut(init: frozenset[GAtom], goal: frozenset[GAtom],
+           actions: Sequence[tuple[frozenset[GAtom], frozenset[GAtom]]]) -> int | None:
+    """LM-cut (Helmert & Domshlak 2009) with unit costs for relaxed actions (pre, adds):
+    an admissible estimate of the plan length, None when the goal is relaxed-unreachable."""
+    start: GAtom = ("@init", ())
+    acts = [(pre | {start}, adds) for pre, adds in actions if adds]
+    end: GAtom = ("@goal", ())
+    acts.append((frozenset(goal) | {start}, frozenset({end})))
+    cost = [1] * (len(acts) - 1) + [0]
+    by_pre: dict[GAtom, list[int]] = {}
+    for i, (pre, _adds) in enumerate(acts):
+        for atom in pre:
+            by_pre.setdefault(atom, []).append(i)
+    total = 0
+    while True:
+        # h_max by a Dijkstra-like sweep
+        import heapq
+
+        h: dict[GAtom, int] = {start: 0}
+        h.update({a: 0 for a in init})
+        waiting = [len(pre) for pre, _ in acts]
+        best = [0] * len(acts)
+        heap = [(0, atom) for atom in h]
+        heapq.heapify(heap)
+        done: set[GAtom] = set()
+        while heap:
+            value, atom = heapq.heappop(heap)
+            if atom in done:
+                continue
+            done.add(atom)
+            for i in by_pre.get(atom, ()):
+                best[i] = max(best[i], value)
+                waiting[i] -= 1
+                if waiting[i] == 0:
+                    reach = best[i] + cost[i]
+                    for add in acts[i][1]:
+                        if add not in h or reach < h[add]:
+                            h[add] = reach
+                            heapq.heappush(heap, (reach, add))
+        if end not in h:
+            return None if total == 0 else total
+        if h[end] == 0:
+            return total
+        # precondition choice: a precondition of maximal h_max
+        choice = [max(pre, key=lambda a: (h.get(a, 1 << 30), a)) for pre, _ in acts]
+        applicable = [waiting[i] == 0 for i in range(len(acts))]
+        # goal zone: atoms from which the goal is reached by zero-cost edges
+        zone = {end}
+        changed = True
+        while changed:
+            changed = False
+            for i, (_pre, adds) in enumerate(acts):
+                if applicable[i] and cost[i] == 0 and choice[i] not in zone \
+                        and adds & zone:
+                    zone.add(choice[i])
+                    changed = True
+        # atoms reachable from the start without entering the zone
+        before = {start} | set(init)
+        before -= zone
+        changed = True
+        while changed:
+            changed = False
+            for i, (_pre, adds) in enumerate(acts):
+                if applicable[i] and choice[i] in before:
+                    for add in adds:
+                        if add not in zone and add not in before:
+                            before.add(add)
+                            changed = True
+        cut = [i for i, (_pre, adds) in enumerate(acts)
+               if applicable[i] and choice[i] in before and adds & zone]
+        if not cut:
+            return total
+        m = min(cost[i] for i in cut)
+        if m <= 0:
+            return total
+        total += m
+        for i in cut:
+            cost[i] -= m
+
+
+def lower_bound(domain_path: str | Path, problem_path: str | Path) -> int:
+    """An admissible lower bound on the length of every plan (LM-cut of the initial state on
+    the delete relaxation; 0 when the task is too large to ground quickly). Solving from
+    `min_horizon=lower_bound(...)` skips horizons that cannot have a plan."""
+    task = read_task(domain_path, problem_path)
+    actions, goal, static_names, _notes = _simplify_task(task, True)
+    static = {p: frozenset(args for name, args in task.init if name == p) for p in static_names}
+    init = frozenset(a for a in task.init if a[0] not in static)
+    try:
+        ground = _ground_relaxed(actions, static, init)
+    except _TooBig:
+        return 0
+    relaxed = []
+    for g in ground:
+        for eff in g.effects:
+            if eff.adds:
+                relaxed.append((g.pre | eff.cond, frozenset(eff.adds)))
+    goal_atoms = frozenset((c.pred, tuple(a[1] for a in c.args)) for c in _conjuncts(goal)
+                           if isinstance(c, FAtom) and all(a[0] == "c" for a in c.args)
+                           and c.pred not in static)
+    if isinstance(goal, FFalse):
+        return 0
+    value = _lmcut(init, goal_atoms, relaxed)
+    return value or 0
 
 
 # =========================================================================== names

@@ -247,6 +247,44 @@ def test_symmetry_breaking_keeps_the_optimum(name: str) -> None:
     assert sim.validate(domain, problem, plan).valid and horizon == plain.length
 
 
+# --------------------------------------------------------------------------- lower bound
+
+
+@pytest.mark.parametrize("name", ["briefcase", "transport", "house", "gripper2", "costs",
+                                  "names", "symblocks"])
+def test_lower_bound_is_admissible(name: str) -> None:
+    domain, problem = files(name)
+    assert 0 <= pddl.lower_bound(domain, problem) <= sim.shortest_plan_length(domain, problem)
+
+
+def test_lower_bound_on_ipc_instances() -> None:
+    if not IPC.is_dir():
+        pytest.skip("IPC instances not available")
+    for (domain_name, problem_name), optimal in _optimal().items():
+        bound = pddl.lower_bound(IPC / domain_name / "domain.pddl",
+                                 IPC / domain_name / f"{problem_name}.pddl")
+        assert 0 < bound <= optimal, (domain_name, problem_name)
+    # LM-cut is exact on this miconic instance
+    assert pddl.lower_bound(IPC / "miconic" / "domain.pddl", IPC / "miconic" / "s7-0.pddl") == 23
+
+
+def test_baseline_encoding_solves_a_strips_instance() -> None:
+    sys.path.insert(0, str(HERE.parent / "benchmarks"))
+    import ipc
+
+    from sitcalc.solver import solve_program
+
+    domain, problem = IPC / "blocks" / "domain.pddl", IPC / "blocks" / "probBLOCKS-4-1.pddl"
+    facts, steps, sizes = ipc.strips_facts(domain, problem)
+    assert sizes["actions"] > 0 and "init(clear(" in facts
+    result = solve_program(ipc.baseline_program(facts), max_horizon=20, timeout=60)
+    plan = [steps[s.replace(" ", "")] for s in result.plan or ()]
+    assert sim.validate(domain, problem, plan).valid
+    assert result.horizon == _optimal()[("blocks", "probBLOCKS-4-1")]
+    with pytest.raises(ipc.NotStrips):
+        ipc.strips_facts(*files("briefcase"))
+
+
 # --------------------------------------------------------------------------- round trips
 
 
