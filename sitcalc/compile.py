@@ -435,6 +435,17 @@ def find_var(phi: Formula, name: str) -> Var | None:
     return None
 
 
+def contains_iff(phi: Formula) -> bool:
+    """Whether `phi` has a `<->` anywhere inside (iteratively: formulas may nest deeply)."""
+    stack = [phi]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, Iff):
+            return True
+        stack.extend(subformulas(item))
+    return False
+
+
 def unique(items: Iterable[str]) -> list[str]:
     seen: dict[str, None] = {}
     for item in items:
@@ -1004,14 +1015,47 @@ class Compiler:
             return self.bodies(st, Or((Not(phi.left), phi.right)), ctx, positive)
         if isinstance(phi, Iff):
             a, b = phi.left, phi.right
-            if positive:
-                alt = Or((And((a, b)), And((Not(a), Not(b)))))
-            else:
-                alt = Or((And((a, Not(b))), And((Not(a), b))))
-            return self.bodies(st, alt, ctx, True)
+            if not (contains_iff(a) or contains_iff(b)):
+                if positive:
+                    alt = Or((And((a, b)), And((Not(a), Not(b)))))
+                else:
+                    alt = Or((And((a, Not(b))), And((Not(a), b))))
+                return self.bodies(st, alt, ctx, True)
+            return self.nested_iff(st, a, b, ctx, positive)
         if isinstance(phi, Quant):
             return self.quant(st, phi, ctx, positive)
         raise CheckError(f"internal: not a formula: {phi!r}")
+
+    def nested_iff(self, st: Stmt, a: Formula, b: Formula, ctx: Ctx, positive: bool
+                   ) -> list[list[Lit]]:
+        """`a <-> b` when an operand holds another `<->`. Rewriting into `a & b | ~a & ~b`
+        reads both operands twice, so a chain of n `<->` would give 2^n bodies. Here an
+        operand that holds a `<->` (or has several bodies) is compiled once, into an
+        auxiliary predicate `aux` whose negation `not aux` is its false reading, and the
+        chain stays linear. The relaxed (monotone) reading has no `not`: such an operand
+        reads `true` both ways there, a coarser over-approximation that stays sound."""
+        readings: list[tuple[list[list[Lit]], list[list[Lit]]]] = []
+        for side in (a, b):
+            if not contains_iff(side):
+                true_reading = self.bodies(st, side, ctx, True)
+                if len(true_reading) <= 1 or ctx.relaxed:
+                    readings.append((true_reading, self.bodies(st, side, ctx, False)))
+                    continue
+            elif ctx.relaxed:
+                readings.append(([[]], [[]]))
+                continue
+            else:
+                true_reading = self.bodies(st, side, ctx, True)
+            aux = self.make_aux(st, true_reading, self.free(st, side, ctx), ctx, "iff")
+            if aux is None:  # the operand is never true
+                readings.append(([], [[]]))
+            else:
+                readings.append(([[aux]], [[negate(aux)]]))
+        pairs = ((0, 0), (1, 1)) if positive else ((0, 1), (1, 0))
+        result: list[list[Lit]] = []
+        for left, right in pairs:
+            result += self.conjoin(st, [readings[0][left], readings[1][right]], [a, b], ctx)
+        return result
 
     def atom(self, st: Stmt, phi: Atom, ctx: Ctx, positive: bool) -> list[list[Lit]]:
         app = phi.term
