@@ -22,11 +22,12 @@ Conventions of the parser output (the checker refines them, see `ast.py`):
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 import threading
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, is_dataclass
 from pathlib import Path
 from typing import Any
 
@@ -355,8 +356,11 @@ class _Builder(Transformer[Token, Any]):
         return PlanQuery(self.formula(node), pos)
 
     def _query_actions(self, sit: Sit) -> tuple[App, ...]:
-        if isinstance(sit, S0):
-            return ()
+        # iteratively: do(a1, do(a2, ...)) may nest as deeply as the action sequence is long
+        layers: list[Do] = []
+        while isinstance(sit, Do):
+            layers.append(sit)
+            sit = sit.sit
         if isinstance(sit, Var):
             raise self.error(
                 f"the situation of a query must be s0 or do([...], s0), not the variable "
@@ -364,15 +368,18 @@ class _Builder(Transformer[Token, Any]):
                 sit.pos,
                 QueryError,
             )
-        actions = self._query_actions(sit.sit)
-        for action in sit.actions:
-            if not isinstance(action, App):
-                raise self.error(
-                    f"expected a ground action term such as push(key1), found {_describe(action)}",
-                    action.pos,
-                    QueryError,
-                )
-        return actions + tuple(sit.actions)  # type: ignore[arg-type]
+        actions: list[App] = []
+        for layer in reversed(layers):  # the innermost do(...) holds the first actions
+            for action in layer.actions:
+                if not isinstance(action, App):
+                    raise self.error(
+                        f"expected a ground action term such as push(key1), found "
+                        f"{_describe(action)}",
+                        action.pos,
+                        QueryError,
+                    )
+                actions.append(action)
+        return tuple(actions)
 
     # ------------------------------------------------------------------ sorts
 
@@ -853,13 +860,58 @@ def _parse(text: str, file: str, start: str) -> Any:
     with _LOCK:
         _BUILDER.reset(file, text)
         try:
-            return _fast_parse(parser, text, start)
+            result = _fast_parse(parser, text, start)
         except _Retry:
-            pass
-        try:  # lark's own loop: it raises the exception that `_syntax_error` explains
-            return parser.parse(text, start=start)
-        except UnexpectedInput as exc:
-            raise _syntax_error(exc, file, text, start) from None
+            try:  # lark's own loop: it raises the exception that `_syntax_error` explains
+                result = parser.parse(text, start=start)
+            except UnexpectedInput as exc:
+                raise _syntax_error(exc, file, text, start) from None
+    _check_depth(result, text)
+    return result
+
+
+# Formulas and terms nested deeper than this are refused: every later stage (checker,
+# compiler, reference interpreter, solver) walks them recursively, and Python's recursion
+# limit (1000 frames) must leave room for the callers. Chains of `&` and `|` are flattened
+# by the parser and do not nest; `->`, `<->`, `~`, quantifiers, `+`/`-` and parentheses
+# around other connectives do.
+MAX_DEPTH = 100
+# An Atom is counted by its App; situations `do(a, do(b, ...))` (query sequences) are lists.
+_NESTING = tuple(cls for cls in (*_FORMULAS, *_TERMS) if cls not in (Atom, Do))
+
+
+@functools.cache
+def _child_fields(cls: type) -> tuple[str, ...]:
+    return tuple(f.name for f in fields(cls) if f.name != "pos")
+
+
+def _check_depth(result: Any, text: str) -> None:
+    """Refuse a formula or term nested more than `MAX_DEPTH` levels (iteratively: the
+    check itself must not recurse), at the first node beyond the limit."""
+    stack: list[tuple[Any, int]] = [(result, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if isinstance(node, tuple):
+            stack.extend((item, depth) for item in node)
+            continue
+        if not is_dataclass(node) or isinstance(node, type | Pos):
+            continue
+        if isinstance(node, _NESTING):
+            depth += 1
+            if depth > MAX_DEPTH:
+                pos: Pos = node.pos
+                lines = _lines(text)
+                line = lines[pos.line - 1].expandtabs(1) if 1 <= pos.line <= len(lines) \
+                    else None
+                raise ParseError(
+                    f"formula nested too deeply: more than {MAX_DEPTH} levels of connectives, "
+                    f"quantifiers and terms inside each other; write it flatter (chains of "
+                    f"'&' and '|' do not count)",
+                    pos,
+                    line,
+                )
+        for name in _child_fields(type(node)):
+            stack.append((getattr(node, name), depth))
 
 
 class _Retry(Exception):
