@@ -111,6 +111,14 @@ __all__ = ["check", "check_action", "check_formula", "extend"]
 
 K = SymbolKind
 RESERVED = frozenset({"s0", "do", "poss"})
+# Names the contract allows but the compiled program cannot carry: `not` is a keyword of
+# clingo's input language even as a term (`p(not)` is a syntax error there).
+ASP_RESERVED = frozenset({"not"})
+
+
+def _asp_reserved(name: str) -> str:
+    return (f"'{name}' cannot be used as a name: it is a keyword of clingo, the ASP solver "
+            f"theories are compiled for; rename it (for instance {name}_)")
 _EVERYTHING = 1 << 62  # statement index from which every declaration is visible
 _MAX_LISTED = 8  # ground atoms named in one message
 
@@ -151,6 +159,11 @@ def _atom_key(atom: GroundAtom) -> tuple[str, tuple[tuple[int, int, str], ...]]:
 def _atom_text(atom: GroundAtom) -> str:
     name, args = atom
     return f"{name}({', '.join(str(a) for a in args)})" if args else name
+
+
+def _a(word: str) -> str:
+    """`word` with its indefinite article: "an action", "a fluent"."""
+    return f"an {word}" if word[:1] in "aeiou" else f"a {word}"
 
 
 def _plural(n: int, word: str) -> str:
@@ -213,14 +226,21 @@ def _set_items(values: tuple[Value, ...]) -> tuple[Term, ...]:
                  for v in values)
 
 
+def _source_lines(text: str) -> list[str]:
+    """The lines of a source as the parser counts them: split at '\n' only (not at the form
+    feeds, vertical tabs or Unicode separators `str.splitlines` also splits at, which may
+    stand in comments), a CRLF's '\r' dropped."""
+    return [line.removesuffix("\r") for line in text.split("\n")]
+
+
 class _Errors:
     """Collects located errors (each once) with the offending line from the sources."""
 
     def __init__(self, sources: Iterable[tuple[str, str]], extra_text: str | None = None):
         self.items: list[CheckError] = []
         self._seen: set[tuple[str, Pos | None]] = set()
-        self._lines = {path: text.splitlines() for path, text in sources}
-        self._extra = extra_text.splitlines() if extra_text is not None else None
+        self._lines = {path: _source_lines(text) for path, text in sources}
+        self._extra = _source_lines(extra_text) if extra_text is not None else None
 
     def add(self, message: str, pos: Pos | None) -> None:
         key = (message, pos)
@@ -391,6 +411,8 @@ class _SortEval:
                                         item.pos)
                         broken = True
                         continue
+                    if item.name in ASP_RESERVED:  # reported, then used as written
+                        self.errors.add(_asp_reserved(item.name), item.pos)
                     self.t.constants.setdefault(item.name, (index, item.pos))
                     result.add(item.name)
                 elif self._known_constant(item, index):
@@ -417,7 +439,7 @@ class _SortEval:
             return False
         sym = self.t.symbols.get(item.name)
         if sym is not None:
-            self.errors.add(f"{item.name} is a {sym.word}, not a constant", item.pos)
+            self.errors.add(f"{item.name} is {_a(sym.word)}, not a constant", item.pos)
             return False
         self.errors.add(f"unknown constant {item.name}{_suggest(item.name, self.t.constants)}",
                         item.pos)
@@ -720,7 +742,7 @@ class _Stmt:
             return App(t.name, self.poisoned_args(t.args), t.pos)
         if not isinstance(res, _SymInfo) or res.kind != K.ACTION:
             word = "constant" if res == K.CONSTANT else res.word  # type: ignore[union-attr]
-            self.errors.add(f"{t.name} is a {word}, not an action", t.pos)
+            self.errors.add(f"{t.name} is {_a(word)}, not an action", t.pos)
             return App(t.name, self.poisoned_args(t.args), t.pos)
         return self.symbol_app(t, res)
 
@@ -991,6 +1013,10 @@ class _Checker:
         self.ssas: dict[str, SSAxiom] = {}
         self.effects: list[EffectAxiom] = []
         self.effect_pos: dict[str, Pos] = {}
+        # statement indices (reading order, includes spliced in) of the first effect axiom
+        # and of the successor state axiom of each fluent
+        self.effect_index: dict[str, int] = {}
+        self.ssa_index: dict[str, int] = {}
         self.constraints: list[Always] = []
         self.goals: list[Goal] = []
         self.init_literals: list[_InitLiteral] = []
@@ -1017,6 +1043,8 @@ class _Checker:
         t = self.tables
         for index, st in enumerate(statements):
             if isinstance(st, SortDecl):
+                if st.name in ASP_RESERVED:
+                    self.errors.add(_asp_reserved(st.name), st.pos)
                 if st.name in t.sorts:
                     self.errors.add(f"sort {st.name} is already declared at "
                                     f"{t.sorts[st.name].pos}", st.pos)
@@ -1060,10 +1088,13 @@ class _Checker:
         if st.name in RESERVED:
             self.errors.add(f"{st.name} is reserved and cannot be declared", st.pos)
             return
+        if st.name in ASP_RESERVED:
+            self.errors.add(_asp_reserved(st.name), st.pos)
+            return
         previous = t.symbols.get(st.name)
         if previous is not None:
-            self.errors.add(f"{st.name} is already declared at {previous.pos} (as a "
-                            f"{previous.word})", st.pos)
+            self.errors.add(f"{st.name} is already declared at {previous.pos} (as "
+                            f"{_a(previous.word)})", st.pos)
             return
         args: list[Domain | None] = []
         for k, ref in enumerate(st.args):
@@ -1153,7 +1184,7 @@ class _Checker:
             res = sc.lookup(app.name, app.pos)
             if isinstance(res, _SymInfo) or res == K.CONSTANT:
                 word = "constant" if res == K.CONSTANT else res.word  # type: ignore[union-attr]
-                self.errors.add(f"poss takes an action, and {app.name} is a {word}", app.pos)
+                self.errors.add(f"poss takes an action, and {app.name} is {_a(word)}", app.pos)
             return
         where = f"the precondition axiom of {app.name}"
         sit_name = st.sit.name if isinstance(st.sit, Var) else "S"
@@ -1188,7 +1219,7 @@ class _Checker:
         if not isinstance(res, _SymInfo) or res.kind not in (K.FLUENT, K.FUNCTIONAL):
             word = "constant" if res == K.CONSTANT else res.word  # type: ignore[union-attr]
             extra = " (it never changes)" if word == "rigid" else ""
-            self.errors.add(f"{head.name} is a {word}{extra}; only fluents have successor "
+            self.errors.add(f"{head.name} is {_a(word)}{extra}; only fluents have successor "
                             f"state axioms", head.pos)
             return
         sym = res
@@ -1238,6 +1269,7 @@ class _Checker:
                           Var(s_name, st.sit.pos, None, "situation"), value, body, st.pos)
         finished: SSAxiom = sc.finish(checked)  # type: ignore[assignment]
         self.ssas[sym.name] = replace(finished, body=sc.quantify_free(finished.body, "exists"))
+        self.ssa_index[sym.name] = index
 
     def _effect(self, index: int, st: EffectAxiom) -> None:
         sc = _Stmt(self, index, "an effect axiom")
@@ -1265,6 +1297,7 @@ class _Checker:
             return eff
         sym = res
         self.effect_pos.setdefault(sym.name, eff.pos if eff.pos.line else app.pos)
+        self.effect_index.setdefault(sym.name, sc.index)
         checked = sc.symbol_app(app, sym)
         value: Term | None = None
         if sym.kind == K.FUNCTIONAL:
@@ -1288,7 +1321,7 @@ class _Checker:
             pos = self.effect_pos.get(name)
             if pos is None:
                 continue
-            if _later(pos, ssa.pos, self.tf):
+            if self.effect_index[name] > self.ssa_index[name]:
                 self.errors.add(f"fluent {name} has a successor state axiom (at {ssa.pos}) and "
                                 f"also this effect axiom; define it one way only", pos)
             else:
@@ -1556,21 +1589,6 @@ def _ground_value(term: Term, env: dict[str, Value]) -> Value | None:
             return None
         return left + right if term.op == "+" else left - right
     return None
-
-
-def _later(a: Pos, b: Pos, tf: TheoryFile | None) -> bool:
-    """Whether position `a` comes after `b` in the theory's reading order."""
-    order: dict[str, int] = {}
-    if tf is not None:
-        for k, (path, _) in enumerate(tf.sources):
-            order.setdefault(path, k)
-        for st in tf.statements:
-            pos = getattr(st, "pos", None)
-            if pos is not None:
-                order.setdefault(pos.file, len(order))
-    if a.file == b.file:
-        return (a.line, a.column) > (b.line, b.column)
-    return order.get(a.file, 0) > order.get(b.file, 0)
 
 
 # --------------------------------------------------------------------------- public API
