@@ -1291,7 +1291,7 @@ class _Checker:
         if not isinstance(res, _SymInfo) or res.kind not in (K.FLUENT, K.FUNCTIONAL):
             word = "constant" if res == K.CONSTANT else res.word  # type: ignore[union-attr]
             extra = " (it never changes)" if word == "rigid" else ""
-            self.errors.add(f"{app.name} is a {word}{extra}; an action can only cause fluents",
+            self.errors.add(f"{app.name} is {_a(word)}{extra}; an action can only cause fluents",
                             app.pos)
             sc.poisoned_args(app.args)
             return eff

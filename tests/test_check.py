@@ -196,7 +196,7 @@ def test_action_or_constant_as_atom() -> None:
 
 
 def test_effect_on_an_action_or_constant() -> None:
-    one_error("action wait.\naction go.\ngo causes wait.\n", 3, 11, "wait is a action",
+    one_error("action wait.\naction go.\ngo causes wait.\n", 3, 11, "wait is an action",
               "only cause fluents")
     one_error("fluent on.\naction go.\ngo(X) causes on.\n", 3, 1,
               "action go takes no arguments, but is given 1")
