@@ -106,6 +106,7 @@ from .ast import (
 )
 from .errors import CheckError, CheckErrors
 from .theory import GroundAtom, Signature, Theory
+from .unparse import show_term as show
 
 __all__ = ["check", "check_action", "check_formula", "extend"]
 
@@ -168,28 +169,6 @@ def _a(word: str) -> str:
 
 def _plural(n: int, word: str) -> str:
     return f"{n} {word}" if n == 1 else f"{n} {word}s"
-
-
-def show(term: object) -> str:
-    """`.sc` text of a term (for messages)."""
-    if isinstance(term, Var):
-        return term.name
-    if isinstance(term, Int):
-        return str(term.value)
-    if isinstance(term, App):
-        args = [show(a) for a in term.args]
-        if term.sit is not None:
-            args.append(show(term.sit))
-        return f"{term.name}({', '.join(args)})" if args else term.name
-    if isinstance(term, Arith):
-        return f"{show(term.left)} {term.op} {show(term.right)}"
-    if isinstance(term, S0):
-        return "s0"
-    if isinstance(term, Do):
-        if len(term.actions) == 1:
-            return f"do({show(term.actions[0])}, {show(term.sit)})"
-        return f"do([{', '.join(show(a) for a in term.actions)}], {show(term.sit)})"
-    return str(term)
 
 
 def sort_text(ref: SortRef) -> str:

@@ -36,10 +36,8 @@ from .ast import (
     BoolConst,
     Compare,
     Do,
-    Effect,
     EffectAxiom,
     Formula,
-    Goal,
     Iff,
     Implies,
     Int,
@@ -65,6 +63,7 @@ from .errors import CheckError
 from .program import PARTS, Program
 from .resources import encoding_text
 from .theory import Signature, Theory
+from .unparse import show_formula, show_statement, show_term
 
 __all__ = ["compile_theory", "compile_text", "fixed_parts", "show_formula", "show_term"]
 
@@ -451,122 +450,6 @@ def unique(items: Iterable[str]) -> list[str]:
     for item in items:
         seen.setdefault(item, None)
     return list(seen)
-
-
-# =========================================================================== unparsing
-
-
-def show_term(term: Term | None) -> str:
-    if term is None:
-        return "?"
-    if isinstance(term, Var):
-        return term.name
-    if isinstance(term, Int):
-        return str(term.value)
-    if isinstance(term, App):
-        args = [show_term(a) for a in term.args]
-        if term.sit is not None:
-            args.append(show_term(term.sit))
-        return f"{term.name}({', '.join(args)})" if args else term.name
-    if isinstance(term, Arith):
-        return f"{show_term(term.left)} {term.op} {show_term(term.right)}"
-    if isinstance(term, S0):
-        return "s0"
-    if isinstance(term, Do):
-        if len(term.actions) == 1:
-            return f"do({show_term(term.actions[0])}, {show_term(term.sit)})"
-        return f"do([{', '.join(show_term(a) for a in term.actions)}], {show_term(term.sit)})"
-    return str(term)
-
-
-SortNames = dict[frozenset[Value], str]
-
-
-def show_sort(ref: SortRef | None, sorts: SortNames | None = None) -> str:
-    """A sort as written; a value set that is a declared sort (`sorts`) by its name."""
-    if ref is None:
-        return "?"
-    if isinstance(ref, SortName):
-        return ref.name
-    if isinstance(ref, SetLit):
-        values = [i.value if isinstance(i, Int) else i.name for i in ref.items
-                  if isinstance(i, Int | App)]
-        if sorts is not None and len(values) == len(ref.items):
-            name = sorts.get(frozenset(values))
-            if name is not None:
-                return name
-        items = [show_term(i) for i in ref.items]
-        if len(items) > 8:
-            items = items[:3] + ["..."] + items[-2:]
-        return "{" + ", ".join(items) + "}"
-    if isinstance(ref, RangeLit):
-        return f"{ref.lo}..{ref.hi}"
-    return " + ".join(show_sort(p) for p in ref.parts)
-
-
-_PREC = {Iff: 1, Implies: 2, Or: 3, And: 4, Not: 5}
-
-
-def show_formula(phi: Formula, prec: int = 0, sorts: SortNames | None = None) -> str:
-    if isinstance(phi, BoolConst):
-        return "true" if phi.value else "false"
-    if isinstance(phi, Atom):
-        return show_term(phi.term)
-    if isinstance(phi, Compare):
-        return f"{show_term(phi.left)} {phi.op} {show_term(phi.right)}"
-    if isinstance(phi, Member):
-        coll = phi.collection
-        text = coll.name if isinstance(coll, SortName) else show_sort(coll, sorts)
-        return f"{show_term(phi.term)} in {text}"
-    if isinstance(phi, Quant):
-        decls = ", ".join(d.name + (f": {show_sort(d.sort, sorts)}" if d.sort else "")
-                          for d in phi.vars)
-        text = f"{phi.kind} {decls}. {show_formula(phi.body, 0, sorts)}"
-        return f"({text})" if prec > 0 else text
-    mine = _PREC[type(phi)]
-    if isinstance(phi, Not):
-        text = "~" + show_formula(phi.body, mine + 1, sorts)
-    elif isinstance(phi, And | Or):
-        sep = " & " if isinstance(phi, And) else " | "
-        text = sep.join(show_formula(p, mine + 1, sorts) for p in phi.parts)
-    else:
-        assert isinstance(phi, Implies | Iff)
-        sep = " -> " if isinstance(phi, Implies) else " <-> "
-        text = (show_formula(phi.left, mine + 1, sorts) + sep
-                + show_formula(phi.right, mine, sorts))
-    return f"({text})" if mine < prec else text
-
-
-def show_effect(effect: Effect) -> str:
-    text = show_term(effect.fluent)
-    if effect.value is not None:
-        return f"{text} = {show_term(effect.value)}"
-    return text if effect.positive else "~" + text
-
-
-def show_statement(stmt: object, sorts: SortNames | None = None) -> str:
-    def show(phi: Formula) -> str:
-        return show_formula(phi, 0, sorts)
-
-    if isinstance(stmt, PossAxiom):
-        return f"poss({show_term(stmt.action)}, {stmt.sit.name}) <-> {show(stmt.body)}"
-    if isinstance(stmt, SSAxiom):
-        args = [show_term(a) for a in stmt.fluent.args]
-        args.append(f"do({stmt.action_var.name}, {stmt.sit.name})")
-        head = f"{stmt.fluent.name}({', '.join(args)})"
-        if stmt.value is not None:
-            head += f" = {show_term(stmt.value)}"
-        return f"{head} <-> {show(stmt.body)}"
-    if isinstance(stmt, EffectAxiom):
-        text = f"{show_term(stmt.action)} causes {' & '.join(map(show_effect, stmt.effects))}"
-        if stmt.condition is not None:
-            text += f" if {show(stmt.condition)}"
-        return text
-    if isinstance(stmt, Always):
-        return f"always {show(stmt.formula)}"
-    if isinstance(stmt, Goal):
-        return f"goal {show(stmt.formula)}"
-    return type(stmt).__name__
 
 
 def _comment(pos: Pos | None, text: str) -> str:
