@@ -239,7 +239,7 @@ def _mentions(node: object, name: str) -> bool:
 
 def statement_text(stmt: Statement) -> str:
     """A statement in `.sc` syntax, as written (situations included), with its period."""
-    from .compile import show_formula, show_sort, show_statement
+    from .unparse import show_formula, show_sort, show_statement
 
     def args(refs: Sequence[Any]) -> str:
         return "(" + ", ".join(show_sort(r) for r in refs) + ")" if refs else ""
