@@ -46,7 +46,9 @@ interrupted) -> TIMEOUT.
 
 from __future__ import annotations
 
+import atexit
 import re
+import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Sequence
@@ -98,7 +100,43 @@ __all__ = [
 # occurs/2.` in `base` would be evaluated before any occurs/2 atom exists in multi-shot
 # grounding and project on nothing.)
 _PROJECT = "#project occurs/2."
-_POLL = 0.1  # seconds between checks of the deadline and of Ctrl-C while clingo solves
+_POLL = 0.1  # seconds between checks of the deadline and of Ctrl-C while clingo works
+_CHUNK = 1000  # steps ground in one ground call at most (between deadline checks)
+_CLINGO_INT = 2**31 - 1  # clingo's integers (and so horizons) are 32-bit
+MAX_HORIZON = _CLINGO_INT
+
+
+class GroundingTimeout(SolveError):
+    """The deadline passed while clingo was grounding (the session is abandoned)."""
+
+
+# Grounding workers still running: clingo cannot cancel a grounding, so a timed-out or
+# interrupted one finishes in its daemon thread. The interpreter must not exit under it
+# (libclingo's static data is destroyed at exit while the worker still uses it: a crash),
+# so at exit it waits for them; `cpmp` itself leaves with os._exit (`grounding_in_progress`).
+_WORKERS: set[threading.Thread] = set()
+_WORKERS_LOCK = threading.Lock()
+
+
+def grounding_in_progress() -> bool:
+    """Whether an abandoned grounding still runs in a worker thread."""
+    with _WORKERS_LOCK:
+        return any(worker.is_alive() for worker in _WORKERS)
+
+
+@atexit.register
+def _wait_for_grounding() -> None:  # pragma: no cover - runs at interpreter exit
+    with _WORKERS_LOCK:
+        workers = list(_WORKERS)
+    for worker in workers:
+        worker.join()
+
+
+def _parts_text(parts: Sequence[tuple[str, Sequence[int]]]) -> str:
+    names = [f"{name}({', '.join(map(str, args))})" if args else name for name, args in parts]
+    if len(names) > 4:
+        names = names[:2] + ["...", names[-1]]
+    return ", ".join(names)
 
 
 # --------------------------------------------------------------------------- clingo session
@@ -135,6 +173,9 @@ class Session:
         self._add("check", ["t"], program.part_text("check"))
         self.grounded_steps = 0
         self.grounded_checks: set[int] = set()
+        self.abandoned = ""  # why the control was left to a grounding worker, if it was
+        self.abandoned_after = 0.0  # seconds the abandoned grounding had run
+        self._size = (0, 0)
 
     def _log(self, code: clingo.MessageCode, message: str) -> None:
         self.messages.append(message.strip())
@@ -149,12 +190,59 @@ class Session:
     def _recent(self) -> str:
         return "\n".join(list(self.messages)[-10:]) or "(clingo gave no message)"
 
-    def ground(self, parts: Sequence[tuple[str, Sequence[int]]]) -> float:
+    def ground(self, parts: Sequence[tuple[str, Sequence[int]]], *,
+               deadline: float | None = None) -> float:
+        """Ground `parts`; the seconds it took. clingo cannot cancel a grounding, so it runs
+        in a worker thread (clingo releases the GIL) while this thread waits in short,
+        interruptible waits: a Ctrl-C (KeyboardInterrupt) or the `deadline` (a
+        `time.perf_counter()` value; `GroundingTimeout`) returns at once and abandons the
+        session, whose control the worker keeps until its grounding ends. An abandoned
+        session refuses every further operation (SolveError)."""
+        self._usable()
+        for name, args in parts:
+            for value in args:
+                if not -_CLINGO_INT <= value <= _CLINGO_INT:
+                    raise SolveError(f"cannot ground {name}({value}): clingo's integers end "
+                                     f"at {_CLINGO_INT}")
         start = time.perf_counter()
+        numbered = [(name, [Number(a) for a in args]) for name, args in parts]
+        failure: list[BaseException] = []
+        done = threading.Event()
+        ctl = self.ctl
+
+        def work() -> None:
+            try:
+                ctl.ground(numbered)
+            except BaseException as error:  # handed to the waiting thread
+                failure.append(error)
+            finally:
+                done.set()
+                with _WORKERS_LOCK:
+                    _WORKERS.discard(worker)
+
+        worker = threading.Thread(target=work, name="clingo-ground", daemon=True)
+        with _WORKERS_LOCK:
+            _WORKERS.add(worker)
+        worker.start()
         try:
-            self.ctl.ground([(name, [Number(a) for a in args]) for name, args in parts])
-        except RuntimeError:
-            raise SolveError("grounding failed:\n" + self._recent()) from None
+            while not done.wait(_POLL if deadline is None
+                                else max(0.0, min(_POLL, deadline - time.perf_counter()))):
+                if deadline is not None and time.perf_counter() >= deadline:
+                    self.abandoned = "a grounding step ran out of time"
+                    self.abandoned_after = time.perf_counter() - start
+                    raise GroundingTimeout(f"grounding {_parts_text(parts)} did not finish "
+                                           "before the deadline")
+        except KeyboardInterrupt:
+            if not done.is_set():
+                self.abandoned = "a grounding step was interrupted"
+            raise
+        if failure:
+            error = failure[0]
+            if isinstance(error, RuntimeError):
+                raise SolveError("grounding failed:\n" + self._recent()) from None
+            if isinstance(error, MemoryError):
+                raise SolveError(f"out of memory while grounding {_parts_text(parts)}") from None
+            raise error
         for name, args in parts:
             if name == "step":
                 self.grounded_steps = max(self.grounded_steps, args[0])
@@ -162,20 +250,29 @@ class Session:
                 self.grounded_checks.add(args[0])
         return time.perf_counter() - start
 
+    def _usable(self) -> None:
+        if self.abandoned:
+            raise SolveError(f"this clingo session cannot be used any more: {self.abandoned} "
+                             "(clingo cannot cancel grounding); start a new one")
+
     def is_external(self, symbol: clingo.Symbol) -> bool:
+        self._usable()
         atom = self.ctl.symbolic_atoms[symbol]
         return atom is not None and atom.is_external
 
     def assign(self, symbol: clingo.Symbol, value: bool) -> None:
+        self._usable()
         self.ctl.assign_external(symbol, value)
 
     def release(self, symbol: clingo.Symbol) -> None:
+        self._usable()
         self.ctl.release_external(symbol)
 
     def forbid(self, guard: clingo.Symbol, models: Iterable[Sequence[clingo.Symbol]]) -> None:
         """For each model (a list of atoms), the integrity constraint `:- guard, atom1, ...`,
         added through clingo's backend (no grounding). Atoms unknown to the program are
         left out; `guard` must be an atom of the program."""
+        self._usable()
         atoms = self.ctl.symbolic_atoms
         head = atoms[guard]
         if head is None:
@@ -194,6 +291,7 @@ class Session:
               assumptions: Sequence[tuple[clingo.Symbol, bool]] = ()) -> SolveOutcome:
         """Solve once; copy the atoms named in `keep` out of each model (at most `models`,
         0 for all). The deadline (a `time.perf_counter()` value) cancels the search."""
+        self._usable()
         keep = frozenset(keep)
         config = self.ctl.configuration.solve
         config.models = str(models)
@@ -242,12 +340,16 @@ class Session:
         return SolveOutcome(status, copied, seconds, timed_out and status != "UNSAT")
 
     def size(self) -> tuple[int, int]:
-        """Ground rules and atoms of the program so far (clingo's problem.lp statistics)."""
+        """Ground rules and atoms of the program so far (clingo's problem.lp statistics; those
+        of the last solve once the session is abandoned)."""
+        if self.abandoned:
+            return self._size
         try:
             lp = self.ctl.statistics["problem"]["lp"]
-            return int(lp["rules"]), int(lp["atoms"])
+            self._size = int(lp["rules"]), int(lp["atoms"])
         except (KeyError, TypeError, RuntimeError):
-            return 0, 0
+            pass
+        return self._size
 
 
 def _first_line(error: BaseException) -> str:
@@ -398,24 +500,35 @@ def _validate(max_horizon: int, min_horizon: int, timeout: float | None, models:
     _validate_models(models)
 
 
+def _is_count(value: object) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+
 def _validate_max(max_horizon: int) -> None:
-    if not isinstance(max_horizon, int) or max_horizon < 0:
+    if not _is_count(max_horizon):
         raise SolveError(f"max_horizon must be a non-negative integer, not {max_horizon!r}")
 
 
 def _validate_min(min_horizon: int) -> None:
-    if not isinstance(min_horizon, int) or min_horizon < 0:
+    if not _is_count(min_horizon):
         raise SolveError(f"min_horizon must be a non-negative integer, not {min_horizon!r}")
+    if min_horizon > MAX_HORIZON:
+        raise SolveError(f"min_horizon {min_horizon} is beyond clingo's integers "
+                         f"(at most {MAX_HORIZON})")
 
 
 def _validate_timeout(timeout: float | None) -> None:
-    if timeout is not None and not timeout > 0:
+    if timeout is None:
+        return
+    if isinstance(timeout, bool) or not isinstance(timeout, int | float) or not timeout > 0:
         raise SolveError(f"timeout must be a positive number of seconds, not {timeout!r}")
 
 
 def _validate_models(models: int) -> None:
-    if not isinstance(models, int) or models < 1:
+    if not _is_count(models) or models < 1:
         raise SolveError(f"models must be a positive integer, not {models!r}")
+    if models > _CLINGO_INT:
+        raise SolveError(f"models {models} is beyond clingo's integers (at most {_CLINGO_INT})")
 
 
 class IncrementalPlanner:
@@ -448,10 +561,11 @@ class IncrementalPlanner:
                  timeout: float | None = None,
                  on_step: Callable[[StepStats], None] | None = None,
                  clingo_args: Sequence[str] = (), loop_check: bool = True,
-                 keep_atoms: Sequence[str] = ()) -> None:
+                 keep_atoms: Sequence[str] = (), started: float | None = None) -> None:
         _validate_min(min_horizon)
         _validate_timeout(timeout)
-        self.start = time.perf_counter()
+        # the clock of `timeout` (a time.perf_counter() value; default now)
+        self.start = time.perf_counter() if started is None else started
         self.timeout = timeout
         self.deadline = self.start + timeout if timeout is not None else None
         self.program = program
@@ -485,7 +599,15 @@ class IncrementalPlanner:
         self._loop_note = ""
         self._proof: tuple[str, dict[str, Any]] | None = None  # why UNSOLVABLE, once proven
         self.session = Session(program, clingo_args)
-        self._ground([("base", [])])
+        self.has_loopfree = False
+        self.relaxed_unreachable = False
+        self._stuck: str | None = None  # what was being ground when the deadline passed
+        self._stuck_told = False
+        try:
+            self._ground([("base", [])], self.deadline)
+        except GroundingTimeout:
+            self._stuck = "grounding the base part"
+            return
         self.has_loopfree = self.session.is_external(LOOPFREE)
         self.relaxed_unreachable = _relaxed_unreachable(program, self.session)
         if self.relaxed_unreachable:
@@ -501,27 +623,42 @@ class IncrementalPlanner:
     def grounded_checks(self) -> tuple[int, ...]:
         return tuple(sorted(self.session.grounded_checks))
 
-    def _ground(self, parts: Sequence[tuple[str, Sequence[int]]]) -> None:
-        seconds = self.session.ground(parts)
+    def _ground(self, parts: Sequence[tuple[str, Sequence[int]]],
+                deadline: float | None = None) -> None:
+        try:
+            seconds = self.session.ground(parts, deadline=deadline)
+        except GroundingTimeout:
+            self.ground_seconds += self.session.abandoned_after
+            raise
         self.ground_calls += 1
         self.ground_seconds += seconds
         self._pending_ground += seconds
         for name, args in parts:
             self.ground_log.append(f"{name}({', '.join(map(str, args))})" if args else name)
 
-    def _move_to(self, t: int) -> None:
-        """Ground what horizon `t` needs that is not ground yet (one ground call); release
-        the queries of the decided horizons behind it."""
+    def _move_to(self, t: int, deadline: float | None = None) -> None:
+        """Ground what horizon `t` needs that is not ground yet (the missing steps, at most
+        `_CHUNK` a ground call, and check(t)); release the queries of the decided horizons
+        behind it. GroundingTimeout when the deadline passes meanwhile."""
+        if t > MAX_HORIZON:
+            raise SolveError(f"horizon {t} is beyond clingo's integers (at most {MAX_HORIZON})")
         if self.active is not None and t < self.active:
             raise SolveError(f"horizon {t} is behind the planner's horizon {self.active} "
                              "(its query has moved on): start a new planner")
-        parts: list[tuple[str, Sequence[int]]] = [
-            ("step", [k]) for k in range(self.grounded_steps + 1, t + 1)]
         new_check = t not in self.session.grounded_checks
-        if new_check:
-            parts.append(("check", [t]))
-        if parts:
-            self._ground(parts)
+        missing = range(self.grounded_steps + 1, t + 1)
+        try:
+            for begin in range(missing.start, missing.stop, _CHUNK):
+                end = min(begin + _CHUNK, missing.stop)
+                parts: list[tuple[str, Sequence[int]]] = [("step", [k]) for k in range(begin, end)]
+                if new_check and end == missing.stop:
+                    parts.append(("check", [t]))
+                self._ground(parts, deadline)
+            if new_check and not missing:
+                self._ground([("check", [t])], deadline)
+        except GroundingTimeout:
+            self._stuck = f"grounding horizon {t}"
+            raise
         if new_check:
             self._live.add(t)
         for k in sorted(self._live):
@@ -533,6 +670,16 @@ class IncrementalPlanner:
             self._unblocked = []
         self.active = t
 
+    def _stuck_result(self, models: int, limit: float | None) -> Result:
+        """The TIMEOUT of a grounding abandoned at the deadline, reported once; afterwards
+        the planner refuses to go on (its clingo control belongs to the grounding)."""
+        if self._stuck_told:
+            self.session._usable()
+        self._stuck_told = True
+        after = f" after {limit:g} s" if limit is not None else ""
+        return self._finish(Status.TIMEOUT, f"time-out{after} while {self._stuck} "
+                                            "(clingo cannot cancel a grounding)", models)
+
     def _require_query(self, t: int) -> None:
         if not self.session.is_external(query_atom(t)):
             raise SolveError(f"the program does not declare `#external query({t}).` in its "
@@ -541,8 +688,10 @@ class IncrementalPlanner:
     def advance(self) -> int:
         """Ground the next horizon (step(t+1) and check(t+1)) and move the query there,
         without solving; the new horizon."""
+        if self._stuck is not None:
+            self.session._usable()
         t = 0 if self.active is None else self.active + 1
-        self._move_to(t)
+        self._move_to(t, self.deadline)
         self._require_query(t)
         return t
 
@@ -704,6 +853,8 @@ class IncrementalPlanner:
         _validate_models(models)
         self.interrupted = None
         deadline, limit = self._deadline(timeout)
+        if self._stuck is not None:
+            return self._stuck_result(models, limit)
         if self._proof is not None:
             return self._unsolvable(models)
         first = 0
@@ -714,10 +865,13 @@ class IncrementalPlanner:
             raise SolveError(f"max_horizon {max_horizon} is behind the planner's next "
                              f"horizon {first}")
         static = self.static
-        for t in range(first, max_horizon + 1):
+        for t in range(first, min(max_horizon, MAX_HORIZON) + 1):
             if t > 0 and self._expired(deadline):
                 return self._timed_out(models, limit, t, "grounding")
-            self._move_to(t)
+            try:
+                self._move_to(t, deadline)
+            except GroundingTimeout:
+                return self._stuck_result(models, limit)
             if t > 0 and self._expired(deadline):
                 return self._timed_out(models, limit, t, "grounding")
             self._require_query(t)
@@ -784,16 +938,24 @@ class IncrementalPlanner:
                  ) -> Result:
         """Plans of exactly `horizon` steps (not behind the current horizon), grounding only
         what is missing; no termination tests (UNSOLVABLE only if already proven)."""
-        if not isinstance(horizon, int) or horizon < 0:
+        if not _is_count(horizon):
             raise SolveError(f"the horizon must be a non-negative integer, not {horizon!r}")
+        if horizon > MAX_HORIZON:
+            raise SolveError(f"horizon {horizon} is beyond clingo's integers "
+                             f"(at most {MAX_HORIZON})")
         _validate_models(models)
         self.interrupted = None
         deadline, limit = self._deadline(timeout)
+        if self._stuck is not None:
+            return self._stuck_result(models, limit)
         if self._proof is not None:
             return self._unsolvable(models)
         if self._expired(deadline):
             return self._timed_out(models, limit, horizon, "grounding")
-        self._move_to(horizon)
+        try:
+            self._move_to(horizon, deadline)
+        except GroundingTimeout:
+            return self._stuck_result(models, limit)
         self._require_query(horizon)
         self.plans = []
         self._unblocked = []
@@ -820,6 +982,8 @@ class IncrementalPlanner:
         if self.active is None:
             raise SolveError("no horizon solved yet for this query")
         deadline, limit = self._deadline(timeout)
+        if self._stuck is not None:
+            return self._stuck_result(models, limit)
         t = self.active
         self.block_plans()
         outcome = self._solve_query(t, models, deadline)
@@ -844,6 +1008,7 @@ def solve_program(
     clingo_args: Sequence[str] = (),
     loop_check: bool = True,
     keep_atoms: Sequence[str] = (),
+    started: float | None = None,
 ) -> Result:
     """A shortest plan of `program` of length in `min_horizon..max_horizon`: one
     `IncrementalPlanner.search`.
@@ -856,12 +1021,18 @@ def solve_program(
     `["--heuristic=Domain"]`, `["--configuration=trendy"]`). `loop_check=False` turns the
     loop-free test off (then UNSOLVABLE comes only from the static-goal test).
     `keep_atoms` names predicates whose atoms in each plan's model are returned in
-    `Result.atoms` (as text), e.g. the regions a motion layer added.
+    `Result.atoms` (as text), e.g. the regions a motion layer added. `started` (a
+    `time.perf_counter()` value, default now) is when the `timeout` began: a caller that
+    spent part of it already (compiling) passes its own start.
+
+    With a `timeout`, the call returns within about `_POLL` seconds of it, even while clingo
+    grounds a big step (the grounding then finishes in a background thread).
     """
     _validate(max_horizon, min_horizon, timeout, models)
     planner = IncrementalPlanner(program, theory, goal=goal, min_horizon=min_horizon,
                                  timeout=timeout, on_step=on_step, clingo_args=clingo_args,
-                                 loop_check=loop_check, keep_atoms=keep_atoms)
+                                 loop_check=loop_check, keep_atoms=keep_atoms,
+                                 started=started)
     return planner.search(max_horizon, models=models)
 
 
@@ -872,21 +1043,41 @@ def solve(theory: Theory, goal: Formula | str | None = None, **options: Any) -> 
     """A shortest plan for `goal` (a formula, `.sc` text, or None for the theory's goals).
 
     Options are those of `solve_program` (max_horizon, min_horizon, timeout, models, on_step,
-    clingo_args, loop_check).
+    clingo_args, loop_check). The timeout counts from this call: compiling is part of it.
     """
     from .compile import compile_theory
 
+    started = time.perf_counter()
+    _validate(options.get("max_horizon", 50), options.get("min_horizon", 0),
+              options.get("timeout"), options.get("models", 1))
+    if goal is not None and not isinstance(goal, str | Formula):
+        raise SolveError(f"the goal must be a formula or its text, not {goal!r}")
     formula = parse_goal(theory, goal) if isinstance(goal, str) else goal
     program = compile_theory(theory, formula)
+    timeout = options.get("timeout")
+    if timeout is not None and time.perf_counter() - started >= timeout:
+        return Result(Status.TIMEOUT, stats=Stats(total_seconds=time.perf_counter() - started),
+                      reason=f"time-out after {timeout:g} s while compiling the theory")
+    options.setdefault("started", started)
     return solve_program(program, theory, goal=goal_formula(theory, formula), **options)
 
 
 def parse_goal(theory: Theory, text: str) -> Formula:
-    """Parse and check goal text (`?-` and a final `.` allowed)."""
+    """Parse and check goal text (`?-` and a final `.` allowed); errors show the text as
+    given, with the column in it."""
     from .check import check_formula
+    from .errors import SourceError
     from .parse import parse_formula
 
     body = text.strip()
     if body.startswith("?-"):
         body = " " * (len(text) - len(text.lstrip()) + 2) + body[2:]  # keep the columns
-    return check_formula(theory, parse_formula(body), where="goal", text=text)
+    try:
+        formula = parse_formula(body)
+    except SourceError as error:
+        lines = text.splitlines()
+        if error.pos is not None and error.pos.file == "<goal>" and \
+                1 <= error.pos.line <= len(lines):
+            error.line_text = lines[error.pos.line - 1].expandtabs(1)
+        raise
+    return check_formula(theory, formula, where="goal", text=text)
