@@ -23,6 +23,8 @@ Grounding API (the motion layer adds roadmap facts this way)::
 
 from __future__ import annotations
 
+import re
+from os import PathLike
 from pathlib import Path
 from typing import Any
 
@@ -53,11 +55,41 @@ __version__ = "0.1.0"
 
 
 def load(path: str | Path) -> Theory:
-    """Parse and check a `.sc` theory file (includes resolved relative to it)."""
+    """Parse and check a `.sc` theory file (includes resolved relative to it). A missing or
+    unreadable path, a directory or a pipe is a `SourceError` naming it."""
     from .check import check
+    from .errors import check_readable
     from .parse import parse_file
 
+    if not isinstance(path, str | PathLike):
+        raise TypeError(f"sitcalc.load expects a file path, not {path!r}")
+    check_readable(path)
+    _check_utf8(path)
     return check(parse_file(path))
+
+
+def _check_utf8(path: str | PathLike[str]) -> None:
+    """A located error for a theory file that is not UTF-8 text (binary garbage, Latin-1)."""
+    from .ast import Pos
+    from .errors import SourceError
+
+    try:
+        data = Path(path).read_bytes()
+    except OSError:
+        return  # the parser reports it
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        line = data.count(b"\n", 0, error.start) + 1
+        start = data.rfind(b"\n", 0, error.start) + 1
+        end = data.find(b"\n", error.start)
+        text = data[start:end if end >= 0 else len(data)]
+        column = len(data[start:error.start].decode("utf-8", "replace")) + 1
+        shown = re.sub(r"[\x00-\x08\x0b-\x1f\x7f]", "?",
+                       text.decode("utf-8", "replace")).expandtabs(1)
+        raise SourceError(f"not UTF-8 text: byte 0x{data[error.start]:02x} cannot be read "
+                          "(theory files are UTF-8)", Pos(str(path), line, column),
+                          shown) from None
 
 
 def loads(text: str, file: str = "<string>") -> Theory:

@@ -9,6 +9,8 @@ Errors about a theory carry a position and render as
 
 from __future__ import annotations
 
+import os
+import stat
 from dataclasses import dataclass
 
 from .ast import Pos
@@ -105,3 +107,24 @@ class MotionError(CpmpError):
 
 class ValidationError(CpmpError):
     """A trajectory failed validation by replay (names the step and the waypoint)."""
+
+
+def check_readable(path: str | os.PathLike[str], what: str = "theory file") -> None:
+    """Raise a `SourceError` naming `path` unless it is a regular file this process can read.
+
+    A directory, a FIFO or a device is refused before it is opened (reading a FIFO without a
+    writer would block for good)."""
+    name = os.fspath(path)
+    try:
+        info = os.stat(name)
+    except FileNotFoundError:
+        raise SourceError(f"{name}: no such file") from None
+    except OSError as error:
+        raise SourceError(f"{name}: cannot read the {what}: "
+                          f"{error.strerror or error}") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise SourceError(f"{name}: is a directory, not a {what}")
+    if not stat.S_ISREG(info.st_mode):
+        raise SourceError(f"{name}: not a regular file (a pipe or device), so not a {what}")
+    if not os.access(name, os.R_OK):
+        raise SourceError(f"{name}: cannot read the {what}: permission denied")
