@@ -74,16 +74,21 @@ class Result:
         return self.plans[0] if self.plans else None
 
     def to_json(self) -> dict[str, Any]:
+        """`{"status", "horizon", "plan", "stats"}` exactly (the interface of `cpmp solve
+        --json`), and `"plans"` when there are several or several were asked for
+        (`models > 1`). Why there is no plan is `stats["reason"]`."""
+        stats = self.stats.to_json()
+        if self.reason:
+            stats["reason"] = self.reason
         data: dict[str, Any] = {
             "status": self.status.value,
             "horizon": self.horizon,
             "plan": list(self.plan) if self.plan is not None else None,
-            "stats": self.stats.to_json(),
+            "stats": stats,
         }
-        if len(self.plans) > 1:
+        requested = dict(self.stats.extra).get("models_requested", 1)
+        if len(self.plans) > 1 or (isinstance(requested, int) and requested > 1):
             data["plans"] = [list(p) for p in self.plans]
-        if self.reason:
-            data["reason"] = self.reason
         return data
 
 
