@@ -12,17 +12,22 @@ input or the command (message on stderr, no traceback).
 from __future__ import annotations
 
 import argparse
+import contextlib
+import errno
 import json
 import os
+import signal
 import sys
+import threading
+import time
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
-from .errors import CheckErrors, CpmpError, SourceError
-from .result import QueryAnswer, Result, Status
+from .errors import CheckErrors, CpmpError, SourceError, check_readable
+from .result import QueryAnswer, Result, Stats, Status
 
 EXIT_OK = 0
 EXIT_NO_PLAN = 1
@@ -70,6 +75,10 @@ def _seconds(text: str) -> float:
     return value
 
 
+def _count(n: int, word: str) -> str:
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"
+
+
 def _print_json(data: Any) -> None:
     sys.stdout.write(json.dumps(data, indent=None, sort_keys=False) + "\n")
     sys.stdout.flush()
@@ -114,8 +123,64 @@ def _load_theory(paths: Sequence[str]) -> Any:
 
 def _check_readable(paths: Sequence[str]) -> None:
     for path in paths:
-        if not Path(path).is_file():
-            raise UsageError(f"{path}: no such file")
+        check_readable(path, "PDDL file" if path.lower().endswith(".pddl") else "theory file")
+
+
+_LONGEST_ALARM = 10.0**8  # seconds: beyond this (or `inf`) the timer is not set at all
+
+
+class _Deadline(Exception):
+    """`--timeout` ran out while the theory was read and checked (pure Python work)."""
+
+
+@contextlib.contextmanager
+def _alarm(seconds: float | None) -> Iterator[None]:
+    """Raise `_Deadline` in the main thread once `seconds` pass inside the block (SIGALRM;
+    a no-op without a timeout, for one too long for a timer (`inf`), off the main thread,
+    or where there is no SIGALRM)."""
+    if (seconds is None or not seconds < _LONGEST_ALARM or not hasattr(signal, "setitimer")
+            or threading.current_thread() is not threading.main_thread()):
+        yield
+        return
+
+    def ring(signum: int, frame: object) -> None:
+        raise _Deadline()
+
+    previous = signal.signal(signal.SIGALRM, ring)
+    signal.setitimer(signal.ITIMER_REAL, max(seconds, 1e-3))
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+class _Stage:
+    """What the command is doing, for errors that carry no position (RecursionError,
+    MemoryError): `input` names the file or option, `doing` the stage."""
+
+    input = ""
+    doing = ""
+
+
+@contextlib.contextmanager
+def _stage(input_name: str, doing: str) -> Iterator[None]:
+    saved = (_Stage.input, _Stage.doing)
+    _Stage.input, _Stage.doing = input_name, doing
+    try:
+        yield
+    finally:
+        _Stage.input, _Stage.doing = saved
+
+
+def _load_timed(paths: Sequence[str], timeout: float | None, started: float) -> Any:
+    """Load the theory; None when `--timeout` ran out meanwhile."""
+    with _stage(paths[0], "reading and checking the theory"):
+        try:
+            with _alarm(None if timeout is None else timeout - (time.perf_counter() - started)):
+                return _load_theory(paths)
+        except _Deadline:
+            return None
 
 
 def _solve_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -150,7 +215,7 @@ def print_result(result: Result, args: argparse.Namespace, extra: dict[str, Any]
         data = result.to_json()
         if formatter is not None and plans:
             data["plan"] = plans[0]
-            if len(plans) > 1:
+            if "plans" in data:
                 data["plans"] = plans
         if extra:
             data.update(extra)
@@ -185,8 +250,8 @@ def run_check(args: argparse.Namespace) -> int:
         })
     else:
         sys.stdout.write(
-            f"{theory.path}: ok ({len(theory.sorts)} sorts, {len(theory.fluents)} fluents, "
-            f"{len(theory.actions)} actions)\n"
+            f"{theory.path}: ok ({_count(len(theory.sorts), 'sort')}, "
+            f"{_count(len(theory.fluents), 'fluent')}, {_count(len(theory.actions), 'action')})\n"
         )
     return EXIT_OK
 
@@ -204,12 +269,26 @@ def run_compile(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _timeout_result(timeout: float, started: float, doing: str) -> Result:
+    return Result(Status.TIMEOUT, stats=Stats(total_seconds=time.perf_counter() - started),
+                  reason=f"time-out after {timeout:g} s while {doing}")
+
+
 def run_solve(args: argparse.Namespace) -> int:
     from . import solve
+    from .solver import parse_goal
 
+    started = time.perf_counter()
     _check_readable(args.files)
     options = _solve_options(args)
-    theory = _load_theory(args.files)
+    theory = _load_timed(args.files, args.timeout, started)
+    if theory is None:
+        return print_result(_timeout_result(args.timeout, started, "reading and checking "
+                                            "the theory"), args)
+    goal = None
+    if args.goal is not None:
+        with _stage("--goal", "reading the goal"):
+            goal = parse_goal(theory, args.goal)
     formatter = None
     if args.plan_format == "ipc":
         if len(args.files) != 2:
@@ -222,10 +301,12 @@ def run_solve(args: argparse.Namespace) -> int:
     if args.factored:
         from .factored import solve_factored
 
-        result = solve_factored(theory, args.goal, depth=args.depth,
-                                max_horizon=args.max_horizon, timeout=args.timeout)
+        with _stage(args.files[0], "solving (factored)"):
+            result = solve_factored(theory, goal, depth=args.depth,
+                                    max_horizon=args.max_horizon, timeout=args.timeout)
     else:
-        result = solve(theory, args.goal, **options)
+        with _stage(args.files[0], "compiling and solving"):
+            result = solve(theory, goal, started=started, **options)
     return print_result(result, args, formatter=formatter)
 
 
@@ -233,8 +314,10 @@ def run_query(args: argparse.Namespace) -> int:
     from . import query
 
     _check_readable([args.theory])
-    theory = _load_theory([args.theory])
-    answer = query(theory, args.query)
+    with _stage(args.theory, "reading and checking the theory"):
+        theory = _load_theory([args.theory])
+    with _stage("the query", "answering the query"):
+        answer = query(theory, args.query)
     if isinstance(answer, Result):
         return print_result(answer, args)
     assert isinstance(answer, QueryAnswer)
@@ -317,29 +400,93 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a Ctrl-C
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE: the reader of stdout went away (`| head -1`)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
+    """Run `cpmp ARGV`; the exit code. Called without `argv` (the console script,
+    `python -m sitcalc`), it is the process itself: when a grounding that was timed out or
+    interrupted still runs in clingo's worker thread, it leaves at once (`os._exit`) instead
+    of waiting for it."""
+    code = _main(list(sys.argv[1:] if argv is None else argv))
+    if argv is None:
+        _flush()
+        from .solver import grounding_in_progress
+
+        if grounding_in_progress():
+            os._exit(code)
+    return code
+
+
+def _main(argv: list[str]) -> int:
     wants_json = "--json" in argv
     try:
-        parser = build_parser()
-        args = parser.parse_args(argv)
-        if not getattr(args, "run", None):
-            parser.print_help(sys.stderr)
-            return EXIT_ERROR
-        return int(args.run(args))
-    except CpmpError as error:
-        return _fail(error, wants_json)
-    except KeyboardInterrupt:
-        sys.stderr.write("cpmp: interrupted\n")
-        return 130
-    except RecursionError:
-        return _fail(CpmpError("input nests too deeply to process"), wants_json)
-    except OSError as error:
-        return _fail(CpmpError(f"{error.filename or ''}: {error.strerror or error}"), wants_json)
-    except Exception as error:  # a bug: say so in one line, traceback only on request
-        if os.environ.get("CPMP_DEBUG"):
-            traceback.print_exc()
-        return _fail(CpmpError(f"internal error: {type(error).__name__}: {error}"), wants_json)
+        try:
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            if not getattr(args, "run", None):
+                parser.print_help(sys.stderr)
+                return EXIT_ERROR
+            return int(args.run(args))
+        except BrokenPipeError:
+            raise
+        except CpmpError as error:
+            return _fail(error, wants_json)
+        except KeyboardInterrupt:
+            sys.stderr.write("cpmp: interrupted\n")
+            if wants_json:
+                _print_json({"status": "ERROR", "error": {"message": "interrupted"},
+                             "errors": [{"message": "interrupted"}]})
+            return EXIT_INTERRUPTED
+        except RecursionError:
+            return _fail(CpmpError(_where() + "a formula or term nests too deeply to process "
+                                   f"(deeper than Python's limit of {sys.getrecursionlimit()} "
+                                   "levels)" + _doing()), wants_json)
+        except MemoryError:
+            return _fail(CpmpError(_where() + "out of memory" + _doing()), wants_json)
+        except OSError as error:
+            if isinstance(error, BrokenPipeError) or error.errno == errno.EPIPE:
+                raise BrokenPipeError from None
+            name = f"{error.filename}: " if error.filename else ""
+            return _fail(CpmpError(f"{name}{error.strerror or error}"), wants_json)
+        except Exception as error:  # a bug: say so in one line, traceback only on request
+            if os.environ.get("CPMP_DEBUG"):
+                traceback.print_exc()
+            return _fail(CpmpError(f"internal error: {type(error).__name__}: {error}"),
+                         wants_json)
+    except BrokenPipeError:
+        return _broken_pipe()
+
+
+def _where() -> str:
+    return f"{_Stage.input}: " if _Stage.input else ""
+
+
+def _doing() -> str:
+    return f" while {_Stage.doing}" if _Stage.doing else ""
+
+
+def _flush() -> None:
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except BrokenPipeError:
+            _broken_pipe()
+        except (OSError, ValueError):
+            pass
+
+
+def _broken_pipe() -> int:
+    """stdout's reader is gone: stop quietly (no message could reach it). Further writes,
+    Python's own flush at exit included, go to /dev/null."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
+    return EXIT_BROKEN_PIPE
 
 
 def _fail(error: CpmpError, wants_json: bool) -> int:
