@@ -55,13 +55,14 @@ from .ast import (
     Initially,
     LegalQuery,
     PlanQuery,
+    Pos,
     RigidDecl,
     SortDecl,
     SortName,
     Statement,
     SymbolKind,
 )
-from .errors import CheckErrors, CpmpError, SourceError
+from .errors import CheckErrors, CpmpError, SourceError, check_readable
 from .result import QueryAnswer, Result, Status
 from .solver import IncrementalPlanner, goal_formula
 from .theory import Signature, Theory
@@ -552,8 +553,7 @@ class Repl:
     def load(self, path: str) -> None:
         from . import load
 
-        if not Path(path).is_file():
-            raise CpmpError(f"{path}: no such file")
+        check_readable(path)
         theory = load(path)
         self.theory_path = path
         self.typed = []
@@ -562,8 +562,7 @@ class Repl:
 
     def open_world(self, path: str) -> None:
         opener = self._opener()
-        if not Path(path).is_file():
-            raise CpmpError(f"{path}: no such file")
+        check_readable(path, "world file")
         try:
             world = opener(self.theory, path)
         except CpmpError:
@@ -876,12 +875,43 @@ class _PlainReader:
 
     def __init__(self, stream: TextIO) -> None:
         self.stream = stream
+        # Bytes that are not UTF-8 must not end the session (a strict text layer raises
+        # UnicodeDecodeError): read the bytes and keep bad ones as surrogates, which the
+        # loop reports as an error of that line.
+        buffer = getattr(stream, "buffer", None)
+        self.buffer = buffer if buffer is not None and hasattr(buffer, "readline") else None
 
     def read(self, continuation: bool) -> str:
-        line = self.stream.readline()
-        if not line:
-            raise EOFError
+        if self.buffer is not None:
+            data = self.buffer.readline()
+            if not data:
+                raise EOFError
+            line = data.decode("utf-8", "surrogateescape")
+        else:
+            line = self.stream.readline()
+            if not line:
+                raise EOFError
         return line.rstrip("\r\n")
+
+
+_UNDECODED = re.compile("[\udc80-\udcff]")
+
+
+def _undecoded_error(line: str, number: int) -> SourceError | None:
+    """The error for a line with bytes that are not UTF-8 (read as surrogates), if any."""
+    match = _UNDECODED.search(line)
+    if match is None:
+        return None
+    byte = ord(match.group()) - 0xDC00
+    shown = _UNDECODED.sub("?", line).expandtabs(1)
+    return SourceError(f"this line is not UTF-8 text: byte 0x{byte:02x} cannot be read",
+                       Pos(INPUT, number, match.start() + 1), shown)
+
+
+def _starts_input(line: str) -> bool:
+    """Whether a line begins a command or a query (which no statement line can)."""
+    stripped = line.lstrip()
+    return stripped.startswith((":", "?-"))
 
 
 def history_path() -> Path:
@@ -955,6 +985,22 @@ def _loop(repl: Repl, reader: _Reader, strict: bool, interactive: bool) -> int:
             break
         try:  # a Ctrl-C between two inputs must not end the session either
             number = repl.read_line(line)
+            undecoded = _undecoded_error(line, number)
+            if undecoded is not None:  # the line and the input it belongs to are dropped
+                pending = []
+                repl.complain(undecoded.render())
+                failed = True
+                if strict:
+                    return EXIT_ERROR
+                continue
+            if pending and _starts_input(line) and not _scan("\n".join(pending))[1]:
+                # an unfinished input (no final '.') followed by a command or a query: the
+                # unfinished one is handled on its own, so the new line is not swallowed
+                text, pending = "\n".join(pending), []
+                if not repl.execute(text, first):
+                    failed = True
+                    if strict:
+                        return EXIT_ERROR
             if not pending:
                 first = number
             pending.append(line)
