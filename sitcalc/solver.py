@@ -39,9 +39,11 @@ UNSOLVABLE is reported only when proven, by one of three tests:
   absent from a model without the query), by the same semantics as the planner.
 
 Otherwise, at `max_horizon`: NO_PLAN_WITHIN_HORIZON. `timeout` bounds the wall time of the
-whole call: every solve runs asynchronously and is cancelled at the deadline, and the
-deadline is checked before and after each grounding step (one grounding step cannot be
-interrupted) -> TIMEOUT.
+whole call: every solve runs asynchronously and is cancelled at the deadline; clingo cannot
+cancel a grounding, so each one runs in a worker thread that is abandoned at the deadline
+(or on Ctrl-C) -> TIMEOUT within about `_POLL` seconds. The abandoned grounding finishes in
+the background; its planner refuses further work, the interpreter waits for it at exit, and
+`cpmp` leaves with `os._exit` (`grounding_in_progress`).
 """
 
 from __future__ import annotations
