@@ -105,6 +105,7 @@ from .ast import (
     VarDecl,
 )
 from .errors import CheckError, CheckErrors
+from .parse import MAX_RANGE
 from .theory import GroundAtom, Signature, Theory
 from .unparse import show_term as show
 
@@ -331,6 +332,11 @@ class _SortEval:
         if isinstance(ref, SortName):
             return self._named(ref, index, defining)
         if isinstance(ref, RangeLit):
+            if ref.hi - ref.lo + 1 > MAX_RANGE:
+                self.errors.add(f"the range {ref.lo}..{ref.hi} has {ref.hi - ref.lo + 1:,} "
+                                f"values; at most {MAX_RANGE:,} are supported (every value "
+                                "is grounded)", ref.pos)
+                return None
             return frozenset(range(ref.lo, ref.hi + 1))
         if isinstance(ref, SetLit):
             return self.set_values(ref, index, introduce=introduce)

@@ -613,6 +613,7 @@ class _Builder(Transformer[Token, Any]):
     def member(self, children: list[Any]) -> Member:
         term, collection = children
         if isinstance(collection, RangeLit):
+            check_range_size(collection)
             collection = SetLit(
                 tuple(
                     Int(value, collection.pos)
@@ -875,6 +876,17 @@ def _parse(text: str, file: str, start: str) -> Any:
 # limit (1000 frames) must leave room for the callers. Chains of `&` and `|` are flattened
 # by the parser and do not nest; `->`, `<->`, `~`, quantifiers, `+`/`-` and parentheses
 # around other connectives do.
+MAX_RANGE = 1_000_000  # values in one integer range: every value is a ground constant
+
+
+def check_range_size(rng: RangeLit) -> None:
+    """Refuse an integer range too large to ground (it would exhaust memory silently)."""
+    size = rng.hi - rng.lo + 1
+    if size > MAX_RANGE:
+        raise ParseError(f"the range {rng.lo}..{rng.hi} has {size:,} values; at most "
+                         f"{MAX_RANGE:,} are supported (every value is grounded)", rng.pos)
+
+
 MAX_DEPTH = 100
 # An Atom is counted by its App; situations `do(a, do(b, ...))` (query sequences) are lists.
 _NESTING = tuple(cls for cls in (*_FORMULAS, *_TERMS) if cls not in (Atom, Do))

@@ -535,3 +535,26 @@ def test_cli_solve_and_errors(tmp_path: Path) -> None:
     assert done.stderr.startswith("bad.sc:3:6: error: unknown symbol zork\n    goal zork.\n"
                                   "         ^")
     assert "Traceback" not in done.stderr
+
+
+@pytest.mark.parametrize(
+    ("text", "line", "column"),
+    [
+        ("sort n = 1..99999999999.\nfluent f : n.\ninitially f = 1.\n", 1, 10),
+        ("fluent f : 0..2000000.\ninitially f = 0.\n", 1, 12),
+        ("sort n = 1..3.\nfluent f : n.\ninitially f = 1.\ngoal f in 1..99999999999.\n", 4, 11),
+    ],
+)
+def test_a_range_too_large_to_ground_is_a_located_error(text: str, line: int,
+                                                         column: int) -> None:
+    # it used to build the whole range in memory, past any timeout or Ctrl-C
+    with pytest.raises(CpmpError) as info:
+        sitcalc.loads(text, "big.sc")
+    rendered = info.value.render()
+    assert rendered.startswith(f"big.sc:{line}:{column}: error: the range")
+    assert "at most 1,000,000" in rendered
+
+
+def test_a_range_of_a_million_values_is_accepted() -> None:
+    theory = sitcalc.loads("fluent f : 1..1000000.\ninitially f = 1.\n", "ok.sc")
+    assert len(theory.symbol_map["f"].value) == 1_000_000
