@@ -8,6 +8,7 @@ No assertions: numbers to read, and to compare between commits.
 from __future__ import annotations
 
 import argparse
+import re
 import statistics
 import sys
 import time
@@ -25,7 +26,10 @@ def main() -> int:
     parser.add_argument("--repeat", type=int, default=3, help="runs per theory (median shown)")
     parser.add_argument("--max-horizon", type=int, default=50)
     args = parser.parse_args()
-    paths = args.theories or sorted((ROOT / "examples").glob("*/*.sc"))
+    # by default every shipped theory with goals of its own (not the files only included)
+    paths = args.theories or sorted(
+        p for p in (ROOT / "examples").glob("*/*.sc")
+        if re.search(r"^\s*goal\b", p.read_text(encoding="utf-8"), re.MULTILINE))
     header = (
         f"{'theory':<40} {'status':<24} {'len':>4} {'rules':>8} {'atoms':>8} "
         f"{'load s':>8} {'ground s':>9} {'solve s':>8} {'total s':>8}"
