@@ -1208,10 +1208,13 @@ def _required(f: Formula, env: Mapping[str, str],
 
 
 def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[tuple[str, ...]]],
-                    init: Iterable[GAtom], limit: int = 50_000) -> list[_GroundAction]:
+                    init: Iterable[GAtom], limit: int = 20_000,
+                    work: int = 1_000_000) -> list[_GroundAction]:
     """The ground actions relaxed reachability allows (positive fluent atoms of the
     precondition's top conjunction must be reachable; everything else is ignored, which
-    over-approximates). Raises _TooBig past `limit` ground actions."""
+    over-approximates). Raises _TooBig past `limit` ground actions or `work` bindings
+    enumerated (a count, not a time, so that the translation stays deterministic)."""
+    budget = [work]
     reached: set[GAtom] = set(init)
     by_pred: dict[str, set[tuple[str, ...]]] = {}
     for pred, args in reached:
@@ -1254,6 +1257,9 @@ def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[t
         changed = False
         for action in actions:
             for env in bindings(action):
+                budget[0] -= 1
+                if budget[0] < 0:
+                    raise _TooBig
                 key = (action.name, tuple(env[p] for p, _ in action.params))
                 ground = done.get(key)
                 if ground is None:
@@ -1389,13 +1395,15 @@ def _refinements(inv: Invariant, action: _GroundAction, eff: _GroundEffect, atom
 
 def find_invariants(actions: Sequence[_Action], static: Mapping[str, frozenset[tuple[str, ...]]],
                     init: Iterable[GAtom], fluents: Mapping[str, int],
-                    max_candidates: int = 300) -> list[Invariant]:
-    """Verified at-most-one invariants (each a tuple of parts), in a deterministic order."""
+                    max_candidates: int = 300, work: int = 3_000_000) -> list[Invariant]:
+    """Verified at-most-one invariants (each a tuple of parts), in a deterministic order.
+    Candidates are checked while `work` (ground actions visited) lasts."""
     init = [a for a in init if a[0] in fluents]
     try:
         ground = _ground_relaxed(actions, static, init)
     except _TooBig:
         return []
+    max_candidates = min(max_candidates, max(1, work // max(len(ground), 1)))
     queue: list[Invariant] = []
     for pred, arity in fluents.items():
         for counted in range(arity):

@@ -207,6 +207,17 @@ def test_invariants_hold_in_every_reachable_state(name: str) -> None:
     assert (with_inv.length, with_inv.count) == (without.length, without.count)
 
 
+def test_grounding_for_invariants_has_a_deterministic_work_limit() -> None:
+    task = pddl.read_task(IPC / "blocks" / "domain.pddl", IPC / "blocks" / "probBLOCKS-4-0.pddl")
+    actions, _goal, static_names, _notes = pddl._simplify_task(task, True)
+    static = {p: frozenset(a for n, a in task.init if n == p) for p in static_names}
+    assert len(pddl._ground_relaxed(actions, static, task.init)) == 40
+    with pytest.raises(pddl._TooBig):
+        pddl._ground_relaxed(actions, static, task.init, work=10)
+    with pytest.raises(pddl._TooBig):
+        pddl._ground_relaxed(actions, static, task.init, limit=5)
+
+
 def test_invariants_can_be_turned_off() -> None:
     text = pddl.translate(*files("gripper2"), invariants=False)
     assert not _invariants(text)
