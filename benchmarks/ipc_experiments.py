@@ -3,7 +3,8 @@
     python benchmarks/ipc_experiments.py --instances probBLOCKS-7-1,prob02 \
         --variants default,noloop,noloop+trendy,noloop+lb,noloop+mutex,noloop+por
 
-Each instance is translated, parsed, checked and compiled once (the fixed costs are printed),
+Each instance is translated as `load_pddl` does (invariants and symmetry breaking; `--plain`
+for neither), parsed, checked and compiled once (the fixed costs are printed),
 then solved in this process by `sitcalc.solver.solve_program` once per variant. A variant is
 `+`-joined tokens:
 
@@ -287,6 +288,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--variants", default="default,noloop")
     parser.add_argument("--timeout", type=float, default=60.0)
     parser.add_argument("--steps", action="store_true", help="print per-horizon solve times")
+    parser.add_argument("--plain", action="store_true",
+                        help="the plain translation (no invariants, no symmetry breaking)")
     args = parser.parse_args(argv)
 
     from sitcalc import pddl
@@ -301,7 +304,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     totals = {v: 0.0 for v in variants}
     for inst in instances:
         t0 = time.perf_counter()
-        translation = pddl.translate_full(inst.domain, inst.problem, warn=lambda _line: None)
+        # as load_pddl (what `cpmp solve D P` runs): invariants and symmetry breaking on,
+        # unless --plain
+        translation = pddl.translate_full(inst.domain, inst.problem, warn=lambda _line: None,
+                                          invariants=not args.plain, symmetry=not args.plain)
         t1 = time.perf_counter()
         tf = parse_text(translation.text, pddl.sc_file_name(inst.problem))
         t2 = time.perf_counter()
