@@ -298,6 +298,12 @@ def run_solve(args: argparse.Namespace) -> int:
         def formatter(plan: tuple[str, ...]) -> list[str]:
             return list(pddl.plan_to_ipc(plan, theory))
 
+    if len(args.files) == 2 and args.min_horizon == 0 and goal is None:
+        from . import pddl
+
+        # LM-cut is admissible: no plan is shorter, so the horizons below it need no solve
+        options["min_horizon"] = min(pddl.lower_bound(args.files[0], args.files[1]),
+                                     args.max_horizon)
     if args.factored:
         from .factored import solve_factored
 

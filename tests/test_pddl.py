@@ -537,3 +537,17 @@ def test_every_shipped_ipc_instance_translates_and_checks() -> None:
                 assert theory.actions
                 count += 1
     assert count == len(_optimal())
+
+
+def test_cli_starts_pddl_solving_at_the_lm_cut_bound(capsys: pytest.CaptureFixture[str]) -> None:
+    import json as _json
+
+    from sitcalc.cli import main
+
+    blocks = IPC / "blocks"
+    code = main(["solve", str(blocks / "domain.pddl"), str(blocks / "probBLOCKS-7-1.pddl"),
+                 "--json"])
+    data = _json.loads(capsys.readouterr().out)
+    assert code == 0 and data["horizon"] == 22  # optimal.tsv
+    first = data["stats"]["steps"][0]["horizon"]
+    assert 0 < first <= 22  # horizons below the admissible bound were not solved
