@@ -8,18 +8,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from sample_theories import LIGHTS
 
 from sitcalc.cli import main
-
-LIGHTS = """\
-sort lamp = {l1, l2}.
-fluent on(lamp).
-action toggle(lamp).
-toggle(L) causes on(L) if ~on(L).
-toggle(L) causes ~on(L) if on(L).
-initially ~on(L).
-goal on(l1) & on(l2).
-"""
 
 STUCK = """\
 fluent a.

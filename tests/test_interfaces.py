@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from sample_theories import LIGHTS
 
 import sitcalc
 from sitcalc import CpmpError, Status
@@ -33,15 +34,6 @@ _CPMP = shutil.which("cpmp")
 CPMP = [_CPMP] if _CPMP else [sys.executable, "-m", "sitcalc"]
 PY_M = [sys.executable, "-m", "sitcalc"]
 
-LIGHTS = """\
-sort lamp = {l1, l2}.
-fluent on(lamp).
-action toggle(lamp).
-toggle(L) causes on(L) if ~on(L).
-toggle(L) causes ~on(L) if on(L).
-initially ~on(L).
-goal on(l1) & on(l2).
-"""
 
 # a plan of length 2 for on(b); 'flip' only changes a, so goal c is UNSOLVABLE (static goal)
 STUCK = """\

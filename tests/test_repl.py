@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from sample_theories import LIGHTS
 
 import sitcalc
 from sitcalc.ast import Formula
@@ -35,15 +36,6 @@ from sitcalc.result import Result, Stats, Status
 ROOT = Path(__file__).resolve().parent.parent
 PHONE = ROOT / "examples" / "phone" / "phone.sc"
 
-LIGHTS = """\
-sort lamp = {l1, l2}.
-fluent on(lamp).
-action toggle(lamp).
-toggle(L) causes on(L) if ~on(L).
-toggle(L) causes ~on(L) if on(L).
-initially ~on(L).
-goal on(l1) & on(l2).
-"""
 
 STUCK = """\
 fluent a.
