@@ -1023,6 +1023,38 @@ class _Behaviour:
     final: GF  # what the shared fluents must satisfy at the end of the whole plan
 
 
+_Eff = tuple[GF, Key, str, Any]  # (condition, atom, "pos" | "neg" | "val" | "inc", value)
+ENVC: Key = ("$envc", ())  # a non-root node: how many env steps so far
+LAST: Key = ("$last", ())  # a non-root node: the last step was an env step
+
+
+@dataclass(frozen=True)
+class _Act:
+    """One action of a node's sub-theory, over keys: a local ground action, an abstract
+    action (segment `seg` of a child whose shared atoms are `c_shared`) or an env action."""
+
+    name: str
+    poss: GF
+    effects: list[_Eff]
+    c_shared: Sequence[Key] = ()
+    seg: _Segment | None = None
+
+
+@dataclass
+class _NodeModel:
+    text: str  # the sub-theory as .sc text
+    tokens: dict[str, tuple[Any, ...]]
+    constraints: list[GF]
+    phi: GF  # the node's goal before the shared fluents are projected out
+    shared: list[Key]
+    keys: dict[str, Key]  # sub-theory fluent name -> key
+    state_keys: list[Key]
+    init: dict[Key, Any]
+    acts: list[_Act]
+    goal: GF  # the sub-theory's goal (shared fluents projected out, no env step last)
+    vals: list[dict[Key, Any]]  # the valuations of the shared fluents (env targets)
+
+
 @dataclass
 class _NodeResult:
     behaviours: list[_Behaviour]  # behaviour 0 may be the empty one (no segments)
@@ -1074,6 +1106,127 @@ def _val_gf(val: Mapping[Key, Any], domains: Mapping[Key, tuple[Any, ...]]) -> G
     return g_and(parts)
 
 
+def _py(g: GF, pos: Mapping[Key, int]) -> str:
+    """A ground formula as a Python expression over the state tuple `s`."""
+    tag = g[0]
+    if tag == "T":
+        return "True"
+    if tag == "F":
+        return "False"
+    if tag == "atom":
+        return f"s[{pos[g[1]]}]"
+    if tag == "eq":
+        return f"(s[{pos[g[1]]}] == {g[2]!r})"
+    if tag == "not":
+        return f"(not {_py(g[1], pos)})"
+    sep = " and " if tag == "and" else " or "
+    return "(" + sep.join(_py(p, pos) for p in g[1]) + ")"
+
+
+def _compiled(g: GF, pos: Mapping[Key, int]) -> Callable[[tuple[Any, ...]], bool]:
+    return eval(f"lambda s: {_py(g, pos)}")  # noqa: S307 - our own ground formula
+
+
+_State = tuple[Any, ...]
+_Sig = tuple[tuple[tuple[tuple[Any, ...], tuple[Any, ...]], ...], tuple[Any, ...]]
+
+
+class _Explicit:
+    """A node's sub-theory as an explicit transition system (states: tuples over its
+    `state_keys`), with the semantics of `evaluate.progress`: causing and cancelling at once
+    leaves the atom true, two values for a functional fluent make the action impossible,
+    the constraints hold in every state. Width-bounded nodes have a few thousand states,
+    so a breadth-first search over (state, signature so far) finds every signature and the
+    length of its shortest plan: the horizon at which clingo's enumeration can stop."""
+
+    def __init__(self, nm: _NodeModel) -> None:
+        pos = {k: i for i, k in enumerate(nm.state_keys)}
+        self.shared = [pos[k] for k in nm.shared]
+        self.init: _State = tuple(nm.init[k] for k in nm.state_keys)
+        self.ok = _compiled(g_and(nm.constraints), pos)
+        self.goal = _compiled(nm.goal, pos)
+        self.by_name: dict[str, int] = {}
+        self.acts: list[tuple[Callable[[_State], bool],
+                              list[tuple[Callable[[_State], bool], int, str, Any]], bool]] = []
+        for act in nm.acts:
+            self.by_name[act.name] = len(self.acts)
+            effects = [(_compiled(c, pos), pos[k], kind, v) for c, k, kind, v in act.effects]
+            self.acts.append((_compiled(act.poss, pos), effects,
+                              nm.tokens[act.name][0] == "env"))
+
+    def view(self, s: _State) -> tuple[Any, ...]:
+        return tuple(s[i] for i in self.shared)
+
+    def step(self, s: _State, index: int) -> _State | None:
+        poss, effects, _ = self.acts[index]
+        if not poss(s):
+            return None
+        new = list(s)
+        values: dict[int, Any] = {}
+        adds: list[int] = []
+        for cond, i, kind, v in effects:
+            if not cond(s):
+                continue
+            if kind == "neg":
+                new[i] = False
+            elif kind == "pos":
+                adds.append(i)
+            else:
+                v = s[i] + 1 if kind == "inc" else v
+                if values.setdefault(i, v) != v:
+                    return None
+        for i in adds:
+            new[i] = True
+        for i, v in values.items():
+            new[i] = v
+        t = tuple(new)
+        return t if self.ok(t) else None
+
+    def signature(self, plan: Sequence[str]) -> _Sig:
+        s, sig = self.init, ()
+        for name in plan:
+            index = self.by_name[name]
+            t = self.step(s, index)
+            if t is None:
+                raise SolveError(f"internal error: {name} is not executable in the explicit "
+                                 "sub-theory")
+            if self.acts[index][2]:
+                sig += ((self.view(s), self.view(t)),)
+            s = t
+        return (sig, self.view(s))
+
+    def explore(self, deadline: float | None, limit: int) -> dict[_Sig, int] | None:
+        """Every signature with the length of its shortest plan; None beyond `limit`
+        product states."""
+        found: dict[_Sig, int] = {}
+        if not self.ok(self.init):
+            return found
+        first = (self.init, ())
+        seen = {first}
+        frontier = [first]
+        depth = 0
+        while frontier:
+            if deadline is not None and time.perf_counter() >= deadline:
+                raise _Timeout(f"the explicit search at depth {depth}")
+            nxt = []
+            for s, sig in frontier:
+                if self.goal(s):
+                    found.setdefault((sig, self.view(s)), depth)
+                for index, (_, _, is_env) in enumerate(self.acts):
+                    t = self.step(s, index)
+                    if t is None:
+                        continue
+                    node = (t, sig + ((self.view(s), self.view(t)),) if is_env else sig)
+                    if node not in seen:
+                        seen.add(node)
+                        nxt.append(node)
+            if len(seen) > limit:
+                return None
+            frontier = nxt
+            depth += 1
+        return found
+
+
 @dataclass
 class _Planner:
     theory: Theory
@@ -1083,7 +1236,8 @@ class _Planner:
     deadline: float | None
     clingo_args: Sequence[str]
     results: dict[int, _NodeResult] = field(default_factory=dict)
-    constraint_sets: dict[int, list[GF]] = field(default_factory=dict)
+    check_transients: bool = True  # off only in the test that shows why it is needed
+    state_limit: int = 300_000  # product states `explore` visits before it gives up
 
     def __post_init__(self) -> None:
         self.namer = _Namer(self.theory)
@@ -1097,17 +1251,21 @@ class _Planner:
             return f"{p}ph{key[1][0]}"
         if key[0] == "$bh":
             return f"{p}bh{key[1][0]}"
+        if key == ENVC:
+            return f"{p}envc"
+        if key == LAST:
+            return f"{p}last"
         return self.namer.fluent(self.order[key])
 
     def expired(self) -> bool:
         return self.deadline is not None and time.perf_counter() >= self.deadline
 
     # ----------------------------------------------------------------- one node
-    def node_theory(self, n: int) -> tuple[str, dict[str, tuple[Any, ...]], list[GF], GF,
-                                            list[Key], dict[str, Key]]:
-        """The `.sc` text of node n's sub-theory, its action tokens, its constraints (as
-        ground formulas over keys), its goal Phi (before projecting out the shared fluents),
-        the shared atoms, and the map from sub-theory fluent names to keys."""
+    def node_theory(self, n: int) -> _NodeModel:
+        """Node n's sub-theory: its `.sc` text and the same sub-theory as explicit ground
+        actions over keys (for `explore`), its action tokens, its constraints, its goal Phi
+        (before projecting out the shared fluents), the shared atoms, and the map from
+        sub-theory fluent names to keys."""
         tree, p = self.tree, self.namer.p
         model = tree.model
         bag = sorted(tree.bags[n], key=lambda a: self.order[a])
@@ -1115,39 +1273,23 @@ class _Planner:
         is_root = tree.parent[n] is None
         keys: dict[str, Key] = {}
         names: dict[Key, str] = {}
-        lines: list[str] = [f"% factored sub-theory of node {n}"]
-        for key in bag:
-            name = self.fname(key)
-            names[key], keys[name] = name, key
-            if key in self.domains:
-                vals = ", ".join(_value_text(v) for v in self.domains[key])
-                lines.append(f"fluent {name} : {{{vals}}}.")
-            else:
-                lines.append(f"fluent {name}.")
+        state_keys: list[Key] = list(bag)
+        init: dict[Key, Any] = {key: model.init[key] for key in bag}
         constraints: list[GF] = list(tree.constraints[n])
         goal_parts: list[GF] = list(tree.goals[n])
         tokens: dict[str, tuple[Any, ...]] = {}
-        action_lines: list[str] = []
-        init: list[str] = []
-        for key in bag:
-            v = model.init[key]
-            if key in self.domains:
-                init.append(f"{names[key]} = {_value_text(v)}")
-            elif v:
-                init.append(names[key])
+        acts: list[_Act] = []
+        not_last: list[_Eff] = [] if is_root else [(TRUE, LAST, "neg", None)]
         for c in tree.children[n]:
             res = self.results[c]
             ph, bh = ("$ph", (c,)), ("$bh", (c,))
-            names[ph], names[bh] = self.fname(ph), self.fname(bh)
-            keys[names[ph]], keys[names[bh]] = ph, bh
             real = [b for b in res.behaviours if b.segments]
             m = max((len(b.segments) for b in real), default=0)
             nb = len(res.behaviours)
             self.domains[ph] = tuple(range(m + 1))
             self.domains[bh] = tuple(range(nb + 1))
-            lines.append(f"fluent {names[ph]} : 0..{m}.")
-            lines.append(f"fluent {names[bh]} : 0..{nb}.")
-            init += [f"{names[ph]} = 0", f"{names[bh]} = 0"]
+            state_keys += [ph, bh]
+            init[ph] = init[bh] = 0
             c_shared = sorted(tree.shared[c], key=lambda a: self.order[a])
             done: list[GF] = []
             for b, beh in enumerate(res.behaviours, start=1):
@@ -1166,75 +1308,190 @@ class _Planner:
                 for j, seg in enumerate(beh.segments, start=1):
                     name = f"{p}ab{c}_{b}_{j}"
                     tokens[name] = ("abs", c, b - 1, j - 1)
-                    cond = [("eq", ph, j - 1), _val_gf(seg.pre, self.domains)]
+                    cond: list[GF] = [("eq", ph, j - 1), _val_gf(seg.pre, self.domains)]
                     if j > 1:
                         cond.append(("eq", bh, b))
-                    effects = [f"{names[ph]} = {j}", f"{names[bh]} = {b}"]
+                    effects: list[_Eff] = [(TRUE, ph, "val", j), (TRUE, bh, "val", b)]
                     for k in c_shared:
                         v = seg.post[k]
-                        if k in self.domains:
-                            effects.append(f"{names[k]} = {_value_text(v)}")
-                        else:
-                            effects.append(names[k] if v else f"~{names[k]}")
-                    action_lines.append(f"action {name}.")
-                    action_lines.append(("poss", name, cond, tuple(c_shared), seg))  # type: ignore[arg-type]
-                    if not is_root:
-                        effects.append(f"~{p}last")
-                    action_lines.append(f"{name} causes {' & '.join(effects)}.")
-        # the transient shared values of child segments must satisfy this node's constraints
-        final_lines: list[str] = []
-        for item in action_lines:
-            if isinstance(item, str):
-                final_lines.append(item)
-                continue
-            _, name, cond, c_shared, seg = item
-            c_set = set(c_shared)
-            relevant = [g for g in constraints if g_atoms(g) & c_set]
-            for v in seg.trace[1:-1]:
-                cond.append(g_subst(g_and(relevant), v))
-            final_lines.append(f"poss({name}, S) <-> {g_text(g_and(cond), names)}.")
+                        kind = "val" if k in self.domains else "pos" if v else "neg"
+                        effects.append((TRUE, k, kind, v if kind == "val" else None))
+                    acts.append(_Act(name, g_and(cond), effects + not_last, c_shared, seg))
+        # the transient shared values of a child's segment (inside it, and inside its own
+        # children's segments, recursively) must satisfy this node's constraints -- its own
+        # and the pause guards of its other children -- with the rest of the bag as before
+        # the segment: the parent sees a segment as one step, the real plan passes through
+        # every one of these valuations.
+        if self.check_transients:
+            for i, act in enumerate(acts):
+                if act.seg is None:
+                    continue
+                c_set = set(act.c_shared)
+                relevant = g_and([g for g in constraints if g_atoms(g) & c_set])
+                extra = [g_subst(relevant, v) for v in act.seg.trace[1:-1]]
+                if extra:
+                    acts[i] = _Act(act.name, g_and([act.poss, *extra]), act.effects,
+                                   act.c_shared, act.seg)
         for a in tree.actions[n]:
             name = f"{p}a{len(tokens)}"
             tokens[name] = ("ground", a.name)
-            final_lines.append(f"action {name}.")
-            final_lines.append(f"poss({name}, S) <-> {g_text(a.poss, names)}.")
-            for cond, key, kind, value in a.effects:
-                head = (names[key] if kind == "pos" else f"~{names[key]}" if kind == "neg"
-                        else f"{names[key]} = {_value_text(value)}")
-                suffix = "" if cond == TRUE else f" if {g_text(cond, names)}"
-                final_lines.append(f"{name} causes {head}{suffix}.")
-            if not is_root:
-                final_lines.append(f"{name} causes ~{p}last.")
+            acts.append(_Act(name, a.poss, list(a.effects) + not_last))
         phi = g_and(goal_parts)
+        vals: list[dict[Key, Any]] = []
         if not is_root:
-            vals_env = _valuations(shared, self.domains, self.tree.model.mutex)
-            lines.append(f"fluent {p}envc : 0..{self.depth}.")
-            lines.append(f"fluent {p}last.")
-            init.append(f"{p}envc = 0")
-            for k, val in enumerate(vals_env):
+            vals = _valuations(shared, self.domains, self.tree.model.mutex)
+            self.domains[ENVC] = tuple(range(self.depth + 1))
+            state_keys += [ENVC, LAST]
+            init[ENVC], init[LAST] = 0, False
+            env_conds = self.env_conditions(n, shared, vals)
+            for k, val in enumerate(vals):
+                if env_conds[k] == FALSE:
+                    continue
                 name = f"{p}e{k}"
                 tokens[name] = ("env", k)
-                here = g_text(_val_gf(val, self.domains), names)
-                final_lines.append(f"action {name}.")
-                final_lines.append(f"poss({name}, S) <-> ~{p}last & {p}envc < {self.depth} & "
-                                   f"~{here}.")
-                sets = [names[a] if v is True else f"~{names[a]}" if v is False
-                        else f"{names[a]} = {_value_text(v)}" for a, v in val.items()]
-                effs = [f"{p}last", f"{p}envc = {p}envc + 1"] + sets
-                final_lines.append(f"{name} causes {' & '.join(effs)}.")
-        lines += final_lines
+                sets: list[_Eff] = [(TRUE, a, "val" if a in self.domains else
+                                     "pos" if v else "neg", v if a in self.domains else None)
+                                    for a, v in val.items()]
+                poss = g_and([g_not(("atom", LAST)), g_or([("eq", ENVC, e) for e in
+                                                           range(self.depth)]), env_conds[k]])
+                acts.append(_Act(name, poss, [(TRUE, LAST, "pos", None),
+                                              (TRUE, ENVC, "inc", None)] + sets))
+        for key in state_keys:
+            names[key] = self.fname(key)
+            keys[names[key]] = key
+        if is_root:
+            goal = phi
+        else:
+            projected = g_or(g_subst(phi, v) for v in vals)
+            goal = g_and([g_not(("atom", LAST)), projected])
+        lines = [f"% factored sub-theory of node {n}"]
+        for key in state_keys:
+            if key in self.domains:
+                dom = self.domains[key]
+                if key[0] in ("$ph", "$bh", "$envc"):
+                    lines.append(f"fluent {names[key]} : 0..{dom[-1]}.")
+                else:
+                    vals_text = ", ".join(_value_text(v) for v in dom)
+                    lines.append(f"fluent {names[key]} : {{{vals_text}}}.")
+            else:
+                lines.append(f"fluent {names[key]}.")
+        for act in acts:
+            lines.append(f"action {act.name}.")
+            lines.append(f"poss({act.name}, S) <-> {g_text(act.poss, names)}.")
+            for cond, key, kind, value in act.effects:
+                head = (names[key] if kind == "pos" else f"~{names[key]}" if kind == "neg"
+                        else f"{names[key]} = {names[key]} + 1" if kind == "inc"
+                        else f"{names[key]} = {_value_text(value)}")
+                suffix = "" if cond == TRUE else f" if {g_text(cond, names)}"
+                lines.append(f"{act.name} causes {head}{suffix}.")
         for g in constraints:
             lines.append(f"always {g_text(g, names)}.")
-        if init:
-            lines.append(f"initially {' & '.join(init)}.")
-        if is_root:
-            goal_text = g_text(phi, names)
-        else:
-            vals = _valuations(shared, self.domains, self.tree.model.mutex)
-            projected = g_or(g_subst(phi, v) for v in vals)
-            goal_text = f"~{p}last & {g_text(projected, names)}"
-        lines.append(f"goal {goal_text}.")
-        return "\n".join(lines) + "\n", tokens, constraints, phi, shared, keys
+        init_text = []
+        for key in state_keys:
+            v = init[key]
+            if key in self.domains:
+                init_text.append(f"{names[key]} = {_value_text(v)}")
+            elif v:
+                init_text.append(names[key])
+        if init_text:
+            lines.append(f"initially {' & '.join(init_text)}.")
+        lines.append(f"goal {g_text(goal, names)}.")
+        return _NodeModel("\n".join(lines) + "\n", tokens, constraints, phi, shared, keys,
+                          state_keys, init, acts, goal, vals)
+
+    def subtree(self, n: int) -> set[int]:
+        out, stack = set(), [n]
+        while stack:
+            m = stack.pop()
+            out.add(m)
+            stack.extend(self.tree.children[m])
+        return out
+
+    def env_conditions(self, n: int, shared: Sequence[Key],
+                       vals: Sequence[dict[Key, Any]]) -> list[GF]:
+        """For each valuation `vals[k]` of node n's shared fluents: the condition (over n's
+        bag) under which the rest of the theory can move the shared fluents to it in one
+        interaction. The rest of the theory is the ground actions outside n's subtree (they
+        never touch n's private fluents); each is projected onto the shared fluents, the
+        atoms it reads outside n's bag left free. An interaction is a nonempty sequence of
+        such steps; every valuation on the way keeps the at-most-one invariants with n's
+        private atoms (the hand cannot enter r1 from the outside while it is in r4, a
+        private room of n). Sound: every real interleaving of outside actions is one of
+        these moves."""
+        tree, model = self.tree, self.tree.model
+        shared_set = set(shared)
+        index = {tuple(sorted(v.items(), key=lambda kv: self.order[kv[0]])): i
+                 for i, v in enumerate(vals)}
+
+        def key_of(v: Mapping[Key, Any]) -> tuple[tuple[Key, Any], ...]:
+            return tuple(sorted(v.items(), key=lambda kv: self.order[kv[0]]))
+
+        inside = self.subtree(n)
+        moves: set[tuple[int, int]] = set()
+        for m in range(len(tree.bags)):
+            if m in inside:
+                continue
+            for a in tree.actions[m]:
+                if not a.writes & shared_set:
+                    continue
+                free = sorted((a.fluents - shared_set), key=lambda k: self.order[k])
+                choices = [model.domains.get(k, (False, True)) for k in free]
+                total = 1
+                for c in choices:
+                    total *= len(c)
+                for i, v in enumerate(vals):
+                    if total > 4096:  # too many free atoms: it may set what it writes
+                        targets = {j for j, w in enumerate(vals)
+                                   if all(w[k] == v[k] for k in shared if k not in a.writes)}
+                    else:
+                        targets = set()
+                        for combo in itertools.product(*choices):
+                            state = dict(v)
+                            state.update(zip(free, combo, strict=True))
+                            if not g_eval(a.poss, state):
+                                continue
+                            after = dict(v)
+                            for cond, key, kind, value in a.effects:
+                                if key in shared_set and g_eval(cond, state):
+                                    after[key] = (True if kind == "pos" else False
+                                                  if kind == "neg" else value)
+                            j = index.get(key_of(after))
+                            if j is not None:
+                                targets.add(j)
+                    for j in targets:
+                        if j != i:
+                            moves.add((i, j))
+        # contexts: which at-most-one groups have a private atom of n's bag true
+        private = tree.bags[n] - shared_set
+        groups = [(g & private, g & shared_set) for g in model.mutex
+                  if g & private and g & shared_set]
+        out: list[GF] = [FALSE] * len(vals)
+        for ctx in itertools.product((False, True), repeat=len(groups)):
+            allowed = [all(not (busy and any(v[k] is True for k in sh))
+                           for (_, sh), busy in zip(groups, ctx, strict=True))
+                       for v in vals]
+            succ: dict[int, set[int]] = {}
+            for i, j in moves:
+                if allowed[i] and allowed[j]:
+                    succ.setdefault(i, set()).add(j)
+            ctx_gf = g_and(g_or(("atom", k) for k in priv) if busy
+                           else g_and(g_not(("atom", k)) for k in priv)
+                           for (priv, _), busy in zip(groups, ctx, strict=True))
+            for i in range(len(vals)):
+                if not allowed[i]:
+                    continue
+                seen, stack = set(), list(succ.get(i, ()))
+                while stack:
+                    j = stack.pop()
+                    if j in seen:
+                        continue
+                    seen.add(j)
+                    stack.extend(succ.get(j, ()))
+                src = g_and([ctx_gf, _val_gf(vals[i], self.domains)])
+                for j in seen:
+                    if j != i:
+                        out[j] = g_or([out[j], src])
+        return out
 
     def load(self, n: int, text: str) -> Theory:
         from .check import check
@@ -1252,8 +1509,16 @@ class _Planner:
         from .solver import LOOPFREE, Session, query_atom
 
         start = time.perf_counter()
-        text, tokens, constraints, phi, shared, keys = self.node_theory(n)
-        sub = self.load(n, text)
+        nm = self.node_theory(n)
+        tokens, shared = nm.tokens, nm.shared
+        explicit = _Explicit(nm)
+        found = explicit.explore(self.deadline, self.state_limit)
+        if found is not None and not found:
+            return _NodeResult([], tokens, time.perf_counter() - start, 0, 0, False, 0)
+        # the horizon by which every signature has appeared (None: unknown, the loop-free
+        # test decides when to stop)
+        bound = max(found.values()) if found is not None else None
+        sub = self.load(n, nm.text)
         program = compile_theory(sub)
         p = self.namer.p
         shared_rel = [self.fname(k) for k in shared if k not in self.domains]
@@ -1264,7 +1529,6 @@ class _Planner:
         base += [f"{p}sig_dummy.", f"#project {p}sig_dummy/0.",
                  f"#defined {p}env/1.", f"#defined {p}s/1.", f"#defined {p}sv/1."]
         program = program.add("base", "\n".join(base))
-        step = ""
         body = f"occurs(E,T), T = 1..t, {p}env(E), val({p}envc,N,T)"
         check = "\n".join([
             f"{p}sig_b(N,F,t) :- query(t), {body}, holds(F,T-1), {p}s(F).",
@@ -1277,7 +1541,7 @@ class _Planner:
             f"#project {p}sig_av/4. #project {p}sig_e/2. #project {p}sig_ev/3.",
         ])
         program = program.add("check", check)
-        session = Session(program, self.clingo_args, extra_step=step)
+        session = Session(program, self.clingo_args, extra_step="")
         session.ground([("base", []), ("check", [0])])
         keep = {"occurs", f"{p}sig_b", f"{p}sig_a", f"{p}sig_bv", f"{p}sig_av", f"{p}sig_e",
                 f"{p}sig_ev"}
@@ -1285,7 +1549,8 @@ class _Planner:
         plans: list[tuple[str, ...]] = []
         truncated = False
         horizon = 0
-        for t in range(0, self.max_horizon + 1):
+        last = self.max_horizon if bound is None else min(bound, self.max_horizon)
+        for t in range(0, last + 1):
             horizon = t
             if self.expired():
                 raise _Timeout(f"node {n} at horizon {t}")
@@ -1308,6 +1573,8 @@ class _Planner:
             if len(plans) >= BEHAVIOUR_LIMIT:
                 truncated = True
                 break
+            if bound is not None:
+                continue
             if session.is_external(LOOPFREE):
                 session.assign(LOOPFREE, True)
             probe = session.solve(models=1, keep=(), deadline=self.deadline)
@@ -1318,17 +1585,24 @@ class _Planner:
             if probe.result == "UNSAT":
                 break
         else:
-            truncated = True
+            truncated = bound is None or bound > self.max_horizon
+        if found is not None and not truncated:
+            # clingo's signatures and the explicit search's must be the same set
+            got = {explicit.signature(plan) for plan in plans}
+            want = {sig for sig, length in found.items() if length <= last}
+            if got != want:
+                raise SolveError(f"internal error: node {n}: clingo found {len(got)} "
+                                 f"signatures, the explicit search {len(want)}")
         rules, atoms = session.size()
-        behaviours = [self.behaviour(n, sub, plan, tokens, constraints, phi, shared, keys)
-                      for plan in plans]
+        behaviours = [self.behaviour(n, sub, plan, nm) for plan in plans]
         behaviours.sort(key=lambda b: len(b.segments))
         return _NodeResult(behaviours, tokens, time.perf_counter() - start, rules, atoms,
                            truncated, horizon)
 
-    def behaviour(self, n: int, sub: Theory, plan: tuple[str, ...],
-                  tokens: Mapping[str, tuple[Any, ...]], constraints: list[GF], phi: GF,
-                  shared: list[Key], keys: Mapping[str, Key]) -> _Behaviour:
+    def behaviour(self, n: int, sub: Theory, plan: tuple[str, ...], nm: _NodeModel
+                  ) -> _Behaviour:
+        tokens, constraints, phi, shared, keys = (nm.tokens, nm.constraints, nm.phi,
+                                                  nm.shared, nm.keys)
         run = execute(sub, plan)
         if not run.ok:
             raise SolveError(f"internal error: node {n}'s plan {plan} does not execute in its "
@@ -1393,8 +1667,9 @@ class _Planner:
         from .compile import compile_theory
         from .solver import goal_formula, solve_program
 
-        text, tokens, *_ = self.node_theory(n)
-        sub = self.load(n, text)
+        nm = self.node_theory(n)
+        tokens = nm.tokens
+        sub = self.load(n, nm.text)
         program = compile_theory(sub)
         timeout = None
         if self.deadline is not None:
