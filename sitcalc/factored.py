@@ -94,6 +94,8 @@ HEURISTICS = ("min-fill", "min-degree")
 GROUND_LIMIT = 200_000  # ground actions x ground fluents above which we refuse to ground
 VALUATION_LIMIT = 64  # valuations of a node's shared fluents (env actions) we accept
 BEHAVIOUR_LIMIT = 200  # behaviours (signatures) kept per node
+STATE_LIMIT = 300_000  # (state, signature) pairs the explicit search visits, then gives up
+CHECK_TRANSIENTS = True  # a parent checks its constraints inside its children's segments
 
 Key = tuple[str, tuple[Any, ...]]  # a ground fluent atom, or ("$ph", (c,)) / ("$bh", (c,))
 # a ground formula: ("T",) ("F",) ("atom", k) ("eq", k, v) ("not", g) ("and", gs) ("or", gs)
@@ -1236,8 +1238,9 @@ class _Planner:
     deadline: float | None
     clingo_args: Sequence[str]
     results: dict[int, _NodeResult] = field(default_factory=dict)
-    check_transients: bool = True  # off only in the test that shows why it is needed
-    state_limit: int = 300_000  # product states `explore` visits before it gives up
+    # off only in the tests that show why it is needed
+    check_transients: bool = field(default_factory=lambda: CHECK_TRANSIENTS)
+    state_limit: int = field(default_factory=lambda: STATE_LIMIT)
 
     def __post_init__(self) -> None:
         self.namer = _Namer(self.theory)
