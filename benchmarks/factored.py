@@ -11,7 +11,17 @@ row (status TIMEOUT), never hidden. Every factored plan is validated by `evaluat
 inside `solve_factored`. At the end it prints the smallest k from which the factored planner
 is faster at every larger k measured (or that there is none).
 
-"With a world" arrives with the CPMP layer (`--world` is reserved for it).
+With a world (`--world`): the same family with `at(room)` a shared fluent and a generated
+world per (shape, k) (`gen_glasshouse.world`: a 3-joint arm in room r1, every room's door a
+movable plate, walls between rooms that are not parent and child). Each row runs the
+monolithic `motion.cpmp.plan` and the factored `motion.factored.plan` on the same problem
+(the roadmap is built once and cached: `--cache DIR`, default a directory under /tmp), then
+decodes both plans into trajectories and validates them by replay (motion/validate.py), as
+`cpmp plan` and `cpmp plan --factored` do. Seconds are planning only (the roadmap and the
+replay are printed apart); `rules` of the factored planner sums the logic programs of its
+nodes (BAT'), not the motion programs of its check and decoding.
+
+    python benchmarks/factored.py --world --k 2 3 4 5 6 7 8 --vertices 600
 """
 
 from __future__ import annotations
@@ -26,7 +36,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from gen_glasshouse import SHAPES, write  # noqa: E402
+from gen_glasshouse import SHAPES, write, write_world  # noqa: E402
 
 import sitcalc  # noqa: E402
 from sitcalc.factored import solve_factored  # noqa: E402
@@ -57,6 +67,117 @@ def measure(path: Path, depth: int, timeout: float, max_horizon: int) -> dict[st
     }
 
 
+def measure_world(theory_path: Path, world_path: Path, depth: int, timeout: float,
+                  max_horizon: int) -> dict[str, Any]:
+    """Monolithic vs factored with the world: plan, decode, validate (both)."""
+    from motion import factored as MF
+    from motion.cpmp import diagnose, load_problem
+    from motion.cpmp import plan as plan_mono
+    from motion.localplan import local_plan
+    from motion.validate import validate
+
+    t0 = time.perf_counter()
+    problem = load_problem(theory_path, world_path)
+    roadmap_s = time.perf_counter() - t0
+    diag = diagnose(problem)
+    stats = problem.roadmap_stats()
+    row: dict[str, Any] = {"roadmap_seconds": round(roadmap_s, 3),
+                           "roadmap_vertices": stats.get("vertices"),
+                           "transitions": stats.get("transitions"),
+                           "cache": stats.get("cache")}
+    for tag, run in (("mono", lambda: plan_mono(problem, diagnostics=diag, timeout=timeout,
+                                                   max_horizon=max_horizon)),
+                     ("fact", lambda: MF.plan(problem, diagnostics=diag, depth=depth,
+                                              timeout=timeout, max_horizon=max_horizon))):
+        t0 = time.perf_counter()
+        result = run()
+        row[f"{tag}_seconds"] = round(time.perf_counter() - t0, 3)
+        row[f"{tag}_status"] = result.status.value
+        row[f"{tag}_rules"] = result.result.stats.ground_rules
+        row[f"{tag}_length"] = None if result.plan is None else len(result.plan)
+        row[f"{tag}_validated"] = None
+        if tag == "fact":
+            extra = dict(result.result.stats.extra)
+            row["treewidth"] = extra.get("treewidth")
+            row["nodes"] = extra.get("nodes")
+            row["max_behaviours"] = max((extra.get("behaviours") or {0: 0}).values())
+            row["fact_reason"] = result.result.reason if result.plan is None else ""
+            steps = dict(result.seconds)
+            row["fact_logic_seconds"] = round(steps.get("factored", 0.0), 3)
+        if result.plan is not None:
+            t0 = time.perf_counter()
+            traj, _ = local_plan(problem, result, theory_path=str(theory_path),
+                                 world_path=str(world_path))
+            validate(traj, problem.theory, problem.world)  # raises ValidationError
+            row[f"{tag}_validated"] = True
+            row[f"{tag}_replay_seconds"] = round(time.perf_counter() - t0, 3)
+    return row
+
+
+def main_world(args: argparse.Namespace) -> int:
+    import os
+
+    if args.cache:
+        os.environ["CPMP_CACHE_DIR"] = args.cache
+    else:
+        os.environ.setdefault("CPMP_CACHE_DIR", str(Path(tempfile.gettempdir())
+                                                    / "cpmp-factored-bench"))
+    head = (f"{'shape':5} {'k':>3} {'roadmap':>7} | {'mono s':>7} {'rules':>7} {'len':>4} | "
+            f"{'fact s':>7} {'logic':>6} {'rules':>7} {'len':>4} {'tw':>3} {'nodes':>5} | "
+            "valid | status")
+    if not args.json:
+        print(f"with a world: depth {args.depth}, max({args.vertices}, {args.per_room} k) "
+              f"roadmap vertices asked, time limit {args.timeout:g} s a solve")
+        print(head)
+        print("-" * len(head))
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for shape in args.shape:
+            for k in args.k:
+                theory, world = write_world(k, shape, tmp,
+                                            vertices=max(args.vertices, args.per_room * k))
+                row = {"shape": shape, "k": k,
+                       **measure_world(theory, world, args.depth, args.timeout,
+                                       args.max_horizon)}
+                rows.append(row)
+                if args.json:
+                    print(json.dumps(row), flush=True)
+                    continue
+
+                def n(x: Any) -> str:
+                    return "-" if x is None else str(x)
+
+                valid = "/".join("yes" if row[f"{t}_validated"] else "-"
+                                 for t in ("mono", "fact"))
+                status = f"{row['mono_status']} / {row['fact_status']}"
+                print(f"{shape:5} {k:>3} {row['roadmap_seconds']:>7.2f} | "
+                      f"{row['mono_seconds']:>7.2f} {row['mono_rules']:>7} "
+                      f"{n(row['mono_length']):>4} | {row['fact_seconds']:>7.2f} "
+                      f"{row['fact_logic_seconds']:>6.2f} {row['fact_rules']:>7} "
+                      f"{n(row['fact_length']):>4} {n(row['treewidth']):>3} "
+                      f"{n(row['nodes']):>5} | {valid:>7} | {status}", flush=True)
+    if not args.json:
+        summary(rows, args.shape)
+    return 0
+
+
+def summary(rows: list[dict[str, Any]], shapes: list[str]) -> None:
+    for shape in shapes:
+        mine = [r for r in rows if r["shape"] == shape]
+        wins = [r["fact_status"] == "PLAN_FOUND" and (
+            r["mono_status"] != "PLAN_FOUND" or r["fact_seconds"] < r["mono_seconds"])
+            for r in mine]
+        first = None
+        for i in range(len(mine)):
+            if all(wins[i:]):
+                first = mine[i]["k"]
+                break
+        if first is None:
+            print(f"{shape}: the factored planner is not faster from any measured k on")
+        else:
+            print(f"{shape}: the factored planner is faster for every measured k >= {first}")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--k", type=int, nargs="+", default=list(range(2, 17)))
@@ -66,11 +187,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-horizon", type=int, default=60)
     parser.add_argument("--closed", action="store_true", help="doors closed at the end")
     parser.add_argument("--sprinklers", action="store_true", help="sprinklers per goal room")
-    parser.add_argument("--world", help="reserved: with a world (arrives with the CPMP layer)")
+    parser.add_argument("--world", action="store_true",
+                        help="with generated worlds: cpmp plan vs cpmp plan --factored")
+    parser.add_argument("--vertices", type=int, default=600,
+                        help="--world: roadmap vertices asked for (PRM may add more)")
+    parser.add_argument("--per-room", type=int, default=60,
+                        help="--world: at least this many roadmap vertices per room")
+    parser.add_argument("--cache", help="--world: the roadmap cache directory")
     parser.add_argument("--json", action="store_true", help="one JSON object a row")
     args = parser.parse_args(argv)
     if args.world:
-        parser.error("--world: benchmarks with a world arrive with the CPMP layer")
+        return main_world(args)
     head = (f"{'shape':5} {'k':>3} | {'mono s':>8} {'rules':>7} {'len':>4} | "
             f"{'fact s':>8} {'rules':>7} {'len':>4} {'tw':>3} {'nodes':>5} {'beh':>4} | status")
     if not args.json:
@@ -99,20 +226,7 @@ def main(argv: list[str] | None = None) -> int:
                       f"{n(row['treewidth']):>3} {n(row['nodes']):>5} "
                       f"{row['max_behaviours']:>4} | {status}", flush=True)
     if not args.json:
-        for shape in args.shape:
-            mine = [r for r in rows if r["shape"] == shape]
-            wins = [r["fact_status"] == "PLAN_FOUND" and (
-                r["mono_status"] != "PLAN_FOUND" or r["fact_seconds"] < r["mono_seconds"])
-                for r in mine]
-            first = None
-            for i in range(len(mine)):
-                if all(wins[i:]):
-                    first = mine[i]["k"]
-                    break
-            if first is None:
-                print(f"{shape}: the factored planner is not faster from any measured k on")
-            else:
-                print(f"{shape}: the factored planner is faster for every measured k >= {first}")
+        summary(rows, args.shape)
     return 0
 
 

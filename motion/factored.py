@@ -42,7 +42,6 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-import sitcalc
 from sitcalc.ast import And, App, BoolConst, Compare, Formula, Int, Or, PossAxiom, SymbolKind, Var
 from sitcalc.errors import CpmpError, SolveError
 from sitcalc.result import Result, Status
@@ -87,6 +86,9 @@ class Alternative:
     values: tuple[tuple[GroundAtom, bool], ...]
     clear: tuple[str, ...]
     label: str  # "{hand_in(main)}" or "(no motion)"
+    # the whole source label (every shared atom): the original precondition is partially
+    # evaluated with it; `values` is the part the guard states (empty: the same as values)
+    context: tuple[tuple[GroundAtom, bool], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -158,6 +160,7 @@ def motion_guards(problem: CpmpProblem) -> tuple[MotionGuard, ...]:
     regions = {r.id: r for r in problem.extraction.regions}
     args_of = {atom_str((n, tuple(a))): tuple(a) for n, a in ground_actions(problem.theory)}
     guards: list[MotionGuard] = []
+    groups = _mutex(problem.theory)
     for action, (may_on, may_off) in sorted(shared_effects(problem.theory).items()):
         may_on = frozenset(a for a in may_on if a in labeled)
         may_off = frozenset(a for a in may_off if a in labeled)
@@ -175,14 +178,21 @@ def motion_guards(problem: CpmpProblem) -> tuple[MotionGuard, ...]:
             source = regions[x.source]
             if not source.label <= set(atoms):  # an unshared label is never usable
                 continue
-            values = tuple((atoms[a], a in source.label) for a in sorted(atoms))
+            # the whole source label, except the atoms an at-most-one invariant makes false
+            # already (another atom of their group is true in the label): the guard keeps
+            # its meaning in every reachable state, and the interaction graph does not join
+            # every guarded action to every shared atom (in the generated k-room worlds,
+            # `at(r1) ... at(rk)`, that made the width k)
+            context = tuple((atoms[a], a in source.label) for a in sorted(atoms))
+            implied = _implied_false({atoms[a] for a in source.label if a in atoms}, groups)
+            values = tuple((atom, v) for atom, v in context if v or atom not in implied)
             clear = tuple(sorted(o for o in set(source.blocked) | set(x.needs_clear)
                                  if o in obstacles))
             if (values, clear) in seen:
                 continue
             seen.add((values, clear))
             label = "{" + ", ".join(sorted(atom_str(atoms[a]) for a in source.label)) + "}"
-            alternatives.append(Alternative(values, clear, label))
+            alternatives.append(Alternative(values, clear, label, context))
         texts = [_conj(_values_text(alt.values)
                        + [f"~({obstacles[o]})" for o in alt.clear]) for alt in alternatives]
         body = " | ".join(f"({t})" for t in texts) or "false"
@@ -190,6 +200,29 @@ def motion_guards(problem: CpmpProblem) -> tuple[MotionGuard, ...]:
         guards.append(MotionGuard(action, args_of.get(action, ()), tuple(alternatives), body,
                                   invalidated))
     return tuple(guards)
+
+
+def _mutex(theory: Theory) -> tuple[frozenset[GroundAtom], ...]:
+    """The theory's at-most-one invariants over ground atoms (sitcalc.factored finds them:
+    true initially, kept by every action); none when the theory is too big to ground."""
+    from sitcalc import factored as F
+
+    try:
+        model = F._ground_model(theory, None)
+    except F._GiveUp:
+        return ()
+    return tuple(frozenset((name, tuple(args)) for name, args in group)
+                 for group in model.mutex)
+
+
+def _implied_false(true_atoms: set[GroundAtom],
+                   groups: Sequence[frozenset[GroundAtom]]) -> set[GroundAtom]:
+    """The atoms an at-most-one group makes false when `true_atoms` hold."""
+    out: set[GroundAtom] = set()
+    for group in groups:
+        if group & true_atoms:
+            out |= group - true_atoms
+    return out
 
 
 def _checked(theory: Theory, text: str, action: str) -> Formula:
@@ -227,7 +260,7 @@ def guarded_precondition(problem: CpmpProblem, guard: MotionGuard) -> str:
                  None)
     texts: list[str] = []
     for alt in guard.alternatives:
-        known = dict(alt.values)
+        known = dict(alt.context or alt.values)
         pre = F.TRUE
         if axiom is not None:
             gr = F._Grounder(theory, known)
@@ -397,7 +430,6 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
     encoding and realized), and, when it was not, `motion_blocked_step`; with a fallback,
     `factored_fallback` (the reason) and the monolithic plan."""
     from sitcalc.factored import solve_factored
-    from sitcalc.solver import goal_formula
 
     from . import cpmp as C
 
@@ -435,7 +467,21 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
     actions = tuple(logic.plan)
     t0 = time.perf_counter()
     program = motion_program(problem, formula)
-    blocked = check_plan(problem, actions, program)
+    try:
+        atoms = _realize(program, actions, _deadline(solve_options))
+    except _RealizeTimeout as why:
+        seconds.append(("motion_check", time.perf_counter() - t0))
+        out = _with_extra(logic, Status.TIMEOUT, f"time-out realizing the factored plan by "
+                          f"motion ({why})", (), **info)
+        out = replace(out, horizon=None)
+        return CpmpResult(Status.TIMEOUT, None, out, start, diagnostics=diag,
+                          seconds=tuple(seconds))
+    blocked = None
+    if atoms is None:  # not realizable: which step, as check_plan says
+        blocked = check_plan(problem, actions, program)
+        if blocked is None:
+            raise SolveError("internal: the factored plan is realized step by step but not "
+                             f"with its goal in the motion encoding: {' '.join(actions)}")
     seconds.append(("motion_check", time.perf_counter() - t0))
     if blocked is not None:
         reason = (f"the factored plan of {len(actions)} actions cannot be realized by motion: "
@@ -445,23 +491,51 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
         return give_up(_with_extra(logic, motion_blocked_step=blocked,
                                    motion_blocked_action=actions[blocked - 1]), reason)
     t0 = time.perf_counter()
-    fixed = C._fixed(program, actions)
-    n = len(actions)
-    decoded = sitcalc.solve_program(fixed, theory=problem.theory,
-                                    goal=goal_formula(problem.theory, formula),
-                                    keep_atoms=_DECODE_ATOMS, min_horizon=n, max_horizon=n,
-                                    loop_check=False)
-    if decoded.status is not Status.PLAN_FOUND or not decoded.atoms:
-        # check_plan realizes every step; only the goal can fail here, which the factored
-        # planner validated on the theory: an internal error
-        raise SolveError(f"internal: the realized factored plan does not reach the goal in the "
-                         f"motion encoding ({decoded.status.value}): {' '.join(actions)}")
-    steps, present, valuations = C._decode(decoded.atoms[0], actions, start)
+    assert atoms is not None
+    steps, present, valuations = C._decode(atoms, actions, start)
     steps = C._with_sources(steps, problem.extraction)
     seconds.append(("decode_regions", time.perf_counter() - t0))
     result = _with_extra(logic, motion_checked=True, **info)
     return CpmpResult(Status.PLAN_FOUND, actions, result, start, steps, present, valuations,
                       diag, tuple(seconds))
+
+
+def _deadline(options: Mapping[str, Any]) -> float | None:
+    timeout = options.get("timeout")
+    return None if timeout is None else time.perf_counter() + float(timeout)
+
+
+def _realize(program: Any, actions: Sequence[str], deadline: float | None = None
+             ) -> list[str] | None:
+    """One grounding of the motion program with the plan fixed (`plan_step/2`) up to its
+    length and one solve with the goal required there: the atoms the decoder reads
+    (`at/use/present/sval`, as text), or None when motion cannot realize the plan (or the
+    deadline passed). `motion.cpmp.check_plan` and a second solve at the plan's length
+    ground the program twice; this is the same model in one."""
+    from sitcalc.solver import GroundingTimeout, Session, query_atom
+
+    from . import cpmp as C
+
+    n = len(actions)
+    session = Session(C._fixed(program, actions))
+    parts: list[tuple[str, list[int]]] = [("base", [])]
+    parts += [("step", [t]) for t in range(1, n + 1)]
+    parts.append(("check", [n]))
+    try:
+        session.ground(parts, deadline=deadline)
+    except GroundingTimeout as error:
+        raise _RealizeTimeout(str(error)) from None
+    session.assign(query_atom(n), True)
+    out = session.solve(models=1, keep=_DECODE_ATOMS, deadline=deadline)
+    if out.timed_out:
+        raise _RealizeTimeout(f"solving the motion program at horizon {n}")
+    if out.result != "SAT" or not out.models:
+        return None
+    return [str(s) for s in out.models[0]]
+
+
+class _RealizeTimeout(Exception):
+    pass
 
 
 def compare(problem: CpmpProblem, goal: Formula | str | None = None, *, depth: int = 2,

@@ -1040,6 +1040,7 @@ class _Act:
     effects: list[_Eff]
     c_shared: Sequence[Key] = ()
     seg: _Segment | None = None
+    cost: int = 1  # ground actions it stands for (env: 0, abstract: its segment's)
 
 
 @dataclass
@@ -1148,6 +1149,8 @@ class _Explicit:
         self.ok = _compiled(g_and(nm.constraints), pos)
         self.goal = _compiled(nm.goal, pos)
         self.by_name: dict[str, int] = {}
+        self.names = [act.name for act in nm.acts]
+        self.costs = [act.cost for act in nm.acts]
         self.acts: list[tuple[Callable[[_State], bool],
                               list[tuple[Callable[[_State], bool], int, str, Any]], bool]] = []
         for act in nm.acts:
@@ -1197,6 +1200,56 @@ class _Explicit:
             s = t
         return (sig, self.view(s))
 
+    def cheapest(self, deadline: float | None, limit: int
+                 ) -> dict[_Sig, tuple[int, tuple[str, ...]]] | None:
+        """Every signature with a plan of fewest ground actions (an abstract action costs
+        its segment's ground actions, an env step nothing; ties: fewer steps), by Dijkstra
+        over (state, signature so far); None beyond `limit` product states."""
+        import heapq
+
+        found: dict[_Sig, tuple[int, tuple[str, ...]]] = {}
+        if not self.ok(self.init):
+            return found
+        first: tuple[_State, Any] = (self.init, ())
+        best: dict[tuple[_State, Any], tuple[int, int]] = {first: (0, 0)}
+        back: dict[tuple[_State, Any], tuple[tuple[_State, Any], int] | None] = {first: None}
+        heap: list[tuple[int, int, int, tuple[_State, Any]]] = [(0, 0, 0, first)]
+        tick = 0
+        done: set[tuple[_State, Any]] = set()
+        while heap:
+            cost, steps, _, node = heapq.heappop(heap)
+            if node in done:
+                continue
+            done.add(node)
+            if deadline is not None and not len(done) % 1024 and \
+                    time.perf_counter() >= deadline:
+                raise _Timeout("the explicit search")
+            s, sig = node
+            if self.goal(s):
+                key = (sig, self.view(s))
+                if key not in found:
+                    plan: list[str] = []
+                    at: tuple[_State, Any] | None = node
+                    while at is not None and back[at] is not None:
+                        prev, index = back[at]  # type: ignore[misc]
+                        plan.append(self.names[index])
+                        at = prev
+                    found[key] = (cost, tuple(reversed(plan)))
+            for index, (_, _, is_env) in enumerate(self.acts):
+                t = self.step(s, index)
+                if t is None:
+                    continue
+                nxt = (t, sig + ((self.view(s), self.view(t)),) if is_env else sig)
+                score = (cost + self.costs[index], steps + 1)
+                if nxt not in best or score < best[nxt]:
+                    best[nxt] = score
+                    back[nxt] = (node, index)
+                    tick += 1
+                    heapq.heappush(heap, (score[0], score[1], tick, nxt))
+            if len(best) > limit:
+                return None
+        return found
+
     def explore(self, deadline: float | None, limit: int) -> dict[_Sig, int] | None:
         """Every signature with the length of its shortest plan; None beyond `limit`
         product states."""
@@ -1238,6 +1291,7 @@ class _Planner:
     deadline: float | None
     clingo_args: Sequence[str]
     results: dict[int, _NodeResult] = field(default_factory=dict)
+    root_choice: str = ""  # "shortest" (clingo's root plan) or "cheapest" (explicit search)
     # off only in the tests that show why it is needed
     check_transients: bool = field(default_factory=lambda: CHECK_TRANSIENTS)
     state_limit: int = field(default_factory=lambda: STATE_LIMIT)
@@ -1319,7 +1373,9 @@ class _Planner:
                         v = seg.post[k]
                         kind = "val" if k in self.domains else "pos" if v else "neg"
                         effects.append((TRUE, k, kind, v if kind == "val" else None))
-                    acts.append(_Act(name, g_and(cond), effects + not_last, c_shared, seg))
+                    cost = len(self.expand(c, seg.actions, res.tokens))
+                    acts.append(_Act(name, g_and(cond), effects + not_last, c_shared, seg,
+                                     cost))
         # the transient shared values of a child's segment (inside it, and inside its own
         # children's segments, recursively) must satisfy this node's constraints -- its own
         # and the pause guards of its other children -- with the rest of the bag as before
@@ -1334,7 +1390,7 @@ class _Planner:
                 extra = [g_subst(relevant, v) for v in act.seg.trace[1:-1]]
                 if extra:
                     acts[i] = _Act(act.name, g_and([act.poss, *extra]), act.effects,
-                                   act.c_shared, act.seg)
+                                   act.c_shared, act.seg, act.cost)
         for a in tree.actions[n]:
             name = f"{p}a{len(tokens)}"
             tokens[name] = ("ground", a.name)
@@ -1358,7 +1414,7 @@ class _Planner:
                 poss = g_and([g_not(("atom", LAST)), g_or([("eq", ENVC, e) for e in
                                                            range(self.depth)]), env_conds[k]])
                 acts.append(_Act(name, poss, [(TRUE, LAST, "pos", None),
-                                              (TRUE, ENVC, "inc", None)] + sets))
+                                              (TRUE, ENVC, "inc", None)] + sets, cost=0))
         for key in state_keys:
             names[key] = self.fname(key)
             keys[names[key]] = key
@@ -1596,6 +1652,12 @@ class _Planner:
             if got != want:
                 raise SolveError(f"internal error: node {n}: clingo found {len(got)} "
                                  f"signatures, the explicit search {len(want)}")
+        if found is not None and not truncated:
+            # the plan kept for each signature: the one of fewest ground actions (clingo's is
+            # shortest in this node's steps, where a child's segment is one step)
+            cheap = explicit.cheapest(self.deadline, self.state_limit)
+            if cheap is not None and set(cheap) == set(found):
+                plans = [cheap[sig][1] for sig in sorted(cheap, key=lambda s: cheap[s][0])]
         rules, atoms = session.size()
         behaviours = [self.behaviour(n, sub, plan, nm) for plan in plans]
         behaviours.sort(key=lambda b: len(b.segments))
@@ -1679,6 +1741,17 @@ class _Planner:
             timeout = max(self.deadline - time.perf_counter(), 0.001)
         result = solve_program(program, sub, goal=goal_formula(sub), max_horizon=self.max_horizon,
                                timeout=timeout, clingo_args=self.clingo_args)
+        self.root_choice = "shortest"
+        if result.status is Status.PLAN_FOUND and result.plan is not None:
+            # clingo's root plan is shortest in root steps; the explicit search finds one of
+            # fewest ground actions, which is kept when it is cheaper
+            cheap = _Explicit(nm).cheapest(self.deadline, self.state_limit)
+            if cheap:
+                cost, plan = min(cheap.values())
+                if cost < len(self.expand(n, result.plan, tokens)):
+                    self.root_choice = "cheapest"
+                    result = Result(result.status, len(plan), (plan,), result.stats,
+                                    result.reason)
         return result, tokens, sub
 
     def expand(self, n: int, plan: Sequence[str], tokens: Mapping[str, tuple[Any, ...]]
@@ -1800,7 +1873,7 @@ def solve_factored(theory: Theory, goal: Formula | str | None = None, depth: int
     rules += result.stats.ground_rules
     atoms += result.stats.atoms
     extra.update(node_seconds=node_seconds, behaviours=behaviours, truncated_nodes=truncated,
-                 root_horizon=result.horizon)
+                 root_horizon=result.horizon, root_plan=planner.root_choice)
     if result.status is Status.TIMEOUT:
         return no_plan(f"time-out at the root: {result.reason}", Status.TIMEOUT, rules, atoms)
     if result.status is not Status.PLAN_FOUND or result.plan is None:

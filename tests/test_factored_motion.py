@@ -74,7 +74,9 @@ def test_glasshouse_guards_follow_the_transitions(glass: Any) -> None:
     # the bean room is entered only from the main room, through d1
     assert guards["go(bean)"].sources == ("{hand_in(main)}",)
     pre = guarded_precondition(glass, guards["go(bean)"])
-    assert "door_open(d1)" in pre and "d2" not in pre and "hand_in(small))" in pre
+    assert "door_open(d1)" in pre and "d2" not in pre and "hand_in(main))" in pre
+    # the other rooms are false by the at-most-one invariant of hand_in: not mentioned
+    assert "small" not in pre and "bean" not in pre
     assert set(guards["go(main)"].sources) == {"{hand_in(bean)}", "{hand_in(small)}"}
     assert not any(g.invalidated for g in guards.values())
 
@@ -199,6 +201,7 @@ def test_unrealizable_factored_plan_is_reported_or_falls_back(
     fallback=True the monolithic plan is returned and the fallback recorded."""
     import motion.factored as MF
 
+    monkeypatch.setattr(MF, "_realize", lambda program, actions, deadline=None: None)
     monkeypatch.setattr(MF, "check_plan", lambda problem, actions, program=None: 2)
     r = MF.plan(glass)
     assert r.status is Status.NO_PLAN_WITHIN_HORIZON and r.plan is None
