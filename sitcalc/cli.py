@@ -298,18 +298,23 @@ def run_solve(args: argparse.Namespace) -> int:
         def formatter(plan: tuple[str, ...]) -> list[str]:
             return list(pddl.plan_to_ipc(plan, theory))
 
-    if len(args.files) == 2 and args.min_horizon == 0 and goal is None:
-        from . import pddl
-
-        # LM-cut is admissible: no plan is shorter, so the horizons below it need no solve
-        options["min_horizon"] = min(pddl.lower_bound(args.files[0], args.files[1]),
-                                     args.max_horizon)
     if args.factored:
         from .factored import solve_factored
 
         with _stage(args.files[0], "solving (factored)"):
             result = solve_factored(theory, goal, depth=args.depth,
                                     max_horizon=args.max_horizon, timeout=args.timeout)
+    elif len(args.files) == 2 and goal is None:
+        from . import pddl
+
+        # LM-cut (admissible) gives the first horizon unless --min-horizon is given, and its
+        # landmarks become counting constraints (no plan is lost, short horizons fail fast)
+        if args.min_horizon == 0:
+            del options["min_horizon"]
+        with _stage(args.files[0], "compiling and solving"):
+            result = pddl.solve_pddl(args.files[0], args.files[1], theory=theory,
+                                     use_landmarks=not args.no_landmarks, started=started,
+                                     **options)
     else:
         with _stage(args.files[0], "compiling and solving"):
             result = solve(theory, goal, started=started, **options)
@@ -381,6 +386,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="FactoredPlan over a tree decomposition (plans may be longer)")
     p.add_argument("--depth", type=_at_least_one, default=2, metavar="N",
                    help="with --factored: interactions per node (default 2)")
+    p.add_argument("--no-landmarks", action="store_true",
+                   help="PDDL: no LM-cut landmark constraints (docs/pddl.md)")
     p.set_defaults(run=run_solve)
 
     p = sub.add_parser("query", help="projection, legality or planning query")

@@ -61,7 +61,7 @@ from .ast import (
 )
 from .errors import CheckError
 from .program import PARTS, Program
-from .resources import encoding_text
+from .resources import encoding_parts
 from .theory import Signature, Theory
 from .unparse import show_formula, show_statement, show_term
 
@@ -463,26 +463,9 @@ def _comment(pos: Pos | None, text: str) -> str:
 # =========================================================================== the fixed encoding
 
 
-_HEADER = re.compile(r"^#program\s+(base|step|check)\s*(\(\s*t\s*\))?\s*\.\s*$", re.MULTILINE)
-
-
-def _encoding_text() -> str:
-    return encoding_text("sitcalc.lp")
-
-
 def fixed_parts() -> dict[str, str]:
     """The rules of `encodings/sitcalc.lp`, split by `#program` into base, step and check."""
-    text = _encoding_text()
-    parts = {part: "" for part in PARTS}
-    matches = list(_HEADER.finditer(text))
-    if not matches:
-        parts["base"] = text
-        return parts
-    parts["base"] = text[: matches[0].start()]
-    for i, match in enumerate(matches):
-        end = matches[i + 1].start() if i + 1 < len(matches) else len(text)
-        parts[match.group(1)] += text[match.end():end]
-    return {part: body.strip("\n") + "\n" for part, body in parts.items()}
+    return encoding_parts("sitcalc.lp")
 
 
 # =========================================================================== the compiler

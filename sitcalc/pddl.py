@@ -37,22 +37,29 @@ import sys
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from .ast import Pos
 from .errors import CpmpError, ParseError
 
 if TYPE_CHECKING:
+    from .program import Program
+    from .result import Result
     from .theory import Theory
 
 __all__ = [
+    "Landmarks",
     "NameMap",
     "Translation",
     "is_pddl",
+    "landmark_facts",
+    "landmark_program",
+    "landmarks",
     "load_pddl",
     "lower_bound",
     "name_map_of",
     "plan_to_ipc",
+    "solve_pddl",
     "translate",
     "translate_full",
 ]
@@ -1156,6 +1163,7 @@ class _GroundEffect:
 class _GroundAction:
     pre: frozenset[GAtom]  # fluent atoms the precondition certainly requires
     effects: tuple[_GroundEffect, ...]
+    name: GAtom = ("", ())  # the PDDL action name and its arguments
 
 
 @dataclass(frozen=True)
@@ -1280,7 +1288,7 @@ def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[t
                                          for x in eff.literals if not x.positive)
                             conditional = bool(eff.vars) or not isinstance(eff.cond, FTrue)
                             effects.append(_GroundEffect(cond, adds, dels, conditional))
-                    ground = _GroundAction(pre, tuple(effects))
+                    ground = _GroundAction(pre, tuple(effects), key)
                     done[key] = ground
                     if len(done) > limit:
                         raise _TooBig
@@ -1443,8 +1451,19 @@ def _lmcut(init: frozenset[GAtom], goal: frozenset[GAtom],
            actions: Sequence[tuple[frozenset[GAtom], frozenset[GAtom]]]) -> int | None:
     """LM-cut (Helmert & Domshlak 2009) with unit costs for relaxed actions (pre, adds):
     an admissible estimate of the plan length, None when the goal is relaxed-unreachable."""
+    return _lmcut_cuts(init, goal, actions)[0]
+
+
+def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
+                actions: Sequence[tuple[frozenset[GAtom], frozenset[GAtom]]]
+                ) -> tuple[int | None, list[list[int]]]:
+    """LM-cut's value and its cuts: each cut is a list of indices into `actions`, and every
+    plan applies at least one action of every cut (a disjunctive action landmark). With unit
+    costs the cuts are pairwise disjoint, so their number is the value."""
     start: GAtom = ("@init", ())
-    acts = [(pre | {start}, adds) for pre, adds in actions if adds]
+    index = [i for i, (_pre, adds) in enumerate(actions) if adds]
+    acts = [(actions[i][0] | {start}, actions[i][1]) for i in index]
+    cuts: list[list[int]] = []
     end: GAtom = ("@goal", ())
     acts.append((frozenset(goal) | {start}, frozenset({end})))
     cost = [1] * (len(acts) - 1) + [0]
@@ -1479,9 +1498,9 @@ def _lmcut(init: frozenset[GAtom], goal: frozenset[GAtom],
                             h[add] = reach
                             heapq.heappush(heap, (reach, add))
         if end not in h:
-            return None if total == 0 else total
+            return (None if total == 0 else total), cuts
         if h[end] == 0:
-            return total
+            return total, cuts
         # precondition choice: a precondition of maximal h_max
         choice = [max(pre, key=lambda a: (h.get(a, 1 << 30), a)) for pre, _ in acts]
         applicable = [waiting[i] == 0 for i in range(len(acts))]
@@ -1510,39 +1529,66 @@ def _lmcut(init: frozenset[GAtom], goal: frozenset[GAtom],
         cut = [i for i, (_pre, adds) in enumerate(acts)
                if applicable[i] and choice[i] in before and adds & zone]
         if not cut:
-            return total
+            return total, cuts
         m = min(cost[i] for i in cut)
         if m <= 0:
-            return total
+            return total, cuts
         total += m
+        cuts.append([index[i] for i in cut if i < len(index)])
         for i in cut:
             cost[i] -= m
+
+
+@dataclass(frozen=True)
+class Landmarks:
+    """LM-cut of the initial state: `value`, an admissible lower bound on every plan's
+    length, and `cuts`, disjunctive action landmarks (every plan does at least one ground
+    action of every cut), as PDDL (name, arguments) pairs. Empty when the task was too big to
+    ground quickly."""
+
+    value: int = 0
+    cuts: tuple[tuple[GAtom, ...], ...] = ()
+
+
+def landmarks(domain_path: str | Path, problem_path: str | Path) -> Landmarks:
+    """LM-cut on the delete relaxation of the task (see `Landmarks`)."""
+    task = read_task(domain_path, problem_path)
+    actions, goal, static_names, _notes = _simplify_task(task, True)
+    static = {p: frozenset(args for name, args in task.init if name == p) for p in static_names}
+    init = frozenset(a for a in task.init if a[0] not in static)
+    if isinstance(goal, FFalse):
+        return Landmarks()
+    try:
+        ground = _ground_relaxed(actions, static, init)
+    except _TooBig:
+        return Landmarks()
+    relaxed: list[tuple[frozenset[GAtom], frozenset[GAtom]]] = []
+    owner: list[GAtom] = []
+    for g in ground:
+        parts = [eff for eff in g.effects if eff.adds]
+        if len(parts) == 1:
+            relaxed.append((g.pre | parts[0].cond, frozenset(parts[0].adds)))
+        elif parts:
+            # one relaxed action for all effects, their conditions dropped: one application
+            # pays for all of them (separate unit-cost parts would overcount, inadmissibly)
+            relaxed.append((g.pre, frozenset(a for eff in parts for a in eff.adds)))
+        else:
+            continue
+        owner.append(g.name)
+    goal_atoms = frozenset((c.pred, tuple(a[1] for a in c.args)) for c in _conjuncts(goal)
+                           if isinstance(c, FAtom) and all(a[0] == "c" for a in c.args)
+                           and c.pred not in static)
+    value, cuts = _lmcut_cuts(init, goal_atoms, relaxed)
+    if not value:
+        return Landmarks()
+    return Landmarks(value, tuple(tuple(sorted({owner[i] for i in cut})) for cut in cuts))
 
 
 def lower_bound(domain_path: str | Path, problem_path: str | Path) -> int:
     """An admissible lower bound on the length of every plan (LM-cut of the initial state on
     the delete relaxation; 0 when the task is too large to ground quickly). Solving from
     `min_horizon=lower_bound(...)` skips horizons that cannot have a plan."""
-    task = read_task(domain_path, problem_path)
-    actions, goal, static_names, _notes = _simplify_task(task, True)
-    static = {p: frozenset(args for name, args in task.init if name == p) for p in static_names}
-    init = frozenset(a for a in task.init if a[0] not in static)
-    try:
-        ground = _ground_relaxed(actions, static, init)
-    except _TooBig:
-        return 0
-    relaxed = []
-    for g in ground:
-        for eff in g.effects:
-            if eff.adds:
-                relaxed.append((g.pre | eff.cond, frozenset(eff.adds)))
-    goal_atoms = frozenset((c.pred, tuple(a[1] for a in c.args)) for c in _conjuncts(goal)
-                           if isinstance(c, FAtom) and all(a[0] == "c" for a in c.args)
-                           and c.pred not in static)
-    if isinstance(goal, FFalse):
-        return 0
-    value = _lmcut(init, goal_atoms, relaxed)
-    return value or 0
+    return landmarks(domain_path, problem_path).value
 
 
 # =========================================================================== names
@@ -2335,6 +2381,74 @@ def load_pddl(domain_path: str | Path, problem_path: str | Path, *,
     theory = check(parse_text(translation.text, sc_file_name(problem_path)))
     _remember(theory, translation.names)
     return theory
+
+
+def landmark_facts(marks: Landmarks, names: NameMap | Theory | None) -> str:
+    """The base facts of `encodings/landmarks.lp` for `marks`, in the `.sc` names of the
+    translation (`names`: its name map, or the theory `load_pddl` made). A landmark with an
+    action the map cannot name is left out whole: a smaller set of landmarks is still
+    sound, a landmark missing one of its actions would not be."""
+    mapping = name_map_of(names)
+    action_of = {pddl_name: sc for sc, pddl_name in mapping.actions}
+    object_of = {pddl_name: sc for sc, pddl_name in mapping.objects}
+    lines: list[str] = []
+    kept = 0
+    for cut in marks.cuts:
+        terms = []
+        for name, args in cut:
+            sc = action_of.get(name)
+            if sc is None:
+                break
+            objs = [object_of.get(a, a) for a in args]
+            terms.append(f"{sc}({','.join(objs)})" if objs else sc)
+        else:
+            lines.append(f"lm({kept}). " + " ".join(f"lm_act({kept},{t})." for t in terms))
+            kept += 1
+    if kept:
+        lines.append(f"lm_count({kept}).")
+    return "\n".join(lines)
+
+
+def landmark_program(program: Program, marks: Landmarks,
+                     names: NameMap | Theory | None) -> Program:
+    """`program` with the landmark constraints of `encodings/landmarks.lp` for `marks`."""
+    from .resources import encoding_parts
+
+    facts = landmark_facts(marks, names)
+    if not facts:
+        return program
+    parts = encoding_parts("landmarks.lp")
+    program = program.add("base", parts["base"] + facts + "\n")
+    return program.add("step", parts["step"]).add("check", parts["check"])
+
+
+def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
+               theory: Theory | None = None, use_landmarks: bool = True,
+               **options: Any) -> Result:
+    """A shortest plan of a PDDL task, as `cpmp solve DOMAIN PROBLEM` finds it.
+
+    The theory (`load_pddl`, or `theory` when already loaded) is compiled, and LM-cut of the
+    initial state (`landmarks`) gives two things: the first horizon (`min_horizon`, unless
+    given) and, with `use_landmarks`, the landmark constraints of `encodings/landmarks.lp`,
+    which let clingo refute horizons shorter than the optimum by counting. Both hold for
+    every plan, so the plan is as short as without them. The other options are those of
+    `sitcalc.solve_program` (timeout counts from this call)."""
+    import time
+
+    from .compile import compile_theory
+    from .solver import goal_formula, solve_program
+
+    started = options.pop("started", None) or time.perf_counter()
+    if theory is None:
+        theory = load_pddl(domain_path, problem_path)
+    marks = landmarks(domain_path, problem_path)
+    if "min_horizon" not in options:
+        options["min_horizon"] = min(marks.value, options.get("max_horizon", 50))
+    program = compile_theory(theory)
+    if use_landmarks:
+        program = landmark_program(program, marks, theory)
+    return solve_program(program, theory, goal=goal_formula(theory), started=started,
+                         **options)
 
 
 def _remember(theory: object, names: NameMap) -> None:

@@ -8,6 +8,7 @@ read from the `encodings/` folder next to `sitcalc/`.
 from __future__ import annotations
 
 import importlib.resources
+import re
 from pathlib import Path
 
 from .errors import CpmpError
@@ -29,3 +30,19 @@ def encoding_text(name: str) -> str:
     except OSError as error:
         message = f"the encoding {name!r} is missing from this installation: {error}"
         raise CpmpError(message) from None
+
+
+_HEADER = re.compile(r"^#program\s+(base|step|check)\s*(\(\s*t\s*\))?\s*\.\s*$", re.MULTILINE)
+
+
+def encoding_parts(name: str) -> dict[str, str]:
+    """The rules of `encodings/<name>` split by its `#program` lines into "base", "step" and
+    "check" (text before the first `#program` line belongs to base)."""
+    text = encoding_text(name)
+    parts = {"base": "", "step": "", "check": ""}
+    matches = list(_HEADER.finditer(text))
+    parts["base"] = text[: matches[0].start()] if matches else text
+    for i, match in enumerate(matches):
+        end = matches[i + 1].start() if i + 1 < len(matches) else len(text)
+        parts[match.group(1)] += text[match.end():end]
+    return {part: body.strip("\n") + "\n" for part, body in parts.items()}

@@ -11,6 +11,7 @@ from __future__ import annotations
 import importlib.util
 import re
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from types import ModuleType
 
@@ -277,6 +278,94 @@ def test_lower_bound_on_ipc_instances() -> None:
         assert 0 < bound <= optimal, (domain_name, problem_name)
     # LM-cut is exact on this miconic instance
     assert pddl.lower_bound(IPC / "miconic" / "domain.pddl", IPC / "miconic" / "s7-0.pddl") == 23
+
+
+def test_lower_bound_charges_an_action_once_for_all_its_effects() -> None:
+    # briefcase p2: one move achieves both goals through two conditional effects
+    domain, problem = DOMAINS / "briefcase" / "domain.pddl", DOMAINS / "briefcase" / "p2.pddl"
+    assert sim.shortest_plan_length(domain, problem) == 1
+    assert pddl.lower_bound(domain, problem) == 1
+
+
+def _plan_terms(plan: Sequence[str]) -> set[tuple[str, tuple[str, ...]]]:
+    return {sim.parse_plan_line(line) for line in plan}
+
+
+@pytest.mark.parametrize("name", SMALL)
+def test_every_plan_hits_every_landmark(name: str) -> None:
+    """The cuts are landmarks: plans found without them (no symmetry breaking, several
+    models, the optimal length and one more) each do an action of every cut."""
+    from sitcalc.solver import solve
+
+    domain, problem = files(name)
+    marks = pddl.landmarks(domain, problem)
+    optimal = sim.shortest_plan_length(domain, problem)
+    assert optimal is not None and marks.value == len(marks.cuts) <= optimal
+    theory = pddl.load_pddl(domain, problem, symmetry=False)
+    checked = 0
+    for length in (optimal, optimal + 1):
+        result = solve(theory, min_horizon=length, max_horizon=length, models=20,
+                       loop_check=False, timeout=60)
+        for plan in result.plans:
+            ipc = pddl.plan_to_ipc(plan, theory)
+            assert sim.validate(domain, problem, ipc).valid
+            done = _plan_terms(ipc)
+            for cut in marks.cuts:
+                assert done & set(cut), (name, cut, ipc)
+            checked += 1
+    assert checked > 0
+
+
+def test_landmark_cuts_are_disjoint_and_named_like_the_theory() -> None:
+    import clingo
+
+    from sitcalc.compile import compile_theory
+
+    for name in SMALL:
+        domain, problem = files(name)
+        marks = pddl.landmarks(domain, problem)
+        seen: set[tuple[str, tuple[str, ...]]] = set()
+        for cut in marks.cuts:
+            assert not seen & set(cut)
+            seen |= set(cut)
+        theory = pddl.load_pddl(domain, problem)
+        program = pddl.landmark_program(compile_theory(theory), marks, theory)
+        ctl = clingo.Control(["--warn=none"])
+        ctl.add("base", [], program.part_text("base"))
+        ctl.ground([("base", [])])
+        actions = {a.symbol.arguments[0] for a in ctl.symbolic_atoms.by_signature("action", 1)}
+        by_cut: dict[int, set[clingo.Symbol]] = {}
+        for atom in ctl.symbolic_atoms.by_signature("lm_act", 2):
+            index, action = atom.symbol.arguments
+            by_cut.setdefault(index.number, set()).add(action)
+        assert len(by_cut) == len(marks.cuts), name
+        for index, terms in by_cut.items():
+            # every cut names actions the compiled theory has (a misnamed cut would make
+            # every horizon unsatisfiable)
+            assert terms & actions, (name, index, terms)
+
+
+@pytest.mark.parametrize("name", SMALL)
+def test_solve_pddl_with_landmarks_is_optimal(name: str) -> None:
+    domain, problem = files(name)
+    result = pddl.solve_pddl(domain, problem, timeout=60, max_horizon=30)
+    assert result.status is Status.PLAN_FOUND, result.reason
+    ipc = pddl.plan_to_ipc(result.plan or (), pddl.load_pddl(domain, problem))
+    assert sim.validate(domain, problem, ipc).valid
+    assert result.horizon == sim.shortest_plan_length(domain, problem)
+
+
+def test_landmarks_refute_the_horizons_below_the_optimum_on_logistics() -> None:
+    if not IPC.is_dir():
+        pytest.skip("IPC instances not available")
+    domain = IPC / "logistics00" / "domain.pddl"
+    problem = IPC / "logistics00" / "probLOGISTICS-4-1.pddl"
+    result = pddl.solve_pddl(domain, problem, timeout=60)
+    assert result.status is Status.PLAN_FOUND and result.horizon == 19
+    steps = [(s.horizon, s.result) for s in result.stats.steps]
+    assert steps == [(17, "UNSAT"), (18, "UNSAT"), (19, "SAT")]
+    ipc = pddl.plan_to_ipc(result.plan or (), pddl.load_pddl(domain, problem))
+    assert sim.validate(domain, problem, ipc).valid
 
 
 def test_baseline_encoding_solves_a_strips_instance() -> None:
