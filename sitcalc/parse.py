@@ -23,6 +23,7 @@ Conventions of the parser output (the checker refines them, see `ast.py`):
 from __future__ import annotations
 
 import functools
+import logging
 import os
 import re
 import threading
@@ -118,15 +119,52 @@ def _parser() -> Lark:
     global _PARSER, _BUILDER
     if _PARSER is None:
         _BUILDER = _Builder()
-        _PARSER = Lark(
-            _GRAMMAR.read_text(encoding="utf-8"),
-            parser="lalr",
-            lexer=_Lexer,
-            maybe_placeholders=True,
-            transformer=_BUILDER,
-            start=list(_STARTS),
-        )
+        options: dict[str, Any] = {
+            "parser": "lalr",
+            "lexer": _Lexer,
+            "maybe_placeholders": True,
+            "transformer": _BUILDER,
+            "start": list(_STARTS),
+        }
+        grammar = _GRAMMAR.read_text(encoding="utf-8")
+        cache = _table_cache()
+        if cache is None:
+            _PARSER = Lark(grammar, **options)
+        else:
+            # lark keeps the LALR tables in `cache` (checked against a hash of the grammar,
+            # the options and lark's version; a bad file is rebuilt): building them is most
+            # of the start-up time. Lark logs a failed read or write with a traceback, which
+            # is not for users: its logger is quiet meanwhile.
+            lark_log = logging.getLogger("lark")
+            level = lark_log.level
+            lark_log.setLevel(logging.CRITICAL + 1)
+            try:
+                _PARSER = Lark(grammar, cache=str(cache), **options)
+            finally:
+                lark_log.setLevel(level)
     return _PARSER
+
+
+def _table_cache() -> Path | None:
+    """Where the parse tables are cached: `$CPMP_CACHE_DIR`, else `$XDG_CACHE_HOME/cpmp`,
+    else `~/.cache/cpmp` (as the motion cache), or None when it cannot be created.
+    `CPMP_NO_PARSER_CACHE=1` turns the cache off."""
+    if os.environ.get("CPMP_NO_PARSER_CACHE"):
+        return None
+    root = os.environ.get("CPMP_CACHE_DIR")
+    if not root:
+        xdg = os.environ.get("XDG_CACHE_HOME")
+        root = str(Path(xdg) / "cpmp") if xdg else str(Path.home() / ".cache" / "cpmp")
+    try:
+        Path(root).mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return None
+    import hashlib
+
+    import lark
+
+    key = hashlib.sha256(f"{_GRAMMAR.read_bytes()!r}{lark.__version__}".encode()).hexdigest()
+    return Path(root) / f"sc-grammar-{key[:16]}.lark"
 
 
 # --------------------------------------------------------------------------- lexer

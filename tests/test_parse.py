@@ -1001,3 +1001,32 @@ def test_grammar_lark_stands_alone_with_lark_s_own_lexer() -> None:
         ours = [s for s in fast if s.pos.file == str(path)]  # without included ones
         assert list(statements) == ours
         assert [s.pos for s in statements] == [s.pos for s in ours]
+
+
+# --------------------------------------------------------------------------- the table cache
+
+
+def _check_in_fresh_process(path: Path, cache: Path) -> tuple[int, str, str]:
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "CPMP_CACHE_DIR": str(cache)}
+    env.pop("CPMP_NO_PARSER_CACHE", None)
+    proc = subprocess.run([sys.executable, "-m", "sitcalc", "check", str(path)], env=env,
+                          capture_output=True, text=True, timeout=120)
+    return proc.returncode, proc.stdout, proc.stderr
+
+
+def test_parse_tables_are_cached_and_a_corrupt_cache_is_rebuilt_quietly(tmp_path: Path) -> None:
+    theory = tmp_path / "t.sc"
+    theory.write_text("fluent on.\naction flip.\nflip causes on.\ngoal on.\n")
+    cache = tmp_path / "cache"
+    code, out, err = _check_in_fresh_process(theory, cache)
+    assert code == 0 and err == "", err
+    files = list(cache.glob("sc-grammar-*.lark"))
+    assert len(files) == 1 and files[0].stat().st_size > 1000
+    files[0].write_bytes(b"not a pickle\n\x00garbage")
+    code, out2, err = _check_in_fresh_process(theory, cache)
+    assert code == 0 and err == "" and out2 == out  # rebuilt, nothing printed
+    assert files[0].stat().st_size > 1000  # and written again
