@@ -9,10 +9,10 @@ For every instance of the suite (default `../shared/benchmarks/ipc` relative to 
 `--suite DIR`; a domain is a folder with `domain.pddl`, or with `<problem>-domain.pddl` /
 `domain_<problem>.pddl` files) it runs, one after the other on the same machine:
 
-* `cpmp`      translate -> parse -> check -> compile -> clingo's incremental loop
-              (`sitcalc.pddl.load_pddl` + `sitcalc.solver.solve`), as `cpmp solve D P` does;
-* `cpmp-lb`   the same, solving from `min_horizon = sitcalc.pddl.lower_bound(D, P)` (LM-cut,
-              admissible; its time counts);
+* `cpmp`      what `cpmp solve D P` does (`sitcalc.pddl.solve_pddl`): translate -> parse ->
+              check -> compile -> LM-cut landmark constraints -> clingo's incremental loop from
+              `min_horizon` = the LM-cut value;
+* `cpmp-lb`   the same without the landmark constraints (only `min_horizon` from LM-cut);
 * `cpmp-plain` the literal translation: no state invariants, no symmetry breaking (the
               fair comparison with the baseline for the compile overhead);
 * `baseline`  the same incremental loop (`sitcalc.solver.solve_program`) on the hand-written
@@ -278,12 +278,20 @@ def worker(kind: str, domain: str, problem: str, timeout: float, clingo_args: li
             plain = kind == "cpmp-plain"
             theory = pddl.load_pddl(domain, problem, invariants=not plain, symmetry=not plain)
             out["translate_seconds"] = time.perf_counter() - start
-            bound = pddl.lower_bound(domain, problem) if kind == "cpmp-lb" else 0
-            out["min_horizon"] = bound
             remaining = max(timeout - (time.perf_counter() - start), 0.1)
-            result = solve(theory, timeout=remaining, clingo_args=clingo_args,
-                           loop_check=loop_check, max_horizon=max(max_horizon, bound),
-                           min_horizon=bound)
+            if plain:
+                out["min_horizon"] = 0
+                result = solve(theory, timeout=remaining, clingo_args=clingo_args,
+                               loop_check=loop_check, max_horizon=max_horizon)
+            else:
+                # the timeout counts from the worker's start, translation included
+                result = pddl.solve_pddl(domain, problem, theory=theory,
+                                         use_landmarks=kind == "cpmp", timeout=timeout,
+                                         clingo_args=clingo_args, loop_check=loop_check,
+                                         max_horizon=max_horizon, started=start)
+                extra = dict(result.stats.extra)
+                out["min_horizon"] = extra.get("lower_bound", 0)
+                out["landmarks"] = extra.get("landmarks", 0)
             plan = pddl.plan_to_ipc(result.plan or (), theory)
         elif kind == "baseline":
             try:
@@ -609,6 +617,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                                args.instances.split(",") if args.instances else None)
     if not instances:
         parser.error(f"no instances found under {suite}")
+    # An installed cpmp has its bytecode compiled (pip does it); a source checkout run with
+    # PYTHONDONTWRITEBYTECODE=1 would compile every module again in every run.
+    import compileall
+
+    import sitcalc
+
+    compileall.compile_dir(Path(sitcalc.__file__).parent, quiet=1)
     print(f"# {len(instances)} instances from {suite}; time limit {args.timeout:g} s; "
           f"clingo args {args.clingo_arg or 'default'}; loop check "
           f"{'off' if args.no_loop_check else 'on'}", flush=True)

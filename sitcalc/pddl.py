@@ -31,6 +31,7 @@ Mapping (docs/pddl.md has the details):
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import re
 import sys
@@ -58,6 +59,7 @@ __all__ = [
     "load_pddl",
     "lower_bound",
     "name_map_of",
+    "named_cuts",
     "plan_to_ipc",
     "solve_pddl",
     "translate",
@@ -2383,16 +2385,15 @@ def load_pddl(domain_path: str | Path, problem_path: str | Path, *,
     return theory
 
 
-def landmark_facts(marks: Landmarks, names: NameMap | Theory | None) -> str:
-    """The base facts of `encodings/landmarks.lp` for `marks`, in the `.sc` names of the
-    translation (`names`: its name map, or the theory `load_pddl` made). A landmark with an
-    action the map cannot name is left out whole: a smaller set of landmarks is still
-    sound, a landmark missing one of its actions would not be."""
+def named_cuts(marks: Landmarks, names: NameMap | Theory | None) -> list[list[str]]:
+    """The cuts of `marks` as ground `.sc` action terms, in the names of the translation
+    (`names`: its name map, or the theory `load_pddl` made). A cut with an action the map
+    cannot name is left out whole: fewer landmarks are still sound, a landmark missing one
+    of its actions would not be."""
     mapping = name_map_of(names)
     action_of = {pddl_name: sc for sc, pddl_name in mapping.actions}
     object_of = {pddl_name: sc for sc, pddl_name in mapping.objects}
-    lines: list[str] = []
-    kept = 0
+    cuts: list[list[str]] = []
     for cut in marks.cuts:
         terms = []
         for name, args in cut:
@@ -2402,10 +2403,17 @@ def landmark_facts(marks: Landmarks, names: NameMap | Theory | None) -> str:
             objs = [object_of.get(a, a) for a in args]
             terms.append(f"{sc}({','.join(objs)})" if objs else sc)
         else:
-            lines.append(f"lm({kept}). " + " ".join(f"lm_act({kept},{t})." for t in terms))
-            kept += 1
-    if kept:
-        lines.append(f"lm_count({kept}).")
+            cuts.append(terms)
+    return cuts
+
+
+def landmark_facts(marks: Landmarks, names: NameMap | Theory | None) -> str:
+    """The base facts of `encodings/landmarks.lp` for the `named_cuts` of `marks`."""
+    cuts = named_cuts(marks, names)
+    lines = [f"lm({i}). " + " ".join(f"lm_act({i},{t})." for t in terms)
+             for i, terms in enumerate(cuts)]
+    if cuts:
+        lines.append(f"lm_count({len(cuts)}).")
     return "\n".join(lines)
 
 
@@ -2445,10 +2453,14 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     if "min_horizon" not in options:
         options["min_horizon"] = min(marks.value, options.get("max_horizon", 50))
     program = compile_theory(theory)
+    used = 0
     if use_landmarks:
         program = landmark_program(program, marks, theory)
-    return solve_program(program, theory, goal=goal_formula(theory), started=started,
-                         **options)
+        used = len(named_cuts(marks, theory))
+    result = solve_program(program, theory, goal=goal_formula(theory), started=started,
+                           **options)
+    extra = result.stats.extra + (("lower_bound", marks.value), ("landmarks", used))
+    return dataclasses.replace(result, stats=dataclasses.replace(result.stats, extra=extra))
 
 
 def _remember(theory: object, names: NameMap) -> None:
