@@ -21,12 +21,15 @@ module puts the roadmap into the theory before factoring it, as the paper's BAT'
 * **FactoredPlan.** `sitcalc.factored.solve_factored` on BAT'. Since the guards read the
   shared atoms of the transition's source label, the interaction graph of BAT' joins the
   atoms that one room's transitions tie together: the tree reflects the geometry.
-* **Check and decode.** The root plan is fixed in the motion program of the *original*
-  problem (`motion.cpmp.check_plan`); the first step motion cannot realize is named in a
+* **Check and decode.** The root plan is realized by motion in the *original* problem:
+  `realize` follows encodings/cpmp.lp with the actions fixed, directly on the motion facts
+  (the logic states are known, so this is a forward pass over the regions; `realizer=
+  "clingo"` grounds the motion program with the plan fixed instead, which costs about what
+  the monolithic solve costs). The first step motion cannot realize is named in a
   NO_PLAN_WITHIN_HORIZON result (or, with `fallback=True`, the monolithic `motion.cpmp.plan`
-  runs and the result says so). A realizable plan is decoded exactly as `motion.cpmp.plan`
-  decodes its own (one solve with the plan fixed, keeping `at/use/present/sval`), so `cpmp
-  plan --factored` runs LocalPlan and the validation unchanged.
+  runs and the result says so). A realized plan gives the atoms `motion.cpmp.plan` decodes
+  (`at/use/present/sval`), so `cpmp plan --factored` runs LocalPlan and the validation by
+  replay unchanged.
 
 `partition_hook(theory, world_path)` gives `sitcalc.factored.partition` the extra cliques a
 world adds: for every class of source regions with one label (a room of the glasshouse), the
@@ -419,11 +422,15 @@ def _with_extra(result: Result, status: Status | None = None, reason: str | None
 
 def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
          diagnostics: Diagnostics | None = None, depth: int = 2, fallback: bool = False,
-         **solve_options: Any) -> CpmpResult:
+         realizer: str = "direct", **solve_options: Any) -> CpmpResult:
     """FactoredPlan over BAT' (module text); returns the `CpmpResult` `motion.cpmp.plan`
     returns. `solve_options`: `max_horizon`, `timeout`, `clingo_args`, `heuristic` go to
     `sitcalc.factored.solve_factored`; the monolithic options (`min_horizon`, `models`,
     `on_step`, `loop_check`) are used only by the fallback.
+
+    `realizer`: how the logic plan is realized by motion and decoded: "direct" (`realize`,
+    on the motion facts in Python) or "clingo" (the motion program ground to the plan's
+    length with the plan fixed; `check_plan` names the blocked step).
 
     `stats.extra` of the result: everything `solve_factored` reports plus `motion_guards`
     (how many ground actions got one), `motion_checked` (the plan was fixed in the motion
@@ -433,6 +440,8 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
 
     from . import cpmp as C
 
+    if realizer not in ("direct", "clingo"):
+        raise SolveError(f"unknown realizer {realizer!r}; expected direct or clingo")
     seconds: list[tuple[str, float]] = []
     t0 = time.perf_counter()
     diag = diagnostics if diagnostics is not None else diagnose(problem)
@@ -466,22 +475,28 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
         return give_up(logic, logic.reason or logic.status.value)
     actions = tuple(logic.plan)
     t0 = time.perf_counter()
-    program = motion_program(problem, formula)
-    try:
-        atoms = _realize(program, actions, _deadline(solve_options))
-    except _RealizeTimeout as why:
-        seconds.append(("motion_check", time.perf_counter() - t0))
-        out = _with_extra(logic, Status.TIMEOUT, f"time-out realizing the factored plan by "
-                          f"motion ({why})", (), **info)
-        out = replace(out, horizon=None)
-        return CpmpResult(Status.TIMEOUT, None, out, start, diagnostics=diag,
-                          seconds=tuple(seconds))
-    blocked = None
-    if atoms is None:  # not realizable: which step, as check_plan says
-        blocked = check_plan(problem, actions, program)
-        if blocked is None:
-            raise SolveError("internal: the factored plan is realized step by step but not "
-                             f"with its goal in the motion encoding: {' '.join(actions)}")
+    blocked: int | None
+    if realizer == "direct":
+        blocked, found = realize(problem, actions)
+        atoms: list[str] | None = None if blocked is not None else found
+    else:
+        program = motion_program(problem, formula)
+        try:
+            atoms = _realize(program, actions, _deadline(solve_options))
+        except _RealizeTimeout as why:
+            seconds.append(("motion_check", time.perf_counter() - t0))
+            out = _with_extra(logic, Status.TIMEOUT, f"time-out realizing the factored plan "
+                              f"by motion ({why})", (), **info)
+            out = replace(out, horizon=None)
+            return CpmpResult(Status.TIMEOUT, None, out, start, diagnostics=diag,
+                              seconds=tuple(seconds))
+        blocked = None
+        if atoms is None:  # not realizable: which step, as check_plan says
+            blocked = check_plan(problem, actions, program)
+            if blocked is None:
+                raise SolveError("internal: the factored plan is realized step by step but "
+                                 f"not with its goal in the motion encoding: "
+                                 f"{' '.join(actions)}")
     seconds.append(("motion_check", time.perf_counter() - t0))
     if blocked is not None:
         reason = (f"the factored plan of {len(actions)} actions cannot be realized by motion: "
@@ -498,6 +513,96 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
     result = _with_extra(logic, motion_checked=True, **info)
     return CpmpResult(Status.PLAN_FOUND, actions, result, start, steps, present, valuations,
                       diag, tuple(seconds))
+
+
+def realize(problem: CpmpProblem, actions: Sequence[str]) -> tuple[int | None, list[str]]:
+    """Realize a fixed plan of the theory by motion, directly on the extracted motion facts
+    (no clingo): the semantics of encodings/cpmp.lp with the actions known. The logic states
+    are the plan's (`evaluate.execute`), so the shared valuation and the present obstacles of
+    every state are known; the robot's possible regions are propagated forward (an action
+    that switches shared atoms: moves within the old state through usable regions and
+    crossable links to a transition's source, the transition's obstacles absent in both
+    states, its target usable in the new state; any other action: the robot stays, its
+    region usable in the new state) and one run is read back.
+
+    Returns (None, atoms) with the atoms the decoder reads (`at/use/present/sval`, as
+    clingo prints them), or (t, []) when step t (1-based) cannot be realized. The same
+    answer as `motion.cpmp.check_plan` plus the decoding solve (which ground the motion
+    program to the plan's length twice): tests/test_factored_world.py compares them."""
+    from sitcalc.evaluate import atom_str, execute, holds
+
+    from . import cpmp as C
+    from .extract import asp_atom, asp_name
+
+    theory, ex = problem.theory, problem.extraction
+    run = execute(theory, list(actions))
+    if not run.ok:
+        return (run.index + 1 if run.index is not None else 1), []
+    shared_names = {sig.name for sig in theory.shared}
+    labeled = set(ex.atoms)
+    sval = [frozenset(a for a in (asp_atom(atom_str(x)) for x in state.true
+                                  if x[0] in shared_names) if a in labeled)
+            for state in run.states]
+    conditions = {o.name: C._check_condition(theory, problem.world, o.name,
+                                             o.condition_text or "", o.condition)
+                  for o in problem.world.movable_obstacles}
+    present = [frozenset(name for name, phi in conditions.items() if holds(theory, phi, s))
+               for s in run.states]
+    regions = {r.id: r for r in ex.regions}
+    links: dict[str, list[tuple[str, frozenset[str]]]] = {}
+    for link in ex.links:
+        links.setdefault(link.a, []).append((link.b, link.needs_clear))
+        links.setdefault(link.b, []).append((link.a, link.needs_clear))
+    out_of: dict[str, list[Any]] = {}
+    for x in ex.transitions:
+        out_of.setdefault(x.source, []).append(x)
+
+    def ok(region: str, t: int) -> bool:
+        r = regions[region]
+        return r.label == sval[t] and not (r.blocked & present[t])
+
+    n = len(actions)
+    # back[t][region] = (region at t-1, transition used or None)
+    back: list[dict[str, tuple[str, str | None]]] = [{ex.start_region: (ex.start_region, None)}]
+    for t in range(1, n + 1):
+        here: dict[str, tuple[str, str | None]] = {}
+        if sval[t] == sval[t - 1]:
+            for region in back[t - 1]:
+                if ok(region, t):
+                    here[region] = (region, None)
+        else:
+            origin: dict[str, str] = {}
+            queue = list(back[t - 1])
+            for region in queue:
+                origin[region] = region
+            for region in queue:  # grows while it is read: a breadth-first search
+                for other, clear in links.get(region, ()):
+                    if other not in origin and not (clear & present[t - 1]) and ok(other, t - 1):
+                        origin[other] = origin[region]
+                        queue.append(other)
+            for source, first in origin.items():
+                for x in out_of.get(source, ()):
+                    if x.needs_clear & (present[t - 1] | present[t]):
+                        continue
+                    if x.target not in here and ok(x.target, t):
+                        here[x.target] = (first, x.id)
+        if not here:
+            return t, []
+        back.append(here)
+    region = min(back[n])
+    at = [""] * (n + 1)
+    use: dict[int, str] = {}
+    for t in range(n, 0, -1):
+        at[t] = region
+        region, x_id = back[t][region]
+        if x_id is not None:
+            use[t] = x_id
+    at[0] = region
+    atoms = [f"at({at[t]},{t})" for t in range(n + 1)]
+    atoms += [f"use({x},{t})" for t, x in use.items()]
+    atoms += [f"present({asp_name(o)},{t})" for t in range(n + 1) for o in sorted(present[t])]
+    atoms += [f"sval({a},{t})" for t in range(n + 1) for a in sorted(sval[t])]
+    return None, atoms
 
 
 def _deadline(options: Mapping[str, Any]) -> float | None:

@@ -15,6 +15,7 @@ from typing import Any
 
 import pytest
 
+from sitcalc.errors import SolveError
 from sitcalc.evaluate import execute
 from sitcalc.result import Status
 
@@ -201,8 +202,7 @@ def test_unrealizable_factored_plan_is_reported_or_falls_back(
     fallback=True the monolithic plan is returned and the fallback recorded."""
     import motion.factored as MF
 
-    monkeypatch.setattr(MF, "_realize", lambda program, actions, deadline=None: None)
-    monkeypatch.setattr(MF, "check_plan", lambda problem, actions, program=None: 2)
+    monkeypatch.setattr(MF, "realize", lambda problem, actions: (2, []))
     r = MF.plan(glass)
     assert r.status is Status.NO_PLAN_WITHIN_HORIZON and r.plan is None
     assert "step 2" in r.result.reason and "cannot be realized by motion" in r.result.reason
@@ -237,3 +237,61 @@ def test_cli_plan_factored(monkeypatch: pytest.MonkeyPatch, capsys: pytest.Captu
     assert data["validation"]["validated"] is True
     assert data["stats"]["factored"] is True and data["stats"]["motion_checked"] is True
     assert out_file.is_file()
+
+
+def _clingo_realization(problem: Any, actions: tuple[str, ...]) -> tuple[int | None, Any]:
+    """check_plan and the decoding solve of motion.cpmp (the clingo way)."""
+    import sitcalc
+    from motion import cpmp as C
+    from sitcalc.solver import goal_formula
+
+    program = C.motion_program(problem)
+    blocked = C.check_plan(problem, actions, program)
+    if blocked is not None:
+        return blocked, None
+    n = len(actions)
+    decoded = sitcalc.solve_program(C._fixed(program, actions), theory=problem.theory,
+                                    goal=goal_formula(problem.theory),
+                                    keep_atoms=("at", "use", "present", "sval"),
+                                    min_horizon=n, max_horizon=n, loop_check=False)
+    return None, decoded
+
+
+@pytest.mark.parametrize("which", ["glass", "phone"])
+def test_direct_realizer_agrees_with_the_motion_program(which: str, request: Any) -> None:
+    import sitcalc
+    from motion import cpmp as C
+    from motion.factored import realize
+
+    problem = request.getfixturevalue(which)
+    mono = C.plan(problem)
+    logic = sitcalc.solve(problem.theory)
+    assert mono.plan is not None and logic.plan is not None
+    # a realizable plan: the same regions' labels and obstacles as the clingo decoding,
+    # and a trajectory that validates by replay
+    blocked, atoms = realize(problem, mono.plan)
+    assert blocked is None
+    expected, decoded = _clingo_realization(problem, mono.plan)
+    assert expected is None and decoded.atoms
+    steps, present, valuations = C._decode(atoms, mono.plan, problem.extraction.start_region)
+    _, present2, valuations2 = C._decode(decoded.atoms[0], mono.plan,
+                                          problem.extraction.start_region)
+    assert present == present2 and valuations == valuations2
+    assert [s.transition is None for s in steps] == [
+        v == valuations[i] for i, v in enumerate(valuations[1:])]
+    # the logic-only plan (through d2 in the glasshouse; pushes without releases on the
+    # phone) is refused at the same step
+    blocked, atoms = realize(problem, logic.plan)
+    expected, _ = _clingo_realization(problem, logic.plan)
+    assert blocked == expected is not None and atoms == []
+
+
+def test_direct_realization_validates_by_replay(glass: Any) -> None:
+    from motion.factored import plan
+
+    for realizer in ("direct", "clingo"):
+        r = plan(glass, realizer=realizer)
+        assert r.status is Status.PLAN_FOUND and r.plan is not None
+        assert _validate(glass, r).goal_reached
+    with pytest.raises(SolveError, match="realizer"):
+        plan(glass, realizer="nope")
