@@ -35,6 +35,7 @@ import dataclasses
 import itertools
 import re
 import sys
+import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -1457,11 +1458,13 @@ def _lmcut(init: frozenset[GAtom], goal: frozenset[GAtom],
 
 
 def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
-                actions: Sequence[tuple[frozenset[GAtom], frozenset[GAtom]]]
-                ) -> tuple[int | None, list[list[int]]]:
+                actions: Sequence[tuple[frozenset[GAtom], frozenset[GAtom]]],
+                deadline: float | None = None) -> tuple[int | None, list[list[int]]]:
     """LM-cut's value and its cuts: each cut is a list of indices into `actions`, and every
     plan applies at least one action of every cut (a disjunctive action landmark). With unit
-    costs the cuts are pairwise disjoint, so their number is the value."""
+    costs the cuts are pairwise disjoint, so their number is the value. Past `deadline` (a
+    `time.perf_counter()` value) it stops with the cuts found so far: each is a landmark
+    already, so their number is still an admissible bound."""
     start: GAtom = ("@init", ())
     index = [i for i, (_pre, adds) in enumerate(actions) if adds]
     acts = [(actions[i][0] | {start}, actions[i][1]) for i in index]
@@ -1475,6 +1478,8 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
             by_pre.setdefault(atom, []).append(i)
     total = 0
     while True:
+        if deadline is not None and total and time.perf_counter() > deadline:
+            return total, cuts
         # h_max by a Dijkstra-like sweep
         import heapq
 
@@ -1552,8 +1557,11 @@ class Landmarks:
     cuts: tuple[tuple[GAtom, ...], ...] = ()
 
 
-def landmarks(domain_path: str | Path, problem_path: str | Path) -> Landmarks:
-    """LM-cut on the delete relaxation of the task (see `Landmarks`)."""
+def landmarks(domain_path: str | Path, problem_path: str | Path, *,
+              time_limit: float | None = None) -> Landmarks:
+    """LM-cut on the delete relaxation of the task (see `Landmarks`). With `time_limit`
+    (seconds), LM-cut stops after it with the cuts found so far (fewer, all valid)."""
+    deadline = None if time_limit is None else time.perf_counter() + time_limit
     task = read_task(domain_path, problem_path)
     actions, goal, static_names, _notes = _simplify_task(task, True)
     static = {p: frozenset(args for name, args in task.init if name == p) for p in static_names}
@@ -1580,7 +1588,7 @@ def landmarks(domain_path: str | Path, problem_path: str | Path) -> Landmarks:
     goal_atoms = frozenset((c.pred, tuple(a[1] for a in c.args)) for c in _conjuncts(goal)
                            if isinstance(c, FAtom) and all(a[0] == "c" for a in c.args)
                            and c.pred not in static)
-    value, cuts = _lmcut_cuts(init, goal_atoms, relaxed)
+    value, cuts = _lmcut_cuts(init, goal_atoms, relaxed, deadline)
     if not value:
         return Landmarks()
     return Landmarks(value, tuple(tuple(sorted({owner[i] for i in cut})) for cut in cuts))
@@ -2430,6 +2438,9 @@ def landmark_program(program: Program, marks: Landmarks,
     return program.add("step", parts["step"]).add("check", parts["check"])
 
 
+LANDMARK_SECONDS = 30.0
+
+
 def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
                theory: Theory | None = None, use_landmarks: bool = True,
                **options: Any) -> Result:
@@ -2441,15 +2452,17 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     which let clingo refute horizons shorter than the optimum by counting. Both hold for
     every plan, so the plan is as short as without them. The other options are those of
     `sitcalc.solve_program` (timeout counts from this call)."""
-    import time
-
     from .compile import compile_theory
     from .solver import goal_formula, solve_program
 
     started = options.pop("started", None) or time.perf_counter()
     if theory is None:
         theory = load_pddl(domain_path, problem_path)
-    marks = landmarks(domain_path, problem_path)
+    timeout = options.get("timeout")
+    # LM-cut gets a fifth of the time limit (at most LANDMARK_SECONDS): stopped early it
+    # gives fewer landmarks and a lower bound that is still admissible
+    budget = LANDMARK_SECONDS if timeout is None else min(LANDMARK_SECONDS, timeout / 5)
+    marks = landmarks(domain_path, problem_path, time_limit=budget)
     if "min_horizon" not in options:
         options["min_horizon"] = min(marks.value, options.get("max_horizon", 50))
     program = compile_theory(theory)

@@ -316,6 +316,18 @@ def test_every_plan_hits_every_landmark(name: str) -> None:
     assert checked > 0
 
 
+def test_landmarks_stopped_by_their_time_limit_keep_the_cuts_found() -> None:
+    if not IPC.is_dir():
+        pytest.skip("IPC instances not available")
+    domain = IPC / "logistics00" / "domain.pddl"
+    problem = IPC / "logistics00" / "probLOGISTICS-5-0.pddl"
+    full = pddl.landmarks(domain, problem)
+    cut_short = pddl.landmarks(domain, problem, time_limit=0.0)
+    assert full.value == 25 and len(full.cuts) == 25
+    assert cut_short.value == len(cut_short.cuts) == 1  # one iteration, then the limit
+    assert cut_short.cuts[0] == full.cuts[0]
+
+
 def test_landmark_cuts_are_disjoint_and_named_like_the_theory() -> None:
     import clingo
 
