@@ -13,7 +13,7 @@
 #defined cause_pos/2.   #defined cause_neg/2.    #defined assign/3.
 #defined r_true/1.      #defined r_false/1.      #defined r_val/2.
 #defined r_occ/1.       #defined goal/1.         #defined goal_reachable/0.
-#defined const_t/1.
+#defined const_t/1.      #defined poss_inline/1.
 
 % Relaxed reachability (delete relaxation with both polarities): r_true(F) / r_false(F) /
 % r_val(F,V) over-approximate what holds in some reachable state, r_occ(A) the actions that
@@ -30,9 +30,10 @@ action(A)  :- r_occ(A).
 % `#show occurs/2.`, which clingo reports as unused when base is grounded alone.
 #show occurs(A,t) : occurs(A,t).
 
-% One action a step, and only a possible one (poss/2 is evaluated in state t-1).
+% One action a step, and only a possible one (poss/2 is evaluated in state t-1). An action
+% whose precondition the compiler inlined (poss_inline/1) has constraints on occurs/2 instead.
 1 { occurs(A,t) : action(A) } 1.
-:- occurs(A,t), not poss(A,t).
+:- occurs(A,t), not poss(A,t), not poss_inline(A).
 
 % Relational fluents defined by effect axioms: Reiter's explanation closure,
 % F(do(A,S)) <-> gamma+ | F(S) & ~gamma-  (causing and cancelling leaves F true).

@@ -1173,8 +1173,9 @@ class Compiler:
             by_action.setdefault(ax.action.name, []).append(ax)
         for sig in self.theory.actions:
             axioms = by_action.get(sig.name, [])
+            inline = len(axioms) == 1 and _covers_all(axioms[0])
             for ax in axioms:
-                self.compile_poss(ax)
+                self.compile_poss(ax, inline)
             self.compile_default_poss(sig, axioms)
 
     def compile_default_poss(self, sig: Signature, axioms: list[PossAxiom]) -> None:
@@ -1204,7 +1205,13 @@ class Compiler:
         what = "no precondition axiom" if not axioms else "not covered by its axiom"
         self.emit(f"% action {sig.name}: {what}, always possible", st)
 
-    def compile_poss(self, ax: PossAxiom) -> None:
+    def compile_poss(self, ax: PossAxiom, inline: bool = False) -> None:
+        """`poss(a(X),t) :- action(a(X)), <body at t-1>.` (one rule per disjunct). With
+        `inline` (the action's only axiom, for all its ground actions) and a body that is one
+        conjunction over the action's own variables, each literal becomes a constraint on
+        occurs/2 instead, and poss/2 is not derived for the action (`poss_inline(A)` in
+        base): clingo then propagates a false precondition literal straight to the action,
+        with no auxiliary atom per action and step."""
         free = list(term_var_nodes(ax.action)) + list(free_var_nodes(ax.body))
         st = self.stmt(ax.action, ax.body, free=free)
         ctx = self.ctx(st, ZERO, "base", relaxed=True)
@@ -1213,8 +1220,17 @@ class Compiler:
             self.add_rule(st, "base", pos("r_occ", head), looks + body)
         ctx = self.ctx(st, PREV, "step")
         head, looks = self.term(st, ax.action, ctx)
-        for body in self.bodies(st, ax.body, ctx, True):
-            self.add_rule(st, "step", pos("poss", head, T), [pos("action", head)] + looks + body)
+        bodies = list(self.bodies(st, ax.body, ctx, True))
+        own = set(term_vars(head))
+        if (inline and not looks and len(bodies) == 1
+                and all(lit.kind != "cond" and set(lit.vars()) <= own for lit in bodies[0])):
+            self.add_rule(st, "base", pos("poss_inline", head), [pos("action", head)])
+            for lit in bodies[0]:
+                self.add_rule(st, "step", None, [pos("occurs", head, T), negate(lit)])
+        else:
+            for body in bodies:
+                self.add_rule(st, "step", pos("poss", head, T),
+                              [pos("action", head)] + looks + body)
         self.emit(_comment(ax.pos, show_statement(ax, self.sort_by_set)), st)
 
     def compile_effect(self, ax: EffectAxiom) -> None:
@@ -1390,6 +1406,13 @@ class Compiler:
 
 
 # =========================================================================== helpers
+
+
+def _covers_all(ax: PossAxiom) -> bool:
+    """The axiom's head is the action with pairwise different variables: it is the
+    precondition of every ground action of the symbol."""
+    names = [arg.name for arg in ax.action.args if isinstance(arg, Var)]
+    return len(names) == len(ax.action.args) and len(set(names)) == len(names)
 
 
 def fold_compare(lit: Lit) -> bool | None:

@@ -598,3 +598,45 @@ def test_uncommon_variable_names() -> None:
     rules = [line for line in program.text().splitlines() if not line.startswith("%")]
     assert not [line for line in rules if "_x" in line]
     assert shortest(program) == (2, {("mk(a)", "mk(b)"), ("mk(b)", "mk(a)")})
+
+
+# --------------------------------------------------------------------------- inlined preconditions
+
+INLINE = """
+sort block = {a, b, c}.
+fluent clear(block).
+fluent on(block, block).
+fluent holding(block).
+action pick(block).
+action put(block, block).
+poss(pick(X), S) <-> clear(X) & ~holding(X).
+poss(put(X, Y), S) <-> holding(X) & exists Z: block. on(Y, Z).
+pick(X) causes holding(X).
+initially clear(a) & on(b, c).
+goal holding(a).
+"""
+
+
+def test_a_conjunctive_precondition_becomes_constraints_on_occurs() -> None:
+    text = compile_text(theory(INLINE))
+    assert "poss_inline(pick(X)) :- action(pick(X))." in text
+    assert ":- occurs(pick(X),t), not holds(clear(X),0)." in text  # static: read in s0
+    assert ":- occurs(pick(X),t), holds(holding(X),t-1)." in text
+    assert "poss(pick(X),t)" not in text
+    # an existential variable ties two literals together: the rule stays
+    assert "poss(put(X,Y),t) :- action(put(X,Y))" in text
+    assert "poss_inline(put(" not in text
+    fixed = fixed_parts()
+    assert ":- occurs(A,t), not poss(A,t), not poss_inline(A)." in fixed["step"]
+
+
+def test_inlined_preconditions_give_the_same_plans_as_the_oracle() -> None:
+    from sitcalc import solve
+    from sitcalc.evaluate import execute
+    from sitcalc.oracle import shortest_plan
+
+    th = theory(INLINE.replace("goal holding(a).", "goal holding(a) & holding(b)."))
+    result = solve(th, models=5, timeout=30)
+    assert result.horizon == shortest_plan(th).length
+    for plan in result.plans:
+        assert execute(th, plan).failure is None
