@@ -95,6 +95,8 @@ GROUND_LIMIT = 200_000  # ground actions x ground fluents above which we refuse 
 VALUATION_LIMIT = 64  # valuations of a node's shared fluents (env actions) we accept
 BEHAVIOUR_LIMIT = 200  # behaviours (signatures) kept per node
 STATE_LIMIT = 300_000  # (state, signature) pairs the explicit search visits, then gives up
+PAUSES = False  # True: an env step may also leave the shared fluents as they are (a sibling
+# acts in between); measured: no shorter plans at depth 1, twice the behaviours (docs)
 CHECK_TRANSIENTS = True  # a parent checks its constraints inside its children's segments
 
 Key = tuple[str, tuple[Any, ...]]  # a ground fluent atom, or ("$ph", (c,)) / ("$bh", (c,))
@@ -1547,8 +1549,10 @@ class _Planner:
                     seen.add(j)
                     stack.extend(succ.get(j, ()))
                 src = g_and([ctx_gf, _val_gf(vals[i], self.domains)])
+                if PAUSES:
+                    seen.add(i)
                 for j in seen:
-                    if j != i:
+                    if j != i or PAUSES:
                         out[j] = g_or([out[j], src])
         return out
 
@@ -1594,16 +1598,18 @@ class _Planner:
             f"{p}sig_a(N,F,t) :- query(t), {body}, holds(F,T), {p}s(F).",
             f"{p}sig_bv(N,F,V,t) :- query(t), {body}, val(F,V,T-1), {p}sv(F).",
             f"{p}sig_av(N,F,V,t) :- query(t), {body}, val(F,V,T), {p}sv(F).",
+            f"{p}sig_n(N,t) :- query(t), {body}.",
             f"{p}sig_e(F,t) :- query(t), holds(F,t), {p}s(F).",
             f"{p}sig_ev(F,V,t) :- query(t), val(F,V,t), {p}sv(F).",
             f"#project {p}sig_b/3. #project {p}sig_a/3. #project {p}sig_bv/4. "
-            f"#project {p}sig_av/4. #project {p}sig_e/2. #project {p}sig_ev/3.",
+            f"#project {p}sig_av/4. #project {p}sig_e/2. #project {p}sig_ev/3. "
+            f"#project {p}sig_n/2.",
         ])
         program = program.add("check", check)
         session = Session(program, self.clingo_args, extra_step="")
         session.ground([("base", []), ("check", [0])])
         keep = {"occurs", f"{p}sig_b", f"{p}sig_a", f"{p}sig_bv", f"{p}sig_av", f"{p}sig_e",
-                f"{p}sig_ev"}
+                f"{p}sig_ev", f"{p}sig_n"}
         seen: set[frozenset[str]] = set()
         plans: list[tuple[str, ...]] = []
         truncated = False

@@ -168,3 +168,28 @@ def test_state_limit_falls_back_to_the_loop_free_test(tmp_path: Path,
     unbounded = F.solve_factored(theory, depth=1, timeout=30)
     assert bounded.status is unbounded.status is Status.PLAN_FOUND
     assert dict(bounded.stats.extra)["behaviours"] == dict(unbounded.stats.extra)["behaviours"]
+
+
+def test_pauses_keep_clingo_and_the_explicit_search_in_step(tmp_path: Path,
+                                                            monkeypatch: pytest.MonkeyPatch
+                                                            ) -> None:
+    # an env step that leaves the shared fluents as they are (all false, the hand far
+    # away) must still count in clingo's signature, or the two enumerations differ
+    monkeypatch.setattr(F, "PAUSES", True)
+    path = tmp_path / "tree4.sc"
+    path.write_text(glasshouse(4, "tree"), encoding="utf-8")
+    theory = sitcalc.load(path)
+    result = F.solve_factored(theory, depth=1, timeout=30)
+    assert result.status is Status.PLAN_FOUND
+    assert execute(theory, result.plan or ()).ok
+    planner = solved_planner(theory)
+    pauses = 0
+    for n in planner.results:
+        nm = planner.node_theory(n)
+        for name, tok in nm.tokens.items():
+            if tok[0] == "env":
+                act = next(a for a in nm.acts if a.name == name)
+                # the env step to valuation k is possible from valuation k itself
+                if F.g_subst(act.poss, {**nm.vals[tok[1]], F.LAST: False, F.ENVC: 0}) == F.TRUE:
+                    pauses += 1
+    assert pauses > 0
