@@ -652,3 +652,28 @@ def test_cli_starts_pddl_solving_at_the_lm_cut_bound(capsys: pytest.CaptureFixtu
     assert code == 0 and data["horizon"] == 22  # optimal.tsv
     first = data["stats"]["steps"][0]["horizon"]
     assert 0 < first <= 22  # horizons below the admissible bound were not solved
+
+
+def test_cli_adds_landmark_constraints_unless_told_not_to(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    import json as _json
+
+    from sitcalc.cli import main
+
+    if not IPC.is_dir():
+        pytest.skip("IPC instances not available")
+    logistics = IPC / "logistics00"
+    files = [str(logistics / "domain.pddl"), str(logistics / "probLOGISTICS-4-2.pddl")]
+    runs = {}
+    for flags in ([], ["--no-landmarks"]):
+        code = main(["solve", *files, "--json", *flags])
+        data = _json.loads(capsys.readouterr().out)
+        assert code == 0 and data["horizon"] == 15  # optimal.tsv
+        runs[bool(flags)] = data["stats"]
+    assert runs[False]["landmarks"] == runs[False]["lower_bound"] > 0
+    assert runs[True]["landmarks"] == 0
+    assert runs[True]["lower_bound"] == runs[False]["lower_bound"]
+    # --min-horizon overrides the bound
+    code = main(["solve", *files, "--json", "--min-horizon", "3"])
+    data = _json.loads(capsys.readouterr().out)
+    assert code == 0 and data["stats"]["steps"][0]["horizon"] == 3 and data["horizon"] == 15
