@@ -359,7 +359,14 @@ def run_translate(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------- parser
 
 
-def build_parser() -> argparse.ArgumentParser:
+BUILTIN_COMMANDS = frozenset({"check", "compile", "solve", "query", "translate"})
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The `cpmp` parser. With `command` (the word after `cpmp`), only the plugin of that
+    name is loaded, and none for a built-in command: importing every plugin (the motion
+    layer's among them) cost a fifth of a second on every call. Help and unknown commands
+    load them all."""
     parser = _Parser(prog="cpmp", description=__doc__.split("\n\n")[0])
     from . import __version__
 
@@ -404,6 +411,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=run_translate)
 
     for entry in sorted(entry_points(group="cpmp.commands"), key=lambda e: e.name):
+        if command in BUILTIN_COMMANDS or (command is not None and entry.name != command):
+            continue
         try:
             register = entry.load()
         except Exception as error:  # a broken plugin must not break the other commands
@@ -436,7 +445,10 @@ def _main(argv: list[str]) -> int:
     wants_json = "--json" in argv
     try:
         try:
-            parser = build_parser()
+            words = [a for a in argv if not a.startswith("-")]
+            known = {e.name for e in entry_points(group="cpmp.commands")} | BUILTIN_COMMANDS
+            first = words[0] if words and argv and argv[0] == words[0] else None
+            parser = build_parser(first if first in known else None)
             args = parser.parse_args(argv)
             if not getattr(args, "run", None):
                 parser.print_help(sys.stderr)

@@ -187,3 +187,28 @@ def test_solve_factored_returns_a_validated_plan(lights: Path, capsys) -> None:
     assert data["stats"]["validated"] is True
     code, _, err = run(["solve", str(lights), "--factored", "--depth", "0"], capsys)
     assert code == 2 and "depth" in err
+
+
+def test_a_builtin_command_loads_no_plugin_and_a_plugin_command_only_its_own() -> None:
+    root = Path(__file__).resolve().parent.parent
+    theory = root / "examples" / "blocks" / "blocks_effects.sc"
+    probe = (
+        "import sys\n"
+        "from sitcalc.cli import main\n"
+        "try:\n"
+        "    main(sys.argv[1:])\n"
+        "finally:\n"
+        "    print('LOADED', sorted(m for m in sys.modules if m.startswith(('motion', "
+        "'sitcalc.partition_cli', 'sitcalc.repl'))))\n"
+    )
+
+    def loaded(*args: str) -> str:
+        proc = subprocess.run([sys.executable, "-c", probe, *args], capture_output=True,
+                              text=True, timeout=120)
+        return [line for line in proc.stdout.splitlines() if line.startswith("LOADED")][0]
+
+    assert loaded("check", str(theory)) == "LOADED []"
+    only_partition = loaded("partition", str(theory))
+    assert "sitcalc.partition_cli" in only_partition and "motion" not in only_partition
+    everything = loaded("--help")
+    assert "sitcalc.partition_cli" in everything and "sitcalc.repl" in everything
