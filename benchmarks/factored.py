@@ -12,16 +12,19 @@ inside `solve_factored`. At the end it prints the smallest k from which the fact
 is faster at every larger k measured (or that there is none).
 
 With a world (`--world`): the same family with `at(room)` a shared fluent and a generated
-world per (shape, k) (`gen_glasshouse.world`: a 3-joint arm in room r1, every room's door a
-movable plate, walls between rooms that are not parent and child). Each row runs the
+world per (shape, k) (`gen_glasshouse.world`: a hand on an x-y gantry starting in room r1,
+the rooms an icicle plot of the room tree, every room's door a movable plate, walls between
+rooms that are not parent and child). Each row runs the
 monolithic `motion.cpmp.plan` and the factored `motion.factored.plan` on the same problem
 (the roadmap is built once and cached: `--cache DIR`, default a directory under /tmp), then
 decodes both plans into trajectories and validates them by replay (motion/validate.py), as
 `cpmp plan` and `cpmp plan --factored` do. Seconds are planning only (the roadmap and the
-replay are printed apart); `rules` of the factored planner sums the logic programs of its
-nodes (BAT'), not the motion programs of its check and decoding.
+replay are not in them); `logic` is the factored planner's solve of BAT' alone; `rules` of
+the factored planner sums the logic programs of its nodes (its realization by motion,
+`motion.factored.realize`, grounds no program). Roadmaps: max(--vertices, --per-room x k)
+vertices asked.
 
-    python benchmarks/factored.py --world --k 2 3 4 5 6 7 8 --vertices 600
+    python benchmarks/factored.py --world --k 2 3 4 5 6 7 8 10 12 14 16 --timeout 120
 """
 
 from __future__ import annotations
