@@ -1,6 +1,6 @@
 """A generated glasshouse family for the factored planner: k rooms in a chain or a tree.
 
-Room r1 is where the arm starts. Every other room ri (i >= 2) hangs off its parent room
+Room r1 is where the hand starts. Every other room ri (i >= 2) hangs off its parent room
 (chain: r(i-1); tree: r(i // 2), a binary tree in heap order) behind its own door di, and
 every room has a light switch si. The hand moves between neighbouring rooms through open
 doors; a door is worked from either room it joins; a switch from its own room. The goals are
@@ -10,8 +10,14 @@ back out, so plans get longer). With `--sprinklers`, every goal room also has a 
 that must have run (watered) and be off at the end, and that may run only while the room's
 door is closed (the glasshouse example's state constraint, once per room).
 
+With `--world -o DIR` it writes the same theory with `at(room)` a shared fluent, a matching
+world (`world`: a hand on an x-y gantry, the rooms laid out as an icicle plot of the room
+tree, doors as movable plates, walls between rooms that are not parent and child) and the
+gantry's URDF.
+
     python benchmarks/gen_glasshouse.py 8 --shape tree            # print the theory
     python benchmarks/gen_glasshouse.py 8 --shape chain -o /tmp/g8.sc
+    python benchmarks/gen_glasshouse.py 8 --shape tree --world -o /tmp/g8   # + world, URDF
 """
 
 from __future__ import annotations
