@@ -1284,6 +1284,15 @@ class _Explicit:
         return found
 
 
+def _explicit(nm: _NodeModel) -> _Explicit | None:
+    """The explicit system of a node, or None when its formulas are too deep for Python's
+    parser (then clingo alone enumerates, with the loop-free test)."""
+    try:
+        return _Explicit(nm)
+    except (SyntaxError, RecursionError, MemoryError):
+        return None
+
+
 @dataclass
 class _Planner:
     theory: Theory
@@ -1574,8 +1583,9 @@ class _Planner:
         start = time.perf_counter()
         nm = self.node_theory(n)
         tokens, shared = nm.tokens, nm.shared
-        explicit = _Explicit(nm)
-        found = explicit.explore(self.deadline, self.state_limit)
+        explicit = _explicit(nm)
+        found = None if explicit is None else explicit.explore(self.deadline,
+                                                               self.state_limit)
         if found is not None and not found:
             return _NodeResult([], tokens, time.perf_counter() - start, 0, 0, False, 0)
         # the horizon by which every signature has appeared (None: unknown, the loop-free
@@ -1653,6 +1663,7 @@ class _Planner:
             truncated = bound is None or bound > self.max_horizon
         if found is not None and not truncated:
             # clingo's signatures and the explicit search's must be the same set
+            assert explicit is not None
             got = {explicit.signature(plan) for plan in plans}
             want = {sig for sig, length in found.items() if length <= last}
             if got != want:
@@ -1661,6 +1672,7 @@ class _Planner:
         if found is not None and not truncated:
             # the plan kept for each signature: the one of fewest ground actions (clingo's is
             # shortest in this node's steps, where a child's segment is one step)
+            assert explicit is not None
             cheap = explicit.cheapest(self.deadline, self.state_limit)
             if cheap is not None and set(cheap) == set(found):
                 plans = [cheap[sig][1] for sig in sorted(cheap, key=lambda s: cheap[s][0])]
@@ -1751,7 +1763,9 @@ class _Planner:
         if result.status is Status.PLAN_FOUND and result.plan is not None:
             # clingo's root plan is shortest in root steps; the explicit search finds one of
             # fewest ground actions, which is kept when it is cheaper
-            cheap = _Explicit(nm).cheapest(self.deadline, self.state_limit)
+            explicit = _explicit(nm)
+            cheap = None if explicit is None else explicit.cheapest(self.deadline,
+                                                                    self.state_limit)
             if cheap:
                 cost, plan = min(cheap.values())
                 if cost < len(self.expand(n, result.plan, tokens)):

@@ -193,3 +193,20 @@ def test_pauses_keep_clingo_and_the_explicit_search_in_step(tmp_path: Path,
                 if F.g_subst(act.poss, {**nm.vals[tok[1]], F.LAST: False, F.ENVC: 0}) == F.TRUE:
                     pauses += 1
     assert pauses > 0
+
+
+def test_formulas_too_deep_for_python_fall_back_to_clingo(tmp_path: Path,
+                                                          monkeypatch: pytest.MonkeyPatch
+                                                          ) -> None:
+    path = tmp_path / "chain3.sc"
+    path.write_text(glasshouse(3, "chain"), encoding="utf-8")
+    theory = sitcalc.load(path)
+
+    def too_deep(nm: object) -> None:
+        raise RecursionError("maximum recursion depth exceeded")
+
+    monkeypatch.setattr(F, "_Explicit", too_deep)
+    result = F.solve_factored(theory, depth=1, timeout=30)
+    assert result.status is Status.PLAN_FOUND
+    assert execute(theory, result.plan or ()).ok
+    assert dict(result.stats.extra)["root_plan"] == "shortest"
