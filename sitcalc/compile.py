@@ -1367,8 +1367,15 @@ class Compiler:
         st = self.stmt(goal)
         for body in self.bodies(st, goal, self.ctx(st, ZERO, "base", True), True):
             self.add_rule(st, "base", pos("goal_reachable"), body)
-        for body in self.bodies(st, goal, self.ctx(st, T, "check"), True):
+        bodies = list(self.bodies(st, goal, self.ctx(st, T, "check"), True))
+        for body in bodies:
             self.add_rule(st, "check", pos("goal", T), body)
+        if len(bodies) == 1 and all(lit.kind in ("pos", "neg") and not list(lit.vars())
+                                    for lit in bodies[0]):
+            # a conjunction of ground literals: each is also required on its own, so clingo
+            # propagates it without going through goal(t) (which the solver still reads)
+            for lit in bodies[0]:
+                self.add_rule(st, "check", None, [pos("query", T), negate(lit)])
         self.emit(_comment(pos_, "goal " + show_formula(goal, 0, self.sort_by_set)), st)
 
     def compile(self, goal: Formula | None) -> Program:

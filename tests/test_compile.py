@@ -640,3 +640,13 @@ def test_inlined_preconditions_give_the_same_plans_as_the_oracle() -> None:
     assert result.horizon == shortest_plan(th).length
     for plan in result.plans:
         assert execute(th, plan).failure is None
+
+
+def test_a_ground_conjunctive_goal_is_also_required_literal_by_literal() -> None:
+    text = compile_text(theory(INLINE))
+    assert "goal(t) :- holds(holding(a),t)." in text  # the solver reads goal/1
+    assert ":- query(t), not holds(holding(a),t)." in text
+    # a goal with a variable keeps only the goal(t) rule
+    quantified = compile_text(theory(INLINE.replace("goal holding(a).",
+                                                    "goal exists X: block. holding(X).")))
+    assert ":- query(t), not holds(" not in quantified
