@@ -95,6 +95,7 @@ GROUND_LIMIT = 200_000  # ground actions x ground fluents above which we refuse 
 VALUATION_LIMIT = 64  # valuations of a node's shared fluents (env actions) we accept
 BEHAVIOUR_LIMIT = 200  # behaviours (signatures) kept per node
 STATE_LIMIT = 300_000  # (state, signature) pairs the explicit search visits, then gives up
+SINK_BAGS = True  # re-hang bags as deep as their interface allows (`_sink`)
 PAUSES = False  # True: an env step may also leave the shared fluents as they are (a sibling
 # acts in between); measured: no shorter plans at depth 1, twice the behaviours (docs)
 CHECK_TRANSIENTS = True  # a parent checks its constraints inside its children's segments
@@ -918,6 +919,18 @@ def _decompose(model: _Model, heuristic: str,
                 depth[j] = depth[i] + 1
                 children[i].append(j)
                 order_down.append(j)
+    if SINK_BAGS:
+        _sink(bags, parent, root)
+        depth = [0] * n
+        children = [[] for _ in range(n)]
+        for i, p in enumerate(parent):
+            if p is not None:
+                children[p].append(i)
+        order_down = [root]
+        for i in order_down:
+            for j in sorted(children[i]):
+                depth[j] = depth[i] + 1
+                order_down.append(j)
     order = list(reversed(order_down))
 
     def deepest(atoms: set[Key]) -> int:
@@ -940,6 +953,45 @@ def _decompose(model: _Model, heuristic: str,
     width = max((len(b) for b in bags), default=0) - 1
     return _Tree(model, bags, root, parent, children, depth, order, actions, constraints,
                  goals, shared, max(width, 0), edges)
+
+
+def _sink(bags: Sequence[frozenset[Key]], parent: list[int | None], root: int) -> None:
+    """Re-hang every bag below the deepest bag outside its own subtree that holds all it
+    shares with its parent (a bag on the path to it holds them too, so the tree stays a tree
+    decomposition). A room's switch then hangs below the node that walks the hand on from
+    that room, which can switch it on the way instead of coming back for it."""
+    n = len(bags)
+    changed = True
+    while changed:
+        changed = False
+        def depth_of(i: int) -> int:
+            d = 0
+            while parent[i] is not None:
+                i = parent[i]  # type: ignore[assignment]
+                d += 1
+            return d
+
+        for i in range(n):
+            p = parent[i]
+            if p is None:
+                continue
+            shared = bags[i] & bags[p]
+            inside = {i}
+            stack = [c for c in range(n) if parent[c] == i]
+            while stack:
+                c = stack.pop()
+                inside.add(c)
+                stack.extend(x for x in range(n) if parent[x] == c)
+            best = p
+            for j in range(n):
+                if j in inside or not shared <= bags[j]:
+                    continue
+                if (depth_of(j), -j) > (depth_of(best), -best):
+                    best = j
+            if best != p:
+                parent[i] = best
+                changed = True
+                break
 
 
 def _atom_order(model: _Model) -> dict[Key, int]:

@@ -272,3 +272,19 @@ def test_run_partition_directly(capsys: pytest.CaptureFixture[str]) -> None:
     assert run_partition(ns) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["graph"]["actions"] == 8
+
+
+def test_sunk_switches_give_the_optimal_chain_plan(tmp_path: Path,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    # a room's switch hangs below the node that walks the hand on from that room, which
+    # switches it on the way: the optimum (26); hung where min-fill put it, the walk is one
+    # segment of a sibling and the hand comes back for the switch (27)
+    theory = load_text(tmp_path, glasshouse(11, "chain"))
+    tree = tree_of(theory)
+    assert_tree_decomposition(tree)
+    assert assert_valid_factored(theory) == 26  # == the monolithic optimum, asserted >=
+    monkeypatch.setattr(F, "SINK_BAGS", False)
+    assert_tree_decomposition(tree_of(theory))
+    unsunk = F.solve_factored(theory, depth=1)
+    assert unsunk.status is Status.PLAN_FOUND and unsunk.horizon == 27
+    assert execute(theory, unsunk.plan or ()).ok
