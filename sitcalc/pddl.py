@@ -1591,7 +1591,16 @@ def landmarks(domain_path: str | Path, problem_path: str | Path, *,
     value, cuts = _lmcut_cuts(init, goal_atoms, relaxed, deadline)
     if not value:
         return Landmarks()
-    return Landmarks(value, tuple(tuple(sorted({owner[i] for i in cut})) for cut in cuts))
+    # the counting constraint needs disjoint cuts; LM-cut's are (see `Landmarks`), and a
+    # cut that shared an action with an earlier one would be left out rather than trusted
+    kept: list[tuple[GAtom, ...]] = []
+    seen: set[GAtom] = set()
+    for cut in cuts:
+        names = tuple(sorted({owner[i] for i in cut}))
+        if not seen.intersection(names):
+            kept.append(names)
+            seen.update(names)
+    return Landmarks(value, tuple(kept))
 
 
 def lower_bound(domain_path: str | Path, problem_path: str | Path) -> int:
