@@ -422,11 +422,16 @@ def _with_extra(result: Result, status: Status | None = None, reason: str | None
 
 def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
          diagnostics: Diagnostics | None = None, depth: int = 2, fallback: bool = False,
-         realizer: str = "direct", **solve_options: Any) -> CpmpResult:
+         realizer: str = "direct", deepen: bool = True,
+         **solve_options: Any) -> CpmpResult:
     """FactoredPlan over BAT' (module text); returns the `CpmpResult` `motion.cpmp.plan`
     returns. `solve_options`: `max_horizon`, `timeout`, `clingo_args`, `heuristic` go to
     `sitcalc.factored.solve_factored`; the monolithic options (`min_horizon`, `models`,
     `on_step`, `loop_check`) are used only by the fallback.
+
+    `depth`: at most this many interactions per node; with `deepen` (default) depths 1, 2,
+    ... `depth` are tried in turn and the first with a plan is kept (`stats.extra
+    ["depths_tried"]`), else exactly `depth`.
 
     `realizer`: how the logic plan is realized by motion and decoded: "direct" (`realize`,
     on the motion facts in Python) or "clingo" (the motion program ground to the plan's
@@ -451,11 +456,24 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
     seconds.append(("bat_prime", time.perf_counter() - t0))
     t0 = time.perf_counter()
     options = {k: v for k, v in solve_options.items() if k in _FACTORED_OPTIONS}
-    logic = solve_factored(derived, formula, depth=depth, **options)
+    # depth 1, 2, ... up to `depth` (deepen=True): the first depth with a plan; a shallower
+    # search is much cheaper where it suffices (the k = 12 chain world: 0.9 s at depth 1,
+    # 83 s at depth 2), and it fails fast where it does not (the glasshouse: 0.3 s)
+    depths = list(range(min(1, depth), depth + 1)) if deepen else [depth]
+    tried: list[int] = []
+    deadline = _deadline(solve_options)
+    for d in depths:
+        if deadline is not None:
+            options["timeout"] = max(deadline - time.perf_counter(), 0.001)
+        logic = solve_factored(derived, formula, depth=d, **options)
+        tried.append(d)
+        if logic.status in (Status.PLAN_FOUND, Status.TIMEOUT, Status.UNSOLVABLE):
+            break
     seconds.append(("factored", time.perf_counter() - t0))
     start = problem.extraction.start_region
     info = {"motion_guards": len(guards),
-            "motion_invalidated": [g.action for g in guards if g.invalidated]}
+            "motion_invalidated": [g.action for g in guards if g.invalidated],
+            "depths_tried": tried}
 
     def give_up(result: Result, reason: str) -> CpmpResult:
         if fallback and result.status is not Status.TIMEOUT:

@@ -295,3 +295,15 @@ def test_direct_realization_validates_by_replay(glass: Any) -> None:
         assert _validate(glass, r).goal_reached
     with pytest.raises(SolveError, match="realizer"):
         plan(glass, realizer="nope")
+
+
+def test_depths_are_tried_in_turn(glass: Any) -> None:
+    from motion.factored import plan
+
+    r = plan(glass, depth=2)
+    assert r.status is Status.PLAN_FOUND
+    assert dict(r.result.stats.extra)["depths_tried"] == [1, 2]  # depth 1: no plan here
+    assert dict(r.result.stats.extra)["depth"] == 2
+    exact = plan(glass, depth=2, deepen=False)
+    assert dict(exact.result.stats.extra)["depths_tried"] == [2]
+    assert exact.plan == r.plan
