@@ -1,12 +1,13 @@
-% Landmark constraints for a compiled theory (docs/asp.md, "Landmarks"); the caller adds the
-% facts in base: lm(I) for every landmark I, lm_act(I,A) for each ground action A of it, and
-% lm_count(K), the number of landmarks. A landmark is a set of actions of which every plan
-% does at least one, and no action belongs to two landmarks (LM-cut's cuts with unit costs
-% are disjoint). Both constraints hold for every plan, so they change no plan; they only let
-% the solver refute short horizons by counting: k landmarks need k different steps.
+% Landmark constraints for a compiled theory (docs/pddl.md, "Lower bound and landmarks").
+% The caller adds the facts in base: lm(I) for every landmark I, lm_act(I,A) for each ground
+% action A of it, lm_count(K), the number of landmarks, and lm_max_slack(S) (below). A
+% landmark is a set of actions of which every plan does at least one, and no action belongs
+% to two landmarks (LM-cut's cuts with unit costs are disjoint). Both constraints hold for
+% every plan, so they change no plan; they let the solver refute short horizons by counting:
+% K landmarks need K different steps.
 
 #program base.
-#defined lm/1.  #defined lm_act/2.  #defined lm_count/1.
+#defined lm/1.  #defined lm_act/2.  #defined lm_count/1.  #defined lm_max_slack/1.
 
 #program step(t).
 % lm_hit(I,t): landmark I was hit at some step 1..t.
@@ -18,4 +19,8 @@ lm_new(t) :- occurs(A,t), lm_act(I,A), not lm_hit(I,t-1).
 #program check(t).
 % Required only where the goal is (query(t)): the loop-free test is not affected.
 :- query(t), lm(I), not lm_hit(I,t).
-:- query(t), lm_count(K), #count{ T : lm_new(T), T = 1..t } < K.
+% The count only where at most lm_max_slack(S) steps are free (t - K <= S): with more, it
+% pruned little and slowed clingo down (gripper 4, 8 free steps at horizon 28: 2.9 s of CPU
+% with the count at every horizon, 0.9 s with S = 4; logistics 5-0 and 6-0 need it at 0-2).
+:- query(t), lm_count(K), lm_max_slack(S), t - K <= S,
+   #count{ T : lm_new(T), T = 1..t } < K.

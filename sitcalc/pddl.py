@@ -2402,6 +2402,11 @@ def load_pddl(domain_path: str | Path, problem_path: str | Path, *,
     return theory
 
 
+# The landmark count is required at horizons with at most this many steps more than landmarks
+# (encodings/landmarks.lp says why).
+LANDMARK_SLACK = 4
+
+
 def named_cuts(marks: Landmarks, names: NameMap | Theory | None) -> list[list[str]]:
     """The cuts of `marks` as ground `.sc` action terms, in the names of the translation
     (`names`: its name map, or the theory `load_pddl` made). A cut with an action the map
@@ -2430,7 +2435,7 @@ def landmark_facts(marks: Landmarks, names: NameMap | Theory | None) -> str:
     lines = [f"lm({i}). " + " ".join(f"lm_act({i},{t})." for t in terms)
              for i, terms in enumerate(cuts)]
     if cuts:
-        lines.append(f"lm_count({len(cuts)}).")
+        lines.append(f"lm_count({len(cuts)}). lm_max_slack({LANDMARK_SLACK}).")
     return "\n".join(lines)
 
 
