@@ -3,7 +3,7 @@
     cpmp plan THEORY.sc WORLD.toml [--goal F] [--max-horizon N] [--min-horizon N]
               [--timeout S] [--models N] [--json] [--out TRAJ.json] [--render OUT.gif]
               [--gui] [--backend fast|pybullet|fcl] [--no-cache] [--vertices N]
-              [--factored]
+              [--factored [--depth N]]
 
 Stages: load the theory and the world, build (or load from the cache) the roadmap, extract
 the motion facts, diagnose (invalidated actions, before solving), solve the combination
@@ -67,7 +67,10 @@ def register(subparsers: Any) -> None:
                    help="skip the solver's loop-free termination test (faster on big roadmaps; "
                    "no UNSOLVABLE then, only NO_PLAN_WITHIN_HORIZON)")
     p.add_argument("--factored", action="store_true",
-                   help="factored planning (from the factored-planning issue)")
+                   help="FactoredPlan over a tree decomposition (plans may be longer)")
+    p.add_argument("--depth", type=_count, default=2, metavar="N",
+                   help="with --factored: at most N interactions per node; depths 1..N are "
+                   "tried in turn (default 2)")
     p.set_defaults(run=run_plan)
 
 
@@ -140,8 +143,11 @@ def run_plan(args: argparse.Namespace) -> int:
     options = {"max_horizon": args.max_horizon, "min_horizon": args.min_horizon,
                "timeout": args.timeout, "models": args.models, "on_step": on_step,
                "loop_check": not args.no_loop_check}
-    planner = factored.plan if factored is not None else plan
-    result = planner(problem, args.goal, diagnostics=diagnostics, **options)
+    if factored is not None:
+        result = factored.plan(problem, args.goal, diagnostics=diagnostics, depth=args.depth,
+                               **options)
+    else:
+        result = plan(problem, args.goal, diagnostics=diagnostics, **options)
     seconds.update(dict(result.seconds))
 
     extra: dict[str, Any] = {

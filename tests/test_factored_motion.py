@@ -237,6 +237,14 @@ def test_cli_plan_factored(monkeypatch: pytest.MonkeyPatch, capsys: pytest.Captu
     assert data["validation"]["validated"] is True
     assert data["stats"]["factored"] is True and data["stats"]["motion_checked"] is True
     assert out_file.is_file()
+    assert data["stats"]["depths_tried"] == [1, 2]  # --depth 2 by default, deepening
+    # --depth 1: one interaction per node is too few for the glasshouse with its world
+    code = cli.main(["plan", str(GLASS / "glasshouse.sc"), str(GLASS / "world.toml"),
+                     "--vertices", "5000", "--factored", "--depth", "1", "--json"])
+    out, err = capsys.readouterr()
+    data = json.loads(out)
+    assert code == 1 and data["status"] == "NO_PLAN_WITHIN_HORIZON", err
+    assert data["stats"]["depths_tried"] == [1]
 
 
 def _clingo_realization(problem: Any, actions: tuple[str, ...]) -> tuple[int | None, Any]:
