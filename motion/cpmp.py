@@ -29,7 +29,6 @@ realize is named.
 from __future__ import annotations
 
 import itertools
-import re
 import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
@@ -42,7 +41,7 @@ import sitcalc
 from sitcalc.ast import App, Arith, Formula, Int, Var
 from sitcalc.errors import CpmpError, MotionError, SolveError, WorldError
 from sitcalc.program import PARTS, Program
-from sitcalc.resources import encoding_text
+from sitcalc.resources import encoding_parts
 from sitcalc.result import Result, Status
 from sitcalc.theory import Theory
 
@@ -58,16 +57,19 @@ __all__ = [
     "Diagnostics",
     "InvalidAction",
     "StepMotion",
+    "check_condition",
     "check_plan",
+    "decode_motion",
     "diagnose",
+    "fix_plan",
     "load_problem",
     "make_problem",
     "motion_program",
     "plan",
     "present_rules",
+    "resolve_goal",
 ]
 
-_HEADER = re.compile(r"^#program\s+(base|step|check)\s*(\(\s*t\s*\))?\s*\.\s*$", re.MULTILINE)
 _DECODE_ATOMS = frozenset({"occurs", "at", "use", "present", "sval"})
 
 
@@ -174,27 +176,7 @@ def _with_seconds(problem: CpmpProblem, before: tuple[tuple[str, float], ...]) -
 # --------------------------------------------------------------------------- the program
 
 
-def _encoding_parts() -> dict[str, str]:
-    try:
-        text = encoding_text("cpmp.lp")
-    except OSError:
-        # An editable install makes `cpmp_encodings` a namespace package whose resource
-        # reader raises NotADirectoryError (sitcalc/compile.py works around it the same way).
-        path = Path(__file__).resolve().parent.parent / "encodings" / "cpmp.lp"
-        try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as error:  # pragma: no cover - a broken installation
-            raise CpmpError(f"the encoding cpmp.lp is missing: {error}") from None
-    parts = {part: "" for part in PARTS}
-    matches = list(_HEADER.finditer(text))
-    parts["base"] = text[: matches[0].start()] if matches else text
-    for i, match in enumerate(matches):
-        end = matches[i + 1].start() if i + 1 < len(matches) else len(text)
-        parts[match.group(1)] += text[match.end():end]
-    return parts
-
-
-def _check_condition(theory: Theory, world: World, name: str, text: str,
+def check_condition(theory: Theory, world: World, name: str, text: str,
                      parsed: Any) -> Formula:
     """An obstacle's present_while formula, checked against the theory's symbols."""
     from sitcalc.check import check_formula
@@ -225,7 +207,7 @@ def present_rules(theory: Theory, world: World, compiler: Any) -> Program:
     compiler.blocks = {part: [] for part in PARTS}
     for obstacle in world.movable_obstacles:
         text = obstacle.condition_text or ""
-        formula = _check_condition(theory, world, obstacle.name, text, obstacle.condition)
+        formula = check_condition(theory, world, obstacle.name, text, obstacle.condition)
         name = asp_name(obstacle.name)
         st = compiler.stmt(formula)
         for body in compiler.bodies(st, formula, compiler.ctx(st, ZERO, "base"), True):
@@ -239,7 +221,8 @@ def present_rules(theory: Theory, world: World, compiler: Any) -> Program:
     return program
 
 
-def _goal(theory: Theory, goal: Formula | str | None) -> Formula | None:
+def resolve_goal(theory: Theory, goal: Formula | str | None) -> Formula | None:
+    """A goal given as text, parsed and checked against `theory`; a formula or None as is."""
     if isinstance(goal, str):
         from sitcalc.solver import parse_goal
 
@@ -255,7 +238,7 @@ def motion_program(problem: CpmpProblem, goal: Formula | None = None) -> Program
     program = compiler.compile(goal)
     program = program.merge(present_rules(problem.theory, problem.world, compiler))
     program = problem.extraction.add_to(program)
-    for part, text in _encoding_parts().items():
+    for part, text in encoding_parts("cpmp.lp").items():
         program = program.add(part, text)
     return program
 
@@ -445,7 +428,7 @@ def initial_present(problem: CpmpProblem) -> frozenset[str]:
     state = initial_state(problem.theory)
     out = set()
     for obstacle in problem.world.movable_obstacles:
-        formula = _check_condition(problem.theory, problem.world, obstacle.name,
+        formula = check_condition(problem.theory, problem.world, obstacle.name,
                                    obstacle.condition_text or "", obstacle.condition)
         if holds(problem.theory, formula, state):
             out.add(obstacle.name)
@@ -526,12 +509,13 @@ def _session(program: Program) -> Any:
     return Session(program)
 
 
-def _fixed(program: Program, actions: Iterable[str]) -> Program:
+def fix_plan(program: Program, actions: Iterable[str]) -> Program:
+    """`program` with the logic plan fixed: `plan_step(A, k)` facts for encodings/cpmp.lp."""
     return program.add_facts("base", [f"plan_step({a},{k})"
                                       for k, a in enumerate(actions, start=1)])
 
 
-def _decode(atoms: Iterable[str], actions: tuple[str, ...], start_region: str
+def decode_motion(atoms: Iterable[str], actions: tuple[str, ...], start_region: str
             ) -> tuple[tuple[StepMotion, ...], tuple[frozenset[str], ...],
                        tuple[frozenset[str], ...]]:
     """Read at/use/present/sval of the plan's model (kept by the solver: `Result.atoms`)."""
@@ -576,7 +560,7 @@ def check_plan(problem: CpmpProblem, actions: Iterable[str], program: Program | 
     executable in the theory; a step the theory itself refuses is reported the same way."""
     actions = tuple(actions)
     program = program or motion_program(problem)
-    session = _session(_fixed(program, actions))
+    session = _session(fix_plan(program, actions))
     session.ground([("base", [])])
     for t in range(1, len(actions) + 1):
         session.ground([("step", [t])])
@@ -601,7 +585,7 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None,
     seconds: list[tuple[str, float]] = []
     t0 = time.perf_counter()
     diag = diagnostics if diagnostics is not None else diagnose(problem)
-    formula = _goal(problem.theory, goal)
+    formula = resolve_goal(problem.theory, goal)
     program = motion_program(problem, formula)
     seconds.append(("compile", time.perf_counter() - t0))
     if on_stage:
@@ -620,7 +604,7 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None,
         return CpmpResult(result.status, None, result, start, diagnostics=diag,
                           seconds=tuple(seconds))
     t0 = time.perf_counter()
-    steps, present, valuations = _decode(result.atoms[0], result.plan, start)
+    steps, present, valuations = decode_motion(result.atoms[0], result.plan, start)
     steps = _with_sources(steps, problem.extraction)
     seconds.append(("decode_regions", time.perf_counter() - t0))
     return CpmpResult(result.status, result.plan, result, start, steps, present, valuations,

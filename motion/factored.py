@@ -450,7 +450,7 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
     seconds: list[tuple[str, float]] = []
     t0 = time.perf_counter()
     diag = diagnostics if diagnostics is not None else diagnose(problem)
-    formula = C._goal(problem.theory, goal)
+    formula = C.resolve_goal(problem.theory, goal)
     guards = motion_guards(problem)
     derived = motion_theory(problem, guards)
     seconds.append(("bat_prime", time.perf_counter() - t0))
@@ -525,7 +525,7 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
                                    motion_blocked_action=actions[blocked - 1]), reason)
     t0 = time.perf_counter()
     assert atoms is not None
-    steps, present, valuations = C._decode(atoms, actions, start)
+    steps, present, valuations = C.decode_motion(atoms, actions, start)
     steps = C._with_sources(steps, problem.extraction)
     seconds.append(("decode_regions", time.perf_counter() - t0))
     result = _with_extra(logic, motion_checked=True, **info)
@@ -561,7 +561,7 @@ def realize(problem: CpmpProblem, actions: Sequence[str]) -> tuple[int | None, l
     sval = [frozenset(a for a in (asp_atom(atom_str(x)) for x in state.true
                                   if x[0] in shared_names) if a in labeled)
             for state in run.states]
-    conditions = {o.name: C._check_condition(theory, problem.world, o.name,
+    conditions = {o.name: C.check_condition(theory, problem.world, o.name,
                                              o.condition_text or "", o.condition)
                   for o in problem.world.movable_obstacles}
     present = [frozenset(name for name, phi in conditions.items() if holds(theory, phi, s))
@@ -640,7 +640,7 @@ def _realize(program: Any, actions: Sequence[str], deadline: float | None = None
     from . import cpmp as C
 
     n = len(actions)
-    session = Session(C._fixed(program, actions))
+    session = Session(C.fix_plan(program, actions))
     parts: list[tuple[str, list[int]]] = [("base", [])]
     parts += [("step", [t]) for t in range(1, n + 1)]
     parts.append(("check", [n]))

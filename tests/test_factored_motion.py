@@ -258,7 +258,7 @@ def _clingo_realization(problem: Any, actions: tuple[str, ...]) -> tuple[int | N
     if blocked is not None:
         return blocked, None
     n = len(actions)
-    decoded = sitcalc.solve_program(C._fixed(program, actions), theory=problem.theory,
+    decoded = sitcalc.solve_program(C.fix_plan(program, actions), theory=problem.theory,
                                     goal=goal_formula(problem.theory),
                                     keep_atoms=("at", "use", "present", "sval"),
                                     min_horizon=n, max_horizon=n, loop_check=False)
@@ -281,8 +281,8 @@ def test_direct_realizer_agrees_with_the_motion_program(which: str, request: Any
     assert blocked is None
     expected, decoded = _clingo_realization(problem, mono.plan)
     assert expected is None and decoded.atoms
-    steps, present, valuations = C._decode(atoms, mono.plan, problem.extraction.start_region)
-    _, present2, valuations2 = C._decode(decoded.atoms[0], mono.plan,
+    steps, present, valuations = C.decode_motion(atoms, mono.plan, problem.extraction.start_region)
+    _, present2, valuations2 = C.decode_motion(decoded.atoms[0], mono.plan,
                                           problem.extraction.start_region)
     assert present == present2 and valuations == valuations2
     assert [s.transition is None for s in steps] == [
