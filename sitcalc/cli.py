@@ -359,9 +359,6 @@ def run_translate(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------- parser
 
 
-BUILTIN_COMMANDS = frozenset({"check", "compile", "solve", "query", "translate"})
-
-
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The `cpmp` parser. With `command` (the word after `cpmp`), only the plugin of that
     name is loaded, and none for a built-in command: importing every plugin (the motion
@@ -410,9 +407,12 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="OUT.sc")
     p.set_defaults(run=run_translate)
 
-    for entry in sorted(entry_points(group="cpmp.commands"), key=lambda e: e.name):
-        if command in BUILTIN_COMMANDS or (command is not None and entry.name != command):
-            continue
+    entries = sorted(entry_points(group="cpmp.commands"), key=lambda e: e.name)
+    if command in sub.choices:  # a built-in command
+        entries = []
+    elif any(entry.name == command for entry in entries):
+        entries = [entry for entry in entries if entry.name == command]
+    for entry in entries:
         try:
             register = entry.load()
         except Exception as error:  # a broken plugin must not break the other commands
@@ -445,10 +445,7 @@ def _main(argv: list[str]) -> int:
     wants_json = "--json" in argv
     try:
         try:
-            words = [a for a in argv if not a.startswith("-")]
-            known = {e.name for e in entry_points(group="cpmp.commands")} | BUILTIN_COMMANDS
-            first = words[0] if words and argv and argv[0] == words[0] else None
-            parser = build_parser(first if first in known else None)
+            parser = build_parser(argv[0] if argv and not argv[0].startswith("-") else None)
             args = parser.parse_args(argv)
             if not getattr(args, "run", None):
                 parser.print_help(sys.stderr)
