@@ -1180,6 +1180,8 @@ class Compiler:
 
     def compile_default_poss(self, sig: Signature, axioms: list[PossAxiom]) -> None:
         """Ground actions of `sig` that no precondition axiom covers: always possible."""
+        if any(_covers_all(ax) for ax in axioms):
+            return  # an axiom covers every ground action of the symbol
         variables = tuple(Var(f"X{i + 1}", domain=tuple(d)) for i, d in enumerate(sig.args))
         matches: list[Formula] = []
         for ax in axioms:
@@ -1192,8 +1194,6 @@ class Compiler:
                     conds.append(Compare("=", variables[i], variables[seen[arg.name]]))
                 else:
                     conds.append(Compare("=", variables[i], arg))
-            if not conds:
-                return  # an axiom covers every ground action of the symbol
             matches.append(And(tuple(conds)))
         uncovered: Formula = Not(Or(tuple(matches))) if matches else BoolConst(True)
         st = self.stmt(*variables, free=variables)
