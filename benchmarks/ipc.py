@@ -278,9 +278,9 @@ def worker(kind: str, domain: str, problem: str, timeout: float, clingo_args: li
             plain = kind == "cpmp-plain"
             theory = pddl.load_pddl(domain, problem, invariants=not plain, symmetry=not plain)
             out["translate_seconds"] = time.perf_counter() - start
-            remaining = max(timeout - (time.perf_counter() - start), 0.1)
             if plain:
                 out["min_horizon"] = 0
+                remaining = max(timeout - (time.perf_counter() - start), 0.1)
                 result = solve(theory, timeout=remaining, clingo_args=clingo_args,
                                loop_check=loop_check, max_horizon=max_horizon)
             else:

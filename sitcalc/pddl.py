@@ -32,6 +32,7 @@ Mapping (docs/pddl.md has the details):
 from __future__ import annotations
 
 import dataclasses
+import heapq
 import itertools
 import re
 import sys
@@ -1450,17 +1451,12 @@ def find_invariants(actions: Sequence[_Action], static: Mapping[str, frozenset[t
 # =========================================================================== lower bound
 
 
-def _lmcut(init: frozenset[GAtom], goal: frozenset[GAtom],
-           actions: Sequence[tuple[frozenset[GAtom], frozenset[GAtom]]]) -> int | None:
-    """LM-cut (Helmert & Domshlak 2009) with unit costs for relaxed actions (pre, adds):
-    an admissible estimate of the plan length, None when the goal is relaxed-unreachable."""
-    return _lmcut_cuts(init, goal, actions)[0]
-
-
 def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
                 actions: Sequence[tuple[frozenset[GAtom], frozenset[GAtom]]],
                 deadline: float | None = None) -> tuple[int | None, list[list[int]]]:
-    """LM-cut's value and its cuts: each cut is a list of indices into `actions`, and every
+    """LM-cut (Helmert & Domshlak 2009) with unit costs for relaxed actions (pre, adds): its
+    value (None when the goal is relaxed-unreachable) and its cuts: each cut is a list of
+    indices into `actions`, and every
     plan applies at least one action of every cut (a disjunctive action landmark). With unit
     costs the cuts are pairwise disjoint, so their number is the value. Past `deadline` (a
     `time.perf_counter()` value) it stops with the cuts found so far: each is a landmark
@@ -1481,8 +1477,6 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
         if deadline is not None and total and time.perf_counter() > deadline:
             return total, cuts
         # h_max by a Dijkstra-like sweep
-        import heapq
-
         h: dict[GAtom, int] = {start: 0}
         h.update({a: 0 for a in init})
         waiting = [len(pre) for pre, _ in acts]
@@ -2431,7 +2425,10 @@ def named_cuts(marks: Landmarks, names: NameMap | Theory | None) -> list[list[st
 
 def landmark_facts(marks: Landmarks, names: NameMap | Theory | None) -> str:
     """The base facts of `encodings/landmarks.lp` for the `named_cuts` of `marks`."""
-    cuts = named_cuts(marks, names)
+    return _facts_of_cuts(named_cuts(marks, names))
+
+
+def _facts_of_cuts(cuts: Sequence[Sequence[str]]) -> str:
     lines = [f"lm({i}). " + " ".join(f"lm_act({i},{t})." for t in terms)
              for i, terms in enumerate(cuts)]
     if cuts:
@@ -2442,9 +2439,13 @@ def landmark_facts(marks: Landmarks, names: NameMap | Theory | None) -> str:
 def landmark_program(program: Program, marks: Landmarks,
                      names: NameMap | Theory | None) -> Program:
     """`program` with the landmark constraints of `encodings/landmarks.lp` for `marks`."""
+    return _with_cuts(program, named_cuts(marks, names))
+
+
+def _with_cuts(program: Program, cuts: Sequence[Sequence[str]]) -> Program:
     from .resources import encoding_parts
 
-    facts = landmark_facts(marks, names)
+    facts = _facts_of_cuts(cuts)
     if not facts:
         return program
     parts = encoding_parts("landmarks.lp")
@@ -2480,13 +2481,11 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     if "min_horizon" not in options:
         options["min_horizon"] = min(marks.value, options.get("max_horizon", 50))
     program = compile_theory(theory)
-    used = 0
-    if use_landmarks:
-        program = landmark_program(program, marks, theory)
-        used = len(named_cuts(marks, theory))
+    cuts = named_cuts(marks, theory) if use_landmarks else []
+    program = _with_cuts(program, cuts)
     result = solve_program(program, theory, goal=goal_formula(theory), started=started,
                            **options)
-    extra = result.stats.extra + (("lower_bound", marks.value), ("landmarks", used))
+    extra = result.stats.extra + (("lower_bound", marks.value), ("landmarks", len(cuts)))
     return dataclasses.replace(result, stats=dataclasses.replace(result.stats, extra=extra))
 
 
