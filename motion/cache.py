@@ -32,6 +32,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from sitcalc.resources import cache_root
+
 from .roadmap import BuildStats, Roadmap, Settings, build_roadmap, ompl_version
 
 if TYPE_CHECKING:
@@ -46,14 +48,6 @@ CODE_MODULES = ("roadmap.py", "collision.py", "geometry.py", "robot.py", "world.
                 "fcl_backend.py", "pybullet_backend.py")
 _ARRAYS = ("vertices", "edges", "vertex_labels", "vertex_movable", "edge_movable",
            "edge_changes")
-
-
-def cache_root() -> Path:
-    env = os.environ.get("CPMP_CACHE_DIR")
-    if env:
-        return Path(env)
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    return (Path(xdg) if xdg else Path.home() / ".cache") / "cpmp"
 
 
 @lru_cache(maxsize=1)

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from sitcalc.errors import MotionError
+from sitcalc.resources import cache_root
 
 if TYPE_CHECKING:
     from .world import GeneratedArm, Robot
@@ -400,19 +401,10 @@ def arm_urdf_text(arm: GeneratedArm, lower: Sequence[float], upper: Sequence[flo
     return "\n".join(lines) + "\n"
 
 
-def cache_dir() -> Path:
-    """`$CPMP_CACHE_DIR`, else `$XDG_CACHE_HOME/cpmp`, else `~/.cache/cpmp`."""
-    env = os.environ.get("CPMP_CACHE_DIR")
-    if env:
-        return Path(env)
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    return (Path(xdg) if xdg else Path.home() / ".cache") / "cpmp"
-
-
 def write_arm_urdf(text: str) -> Path:
     """Write a generated URDF under the cache directory (named by its hash; atomic)."""
     digest = hashlib.sha256(text.encode()).hexdigest()[:20]
-    directory = cache_dir() / "urdf"
+    directory = cache_root() / "urdf"
     target = directory / f"arm_{digest}.urdf"
     if target.is_file() and target.read_text(encoding="utf-8") == text:
         return target

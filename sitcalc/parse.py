@@ -90,6 +90,7 @@ from .ast import (
     VarDecl,
 )
 from .errors import IncludeError, ParseError, QueryError, SourceError
+from .resources import cache_root
 
 __all__ = [
     "KEYWORDS",
@@ -127,7 +128,7 @@ def _parser() -> Lark:
             "start": list(_STARTS),
         }
         grammar = _GRAMMAR.read_text(encoding="utf-8")
-        cache = _table_cache()
+        cache = _table_cache(grammar)
         if cache is None:
             _PARSER = Lark(grammar, **options)
         else:
@@ -145,26 +146,22 @@ def _parser() -> Lark:
     return _PARSER
 
 
-def _table_cache() -> Path | None:
-    """Where the parse tables are cached: `$CPMP_CACHE_DIR`, else `$XDG_CACHE_HOME/cpmp`,
-    else `~/.cache/cpmp` (as the motion cache), or None when it cannot be created.
-    `CPMP_NO_PARSER_CACHE=1` turns the cache off."""
+def _table_cache(grammar: str) -> Path | None:
+    """Where the parse tables are cached: in `resources.cache_root()`, or None when it cannot
+    be created. `CPMP_NO_PARSER_CACHE=1` turns the cache off."""
     if os.environ.get("CPMP_NO_PARSER_CACHE"):
         return None
-    root = os.environ.get("CPMP_CACHE_DIR")
-    if not root:
-        xdg = os.environ.get("XDG_CACHE_HOME")
-        root = str(Path(xdg) / "cpmp") if xdg else str(Path.home() / ".cache" / "cpmp")
+    root = cache_root()
     try:
-        Path(root).mkdir(parents=True, exist_ok=True)
+        root.mkdir(parents=True, exist_ok=True)
     except OSError:
         return None
     import hashlib
 
     import lark
 
-    key = hashlib.sha256(f"{_GRAMMAR.read_bytes()!r}{lark.__version__}".encode()).hexdigest()
-    return Path(root) / f"sc-grammar-{key[:16]}.lark"
+    key = hashlib.sha256(f"{grammar}{lark.__version__}".encode()).hexdigest()
+    return root / f"sc-grammar-{key[:16]}.lark"
 
 
 # --------------------------------------------------------------------------- lexer

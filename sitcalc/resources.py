@@ -8,6 +8,7 @@ read from the `encodings/` folder next to `sitcalc/`.
 from __future__ import annotations
 
 import importlib.resources
+import os
 import re
 from pathlib import Path
 
@@ -46,3 +47,13 @@ def encoding_parts(name: str) -> dict[str, str]:
         end = matches[i + 1].start() if i + 1 < len(matches) else len(text)
         parts[match.group(1)] += text[match.end():end]
     return {part: body.strip("\n") + "\n" for part, body in parts.items()}
+
+
+def cache_root() -> Path:
+    """Where cpmp caches what it builds (parse tables, roadmaps, generated URDF files):
+    `$CPMP_CACHE_DIR`, else `$XDG_CACHE_HOME/cpmp`, else `~/.cache/cpmp`."""
+    env = os.environ.get("CPMP_CACHE_DIR")
+    if env:
+        return Path(env)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "cpmp"
