@@ -7,7 +7,6 @@ temporary directory, shared with tests/test_localplan.py.
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -22,13 +21,7 @@ PHONE = ROOT / "examples" / "phone"
 GLASS = ROOT / "examples" / "glasshouse"
 
 
-@pytest.fixture(scope="module", autouse=True)
-def cache_dir(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    path = tmp_path_factory.getbasetemp() / "cpmp_cache"
-    path.mkdir(exist_ok=True)
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("CPMP_CACHE_DIR", str(path))
-        yield path
+pytestmark = pytest.mark.usefixtures("cache_dir")  # tests/conftest.py
 
 
 @pytest.fixture(scope="module")

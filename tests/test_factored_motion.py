@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -24,13 +23,7 @@ PHONE = ROOT / "examples" / "phone"
 GLASS = ROOT / "examples" / "glasshouse"
 
 
-@pytest.fixture(scope="module", autouse=True)
-def cache_dir(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    path = tmp_path_factory.getbasetemp() / "cpmp_cache"
-    path.mkdir(exist_ok=True)
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("CPMP_CACHE_DIR", str(path))
-        yield path
+pytestmark = pytest.mark.usefixtures("cache_dir")  # tests/conftest.py
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,6 @@ planners' plans realize, decode and validate by replay (as in `benchmarks/factor
 from __future__ import annotations
 
 import sys
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -19,14 +18,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from gen_glasshouse import rooms_layout, write_world  # noqa: E402
 
-
-@pytest.fixture(scope="module", autouse=True)
-def cache_dir(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    path = tmp_path_factory.getbasetemp() / "cpmp_cache_world"
-    path.mkdir(exist_ok=True)
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("CPMP_CACHE_DIR", str(path))
-        yield path
+pytestmark = pytest.mark.usefixtures("cache_dir")  # tests/conftest.py
 
 
 def problem_of(tmp: Path, k: int, shape: str) -> Any:

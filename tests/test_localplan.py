@@ -9,7 +9,6 @@ pybullet as well; see tests/test_cpmp.py.)
 
 from __future__ import annotations
 
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -25,13 +24,7 @@ GLASS = ROOT / "examples" / "glasshouse"
 FINE = 0.005
 
 
-@pytest.fixture(scope="module", autouse=True)
-def cache_dir(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    path = tmp_path_factory.getbasetemp() / "cpmp_cache"
-    path.mkdir(exist_ok=True)
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("CPMP_CACHE_DIR", str(path))
-        yield path
+pytestmark = pytest.mark.usefixtures("cache_dir")  # tests/conftest.py
 
 
 def _solved(theory: Path, world: Path, vertices: int) -> tuple[Any, Any]:

@@ -24,6 +24,9 @@ from sitcalc.result import Status
 HERE = Path(__file__).parent
 DOMAINS = HERE / "pddl"
 IPC = HERE.parent.parent / "shared" / "benchmarks" / "ipc"
+# the shipped IPC instances live next to the repository (../shared), not in it: a checkout
+# without that folder skips the tests that read them
+needs_ipc = pytest.mark.skipif(not IPC.is_dir(), reason=f"IPC instances not available ({IPC})")
 SMALL = ["briefcase", "transport", "house", "gripper2", "costs", "names", "symblocks"]
 
 
@@ -149,6 +152,7 @@ def _invariants(text: str) -> list[str]:
     return [line for line in text.splitlines() if line.startswith("always ")]
 
 
+@needs_ipc
 def test_blocks_invariants_are_found() -> None:
     text = pddl.translate(IPC / "blocks" / "domain.pddl", IPC / "blocks" / "probBLOCKS-4-0.pddl")
     found = set(_invariants(text))
@@ -162,6 +166,7 @@ def test_blocks_invariants_are_found() -> None:
     } <= found
 
 
+@needs_ipc
 def test_logistics_invariants_are_found() -> None:
     text = pddl.translate(IPC / "logistics00" / "domain.pddl",
                           IPC / "logistics00" / "probLOGISTICS-4-0.pddl")
@@ -208,6 +213,7 @@ def test_invariants_hold_in_every_reachable_state(name: str) -> None:
     assert (with_inv.length, with_inv.count) == (without.length, without.count)
 
 
+@needs_ipc
 def test_grounding_for_invariants_has_a_deterministic_work_limit() -> None:
     task = pddl.read_task(IPC / "blocks" / "domain.pddl", IPC / "blocks" / "probBLOCKS-4-0.pddl")
     actions, _goal, static_names, _notes = pddl._simplify_task(task, True)
@@ -227,6 +233,7 @@ def test_invariants_can_be_turned_off() -> None:
 # --------------------------------------------------------------------------- symmetry
 
 
+@needs_ipc
 def test_interchangeable_objects_are_found() -> None:
     gripper = pddl.translate(IPC / "gripper" / "domain.pddl", IPC / "gripper" / "prob01.pddl",
                              symmetry=True)
@@ -269,9 +276,8 @@ def test_lower_bound_is_admissible(name: str) -> None:
     assert 0 <= pddl.lower_bound(domain, problem) <= sim.shortest_plan_length(domain, problem)
 
 
+@needs_ipc
 def test_lower_bound_on_ipc_instances() -> None:
-    if not IPC.is_dir():
-        pytest.skip("IPC instances not available")
     for (domain_name, problem_name), optimal in _optimal().items():
         bound = pddl.lower_bound(IPC / domain_name / "domain.pddl",
                                  IPC / domain_name / f"{problem_name}.pddl")
@@ -316,9 +322,8 @@ def test_every_plan_hits_every_landmark(name: str) -> None:
     assert checked > 0
 
 
+@needs_ipc
 def test_landmarks_stopped_by_their_time_limit_keep_the_cuts_found() -> None:
-    if not IPC.is_dir():
-        pytest.skip("IPC instances not available")
     domain = IPC / "logistics00" / "domain.pddl"
     problem = IPC / "logistics00" / "probLOGISTICS-5-0.pddl"
     full = pddl.landmarks(domain, problem)
@@ -367,9 +372,8 @@ def test_solve_pddl_with_landmarks_is_optimal(name: str) -> None:
     assert result.horizon == sim.shortest_plan_length(domain, problem)
 
 
+@needs_ipc
 def test_landmarks_refute_the_horizons_below_the_optimum_on_logistics() -> None:
-    if not IPC.is_dir():
-        pytest.skip("IPC instances not available")
     domain = IPC / "logistics00" / "domain.pddl"
     problem = IPC / "logistics00" / "probLOGISTICS-4-1.pddl"
     result = pddl.solve_pddl(domain, problem, timeout=60)
@@ -380,6 +384,7 @@ def test_landmarks_refute_the_horizons_below_the_optimum_on_logistics() -> None:
     assert sim.validate(domain, problem, ipc).valid
 
 
+@needs_ipc
 def test_baseline_encoding_solves_a_strips_instance() -> None:
     sys.path.insert(0, str(HERE.parent / "benchmarks"))
     import ipc
@@ -606,8 +611,6 @@ IPC_SLOW = [("blocks", "probBLOCKS-6-0"), ("logistics00", "probLOGISTICS-4-2"),
 
 
 def _ipc_round_trip(domain_name: str, problem_name: str) -> None:
-    if not IPC.is_dir():
-        pytest.skip("IPC instances not available")
     domain = IPC / domain_name / "domain.pddl"
     problem = IPC / domain_name / f"{problem_name}.pddl"
     plan, horizon = solve_pddl(domain, problem)
@@ -616,20 +619,21 @@ def _ipc_round_trip(domain_name: str, problem_name: str) -> None:
     assert horizon == len(plan) == _optimal()[(domain_name, problem_name)]
 
 
+@needs_ipc
 @pytest.mark.parametrize(("domain_name", "problem_name"), IPC_FAST)
 def test_ipc_instances_solved_to_optimal_length(domain_name: str, problem_name: str) -> None:
     _ipc_round_trip(domain_name, problem_name)
 
 
 @pytest.mark.slow
+@needs_ipc
 @pytest.mark.parametrize(("domain_name", "problem_name"), IPC_SLOW)
 def test_larger_ipc_instances(domain_name: str, problem_name: str) -> None:
     _ipc_round_trip(domain_name, problem_name)
 
 
+@needs_ipc
 def test_every_shipped_ipc_instance_translates_and_checks() -> None:
-    if not IPC.is_dir():
-        pytest.skip("IPC instances not available")
     count = 0
     for domain in sorted(IPC.glob("*/domain.pddl")):
         for problem in sorted(domain.parent.glob("*.pddl")):
@@ -640,6 +644,7 @@ def test_every_shipped_ipc_instance_translates_and_checks() -> None:
     assert count == len(_optimal())
 
 
+@needs_ipc
 def test_cli_starts_pddl_solving_at_the_lm_cut_bound(capsys: pytest.CaptureFixture[str]) -> None:
     import json as _json
 
@@ -654,14 +659,13 @@ def test_cli_starts_pddl_solving_at_the_lm_cut_bound(capsys: pytest.CaptureFixtu
     assert 0 < first <= 22  # horizons below the admissible bound were not solved
 
 
+@needs_ipc
 def test_cli_adds_landmark_constraints_unless_told_not_to(
         capsys: pytest.CaptureFixture[str]) -> None:
     import json as _json
 
     from sitcalc.cli import main
 
-    if not IPC.is_dir():
-        pytest.skip("IPC instances not available")
     logistics = IPC / "logistics00"
     files = [str(logistics / "domain.pddl"), str(logistics / "probLOGISTICS-4-2.pddl")]
     runs = {}
