@@ -34,6 +34,7 @@ import json
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -128,37 +129,47 @@ def main_world(args: argparse.Namespace) -> int:
     head = (f"{'shape':5} {'k':>3} {'roadmap':>7} | {'mono s':>7} {'rules':>7} {'len':>4} | "
             f"{'fact s':>7} {'logic':>6} {'rules':>7} {'len':>4} {'tw':>3} {'nodes':>5} | "
             "valid | status")
+    intro = (f"with a world: depth {args.depth}, max({args.vertices}, {args.per_room} k) "
+             f"roadmap vertices asked, time limit {args.timeout:g} s a solve")
+
+    def measure_row(shape: str, k: int, tmp: str) -> dict[str, Any]:
+        theory, world = write_world(k, shape, tmp,
+                                    vertices=max(args.vertices, args.per_room * k))
+        return measure_world(theory, world, args.depth, args.timeout, args.max_horizon)
+
+    def line(row: dict[str, Any]) -> str:
+        valid = "/".join("yes" if row[f"{t}_validated"] else "-" for t in ("mono", "fact"))
+        status = f"{row['mono_status']} / {row['fact_status']}"
+        return (f"{row['shape']:5} {row['k']:>3} {row['roadmap_seconds']:>7.2f} | "
+                f"{row['mono_seconds']:>7.2f} {row['mono_rules']:>7} "
+                f"{_n(row['mono_length']):>4} | {row['fact_seconds']:>7.2f} "
+                f"{row['fact_logic_seconds']:>6.2f} {row['fact_rules']:>7} "
+                f"{_n(row['fact_length']):>4} {_n(row['treewidth']):>3} "
+                f"{_n(row['nodes']):>5} | {valid:>7} | {status}")
+
+    return run_rows(args, intro, head, measure_row, line)
+
+
+def _n(x: Any) -> str:
+    return "-" if x is None else str(x)
+
+
+def run_rows(args: argparse.Namespace, intro: str, head: str,
+             measure_row: Callable[[str, int, str], dict[str, Any]],
+             line: Callable[[dict[str, Any]], str]) -> int:
+    """One row per (shape, k) of `args`: measured, printed (a table line, or JSON with
+    --json) as soon as it is done, then the crossover summary."""
     if not args.json:
-        print(f"with a world: depth {args.depth}, max({args.vertices}, {args.per_room} k) "
-              f"roadmap vertices asked, time limit {args.timeout:g} s a solve")
+        print(intro)
         print(head)
         print("-" * len(head))
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for shape in args.shape:
             for k in args.k:
-                theory, world = write_world(k, shape, tmp,
-                                            vertices=max(args.vertices, args.per_room * k))
-                row = {"shape": shape, "k": k,
-                       **measure_world(theory, world, args.depth, args.timeout,
-                                       args.max_horizon)}
+                row = {"shape": shape, "k": k, **measure_row(shape, k, tmp)}
                 rows.append(row)
-                if args.json:
-                    print(json.dumps(row), flush=True)
-                    continue
-
-                def n(x: Any) -> str:
-                    return "-" if x is None else str(x)
-
-                valid = "/".join("yes" if row[f"{t}_validated"] else "-"
-                                 for t in ("mono", "fact"))
-                status = f"{row['mono_status']} / {row['fact_status']}"
-                print(f"{shape:5} {k:>3} {row['roadmap_seconds']:>7.2f} | "
-                      f"{row['mono_seconds']:>7.2f} {row['mono_rules']:>7} "
-                      f"{n(row['mono_length']):>4} | {row['fact_seconds']:>7.2f} "
-                      f"{row['fact_logic_seconds']:>6.2f} {row['fact_rules']:>7} "
-                      f"{n(row['fact_length']):>4} {n(row['treewidth']):>3} "
-                      f"{n(row['nodes']):>5} | {valid:>7} | {status}", flush=True)
+                print(json.dumps(row) if args.json else line(row), flush=True)
     if not args.json:
         summary(rows, args.shape)
     return 0
@@ -203,34 +214,21 @@ def main(argv: list[str] | None = None) -> int:
         return main_world(args)
     head = (f"{'shape':5} {'k':>3} | {'mono s':>8} {'rules':>7} {'len':>4} | "
             f"{'fact s':>8} {'rules':>7} {'len':>4} {'tw':>3} {'nodes':>5} {'beh':>4} | status")
-    if not args.json:
-        print(f"depth {args.depth}, time limit {args.timeout:g} s a solve")
-        print(head)
-        print("-" * len(head))
-    rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for shape in args.shape:
-            for k in args.k:
-                path = write(k, shape, tmp, closed=args.closed, sprinklers=args.sprinklers)
-                row = {"shape": shape, "k": k, **measure(path, args.depth, args.timeout,
-                                                         args.max_horizon)}
-                rows.append(row)
-                if args.json:
-                    print(json.dumps(row), flush=True)
-                    continue
 
-                def n(x: Any) -> str:
-                    return "-" if x is None else str(x)
+    def measure_row(shape: str, k: int, tmp: str) -> dict[str, Any]:
+        path = write(k, shape, tmp, closed=args.closed, sprinklers=args.sprinklers)
+        return measure(path, args.depth, args.timeout, args.max_horizon)
 
-                status = f"{row['mono_status']} / {row['fact_status']}"
-                print(f"{shape:5} {k:>3} | {row['mono_seconds']:>8.2f} {row['mono_rules']:>7} "
-                      f"{n(row['mono_length']):>4} | {row['fact_seconds']:>8.2f} "
-                      f"{row['fact_rules']:>7} {n(row['fact_length']):>4} "
-                      f"{n(row['treewidth']):>3} {n(row['nodes']):>5} "
-                      f"{row['max_behaviours']:>4} | {status}", flush=True)
-    if not args.json:
-        summary(rows, args.shape)
-    return 0
+    def line(row: dict[str, Any]) -> str:
+        status = f"{row['mono_status']} / {row['fact_status']}"
+        return (f"{row['shape']:5} {row['k']:>3} | {row['mono_seconds']:>8.2f} "
+                f"{row['mono_rules']:>7} {_n(row['mono_length']):>4} | "
+                f"{row['fact_seconds']:>8.2f} {row['fact_rules']:>7} "
+                f"{_n(row['fact_length']):>4} {_n(row['treewidth']):>3} "
+                f"{_n(row['nodes']):>5} {row['max_behaviours']:>4} | {status}")
+
+    return run_rows(args, f"depth {args.depth}, time limit {args.timeout:g} s a solve", head,
+                    measure_row, line)
 
 
 if __name__ == "__main__":
