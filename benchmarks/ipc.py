@@ -245,19 +245,11 @@ def strips_facts(domain: Path, problem: Path) -> tuple[str, dict[str, str], dict
 
 def baseline_program(facts: str) -> Any:
     from sitcalc.program import Program
+    from sitcalc.resources import split_parts
 
-    text = (HERE / "strips_baseline.lp").read_text()
-    parts: dict[str, list[str]] = {"base": [], "step": [], "check": []}
-    current = "base"
-    for line in text.splitlines():
-        match = re.match(r"#program\s+(\w+)", line)
-        if match:
-            current = match.group(1)
-            continue
-        parts[current].append(line)
     program = Program()
-    for part, body in parts.items():
-        program = program.add(part, "\n".join(body))
+    for part, body in split_parts((HERE / "strips_baseline.lp").read_text()).items():
+        program = program.add(part, body)
     return program.add("base", facts)
 
 

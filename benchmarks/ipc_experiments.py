@@ -212,21 +212,10 @@ def _to_sc(term: str, names: Names) -> str:
     return names.action(pddl_name, [pddl_objs.get(a, a) for a in args])
 
 
-def split_parts(text: str) -> dict[str, list[str]]:
-    parts: dict[str, list[str]] = {"base": [], "step": [], "check": []}
-    current = "base"
-    for line in text.splitlines():
-        match = re.match(r"#program\s+(\w+)", line)
-        if match:
-            current = match.group(1)
-            continue
-        parts[current].append(line)
-    return parts
-
-
 def run_variant(variant: str, inst: ipc.Instance, program: Any, theory: Any, names: Names,
                 timeout: float, sim_task: Any) -> dict[str, Any]:
     from sitcalc import pddl
+    from sitcalc.resources import split_parts
     from sitcalc.solver import solve_program
 
     start = time.perf_counter()
@@ -257,9 +246,8 @@ def run_variant(variant: str, inst: ipc.Instance, program: Any, theory: Any, nam
         else:
             raise SystemExit(f"unknown variant token {token}")
     prog = program
-    for part, lines in split_parts(extra).items():
-        if any(line.strip() for line in lines):
-            prog = prog.add(part, "\n".join(lines))
+    for part, body in split_parts(extra).items():
+        prog = prog.add(part, body)
     prep = time.perf_counter() - start
     remaining = max(timeout - prep, 0.1)
     result = solve_program(prog, theory, clingo_args=clingo_args, loop_check=loop_check,

@@ -37,9 +37,13 @@ _HEADER = re.compile(r"^#program\s+(base|step|check)\s*(\(\s*t\s*\))?\s*\.\s*$",
 
 
 def encoding_parts(name: str) -> dict[str, str]:
-    """The rules of `encodings/<name>` split by its `#program` lines into "base", "step" and
-    "check" (text before the first `#program` line belongs to base)."""
-    text = encoding_text(name)
+    """The rules of `encodings/<name>` split by its `#program` lines (`split_parts`)."""
+    return split_parts(encoding_text(name))
+
+
+def split_parts(text: str) -> dict[str, str]:
+    """ASP text split by its `#program` lines into "base", "step" and "check" (text before
+    the first `#program` line belongs to base), as `Program.add` takes them."""
     parts = {"base": "", "step": "", "check": ""}
     matches = list(_HEADER.finditer(text))
     parts["base"] = text[: matches[0].start()] if matches else text
