@@ -13,7 +13,7 @@
 #defined cause_pos/2.   #defined cause_neg/2.    #defined assign/3.
 #defined r_true/1.      #defined r_false/1.      #defined r_val/2.
 #defined r_occ/1.       #defined goal/1.         #defined goal_reachable/0.
-#defined const_t/1.      #defined poss_inline/1.
+#defined const_t/1.      #defined poss_inline/1.    #defined idle_end/0.
 
 % Relaxed reachability (delete relaxation with both polarities): r_true(F) / r_false(F) /
 % r_val(F,V) over-approximate what holds in some reachable state, r_occ(A) the actions that
@@ -32,7 +32,14 @@ action(A)  :- r_occ(A).
 
 % One action a step, and only a possible one (poss/2 is evaluated in state t-1). An action
 % whose precondition the compiler inlined (poss_inline/1) has constraints on occurs/2 instead.
-1 { occurs(A,t) : action(A) } 1.
+% With the base fact idle_end (added by the solver's `idle_end` option, docs/asp.md) a plan may
+% end before the horizon: the steps after its last action are idle, so query(t) asks for a
+% plan of length at most t. Sound only where an idle step changes nothing (every fluent
+% inertial, no exogenous change): the PDDL translation.
+1 { occurs(A,t) : action(A) } 1 :- not idle_end.
+{ occurs(A,t) : action(A) } 1 :- idle_end.
+acted(t) :- idle_end, occurs(A,t).
+:- idle_end, acted(t), t > 1, not acted(t-1).
 :- occurs(A,t), not poss(A,t), not poss_inline(A).
 
 % Relational fluents defined by effect axioms: Reiter's explanation closure,

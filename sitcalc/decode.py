@@ -59,13 +59,15 @@ def _step(symbol: clingo.Symbol, index: int) -> int | None:
     return args[index].number
 
 
-def decode_plan(symbols: Iterable[clingo.Symbol], horizon: int | None = None
-                ) -> tuple[str, ...]:
+def decode_plan(symbols: Iterable[clingo.Symbol], horizon: int | None = None, *,
+                idle_end: bool = False) -> tuple[str, ...]:
     """The plan in an answer set: the actions of `occurs(A, T)`, ordered by `T`.
 
     Exactly one action a step, for steps `1..n` (`n` is `horizon` when given, else the
     largest step present). Anything else means the program broke the vocabulary
-    (SolveError).
+    (SolveError). With `idle_end` (the solver's option: plans of at most `horizon` steps)
+    the plan ends at the first step without an action; no action may follow it, and the
+    steps after `horizon`, which belong to no plan, are ignored.
     """
     by_step: dict[int, list[str]] = {}
     for symbol in symbols:
@@ -78,6 +80,13 @@ def decode_plan(symbols: Iterable[clingo.Symbol], horizon: int | None = None
             continue
         by_step.setdefault(step, []).append(str(symbol.arguments[0]))
     last = horizon if horizon is not None else max(by_step, default=0)
+    if idle_end:
+        by_step = {step: acts for step, acts in by_step.items() if step <= last}
+        end = next((step for step in range(1, last + 1) if step not in by_step), last + 1)
+        if any(step >= end for step in by_step):
+            raise SolveError(f"the answer set has an idle step {end} before an action; with "
+                             "idle_end, idle steps come only at the end of a plan")
+        last = end - 1
     plan: list[str] = []
     for step in range(1, last + 1):
         actions = by_step.get(step, [])

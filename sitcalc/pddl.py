@@ -2480,6 +2480,10 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     marks = landmarks(domain_path, problem_path, time_limit=budget)
     if "min_horizon" not in options:
         options["min_horizon"] = min(marks.value, options.get("max_horizon", 50))
+        # an idle step changes nothing in a translated task: plans may end before the
+        # horizon and the search skips ahead (solver.IncrementalPlanner, idle_end); a given
+        # min_horizon asks for plans at least that long, which only exact horizons can say
+        options.setdefault("idle_end", options.get("models", 1) == 1)
     program = compile_theory(theory)
     cuts = named_cuts(marks, theory) if use_landmarks else []
     program = _with_cuts(program, cuts)

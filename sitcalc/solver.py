@@ -366,6 +366,9 @@ def query_atom(t: int) -> clingo.Symbol:
 LOOPFREE = Function("loopfree")
 LOOP_BUDGET = 0.5  # the loop-free tests may cost at most half the query solving time ...
 LOOP_SLACK = 0.25  # ... plus this many seconds (so small programs test at every horizon)
+# idle_end: horizons skipped ahead at a time until a plan is found (IPC suite, docs/pddl.md:
+# solving time 7.7 s with every horizon, 5.1 s skipping 2, 6.0 s skipping 3)
+IDLE_SKIP = 2
 
 
 # --------------------------------------------------------------------------- static goals
@@ -550,6 +553,12 @@ class IncrementalPlanner:
     * `next_plan()`: more plans of the current horizon: the plans found there are blocked
       (`block_plans`) and the same horizon is solved again.
 
+    With `idle_end` (programs compiled with encodings/sitcalc.lp, where an idle step changes
+    nothing: the PDDL translation) a plan may end before the horizon, `query(t)` asks for a
+    plan of at most `t` steps, and `search` is `_search_idle`: it skips ahead `IDLE_SKIP`
+    horizons at a time from `min_horizon` and, once it has a plan, asks for a shorter one
+    until there is none. Only `search` with one model is offered then.
+
     Every solve is interruptible: Ctrl-C (KeyboardInterrupt) cancels clingo's solve handle,
     `interrupted` records the horizon, and the KeyboardInterrupt is re-raised; the planner
     stays consistent (query and loop-free externals false again) and usable. A
@@ -563,8 +572,18 @@ class IncrementalPlanner:
                  timeout: float | None = None,
                  on_step: Callable[[StepStats], None] | None = None,
                  clingo_args: Sequence[str] = (), loop_check: bool = True,
-                 keep_atoms: Sequence[str] = (), started: float | None = None) -> None:
+                 keep_atoms: Sequence[str] = (), started: float | None = None,
+                 idle_end: bool = False) -> None:
         _validate_min(min_horizon)
+        if idle_end and "idle_end" not in program.part_text("step"):
+            raise SolveError("idle_end needs a program whose step part reads `idle_end` "
+                             "(one compiled with encodings/sitcalc.lp)")
+        # idle_end: plans may end before the horizon (encodings/sitcalc.lp), so query(t) asks
+        # for a plan of at most t steps; `search` then skips ahead (`_search_idle`)
+        self.idle_end = idle_end
+        self._idle_tested = 0  # the horizon of _search_idle's last termination test
+        if idle_end:
+            program = program.add("base", "idle_end.")
         _validate_timeout(timeout)
         # the clock of `timeout` (a time.perf_counter() value; default now)
         self.start = time.perf_counter() if started is None else started
@@ -814,7 +833,7 @@ class IncrementalPlanner:
         return self._unsolvable(models)
 
     def _found_plans(self, t: int, outcome: SolveOutcome, models: int) -> Result:
-        plans = [decode_plan(model, t) for model in outcome.models]
+        plans = [decode_plan(model, t, idle_end=self.idle_end) for model in outcome.models]
         atoms = tuple(tuple(sorted(str(a) for a in model if a.name in self.keep_atoms))
                       for model in outcome.models) if self.keep_atoms else ()
         self._found.add(t)
@@ -823,7 +842,8 @@ class IncrementalPlanner:
         reason = ""
         if outcome.timed_out and models > 1:
             reason = f"time-out after {len(plans)} of {models} plans"
-        return self._finish(Status.PLAN_FOUND, reason, models, t, plans, atoms)
+        length = len(plans[0]) if self.idle_end and plans else t
+        return self._finish(Status.PLAN_FOUND, reason, models, length, plans, atoms)
 
     def _timed_out(self, models: int, timeout: float | None, t: int, doing: str) -> Result:
         return self._finish(Status.TIMEOUT, f"time-out after {timeout:g} s at horizon {t} "
@@ -859,6 +879,9 @@ class IncrementalPlanner:
             return self._stuck_result(models, limit)
         if self._proof is not None:
             return self._unsolvable(models)
+        if self.idle_end:
+            self._idle_only("search", models)
+            return self._search_idle(max_horizon, deadline, limit)
         first = 0
         if self.active is not None:
             decided = self.active in self._refuted or self.active in self._found
@@ -936,6 +959,120 @@ class IncrementalPlanner:
         return self._finish(Status.NO_PLAN_WITHIN_HORIZON,
                             f"no plan of length {low}..{max_horizon}" + self._loop_note, models)
 
+    def _idle_only(self, operation: str, models: int = 1) -> None:
+        """Refuse what an `idle_end` planner cannot do: a query(t) model may hold any actions
+        after its plan's end, so plans of one length cannot be enumerated (`models` > 1) or
+        asked for at exactly `t` steps; and its search runs once."""
+        if not self.idle_end:
+            return
+        if operation != "search":
+            raise SolveError(f"{operation} is not available with idle_end (plans of at most "
+                             "t steps): use a planner without it")
+        if models != 1:
+            raise SolveError("idle_end finds one plan: models must be 1")
+        if self.active is not None:
+            raise SolveError("an idle_end planner searches once: start a new planner")
+
+    def _query_behind(self, t: int, deadline: float | None) -> None:
+        """Make query(t) askable for a horizon behind the steps already ground (idle_end:
+        the steps after t are then idle or any actions, which belong to no plan)."""
+        if self.active is None or t >= self.active:
+            self._move_to(t, deadline)
+        elif t not in self.session.grounded_checks:
+            try:
+                self._ground([("check", [t])], deadline)
+            except GroundingTimeout:
+                self._stuck = f"grounding horizon {t}"
+                raise
+            self._live.add(t)
+        self._require_query(t)
+
+    def _search_idle(self, max_horizon: int, deadline: float | None,
+                     limit: float | None) -> Result:
+        """`search` with idle_end: query(t) UNSAT proves that no plan has at most t steps,
+        and a model at t holds a plan of some length k <= t. From `min_horizon` the horizon
+        grows by `IDLE_SKIP` until a plan is found; then query(k - 1) is asked until it is
+        refuted, which proves the last plan shortest. `min_horizon` is a lower bound the caller
+        vouches for (no plan is shorter; `pddl.solve_pddl` passes LM-cut's): a plan of that
+        length is not asked to be beaten. The termination test runs after
+        each refuted horizon as in `search` (and needs no skipped horizon refuted: query(t)
+        refutes all of them)."""
+        models = 1
+        low = self.min_horizon - 1  # every plan is longer than low (the caller's bound)
+        t = min(self.min_horizon, max_horizon)
+        best: tuple[int, SolveOutcome] | None = None
+        if self.static is not None:
+            t = 0  # the static-goal test reads horizon 0
+        while True:
+            if t > 0 and self._expired(deadline):
+                return self._timed_out(models, limit, t, "grounding")
+            try:
+                self._query_behind(t, deadline)
+            except GroundingTimeout:
+                return self._stuck_result(models, limit)
+            if t > 0 and self._expired(deadline):
+                return self._timed_out(models, limit, t, "grounding")
+            outcome = self._solve_query(t, models, deadline)
+            if outcome.result == "UNKNOWN":
+                return self._unknown(models, limit, t, outcome)
+            if outcome.result == "SAT":
+                self._found.add(t)
+                length = len(decode_plan(outcome.models[0], t, idle_end=True))
+                best = (t, outcome)
+                if length - 1 <= low:
+                    return self._found_plans(t, outcome, models)
+                t = length - 1
+                continue
+            self._refuted.add(t)
+            low = t
+            if best is not None:
+                return self._found_plans(best[0], best[1], models)
+            proof = self._idle_termination(t, deadline, limit, models)
+            if proof is not None:
+                return proof
+            if t >= max_horizon:
+                return self._finish(Status.NO_PLAN_WITHIN_HORIZON,
+                                    f"no plan of length 0..{max_horizon}" + self._loop_note,
+                                    models)
+            t = min(max(t + IDLE_SKIP, self.min_horizon), max_horizon)
+
+    def _idle_termination(self, t: int, deadline: float | None, limit: float | None,
+                          models: int) -> Result | None:
+        """The termination tests of `_search_idle` after query(t) is refuted (t the last
+        step ground): UNSOLVABLE when proven, TIMEOUT when the test ran out of time, else
+        None (go on)."""
+        static = self.static
+        if not (self._loop_test or (t == 0 and static is not None)):
+            return None
+        # query(t) refutes every horizon up to t, so one successful test at any t ends the
+        # search: testing only where t has doubled since the last test costs little on
+        # solvable tasks (where every test fails) and proves at most twice as late
+        if t > 0 and (not self._within_loop_budget() or t < 2 * self._idle_tested):
+            self.loop_skipped += 1
+            return None
+        self._idle_tested = t
+        probe = self._probe(t, deadline)
+        if probe.result == "UNKNOWN":
+            if probe.timed_out:
+                return self._timed_out(models, limit, t, "testing for termination "
+                                                         "(loop-free executions)")
+            return None
+        if probe.result == "SAT":
+            if t == 0 and static is not None:
+                if not any(s.name == "goal" for s in probe.models[0]):
+                    names = ", ".join(static) if static else "none"
+                    return self._prove(models, "the goal is false in s0 and mentions only "
+                                       f"fluents that no action can change ({names})",
+                                       static_goal=True)
+            return None
+        if not self._loop_test:
+            return None
+        kind = "loop-free execution" if self.has_loopfree else "execution"
+        what = ("the initial state violates the program's constraints" if t == 0 else
+                f"no {kind} of length {t} exists, so every longer plan would revisit a state "
+                f"and could be shortened, and no plan of length 0..{t} exists")
+        return self._prove(models, what, loopfree_horizon=t)
+
     def solve_at(self, horizon: int, *, models: int = 1, timeout: float | None = None
                  ) -> Result:
         """Plans of exactly `horizon` steps (not behind the current horizon), grounding only
@@ -946,6 +1083,7 @@ class IncrementalPlanner:
             raise SolveError(f"horizon {horizon} is beyond clingo's integers "
                              f"(at most {MAX_HORIZON})")
         _validate_models(models)
+        self._idle_only("solve_at")
         self.interrupted = None
         deadline, limit = self._deadline(timeout)
         if self._stuck is not None:
@@ -980,6 +1118,7 @@ class IncrementalPlanner:
         """More plans of the current horizon: block those found there and solve again;
         NO_PLAN_WITHIN_HORIZON when there are no more."""
         _validate_models(models)
+        self._idle_only("next_plan")
         self.interrupted = None
         if self.active is None:
             raise SolveError("no horizon solved yet for this query")
@@ -1011,6 +1150,7 @@ def solve_program(
     loop_check: bool = True,
     keep_atoms: Sequence[str] = (),
     started: float | None = None,
+    idle_end: bool = False,
 ) -> Result:
     """A shortest plan of `program` of length in `min_horizon..max_horizon`: one
     `IncrementalPlanner.search`.
@@ -1025,7 +1165,10 @@ def solve_program(
     `keep_atoms` names predicates whose atoms in each plan's model are returned in
     `Result.atoms` (as text), e.g. the regions a motion layer added. `started` (a
     `time.perf_counter()` value, default now) is when the `timeout` began: a caller that
-    spent part of it already (compiling) passes its own start.
+    spent part of it already (compiling) passes its own start. `idle_end=True` (programs
+    compiled from theories where an idle step changes nothing, such as PDDL translations; one
+    model) lets plans end before the horizon and skips horizons ahead (`IncrementalPlanner`);
+    the plan is still a shortest one.
 
     With a `timeout`, the call returns within about `_POLL` seconds of it, even while clingo
     grounds a big step (the grounding then finishes in a background thread).
@@ -1034,7 +1177,7 @@ def solve_program(
     planner = IncrementalPlanner(program, theory, goal=goal, min_horizon=min_horizon,
                                  timeout=timeout, on_step=on_step, clingo_args=clingo_args,
                                  loop_check=loop_check, keep_atoms=keep_atoms,
-                                 started=started)
+                                 started=started, idle_end=idle_end)
     return planner.search(max_horizon, models=models)
 
 

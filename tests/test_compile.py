@@ -152,7 +152,7 @@ def test_program_has_three_parts_and_fixed_rules() -> None:
     fixed = fixed_parts()
     assert "#external loopfree." in fixed["base"]
     assert "#external query(t)." in fixed["check"]
-    assert "1 { occurs(A,t) : action(A) } 1." in fixed["step"]
+    assert "1 { occurs(A,t) : action(A) } 1 :- not idle_end." in fixed["step"]
     for part in ("base", "step", "check"):
         assert program.part_text(part).startswith(fixed[part].rstrip("\n").split("\n")[0])
     assert "goal(t) :- not aux_" in program.part_text("check")

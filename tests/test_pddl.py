@@ -378,8 +378,10 @@ def test_landmarks_refute_the_horizons_below_the_optimum_on_logistics() -> None:
     problem = IPC / "logistics00" / "probLOGISTICS-4-1.pddl"
     result = pddl.solve_pddl(domain, problem, timeout=60)
     assert result.status is Status.PLAN_FOUND and result.horizon == 19
+    # LM-cut's bound is 17; with idle_end the search skips to 19 and then refutes 18, which
+    # (plans of at most 18 steps) covers every shorter horizon
     steps = [(s.horizon, s.result) for s in result.stats.steps]
-    assert steps == [(17, "UNSAT"), (18, "UNSAT"), (19, "SAT")]
+    assert steps == [(17, "UNSAT"), (19, "SAT"), (18, "UNSAT")]
     ipc = pddl.plan_to_ipc(result.plan or (), pddl.load_pddl(domain, problem))
     assert sim.validate(domain, problem, ipc).valid
 

@@ -670,3 +670,79 @@ def test_keep_atoms_returns_the_plans_model_atoms() -> None:
     (atoms,) = result.atoms
     assert set(atoms) == {"holds(at(a),0)", "holds(at(b),1)", "holds(at(c),2)"}
     assert solve_program(walk(CYCLE + "target(c).")).atoms == ()
+
+
+# --------------------------------------------------------------------------- idle_end
+
+
+def _idle_solve(text: str, **options: object) -> object:
+    from sitcalc.compile import compile_theory
+    from sitcalc.solver import goal_formula, solve_program
+
+    theory = load(text)
+    return solve_program(compile_theory(theory), theory, goal=goal_formula(theory),
+                         idle_end=True, **options)
+
+
+@needs_pipeline
+def test_idle_end_skips_ahead_and_then_proves_the_plan_shortest() -> None:
+    result = _idle_solve(LADDER)
+    assert result.status is Status.PLAN_FOUND
+    assert result.horizon == 30 and result.plan == ("inc",) * 30
+    # query(t) asks for at most t steps: every other horizon up to the plan, then 29, which
+    # refutes all shorter ones at once
+    assert [(s.horizon, s.result) for s in result.stats.steps] == \
+        [(t, "UNSAT") for t in range(0, 30, 2)] + [(30, "SAT"), (29, "UNSAT")]
+
+
+@needs_pipeline
+def test_idle_end_plan_shorter_than_the_horizon_that_found_it() -> None:
+    three = LIGHTS.replace("goal on(l1) & on(l2).", "goal on(l1) & on(l2) & on(l3).")
+    result = _idle_solve(three)
+    assert result.status is Status.PLAN_FOUND and result.horizon == 3
+    assert sorted(result.plan or ()) == ["toggle(l1)", "toggle(l2)", "toggle(l3)"]
+    horizons = [s.horizon for s in result.stats.steps]
+    assert horizons[:3] == [0, 2, 4]  # 4 overshoots the optimum; its model has 3 or 4 steps
+
+
+@needs_pipeline
+def test_idle_end_min_horizon_is_a_vouched_lower_bound() -> None:
+    result = _idle_solve(LADDER, min_horizon=30)
+    assert result.status is Status.PLAN_FOUND and result.horizon == 30
+    assert [s.horizon for s in result.stats.steps] == [30]  # 29 is below the bound
+
+
+@needs_pipeline
+def test_idle_end_unsolvable_and_no_plan_within_horizon() -> None:
+    result = _idle_solve(COUNTER)
+    assert result.status is Status.UNSOLVABLE, result.reason
+    assert "no loop-free execution of length" in result.reason
+    within = _idle_solve(COUNTER, max_horizon=6)
+    assert within.status is Status.NO_PLAN_WITHIN_HORIZON
+    assert within.reason.startswith("no plan of length 0..6")
+
+
+@needs_pipeline
+def test_idle_end_refuses_what_it_cannot_do() -> None:
+    from sitcalc.compile import compile_theory
+
+    with pytest.raises(SolveError, match="idle_end needs a program"):
+        IncrementalPlanner(walk(CYCLE), idle_end=True)
+    planner = IncrementalPlanner(compile_theory(load(LIGHTS)), idle_end=True)
+    with pytest.raises(SolveError, match="models must be 1"):
+        planner.search(models=2)
+    with pytest.raises(SolveError, match="solve_at is not available"):
+        planner.solve_at(2)
+    assert planner.search().horizon == 2
+    with pytest.raises(SolveError, match="searches once"):
+        planner.search()
+
+
+def test_decode_plan_with_idle_end() -> None:
+    symbols = [clingo.parse_term(s) for s in ("occurs(a,1)", "occurs(b,2)", "occurs(c,5)")]
+    # step 5 is after the horizon: it belongs to no plan
+    assert decode_plan(symbols, 3, idle_end=True) == ("a", "b")
+    assert decode_plan([], 4, idle_end=True) == ()
+    with pytest.raises(SolveError, match="idle step 2 before an action"):
+        decode_plan([clingo.parse_term("occurs(a,1)"), clingo.parse_term("occurs(b,3)")], 3,
+                    idle_end=True)
