@@ -9,9 +9,11 @@ For every instance of the suite (default `../shared/benchmarks/ipc` relative to 
 `--suite DIR`; a domain is a folder with `domain.pddl`, or with `<problem>-domain.pddl` /
 `domain_<problem>.pddl` files) it runs, one after the other on the same machine:
 
-* `cpmp`      what `cpmp solve D P` does (`sitcalc.pddl.solve_pddl`): translate -> parse ->
-              check -> compile -> LM-cut landmark constraints -> clingo's incremental loop from
-              `min_horizon` = the LM-cut value;
+* `cpmp`      `cpmp solve D P --json --plan-format ipc` itself (`python -m sitcalc`; with
+              `--clingo-arg` or `--no-loop-check`, the worker below calling
+              `sitcalc.pddl.solve_pddl`): translate -> parse -> check -> compile -> LM-cut
+              landmark constraints -> clingo's incremental loop from the LM-cut value, plans
+              of at most t steps (`idle_end`) and horizons skipped ahead;
 * `cpmp-lb`   the same without the landmark constraints (only `min_horizon` from LM-cut);
 * `cpmp-plain` the literal translation: no state invariants, no symmetry breaking (the
               fair comparison with the baseline for the compile overhead);
@@ -30,7 +32,8 @@ reading of the files, not the compiled ASP) and its length compared with `optima
 The table gives, per instance: wall time, plan length and ground size of each planner (cpmp
 and baseline: ground rules/atoms reported by clingo; fd and pyperplan: ground operators), and
 the ratios cpmp/fd, cpmp/pyperplan and cpmp/baseline; then the suite's totals and geometric
-means. A worker mode (`--worker cpmp|baseline DOMAIN PROBLEM`) is what the runs execute.
+means. A worker mode (`--worker KIND DOMAIN PROBLEM`) is what the runs other than `cpmp`,
+`fd` and `pyperplan` execute.
 """
 
 from __future__ import annotations
@@ -403,6 +406,38 @@ def run_pyperplan(inst: Instance, timeout: float, heuristic: str) -> Run:
                detail={"plan": plan})
 
 
+def run_cli(inst: Instance, timeout: float, max_horizon: int) -> Run:
+    """`cpmp solve DOMAIN PROBLEM` itself, as a user runs it (`python -m sitcalc`: the
+    `cpmp` script without its wrapper), with `--json` for the statistics."""
+    cmd = [sys.executable, "-m", "sitcalc", "solve", str(inst.domain), str(inst.problem),
+           "--json", "--plan-format", "ipc", "--timeout", f"{timeout:g}",
+           "--max-horizon", str(max_horizon)]
+    code, out, err, seconds = _run_process(cmd, timeout + 5)
+    if code is None:
+        return Run("cpmp", "timeout", seconds, note="killed")
+    try:
+        data = json.loads(out)
+    except json.JSONDecodeError:
+        return Run("cpmp", "failed", seconds, note=_last(err or out))
+    stats = data.get("stats", {})
+    detail = {"status": data.get("status"), "plan": data.get("plan"),
+              "horizon": data.get("horizon"), "reason": data.get("reason", ""),
+              "ground_rules": stats.get("ground_rules", 0), "atoms": stats.get("atoms", 0),
+              "ground_seconds": stats.get("ground_seconds", 0.0),
+              "solve_seconds": stats.get("solve_seconds", 0.0),
+              "min_horizon": stats.get("lower_bound", 0),
+              "landmarks": stats.get("landmarks", 0),
+              "steps": [[s["horizon"], s["ground_seconds"], s["solve_seconds"], s["result"]]
+                        for s in stats.get("steps", [])]}
+    size = f"{detail['ground_rules']}r/{detail['atoms']}a"
+    if detail["status"] == "PLAN_FOUND":
+        return Run("cpmp", "solved", seconds, size=size, detail=detail)
+    if detail["status"] == "TIMEOUT" or seconds >= timeout:
+        return Run("cpmp", "timeout", seconds, size=size, detail=detail)
+    return Run("cpmp", "failed", seconds, size=size,
+               note=detail["reason"] or _last(err) or str(detail["status"]), detail=detail)
+
+
 def run_worker(kind: str, inst: Instance, timeout: float, clingo_args: Sequence[str],
                loop_check: bool, max_horizon: int) -> Run:
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", kind, str(inst.domain),
@@ -628,6 +663,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 run = run_fd(inst, args.timeout)
             elif p == "pyperplan":
                 run = run_pyperplan(inst, args.timeout, args.pyperplan_heuristic)
+            elif p == "cpmp" and not args.clingo_arg and not args.no_loop_check:
+                run = run_cli(inst, args.timeout, args.max_horizon)
             else:
                 run = run_worker(p, inst, args.timeout, args.clingo_arg,
                                  not args.no_loop_check, args.max_horizon)

@@ -15,13 +15,16 @@ reference to a clingo object beyond the call.
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import TYPE_CHECKING
 
 import clingo
 
 from .ast import Value
 from .errors import SolveError
-from .evaluate import State
 from .theory import GroundAtom
+
+if TYPE_CHECKING:
+    from .evaluate import State
 
 __all__ = [
     "PLAN_ATOMS",
@@ -120,4 +123,6 @@ def decode_state(symbols: Iterable[clingo.Symbol], step: int) -> State:
                     raise SolveError(f"the answer set gives {symbol.arguments[0]} two values "
                                      f"at step {step}: {values[atom]} and {value}")
                 values[atom] = value
+    from .evaluate import State  # the reference interpreter: only for queries
+
     return State.make(true, values)
