@@ -27,7 +27,8 @@ IPC = HERE.parent.parent / "shared" / "benchmarks" / "ipc"
 # the shipped IPC instances live next to the repository (../shared), not in it: a checkout
 # without that folder skips the tests that read them
 needs_ipc = pytest.mark.skipif(not IPC.is_dir(), reason=f"IPC instances not available ({IPC})")
-SMALL = ["briefcase", "transport", "house", "gripper2", "costs", "names", "symblocks"]
+SMALL = ["briefcase", "transport", "house", "gripper2", "costs", "names", "symblocks",
+         "miconic_adl", "ferry", "hanoi", "visitall", "sweep"]
 
 
 def _load_sim() -> ModuleType:

@@ -1,0 +1,6 @@
+(define (problem ferry-l3-c3)
+  (:domain ferry)
+  (:objects l0 l1 l2 c0 c1 c2)
+  (:init (place l0) (place l1) (place l2) (car c0) (car c1) (car c2)
+         (at-ferry l2) (empty-ferry) (at c0 l0) (at c1 l1) (at c2 l0))
+  (:goal (and (at c0 l2) (at c1 l0) (at c2 l1))))

@@ -1,0 +1,6 @@
+(define (problem grid-3)
+  (:domain grid-visit-all)
+  (:objects c00 c01 c02 c10 c11 c12 c20 c21 c22 - place)
+  (:init (at-robot c11) (visited c11)
+         (connected c00 c10) (connected c00 c01) (connected c01 c11) (connected c01 c02) (connected c01 c00) (connected c02 c12) (connected c02 c01) (connected c10 c20) (connected c10 c00) (connected c10 c11) (connected c11 c21) (connected c11 c01) (connected c11 c12) (connected c11 c10) (connected c12 c22) (connected c12 c02) (connected c12 c11) (connected c20 c10) (connected c20 c21) (connected c21 c11) (connected c21 c22) (connected c21 c20) (connected c22 c12) (connected c22 c21))
+  (:goal (and (visited c00) (visited c01) (visited c02) (visited c10) (visited c11) (visited c12) (visited c20) (visited c21) (visited c22))))
