@@ -34,6 +34,7 @@ from __future__ import annotations
 import dataclasses
 import heapq
 import itertools
+import math
 import re
 import sys
 import time
@@ -1208,15 +1209,32 @@ def _static_truth(f: Formula, env: Mapping[str, str],
 def _required(f: Formula, env: Mapping[str, str],
               static: Mapping[str, frozenset[tuple[str, ...]]]
               ) -> tuple[bool, frozenset[GAtom]]:
-    """(can be true, fluent atoms it certainly requires) of a ground formula."""
+    """(can be true, fluent atoms it certainly requires) of a ground formula. A universal
+    quantifier in the top conjunction counts as the conjunction of its instances (up to
+    `_FORALL_LIMIT` of them; a larger one requires nothing)."""
     atoms: set[GAtom] = set()
     for c in _conjuncts(f):
+        if isinstance(c, FQuant) and c.kind == "forall":
+            names = [v for v, _ in c.vars]
+            domains = [sorted(d) for _, d in c.vars]
+            if math.prod(len(d) for d in domains) > _FORALL_LIMIT:
+                continue
+            for values in itertools.product(*domains):
+                inner = {**env, **dict(zip(names, values, strict=True))}
+                possible, needed = _required(c.body, inner, static)
+                if not possible:
+                    return False, frozenset()
+                atoms |= needed
+            continue
         truth = _static_truth(c, env, static)
         if truth is False:
             return False, frozenset()
         if truth is None and isinstance(c, FAtom):
             atoms.add((c.pred, tuple(_term_value(a, env) for a in c.args)))
     return True, frozenset(atoms)
+
+
+_FORALL_LIMIT = 10_000  # instances of a universal quantifier `_required` expands
 
 
 def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[tuple[str, ...]]],
@@ -1579,9 +1597,9 @@ def landmarks(domain_path: str | Path, problem_path: str | Path, *,
         else:
             continue
         owner.append(g.name)
-    goal_atoms = frozenset((c.pred, tuple(a[1] for a in c.args)) for c in _conjuncts(goal)
-                           if isinstance(c, FAtom) and all(a[0] == "c" for a in c.args)
-                           and c.pred not in static)
+    reachable, goal_atoms = _required(goal, {}, static)
+    if not reachable:
+        return Landmarks()
     value, cuts = _lmcut_cuts(init, goal_atoms, relaxed, deadline)
     if not value:
         return Landmarks()

@@ -270,11 +270,18 @@ def test_symmetry_breaking_keeps_the_optimum(name: str) -> None:
 # --------------------------------------------------------------------------- lower bound
 
 
-@pytest.mark.parametrize("name", ["briefcase", "transport", "house", "gripper2", "costs",
-                                  "names", "symblocks"])
+@pytest.mark.parametrize("name", SMALL)
 def test_lower_bound_is_admissible(name: str) -> None:
     domain, problem = files(name)
     assert 0 <= pddl.lower_bound(domain, problem) <= sim.shortest_plan_length(domain, problem)
+
+
+def test_lower_bound_reads_a_universally_quantified_goal() -> None:
+    # miconic ADL's goal is (forall (?p - passenger) (served ?p)): its three instances are
+    # required, so LM-cut is not 0 (it was, when only a top-level conjunction of atoms was read)
+    domain, problem = files("miconic_adl")
+    assert sim.shortest_plan_length(domain, problem) == 8
+    assert pddl.lower_bound(domain, problem) == 7
 
 
 @needs_ipc
