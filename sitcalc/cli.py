@@ -406,10 +406,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="OUT.sc")
     p.set_defaults(run=run_translate)
 
-    if command in sub.choices:  # a built-in command: no plugin is read (10-15 ms saved)
+    if command in sub.choices:  # a built-in command: no plugin is read
         return parser
-    from importlib.metadata import entry_points
-
     entries = sorted(entry_points(group="cpmp.commands"), key=lambda e: e.name)
     if any(entry.name == command for entry in entries):
         entries = [entry for entry in entries if entry.name == command]
@@ -421,6 +419,14 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
             continue
         register(sub)
     return parser
+
+
+def entry_points(group: str) -> list[Any]:
+    """The installed plugins of `group` (importlib.metadata, imported here: 10-15 ms that a
+    built-in command does not pay)."""
+    from importlib import metadata
+
+    return list(metadata.entry_points(group=group))
 
 
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a Ctrl-C

@@ -891,15 +891,9 @@ class IncrementalPlanner:
                              f"horizon {first}")
         static = self.static
         for t in range(first, min(max_horizon, MAX_HORIZON) + 1):
-            if t > 0 and self._expired(deadline):
-                return self._timed_out(models, limit, t, "grounding")
-            try:
-                self._move_to(t, deadline)
-            except GroundingTimeout:
-                return self._stuck_result(models, limit)
-            if t > 0 and self._expired(deadline):
-                return self._timed_out(models, limit, t, "grounding")
-            self._require_query(t)
+            stopped = self._reach(t, self._move_to, deadline, limit, models)
+            if stopped is not None:
+                return stopped
             if not (t >= self.min_horizon or (t == 0 and static is not None)):
                 continue
 
@@ -985,7 +979,22 @@ class IncrementalPlanner:
                 self._stuck = f"grounding horizon {t}"
                 raise
             self._live.add(t)
+
+    def _reach(self, t: int, ground: Callable[[int, float | None], None],
+               deadline: float | None, limit: float | None, models: int) -> Result | None:
+        """Ground what horizon `t` needs (`ground`: `_move_to` or `_query_behind`) and check
+        its query: the TIMEOUT to return if the deadline passed before or during that, else
+        None."""
+        if t > 0 and self._expired(deadline):
+            return self._timed_out(models, limit, t, "grounding")
+        try:
+            ground(t, deadline)
+        except GroundingTimeout:
+            return self._stuck_result(models, limit)
+        if t > 0 and self._expired(deadline):
+            return self._timed_out(models, limit, t, "grounding")
         self._require_query(t)
+        return None
 
     def _search_idle(self, max_horizon: int, deadline: float | None,
                      limit: float | None) -> Result:
@@ -1004,14 +1013,9 @@ class IncrementalPlanner:
         if self.static is not None:
             t = 0  # the static-goal test reads horizon 0
         while True:
-            if t > 0 and self._expired(deadline):
-                return self._timed_out(models, limit, t, "grounding")
-            try:
-                self._query_behind(t, deadline)
-            except GroundingTimeout:
-                return self._stuck_result(models, limit)
-            if t > 0 and self._expired(deadline):
-                return self._timed_out(models, limit, t, "grounding")
+            stopped = self._reach(t, self._query_behind, deadline, limit, models)
+            if stopped is not None:
+                return stopped
             outcome = self._solve_query(t, models, deadline)
             if outcome.result == "UNKNOWN":
                 return self._unknown(models, limit, t, outcome)
