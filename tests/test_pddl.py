@@ -11,6 +11,7 @@ from __future__ import annotations
 import importlib.util
 import re
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from types import ModuleType
@@ -440,6 +441,35 @@ def test_unsolvable_problem_is_reported(tmp_path: Path) -> None:
     result = solve(pddl.load_pddl(domain, problem), max_horizon=10, timeout=60)
     assert result.status in (Status.UNSOLVABLE, Status.NO_PLAN_WITHIN_HORIZON)
     assert result.plan is None
+
+
+def test_solve_pddl_proves_unsolvable_with_plans_of_at_most_t_steps(tmp_path: Path) -> None:
+    # relaxed, x and y reach the goal together; really each consumes `a`, so no execution is
+    # longer than one step. LM-cut says 2, query(2) is refuted (and with it 0 and 1), and the
+    # loop-free test at 2 ends the search
+    domain, problem = tmp_path / "d.pddl", tmp_path / "p.pddl"
+    domain.write_text("""(define (domain oneway) (:requirements :strips)
+      (:predicates (a) (b) (c))
+      (:action x :parameters () :precondition (a) :effect (and (not (a)) (b)))
+      (:action y :parameters () :precondition (a) :effect (and (not (a)) (c))))""")
+    problem.write_text("""(define (problem both) (:domain oneway)
+      (:init (a)) (:goal (and (b) (c))))""")
+    assert sim.shortest_plan_length(domain, problem) is None
+    result = pddl.solve_pddl(domain, problem, timeout=60)
+    assert result.status is Status.UNSOLVABLE, result.reason
+    assert "no loop-free execution of length 2" in result.reason
+    assert [(s.horizon, s.result) for s in result.stats.steps] == [(2, "UNSAT")]
+
+
+@needs_ipc
+def test_solve_pddl_times_out_in_the_skipping_search() -> None:
+    domain = IPC / "logistics00" / "domain.pddl"
+    problem = IPC / "logistics00" / "probLOGISTICS-6-0.pddl"
+    start = time.perf_counter()
+    result = pddl.solve_pddl(domain, problem, timeout=0.5)
+    assert result.status is Status.TIMEOUT and result.plan is None
+    assert "time-out after 0.5 s" in result.reason
+    assert time.perf_counter() - start < 3
 
 
 # --------------------------------------------------------------------------- refusals
