@@ -31,7 +31,10 @@ UNSOLVABLE is reported only when proven, by one of three tests:
   program without `#external loopfree.` gets a weaker sound test: no execution of length
   `n` at all. With `min_horizon > 0` the argument needs the skipped horizons refuted too,
   which cannot be done once later steps are ground (each step must hold an action, so a
-  short plan into a dead end would be missed): then no UNSOLVABLE is concluded.
+  short plan into a dead end would be missed): then no UNSOLVABLE is concluded. With
+  `idle_end` (plans of at most `t` steps) a refuted `query(n)` covers every shorter horizon,
+  so the test concludes without that, and it runs only where the horizon has doubled since
+  its last run (`IncrementalPlanner._search_idle`).
 * Static goal (needs `theory` and `goal`). If the goal mentions no fluent an action can
   change (no effect axiom on it, or a successor state axiom that is the bare frame axiom;
   shared fluents count as changeable) and it is false in `s0`, no plan exists. "False in
