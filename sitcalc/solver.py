@@ -1006,9 +1006,8 @@ class IncrementalPlanner:
         grows by `IDLE_SKIP` until a plan is found; then query(k - 1) is asked until it is
         refuted, which proves the last plan shortest. `min_horizon` is a lower bound the caller
         vouches for (no plan is shorter; `pddl.solve_pddl` passes LM-cut's): a plan of that
-        length is not asked to be beaten. The termination test runs after
-        each refuted horizon as in `search` (and needs no skipped horizon refuted: query(t)
-        refutes all of them)."""
+        length is not asked to be beaten. The termination test (`_idle_termination`) needs no
+        skipped horizon refuted, since query(t) refutes all of them."""
         models = 1
         low = self.min_horizon - 1  # every plan is longer than low (the caller's bound)
         t = min(self.min_horizon, max_horizon)
@@ -1031,7 +1030,7 @@ class IncrementalPlanner:
                 t = length - 1
                 continue
             self._refuted.add(t)
-            low = t
+            low = max(low, t)
             if best is not None:
                 return self._found_plans(best[0], best[1], models)
             proof = self._idle_termination(t, deadline, limit, models)

@@ -746,3 +746,22 @@ def test_decode_plan_with_idle_end() -> None:
     with pytest.raises(SolveError, match="idle step 2 before an action"):
         decode_plan([clingo.parse_term("occurs(a,1)"), clingo.parse_term("occurs(b,3)")], 3,
                     idle_end=True)
+
+
+@needs_pipeline
+def test_idle_end_static_goal_test_with_a_lower_bound() -> None:
+    # the static-goal test reads horizon 0 even when the caller's bound is 3, and refuting 0
+    # must not lower the bound
+    from sitcalc.compile import compile_theory
+
+    theory = load(FRAME_ONLY)
+    program = compile_theory(theory)
+    # without the compiler's relaxed reachability, which would decide first
+    base = "\n".join(line for line in program.part_text("base").splitlines()
+                     if not line.startswith("goal_reachable"))
+    bare = Program(base=(base,), step=program.step, check=program.check)
+    result = solve_program(bare, theory, goal=theory.goals[0].formula, idle_end=True,
+                           min_horizon=3, loop_check=False)
+    assert result.status is Status.UNSOLVABLE, result.reason
+    assert dict(result.stats.extra)["static_goal"] is True
+    assert [s.horizon for s in result.stats.steps] == [0]
