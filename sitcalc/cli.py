@@ -199,7 +199,8 @@ def add_solve_options(parser: argparse.ArgumentParser) -> None:
     """The options shared by `solve`, `plan` and the REPL's planner."""
     parser.add_argument("--goal", metavar="FORMULA", help="replace the file's goals")
     parser.add_argument("--max-horizon", type=_positive_int, default=50, metavar="N")
-    parser.add_argument("--min-horizon", type=_positive_int, default=0, metavar="N")
+    parser.add_argument("--min-horizon", type=_positive_int, default=0, metavar="N",
+                        help="plans at least this long (PDDL: also every horizon in turn)")
     parser.add_argument("--timeout", type=_seconds, default=None, metavar="S",
                         help="wall-clock seconds for the whole solve")
     parser.add_argument("--models", type=_at_least_one, default=1, metavar="N",
@@ -307,7 +308,9 @@ def run_solve(args: argparse.Namespace) -> int:
         from . import pddl
 
         # LM-cut (admissible) gives the first horizon unless --min-horizon is given, and its
-        # landmarks become counting constraints (no plan is lost, short horizons fail fast)
+        # landmarks become counting constraints (no plan is lost, short horizons fail fast);
+        # without --min-horizon and with one model, plans of at most t steps let the search
+        # skip horizons (docs/pddl.md, "Horizon schedule")
         if args.min_horizon == 0:
             del options["min_horizon"]
         with _stage(args.files[0], "compiling and solving"):
