@@ -29,7 +29,7 @@ IPC = HERE.parent.parent / "shared" / "benchmarks" / "ipc"
 # without that folder skips the tests that read them
 needs_ipc = pytest.mark.skipif(not IPC.is_dir(), reason=f"IPC instances not available ({IPC})")
 SMALL = ["briefcase", "transport", "house", "gripper2", "costs", "names", "symblocks",
-         "miconic_adl", "ferry", "hanoi", "visitall", "sweep"]
+         "miconic_adl", "ferry", "hanoi", "visitall", "sweep", "typed_transport"]
 
 
 def _load_sim() -> ModuleType:

@@ -1,0 +1,7 @@
+(define (problem tt1) (:domain typed-transport)
+  (:objects t1 t2 - truck a1 - plane p1 p2 - package c1 c2 - city ap1 ap2 - airport l2 - location)
+  (:init (in-city depot c1) (in-city ap1 c1) (in-city ap2 c2) (in-city l2 c2)
+         (at t1 depot) (at t2 ap2) (at a1 ap1) (broken t1)
+         (at p1 depot) (at p2 l2))
+  (:goal (and (at p1 l2) (exists (?v - vehicle) (in p2 ?v))
+              (forall (?t - truck) (not (broken ?t))) (not (at p2 l2)))))
