@@ -584,7 +584,6 @@ class IncrementalPlanner:
         # idle_end: plans may end before the horizon (encodings/sitcalc.lp), so query(t) asks
         # for a plan of at most t steps; `search` then skips ahead (`_search_idle`)
         self.idle_end = idle_end
-        self._idle_tested = 0  # the horizon of _search_idle's last termination test
         if idle_end:
             program = program.add("base", "idle_end.")
         _validate_timeout(timeout)
@@ -620,6 +619,7 @@ class IncrementalPlanner:
         self._live: set[int] = set()  # horizons whose query(t) is ground and not released
         self._unblocked: list[list[clingo.Symbol]] = []  # plans found, not yet blocked
         self._loop_test = loop_check
+        self._tested_at = 0  # the horizon of the last termination test
         self._loop_note = ""
         self._proof: tuple[str, dict[str, Any]] | None = None  # why UNSOLVABLE, once proven
         self.session = Session(program, clingo_args)
@@ -910,39 +910,17 @@ class IncrementalPlanner:
             self._refuted.add(t)
 
             # ---- termination tests: is there any (loop-free) execution of length t?
-            if not (self._loop_test or (t == 0 and static is not None)):
-                continue
-            if t > 0 and not self._within_loop_budget():
-                self.loop_skipped += 1
-                continue
-            probe = self._probe(t, deadline)
-            if probe.result == "UNKNOWN":
-                if probe.timed_out:
-                    return self._timed_out(models, limit, t, "testing for termination "
-                                                             "(loop-free executions)")
-                continue
-            if probe.result == "SAT":
-                if t == 0 and static is not None:
-                    goal_true = any(s.name == "goal" for s in probe.models[0])
-                    if not goal_true:
-                        names = ", ".join(static) if static else "none"
-                        return self._prove(models, "the goal is false in s0 and mentions only "
-                                           f"fluents that no action can change ({names})",
-                                           static_goal=True)
-                continue
-            if not self._loop_test:
+            tested = self._termination_test(t, deadline, limit, models)
+            if isinstance(tested, Result):
+                return tested
+            if not tested:
                 continue
             # probe UNSAT: every plan could be shortened to one of length < t. Horizons below
             # min_horizon that were skipped cannot be refuted now: with steps 1..t ground,
             # every step must hold an action, so a plan of length k < t that ends in a dead
             # end would be missed. Without them the proof is incomplete.
             if all(k in self._refuted for k in range(t)):
-                kind = "loop-free execution" if self.has_loopfree else "execution"
-                what = ("the initial state violates the program's constraints" if t == 0 else
-                        f"no {kind} of length {t} exists, so every longer plan would revisit "
-                        f"a state and could be shortened, and no plan of length 0..{t - 1} "
-                        "exists")
-                return self._prove(models, what, loopfree_horizon=t)
+                return self._prove_no_execution(t, t - 1, models)
             # A plan shorter than t exists (or may: a resumed search skipped horizons); the
             # longer ones all contain loops.
             self._loop_test = False
@@ -1006,7 +984,7 @@ class IncrementalPlanner:
         grows by `IDLE_SKIP` until a plan is found; then query(k - 1) is asked until it is
         refuted, which proves the last plan shortest. `min_horizon` is a lower bound the caller
         vouches for (no plan is shorter; `pddl.solve_pddl` passes LM-cut's): a plan of that
-        length is not asked to be beaten. The termination test (`_idle_termination`) needs no
+        length is not asked to be beaten. The termination test (`_termination_test`) needs no
         skipped horizon refuted, since query(t) refutes all of them."""
         models = 1
         low = self.min_horizon - 1  # every plan is longer than low (the caller's bound)
@@ -1033,50 +1011,58 @@ class IncrementalPlanner:
             low = max(low, t)
             if best is not None:
                 return self._found_plans(best[0], best[1], models)
-            proof = self._idle_termination(t, deadline, limit, models)
-            if proof is not None:
-                return proof
+            # query(t) refutes every horizon up to t, so one successful test at any t ends the
+            # search: testing only where t has doubled since the last test costs little on
+            # solvable tasks (where every test fails) and proves at most twice as late
+            tested = self._termination_test(t, deadline, limit, models,
+                                            skip=t < 2 * self._tested_at)
+            if isinstance(tested, Result):
+                return tested
+            if tested:
+                return self._prove_no_execution(t, t, models)
             if t >= max_horizon:
                 return self._finish(Status.NO_PLAN_WITHIN_HORIZON,
                                     f"no plan of length 0..{max_horizon}" + self._loop_note,
                                     models)
             t = min(max(t + IDLE_SKIP, self.min_horizon), max_horizon)
 
-    def _idle_termination(self, t: int, deadline: float | None, limit: float | None,
-                          models: int) -> Result | None:
-        """The termination tests of `_search_idle` after query(t) is refuted (t the last
-        step ground): UNSOLVABLE when proven, TIMEOUT when the test ran out of time, else
-        None (go on)."""
+    def _termination_test(self, t: int, deadline: float | None, limit: float | None,
+                          models: int, skip: bool = False) -> Result | bool:
+        """The termination tests after horizon `t` is refuted (`t` the last step ground; the
+        module docstring): is there any (loop-free) execution of length t? The Result to
+        return (TIMEOUT while testing, UNSOLVABLE by the static goal), True when there is
+        none, False when the test did not run (off, over its time budget, or `skip`) or found
+        one."""
         static = self.static
         if not (self._loop_test or (t == 0 and static is not None)):
-            return None
-        # query(t) refutes every horizon up to t, so one successful test at any t ends the
-        # search: testing only where t has doubled since the last test costs little on
-        # solvable tasks (where every test fails) and proves at most twice as late
-        if t > 0 and (not self._within_loop_budget() or t < 2 * self._idle_tested):
+            return False
+        if t > 0 and (skip or not self._within_loop_budget()):
             self.loop_skipped += 1
-            return None
-        self._idle_tested = t
+            return False
+        self._tested_at = t
         probe = self._probe(t, deadline)
         if probe.result == "UNKNOWN":
             if probe.timed_out:
                 return self._timed_out(models, limit, t, "testing for termination "
                                                          "(loop-free executions)")
-            return None
+            return False
         if probe.result == "SAT":
-            if t == 0 and static is not None:
-                if not any(s.name == "goal" for s in probe.models[0]):
-                    names = ", ".join(static) if static else "none"
-                    return self._prove(models, "the goal is false in s0 and mentions only "
-                                       f"fluents that no action can change ({names})",
-                                       static_goal=True)
-            return None
-        if not self._loop_test:
-            return None
+            if t == 0 and static is not None and \
+                    not any(s.name == "goal" for s in probe.models[0]):
+                names = ", ".join(static) if static else "none"
+                return self._prove(models, "the goal is false in s0 and mentions only "
+                                   f"fluents that no action can change ({names})",
+                                   static_goal=True)
+            return False
+        return self._loop_test
+
+    def _prove_no_execution(self, t: int, refuted: int, models: int) -> Result:
+        """UNSOLVABLE: no (loop-free) execution of length `t`, and no plan of length
+        0..`refuted`."""
         kind = "loop-free execution" if self.has_loopfree else "execution"
         what = ("the initial state violates the program's constraints" if t == 0 else
                 f"no {kind} of length {t} exists, so every longer plan would revisit a state "
-                f"and could be shortened, and no plan of length 0..{t} exists")
+                f"and could be shortened, and no plan of length 0..{refuted} exists")
         return self._prove(models, what, loopfree_horizon=t)
 
     def solve_at(self, horizon: int, *, models: int = 1, timeout: float | None = None
