@@ -59,13 +59,17 @@ val(F,V,t) :- inertial(F), val(F,V,t-1), not assigned(F,t).
 :- functional(F), not inertial(F), #count{ V : val(F,V,t) } != 1.
 :- val(F,V,t), not inertial(F), not value(F,V).
 
-% Loop-freedom (external loopfree): state t differs from every earlier state.
-differs(S,t) :- loopfree, S = 0..t-1, holds(F,t), not holds(F,S).
-differs(S,t) :- loopfree, S = 0..t-1, holds(F,S), not holds(F,t).
-differs(S,t) :- loopfree, S = 0..t-1, val(F,V,t), not val(F,V,S).
-:- loopfree, S = 0..t-1, not differs(S,t).
-
 #program check(t).
 % The goal is required at t exactly when the solver assigns query(t) true.
 #external query(t).
 :- query(t), not goal(t).
+
+#program loop(t).
+% Loop-freedom (external loopfree): state t differs from every earlier state. Only the
+% solver's termination test reads these rules, and they grow with the square of the
+% horizon, so the solver grounds loop(1..t) when that test first runs and loop(t) with
+% every later step (docs/asp.md).
+differs(S,t) :- loopfree, S = 0..t-1, holds(F,t), not holds(F,S).
+differs(S,t) :- loopfree, S = 0..t-1, holds(F,S), not holds(F,t).
+differs(S,t) :- loopfree, S = 0..t-1, val(F,V,t), not val(F,V,S).
+:- loopfree, S = 0..t-1, not differs(S,t).

@@ -464,7 +464,8 @@ def _comment(pos: Pos | None, text: str) -> str:
 
 
 def fixed_parts() -> dict[str, str]:
-    """The rules of `encodings/sitcalc.lp`, split by `#program` into base, step and check."""
+    """The rules of `encodings/sitcalc.lp`, split by `#program` into base, step, check and
+    loop."""
     return encoding_parts("sitcalc.lp")
 
 
@@ -1404,6 +1405,7 @@ class Compiler:
             "base": [fixed["base"], *base],
             "step": [fixed["step"], *self.blocks["step"]],
             "check": [fixed["check"], *self.blocks["check"]],
+            "loop": [fixed["loop"], *self.blocks["loop"]],
         }
         program = Program()
         for part in PARTS:

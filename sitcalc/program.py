@@ -1,4 +1,4 @@
-"""The grounding API: an ASP program in the three parts `base`, `step(t)` and `check(t)`.
+"""The grounding API: an ASP program in the parts `base`, `step(t)`, `check(t)` and `loop(t)`.
 
 A `Program` is immutable; `add` returns a new program with rules appended to one part, so the
 motion layer can extend a compiled theory with roadmap facts before solving:
@@ -8,7 +8,9 @@ motion layer can extend a compiled theory with roadmap facts before solving:
     program = program.add("step", ":- occurs(A, t), needs_motion(A), not realized(A, t).")
     result = sitcalc.solve_program(program, theory)
 
-Rules in `step` and `check` may use the parameter `t` (see docs/asp.md).
+Rules in `step`, `check` and `loop` may use the parameter `t` (see docs/asp.md). `loop(t)`
+holds the loop-freedom rules of step `t`, which only the solver's termination test reads: it
+is ground only once that test first runs (docs/asp.md, "The parts").
 """
 
 from __future__ import annotations
@@ -16,8 +18,8 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-PARTS = ("base", "step", "check")
-PARAMS = {"base": "", "step": "(t)", "check": "(t)"}
+PARTS = ("base", "step", "check", "loop")
+PARAMS = {"base": "", "step": "(t)", "check": "(t)", "loop": "(t)"}
 
 
 @dataclass(frozen=True)
@@ -25,9 +27,11 @@ class Program:
     base: tuple[str, ...] = ()
     step: tuple[str, ...] = ()
     check: tuple[str, ...] = ()
+    loop: tuple[str, ...] = ()
 
     def add(self, part: str, text: str | Iterable[str]) -> Program:
-        """Append rules (one text, or several) to `part` ("base", "step" or "check")."""
+        """Append rules (one text, or several) to `part` ("base", "step", "check" or
+        "loop")."""
         if part not in PARTS:
             raise ValueError(f"unknown program part {part!r}; expected one of {PARTS}")
         chunks = (text,) if isinstance(text, str) else tuple(text)
@@ -47,9 +51,12 @@ class Program:
         return "\n".join(chunk.rstrip("\n") for chunk in getattr(self, part))
 
     def text(self) -> str:
-        """The whole program, with `#program` headers, as clingo reads it."""
+        """The whole program, with `#program` headers, as clingo reads it (`loop(t)` only
+        when it has rules)."""
         sections = []
         for part in PARTS:
             body = self.part_text(part)
+            if part == "loop" and not body.strip():
+                continue
             sections.append(f"#program {part}{PARAMS[part]}.\n{body}\n")
         return "\n".join(sections)

@@ -19,7 +19,9 @@ UNSOLVABLE is reported only when proven, by one of three tests:
   once more with `query(n)` false and the external `loopfree` true: is there an execution of
   length `n` whose states `0..n` are pairwise different? If not, every longer execution
   revisits a state, so every plan can be shortened, by cutting out a loop, to a loop-free
-  plan of length `< n`; no plan of length `0..n` exists, so there is no plan at all. It runs
+  plan of length `< n`; no plan of length `0..n` exists, so there is no plan at all. The
+  rules it reads are the program's `loop(t)` part, ground for steps `1..n` when the test
+  first runs and with every later step, never in a search that ends before a test. It runs
   after a refuted horizon while its total cost stays within `LOOP_BUDGET` of the query
   solving time plus `LOOP_SLACK` (skips counted in `Stats.extra["loopfree_skipped"]`): one
   more solve call on the program already ground (its cost is in
@@ -34,7 +36,7 @@ UNSOLVABLE is reported only when proven, by one of three tests:
   short plan into a dead end would be missed): then no UNSOLVABLE is concluded. With
   `idle_end` (plans of at most `t` steps) a refuted `query(n)` covers every shorter horizon,
   so the test concludes without that, and it runs only where the horizon has doubled since
-  its last run (`IncrementalPlanner._search_idle`).
+  its last run, the first time since `min_horizon` (`IncrementalPlanner._search_idle`).
 * Static goal (needs `theory` and `goal`). If the goal mentions no fluent an action can
   change (no effect axiom on it, or a successor state axiom that is the bare frame axiom;
   shared fluents count as changeable) and it is false in `s0`, no plan exists. "False in
@@ -176,7 +178,11 @@ class Session:
         self._add("base", [], program.part_text("base"))
         self._add("step", ["t"], program.part_text("step") + "\n" + extra_step)
         self._add("check", ["t"], program.part_text("check"))
+        self.has_loop_part = bool(program.part_text("loop").strip())
+        if self.has_loop_part:
+            self._add("loop", ["t"], program.part_text("loop"))
         self.grounded_steps = 0
+        self.grounded_loops = 0  # loop(1..grounded_loops) is ground
         self.grounded_checks: set[int] = set()
         self.abandoned = ""  # why the control was left to a grounding worker, if it was
         self.abandoned_after = 0.0  # seconds the abandoned grounding had run
@@ -253,6 +259,8 @@ class Session:
                 self.grounded_steps = max(self.grounded_steps, args[0])
             elif name == "check":
                 self.grounded_checks.add(args[0])
+            elif name == "loop":
+                self.grounded_loops = max(self.grounded_loops, args[0])
         return time.perf_counter() - start
 
     def _usable(self) -> None:
@@ -607,6 +615,8 @@ class IncrementalPlanner:
         self.loop_checks = 0
         self.loop_seconds = 0.0
         self.loop_skipped = 0  # loop-free tests skipped to stay within the time budget
+        self.loop_ground_seconds = 0.0  # grounding the loop(t) part for the tests
+        self._loops_on = False  # loop(t) is ground with every step (a test has run)
         self.steps: list[StepStats] = []
         self.horizon: int | None = None  # the horizon solved last
         self.active: int | None = None  # the horizon ground up to, whose query(t) is live
@@ -648,7 +658,9 @@ class IncrementalPlanner:
         return tuple(sorted(self.session.grounded_checks))
 
     def _ground(self, parts: Sequence[tuple[str, Sequence[int]]],
-                deadline: float | None = None) -> None:
+                deadline: float | None = None, *, for_step: bool = True) -> float:
+        """Ground `parts`; the seconds it took, charged to the next step's statistics unless
+        `for_step` is false."""
         try:
             seconds = self.session.ground(parts, deadline=deadline)
         except GroundingTimeout:
@@ -656,9 +668,11 @@ class IncrementalPlanner:
             raise
         self.ground_calls += 1
         self.ground_seconds += seconds
-        self._pending_ground += seconds
+        if for_step:
+            self._pending_ground += seconds
         for name, args in parts:
             self.ground_log.append(f"{name}({', '.join(map(str, args))})" if args else name)
+        return seconds
 
     def _move_to(self, t: int, deadline: float | None = None) -> None:
         """Ground what horizon `t` needs that is not ground yet (the missing steps, at most
@@ -675,6 +689,8 @@ class IncrementalPlanner:
             for begin in range(missing.start, missing.stop, _CHUNK):
                 end = min(begin + _CHUNK, missing.stop)
                 parts: list[tuple[str, Sequence[int]]] = [("step", [k]) for k in range(begin, end)]
+                if self._loops_on:  # the termination test has run: its rules grow too
+                    parts += [("loop", [k]) for k in range(begin, end)]
                 if new_check and end == missing.stop:
                     parts.append(("check", [t]))
                 self._ground(parts, deadline)
@@ -762,8 +778,26 @@ class IncrementalPlanner:
         solving = sum(step.solve_seconds for step in self.steps)
         return self.loop_seconds <= LOOP_BUDGET * solving + LOOP_SLACK
 
+    def _ground_loops(self, deadline: float | None) -> None:
+        """Ground the loop-freedom rules `loop(k)` of every step ground so far (the first
+        termination test; `_move_to` grounds them with each later step). Their time is the
+        test's: it counts in `loop_seconds` (and its budget), not in the next step's."""
+        self._loops_on = True
+        end = self.grounded_steps + 1
+        for low in range(self.session.grounded_loops + 1, end, _CHUNK):
+            try:
+                seconds = self._ground([("loop", [k]) for k in range(low, min(low + _CHUNK, end))],
+                                       deadline, for_step=False)
+            except GroundingTimeout:
+                self._stuck = "grounding the loop-freedom rules for the termination test"
+                raise
+            self.loop_seconds += seconds
+            self.loop_ground_seconds += seconds
+
     def _probe(self, t: int, deadline: float | None) -> SolveOutcome:
         """The termination test at `t`: is there any (loop-free) execution of length t?"""
+        if self.session.has_loop_part and not self._loops_on:
+            self._ground_loops(deadline)
         if self.has_loopfree:
             self.session.assign(LOOPFREE, True)
         try:
@@ -803,6 +837,7 @@ class IncrementalPlanner:
         data: dict[str, Any] = {
             "loopfree_checks": self.loop_checks,
             "loopfree_seconds": round(self.loop_seconds, 6),
+            "loopfree_ground_seconds": round(self.loop_ground_seconds, 6),
             "loopfree_skipped": self.loop_skipped,
         }
         data.update(extra or {})
@@ -1012,10 +1047,13 @@ class IncrementalPlanner:
             if best is not None:
                 return self._found_plans(best[0], best[1], models)
             # query(t) refutes every horizon up to t, so one successful test at any t ends the
-            # search: testing only where t has doubled since the last test costs little on
-            # solvable tasks (where every test fails) and proves at most twice as late
-            tested = self._termination_test(t, deadline, limit, models,
-                                            skip=t < 2 * self._tested_at)
+            # search: testing only where t has doubled since the last test (the first time,
+            # since min_horizon) costs little on solvable tasks (where every test fails, and
+            # most end before a test, so the loop(t) rules are never ground) and proves at
+            # most twice as late
+            tested = self._termination_test(
+                t, deadline, limit, models,
+                skip=t < 2 * max(self._tested_at, self.min_horizon))
             if isinstance(tested, Result):
                 return tested
             if tested:
@@ -1040,7 +1078,10 @@ class IncrementalPlanner:
             self.loop_skipped += 1
             return False
         self._tested_at = t
-        probe = self._probe(t, deadline)
+        try:
+            probe = self._probe(t, deadline)
+        except GroundingTimeout:
+            return self._stuck_result(models, limit)
         if probe.result == "UNKNOWN":
             if probe.timed_out:
                 return self._timed_out(models, limit, t, "testing for termination "

@@ -44,7 +44,10 @@ def control(program: Program, n: int, *, query: bool = True, loopfree: bool = Fa
     ctl.add("base", [], program.part_text("base"))
     ctl.add("step", ["t"], program.part_text("step"))
     ctl.add("check", ["t"], program.part_text("check"))
+    ctl.add("loop", ["t"], program.part_text("loop"))
     parts = [("base", [])] + [("step", [clingo.Number(t)]) for t in range(1, n + 1)]
+    if loopfree:
+        parts += [("loop", [clingo.Number(t)]) for t in range(1, n + 1)]
     parts.append(("check", [clingo.Number(n)]))
     ctl.ground(parts)
     ctl.assign_external(clingo.Function("query", [clingo.Number(n)]), query)

@@ -445,8 +445,9 @@ def test_unsolvable_problem_is_reported(tmp_path: Path) -> None:
 
 def test_solve_pddl_proves_unsolvable_with_plans_of_at_most_t_steps(tmp_path: Path) -> None:
     # relaxed, x and y reach the goal together; really each consumes `a`, so no execution is
-    # longer than one step. LM-cut says 2, query(2) is refuted (and with it 0 and 1), and the
-    # loop-free test at 2 ends the search
+    # longer than one step. LM-cut says 2, query(2) is refuted (and with it 0 and 1), then
+    # query(4); the first loop-free test runs where the horizon has doubled from LM-cut's, at
+    # 4, and ends the search
     domain, problem = tmp_path / "d.pddl", tmp_path / "p.pddl"
     domain.write_text("""(define (domain oneway) (:requirements :strips)
       (:predicates (a) (b) (c))
@@ -457,8 +458,10 @@ def test_solve_pddl_proves_unsolvable_with_plans_of_at_most_t_steps(tmp_path: Pa
     assert sim.shortest_plan_length(domain, problem) is None
     result = pddl.solve_pddl(domain, problem, timeout=60)
     assert result.status is Status.UNSOLVABLE, result.reason
-    assert "no loop-free execution of length 2" in result.reason
-    assert [(s.horizon, s.result) for s in result.stats.steps] == [(2, "UNSAT")]
+    assert "no loop-free execution of length 4" in result.reason
+    assert [(s.horizon, s.result) for s in result.stats.steps] == [(2, "UNSAT"), (4, "UNSAT")]
+    extra = dict(result.stats.extra)
+    assert extra["loopfree_checks"] == 1 and extra["loopfree_ground_seconds"] > 0
 
 
 @needs_ipc

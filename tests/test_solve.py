@@ -738,6 +738,64 @@ def test_idle_end_refuses_what_it_cannot_do() -> None:
         planner.search()
 
 
+@needs_pipeline
+def test_loop_rules_are_ground_only_once_the_termination_test_runs() -> None:
+    from sitcalc.compile import compile_theory
+    from sitcalc.solver import goal_formula
+
+    theory = load(LADDER)
+    program = compile_theory(theory)
+    assert "differs(S,t)" in program.part_text("loop")
+    assert "differs" not in program.part_text("step")
+    # idle_end from a bound of 20: query(20), 22, ... refuted; the first termination test is
+    # due at 40, and the plan (30) is found before, so loop(t) is never ground
+    planner = IncrementalPlanner(program, theory, goal=goal_formula(theory), min_horizon=20,
+                                 idle_end=True)
+    result = planner.search()
+    assert result.status is Status.PLAN_FOUND and result.horizon == 30
+    assert not [part for part in planner.ground_log if part.startswith("loop")]
+    extra = dict(result.stats.extra)
+    assert extra["loopfree_checks"] == 0 and extra["loopfree_ground_seconds"] == 0
+    # exact horizons from min_horizon 3 (no static-goal test at 0: no theory given): the first
+    # test (after horizon 3 is refuted) grounds loop(1..3) at once, and every later step
+    # brings its own loop(t)
+    planner = IncrementalPlanner(program, min_horizon=3)
+    result = planner.search(5)
+    assert result.status is Status.NO_PLAN_WITHIN_HORIZON
+    log = planner.ground_log
+    first = log.index("loop(1)")
+    assert log[first - 1] == "check(3)" and not [p for p in log[:first] if "loop" in p]
+    assert log[first:] == ["loop(1)", "loop(2)", "loop(3)", "step(4)", "loop(4)", "check(4)",
+                           "step(5)", "loop(5)", "check(5)"]
+    assert planner.session.grounded_loops == 5
+    assert dict(result.stats.extra)["loopfree_checks"] == 3
+
+
+@needs_pipeline
+def test_a_deadline_while_grounding_the_loop_rules_is_a_timeout(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    from sitcalc import solver
+    from sitcalc.compile import compile_theory
+
+    theory = load(COUNTER)
+    planner = IncrementalPlanner(compile_theory(theory), theory, min_horizon=3, timeout=60)
+    ground = solver.Session.ground
+
+    def slow_loops(self: solver.Session, parts: object, *, deadline: float | None = None
+                   ) -> float:
+        if any(name == "loop" for name, _ in parts):  # type: ignore[attr-defined]
+            self.abandoned = "a grounding step ran out of time"  # as Session.ground does
+            raise solver.GroundingTimeout("the deadline passed")
+        return ground(self, parts, deadline=deadline)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(solver.Session, "ground", slow_loops)
+    result = planner.search(10)
+    assert result.status is Status.TIMEOUT
+    assert "grounding the loop-freedom rules for the termination test" in result.reason
+    with pytest.raises(SolveError, match="cannot be used"):
+        planner.search(10)
+
+
 def test_decode_plan_with_idle_end() -> None:
     symbols = [clingo.parse_term(s) for s in ("occurs(a,1)", "occurs(b,2)", "occurs(c,5)")]
     # step 5 is after the horizon: it belongs to no plan
