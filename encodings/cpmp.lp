@@ -77,9 +77,11 @@ realized(t) :- not changed(t), at(R,t-1), ok(R,t).
 % A fixed plan (motion/cpmp.py decodes a found plan and checks a logic-only plan this way).
 :- plan_step(A,t), not occurs(A,t).
 
-% Loop-freedom (the solver's termination test) must see the robot too: two states with the
-% same fluents but the robot in different regions are different states.
-differs(S,t) :- loopfree, S = 0..t-1, at(R,t), not at(R,S).
-
 #show at(R,t) : at(R,t).
 #show use(X,t) : use(X,t).
+
+#program loop(t).
+% Loop-freedom (the solver's termination test) must see the robot too: two states with the
+% same fluents but the robot in different regions are different states. In loop(t) with the
+% rest of loop-freedom (encodings/sitcalc.lp): ground only once the test runs.
+differs(S,t) :- loopfree, S = 0..t-1, at(R,t), not at(R,S).

@@ -779,9 +779,6 @@ class Repl:
                 parts.append(f"step({_ranges(range(1, steps + 1))})")
             if planner.grounded_checks:
                 parts.append(f"check({_ranges(planner.grounded_checks)})")
-            loops = planner.session.grounded_loops
-            if loops:
-                parts.append(f"loop({_ranges(range(1, loops + 1))})")
             lines.append("grounded: " + ", ".join(parts))
             lines.append(f"ground calls: {planner.ground_calls}")
             lines.append(f"solve calls: {planner.solve_calls}")

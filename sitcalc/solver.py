@@ -20,8 +20,9 @@ UNSOLVABLE is reported only when proven, by one of three tests:
   length `n` whose states `0..n` are pairwise different? If not, every longer execution
   revisits a state, so every plan can be shortened, by cutting out a loop, to a loop-free
   plan of length `< n`; no plan of length `0..n` exists, so there is no plan at all. The
-  rules it reads are the program's `loop(t)` part, ground for steps `1..n` when the test
-  first runs and with every later step, never in a search that ends before a test. It runs
+  rules it reads are the program's `loop(t)` part, ground with every step; with `idle_end`,
+  only for steps `1..n` when the test first runs and with every later step, never in a
+  search that ends before a test. It runs
   after a refuted horizon while its total cost stays within `LOOP_BUDGET` of the query
   solving time plus `LOOP_SLACK` (skips counted in `Stats.extra["loopfree_skipped"]`): one
   more solve call on the program already ground (its cost is in
@@ -167,7 +168,7 @@ class Session:
     """
 
     def __init__(self, program: Program, clingo_args: Sequence[str] = (),
-                 extra_step: str = _PROJECT) -> None:
+                 extra_step: str = _PROJECT, lazy_loops: bool = False) -> None:
         self.messages: deque[str] = deque(maxlen=50)  # the latest clingo messages
         try:
             self.ctl = clingo.Control(list(clingo_args), logger=self._log,
@@ -176,11 +177,17 @@ class Session:
             raise SolveError(f"clingo rejected the arguments {list(clingo_args)}: "
                              f"{_first_line(error)}") from None
         self._add("base", [], program.part_text("base"))
-        self._add("step", ["t"], program.part_text("step") + "\n" + extra_step)
+        # the loop(t) part: its own part, ground on demand, with `lazy_loops`; else part of
+        # step(t), ground with every step (the same ground program as one written that way)
+        loops = program.part_text("loop")
+        self.has_loop_part = lazy_loops and bool(loops.strip())
+        step = program.part_text("step") + "\n" + extra_step
+        if not self.has_loop_part:
+            step += "\n" + loops
+        self._add("step", ["t"], step)
         self._add("check", ["t"], program.part_text("check"))
-        self.has_loop_part = bool(program.part_text("loop").strip())
         if self.has_loop_part:
-            self._add("loop", ["t"], program.part_text("loop"))
+            self._add("loop", ["t"], loops)
         self.grounded_steps = 0
         self.grounded_loops = 0  # loop(1..grounded_loops) is ground
         self.grounded_checks: set[int] = set()
@@ -632,7 +639,10 @@ class IncrementalPlanner:
         self._tested_at = 0  # the horizon of the last termination test
         self._loop_note = ""
         self._proof: tuple[str, dict[str, Any]] | None = None  # why UNSOLVABLE, once proven
-        self.session = Session(program, clingo_args)
+        # the at-most-t search tests for termination rarely (its first test is due at twice
+        # min_horizon), so it grounds the loop-freedom rules only when a test runs; the
+        # exact search tests after every refuted horizon and grounds them with each step
+        self.session = Session(program, clingo_args, lazy_loops=idle_end)
         self.has_loopfree = False
         self.relaxed_unreachable = False
         self._stuck: str | None = None  # what was being ground when the deadline passed
@@ -796,8 +806,8 @@ class IncrementalPlanner:
 
     def _probe(self, t: int, deadline: float | None) -> SolveOutcome:
         """The termination test at `t`: is there any (loop-free) execution of length t?"""
-        if self.session.has_loop_part and not self._loops_on:
-            self._ground_loops(deadline)
+        if self.session.has_loop_part and t > 0 and not self._loops_on:
+            self._ground_loops(deadline)  # at t = 0 there is no earlier state to differ from
         if self.has_loopfree:
             self.session.assign(LOOPFREE, True)
         try:

@@ -251,24 +251,21 @@ def test_step_grounds_only_the_next_step_on_the_same_control(lights: Path) -> No
     assert planner is not None
     control = planner.session.ctl
     log = list(planner.ground_log)
-    # the termination test ran at horizon 0, so the loop-freedom rules come with every step
-    assert log == ["base", "check(0)", "step(1)", "loop(1)", "check(1)", "step(2)", "loop(2)",
-                   "check(2)"]
+    assert log == ["base", "check(0)", "step(1)", "check(1)", "step(2)", "check(2)"]
     assert planner.grounded_steps == 2
 
     ok, out, _ = feed(repl, ":step")
     assert ok and out.splitlines()[0] == "NO_PLAN_WITHIN_HORIZON: no plan of length 3"
     assert repl.planner is planner and planner.session.ctl is control
-    assert planner.ground_log == log + ["step(3)", "loop(3)", "check(3)"]
+    assert planner.ground_log == log + ["step(3)", "check(3)"]
     assert planner.grounded_steps == 3
     ok, out, _ = feed(repl, ":step")
     assert out.startswith("PLAN_FOUND (horizon 4)")
-    assert planner.ground_log == log + ["step(3)", "loop(3)", "check(3)", "step(4)", "loop(4)",
-                                        "check(4)"]
+    assert planner.ground_log == log + ["step(3)", "check(3)", "step(4)", "check(4)"]
     assert len(set(planner.ground_log)) == len(planner.ground_log)  # nothing ground twice
 
     ok, out, _ = feed(repl, ":stats")
-    assert "grounded: base, step(1..4), check(0..4), loop(1..4)" in out.splitlines()
+    assert "grounded: base, step(1..4), check(0..4)" in out.splitlines()
 
 
 def test_step_statistics_in_piped_output(lights: Path) -> None:
@@ -276,10 +273,9 @@ def test_step_statistics_in_piped_output(lights: Path) -> None:
     assert code == 0
     grounded = [line for line in out.splitlines() if line.startswith("grounded:")]
     calls = [line for line in out.splitlines() if line.startswith("ground calls:")]
-    assert grounded == ["grounded: base, step(1..2), check(0..2), loop(1..2)",
-                        "grounded: base, step(1..3), check(0..3), loop(1..3)"]
-    # one more, for step(3)+loop(3)+check(3)
-    assert calls == ["ground calls: 4", "ground calls: 5"]
+    assert grounded == ["grounded: base, step(1..2), check(0..2)",
+                        "grounded: base, step(1..3), check(0..3)"]
+    assert calls == ["ground calls: 4", "ground calls: 5"]  # one more, for step(3)+check(3)
 
 
 def test_next_gives_another_plan_of_the_same_length_then_none(lights: Path) -> None:

@@ -756,18 +756,25 @@ def test_loop_rules_are_ground_only_once_the_termination_test_runs() -> None:
     assert not [part for part in planner.ground_log if part.startswith("loop")]
     extra = dict(result.stats.extra)
     assert extra["loopfree_checks"] == 0 and extra["loopfree_ground_seconds"] == 0
-    # exact horizons from min_horizon 3 (no static-goal test at 0: no theory given): the first
-    # test (after horizon 3 is refuted) grounds loop(1..3) at once, and every later step
-    # brings its own loop(t)
+    # with a bound of 4 the plan (30) is beyond twice the bound: the test at 8 grounds
+    # loop(1..8) at once, and every later step brings its own loop(t)
+    planner = IncrementalPlanner(program, theory, goal=goal_formula(theory), min_horizon=4,
+                                 idle_end=True)
+    result = planner.search()
+    assert result.status is Status.PLAN_FOUND and result.horizon == 30
+    log = planner.ground_log
+    first = log.index("loop(1)")
+    assert log[first - 1] == "check(8)" and not [p for p in log[:first] if "loop" in p]
+    assert log[first:first + 8] == [f"loop({k})" for k in range(1, 9)]
+    assert sorted(int(p[5:-1]) for p in log if p.startswith("loop")) == \
+        list(range(1, planner.grounded_steps + 1))
+    extra = dict(result.stats.extra)
+    assert extra["loopfree_checks"] == 2 and extra["loopfree_ground_seconds"] > 0  # 8 and 16
+    # exact horizons test after every refuted horizon: loop(t) is ground as part of step(t)
     planner = IncrementalPlanner(program, min_horizon=3)
     result = planner.search(5)
     assert result.status is Status.NO_PLAN_WITHIN_HORIZON
-    log = planner.ground_log
-    first = log.index("loop(1)")
-    assert log[first - 1] == "check(3)" and not [p for p in log[:first] if "loop" in p]
-    assert log[first:] == ["loop(1)", "loop(2)", "loop(3)", "step(4)", "loop(4)", "check(4)",
-                           "step(5)", "loop(5)", "check(5)"]
-    assert planner.session.grounded_loops == 5
+    assert not [p for p in planner.ground_log if "loop" in p]
     assert dict(result.stats.extra)["loopfree_checks"] == 3
 
 
@@ -778,7 +785,8 @@ def test_a_deadline_while_grounding_the_loop_rules_is_a_timeout(
     from sitcalc.compile import compile_theory
 
     theory = load(COUNTER)
-    planner = IncrementalPlanner(compile_theory(theory), theory, min_horizon=3, timeout=60)
+    planner = IncrementalPlanner(compile_theory(theory), theory, goal=solver.goal_formula(theory),
+                                 idle_end=True, timeout=60)
     ground = solver.Session.ground
 
     def slow_loops(self: solver.Session, parts: object, *, deadline: float | None = None
