@@ -1,7 +1,9 @@
 """Parser of `.sc` theories: text -> the AST of `ast.py` (nothing else happens here).
 
-The grammar is `grammar.lark` (LALR). A lark `Transformer` builds the frozen AST nodes, each
-with the position of its first token. Syntax errors become `ParseError`s that name
+The grammar is `grammar.lark` (LALR). An AST builder, called for each rule as the parser
+reduces it, makes the frozen AST nodes, each with the position of its first token. The tables
+come from lark and run without it (`lalr.py`); lark's own parser runs only to report a syntax
+error. Syntax errors become `ParseError`s that name
 `file:line:column` in a theory author's words; `include` statements are resolved here, relative
 to the including file, and spliced in place after the `Include` statement.
 
@@ -30,17 +32,7 @@ import threading
 from collections.abc import Iterator
 from dataclasses import dataclass, fields, is_dataclass
 from pathlib import Path
-from typing import Any
-
-from lark import Lark, Token, Transformer
-from lark.exceptions import (
-    UnexpectedCharacters,
-    UnexpectedEOF,
-    UnexpectedInput,
-    UnexpectedToken,
-)
-from lark.lexer import Lexer
-from lark.parsers.lalr_analysis import Shift
+from typing import TYPE_CHECKING, Any
 
 from .ast import (
     S0,
@@ -90,7 +82,12 @@ from .ast import (
     VarDecl,
 )
 from .errors import IncludeError, ParseError, QueryError, SourceError
+from .lalr import Tables, Token, Unparsable, run, tables
 from .resources import cache_root
+
+if TYPE_CHECKING:
+    from lark import Lark
+    from lark.exceptions import UnexpectedInput, UnexpectedToken
 
 __all__ = [
     "KEYWORDS",
@@ -110,21 +107,41 @@ KEYWORDS = frozenset(
 _STARTS = ("start", "formula_text", "term_text", "query_text")
 _GRAMMAR = Path(__file__).with_name("grammar.lark")
 _PARSER: Lark | None = None
+_TABLES: Tables | None = None
 _BUILDER: _Builder | None = None
 _LOCK = threading.Lock()
 
 
-def _parser() -> Lark:
-    """The one Lark parser of the process, built on first use, with the AST builder run
-    inside it (one pass, no parse tree) and the lexer below."""
-    global _PARSER, _BUILDER
-    if _PARSER is None:
+def _tables() -> Tables:
+    """The LALR tables of the grammar, as plain data (`lalr.tables`: cached in
+    `resources.cache_root()`, built with lark when the cache is missing or stale)."""
+    global _TABLES
+    if _TABLES is None:
+        grammar = _GRAMMAR.read_text(encoding="utf-8")
+        _TABLES = tables(grammar, _parser, _cache_dir())
+    return _TABLES
+
+
+def _builder() -> _Builder:
+    global _BUILDER
+    if _BUILDER is None:
         _BUILDER = _Builder()
+    return _BUILDER
+
+
+def _parser() -> Lark:
+    """The one Lark parser of the process, built on first use (to build the tables, or to
+    report a syntax error), with the AST builder run inside it (one pass, no parse tree) and
+    the lexer below."""
+    global _PARSER
+    if _PARSER is None:
+        from lark import Lark
+
         options: dict[str, Any] = {
             "parser": "lalr",
-            "lexer": _Lexer,
+            "lexer": _lark_lexer(),
             "maybe_placeholders": True,
-            "transformer": _BUILDER,
+            "transformer": _builder(),
             "start": list(_STARTS),
         }
         grammar = _GRAMMAR.read_text(encoding="utf-8")
@@ -146,8 +163,8 @@ def _parser() -> Lark:
     return _PARSER
 
 
-def _table_cache(grammar: str) -> Path | None:
-    """Where the parse tables are cached: in `resources.cache_root()`, or None when it cannot
+def _cache_dir() -> Path | None:
+    """Where the parse tables are cached: `resources.cache_root()`, or None when it cannot
     be created. `CPMP_NO_PARSER_CACHE=1` turns the cache off."""
     if os.environ.get("CPMP_NO_PARSER_CACHE"):
         return None
@@ -155,6 +172,14 @@ def _table_cache(grammar: str) -> Path | None:
     try:
         root.mkdir(parents=True, exist_ok=True)
     except OSError:
+        return None
+    return root
+
+
+def _table_cache(grammar: str) -> Path | None:
+    """Where lark caches its own parser (for syntax errors), next to the tables."""
+    root = _cache_dir()
+    if root is None:
         return None
     import hashlib
 
@@ -186,47 +211,53 @@ _SCAN = re.compile(
 _ENDS_TERM = frozenset("NAME VAR INT S0 TRUE FALSE _RPAR _RBRACK _RBRACE".split())
 
 
-class _Lexer(Lexer):
-    def __init__(self, lexer_conf: Any) -> None:
-        self.strings: dict[str, str] = {
-            terminal.pattern.value: terminal.name
-            for terminal in lexer_conf.terminals
-            if terminal.pattern.type == "str"
-        }
+class _BadCharacter(Exception):
+    def __init__(self, pos: int, line: int, column: int) -> None:
+        super().__init__(pos, line, column)
+        self.pos, self.line, self.column = pos, line, column
 
-    def lex(self, data: str) -> Iterator[Token]:  # type: ignore[override]
-        strings = self.strings
-        match = _SCAN.match
-        pos, line, line_start, end = 0, 1, 0, len(data)
-        previous = ""
-        while pos < end:
-            found = match(data, pos)
-            if found is None:
-                raise UnexpectedCharacters(data, pos, line, pos - line_start + 1)
-            kind = found.lastgroup
-            value = found.group()
-            if kind == "WS" or kind == "LINE_COMMENT" or kind == "BLOCK_COMMENT":
-                newlines = value.count("\n")
-                if newlines:
-                    line += newlines
-                    line_start = pos + value.rindex("\n") + 1
-                pos = found.end()
-                continue
-            if kind == "WORD":
-                kind = strings.get(value, "NAME")
-            elif kind == "PUNCT":
-                kind = strings.get(value, "")
-                if not kind:  # a character grammar.lark does not know
-                    raise UnexpectedCharacters(data, pos, line, pos - line_start + 1)
-            elif kind == "INT" and value[0] == "-" and previous in _ENDS_TERM:
-                kind, value = "MINUS", "-"
-            column = pos - line_start + 1
-            length = len(value)
-            yield Token(
-                kind, value, pos, line, column, line, column + length, pos + length
-            )
-            previous = kind
-            pos += length
+
+def _lex(data: str, strings: dict[str, str]) -> Iterator[Token]:
+    """The tokens of `data` (`strings`: a string terminal's text -> its name);
+    `_BadCharacter` at a character no token starts with."""
+    match = _SCAN.match
+    pos, line, line_start, end = 0, 1, 0, len(data)
+    previous = ""
+    while pos < end:
+        found = match(data, pos)
+        if found is None:
+            raise _BadCharacter(pos, line, pos - line_start + 1)
+        kind = found.lastgroup
+        value = found.group()
+        if kind == "WS" or kind == "LINE_COMMENT" or kind == "BLOCK_COMMENT":
+            newlines = value.count("\n")
+            if newlines:
+                line += newlines
+                line_start = pos + value.rindex("\n") + 1
+            pos = found.end()
+            continue
+        if kind == "WORD":
+            kind = strings.get(value, "NAME")
+        elif kind == "PUNCT":
+            kind = strings.get(value, "")
+            if not kind:  # a character grammar.lark does not know
+                raise _BadCharacter(pos, line, pos - line_start + 1)
+        elif kind == "INT" and value[0] == "-" and previous in _ENDS_TERM:
+            kind, value = "MINUS", "-"
+        column = pos - line_start + 1
+        length = len(value)
+        yield Token(
+            kind, value, pos, line, column, line, column + length, pos + length
+        )
+        previous = kind
+        pos += length
+
+
+def _lark_lexer() -> type:
+    """The lexer above as a lark `Lexer` (`lark_lexer.py`; importing it imports lark)."""
+    from .lark_lexer import LarkLexer
+
+    return LarkLexer
 
 
 # --------------------------------------------------------------------------- helpers
@@ -290,7 +321,7 @@ def _bare(node: Any) -> Any:
     return node
 
 
-class _Builder(Transformer[Token, Any]):
+class _Builder:
     """Builds AST nodes bottom-up, called by the LALR parser as it reduces (no parse tree).
 
     Formulas and terms share one expression grammar: a node is converted to what its parent
@@ -300,7 +331,6 @@ class _Builder(Transformer[Token, Any]):
     """
 
     def __init__(self) -> None:
-        super().__init__(visit_tokens=False)
         self.file = "<none>"
         self.text = ""
         self._line_cache: list[str] | None = None
@@ -324,8 +354,8 @@ class _Builder(Transformer[Token, Any]):
 
     def at(self, first: Any) -> Pos:
         """The position of a token or of the first token of a node."""
-        if isinstance(first, Token):
-            return Pos(self.file, first.line or 1, first.column or 1)
+        if isinstance(first, str):  # a token (ours, or lark's)
+            return Pos(self.file, first.line or 1, first.column or 1)  # type: ignore[attr-defined]
         return first.pos  # type: ignore[no-any-return]
 
     def name(self, token: Token) -> str:
@@ -437,7 +467,7 @@ class _Builder(Transformer[Token, Any]):
     def union_sort(self, children: list[Any]) -> UnionSort:
         parts: list[SortRef] = []
         for child in children:
-            if isinstance(child, Token):  # the '+'
+            if isinstance(child, str):  # the '+' token
                 continue
             parts.extend(child.parts if isinstance(child, UnionSort) else (child,))
         return UnionSort(tuple(parts), self.at(children[0]))
@@ -762,6 +792,8 @@ def _offset_pos(file: str, text: str, offset: int) -> Pos:
 
 
 def _syntax_error(exc: UnexpectedInput, file: str, text: str, start: str) -> ParseError:
+    from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedToken
+
     lines = _lines(text)
 
     def make(message: str, pos: Pos) -> ParseError:
@@ -851,6 +883,8 @@ def _expected(exc: UnexpectedToken) -> set[str]:
 def _takes(exc: UnexpectedToken, terminal: str) -> bool:
     """Does the parser, where it failed, take `terminal` (trying it on a copy)? The AST
     builder runs during reductions; an error it raises on the trial means 'no'."""
+    from lark.exceptions import UnexpectedInput
+
     trial = exc.interactive_parser.copy()
     try:
         trial.feed_token(Token(terminal, ""))
@@ -874,6 +908,8 @@ def _expected_words(expected: set[str]) -> list[str]:
 
 def _ends_statement(exc: UnexpectedToken) -> bool:
     """Would a '.' here complete a statement (rather than, say, a quantifier prefix)?"""
+    from lark.exceptions import UnexpectedInput
+
     interactive = getattr(exc, "interactive_parser", None)
     if interactive is None:
         return True
@@ -891,20 +927,23 @@ def _ends_statement(exc: UnexpectedToken) -> bool:
 # --------------------------------------------------------------------------- parsing
 
 def _parse(text: str, file: str, start: str) -> Any:
-    parser = _parser()
-    assert _BUILDER is not None
+    table = _tables()
+    builder = _builder()
     with _LOCK:
-        _BUILDER.reset(file, text)
+        builder.reset(file, text)
         try:
-            result = _fast_parse(parser, text, start)
-        except _Retry:
-            try:  # lark's own loop: it raises the exception that `_syntax_error` explains
-                result = parser.parse(text, start=start)
+            result = run(table, _lex(text, table.strings), start, builder)
+        except (Unparsable, _BadCharacter):
+            # lark's own loop on the same tables: it raises the exception that
+            # `_syntax_error` explains
+            from lark.exceptions import UnexpectedInput
+
+            try:
+                result = _parser().parse(text, start=start)
             except UnexpectedInput as exc:
                 raise _syntax_error(exc, file, text, start) from None
     _check_depth(result, text)
     return result
-
 
 # Formulas and terms nested deeper than this are refused: every later stage (checker,
 # compiler, reference interpreter, solver) walks them recursively, and Python's recursion
@@ -959,57 +998,6 @@ def _check_depth(result: Any, text: str) -> None:
                 )
         for name in _child_fields(type(node)):
             stack.append((getattr(node, name), depth))
-
-
-class _Retry(Exception):
-    """The fast loop met a syntax error (or cannot run): parse again with lark's loop."""
-
-
-def _fast_parse(parser: Lark, text: str, start: str) -> Any:
-    """Lark's LALR loop without its per-token bookkeeping, on lark's own tables and
-    callbacks (about a third faster on large files). Any syntax error, and any lark whose
-    internals differ, falls back to `Lark.parse` through `_Retry`."""
-    try:
-        core = parser.parser.parser.parser  # ParsingFrontend -> LALR_Parser -> _Parser
-        table = core.parse_table
-        states = table.states
-        callbacks = core.callbacks
-        state_stack = [table.start_states[start]]
-        end_state = table.end_states[start]
-        lexer = _Lexer(parser.lexer_conf)
-    except (AttributeError, KeyError, TypeError):
-        raise _Retry() from None
-    value_stack: list[Any] = []
-
-    def feed(kind: str, token: Any) -> Any:
-        while True:
-            try:
-                action, arg = states[state_stack[-1]][kind]
-            except KeyError:
-                raise _Retry() from None
-            if action is Shift:
-                state_stack.append(arg)
-                value_stack.append(token)
-                return None
-            size = len(arg.expansion)
-            if size:
-                children = value_stack[-size:]
-                del state_stack[-size:]
-                del value_stack[-size:]
-            else:
-                children = []
-            value = callbacks[arg](children)
-            state_stack.append(states[state_stack[-1]][arg.origin.name][1])
-            value_stack.append(value)
-            if kind == "$END" and state_stack[-1] == end_state:
-                return value
-
-    try:
-        for token in lexer.lex(text):
-            feed(token.type, token)
-    except UnexpectedCharacters:
-        raise _Retry() from None
-    return feed("$END", None)
 
 
 def _read(path: str) -> str:

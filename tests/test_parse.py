@@ -987,16 +987,27 @@ def test_a_5000_line_theory_parses_quickly() -> None:
 def test_grammar_lark_stands_alone_with_lark_s_own_lexer() -> None:
     """grammar.lark is the whole language: lark's contextual lexer and tree mode, with the
     same builder applied afterwards, give the same statements as the fast path."""
-    from lark import Lark
+    from lark import Lark, Transformer, Tree
 
     from sitcalc.parse import _GRAMMAR, _Builder
+
+    class Apply(Transformer):  # type: ignore[type-arg]
+        """The builder's method for each node of lark's parse tree, bottom-up."""
+
+        def __init__(self, builder: _Builder) -> None:
+            super().__init__(visit_tokens=False)
+            self.builder = builder
+
+        def __default__(self, data: str, children: list[object], meta: object) -> object:
+            method = getattr(self.builder, data, None)
+            return Tree(data, children) if method is None else method(children)
 
     plain = Lark(_GRAMMAR.read_text(), parser="lalr", maybe_placeholders=True)
     for path in EXAMPLE_FILES:
         text = path.read_text(encoding="utf-8")
         builder = _Builder()
         builder.reset(str(path), text)
-        statements = builder.transform(plain.parse(text))
+        statements = Apply(builder).transform(plain.parse(text))
         fast = parse_text(text, str(path)).statements
         ours = [s for s in fast if s.pos.file == str(path)]  # without included ones
         assert list(statements) == ours
@@ -1024,9 +1035,37 @@ def test_parse_tables_are_cached_and_a_corrupt_cache_is_rebuilt_quietly(tmp_path
     cache = tmp_path / "cache"
     code, out, err = _check_in_fresh_process(theory, cache)
     assert code == 0 and err == "", err
+    # the tables parses run on (plain data) and lark's own parser (for syntax errors)
+    tables = list(cache.glob("sc-tables-*.marshal"))
     files = list(cache.glob("sc-grammar-*.lark"))
+    assert len(tables) == 1 and tables[0].stat().st_size > 1000
     assert len(files) == 1 and files[0].stat().st_size > 1000
-    files[0].write_bytes(b"not a pickle\n\x00garbage")
+    for path in (*tables, *files):
+        path.write_bytes(b"not a pickle\n\x00garbage")
     code, out2, err = _check_in_fresh_process(theory, cache)
     assert code == 0 and err == "" and out2 == out  # rebuilt, nothing printed
-    assert files[0].stat().st_size > 1000  # and written again
+    assert tables[0].stat().st_size > 1000 and files[0].stat().st_size > 1000  # written again
+
+
+def test_a_parse_imports_no_lark_once_the_tables_are_cached(tmp_path: Path) -> None:
+    import os
+    import subprocess
+    import sys
+
+    theory = tmp_path / "t.sc"
+    theory.write_text("fluent on.\naction flip.\nflip causes on.\ngoal on.\n")
+    bad = tmp_path / "bad.sc"
+    bad.write_text("fluent on\naction flip.\n")
+    env = {**os.environ, "CPMP_CACHE_DIR": str(tmp_path / "cache")}
+    env.pop("CPMP_NO_PARSER_CACHE", None)
+    script = ("import sys\nfrom sitcalc.parse import parse_file\nfrom sitcalc.errors import "
+              "ParseError\nparse_file(sys.argv[1])\nprint('lark' in sys.modules)\n"
+              "try:\n    parse_file(sys.argv[2])\nexcept ParseError as e:\n    print(e)\n")
+    runs = [subprocess.run([sys.executable, "-c", script, str(theory), str(bad)], env=env,
+                           capture_output=True, text=True, timeout=120) for _ in range(2)]
+    assert [r.returncode for r in runs] == [0, 0], runs[0].stderr
+    first, second = (r.stdout.splitlines() for r in runs)
+    assert first[0] == "True"  # no cache yet: lark builds the tables
+    assert second[0] == "False"  # cached: the parse ran without lark
+    # a syntax error is still explained by lark's parser, the same way
+    assert second[1:] == first[1:] and "expected '.' at end of statement" in second[1]

@@ -1,0 +1,32 @@
+"""The `.sc` lexer (`parse._lex`) as a lark `Lexer`, for lark's own parser of grammar.lark.
+
+lark runs only to build the parse tables (`lalr.py`) and to report syntax errors; a parse
+otherwise imports nothing of lark. The class is at module level because lark pickles it with
+the parser it caches.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Any
+
+from lark.exceptions import UnexpectedCharacters
+from lark.lexer import Lexer
+
+from .lalr import Token
+from .parse import _BadCharacter, _lex
+
+
+class LarkLexer(Lexer):
+    def __init__(self, lexer_conf: Any) -> None:
+        self.strings: dict[str, str] = {
+            terminal.pattern.value: terminal.name
+            for terminal in lexer_conf.terminals
+            if terminal.pattern.type == "str"
+        }
+
+    def lex(self, data: str) -> Iterator[Token]:  # type: ignore[override]
+        try:
+            yield from _lex(data, self.strings)
+        except _BadCharacter as bad:
+            raise UnexpectedCharacters(data, bad.pos, bad.line, bad.column) from None
