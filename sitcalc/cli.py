@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import errno
 import json
 import os
@@ -195,10 +196,21 @@ def _solve_options(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
-def add_solve_options(parser: argparse.ArgumentParser) -> None:
-    """The options shared by `solve`, `plan` and the REPL's planner."""
+DEFAULT_MAX_HORIZON = 50
+
+
+def add_solve_options(parser: argparse.ArgumentParser, pddl: bool = False) -> None:
+    """The options shared by `solve`, `plan` and the REPL's planner (`pddl`: `solve`, whose
+    PDDL search has its own default horizon, `_resolve_max_horizon`)."""
     parser.add_argument("--goal", metavar="FORMULA", help="replace the file's goals")
-    parser.add_argument("--max-horizon", type=_positive_int, default=50, metavar="N")
+    if pddl:
+        parser.add_argument("--max-horizon", type=_positive_int, default=None, metavar="N",
+                            help=f"the longest plan looked for (default "
+                                 f"{DEFAULT_MAX_HORIZON}; PDDL without --goal, --min-horizon "
+                                 "or --models: 200)")
+    else:
+        parser.add_argument("--max-horizon", type=_positive_int, default=DEFAULT_MAX_HORIZON,
+                            metavar="N")
     parser.add_argument("--min-horizon", type=_positive_int, default=0, metavar="N",
                         help="plans at least this long (PDDL: also every horizon in turn)")
     parser.add_argument("--timeout", type=_seconds, default=None, metavar="S",
@@ -274,12 +286,25 @@ def _timeout_result(timeout: float, started: float, doing: str) -> Result:
                   reason=f"time-out after {timeout:g} s while {doing}")
 
 
+def _resolve_max_horizon(args: argparse.Namespace) -> None:
+    """`--max-horizon` not given: 200 (`pddl.MAX_HORIZON`) for a PDDL task searched with
+    plans of at most t steps, which grounds no loop-freedom rules unless it tests for
+    termination; else 50."""
+    args.max_horizon_given = args.max_horizon is not None
+    if args.max_horizon_given:
+        return
+    idle = (len(args.files) == 2 and args.goal is None and not args.factored
+            and args.min_horizon == 0 and args.models == 1)
+    args.max_horizon = 200 if idle else DEFAULT_MAX_HORIZON
+
+
 def run_solve(args: argparse.Namespace) -> int:
     from . import solve
     from .solver import parse_goal
 
     started = time.perf_counter()
     _check_readable(args.files)
+    _resolve_max_horizon(args)
     options = _solve_options(args)
     theory = _load_timed(args.files, args.timeout, started)
     if theory is None:
@@ -320,6 +345,10 @@ def run_solve(args: argparse.Namespace) -> int:
     else:
         with _stage(args.files[0], "compiling and solving"):
             result = solve(theory, goal, started=started, **options)
+    if result.status is Status.NO_PLAN_WITHIN_HORIZON and not args.max_horizon_given:
+        result = dataclasses.replace(result, reason=f"{result.reason} (the default "
+                                     f"--max-horizon {args.max_horizon}: raise it to look "
+                                     "further)")
     return print_result(result, args, formatter=formatter)
 
 
@@ -385,7 +414,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
     p = sub.add_parser("solve", help="find a shortest plan")
     p.add_argument("files", nargs="+", metavar="FILE", help="THEORY.sc | DOMAIN.pddl PROBLEM.pddl")
-    add_solve_options(p)
+    add_solve_options(p, pddl=True)
     p.add_argument("--plan-format", choices=("sc", "ipc"), default="sc",
                    help="print plans as .sc terms or as IPC '(move a b)' lines")
     p.add_argument("--factored", action="store_true",

@@ -2472,6 +2472,10 @@ def _with_cuts(program: Program, cuts: Sequence[Sequence[str]]) -> Program:
 
 
 LANDMARK_SECONDS = 30.0
+# The longest plan `solve_pddl` looks for by default with plans of at most t steps (the
+# exact-horizon search keeps the solver's 50: it grounds the loop-freedom rules, which grow
+# with the square of the horizon, at every step).
+MAX_HORIZON = 200
 
 
 def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
@@ -2484,7 +2488,8 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     given) and, with `use_landmarks`, the landmark constraints of `encodings/landmarks.lp`,
     which let clingo refute horizons shorter than the optimum by counting. Both hold for
     every plan, so the plan is as short as without them. The other options are those of
-    `sitcalc.solve_program` (timeout counts from this call)."""
+    `sitcalc.solve_program` (timeout counts from this call); `max_horizon` defaults to
+    `MAX_HORIZON` (200) for the at-most-t search (no `min_horizon`, one model), else 50."""
     from .compile import compile_theory
     from .solver import goal_formula, solve_program
 
@@ -2497,11 +2502,13 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     budget = LANDMARK_SECONDS if timeout is None else min(LANDMARK_SECONDS, timeout / 5)
     marks = landmarks(domain_path, problem_path, time_limit=budget)
     if "min_horizon" not in options:
-        options["min_horizon"] = min(marks.value, options.get("max_horizon", 50))
         # an idle step changes nothing in a translated task: plans may end before the
         # horizon and the search skips ahead (solver.IncrementalPlanner, idle_end); a given
         # min_horizon asks for plans at least that long, which only exact horizons can say
         options.setdefault("idle_end", options.get("models", 1) == 1)
+        if options["idle_end"]:  # it grounds no loop-freedom rules unless it tests
+            options.setdefault("max_horizon", MAX_HORIZON)
+        options["min_horizon"] = min(marks.value, options.get("max_horizon", 50))
     program = compile_theory(theory)
     cuts = named_cuts(marks, theory) if use_landmarks else []
     program = _with_cuts(program, cuts)

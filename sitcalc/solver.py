@@ -387,6 +387,10 @@ LOOP_SLACK = 0.25  # ... plus this many seconds (so small programs test at every
 # idle_end: horizons skipped ahead at a time until a plan is found (IPC suite, docs/pddl.md:
 # solving time 7.7 s with every horizon, 5.1 s skipping 2, 6.0 s skipping 3)
 IDLE_SKIP = 2
+# The loop(t) rules ground lazily (idle_end) stop, and so do the termination tests, where they
+# would pass about this many: they compare state t with each earlier state, fluent by fluent,
+# so they grow with the square of the horizon (a few GB of clingo memory at this size).
+LOOP_RULES_LIMIT = 4_000_000
 
 
 # --------------------------------------------------------------------------- static goals
@@ -624,6 +628,8 @@ class IncrementalPlanner:
         self.loop_skipped = 0  # loop-free tests skipped to stay within the time budget
         self.loop_ground_seconds = 0.0  # grounding the loop(t) part for the tests
         self._loops_on = False  # loop(t) is ground with every step (a test has run)
+        self._loops_capped = False  # loop(t) stopped at LOOP_RULES_LIMIT: no more tests
+        self._state_atoms: int | None = None  # holds/val atoms of one state (estimated)
         self.steps: list[StepStats] = []
         self.horizon: int | None = None  # the horizon solved last
         self.active: int | None = None  # the horizon ground up to, whose query(t) is live
@@ -699,6 +705,8 @@ class IncrementalPlanner:
             for begin in range(missing.start, missing.stop, _CHUNK):
                 end = min(begin + _CHUNK, missing.stop)
                 parts: list[tuple[str, Sequence[int]]] = [("step", [k]) for k in range(begin, end)]
+                if self._loops_on and self._loop_rules(end - 1) > LOOP_RULES_LIMIT:
+                    self._loops_on, self._loops_capped = False, True
                 if self._loops_on:  # the termination test has run: its rules grow too
                     parts += [("loop", [k]) for k in range(begin, end)]
                 if new_check and end == missing.stop:
@@ -787,6 +795,16 @@ class IncrementalPlanner:
         stays refuted and a later test concludes from all of them."""
         solving = sum(step.solve_seconds for step in self.steps)
         return self.loop_seconds <= LOOP_BUDGET * solving + LOOP_SLACK
+
+    def _loop_rules(self, t: int) -> int:
+        """About how many rules loop(1..t) has: for each pair of states, two per fluent atom
+        of a state (counted once, from the holds/2 and val/3 atoms ground so far)."""
+        if self._state_atoms is None:
+            atoms = self.session.ctl.symbolic_atoms
+            count = sum(1 for _ in atoms.by_signature("holds", 2)) + \
+                sum(1 for _ in atoms.by_signature("val", 3))
+            self._state_atoms = max(1, count // (self.grounded_steps + 1))
+        return t * (t + 1) // 2 * 2 * self._state_atoms
 
     def _ground_loops(self, deadline: float | None) -> None:
         """Ground the loop-freedom rules `loop(k)` of every step ground so far (the first
@@ -1084,7 +1102,9 @@ class IncrementalPlanner:
         static = self.static
         if not (self._loop_test or (t == 0 and static is not None)):
             return False
-        if t > 0 and (skip or not self._within_loop_budget()):
+        if t > 0 and (skip or not self._within_loop_budget() or self._loops_capped or (
+                self.session.has_loop_part and not self._loops_on
+                and self._loop_rules(t) > LOOP_RULES_LIMIT)):
             self.loop_skipped += 1
             return False
         self._tested_at = t

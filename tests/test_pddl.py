@@ -724,3 +724,48 @@ def test_cli_adds_landmark_constraints_unless_told_not_to(
     code = main(["solve", *files, "--json", "--min-horizon", "3"])
     data = _json.loads(capsys.readouterr().out)
     assert code == 0 and data["stats"]["steps"][0]["horizon"] == 3 and data["horizon"] == 15
+
+
+LINE_DOMAIN = """(define (domain line) (:requirements :strips :typing)
+  (:types cell)
+  (:predicates (at ?c - cell) (next ?a ?b - cell))
+  (:action step :parameters (?a ?b - cell)
+    :precondition (and (at ?a) (next ?a ?b)) :effect (and (not (at ?a)) (at ?b))))"""
+
+
+def _line(tmp_path: Path, cells: int) -> list[str]:
+    """A walk along `cells` cells: the shortest plan has `cells - 1` steps."""
+    domain, problem = tmp_path / "line.pddl", tmp_path / f"line{cells}.pddl"
+    domain.write_text(LINE_DOMAIN)
+    names = " ".join(f"c{i}" for i in range(cells))
+    nexts = " ".join(f"(next c{i} c{i + 1})" for i in range(cells - 1))
+    problem.write_text(f"(define (problem line{cells}) (:domain line) (:objects {names} - cell)"
+                       f" (:init (at c0) {nexts}) (:goal (at c{cells - 1})))")
+    return [str(domain), str(problem)]
+
+
+def test_cli_pddl_looks_for_plans_longer_than_50_steps_by_default(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import json as _json
+
+    from sitcalc import cli
+
+    files = _line(tmp_path, 56)
+    code = cli.main(["solve", *files, "--json"])
+    data = _json.loads(capsys.readouterr().out)
+    assert code == 0 and data["horizon"] == 55
+    assert pddl.MAX_HORIZON == 200  # what `cpmp solve --help` says
+    code = cli.main(["solve", *files, "--max-horizon", "54"])
+    out = capsys.readouterr().out
+    assert code == 1 and "no plan of length 0..54" in out and "raise it" not in out
+    # a .sc theory (exact horizons) keeps 50, and says that the limit was the default
+    theory = tmp_path / "count.sc"
+    theory.write_text("sort n = 0..70.\nfluent count : n.\naction inc.\n"
+                      "poss(inc, S) <-> count < 70.\ninc causes count = count + 1.\n"
+                      "initially count = 0.\ngoal count = 60.\n")
+    code = cli.main(["solve", str(theory)])
+    out = capsys.readouterr().out
+    assert code == 1 and "no plan of length 0..50" in out
+    assert "the default --max-horizon 50: raise it to look further" in out
+    code = cli.main(["solve", str(theory), "--max-horizon", "60"])
+    assert code == 0 and "PLAN_FOUND" in capsys.readouterr().out

@@ -779,6 +779,34 @@ def test_loop_rules_are_ground_only_once_the_termination_test_runs() -> None:
 
 
 @needs_pipeline
+def test_loop_rules_stop_at_their_limit_and_the_tests_with_them(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    from sitcalc import solver
+
+    # COUNTER has no plan; with idle_end the test at 2 proves it (below, unlimited)
+    assert _idle_solve(COUNTER).status is Status.UNSOLVABLE
+    # a limit below what loop(1..2) would have: no test runs, nothing of loop(t) is ground,
+    # and the search ends at its horizon, unproven (skipping a test is sound)
+    monkeypatch.setattr(solver, "LOOP_RULES_LIMIT", 1)
+    result = _idle_solve(COUNTER, max_horizon=12)
+    assert result.status is Status.NO_PLAN_WITHIN_HORIZON
+    extra = dict(result.stats.extra)
+    assert extra["loopfree_checks"] == 1  # horizon 0 (no loop rules there)
+    assert extra["loopfree_skipped"] > 0 and extra["loopfree_ground_seconds"] == 0
+    # a limit reached after the first test: loop(t) stops growing, and no test follows
+    theory = load(COUNTER)
+    from sitcalc.compile import compile_theory
+
+    planner = IncrementalPlanner(compile_theory(theory), idle_end=True)
+    per_pair = planner._loop_rules(1)  # the estimate for one pair of states
+    monkeypatch.setattr(solver, "LOOP_RULES_LIMIT", 3 * per_pair)  # loop(1..2) only
+    result = planner.search(12)
+    loops = [part for part in planner.ground_log if part.startswith("loop")]
+    assert loops == ["loop(1)", "loop(2)"]
+    assert result.status is Status.NO_PLAN_WITHIN_HORIZON
+
+
+@needs_pipeline
 def test_a_deadline_while_grounding_the_loop_rules_is_a_timeout(
         monkeypatch: pytest.MonkeyPatch) -> None:
     from sitcalc import solver
