@@ -1425,14 +1425,17 @@ def _refinements(inv: Invariant, action: _GroundAction, eff: _GroundEffect, atom
 
 def find_invariants(actions: Sequence[_Action], static: Mapping[str, frozenset[tuple[str, ...]]],
                     init: Iterable[GAtom], fluents: Mapping[str, int],
-                    max_candidates: int = 300, work: int = 3_000_000) -> list[Invariant]:
+                    max_candidates: int = 300, work: int = 3_000_000,
+                    ground: Sequence[_GroundAction] | None = None) -> list[Invariant]:
     """Verified at-most-one invariants (each a tuple of parts), in a deterministic order.
-    Candidates are checked while `work` (ground actions visited) lasts."""
+    Candidates are checked while `work` (ground actions visited) lasts. `ground`: the
+    relaxed grounding of the actions, when the caller has it (`_ground_relaxed`)."""
     init = [a for a in init if a[0] in fluents]
-    try:
-        ground = _ground_relaxed(actions, static, init)
-    except _TooBig:
-        return []
+    if ground is None:
+        try:
+            ground = _ground_relaxed(actions, static, init)
+        except _TooBig:
+            return []
     max_candidates = min(max_candidates, max(1, work // max(len(ground), 1)))
     queue: list[Invariant] = []
     for pred, arity in fluents.items():
@@ -1574,15 +1577,49 @@ def landmarks(domain_path: str | Path, problem_path: str | Path, *,
     """LM-cut on the delete relaxation of the task (see `Landmarks`). With `time_limit`
     (seconds), LM-cut stops after it with the cuts found so far (fewer, all valid)."""
     deadline = None if time_limit is None else time.perf_counter() + time_limit
-    task = read_task(domain_path, problem_path)
-    actions, goal, static_names, _notes = _simplify_task(task, True)
+    prepared = _prepare(read_task(domain_path, problem_path), True)
+    return _landmarks_of(prepared, deadline)
+
+
+@dataclass
+class _Prepared:
+    """A task read and simplified, with its relaxed grounding (computed once): what the
+    translation's invariants and LM-cut both start from."""
+
+    task: Task
+    actions: list[_Action]
+    goal: Formula
+    static_names: set[str]
+    notes: list[str]
+    static: dict[str, frozenset[tuple[str, ...]]]
+    init: frozenset[GAtom]  # the atoms of the initial state that are not static
+    _ground: list[_GroundAction] | None = None
+    _too_big: bool = False
+
+    def ground(self) -> list[_GroundAction] | None:
+        """The relaxed grounding (`_ground_relaxed`), or None when it is too big."""
+        if self._ground is None and not self._too_big:
+            try:
+                self._ground = _ground_relaxed(self.actions, self.static, self.init)
+            except _TooBig:
+                self._too_big = True
+        return self._ground
+
+
+def _prepare(task: Task, infer_sorts: bool) -> _Prepared:
+    actions, goal, static_names, notes = _simplify_task(task, infer_sorts)
     static = {p: frozenset(args for name, args in task.init if name == p) for p in static_names}
     init = frozenset(a for a in task.init if a[0] not in static)
+    return _Prepared(task, actions, goal, static_names, notes, static, init)
+
+
+def _landmarks_of(prepared: _Prepared, deadline: float | None) -> Landmarks:
+    """`landmarks` of a prepared task (sort inference on: the actions `load_pddl` uses)."""
+    goal, static, init = prepared.goal, prepared.static, prepared.init
     if isinstance(goal, FFalse):
         return Landmarks()
-    try:
-        ground = _ground_relaxed(actions, static, init)
-    except _TooBig:
+    ground = prepared.ground()
+    if ground is None:
         return Landmarks()
     relaxed: list[tuple[frozenset[GAtom], frozenset[GAtom]]] = []
     owner: list[GAtom] = []
@@ -1712,12 +1749,16 @@ class Translation:
     static_predicates: tuple[str, ...]
     notes: tuple[str, ...]
     predicates: tuple[tuple[str, str], ...] = ()  # PDDL predicate -> its .sc fluent/rigid
+    # the task read, simplified and relaxed-ground (with sort inference), for LM-cut
+    prepared: object = field(default=None, repr=False, compare=False)
 
 
 class _Writer:
     def __init__(self, task: Task, actions: list[_Action], goal: Formula, static: set[str],
                  notes: list[str], domain_file: str, problem_file: str,
-                 invariants: bool = True, symmetry: bool = False) -> None:
+                 invariants: bool = True, symmetry: bool = False,
+                 prepared: _Prepared | None = None) -> None:
+        self.prepared = prepared  # its relaxed grounding, shared with LM-cut
         self.want_invariants = invariants
         self.want_symmetry = symmetry
         self.symmetry_clauses: dict[str, list[str]] = {}  # action -> poss conjuncts
@@ -2200,7 +2241,10 @@ class _Writer:
                    if p in self.read and p not in self.static}
         static = {p: frozenset(args for name, args in self.task.init if name == p)
                   for p in self.static}
-        self.invariants = find_invariants(self.actions, static, self.task.init, fluents)
+        ground = self.prepared.ground() if self.prepared is not None else None
+        if self.prepared is None or ground is not None:  # None: too big to ground
+            self.invariants = find_invariants(self.actions, static, self.task.init, fluents,
+                                              ground=ground)
         lines: list[str] = []
         seen: set[str] = set()
         for inv in self.invariants:
@@ -2365,9 +2409,11 @@ def translate_full(domain_path: str | Path, problem_path: str | Path, *,
     types; static guards stay in the preconditions). Warnings go to `warn` (default: stderr).
     """
     task = read_task(domain_path, problem_path)
-    actions, goal, static, notes = _simplify_task(task, infer_sorts)
+    prepared = _prepare(task, infer_sorts)
+    actions, goal, static, notes = (prepared.actions, prepared.goal, prepared.static_names,
+                                    prepared.notes)
     writer = _Writer(task, actions, goal, static, notes, str(domain_path), str(problem_path),
-                     invariants, symmetry)
+                     invariants, symmetry, prepared)
     text, names = writer.write()
     sink = warn if warn is not None else (lambda line: sys.stderr.write(line + "\n"))
     for line in task.warnings:
@@ -2376,7 +2422,7 @@ def translate_full(domain_path: str | Path, problem_path: str | Path, *,
     predicates = tuple((p, writer.names.get("pred", p, "p_")) for p in task.predicates
                        if p in writer.read)
     return Translation(text, names, tuple(task.warnings), static_read, tuple(writer.notes),
-                       predicates)
+                       predicates, prepared if infer_sorts else None)
 
 
 def translate(domain_path: str | Path, problem_path: str | Path, *,
@@ -2411,7 +2457,28 @@ def load_pddl(domain_path: str | Path, problem_path: str | Path, *,
                                  invariants=invariants, symmetry=symmetry)
     theory = check(parse_text(translation.text, sc_file_name(problem_path)))
     _remember(theory, translation.names)
+    if isinstance(translation.prepared, _Prepared):
+        _PREPARED[id(theory)] = (theory, translation.prepared, _task_key(domain_path,
+                                                                          problem_path))
     return theory
+
+
+# load_pddl's theories -> the prepared task they were translated from (LM-cut starts there)
+_PREPARED: dict[int, tuple[object, _Prepared, tuple[str, str]]] = {}
+
+
+def _task_key(domain_path: str | Path, problem_path: str | Path) -> tuple[str, str]:
+    return (str(Path(domain_path).resolve()), str(Path(problem_path).resolve()))
+
+
+def _prepared_for(theory: object, domain_path: str | Path, problem_path: str | Path
+                  ) -> _Prepared | None:
+    """The prepared task `load_pddl` made `theory` from, if it was these very files."""
+    entry = _PREPARED.get(id(theory))
+    if entry is None or entry[0] is not theory or \
+            entry[2] != _task_key(domain_path, problem_path):
+        return None
+    return entry[1]
 
 
 # The landmark count is required at horizons with at most this many steps more than landmarks
@@ -2500,7 +2567,11 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     # LM-cut gets a fifth of the time limit (at most LANDMARK_SECONDS): stopped early it
     # gives fewer landmarks and a lower bound that is still admissible
     budget = LANDMARK_SECONDS if timeout is None else min(LANDMARK_SECONDS, timeout / 5)
-    marks = landmarks(domain_path, problem_path, time_limit=budget)
+    prepared = _prepared_for(theory, domain_path, problem_path)
+    if prepared is None:
+        marks = landmarks(domain_path, problem_path, time_limit=budget)
+    else:  # the task as the translation read and ground it (not read a second time)
+        marks = _landmarks_of(prepared, time.perf_counter() + budget)
     if "min_horizon" not in options:
         # an idle step changes nothing in a translated task: plans may end before the
         # horizon and the search skips ahead (solver.IncrementalPlanner, idle_end); a given
@@ -2521,6 +2592,7 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
 def _remember(theory: object, names: NameMap) -> None:
     if len(_NAME_MAPS) > 256:
         _NAME_MAPS.clear()
+        _PREPARED.clear()
     _NAME_MAPS[id(theory)] = (theory, names)
 
 

@@ -769,3 +769,30 @@ def test_cli_pddl_looks_for_plans_longer_than_50_steps_by_default(
     assert "the default --max-horizon 50: raise it to look further" in out
     code = cli.main(["solve", str(theory), "--max-horizon", "60"])
     assert code == 0 and "PLAN_FOUND" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("name", ["briefcase", "miconic_adl", "typed_transport", "gripper2"])
+def test_solve_pddl_reads_and_grounds_the_task_once(name: str,
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """load_pddl then solve_pddl (what `cpmp solve D P` does): LM-cut starts from the task the
+    translation read and relaxed-ground, and finds the same landmarks as on its own."""
+    domain, problem = files(name)
+    alone = pddl.landmarks(domain, problem)
+    reads: list[str] = []
+    grounds: list[int] = []
+    read_task, ground = pddl.read_task, pddl._ground_relaxed
+    monkeypatch.setattr(pddl, "read_task", lambda d, p: reads.append(str(p)) or read_task(d, p))
+    monkeypatch.setattr(pddl, "_ground_relaxed",
+                        lambda *a, **k: grounds.append(1) or ground(*a, **k))
+    theory = pddl.load_pddl(domain, problem)
+    result = pddl.solve_pddl(domain, problem, theory=theory, timeout=60)
+    assert result.status is Status.PLAN_FOUND
+    assert len(reads) == 1 and len(grounds) <= 1
+    extra = dict(result.stats.extra)
+    assert extra["lower_bound"] == alone.value and extra["landmarks"] == len(alone.cuts)
+    # another theory (not load_pddl's for these files) still gets its own reading
+    other = pddl.load_pddl(domain, problem)
+    pddl._PREPARED.clear()
+    assert pddl.solve_pddl(domain, problem, theory=other, timeout=60).status is \
+        Status.PLAN_FOUND
+    assert len(reads) == 3
