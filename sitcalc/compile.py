@@ -1,4 +1,5 @@
-"""The compiler: a checked `Theory` -> an ASP `Program` in the parts `base`, `step(t)`, `check(t)`.
+"""The compiler: a checked `Theory` -> an ASP `Program` in the parts `base`, `step(t)`, `check(t)`
+and `loop(t)` (the fixed loop-freedom rules, read only by the solver's termination test).
 
 The vocabulary of the emitted program is documented in docs/asp.md; the fixed rules (action
 choice, explanation closure, functional fluents, loop-freedom, the goal switch) are in

@@ -1,4 +1,4 @@
-"""The grounding API: an ASP program in the parts `base`, `step(t)`, `check(t)` and `loop(t)`.
+"""The grounding API: an ASP program in the parts `base`, `step(t)`, `check(t)`, `loop(t)`.
 
 A `Program` is immutable; `add` returns a new program with rules appended to one part, so the
 motion layer can extend a compiled theory with roadmap facts before solving:

@@ -1,4 +1,5 @@
-"""The incremental solver: clingo multi-shot over the parts `base`, `step(t)`, `check(t)`.
+"""The incremental solver: clingo multi-shot over the parts `base`, `step(t)`, `check(t)` (and
+`loop(t)`, for the termination test).
 
 `solve_program` grounds `base` and `check(0)`, then for `t = 1, 2, ...` grounds `step(t)` and
 `check(t)`, releases `query(t-1)`, assigns `query(t)` true and solves. The first horizon with
