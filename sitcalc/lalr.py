@@ -113,6 +113,12 @@ class Unparsable(Exception):
     says why."""
 
 
+def string_terminals(terminals: Iterable[Any]) -> dict[str, str]:
+    """A string terminal's text -> its name (`sort` -> SORT), of lark's terminal definitions
+    (what the lexer needs of them)."""
+    return {str(t.pattern.value): str(t.name) for t in terminals if t.pattern.type == "str"}
+
+
 def build(parser: Any) -> Tables:
     """The tables of a lark LALR parser built with `maybe_placeholders=True` (read from
     lark's internals; a lark whose internals differ raises `Unparsable`)."""
@@ -156,9 +162,8 @@ def build(parser: Any) -> Tables:
                      for symbol, (action, arg) in actions.items()}
         for state, actions in table.states.items()
     }
-    strings = {str(t.pattern.value): str(t.name) for t in terminals if t.pattern.type == "str"}
     return Tables(states, tuple(rules), dict(table.start_states), dict(table.end_states),
-                  strings)
+                  string_terminals(terminals))
 
 
 def tables(grammar: str, make_parser: Callable[[], Any], cache_dir: Path | None) -> Tables:

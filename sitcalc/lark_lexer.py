@@ -13,17 +13,13 @@ from typing import Any
 from lark.exceptions import UnexpectedCharacters
 from lark.lexer import Lexer
 
-from .lalr import Token
+from .lalr import Token, string_terminals
 from .parse import _BadCharacter, _lex
 
 
 class LarkLexer(Lexer):
     def __init__(self, lexer_conf: Any) -> None:
-        self.strings: dict[str, str] = {
-            terminal.pattern.value: terminal.name
-            for terminal in lexer_conf.terminals
-            if terminal.pattern.type == "str"
-        }
+        self.strings = string_terminals(lexer_conf.terminals)
 
     def lex(self, data: str) -> Iterator[Token]:  # type: ignore[override]
         try:

@@ -108,17 +108,22 @@ _STARTS = ("start", "formula_text", "term_text", "query_text")
 _GRAMMAR = Path(__file__).with_name("grammar.lark")
 _PARSER: Lark | None = None
 _TABLES: Tables | None = None
+_NO_TABLES = False  # lark's internals differ from what `lalr.build` reads: lark parses
 _BUILDER: _Builder | None = None
 _LOCK = threading.Lock()
 
 
-def _tables() -> Tables:
+def _tables() -> Tables | None:
     """The LALR tables of the grammar, as plain data (`lalr.tables`: cached in
-    `resources.cache_root()`, built with lark when the cache is missing or stale)."""
-    global _TABLES
-    if _TABLES is None:
+    `resources.cache_root()`, built with lark when the cache is missing or stale); None when
+    this lark's internals cannot be read (then lark's own parser parses everything)."""
+    global _TABLES, _NO_TABLES
+    if _TABLES is None and not _NO_TABLES:
         grammar = _GRAMMAR.read_text(encoding="utf-8")
-        _TABLES = tables(grammar, _parser, _cache_dir())
+        try:
+            _TABLES = tables(grammar, _parser, _cache_dir())
+        except Unparsable:
+            _NO_TABLES = True
     return _TABLES
 
 
@@ -932,9 +937,11 @@ def _parse(text: str, file: str, start: str) -> Any:
     with _LOCK:
         builder.reset(file, text)
         try:
+            if table is None:
+                raise Unparsable("no tables")
             result = run(table, _lex(text, table.strings), start, builder)
         except (Unparsable, _BadCharacter):
-            # lark's own loop on the same tables: it raises the exception that
+            # lark's own loop on the same grammar: it raises the exception that
             # `_syntax_error` explains
             from lark.exceptions import UnexpectedInput
 
@@ -944,6 +951,7 @@ def _parse(text: str, file: str, start: str) -> Any:
                 raise _syntax_error(exc, file, text, start) from None
     _check_depth(result, text)
     return result
+
 
 # Formulas and terms nested deeper than this are refused: every later stage (checker,
 # compiler, reference interpreter, solver) walks them recursively, and Python's recursion

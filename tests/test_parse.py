@@ -1069,3 +1069,23 @@ def test_a_parse_imports_no_lark_once_the_tables_are_cached(tmp_path: Path) -> N
     assert second[0] == "False"  # cached: the parse ran without lark
     # a syntax error is still explained by lark's parser, the same way
     assert second[1:] == first[1:] and "expected '.' at end of statement" in second[1]
+
+
+def test_a_lark_whose_internals_differ_still_parses(monkeypatch: pytest.MonkeyPatch) -> None:
+    """If `lalr.build` cannot read lark's tables, lark's own parser parses everything."""
+    from sitcalc import lalr
+    from sitcalc import parse as parse_module
+
+    def unreadable(parser: object) -> lalr.Tables:
+        raise lalr.Unparsable("lark's internals differ")
+
+    text = "fluent on.\naction flip.\nflip causes on.\ngoal on.\n"
+    expected = parse_text(text, "t.sc")  # on the tables
+    monkeypatch.setenv("CPMP_NO_PARSER_CACHE", "1")
+    monkeypatch.setattr(lalr, "build", unreadable)
+    monkeypatch.setattr(parse_module, "_TABLES", None)
+    monkeypatch.setattr(parse_module, "_NO_TABLES", False)
+    assert parse_text(text, "t.sc") == expected
+    assert parse_module._NO_TABLES
+    with pytest.raises(ParseError, match="expected '.' at end of statement"):
+        parse_text("fluent on\naction flip.\n", "bad.sc")
