@@ -629,7 +629,6 @@ class IncrementalPlanner:
         self.loop_skipped = 0  # loop-free tests skipped to stay within the time budget
         self.loop_ground_seconds = 0.0  # grounding the loop(t) part for the tests
         self._loops_on = False  # loop(t) is ground with every step (a test has run)
-        self._loops_capped = False  # loop(t) stopped at LOOP_RULES_LIMIT: no more tests
         self._state_atoms: int | None = None  # holds/val atoms of one state (estimated)
         self.steps: list[StepStats] = []
         self.horizon: int | None = None  # the horizon solved last
@@ -706,8 +705,8 @@ class IncrementalPlanner:
             for begin in range(missing.start, missing.stop, _CHUNK):
                 end = min(begin + _CHUNK, missing.stop)
                 parts: list[tuple[str, Sequence[int]]] = [("step", [k]) for k in range(begin, end)]
-                if self._loops_on and self._loop_rules(end - 1) > LOOP_RULES_LIMIT:
-                    self._loops_on, self._loops_capped = False, True
+                if self._loops_on and self._loops_too_big(end - 1):
+                    self._loops_on = False  # and no test from here on (`_termination_test`)
                 if self._loops_on:  # the termination test has run: its rules grow too
                     parts += [("loop", [k]) for k in range(begin, end)]
                 if new_check and end == missing.stop:
@@ -796,6 +795,11 @@ class IncrementalPlanner:
         stays refuted and a later test concludes from all of them."""
         solving = sum(step.solve_seconds for step in self.steps)
         return self.loop_seconds <= LOOP_BUDGET * solving + LOOP_SLACK
+
+    def _loops_too_big(self, t: int) -> bool:
+        """Would the lazily ground loop(1..t) pass `LOOP_RULES_LIMIT`? Then they are not
+        ground (or stop growing) and the termination tests stop: they need all of them."""
+        return self.session.has_loop_part and self._loop_rules(t) > LOOP_RULES_LIMIT
 
     def _loop_rules(self, t: int) -> int:
         """About how many rules loop(1..t) has: for each pair of states, two per fluent atom
@@ -1103,9 +1107,7 @@ class IncrementalPlanner:
         static = self.static
         if not (self._loop_test or (t == 0 and static is not None)):
             return False
-        if t > 0 and (skip or not self._within_loop_budget() or self._loops_capped or (
-                self.session.has_loop_part and not self._loops_on
-                and self._loop_rules(t) > LOOP_RULES_LIMIT)):
+        if t > 0 and (skip or not self._within_loop_budget() or self._loops_too_big(t)):
             self.loop_skipped += 1
             return False
         self._tested_at = t
