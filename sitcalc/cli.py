@@ -287,15 +287,18 @@ def _timeout_result(timeout: float, started: float, doing: str) -> Result:
 
 
 def _resolve_max_horizon(args: argparse.Namespace) -> None:
-    """`--max-horizon` not given: 200 (`pddl.MAX_HORIZON`) for a PDDL task searched with
+    """`--max-horizon` not given: `pddl.MAX_HORIZON` (200) for a PDDL task searched with
     plans of at most t steps, which grounds no loop-freedom rules unless it tests for
     termination; else 50."""
     args.max_horizon_given = args.max_horizon is not None
     if args.max_horizon_given:
         return
-    idle = (len(args.files) == 2 and args.goal is None and not args.factored
-            and args.min_horizon == 0 and args.models == 1)
-    args.max_horizon = 200 if idle else DEFAULT_MAX_HORIZON
+    args.max_horizon = DEFAULT_MAX_HORIZON
+    if (len(args.files) == 2 and args.goal is None and not args.factored
+            and args.min_horizon == 0 and args.models == 1):
+        from . import pddl  # the PDDL path imports it anyway
+
+        args.max_horizon = pddl.MAX_HORIZON
 
 
 def run_solve(args: argparse.Namespace) -> int:

@@ -32,6 +32,7 @@ Mapping (docs/pddl.md has the details):
 from __future__ import annotations
 
 import dataclasses
+import functools
 import heapq
 import itertools
 import math
@@ -1423,19 +1424,13 @@ def _refinements(inv: Invariant, action: _GroundAction, eff: _GroundEffect, atom
     return out
 
 
-def find_invariants(actions: Sequence[_Action], static: Mapping[str, frozenset[tuple[str, ...]]],
-                    init: Iterable[GAtom], fluents: Mapping[str, int],
-                    max_candidates: int = 300, work: int = 3_000_000,
-                    ground: Sequence[_GroundAction] | None = None) -> list[Invariant]:
-    """Verified at-most-one invariants (each a tuple of parts), in a deterministic order.
-    Candidates are checked while `work` (ground actions visited) lasts. `ground`: the
-    relaxed grounding of the actions, when the caller has it (`_ground_relaxed`)."""
+def find_invariants(ground: Sequence[_GroundAction], init: Iterable[GAtom],
+                    fluents: Mapping[str, int], max_candidates: int = 300,
+                    work: int = 3_000_000) -> list[Invariant]:
+    """Verified at-most-one invariants (each a tuple of parts), in a deterministic order, of
+    the relaxed grounding `ground` (`_ground_relaxed`) from `init`. Candidates are checked
+    while `work` (ground actions visited) lasts."""
     init = [a for a in init if a[0] in fluents]
-    if ground is None:
-        try:
-            ground = _ground_relaxed(actions, static, init)
-        except _TooBig:
-            return []
     max_candidates = min(max_candidates, max(1, work // max(len(ground), 1)))
     queue: list[Invariant] = []
     for pred, arity in fluents.items():
@@ -1593,17 +1588,14 @@ class _Prepared:
     notes: list[str]
     static: dict[str, frozenset[tuple[str, ...]]]
     init: frozenset[GAtom]  # the atoms of the initial state that are not static
-    _ground: list[_GroundAction] | None = None
-    _too_big: bool = False
 
+    @functools.cached_property
     def ground(self) -> list[_GroundAction] | None:
         """The relaxed grounding (`_ground_relaxed`), or None when it is too big."""
-        if self._ground is None and not self._too_big:
-            try:
-                self._ground = _ground_relaxed(self.actions, self.static, self.init)
-            except _TooBig:
-                self._too_big = True
-        return self._ground
+        try:
+            return _ground_relaxed(self.actions, self.static, self.init)
+        except _TooBig:
+            return None
 
 
 def _prepare(task: Task, infer_sorts: bool) -> _Prepared:
@@ -1618,7 +1610,7 @@ def _landmarks_of(prepared: _Prepared, deadline: float | None) -> Landmarks:
     goal, static, init = prepared.goal, prepared.static, prepared.init
     if isinstance(goal, FFalse):
         return Landmarks()
-    ground = prepared.ground()
+    ground = prepared.ground
     if ground is None:
         return Landmarks()
     relaxed: list[tuple[frozenset[GAtom], frozenset[GAtom]]] = []
@@ -1750,15 +1742,15 @@ class Translation:
     notes: tuple[str, ...]
     predicates: tuple[tuple[str, str], ...] = ()  # PDDL predicate -> its .sc fluent/rigid
     # the task read, simplified and relaxed-ground (with sort inference), for LM-cut
-    prepared: object = field(default=None, repr=False, compare=False)
+    prepared: _Prepared | None = field(default=None, repr=False, compare=False)
 
 
 class _Writer:
-    def __init__(self, task: Task, actions: list[_Action], goal: Formula, static: set[str],
-                 notes: list[str], domain_file: str, problem_file: str,
-                 invariants: bool = True, symmetry: bool = False,
-                 prepared: _Prepared | None = None) -> None:
-        self.prepared = prepared  # its relaxed grounding, shared with LM-cut
+    def __init__(self, prepared: _Prepared, domain_file: str, problem_file: str,
+                 invariants: bool = True, symmetry: bool = False) -> None:
+        self.prepared = prepared  # its relaxed grounding is shared with LM-cut
+        task, actions, goal = prepared.task, prepared.actions, prepared.goal
+        static, notes = prepared.static_names, prepared.notes
         self.want_invariants = invariants
         self.want_symmetry = symmetry
         self.symmetry_clauses: dict[str, list[str]] = {}  # action -> poss conjuncts
@@ -2239,12 +2231,9 @@ class _Writer:
             return []
         fluents = {p: self.task.predicates[p].arity for p in self.task.predicates
                    if p in self.read and p not in self.static}
-        static = {p: frozenset(args for name, args in self.task.init if name == p)
-                  for p in self.static}
-        ground = self.prepared.ground() if self.prepared is not None else None
-        if self.prepared is None or ground is not None:  # None: too big to ground
-            self.invariants = find_invariants(self.actions, static, self.task.init, fluents,
-                                              ground=ground)
+        ground = self.prepared.ground
+        if ground is not None:  # None: too big to ground
+            self.invariants = find_invariants(ground, self.task.init, fluents)
         lines: list[str] = []
         seen: set[str] = set()
         for inv in self.invariants:
@@ -2410,15 +2399,13 @@ def translate_full(domain_path: str | Path, problem_path: str | Path, *,
     """
     task = read_task(domain_path, problem_path)
     prepared = _prepare(task, infer_sorts)
-    actions, goal, static, notes = (prepared.actions, prepared.goal, prepared.static_names,
-                                    prepared.notes)
-    writer = _Writer(task, actions, goal, static, notes, str(domain_path), str(problem_path),
-                     invariants, symmetry, prepared)
+    writer = _Writer(prepared, str(domain_path), str(problem_path), invariants, symmetry)
     text, names = writer.write()
     sink = warn if warn is not None else (lambda line: sys.stderr.write(line + "\n"))
     for line in task.warnings:
         sink(line)
-    static_read = tuple(p for p in task.predicates if p in static and p in writer.read)
+    static_read = tuple(p for p in task.predicates
+                        if p in prepared.static_names and p in writer.read)
     predicates = tuple((p, writer.names.get("pred", p, "p_")) for p in task.predicates
                        if p in writer.read)
     return Translation(text, names, tuple(task.warnings), static_read, tuple(writer.notes),
@@ -2439,7 +2426,19 @@ def sc_file_name(problem_path: str | Path) -> str:
     return f"{problem_path}.sc"
 
 
-_NAME_MAPS: dict[int, tuple[object, NameMap]] = {}
+@dataclass(frozen=True)
+class _Loaded:
+    """What `load_pddl` keeps of a theory it made: its name map and the prepared task (for
+    LM-cut, with the files it was read from)."""
+
+    theory: object
+    names: NameMap
+    prepared: _Prepared | None = None
+    files: tuple[str, str] = ("", "")
+
+
+# load_pddl's theories by id (the entry holds the theory, so the id stays its own)
+_LOADED: dict[int, _Loaded] = {}
 
 
 def load_pddl(domain_path: str | Path, problem_path: str | Path, *,
@@ -2456,29 +2455,27 @@ def load_pddl(domain_path: str | Path, problem_path: str | Path, *,
     translation = translate_full(domain_path, problem_path, infer_sorts=infer_sorts,
                                  invariants=invariants, symmetry=symmetry)
     theory = check(parse_text(translation.text, sc_file_name(problem_path)))
-    _remember(theory, translation.names)
-    if isinstance(translation.prepared, _Prepared):
-        _PREPARED[id(theory)] = (theory, translation.prepared, _task_key(domain_path,
-                                                                          problem_path))
+    _remember(_Loaded(theory, translation.names, translation.prepared,
+                      _task_key(domain_path, problem_path)))
     return theory
-
-
-# load_pddl's theories -> the prepared task they were translated from (LM-cut starts there)
-_PREPARED: dict[int, tuple[object, _Prepared, tuple[str, str]]] = {}
 
 
 def _task_key(domain_path: str | Path, problem_path: str | Path) -> tuple[str, str]:
     return (str(Path(domain_path).resolve()), str(Path(problem_path).resolve()))
 
 
+def _loaded(theory: object) -> _Loaded | None:
+    entry = _LOADED.get(id(theory))
+    return entry if entry is not None and entry.theory is theory else None
+
+
 def _prepared_for(theory: object, domain_path: str | Path, problem_path: str | Path
                   ) -> _Prepared | None:
     """The prepared task `load_pddl` made `theory` from, if it was these very files."""
-    entry = _PREPARED.get(id(theory))
-    if entry is None or entry[0] is not theory or \
-            entry[2] != _task_key(domain_path, problem_path):
+    entry = _loaded(theory)
+    if entry is None or entry.files != _task_key(domain_path, problem_path):
         return None
-    return entry[1]
+    return entry.prepared
 
 
 # The landmark count is required at horizons with at most this many steps more than landmarks
@@ -2589,11 +2586,10 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     return dataclasses.replace(result, stats=dataclasses.replace(result.stats, extra=extra))
 
 
-def _remember(theory: object, names: NameMap) -> None:
-    if len(_NAME_MAPS) > 256:
-        _NAME_MAPS.clear()
-        _PREPARED.clear()
-    _NAME_MAPS[id(theory)] = (theory, names)
+def _remember(entry: _Loaded) -> None:
+    if len(_LOADED) > 256:
+        _LOADED.clear()
+    _LOADED[id(entry.theory)] = entry
 
 
 def name_map_of(source: NameMap | Theory | Mapping[str, str] | None) -> NameMap:
@@ -2604,9 +2600,9 @@ def name_map_of(source: NameMap | Theory | Mapping[str, str] | None) -> NameMap:
         return source
     if isinstance(source, Mapping):
         return NameMap(tuple(source.items()), tuple(source.items()))
-    entry = _NAME_MAPS.get(id(source))
-    if entry is not None and entry[0] is source:
-        return entry[1]
+    entry = _loaded(source)
+    if entry is not None:
+        return entry.names
     tf = getattr(source, "source", None)
     for _path, text in getattr(tf, "sources", ()) or ():
         found = NameMap.from_text(text)

@@ -790,9 +790,14 @@ def test_solve_pddl_reads_and_grounds_the_task_once(name: str,
     assert len(reads) == 1 and len(grounds) <= 1
     extra = dict(result.stats.extra)
     assert extra["lower_bound"] == alone.value and extra["landmarks"] == len(alone.cuts)
-    # another theory (not load_pddl's for these files) still gets its own reading
-    other = pddl.load_pddl(domain, problem)
-    pddl._PREPARED.clear()
-    assert pddl.solve_pddl(domain, problem, theory=other, timeout=60).status is \
-        Status.PLAN_FOUND
-    assert len(reads) == 3
+    # a theory load_pddl did not make (parsed from the translation's text) gets LM-cut's own
+    # reading of the task
+    from sitcalc.check import check
+    from sitcalc.parse import parse_text
+
+    text = pddl.translate(domain, problem, symmetry=True)
+    other = check(parse_text(text, pddl.sc_file_name(problem)))
+    reads.clear()
+    again = pddl.solve_pddl(domain, problem, theory=other, timeout=60)
+    assert again.status is Status.PLAN_FOUND and len(reads) == 1
+    assert dict(again.stats.extra)["lower_bound"] == alone.value
