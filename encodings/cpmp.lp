@@ -83,5 +83,5 @@ realized(t) :- not changed(t), at(R,t-1), ok(R,t).
 #program loop(t).
 % Loop-freedom (the solver's termination test) must see the robot too: two states with the
 % same fluents but the robot in different regions are different states. In loop(t) with the
-% rest of loop-freedom (encodings/sitcalc.lp): ground only once the test runs.
+% rest of loop-freedom (encodings/sitcalc.lp), ground as that is.
 differs(S,t) :- loopfree, S = 0..t-1, at(R,t), not at(R,S).

@@ -67,8 +67,9 @@ val(F,V,t) :- inertial(F), val(F,V,t-1), not assigned(F,t).
 #program loop(t).
 % Loop-freedom (external loopfree): state t differs from every earlier state. Only the
 % solver's termination test reads these rules, and they grow with the square of the
-% horizon, so the solver grounds loop(1..t) when that test first runs and loop(t) with
-% every later step (docs/asp.md).
+% horizon: searching for plans of at most t steps (idle_end), the solver grounds loop(1..t)
+% only when that test first runs, and loop(t) with every later step; otherwise loop(t)
+% with step(t) (docs/asp.md).
 differs(S,t) :- loopfree, S = 0..t-1, holds(F,t), not holds(F,S).
 differs(S,t) :- loopfree, S = 0..t-1, holds(F,S), not holds(F,t).
 differs(S,t) :- loopfree, S = 0..t-1, val(F,V,t), not val(F,V,S).

@@ -9,8 +9,9 @@ motion layer can extend a compiled theory with roadmap facts before solving:
     result = sitcalc.solve_program(program, theory)
 
 Rules in `step`, `check` and `loop` may use the parameter `t` (see docs/asp.md). `loop(t)`
-holds the loop-freedom rules of step `t`, which only the solver's termination test reads: it
-is ground only once that test first runs (docs/asp.md, "The parts").
+holds the loop-freedom rules of step `t`, which only the solver's termination test reads: the
+solver grounds it with each step, or, searching for plans of at most t steps (`idle_end`),
+only once that test first runs (docs/asp.md).
 """
 
 from __future__ import annotations

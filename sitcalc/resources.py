@@ -13,6 +13,7 @@ import re
 from pathlib import Path
 
 from .errors import CpmpError
+from .program import PARTS
 
 _SOURCE_TREE = Path(__file__).resolve().parent.parent / "encodings"
 
@@ -33,7 +34,7 @@ def encoding_text(name: str) -> str:
         raise CpmpError(message) from None
 
 
-_HEADER = re.compile(r"^#program\s+(base|step|check|loop)\s*(\(\s*t\s*\))?\s*\.\s*$", re.MULTILINE)
+_HEADER = re.compile(rf"^#program\s+({'|'.join(PARTS)})\s*(\(\s*t\s*\))?\s*\.\s*$", re.MULTILINE)
 
 
 def encoding_parts(name: str) -> dict[str, str]:
@@ -42,9 +43,9 @@ def encoding_parts(name: str) -> dict[str, str]:
 
 
 def split_parts(text: str) -> dict[str, str]:
-    """ASP text split by its `#program` lines into "base", "step", "check" and "loop" (text
-    before the first `#program` line belongs to base), as `Program.add` takes them."""
-    parts = {"base": "", "step": "", "check": "", "loop": ""}
+    """ASP text split by its `#program` lines into the parts of `program.PARTS` (text before
+    the first `#program` line belongs to base), as `Program.add` takes them."""
+    parts = dict.fromkeys(PARTS, "")
     matches = list(_HEADER.finditer(text))
     parts["base"] = text[: matches[0].start()] if matches else text
     for i, match in enumerate(matches):
