@@ -209,7 +209,8 @@ NEGATED_OP = {"=": "!=", "!=": "=", "<": ">=", ">=": "<", ">": "<=", "<=": ">"}
 @dataclass(frozen=True)
 class Lit:
     """`pred(args)` ("pos"), `not pred(args)` ("neg"), a comparison ("cmp": args = left,
-    right) or a conditional literal `pred(args) : cond` ("cond", with its local variables)."""
+    right), a conditional literal `pred(args) : cond` ("cond", with its local variables) or
+    a lower bound on a count `op #count{local : cond}` ("count": `op` is the bound)."""
 
     kind: str
     pred: str = ""
@@ -230,6 +231,9 @@ class Lit:
             return "not " + self.atom_text()
         if self.kind == "cmp":
             return f"{render_term(self.args[0])} {self.op} {render_term(self.args[1])}"
+        if self.kind == "count":
+            cond = ", ".join(c.text() for c in self.cond)
+            return f"{self.op} #count{{{','.join(self.local)} : {cond}}}"
         return self.atom_text() + " : " + ", ".join(c.text() for c in self.cond)
 
     def vars(self) -> Iterator[str]:
@@ -269,7 +273,7 @@ def negate(lit: Lit) -> Lit:
         return Lit("pos", lit.pred, lit.args)
     if lit.kind == "cmp":
         return Lit("cmp", args=lit.args, op=NEGATED_OP[lit.op])
-    raise AssertionError("a conditional literal cannot be negated")
+    raise AssertionError("a conditional literal or a count cannot be negated")
 
 
 @dataclass(frozen=True)
@@ -1351,7 +1355,47 @@ class Compiler:
                 self.add_rule(st, "step", None, body)
         else:  # mentions no fluent an action changes: state 0 decides it
             del st.rules[mark:]
+        st.rules = [(part, self.at_most_one(st, rule)) for part, rule in st.rules]
         self.emit(_comment(ax.pos, show_statement(ax, self.sort_by_set)), st)
+
+    def at_most_one(self, st: Stmt, rule: Rule) -> Rule:
+        """`:- holds(f(C,X),T), holds(f(D,X),T), C != D` (two values of one argument of a
+        fluent true at once; C and D occur nowhere else but in the same domain literals) as
+        `:- 2 #count{C : holds(f(C,X),T)}`: the same constraint, with one count for each X
+        instead of a rule for each pair. For an invariant "at most one block on X" (Fast
+        Downward's mutex groups, as the PDDL translation writes them) that is O(n^2) ground
+        atoms a step for n blocks instead of O(n^3) rules. Only where C has more than
+        `AMO_PAIRWISE_MAX` values: clasp propagates the pairwise (binary) form better, and
+        miconic s6 and s7 (14 floors) solved about 2x slower with the count. Any other rule
+        is returned as it is."""
+        if rule.head is not None:
+            return rule
+        body = list(rule.body)
+        for neq in body:
+            if not (neq.kind == "cmp" and neq.op == "!="
+                    and all(isinstance(a, AVar) for a in neq.args)):
+                continue
+            c, d = (a.name for a in neq.args if isinstance(a, AVar))
+            found = _differ_in_one(body, c, d) or _differ_in_one(body, d, c)
+            if found is None:
+                continue
+            one, other, c, d = found
+            dom = st.env[c]
+            if isinstance(dom, ActionDom) or len(value_set(dom)) <= AMO_PAIRWISE_MAX:
+                return rule
+            doms = {name: [x for x in body if _is_domain_of(x, name)] for name in (c, d)}
+            rename = {c: AVar(d)}
+            renamed = [x.map_terms(lambda term, m=rename: subst(term, m)) for x in doms[c]]
+            if sorted(map(Lit.text, renamed)) != sorted(map(Lit.text, doms[d])):
+                continue
+            used = {one, other, neq, *doms[c], *doms[d]}
+            rest = [x for x in body if x not in used]
+            if any(name in (c, d) for x in rest for name in x.vars()):
+                continue
+            count = Lit("count", op="2", cond=(one, *doms[c]), local=(c,))
+            rewritten = self.finalize(st, None, [*rest, count])
+            return rule if rewritten is None else rewritten
+        return rule
 
     def compile_goal(self, goal: Formula | None) -> None:
         if goal is None:
@@ -1423,6 +1467,32 @@ def _covers_all(ax: PossAxiom) -> bool:
     precondition of every ground action of the symbol."""
     names = [arg.name for arg in ax.action.args if isinstance(arg, Var)]
     return len(names) == len(ax.action.args) and len(set(names)) == len(names)
+
+
+# The largest argument domain whose at-most-one constraints stay pairwise (Compiler.at_most_one).
+AMO_PAIRWISE_MAX = 16
+
+
+def _differ_in_one(body: Sequence[Lit], c: str, d: str) -> tuple[Lit, Lit, str, str] | None:
+    """Two `holds(F, T)` literals of `body` whose fluent terms differ only in one argument,
+    the variable `c` in the first and `d` in the second (each occurring once there)."""
+    for one in body:
+        if one.kind != "pos" or one.pred != "holds" or not isinstance(one.args[0], AFun):
+            continue
+        fluent = one.args[0]
+        if list(term_vars(fluent)).count(c) != 1 or AVar(c) not in fluent.args:
+            continue
+        index = fluent.args.index(AVar(c))
+        args = list(fluent.args)
+        args[index] = AVar(d)
+        twin = Lit("pos", "holds", (AFun(fluent.name, tuple(args)), *one.args[1:]))
+        if twin in body and d not in term_vars(fluent):
+            return one, twin, c, d
+    return None
+
+
+def _is_domain_of(lit: Lit, name: str) -> bool:
+    return lit.kind == "pos" and lit.pred in ("sort", "dom") and lit.args[1] == AVar(name)
 
 
 def fold_compare(lit: Lit) -> bool | None:

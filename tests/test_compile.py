@@ -345,6 +345,36 @@ def test_state_constraints_at_every_state() -> None:
     assert models(compile_theory(bad), 0, query=False) == []
 
 
+TOKENS = """
+sort token = {%s}.
+sort cell = {c1, c2, c3}.
+fluent at(token, cell).
+action move(token, cell, cell).
+poss(move(T, X, Y), S) <-> at(T, X, S) & X != Y.
+move(T, X, Y) causes at(T, Y) & ~at(T, X).
+always at(C, X) & at(D, X) -> C = D.
+initially at(k1, c1) & at(k2, c2).
+goal at(k2, c1).
+"""
+
+
+@pytest.mark.parametrize("tokens", [3, 20])
+def test_at_most_one_as_a_count_changes_no_plan(tokens: int,
+                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    names = ", ".join(f"k{i}" for i in range(1, tokens + 1))
+    th = theory(TOKENS % names)
+    counted = compile_theory(th)
+    # more values than AMO_PAIRWISE_MAX: one count per cell, not a rule per pair of tokens
+    assert ("2 #count{" in counted.text()) == (tokens > 16)
+    monkeypatch.setattr("sitcalc.compile.AMO_PAIRWISE_MAX", 1000)
+    pairwise = compile_theory(th)
+    assert "2 #count{" not in pairwise.text()
+    expected = {("move(k1,c1,c3)", "move(k2,c2,c1)")}  # k1 may not go to c2: k2 is there
+    assert shortest(counted) == shortest(pairwise) == (2, expected)
+    for n in (2, 3):
+        assert plans(counted, n) == plans(pairwise, n)
+
+
 def test_preconditions_and_actions_without_axiom() -> None:
     th = theory("""
         sort room = {r1, r2, r3}.
