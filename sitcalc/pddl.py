@@ -1485,18 +1485,25 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
     acts.append((frozenset(goal) | {start}, frozenset({end})))
     cost = [1] * (len(acts) - 1) + [0]
     by_pre: dict[GAtom, list[int]] = {}
-    for i, (pre, _adds) in enumerate(acts):
+    by_add: dict[GAtom, list[int]] = {}
+    for i, (pre, adds) in enumerate(acts):
         for atom in pre:
             by_pre.setdefault(atom, []).append(i)
+        for atom in adds:
+            by_add.setdefault(atom, []).append(i)
+    # ties between preconditions of equal h_max go to the greatest atom: its rank, as an int
+    atoms = sorted(set(by_pre) | set(by_add) | set(init) | {start})
+    rank = {atom: r for r, atom in enumerate(atoms)}
+    unreached = len(atoms) << 30
     total = 0
     while True:
         if deadline is not None and total and time.perf_counter() > deadline:
             return total, cuts
-        # h_max by a Dijkstra-like sweep
+        # h_max by a Dijkstra-like sweep: atoms leave the heap in order of their value, so
+        # an action's h_max is the value of the last of its preconditions to leave it
         h: dict[GAtom, int] = {start: 0}
         h.update({a: 0 for a in init})
         waiting = [len(pre) for pre, _ in acts]
-        best = [0] * len(acts)
         heap = [(0, atom) for atom in h]
         heapq.heapify(heap)
         done: set[GAtom] = set()
@@ -1506,10 +1513,9 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
                 continue
             done.add(atom)
             for i in by_pre.get(atom, ()):
-                best[i] = max(best[i], value)
                 waiting[i] -= 1
                 if waiting[i] == 0:
-                    reach = best[i] + cost[i]
+                    reach = value + cost[i]
                     for add in acts[i][1]:
                         if add not in h or reach < h[add]:
                             h[add] = reach
@@ -1518,33 +1524,39 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
             return (None if total == 0 else total), cuts
         if h[end] == 0:
             return total, cuts
-        # precondition choice: a precondition of maximal h_max
-        choice = [max(pre, key=lambda a: (h.get(a, 1 << 30), a)) for pre, _ in acts]
-        applicable = [waiting[i] == 0 for i in range(len(acts))]
+        # precondition choice: a precondition of maximal h_max (only applicable actions
+        # have one that matters: the others are in no cut and move no atom into a zone)
+        key = {atom: (h[atom] << 30) + rank[atom] if atom in h else unreached + rank[atom]
+               for atom in atoms}
+        applicable = [w == 0 for w in waiting]
+        choice: list[GAtom | None] = [max(pre, key=key.__getitem__) if ok else None
+                                      for (pre, _), ok in zip(acts, applicable, strict=True)]
         # goal zone: atoms from which the goal is reached by zero-cost edges
         zone = {end}
-        changed = True
-        while changed:
-            changed = False
-            for i, (_pre, adds) in enumerate(acts):
-                if applicable[i] and cost[i] == 0 and choice[i] not in zone \
-                        and adds & zone:
-                    zone.add(choice[i])
-                    changed = True
+        todo = [end]
+        while todo:
+            atom = todo.pop()
+            for i in by_add.get(atom, ()):
+                pick = choice[i]
+                if pick is not None and cost[i] == 0 and pick not in zone:
+                    zone.add(pick)
+                    todo.append(pick)
         # atoms reachable from the start without entering the zone
-        before = {start} | set(init)
-        before -= zone
-        changed = True
-        while changed:
-            changed = False
-            for i, (_pre, adds) in enumerate(acts):
-                if applicable[i] and choice[i] in before:
-                    for add in adds:
-                        if add not in zone and add not in before:
-                            before.add(add)
-                            changed = True
+        by_choice: dict[GAtom, list[int]] = {}
+        for i, pick in enumerate(choice):
+            if pick is not None:
+                by_choice.setdefault(pick, []).append(i)
+        before = ({start} | set(init)) - zone
+        todo = list(before)
+        while todo:
+            atom = todo.pop()
+            for i in by_choice.get(atom, ()):
+                for add in acts[i][1]:
+                    if add not in zone and add not in before:
+                        before.add(add)
+                        todo.append(add)
         cut = [i for i, (_pre, adds) in enumerate(acts)
-               if applicable[i] and choice[i] in before and adds & zone]
+               if choice[i] in before and adds & zone]
         if not cut:
             return total, cuts
         m = min(cost[i] for i in cut)
