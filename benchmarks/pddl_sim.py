@@ -11,12 +11,14 @@ evaluated in the state before the action; the successor is `(state - deletes) | 
 (delete before add). Equality is identity of objects. `(increase (total-cost) ...)` is
 ignored.
 
-The `pddl` package (0.5.1) needs three work-arounds, applied here by subclassing:
+The `pddl` package (0.5.1) needs four work-arounds, applied here by subclassing:
 * keywords are case-sensitive (IPC blocks writes `(:INIT ...`): the text is lower-cased
   (PDDL is case-insensitive);
 * requirements are checked strictly and a problem's goal knows no requirements at all: every
   requirement of the fragment cpmp supports is granted to both parsers;
-* the problem parser cannot read quantified goals (no `typed_list_variable` rule handler).
+* the problem parser cannot read quantified goals (no `typed_list_variable` rule handler);
+* a static cost function (`(road-length ?a ?b) - number` with `:action-costs`) is refused
+  unless `:numeric-fluents` is declared: that check is turned off.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
+from pddl import _validation
 from pddl.logic.base import And, ExistsCondition, ForallCondition, Imply, Not, Or
 from pddl.logic.effects import Forall, When
 from pddl.logic.functions import FunctionExpression
@@ -41,6 +44,10 @@ from pddl.requirements import Requirements as R
 _GRANTED = {R.STRIPS, R.TYPING, R.NEG_PRECONDITION, R.DIS_PRECONDITION,
             R.UNIVERSAL_PRECONDITION, R.EXISTENTIAL_PRECONDITION, R.QUANTIFIED_PRECONDITION,
             R.EQUALITY, R.CONDITIONAL_EFFECTS, R.ADL, R.ACTION_COSTS}
+# The package asks for :numeric-fluents for any function but total-cost, even for the static
+# cost functions :action-costs allows (IPC 2008 elevators, parking); costs are ignored here.
+_validation.Functions._check_total_cost = classmethod(  # type: ignore[method-assign]
+    lambda cls, functions, requirements: None)
 
 
 class _Domain(DomainTransformer):

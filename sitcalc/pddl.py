@@ -320,6 +320,7 @@ class _Reader:
                                        "problem")
         self.warnings: list[str] = []
         self.action_costs = False
+        self.cost_functions: set[str] = set()  # numeric functions :action-costs allows
         self.types: list[str] = []
         self.type_parents: dict[str, set[str]] = {}
         self.typing = False
@@ -434,6 +435,13 @@ class _Reader:
             if isinstance(item, Sym) and item.text == "-":
                 i += 2  # "- number"
                 continue
+            name = item.head() if isinstance(item, SList) else None
+            if self.action_costs and name is not None:
+                # a static cost function, (road-length ?a ?b - place): :action-costs allows
+                # it in (increase (total-cost) ...) and in the initial state, both ignored
+                self.cost_functions.add(name)
+                i += 1
+                continue
             raise self._refuse(":numeric-fluents", item.pos, "a numeric function")
 
     def _walk(self, sx: SExpr) -> Iterator[SList]:
@@ -477,6 +485,8 @@ class _Reader:
         if head == "=" and len(element.items) == 3 and isinstance(element.items[1], SList):
             fn = element.items[1]
             if fn.head() == "total-cost" and len(fn.items) == 1:
+                return
+            if fn.head() in self.cost_functions:  # (= (road-length a b) 7): a cost, ignored
                 return
             raise self._refuse(":numeric-fluents", element.pos, "an initial numeric value")
 
@@ -836,7 +846,7 @@ class _Reader:
             if not isinstance(element, SList):
                 raise ParseError("expected a ground atom such as (on a b)", element.pos)
             head = element.head()
-            if head == "=":  # (= (total-cost) 0): allowed by check_requirements
+            if head == "=":  # (= (total-cost) 0) or a cost: allowed by check_requirements
                 continue
             if head == "not":  # closed world: negative initial literals say nothing new
                 if len(element.items) != 2 or not isinstance(element.items[1], SList):
@@ -1929,6 +1939,12 @@ class _Writer:
                                           "sort")
                     self.set_names[objs] = name
                     return self._declare(name, self._set_literal(objs))
+        # a hint already names another set (two swappable parameters of one action, two
+        # maximal usages of one predicate): number it, or both sets would get one name
+        base, number = hint, 2
+        while ("fresh", hint) in self.names.by_key:
+            hint = f"{base}{number}"
+            number += 1
         name = self.names.get("fresh", hint, "t_", "sort")
         self.set_names[objs] = name
         return self._declare(name, self._set_literal(objs))
@@ -2266,12 +2282,22 @@ class _Writer:
                         if first.counted is None:
                             continue
                         text = f"always {atom(first, 'C')} & {atom(first, 'D')} -> C = D."
+                    elif any(not self._position_objects(first.pred, a)
+                             & self._position_objects(second.pred, b)
+                             for a, b in zip(first.params, second.params, strict=True)):
+                        # no object fills both positions (driverlog: driving(X, C) of a
+                        # driver and in(X, D) of a package): the pair says nothing
+                        continue
                     else:
                         text = f"always ~({atom(first, 'C')} & {atom(second, 'D')})."
                     if text not in seen:
                         seen.add(text)
                         lines.append(text)
         return lines
+
+    def _position_objects(self, pred: str, index: int) -> frozenset[str]:
+        """The objects argument `index` of fluent `pred` ranges over in the translation."""
+        return self._sort_members(self.position_sort(pred, index))
 
     def _decl(self, keyword: str, pred: str, sorts: Sequence[str], category: str = "pred"
               ) -> str:

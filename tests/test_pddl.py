@@ -29,7 +29,8 @@ IPC = HERE.parent.parent / "shared" / "benchmarks" / "ipc"
 # without that folder skips the tests that read them
 needs_ipc = pytest.mark.skipif(not IPC.is_dir(), reason=f"IPC instances not available ({IPC})")
 SMALL = ["briefcase", "transport", "house", "gripper2", "costs", "names", "symblocks",
-         "miconic_adl", "ferry", "hanoi", "visitall", "sweep", "typed_transport"]
+         "miconic_adl", "ferry", "hanoi", "visitall", "sweep", "typed_transport",
+         "cost_functions", "two_classes", "drivers"]
 
 
 def _load_sim() -> ModuleType:
@@ -527,6 +528,49 @@ def test_action_costs_are_ignored_with_a_warning(capsys: pytest.CaptureFixture[s
     assert "total" not in text and "increase" not in text
     plan, horizon = solve_pddl(domain, problem)
     assert horizon == 1 and plan == ["(jump n1 n3)"]  # shortest by steps, not by cost
+
+
+def test_cost_functions_are_ignored_with_action_costs(capsys: pytest.CaptureFixture[str]
+                                                      ) -> None:
+    # static functions as costs (IPC 2008 elevators, parking): declared, given values in the
+    # initial state and added to (total-cost); :action-costs allows them, cpmp drops them
+    domain, problem = files("cost_functions")
+    text = pddl.translate(domain, problem)
+    assert "warning: :action-costs is read and ignored" in capsys.readouterr().err
+    assert "road_length" not in text and "total" not in text
+    plan, horizon = solve_pddl(domain, problem)
+    assert horizon == 1 and plan == ["(drive a d)"]  # one step, though a-b-c-d costs less
+
+
+@pytest.mark.parametrize("requirements", [":strips", ":strips :action-costs"])
+def test_functions_are_costs_only_with_action_costs(tmp_path: Path, requirements: str
+                                                    ) -> None:
+    # without :action-costs (and no (total-cost) to imply it) a function is a numeric fluent
+    domain = tmp_path / "d.pddl"
+    domain.write_text(f"(define (domain plain) (:requirements {requirements})\n"
+                      " (:predicates (at ?x) (done))\n (:functions (len ?x) - number)\n"
+                      " (:action go :parameters (?x) :precondition (at ?x)\n"
+                      "  :effect (and (done) (increase (total-cost) (len ?x)))))")
+    problem = tmp_path / "p.pddl"
+    problem.write_text("(define (problem p) (:domain plain) (:objects a)\n"
+                       " (:init (at a) (= (len a) 3)) (:goal (done)))")
+    if "action-costs" in requirements:
+        assert "go(X) causes done." in pddl.translate(domain, problem)
+        return
+    with pytest.raises(ParseError, match="a numeric function") as info:
+        pddl.translate(domain, problem)
+    assert (info.value.pos.line, info.value.pos.column) == (3, 14)
+
+
+def test_a_cost_function_in_a_condition_is_refused(tmp_path: Path) -> None:
+    domain = tmp_path / "d.pddl"
+    domain.write_text("(define (domain plain) (:requirements :strips :action-costs)\n"
+                      " (:predicates (at ?x)) (:functions (len ?x) - number)\n"
+                      " (:action go :parameters (?x)\n"
+                      "  :precondition (and (at ?x) (= (len ?x) 3)) :effect (at ?x)))")
+    with pytest.raises(ParseError, match="numeric-fluents") as info:
+        pddl.translate(domain, DOMAINS / "refused" / "plain_p.pddl")
+    assert (info.value.pos.line, info.value.pos.column) == (4, 30)
 
 
 # --------------------------------------------------------------------------- errors

@@ -1,0 +1,5 @@
+(define (problem drivers-1)
+  (:domain drivers)
+  (:objects s1 s2 - location dan - driver box - package lorry - truck)
+  (:init (at dan s1) (at box s1) (at lorry s1) (road s1 s2) (road s2 s1))
+  (:goal (and (at box s2) (at dan s1))))

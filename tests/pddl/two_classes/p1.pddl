@@ -1,0 +1,7 @@
+(define (problem two-classes-1)
+  (:domain two-classes)
+  (:objects ann bob carl apple pear plum)
+  (:init (person ann) (person bob) (person carl) (vip carl)
+         (food apple) (food pear) (food plum) (spicy plum)
+         (hungry ann) (hungry bob) (hungry carl) (has apple) (has pear) (has plum))
+  (:goal (and (fed ann) (fed bob) (fed carl))))
