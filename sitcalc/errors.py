@@ -89,6 +89,25 @@ class CheckErrors(CpmpError):
         return "\n".join(error.render() for error in self.errors)
 
 
+class TranslationError(CpmpError):
+    """The theory translated from PDDL does not parse or check: a bug of the translation
+    (`cause` says where in the translated text, which `cpmp translate` writes out)."""
+
+    def __init__(self, domain: str, problem: str, cause: CpmpError):
+        self.domain, self.problem, self.cause = domain, problem, cause
+        super().__init__(self.render())
+
+    def __str__(self) -> str:
+        return self.render()
+
+    def render(self) -> str:
+        return (f"error: internal error: cpmp translated {self.domain} and {self.problem} into "
+                "a theory that its own checker refuses (a bug of the translation; please "
+                "report it with both files). `cpmp translate "
+                f"{self.domain} {self.problem} -o {self.problem}.sc` writes the theory that "
+                "these positions refer to:\n" + self.cause.render())
+
+
 class QueryError(SourceError):
     """A query names unknown symbols or is not ground where it must be."""
 

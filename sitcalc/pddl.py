@@ -45,7 +45,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .ast import Pos
-from .errors import CpmpError, ParseError
+from .errors import CheckErrors, CpmpError, ParseError, SourceError, TranslationError
 
 if TYPE_CHECKING:
     from .program import Program
@@ -2492,7 +2492,10 @@ def load_pddl(domain_path: str | Path, problem_path: str | Path, *,
 
     translation = translate_full(domain_path, problem_path, infer_sorts=infer_sorts,
                                  invariants=invariants, symmetry=symmetry)
-    theory = check(parse_text(translation.text, sc_file_name(problem_path)))
+    try:
+        theory = check(parse_text(translation.text, sc_file_name(problem_path)))
+    except (SourceError, CheckErrors) as error:  # the translation's bug, not the user's
+        raise TranslationError(str(domain_path), str(problem_path), error) from error
     _remember(_Loaded(theory, translation.names, translation.prepared,
                       _task_key(domain_path, problem_path)))
     return theory

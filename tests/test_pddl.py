@@ -8,6 +8,7 @@ a breadth-first search over the same semantics.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import re
 import sys
@@ -571,6 +572,33 @@ def test_a_cost_function_in_a_condition_is_refused(tmp_path: Path) -> None:
     with pytest.raises(ParseError, match="numeric-fluents") as info:
         pddl.translate(domain, DOMAINS / "refused" / "plain_p.pddl")
     assert (info.value.pos.line, info.value.pos.column) == (4, 30)
+
+
+def test_a_translation_that_does_not_check_is_reported_as_a_bug(
+        monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    # a translation bug must not read as an error in a file that does not exist: the message
+    # names both PDDL files, says it is cpmp's bug and how to write the translated theory
+    from sitcalc.cli import main
+    from sitcalc.errors import TranslationError
+
+    real = pddl.translate_full
+
+    def broken(*args: object, **kwargs: object) -> pddl.Translation:
+        translation = real(*args, **kwargs)  # type: ignore[arg-type]
+        return dataclasses.replace(translation, text=translation.text + "goal nosuch(a).\n")
+
+    monkeypatch.setattr(pddl, "translate_full", broken)
+    domain, problem = files("ferry")
+    with pytest.raises(TranslationError) as info:
+        pddl.load_pddl(domain, problem)
+    text = info.value.render()
+    assert f"cpmp translated {domain} and {problem}" in text and "bug" in text
+    assert f"cpmp translate {domain} {problem} -o {problem}.sc" in text
+    assert re.search(r"p1\.pddl\.sc:\d+:6: error: .*nosuch", text)  # the inner position
+    assert "goal nosuch(a)." in text  # with the offending line, though no such file exists
+    assert main(["solve", str(domain), str(problem)]) == 2
+    err = capsys.readouterr().err
+    assert "internal error: cpmp translated" in err and "Traceback" not in err
 
 
 # --------------------------------------------------------------------------- errors
