@@ -503,6 +503,7 @@ class Stmt:
         self.env: dict[str, Dom] = {}
         self.names: dict[str, str] = {}
         self.rules: list[tuple[str, Rule]] = []
+        self.aux_keys: dict[str, AuxKey] = {}  # this statement's auxiliary predicates
 
     def fresh(self, base: str, own: bool = False) -> str:
         stem = base if VAR_RE.fullmatch(base) else "V" + base.lstrip("_")
@@ -560,6 +561,9 @@ class Compiler:
         self.doms: dict[frozenset[Value], int] = {}
         self.dom_values: dict[int, tuple[Value, ...]] = {}
         self.aux_count = 0
+        # auxiliary predicates of statements already emitted, by their definition (Compiler.
+        # make_aux): a later statement with the same subformula reads the same predicate
+        self.aux_shared: dict[AuxKey, str] = {}
         self.aux_types: dict[str, tuple[Dom | None, ...]] = {}
         self.blocks: dict[str, list[str]] = {part: [] for part in PARTS}
         self.uses_t = False
@@ -773,6 +777,8 @@ class Compiler:
         """Append the statement's rules, grouped by part, each group under `comment`."""
         texts: dict[str, list[str]] = {part: [] for part in PARTS}
         for part, rule in used_rules(st.rules):
+            if rule.head is not None and rule.head.pred in st.aux_keys:
+                self.aux_shared.setdefault(st.aux_keys[rule.head.pred], rule.head.pred)
             if part != "base" and any(lit.has_sym("t") for lit in rule.lits()):
                 rule = self._escape_t(rule)
             texts[part].append(rule.text())
@@ -1104,15 +1110,25 @@ class Compiler:
             bind = pos("r_occ", AVar(act)) if ctx.relaxed else pos("occurs", AVar(act), T)
             bodies = [b + [bind] if any(act in lit.vars() for lit in b) else b for b in bodies]
         timed = any(lit.has_param() for body in bodies for lit in body)
-        self.aux_count += 1
-        name = f"aux_{self.aux_count}_{hint}"
+        name = f"aux_{self.aux_count + 1}_{hint}"
         args = tuple(AVar(v) for v in head_vars) + ((T,) if timed else ())
         self.aux_types[name] = tuple(st.env[v] for v in head_vars) + ((None,) if timed else ())
         head = Lit("pos", name, args)
         part = ctx.part if timed else "base"
         rules = [r for b in bodies if (r := self.finalize(st, head, b)) is not None]
         if not rules:
+            del self.aux_types[name]
             return None
+        # the same subformula compiled before (another action's symmetry clause, a repeated
+        # condition) is defined by the same rules up to variable names: read that predicate
+        key = aux_key(part, head_vars, name, rules)
+        known = next((n for n, k in st.aux_keys.items() if k == key), None) \
+            or self.aux_shared.get(key)
+        if known is not None:
+            del self.aux_types[name]
+            return Lit("pos", known, args)
+        self.aux_count += 1
+        st.aux_keys[name] = key
         st.rules.extend((part, r) for r in rules)
         return head
 
@@ -1507,6 +1523,43 @@ def fold_compare(lit: Lit) -> bool | None:
         if isinstance(a, int) and isinstance(b, int):
             return {"<": a < b, "<=": a <= b, ">": a > b, ">=": a >= b}[lit.op]
     return None
+
+
+# What defines an auxiliary predicate: its part and its rules, with the head's name left out
+# and the variables renamed in order of appearance (head arguments first).
+AuxKey = tuple[str, tuple[str, ...]]
+
+
+def aux_key(part: str, head_vars: Sequence[str], name: str, rules: Sequence[Rule]) -> AuxKey:
+    texts = []
+    for rule in rules:
+        order = list(head_vars)
+        for lit in rule.lits():
+            for name_ in _lit_var_names(lit):
+                if name_ not in order:
+                    order.append(name_)
+        mapping = {v: f"V{i}" for i, v in enumerate(order)}
+        assert rule.head is not None
+        head = Lit(rule.head.kind, "@", rule.head.args)
+        texts.append(Rule(_renamed(head, mapping),
+                          tuple(_renamed(lit, mapping) for lit in rule.body)).text())
+    return part, tuple(sorted(texts))
+
+
+def _renamed(lit: Lit, mapping: dict[str, str]) -> Lit:
+    """`lit` with its variables renamed by `mapping`, local ones included."""
+    terms = {old: AVar(new) for old, new in mapping.items()}
+    return Lit(lit.kind, lit.pred, tuple(subst(a, terms) for a in lit.args), lit.op,
+               tuple(_renamed(c, mapping) for c in lit.cond),
+               tuple(mapping.get(v, v) for v in lit.local))
+
+
+def _lit_var_names(lit: Lit) -> Iterator[str]:
+    """Every variable of `lit`, local ones included, in order of appearance."""
+    for arg in lit.args:
+        yield from term_vars(arg)
+    for c in lit.cond:
+        yield from _lit_var_names(c)
 
 
 def used_rules(rules: list[tuple[str, Rule]]) -> list[tuple[str, Rule]]:

@@ -375,6 +375,37 @@ def test_at_most_one_as_a_count_changes_no_plan(tokens: int,
         assert plans(counted, n) == plans(pairwise, n)
 
 
+def test_a_repeated_subformula_is_one_auxiliary_predicate() -> None:
+    # the same `forall` in two statements (with other variable names) is defined once and
+    # read by both: translated symmetry clauses repeat such formulas for every action
+    th = theory("""
+        sort obj = {a, b}.
+        fluent p(obj).
+        fluent done1.
+        fluent done2.
+        action mark(obj).
+        action finish1.
+        action finish2.
+        mark(X) causes p(X).
+        poss(finish1, S) <-> forall X: obj. p(X, S).
+        poss(finish2, S) <-> (forall Y: obj. p(Y, S)) & done1(S).
+        finish1 causes done1.
+        finish2 causes done2.
+        goal done2.
+    """)
+    program = compile_theory(th)
+    step = program.part_text("step")
+    heads = {line.split("(")[0] for line in step.splitlines()
+             if line.startswith("aux_") and "forall" in line.split("(")[0]}
+    assert len(heads) == 1, step
+    (head,) = heads
+    # both preconditions read it (inlined: a counterexample forbids the action)
+    assert step.count(f":- occurs(finish1,t), {head}(t).") == 1
+    assert step.count(f":- occurs(finish2,t), {head}(t).") == 1
+    assert shortest(program) == (4, {("mark(a)", "mark(b)", "finish1", "finish2"),
+                                     ("mark(b)", "mark(a)", "finish1", "finish2")})
+
+
 def test_preconditions_and_actions_without_axiom() -> None:
     th = theory("""
         sort room = {r1, r2, r3}.
