@@ -11,19 +11,23 @@ evaluated in the state before the action; the successor is `(state - deletes) | 
 (delete before add). Equality is identity of objects. `(increase (total-cost) ...)` is
 ignored.
 
-The `pddl` package (0.5.1) needs four work-arounds, applied here by subclassing:
+The `pddl` package (0.5.1) needs six work-arounds, applied here:
 * keywords are case-sensitive (IPC blocks writes `(:INIT ...`): the text is lower-cased
   (PDDL is case-insensitive);
 * requirements are checked strictly and a problem's goal knows no requirements at all: every
   requirement of the fragment cpmp supports is granted to both parsers;
 * the problem parser cannot read quantified goals (no `typed_list_variable` rule handler);
 * a static cost function (`(road-length ?a ?b) - number` with `:action-costs`) is refused
-  unless `:numeric-fluents` is declared: that check is turned off.
+  unless `:numeric-fluents` is declared: that check is turned off;
+* a type declared twice (IPC storage: `area - object`, then `area crate - surface`) is
+  refused, and an action without `:precondition` fails with a TypeError: the domain text
+  is rewritten before parsing (`_one_parent_each`, `_with_preconditions`).
 """
 
 from __future__ import annotations
 
 import itertools
+import re
 from collections import deque
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
@@ -86,6 +90,67 @@ def _parsers() -> tuple[_DomainParser, _ProblemParser]:
     return _DomainParser(), _ProblemParser()
 
 
+def _one_parent_each(text: str) -> str:
+    """`text` with a type declared twice in `(:types ...)` declared once: IPC storage has
+    `area - object` and then `area crate - surface`, which the package refuses ("duplicate
+    name"). The parent `object` is dropped where the type has another one (every type is an
+    object anyway); of two other parents the first is kept."""
+    match = re.search(r"\(\s*:types\b", text)
+    if match is None:
+        return text
+    depth, end = 0, match.start()
+    for end in range(match.start(), len(text)):
+        depth += {"(": 1, ")": -1}.get(text[end], 0)
+        if depth == 0:
+            break
+    tokens = re.sub(r";[^\n]*", " ", text[match.end():end]).replace("(", " ( ") \
+        .replace(")", " ) ").split()
+    groups: list[tuple[list[str], str]] = []  # (names, parent expression)
+    names: list[str] = []
+    i = 0
+    while i < len(tokens):
+        if tokens[i] == "-":
+            if i + 1 < len(tokens) and tokens[i + 1] == "(":  # (either ...)
+                close = tokens.index(")", i + 1)
+                groups.append((names, " ".join(tokens[i + 1:close + 1])))
+                i = close + 1
+            else:
+                groups.append((names, tokens[i + 1] if i + 1 < len(tokens) else "object"))
+                i += 2
+            names = []
+        else:
+            names.append(tokens[i])
+            i += 1
+    if names:
+        groups.append((names, "object"))
+    parent: dict[str, str] = {}
+    for group, of in groups:
+        for name in group:
+            if name not in parent or parent[name] == "object":
+                parent[name] = of
+    if len(parent) == sum(len(group) for group, _ in groups):
+        return text  # no type declared twice: leave the text as it is
+    body = " ".join(f"{name} - {of}" for name, of in parent.items())
+    return text[:match.start()] + f"(:types {body}" + text[end:]
+
+
+def _with_preconditions(text: str) -> str:
+    """`text` with `:precondition (and)` for each action that has none (legal PDDL, which
+    the package fails on with a TypeError)."""
+    out, last = [], 0
+    for match in re.finditer(r":action\b", text):
+        following = text[match.end():]
+        effect = following.find(":effect")
+        precondition = following.find(":precondition")
+        after = following.find(":action")
+        if effect >= 0 and (precondition < 0 or precondition > effect) \
+                and (after < 0 or effect < after):
+            at = match.end() + effect
+            out.append(text[last:at] + ":precondition (and) ")
+            last = at
+    return "".join(out) + text[last:]
+
+
 GroundAtom = tuple[str, tuple[str, ...]]
 State = frozenset[GroundAtom]
 
@@ -102,7 +167,9 @@ class Task:
 
     def __init__(self, domain_path: str | Path, problem_path: str | Path) -> None:
         dparser, pparser = _parsers()
-        self.domain = dparser(Path(domain_path).read_text(encoding="utf-8").lower())
+        domain_text = _with_preconditions(
+            _one_parent_each(Path(domain_path).read_text(encoding="utf-8").lower()))
+        self.domain = dparser(domain_text)
         self.problem = pparser(Path(problem_path).read_text(encoding="utf-8").lower())
         self.parents: dict[str, set[str]] = {}
         for name, parent in (self.domain.types or {}).items():
@@ -211,7 +278,8 @@ class Task:
             if a not in self.objects_of(p.type_tags):
                 return f"{a} is not of the type of ?{p.name}"
         env = {str(p.name): a for p, a in zip(params, args, strict=True)}
-        if not self.holds(action.precondition, state, env):
+        # an action without :precondition is always applicable (the package gives None)
+        if action.precondition is not None and not self.holds(action.precondition, state, env):
             return "precondition false"
         return None
 

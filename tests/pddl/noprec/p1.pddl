@@ -1,0 +1,5 @@
+(define (problem noprec-1)
+  (:domain noprec)
+  (:objects chips dip)
+  (:init (snack chips) (snack dip))
+  (:goal (and (rewound) (at-zero) (have chips) (have dip))))

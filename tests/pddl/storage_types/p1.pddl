@@ -1,0 +1,6 @@
+(define (problem storage-types-1)
+  (:domain storage-types)
+  (:objects h - hoist s1 s2 - storearea t - transitarea box - crate)
+  (:init (at h t) (free h) (on box s1) (clear box) (clear s2)
+         (connected t s1) (connected s1 t) (connected t s2) (connected s2 t))
+  (:goal (on box s2)))
