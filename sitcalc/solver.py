@@ -1063,10 +1063,10 @@ class IncrementalPlanner:
         while True:
             stopped = self._reach(t, self._query_behind, deadline, limit, models)
             if stopped is not None:
-                return stopped
+                return self._with_best(stopped, best, low)
             outcome = self._solve_query(t, models, deadline)
             if outcome.result == "UNKNOWN":
-                return self._unknown(models, limit, t, outcome)
+                return self._with_best(self._unknown(models, limit, t, outcome), best, low)
             if outcome.result == "SAT":
                 self._found.add(t)
                 length = len(decode_plan(outcome.models[0], t, idle_end=True))
@@ -1096,6 +1096,17 @@ class IncrementalPlanner:
                                     f"no plan of length 0..{max_horizon}" + self._loop_note,
                                     models)
             t = min(max(t + IDLE_SKIP, self.min_horizon), max_horizon)
+
+    def _with_best(self, stopped: Result, best: tuple[int, SolveOutcome] | None,
+                   low: int) -> Result:
+        """A search stopped (TIMEOUT) after it had found a plan: the result carries the
+        shortest plan found, not proven shortest (no plan has `low` steps or fewer)."""
+        if best is None or stopped.status is not Status.TIMEOUT:
+            return stopped
+        plan = decode_plan(best[1].models[0], best[0], idle_end=True)
+        reason = (f"{stopped.reason}; the plan below has {len(plan)} steps and is not proven "
+                  f"shortest (no plan has {low} steps or fewer)")
+        return self._finish(Status.TIMEOUT, reason, 1, len(plan), [plan])
 
     def _termination_test(self, t: int, deadline: float | None, limit: float | None,
                           models: int, skip: bool = False) -> Result | bool:

@@ -723,6 +723,34 @@ def test_idle_end_unsolvable_and_no_plan_within_horizon() -> None:
 
 
 @needs_pipeline
+def test_idle_end_time_out_after_a_plan_returns_it_unproven(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # the deadline falls while a plan found is being proven shortest: TIMEOUT, with that plan
+    from sitcalc.solver import IncrementalPlanner, SolveOutcome
+
+    real = IncrementalPlanner._solve_query
+    found: list[int] = []
+
+    def solve_query(self: IncrementalPlanner, t: int, models: int,
+                    deadline: float | None) -> SolveOutcome:
+        if found:  # the search after the first plan never ends in time
+            return SolveOutcome("UNKNOWN", timed_out=True)
+        outcome = real(self, t, models, deadline)
+        if outcome.result == "SAT":
+            found.append(t)
+        return outcome
+
+    monkeypatch.setattr(IncrementalPlanner, "_solve_query", solve_query)
+    result = _idle_solve(LADDER, min_horizon=20, timeout=60)
+    assert found == [30]
+    assert result.status is Status.TIMEOUT
+    assert result.horizon == 30 and result.plan == ("inc",) * 30
+    assert result.reason.endswith("the plan below has 30 steps and is not proven shortest "
+                                  "(no plan has 28 steps or fewer)"), result.reason
+    assert result.to_json()["plan"] == ["inc"] * 30
+
+
+@needs_pipeline
 def test_idle_end_refuses_what_it_cannot_do() -> None:
     from sitcalc.compile import compile_theory
 
