@@ -1,0 +1,5 @@
+(define (problem assem-x-1) (:domain assembly)
+ (:objects frob sprocket wire - assembly tool - resource)
+ (:init (available sprocket) (available wire) (available tool)
+        (part-of sprocket frob) (part-of wire frob) (requires frob tool))
+ (:goal (complete frob)))

@@ -1,0 +1,7 @@
+(define (problem assem-x-2) (:domain assembly)
+ (:objects a b c d e - assembly r1 - resource)
+ (:init (available c) (available d) (available e) (available r1)
+        (part-of b a) (part-of c a) (part-of d b) (part-of e b)
+        (assemble-order d e b)
+        (requires a r1) (requires b r1))
+ (:goal (and (complete a))))

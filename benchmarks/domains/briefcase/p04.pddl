@@ -1,0 +1,7 @@
+(define (problem get-paid4) (:domain briefcase-world)
+  (:objects home office bank - location p d c - portable)
+  (:init (at p home) (at d home) (at c bank) (is-at home))
+  (:goal (and (or (at d office) (at c office))
+              (imply (at p home) (at c home))
+              (exists (?l - location) (and (is-at ?l) (not (= ?l home))))
+              (forall (?x - portable) (not (in ?x))))))

@@ -1,0 +1,35 @@
+(define (domain fridge-domain)
+  (:requirements :adl :typing)
+  (:types fridge compressor screw)
+  (:predicates (fridge-on ?f - fridge) (covers ?c - compressor ?f - fridge)
+               (attached ?c - compressor ?f - fridge) (screwed ?s - screw)
+               (holds ?s - screw ?c - compressor) (ok ?c - compressor) (fits ?c - compressor ?f - fridge))
+  (:action stop-fridge
+    :parameters (?f - fridge)
+    :precondition (fridge-on ?f)
+    :effect (not (fridge-on ?f)))
+  (:action start-fridge
+    :parameters (?f - fridge)
+    :precondition (and (not (fridge-on ?f))
+                       (exists (?c - compressor) (and (attached ?c ?f) (ok ?c)
+                          (forall (?s - screw) (imply (holds ?s ?c) (screwed ?s))))))
+    :effect (fridge-on ?f))
+  (:action unfasten
+    :parameters (?s - screw ?c - compressor ?f - fridge)
+    :precondition (and (attached ?c ?f) (holds ?s ?c) (screwed ?s) (not (fridge-on ?f)))
+    :effect (not (screwed ?s)))
+  (:action fasten
+    :parameters (?s - screw ?c - compressor ?f - fridge)
+    :precondition (and (attached ?c ?f) (holds ?s ?c) (not (screwed ?s)) (not (fridge-on ?f)))
+    :effect (screwed ?s))
+  (:action remove-compressor
+    :parameters (?c - compressor ?f - fridge)
+    :precondition (and (not (fridge-on ?f)) (attached ?c ?f)
+                       (forall (?s - screw) (imply (holds ?s ?c) (not (screwed ?s)))))
+    :effect (and (not (attached ?c ?f)) (not (covers ?c ?f))))
+  (:action attach-compressor
+    :parameters (?c - compressor ?f - fridge)
+    :precondition (and (not (fridge-on ?f)) (fits ?c ?f)
+                       (forall (?c2 - compressor) (not (attached ?c2 ?f)))
+                       (not (exists (?f2 - fridge) (attached ?c ?f2))))
+    :effect (and (attached ?c ?f) (covers ?c ?f))))

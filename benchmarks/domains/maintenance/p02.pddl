@@ -1,0 +1,23 @@
+(define (problem maintenance-p02) (:domain maintenance-scheduling-domain)
+(:objects d1 d2 d3 d4 - day
+  ap1 ap2 ap3 - airport
+  plane1 plane2 plane3 plane4 plane5 - plane)
+(:init
+  (today d1)
+  (today d2)
+  (today d3)
+  (today d4)
+  (next d1 d2)
+  (next d2 d3)
+  (next d3 d4)
+  (at plane1 d1 ap1)
+  (at plane1 d4 ap2)
+  (at plane2 d2 ap3)
+  (at plane2 d3 ap2)
+  (at plane3 d3 ap1)
+  (at plane3 d4 ap3)
+  (at plane4 d1 ap3)
+  (at plane4 d3 ap1)
+  (at plane5 d4 ap2)
+  (at plane5 d3 ap3))
+(:goal (and (done plane1) (done plane2) (done plane3) (done plane4) (done plane5))))

@@ -1,0 +1,21 @@
+(define (problem os-p03) (:domain openstacks-propositional-ADL)
+(:objects n0 n1 n2 n3 n4 - count
+  o1 o2 o3 o4 - order
+  p1 p2 p3 p4 - product)
+(:init
+  (next-count n0 n1)
+  (next-count n1 n2)
+  (next-count n2 n3)
+  (next-count n3 n4)
+  (stacks-avail n0)
+  (waiting o1)
+  (waiting o2)
+  (waiting o3)
+  (waiting o4)
+  (includes o1 p2)
+  (includes o2 p4)
+  (includes o2 p3)
+  (includes o3 p1)
+  (includes o4 p3)
+  (includes o4 p4))
+(:goal (and (shipped o1) (shipped o2) (shipped o3) (shipped o4))))
