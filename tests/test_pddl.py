@@ -601,6 +601,34 @@ def test_a_translation_that_does_not_check_is_reported_as_a_bug(
     assert "internal error: cpmp translated" in err and "Traceback" not in err
 
 
+SECOND_SUITE = HERE.parent / "benchmarks" / "domains"
+
+
+def _second_suite() -> list[tuple[str, str, int]]:
+    """Of each domain of benchmarks/domains, the task with the shortest optimum."""
+    best: dict[str, tuple[int, str]] = {}
+    for line in (SECOND_SUITE / "optimal.tsv").read_text().splitlines()[1:]:
+        domain, problem, length = line.split("\t")
+        if domain not in best or int(length) < best[domain][0]:
+            best[domain] = (int(length), problem)
+    return [(d, p, n) for d, (n, p) in sorted(best.items())]
+
+
+@pytest.mark.parametrize(("domain", "problem", "optimum"), _second_suite())
+def test_reconstructed_ipc_domains_solve_to_valid_shortest_plans(domain: str, problem: str,
+                                                                 optimum: int) -> None:
+    # the classic IPC domains of benchmarks/domains (7 ADL), one small task each: what
+    # `cpmp solve D P` returns is a valid plan (the PDDL simulator) of Fast Downward's length
+    paths = (SECOND_SUITE / domain / "domain.pddl", SECOND_SUITE / domain / f"{problem}.pddl")
+    theory = pddl.load_pddl(*paths)
+    result = pddl.solve_pddl(*paths, theory=theory, timeout=60)
+    assert result.status is Status.PLAN_FOUND, result.reason
+    plan = pddl.plan_to_ipc(result.plan or (), theory)
+    verdict = sim.validate(*paths, plan)
+    assert verdict.valid, verdict.message
+    assert len(plan) == optimum
+
+
 # --------------------------------------------------------------------------- errors
 
 
