@@ -1504,7 +1504,6 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
     # ties between preconditions of equal h_max go to the greatest atom: its rank, as an int
     atoms = sorted(set(by_pre) | set(by_add) | set(init) | {start})
     rank = {atom: r for r, atom in enumerate(atoms)}
-    unreached = len(atoms) << 30
     total = 0
     while True:
         if deadline is not None and total and time.perf_counter() > deadline:
@@ -1535,9 +1534,9 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
         if h[end] == 0:
             return total, cuts
         # precondition choice: a precondition of maximal h_max (only applicable actions
-        # have one that matters: the others are in no cut and move no atom into a zone)
-        key = {atom: (h[atom] << 30) + rank[atom] if atom in h else unreached + rank[atom]
-               for atom in atoms}
+        # have one that matters: the others are in no cut and move no atom into a zone; an
+        # applicable action's preconditions all have a value)
+        key = {atom: (value << 30) + rank[atom] for atom, value in h.items()}
         applicable = [w == 0 for w in waiting]
         choice: list[GAtom | None] = [max(pre, key=key.__getitem__) if ok else None
                                       for (pre, _), ok in zip(acts, applicable, strict=True)]
