@@ -14,6 +14,9 @@ For every instance of the suite (default `../shared/benchmarks/ipc` relative to 
               `sitcalc.pddl.solve_pddl`): translate -> parse -> check -> compile -> LM-cut
               landmark constraints -> clingo's incremental loop from the LM-cut value, plans
               of at most t steps (`idle_end`) and horizons skipped ahead;
+* `cpmp-t2`   the same with `--threads 2`: clingo's portfolio of two solver configurations
+              in parallel, the first answer wins (two cores for cpmp, one for the others:
+              the CPU-time column says what that costs);
 * `cpmp-lb`   the same without the landmark constraints (only `min_horizon` from LM-cut);
 * `cpmp-plain` the literal translation: no state invariants, no symmetry breaking (the
               fair comparison with the baseline for the compile overhead);
@@ -24,7 +27,8 @@ For every instance of the suite (default `../shared/benchmarks/ipc` relative to 
 * `pyperplan` pyperplan, A* with hmax (`--pyperplan-heuristic` to change).
 
 Every run is a separate process, timed by wall clock from start to exit (so translation,
-grounding and interpreter start-up count for everyone), and killed at `--timeout`: a
+grounding and interpreter start-up count for everyone; its CPU time, user and system, of the
+process and the processes it waited for, is recorded too), and killed at `--timeout`: a
 time-out is a failure and counts as the time limit in the totals. Every plan is validated by
 `benchmarks/pddl_sim.py` (a plain simulation of the PDDL semantics over the `pddl` package's
 reading of the files, not the compiled ASP) and its length compared with `optimal.tsv`.
@@ -45,6 +49,7 @@ import json
 import math
 import os
 import re
+import resource
 import shutil
 import signal
 import subprocess
@@ -59,8 +64,8 @@ from typing import Any
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 DEFAULT_SUITE = REPO.parent / "shared" / "benchmarks" / "ipc"
-PLANNERS = ("cpmp", "cpmp-lb", "cpmp-plain", "baseline", "fd", "pyperplan")
-DEFAULT_PLANNERS = ("cpmp", "cpmp-lb", "cpmp-plain", "baseline", "fd", "pyperplan")
+PLANNERS = ("cpmp", "cpmp-t2", "cpmp-lb", "cpmp-plain", "baseline", "fd", "pyperplan")
+DEFAULT_PLANNERS = PLANNERS
 
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(HERE))
@@ -267,7 +272,7 @@ def worker(kind: str, domain: str, problem: str, timeout: float, clingo_args: li
     from sitcalc.solver import solve, solve_program
 
     try:
-        if kind in ("cpmp", "cpmp-lb", "cpmp-plain"):
+        if kind in ("cpmp", "cpmp-t2", "cpmp-lb", "cpmp-plain"):
             from sitcalc import pddl
 
             plain = kind == "cpmp-plain"
@@ -281,7 +286,8 @@ def worker(kind: str, domain: str, problem: str, timeout: float, clingo_args: li
             else:
                 # the timeout counts from the worker's start, translation included
                 result = pddl.solve_pddl(domain, problem, theory=theory,
-                                         use_landmarks=kind == "cpmp", timeout=timeout,
+                                         use_landmarks=kind != "cpmp-lb", timeout=timeout,
+                                         threads=2 if kind == "cpmp-t2" else 1,
                                          clingo_args=clingo_args, loop_check=loop_check,
                                          max_horizon=max_horizon, started=start)
                 extra = dict(result.stats.extra)
@@ -336,24 +342,40 @@ class Run:
     size: str = ""
     note: str = ""
     detail: dict[str, Any] = field(default_factory=dict)
+    cpu: float = 0.0  # user + system seconds of the run's processes
+
+
+_CPU = 0.0  # the CPU seconds of the last `_run_process`
+
+
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 def _run_process(cmd: Sequence[str], timeout: float, cwd: str | None = None
                  ) -> tuple[int | None, str, str, float]:
-    """Run `cmd` in its own process group; kill that group at the time limit."""
+    """Run `cmd` in its own process group; kill that group at the time limit. Its CPU time
+    (it and the children it waited for; runs are one at a time) is left in `_CPU`."""
+    global _CPU
+    cpu = _children_cpu()
     start = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             cwd=cwd, start_new_session=True)
+    code: int | None
     try:
         stdout, stderr = proc.communicate(timeout=timeout)
-        return proc.returncode, stdout, stderr, time.perf_counter() - start
+        code = proc.returncode
     except subprocess.TimeoutExpired:
         try:
             os.killpg(proc.pid, signal.SIGKILL)
         except ProcessLookupError:
             pass
         stdout, stderr = proc.communicate()
-        return None, stdout, stderr, time.perf_counter() - start
+        code = None
+    seconds = time.perf_counter() - start
+    _CPU = _children_cpu() - cpu
+    return code, stdout, stderr, seconds
 
 
 def fd_driver() -> Path | None:
@@ -406,19 +428,22 @@ def run_pyperplan(inst: Instance, timeout: float, heuristic: str) -> Run:
                detail={"plan": plan})
 
 
-def run_cli(inst: Instance, timeout: float, max_horizon: int) -> Run:
+def run_cli(inst: Instance, timeout: float, max_horizon: int, threads: int = 1) -> Run:
     """`cpmp solve DOMAIN PROBLEM` itself, as a user runs it (`python -m sitcalc`: the
     `cpmp` script without its wrapper), with `--json` for the statistics."""
+    name = "cpmp" if threads == 1 else f"cpmp-t{threads}"
     cmd = [sys.executable, "-m", "sitcalc", "solve", str(inst.domain), str(inst.problem),
            "--json", "--plan-format", "ipc", "--timeout", f"{timeout:g}",
            "--max-horizon", str(max_horizon)]
+    if threads > 1:
+        cmd += ["--threads", str(threads)]
     code, out, err, seconds = _run_process(cmd, timeout + 5)
     if code is None:
-        return Run("cpmp", "timeout", seconds, note="killed")
+        return Run(name, "timeout", seconds, note="killed")
     try:
         data = json.loads(out)
     except json.JSONDecodeError:
-        return Run("cpmp", "failed", seconds, note=_last(err or out))
+        return Run(name, "failed", seconds, note=_last(err or out))
     stats = data.get("stats", {})
     detail = {"status": data.get("status"), "plan": data.get("plan"),
               "horizon": data.get("horizon"), "reason": data.get("reason", ""),
@@ -431,10 +456,10 @@ def run_cli(inst: Instance, timeout: float, max_horizon: int) -> Run:
                         for s in stats.get("steps", [])]}
     size = f"{detail['ground_rules']}r/{detail['atoms']}a"
     if detail["status"] == "PLAN_FOUND":
-        return Run("cpmp", "solved", seconds, size=size, detail=detail)
+        return Run(name, "solved", seconds, size=size, detail=detail)
     if detail["status"] == "TIMEOUT" or seconds >= timeout:
-        return Run("cpmp", "timeout", seconds, size=size, detail=detail)
-    return Run("cpmp", "failed", seconds, size=size,
+        return Run(name, "timeout", seconds, size=size, detail=detail)
+    return Run(name, "failed", seconds, size=size,
                note=detail["reason"] or _last(err) or str(detail["status"]), detail=detail)
 
 
@@ -522,8 +547,8 @@ def _geomean(values: Sequence[float]) -> float:
     return math.exp(sum(math.log(max(v, 1e-9)) for v in values) / len(values)) if values else 0
 
 
-SHORT = {"cpmp": "cpmp", "cpmp-lb": "lb", "cpmp-plain": "plain", "baseline": "base",
-         "fd": "fd", "pyperplan": "pyp"}
+SHORT = {"cpmp": "cpmp", "cpmp-t2": "t2", "cpmp-lb": "lb", "cpmp-plain": "plain",
+         "baseline": "base", "fd": "fd", "pyperplan": "pyp"}
 
 
 def _table(head: list[str], rows: list[list[str]]) -> list[str]:
@@ -538,7 +563,8 @@ def _table(head: list[str], rows: list[list[str]]) -> list[str]:
 def report(results: list[tuple[Instance, dict[str, Run]]], planners: Sequence[str],
            timeout: float) -> str:
     """Wall times (s; '>T' a time-out, 'failed'/'wrong' otherwise), ratios, sizes, totals."""
-    pairs = [(a, b) for a, b in (("cpmp", "fd"), ("cpmp", "pyperplan"), ("cpmp-lb", "fd"),
+    pairs = [(a, b) for a, b in (("cpmp", "fd"), ("cpmp", "pyperplan"), ("cpmp-t2", "fd"),
+                                 ("cpmp-t2", "pyperplan"), ("cpmp-lb", "fd"),
                                  ("cpmp-lb", "pyperplan"), ("cpmp-plain", "baseline"),
                                  ("cpmp", "baseline"))
              if a in planners and b in planners]
@@ -565,10 +591,11 @@ def report(results: list[tuple[Instance, dict[str, Run]]], planners: Sequence[st
         runs = [r[p] for _, r in results if p in r and r[p].status != "n/a"]
         solved = [r for r in runs if r.status == "solved"]
         total = sum(_charged(r, timeout) for r in runs)
+        cpu = sum(r.cpu for r in runs)
         wrong = sum(1 for r in runs if r.valid is False or r.optimal is False)
         summary.append(f"{p:10s} solved {len(solved):2d}/{len(runs)}  total {total:8.2f} s"
-                       f"  (time-outs and failures charged {timeout:g} s; invalid or "
-                       f"non-optimal plans: {wrong})")
+                       f"  cpu {cpu:8.2f} s  (time-outs and failures charged {timeout:g} s; "
+                       f"invalid or non-optimal plans: {wrong})")
     for a, b in pairs:
         both = [(r[a], r[b]) for _, r in results if a in r and b in r
                 and "n/a" not in (r[a].status, r[b].status)]
@@ -663,11 +690,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                 run = run_fd(inst, args.timeout)
             elif p == "pyperplan":
                 run = run_pyperplan(inst, args.timeout, args.pyperplan_heuristic)
-            elif p == "cpmp" and not args.clingo_arg and not args.no_loop_check:
-                run = run_cli(inst, args.timeout, args.max_horizon)
+            elif p in ("cpmp", "cpmp-t2") and not args.clingo_arg and not args.no_loop_check:
+                run = run_cli(inst, args.timeout, args.max_horizon,
+                              threads=2 if p == "cpmp-t2" else 1)
             else:
                 run = run_worker(p, inst, args.timeout, args.clingo_arg,
                                  not args.no_loop_check, args.max_horizon)
+            run.cpu = _CPU
             validate_run(run, inst, sim_task)
             runs[p] = run
         results.append((inst, runs))

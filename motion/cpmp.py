@@ -579,7 +579,8 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None,
     """A shortest plan of the theory that the robot can realize in the world.
 
     `solve_options` are those of `sitcalc.solve_program` (max_horizon, min_horizon, timeout,
-    models, on_step, clingo_args, loop_check). `diagnostics`: reuse what `diagnose` found."""
+    models, on_step, clingo_args, loop_check, threads). `diagnostics`: reuse what `diagnose`
+    found."""
     from sitcalc.solver import goal_formula
 
     seconds: list[tuple[str, float]] = []
@@ -615,7 +616,7 @@ def _explain(problem: CpmpProblem, program: Program, formula: Formula | None,
              diag: Diagnostics, options: Mapping[str, Any]) -> Diagnostics:
     """No plan with motion: does the theory alone have one, and where does motion stop it?"""
     keep = {k: v for k, v in options.items()
-            if k in ("max_horizon", "min_horizon", "timeout", "clingo_args")}
+            if k in ("max_horizon", "min_horizon", "timeout", "clingo_args", "threads")}
     logic = sitcalc.solve(problem.theory, formula, **keep)
     if logic.status is not Status.PLAN_FOUND or logic.plan is None:
         return _replace(diag, logic_status=logic.status.value,

@@ -74,7 +74,7 @@ __all__ = [
 ]
 
 _DECODE_ATOMS = frozenset({"occurs", "at", "use", "present", "sval"})
-_FACTORED_OPTIONS = ("max_horizon", "timeout", "clingo_args", "heuristic")
+_FACTORED_OPTIONS = ("max_horizon", "timeout", "clingo_args", "heuristic", "threads")
 
 
 # --------------------------------------------------------------------------- motion guards
@@ -425,9 +425,9 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
          realizer: str = "direct", deepen: bool = True,
          **solve_options: Any) -> CpmpResult:
     """FactoredPlan over BAT' (module text); returns the `CpmpResult` `motion.cpmp.plan`
-    returns. `solve_options`: `max_horizon`, `timeout`, `clingo_args`, `heuristic` go to
-    `sitcalc.factored.solve_factored`; the monolithic options (`min_horizon`, `models`,
-    `on_step`, `loop_check`) are used only by the fallback.
+    returns. `solve_options`: `max_horizon`, `timeout`, `clingo_args`, `heuristic`,
+    `threads` go to `sitcalc.factored.solve_factored`; the monolithic options (`min_horizon`,
+    `models`, `on_step`, `loop_check`) are used only by the fallback.
 
     `depth`: at most this many interactions per node; with `deepen` (default) depths 1, 2,
     ... `depth` are tried in turn and the first with a plan is kept (`stats.extra

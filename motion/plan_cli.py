@@ -142,7 +142,7 @@ def run_plan(args: argparse.Namespace) -> int:
 
     options = {"max_horizon": args.max_horizon, "min_horizon": args.min_horizon,
                "timeout": args.timeout, "models": args.models, "on_step": on_step,
-               "loop_check": not args.no_loop_check}
+               "loop_check": not args.no_loop_check, "threads": args.threads}
     if factored is not None:
         result = factored.plan(problem, args.goal, diagnostics=diagnostics, depth=args.depth,
                                **options)

@@ -27,7 +27,8 @@ class MotionWorld:
 
     def plan(self, goal: Formula, **options: Any) -> Result:
         keep = {k: v for k, v in options.items()
-                if k in ("max_horizon", "min_horizon", "timeout", "models", "clingo_args")}
+                if k in ("max_horizon", "min_horizon", "timeout", "models", "clingo_args",
+                         "threads")}
         self.last = plan(self.problem, goal, diagnostics=self.diagnostics, **keep)
         return self.last.result
 

@@ -193,6 +193,7 @@ def _solve_options(args: argparse.Namespace) -> dict[str, Any]:
         "min_horizon": args.min_horizon,
         "timeout": args.timeout,
         "models": args.models,
+        "threads": args.threads,
     }
 
 
@@ -217,7 +218,19 @@ def add_solve_options(parser: argparse.ArgumentParser, pddl: bool = False) -> No
                         help="wall-clock seconds for the whole solve")
     parser.add_argument("--models", type=_at_least_one, default=1, metavar="N",
                         help="several different plans of the shortest length")
+    parser.add_argument("--threads", type=_threads, default=1, metavar="N",
+                        help="clingo solver threads: N > 1 runs a portfolio of N "
+                             "configurations, the first answer wins (default 1)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _threads(text: str) -> int:
+    from .solver import MAX_THREADS
+
+    value = _at_least_one(text)
+    if value > MAX_THREADS:
+        raise argparse.ArgumentTypeError(f"at most {MAX_THREADS} threads, not {value}")
+    return value
 
 
 def print_result(result: Result, args: argparse.Namespace, extra: dict[str, Any] | None = None,
@@ -331,7 +344,8 @@ def run_solve(args: argparse.Namespace) -> int:
 
         with _stage(args.files[0], "solving (factored)"):
             result = solve_factored(theory, goal, depth=args.depth,
-                                    max_horizon=args.max_horizon, timeout=args.timeout)
+                                    max_horizon=args.max_horizon, timeout=args.timeout,
+                                    threads=args.threads)
     elif len(args.files) == 2 and goal is None:
         from . import pddl
 

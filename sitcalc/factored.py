@@ -1850,7 +1850,8 @@ class _Timeout(Exception):
 def solve_factored(theory: Theory, goal: Formula | str | None = None, depth: int = 2, *,
                    heuristic: str = "min-fill", max_horizon: int = 50,
                    timeout: float | None = None, fallback: bool = False,
-                   clingo_args: Sequence[str] = (), **options: Any) -> Result:
+                   clingo_args: Sequence[str] = (), threads: int = 1,
+                   **options: Any) -> Result:
     """FactoredPlan (module text). Returns the same `Result` as `sitcalc.solve`; the plan is
     validated by `evaluate.execute` and the goal, and is not necessarily shortest.
 
@@ -1858,12 +1859,14 @@ def solve_factored(theory: Theory, goal: Formula | str | None = None, depth: int
     own actions. `max_horizon`: the longest plan tried at one node (sub-theory steps).
     `fallback=True`: when the factored search finds no plan (or cannot factor the theory),
     return the monolithic solve's result instead, with `stats.extra["factored_fallback"]`.
+    `threads`: clingo's parallel portfolio for every sub-solve (`solver.with_threads`).
     Other options of `sitcalc.solve` (`min_horizon`, `models`, ...) are accepted and ignored
     (one plan is returned).
     """
-    from .solver import goal_formula
+    from .solver import goal_formula, with_threads
     from .solver import solve as solve_mono
 
+    clingo_args = with_threads(clingo_args, threads)
     if not isinstance(depth, int) or depth < 0:
         raise SolveError(f"depth must be a non-negative integer, not {depth!r}")
     if not isinstance(max_horizon, int) or max_horizon < 0:

@@ -29,7 +29,8 @@ from .theory import GroundAtom, Theory
 
 __all__ = ["Replay", "execute_program", "holds", "legal", "query"]
 
-_PLAN_OPTIONS = ("max_horizon", "min_horizon", "timeout", "models", "on_step", "loop_check")
+_PLAN_OPTIONS = ("max_horizon", "min_horizon", "timeout", "models", "on_step", "loop_check",
+                 "threads")
 
 
 def query(theory: Theory, text_or_query: str | Query, **solve_options: Any

@@ -177,6 +177,8 @@ class Session:
         except RuntimeError as error:
             raise SolveError(f"clingo rejected the arguments {list(clingo_args)}: "
                              f"{_first_line(error)}") from None
+        # the solver threads clingo runs (`--parallel-mode=N[,mode]`; default 1)
+        self.threads = int(str(self.ctl.configuration.solve.parallel_mode).split(",")[0])
         self._add("base", [], program.part_text("base"))
         # the loop(t) part: its own part, ground on demand, with `lazy_loops`; else part of
         # step(t), ground with every step (the same ground program as one written that way)
@@ -528,6 +530,24 @@ def _validate(max_horizon: int, min_horizon: int, timeout: float | None, models:
     _validate_models(models)
 
 
+MAX_THREADS = 64  # clingo's limit on solver threads
+
+
+def with_threads(clingo_args: Sequence[str], threads: int) -> list[str]:
+    """`clingo_args` with `--parallel-mode=threads` (none for one thread): clingo then runs
+    a portfolio of `threads` solvers with different configurations, the first answer wins."""
+    if not (isinstance(threads, int) and not isinstance(threads, bool)
+            and 1 <= threads <= MAX_THREADS):
+        raise SolveError(f"threads must be an integer from 1 to {MAX_THREADS}, "
+                         f"not {threads!r}")
+    if threads == 1:
+        return list(clingo_args)
+    if any(a.startswith(("--parallel-mode", "-t")) for a in clingo_args):
+        raise SolveError(f"threads={threads} and a --parallel-mode (-t) in clingo_args "
+                         f"{list(clingo_args)}: give one of them")
+    return [*clingo_args, f"--parallel-mode={threads}"]
+
+
 def _is_count(value: object) -> bool:
     return isinstance(value, int) and not isinstance(value, bool) and value >= 0
 
@@ -596,8 +616,9 @@ class IncrementalPlanner:
                  on_step: Callable[[StepStats], None] | None = None,
                  clingo_args: Sequence[str] = (), loop_check: bool = True,
                  keep_atoms: Sequence[str] = (), started: float | None = None,
-                 idle_end: bool = False) -> None:
+                 idle_end: bool = False, threads: int = 1) -> None:
         _validate_min(min_horizon)
+        clingo_args = with_threads(clingo_args, threads)
         if idle_end and "idle_end" not in program.part_text("step"):
             raise SolveError("idle_end needs a program whose step part reads `idle_end` "
                              "(one compiled with encodings/sitcalc.lp)")
@@ -872,6 +893,7 @@ class IncrementalPlanner:
             "loopfree_seconds": round(self.loop_seconds, 6),
             "loopfree_ground_seconds": round(self.loop_ground_seconds, 6),
             "loopfree_skipped": self.loop_skipped,
+            "threads": self.session.threads,
         }
         data.update(extra or {})
         return Stats(
@@ -1228,6 +1250,7 @@ def solve_program(
     keep_atoms: Sequence[str] = (),
     started: float | None = None,
     idle_end: bool = False,
+    threads: int = 1,
 ) -> Result:
     """A shortest plan of `program` of length in `min_horizon..max_horizon`: one
     `IncrementalPlanner.search`.
@@ -1245,7 +1268,10 @@ def solve_program(
     spent part of it already (compiling) passes its own start. `idle_end=True` (programs
     compiled from theories where an idle step changes nothing, such as PDDL translations; one
     model) lets plans end before the horizon and skips horizons ahead (`IncrementalPlanner`);
-    the plan is still a shortest one.
+    the plan is still a shortest one. `threads=N` (N > 1) runs clingo's portfolio of N
+    differently configured solvers in parallel (`--parallel-mode=N`), the first to answer
+    wins; the plan is still a shortest one, but which of them is found may vary from run to
+    run.
 
     With a `timeout`, the call returns within about `_POLL` seconds of it, even while clingo
     grounds a big step (the grounding then finishes in a background thread).
@@ -1254,7 +1280,7 @@ def solve_program(
     planner = IncrementalPlanner(program, theory, goal=goal, min_horizon=min_horizon,
                                  timeout=timeout, on_step=on_step, clingo_args=clingo_args,
                                  loop_check=loop_check, keep_atoms=keep_atoms,
-                                 started=started, idle_end=idle_end)
+                                 started=started, idle_end=idle_end, threads=threads)
     return planner.search(max_horizon, models=models)
 
 

@@ -124,6 +124,17 @@ def test_missing_file_and_bad_option_exit_2(lights: Path, capsys) -> None:
     assert code == 2 and "Traceback" not in err
 
 
+def test_threads_option(lights: Path, capsys) -> None:
+    code, out, err = run(["solve", str(lights), "--threads", "2", "--json"], capsys)
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["horizon"] == 2 and data["stats"]["threads"] == 2
+    for bad in ("0", "65", "two"):
+        code, out, err = run(["solve", str(lights), "--threads", bad], capsys)
+        assert code == 2 and out == ""
+        assert "--threads" in err and "Traceback" not in err
+
+
 def test_query_holds_and_legal(lights: Path, capsys) -> None:
     code, out, _ = run(["query", str(lights), "?- holds(on(l1), do([toggle(l1)], s0)).",
                         "--json"], capsys)

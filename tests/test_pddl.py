@@ -383,6 +383,17 @@ def test_solve_pddl_with_landmarks_is_optimal(name: str) -> None:
     assert result.horizon == sim.shortest_plan_length(domain, problem)
 
 
+@pytest.mark.parametrize("name", SMALL)
+def test_solve_pddl_with_two_threads_is_optimal(name: str) -> None:
+    domain, problem = files(name)
+    result = pddl.solve_pddl(domain, problem, timeout=60, max_horizon=30, threads=2)
+    assert result.status is Status.PLAN_FOUND, result.reason
+    assert dict(result.stats.extra)["threads"] == 2
+    ipc = pddl.plan_to_ipc(result.plan or (), pddl.load_pddl(domain, problem))
+    assert sim.validate(domain, problem, ipc).valid
+    assert result.horizon == sim.shortest_plan_length(domain, problem)
+
+
 @needs_ipc
 def test_landmarks_refute_the_horizons_below_the_optimum_on_logistics() -> None:
     domain = IPC / "logistics00" / "domain.pddl"

@@ -227,6 +227,16 @@ def test_clingo_args_pass_through() -> None:
         solve_program(walk(GRID), clingo_args=["--no-such-option"])
 
 
+def test_threads_run_clingos_parallel_portfolio() -> None:
+    one = solve_program(walk(GRID))
+    two = solve_program(walk(GRID), threads=2)
+    assert dict(one.stats.extra)["threads"] == 1
+    assert dict(two.stats.extra)["threads"] == 2  # what clingo was configured with
+    assert two.status is Status.PLAN_FOUND and two.horizon == one.horizon == 4
+    with pytest.raises(SolveError, match="--parallel-mode"):
+        solve_program(walk(GRID), threads=2, clingo_args=["-t", "2"])
+
+
 @pytest.mark.parametrize(
     "options",
     [
@@ -235,6 +245,10 @@ def test_clingo_args_pass_through() -> None:
         {"timeout": 0},
         {"timeout": -1.0},
         {"models": 0},
+        {"threads": 0},
+        {"threads": 65},
+        {"threads": True},
+        {"threads": 1.5},
     ],
 )
 def test_bad_options_are_solve_errors(options: dict[str, object]) -> None:
