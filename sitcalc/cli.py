@@ -482,17 +482,25 @@ EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a Ctrl-C
 EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE: the reader of stdout went away (`| head -1`)
 
 
+# The commands defined here (the others are plugins, `cpmp.commands`).
+BUILTIN_COMMANDS = ("check", "compile", "solve", "query", "translate")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run `cpmp ARGV`; the exit code. Called without `argv` (the console script,
-    `python -m sitcalc`), it is the process itself: when a grounding that was timed out or
-    interrupted still runs in clingo's worker thread, it leaves at once (`os._exit`) instead
-    of waiting for it."""
-    code = _main(list(sys.argv[1:] if argv is None else argv))
+    `python -m sitcalc`), it is the process itself, and it leaves at once (`os._exit`, after
+    flushing stdout and stderr) when a grounding that was timed out or interrupted still runs
+    in clingo's worker thread, instead of waiting for it, and after a built-in command: these
+    leave no file open and no `atexit` work but that wait, and the interpreter's teardown
+    (freeing clingo's program and every module) took 13-27 ms of a 0.1-0.6 s `cpmp solve`.
+    Plugins (the motion layer, the REPL) exit normally."""
+    words = list(sys.argv[1:] if argv is None else argv)
+    code = _main(words)
     if argv is None:
         _flush()
         from .solver import grounding_in_progress
 
-        if grounding_in_progress():
+        if grounding_in_progress() or (words and words[0] in BUILTIN_COMMANDS):
             os._exit(code)
     return code
 

@@ -130,6 +130,30 @@ def test_solve_json_has_exactly_the_documented_keys(lights: Path) -> None:
     assert isinstance(data["stats"], dict) and data["stats"]["ground_rules"] > 0
 
 
+def test_a_builtin_command_leaves_at_once_with_all_its_output(
+        lights: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A built-in command ends the process with `os._exit` (no interpreter teardown): every
+    byte written to a pipe still arrives, and the exit code is the command's."""
+    from sitcalc.cli import main
+
+    for argv, code in [(["compile", str(lights)], 0), (["solve", str(lights), "--json"], 0),
+                       (["solve", str(lights), "--max-horizon", "1"], 1)]:
+        assert main(argv) == code
+        expected = capsys.readouterr().out
+        for command in (CPMP, PY_M):
+            proc = cpmp(*argv, command=command)
+            assert proc.returncode == code, proc.stderr
+            if argv[0] == "compile":
+                assert proc.stdout == expected and len(expected) > 1000
+            elif "--json" in argv:  # the same object but for the timings
+                got, want = json.loads(proc.stdout), json.loads(expected)
+                assert (got["status"], sorted(got["plan"])) == (want["status"],
+                                                                 sorted(want["plan"]))
+                assert set(got["stats"]) == set(want["stats"])
+            else:
+                assert proc.stdout == expected
+
+
 def test_solve_json_for_every_status_keeps_the_keys(tmp_path: Path, lights: Path) -> None:
     stuck = write(tmp_path, "stuck.sc", STUCK)
     for argv, status, code in [((lights, "--max-horizon", "1"), "NO_PLAN_WITHIN_HORIZON", 1),
