@@ -243,6 +243,17 @@ def test_cli_json_shape(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureF
     assert [t[0] for t in traj.transitions] == [1, 4, 6]
 
 
+def test_cli_threads_reach_the_solver(monkeypatch: pytest.MonkeyPatch,
+                                      capsys: pytest.CaptureFixture[str], glass: Any) -> None:
+    code, out, err = _cpmp(monkeypatch, capsys, "plan", str(GLASS / "glasshouse.sc"),
+                           str(GLASS / "world.toml"), "--vertices", "5000", "--json",
+                           "--threads", "2")
+    assert code == 0, err
+    data = json.loads(out)
+    assert data["status"] == "PLAN_FOUND" and len(data["plan"]) == 7
+    assert data["stats"]["threads"] == 2
+
+
 def test_cli_no_plan_exits_1(monkeypatch: pytest.MonkeyPatch,
                              capsys: pytest.CaptureFixture[str], out_of_reach: Any) -> None:
     code, out, err = _cpmp(monkeypatch, capsys, "plan", out_of_reach.theory.path,
