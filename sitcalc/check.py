@@ -53,7 +53,6 @@ Decisions where the language contract is silent:
 
 from __future__ import annotations
 
-import difflib
 import functools
 import itertools
 from collections.abc import Iterable, Iterator
@@ -191,6 +190,8 @@ def _value_text(values: Iterable[Value]) -> str:
 
 
 def _suggest(name: str, candidates: Iterable[str]) -> str:
+    import difflib  # only an error needs it
+
     close = difflib.get_close_matches(name, sorted(set(candidates)), n=1, cutoff=0.6)
     return f"; did you mean {close[0]}?" if close else ""
 

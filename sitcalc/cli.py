@@ -21,7 +21,6 @@ import signal
 import sys
 import threading
 import time
-import traceback
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -538,6 +537,8 @@ def _main(argv: list[str]) -> int:
             return _fail(CpmpError(f"{name}{error.strerror or error}"), wants_json)
         except Exception as error:  # a bug: say so in one line, traceback only on request
             if os.environ.get("CPMP_DEBUG"):
+                import traceback
+
                 traceback.print_exc()
             return _fail(CpmpError(f"internal error: {type(error).__name__}: {error}"),
                          wants_json)

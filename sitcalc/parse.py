@@ -25,7 +25,6 @@ Conventions of the parser output (the checker refines them, see `ast.py`):
 from __future__ import annotations
 
 import functools
-import logging
 import os
 import re
 import threading
@@ -158,6 +157,8 @@ def _parser() -> Lark:
             # the options and lark's version; a bad file is rebuilt): building them is most
             # of the start-up time. Lark logs a failed read or write with a traceback, which
             # is not for users: its logger is quiet meanwhile.
+            import logging  # here: only this fallback needs it (1.4 ms of start-up)
+
             lark_log = logging.getLogger("lark")
             level = lark_log.level
             lark_log.setLevel(logging.CRITICAL + 1)

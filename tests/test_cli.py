@@ -223,3 +223,20 @@ def test_a_builtin_command_loads_no_plugin_and_a_plugin_command_only_its_own() -
     assert "sitcalc.partition_cli" in only_partition and "motion" not in only_partition
     everything = loaded("--help")
     assert "sitcalc.partition_cli" in everything and "sitcalc.repl" in everything
+
+
+def test_an_internal_error_is_one_line_and_a_traceback_only_with_cpmp_debug(
+        lights: Path, capsys, monkeypatch: pytest.MonkeyPatch) -> None:
+    from sitcalc import cli
+
+    def broken(args: object) -> int:
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(cli, "run_check", broken)
+    monkeypatch.delenv("CPMP_DEBUG", raising=False)
+    code, out, err = run(["check", str(lights)], capsys)
+    assert code == 2 and "internal error: RuntimeError: boom" in err
+    assert "Traceback" not in err
+    monkeypatch.setenv("CPMP_DEBUG", "1")
+    code, out, err = run(["check", str(lights)], capsys)
+    assert code == 2 and "Traceback" in err and "internal error: RuntimeError: boom" in err
