@@ -1121,7 +1121,7 @@ class Compiler:
             return None
         # the same subformula compiled before (another action's symmetry clause, a repeated
         # condition) is defined by the same rules up to variable names: read that predicate
-        key = aux_key(part, head_vars, name, rules)
+        key = aux_key(part, head_vars, rules)
         known = next((n for n, k in st.aux_keys.items() if k == key), None) \
             or self.aux_shared.get(key)
         if known is not None:
@@ -1530,14 +1530,14 @@ def fold_compare(lit: Lit) -> bool | None:
 AuxKey = tuple[str, tuple[str, ...]]
 
 
-def aux_key(part: str, head_vars: Sequence[str], name: str, rules: Sequence[Rule]) -> AuxKey:
+def aux_key(part: str, head_vars: Sequence[str], rules: Sequence[Rule]) -> AuxKey:
     texts = []
     for rule in rules:
         order = list(head_vars)
         for lit in rule.lits():
-            for name_ in _lit_var_names(lit):
-                if name_ not in order:
-                    order.append(name_)
+            for var in _lit_var_names(lit):
+                if var not in order:
+                    order.append(var)
         mapping = {v: f"V{i}" for i, v in enumerate(order)}
         assert rule.head is not None
         head = Lit(rule.head.kind, "@", rule.head.args)

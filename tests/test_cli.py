@@ -240,3 +240,17 @@ def test_an_internal_error_is_one_line_and_a_traceback_only_with_cpmp_debug(
     monkeypatch.setenv("CPMP_DEBUG", "1")
     code, out, err = run(["check", str(lights)], capsys)
     assert code == 2 and "Traceback" in err and "internal error: RuntimeError: boom" in err
+
+
+def test_builtin_commands_names_exactly_the_commands_cli_defines(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """`BUILTIN_COMMANDS` (the commands that leave with os._exit) is the list of commands
+    `build_parser` defines itself, before any plugin."""
+    import argparse
+
+    from sitcalc import cli
+
+    monkeypatch.setattr(cli, "entry_points", lambda group: [])
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    assert tuple(sub.choices) == cli.BUILTIN_COMMANDS
