@@ -8,13 +8,19 @@
 
 #program base.
 #defined lm/1.  #defined lm_act/2.  #defined lm_count/1.  #defined lm_max_slack/1.
+lm_any(A) :- lm_act(_,A).
 
 #program step(t).
 % lm_hit(I,t): landmark I was hit at some step 1..t.
 lm_hit(I,t) :- occurs(A,t), lm_act(I,A).
 lm_hit(I,t) :- lm_hit(I,t-1), lm(I).
-% lm_new(t): step t hits a landmark for the first time (at most one: landmarks are disjoint).
-lm_new(t) :- occurs(A,t), lm_act(I,A), not lm_hit(I,t-1).
+% lm_waste(t): step t hits no landmark for the first time. Its action is in no landmark, or
+% in one hit before, or (plans of at most t steps, idle_end) there is no action. Every other
+% step hits exactly one landmark first (landmarks are disjoint), so a plan of at most t steps
+% that hits all K landmarks wastes at most t - K steps.
+lm_waste(t) :- occurs(A,t), not lm_any(A).
+lm_waste(t) :- occurs(A,t), lm_act(I,A), lm_hit(I,t-1).
+lm_waste(t) :- idle_end, not acted(t).
 
 #program check(t).
 % Required only where the goal is (query(t)): the loop-free test is not affected.
@@ -22,5 +28,9 @@ lm_new(t) :- occurs(A,t), lm_act(I,A), not lm_hit(I,t-1).
 % The count only where at most lm_max_slack(S) steps are free (t - K <= S): with more, it
 % pruned little and slowed clingo down (gripper 4, 8 free steps at horizon 28: 2.9 s of CPU
 % with the count at every horizon, 0.9 s with S = 4; logistics 5-0 and 6-0 need it at 0-2).
+% Counting the wasted steps rather than the first hits (the same bound) lets clingo
+% propagate: once t - K steps are wasted, every action that would waste one more is ruled
+% out at every other step (miconic s7-0 0.41 s -> 0.05 s of clingo time, logistics 5-0
+% 0.27 s -> 0.07 s; docs/pddl.md).
 :- query(t), lm_count(K), lm_max_slack(S), t - K <= S,
-   #count{ T : lm_new(T), T = 1..t } < K.
+   #count{ T : lm_waste(T), T = 1..t } > t - K.

@@ -373,6 +373,53 @@ def test_landmark_cuts_are_disjoint_and_named_like_the_theory() -> None:
             assert terms & actions, (name, index, terms)
 
 
+_PLAN_LIMIT = 400
+
+
+def _plans_at(program_text: str, horizon: int, idle_end: bool) -> set[frozenset[str]] | None:
+    """Every plan of `horizon` steps (of at most `horizon` steps with `idle_end`) of a
+    compiled program, read straight from clingo; None when there are more than
+    `_PLAN_LIMIT`."""
+    import clingo
+
+    ctl = clingo.Control(["--warn=none", "--project", str(_PLAN_LIMIT + 1)])
+    ctl.add("base", [], "idle_end." if idle_end else "")
+    ctl.add(program_text)
+    ctl.ground([("base", [])] + [(part, [clingo.Number(k)]) for k in range(1, horizon + 1)
+                                 for part in ("step", "check")])
+    ctl.assign_external(clingo.Function("query", [clingo.Number(horizon)]), True)
+    plans: set[frozenset[str]] = set()
+    ctl.solve(on_model=lambda m: plans.add(frozenset(map(str, m.symbols(shown=True)))))
+    return None if len(plans) > _PLAN_LIMIT else plans
+
+
+@pytest.mark.parametrize("name", SMALL)
+def test_landmark_constraints_keep_every_plan(name: str) -> None:
+    """Every cut hit, and at most t - K steps that hit no new cut (an action in no cut, in
+    a cut hit before, or an idle step): both hold for every plan. So at the optimal length
+    and the two after it the plans are exactly those of the program without the
+    constraints, with exact horizons and with plans of at most t steps (`idle_end`). The
+    count is required there on 16 of these 18 tasks (at most `LANDMARK_SLACK` free steps)."""
+    from sitcalc.compile import compile_theory
+
+    domain, problem = files(name)
+    theory = pddl.load_pddl(domain, problem, symmetry=False)
+    marks = pddl.landmarks(domain, problem)
+    plain = compile_theory(theory)
+    marked = pddl.landmark_program(plain, marks, theory)
+    optimal = sim.shortest_plan_length(domain, problem)
+    assert optimal is not None and marks.value <= optimal
+    compared = 0
+    for horizon in range(max(optimal, 1), optimal + 3):
+        for idle_end in (False, True):
+            without = _plans_at(plain.text(), horizon, idle_end)
+            if without is None:
+                continue
+            assert _plans_at(marked.text(), horizon, idle_end) == without, (horizon, idle_end)
+            compared += bool(without)
+    assert compared > 0
+
+
 @pytest.mark.parametrize("name", SMALL)
 def test_solve_pddl_with_landmarks_is_optimal(name: str) -> None:
     domain, problem = files(name)
