@@ -1479,14 +1479,17 @@ def find_invariants(ground: Sequence[_GroundAction], init: Iterable[GAtom],
 
 def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
                 actions: Sequence[tuple[frozenset[GAtom], frozenset[GAtom]]],
-                deadline: float | None = None) -> tuple[int | None, list[list[int]]]:
+                deadline: float | None = None, greatest: bool = True
+                ) -> tuple[int | None, list[list[int]]]:
     """LM-cut (Helmert & Domshlak 2009) with unit costs for relaxed actions (pre, adds): its
     value (None when the goal is relaxed-unreachable) and its cuts: each cut is a list of
     indices into `actions`, and every
     plan applies at least one action of every cut (a disjunctive action landmark). With unit
     costs the cuts are pairwise disjoint, so their number is the value. Past `deadline` (a
     `time.perf_counter()` value) it stops with the cuts found so far: each is a landmark
-    already, so their number is still an admissible bound."""
+    already, so their number is still an admissible bound. Of an action's preconditions of
+    maximal h_max, the cut goes behind the greatest atom (`greatest`) or the least: either
+    is LM-cut, and which gives the higher value depends on the task."""
     start: GAtom = ("@init", ())
     index = [i for i, (_pre, adds) in enumerate(actions) if adds]
     acts = [(actions[i][0] | {start}, actions[i][1]) for i in index]
@@ -1501,8 +1504,9 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
             by_pre.setdefault(atom, []).append(i)
         for atom in adds:
             by_add.setdefault(atom, []).append(i)
-    # ties between preconditions of equal h_max go to the greatest atom: its rank, as an int
-    atoms = sorted(set(by_pre) | set(by_add) | set(init) | {start})
+    # ties between preconditions of equal h_max go to the greatest (or least) atom: its
+    # rank, as an int
+    atoms = sorted(set(by_pre) | set(by_add) | set(init) | {start}, reverse=not greatest)
     rank = {atom: r for r, atom in enumerate(atoms)}
     total = 0
     while True:
@@ -1650,7 +1654,14 @@ def _landmarks_of(prepared: _Prepared, deadline: float | None) -> Landmarks:
     reachable, goal_atoms = _required(goal, {}, static)
     if not reachable:
         return Landmarks()
+    # both tie-breakings, and the higher value: on the 128 tasks of the two benchmark
+    # suites the least atom won on 25 and lost on 17 (visitall p04 15 against 6, logistics
+    # 6-0 23 against 22; openstacks p04 7 against 11), at 2 ms a run on the IPC suite
     value, cuts = _lmcut_cuts(init, goal_atoms, relaxed, deadline)
+    if value and (deadline is None or time.perf_counter() < deadline):
+        other, other_cuts = _lmcut_cuts(init, goal_atoms, relaxed, deadline, greatest=False)
+        if other is not None and other > value:
+            value, cuts = other, other_cuts
     if not value:
         return Landmarks()
     # the counting constraint needs disjoint cuts; LM-cut's are (see `Landmarks`), and a

@@ -373,6 +373,40 @@ def test_landmark_cuts_are_disjoint_and_named_like_the_theory() -> None:
             assert terms & actions, (name, index, terms)
 
 
+def test_landmarks_keep_the_better_of_two_tie_breakings(monkeypatch: pytest.MonkeyPatch
+                                                        ) -> None:
+    """LM-cut runs with ties between preconditions of equal h_max going to the greatest and
+    to the least atom, and keeps the higher value: typed_transport gives 8 and 9."""
+    runs: list[tuple[bool, int | None]] = []
+    lmcut = pddl._lmcut_cuts
+
+    def spy(*args: object, **kwargs: object) -> tuple[int | None, list[list[int]]]:
+        value, cuts = lmcut(*args, **kwargs)  # type: ignore[arg-type]
+        runs.append((bool(kwargs.get("greatest", True)), value))
+        return value, cuts
+
+    monkeypatch.setattr(pddl, "_lmcut_cuts", spy)
+    domain, problem = files("typed_transport")
+    marks = pddl.landmarks(domain, problem)
+    assert runs == [(True, 8), (False, 9)]
+    assert marks.value == len(marks.cuts) == 9 <= sim.shortest_plan_length(domain, problem)
+    seen: set[tuple[str, tuple[str, ...]]] = set()
+    for cut in marks.cuts:
+        assert not seen & set(cut)
+        seen |= set(cut)
+    # stopped by its time limit, LM-cut does not run a second time
+    runs.clear()
+    assert pddl.landmarks(domain, problem, time_limit=0.0).value == 1
+    assert len(runs) == 1
+
+
+@needs_ipc
+def test_landmarks_of_logistics_6_0_come_from_the_least_atom_tie_breaking() -> None:
+    domain = IPC / "logistics00" / "domain.pddl"
+    problem = IPC / "logistics00" / "probLOGISTICS-6-0.pddl"
+    assert pddl.landmarks(domain, problem).value == 23  # 22 with the greatest atom
+
+
 _PLAN_LIMIT = 400
 
 
@@ -524,10 +558,10 @@ def test_solve_pddl_proves_unsolvable_with_plans_of_at_most_t_steps(tmp_path: Pa
     assert extra["loopfree_checks"] == 1 and extra["loopfree_ground_seconds"] > 0
 
 
-@needs_ipc
 def test_solve_pddl_times_out_in_the_skipping_search() -> None:
-    domain = IPC / "logistics00" / "domain.pddl"
-    problem = IPC / "logistics00" / "probLOGISTICS-6-0.pddl"
+    # trucks p04 takes about 30 s (benchmarks/domains)
+    domain = SECOND_SUITE / "trucks" / "domain.pddl"
+    problem = SECOND_SUITE / "trucks" / "p04.pddl"
     start = time.perf_counter()
     result = pddl.solve_pddl(domain, problem, timeout=0.5)
     assert result.status is Status.TIMEOUT and result.plan is None
