@@ -345,37 +345,29 @@ class Run:
     cpu: float = 0.0  # user + system seconds of the run's processes
 
 
-_CPU = 0.0  # the CPU seconds of the last `_run_process`
-
-
 def _children_cpu() -> float:
+    """User + system seconds of every child process waited for so far (runs are one at a
+    time, so the difference around a run is that run's)."""
     usage = resource.getrusage(resource.RUSAGE_CHILDREN)
     return usage.ru_utime + usage.ru_stime
 
 
 def _run_process(cmd: Sequence[str], timeout: float, cwd: str | None = None
                  ) -> tuple[int | None, str, str, float]:
-    """Run `cmd` in its own process group; kill that group at the time limit. Its CPU time
-    (it and the children it waited for; runs are one at a time) is left in `_CPU`."""
-    global _CPU
-    cpu = _children_cpu()
+    """Run `cmd` in its own process group; kill that group at the time limit."""
     start = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             cwd=cwd, start_new_session=True)
-    code: int | None
     try:
         stdout, stderr = proc.communicate(timeout=timeout)
-        code = proc.returncode
+        return proc.returncode, stdout, stderr, time.perf_counter() - start
     except subprocess.TimeoutExpired:
         try:
             os.killpg(proc.pid, signal.SIGKILL)
         except ProcessLookupError:
             pass
         stdout, stderr = proc.communicate()
-        code = None
-    seconds = time.perf_counter() - start
-    _CPU = _children_cpu() - cpu
-    return code, stdout, stderr, seconds
+        return None, stdout, stderr, time.perf_counter() - start
 
 
 def fd_driver() -> Path | None:
@@ -686,6 +678,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         sim_task = pddl_sim.Task(inst.domain, inst.problem)
         runs: dict[str, Run] = {}
         for p in planners:
+            cpu = _children_cpu()
             if p == "fd":
                 run = run_fd(inst, args.timeout)
             elif p == "pyperplan":
@@ -696,7 +689,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             else:
                 run = run_worker(p, inst, args.timeout, args.clingo_arg,
                                  not args.no_loop_check, args.max_horizon)
-            run.cpu = _CPU
+            run.cpu = _children_cpu() - cpu  # 0 for a run that started no process (n/a)
             validate_run(run, inst, sim_task)
             runs[p] = run
         results.append((inst, runs))
