@@ -659,6 +659,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if p not in PLANNERS:
             parser.error(f"unknown planner {p}; choose from {', '.join(PLANNERS)}")
     suite = args.suite if args.suite.is_absolute() else Path.cwd() / args.suite
+    if not suite.is_dir():
+        parser.error(f"{suite}: no such folder (give the suite with --suite DIR)")
     instances = find_instances(suite, args.domains.split(",") if args.domains else None,
                                args.instances.split(",") if args.instances else None)
     if not instances:

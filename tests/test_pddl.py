@@ -489,6 +489,19 @@ def test_landmarks_refute_the_horizons_below_the_optimum_on_logistics() -> None:
     assert sim.validate(domain, problem, ipc).valid
 
 
+def test_benchmark_names_a_missing_suite_without_a_traceback(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    sys.path.insert(0, str(HERE.parent / "benchmarks"))
+    import ipc
+
+    missing = tmp_path / "no-suite"
+    with pytest.raises(SystemExit) as stop:
+        ipc.main(["--suite", str(missing), "--planners", "cpmp"])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert f"{missing}: no such folder" in err and "Traceback" not in err
+
+
 @needs_ipc
 def test_baseline_encoding_solves_a_strips_instance() -> None:
     sys.path.insert(0, str(HERE.parent / "benchmarks"))
