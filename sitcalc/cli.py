@@ -102,8 +102,10 @@ def _error_json(error: BaseException) -> dict[str, Any]:
     return {"status": "ERROR", "error": errors[0], "errors": errors}
 
 
-def _load_theory(paths: Sequence[str]) -> Any:
-    """Load a `.sc` theory, or a PDDL domain + problem pair."""
+def _load_theory(paths: Sequence[str], noops: bool = True) -> Any:
+    """Load a `.sc` theory, or a PDDL domain + problem pair (`noops=False`: with the action
+    instances that change nothing, which a plan of at least `--min-horizon` steps may need;
+    `pddl.load_pddl`)."""
     from . import load
 
     if len(paths) == 1:
@@ -116,7 +118,7 @@ def _load_theory(paths: Sequence[str]) -> Any:
     if len(paths) == 2:
         from . import pddl
 
-        return pddl.load_pddl(paths[0], paths[1])
+        return pddl.load_pddl(paths[0], paths[1], noops=noops)
     raise UsageError(f"expected THEORY.sc or DOMAIN.pddl PROBLEM.pddl, got {len(paths)} files")
 
 
@@ -172,12 +174,13 @@ def _stage(input_name: str, doing: str) -> Iterator[None]:
         _Stage.input, _Stage.doing = saved
 
 
-def _load_timed(paths: Sequence[str], timeout: float | None, started: float) -> Any:
+def _load_timed(paths: Sequence[str], timeout: float | None, started: float,
+                noops: bool = True) -> Any:
     """Load the theory; None when `--timeout` ran out meanwhile."""
     with _stage(paths[0], "reading and checking the theory"):
         try:
             with _alarm(None if timeout is None else timeout - (time.perf_counter() - started)):
-                return _load_theory(paths)
+                return _load_theory(paths, noops)
         except _Deadline:
             return None
 
@@ -321,7 +324,7 @@ def run_solve(args: argparse.Namespace) -> int:
     _check_readable(args.files)
     _resolve_max_horizon(args)
     options = _solve_options(args)
-    theory = _load_timed(args.files, args.timeout, started)
+    theory = _load_timed(args.files, args.timeout, started, noops=args.min_horizon == 0)
     if theory is None:
         return print_result(_timeout_result(args.timeout, started, "reading and checking "
                                             "the theory"), args)

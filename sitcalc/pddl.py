@@ -1155,6 +1155,104 @@ def _simplify_task(task: Task, infer: bool) -> tuple[list[_Action], Formula, set
     return actions, goal, static_names, notes
 
 
+# =========================================================================== no-op instances
+#
+# An instance of an action whose every add effect is a precondition it requires and whose
+# every delete effect it adds again (PDDL: delete before add) or requires false changes no
+# state: a step with it can be left out, so no shortest plan has one. Logistics'
+# `(drive-truck ?t ?l ?l ?c)` and gripper's `(move ?r ?r)` are such instances.
+
+NOOP_CASE_LIMIT = 256  # combinations of matching atoms looked at, per action
+
+
+def noop_cases(params: Sequence[tuple[str, frozenset[str]]], pre: Formula,
+               effects: Sequence[CondEffect]) -> list[tuple[tuple[Term, Term], ...]]:
+    """The equalities of parameters (with each other or with objects) under which the action
+    is a no-op in every state where it is possible: each case a tuple of pairs whose terms
+    must be equal, the list without cases that another one implies; an empty case means the
+    action is always a no-op. Read from the precondition's top-level literals and
+    unconditional effects only (an action with a conditional or quantified effect has no
+    case), so it can miss a no-op but never names an instance that changes a state."""
+    if any(eff.vars or not isinstance(eff.cond, FTrue) for eff in effects):
+        return []
+    lits = [lit for eff in effects for lit in eff.literals]
+    adds = [(lit.pred, lit.args) for lit in lits if lit.positive]
+    dels = [(lit.pred, lit.args) for lit in lits if not lit.positive]
+    required: list[tuple[str, tuple[Term, ...]]] = []
+    excluded: list[tuple[str, tuple[Term, ...]]] = []
+    unequal: list[tuple[Term, Term]] = []  # a case that makes these equal is impossible
+    for conj in _conjuncts(pre):
+        if isinstance(conj, FAtom):
+            required.append((conj.pred, conj.args))
+        elif isinstance(conj, FNot) and isinstance(conj.body, FAtom):
+            excluded.append((conj.body.pred, conj.body.args))
+        elif isinstance(conj, FNot) and isinstance(conj.body, FEq):
+            unequal.append((conj.body.left, conj.body.right))
+    # each effect must meet an atom with the same predicate: an add a required one, a delete
+    # an added or an excluded one
+    options = [[m for m in required if m[0] == pred] for pred, _ in adds]
+    options += [[m for m in adds + excluded if m[0] == pred] for pred, _ in dels]
+    if any(not o for o in options) or math.prod(len(o) for o in options) > NOOP_CASE_LIMIT:
+        return []
+    ranges = dict(params)
+    cases: list[dict[Term, Term]] = []
+    for choice in itertools.product(*options):
+        pairs = [(x, y) for (_, args), (_, other) in zip(adds + dels, choice, strict=True)
+                 for x, y in zip(args, other, strict=True) if x != y]
+        case = _equality_classes(pairs, ranges)
+        if case is None or case in cases or any(case.get(x, x) == case.get(y, y)
+                                                for x, y in unequal):
+            continue
+        cases.append(case)
+
+    def implies(c: dict[Term, Term], d: dict[Term, Term]) -> bool:
+        return all(c.get(x, x) == c.get(y, y) for x, y in d.items())
+
+    minimal = [c for i, c in enumerate(cases)
+               if not any(implies(c, d) and (not implies(d, c) or j < i)
+                          for j, d in enumerate(cases) if j != i)]
+    return [tuple(sorted((x, y) for x, y in c.items() if x != y)) for c in minimal]
+
+
+def _equality_classes(pairs: Sequence[tuple[Term, Term]],
+                      ranges: Mapping[str, frozenset[str]]) -> dict[Term, Term] | None:
+    """Each term of `pairs` with the representative of its class when every pair is equal
+    (an object if the class has one), or None when no binding of the parameters in their
+    `ranges` makes them equal (two objects, or a parameter and an object outside its range,
+    or parameters with disjoint ranges)."""
+    parent: dict[Term, Term] = {}
+
+    def find(t: Term) -> Term:
+        while parent.get(t, t) != t:
+            t = parent[t]
+        return t
+
+    def rank(t: Term) -> tuple[bool, Term]:  # an object is its class's representative
+        return (t[0] != "c", t)
+
+    for x, y in pairs:
+        rx, ry = sorted((find(x), find(y)), key=rank)
+        if rx != ry:
+            parent[ry] = rx
+    classes: dict[Term, set[Term]] = {}
+    for t in set(parent) | set(parent.values()):
+        classes.setdefault(find(t), set()).add(t)
+    out: dict[Term, Term] = {}
+    for root, members in classes.items():
+        objects = {t[1] for t in members if t[0] == "c"}
+        if len(objects) > 1:
+            return None
+        common = frozenset(objects) if objects else None
+        for t in members:
+            if t[0] == "?":
+                common = ranges.get(t[1], frozenset()) if common is None \
+                    else common & ranges.get(t[1], frozenset())
+        if not common:
+            return None
+        out.update((t, root) for t in members)
+    return out
+
+
 # =========================================================================== state invariants
 #
 # "At most one atom of a group is true in every reachable state" (the mutex groups of Fast
@@ -1779,12 +1877,14 @@ class Translation:
 
 class _Writer:
     def __init__(self, prepared: _Prepared, domain_file: str, problem_file: str,
-                 invariants: bool = True, symmetry: bool = False) -> None:
+                 invariants: bool = True, symmetry: bool = False,
+                 noops: bool = False) -> None:
         self.prepared = prepared  # its relaxed grounding is shared with LM-cut
         task, actions, goal = prepared.task, prepared.actions, prepared.goal
         static, notes = prepared.static_names, prepared.notes
         self.want_invariants = invariants
         self.want_symmetry = symmetry
+        self.want_noops = noops  # leave out no-op instances (`noop_cases`)
         self.symmetry_clauses: dict[str, list[str]] = {}  # action -> poss conjuncts
         self.symmetric_pairs: list[tuple[str, str]] = []
         self.invariants: list[Invariant] = []
@@ -2342,14 +2442,23 @@ class _Writer:
         name = self.names.get("act", a.name, "a_")
         head = f"{name}({', '.join(vmap[p] for p, _ in a.params)})" if a.params else name
         clauses = self.symmetry_clauses.get(a.name, [])
+        cases = noop_cases(a.params, a.pre, a.effects) if self.want_noops else []
+        noops = self._noop_guards(cases, vmap)
+        if cases:
+            where = " or ".join(" & ".join(f"{self.term(x, vmap)} = {self.term(y, vmap)}"
+                                           for x, y in case) for case in cases)
+            out.append(f"% no-op instances left out: {'always' if not where else 'with ' + where}"
+                       " it changes nothing, and")
+            out.append("% no shortest plan has a step that changes nothing")
         if clauses:
             out.append("% symmetry breaking: in a state that swapping two interchangeable "
                        "objects O < X leaves")
             out.append("% unchanged, only the action with O (not X) at the first place either "
                        "occurs is kept")
+        if clauses or noops:
             parts = [] if isinstance(a.pre, FTrue) else [
                 self.formula(a.pre, dict(vmap), set(taken), 3)]
-            out.append(f"poss({head}, S) <-> {' & '.join(parts + clauses)}.")
+            out.append(f"poss({head}, S) <-> {' & '.join(parts + noops + clauses)}.")
         elif not isinstance(a.pre, FTrue):
             out.append(f"poss({head}, S) <-> {self.formula(a.pre, dict(vmap), set(taken))}.")
         env = dict(a.params)
@@ -2379,6 +2488,20 @@ class _Writer:
             out.append(f"{head} causes {lits}{suffix}.")
         out.append("")
         return out
+
+    def _noop_guards(self, cases: Sequence[tuple[tuple[Term, Term], ...]],
+                     vmap: Mapping[str, str]) -> list[str]:
+        """Conjuncts of a precondition that leave out the no-op instances of `noop_cases`:
+        `X != Y` for one equality, `~(X = Y & ...)` for more, `false` when every instance is
+        a no-op."""
+        guards: list[str] = []
+        for case in cases:
+            if not case:
+                return ["false"]
+            eqs = [FEq(x, y) for x, y in case]
+            guard = FNot(eqs[0] if len(eqs) == 1 else FAnd(tuple(eqs)))
+            guards.append(self.formula(guard, dict(vmap), set(), 4))
+        return guards
 
     def _implied_range(self, var: str, eff: CondEffect, pred_sorts: Mapping[str, list[str]]
                        ) -> frozenset[str]:
@@ -2439,15 +2562,19 @@ def read_task(domain_path: str | Path, problem_path: str | Path) -> Task:
 
 def translate_full(domain_path: str | Path, problem_path: str | Path, *,
                    infer_sorts: bool = True, invariants: bool = True, symmetry: bool = False,
-                   warn: Callable[[str], None] | None = None) -> Translation:
+                   noops: bool = False, warn: Callable[[str], None] | None = None
+                   ) -> Translation:
     """Translate and return the text with its name map, warnings and notes.
 
     `infer_sorts=False` gives the literal translation (parameters range over their PDDL
-    types; static guards stay in the preconditions). Warnings go to `warn` (default: stderr).
+    types; static guards stay in the preconditions). `noops=True` leaves out the instances
+    of actions that change nothing (`noop_cases`), which no shortest plan takes. Warnings go
+    to `warn` (default: stderr).
     """
     task = read_task(domain_path, problem_path)
     prepared = _prepare(task, infer_sorts)
-    writer = _Writer(prepared, str(domain_path), str(problem_path), invariants, symmetry)
+    writer = _Writer(prepared, str(domain_path), str(problem_path), invariants, symmetry,
+                     noops)
     text, names = writer.write()
     sink = warn if warn is not None else (lambda line: sys.stderr.write(line + "\n"))
     for line in task.warnings:
@@ -2490,18 +2617,21 @@ _LOADED: dict[int, _Loaded] = {}
 
 
 def load_pddl(domain_path: str | Path, problem_path: str | Path, *,
-              infer_sorts: bool = True, invariants: bool = True, symmetry: bool = True
-              ) -> Theory:
+              infer_sorts: bool = True, invariants: bool = True, symmetry: bool = True,
+              noops: bool = True) -> Theory:
     """Translate, parse and check: the `Theory` of a PDDL domain + problem, for planning.
 
-    Unlike `translate`, symmetry breaking is on by default: of plans that differ only by
-    swapping interchangeable objects, one is kept (shortest plans stay shortest; `models=N`
-    then counts plans up to such swaps)."""
+    Unlike `translate`, two reductions are on by default, and both keep every shortest plan
+    length: symmetry breaking (of plans that differ only by swapping interchangeable objects,
+    one is kept; `models=N` then counts plans up to such swaps), and leaving out the action
+    instances that change nothing (`noops`; no shortest plan has such a step). A plan asked
+    to be at least some length (`min_horizon`) may need a step that changes nothing: load
+    its theory with `noops=False` (`solve_pddl` and `cpmp solve --min-horizon` do)."""
     from .check import check
     from .parse import parse_text
 
     translation = translate_full(domain_path, problem_path, infer_sorts=infer_sorts,
-                                 invariants=invariants, symmetry=symmetry)
+                                 invariants=invariants, symmetry=symmetry, noops=noops)
     try:
         theory = check(parse_text(translation.text, sc_file_name(problem_path)))
     except (SourceError, CheckErrors) as error:  # the translation's bug, not the user's
@@ -2610,7 +2740,7 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
 
     started = options.pop("started", None) or time.perf_counter()
     if theory is None:
-        theory = load_pddl(domain_path, problem_path)
+        theory = load_pddl(domain_path, problem_path, noops="min_horizon" not in options)
     timeout = options.get("timeout")
     # LM-cut gets a fifth of the time limit (at most LANDMARK_SECONDS): stopped early it
     # gives fewer landmarks and a lower bound that is still admissible

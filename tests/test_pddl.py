@@ -270,6 +270,139 @@ def test_symmetry_breaking_keeps_the_optimum(name: str) -> None:
     assert sim.validate(domain, problem, plan).valid and horizon == plain.length
 
 
+# --------------------------------------------------------------------------- no-op instances
+
+
+def _action(text: str) -> tuple[object, object, object]:
+    """params, precondition and effects of the one action of a small typed domain."""
+    domain = f"""(define (domain d) (:requirements :typing :negative-preconditions :equality)
+      (:types place) (:constants home - place)
+      (:predicates (at ?p - place) (seen ?p - place) (busy))
+      {text})"""
+    problem = ("(define (problem p) (:domain d) (:objects a b - place) (:init (at a))"
+               " (:goal (at b)))")
+    reader = pddl._Reader("d.pddl", domain, "p.pddl", problem)
+    action = reader.read().actions[0]
+    return action.params, action.pre, action.effects
+
+
+NOOP_CASES = [
+    # an add that is a precondition, a delete that is added again
+    ("(:action go :parameters (?f ?t - place) :precondition (at ?f)"
+     " :effect (and (at ?t) (not (at ?f))))", [[("?t", "?f")]]),
+    # a delete of an atom the precondition requires false
+    ("(:action mark :parameters (?p - place) :precondition (and (seen ?p) (not (at ?p)))"
+     " :effect (and (seen ?p) (not (at ?p))))", [[]]),
+    # with a domain constant
+    ("(:action back :parameters (?f - place) :precondition (at ?f)"
+     " :effect (and (at home) (not (at ?f))))", [[("?f", "home")]]),
+    # the precondition already excludes the case
+    ("(:action go :parameters (?f ?t - place) :precondition (and (at ?f) (not (= ?f ?t)))"
+     " :effect (and (at ?t) (not (at ?f))))", []),
+    # an add that nothing requires: it can change the state
+    ("(:action go :parameters (?f ?t - place) :precondition (at ?f)"
+     " :effect (and (at ?t) (busy) (not (at ?f))))", []),
+    # a conditional effect: not analysed
+    ("(:action go :parameters (?f ?t - place) :precondition (at ?f)"
+     " :effect (and (at ?t) (not (at ?f)) (when (busy) (seen ?t))))", []),
+]
+
+
+@pytest.mark.parametrize(("text", "expected"), NOOP_CASES)
+def test_noop_cases_name_the_instances_that_change_nothing(text: str,
+                                                           expected: list[list[tuple[str, str]]]
+                                                           ) -> None:
+    params, pre, effects = _action(text)
+    cases = pddl.noop_cases(params, pre, effects)  # type: ignore[arg-type]
+    def name(term: tuple[str, str]) -> str:
+        return ("?" if term[0] == "?" else "") + term[1]
+    assert [[(name(x), name(y)) for x, y in case] for case in cases] == expected
+
+
+def test_load_leaves_out_noop_instances_and_translate_keeps_them() -> None:
+    domain, problem = IPC / "gripper" / "domain.pddl", IPC / "gripper" / "prob01.pddl"
+    assert "!=" not in pddl.translate(domain, problem)
+    text = pddl.translate_full(domain, problem, noops=True).text
+    assert "poss(move(From, To), S) <-> at_robby(From) & To != From." in text
+    theory = pddl.load_pddl(domain, problem)
+    assert pddl.solve_pddl(domain, problem, theory=theory).horizon == 11
+
+
+# the tasks of SMALL with no-op instances (ferry, sweep and typed_transport exclude them in
+# their PDDL already)
+NOOP_TASKS = ["gripper2", "hanoi", "costs", "drivers", "storage_types", "miconic_adl",
+              "cost_functions"]
+
+
+@pytest.mark.parametrize("name", NOOP_TASKS)
+def test_noop_instances_are_only_steps_that_change_nothing(name: str) -> None:
+    """At the optimal length the plans are the same with and without the no-op instances;
+    one or two steps longer, every plan that is lost has a step that leaves the state as it was
+    (replayed by the PDDL simulation). Plans may keep such steps where an action changes
+    nothing only in some states: only instances that never change a state are left out."""
+    from sitcalc.compile import compile_theory
+
+    domain, problem = files(name)
+    task = sim.Task(domain, problem)
+    optimal = sim.shortest_plan_length(domain, problem)
+    assert optimal is not None
+    theories = {n: pddl.load_pddl(domain, problem, symmetry=False, noops=n) for n in (False, True)}
+    programs = {n: compile_theory(t).text() for n, t in theories.items()}
+    assert programs[False] != programs[True]
+
+    def idles(plan: frozenset[str]) -> bool:
+        steps = sorted(plan, key=lambda atom: int(atom.rsplit(",", 1)[1][:-1]))
+        lines = pddl.plan_to_ipc(tuple(a[len("occurs("):a.rindex(",")] for a in steps),
+                                 theories[False])
+        state = task.init
+        for line in lines:
+            step_name, args = sim.parse_plan_line(line)
+            after = task.apply(step_name, args, state)
+            if after == state:
+                return True
+            state = after
+        return False
+
+    cut = 0
+    for horizon in range(optimal, optimal + 3):
+        plans = {n: _plans_at(programs[n], horizon, idle_end=False, limit=5000)
+                 for n in (False, True)}
+        if plans[False] is None or plans[True] is None:
+            continue
+        lost = plans[False] - plans[True]
+        assert plans[True] <= plans[False]
+        assert all(idles(plan) for plan in lost), horizon
+        if horizon == optimal:
+            assert not lost
+        cut += len(lost)
+    # where a no-op instance is ever possible, longer plans with it were cut (elsewhere its
+    # guard is never needed: hanoi's move(D, X, X) needs on(D, X) and clear(X))
+    assert (cut > 0) == (name in ("gripper2", "costs"))
+
+
+def test_min_horizon_keeps_the_steps_that_change_nothing(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A plan of exactly two steps from a to b needs a step that changes nothing (two
+    places): `--min-horizon 2` still finds one, and the default search the one-step plan."""
+    domain = tmp_path / "domain.pddl"
+    problem = tmp_path / "p.pddl"
+    domain.write_text("(define (domain walk) (:requirements :strips) (:predicates (at ?p))"
+                      " (:action go :parameters (?f ?t) :precondition (at ?f)"
+                      " :effect (and (at ?t) (not (at ?f)))))")
+    problem.write_text("(define (problem p) (:domain walk) (:objects a b)"
+                       " (:init (at a)) (:goal (at b)))")
+    from sitcalc.cli import main
+
+    assert pddl.solve_pddl(domain, problem).horizon == 1
+    result = pddl.solve_pddl(domain, problem, min_horizon=2, max_horizon=5)
+    assert result.status is Status.PLAN_FOUND and result.horizon == 2
+    capsys.readouterr()
+    assert main(["solve", str(domain), str(problem), "--min-horizon", "2",
+                 "--max-horizon", "5", "--plan-format", "ipc"]) == 0
+    steps = [line for line in capsys.readouterr().out.splitlines() if line.startswith("(")]
+    assert len(steps) == 2 and sim.validate(domain, problem, steps).valid
+
+
 # --------------------------------------------------------------------------- lower bound
 
 
@@ -410,13 +543,13 @@ def test_landmarks_of_logistics_6_0_come_from_the_least_atom_tie_breaking() -> N
 _PLAN_LIMIT = 400
 
 
-def _plans_at(program_text: str, horizon: int, idle_end: bool) -> set[frozenset[str]] | None:
+def _plans_at(program_text: str, horizon: int, idle_end: bool,
+              limit: int = _PLAN_LIMIT) -> set[frozenset[str]] | None:
     """Every plan of `horizon` steps (of at most `horizon` steps with `idle_end`) of a
-    compiled program, read straight from clingo; None when there are more than
-    `_PLAN_LIMIT`."""
+    compiled program, read straight from clingo; None when there are more than `limit`."""
     import clingo
 
-    ctl = clingo.Control(["--warn=none", "--project", str(_PLAN_LIMIT + 1)])
+    ctl = clingo.Control(["--warn=none", "--project", str(limit + 1)])
     ctl.add("base", [], "idle_end." if idle_end else "")
     ctl.add(program_text)
     ctl.ground([("base", [])] + [(part, [clingo.Number(k)]) for k in range(1, horizon + 1)
@@ -424,7 +557,7 @@ def _plans_at(program_text: str, horizon: int, idle_end: bool) -> set[frozenset[
     ctl.assign_external(clingo.Function("query", [clingo.Number(horizon)]), True)
     plans: set[frozenset[str]] = set()
     ctl.solve(on_model=lambda m: plans.add(frozenset(map(str, m.symbols(shown=True)))))
-    return None if len(plans) > _PLAN_LIMIT else plans
+    return None if len(plans) > limit else plans
 
 
 @pytest.mark.parametrize("name", SMALL)
