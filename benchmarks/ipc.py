@@ -4,6 +4,7 @@
     python benchmarks/ipc.py --domains blocks,gripper --timeout 60
     python benchmarks/ipc.py --instances probBLOCKS-4-0,s2-0 --planners cpmp,fd
     python benchmarks/ipc.py --clingo-arg=--configuration=trendy --json out.json
+    python benchmarks/ipc.py --planners cpmp,fd --repeat 3   # median of three runs each
 
 For every instance of the suite (default `../shared/benchmarks/ipc` relative to the repo;
 `--suite DIR`; a domain is a folder with `domain.pddl`, or with `<problem>-domain.pddl` /
@@ -32,6 +33,10 @@ process and the processes it waited for, is recorded too), and killed at `--time
 time-out is a failure and counts as the time limit in the totals. Every plan is validated by
 `benchmarks/pddl_sim.py` (a plain simulation of the PDDL semantics over the `pddl` package's
 reading of the files, not the compiled ASP) and its length compared with `optimal.tsv`.
+With `--repeat N` every planner runs N times on each instance, in rounds (all planners,
+then all again), and the table keeps the median wall time of each (a failed repetition, if
+any, instead: none is hidden); every repetition's plan is validated. On this shared machine
+the same run can take 20-70 % longer minutes later, so one round is a noisy measure.
 
 The table gives, per instance: wall time, plan length and ground size of each planner (cpmp
 and baseline: ground rules/atoms reported by clingo; fd and pyperplan: ground operators), and
@@ -343,6 +348,17 @@ class Run:
     note: str = ""
     detail: dict[str, Any] = field(default_factory=dict)
     cpu: float = 0.0  # user + system seconds of the run's processes
+    repeats: list[float] = field(default_factory=list)  # every run's wall time (--repeat)
+
+
+def median_run(runs: Sequence[Run]) -> Run:
+    """One record for the repetitions of a run: a failed or timed-out repetition if there is
+    one (so no failure is hidden), else the solved run of median wall time (the lower middle
+    of an even number), with every repetition's wall time in `repeats`."""
+    bad = [r for r in runs if r.status != "solved"]
+    chosen = bad[0] if bad else sorted(runs, key=lambda r: r.seconds)[(len(runs) - 1) // 2]
+    chosen.repeats = [r.seconds for r in runs]
+    return chosen
 
 
 def _children_cpu() -> float:
@@ -634,6 +650,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--planners", default=",".join(DEFAULT_PLANNERS),
                         help=f"comma-separated, from {','.join(PLANNERS)}")
     parser.add_argument("--timeout", type=float, default=120.0, help="seconds a run")
+    parser.add_argument("--repeat", type=int, default=1, metavar="N",
+                        help="run every planner N times on each instance, one round after "
+                             "the other, and keep the median wall time (default 1)")
     parser.add_argument("--max-horizon", type=int, default=200)
     parser.add_argument("--clingo-arg", action="append", default=[], metavar="ARG",
                         help="passed to clingo for cpmp and baseline (repeatable)")
@@ -665,6 +684,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                                args.instances.split(",") if args.instances else None)
     if not instances:
         parser.error(f"no instances found under {suite}")
+    if args.repeat < 1:
+        parser.error(f"--repeat {args.repeat}: give at least 1")
     # An installed cpmp has its bytecode compiled (pip does it); a source checkout run with
     # PYTHONDONTWRITEBYTECODE=1 would compile every module again in every run.
     import compileall
@@ -674,26 +695,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     compileall.compile_dir(Path(sitcalc.__file__).parent, quiet=1)
     print(f"# {len(instances)} instances from {suite}; time limit {args.timeout:g} s; "
           f"clingo args {args.clingo_arg or 'default'}; loop check "
-          f"{'off' if args.no_loop_check else 'on'}", flush=True)
+          f"{'off' if args.no_loop_check else 'on'}"
+          + (f"; median of {args.repeat} runs" if args.repeat > 1 else ""), flush=True)
     results: list[tuple[Instance, dict[str, Run]]] = []
     for inst in instances:
         sim_task = pddl_sim.Task(inst.domain, inst.problem)
-        runs: dict[str, Run] = {}
-        for p in planners:
-            cpu = _children_cpu()
-            if p == "fd":
-                run = run_fd(inst, args.timeout)
-            elif p == "pyperplan":
-                run = run_pyperplan(inst, args.timeout, args.pyperplan_heuristic)
-            elif p in ("cpmp", "cpmp-t2") and not args.clingo_arg and not args.no_loop_check:
-                run = run_cli(inst, args.timeout, args.max_horizon,
-                              threads=2 if p == "cpmp-t2" else 1)
-            else:
-                run = run_worker(p, inst, args.timeout, args.clingo_arg,
-                                 not args.no_loop_check, args.max_horizon)
-            run.cpu = _children_cpu() - cpu  # 0 for a run that started no process (n/a)
-            validate_run(run, inst, sim_task)
-            runs[p] = run
+        rounds: dict[str, list[Run]] = {p: [] for p in planners}
+        for _ in range(args.repeat):  # round after round: every planner sees the same noise
+            for p in planners:
+                cpu = _children_cpu()
+                if p == "fd":
+                    run = run_fd(inst, args.timeout)
+                elif p == "pyperplan":
+                    run = run_pyperplan(inst, args.timeout, args.pyperplan_heuristic)
+                elif (p in ("cpmp", "cpmp-t2") and not args.clingo_arg
+                      and not args.no_loop_check):
+                    run = run_cli(inst, args.timeout, args.max_horizon,
+                                  threads=2 if p == "cpmp-t2" else 1)
+                else:
+                    run = run_worker(p, inst, args.timeout, args.clingo_arg,
+                                     not args.no_loop_check, args.max_horizon)
+                run.cpu = _children_cpu() - cpu  # 0 for a run that started no process (n/a)
+                validate_run(run, inst, sim_task)
+                rounds[p].append(run)
+        runs = {p: median_run(rounds[p]) for p in planners}
         results.append((inst, runs))
         cells = "  ".join(f"{p}={_fmt_time(r, args.timeout)}" for p, r in runs.items())
         print(f"{inst.domain_name}/{inst.name}: {cells}", flush=True)

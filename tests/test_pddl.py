@@ -635,6 +635,37 @@ def test_benchmark_names_a_missing_suite_without_a_traceback(
     assert f"{missing}: no such folder" in err and "Traceback" not in err
 
 
+def test_benchmark_repeats_every_run_and_keeps_the_median(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+    import shutil
+
+    sys.path.insert(0, str(HERE.parent / "benchmarks"))
+    import ipc
+
+    suite = tmp_path / "suite"
+    (suite / "gripper2").mkdir(parents=True)
+    domain, problem = files("gripper2")
+    shutil.copy(domain, suite / "gripper2" / "domain.pddl")
+    shutil.copy(problem, suite / "gripper2" / "p1.pddl")
+    optimal = sim.shortest_plan_length(domain, problem)
+    (suite / "optimal.tsv").write_text(f"domain\tproblem\toptimal\ngripper2\tp1\t{optimal}\n")
+    out = tmp_path / "runs.json"
+    assert ipc.main(["--suite", str(suite), "--planners", "cpmp", "--repeat", "3",
+                     "--json", str(out)]) == 0
+    run = json.loads(out.read_text())[0]["runs"]["cpmp"]
+    assert run["status"] == "solved" and run["valid"] and run["optimal"]
+    assert len(run["repeats"]) == 3 and run["seconds"] == sorted(run["repeats"])[1]
+    assert "median of 3 runs" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as stop:
+        ipc.main(["--suite", str(suite), "--planners", "cpmp", "--repeat", "0"])
+    assert stop.value.code == 2 and "--repeat 0" in capsys.readouterr().err
+    # a failed repetition is the record, not hidden behind the median
+    runs = [ipc.Run("cpmp", "solved", 0.3), ipc.Run("cpmp", "timeout", 9.0),
+            ipc.Run("cpmp", "solved", 0.1)]
+    assert ipc.median_run(runs).status == "timeout"
+
+
 @needs_ipc
 def test_baseline_encoding_solves_a_strips_instance() -> None:
     sys.path.insert(0, str(HERE.parent / "benchmarks"))
