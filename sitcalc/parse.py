@@ -976,8 +976,15 @@ _NESTING = tuple(cls for cls in (*_FORMULAS, *_TERMS) if cls not in (Atom, Do))
 
 
 @functools.cache
-def _child_fields(cls: type) -> tuple[str, ...]:
-    return tuple(f.name for f in fields(cls) if f.name != "pos")
+def _child_fields(cls: type) -> tuple[tuple[str, ...], bool] | None:
+    """The fields of a node class that can hold nodes, and whether it nests (`_NESTING`);
+    None for a class that is not a node (a value, a position)."""
+    if not is_dataclass(cls) or cls is Pos:
+        return None
+    return tuple(f.name for f in fields(cls) if f.name != "pos"), issubclass(cls, _NESTING)
+
+
+_LEAVES = (str, int, bool, type(None))
 
 
 def _check_depth(result: Any, text: str) -> None:
@@ -986,12 +993,14 @@ def _check_depth(result: Any, text: str) -> None:
     stack: list[tuple[Any, int]] = [(result, 0)]
     while stack:
         node, depth = stack.pop()
-        if isinstance(node, tuple):
-            stack.extend((item, depth) for item in node)
+        if type(node) is tuple:
+            stack.extend((item, depth) for item in node if type(item) not in _LEAVES)
             continue
-        if not is_dataclass(node) or isinstance(node, type | Pos):
+        shape = _child_fields(type(node))
+        if shape is None:
             continue
-        if isinstance(node, _NESTING):
+        names, nests = shape
+        if nests:
             depth += 1
             if depth > MAX_DEPTH:
                 pos: Pos = node.pos
@@ -1005,8 +1014,10 @@ def _check_depth(result: Any, text: str) -> None:
                     pos,
                     line,
                 )
-        for name in _child_fields(type(node)):
-            stack.append((getattr(node, name), depth))
+        for name in names:
+            child = getattr(node, name)
+            if type(child) not in _LEAVES:
+                stack.append((child, depth))
 
 
 def _read(path: str) -> str:
