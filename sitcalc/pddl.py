@@ -1391,10 +1391,20 @@ def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[t
 
         yield from extend(0, {})
 
+    # semi-naive at the level of predicates: an action is enumerated again only when a
+    # predicate it reads (in its precondition or an effect condition) got new atoms since
+    version: dict[str, int] = {}
+    reads = [sorted(_predicates_of(a.pre).union(*(_predicates_of(e.cond) for e in a.effects)))
+             for a in actions]
+    last: list[tuple[int, ...] | None] = [None] * len(actions)
     changed = True
     while changed:
         changed = False
-        for action in actions:
+        for number, action in enumerate(actions):
+            now = tuple(version.get(pred, 0) for pred in reads[number])
+            if now == last[number]:
+                continue
+            last[number] = now
             for env in bindings(action):
                 budget[0] -= 1
                 if budget[0] < 0:
@@ -1430,8 +1440,22 @@ def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[t
                         if atom not in reached:
                             reached.add(atom)
                             by_pred.setdefault(atom[0], set()).add(atom[1])
+                            version[atom[0]] = version.get(atom[0], 0) + 1
                             changed = True
     return [done[key] for key in sorted(done)]
+
+
+def _predicates_of(f: Formula) -> set[str]:
+    """Every predicate an atom of `f` names, at any depth."""
+    if isinstance(f, FAtom):
+        return {f.pred}
+    if isinstance(f, FNot | FQuant):
+        return _predicates_of(f.body)
+    if isinstance(f, FAnd | FOr):
+        return set().union(*(_predicates_of(p) for p in f.parts))
+    if isinstance(f, FImply):
+        return _predicates_of(f.left) | _predicates_of(f.right)
+    return set()
 
 
 def _match(part: _Part, atom: GAtom) -> tuple[str, ...] | None:
@@ -1450,40 +1474,53 @@ def _group_key(inv: Invariant, atom: GAtom) -> list[tuple[str, ...]]:
     return keys
 
 
-def _check_invariant(inv: Invariant, ground: Sequence[_GroundAction], init: Iterable[GAtom]
+def _check_invariant(inv: Invariant, ground: Sequence[_GroundAction], init: Iterable[GAtom],
+                     adders: Mapping[str, Sequence[int]] | None = None
                      ) -> tuple[bool, list[tuple[_GroundAction, _GroundEffect, GAtom]]]:
-    """(holds in init and is preserved by every action, the unbalanced adds)."""
+    """(holds in init and is preserved by every action, the unbalanced adds). `adders`, the
+    positions in `ground` of the actions that add an atom of each predicate, limits the
+    check to the actions that can add an atom of the group (the others preserve it)."""
+    positions: dict[str, list[tuple[int, ...]]] = {}
+    for part in inv:
+        positions.setdefault(part.pred, []).append(part.params)
+
+    def keys(atom: GAtom) -> list[tuple[str, ...]]:  # `_group_key`, by predicate
+        args = atom[1]
+        return [tuple(args[i] for i in params) for params in positions.get(atom[0], ())]
+
     count: dict[tuple[str, ...], int] = {}
     for atom in init:
-        for key in _group_key(inv, atom):
+        for key in keys(atom):
             count[key] = count.get(key, 0) + 1
             if count[key] > 1:
                 return False, []
     unbalanced = []
-    preds = {p.pred for p in inv}
 
     def heavy(atoms: Iterable[GAtom]) -> bool:
         # two atoms of one group required at once: by the induction hypothesis (at most one
         # is true) this never happens, so the action or effect never applies
         seen: set[tuple[str, ...]] = set()
         for atom in atoms:
-            if atom[0] in preds:
-                for key in _group_key(inv, atom):
+            if atom[0] in positions:
+                for key in keys(atom):
                     if key in seen:
                         return True
                     seen.add(key)
         return False
 
-    for action in ground:
+    if adders is None:
+        actions: Iterable[_GroundAction] = ground
+    else:
+        actions = [ground[i] for i in sorted({i for p in positions for i in adders.get(p, ())})]
+    for action in actions:
         if heavy(action.pre):
             continue
         effects = [e for e in action.effects if not heavy(action.pre | e.cond)]
         added: dict[tuple[str, ...], set[GAtom]] = {}
         for eff in effects:
             for atom in eff.adds:
-                if atom[0] in preds:
-                    for key in _group_key(inv, atom):
-                        added.setdefault(key, set()).add(atom)
+                for key in keys(atom):
+                    added.setdefault(key, set()).add(atom)
         if not added:
             continue
         all_adds = {a for eff in effects for a in eff.adds}
@@ -1492,18 +1529,13 @@ def _check_invariant(inv: Invariant, ground: Sequence[_GroundAction], init: Iter
             return False, []
         for eff in effects:
             for atom in eff.adds:
-                if atom[0] not in preds:
+                if atom[0] not in positions:
                     continue
-                for key in _group_key(inv, atom):
-                    known = action.pre | eff.cond
-                    dels = certain_dels | set(eff.dels)
-                    ok = False
-                    for r in known:
-                        if key in _group_key(inv, r) and (
-                                r == atom or (r in dels and r not in all_adds)):
-                            ok = True
-                            break
-                    if not ok:
+                known = [r for r in action.pre | eff.cond if r[0] in positions]
+                dels = certain_dels | set(eff.dels)
+                for key in keys(atom):
+                    if not any(key in keys(r) and (r == atom or (r in dels and r not in all_adds))
+                               for r in known):
                         unbalanced.append((action, eff, atom))
     return not unbalanced, unbalanced
 
@@ -1546,12 +1578,16 @@ def find_invariants(ground: Sequence[_GroundAction], init: Iterable[GAtom],
             params = tuple(j for j in range(arity) if j != counted)
             queue.append((_Part(pred, params, counted),))
     seen = set(queue)
+    adders: dict[str, list[int]] = {}
+    for i, action in enumerate(ground):
+        for pred in sorted({atom[0] for eff in action.effects for atom in eff.adds}):
+            adders.setdefault(pred, []).append(i)
     found: list[Invariant] = []
     explored = 0
     while queue and explored < max_candidates:
         inv = queue.pop(0)
         explored += 1
-        ok, unbalanced = _check_invariant(inv, ground, init)
+        ok, unbalanced = _check_invariant(inv, ground, init, adders)
         if ok:
             if not any(set(inv) <= set(other) for other in found):
                 found = [f for f in found if not set(f) <= set(inv)]
@@ -1589,85 +1625,96 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
     maximal h_max, the cut goes behind the greatest atom (`greatest`) or the least: either
     is LM-cut, and which gives the higher value depends on the task."""
     start: GAtom = ("@init", ())
+    end: GAtom = ("@goal", ())
     index = [i for i, (_pre, adds) in enumerate(actions) if adds]
     acts = [(actions[i][0] | {start}, actions[i][1]) for i in index]
-    cuts: list[list[int]] = []
-    end: GAtom = ("@goal", ())
     acts.append((frozenset(goal) | {start}, frozenset({end})))
+    # atoms as ints: an atom's number is its rank, ties between preconditions of equal h_max
+    # going to the greatest (or least) atom
+    pool: set[GAtom] = set(init) | {start}
+    for pre_atoms, adds in acts:
+        pool.update(pre_atoms)
+        pool.update(adds)
+    ids = {atom: r for r, atom in enumerate(sorted(pool, reverse=not greatest))}
+    n = len(ids)
+    pre = [[ids[a] for a in pre_atoms] for pre_atoms, _ in acts]
+    add = [[ids[a] for a in adds] for _, adds in acts]
+    by_pre: list[list[int]] = [[] for _ in range(n)]
+    by_add: list[list[int]] = [[] for _ in range(n)]
+    for i in range(len(acts)):
+        for a in pre[i]:
+            by_pre[a].append(i)
+        for a in add[i]:
+            by_add[a].append(i)
+    sources = sorted({ids[start]} | {ids[a] for a in init})
+    goal_id = ids[end]
     cost = [1] * (len(acts) - 1) + [0]
-    by_pre: dict[GAtom, list[int]] = {}
-    by_add: dict[GAtom, list[int]] = {}
-    for i, (pre, adds) in enumerate(acts):
-        for atom in pre:
-            by_pre.setdefault(atom, []).append(i)
-        for atom in adds:
-            by_add.setdefault(atom, []).append(i)
-    # ties between preconditions of equal h_max go to the greatest (or least) atom: its
-    # rank, as an int
-    atoms = sorted(set(by_pre) | set(by_add) | set(init) | {start}, reverse=not greatest)
-    rank = {atom: r for r, atom in enumerate(atoms)}
+    unreached = 1 << 60
+    cuts: list[list[int]] = []
     total = 0
     while True:
         if deadline is not None and total and time.perf_counter() > deadline:
             return total, cuts
         # h_max by a Dijkstra-like sweep: atoms leave the heap in order of their value, so
         # an action's h_max is the value of the last of its preconditions to leave it
-        h: dict[GAtom, int] = {start: 0}
-        h.update({a: 0 for a in init})
-        waiting = [len(pre) for pre, _ in acts]
-        heap = [(0, atom) for atom in h]
-        heapq.heapify(heap)
-        done: set[GAtom] = set()
+        h = [unreached] * n
+        for a in sources:
+            h[a] = 0
+        waiting = [len(p) for p in pre]
+        heap = [(0, a) for a in sources]
+        done = bytearray(n)
         while heap:
             value, atom = heapq.heappop(heap)
-            if atom in done:
+            if done[atom]:
                 continue
-            done.add(atom)
-            for i in by_pre.get(atom, ()):
+            done[atom] = 1
+            for i in by_pre[atom]:
                 waiting[i] -= 1
                 if waiting[i] == 0:
                     reach = value + cost[i]
-                    for add in acts[i][1]:
-                        if add not in h or reach < h[add]:
-                            h[add] = reach
-                            heapq.heappush(heap, (reach, add))
-        if end not in h:
+                    for b in add[i]:
+                        if reach < h[b]:
+                            h[b] = reach
+                            heapq.heappush(heap, (reach, b))
+        if h[goal_id] == unreached:
             return (None if total == 0 else total), cuts
-        if h[end] == 0:
+        if h[goal_id] == 0:
             return total, cuts
         # precondition choice: a precondition of maximal h_max (only applicable actions
         # have one that matters: the others are in no cut and move no atom into a zone; an
-        # applicable action's preconditions all have a value)
-        key = {atom: (value << 30) + rank[atom] for atom, value in h.items()}
-        applicable = [w == 0 for w in waiting]
-        choice: list[GAtom | None] = [max(pre, key=key.__getitem__) if ok else None
-                                      for (pre, _), ok in zip(acts, applicable, strict=True)]
+        # applicable action's preconditions all have a value); -1 for the others
+        key = [(value << 30) + a for a, value in enumerate(h)]
+        choice = [max(p, key=key.__getitem__) if w == 0 else -1
+                  for p, w in zip(pre, waiting, strict=True)]
         # goal zone: atoms from which the goal is reached by zero-cost edges
-        zone = {end}
-        todo = [end]
+        zone = bytearray(n)
+        zone[goal_id] = 1
+        todo = [goal_id]
         while todo:
             atom = todo.pop()
-            for i in by_add.get(atom, ()):
+            for i in by_add[atom]:
                 pick = choice[i]
-                if pick is not None and cost[i] == 0 and pick not in zone:
-                    zone.add(pick)
+                if pick >= 0 and cost[i] == 0 and not zone[pick]:
+                    zone[pick] = 1
                     todo.append(pick)
         # atoms reachable from the start without entering the zone
-        by_choice: dict[GAtom, list[int]] = {}
+        by_choice: list[list[int]] = [[] for _ in range(n)]
         for i, pick in enumerate(choice):
-            if pick is not None:
-                by_choice.setdefault(pick, []).append(i)
-        before = ({start} | set(init)) - zone
-        todo = list(before)
+            if pick >= 0:
+                by_choice[pick].append(i)
+        before = bytearray(n)
+        todo = [a for a in sources if not zone[a]]
+        for a in todo:
+            before[a] = 1
         while todo:
             atom = todo.pop()
-            for i in by_choice.get(atom, ()):
-                for add in acts[i][1]:
-                    if add not in zone and add not in before:
-                        before.add(add)
-                        todo.append(add)
-        cut = [i for i, (_pre, adds) in enumerate(acts)
-               if choice[i] in before and adds & zone]
+            for i in by_choice[atom]:
+                for b in add[i]:
+                    if not zone[b] and not before[b]:
+                        before[b] = 1
+                        todo.append(b)
+        cut = [i for i, pick in enumerate(choice)
+               if pick >= 0 and before[pick] and any(zone[b] for b in add[i])]
         if not cut:
             return total, cuts
         m = min(cost[i] for i in cut)
