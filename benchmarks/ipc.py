@@ -19,8 +19,9 @@ For every instance of the suite (default `../shared/benchmarks/ipc` relative to 
               in parallel, the first answer wins (two cores for cpmp, one for the others:
               the CPU-time column says what that costs);
 * `cpmp-lb`   the same without the landmark constraints (only `min_horizon` from LM-cut);
-* `cpmp-plain` the literal translation: no state invariants, no symmetry breaking (the
-              fair comparison with the baseline for the compile overhead);
+* `cpmp-plain` the literal translation: no state invariants, no symmetry breaking, no
+              guards against no-op instances (the fair comparison with the baseline for
+              the compile overhead);
 * `baseline`  the same incremental loop (`sitcalc.solver.solve_program`) on the hand-written
               plasp-style STRIPS encoding `benchmarks/strips_baseline.lp`, with instance facts
               from a relaxed-reachability grounding in this file (STRIPS instances only);
@@ -281,7 +282,8 @@ def worker(kind: str, domain: str, problem: str, timeout: float, clingo_args: li
             from sitcalc import pddl
 
             plain = kind == "cpmp-plain"
-            theory = pddl.load_pddl(domain, problem, invariants=not plain, symmetry=not plain)
+            theory = pddl.load_pddl(domain, problem, invariants=not plain, symmetry=not plain,
+                                    noops=not plain)
             out["translate_seconds"] = time.perf_counter() - start
             if plain:
                 out["min_horizon"] = 0
