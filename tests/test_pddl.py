@@ -320,12 +320,13 @@ def test_noop_cases_name_the_instances_that_change_nothing(text: str,
 
 
 def test_load_leaves_out_noop_instances_and_translate_keeps_them() -> None:
-    domain, problem = IPC / "gripper" / "domain.pddl", IPC / "gripper" / "prob01.pddl"
+    domain, problem = files("gripper2")
     assert "!=" not in pddl.translate(domain, problem)
     text = pddl.translate_full(domain, problem, noops=True).text
     assert "poss(move(From, To), S) <-> at_robby(From) & To != From." in text
     theory = pddl.load_pddl(domain, problem)
-    assert pddl.solve_pddl(domain, problem, theory=theory).horizon == 11
+    assert pddl.solve_pddl(domain, problem, theory=theory).horizon == \
+        sim.shortest_plan_length(domain, problem)
 
 
 # the tasks of SMALL with no-op instances (ferry, sweep and typed_transport exclude them in
