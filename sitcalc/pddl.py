@@ -1458,35 +1458,33 @@ def _predicates_of(f: Formula) -> set[str]:
     return set()
 
 
-def _match(part: _Part, atom: GAtom) -> tuple[str, ...] | None:
-    """The invariant parameters `atom` instantiates in `part`, or None."""
-    if atom[0] != part.pred:
-        return None
-    return tuple(atom[1][i] for i in part.params)
-
-
-def _group_key(inv: Invariant, atom: GAtom) -> list[tuple[str, ...]]:
-    keys = []
+def _group_positions(inv: Invariant) -> dict[str, list[tuple[int, ...]]]:
+    """The invariant's parameter positions in the atoms of each of its predicates (a part
+    each, in the order of the parts)."""
+    positions: dict[str, list[tuple[int, ...]]] = {}
     for part in inv:
-        key = _match(part, atom)
-        if key is not None:
-            keys.append(key)
-    return keys
+        positions.setdefault(part.pred, []).append(part.params)
+    return positions
+
+
+def _group_keys(positions: Mapping[str, Sequence[tuple[int, ...]]], atom: GAtom
+                ) -> list[tuple[str, ...]]:
+    """The values `atom` gives the invariant's parameters, one per part it instantiates
+    (`positions` from `_group_positions`)."""
+    args = atom[1]
+    return [tuple(args[i] for i in params) for params in positions.get(atom[0], ())]
 
 
 def _check_invariant(inv: Invariant, ground: Sequence[_GroundAction], init: Iterable[GAtom],
-                     adders: Mapping[str, Sequence[int]] | None = None
+                     adders: Mapping[str, Sequence[int]]
                      ) -> tuple[bool, list[tuple[_GroundAction, _GroundEffect, GAtom]]]:
     """(holds in init and is preserved by every action, the unbalanced adds). `adders`, the
     positions in `ground` of the actions that add an atom of each predicate, limits the
     check to the actions that can add an atom of the group (the others preserve it)."""
-    positions: dict[str, list[tuple[int, ...]]] = {}
-    for part in inv:
-        positions.setdefault(part.pred, []).append(part.params)
+    positions = _group_positions(inv)
 
-    def keys(atom: GAtom) -> list[tuple[str, ...]]:  # `_group_key`, by predicate
-        args = atom[1]
-        return [tuple(args[i] for i in params) for params in positions.get(atom[0], ())]
+    def keys(atom: GAtom) -> list[tuple[str, ...]]:
+        return _group_keys(positions, atom)
 
     count: dict[tuple[str, ...], int] = {}
     for atom in init:
@@ -1508,10 +1506,7 @@ def _check_invariant(inv: Invariant, ground: Sequence[_GroundAction], init: Iter
                     seen.add(key)
         return False
 
-    if adders is None:
-        actions: Iterable[_GroundAction] = ground
-    else:
-        actions = [ground[i] for i in sorted({i for p in positions for i in adders.get(p, ())})]
+    actions = [ground[i] for i in sorted({i for p in positions for i in adders.get(p, ())})]
     for action in actions:
         if heavy(action.pre):
             continue
@@ -1528,11 +1523,11 @@ def _check_invariant(inv: Invariant, ground: Sequence[_GroundAction], init: Iter
         if any(len(atoms) > 1 for atoms in added.values()):
             return False, []
         for eff in effects:
+            known = [r for r in action.pre | eff.cond if r[0] in positions]
+            dels = certain_dels | set(eff.dels)
             for atom in eff.adds:
                 if atom[0] not in positions:
                     continue
-                known = [r for r in action.pre | eff.cond if r[0] in positions]
-                dels = certain_dels | set(eff.dels)
                 for key in keys(atom):
                     if not any(key in keys(r) and (r == atom or (r in dels and r not in all_adds))
                                for r in known):
@@ -1544,7 +1539,7 @@ def _refinements(inv: Invariant, action: _GroundAction, eff: _GroundEffect, atom
                  fluents: Mapping[str, int]) -> list[Invariant]:
     """Candidates with one more part: a predicate the action requires and deletes, mapped so
     that it would balance the unbalanced add of `atom`."""
-    key = next(k for k in _group_key(inv, atom))
+    key = _group_keys(_group_positions(inv), atom)[0]
     dels = {a for e in action.effects if not e.conditional for a in e.dels} | set(eff.dels)
     out = []
     have = {p.pred for p in inv}
