@@ -22,6 +22,8 @@ Value = str | int
 
 @dataclass(frozen=True)
 class Pos:
+    """A source position: file, 1-based line and column (printed `file:line:column`)."""
+
     file: str
     line: int
     column: int
@@ -47,6 +49,8 @@ class SymbolKind(StrEnum):
 
 @dataclass(frozen=True)
 class Var:
+    """A variable (`X`, `S`). The checker fills `domain` (the values it ranges over) and `kind`."""
+
     name: str
     pos: Pos = field(default=NOPOS, compare=False)
     domain: tuple[Value, ...] | None = None  # filled by the checker
@@ -55,6 +59,8 @@ class Var:
 
 @dataclass(frozen=True)
 class Int:
+    """An integer literal."""
+
     value: int
     pos: Pos = field(default=NOPOS, compare=False)
 
@@ -82,6 +88,8 @@ class Arith:
 
 @dataclass(frozen=True)
 class S0:
+    """The initial situation `s0`."""
+
     pos: Pos = field(default=NOPOS, compare=False)
 
 
@@ -103,6 +111,8 @@ Term = Var | Int | App | Arith | S0 | Do
 
 @dataclass(frozen=True)
 class BoolConst:
+    """`true` or `false`."""
+
     value: bool
     pos: Pos = field(default=NOPOS, compare=False)
 
@@ -135,6 +145,8 @@ class SetLit:
 
 @dataclass(frozen=True)
 class SortName:
+    """A reference to a declared sort by its name."""
+
     name: str
     pos: Pos = field(default=NOPOS, compare=False)
 
@@ -150,24 +162,32 @@ class Member:
 
 @dataclass(frozen=True)
 class Not:
+    """`~body`."""
+
     body: Formula
     pos: Pos = field(default=NOPOS, compare=False)
 
 
 @dataclass(frozen=True)
 class And:
+    """`p1 & p2 & ...` (two or more parts)."""
+
     parts: tuple[Formula, ...]
     pos: Pos = field(default=NOPOS, compare=False)
 
 
 @dataclass(frozen=True)
 class Or:
+    """`p1 | p2 | ...` (two or more parts)."""
+
     parts: tuple[Formula, ...]
     pos: Pos = field(default=NOPOS, compare=False)
 
 
 @dataclass(frozen=True)
 class Implies:
+    """`left -> right`."""
+
     left: Formula
     right: Formula
     pos: Pos = field(default=NOPOS, compare=False)
@@ -175,6 +195,8 @@ class Implies:
 
 @dataclass(frozen=True)
 class Iff:
+    """`left <-> right`."""
+
     left: Formula
     right: Formula
     pos: Pos = field(default=NOPOS, compare=False)
@@ -230,6 +252,8 @@ SortRef = SortName | SetLit | RangeLit | UnionSort
 
 @dataclass(frozen=True)
 class SortDecl:
+    """`sort name = expr.`"""
+
     name: str
     expr: SortRef
     pos: Pos = field(default=NOPOS, compare=False)
@@ -248,6 +272,8 @@ class FluentDecl:
 
 @dataclass(frozen=True)
 class RigidDecl:
+    """`rigid r(s1, s2).`: a situation-independent relation, given by facts."""
+
     name: str
     args: tuple[SortRef, ...]
     pos: Pos = field(default=NOPOS, compare=False)
@@ -255,6 +281,8 @@ class RigidDecl:
 
 @dataclass(frozen=True)
 class ActionDecl:
+    """`action a(s1, s2).`"""
+
     name: str
     args: tuple[SortRef, ...]
     pos: Pos = field(default=NOPOS, compare=False)
@@ -313,24 +341,32 @@ class EffectAxiom:
 
 @dataclass(frozen=True)
 class Initially:
+    """`initially formula.`: what holds in `s0`."""
+
     formula: Formula
     pos: Pos = field(default=NOPOS, compare=False)
 
 
 @dataclass(frozen=True)
 class Always:
+    """`always formula.`: a state constraint, required in every situation."""
+
     formula: Formula
     pos: Pos = field(default=NOPOS, compare=False)
 
 
 @dataclass(frozen=True)
 class Goal:
+    """`goal formula.`: a formula the plan's last situation must satisfy."""
+
     formula: Formula
     pos: Pos = field(default=NOPOS, compare=False)
 
 
 @dataclass(frozen=True)
 class Include:
+    """`include "path".`: another theory file, read in its place."""
+
     path: str
     pos: Pos = field(default=NOPOS, compare=False)
 

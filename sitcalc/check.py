@@ -251,6 +251,8 @@ class _Errors:
 
 @dataclass
 class _SortInfo:
+    """A sort while the checker resolves it: its declaration and, once known, its values."""
+
     name: str
     decl: SortDecl | None
     index: int
@@ -260,6 +262,8 @@ class _SortInfo:
 
 @dataclass
 class _SymInfo:
+    """A declared fluent, rigid or action: its argument and value domains."""
+
     name: str
     kind: SymbolKind
     args: tuple[Domain | None, ...]
@@ -295,6 +299,8 @@ class _Position:
 
 @dataclass
 class _Tables:
+    """The sorts, symbols and constants a theory declares (also rebuilt from a checked one)."""
+
     sorts: dict[str, _SortInfo]
     symbols: dict[str, _SymInfo]
     constants: dict[str, tuple[int, Pos]]  # first statement that introduces it
@@ -981,6 +987,8 @@ class _Stmt:
 
 @dataclass
 class _InitLiteral:
+    """One literal of the initial situation: true, false or a functional value."""
+
     kind: str  # "true" | "false" | "value"
     app: App
     value: Term | None

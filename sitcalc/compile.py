@@ -74,6 +74,8 @@ __all__ = ["compile_theory", "compile_text", "fixed_parts", "show_formula", "sho
 
 @dataclass(frozen=True)
 class AVar:
+    """An ASP variable."""
+
     name: str
 
 
@@ -91,12 +93,16 @@ class AParam:
 
 @dataclass(frozen=True)
 class AFun:
+    """A function term `name(args)` (a fluent, action or compound constant)."""
+
     name: str
     args: tuple[ATerm, ...]
 
 
 @dataclass(frozen=True)
 class ABin:
+    """Integer arithmetic `left op right`."""
+
     op: str  # "+" | "-"
     left: ATerm
     right: ATerm
@@ -278,6 +284,8 @@ def negate(lit: Lit) -> Lit:
 
 @dataclass(frozen=True)
 class Rule:
+    """One ASP rule: `head :- body.`, or an integrity constraint when `head` is None."""
+
     head: Lit | None
     body: tuple[Lit, ...]
 

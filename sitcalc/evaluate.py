@@ -221,6 +221,9 @@ class Execution:
 
 @dataclass
 class _Context:
+    """A theory prepared for evaluation: signatures, rigid facts, ground actions and axioms by
+    action or fluent."""
+
     theory: Theory
     sigs: dict[str, Signature]
     rigid: frozenset[GroundAtom]

@@ -80,6 +80,8 @@ class Tree:
 
 @dataclass(frozen=True)
 class Rule:
+    """A grammar rule as the LALR driver reduces it: the callback and how children become a node."""
+
     name: str  # the callback: the alias, else the rule's name
     origin: str  # the nonterminal it reduces to
     size: int  # symbols on its right-hand side
@@ -91,6 +93,8 @@ class Rule:
 
 @dataclass(frozen=True)
 class Tables:
+    """The LALR(1) parse tables of the grammar (built from `grammar.lark`, cached on disk)."""
+
     states: dict[int, dict[str, tuple[bool, int]]]  # symbol -> (shift?, state or rule)
     rules: tuple[Rule, ...]
     start_states: dict[str, int]

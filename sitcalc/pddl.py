@@ -122,6 +122,8 @@ class Sym:
 
 @dataclass(frozen=True)
 class SList:
+    """A parenthesised list of the PDDL text, with the position of its `(`."""
+
     items: tuple[SExpr, ...]
     pos: Pos
 
@@ -172,49 +174,63 @@ Term = tuple[str, str]
 
 @dataclass(frozen=True)
 class FTrue:
-    pass
+    """A condition that always holds (the empty `(and)`, a folded static atom)."""
 
 
 @dataclass(frozen=True)
 class FFalse:
-    pass
+    """A condition that cannot hold (a folded static atom, unequal constants)."""
 
 
 @dataclass(frozen=True)
 class FAtom:
+    """`(pred arg ...)`, an argument being an object or a `?variable`."""
+
     pred: str
     args: tuple[Term, ...]
 
 
 @dataclass(frozen=True)
 class FEq:
+    """`(= left right)`."""
+
     left: Term
     right: Term
 
 
 @dataclass(frozen=True)
 class FNot:
+    """`(not body)`."""
+
     body: Formula
 
 
 @dataclass(frozen=True)
 class FAnd:
+    """`(and part ...)`."""
+
     parts: tuple[Formula, ...]
 
 
 @dataclass(frozen=True)
 class FOr:
+    """`(or part ...)`."""
+
     parts: tuple[Formula, ...]
 
 
 @dataclass(frozen=True)
 class FImply:
+    """`(imply left right)`."""
+
     left: Formula
     right: Formula
 
 
 @dataclass(frozen=True)
 class FQuant:
+    """`(forall ...)` or `(exists ...)`, each variable with the objects of its type."""
+
     kind: str  # "forall" | "exists"
     vars: tuple[tuple[str, frozenset[str]], ...]  # variable -> its objects
     body: Formula
@@ -227,6 +243,8 @@ FALSE = FFalse()
 
 @dataclass(frozen=True)
 class Literal:
+    """An effect literal: `(pred args)` added, or `(not (pred args))` deleted."""
+
     positive: bool
     pred: str
     args: tuple[Term, ...]
@@ -243,6 +261,8 @@ class CondEffect:
 
 @dataclass(frozen=True)
 class ActionDef:
+    """A PDDL action: typed parameters, precondition and effects."""
+
     name: str
     params: tuple[tuple[str, frozenset[str]], ...]
     pre: Formula
@@ -252,6 +272,8 @@ class ActionDef:
 
 @dataclass(frozen=True)
 class PredicateDef:
+    """A declared PDDL predicate and its arity."""
+
     name: str
     arity: int
     pos: Pos
@@ -1267,6 +1289,8 @@ GAtom = tuple[str, tuple[str, ...]]
 
 @dataclass(frozen=True)
 class _GroundEffect:
+    """One effect of a relaxed-ground action: its certain condition, adds and deletes."""
+
     cond: frozenset[GAtom]  # fluent atoms certainly true when the effect fires
     adds: tuple[GAtom, ...]
     dels: tuple[GAtom, ...]
@@ -1275,6 +1299,8 @@ class _GroundEffect:
 
 @dataclass(frozen=True)
 class _GroundAction:
+    """A relaxed-ground action: the atoms its precondition certainly needs, and its effects."""
+
     pre: frozenset[GAtom]  # fluent atoms the precondition certainly requires
     effects: tuple[_GroundEffect, ...]
     name: GAtom = ("", ())  # the PDDL action name and its arguments
@@ -1282,6 +1308,9 @@ class _GroundAction:
 
 @dataclass(frozen=True)
 class _Part:
+    """One predicate of an invariant group, with the argument positions of the group's
+    parameters and the one it counts over."""
+
     pred: str
     params: tuple[int, ...]  # argument position of each invariant parameter
     counted: int | None  # the one argument position the group ranges over, if any
@@ -1907,6 +1936,9 @@ class NameMap:
 
 @dataclass(frozen=True)
 class Translation:
+    """What `translate_full` returns: the `.sc` text, the name map back to PDDL, warnings,
+    notes and the prepared task LM-cut reads."""
+
     text: str
     names: NameMap
     warnings: tuple[str, ...]

@@ -25,6 +25,9 @@ PARAMS = {"base": "", "step": "(t)", "check": "(t)", "loop": "(t)"}
 
 @dataclass(frozen=True)
 class Program:
+    """An ASP program in the four parts the solver grounds: `base` once, `step(t)` and
+    `check(t)` per horizon, `loop(t)` for the loop-free test (docs/asp.md)."""
+
     base: tuple[str, ...] = ()
     step: tuple[str, ...] = ()
     check: tuple[str, ...] = ()

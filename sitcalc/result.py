@@ -16,6 +16,8 @@ class Status(StrEnum):
 
 @dataclass(frozen=True)
 class StepStats:
+    """One horizon the solver tried: its grounding and solving time and the outcome."""
+
     horizon: int
     ground_seconds: float
     solve_seconds: float
@@ -24,6 +26,9 @@ class StepStats:
 
 @dataclass(frozen=True)
 class Stats:
+    """Statistics of a solve call: program size and times at the last horizon, every step tried,
+    and named extras (for example `lower_bound` from `solve_pddl`)."""
+
     horizon: int | None = None
     ground_rules: int = 0
     atoms: int = 0

@@ -46,6 +46,9 @@ class Signature:
 
 @dataclass(frozen=True)
 class Theory:
+    """A checked Basic Action Theory: sorts, symbols, rigid facts, axioms, initial situation,
+    state constraints and goals, with every formula in checked form (see `ast`)."""
+
     path: str
     source: TheoryFile
     sorts: tuple[tuple[str, tuple[Value, ...]], ...]  # name -> its values, sorted
