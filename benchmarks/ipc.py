@@ -150,6 +150,7 @@ def strips_facts(domain: Path, problem: Path) -> tuple[str, dict[str, str], dict
     and sizes. Grounds by relaxed reachability (a fixpoint of the delete relaxation), like
     the Fast Downward and plasp-style grounders; static preconditions are evaluated away."""
     from sitcalc import pddl as P
+    from sitcalc.pddl.model import conjuncts
 
     task = P.read_task(domain, problem)
     changed = {lit.pred for a in task.actions for e in a.effects for lit in e.literals}
@@ -162,7 +163,7 @@ def strips_facts(domain: Path, problem: Path) -> tuple[str, dict[str, str], dict
         pos: list[P.FAtom] = []
         neg: list[P.FAtom] = []
         eqs: list[tuple[bool, P.FEq]] = []
-        for c in P._conjuncts(action.pre):
+        for c in conjuncts(action.pre):
             if isinstance(c, P.FAtom):
                 pos.append(c)
             elif isinstance(c, P.FNot) and isinstance(c.body, P.FAtom) and c.body.pred in static:
@@ -178,7 +179,7 @@ def strips_facts(domain: Path, problem: Path) -> tuple[str, dict[str, str], dict
                 raise NotStrips(f"{action.name}: conditional or universal effect")
         schemas.append((action, pos, neg, eqs))
     goal: list[tuple[str, tuple[str, ...]]] = []
-    for c in P._conjuncts(task.goal):
+    for c in conjuncts(task.goal):
         if not (isinstance(c, P.FAtom) and all(a[0] == "c" for a in c.args)):
             raise NotStrips("the goal is not a conjunction of ground atoms")
         goal.append((c.pred, tuple(a[1] for a in c.args)))

@@ -21,6 +21,11 @@ import pytest
 
 from sitcalc import pddl
 from sitcalc.errors import CpmpError, ParseError
+from sitcalc.pddl import lmcut as pddl_lmcut
+from sitcalc.pddl import load as pddl_load
+from sitcalc.pddl import relaxed as pddl_relaxed
+from sitcalc.pddl.read import _Reader
+from sitcalc.pddl.simplify import _simplify_task
 from sitcalc.result import Status
 
 HERE = Path(__file__).parent
@@ -220,13 +225,13 @@ def test_invariants_hold_in_every_reachable_state(name: str) -> None:
 @needs_ipc
 def test_grounding_for_invariants_has_a_deterministic_work_limit() -> None:
     task = pddl.read_task(IPC / "blocks" / "domain.pddl", IPC / "blocks" / "probBLOCKS-4-0.pddl")
-    actions, _goal, static_names, _notes = pddl._simplify_task(task, True)
+    actions, _goal, static_names, _notes = _simplify_task(task, True)
     static = {p: frozenset(a for n, a in task.init if n == p) for p in static_names}
-    assert len(pddl._ground_relaxed(actions, static, task.init)) == 40
-    with pytest.raises(pddl._TooBig):
-        pddl._ground_relaxed(actions, static, task.init, work=10)
-    with pytest.raises(pddl._TooBig):
-        pddl._ground_relaxed(actions, static, task.init, limit=5)
+    assert len(pddl_relaxed._ground_relaxed(actions, static, task.init)) == 40
+    with pytest.raises(pddl_relaxed._TooBig):
+        pddl_relaxed._ground_relaxed(actions, static, task.init, work=10)
+    with pytest.raises(pddl_relaxed._TooBig):
+        pddl_relaxed._ground_relaxed(actions, static, task.init, limit=5)
 
 
 def test_invariants_can_be_turned_off() -> None:
@@ -281,7 +286,7 @@ def _action(text: str) -> tuple[object, object, object]:
       {text})"""
     problem = ("(define (problem p) (:domain d) (:objects a b - place) (:init (at a))"
                " (:goal (at b)))")
-    reader = pddl._Reader("d.pddl", domain, "p.pddl", problem)
+    reader = _Reader("d.pddl", domain, "p.pddl", problem)
     action = reader.read().actions[0]
     return action.params, action.pre, action.effects
 
@@ -512,14 +517,14 @@ def test_landmarks_keep_the_better_of_two_tie_breakings(monkeypatch: pytest.Monk
     """LM-cut runs with ties between preconditions of equal h_max going to the greatest and
     to the least atom, and keeps the higher value: typed_transport gives 8 and 9."""
     runs: list[tuple[bool, int | None]] = []
-    lmcut = pddl._lmcut_cuts
+    lmcut = pddl_lmcut._lmcut_cuts
 
     def spy(*args: object, **kwargs: object) -> tuple[int | None, list[list[int]]]:
         value, cuts = lmcut(*args, **kwargs)  # type: ignore[arg-type]
         runs.append((bool(kwargs.get("greatest", True)), value))
         return value, cuts
 
-    monkeypatch.setattr(pddl, "_lmcut_cuts", spy)
+    monkeypatch.setattr(pddl_lmcut, "_lmcut_cuts", spy)
     domain, problem = files("typed_transport")
     marks = pddl.landmarks(domain, problem)
     assert runs == [(True, 8), (False, 9)]
@@ -857,7 +862,7 @@ def test_a_translation_that_does_not_check_is_reported_as_a_bug(
         translation = real(*args, **kwargs)  # type: ignore[arg-type]
         return dataclasses.replace(translation, text=translation.text + "goal nosuch(a).\n")
 
-    monkeypatch.setattr(pddl, "translate_full", broken)
+    monkeypatch.setattr(pddl_load, "translate_full", broken)
     domain, problem = files("ferry")
     with pytest.raises(TranslationError) as info:
         pddl.load_pddl(domain, problem)
@@ -1150,9 +1155,11 @@ def test_solve_pddl_reads_and_grounds_the_task_once(name: str,
     alone = pddl.landmarks(domain, problem)
     reads: list[str] = []
     grounds: list[int] = []
-    read_task, ground = pddl.read_task, pddl._ground_relaxed
-    monkeypatch.setattr(pddl, "read_task", lambda d, p: reads.append(str(p)) or read_task(d, p))
-    monkeypatch.setattr(pddl, "_ground_relaxed",
+    read_task, ground = pddl.read_task, pddl_relaxed._ground_relaxed
+    for module in (pddl_load, pddl_lmcut):  # where the task is read
+        monkeypatch.setattr(module, "read_task",
+                            lambda d, p: reads.append(str(p)) or read_task(d, p))
+    monkeypatch.setattr(pddl_relaxed, "_ground_relaxed",
                         lambda *a, **k: grounds.append(1) or ground(*a, **k))
     theory = pddl.load_pddl(domain, problem)
     result = pddl.solve_pddl(domain, problem, theory=theory, timeout=60)

@@ -1,0 +1,208 @@
+"""LM-cut (Helmert & Domshlak 2009) on the delete relaxation of the relaxed grounding, with
+unit costs: an admissible lower bound on every plan's length and the disjunctive action
+landmarks it cut (docs/pddl.md, "Lower bound and landmarks")."""
+
+from __future__ import annotations
+
+import heapq
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from .model import FFalse
+from .read import read_task
+from .relaxed import _prepare, _required
+
+if TYPE_CHECKING:
+    from .model import GAtom
+    from .relaxed import _Prepared
+
+
+def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
+                actions: Sequence[tuple[frozenset[GAtom], frozenset[GAtom]]],
+                deadline: float | None = None, greatest: bool = True
+                ) -> tuple[int | None, list[list[int]]]:
+    """LM-cut (Helmert & Domshlak 2009) with unit costs for relaxed actions (pre, adds): its
+    value (None when the goal is relaxed-unreachable) and its cuts: each cut is a list of
+    indices into `actions`, and every
+    plan applies at least one action of every cut (a disjunctive action landmark). With unit
+    costs the cuts are pairwise disjoint, so their number is the value. Past `deadline` (a
+    `time.perf_counter()` value) it stops with the cuts found so far: each is a landmark
+    already, so their number is still an admissible bound. Of an action's preconditions of
+    maximal h_max, the cut goes behind the greatest atom (`greatest`) or the least: either
+    is LM-cut, and which gives the higher value depends on the task."""
+    start: GAtom = ("@init", ())
+    end: GAtom = ("@goal", ())
+    index = [i for i, (_pre, adds) in enumerate(actions) if adds]
+    acts = [(actions[i][0] | {start}, actions[i][1]) for i in index]
+    acts.append((frozenset(goal) | {start}, frozenset({end})))
+    # atoms as ints: an atom's number is its rank, ties between preconditions of equal h_max
+    # going to the greatest (or least) atom
+    pool: set[GAtom] = set(init) | {start}
+    for pre_atoms, adds in acts:
+        pool.update(pre_atoms)
+        pool.update(adds)
+    ids = {atom: r for r, atom in enumerate(sorted(pool, reverse=not greatest))}
+    n = len(ids)
+    pre = [[ids[a] for a in pre_atoms] for pre_atoms, _ in acts]
+    add = [[ids[a] for a in adds] for _, adds in acts]
+    by_pre: list[list[int]] = [[] for _ in range(n)]
+    by_add: list[list[int]] = [[] for _ in range(n)]
+    for i in range(len(acts)):
+        for a in pre[i]:
+            by_pre[a].append(i)
+        for a in add[i]:
+            by_add[a].append(i)
+    sources = sorted({ids[start]} | {ids[a] for a in init})
+    goal_id = ids[end]
+    cost = [1] * (len(acts) - 1) + [0]
+    unreached = 1 << 60
+    cuts: list[list[int]] = []
+    total = 0
+    while True:
+        if deadline is not None and total and time.perf_counter() > deadline:
+            return total, cuts
+        # h_max by a Dijkstra-like sweep: atoms leave the heap in order of their value, so
+        # an action's h_max is the value of the last of its preconditions to leave it
+        h = [unreached] * n
+        for a in sources:
+            h[a] = 0
+        waiting = [len(p) for p in pre]
+        heap = [(0, a) for a in sources]
+        done = bytearray(n)
+        while heap:
+            value, atom = heapq.heappop(heap)
+            if done[atom]:
+                continue
+            done[atom] = 1
+            for i in by_pre[atom]:
+                waiting[i] -= 1
+                if waiting[i] == 0:
+                    reach = value + cost[i]
+                    for b in add[i]:
+                        if reach < h[b]:
+                            h[b] = reach
+                            heapq.heappush(heap, (reach, b))
+        if h[goal_id] == unreached:
+            return (None if total == 0 else total), cuts
+        if h[goal_id] == 0:
+            return total, cuts
+        # precondition choice: a precondition of maximal h_max (only applicable actions
+        # have one that matters: the others are in no cut and move no atom into a zone; an
+        # applicable action's preconditions all have a value); -1 for the others
+        key = [(value << 30) + a for a, value in enumerate(h)]
+        choice = [max(p, key=key.__getitem__) if w == 0 else -1
+                  for p, w in zip(pre, waiting, strict=True)]
+        # goal zone: atoms from which the goal is reached by zero-cost edges
+        zone = bytearray(n)
+        zone[goal_id] = 1
+        todo = [goal_id]
+        while todo:
+            atom = todo.pop()
+            for i in by_add[atom]:
+                pick = choice[i]
+                if pick >= 0 and cost[i] == 0 and not zone[pick]:
+                    zone[pick] = 1
+                    todo.append(pick)
+        # atoms reachable from the start without entering the zone
+        by_choice: list[list[int]] = [[] for _ in range(n)]
+        for i, pick in enumerate(choice):
+            if pick >= 0:
+                by_choice[pick].append(i)
+        before = bytearray(n)
+        todo = [a for a in sources if not zone[a]]
+        for a in todo:
+            before[a] = 1
+        while todo:
+            atom = todo.pop()
+            for i in by_choice[atom]:
+                for b in add[i]:
+                    if not zone[b] and not before[b]:
+                        before[b] = 1
+                        todo.append(b)
+        cut = [i for i, pick in enumerate(choice)
+               if pick >= 0 and before[pick] and any(zone[b] for b in add[i])]
+        if not cut:
+            return total, cuts
+        m = min(cost[i] for i in cut)
+        if m <= 0:
+            return total, cuts
+        total += m
+        cuts.append([index[i] for i in cut if i < len(index)])
+        for i in cut:
+            cost[i] -= m
+
+
+@dataclass(frozen=True)
+class Landmarks:
+    """LM-cut of the initial state: `value`, an admissible lower bound on every plan's
+    length, and `cuts`, disjunctive action landmarks (every plan does at least one ground
+    action of every cut), as PDDL (name, arguments) pairs. Empty when the task was too big to
+    ground quickly."""
+
+    value: int = 0
+    cuts: tuple[tuple[GAtom, ...], ...] = ()
+
+
+def landmarks(domain_path: str | Path, problem_path: str | Path, *,
+              time_limit: float | None = None) -> Landmarks:
+    """LM-cut on the delete relaxation of the task (see `Landmarks`). With `time_limit`
+    (seconds), LM-cut stops after it with the cuts found so far (fewer, all valid)."""
+    deadline = None if time_limit is None else time.perf_counter() + time_limit
+    prepared = _prepare(read_task(domain_path, problem_path), True)
+    return _landmarks_of(prepared, deadline)
+
+
+def _landmarks_of(prepared: _Prepared, deadline: float | None) -> Landmarks:
+    """`landmarks` of a prepared task (sort inference on: the actions `load_pddl` uses)."""
+    goal, static, init = prepared.goal, prepared.static, prepared.init
+    if isinstance(goal, FFalse):
+        return Landmarks()
+    ground = prepared.ground
+    if ground is None:
+        return Landmarks()
+    relaxed: list[tuple[frozenset[GAtom], frozenset[GAtom]]] = []
+    owner: list[GAtom] = []
+    for g in ground:
+        parts = [eff for eff in g.effects if eff.adds]
+        if len(parts) == 1:
+            relaxed.append((g.pre | parts[0].cond, frozenset(parts[0].adds)))
+        elif parts:
+            # one relaxed action for all effects, their conditions dropped: one application
+            # pays for all of them (separate unit-cost parts would overcount, inadmissibly)
+            relaxed.append((g.pre, frozenset(a for eff in parts for a in eff.adds)))
+        else:
+            continue
+        owner.append(g.name)
+    reachable, goal_atoms = _required(goal, {}, static)
+    if not reachable:
+        return Landmarks()
+    # both tie-breakings, and the higher value: on the 128 tasks of the two benchmark
+    # suites the least atom won on 25 and lost on 17 (visitall p04 15 against 6, logistics
+    # 6-0 23 against 22; openstacks p04 7 against 11), at 2 ms a run on the IPC suite
+    value, cuts = _lmcut_cuts(init, goal_atoms, relaxed, deadline)
+    if value and (deadline is None or time.perf_counter() < deadline):
+        other, other_cuts = _lmcut_cuts(init, goal_atoms, relaxed, deadline, greatest=False)
+        if other is not None and other > value:
+            value, cuts = other, other_cuts
+    if not value:
+        return Landmarks()
+    # the counting constraint needs disjoint cuts; LM-cut's are (see `Landmarks`), and a
+    # cut that shared an action with an earlier one would be left out rather than trusted
+    kept: list[tuple[GAtom, ...]] = []
+    seen: set[GAtom] = set()
+    for cut in cuts:
+        names = tuple(sorted({owner[i] for i in cut}))
+        if not seen.intersection(names):
+            kept.append(names)
+            seen.update(names)
+    return Landmarks(value, tuple(kept))
+
+
+def lower_bound(domain_path: str | Path, problem_path: str | Path) -> int:
+    """An admissible lower bound on the length of every plan (LM-cut of the initial state on
+    the delete relaxation; 0 when the task is too large to ground quickly). Solving from
+    `min_horizon=lower_bound(...)` skips horizons that cannot have a plan."""
+    return landmarks(domain_path, problem_path).value

@@ -1,0 +1,90 @@
+"""`.sc` names for PDDL names (lower case, `_` for `-`, reserved words avoided), and the
+`NameMap` that turns plans back into PDDL."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+# Words that may not be used as `.sc` names (keywords, reserved situation symbols, and a few
+# words the ASP back end or the query language treats specially).
+RESERVED = frozenset(
+    "sort fluent action rigid shared poss do initially always goal causes if in forall exists "
+    "true false include s0 holds legal not".split()
+)
+
+
+def _sc_name(name: str) -> str:
+    text = name.lower().replace("-", "_")
+    text = re.sub(r"[^a-z0-9_]", "_", text)
+    return text
+
+
+class _Names:
+    """One namespace of `.sc` names: deterministic, collision-free, keyword-free."""
+
+    def __init__(self) -> None:
+        self.taken: set[str] = set(RESERVED)
+        self.by_key: dict[tuple[str, str], str] = {}
+
+    def get(self, category: str, pddl: str, prefix: str, suffix: str | None = None) -> str:
+        """The name for PDDL name `pddl` of `category` (the same for the same pair)."""
+        key = (category, pddl)
+        if key in self.by_key:
+            return self.by_key[key]
+        base = _sc_name(pddl)
+        if not base or not base[0].isalpha():
+            base = prefix + base
+        suffix = suffix or category
+        candidate = base
+        if candidate in self.taken:
+            candidate = f"{base}_{suffix}"
+        number = 2
+        while candidate in self.taken:
+            candidate = f"{base}_{suffix}{number}"
+            number += 1
+        self.taken.add(candidate)
+        self.by_key[key] = candidate
+        return candidate
+
+
+def _var_name(pddl: str, taken: set[str]) -> str:
+    base = _sc_name(pddl)
+    base = base[0].upper() + base[1:] if base and base[0].isalpha() else "V" + base
+    candidate = base
+    number = 2
+    while candidate in taken:
+        candidate = f"{base}{number}"
+        number += 1
+    taken.add(candidate)
+    return candidate
+
+
+@dataclass(frozen=True)
+class NameMap:
+    """How `.sc` names map back to PDDL names (for printing plans)."""
+
+    actions: tuple[tuple[str, str], ...] = ()  # sc -> pddl
+    objects: tuple[tuple[str, str], ...] = ()  # sc -> pddl
+
+    def action(self, sc: str) -> str:
+        return dict(self.actions).get(sc, sc)
+
+    def obj(self, sc: str) -> str:
+        return dict(self.objects).get(sc, sc)
+
+    def header_lines(self) -> list[str]:
+        lines = [f"%@pddl action {sc} {pddl}" for sc, pddl in self.actions]
+        lines += [f"%@pddl object {sc} {pddl}" for sc, pddl in self.objects if sc != pddl]
+        return lines
+
+    @staticmethod
+    def from_text(text: str) -> NameMap | None:
+        actions: list[tuple[str, str]] = []
+        objects: list[tuple[str, str]] = []
+        found = False
+        for match in re.finditer(r"^%@pddl (action|object) (\S+) (\S+)\s*$", text, re.M):
+            found = True
+            (actions if match.group(1) == "action" else objects).append(
+                (match.group(2), match.group(3)))
+        return NameMap(tuple(actions), tuple(objects)) if found else None

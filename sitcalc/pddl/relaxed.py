@@ -1,0 +1,235 @@
+"""The relaxed-reachability grounding of a simplified task (positive atoms of top-level
+conjunctions only) and the `_Prepared` task that the invariants, the no-op analysis and
+LM-cut all start from."""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import math
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from .model import FAnd, FAtom, FEq, FFalse, FImply, FNot, FOr, FQuant, FTrue, conjuncts
+from .simplify import _simplify_task
+
+if TYPE_CHECKING:
+    from .model import Formula, GAtom, Task, Term
+    from .simplify import _Action
+
+
+@dataclass(frozen=True)
+class _GroundEffect:
+    """One effect of a relaxed-ground action: its certain condition, adds and deletes."""
+
+    cond: frozenset[GAtom]  # fluent atoms certainly true when the effect fires
+    adds: tuple[GAtom, ...]
+    dels: tuple[GAtom, ...]
+    conditional: bool
+
+
+@dataclass(frozen=True)
+class _GroundAction:
+    """A relaxed-ground action: the atoms its precondition certainly needs, and its effects."""
+
+    pre: frozenset[GAtom]  # fluent atoms the precondition certainly requires
+    effects: tuple[_GroundEffect, ...]
+    name: GAtom = ("", ())  # the PDDL action name and its arguments
+
+
+class _TooBig(Exception):
+    pass
+
+
+def _term_value(term: Term, env: Mapping[str, str]) -> str:
+    return env[term[1]] if term[0] == "?" else term[1]
+
+
+def _static_truth(f: Formula, env: Mapping[str, str],
+                  static: Mapping[str, frozenset[tuple[str, ...]]]) -> bool | None:
+    """True/False when `f` is decided by static facts and equality alone, else None."""
+    if isinstance(f, FTrue):
+        return True
+    if isinstance(f, FFalse):
+        return False
+    if isinstance(f, FAtom) and f.pred in static:
+        return tuple(_term_value(a, env) for a in f.args) in static[f.pred]
+    if isinstance(f, FEq):
+        return _term_value(f.left, env) == _term_value(f.right, env)
+    if isinstance(f, FNot):
+        inner = _static_truth(f.body, env, static)
+        return None if inner is None else not inner
+    return None
+
+
+def _required(f: Formula, env: Mapping[str, str],
+              static: Mapping[str, frozenset[tuple[str, ...]]]
+              ) -> tuple[bool, frozenset[GAtom]]:
+    """(can be true, fluent atoms it certainly requires) of a ground formula. A universal
+    quantifier in the top conjunction counts as the conjunction of its instances (up to
+    `_FORALL_LIMIT` of them; a larger one requires nothing)."""
+    atoms: set[GAtom] = set()
+    for c in conjuncts(f):
+        if isinstance(c, FQuant) and c.kind == "forall":
+            names = [v for v, _ in c.vars]
+            domains = [sorted(d) for _, d in c.vars]
+            if math.prod(len(d) for d in domains) > _FORALL_LIMIT:
+                continue
+            for values in itertools.product(*domains):
+                inner = {**env, **dict(zip(names, values, strict=True))}
+                possible, needed = _required(c.body, inner, static)
+                if not possible:
+                    return False, frozenset()
+                atoms |= needed
+            continue
+        truth = _static_truth(c, env, static)
+        if truth is False:
+            return False, frozenset()
+        if truth is None and isinstance(c, FAtom):
+            atoms.add((c.pred, tuple(_term_value(a, env) for a in c.args)))
+    return True, frozenset(atoms)
+
+
+_FORALL_LIMIT = 10_000  # instances of a universal quantifier `_required` expands
+
+
+def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[tuple[str, ...]]],
+                    init: Iterable[GAtom], limit: int = 20_000,
+                    work: int = 1_000_000) -> list[_GroundAction]:
+    """The ground actions relaxed reachability allows (positive fluent atoms of the
+    precondition's top conjunction must be reachable; everything else is ignored, which
+    over-approximates). Raises _TooBig past `limit` ground actions or `work` bindings
+    enumerated (a count, not a time, so that the translation stays deterministic)."""
+    budget = [work]
+    reached: set[GAtom] = set(init)
+    by_pred: dict[str, set[tuple[str, ...]]] = {}
+    for pred, args in reached:
+        by_pred.setdefault(pred, set()).add(args)
+    done: dict[tuple[str, tuple[str, ...]], _GroundAction] = {}
+
+    def bindings(action: _Action) -> Iterator[dict[str, str]]:
+        domains = dict(action.params)
+        atoms = [c for c in conjuncts(action.pre) if isinstance(c, FAtom)]
+        atoms.sort(key=lambda a: (a.pred not in static, -len(a.args)))
+
+        def extend(i: int, env: dict[str, str]) -> Iterator[dict[str, str]]:
+            if i == len(atoms):
+                rest = [p for p, _ in action.params if p not in env]
+                for values in itertools.product(*(sorted(domains[p]) for p in rest)):
+                    yield {**env, **dict(zip(rest, values, strict=True))}
+                return
+            atom = atoms[i]
+            pool = static[atom.pred] if atom.pred in static else by_pred.get(atom.pred, set())
+            for fact in sorted(pool):
+                new = dict(env)
+                for (kind, name), value in zip(atom.args, fact, strict=True):
+                    if kind == "c":
+                        if name != value:
+                            break
+                    elif name in new:
+                        if new[name] != value:
+                            break
+                    elif value in domains[name]:
+                        new[name] = value
+                    else:
+                        break
+                else:
+                    yield from extend(i + 1, new)
+
+        yield from extend(0, {})
+
+    # semi-naive at the level of predicates: an action is enumerated again only when a
+    # predicate it reads (in its precondition or an effect condition) got new atoms since
+    version: dict[str, int] = {}
+    reads = [sorted(_predicates_of(a.pre).union(*(_predicates_of(e.cond) for e in a.effects)))
+             for a in actions]
+    last: list[tuple[int, ...] | None] = [None] * len(actions)
+    changed = True
+    while changed:
+        changed = False
+        for number, action in enumerate(actions):
+            now = tuple(version.get(pred, 0) for pred in reads[number])
+            if now == last[number]:
+                continue
+            last[number] = now
+            for env in bindings(action):
+                budget[0] -= 1
+                if budget[0] < 0:
+                    raise _TooBig
+                key = (action.name, tuple(env[p] for p, _ in action.params))
+                ground = done.get(key)
+                if ground is None:
+                    possible, pre = _required(action.pre, env, static)
+                    if not possible:
+                        continue
+                    effects = []
+                    for eff in action.effects:
+                        names = [v for v, _ in eff.vars]
+                        for values in itertools.product(*(sorted(d) for _, d in eff.vars)):
+                            inner = {**env, **dict(zip(names, values, strict=True))}
+                            fires, cond = _required(eff.cond, inner, static)
+                            if not fires:
+                                continue
+                            adds = tuple((x.pred, tuple(_term_value(a, inner) for a in x.args))
+                                         for x in eff.literals if x.positive)
+                            dels = tuple((x.pred, tuple(_term_value(a, inner) for a in x.args))
+                                         for x in eff.literals if not x.positive)
+                            conditional = bool(eff.vars) or not isinstance(eff.cond, FTrue)
+                            effects.append(_GroundEffect(cond, adds, dels, conditional))
+                    ground = _GroundAction(pre, tuple(effects), key)
+                    done[key] = ground
+                    if len(done) > limit:
+                        raise _TooBig
+                for eff in ground.effects:
+                    if not eff.cond <= reached:
+                        continue
+                    for atom in eff.adds:
+                        if atom not in reached:
+                            reached.add(atom)
+                            by_pred.setdefault(atom[0], set()).add(atom[1])
+                            version[atom[0]] = version.get(atom[0], 0) + 1
+                            changed = True
+    return [done[key] for key in sorted(done)]
+
+
+def _predicates_of(f: Formula) -> set[str]:
+    """Every predicate an atom of `f` names, at any depth."""
+    if isinstance(f, FAtom):
+        return {f.pred}
+    if isinstance(f, FNot | FQuant):
+        return _predicates_of(f.body)
+    if isinstance(f, FAnd | FOr):
+        return set().union(*(_predicates_of(p) for p in f.parts))
+    if isinstance(f, FImply):
+        return _predicates_of(f.left) | _predicates_of(f.right)
+    return set()
+
+
+@dataclass
+class _Prepared:
+    """A task read and simplified, with its relaxed grounding (computed once): what the
+    translation's invariants and LM-cut both start from."""
+
+    task: Task
+    actions: list[_Action]
+    goal: Formula
+    static_names: set[str]
+    notes: list[str]
+    static: dict[str, frozenset[tuple[str, ...]]]
+    init: frozenset[GAtom]  # the atoms of the initial state that are not static
+
+    @functools.cached_property
+    def ground(self) -> list[_GroundAction] | None:
+        """The relaxed grounding (`_ground_relaxed`), or None when it is too big."""
+        try:
+            return _ground_relaxed(self.actions, self.static, self.init)
+        except _TooBig:
+            return None
+
+
+def _prepare(task: Task, infer_sorts: bool) -> _Prepared:
+    actions, goal, static_names, notes = _simplify_task(task, infer_sorts)
+    static = {p: frozenset(args for name, args in task.init if name == p) for p in static_names}
+    init = frozenset(a for a in task.init if a[0] not in static)
+    return _Prepared(task, actions, goal, static_names, notes, static, init)

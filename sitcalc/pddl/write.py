@@ -1,0 +1,718 @@
+"""Writing the `.sc` theory of a prepared task: sorts, rigids, fluents, actions with their
+`poss` and effect axioms, the initial situation, state invariants and goals, with the
+optional symmetry breaking and no-op guards of the planning translation."""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from .invariants import find_invariants
+from .model import (
+    TRUE,
+    CondEffect,
+    FAnd,
+    FAtom,
+    FEq,
+    FFalse,
+    FImply,
+    FNot,
+    FOr,
+    FQuant,
+    FTrue,
+    conjuncts,
+)
+from .names import NameMap, _Names, _sc_name, _var_name
+from .noops import noop_cases
+
+if TYPE_CHECKING:
+    from .invariants import Invariant, _Part
+    from .model import Formula, Term
+    from .relaxed import _Prepared
+    from .simplify import _Action
+
+
+@dataclass(frozen=True)
+class Translation:
+    """What `translate_full` returns: the `.sc` text, the name map back to PDDL, warnings,
+    notes and the prepared task LM-cut reads."""
+
+    text: str
+    names: NameMap
+    warnings: tuple[str, ...]
+    static_predicates: tuple[str, ...]
+    notes: tuple[str, ...]
+    predicates: tuple[tuple[str, str], ...] = ()  # PDDL predicate -> its .sc fluent/rigid
+    # the task read, simplified and relaxed-ground (with sort inference), for LM-cut
+    prepared: _Prepared | None = field(default=None, repr=False, compare=False)
+
+
+class _Writer:
+    def __init__(self, prepared: _Prepared, domain_file: str, problem_file: str,
+                 invariants: bool = True, symmetry: bool = False,
+                 noops: bool = False) -> None:
+        self.prepared = prepared  # its relaxed grounding is shared with LM-cut
+        task, actions, goal = prepared.task, prepared.actions, prepared.goal
+        static, notes = prepared.static_names, prepared.notes
+        self.want_invariants = invariants
+        self.want_symmetry = symmetry
+        self.want_noops = noops  # leave out no-op instances (`noop_cases`)
+        self.symmetry_clauses: dict[str, list[str]] = {}  # action -> poss conjuncts
+        self.symmetric_pairs: list[tuple[str, str]] = []
+        self.invariants: list[Invariant] = []
+        self.task = task
+        self.actions = actions
+        self.goal = goal
+        self.static = static
+        self.notes = list(notes)
+        self.domain_file = domain_file
+        self.problem_file = problem_file
+        self.names = _Names()
+        # usage sets per predicate position
+        self.usage: dict[str, list[list[frozenset[str]]]] = {}
+        self.read: set[str] = set()
+        self.set_names: dict[frozenset[str], str] = {}
+        self.sort_decls: list[tuple[str, str]] = []  # (name, expression), in order
+        self.declared_sorts: set[str] = set()
+        self.type_sort: dict[str, str] = {}
+        self.context = "goal"
+
+    # ----------------------------------------------------------------- usages
+
+    def _term_set(self, term: Term, env: Mapping[str, frozenset[str]]) -> frozenset[str]:
+        return frozenset((term[1],)) if term[0] == "c" else env[term[1]]
+
+    def _use_atom(self, pred: str, args: tuple[Term, ...], env: Mapping[str, frozenset[str]]
+                  ) -> None:
+        slots = self.usage.setdefault(pred, [[] for _ in args])
+        for i, a in enumerate(args):
+            s = self._term_set(a, env)
+            if s not in slots[i]:
+                slots[i].append(s)
+
+    def _use_formula(self, f: Formula, env: Mapping[str, frozenset[str]]) -> None:
+        if isinstance(f, FAtom):
+            self.read.add(f.pred)
+            self._use_atom(f.pred, f.args, env)
+        elif isinstance(f, FNot):
+            self._use_formula(f.body, env)
+        elif isinstance(f, FAnd | FOr):
+            for p in f.parts:
+                self._use_formula(p, env)
+        elif isinstance(f, FImply):
+            self._use_formula(f.left, env)
+            self._use_formula(f.right, env)
+        elif isinstance(f, FQuant):
+            inner = dict(env)
+            inner.update(f.vars)
+            self._use_formula(f.body, inner)
+
+    def collect_usage(self) -> None:
+        for a in self.actions:
+            env = dict(a.params)
+            self._use_formula(a.pre, env)
+            for eff in a.effects:
+                inner = dict(env)
+                inner.update(eff.vars)
+                self._use_formula(eff.cond, inner)
+        self._use_formula(self.goal, {})
+        # written predicates that something reads: their effect literals count too
+        for a in self.actions:
+            env = dict(a.params)
+            for eff in a.effects:
+                inner = dict(env)
+                inner.update(eff.vars)
+                for lit in eff.literals:
+                    if lit.pred in self.read:
+                        self._use_atom(lit.pred, lit.args, inner)
+        for a in self.actions:
+            kept = []
+            for eff in a.effects:
+                lits = tuple(x for x in eff.literals if x.pred in self.read)
+                if lits:
+                    kept.append(CondEffect(eff.vars, eff.cond, lits))
+            a.effects = kept
+        mentioned: set[str] = set()
+        for action in self.task.actions:
+            mentioned |= {pred for pred, _ in _atoms_of(action.pre)}
+            for eff in action.effects:
+                mentioned |= {pred for pred, _ in _atoms_of(eff.cond)}
+        mentioned |= {pred for pred, _ in _atoms_of(self.task.goal)}
+        for p in self.task.predicates:
+            if p in self.read:
+                continue
+            if p in self.static and p in mentioned:
+                self.notes.append(f"static predicate {p}: every use is decided by the "
+                                  "parameter sorts or the initial state, so it is not declared")
+            else:
+                self.notes.append(f"predicate {p} is not declared: no precondition, effect "
+                                  "condition or goal reads it")
+
+    # ----------------------------------------------------------------- sorts
+
+    def _assign_names(self) -> None:
+        """Reserve names: predicates, actions, objects (in that order), and within each,
+        first the PDDL names that are valid `.sc` names as they stand, so that a name that
+        needs no change keeps it and a mapped name gives way on a clash."""
+        entries = [("pred", p, "p_") for p in self.task.predicates if p in self.read]
+        entries += [("act", a.name, "a_") for a in self.actions]
+        entries += [("obj", o, "o_") for o in self.task.objects]
+        for category, name, prefix in entries:
+            if _sc_name(name) == name and name[0].isalpha() and name not in self.names.taken:
+                self.names.get(category, name, prefix)
+        for category, name, prefix in entries:
+            self.names.get(category, name, prefix)
+
+    def obj(self, o: str) -> str:
+        return self.names.get("obj", o, "o_")
+
+    def _declare(self, name: str, expr: str) -> str:
+        if name not in self.declared_sorts:
+            self.declared_sorts.add(name)
+            self.sort_decls.append((name, expr))
+        return name
+
+    def _set_literal(self, objs: frozenset[str]) -> str:
+        order = {o: i for i, o in enumerate(self.task.objects)}
+        return "{" + ", ".join(self.obj(o) for o in sorted(objs, key=order.__getitem__)) + "}"
+
+    def _type_name(self, t: str) -> str:
+        """Declare the sort of PDDL type `t` (and the subtypes it is made of)."""
+        if t in self.type_sort:
+            return self.type_sort[t]
+        name = self.names.get("sort", t, "t_")
+        self.type_sort[t] = name
+        if t == "object":
+            parts_types = [u for u in self.task.types
+                           if not (self.task.type_parents.get(u, set()) - {"object"})]
+            direct = frozenset(o for o, tags in self.task.object_types.items()
+                               if tags == {"object"})
+        else:
+            parts_types = [u for u in self.task.types if t in self.task.type_parents.get(u, ())]
+            direct = frozenset(o for o, tags in self.task.object_types.items() if t in tags)
+        parts: list[str] = []
+        covered: set[str] = set()
+        for u in parts_types:
+            objs = self.task.type_objects(u)
+            if objs and not objs <= covered:
+                parts.append(self._type_name(u))
+                covered |= objs
+        rest = direct - covered
+        if rest or not parts:
+            parts.append(self._set_literal(rest))
+        self._declare(name, " + ".join(parts))
+        return name
+
+    def sort_of(self, objs: frozenset[str], hint: str) -> str:
+        """The name of a sort holding exactly `objs` (declaring it when needed)."""
+        if objs in self.set_names:
+            return self.set_names[objs]
+        for t in self.task.types + ["object"]:
+            if (t == "object" or t in self.task.type_parents) \
+                    and self.task.type_objects(t) == objs:
+                name = self._type_name(t)
+                self.set_names[objs] = name
+                return name
+        for p in self.task.predicates:
+            if p in self.static and self.task.predicates[p].arity == 1:
+                facts = frozenset(args[0] for name, args in self.task.init if name == p)
+                if facts == objs:
+                    name = self.names.get("guard", p + "_objs" if p in self.read else p, "t_",
+                                          "sort")
+                    self.set_names[objs] = name
+                    return self._declare(name, self._set_literal(objs))
+        # a hint already names another set (two swappable parameters of one action, two
+        # maximal usages of one predicate): number it, or both sets would get one name
+        base, number = hint, 2
+        while ("fresh", hint) in self.names.by_key:
+            hint = f"{base}{number}"
+            number += 1
+        name = self.names.get("fresh", hint, "t_", "sort")
+        self.set_names[objs] = name
+        return self._declare(name, self._set_literal(objs))
+
+    def position_sort(self, pred: str, index: int) -> str:
+        usages = self.usage[pred][index]
+        union = frozenset().union(*usages)
+        if union in self.set_names:
+            return self.set_names[union]
+        for t in self.task.types + ["object"]:
+            if self.task.type_objects(t) == union:
+                return self.sort_of(union, pred)
+        maximal = [s for s in usages if not any(s < other for other in usages)]
+        maximal = list(dict.fromkeys(maximal))
+        singletons = frozenset().union(*(s for s in maximal if len(s) == 1 and s not in
+                                         self.set_names))
+        named = [s for s in maximal if s in self.set_names or len(s) > 1]
+        parts = [self.set_names[s] if s in self.set_names else self.sort_of(s, f"{pred}_set")
+                 for s in named]
+        rest = singletons - frozenset().union(*named) if named else singletons
+        if rest:
+            parts.append(self._set_literal(rest))
+        if len(parts) == 1 and not rest:
+            return parts[0]
+        name = self.names.get("fresh", f"{pred}_arg{index + 1}", "t_", "sort")
+        self.set_names[union] = name
+        return self._declare(name, " + ".join(parts))
+
+    # ----------------------------------------------------------------- formulas
+
+    def term(self, t: Term, vmap: Mapping[str, str]) -> str:
+        return vmap[t[1]] if t[0] == "?" else self.obj(t[1])
+
+    def atom(self, pred: str, args: tuple[Term, ...], vmap: Mapping[str, str]) -> str:
+        name = self.names.get("pred", pred, "p_")
+        if not args:
+            return name
+        return f"{name}(" + ", ".join(self.term(a, vmap) for a in args) + ")"
+
+    # precedence: 0 <->, 1 ->, 2 |, 3 &, 4 ~ and atoms
+    def formula(self, f: Formula, vmap: dict[str, str], taken: set[str], ctx: int = 0) -> str:
+        if isinstance(f, FTrue):
+            return "true"
+        if isinstance(f, FFalse):
+            return "false"
+        if isinstance(f, FAtom):
+            return self.atom(f.pred, f.args, vmap)
+        if isinstance(f, FEq):
+            return f"{self.term(f.left, vmap)} = {self.term(f.right, vmap)}"
+        if isinstance(f, FNot):
+            if isinstance(f.body, FEq):
+                return f"{self.term(f.body.left, vmap)} != {self.term(f.body.right, vmap)}"
+            return "~" + self.formula(f.body, vmap, taken, 4)
+        if isinstance(f, FAnd):
+            text = " & ".join(self.formula(p, vmap, taken, 4) for p in f.parts)
+            return f"({text})" if ctx > 3 else text
+        if isinstance(f, FOr):
+            text = " | ".join(self.formula(p, vmap, taken, 3) for p in f.parts)
+            return f"({text})" if ctx > 2 else text
+        if isinstance(f, FImply):
+            text = (self.formula(f.left, vmap, taken, 2) + " -> "
+                    + self.formula(f.right, vmap, taken, 2))
+            return f"({text})" if ctx > 1 else text
+        if isinstance(f, FQuant):
+            inner = dict(vmap)
+            decls = []
+            for v, objs in f.vars:
+                name = _var_name(v, taken)
+                inner[v] = name
+                decls.append(f"{name}: {self.sort_of(objs, f'{self.context}_{v}')}")
+            text = f"{f.kind} {', '.join(decls)}. " + self.formula(f.body, inner, taken, 0)
+            return f"({text})" if ctx > 0 else text
+        raise AssertionError(f)
+
+    # ----------------------------------------------------------------- the theory
+
+    def write(self) -> tuple[str, NameMap]:
+        self.collect_usage()
+        self._assign_names()
+        task = self.task
+        # resolve every sort before writing anything (declarations come first in the text)
+        action_sorts: dict[str, list[str]] = {}
+        for a in self.actions:
+            declared = []
+            for p, objs in a.params:
+                declared.append(self.sort_of(objs, f"{a.name}_{p}"))
+            action_sorts[a.name] = declared
+        read_preds = [p for p in task.predicates if p in self.read]
+        pred_sorts: dict[str, list[str]] = {}
+        for p in read_preds:
+            pred_sorts[p] = [self.position_sort(p, i) for i in range(task.predicates[p].arity)]
+        # quantifier and effect-variable sorts are declared while writing the axioms: write
+        # them into a buffer first
+        symmetry_decls = self._symmetry(pred_sorts) if self.want_symmetry else []
+        body: list[str] = []
+        for a in self.actions:
+            body.extend(self._action_text(a, pred_sorts))
+        self.context = "goal"
+        goal_taken = {"S"}
+        goal_lines = [f"goal {self.formula(c, {}, goal_taken)}."
+                      for c in (conjuncts(self.goal) or [TRUE])]
+
+        out: list[str] = []
+        out.append(f"% Translated by cpmp from {Path(self.domain_file).name} "
+                   f"(domain {task.domain_name}) and {Path(self.problem_file).name} "
+                   f"(problem {task.problem_name}).")
+        out.append("% PDDL names of the actions and objects whose .sc name differs "
+                   "(for IPC plans):")
+        names = NameMap(
+            tuple((self.names.get("act", a.name, "a_"), a.name) for a in self.actions),
+            tuple((self.obj(o), o) for o in task.objects if self.obj(o) != o),
+        )
+        out.extend(names.header_lines())
+        for note in self.notes:
+            out.append(f"% {note}")
+        out.append("")
+        out.append("% ---- sorts (PDDL types, and the objects a parameter can take)")
+        for name, expr in self.sort_decls:
+            out.append(f"sort {name} = {expr}.")
+        out.append("")
+        static_read = [p for p in read_preds if p in self.static]
+        if static_read:
+            out.append("% ---- static predicates (no action changes them)")
+            for p in static_read:
+                out.append(self._decl("rigid", p, pred_sorts[p]))
+                facts = self._facts(p, pred_sorts[p])
+                for chunk in _chunks(facts, 6):
+                    out.append("  ".join(f"{x}." for x in chunk))
+            out.append("")
+        if symmetry_decls:
+            out.append("% ---- interchangeable objects (swapping two changes no static fact "
+                       "and not the goal)")
+            out.extend(symmetry_decls)
+            out.append("")
+        fluents = [p for p in read_preds if p not in self.static]
+        if fluents:
+            out.append("% ---- fluents")
+            for p in fluents:
+                out.append(self._decl("fluent", p, pred_sorts[p]))
+            out.append("")
+        out.append("% ---- actions")
+        for a in self.actions:
+            out.append(self._decl("action", a.name, action_sorts[a.name], "act"))
+        out.append("")
+        out.extend(body)
+        out.append("% ---- initial situation (closed world: every other fluent is false)")
+        for p in fluents:
+            facts = self._facts(p, pred_sorts[p])
+            if facts:
+                out.append("initially " + " & ".join(facts) + ".")
+        out.append("")
+        inv_lines = self._invariant_lines()
+        if inv_lines:
+            out.append("% ---- state invariants: true in every reachable state (checked by "
+                       "induction over the")
+            out.append("% actions), so they change no plan; they let the solver refute short "
+                       "horizons early")
+            out.extend(inv_lines)
+            out.append("")
+        out.append("% ---- goal")
+        out.extend(goal_lines)
+        return "\n".join(out) + "\n", names
+
+    # ----------------------------------------------------------------- symmetry
+
+    def _swap_formula(self, f: Formula, a: str, b: str) -> Formula:
+        def term(t: Term) -> Term:
+            if t[0] == "c" and t[1] in (a, b):
+                return ("c", b if t[1] == a else a)
+            return t
+
+        if isinstance(f, FAtom):
+            return FAtom(f.pred, tuple(term(x) for x in f.args))
+        if isinstance(f, FEq):
+            return FEq(term(f.left), term(f.right))
+        if isinstance(f, FNot):
+            return FNot(self._swap_formula(f.body, a, b))
+        if isinstance(f, FAnd):
+            return FAnd(tuple(self._swap_formula(x, a, b) for x in f.parts))
+        if isinstance(f, FOr):
+            return FOr(tuple(self._swap_formula(x, a, b) for x in f.parts))
+        if isinstance(f, FImply):
+            return FImply(self._swap_formula(f.left, a, b), self._swap_formula(f.right, a, b))
+        if isinstance(f, FQuant):
+            return FQuant(f.kind, f.vars, self._swap_formula(f.body, a, b))
+        return f
+
+    def _symmetric_pairs(self, limit: int = 2000) -> list[tuple[str, str]]:
+        """Pairs (o, o') of objects, o first in the problem's order, that the task cannot tell
+        apart except by the initial state: same types, not domain constants, swapping them
+        maps the static facts and the goal onto themselves."""
+        task = self.task
+        static_facts = {p: frozenset(args for name, args in task.init if name == p)
+                        for p in self.static}
+        mentions: dict[str, list[tuple[str, tuple[str, ...]]]] = {}
+        for p, facts in static_facts.items():
+            for args in facts:
+                for o in set(args):
+                    mentions.setdefault(o, []).append((p, args))
+        goal_parts = frozenset(conjuncts(self.goal))
+        groups: dict[frozenset[str], list[str]] = {}
+        for o in task.objects:
+            if o not in task.constants:
+                groups.setdefault(frozenset(task.object_types[o]), []).append(o)
+        pairs: list[tuple[str, str]] = []
+        for members in groups.values():
+            for i, a in enumerate(members):
+                for b in members[i + 1:]:
+                    swap = {a: b, b: a}
+                    ok = True
+                    for p, args in mentions.get(a, []) + mentions.get(b, []):
+                        if tuple(swap.get(x, x) for x in args) not in static_facts[p]:
+                            ok = False
+                            break
+                    if ok and frozenset(conjuncts(self._swap_formula(self.goal, a, b))) \
+                            != goal_parts:
+                        ok = False
+                    if ok:
+                        pairs.append((a, b))
+                        if len(pairs) > limit:
+                            return []
+        return pairs
+
+    def _symmetry(self, pred_sorts: Mapping[str, list[str]]) -> list[str]:
+        """Declarations for symmetry breaking; fills `symmetry_clauses` (poss conjuncts)."""
+        pairs = self._symmetric_pairs()
+        if not pairs:
+            return []
+        paired = {o for pair in pairs for o in pair}
+        fluents = [p for p in self.task.predicates if p in self.read and p not in self.static]
+        members = {p: [self._sort_members(s) for s in pred_sorts[p]] for p in fluents}
+        plans: list[tuple[_Action, int, frozenset[str]]] = []
+        for a in self.actions:
+            for i, (_p, dom) in enumerate(a.params):
+                cls = dom & paired
+                if not any(x in dom and y in dom for x, y in pairs):
+                    continue
+                # every fluent position the clause mentions must hold the whole parameter
+                # range, or the .sc reading (a variable ranges over the intersection of the
+                # positions it fills) would narrow the action
+                if all(not (m & cls) or dom <= m for p in fluents for m in members[p]):
+                    plans.append((a, i, dom))
+        if not plans:
+            return []
+        self.symmetric_pairs = pairs
+        sw_objs = frozenset().union(*(dom for _a, _i, dom in plans))
+        sw_sort = self.sort_of(sw_objs, "swappable_objects")
+        rigid = self.names.get("symmetry", "swappable", "p_", "pred")
+        for a, i, dom in plans:
+            self.symmetry_clauses.setdefault(a.name, []).append(
+                self._symmetry_clause(a, i, dom, rigid, fluents, members, paired))
+        facts = [f"{rigid}({self.obj(x)}, {self.obj(y)})." for x, y in pairs
+                 if x in sw_objs and y in sw_objs]
+        lines = [f"rigid {rigid}({sw_sort}, {sw_sort})."]
+        lines += ["  ".join(chunk) for chunk in _chunks(facts, 6)]
+        return lines
+
+    def _symmetry_clause(self, a: _Action, index: int, dom: frozenset[str], rigid: str,
+                         fluents: Sequence[str], members: Mapping[str, list[frozenset[str]]],
+                         paired: frozenset[str] | set[str]) -> str:
+        taken = {"S"}
+        vmap = {p: _var_name(p, taken) for p, _ in a.params}
+        x = vmap[a.params[index][0]]
+        o = _var_name("o", taken)
+        cls = dom & frozenset(paired)
+        conds = [f"{rigid}({o}, {x})"]
+        for j in range(index):
+            if a.params[j][1] & cls:
+                conds.append(f"{o} != {vmap[a.params[j][0]]}")
+        for p in fluents:
+            q = [k for k, m in enumerate(members[p]) if m & cls]
+            if not q:
+                continue
+            patterns: list[tuple[str, ...]] = []
+            for labels in itertools.product(("O", "X", "_"), repeat=len(q)):
+                if "O" not in labels and "X" not in labels:
+                    continue
+                mirror = tuple({"O": "X", "X": "O"}.get(lab, lab) for lab in labels)
+                if mirror in patterns or labels in patterns:
+                    continue
+                patterns.append(labels)
+            for labels in patterns:
+                names: list[str] = []
+                decls: list[str] = []
+                guards: list[str] = []
+                left: list[str] = []
+                right: list[str] = []
+                for k in range(len(members[p])):
+                    if k in q and labels[q.index(k)] != "_":
+                        lab = labels[q.index(k)]
+                        left.append(o if lab == "O" else x)
+                        right.append(x if lab == "O" else o)
+                        continue
+                    v = _var_name("v", taken)
+                    names.append(v)
+                    decls.append(f"{v}: {self.sort_of(members[p][k], f'{p}_arg{k + 1}')}")
+                    if k in q:
+                        guards += [f"{v} != {o}", f"{v} != {x}"]
+                    left.append(v)
+                    right.append(v)
+                pred = self.names.get("pred", p, "p_")
+                body = f"({pred}({', '.join(left)}) <-> {pred}({', '.join(right)}))"
+                if guards:
+                    body = f"({' & '.join(guards)} -> {body})"
+                if decls:
+                    body = f"(forall {', '.join(decls)}. {body})"
+                conds.append(body)
+        return f"~(exists {o}: {self.sort_of(cls, f'{a.name}_swappable')}. {' & '.join(conds)})"
+
+    def _invariant_lines(self) -> list[str]:
+        if not self.want_invariants:
+            return []
+        fluents = {p: self.task.predicates[p].arity for p in self.task.predicates
+                   if p in self.read and p not in self.static}
+        ground = self.prepared.ground
+        if ground is not None:  # None: too big to ground
+            self.invariants = find_invariants(ground, self.task.init, fluents)
+        lines: list[str] = []
+        seen: set[str] = set()
+        for inv in self.invariants:
+            k = len(inv[0].params)
+            params = ["X", "Y", "Z", "W"][:k] if k <= 4 else [f"X{i + 1}" for i in range(k)]
+
+            def atom(part: _Part, counted: str, params: list[str] = params) -> str:
+                args: list[Term] = [("?", "")] * self.task.predicates[part.pred].arity
+                for value, position in zip(params, part.params, strict=True):
+                    args[position] = ("?", value)
+                if part.counted is not None:
+                    args[part.counted] = ("?", counted)
+                return self.atom(part.pred, tuple(args), {v: v for v in params + ["C", "D"]})
+
+            for i, first in enumerate(inv):
+                for second in inv[i:]:
+                    if first is second:
+                        if first.counted is None:
+                            continue
+                        text = f"always {atom(first, 'C')} & {atom(first, 'D')} -> C = D."
+                    elif any(not self._position_objects(first.pred, a)
+                             & self._position_objects(second.pred, b)
+                             for a, b in zip(first.params, second.params, strict=True)):
+                        # no object fills both positions (driverlog: driving(X, C) of a
+                        # driver and in(X, D) of a package): the pair says nothing
+                        continue
+                    else:
+                        text = f"always ~({atom(first, 'C')} & {atom(second, 'D')})."
+                    if text not in seen:
+                        seen.add(text)
+                        lines.append(text)
+        return lines
+
+    def _position_objects(self, pred: str, index: int) -> frozenset[str]:
+        """The objects argument `index` of fluent `pred` ranges over in the translation."""
+        return self._sort_members(self.position_sort(pred, index))
+
+    def _decl(self, keyword: str, pred: str, sorts: Sequence[str], category: str = "pred"
+              ) -> str:
+        name = self.names.get(category, pred, "p_" if category == "pred" else "a_")
+        return f"{keyword} {name}({', '.join(sorts)})." if sorts else f"{keyword} {name}."
+
+    def _facts(self, pred: str, sorts: Sequence[str]) -> list[str]:
+        members = [self._sort_members(s) for s in sorts]
+        order = {o: i for i, o in enumerate(self.task.objects)}
+        rows = sorted((args for name, args in self.task.init if name == pred),
+                      key=lambda args: [order[a] for a in args])
+        out = []
+        for args in rows:
+            if all(a in m for a, m in zip(args, members, strict=True)):
+                out.append(self.atom(pred, tuple(("c", a) for a in args), {}))
+        return out
+
+    def _sort_members(self, name: str) -> frozenset[str]:
+        for objs, n in self.set_names.items():
+            if n == name:
+                return objs
+        for t, n in self.type_sort.items():
+            if n == name:
+                return self.task.type_objects(t)
+        raise AssertionError(name)
+
+    def _action_text(self, a: _Action, pred_sorts: Mapping[str, list[str]]) -> list[str]:
+        self.context = a.name
+        out = [f"% {a.name}"]
+        taken = {"S"}
+        vmap = {p: _var_name(p, taken) for p, _ in a.params}
+        name = self.names.get("act", a.name, "a_")
+        head = f"{name}({', '.join(vmap[p] for p, _ in a.params)})" if a.params else name
+        clauses = self.symmetry_clauses.get(a.name, [])
+        cases = noop_cases(a.params, a.pre, a.effects) if self.want_noops else []
+        noops = self._noop_guards(cases, vmap)
+        if cases:
+            where = " or ".join(" & ".join(f"{self.term(x, vmap)} = {self.term(y, vmap)}"
+                                           for x, y in case) for case in cases)
+            out.append(f"% no-op instances left out: {'always' if not where else 'with ' + where}"
+                       " it changes nothing, and")
+            out.append("% no shortest plan has a step that changes nothing")
+        if clauses:
+            out.append("% symmetry breaking: in a state that swapping two interchangeable "
+                       "objects O < X leaves")
+            out.append("% unchanged, only the action with O (not X) at the first place either "
+                       "occurs is kept")
+        if clauses or noops:
+            parts = [] if isinstance(a.pre, FTrue) else [
+                self.formula(a.pre, dict(vmap), set(taken), 3)]
+            out.append(f"poss({head}, S) <-> {' & '.join(parts + noops + clauses)}.")
+        elif not isinstance(a.pre, FTrue):
+            out.append(f"poss({head}, S) <-> {self.formula(a.pre, dict(vmap), set(taken))}.")
+        env = dict(a.params)
+        for eff in a.effects:
+            etaken = set(taken)
+            emap = dict(vmap)
+            inner = dict(env)
+            inner.update(eff.vars)
+            lit_vars = {x[1] for lit in eff.literals for x in lit.args if x[0] == "?"}
+            free = [(v, objs) for v, objs in eff.vars if v in lit_vars]
+            only_cond = tuple((v, objs) for v, objs in eff.vars if v not in lit_vars)
+            cond = eff.cond
+            if only_cond:
+                cond = FQuant("exists", only_cond, cond)
+            for v, _objs in free:
+                emap[v] = _var_name(v, etaken)
+            guards: list[str] = []
+            for v, objs in free:
+                implied = self._implied_range(v, eff, pred_sorts)
+                if implied != objs:
+                    guards.append(f"{emap[v]} in {self.sort_of(objs, f'{a.name}_{v}')}")
+            lits = " & ".join(("" if lit.positive else "~") + self.atom(lit.pred, lit.args, emap)
+                              for lit in eff.literals)
+            cond_text = "" if isinstance(cond, FTrue) else self.formula(cond, emap, etaken, 4)
+            conds = guards + ([cond_text] if cond_text else [])
+            suffix = f" if {' & '.join(conds)}" if conds else ""
+            out.append(f"{head} causes {lits}{suffix}.")
+        out.append("")
+        return out
+
+    def _noop_guards(self, cases: Sequence[tuple[tuple[Term, Term], ...]],
+                     vmap: Mapping[str, str]) -> list[str]:
+        """Conjuncts of a precondition that leave out the no-op instances of `noop_cases`:
+        `X != Y` for one equality, `~(X = Y & ...)` for more, `false` when every instance is
+        a no-op."""
+        guards: list[str] = []
+        for case in cases:
+            if not case:
+                return ["false"]
+            eqs = [FEq(x, y) for x, y in case]
+            guard = FNot(eqs[0] if len(eqs) == 1 else FAnd(tuple(eqs)))
+            guards.append(self.formula(guard, dict(vmap), set(), 4))
+        return guards
+
+    def _implied_range(self, var: str, eff: CondEffect, pred_sorts: Mapping[str, list[str]]
+                       ) -> frozenset[str]:
+        """What `.sc` lets a free effect variable range over: the intersection of the sorts
+        of the argument positions it fills in the axiom."""
+        result: frozenset[str] | None = None
+        atoms: list[tuple[str, tuple[Term, ...]]] = [(x.pred, x.args) for x in eff.literals]
+        atoms.extend(_atoms_of(eff.cond))
+        for pred, args in atoms:
+            for i, t in enumerate(args):
+                if t == ("?", var):
+                    objs = self._sort_members(pred_sorts[pred][i])
+                    result = objs if result is None else result & objs
+        return result if result is not None else frozenset(self.task.objects)
+
+
+def _atoms_of(f: Formula) -> Iterator[tuple[str, tuple[Term, ...]]]:
+    """Atoms in which the formula's free variables occur (not those under a quantifier that
+    rebinds them; a conservative over-approximation is fine: it only adds `in` guards)."""
+    if isinstance(f, FAtom):
+        yield (f.pred, f.args)
+    elif isinstance(f, FNot):
+        yield from _atoms_of(f.body)
+    elif isinstance(f, FAnd | FOr):
+        for p in f.parts:
+            yield from _atoms_of(p)
+    elif isinstance(f, FImply):
+        yield from _atoms_of(f.left)
+        yield from _atoms_of(f.right)
+    elif isinstance(f, FQuant):
+        bound = {v for v, _ in f.vars}
+        for pred, args in _atoms_of(f.body):
+            yield (pred, tuple(("q", a[1]) if a[0] == "?" and a[1] in bound else a
+                               for a in args))
+
+
+def _chunks(items: Sequence[str], size: int) -> Iterator[Sequence[str]]:
+    for i in range(0, len(items), size):
+        yield items[i:i + size]
