@@ -1017,7 +1017,7 @@ class _Checker:
         self.init_broken: set[str] = set()  # fluents in initial statements with errors
 
     # ----------------------------------------------------------------- entry
-    def run(self) -> Theory:
+    def run(self, constraints_in_s0: bool = True) -> Theory:
         assert self.tf is not None
         statements = self.tf.statements
         self._declare(statements)
@@ -1028,8 +1028,9 @@ class _Checker:
         self._missing_values(init_values)
         self.errors.raise_if_any()
         theory = self._theory(init_true, init_values)
-        self._constraints_in_s0(theory)
-        self.errors.raise_if_any()
+        if constraints_in_s0:
+            self._constraints_in_s0(theory)
+            self.errors.raise_if_any()
         return theory
 
     # ----------------------------------------------------------------- declarations
@@ -1588,9 +1589,13 @@ def _ground_value(term: Term, env: dict[str, Value]) -> Value | None:
 # --------------------------------------------------------------------------- public API
 
 
-def check(tf: TheoryFile) -> Theory:
-    """Check a parsed theory; the checked `Theory`, or `CheckErrors` with every error."""
-    return _Checker(tf).run()
+def check(tf: TheoryFile, *, constraints_in_s0: bool = True) -> Theory:
+    """Check a parsed theory; the checked `Theory`, or `CheckErrors` with every error.
+
+    `constraints_in_s0=False` leaves out evaluating the state constraints (`always`) in the
+    initial situation, for a producer that has proved them there: the PDDL translation's
+    invariants are proved by induction, whose base is the initial state."""
+    return _Checker(tf).run(constraints_in_s0=constraints_in_s0)
 
 
 def extend(theory: Theory, statements: tuple[Statement, ...], *,

@@ -222,6 +222,44 @@ def test_invariants_hold_in_every_reachable_state(name: str) -> None:
     assert (with_inv.length, with_inv.count) == (without.length, without.count)
 
 
+def _all_tasks() -> list[tuple[Path, Path]]:
+    """The first problem of every domain of tests/pddl and benchmarks/domains."""
+    out = []
+    for suite in (DOMAINS, HERE.parent / "benchmarks" / "domains"):
+        for folder in sorted(p for p in suite.iterdir() if p.is_dir()):
+            problems = sorted(p for p in folder.glob("*.pddl") if p.name != "domain.pddl")
+            if (folder / "domain.pddl").is_file() and problems:
+                out.append((folder / "domain.pddl", problems[0]))
+    return out
+
+
+def test_the_invariants_the_checker_is_spared_hold_in_the_initial_state(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """load_pddl checks its translation without evaluating the state invariants in s0 (their
+    induction starts there); the checker's own evaluation agrees on every task."""
+    from sitcalc import evaluate
+    from sitcalc.check import check
+    from sitcalc.parse import parse_text
+
+    tasks = _all_tasks()
+    assert len(tasks) > 30
+    with_invariants = 0
+    for domain, problem in tasks:
+        text = pddl.translate(domain, problem, symmetry=True)
+        theory = check(parse_text(text, pddl.sc_file_name(problem)))  # evaluates them in s0
+        with_invariants += bool(theory.constraints)
+    assert with_invariants > 20
+
+    def refuse(*args: object, **kwargs: object) -> bool:
+        raise AssertionError("load_pddl evaluated a constraint in s0")
+
+    monkeypatch.setattr(evaluate, "holds", refuse)
+    domain, problem = files("gripper2")
+    assert pddl.load_pddl(domain, problem).constraints
+    with pytest.raises(AssertionError, match="evaluated"):
+        check(parse_text(pddl.translate(domain, problem), "g.sc"))
+
+
 @needs_ipc
 def test_grounding_for_invariants_has_a_deterministic_work_limit() -> None:
     task = pddl.read_task(IPC / "blocks" / "domain.pddl", IPC / "blocks" / "probBLOCKS-4-0.pddl")

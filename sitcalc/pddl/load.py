@@ -94,7 +94,10 @@ def load_pddl(domain_path: str | Path, problem_path: str | Path, *,
     translation = translate_full(domain_path, problem_path, infer_sorts=infer_sorts,
                                  invariants=invariants, symmetry=symmetry, noops=noops)
     try:
-        theory = check(parse_text(translation.text, sc_file_name(problem_path)))
+        # the state invariants are proved by induction from the initial state (invariants.py),
+        # so the checker need not evaluate them there again (tests/test_pddl.py does)
+        theory = check(parse_text(translation.text, sc_file_name(problem_path)),
+                       constraints_in_s0=False)
     except (SourceError, CheckErrors) as error:  # the translation's bug, not the user's
         raise TranslationError(str(domain_path), str(problem_path), error) from error
     _remember(_Loaded(theory, translation.names, translation.prepared,
