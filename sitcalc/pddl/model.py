@@ -242,3 +242,20 @@ def mk_not(f: Formula) -> Formula:
 
 
 GAtom = tuple[str, tuple[str, ...]]
+
+
+def merge_effects(effects: list[CondEffect]) -> list[CondEffect]:
+    """Join effects with the same variables and condition (keeps first-seen order)."""
+    out: list[CondEffect] = []
+    index: dict[tuple[object, object], int] = {}
+    for eff in effects:
+        key = (eff.vars, eff.cond)
+        if key in index:
+            i = index[key]
+            old = out[i]
+            lits = old.literals + tuple(x for x in eff.literals if x not in old.literals)
+            out[i] = CondEffect(old.vars, old.cond, lits)
+        else:
+            index[key] = len(out)
+            out.append(eff)
+    return out

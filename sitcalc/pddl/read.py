@@ -30,6 +30,7 @@ from .model import (
     Literal,
     PredicateDef,
     Task,
+    merge_effects,
 )
 
 if TYPE_CHECKING:
@@ -630,7 +631,7 @@ class _Reader:
             out: list[CondEffect] = []
             for part in rest:
                 out.extend(self._effects(part, scope, qvars, cond))
-            return _merge_effects(out)
+            return merge_effects(out)
         if head == "forall":
             if len(rest) != 2:
                 raise ParseError("(forall (VARS) EFFECT) takes a variable list and an effect",
@@ -677,23 +678,6 @@ class _Reader:
             assert isinstance(atom, FAtom)
             out.add((atom.pred, tuple(a[1] for a in atom.args)))
         return out
-
-
-def _merge_effects(effects: list[CondEffect]) -> list[CondEffect]:
-    """Join effects with the same variables and condition (keeps first-seen order)."""
-    out: list[CondEffect] = []
-    index: dict[tuple[object, object], int] = {}
-    for eff in effects:
-        key = (eff.vars, eff.cond)
-        if key in index:
-            i = index[key]
-            old = out[i]
-            lits = old.literals + tuple(x for x in eff.literals if x not in old.literals)
-            out[i] = CondEffect(old.vars, old.cond, lits)
-        else:
-            index[key] = len(out)
-            out.append(eff)
-    return out
 
 
 def _is_number(text: str) -> bool:

@@ -23,12 +23,12 @@ from .model import (
     FQuant,
     FTrue,
     conjuncts,
+    merge_effects,
     mk_and,
     mk_not,
     mk_or,
     variables,
 )
-from .read import _merge_effects
 
 if TYPE_CHECKING:
     from .model import Formula, Task
@@ -230,6 +230,6 @@ def _simplify_task(task: Task, infer: bool) -> tuple[list[_Action], Formula, set
             effects.append(CondEffect(tuple((v, inner[v]) for v in names if v in used), cond,
                                       eff.literals))
         actions.append(_Action(action.name, [(p, env[p]) for p, _ in action.params], pre,
-                               _merge_effects(effects)))
+                               merge_effects(effects)))
     goal = simp.formula(task.goal, {})
     return actions, goal, static_names, notes
