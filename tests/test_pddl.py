@@ -679,6 +679,33 @@ def test_benchmark_names_a_missing_suite_without_a_traceback(
     assert f"{missing}: no such folder" in err and "Traceback" not in err
 
 
+def test_startup_benchmark_measures_two_trees_side_by_side(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """benchmarks/startup.py: every row for this tree and a baseline (here the same tree),
+    with their ratio; a baseline that is not a checkout is a clear error."""
+    sys.path.insert(0, str(HERE.parent / "benchmarks"))
+    import startup
+
+    root = HERE.parent
+    assert startup.main(["--runs", "1", "--suite", str(DOMAINS), "--instances", "ferry/p1",
+                         "--baseline", str(root)]) == 0
+    out = capsys.readouterr().out
+    rows = {}
+    for line in out.splitlines()[3:]:  # after the title, the header and its rule
+        name, *cells = re.split(r"\s{2,}", line.strip())
+        rows[name] = cells
+    names = ["python", "clingo", "imports", "dataclasses", "ferry/p1: cpmp solve",
+             *(f"ferry/p1: {stage}" for stage in startup.STAGES)]
+    assert list(rows) == names, out
+    for cells in rows.values():  # this tree, the baseline (min / median each), the ratio
+        assert len(cells) == 3 and 0 < float(cells[2]) < 10, out
+    assert float(rows["dataclasses"][0].split("/")[0]) > 0  # the child timed their creation
+    with pytest.raises(SystemExit) as stop:
+        startup.main(["--runs", "1", "--baseline", str(DOMAINS)])
+    assert stop.value.code == 2
+    assert "no sitcalc/ package in this folder" in capsys.readouterr().err
+
+
 def test_benchmark_repeats_every_run_and_keeps_the_median(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     import json
