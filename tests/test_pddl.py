@@ -701,7 +701,7 @@ def test_startup_benchmark_measures_two_trees_side_by_side(
         assert len(cells) == 3 and 0 < float(cells[2]) < 10, out
     assert float(rows["dataclasses"][0].split("/")[0]) > 0  # the child timed their creation
     with pytest.raises(SystemExit) as stop:
-        startup.main(["--runs", "1", "--baseline", str(DOMAINS)])
+        startup.main(["--runs", "1", "--suite", str(DOMAINS), "--baseline", str(DOMAINS)])
     assert stop.value.code == 2
     assert "no sitcalc/ package in this folder" in capsys.readouterr().err
 
