@@ -363,15 +363,17 @@ VAR_RE = re.compile(r"_*[A-Z][A-Za-z0-9_']*")
 
 
 _SKIPPED = frozenset({"pos", "domain", "sort", "kind"})  # hold no variables
+_LEAVES = (str, int, float, bool, type(None))
+_CHILD_FIELDS: dict[type, tuple[str, ...]] = {}
 
 
-def _children(node: object) -> Iterator[object]:
-    if isinstance(node, tuple):
-        yield from node
-    elif is_dataclass(node) and not isinstance(node, type):
-        for f in fields(node):
-            if f.name not in _SKIPPED:
-                yield getattr(node, f.name)
+def _child_fields(cls: type) -> tuple[str, ...]:
+    """The fields of an AST class that can hold variables (computed once a class)."""
+    names = _CHILD_FIELDS.get(cls)
+    if names is None:
+        names = tuple(f.name for f in fields(cls) if f.name not in _SKIPPED)
+        _CHILD_FIELDS[cls] = names
+    return names
 
 
 def all_var_names(node: object) -> set[str]:
@@ -380,11 +382,15 @@ def all_var_names(node: object) -> set[str]:
     stack = [node]
     while stack:
         item = stack.pop()
-        if isinstance(item, Var):
+        if isinstance(item, _LEAVES):
+            continue
+        if isinstance(item, tuple):
+            stack.extend(item)
+            continue
+        if isinstance(item, Var | VarDecl):
             names.add(item.name)
-        elif isinstance(item, VarDecl):
-            names.add(item.name)
-        stack.extend(_children(item))
+        if is_dataclass(item) and not isinstance(item, type):
+            stack.extend(getattr(item, name) for name in _child_fields(type(item)))
     return names
 
 
