@@ -3,7 +3,7 @@ small formula helpers."""
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 from ..ast import Pos
@@ -188,6 +188,27 @@ def variables(f: Formula) -> set[str]:
     if isinstance(f, FQuant):
         return variables(f.body) - {v for v, _ in f.vars}
     return set()
+
+
+def atoms_of(f: Formula) -> Iterator[tuple[str, tuple[Term, ...]]]:
+    """Every atom of the formula, at any depth, as (predicate, arguments); a variable that a
+    quantifier inside the formula binds is marked `("q", name)`, so that the `?` arguments
+    are the formula's free variables."""
+    if isinstance(f, FAtom):
+        yield (f.pred, f.args)
+    elif isinstance(f, FNot):
+        yield from atoms_of(f.body)
+    elif isinstance(f, FAnd | FOr):
+        for p in f.parts:
+            yield from atoms_of(p)
+    elif isinstance(f, FImply):
+        yield from atoms_of(f.left)
+        yield from atoms_of(f.right)
+    elif isinstance(f, FQuant):
+        bound = {v for v, _ in f.vars}
+        for pred, args in atoms_of(f.body):
+            yield (pred, tuple(("q", a[1]) if a[0] == "?" and a[1] in bound else a
+                               for a in args))
 
 
 def conjuncts(f: Formula) -> list[Formula]:

@@ -11,7 +11,7 @@ from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from .model import FAnd, FAtom, FEq, FFalse, FImply, FNot, FOr, FQuant, FTrue, conjuncts
+from .model import FAtom, FEq, FFalse, FNot, FQuant, FTrue, atoms_of, conjuncts
 from .simplify import _simplify_task
 
 if TYPE_CHECKING:
@@ -142,7 +142,8 @@ def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[t
     # semi-naive at the level of predicates: an action is enumerated again only when a
     # predicate it reads (in its precondition or an effect condition) got new atoms since
     version: dict[str, int] = {}
-    reads = [sorted(_predicates_of(a.pre).union(*(_predicates_of(e.cond) for e in a.effects)))
+    reads = [sorted({pred for f in (a.pre, *(e.cond for e in a.effects))
+                     for pred, _args in atoms_of(f)})
              for a in actions]
     last: list[tuple[int, ...] | None] = [None] * len(actions)
     changed = True
@@ -191,19 +192,6 @@ def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[t
                             version[atom[0]] = version.get(atom[0], 0) + 1
                             changed = True
     return [done[key] for key in sorted(done)]
-
-
-def _predicates_of(f: Formula) -> set[str]:
-    """Every predicate an atom of `f` names, at any depth."""
-    if isinstance(f, FAtom):
-        return {f.pred}
-    if isinstance(f, FNot | FQuant):
-        return _predicates_of(f.body)
-    if isinstance(f, FAnd | FOr):
-        return set().union(*(_predicates_of(p) for p in f.parts))
-    if isinstance(f, FImply):
-        return _predicates_of(f.left) | _predicates_of(f.right)
-    return set()
 
 
 @dataclass

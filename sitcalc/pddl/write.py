@@ -23,6 +23,7 @@ from .model import (
     FOr,
     FQuant,
     FTrue,
+    atoms_of,
     conjuncts,
 )
 from .names import NameMap, _Names, _sc_name, _var_name
@@ -137,10 +138,10 @@ class _Writer:
             a.effects = kept
         mentioned: set[str] = set()
         for action in self.task.actions:
-            mentioned |= {pred for pred, _ in _atoms_of(action.pre)}
+            mentioned |= {pred for pred, _ in atoms_of(action.pre)}
             for eff in action.effects:
-                mentioned |= {pred for pred, _ in _atoms_of(eff.cond)}
-        mentioned |= {pred for pred, _ in _atoms_of(self.task.goal)}
+                mentioned |= {pred for pred, _ in atoms_of(eff.cond)}
+        mentioned |= {pred for pred, _ in atoms_of(self.task.goal)}
         for p in self.task.predicates:
             if p in self.read:
                 continue
@@ -684,33 +685,13 @@ class _Writer:
         of the argument positions it fills in the axiom."""
         result: frozenset[str] | None = None
         atoms: list[tuple[str, tuple[Term, ...]]] = [(x.pred, x.args) for x in eff.literals]
-        atoms.extend(_atoms_of(eff.cond))
+        atoms.extend(atoms_of(eff.cond))
         for pred, args in atoms:
             for i, t in enumerate(args):
                 if t == ("?", var):
                     objs = self._sort_members(pred_sorts[pred][i])
                     result = objs if result is None else result & objs
         return result if result is not None else frozenset(self.task.objects)
-
-
-def _atoms_of(f: Formula) -> Iterator[tuple[str, tuple[Term, ...]]]:
-    """Atoms in which the formula's free variables occur (not those under a quantifier that
-    rebinds them; a conservative over-approximation is fine: it only adds `in` guards)."""
-    if isinstance(f, FAtom):
-        yield (f.pred, f.args)
-    elif isinstance(f, FNot):
-        yield from _atoms_of(f.body)
-    elif isinstance(f, FAnd | FOr):
-        for p in f.parts:
-            yield from _atoms_of(p)
-    elif isinstance(f, FImply):
-        yield from _atoms_of(f.left)
-        yield from _atoms_of(f.right)
-    elif isinstance(f, FQuant):
-        bound = {v for v, _ in f.vars}
-        for pred, args in _atoms_of(f.body):
-            yield (pred, tuple(("q", a[1]) if a[0] == "?" and a[1] in bound else a
-                               for a in args))
 
 
 def _chunks(items: Sequence[str], size: int) -> Iterator[Sequence[str]]:
