@@ -23,6 +23,7 @@ deterministic: same theory, same text.
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, fields, is_dataclass
@@ -364,16 +365,13 @@ VAR_RE = re.compile(r"_*[A-Z][A-Za-z0-9_']*")
 
 _SKIPPED = frozenset({"pos", "domain", "sort", "kind"})  # hold no variables
 _LEAVES = (str, int, float, bool, type(None))
-_CHILD_FIELDS: dict[type, tuple[str, ...]] = {}
 
 
+@functools.cache
 def _child_fields(cls: type) -> tuple[str, ...]:
-    """The fields of an AST class that can hold variables (computed once a class)."""
-    names = _CHILD_FIELDS.get(cls)
-    if names is None:
-        names = tuple(f.name for f in fields(cls) if f.name not in _SKIPPED)
-        _CHILD_FIELDS[cls] = names
-    return names
+    """The fields of an AST class that can hold variables (computed once a class, as
+    `parse._child_fields` does for the nesting check)."""
+    return tuple(f.name for f in fields(cls) if f.name not in _SKIPPED)
 
 
 def all_var_names(node: object) -> set[str]:
