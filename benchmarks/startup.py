@@ -156,7 +156,9 @@ def measure(trees: Sequence[Tree], instances: Sequence[tuple[str, Path, Path]],
     def add(name: str, index: int, value: float) -> None:
         rows.setdefault(name, [[] for _ in trees])[index].append(value)
 
-    imports_code = f"MODULES = {list(IMPORTS)!r}\n" + IMPORT_CHILD
+    # the children's code reads these constants, set in front of it
+    imports_code = f"MODULES = {IMPORTS!r}\n" + IMPORT_CHILD
+    stage_code = f"STAGES = {STAGES!r}\n" + STAGE_CHILD
     for run in range(runs):
         order = list(enumerate(trees))
         if run % 2:
@@ -171,8 +173,7 @@ def measure(trees: Sequence[Tree], instances: Sequence[tuple[str, Path, Path]],
                 seconds, _out = tree.python(["-m", "sitcalc", "solve", str(domain),
                                              str(problem), "--json", "--plan-format", "ipc"])
                 add(f"{name}: cpmp solve", index, seconds)
-                data = tree.child(STAGE_CHILD.replace("STAGES", repr(STAGES)),
-                                  [str(domain), str(problem), str(STAGE_CALLS)])
+                data = tree.child(stage_code, [str(domain), str(problem), str(STAGE_CALLS)])
                 stages = data["stages"]
                 assert isinstance(stages, dict)
                 for stage in STAGES:

@@ -16,6 +16,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from sample_theories import pddl_tasks
 
 from sitcalc.cli import main
 
@@ -90,12 +91,7 @@ def fuzz(cases: int, seed: int, make: Callable[[random.Random, Path], list[list[
 
 
 def test_mutated_pddl_tasks_end_in_a_plan_or_a_positioned_error(tmp_path: Path) -> None:
-    pairs = []
-    for suite in (ROOT / "tests" / "pddl", ROOT / "benchmarks" / "domains"):
-        for folder in sorted(p for p in suite.iterdir() if p.is_dir()):
-            problems = sorted(p for p in folder.glob("*.pddl") if p.name != "domain.pddl")
-            if (folder / "domain.pddl").is_file() and problems:
-                pairs.append((folder / "domain.pddl", problems[0]))
+    pairs = pddl_tasks()
     assert len(pairs) > 30
 
     def make(rng: random.Random, case: Path) -> list[list[str]]:

@@ -18,6 +18,7 @@ from pathlib import Path
 from types import ModuleType
 
 import pytest
+from sample_theories import pddl_tasks
 
 from sitcalc import pddl
 from sitcalc.errors import CpmpError, ParseError
@@ -222,17 +223,6 @@ def test_invariants_hold_in_every_reachable_state(name: str) -> None:
     assert (with_inv.length, with_inv.count) == (without.length, without.count)
 
 
-def _all_tasks() -> list[tuple[Path, Path]]:
-    """The first problem of every domain of tests/pddl and benchmarks/domains."""
-    out = []
-    for suite in (DOMAINS, HERE.parent / "benchmarks" / "domains"):
-        for folder in sorted(p for p in suite.iterdir() if p.is_dir()):
-            problems = sorted(p for p in folder.glob("*.pddl") if p.name != "domain.pddl")
-            if (folder / "domain.pddl").is_file() and problems:
-                out.append((folder / "domain.pddl", problems[0]))
-    return out
-
-
 def test_the_invariants_the_checker_is_spared_hold_in_the_initial_state(
         monkeypatch: pytest.MonkeyPatch) -> None:
     """load_pddl checks its translation without evaluating the state invariants in s0 (their
@@ -241,7 +231,7 @@ def test_the_invariants_the_checker_is_spared_hold_in_the_initial_state(
     from sitcalc.check import check
     from sitcalc.parse import parse_text
 
-    tasks = _all_tasks()
+    tasks = pddl_tasks()
     assert len(tasks) > 30
     with_invariants = 0
     for domain, problem in tasks:
