@@ -26,7 +26,7 @@ from __future__ import annotations
 import functools
 import re
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from dataclasses import dataclass, fields, is_dataclass
+from dataclasses import dataclass, fields, is_dataclass, replace
 
 from .ast import (
     S0,
@@ -1383,7 +1383,8 @@ class Compiler:
                 self.add_rule(st, "step", None, body)
         else:  # mentions no fluent an action changes: state 0 decides it
             del st.rules[mark:]
-        st.rules = [(part, self.at_most_one(st, rule)) for part, rule in st.rules]
+        st.rules = [(part, _halve_symmetric(self.at_most_one(st, rule)))
+                    for part, rule in st.rules]
         self.emit(_comment(ax.pos, show_statement(ax, self.sort_by_set)), st)
 
     def at_most_one(self, st: Stmt, rule: Rule) -> Rule:
@@ -1517,6 +1518,27 @@ def _differ_in_one(body: Sequence[Lit], c: str, d: str) -> tuple[Lit, Lit, str, 
         if twin in body and d not in term_vars(fluent):
             return one, twin, c, d
     return None
+
+
+def _halve_symmetric(rule: Rule) -> Rule:
+    """An integrity constraint `:- B, C != D` whose body `B` swapping the variables C and D
+    maps onto itself (`:- holds(on(C,X),t), holds(on(D,X),t), C != D`, two blocks on X) as
+    `:- B, C < D`: the same constraint, since a pair that satisfies `B` satisfies it swapped
+    too, and half the ground rules (each unordered pair once, not twice)."""
+    if rule.head is not None or any(x.kind not in ("pos", "neg", "cmp") for x in rule.body):
+        return rule
+    for neq in rule.body:
+        if not (neq.kind == "cmp" and neq.op == "!="
+                and all(isinstance(a, AVar) for a in neq.args)):
+            continue
+        c, d = (a.name for a in neq.args if isinstance(a, AVar))
+        swap = {c: AVar(d), d: AVar(c)}
+        rest = [x for x in rule.body if x is not neq]
+        swapped = [x.map_terms(lambda term, m=swap: subst(term, m)) for x in rest]
+        if sorted(map(Lit.text, swapped)) == sorted(map(Lit.text, rest)):
+            less = replace(neq, op="<")
+            return Rule(None, tuple(less if x is neq else x for x in rule.body))
+    return rule
 
 
 def _is_domain_of(lit: Lit, name: str) -> bool:

@@ -375,6 +375,28 @@ def test_at_most_one_as_a_count_changes_no_plan(tokens: int,
         assert plans(counted, n) == plans(pairwise, n)
 
 
+def test_a_symmetric_constraint_is_ground_for_each_unordered_pair_once(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # `at(C, X) & at(D, X) -> C = D` reads the same with C and D swapped: `C < D` forbids
+    # what `C != D` does, with half the ground rules; a constraint that is not symmetric
+    # (`at(C, X) & near(D, X)`) keeps `!=`
+    th = theory(TOKENS % "k1, k2, k3" + """
+        fluent near(token, cell).
+        always at(C, X) & near(D, X) -> C = D.
+    """)
+    step = compile_theory(th).part_text("step")
+    assert ":- holds(at(C,X),t), holds(at(D,X),t), C < D." in step, step
+    (near,) = [line for line in step.splitlines() if "near(D,X)" in line]
+    assert near.endswith("C != D."), step
+    halved = compile_theory(th)
+    monkeypatch.setattr("sitcalc.compile._halve_symmetric", lambda rule: rule)
+    pairwise = compile_theory(th)
+    assert "C < D" not in pairwise.text()
+    assert shortest(halved) == shortest(pairwise)
+    for n in (2, 3):
+        assert plans(halved, n) == plans(pairwise, n)
+
+
 def test_a_repeated_subformula_is_one_auxiliary_predicate() -> None:
     # the same `forall` in two statements (with other variable names) is defined once and
     # read by both: translated symmetry clauses repeat such formulas for every action
