@@ -11,7 +11,7 @@ evaluated in the state before the action; the successor is `(state - deletes) | 
 (delete before add). Equality is identity of objects. `(increase (total-cost) ...)` is
 ignored.
 
-The `pddl` package (0.5.1) needs six work-arounds, applied here:
+The `pddl` package (0.5.1) needs seven work-arounds, applied here:
 * keywords are case-sensitive (IPC blocks writes `(:INIT ...`): the text is lower-cased
   (PDDL is case-insensitive);
 * requirements are checked strictly and a problem's goal knows no requirements at all: every
@@ -20,7 +20,8 @@ The `pddl` package (0.5.1) needs six work-arounds, applied here:
 * a static cost function (`(road-length ?a ?b) - number` with `:action-costs`) is refused
   unless `:numeric-fluents` is declared: that check is turned off;
 * a type declared twice (IPC storage: `area - object`, then `area crate - surface`) is
-  refused, and an action without `:precondition` fails with a TypeError: the domain text
+  refused, an action without `:precondition` fails with a TypeError, and an empty one,
+  `:precondition ()` (IPC movie), is read as an empty disjunction (false): the domain text
   is rewritten before parsing (`_one_parent_each`, `_with_preconditions`).
 """
 
@@ -134,9 +135,14 @@ def _one_parent_each(text: str) -> str:
     return text[:match.start()] + f"(:types {body}" + text[end:]
 
 
+_EMPTY_PRECONDITION = re.compile(r":precondition\s*\(\s*\)")
+
+
 def _with_preconditions(text: str) -> str:
     """`text` with `:precondition (and)` for each action that has none (legal PDDL, which
-    the package fails on with a TypeError)."""
+    the package fails on with a TypeError) or an empty one, `:precondition ()` (IPC movie;
+    the package reads it as an empty disjunction, which is false)."""
+    text = _EMPTY_PRECONDITION.sub(":precondition (and)", text)
     out, last = [], 0
     for match in re.finditer(r":action\b", text):
         following = text[match.end():]

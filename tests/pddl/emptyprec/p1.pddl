@@ -1,0 +1,5 @@
+(define (problem emptyprec-1)
+  (:domain emptyprec)
+  (:objects chips dip)
+  (:init (snack chips) (snack dip))
+  (:goal (and (rewound) (at-zero) (have chips) (have dip))))
