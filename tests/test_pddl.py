@@ -861,6 +861,19 @@ def test_action_costs_are_ignored_with_a_warning(capsys: pytest.CaptureFixture[s
     assert horizon == 1 and plan == ["(jump n1 n3)"]  # shortest by steps, not by cost
 
 
+def test_a_pddl_1_2_length_hint_is_ignored_with_a_warning(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # PDDL 1.2 problems (UCPOP's, early IPC ones) may suggest a plan length
+    domain, _ = files("noprec")
+    problem = tmp_path / "p.pddl"
+    problem.write_text("(define (problem p) (:domain noprec) (:objects chips)\n"
+                       " (:init (snack chips)) (:goal (have chips))\n"
+                       " (:length (:serial 5) (:parallel 5)))")
+    plan, horizon = solve_pddl(domain, problem)
+    assert horizon == 1 and plan == ["(get chips)"]
+    assert re.search(r"p\.pddl:3:2: warning: the :length is ignored", capsys.readouterr().err)
+
+
 def test_cost_functions_are_ignored_with_action_costs(capsys: pytest.CaptureFixture[str]
                                                       ) -> None:
     # static functions as costs (IPC 2008 elevators, parking): declared, given values in the

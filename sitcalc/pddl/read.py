@@ -353,6 +353,9 @@ class _Reader:
                 if not self.action_costs:
                     self._warn(section.pos, "the :metric is ignored: plans are shortest by "
                                "number of steps")
+            elif head == ":length":  # PDDL 1.2: (:length (:serial N) (:parallel M)), a hint
+                self._warn(section.pos, "the :length is ignored: plans are shortest by "
+                           "number of steps, whatever length the problem suggests")
             else:
                 raise ParseError(f"unknown problem section {head}", section.pos)
         domain_name = self._name_of(self.domain_sx)
