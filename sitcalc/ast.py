@@ -19,6 +19,10 @@ from enum import StrEnum
 
 Value = str | int
 
+# The types of the field values that are not nodes (names, numbers, flags, absent parts):
+# what a walk over the AST (`parse._check_depth`, `compile.all_var_names`) does not enter.
+LEAF_TYPES: tuple[type, ...] = (str, int, float, bool, type(None))
+
 
 @dataclass(frozen=True)
 class Pos:

@@ -29,6 +29,7 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, fields, is_dataclass, replace
 
 from .ast import (
+    LEAF_TYPES,
     S0,
     Always,
     And,
@@ -364,7 +365,6 @@ VAR_RE = re.compile(r"_*[A-Z][A-Za-z0-9_']*")
 
 
 _SKIPPED = frozenset({"pos", "domain", "sort", "kind"})  # hold no variables
-_LEAVES = (str, int, float, bool, type(None))
 
 
 @functools.cache
@@ -380,7 +380,7 @@ def all_var_names(node: object) -> set[str]:
     stack = [node]
     while stack:
         item = stack.pop()
-        if isinstance(item, _LEAVES):
+        if isinstance(item, LEAF_TYPES):
             continue
         if isinstance(item, tuple):
             stack.extend(item)

@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .ast import (
+    LEAF_TYPES,
     S0,
     ActionDecl,
     Always,
@@ -984,8 +985,6 @@ def _child_fields(cls: type) -> tuple[tuple[str, ...], bool] | None:
     return tuple(f.name for f in fields(cls) if f.name != "pos"), issubclass(cls, _NESTING)
 
 
-_LEAVES = (str, int, bool, type(None))
-
 
 def _check_depth(result: Any, text: str) -> None:
     """Refuse a formula or term nested more than `MAX_DEPTH` levels (iteratively: the
@@ -994,7 +993,7 @@ def _check_depth(result: Any, text: str) -> None:
     while stack:
         node, depth = stack.pop()
         if type(node) is tuple:
-            stack.extend((item, depth) for item in node if type(item) not in _LEAVES)
+            stack.extend((item, depth) for item in node if type(item) not in LEAF_TYPES)
             continue
         shape = _child_fields(type(node))
         if shape is None:
@@ -1016,7 +1015,7 @@ def _check_depth(result: Any, text: str) -> None:
                 )
         for name in names:
             child = getattr(node, name)
-            if type(child) not in _LEAVES:
+            if type(child) not in LEAF_TYPES:
                 stack.append((child, depth))
 
 
