@@ -14,8 +14,9 @@ ignored.
 The `pddl` package (0.5.1) needs seven work-arounds, applied here:
 * keywords are case-sensitive (IPC blocks writes `(:INIT ...`): the text is lower-cased
   (PDDL is case-insensitive);
-* requirements are checked strictly and a problem's goal knows no requirements at all: every
-  requirement of the fragment cpmp supports is granted to both parsers;
+* requirements are checked strictly (`:adl` does not imply `:typing`, as PDDL says it does)
+  and a problem's goal knows no requirements at all: every requirement of the fragment cpmp
+  supports is granted to both parsers and to the domain;
 * the problem parser cannot read quantified goals (no `typed_list_variable` rule handler);
 * a static cost function (`(road-length ?a ?b) - number` with `:action-costs`) is refused
   unless `:numeric-fluents` is declared: that check is turned off;
@@ -63,7 +64,9 @@ class _Domain(DomainTransformer):
     def requirements(self, args: Any) -> Any:
         result = super().requirements(args)
         self._extended_requirements |= _GRANTED
-        return result
+        # the domain checks its types against its own requirements: `:adl` implies `:typing`
+        # in PDDL (IPC 2000 miconic full ADL declares only `:adl` and has types)
+        return {"requirements": result["requirements"] | (_GRANTED - {R.ACTION_COSTS})}
 
 
 class _Problem(ProblemTransformer):

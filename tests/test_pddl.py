@@ -37,7 +37,8 @@ IPC = HERE.parent.parent / "shared" / "benchmarks" / "ipc"
 needs_ipc = pytest.mark.skipif(not IPC.is_dir(), reason=f"IPC instances not available ({IPC})")
 SMALL = ["briefcase", "transport", "house", "gripper2", "costs", "names", "symblocks",
          "miconic_adl", "ferry", "hanoi", "visitall", "sweep", "typed_transport",
-         "cost_functions", "two_classes", "drivers", "storage_types", "noprec", "emptyprec"]
+         "cost_functions", "two_classes", "drivers", "storage_types", "noprec", "emptyprec",
+         "adl_types"]
 
 
 def _load_sim() -> ModuleType:

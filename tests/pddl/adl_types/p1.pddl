@@ -1,0 +1,5 @@
+(define (problem adl-types-1)
+  (:domain adl-types)
+  (:objects t1 - truck a b c - place)
+  (:init (at t1 a) (visited a))
+  (:goal (forall (?p - place) (visited ?p))))
