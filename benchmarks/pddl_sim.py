@@ -68,6 +68,12 @@ class _Domain(DomainTransformer):
         # in PDDL (IPC 2000 miconic full ADL declares only `:adl` and has types)
         return {"requirements": result["requirements"] | (_GRANTED - {R.ACTION_COSTS})}
 
+    def domain(self, args: Any) -> Any:
+        # a domain without (:requirements ...) that has types (accepted by Fast Downward and
+        # cpmp): the same requirements, given first so that a declared section overrides them
+        granted = {"requirements": _GRANTED - {R.ACTION_COSTS}}
+        return super().domain([*args[:2], granted, *args[2:]])
+
 
 class _Problem(ProblemTransformer):
     def __init__(self) -> None:

@@ -38,7 +38,7 @@ needs_ipc = pytest.mark.skipif(not IPC.is_dir(), reason=f"IPC instances not avai
 SMALL = ["briefcase", "transport", "house", "gripper2", "costs", "names", "symblocks",
          "miconic_adl", "ferry", "hanoi", "visitall", "sweep", "typed_transport",
          "cost_functions", "two_classes", "drivers", "storage_types", "noprec", "emptyprec",
-         "adl_types"]
+         "adl_types", "no_requirements"]
 
 
 def _load_sim() -> ModuleType:

@@ -1,0 +1,15 @@
+; No (:requirements ...) at all, yet types, imply, quantifiers and conditional effects (Fast
+; Downward and cpmp accept it); a conditional delete of the atom the same action adds.
+(define (domain edge3)
+  (:types room ball)
+  (:predicates (in ?b - ball ?r - room) (lit ?r - room) (robot ?r - room) (painted ?b - ball))
+  (:action go :parameters (?from ?to - room)
+     :precondition (and (robot ?from) (imply (lit ?from) (not (= ?from ?to))))
+     :effect (and (robot ?to) (not (robot ?from))
+                  (forall (?b - ball) (when (in ?b ?from) (and (in ?b ?to) (not (in ?b ?from)))))))
+  (:action light :parameters (?r - room)
+     :precondition (and (robot ?r) (not (exists (?q - room) (lit ?q))))
+     :effect (and (lit ?r)))
+  (:action paint :parameters (?b - ball ?r - room)
+     :precondition (and (robot ?r) (in ?b ?r) (lit ?r))
+     :effect (and (painted ?b) (when (painted ?b) (not (painted ?b))))))
