@@ -14,9 +14,10 @@ ignored.
 The `pddl` package (0.5.1) needs seven work-arounds, applied here:
 * keywords are case-sensitive (IPC blocks writes `(:INIT ...`): the text is lower-cased
   (PDDL is case-insensitive);
-* requirements are checked strictly (`:adl` does not imply `:typing`, as PDDL says it does)
-  and a problem's goal knows no requirements at all: every requirement of the fragment cpmp
-  supports is granted to both parsers and to the domain;
+* requirements are checked strictly (`:adl` does not imply `:typing`, as PDDL says it does;
+  a domain without `(:requirements ...)` may not have types, which Fast Downward allows) and
+  a problem's goal knows no requirements at all: every requirement of the fragment cpmp
+  supports is granted to both parsers and to every domain;
 * the problem parser cannot read quantified goals (no `typed_list_variable` rule handler);
 * a static cost function (`(road-length ?a ?b) - number` with `:action-costs`) is refused
   unless `:numeric-fluents` is declared: that check is turned off;
