@@ -51,6 +51,7 @@ from pddl.requirements import Requirements as R
 _GRANTED = {R.STRIPS, R.TYPING, R.NEG_PRECONDITION, R.DIS_PRECONDITION,
             R.UNIVERSAL_PRECONDITION, R.EXISTENTIAL_PRECONDITION, R.QUANTIFIED_PRECONDITION,
             R.EQUALITY, R.CONDITIONAL_EFFECTS, R.ADL, R.ACTION_COSTS}
+_DOMAIN_GRANTED = _GRANTED - {R.ACTION_COSTS}  # what a domain's own checks are given
 # The package asks for :numeric-fluents for any function but total-cost, even for the static
 # cost functions :action-costs allows (IPC 2008 elevators, parking); costs are ignored here.
 _validation.Functions._check_total_cost = classmethod(  # type: ignore[method-assign]
@@ -67,13 +68,12 @@ class _Domain(DomainTransformer):
         self._extended_requirements |= _GRANTED
         # the domain checks its types against its own requirements: `:adl` implies `:typing`
         # in PDDL (IPC 2000 miconic full ADL declares only `:adl` and has types)
-        return {"requirements": result["requirements"] | (_GRANTED - {R.ACTION_COSTS})}
+        return {"requirements": result["requirements"] | _DOMAIN_GRANTED}
 
     def domain(self, args: Any) -> Any:
         # a domain without (:requirements ...) that has types (accepted by Fast Downward and
         # cpmp): the same requirements, given first so that a declared section overrides them
-        granted = {"requirements": _GRANTED - {R.ACTION_COSTS}}
-        return super().domain([*args[:2], granted, *args[2:]])
+        return super().domain([*args[:2], {"requirements": _DOMAIN_GRANTED}, *args[2:]])
 
 
 class _Problem(ProblemTransformer):

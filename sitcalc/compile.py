@@ -1400,11 +1400,7 @@ class Compiler:
         if rule.head is not None:
             return rule
         body = list(rule.body)
-        for neq in body:
-            if not (neq.kind == "cmp" and neq.op == "!="
-                    and all(isinstance(a, AVar) for a in neq.args)):
-                continue
-            c, d = (a.name for a in neq.args if isinstance(a, AVar))
+        for neq, c, d in _variable_inequalities(body):
             found = _differ_in_one(body, c, d) or _differ_in_one(body, d, c)
             if found is None:
                 continue
@@ -1502,6 +1498,14 @@ def _covers_all(ax: PossAxiom) -> bool:
 AMO_PAIRWISE_MAX = 16
 
 
+def _variable_inequalities(body: Sequence[Lit]) -> Iterator[tuple[Lit, str, str]]:
+    """Each comparison `C != D` of two variables in `body`, with the two names."""
+    for lit in body:
+        if lit.kind == "cmp" and lit.op == "!=" and all(isinstance(a, AVar) for a in lit.args):
+            c, d = (a.name for a in lit.args if isinstance(a, AVar))
+            yield lit, c, d
+
+
 def _differ_in_one(body: Sequence[Lit], c: str, d: str) -> tuple[Lit, Lit, str, str] | None:
     """Two `holds(F, T)` literals of `body` whose fluent terms differ only in one argument,
     the variable `c` in the first and `d` in the second (each occurring once there)."""
@@ -1527,11 +1531,7 @@ def _halve_symmetric(rule: Rule) -> Rule:
     too, and half the ground rules (each unordered pair once, not twice)."""
     if rule.head is not None or any(x.kind not in ("pos", "neg", "cmp") for x in rule.body):
         return rule
-    for neq in rule.body:
-        if not (neq.kind == "cmp" and neq.op == "!="
-                and all(isinstance(a, AVar) for a in neq.args)):
-            continue
-        c, d = (a.name for a in neq.args if isinstance(a, AVar))
+    for neq, c, d in _variable_inequalities(rule.body):
         swap = {c: AVar(d), d: AVar(c)}
         rest = [x for x in rule.body if x is not neq]
         swapped = [x.map_terms(lambda term, m=swap: subst(term, m)) for x in rest]

@@ -985,7 +985,6 @@ def _child_fields(cls: type) -> tuple[tuple[str, ...], bool] | None:
     return tuple(f.name for f in fields(cls) if f.name != "pos"), issubclass(cls, _NESTING)
 
 
-
 def _check_depth(result: Any, text: str) -> None:
     """Refuse a formula or term nested more than `MAX_DEPTH` levels (iteratively: the
     check itself must not recurse), at the first node beyond the limit."""
