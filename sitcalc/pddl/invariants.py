@@ -32,6 +32,10 @@ class _Part:
 
 Invariant = tuple[_Part, ...]
 
+# A candidate that fails is refined from its first few unbalanced adds (of different
+# predicates or actions): one of them may only be balanced by a part the others cannot give.
+REFINE_FROM = 3
+
 
 def _group_positions(inv: Invariant) -> dict[str, list[tuple[int, ...]]]:
     """The invariant's parameter positions in the atoms of each of its predicates (a part
@@ -53,9 +57,10 @@ def _group_keys(positions: Mapping[str, Sequence[tuple[int, ...]]], atom: GAtom
 def _check_invariant(inv: Invariant, ground: Sequence[_GroundAction], init: Iterable[GAtom],
                      adders: Mapping[str, Sequence[int]]
                      ) -> tuple[bool, list[tuple[_GroundAction, _GroundEffect, GAtom]]]:
-    """(holds in init and is preserved by every action, the unbalanced adds). `adders`, the
-    positions in `ground` of the actions that add an atom of each predicate, limits the
-    check to the actions that can add an atom of the group (the others preserve it)."""
+    """(holds in init and is preserved by every action, the first `REFINE_FROM` unbalanced
+    adds: all that a refinement looks at). `adders`, the positions in `ground` of the
+    actions that add an atom of each predicate, limits the check to the actions that can add
+    an atom of the group (the others preserve it)."""
     positions = _group_positions(inv)
 
     def keys(atom: GAtom) -> list[tuple[str, ...]]:
@@ -107,6 +112,8 @@ def _check_invariant(inv: Invariant, ground: Sequence[_GroundAction], init: Iter
                     if not any(key in keys(r) and (r == atom or (r in dels and r not in all_adds))
                                for r in known):
                         unbalanced.append((action, eff, atom))
+                        if len(unbalanced) >= REFINE_FROM:
+                            return False, unbalanced
     return not unbalanced, unbalanced
 
 
@@ -164,15 +171,9 @@ def find_invariants(ground: Sequence[_GroundAction], init: Iterable[GAtom],
                 found.append(inv)
             continue
         if unbalanced and len(inv) < 4:
-            # refine from the first few unbalanced adds (of different predicates or actions):
-            # one of them may only be balanced by a part the others cannot give
-            tried = 0
-            for action, eff, atom in unbalanced:
+            for action, eff, atom in unbalanced[:REFINE_FROM]:
                 for new in _refinements(inv, action, eff, atom, fluents):
                     if new not in seen:
                         seen.add(new)
                         queue.append(new)
-                tried += 1
-                if tried >= 3:
-                    break
     return found
