@@ -26,7 +26,7 @@ from sitcalc.pddl import lmcut as pddl_lmcut
 from sitcalc.pddl import load as pddl_load
 from sitcalc.pddl import relaxed as pddl_relaxed
 from sitcalc.pddl.read import _Reader
-from sitcalc.pddl.simplify import _simplify_task
+from sitcalc.pddl.simplify import _Action, _simplify_task
 from sitcalc.result import Status
 
 HERE = Path(__file__).parent
@@ -249,6 +249,62 @@ def test_the_invariants_the_checker_is_spared_hold_in_the_initial_state(
     assert pddl.load_pddl(domain, problem).constraints
     with pytest.raises(AssertionError, match="evaluated"):
         check(parse_text(pddl.translate(domain, problem), "g.sc"))
+
+
+def _brute_relaxed(actions: Sequence[_Action], static: dict[str, frozenset[tuple[str, ...]]],
+                   init: frozenset[tuple[str, tuple[str, ...]]]
+                   ) -> set[tuple[str, tuple[str, ...]]]:
+    """The names of the relaxed-ground actions, by trying every binding of every action's
+    parameters until no atom is added: the oracle of the join `_ground_relaxed` runs."""
+    from itertools import product
+
+    from sitcalc.pddl.model import FAtom, conjuncts
+
+    reached = set(init)
+    names: set[tuple[str, tuple[str, ...]]] = set()
+    changed = True
+    while changed:
+        changed = False
+        for action in actions:
+            params = [p for p, _ in action.params]
+            atoms = [c for c in conjuncts(action.pre) if isinstance(c, FAtom)]
+            for values in product(*(sorted(d) for _, d in action.params)):
+                env = dict(zip(params, values, strict=True))
+                ground = [(a.pred, tuple(env[n] if k == "?" else n for k, n in a.args))
+                          for a in atoms]
+                if not all(args in static[pred] if pred in static else (pred, args) in reached
+                           for pred, args in ground):
+                    continue
+                possible, _pre = pddl_relaxed._required(action.pre, env, static)
+                if not possible:
+                    continue
+                names.add((action.name, values))
+                for eff in action.effects:
+                    evars = [v for v, _ in eff.vars]
+                    for more in product(*(sorted(d) for _, d in eff.vars)):
+                        inner = {**env, **dict(zip(evars, more, strict=True))}
+                        fires, cond = pddl_relaxed._required(eff.cond, inner, static)
+                        if not fires or not cond <= reached:
+                            continue
+                        for lit in eff.literals:
+                            atom = (lit.pred, tuple(inner[n] if k == "?" else n
+                                                    for k, n in lit.args))
+                            if lit.positive and atom not in reached:
+                                reached.add(atom)
+                                changed = True
+    return names
+
+
+@pytest.mark.parametrize("name", ["ferry", "gripper2", "transport", "briefcase", "hanoi",
+                                  "symblocks", "drivers", "visitall", "sweep", "house"])
+def test_relaxed_grounding_finds_what_trying_every_binding_finds(name: str) -> None:
+    """The join (atoms indexed by the positions earlier atoms bind, static atoms first) grounds
+    exactly the actions a brute-force fixpoint over all parameter bindings does."""
+    task = pddl.read_task(*files(name))
+    prepared = pddl_relaxed._prepare(task, True)
+    ground = pddl_relaxed._ground_relaxed(prepared.actions, prepared.static, prepared.init)
+    expected = _brute_relaxed(prepared.actions, prepared.static, prepared.init)
+    assert ground and {g.name for g in ground} == expected
 
 
 @needs_ipc

@@ -4,6 +4,7 @@ LM-cut all start from."""
 
 from __future__ import annotations
 
+import bisect
 import functools
 import itertools
 import math
@@ -107,11 +108,40 @@ def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[t
     for pred, args in reached:
         by_pred.setdefault(pred, set()).add(args)
     done: dict[tuple[str, tuple[str, ...]], _GroundAction] = {}
+    # The atoms of a predicate by the values at some of their argument positions, each list
+    # sorted: what a join step reads, once the atoms before it have bound those positions
+    # (the same atoms in the same order as filtering all of them, sorted, at every step).
+    indexes: dict[str, dict[tuple[int, ...], dict[tuple[str, ...], list[tuple[str, ...]]]]] = {}
+
+    def matching(pred: str, positions: tuple[int, ...], key: tuple[str, ...]
+                 ) -> list[tuple[str, ...]]:
+        by_positions = indexes.setdefault(pred, {})
+        index = by_positions.get(positions)
+        if index is None:
+            index = {}
+            pool = static[pred] if pred in static else by_pred.get(pred, set())
+            for args in sorted(pool):
+                index.setdefault(tuple(args[k] for k in positions), []).append(args)
+            by_positions[positions] = index
+        return index.get(key, [])
+
+    def add_atom(pred: str, args: tuple[str, ...]) -> None:
+        by_pred.setdefault(pred, set()).add(args)
+        for positions, index in indexes.get(pred, {}).items():
+            bisect.insort(index.setdefault(tuple(args[k] for k in positions), []), args)
 
     def bindings(action: _Action) -> Iterator[dict[str, str]]:
         domains = dict(action.params)
         atoms = [c for c in conjuncts(action.pre) if isinstance(c, FAtom)]
         atoms.sort(key=lambda a: (a.pred not in static, -len(a.args)))
+        # the argument positions of each atom that are known when it is joined: constants,
+        # and variables an earlier atom binds
+        known: list[tuple[int, ...]] = []
+        bound: set[str] = set()
+        for atom in atoms:
+            known.append(tuple(k for k, (kind, name) in enumerate(atom.args)
+                               if kind == "c" or name in bound))
+            bound.update(name for kind, name in atom.args if kind != "c")
 
         def extend(i: int, env: dict[str, str]) -> Iterator[dict[str, str]]:
             if i == len(atoms):
@@ -120,8 +150,9 @@ def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[t
                     yield {**env, **dict(zip(rest, values, strict=True))}
                 return
             atom = atoms[i]
-            pool = static[atom.pred] if atom.pred in static else by_pred.get(atom.pred, set())
-            for fact in sorted(pool):
+            positions = known[i]
+            key = tuple(_term_value(atom.args[k], env) for k in positions)
+            for fact in tuple(matching(atom.pred, positions, key)):
                 new = dict(env)
                 for (kind, name), value in zip(atom.args, fact, strict=True):
                     if kind == "c":
@@ -188,7 +219,7 @@ def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[t
                     for atom in eff.adds:
                         if atom not in reached:
                             reached.add(atom)
-                            by_pred.setdefault(atom[0], set()).add(atom[1])
+                            add_atom(*atom)
                             version[atom[0]] = version.get(atom[0], 0) + 1
                             changed = True
     return [done[key] for key in sorted(done)]
