@@ -62,9 +62,13 @@ def _check_invariant(inv: Invariant, ground: Sequence[_GroundAction], init: Iter
     actions that add an atom of each predicate, limits the check to the actions that can add
     an atom of the group (the others preserve it)."""
     positions = _group_positions(inv)
+    cached: dict[GAtom, list[tuple[str, ...]]] = {}  # an atom recurs in many actions
 
     def keys(atom: GAtom) -> list[tuple[str, ...]]:
-        return _group_keys(positions, atom)
+        found = cached.get(atom)
+        if found is None:
+            found = cached[atom] = _group_keys(positions, atom)
+        return found
 
     count: dict[tuple[str, ...], int] = {}
     for atom in init:
