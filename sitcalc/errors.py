@@ -46,8 +46,23 @@ class SourceError(CpmpError):
             text = _read_line(self.pos)
         if text is None:
             return head
-        caret = " " * max(self.pos.column - 1, 0) + "^"
-        return f"{head}\n    {text.rstrip()}\n    {caret}"
+        shown, column = _excerpt(text.rstrip(), self.pos.column)
+        caret = " " * max(column - 1, 0) + "^"
+        return f"{head}\n    {shown}\n    {caret}"
+
+
+_EXCERPT = 120  # the longest source excerpt shown; a longer line is cut around the column
+
+
+def _excerpt(text: str, column: int) -> tuple[str, int]:
+    """The part of the source line `text` shown under an error at `column` (from 1), and the
+    caret's column in it: a generated file may hold a whole problem on one line."""
+    if len(text) <= _EXCERPT:
+        return text, column
+    start = max(0, min(column - 1 - _EXCERPT // 2, len(text) - _EXCERPT))
+    prefix = "..." if start > 0 else ""
+    suffix = "..." if start + _EXCERPT < len(text) else ""
+    return prefix + text[start:start + _EXCERPT] + suffix, column - start + len(prefix)
 
 
 def _read_line(pos: Pos) -> str | None:

@@ -155,6 +155,29 @@ def test_error_in_included_file_names_that_file_and_line(tmp_path: Path) -> None
     assert caret_column(error.render()) == 16
 
 
+@pytest.mark.parametrize("where", ["start", "middle", "end"])
+def test_a_long_source_line_is_cut_around_the_caret(where: str) -> None:
+    """A generated file may hold a whole theory on one line: the excerpt under the error is
+    at most 120 characters (and the `...` marks), and the caret is still under the token."""
+    core = "sort button = {b1}. fluent pressed(button). goal pressed(zz)."
+    filler = {letter: f"sort {letter} = {{{', '.join(f'{letter}{i}' for i in range(300))}}}."
+              for letter in "cd"}
+    statements = {"start": f"{core} {filler['c']}",
+                  "middle": f"{filler['c']} {core} {filler['d']}",
+                  "end": f"{filler['c']} {core}"}
+    text = statements[where] + "\n"
+    assert len(text) > 1000
+    with pytest.raises(CheckErrors) as info:
+        load(text, "long.sc")
+    (error,) = info.value.errors
+    assert error.pos is not None and text.index("zz") == error.pos.column - 1
+    _head, shown, caret = error.render().splitlines()
+    assert len(shown) <= 4 + 120 + 6
+    assert ("..." in shown[:8]) == (where != "start")
+    assert shown.endswith("...") == (where != "end")
+    assert shown[caret.index("^"):].startswith("zz")
+
+
 def test_tabs_in_the_source_line_keep_the_caret_under_the_token() -> None:
     error = one_error("fluent locked.\n\tgoal\tlocked(s0).\n", 2, 14, "situation")
     assert caret_column(error.render()) == 14
