@@ -98,6 +98,7 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
         # goal zone: atoms from which the goal is reached by zero-cost edges
         zone = bytearray(n)
         zone[goal_id] = 1
+        zone_atoms = [goal_id]
         todo = [goal_id]
         while todo:
             atom = todo.pop()
@@ -105,6 +106,7 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
                 pick = choice[i]
                 if pick >= 0 and cost[i] == 0 and not zone[pick]:
                     zone[pick] = 1
+                    zone_atoms.append(pick)
                     todo.append(pick)
         # atoms reachable from the start without entering the zone
         by_choice: list[list[int]] = [[] for _ in range(n)]
@@ -122,8 +124,10 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
                     if not zone[b] and not before[b]:
                         before[b] = 1
                         todo.append(b)
-        cut = [i for i, pick in enumerate(choice)
-               if pick >= 0 and before[pick] and any(zone[b] for b in add[i])]
+        # the cut: the actions into the zone from before it (read from the zone's adders,
+        # which are few, rather than from every action), in the order of the actions
+        cut = sorted({i for atom in zone_atoms for i in by_add[atom]
+                      if (pick := choice[i]) >= 0 and before[pick]})
         if not cut:
             return total, cuts
         m = min(cost[i] for i in cut)
