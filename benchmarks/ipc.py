@@ -328,8 +328,9 @@ def worker(kind: str, domain: str, problem: str, timeout: float, clingo_args: li
         atoms=stats.atoms,
         ground_seconds=stats.ground_seconds,
         solve_seconds=stats.solve_seconds,
-        steps=[[s.horizon, round(s.ground_seconds, 4), round(s.solve_seconds, 4), s.result]
-               for s in stats.steps],
+        conflicts=stats.conflicts,
+        steps=[[s.horizon, round(s.ground_seconds, 4), round(s.solve_seconds, 4), s.result,
+                s.conflicts] for s in stats.steps],
         extra={k: v for k, v in stats.extra},
         seconds=time.perf_counter() - start,
     )
@@ -463,7 +464,9 @@ def run_cli(inst: Instance, timeout: float, max_horizon: int, threads: int = 1) 
               "solve_seconds": stats.get("solve_seconds", 0.0),
               "min_horizon": stats.get("lower_bound", 0),
               "landmarks": stats.get("landmarks", 0),
-              "steps": [[s["horizon"], s["ground_seconds"], s["solve_seconds"], s["result"]]
+              "conflicts": stats.get("conflicts", 0),
+              "steps": [[s["horizon"], s["ground_seconds"], s["solve_seconds"], s["result"],
+                         s.get("conflicts", 0)]
                         for s in stats.get("steps", [])]}
     size = f"{detail['ground_rules']}r/{detail['atoms']}a"
     if detail["status"] == "PLAN_FOUND":
@@ -607,6 +610,11 @@ def report(results: list[tuple[Instance, dict[str, Run]]], planners: Sequence[st
         summary.append(f"{p:10s} solved {len(solved):2d}/{len(runs)}  total {total:8.2f} s"
                        f"  cpu {cpu:8.2f} s  (time-outs and failures charged {timeout:g} s; "
                        f"invalid or non-optimal plans: {wrong})")
+        # clasp's conflicts: the search's work, the same in every run with one thread
+        counted = [r.detail["conflicts"] for r in runs if "conflicts" in (r.detail or {})]
+        if counted:
+            summary.append(f"{'':10s} conflicts {sum(counted)} over the {len(counted)} runs "
+                           "that report them")
     for a, b in pairs:
         both = [(r[a], r[b]) for _, r in results if a in r and b in r
                 and "n/a" not in (r[a].status, r[b].status)]

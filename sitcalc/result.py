@@ -16,12 +16,16 @@ class Status(StrEnum):
 
 @dataclass(frozen=True)
 class StepStats:
-    """One horizon the solver tried: its grounding and solving time and the outcome."""
+    """One horizon the solver tried: its grounding and solving time, the outcome, and the
+    search's conflicts and choices (clasp's count of its work: with one solver thread the
+    same in every run of the same program, unlike the times)."""
 
     horizon: int
     ground_seconds: float
     solve_seconds: float
     result: str  # "SAT" | "UNSAT" | "UNKNOWN"
+    conflicts: int = 0
+    choices: int = 0
 
 
 @dataclass(frozen=True)
@@ -38,6 +42,16 @@ class Stats:
     steps: tuple[StepStats, ...] = ()
     extra: tuple[tuple[str, Any], ...] = ()
 
+    @property
+    def conflicts(self) -> int:
+        """The conflicts of every step tried (the solver's work, reproducible with one
+        thread)."""
+        return sum(s.conflicts for s in self.steps)
+
+    @property
+    def choices(self) -> int:
+        return sum(s.choices for s in self.steps)
+
     def to_json(self) -> dict[str, Any]:
         data: dict[str, Any] = {
             "horizon": self.horizon,
@@ -46,12 +60,16 @@ class Stats:
             "ground_seconds": round(self.ground_seconds, 6),
             "solve_seconds": round(self.solve_seconds, 6),
             "total_seconds": round(self.total_seconds, 6),
+            "conflicts": self.conflicts,
+            "choices": self.choices,
             "steps": [
                 {
                     "horizon": s.horizon,
                     "ground_seconds": round(s.ground_seconds, 6),
                     "solve_seconds": round(s.solve_seconds, 6),
                     "result": s.result,
+                    "conflicts": s.conflicts,
+                    "choices": s.choices,
                 }
                 for s in self.steps
             ],

@@ -160,6 +160,8 @@ class SolveOutcome:
     models: list[list[clingo.Symbol]] = field(default_factory=list)
     seconds: float = 0.0
     timed_out: bool = False
+    conflicts: int = 0  # clasp's conflicts and decisions in this call (all threads)
+    choices: int = 0
 
 
 class Session:
@@ -360,7 +362,18 @@ class Session:
             status = "UNKNOWN"
         if status == "UNSAT" and result.interrupted:  # pragma: no cover - defensive
             status = "UNKNOWN"
-        return SolveOutcome(status, copied, seconds, timed_out and status != "UNSAT")
+        conflicts, choices = self._effort()
+        return SolveOutcome(status, copied, seconds, timed_out and status != "UNSAT",
+                            conflicts, choices)
+
+    def _effort(self) -> tuple[int, int]:
+        """The conflicts and choices of the last solve call (clingo's solving statistics, a
+        count of the search's work that, with one thread, does not vary from run to run)."""
+        try:
+            solvers = self.ctl.statistics["solving"]["solvers"]
+            return int(solvers["conflicts"]), int(solvers["choices"])
+        except (KeyError, TypeError, RuntimeError):
+            return 0, 0
 
     def size(self) -> tuple[int, int]:
         """Ground rules and atoms of the program so far (clingo's problem.lp statistics; those
@@ -801,7 +814,8 @@ class IncrementalPlanner:
         finally:
             self.session.assign(query, False)
             self.horizon = t
-        step = StepStats(t, self._pending_ground, outcome.seconds, outcome.result)
+        step = StepStats(t, self._pending_ground, outcome.seconds, outcome.result,
+                         outcome.conflicts, outcome.choices)
         self._pending_ground = 0.0
         self.steps.append(step)
         if self.on_step is not None:

@@ -251,6 +251,26 @@ def test_the_invariants_the_checker_is_spared_hold_in_the_initial_state(
         check(parse_text(pddl.translate(domain, problem), "g.sc"))
 
 
+def test_stats_count_the_search_work_the_same_in_every_run() -> None:
+    """Each step records clasp's conflicts and choices, the totals are their sums, and with
+    one solver thread the counts are the same in two runs (the times are not)."""
+    domain, problem = files("gripper2")
+    runs = [pddl.solve_pddl(domain, problem) for _ in range(2)]
+    for result in runs:
+        assert result.status is Status.PLAN_FOUND
+        stats = result.stats
+        assert stats.conflicts == sum(s.conflicts for s in stats.steps) > 0
+        assert stats.choices == sum(s.choices for s in stats.steps) > 0
+        refuted = [s for s in stats.steps if s.result == "UNSAT"]
+        assert refuted and any(s.conflicts > 0 for s in refuted)
+        data = result.to_json()["stats"]
+        assert data["conflicts"] == stats.conflicts and data["choices"] == stats.choices
+        assert [s["conflicts"] for s in data["steps"]] == [s.conflicts for s in stats.steps]
+    first, second = ([(s.horizon, s.result, s.conflicts, s.choices) for s in r.stats.steps]
+                     for r in runs)
+    assert first == second
+
+
 def _brute_relaxed(actions: Sequence[_Action], static: dict[str, frozenset[tuple[str, ...]]],
                    init: frozenset[tuple[str, tuple[str, ...]]]
                    ) -> set[tuple[str, tuple[str, ...]]]:
