@@ -284,7 +284,7 @@ def worker(kind: str, domain: str, problem: str, timeout: float, clingo_args: li
 
             plain = kind == "cpmp-plain"
             theory = pddl.load_pddl(domain, problem, invariants=not plain, symmetry=not plain,
-                                    noops=not plain)
+                                    noops=not plain, relevance=not plain)
             out["translate_seconds"] = time.perf_counter() - start
             if plain:
                 out["min_horizon"] = 0

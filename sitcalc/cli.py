@@ -104,8 +104,8 @@ def _error_json(error: BaseException) -> dict[str, Any]:
 
 def _load_theory(paths: Sequence[str], noops: bool = True) -> Any:
     """Load a `.sc` theory, or a PDDL domain + problem pair (`noops=False`: with the action
-    instances that change nothing, which a plan of at least `--min-horizon` steps may need;
-    `pddl.load_pddl`)."""
+    instances that change nothing or cannot help reach the goal, which a plan of at least
+    `--min-horizon` steps may need; `pddl.load_pddl`)."""
     from . import load
 
     if len(paths) == 1:
@@ -118,7 +118,7 @@ def _load_theory(paths: Sequence[str], noops: bool = True) -> Any:
     if len(paths) == 2:
         from . import pddl
 
-        return pddl.load_pddl(paths[0], paths[1], noops=noops)
+        return pddl.load_pddl(paths[0], paths[1], noops=noops, relevance=noops)
     raise UsageError(f"expected THEORY.sc or DOMAIN.pddl PROBLEM.pddl, got {len(paths)} files")
 
 

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.util
+import itertools
+import random
 import re
 import sys
 import time
@@ -489,6 +491,182 @@ def test_noop_instances_are_only_steps_that_change_nothing(name: str) -> None:
     # where a no-op instance is ever possible, longer plans with it were cut (elsewhere its
     # guard is never needed: hanoi's move(D, X, X) needs on(D, X) and clear(X))
     assert (cut > 0) == (name in ("gripper2", "costs"))
+
+
+# --------------------------------------------------------------------------- relevance
+
+DOMAIN_SUITE = HERE.parent / "benchmarks" / "domains"
+# tasks with instances that cannot help reach the goal, small enough to enumerate plans
+RELEVANCE_TASKS = [files("relevance"),
+                   *[(DOMAIN_SUITE / d / "domain.pddl", DOMAIN_SUITE / d / f"{p}.pddl")
+                     for d, p in (("trucks", "p01"), ("maintenance", "p02"),
+                                  ("satellite", "p02"))]]
+
+
+def test_relevance_leaves_out_the_instances_that_cannot_help() -> None:
+    """The courier moves p1; loading p2, stamping and sealing add nothing the goal needs."""
+    domain, problem = files("relevance")
+    assert "useful" not in pddl.translate(domain, problem)
+    text = pddl.translate_full(domain, problem, relevance=True).text
+    assert "useful_load(p1, a).  useful_load(p1, b).  useful_load(p1, c)." in text
+    assert "p2, " not in text.split("% ---- fluents")[0].split("% ---- the action")[1]
+    assert "poss(load(P, L), S) <-> truck_at(L) & at(P, L) & useful_load(P, L)." in text
+    assert "poss(seal(P), S) <-> stamped(P) & false." in text
+    assert pddl.solve_pddl(domain, problem).horizon == sim.shortest_plan_length(domain, problem)
+
+
+def test_relevance_lists_the_fewer_instances() -> None:
+    """A rigid lists the relevant instances, or the others when they are fewer."""
+    domain = DOMAIN_SUITE / "trucks" / "domain.pddl"
+    text = pddl.translate_full(domain, domain.parent / "p02.pddl", relevance=True).text
+    assert "~useless_" not in text and "& useful_deliver(" in text  # 66 of 180 kept
+    domain = IPC / "logistics00" / "domain.pddl"
+    if domain.is_file():
+        text = pddl.translate_full(domain, domain.parent / "probLOGISTICS-4-0.pddl",
+                                   relevance=True).text
+        assert "& ~useless_load_truck(Obj, Truck, Loc)" in text  # 2 packages of 6 unused
+
+
+@pytest.mark.parametrize("text", [
+    # a negative precondition: `clean` adds nothing, but `finish` needs what it deletes
+    "(:action clean :parameters () :precondition (dirty) :effect (not (dirty)))"
+    "(:action finish :parameters () :precondition (not (dirty)) :effect (done))",
+    # an effect condition that reads a fluent: dropping a step can make one fire
+    "(:action clean :parameters () :precondition (dirty) :effect (not (dirty)))"
+    "(:action finish :parameters () :precondition (and)"
+    " :effect (and (when (dirty) (not (done))) (when (not (dirty)) (done))))",
+])
+def test_relevance_stays_off_where_a_left_out_step_could_matter(tmp_path: Path,
+                                                                  text: str) -> None:
+    from sitcalc.pddl.relevance import relevant_actions
+
+    domain, problem = tmp_path / "domain.pddl", tmp_path / "p.pddl"
+    domain.write_text("(define (domain d) (:requirements :adl) (:predicates (dirty) (done))"
+                      f" {text})")
+    problem.write_text("(define (problem p) (:domain d) (:init (dirty)) (:goal (done)))")
+    prepared = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
+    assert prepared.ground is not None and relevant_actions(prepared) is None
+    assert pddl.solve_pddl(domain, problem).horizon == 2 == \
+        sim.shortest_plan_length(domain, problem)
+
+
+@pytest.mark.parametrize(("domain", "problem"), RELEVANCE_TASKS,
+                         ids=[f"{d.parent.name}-{p.stem}" for d, p in RELEVANCE_TASKS])
+def test_no_shortest_plan_has_an_irrelevant_step(domain: Path, problem: Path) -> None:
+    """At the optimal length the plans are the same with and without the irrelevant
+    instances; one or two steps longer, every plan that is lost has one."""
+    from sitcalc.compile import compile_theory
+    from sitcalc.pddl.relevance import relevant_actions
+
+    optimal = sim.shortest_plan_length(domain, problem)
+    assert optimal is not None
+    theories = {n: pddl.load_pddl(domain, problem, symmetry=False, relevance=n)
+                for n in (False, True)}
+    programs = {n: compile_theory(t).text() for n, t in theories.items()}
+    prepared = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
+    useful = relevant_actions(prepared)
+    assert useful is not None and prepared.ground is not None
+    assert len(useful) < len(prepared.ground)
+    names = pddl.name_map_of(theories[False])
+
+    def irrelevant(plan: frozenset[str]) -> bool:
+        steps = [a[len("occurs("):a.rindex(",")] for a in plan]
+        for line in pddl.plan_to_ipc(steps, names):
+            name, *args = line[1:-1].split()
+            if (name, tuple(args)) not in useful:
+                return True
+        return False
+
+    cut = 0
+    for horizon in range(optimal, optimal + 3):
+        plans = {n: _plans_at(programs[n], horizon, idle_end=False, limit=5000)
+                 for n in (False, True)}
+        if plans[False] is None or plans[True] is None:
+            continue
+        lost = plans[False] - plans[True]
+        assert plans[True] <= plans[False]
+        assert all(irrelevant(plan) for plan in lost), horizon
+        assert not any(irrelevant(plan) for plan in plans[True]), horizon
+        if horizon == optimal:
+            assert not lost and plans[True]
+        cut += len(lost)
+    # in trucks a left-out delivery puts a package where or when the goal does not want
+    # it, so no plan of these lengths has one; elsewhere longer plans with them were cut
+    assert (cut > 0) == (domain.parent.name != "trucks")
+
+
+def _random_strips(rng: random.Random, domain: Path, problem: Path) -> None:
+    """Write a random untyped STRIPS task over three objects: unary and binary fluents, a
+    static relation, actions with positive preconditions and add and delete lists, and as
+    the goal some atoms that a random walk of up to eight steps made true."""
+    objs = ["a", "b", "c"]
+    preds = [("p", 1), ("q", 1), ("r", 2)]
+
+    def atom(params: list[str]) -> str:
+        name, arity = rng.choice(preds)
+        return f"({name} {' '.join(rng.choice(params) for _ in range(arity))})"
+
+    actions = []
+    for k in range(rng.randint(3, 5)):
+        params = [f"?x{i}" for i in range(rng.randint(1, 2))]
+        pre = [atom(params) for _ in range(rng.randint(1, 2))]
+        if len(params) == 2 and rng.random() < 0.5:
+            pre.append("(link ?x0 ?x1)")
+        adds = [atom(params) for _ in range(rng.randint(1, 2))]
+        dels = [atom(params) for _ in range(rng.randint(0, 2))]
+        effect = " ".join(adds + [f"(not {d})" for d in dels if d not in adds])
+        actions.append(f"(:action act{k} :parameters ({' '.join(params)})"
+                       f" :precondition (and {' '.join(pre)}) :effect (and {effect}))")
+    domain.write_text("(define (domain rnd) (:requirements :strips)"
+                      " (:predicates (p ?x) (q ?x) (r ?x ?y) (link ?x ?y)) "
+                      + " ".join(actions) + ")")
+    ground = [f"({n} {' '.join(args)})" for n, k in preds
+              for args in itertools.product(objs, repeat=k)]
+    init = [g for g in ground if rng.random() < 0.35]
+    init += [f"(link {x} {y})" for x in objs for y in objs if rng.random() < 0.5]
+
+    def write(goal: Sequence[str]) -> None:
+        problem.write_text(f"(define (problem rp) (:domain rnd) (:objects {' '.join(objs)})"
+                           f" (:init {' '.join(init)}) (:goal (and {' '.join(goal)})))")
+
+    write([])
+    task = sim.Task(domain, problem)
+    steps = list(task.ground_actions())
+    state = task.init
+    for _ in range(rng.randint(2, 8)):
+        possible = [s for s in steps if task.applicable(*s, state) is None]
+        if not possible:
+            break
+        state = task.apply(*rng.choice(possible), state)
+    made = sorted(f"({name} {' '.join(args)})" for name, args in state - task.init)
+    write(rng.sample(made, min(len(made), rng.randint(1, 3))))
+
+
+def test_relevance_keeps_the_optimum_of_random_strips_tasks(tmp_path: Path) -> None:
+    """Against breadth-first search over the PDDL semantics, on random tasks that have
+    instances that cannot help: the same optimum with them left out, and a valid plan."""
+    from sitcalc.pddl.relevance import relevant_actions
+
+    rng = random.Random(20261213)
+    tried = 0
+    lengths: list[int] = []
+    while len(lengths) < 30 and tried < 300:
+        tried += 1
+        domain, problem = tmp_path / f"d{tried}.pddl", tmp_path / f"p{tried}.pddl"
+        _random_strips(rng, domain, problem)
+        optimal = sim.shortest_plan_length(domain, problem)
+        prepared = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
+        useful = relevant_actions(prepared)
+        if (optimal is None or optimal < 2 or useful is None or prepared.ground is None
+                or len(useful) == len(prepared.ground)):
+            continue
+        theory = pddl.load_pddl(domain, problem)
+        result = pddl.solve_pddl(domain, problem, theory=theory, max_horizon=20, timeout=30)
+        assert result.status is Status.PLAN_FOUND and result.horizon == optimal, tried
+        steps = pddl.plan_to_ipc(result.plan or (), theory)
+        assert sim.validate(domain, problem, steps).valid, tried
+        lengths.append(optimal)
+    assert len(lengths) == 30 and lengths.count(3) >= 3, (tried, lengths)
 
 
 def test_min_horizon_keeps_the_steps_that_change_nothing(

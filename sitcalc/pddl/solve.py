@@ -104,7 +104,8 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
 
     started = options.pop("started", None) or time.perf_counter()
     if theory is None:
-        theory = load_pddl(domain_path, problem_path, noops="min_horizon" not in options)
+        shortest = "min_horizon" not in options  # else a plan may need a step no shortest has
+        theory = load_pddl(domain_path, problem_path, noops=shortest, relevance=shortest)
     timeout = options.get("timeout")
     # LM-cut gets a fifth of the time limit (at most LANDMARK_SECONDS): stopped early it
     # gives fewer landmarks and a lower bound that is still admissible

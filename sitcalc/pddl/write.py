@@ -1,6 +1,6 @@
 """Writing the `.sc` theory of a prepared task: sorts, rigids, fluents, actions with their
 `poss` and effect axioms, the initial situation, state invariants and goals, with the
-optional symmetry breaking and no-op guards of the planning translation."""
+optional symmetry breaking, no-op guards and relevance guards of the planning translation."""
 
 from __future__ import annotations
 
@@ -28,6 +28,7 @@ from .model import (
 )
 from .names import NameMap, _Names, _sc_name, _var_name
 from .noops import noop_cases
+from .relevance import relevant_actions
 
 if TYPE_CHECKING:
     from .invariants import Invariant, _Part
@@ -54,13 +55,15 @@ class Translation:
 class _Writer:
     def __init__(self, prepared: _Prepared, domain_file: str, problem_file: str,
                  invariants: bool = True, symmetry: bool = False,
-                 noops: bool = False) -> None:
+                 noops: bool = False, relevance: bool = False) -> None:
         self.prepared = prepared  # its relaxed grounding is shared with LM-cut
         task, actions, goal = prepared.task, prepared.actions, prepared.goal
         static, notes = prepared.static_names, prepared.notes
         self.want_invariants = invariants
         self.want_symmetry = symmetry
         self.want_noops = noops  # leave out no-op instances (`noop_cases`)
+        self.want_relevance = relevance  # leave out irrelevant instances (`relevant_actions`)
+        self.relevance_guards: dict[str, str] = {}  # action -> poss conjunct
         self.symmetry_clauses: dict[str, list[str]] = {}  # action -> poss conjuncts
         self.symmetric_pairs: list[tuple[str, str]] = []
         self.invariants: list[Invariant] = []
@@ -325,6 +328,7 @@ class _Writer:
         # quantifier and effect-variable sorts are declared while writing the axioms: write
         # them into a buffer first
         symmetry_decls = self._symmetry(pred_sorts) if self.want_symmetry else []
+        relevance_decls = self._relevance(action_sorts) if self.want_relevance else []
         body: list[str] = []
         for a in self.actions:
             body.extend(self._action_text(a, pred_sorts))
@@ -364,6 +368,14 @@ class _Writer:
             out.append("% ---- interchangeable objects (swapping two changes no static fact "
                        "and not the goal)")
             out.extend(symmetry_decls)
+            out.append("")
+        if relevance_decls:
+            out.append("% ---- the action instances that can help reach the goal: they add an "
+                       "atom the goal or the")
+            out.append("% precondition of such an instance reads (listed as useful_A, or the "
+                       "others as useless_A);")
+            out.append("% the others are left out, since no shortest plan has one")
+            out.extend(relevance_decls)
             out.append("")
         fluents = [p for p in read_preds if p not in self.static]
         if fluents:
@@ -486,6 +498,39 @@ class _Writer:
                  if x in sw_objs and y in sw_objs]
         lines = [f"rigid {rigid}({sw_sort}, {sw_sort})."]
         lines += ["  ".join(chunk) for chunk in _chunks(facts, 6)]
+        return lines
+
+    # ----------------------------------------------------------------- relevance
+
+    def _relevance(self, action_sorts: Mapping[str, list[str]]) -> list[str]:
+        """Declarations for the relevance guards; fills `relevance_guards`: per action with
+        irrelevant instances, a rigid that lists its relevant instances (positive) or, when
+        fewer, its irrelevant ones, or no rigid ("") when no instance is relevant."""
+        useful = relevant_actions(self.prepared)
+        ground = self.prepared.ground
+        if useful is None or ground is None:
+            return []
+        instances: dict[str, list[tuple[str, ...]]] = {}
+        for g in ground:
+            instances.setdefault(g.name[0], []).append(g.name[1])
+        lines: list[str] = []
+        for a in self.actions:
+            found = instances.get(a.name, [])
+            keep = [args for args in found if (a.name, args) in useful]
+            drop = [args for args in found if (a.name, args) not in useful]
+            if not drop:
+                continue
+            if not keep:
+                self.relevance_guards[a.name] = ("", True)
+                continue
+            positive = len(keep) <= len(drop)
+            word = "useful" if positive else "useless"
+            rigid = self.names.get("relevance", f"{word}_{a.name}", "p_", "pred")
+            lines.append(f"rigid {rigid}({', '.join(action_sorts[a.name])}).")
+            facts = [f"{rigid}({', '.join(self.obj(x) for x in args)})."
+                     for args in (keep if positive else drop)]
+            lines += ["  ".join(chunk) for chunk in _chunks(facts, 6)]
+            self.relevance_guards[a.name] = (rigid, positive)
         return lines
 
     def _symmetry_clause(self, a: _Action, index: int, dom: frozenset[str], rigid: str,
@@ -620,6 +665,15 @@ class _Writer:
         clauses = self.symmetry_clauses.get(a.name, [])
         cases = noop_cases(a.params, a.pre, a.effects) if self.want_noops else []
         noops = self._noop_guards(cases, vmap)
+        relevance = self.relevance_guards.get(a.name)
+        if relevance is not None:
+            rigid, positive = relevance
+            args = ", ".join(vmap[p] for p, _ in a.params)
+            noops.append("false" if not rigid else
+                         f"{'' if positive else '~'}{rigid}({args})")
+            out.append("% only the instances that can help reach the goal: "
+                       + ("none" if not rigid else
+                          f"those {'in' if positive else 'not in'} {rigid}"))
         if cases:
             where = " or ".join(" & ".join(f"{self.term(x, vmap)} = {self.term(y, vmap)}"
                                            for x, y in case) for case in cases)

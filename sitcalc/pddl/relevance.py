@@ -1,0 +1,127 @@
+"""Backward relevance: the ground actions that can help reach the goal, left alone by the
+planning translation; every other instance is left out (docs/pddl.md, "Irrelevant
+instances").
+
+An atom is relevant when the goal mentions it or a relevant action's precondition does; an
+action is relevant when it adds a relevant atom. In a task where preconditions and the goal
+read fluents only positively and no effect's condition reads a fluent, dropping every
+irrelevant step from a plan leaves a plan: those steps add no relevant atom, so without them
+every relevant atom that held still holds (their deletes are gone too), and the relevant
+steps, which read only relevant atoms and only positively, stay possible with the same
+effects. So no shortest plan has an irrelevant step, and a task has a plan exactly when it
+has one of relevant steps. Fast Downward's translator removes such operators too.
+Logistics' packages that the goal does not mention, and trucks' deliveries to a place or
+deadline the goal does not ask for, are such instances.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Iterable, Mapping
+from typing import TYPE_CHECKING
+
+from .model import FAnd, FAtom, FEq, FFalse, FImply, FNot, FOr, FQuant, FTrue, atoms_of
+from .relaxed import _static_truth, _term_value
+
+if TYPE_CHECKING:
+    from .model import Formula, GAtom
+    from .relaxed import _Prepared
+
+# Instances of a quantifier `_mentioned` expands; past it, every atom of the quantifier's
+# fluents counts as mentioned (fewer actions found irrelevant, never a wrong one).
+EXPAND_LIMIT = 10_000
+
+
+def _reads_positively(f: Formula, static: Iterable[str], positive: bool = True) -> bool:
+    """Whether every fluent atom of `f` occurs under an even number of negations (static
+    atoms and equalities may occur under either)."""
+    if isinstance(f, FAtom):
+        return positive or f.pred in static
+    if isinstance(f, FNot):
+        return _reads_positively(f.body, static, not positive)
+    if isinstance(f, FAnd | FOr):
+        return all(_reads_positively(p, static, positive) for p in f.parts)
+    if isinstance(f, FImply):
+        return (_reads_positively(f.left, static, not positive)
+                and _reads_positively(f.right, static, positive))
+    if isinstance(f, FQuant):
+        return _reads_positively(f.body, static, positive)
+    assert isinstance(f, FTrue | FFalse | FEq)
+    return True
+
+
+def _mentioned(f: Formula, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
+               atoms: set[GAtom], wild: set[str]) -> None:
+    """Add to `atoms` the ground fluent atoms `f` mentions under `env`; a quantifier with
+    more than `EXPAND_LIMIT` instances adds its fluents to `wild` (all their atoms)."""
+    if isinstance(f, FAtom):
+        if f.pred not in static:
+            atoms.add((f.pred, tuple(_term_value(a, env) for a in f.args)))
+    elif isinstance(f, FNot):
+        _mentioned(f.body, env, static, atoms, wild)
+    elif isinstance(f, FAnd | FOr):
+        for p in f.parts:
+            _mentioned(p, env, static, atoms, wild)
+    elif isinstance(f, FImply):
+        if _static_truth(f.left, env, static) is not False:  # else the right side is idle
+            _mentioned(f.left, env, static, atoms, wild)
+            _mentioned(f.right, env, static, atoms, wild)
+    elif isinstance(f, FQuant):
+        names = [v for v, _ in f.vars]
+        domains = [sorted(d) for _, d in f.vars]
+        if math.prod(len(d) for d in domains) > EXPAND_LIMIT:
+            wild.update(pred for pred, _args in atoms_of(f.body) if pred not in static)
+            return
+        for values in itertools.product(*domains):
+            inner = {**env, **dict(zip(names, values, strict=True))}
+            _mentioned(f.body, inner, static, atoms, wild)
+
+
+def relevant_actions(prepared: _Prepared) -> frozenset[GAtom] | None:
+    """The relevant actions of the relaxed grounding, as (PDDL action name, arguments), or
+    None when the analysis does not apply: a precondition or the goal reads a fluent
+    negatively, an effect's condition reads a fluent, or the grounding was too big."""
+    ground = prepared.ground
+    static = prepared.static
+    if ground is None or not _reads_positively(prepared.goal, static):
+        return None
+    actions = {a.name: a for a in prepared.actions}
+    for a in prepared.actions:
+        if not _reads_positively(a.pre, static):
+            return None
+        if any(pred not in static for e in a.effects for pred, _args in atoms_of(e.cond)):
+            return None
+    relevant: set[GAtom] = set()
+    wild: set[str] = set()
+    _mentioned(prepared.goal, {}, static, relevant, wild)
+    adders: dict[GAtom, list[int]] = {}
+    for i, g in enumerate(ground):
+        for eff in g.effects:
+            for atom in eff.adds:
+                adders.setdefault(atom, []).append(i)
+    chosen = [False] * len(ground)
+    seen: set[GAtom] = set()
+    seen_wild: set[str] = set()
+    pending = list(relevant)
+    while pending or wild - seen_wild:
+        indices: list[int] = []
+        for pred in wild - seen_wild:  # a wild predicate: every adder of one of its atoms
+            seen_wild.add(pred)
+            indices += [i for atom, found in adders.items() if atom[0] == pred for i in found]
+        for atom in pending:
+            if atom not in seen:
+                seen.add(atom)
+                indices += adders.get(atom, ())
+        pending = []
+        for i in indices:
+            if chosen[i]:
+                continue
+            chosen[i] = True
+            name, args = ground[i].name
+            action = actions[name]
+            env = dict(zip((p for p, _ in action.params), args, strict=True))
+            needed: set[GAtom] = set()
+            _mentioned(action.pre, env, static, needed, wild)
+            pending += [atom for atom in needed if atom not in seen]
+    return frozenset(g.name for g, keep in zip(ground, chosen, strict=True) if keep)

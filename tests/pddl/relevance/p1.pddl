@@ -1,0 +1,6 @@
+(define (problem courier-1)
+  (:domain courier)
+  (:objects a b c - place p1 p2 - pkg)
+  (:init (truck-at a) (at p1 a) (at p2 b)
+         (road a b) (road b a) (road b c) (road c b))
+  (:goal (at p1 c)))
