@@ -19,6 +19,7 @@ One module a stage (docs/pddl.md has the details of each):
     relaxed    relaxed-reachability grounding (what can ever fire), shared by:
       invariants   mutex groups proved by induction -> `always` statements
       noops        parameter equalities that make an action change nothing
+      relevance    the ground actions that can help reach the goal (the others left out)
       lmcut        LM-cut: a lower bound on plan length and disjoint action landmarks
     names      `.sc` names for PDDL names, and back (`NameMap`)
     write      the `.sc` theory text

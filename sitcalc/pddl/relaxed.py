@@ -1,6 +1,6 @@
 """The relaxed-reachability grounding of a simplified task (positive atoms of top-level
-conjunctions only) and the `_Prepared` task that the invariants, the no-op analysis and
-LM-cut all start from."""
+conjunctions only) and the `_Prepared` task that the invariants, the no-op analysis, the
+relevance analysis and LM-cut all start from."""
 
 from __future__ import annotations
 
