@@ -550,6 +550,20 @@ def test_relevance_stays_off_where_a_left_out_step_could_matter(tmp_path: Path,
         sim.shortest_plan_length(domain, problem)
 
 
+def test_relevance_gives_up_past_its_work_limit(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A count of formula nodes, not a time, bounds the analysis: past it nothing is left
+    out, and the translation is the same in every run."""
+    from sitcalc.pddl import relevance
+
+    domain, problem = files("relevance")
+    prepared = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
+    assert relevance.relevant_actions(prepared) is not None
+    monkeypatch.setattr(relevance, "WORK_LIMIT", 5)
+    assert relevance.relevant_actions(prepared) is None
+    text = pddl.translate_full(domain, problem, relevance=True).text
+    assert text == pddl.translate_full(domain, problem).text
+
+
 @pytest.mark.parametrize(("domain", "problem"), RELEVANCE_TASKS,
                          ids=[f"{d.parent.name}-{p.stem}" for d, p in RELEVANCE_TASKS])
 def test_no_shortest_plan_has_an_irrelevant_step(domain: Path, problem: Path) -> None:

@@ -31,6 +31,13 @@ if TYPE_CHECKING:
 # Instances of a quantifier `_mentioned` expands; past it, every atom of the quantifier's
 # fluents counts as mentioned (fewer actions found irrelevant, never a wrong one).
 EXPAND_LIMIT = 10_000
+# Formula nodes `relevant_actions` visits in all; past it the analysis is given up (a count,
+# not a time, so that the translation stays deterministic).
+WORK_LIMIT = 2_000_000
+
+
+class _OutOfWork(Exception):
+    pass
 
 
 def _reads_positively(f: Formula, static: Iterable[str], positive: bool = True) -> bool:
@@ -52,21 +59,25 @@ def _reads_positively(f: Formula, static: Iterable[str], positive: bool = True) 
 
 
 def _mentioned(f: Formula, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
-               atoms: set[GAtom], wild: set[str]) -> None:
+               atoms: set[GAtom], wild: set[str], work: list[int]) -> None:
     """Add to `atoms` the ground fluent atoms `f` mentions under `env`; a quantifier with
-    more than `EXPAND_LIMIT` instances adds its fluents to `wild` (all their atoms)."""
+    more than `EXPAND_LIMIT` instances adds its fluents to `wild` (all their atoms). Each
+    node visited costs one unit of `work`; raises _OutOfWork when none is left."""
+    work[0] -= 1
+    if work[0] < 0:
+        raise _OutOfWork
     if isinstance(f, FAtom):
         if f.pred not in static:
             atoms.add((f.pred, tuple(_term_value(a, env) for a in f.args)))
     elif isinstance(f, FNot):
-        _mentioned(f.body, env, static, atoms, wild)
+        _mentioned(f.body, env, static, atoms, wild, work)
     elif isinstance(f, FAnd | FOr):
         for p in f.parts:
-            _mentioned(p, env, static, atoms, wild)
+            _mentioned(p, env, static, atoms, wild, work)
     elif isinstance(f, FImply):
         if _static_truth(f.left, env, static) is not False:  # else the right side is idle
-            _mentioned(f.left, env, static, atoms, wild)
-            _mentioned(f.right, env, static, atoms, wild)
+            _mentioned(f.left, env, static, atoms, wild, work)
+            _mentioned(f.right, env, static, atoms, wild, work)
     elif isinstance(f, FQuant):
         names = [v for v, _ in f.vars]
         domains = [sorted(d) for _, d in f.vars]
@@ -75,13 +86,21 @@ def _mentioned(f: Formula, env: Mapping[str, str], static: Mapping[str, frozense
             return
         for values in itertools.product(*domains):
             inner = {**env, **dict(zip(names, values, strict=True))}
-            _mentioned(f.body, inner, static, atoms, wild)
+            _mentioned(f.body, inner, static, atoms, wild, work)
 
 
 def relevant_actions(prepared: _Prepared) -> frozenset[GAtom] | None:
     """The relevant actions of the relaxed grounding, as (PDDL action name, arguments), or
     None when the analysis does not apply: a precondition or the goal reads a fluent
-    negatively, an effect's condition reads a fluent, or the grounding was too big."""
+    negatively, an effect's condition reads a fluent, the grounding was too big, or the
+    preconditions to read have more than `WORK_LIMIT` nodes in all."""
+    try:
+        return _relevant(prepared, [WORK_LIMIT])
+    except _OutOfWork:
+        return None
+
+
+def _relevant(prepared: _Prepared, work: list[int]) -> frozenset[GAtom] | None:
     ground = prepared.ground
     static = prepared.static
     if ground is None or not _reads_positively(prepared.goal, static):
@@ -94,7 +113,7 @@ def relevant_actions(prepared: _Prepared) -> frozenset[GAtom] | None:
             return None
     relevant: set[GAtom] = set()
     wild: set[str] = set()
-    _mentioned(prepared.goal, {}, static, relevant, wild)
+    _mentioned(prepared.goal, {}, static, relevant, wild, work)
     adders: dict[GAtom, list[int]] = {}
     for i, g in enumerate(ground):
         for eff in g.effects:
@@ -122,6 +141,6 @@ def relevant_actions(prepared: _Prepared) -> frozenset[GAtom] | None:
             action = actions[name]
             env = dict(zip((p for p, _ in action.params), args, strict=True))
             needed: set[GAtom] = set()
-            _mentioned(action.pre, env, static, needed, wild)
+            _mentioned(action.pre, env, static, needed, wild, work)
             pending += [atom for atom in needed if atom not in seen]
     return frozenset(g.name for g, keep in zip(ground, chosen, strict=True) if keep)
