@@ -63,7 +63,8 @@ class _Writer:
         self.want_symmetry = symmetry
         self.want_noops = noops  # leave out no-op instances (`noop_cases`)
         self.want_relevance = relevance  # leave out irrelevant instances (`relevant_actions`)
-        self.relevance_guards: dict[str, str] = {}  # action -> poss conjunct
+        # action -> (its rigid, True if it lists the relevant instances); "" when none is
+        self.relevance_guards: dict[str, tuple[str, bool]] = {}
         self.symmetry_clauses: dict[str, list[str]] = {}  # action -> poss conjuncts
         self.symmetric_pairs: list[tuple[str, str]] = []
         self.invariants: list[Invariant] = []
@@ -664,12 +665,12 @@ class _Writer:
         head = f"{name}({', '.join(vmap[p] for p, _ in a.params)})" if a.params else name
         clauses = self.symmetry_clauses.get(a.name, [])
         cases = noop_cases(a.params, a.pre, a.effects) if self.want_noops else []
-        noops = self._noop_guards(cases, vmap)
+        guards = self._noop_guards(cases, vmap)
         relevance = self.relevance_guards.get(a.name)
         if relevance is not None:
             rigid, positive = relevance
             args = ", ".join(vmap[p] for p, _ in a.params)
-            noops.append("false" if not rigid else
+            guards.append("false" if not rigid else
                          f"{'' if positive else '~'}{rigid}({args})")
             out.append("% only the instances that can help reach the goal: "
                        + ("none" if not rigid else
@@ -685,10 +686,10 @@ class _Writer:
                        "objects O < X leaves")
             out.append("% unchanged, only the action with O (not X) at the first place either "
                        "occurs is kept")
-        if clauses or noops:
+        if clauses or guards:
             parts = [] if isinstance(a.pre, FTrue) else [
                 self.formula(a.pre, dict(vmap), set(taken), 3)]
-            out.append(f"poss({head}, S) <-> {' & '.join(parts + noops + clauses)}.")
+            out.append(f"poss({head}, S) <-> {' & '.join(parts + guards + clauses)}.")
         elif not isinstance(a.pre, FTrue):
             out.append(f"poss({head}, S) <-> {self.formula(a.pre, dict(vmap), set(taken))}.")
         env = dict(a.params)
