@@ -20,8 +20,11 @@ For every instance of the suite (default `../shared/benchmarks/ipc` relative to 
               the CPU-time column says what that costs);
 * `cpmp-lb`   the same without the landmark constraints (only `min_horizon` from LM-cut);
 * `cpmp-plain` the literal translation: no state invariants, no symmetry breaking, no
-              guards against no-op instances (the fair comparison with the baseline for
-              the compile overhead);
+              guards against no-op or irrelevant instances (the fair comparison with the
+              baseline for the compile overhead);
+* `cpmp-norel` cpmp with the irrelevant action instances kept (`load_pddl(...,
+              relevance=False)`, docs/pddl.md "Irrelevant instances"): what leaving them
+              out buys, side by side (ratio cpmp/norel); not in the default set;
 * `baseline`  the same incremental loop (`sitcalc.solver.solve_program`) on the hand-written
               plasp-style STRIPS encoding `benchmarks/strips_baseline.lp`, with instance facts
               from a relaxed-reachability grounding in this file (STRIPS instances only);
@@ -70,8 +73,9 @@ from typing import Any
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 DEFAULT_SUITE = REPO.parent / "shared" / "benchmarks" / "ipc"
-PLANNERS = ("cpmp", "cpmp-t2", "cpmp-lb", "cpmp-plain", "baseline", "fd", "pyperplan")
-DEFAULT_PLANNERS = PLANNERS
+PLANNERS = ("cpmp", "cpmp-t2", "cpmp-lb", "cpmp-plain", "cpmp-norel", "baseline", "fd",
+            "pyperplan")
+DEFAULT_PLANNERS = tuple(p for p in PLANNERS if p != "cpmp-norel")  # an ablation, on request
 
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(HERE))
@@ -279,12 +283,13 @@ def worker(kind: str, domain: str, problem: str, timeout: float, clingo_args: li
     from sitcalc.solver import solve, solve_program
 
     try:
-        if kind in ("cpmp", "cpmp-t2", "cpmp-lb", "cpmp-plain"):
+        if kind in ("cpmp", "cpmp-t2", "cpmp-lb", "cpmp-plain", "cpmp-norel"):
             from sitcalc import pddl
 
             plain = kind == "cpmp-plain"
             theory = pddl.load_pddl(domain, problem, invariants=not plain, symmetry=not plain,
-                                    noops=not plain, relevance=not plain)
+                                    noops=not plain,
+                                    relevance=not plain and kind != "cpmp-norel")
             out["translate_seconds"] = time.perf_counter() - start
             if plain:
                 out["min_horizon"] = 0
@@ -562,7 +567,7 @@ def _geomean(values: Sequence[float]) -> float:
 
 
 SHORT = {"cpmp": "cpmp", "cpmp-t2": "t2", "cpmp-lb": "lb", "cpmp-plain": "plain",
-         "baseline": "base", "fd": "fd", "pyperplan": "pyp"}
+         "cpmp-norel": "norel", "baseline": "base", "fd": "fd", "pyperplan": "pyp"}
 
 
 def _table(head: list[str], rows: list[list[str]]) -> list[str]:
@@ -580,7 +585,7 @@ def report(results: list[tuple[Instance, dict[str, Run]]], planners: Sequence[st
     pairs = [(a, b) for a, b in (("cpmp", "fd"), ("cpmp", "pyperplan"), ("cpmp-t2", "fd"),
                                  ("cpmp-t2", "pyperplan"), ("cpmp-lb", "fd"),
                                  ("cpmp-lb", "pyperplan"), ("cpmp-plain", "baseline"),
-                                 ("cpmp", "baseline"))
+                                 ("cpmp", "baseline"), ("cpmp", "cpmp-norel"))
              if a in planners and b in planners]
     head = ["instance", "opt"] + [SHORT[p] for p in planners]
     head += [f"{SHORT[a]}/{SHORT[b]}" for a, b in pairs]
