@@ -102,10 +102,13 @@ def _error_json(error: BaseException) -> dict[str, Any]:
     return {"status": "ERROR", "error": errors[0], "errors": errors}
 
 
-def _load_theory(paths: Sequence[str], noops: bool = True) -> Any:
-    """Load a `.sc` theory, or a PDDL domain + problem pair (`noops=False`: with the action
-    instances that change nothing or cannot help reach the goal, which a plan of at least
-    `--min-horizon` steps may need; `pddl.load_pddl`)."""
+def _load_theory(paths: Sequence[str], noops: bool = True, goal_given: bool = False) -> Any:
+    """Load a `.sc` theory, or a PDDL domain + problem pair (`pddl.load_pddl`). `noops=False`:
+    with the action instances that change nothing or cannot help reach the goal, which a
+    plan of at least `--min-horizon` steps may need. `goal_given`: the plan is for another
+    goal than the problem's (`--goal`), so nothing that was read off the problem's goal is
+    used: no symmetry breaking (objects interchangeable for that goal) and no relevance
+    guards (instances that cannot help reach that goal)."""
     from . import load
 
     if len(paths) == 1:
@@ -118,7 +121,8 @@ def _load_theory(paths: Sequence[str], noops: bool = True) -> Any:
     if len(paths) == 2:
         from . import pddl
 
-        return pddl.load_pddl(paths[0], paths[1], noops=noops, relevance=noops)
+        return pddl.load_pddl(paths[0], paths[1], noops=noops, symmetry=not goal_given,
+                              relevance=noops and not goal_given)
     raise UsageError(f"expected THEORY.sc or DOMAIN.pddl PROBLEM.pddl, got {len(paths)} files")
 
 
@@ -175,12 +179,12 @@ def _stage(input_name: str, doing: str) -> Iterator[None]:
 
 
 def _load_timed(paths: Sequence[str], timeout: float | None, started: float,
-                noops: bool = True) -> Any:
+                noops: bool = True, goal_given: bool = False) -> Any:
     """Load the theory; None when `--timeout` ran out meanwhile."""
     with _stage(paths[0], "reading and checking the theory"):
         try:
             with _alarm(None if timeout is None else timeout - (time.perf_counter() - started)):
-                return _load_theory(paths, noops)
+                return _load_theory(paths, noops, goal_given)
         except _Deadline:
             return None
 
@@ -287,7 +291,7 @@ def run_compile(args: argparse.Namespace) -> int:
     from . import compile_text
 
     _check_readable(args.files)
-    theory = _load_theory(args.files)
+    theory = _load_theory(args.files, goal_given=args.goal is not None)
     text = compile_text(theory, args.goal)
     if args.output:
         Path(args.output).write_text(text, encoding="utf-8")
@@ -324,7 +328,8 @@ def run_solve(args: argparse.Namespace) -> int:
     _check_readable(args.files)
     _resolve_max_horizon(args)
     options = _solve_options(args)
-    theory = _load_timed(args.files, args.timeout, started, noops=args.min_horizon == 0)
+    theory = _load_timed(args.files, args.timeout, started, noops=args.min_horizon == 0,
+                         goal_given=args.goal is not None)
     if theory is None:
         return print_result(_timeout_result(args.timeout, started, "reading and checking "
                                             "the theory"), args)

@@ -609,6 +609,38 @@ def test_no_shortest_plan_has_an_irrelevant_step(domain: Path, problem: Path) ->
     assert (cut > 0) == (domain.parent.name != "trucks")
 
 
+@pytest.mark.parametrize(("name", "goal", "pddl_goal"), [
+    ("relevance", "at(p2, c)", "(at p2 c)"),        # relevance was read off at(p1, c)
+    ("gripper2", "at(ball2, roomb)", "(at ball2 roomb)"),  # symmetry, off all three balls
+])
+def test_goal_option_plans_without_what_was_read_off_the_problems_goal(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], name: str, goal: str,
+        pddl_goal: str) -> None:
+    """`cpmp solve D P --goal G` plans for G: without the symmetry breaking and relevance
+    guards read off the problem's goal, its plan is as short as a breadth-first search for
+    G finds (with them the courier's p2 could not move, and gripper's ball2 waited for the
+    balls before it)."""
+    from sitcalc.cli import main
+
+    domain, problem = files(name)
+    text = problem.read_text()
+    start = text.index("(:goal")
+    other = tmp_path / "goal.pddl"
+    other.write_text(text[:start] + f"(:goal {pddl_goal}))")
+    optimal = sim.shortest_plan_length(domain, other)
+    capsys.readouterr()
+    assert main(["solve", str(domain), str(problem), "--goal", goal,
+                 "--plan-format", "ipc"]) == 0
+    steps = [line for line in capsys.readouterr().out.splitlines() if line.startswith("(")]
+    assert len(steps) == optimal and sim.validate(domain, other, steps).valid
+    for given in (False, True):
+        assert main(["compile", str(domain), str(problem)]
+                    + (["--goal", goal] if given else [])) == 0
+        out = capsys.readouterr().out
+        guards = "useful_" in out or "useless_" in out or "swappable(" in out
+        assert guards != given
+
+
 def _random_strips(rng: random.Random, domain: Path, problem: Path) -> None:
     """Write a random untyped STRIPS task over three objects: unary and binary fluents, a
     static relation, actions with positive preconditions and add and delete lists, and as

@@ -89,7 +89,9 @@ def load_pddl(domain_path: str | Path, problem_path: str | Path, *,
     instances that change nothing (`noops`) or cannot help reach the goal (`relevance`): no
     shortest plan has such a step. A plan asked to be at least some length (`min_horizon`)
     may need such a step: load its theory with `noops=False, relevance=False` (`solve_pddl`
-    and `cpmp solve --min-horizon` do)."""
+    and `cpmp solve --min-horizon` do). Symmetry breaking and relevance are read off the
+    problem's goal: to plan for another goal, load with `symmetry=False, relevance=False`
+    (`cpmp solve D P --goal G` and `cpmp compile D P --goal G` do)."""
     from ..check import check
     from ..parse import parse_text
 
