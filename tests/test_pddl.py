@@ -641,6 +641,14 @@ def test_goal_option_plans_without_what_was_read_off_the_problems_goal(
         assert guards != given
 
 
+def test_solve_pddl_refuses_another_goal() -> None:
+    """Its reductions are read off the problem's goal: a named error says what to do."""
+    from sitcalc.errors import SolveError
+
+    with pytest.raises(SolveError, match="symmetry=False, relevance=False"):
+        pddl.solve_pddl(*files("relevance"), goal="at(p2, c)")
+
+
 def _random_strips(rng: random.Random, domain: Path, problem: Path) -> None:
     """Write a random untyped STRIPS task over three objects: unary and binary fluents, a
     static relation, actions with positive preconditions and add and delete lists, and as

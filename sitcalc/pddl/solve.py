@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ..errors import SolveError
 from .lmcut import _landmarks_of, landmarks
 from .load import _prepared_for, load_pddl, name_map_of
 
@@ -102,6 +103,10 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     from ..compile import compile_theory
     from ..solver import goal_formula, solve_program
 
+    if "goal" in options:
+        raise SolveError("solve_pddl plans for the problem's goal; for another goal, load the "
+                         "task with load_pddl(domain, problem, symmetry=False, "
+                         "relevance=False) and call sitcalc.solve(theory, goal)")
     started = options.pop("started", None) or time.perf_counter()
     if theory is None:
         shortest = "min_horizon" not in options  # else a plan may need a step no shortest has
