@@ -15,7 +15,7 @@ import random
 import re
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from types import ModuleType
 
@@ -441,6 +441,20 @@ def test_load_leaves_out_noop_instances_and_translate_keeps_them() -> None:
         sim.shortest_plan_length(domain, problem)
 
 
+def _plans_kept_and_lost(programs: dict[bool, str], optimal: int
+                         ) -> Iterator[tuple[int, set[frozenset[str]], set[frozenset[str]]]]:
+    """At the optimal length and the two after it, the plans of the program with a
+    reduction (`programs[True]`) and those of the one without it that it lost; a reduction
+    only removes plans (asserted). Horizons with too many plans to list are skipped."""
+    for horizon in range(optimal, optimal + 3):
+        plans = {n: _plans_at(programs[n], horizon, idle_end=False, limit=5000)
+                 for n in (False, True)}
+        if plans[False] is None or plans[True] is None:
+            continue
+        assert plans[True] <= plans[False]
+        yield horizon, plans[True], plans[False] - plans[True]
+
+
 # the tasks of SMALL with no-op instances (ferry, sweep and typed_transport exclude them in
 # their PDDL already)
 NOOP_TASKS = ["gripper2", "hanoi", "costs", "drivers", "storage_types", "miconic_adl",
@@ -477,13 +491,7 @@ def test_noop_instances_are_only_steps_that_change_nothing(name: str) -> None:
         return False
 
     cut = 0
-    for horizon in range(optimal, optimal + 3):
-        plans = {n: _plans_at(programs[n], horizon, idle_end=False, limit=5000)
-                 for n in (False, True)}
-        if plans[False] is None or plans[True] is None:
-            continue
-        lost = plans[False] - plans[True]
-        assert plans[True] <= plans[False]
+    for horizon, _kept, lost in _plans_kept_and_lost(programs, optimal):
         assert all(idles(plan) for plan in lost), horizon
         if horizon == optimal:
             assert not lost
@@ -592,17 +600,11 @@ def test_no_shortest_plan_has_an_irrelevant_step(domain: Path, problem: Path) ->
         return False
 
     cut = 0
-    for horizon in range(optimal, optimal + 3):
-        plans = {n: _plans_at(programs[n], horizon, idle_end=False, limit=5000)
-                 for n in (False, True)}
-        if plans[False] is None or plans[True] is None:
-            continue
-        lost = plans[False] - plans[True]
-        assert plans[True] <= plans[False]
+    for horizon, kept, lost in _plans_kept_and_lost(programs, optimal):
         assert all(irrelevant(plan) for plan in lost), horizon
-        assert not any(irrelevant(plan) for plan in plans[True]), horizon
+        assert not any(irrelevant(plan) for plan in kept), horizon
         if horizon == optimal:
-            assert not lost and plans[True]
+            assert not lost and kept
         cut += len(lost)
     # in trucks a left-out delivery puts a package where or when the goal does not want
     # it, so no plan of these lengths has one; elsewhere longer plans with them were cut
