@@ -346,6 +346,115 @@ def test_invariants_can_be_turned_off() -> None:
     assert not _invariants(text)
 
 
+def _all_reachable_states(domain: Path, problem: Path, limit: int = 5_000
+                          ) -> set[frozenset[tuple[str, tuple[str, ...]]]] | None:
+    """Every state reachable from the initial one under the PDDL semantics (pddl_sim), or
+    None past `limit` states."""
+    task = sim.Task(domain, problem)
+    actions = list(task.ground_actions())
+    seen = {task.init}
+    frontier = [task.init]
+    while frontier:
+        state = frontier.pop()
+        for name, args in actions:
+            if task.applicable(name, args, state) is None:
+                successor = task.apply(name, args, state)
+                if successor not in seen:
+                    if len(seen) >= limit:
+                        return None
+                    seen.add(successor)
+                    frontier.append(successor)
+    return seen
+
+
+def _mutexes_hold(domain: Path, problem: Path) -> tuple[int, int]:
+    """(mutex pairs, reachable states) of a task; asserts that no reachable state holds
+    both atoms of a pair. (0, 0) when the task has too many states."""
+    from sitcalc.pddl.mutexes import h2_mutexes
+
+    prepared = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
+    states = _all_reachable_states(domain, problem)
+    if states is None or prepared.ground is None:
+        return 0, 0
+    pairs = h2_mutexes(prepared.ground, prepared.init)
+    assert pairs is not None
+    for state in states:
+        for p, q in pairs:
+            assert not (p in state and q in state), (domain, problem, p, q)
+    return len(pairs), len(states)
+
+
+# the first task of these benchmarks/domains folders has a state space the plain simulation
+# enumerates in well under a second (the others take minutes)
+ENUMERABLE = ("assembly", "briefcase", "depot", "driverlog", "fridge", "maintenance",
+              "miconic-simple", "movie", "openstacks", "schedule", "storage", "transport",
+              "trucks", "visitall", "zenotravel")
+
+
+def test_h2_mutexes_hold_in_every_reachable_state() -> None:
+    """On the tasks of tests/pddl and small ones of benchmarks/domains (STRIPS and ADL,
+    conditional and universal effects among them): no state reachable under the PDDL
+    semantics has both atoms of a pair h^2 calls mutex."""
+    checked = pairs = 0
+    for domain, problem in pddl_tasks():
+        if domain.parent.parent.name == "domains" and domain.parent.name not in ENUMERABLE:
+            continue
+        found, states = _mutexes_hold(domain, problem)
+        checked += states > 0
+        pairs += found
+    assert checked >= 30 and pairs > 500, (checked, pairs)
+
+
+def test_h2_mutexes_hold_on_random_strips_tasks(tmp_path: Path) -> None:
+    rng = random.Random(1213)
+    with_pairs = 0
+    for k in range(80):
+        domain, problem = tmp_path / f"d{k}.pddl", tmp_path / f"p{k}.pddl"
+        _random_strips(rng, domain, problem)
+        found, states = _mutexes_hold(domain, problem)
+        with_pairs += found > 0 and states > 1
+    assert with_pairs >= 15
+
+
+def test_h2_mutexes_beyond_the_invariants_are_written_and_keep_the_optimum() -> None:
+    """trucks (benchmarks/domains): a package is at one place, but no at-most-one invariant
+    says so (a package is delivered, carried or somewhere); h^2 finds it, the translation
+    writes the pairs as a rigid and one `always`, and the plans stay as short."""
+    domain = HERE.parent / "benchmarks" / "domains" / "trucks" / "domain.pddl"
+    problem = domain.parent / "p01.pddl"
+    text = pddl.translate(domain, problem)
+    assert "mutex_at_at(package1, l1, package1, l2)." in text
+    assert "always ~(mutex_at_at(X1, X2, Y1, Y2) & at(X1, X2) & at(Y1, Y2))." in text
+    assert "mutex_" not in pddl.translate(domain, problem, invariants=False)
+    result = pddl.solve_pddl(domain, problem)
+    assert result.horizon == sim.shortest_plan_length(domain, problem)
+    blocks = pddl.translate(DOMAINS / "symblocks" / "domain.pddl",
+                            DOMAINS / "symblocks" / "p1.pddl")
+    # an invariant already makes these exclusive: no pair of its atoms is written again
+    assert "always on(X, C) & on(X, D) -> C = D." in blocks
+    assert not any(line.startswith("mutex_on_on(") and line.count("(") > 0
+                   and _same_block_twice(line) for line in blocks.splitlines())
+
+
+def _same_block_twice(line: str) -> bool:
+    """A `mutex_on_on(x, y, x, z)` fact: one block on two things, which the invariant
+    already forbids."""
+    for fact in re.findall(r"mutex_on_on\(([^)]*)\)", line):
+        x1, _y1, x2, _y2 = (a.strip() for a in fact.split(","))
+        if x1 == x2:
+            return True
+    return False
+
+
+def test_h2_mutexes_have_a_work_limit() -> None:
+    from sitcalc.pddl.mutexes import h2_mutexes
+
+    prepared = pddl_relaxed._prepare(pddl.read_task(*files("gripper2")), True)
+    assert prepared.ground is not None
+    assert h2_mutexes(prepared.ground, prepared.init)
+    assert h2_mutexes(prepared.ground, prepared.init, work=3) is None
+
+
 # --------------------------------------------------------------------------- symmetry
 
 

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from .invariants import find_invariants
+from .invariants import _group_keys, _group_positions, find_invariants
 from .model import (
     TRUE,
     CondEffect,
@@ -26,13 +26,14 @@ from .model import (
     atoms_of,
     conjuncts,
 )
+from .mutexes import h2_mutexes
 from .names import NameMap, _Names, _sc_name, _var_name
 from .noops import noop_cases
 from .relevance import relevant_actions
 
 if TYPE_CHECKING:
     from .invariants import Invariant, _Part
-    from .model import Formula, Term
+    from .model import Formula, GAtom, Term
     from .relaxed import _Prepared
     from .simplify import _Action
 
@@ -50,6 +51,10 @@ class Translation:
     predicates: tuple[tuple[str, str], ...] = ()  # PDDL predicate -> its .sc fluent/rigid
     # the task read, simplified and relaxed-ground (with sort inference), for LM-cut
     prepared: _Prepared | None = field(default=None, repr=False, compare=False)
+
+
+# The most h^2 mutex pairs the translation writes (`_Writer._mutex_lines`).
+MAX_MUTEX_PAIRS = 10_000
 
 
 class _Writer:
@@ -625,6 +630,61 @@ class _Writer:
                     if text not in seen:
                         seen.add(text)
                         lines.append(text)
+        if ground is not None:
+            lines += self._mutex_lines(h2_mutexes(ground, self.prepared.init), fluents)
+        return lines
+
+    def _mutex_lines(self, pairs: Sequence[tuple[GAtom, GAtom]] | None,
+                     fluents: Mapping[str, int]) -> list[str]:
+        """The h^2 mutex pairs (`mutexes.h2_mutexes`) of fluents that no invariant above
+        already makes exclusive, as a rigid of the pairs for each two predicates and an
+        `always` that no listed pair holds together; none when there are more than
+        `MAX_MUTEX_PAIRS` (each is a constraint at every step)."""
+        if not pairs:
+            return []
+        groups: dict[GAtom, set[tuple[int, tuple[str, ...]]]] = {}
+        positions = [_group_positions(inv) for inv in self.invariants]
+
+        def group_keys(atom: GAtom) -> set[tuple[int, tuple[str, ...]]]:
+            if atom not in groups:
+                groups[atom] = {(k, key) for k, pos in enumerate(positions)
+                                for key in _group_keys(pos, atom)}
+            return groups[atom]
+
+        def fits(atom: GAtom) -> bool:
+            pred, args = atom
+            return pred in fluents and all(
+                a in self._position_objects(pred, i) for i, a in enumerate(args))
+
+        by_preds: dict[tuple[str, str], list[tuple[GAtom, GAtom]]] = {}
+        for p, q in pairs:
+            if fits(p) and fits(q) and not group_keys(p) & group_keys(q):
+                by_preds.setdefault((p[0], q[0]), []).append((p, q))
+        total = sum(len(found) for found in by_preds.values())
+        if not total:
+            return []
+        if total > MAX_MUTEX_PAIRS:
+            return [f"% {total} pairs of atoms are never true together (h^2 reachability) "
+                    f"beyond the invariants above: more than {MAX_MUTEX_PAIRS}, so none is "
+                    "written"]
+        lines = ["% pairs of atoms never true together in a reachable state (h^2 "
+                 "reachability), beyond the invariants above"]
+        for (first, second), found in by_preds.items():
+            xs = [f"X{i + 1}" for i in range(fluents[first])]
+            ys = [f"Y{i + 1}" for i in range(fluents[second])]
+            p_atom = self.atom(first, tuple(("?", v) for v in xs), {v: v for v in xs})
+            q_atom = self.atom(second, tuple(("?", v) for v in ys), {v: v for v in ys})
+            if not xs and not ys:
+                lines.append(f"always ~({p_atom} & {q_atom}).")
+                continue
+            rigid = self.names.get("mutex", f"mutex_{first}_{second}", "p_", "pred")
+            sorts = [self.position_sort(first, i) for i in range(len(xs))]
+            sorts += [self.position_sort(second, i) for i in range(len(ys))]
+            lines.append(f"rigid {rigid}({', '.join(sorts)}).")
+            facts = [f"{rigid}({', '.join(self.obj(a) for a in p[1] + q[1])})."
+                     for p, q in found]
+            lines += ["  ".join(chunk) for chunk in _chunks(facts, 4)]
+            lines.append(f"always ~({rigid}({', '.join(xs + ys)}) & {p_atom} & {q_atom}).")
         return lines
 
     def _position_objects(self, pred: str, index: int) -> frozenset[str]:
