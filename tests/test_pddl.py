@@ -369,18 +369,24 @@ def _all_reachable_states(domain: Path, problem: Path, limit: int = 5_000
 
 def _mutexes_hold(domain: Path, problem: Path) -> tuple[int, int]:
     """(mutex pairs, reachable states) of a task; asserts that no reachable state holds
-    both atoms of a pair. (0, 0) when the task has too many states."""
+    both atoms of a pair, and that no action the analyses leave out for a pair in its
+    precondition is possible in one. (0, 0) when the task has too many states."""
     from sitcalc.pddl.mutexes import h2_mutexes
 
     prepared = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
     states = _all_reachable_states(domain, problem)
-    if states is None or prepared.ground is None:
+    if states is None or prepared.relaxed is None or prepared.ground is None:
         return 0, 0
-    pairs = h2_mutexes(prepared.ground, prepared.init)
-    assert pairs is not None
+    pairs = h2_mutexes(prepared.relaxed, prepared.init)
+    assert pairs is not None and pairs == prepared.mutexes
+    kept = {g.name for g in prepared.ground}
+    left_out = [g.name for g in prepared.relaxed if g.name not in kept]
+    task = sim.Task(domain, problem)
     for state in states:
         for p, q in pairs:
             assert not (p in state and q in state), (domain, problem, p, q)
+        for name, args in left_out:
+            assert task.applicable(name, args, state) is not None, (domain, name, args)
     return len(pairs), len(states)
 
 
@@ -450,9 +456,39 @@ def test_h2_mutexes_have_a_work_limit() -> None:
     from sitcalc.pddl.mutexes import h2_mutexes
 
     prepared = pddl_relaxed._prepare(pddl.read_task(*files("gripper2")), True)
-    assert prepared.ground is not None
-    assert h2_mutexes(prepared.ground, prepared.init)
-    assert h2_mutexes(prepared.ground, prepared.init, work=3) is None
+    assert prepared.relaxed is not None
+    assert h2_mutexes(prepared.relaxed, prepared.init)
+    assert h2_mutexes(prepared.relaxed, prepared.init, work=3) is None
+
+
+def test_actions_no_reachable_state_allows_are_left_out() -> None:
+    """trucks p02: drive and deliver instances whose precondition holds an h^2 mutex pair (a
+    truck at two places, a time and a later one) are left out of the analyses and of the
+    translation; LM-cut over the others is one higher (8, still at most the optimum 8), and
+    the plan stays as short."""
+    domain = HERE.parent / "benchmarks" / "domains" / "trucks" / "domain.pddl"
+    problem = domain.parent / "p02.pddl"
+    prepared = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
+    assert prepared.relaxed is not None and prepared.ground is not None
+    assert len(prepared.ground) < len(prepared.relaxed)
+    unpruned = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
+    unpruned.__dict__["ground"] = unpruned.relaxed  # the analyses over every instance
+    assert pddl_lmcut._landmarks_of(unpruned, None).value == 7
+    assert pddl_lmcut._landmarks_of(prepared, None).value == 8
+    optimal = 8  # benchmarks/domains/optimal.tsv (a breadth-first search takes a minute)
+    result = pddl.solve_pddl(domain, problem)
+    assert result.status is Status.PLAN_FOUND and result.horizon == optimal
+    assert sim.validate(domain, problem, pddl.plan_to_ipc(result.plan or ())).valid
+    # the relevance guards list the useful instances: none that is left out, though some
+    # would count as relevant over every instance
+    from sitcalc.pddl.relevance import relevant_actions
+
+    left_out = {g.name for g in prepared.relaxed} - {g.name for g in prepared.ground}
+    assert left_out & (relevant_actions(unpruned) or set())
+    text = pddl.translate_full(domain, problem, relevance=True).text
+    listed = {("deliver", tuple(a.strip() for a in m.split(",")))
+              for m in re.findall(r"useful_deliver\(([^)]*)\)\.", text)}
+    assert listed and not listed & left_out
 
 
 # --------------------------------------------------------------------------- symmetry
@@ -636,7 +672,9 @@ def test_relevance_lists_the_fewer_instances() -> None:
     """A rigid lists the relevant instances, or the others when they are fewer."""
     domain = DOMAIN_SUITE / "trucks" / "domain.pddl"
     text = pddl.translate_full(domain, domain.parent / "p02.pddl", relevance=True).text
-    assert "~useless_" not in text and "& useful_deliver(" in text  # 66 of 180 kept
+    assert "& useful_deliver(" in text  # few of the deliveries help
+    # of the drives, the few left out are those no reachable state allows (h^2)
+    assert "& ~useless_drive(" in text
     domain = IPC / "logistics00" / "domain.pddl"
     if domain.is_file():
         text = pddl.translate_full(domain, domain.parent / "probLOGISTICS-4-0.pddl",

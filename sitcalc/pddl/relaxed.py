@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from .model import FAtom, FEq, FFalse, FNot, FQuant, FTrue, atoms_of, conjuncts
+from .mutexes import h2_mutexes
 from .simplify import _simplify_task
 
 if TYPE_CHECKING:
@@ -239,12 +240,31 @@ class _Prepared:
     init: frozenset[GAtom]  # the atoms of the initial state that are not static
 
     @functools.cached_property
-    def ground(self) -> list[_GroundAction] | None:
+    def relaxed(self) -> list[_GroundAction] | None:
         """The relaxed grounding (`_ground_relaxed`), or None when it is too big."""
         try:
             return _ground_relaxed(self.actions, self.static, self.init)
         except _TooBig:
             return None
+
+    @functools.cached_property
+    def mutexes(self) -> list[tuple[GAtom, GAtom]]:
+        """The h^2 mutex pairs of the relaxed grounding (`mutexes.h2_mutexes`; none when it
+        is too big or the fixpoint ran out of work)."""
+        if self.relaxed is None:
+            return []
+        return h2_mutexes(self.relaxed, self.init) or []
+
+    @functools.cached_property
+    def ground(self) -> list[_GroundAction] | None:
+        """The relaxed grounding without the actions that no reachable state allows: those
+        whose certain precondition holds an h^2 mutex pair. What the analyses start from
+        (each holds for the reachable states, which only these actions lead through)."""
+        if self.relaxed is None or not self.mutexes:
+            return self.relaxed
+        pairs = set(self.mutexes)
+        return [g for g in self.relaxed
+                if not any((p, q) in pairs for p in g.pre for q in g.pre)]
 
 
 def _prepare(task: Task, infer_sorts: bool) -> _Prepared:

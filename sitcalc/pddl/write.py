@@ -26,7 +26,6 @@ from .model import (
     atoms_of,
     conjuncts,
 )
-from .mutexes import h2_mutexes
 from .names import NameMap, _Names, _sc_name, _var_name
 from .noops import noop_cases
 from .relevance import relevant_actions
@@ -513,8 +512,8 @@ class _Writer:
         irrelevant instances, a rigid that lists its relevant instances (positive) or, when
         fewer, its irrelevant ones, or no rigid ("") when no instance is relevant."""
         useful = relevant_actions(self.prepared)
-        ground = self.prepared.ground
-        if useful is None or ground is None:
+        ground = self.prepared.relaxed  # with the instances no reachable state allows, which
+        if useful is None or ground is None:  # are not useful: they are left out too
             return []
         instances: dict[str, list[tuple[str, ...]]] = {}
         for g in ground:
@@ -630,11 +629,10 @@ class _Writer:
                     if text not in seen:
                         seen.add(text)
                         lines.append(text)
-        if ground is not None:
-            lines += self._mutex_lines(h2_mutexes(ground, self.prepared.init), fluents)
+        lines += self._mutex_lines(self.prepared.mutexes, fluents)
         return lines
 
-    def _mutex_lines(self, pairs: Sequence[tuple[GAtom, GAtom]] | None,
+    def _mutex_lines(self, pairs: Sequence[tuple[GAtom, GAtom]],
                      fluents: Mapping[str, int]) -> list[str]:
         """The h^2 mutex pairs (`mutexes.h2_mutexes`) of fluents that no invariant above
         already makes exclusive, as a rigid of the pairs for each two predicates and an
