@@ -102,8 +102,8 @@ def h2_mutexes(ground: Sequence[_GroundAction], init: Iterable[GAtom],
     while dirty:
         changed = 0
         for rule in rules:
-            if not rule.trigger & dirty and rule.trigger:
-                continue
+            if rule.trigger and not rule.trigger & dirty:
+                continue  # nothing it reads changed since it was last looked at
             spent += len(rule.effects)
             if spent > work:
                 return None
@@ -132,11 +132,11 @@ def h2_mutexes(ground: Sequence[_GroundAction], init: Iterable[GAtom],
                             new = old | derived
                             if new == old:
                                 continue
-                            partner[p] = new
-                            reached |= 1 << p
-                            changed |= 1 << p
                             bit = 1 << p
-                            for q in _bits(new & ~old & ~bit):
+                            partner[p] = new
+                            reached |= bit
+                            changed |= bit
+                            for q in _bits(new & ~old & ~bit):  # keep the pairs symmetric
                                 if not partner[q] & bit:
                                     partner[q] |= bit
                                     changed |= 1 << q
