@@ -491,6 +491,27 @@ def test_actions_no_reachable_state_allows_are_left_out() -> None:
     assert listed and not listed & left_out
 
 
+def test_a_goal_that_needs_a_mutex_pair_is_unsolvable_at_once(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A ball in both rooms: the horizons would each be refuted, but proving that no plan
+    of any length exists took the search past two minutes; h^2 says so before any
+    grounding, and names the two atoms."""
+    from sitcalc.cli import main
+
+    domain, problem = files("gripper2")
+    other = tmp_path / "both.pddl"
+    other.write_text(problem.read_text().replace(
+        "(:goal (and", "(:goal (and (at ball1 rooma)"))
+    assert sim.shortest_plan_length(domain, other) is None
+    result = pddl.solve_pddl(domain, other)
+    assert result.status is Status.UNSOLVABLE and not result.stats.steps
+    assert "(at ball1 rooma) and (at ball1 roomb)" in result.reason
+    capsys.readouterr()
+    assert main(["solve", str(domain), str(other)]) == 1
+    assert "no reachable state has both" in capsys.readouterr().out
+    assert pddl.solve_pddl(domain, problem).status is Status.PLAN_FOUND
+
+
 # --------------------------------------------------------------------------- symmetry
 
 
@@ -1235,21 +1256,23 @@ def test_unsolvable_problem_is_reported(tmp_path: Path) -> None:
 
 def test_solve_pddl_proves_unsolvable_with_plans_of_at_most_t_steps(tmp_path: Path) -> None:
     # relaxed, x and y reach the goal together; really each consumes `a`, so no execution is
-    # longer than one step. LM-cut says 2, query(2) is refuted (and with it 0 and 1), then
-    # query(4); the first loop-free test runs where the horizon has doubled from LM-cut's, at
-    # 4, and ends the search
+    # longer than one step. LM-cut says 1, query(1) is refuted (and with it 0), then
+    # query(3); the first loop-free test runs where the horizon has doubled from LM-cut's, at
+    # 3, and ends the search. Each two goal atoms hold together after one of x, y, z, so h^2
+    # finds no pair of them mutex (only the three together are never reached)
     domain, problem = tmp_path / "d.pddl", tmp_path / "p.pddl"
     domain.write_text("""(define (domain oneway) (:requirements :strips)
-      (:predicates (a) (b) (c))
-      (:action x :parameters () :precondition (a) :effect (and (not (a)) (b)))
-      (:action y :parameters () :precondition (a) :effect (and (not (a)) (c))))""")
-    problem.write_text("""(define (problem both) (:domain oneway)
-      (:init (a)) (:goal (and (b) (c))))""")
+      (:predicates (a) (b) (c) (d))
+      (:action x :parameters () :precondition (a) :effect (and (not (a)) (b) (c)))
+      (:action y :parameters () :precondition (a) :effect (and (not (a)) (c) (d)))
+      (:action z :parameters () :precondition (a) :effect (and (not (a)) (b) (d))))""")
+    problem.write_text("""(define (problem all) (:domain oneway)
+      (:init (a)) (:goal (and (b) (c) (d))))""")
     assert sim.shortest_plan_length(domain, problem) is None
     result = pddl.solve_pddl(domain, problem, timeout=60)
     assert result.status is Status.UNSOLVABLE, result.reason
-    assert "no loop-free execution of length 4" in result.reason
-    assert [(s.horizon, s.result) for s in result.stats.steps] == [(2, "UNSAT"), (4, "UNSAT")]
+    assert "no loop-free execution of length 3" in result.reason
+    assert [(s.horizon, s.result) for s in result.stats.steps] == [(1, "UNSAT"), (3, "UNSAT")]
     extra = dict(result.stats.extra)
     assert extra["loopfree_checks"] == 1 and extra["loopfree_ground_seconds"] > 0
 

@@ -13,13 +13,16 @@ from typing import TYPE_CHECKING, Any
 from ..errors import SolveError
 from .lmcut import _landmarks_of, landmarks
 from .load import _prepared_for, load_pddl, name_map_of
+from .relaxed import _required
 
 if TYPE_CHECKING:
     from ..program import Program
     from ..result import Result
     from ..theory import Theory
     from .lmcut import Landmarks
+    from .model import GAtom
     from .names import NameMap
+    from .relaxed import _Prepared
 
 
 # The landmark count is required at horizons with at most this many steps more than landmarks
@@ -88,6 +91,31 @@ LANDMARK_SECONDS = 30.0
 MAX_HORIZON = 200
 
 
+def _goal_mutex(prepared: _Prepared) -> tuple[GAtom, GAtom] | None:
+    """Two atoms the goal certainly requires that h^2 proves never true together
+    (`_Prepared.mutexes`), if there are such."""
+    possible, needed = _required(prepared.goal, {}, prepared.static)
+    if not possible or len(needed) < 2 or not prepared.mutexes:
+        return None
+    atoms = sorted(needed)
+    pairs = set(prepared.mutexes)
+    for i, p in enumerate(atoms):
+        for q in atoms[i + 1:]:
+            if (p, q) in pairs:
+                return p, q
+    return None
+
+
+def _unsolvable_goal(clash: tuple[GAtom, GAtom], seconds: float) -> Result:
+    from ..result import Result, Stats, Status
+
+    p, q = (f"({' '.join((a[0], *a[1]))})" for a in clash)
+    reason = (f"the goal needs {p} and {q} together, and no reachable state has both "
+              "(h^2 reachability, docs/pddl.md)")
+    return Result(Status.UNSOLVABLE, None, (), Stats(total_seconds=seconds,
+                                                     extra=(("goal_mutex", True),)), reason)
+
+
 def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
                theory: Theory | None = None, use_landmarks: bool = True,
                **options: Any) -> Result:
@@ -116,6 +144,9 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     # gives fewer landmarks and a lower bound that is still admissible
     budget = LANDMARK_SECONDS if timeout is None else min(LANDMARK_SECONDS, timeout / 5)
     prepared = _prepared_for(theory, domain_path, problem_path)
+    clash = _goal_mutex(prepared) if prepared is not None else None
+    if clash is not None:
+        return _unsolvable_goal(clash, time.perf_counter() - started)
     if prepared is None:
         marks = landmarks(domain_path, problem_path, time_limit=budget)
     else:  # the task as the translation read and ground it (not read a second time)
