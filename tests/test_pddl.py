@@ -438,8 +438,8 @@ def test_h2_mutexes_beyond_the_invariants_are_written_and_keep_the_optimum() -> 
                             DOMAINS / "symblocks" / "p1.pddl")
     # an invariant already makes these exclusive: no pair of its atoms is written again
     assert "always on(X, C) & on(X, D) -> C = D." in blocks
-    assert not any(line.startswith("mutex_on_on(") and line.count("(") > 0
-                   and _same_block_twice(line) for line in blocks.splitlines())
+    assert not any(line.startswith("mutex_on_on(") and _same_block_twice(line)
+                   for line in blocks.splitlines())
 
 
 def _same_block_twice(line: str) -> bool:

@@ -141,15 +141,8 @@ def h2_mutexes(ground: Sequence[_GroundAction], init: Iterable[GAtom],
                                     partner[q] |= bit
                                     changed |= 1 << q
         dirty = changed
-    atoms = sorted(number, key=number.__getitem__)
-    order = sorted(range(len(atoms)), key=atoms.__getitem__)
-    rank = {i: r for r, i in enumerate(order)}
-    pairs = []
-    for i in order:
-        if not reached >> i & 1:
-            continue
-        for j in _bits(reached & ~partner[i]):
-            if rank[j] > rank[i]:
-                pairs.append((atoms[i], atoms[j]))
+    atoms = sorted(number, key=number.__getitem__)  # by number
+    pairs = [(atoms[i], atoms[j]) for i in _bits(reached)
+             for j in _bits(reached & ~partner[i]) if atoms[i] < atoms[j]]
     pairs.sort()
     return pairs

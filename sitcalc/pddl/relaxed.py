@@ -256,15 +256,28 @@ class _Prepared:
         return h2_mutexes(self.relaxed, self.init) or []
 
     @functools.cached_property
+    def _mutex_set(self) -> frozenset[tuple[GAtom, GAtom]]:
+        return frozenset(self.mutexes)
+
+    def mutex_among(self, atoms: Iterable[GAtom]) -> tuple[GAtom, GAtom] | None:
+        """A mutex pair (`mutexes`) of `atoms`, the first in their order, if they hold one."""
+        if not self._mutex_set:
+            return None
+        ordered = sorted(set(atoms))
+        for i, p in enumerate(ordered):
+            for q in ordered[i + 1:]:
+                if (p, q) in self._mutex_set:
+                    return p, q
+        return None
+
+    @functools.cached_property
     def ground(self) -> list[_GroundAction] | None:
         """The relaxed grounding without the actions that no reachable state allows: those
         whose certain precondition holds an h^2 mutex pair. What the analyses start from
         (each holds for the reachable states, which only these actions lead through)."""
         if self.relaxed is None or not self.mutexes:
             return self.relaxed
-        pairs = set(self.mutexes)
-        return [g for g in self.relaxed
-                if not any((p, q) in pairs for p in g.pre for q in g.pre)]
+        return [g for g in self.relaxed if self.mutex_among(g.pre) is None]
 
 
 def _prepare(task: Task, infer_sorts: bool) -> _Prepared:

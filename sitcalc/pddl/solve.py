@@ -95,15 +95,7 @@ def _goal_mutex(prepared: _Prepared) -> tuple[GAtom, GAtom] | None:
     """Two atoms the goal certainly requires that h^2 proves never true together
     (`_Prepared.mutexes`), if there are such."""
     possible, needed = _required(prepared.goal, {}, prepared.static)
-    if not possible or len(needed) < 2 or not prepared.mutexes:
-        return None
-    atoms = sorted(needed)
-    pairs = set(prepared.mutexes)
-    for i, p in enumerate(atoms):
-        for q in atoms[i + 1:]:
-            if (p, q) in pairs:
-                return p, q
-    return None
+    return prepared.mutex_among(needed) if possible else None
 
 
 def _unsolvable_goal(clash: tuple[GAtom, GAtom], seconds: float) -> Result:

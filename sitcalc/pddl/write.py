@@ -649,10 +649,18 @@ class _Writer:
                                 for key in _group_keys(pos, atom)}
             return groups[atom]
 
+        objects: dict[tuple[str, int], frozenset[str]] = {}  # of each fluent position
+
         def fits(atom: GAtom) -> bool:
             pred, args = atom
-            return pred in fluents and all(
-                a in self._position_objects(pred, i) for i, a in enumerate(args))
+            if pred not in fluents:
+                return False
+            for i, a in enumerate(args):
+                if (pred, i) not in objects:
+                    objects[pred, i] = self._position_objects(pred, i)
+                if a not in objects[pred, i]:
+                    return False
+            return True
 
         by_preds: dict[tuple[str, str], list[tuple[GAtom, GAtom]]] = {}
         for p, q in pairs:
