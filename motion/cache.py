@@ -25,13 +25,13 @@ import sys
 import time
 import zipfile
 from collections.abc import Callable
-from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from sitcalc.frozen import frozen
 from sitcalc.resources import cache_root
 
 from .roadmap import BuildStats, Roadmap, Settings, build_roadmap, ompl_version
@@ -80,7 +80,7 @@ def _start_key(world: World) -> list[float] | None:
     return None if start is None else [float(x) for x in start]
 
 
-@dataclass(frozen=True)
+@frozen
 class CacheInfo:
     """How a roadmap was obtained: `status` is "hit", "built" (a miss), "rebuilt" (the file
     was corrupt) or "off" (caching disabled)."""

@@ -31,12 +31,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
 from sitcalc.errors import MotionError
+from sitcalc.frozen import frozen
 
 if TYPE_CHECKING:
     from .world import World
@@ -44,7 +44,7 @@ if TYPE_CHECKING:
 BACKENDS = ("fast", "fcl", "pybullet")
 
 
-@dataclass(frozen=True)
+@frozen
 class Contact:
     """What the robot meets in one configuration (see the module docstring).
 
@@ -56,7 +56,7 @@ class Contact:
     labels: frozenset[str]
 
 
-@dataclass(frozen=True)
+@frozen
 class EdgeContact:
     """What the robot meets along a straight joint-space segment.
 
@@ -70,7 +70,7 @@ class EdgeContact:
     labels_seen: tuple[frozenset[str], ...]
 
 
-@dataclass(frozen=True)
+@frozen
 class ContactArrays:
     """Array form of a batch of contacts (no per-state Python objects; for speed).
 

@@ -40,6 +40,7 @@ import clingo
 import sitcalc
 from sitcalc.ast import App, Arith, Formula, Int, Var
 from sitcalc.errors import CpmpError, MotionError, SolveError, WorldError
+from sitcalc.frozen import frozen
 from sitcalc.program import PARTS, Program
 from sitcalc.resources import encoding_parts
 from sitcalc.result import Result, Status
@@ -246,7 +247,7 @@ def motion_program(problem: CpmpProblem, goal: Formula | None = None) -> Program
 # --------------------------------------------------------------------------- diagnostics
 
 
-@dataclass(frozen=True)
+@frozen
 class InvalidAction:
     """A ground action whose shared effects no transition can realize (excluded in BAT')."""
 
@@ -259,7 +260,7 @@ class InvalidAction:
                 "may_switch_off": list(self.may_switch_off)}
 
 
-@dataclass(frozen=True)
+@frozen
 class Diagnostics:
     invalidated: tuple[InvalidAction, ...] = ()
     never_switched: tuple[str, ...] = ()  # labeled shared atoms no transition switches
@@ -463,7 +464,7 @@ def _check_start(problem: CpmpProblem) -> None:
 # --------------------------------------------------------------------------- solving
 
 
-@dataclass(frozen=True)
+@frozen
 class StepMotion:
     """How step `step` (1-based) is realized: by transition `transition` from region
     `source` (None: the action changes no shared atom and the robot stays), ending in
@@ -480,7 +481,7 @@ class StepMotion:
                 "source": self.source, "region": self.region}
 
 
-@dataclass(frozen=True)
+@frozen
 class CpmpResult:
     status: Status
     plan: tuple[str, ...] | None

@@ -26,11 +26,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from sitcalc.errors import MotionError
+from sitcalc.frozen import frozen
 
 from .extract import Extraction, ExtractionMap, LabeledGraph, components
 
 
-@dataclass(frozen=True)
+@frozen
 class EFStats:
     cell: float
     vertices: int

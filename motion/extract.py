@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sitcalc.errors import MotionError
+from sitcalc.frozen import frozen
 from sitcalc.program import Program
 
 _CONSTANT = re.compile(r"[a-z][A-Za-z0-9_]*\Z")
@@ -95,7 +96,7 @@ class LabeledGraph:
 # --------------------------------------------------------------------------- output
 
 
-@dataclass(frozen=True)
+@frozen
 class Region:
     """A `Pstable` class: connected vertices of one label and one blocked set."""
 
@@ -105,7 +106,7 @@ class Region:
     size: int  # vertices
 
 
-@dataclass(frozen=True)
+@frozen
 class Link:
     """Same-label edges between two regions that need movable obstacles absent (`Pmove`)."""
 
@@ -116,7 +117,7 @@ class Link:
     edges: int  # how many roadmap edges the link stands for
 
 
-@dataclass(frozen=True)
+@frozen
 class Transition:
     """Label-changing edges from one region to another, in this direction."""
 
@@ -156,7 +157,7 @@ class ExtractionMap:
         return None if index < 0 else self.region_ids[index]
 
 
-@dataclass(frozen=True)
+@frozen
 class ExtractStats:
     vertices: int
     edges: int
@@ -188,7 +189,7 @@ class ExtractStats:
         }
 
 
-@dataclass(frozen=True)
+@frozen
 class Extraction:
     """The extracted motion theory (the paper's ATM) and its map back to the roadmap."""
 

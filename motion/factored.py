@@ -41,12 +41,13 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from sitcalc.ast import And, App, BoolConst, Compare, Formula, Int, Or, PossAxiom, SymbolKind, Var
 from sitcalc.errors import CpmpError, SolveError
+from sitcalc.frozen import frozen
 from sitcalc.result import Result, Status
 from sitcalc.theory import GroundAtom, Theory
 
@@ -80,7 +81,7 @@ _FACTORED_OPTIONS = ("max_horizon", "timeout", "clingo_args", "heuristic", "thre
 # --------------------------------------------------------------------------- motion guards
 
 
-@dataclass(frozen=True)
+@frozen
 class Alternative:
     """One way an action can be realized: the shared atoms fixed (`values`: the whole
     source label of a transition, or, without motion, the atoms the action may switch),
@@ -94,7 +95,7 @@ class Alternative:
     context: tuple[tuple[GroundAtom, bool], ...] = ()
 
 
-@dataclass(frozen=True)
+@frozen
 class MotionGuard:
     """The motion guard of one ground action (module text): `text` in .sc syntax."""
 

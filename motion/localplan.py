@@ -26,7 +26,6 @@ k are the path and the arc end, tagged with action k; `transitions` lists the ar
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -34,6 +33,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from sitcalc.errors import MotionError
+from sitcalc.frozen import frozen
 
 from .collision import interpolate, make_checker
 from .trajectory import Trajectory, Waypoint
@@ -46,7 +46,7 @@ DEFAULT_RESOLUTION = 0.01  # radians between checked states (the validator's def
 MAX_RETRIES = 200  # edges removed and searches repeated per step before giving up
 
 
-@dataclass(frozen=True)
+@frozen
 class LocalPlanStats:
     steps_moved: int
     roadmap_waypoints: int  # path vertices before smoothing (arc ends included)

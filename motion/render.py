@@ -25,12 +25,12 @@ import os
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from sitcalc.errors import CpmpError, MotionError
+from sitcalc.frozen import frozen
 from sitcalc.theory import Theory
 
 from .geometry import LabelFunctions
@@ -53,7 +53,7 @@ HAND = (0.85, 0.15, 0.1, 1.0)
 AWAY = (0.0, 0.0, -1000.0)  # where hidden bodies go
 
 
-@dataclass(frozen=True)
+@frozen
 class FramePlan:
     """The configurations of the frames: `qs[f]` lies on segment `segment[f]` (waypoint
     `segment[f]` to `segment[f] + 1`, -1 for a single-waypoint trajectory) at fraction

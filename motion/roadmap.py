@@ -46,6 +46,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from sitcalc.errors import MotionError
+from sitcalc.frozen import frozen
 
 from .extract import LabeledGraph
 from .progress import Progress
@@ -60,7 +61,7 @@ EDGE_BATCH_STATES = 131072  # interpolated states per collision batch (memory bo
 MAX_CHANGES = 2  # edge_changes saturates here: 2 means "two or more"
 
 
-@dataclass(frozen=True)
+@frozen
 class Settings:
     """The roadmap settings that determine the graph (a cache key part)."""
 
@@ -110,7 +111,7 @@ class Settings:
         }
 
 
-@dataclass(frozen=True)
+@frozen
 class BuildStats:
     planner: str
     backend: str

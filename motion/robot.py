@@ -23,13 +23,13 @@ import os
 import struct
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from sitcalc.errors import MotionError
+from sitcalc.frozen import frozen
 from sitcalc.resources import cache_root
 
 if TYPE_CHECKING:
@@ -110,7 +110,7 @@ def _axis_rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
 # --------------------------------------------------------------------------- the model
 
 
-@dataclass(frozen=True)
+@frozen
 class Geom:
     """One collision element of a link, in the link frame (URDF conventions: cylinders and
     capsules along local z, centred on the origin; capsule `length` between the cap centres)."""
@@ -125,7 +125,7 @@ class Geom:
     scale: Vec3 = (1.0, 1.0, 1.0)
 
 
-@dataclass(frozen=True)
+@frozen
 class Joint:
     name: str
     type: str  # "revolute" | "continuous" | "prismatic" | "fixed"
@@ -138,7 +138,7 @@ class Joint:
     upper: float
 
 
-@dataclass(frozen=True)
+@frozen
 class RobotModel:
     """A parsed robot (see the module docstring for the index conventions)."""
 

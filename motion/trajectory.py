@@ -30,24 +30,25 @@ Readers ignore keys they do not know; writers add keys, never change them.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
 from typing import Any
 
 from sitcalc.errors import CpmpError
+from sitcalc.frozen import frozen
 
 FORMAT = "cpmp-trajectory"
 VERSION = 1
 
 
-@dataclass(frozen=True)
+@frozen
 class Waypoint:
     q: tuple[float, ...]
     step: int
     action: str | None
 
 
-@dataclass(frozen=True)
+@frozen
 class Trajectory:
     joint_names: tuple[str, ...]
     waypoints: tuple[Waypoint, ...]

@@ -35,12 +35,12 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
 from sitcalc.errors import CpmpError, MotionError, ValidationError
 from sitcalc.evaluate import State, atom_str, execute, ground_atoms, holds
+from sitcalc.frozen import frozen
 from sitcalc.theory import Theory
 
 from .collision import interpolate, make_checker
@@ -53,7 +53,7 @@ START_TOLERANCE = 1e-6  # radians: the first waypoint must be the world's start 
 STILL_TOLERANCE = 1e-6  # radians: a step without shared effects must not move the robot
 
 
-@dataclass(frozen=True)
+@frozen
 class ValidationReport:
     """What a successful replay checked.
 
@@ -162,7 +162,7 @@ class PybulletReplay:
 # --------------------------------------------------------------------------- the situations
 
 
-@dataclass(frozen=True)
+@frozen
 class _Situations:
     states: tuple[State, ...]
     valuations: tuple[frozenset[str], ...]  # shared labeled atoms true in s_k

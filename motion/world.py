@@ -25,6 +25,7 @@ from typing import Any
 
 from sitcalc.ast import Pos
 from sitcalc.errors import CpmpError, MotionError, WorldError
+from sitcalc.frozen import frozen
 
 SCHEMA_VERSION = 1
 PLANNERS = ("prm", "prmstar", "lazyprm")
@@ -38,7 +39,7 @@ Vec3 = tuple[float, float, float]
 # --------------------------------------------------------------------------- dataclasses
 
 
-@dataclass(frozen=True)
+@frozen
 class Pose:
     """Position (metres) and fixed-axis roll-pitch-yaw (radians, URDF convention)."""
 
@@ -46,7 +47,7 @@ class Pose:
     rpy: Vec3 = (0.0, 0.0, 0.0)
 
 
-@dataclass(frozen=True)
+@frozen
 class Shape:
     """A solid. Box: `size` = full extents along the local axes. Sphere: `radius`.
     Cylinder: `radius`, `length` along local z, centred. Mesh: `mesh` (absolute path of an OBJ
@@ -60,7 +61,7 @@ class Shape:
     scale: Vec3 = (1.0, 1.0, 1.0)
 
 
-@dataclass(frozen=True)
+@frozen
 class Obstacle:
     """A static obstacle, or a movable-state one when `condition_text` is set: present only
     while that formula over the theory's fluents holds (e.g. `~door_open(d1)`)."""
@@ -77,7 +78,7 @@ class Obstacle:
         return self.condition_text is not None
 
 
-@dataclass(frozen=True)
+@frozen
 class WorldObject:
     """A button or switch: a box (`size` full extents at `pose`) that only the hand may touch.
     `normal` (world frame, unit) is the outward normal of its touchable face."""
@@ -110,7 +111,7 @@ class WorldObject:
         )
 
 
-@dataclass(frozen=True)
+@frozen
 class Label:
     """The labeling function of one ground shared atom (docs/world.md).
 
@@ -128,7 +129,7 @@ class Label:
     pos: Pos | None = field(default=None, compare=False, hash=False, repr=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class GeneratedArm:
     """A serial arm: joint 1 yaws about the base's z axis and moves link 1 (a vertical column
     of `link_lengths[0]`); joints 2..N pitch about the yawed y axis, each moving link k of
@@ -146,7 +147,7 @@ class GeneratedArm:
         return sum(self.link_lengths[1:])
 
 
-@dataclass(frozen=True)
+@frozen
 class Robot:
     """The robot: a URDF file (`urdf`, absolute path) or a generated arm (`generated`).
     `hand` names the hand link (`"hand"` for a generated arm); the hand point is that link's
@@ -170,7 +171,7 @@ class Robot:
         return len(self.lower)
 
 
-@dataclass(frozen=True)
+@frozen
 class RoadmapSettings:
     """`planner`: `prm`, `prmstar` or `lazyprm`; `vertices`: roadmap size; `seed`;
     `resolution`: edge checking step (max-norm, radians); `neighbours`: k of PRM's k-nearest
@@ -184,7 +185,7 @@ class RoadmapSettings:
     efspace: float | None = None
 
 
-@dataclass(frozen=True)
+@frozen
 class World:
     file: str
     robot: Robot

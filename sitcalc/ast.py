@@ -14,8 +14,10 @@ Values of sorts are `str` (constants) or `int` (integers).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from enum import StrEnum
+
+from .frozen import frozen
 
 Value = str | int
 
@@ -24,7 +26,7 @@ Value = str | int
 LEAF_TYPES: tuple[type, ...] = (str, int, float, bool, type(None))
 
 
-@dataclass(frozen=True)
+@frozen
 class Pos:
     """A source position: file, 1-based line and column (printed `file:line:column`)."""
 
@@ -51,7 +53,7 @@ class SymbolKind(StrEnum):
 # --------------------------------------------------------------------------- terms
 
 
-@dataclass(frozen=True)
+@frozen
 class Var:
     """A variable (`X`, `S`). The checker fills `domain` (the values it ranges over) and `kind`."""
 
@@ -61,7 +63,7 @@ class Var:
     kind: str = "object"  # "object" | "action" | "situation"
 
 
-@dataclass(frozen=True)
+@frozen
 class Int:
     """An integer literal."""
 
@@ -69,7 +71,7 @@ class Int:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class App:
     """A name with arguments: constant, fluent, rigid or action term (`push(B)`, `locked`)."""
 
@@ -80,7 +82,7 @@ class App:
     kind: SymbolKind = SymbolKind.UNKNOWN
 
 
-@dataclass(frozen=True)
+@frozen
 class Arith:
     """Integer arithmetic `left op right` with op in `+ -`."""
 
@@ -90,14 +92,14 @@ class Arith:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class S0:
     """The initial situation `s0`."""
 
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class Do:
     """`do(A, S)`; also the list form `do([a1, ..., an], s0)` (`actions` holds all of them)."""
 
@@ -113,7 +115,7 @@ Term = Var | Int | App | Arith | S0 | Do
 # --------------------------------------------------------------------------- formulas
 
 
-@dataclass(frozen=True)
+@frozen
 class BoolConst:
     """`true` or `false`."""
 
@@ -121,7 +123,7 @@ class BoolConst:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class Atom:
     """A relational fluent or rigid atom, or a 0-ary one (`locked`, `pressed(B, S)`)."""
 
@@ -129,7 +131,7 @@ class Atom:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class Compare:
     """`left op right` with op in `= != < <= > >=`."""
 
@@ -139,7 +141,7 @@ class Compare:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class SetLit:
     """An inline value set `{a, b, 3}`."""
 
@@ -147,7 +149,7 @@ class SetLit:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class SortName:
     """A reference to a declared sort by its name."""
 
@@ -155,7 +157,7 @@ class SortName:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class Member:
     """`term in {a, b}` or `term in sortname`."""
 
@@ -164,7 +166,7 @@ class Member:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class Not:
     """`~body`."""
 
@@ -172,7 +174,7 @@ class Not:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class And:
     """`p1 & p2 & ...` (two or more parts)."""
 
@@ -180,7 +182,7 @@ class And:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class Or:
     """`p1 | p2 | ...` (two or more parts)."""
 
@@ -188,7 +190,7 @@ class Or:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class Implies:
     """`left -> right`."""
 
@@ -197,7 +199,7 @@ class Implies:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class Iff:
     """`left <-> right`."""
 
@@ -206,7 +208,7 @@ class Iff:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class VarDecl:
     """A quantified variable, with its written sort (`X: button`) or `None`."""
 
@@ -215,7 +217,7 @@ class VarDecl:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class Quant:
     """`forall`/`exists` over `vars`. In the checked AST, body's `Var`s carry their domains."""
 
@@ -231,7 +233,7 @@ Formula = BoolConst | Atom | Compare | Member | Not | And | Or | Implies | Iff |
 # --------------------------------------------------------------------------- sorts
 
 
-@dataclass(frozen=True)
+@frozen
 class RangeLit:
     """An integer range `lo..hi`."""
 
@@ -240,7 +242,7 @@ class RangeLit:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class UnionSort:
     """`s1 + s2 + ...` where each part is a sort name, an inline set or a range."""
 
@@ -254,7 +256,7 @@ SortRef = SortName | SetLit | RangeLit | UnionSort
 # --------------------------------------------------------------------------- statements
 
 
-@dataclass(frozen=True)
+@frozen
 class SortDecl:
     """`sort name = expr.`"""
 
@@ -263,7 +265,7 @@ class SortDecl:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class FluentDecl:
     """`fluent f(s1, s2).`, `fluent f : s.` (functional), `shared f(s).` (shared=True)."""
 
@@ -274,7 +276,7 @@ class FluentDecl:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class RigidDecl:
     """`rigid r(s1, s2).`: a situation-independent relation, given by facts."""
 
@@ -283,7 +285,7 @@ class RigidDecl:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class ActionDecl:
     """`action a(s1, s2).`"""
 
@@ -292,7 +294,7 @@ class ActionDecl:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class Fact:
     """A bare literal statement: a rigid fact `adjacent(r1, r2).` or an initial-situation
     literal with explicit `s0` (`pressed(key1, s0).`, `~locked(s0).`, `floor(s0) = 2.`)."""
@@ -301,7 +303,7 @@ class Fact:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class PossAxiom:
     """`poss(action, S) <-> body.`"""
 
@@ -311,7 +313,7 @@ class PossAxiom:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class SSAxiom:
     """`f(args, do(A, S)) <-> body.` or `f(args, do(A, S)) = Y <-> body.` (value is Y)."""
 
@@ -323,7 +325,7 @@ class SSAxiom:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class Effect:
     """One effect literal: `f(args)` (positive), `~f(args)`, or `f(args) = value`."""
 
@@ -333,7 +335,7 @@ class Effect:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class EffectAxiom:
     """`action causes e1 & e2 if condition.`"""
 
@@ -343,7 +345,7 @@ class EffectAxiom:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class Initially:
     """`initially formula.`: what holds in `s0`."""
 
@@ -351,7 +353,7 @@ class Initially:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class Always:
     """`always formula.`: a state constraint, required in every situation."""
 
@@ -359,7 +361,7 @@ class Always:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class Goal:
     """`goal formula.`: a formula the plan's last situation must satisfy."""
 
@@ -367,7 +369,7 @@ class Goal:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class Include:
     """`include "path".`: another theory file, read in its place."""
 
@@ -391,7 +393,7 @@ Statement = (
 )
 
 
-@dataclass(frozen=True)
+@frozen
 class TheoryFile:
     """The statements of a file with its includes resolved in place (in order).
 
@@ -408,7 +410,7 @@ class TheoryFile:
 # --------------------------------------------------------------------------- queries
 
 
-@dataclass(frozen=True)
+@frozen
 class PlanQuery:
     """`?- GOAL.`"""
 
@@ -416,7 +418,7 @@ class PlanQuery:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class HoldsQuery:
     """`?- holds(PHI, do([a1, ..., an], s0)).`"""
 
@@ -425,7 +427,7 @@ class HoldsQuery:
     pos: Pos = field(default=NOPOS, compare=False)
 
 
-@dataclass(frozen=True)
+@frozen
 class LegalQuery:
     """`?- legal(do([a1, ..., an], s0)).`"""
 

@@ -104,6 +104,7 @@ from .ast import (
     VarDecl,
 )
 from .errors import CheckError, CheckErrors
+from .frozen import frozen
 from .parse import MAX_RANGE
 from .theory import GroundAtom, Signature, Theory
 from .unparse import show_term as show
@@ -288,7 +289,7 @@ class _SymInfo:
         return f"takes {_plural(self.arity, 'argument')} ({', '.join(self.arg_sorts)})"
 
 
-@dataclass(frozen=True)
+@frozen
 class _Position:
     """A sorted place a term fills: an argument of a symbol or a functional fluent's value."""
 

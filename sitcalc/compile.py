@@ -26,7 +26,7 @@ from __future__ import annotations
 import functools
 import re
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from dataclasses import dataclass, fields, is_dataclass, replace
+from dataclasses import fields, is_dataclass, replace
 
 from .ast import (
     LEAF_TYPES,
@@ -63,6 +63,7 @@ from .ast import (
     VarDecl,
 )
 from .errors import CheckError
+from .frozen import frozen
 from .program import PARTS, Program
 from .resources import encoding_parts
 from .theory import Signature, Theory
@@ -74,26 +75,26 @@ __all__ = ["compile_theory", "compile_text", "fixed_parts", "show_formula", "sho
 # =========================================================================== ASP terms
 
 
-@dataclass(frozen=True)
+@frozen
 class AVar:
     """An ASP variable."""
 
     name: str
 
 
-@dataclass(frozen=True)
+@frozen
 class ASym:
     """A constant (`key1`) or an integer."""
 
     value: str | int
 
 
-@dataclass(frozen=True)
+@frozen
 class AParam:
     """The parameter `t` of the parts step(t) and check(t)."""
 
 
-@dataclass(frozen=True)
+@frozen
 class AFun:
     """A function term `name(args)` (a fluent, action or compound constant)."""
 
@@ -101,7 +102,7 @@ class AFun:
     args: tuple[ATerm, ...]
 
 
-@dataclass(frozen=True)
+@frozen
 class ABin:
     """Integer arithmetic `left op right`."""
 
@@ -214,7 +215,7 @@ def ground_value(term: ATerm) -> ATerm | None:
 NEGATED_OP = {"=": "!=", "!=": "=", "<": ">=", ">=": "<", ">": "<=", "<=": ">"}
 
 
-@dataclass(frozen=True)
+@frozen
 class Lit:
     """`pred(args)` ("pos"), `not pred(args)` ("neg"), a comparison ("cmp": args = left,
     right), a conditional literal `pred(args) : cond` ("cond", with its local variables) or
@@ -284,7 +285,7 @@ def negate(lit: Lit) -> Lit:
     raise AssertionError("a conditional literal or a count cannot be negated")
 
 
-@dataclass(frozen=True)
+@frozen
 class Rule:
     """One ASP rule: `head :- body.`, or an integrity constraint when `head` is None."""
 
@@ -314,7 +315,7 @@ class Rule:
 # =========================================================================== domains
 
 
-@dataclass(frozen=True)
+@frozen
 class ActionDom:
     """The domain of an action variable: the ground actions."""
 

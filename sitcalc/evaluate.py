@@ -84,6 +84,7 @@ from .ast import (
     Var,
 )
 from .errors import CheckError, QueryError
+from .frozen import frozen
 from .theory import GroundAtom, Signature, Theory
 
 __all__ = [
@@ -146,7 +147,7 @@ action_str = atom_str
 # --------------------------------------------------------------------------- states
 
 
-@dataclass(frozen=True)
+@frozen
 class State:
     """A ground state: relational atoms that are true, and the value of each functional atom.
 
@@ -181,7 +182,7 @@ class State:
         return ", ".join(parts) if parts else "(nothing true)"
 
 
-@dataclass(frozen=True)
+@frozen
 class Failure:
     """Why an action is not executable in a state."""
 
@@ -194,7 +195,7 @@ class Failure:
         return f"{self.kind}: {self.detail}{where}"
 
 
-@dataclass(frozen=True)
+@frozen
 class Execution:
     """The result of `execute`: the states visited and, if an action failed, which and why.
 

@@ -79,6 +79,7 @@ from .evaluate import (
     resolve_sort,
     term_vars,
 )
+from .frozen import frozen
 from .result import Result, Stats, Status
 from .theory import GroundAtom, Theory
 
@@ -732,7 +733,7 @@ def _mutex_groups(model: _Model) -> list[frozenset[Key]]:
 # --------------------------------------------------------------------------- partition
 
 
-@dataclass(frozen=True)
+@frozen
 class PartNode:
     """One node of the partition tree: its bag of fluents, its local actions, the fluents it
     shares with its parent, and the ground constraints and goal conjuncts it checks."""
@@ -760,7 +761,7 @@ class PartNode:
         }
 
 
-@dataclass(frozen=True)
+@frozen
 class Partition:
     """PartitionKBtoTree's result (ground level)."""
 
@@ -1084,7 +1085,7 @@ ENVC: Key = ("$envc", ())  # a non-root node: how many env steps so far
 LAST: Key = ("$last", ())  # a non-root node: the last step was an env step
 
 
-@dataclass(frozen=True)
+@frozen
 class _Act:
     """One action of a node's sub-theory, over keys: a local ground action, an abstract
     action (segment `seg` of a child whose shared atoms are `c_shared`) or an env action."""

@@ -21,9 +21,10 @@ import os
 import sys
 import zlib
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+from .frozen import frozen
 
 FORMAT = 1  # of the cached tables; a file of another format is rebuilt
 
@@ -78,7 +79,7 @@ class Tree:
         self.children = children
 
 
-@dataclass(frozen=True)
+@frozen
 class Rule:
     """A grammar rule as the LALR driver reduces it: the callback and how children become a node."""
 
@@ -91,7 +92,7 @@ class Rule:
     append_none: int  # Nones after the last child
 
 
-@dataclass(frozen=True)
+@frozen
 class Tables:
     """The LALR(1) parse tables of the grammar (built from `grammar.lark`, cached on disk)."""
 

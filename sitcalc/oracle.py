@@ -13,8 +13,6 @@ differential tests compare its optimum with clingo's.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from .ast import Formula
 from .evaluate import (
     GroundAction,
@@ -26,10 +24,11 @@ from .evaluate import (
     progress,
     violated_constraint,
 )
+from .frozen import frozen
 from .theory import Theory
 
 
-@dataclass(frozen=True)
+@frozen
 class OracleResult:
     """What breadth-first search found.
 

@@ -29,7 +29,7 @@ import os
 import re
 import threading
 from collections.abc import Iterator
-from dataclasses import dataclass, fields, is_dataclass
+from dataclasses import fields, is_dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -82,6 +82,7 @@ from .ast import (
     VarDecl,
 )
 from .errors import IncludeError, ParseError, QueryError, SourceError
+from .frozen import frozen
 from .lalr import Tables, Token, Unparsable, run, tables
 from .resources import cache_root
 
@@ -273,7 +274,7 @@ _FORMULAS = (BoolConst, Atom, Compare, Member, Not, And, Or, Implies, Iff, Quant
 _TERMS = (Var, Int, App, Arith, S0, Do)
 
 
-@dataclass(frozen=True)
+@frozen
 class _RawApp:
     """`name(args)` where some argument is a formula: valid only as `holds(PHI, SIT)` in a
     query. Anywhere else it is reported at the first formula argument."""
@@ -314,7 +315,7 @@ def _describe(node: Any) -> str:
     return "a formula"
 
 
-@dataclass(frozen=True)
+@frozen
 class _Paren:
     """A parenthesised expression: its node and the position of the '('."""
 

@@ -17,13 +17,14 @@ only once that test first runs (docs/asp.md).
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass
+
+from .frozen import frozen
 
 PARTS = ("base", "step", "check", "loop")
 PARAMS = {"base": "", "step": "(t)", "check": "(t)", "loop": "(t)"}
 
 
-@dataclass(frozen=True)
+@frozen
 class Program:
     """An ASP program in the four parts the solver grounds: `base` once, `step(t)` and
     `check(t)` per horizon, `loop(t)` for the loop-free test (docs/asp.md)."""

@@ -38,7 +38,7 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from dataclasses import dataclass, fields, is_dataclass
+from dataclasses import fields, is_dataclass
 from importlib.metadata import entry_points
 from pathlib import Path
 from types import ModuleType
@@ -63,6 +63,7 @@ from .ast import (
     SymbolKind,
 )
 from .errors import CheckErrors, CpmpError, SourceError, check_readable
+from .frozen import frozen
 from .result import QueryAnswer, Result, Status
 from .solver import IncrementalPlanner, goal_formula
 from .theory import Signature, Theory
@@ -324,7 +325,7 @@ _KEYWORDS = ("holds", "legal", "do", "s0", "forall", "exists", "true", "false", 
              "rigid", "shared", "include")
 
 
-@dataclass(frozen=True)
+@frozen
 class _Command:
     name: str
     usage: str

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from enum import StrEnum
 from typing import Any
+
+from .frozen import frozen
 
 
 class Status(StrEnum):
@@ -14,7 +16,7 @@ class Status(StrEnum):
     TIMEOUT = "TIMEOUT"
 
 
-@dataclass(frozen=True)
+@frozen
 class StepStats:
     """One horizon the solver tried: its grounding and solving time, the outcome, and the
     search's conflicts and choices (clasp's count of its work: with one solver thread the
@@ -28,7 +30,7 @@ class StepStats:
     choices: int = 0
 
 
-@dataclass(frozen=True)
+@frozen
 class Stats:
     """Statistics of a solve call: program size and times at the last horizon, every step tried,
     and named extras (for example `lower_bound` from `solve_pddl`)."""
@@ -78,7 +80,7 @@ class Stats:
         return data
 
 
-@dataclass(frozen=True)
+@frozen
 class Result:
     """The outcome of `sitcalc.solve`. `plans` holds one or more plans of length `horizon`,
     each a tuple of ground action terms in `.sc` syntax (`"move(d,table)"`)."""
@@ -115,7 +117,7 @@ class Result:
         return data
 
 
-@dataclass(frozen=True)
+@frozen
 class QueryAnswer:
     """The answer to a projection or legality query."""
 

@@ -8,7 +8,7 @@ them.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from functools import cached_property
 
 from .ast import (
@@ -22,11 +22,12 @@ from .ast import (
     TheoryFile,
     Value,
 )
+from .frozen import frozen
 
 GroundAtom = tuple[str, tuple[Value, ...]]  # ("pressed", ("key1",)), ("locked", ())
 
 
-@dataclass(frozen=True)
+@frozen
 class Signature:
     """A declared fluent, rigid or action symbol."""
 
@@ -44,7 +45,7 @@ class Signature:
         return len(self.args)
 
 
-@dataclass(frozen=True)
+@frozen
 class Theory:
     """A checked Basic Action Theory: sorts, symbols, rigid facts, axioms, initial situation,
     state constraints and goals, with every formula in checked form (see `ast`)."""

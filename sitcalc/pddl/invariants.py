@@ -12,15 +12,16 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
+
+from ..frozen import frozen
 
 if TYPE_CHECKING:
     from .model import GAtom
     from .relaxed import _GroundAction, _GroundEffect
 
 
-@dataclass(frozen=True)
+@frozen
 class _Part:
     """One predicate of an invariant group, with the argument positions of the group's
     parameters and the one it counts over."""

@@ -7,10 +7,10 @@ from __future__ import annotations
 import heapq
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ..frozen import frozen
 from .model import FFalse
 from .read import read_task
 from .relaxed import _prepare, _required
@@ -139,7 +139,7 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
             cost[i] -= m
 
 
-@dataclass(frozen=True)
+@frozen
 class Landmarks:
     """LM-cut of the initial state: `value`, an admissible lower bound on every plan's
     length, and `cuts`, disjunctive action landmarks (every plan does at least one ground

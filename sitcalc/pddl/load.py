@@ -6,11 +6,11 @@ from __future__ import annotations
 import re
 import sys
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import CheckErrors, CpmpError, SourceError, TranslationError
+from ..frozen import frozen
 from .names import NameMap
 from .read import read_task
 from .relaxed import _prepare
@@ -63,7 +63,7 @@ def sc_file_name(problem_path: str | Path) -> str:
     return f"{problem_path}.sc"
 
 
-@dataclass(frozen=True)
+@frozen
 class _Loaded:
     """What `load_pddl` keeps of a theory it made: its name map and the prepared task (for
     LM-cut, with the files it was read from)."""

@@ -7,22 +7,23 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 from ..ast import Pos
+from ..frozen import frozen
 
 # Terms of formulas: ("?", name) is a variable, ("c", name) an object.
 Term = tuple[str, str]
 
 
-@dataclass(frozen=True)
+@frozen
 class FTrue:
     """A condition that always holds (the empty `(and)`, a folded static atom)."""
 
 
-@dataclass(frozen=True)
+@frozen
 class FFalse:
     """A condition that cannot hold (a folded static atom, unequal constants)."""
 
 
-@dataclass(frozen=True)
+@frozen
 class FAtom:
     """`(pred arg ...)`, an argument being an object or a `?variable`."""
 
@@ -30,7 +31,7 @@ class FAtom:
     args: tuple[Term, ...]
 
 
-@dataclass(frozen=True)
+@frozen
 class FEq:
     """`(= left right)`."""
 
@@ -38,28 +39,28 @@ class FEq:
     right: Term
 
 
-@dataclass(frozen=True)
+@frozen
 class FNot:
     """`(not body)`."""
 
     body: Formula
 
 
-@dataclass(frozen=True)
+@frozen
 class FAnd:
     """`(and part ...)`."""
 
     parts: tuple[Formula, ...]
 
 
-@dataclass(frozen=True)
+@frozen
 class FOr:
     """`(or part ...)`."""
 
     parts: tuple[Formula, ...]
 
 
-@dataclass(frozen=True)
+@frozen
 class FImply:
     """`(imply left right)`."""
 
@@ -67,7 +68,7 @@ class FImply:
     right: Formula
 
 
-@dataclass(frozen=True)
+@frozen
 class FQuant:
     """`(forall ...)` or `(exists ...)`, each variable with the objects of its type."""
 
@@ -85,7 +86,7 @@ TRUE = FTrue()
 FALSE = FFalse()
 
 
-@dataclass(frozen=True)
+@frozen
 class Literal:
     """An effect literal: `(pred args)` added, or `(not (pred args))` deleted."""
 
@@ -94,7 +95,7 @@ class Literal:
     args: tuple[Term, ...]
 
 
-@dataclass(frozen=True)
+@frozen
 class CondEffect:
     """`forall vars: when cond: literals` (vars empty and cond TRUE for plain effects)."""
 
@@ -103,7 +104,7 @@ class CondEffect:
     literals: tuple[Literal, ...]
 
 
-@dataclass(frozen=True)
+@frozen
 class ActionDef:
     """A PDDL action: typed parameters, precondition and effects."""
 
@@ -114,7 +115,7 @@ class ActionDef:
     pos: Pos
 
 
-@dataclass(frozen=True)
+@frozen
 class PredicateDef:
     """A declared PDDL predicate and its arity."""
 

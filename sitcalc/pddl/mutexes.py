@@ -19,8 +19,9 @@ intersections the rule needs are single `&` operations.
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
+
+from ..frozen import frozen
 
 if TYPE_CHECKING:
     from .model import GAtom
@@ -31,7 +32,7 @@ if TYPE_CHECKING:
 WORK_LIMIT = 400_000
 
 
-@dataclass(frozen=True)
+@frozen
 class _Rule:
     """One ground action for h^2: its precondition, and per effect the effect's condition
     and adds (bit sets over the atom numbers, with the atoms of each set listed)."""

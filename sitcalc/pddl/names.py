@@ -4,7 +4,8 @@
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+
+from ..frozen import frozen
 
 # Words that may not be used as `.sc` names (keywords, reserved situation symbols, and a few
 # words the ASP back end or the query language treats specially).
@@ -60,7 +61,7 @@ def _var_name(pddl: str, taken: set[str]) -> str:
     return candidate
 
 
-@dataclass(frozen=True)
+@frozen
 class NameMap:
     """How `.sc` names map back to PDDL names (for printing plans)."""
 

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import re
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..ast import Pos
 from ..errors import CpmpError, ParseError
+from ..frozen import frozen
 from .model import (
     TRUE,
     ActionDef,
@@ -73,7 +73,7 @@ KNOWN_UNSUPPORTED = (
 )
 
 
-@dataclass(frozen=True)
+@frozen
 class Sym:
     """An atom of the s-expression: `text` lowercased (PDDL is case-insensitive)."""
 
@@ -81,7 +81,7 @@ class Sym:
     pos: Pos
 
 
-@dataclass(frozen=True)
+@frozen
 class SList:
     """A parenthesised list of the PDDL text, with the position of its `(`."""
 

@@ -12,6 +12,7 @@ from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from ..frozen import frozen
 from .model import FAtom, FEq, FFalse, FNot, FQuant, FTrue, atoms_of, conjuncts
 from .mutexes import h2_mutexes
 from .simplify import _simplify_task
@@ -21,7 +22,7 @@ if TYPE_CHECKING:
     from .simplify import _Action
 
 
-@dataclass(frozen=True)
+@frozen
 class _GroundEffect:
     """One effect of a relaxed-ground action: its certain condition, adds and deletes."""
 
@@ -31,7 +32,7 @@ class _GroundEffect:
     conditional: bool
 
 
-@dataclass(frozen=True)
+@frozen
 class _GroundAction:
     """A relaxed-ground action: the atoms its precondition certainly needs, and its effects."""
 

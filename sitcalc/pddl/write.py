@@ -6,10 +6,11 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ..frozen import frozen
 from .invariants import _group_keys, _group_positions, find_invariants
 from .model import (
     TRUE,
@@ -37,7 +38,7 @@ if TYPE_CHECKING:
     from .simplify import _Action
 
 
-@dataclass(frozen=True)
+@frozen
 class Translation:
     """What `translate_full` returns: the `.sc` text, the name map back to PDDL, warnings,
     notes and the prepared task LM-cut reads."""

@@ -1,0 +1,131 @@
+"""`sitcalc.frozen`: a class made with `@frozen` behaves as with `@dataclass(frozen=True)`."""
+
+from __future__ import annotations
+
+import dataclasses
+import pickle
+from dataclasses import dataclass, field
+
+import pytest
+
+from sitcalc import ast
+from sitcalc.frozen import frozen
+
+
+@frozen
+class Point:
+    x: int
+    y: int = 0
+    label: str = field(default="", compare=False)
+    cache: tuple[int, ...] = field(default=(), repr=False)
+    note: str = field(default="", hash=False)
+
+
+@dataclass(frozen=True)
+class PointDC:
+    x: int
+    y: int = 0
+    label: str = field(default="", compare=False)
+    cache: tuple[int, ...] = field(default=(), repr=False)
+    note: str = field(default="", hash=False)
+
+
+@frozen
+class One:
+    value: object
+
+
+@dataclass(frozen=True)
+class OneDC:
+    value: object
+
+
+@frozen
+class Empty:
+    pass
+
+
+@frozen
+class Point3(Point):
+    z: int = 0
+
+
+SAMPLES = [(1, 2, "a", (1,), "n"), (1, 2, "b", (1,), "m"), (1, 3, "a", (), "n"),
+           (2, 2, "a", (1,), "n"), (1, 2, "a", (2,), "n")]
+
+
+def test_equality_and_hash_agree_with_dataclass() -> None:
+    ours = [Point(*s) for s in SAMPLES]
+    theirs = [PointDC(*s) for s in SAMPLES]
+    for i, (a, a_dc) in enumerate(zip(ours, theirs, strict=True)):
+        for b, b_dc in zip(ours, theirs, strict=True):
+            assert (a == b) == (a_dc == b_dc)
+            assert (a != b) == (a_dc != b_dc)
+        assert hash(a) == hash(theirs[i])  # the same tuple of fields is hashed
+    # compare=False leaves `label` out of both; hash=False leaves `note` out of the hash
+    assert Point(1, 2, "a") == Point(1, 2, "b")
+    assert Point(1, 2, note="p") != Point(1, 2, note="q")
+    assert hash(Point(1, 2, note="p")) == hash(Point(1, 2, note="q"))
+
+
+def test_one_field_compares_as_a_tuple() -> None:
+    nan = float("nan")
+    assert One(nan) == One(nan)  # same object inside a tuple, as the generated __eq__
+    assert (One(nan) == One(nan)) == (OneDC(nan) == OneDC(nan))
+    assert hash(One(3)) == hash(OneDC(3))
+    assert Empty() == Empty() and hash(Empty()) == hash(())
+
+
+def test_other_classes_are_not_equal() -> None:
+    assert Point(1, 2) != PointDC(1, 2)
+    assert Point.__eq__(Point(1), PointDC(1)) is NotImplemented
+    assert Point3(1, 2, z=0) != Point(1, 2)  # a subclass is another class
+    assert Point3(1, 2, z=1) != Point3(1, 2, z=2)
+    assert Point3(1, 2, z=1) == Point3(1, 2, z=1)
+
+
+def test_repr_is_the_dataclass_repr() -> None:
+    for s in SAMPLES:
+        assert repr(Point(*s)) == repr(PointDC(*s)).replace("PointDC(", "Point(")
+    assert repr(Point3(1, z=5)) == "Point3(x=1, y=0, label='', note='', z=5)"
+    assert repr(Empty()) == "Empty()"
+    var = ast.Var("X", domain=("a",))
+    assert repr(var) == ("Var(name='X', pos=Pos(file='<none>', line=0, column=0), "
+                         "domain=('a',), kind='object')")
+
+
+def test_frozen_fields_replace_match_and_pickle() -> None:
+    p = Point(1, 2, "a")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        p.x = 5  # type: ignore[misc]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        del p.y  # type: ignore[misc]
+    assert [f.name for f in dataclasses.fields(p)] == ["x", "y", "label", "cache", "note"]
+    assert dataclasses.replace(p, y=7) == Point(1, 7)
+    assert dataclasses.asdict(p)["label"] == "a"
+    match p:
+        case Point(x, y):
+            assert (x, y) == (1, 2)
+        case _:
+            raise AssertionError("no match")
+    assert pickle.loads(pickle.dumps(p)) == p
+    assert {Point(1, 2, "a"), Point(1, 2, "b")} == {Point(1, 2)}
+
+
+def test_a_class_with_its_own_method_is_refused() -> None:
+    with pytest.raises(TypeError, match="defines __repr__"):
+        @frozen
+        class Own:
+            x: int
+
+            def __repr__(self) -> str:
+                return "own"
+
+
+def test_ast_nodes_ignore_positions() -> None:
+    here = ast.Pos("a.sc", 1, 2)
+    there = ast.Pos("b.sc", 3, 4)
+    assert ast.Var("X", here) == ast.Var("X", there)
+    assert hash(ast.Var("X", here)) == hash(ast.Var("X", there))
+    assert ast.Var("X") != ast.Var("Y")
+    assert ast.Var.__eq__.__qualname__ == "Var.__eq__"
