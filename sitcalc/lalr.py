@@ -231,6 +231,12 @@ def run(tables: Tables, tokens: Iterable[Token], start: str, builder: object) ->
         method = methods[rule.name]
         return Tree(rule.name, children) if method is None else method(children)
 
+    # the rules whose one child stands for the node (a `?rule` of one symbol, no filter):
+    # reducing one only moves the state, the value stays on the stack (most reductions of a
+    # theory's text are such chains, `formula` down to `atom`)
+    chains = frozenset(i for i, rule in enumerate(rules)
+                       if rule.size == 1 and rule.expand1 and rule.filter == NO_FILTER)
+
     def feed(kind: str, token: Any) -> Any:
         while True:
             try:
@@ -242,18 +248,21 @@ def run(tables: Tables, tokens: Iterable[Token], start: str, builder: object) ->
                 value_stack.append(token)
                 return None
             rule = rules[arg]
-            size = rule.size
-            if size:
-                children = value_stack[-size:]
-                del state_stack[-size:]
-                del value_stack[-size:]
+            if arg in chains:
+                state_stack[-1] = states[state_stack[-2]][rule.origin][1]
             else:
-                children = []
-            value = reduce(rule, children)
-            state_stack.append(states[state_stack[-1]][rule.origin][1])
-            value_stack.append(value)
+                size = rule.size
+                if size:
+                    children = value_stack[-size:]
+                    del state_stack[-size:]
+                    del value_stack[-size:]
+                else:
+                    children = []
+                value = reduce(rule, children)
+                state_stack.append(states[state_stack[-1]][rule.origin][1])
+                value_stack.append(value)
             if kind == "$END" and state_stack[-1] == end_state:
-                return value
+                return value_stack[-1]
 
     for token in tokens:
         feed(token.type, token)
