@@ -25,6 +25,10 @@ For every instance of the suite (default `../shared/benchmarks/ipc` relative to 
 * `cpmp-norel` cpmp with the irrelevant action instances kept (`load_pddl(...,
               relevance=False)`, docs/pddl.md "Irrelevant instances"): what leaving them
               out buys, side by side (ratio cpmp/norel); not in the default set;
+* `cpmp-prev` `cpmp solve` of another checkout (`--prev DIR`, imported from DIR through
+              `PYTHONPATH`), side by side with `cpmp` (ratio cpmp/prev): what a change
+              buys, under the same noise (a separate run of each drifts by tens of
+              percent); not in the default set;
 * `baseline`  the same incremental loop (`sitcalc.solver.solve_program`) on the hand-written
               plasp-style STRIPS encoding `benchmarks/strips_baseline.lp`, with instance facts
               from a relaxed-reachability grounding in this file (STRIPS instances only);
@@ -73,9 +77,11 @@ from typing import Any
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 DEFAULT_SUITE = REPO.parent / "shared" / "benchmarks" / "ipc"
-PLANNERS = ("cpmp", "cpmp-t2", "cpmp-lb", "cpmp-plain", "cpmp-norel", "baseline", "fd",
+PLANNERS = ("cpmp", "cpmp-t2", "cpmp-lb", "cpmp-plain", "cpmp-norel", "cpmp-prev", "baseline",
+            "fd",
             "pyperplan")
-DEFAULT_PLANNERS = tuple(p for p in PLANNERS if p != "cpmp-norel")  # an ablation, on request
+# on request: an ablation, and another checkout
+DEFAULT_PLANNERS = tuple(p for p in PLANNERS if p not in ("cpmp-norel", "cpmp-prev"))
 
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(HERE))
@@ -377,12 +383,12 @@ def _children_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def _run_process(cmd: Sequence[str], timeout: float, cwd: str | None = None
-                 ) -> tuple[int | None, str, str, float]:
+def _run_process(cmd: Sequence[str], timeout: float, cwd: str | None = None,
+                 env: dict[str, str] | None = None) -> tuple[int | None, str, str, float]:
     """Run `cmd` in its own process group; kill that group at the time limit."""
     start = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            cwd=cwd, start_new_session=True)
+                            cwd=cwd, start_new_session=True, env=env)
     try:
         stdout, stderr = proc.communicate(timeout=timeout)
         return proc.returncode, stdout, stderr, time.perf_counter() - start
@@ -445,16 +451,42 @@ def run_pyperplan(inst: Instance, timeout: float, heuristic: str) -> Run:
                detail={"plan": plan})
 
 
-def run_cli(inst: Instance, timeout: float, max_horizon: int, threads: int = 1) -> Run:
+def tree_env(tree: Path) -> dict[str, str]:
+    """The environment that makes `python -m sitcalc` import the checkout `tree`."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(tree), env.get("PYTHONPATH")) if p)
+    return env
+
+
+def check_tree(tree: Path) -> str | None:
+    """Why `tree` cannot stand for `cpmp-prev` (its `sitcalc` not what a child imports with
+    `tree_env`), or None; compiles its bytecode, as for this checkout."""
+    if not (tree / "sitcalc" / "__init__.py").is_file():
+        return f"{tree}: no sitcalc package in it"
+    probe = subprocess.run([sys.executable, "-c", "import sitcalc; print(sitcalc.__file__)"],
+                           capture_output=True, text=True, env=tree_env(tree))
+    found = Path(probe.stdout.strip() or ".").resolve()
+    if not found.is_relative_to(tree.resolve()):
+        return f"{tree}: a child imports sitcalc from {found} instead"
+    import compileall
+
+    compileall.compile_dir(tree / "sitcalc", quiet=1)
+    return None
+
+
+def run_cli(inst: Instance, timeout: float, max_horizon: int, threads: int = 1,
+            tree: Path | None = None) -> Run:
     """`cpmp solve DOMAIN PROBLEM` itself, as a user runs it (`python -m sitcalc`: the
-    `cpmp` script without its wrapper), with `--json` for the statistics."""
-    name = "cpmp" if threads == 1 else f"cpmp-t{threads}"
+    `cpmp` script without its wrapper), with `--json` for the statistics; with `tree`,
+    that checkout's (`cpmp-prev`)."""
+    name = "cpmp-prev" if tree is not None else "cpmp" if threads == 1 else f"cpmp-t{threads}"
     cmd = [sys.executable, "-m", "sitcalc", "solve", str(inst.domain), str(inst.problem),
            "--json", "--plan-format", "ipc", "--timeout", f"{timeout:g}",
            "--max-horizon", str(max_horizon)]
     if threads > 1:
         cmd += ["--threads", str(threads)]
-    code, out, err, seconds = _run_process(cmd, timeout + 5)
+    code, out, err, seconds = _run_process(cmd, timeout + 5,
+                                           env=tree_env(tree) if tree is not None else None)
     if code is None:
         return Run(name, "timeout", seconds, note="killed")
     try:
@@ -567,7 +599,8 @@ def _geomean(values: Sequence[float]) -> float:
 
 
 SHORT = {"cpmp": "cpmp", "cpmp-t2": "t2", "cpmp-lb": "lb", "cpmp-plain": "plain",
-         "cpmp-norel": "norel", "baseline": "base", "fd": "fd", "pyperplan": "pyp"}
+         "cpmp-norel": "norel", "cpmp-prev": "prev", "baseline": "base", "fd": "fd",
+         "pyperplan": "pyp"}
 
 
 def _table(head: list[str], rows: list[list[str]]) -> list[str]:
@@ -585,7 +618,8 @@ def report(results: list[tuple[Instance, dict[str, Run]]], planners: Sequence[st
     pairs = [(a, b) for a, b in (("cpmp", "fd"), ("cpmp", "pyperplan"), ("cpmp-t2", "fd"),
                                  ("cpmp-t2", "pyperplan"), ("cpmp-lb", "fd"),
                                  ("cpmp-lb", "pyperplan"), ("cpmp-plain", "baseline"),
-                                 ("cpmp", "baseline"), ("cpmp", "cpmp-norel"))
+                                 ("cpmp", "baseline"), ("cpmp", "cpmp-norel"),
+                                 ("cpmp", "cpmp-prev"), ("cpmp-prev", "fd"))
              if a in planners and b in planners]
     head = ["instance", "opt"] + [SHORT[p] for p in planners]
     head += [f"{SHORT[a]}/{SHORT[b]}" for a, b in pairs]
@@ -675,6 +709,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--no-loop-check", action="store_true",
                         help="solve without the loop-free termination test (cpmp, baseline)")
     parser.add_argument("--pyperplan-heuristic", default="hmax")
+    parser.add_argument("--prev", type=Path, metavar="DIR",
+                        help="another checkout, run as the planner cpmp-prev")
     parser.add_argument("--json", type=Path, help="write every run's record here")
     parser.add_argument("--worker", nargs=3, metavar=("KIND", "DOMAIN", "PROBLEM"),
                         help=argparse.SUPPRESS)
@@ -702,6 +738,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"no instances found under {suite}")
     if args.repeat < 1:
         parser.error(f"--repeat {args.repeat}: give at least 1")
+    if ("cpmp-prev" in planners) != (args.prev is not None):
+        parser.error("the planner cpmp-prev and --prev DIR go together")
+    if args.prev is not None:
+        problem = check_tree(args.prev)
+        if problem:
+            parser.error(problem)
     # An installed cpmp has its bytecode compiled (pip does it); a source checkout run with
     # PYTHONDONTWRITEBYTECODE=1 would compile every module again in every run.
     import compileall
@@ -724,6 +766,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     run = run_fd(inst, args.timeout)
                 elif p == "pyperplan":
                     run = run_pyperplan(inst, args.timeout, args.pyperplan_heuristic)
+                elif p == "cpmp-prev":
+                    run = run_cli(inst, args.timeout, args.max_horizon, tree=args.prev)
                 elif (p in ("cpmp", "cpmp-t2") and not args.clingo_arg
                       and not args.no_loop_check):
                     run = run_cli(inst, args.timeout, args.max_horizon,

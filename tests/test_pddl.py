@@ -1207,6 +1207,40 @@ def test_benchmark_repeats_every_run_and_keeps_the_median(
 
 
 @needs_ipc
+def test_benchmark_runs_another_checkout_side_by_side(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """benchmarks/ipc.py --prev DIR: the planner cpmp-prev is `cpmp solve` of that checkout
+    (here this one), in the same rounds as cpmp, with the ratio cpmp/cpmp-prev."""
+    import json
+    import shutil
+
+    sys.path.insert(0, str(HERE.parent / "benchmarks"))
+    import ipc
+
+    suite = tmp_path / "suite"
+    (suite / "gripper2").mkdir(parents=True)
+    domain, problem = files("gripper2")
+    shutil.copy(domain, suite / "gripper2" / "domain.pddl")
+    shutil.copy(problem, suite / "gripper2" / "p1.pddl")
+    optimal = sim.shortest_plan_length(domain, problem)
+    (suite / "optimal.tsv").write_text(f"domain\tproblem\toptimal\ngripper2\tp1\t{optimal}\n")
+    out = tmp_path / "runs.json"
+    assert ipc.main(["--suite", str(suite), "--planners", "cpmp,cpmp-prev",
+                     "--prev", str(HERE.parent), "--json", str(out)]) == 0
+    runs = json.loads(out.read_text())[0]["runs"]
+    for name in ("cpmp", "cpmp-prev"):
+        assert runs[name]["status"] == "solved" and runs[name]["valid"], runs[name]
+        assert runs[name]["length"] == optimal
+    assert "cpmp/cpmp-prev" in capsys.readouterr().out
+    for argv, message in ((["--planners", "cpmp-prev"], "go together"),
+                          (["--planners", "cpmp,cpmp-prev", "--prev", str(tmp_path)],
+                           "no sitcalc package")):
+        with pytest.raises(SystemExit) as stop:
+            ipc.main(["--suite", str(suite), *argv])
+        assert stop.value.code == 2
+        assert message in capsys.readouterr().err
+
+
 def test_baseline_encoding_solves_a_strips_instance() -> None:
     sys.path.insert(0, str(HERE.parent / "benchmarks"))
     import ipc
