@@ -452,7 +452,8 @@ def run_pyperplan(inst: Instance, timeout: float, heuristic: str) -> Run:
 
 
 def tree_env(tree: Path) -> dict[str, str]:
-    """The environment that makes `python -m sitcalc` import the checkout `tree`."""
+    """The environment that makes `python -m sitcalc`, run in the folder `tree`, import the
+    checkout `tree`."""
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(tree), env.get("PYTHONPATH")) if p)
     return env
@@ -464,7 +465,7 @@ def check_tree(tree: Path) -> str | None:
     if not (tree / "sitcalc" / "__init__.py").is_file():
         return f"{tree}: no sitcalc package in it"
     probe = subprocess.run([sys.executable, "-c", "import sitcalc; print(sitcalc.__file__)"],
-                           capture_output=True, text=True, env=tree_env(tree))
+                           capture_output=True, text=True, env=tree_env(tree), cwd=tree)
     found = Path(probe.stdout.strip() or ".").resolve()
     if not found.is_relative_to(tree.resolve()):
         return f"{tree}: a child imports sitcalc from {found} instead"
@@ -485,8 +486,10 @@ def run_cli(inst: Instance, timeout: float, max_horizon: int, threads: int = 1,
            "--max-horizon", str(max_horizon)]
     if threads > 1:
         cmd += ["--threads", str(threads)]
-    code, out, err, seconds = _run_process(cmd, timeout + 5,
-                                           env=tree_env(tree) if tree is not None else None)
+    # from the tree's own folder: `python -m` puts the working directory first on sys.path
+    code, out, err, seconds = _run_process(
+        cmd, timeout + 5, cwd=None if tree is None else str(tree),
+        env=None if tree is None else tree_env(tree))
     if code is None:
         return Run(name, "timeout", seconds, note="killed")
     try:
@@ -741,6 +744,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if ("cpmp-prev" in planners) != (args.prev is not None):
         parser.error("the planner cpmp-prev and --prev DIR go together")
     if args.prev is not None:
+        args.prev = args.prev.resolve()
         problem = check_tree(args.prev)
         if problem:
             parser.error(problem)
