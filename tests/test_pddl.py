@@ -726,6 +726,26 @@ def test_relevance_stays_off_where_a_left_out_step_could_matter(tmp_path: Path,
         sim.shortest_plan_length(domain, problem)
 
 
+def test_relevance_reads_atomic_preconditions_off_the_grounding(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """A precondition of atoms and (in)equalities mentions exactly the atoms the relaxed
+    grounding found the instance to require: the shortcut finds the same relevant actions
+    as the walk over the formula, on every task of tests/pddl and benchmarks/domains (34
+    where the analysis applies)."""
+    from sitcalc.pddl import relevance
+
+    compared = 0
+    for domain, problem in pddl_tasks():
+        prepared = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
+        fast = relevance.relevant_actions(prepared)
+        with monkeypatch.context() as m:
+            m.setattr(relevance, "_atomic", lambda pre, static: False)
+            slow = relevance.relevant_actions(prepared)
+        assert fast == slow, (domain, problem)
+        compared += fast is not None
+    assert compared >= 30, compared
+
+
 def test_relevance_gives_up_past_its_work_limit(monkeypatch: pytest.MonkeyPatch) -> None:
     """A count of formula nodes, not a time, bounds the analysis: past it nothing is left
     out, and the translation is the same in every run."""

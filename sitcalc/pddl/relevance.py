@@ -21,7 +21,7 @@ import math
 from collections.abc import Iterable, Mapping
 from typing import TYPE_CHECKING
 
-from .model import FAnd, FAtom, FEq, FFalse, FImply, FNot, FOr, FQuant, FTrue, atoms_of
+from .model import FAnd, FAtom, FEq, FFalse, FImply, FNot, FOr, FQuant, FTrue, atoms_of, conjuncts
 from .relaxed import _static_truth, _term_value
 
 if TYPE_CHECKING:
@@ -89,6 +89,20 @@ def _mentioned(f: Formula, env: Mapping[str, str], static: Mapping[str, frozense
             _mentioned(f.body, inner, static, atoms, wild, work)
 
 
+def _atomic(pre: Formula, static: Iterable[str]) -> bool:
+    """Whether `pre` is a conjunction of atoms, (in)equalities and negated static atoms: then
+    the fluent atoms an instance mentions are those the relaxed grounding found it to
+    require (`_GroundAction.pre`), with no walk over the formula."""
+    for c in conjuncts(pre):
+        if isinstance(c, FNot):
+            c = c.body
+            if isinstance(c, FAtom) and c.pred not in static:
+                return False
+        if not isinstance(c, FAtom | FEq):
+            return False
+    return True
+
+
 def relevant_actions(prepared: _Prepared) -> frozenset[GAtom] | None:
     """The relevant actions of the relaxed grounding, as (PDDL action name, arguments), or
     None when the analysis does not apply: a precondition or the goal reads a fluent
@@ -106,6 +120,7 @@ def _relevant(prepared: _Prepared, work: list[int]) -> frozenset[GAtom] | None:
     if ground is None or not _reads_positively(prepared.goal, static):
         return None
     actions = {a.name: a for a in prepared.actions}
+    atomic = {a.name: _atomic(a.pre, static) for a in prepared.actions}
     for a in prepared.actions:
         if not _reads_positively(a.pre, static):
             return None
@@ -138,9 +153,16 @@ def _relevant(prepared: _Prepared, work: list[int]) -> frozenset[GAtom] | None:
                 continue
             chosen[i] = True
             name, args = ground[i].name
-            action = actions[name]
-            env = dict(zip((p for p, _ in action.params), args, strict=True))
-            needed: set[GAtom] = set()
-            _mentioned(action.pre, env, static, needed, wild, work)
+            if atomic[name]:
+                needed: Iterable[GAtom] = ground[i].pre
+                work[0] -= len(ground[i].pre) + 1  # about the nodes the walk would visit
+                if work[0] < 0:
+                    raise _OutOfWork
+            else:
+                action = actions[name]
+                env = dict(zip((p for p, _ in action.params), args, strict=True))
+                mentioned: set[GAtom] = set()
+                _mentioned(action.pre, env, static, mentioned, wild, work)
+                needed = mentioned
             pending += [atom for atom in needed if atom not in seen]
     return frozenset(g.name for g, keep in zip(ground, chosen, strict=True) if keep)
