@@ -15,6 +15,7 @@ import argparse
 import contextlib
 import dataclasses
 import errno
+import gc
 import json
 import os
 import signal
@@ -502,6 +503,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     (freeing clingo's program and every module) took 13-27 ms of a 0.1-0.6 s `cpmp solve`.
     Plugins (the motion layer, the REPL) exit normally."""
     words = list(sys.argv[1:] if argv is None else argv)
+    if argv is None and words and words[0] in BUILTIN_COMMANDS:
+        _batch_gc()
     code = _main(words)
     if argv is None:
         _flush()
@@ -510,6 +513,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         if grounding_in_progress() or (words and words[0] in BUILTIN_COMMANDS):
             os._exit(code)
     return code
+
+
+# Allocations between two young-generation collections of the cyclic garbage collector in a
+# built-in command (Python's default: 700).
+GC_YOUNG = 20_000
+
+
+def _batch_gc() -> None:
+    """Collect garbage less often in a one-shot process: the objects that exist by now (the
+    modules imported, about 15,000) move to the permanent generation (`gc.freeze`), and a
+    young collection waits for `GC_YOUNG` allocations. Garbage cycles are still collected;
+    the AST, the theory and the compiled program, built of many small objects and kept to
+    the end, are no longer walked over and over. `cpmp solve` on the IPC tasks spent
+    3.5-4.5 ms of its run in 20-35 collections after this point, and none or one with it."""
+    gc.freeze()
+    _, older, oldest = gc.get_threshold()
+    gc.set_threshold(GC_YOUNG, older, oldest)
 
 
 def _main(argv: list[str]) -> int:

@@ -254,3 +254,30 @@ def test_builtin_commands_names_exactly_the_commands_cli_defines(
     parser = cli.build_parser()
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     assert tuple(sub.choices) == cli.BUILTIN_COMMANDS
+
+
+def test_a_builtin_command_run_as_the_process_collects_garbage_less_often(
+        lights: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The process itself (`python -m sitcalc solve ...`) freezes the objects of its imports
+    and raises the young generation's threshold; `main(argv)` called from a program leaves
+    the caller's collector alone."""
+    import gc
+    import subprocess
+    import sys
+
+    from sitcalc import cli
+
+    before = gc.get_threshold()
+    assert cli.main(["check", str(lights)]) == 0
+    assert gc.get_threshold() == before
+    probe = ("import gc, sys, sitcalc.cli as c\n"
+             "sys.argv = ['cpmp', 'check', sys.argv[1]]\n"
+             "real_exit = c.os._exit\n"
+             "def report(code):\n"
+             "    print(gc.get_threshold()[0], gc.get_freeze_count() > 0, code, flush=True)\n"
+             "    real_exit(code)\n"
+             "c.os._exit = report\n"
+             "c.main()\n")
+    done = subprocess.run([sys.executable, "-c", probe, str(lights)], capture_output=True,
+                          text=True, timeout=60)
+    assert done.stdout.split()[-3:] == [str(cli.GC_YOUNG), "True", "0"], done
