@@ -459,16 +459,33 @@ def tree_env(tree: Path) -> dict[str, str]:
     return env
 
 
+# Run in a child: where `sitcalc` and the encodings it reads come from (as
+# `sitcalc.resources` finds them: the package `cpmp_encodings`, else the source tree's).
+_PROBE = """
+import importlib.util, sitcalc
+from sitcalc import resources
+spec = importlib.util.find_spec("cpmp_encodings")
+places = list(spec.submodule_search_locations or []) if spec else []
+print(sitcalc.__file__)
+print(places[0] if places else resources._SOURCE_TREE)
+"""
+
+
 def check_tree(tree: Path) -> str | None:
     """Why `tree` cannot stand for `cpmp-prev` (its `sitcalc` not what a child imports with
     `tree_env`), or None; compiles its bytecode, as for this checkout."""
     if not (tree / "sitcalc" / "__init__.py").is_file():
         return f"{tree}: no sitcalc package in it"
-    probe = subprocess.run([sys.executable, "-c", "import sitcalc; print(sitcalc.__file__)"],
-                           capture_output=True, text=True, env=tree_env(tree), cwd=tree)
-    found = Path(probe.stdout.strip() or ".").resolve()
-    if not found.is_relative_to(tree.resolve()):
-        return f"{tree}: a child imports sitcalc from {found} instead"
+    probe = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True,
+                           env=tree_env(tree), cwd=tree)
+    lines = probe.stdout.splitlines()
+    if len(lines) != 2:
+        return f"{tree}: its sitcalc does not import: {_last(probe.stderr)}"
+    for what, where in zip(("sitcalc", "the encodings"), lines, strict=True):
+        found = Path(where).resolve()
+        if not found.is_relative_to(tree.resolve()):
+            hint = " (link them: ln -s encodings cpmp_encodings)" if what != "sitcalc" else ""
+            return f"{tree}: a child reads {what} from {found} instead{hint}"
     import compileall
 
     compileall.compile_dir(tree / "sitcalc", quiet=1)
