@@ -1226,7 +1226,6 @@ def test_benchmark_repeats_every_run_and_keeps_the_median(
     assert ipc.median_run(runs).status == "timeout"
 
 
-@needs_ipc
 def test_benchmark_runs_another_checkout_side_by_side(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """benchmarks/ipc.py --prev DIR: the planner cpmp-prev is `cpmp solve` of that checkout
@@ -1261,6 +1260,7 @@ def test_benchmark_runs_another_checkout_side_by_side(
         assert message in capsys.readouterr().err
 
 
+@needs_ipc
 def test_baseline_encoding_solves_a_strips_instance() -> None:
     sys.path.insert(0, str(HERE.parent / "benchmarks"))
     import ipc
