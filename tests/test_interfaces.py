@@ -386,8 +386,12 @@ def test_recursion_and_memory_errors_name_the_input() -> None:
 
 @pytest.mark.slow
 def test_grounding_explosion_is_a_timeout_not_a_hang(tmp_path: Path) -> None:
-    # millions of values in a sort: checking and grounding take long; --timeout bounds it
-    path = write(tmp_path, "huge.sc", "sort n = 1..3000000.\nfluent p(n).\naction a(n).\n"
+    # a million values in a sort (the most a range may have, parse.MAX_RANGE; a larger one
+    # is refused before anything is ground): checking and grounding take long, --timeout
+    # bounds them
+    from sitcalc.parse import MAX_RANGE
+
+    path = write(tmp_path, "huge.sc", f"sort n = 1..{MAX_RANGE}.\nfluent p(n).\naction a(n).\n"
                  "a(X) causes p(X).\ngoal p(3).\n")
     start = time.perf_counter()
     proc = cpmp("solve", path, "--timeout", "1", "--json")
