@@ -43,10 +43,11 @@ def _getter(names: tuple[str, ...]) -> Callable[[Any], tuple[Any, ...]]:
     return lambda obj: ()
 
 
-def _eq_hash(compare: Callable[[Any], tuple[Any, ...]], hashed: Callable[[Any], tuple[Any, ...]]
-             ) -> tuple[Callable[[Any, Any], Any], Callable[[Any], int]]:
-    """`__eq__` and `__hash__` over the fields `compare` and `hashed` read (closures, as
-    fast as the generated methods, and made without `exec`)."""
+def _methods(compared: tuple[str, ...], hashed: tuple[str, ...], shown: tuple[str, ...]
+             ) -> dict[str, Callable[..., Any]]:
+    """`__eq__`, `__hash__` and `__repr__` over the fields named (closures, as fast as the
+    generated methods, and made without `exec`)."""
+    compare, key = _getter(compared), _getter(hashed)
 
     def __eq__(self: Any, other: Any) -> Any:
         if other.__class__ is self.__class__:
@@ -54,17 +55,13 @@ def _eq_hash(compare: Callable[[Any], tuple[Any, ...]], hashed: Callable[[Any], 
         return NotImplemented
 
     def __hash__(self: Any) -> int:
-        return hash(hashed(self))
+        return hash(key(self))
 
-    return __eq__, __hash__
+    def __repr__(self: Any) -> str:
+        values = ", ".join(f"{name}={getattr(self, name)!r}" for name in shown)
+        return f"{self.__class__.__qualname__}({values})"
 
-
-def _repr(self: Any) -> str:
-    values = self.__class__.__frozen_repr__(self)
-    shown = ", ".join(f"{name}={value!r}"
-                      for name, value in zip(self.__class__.__frozen_names__, values,
-                                             strict=True))
-    return f"{self.__class__.__qualname__}({shown})"
+    return {"__eq__": __eq__, "__hash__": __hash__, "__repr__": __repr__}
 
 
 @dataclass_transform(frozen_default=True)
@@ -77,15 +74,10 @@ def frozen(cls: T) -> T:
                         "use @dataclass(frozen=True)")
     cls = dataclass(frozen=True, eq=False, repr=False)(cls)
     every = fields(cls)
-    shown = tuple(f.name for f in every if f.repr)
-    eq, hash_ = _eq_hash(_getter(tuple(f.name for f in every if f.compare)),
-                         _getter(tuple(f.name for f in every
-                                       if (f.compare if f.hash is None else f.hash))))
-    cls.__frozen_names__ = shown
-    cls.__frozen_repr__ = _getter(shown)
-    for name, method in (("__eq__", eq), ("__hash__", hash_)):
+    methods = _methods(tuple(f.name for f in every if f.compare),
+                       tuple(f.name for f in every if (f.compare if f.hash is None else f.hash)),
+                       tuple(f.name for f in every if f.repr))
+    for name, method in methods.items():
         method.__qualname__ = f"{cls.__qualname__}.{name}"
-    cls.__eq__ = eq
-    cls.__hash__ = hash_
-    cls.__repr__ = _repr
+        setattr(cls, name, method)
     return cls
