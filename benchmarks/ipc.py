@@ -78,8 +78,7 @@ HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 DEFAULT_SUITE = REPO.parent / "shared" / "benchmarks" / "ipc"
 PLANNERS = ("cpmp", "cpmp-t2", "cpmp-lb", "cpmp-plain", "cpmp-norel", "cpmp-prev", "baseline",
-            "fd",
-            "pyperplan")
+            "fd", "pyperplan")
 # on request: an ablation, and another checkout
 DEFAULT_PLANNERS = tuple(p for p in PLANNERS if p not in ("cpmp-norel", "cpmp-prev"))
 

@@ -1195,13 +1195,9 @@ def test_startup_benchmark_measures_two_trees_side_by_side(
     assert "no sitcalc/ package in this folder" in capsys.readouterr().err
 
 
-def test_benchmark_repeats_every_run_and_keeps_the_median(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    import json
+def _gripper2_suite(tmp_path: Path) -> tuple[Path, int]:
+    """A benchmark suite of one task (tests/pddl's gripper2) and its optimal length."""
     import shutil
-
-    sys.path.insert(0, str(HERE.parent / "benchmarks"))
-    import ipc
 
     suite = tmp_path / "suite"
     (suite / "gripper2").mkdir(parents=True)
@@ -1210,6 +1206,17 @@ def test_benchmark_repeats_every_run_and_keeps_the_median(
     shutil.copy(problem, suite / "gripper2" / "p1.pddl")
     optimal = sim.shortest_plan_length(domain, problem)
     (suite / "optimal.tsv").write_text(f"domain\tproblem\toptimal\ngripper2\tp1\t{optimal}\n")
+    return suite, optimal
+
+
+def test_benchmark_repeats_every_run_and_keeps_the_median(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    sys.path.insert(0, str(HERE.parent / "benchmarks"))
+    import ipc
+
+    suite, optimal = _gripper2_suite(tmp_path)
     out = tmp_path / "runs.json"
     assert ipc.main(["--suite", str(suite), "--planners", "cpmp", "--repeat", "3",
                      "--json", str(out)]) == 0
@@ -1229,23 +1236,24 @@ def test_benchmark_repeats_every_run_and_keeps_the_median(
 def test_benchmark_runs_another_checkout_side_by_side(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """benchmarks/ipc.py --prev DIR: the planner cpmp-prev is `cpmp solve` of that checkout
-    (here this one), in the same rounds as cpmp, with the ratio cpmp/cpmp-prev."""
+    (here a copy of this one's sitcalc and encodings, linked as a checkout links them, so
+    that the test does not depend on which tree is installed), in the same rounds as cpmp,
+    with the ratio cpmp/cpmp-prev."""
     import json
     import shutil
 
     sys.path.insert(0, str(HERE.parent / "benchmarks"))
     import ipc
 
-    suite = tmp_path / "suite"
-    (suite / "gripper2").mkdir(parents=True)
-    domain, problem = files("gripper2")
-    shutil.copy(domain, suite / "gripper2" / "domain.pddl")
-    shutil.copy(problem, suite / "gripper2" / "p1.pddl")
-    optimal = sim.shortest_plan_length(domain, problem)
-    (suite / "optimal.tsv").write_text(f"domain\tproblem\toptimal\ngripper2\tp1\t{optimal}\n")
+    suite, optimal = _gripper2_suite(tmp_path)
+    tree = tmp_path / "checkout"
+    for part in ("sitcalc", "encodings"):
+        shutil.copytree(HERE.parent / part, tree / part,
+                        ignore=shutil.ignore_patterns("__pycache__"))
+    (tree / "cpmp_encodings").symlink_to("encodings")
     out = tmp_path / "runs.json"
     assert ipc.main(["--suite", str(suite), "--planners", "cpmp,cpmp-prev",
-                     "--prev", str(HERE.parent), "--json", str(out)]) == 0
+                     "--prev", str(tree), "--json", str(out)]) == 0
     runs = json.loads(out.read_text())[0]["runs"]
     for name in ("cpmp", "cpmp-prev"):
         assert runs[name]["status"] == "solved" and runs[name]["valid"], runs[name]
