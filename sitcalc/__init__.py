@@ -23,7 +23,6 @@ Grounding API (the motion layer adds roadmap facts this way)::
 
 from __future__ import annotations
 
-import re
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -70,26 +69,13 @@ def load(path: str | Path) -> Theory:
 
 def _check_utf8(path: str | PathLike[str]) -> None:
     """A located error for a theory file that is not UTF-8 text (binary garbage, Latin-1)."""
-    from .ast import Pos
-    from .errors import SourceError
+    from .errors import decode_utf8
 
     try:
         data = Path(path).read_bytes()
     except OSError:
         return  # the parser reports it
-    try:
-        data.decode("utf-8")
-    except UnicodeDecodeError as error:
-        line = data.count(b"\n", 0, error.start) + 1
-        start = data.rfind(b"\n", 0, error.start) + 1
-        end = data.find(b"\n", error.start)
-        text = data[start:end if end >= 0 else len(data)]
-        column = len(data[start:error.start].decode("utf-8", "replace")) + 1
-        shown = re.sub(r"[\x00-\x08\x0b-\x1f\x7f]", "?",
-                       text.decode("utf-8", "replace")).expandtabs(1)
-        raise SourceError(f"not UTF-8 text: byte 0x{data[error.start]:02x} cannot be read "
-                          "(theory files are UTF-8)", Pos(str(path), line, column),
-                          shown) from None
+    decode_utf8(data, str(path))
 
 
 def loads(text: str, file: str = "<string>") -> Theory:

@@ -105,7 +105,7 @@ from .ast import (
 )
 from .errors import CheckError, CheckErrors
 from .frozen import frozen
-from .parse import MAX_RANGE
+from .parse import INT_MAX, INT_MIN, MAX_RANGE
 from .theory import GroundAtom, Signature, Theory
 from .unparse import show_term as show
 
@@ -245,6 +245,11 @@ class _Errors:
     def raise_if_any(self) -> None:
         if self.items:
             raise CheckErrors(tuple(self.items))
+
+
+class _OutOfRange(Exception):
+    """An arithmetic term may leave clingo's integers (reported; its statement's check of
+    the bounds stops)."""
 
 
 # --------------------------------------------------------------------------- tables
@@ -956,6 +961,55 @@ class _Stmt:
         b.domain = _sorted(domain)
 
     def finish(self, node: object) -> object:
+        """The statement's checked node: the placeholders of the first pass replaced by the
+        resolved variables, and its arithmetic checked against clingo's integers."""
+        done = self._resolved(node)
+        self.integer_bounds(done)
+        return done
+
+    def integer_bounds(self, node: object) -> None:
+        """Report arithmetic whose value may leave clingo's 32-bit integers (which wrap
+        silently: 2147483647 + 1 would be -2147483648): from the values its operands range
+        over (variables' domains, functional fluents' value sorts). The first such term of
+        the statement is reported, innermost first."""
+        try:
+            for item in _nodes(node):
+                if isinstance(item, Arith):
+                    self._bounds(item)
+        except _OutOfRange:
+            pass
+
+    def _bounds(self, term: Term) -> tuple[int, int] | None:
+        """The least and greatest integer `term` may be; None when unknown (an error reported
+        elsewhere). A term out of range is reported and raises `_OutOfRange`."""
+        if isinstance(term, Int):
+            return term.value, term.value
+        if isinstance(term, Var):
+            ints = [v for v in term.domain or () if isinstance(v, int)]
+            return (min(ints), max(ints)) if ints else None
+        if isinstance(term, App):
+            sym = self.t.symbols.get(term.name)
+            ints = [v for v in (sym.value or ()) if isinstance(v, int)] if sym else []
+            return (min(ints), max(ints)) if ints else None
+        if isinstance(term, Arith):
+            left = self._bounds(term.left)
+            right = self._bounds(term.right) if left is not None else None
+            if left is None or right is None:
+                return None
+            if term.op == "+":
+                low, high = left[0] + right[0], left[1] + right[1]
+            else:
+                low, high = left[0] - right[1], left[1] - right[0]
+            if low < INT_MIN or high > INT_MAX:
+                self.errors.add(
+                    f"{show(term)} may be any integer in {low}..{high}, which leaves the "
+                    f"integers the solver (clingo) represents, {INT_MIN}..{INT_MAX} (it would "
+                    "wrap around); give its operands smaller sorts", term.pos)
+                raise _OutOfRange
+            return low, high
+        return None
+
+    def _resolved(self, node: object) -> object:
         """Replace the placeholders of the first pass by the resolved variables."""
         if isinstance(node, Var):
             if node.kind.startswith("#"):
@@ -969,7 +1023,7 @@ class _Stmt:
                 return VarDecl(node.name, sort, node.pos)
             return node
         if isinstance(node, tuple):
-            return tuple(self.finish(x) for x in node)
+            return tuple(self._resolved(x) for x in node)
         if isinstance(node, Pos | SetLit | Int | BoolConst | S0) or not is_dataclass(node):
             return node  # (checked sets hold values only, never variables)
         changes = {}
@@ -977,7 +1031,7 @@ class _Stmt:
             value = getattr(node, name)
             if isinstance(value, str | Pos | SymbolKind | int | bool) or value is None:
                 continue
-            new = self.finish(value)
+            new = self._resolved(value)
             if new is not value:
                 changes[name] = new
         return replace(node, **changes) if changes else node  # type: ignore[type-var]
@@ -1625,7 +1679,9 @@ def check_formula(theory: Theory, formula: Formula, *, where: str = "goal",
     checked = sc.formula(formula)
     sc.resolve()
     ck.errors.raise_if_any()
-    return sc.quantify_free(sc.finish(checked), "forall")  # type: ignore[arg-type]
+    finished = sc.finish(checked)
+    ck.errors.raise_if_any()  # arithmetic beyond clingo's integers
+    return sc.quantify_free(finished, "forall")  # type: ignore[arg-type]
 
 
 def check_action(theory: Theory, term: Term, *, text: str | None = None) -> App:

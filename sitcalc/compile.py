@@ -64,6 +64,7 @@ from .ast import (
 )
 from .errors import CheckError
 from .frozen import frozen
+from .parse import INT_MAX
 from .program import PARTS, Program
 from .resources import encoding_parts
 from .theory import Signature, Theory
@@ -1648,6 +1649,8 @@ def pool(values: Sequence[Value]) -> str:
     if len(values) >= 3 and all(isinstance(v, int) for v in values):
         ints = [int(v) for v in values]
         if ints == list(range(ints[0], ints[-1] + 1)):
+            if ints[-1] == INT_MAX:  # clingo's `lo..2147483647` never ends (its loop wraps)
+                return f"({ints[0]}..{INT_MAX - 1};{INT_MAX})"
             return f"{ints[0]}..{ints[-1]}"
     if len(values) == 1:
         return value_text(values[0])

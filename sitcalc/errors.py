@@ -76,6 +76,26 @@ def _read_line(pos: Pos) -> str | None:
     return None
 
 
+def decode_utf8(data: bytes, file: str, what: str = "theory files",
+                cls: type[SourceError] | None = None) -> str:
+    """`data` (the bytes of `file`) as text, or a located error (`cls`, default
+    `SourceError`) at the first byte that is not UTF-8: line, column and the line shown with
+    the undecodable bytes replaced. `what` names the files that must be UTF-8."""
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        line = data.count(b"\n", 0, error.start) + 1
+        start = data.rfind(b"\n", 0, error.start) + 1
+        end = data.find(b"\n", error.start)
+        text = data[start:end if end >= 0 else len(data)]
+        column = len(data[start:error.start].decode("utf-8", "replace")) + 1
+        shown = "".join("?" if ch < " " and ch not in "\t" or ch == "\x7f" else ch
+                        for ch in text.decode("utf-8", "replace")).expandtabs(1)
+        raise (cls or SourceError)(
+            f"not UTF-8 text: byte 0x{data[error.start]:02x} cannot be read ({what} are "
+            "UTF-8)", Pos(file, line, column), shown) from None
+
+
 class ParseError(SourceError):
     """The text is not in the `.sc` grammar (or a query is malformed)."""
 
@@ -149,6 +169,8 @@ def check_readable(path: str | os.PathLike[str], what: str = "theory file") -> N
     A directory, a FIFO or a device is refused before it is opened (reading a FIFO without a
     writer would block for good)."""
     name = os.fspath(path)
+    if "\0" in name:
+        raise SourceError(f"{name!r}: not a file name: it holds a NUL byte")
     try:
         info = os.stat(name)
     except FileNotFoundError:

@@ -466,11 +466,27 @@ class _Builder:
     def const(self, children: list[Token]) -> App:
         return App(self.name(children[0]), (), self.at(children[0]))
 
+    def integer(self, token: Token) -> int:
+        """The value of an integer literal, refused (at the literal) outside clingo's
+        integers, which are 32-bit: clingo would silently wrap it (2147483650 reads as
+        -2147483646). Checked on the digits, so a literal of thousands of digits never
+        reaches Python's int-string limit."""
+        text = str(token)
+        digits = text.lstrip("-").lstrip("0")
+        if len(digits) <= len(str(INT_MAX)):
+            value = int(text)
+            if INT_MIN <= value <= INT_MAX:
+                return value
+        shown = text if len(text) <= 24 else f"{text[:12]}...{text[-6:]} ({len(digits)} digits)"
+        raise self.error(f"the integer {shown} is outside the integers the solver (clingo) "
+                         f"represents: {INT_MIN}..{INT_MAX}", self.at(token))
+
     def int(self, children: list[Token]) -> Int:
-        return Int(int(children[0]), self.at(children[0]))
+        return Int(self.integer(children[0]), self.at(children[0]))
 
     def range(self, children: list[Token]) -> RangeLit:
-        return RangeLit(int(children[0]), int(children[1]), self.at(children[0]))
+        return RangeLit(self.integer(children[0]), self.integer(children[1]),
+                        self.at(children[0]))
 
     def union_sort(self, children: list[Any]) -> UnionSort:
         parts: list[SortRef] = []
@@ -512,6 +528,9 @@ class _Builder:
         path = str(string)[1:-1]
         if not path:
             raise self.error("the included file name is empty", self.at(string))
+        if "\0" in path:
+            raise self.error("the included file name holds a NUL byte, which no file name "
+                             "can hold", self.at(string))
         return Include(path, self.at(keyword))
 
     # ------------------------------------------------------------------ axioms
@@ -962,6 +981,8 @@ def _parse(text: str, file: str, start: str) -> Any:
 # by the parser and do not nest; `->`, `<->`, `~`, quantifiers, `+`/`-` and parentheses
 # around other connectives do.
 MAX_RANGE = 1_000_000  # values in one integer range: every value is a ground constant
+# clingo's integers are 32-bit: every integer of a theory, written or computed, lies here
+INT_MIN, INT_MAX = -(2**31), 2**31 - 1
 
 
 def check_range_size(rng: RangeLit) -> None:

@@ -540,9 +540,9 @@ def test_cli_solve_and_errors(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("text", "line", "column"),
     [
-        ("sort n = 1..99999999999.\nfluent f : n.\ninitially f = 1.\n", 1, 10),
+        ("sort n = 1..2000000000.\nfluent f : n.\ninitially f = 1.\n", 1, 10),
         ("fluent f : 0..2000000.\ninitially f = 0.\n", 1, 12),
-        ("sort n = 1..3.\nfluent f : n.\ninitially f = 1.\ngoal f in 1..99999999999.\n", 4, 11),
+        ("sort n = 1..3.\nfluent f : n.\ninitially f = 1.\ngoal f in 1..2000000000.\n", 4, 11),
     ],
 )
 def test_a_range_too_large_to_ground_is_a_located_error(text: str, line: int,

@@ -1,0 +1,166 @@
+"""Issue 25's edges of the input: integers at and past clingo's 32-bit range, literals with
+thousands of digits, bytes a path or a file cannot hold. Each answer is either the right one
+(checked against the plain-Python oracle) or a project error with `file:line:column`, never a
+wrong status, a hang, or an exception of Python's own."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import sitcalc
+from sitcalc.errors import CpmpError, SourceError
+from sitcalc.oracle import shortest_plan
+from sitcalc.result import Status
+
+INT_MAX = 2**31 - 1
+INT_MIN = -(2**31)
+
+
+def located(error: CpmpError) -> list[SourceError]:
+    """The located errors of `error` (one, or each of a CheckErrors)."""
+    items = getattr(error, "errors", (error,))
+    assert items, error
+    for item in items:
+        assert isinstance(item, SourceError) and item.pos is not None, repr(item)
+        assert item.pos.line >= 1 and item.pos.column >= 1, item.pos
+    return list(items)
+
+
+def refused(text: str, tmp_path: Path, name: str = "t.sc") -> SourceError:
+    path = tmp_path / name
+    path.write_text(text)
+    with pytest.raises(CpmpError) as caught:
+        sitcalc.load(path)
+    return located(caught.value)[0]
+
+
+# ------------------------------------------------------------------- clingo's integers
+
+COUNTER = """\
+sort n = {lo}..{hi}.
+fluent f : n.
+action inc.
+poss(inc, S) <-> f(S) < {hi}.
+inc causes f = f + 1.
+initially f = {lo}.
+goal f > {goal}.
+"""
+
+
+def test_a_literal_past_clingos_integers_is_refused_where_it_stands(tmp_path: Path) -> None:
+    """The issue's case: clingo read 2147483650 as -2147483646, the sort came out empty and
+    the answer was UNSOLVABLE although a 6-step plan exists."""
+    text = COUNTER.format(lo=2147483640, hi=2147483650, goal=2147483645)
+    error = refused(text, tmp_path)
+    assert (error.pos.line, error.pos.column) == (1, 22)
+    assert "2147483650" in error.message and str(INT_MAX) in error.message
+
+
+@pytest.mark.parametrize("literal, line", [("-2147483649", 1), ("99999999999", 7)])
+def test_literals_past_either_end_are_refused(tmp_path: Path, literal: str, line: int) -> None:
+    text = COUNTER.format(lo=0, hi=10, goal=5)
+    text = text.replace("sort n = 0", f"sort n = {literal}") if line == 1 else \
+        text.replace("goal f > 5", f"goal f > {literal}")
+    assert refused(text, tmp_path).pos.line == line
+
+
+def test_arithmetic_that_may_leave_clingos_integers_is_refused(tmp_path: Path) -> None:
+    """`f + 1` with f up to 2147483647 may be 2147483648, which clingo wraps to -2147483648:
+    refused at the `+`, with the values it may take."""
+    text = COUNTER.format(lo=INT_MAX - 7, hi=INT_MAX, goal=INT_MAX - 2)
+    error = refused(text, tmp_path)
+    assert error.pos.line == 5
+    assert "2147483648" in error.message
+
+
+def test_subtraction_at_the_bottom_is_refused(tmp_path: Path) -> None:
+    text = ("sort n = -2147483648..-2147483640.\nfluent f : n.\naction dec.\n"
+            "dec causes f = f - 1.\ninitially f = -2147483640.\ngoal f = -2147483648.\n")
+    error = refused(text, tmp_path)
+    assert error.pos.line == 4
+    assert "-2147483649" in error.message
+
+
+EDGE = """\
+sort n = {lo}..{hi}.
+fluent f : n.
+action set(n).
+poss(set(X), S) <-> X > f(S).
+set(X) causes f = X.
+initially f = {lo}.
+goal f >= {goal} & f != {hi}.
+"""
+
+
+@pytest.mark.parametrize("lo, hi", [(INT_MAX - 7, INT_MAX), (INT_MIN, INT_MIN + 7)])
+def test_sorts_at_either_end_of_clingos_integers_solve_as_the_oracle(lo: int, hi: int) -> None:
+    """A sort ending exactly at 2147483647 made clingo ground without end (its range loop
+    wraps); the values at both ends must solve exactly, as the oracle says. Run in a child
+    process so that a hang ends the test instead of the suite (the limit is only a guard)."""
+    text = EDGE.format(lo=lo, hi=hi, goal=hi - 3)
+    oracle = shortest_plan(sitcalc.loads(text))
+    assert oracle.length == 1
+    code = (
+        "import sys, sitcalc\n"
+        "r = sitcalc.solve(sitcalc.loads(sys.stdin.read()), max_horizon=4)\n"
+        "print(r.status.name, r.horizon)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], input=text, capture_output=True,
+                          text=True, timeout=300)
+    assert done.stdout.split() == ["PLAN_FOUND", "1"], done.stderr[-2000:]
+
+
+def test_no_plan_past_the_top_value() -> None:
+    """`f > 2147483647` holds for no value: NO plan (proven), as the oracle says, not a plan
+    read from a wrapped comparison."""
+    text = EDGE.format(lo=INT_MAX - 3, hi=INT_MAX, goal=INT_MAX - 1).replace(
+        "goal f >= 2147483646 & f != 2147483647", "goal f > 2147483646 & f != 2147483647")
+    theory = sitcalc.loads(text)
+    oracle = shortest_plan(theory)
+    assert oracle.length is None and oracle.exhausted
+    assert sitcalc.solve(theory, max_horizon=6).status is Status.UNSOLVABLE
+
+
+# ------------------------------------------------------------------- huge literals
+
+
+HUGE = "9" * 5000
+
+
+@pytest.mark.parametrize("text, line", [
+    (f"sort n = 0..{HUGE}.\n", 1),
+    (f"sort n = 0..3.\nfluent f : n.\ninitially f = {HUGE}.\n", 3),
+    (f"sort n = 0..3.\nfluent f : n.\ninitially f = 0.\ngoal f = -{HUGE}.\n", 4),
+    (f"sort n = {{1, {HUGE}}}.\n", 1),
+])
+def test_literals_with_thousands_of_digits_are_located_errors(tmp_path: Path, text: str,
+                                                              line: int) -> None:
+    """Python's int-string limit (4300 digits) raised a plain ValueError out of load."""
+    error = refused(text, tmp_path)
+    assert error.pos.line == line
+    assert len(error.render()) < 2000  # the message does not repeat the 5000 digits
+
+
+def test_a_huge_goal_literal_is_located_in_the_goal_text() -> None:
+    theory = sitcalc.loads("sort n = 0..3.\nfluent f : n.\ninitially f = 0.\n")
+    with pytest.raises(CpmpError) as caught:
+        sitcalc.solve(theory, f"f = {HUGE}")
+    assert located(caught.value)[0].pos.file == "<goal>"
+
+
+# ------------------------------------------------------------------- paths and bytes
+
+
+def test_a_nul_byte_in_an_include_path_is_a_located_error(tmp_path: Path) -> None:
+    error = refused('sort n = 0..1.\ninclude "a\x00b.sc".\n', tmp_path)
+    assert error.pos.line == 2
+    assert "NUL" in error.message
+
+
+def test_a_nul_byte_in_a_theory_path_is_an_error() -> None:
+    with pytest.raises(CpmpError, match="NUL"):
+        sitcalc.load("a\x00b.sc")
