@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from sitcalc.ast import Pos
-from sitcalc.errors import CpmpError, MotionError, WorldError
+from sitcalc.errors import CpmpError, MotionError, WorldError, decode_utf8
 from sitcalc.frozen import frozen
 
 SCHEMA_VERSION = 1
@@ -32,6 +32,20 @@ PLANNERS = ("prm", "prmstar", "lazyprm")
 SHAPES = ("box", "sphere", "cylinder", "mesh")
 LABEL_KINDS = ("hand_near", "hand_in")
 MIN_JOINTS, MAX_JOINTS = 2, 9
+# The accepted range of every numeric key (docs/world.md): a value outside is an error at the
+# key, before anything is built from it (a huge `vertices` or a tiny `resolution` would make
+# the roadmap build run without end; a huge coordinate loses every digit of precision).
+COORDINATE = (-1000.0, 1000.0)  # metres: positions, hand_in boxes, hand_offset
+ANGLE = (-100.0, 100.0)  # radians: rpy, yaw
+EXTENT = (1e-4, 100.0)  # metres: sizes, radii, lengths of shapes and links
+JOINT_LIMIT = (-1000.0, 1000.0)  # radians or metres: lower, upper
+SCALE = (1e-4, 1e4)  # mesh scale factors
+DISTANCE = (0.0, 100.0)  # metres: label distance, a URDF hand's radius
+VERTICES = (1, 5_000_000)
+SEED = (0, 2**32 - 1)
+RESOLUTION = (1e-3, 10.0)  # radians (or metres) per checked state
+NEIGHBOURS = (1, 1000)
+EFSPACE = (1e-2, 100.0)  # metres: EF-space cell size
 
 Vec3 = tuple[float, float, float]
 
@@ -343,9 +357,10 @@ class _Source:
 def _read_source(path: Path, chain: tuple[Path, ...] = ()) -> _Source:
     file = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        data = path.read_bytes()
     except OSError as exc:
         raise WorldError(f"cannot read world file: {exc.strerror or exc}", pos=None) from None
+    text = decode_utf8(data, file, "world files", WorldError)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -447,6 +462,7 @@ class _Table:
         *,
         positive: bool = False,
         nonneg: bool = False,
+        within: tuple[float, float] | None = None,
     ) -> float:
         if key not in self.data:
             if default is None:
@@ -455,16 +471,30 @@ class _Table:
         value = self.raw(key)
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise self.error(key, f"{self.title}: '{key}' must be a number, not {_kind(value)}")
-        value = float(value)
+        value = _as_float(value)
         if not math.isfinite(value):
             raise self.error(key, f"{self.title}: '{key}' must be finite")
         if positive and value <= 0:
             raise self.error(key, f"{self.title}: '{key}' must be positive, not {value:g}")
         if nonneg and value < 0:
             raise self.error(key, f"{self.title}: '{key}' must not be negative, not {value:g}")
+        self._within(key, (value,), within)
         return value
 
-    def integer(self, key: str, default: int | None = None) -> int:
+    def _within(self, key: str, values: Sequence[float], within: tuple[float, float] | None,
+                what: str = "") -> None:
+        """The error at `key` for a value outside its accepted range `within` (inclusive)."""
+        if within is None:
+            return
+        low, high = within
+        for value in values:
+            if not low <= value <= high:
+                shown = f"{value:g}" if abs(value) < 1e30 else f"{value:.3g}"
+                raise self.error(key, f"{self.title}: {what or repr(key)} must be in "
+                                      f"{low:g}..{high:g} (the accepted range), not {shown}")
+
+    def integer(self, key: str, default: int | None = None,
+                within: tuple[int, int] | None = None) -> int:
         if key not in self.data:
             if default is None:
                 raise self._missing(key)
@@ -472,6 +502,10 @@ class _Table:
         value = self.raw(key)
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(key, f"{self.title}: '{key}' must be an integer, not {_kind(value)}")
+        if within is not None and not within[0] <= value <= within[1]:
+            shown = str(value) if len(str(value)) <= 24 else f"{value:.3g}"
+            raise self.error(key, f"{self.title}: '{key}' must be in {within[0]}..{within[1]} "
+                                  f"(the accepted range), not {shown}")
         return value
 
     def string(self, key: str, default: str | None = None) -> str:
@@ -500,6 +534,7 @@ class _Table:
         *,
         positive: bool = False,
         scalar_ok: bool = False,
+        within: tuple[float, float] | None = None,
     ) -> tuple[float, ...]:
         """A list of numbers (`count` of them when given); with `scalar_ok` a single number
         stands for `count` equal ones."""
@@ -524,20 +559,30 @@ class _Table:
             raise self.error(
                 key, f"{self.title}: '{key}' must have {count} entries, has {len(value)}"
             )
-        out = tuple(float(v) for v in value)
+        out = tuple(_as_float(v) for v in value)
         if not all(math.isfinite(v) for v in out):
             raise self.error(key, f"{self.title}: '{key}' must be finite numbers")
         if positive and any(v <= 0 for v in out):
             raise self.error(key, f"{self.title}: every entry of '{key}' must be positive")
+        self._within(key, out, within, f"every entry of '{key}'")
         return out
 
-    def vec3(self, key: str, default: Sequence[float] | None = None) -> Vec3:
-        return self.numbers(key, 3, default)  # type: ignore[return-value]
+    def vec3(self, key: str, default: Sequence[float] | None = None,
+             within: tuple[float, float] | None = COORDINATE) -> Vec3:
+        return self.numbers(key, 3, default, within=within)  # type: ignore[return-value]
 
     def finish(self) -> None:
         for key in self.data:
             if key not in self.used:
                 raise self.error(key, f"{self.title}: unknown key '{key}'")
+
+
+def _as_float(value: int | float) -> float:
+    """`value` as a float; an integer too large for one is infinite (refused as not finite)."""
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf if value > 0 else -math.inf
 
 
 def _kind(value: Any) -> str:
@@ -586,11 +631,11 @@ def _resolve_file(table: _Table, key: str, what: str) -> str:
 
 def _pose(table: _Table) -> Pose:
     xyz = table.vec3("pos") if table.has("pos") else table.vec3("xyz", (0.0, 0.0, 0.0))
-    rpy = table.vec3("rpy", (0.0, 0.0, 0.0))
+    rpy = table.vec3("rpy", (0.0, 0.0, 0.0), ANGLE)
     if table.has("yaw"):
         if table.has("rpy"):
             raise table.error("yaw", f"{table.title}: give 'rpy' or 'yaw', not both")
-        rpy = (0.0, 0.0, table.number("yaw"))
+        rpy = (0.0, 0.0, table.number("yaw", within=ANGLE))
     return Pose(xyz, rpy)
 
 
@@ -622,11 +667,11 @@ def _robot(source: _Source) -> Robot:
         xyz = table.vec3("base")
     else:
         xyz = (0.0, 0.0, 0.0)
-    rpy = table.vec3("base_rpy", (0.0, 0.0, 0.0))
+    rpy = table.vec3("base_rpy", (0.0, 0.0, 0.0), ANGLE)
     if table.has("base_yaw"):
         if table.has("base_rpy"):
             raise table.error("base_yaw", "[robot]: give 'base_rpy' or 'base_yaw', not both")
-        rpy = (0.0, 0.0, table.number("base_yaw"))
+        rpy = (0.0, 0.0, table.number("base_yaw", within=ANGLE))
     base = Pose(xyz, rpy)
     has_urdf, has_joints = table.has("urdf"), table.has("joints")
     if has_urdf == has_joints:
@@ -673,10 +718,11 @@ def _generated_robot(
             "joints",
             f"[robot]: 'joints' must be between {MIN_JOINTS} and {MAX_JOINTS}, not {joints}",
         )
-    lengths = table.numbers("link_lengths", joints, positive=True)
+    lengths = table.numbers("link_lengths", joints, positive=True, within=EXTENT)
     radius_key = "link_radii" if table.has("link_radii") else "link_radius"
-    radii = table.numbers(radius_key, joints, (0.02,) * joints, positive=True, scalar_ok=True)
-    hand_radius = table.number("hand_radius", radii[-1] * 1.5, positive=True)
+    radii = table.numbers(radius_key, joints, (0.02,) * joints, positive=True, scalar_ok=True,
+                          within=EXTENT)
+    hand_radius = table.number("hand_radius", radii[-1] * 1.5, positive=True, within=EXTENT)
     for key in ("hand", "hand_offset"):
         if table.has(key):
             raise table.error(
@@ -691,8 +737,10 @@ def _generated_robot(
                 f"[robot]: link {k + 1} ({lengths[k]:g} m) must be longer than the radii of "
                 f"its neighbours ({rr[k - 1]:g} + {rr[k + 1]:g} m), or they always collide",
             )
-    lower = table.numbers("lower", joints, (-math.pi,) * joints, scalar_ok=True)
-    upper = table.numbers("upper", joints, (math.pi,) * joints, scalar_ok=True)
+    lower = table.numbers("lower", joints, (-math.pi,) * joints, scalar_ok=True,
+                          within=JOINT_LIMIT)
+    upper = table.numbers("upper", joints, (math.pi,) * joints, scalar_ok=True,
+                          within=JOINT_LIMIT)
     for k in range(joints):
         if not lower[k] < upper[k]:
             raise table.error(
@@ -742,8 +790,10 @@ def _urdf_robot(
     dof = len(movable)
     if dof == 0:
         raise table.error("urdf", f"[robot]: robot {model.name!r} has no movable joint")
-    lower = table.numbers("lower", dof, [j.lower for j in movable], scalar_ok=True)
-    upper = table.numbers("upper", dof, [j.upper for j in movable], scalar_ok=True)
+    lower = table.numbers("lower", dof, [j.lower for j in movable], scalar_ok=True,
+                          within=JOINT_LIMIT)
+    upper = table.numbers("upper", dof, [j.upper for j in movable], scalar_ok=True,
+                          within=JOINT_LIMIT)
     for k in range(dof):
         if not lower[k] < upper[k]:
             raise table.error(
@@ -752,7 +802,7 @@ def _urdf_robot(
                 f"{lower[k]:g} is not below upper limit {upper[k]:g}",
             )
     hand_offset = table.vec3("hand_offset", (0.0, 0.0, 0.0))
-    hand_radius = table.number("hand_radius", 0.0, nonneg=True)
+    hand_radius = table.number("hand_radius", 0.0, nonneg=True, within=DISTANCE)
     for key in ("link_lengths", "link_radius", "link_radii"):
         if table.has(key):
             raise table.error(key, f"[robot]: '{key}' is for generated arms, not URDF robots")
@@ -777,19 +827,21 @@ def _shape(table: _Table) -> Shape:
             "shape", f"{table.title}: unknown shape {kind!r} (choose one of {', '.join(SHAPES)})"
         )
     if kind == "box":
-        return Shape("box", size=table.numbers("size", 3, positive=True))  # type: ignore[arg-type]
+        size = table.numbers("size", 3, positive=True, within=EXTENT)
+        return Shape("box", size=size)  # type: ignore[arg-type]
     if kind == "sphere":
-        return Shape("sphere", radius=table.number("radius", positive=True))
+        return Shape("sphere", radius=table.number("radius", positive=True, within=EXTENT))
     if kind == "cylinder":
         return Shape(
             "cylinder",
-            radius=table.number("radius", positive=True),
-            length=table.number("length", positive=True),
+            radius=table.number("radius", positive=True, within=EXTENT),
+            length=table.number("length", positive=True, within=EXTENT),
         )
     mesh = _resolve_file(table, "mesh", "mesh file")
     if Path(mesh).suffix.lower() not in (".obj", ".stl"):
         raise table.error("mesh", f"{table.title}: meshes must be .obj or .stl files")
-    scale = table.numbers("scale", 3, (1.0, 1.0, 1.0), positive=True, scalar_ok=True)
+    scale = table.numbers("scale", 3, (1.0, 1.0, 1.0), positive=True, scalar_ok=True,
+                          within=SCALE)
     return Shape("mesh", mesh=mesh, scale=scale)  # type: ignore[arg-type]
 
 
@@ -899,8 +951,8 @@ def _objects(source: _Source, names: set[str]) -> tuple[WorldObject, ...]:
         table.title = f"[[object]] {name!r}"
         _unique_name(table, name, names)
         pose = _pose(table)
-        size = table.numbers("size", 3, positive=True)
-        normal = table.vec3("normal")
+        size = table.numbers("size", 3, positive=True, within=EXTENT)
+        normal = table.vec3("normal", within=None)
         norm = math.sqrt(sum(v * v for v in normal))
         if norm == 0:
             raise table.error("normal", f"{table.title}: 'normal' must not be zero")
@@ -965,7 +1017,7 @@ def _labels(source: _Source, objects: tuple[WorldObject, ...]) -> tuple[Label, .
         obj = table.string("object")
         if obj not in object_names:
             raise table.error("object", f"{table.title}: no [[object]] named {obj!r}")
-        distance = table.number("distance", 0.02, nonneg=True)
+        distance = table.number("distance", 0.02, nonneg=True, within=DISTANCE)
         table.finish()
         out.append(Label(atom, kind, obj, distance, pos=table.where()))
     return tuple(out)
@@ -983,15 +1035,11 @@ def _roadmap(source: _Source) -> RoadmapSettings:
             "planner",
             f"[roadmap]: unknown planner {planner!r} (choose one of " + ", ".join(PLANNERS) + ")",
         )
-    vertices = table.integer("vertices", default.vertices)
-    if vertices < 1:
-        raise table.error("vertices", "[roadmap]: 'vertices' must be at least 1")
-    seed = table.integer("seed", default.seed)
-    resolution = table.number("resolution", default.resolution, positive=True)
-    neighbours = table.integer("neighbours", default.neighbours)
-    if neighbours < 1:
-        raise table.error("neighbours", "[roadmap]: 'neighbours' must be at least 1")
-    efspace = table.number("efspace", positive=True) if table.has("efspace") else None
+    vertices = table.integer("vertices", default.vertices, VERTICES)
+    seed = table.integer("seed", default.seed, SEED)
+    resolution = table.number("resolution", default.resolution, within=RESOLUTION)
+    neighbours = table.integer("neighbours", default.neighbours, NEIGHBOURS)
+    efspace = table.number("efspace", within=EFSPACE) if table.has("efspace") else None
     table.finish()
     return RoadmapSettings(planner, vertices, seed, resolution, neighbours, efspace)
 
@@ -1018,4 +1066,51 @@ def load_world(path: str | Path) -> World:
     objects = _objects(source, names)
     labels = _labels(source, objects)
     roadmap = _roadmap(source)
+    _check_reachable_faces(obstacles, objects)
     return World(str(path), robot, obstacles, objects, labels, roadmap, name)
+
+
+_SURFACE = 1e-6  # metres: a point this close to an obstacle's surface is on it
+
+
+def _depth(obstacle: Obstacle, point: Sequence[float]) -> float | None:
+    """How deep `point` lies inside the obstacle (its distance to the surface; <= 0 outside),
+    for a box, a sphere or a cylinder; None for a mesh (not checked)."""
+    from .robot import rpy_matrix
+
+    shape = obstacle.shape
+    rot = rpy_matrix(obstacle.pose.rpy)
+    offset = [point[k] - obstacle.pose.xyz[k] for k in range(3)]
+    local = [sum(rot[k, i] * offset[k] for k in range(3)) for i in range(3)]
+    if shape.kind == "box":
+        return min(shape.size[i] / 2 - abs(local[i]) for i in range(3))
+    if shape.kind == "sphere":
+        return shape.radius - math.sqrt(sum(v * v for v in local))
+    if shape.kind == "cylinder":
+        return min(shape.radius - math.hypot(local[0], local[1]), shape.length / 2 - abs(local[2]))
+    return None
+
+
+def _check_reachable_faces(obstacles: Sequence[Obstacle],
+                           objects: Sequence[WorldObject]) -> None:
+    """Refuse an object whose touchable face lies inside a static obstacle: a button pressed
+    from within a wall cannot be right, and planning would only end in UNSOLVABLE without a
+    word about the world. The face is a rectangle and the obstacles are convex, so it lies
+    inside when its four corners do (a face flush with the obstacle's surface does not).
+    Mesh obstacles are not checked."""
+    for obj in objects:
+        centre, _, u, v, hu, hv = obj.face()
+        corners = [tuple(centre[k] + su * hu * u[k] + sv * hv * v[k] for k in range(3))
+                   for su in (-1, 1) for sv in (-1, 1)]
+        for obstacle in obstacles:
+            if obstacle.movable:
+                continue
+            depths = [_depth(obstacle, corner) for corner in corners]
+            if all(d is not None and d > _SURFACE for d in depths):
+                where = (f" ({obstacle.pos.file}:{obstacle.pos.line})"
+                         if obstacle.pos is not None else "")
+                raise WorldError(
+                    f"[[object]] {obj.name!r}: its touchable face lies inside the static "
+                    f"obstacle {obstacle.name!r}{where} (its corners "
+                    f"{min(d for d in depths if d is not None):.3g} m deep or more), so the "
+                    "hand cannot touch it: move the object out of the obstacle", pos=obj.pos)

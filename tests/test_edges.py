@@ -164,3 +164,77 @@ def test_a_nul_byte_in_an_include_path_is_a_located_error(tmp_path: Path) -> Non
 def test_a_nul_byte_in_a_theory_path_is_an_error() -> None:
     with pytest.raises(CpmpError, match="NUL"):
         sitcalc.load("a\x00b.sc")
+
+
+# ------------------------------------------------------------------- worlds
+
+PHONE = Path(__file__).resolve().parent.parent / "examples" / "phone" / "world.toml"
+
+
+def world_error(text: str, tmp_path: Path) -> SourceError:
+    from motion.world import load_world
+    from sitcalc.errors import WorldError
+
+    path = tmp_path / "world.toml"
+    path.write_bytes(text.encode("utf-8", "surrogateescape"))
+    with pytest.raises(WorldError) as caught:
+        load_world(path)
+    return located(caught.value)[0]
+
+
+def line_of(text: str, fragment: str) -> int:
+    return next(n for n, line in enumerate(text.splitlines(), 1) if fragment in line)
+
+
+@pytest.mark.parametrize("old, new", [
+    ("vertices = 80000", "vertices = 99999999999999999999"),
+    ("vertices = 80000", "vertices = 0"),
+    ("resolution = 0.05", "resolution = 1e-300"),
+    ("resolution = 0.05", "resolution = 1e300"),
+    ("seed = 1", "seed = -1"),
+    ("neighbours = 10", "neighbours = 100000"),
+    ("hand_radius = 0.03", "hand_radius = 1e-300"),
+    ("size = [3.0, 3.0, 0.1]", "size = [3.0, 3.0, 1e9]"),
+    ("pos = [0.0, 0.0, -0.10]", "pos = [0.0, 0.0, -1e12]"),
+    ("pos = [0.0, 0.0, -0.10]", "pos = [0.0, 0.0, 99999999999999999999999999]"),
+])
+def test_world_values_outside_their_range_are_refused_at_the_key(
+        tmp_path: Path, old: str, new: str) -> None:
+    """`vertices = 99999999999999999999` or `resolution = 1e-300` were accepted and the
+    roadmap build then ran without end."""
+    text = PHONE.read_text()
+    assert old in text
+    text = text.replace(old, new, 1)
+    error = world_error(text, tmp_path)
+    assert error.pos.line == line_of(text, new)
+    assert "accepted range" in error.message or "finite" in error.message, error.message
+
+
+def test_a_world_file_that_is_not_utf8_is_a_located_error(tmp_path: Path) -> None:
+    """load_world raised UnicodeDecodeError."""
+    text = PHONE.read_text().replace('name = "phone"', 'name = "t\udce9l\udce9phone"')
+    error = world_error(text, tmp_path)
+    assert error.pos.line == line_of(PHONE.read_text(), 'name = "phone"')
+    assert "UTF-8" in error.message
+
+
+def test_a_button_inside_a_wall_is_refused_naming_both(tmp_path: Path) -> None:
+    """The issue's button inside the wall built a roadmap and ended in UNSOLVABLE with no
+    word about the world. The wall spans x 0.55..0.60: key1 at x = 0.585 has its face
+    (x = 0.575) inside it."""
+    text = PHONE.read_text()
+    old = "pos = [0.54, -0.33, 0.55]"
+    text = text.replace(old, "pos = [0.585, -0.33, 0.55]", 1)
+    error = world_error(text, tmp_path)
+    assert "'key1'" in error.message and "'wall'" in error.message
+    assert error.pos.line == line_of(text, 'name = "key1"') - 1  # its [[object]] header
+
+
+def test_a_button_flush_with_a_wall_is_accepted(tmp_path: Path) -> None:
+    """A face on the wall's surface (x = 0.55) is touchable: no error."""
+    from motion.world import load_world
+
+    text = PHONE.read_text().replace("pos = [0.54, -0.33, 0.55]", "pos = [0.56, -0.33, 0.55]", 1)
+    path = tmp_path / "world.toml"
+    path.write_text(text)
+    assert load_world(path).object("key1").pose.xyz[0] == 0.56
