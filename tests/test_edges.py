@@ -238,3 +238,26 @@ def test_a_button_flush_with_a_wall_is_accepted(tmp_path: Path) -> None:
     path = tmp_path / "world.toml"
     path.write_text(text)
     assert load_world(path).object("key1").pose.xyz[0] == 0.56
+
+
+# ------------------------------------------------------------------- PDDL
+
+
+FERRY = Path(__file__).resolve().parent / "pddl" / "ferry"
+
+
+def test_pddl_nested_past_the_recursion_limit_is_a_located_error(tmp_path: Path) -> None:
+    """A precondition of 3000 nested `not`s gave 'nests too deeply' without file:line:column."""
+    from sitcalc.pddl import load_pddl
+
+    text = (FERRY / "domain.pddl").read_text()
+    anchor = "(on ?car) (at-ferry ?loc))"
+    deep = "(not " * 3000 + "(empty-ferry)" + ")" * 3000
+    text = text.replace(anchor, f"(on ?car) (at-ferry ?loc) {deep})", 1)
+    domain = tmp_path / "domain.pddl"
+    domain.write_text(text)
+    with pytest.raises(CpmpError) as caught:
+        load_pddl(domain, FERRY / "p1.pddl")
+    error = located(caught.value)[0]
+    assert error.pos.file == str(domain)
+    assert error.pos.line == line_of(text, deep[:50])

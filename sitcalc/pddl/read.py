@@ -98,6 +98,10 @@ SExpr = Sym | SList
 
 
 _TOKEN = re.compile(r"\s+|;[^\n]*|\(|\)|[^\s();]+")
+# Lists nested deeper than this are refused where the first too-deep `(` stands: every later
+# stage (reader, simplifier, translation, checker) walks formulas recursively, and Python's
+# recursion limit must leave room for them. IPC domains nest a few dozen levels at most.
+MAX_NESTING = 100
 
 
 def read_sexprs(text: str, file: str) -> list[SExpr]:
@@ -115,6 +119,10 @@ def read_sexprs(text: str, file: str) -> list[SExpr]:
                 line_start = start + token.rindex("\n") + 1
             continue
         if token == "(":
+            if len(stack) > MAX_NESTING:
+                raise ParseError(f"lists nest deeper than {MAX_NESTING} levels here, more than "
+                                 "any formula needs (and more than the translation can walk)",
+                                 pos)
             stack.append((pos, []))
         elif token == ")":
             if len(stack) == 1:
