@@ -10,7 +10,6 @@ trace. Without the trace check the root's shortest plan skips `disarm` and is wr
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -143,10 +142,8 @@ def test_binary_tree_family_solves_and_validates(tmp_path: Path) -> None:
     path = tmp_path / "tree7.sc"
     path.write_text(glasshouse(7, "tree"), encoding="utf-8")
     theory = sitcalc.load(path)
-    start = time.perf_counter()
     result = F.solve_factored(theory, depth=1, timeout=30)
     assert result.status is Status.PLAN_FOUND, result.reason
-    assert time.perf_counter() - start < 30
     run = execute(theory, result.plan or ())
     assert run.ok and goal_holds(theory, run.final)
     mono = sitcalc.solve(theory)

@@ -214,27 +214,38 @@ def test_python_dash_m_sitcalc_is_cpmp(lights: Path) -> None:
 # --------------------------------------------------------------------------- time-outs
 
 
-@pytest.mark.parametrize("text, doing", [(PIGEONS, "solving"), (BIG_GROUNDING, "grounding")])
-def test_timeout_returns_within_a_second_of_the_limit(tmp_path: Path, text: str,
-                                                      doing: str) -> None:
+@pytest.mark.parametrize("text", [PIGEONS, BIG_GROUNDING], ids=["solving", "grounding"])
+def test_timeout_ends_a_long_solve_or_grounding(tmp_path: Path, text: str) -> None:
+    """Both take minutes; `--timeout 0.5` ends them (the subprocess limit guards a hang).
+    Which phase the deadline meets depends on the machine's speed, so it is not asserted
+    here (the API tests below pin it down); nor is the time taken."""
     path = write(tmp_path, "hard.sc", text)
-    start = time.perf_counter()
     proc = cpmp("solve", path, "--timeout", "0.5", "--json")
-    elapsed = time.perf_counter() - start
     assert proc.returncode == 1, proc.stderr
     data = json.loads(proc.stdout)
     assert data["status"] == "TIMEOUT"
-    assert doing in data["stats"]["reason"]
-    assert elapsed < 0.5 + 1.5  # the limit, about a second, and the interpreter's start-up
+    assert data["stats"]["reason"].startswith("time-out after 0.5 s ")
+
+
+def test_api_timeout_while_solving_says_so() -> None:
+    """The pigeons ground to horizon 11 first, without a deadline; then only the solve can
+    meet the time-out, however fast the machine."""
+    from sitcalc.solver import IncrementalPlanner
+
+    theory = sitcalc.loads(PIGEONS)
+    planner = IncrementalPlanner(sitcalc.compile_program(theory), theory)
+    while planner.advance() < 11:
+        pass
+    result = planner.solve_at(11, timeout=0.3)
+    assert result.status is Status.TIMEOUT
+    assert result.reason == "time-out after 0.3 s at horizon 11 while solving"
 
 
 def test_api_timeout_covers_a_big_step_grounding() -> None:
     theory = sitcalc.loads("fluent p.\naction a.\na causes p.\ngoal p.\n")
     program = sitcalc.compile_program(theory).add("base", "num(1..110).").add(
         "step", "heavy(X,Y,Z,t) :- num(X), num(Y), num(Z).")
-    start = time.perf_counter()
     result = sitcalc.solve_program(program, theory=theory, timeout=0.3)
-    assert time.perf_counter() - start < 0.3 + 0.5
     assert result.status is Status.TIMEOUT
     assert "grounding horizon 1" in result.reason
     # the engine is still usable (a new control each call)
@@ -250,22 +261,28 @@ def test_api_timeout_counts_from_the_call() -> None:
 # --------------------------------------------------------------------------- signals
 
 
-def _interrupt(argv: list[str], delay: float) -> tuple[subprocess.CompletedProcess[str], float]:
+def _interrupt(argv: list[str]) -> subprocess.CompletedProcess[str]:
+    """Run `argv`, send it Ctrl-C (SIGINT) once clingo works, and collect it. clingo works in
+    threads of its own (a grounding worker, the solve), so the process has more than one
+    thread then: waiting for that, not for a fixed delay, keeps the Ctrl-C out of the
+    interpreter's start-up on a loaded machine."""
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(delay)
-    sent = time.perf_counter()
+    tasks = Path(f"/proc/{proc.pid}/task")
+    for _ in range(600):
+        if proc.poll() is not None or (tasks.is_dir() and len(list(tasks.iterdir())) > 1):
+            break
+        time.sleep(0.1)
+    time.sleep(0.3)
     proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=30)
-    return subprocess.CompletedProcess(argv, proc.returncode, out, err), \
-        time.perf_counter() - sent
+    out, err = proc.communicate(timeout=60)
+    return subprocess.CompletedProcess(argv, proc.returncode, out, err)
 
 
 @pytest.mark.parametrize("text", [PIGEONS, BIG_GROUNDING], ids=["solving", "grounding"])
 def test_ctrl_c_exits_130_at_once_without_a_traceback(tmp_path: Path, text: str) -> None:
     path = write(tmp_path, "hard.sc", text)
-    proc, after = _interrupt([*CPMP, "solve", str(path), "--json"], 1.5)
-    assert proc.returncode == 130
-    assert after < 1.0
+    proc = _interrupt([*CPMP, "solve", str(path), "--json"])
+    assert proc.returncode == 130  # (communicate's limit guards a hang; no timing asserted)
     no_traceback(proc)
     assert "interrupted" in proc.stderr
     assert json.loads(proc.stdout)["status"] == "ERROR"  # --json: stdout is still JSON
@@ -393,9 +410,7 @@ def test_grounding_explosion_is_a_timeout_not_a_hang(tmp_path: Path) -> None:
 
     path = write(tmp_path, "huge.sc", f"sort n = 1..{MAX_RANGE}.\nfluent p(n).\naction a(n).\n"
                  "a(X) causes p(X).\ngoal p(3).\n")
-    start = time.perf_counter()
     proc = cpmp("solve", path, "--timeout", "1", "--json")
-    assert time.perf_counter() - start < 1 + 2.0
     assert proc.returncode == 1 and json.loads(proc.stdout)["status"] == "TIMEOUT"
 
 

@@ -970,15 +970,21 @@ def _big_theory(lines: int) -> str:
     return "\n".join(out)
 
 
-def test_a_5000_line_theory_parses_quickly() -> None:
-    text = _big_theory(5000)
+def test_parsing_time_grows_linearly_with_the_theory() -> None:
+    """5 times the lines take about 5 times the CPU, not 25 (a quadratic parser): a ratio of
+    two runs on the same machine, so its speed and load do not matter."""
     parse_text("sort warm = {up}.")  # the parser is built once, on first use
-    # CPU time, not wall time: the suite may share the machine with other work
-    started = time.process_time()
-    theory = parse_text(text)
-    elapsed = time.process_time() - started
-    assert len(theory.statements) == 5003
-    assert elapsed < 2.0, f"{elapsed:.2f} s of CPU"
+
+    def cpu(lines: int) -> float:
+        text = _big_theory(lines)
+        started = time.process_time()
+        theory = parse_text(text)
+        assert len(theory.statements) == lines + 3
+        return time.process_time() - started
+
+    small = min(cpu(1000) for _ in range(2))
+    large = min(cpu(5000) for _ in range(2))
+    assert large < 12 * small, f"{large:.3f} s of CPU for 5000 lines, {small:.3f} s for 1000"
 
 
 # --------------------------------------------------------------------------- the grammar file
