@@ -24,14 +24,16 @@ UNSOLVABLE is reported only when proven, by one of three tests:
   rules it reads are the program's `loop(t)` part, ground with every step; with `idle_end`,
   only for steps `1..n` when the test first runs and with every later step, never in a
   search that ends before a test. It runs
-  after a refuted horizon while its total cost stays within `LOOP_BUDGET` of the query
-  solving time plus `LOOP_SLACK` (skips counted in `Stats.extra["loopfree_skipped"]`): one
-  more solve call on the program already ground (its cost is in
-  `Stats.extra["loopfree_seconds"]`). On a CPMP program with a full roadmap a single test
-  cost more than the queries (48 of 61 s on the 80,000-vertex phone). Measured: at most
-  15 ms on the shipped examples, though up to three quarters of their tiny solve time;
-  3-34 % of the solve time on IPC blocks/gripper/logistics/miconic instances, the smaller
-  share the harder the instance. A
+  after a refuted horizon while its total effort stays within `LOOP_BUDGET` of the queries'
+  plus `LOOP_SLACK` (skips counted in `Stats.extra["loopfree_skipped"]`): one more solve call
+  on the program already ground (its time is in `Stats.extra["loopfree_seconds"]`). Effort
+  is clasp's count of its search, conflicts plus choices, never the clock: with one solver
+  thread the same program gets the same tests, so the same status and reason, however
+  loaded the machine (`--timeout` is the only wall-clock limit). On a CPMP program with a
+  full roadmap a single test cost more than the queries (48 of 61 s on the 80,000-vertex
+  phone). Measured: at most 15 ms on the shipped examples, though up to three quarters of
+  their tiny solve time; 3-34 % of the solve time on IPC blocks/gripper/logistics/miconic
+  instances, the smaller share the harder the instance. A
   program without `#external loopfree.` gets a weaker sound test: no execution of length
   `n` at all. With `min_horizon > 0` the argument needs the skipped horizons refuted too,
   which cannot be done once later steps are ground (each step must hold an action, so a
@@ -57,6 +59,7 @@ from __future__ import annotations
 
 import atexit
 import re
+import signal
 import threading
 import time
 from collections import deque
@@ -331,12 +334,18 @@ class Session:
 
         start = time.perf_counter()
         timed_out = False
+        # Ctrl-C while clingo solves: in the main thread its SIGINT only sets a flag that the
+        # wait loop reads, so the KeyboardInterrupt is raised once the solve is cancelled and
+        # its handle closed. Raised anywhere inside (in ctl.solve, before the handle exists)
+        # it would leave the control solving, and the caller's next call on it (releasing
+        # the query) would fail with clingo's "Program updates not supported!".
+        stop = _SigintFlag()
         try:
-            with self.ctl.solve(on_model=on_model, async_=True,
-                                assumptions=list(assumptions)) as handle:
+            with stop, self.ctl.solve(on_model=on_model, async_=True,
+                                      assumptions=list(assumptions)) as handle:
                 try:
                     # Short waits, so Python sees Ctrl-C between them.
-                    while True:
+                    while not stop.raised:
                         if deadline is None:
                             if handle.wait(_POLL):
                                 break
@@ -346,13 +355,15 @@ class Session:
                             break
                     if not handle.wait(0):
                         handle.cancel()
-                        timed_out = True
+                        timed_out = not stop.raised
                 except KeyboardInterrupt:
                     handle.cancel()
                     raise
                 result = handle.get()
         except RuntimeError:
             raise SolveError("solving failed:\n" + self._recent()) from None
+        if stop.raised:
+            raise KeyboardInterrupt
         seconds = time.perf_counter() - start
         if result.satisfiable:
             status = "SAT"
@@ -388,6 +399,30 @@ class Session:
         return self._size
 
 
+class _SigintFlag:
+    """While entered in the main thread with Python's default SIGINT handler: a Ctrl-C sets
+    `raised` instead of raising KeyboardInterrupt at whatever bytecode runs. Elsewhere (a
+    thread, a handler of the caller's own) it changes nothing."""
+
+    def __init__(self) -> None:
+        self.raised = False
+        self._previous: Any = None
+
+    def _handler(self, signum: int, frame: Any) -> None:
+        self.raised = True
+
+    def __enter__(self) -> _SigintFlag:
+        if threading.current_thread() is threading.main_thread() and \
+                signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            self._previous = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+            self._previous = None
+
+
 def _first_line(error: BaseException) -> str:
     text = str(error).strip()
     return text.splitlines()[0] if text else type(error).__name__
@@ -398,8 +433,8 @@ def query_atom(t: int) -> clingo.Symbol:
 
 
 LOOPFREE = Function("loopfree")
-LOOP_BUDGET = 0.5  # the loop-free tests may cost at most half the query solving time ...
-LOOP_SLACK = 0.25  # ... plus this many seconds (so small programs test at every horizon)
+LOOP_BUDGET = 0.5  # the loop-free tests may cost at most half the queries' effort ...
+LOOP_SLACK = 20_000  # ... plus this many conflicts and choices (small programs test always)
 # idle_end: horizons skipped ahead at a time until a plan is found (IPC suite, docs/pddl.md:
 # solving time 7.7 s with every horizon, 5.1 s skipping 2, 6.0 s skipping 3)
 IDLE_SKIP = 2
@@ -660,7 +695,8 @@ class IncrementalPlanner:
         self.solve_seconds = 0.0
         self.loop_checks = 0
         self.loop_seconds = 0.0
-        self.loop_skipped = 0  # loop-free tests skipped to stay within the time budget
+        self.loop_skipped = 0  # loop-free tests skipped to stay within their budget
+        self.loop_effort = 0  # conflicts and choices of the loop-free tests
         self.loop_ground_seconds = 0.0  # grounding the loop(t) part for the tests
         self._loops_on = False  # loop(t) is ground with every step (a test has run)
         self._state_atoms: int | None = None  # holds/val atoms of one state (estimated)
@@ -823,13 +859,14 @@ class IncrementalPlanner:
         return outcome
 
     def _within_loop_budget(self) -> bool:
-        """The loop-free test runs while its total cost stays within `LOOP_BUDGET` of the
-        time spent solving the queries (plus `LOOP_SLACK` seconds): on large programs (a
+        """The loop-free test runs while its total effort (conflicts plus choices) stays
+        within `LOOP_BUDGET` of the queries' (plus `LOOP_SLACK`): on large programs (a
         roadmap's regions in every state) each test can cost more than the query itself.
+        A count, not seconds, so that the answer does not depend on the machine's load.
         Skipping a test is sound: it only delays the proof, since every refuted horizon
         stays refuted and a later test concludes from all of them."""
-        solving = sum(step.solve_seconds for step in self.steps)
-        return self.loop_seconds <= LOOP_BUDGET * solving + LOOP_SLACK
+        queries = sum(step.conflicts + step.choices for step in self.steps)
+        return self.loop_effort <= LOOP_BUDGET * queries + LOOP_SLACK
 
     def _loops_too_big(self, t: int) -> bool:
         """Would the lazily ground loop(1..t) pass `LOOP_RULES_LIMIT`? Then they are not
@@ -875,6 +912,7 @@ class IncrementalPlanner:
                 self.session.assign(LOOPFREE, False)
         self.loop_checks += 1
         self.loop_seconds += probe.seconds
+        self.loop_effort += probe.conflicts + probe.choices
         return probe
 
     def block_plans(self) -> None:
@@ -907,6 +945,7 @@ class IncrementalPlanner:
             "loopfree_seconds": round(self.loop_seconds, 6),
             "loopfree_ground_seconds": round(self.loop_ground_seconds, 6),
             "loopfree_skipped": self.loop_skipped,
+            "loopfree_effort": self.loop_effort,
             "threads": self.session.threads,
         }
         data.update(extra or {})

@@ -663,12 +663,20 @@ def test_planner_timeout_of_one_operation_and_of_the_planner() -> None:
         planner.step(timeout=0)
 
 
-def test_loop_free_tests_stay_within_their_time_budget(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_loop_free_tests_stay_within_their_budget(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The budget counts clasp's conflicts and choices, not seconds: the same program gets
+    the same tests and the same answer however loaded the machine (issue 25: one thread
+    answered UNSOLVABLE at 47, at 48, or NO_PLAN_WITHIN_HORIZON)."""
     import sitcalc.solver as solver
 
+    # the clock is not read for the budget: seconds that grow without end change nothing
+    monkeypatch.setattr(solver.SolveOutcome, "seconds", property(lambda self: 1e9,
+                                                                 lambda self, v: None))
+    assert solve_program(walk(CYCLE + "target(d)."), max_horizon=6).status is Status.UNSOLVABLE
+
     monkeypatch.setattr(solver, "LOOP_BUDGET", 0.0)
-    monkeypatch.setattr(solver, "LOOP_SLACK", 0.0)
-    # no budget at all: only the test at horizon 0 runs
+    monkeypatch.setattr(solver, "LOOP_SLACK", -1)
+    # no budget at all (below any effort, even none): only the test at horizon 0 runs
     result = solve_program(walk(CYCLE + "target(d)."), max_horizon=6)
     extra = dict(result.stats.extra)
     assert extra["loopfree_checks"] == 1
@@ -901,3 +909,28 @@ def test_idle_end_static_goal_test_with_a_lower_bound() -> None:
     assert result.status is Status.UNSOLVABLE, result.reason
     assert dict(result.stats.extra)["static_goal"] is True
     assert [s.horizon for s in result.stats.steps] == [0]
+
+
+def test_ctrl_c_inside_clingos_solve_call_leaves_a_usable_planner(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The issue's `RuntimeError: Program updates not supported!`: a Ctrl-C that lands
+    inside `ctl.solve(async_=True)`, after clingo started solving but before the handle
+    reached the caller, left the control solving, and releasing the query failed. Now the
+    solve is cancelled and closed first, and the planner stays usable."""
+    import signal
+
+    import clingo.control
+
+    wrap = clingo.control.SolveHandle
+
+    def handle_then_ctrl_c(rep: object, data: object) -> object:
+        signal.raise_signal(signal.SIGINT)  # Ctrl-C, as the terminal sends it
+        return wrap(rep, data)
+
+    planner = IncrementalPlanner(hard_walk())
+    monkeypatch.setattr(clingo.control, "SolveHandle", handle_then_ctrl_c)
+    with pytest.raises(KeyboardInterrupt):
+        planner.search()
+    monkeypatch.setattr(clingo.control, "SolveHandle", wrap)
+    assert planner.interrupted == 0
+    assert planner.step(timeout=10).status is Status.NO_PLAN_WITHIN_HORIZON
