@@ -358,6 +358,7 @@ class Repl:
         self.lines: list[str] = []  # every line read, for error lines
         self.horizon: int | None = None  # None: auto
         self.max_horizon = max_horizon
+        self.default_max_horizon = max_horizon  # what `:horizon auto` comes back to
         self.models = models
         self.timing = False
         self.world: World | None = None
@@ -488,6 +489,7 @@ class Repl:
     def _plan(self, goal: Formula, shown: str) -> None:
         self.planner = None
         self.query_text = shown
+        self.last = None  # until this query answers (an interrupted one never does)
         if self.world is not None:
             if self.horizon is None:
                 options = {"max_horizon": self.max_horizon, "min_horizon": 0}
@@ -612,6 +614,25 @@ class Repl:
             return []
         return [name for name in self.symbols() if name.startswith(word) and name != word]
 
+    @staticmethod
+    def path_completions(arg: str) -> list[str]:
+        """Completions of the file name `arg` (as typed, `~` expanded): the entries of its
+        directory that start with its last part, directories with a trailing `/` so that
+        the next Tab goes on inside them; hidden ones only when the part starts with `.`."""
+        head, part = os.path.split(arg)
+        where = os.path.expanduser(head) or "."
+        try:
+            names = sorted(os.listdir(where))
+        except OSError:
+            return []
+        out = []
+        for name in names:
+            if not name.startswith(part) or (name.startswith(".") and not part.startswith(".")):
+                continue
+            slash = "/" if os.path.isdir(os.path.join(where, name)) else ""
+            out.append(os.path.join(head, name) + slash)
+        return out
+
     # the command implementations
 
     def cmd_load(self, args: list[str]) -> None:
@@ -651,8 +672,8 @@ class Repl:
         if len(args) > 2 or (len(args) == 2 and args[0] != "auto"):
             raise CpmpError("usage: :horizon N | :horizon auto [MAX]")
         if args and args[0] == "auto":
-            if len(args) == 2:
-                self.max_horizon = _number(args[1], "the maximum horizon")
+            self.max_horizon = (_number(args[1], "the maximum horizon") if len(args) == 2
+                                else self.default_max_horizon)
             self.horizon = None
         elif args:
             self.horizon = _number(args[0], "the horizon")
@@ -773,6 +794,8 @@ class Repl:
             result = self.last
             at = f" at horizon {result.horizon}" if result.horizon is not None else ""
             lines.append(f"status: {result.status.value}{at}")
+        elif self.query_text is not None:
+            lines.append("status: none (the query was interrupted or failed)")
         if planner is not None:
             steps = planner.grounded_steps
             parts = ["base"]
@@ -929,11 +952,9 @@ class _TerminalReader:
 
     def __init__(self, repl: Repl) -> None:
         from prompt_toolkit import PromptSession
-        from prompt_toolkit.completion import Completer, Completion, PathCompleter
+        from prompt_toolkit.completion import Completer, Completion
         from prompt_toolkit.document import Document
         from prompt_toolkit.history import FileHistory, History, InMemoryHistory
-
-        paths = PathCompleter(expanduser=True)
 
         class _Completer(Completer):
             def get_completions(self, document: Document, complete_event: Any
@@ -943,7 +964,9 @@ class _TerminalReader:
                 if (text.lstrip().startswith((":load", ":world")) and len(words) >= 1
                         and (len(words) > 1 or text.endswith(" "))):
                     arg = text.split(None, 1)[1] if len(words) > 1 else ""
-                    yield from paths.get_completions(Document(arg, len(arg)), complete_event)
+                    for path in repl.path_completions(arg):
+                        shown = os.path.basename(path.rstrip("/")) + path[len(path.rstrip("/")):]
+                        yield Completion(path, start_position=-len(arg), display=shown)
                     return
                 match = re.search(r":?[A-Za-z0-9_]*$", text)
                 word = match.group() if match else ""

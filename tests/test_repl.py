@@ -743,3 +743,47 @@ def test_cpmp_repl_through_the_cli_plugin_mechanism(lights: Path, monkeypatch: p
     assert capsys.readouterr().out == "PLAN_FOUND (horizon 1)\n  1. toggle(l1)\n"
     monkeypatch.setattr(sys, "stdin", io.StringIO("?- on(l9).\n"))
     assert cli.main(["repl", str(lights), "--strict"]) == 2
+
+
+# --------------------------------------------------------------------------- issue 25
+
+
+def test_stats_after_an_interrupted_world_query_shows_no_earlier_result(
+        lights: Path, tmp_path: Path) -> None:
+    """`:stats` after a query cut by Ctrl-C showed the previous query's status."""
+    class InterruptedWorld(FakeWorld):
+        def plan(self, goal: Formula, **options: Any) -> Result:
+            if len(self.calls) == 1:
+                raise KeyboardInterrupt
+            return super().plan(goal, **options)
+
+    repl = Repl(io.StringIO(), io.StringIO(), world_opener=InterruptedWorld)
+    repl.load(str(lights))
+    world = tmp_path / "world.toml"
+    world.write_text("")
+    repl.open_world(str(world))
+    assert "PLAN_FOUND" in feed(repl, "?- on(l1).")[1]
+    ok, out, _ = feed(repl, "?- on(l1) & on(l2).")
+    assert ok and out == "interrupted\n"
+    _, out, _ = feed(repl, ":stats")
+    assert "query: ?- on(l1) & on(l2)." in out
+    assert "PLAN_FOUND" not in out and "status: none (the query was interrupted" in out
+
+
+def test_horizon_auto_restores_the_default_maximum() -> None:
+    repl = Repl(io.StringIO(), io.StringIO(), max_horizon=30)
+    assert feed(repl, ":horizon auto 7")[1] == "horizon: auto (0..7)\n"
+    assert feed(repl, ":horizon 4")[1] == "horizon: 4 (fixed)\n"
+    assert feed(repl, ":horizon auto")[1] == "horizon: auto (0..30)\n"  # kept 7 before
+
+
+def test_path_completion_ends_a_directory_with_a_slash(tmp_path: Path) -> None:
+    (tmp_path / "worlds").mkdir()
+    (tmp_path / "worlds" / "phone.toml").write_text("")
+    (tmp_path / "work.sc").write_text("")
+    (tmp_path / ".hidden").mkdir()
+    base = f"{tmp_path}/w"
+    assert Repl.path_completions(base) == [f"{tmp_path}/work.sc", f"{tmp_path}/worlds/"]
+    assert Repl.path_completions(f"{tmp_path}/worlds/") == [f"{tmp_path}/worlds/phone.toml"]
+    assert Repl.path_completions(f"{tmp_path}/.h") == [f"{tmp_path}/.hidden/"]
+    assert Repl.path_completions(f"{tmp_path}/nowhere/x") == []
