@@ -46,7 +46,7 @@ from pathlib import Path
 from typing import Any
 
 from sitcalc.ast import And, App, BoolConst, Compare, Formula, Int, Or, PossAxiom, SymbolKind, Var
-from sitcalc.errors import CpmpError, SolveError
+from sitcalc.errors import CpmpError, FactoredRefusal, SolveError
 from sitcalc.frozen import frozen
 from sitcalc.result import Result, Status
 from sitcalc.theory import GroundAtom, Theory
@@ -466,7 +466,14 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
     for d in depths:
         if deadline is not None:
             options["timeout"] = max(deadline - time.perf_counter(), 0.001)
-        logic = solve_factored(derived, formula, depth=d, **options)
+        try:
+            logic = solve_factored(derived, formula, depth=d, **options)
+        except FactoredRefusal as refusal:  # no depth changes it
+            if not fallback:
+                raise
+            tried.append(d)
+            logic = Result(Status.NO_PLAN_WITHIN_HORIZON, reason=refusal.message)
+            break
         tried.append(d)
         if logic.status in (Status.PLAN_FOUND, Status.TIMEOUT, Status.UNSOLVABLE):
             break

@@ -151,6 +151,11 @@ class SolveError(CpmpError):
     """The solver was asked something it cannot do (bad option, bad program)."""
 
 
+class FactoredRefusal(SolveError):
+    """The factored search refuses a theory it cannot decompose (too many ground atoms,
+    too many valuations of a node's shared fluents): not a search result, an error."""
+
+
 class WorldError(SourceError):
     """A world description is invalid (names the key and the line)."""
 

@@ -33,7 +33,10 @@ The factored plan is NOT necessarily a shortest plan, and the search is incomple
 bound, a cap on behaviours per node, one plan per signature): when it finds no plan the
 result is NO_PLAN_WITHIN_HORIZON with the reason (or, with `fallback=True`, the monolithic
 solve's result, saying so in `stats.extra`). It is UNSOLVABLE only when the ground goal is
-false given the rigid facts and the fluents no action can change.
+false given the rigid facts and the fluents no action can change. A theory the search cannot
+take on at all (`GROUND_LIMIT`, `VALUATION_LIMIT`) is refused, not searched: without
+`fallback` that is a `FactoredRefusal` error (`cpmp solve --factored` exits 2), since no
+horizon would change it.
 """
 
 from __future__ import annotations
@@ -66,7 +69,7 @@ from .ast import (
     Term,
     Var,
 )
-from .errors import CpmpError, SolveError
+from .errors import CpmpError, FactoredRefusal, SolveError
 from .evaluate import (
     State,
     atom_str,
@@ -1884,6 +1887,13 @@ def solve_factored(theory: Theory, goal: Formula | str | None = None, depth: int
         return Stats(horizon=horizon, ground_rules=rules, atoms=atoms,
                      total_seconds=time.perf_counter() - start, extra=tuple(extra.items()))
 
+    def refuse(give_up: _GiveUp, rules: int = 0, atoms: int = 0) -> Result:
+        if fallback:
+            return no_plan(f"not factored: {give_up}", rules=rules, atoms=atoms)
+        raise FactoredRefusal(f"the factored search cannot take this theory on: {give_up}. "
+                              "No horizon or depth changes that: solve it without --factored "
+                              "(the monolithic planner)")
+
     def no_plan(reason: str, status: Status = Status.NO_PLAN_WITHIN_HORIZON,
                 rules: int = 0, atoms: int = 0) -> Result:
         if fallback and status is not Status.TIMEOUT:
@@ -1907,7 +1917,7 @@ def solve_factored(theory: Theory, goal: Formula | str | None = None, depth: int
     try:
         model = _ground_model(theory, formula)
     except _GiveUp as give_up:
-        return no_plan(f"not factored: {give_up}")
+        return refuse(give_up)
     if any(g == FALSE for g in model.goal):
         extra["static_goal"] = True
         return Result(Status.UNSOLVABLE, None, (), stats(None),
@@ -1945,7 +1955,7 @@ def solve_factored(theory: Theory, goal: Formula | str | None = None, depth: int
         return no_plan(f"time-out after {timeout:g} s in {where}", Status.TIMEOUT, rules, atoms)
     except _GiveUp as give_up:
         extra.update(node_seconds=node_seconds, behaviours=behaviours)
-        return no_plan(f"not factored: {give_up}", rules=rules, atoms=atoms)
+        return refuse(give_up, rules, atoms)
     rules += result.stats.ground_rules
     atoms += result.stats.atoms
     extra.update(node_seconds=node_seconds, behaviours=behaviours, truncated_nodes=truncated,

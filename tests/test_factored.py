@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import subprocess
 import sys
 from pathlib import Path
 
@@ -174,11 +175,19 @@ def test_factored_goal_override_and_stats() -> None:
     assert set(data["stats"]["node_seconds"]) == set(range(data["stats"]["nodes"]))
 
 
-def test_wide_interface_is_no_plan_not_unsolvable() -> None:
+def test_wide_interface_is_a_refusal_not_a_search_result() -> None:
+    """Too many shared valuations answered NO_PLAN_WITHIN_HORIZON, and the CLI advised
+    raising the horizon; it is a refusal (an error, exit 2) whose advice can help."""
+    from sitcalc.errors import FactoredRefusal
+
     theory = sitcalc.load(ROOT / "examples/blocks/blocks_ssa.sc")
-    result = F.solve_factored(theory)
-    assert result.status is Status.NO_PLAN_WITHIN_HORIZON
-    assert "not factored" in result.reason
+    with pytest.raises(FactoredRefusal, match="valuations.*without --factored"):
+        F.solve_factored(theory)
+    proc = subprocess.run([sys.executable, "-m", "sitcalc", "solve", "--factored",
+                           str(ROOT / "examples/blocks/blocks_ssa.sc")],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 2, proc.stdout
+    assert "without --factored" in proc.stderr and "horizon" not in proc.stdout
     fallback = F.solve_factored(theory, fallback=True)
     assert fallback.status is Status.PLAN_FOUND and fallback.horizon == 5
     assert "factored_fallback" in dict(fallback.stats.extra)
