@@ -357,17 +357,22 @@ class _Source:
 def _read_source(path: Path, chain: tuple[Path, ...] = ()) -> _Source:
     file = str(path)
     try:
-        data = path.read_bytes()
+        raw = path.read_bytes()
     except OSError as exc:
         raise WorldError(f"cannot read world file: {exc.strerror or exc}", pos=None) from None
-    text = decode_utf8(data, file, "world files", WorldError)
+    text = decode_utf8(raw, file, "world files", WorldError)
     try:
         data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        match = re.search(r"\(at line (\d+), column (\d+)\)", str(exc))
-        message = re.sub(r"\s*\(at line \d+, column \d+\)", "", str(exc))
-        pos = Pos(file, int(match.group(1)), int(match.group(2))) if match else Pos(file, 1, 1)
-        raise WorldError(f"invalid TOML: {message}", pos=pos) from None
+    except RecursionError:
+        raise WorldError(f"invalid TOML: arrays or tables nested deeper than "
+                         f"{_TOML_NESTING} levels", pos=_deep_nesting(text, file)) from None
+    except ValueError as exc:
+        if isinstance(exc, tomllib.TOMLDecodeError) or "digits" not in str(exc):
+            raise _toml_error(exc, file) from None
+        match = re.search(r"\d{4300,}", text)
+        raise WorldError("invalid TOML: an integer with thousands of digits (no key of a "
+                         "world accepts one)", pos=_offset_pos(text, file, match.start()
+                                                               if match else 0)) from None
     positions = _scan_positions(text, file)
     source = _Source(data, positions, file, path.parent)
     parent = data.pop("extends", None)
@@ -376,13 +381,44 @@ def _read_source(path: Path, chain: tuple[Path, ...] = ()) -> _Source:
     where = positions.get(("extends",), Pos(file, 1, 1))
     if not isinstance(parent, str):
         raise WorldError("'extends' must be a string (the path of a world file)", pos=where)
-    parent_path = (path.parent / parent).resolve()
+    try:
+        parent_path = (path.parent / parent).resolve()
+        usable = parent_path.is_file()
+    except (OSError, ValueError) as exc:  # a name too long, a NUL byte
+        raise WorldError(f"'extends': {parent[:80]!r} is not a usable file name "
+                         f"({getattr(exc, 'strerror', None) or exc})", pos=where) from None
     if parent_path in chain or parent_path == path.resolve():
         raise WorldError(f"'extends' closes a cycle at {parent!r}", pos=where)
-    if not parent_path.is_file():
+    if not usable:
         raise WorldError(f"'extends': no world file {parent!r}", pos=where)
     base = _read_source(parent_path, chain + (path.resolve(),))
     return _merge(base, source)
+
+
+def _toml_error(exc: ValueError, file: str) -> WorldError:
+    match = re.search(r"\(at line (\d+), column (\d+)\)", str(exc))
+    message = re.sub(r"\s*\(at line \d+, column \d+\)", "", str(exc))
+    pos = Pos(file, int(match.group(1)), int(match.group(2))) if match else Pos(file, 1, 1)
+    return WorldError(f"invalid TOML: {message}", pos=pos)
+
+
+_TOML_NESTING = 100  # the brackets nested deeper than this are reported (tomllib recurses)
+
+
+def _offset_pos(text: str, file: str, offset: int) -> Pos:
+    line = text.count("\n", 0, offset) + 1
+    return Pos(file, line, offset - (text.rfind("\n", 0, offset) + 1) + 1)
+
+
+def _deep_nesting(text: str, file: str) -> Pos:
+    """Where the brackets of `text` first nest deeper than `_TOML_NESTING` (strings and
+    comments not told apart: the position is a pointer for a human)."""
+    depth = 0
+    for offset, char in enumerate(text):
+        depth += (char in "[{") - (char in "]}")
+        if depth > _TOML_NESTING:
+            return _offset_pos(text, file, offset)
+    return Pos(file, 1, 1)
 
 
 _ARRAYS = ("obstacle", "object", "label")
@@ -623,8 +659,12 @@ def _resolve_file(table: _Table, key: str, what: str) -> str:
         if data_dir is not None:
             tried.append(data_dir / candidate)
     for path in tried:
-        if path.is_file():
-            return str(path.resolve())
+        try:
+            if path.is_file():
+                return str(path.resolve())
+        except (OSError, ValueError) as exc:  # a name too long, a NUL byte
+            raise table.error(key, f"{table.title}: {what} {name[:80]!r}: not a usable file "
+                                   f"name ({getattr(exc, 'strerror', None) or exc})") from None
     looked = " or ".join(repr(str(p)) for p in tried)
     raise table.error(key, f"{table.title}: {what} {name!r} not found (looked for {looked})")
 

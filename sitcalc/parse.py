@@ -970,7 +970,14 @@ def _parse(text: str, file: str, start: str) -> Any:
             try:
                 result = _parser().parse(text, start=start)
             except UnexpectedInput as exc:
-                raise _syntax_error(exc, file, text, start) from None
+                try:
+                    error = _syntax_error(exc, file, text, start)
+                except RecursionError:  # explaining it copies the parser's (deep) stack
+                    line, column = getattr(exc, "line", 1), getattr(exc, "column", 1)
+                    error = ParseError("syntax error here, inside brackets or negations "
+                                       "nested too deeply to say more",
+                                       Pos(file, max(line, 1), max(column, 1)))
+                raise error from None
     _check_depth(result, text)
     return result
 

@@ -261,3 +261,34 @@ def test_pddl_nested_past_the_recursion_limit_is_a_located_error(tmp_path: Path)
     error = located(caught.value)[0]
     assert error.pos.file == str(domain)
     assert error.pos.line == line_of(text, deep[:50])
+
+
+# ------------------------------------------------------------------- found by tools/fuzz.py
+
+
+def test_a_syntax_error_inside_deep_negations_is_located(tmp_path: Path) -> None:
+    """Explaining the error copied the parser's stack: RecursionError."""
+    text = "sort b = {b1}.\naction push(b).\n" + "~(" * 3000 + "((x.\n"
+    error = refused(text, tmp_path)
+    assert error.pos.line >= 3
+
+
+@pytest.mark.parametrize("old, new, what", [
+    ("vertices = 80000", "vertices = " + "9" * 5000, "digits"),
+    ("seed = 1", "seed = " + "[" * 3000 + "1" + "]" * 3000, "nested"),
+])
+def test_toml_that_python_cannot_read_is_a_located_world_error(
+        tmp_path: Path, old: str, new: str, what: str) -> None:
+    """tomllib raised ValueError (int-string limit) and RecursionError out of load_world."""
+    text = PHONE.read_text().replace(old, new, 1)
+    error = world_error(text, tmp_path)
+    assert what in error.message
+
+
+def test_a_world_file_name_too_long_is_a_located_error(tmp_path: Path) -> None:
+    urdf = 'urdf = "' + "x" * 5000 + '.urdf"\nhand = "h"'
+    text = PHONE.read_text().replace("joints = 5", urdf, 1)
+    text = text.replace("link_lengths", "# link_lengths").replace("link_radius", "# link_radius")
+    text = text.replace("hand_radius = 0.03", "")
+    error = world_error(text, tmp_path)
+    assert "not a usable file name" in error.message
