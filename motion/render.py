@@ -545,9 +545,10 @@ def fit_camera(world: World, size: tuple[int, int], qs: np.ndarray | None = None
     """The camera of the module docstring for pictures of `size`, framing the robot at the
     configurations `qs` (its reach when None), the objects and the movable obstacles.
 
-    Of the views from `ELEVATIONS` and from the preferred side turned by `AZIMUTHS`, the
-    first (lowest, least turned) that sees the shoulder, the hand along the plan and the
-    objects' faces past every static obstacle; else the one that sees most of them."""
+    Of the views from `ELEVATIONS` and from the preferred side turned by `AZIMUTHS` (tried
+    nearest first: by the sum of the two ranks, then the lower), the first that sees the
+    shoulder, the hand along the plan and the objects' faces past every static obstacle;
+    else the nearest of those that see most of them."""
     p = import_pybullet()
     if qs is not None and len(qs):
         qs = np.atleast_2d(np.asarray(qs, dtype=float))
@@ -579,16 +580,23 @@ def fit_camera(world: World, size: tuple[int, int], qs: np.ndarray | None = None
         ]
     ).reshape(-1, 2, 3)
     rough = framed_points(world, some[1:] if len(some) > 1 else None)
+    candidates = sorted(
+        (
+            (e_rank + a_rank, e_rank, elevation, azimuth)
+            for e_rank, elevation in enumerate(ELEVATIONS)
+            for a_rank, azimuth in enumerate(AZIMUTHS)
+        ),
+    )
     best: tuple[tuple[int, int], np.ndarray] | None = None
-    for e_rank, elevation in enumerate(ELEVATIONS):
+    for rank, _e_rank, elevation, azimuth in candidates:
         e = math.radians(elevation)
-        for a_rank, azimuth in enumerate(AZIMUTHS):
-            back = _rotate(direction, azimuth) * math.cos(e) + np.array([0.0, 0.0, math.sin(e)])
-            target, distance = _fit(rough, back, fit_x, fit_y)
-            hidden = _hidden(target + back * distance, looks_array, boxes)
-            cost = (hidden, e_rank + a_rank)
-            if best is None or cost < best[0]:
-                best = (cost, back)
+        back = _rotate(direction, azimuth) * math.cos(e) + np.array([0.0, 0.0, math.sin(e)])
+        target, distance = _fit(rough, back, fit_x, fit_y)
+        hidden = _hidden(target + back * distance, looks_array, boxes)
+        if best is None or (hidden, rank) < best[0]:
+            best = ((hidden, rank), back)
+        if hidden == 0:
+            break
     assert best is not None
     back = best[1]
     target, distance = _fit(points, back, fit_x, fit_y)
@@ -797,9 +805,14 @@ class _Scene:
             self.p.resetBasePositionAndOrientation(body, at, orn, physicsClientId=self.client)
 
     def draw(
-        self, size: tuple[int, int], view: Sequence[float], projection: Sequence[float]
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(rgb (H, W, 3) uint8, depth (H, W) float32, segmentation (H, W) int32)."""
+        self,
+        size: tuple[int, int],
+        view: Sequence[float],
+        projection: Sequence[float],
+        segmentation: bool = True,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """(rgb (H, W, 3) uint8, depth (H, W) float32 (1.0 where nothing is drawn),
+        segmentation (H, W) int32 body ids (-1: nothing), None unless asked)."""
         p = self.p
         width, height = size
         result = p.getCameraImage(
@@ -810,11 +823,14 @@ class _Scene:
             renderer=p.ER_TINY_RENDERER,
             shadow=0,
             lightDirection=LIGHT,
+            flags=0 if segmentation else p.ER_NO_SEGMENTATION_MASK,
             physicsClientId=self.client,
         )
         rgba = np.reshape(np.asarray(result[2], dtype=np.uint8), (height, width, 4))
         depth = np.reshape(np.asarray(result[3], dtype=np.float32), (height, width))
-        seg = np.reshape(np.asarray(result[4], dtype=np.int32), (height, width))
+        seg = None
+        if segmentation:
+            seg = np.reshape(np.asarray(result[4], dtype=np.int32), (height, width))
         return rgba[:, :, :3].copy(), depth, seg
 
     def image(
@@ -1127,19 +1143,20 @@ class _Painter:
         scene.place_robot(False)
         self.background: dict[frozenset[str], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.lit_background: dict[frozenset[str], np.ndarray] = {}
-        self.button_pixels: dict[frozenset[str], dict[str, tuple[np.ndarray, np.ndarray]]] = {}
+        self.button_pixels: dict[frozenset[str], dict[str, tuple[np.ndarray, ...]]] = {}
         for present in dict.fromkeys(self.present):
             scene.show(present)
             scene.light(frozenset())
             rgb, depth, seg = scene.draw(self.view_size, cam.view, cam.projection)
+            assert seg is not None
             self.background[present] = (rgb, depth, seg)
             if scene.buttons:
                 scene.light(frozenset(scene.buttons))
-                self.lit_background[present] = scene.draw(self.view_size, cam.view, cam.projection)[
-                    0
-                ]
+                lit = scene.draw(self.view_size, cam.view, cam.projection, segmentation=False)
+                self.lit_background[present] = lit[0]
                 self.button_pixels[present] = {
-                    name: np.nonzero(seg == body) for name, (body, _c) in scene.buttons.items()
+                    name: np.nonzero(np.asarray(seg == body))
+                    for name, (body, _c) in scene.buttons.items()
                 }
         scene.light(frozenset())
 
@@ -1185,8 +1202,9 @@ class _Painter:
             x0, y0, w, h = window
             full = (x0, y0, w, h) == (0, 0, width, height)
             projection = cam.projection if full else cam.window(x0, y0, w, h)
-            r_rgb, r_depth, r_seg = scene.draw((w, h), cam.view, projection)
-            mask = r_seg == scene.robot
+            # the arm is all there is in this drawing: it is where the depth is nearer than far
+            r_rgb, r_depth, _ = scene.draw((w, h), cam.view, projection, segmentation=False)
+            mask = r_depth < 1.0
             if not full and (
                 (x0 > 0 and mask[:, 0].any())
                 or (y0 > 0 and mask[0, :].any())
@@ -1310,7 +1328,7 @@ def _palette(samples: list[np.ndarray]) -> Any:
 
     width = max(s.shape[1] for s in samples)
     rows = [np.pad(s, ((0, 0), (0, width - s.shape[1]), (0, 0)), mode="edge") for s in samples]
-    mosaic = Image.fromarray(np.concatenate(rows, axis=0))
+    mosaic = Image.fromarray(np.ascontiguousarray(np.concatenate(rows, axis=0)[::2, ::2]))
     return mosaic.quantize(colors=256, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
 
 
