@@ -414,3 +414,35 @@ def test_phone_world_renders_with_every_button_tagged() -> None:
     font = render._font(tag_px)
     for obj in world.objects:
         assert _find(frames[-1], render._tag_image(obj.name, font, render.TAG, True)), obj.name
+
+
+def test_cpmp_plan_renders_the_glasshouse_apart_from_the_solve(
+    cache_dir: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    tmp_path: Path,
+) -> None:
+    from motion.trajectory import read_trajectory
+    from tests.test_cpmp import GLASS, _cpmp
+
+    gif, traj_file = tmp_path / "glass.gif", tmp_path / "glass.json"
+    code, out, err = _cpmp(
+        monkeypatch, capsys, "plan", str(GLASS / "glasshouse.sc"), str(GLASS / "world.toml"),
+        "--vertices", "5000", "--out", str(traj_file), "--render", str(gif),
+    )
+    assert code == 0, err
+    assert f"render: {gif}" in out
+    (line,) = [s for s in out.splitlines() if s.startswith("seconds: ")]
+    stages = dict(part.rsplit(" ", 1) for part in line[len("seconds: "):].split(", "))
+    assert {"solve", "validate", "render", "total"} <= set(stages)  # its own figure
+    traj = read_trajectory(traj_file)
+    plan = frame_plan(traj)
+    with Image.open(gif) as image:
+        assert image.n_frames == len(plan) and image.size == render.SIZE
+    # open(d1) is in the plan: the door is drawn before it and gone after it
+    world = load_world(GLASS / "world.toml")
+    theory = sitcalc.load(GLASS / "glasshouse.sc")
+    present = render.present_obstacles(traj, world, theory)
+    opened = traj.plan.index("open(d1)") + 1
+    assert "d1" in present[opened - 1] and "d1" not in present[opened]
+    assert "d1" not in present[-1]
