@@ -4,7 +4,9 @@
     python benchmarks/factored.py --k 2 4 8 --shape chain --depth 1 --timeout 60
     python benchmarks/factored.py --json > factored.jsonl
 
-One row per (shape, k): the monolithic solve (`sitcalc.solve`, shortest plan) and the factored
+One row per (shape, k), printed as it is measured and written to
+benchmarks/results/factored.json (factored-world.json with --world; results.py): the
+monolithic solve (`sitcalc.solve`, shortest plan) and the factored
 one (`sitcalc.factored.solve_factored`): seconds, ground size (rules; for factored the sum over
 all nodes' clingo programs), plan length, the tree's width and node count. A time-out is a
 row (status TIMEOUT), never hidden. Every factored plan is validated by `evaluate.execute`
@@ -41,6 +43,7 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from gen_glasshouse import SHAPES, write, write_world  # noqa: E402
+from results import record  # noqa: E402
 
 import sitcalc  # noqa: E402
 from sitcalc.factored import solve_factored  # noqa: E402
@@ -170,8 +173,11 @@ def run_rows(args: argparse.Namespace, intro: str, head: str,
                 row = {"shape": shape, "k": k, **measure_row(shape, k, tmp)}
                 rows.append(row)
                 print(json.dumps(row) if args.json else line(row), flush=True)
+    settings = {k: v for k, v in vars(args).items() if k not in {"json", "cache"}}
+    path = record("factored-world" if args.world else "factored", rows, settings)
     if not args.json:
         summary(rows, args.shape)
+        print(f"written to {path}")
     return 0
 
 
