@@ -26,11 +26,8 @@ lm_waste(t) :- idle_end, not acted(t).
 % Required only where the goal is (query(t)): the loop-free test is not affected.
 :- query(t), lm(I), not lm_hit(I,t).
 % The count only where at most lm_max_slack(S) steps are free (t - K <= S): with more, it
-% pruned little and slowed clingo down (gripper 4, 8 free steps at horizon 28: 2.9 s of CPU
-% with the count at every horizon, 0.9 s with S = 4; logistics 5-0 and 6-0 need it at 0-2).
-% Counting the wasted steps rather than the first hits (the same bound) lets clingo
-% propagate: once t - K steps are wasted, every action that would waste one more is ruled
-% out at every other step (miconic s7-0 0.41 s -> 0.05 s of clingo time, logistics 5-0
-% 0.27 s -> 0.07 s; docs/pddl.md).
+% prunes little and slows clingo down. Counting the wasted steps rather than the first hits
+% (the same bound) lets clingo propagate: once t - K steps are wasted, every action that
+% would waste one more is ruled out at every other step (docs/pddl.md).
 :- query(t), lm_count(K), lm_max_slack(S), t - K <= S,
    #count{ T : lm_waste(T), T = 1..t } > t - K.

@@ -458,8 +458,8 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
     t0 = time.perf_counter()
     options = {k: v for k, v in solve_options.items() if k in _FACTORED_OPTIONS}
     # depth 1, 2, ... up to `depth` (deepen=True): the first depth with a plan; a shallower
-    # search is much cheaper where it suffices (the k = 12 chain world: 0.9 s at depth 1,
-    # 83 s at depth 2), and it fails fast where it does not (the glasshouse: 0.3 s)
+    # search is much cheaper where it suffices (the generated chain worlds), and it fails
+    # fast where it does not (the glasshouse needs depth 2)
     depths = list(range(min(1, depth), depth + 1)) if deepen else [depth]
     tried: list[int] = []
     deadline = _deadline(solve_options)

@@ -1,9 +1,9 @@
 """A plain-Python progression interpreter over the checked AST (no clingo).
 
-This module is the reference semantics of `SC-LANGUAGE.md` for ground, finite theories. The
-checker (constraints true in `s0`), the query module (projection and legality) and the
-oracle (`oracle.py`, breadth-first planning) use it, and the differential tests compare it
-with the ASP encoding.
+This module is the reference semantics of the `.sc` language (docs/language.md) for ground,
+finite theories. The checker (constraints true in `s0`), the query module (projection and
+legality) and the oracle (`oracle.py`, breadth-first planning) use it, and the differential
+tests compare it with the ASP encoding.
 
 Representation
 --------------

@@ -2,8 +2,8 @@
 
 The AST, the theory and the results are frozen dataclasses. `@dataclass(frozen=True)`
 writes six methods for each class as source text and compiles each one with `exec`; on
-Python 3.11 that was the larger part of what `cpmp solve` spends importing (92 classes,
-36 ms of a 0.11 s run on the smallest IPC task, `benchmarks/startup.py`). Three of the six
+Python 3.11 that was the larger part of what `cpmp solve` spends importing (92 classes;
+`benchmarks/startup.py` measures it). Three of the six
 need no code of their own: `__eq__`, `__hash__` and `__repr__` do the same for every class,
 over its fields. `@frozen` is `@dataclass(frozen=True, eq=False, repr=False)` with those
 three set to functions made here without `exec` (closures over the fields' names), which

@@ -9,9 +9,9 @@ checked against the grammar text itself). `run` is lark's LALR loop over those t
 the AST builder's methods as lark's callbacks would.
 
 So a parse imports nothing of lark: importing lark and building its parser from its cache cost
-about 45 ms of every `cpmp` run, more than the rest of parsing. lark is still what builds the
-tables (when the cache is missing or stale) and what reports syntax errors (`parse._parse`
-runs lark's own parser on any input `run` cannot take, for its exceptions).
+more of every `cpmp` run than the rest of parsing (`benchmarks/startup.py`). lark is still
+what builds the tables (when the cache is missing or stale) and what reports syntax errors
+(`parse._parse` runs lark's own parser on any input `run` cannot take, for its exceptions).
 """
 
 from __future__ import annotations

@@ -159,7 +159,7 @@ def _parser() -> Lark:
             # the options and lark's version; a bad file is rebuilt): building them is most
             # of the start-up time. Lark logs a failed read or write with a traceback, which
             # is not for users: its logger is quiet meanwhile.
-            import logging  # here: only this fallback needs it (1.4 ms of start-up)
+            import logging  # here: only this fallback needs it (start-up time)
 
             lark_log = logging.getLogger("lark")
             level = lark_log.level

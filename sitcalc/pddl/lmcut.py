@@ -183,9 +183,8 @@ def _landmarks_of(prepared: _Prepared, deadline: float | None) -> Landmarks:
     reachable, goal_atoms = _required(goal, {}, static)
     if not reachable:
         return Landmarks()
-    # both tie-breakings, and the higher value: on the 128 tasks of the two benchmark
-    # suites the least atom won on 25 and lost on 17 (visitall p04 15 against 6, logistics
-    # 6-0 23 against 22; openstacks p04 7 against 11), at 2 ms a run on the IPC suite
+    # both tie-breakings, and the higher value: neither dominates on the benchmark suites
+    # (visitall p04: 15 against 6; openstacks p04: 7 against 11), and a second run is cheap
     value, cuts = _lmcut_cuts(init, goal_atoms, relaxed, deadline)
     if value and (deadline is None or time.perf_counter() < deadline):
         other, other_cuts = _lmcut_cuts(init, goal_atoms, relaxed, deadline, greatest=False)
