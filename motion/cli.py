@@ -3,7 +3,9 @@
     cpmp roadmap WORLD.toml [--theory THEORY.sc] [--json] [--backend fast|pybullet|fcl]
                  [--no-cache] [--efspace CELL] [--facts OUT.lp]
                  [--vertices N] [--seed N] [--planner prm|prmstar|lazyprm] [--no-split]
-                 [--progress]
+                 [--progress | -q]
+
+Each stage is announced on stderr, and the roadmap's build shows bars (`sitcalc.progress`).
 
 Registered through the entry-point group `cpmp.commands` (`roadmap = "motion.cli:register"`).
 Errors are `CpmpError`s (`WorldError`, `MotionError`); the `cpmp` driver prints them and
@@ -20,6 +22,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from sitcalc import progress
+from sitcalc.cli import HELP_FORMAT, examples, expect_file
 from sitcalc.errors import CpmpError, MotionError, WorldError
 
 BACKENDS = ("fast", "pybullet", "fcl")
@@ -59,8 +63,13 @@ def register(subparsers: Any) -> None:
         help="build or load a world's roadmap and extract its motion facts",
         description="Build (or load from the cache) the roadmap of a world, extract regions, "
         "links and transitions (docs/motion-facts.md) and print their statistics.",
+        formatter_class=HELP_FORMAT,
+        epilog=examples(
+            "cpmp roadmap examples/phone/world.toml --theory examples/phone/phone_motion.sc",
+            "cpmp roadmap examples/glasshouse/world.toml --json --facts out/glasshouse.lp",
+        ),
     )
-    p.add_argument("world", metavar="WORLD.toml")
+    p.add_argument("world", metavar="WORLD.toml", help="the world (docs/world.md)")
     p.add_argument("--theory", metavar="THEORY.sc",
                    help="check that the world labels every ground atom of the theory's shared "
                    "fluents")
@@ -79,9 +88,14 @@ def register(subparsers: Any) -> None:
     p.add_argument("--no-split", action="store_true",
                    help="keep edges whose label changes twice (extraction drops them) instead of "
                    "splitting them at the label runs")
-    p.add_argument("--progress", action="store_true", default=None,
-                   help="show progress bars even when stderr is not a terminal")
+    progress.add_progress_options(p)
     p.set_defaults(run=run_roadmap)
+
+
+def _note(text: str) -> None:
+    reporter = progress.current()
+    if reporter is not None:
+        reporter.stage(text)
 
 
 def shared_atoms(theory: Any) -> tuple[str, ...]:
@@ -139,11 +153,14 @@ def run_roadmap(args: argparse.Namespace) -> int:
         pass
     if not Path(args.world).is_file():
         raise WorldError(f"no world file {args.world!r}")
+    expect_file(args.world, "world", "cpmp roadmap WORLD.toml [--theory THEORY.sc]")
+    _note(f"loading {args.world}")
     world = load_world(args.world)
     coverage: dict[str, Any] | None = None
     if args.theory:
         if not Path(args.theory).is_file():
             raise CpmpError(f"{args.theory}: no such file")
+        expect_file(args.theory, "theory", "cpmp roadmap WORLD.toml --theory THEORY.sc")
         import sitcalc
 
         coverage = check_coverage(sitcalc.load(args.theory), world)
@@ -151,14 +168,16 @@ def run_roadmap(args: argparse.Namespace) -> int:
         world, vertices=args.vertices, seed=args.seed, planner=args.planner,
         split=False if args.no_split else None,
     )
+    _note(f"roadmap: {settings.vertices} vertices, from the cache or built")
     roadmap, info = load_or_build(
         world,
         lambda: make_checker(world, args.backend),
         settings,
         backend=args.backend,
         use_cache=not args.no_cache,
-        progress=args.progress,
     )
+    _note(f"roadmap: {roadmap.num_vertices} vertices, {roadmap.num_edges} edges "
+          f"(cache {info.status}); extracting the motion facts")
     seconds: dict[str, float] = {}
     if info.hit:
         seconds["load"] = info.seconds
@@ -175,6 +194,7 @@ def run_roadmap(args: argparse.Namespace) -> int:
     ef_data: dict[str, Any] | None = None
     cell = args.efspace if args.efspace is not None else world.roadmap.efspace
     if cell is not None:
+        _note(f"projecting to EF-Space (cell {cell:g} m)")
         t0 = time.perf_counter()
         ef = project(graph, hand_positions(world, roadmap.vertices), cell)
         ef_extraction = extract(ef.graph, obstacles, world.label_atoms)

@@ -1,15 +1,16 @@
 """`cpmp plan THEORY.sc WORLD.toml`: plan with motion, decode, validate, show.
 
     cpmp plan THEORY.sc WORLD.toml [--goal F] [--max-horizon N] [--min-horizon N]
-              [--timeout S] [--models N] [--json] [--out TRAJ.json] [--render OUT.gif]
-              [--gui] [--backend fast|pybullet|fcl] [--no-cache] [--vertices N]
-              [--factored [--depth N]]
+              [--timeout S] [--models N] [--json] [--out TRAJ.json] [--rate HZ]
+              [--render OUT.gif] [--gui] [--plan-file F] [--backend fast|pybullet|fcl]
+              [--no-cache] [--vertices N] [--factored [--depth N]] [--progress | -q]
 
 Stages: load the theory and the world, build (or load from the cache) the roadmap, extract
 the motion facts, diagnose (invalidated actions, before solving), solve the combination
-T(ATM, BAT) (motion/cpmp.py), decode the plan into a trajectory (motion/localplan.py),
-validate it by replay (motion/validate.py), write it (`--out`), render it (`--render`,
-`--gui`). A plan is reported as found only after it validated.
+T(ATM, BAT) (motion/cpmp.py), decode the plan into a trajectory (motion/localplan.py), time
+it under the robot's limits (motion/timing.py), validate it by replay (motion/validate.py),
+write it (`--out`), render it (`--render`, `--gui`). A plan is reported as found only after
+it validated. Each stage is announced on stderr (`sitcalc.progress`).
 
 Registered through the entry-point group `cpmp.commands` (`plan = "motion.plan_cli:register"`).
 Exit codes as for `cpmp solve`: 0 plan found (and validated), 1 no plan / time-out, 2 any
@@ -26,7 +27,20 @@ import time
 from pathlib import Path
 from typing import Any
 
-from sitcalc.cli import UsageError, add_solve_options, print_result
+from sitcalc import progress
+from sitcalc.cli import (
+    HELP_FORMAT,
+    UsageError,
+    add_solve_options,
+    all_models_result,
+    clingo_options,
+    examples,
+    expect_file,
+    print_result,
+    remove_stale_plan_file,
+    solver_models,
+    write_plan_files,
+)
 from sitcalc.errors import CpmpError, WorldError
 from sitcalc.result import Status
 
@@ -43,18 +57,46 @@ def _count(text: str) -> int:
     return value
 
 
+def _rate(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a rate in Hz, got {text!r}") from None
+    if not value >= 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a rate >= 0 Hz, got {text}")
+    return value
+
+
+USAGE = "cpmp plan THEORY.sc WORLD.toml"
+
+
 def register(subparsers: Any) -> None:
     """Add the `plan` subcommand (entry point of the group `cpmp.commands`)."""
+    from .timing import DEFAULT_RATE
+
     p = subparsers.add_parser(
         "plan",
         help="plan with motion: a validated joint trajectory that achieves the goal",
         description="Combine a theory with a world's roadmap (CPMP), find a shortest plan the "
-        "robot can realize, decode it into a joint trajectory and validate it by replay.",
+        "robot can realize, decode it into a joint trajectory, time it under the robot's "
+        "velocity and acceleration limits and validate it by replay.",
+        formatter_class=HELP_FORMAT,
+        epilog=examples(
+            "cpmp plan examples/phone/phone_motion.sc examples/phone/world.toml "
+            "--out out/phone.json --render out/phone.gif",
+            "cpmp view out/phone.json",
+        ),
     )
-    p.add_argument("theory", metavar="THEORY.sc")
-    p.add_argument("world", metavar="WORLD.toml")
+    p.add_argument("theory", metavar="THEORY.sc", help="the theory (its shared fluents are "
+                   "the world's labels)")
+    p.add_argument("world", metavar="WORLD.toml", help="the world (docs/world.md)")
     add_solve_options(p)
-    p.add_argument("--out", metavar="TRAJ.json", help="write the trajectory (JSON)")
+    p.add_argument("--out", metavar="TRAJ.json",
+                   help="write the timed trajectory (JSON, docs/cpmp.md 'Trajectory file'); "
+                   "the folder is made if needed")
+    p.add_argument("--rate", type=_rate, default=DEFAULT_RATE, metavar="HZ",
+                   help=f"samples a second written with the trajectory (default "
+                   f"{DEFAULT_RATE:g}; 0: waypoint times only)")
     p.add_argument("--render", metavar="OUT.gif", help="render the trajectory to a GIF")
     p.add_argument("--gui", action="store_true", help="play the trajectory in pybullet's window")
     p.add_argument("--backend", choices=BACKENDS, default="fast",
@@ -74,17 +116,19 @@ def register(subparsers: Any) -> None:
     p.set_defaults(run=run_plan)
 
 
-def _tty() -> bool:
-    try:
-        return sys.stderr.isatty()
-    except (AttributeError, ValueError):
-        return False
-
-
 def _note(text: str) -> None:
-    if _tty():
-        sys.stderr.write(f"cpmp plan: {text}\n")
-        sys.stderr.flush()
+    """A stage line on stderr (`sitcalc.progress`: live, plain or none)."""
+    reporter = progress.current()
+    if reporter is not None:
+        reporter.stage(text)
+
+
+def _parent(path: str) -> None:
+    """Make the folder an output file goes to (`--out out/phone.json` on a fresh clone)."""
+    try:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise CpmpError(f"{path}: cannot make its folder: {error.strerror or error}") from None
 
 
 def _factored_module() -> Any:
@@ -100,6 +144,7 @@ def run_plan(args: argparse.Namespace) -> int:
     from .cpmp import diagnose, load_problem, plan
     from .localplan import local_plan
     from .render import render_gif, show_gui
+    from .timing import limits_of, time_parameterize
     from .trajectory import write_trajectory
     from .validate import validate
 
@@ -118,6 +163,9 @@ def run_plan(args: argparse.Namespace) -> int:
         raise CpmpError(f"{args.theory}: no such file")
     if not Path(args.world).is_file():
         raise WorldError(f"no world file {args.world!r}")
+    expect_file(args.theory, "theory", USAGE)
+    expect_file(args.world, "world", USAGE)
+    clingo_args = clingo_options(args)
     try:
         from .quiet import silence_at_exit
 
@@ -130,6 +178,9 @@ def run_plan(args: argparse.Namespace) -> int:
     problem = load_problem(args.theory, args.world, backend=args.backend,
                            use_cache=not args.no_cache, vertices=args.vertices)
     seconds: dict[str, float] = dict(problem.seconds)
+    stats = problem.roadmap_stats()
+    _note(f"roadmap: {stats['vertices']} vertices, {stats['regions']} regions, "
+          f"{stats['transitions']} transitions (cache {stats['cache']}); solving")
     t0 = time.perf_counter()
     diagnostics = diagnose(problem)
     seconds["diagnose"] = time.perf_counter() - t0
@@ -138,11 +189,16 @@ def run_plan(args: argparse.Namespace) -> int:
         sys.stderr.write(f"cpmp plan: note: no transition of the roadmap can realize {names}\n")
 
     def on_step(step: Any) -> None:
-        _note(f"horizon {step.horizon}: {step.result} ({step.solve_seconds:.2f} s)")
+        reporter = progress.current()
+        if reporter is not None:
+            reporter.horizon(step)
 
     options = {"max_horizon": args.max_horizon, "min_horizon": args.min_horizon,
-               "timeout": args.timeout, "models": args.models, "on_step": on_step,
-               "loop_check": not args.no_loop_check, "threads": args.threads}
+               "timeout": args.timeout, "models": solver_models(args.models),
+               "on_step": on_step, "loop_check": not args.no_loop_check,
+               "threads": args.threads}
+    if clingo_args:
+        options["clingo_args"] = clingo_args
     if factored is not None:
         result = factored.plan(problem, args.goal, diagnostics=diagnostics, depth=args.depth,
                                **options)
@@ -166,14 +222,23 @@ def run_plan(args: argparse.Namespace) -> int:
                                     theory_path=args.theory, world_path=args.world)
         seconds["decode"] = time.perf_counter() - t0
         extra["localplan"] = lp_stats.to_json()
+        _note("timing the trajectory under the robot's limits")
+        t0 = time.perf_counter()
+        traj = time_parameterize(traj, limits_of(problem.world), rate=args.rate)
+        seconds["timing"] = time.perf_counter() - t0
         _note("validating the trajectory by replay")
         t0 = time.perf_counter()
         report = validate(traj, problem.theory, problem.world)  # raises ValidationError
         seconds["validate"] = time.perf_counter() - t0
         validation = {"validated": True, "states": report.states,
                       "label_changes": report.label_changes,
-                      "resolution": report.resolution, "backend": report.backend}
+                      "resolution": report.resolution, "backend": report.backend,
+                      "duration": report.duration, "samples": report.samples}
+        if args.plan_file:
+            extra["plan_file"] = write_plan_files(args.plan_file, [list(result.result.plan)],
+                                                  ipc=False)[0]
         if args.out:
+            _note(f"writing {args.out}")
             try:
                 write_trajectory(args.out, traj)
             except OSError as error:
@@ -181,6 +246,7 @@ def run_plan(args: argparse.Namespace) -> int:
             extra["trajectory"] = args.out
         if args.render:
             _note(f"rendering {args.render}")
+            _parent(args.render)
             t0 = time.perf_counter()
             render_gif(traj, problem.world, args.render, theory=problem.theory)
             seconds["render"] = time.perf_counter() - t0
@@ -188,9 +254,11 @@ def run_plan(args: argparse.Namespace) -> int:
         if args.gui:
             show_gui(traj, problem.world, theory=problem.theory)
     extra["validation"] = validation
+    if result.status is not Status.PLAN_FOUND and args.plan_file:
+        remove_stale_plan_file(args.plan_file)
     seconds["total"] = time.perf_counter() - t_start
     extra["seconds"] = {k: round(v, 4) for k, v in seconds.items()}
-    code = print_result(result.result, args, extra)
+    code = print_result(all_models_result(result.result, args.models), args, extra)
     if not args.json:
         _print_text(result, extra)
     return code
@@ -208,6 +276,9 @@ def _print_text(result: Any, extra: dict[str, Any]) -> None:
         v = extra["validation"]
         out.write("validated: " + ("yes" if v.get("validated") else f"no ({v.get('reason')})")
                   + "\n")
+        if v.get("duration") is not None:
+            out.write(f"duration: {v['duration']:.2f} s (timed under the robot's limits, at "
+                      "rest at each waypoint)\n")
     if extra.get("trajectory"):
         out.write(f"trajectory: {extra['trajectory']}\n")
     if extra.get("render"):

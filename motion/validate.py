@@ -27,6 +27,12 @@ Which situation the robot is in: the waypoints of step k (1-based) move the robo
 label change is the moment the action happens, so states of step k from the change on are in
 `s(k)`. Step 0 (the start) is in `s0`; moves tagged `len(plan) + 1` are in `s(n)`.
 
+A timed trajectory (motion/timing.py) is checked in time too (`check_timing`): the
+waypoint times start at 0 and never go back, the limits it was timed under are within the
+world's (`motion.timing.limits_of`), no segment is faster than the world's limits allow, and
+every sample lies on its segment, within the velocity and acceleration limits, with
+velocities that integrate to its positions, and every waypoint is a sample at rest.
+
 A failure raises `sitcalc.errors.ValidationError` naming the plan step, the action, the
 waypoint index and what went wrong; success returns a `ValidationReport`.
 """
@@ -46,6 +52,7 @@ from sitcalc.theory import Theory
 from .collision import interpolate, make_checker
 from .geometry import LabelFunctions
 from .roadmap import start_configuration
+from .timing import Limits, minimum_duration
 from .trajectory import Trajectory
 from .world import World
 
@@ -72,6 +79,8 @@ class ValidationReport:
     seconds: float
     resolution: float
     backend: str
+    duration: float | None = None  # seconds, when the trajectory is timed
+    samples: int = 0  # samples checked, when it is timed
 
 
 # --------------------------------------------------------------------------- pybullet replay
@@ -396,6 +405,10 @@ class _Validator:
                 screen.close()
         self.compare_transitions()
         self.compare_recorded_labels(replay)
+        if traj.timing is not None:
+            from .timing import limits_of
+
+            check_timing(traj, limits_of(self.world))
         final = sit.states[-1]
         from sitcalc.evaluate import goal_holds
 
@@ -409,6 +422,8 @@ class _Validator:
             seconds=time.perf_counter() - began,
             resolution=self.resolution,
             backend=self.backend,
+            duration=None if traj.timing is None else traj.timing.duration,
+            samples=0 if traj.timing is None else len(traj.timing.samples),
         )
 
     def finish_steps(
@@ -638,6 +653,134 @@ class _Validator:
                     index,
                     f"the recorded labels {_atoms(set(rec))} are not the replay's {_atoms(atoms)}",
                 )
+
+
+# --------------------------------------------------------------------------- timing
+
+TIME_TOLERANCE = 1e-6  # seconds
+PATH_TOLERANCE = 1e-6  # radians: a sample's distance from its segment
+LIMIT_TOLERANCE = 1e-6  # relative
+
+
+def _fail_timing(traj: Trajectory, index: int, message: str) -> ValidationError:
+    w = traj.waypoints[index]
+    plan = traj.plan
+    head = (
+        f"plan step {w.step} ({plan[w.step - 1]})" if 1 <= w.step <= len(plan) else f"step {w.step}"
+    )
+    return ValidationError(f"{head}, waypoint {index}: timing: {message}")
+
+
+def check_timing(traj: Trajectory, limits: Limits) -> int:
+    """Check a timed trajectory against the world's `limits` (see the module docstring);
+    the number of samples checked. Raises `ValidationError`."""
+    timing = traj.timing
+    assert timing is not None
+    times = np.asarray(timing.times, dtype=float)
+    q = np.array([w.q for w in traj.waypoints], dtype=float)
+    if len(times) != len(q):
+        raise ValidationError(f"timing: {len(times)} waypoint times for {len(q)} waypoints")
+    if len(times) == 0:
+        return 0
+    if abs(times[0]) > TIME_TOLERANCE:
+        raise _fail_timing(traj, 0, f"the first waypoint is at {times[0]:g} s, not at 0")
+    if abs(timing.duration - times[-1]) > TIME_TOLERANCE:
+        raise ValidationError(
+            f"timing: the duration {timing.duration:g} s is not the last "
+            f"waypoint's time {times[-1]:g} s"
+        )
+    vmax = np.asarray(limits.velocity, dtype=float)
+    amax = np.asarray(limits.acceleration, dtype=float)
+    used = timing.limits
+    for name, mine, world in (
+        ("velocity", used.velocity, vmax),
+        ("acceleration", used.acceleration, amax),
+    ):
+        if len(mine) != len(world) or np.any(np.asarray(mine) > world * (1 + LIMIT_TOLERANCE)):
+            raise ValidationError(
+                f"timing: the trajectory was timed with the {name} limits "
+                f"{list(mine)}, beyond the world's {world.tolist()}"
+            )
+    for k in range(len(q) - 1):
+        span = times[k + 1] - times[k]
+        if span < -TIME_TOLERANCE:
+            raise _fail_timing(
+                traj, k + 1, f"time goes back from {times[k]:g} s to {times[k + 1]:g} s"
+            )
+        least = minimum_duration(q[k + 1] - q[k], limits)
+        if span < least * (1 - LIMIT_TOLERANCE) - TIME_TOLERANCE:
+            raise _fail_timing(
+                traj,
+                k + 1,
+                f"the segment from waypoint {k} takes {span:.4g} s, "
+                f"but the limits need at least {least:.4g} s",
+            )
+    samples = timing.samples
+    if not samples:
+        return 0
+    at_rest = set()
+    previous = None
+    for n, sample in enumerate(samples):
+        t = sample.t
+        sq, sv, sa = (np.asarray(x, dtype=float) for x in (sample.q, sample.qd, sample.qdd))
+        where = f"timing: sample {n} (t = {t:g} s)"
+        if sq.shape != q[0].shape or sv.shape != sq.shape or sa.shape != sq.shape:
+            raise ValidationError(
+                f"{where}: {len(sample.q)} joint values, the trajectory has {q.shape[1]}"
+            )
+        if t < -TIME_TOLERANCE or t > times[-1] + TIME_TOLERANCE:
+            raise ValidationError(f"{where}: outside the trajectory's 0 .. {times[-1]:g} s")
+        if previous is not None and t < previous.t - TIME_TOLERANCE:
+            raise ValidationError(f"{where}: time goes back from {previous.t:g} s")
+        if np.any(np.abs(sv) > vmax * (1 + LIMIT_TOLERANCE) + 1e-9):
+            raise ValidationError(
+                f"{where}: velocity {sv.tolist()} beyond the limits {vmax.tolist()}"
+            )
+        if np.any(np.abs(sa) > amax * (1 + LIMIT_TOLERANCE) + 1e-9):
+            raise ValidationError(
+                f"{where}: acceleration {sa.tolist()} beyond the limits {amax.tolist()}"
+            )
+        # the segment it is on: the last waypoint at or before t whose segment reaches t
+        k = int(np.searchsorted(times, t + TIME_TOLERANCE, side="right")) - 1
+        k = min(max(k, 0), len(q) - 1)
+        # (or the one before, for a sample a rounding before waypoint k's time)
+        off = min(
+            _distance_to_segment(sq, q[j], q[min(j + 1, len(q) - 1)]) for j in {max(k - 1, 0), k}
+        )
+        if off > PATH_TOLERANCE:
+            raise ValidationError(
+                f"{where}: {off:.3g} rad off the path between waypoints "
+                f"{k} and {min(k + 1, len(q) - 1)}"
+            )
+        for j in np.flatnonzero(np.abs(times - t) <= TIME_TOLERANCE).tolist():
+            if np.max(np.abs(sq - q[j])) <= PATH_TOLERANCE and not np.any(np.abs(sv) > 1e-6):
+                at_rest.add(j)
+        if previous is not None:
+            dt = t - previous.t
+            moved = sq - np.asarray(previous.q)
+            mean = dt * (sv + np.asarray(previous.qd)) / 2
+            slack = amax * dt * dt + PATH_TOLERANCE
+            if np.any(np.abs(moved - mean) > slack):
+                raise ValidationError(
+                    f"{where}: the positions do not follow the velocities "
+                    f"(moved {moved.tolist()} in {dt:g} s)"
+                )
+        previous = sample
+    missing = sorted(set(range(len(q))) - at_rest)
+    if missing:
+        raise _fail_timing(
+            traj,
+            missing[0],
+            "no sample at rest at the waypoint (every waypoint is a corner of the path)",
+        )
+    return len(samples)
+
+
+def _distance_to_segment(x: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    d = b - a
+    length = float(d @ d)
+    s = 0.0 if length == 0 else min(max(float((x - a) @ d) / length, 0.0), 1.0)
+    return float(np.max(np.abs(x - (a + s * d))))
 
 
 def validate(

@@ -186,6 +186,18 @@ class RoadmapSettings:
 
 
 @frozen
+class JointLimits:
+    """`[limits]`: per joint (configuration order) the largest speed (rad/s, m/s for a
+    prismatic joint), acceleration (per s²) and jerk (per s³) of a timed trajectory
+    (motion/timing.py); None where the world gives none. Not part of the content key: they
+    change no roadmap."""
+
+    velocity: tuple[float, ...] | None = None
+    acceleration: tuple[float, ...] | None = None
+    jerk: tuple[float, ...] | None = None
+
+
+@frozen
 class World:
     file: str
     robot: Robot
@@ -194,6 +206,7 @@ class World:
     labels: tuple[Label, ...]
     roadmap: RoadmapSettings
     name: str = ""
+    limits: JointLimits = field(default_factory=JointLimits)
 
     @property
     def static_obstacles(self) -> tuple[Obstacle, ...]:
@@ -996,7 +1009,20 @@ def _roadmap(source: _Source) -> RoadmapSettings:
     return RoadmapSettings(planner, vertices, seed, resolution, neighbours, efspace)
 
 
-_TOP_KEYS = ("robot", "obstacle", "object", "label", "roadmap", "name", "description")
+def _limits(source: _Source, dof: int) -> JointLimits:
+    data = _subtable(source, "limits", False)
+    if data is None:
+        return JointLimits()
+    table = _Table(source, ("limits",), data, "[limits]")
+    values = {
+        key: table.numbers(key, dof, positive=True, scalar_ok=True) if table.has(key) else None
+        for key in ("velocity", "acceleration", "jerk")
+    }
+    table.finish()
+    return JointLimits(**values)
+
+
+_TOP_KEYS = ("robot", "obstacle", "object", "label", "roadmap", "limits", "name", "description")
 
 
 def load_world(path: str | Path) -> World:
@@ -1018,4 +1044,5 @@ def load_world(path: str | Path) -> World:
     objects = _objects(source, names)
     labels = _labels(source, objects)
     roadmap = _roadmap(source)
-    return World(str(path), robot, obstacles, objects, labels, roadmap, name)
+    limits = _limits(source, robot.dof)
+    return World(str(path), robot, obstacles, objects, labels, roadmap, name, limits)

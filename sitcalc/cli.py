@@ -7,6 +7,10 @@ entry point names `register(subparsers)`, which adds a subparser and sets `run=f
 
 Exit codes: 0 plan found / query answered, 1 no plan (any other status), 2 any error in the
 input or the command (message on stderr, no traceback).
+
+Progress (stage lines, horizons, bars) goes to stderr, never stdout: live on a terminal,
+plain lines otherwise, none with `--quiet` (`sitcalc.progress`). Options after a `--` go to
+clingo, as `--clingo-opt` does (`solve` and `plan`).
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import errno
 import gc
 import json
 import os
+import re
 import signal
 import sys
 import threading
@@ -26,6 +31,7 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+from . import progress
 from .errors import CheckErrors, CpmpError, SourceError, check_readable
 from .result import QueryAnswer, Result, Stats, Status
 
@@ -63,6 +69,20 @@ def _at_least_one(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError("expected a number >= 1")
     return value
+
+
+def _models(text: str) -> int:
+    """`--models N`: N >= 1 plans, or 0 for all (as clingo's `--models 0`)."""
+    return _positive_int(text)
+
+
+# `--models 0`: every plan of the shortest length (clingo's own 0; the solver takes a count)
+ALL_MODELS = 2**31 - 1
+
+
+def solver_models(models: int) -> int:
+    """The count the solver is asked for: `ALL_MODELS` for 0."""
+    return ALL_MODELS if models == 0 else models
 
 
 def _seconds(text: str) -> float:
@@ -132,6 +152,76 @@ def _check_readable(paths: Sequence[str]) -> None:
         check_readable(path, "PDDL file" if path.lower().endswith(".pddl") else "theory file")
 
 
+# --------------------------------------------------------------------------- which file is which
+
+_KIND_NAMES = {
+    "theory": "a theory (.sc)",
+    "world": "a world file (.toml)",
+    "domain": "a PDDL domain",
+    "problem": "a PDDL problem",
+    "pddl": "a PDDL file",
+    "trajectory": "a trajectory (.json)",
+}
+_PDDL_DEFINE = re.compile(r"\(\s*define\s*\(\s*(domain|problem)\b", re.IGNORECASE)
+
+
+def file_kind(path: str) -> str | None:
+    """What a command-line file is, by its name (and for PDDL by its `(define (domain|problem`):
+    "theory", "world", "domain", "problem", "pddl" (undecided), "trajectory" or None."""
+    lower = str(path).lower()
+    if lower.endswith(".sc"):
+        return "theory"
+    if lower.endswith(".toml"):
+        return "world"
+    if lower.endswith(".json"):
+        return "trajectory"
+    if not lower.endswith(".pddl"):
+        return None
+    try:
+        with open(path, encoding="utf-8", errors="replace") as handle:
+            head = handle.read(1 << 16)
+    except OSError:
+        return "pddl"
+    text = "\n".join(line.split(";", 1)[0] for line in head.splitlines())
+    found = _PDDL_DEFINE.search(text)
+    return found.group(1).lower() if found else "pddl"
+
+
+def expect_file(path: str, expected: str, usage: str) -> None:
+    """A `UsageError` when `path` is plainly another kind of file than `expected` (a world
+    where a theory belongs: arguments in the wrong order); `usage` shows the right call."""
+    kind = file_kind(path)
+    if kind is None or kind == expected or (kind == "pddl" and expected in ("domain", "problem")):
+        return
+    if expected == "pddl" and kind in ("domain", "problem"):
+        return
+    raise UsageError(f"{path}: {_KIND_NAMES[kind]} was given where {_KIND_NAMES[expected]} is "
+                     f"expected: {usage}")
+
+
+def check_theory_files(paths: Sequence[str], command: str) -> None:
+    """The files of `check`, `compile` and `solve`: THEORY.sc, or DOMAIN.pddl PROBLEM.pddl."""
+    kinds = [file_kind(p) for p in paths]
+    usage = f"cpmp {command} THEORY.sc | cpmp {command} DOMAIN.pddl PROBLEM.pddl"
+    if "world" in kinds:
+        world = paths[kinds.index("world")]
+        raise UsageError(f"{world}: a world file (.toml) was given where a theory is expected: "
+                         f"{usage} (a theory with a world: cpmp plan THEORY.sc WORLD.toml)")
+    if "trajectory" in kinds:
+        traj = paths[kinds.index("trajectory")]
+        raise UsageError(f"{traj}: a trajectory (.json) was given where a theory is expected: "
+                         f"{usage} (cpmp view TRAJ.json shows a trajectory)")
+    if len(paths) == 2:
+        if kinds == ["problem", "domain"]:
+            raise UsageError(f"{paths[0]}: the PDDL problem was given before its domain "
+                             f"{paths[1]}: cpmp {command} DOMAIN.pddl PROBLEM.pddl")
+        if "theory" in kinds:
+            raise UsageError(f"{paths[kinds.index('theory')]}: a theory (.sc) is one file: "
+                             f"{usage}")
+        expect_file(paths[0], "domain", f"cpmp {command} DOMAIN.pddl PROBLEM.pddl")
+        expect_file(paths[1], "problem", f"cpmp {command} DOMAIN.pddl PROBLEM.pddl")
+
+
 _LONGEST_ALARM = 10.0**8  # seconds: beyond this (or `inf`) the timer is not set at all
 
 
@@ -199,8 +289,9 @@ def _solve_options(args: argparse.Namespace) -> dict[str, Any]:
         "max_horizon": args.max_horizon,
         "min_horizon": args.min_horizon,
         "timeout": args.timeout,
-        "models": args.models,
+        "models": solver_models(args.models),
         "threads": args.threads,
+        "clingo_args": clingo_options(args),
     }
 
 
@@ -211,6 +302,10 @@ def add_solve_options(parser: argparse.ArgumentParser, pddl: bool = False) -> No
     """The options shared by `solve`, `plan` and the REPL's planner (`pddl`: `solve`, whose
     PDDL search has its own default horizon, `_resolve_max_horizon`)."""
     parser.add_argument("--goal", metavar="FORMULA", help="replace the file's goals")
+    parser.add_argument("--plan-file", metavar="FILE",
+                        help="write the plan alone to FILE, one action a line (PDDL: IPC "
+                             "syntax with a '; cost = N (unit cost)' line, as Fast Downward's "
+                             "sas_plan; with --models N > 1 FILE.1 .. FILE.N)")
     if pddl:
         parser.add_argument("--max-horizon", type=_positive_int, default=None, metavar="N",
                             help=f"the longest plan looked for (default "
@@ -218,17 +313,65 @@ def add_solve_options(parser: argparse.ArgumentParser, pddl: bool = False) -> No
                                  "or --models: 200)")
     else:
         parser.add_argument("--max-horizon", type=_positive_int, default=DEFAULT_MAX_HORIZON,
-                            metavar="N")
+                            metavar="N",
+                            help=f"the longest plan looked for (default {DEFAULT_MAX_HORIZON})")
     parser.add_argument("--min-horizon", type=_positive_int, default=0, metavar="N",
                         help="plans at least this long (PDDL: also every horizon in turn)")
     parser.add_argument("--timeout", type=_seconds, default=None, metavar="S",
                         help="wall-clock seconds for the whole solve")
-    parser.add_argument("--models", type=_at_least_one, default=1, metavar="N",
-                        help="several different plans of the shortest length")
+    parser.add_argument("--models", type=_models, default=1, metavar="N",
+                        help="N different plans of the shortest length; 0: all of them "
+                             "(default 1)")
     parser.add_argument("--threads", type=_threads, default=1, metavar="N",
                         help="clingo solver threads: N > 1 runs a portfolio of N "
                              "configurations, the first answer wins (default 1)")
+    parser.add_argument("--clingo-opt", action="append", default=[], metavar="OPT",
+                        dest="clingo_opt",
+                        help="pass OPT to clingo, e.g. --clingo-opt=--configuration=crafty "
+                             "(repeat for more; all words after a '--' go to clingo too)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    progress.add_progress_options(parser)
+
+
+# clingo options cpmp sets itself: the solver's models, enumeration and projection
+_OWN_CLINGO = ("-n", "--models", "-e", "--enum-mode", "--project", "--opt-mode")
+
+
+def clingo_options(args: argparse.Namespace) -> list[str]:
+    """The `--clingo-opt` values and the words after `--`; cpmp's own are refused."""
+    options = list(getattr(args, "clingo_opt", None) or [])
+    for option in options:
+        name = option.split("=", 1)[0]
+        if name in _OWN_CLINGO or (name.startswith("-n") and name[2:].isdigit()):
+            own = "--models" if name in ("-n", "--models") or name.startswith("-n") else name
+            hint = " (use cpmp's --models N)" if own == "--models" else ""
+            raise UsageError(f"clingo option {option!r}: cpmp sets {own} itself{hint}")
+        if not option.startswith("-"):
+            raise UsageError(f"clingo option {option!r} is not an option (clingo options "
+                             "start with '-'; files are not passed)")
+    return options
+
+
+def write_plan_files(path: str, plans: Sequence[Sequence[str]], ipc: bool) -> list[str]:
+    """Write each plan to `path` (one plan) or `path.1 .. path.N` (several), one action a
+    line; IPC plans end with Fast Downward's `; cost = N (unit cost)`. The files written."""
+    names = [path] if len(plans) == 1 else [f"{path}.{k}" for k in range(1, len(plans) + 1)]
+    for name, plan in zip(names, plans, strict=True):
+        lines = [*plan, f"; cost = {len(plan)} (unit cost)"] if ipc else list(plan)
+        target = Path(name)
+        try:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_text("".join(f"{line}\n" for line in lines), encoding="utf-8")
+        except OSError as error:
+            raise CpmpError(f"{name}: cannot write the plan: {error.strerror or error}") from None
+    return names
+
+
+def remove_stale_plan_file(path: str) -> None:
+    """No plan: a plan file of an earlier run must not pass for this run's (Fast Downward's
+    driver deletes its plan files before a search too)."""
+    with contextlib.suppress(FileNotFoundError, IsADirectoryError):
+        Path(path).unlink()
 
 
 def _threads(text: str) -> int:
@@ -252,6 +395,18 @@ def print_result(result: Result, args: argparse.Namespace, extra: dict[str, Any]
         if extra:
             data.update(extra)
         _print_json(data)
+    elif getattr(args, "plan_format", "sc") == "ipc":
+        # the plan only, as the IPC planners print it; the rest goes to stderr
+        out = sys.stdout
+        if result.status is not Status.PLAN_FOUND:
+            why = f": {result.reason}" if result.reason else ""
+            sys.stderr.write(f"cpmp: {result.status.value}{why}\n")
+        for number, plan in enumerate(plans, start=1):
+            if len(plans) > 1:
+                out.write(f"; plan {number}\n")
+            for action in plan:
+                out.write(f"{action}\n")
+        out.flush()
     else:
         out = sys.stdout
         out.write(f"status: {result.status.value}\n")
@@ -272,6 +427,7 @@ def print_result(result: Result, args: argparse.Namespace, extra: dict[str, Any]
 
 def run_check(args: argparse.Namespace) -> int:
     _check_readable(args.files)
+    check_theory_files(args.files, "check")
     theory = _load_theory(args.files)
     if args.json:
         _print_json({
@@ -292,6 +448,7 @@ def run_compile(args: argparse.Namespace) -> int:
     from . import compile_text
 
     _check_readable(args.files)
+    check_theory_files(args.files, "compile")
     theory = _load_theory(args.files, goal_given=args.goal is not None)
     text = compile_text(theory, args.goal)
     if args.output:
@@ -327,8 +484,12 @@ def run_solve(args: argparse.Namespace) -> int:
 
     started = time.perf_counter()
     _check_readable(args.files)
+    check_theory_files(args.files, "solve")
     _resolve_max_horizon(args)
     options = _solve_options(args)
+    reporter = progress.current()
+    if reporter is not None and reporter.enabled and not args.factored:
+        options["on_step"] = reporter.horizon
     theory = _load_timed(args.files, args.timeout, started, noops=args.min_horizon == 0,
                          goal_given=args.goal is not None)
     if theory is None:
@@ -353,7 +514,7 @@ def run_solve(args: argparse.Namespace) -> int:
         with _stage(args.files[0], "solving (factored)"):
             result = solve_factored(theory, goal, depth=args.depth,
                                     max_horizon=args.max_horizon, timeout=args.timeout,
-                                    threads=args.threads)
+                                    threads=args.threads, clingo_args=options["clingo_args"])
     elif len(args.files) == 2 and goal is None:
         from . import pddl
 
@@ -374,13 +535,31 @@ def run_solve(args: argparse.Namespace) -> int:
         result = dataclasses.replace(result, reason=f"{result.reason} (the default "
                                      f"--max-horizon {args.max_horizon}: raise it to look "
                                      "further)")
+    result = all_models_result(result, args.models)
+    if args.plan_file:
+        plans = [list(formatter(p)) if formatter else list(p) for p in result.plans]
+        if result.status is Status.PLAN_FOUND and plans:
+            write_plan_files(args.plan_file, plans, ipc=len(args.files) == 2)
+        else:
+            remove_stale_plan_file(args.plan_file)
     return print_result(result, args, formatter=formatter)
+
+
+def all_models_result(result: Result, models: int) -> Result:
+    """With `--models 0`, say "all" where the solver's stats and reason show its count."""
+    if models != 0:
+        return result
+    extra = tuple((k, 0 if k == "models_requested" else v) for k, v in result.stats.extra)
+    reason = result.reason.replace(f" of {ALL_MODELS} plans", " plans (all were asked for)")
+    return dataclasses.replace(result, stats=dataclasses.replace(result.stats, extra=extra),
+                               reason=reason)
 
 
 def run_query(args: argparse.Namespace) -> int:
     from . import query
 
     _check_readable([args.theory])
+    expect_file(args.theory, "theory", "cpmp query THEORY.sc QUERY")
     with _stage(args.theory, "reading and checking the theory"):
         theory = _load_theory([args.theory])
     with _stage("the query", "answering the query"):
@@ -404,6 +583,7 @@ def run_translate(args: argparse.Namespace) -> int:
     from . import pddl
 
     _check_readable([args.domain, args.problem])
+    check_theory_files([args.domain, args.problem], "translate")
     text = pddl.translate(args.domain, args.problem)
     if args.output:
         Path(args.output).write_text(text, encoding="utf-8")
@@ -415,33 +595,71 @@ def run_translate(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------- parser
 
 
+def examples(*lines: str) -> str:
+    """The epilog every subcommand's help ends with: `examples:` and the command lines."""
+    return "examples:\n" + "\n".join(f"  {line}" for line in lines)
+
+
+class HelpFormat(argparse.HelpFormatter):
+    """Descriptions wrapped as usual; the examples that end every help kept line by line."""
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        if text.startswith("examples:"):
+            return "".join(indent + line for line in text.splitlines(keepends=True))
+        return super()._fill_text(text, width, indent)
+
+
+HELP_FORMAT = HelpFormat
+
+
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The `cpmp` parser. With `command` (the word after `cpmp`), only the plugin of that
     name is loaded, and none for a built-in command: importing every plugin (the motion
     layer's among them) cost a fifth of a second on every call. Help and unknown commands
     load them all."""
-    parser = _Parser(prog="cpmp", description=__doc__.split("\n\n")[0])
+    parser = _Parser(prog="cpmp", description=__doc__.split("\n\n")[0],
+                     formatter_class=HELP_FORMAT,
+                     epilog=examples("cpmp solve examples/phone/phone.sc",
+                                     "cpmp plan examples/phone/phone_motion.sc "
+                                     "examples/phone/world.toml --out out/phone.json",
+                                     "cpmp COMMAND --help"))
     from . import __version__
 
     parser.add_argument("--version", action="version", version=f"cpmp {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    files_help = "THEORY.sc, or DOMAIN.pddl PROBLEM.pddl"
 
-    p = sub.add_parser("check", help="parse and check a theory")
-    p.add_argument("files", nargs="+", metavar="FILE", help="THEORY.sc | DOMAIN.pddl PROBLEM.pddl")
-    p.add_argument("--json", action="store_true")
+    p = sub.add_parser("check", help="parse and check a theory", formatter_class=HELP_FORMAT,
+                       description="Parse and check a theory (or a PDDL task); errors are "
+                                   "printed as file:line:column.",
+                       epilog=examples("cpmp check examples/phone/phone.sc"))
+    p.add_argument("files", nargs="+", metavar="FILE", help=files_help)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run_check)
 
-    p = sub.add_parser("compile", help="print the theory compiled to ASP")
-    p.add_argument("files", nargs="+", metavar="FILE", help="THEORY.sc | DOMAIN.pddl PROBLEM.pddl")
-    p.add_argument("--goal", metavar="FORMULA")
-    p.add_argument("-o", "--output", metavar="OUT.lp")
+    p = sub.add_parser("compile", help="print the theory compiled to ASP",
+                       formatter_class=HELP_FORMAT,
+                       description="Print the theory compiled to ASP (the parts base, step(t), "
+                                   "check(t); docs/asp.md).",
+                       epilog=examples("cpmp compile examples/phone/phone.sc -o out/phone.lp"))
+    p.add_argument("files", nargs="+", metavar="FILE", help=files_help)
+    p.add_argument("--goal", metavar="FORMULA", help="replace the file's goals")
+    p.add_argument("-o", "--output", metavar="OUT.lp", help="write to OUT.lp, not stdout")
     p.set_defaults(run=run_compile)
 
-    p = sub.add_parser("solve", help="find a shortest plan")
-    p.add_argument("files", nargs="+", metavar="FILE", help="THEORY.sc | DOMAIN.pddl PROBLEM.pddl")
+    p = sub.add_parser("solve", help="find a shortest plan", formatter_class=HELP_FORMAT,
+                       description="Find a shortest plan of a theory's goals (or of a PDDL "
+                                   "task), horizon by horizon.",
+                       epilog=examples("cpmp solve examples/phone/phone.sc",
+                                       "cpmp solve examples/phone/phone.sc --models 0 --json",
+                                       "cpmp solve DOMAIN.pddl PROBLEM.pddl --plan-file sas_plan",
+                                       "cpmp solve examples/phone/phone.sc -- "
+                                       "--configuration=crafty"))
+    p.add_argument("files", nargs="+", metavar="FILE", help=files_help)
     add_solve_options(p, pddl=True)
     p.add_argument("--plan-format", choices=("sc", "ipc"), default="sc",
-                   help="print plans as .sc terms or as IPC '(move a b)' lines")
+                   help="sc: status, horizon and the plan as .sc terms (default); ipc: only the "
+                        "plan, as IPC '(move a b)' lines")
     p.add_argument("--factored", action="store_true",
                    help="FactoredPlan over a tree decomposition (plans may be longer)")
     p.add_argument("--depth", type=_at_least_one, default=2, metavar="N",
@@ -450,17 +668,28 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
                    help="PDDL: no LM-cut landmark constraints (docs/pddl.md)")
     p.set_defaults(run=run_solve)
 
-    p = sub.add_parser("query", help="projection, legality or planning query")
-    p.add_argument("theory", metavar="THEORY.sc")
+    p = sub.add_parser("query", help="projection, legality or planning query",
+                       formatter_class=HELP_FORMAT,
+                       description="Answer a projection (holds), legality (legal) or planning "
+                                   "(a goal) query against a theory.",
+                       epilog=examples("cpmp query examples/phone/phone.sc "
+                                       "'legal(do([push(num_a)], s0))'",
+                                       "cpmp query examples/phone/phone.sc "
+                                       "'holds(pressed(num_a), do([push(num_a)], s0))'"))
+    p.add_argument("theory", metavar="THEORY.sc", help="the theory file")
     p.add_argument("query", metavar="QUERY",
                    help="'holds(PHI, do([...], s0))' | 'legal(do([...], s0))' | a goal")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(run=run_query)
 
-    p = sub.add_parser("translate", help="translate PDDL into a .sc theory")
-    p.add_argument("domain", metavar="DOMAIN.pddl")
-    p.add_argument("problem", metavar="PROBLEM.pddl")
-    p.add_argument("-o", "--output", metavar="OUT.sc")
+    p = sub.add_parser("translate", help="translate PDDL into a .sc theory",
+                       formatter_class=HELP_FORMAT,
+                       description="Translate a PDDL domain and problem into a readable .sc "
+                                   "theory (docs/pddl.md).",
+                       epilog=examples("cpmp translate DOMAIN.pddl PROBLEM.pddl -o out/task.sc"))
+    p.add_argument("domain", metavar="DOMAIN.pddl", help="the PDDL domain file")
+    p.add_argument("problem", metavar="PROBLEM.pddl", help="the PDDL problem file")
+    p.add_argument("-o", "--output", metavar="OUT.sc", help="write to OUT.sc, not stdout")
     p.set_defaults(run=run_translate)
 
     if command in sub.choices:  # a built-in command: no plugin is read
@@ -532,7 +761,17 @@ def _batch_gc() -> None:
     gc.set_threshold(GC_YOUNG, older, oldest)
 
 
+def split_clingo_words(argv: list[str]) -> tuple[list[str], list[str]]:
+    """`cpmp solve T.sc -- --configuration=crafty`: the words before the first `--`, and the
+    words after it (clingo's options)."""
+    if "--" not in argv:
+        return argv, []
+    at = argv.index("--")
+    return argv[:at], argv[at + 1:]
+
+
 def _main(argv: list[str]) -> int:
+    argv, clingo_words = split_clingo_words(argv)
     wants_json = "--json" in argv
     try:
         try:
@@ -541,7 +780,14 @@ def _main(argv: list[str]) -> int:
             if not getattr(args, "run", None):
                 parser.print_help(sys.stderr)
                 return EXIT_ERROR
-            return int(args.run(args))
+            if clingo_words:
+                if not hasattr(args, "clingo_opt"):
+                    raise UsageError(f"cpmp {args.command}: the words after '--' are options "
+                                     "for clingo, which only solve and plan take")
+                args.clingo_opt = [*args.clingo_opt, *clingo_words]
+            reporter = progress.Reporter(args.command, progress.mode_of(args))
+            with progress.activate(reporter):
+                return int(args.run(args))
         except BrokenPipeError:
             raise
         except CpmpError as error:

@@ -20,6 +20,8 @@ from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
+from . import progress
+from .cli import HELP_FORMAT, examples, expect_file
 from .errors import CpmpError
 from .factored import HEURISTICS, partition
 
@@ -44,11 +46,20 @@ def run_partition(args: argparse.Namespace) -> int:
     for path in [args.theory] + ([args.world] if args.world else []):
         if not Path(path).is_file():
             raise PartitionUsageError(f"{path}: no such file")
+    usage = "cpmp partition THEORY.sc [WORLD.toml]"
+    expect_file(args.theory, "theory", usage)
+    if args.world:
+        expect_file(args.world, "world", usage)
     partition_world = _world_partitioner() if args.world else None
+    reporter = progress.current()
+    note = reporter.stage if reporter is not None else (lambda text: None)
+    note(f"reading and checking {args.theory}")
     theory = load(args.theory)
     if partition_world is not None:
+        note(f"the motion facts of {args.world} (building or loading its roadmap)")
         part = partition_world(theory, args.world, heuristic=args.heuristic, goal=args.goal)
     else:
+        note(f"tree decomposition ({args.heuristic})")
         part = partition(theory, heuristic=args.heuristic, goal=args.goal)
     if args.json:
         sys.stdout.write(json.dumps(part.to_json()) + "\n")
@@ -59,12 +70,20 @@ def run_partition(args: argparse.Namespace) -> int:
 
 def register(subparsers: Any) -> None:
     p = subparsers.add_parser("partition",
-                              help="partition a theory into a tree (PartitionKBtoTree)")
-    p.add_argument("theory", metavar="THEORY.sc")
+                              help="partition a theory into a tree (PartitionKBtoTree)",
+                              description="Partition a theory into a tree of sub-theories "
+                              "(PartitionKBtoTree, docs/factored.md): each node's fluents and "
+                              "local actions, the fluents shared on each edge, the width.",
+                              formatter_class=HELP_FORMAT,
+                              epilog=examples("cpmp partition examples/glasshouse/glasshouse.sc",
+                                              "cpmp partition examples/glasshouse/glasshouse.sc "
+                                              "examples/glasshouse/world.toml --json"))
+    p.add_argument("theory", metavar="THEORY.sc", help="the theory file")
     p.add_argument("world", nargs="?", metavar="WORLD.toml", default=None,
                    help="a world: partition BAT' with its regions and transitions")
     p.add_argument("--heuristic", choices=HEURISTICS, default="min-fill",
                    help="tree decomposition heuristic (default min-fill)")
     p.add_argument("--goal", metavar="FORMULA", help="replace the file's goals")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    progress.add_progress_options(p)
     p.set_defaults(run=run_partition)

@@ -120,9 +120,15 @@ def error_json(proc: subprocess.CompletedProcess[str]) -> dict[str, Any]:
 # --------------------------------------------------------------------------- cpmp solve
 
 
+def progress_only(stderr: str, command: str = "solve") -> bool:
+    """stderr holds progress lines (sitcalc.progress: plain lines off a terminal) and nothing
+    else."""
+    return all(line.startswith(f"cpmp {command}: ") for line in stderr.splitlines())
+
+
 def test_solve_json_has_exactly_the_documented_keys(lights: Path) -> None:
     proc = cpmp("solve", lights, "--json")
-    assert proc.returncode == 0 and proc.stderr == ""
+    assert proc.returncode == 0 and progress_only(proc.stderr), proc.stderr
     data = json.loads(proc.stdout)
     assert set(data) == {"status", "horizon", "plan", "stats"}
     assert data["status"] == "PLAN_FOUND" and data["horizon"] == 2
@@ -178,7 +184,7 @@ def test_solve_models_gives_plans_whenever_several_are_asked_for(lights: Path) -
 
 def test_solve_text_mode_prints_status_horizon_and_one_action_a_line(lights: Path) -> None:
     proc = cpmp("solve", lights)
-    assert proc.returncode == 0 and proc.stderr == ""
+    assert proc.returncode == 0 and progress_only(proc.stderr), proc.stderr
     lines = proc.stdout.splitlines()
     assert lines[:2] == ["status: PLAN_FOUND", "horizon: 2"]
     assert sorted(lines[2:]) == ["toggle(l1)", "toggle(l2)"]
@@ -277,7 +283,7 @@ def test_closed_pipe_is_quiet(tmp_path: Path) -> None:
     proc = subprocess.run(["bash", "-o", "pipefail", "-c", shell], capture_output=True,
                           text=True, timeout=60)
     assert proc.stdout == "status: PLAN_FOUND\n"
-    assert proc.stderr == ""
+    assert progress_only(proc.stderr), proc.stderr
     assert proc.returncode in (0, 141)
 
 
@@ -322,7 +328,7 @@ def test_empty_theory_plans_the_empty_plan(tmp_path: Path) -> None:
     (["--min-horizon", "-3"], "min-horizon"),
     (["--min-horizon", "99999999999"], "min-horizon"),
     (["--min-horizon", "5", "--max-horizon", "2"], "min-horizon"),
-    (["--models", "0"], "models"),
+    (["--models", "-1"], "models"),
     (["--models", "99999999999"], "models"),
     (["--timeout", "0"], "timeout"),
     (["--timeout", "-1"], "timeout"),
