@@ -327,8 +327,9 @@ def add_solve_options(parser: argparse.ArgumentParser, pddl: bool = False) -> No
                              "configurations, the first answer wins (default 1)")
     parser.add_argument("--clingo-opt", action="append", default=[], metavar="OPT",
                         dest="clingo_opt",
-                        help="pass OPT to clingo, e.g. --clingo-opt=--configuration=crafty "
-                             "(repeat for more; all words after a '--' go to clingo too)")
+                        help="pass OPT to clingo, written with '=': "
+                             "--clingo-opt=--configuration=crafty (repeat for more; all words "
+                             "after a '--' go to clingo too)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     progress.add_progress_options(parser)
 
@@ -499,14 +500,17 @@ def run_solve(args: argparse.Namespace) -> int:
     if args.goal is not None:
         with _stage("--goal", "reading the goal"):
             goal = parse_goal(theory, args.goal)
-    formatter = None
-    if args.plan_format == "ipc":
-        if len(args.files) != 2:
-            raise UsageError("--plan-format ipc needs a PDDL domain and problem")
+    formatter = ipc = None
+    if args.plan_format == "ipc" and len(args.files) != 2:
+        raise UsageError("--plan-format ipc needs a PDDL domain and problem")
+    if len(args.files) == 2:
         from . import pddl
 
-        def formatter(plan: tuple[str, ...]) -> list[str]:
+        def ipc(plan: tuple[str, ...]) -> list[str]:
             return list(pddl.plan_to_ipc(plan, theory))
+
+        if args.plan_format == "ipc":
+            formatter = ipc
 
     if args.factored:
         from .factored import solve_factored
@@ -537,7 +541,7 @@ def run_solve(args: argparse.Namespace) -> int:
                                      "further)")
     result = all_models_result(result, args.models)
     if args.plan_file:
-        plans = [list(formatter(p)) if formatter else list(p) for p in result.plans]
+        plans = [list(ipc(p)) if ipc else list(p) for p in result.plans]
         if result.status is Status.PLAN_FOUND and plans:
             write_plan_files(args.plan_file, plans, ipc=len(args.files) == 2)
         else:
@@ -617,7 +621,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     name is loaded, and none for a built-in command: importing every plugin (the motion
     layer's among them) cost a fifth of a second on every call. Help and unknown commands
     load them all."""
-    parser = _Parser(prog="cpmp", description=__doc__.split("\n\n")[0],
+    parser = _Parser(prog="cpmp", description="Situation Calculus planning with clingo, joined "
+                     "to sampling-based motion planning (CPMP).",
                      formatter_class=HELP_FORMAT,
                      epilog=examples("cpmp solve examples/phone/phone.sc",
                                      "cpmp plan examples/phone/phone_motion.sc "

@@ -1057,10 +1057,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def register(subparsers: Any) -> None:
     """Add `cpmp repl` (the `cpmp.commands` entry point names this function)."""
+    from .cli import HELP_FORMAT, examples
+
     parser = subparsers.add_parser(
         "repl", help="interactive session: queries, statements and :commands",
         description="An interactive session over the sitcalc engine. :help lists the "
-                    "commands.")
+                    "commands.", formatter_class=HELP_FORMAT,
+        epilog=examples("cpmp repl examples/phone/phone.sc",
+                        "cpmp repl examples/glasshouse/glasshouse.sc "
+                        "examples/glasshouse/world.toml"))
     add_arguments(parser)
     parser.set_defaults(run=run)
 

@@ -281,3 +281,202 @@ def test_a_builtin_command_run_as_the_process_collects_garbage_less_often(
     done = subprocess.run([sys.executable, "-c", probe, str(lights)], capture_output=True,
                           text=True, timeout=60)
     assert done.stdout.split()[-3:] == [str(cli.GC_YOUNG), "True", "0"], done
+
+
+# --------------------------------------------------------------------------- the neighbours'
+# conventions (issue 26): plan files, --models 0, clingo options, swapped arguments, help
+
+FERRY = Path(__file__).resolve().parent / "pddl" / "ferry"
+CPMP = [sys.executable, "-m", "sitcalc"]
+
+
+def cpmp(*argv: object, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    """`cpmp ARGV` as a user runs it: its own process, stdout and stderr to pipes (not a
+    terminal)."""
+    return subprocess.run([*CPMP, *map(str, argv)], capture_output=True, text=True,
+                          timeout=300, cwd=cwd)
+
+
+def test_plan_format_ipc_prints_the_plan_and_nothing_else() -> None:
+    proc = cpmp("solve", FERRY / "domain.pddl", FERRY / "p1.pddl", "--plan-format", "ipc")
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert lines and all(line.startswith("(") and line.endswith(")") for line in lines), lines
+    assert "status:" not in proc.stdout and "horizon:" not in proc.stdout
+
+
+def test_plan_format_ipc_without_a_plan_says_why_on_stderr(tmp_path: Path) -> None:
+    proc = cpmp("solve", FERRY / "domain.pddl", FERRY / "p1.pddl", "--plan-format", "ipc",
+                "--max-horizon", "1", "-q")
+    assert proc.returncode == 1
+    assert proc.stdout == ""
+    assert "NO_PLAN_WITHIN_HORIZON" in proc.stderr
+
+
+def test_plan_file_holds_only_the_ipc_plan_as_fast_downward_writes_it(tmp_path: Path) -> None:
+    plan = tmp_path / "deep" / "sas_plan"
+    proc = cpmp("solve", FERRY / "domain.pddl", FERRY / "p1.pddl", "--plan-file", plan)
+    assert proc.returncode == 0, proc.stderr
+    lines = plan.read_text().splitlines()
+    actions = [line for line in lines if not line.startswith(";")]
+    assert lines[-1] == f"; cost = {len(actions)} (unit cost)"
+    assert all(a.startswith("(") and a.endswith(")") for a in actions)
+    # the same plan as stdout shows in .sc syntax, one action a line
+    shown = proc.stdout.splitlines()[2:]
+    assert len(shown) == len(actions)
+    # a later run without a plan leaves no stale plan file behind
+    again = cpmp("solve", FERRY / "domain.pddl", FERRY / "p1.pddl", "--plan-file", plan,
+                 "--max-horizon", "1")
+    assert again.returncode == 1
+    assert not plan.exists()
+
+
+def test_plan_file_of_a_theory_and_of_several_models(lights: Path, tmp_path: Path,
+                                                     capsys) -> None:
+    one = tmp_path / "plan.txt"
+    code, out, err = run(["solve", str(lights), "--plan-file", str(one), "-q"], capsys)
+    assert code == 0, err
+    assert sorted(one.read_text().splitlines()) == ["toggle(l1)", "toggle(l2)"]
+    code, out, err = run(["solve", str(lights), "--models", "2", "--plan-file", str(one), "-q"],
+                         capsys)
+    assert code == 0, err
+    plans = {tuple(Path(f"{one}.{k}").read_text().splitlines()) for k in (1, 2)}
+    assert plans == {("toggle(l1)", "toggle(l2)"), ("toggle(l2)", "toggle(l1)")}
+
+
+def test_models_0_gives_every_shortest_plan(tmp_path: Path, capsys) -> None:
+    path = tmp_path / "three.sc"
+    path.write_text("sort light = {a, b, c}.\nfluent on(light).\naction toggle(light).\n"
+                    "toggle(L) causes on(L) if ~on(L).\ngoal on(a) & on(b) & on(c).\n")
+    code, out, err = run(["solve", str(path), "--models", "0", "--json", "-q"], capsys)
+    assert code == 0, err
+    data = json.loads(out)
+    assert len({tuple(p) for p in data["plans"]}) == 6  # 3! orders
+    assert data["stats"]["models_requested"] == 0
+
+
+def test_clingo_options_pass_through_and_bad_ones_are_errors(lights: Path, capsys) -> None:
+    code, out, err = run(["solve", str(lights), "--clingo-opt=--configuration=crafty",
+                          "--clingo-opt=--seed=3", "-q"], capsys)
+    assert code == 0, err
+    code, out, err = run(["solve", str(lights), "-q", "--", "--configuration=jumpy"], capsys)
+    assert code == 0, err
+    assert out.startswith("status: PLAN_FOUND")
+    code, out, err = run(["solve", str(lights), "-q", "--", "--no-such-option"], capsys)
+    assert code == 2 and "clingo rejected" in err and "no-such-option" in err
+    code, out, err = run(["solve", str(lights), "--clingo-opt=-n0"], capsys)
+    assert code == 2 and "--models" in err
+    code, out, err = run(["check", str(lights), "--", "--configuration=crafty"], capsys)
+    assert code == 2 and "only solve and plan" in err
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["plan", "examples/phone/world.toml", "examples/phone/phone_motion.sc"],
+     "world.toml: a world file (.toml) was given where a theory (.sc) is expected: "
+     "cpmp plan THEORY.sc WORLD.toml"),
+    (["plan", "examples/phone/phone_motion.sc", "examples/phone/phone.sc"],
+     "phone.sc: a theory (.sc) was given where a world file (.toml) is expected"),
+    (["solve", "examples/phone/world.toml"],
+     "world.toml: a world file (.toml) was given where a theory is expected"),
+    (["solve", "tests/pddl/ferry/p1.pddl", "tests/pddl/ferry/domain.pddl"],
+     "p1.pddl: the PDDL problem was given before its domain"),
+    (["check", "examples/phone/phone.sc", "examples/phone/world.toml"],
+     "world.toml: a world file (.toml) was given where a theory is expected"),
+    (["roadmap", "examples/phone/phone.sc"],
+     "phone.sc: a theory (.sc) was given where a world file (.toml) is expected"),
+    (["partition", "examples/glasshouse/world.toml"],
+     "world.toml: a world file (.toml) was given where a theory (.sc) is expected"),
+    (["query", "examples/phone/world.toml", "legal(do([], s0))"],
+     "world.toml: a world file (.toml) was given where a theory (.sc) is expected"),
+])
+def test_swapped_arguments_say_which_file_is_which(argv: list[str], words: str,
+                                                   capsys) -> None:
+    root = Path(__file__).resolve().parent.parent
+    argv = [str(root / a) if a.startswith(("examples/", "tests/")) else a for a in argv]
+    code, out, err = run(argv, capsys)
+    assert code == 2
+    assert words in err, err
+    assert "unexpected character" not in err
+
+
+def _help(command: str | None) -> str:
+    proc = cpmp(*([command] if command else []), "--help")
+    assert proc.returncode == 0, proc.stderr
+    return proc.stdout
+
+
+def _commands() -> list[str]:
+    """The commands `cpmp --help` lists (four spaces in, under COMMAND)."""
+    return [line.split()[0] for line in _help(None).splitlines()
+            if line.startswith("    ") and not line.startswith("     ")]
+
+
+def test_every_command_is_listed_with_the_plugins() -> None:
+    assert {"check", "compile", "solve", "query", "translate", "plan", "roadmap",
+            "partition", "view", "repl"} <= set(_commands())
+
+
+@pytest.mark.parametrize("command", ["check", "compile", "solve", "query", "translate",
+                                     "plan", "roadmap", "partition", "view", "repl"])
+def test_every_option_has_a_description_and_the_help_ends_with_an_example(command: str) -> None:
+    text = _help(command)
+    # each entry of the argument lists: a line starting with two spaces and the name; its
+    # description on the same line after two spaces or on the next, more indented line
+    lines = text.splitlines()
+    sections = False
+    undescribed = []
+    for k, line in enumerate(lines):
+        if line.endswith(":") and not line.startswith(" "):
+            sections = line in ("positional arguments:", "options:")
+            continue
+        if not sections or not line.startswith("  ") or line.startswith("   "):
+            continue
+        entry = line.strip()
+        has_text = "  " in entry  # name, two spaces, description
+        follows = k + 1 < len(lines) and lines[k + 1].startswith(" " * 6)
+        if not (has_text or follows):
+            undescribed.append(entry)
+    assert not undescribed, f"cpmp {command}: options without a description: {undescribed}"
+    tail = text.rstrip().splitlines()
+    at = max(i for i, line in enumerate(tail) if line == "examples:")
+    examples = tail[at + 1:]
+    assert examples and examples[0].startswith(f"  cpmp {command} "), tail
+    assert all(line.startswith("  cpmp ") for line in examples), tail
+
+
+# --------------------------------------------------------------------------- progress
+
+
+def test_progress_lines_go_to_stderr_when_it_is_redirected(lights: Path, tmp_path: Path) -> None:
+    out, err = tmp_path / "out.txt", tmp_path / "err.txt"
+    with out.open("w") as stdout, err.open("w") as stderr:  # files, as `> out 2> err`
+        code = subprocess.run([*CPMP, "solve", str(lights)], stdout=stdout, stderr=stderr,
+                              timeout=120).returncode
+    assert code == 0
+    assert out.read_text().splitlines()[0] == "status: PLAN_FOUND"  # stdout: the result only
+    lines = err.read_text().splitlines()
+    assert lines == [f"cpmp solve: horizon {h}: {r} ({lines[h].rsplit('(', 1)[1]}"
+                     for h, r in enumerate(["UNSAT", "UNSAT", "SAT"])], lines
+
+
+def test_quiet_silences_progress_and_progress_is_accepted_everywhere(lights: Path,
+                                                                   capsys) -> None:
+    code, out, err = run(["solve", str(lights), "--quiet"], capsys)
+    assert code == 0 and err == ""
+    code, out, err = run(["solve", str(lights), "-q", "--json"], capsys)
+    assert code == 0 and err == ""
+    code, out, err = run(["solve", str(lights), "--progress", "--quiet"], capsys)
+    assert code == 2 and "not allowed with" in err
+    for command in ("solve", "plan", "roadmap", "partition"):
+        text = _help(command)
+        assert "--progress" in text and "-q, --quiet" in text, command
+
+
+def test_partition_announces_its_stages(capsys) -> None:
+    root = Path(__file__).resolve().parent.parent
+    code, out, err = run(["partition", str(root / "examples/glasshouse/glasshouse.sc")], capsys)
+    assert code == 0, err
+    assert err.splitlines()[0].startswith("cpmp partition: reading and checking ")
+    code, out, err = run(["partition", "-q", str(root / "examples/glasshouse/glasshouse.sc")],
+                         capsys)
+    assert code == 0 and err == ""
