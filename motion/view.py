@@ -75,8 +75,10 @@ def _resolve(path: str, traj_file: Path, what: str, option: str) -> Path:
     for candidate in candidates:
         if candidate.is_file():
             return candidate
-    raise CpmpError(f"{traj_file}: the {what} it names, {path!r}, is not found (relative to the "
-                    f"working directory or to the trajectory); give {option}")
+    raise CpmpError(
+        f"{traj_file}: the {what} it names, {path!r}, is not found (relative to the "
+        f"working directory or to the trajectory); give {option}"
+    )
 
 
 class ViewModel:
@@ -91,8 +93,10 @@ class ViewModel:
         if not traj.waypoints:
             raise CpmpError("the trajectory has no waypoints")
         if len(traj.waypoints[0].q) != world.robot.dof:
-            raise CpmpError(f"the trajectory has {len(traj.waypoints[0].q)} joints, the world's "
-                            f"robot {world.robot.dof}")
+            raise CpmpError(
+                f"the trajectory has {len(traj.waypoints[0].q)} joints, the world's "
+                f"robot {world.robot.dof}"
+            )
         labeled = frozenset(shared_atoms(theory)) & frozenset(world.label_atoms)
         self.sit = situations(theory, world, traj.plan, labeled)
         self.n = len(traj.plan)
@@ -144,14 +148,16 @@ class ViewModel:
                 else:
                     t = None
                     point = q[i + 1] if at_end else q[i] + u * (q[i + 1] - q[i])
-                frames.append(Frame(
-                    q=tuple(float(x) for x in point),
-                    step=end.step,
-                    situation=sits[i + 1] if at_end else inside,
-                    t=None if t is None else float(t),
-                    segment=i + 1,
-                    waypoint=i + 1 if at_end else None,
-                ))
+                frames.append(
+                    Frame(
+                        q=tuple(float(x) for x in point),
+                        step=end.step,
+                        situation=sits[i + 1] if at_end else inside,
+                        t=None if t is None else float(t),
+                        segment=i + 1,
+                        waypoint=i + 1 if at_end else None,
+                    )
+                )
         for k in range(done_step + 1, self.n + 1):  # steps without motion at the end
             frames.append(self._hold(frames[-1], k))
         return frames
@@ -183,8 +189,9 @@ class ViewModel:
     def lit(self, index: int) -> frozenset[str]:
         """The objects a `hand_near` label that holds refers to."""
         atoms = self.holding(index)
-        return frozenset(la.object for la in self.world.labels
-                         if la.kind == "hand_near" and la.atom in atoms)
+        return frozenset(
+            la.object for la in self.world.labels if la.kind == "hand_near" and la.atom in atoms
+        )
 
     def caption(self, index: int) -> str:
         """The frame's caption (Markdown): the step and its action, where in time, what
@@ -235,8 +242,9 @@ class _Sampler:
         return np.array([np.interp(t, self.t, self.q[:, j]) for j in range(self.q.shape[1])])
 
 
-def load_model(traj_path: str | Path, world_path: str | None = None,
-               theory_path: str | None = None) -> ViewModel:
+def load_model(
+    traj_path: str | Path, world_path: str | None = None, theory_path: str | None = None
+) -> ViewModel:
     """Read the trajectory, its world and theory, and make the model."""
     import sitcalc
 
@@ -245,10 +253,16 @@ def load_model(traj_path: str | Path, world_path: str | None = None,
 
     traj_file = Path(traj_path)
     traj = read_trajectory(traj_file)
-    world_file = Path(world_path) if world_path else _resolve(traj.world, traj_file, "world",
-                                                             "--world WORLD.toml")
-    theory_file = Path(theory_path) if theory_path else _resolve(traj.theory, traj_file,
-                                                                "theory", "--theory THEORY.sc")
+    world_file = (
+        Path(world_path)
+        if world_path
+        else _resolve(traj.world, traj_file, "world", "--world WORLD.toml")
+    )
+    theory_file = (
+        Path(theory_path)
+        if theory_path
+        else _resolve(traj.theory, traj_file, "theory", "--theory THEORY.sc")
+    )
     if not theory_file.is_file():
         raise CpmpError(f"{theory_file}: no such file")
     world = load_world(world_file)
@@ -266,9 +280,14 @@ def _wxyz(rot: Any) -> tuple[float, float, float, float]:
     return (w, x, y, z)
 
 
-def _mesh(kind: str, size: Sequence[float] = (0, 0, 0), radius: float = 0.0,
-          length: float = 0.0, mesh: str | None = None,
-          scale: Sequence[float] = (1, 1, 1)) -> tuple[Any, Any]:
+def _mesh(
+    kind: str,
+    size: Sequence[float] = (0, 0, 0),
+    radius: float = 0.0,
+    length: float = 0.0,
+    mesh: str | None = None,
+    scale: Sequence[float] = (1, 1, 1),
+) -> tuple[Any, Any]:
     """Vertices and faces of a solid centred on its frame (URDF conventions)."""
     import numpy as np
     import trimesh
@@ -348,47 +367,83 @@ class Viewer:
         scene.configure_environment_map(None)
         scene.configure_default_lights(False)
         scene.add_light_ambient("/light/ambient", intensity=0.8)
-        scene.add_light_directional("/light/sun", intensity=2.0,
-                                    position=(position[0], position[1], position[2] + 2.0))
+        scene.add_light_directional(
+            "/light/sun", intensity=2.0, position=(position[0], position[1], position[2] + 2.0)
+        )
 
         self.movable: dict[str, Any] = {}
         for index, obstacle in enumerate(world.obstacles):
             shape = obstacle.shape
-            vertices, faces = _mesh(shape.kind, shape.size, shape.radius, shape.length,
-                                    shape.mesh, shape.scale)
+            vertices, faces = _mesh(
+                shape.kind, shape.size, shape.radius, shape.length, shape.mesh, shape.scale
+            )
             tf = transform(obstacle.pose.xyz, obstacle.pose.rpy)
-            color = MOVABLE_COLOR if obstacle.movable else (
-                FLOOR_COLOR if obstacle.name == "floor" else STATIC_COLOR)
+            color = (
+                MOVABLE_COLOR
+                if obstacle.movable
+                else (FLOOR_COLOR if obstacle.name == "floor" else STATIC_COLOR)
+            )
             handle = scene.add_mesh_simple(
-                f"/world/obstacle_{index}", vertices, faces, color=color,
-                position=tuple(tf[:3, 3]), wxyz=_wxyz(tf[:3, :3]), flat_shading=True)
+                f"/world/obstacle_{index}",
+                vertices,
+                faces,
+                color=color,
+                position=tuple(tf[:3, 3]),
+                wxyz=_wxyz(tf[:3, :3]),
+                flat_shading=True,
+            )
             if obstacle.movable:
                 self.movable[obstacle.name] = handle
-                scene.add_label(f"/world/obstacle_{index}_label", obstacle.name,
-                                position=tuple(tf[:3, 3]), anchor="bottom-center")
+                scene.add_label(
+                    f"/world/obstacle_{index}_label",
+                    obstacle.name,
+                    position=tuple(tf[:3, 3]),
+                    anchor="bottom-center",
+                )
         self.objects: dict[str, tuple[Any, Any]] = {}
         for index, obj in enumerate(world.objects):
             vertices, faces = _mesh("box", obj.size)
             tf = transform(obj.pose.xyz, obj.pose.rpy)
             kwargs = dict(position=tuple(tf[:3, 3]), wxyz=_wxyz(tf[:3, :3]), flat_shading=True)
-            plain = scene.add_mesh_simple(f"/world/object_{index}", vertices, faces,
-                                          color=OBJECT_COLOR, **kwargs)
-            lit = scene.add_mesh_simple(f"/world/object_{index}_lit", vertices, faces,
-                                        color=LIT_COLOR, visible=False, **kwargs)
+            plain = scene.add_mesh_simple(
+                f"/world/object_{index}", vertices, faces, color=OBJECT_COLOR, **kwargs
+            )
+            lit = scene.add_mesh_simple(
+                f"/world/object_{index}_lit",
+                vertices,
+                faces,
+                color=LIT_COLOR,
+                visible=False,
+                **kwargs,
+            )
             self.objects[obj.name] = (plain, lit)
             above = np.asarray(obj.pose.xyz) + np.asarray(obj.normal) * 0.04
-            scene.add_label(f"/world/object_{index}_label", obj.name, position=tuple(above),
-                            anchor="bottom-center")
+            scene.add_label(
+                f"/world/object_{index}_label",
+                obj.name,
+                position=tuple(above),
+                anchor="bottom-center",
+            )
         for index, label in enumerate(world.labels):
             if label.kind != "hand_in" or label.region_min is None or label.region_max is None:
                 continue
             low, high = np.asarray(label.region_min), np.asarray(label.region_max)
             vertices, faces = _mesh("box", high - low)
-            scene.add_mesh_simple(f"/world/region_{index}", vertices, faces,
-                                  color=REGION_COLOR, opacity=0.12,
-                                  position=tuple((low + high) / 2), side="double")
-            scene.add_label(f"/world/region_{index}_label", label.atom,
-                            position=tuple((low + high) / 2), anchor="center-center")
+            scene.add_mesh_simple(
+                f"/world/region_{index}",
+                vertices,
+                faces,
+                color=REGION_COLOR,
+                opacity=0.12,
+                position=tuple((low + high) / 2),
+                side="double",
+            )
+            scene.add_label(
+                f"/world/region_{index}_label",
+                label.atom,
+                position=tuple((low + high) / 2),
+                anchor="center-center",
+            )
 
         self.kin = Kinematics(world.robot)
         robot_model = self.kin.model
@@ -398,19 +453,25 @@ class Viewer:
             frame = scene.add_frame(f"/robot/link{link + 1}", show_axes=False)
             self.links.append(frame)
             for g, geom in enumerate(robot_model.link_geoms(link)):
-                vertices, faces = _mesh(geom.kind, geom.size, geom.radius, geom.length,
-                                        geom.mesh, geom.scale)
+                vertices, faces = _mesh(
+                    geom.kind, geom.size, geom.radius, geom.length, geom.mesh, geom.scale
+                )
                 tf = transform(geom.xyz, geom.rpy)
                 scene.add_mesh_simple(
-                    f"/robot/link{link + 1}/geom{g}", vertices, faces,
+                    f"/robot/link{link + 1}/geom{g}",
+                    vertices,
+                    faces,
                     color=HAND_COLOR if link in hand else ROBOT_COLOR,
-                    position=tuple(tf[:3, 3]), wxyz=_wxyz(tf[:3, :3]))
+                    position=tuple(tf[:3, 3]),
+                    wxyz=_wxyz(tf[:3, :3]),
+                )
 
         gui = server.gui
         n = model.n
         self.caption = gui.add_markdown(model.caption(0))
-        self.frame_slider = gui.add_slider("frame", min=0, max=max(len(model.frames) - 1, 1),
-                                           step=1, initial_value=0)
+        self.frame_slider = gui.add_slider(
+            "frame", min=0, max=max(len(model.frames) - 1, 1), step=1, initial_value=0
+        )
         self.step_slider = gui.add_slider("step", min=0, max=max(n, 1), step=1, initial_value=0)
         self.play = gui.add_checkbox("play", False)
         self.speed = gui.add_slider("speed", min=0.25, max=4.0, step=0.25, initial_value=1.0)
@@ -533,24 +594,45 @@ def register(subparsers: Any) -> None:
         "timeline over the frames and the plan's steps, and the current step's caption. Open "
         "the address it prints in a browser; Ctrl-C stops it.",
         formatter_class=HELP_FORMAT,
-        epilog=examples("cpmp view out/phone.json",
-                        "cpmp view out/glasshouse.json --step 3 --port 8081"),
+        epilog=examples(
+            "cpmp view out/phone.json", "cpmp view out/glasshouse.json --step 3 --port 8081"
+        ),
     )
     p.add_argument("trajectory", metavar="TRAJ.json", help="a trajectory (cpmp plan --out)")
-    p.add_argument("--world", metavar="WORLD.toml",
-                   help="the world (default: the one the trajectory names)")
-    p.add_argument("--theory", metavar="THEORY.sc",
-                   help="the theory (default: the one the trajectory names)")
-    p.add_argument("--host", default="127.0.0.1",
-                   help="the address to serve on (default 127.0.0.1, this machine only)")
-    p.add_argument("--port", type=_port, default=8080,
-                   help="the port to serve on (default 8080; the next free one if taken)")
-    p.add_argument("--step", type=_step, default=0, metavar="K",
-                   help="show plan step K first (default 0, the start)")
-    p.add_argument("--seconds", type=_positive, default=None, metavar="S",
-                   help="stop after S seconds (default: serve until Ctrl-C)")
-    p.add_argument("--open", action="store_true",
-                   help="open the address in the default web browser")
+    p.add_argument(
+        "--world", metavar="WORLD.toml", help="the world (default: the one the trajectory names)"
+    )
+    p.add_argument(
+        "--theory", metavar="THEORY.sc", help="the theory (default: the one the trajectory names)"
+    )
+    p.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="the address to serve on (default 127.0.0.1, this machine only)",
+    )
+    p.add_argument(
+        "--port",
+        type=_port,
+        default=8080,
+        help="the port to serve on (default 8080; the next free one if taken)",
+    )
+    p.add_argument(
+        "--step",
+        type=_step,
+        default=0,
+        metavar="K",
+        help="show plan step K first (default 0, the start)",
+    )
+    p.add_argument(
+        "--seconds",
+        type=_positive,
+        default=None,
+        metavar="S",
+        help="stop after S seconds (default: serve until Ctrl-C)",
+    )
+    p.add_argument(
+        "--open", action="store_true", help="open the address in the default web browser"
+    )
     p.set_defaults(run=run_view)
 
 
@@ -568,16 +650,19 @@ def run_view(args: argparse.Namespace) -> int:
     try:
         import viser  # noqa: F401
     except ImportError:
-        raise CpmpError("cpmp view needs viser: pip install viser (or the project's 'view' "
-                        "extra)") from None
+        raise CpmpError(
+            "cpmp view needs viser: pip install viser (or the project's 'view' extra)"
+        ) from None
     model = load_model(args.trajectory, args.world, args.theory)
     if args.step > model.n:
         raise CpmpError(f"--step {args.step}: the plan has {model.n} steps")
     viewer = Viewer(model, args.host, args.port)
     try:
         viewer.show(model.first_frame[args.step])
-        sys.stdout.write(f"cpmp view: {viewer.url}  ({len(model.frames)} frames, "
-                         f"{model.n} steps; Ctrl-C stops)\n")
+        sys.stdout.write(
+            f"cpmp view: {viewer.url}  ({len(model.frames)} frames, "
+            f"{model.n} steps; Ctrl-C stops)\n"
+        )
         sys.stdout.flush()
         if args.open:
             import webbrowser

@@ -260,3 +260,84 @@ def test_trajectory_files_round_trip_through_validation(
     traj = trajectory(["press(b1)"], [(START, 0), (AT_B1, 1)], [(1, 0, 1)])
     write_trajectory(tmp_path / "t.json", traj)
     assert validate(read_trajectory(tmp_path / "t.json"), theory, world).label_changes == 1
+
+
+# --------------------------------------------------------------------------- timing
+# (motion/timing.py, validate.check_timing)
+
+
+def timed_press_and_release(world: World, rate: float = 100.0) -> Trajectory:
+    from motion.timing import limits_of, time_parameterize
+
+    traj = trajectory(
+        ["press(b1)", "release(b1)"],
+        [(START, 0), (HALFWAY, 1), (AT_B1, 1), (HALFWAY, 2), (START, 2)],
+        [(1, 1, 2), (2, 2, 3)],
+    )
+    return time_parameterize(traj, limits_of(world), rate=rate)
+
+
+def test_a_timed_trajectory_validates_in_time(theory: sitcalc.Theory, world: World) -> None:
+    timed = timed_press_and_release(world)
+    report = validate(timed, theory, world)
+    assert report.duration == timed.timing.duration > 0
+    assert report.samples == len(timed.timing.samples) > 10
+
+
+def test_rejects_a_trajectory_faster_than_the_limits(theory: sitcalc.Theory, world: World) -> None:
+    from dataclasses import replace
+
+    timed = timed_press_and_release(world, rate=0)
+    hurried = replace(
+        timed,
+        timing=replace(
+            timed.timing,
+            times=tuple(t / 2 for t in timed.timing.times),
+            duration=timed.timing.duration / 2,
+        ),
+    )
+    message = rejected(hurried, theory, world)
+    assert "plan step 1 (press(b1)), waypoint 1: timing" in message
+    assert "the limits need at least" in message
+
+
+def test_rejects_samples_off_the_path_or_beyond_the_limits(
+    theory: sitcalc.Theory, world: World
+) -> None:
+    from dataclasses import replace
+
+    timed = timed_press_and_release(world)
+    samples = list(timed.timing.samples)
+    k = len(samples) // 3
+    s = samples[k]
+    off = replace(s, q=(s.q[0] + 0.2, *s.q[1:]))
+    fast = replace(s, qd=(s.qd[0], 50.0, s.qd[2]))
+    for wrong, words in ((off, "off the path"), (fast, "velocity")):
+        bad = replace(
+            timed, timing=replace(timed.timing, samples=(*samples[:k], wrong, *samples[k + 1 :]))
+        )
+        message = rejected(bad, theory, world)
+        assert f"timing: sample {k}" in message and words in message, message
+    # a waypoint that is not a sample at rest: the corner would be cut
+    missing = replace(
+        timed,
+        timing=replace(
+            timed.timing,
+            samples=tuple(x for x in samples if abs(x.t - timed.timing.times[2]) > 1e-9),
+        ),
+    )
+    assert "no sample at rest" in rejected(missing, theory, world)
+
+
+def test_rejects_a_trajectory_timed_with_looser_limits_than_the_world(
+    theory: sitcalc.Theory, world: World
+) -> None:
+    from dataclasses import replace
+
+    from motion.timing import limits_of, time_parameterize
+
+    loose = limits_of(world)
+    loose = replace(loose, velocity=tuple(v * 3 for v in loose.velocity))
+    traj = timed_press_and_release(world)
+    message = rejected(time_parameterize(replace(traj, timing=None), loose), theory, world)
+    assert "timed with the velocity limits" in message
