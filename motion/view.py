@@ -43,7 +43,7 @@ ROBOT_COLOR = (240, 130, 20)
 HAND_COLOR = (200, 60, 20)
 STATIC_COLOR = (170, 170, 180)
 FLOOR_COLOR = (215, 215, 220)
-MOVABLE_COLOR = (140, 85, 40)
+MOVABLE_COLOR = (40, 170, 170)  # teal: apart from the robot's orange and the objects
 OBJECT_COLOR = (60, 110, 220)
 LIT_COLOR = (40, 200, 80)
 REGION_COLOR = (120, 120, 255)
@@ -310,6 +310,35 @@ def _mesh(
     return np.asarray(solid.vertices, dtype=float), np.asarray(solid.faces)
 
 
+def _box_edges(low: Any, high: Any) -> Any:
+    """The 12 edges (12, 2, 3) of the axis-aligned box `[low, high]`."""
+    import itertools
+
+    import numpy as np
+
+    corners = {
+        c: np.where(np.array(c, dtype=bool), high, low) for c in itertools.product((0, 1), repeat=3)
+    }
+    edges = [
+        (a, b)
+        for a in corners
+        for b in corners
+        if a < b and sum(x != y for x, y in zip(a, b, strict=True)) == 1
+    ]
+    return np.array([[corners[a], corners[b]] for a, b in edges], dtype=float)
+
+
+def _scene_box(world: Any, placed: list[tuple[Any, Any]]) -> tuple[Any, Any]:
+    """The box around the obstacles and objects (world frame): labels' regions are clipped
+    to it (a `hand_in` region may reach 10 m out, as the glasshouse's do)."""
+    import numpy as np
+
+    points = [vertices for vertices, _faces in placed]
+    points += [np.asarray([o.pose.xyz], dtype=float) for o in world.objects]
+    cloud = np.vstack(points) if points else np.zeros((1, 3))
+    return cloud.min(axis=0), cloud.max(axis=0)
+
+
 def _camera(model: ViewModel) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """(position, look_at) that frame the robot's workspace and the objects."""
     import numpy as np
@@ -323,16 +352,13 @@ def _camera(model: ViewModel) -> tuple[tuple[float, ...], tuple[float, ...]]:
     points = [frames[:, :, :3, 3].reshape(-1, 3)]
     points.append(np.array([o.pose.xyz for o in world.objects]).reshape(-1, 3))
     points.append(np.array([o.pose.xyz for o in world.movable_obstacles]).reshape(-1, 3))
-    for label in world.labels:
-        if label.region_min is not None and label.region_max is not None:
-            points.append(np.array([label.region_min, label.region_max]))
     cloud = np.vstack([p for p in points if len(p)])
     low, high = cloud.min(axis=0), cloud.max(axis=0)
     centre = (low + high) / 2
     radius = max(float(np.linalg.norm(high - low)) / 2, 0.3)
-    direction = np.array([-0.75, -0.6, 0.55])
+    direction = np.array([-0.6, -0.5, 0.75])  # from above and behind: walls hide less
     direction /= np.linalg.norm(direction)
-    position = centre + direction * radius * 1.9
+    position = centre + direction * radius * 2.2
     return tuple(position.tolist()), tuple(centre.tolist())
 
 
@@ -372,22 +398,24 @@ class Viewer:
         )
 
         self.movable: dict[str, Any] = {}
+        placed: list[tuple[Any, Any]] = []  # the obstacles' vertices in the world frame
         for index, obstacle in enumerate(world.obstacles):
             shape = obstacle.shape
             vertices, faces = _mesh(
                 shape.kind, shape.size, shape.radius, shape.length, shape.mesh, shape.scale
             )
             tf = transform(obstacle.pose.xyz, obstacle.pose.rpy)
-            color = (
-                MOVABLE_COLOR
-                if obstacle.movable
-                else (FLOOR_COLOR if obstacle.name == "floor" else STATIC_COLOR)
-            )
+            placed.append((vertices @ tf[:3, :3].T + tf[:3, 3], faces))
+            floor = obstacle.name == "floor"
+            color = MOVABLE_COLOR if obstacle.movable else (FLOOR_COLOR if floor else STATIC_COLOR)
+            # see-through walls: the robot is never hidden behind one
+            opacity = None if floor else (0.85 if obstacle.movable else 0.55)
             handle = scene.add_mesh_simple(
                 f"/world/obstacle_{index}",
                 vertices,
                 faces,
                 color=color,
+                opacity=opacity,
                 position=tuple(tf[:3, 3]),
                 wxyz=_wxyz(tf[:3, :3]),
                 flat_shading=True,
@@ -427,16 +455,13 @@ class Viewer:
         for index, label in enumerate(world.labels):
             if label.kind != "hand_in" or label.region_min is None or label.region_max is None:
                 continue
-            low, high = np.asarray(label.region_min), np.asarray(label.region_max)
-            vertices, faces = _mesh("box", high - low)
-            scene.add_mesh_simple(
-                f"/world/region_{index}",
-                vertices,
-                faces,
-                color=REGION_COLOR,
-                opacity=0.12,
-                position=tuple((low + high) / 2),
-                side="double",
+            box_low, box_high = _scene_box(world, placed)
+            low = np.maximum(np.asarray(label.region_min), box_low)
+            high = np.minimum(np.asarray(label.region_max), box_high)
+            if np.any(high <= low):
+                continue
+            scene.add_line_segments(
+                f"/world/region_{index}", _box_edges(low, high), REGION_COLOR, thickness=0.004
             )
             scene.add_label(
                 f"/world/region_{index}_label",
