@@ -215,6 +215,7 @@ def run_roadmap(args: argparse.Namespace) -> int:
     seconds["emit"] = time.perf_counter() - t0
     if args.facts:
         try:
+            Path(args.facts).parent.mkdir(parents=True, exist_ok=True)
             Path(args.facts).write_text(facts_text + "\n", encoding="utf-8")
         except OSError as error:
             raise CpmpError(f"{args.facts}: cannot write: {error.strerror or error}") from None

@@ -453,10 +453,20 @@ def run_compile(args: argparse.Namespace) -> int:
     theory = _load_theory(args.files, goal_given=args.goal is not None)
     text = compile_text(theory, args.goal)
     if args.output:
-        Path(args.output).write_text(text, encoding="utf-8")
+        write_output(args.output, text)
     else:
         sys.stdout.write(text)
     return EXIT_OK
+
+
+def write_output(path: str, text: str) -> None:
+    """`-o FILE`: write it, making its folder (`-o out/phone.lp` on a fresh clone)."""
+    target = Path(path)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text(text, encoding="utf-8")
+    except OSError as error:
+        raise CpmpError(f"{path}: cannot write: {error.strerror or error}") from None
 
 
 def _timeout_result(timeout: float, started: float, doing: str) -> Result:
@@ -590,7 +600,7 @@ def run_translate(args: argparse.Namespace) -> int:
     check_theory_files([args.domain, args.problem], "translate")
     text = pddl.translate(args.domain, args.problem)
     if args.output:
-        Path(args.output).write_text(text, encoding="utf-8")
+        write_output(args.output, text)
     else:
         sys.stdout.write(text)
     return EXIT_OK
