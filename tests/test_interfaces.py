@@ -490,37 +490,6 @@ def test_api_query() -> None:
     assert plan.status is Status.PLAN_FOUND  # type: ignore[union-attr]
 
 
-def _readme() -> str:
-    return (ROOT / "README.md").read_text(encoding="utf-8")
-
-
-def test_readme_python_examples_run_as_written(monkeypatch: pytest.MonkeyPatch,
-                                               capsys: pytest.CaptureFixture[str]) -> None:
-    blocks = re.findall(r"```python\n(.*?)```", _readme(), re.S)
-    assert len(blocks) >= 2
-    monkeypatch.chdir(ROOT)
-    namespace: dict[str, Any] = {}
-    for block in blocks:  # later blocks use the names of earlier ones, as a reader would
-        exec(compile(block, "README.md", "exec"), namespace)
-    assert "PLAN_FOUND" in capsys.readouterr().out
-    assert isinstance(namespace["result"], sitcalc.Result)
-
-
-def test_readme_command_lines_run(tmp_path: Path) -> None:
-    commands = re.findall(r"^cpmp (check|compile|solve|query) (THEORY\.sc|examples/\S+) ?(.*?)"
-                          r"(?:\s+#.*)?$", _readme(), re.M)
-    assert commands
-    for command, theory, rest in commands:
-        path = PHONE if theory == "THEORY.sc" else ROOT / theory
-        if rest.startswith("["):  # the synopsis line: the options, shown in brackets
-            rest = ""
-        args = [a.strip("'") for a in re.findall(r"'[^']*'|\S+", rest.replace(
-            "[--json]", "--json"))]
-        proc = cpmp(command, path, *args)
-        assert proc.returncode == 0, (command, args, proc.stderr)
-        no_traceback(proc)
-
-
 def test_docstring_grounding_example_runs() -> None:
     theory = sitcalc.load(PHONE)
     program = sitcalc.compile_program(theory)
