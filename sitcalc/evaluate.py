@@ -50,7 +50,7 @@ import itertools
 import re
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, cast
 
 from .ast import (
     S0,
@@ -61,6 +61,7 @@ from .ast import (
     BoolConst,
     Compare,
     Do,
+    Effect,
     EffectAxiom,
     Formula,
     Iff,
@@ -676,6 +677,7 @@ def _ssa_successor(ev: _Eval, action: GroundAction, true: set[GroundAtom],
                     true.add(atom)
                 continue
             value_term = axiom.value
+            assert value_term is not None  # a functional fluent's axiom names its value
             if not matched:
                 return Failure("conflict",
                                f"the successor state axiom of {name} gives {atom_str(atom)} "
@@ -717,27 +719,9 @@ def _effect_successor(ev: _Eval, action: GroundAction, true: set[GroundAtom],
             if cond is not None and not ev.formula(cond, env):
                 continue
             for eff in axiom.effects:
-                sig = ctx.sigs[eff.fluent.name]
-                args = tuple(ev.term(a, env) for a in eff.fluent.args)
-                atom = (eff.fluent.name, args)
-                if any(a not in dom for a, dom in zip(args, sig.args, strict=True)):
-                    return Failure("conflict",
-                                   f"{atom_str(action)} affects {atom_str(atom)}, which is "
-                                   f"outside the sorts of {sig.name}", eff.pos)
-                if eff.value is None:
-                    (adds if eff.positive else dels).add(atom)
-                    continue
-                value = ev.term(eff.value, env)
-                if value not in (sig.value or ()):
-                    return Failure("conflict",
-                                   f"{atom_str(action)} would set {atom_str(atom)} = {value}, "
-                                   f"outside its sort", eff.pos)
-                previous = assigned.get(atom)
-                if previous is not None and previous[0] != value:
-                    return Failure("conflict",
-                                   f"{atom_str(action)} assigns two values to {atom_str(atom)}: "
-                                   f"{previous[0]} and {value}", eff.pos)
-                assigned[atom] = (value, eff.pos)  # type: ignore[assignment]
+                failure = _apply_effect(ev, action, eff, env, adds, dels, assigned)
+                if failure is not None:
+                    return failure
     for atom in dels:
         if atom[0] not in ctx.ssa:
             true.discard(atom)
@@ -747,6 +731,36 @@ def _effect_successor(ev: _Eval, action: GroundAction, true: set[GroundAtom],
     for atom, (value, _) in assigned.items():
         if atom[0] not in ctx.ssa:
             values[atom] = value
+    return None
+
+
+def _apply_effect(ev: _Eval, action: GroundAction, eff: Effect, env: Env,
+                  adds: set[GroundAtom], dels: set[GroundAtom],
+                  assigned: dict[GroundAtom, tuple[Value, Pos]]) -> Failure | None:
+    """Record one effect of `action` under `env` in `adds`, `dels` or `assigned`, or say why
+    it conflicts."""
+    sig = ev.ctx.sigs[eff.fluent.name]
+    # a fluent's arguments are objects, never actions (checked against the sorts below)
+    args = cast(tuple[Value, ...], tuple(ev.term(a, env) for a in eff.fluent.args))
+    atom: GroundAtom = (eff.fluent.name, args)
+    if any(a not in dom for a, dom in zip(args, sig.args, strict=True)):
+        return Failure("conflict",
+                       f"{atom_str(action)} affects {atom_str(atom)}, which is "
+                       f"outside the sorts of {sig.name}", eff.pos)
+    if eff.value is None:
+        (adds if eff.positive else dels).add(atom)
+        return None
+    value = ev.term(eff.value, env)
+    if value not in (sig.value or ()):
+        return Failure("conflict",
+                       f"{atom_str(action)} would set {atom_str(atom)} = {value}, "
+                       f"outside its sort", eff.pos)
+    previous = assigned.get(atom)
+    if previous is not None and previous[0] != value:
+        return Failure("conflict",
+                       f"{atom_str(action)} assigns two values to {atom_str(atom)}: "
+                       f"{previous[0]} and {value}", eff.pos)
+    assigned[atom] = (cast(Value, value), eff.pos)  # in the fluent's value sort: an object
     return None
 
 
