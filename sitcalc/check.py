@@ -1027,7 +1027,8 @@ class _Stmt:
         if isinstance(node, Pos | SetLit | Int | BoolConst | S0) or not is_dataclass(node):
             return node  # (checked sets hold values only, never variables)
         changes = {}
-        for name in _field_names(type(node)):
+        cls: type = type(node)
+        for name in _field_names(cls):
             value = getattr(node, name)
             if isinstance(value, str | Pos | SymbolKind | int | bool) or value is None:
                 continue

@@ -72,7 +72,7 @@ def frozen(cls: T) -> T:
     if own:
         raise TypeError(f"{cls.__qualname__} defines {', '.join(own)}: @frozen sets them; "
                         "use @dataclass(frozen=True)")
-    cls = dataclass(frozen=True, eq=False, repr=False)(cls)
+    dataclass(frozen=True, eq=False, repr=False)(cls)  # in place: the same class, without slots
     every = fields(cls)
     methods = _methods(tuple(f.name for f in every if f.compare),
                        tuple(f.name for f in every if (f.compare if f.hash is None else f.hash)),

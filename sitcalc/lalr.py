@@ -145,7 +145,8 @@ def build(parser: Any) -> Tables:
     index: dict[Any, int] = {}
     rules: list[Rule] = []
     for rule, chain in builders:
-        expand1, kind, include, append_none = False, NO_FILTER, (), 0
+        expand1, kind, append_none = False, NO_FILTER, 0
+        include: tuple[tuple[int, bool, int], ...] = ()
         for wrapper in chain:
             if wrapper is ExpandSingleChild:
                 expand1 = True

@@ -235,7 +235,7 @@ def _lex(data: str, strings: dict[str, str]) -> Iterator[Token]:
         found = match(data, pos)
         if found is None:
             raise _BadCharacter(pos, line, pos - line_start + 1)
-        kind = found.lastgroup
+        kind: str = found.lastgroup  # type: ignore[assignment]  # every alternative is named
         value = found.group()
         if kind == "WS" or kind == "LINE_COMMENT" or kind == "BLOCK_COMMENT":
             newlines = value.count("\n")
@@ -1023,7 +1023,8 @@ def _check_depth(result: Any, text: str) -> None:
         if type(node) is tuple:
             stack.extend((item, depth) for item in node if type(item) not in LEAF_TYPES)
             continue
-        shape = _child_fields(type(node))
+        cls: type = type(node)
+        shape = _child_fields(cls)
         if shape is None:
             continue
         names, nests = shape
