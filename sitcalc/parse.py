@@ -828,14 +828,8 @@ def _syntax_error(exc: UnexpectedInput, file: str, text: str, start: str) -> Par
         return ParseError(message, pos, line)
 
     if isinstance(exc, UnexpectedCharacters):
-        offset = exc.pos_in_stream or 0
-        pos = Pos(file, exc.line, exc.column)
-        if text.startswith("/*", offset):
-            return make("unterminated comment: '/*' has no matching '*/'", pos)
-        if text.startswith('"', offset):
-            return make("unterminated string: a file name in double quotes must end on the "
-                        "same line", pos)
-        return make(f"unexpected character '{text[offset]}'", pos)
+        return make(_character_message(text, exc.pos_in_stream or 0),
+                    Pos(file, exc.line, exc.column))
 
     if isinstance(exc, UnexpectedEOF):
         offset = len(text.rstrip())
@@ -852,36 +846,51 @@ def _syntax_error(exc: UnexpectedInput, file: str, text: str, start: str) -> Par
         token_pos = Pos(file, token.line or 1, token.column or 1)
 
     if "_DOT" in expected and start == "start" and _ends_statement(exc):
-        start_offset = len(text) if at_end else (token.start_pos or 0)
-        end = _code_end_before(text, start_offset)
-        previous_line = text.count("\n", 0, end) + 1 if end is not None else 0
-        if (
-            at_end
-            or token.type in _STATEMENT_KEYWORDS
-            or (token.line is not None and token.line > previous_line)
-        ):
-            pos = _offset_pos(file, text, end) if end is not None else token_pos
-            return make("expected '.' at end of statement", pos)
-        return make(f"unexpected {_token_text(token)}, expected '.' at end of statement",
-                    token_pos)
+        return make(*_missing_dot(token, file, text, token_pos))
+    misused = None if at_end or token.type in expected else _misused_message(token, expected)
+    return make(misused or _unexpected_message(token, expected), token_pos)
 
-    if not at_end and token.type not in expected:
-        value = str(token)
-        if value in KEYWORDS and "NAME" in expected:
-            return make(f"'{value}' is reserved and cannot be used as a name", token_pos)
-        if token.type == "VAR" and "NAME" in expected and "VAR" not in expected:
-            return make(
-                f"expected a name starting with a lower-case letter, found '{value}' (a name "
-                f"starting with an upper-case letter or '_' is a variable)",
-                token_pos,
-            )
-        if token.type == "NAME" and "VAR" in expected and "NAME" not in expected:
-            return make(
-                f"expected a variable (starting with an upper-case letter or '_'), found "
-                f"'{value}'",
-                token_pos,
-            )
 
+def _character_message(text: str, offset: int) -> str:
+    """What is wrong at a character no token starts with."""
+    if text.startswith("/*", offset):
+        return "unterminated comment: '/*' has no matching '*/'"
+    if text.startswith('"', offset):
+        return "unterminated string: a file name in double quotes must end on the same line"
+    return f"unexpected character '{text[offset]}'"
+
+
+def _missing_dot(token: Token, file: str, text: str, token_pos: Pos) -> tuple[str, Pos]:
+    """The message and place for a statement the parser could have ended with '.' before
+    `token`: at the end of the previous statement's code when `token` starts a new one."""
+    at_end = token.type == "$END"
+    start_offset = len(text) if at_end else (token.start_pos or 0)
+    end = _code_end_before(text, start_offset)
+    previous_line = text.count("\n", 0, end) + 1 if end is not None else 0
+    if (
+        at_end
+        or token.type in _STATEMENT_KEYWORDS
+        or (token.line is not None and token.line > previous_line)
+    ):
+        pos = _offset_pos(file, text, end) if end is not None else token_pos
+        return "expected '.' at end of statement", pos
+    return f"unexpected {_token_text(token)}, expected '.' at end of statement", token_pos
+
+
+def _misused_message(token: Token, expected: set[str]) -> str | None:
+    """A keyword, variable or name where the other kind of word was expected, or None."""
+    value = str(token)
+    if value in KEYWORDS and "NAME" in expected:
+        return f"'{value}' is reserved and cannot be used as a name"
+    if token.type == "VAR" and "NAME" in expected and "VAR" not in expected:
+        return (f"expected a name starting with a lower-case letter, found '{value}' (a name "
+                f"starting with an upper-case letter or '_' is a variable)")
+    if token.type == "NAME" and "VAR" in expected and "NAME" not in expected:
+        return f"expected a variable (starting with an upper-case letter or '_'), found '{value}'"
+    return None
+
+
+def _unexpected_message(token: Token, expected: set[str]) -> str:
     message = f"unexpected {_token_text(token)}"
     wanted = _expected_words(expected)
     if 0 < len(wanted) <= _MAX_EXPECTED:
@@ -889,7 +898,7 @@ def _syntax_error(exc: UnexpectedInput, file: str, text: str, start: str) -> Par
             message += f", expected {wanted[0]}"
         else:
             message += f", expected {', '.join(wanted[:-1])} or {wanted[-1]}"
-    return make(message, token_pos)
+    return message
 
 
 _FORMULA_START = frozenset(
