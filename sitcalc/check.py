@@ -1397,7 +1397,6 @@ class _Checker:
             self.init_broken.update(n.name for n in _nodes(formula) if isinstance(n, App))
 
     def _literals(self, f: Formula, *, fact: bool) -> None:
-        what = "a fact" if fact else "initially"
         if isinstance(f, And):
             for part in f.parts:
                 self._literals(part, fact=fact)
@@ -1408,16 +1407,7 @@ class _Checker:
         if isinstance(f, BoolConst) and f.value and not fact:
             return
         if isinstance(f, Atom) and f.term.kind == K.RIGID:
-            if not fact:
-                self.errors.add(f"{f.term.name} is a rigid: state it as a fact "
-                                f"({show(f.term)}.), not in initially", f.term.pos)
-                return
-            variables = [v for v in _vars(f.term)]
-            if variables:
-                self.errors.add(f"a rigid fact must be ground; {variables[0].name} is a "
-                                f"variable", variables[0].pos)
-                return
-            self._ground(_InitLiteral("rigid", f.term, None, f.term.pos))
+            self._rigid_literal(f.term, fact)
             return
         negative = isinstance(f, Not) and isinstance(f.body, Atom)
         atom = f.body if isinstance(f, Not) and isinstance(f.body, Atom) else f
@@ -1430,24 +1420,43 @@ class _Checker:
             self.errors.add("rigid facts are positive ground atoms; what is not stated is false",
                             f.pos)
             return
-        if isinstance(f, Compare) and f.op == "=":
-            fl, other = f.left, f.right
-            if not (isinstance(fl, App) and fl.kind == K.FUNCTIONAL):
-                fl, other = other, fl
-            if isinstance(fl, App) and fl.kind == K.FUNCTIONAL:
-                if isinstance(other, App) and other.kind != K.CONSTANT:
-                    self.errors.add(f"the initial value of {fl.name} must be a constant, not "
-                                    f"{show(other)}", other.pos)
-                    return
-                self._situated(fl, fact)
-                self._ground(_InitLiteral("value", fl, other, f.pos))
-                return
-        message = (f"{what} takes a conjunction of fluent literals (f(..), ~f(..)) and initial "
-                   f"values (g(..) = v)")
+        if isinstance(f, Compare) and f.op == "=" and self._value_literal(f, fact):
+            return
         if fact:
             message = ("a fact is a ground rigid atom, or a fluent literal or value in s0 "
                        "(p(a, s0), ~p(a, s0), g(a, s0) = v)")
+        else:
+            message = ("initially takes a conjunction of fluent literals (f(..), ~f(..)) and "
+                       "initial values (g(..) = v)")
         self.errors.add(f"{message}; this is not one", getattr(f, "pos", None))
+
+    def _rigid_literal(self, app: App, fact: bool) -> None:
+        if not fact:
+            self.errors.add(f"{app.name} is a rigid: state it as a fact "
+                            f"({show(app)}.), not in initially", app.pos)
+            return
+        variables = [v for v in _vars(app)]
+        if variables:
+            self.errors.add(f"a rigid fact must be ground; {variables[0].name} is a "
+                            f"variable", variables[0].pos)
+            return
+        self._ground(_InitLiteral("rigid", app, None, app.pos))
+
+    def _value_literal(self, f: Compare, fact: bool) -> bool:
+        """Take `g(..) = v` (either way round) as an initial value; False when neither side
+        is a functional fluent."""
+        fl, other = f.left, f.right
+        if not (isinstance(fl, App) and fl.kind == K.FUNCTIONAL):
+            fl, other = other, fl
+        if not (isinstance(fl, App) and fl.kind == K.FUNCTIONAL):
+            return False
+        if isinstance(other, App) and other.kind != K.CONSTANT:
+            self.errors.add(f"the initial value of {fl.name} must be a constant, not "
+                            f"{show(other)}", other.pos)
+            return True
+        self._situated(fl, fact)
+        self._ground(_InitLiteral("value", fl, other, f.pos))
+        return True
 
     def _situated(self, app: App, fact: bool) -> None:
         if fact and app.sit is None:
@@ -1484,38 +1493,48 @@ class _Checker:
                 if lit.kind == "rigid":
                     self.rigid_facts.add(atom)
                 elif lit.kind in ("true", "false"):
-                    truth = lit.kind == "true"
-                    previous = polarity.get(atom)
-                    if previous is None:
-                        polarity[atom] = (truth, lit.pos)
-                    elif previous[0] != truth and (lit.pos, previous[1]) not in reported:
-                        reported.add((lit.pos, previous[1]))
-                        mine = _atom_text(atom) if truth else f"~{_atom_text(atom)}"
-                        theirs = f"~{_atom_text(atom)}" if truth else _atom_text(atom)
-                        self.errors.add(f"contradictory initial literals: {mine} here and "
-                                        f"{theirs} at {previous[1]}", lit.pos)
+                    self._initial_truth(atom, lit, polarity, reported)
                 else:
-                    assert lit.value is not None
-                    value = _ground_value(lit.value, env)
-                    if value is None:
-                        continue
-                    if sym.value is not None and value not in sym.value:
-                        self.errors.add(f"the initial value {value} of {_atom_text(atom)} is not "
-                                        f"in {sym.value_sort}", lit.pos)
-                        continue
-                    previous_value = values.get(atom)
-                    if previous_value is None:
-                        values[atom] = (value, lit.pos)
-                    elif previous_value[0] != value and \
-                            (lit.pos, previous_value[1]) not in reported:
-                        reported.add((lit.pos, previous_value[1]))
-                        self.errors.add(f"{_atom_text(atom)} is given two initial values: "
-                                        f"{previous_value[0]} (at {previous_value[1]}) and "
-                                        f"{value}", lit.pos)
+                    self._initial_value(atom, lit, env, values, reported)
         true = tuple(sorted((a for a, (t, _) in polarity.items() if t), key=_atom_key))
         vals = tuple(sorted(((a, v) for a, (v, _) in values.items()),
                             key=lambda item: _atom_key(item[0])))
         return true, vals
+
+    def _initial_truth(self, atom: GroundAtom, lit: _InitLiteral,
+                       polarity: dict[GroundAtom, tuple[bool, Pos]],
+                       reported: set[tuple[Pos, Pos]]) -> None:
+        truth = lit.kind == "true"
+        previous = polarity.get(atom)
+        if previous is None:
+            polarity[atom] = (truth, lit.pos)
+        elif previous[0] != truth and (lit.pos, previous[1]) not in reported:
+            reported.add((lit.pos, previous[1]))
+            mine = _atom_text(atom) if truth else f"~{_atom_text(atom)}"
+            theirs = f"~{_atom_text(atom)}" if truth else _atom_text(atom)
+            self.errors.add(f"contradictory initial literals: {mine} here and "
+                            f"{theirs} at {previous[1]}", lit.pos)
+
+    def _initial_value(self, atom: GroundAtom, lit: _InitLiteral, env: dict[str, Value],
+                       values: dict[GroundAtom, tuple[Value, Pos]],
+                       reported: set[tuple[Pos, Pos]]) -> None:
+        assert lit.value is not None
+        sym = self.tables.symbols[lit.app.name]
+        value = _ground_value(lit.value, env)
+        if value is None:
+            return
+        if sym.value is not None and value not in sym.value:
+            self.errors.add(f"the initial value {value} of {_atom_text(atom)} is not "
+                            f"in {sym.value_sort}", lit.pos)
+            return
+        previous_value = values.get(atom)
+        if previous_value is None:
+            values[atom] = (value, lit.pos)
+        elif previous_value[0] != value and (lit.pos, previous_value[1]) not in reported:
+            reported.add((lit.pos, previous_value[1]))
+            self.errors.add(f"{_atom_text(atom)} is given two initial values: "
+                            f"{previous_value[0]} (at {previous_value[1]}) and "
+                            f"{value}", lit.pos)
 
     def _missing_values(self, init_values: tuple[tuple[GroundAtom, Value], ...]) -> None:
         given = {atom for atom, _ in init_values}
