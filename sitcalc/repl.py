@@ -730,36 +730,12 @@ class Repl:
 
     def _show_one(self, name: str) -> list[str]:
         theory = self.theory
-        statements = theory.source.statements
         sorts = theory.sort_map
-        sig = theory.symbol_map.get(name)
-        lines: list[str] = []
         if name in sorts:
-            decl = next((s for s in statements if isinstance(s, SortDecl) and s.name == name),
-                        None)
-            lines.append(statement_text(decl) if decl is not None
-                         else f"sort {name} = {_values_text(sorts[name])}.")
-            lines.append(f"% values: {_values_text(sorts[name])}")
-            users = [s for s in statements if not isinstance(s, SortDecl | Include)
-                     and _mentions(s, name)]
-            lines.extend(statement_text(s) + _where(s) for s in users)
-            return lines
+            return self._show_sort(name)
+        sig = theory.symbol_map.get(name)
         if sig is not None:
-            lines.append(signature_text(sig) + (f"   % {sig.pos.file}:{sig.pos.line}"
-                                                if sig.pos is not None else ""))
-            declarations = SortDecl | FluentDecl | RigidDecl | ActionDecl | Include
-            lines.extend(statement_text(s) + _where(s) for s in statements
-                         if not isinstance(s, declarations) and _mentions(s, name))
-            if sig.kind is SymbolKind.FLUENT:
-                true = [_atom_text(a) for a in theory.init_true if a[0] == name]
-                lines.append("% true in s0: " + (", ".join(true) if true else "none"))
-            elif sig.kind is SymbolKind.FUNCTIONAL:
-                values = [f"{_atom_text(a)} = {v}" for a, v in theory.init_values if a[0] == name]
-                lines.append("% in s0: " + (", ".join(values) if values else "no value"))
-            elif sig.kind is SymbolKind.RIGID:
-                facts = [_atom_text(a) for a in theory.rigid_facts if a[0] == name]
-                lines.append("% facts: " + (", ".join(facts) if facts else "none"))
-            return lines
+            return self._show_symbol(sig)
         if name in theory.constants:
             member = [s for s, values in theory.sorts if name in values]
             return [f"constant {name}, in " + (", ".join(member) if member else "no sort")]
@@ -767,6 +743,39 @@ class Repl:
         close = difflib.get_close_matches(name, candidates, n=1)
         hint = f"; did you mean {close[0]}?" if close else ""
         raise CpmpError(f"{name} is not a sort, symbol or constant of the theory{hint}")
+
+    def _show_sort(self, name: str) -> list[str]:
+        """A sort's declaration, its values and the statements that mention it."""
+        statements = self.theory.source.statements
+        values = self.theory.sort_map[name]
+        decl = next((s for s in statements if isinstance(s, SortDecl) and s.name == name), None)
+        lines = [statement_text(decl) if decl is not None
+                 else f"sort {name} = {_values_text(values)}.",
+                 f"% values: {_values_text(values)}"]
+        users = [s for s in statements if not isinstance(s, SortDecl | Include)
+                 and _mentions(s, name)]
+        lines.extend(statement_text(s) + _where(s) for s in users)
+        return lines
+
+    def _show_symbol(self, sig: Signature) -> list[str]:
+        """A symbol's signature, the statements that mention it and what holds of it in s0."""
+        theory = self.theory
+        name = sig.name
+        lines = [signature_text(sig) + (f"   % {sig.pos.file}:{sig.pos.line}"
+                                        if sig.pos is not None else "")]
+        declarations = SortDecl | FluentDecl | RigidDecl | ActionDecl | Include
+        lines.extend(statement_text(s) + _where(s) for s in theory.source.statements
+                     if not isinstance(s, declarations) and _mentions(s, name))
+        if sig.kind is SymbolKind.FLUENT:
+            true = [_atom_text(a) for a in theory.init_true if a[0] == name]
+            lines.append("% true in s0: " + (", ".join(true) if true else "none"))
+        elif sig.kind is SymbolKind.FUNCTIONAL:
+            values = [f"{_atom_text(a)} = {v}" for a, v in theory.init_values if a[0] == name]
+            lines.append("% in s0: " + (", ".join(values) if values else "no value"))
+        elif sig.kind is SymbolKind.RIGID:
+            facts = [_atom_text(a) for a in theory.rigid_facts if a[0] == name]
+            lines.append("% facts: " + (", ".join(facts) if facts else "none"))
+        return lines
 
     def cmd_program(self, args: list[str]) -> None:
         if args:
