@@ -25,8 +25,9 @@ from __future__ import annotations
 
 import functools
 import re
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import fields, is_dataclass, replace
+from typing import Literal
 
 from .ast import (
     LEAF_TYPES,
@@ -171,7 +172,7 @@ def has_sym(term: ATerm, name: str) -> bool:
     return False
 
 
-def subst(term: ATerm, mapping: dict[str, ATerm]) -> ATerm:
+def subst(term: ATerm, mapping: Mapping[str, ATerm]) -> ATerm:
     if isinstance(term, AVar):
         return mapping.get(term.name, term)
     if isinstance(term, AFun):
@@ -564,6 +565,17 @@ def var_domain(var: Var) -> Dom:
     return tuple(var.domain)
 
 
+def _drop_optional_occurs(head: Lit | None, lits: list[Lit], var: str) -> None:
+    """Remove `occurs(var, T)` from `lits` when no other literal (nor the head) uses `var`."""
+    occ = pos("occurs", AVar(var), T)
+    if occ in lits:
+        others = [v for lit in lits if lit != occ for v in lit.vars()]
+        if head is not None:
+            others.extend(head.vars())
+        if var not in others:
+            lits.remove(occ)
+
+
 class Compiler:
     def __init__(self, theory: Theory):
         self.theory = theory
@@ -689,13 +701,15 @@ class Compiler:
         if head is not None and head in lits:  # `h :- h, ...` derives nothing
             return None
         if optional_occurs is not None:
-            occ = pos("occurs", AVar(optional_occurs), T)
-            if occ in lits:
-                others = [v for lit in lits if lit != occ for v in lit.vars()]
-                if head is not None:
-                    others.extend(head.vars())
-                if optional_occurs not in others:
-                    lits.remove(occ)
+            _drop_optional_occurs(head, lits, optional_occurs)
+        domains = self._domain_lits(st, head, lits)
+        if domains is None:
+            return None
+        return Rule(head, tuple(lits + domains))
+
+    def _domain_lits(self, st: Stmt, head: Lit | None, lits: list[Lit]) -> list[Lit] | None:
+        """The domain literals that make a rule over `head` and `lits` safe, for the variables
+        no positive literal already binds to a subdomain. None: a domain is empty."""
         guaranteed: set[str] = set()
         for lit in lits:
             if lit.kind == "pos":
@@ -706,6 +720,7 @@ class Compiler:
             [v for v in (head.vars() if head is not None else ())]
             + [v for lit in lits for v in lit.vars()]
         )
+        added: list[Lit] = []
         for name in wanted:
             if name in guaranteed:
                 continue
@@ -714,11 +729,11 @@ class Compiler:
             dlit = self.domain_lit(st.env[name], name)
             if dlit is None:
                 return None
-            lits.append(dlit)
-        return Rule(head, tuple(lits))
+            added.append(dlit)
+        return added
 
     def _simplify_once(self, st: Stmt, head: Lit | None, lits: list[Lit]
-                       ) -> tuple[Lit | None, list[Lit]] | None | bool:
+                       ) -> tuple[Lit | None, list[Lit]] | None | Literal[False]:
         """One simplification: a new (head, body), None (false body) or False (no change)."""
         for i, lit in enumerate(lits):
             rest = lits[:i] + lits[i + 1:]
@@ -756,7 +771,7 @@ class Compiler:
                     return None
         return False
 
-    def _substitution(self, st: Stmt, lit: Lit) -> tuple[str, ATerm] | None | bool:
+    def _substitution(self, st: Stmt, lit: Lit) -> tuple[str, ATerm] | None | Literal[False]:
         left, right = lit.args
         for var, term in ((left, right), (right, left)):
             if not isinstance(var, AVar) or var.name in set(term_vars(term)):
@@ -1411,8 +1426,8 @@ class Compiler:
             if isinstance(dom, ActionDom) or len(value_set(dom)) <= AMO_PAIRWISE_MAX:
                 return rule
             doms = {name: [x for x in body if _is_domain_of(x, name)] for name in (c, d)}
-            rename = {c: AVar(d)}
-            renamed = [x.map_terms(lambda term, m=rename: subst(term, m)) for x in doms[c]]
+            rename: dict[str, ATerm] = {c: AVar(d)}
+            renamed = [x.map_terms(functools.partial(subst, mapping=rename)) for x in doms[c]]
             if sorted(map(Lit.text, renamed)) != sorted(map(Lit.text, doms[d])):
                 continue
             used = {one, other, neq, *doms[c], *doms[d]}
@@ -1534,9 +1549,9 @@ def _halve_symmetric(rule: Rule) -> Rule:
     if rule.head is not None or any(x.kind not in ("pos", "neg", "cmp") for x in rule.body):
         return rule
     for neq, c, d in _variable_inequalities(rule.body):
-        swap = {c: AVar(d), d: AVar(c)}
+        swap: dict[str, ATerm] = {c: AVar(d), d: AVar(c)}
         rest = [x for x in rule.body if x is not neq]
-        swapped = [x.map_terms(lambda term, m=swap: subst(term, m)) for x in rest]
+        swapped = [x.map_terms(functools.partial(subst, mapping=swap)) for x in rest]
         if sorted(map(Lit.text, swapped)) == sorted(map(Lit.text, rest)):
             less = replace(neq, op="<")
             return Rule(None, tuple(less if x is neq else x for x in rule.body))
@@ -1612,7 +1627,7 @@ def used_rules(rules: list[tuple[str, Rule]]) -> list[tuple[str, Rule]]:
         rules = kept
 
 
-def split_compare(lit: Lit) -> list[Lit] | None | bool:
+def split_compare(lit: Lit) -> list[Lit] | None | Literal[False]:
     """`f(a, b) = f(c, d)` as `a = c, b = d` (unique names); `f(a, b) != f(a, d)` as
     `b != d`. False: never true; None: nothing to split."""
     left, right = lit.args
