@@ -510,15 +510,17 @@ def run_solve(args: argparse.Namespace) -> int:
     if args.goal is not None:
         with _stage("--goal", "reading the goal"):
             goal = parse_goal(theory, args.goal)
-    formatter = ipc = None
+    formatter: Callable[[tuple[str, ...]], list[str]] | None = None
+    ipc: Callable[[tuple[str, ...]], list[str]] | None = None
     if args.plan_format == "ipc" and len(args.files) != 2:
         raise UsageError("--plan-format ipc needs a PDDL domain and problem")
     if len(args.files) == 2:
         from . import pddl
 
-        def ipc(plan: tuple[str, ...]) -> list[str]:
+        def to_ipc(plan: tuple[str, ...]) -> list[str]:
             return list(pddl.plan_to_ipc(plan, theory))
 
+        ipc = to_ipc
         if args.plan_format == "ipc":
             formatter = ipc
 

@@ -65,7 +65,7 @@ import time
 from collections import deque
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import clingo
 from clingo import Function, Number
@@ -183,7 +183,8 @@ class Session:
             raise SolveError(f"clingo rejected the arguments {list(clingo_args)}: "
                              f"{_first_line(error)}") from None
         # the solver threads clingo runs (`--parallel-mode=N[,mode]`; default 1)
-        self.threads = int(str(self.ctl.configuration.solve.parallel_mode).split(",")[0])
+        solve = cast(clingo.Configuration, self.ctl.configuration.solve)
+        self.threads = int(str(solve.parallel_mode).split(",")[0])
         self._add("base", [], program.part_text("base"))
         # the loop(t) part: its own part, ground on demand, with `lazy_loops`; else part of
         # step(t), ground with every step (the same ground program as one written that way)
@@ -321,7 +322,7 @@ class Session:
         0 for all). The deadline (a `time.perf_counter()` value) cancels the search."""
         self._usable()
         keep = frozenset(keep)
-        config = self.ctl.configuration.solve
+        config = cast(clingo.Configuration, self.ctl.configuration.solve)
         config.models = str(models)
         config.project = "project" if project else "no"
         copied: list[list[clingo.Symbol]] = []
