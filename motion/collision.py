@@ -164,7 +164,8 @@ def make_checker(world: World, backend: str = "fast", margin: float = 0.0) -> Co
 # --------------------------------------------------------------------------- shared helpers
 
 
-def interpolate(q1: Sequence[float], q2: Sequence[float], resolution: float) -> np.ndarray:
+def interpolate(q1: Sequence[float] | np.ndarray, q2: Sequence[float] | np.ndarray,
+                resolution: float) -> np.ndarray:
     """The states checked along the segment q1 -> q2: `n + 1` evenly spaced states, end points
     included, with `n = max(1, ceil(max_j |q2_j - q1_j| / resolution))`, so that no joint moves
     more than `resolution` between two consecutive states."""
