@@ -52,8 +52,8 @@ from sitcalc.theory import Theory
 from .collision import interpolate, make_checker
 from .geometry import LabelFunctions
 from .roadmap import start_configuration
-from .timing import Limits, minimum_duration
-from .trajectory import Trajectory
+from .timing import Limits, Sample, minimum_duration
+from .trajectory import Trajectory, Waypoint
 from .world import World
 
 START_TOLERANCE = 1e-6  # radians: the first waypoint must be the world's start configuration
@@ -459,7 +459,6 @@ class _Validator:
     ) -> None:
         """Check the interpolated `states` of the segment ending at waypoint `index` (tagged
         `step`); `previous` is the segment's first waypoint (None for the start)."""
-        sit = self.sit
         count = len(states)
         hands = np.empty((count, 3))
         contacts: list[list[tuple[str, str, str, str | None]] | None] = [None] * count
@@ -489,41 +488,8 @@ class _Validator:
                 if previous is not None
                 else ""
             )
-            # which situation the robot is in, and what the labels must be
-            situation = self.situation_of(step, changed, shared_steps)
-            expected = sit.valuations[situation]
-            if seen != expected:
-                if step in shared_steps and step not in changed and seen == sit.valuations[step]:
-                    changed.add(step)
-                    assert previous is not None
-                    self.observed.append((step, previous, index))
-                    situation = step
-                elif step in shared_steps and step in changed and seen == sit.valuations[step - 1]:
-                    self.fail(
-                        step,
-                        index,
-                        "the labels change back to "
-                        f"{_atoms(seen)}: a second label change in one step",
-                        detail,
-                    )
-                elif step in shared_steps:
-                    after = sit.valuations[step]
-                    target = after if step in changed else expected
-                    self.fail(
-                        step,
-                        index,
-                        f"label mismatch: {_difference(seen, target)} (the action changes "
-                        f"{_atoms(sit.valuations[step - 1])} to {_atoms(after)}; the labels "
-                        f"here are {_atoms(seen)})",
-                        detail,
-                    )
-                else:
-                    why = (
-                        "the start configuration's labels are not the valuation of s0"
-                        if step == 0 and previous is None
-                        else "label change where the plan has none"
-                    )
-                    self.fail(step, index, f"{why}: {_difference(seen, expected)}", detail)
+            situation = self.check_labels(seen, step, index, previous, changed, shared_steps,
+                                          detail)
             # what the robot meets in that situation
             q = states[j]
             if np.any(q < lower - 1e-12) or np.any(q > upper + 1e-12):
@@ -539,6 +505,56 @@ class _Validator:
                     detail,
                 )
 
+    def check_labels(
+        self,
+        seen: frozenset[str],
+        step: int,
+        index: int,
+        previous: int | None,
+        changed: set[int],
+        shared_steps: set[int],
+        detail: str,
+    ) -> int:
+        """Which situation a state with labels `seen` of a segment tagged `step` is in (the
+        step's label change recorded in `changed` when it happens here); a failure when
+        `seen` fits neither side of it."""
+        sit = self.sit
+        situation = self.situation_of(step, changed, shared_steps)
+        expected = sit.valuations[situation]
+        if seen != expected:
+            if step in shared_steps and step not in changed and seen == sit.valuations[step]:
+                changed.add(step)
+                assert previous is not None
+                self.observed.append((step, previous, index))
+                situation = step
+            elif step in shared_steps and step in changed and seen == sit.valuations[step - 1]:
+                self.fail(
+                    step,
+                    index,
+                    "the labels change back to "
+                    f"{_atoms(seen)}: a second label change in one step",
+                    detail,
+                )
+            elif step in shared_steps:
+                after = sit.valuations[step]
+                target = after if step in changed else expected
+                self.fail(
+                    step,
+                    index,
+                    f"label mismatch: {_difference(seen, target)} (the action changes "
+                    f"{_atoms(sit.valuations[step - 1])} to {_atoms(after)}; the labels "
+                    f"here are {_atoms(seen)})",
+                    detail,
+                )
+            else:
+                why = (
+                    "the start configuration's labels are not the valuation of s0"
+                    if step == 0 and previous is None
+                    else "label change where the plan has none"
+                )
+                self.fail(step, index, f"{why}: {_difference(seen, expected)}", detail)
+        return situation
+
     def situation_of(self, step: int, changed: set[int], shared_steps: set[int]) -> int:
         """The situation of a state of a segment tagged `step`: before the step's label
         change `s(step-1)`, after it `s(step)`. (A step without shared effects may only repeat
@@ -552,7 +568,7 @@ class _Validator:
         return step - 1
 
     def check_still(
-        self, replay: PybulletReplay, waypoint: object, index: int, first: int, last: int
+        self, replay: PybulletReplay, waypoint: Waypoint, index: int, first: int, last: int
     ) -> None:
         """The robot stands at `waypoint` while the actions of steps `first+1 .. last` (none of
         which moves it) happen: it must be free in situations `s(first) .. s(last)`."""
@@ -560,7 +576,7 @@ class _Validator:
         last = min(last, self.n)
         if last < first:
             return
-        q = np.asarray(waypoint.q, dtype=float)  # type: ignore[attr-defined]
+        q = np.asarray(waypoint.q, dtype=float)
         replay.set(q)
         met = replay.meets()
         for situation in range(first, last + 1):
@@ -691,7 +707,28 @@ def check_timing(traj: Trajectory, limits: Limits) -> int:
         )
     vmax = np.asarray(limits.velocity, dtype=float)
     amax = np.asarray(limits.acceleration, dtype=float)
-    used = timing.limits
+    _check_timed_limits(timing.limits, vmax, amax)
+    _check_segment_times(traj, times, q, limits)
+    samples = timing.samples
+    if not samples:
+        return 0
+    at_rest: set[int] = set()
+    previous = None
+    for n, sample in enumerate(samples):
+        _check_sample(n, sample, previous, times, q, vmax, amax, at_rest)
+        previous = sample
+    missing = sorted(set(range(len(q))) - at_rest)
+    if missing:
+        raise _fail_timing(
+            traj,
+            missing[0],
+            "no sample at rest at the waypoint (every waypoint is a corner of the path)",
+        )
+    return len(samples)
+
+
+def _check_timed_limits(used: Limits, vmax: np.ndarray, amax: np.ndarray) -> None:
+    """The limits the trajectory was timed with are within the world's."""
     for name, mine, world in (
         ("velocity", used.velocity, vmax),
         ("acceleration", used.acceleration, amax),
@@ -701,6 +738,11 @@ def check_timing(traj: Trajectory, limits: Limits) -> int:
                 f"timing: the trajectory was timed with the {name} limits "
                 f"{list(mine)}, beyond the world's {world.tolist()}"
             )
+
+
+def _check_segment_times(traj: Trajectory, times: np.ndarray, q: np.ndarray,
+                         limits: Limits) -> None:
+    """Time goes forward, and no segment is faster than the limits allow."""
     for k in range(len(q) - 1):
         span = times[k + 1] - times[k]
         if span < -TIME_TOLERANCE:
@@ -715,65 +757,56 @@ def check_timing(traj: Trajectory, limits: Limits) -> int:
                 f"the segment from waypoint {k} takes {span:.4g} s, "
                 f"but the limits need at least {least:.4g} s",
             )
-    samples = timing.samples
-    if not samples:
-        return 0
-    at_rest = set()
-    previous = None
-    for n, sample in enumerate(samples):
-        t = sample.t
-        sq, sv, sa = (np.asarray(x, dtype=float) for x in (sample.q, sample.qd, sample.qdd))
-        where = f"timing: sample {n} (t = {t:g} s)"
-        if sq.shape != q[0].shape or sv.shape != sq.shape or sa.shape != sq.shape:
-            raise ValidationError(
-                f"{where}: {len(sample.q)} joint values, the trajectory has {q.shape[1]}"
-            )
-        if t < -TIME_TOLERANCE or t > times[-1] + TIME_TOLERANCE:
-            raise ValidationError(f"{where}: outside the trajectory's 0 .. {times[-1]:g} s")
-        if previous is not None and t < previous.t - TIME_TOLERANCE:
-            raise ValidationError(f"{where}: time goes back from {previous.t:g} s")
-        if np.any(np.abs(sv) > vmax * (1 + LIMIT_TOLERANCE) + 1e-9):
-            raise ValidationError(
-                f"{where}: velocity {sv.tolist()} beyond the limits {vmax.tolist()}"
-            )
-        if np.any(np.abs(sa) > amax * (1 + LIMIT_TOLERANCE) + 1e-9):
-            raise ValidationError(
-                f"{where}: acceleration {sa.tolist()} beyond the limits {amax.tolist()}"
-            )
-        # the segment it is on: the last waypoint at or before t whose segment reaches t
-        k = int(np.searchsorted(times, t + TIME_TOLERANCE, side="right")) - 1
-        k = min(max(k, 0), len(q) - 1)
-        # (or the one before, for a sample a rounding before waypoint k's time)
-        off = min(
-            _distance_to_segment(sq, q[j], q[min(j + 1, len(q) - 1)]) for j in {max(k - 1, 0), k}
+
+
+def _check_sample(n: int, sample: Sample, previous: Sample | None, times: np.ndarray,
+                  q: np.ndarray, vmax: np.ndarray, amax: np.ndarray, at_rest: set[int]) -> None:
+    """Sample `n` lies on the path, within the limits, after `previous` and consistent with
+    it; the waypoints it rests at are added to `at_rest`."""
+    t = sample.t
+    sq, sv, sa = (np.asarray(x, dtype=float) for x in (sample.q, sample.qd, sample.qdd))
+    where = f"timing: sample {n} (t = {t:g} s)"
+    if sq.shape != q[0].shape or sv.shape != sq.shape or sa.shape != sq.shape:
+        raise ValidationError(
+            f"{where}: {len(sample.q)} joint values, the trajectory has {q.shape[1]}"
         )
-        if off > PATH_TOLERANCE:
-            raise ValidationError(
-                f"{where}: {off:.3g} rad off the path between waypoints "
-                f"{k} and {min(k + 1, len(q) - 1)}"
-            )
-        for j in np.flatnonzero(np.abs(times - t) <= TIME_TOLERANCE).tolist():
-            if np.max(np.abs(sq - q[j])) <= PATH_TOLERANCE and not np.any(np.abs(sv) > 1e-6):
-                at_rest.add(j)
-        if previous is not None:
-            dt = t - previous.t
-            moved = sq - np.asarray(previous.q)
-            mean = dt * (sv + np.asarray(previous.qd)) / 2
-            slack = amax * dt * dt + PATH_TOLERANCE
-            if np.any(np.abs(moved - mean) > slack):
-                raise ValidationError(
-                    f"{where}: the positions do not follow the velocities "
-                    f"(moved {moved.tolist()} in {dt:g} s)"
-                )
-        previous = sample
-    missing = sorted(set(range(len(q))) - at_rest)
-    if missing:
-        raise _fail_timing(
-            traj,
-            missing[0],
-            "no sample at rest at the waypoint (every waypoint is a corner of the path)",
+    if t < -TIME_TOLERANCE or t > times[-1] + TIME_TOLERANCE:
+        raise ValidationError(f"{where}: outside the trajectory's 0 .. {times[-1]:g} s")
+    if previous is not None and t < previous.t - TIME_TOLERANCE:
+        raise ValidationError(f"{where}: time goes back from {previous.t:g} s")
+    if np.any(np.abs(sv) > vmax * (1 + LIMIT_TOLERANCE) + 1e-9):
+        raise ValidationError(
+            f"{where}: velocity {sv.tolist()} beyond the limits {vmax.tolist()}"
         )
-    return len(samples)
+    if np.any(np.abs(sa) > amax * (1 + LIMIT_TOLERANCE) + 1e-9):
+        raise ValidationError(
+            f"{where}: acceleration {sa.tolist()} beyond the limits {amax.tolist()}"
+        )
+    # the segment it is on: the last waypoint at or before t whose segment reaches t
+    k = int(np.searchsorted(times, t + TIME_TOLERANCE, side="right")) - 1
+    k = min(max(k, 0), len(q) - 1)
+    # (or the one before, for a sample a rounding before waypoint k's time)
+    off = min(
+        _distance_to_segment(sq, q[j], q[min(j + 1, len(q) - 1)]) for j in {max(k - 1, 0), k}
+    )
+    if off > PATH_TOLERANCE:
+        raise ValidationError(
+            f"{where}: {off:.3g} rad off the path between waypoints "
+            f"{k} and {min(k + 1, len(q) - 1)}"
+        )
+    for j in np.flatnonzero(np.abs(times - t) <= TIME_TOLERANCE).tolist():
+        if np.max(np.abs(sq - q[j])) <= PATH_TOLERANCE and not np.any(np.abs(sv) > 1e-6):
+            at_rest.add(j)
+    if previous is not None:
+        dt = t - previous.t
+        moved = sq - np.asarray(previous.q)
+        mean = dt * (sv + np.asarray(previous.qd)) / 2
+        slack = amax * dt * dt + PATH_TOLERANCE
+        if np.any(np.abs(moved - mean) > slack):
+            raise ValidationError(
+                f"{where}: the positions do not follow the velocities "
+                f"(moved {moved.tolist()} in {dt:g} s)"
+            )
 
 
 def _distance_to_segment(x: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
