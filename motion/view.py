@@ -339,7 +339,7 @@ def _scene_box(world: Any, placed: list[tuple[Any, Any]]) -> tuple[Any, Any]:
     return cloud.min(axis=0), cloud.max(axis=0)
 
 
-def _camera(model: ViewModel) -> tuple[tuple[float, ...], tuple[float, ...]]:
+def _camera(model: ViewModel) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
     """(position, look_at) that frame the robot's workspace and the objects."""
     import numpy as np
 
@@ -359,7 +359,9 @@ def _camera(model: ViewModel) -> tuple[tuple[float, ...], tuple[float, ...]]:
     direction = np.array([-0.6, -0.5, 0.75])  # from above and behind: walls hide less
     direction /= np.linalg.norm(direction)
     position = centre + direction * radius * 2.2
-    return tuple(position.tolist()), tuple(centre.tolist())
+    px, py, pz = position.tolist()
+    cx, cy, cz = centre.tolist()
+    return (px, py, pz), (cx, cy, cz)
 
 
 # --------------------------------------------------------------------------- the server
@@ -432,7 +434,9 @@ class Viewer:
         for index, obj in enumerate(world.objects):
             vertices, faces = _mesh("box", obj.size)
             tf = transform(obj.pose.xyz, obj.pose.rpy)
-            kwargs = dict(position=tuple(tf[:3, 3]), wxyz=_wxyz(tf[:3, :3]), flat_shading=True)
+            kwargs: dict[str, Any] = dict(
+                position=tuple(tf[:3, 3]), wxyz=_wxyz(tf[:3, :3]), flat_shading=True
+            )
             plain = scene.add_mesh_simple(
                 f"/world/object_{index}", vertices, faces, color=OBJECT_COLOR, **kwargs
             )
@@ -511,7 +515,7 @@ class Viewer:
         @self.step_slider.on_update
         def _(_event: Any) -> None:
             if not self._syncing:
-                self.frame_slider.value = model.first_frame[int(self.step_slider.value)]
+                self.frame_slider.value = model.first_frame[int(self.step_slider.value)]  # type: ignore[misc]  # viser's setter, unseen by mypy
 
         self.show(0)
 
@@ -544,8 +548,8 @@ class Viewer:
                 self.caption.content = model.caption(index)
             self._syncing = True
             try:
-                self.frame_slider.value = index
-                self.step_slider.value = frame.step
+                self.frame_slider.value = index  # type: ignore[misc]  # viser's setter, unseen by mypy
+                self.step_slider.value = frame.step  # type: ignore[misc]  # viser's setter, unseen by mypy
             finally:
                 self._syncing = False
             self.shown = index
@@ -562,7 +566,7 @@ class Viewer:
                     following = self.shown + 1
                     if following >= len(model.frames):
                         following = 0
-                    self.frame_slider.value = following
+                    self.frame_slider.value = following  # type: ignore[misc]  # viser's setter, unseen by mypy
         except KeyboardInterrupt:
             pass
 
