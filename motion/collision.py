@@ -17,8 +17,10 @@ The hand may touch objects: hand-object contact is neither `static` nor `movable
 
 Backends (`make_checker(world, backend)`):
 
-* `"fast"`: vectorised numpy (capsule-vs-primitive distances over a whole batch of states);
-  the roadmap's path. Generated arms only; for URDF robots it falls back to `"fcl"`.
+* `"fast"`: vectorised numpy over a whole batch of states; the roadmap's path. Generated
+  arms: capsule-vs-primitive distances (`motion.geometry`); URDF robots: sphere filters
+  fitted to the links with exact fcl checks where they leave a case undecided
+  (`motion.sphere_backend`).
 * `"fcl"`: python-fcl narrow phase with link poses from numpy forward kinematics and a
   `DynamicAABBTreeCollisionManager` broad phase for the scene.
 * `"pybullet"`: pybullet in DIRECT mode (one private physics client per checker).
@@ -142,9 +144,9 @@ def make_checker(world: World, backend: str = "fast", margin: float = 0.0) -> Co
     """
     if backend == "fast":
         if world.robot.generated is None:
-            from .fcl_backend import FclChecker
+            from .sphere_backend import SphereChecker
 
-            return FclChecker(world, margin=margin)
+            return SphereChecker(world, margin=margin)
         from .geometry import FastChecker
 
         return FastChecker(world, margin=margin)
