@@ -13,11 +13,16 @@ For a batch of configurations it computes every link's world frame by numpy forw
    hull: its centre inside it), the link touches it;
 4. otherwise python-fcl decides on the link's exact solids (the `fcl` backend's geometry).
 
-Self-collision is the same over the checked link pairs (`self_collision_pairs`: the URDF's
-parent/child pairs and the pairs touching in the home configuration excluded). So the backend
-calls a state colliding exactly when the `fcl` backend does, except for states whose inner
-spheres overlap a solid (a collision for fcl too, up to rounding); it only skips the exact
-checks that the spheres decide. Labels are computed from the same frames (`LabelFunctions`).
+A link counts as touching a solid when it comes within `CLEARANCE` (5 mm) of it, and another
+link within `SELF_CLEARANCE` (2 mm): pybullet, which validates every decoded trajectory by
+replay, pads convex meshes by its collision margin, so a state that fcl finds a millimetre
+clear may touch in pybullet; the clearances keep the roadmap's free states free for both.
+
+Self-collision is checked over the link pairs of `self_collision_pairs` (the URDF's
+parent/child pairs and the pairs touching in the home configuration excluded). So every
+state the `fcl` backend calls colliding is colliding here too; this backend also calls
+colliding the states within these clearances of contact. Labels are computed from the same
+frames (`LabelFunctions`).
 """
 
 from __future__ import annotations
@@ -35,6 +40,8 @@ from .spheres import FitSettings, SphereSet, hull_planes, load_or_fit
 from .world import World
 
 _STATIC, _OBJECT = -1, -2
+CLEARANCE = 0.005  # metres a link must stay away from the scene's solids to be called free
+SELF_CLEARANCE = 0.002  # metres between two checked links
 _BOX, _SPHERE, _CYLINDER, _HULL = 0, 1, 2, 3
 
 
@@ -223,6 +230,7 @@ class SphereChecker(CheckerBase):
                                   transform(geom.xyz, geom.rpy)))
             self.parts.append(items)
         self.request = fcl.CollisionRequest()
+        self.distance_request = fcl.DistanceRequest()
         self.exact_checks = 0  # exact (fcl) link tests run so far (for reports)
         # links fixed to the root do not move: their scene contacts are computed once
         self.moving_row = np.array([self._moves(lk) for lk in self.links], dtype=bool)
@@ -311,7 +319,7 @@ class SphereChecker(CheckerBase):
         live = np.flatnonzero(~static)
         centre = centre[live]
         for m in range(len(scene.owner)):
-            near = scene.distance(m, centre) <= self.bound_r[None, :]  # (B', L)
+            near = scene.distance(m, centre) <= self.bound_r[None, :] + CLEARANCE  # (B', L)
             near[:, ~rows] = False
             if scene.owner[m] == _OBJECT:
                 near[:, self.hand_row] = False
@@ -320,7 +328,7 @@ class SphereChecker(CheckerBase):
                 continue
             b = live[b]
             outer = pos[b, r, None, :] + np.matmul(self.outer_c[r], rot[b, r].transpose(0, 2, 1))
-            hit = (scene.distance(m, outer) <= self.outer_r[r]).any(axis=1)
+            hit = (scene.distance(m, outer) <= self.outer_r[r] + CLEARANCE).any(axis=1)
             b, r = b[hit], r[hit]
             if not len(b):
                 continue
@@ -344,7 +352,8 @@ class SphereChecker(CheckerBase):
             return []
         a, c = self.pair_a, self.pair_b
         centre = pos + np.einsum("blij,lj->bli", rot, self.bound_c)
-        near = _sq(centre[:, a] - centre[:, c]) <= (self.bound_r[a] + self.bound_r[c]) ** 2
+        reach = self.bound_r[a] + self.bound_r[c] + SELF_CLEARANCE
+        near = _sq(centre[:, a] - centre[:, c]) <= reach * reach
         near[static] = False
         b, p = np.nonzero(near)
         if not len(b):
@@ -356,7 +365,7 @@ class SphereChecker(CheckerBase):
 
         # coarse balls first (they contain the links)
         ga, gc = world(self.coarse_c, ra), world(self.coarse_c, rc)
-        limit = self.coarse_r[ra][:, :, None] + self.coarse_r[rc][:, None, :]
+        limit = self.coarse_r[ra][:, :, None] + self.coarse_r[rc][:, None, :] + SELF_CLEARANCE
         close = (_sq(ga[:, :, None] - gc[:, None]) <= limit * limit) & (limit > 0)
         hit = close.any(axis=(1, 2))
         b, p, ra, rc = b[hit], p[hit], ra[hit], rc[hit]
@@ -365,12 +374,14 @@ class SphereChecker(CheckerBase):
         oa, oc = world(self.outer_c, ra), world(self.outer_c, rc)
         # spheres of each link that reach the other's bounding ball (most do not)
         ca, cc = centre[b, rc][:, None, :], centre[b, ra][:, None, :]
-        reach_a = _sq(oa - ca) <= (self.outer_r[ra] + self.bound_r[rc][:, None]) ** 2
+        grow_a = self.outer_r[ra] + self.bound_r[rc][:, None] + SELF_CLEARANCE
+        reach_a = _sq(oa - ca) <= grow_a * grow_a
         reach_a &= np.isfinite(self.outer_r[ra])
-        reach_c = _sq(oc - cc) <= (self.outer_r[rc] + self.bound_r[ra][:, None]) ** 2
+        grow_c = self.outer_r[rc] + self.bound_r[ra][:, None] + SELF_CLEARANCE
+        reach_c = _sq(oc - cc) <= grow_c * grow_c
         reach_c &= np.isfinite(self.outer_r[rc])
         t, i, j = np.nonzero(reach_a[:, :, None] & reach_c[:, None, :])
-        limit = self.outer_r[ra[t], i] + self.outer_r[rc[t], j]
+        limit = self.outer_r[ra[t], i] + self.outer_r[rc[t], j] + SELF_CLEARANCE
         close = _sq(oa[t, i] - oc[t, j]) <= limit * limit
         hit = np.zeros(len(b), dtype=bool)
         hit[t[close]] = True
@@ -397,12 +408,23 @@ class SphereChecker(CheckerBase):
     def _exact_solid(self, frame: np.ndarray, row: int, m: int) -> bool:
         self.exact_checks += 1
         target = self.scene.objects[m]
-        return any(fcl.collide(obj, target, self.request, fcl.CollisionResult()) > 0
-                   for obj in self._place(frame, row))
+        for obj in self._place(frame, row):
+            if fcl.collide(obj, target, self.request, fcl.CollisionResult()) > 0:
+                return True
+            found = fcl.distance(obj, target, self.distance_request, fcl.DistanceResult())
+            if found < CLEARANCE:
+                return True
+        return False
 
     def _exact_pair(self, frames: np.ndarray, ra: int, rc: int) -> bool:
         self.exact_checks += 1
         first = self._place(frames[self.frame_of[ra]], ra)
         second = self._place(frames[self.frame_of[rc]], rc)
-        return any(fcl.collide(x, y, self.request, fcl.CollisionResult()) > 0
-                   for x in first for y in second)
+        for x in first:
+            for y in second:
+                if fcl.collide(x, y, self.request, fcl.CollisionResult()) > 0:
+                    return True
+                found = fcl.distance(x, y, self.distance_request, fcl.DistanceResult())
+                if found < SELF_CLEARANCE:
+                    return True
+        return False

@@ -272,8 +272,9 @@ def test_backends_agree_on_primitives_and_meshes(tmp_path: Path) -> None:
 def test_backends_agree_on_urdf_robots(tmp_path: Path, urdf: str, hand: str) -> None:
     world = load_world(write(tmp_path, URDF_WORLD.format(urdf=urdf, hand=hand)))
     states = sample_states(world, 200, seed=5)
-    # pybullet pads convex hulls by its collision margin (about 1 mm each): a wider band
-    assert_agree(world, states, ("pybullet", "fcl", "fast"), "pybullet", 3e-3)
+    # pybullet pads convex hulls by its collision margin (about 1 mm each): a wider band.
+    # The fast backend (spheres, with a clearance) is tested in tests/test_sphere_backend.py.
+    assert_agree(world, states, ("pybullet", "fcl"), "pybullet", 3e-3)
 
 
 # --------------------------------------------------------------------------- hand contact
@@ -432,13 +433,13 @@ def test_checker_errors() -> None:
         assert isinstance(checker, CollisionChecker)
 
 
-def test_fast_falls_back_to_fcl_for_urdf(tmp_path: Path) -> None:
-    from motion.fcl_backend import FclChecker
+def test_fast_is_the_sphere_backend_for_urdf(tmp_path: Path) -> None:
+    from motion.sphere_backend import SphereChecker
 
     text = URDF_WORLD.format(urdf="kuka_iiwa/model.urdf", hand="lbr_iiwa_link_7")
     world = load_world(write(tmp_path, text))
     with make_checker(world, "fast") as checker:  # type: ignore[attr-defined]
-        assert isinstance(checker, FclChecker) and checker.dof == 7
+        assert isinstance(checker, SphereChecker) and checker.dof == 7
 
 
 # --------------------------------------------------------------------------- kinematics

@@ -1,0 +1,166 @@
+"""The sphere backend for URDF robots: fitted spheres contain the links, the cache, and a
+differential test against the exact backends (fcl and pybullet) on the example worlds."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from motion.collision import make_checker
+from motion.robot import Kinematics
+from motion.spheres import FitSettings, convex_solids, covers, fit_robot, load_or_fit
+from motion.world import World, load_world
+from sitcalc.errors import MotionError
+
+ROOT = Path(__file__).resolve().parent.parent
+KUKA = ROOT / "examples" / "kuka" / "world.toml"
+PANDA = ROOT / "examples" / "panda" / "world.toml"
+WORLDS = [KUKA, PANDA]
+
+
+def _ids(path: Path) -> str:
+    return path.parent.name
+
+
+# --------------------------------------------------------------------------- the fit
+
+
+def _points_in(vertices: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
+    """The vertices and random convex combinations of them (points of the hull)."""
+    weights = rng.dirichlet(np.full(len(vertices), 0.3), size=count)
+    return np.concatenate([vertices, weights @ vertices])
+
+
+@pytest.mark.parametrize("path", WORLDS, ids=_ids)
+def test_outer_spheres_contain_every_solid_and_inner_ones_lie_inside(path: Path) -> None:
+    model = Kinematics(load_world(path).robot).model
+    spheres = load_or_fit(model)
+    rng = np.random.default_rng(0)
+    for link in range(-1, len(model.links)):
+        outer = spheres.outer_link == link
+        inner = spheres.inner_link == link
+        for part, solid in enumerate(convex_solids(model, link)):
+            assert solid.kind == "hull"
+            points = _points_in(solid.vertices, 3000, rng)
+            assert covers(spheres.outer_centre[outer], spheres.outer_radius[outer], points).all()
+            mine = inner & (spheres.inner_part == part)
+            depth = -(spheres.inner_centre[mine] @ solid.planes[:, :3].T + solid.planes[:, 3])
+            assert (depth.min(axis=1) >= spheres.inner_radius[mine] - 1e-9).all()
+        assert np.count_nonzero(outer) <= 16 * len(convex_solids(model, link))
+
+
+def test_fit_of_primitives(tmp_path: Path) -> None:
+    (tmp_path / "r.urdf").write_text(
+        """<robot name="r">
+  <link name="base"><collision><geometry><box size="0.2 0.1 0.05"/></geometry></collision>
+  </link>
+  <link name="arm">
+    <collision><origin xyz="0 0 0.2"/><geometry><cylinder radius="0.03" length="0.3"/>
+    </geometry></collision>
+    <collision><origin xyz="0 0 0.4"/><geometry><sphere radius="0.05"/></geometry></collision>
+    <collision><origin xyz="0.1 0 0.4" rpy="0 1.57 0"/>
+      <geometry><capsule radius="0.02" length="0.1"/></geometry></collision>
+  </link>
+  <joint name="j" type="revolute"><parent link="base"/><child link="arm"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1"/></joint>
+</robot>""",
+        encoding="utf-8",
+    )
+    from motion.robot import parse_urdf
+
+    model = parse_urdf(tmp_path / "r.urdf")
+    spheres = fit_robot(model, FitSettings(tolerance=0.005, limit=16))
+    rng = np.random.default_rng(1)
+    box = rng.uniform(-1, 1, (2000, 3)) * [0.1, 0.05, 0.025]
+    base = spheres.outer_link == -1
+    assert covers(spheres.outer_centre[base], spheres.outer_radius[base], box).all()
+    arm = spheres.outer_link == 0
+    angle = rng.uniform(0, 2 * np.pi, 2000)
+    rho = 0.03 * np.sqrt(rng.uniform(0, 1, 2000))
+    cylinder = np.c_[rho * np.cos(angle), rho * np.sin(angle), rng.uniform(0.05, 0.35, 2000)]
+    surface = np.c_[0.03 * np.cos(angle), 0.03 * np.sin(angle), rng.uniform(0.05, 0.35, 2000)]
+    ball = rng.normal(size=(2000, 3))
+    ball = 0.05 * ball / np.linalg.norm(ball, axis=1, keepdims=True) + [0, 0, 0.4]
+    t = rng.uniform(-0.05, 0.05, 2000)  # the capsule's axis is along x (pitch 1.57)
+    cap = rng.normal(size=(2000, 3))
+    cap = 0.02 * cap / np.linalg.norm(cap, axis=1, keepdims=True)
+    capsule = np.c_[0.1 + t * np.sin(1.57), np.zeros(2000), 0.4 + t * np.cos(1.57)] + cap
+    for points in (cylinder, surface, ball, capsule):
+        assert covers(spheres.outer_centre[arm], spheres.outer_radius[arm], points, 1e-9).all()
+
+
+def test_fit_is_cached_by_content_and_settings(tmp_path: Path) -> None:
+    model = Kinematics(load_world(KUKA).robot).model
+    first = load_or_fit(model, FitSettings(tolerance=0.02, limit=4), root=tmp_path)
+    files = list((tmp_path / "spheres").glob("*.npz"))
+    assert len(files) == 1 and first.key in files[0].name
+    from motion import spheres as module
+
+    module._MEMORY.clear()  # read it back from disk
+    again = load_or_fit(model, FitSettings(tolerance=0.02, limit=4), root=tmp_path)
+    assert again.key == first.key
+    assert np.array_equal(again.outer_centre, first.outer_centre)
+    other = load_or_fit(model, FitSettings(tolerance=0.02, limit=5), root=tmp_path)
+    assert other.key != first.key and len(list((tmp_path / "spheres").glob("*.npz"))) == 2
+    files[0].write_bytes(b"not a zip file")  # a corrupt file is refitted
+    module._MEMORY.clear()
+    assert load_or_fit(model, FitSettings(tolerance=0.02, limit=4), root=tmp_path).key == first.key
+
+
+def test_sphere_backend_refuses_a_margin() -> None:
+    with pytest.raises(MotionError, match="margin"):
+        make_checker(load_world(KUKA), "fast", margin=0.01)
+
+
+# --------------------------------------------------------------------------- differential
+
+
+def differential(world: World, count: int, seed: int) -> dict[str, float]:
+    """Random configurations checked by the fast (sphere) backend and the exact ones.
+    Returns the counts; the test asserts that no state the fast backend calls free
+    collides for fcl or pybullet."""
+    rng = np.random.default_rng(seed)
+    fast = make_checker(world, "fast")
+    states = rng.uniform(fast.lower, fast.upper, (count, fast.dof))
+    ours = fast.contact_arrays(states)
+    out: dict[str, float] = {"states": count}
+    for backend in ("fcl", "pybullet"):
+        with make_checker(world, backend) as exact:  # type: ignore[attr-defined]
+            theirs = exact.contact_arrays(states)
+        free = ~ours.static
+        missed = free & theirs.static
+        out[f"{backend}: called free, exact collides"] = int(missed.sum())
+        # a movable obstacle the exact check meets is reported here too
+        out[f"{backend}: movable missed"] = int(
+            np.count_nonzero(free & ~theirs.static & (theirs.movable & ~ours.movable != 0))
+        )
+        truly_free = ~theirs.static
+        out[f"{backend}: truly free"] = int(truly_free.sum())
+        out[f"{backend}: truly free called colliding"] = float(
+            (ours.static & truly_free).sum() / max(1, truly_free.sum())
+        )
+        assert np.array_equal(ours.labels, theirs.labels)
+    fast.close()
+    return out
+
+
+def _check(result: dict[str, float]) -> None:
+    print(result)
+    for backend in ("fcl", "pybullet"):
+        assert result[f"{backend}: called free, exact collides"] == 0
+        assert result[f"{backend}: movable missed"] == 0
+        assert result[f"{backend}: truly free"] > 0
+        assert result[f"{backend}: truly free called colliding"] < 0.05
+
+
+@pytest.mark.parametrize("path", WORLDS, ids=_ids)
+def test_fast_is_conservative_on_random_states(path: Path) -> None:
+    _check(differential(load_world(path), 3000, seed=11))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", WORLDS, ids=_ids)
+def test_fast_is_conservative_on_100k_random_states(path: Path) -> None:
+    _check(differential(load_world(path), 100_000, seed=12))
