@@ -2,6 +2,14 @@
 
     python benchmarks/roadmap.py [--vertices N] [--table-vertices N] [--skip-table]
                                  [--json OUT.json]
+    python benchmarks/roadmap.py --world WORLD.toml [--vertices N] [--edge-vertices N]
+
+`--world`: one world (URDF or generated), side by side in one run: a naive pybullet loop
+(resetJointState per joint, getClosestPoints per scene body, one configuration at a time),
+each backend's `contact_arrays` on random states, the roadmap's batched edge checks
+(`check_edges` over the edges of a `--edge-vertices` roadmap, one process) and a fresh
+build + extract at `--vertices` (default 2,000); states per second and the ratios against
+the naive loop; written to benchmarks/results/roadmap_<world name>.json.
 
 1. Collision checks per second on the phone world for each backend (`contact_arrays` on
    random configurations), for the roadmap's own path (`check_edges`: the interpolated states
@@ -31,6 +39,7 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
 import numpy as np  # noqa: E402
 
@@ -122,6 +131,92 @@ def throughput() -> list[tuple[str, float]]:
     return rows
 
 
+def naive_world_rate(world: Any, qs: np.ndarray, budget: float = 3.0) -> float:
+    """The loop a user writes for any world: the scene loaded once (as the pybullet
+    backend loads it), then per configuration resetJointState for every joint and
+    getClosestPoints(robot, body, 0) for every scene body."""
+    from motion.pybullet_backend import PybulletChecker
+
+    checker = PybulletChecker(world)
+    p, cid, robot = checker.p, checker.client, checker.body
+    bodies = [body for body, _owner in checker.scene]
+    joints = list(checker.joint_ids)
+    done = 0
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < budget:
+        for q in qs:
+            for joint, value in zip(joints, q.tolist(), strict=True):
+                p.resetJointState(robot, joint, value, physicsClientId=cid)
+            hit = any(p.getClosestPoints(robot, body, 0.0, physicsClientId=cid)
+                      for body in bodies)
+            del hit
+            done += 1
+            if done % 256 == 0 and time.perf_counter() - t0 >= budget:
+                break
+    elapsed = time.perf_counter() - t0
+    checker.close()
+    return done / elapsed
+
+
+def world_throughput(path: Path, edge_vertices: int) -> list[tuple[str, float]]:
+    from motion.collision import make_checker
+    from motion.roadmap import Settings, build_roadmap, check_edges
+    from motion.world import load_world
+
+    world = load_world(path)
+    rng = np.random.default_rng(0)
+    rows: list[tuple[str, float]] = []
+    for backend in ("fast", "fcl", "pybullet"):
+        checker = make_checker(world, backend)
+        size = 4096 if backend == "fast" else 256
+        qs = rng.uniform(checker.lower, checker.upper, (size, checker.dof))
+        checker.contact_arrays(qs[:8])  # warm up
+        rows.append((f"{backend} backend, contact_arrays on random states",
+                     _rate(lambda n, c=checker, q=qs: c.contact_arrays(q[:n]), size)))
+        checker.close()
+    checker = make_checker(world, "fast")
+    roadmap = build_roadmap(world, checker, Settings.from_world(world, vertices=edge_vertices),
+                            progress=False, split=False)
+    t0 = time.perf_counter()
+    *_, states = check_edges(checker, roadmap.vertices, roadmap.edges, roadmap.vertex_labels,
+                             roadmap.vertex_movable, roadmap.settings.resolution, workers=1)
+    rows.append(("roadmap edge checks (fast, batched over edges, 1 process)",
+                 states / (time.perf_counter() - t0)))
+    qs = rng.uniform(checker.lower, checker.upper, (512, checker.dof))
+    rows.append(("naive pybullet loop (resetJointState + getClosestPoints per body)",
+                 naive_world_rate(world, qs)))
+    return rows
+
+
+def world_main(path: Path, vertices: int | None, edge_vertices: int) -> int:
+    from results import record
+
+    from motion.world import load_world
+
+    name = load_world(path).name
+    rows = world_throughput(path, edge_vertices)
+    naive = rows[-1][1]
+    print(f"world {name} ({path})")
+    print(f"{'collision checks':<72} {'states/s':>10} {'x naive':>8}")
+    for label, rate in rows:
+        print(f"{label:<72} {rate:>10.0f} {rate / naive:>8.1f}")
+    build = fresh(path, vertices if vertices is not None else 2000)
+    s = build["seconds"]
+    print(f"build+extract, {build['vertices']} vertices, {build['edges']} edges: "
+          f"{s['build+extract']:.1f} s (sample {s['sample']:.1f}, edges {s['edges']:.1f}, "
+          f"split {s.get('split', 0):.1f}, extract {s['extract']:.2f}; "
+          f"{build['cpu_seconds']:.1f} s CPU, load average {build['load_average']:.1f}); "
+          f"peak RSS {build['peak_rss_mib']:.0f} MiB")
+    table = [{"case": label, "states_per_s": rate, "x_naive": rate / naive}
+             for label, rate in rows]
+    table.append({"case": "build+extract", **build})
+    out = record(f"roadmap_{name}", table,
+                 settings={"world": str(path), "vertices": build["vertices"],
+                           "edge_vertices": edge_vertices})
+    print(f"written {out}")
+    return 0
+
+
 # --------------------------------------------------------------------------- one build
 
 
@@ -193,11 +288,17 @@ def main() -> int:
     parser.add_argument("--skip-table", action="store_true")
     parser.add_argument("--skip-throughput", action="store_true")
     parser.add_argument("--json", metavar="OUT.json")
+    parser.add_argument("--world", metavar="WORLD.toml", type=Path,
+                        help="benchmark this world side by side (see above)")
+    parser.add_argument("--edge-vertices", type=int, default=1000,
+                        help="roadmap size whose edges --world checks (default 1000)")
     parser.add_argument("--one", metavar="WORLD", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
         print(json.dumps(one_build(args.one, args.vertices)))
         return 0
+    if args.world is not None:
+        return world_main(args.world.resolve(), args.vertices, args.edge_vertices)
     out: dict[str, Any] = {"cpus": len(os.sched_getaffinity(0))}
     if not args.skip_throughput:
         rows = throughput()
