@@ -14,6 +14,8 @@ from motion.spheres import FitSettings, convex_solids, covers, fit_robot, load_o
 from motion.world import World, load_world
 from sitcalc.errors import MotionError
 
+pytestmark = pytest.mark.usefixtures("cache_dir")
+
 ROOT = Path(__file__).resolve().parent.parent
 KUKA = ROOT / "examples" / "kuka" / "world.toml"
 PANDA = ROOT / "examples" / "panda" / "world.toml"
