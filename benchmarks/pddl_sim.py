@@ -11,7 +11,7 @@ evaluated in the state before the action; the successor is `(state - deletes) | 
 (delete before add). Equality is identity of objects. `(increase (total-cost) ...)` is
 ignored.
 
-The `pddl` package (0.5.1) needs seven work-arounds, applied here:
+The `pddl` package (0.5.1) needs eight work-arounds, applied here:
 * keywords are case-sensitive (IPC blocks writes `(:INIT ...`): the text is lower-cased
   (PDDL is case-insensitive);
 * requirements are checked strictly (`:adl` does not imply `:typing`, as PDDL says it does;
@@ -21,6 +21,8 @@ The `pddl` package (0.5.1) needs seven work-arounds, applied here:
 * the problem parser cannot read quantified goals (no `typed_list_variable` rule handler);
 * a static cost function (`(road-length ?a ?b) - number` with `:action-costs`) is refused
   unless `:numeric-fluents` is declared: that check is turned off;
+* the root type `object` is not "available" in a domain whose types all have it as their
+  parent (IPC assembly), so an untyped quantified variable there is refused: it is added;
 * a type declared twice (IPC storage: `area - object`, then `area crate - surface`) is
   refused, an action without `:precondition` fails with a TypeError, and an empty one,
   `:precondition ()` (IPC movie), is read as an empty disjunction (false): the domain text
@@ -56,6 +58,12 @@ _DOMAIN_GRANTED = _GRANTED - {R.ACTION_COSTS}  # what a domain's own checks are 
 # cost functions :action-costs allows (IPC 2008 elevators, parking); costs are ignored here.
 _validation.Functions._check_total_cost = classmethod(  # type: ignore[method-assign]
     lambda cls, functions, requirements: None)
+# `object`, the root type, is not among the "available types" of a domain whose types all
+# name it as their parent (IPC 2000 assembly: `(:types assembly resource - object)`), so a
+# variable left untyped there, `(forall (?x) ...)`, is refused: it is always available.
+_all_types = _validation.Types._get_all_types
+_validation.Types._get_all_types = (  # type: ignore[method-assign]
+    lambda self: _all_types(self) | {"object"})
 
 
 class _Domain(DomainTransformer):

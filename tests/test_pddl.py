@@ -1515,6 +1515,23 @@ def test_reconstructed_ipc_domains_solve_to_valid_shortest_plans(domain: str, pr
     assert len(plan) == optimum
 
 
+def test_a_question_mark_starts_a_variable_without_a_space(tmp_path: Path) -> None:
+    # IPC 2002 zenotravel writes `(aircraft?a)`: Fast Downward reads `(aircraft ?a)`
+    domain = tmp_path / "d.pddl"
+    domain.write_text("(define (domain d) (:predicates (at ?x) (plane ?x))\n"
+                      " (:action go :parameters (?a) :precondition (and (plane?a) (not (at?a)))"
+                      " :effect (at ?a)))")
+    problem = tmp_path / "p.pddl"
+    problem.write_text("(define (problem p) (:domain d) (:objects a b)"
+                       " (:init (plane a)) (:goal (at a)))")
+    items = pddl.read_sexprs(domain.read_text(), str(domain))[0].items
+    action = items[3].items
+    assert [x.text for x in action[5].items[1].items] == ["plane", "?a"]
+    result = pddl.solve_pddl(domain, problem)
+    assert result.status is Status.PLAN_FOUND
+    assert result.plan == ("go(a)",)
+
+
 # --------------------------------------------------------------------------- errors
 
 

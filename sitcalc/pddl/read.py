@@ -97,7 +97,9 @@ class SList:
 SExpr = Sym | SList
 
 
-_TOKEN = re.compile(r"\s+|;[^\n]*|\(|\)|[^\s();]+")
+# A `?` starts a variable wherever it stands, as in Fast Downward's reader: PDDL names have
+# no `?`, and real files write `(aircraft?a)` (IPC 2002 zenotravel) for `(aircraft ?a)`.
+_TOKEN = re.compile(r"\s+|;[^\n]*|\(|\)|\?[^\s();?]*|[^\s();?]+")
 
 
 def read_sexprs(text: str, file: str) -> list[SExpr]:
