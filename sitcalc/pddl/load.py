@@ -23,20 +23,23 @@ if TYPE_CHECKING:
 
 def translate_full(domain_path: str | Path, problem_path: str | Path, *,
                    infer_sorts: bool = True, invariants: bool = True, symmetry: bool = False,
-                   noops: bool = False, relevance: bool = False,
+                   noops: bool = False, relevance: bool = False, reachable: bool = False,
                    warn: Callable[[str], None] | None = None) -> Translation:
     """Translate and return the text with its name map, warnings and notes.
 
     `infer_sorts=False` gives the literal translation (parameters range over their PDDL
     types; static guards stay in the preconditions). `noops=True` leaves out the instances
     of actions that change nothing (`noop_cases`), `relevance=True` those that cannot help
-    reach the goal (`relevant_actions`): no shortest plan takes either. Warnings go to
-    `warn` (default: stderr).
+    reach the goal (`relevant_actions`): no shortest plan takes either. `reachable=True`
+    lists the instances relaxed reachability allows for each action whose rules over its
+    parameters' sorts would be larger than that list, and guards the action with it (no
+    other instance is possible in a reachable state). Warnings go to `warn` (default:
+    stderr).
     """
     task = read_task(domain_path, problem_path)
     prepared = _prepare(task, infer_sorts)
     writer = _Writer(prepared, str(domain_path), str(problem_path), invariants, symmetry,
-                     noops, relevance)
+                     noops, relevance, reachable)
     text, names = writer.write()
     sink = warn if warn is not None else (lambda line: sys.stderr.write(line + "\n"))
     for line in task.warnings:
@@ -80,14 +83,16 @@ _LOADED: dict[int, _Loaded] = {}
 
 def load_pddl(domain_path: str | Path, problem_path: str | Path, *,
               infer_sorts: bool = True, invariants: bool = True, symmetry: bool = True,
-              noops: bool = True, relevance: bool = True) -> Theory:
+              noops: bool = True, relevance: bool = True, reachable: bool = True) -> Theory:
     """Translate, parse and check: the `Theory` of a PDDL domain + problem, for planning.
 
     Unlike `translate`, three reductions are on by default, and all keep every shortest plan
     length: symmetry breaking (of plans that differ only by swapping interchangeable objects,
     one is kept; `models=N` then counts plans up to such swaps), and leaving out the action
     instances that change nothing (`noops`) or cannot help reach the goal (`relevance`): no
-    shortest plan has such a step. A plan asked to be at least some length (`min_horizon`)
+    shortest plan has such a step. `reachable` (on) lists an action's reachable instances
+    where the lifted rules would be larger (`translate_full`): the same plans, a grounding
+    no larger than the reachable task. A plan asked to be at least some length (`min_horizon`)
     may need such a step: load its theory with `noops=False, relevance=False` (`solve_pddl`
     and `cpmp solve --min-horizon` do). Symmetry breaking and relevance are read off the
     problem's goal: to plan for another goal, load with `symmetry=False, relevance=False`
@@ -97,7 +102,7 @@ def load_pddl(domain_path: str | Path, problem_path: str | Path, *,
 
     translation = translate_full(domain_path, problem_path, infer_sorts=infer_sorts,
                                  invariants=invariants, symmetry=symmetry, noops=noops,
-                                 relevance=relevance)
+                                 relevance=relevance, reachable=reachable)
     try:
         # the state invariants are proved by induction from the initial state (invariants.py),
         # so the checker need not evaluate them there again (tests/test_pddl.py does)

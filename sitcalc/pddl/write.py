@@ -1,11 +1,13 @@
 """Writing the `.sc` theory of a prepared task: sorts, rigids, fluents, actions with their
 `poss` and effect axioms, the initial situation, state invariants and goals, with the
-optional symmetry breaking, no-op guards and relevance guards of the planning translation."""
+optional symmetry breaking, no-op guards, relevance guards and reachable-instance guards of
+the planning translation."""
 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterator, Mapping, Sequence
+import math
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -26,6 +28,7 @@ from .model import (
     FTrue,
     atoms_of,
     conjuncts,
+    variables,
 )
 from .names import NameMap, _Names, _sc_name, _var_name
 from .noops import noop_cases
@@ -60,7 +63,8 @@ MAX_MUTEX_PAIRS = 10_000
 class _Writer:
     def __init__(self, prepared: _Prepared, domain_file: str, problem_file: str,
                  invariants: bool = True, symmetry: bool = False,
-                 noops: bool = False, relevance: bool = False) -> None:
+                 noops: bool = False, relevance: bool = False,
+                 reachable: bool = False) -> None:
         self.prepared = prepared  # its relaxed grounding is shared with LM-cut
         task, actions, goal = prepared.task, prepared.actions, prepared.goal
         static, notes = prepared.static_names, prepared.notes
@@ -68,9 +72,14 @@ class _Writer:
         self.want_symmetry = symmetry
         self.want_noops = noops  # leave out no-op instances (`noop_cases`)
         self.want_relevance = relevance  # leave out irrelevant instances (`relevant_actions`)
+        # list the reachable instances where the lifted rules would be larger (`_reachable`)
+        self.want_reachable = reachable
+        self.reach_guards: dict[str, _Guard] = {}
         # action -> (its rigid, True if it lists the relevant instances); "" when none is
         self.relevance_guards: dict[str, tuple[str, bool]] = {}
         self.symmetry_clauses: dict[str, list[str]] = {}  # action -> poss conjuncts
+        # action -> the parameters (index, objects) a symmetry clause is written for
+        self.symmetry_plans: dict[str, list[tuple[int, frozenset[str]]]] = {}
         self.symmetric_pairs: list[tuple[str, str]] = []
         self.invariants: list[Invariant] = []
         self.task = task
@@ -280,7 +289,13 @@ class _Writer:
         return f"{name}(" + ", ".join(self.term(a, vmap) for a in args) + ")"
 
     # precedence: 0 <->, 1 ->, 2 |, 3 &, 4 ~ and atoms
-    def formula(self, f: Formula, vmap: dict[str, str], taken: set[str], ctx: int = 0) -> str:
+    def formula(self, f: Formula, vmap: dict[str, str], taken: set[str], ctx: int = 0,
+                guard: tuple[_Guard, str] | None = None, positive: bool = True) -> str:
+        """The `.sc` text of `f`. With `guard` (an action's reachable-instance guard and its
+        atom in `vmap`'s names), a quantifier the compiler makes an auxiliary predicate of
+        (`forall`, or `exists` under a negation) gets the guard inside where its parameters
+        range over more than the listed instances: `forall V. G -> f`, `exists V. G & f`
+        (the same formula where G holds, as it does wherever the action is possible)."""
         if isinstance(f, FTrue):
             return "true"
         if isinstance(f, FFalse):
@@ -292,16 +307,18 @@ class _Writer:
         if isinstance(f, FNot):
             if isinstance(f.body, FEq):
                 return f"{self.term(f.body.left, vmap)} != {self.term(f.body.right, vmap)}"
-            return "~" + self.formula(f.body, vmap, taken, 4)
+            return "~" + self.formula(f.body, vmap, taken, 4, guard, not positive)
         if isinstance(f, FAnd):
-            text = " & ".join(self.formula(p, vmap, taken, 4) for p in f.parts)
+            text = " & ".join(self.formula(p, vmap, taken, 4, guard, positive)
+                              for p in f.parts)
             return f"({text})" if ctx > 3 else text
         if isinstance(f, FOr):
-            text = " | ".join(self.formula(p, vmap, taken, 3) for p in f.parts)
+            text = " | ".join(self.formula(p, vmap, taken, 3, guard, positive)
+                              for p in f.parts)
             return f"({text})" if ctx > 2 else text
         if isinstance(f, FImply):
-            text = (self.formula(f.left, vmap, taken, 2) + " -> "
-                    + self.formula(f.right, vmap, taken, 2))
+            text = (self.formula(f.left, vmap, taken, 2, guard, not positive) + " -> "
+                    + self.formula(f.right, vmap, taken, 2, guard, positive))
             return f"({text})" if ctx > 1 else text
         if isinstance(f, FQuant):
             inner = dict(vmap)
@@ -310,7 +327,15 @@ class _Writer:
                 name = _var_name(v, taken)
                 inner[v] = name
                 decls.append(f"{name}: {self.sort_of(objs, f'{self.context}_{v}')}")
-            text = f"{f.kind} {', '.join(decls)}. " + self.formula(f.body, inner, taken, 0)
+            universal = (f.kind == "forall") == positive  # an auxiliary predicate
+            if guard is not None and universal and guard[0].needed(variables(f)):
+                glue = " -> " if f.kind == "forall" else " & "
+                body = guard[1] + glue + self.formula(f.body, inner, taken,
+                                                      2 if f.kind == "forall" else 4,
+                                                      guard, positive)
+            else:
+                body = self.formula(f.body, inner, taken, 0, guard, positive)
+            text = f"{f.kind} {', '.join(decls)}. " + body
             return f"({text})" if ctx > 0 else text
         raise AssertionError(f)
 
@@ -334,7 +359,10 @@ class _Writer:
         # quantifier and effect-variable sorts are declared while writing the axioms: write
         # them into a buffer first
         symmetry_decls = self._symmetry(pred_sorts) if self.want_symmetry else []
-        relevance_decls = self._relevance(action_sorts) if self.want_relevance else []
+        useful = relevant_actions(self.prepared) if self.want_relevance else None
+        reach_decls = self._reachable(action_sorts, useful) if self.want_reachable else []
+        relevance_decls = self._relevance(action_sorts, useful) if self.want_relevance else []
+        self._symmetry_texts(pred_sorts)
         body: list[str] = []
         for a in self.actions:
             body.extend(self._action_text(a, pred_sorts))
@@ -382,6 +410,14 @@ class _Writer:
                        "others as useless_A);")
             out.append("% the others are left out, since no shortest plan has one")
             out.extend(relevance_decls)
+            out.append("")
+        if reach_decls:
+            out.append("% ---- the instances of an action that relaxed reachability allows "
+                       "(and that can help reach")
+            out.append("% the goal), listed where the rules over its parameters' sorts would "
+                       "be larger than the list:")
+            out.append("% no other instance is possible in a reachable state")
+            out.extend(reach_decls)
             out.append("")
         fluents = [p for p in read_preds if p not in self.static]
         if fluents:
@@ -498,21 +534,97 @@ class _Writer:
         sw_sort = self.sort_of(sw_objs, "swappable_objects")
         rigid = self.names.get("symmetry", "swappable", "p_", "pred")
         for a, i, dom in plans:
-            self.symmetry_clauses.setdefault(a.name, []).append(
-                self._symmetry_clause(a, i, dom, rigid, fluents, members, paired))
+            self.symmetry_plans.setdefault(a.name, []).append((i, dom))
         facts = [f"{rigid}({self.obj(x)}, {self.obj(y)})." for x, y in pairs
                  if x in sw_objs and y in sw_objs]
         lines = [f"rigid {rigid}({sw_sort}, {sw_sort})."]
         lines += ["  ".join(chunk) for chunk in _chunks(facts, 6)]
         return lines
 
+    def _symmetry_texts(self, pred_sorts: Mapping[str, list[str]]) -> None:
+        """The symmetry clauses of `symmetry_plans` (after `_reachable`, whose guards they
+        take where their rules would be larger than the action's list)."""
+        if not self.symmetry_plans:
+            return
+        paired = {o for pair in self.symmetric_pairs for o in pair}
+        fluents = [p for p in self.task.predicates if p in self.read and p not in self.static]
+        members = {p: [self._sort_members(s) for s in pred_sorts[p]] for p in fluents}
+        rigid = self.names.get("symmetry", "swappable", "p_", "pred")
+        for a in self.actions:
+            for i, dom in self.symmetry_plans.get(a.name, []):
+                self.symmetry_clauses.setdefault(a.name, []).append(
+                    self._symmetry_clause(a, i, dom, rigid, fluents, members, paired,
+                                          self.reach_guards.get(a.name)))
+
+    def _symmetry_params(self, a: _Action, index: int, dom: frozenset[str]) -> list[int]:
+        """The parameters a symmetry clause mentions: the one it is for, and the earlier ones
+        that can take an interchangeable object (`O != Y`)."""
+        paired = {o for pair in self.symmetric_pairs for o in pair}
+        cls = dom & frozenset(paired)
+        return [j for j in range(index) if a.params[j][1] & cls] + [index]
+
+    # ----------------------------------------------------------------- reachable instances
+
+    def _aux_params(self, a: _Action) -> Iterator[set[str]]:
+        """For each auxiliary predicate the compiler makes of the action's `poss` and effect
+        axioms (a universal quantifier, or a negated existential one: the compiler collects
+        their counterexamples), the action parameters it ranges over."""
+        params = {p for p, _ in a.params}
+        yield from _aux_nodes(a.pre, params, True)
+        for eff in a.effects:
+            yield from _aux_nodes(eff.cond, params, True)
+        for i, dom in self.symmetry_plans.get(a.name, []):
+            yield {a.params[j][0] for j in self._symmetry_params(a, i, dom)}
+
+    def _reachable(self, action_sorts: Mapping[str, list[str]],
+                   useful: set[tuple[str, tuple[str, ...]]] | None) -> list[str]:
+        """Declarations of the reachable-instance guards; fills `reach_guards`.
+
+        The compiler turns a universal quantifier (or a negated existential) of a `poss` or
+        effect axiom into an auxiliary predicate over the action parameters it mentions,
+        each ranging over its whole sort: with many parameters (a symmetry clause over the
+        earlier ones, an ADL `forall`) that is the product of their sorts, at every step,
+        where relaxed reachability has already found the few instances that can ever occur.
+        For an action where such a product exceeds the number of those instances, the
+        instances are listed (those of the relaxed grounding no h^2 mutex pair rules out,
+        and with `useful`, only those that can help reach the goal) as a rigid, which is
+        the first conjunct of its `poss` and is repeated inside each such quantifier, so
+        that every rule about the action is ground only for its listed instances. No other
+        instance is possible in a reachable state (and with `useful`, no shortest plan has
+        one), so no plan that matters is lost."""
+        ground = self.prepared.ground
+        if ground is None:  # too big to ground: the lifted rules it is
+            return []
+        instances: dict[str, list[tuple[str, ...]]] = {}
+        for g in ground:
+            if useful is None or g.name in useful:
+                instances.setdefault(g.name[0], []).append(g.name[1])
+        lines: list[str] = []
+        for a in self.actions:
+            sizes = {p: len(objs) for p, objs in a.params}
+            found = instances.get(a.name, [])
+            lifted = max((math.prod(sizes[p] for p in group)
+                          for group in self._aux_params(a)), default=0)
+            if lifted <= len(found):
+                continue
+            if not found:
+                self.reach_guards[a.name] = _Guard("", 0, sizes)
+                continue
+            rigid = self.names.get("reachable", f"reachable_{a.name}", "p_", "pred")
+            lines.append(f"rigid {rigid}({', '.join(action_sorts[a.name])}).")
+            facts = [f"{rigid}({', '.join(self.obj(x) for x in args)})." for args in found]
+            lines += ["  ".join(chunk) for chunk in _chunks(facts, 6)]
+            self.reach_guards[a.name] = _Guard(rigid, len(found), sizes)
+        return lines
+
     # ----------------------------------------------------------------- relevance
 
-    def _relevance(self, action_sorts: Mapping[str, list[str]]) -> list[str]:
+    def _relevance(self, action_sorts: Mapping[str, list[str]],
+                   useful: set[tuple[str, tuple[str, ...]]] | None) -> list[str]:
         """Declarations for the relevance guards; fills `relevance_guards`: per action with
         irrelevant instances, a rigid that lists its relevant instances (positive) or, when
-        fewer, its irrelevant ones, or no rigid ("") when no instance is relevant."""
-        useful = relevant_actions(self.prepared)
+        fewer, its irrelevant ones, or no rigid ("") when no instance is relevant. An action
+        with a reachable-instance guard needs none: that list holds only relevant ones."""
         ground = self.prepared.relaxed  # with the instances no reachable state allows, which
         if useful is None or ground is None:  # are not useful: they are left out too
             return []
@@ -521,6 +633,8 @@ class _Writer:
             instances.setdefault(g.name[0], []).append(g.name[1])
         lines: list[str] = []
         for a in self.actions:
+            if a.name in self.reach_guards:
+                continue
             found = instances.get(a.name, [])
             keep = [args for args in found if (a.name, args) in useful]
             drop = [args for args in found if (a.name, args) not in useful]
@@ -541,13 +655,17 @@ class _Writer:
 
     def _symmetry_clause(self, a: _Action, index: int, dom: frozenset[str], rigid: str,
                          fluents: Sequence[str], members: Mapping[str, list[frozenset[str]]],
-                         paired: frozenset[str] | set[str]) -> str:
+                         paired: frozenset[str] | set[str], guard: _Guard | None = None
+                         ) -> str:
         taken = {"S"}
         vmap = {p: _var_name(p, taken) for p, _ in a.params}
         x = vmap[a.params[index][0]]
         o = _var_name("o", taken)
         cls = dom & frozenset(paired)
         conds = [f"{rigid}({o}, {x})"]
+        mentioned = {a.params[j][0] for j in self._symmetry_params(a, index, dom)}
+        if guard is not None and guard.rigid and guard.needed(mentioned):
+            conds.insert(0, guard.atom(a, vmap))
         for j in range(index):
             if a.params[j][1] & cls:
                 conds.append(f"{o} != {vmap[a.params[j][0]]}")
@@ -733,6 +851,15 @@ class _Writer:
         clauses = self.symmetry_clauses.get(a.name, [])
         cases = noop_cases(a.params, a.pre, a.effects) if self.want_noops else []
         guards = self._noop_guards(cases, vmap)
+        reach = self.reach_guards.get(a.name)
+        first: list[str] = []
+        inside: tuple[_Guard, str] | None = None
+        if reach is not None:
+            first = [reach.atom(a, vmap)] if reach.rigid else ["false"]
+            inside = (reach, first[0]) if reach.rigid else None
+            out.append("% only the instances in " + (reach.rigid or "no list") + " (above): "
+                       + ("the rules over its parameters' sorts would be larger"
+                          if reach.rigid else "relaxed reachability allows none that matters"))
         relevance = self.relevance_guards.get(a.name)
         if relevance is not None:
             rigid, positive = relevance
@@ -753,10 +880,10 @@ class _Writer:
                        "objects O < X leaves")
             out.append("% unchanged, only the action with O (not X) at the first place either "
                        "occurs is kept")
-        if clauses or guards:
+        if clauses or guards or first:
             parts = [] if isinstance(a.pre, FTrue) else [
-                self.formula(a.pre, dict(vmap), set(taken), 3)]
-            out.append(f"poss({head}, S) <-> {' & '.join(parts + guards + clauses)}.")
+                self.formula(a.pre, dict(vmap), set(taken), 3, inside)]
+            out.append(f"poss({head}, S) <-> {' & '.join(first + parts + guards + clauses)}.")
         elif not isinstance(a.pre, FTrue):
             out.append(f"poss({head}, S) <-> {self.formula(a.pre, dict(vmap), set(taken))}.")
         env = dict(a.params)
@@ -780,7 +907,8 @@ class _Writer:
                     guards.append(f"{emap[v]} in {self.sort_of(objs, f'{a.name}_{v}')}")
             lits = " & ".join(("" if lit.positive else "~") + self.atom(lit.pred, lit.args, emap)
                               for lit in eff.literals)
-            cond_text = "" if isinstance(cond, FTrue) else self.formula(cond, emap, etaken, 4)
+            cond_text = "" if isinstance(cond, FTrue) else self.formula(cond, emap, etaken, 4,
+                                                                        inside)
             conds = guards + ([cond_text] if cond_text else [])
             suffix = f" if {' & '.join(conds)}" if conds else ""
             out.append(f"{head} causes {lits}{suffix}.")
@@ -814,6 +942,41 @@ class _Writer:
                     objs = self._sort_members(pred_sorts[pred][i])
                     result = objs if result is None else result & objs
         return result if result is not None else frozenset(self.task.objects)
+
+
+@frozen
+class _Guard:
+    """An action's reachable-instance guard (`_Writer._reachable`): its rigid ("" when no
+    instance is listed), how many instances it lists, and the size of each parameter's
+    sort."""
+
+    rigid: str
+    count: int
+    sizes: Mapping[str, int]
+
+    def needed(self, variables: Iterable[str]) -> bool:
+        """Whether rules over these parameters' sorts would be larger than the list."""
+        return math.prod(self.sizes.get(v, 1) for v in set(variables)) > self.count
+
+    def atom(self, a: _Action, vmap: Mapping[str, str]) -> str:
+        return f"{self.rigid}({', '.join(vmap[p] for p, _ in a.params)})"
+
+
+def _aux_nodes(f: Formula, params: set[str], positive: bool) -> Iterator[set[str]]:
+    """The action parameters of each quantifier of `f` that the compiler collects in an
+    auxiliary predicate (`forall`, or `exists` in a negative position)."""
+    if isinstance(f, FNot):
+        yield from _aux_nodes(f.body, params, not positive)
+    elif isinstance(f, FAnd | FOr):
+        for part in f.parts:
+            yield from _aux_nodes(part, params, positive)
+    elif isinstance(f, FImply):
+        yield from _aux_nodes(f.left, params, not positive)
+        yield from _aux_nodes(f.right, params, positive)
+    elif isinstance(f, FQuant):
+        if (f.kind == "forall") == positive:
+            yield variables(f) & params
+        yield from _aux_nodes(f.body, params, positive)
 
 
 def _chunks(items: Sequence[str], size: int) -> Iterator[Sequence[str]]:
