@@ -68,6 +68,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import asdict, dataclass, field
@@ -76,7 +77,6 @@ from typing import Any
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
-DEFAULT_SUITE = REPO.parent / "shared" / "benchmarks" / "ipc"
 PLANNERS = ("cpmp", "cpmp-t2", "cpmp-lb", "cpmp-plain", "cpmp-norel", "cpmp-prev", "baseline",
             "fd", "pyperplan")
 # on request: an ablation, and another checkout
@@ -96,6 +96,28 @@ class Instance:
     domain: Path
     problem: Path
     optimal: int | None
+    suite: str = ""  # the suite folder's name (`ipc`, `ipc-real`)
+
+
+def resolve_suite(name: str, cwd: Path | None = None) -> Path | None:
+    """A suite folder: `name` itself when it is a folder (relative to `cwd`), else
+    `shared/benchmarks/<name>` in the nearest folder above this checkout that has one (a
+    clone next to `shared/` and a worktree one level deeper both find it)."""
+    path = Path(name)
+    path = path if path.is_absolute() else (cwd or Path.cwd()) / path
+    if path.is_dir():
+        return path.resolve()
+    if len(Path(name).parts) > 1 and not name.startswith(("shared/", "../")):
+        return None  # a path that is not there
+    for parent in REPO.parents:
+        candidate = parent / "shared" / "benchmarks" / Path(name).name
+        if candidate.is_dir():
+            return candidate
+    return None
+
+
+# the shipped suite (a Path, for the scripts that import it)
+DEFAULT_SUITE = resolve_suite("ipc") or REPO.parent / "shared" / "benchmarks" / "ipc"
 
 
 def _domain_file(problem: Path) -> Path | None:
@@ -108,15 +130,31 @@ def _domain_file(problem: Path) -> Path | None:
     return None
 
 
-def find_instances(suite: Path, domains: Sequence[str] | None = None,
-                   instances: Sequence[str] | None = None) -> list[Instance]:
+def optimal_table(suite: Path) -> Path | None:
+    """The optimal lengths of a suite: its own `optimal.tsv`, else the one this repository
+    keeps for it (`benchmarks/<suite name>/optimal.tsv`: the shared folders are read-only,
+    and `ipc-real` comes without optima)."""
+    for table in (suite / "optimal.tsv", HERE / suite.name / "optimal.tsv"):
+        if table.is_file():
+            return table
+    return None
+
+
+def read_optimal(table: Path | None) -> dict[tuple[str, str], int]:
+    """(domain, problem) -> optimal length; rows whose length is not a number (`unknown`:
+    no optimal planner proved one in its time limit) are left out."""
     optimal: dict[tuple[str, str], int] = {}
-    table = suite / "optimal.tsv"
-    if table.is_file():
+    if table is not None:
         for line in table.read_text().splitlines()[1:]:
             parts = line.split("\t")
             if len(parts) >= 3 and parts[2].strip().isdigit():
                 optimal[(parts[0], parts[1])] = int(parts[2])
+    return optimal
+
+
+def find_instances(suite: Path, domains: Sequence[str] | None = None,
+                   instances: Sequence[str] | None = None) -> list[Instance]:
+    optimal = read_optimal(optimal_table(suite))
     out = []
     for folder in sorted(p for p in suite.iterdir() if p.is_dir()):
         if domains and folder.name not in domains:
@@ -130,7 +168,7 @@ def find_instances(suite: Path, domains: Sequence[str] | None = None,
             if domain is None:
                 continue
             out.append(Instance(folder.name, problem.stem, domain, problem,
-                                optimal.get((folder.name, problem.stem))))
+                                optimal.get((folder.name, problem.stem)), suite.name))
     return out
 
 
@@ -362,6 +400,7 @@ class Run:
     note: str = ""
     detail: dict[str, Any] = field(default_factory=dict)
     cpu: float = 0.0  # user + system seconds of the run's processes
+    max_rss_mb: float = 0.0  # peak resident memory of the run's largest process (MiB)
     repeats: list[float] = field(default_factory=list)  # every run's wall time (--repeat)
 
 
@@ -382,22 +421,62 @@ def _children_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
+@dataclass(frozen=True)
+class Proc:
+    """What a finished (or killed) process left: exit code (None when killed at the time
+    limit), its output, wall seconds, and the peak resident memory of it and the processes it
+    waited for (MiB, from `wait4`: FD's translator and search are children of its driver)."""
+
+    code: int | None
+    out: str
+    err: str
+    seconds: float
+    max_rss_mb: float
+
+
 def _run_process(cmd: Sequence[str], timeout: float, cwd: str | None = None,
-                 env: dict[str, str] | None = None) -> tuple[int | None, str, str, float]:
+                 env: dict[str, str] | None = None) -> Proc:
     """Run `cmd` in its own process group; kill that group at the time limit."""
     start = time.perf_counter()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             cwd=cwd, start_new_session=True, env=env)
-    try:
-        stdout, stderr = proc.communicate(timeout=timeout)
-        return proc.returncode, stdout, stderr, time.perf_counter() - start
-    except subprocess.TimeoutExpired:
+    chunks: dict[str, str] = {}
+
+    def drain(name: str, stream: Any) -> None:
+        chunks[name] = stream.read()
+
+    readers = [threading.Thread(target=drain, args=(n, s), daemon=True)
+               for n, s in (("out", proc.stdout), ("err", proc.stderr))]
+    for reader in readers:
+        reader.start()
+    killed = threading.Event()
+
+    def kill() -> None:
+        killed.set()
         try:
             os.killpg(proc.pid, signal.SIGKILL)
         except ProcessLookupError:
             pass
-        stdout, stderr = proc.communicate()
-        return None, stdout, stderr, time.perf_counter() - start
+
+    timer = threading.Timer(timeout, kill)
+    timer.start()
+    try:
+        # wait4, not communicate: the child's own peak memory (ru_maxrss, KiB on Linux)
+        _pid, status, usage = os.wait4(proc.pid, 0)
+    finally:
+        timer.cancel()
+    seconds = time.perf_counter() - start
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if killed.is_set():  # its children may hold the pipes open: end them too
+        kill()
+    for reader in readers:
+        reader.join()
+    for stream in (proc.stdout, proc.stderr):
+        if stream is not None:
+            stream.close()
+    code = None if killed.is_set() else proc.returncode
+    return Proc(code, chunks.get("out", ""), chunks.get("err", ""), seconds,
+                usage.ru_maxrss / 1024)
 
 
 def fd_driver() -> Path | None:
@@ -408,24 +487,55 @@ def fd_driver() -> Path | None:
     return path if path.is_file() else None
 
 
-def run_fd(inst: Instance, timeout: float) -> Run:
+FD_SEARCH = "astar(lmcut())"
+# Fast Downward's LM-cut refuses conditional effects (exit 34, "unsupported"); its h_max,
+# also admissible, takes them: the optimal configuration for those tasks
+FD_FALLBACK = "astar(hmax())"
+FD_UNSUPPORTED = 34
+
+
+def run_fd(inst: Instance, timeout: float, search: str | None = None,
+           memory_limit: str | None = None, cpu_limit: float | None = None) -> Run:
+    """Fast Downward's driver on `inst`: `search` if given, else `astar(lmcut())` and, where
+    LM-cut refuses the task, `astar(hmax())` (the time of the run that answered; `detail`
+    says which configuration). `detail["translate_seconds"]` is the translator's wall time
+    as it reports it. `memory_limit` and `cpu_limit` (seconds of CPU) are the driver's own
+    limits (`--overall-memory-limit`, `--overall-time-limit`); `timeout` is wall clock."""
     driver = fd_driver()
     if driver is None:
         return Run("fd", "n/a", 0.0, note="up-fast-downward not installed")
+    run = _run_fd_once(driver, inst, timeout, search or FD_SEARCH, memory_limit, cpu_limit)
+    if search is None and run.detail.get("exit") == FD_UNSUPPORTED:
+        run = _run_fd_once(driver, inst, timeout, FD_FALLBACK, memory_limit, cpu_limit)
+    return run
+
+
+def _run_fd_once(driver: Path, inst: Instance, timeout: float, search: str,
+                 memory_limit: str | None, cpu_limit: float | None) -> Run:
     with tempfile.TemporaryDirectory(prefix="ipc-fd-") as tmp:
-        cmd = [sys.executable, str(driver), "--plan-file", "plan.txt", str(inst.domain),
-               str(inst.problem), "--search", "astar(lmcut())"]
-        code, out, err, seconds = _run_process(cmd, timeout, cwd=tmp)
-        if code is None:
-            return Run("fd", "timeout", seconds)
+        cmd = [sys.executable, str(driver), "--plan-file", "plan.txt"]
+        if memory_limit:
+            cmd += ["--overall-memory-limit", memory_limit]
+        if cpu_limit:
+            cmd += ["--overall-time-limit", f"{cpu_limit:g}s"]
+        cmd += [str(inst.domain), str(inst.problem), "--search", search]
+        proc = _run_process(cmd, timeout, cwd=tmp)
+        detail: dict[str, Any] = {"search": search, "exit": proc.code}
+        done = re.search(r"Done! \[[\d.]+s CPU, ([\d.]+)s wall-clock\]", proc.out)
+        if done:
+            detail["translate_seconds"] = float(done.group(1))
+        if proc.code is None:
+            return Run("fd", "timeout", proc.seconds, detail=detail,
+                       max_rss_mb=proc.max_rss_mb)
         plan_file = Path(tmp) / "plan.txt"
-        if code != 0 or not plan_file.is_file():
-            return Run("fd", "failed", seconds, note=f"exit {code}: {_last(err or out)}")
-        plan = [line for line in plan_file.read_text().splitlines()
-                if line.strip() and not line.startswith(";")]
-    match = re.search(r"Translator operators: (\d+)", out)
-    return Run("fd", "solved", seconds, size=f"{match.group(1)} ops" if match else "",
-               detail={"plan": plan})
+        if proc.code != 0 or not plan_file.is_file():
+            return Run("fd", "failed", proc.seconds, detail=detail, max_rss_mb=proc.max_rss_mb,
+                       note=f"exit {proc.code} ({search}): {_last(proc.err or proc.out)}")
+        detail["plan"] = [line for line in plan_file.read_text().splitlines()
+                          if line.strip() and not line.startswith(";")]
+    match = re.search(r"Translator operators: (\d+)", proc.out)
+    return Run("fd", "solved", proc.seconds, size=f"{match.group(1)} ops" if match else "",
+               detail=detail, max_rss_mb=proc.max_rss_mb)
 
 
 def run_pyperplan(inst: Instance, timeout: float, heuristic: str) -> Run:
@@ -438,16 +548,18 @@ def run_pyperplan(inst: Instance, timeout: float, heuristic: str) -> Run:
         shutil.copy(inst.domain, domain)
         shutil.copy(inst.problem, problem)
         cmd = [exe, "-H", heuristic, "-s", "astar", str(domain), str(problem)]
-        code, out, err, seconds = _run_process(cmd, timeout, cwd=tmp)
-        if code is None:
-            return Run("pyperplan", "timeout", seconds)
+        proc = _run_process(cmd, timeout, cwd=tmp)
+        if proc.code is None:
+            return Run("pyperplan", "timeout", proc.seconds, max_rss_mb=proc.max_rss_mb)
         soln = Path(str(problem) + ".soln")
         if not soln.is_file():
-            return Run("pyperplan", "failed", seconds, note=_last(err or out))
+            return Run("pyperplan", "failed", proc.seconds, note=_last(proc.err or proc.out),
+                       max_rss_mb=proc.max_rss_mb)
         plan = [line for line in soln.read_text().splitlines() if line.strip()]
-    match = re.search(r"(\d+) Operators created", err + out)
-    return Run("pyperplan", "solved", seconds, size=f"{match.group(1)} ops" if match else "",
-               detail={"plan": plan})
+    match = re.search(r"(\d+) Operators created", proc.err + proc.out)
+    return Run("pyperplan", "solved", proc.seconds,
+               size=f"{match.group(1)} ops" if match else "", detail={"plan": plan},
+               max_rss_mb=proc.max_rss_mb)
 
 
 def tree_env(tree: Path) -> dict[str, str]:
@@ -491,27 +603,34 @@ def check_tree(tree: Path) -> str | None:
     return None
 
 
+def cpmp_command() -> list[str]:
+    """The `cpmp` a user runs: the console script installed next to this interpreter (pip's
+    entry point; `python -m sitcalc` only where there is none)."""
+    script = Path(sys.executable).parent / "cpmp"
+    return [str(script)] if script.is_file() else [sys.executable, "-m", "sitcalc"]
+
+
 def run_cli(inst: Instance, timeout: float, max_horizon: int, threads: int = 1,
             tree: Path | None = None) -> Run:
-    """`cpmp solve DOMAIN PROBLEM` itself, as a user runs it (`python -m sitcalc`: the
-    `cpmp` script without its wrapper), with `--json` for the statistics; with `tree`,
-    that checkout's (`cpmp-prev`)."""
+    """`cpmp solve DOMAIN PROBLEM` itself, as a user runs it (the installed `cpmp` script,
+    `cpmp_command`), with `--json` for the statistics; with `tree`, the same script
+    importing that checkout (`cpmp-prev`, through `PYTHONPATH`)."""
     name = "cpmp-prev" if tree is not None else "cpmp" if threads == 1 else f"cpmp-t{threads}"
-    cmd = [sys.executable, "-m", "sitcalc", "solve", str(inst.domain), str(inst.problem),
+    cmd = [*cpmp_command(), "solve", str(inst.domain), str(inst.problem),
            "--json", "--plan-format", "ipc", "--timeout", f"{timeout:g}",
            "--max-horizon", str(max_horizon)]
     if threads > 1:
         cmd += ["--threads", str(threads)]
-    # from the tree's own folder: `python -m` puts the working directory first on sys.path
-    code, out, err, seconds = _run_process(
-        cmd, timeout + 5, cwd=None if tree is None else str(tree),
-        env=None if tree is None else tree_env(tree))
-    if code is None:
-        return Run(name, "timeout", seconds, note="killed")
+    proc = _run_process(cmd, timeout + 5, cwd=None if tree is None else str(tree),
+                        env=None if tree is None else tree_env(tree))
+    rss = proc.max_rss_mb
+    if proc.code is None:
+        return Run(name, "timeout", proc.seconds, note="killed", max_rss_mb=rss)
     try:
-        data = json.loads(out)
+        data = json.loads(proc.out)
     except json.JSONDecodeError:
-        return Run(name, "failed", seconds, note=_last(err or out))
+        return Run(name, "failed", proc.seconds, note=_last(proc.err or proc.out),
+                   max_rss_mb=rss)
     stats = data.get("stats", {})
     detail = {"status": data.get("status"), "plan": data.get("plan"),
               "horizon": data.get("horizon"), "reason": data.get("reason", ""),
@@ -526,11 +645,12 @@ def run_cli(inst: Instance, timeout: float, max_horizon: int, threads: int = 1,
                         for s in stats.get("steps", [])]}
     size = f"{detail['ground_rules']}r/{detail['atoms']}a"
     if detail["status"] == "PLAN_FOUND":
-        return Run(name, "solved", seconds, size=size, detail=detail)
-    if detail["status"] == "TIMEOUT" or seconds >= timeout:
-        return Run(name, "timeout", seconds, size=size, detail=detail)
-    return Run(name, "failed", seconds, size=size,
-               note=detail["reason"] or _last(err) or str(detail["status"]), detail=detail)
+        return Run(name, "solved", proc.seconds, size=size, detail=detail, max_rss_mb=rss)
+    if detail["status"] == "TIMEOUT" or proc.seconds >= timeout:
+        return Run(name, "timeout", proc.seconds, size=size, detail=detail, max_rss_mb=rss)
+    return Run(name, "failed", proc.seconds, size=size, max_rss_mb=rss,
+               note=detail["reason"] or _last(proc.err) or str(detail["status"]),
+               detail=detail)
 
 
 def run_worker(kind: str, inst: Instance, timeout: float, clingo_args: Sequence[str],
@@ -541,23 +661,24 @@ def run_worker(kind: str, inst: Instance, timeout: float, clingo_args: Sequence[
     if not loop_check:
         cmd.append("--no-loop-check")
     # the worker gets a little longer than its own deadline to report a TIMEOUT itself
-    code, out, err, seconds = _run_process(cmd, timeout + 5)
-    if code is None:
-        return Run(kind, "timeout", seconds, note="killed")
+    proc = _run_process(cmd, timeout + 5)
+    seconds, rss = proc.seconds, proc.max_rss_mb
+    if proc.code is None:
+        return Run(kind, "timeout", seconds, note="killed", max_rss_mb=rss)
     try:
-        data = json.loads(out.strip().splitlines()[-1])
+        data = json.loads(proc.out.strip().splitlines()[-1])
     except (json.JSONDecodeError, IndexError):
-        return Run(kind, "failed", seconds, note=_last(err or out))
+        return Run(kind, "failed", seconds, note=_last(proc.err or proc.out), max_rss_mb=rss)
     status = data.get("status")
     size = f"{data.get('ground_rules', 0)}r/{data.get('atoms', 0)}a" if "atoms" in data else ""
     if status == "N/A":
         return Run(kind, "n/a", seconds, note=data.get("reason", ""))
     if status == "PLAN_FOUND":
-        return Run(kind, "solved", seconds, size=size, detail=data)
+        return Run(kind, "solved", seconds, size=size, detail=data, max_rss_mb=rss)
     if status == "TIMEOUT" or seconds >= timeout:
-        return Run(kind, "timeout", seconds, size=size, detail=data)
+        return Run(kind, "timeout", seconds, size=size, detail=data, max_rss_mb=rss)
     return Run(kind, "failed", seconds, size=size, note=data.get("reason", status or ""),
-               detail=data)
+               detail=data, max_rss_mb=rss)
 
 
 def _last(text: str) -> str:
@@ -708,12 +829,67 @@ def report(results: list[tuple[Instance, dict[str, Run]]], planners: Sequence[st
     return "\n".join(lines)
 
 
+# =========================================================================== optima
+
+
+OPTIMAL_HEAD = ("domain", "problem", "optimal_length", "planner", "seconds", "cpu_seconds",
+                "note")
+
+
+def compute_optimal(instances: Sequence[Instance], out: Path, timeout: float,
+                    memory_limit: str) -> None:
+    """Optimal lengths by Fast Downward into `out` (a TSV with `OPTIMAL_HEAD`): A* with
+    LM-cut, or with h_max where LM-cut refuses the task (conditional effects); each plan is
+    replayed by `pddl_sim` before its length is written. An instance not solved within
+    `timeout` seconds of CPU (or `memory_limit`) is written `unknown`, with the reason.
+    Rows of `out` for other instances are kept, so that hard instances can be run again
+    alone."""
+    import pddl_sim
+
+    rows: dict[tuple[str, str], list[str]] = {}
+    if out.is_file():
+        for line in out.read_text().splitlines()[1:]:
+            parts = line.split("\t")
+            if len(parts) >= 3:
+                rows[(parts[0], parts[1])] = parts
+    for inst in instances:
+        cpu = _children_cpu()
+        # the limit is Fast Downward's own, in CPU seconds (its driver's RLIMIT_CPU), so that
+        # what is `unknown` does not depend on what else runs on the machine
+        run = run_fd(inst, 4 * timeout + 30, memory_limit=memory_limit, cpu_limit=timeout)
+        cpu = _children_cpu() - cpu
+        search = str(run.detail.get("search", FD_SEARCH))
+        length, note = "unknown", run.note or run.status
+        if run.status == "solved":
+            verdict = pddl_sim.validate(inst.domain, inst.problem, run.detail["plan"])
+            if verdict.valid:
+                length, note = str(verdict.length), ""
+            else:
+                note = f"plan rejected by pddl_sim: {verdict.message}"
+        elif run.detail.get("exit") in (21, 23, 24):
+            note = f"not solved in {timeout:g} s of CPU"
+        elif run.status == "timeout":
+            note = f"killed after {run.seconds:.0f} s of wall time"
+        elif run.detail.get("exit") in (20, 22):
+            note = f"not solved in {memory_limit} of memory"
+        rows[(inst.domain_name, inst.name)] = [
+            inst.domain_name, inst.name, length, f"fd {search}", f"{run.seconds:.2f}",
+            f"{cpu:.2f}", note.replace("\t", " ")[:200]]
+        print("\t".join(rows[(inst.domain_name, inst.name)]), flush=True)
+        lines = ["\t".join(OPTIMAL_HEAD)] + ["\t".join(r) for _, r in sorted(rows.items())]
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text("\n".join(lines) + "\n")  # after every instance: a long run keeps
+
+
 # =========================================================================== main
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--suite", type=Path, default=DEFAULT_SUITE)
+    parser.add_argument("--suite", default="ipc",
+                        help="comma-separated suite folders, or names under "
+                             "../shared/benchmarks (default ipc; ipc-real: the real files "
+                             "of 20 domains, optima in benchmarks/ipc-real/optimal.tsv)")
     parser.add_argument("--domains", help="comma-separated domain folders")
     parser.add_argument("--instances", help="comma-separated problem names (file stems)")
     parser.add_argument("--planners", default=",".join(DEFAULT_PLANNERS),
@@ -731,6 +907,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--prev", type=Path, metavar="DIR",
                         help="another checkout, run as the planner cpmp-prev")
     parser.add_argument("--json", type=Path, help="write every run's record here")
+    parser.add_argument("--write-optimal", type=Path, metavar="TSV",
+                        help="compute the optimal lengths with Fast Downward into TSV "
+                             "(A* with LM-cut, h_max where LM-cut refuses the task; "
+                             "--timeout a run, --fd-memory) instead of benchmarking")
+    parser.add_argument("--fd-memory", default="8G",
+                        help="Fast Downward's memory limit for --write-optimal (8G)")
     parser.add_argument("--worker", nargs=3, metavar=("KIND", "DOMAIN", "PROBLEM"),
                         help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -748,13 +930,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     for p in planners:
         if p not in PLANNERS:
             parser.error(f"unknown planner {p}; choose from {', '.join(PLANNERS)}")
-    suite = args.suite if args.suite.is_absolute() else Path.cwd() / args.suite
-    if not suite.is_dir():
-        parser.error(f"{suite}: no such folder (give the suite with --suite DIR)")
-    instances = find_instances(suite, args.domains.split(",") if args.domains else None,
-                               args.instances.split(",") if args.instances else None)
+    suites = []
+    for name in args.suite.split(","):
+        found = resolve_suite(name)
+        if found is None:
+            parser.error(f"{name}: no such folder, nor shared/benchmarks/{name} above "
+                         f"{REPO} (give the suite with --suite DIR)")
+        suites.append(found)
+    suite = ", ".join(str(s) for s in suites)
+    instances = [i for found in suites
+                 for i in find_instances(found, args.domains.split(",") if args.domains
+                                         else None,
+                                         args.instances.split(",") if args.instances else None)]
     if not instances:
         parser.error(f"no instances found under {suite}")
+    if args.write_optimal is not None:
+        compute_optimal(instances, args.write_optimal, args.timeout, args.fd_memory)
+        return 0
     if args.repeat < 1:
         parser.error(f"--repeat {args.repeat}: give at least 1")
     if ("cpmp-prev" in planners) != (args.prev is not None):
