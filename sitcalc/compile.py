@@ -24,6 +24,7 @@ deterministic: same theory, same text.
 from __future__ import annotations
 
 import functools
+import math
 import re
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import fields, is_dataclass, replace
@@ -321,6 +322,9 @@ class ActionDom:
 
 
 ACTIONS = ActionDom()
+# the relaxed reading reads a universal condition as true where its auxiliary predicate would
+# range over more tuples than this (`_Compiler.quant`)
+RELAXED_AUX_LIMIT = 1_000_000
 Dom = tuple[Value, ...] | ActionDom
 
 
@@ -1097,6 +1101,12 @@ class Compiler:
             doms = [st.env[v] for v in bound]
             if any(isinstance(d, ActionDom) or not d for d in doms):
                 return [[]]
+            # reachability may over-approximate: a condition whose auxiliary predicate would
+            # range over more than RELAXED_AUX_LIMIT tuples (an action of many parameters,
+            # whose instances the rule binds otherwise, as PDDL's reachable-instance guards
+            # do) is read as true rather than ground over the product of its sorts
+            if _tuples(st.env[v] for v in free + bound) > RELAXED_AUX_LIMIT:
+                return [[]]
             bodies = self.bodies(st, phi.body, inner, body_positive)
             aux = self.make_aux(st, bodies, free + bound, ctx, "all")
             if aux is None:
@@ -1486,6 +1496,11 @@ class Compiler:
 
 
 # =========================================================================== helpers
+
+
+def _tuples(doms: Iterable[Dom]) -> int:
+    """How many tuples the product of `doms` has (an action domain counts as one value)."""
+    return math.prod(1 if isinstance(d, ActionDom) else len(d) for d in doms)
 
 
 def _covers_all(ax: PossAxiom) -> bool:
