@@ -1806,3 +1806,60 @@ def test_solve_pddl_reads_and_grounds_the_task_once(name: str,
     again = pddl.solve_pddl(domain, problem, theory=other, timeout=60)
     assert again.status is Status.PLAN_FOUND and len(reads) == 1
     assert dict(again.stats.extra)["lower_bound"] == alone.value
+
+
+def _sort_sizes(text: str) -> dict[str, int]:
+    return {m.group(1): len(m.group(2).split(","))
+            for m in re.finditer(r"^sort (\w+) = \{([^}]*)\}\.", text, re.M)}
+
+
+def test_a_many_parameter_action_is_ground_for_its_reachable_instances() -> None:
+    """convoy: `cross` has 10 parameters (eight trucks, two places) and a forall over every
+    truck, which the compiler makes an auxiliary predicate over all ten. Over their sorts
+    that is millions of tuples at every step (the lifted rules did not ground in minutes);
+    relaxed reachability allows 25 instances, so the translation lists them
+    (`reachable_cross`) and guards the action's rules with them: the ground program stays
+    proportional to the reachable task, and the plan is the shortest (each of the four
+    convoys crosses once)."""
+    domain, problem = files("convoy")
+    lifted = pddl.translate_full(domain, problem, reachable=False).text
+    assert "reachable_cross" not in lifted
+    text = pddl.translate_full(domain, problem, symmetry=True, noops=True, relevance=True,
+                               reachable=True).text
+    listed = re.findall(r"reachable_cross\(t\d+[^)]*\)\.", text)
+    sizes = _sort_sizes(text)
+    params = ["cross_a", "cross_b", "cross_c", "cross_d", "cross_e", "cross_f", "cross_g",
+              "cross_h", "cross_from", "cross_to"]
+    product = 1
+    for sort in params:
+        product *= sizes[sort]
+    assert 0 < len(listed) <= 28 and product > 100_000 * len(listed)
+    assert "poss(cross(A, B, C, D, E, F, G, H, From, To), S) <-> reachable_cross(" in text
+    result = pddl.solve_pddl(domain, problem, timeout=300)
+    assert result.status is Status.PLAN_FOUND and result.horizon == 4, result.reason
+    plan = pddl.plan_to_ipc(result.plan or ())
+    assert sim.validate(domain, problem, plan).valid
+    # proportional to the reachable task: a few hundred rules per listed instance and step
+    # (about 20,000 in all), against the millions of tuples of the lifted rules
+    assert result.stats.ground_rules < 200 * len(listed) * result.horizon + 50_000
+
+
+def test_a_weak_lower_bound_is_climbed_faster_and_the_plan_stays_shortest() -> None:
+    """outandback: LM-cut sees only the way out (12 of the optimum 23). Far above the bound
+    the horizon grows by half the distance climbed (solver.IDLE_GROWTH), so a plan is found
+    after fewer refuted horizons than one every IDLE_SKIP; the plan is then proven shortest
+    by refuting one step less, and is as short as a breadth-first search finds."""
+    from sitcalc.solver import IDLE_SKIP
+
+    domain, problem = files("outandback")
+    optimal = sim.shortest_plan_length(domain, problem)
+    result = pddl.solve_pddl(domain, problem, timeout=120)
+    assert result.status is Status.PLAN_FOUND and result.horizon == optimal == 23
+    assert sim.validate(domain, problem, pddl.plan_to_ipc(result.plan or ())).valid
+    bound = dict(result.stats.extra)["lower_bound"]
+    assert bound == 12
+    steps = [(s.horizon, s.result) for s in result.stats.steps]
+    climbed = [h for h, r in steps if r == "UNSAT" and h < optimal - 1]
+    assert len(climbed) < (optimal - 1 - bound) // IDLE_SKIP + 1
+    assert any(b - a > IDLE_SKIP for a, b in itertools.pairwise(climbed))
+    assert steps[-1] == (optimal - 1, "UNSAT")  # the optimality proof
