@@ -704,6 +704,55 @@ def validate_run(run: Run, inst: Instance, sim_task: Any) -> None:
         run.status = "failed"
 
 
+def check_against_fd(inst: Instance, runs: dict[str, Run]) -> None:
+    """Where the suite gives no optimum (`unknown` in optimal.tsv), Fast Downward's optimal
+    plan of the same run is the reference: a longer cpmp plan is marked not optimal."""
+    fd = runs.get("fd")
+    if inst.optimal is not None or fd is None or fd.status != "solved":
+        return
+    for name, run in runs.items():
+        if name.startswith("cpmp") and run.status == "solved" and run.length is not None:
+            run.optimal = run.length == fd.length
+            if not run.optimal:
+                run.note = f"length {run.length} != Fast Downward's optimal {fd.length}"
+                run.status = "failed"
+
+
+def targets(results: list[tuple[Instance, dict[str, Run]]], timeout: float) -> str:
+    """The issue-27 targets for cpmp against Fast Downward, as measured in this run."""
+    both = [(i, r["cpmp"], r["fd"]) for i, r in results if "cpmp" in r and "fd" in r]
+    if not both:
+        return ""
+    lines = ["", "targets (cpmp against fd):"]
+    slow = [f"{i.domain_name}/{i.name}" for i, c, f in both
+            if f.status == "solved" and f.seconds < 1 and _charged(c, timeout) > 10]
+    lines.append(f"  fd < 1 s and cpmp > 10 s: {len(slow)} {' '.join(slow)}")
+    big = [f"{i.domain_name}/{i.name} ({c.max_rss_mb:.0f} MiB)" for i, c, f in both
+           if f.detail.get("translate_seconds", 99) < 1 and c.max_rss_mb > 2048]
+    lines.append(f"  cpmp above 2 GiB where fd translates in < 1 s: {len(big)} {' '.join(big)}")
+    wrong = [f"{i.domain_name}/{i.name}" for i, c, _ in both
+             if c.valid is False or c.optimal is False]
+    lines.append(f"  cpmp plans invalid or not optimal: {len(wrong)} {' '.join(wrong)}")
+    peak = max((c.max_rss_mb for _, c, _ in both), default=0.0)
+    lines.append(f"  cpmp peak memory over all runs: {peak:.0f} MiB")
+    return "\n".join(lines)
+
+
+def result_rows(results: list[tuple[Instance, dict[str, Run]]]) -> list[dict[str, Any]]:
+    """One row per instance and planner, for `results.record`."""
+    rows = []
+    for inst, runs in results:
+        for name, run in runs.items():
+            rows.append({"suite": inst.suite, "domain": inst.domain_name,
+                         "instance": inst.name, "optimal": inst.optimal, "planner": name,
+                         "status": run.status, "seconds": round(run.seconds, 3),
+                         "cpu": round(run.cpu, 3), "max_rss_mb": round(run.max_rss_mb, 1),
+                         "length": run.length, "valid": run.valid, "is_optimal": run.optimal,
+                         "conflicts": (run.detail or {}).get("conflicts"),
+                         "size": run.size, "note": run.note})
+    return rows
+
+
 # =========================================================================== report
 
 
@@ -991,11 +1040,20 @@ def main(argv: Sequence[str] | None = None) -> int:
                 validate_run(run, inst, sim_task)
                 rounds[p].append(run)
         runs = {p: median_run(rounds[p]) for p in planners}
+        check_against_fd(inst, runs)
         results.append((inst, runs))
         cells = "  ".join(f"{p}={_fmt_time(r, args.timeout)}" for p, r in runs.items())
         print(f"{inst.domain_name}/{inst.name}: {cells}", flush=True)
     print()
     print(report(results, planners, args.timeout))
+    print(targets(results, args.timeout))
+    from results import record
+
+    path = record("ipc-" + "+".join(found.name for found in suites), result_rows(results),
+                  settings={"timeout": args.timeout, "planners": list(planners),
+                            "repeat": args.repeat, "clingo_args": args.clingo_arg,
+                            "suites": [str(found) for found in suites]})
+    print(f"results: {path}")
     if args.json:
         records = [{"domain": i.domain_name, "instance": i.name, "optimal": i.optimal,
                     "runs": {p: asdict(r) for p, r in runs.items()}} for i, runs in results]
