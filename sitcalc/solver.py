@@ -403,11 +403,14 @@ LOOP_SLACK = 0.25  # ... plus this many seconds (so small programs test at every
 # idle_end: horizons skipped ahead at a time until a plan is found (IPC suite, docs/pddl.md:
 # solving time 7.7 s with every horizon, 5.1 s skipping 2, 6.0 s skipping 3)
 IDLE_SKIP = 2
-# ... and once the horizon is well above the lower bound, by 1/IDLE_GROWTH of the distance it
-# has climbed (satisfiable first): a weak lower bound (a plan of 36 steps from an LM-cut of 7)
-# then costs a few refuted horizons, not one every IDLE_SKIP steps, each harder than the last;
-# the found plan is still proven shortest by refuting one step less (`_search_idle`)
+# ... and, once refuting a horizon took more than IDLE_HARD conflicts, by 1/IDLE_GROWTH of the
+# distance climbed above the lower bound (satisfiable first): a weak lower bound (a plan of 36
+# steps from an LM-cut of 7) then costs a few hard refuted horizons, not one every IDLE_SKIP
+# steps, each harder than the last; the found plan is still proven shortest by refuting one
+# step less (`_search_idle`). Where refuting is cheap (every horizon of the 31 IPC tasks) the
+# horizons visited stay those of the fixed step.
 IDLE_GROWTH = 2
+IDLE_HARD = 10_000
 # The loop(t) rules ground lazily (idle_end) stop, and so do the termination tests, where they
 # would pass about this many: they compare state t with each earlier state, fluent by fluent,
 # so they grow with the square of the horizon (a few GB of clingo memory at this size).
@@ -1090,12 +1093,13 @@ class IncrementalPlanner:
                      limit: float | None) -> Result:
         """`search` with idle_end: query(t) UNSAT proves that no plan has at most t steps,
         and a model at t holds a plan of some length k <= t. From `min_horizon` the horizon
-        grows by `IDLE_SKIP` (by more far above `min_horizon`: `IDLE_GROWTH`) until a plan is
-        found; then query(k - 1) is asked until it is refuted, which proves the last plan
-        shortest. `min_horizon` is a lower bound the caller
-        vouches for (no plan is shorter; `pddl.solve_pddl` passes LM-cut's): a plan of that
-        length is not asked to be beaten. The termination test (`_termination_test`) needs no
-        skipped horizon refuted, since query(t) refutes all of them."""
+        grows by `IDLE_SKIP` (by more far above `min_horizon` once refuting is hard:
+        `IDLE_GROWTH`, `IDLE_HARD`) until a plan is found; then query(k - 1) is asked until
+        it is refuted, which proves the last plan shortest. `min_horizon` is a lower bound
+        the caller vouches for (no plan is shorter; `pddl.solve_pddl` passes LM-cut's): a
+        plan of that length is not asked to be beaten. The termination test
+        (`_termination_test`) needs no skipped horizon refuted, since query(t) refutes all
+        of them."""
         models = 1
         low = self.min_horizon - 1  # every plan is longer than low (the caller's bound)
         t = min(self.min_horizon, max_horizon)
@@ -1137,7 +1141,8 @@ class IncrementalPlanner:
                 return self._finish(Status.NO_PLAN_WITHIN_HORIZON,
                                     f"no plan of length 0..{max_horizon}" + self._loop_note,
                                     models)
-            skip = max(IDLE_SKIP, (t - self.min_horizon) // IDLE_GROWTH)
+            skip = IDLE_SKIP if outcome.conflicts <= IDLE_HARD else \
+                max(IDLE_SKIP, (t - self.min_horizon) // IDLE_GROWTH)
             t = min(max(t + skip, self.min_horizon), max_horizon)
 
     def _with_best(self, stopped: Result, best: tuple[int, SolveOutcome] | None,
