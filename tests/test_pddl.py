@@ -1821,7 +1821,10 @@ def test_a_many_parameter_action_is_ground_for_its_reachable_instances() -> None
     (`reachable_cross`) and guards the action's rules with them: the ground program stays
     proportional to the reachable task, and the plan is the shortest (each of the four
     convoys crosses once)."""
-    domain, problem = files("convoy")
+    # outside tests/pddl: the tests that enumerate every binding or state of those tasks
+    # (pddl_sim) could not enumerate this one's
+    domain = HERE / "pddl_large" / "convoy" / "domain.pddl"
+    problem = domain.parent / "p1.pddl"
     lifted = pddl.translate_full(domain, problem, reachable=False).text
     assert "reachable_cross" not in lifted
     text = pddl.translate_full(domain, problem, symmetry=True, noops=True, relevance=True,
