@@ -956,6 +956,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--prev", type=Path, metavar="DIR",
                         help="another checkout, run as the planner cpmp-prev")
     parser.add_argument("--json", type=Path, help="write every run's record here")
+    parser.add_argument("--results", type=Path, metavar="DIR",
+                        help="where results.record writes (default benchmarks/results)")
     parser.add_argument("--write-optimal", type=Path, metavar="TSV",
                         help="compute the optimal lengths with Fast Downward into TSV "
                              "(A* with LM-cut, h_max where LM-cut refuses the task; "
@@ -1052,7 +1054,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     path = record("ipc-" + "+".join(found.name for found in suites), result_rows(results),
                   settings={"timeout": args.timeout, "planners": list(planners),
                             "repeat": args.repeat, "clingo_args": args.clingo_arg,
-                            "suites": [str(found) for found in suites]})
+                            "suites": [str(found) for found in suites]},
+                  directory=args.results)
     print(f"results: {path}")
     if args.json:
         records = [{"domain": i.domain_name, "instance": i.name, "optimal": i.optimal,

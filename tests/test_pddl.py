@@ -1218,7 +1218,8 @@ def test_benchmark_repeats_every_run_and_keeps_the_median(
 
     suite, optimal = _gripper2_suite(tmp_path)
     out = tmp_path / "runs.json"
-    assert ipc.main(["--suite", str(suite), "--planners", "cpmp", "--repeat", "3",
+    assert ipc.main(["--suite", str(suite), "--results", str(tmp_path), "--planners", "cpmp",
+                     "--repeat", "3",
                      "--json", str(out)]) == 0
     run = json.loads(out.read_text())[0]["runs"]["cpmp"]
     assert run["status"] == "solved" and run["valid"] and run["optimal"]
@@ -1252,7 +1253,8 @@ def test_benchmark_runs_another_checkout_side_by_side(
                         ignore=shutil.ignore_patterns("__pycache__"))
     (tree / "cpmp_encodings").symlink_to("encodings")
     out = tmp_path / "runs.json"
-    assert ipc.main(["--suite", str(suite), "--planners", "cpmp,cpmp-prev",
+    assert ipc.main(["--suite", str(suite), "--results", str(tmp_path),
+                     "--planners", "cpmp,cpmp-prev",
                      "--prev", str(tree), "--json", str(out)]) == 0
     runs = json.loads(out.read_text())[0]["runs"]
     for name in ("cpmp", "cpmp-prev"):
