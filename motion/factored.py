@@ -471,7 +471,7 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
         if logic.status in (Status.PLAN_FOUND, Status.TIMEOUT, Status.UNSOLVABLE):
             break
     seconds.append(("factored", time.perf_counter() - t0))
-    start = problem.extraction.start_region
+    start = problem.analysis.exact.start
     info = {"motion_guards": len(guards),
             "motion_invalidated": [g.action for g in guards if g.invalidated],
             "depths_tried": tried}
@@ -526,8 +526,11 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
                                    motion_blocked_action=actions[blocked - 1]), reason)
     t0 = time.perf_counter()
     assert atoms is not None
-    steps, present, valuations = C.decode_motion(atoms, actions, start)
-    steps = C._with_sources(steps, problem.extraction)
+    _, present, valuations = C.decode_motion(atoms, actions, start)
+    unrealized, steps = C.realize(problem, actions, valuations, present)
+    if unrealized is not None:
+        raise SolveError(f"internal: the factored plan is realized by the motion program but "
+                         f"not on the exact quotient at step {unrealized}: {' '.join(actions)}")
     seconds.append(("decode_regions", time.perf_counter() - t0))
     result = _with_extra(logic, motion_checked=True, **info)
     return CpmpResult(Status.PLAN_FOUND, actions, result, start, steps, present, valuations,
@@ -535,92 +538,31 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
 
 
 def realize(problem: CpmpProblem, actions: Sequence[str]) -> tuple[int | None, list[str]]:
-    """Realize a fixed plan of the theory by motion, directly on the extracted motion facts
-    (no clingo): the semantics of encodings/cpmp.lp with the actions known. The logic states
-    are the plan's (`evaluate.execute`), so the shared valuation and the present obstacles of
-    every state are known; the robot's possible regions are propagated forward (an action
-    that switches shared atoms: moves within the old state through usable regions and
-    crossable links to a transition's source, the transition's obstacles absent in both
-    states, its target usable in the new state; any other action: the robot stays, its
-    region usable in the new state) and one run is read back.
+    """Realize a fixed plan of the theory by motion, directly on the abstraction (no clingo):
+    `motion.cpmp.realize`, the semantics of encodings/cpmp.lp with the actions known (the
+    logic states are the plan's, `evaluate.execute`; the classes the robot may be in are
+    propagated forward and one run is read back).
 
     Returns (None, atoms) with the atoms the decoder reads (`at/use/present/sval`, as
-    clingo prints them), or (t, []) when step t (1-based) cannot be realized. The same
-    answer as `motion.cpmp.check_plan` plus the decoding solve (which ground the motion
-    program to the plan's length twice): tests/test_factored_world.py compares them."""
-    from sitcalc.evaluate import atom_str, execute, holds
-
+    clingo prints them, in the classes and moves of the exact quotient), or (t, []) when
+    step t (1-based) cannot be realized. The same answer as `motion.cpmp.check_plan` plus
+    the decoding solve (which ground the motion program to the plan's length twice):
+    tests/test_factored_motion.py compares them."""
     from . import cpmp as C
-    from .extract import asp_atom, asp_name
+    from .extract import asp_name
 
-    theory, ex = problem.theory, problem.extraction
-    run = execute(theory, list(actions))
-    if not run.ok:
-        return (run.index + 1 if run.index is not None else 1), []
-    shared_names = {sig.name for sig in theory.shared}
-    labeled = set(ex.atoms)
-    sval = [frozenset(a for a in (asp_atom(atom_str(x)) for x in state.true
-                                  if x[0] in shared_names) if a in labeled)
-            for state in run.states]
-    conditions = {o.name: C.check_condition(theory, problem.world, o.name,
-                                             o.condition_text or "", o.condition)
-                  for o in problem.world.movable_obstacles}
-    present = [frozenset(name for name, phi in conditions.items() if holds(theory, phi, s))
-               for s in run.states]
-    regions = {r.id: r for r in ex.regions}
-    links: dict[str, list[tuple[str, frozenset[str]]]] = {}
-    for link in ex.links:
-        links.setdefault(link.a, []).append((link.b, link.needs_clear))
-        links.setdefault(link.b, []).append((link.a, link.needs_clear))
-    out_of: dict[str, list[Any]] = {}
-    for x in ex.transitions:
-        out_of.setdefault(x.source, []).append(x)
-
-    def ok(region: str, t: int) -> bool:
-        r = regions[region]
-        return r.label == sval[t] and not (r.blocked & present[t])
-
+    refused, valuations, present = C.plan_states(problem, actions)
+    if refused is not None:
+        return refused, []
+    blocked, steps = C.realize(problem, actions, valuations, present)
+    if blocked is not None:
+        return blocked, []
     n = len(actions)
-    # back[t][region] = (region at t-1, transition used or None)
-    back: list[dict[str, tuple[str, str | None]]] = [{ex.start_region: (ex.start_region, None)}]
-    for t in range(1, n + 1):
-        here: dict[str, tuple[str, str | None]] = {}
-        if sval[t] == sval[t - 1]:
-            for region in back[t - 1]:
-                if ok(region, t):
-                    here[region] = (region, None)
-        else:
-            origin: dict[str, str] = {}
-            queue = list(back[t - 1])
-            for region in queue:
-                origin[region] = region
-            for region in queue:  # grows while it is read: a breadth-first search
-                for other, clear in links.get(region, ()):
-                    if other not in origin and not (clear & present[t - 1]) and ok(other, t - 1):
-                        origin[other] = origin[region]
-                        queue.append(other)
-            for source, first in origin.items():
-                for x in out_of.get(source, ()):
-                    if x.needs_clear & (present[t - 1] | present[t]):
-                        continue
-                    if x.target not in here and ok(x.target, t):
-                        here[x.target] = (first, x.id)
-        if not here:
-            return t, []
-        back.append(here)
-    region = min(back[n])
-    at = [""] * (n + 1)
-    use: dict[int, str] = {}
-    for t in range(n, 0, -1):
-        at[t] = region
-        region, x_id = back[t][region]
-        if x_id is not None:
-            use[t] = x_id
-    at[0] = region
+    at = [problem.analysis.exact.start] + [s.region for s in steps]
     atoms = [f"at({at[t]},{t})" for t in range(n + 1)]
-    atoms += [f"use({x},{t})" for t, x in use.items()]
+    atoms += [f"use({s.transition},{s.step})" for s in steps if s.transition is not None]
     atoms += [f"present({asp_name(o)},{t})" for t in range(n + 1) for o in sorted(present[t])]
-    atoms += [f"sval({a},{t})" for t in range(n + 1) for a in sorted(sval[t])]
+    atoms += [f"sval({a},{t})" for t in range(n + 1) for a in sorted(valuations[t])]
     return None, atoms
 
 

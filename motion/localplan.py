@@ -68,6 +68,7 @@ class _Decoder:
         self.problem = problem
         self.rm = problem.roadmap
         self.ex = problem.extraction
+        self.exact = problem.analysis.exact
         self.checker = checker
         self.resolution = resolution
         self.smooth_on = smooth
@@ -75,14 +76,18 @@ class _Decoder:
         self.q = np.asarray(rm.vertices, dtype=float)
         edges = np.asarray(rm.edges, dtype=np.int64).reshape(-1, 2)
         self.edge_from, self.edge_to = edges[:, 0], edges[:, 1]
+        self.edge_keys = self.edge_from * len(self.q) + self.edge_to  # sorted: edges are
         self.edge_len = np.linalg.norm(self.q[edges[:, 0]] - self.q[edges[:, 1]], axis=1)
         labels = np.asarray(rm.vertex_labels, dtype=np.int64)
+        # same label at both ends and no change along: the edges of moves within a state
+        # (they never leave a label, so a search from the robot stays in its valuation)
         self.stable_label = ((labels[edges[:, 0]] == labels[edges[:, 1]])
                              & (np.asarray(rm.edge_changes) == 0))
         self.edge_movable = np.asarray(rm.edge_movable, dtype=np.int64)
-        self.vertex_region = np.asarray(self.ex.map.vertex_region, dtype=np.int64)
         self.removed = np.zeros(len(edges), dtype=bool)
         self.removed_count = 0
+        self._graphs: dict[int, csr_matrix] = {}  # present mask -> the search graph
+        self.regions = {r.id: r for r in self.ex.regions}
         # bit masks in the checker's orders (they follow the world's, but do not rely on it)
         self.c_label_bit = {a: 1 << j for j, a in enumerate(checker.label_atoms)}
         self.c_movable_bit = {o: 1 << j for j, o in enumerate(checker.movable_names)}
@@ -96,47 +101,80 @@ class _Decoder:
             out |= bits.get(name, 0)
         return out
 
-    def usable_regions(self, valuation: frozenset[str], present: frozenset[str]) -> np.ndarray:
-        ok = np.array([r.label == valuation and not (r.blocked & present)
-                       for r in self.ex.regions], dtype=bool)
-        return ok
+    def edge_index(self, a: int, b: int) -> int:
+        i, j = (a, b) if a < b else (b, a)
+        key = i * len(self.q) + j
+        pos = int(np.searchsorted(self.edge_keys, key))
+        return pos if pos < len(self.edge_keys) and int(self.edge_keys[pos]) == key else -1
 
-    def usable_vertices(self, valuation: frozenset[str], present: frozenset[str]
-                        ) -> np.ndarray:
-        ok = self.usable_regions(valuation, present)
-        vr = self.vertex_region
-        return np.where(vr >= 0, ok[np.maximum(vr, 0)], False)
+    def remove(self, edge: int) -> None:
+        if edge >= 0 and not self.removed[edge]:
+            self.removed[edge] = True
+            self.removed_count += 1
+            self._graphs.clear()
 
     # ------------------------------------------------------------------ search
 
-    def search(self, source: int, usable: np.ndarray, present_mask: int,
+    def graph(self, present_mask: int) -> csr_matrix:
+        """The stable edges whose movable obstacles are absent (and that passed the fine
+        checks so far), weighted by joint-space length: one graph per set of obstacles."""
+        found = self._graphs.get(present_mask)
+        if found is None:
+            e0, e1 = self.edge_from, self.edge_to
+            allowed = (self.stable_label & ((self.edge_movable & present_mask) == 0)
+                       & ~self.removed)
+            n = len(self.q)
+            # a tiny floor keeps zero-length edges (coincident samples) from vanishing
+            weights = np.maximum(self.edge_len[allowed], 1e-12)
+            found = csr_matrix((weights, (e0[allowed], e1[allowed])), shape=(n, n))
+            self._graphs[present_mask] = found
+        return found
+
+    def search(self, source: int, present_mask: int,
                arcs: dict[int, list[tuple[int, int]]]) -> tuple[list[int], tuple[int, int]]:
         """Dijkstra from `source` to the arc start with the least path + arc length, over the
-        stable edges between usable vertices whose obstacles are absent (scipy's csgraph:
-        on the 80,000-vertex phone roadmap a pure-Python search took seconds a step)."""
-        e0, e1 = self.edge_from, self.edge_to
-        allowed = (self.stable_label & ((self.edge_movable & present_mask) == 0)
-                   & ~self.removed & usable[e0] & usable[e1])
-        n = len(self.q)
-        # a tiny floor keeps zero-length edges (coincident samples) from vanishing as zeros
-        weights = np.maximum(self.edge_len[allowed], 1e-12)
-        graph = csr_matrix((weights, (e0[allowed], e1[allowed])), shape=(n, n))
-        dist, pred = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
-        best, best_v = float("inf"), -1
+        stable edges whose obstacles are absent (scipy's csgraph). Stable edges keep the
+        label, so the search stays among the vertices of the robot's valuation; the edges
+        of a region blocked by a present obstacle meet it and are left out."""
+        dist, pred = dijkstra(self.graph(present_mask), directed=False, indices=source,
+                              return_predecessors=True)
+        best, best_arc = float("inf"), (-1, -1)
         for v, pairs in sorted(arcs.items()):
-            cost = dist[v] + min(float(np.linalg.norm(self.q[b] - self.q[v])) for _, b in pairs)
-            if cost < best:
-                best, best_v = cost, v
-        if best_v < 0:
-            raise MotionError("no roadmap path to the chosen transition (the motion facts and "
-                              "the roadmap disagree)")
-        path = [best_v]
+            if not np.isfinite(dist[v]):
+                continue
+            for _, b in pairs:
+                cost = dist[v] + float(np.linalg.norm(self.q[b] - self.q[v]))
+                if cost < best:
+                    best, best_arc = cost, (v, b)
+        if best_arc[0] < 0:
+            raise MotionError("no roadmap path to a transition of the chosen move (the motion "
+                              "facts and the roadmap disagree)")
+        path = [best_arc[0]]
         while path[-1] != source:
             path.append(int(pred[path[-1]]))
         path.reverse()
-        a = best_v
-        b = min((b for _, b in arcs[a]), key=lambda b: float(np.linalg.norm(self.q[b] - self.q[a])))
-        return path, (a, b)
+        return path, best_arc
+
+    def arcs_into(self, target: str, val_before: frozenset[str], present_before: frozenset[str],
+                  present_after: frozenset[str]) -> dict[int, list[tuple[int, int]]]:
+        """The roadmap arcs of the transitions into a region of class `target` that the step
+        may cross: from a region of the valuation before, free of the obstacles present
+        before, meeting none present before or after (the exact quotient guarantees that one
+        of them is reachable from wherever in the source class the robot is)."""
+        both = present_before | present_after
+        both_mask = self._mask(self.r_movable_bit, both)
+        arcs: dict[int, list[tuple[int, int]]] = {}
+        for x in self.exact.transitions_into(self.ex, target):
+            source = self.regions[x.source]
+            if source.label != val_before or source.blocked & present_before \
+                    or x.needs_clear & both:
+                continue
+            for a, b in self.ex.map.transition_arcs.get(x.id, ()):
+                e = self.edge_index(a, b)
+                if e >= 0 and (int(self.edge_movable[e]) & both_mask or self.removed[e]):
+                    continue
+                arcs.setdefault(a, []).append((a, b))
+        return arcs
 
     # ------------------------------------------------------------------ fine checks
 
@@ -149,6 +187,21 @@ class _Decoder:
         return bool(not arrays.static.any()
                     and not (np.asarray(arrays.movable) & present_mask).any()
                     and (np.asarray(arrays.labels) == label_mask).all())
+
+    def bad_segments(self, points: Sequence[np.ndarray], label_mask: int,
+                     present_mask: int) -> list[int]:
+        """The indices k of the segments points[k] -> points[k+1] that fail `segment_ok`,
+        all checked in one batch."""
+        if len(points) < 2:
+            return []
+        states = [interpolate(a, b, self.resolution) for a, b in zip(points, points[1:],
+                                                                     strict=False)]
+        arrays = self.checker.contact_arrays(np.concatenate(states))
+        bad = (np.asarray(arrays.static, dtype=bool)
+               | ((np.asarray(arrays.movable) & present_mask) != 0)
+               | (np.asarray(arrays.labels) != label_mask))
+        bounds = np.cumsum([0] + [len(x) for x in states])
+        return [k for k in range(len(states)) if bad[bounds[k]:bounds[k + 1]].any()]
 
     def arc_ok(self, qa: np.ndarray, qb: np.ndarray, before: int, after: int,
                present_mask: int) -> bool:
@@ -163,37 +216,25 @@ class _Decoder:
 
     # ------------------------------------------------------------------ one step
 
-    def step(self, current: int, transition: str, val_before: frozenset[str],
+    def step(self, current: int, target: str, val_before: frozenset[str],
              val_after: frozenset[str], present_before: frozenset[str],
-             present_after: frozenset[str]) -> tuple[list[np.ndarray], list[int], int]:
-        """Waypoints (configurations after `current`) for one step, their roadmap vertices
-        (-1 for none), and the arc end vertex."""
-        usable = self.usable_vertices(val_before, present_before)
-        usable[current] = True
+             present_after: frozenset[str]) -> tuple[list[np.ndarray], int]:
+        """Waypoints (configurations after `current`) for one step into class `target`, and
+        the arc end vertex."""
         r_present = self._mask(self.r_movable_bit, present_before)
         c_present = self._mask(self.c_movable_bit, present_before)
         c_present_both = self._mask(self.c_movable_bit, present_before | present_after)
-        r_present_both = self._mask(self.r_movable_bit, present_before | present_after)
         label_before = self._mask(self.c_label_bit, val_before)
         label_after = self._mask(self.c_label_bit, val_after)
-        arcs: dict[int, list[tuple[int, int]]] = {}
-        for a, b in self.ex.map.transition_arcs.get(transition, ()):
-            e = self.rm.edge_index(a, b)
-            if e >= 0 and int(self.edge_movable[e]) & r_present_both:
-                continue
-            arcs.setdefault(a, []).append((a, b))
+        arcs = self.arcs_into(target, val_before, present_before, present_after)
         for _ in range(MAX_RETRIES):
             if not arcs:
                 break
-            path, (a, b) = self.search(current, usable, r_present, arcs)
-            bad = False
-            for u, w in zip(path, path[1:], strict=False):
-                if not self.segment_ok(self.q[u], self.q[w], label_before, c_present):
-                    e = self.rm.edge_index(u, w)
-                    self.removed[e] = True
-                    self.removed_count += 1
-                    bad = True
+            path, (a, b) = self.search(current, r_present, arcs)
+            bad = self.bad_segments([self.q[v] for v in path], label_before, c_present)
             if bad:
+                for k in bad:
+                    self.remove(self.edge_index(path[k], path[k + 1]))
                 continue
             if not self.arc_ok(self.q[a], self.q[b], label_before, label_after, c_present_both):
                 arcs[a] = [p for p in arcs[a] if p != (a, b)]
@@ -206,8 +247,8 @@ class _Decoder:
             points = [self.q[v] for v in path]
             if self.smooth_on:
                 points = self.shortcut(points, label_before, c_present)
-            return points[1:] + [self.q[b]], [], b
-        raise MotionError(f"transition {transition}: no arc of it passes the check at "
+            return points[1:] + [self.q[b]], b
+        raise MotionError(f"class {target}: no transition into it passes the check at "
                           f"resolution {self.resolution:g} from the robot's configuration")
 
     def shortcut(self, points: list[np.ndarray], label_mask: int, present_mask: int
@@ -254,8 +295,8 @@ def local_plan(problem: CpmpProblem, result: CpmpResult, *, resolution: float = 
             if motion.transition is None:
                 continue
             moved += 1
-            points, _, end = decoder.step(
-                current, motion.transition, result.valuations[k - 1], result.valuations[k],
+            points, end = decoder.step(
+                current, motion.region, result.valuations[k - 1], result.valuations[k],
                 result.present[k - 1], result.present[k])
             for index, q in enumerate(points):
                 waypoints.append(Waypoint(tuple(float(x) for x in q), k, motion.action))

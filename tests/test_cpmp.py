@@ -82,20 +82,26 @@ def test_phone_with_motion_realizes_every_push(phone: Any, phone_result: Any) ->
     assert r.status is Status.PLAN_FOUND
     assert len(r.plan) == 17  # 9 pushes, 8 releases: the hand touches one button at a time
     assert [a for a in r.plan if a.startswith("push")].__len__() == 9
-    by_id = {x.id: x for x in phone.extraction.transitions}
+    exact = phone.analysis.exact
+    by_id = {m.id: m for m in exact.moves}
     for step in r.steps:
         button = step.action[step.action.index("(") + 1:-1]
         assert step.transition is not None, step
-        x = by_id[step.transition]
+        m = by_id[step.transition]
         if step.action.startswith("push"):
-            assert x.on == {f"touching({button})"} and not x.off
+            assert m.on == {f"touching({button})"} and not m.off
         else:
-            assert x.off == {f"touching({button})"} and not x.on
-        assert step.source == x.source and step.region == x.target
-    # the chain of regions is connected: each step starts where the last ended
+            assert m.off == {f"touching({button})"} and not m.on
+        assert step.source == m.source and step.region == m.target
+        # every region of the target class is entered by a roadmap transition that switches
+        # the same atoms
+        switched = {(x.on, x.off) for x in exact.transitions_into(phone.extraction, m.target)}
+        assert (m.on, m.off) in switched
+    # the chain of classes is connected: each step starts where the last ended
     region = r.start_region
+    assert region == exact.start == exact.region_class[phone.extraction.start_region]
     for step in r.steps:
-        assert step.source == region  # the phone world has no links: no moves between regions
+        assert step.source == region
         region = step.region
     # the states' valuations follow the plan
     assert r.valuations[0] == frozenset()

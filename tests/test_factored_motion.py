@@ -274,10 +274,15 @@ def test_direct_realizer_agrees_with_the_motion_program(which: str, request: Any
     assert blocked is None
     expected, decoded = _clingo_realization(problem, mono.plan)
     assert expected is None and decoded.atoms
-    steps, present, valuations = C.decode_motion(atoms, mono.plan, problem.extraction.start_region)
+    # (the direct realizer reads the exact quotient's classes, clingo the compact one's)
+    steps, present, valuations = C.decode_motion(atoms, mono.plan, problem.analysis.exact.start)
     _, present2, valuations2 = C.decode_motion(decoded.atoms[0], mono.plan,
-                                          problem.extraction.start_region)
+                                               problem.analysis.compact.start)
     assert present == present2 and valuations == valuations2
+    # the same plan gives the same steps, whichever model it came from
+    assert C.realize(problem, mono.plan, valuations2, present2) == (None, mono.steps)
+    assert [(s.transition, s.region) for s in steps] == [
+        (s.transition, s.region) for s in mono.steps]
     assert [s.transition is None for s in steps] == [
         v == valuations[i] for i, v in enumerate(valuations[1:])]
     # the logic-only plan (through d2 in the glasshouse; pushes without releases on the
