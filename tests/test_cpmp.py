@@ -184,6 +184,74 @@ def test_out_of_reach_button_is_an_invalidated_action(out_of_reach: Any) -> None
     assert "motion side blocks it" in d.message
 
 
+def test_out_of_reach_goal_is_unsolvable_before_the_combined_search(out_of_reach: Any
+                                                                    ) -> None:
+    """push(out_of_reach) switches on an atom no transition switches on: it is left out of
+    the theory clingo compiles, and relaxed reachability answers before any horizon."""
+    from motion.cpmp import plan
+
+    assert [a.action for a in out_of_reach.analysis.impossible] == ["push(out_of_reach)"]
+    r = plan(out_of_reach)
+    assert r.status is Status.UNSOLVABLE
+    assert r.result.stats.steps == ()  # not one horizon searched
+    assert "push(out_of_reach)" in (r.result.reason or "")
+    assert r.diagnostics.blocked_action == "push(out_of_reach)"
+
+
+def test_no_plan_names_the_step_no_transition_realizes(tmp_path: Path, out_of_reach: Any
+                                                       ) -> None:
+    """The logic plan presses key1 and key2 without releasing them (the hand cannot touch
+    two buttons at once) before out_of_reach: the step to blame is push(out_of_reach), not
+    the second push, where the robot is stuck first in that plan."""
+    from motion.cpmp import make_problem, plan
+
+    theory_path = tmp_path / "three.sc"
+    theory_path.write_text(
+        "sort button = {key1, key2, out_of_reach}.\nshared touching(button).\n"
+        "fluent pressed(button).\naction push(button).\naction release(button).\n"
+        "poss(release(B), S) <-> touching(B, S).\n"
+        "poss(push(B), S) <-> B != out_of_reach | pressed(key1) & pressed(key2).\n"
+        "push(B) causes touching(B) & pressed(B).\nrelease(B) causes ~touching(B).\n"
+        "goal pressed(key1) & pressed(key2) & pressed(out_of_reach).\n")
+    problem = make_problem(sitcalc.load(theory_path), out_of_reach.world, vertices=3000)
+    r = plan(problem)
+    assert r.status is Status.UNSOLVABLE
+    d = r.diagnostics
+    assert d.logic_plan is not None and len(d.logic_plan) == 3
+    assert d.blocked_step == 3 and d.blocked_action == "push(out_of_reach)"
+    assert "touching(out_of_reach) on" in (d.blocked_reason or "")
+    assert "step 3, push(out_of_reach)" in d.message
+
+
+@pytest.mark.parametrize(("theory", "world", "vertices"), [
+    ("phone/phone_motion.sc", "phone/world.toml", 3000),
+    ("phone/phone_motion.sc", "phone/world_out_of_reach.toml", 3000),
+    ("phone/phone_motion.sc", "phone/world_j2.toml", 3000),
+    ("phone/phone_motion.sc", "phone/world_j3.toml", 1500),
+    ("glasshouse/glasshouse.sc", "glasshouse/world.toml", 5000),
+])
+def test_the_quotient_keeps_the_plans_of_the_example_worlds(theory: str, world: str,
+                                                            vertices: int) -> None:
+    """With and without the quotient (every entry region a class of its own): the same
+    status, the same plan length, and each plan realized by the other abstraction too."""
+    from motion.cpmp import check_plan, load_problem, plan, realize, reanalyse
+
+    examples = ROOT / "examples"
+    compact = load_problem(examples / theory, examples / world, vertices=vertices)
+    plain = reanalyse(compact, quotient=False)
+    assert plain.analysis.compact.stats.classes == compact.analysis.exact.stats.entry_regions
+    assert compact.analysis.compact.stats.classes <= compact.analysis.exact.stats.classes
+    one = plan(compact, max_horizon=20)
+    two = plan(plain, max_horizon=20)
+    assert one.status is two.status
+    assert (one.plan is None) == (two.plan is None)
+    if one.plan is not None and two.plan is not None:
+        assert len(one.plan) == len(two.plan)
+        for problem, found in ((compact, two.plan), (plain, one.plan)):
+            assert realize(problem, found)[0] is None
+            assert check_plan(problem, found) is None
+
+
 def test_unlabeled_shared_atom_is_an_error_naming_it(tmp_path: Path) -> None:
     from motion.cpmp import make_problem
     from motion.world import load_world
