@@ -19,7 +19,9 @@ Cases (theory, world, what the outcome must be):
                  roadmap cache: what a first-time user waits; not in the default set.
 
 Each run is `python -m sitcalc plan THEORY WORLD --json` (the installed `cpmp` without its
-wrapper), timed from start to exit. Before the timed runs every case runs once to fill the
+wrapper), timed from start to exit (wall, and the process's CPU time, user + system: on a
+machine shared with other work the wall time of the same run varies by a factor of several,
+the CPU time much less). Before the timed runs every case runs once to fill the
 roadmap cache (its wall time is reported as `cold s`, cache status `built`), except `readme`,
 which always starts from an empty cache. The table keeps the median of `--repeat` runs: wall
 time, the seconds after the roadmap is loaded (`after roadmap s`: extraction, abstraction,
@@ -39,6 +41,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -86,6 +89,7 @@ class Run:
     case: str
     wall: float
     code: int | None
+    cpu: float | None = None  # user + system seconds of the process (load-independent)
     status: str = ""
     plan_length: int | None = None
     seconds: dict[str, float] = field(default_factory=dict)
@@ -121,18 +125,21 @@ def run_case(case: Case, *, tree: Path | None, vertices: int | None, timeout: fl
                *(x.format(tmp=tmp) for x in case.extra)]
         if vertices is not None:
             cmd += ["--vertices", str(vertices)]
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
         try:
             proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
                                   cwd=root, env=_env(tree, cache))
         except subprocess.TimeoutExpired:
-            return Run(name, case.name, time.perf_counter() - start, None, "killed")
+            return Run(name, case.name, time.perf_counter() - start, None, status="killed")
         wall = time.perf_counter() - start
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     try:
         data = json.loads(proc.stdout)
     except json.JSONDecodeError:
         last = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or [""]
-        return Run(name, case.name, wall, proc.returncode, "failed", message=last[0])
+        return Run(name, case.name, wall, proc.returncode, cpu, "failed", message=last[0])
     roadmap = data.get("roadmap") or {}
     abstraction = roadmap.get("abstraction") or {}
     size = {"regions": roadmap.get("regions"), "transitions": roadmap.get("transitions"),
@@ -144,7 +151,7 @@ def run_case(case: Case, *, tree: Path | None, vertices: int | None, timeout: fl
     diagnostics = data.get("diagnostics") or {}
     message = diagnostics.get("message") or data.get("reason") or ""
     plan = data.get("plan")
-    return Run(name, case.name, wall, proc.returncode, str(data.get("status")),
+    return Run(name, case.name, wall, proc.returncode, cpu, str(data.get("status")),
                None if plan is None else len(plan),
                {k: float(v) for k, v in (data.get("seconds") or {}).items()},
                roadmap.get("cache"), size, message)
@@ -176,6 +183,7 @@ def summarize(case: Case, runs: Sequence[Run], cold: Run | None) -> dict[str, An
         "status": last.status,
         "plan_length": last.plan_length,
         "wall": round(_median([r.wall for r in runs]) or 0.0, 3),
+        "cpu": _r(_median([r.cpu for r in runs])),
         "after_roadmap": _r(_median([r.after_roadmap for r in runs])),
         "solve": stages.get("solve"),
         "cold_wall": None if cold is None else round(cold.wall, 3),
@@ -201,15 +209,15 @@ def _cell(x: Any, digits: int = 2) -> str:
 
 
 def format_table(rows: Sequence[dict[str, Any]]) -> str:
-    head = ("case", "checkout", "outcome", "wall s", "after roadmap s", "solve s", "cold s",
-            "regions/transitions", "exact", "clingo reads", "stages")
+    head = ("case", "checkout", "outcome", "wall s", "cpu s", "after roadmap s", "solve s",
+            "cold s", "regions/transitions", "exact", "clingo reads", "stages")
     lines = [head]
     for r in rows:
         s = r["size"]
         stages = " ".join(f"{k}={v:.2f}" for k, v in r["stages"].items()
                           if k not in ("total",) and v >= 0.01)
         outcome = f"{r['status']} {_cell(r['plan_length'])}" + ("" if r["ok"] else " UNEXPECTED")
-        lines.append((r["case"], r["checkout"], outcome, _cell(r["wall"]),
+        lines.append((r["case"], r["checkout"], outcome, _cell(r["wall"]), _cell(r["cpu"]),
                       _cell(r["after_roadmap"]), _cell(r["solve"]), _cell(r["cold_wall"]),
                       f"{_cell(s.get('regions'))}/{_cell(s.get('transitions'))}",
                       "/".join(_cell(x) for x in s.get("exact", [])),
@@ -230,7 +238,7 @@ def ratios(rows: Sequence[dict[str, Any]]) -> list[str]:
         if checkout != "cpmp" or prev is None:
             continue
         parts = []
-        for key in ("wall", "after_roadmap", "solve"):
+        for key in ("wall", "cpu", "after_roadmap", "solve"):
             if r.get(key) and prev.get(key):
                 parts.append(f"{key} {r[key] / prev[key]:.3f}x")
         out.append(f"{case}: this/prev " + ", ".join(parts))

@@ -44,6 +44,7 @@ if TYPE_CHECKING:
 
 DEFAULT_RESOLUTION = 0.01  # radians between checked states (the validator's default)
 MAX_RETRIES = 200  # edges removed and searches repeated per step before giving up
+SEARCH_LIMIT = 1.0  # radians: the first bound of a step's search, doubled as needed
 
 
 @frozen
@@ -117,7 +118,8 @@ class _Decoder:
 
     def graph(self, present_mask: int) -> csr_matrix:
         """The stable edges whose movable obstacles are absent (and that passed the fine
-        checks so far), weighted by joint-space length: one graph per set of obstacles."""
+        checks so far), weighted by joint-space length, in both directions (a directed
+        search then needs no conversion per call): one graph per set of obstacles."""
         found = self._graphs.get(present_mask)
         if found is None:
             e0, e1 = self.edge_from, self.edge_to
@@ -126,7 +128,9 @@ class _Decoder:
             n = len(self.q)
             # a tiny floor keeps zero-length edges (coincident samples) from vanishing
             weights = np.maximum(self.edge_len[allowed], 1e-12)
-            found = csr_matrix((weights, (e0[allowed], e1[allowed])), shape=(n, n))
+            a, b = e0[allowed], e1[allowed]
+            found = csr_matrix((np.concatenate([weights, weights]),
+                                (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(n, n))
             self._graphs[present_mask] = found
         return found
 
@@ -135,17 +139,30 @@ class _Decoder:
         """Dijkstra from `source` to the arc start with the least path + arc length, over the
         stable edges whose obstacles are absent (scipy's csgraph). Stable edges keep the
         label, so the search stays among the vertices of the robot's valuation; the edges
-        of a region blocked by a present obstacle meet it and are left out."""
-        dist, pred = dijkstra(self.graph(present_mask), directed=False, indices=source,
-                              return_predecessors=True)
-        best, best_arc = float("inf"), (-1, -1)
-        for v, pairs in sorted(arcs.items()):
-            if not np.isfinite(dist[v]):
-                continue
-            for _, b in pairs:
-                cost = dist[v] + float(np.linalg.norm(self.q[b] - self.q[v]))
-                if cost < best:
-                    best, best_arc = cost, (v, b)
+        of a region blocked by a present obstacle meet it and are left out.
+
+        The search is bounded (`limit`) and the bound doubled until the best arc found
+        costs no more than the bound: an arc beyond it would cost more, so the answer is
+        that of the unbounded search, found without settling the whole free region (most
+        of an 80,000-vertex roadmap) for every step."""
+        graph = self.graph(present_mask)
+        limit, reached = SEARCH_LIMIT, -1
+        while True:
+            dist, pred = dijkstra(graph, directed=True, indices=source,
+                                  return_predecessors=True, limit=limit)
+            best, best_arc = float("inf"), (-1, -1)
+            for v, pairs in sorted(arcs.items()):
+                if not np.isfinite(dist[v]):
+                    continue
+                for _, b in pairs:
+                    cost = dist[v] + float(np.linalg.norm(self.q[b] - self.q[v]))
+                    if cost < best:
+                        best, best_arc = cost, (v, b)
+            if best <= limit:  # an arc past the bound costs more (always, unbounded)
+                break
+            # a bound that reached no new vertex: maybe only long edges are left, search all
+            now = int(np.isfinite(dist).sum())
+            limit, reached = (np.inf if now == reached else 2 * limit), now
         if best_arc[0] < 0:
             raise MotionError("no roadmap path to a transition of the chosen move (the motion "
                               "facts and the roadmap disagree)")
