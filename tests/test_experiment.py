@@ -31,6 +31,7 @@ HEADER = [
     "vertices",
     "edges",
     "transitions",
+    "clingo reads",
     "realized actions",
     "plan length",
     "roadmap s",
@@ -69,10 +70,12 @@ def test_one_small_arm_runs_every_stage_and_validates(capsys: pytest.CaptureFixt
     assert cells[0] == "4"
     assert int(cells[1]) >= 1500  # vertices (the builder may split label edges)
     assert int(cells[2]) > 0 and int(cells[3]) > 0  # edges, transitions
-    assert cells[4] == "16/16"  # every push and release is realized
-    assert cells[5] == "17"  # 9 pushes and 8 releases
-    assert all(float(c) >= 0 for c in cells[6:11])
-    assert cells[11] == "yes"
+    classes, moves = (int(x) for x in cells[4].split("/"))  # the compact abstraction
+    assert 0 < classes <= moves < int(cells[3])
+    assert cells[5] == "16/16"  # every push and release is realized
+    assert cells[6] == "17"  # 9 pushes and 8 releases
+    assert all(float(c) >= 0 for c in cells[7:12])
+    assert cells[12] == "yes"
 
 
 def test_markdown_table() -> None:
@@ -82,6 +85,7 @@ def test_markdown_table() -> None:
         vertices=1500,
         edges=9000,
         transitions=40,
+        abstraction=(9, 16),
         realized=(16, 16),
         plan_length=17,
         seconds=(("roadmap", 1.0), ("solve", 2.5)),
@@ -91,7 +95,8 @@ def test_markdown_table() -> None:
     lines = experiment.format_table([row], markdown=True).splitlines()
     assert lines[0] == "| " + " | ".join(HEADER) + " |"
     assert lines[1].startswith("|---:")
-    assert lines[2] == "| 4 | 1500 | 9000 | 40 | 16/16 | 17 | 1.00 | - | 2.50 | - | - | yes |  |"
+    assert lines[2] == ("| 4 | 1500 | 9000 | 40 | 9/16 | 16/16 | 17 | 1.00 | - | 2.50 | - | - "
+                        "| yes |  |")
 
 
 def test_a_failing_stage_is_a_row_not_a_crash(tmp_path: Path) -> None:

@@ -5,8 +5,11 @@ roadmap (from the cache when it is there), extracts the motion facts, solves the
 `phone_motion.sc` (every number called) with CPMP, decodes the plan into a joint trajectory,
 validates the trajectory by replay in pybullet, and prints one table:
 
-    joints  vertices  edges  transitions  realized actions  plan length
+    joints  vertices  edges  transitions  clingo reads  realized actions  plan length
     roadmap s  extract s  solve s  decode s  validate s  validated  note
+
+`clingo reads` is `classes/moves`: the size of the compact abstraction the combined solve
+reads instead of every region and transition (docs/cpmp.md, "The compact abstraction").
 
 `realized actions` is `r/a`: of the `a` ground actions that switch shared atoms, `r` can be
 realized by some transition of the roadmap (the rest are the paper's invalidated actions).
@@ -45,6 +48,7 @@ class Row:
     vertices: int | None = None
     edges: int | None = None
     transitions: int | None = None
+    abstraction: tuple[int, int] | None = None  # (classes, moves) clingo reads
     realized: tuple[int, int] | None = None  # (realizable, shared-switching) ground actions
     plan_length: int | None = None
     plan: tuple[str, ...] | None = None
@@ -108,6 +112,7 @@ def run_arm(
             vertices=int(stats["vertices"]),
             edges=int(stats["edges"]),
             transitions=int(stats["transitions"]),
+            abstraction=(int(stats["abstraction"]["classes"]), int(stats["abstraction"]["moves"])),
             cache=stats["cache"],
         )
         stage = "solve"
@@ -150,6 +155,7 @@ COLUMNS = (
     "vertices",
     "edges",
     "transitions",
+    "clingo reads",
     "realized actions",
     "plan length",
     *(f"{s} s" for s in STAGES),
@@ -167,11 +173,13 @@ def _cells(row: Row) -> list[str]:
         return "-" if value is None else f"{value:.2f}"
 
     realized = "-" if row.realized is None else f"{row.realized[0]}/{row.realized[1]}"
+    reads = "-" if row.abstraction is None else f"{row.abstraction[0]}/{row.abstraction[1]}"
     return [
         str(row.joints),
         num(row.vertices),
         num(row.edges),
         num(row.transitions),
+        reads,
         realized,
         num(row.plan_length),
         *(sec(s) for s in STAGES),
