@@ -30,7 +30,10 @@ the abstraction's size (regions and transitions extracted, exact quotient classe
 what clingo reads: classes/moves).
 
 With `--prev DIR` every case also runs in that checkout (`cpmp-prev`, imported through
-`PYTHONPATH` from its own folder, on its own example files), in rounds with this one, and
+`PYTHONPATH` from its own folder, on its own example files; refused, as by ipc.py, when a
+child there would read `sitcalc` or the encodings from elsewhere: with this checkout
+installed in editable mode, link them in the other, `ln -s encodings cpmp_encodings`), in
+rounds with this one, and
 the table gives the ratio of the medians (this/prev). Results go to
 benchmarks/results/cpmp.json (`benchmarks/results.py`). Exit status: 1 when an outcome is
 not the expected one.
@@ -56,6 +59,7 @@ HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 sys.path.insert(0, str(HERE))
 
+from ipc import check_tree, tree_env  # noqa: E402  (the same --prev rules as ipc.py)
 from results import record  # noqa: E402
 
 
@@ -105,9 +109,7 @@ class Run:
 
 
 def _env(tree: Path | None, cache: Path | None) -> dict[str, str]:
-    env = dict(os.environ)
-    if tree is not None:
-        env["PYTHONPATH"] = os.pathsep.join(p for p in (str(tree), env.get("PYTHONPATH")) if p)
+    env = dict(os.environ) if tree is None else tree_env(tree)
     if cache is not None:
         env["CPMP_CACHE_DIR"] = str(cache)
     return env
@@ -269,10 +271,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     trees: list[Path | None] = [None]
     if args.prev is not None:
         prev = args.prev.resolve()
-        if not (prev / "sitcalc" / "__init__.py").is_file():
-            parser.error(f"--prev {prev}: no sitcalc package in it")
+        problem = check_tree(prev)  # its sitcalc and encodings, not this checkout's
+        if problem is not None:
+            parser.error(f"--prev: {problem}")
         trees.append(prev)
-    for tree in trees:
+    for tree in trees:  # as a user runs it (this machine sets PYTHONDONTWRITEBYTECODE=1)
         subprocess.run([sys.executable, "-m", "compileall", "-q", "sitcalc", "motion"],
                        cwd=tree or REPO, check=False)
     rows = []
