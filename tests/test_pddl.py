@@ -1217,7 +1217,8 @@ def test_benchmark_repeats_every_run_and_keeps_the_median(
 
     suite, optimal = _gripper2_suite(tmp_path)
     out = tmp_path / "runs.json"
-    assert ipc.main(["--suite", str(suite), "--planners", "cpmp", "--repeat", "3",
+    assert ipc.main(["--suite", str(suite), "--results", str(tmp_path), "--planners", "cpmp",
+                     "--repeat", "3",
                      "--json", str(out)]) == 0
     run = json.loads(out.read_text())[0]["runs"]["cpmp"]
     assert run["status"] == "solved" and run["valid"] and run["optimal"]
@@ -1251,7 +1252,8 @@ def test_benchmark_runs_another_checkout_side_by_side(
                         ignore=shutil.ignore_patterns("__pycache__"))
     (tree / "cpmp_encodings").symlink_to("encodings")
     out = tmp_path / "runs.json"
-    assert ipc.main(["--suite", str(suite), "--planners", "cpmp,cpmp-prev",
+    assert ipc.main(["--suite", str(suite), "--results", str(tmp_path),
+                     "--planners", "cpmp,cpmp-prev",
                      "--prev", str(tree), "--json", str(out)]) == 0
     runs = json.loads(out.read_text())[0]["runs"]
     for name in ("cpmp", "cpmp-prev"):
@@ -1510,6 +1512,23 @@ def test_reconstructed_ipc_domains_solve_to_valid_shortest_plans(domain: str, pr
     verdict = sim.validate(*paths, plan)
     assert verdict.valid, verdict.message
     assert len(plan) == optimum
+
+
+def test_a_question_mark_starts_a_variable_without_a_space(tmp_path: Path) -> None:
+    # IPC 2002 zenotravel writes `(aircraft?a)`: Fast Downward reads `(aircraft ?a)`
+    domain = tmp_path / "d.pddl"
+    domain.write_text("(define (domain d) (:predicates (at ?x) (plane ?x))\n"
+                      " (:action go :parameters (?a) :precondition (and (plane?a) (not (at?a)))"
+                      " :effect (at ?a)))")
+    problem = tmp_path / "p.pddl"
+    problem.write_text("(define (problem p) (:domain d) (:objects a b)"
+                       " (:init (plane a)) (:goal (at a)))")
+    items = pddl.read_sexprs(domain.read_text(), str(domain))[0].items
+    action = items[3].items
+    assert [x.text for x in action[5].items[1].items] == ["plane", "?a"]
+    result = pddl.solve_pddl(domain, problem)
+    assert result.status is Status.PLAN_FOUND
+    assert result.plan == ("go(a)",)
 
 
 # --------------------------------------------------------------------------- errors
@@ -1786,3 +1805,71 @@ def test_solve_pddl_reads_and_grounds_the_task_once(name: str,
     again = pddl.solve_pddl(domain, problem, theory=other, timeout=60)
     assert again.status is Status.PLAN_FOUND and len(reads) == 1
     assert dict(again.stats.extra)["lower_bound"] == alone.value
+
+
+def _sort_sizes(text: str) -> dict[str, int]:
+    return {m.group(1): len(m.group(2).split(","))
+            for m in re.finditer(r"^sort (\w+) = \{([^}]*)\}\.", text, re.M)}
+
+
+def test_a_many_parameter_action_is_ground_for_its_reachable_instances() -> None:
+    """convoy: `cross` has 10 parameters (eight trucks, two places) and a forall over every
+    truck, which the compiler makes an auxiliary predicate over all ten. Over their sorts
+    that is millions of tuples at every step (the lifted rules did not ground in minutes);
+    relaxed reachability allows 25 instances, so the translation lists them
+    (`reachable_cross`) and guards the action's rules with them: the ground program stays
+    proportional to the reachable task, and the plan is the shortest (each of the four
+    convoys crosses once)."""
+    # outside tests/pddl: the tests that enumerate every binding or state of those tasks
+    # (pddl_sim) could not enumerate this one's
+    domain = HERE / "pddl_large" / "convoy" / "domain.pddl"
+    problem = domain.parent / "p1.pddl"
+    lifted = pddl.translate_full(domain, problem, reachable=False).text
+    assert "reachable_cross" not in lifted
+    text = pddl.translate_full(domain, problem, symmetry=True, noops=True, relevance=True,
+                               reachable=True).text
+    listed = re.findall(r"reachable_cross\(t\d+[^)]*\)\.", text)
+    sizes = _sort_sizes(text)
+    params = ["cross_a", "cross_b", "cross_c", "cross_d", "cross_e", "cross_f", "cross_g",
+              "cross_h", "cross_from", "cross_to"]
+    product = 1
+    for sort in params:
+        product *= sizes[sort]
+    assert 0 < len(listed) <= 28 and product > 100_000 * len(listed)
+    assert "poss(cross(A, B, C, D, E, F, G, H, From, To), S) <-> reachable_cross(" in text
+    result = pddl.solve_pddl(domain, problem, timeout=300)
+    assert result.status is Status.PLAN_FOUND and result.horizon == 4, result.reason
+    plan = pddl.plan_to_ipc(result.plan or ())
+    assert sim.validate(domain, problem, plan).valid
+    # proportional to the reachable task: a few hundred rules per listed instance and step
+    # (about 20,000 in all), against the millions of tuples of the lifted rules
+    assert result.stats.ground_rules < 200 * len(listed) * result.horizon + 50_000
+
+
+def test_a_weak_lower_bound_is_climbed_faster_and_the_plan_stays_shortest(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """outandback: LM-cut sees only the way out (12 of the optimum 23). Far above the bound,
+    once refuting is hard (solver.IDLE_HARD conflicts; here every refutation counts as
+    hard, the task being small), the horizon grows by half the distance climbed
+    (solver.IDLE_GROWTH), so a plan is found after fewer refuted horizons than one every
+    IDLE_SKIP; the plan is then proven shortest by refuting one step less, and is as short
+    as a breadth-first search finds."""
+    from sitcalc import solver
+    from sitcalc.solver import IDLE_SKIP
+
+    domain, problem = files("outandback")
+    cheap = pddl.solve_pddl(domain, problem, timeout=120)  # every refutation cheap
+    assert [s.horizon for s in cheap.stats.steps] == [12, 14, 16, 18, 20, 22, 24, 23]
+    assert cheap.horizon == 23
+    monkeypatch.setattr(solver, "IDLE_HARD", -1)
+    optimal = sim.shortest_plan_length(domain, problem)
+    result = pddl.solve_pddl(domain, problem, timeout=120)
+    assert result.status is Status.PLAN_FOUND and result.horizon == optimal == 23
+    assert sim.validate(domain, problem, pddl.plan_to_ipc(result.plan or ())).valid
+    bound = dict(result.stats.extra)["lower_bound"]
+    assert bound == 12
+    steps = [(s.horizon, s.result) for s in result.stats.steps]
+    climbed = [h for h, r in steps if r == "UNSAT" and h < optimal - 1]
+    assert len(climbed) < (optimal - 1 - bound) // IDLE_SKIP + 1
+    assert any(b - a > IDLE_SKIP for a, b in itertools.pairwise(climbed))
+    assert steps[-1] == (optimal - 1, "UNSAT")  # the optimality proof
