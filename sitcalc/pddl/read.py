@@ -192,7 +192,7 @@ class _Reader:
     def _sections(define: SList) -> list[SList]:
         out = []
         for item in define.items[2:]:
-            if not isinstance(item, SList) or not item.head() or not item.head().startswith(":"):
+            if not isinstance(item, SList) or not (item.head() or "").startswith(":"):
                 raise ParseError("expected a section such as (:action ...) or (:init ...)",
                                  item.pos)
             out.append(item)

@@ -215,10 +215,10 @@ def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[t
                     done[key] = ground
                     if len(done) > limit:
                         raise _TooBig
-                for eff in ground.effects:
-                    if not eff.cond <= reached:
+                for effect in ground.effects:
+                    if not effect.cond <= reached:
                         continue
-                    for atom in eff.adds:
+                    for atom in effect.adds:
                         if atom not in reached:
                             reached.add(atom)
                             add_atom(*atom)
