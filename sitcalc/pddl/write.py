@@ -8,6 +8,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Set as AbstractSet
 from dataclasses import field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -577,7 +578,7 @@ class _Writer:
             yield {a.params[j][0] for j in self._symmetry_params(a, i, dom)}
 
     def _reachable(self, action_sorts: Mapping[str, list[str]],
-                   useful: set[tuple[str, tuple[str, ...]]] | None) -> list[str]:
+                   useful: AbstractSet[tuple[str, tuple[str, ...]]] | None) -> list[str]:
         """Declarations of the reachable-instance guards; fills `reach_guards`.
 
         The compiler turns a universal quantifier (or a negated existential) of a `poss` or
@@ -620,7 +621,7 @@ class _Writer:
     # ----------------------------------------------------------------- relevance
 
     def _relevance(self, action_sorts: Mapping[str, list[str]],
-                   useful: set[tuple[str, tuple[str, ...]]] | None) -> list[str]:
+                   useful: AbstractSet[tuple[str, tuple[str, ...]]] | None) -> list[str]:
         """Declarations for the relevance guards; fills `relevance_guards`: per action with
         irrelevant instances, a rigid that lists its relevant instances (positive) or, when
         fewer, its irrelevant ones, or no rigid ("") when no instance is relevant. An action
@@ -848,27 +849,24 @@ class _Writer:
         vmap = {p: _var_name(p, taken) for p, _ in a.params}
         name = self.names.get("act", a.name, "a_")
         head = f"{name}({', '.join(vmap[p] for p, _ in a.params)})" if a.params else name
+        inside = self._poss_text(a, head, vmap, taken, out)
+        env = dict(a.params)
+        for eff in a.effects:
+            out.append(self._effect_text(a, eff, head, vmap, taken, env, pred_sorts, inside))
+        out.append("")
+        return out
+
+    def _poss_text(self, a: _Action, head: str, vmap: dict[str, str], taken: set[str],
+                   out: list[str]) -> tuple[_Guard, str] | None:
+        """Append the comments and the precondition axiom of `a` to `out`; the
+        reachable-instance guard the precondition's formula sits inside (or None)."""
         clauses = self.symmetry_clauses.get(a.name, [])
         cases = noop_cases(a.params, a.pre, a.effects) if self.want_noops else []
         guards = self._noop_guards(cases, vmap)
-        reach = self.reach_guards.get(a.name)
-        first: list[str] = []
-        inside: tuple[_Guard, str] | None = None
-        if reach is not None:
-            first = [reach.atom(a, vmap)] if reach.rigid else ["false"]
-            inside = (reach, first[0]) if reach.rigid else None
-            out.append("% only the instances in " + (reach.rigid or "no list") + " (above): "
-                       + ("the rules over its parameters' sorts would be larger"
-                          if reach.rigid else "relaxed reachability allows none that matters"))
-        relevance = self.relevance_guards.get(a.name)
+        first, inside = self._reach_guard(a, vmap, out)
+        relevance = self._relevance_guard(a, vmap, out)
         if relevance is not None:
-            rigid, positive = relevance
-            args = ", ".join(vmap[p] for p, _ in a.params)
-            guards.append("false" if not rigid else
-                         f"{'' if positive else '~'}{rigid}({args})")
-            out.append("% only the instances that can help reach the goal: "
-                       + ("none" if not rigid else
-                          f"those {'in' if positive else 'not in'} {rigid}"))
+            guards.append(relevance)
         if cases:
             where = " or ".join(" & ".join(f"{self.term(x, vmap)} = {self.term(y, vmap)}"
                                            for x, y in case) for case in cases)
@@ -886,34 +884,64 @@ class _Writer:
             out.append(f"poss({head}, S) <-> {' & '.join(first + parts + guards + clauses)}.")
         elif not isinstance(a.pre, FTrue):
             out.append(f"poss({head}, S) <-> {self.formula(a.pre, dict(vmap), set(taken))}.")
-        env = dict(a.params)
-        for eff in a.effects:
-            etaken = set(taken)
-            emap = dict(vmap)
-            inner = dict(env)
-            inner.update(eff.vars)
-            lit_vars = {x[1] for lit in eff.literals for x in lit.args if x[0] == "?"}
-            free = [(v, objs) for v, objs in eff.vars if v in lit_vars]
-            only_cond = tuple((v, objs) for v, objs in eff.vars if v not in lit_vars)
-            cond = eff.cond
-            if only_cond:
-                cond = FQuant("exists", only_cond, cond)
-            for v, _objs in free:
-                emap[v] = _var_name(v, etaken)
-            guards: list[str] = []
-            for v, objs in free:
-                implied = self._implied_range(v, eff, pred_sorts)
-                if implied != objs:
-                    guards.append(f"{emap[v]} in {self.sort_of(objs, f'{a.name}_{v}')}")
-            lits = " & ".join(("" if lit.positive else "~") + self.atom(lit.pred, lit.args, emap)
-                              for lit in eff.literals)
-            cond_text = "" if isinstance(cond, FTrue) else self.formula(cond, emap, etaken, 4,
-                                                                        inside)
-            conds = guards + ([cond_text] if cond_text else [])
-            suffix = f" if {' & '.join(conds)}" if conds else ""
-            out.append(f"{head} causes {lits}{suffix}.")
-        out.append("")
-        return out
+        return inside
+
+    def _reach_guard(self, a: _Action, vmap: dict[str, str], out: list[str]
+                     ) -> tuple[list[str], tuple[_Guard, str] | None]:
+        """The reachable-instance guard of `a` as the precondition's first conjuncts and the
+        guard its formula sits inside; its comment appended to `out`."""
+        reach = self.reach_guards.get(a.name)
+        if reach is None:
+            return [], None
+        first = [reach.atom(a, vmap)] if reach.rigid else ["false"]
+        inside = (reach, first[0]) if reach.rigid else None
+        out.append("% only the instances in " + (reach.rigid or "no list") + " (above): "
+                   + ("the rules over its parameters' sorts would be larger"
+                      if reach.rigid else "relaxed reachability allows none that matters"))
+        return first, inside
+
+    def _relevance_guard(self, a: _Action, vmap: dict[str, str], out: list[str]) -> str | None:
+        """The relevance guard of `a` (None: all its instances may help); its comment
+        appended to `out`."""
+        relevance = self.relevance_guards.get(a.name)
+        if relevance is None:
+            return None
+        rigid, positive = relevance
+        args = ", ".join(vmap[p] for p, _ in a.params)
+        out.append("% only the instances that can help reach the goal: "
+                   + ("none" if not rigid else
+                      f"those {'in' if positive else 'not in'} {rigid}"))
+        return "false" if not rigid else f"{'' if positive else '~'}{rigid}({args})"
+
+    def _effect_text(self, a: _Action, eff: CondEffect, head: str, vmap: dict[str, str],
+                     taken: set[str], env: dict[str, frozenset[str]],
+                     pred_sorts: Mapping[str, list[str]],
+                     inside: tuple[_Guard, str] | None) -> str:
+        """One (conditional) effect of `a` as a `causes` statement."""
+        etaken = set(taken)
+        emap = dict(vmap)
+        inner = dict(env)
+        inner.update(eff.vars)
+        lit_vars = {x[1] for lit in eff.literals for x in lit.args if x[0] == "?"}
+        free = [(v, objs) for v, objs in eff.vars if v in lit_vars]
+        only_cond = tuple((v, objs) for v, objs in eff.vars if v not in lit_vars)
+        cond = eff.cond
+        if only_cond:
+            cond = FQuant("exists", only_cond, cond)
+        for v, _objs in free:
+            emap[v] = _var_name(v, etaken)
+        guards: list[str] = []
+        for v, objs in free:
+            implied = self._implied_range(v, eff, pred_sorts)
+            if implied != objs:
+                guards.append(f"{emap[v]} in {self.sort_of(objs, f'{a.name}_{v}')}")
+        lits = " & ".join(("" if lit.positive else "~") + self.atom(lit.pred, lit.args, emap)
+                          for lit in eff.literals)
+        cond_text = "" if isinstance(cond, FTrue) else self.formula(cond, emap, etaken, 4,
+                                                                    inside)
+        conds = guards + ([cond_text] if cond_text else [])
+        suffix = f" if {' & '.join(conds)}" if conds else ""
+        return f"{head} causes {lits}{suffix}."
 
     def _noop_guards(self, cases: Sequence[tuple[tuple[Term, Term], ...]],
                      vmap: Mapping[str, str]) -> list[str]:
