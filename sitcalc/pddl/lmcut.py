@@ -33,59 +33,17 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
     already, so their number is still an admissible bound. Of an action's preconditions of
     maximal h_max, the cut goes behind the greatest atom (`greatest`) or the least: either
     is LM-cut, and which gives the higher value depends on the task."""
-    start: GAtom = ("@init", ())
-    end: GAtom = ("@goal", ())
-    index = [i for i, (_pre, adds) in enumerate(actions) if adds]
-    acts = [(actions[i][0] | {start}, actions[i][1]) for i in index]
-    acts.append((frozenset(goal) | {start}, frozenset({end})))
-    # atoms as ints: an atom's number is its rank, ties between preconditions of equal h_max
-    # going to the greatest (or least) atom
-    pool: set[GAtom] = set(init) | {start}
-    for pre_atoms, adds in acts:
-        pool.update(pre_atoms)
-        pool.update(adds)
-    ids = {atom: r for r, atom in enumerate(sorted(pool, reverse=not greatest))}
-    n = len(ids)
-    pre = [[ids[a] for a in pre_atoms] for pre_atoms, _ in acts]
-    add = [[ids[a] for a in adds] for _, adds in acts]
-    by_pre: list[list[int]] = [[] for _ in range(n)]
-    by_add: list[list[int]] = [[] for _ in range(n)]
-    for i in range(len(acts)):
-        for a in pre[i]:
-            by_pre[a].append(i)
-        for a in add[i]:
-            by_add[a].append(i)
-    sources = sorted({ids[start]} | {ids[a] for a in init})
-    goal_id = ids[end]
-    cost = [1] * (len(acts) - 1) + [0]
-    unreached = 1 << 60
+    task = _IntTask(init, goal, actions, greatest)
+    n, sources, goal_id, index = task.n, task.sources, task.goal_id, task.index
+    pre, add, by_pre, by_add = task.pre, task.add, task.by_pre, task.by_add
+    cost = [1] * (len(pre) - 1) + [0]
     cuts: list[list[int]] = []
     total = 0
     while True:
         if deadline is not None and total and time.perf_counter() > deadline:
             return total, cuts
-        # h_max by a Dijkstra-like sweep: atoms leave the heap in order of their value, so
-        # an action's h_max is the value of the last of its preconditions to leave it
-        h = [unreached] * n
-        for a in sources:
-            h[a] = 0
-        waiting = [len(p) for p in pre]
-        heap = [(0, a) for a in sources]
-        done = bytearray(n)
-        while heap:
-            value, atom = heapq.heappop(heap)
-            if done[atom]:
-                continue
-            done[atom] = 1
-            for i in by_pre[atom]:
-                waiting[i] -= 1
-                if waiting[i] == 0:
-                    reach = value + cost[i]
-                    for b in add[i]:
-                        if reach < h[b]:
-                            h[b] = reach
-                            heapq.heappush(heap, (reach, b))
-        if h[goal_id] == unreached:
+        h, waiting = _hmax(n, sources, pre, add, by_pre, cost)
+        if h[goal_id] == _UNREACHED:
             return (None if total == 0 else total), cuts
         if h[goal_id] == 0:
             return total, cuts
@@ -95,35 +53,8 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
         key = [(value << 30) + a for a, value in enumerate(h)]
         choice = [max(p, key=key.__getitem__) if w == 0 else -1
                   for p, w in zip(pre, waiting, strict=True)]
-        # goal zone: atoms from which the goal is reached by zero-cost edges
-        zone = bytearray(n)
-        zone[goal_id] = 1
-        zone_atoms = [goal_id]
-        todo = [goal_id]
-        while todo:
-            atom = todo.pop()
-            for i in by_add[atom]:
-                pick = choice[i]
-                if pick >= 0 and cost[i] == 0 and not zone[pick]:
-                    zone[pick] = 1
-                    zone_atoms.append(pick)
-                    todo.append(pick)
-        # atoms reachable from the start without entering the zone
-        by_choice: list[list[int]] = [[] for _ in range(n)]
-        for i, pick in enumerate(choice):
-            if pick >= 0:
-                by_choice[pick].append(i)
-        before = bytearray(n)
-        todo = [a for a in sources if not zone[a]]
-        for a in todo:
-            before[a] = 1
-        while todo:
-            atom = todo.pop()
-            for i in by_choice[atom]:
-                for b in add[i]:
-                    if not zone[b] and not before[b]:
-                        before[b] = 1
-                        todo.append(b)
+        zone, zone_atoms = _goal_zone(n, goal_id, by_add, choice, cost)
+        before = _before_zone(n, sources, zone, add, choice)
         # the cut: the actions into the zone from before it (read from the zone's adders,
         # which are few, rather than from every action), in the order of the actions
         cut = sorted({i for atom in zone_atoms for i in by_add[atom]
@@ -137,6 +68,110 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
         cuts.append([index[i] for i in cut if i < len(index)])
         for i in cut:
             cost[i] -= m
+
+
+_UNREACHED = 1 << 60
+
+
+class _IntTask:
+    """The relaxed task with atoms as ints, plus an action from a start atom to a goal atom:
+    an atom's number is its rank, ties between preconditions of equal h_max going to the
+    greatest (or least) atom. `index[i]`: action i's index among the given ones (the goal
+    action is the last, beyond `index`)."""
+
+    def __init__(self, init: frozenset[GAtom], goal: frozenset[GAtom],
+                 actions: Sequence[tuple[frozenset[GAtom], frozenset[GAtom]]],
+                 greatest: bool) -> None:
+        start: GAtom = ("@init", ())
+        end: GAtom = ("@goal", ())
+        self.index = [i for i, (_pre, adds) in enumerate(actions) if adds]
+        acts = [(actions[i][0] | {start}, actions[i][1]) for i in self.index]
+        acts.append((frozenset(goal) | {start}, frozenset({end})))
+        pool: set[GAtom] = set(init) | {start}
+        for pre_atoms, adds in acts:
+            pool.update(pre_atoms)
+            pool.update(adds)
+        ids = {atom: r for r, atom in enumerate(sorted(pool, reverse=not greatest))}
+        self.n = n = len(ids)
+        self.pre = [[ids[a] for a in pre_atoms] for pre_atoms, _ in acts]
+        self.add = [[ids[a] for a in adds] for _, adds in acts]
+        self.by_pre: list[list[int]] = [[] for _ in range(n)]
+        self.by_add: list[list[int]] = [[] for _ in range(n)]
+        for i in range(len(acts)):
+            for a in self.pre[i]:
+                self.by_pre[a].append(i)
+            for a in self.add[i]:
+                self.by_add[a].append(i)
+        self.sources = sorted({ids[start]} | {ids[a] for a in init})
+        self.goal_id = ids[end]
+
+
+def _hmax(n: int, sources: list[int], pre: list[list[int]], add: list[list[int]],
+          by_pre: list[list[int]], cost: list[int]) -> tuple[list[int], list[int]]:
+    """h_max of the `n` atoms (`_UNREACHED` for the unreachable) by a Dijkstra-like sweep,
+    and each action's count of preconditions never reached (0: applicable). Atoms leave the
+    heap in order of their value, so an action's h_max is the value of the last of its
+    preconditions to leave it."""
+    h = [_UNREACHED] * n
+    for a in sources:
+        h[a] = 0
+    waiting = [len(p) for p in pre]
+    heap = [(0, a) for a in sources]
+    done = bytearray(n)
+    while heap:
+        value, atom = heapq.heappop(heap)
+        if done[atom]:
+            continue
+        done[atom] = 1
+        for i in by_pre[atom]:
+            waiting[i] -= 1
+            if waiting[i] == 0:
+                reach = value + cost[i]
+                for b in add[i]:
+                    if reach < h[b]:
+                        h[b] = reach
+                        heapq.heappush(heap, (reach, b))
+    return h, waiting
+
+
+def _goal_zone(n: int, goal_id: int, by_add: list[list[int]], choice: list[int],
+               cost: list[int]) -> tuple[bytearray, list[int]]:
+    """The goal zone: the atoms from which the goal is reached by zero-cost edges (as flags
+    and as a list)."""
+    zone = bytearray(n)
+    zone[goal_id] = 1
+    zone_atoms = [goal_id]
+    todo = [goal_id]
+    while todo:
+        atom = todo.pop()
+        for i in by_add[atom]:
+            pick = choice[i]
+            if pick >= 0 and cost[i] == 0 and not zone[pick]:
+                zone[pick] = 1
+                zone_atoms.append(pick)
+                todo.append(pick)
+    return zone, zone_atoms
+
+
+def _before_zone(n: int, sources: list[int], zone: bytearray, add: list[list[int]],
+                 choice: list[int]) -> bytearray:
+    """The atoms reachable from the start without entering the zone (as flags)."""
+    by_choice: list[list[int]] = [[] for _ in range(n)]
+    for i, pick in enumerate(choice):
+        if pick >= 0:
+            by_choice[pick].append(i)
+    before = bytearray(n)
+    todo = [a for a in sources if not zone[a]]
+    for a in todo:
+        before[a] = 1
+    while todo:
+        atom = todo.pop()
+        for i in by_choice[atom]:
+            for b in add[i]:
+                if not zone[b] and not before[b]:
+                    before[b] = 1
+                    todo.append(b)
+    return before
 
 
 @frozen
