@@ -11,7 +11,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeAlias
 
 from .model import FAtom, FEq, FNot, FTrue, conjuncts
 
@@ -35,9 +35,44 @@ def noop_cases(params: Sequence[tuple[str, frozenset[str]]], pre: Formula,
     lits = [lit for eff in effects for lit in eff.literals]
     adds = [(lit.pred, lit.args) for lit in lits if lit.positive]
     dels = [(lit.pred, lit.args) for lit in lits if not lit.positive]
-    required: list[tuple[str, tuple[Term, ...]]] = []
-    excluded: list[tuple[str, tuple[Term, ...]]] = []
-    unequal: list[tuple[Term, Term]] = []  # a case that makes these equal is impossible
+    required, excluded, unequal = _precondition_literals(pre)
+    # each effect must meet an atom with the same predicate: an add a required one, a delete
+    # an added or an excluded one
+    options = [[m for m in required if m[0] == pred] for pred, _ in adds]
+    options += [[m for m in adds + excluded if m[0] == pred] for pred, _ in dels]
+    if any(not o for o in options) or math.prod(len(o) for o in options) > NOOP_CASE_LIMIT:
+        return []
+    cases = _cases(adds + dels, options, dict(params), unequal)
+    return [tuple(sorted((x, y) for x, y in c.items() if x != y)) for c in _minimal(cases)]
+
+
+def _cases(effects: list[_Atom], options: list[list[_Atom]],
+           ranges: dict[str, frozenset[str]],
+           unequal: list[tuple[Term, Term]]) -> list[dict[Term, Term]]:
+    """For each choice of an atom met by each effect: the equality classes that make every
+    effect meet its atom, without repeats and without those an inequality rules out."""
+    cases: list[dict[Term, Term]] = []
+    for choice in itertools.product(*options):
+        pairs = [(x, y) for (_, args), (_, other) in zip(effects, choice, strict=True)
+                 for x, y in zip(args, other, strict=True) if x != y]
+        case = _equality_classes(pairs, ranges)
+        if case is None or case in cases or any(case.get(x, x) == case.get(y, y)
+                                                for x, y in unequal):
+            continue
+        cases.append(case)
+    return cases
+
+
+_Atom: TypeAlias = "tuple[str, tuple[Term, ...]]"
+
+
+def _precondition_literals(pre: Formula
+                           ) -> tuple[list[_Atom], list[_Atom], list[tuple[Term, Term]]]:
+    """The precondition's top-level atoms, negated atoms and inequalities (a case that makes
+    the two terms of an inequality equal is impossible)."""
+    required: list[_Atom] = []
+    excluded: list[_Atom] = []
+    unequal: list[tuple[Term, Term]] = []
     for conj in conjuncts(pre):
         if isinstance(conj, FAtom):
             required.append((conj.pred, conj.args))
@@ -45,30 +80,18 @@ def noop_cases(params: Sequence[tuple[str, frozenset[str]]], pre: Formula,
             excluded.append((conj.body.pred, conj.body.args))
         elif isinstance(conj, FNot) and isinstance(conj.body, FEq):
             unequal.append((conj.body.left, conj.body.right))
-    # each effect must meet an atom with the same predicate: an add a required one, a delete
-    # an added or an excluded one
-    options = [[m for m in required if m[0] == pred] for pred, _ in adds]
-    options += [[m for m in adds + excluded if m[0] == pred] for pred, _ in dels]
-    if any(not o for o in options) or math.prod(len(o) for o in options) > NOOP_CASE_LIMIT:
-        return []
-    ranges = dict(params)
-    cases: list[dict[Term, Term]] = []
-    for choice in itertools.product(*options):
-        pairs = [(x, y) for (_, args), (_, other) in zip(adds + dels, choice, strict=True)
-                 for x, y in zip(args, other, strict=True) if x != y]
-        case = _equality_classes(pairs, ranges)
-        if case is None or case in cases or any(case.get(x, x) == case.get(y, y)
-                                                for x, y in unequal):
-            continue
-        cases.append(case)
+    return required, excluded, unequal
+
+
+def _minimal(cases: list[dict[Term, Term]]) -> list[dict[Term, Term]]:
+    """The cases no other one implies (of two that imply each other, the first)."""
 
     def implies(c: dict[Term, Term], d: dict[Term, Term]) -> bool:
         return all(c.get(x, x) == c.get(y, y) for x, y in d.items())
 
-    minimal = [c for i, c in enumerate(cases)
-               if not any(implies(c, d) and (not implies(d, c) or j < i)
-                          for j, d in enumerate(cases) if j != i)]
-    return [tuple(sorted((x, y) for x, y in c.items() if x != y)) for c in minimal]
+    return [c for i, c in enumerate(cases)
+            if not any(implies(c, d) and (not implies(d, c) or j < i)
+                       for j, d in enumerate(cases) if j != i)]
 
 
 def _equality_classes(pairs: Sequence[tuple[Term, Term]],
