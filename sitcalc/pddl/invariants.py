@@ -62,64 +62,91 @@ def _check_invariant(inv: Invariant, ground: Sequence[_GroundAction], init: Iter
     adds: all that a refinement looks at). `adders`, the positions in `ground` of the
     actions that add an atom of each predicate, limits the check to the actions that can add
     an atom of the group (the others preserve it)."""
-    positions = _group_positions(inv)
-    cached: dict[GAtom, list[tuple[str, ...]]] = {}  # an atom recurs in many actions
-
-    def keys(atom: GAtom) -> list[tuple[str, ...]]:
-        found = cached.get(atom)
-        if found is None:
-            found = cached[atom] = _group_keys(positions, atom)
-        return found
-
+    groups = _Groups(inv)
+    keys = groups.keys
     count: dict[tuple[str, ...], int] = {}
     for atom in init:
         for key in keys(atom):
             count[key] = count.get(key, 0) + 1
             if count[key] > 1:
                 return False, []
-    unbalanced = []
+    unbalanced: list[tuple[_GroundAction, _GroundEffect, GAtom]] = []
+    positions = groups.positions
+    actions = [ground[i] for i in sorted({i for p in positions for i in adders.get(p, ())})]
+    for action in actions:
+        if not _check_action(action, groups, unbalanced):
+            return False, []
+        if len(unbalanced) >= REFINE_FROM:
+            return False, unbalanced
+    return not unbalanced, unbalanced
 
-    def heavy(atoms: Iterable[GAtom]) -> bool:
-        # two atoms of one group required at once: by the induction hypothesis (at most one
-        # is true) this never happens, so the action or effect never applies
+
+class _Groups:
+    """The groups of an invariant: each atom's group keys (cached: an atom recurs in many
+    actions)."""
+
+    def __init__(self, inv: Invariant) -> None:
+        self.positions = _group_positions(inv)
+        self._cached: dict[GAtom, list[tuple[str, ...]]] = {}
+
+    def keys(self, atom: GAtom) -> list[tuple[str, ...]]:
+        found = self._cached.get(atom)
+        if found is None:
+            found = self._cached[atom] = _group_keys(self.positions, atom)
+        return found
+
+    def heavy(self, atoms: Iterable[GAtom]) -> bool:
+        """Two atoms of one group required at once: by the induction hypothesis (at most
+        one is true) this never happens, so the action or effect never applies."""
         seen: set[tuple[str, ...]] = set()
         for atom in atoms:
-            if atom[0] in positions:
-                for key in keys(atom):
+            if atom[0] in self.positions:
+                for key in self.keys(atom):
                     if key in seen:
                         return True
                     seen.add(key)
         return False
 
-    actions = [ground[i] for i in sorted({i for p in positions for i in adders.get(p, ())})]
-    for action in actions:
-        if heavy(action.pre):
-            continue
-        effects = [e for e in action.effects if not heavy(action.pre | e.cond)]
-        added: dict[tuple[str, ...], set[GAtom]] = {}
-        for eff in effects:
-            for atom in eff.adds:
-                for key in keys(atom):
-                    added.setdefault(key, set()).add(atom)
-        if not added:
-            continue
-        all_adds = {a for eff in effects for a in eff.adds}
-        certain_dels = {a for eff in effects if not eff.conditional for a in eff.dels}
-        if any(len(atoms) > 1 for atoms in added.values()):
-            return False, []
-        for eff in effects:
-            known = [r for r in action.pre | eff.cond if r[0] in positions]
-            dels = certain_dels | set(eff.dels)
-            for atom in eff.adds:
-                if atom[0] not in positions:
-                    continue
-                for key in keys(atom):
-                    if not any(key in keys(r) and (r == atom or (r in dels and r not in all_adds))
-                               for r in known):
-                        unbalanced.append((action, eff, atom))
-                        if len(unbalanced) >= REFINE_FROM:
-                            return False, unbalanced
-    return not unbalanced, unbalanced
+
+def _check_action(action: _GroundAction, groups: _Groups,
+                  unbalanced: list[tuple[_GroundAction, _GroundEffect, GAtom]]) -> bool:
+    """Append the adds of `action` that no required atom of their group balances to
+    `unbalanced` (stopping at `REFINE_FROM` of them); False when the action adds two atoms
+    of one group at once (the invariant fails)."""
+    keys = groups.keys
+    if groups.heavy(action.pre):
+        return True
+    effects = [e for e in action.effects if not groups.heavy(action.pre | e.cond)]
+    added: dict[tuple[str, ...], set[GAtom]] = {}
+    for eff in effects:
+        for atom in eff.adds:
+            for key in keys(atom):
+                added.setdefault(key, set()).add(atom)
+    if not added:
+        return True
+    if any(len(atoms) > 1 for atoms in added.values()):
+        return False
+    _unbalanced_adds(action, effects, groups, unbalanced)
+    return True
+
+
+def _unbalanced_adds(action: _GroundAction, effects: list[_GroundEffect], groups: _Groups,
+                     unbalanced: list[tuple[_GroundAction, _GroundEffect, GAtom]]) -> None:
+    keys, positions = groups.keys, groups.positions
+    all_adds = {a for eff in effects for a in eff.adds}
+    certain_dels = {a for eff in effects if not eff.conditional for a in eff.dels}
+    for eff in effects:
+        known = [r for r in action.pre | eff.cond if r[0] in positions]
+        dels = certain_dels | set(eff.dels)
+        for atom in eff.adds:
+            if atom[0] not in positions:
+                continue
+            for key in keys(atom):
+                if not any(key in keys(r) and (r == atom or (r in dels and r not in all_adds))
+                           for r in known):
+                    unbalanced.append((action, eff, atom))
+                    if len(unbalanced) >= REFINE_FROM:
+                        return
 
 
 def _refinements(inv: Invariant, action: _GroundAction, eff: _GroundEffect, atom: GAtom,
