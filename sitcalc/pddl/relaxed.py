@@ -104,74 +104,10 @@ def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[t
     precondition's top conjunction must be reachable; everything else is ignored, which
     over-approximates). Raises _TooBig past `limit` ground actions or `work` bindings
     enumerated (a count, not a time, so that the translation stays deterministic)."""
-    budget = [work]
+    budget = work
     reached: set[GAtom] = set(init)
-    by_pred: dict[str, set[tuple[str, ...]]] = {}
-    for pred, args in reached:
-        by_pred.setdefault(pred, set()).add(args)
+    facts = _Facts(static, reached)
     done: dict[tuple[str, tuple[str, ...]], _GroundAction] = {}
-    # The atoms of a predicate by the values at some of their argument positions, each list
-    # sorted: what a join step reads, once the atoms before it have bound those positions
-    # (the same atoms in the same order as filtering all of them, sorted, at every step).
-    indexes: dict[str, dict[tuple[int, ...], dict[tuple[str, ...], list[tuple[str, ...]]]]] = {}
-
-    def matching(pred: str, positions: tuple[int, ...], key: tuple[str, ...]
-                 ) -> list[tuple[str, ...]]:
-        by_positions = indexes.setdefault(pred, {})
-        index = by_positions.get(positions)
-        if index is None:
-            index = {}
-            pool = static[pred] if pred in static else by_pred.get(pred, set())
-            for args in sorted(pool):
-                index.setdefault(tuple(args[k] for k in positions), []).append(args)
-            by_positions[positions] = index
-        return index.get(key, [])
-
-    def add_atom(pred: str, args: tuple[str, ...]) -> None:
-        by_pred.setdefault(pred, set()).add(args)
-        for positions, index in indexes.get(pred, {}).items():
-            bisect.insort(index.setdefault(tuple(args[k] for k in positions), []), args)
-
-    def bindings(action: _Action) -> Iterator[dict[str, str]]:
-        domains = dict(action.params)
-        atoms = [c for c in conjuncts(action.pre) if isinstance(c, FAtom)]
-        atoms.sort(key=lambda a: (a.pred not in static, -len(a.args)))
-        # the argument positions of each atom that are known when it is joined: constants,
-        # and variables an earlier atom binds
-        known: list[tuple[int, ...]] = []
-        bound: set[str] = set()
-        for atom in atoms:
-            known.append(tuple(k for k, (kind, name) in enumerate(atom.args)
-                               if kind == "c" or name in bound))
-            bound.update(name for kind, name in atom.args if kind != "c")
-
-        def extend(i: int, env: dict[str, str]) -> Iterator[dict[str, str]]:
-            if i == len(atoms):
-                rest = [p for p, _ in action.params if p not in env]
-                for values in itertools.product(*(sorted(domains[p]) for p in rest)):
-                    yield {**env, **dict(zip(rest, values, strict=True))}
-                return
-            atom = atoms[i]
-            positions = known[i]
-            key = tuple(_term_value(atom.args[k], env) for k in positions)
-            for fact in tuple(matching(atom.pred, positions, key)):
-                new = dict(env)
-                for (kind, name), value in zip(atom.args, fact, strict=True):
-                    if kind == "c":
-                        if name != value:
-                            break
-                    elif name in new:
-                        if new[name] != value:
-                            break
-                    elif value in domains[name]:
-                        new[name] = value
-                    else:
-                        break
-                else:
-                    yield from extend(i + 1, new)
-
-        yield from extend(0, {})
-
     # semi-naive at the level of predicates: an action is enumerated again only when a
     # predicate it reads (in its precondition or an effect condition) got new atoms since
     version: dict[str, int] = {}
@@ -187,31 +123,16 @@ def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[t
             if now == last[number]:
                 continue
             last[number] = now
-            for env in bindings(action):
-                budget[0] -= 1
-                if budget[0] < 0:
+            for env in _bindings(action, facts, static):
+                budget -= 1
+                if budget < 0:
                     raise _TooBig
                 key = (action.name, tuple(env[p] for p, _ in action.params))
                 ground = done.get(key)
                 if ground is None:
-                    possible, pre = _required(action.pre, env, static)
-                    if not possible:
+                    ground = _ground_action(action, env, key, static)
+                    if ground is None:
                         continue
-                    effects = []
-                    for eff in action.effects:
-                        names = [v for v, _ in eff.vars]
-                        for values in itertools.product(*(sorted(d) for _, d in eff.vars)):
-                            inner = {**env, **dict(zip(names, values, strict=True))}
-                            fires, cond = _required(eff.cond, inner, static)
-                            if not fires:
-                                continue
-                            adds = tuple((x.pred, tuple(_term_value(a, inner) for a in x.args))
-                                         for x in eff.literals if x.positive)
-                            dels = tuple((x.pred, tuple(_term_value(a, inner) for a in x.args))
-                                         for x in eff.literals if not x.positive)
-                            conditional = bool(eff.vars) or not isinstance(eff.cond, FTrue)
-                            effects.append(_GroundEffect(cond, adds, dels, conditional))
-                    ground = _GroundAction(pre, tuple(effects), key)
                     done[key] = ground
                     if len(done) > limit:
                         raise _TooBig
@@ -221,10 +142,113 @@ def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[t
                     for atom in effect.adds:
                         if atom not in reached:
                             reached.add(atom)
-                            add_atom(*atom)
+                            facts.add(*atom)
                             version[atom[0]] = version.get(atom[0], 0) + 1
                             changed = True
     return [done[key] for key in sorted(done)]
+
+
+class _Facts:
+    """The atoms reached so far (and the static ones) by predicate, with indexes: the atoms
+    of a predicate by the values at some of their argument positions, each list sorted. A
+    join step reads one, once the atoms before it have bound those positions (the same atoms
+    in the same order as filtering all of them, sorted, at every step)."""
+
+    def __init__(self, static: Mapping[str, frozenset[tuple[str, ...]]],
+                 reached: Iterable[GAtom]) -> None:
+        self.static = static
+        self.by_pred: dict[str, set[tuple[str, ...]]] = {}
+        for pred, args in reached:
+            self.by_pred.setdefault(pred, set()).add(args)
+        self.indexes: dict[str, dict[tuple[int, ...],
+                                     dict[tuple[str, ...], list[tuple[str, ...]]]]] = {}
+
+    def matching(self, pred: str, positions: tuple[int, ...], key: tuple[str, ...]
+                 ) -> list[tuple[str, ...]]:
+        by_positions = self.indexes.setdefault(pred, {})
+        index = by_positions.get(positions)
+        if index is None:
+            index = {}
+            static = self.static
+            pool = static[pred] if pred in static else self.by_pred.get(pred, set())
+            for args in sorted(pool):
+                index.setdefault(tuple(args[k] for k in positions), []).append(args)
+            by_positions[positions] = index
+        return index.get(key, [])
+
+    def add(self, pred: str, args: tuple[str, ...]) -> None:
+        self.by_pred.setdefault(pred, set()).add(args)
+        for positions, index in self.indexes.get(pred, {}).items():
+            bisect.insort(index.setdefault(tuple(args[k] for k in positions), []), args)
+
+
+def _bindings(action: _Action, facts: _Facts,
+              static: Mapping[str, frozenset[tuple[str, ...]]]) -> Iterator[dict[str, str]]:
+    """The bindings of the action's parameters under which every atom of its precondition's
+    top conjunction is in `facts` (a join, static atoms and the longest first)."""
+    domains = dict(action.params)
+    atoms = [c for c in conjuncts(action.pre) if isinstance(c, FAtom)]
+    atoms.sort(key=lambda a: (a.pred not in static, -len(a.args)))
+    # the argument positions of each atom that are known when it is joined: constants,
+    # and variables an earlier atom binds
+    known: list[tuple[int, ...]] = []
+    bound: set[str] = set()
+    for atom in atoms:
+        known.append(tuple(k for k, (kind, name) in enumerate(atom.args)
+                           if kind == "c" or name in bound))
+        bound.update(name for kind, name in atom.args if kind != "c")
+    matching = facts.matching
+
+    def extend(i: int, env: dict[str, str]) -> Iterator[dict[str, str]]:
+        if i == len(atoms):
+            rest = [p for p, _ in action.params if p not in env]
+            for values in itertools.product(*(sorted(domains[p]) for p in rest)):
+                yield {**env, **dict(zip(rest, values, strict=True))}
+            return
+        atom = atoms[i]
+        positions = known[i]
+        key = tuple(_term_value(atom.args[k], env) for k in positions)
+        for fact in tuple(matching(atom.pred, positions, key)):
+            new = dict(env)
+            for (kind, name), value in zip(atom.args, fact, strict=True):
+                if kind == "c":
+                    if name != value:
+                        break
+                elif name in new:
+                    if new[name] != value:
+                        break
+                elif value in domains[name]:
+                    new[name] = value
+                else:
+                    break
+            else:
+                yield from extend(i + 1, new)
+
+    yield from extend(0, {})
+
+
+def _ground_action(action: _Action, env: dict[str, str], key: tuple[str, tuple[str, ...]],
+                   static: Mapping[str, frozenset[tuple[str, ...]]]) -> _GroundAction | None:
+    """The action under `env` with its static parts evaluated; None when they make its
+    precondition false."""
+    possible, pre = _required(action.pre, env, static)
+    if not possible:
+        return None
+    effects = []
+    for eff in action.effects:
+        names = [v for v, _ in eff.vars]
+        for values in itertools.product(*(sorted(d) for _, d in eff.vars)):
+            inner = {**env, **dict(zip(names, values, strict=True))}
+            fires, cond = _required(eff.cond, inner, static)
+            if not fires:
+                continue
+            adds = tuple((x.pred, tuple(_term_value(a, inner) for a in x.args))
+                         for x in eff.literals if x.positive)
+            dels = tuple((x.pred, tuple(_term_value(a, inner) for a in x.args))
+                         for x in eff.literals if not x.positive)
+            conditional = bool(eff.vars) or not isinstance(eff.cond, FTrue)
+            effects.append(_GroundEffect(cond, adds, dels, conditional))
+    return _GroundAction(pre, tuple(effects), key)
 
 
 @dataclass
