@@ -364,16 +364,16 @@ def abstract(
                     )
                 )
     move_keys.sort(key=lambda k: k[:4])
-    moves = []
+    class_moves: list[Move] = []
     for k, (s, d, _b, _a, before, after) in enumerate(move_keys):
-        source, target = f"c{s}", f"c{d}"
-        moves.append(
+        src, dst = f"c{s}", f"c{d}"
+        class_moves.append(
             Move(
                 id=f"m{k}",
-                source=source,
-                target=target,
-                on=label_of[target] - label_of[source],
-                off=label_of[source] - label_of[target],
+                source=src,
+                target=dst,
+                on=label_of[dst] - label_of[src],
+                off=label_of[src] - label_of[dst],
                 before=before,
                 after=after,
             )
@@ -387,7 +387,7 @@ def abstract(
         unexplained_transitions=unexplained,
         entry_regions=len(entries),
         classes=len(classes),
-        moves=len(moves),
+        moves=len(class_moves),
         labels=len(labels),
         rounds=rounds,
         quotient=quotient,
@@ -395,7 +395,7 @@ def abstract(
     )
     return Abstraction(
         classes=tuple(classes),
-        moves=tuple(moves),
+        moves=tuple(class_moves),
         start=region_class[ex.start_region],
         atoms=ex.atoms,
         labels=labels,
@@ -482,12 +482,13 @@ def simulation_reduce(abstraction: Abstraction) -> Abstraction:
         for k, ms in moves.items():
             merged.setdefault(group[k], set()).update((group[d], b, af) for d, b, af in ms)
         kept: dict[int, list[tuple[int, Needs, Needs]]] = {}
-        for g, ms in merged.items():
+        for g, options in merged.items():
             kept[g] = [
                 m
-                for m in ms
+                for m in options
                 if not any(
-                    o != m and (m[0], o[0]) in sim and o[1] <= m[1] and o[2] <= m[2] for o in ms
+                    o != m and (m[0], o[0]) in sim and o[1] <= m[1] and o[2] <= m[2]
+                    for o in options
                 )
             ]
         start = group[cindex[a.start]]

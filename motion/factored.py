@@ -472,14 +472,14 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
             if not fallback:
                 raise
             tried.append(d)
-            logic = Result(Status.NO_PLAN_WITHIN_HORIZON, reason=refusal.message)
+            logic = Result(Status.NO_PLAN_WITHIN_HORIZON, reason=str(refusal))
             break
         tried.append(d)
         if logic.status in (Status.PLAN_FOUND, Status.TIMEOUT, Status.UNSOLVABLE):
             break
     seconds.append(("factored", time.perf_counter() - t0))
     start = problem.analysis.exact.start
-    info = {"motion_guards": len(guards),
+    info: dict[str, Any] = {"motion_guards": len(guards),
             "motion_invalidated": [g.action for g in guards if g.invalidated],
             "depths_tried": tried}
 
