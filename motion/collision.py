@@ -121,7 +121,8 @@ class CollisionChecker(Protocol):
     def contact_arrays(self, qs: np.ndarray) -> ContactArrays: ...
 
     def edge_contacts(
-        self, q1: Sequence[float], q2: Sequence[float], resolution: float
+        self, q1: Sequence[float] | np.ndarray, q2: Sequence[float] | np.ndarray,
+        resolution: float
     ) -> EdgeContact: ...
 
     def segment_clear(
@@ -241,7 +242,8 @@ class CheckerBase:
         return self.contact_arrays(self._as_batch(qs)).contacts()
 
     def edge_contacts(
-        self, q1: Sequence[float], q2: Sequence[float], resolution: float
+        self, q1: Sequence[float] | np.ndarray, q2: Sequence[float] | np.ndarray,
+        resolution: float
     ) -> EdgeContact:
         states = interpolate(q1, q2, resolution)
         arrays = self.contact_arrays(self._as_batch(states))

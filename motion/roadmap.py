@@ -75,7 +75,7 @@ class Settings:
     @classmethod
     def from_world(cls, world: World, **overrides: Any) -> Settings:
         rm = world.roadmap
-        values = {
+        values: dict[str, Any] = {
             "planner": rm.planner,
             "vertices": rm.vertices,
             "seed": rm.seed,
@@ -559,8 +559,8 @@ def _grow(
         traceback.clear_frames(error.__traceback__)
         raise
     finally:
-        for error in failure:
-            traceback.clear_frames(error.__traceback__)
+        for failed in failure:
+            traceback.clear_frames(failed.__traceback__)
         failure.clear()
         bar = keep.get("bar")
         if bar is not None:

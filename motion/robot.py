@@ -420,7 +420,8 @@ def write_arm_urdf(text: str) -> Path:
     return target
 
 
-def arm_segments(arm: GeneratedArm, base: np.ndarray, qs: np.ndarray) -> tuple[np.ndarray, ...]:
+def arm_segments(arm: GeneratedArm, base: np.ndarray, qs: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
     """Closed-form forward kinematics of a generated arm, vectorised over a batch.
 
     Returns `(starts, ends)`, each (B, joints + 1, 3): segment k < joints is link k+1's axis

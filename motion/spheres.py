@@ -42,6 +42,7 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -164,12 +165,14 @@ def convex_solids(model: RobotModel, link: int) -> list[ConvexSolid]:
     for geom in model.link_geoms(link):
         matrix = transform(geom.xyz, geom.rpy)
         rot = matrix[:3, :3]
-        origin = tuple(float(v) for v in matrix[:3, 3])
+        ox, oy, oz = (float(v) for v in matrix[:3, 3])
+        origin = (ox, oy, oz)
         if geom.kind == "sphere":
             out.append(ConvexSolid("sphere", np.zeros((0, 4)), np.zeros((0, 3)), geom, origin))
             continue
         if geom.kind == "capsule":
-            axis = tuple(float(v) for v in rot[:, 2])
+            ax, ay, az = (float(v) for v in rot[:, 2])
+            axis = (ax, ay, az)
             solid = ConvexSolid("capsule", np.zeros((0, 4)), np.zeros((0, 3)), geom, origin, axis)
             out.append(solid)
             continue
@@ -211,7 +214,7 @@ def _fibonacci_directions(count: int) -> np.ndarray:
 _DIRECTIONS = _fibonacci_directions(96)
 
 
-def _hull(points: np.ndarray) -> object | None:
+def _hull(points: np.ndarray) -> Any:  # a scipy ConvexHull (untyped), or None
     from scipy.spatial import ConvexHull, QhullError
 
     try:
@@ -424,7 +427,7 @@ def load_or_fit(
     spheres = _read(path, settings, key)
     if spheres is None:
         fitted = fit_robot(model, settings)
-        spheres = SphereSet(*(getattr(fitted, n) for n in _ARRAYS), settings=settings, key=key)
+        spheres = SphereSet(**{n: getattr(fitted, n) for n in _ARRAYS}, settings=settings, key=key)
         _write(path, spheres)
     _MEMORY[key] = spheres
     return spheres
@@ -433,13 +436,13 @@ def load_or_fit(
 def _read(path: Path, settings: FitSettings, key: str) -> SphereSet | None:
     try:
         with np.load(path, allow_pickle=False) as data:
-            arrays = [np.array(data[name]) for name in _ARRAYS]
+            arrays = {name: np.array(data[name]) for name in _ARRAYS}
             stored = bytes(data["key"]).decode()
     except (OSError, KeyError, ValueError, EOFError):
         return None
     if stored != key:
         return None
-    return SphereSet(*arrays, settings=settings, key=key)
+    return SphereSet(**arrays, settings=settings, key=key)
 
 
 def _write(path: Path, spheres: SphereSet) -> None:
