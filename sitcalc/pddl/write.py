@@ -347,16 +347,7 @@ class _Writer:
         self._assign_names()
         task = self.task
         # resolve every sort before writing anything (declarations come first in the text)
-        action_sorts: dict[str, list[str]] = {}
-        for a in self.actions:
-            declared = []
-            for p, objs in a.params:
-                declared.append(self.sort_of(objs, f"{a.name}_{p}"))
-            action_sorts[a.name] = declared
-        read_preds = [p for p in task.predicates if p in self.read]
-        pred_sorts: dict[str, list[str]] = {}
-        for p in read_preds:
-            pred_sorts[p] = [self.position_sort(p, i) for i in range(task.predicates[p].arity)]
+        action_sorts, read_preds, pred_sorts = self._resolve_sorts()
         # quantifier and effect-variable sorts are declared while writing the axioms: write
         # them into a buffer first
         symmetry_decls = self._symmetry(pred_sorts) if self.want_symmetry else []
@@ -372,60 +363,35 @@ class _Writer:
         goal_lines = [f"goal {self.formula(c, {}, goal_taken)}."
                       for c in (conjuncts(self.goal) or [TRUE])]
 
-        out: list[str] = []
-        out.append(f"% Translated by cpmp from {Path(self.domain_file).name} "
-                   f"(domain {task.domain_name}) and {Path(self.problem_file).name} "
-                   f"(problem {task.problem_name}).")
-        out.append("% PDDL names of the actions and objects whose .sc name differs "
-                   "(for IPC plans):")
         names = NameMap(
             tuple((self.names.get("act", a.name, "a_"), a.name) for a in self.actions),
             tuple((self.obj(o), o) for o in task.objects if self.obj(o) != o),
         )
-        out.extend(names.header_lines())
-        for note in self.notes:
-            out.append(f"% {note}")
-        out.append("")
-        out.append("% ---- sorts (PDDL types, and the objects a parameter can take)")
-        for name, expr in self.sort_decls:
-            out.append(f"sort {name} = {expr}.")
-        out.append("")
+        out = self._header(names)
         static_read = [p for p in read_preds if p in self.static]
-        if static_read:
-            out.append("% ---- static predicates (no action changes them)")
-            for p in static_read:
-                out.append(self._decl("rigid", p, pred_sorts[p]))
-                facts = self._facts(p, pred_sorts[p])
-                for chunk in _chunks(facts, 6):
-                    out.append("  ".join(f"{x}." for x in chunk))
-            out.append("")
-        if symmetry_decls:
-            out.append("% ---- interchangeable objects (swapping two changes no static fact "
-                       "and not the goal)")
-            out.extend(symmetry_decls)
-            out.append("")
-        if relevance_decls:
-            out.append("% ---- the action instances that can help reach the goal: they add an "
-                       "atom the goal or the")
-            out.append("% precondition of such an instance reads (listed as useful_A, or the "
-                       "others as useless_A);")
-            out.append("% the others are left out, since no shortest plan has one")
-            out.extend(relevance_decls)
-            out.append("")
-        if reach_decls:
-            out.append("% ---- the instances of an action that relaxed reachability allows "
-                       "(and that can help reach")
-            out.append("% the goal), listed where the rules over its parameters' sorts would "
-                       "be larger than the list:")
-            out.append("% no other instance is possible in a reachable state")
-            out.extend(reach_decls)
-            out.append("")
+        static_lines: list[str] = []
+        for p in static_read:
+            static_lines.append(self._decl("rigid", p, pred_sorts[p]))
+            facts = self._facts(p, pred_sorts[p])
+            for chunk in _chunks(facts, 6):
+                static_lines.append("  ".join(f"{x}." for x in chunk))
+        _section(out, ["% ---- static predicates (no action changes them)"], static_lines)
+        _section(out, ["% ---- interchangeable objects (swapping two changes no static fact "
+                       "and not the goal)"], symmetry_decls)
+        _section(out, ["% ---- the action instances that can help reach the goal: they add an "
+                       "atom the goal or the",
+                       "% precondition of such an instance reads (listed as useful_A, or the "
+                       "others as useless_A);",
+                       "% the others are left out, since no shortest plan has one"],
+                 relevance_decls)
+        _section(out, ["% ---- the instances of an action that relaxed reachability allows "
+                       "(and that can help reach",
+                       "% the goal), listed where the rules over its parameters' sorts would "
+                       "be larger than the list:",
+                       "% no other instance is possible in a reachable state"], reach_decls)
         fluents = [p for p in read_preds if p not in self.static]
-        if fluents:
-            out.append("% ---- fluents")
-            for p in fluents:
-                out.append(self._decl("fluent", p, pred_sorts[p]))
-            out.append("")
+        _section(out, ["% ---- fluents"],
+                 [self._decl("fluent", p, pred_sorts[p]) for p in fluents])
         out.append("% ---- actions")
         for a in self.actions:
             out.append(self._decl("action", a.name, action_sorts[a.name], "act"))
@@ -437,17 +403,48 @@ class _Writer:
             if facts:
                 out.append("initially " + " & ".join(facts) + ".")
         out.append("")
-        inv_lines = self._invariant_lines()
-        if inv_lines:
-            out.append("% ---- state invariants: true in every reachable state (checked by "
-                       "induction over the")
-            out.append("% actions), so they change no plan; they let the solver refute short "
-                       "horizons early")
-            out.extend(inv_lines)
-            out.append("")
+        _section(out, ["% ---- state invariants: true in every reachable state (checked by "
+                       "induction over the",
+                       "% actions), so they change no plan; they let the solver refute short "
+                       "horizons early"], self._invariant_lines())
         out.append("% ---- goal")
         out.extend(goal_lines)
         return "\n".join(out) + "\n", names
+
+    def _resolve_sorts(self) -> tuple[dict[str, list[str]], list[str], dict[str, list[str]]]:
+        """The sorts of each action's parameters, the predicates read and the sorts of their
+        argument positions."""
+        task = self.task
+        action_sorts: dict[str, list[str]] = {}
+        for a in self.actions:
+            declared = []
+            for p, objs in a.params:
+                declared.append(self.sort_of(objs, f"{a.name}_{p}"))
+            action_sorts[a.name] = declared
+        read_preds = [p for p in task.predicates if p in self.read]
+        pred_sorts: dict[str, list[str]] = {}
+        for p in read_preds:
+            pred_sorts[p] = [self.position_sort(p, i) for i in range(task.predicates[p].arity)]
+        return action_sorts, read_preds, pred_sorts
+
+    def _header(self, names: NameMap) -> list[str]:
+        """The text's first lines: where it comes from, the name map, the notes, the sorts."""
+        task = self.task
+        out: list[str] = []
+        out.append(f"% Translated by cpmp from {Path(self.domain_file).name} "
+                   f"(domain {task.domain_name}) and {Path(self.problem_file).name} "
+                   f"(problem {task.problem_name}).")
+        out.append("% PDDL names of the actions and objects whose .sc name differs "
+                   "(for IPC plans):")
+        out.extend(names.header_lines())
+        for note in self.notes:
+            out.append(f"% {note}")
+        out.append("")
+        out.append("% ---- sorts (PDDL types, and the objects a parameter can take)")
+        for name, expr in self.sort_decls:
+            out.append(f"sort {name} = {expr}.")
+        out.append("")
+        return out
 
     # ----------------------------------------------------------------- symmetry
 
@@ -1005,6 +1002,15 @@ def _aux_nodes(f: Formula, params: set[str], positive: bool) -> Iterator[set[str
         if (f.kind == "forall") == positive:
             yield variables(f) & params
         yield from _aux_nodes(f.body, params, positive)
+
+
+def _section(out: list[str], heading: Sequence[str], lines: Sequence[str]) -> None:
+    """Append a section of the text: its heading, its lines and a blank line (nothing when
+    it has no lines)."""
+    if lines:
+        out.extend(heading)
+        out.extend(lines)
+        out.append("")
 
 
 def _chunks(items: Sequence[str], size: int) -> Iterator[Sequence[str]]:
