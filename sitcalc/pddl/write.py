@@ -671,41 +671,40 @@ class _Writer:
             q = [k for k, m in enumerate(members[p]) if m & cls]
             if not q:
                 continue
-            patterns: list[tuple[str, ...]] = []
-            for labels in itertools.product(("O", "X", "_"), repeat=len(q)):
-                if "O" not in labels and "X" not in labels:
-                    continue
-                mirror = tuple({"O": "X", "X": "O"}.get(lab, lab) for lab in labels)
-                if mirror in patterns or labels in patterns:
-                    continue
-                patterns.append(labels)
-            for labels in patterns:
-                names: list[str] = []
-                decls: list[str] = []
-                guards: list[str] = []
-                left: list[str] = []
-                right: list[str] = []
-                for k in range(len(members[p])):
-                    if k in q and labels[q.index(k)] != "_":
-                        lab = labels[q.index(k)]
-                        left.append(o if lab == "O" else x)
-                        right.append(x if lab == "O" else o)
-                        continue
-                    v = _var_name("v", taken)
-                    names.append(v)
-                    decls.append(f"{v}: {self.sort_of(members[p][k], f'{p}_arg{k + 1}')}")
-                    if k in q:
-                        guards += [f"{v} != {o}", f"{v} != {x}"]
-                    left.append(v)
-                    right.append(v)
-                pred = self.names.get("pred", p, "p_")
-                body = f"({pred}({', '.join(left)}) <-> {pred}({', '.join(right)}))"
-                if guards:
-                    body = f"({' & '.join(guards)} -> {body})"
-                if decls:
-                    body = f"(forall {', '.join(decls)}. {body})"
-                conds.append(body)
+            for labels in _swap_patterns(len(q)):
+                conds.append(self._swap_condition(p, members[p], q, labels, o, x, taken))
         return f"~(exists {o}: {self.sort_of(cls, f'{a.name}_swappable')}. {' & '.join(conds)})"
+
+    def _swap_condition(self, p: str, members: list[frozenset[str]], q: list[int],
+                        labels: tuple[str, ...], o: str, x: str, taken: set[str]) -> str:
+        """Swapping `o` and `x` at the positions `q` of fluent `p` labelled O or X (the
+        others range over their sort, different from both where in `q`) leaves `p`
+        unchanged."""
+        names: list[str] = []
+        decls: list[str] = []
+        guards: list[str] = []
+        left: list[str] = []
+        right: list[str] = []
+        for k in range(len(members)):
+            if k in q and labels[q.index(k)] != "_":
+                lab = labels[q.index(k)]
+                left.append(o if lab == "O" else x)
+                right.append(x if lab == "O" else o)
+                continue
+            v = _var_name("v", taken)
+            names.append(v)
+            decls.append(f"{v}: {self.sort_of(members[k], f'{p}_arg{k + 1}')}")
+            if k in q:
+                guards += [f"{v} != {o}", f"{v} != {x}"]
+            left.append(v)
+            right.append(v)
+        pred = self.names.get("pred", p, "p_")
+        body = f"({pred}({', '.join(left)}) <-> {pred}({', '.join(right)}))"
+        if guards:
+            body = f"({' & '.join(guards)} -> {body})"
+        if decls:
+            body = f"(forall {', '.join(decls)}. {body})"
+        return body
 
     def _invariant_lines(self) -> list[str]:
         if not self.want_invariants:
@@ -1002,6 +1001,20 @@ def _aux_nodes(f: Formula, params: set[str], positive: bool) -> Iterator[set[str
         if (f.kind == "forall") == positive:
             yield variables(f) & params
         yield from _aux_nodes(f.body, params, positive)
+
+
+def _swap_patterns(n: int) -> list[tuple[str, ...]]:
+    """The labellings of `n` positions by O, X or _ (other) with an O or an X, one of each
+    pair that swapping O and X maps into each other."""
+    patterns: list[tuple[str, ...]] = []
+    for labels in itertools.product(("O", "X", "_"), repeat=n):
+        if "O" not in labels and "X" not in labels:
+            continue
+        mirror = tuple({"O": "X", "X": "O"}.get(lab, lab) for lab in labels)
+        if mirror in patterns or labels in patterns:
+            continue
+        patterns.append(labels)
+    return patterns
 
 
 def _section(out: list[str], heading: Sequence[str], lines: Sequence[str]) -> None:
