@@ -41,13 +41,13 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 from sitcalc.frozen import frozen
 from sitcalc.program import Program
 
-from .extract import Extraction, Transition, asp_name
+from .extract import Extraction, Region, Transition, asp_name
 
 __all__ = [
     "Abstraction",
@@ -237,6 +237,108 @@ def _closure(
     return best
 
 
+def _usable_graph(
+    ex: Extraction,
+    index: Mapping[str, int],
+    usable: Sequence[bool],
+    allowed: Allowed | None,
+) -> tuple[list[list[tuple[int, Needs]]], list[list[Transition]], int, set[str]]:
+    """The links and transitions between usable regions (by region number), those
+    transitions `allowed` only; the number of transitions it does not allow, and the ids of
+    the transitions kept."""
+    links: list[list[tuple[int, Needs]]] = [[] for _ in ex.regions]
+    for link in ex.links:
+        a, b = index[link.a], index[link.b]
+        if usable[a] and usable[b]:
+            links[a].append((b, frozenset(link.needs_clear)))
+            links[b].append((a, frozenset(link.needs_clear)))
+    out_of: list[list[Transition]] = [[] for _ in ex.regions]
+    explained: dict[tuple[frozenset[str], frozenset[str]], bool] = {}
+    unexplained = 0
+    kept: set[str] = set()
+    for x in ex.transitions:
+        s, d = index[x.source], index[x.target]
+        if not (usable[s] and usable[d]):
+            continue
+        if allowed is not None:
+            change = (frozenset(x.on), frozenset(x.off))
+            if change not in explained:
+                explained[change] = allowed(*change)
+            if not explained[change]:
+                unexplained += 1
+                continue
+        out_of[s].append(x)
+        kept.add(x.id)
+    return links, out_of, unexplained, kept
+
+
+def _entry_moves(
+    start: int,
+    index: Mapping[str, int],
+    blocked: list[frozenset[str]],
+    links: list[list[tuple[int, Needs]]],
+    out_of: list[list[Transition]],
+    conditions: _Conditions,
+) -> dict[int, list[tuple[int, int]]]:
+    """The entry regions, reached from the start by moves (breadth first, conditions
+    ignored), each with its moves: (target region, condition id)."""
+    raw: dict[int, list[tuple[int, int]]] = {}
+    queue = deque([start])
+    seen = {start}
+    while queue:
+        r = queue.popleft()
+        moves: list[tuple[int, int]] = []
+        for s, ways in sorted(_closure(r, blocked, links).items()):
+            for x in out_of[s]:
+                d = index[x.target]
+                clear = frozenset(x.needs_clear)
+                for way in ways:
+                    moves.append((d, conditions.id(way | clear, clear)))
+                if d not in seen:
+                    seen.add(d)
+                    queue.append(d)
+        raw[r] = moves
+    return raw
+
+
+def _signature(moves: list[tuple[int, int]], part: Mapping[int, int],
+               conditions: _Conditions) -> tuple[tuple[int, tuple[int, ...]], ...]:
+    """A region's moves up to the partition `part`: per target block, the minimal
+    conditions."""
+    by_target: dict[int, set[int]] = {}
+    for d, cond in moves:
+        by_target.setdefault(part[d], set()).add(cond)
+    return tuple(sorted((c, conditions.minimal(ids)) for c, ids in by_target.items()))
+
+
+def _refine(
+    raw: Mapping[int, list[tuple[int, int]]],
+    entries: list[int],
+    regions: Sequence[Region],
+    blocked: Sequence[frozenset[str]],
+    conditions: _Conditions,
+    quotient: bool,
+) -> tuple[dict[int, int], int]:
+    """Partition refinement of the entry regions: label and blocked set, then the moves up
+    to the partition, to a fixpoint (each region its own block without `quotient`); the
+    partition and the number of rounds."""
+
+    def number(keys: Mapping[int, object]) -> dict[int, int]:
+        ids: dict[object, int] = {}
+        return {r: ids.setdefault(keys[r], len(ids)) for r in entries}  # entries ascending
+
+    if not quotient:
+        return {r: k for k, r in enumerate(entries)}, 0
+    part = number({r: (regions[r].label, blocked[r]) for r in entries})
+    rounds = 0
+    while True:
+        rounds += 1
+        new = number({r: (part[r], _signature(raw[r], part, conditions)) for r in entries})
+        if len(set(new.values())) == len(set(part.values())):
+            return part, rounds
+        part = new
+
+
 def abstract(
     extraction: Extraction,
     *,
@@ -258,74 +360,15 @@ def abstract(
     usable = [usable_set is None or r.label <= usable_set for r in regions]
     blocked = [frozenset(r.blocked) for r in regions]
 
-    links: list[list[tuple[int, Needs]]] = [[] for _ in regions]
-    for link in ex.links:
-        a, b = index[link.a], index[link.b]
-        if usable[a] and usable[b]:
-            links[a].append((b, frozenset(link.needs_clear)))
-            links[b].append((a, frozenset(link.needs_clear)))
-    out_of: list[list[Transition]] = [[] for _ in regions]
-    explained: dict[tuple[frozenset[str], frozenset[str]], bool] = {}
-    unexplained = 0
-    kept: set[str] = set()
-    for x in ex.transitions:
-        s, d = index[x.source], index[x.target]
-        if not (usable[s] and usable[d]):
-            continue
-        if allowed is not None:
-            change = (frozenset(x.on), frozenset(x.off))
-            if change not in explained:
-                explained[change] = allowed(*change)
-            if not explained[change]:
-                unexplained += 1
-                continue
-        out_of[s].append(x)
-        kept.add(x.id)
-
+    links, out_of, unexplained, kept = _usable_graph(ex, index, usable, allowed)
     start = index[ex.start_region]
     conditions = _Conditions()
-    # entry regions: reached from the start by moves (breadth first, conditions ignored)
-    raw: dict[int, list[tuple[int, int]]] = {}
-    queue = deque([start])
-    seen = {start}
-    while queue:
-        r = queue.popleft()
-        moves: list[tuple[int, int]] = []
-        for s, ways in sorted(_closure(r, blocked, links).items()):
-            for x in out_of[s]:
-                d = index[x.target]
-                clear = frozenset(x.needs_clear)
-                for way in ways:
-                    moves.append((d, conditions.id(way | clear, clear)))
-                if d not in seen:
-                    seen.add(d)
-                    queue.append(d)
-        raw[r] = moves
+    raw = _entry_moves(start, index, blocked, links, out_of, conditions)
     entries = sorted(raw)
-
-    # partition refinement: label and blocked set, then the moves up to the partition
-    def number(keys: Mapping[int, object]) -> dict[int, int]:
-        ids: dict[object, int] = {}
-        return {r: ids.setdefault(keys[r], len(ids)) for r in entries}  # entries ascending
-
-    if quotient:
-        part = number({r: (regions[r].label, blocked[r]) for r in entries})
-    else:
-        part = {r: k for k, r in enumerate(entries)}
-    rounds = 0
+    part, rounds = _refine(raw, entries, regions, blocked, conditions, quotient)
 
     def signature(r: int, part: Mapping[int, int]) -> tuple[tuple[int, tuple[int, ...]], ...]:
-        by_target: dict[int, set[int]] = {}
-        for d, cond in raw[r]:
-            by_target.setdefault(part[d], set()).add(cond)
-        return tuple(sorted((c, conditions.minimal(ids)) for c, ids in by_target.items()))
-
-    while quotient:
-        rounds += 1
-        new = number({r: (part[r], signature(r, part)) for r in entries})
-        if len(set(new.values())) == len(set(part.values())):
-            break
-        part = new
+        return _signature(raw[r], part, conditions)
 
     # classes in the order of their smallest region; moves from each class's first region
     members: dict[int, list[int]] = {}
