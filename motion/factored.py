@@ -60,6 +60,7 @@ from .cpmp import (
     motion_program,
     shared_effects,
 )
+from .extract import Region
 
 __all__ = [
     "Alternative",
@@ -175,28 +176,8 @@ def motion_guards(problem: CpmpProblem) -> tuple[MotionGuard, ...]:
             still = [(atoms[a], True) for a in sorted(may_on) if a in atoms]
             still += [(atoms[a], False) for a in sorted(may_off) if a in atoms]
             alternatives.append(Alternative(tuple(still), (), NO_MOTION))
-        seen: set[tuple[Any, ...]] = set()
-        for x in problem.extraction.transitions:
-            if not (x.on <= may_on and x.off <= may_off):
-                continue
-            source = regions[x.source]
-            if not source.label <= set(atoms):  # an unshared label is never usable
-                continue
-            # the whole source label, except the atoms an at-most-one invariant makes false
-            # already (another atom of their group is true in the label): the guard keeps
-            # its meaning in every reachable state, and the interaction graph does not join
-            # every guarded action to every shared atom (in the generated k-room worlds,
-            # `at(r1) ... at(rk)`, that made the width k)
-            context = tuple((atoms[a], a in source.label) for a in sorted(atoms))
-            implied = _implied_false({atoms[a] for a in source.label if a in atoms}, groups)
-            values = tuple((atom, v) for atom, v in context if v or atom not in implied)
-            clear = tuple(sorted(o for o in set(source.blocked) | set(x.needs_clear)
-                                 if o in obstacles))
-            if (values, clear) in seen:
-                continue
-            seen.add((values, clear))
-            label = "{" + ", ".join(sorted(atom_str(atoms[a]) for a in source.label)) + "}"
-            alternatives.append(Alternative(values, clear, label, context))
+        alternatives += _motion_alternatives(problem, may_on, may_off, atoms, regions,
+                                             obstacles, groups)
         texts = [_conj(_values_text(alt.values)
                        + [f"~({obstacles[o]})" for o in alt.clear]) for alt in alternatives]
         body = " | ".join(f"({t})" for t in texts) or "false"
@@ -204,6 +185,45 @@ def motion_guards(problem: CpmpProblem) -> tuple[MotionGuard, ...]:
         guards.append(MotionGuard(action, args_of.get(action, ()), tuple(alternatives), body,
                                   invalidated))
     return tuple(guards)
+
+
+def _motion_alternatives(
+    problem: CpmpProblem,
+    may_on: frozenset[str],
+    may_off: frozenset[str],
+    atoms: Mapping[str, GroundAtom],
+    regions: Mapping[str, Region],
+    obstacles: Mapping[str, str],
+    groups: tuple[frozenset[GroundAtom], ...],
+) -> list[Alternative]:
+    """One alternative per distinct (source label, obstacles to clear) of the transitions
+    that switch on and off only atoms in `may_on` and `may_off`."""
+    from sitcalc.evaluate import atom_str
+
+    alternatives: list[Alternative] = []
+    seen: set[tuple[Any, ...]] = set()
+    for x in problem.extraction.transitions:
+        if not (x.on <= may_on and x.off <= may_off):
+            continue
+        source = regions[x.source]
+        if not source.label <= set(atoms):  # an unshared label is never usable
+            continue
+        # the whole source label, except the atoms an at-most-one invariant makes false
+        # already (another atom of their group is true in the label): the guard keeps
+        # its meaning in every reachable state, and the interaction graph does not join
+        # every guarded action to every shared atom (in the generated k-room worlds,
+        # `at(r1) ... at(rk)`, that made the width k)
+        context = tuple((atoms[a], a in source.label) for a in sorted(atoms))
+        implied = _implied_false({atoms[a] for a in source.label if a in atoms}, groups)
+        values = tuple((atom, v) for atom, v in context if v or atom not in implied)
+        clear = tuple(sorted(o for o in set(source.blocked) | set(x.needs_clear)
+                             if o in obstacles))
+        if (values, clear) in seen:
+            continue
+        seen.add((values, clear))
+        label = "{" + ", ".join(sorted(atom_str(atoms[a]) for a in source.label)) + "}"
+        alternatives.append(Alternative(values, clear, label, context))
+    return alternatives
 
 
 def _mutex(theory: Theory) -> tuple[frozenset[GroundAtom], ...]:
