@@ -51,6 +51,7 @@ from sitcalc.ast import (
     Arith,
     BoolConst,
     Compare,
+    Effect,
     Formula,
     Int,
     Not,
@@ -192,22 +193,8 @@ def analyse(
                 return any(on <= may_on and off <= may_off for may_on, may_off in possible)
 
         exact = abstract(extraction, usable_atoms=usable, allowed=allowed, quotient=quotient)
-        switched_on = {a for m in exact.moves for a in m.on}
-        switched_off = {a for m in exact.moves for a in m.off}
-        frozen_atoms = {
-            a: a in s0
-            for a in sorted(usable)
-            if (a not in s0 and a not in switched_on) or (a in s0 and a not in switched_off)
-        }
-        found: dict[str, ImpossibleAction] = {}
-        for action, (on, off) in sorted(sure.items()):
-            may_on = may.get(action, (frozenset(), frozenset()))[0]
-            for atom in sorted(on):
-                if frozen_atoms.get(atom) is False:
-                    found.setdefault(action, ImpossibleAction(action, atom, True))
-            for atom in sorted(off):
-                if frozen_atoms.get(atom) is True and atom not in may_on:
-                    found.setdefault(action, ImpossibleAction(action, atom, False))
+        frozen_atoms = _frozen_atoms(exact, usable, s0)
+        found = _impossible_actions(frozen_atoms, may, sure)
         if found.keys() == removed.keys():
             break
         removed = found
@@ -222,6 +209,36 @@ def analyse(
         analysed=analysed,
         seconds=time.perf_counter() - t0,
     )
+
+
+def _frozen_atoms(exact: Abstraction, usable: set[str], s0: set[str]) -> dict[str, bool]:
+    """The usable atoms no move switches (off when false in s0, on when true): atom -> its
+    value in s0."""
+    switched_on = {a for m in exact.moves for a in m.on}
+    switched_off = {a for m in exact.moves for a in m.off}
+    return {
+        a: a in s0
+        for a in sorted(usable)
+        if (a not in s0 and a not in switched_on) or (a in s0 and a not in switched_off)
+    }
+
+
+def _impossible_actions(
+    frozen_atoms: Mapping[str, bool],
+    may: Mapping[str, tuple[frozenset[str], frozenset[str]]],
+    sure: Mapping[str, tuple[frozenset[str], frozenset[str]]],
+) -> dict[str, ImpossibleAction]:
+    """The actions that surely switch a frozen atom (and may not switch it back on)."""
+    found: dict[str, ImpossibleAction] = {}
+    for action, (on, off) in sorted(sure.items()):
+        may_on = may.get(action, (frozenset(), frozenset()))[0]
+        for atom in sorted(on):
+            if frozen_atoms.get(atom) is False:
+                found.setdefault(action, ImpossibleAction(action, atom, True))
+        for atom in sorted(off):
+            if frozen_atoms.get(atom) is True and atom not in may_on:
+                found.setdefault(action, ImpossibleAction(action, atom, False))
+    return found
 
 
 def _without_actions(theory: Theory, actions: set[str]) -> Theory:
@@ -584,8 +601,6 @@ def _ground_effects(
     successor state axiom (which would override them)."""
     from sitcalc.evaluate import ground_actions
 
-    from .extract import asp_atom
-
     shared = {s.name for s in theory.shared}
     if unconditional:
         shared -= {ax.fluent.name for ax in theory.ssas}
@@ -604,23 +619,31 @@ def _ground_effects(
             env: dict[str, Any] = {}
             if not _match(axiom.action.args, args, env):
                 continue
-            free: dict[str, Var] = {}
-            for effect in effects:
-                _vars_of(effect.fluent, free)
-            rest = [v for n, v in free.items() if n not in env]
-            domains = [tuple(v.domain or ()) for v in rest]
-            action = _atom_text(name, args)
-            for combo in itertools.product(*domains):
-                local = dict(env)
-                local.update({v.name: value for v, value in zip(rest, combo, strict=True)})
-                for effect in effects:
-                    try:
-                        atom = asp_atom(_eval_term(effect.fluent, local))
-                    except (KeyError, MotionError):
-                        continue
-                    (on if effect.positive else off).setdefault(action, set()).add(atom)
+            _instance_effects(effects, env, _atom_text(name, args), on, off)
     actions = set(on) | set(off)
     return {a: (frozenset(on.get(a, ())), frozenset(off.get(a, ()))) for a in actions}
+
+
+def _instance_effects(effects: list[Effect], env: dict[str, Any], action: str,
+                      on: dict[str, set[str]], off: dict[str, set[str]]) -> None:
+    """Record the atoms `effects` make true (`on`) and false (`off`) for the ground `action`
+    (its parameters bound in `env`), for every value of the effects' other variables."""
+    from .extract import asp_atom
+
+    free: dict[str, Var] = {}
+    for effect in effects:
+        _vars_of(effect.fluent, free)
+    rest = [v for n, v in free.items() if n not in env]
+    domains = [tuple(v.domain or ()) for v in rest]
+    for combo in itertools.product(*domains):
+        local = dict(env)
+        local.update({v.name: value for v, value in zip(rest, combo, strict=True)})
+        for effect in effects:
+            try:
+                atom = asp_atom(_eval_term(effect.fluent, local))
+            except (KeyError, MotionError):
+                continue
+            (on if effect.positive else off).setdefault(action, set()).add(atom)
 
 
 def _match(patterns: tuple[Any, ...], values: tuple[Any, ...], env: dict[str, Any]) -> bool:
