@@ -521,28 +521,8 @@ def simulation_reduce(abstraction: Abstraction) -> Abstraction:
         group = {}
         for k in range(len(classes)):
             group[k] = min(j for j in range(len(classes)) if (k, j) in sim and (j, k) in sim)
-        merged: dict[int, set[tuple[int, Needs, Needs]]] = {}
-        for k, ms in moves.items():
-            merged.setdefault(group[k], set()).update((group[d], b, af) for d, b, af in ms)
-        kept: dict[int, list[tuple[int, Needs, Needs]]] = {}
-        for g, options in merged.items():
-            kept[g] = [
-                m
-                for m in options
-                if not any(
-                    o != m and (m[0], o[0]) in sim and o[1] <= m[1] and o[2] <= m[2]
-                    for o in options
-                )
-            ]
-        start = group[cindex[a.start]]
-        reached = {start}
-        queue = deque([start])
-        while queue:
-            g = queue.popleft()
-            for d, _b, _af in kept[g]:
-                if d not in reached:
-                    reached.add(d)
-                    queue.append(d)
+        kept = _undominated_moves(moves, group, sim)
+        reached = _reached(group[cindex[a.start]], kept)
         total_before = len(a.moves)
         total_after = sum(len(kept[g]) for g in reached)
         if len(reached) == len(classes) and total_after == total_before:
@@ -573,6 +553,43 @@ def simulation_reduce(abstraction: Abstraction) -> Abstraction:
             seconds=abstraction.stats.seconds + time.perf_counter() - t0,
         ),
     )
+
+
+def _undominated_moves(
+    moves: Mapping[int, list[tuple[int, Needs, Needs]]],
+    group: Mapping[int, int],
+    sim: set[tuple[int, int]],
+) -> dict[int, list[tuple[int, Needs, Needs]]]:
+    """The moves of each group of simulation-equivalent classes (the union of its classes'
+    moves), without those another move of the group dominates (weaker conditions, into a
+    class that simulates the target)."""
+    merged: dict[int, set[tuple[int, Needs, Needs]]] = {}
+    for k, ms in moves.items():
+        merged.setdefault(group[k], set()).update((group[d], b, af) for d, b, af in ms)
+    kept: dict[int, list[tuple[int, Needs, Needs]]] = {}
+    for g, options in merged.items():
+        kept[g] = [
+            m
+            for m in options
+            if not any(
+                o != m and (m[0], o[0]) in sim and o[1] <= m[1] and o[2] <= m[2]
+                for o in options
+            )
+        ]
+    return kept
+
+
+def _reached(start: int, kept: Mapping[int, list[tuple[int, Needs, Needs]]]) -> set[int]:
+    """The groups reached from `start` by the kept moves."""
+    reached = {start}
+    queue = deque([start])
+    while queue:
+        g = queue.popleft()
+        for d, _b, _af in kept[g]:
+            if d not in reached:
+                reached.add(d)
+                queue.append(d)
+    return reached
 
 
 def _label_counts(classes: Iterable[RegionClass]) -> list[int]:
