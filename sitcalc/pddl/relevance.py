@@ -27,6 +27,7 @@ from .relaxed import _static_truth, _term_value
 if TYPE_CHECKING:
     from .model import Formula, GAtom
     from .relaxed import _Prepared
+    from .simplify import _Action
 
 # Instances of a quantifier `_mentioned` expands; past it, every atom of the quantifier's
 # fluents counts as mentioned (fewer actions found irrelevant, never a wrong one).
@@ -117,15 +118,10 @@ def relevant_actions(prepared: _Prepared) -> frozenset[GAtom] | None:
 def _relevant(prepared: _Prepared, work: list[int]) -> frozenset[GAtom] | None:
     ground = prepared.ground
     static = prepared.static
-    if ground is None or not _reads_positively(prepared.goal, static):
+    if ground is None or not _analysable(prepared):
         return None
     actions = {a.name: a for a in prepared.actions}
     atomic = {a.name: _atomic(a.pre, static) for a in prepared.actions}
-    for a in prepared.actions:
-        if not _reads_positively(a.pre, static):
-            return None
-        if any(pred not in static for e in a.effects for pred, _args in atoms_of(e.cond)):
-            return None
     relevant: set[GAtom] = set()
     wild: set[str] = set()
     _mentioned(prepared.goal, {}, static, relevant, wild, work)
@@ -159,10 +155,31 @@ def _relevant(prepared: _Prepared, work: list[int]) -> frozenset[GAtom] | None:
                 if work[0] < 0:
                     raise _OutOfWork
             else:
-                action = actions[name]
-                env = dict(zip((p for p, _ in action.params), args, strict=True))
-                mentioned: set[GAtom] = set()
-                _mentioned(action.pre, env, static, mentioned, wild, work)
-                needed = mentioned
+                needed = _needed_by(actions[name], args, static, wild, work)
             pending += [atom for atom in needed if atom not in seen]
     return frozenset(g.name for g, keep in zip(ground, chosen, strict=True) if keep)
+
+
+def _analysable(prepared: _Prepared) -> bool:
+    """The goal and every precondition read fluents positively only, and effect conditions
+    read static predicates only: what the analysis assumes."""
+    static = prepared.static
+    if not _reads_positively(prepared.goal, static):
+        return False
+    for a in prepared.actions:
+        if not _reads_positively(a.pre, static):
+            return False
+        if any(pred not in static for e in a.effects for pred, _args in atoms_of(e.cond)):
+            return False
+    return True
+
+
+def _needed_by(action: _Action, args: tuple[str, ...],
+               static: Mapping[str, frozenset[tuple[str, ...]]],
+               wild: set[str], work: list[int]) -> set[GAtom]:
+    """The atoms the precondition of `action` with `args` mentions (predicates it reads
+    under a quantifier go to `wild`)."""
+    env = dict(zip((p for p, _ in action.params), args, strict=True))
+    mentioned: set[GAtom] = set()
+    _mentioned(action.pre, env, static, mentioned, wild, work)
+    return mentioned
