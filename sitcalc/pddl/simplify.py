@@ -190,6 +190,24 @@ class _Action:
     effects: list[CondEffect]
 
 
+def _simplify_effect(simp: _Simplifier, eff: CondEffect,
+                     env: dict[str, frozenset[str]]) -> CondEffect | None:
+    """A (conditional) effect with its variables narrowed and its condition simplified;
+    None when it can never fire."""
+    inner = dict(env)
+    inner.update(eff.vars)
+    names = [v for v, _ in eff.vars]
+    simp.narrow(names, eff.cond, inner)
+    if any(not inner[v] for v in names):
+        return None
+    cond = simp.formula(eff.cond, inner)
+    if isinstance(cond, FFalse):
+        return None
+    used = {a[1] for lit in eff.literals for a in lit.args if a[0] == "?"}
+    used |= variables(cond)
+    return CondEffect(tuple((v, inner[v]) for v in names if v in used), cond, eff.literals)
+
+
 def _simplify_task(task: Task, infer: bool) -> tuple[list[_Action], Formula, set[str],
                                                       list[str]]:
     """Simplified actions, goal, the set of static predicates, notes for the header."""
@@ -214,21 +232,8 @@ def _simplify_task(task: Task, infer: bool) -> tuple[list[_Action], Formula, set
         if isinstance(pre, FFalse):
             notes.append(f"action {action.name} dropped: its precondition can never hold")
             continue
-        effects: list[CondEffect] = []
-        for eff in action.effects:
-            inner = dict(env)
-            inner.update(eff.vars)
-            names = [v for v, _ in eff.vars]
-            simp.narrow(names, eff.cond, inner)
-            if any(not inner[v] for v in names):
-                continue
-            cond = simp.formula(eff.cond, inner)
-            if isinstance(cond, FFalse):
-                continue
-            used = {a[1] for lit in eff.literals for a in lit.args if a[0] == "?"}
-            used |= variables(cond)
-            effects.append(CondEffect(tuple((v, inner[v]) for v in names if v in used), cond,
-                                      eff.literals))
+        effects = [e for e in (_simplify_effect(simp, eff, env) for eff in action.effects)
+                   if e is not None]
         actions.append(_Action(action.name, [(p, env[p]) for p, _ in action.params], pre,
                                merge_effects(effects)))
     goal = simp.formula(task.goal, {})
