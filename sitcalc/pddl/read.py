@@ -325,49 +325,8 @@ class _Reader:
 
     def read(self) -> Task:
         self.check_requirements()
-        actions_sx: list[SList] = []
-        for section in self._sections(self.domain_sx):
-            head = section.head()
-            if head == ":requirements":
-                continue
-            elif head == ":types":
-                self._read_types(section)
-            elif head == ":constants":
-                self._read_objects(section, constant=True)
-            elif head == ":predicates":
-                self._read_predicates(section)
-            elif head == ":functions":
-                continue
-            elif head == ":action":
-                actions_sx.append(section)
-            else:
-                raise ParseError(f"unknown domain section {head}", section.pos)
-        problem_domain = None
-        init_sx: SList | None = None
-        goal_sx: SList | None = None
-        for section in self._sections(self.problem_sx):
-            head = section.head()
-            if head == ":domain":
-                if len(section.items) != 2 or not isinstance(section.items[1], Sym):
-                    raise ParseError("expected (:domain NAME)", section.pos)
-                problem_domain = section.items[1]
-            elif head == ":requirements":
-                continue
-            elif head == ":objects":
-                self._read_objects(section, constant=False)
-            elif head == ":init":
-                init_sx = section
-            elif head == ":goal":
-                goal_sx = section
-            elif head == ":metric":
-                if not self.action_costs:
-                    self._warn(section.pos, "the :metric is ignored: plans are shortest by "
-                               "number of steps")
-            elif head == ":length":  # PDDL 1.2: (:length (:serial N) (:parallel M)), a hint
-                self._warn(section.pos, "the :length is ignored: plans are shortest by "
-                           "number of steps, whatever length the problem suggests")
-            else:
-                raise ParseError(f"unknown problem section {head}", section.pos)
+        actions_sx = self._read_domain_sections()
+        problem_domain, init_sx, goal_sx = self._read_problem_sections()
         domain_name = self._name_of(self.domain_sx)
         if problem_domain is not None and problem_domain.text != domain_name:
             self._warn(problem_domain.pos, f"the problem names domain {problem_domain.text!r}, "
@@ -397,6 +356,57 @@ class _Reader:
             warnings=self.warnings,
             constants=frozenset(self.constants),
         )
+
+    def _read_domain_sections(self) -> list[SList]:
+        """Read the domain's types, constants and predicates; its action sections."""
+        actions_sx: list[SList] = []
+        for section in self._sections(self.domain_sx):
+            head = section.head()
+            if head == ":requirements":
+                continue
+            elif head == ":types":
+                self._read_types(section)
+            elif head == ":constants":
+                self._read_objects(section, constant=True)
+            elif head == ":predicates":
+                self._read_predicates(section)
+            elif head == ":functions":
+                continue
+            elif head == ":action":
+                actions_sx.append(section)
+            else:
+                raise ParseError(f"unknown domain section {head}", section.pos)
+        return actions_sx
+
+    def _read_problem_sections(self) -> tuple[Sym | None, SList | None, SList | None]:
+        """Read the problem's objects; the domain name it gives, its init and goal sections."""
+        problem_domain = None
+        init_sx: SList | None = None
+        goal_sx: SList | None = None
+        for section in self._sections(self.problem_sx):
+            head = section.head()
+            if head == ":domain":
+                if len(section.items) != 2 or not isinstance(section.items[1], Sym):
+                    raise ParseError("expected (:domain NAME)", section.pos)
+                problem_domain = section.items[1]
+            elif head == ":requirements":
+                continue
+            elif head == ":objects":
+                self._read_objects(section, constant=False)
+            elif head == ":init":
+                init_sx = section
+            elif head == ":goal":
+                goal_sx = section
+            elif head == ":metric":
+                if not self.action_costs:
+                    self._warn(section.pos, "the :metric is ignored: plans are shortest by "
+                               "number of steps")
+            elif head == ":length":  # PDDL 1.2: (:length (:serial N) (:parallel M)), a hint
+                self._warn(section.pos, "the :length is ignored: plans are shortest by "
+                           "number of steps, whatever length the problem suggests")
+            else:
+                raise ParseError(f"unknown problem section {head}", section.pos)
+        return problem_domain, init_sx, goal_sx
 
     def _typed_list(self, items: Sequence[SExpr], variables: bool
                     ) -> list[tuple[Sym, list[Sym]]]:
