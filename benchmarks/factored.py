@@ -3,6 +3,7 @@
     python benchmarks/factored.py                       # chain and tree, k = 2..16
     python benchmarks/factored.py --k 2 4 8 --shape chain --depth 1 --timeout 60
     python benchmarks/factored.py --json > factored.jsonl
+    python benchmarks/factored.py --ray [ADDRESS]        # every (shape, k) a Ray task
 
 One row per (shape, k), printed as it is measured and written to
 benchmarks/results/factored.json (factored-world.json with --world; results.py): the
@@ -40,13 +41,15 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
 
 from gen_glasshouse import SHAPES, write, write_world  # noqa: E402
 from results import record  # noqa: E402
 
 import sitcalc  # noqa: E402
 from sitcalc.factored import solve_factored  # noqa: E402
+from sitcalc.sweep import add_ray_options, run_cases  # noqa: E402
 
 
 def measure(path: Path, depth: int, timeout: float, max_horizon: int) -> dict[str, Any]:
@@ -167,12 +170,19 @@ def run_rows(args: argparse.Namespace, intro: str, head: str,
         print(head)
         print("-" * len(head))
     rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for shape in args.shape:
-            for k in args.k:
-                row = {"shape": shape, "k": k, **measure_row(shape, k, tmp)}
-                rows.append(row)
-                print(json.dumps(row) if args.json else line(row), flush=True)
+
+    def case(shape_k: tuple[str, int]) -> dict[str, Any]:
+        shape, k = shape_k
+        with tempfile.TemporaryDirectory() as tmp:
+            return {"shape": shape, "k": k, **measure_row(shape, k, tmp)}
+
+    cases = [(shape, k) for shape in args.shape for k in args.k]
+    # --ray: every (shape, k) a Ray task (sitcalc.sweep), the rows in the same order
+    for _, row in run_cases(case, cases, ray=args.ray, workers=args.ray_workers,
+                            paths=[str(HERE)], label="factored",
+                            describe=lambda c: f"{c[0]} k={c[1]}"):
+        rows.append(row)
+        print(json.dumps(row) if args.json else line(row), flush=True)
     settings = {k: v for k, v in vars(args).items() if k not in {"json", "cache"}}
     path = record("factored-world" if args.world else "factored", rows, settings)
     if not args.json:
@@ -215,6 +225,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="--world: at least this many roadmap vertices per room")
     parser.add_argument("--cache", help="--world: the roadmap cache directory")
     parser.add_argument("--json", action="store_true", help="one JSON object a row")
+    add_ray_options(parser)
     args = parser.parse_args(argv)
     if args.world:
         return main_world(args)

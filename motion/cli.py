@@ -3,7 +3,7 @@
     cpmp roadmap WORLD.toml [--theory THEORY.sc] [--json] [--backend fast|pybullet|fcl]
                  [--no-cache] [--efspace CELL] [--facts OUT.lp]
                  [--vertices N] [--seed N] [--planner prm|prmstar|lazyprm] [--no-split]
-                 [--progress | -q]
+                 [--ray [ADDRESS] [--ray-workers N]] [--progress | -q]
 
 Each stage is announced on stderr, and the roadmap's build shows bars (`sitcalc.progress`).
 
@@ -25,6 +25,7 @@ from typing import Any
 from sitcalc import progress
 from sitcalc.cli import HELP_FORMAT, examples, expect_file
 from sitcalc.errors import CpmpError, MotionError, WorldError
+from sitcalc.sweep import add_ray_options, connected_cpus
 
 BACKENDS = ("fast", "pybullet", "fcl")
 
@@ -88,6 +89,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--no-split", action="store_true",
                    help="keep edges whose label changes twice (extraction drops them) instead of "
                    "splitting them at the label runs")
+    add_ray_options(p, "the roadmap's collision checks as Ray tasks, docs/ray.md")
     progress.add_progress_options(p)
     p.set_defaults(run=run_roadmap)
 
@@ -168,14 +170,16 @@ def run_roadmap(args: argparse.Namespace) -> int:
         world, vertices=args.vertices, seed=args.seed, planner=args.planner,
         split=False if args.no_split else None,
     )
-    _note(f"roadmap: {settings.vertices} vertices, from the cache or built")
-    roadmap, info = load_or_build(
-        world,
-        lambda: make_checker(world, args.backend),
-        settings,
-        backend=args.backend,
-        use_cache=not args.no_cache,
-    )
+    _note(f"roadmap: {settings.vertices} vertices, from the cache or built"
+          + ("" if args.ray is None else " (checks on Ray)"))
+    with ray_context(args):
+        roadmap, info = load_or_build(
+            world,
+            lambda: make_checker(world, args.backend),
+            settings,
+            backend=args.backend,
+            use_cache=not args.no_cache,
+        )
     _note(f"roadmap: {roadmap.num_vertices} vertices, {roadmap.num_edges} edges "
           f"(cache {info.status}); extracting the motion facts")
     seconds: dict[str, float] = {}
@@ -229,6 +233,18 @@ def run_roadmap(args: argparse.Namespace) -> int:
     return 0
 
 
+def ray_context(args: argparse.Namespace) -> Any:
+    """`motion.distributed.ray_roadmaps` for `--ray [ADDRESS]`, else a block that does
+    nothing (Ray is imported only when asked for)."""
+    import contextlib
+
+    if getattr(args, "ray", None) is None:
+        return contextlib.nullcontext()
+    from .distributed import ray_roadmaps
+
+    return ray_roadmaps(args.ray, getattr(args, "ray_workers", None))
+
+
 def _direct_transition_edges(extraction: Any) -> int:
     return len({e for ids in extraction.map.transition_edges.values() for e in ids})
 
@@ -257,6 +273,7 @@ def _report(args: argparse.Namespace, world: Any, roadmap: Any, info: Any, extra
         "start_region": extraction.start_region,
         "facts": len(extraction.facts()),
         "build": roadmap.stats.to_json(),
+        "ray_cpus": connected_cpus(),
         "efspace": ef_data,
         "theory": coverage,
         "seconds": {k: round(v, 4) for k, v in seconds.items()},

@@ -3,7 +3,8 @@
     cpmp plan THEORY.sc WORLD.toml [--goal F] [--max-horizon N] [--min-horizon N]
               [--timeout S] [--models N] [--json] [--out TRAJ.json] [--rate HZ]
               [--render OUT.gif] [--gui] [--plan-file F] [--backend fast|pybullet|fcl]
-              [--no-cache] [--vertices N] [--factored [--depth N]] [--progress | -q]
+              [--no-cache] [--vertices N] [--factored [--depth N]] [--ray [ADDRESS]]
+              [--progress | -q]
 
 Stages: load the theory and the world, build (or load from the cache) the roadmap, extract
 the motion facts, diagnose (invalidated actions, before solving), solve the combination
@@ -43,6 +44,7 @@ from sitcalc.cli import (
 )
 from sitcalc.errors import CpmpError, WorldError
 from sitcalc.result import Status
+from sitcalc.sweep import add_ray_options
 
 BACKENDS = ("fast", "pybullet", "fcl")
 
@@ -113,6 +115,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--depth", type=_count, default=2, metavar="N",
                    help="with --factored: at most N interactions per node; depths 1..N are "
                    "tried in turn (default 2)")
+    add_ray_options(p, "the roadmap's collision checks as Ray tasks, docs/ray.md")
     p.set_defaults(run=run_plan)
 
 
@@ -141,6 +144,7 @@ def _factored_module() -> Any:
 
 
 def run_plan(args: argparse.Namespace) -> int:
+    from .cli import ray_context
     from .cpmp import diagnose, load_problem, plan
     from .localplan import local_plan
     from .render import render_gif, show_gui
@@ -175,8 +179,9 @@ def run_plan(args: argparse.Namespace) -> int:
 
     t_start = time.perf_counter()
     _note("loading the theory and the world, building or loading the roadmap")
-    problem = load_problem(args.theory, args.world, backend=args.backend,
-                           use_cache=not args.no_cache, vertices=args.vertices)
+    with ray_context(args):
+        problem = load_problem(args.theory, args.world, backend=args.backend,
+                               use_cache=not args.no_cache, vertices=args.vertices)
     seconds: dict[str, float] = dict(problem.seconds)
     stats = problem.roadmap_stats()
     _note(f"roadmap: {stats['vertices']} vertices, {stats['regions']} regions, "

@@ -33,15 +33,18 @@ it (the arrays record which ones it meets). An edge is valid when no interpolate
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import itertools
 import multiprocessing
 import os
 import time
 import traceback
+from collections import deque
 from collections.abc import Callable, Iterator
+from contextvars import ContextVar
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -57,6 +60,7 @@ if TYPE_CHECKING:
 
 PLANNERS = ("prm", "prmstar", "lazyprm")
 SAMPLE_BATCH = 4096
+LABEL_BATCH = 16384  # vertices per batch when the roadmap's vertices are labelled
 EDGE_BATCH_STATES = 131072  # interpolated states per collision batch (memory bound)
 MAX_CHANGES = 2  # edge_changes saturates here: 2 means "two or more"
 
@@ -228,6 +232,70 @@ def _intern(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nd
     return masks, inverse[1:1 + len(a)], inverse[1 + len(a):]
 
 
+# --------------------------------------------------------------------------- shards
+
+
+class Shards(Protocol):
+    """Somewhere else to run the roadmap's collision checks (`motion.distributed`: Ray tasks).
+
+    The builder decides everything that shapes the graph (the random draws, the batches, the
+    chunks of edges, the order OMPL sees the samples in); a shard only runs the per-batch
+    functions of this module (`contact_columns`, `_check_chunk`) on the states it is given,
+    so the roadmap is the same array for array as the local build's."""
+
+    window: int  # sample batches kept in flight ahead of OMPL
+
+    def submit_states(self, states: np.ndarray) -> Any: ...  # -> a handle
+
+    def states_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+
+    def edge_chunks(
+        self, job: _EdgeJob, chunks: list[tuple[int, int]]
+    ) -> Iterator[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]]: ...
+
+
+_SHARDS: ContextVar[Callable[[World, CollisionChecker, str], Shards] | None] = ContextVar(
+    "cpmp_roadmap_shards", default=None
+)
+
+
+@contextlib.contextmanager
+def sharded(factory: Callable[[World, CollisionChecker, str], Shards]) -> Iterator[None]:
+    """Inside the block, every `build_roadmap` without its own `shards` gets
+    `factory(world, checker, backend)` (how `cpmp roadmap --ray` reaches the builder through
+    the cache and the planner without changing their signatures)."""
+    token = _SHARDS.set(factory)
+    try:
+        yield
+    finally:
+        _SHARDS.reset(token)
+
+
+def contact_columns(
+    checker: CollisionChecker, states: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`(static, labels, movable)` of a batch of states, as plain arrays."""
+    arrays = checker.contact_arrays(states)
+    return (np.asarray(arrays.static, dtype=bool), np.asarray(arrays.labels, dtype=np.int64),
+            np.asarray(arrays.movable, dtype=np.int64))
+
+
+def _columns(
+    checker: CollisionChecker, states: np.ndarray, shards: Shards | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`contact_columns` of many states in pieces of LABEL_BATCH (the same pieces with or
+    without shards, so that the answers cannot depend on where they were computed)."""
+    pieces = [states[k:k + LABEL_BATCH] for k in range(0, len(states), LABEL_BATCH)]
+    if len(pieces) <= 1:
+        return contact_columns(checker, states)
+    if shards is None:
+        parts = [contact_columns(checker, piece) for piece in pieces]
+    else:
+        handles = [shards.submit_states(piece) for piece in pieces]
+        parts = [shards.states_result(h) for h in handles]
+    return tuple(np.concatenate([p[i] for p in parts]) for i in range(3))  # type: ignore[return-value]
+
+
 # --------------------------------------------------------------------------- start
 
 
@@ -264,6 +332,7 @@ def build_roadmap(
     start: np.ndarray | None = None,
     workers: int | None = None,
     split: bool | None = None,
+    shards: Shards | None = None,
 ) -> Roadmap:
     """Grow, extract and check the roadmap of `world` (see the module docstring).
 
@@ -271,7 +340,8 @@ def build_roadmap(
     checked by the OMPL motion validator as PRM proposes it; slow, for comparison).
     `workers`: processes for the edge checks (see `check_edges`). `split` (default:
     `settings.split`): replace edges whose label changes more than once by chains through new
-    vertices (`split_label_edges`).
+    vertices (`split_label_edges`). `shards`: run the sample, vertex and edge checks there
+    (default: the factory of the enclosing `sharded` block, if any); the result is the same.
     """
     settings = settings or Settings.from_world(world)
     settings.validate()
@@ -290,8 +360,11 @@ def build_roadmap(
             "(a static obstacle, self-collision, a non-hand contact or outside the joint limits)"
         )
     seconds: dict[str, float] = {}
+    if shards is None and (factory := _SHARDS.get()) is not None:
+        shards = factory(world, checker, backend)
     lazy = settings.planner == "lazyprm"
-    source = _SampleSource(checker, lower, upper, q0, settings.seed, filter_valid=not lazy)
+    source = _SampleSource(checker, lower, upper, q0, settings.seed, filter_valid=not lazy,
+                           shards=shards)
 
     inline: Callable[[np.ndarray, np.ndarray], bool] | None = None
     if edge_check == "inline" and not lazy:
@@ -304,10 +377,7 @@ def build_roadmap(
     attempted = len(edges)
 
     t0 = time.perf_counter()
-    arrays = checker.contact_arrays(vertices)
-    static = np.asarray(arrays.static, dtype=bool)
-    vlab = np.asarray(arrays.labels, dtype=np.int64)
-    vmov = np.asarray(arrays.movable, dtype=np.int64)
+    static, vlab, vmov = _columns(checker, vertices, shards)
     samples, rejected_samples = source.drawn, source.rejected
     if lazy:
         samples = len(vertices)
@@ -324,7 +394,7 @@ def build_roadmap(
 
     t0 = time.perf_counter()
     estatic, emov, echanges, states = check_edges(
-        checker, vertices, edges, vlab, vmov, settings.resolution, progress, workers
+        checker, vertices, edges, vlab, vmov, settings.resolution, progress, workers, shards
     )
     keep_edges = ~estatic
     rejected_edges = int(np.count_nonzero(estatic))
@@ -360,8 +430,8 @@ def build_roadmap(
         vertex_movable=vmov,
         edge_movable=emov,
         edge_changes=echanges,
-        label_atoms=tuple(arrays.label_atoms),
-        movable_names=tuple(arrays.movable_names),
+        label_atoms=tuple(first.label_atoms),
+        movable_names=tuple(first.movable_names),
         stats=stats,
         start=0,
     )
@@ -371,8 +441,11 @@ class _SampleSource:
     """Serves the start configuration, then uniform samples (only valid ones unless lazy)."""
 
     def __init__(self, checker: CollisionChecker, lower: np.ndarray, upper: np.ndarray,
-                 start: np.ndarray, seed: int, filter_valid: bool) -> None:
+                 start: np.ndarray, seed: int, filter_valid: bool,
+                 shards: Shards | None = None) -> None:
         self.checker = checker
+        self.shards = shards if filter_valid else None
+        self.ahead: deque[tuple[np.ndarray, Any]] = deque()  # batches on the shards
         self.lower = lower
         self.upper = upper
         self.rng = np.random.default_rng(seed)
@@ -389,11 +462,24 @@ class _SampleSource:
         self.served.append(q)
         return q
 
+    def _draw(self) -> np.ndarray:
+        return self.rng.uniform(self.lower, self.upper, size=(SAMPLE_BATCH, len(self.lower)))
+
     def _refill(self) -> None:
-        qs = self.rng.uniform(self.lower, self.upper, size=(SAMPLE_BATCH, len(self.lower)))
+        if self.shards is not None:
+            # the same draws in the same order, checked `window` batches ahead of OMPL
+            while len(self.ahead) < max(1, self.shards.window):
+                batch = self._draw()
+                self.ahead.append((batch, self.shards.submit_states(batch)))
+            qs, handle = self.ahead.popleft()
+        else:
+            qs = self._draw()
         self.drawn += len(qs)
         if self.filter_valid:
-            static = np.asarray(self.checker.contact_arrays(qs).static, dtype=bool)
+            if self.shards is not None:
+                static = self.shards.states_result(handle)[0]
+            else:
+                static = np.asarray(self.checker.contact_arrays(qs).static, dtype=bool)
             self.rejected += int(np.count_nonzero(static))
             qs = qs[~static]
             if self.drawn > 200 * SAMPLE_BATCH and len(self.served) + len(qs) <= 1:
@@ -600,6 +686,7 @@ def check_edges(
     resolution: float,
     progress: bool | None = None,
     workers: int | None = None,
+    shards: Shards | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """Check every edge at `resolution` in batches of interpolated states.
 
@@ -610,7 +697,8 @@ def check_edges(
 
     Large jobs are split over `workers` forked processes (default: `$CPMP_WORKERS`, else the
     usable CPUs, at most 2, when there are at least `PARALLEL_STATES` states); each batch is
-    checked by the same code either way, so the result does not depend on the split.
+    checked by the same code either way, so the result does not depend on the split. With
+    `shards` the chunks run there instead (`Shards.edge_chunks`).
     """
     count = len(edges)
     static = np.zeros(count, dtype=bool)
@@ -637,9 +725,12 @@ def check_edges(
         chunks.append((start, stop))
         start = stop
     job = _EdgeJob(checker, vertices, u, v, steps, interior, vertex_labels)
-    workers = _workers(workers, total_states)
+    if shards is not None:
+        results = shards.edge_chunks(job, chunks)
+    else:
+        results = _run_chunks(job, chunks, _workers(workers, total_states))
     with Progress(total_states, "roadmap: edges", progress, unit="state") as bar:
-        for first, stop, s_static, s_movable, s_changes in _run_chunks(job, chunks, workers):
+        for first, stop, s_static, s_movable, s_changes in results:
             ids = slice(first, stop)
             static[ids] = s_static
             movable[ids] |= s_movable

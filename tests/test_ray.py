@@ -1,0 +1,257 @@
+"""Roadmaps and sweeps on Ray (docs/ray.md): a real local Ray instance with two workers.
+
+The sharded roadmap must be the local build's, array for array (compared by hash); a sweep
+returns the serial run's rows; a worker killed in the middle of a case does not lose it; Ray
+is never imported by `sitcalc` or `motion` unless asked for. Starting Ray takes seconds, so
+one small test runs by default and the others are `slow`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PHONE = ROOT / "examples" / "phone" / "world.toml"
+
+
+def digest(roadmap: Any) -> str:
+    h = hashlib.sha256()
+    for name in ("vertices", "edges", "vertex_labels", "vertex_movable", "edge_movable",
+                 "edge_changes"):
+        array = np.ascontiguousarray(getattr(roadmap, name))
+        h.update(f"{name}{array.dtype}{array.shape}".encode())
+        h.update(array.tobytes())
+    h.update(repr((roadmap.label_atoms, roadmap.movable_names)).encode())
+    return h.hexdigest()
+
+
+def counts(roadmap: Any) -> dict[str, Any]:
+    stats = roadmap.stats.to_json()
+    stats.pop("seconds")
+    return stats
+
+
+# --------------------------------------------------------------------------- without Ray
+
+
+def test_sitcalc_and_motion_never_import_ray() -> None:
+    code = (
+        "import importlib, pkgutil, sys\n"
+        "import sitcalc, motion\n"
+        "for pkg in (sitcalc, motion):\n"
+        "    for info in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + '.'):\n"
+        "        if info.name.endswith('__main__'):\n"
+        "            continue\n"
+        "        try:\n"
+        "            importlib.import_module(info.name)\n"
+        "        except ImportError:\n"
+        "            pass  # an optional dependency of that module (not ray: see below)\n"
+        "import sitcalc.sweep, motion.distributed, motion.cli, motion.plan_cli\n"
+        "print(sorted(m for m in sys.modules if m == 'ray' or m.startswith('ray.')))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=ROOT, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip().splitlines()[-1] == "[]"
+
+
+URDF_WORLD = """\
+[robot]
+urdf = "kuka_iiwa/model.urdf"
+hand = "lbr_iiwa_link_7"
+hand_offset = [0.0, 0.0, 0.05]
+hand_radius = 0.03
+
+[[obstacle]]
+shape = "box"
+size = [0.3, 0.6, 0.4]
+pos = [0.6, 0.0, 0.4]
+"""
+
+
+def test_world_package_rebuilt_elsewhere(tmp_path: Path) -> None:
+    """A worker on another machine gets the URDF and its meshes as bytes, writes them to a
+    folder of its own, and its checker answers as the driver's does."""
+    from motion.collision import make_checker
+    from motion.distributed import WorldPackage, materialize, world_files
+    from motion.world import load_world
+
+    (tmp_path / "w.toml").write_text(URDF_WORLD)
+    world = load_world(tmp_path / "w.toml")
+    package = WorldPackage.of(world, "fcl")
+    assert len(package.files) == len(world_files(world)) > 1  # the URDF and its meshes
+    assert materialize(package) is world  # here every file is at its path
+    moved = materialize(package, tmp_path / "elsewhere", force=True)
+    assert moved.robot.urdf is not None and moved.robot.urdf.startswith(str(tmp_path))
+    here, there = make_checker(world, "fcl"), make_checker(moved, "fcl")
+    rng = np.random.default_rng(1)
+    qs = rng.uniform(here.lower, here.upper, (64, here.dof))
+    a, b = here.contact_arrays(qs), there.contact_arrays(qs)
+    assert np.array_equal(a.static, b.static) and np.array_equal(a.labels, b.labels)
+    assert np.count_nonzero(a.static) > 0
+
+
+def test_missing_ray_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    from sitcalc.sweep import SweepError, run_cases
+
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray -> ImportError
+    with pytest.raises(SweepError, match=r"cpmp\[ray\]"):
+        list(run_cases(abs, [1], ray=""))
+    assert list(run_cases(abs, [-1, 2])) == [(-1, 1), (2, 2)]  # serial: no Ray needed
+
+
+# --------------------------------------------------------------------------- with Ray
+
+
+@pytest.fixture(scope="module")
+def ray_cluster() -> Iterator[str]:
+    """A local Ray instance with two worker CPUs; yields its address."""
+    ray = pytest.importorskip("ray")
+    from sitcalc.sweep import connect
+
+    if ray.is_initialized():
+        ray.shutdown()
+    connect("", workers=2)
+    try:
+        yield ray.get_runtime_context().gcs_address
+    finally:
+        ray.shutdown()
+
+
+def test_sharded_roadmap_equals_local(ray_cluster: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Small batches and chunks, so that many tasks run (out of order) on both workers."""
+    from motion import roadmap as R
+    from motion.collision import make_checker
+    from motion.distributed import RayShards
+    from motion.world import load_world
+
+    monkeypatch.setattr(R, "SAMPLE_BATCH", 512)
+    monkeypatch.setattr(R, "LABEL_BATCH", 256)
+    monkeypatch.setattr(R, "EDGE_BATCH_STATES", 4096)
+    world = load_world(PHONE)
+    checker = make_checker(world, "fast")
+    settings = R.Settings.from_world(world, vertices=1200)
+    local = R.build_roadmap(world, checker, settings, progress=False, workers=1)
+    shards = RayShards(world, "fast")
+    assert shards.cpus == 2
+    remote = R.build_roadmap(world, checker, settings, progress=False, shards=shards)
+    assert remote.num_edges > 5000 and remote.stats.edge_states > 10 * 4096
+    assert digest(remote) == digest(local)
+    assert counts(remote) == counts(local)
+
+
+@pytest.mark.slow
+def test_sharded_lazyprm_equals_local(ray_cluster: str) -> None:
+    from motion import roadmap as R
+    from motion.collision import make_checker
+    from motion.distributed import ray_roadmaps
+    from motion.world import load_world
+
+    world = load_world(PHONE)
+    checker = make_checker(world, "fast")
+    settings = R.Settings.from_world(world, vertices=2000, planner="lazyprm", seed=3)
+    local = R.build_roadmap(world, checker, settings, progress=False, workers=1)
+    with ray_roadmaps():  # joins the instance this process is connected to
+        remote = R.build_roadmap(world, checker, settings, progress=False)
+    assert digest(remote) == digest(local) and counts(remote) == counts(local)
+
+
+def _cpmp(*args: str, env: dict[str, str]) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "sitcalc", *args], capture_output=True,
+                          text=True, cwd=ROOT, env=env, timeout=600)
+
+
+@pytest.mark.slow
+def test_cli_roadmap_on_the_cluster_writes_the_cache_once(ray_cluster: str,
+                                                          tmp_path: Path) -> None:
+    """`cpmp roadmap --ray ADDRESS` joins the cluster; the driver writes one cache entry,
+    the same arrays as a local build's; a second run loads it without Ray."""
+    from motion.cache import load
+    from motion.collision import make_checker
+    from motion.roadmap import Settings, build_roadmap
+    from motion.world import load_world
+
+    env = {**os.environ, "CPMP_CACHE_DIR": str(tmp_path / "cache")}
+    env.pop("RAY_ADDRESS", None)
+    done = _cpmp("roadmap", str(PHONE), "--vertices", "900", "--json", "-q",
+                 "--ray", ray_cluster, env=env)
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    assert report["cache"]["status"] == "built" and report["ray_cpus"] == 2
+    files = sorted((tmp_path / "cache").rglob("*.npz"))
+    assert len(files) == 1
+    world = load_world(PHONE)
+    settings = Settings.from_world(world, vertices=900)
+    local = build_roadmap(world, make_checker(world, "fast"), settings, backend="fast",
+                          progress=False)
+    cached = load(files[0].stem, tmp_path / "cache")
+    assert cached is not None and digest(cached) == digest(local)
+    again = _cpmp("roadmap", str(PHONE), "--vertices", "900", "--json", "-q", "--ray",
+                  ray_cluster, env=env)
+    assert json.loads(again.stdout)["cache"]["status"] == "hit"
+    assert json.loads(again.stdout)["ray_cpus"] is None  # a hit never connects
+
+
+def _case_killed_once(case: tuple[str, int]) -> int:
+    """A case that kills its own worker process the first time it runs."""
+    marker, value = Path(case[0]), case[1]
+    if value == 3 and not marker.exists():
+        marker.write_text("killed")
+        os.kill(os.getpid(), signal.SIGKILL)
+    return value * value
+
+
+@pytest.mark.slow
+def test_a_killed_worker_does_not_lose_its_case(ray_cluster: str, tmp_path: Path,
+                                                capfd: pytest.CaptureFixture[str]) -> None:
+    from ray import cloudpickle
+
+    from sitcalc.sweep import run_cases
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    cases = [(str(tmp_path / "marker"), k) for k in range(6)]
+    rows = list(run_cases(_case_killed_once, cases, ray=ray_cluster, label="test"))
+    assert rows == [(c, c[1] * c[1]) for c in cases]
+    assert (tmp_path / "marker").exists()
+    err = capfd.readouterr().err
+    assert "failed" in err and "retrying it" in err and "6/6 cases done" in err
+
+
+@pytest.mark.slow
+def test_factored_sweep_on_ray_has_the_serial_rows(ray_cluster: str,
+                                                   monkeypatch: pytest.MonkeyPatch,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    """benchmarks/factored.py --ray: every (shape, k) a task, the serial run's rows (all
+    but the seconds), in the same order."""
+    monkeypatch.syspath_prepend(str(ROOT / "benchmarks"))
+    import factored
+
+    recorded: dict[str, list[dict[str, Any]]] = {}
+
+    def record(name: str, rows: list[dict[str, Any]], settings: Any = None) -> Path:
+        recorded[str(settings.get("ray"))] = rows
+        return Path("not-written")
+
+    monkeypatch.setattr(factored, "record", record)
+    argv = ["--k", "2", "3", "4", "--shape", "chain", "--timeout", "60", "--json"]
+    assert factored.main(argv) == 0
+    assert factored.main([*argv, "--ray", ray_cluster]) == 0
+    capsys.readouterr()
+
+    def strip(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        return [{k: v for k, v in r.items() if not k.endswith("seconds")} for r in rows]
+
+    serial, remote = recorded["None"], recorded[ray_cluster]
+    assert [r["k"] for r in serial] == [2, 3, 4]
+    assert strip(remote) == strip(serial)
