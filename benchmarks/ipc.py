@@ -5,6 +5,7 @@
     python benchmarks/ipc.py --instances probBLOCKS-4-0,s2-0 --planners cpmp,fd
     python benchmarks/ipc.py --clingo-arg=--configuration=trendy --json out.json
     python benchmarks/ipc.py --planners cpmp,fd --repeat 3   # median of three runs each
+    python benchmarks/ipc.py --ray [ADDRESS]               # every instance a Ray task
 
 For every instance of the suite (default `../shared/benchmarks/ipc` relative to the repo;
 `--suite DIR`; a domain is a folder with `domain.pddl`, or with `<problem>-domain.pddl` /
@@ -85,6 +86,7 @@ DEFAULT_PLANNERS = tuple(p for p in PLANNERS if p not in ("cpmp-norel", "cpmp-pr
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(HERE))
 
+from sitcalc.sweep import add_ray_options, run_cases  # noqa: E402
 
 # =========================================================================== instances
 
@@ -731,6 +733,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--prev", type=Path, metavar="DIR",
                         help="another checkout, run as the planner cpmp-prev")
     parser.add_argument("--json", type=Path, help="write every run's record here")
+    add_ray_options(parser, "every instance a Ray task; runs in parallel share the CPUs")
     parser.add_argument("--worker", nargs=3, metavar=("KIND", "DOMAIN", "PROBLEM"),
                         help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -776,7 +779,8 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"{'off' if args.no_loop_check else 'on'}"
           + (f"; median of {args.repeat} runs" if args.repeat > 1 else ""), flush=True)
     results: list[tuple[Instance, dict[str, Run]]] = []
-    for inst in instances:
+
+    def measure(inst: Instance) -> dict[str, Run]:  # one case: every planner on one instance
         sim_task = pddl_sim.Task(inst.domain, inst.problem)
         rounds: dict[str, list[Run]] = {p: [] for p in planners}
         for _ in range(args.repeat):  # round after round: every planner sees the same noise
@@ -798,7 +802,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                 run.cpu = _children_cpu() - cpu  # 0 for a run that started no process (n/a)
                 validate_run(run, inst, sim_task)
                 rounds[p].append(run)
-        runs = {p: median_run(rounds[p]) for p in planners}
+        return {p: median_run(rounds[p]) for p in planners}
+
+    # --ray: every instance a Ray task (sitcalc.sweep), the results in the suite's order
+    for inst, runs in run_cases(measure, instances, ray=args.ray, workers=args.ray_workers,
+                                paths=[str(HERE)], label="ipc",
+                                describe=lambda i: f"{i.domain_name}/{i.name}"):
         results.append((inst, runs))
         cells = "  ".join(f"{p}={_fmt_time(r, args.timeout)}" for p, r in runs.items())
         print(f"{inst.domain_name}/{inst.name}: {cells}", flush=True)

@@ -75,13 +75,22 @@ def connect(address: str = "", workers: int | None = None) -> Any:
         options["include_dashboard"] = False
         if workers is not None:
             options["num_cpus"] = int(workers)
-    try:
-        ray.init(**options)
-    except (ConnectionError, RuntimeError, ValueError) as error:
-        where = address or os.environ.get("RAY_ADDRESS", "") or "a local instance"
-        raise SweepError(f"cannot {'join the Ray cluster at ' if joining else 'start '}"
-                         f"{where}: {str(error).strip().splitlines()[0]}") from None
-    return ray
+    for attempt in (1, 2):
+        try:
+            ray.init(**options)
+            return ray
+        except Exception as error:  # noqa: BLE001 - Ray raises plain Exceptions too
+            if not joining and attempt == 1 and "timed out during startup" in str(error):
+                # Ray gives its node 30 s to start; a loaded machine can need more, and a
+                # second start (its programs now in the page cache) is faster
+                ray.shutdown()
+                continue
+            where = address or os.environ.get("RAY_ADDRESS", "") or "a local Ray instance"
+            hint = "" if joining else (" (start one with `ray start --head` and pass its "
+                                       "address: --ray HOST:PORT)")
+            raise SweepError(f"cannot {'join the Ray cluster at ' if joining else 'start '}"
+                             f"{where}: {str(error).strip().splitlines()[0]}{hint}") from None
+    raise AssertionError("unreachable")  # pragma: no cover
 
 
 def add_ray_options(parser: Any, what: str = "every case a Ray task") -> None:

@@ -15,6 +15,7 @@ reason); the other arms still run.
 
     python examples/phone/experiment.py                     # 2..9 joints, the worlds' sizes
     python examples/phone/experiment.py --joints 3-5 --vertices 3000 --markdown
+    python examples/phone/experiment.py --ray [ADDRESS]     # every arm a Ray task
 
 Exit status: 0 when every arm either validated or has no plan, 1 when a stage failed with
 an error, 2 for bad options.
@@ -23,11 +24,14 @@ an error, 2 for bad options.
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from sitcalc.sweep import add_ray_options
 
 HERE = Path(__file__).resolve().parent
 THEORY = HERE / "phone_motion.sc"
@@ -262,26 +266,33 @@ def main(argv: Sequence[str] | None = None) -> int:
         "actions, and an arm that cannot reach a button would search on for a long time)",
     )
     parser.add_argument("--progress", action="store_true", help="show roadmap progress on stderr")
+    add_ray_options(parser, "every arm a Ray task, docs/ray.md")
     args = parser.parse_args(argv)
     if args.vertices is not None and args.vertices < 1:
         parser.error("--vertices must be at least 1")
     from motion.quiet import silence_at_exit
 
     silence_at_exit()
-    rows = []
-    for joints in args.joints:
-        if sys.stderr.isatty():
-            print(f"phone experiment: {joints} joints ...", file=sys.stderr, flush=True)
-        rows.append(
-            run_arm(
-                joints,
-                vertices=args.vertices,
-                use_cache=not args.no_cache,
-                timeout=args.timeout,
-                max_horizon=args.max_horizon,
-                progress=True if args.progress else False,
-            )
-        )
+    arm = functools.partial(
+        run_arm,
+        vertices=args.vertices,
+        use_cache=not args.no_cache,
+        timeout=args.timeout,
+        max_horizon=args.max_horizon,
+        progress=True if args.progress and args.ray is None else False,
+    )
+    if args.ray is None:
+        rows = []
+        for joints in args.joints:
+            if sys.stderr.isatty():
+                print(f"phone experiment: {joints} joints ...", file=sys.stderr, flush=True)
+            rows.append(arm(joints))
+    else:  # every arm a Ray task; progress and retries on this driver (sitcalc.sweep)
+        from sitcalc.sweep import run_cases
+
+        rows = [row for _, row in run_cases(arm, args.joints, ray=args.ray,
+                                            workers=args.ray_workers, label="phone experiment",
+                                            describe=lambda j: f"{j} joints")]
     print(format_table(rows, markdown=args.markdown))
     return 1 if any(r.status == "error" for r in rows) else 0
 
