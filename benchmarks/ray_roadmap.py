@@ -17,9 +17,11 @@ whole process (`python -m compileall` first), one after the other on the same ma
 Per run: the process's wall time, the build's stages (`sample`, `label`, `edges`, `split`;
 they exclude Ray's start-up, which happens before the first stage), the roadmap's size and
 the load average. Ratios: 1 worker / 2 workers and local / 2 workers on the build stages and
-on the whole process. From the 1- and 2-worker stage times it fits `T(N) = S + P / N` (S the
-part that stays on the driver: OMPL's growth, the assembly; P the checks the workers share)
-and projects N worker CPUs. Written to benchmarks/results/ray_roadmap.json (results.py).
+on the whole process. From the shard times of the 2-worker build (the CPU seconds
+of every task, summed, and the driver's CPU seconds during the build: OMPL's growth, drawing,
+assembling, talking to Ray) it projects `T(N) = driver + tasks / N` for N worker CPUs with a
+core each; it also fits `T(N) = S + P / N` to the 1- and 2-worker wall times (meaningful on
+a quiet machine only). Written to benchmarks/results/ray_roadmap.json (results.py).
 With `--repeat N` each run is made N times, round after round, and the median kept.
 """
 
@@ -28,6 +30,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import shutil
 import signal
 import socket
@@ -57,9 +60,12 @@ def run(vertices: int, extra: list[str], env: dict[str, str]) -> dict[str, Any]:
     cmd = [*cpmp_command(), "roadmap", str(PHONE), "--vertices", str(vertices), "--no-cache",
            "--json", "-q", *extra]
     load = os.getloadavg()[0]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     done = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=env)
     wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
     if done.returncode != 0:
         raise SystemExit(f"{' '.join(cmd)} failed:\n{done.stderr}")
     report = json.loads(done.stdout)
@@ -75,6 +81,8 @@ def run(vertices: int, extra: list[str], env: dict[str, str]) -> dict[str, Any]:
         "regions": report["regions"],
         "transitions": report["transitions"],
         "ray_cpus": report.get("ray_cpus"),
+        "ray": report.get("ray"),  # shard times: tasks, their CPU seconds, the driver's
+        "process_cpu": cpu,  # the cpmp process and the processes it waited for
         "load": load,
     }
 
@@ -190,11 +198,18 @@ def main() -> int:
         print(f"local forked / 2 workers: {local['checks'] / two['checks']:.2f}x build stages, "
               f"{local['wall'] / two['wall']:.2f}x process (target >= 1.0x)")
         serial, parallel = fit(one["checks"], two["checks"])
-        print(f"T(N) = S + P/N with S = {serial:.1f} s (driver), P = {parallel:.1f} s (workers):"
-              + "".join(f"  N={n}: {serial + parallel / n:.1f} s" for n in (4, 8, 16, 32)))
+        print(f"wall-time fit T(N) = S + P/N: S = {serial:.1f} s, P = {parallel:.1f} s")
+        shard = two["ray"] or {}
+        driver, tasks = shard.get("driver_cpu_seconds", 0.0), shard.get("task_cpu_seconds", 0.0)
+        print(f"shard times (2 workers): {shard.get('tasks')} tasks, {tasks:.1f} CPU s on the "
+              f"workers, {driver:.1f} CPU s on the driver; the local build: "
+              f"{local['process_cpu']:.1f} CPU s in all")
+        projection = {n: driver + tasks / n for n in (1, 2, 4, 8, 16, 32, 64)}
+        print("projection T(N) = driver + tasks / N (a core each, no network):"
+              + "".join(f"  N={n}: {t:.1f} s" for n, t in projection.items()))
         rows.append({"vertices_asked": args.vertices, "run": "fit", "serial": serial,
-                     "parallel": parallel,
-                     "projection": {n: serial + parallel / n for n in (1, 2, 4, 8, 16, 32)},
+                     "parallel": parallel, "driver_cpu": driver, "task_cpu": tasks,
+                     "projection": projection,
                      "speedup_1_to_2": one["checks"] / two["checks"],
                      "local_over_2": local["checks"] / two["checks"]})
     if not args.skip_small:

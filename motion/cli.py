@@ -245,6 +245,15 @@ def ray_context(args: argparse.Namespace) -> Any:
     return ray_roadmaps(args.ray, getattr(args, "ray_workers", None))
 
 
+def _ray_report(args: argparse.Namespace) -> dict[str, Any] | None:
+    """The shard times of a build made with --ray (None without --ray or on a cache hit)."""
+    if getattr(args, "ray", None) is None:
+        return None
+    from .distributed import last_report
+
+    return last_report()
+
+
 def _direct_transition_edges(extraction: Any) -> int:
     return len({e for ids in extraction.map.transition_edges.values() for e in ids})
 
@@ -274,6 +283,7 @@ def _report(args: argparse.Namespace, world: Any, roadmap: Any, info: Any, extra
         "facts": len(extraction.facts()),
         "build": roadmap.stats.to_json(),
         "ray_cpus": connected_cpus(),
+        "ray": _ray_report(args),
         "efspace": ef_data,
         "theory": coverage,
         "seconds": {k: round(v, 4) for k, v in seconds.items()},

@@ -31,6 +31,7 @@ import dataclasses
 import hashlib
 import os
 import tempfile
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -144,15 +145,22 @@ def worker_checker(key: str, box: list[Any]) -> CollisionChecker:
 # --------------------------------------------------------------------------- the tasks
 
 
-def _states_task(key: str, box: list[Any], states: np.ndarray) -> tuple[np.ndarray, ...]:
-    return R.contact_columns(worker_checker(key, box), states)
+# Each task also returns its CPU seconds (the checker's construction included), the shard
+# times `RayShards.report` sums up.
+
+
+def _states_task(key: str, box: list[Any], states: np.ndarray) -> tuple[Any, ...]:
+    t0 = time.process_time()
+    columns = R.contact_columns(worker_checker(key, box), states)
+    return (*columns, time.process_time() - t0)
 
 
 def _edges_task(key: str, box: list[Any], arrays: dict[str, np.ndarray], first: int,
-                stop: int) -> tuple[int, int, np.ndarray, np.ndarray, np.ndarray]:
+                stop: int) -> tuple[Any, ...]:
+    t0 = time.process_time()
     job = R._EdgeJob(worker_checker(key, box), arrays["vertices"], arrays["u"], arrays["v"],
                      arrays["steps"], arrays["interior"], arrays["labels"])
-    return (first, stop, *R._check_chunk(job, first, stop))
+    return (first, stop, *R._check_chunk(job, first, stop), time.process_time() - t0)
 
 
 class RayShards:
@@ -168,6 +176,9 @@ class RayShards:
         package = WorldPackage.of(world, backend, margin)
         self.key = package.key
         self.box = [ray.put(package)]  # in a list: tasks fetch it only when they need it
+        self.tasks = 0
+        self.task_cpu = 0.0  # CPU seconds the tasks took, summed over the workers
+        self.driver_cpu0 = time.process_time()
         options = {"num_cpus": 1, "max_retries": retries}
         self._states = ray.remote(**options)(_states_task)
         self._edges = ray.remote(**options)(_edges_task)
@@ -176,7 +187,9 @@ class RayShards:
         return self._states.remote(self.key, self.box, np.ascontiguousarray(states))
 
     def states_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        static, labels, movable = self.ray.get(handle)
+        static, labels, movable, cpu = self.ray.get(handle)
+        self.tasks += 1
+        self.task_cpu += cpu
         return static, labels, movable
 
     def edge_chunks(self, job: R._EdgeJob, chunks: list[tuple[int, int]]
@@ -188,7 +201,18 @@ class RayShards:
                    for first, stop in chunks]
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
-            yield ray.get(ready[0])
+            *result, cpu = ray.get(ready[0])
+            self.tasks += 1
+            self.task_cpu += cpu
+            yield tuple(result)  # type: ignore[misc]
+
+    def report(self) -> dict[str, Any]:
+        """Shard times of the build: tasks run, their CPU seconds summed over the workers,
+        and this driver's CPU seconds since the shards were made (OMPL's growth, drawing,
+        assembling, talking to Ray)."""
+        return {"cpus": self.cpus, "tasks": self.tasks,
+                "task_cpu_seconds": round(self.task_cpu, 3),
+                "driver_cpu_seconds": round(time.process_time() - self.driver_cpu0, 3)}
 
 
 def _backend_of(checker: CollisionChecker, backend: str) -> str:
@@ -206,8 +230,18 @@ def ray_roadmaps(address: str = "", workers: int | None = None) -> Iterator[None
     `$RAY_ADDRESS` is set; else the cluster to join. Connects at the first build."""
 
     def factory(world: World, checker: CollisionChecker, backend: str) -> RayShards:
-        return RayShards(world, _backend_of(checker, backend),
-                         float(getattr(checker, "margin", 0.0) or 0.0), address, workers)
+        shards = RayShards(world, _backend_of(checker, backend),
+                           float(getattr(checker, "margin", 0.0) or 0.0), address, workers)
+        BUILDS.append(shards)
+        return shards
 
     with R.sharded(factory):
         yield
+
+
+BUILDS: list[RayShards] = []  # the shards of every build made with `ray_roadmaps`, in order
+
+
+def last_report() -> dict[str, Any] | None:
+    """`RayShards.report()` of the last build made with `ray_roadmaps`, None if none was."""
+    return BUILDS[-1].report() if BUILDS else None

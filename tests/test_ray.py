@@ -255,3 +255,22 @@ def test_factored_sweep_on_ray_has_the_serial_rows(ray_cluster: str,
     serial, remote = recorded["None"], recorded[ray_cluster]
     assert [r["k"] for r in serial] == [2, 3, 4]
     assert strip(remote) == strip(serial)
+
+
+def _case_always_fails(value: int) -> int:
+    if value == 2:
+        raise ValueError(f"case {value} cannot be measured")
+    return value
+
+
+@pytest.mark.slow
+def test_a_case_failing_every_time_stops_the_sweep_naming_it(
+        ray_cluster: str, capfd: pytest.CaptureFixture[str]) -> None:
+    from ray import cloudpickle
+
+    from sitcalc.sweep import SweepError, run_cases
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    with pytest.raises(SweepError, match=r"case 2 failed 3 times; last: ValueError: case 2"):
+        list(run_cases(_case_always_fails, [1, 2, 3], ray=ray_cluster, retries=2))
+    assert capfd.readouterr().err.count("retrying it") == 2
