@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from sitcalc.errors import CpmpError, MotionError
 from sitcalc.frozen import frozen
 from sitcalc.sweep import cluster_cpus, connect
 
@@ -187,7 +188,7 @@ class RayShards:
         return self._states.remote(self.key, self.box, np.ascontiguousarray(states))
 
     def states_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        static, labels, movable, cpu = self.ray.get(handle)
+        static, labels, movable, cpu = self._get(handle)
         self.tasks += 1
         self.task_cpu += cpu
         return static, labels, movable
@@ -201,10 +202,24 @@ class RayShards:
                    for first, stop in chunks]
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
-            *result, cpu = ray.get(ready[0])
+            *result, cpu = self._get(ready[0])
             self.tasks += 1
             self.task_cpu += cpu
             yield tuple(result)  # type: ignore[misc]
+
+    def _get(self, ref: Any) -> Any:
+        """A task's answer; a task that failed on every try is a `MotionError` (or the
+        `CpmpError` it raised), with one line saying why, not Ray's remote traceback."""
+        try:
+            return self.ray.get(ref)
+        except self.ray.exceptions.RayError as error:
+            cause = getattr(error, "cause", None)
+            if isinstance(cause, CpmpError):
+                raise cause from None
+            reason = str(cause if isinstance(cause, BaseException) else error).strip()
+            raise MotionError("a roadmap check on Ray failed: "
+                              f"{type(cause or error).__name__}: "
+                              f"{reason.splitlines()[0] if reason else ''}") from None
 
     def report(self) -> dict[str, Any]:
         """Shard times of the build: tasks run, their CPU seconds summed over the workers,

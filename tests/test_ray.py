@@ -274,3 +274,17 @@ def test_a_case_failing_every_time_stops_the_sweep_naming_it(
     with pytest.raises(SweepError, match=r"case 2 failed 3 times; last: ValueError: case 2"):
         list(run_cases(_case_always_fails, [1, 2, 3], ray=ray_cluster, retries=2))
     assert capfd.readouterr().err.count("retrying it") == 2
+
+
+@pytest.mark.slow
+def test_cli_plan_with_ray_has_the_local_roadmap(ray_cluster: str, tmp_path: Path) -> None:
+    env = {**os.environ, "CPMP_CACHE_DIR": str(tmp_path / "cache")}
+    env.pop("RAY_ADDRESS", None)
+    base = ["plan", "examples/phone/phone_motion.sc", str(PHONE), "--vertices", "700",
+            "--no-cache", "--json", "-q", "--max-horizon", "4"]
+    local = _cpmp(*base, env=env)
+    remote = _cpmp(*base, "--ray", ray_cluster, env=env)
+    assert local.returncode == remote.returncode and local.returncode in (0, 1), remote.stderr
+    a, b = json.loads(local.stdout)["roadmap"], json.loads(remote.stdout)["roadmap"]
+    assert a["vertices"] == b["vertices"] and a["edges"] == b["edges"]
+    assert a["transitions"] == b["transitions"] and a["regions"] == b["regions"]
