@@ -26,6 +26,10 @@ How the graph is built (and why it is still PRM):
   everything is checked in batches and invalid vertices and edges are removed, which is
   LazyPRM's roadmap once fully validated. It has fewer than `vertices` valid vertices.
 
+* Every collision check runs on fixed batches (samples, vertex labels, edge chunks), here or
+  on `Shards` (`motion.distributed`: Ray tasks, `cpmp roadmap --ray`), which run the same
+  per-batch functions; the builder draws, orders and assembles, so the graph is the same.
+
 A vertex is valid when its contact is not `static`; movable-state obstacles do not invalidate
 it (the arrays record which ones it meets). An edge is valid when no interpolated state is
 `static`; its movable obstacles (end points included) and its label changes are recorded.
