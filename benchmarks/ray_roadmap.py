@@ -10,9 +10,11 @@ whole process (`python -m compileall` first), one after the other on the same ma
    checks over forked processes, `CPMP_WORKERS` unset), then `--ray ADDRESS` joining a Ray
    head with 1 worker CPU and one with 2 (`ray start --head --block --num-cpus N`, started
    by this script and stopped at the end: Ray's own start-up is measured in 2);
-2. the small one (`--small`, default 3,000): the local build, `--ray` starting its own local
-   instance, and `--ray ADDRESS` joining a Ray head this script starts (`ray start --head
-   --block`, stopped at the end): the overhead of `--ray` with and without Ray's start-up.
+2. the small one (`--small`, default 3,000): the local build; `--ray` (below
+   `CPMP_RAY_MIN_VERTICES`, 10,000, it builds here without starting Ray); and, forced onto
+   Ray with `CPMP_RAY_MIN_VERTICES=0`, `--ray` starting its own local instance and `--ray
+   ADDRESS` joining a Ray head this script starts: the overhead of `--ray` as it is, and of
+   Ray itself with and without its start-up.
 
 Per run: the process's wall time, the build's stages (`sample`, `label`, `edges`, `split`;
 they exclude Ray's start-up, which happens before the first stage), the roadmap's size and
@@ -153,14 +155,16 @@ def main() -> int:
 
     def measure(name: str, vertices: int, extra: list[str] | int,
                 runs: dict[str, list[Any]]) -> None:
+        # "forced": every build on Ray, however small (CPMP_RAY_MIN_VERTICES=0)
+        here = {**env, "CPMP_RAY_MIN_VERTICES": "0"} if "forced" in name else env
         if isinstance(extra, int):  # join a head with that many worker CPUs, started for it
             head, address = start_head(extra)
             try:
-                result = run(vertices, ["--ray", address], env)
+                result = run(vertices, ["--ray", address], here)
             finally:
                 stop_head(head)
         else:
-            result = run(vertices, extra, env)
+            result = run(vertices, extra, here)
         runs.setdefault(name, []).append(result)
         print(f"  {name}: {result['checks']:.1f} s build stages, {result['wall']:.1f} s "
               f"process (load {result['load']:.1f})", file=sys.stderr, flush=True)
@@ -215,11 +219,12 @@ def main() -> int:
     if not args.skip_small:
         small = table(args.small, {
             "local": [],
-            "--ray (starts Ray)": ["--ray", "--ray-workers", "2"],
-            "--ray ADDRESS (joins)": 2,
+            "--ray": ["--ray", "--ray-workers", "2"],
+            "--ray, forced, starts Ray": ["--ray", "--ray-workers", "2"],
+            "--ray ADDRESS, forced, joins": 2,
         }, head=" (overhead)")
         base = small["local"]
-        for name in ("--ray (starts Ray)", "--ray ADDRESS (joins)"):
+        for name in ("--ray", "--ray, forced, starts Ray", "--ray ADDRESS, forced, joins"):
             r = small[name]
             print(f"overhead of {name}: {r['wall'] - base['wall']:+.1f} s process, "
                   f"{r['checks'] - base['checks']:+.1f} s build stages (target < 3 s)")

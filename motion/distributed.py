@@ -179,7 +179,8 @@ class RayShards:
         self.box = [ray.put(package)]  # in a list: tasks fetch it only when they need it
         self.tasks = 0
         self.task_cpu = 0.0  # CPU seconds the tasks took, summed over the workers
-        self.driver_cpu0 = time.process_time()
+        self.driver_cpu0 = time.thread_time()  # the builder's thread (not Ray's threads)
+        self.process_cpu0 = time.process_time()
         options = {"num_cpus": 1, "max_retries": retries}
         self._states = ray.remote(**options)(_states_task)
         self._edges = ray.remote(**options)(_edges_task)
@@ -223,11 +224,14 @@ class RayShards:
 
     def report(self) -> dict[str, Any]:
         """Shard times of the build: tasks run, their CPU seconds summed over the workers,
-        and this driver's CPU seconds since the shards were made (OMPL's growth, drawing,
-        assembling, talking to Ray)."""
+        and the CPU seconds of the builder's thread on the driver since the shards were made
+        (OMPL's growth, drawing, assembling, sending and receiving), and of the whole
+        driver process (Ray's own threads too)."""
         return {"cpus": self.cpus, "tasks": self.tasks,
                 "task_cpu_seconds": round(self.task_cpu, 3),
-                "driver_cpu_seconds": round(time.process_time() - self.driver_cpu0, 3)}
+                "driver_cpu_seconds": round(time.thread_time() - self.driver_cpu0, 3),
+                "driver_process_cpu_seconds": round(time.process_time() - self.process_cpu0,
+                                                    3)}
 
 
 def _backend_of(checker: CollisionChecker, backend: str) -> str:
@@ -238,13 +242,35 @@ def _backend_of(checker: CollisionChecker, backend: str) -> str:
         name, "fast")
 
 
+MIN_VERTICES = 10_000  # smaller roadmaps are built here: Ray's start costs more than it saves
+
+
+def min_vertices() -> int:
+    """`$CPMP_RAY_MIN_VERTICES`, else MIN_VERTICES: the smallest roadmap sent to Ray."""
+    text = os.environ.get("CPMP_RAY_MIN_VERTICES", "").strip()
+    if not text:
+        return MIN_VERTICES
+    try:
+        return max(0, int(text))
+    except ValueError:
+        raise MotionError(f"CPMP_RAY_MIN_VERTICES must be a whole number, not {text!r}") from None
+
+
 @contextlib.contextmanager
 def ray_roadmaps(address: str = "", workers: int | None = None) -> Iterator[None]:
     """Build every roadmap inside the block with its checks on Ray (module docstring).
     `address`: "" starts a local instance (`workers` CPUs, default all) unless
-    `$RAY_ADDRESS` is set; else the cluster to join. Connects at the first build."""
+    `$RAY_ADDRESS` is set; else the cluster to join. Connects at the first build of at
+    least `min_vertices()` vertices; a smaller one is built here, as without Ray (the
+    forked edge checks included), and `last_report()` says so."""
 
-    def factory(world: World, checker: CollisionChecker, backend: str) -> RayShards:
+    def factory(world: World, checker: CollisionChecker, backend: str,
+                settings: R.Settings) -> RayShards | None:
+        smallest = min_vertices()
+        if settings.vertices < smallest:
+            BUILDS.append({"used": False, "reason": f"{settings.vertices} vertices < "
+                           f"{smallest} (CPMP_RAY_MIN_VERTICES): built here"})
+            return None
         shards = RayShards(world, _backend_of(checker, backend),
                            float(getattr(checker, "margin", 0.0) or 0.0), address, workers)
         BUILDS.append(shards)
@@ -254,9 +280,14 @@ def ray_roadmaps(address: str = "", workers: int | None = None) -> Iterator[None
         yield
 
 
-BUILDS: list[RayShards] = []  # the shards of every build made with `ray_roadmaps`, in order
+# every build made inside `ray_roadmaps`, in order: its shards, or why it was built here
+BUILDS: list[RayShards | dict[str, Any]] = []
 
 
 def last_report() -> dict[str, Any] | None:
-    """`RayShards.report()` of the last build made with `ray_roadmaps`, None if none was."""
-    return BUILDS[-1].report() if BUILDS else None
+    """`RayShards.report()` (with `used: True`) of the last build made inside
+    `ray_roadmaps`, or why it did not use Ray; None when no build was made."""
+    if not BUILDS:
+        return None
+    last = BUILDS[-1]
+    return last if isinstance(last, dict) else {"used": True, **last.report()}

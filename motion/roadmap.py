@@ -258,16 +258,16 @@ class Shards(Protocol):
     ) -> Iterator[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]]: ...
 
 
-_SHARDS: ContextVar[Callable[[World, CollisionChecker, str], Shards] | None] = ContextVar(
-    "cpmp_roadmap_shards", default=None
-)
+ShardFactory = Callable[["World", "CollisionChecker", str, Settings], "Shards | None"]
+_SHARDS: ContextVar[ShardFactory | None] = ContextVar("cpmp_roadmap_shards", default=None)
 
 
 @contextlib.contextmanager
-def sharded(factory: Callable[[World, CollisionChecker, str], Shards]) -> Iterator[None]:
+def sharded(factory: ShardFactory) -> Iterator[None]:
     """Inside the block, every `build_roadmap` without its own `shards` gets
-    `factory(world, checker, backend)` (how `cpmp roadmap --ray` reaches the builder through
-    the cache and the planner without changing their signatures)."""
+    `factory(world, checker, backend, settings)` (None: build here), which is how `cpmp
+    roadmap --ray` reaches the builder through the cache and the planner without changing
+    their signatures."""
     token = _SHARDS.set(factory)
     try:
         yield
@@ -365,7 +365,7 @@ def build_roadmap(
         )
     seconds: dict[str, float] = {}
     if shards is None and (factory := _SHARDS.get()) is not None:
-        shards = factory(world, checker, backend)
+        shards = factory(world, checker, backend, settings)
     lazy = settings.planner == "lazyprm"
     source = _SampleSource(checker, lower, upper, q0, settings.seed, filter_valid=not lazy,
                            shards=shards)

@@ -162,14 +162,33 @@ def test_sharded_lazyprm_equals_local(ray_cluster: str) -> None:
     checker = make_checker(world, "fast")
     settings = R.Settings.from_world(world, vertices=2000, planner="lazyprm", seed=3)
     local = R.build_roadmap(world, checker, settings, progress=False, workers=1)
-    with ray_roadmaps():  # joins the instance this process is connected to
-        remote = R.build_roadmap(world, checker, settings, progress=False)
+    os.environ["CPMP_RAY_MIN_VERTICES"] = "0"  # a small roadmap: send it to Ray anyway
+    try:
+        with ray_roadmaps():  # joins the instance this process is connected to
+            remote = R.build_roadmap(world, checker, settings, progress=False)
+    finally:
+        del os.environ["CPMP_RAY_MIN_VERTICES"]
     assert digest(remote) == digest(local) and counts(remote) == counts(local)
 
 
 def _cpmp(*args: str, env: dict[str, str]) -> subprocess.CompletedProcess[str]:
+    env = {**env, "CPMP_RAY_MIN_VERTICES": env.get("CPMP_RAY_MIN_VERTICES", "0")}
     return subprocess.run([sys.executable, "-m", "sitcalc", *args], capture_output=True,
                           text=True, cwd=ROOT, env=env, timeout=600)
+
+
+def test_a_small_roadmap_with_ray_is_built_here_without_ray(tmp_path: Path) -> None:
+    """Below CPMP_RAY_MIN_VERTICES (default 10,000) --ray builds as without it: Ray is not
+    even started (and need not be reachable: the address is never used)."""
+    env = {**os.environ, "CPMP_CACHE_DIR": str(tmp_path), "CPMP_RAY_MIN_VERTICES": ""}
+    env.pop("RAY_ADDRESS", None)
+    done = _cpmp("roadmap", str(PHONE), "--vertices", "300", "--no-cache", "--json", "-q",
+                 "--ray=203.0.113.1:1", env=env)
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    assert report["ray_cpus"] is None
+    assert report["ray"] == {"used": False, "reason": "300 vertices < 10000 "
+                             "(CPMP_RAY_MIN_VERTICES): built here"}
 
 
 @pytest.mark.slow
@@ -189,6 +208,7 @@ def test_cli_roadmap_on_the_cluster_writes_the_cache_once(ray_cluster: str,
     assert done.returncode == 0, done.stderr
     report = json.loads(done.stdout)
     assert report["cache"]["status"] == "built" and report["ray_cpus"] == 2
+    assert report["ray"]["used"] and report["ray"]["tasks"] > 0
     files = sorted((tmp_path / "cache").rglob("*.npz"))
     assert len(files) == 1
     world = load_world(PHONE)
