@@ -212,8 +212,8 @@ def _mutex(theory: Theory) -> tuple[frozenset[GroundAtom], ...]:
     from sitcalc import factored as F
 
     try:
-        model = F._ground_model(theory, None)
-    except F._GiveUp:
+        model = F.ground_model(theory, None)
+    except F.GiveUp:
         return ()
     return tuple(frozenset((name, tuple(args)) for name, args in group)
                  for group in model.mutex)
@@ -267,7 +267,7 @@ def guarded_precondition(problem: CpmpProblem, guard: MotionGuard) -> str:
         known = dict(alt.context or alt.values)
         pre = F.TRUE
         if axiom is not None:
-            gr = F._Grounder(theory, known)
+            gr = F.Grounder(theory, known)
             env: dict[str, Any] = {}
             if not gr.match(axiom.action.args, guard.args, env):
                 continue
@@ -359,7 +359,7 @@ def _condition_atoms(theory: Theory, text: str) -> frozenset[GroundAtom]:
     formula = check_formula(theory, parse_formula(text, "<present_while>"),
                             where="a present_while formula", text=text)
     try:
-        g = F._Grounder(theory).closed(formula, {})
+        g = F.Grounder(theory).closed(formula, {})
     except Exception:  # noqa: BLE001 - an ungroundable condition adds no clique
         return frozenset()
     return frozenset(a for a in F.g_atoms(g) if isinstance(a, tuple) and a[0] != "$ph")

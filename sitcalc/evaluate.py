@@ -105,6 +105,8 @@ __all__ = [
     "parse_ground_action",
     "progress",
     "constraints_hold",
+    "quant_domain",
+    "var_domain",
     "violated_constraint",
 ]
 
@@ -490,6 +492,16 @@ def _quant_domain(ctx: _Context, quant: Quant, name: str) -> tuple[EnvValue, ...
     if decl.sort is not None:
         return resolve_sort(ctx.theory, decl.sort)
     raise CheckError(f"variable {name} has no sort", decl.pos)
+
+
+def var_domain(theory: Theory, var: Var) -> tuple[EnvValue, ...]:
+    """The values a checked variable ranges over (an action variable: every ground action)."""
+    return _var_domain(_context(theory), var)
+
+
+def quant_domain(theory: Theory, quant: Quant, name: str) -> tuple[EnvValue, ...]:
+    """The values the quantified variable `name` of `quant` ranges over."""
+    return _quant_domain(_context(theory), quant, name)
 
 
 def resolve_sort(theory: Theory, ref: SortRef) -> tuple[Value, ...]:

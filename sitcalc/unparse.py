@@ -38,8 +38,8 @@ from .ast import (
     Var,
 )
 
-__all__ = ["SortNames", "show_effect", "show_formula", "show_sort", "show_statement",
-           "show_term"]
+__all__ = ["SortNames", "show_effect", "show_formula", "show_grouped", "show_sort",
+           "show_statement", "show_term"]
 
 
 
@@ -122,6 +122,21 @@ def show_formula(phi: Formula, prec: int = 0, sorts: SortNames | None = None) ->
         text = (show_formula(phi.left, mine + 1, sorts) + sep
                 + show_formula(phi.right, mine, sorts))
     return f"({text})" if mine < prec else text
+
+
+def show_grouped(phi: Formula) -> str:
+    """A quantifier-free formula with every conjunction, disjunction and negated formula in
+    parentheses (`(a & ~(b) & (c | d = 2))`): the text of ground formulas in the factored
+    planner's partition and messages, whose reader need not know the precedences."""
+    if isinstance(phi, Not):
+        return f"~({show_grouped(phi.body)})"
+    if isinstance(phi, And | Or):
+        sep = " & " if isinstance(phi, And) else " | "
+        return "(" + sep.join(show_grouped(p) for p in phi.parts) + ")"
+    if isinstance(phi, Implies | Iff):
+        sep = " -> " if isinstance(phi, Implies) else " <-> "
+        return f"({show_grouped(phi.left)}{sep}{show_grouped(phi.right)})"
+    return show_formula(phi)
 
 
 def show_effect(effect: Effect) -> str:

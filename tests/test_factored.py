@@ -35,11 +35,12 @@ def load_text(tmp_path: Path, text: str, name: str = "t.sc") -> sitcalc.Theory:
     return sitcalc.load(path)
 
 
-def tree_of(theory: sitcalc.Theory, heuristic: str = "min-fill") -> F._Tree:
-    return F._decompose(F._ground_model(theory, None), heuristic)
+def tree_of(theory: sitcalc.Theory, heuristic: str = "min-fill",
+            options: F.Options = F.DEFAULT) -> F.Tree:
+    return F.decompose(F.ground_model(theory, None), heuristic, options=options)
 
 
-def assert_tree_decomposition(tree: F._Tree) -> None:
+def assert_tree_decomposition(tree: F.Tree) -> None:
     """Every interaction clique in one bag, every atom's bags connected, a tree."""
     n = len(tree.bags)
     edges = [(i, p) for i, p in enumerate(tree.parent) if p is not None]
@@ -130,7 +131,7 @@ def test_chain_width_stays_bounded(tmp_path: Path) -> None:
 
 def test_rigid_facts_prune_the_interaction_graph(tmp_path: Path) -> None:
     theory = load_text(tmp_path, glasshouse(6, "chain"))
-    model = F._ground_model(theory, None)
+    model = F.ground_model(theory, None)
     go4 = next(a for a in model.actions if a.name == "go(r4)")
     assert {k for k in go4.fluents if k[0] == "at"} == {("at", ("r3",)), ("at", ("r4",)),
                                                         ("at", ("r5",))}
@@ -274,8 +275,7 @@ def test_run_partition_directly(capsys: pytest.CaptureFixture[str]) -> None:
     assert data["graph"]["actions"] == 8
 
 
-def test_sunk_switches_give_the_optimal_chain_plan(tmp_path: Path,
-                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+def test_sunk_switches_give_the_optimal_chain_plan(tmp_path: Path) -> None:
     # a room's switch hangs below the node that walks the hand on from that room, which
     # switches it on the way: the optimum (26); hung where min-fill put it, the walk is one
     # segment of a sibling and the hand comes back for the switch (27)
@@ -283,8 +283,8 @@ def test_sunk_switches_give_the_optimal_chain_plan(tmp_path: Path,
     tree = tree_of(theory)
     assert_tree_decomposition(tree)
     assert assert_valid_factored(theory) == 26  # == the monolithic optimum, asserted >=
-    monkeypatch.setattr(F, "SINK_BAGS", False)
-    assert_tree_decomposition(tree_of(theory))
-    unsunk = F.solve_factored(theory, depth=1)
+    unsunk_options = F.Options(sink_bags=False)
+    assert_tree_decomposition(tree_of(theory, options=unsunk_options))
+    unsunk = F.solve_factored(theory, depth=1, options=unsunk_options)
     assert unsunk.status is Status.PLAN_FOUND and unsunk.horizon == 27
     assert execute(theory, unsunk.plan or ()).ok

@@ -19,6 +19,10 @@ import sitcalc
 from sitcalc import factored as F
 from sitcalc.errors import SolveError
 from sitcalc.evaluate import execute, goal_holds
+from sitcalc.factored import explicit
+from sitcalc.factored.explicit import Explicit
+from sitcalc.factored.node import ENVC, LAST
+from sitcalc.factored.search import Planner
 from sitcalc.result import Status
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -37,11 +41,11 @@ def alarm_theory(tmp_path: Path, k: int, door: str) -> sitcalc.Theory:
     return sitcalc.load(path)
 
 
-def node_of(tree: F._Tree, action: str) -> int:
+def node_of(tree: F.Tree, action: str) -> int:
     return next(i for i, acts in enumerate(tree.actions) if any(a.name == action for a in acts))
 
 
-def ancestors(tree: F._Tree, n: int) -> list[int]:
+def ancestors(tree: F.Tree, n: int) -> list[int]:
     out = []
     while tree.parent[n] is not None:
         n = tree.parent[n]  # type: ignore[assignment]
@@ -53,7 +57,7 @@ def ancestors(tree: F._Tree, n: int) -> list[int]:
 def test_constraint_above_a_segment_is_respected(tmp_path: Path, door: str,
                                                  levels: int) -> None:
     theory = alarm_theory(tmp_path, 4, door)
-    tree = F._decompose(F._ground_model(theory, None), "min-fill")
+    tree = F.decompose(F.ground_model(theory, None), "min-fill")
     # the shape this test is about: the constraint sits at the root, `levels` levels above
     # the node that opens the door
     constraint_node = next(i for i, cs in enumerate(tree.constraints) if cs)
@@ -70,20 +74,20 @@ def test_constraint_above_a_segment_is_respected(tmp_path: Path, door: str,
 
 
 @pytest.mark.parametrize("door", ["d2", "d3"])
-def test_without_the_trace_check_the_plan_is_wrong(tmp_path: Path, door: str,
-                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+def test_without_the_trace_check_the_plan_is_wrong(tmp_path: Path, door: str) -> None:
     # the same theories with the parent's check of its children's segment traces switched
     # off: the root takes the segment that opens and closes the door while the alarm is
     # armed, and the validation of the expanded plan refuses it
     theory = alarm_theory(tmp_path, 4, door)
-    monkeypatch.setattr(F, "CHECK_TRANSIENTS", False)
     with pytest.raises(SolveError, match="failed validation"):
-        F.solve_factored(theory, depth=1, timeout=30)
+        F.solve_factored(theory, depth=1, timeout=30,
+                         options=F.Options(check_transients=False))
 
 
-def solved_planner(theory: sitcalc.Theory, depth: int = 1) -> F._Planner:
-    tree = F._decompose(F._ground_model(theory, None), "min-fill")
-    planner = F._Planner(theory, tree, depth, 40, None, ())
+def solved_planner(theory: sitcalc.Theory, depth: int = 1,
+                   options: F.Options = F.DEFAULT) -> Planner:
+    tree = F.decompose(F.ground_model(theory, None), "min-fill", options=options)
+    planner = Planner(theory, tree, depth, 40, None, (), options)
     for n in tree.order:
         if n != tree.root:
             planner.results[n] = planner.solve_node(n)
@@ -100,7 +104,7 @@ def test_env_steps_only_change_what_outside_actions_write(tmp_path: Path) -> Non
     for n in tree.order:
         if n == tree.root:
             continue
-        inside = planner.subtree(n)
+        inside = tree.subtree(n)
         outside_writes = set()
         for m, acts in enumerate(tree.actions):
             if m not in inside:
@@ -129,7 +133,7 @@ def test_explicit_search_agrees_with_clingo_and_bounds_the_horizon(tmp_path: Pat
     planner = solved_planner(theory)
     for n, res in planner.results.items():
         nm = planner.node_theory(n)
-        found = F._Explicit(nm).explore(None, 100_000)
+        found = Explicit(nm).explore(None, 100_000)
         assert found is not None
         # one behaviour per signature, each found at its shortest length
         assert len(found) == len(res.behaviours)
@@ -156,33 +160,29 @@ def test_binary_tree_family_solves_and_validates(tmp_path: Path) -> None:
     assert extra["treewidth"] == 6 and not extra["truncated_nodes"]
 
 
-def test_state_limit_falls_back_to_the_loop_free_test(tmp_path: Path,
-                                                      monkeypatch: pytest.MonkeyPatch) -> None:
+def test_state_limit_falls_back_to_the_loop_free_test(tmp_path: Path) -> None:
     # with the explicit search refused (limit 0), the loop-free test ends the enumeration:
     # same behaviours on a small chain
     path = tmp_path / "chain3.sc"
     path.write_text(glasshouse(3, "chain"), encoding="utf-8")
     theory = sitcalc.load(path)
     bounded = F.solve_factored(theory, depth=1, timeout=30)
-    monkeypatch.setattr(F, "STATE_LIMIT", 0)
-    unbounded = F.solve_factored(theory, depth=1, timeout=30)
+    unbounded = F.solve_factored(theory, depth=1, timeout=30, options=F.Options(state_limit=0))
     assert bounded.status is unbounded.status is Status.PLAN_FOUND
     assert dict(bounded.stats.extra)["behaviours"] == dict(unbounded.stats.extra)["behaviours"]
 
 
-def test_pauses_keep_clingo_and_the_explicit_search_in_step(tmp_path: Path,
-                                                            monkeypatch: pytest.MonkeyPatch
-                                                            ) -> None:
+def test_pauses_keep_clingo_and_the_explicit_search_in_step(tmp_path: Path) -> None:
     # an env step that leaves the shared fluents as they are (all false, the hand far
     # away) must still count in clingo's signature, or the two enumerations differ
-    monkeypatch.setattr(F, "PAUSES", True)
+    options = F.Options(pauses=True)
     path = tmp_path / "tree4.sc"
     path.write_text(glasshouse(4, "tree"), encoding="utf-8")
     theory = sitcalc.load(path)
-    result = F.solve_factored(theory, depth=1, timeout=30)
+    result = F.solve_factored(theory, depth=1, timeout=30, options=options)
     assert result.status is Status.PLAN_FOUND
     assert execute(theory, result.plan or ()).ok
-    planner = solved_planner(theory)
+    planner = solved_planner(theory, options=options)
     pauses = 0
     for n in planner.results:
         nm = planner.node_theory(n)
@@ -190,7 +190,7 @@ def test_pauses_keep_clingo_and_the_explicit_search_in_step(tmp_path: Path,
             if tok[0] == "env":
                 act = next(a for a in nm.acts if a.name == name)
                 # the env step to valuation k is possible from valuation k itself
-                if F.g_subst(act.poss, {**nm.vals[tok[1]], F.LAST: False, F.ENVC: 0}) == F.TRUE:
+                if F.g_subst(act.poss, {**nm.vals[tok[1]], LAST: False, ENVC: 0}) == F.TRUE:
                     pauses += 1
     assert pauses > 0
 
@@ -205,7 +205,7 @@ def test_formulas_too_deep_for_python_fall_back_to_clingo(tmp_path: Path,
     def too_deep(nm: object) -> None:
         raise RecursionError("maximum recursion depth exceeded")
 
-    monkeypatch.setattr(F, "_Explicit", too_deep)
+    monkeypatch.setattr(explicit, "Explicit", too_deep)
     result = F.solve_factored(theory, depth=1, timeout=30)
     assert result.status is Status.PLAN_FOUND
     assert execute(theory, result.plan or ()).ok
