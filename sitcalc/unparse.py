@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from .ast import (
     S0,
+    ActionDecl,
     Always,
     And,
     App,
@@ -18,10 +19,14 @@ from .ast import (
     Do,
     Effect,
     EffectAxiom,
+    Fact,
+    FluentDecl,
     Formula,
     Goal,
     Iff,
     Implies,
+    Include,
+    Initially,
     Int,
     Member,
     Not,
@@ -29,7 +34,9 @@ from .ast import (
     PossAxiom,
     Quant,
     RangeLit,
+    RigidDecl,
     SetLit,
+    SortDecl,
     SortName,
     SortRef,
     SSAxiom,
@@ -168,4 +175,28 @@ def show_statement(stmt: object, sorts: SortNames | None = None) -> str:
         return f"always {show(stmt.formula)}"
     if isinstance(stmt, Goal):
         return f"goal {show(stmt.formula)}"
+    return _show_declaration(stmt, sorts)
+
+
+def _show_declaration(stmt: object, sorts: SortNames | None) -> str:
+    """Declarations, facts, `initially` and `include`, as written (no period)."""
+
+    def args(refs: tuple[SortRef, ...]) -> str:
+        return "(" + ", ".join(show_sort(r) for r in refs) + ")" if refs else ""
+
+    if isinstance(stmt, SortDecl):
+        return f"sort {stmt.name} = {show_sort(stmt.expr)}"
+    if isinstance(stmt, FluentDecl):
+        word = "shared" if stmt.shared else "fluent"
+        value = f" : {show_sort(stmt.value)}" if stmt.value is not None else ""
+        return f"{word} {stmt.name}{args(stmt.args)}{value}"
+    if isinstance(stmt, RigidDecl | ActionDecl):
+        word = "rigid" if isinstance(stmt, RigidDecl) else "action"
+        return f"{word} {stmt.name}{args(stmt.args)}"
+    if isinstance(stmt, Fact):
+        return show_formula(stmt.formula, 0, sorts)
+    if isinstance(stmt, Initially):
+        return f"initially {show_formula(stmt.formula, 0, sorts)}"
+    if isinstance(stmt, Include):
+        return f'include "{stmt.path}"'
     return type(stmt).__name__

@@ -14,6 +14,7 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..ast import Effect as AstEffect
 from ..ast import EffectAxiom, Formula, SSAxiom, SymbolKind, Var
 from ..evaluate import atom_str, free_vars, ground_actions, ground_atoms, initial_state, term_vars
 from ..solver import goal_formula
@@ -147,25 +148,29 @@ class _ActionGrounder:
             if cond == FALSE:
                 continue
             for eff in eax.effects:
-                sig = gr.sigs[eff.fluent.name]
                 for c1, fargs in gr.args_cases(eff.fluent.args, env):
                     c = g_and([cond, conds_gf(c1)])
-                    if c == FALSE:
-                        continue
-                    key = (eff.fluent.name, fargs)
-                    if any(a not in dom for a, dom in zip(fargs, sig.args, strict=True)):
-                        blocked.append(c)
-                    elif eff.value is None:
-                        effs.append((c, key, "pos" if eff.positive else "neg", None))
-                    else:
-                        for c2, value in gr.cases(eff.value, env):
-                            cv = g_and([c, conds_gf(c2)])
-                            if cv == FALSE:
-                                continue
-                            if value not in (sig.value or ()):
-                                blocked.append(cv)
-                            else:
-                                effs.append((cv, key, "val", value))
+                    if c != FALSE:
+                        self.effect(eff, (eff.fluent.name, fargs), c, env, effs, blocked)
+
+    def effect(self, eff: AstEffect, key: Key, c: GF, env: dict[str, Any],
+               effs: list[Effect], blocked: list[GF]) -> None:
+        """One effect literal on the ground atom `key`, under the condition `c`."""
+        sig = self.gr.sigs[eff.fluent.name]
+        if any(a not in dom for a, dom in zip(key[1], sig.args, strict=True)):
+            blocked.append(c)
+            return
+        if eff.value is None:
+            effs.append((c, key, "pos" if eff.positive else "neg", None))
+            return
+        for c2, value in self.gr.cases(eff.value, env):
+            cv = g_and([c, conds_gf(c2)])
+            if cv == FALSE:
+                continue
+            if value not in (sig.value or ()):
+                blocked.append(cv)
+            else:
+                effs.append((cv, key, "val", value))
 
     def ssa(self, sax: SSAxiom, action: tuple[str, tuple[Any, ...]], effs: list[Effect],
             blocked: list[GF]) -> None:

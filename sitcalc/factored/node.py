@@ -18,8 +18,12 @@ from typing import Any
 
 from ..ast import (
     ActionDecl,
+    Always,
+    And,
     App,
     Arith,
+    Atom,
+    Compare,
     Effect,
     EffectAxiom,
     FluentDecl,
@@ -36,15 +40,11 @@ from ..ast import (
     TheoryFile,
     Var,
 )
-from ..ast import Always as AlwaysStmt
-from ..ast import And as AndFormula
-from ..ast import Atom as AtomFormula
-from ..ast import Compare as CompareFormula
 from ..check import check
 from ..errors import CpmpError, SolveError
 from ..frozen import frozen
 from ..theory import Theory
-from ..unparse import show_formula, show_statement
+from ..unparse import show_statement
 from .env import env_conditions, valuations
 from .formulas import (
     FALSE,
@@ -200,7 +200,7 @@ class NodeModel:
         """The sub-theory as `.sc` text (for messages and docs; never parsed back)."""
         lines = [f"% factored sub-theory of node {self.n}"]
         for stmt in self.statements:
-            lines.append(_statement_text(stmt) + ".")
+            lines.append(show_statement(stmt) + ".")
         return "\n".join(lines) + "\n"
 
     def theory(self) -> Theory:
@@ -211,24 +211,6 @@ class NodeModel:
             raise SolveError(f"internal error: the sub-theory of node {self.n} does not "
                              f"check: {error}\n{self.text()}") from None
 
-
-def _statement_text(stmt: Statement) -> str:
-    if isinstance(stmt, FluentDecl):
-        if stmt.value is None:
-            return f"fluent {stmt.name}"
-        if isinstance(stmt.value, RangeLit):
-            return f"fluent {stmt.name} : {stmt.value.lo}..{stmt.value.hi}"
-        assert isinstance(stmt.value, SetLit)
-        return f"fluent {stmt.name} : {{{', '.join(map(_term_text, stmt.value.items))}}}"
-    if isinstance(stmt, ActionDecl):
-        return f"action {stmt.name}"
-    if isinstance(stmt, Initially):
-        return f"initially {show_formula(stmt.formula)}"
-    return show_statement(stmt)
-
-
-def _term_text(term: Term) -> str:
-    return str(term.value) if isinstance(term, Int) else getattr(term, "name", "?")
 
 
 # --------------------------------------------------------------------------- building
@@ -388,10 +370,10 @@ class _Statements:
         for act in nm.acts:
             self.action(act)
         for g in nm.constraints:
-            self.out.append(AlwaysStmt(self.formula(g), self.pos()))
+            self.out.append(Always(self.formula(g), self.pos()))
         init = self.initially()
         if init:
-            body = init[0] if len(init) == 1 else AndFormula(tuple(init))
+            body = init[0] if len(init) == 1 else And(tuple(init))
             self.out.append(Initially(body, self.pos()))
         self.out.append(Goal(self.formula(nm.goal), self.pos()))
         return tuple(self.out)
@@ -428,7 +410,7 @@ class _Statements:
         for key in self.nm.state_keys:
             v = self.nm.init[key]
             if key in self.ctx.domains:
-                parts.append(CompareFormula("=", self.term(key), value_term(v)))
+                parts.append(Compare("=", self.term(key), value_term(v)))
             elif v:
-                parts.append(AtomFormula(App(self.ctx.fname(key))))
+                parts.append(Atom(App(self.ctx.fname(key))))
         return parts

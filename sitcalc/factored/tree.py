@@ -84,15 +84,32 @@ def _contract(sets: dict[int, set[int]], adj: dict[int, set[int]]) -> None:
             break
 
 
+def _tree_decomposition(graph: Any, heuristic: str) -> tuple[dict[int, set[int]],
+                                                             dict[int, set[int]]]:
+    """networkx's tree decomposition of `graph`: bag i's nodes and bag i's neighbours."""
+    try:
+        from networkx.algorithms.approximation import (
+            treewidth_min_degree,
+            treewidth_min_fill_in,
+        )
+    except ImportError:  # pragma: no cover - networkx is installed with the motion extra
+        raise SolveError("partitioning needs networkx (pip install networkx)") from None
+    func = treewidth_min_fill_in if heuristic == "min-fill" else treewidth_min_degree
+    _, decomposition = func(graph)
+    raw = list(decomposition.nodes())
+    pos = {b: i for i, b in enumerate(raw)}
+    adj: dict[int, set[int]] = {i: set() for i in range(len(raw))}
+    for u, v in decomposition.edges():
+        adj[pos[u]].add(pos[v])
+        adj[pos[v]].add(pos[u])
+    return {i: set(b) for i, b in enumerate(raw)}, adj
+
+
 def _bags(model: GroundModel, cliques: list[set[Key]], heuristic: str
           ) -> tuple[list[frozenset[Key]], list[tuple[int, int]]]:
     """The contracted bags of the decomposition and its tree edges."""
     try:
         import networkx as nx
-        from networkx.algorithms.approximation import (
-            treewidth_min_degree,
-            treewidth_min_fill_in,
-        )
     except ImportError:  # pragma: no cover - networkx is installed with the motion extra
         raise SolveError("partitioning needs networkx (pip install networkx)") from None
     index = {a: i for i, a in enumerate(model.atoms)}
@@ -103,15 +120,7 @@ def _bags(model: GroundModel, cliques: list[set[Key]], heuristic: str
         graph.add_edges_from(itertools.combinations(ids, 2))
     if graph.number_of_nodes() == 0:
         return [frozenset()], []
-    func = treewidth_min_fill_in if heuristic == "min-fill" else treewidth_min_degree
-    _, decomposition = func(graph)
-    raw = list(decomposition.nodes())
-    pos = {b: i for i, b in enumerate(raw)}
-    adj: dict[int, set[int]] = {i: set() for i in range(len(raw))}
-    for u, v in decomposition.edges():
-        adj[pos[u]].add(pos[v])
-        adj[pos[v]].add(pos[u])
-    sets = {i: set(b) for i, b in enumerate(raw)}
+    sets, adj = _tree_decomposition(graph, heuristic)
     _contract(sets, adj)
     keep = sorted(sets)
     renum = {old: new for new, old in enumerate(keep)}
