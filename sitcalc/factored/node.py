@@ -197,7 +197,8 @@ class NodeModel:
         return f"<factored node {self.n}>"
 
     def text(self) -> str:
-        """The sub-theory as `.sc` text (for messages and docs; never parsed back)."""
+        """The sub-theory as `.sc` text (for messages; the planner never parses it: the
+        tests check that it parses to `statements`)."""
         lines = [f"% factored sub-theory of node {self.n}"]
         for stmt in self.statements:
             lines.append(show_statement(stmt) + ".")
@@ -210,7 +211,6 @@ class NodeModel:
         except CpmpError as error:
             raise SolveError(f"internal error: the sub-theory of node {self.n} does not "
                              f"check: {error}\n{self.text()}") from None
-
 
 
 # --------------------------------------------------------------------------- building
