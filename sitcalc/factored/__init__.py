@@ -14,7 +14,9 @@ incomplete (depth bound, a cap on behaviours per node, one plan per signature): 
 finds no plan the result is NO_PLAN_WITHIN_HORIZON with the reason (or, with
 `fallback=True`, the monolithic solve's result, saying so in `stats.extra`). It is
 UNSOLVABLE only when the ground goal is false given the rigid facts and the fluents no
-action can change.
+action can change. A theory the search cannot take on at all (`Options.ground_limit`,
+`Options.valuation_limit`) is refused, not searched: without `fallback` that is a
+`FactoredRefusal` error (`cpmp solve --factored` exits 2), since no horizon would change it.
 """
 
 from __future__ import annotations

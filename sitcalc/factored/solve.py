@@ -7,7 +7,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from ..ast import Formula
-from ..errors import SolveError
+from ..errors import FactoredRefusal, SolveError
 from ..evaluate import execute, goal_holds
 from ..result import Result, Stats, Status
 from ..solver import goal_formula, with_threads
@@ -59,6 +59,15 @@ class _Run:
         if self.deadline is None:
             return None
         return max(self.deadline - time.perf_counter(), 0.001)
+
+    def refuse(self, give_up: GiveUp) -> Result:
+        """A theory the search cannot take on: with `fallback` the monolithic solve, else a
+        `FactoredRefusal` (no horizon or depth would change it)."""
+        if self.fallback:
+            return self.no_plan(f"not factored: {give_up}")
+        raise FactoredRefusal(f"the factored search cannot take this theory on: {give_up}. "
+                              "No horizon or depth changes that: solve it without --factored "
+                              "(the monolithic planner)")
 
     def no_plan(self, reason: str, status: Status = Status.NO_PLAN_WITHIN_HORIZON) -> Result:
         if self.fallback and status is not Status.TIMEOUT:
@@ -116,7 +125,7 @@ class _Run:
             return self.no_plan(f"time-out after {self.timeout:g} s in {where}", Status.TIMEOUT)
         except GiveUp as give_up:
             self.extra.update(node_seconds=self.node_seconds, behaviours=self.behaviours)
-            return self.no_plan(f"not factored: {give_up}")
+            return self.refuse(give_up)
         self.rules += result.stats.ground_rules
         self.atoms += result.stats.atoms
         self.extra.update(node_seconds=self.node_seconds, behaviours=self.behaviours,
@@ -167,7 +176,7 @@ def solve_factored(theory: Theory, goal: Formula | str | None = None, depth: int
     try:
         model = ground_model(theory, formula, options)
     except GiveUp as give_up:
-        return run.no_plan(f"not factored: {give_up}")
+        return run.refuse(give_up)
     if any(g == FALSE for g in model.goal):
         run.extra["static_goal"] = True
         return Result(Status.UNSOLVABLE, None, (), run.stats(None),
