@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from .ast import (
     S0,
+    ActionDecl,
     Always,
     And,
     App,
@@ -18,10 +19,14 @@ from .ast import (
     Do,
     Effect,
     EffectAxiom,
+    Fact,
+    FluentDecl,
     Formula,
     Goal,
     Iff,
     Implies,
+    Include,
+    Initially,
     Int,
     Member,
     Not,
@@ -29,7 +34,9 @@ from .ast import (
     PossAxiom,
     Quant,
     RangeLit,
+    RigidDecl,
     SetLit,
+    SortDecl,
     SortName,
     SortRef,
     SSAxiom,
@@ -38,8 +45,8 @@ from .ast import (
     Var,
 )
 
-__all__ = ["SortNames", "show_effect", "show_formula", "show_sort", "show_statement",
-           "show_term"]
+__all__ = ["SortNames", "show_effect", "show_formula", "show_grouped", "show_sort",
+           "show_statement", "show_term"]
 
 
 
@@ -124,6 +131,21 @@ def show_formula(phi: Formula, prec: int = 0, sorts: SortNames | None = None) ->
     return f"({text})" if mine < prec else text
 
 
+def show_grouped(phi: Formula) -> str:
+    """A quantifier-free formula with every conjunction, disjunction and negated formula in
+    parentheses (`(a & ~(b) & (c | d = 2))`): the text of ground formulas in the factored
+    planner's partition and messages, whose reader need not know the precedences."""
+    if isinstance(phi, Not):
+        return f"~({show_grouped(phi.body)})"
+    if isinstance(phi, And | Or):
+        sep = " & " if isinstance(phi, And) else " | "
+        return "(" + sep.join(show_grouped(p) for p in phi.parts) + ")"
+    if isinstance(phi, Implies | Iff):
+        sep = " -> " if isinstance(phi, Implies) else " <-> "
+        return f"({show_grouped(phi.left)}{sep}{show_grouped(phi.right)})"
+    return show_formula(phi)
+
+
 def show_effect(effect: Effect) -> str:
     text = show_term(effect.fluent)
     if effect.value is not None:
@@ -153,4 +175,28 @@ def show_statement(stmt: object, sorts: SortNames | None = None) -> str:
         return f"always {show(stmt.formula)}"
     if isinstance(stmt, Goal):
         return f"goal {show(stmt.formula)}"
+    return _show_declaration(stmt, sorts)
+
+
+def _show_declaration(stmt: object, sorts: SortNames | None) -> str:
+    """Declarations, facts, `initially` and `include`, as written (no period)."""
+
+    def args(refs: tuple[SortRef, ...]) -> str:
+        return "(" + ", ".join(show_sort(r) for r in refs) + ")" if refs else ""
+
+    if isinstance(stmt, SortDecl):
+        return f"sort {stmt.name} = {show_sort(stmt.expr)}"
+    if isinstance(stmt, FluentDecl):
+        word = "shared" if stmt.shared else "fluent"
+        value = f" : {show_sort(stmt.value)}" if stmt.value is not None else ""
+        return f"{word} {stmt.name}{args(stmt.args)}{value}"
+    if isinstance(stmt, RigidDecl | ActionDecl):
+        word = "rigid" if isinstance(stmt, RigidDecl) else "action"
+        return f"{word} {stmt.name}{args(stmt.args)}"
+    if isinstance(stmt, Fact):
+        return show_formula(stmt.formula, 0, sorts)
+    if isinstance(stmt, Initially):
+        return f"initially {show_formula(stmt.formula, 0, sorts)}"
+    if isinstance(stmt, Include):
+        return f'include "{stmt.path}"'
     return type(stmt).__name__
