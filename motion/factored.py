@@ -285,7 +285,7 @@ def guarded_precondition(problem: CpmpProblem, guard: MotionGuard) -> str:
     texts: list[str] = []
     for alt in guard.alternatives:
         known = dict(alt.context or alt.values)
-        pre = F.TRUE
+        pre: F.GF = F.TRUE
         if axiom is not None:
             gr = F.Grounder(theory, known)
             env: dict[str, Any] = {}
