@@ -24,8 +24,10 @@ from typing import Any
 
 from sitcalc import progress
 from sitcalc.cli import HELP_FORMAT, examples, expect_file
-from sitcalc.errors import CpmpError, MotionError, WorldError
+from sitcalc.errors import CpmpError
 from sitcalc.sweep import add_ray_options, connected_cpus
+
+from .errors import MotionError, WorldError
 
 BACKENDS = ("fast", "pybullet", "fcl")
 

@@ -37,8 +37,9 @@ from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
-from sitcalc.errors import MotionError
 from sitcalc.frozen import frozen
+
+from .errors import MotionError
 
 if TYPE_CHECKING:
     from .world import World

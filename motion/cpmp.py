@@ -60,7 +60,7 @@ from sitcalc.ast import (
     SymbolKind,
     Var,
 )
-from sitcalc.errors import CpmpError, MotionError, SolveError, WorldError
+from sitcalc.errors import CpmpError, SolveError
 from sitcalc.frozen import frozen
 from sitcalc.program import PARTS, Program
 from sitcalc.resources import encoding_parts
@@ -68,6 +68,7 @@ from sitcalc.result import Result, Status
 from sitcalc.theory import Theory
 
 from .abstraction import Abstraction, abstract, simulation_reduce
+from .errors import MotionError, WorldError
 
 if TYPE_CHECKING:
     from .cache import CacheInfo

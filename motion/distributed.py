@@ -38,11 +38,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from sitcalc.errors import CpmpError, MotionError
+from sitcalc.errors import CpmpError
 from sitcalc.frozen import frozen
 from sitcalc.sweep import cluster_cpus, connect
 
 from . import roadmap as R
+from .errors import MotionError
 
 if TYPE_CHECKING:
     from .collision import CollisionChecker

@@ -25,9 +25,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from sitcalc.errors import MotionError
 from sitcalc.frozen import frozen
 
+from .errors import MotionError
 from .extract import Extraction, ExtractionMap, LabeledGraph, components
 
 

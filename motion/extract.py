@@ -35,9 +35,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sitcalc.errors import MotionError
 from sitcalc.frozen import frozen
 from sitcalc.program import Program
+
+from .errors import MotionError
 
 _CONSTANT = re.compile(r"[a-z][A-Za-z0-9_]*\Z")
 

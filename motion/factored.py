@@ -389,9 +389,8 @@ def partition_hook(theory: Theory, world_path: str | Path, *, vertices: int | No
                    backend: str = "fast") -> tuple[frozenset[GroundAtom], ...]:
     """The extra cliques `cpmp partition THEORY.sc WORLD.toml` adds (`world_cliques` of the
     world's roadmap, built or read from the cache)."""
-    from sitcalc.errors import WorldError
-
     from .cpmp import make_problem
+    from .errors import WorldError
     from .world import load_world
 
     if not Path(world_path).is_file():
@@ -406,9 +405,8 @@ def partition_world(theory: Theory, world_path: str | Path, *, heuristic: str = 
     """PartitionKBtoTree of BAT' (the theory with its motion guards) plus the world's
     cliques: the partition FactoredPlan with this world uses (`sitcalc.factored.Partition`).
     On the glasshouse, door d2 (which no transition needs) leaves the root."""
-    from sitcalc.errors import WorldError
-
     from .cpmp import make_problem
+    from .errors import WorldError
     from .world import load_world
 
     if not Path(world_path).is_file():

@@ -14,9 +14,8 @@ from collections.abc import Iterable, Sequence
 import fcl
 import numpy as np
 
-from sitcalc.errors import MotionError
-
 from .collision import CheckerBase, ContactArrays
+from .errors import MotionError
 from .geometry import LabelFunctions
 from .robot import (
     Geom,

@@ -26,9 +26,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sitcalc.errors import MotionError
-
 from .collision import CheckerBase, ContactArrays
+from .errors import MotionError
 from .robot import Kinematics, arm_segments, rpy_matrix
 from .world import World
 

@@ -32,10 +32,10 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from sitcalc.errors import MotionError
 from sitcalc.frozen import frozen
 
 from .collision import interpolate, make_checker
+from .errors import MotionError
 from .trajectory import Trajectory, Waypoint
 
 if TYPE_CHECKING:

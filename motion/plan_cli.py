@@ -42,9 +42,11 @@ from sitcalc.cli import (
     solver_models,
     write_plan_files,
 )
-from sitcalc.errors import CpmpError, WorldError
+from sitcalc.errors import CpmpError
 from sitcalc.result import Status
 from sitcalc.sweep import add_ray_options
+
+from .errors import WorldError
 
 BACKENDS = ("fast", "pybullet", "fcl")
 

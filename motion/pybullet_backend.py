@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from sitcalc.errors import MotionError
-
 from .collision import CheckerBase, ContactArrays
+from .errors import MotionError
 from .fcl_backend import self_collision_pairs
 from .geometry import LabelFunctions
 from .quiet import import_pybullet, silenced

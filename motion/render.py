@@ -60,10 +60,11 @@ from typing import Any
 
 import numpy as np
 
-from sitcalc.errors import CpmpError, MotionError
+from sitcalc.errors import CpmpError
 from sitcalc.frozen import frozen
 from sitcalc.theory import Theory
 
+from .errors import MotionError
 from .geometry import LabelFunctions
 from .quiet import import_pybullet, silenced
 from .robot import Kinematics, matrix_quaternion, robot_urdf_path, rpy_matrix

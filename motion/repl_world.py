@@ -10,11 +10,11 @@ from pathlib import Path
 from typing import Any
 
 from sitcalc.ast import Formula
-from sitcalc.errors import WorldError
 from sitcalc.result import Result
 from sitcalc.theory import Theory
 
 from .cpmp import CpmpProblem, CpmpResult, Diagnostics, diagnose, make_problem, plan
+from .errors import WorldError
 
 
 class MotionWorld:

@@ -52,9 +52,9 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
-from sitcalc.errors import MotionError
 from sitcalc.frozen import frozen
 
+from .errors import MotionError
 from .extract import LabeledGraph
 from .progress import Progress
 

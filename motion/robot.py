@@ -28,9 +28,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sitcalc.errors import MotionError
 from sitcalc.frozen import frozen
 from sitcalc.resources import cache_root
+
+from .errors import MotionError
 
 if TYPE_CHECKING:
     from .world import GeneratedArm, Robot

@@ -30,9 +30,8 @@ from __future__ import annotations
 import fcl
 import numpy as np
 
-from sitcalc.errors import MotionError
-
 from .collision import CheckerBase, ContactArrays
+from .errors import MotionError
 from .fcl_backend import _tf, geom_geometries, scene_solids, self_collision_pairs
 from .geometry import LabelFunctions
 from .robot import Kinematics, rpy_matrix, transform

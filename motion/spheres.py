@@ -46,10 +46,10 @@ from typing import Any
 
 import numpy as np
 
-from sitcalc.errors import MotionError
 from sitcalc.frozen import frozen
 from sitcalc.resources import cache_root
 
+from .errors import MotionError
 from .robot import Geom, RobotModel, transform
 
 FORMAT = 1

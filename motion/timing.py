@@ -28,8 +28,9 @@ from collections.abc import Sequence
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
-from sitcalc.errors import MotionError
 from sitcalc.frozen import frozen
+
+from .errors import MotionError
 
 if TYPE_CHECKING:
     import numpy as np

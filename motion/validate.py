@@ -33,7 +33,7 @@ world's (`motion.timing.limits_of`), no segment is faster than the world's limit
 every sample lies on its segment, within the velocity and acceleration limits, with
 velocities that integrate to its positions, and every waypoint is a sample at rest.
 
-A failure raises `sitcalc.errors.ValidationError` naming the plan step, the action, the
+A failure raises `motion.errors.ValidationError` naming the plan step, the action, the
 waypoint index and what went wrong; success returns a `ValidationReport`.
 """
 
@@ -44,12 +44,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from sitcalc.errors import CpmpError, MotionError, ValidationError
+from sitcalc.errors import CpmpError
 from sitcalc.evaluate import State, atom_str, execute, ground_atoms, holds
 from sitcalc.frozen import frozen
 from sitcalc.theory import Theory
 
 from .collision import interpolate, make_checker
+from .errors import MotionError, ValidationError
 from .geometry import LabelFunctions
 from .roadmap import start_configuration
 from .timing import Limits, Sample, minimum_duration

@@ -1,6 +1,6 @@
 """World descriptions: `world.toml` loaded into frozen dataclasses (schema in docs/world.md).
 
-`load_world(path) -> World` validates every key; an error raises `sitcalc.errors.WorldError`
+`load_world(path) -> World` validates every key; an error raises `motion.errors.WorldError`
 with the position (file, line, column) of the offending key, or of its table header when a
 key is missing. `tomllib` gives no positions, so this module scans the text for table headers
 and keys itself (`_scan_positions`).
@@ -24,8 +24,10 @@ from pathlib import Path
 from typing import Any
 
 from sitcalc.ast import Pos
-from sitcalc.errors import CpmpError, MotionError, WorldError, decode_utf8
+from sitcalc.errors import CpmpError, decode_utf8
 from sitcalc.frozen import frozen
+
+from .errors import MotionError, WorldError
 
 SCHEMA_VERSION = 1
 PLANNERS = ("prm", "prmstar", "lazyprm")

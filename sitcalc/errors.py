@@ -1,4 +1,6 @@
-"""The one exceptions module of CPMP: every error a user can cause is a `CpmpError`.
+"""The exceptions module of sitcalc: every error a user can cause is a `CpmpError` (the motion
+layer's own, `WorldError`, `MotionError` and `ValidationError`, live in `motion/errors.py` and
+subclass these).
 
 Errors about a theory carry a position and render as
 
@@ -154,18 +156,6 @@ class SolveError(CpmpError):
 class FactoredRefusal(SolveError):
     """The factored search refuses a theory it cannot decompose (too many ground atoms,
     too many valuations of a node's shared fluents): not a search result, an error."""
-
-
-class WorldError(SourceError):
-    """A world description is invalid (names the key and the line)."""
-
-
-class MotionError(CpmpError):
-    """The motion layer failed (robot model, collision backend, roadmap cache)."""
-
-
-class ValidationError(CpmpError):
-    """A trajectory failed validation by replay (names the step and the waypoint)."""
 
 
 def check_readable(path: str | os.PathLike[str], what: str = "theory file") -> None:

@@ -13,7 +13,7 @@ from typing import Any
 import pytest
 
 import sitcalc
-from sitcalc.errors import WorldError
+from motion.errors import WorldError
 from sitcalc.result import Status
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -172,8 +172,8 @@ PHONE = Path(__file__).resolve().parent.parent / "examples" / "phone" / "world.t
 
 
 def world_error(text: str, tmp_path: Path) -> SourceError:
+    from motion.errors import WorldError
     from motion.world import load_world
-    from sitcalc.errors import WorldError
 
     path = tmp_path / "world.toml"
     path.write_bytes(text.encode("utf-8", "surrogateescape"))

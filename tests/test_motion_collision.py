@@ -18,9 +18,9 @@ from motion.collision import (
     interpolate,
     make_checker,
 )
+from motion.errors import MotionError
 from motion.robot import Kinematics, arm_segments
 from motion.world import World, load_world
-from sitcalc.errors import MotionError
 
 ROOT = Path(__file__).resolve().parent.parent
 PHONE = ROOT / "examples" / "phone"

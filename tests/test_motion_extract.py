@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from motion import efspace
+from motion.errors import MotionError
 from motion.extract import LabeledGraph, asp_atom, components, extract
-from sitcalc.errors import MotionError
 from sitcalc.program import Program
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -17,9 +17,9 @@ import pytest
 
 from motion import roadmap as rm
 from motion.collision import CheckerBase, ContactArrays
+from motion.errors import MotionError
 from motion.roadmap import Settings, build_roadmap, check_edges
 from motion.world import RoadmapSettings
-from sitcalc.errors import MotionError
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -11,6 +11,7 @@ from PIL import Image
 
 import sitcalc
 from motion import render
+from motion.errors import MotionError
 from motion.render import (
     END_HOLD,
     HOLD,
@@ -25,7 +26,6 @@ from motion.render import (
 )
 from motion.trajectory import Trajectory, Waypoint
 from motion.world import World, load_world
-from sitcalc.errors import MotionError
 from tests.test_validate import AT_B1, AT_B3, START, THEORY, WORLD
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from motion.collision import make_checker
+from motion.errors import MotionError
 from motion.robot import Kinematics
 from motion.spheres import FitSettings, convex_solids, covers, fit_robot, load_or_fit
 from motion.world import World, load_world
-from sitcalc.errors import MotionError
 
 pytestmark = pytest.mark.usefixtures("cache_dir")
 

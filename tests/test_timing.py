@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from motion.errors import WorldError
 from motion.timing import (
     DEFAULT_ACCELERATION,
     DEFAULT_VELOCITY,
@@ -23,7 +24,7 @@ from motion.timing import (
 )
 from motion.trajectory import Trajectory, Waypoint, read_trajectory, write_trajectory
 from motion.world import load_world
-from sitcalc.errors import CpmpError, WorldError
+from sitcalc.errors import CpmpError
 
 ROOT = Path(__file__).resolve().parent.parent
 PHONE_WORLD = ROOT / "examples" / "phone" / "world.toml"

@@ -15,10 +15,10 @@ from pathlib import Path
 import pytest
 
 import sitcalc
+from motion.errors import ValidationError
 from motion.trajectory import Trajectory, Waypoint
 from motion.validate import ValidationReport, validate
 from motion.world import World, load_world
-from sitcalc.errors import ValidationError
 
 WORLD = """
 name = "validate_test"

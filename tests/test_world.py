@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
+from motion.errors import WorldError
 from motion.world import World, load_world
-from sitcalc.errors import WorldError
 
 ROOT = Path(__file__).resolve().parent.parent
 PHONE = ROOT / "examples" / "phone"
@@ -375,3 +375,19 @@ def test_present_while_syntax_error(tmp_path: Path) -> None:
     assert "'present_while' is not a formula" in err.message
     assert err.pos is not None and err.pos.line == len(text.splitlines())
     assert err.pos.column == len('present_while = "~door_open(d1) &') + 1
+
+
+def test_motion_errors_are_cpmp_errors_that_callers_catching_cpmp_error_still_catch(
+    tmp_path: Path,
+) -> None:
+    """motion/errors.py's classes subclass sitcalc's: `except CpmpError` (the CLI, the REPL)
+    and `except SourceError` catch a bad world, with its position."""
+    from motion.errors import MotionError, ValidationError
+    from sitcalc.errors import CpmpError, SourceError
+
+    assert issubclass(MotionError, CpmpError) and issubclass(ValidationError, CpmpError)
+    path = write(tmp_path, MINIMAL.replace("joints = 3", "joints = -3"))
+    with pytest.raises(CpmpError) as info:
+        load_world(path)
+    assert isinstance(info.value, WorldError) and isinstance(info.value, SourceError)
+    assert info.value.pos is not None and info.value.pos.line == 2
