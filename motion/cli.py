@@ -26,6 +26,7 @@ from sitcalc import progress
 from sitcalc.cli import HELP_FORMAT, examples, expect_file
 from sitcalc.errors import CpmpError
 from sitcalc.sweep import add_ray_options, connected_cpus
+from sitcalc.timers import timing
 
 from .errors import MotionError, WorldError
 
@@ -201,12 +202,11 @@ def run_roadmap(args: argparse.Namespace) -> int:
     cell = args.efspace if args.efspace is not None else world.roadmap.efspace
     if cell is not None:
         _note(f"projecting to EF-Space (cell {cell:g} m)")
-        t0 = time.perf_counter()
-        ef = project(graph, hand_positions(world, roadmap.vertices), cell)
-        ef_extraction = extract(ef.graph, obstacles, world.label_atoms)
-        if ef_extraction.facts() != extraction.facts():  # pragma: no cover - a bug
-            raise MotionError("internal error: EF-Space changed the extracted facts")
-        seconds["efspace"] = time.perf_counter() - t0
+        with timing("efspace", seconds):
+            ef = project(graph, hand_positions(world, roadmap.vertices), cell)
+            ef_extraction = extract(ef.graph, obstacles, world.label_atoms)
+            if ef_extraction.facts() != extraction.facts():  # pragma: no cover - a bug
+                raise MotionError("internal error: EF-Space changed the extracted facts")
         ef_data = {
             **ef.stats.to_json(),
             "regions_before": extraction.stats.regions,
@@ -215,10 +215,9 @@ def run_roadmap(args: argparse.Namespace) -> int:
             "transition_edges_after": ef_extraction.stats.transition_edges,
         }
 
-    t0 = time.perf_counter()
-    program = extraction.add_to(Program())
-    facts_text = program.part_text("base")
-    seconds["emit"] = time.perf_counter() - t0
+    with timing("emit", seconds):
+        program = extraction.add_to(Program())
+        facts_text = program.part_text("base")
     if args.facts:
         try:
             Path(args.facts).parent.mkdir(parents=True, exist_ok=True)

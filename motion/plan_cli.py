@@ -45,6 +45,7 @@ from sitcalc.cli import (
 from sitcalc.errors import CpmpError
 from sitcalc.result import Status
 from sitcalc.sweep import add_ray_options
+from sitcalc.timers import timing
 
 from .errors import WorldError
 
@@ -188,9 +189,8 @@ def run_plan(args: argparse.Namespace) -> int:
     stats = problem.roadmap_stats()
     _note(f"roadmap: {stats['vertices']} vertices, {stats['regions']} regions, "
           f"{stats['transitions']} transitions (cache {stats['cache']}); solving")
-    t0 = time.perf_counter()
-    diagnostics = diagnose(problem)
-    seconds["diagnose"] = time.perf_counter() - t0
+    with timing("diagnose", seconds):
+        diagnostics = diagnose(problem)
     if diagnostics.invalidated and not args.json:
         names = ", ".join(a.action for a in diagnostics.invalidated)
         sys.stderr.write(f"cpmp plan: note: no transition of the roadmap can realize {names}\n")
@@ -224,19 +224,16 @@ def run_plan(args: argparse.Namespace) -> int:
     traj = None
     if result.status is Status.PLAN_FOUND:
         _note("decoding the plan into a trajectory")
-        t0 = time.perf_counter()
-        traj, lp_stats = local_plan(problem, result, smooth=not args.no_smooth,
-                                    theory_path=args.theory, world_path=args.world)
-        seconds["decode"] = time.perf_counter() - t0
+        with timing("decode", seconds):
+            traj, lp_stats = local_plan(problem, result, smooth=not args.no_smooth,
+                                        theory_path=args.theory, world_path=args.world)
         extra["localplan"] = lp_stats.to_json()
         _note("timing the trajectory under the robot's limits")
-        t0 = time.perf_counter()
-        traj = time_parameterize(traj, limits_of(problem.world), rate=args.rate)
-        seconds["timing"] = time.perf_counter() - t0
+        with timing("timing", seconds):
+            traj = time_parameterize(traj, limits_of(problem.world), rate=args.rate)
         _note("validating the trajectory by replay")
-        t0 = time.perf_counter()
-        report = validate(traj, problem.theory, problem.world)  # raises ValidationError
-        seconds["validate"] = time.perf_counter() - t0
+        with timing("validate", seconds):
+            report = validate(traj, problem.theory, problem.world)  # raises ValidationError
         validation = {"validated": True, "states": report.states,
                       "label_changes": report.label_changes,
                       "resolution": report.resolution, "backend": report.backend,
@@ -254,9 +251,8 @@ def run_plan(args: argparse.Namespace) -> int:
         if args.render:
             _note(f"rendering {args.render}")
             _parent(args.render)
-            t0 = time.perf_counter()
-            render_gif(traj, problem.world, args.render, theory=problem.theory)
-            seconds["render"] = time.perf_counter() - t0
+            with timing("render", seconds):
+                render_gif(traj, problem.world, args.render, theory=problem.theory)
             extra["render"] = args.render
         if args.gui:
             show_gui(traj, problem.world, theory=problem.theory)

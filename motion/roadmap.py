@@ -42,7 +42,6 @@ import gc
 import itertools
 import multiprocessing
 import os
-import time
 import traceback
 from collections import deque
 from collections.abc import Callable, Iterator
@@ -53,6 +52,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 
 from sitcalc.frozen import frozen
+from sitcalc.timers import timing
 
 from .errors import MotionError
 from .extract import LabeledGraph
@@ -375,45 +375,41 @@ def build_roadmap(
         def inline(a: np.ndarray, b: np.ndarray) -> bool:
             return not checker.edge_contacts(a, b, settings.resolution).static
 
-    t0 = time.perf_counter()
-    vertices, edges = _grow(dof, lower, upper, settings, source, inline, progress)
-    seconds["sample"] = time.perf_counter() - t0
+    with timing("sample", seconds):
+        vertices, edges = _grow(dof, lower, upper, settings, source, inline, progress)
     attempted = len(edges)
 
-    t0 = time.perf_counter()
-    static, vlab, vmov = _columns(checker, vertices, shards)
-    samples, rejected_samples = source.drawn, source.rejected
-    if lazy:
-        samples = len(vertices)
-        rejected_samples = int(np.count_nonzero(static))
-        keep = ~static
-        index = np.full(len(vertices), -1, dtype=np.int64)
-        index[keep] = np.arange(int(np.count_nonzero(keep)))
-        edges = index[edges]
-        edges = edges[(edges >= 0).all(axis=1)] if len(edges) else edges
-        vertices, vlab, vmov = vertices[keep], vlab[keep], vmov[keep]
-    elif static.any():  # pragma: no cover - the sampler only serves valid states
-        raise MotionError("internal error: a roadmap vertex is in collision")
-    seconds["label"] = time.perf_counter() - t0
+    with timing("label", seconds):
+        static, vlab, vmov = _columns(checker, vertices, shards)
+        samples, rejected_samples = source.drawn, source.rejected
+        if lazy:
+            samples = len(vertices)
+            rejected_samples = int(np.count_nonzero(static))
+            keep = ~static
+            index = np.full(len(vertices), -1, dtype=np.int64)
+            index[keep] = np.arange(int(np.count_nonzero(keep)))
+            edges = index[edges]
+            edges = edges[(edges >= 0).all(axis=1)] if len(edges) else edges
+            vertices, vlab, vmov = vertices[keep], vlab[keep], vmov[keep]
+        elif static.any():  # pragma: no cover - the sampler only serves valid states
+            raise MotionError("internal error: a roadmap vertex is in collision")
 
-    t0 = time.perf_counter()
-    estatic, emov, echanges, states = check_edges(
-        checker, vertices, edges, vlab, vmov, settings.resolution, progress, workers, shards
-    )
-    keep_edges = ~estatic
-    rejected_edges = int(np.count_nonzero(estatic))
-    edges, emov, echanges = edges[keep_edges], emov[keep_edges], echanges[keep_edges]
-    seconds["edges"] = time.perf_counter() - t0
+    with timing("edges", seconds):
+        estatic, emov, echanges, states = check_edges(
+            checker, vertices, edges, vlab, vmov, settings.resolution, progress, workers, shards
+        )
+        keep_edges = ~estatic
+        rejected_edges = int(np.count_nonzero(estatic))
+        edges, emov, echanges = edges[keep_edges], emov[keep_edges], echanges[keep_edges]
 
     split_edges = split_vertices = 0
     if settings.split if split is None else split:
-        t0 = time.perf_counter()
-        before = len(vertices)
-        vertices, vlab, vmov, edges, emov, echanges, split_edges = split_label_edges(
-            checker, vertices, vlab, vmov, edges, emov, echanges, settings.resolution
-        )
-        split_vertices = len(vertices) - before
-        seconds["split"] = time.perf_counter() - t0
+        with timing("split", seconds):
+            before = len(vertices)
+            vertices, vlab, vmov, edges, emov, echanges, split_edges = split_label_edges(
+                checker, vertices, vlab, vmov, edges, emov, echanges, settings.resolution
+            )
+            split_vertices = len(vertices) - before
     stats = BuildStats(
         planner=settings.planner,
         backend=backend,
