@@ -37,8 +37,9 @@ from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
-from sitcalc.errors import MotionError
 from sitcalc.frozen import frozen
+
+from .errors import MotionError
 
 if TYPE_CHECKING:
     from .world import World
@@ -121,7 +122,8 @@ class CollisionChecker(Protocol):
     def contact_arrays(self, qs: np.ndarray) -> ContactArrays: ...
 
     def edge_contacts(
-        self, q1: Sequence[float], q2: Sequence[float], resolution: float
+        self, q1: Sequence[float] | np.ndarray, q2: Sequence[float] | np.ndarray,
+        resolution: float
     ) -> EdgeContact: ...
 
     def segment_clear(
@@ -166,7 +168,8 @@ def make_checker(world: World, backend: str = "fast", margin: float = 0.0) -> Co
 # --------------------------------------------------------------------------- shared helpers
 
 
-def interpolate(q1: Sequence[float], q2: Sequence[float], resolution: float) -> np.ndarray:
+def interpolate(q1: Sequence[float] | np.ndarray, q2: Sequence[float] | np.ndarray,
+                resolution: float) -> np.ndarray:
     """The states checked along the segment q1 -> q2: `n + 1` evenly spaced states, end points
     included, with `n = max(1, ceil(max_j |q2_j - q1_j| / resolution))`, so that no joint moves
     more than `resolution` between two consecutive states."""
@@ -240,7 +243,8 @@ class CheckerBase:
         return self.contact_arrays(self._as_batch(qs)).contacts()
 
     def edge_contacts(
-        self, q1: Sequence[float], q2: Sequence[float], resolution: float
+        self, q1: Sequence[float] | np.ndarray, q2: Sequence[float] | np.ndarray,
+        resolution: float
     ) -> EdgeContact:
         states = interpolate(q1, q2, resolution)
         arrays = self.contact_arrays(self._as_batch(states))

@@ -60,6 +60,7 @@ from .cpmp import (
     motion_program,
     shared_effects,
 )
+from .extract import Region
 
 __all__ = [
     "Alternative",
@@ -175,28 +176,8 @@ def motion_guards(problem: CpmpProblem) -> tuple[MotionGuard, ...]:
             still = [(atoms[a], True) for a in sorted(may_on) if a in atoms]
             still += [(atoms[a], False) for a in sorted(may_off) if a in atoms]
             alternatives.append(Alternative(tuple(still), (), NO_MOTION))
-        seen: set[tuple[Any, ...]] = set()
-        for x in problem.extraction.transitions:
-            if not (x.on <= may_on and x.off <= may_off):
-                continue
-            source = regions[x.source]
-            if not source.label <= set(atoms):  # an unshared label is never usable
-                continue
-            # the whole source label, except the atoms an at-most-one invariant makes false
-            # already (another atom of their group is true in the label): the guard keeps
-            # its meaning in every reachable state, and the interaction graph does not join
-            # every guarded action to every shared atom (in the generated k-room worlds,
-            # `at(r1) ... at(rk)`, that made the width k)
-            context = tuple((atoms[a], a in source.label) for a in sorted(atoms))
-            implied = _implied_false({atoms[a] for a in source.label if a in atoms}, groups)
-            values = tuple((atom, v) for atom, v in context if v or atom not in implied)
-            clear = tuple(sorted(o for o in set(source.blocked) | set(x.needs_clear)
-                                 if o in obstacles))
-            if (values, clear) in seen:
-                continue
-            seen.add((values, clear))
-            label = "{" + ", ".join(sorted(atom_str(atoms[a]) for a in source.label)) + "}"
-            alternatives.append(Alternative(values, clear, label, context))
+        alternatives += _motion_alternatives(problem, may_on, may_off, atoms, regions,
+                                             obstacles, groups)
         texts = [_conj(_values_text(alt.values)
                        + [f"~({obstacles[o]})" for o in alt.clear]) for alt in alternatives]
         body = " | ".join(f"({t})" for t in texts) or "false"
@@ -204,6 +185,45 @@ def motion_guards(problem: CpmpProblem) -> tuple[MotionGuard, ...]:
         guards.append(MotionGuard(action, args_of.get(action, ()), tuple(alternatives), body,
                                   invalidated))
     return tuple(guards)
+
+
+def _motion_alternatives(
+    problem: CpmpProblem,
+    may_on: frozenset[str],
+    may_off: frozenset[str],
+    atoms: Mapping[str, GroundAtom],
+    regions: Mapping[str, Region],
+    obstacles: Mapping[str, str],
+    groups: tuple[frozenset[GroundAtom], ...],
+) -> list[Alternative]:
+    """One alternative per distinct (source label, obstacles to clear) of the transitions
+    that switch on and off only atoms in `may_on` and `may_off`."""
+    from sitcalc.evaluate import atom_str
+
+    alternatives: list[Alternative] = []
+    seen: set[tuple[Any, ...]] = set()
+    for x in problem.extraction.transitions:
+        if not (x.on <= may_on and x.off <= may_off):
+            continue
+        source = regions[x.source]
+        if not source.label <= set(atoms):  # an unshared label is never usable
+            continue
+        # the whole source label, except the atoms an at-most-one invariant makes false
+        # already (another atom of their group is true in the label): the guard keeps
+        # its meaning in every reachable state, and the interaction graph does not join
+        # every guarded action to every shared atom (in the generated k-room worlds,
+        # `at(r1) ... at(rk)`, that made the width k)
+        context = tuple((atoms[a], a in source.label) for a in sorted(atoms))
+        implied = _implied_false({atoms[a] for a in source.label if a in atoms}, groups)
+        values = tuple((atom, v) for atom, v in context if v or atom not in implied)
+        clear = tuple(sorted(o for o in set(source.blocked) | set(x.needs_clear)
+                             if o in obstacles))
+        if (values, clear) in seen:
+            continue
+        seen.add((values, clear))
+        label = "{" + ", ".join(sorted(atom_str(atoms[a]) for a in source.label)) + "}"
+        alternatives.append(Alternative(values, clear, label, context))
+    return alternatives
 
 
 def _mutex(theory: Theory) -> tuple[frozenset[GroundAtom], ...]:
@@ -265,7 +285,7 @@ def guarded_precondition(problem: CpmpProblem, guard: MotionGuard) -> str:
     texts: list[str] = []
     for alt in guard.alternatives:
         known = dict(alt.context or alt.values)
-        pre = F.TRUE
+        pre: F.GF = F.TRUE
         if axiom is not None:
             gr = F.Grounder(theory, known)
             env: dict[str, Any] = {}
@@ -369,9 +389,8 @@ def partition_hook(theory: Theory, world_path: str | Path, *, vertices: int | No
                    backend: str = "fast") -> tuple[frozenset[GroundAtom], ...]:
     """The extra cliques `cpmp partition THEORY.sc WORLD.toml` adds (`world_cliques` of the
     world's roadmap, built or read from the cache)."""
-    from sitcalc.errors import WorldError
-
     from .cpmp import make_problem
+    from .errors import WorldError
     from .world import load_world
 
     if not Path(world_path).is_file():
@@ -386,9 +405,8 @@ def partition_world(theory: Theory, world_path: str | Path, *, heuristic: str = 
     """PartitionKBtoTree of BAT' (the theory with its motion guards) plus the world's
     cliques: the partition FactoredPlan with this world uses (`sitcalc.factored.Partition`).
     On the glasshouse, door d2 (which no transition needs) leaves the root."""
-    from sitcalc.errors import WorldError
-
     from .cpmp import make_problem
+    from .errors import WorldError
     from .world import load_world
 
     if not Path(world_path).is_file():
@@ -472,14 +490,14 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
             if not fallback:
                 raise
             tried.append(d)
-            logic = Result(Status.NO_PLAN_WITHIN_HORIZON, reason=refusal.message)
+            logic = Result(Status.NO_PLAN_WITHIN_HORIZON, reason=str(refusal))
             break
         tried.append(d)
         if logic.status in (Status.PLAN_FOUND, Status.TIMEOUT, Status.UNSOLVABLE):
             break
     seconds.append(("factored", time.perf_counter() - t0))
     start = problem.analysis.exact.start
-    info = {"motion_guards": len(guards),
+    info: dict[str, Any] = {"motion_guards": len(guards),
             "motion_invalidated": [g.action for g in guards if g.invalidated],
             "depths_tried": tried}
 

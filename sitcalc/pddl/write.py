@@ -8,6 +8,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Set as AbstractSet
 from dataclasses import field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -346,16 +347,7 @@ class _Writer:
         self._assign_names()
         task = self.task
         # resolve every sort before writing anything (declarations come first in the text)
-        action_sorts: dict[str, list[str]] = {}
-        for a in self.actions:
-            declared = []
-            for p, objs in a.params:
-                declared.append(self.sort_of(objs, f"{a.name}_{p}"))
-            action_sorts[a.name] = declared
-        read_preds = [p for p in task.predicates if p in self.read]
-        pred_sorts: dict[str, list[str]] = {}
-        for p in read_preds:
-            pred_sorts[p] = [self.position_sort(p, i) for i in range(task.predicates[p].arity)]
+        action_sorts, read_preds, pred_sorts = self._resolve_sorts()
         # quantifier and effect-variable sorts are declared while writing the axioms: write
         # them into a buffer first
         symmetry_decls = self._symmetry(pred_sorts) if self.want_symmetry else []
@@ -371,60 +363,35 @@ class _Writer:
         goal_lines = [f"goal {self.formula(c, {}, goal_taken)}."
                       for c in (conjuncts(self.goal) or [TRUE])]
 
-        out: list[str] = []
-        out.append(f"% Translated by cpmp from {Path(self.domain_file).name} "
-                   f"(domain {task.domain_name}) and {Path(self.problem_file).name} "
-                   f"(problem {task.problem_name}).")
-        out.append("% PDDL names of the actions and objects whose .sc name differs "
-                   "(for IPC plans):")
         names = NameMap(
             tuple((self.names.get("act", a.name, "a_"), a.name) for a in self.actions),
             tuple((self.obj(o), o) for o in task.objects if self.obj(o) != o),
         )
-        out.extend(names.header_lines())
-        for note in self.notes:
-            out.append(f"% {note}")
-        out.append("")
-        out.append("% ---- sorts (PDDL types, and the objects a parameter can take)")
-        for name, expr in self.sort_decls:
-            out.append(f"sort {name} = {expr}.")
-        out.append("")
+        out = self._header(names)
         static_read = [p for p in read_preds if p in self.static]
-        if static_read:
-            out.append("% ---- static predicates (no action changes them)")
-            for p in static_read:
-                out.append(self._decl("rigid", p, pred_sorts[p]))
-                facts = self._facts(p, pred_sorts[p])
-                for chunk in _chunks(facts, 6):
-                    out.append("  ".join(f"{x}." for x in chunk))
-            out.append("")
-        if symmetry_decls:
-            out.append("% ---- interchangeable objects (swapping two changes no static fact "
-                       "and not the goal)")
-            out.extend(symmetry_decls)
-            out.append("")
-        if relevance_decls:
-            out.append("% ---- the action instances that can help reach the goal: they add an "
-                       "atom the goal or the")
-            out.append("% precondition of such an instance reads (listed as useful_A, or the "
-                       "others as useless_A);")
-            out.append("% the others are left out, since no shortest plan has one")
-            out.extend(relevance_decls)
-            out.append("")
-        if reach_decls:
-            out.append("% ---- the instances of an action that relaxed reachability allows "
-                       "(and that can help reach")
-            out.append("% the goal), listed where the rules over its parameters' sorts would "
-                       "be larger than the list:")
-            out.append("% no other instance is possible in a reachable state")
-            out.extend(reach_decls)
-            out.append("")
+        static_lines: list[str] = []
+        for p in static_read:
+            static_lines.append(self._decl("rigid", p, pred_sorts[p]))
+            facts = self._facts(p, pred_sorts[p])
+            for chunk in _chunks(facts, 6):
+                static_lines.append("  ".join(f"{x}." for x in chunk))
+        _section(out, ["% ---- static predicates (no action changes them)"], static_lines)
+        _section(out, ["% ---- interchangeable objects (swapping two changes no static fact "
+                       "and not the goal)"], symmetry_decls)
+        _section(out, ["% ---- the action instances that can help reach the goal: they add an "
+                       "atom the goal or the",
+                       "% precondition of such an instance reads (listed as useful_A, or the "
+                       "others as useless_A);",
+                       "% the others are left out, since no shortest plan has one"],
+                 relevance_decls)
+        _section(out, ["% ---- the instances of an action that relaxed reachability allows "
+                       "(and that can help reach",
+                       "% the goal), listed where the rules over its parameters' sorts would "
+                       "be larger than the list:",
+                       "% no other instance is possible in a reachable state"], reach_decls)
         fluents = [p for p in read_preds if p not in self.static]
-        if fluents:
-            out.append("% ---- fluents")
-            for p in fluents:
-                out.append(self._decl("fluent", p, pred_sorts[p]))
-            out.append("")
+        _section(out, ["% ---- fluents"],
+                 [self._decl("fluent", p, pred_sorts[p]) for p in fluents])
         out.append("% ---- actions")
         for a in self.actions:
             out.append(self._decl("action", a.name, action_sorts[a.name], "act"))
@@ -436,17 +403,48 @@ class _Writer:
             if facts:
                 out.append("initially " + " & ".join(facts) + ".")
         out.append("")
-        inv_lines = self._invariant_lines()
-        if inv_lines:
-            out.append("% ---- state invariants: true in every reachable state (checked by "
-                       "induction over the")
-            out.append("% actions), so they change no plan; they let the solver refute short "
-                       "horizons early")
-            out.extend(inv_lines)
-            out.append("")
+        _section(out, ["% ---- state invariants: true in every reachable state (checked by "
+                       "induction over the",
+                       "% actions), so they change no plan; they let the solver refute short "
+                       "horizons early"], self._invariant_lines())
         out.append("% ---- goal")
         out.extend(goal_lines)
         return "\n".join(out) + "\n", names
+
+    def _resolve_sorts(self) -> tuple[dict[str, list[str]], list[str], dict[str, list[str]]]:
+        """The sorts of each action's parameters, the predicates read and the sorts of their
+        argument positions."""
+        task = self.task
+        action_sorts: dict[str, list[str]] = {}
+        for a in self.actions:
+            declared = []
+            for p, objs in a.params:
+                declared.append(self.sort_of(objs, f"{a.name}_{p}"))
+            action_sorts[a.name] = declared
+        read_preds = [p for p in task.predicates if p in self.read]
+        pred_sorts: dict[str, list[str]] = {}
+        for p in read_preds:
+            pred_sorts[p] = [self.position_sort(p, i) for i in range(task.predicates[p].arity)]
+        return action_sorts, read_preds, pred_sorts
+
+    def _header(self, names: NameMap) -> list[str]:
+        """The text's first lines: where it comes from, the name map, the notes, the sorts."""
+        task = self.task
+        out: list[str] = []
+        out.append(f"% Translated by cpmp from {Path(self.domain_file).name} "
+                   f"(domain {task.domain_name}) and {Path(self.problem_file).name} "
+                   f"(problem {task.problem_name}).")
+        out.append("% PDDL names of the actions and objects whose .sc name differs "
+                   "(for IPC plans):")
+        out.extend(names.header_lines())
+        for note in self.notes:
+            out.append(f"% {note}")
+        out.append("")
+        out.append("% ---- sorts (PDDL types, and the objects a parameter can take)")
+        for name, expr in self.sort_decls:
+            out.append(f"sort {name} = {expr}.")
+        out.append("")
+        return out
 
     # ----------------------------------------------------------------- symmetry
 
@@ -577,7 +575,7 @@ class _Writer:
             yield {a.params[j][0] for j in self._symmetry_params(a, i, dom)}
 
     def _reachable(self, action_sorts: Mapping[str, list[str]],
-                   useful: set[tuple[str, tuple[str, ...]]] | None) -> list[str]:
+                   useful: AbstractSet[tuple[str, tuple[str, ...]]] | None) -> list[str]:
         """Declarations of the reachable-instance guards; fills `reach_guards`.
 
         The compiler turns a universal quantifier (or a negated existential) of a `poss` or
@@ -620,7 +618,7 @@ class _Writer:
     # ----------------------------------------------------------------- relevance
 
     def _relevance(self, action_sorts: Mapping[str, list[str]],
-                   useful: set[tuple[str, tuple[str, ...]]] | None) -> list[str]:
+                   useful: AbstractSet[tuple[str, tuple[str, ...]]] | None) -> list[str]:
         """Declarations for the relevance guards; fills `relevance_guards`: per action with
         irrelevant instances, a rigid that lists its relevant instances (positive) or, when
         fewer, its irrelevant ones, or no rigid ("") when no instance is relevant. An action
@@ -673,41 +671,40 @@ class _Writer:
             q = [k for k, m in enumerate(members[p]) if m & cls]
             if not q:
                 continue
-            patterns: list[tuple[str, ...]] = []
-            for labels in itertools.product(("O", "X", "_"), repeat=len(q)):
-                if "O" not in labels and "X" not in labels:
-                    continue
-                mirror = tuple({"O": "X", "X": "O"}.get(lab, lab) for lab in labels)
-                if mirror in patterns or labels in patterns:
-                    continue
-                patterns.append(labels)
-            for labels in patterns:
-                names: list[str] = []
-                decls: list[str] = []
-                guards: list[str] = []
-                left: list[str] = []
-                right: list[str] = []
-                for k in range(len(members[p])):
-                    if k in q and labels[q.index(k)] != "_":
-                        lab = labels[q.index(k)]
-                        left.append(o if lab == "O" else x)
-                        right.append(x if lab == "O" else o)
-                        continue
-                    v = _var_name("v", taken)
-                    names.append(v)
-                    decls.append(f"{v}: {self.sort_of(members[p][k], f'{p}_arg{k + 1}')}")
-                    if k in q:
-                        guards += [f"{v} != {o}", f"{v} != {x}"]
-                    left.append(v)
-                    right.append(v)
-                pred = self.names.get("pred", p, "p_")
-                body = f"({pred}({', '.join(left)}) <-> {pred}({', '.join(right)}))"
-                if guards:
-                    body = f"({' & '.join(guards)} -> {body})"
-                if decls:
-                    body = f"(forall {', '.join(decls)}. {body})"
-                conds.append(body)
+            for labels in _swap_patterns(len(q)):
+                conds.append(self._swap_condition(p, members[p], q, labels, o, x, taken))
         return f"~(exists {o}: {self.sort_of(cls, f'{a.name}_swappable')}. {' & '.join(conds)})"
+
+    def _swap_condition(self, p: str, members: list[frozenset[str]], q: list[int],
+                        labels: tuple[str, ...], o: str, x: str, taken: set[str]) -> str:
+        """Swapping `o` and `x` at the positions `q` of fluent `p` labelled O or X (the
+        others range over their sort, different from both where in `q`) leaves `p`
+        unchanged."""
+        names: list[str] = []
+        decls: list[str] = []
+        guards: list[str] = []
+        left: list[str] = []
+        right: list[str] = []
+        for k in range(len(members)):
+            if k in q and labels[q.index(k)] != "_":
+                lab = labels[q.index(k)]
+                left.append(o if lab == "O" else x)
+                right.append(x if lab == "O" else o)
+                continue
+            v = _var_name("v", taken)
+            names.append(v)
+            decls.append(f"{v}: {self.sort_of(members[k], f'{p}_arg{k + 1}')}")
+            if k in q:
+                guards += [f"{v} != {o}", f"{v} != {x}"]
+            left.append(v)
+            right.append(v)
+        pred = self.names.get("pred", p, "p_")
+        body = f"({pred}({', '.join(left)}) <-> {pred}({', '.join(right)}))"
+        if guards:
+            body = f"({' & '.join(guards)} -> {body})"
+        if decls:
+            body = f"(forall {', '.join(decls)}. {body})"
+        return body
 
     def _invariant_lines(self) -> list[str]:
         if not self.want_invariants:
@@ -848,27 +845,24 @@ class _Writer:
         vmap = {p: _var_name(p, taken) for p, _ in a.params}
         name = self.names.get("act", a.name, "a_")
         head = f"{name}({', '.join(vmap[p] for p, _ in a.params)})" if a.params else name
+        inside = self._poss_text(a, head, vmap, taken, out)
+        env = dict(a.params)
+        for eff in a.effects:
+            out.append(self._effect_text(a, eff, head, vmap, taken, env, pred_sorts, inside))
+        out.append("")
+        return out
+
+    def _poss_text(self, a: _Action, head: str, vmap: dict[str, str], taken: set[str],
+                   out: list[str]) -> tuple[_Guard, str] | None:
+        """Append the comments and the precondition axiom of `a` to `out`; the
+        reachable-instance guard the precondition's formula sits inside (or None)."""
         clauses = self.symmetry_clauses.get(a.name, [])
         cases = noop_cases(a.params, a.pre, a.effects) if self.want_noops else []
         guards = self._noop_guards(cases, vmap)
-        reach = self.reach_guards.get(a.name)
-        first: list[str] = []
-        inside: tuple[_Guard, str] | None = None
-        if reach is not None:
-            first = [reach.atom(a, vmap)] if reach.rigid else ["false"]
-            inside = (reach, first[0]) if reach.rigid else None
-            out.append("% only the instances in " + (reach.rigid or "no list") + " (above): "
-                       + ("the rules over its parameters' sorts would be larger"
-                          if reach.rigid else "relaxed reachability allows none that matters"))
-        relevance = self.relevance_guards.get(a.name)
+        first, inside = self._reach_guard(a, vmap, out)
+        relevance = self._relevance_guard(a, vmap, out)
         if relevance is not None:
-            rigid, positive = relevance
-            args = ", ".join(vmap[p] for p, _ in a.params)
-            guards.append("false" if not rigid else
-                         f"{'' if positive else '~'}{rigid}({args})")
-            out.append("% only the instances that can help reach the goal: "
-                       + ("none" if not rigid else
-                          f"those {'in' if positive else 'not in'} {rigid}"))
+            guards.append(relevance)
         if cases:
             where = " or ".join(" & ".join(f"{self.term(x, vmap)} = {self.term(y, vmap)}"
                                            for x, y in case) for case in cases)
@@ -886,34 +880,64 @@ class _Writer:
             out.append(f"poss({head}, S) <-> {' & '.join(first + parts + guards + clauses)}.")
         elif not isinstance(a.pre, FTrue):
             out.append(f"poss({head}, S) <-> {self.formula(a.pre, dict(vmap), set(taken))}.")
-        env = dict(a.params)
-        for eff in a.effects:
-            etaken = set(taken)
-            emap = dict(vmap)
-            inner = dict(env)
-            inner.update(eff.vars)
-            lit_vars = {x[1] for lit in eff.literals for x in lit.args if x[0] == "?"}
-            free = [(v, objs) for v, objs in eff.vars if v in lit_vars]
-            only_cond = tuple((v, objs) for v, objs in eff.vars if v not in lit_vars)
-            cond = eff.cond
-            if only_cond:
-                cond = FQuant("exists", only_cond, cond)
-            for v, _objs in free:
-                emap[v] = _var_name(v, etaken)
-            guards: list[str] = []
-            for v, objs in free:
-                implied = self._implied_range(v, eff, pred_sorts)
-                if implied != objs:
-                    guards.append(f"{emap[v]} in {self.sort_of(objs, f'{a.name}_{v}')}")
-            lits = " & ".join(("" if lit.positive else "~") + self.atom(lit.pred, lit.args, emap)
-                              for lit in eff.literals)
-            cond_text = "" if isinstance(cond, FTrue) else self.formula(cond, emap, etaken, 4,
-                                                                        inside)
-            conds = guards + ([cond_text] if cond_text else [])
-            suffix = f" if {' & '.join(conds)}" if conds else ""
-            out.append(f"{head} causes {lits}{suffix}.")
-        out.append("")
-        return out
+        return inside
+
+    def _reach_guard(self, a: _Action, vmap: dict[str, str], out: list[str]
+                     ) -> tuple[list[str], tuple[_Guard, str] | None]:
+        """The reachable-instance guard of `a` as the precondition's first conjuncts and the
+        guard its formula sits inside; its comment appended to `out`."""
+        reach = self.reach_guards.get(a.name)
+        if reach is None:
+            return [], None
+        first = [reach.atom(a, vmap)] if reach.rigid else ["false"]
+        inside = (reach, first[0]) if reach.rigid else None
+        out.append("% only the instances in " + (reach.rigid or "no list") + " (above): "
+                   + ("the rules over its parameters' sorts would be larger"
+                      if reach.rigid else "relaxed reachability allows none that matters"))
+        return first, inside
+
+    def _relevance_guard(self, a: _Action, vmap: dict[str, str], out: list[str]) -> str | None:
+        """The relevance guard of `a` (None: all its instances may help); its comment
+        appended to `out`."""
+        relevance = self.relevance_guards.get(a.name)
+        if relevance is None:
+            return None
+        rigid, positive = relevance
+        args = ", ".join(vmap[p] for p, _ in a.params)
+        out.append("% only the instances that can help reach the goal: "
+                   + ("none" if not rigid else
+                      f"those {'in' if positive else 'not in'} {rigid}"))
+        return "false" if not rigid else f"{'' if positive else '~'}{rigid}({args})"
+
+    def _effect_text(self, a: _Action, eff: CondEffect, head: str, vmap: dict[str, str],
+                     taken: set[str], env: dict[str, frozenset[str]],
+                     pred_sorts: Mapping[str, list[str]],
+                     inside: tuple[_Guard, str] | None) -> str:
+        """One (conditional) effect of `a` as a `causes` statement."""
+        etaken = set(taken)
+        emap = dict(vmap)
+        inner = dict(env)
+        inner.update(eff.vars)
+        lit_vars = {x[1] for lit in eff.literals for x in lit.args if x[0] == "?"}
+        free = [(v, objs) for v, objs in eff.vars if v in lit_vars]
+        only_cond = tuple((v, objs) for v, objs in eff.vars if v not in lit_vars)
+        cond = eff.cond
+        if only_cond:
+            cond = FQuant("exists", only_cond, cond)
+        for v, _objs in free:
+            emap[v] = _var_name(v, etaken)
+        guards: list[str] = []
+        for v, objs in free:
+            implied = self._implied_range(v, eff, pred_sorts)
+            if implied != objs:
+                guards.append(f"{emap[v]} in {self.sort_of(objs, f'{a.name}_{v}')}")
+        lits = " & ".join(("" if lit.positive else "~") + self.atom(lit.pred, lit.args, emap)
+                          for lit in eff.literals)
+        cond_text = "" if isinstance(cond, FTrue) else self.formula(cond, emap, etaken, 4,
+                                                                    inside)
+        conds = guards + ([cond_text] if cond_text else [])
+        suffix = f" if {' & '.join(conds)}" if conds else ""
+        return f"{head} causes {lits}{suffix}."
 
     def _noop_guards(self, cases: Sequence[tuple[tuple[Term, Term], ...]],
                      vmap: Mapping[str, str]) -> list[str]:
@@ -977,6 +1001,29 @@ def _aux_nodes(f: Formula, params: set[str], positive: bool) -> Iterator[set[str
         if (f.kind == "forall") == positive:
             yield variables(f) & params
         yield from _aux_nodes(f.body, params, positive)
+
+
+def _swap_patterns(n: int) -> list[tuple[str, ...]]:
+    """The labellings of `n` positions by O, X or _ (other) with an O or an X, one of each
+    pair that swapping O and X maps into each other."""
+    patterns: list[tuple[str, ...]] = []
+    for labels in itertools.product(("O", "X", "_"), repeat=n):
+        if "O" not in labels and "X" not in labels:
+            continue
+        mirror = tuple({"O": "X", "X": "O"}.get(lab, lab) for lab in labels)
+        if mirror in patterns or labels in patterns:
+            continue
+        patterns.append(labels)
+    return patterns
+
+
+def _section(out: list[str], heading: Sequence[str], lines: Sequence[str]) -> None:
+    """Append a section of the text: its heading, its lines and a blank line (nothing when
+    it has no lines)."""
+    if lines:
+        out.extend(heading)
+        out.extend(lines)
+        out.append("")
 
 
 def _chunks(items: Sequence[str], size: int) -> Iterator[Sequence[str]]:
