@@ -27,15 +27,22 @@ frames (`LabelFunctions`).
 
 from __future__ import annotations
 
+import hashlib
+import json
+import math
+import os
+from pathlib import Path
+
 import fcl
 import numpy as np
 
 from sitcalc.errors import MotionError
+from sitcalc.resources import cache_root
 
 from .collision import CheckerBase, ContactArrays
 from .fcl_backend import _tf, geom_geometries, scene_solids, self_collision_pairs
 from .geometry import LabelFunctions
-from .robot import Kinematics, rpy_matrix, transform
+from .robot import Joint, Kinematics, RobotModel, _axis_rotations, rpy_matrix, transform
 from .spheres import FitSettings, SphereSet, hull_planes, load_or_fit
 from .world import World
 
@@ -218,19 +225,13 @@ class SphereChecker(CheckerBase):
         self.scene = _Solids(world)
         pairs = [p for p in self_collision_pairs(world, self.kin)
                  if p[0] in self.row and p[1] in self.row]
-        self.pair_a = np.array([self.row[a] for a, _ in pairs], dtype=np.int64)
-        self.pair_b = np.array([self.row[b] for _, b in pairs], dtype=np.int64)
-        # exact solids of every link (fcl objects and their offsets in the link frame)
-        self.parts: list[list[tuple[fcl.CollisionObject, np.ndarray]]] = []
-        for link in self.links:
-            items = []
-            for geom in model.link_geoms(link):
-                for geometry in geom_geometries(geom):
-                    items.append((fcl.CollisionObject(geometry, fcl.Transform()),
-                                  transform(geom.xyz, geom.rpy)))
-            self.parts.append(items)
+        self.parts = self._parts()
         self.request = fcl.CollisionRequest()
         self.distance_request = fcl.DistanceRequest()
+        self.apart = self._apart(pairs)
+        pairs = [p for p in pairs if p not in self.apart]
+        self.pair_a = np.array([self.row[a] for a, _ in pairs], dtype=np.int64)
+        self.pair_b = np.array([self.row[b] for _, b in pairs], dtype=np.int64)
         self.exact_checks = 0  # exact (fcl) link tests run so far (for reports)
         # links fixed to the root do not move: their scene contacts are computed once
         self.moving_row = np.array([self._moves(lk) for lk in self.links], dtype=bool)
@@ -238,6 +239,114 @@ class SphereChecker(CheckerBase):
         if not self.moving_row.all():
             home = np.clip(np.zeros(self.dof), self.lower, self.upper)[None, :]
             self._fixed_static, self._fixed_movable = self._fixed(home)
+
+    def _parts(self) -> list[list[tuple[fcl.CollisionObject, np.ndarray]]]:
+        """The exact solids of every link (fcl objects and their offsets in the link frame)."""
+        out = []
+        for link in self.links:
+            items = []
+            for geom in self.kin.model.link_geoms(link):
+                for geometry in geom_geometries(geom):
+                    items.append((fcl.CollisionObject(geometry, fcl.Transform()),
+                                  transform(geom.xyz, geom.rpy)))
+            out.append(items)
+        return out
+
+    def _apart(self, pairs: list[tuple[int, int]]) -> list[tuple[int, int]]:
+        """The pairs proved never to come within `SELF_CLEARANCE` at any configuration within
+        the limits: by their outer spheres (`never_touching`), else by exact distances over
+        the joints between them (`_exact_apart`). Cached beside the spheres (a pure function of
+        the spheres, the limits and the pairs)."""
+        path = cache_root() / "spheres" / f"apart-{_apart_key(self, pairs)}.json"
+        try:
+            found = json.loads(path.read_text())
+            return [(int(a), int(c)) for a, c in found]
+        except (OSError, ValueError, TypeError):
+            pass
+        out = [p for p in pairs if self._never_touching(*p) or self._exact_apart(*p)]
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp")
+            tmp.write_text(json.dumps(out))
+            os.replace(tmp, path)
+        except OSError:
+            pass
+        return out
+
+    def _exact_apart(self, a: int, c: int) -> bool:
+        """Branch and bound over the (at most two) movable joints between an ancestor link and
+        a descendant: the exact distance between the two links at a box's centre, less the
+        most the descendant's solids can move within the box (`rho_i` times the half width of
+        joint i, `rho_i` bounding how far its solids are from joint i's origin: the chain's
+        offsets after it plus its outer spheres' reach), above `SELF_CLEARANCE` proves the
+        box; a centre within the clearance refutes the pair; otherwise the box is halved along
+        its widest term. At most `EXACT_EVALUATIONS` distances, else not proved."""
+        model = self.kin.model
+        if _chain(model, c, a) is not None:
+            a, c = c, a
+        chain = _chain(model, a, c)
+        if chain is None or any(j.type == "prismatic" for j in chain):
+            return False
+        moving = [model.joints.index(j) for j in chain if j.type != "fixed"]
+        if len(moving) > 2:
+            return False
+        rc = self.row[c]
+        ok = np.isfinite(self.outer_r[rc])
+        reach = float((np.linalg.norm(self.outer_c[rc, ok], axis=1) + self.outer_r[rc, ok]).max())
+        column = {j: k for k, j in enumerate(model.movable)}
+        cols = [column[j] for j in moving]
+        rho = np.array([sum(float(np.linalg.norm(x.xyz)) for x in chain[chain.index(
+            model.joints[j]) + 1:]) + reach for j in moving])
+        home = np.clip(np.zeros(self.dof), self.lower, self.upper)
+        lo = np.array([self.lower[k] for k in cols], dtype=float)
+        hi = np.array([self.upper[k] for k in cols], dtype=float)
+        boxes = [(lo, hi)]
+        evaluations = 0
+        while boxes:
+            if evaluations + len(boxes) > EXACT_EVALUATIONS:
+                return False
+            evaluations += len(boxes)
+            qs = np.repeat(home[None, :], len(boxes), axis=0)
+            for n, (blo, bhi) in enumerate(boxes):
+                qs[n, cols] = (blo + bhi) / 2
+            frames = self.kin.link_transforms(qs)
+            split = []
+            for n, (blo, bhi) in enumerate(boxes):
+                gap = self._pair_distance(frames[n], self.row[a], rc)
+                if gap <= SELF_CLEARANCE:
+                    return False
+                moves = rho * (bhi - blo) / 2
+                if gap - moves.sum() > SELF_CLEARANCE:
+                    continue
+                k = int(np.argmax(moves))
+                mid = (blo[k] + bhi[k]) / 2
+                left_hi, right_lo = bhi.copy(), blo.copy()
+                left_hi[k], right_lo[k] = mid, mid
+                split += [(blo, left_hi), (right_lo, bhi)]
+            boxes = split
+        return True
+
+    def _pair_distance(self, frames: np.ndarray, ra: int, rc: int) -> float:
+        """The exact distance between two links' solids (0 when they collide)."""
+        first = self._place(frames[self.frame_of[ra]], ra)
+        second = [(obj, _tf(frames[self.frame_of[rc]] @ offset)) for obj, offset in self.parts[rc]]
+        best = math.inf
+        for x in first:
+            for y, pose in second:
+                y.setTransform(pose)
+                if fcl.collide(x, y, self.request, fcl.CollisionResult()) > 0:
+                    return 0.0
+                best = min(best, fcl.distance(x, y, self.distance_request, fcl.DistanceResult()))
+        return best
+
+    def _never_touching(self, a: int, c: int) -> bool:
+        """Is the pair proved never to come within `SELF_CLEARANCE` (`never_touching`)?"""
+        if _chain(self.kin.model, c, a) is not None:
+            a, c = c, a
+        ra, rc = self.row[a], self.row[c]
+        return never_touching(self.kin.model, a, c, self.outer_c[ra], self.outer_r[ra],
+                              self.outer_c[rc], self.outer_r[rc], self.lower, self.upper,
+                              SELF_CLEARANCE)
 
     def _moves(self, link: int) -> bool:
         """Does the link's frame depend on the configuration?"""
@@ -428,3 +537,111 @@ class SphereChecker(CheckerBase):
                 if found < SELF_CLEARANCE:
                     return True
         return False
+
+
+GRID_SAMPLES = (1, 2048, 6400)  # joint-space samples per pair by later movable joints (0..2)
+
+
+def _chain(model: RobotModel, top: int, link: int) -> list[Joint] | None:
+    """The joints from link `top` down to link `link` (top first), or None when `top` is
+    not an ancestor of `link`."""
+    joints: list[Joint] = []
+    while link != top:
+        if link < 0:
+            return None
+        joints.append(model.joints[link])
+        link = model.joints[link].parent
+    return joints[::-1]
+
+
+def never_touching(model: RobotModel, top: int, link: int, top_c: np.ndarray,
+                   top_r: np.ndarray, link_c: np.ndarray, link_r: np.ndarray,
+                   lower: np.ndarray, upper: np.ndarray, clearance: float) -> bool:
+    """Is it proved that the outer spheres of links `top` (an ancestor) and `link` stay more
+    than `clearance` apart at every configuration within the limits?
+
+    Along the chain of joints from `top` to `link` (revolute, continuous or fixed; one
+    prismatic joint or more: not proved), the first movable joint is bounded over a full
+    turn: rotating about an axis keeps a point's height along it and its distance from it, so
+    two points are at least as far apart as their (height, distance) pairs, whatever that
+    joint's angle. The other movable joints (at most two) are sampled on a grid of cell
+    centres within their limits; a point whose frame sits `rho_i` from joint i's origin (at
+    most the sum of the chain's offsets after it plus the point's own offset) moves by at most
+    `rho_i` times the angle change, and the (height, distance) map moves by no more than the
+    point, so every configuration is within `sum_i rho_i * cell_i / 2` of a sample's."""
+    chain = _chain(model, top, link)
+    if chain is None or any(j.type == "prismatic" for j in chain):
+        return False
+    moving = [i for i, j in enumerate(chain) if j.type != "fixed"]
+    column = {j: c for c, j in enumerate(model.movable)}
+    fixed = np.eye(4)  # top frame -> the first movable joint's child frame at angle 0
+    for joint in chain[: moving[0] + 1 if moving else len(chain)]:
+        fixed = fixed @ transform(joint.xyz, joint.rpy)
+    top_local = (top_c - fixed[:3, 3]) @ fixed[:3, :3]  # top's centres in that frame
+    rest = chain[moving[0] + 1:] if moving else []
+    later = [j for j in rest if j.type != "fixed"]
+    if len(later) > 2:
+        return False
+    per = round(GRID_SAMPLES[len(later)] ** (1 / len(later))) if later else 1
+    grids, cells = [], []
+    for joint in later:
+        index = model.joints.index(joint)
+        lo, hi = float(lower[column[index]]), float(upper[column[index]])
+        if joint.type == "continuous":
+            lo, hi = -math.pi, math.pi
+        cell = (hi - lo) / per
+        grids.append(lo + (np.arange(per) + 0.5) * cell)
+        cells.append(cell)
+    samples = (np.stack(np.meshgrid(*grids, indexing="ij"), -1).reshape(-1, len(later))
+               if later else np.zeros((1, 0)))
+    frames = np.broadcast_to(np.eye(4), (len(samples), 4, 4)).copy()
+    error = np.zeros(len(link_c))
+    norm_c = np.linalg.norm(link_c, axis=1)
+    k = 0
+    for joint in rest:
+        local = np.broadcast_to(transform(joint.xyz, joint.rpy), (len(samples), 4, 4)).copy()
+        if joint.type != "fixed":
+            axis = np.asarray(joint.axis, dtype=float)
+            local[:, :3, :3] = local[:, :3, :3] @ _axis_rotations(axis / np.linalg.norm(axis),
+                                                                  samples[:, k])
+            offsets = sum(float(np.linalg.norm(j.xyz)) for j in rest[rest.index(joint) + 1:])
+            error = error + (offsets + norm_c) * cells[k] / 2
+            k += 1
+        frames = frames @ local
+    ok_t, ok_c = np.isfinite(top_r), np.isfinite(link_r)
+    top_local, top_r = top_local[ok_t], top_r[ok_t]
+    link_c, link_r, error = link_c[ok_c], link_r[ok_c], error[ok_c]
+    points = np.einsum("gij,sj->gsi", frames[:, :3, :3], link_c) + frames[:, None, :3, 3]
+    need = top_r[:, None] + link_r[None, :] + clearance  # (T, S)
+    if not moving:  # a rigid pair: the actual distance
+        gap = np.linalg.norm(points[0][None] - top_local[:, None], axis=-1)
+        return bool((gap > need).all())
+    first = chain[moving[0]]
+    axis = np.asarray(first.axis, dtype=float)
+    axis = axis / np.linalg.norm(axis)
+
+    def height_distance(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        h = p @ axis
+        return h, np.linalg.norm(p - h[..., None] * axis, axis=-1)
+
+    hc, dc = height_distance(points)  # (G, S)
+    ht, dt = height_distance(top_local)  # (T,)
+    need = need + error[None, :]
+    for lo in range(0, len(samples), 512):  # stop at the first sample that is too close
+        gap = np.hypot(hc[lo:lo + 512, None, :] - ht[None, :, None],
+                       dc[lo:lo + 512, None, :] - dt[None, :, None])  # (g, T, S)
+        if (gap <= need).any():
+            return False
+    return True
+
+
+EXACT_EVALUATIONS = 6000  # exact distance evaluations per pair at most (`_exact_apart`)
+
+
+def _apart_key(checker: SphereChecker, pairs: list[tuple[int, int]]) -> str:
+    digest = hashlib.sha256(b"apart 1")
+    digest.update(Path(__file__).read_bytes())
+    digest.update(checker.spheres.key.encode())
+    digest.update(json.dumps([list(map(float, checker.lower)), list(map(float, checker.upper)),
+                              pairs, SELF_CLEARANCE, EXACT_EVALUATIONS]).encode())
+    return digest.hexdigest()[:40]
