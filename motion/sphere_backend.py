@@ -98,6 +98,25 @@ class _Solids:
         self.owner = np.array([s[2] for s in solids], dtype=np.int64)
         self.centres = np.array(self.centre).reshape(-1, 3)
         self.bounds = np.array(self.bound, dtype=float)
+        # the boxes as arrays, for a broad phase over all of them at once
+        self.boxes = np.array([m for m, k in enumerate(self.kind) if k == _BOX], dtype=np.int64)
+        self.box_centre = self.centres[self.boxes]
+        self.box_rot = np.array([self.rot[m] for m in self.boxes]).reshape(-1, 3, 3)
+        self.box_half = np.array([self.size[m] for m in self.boxes]).reshape(-1, 3)
+
+    def near(self, points: np.ndarray, reach: np.ndarray) -> np.ndarray:
+        """(B, L, M): is `points` (B, L, 3) within `reach` (L,) of solid m (a lower bound of
+        the distance, as `distance`)? The boxes in one pass."""
+        out = np.empty(points.shape[:2] + (len(self.kind),), dtype=bool)
+        if len(self.boxes):
+            local = np.einsum("blki,kij->blkj", points[:, :, None, :] - self.box_centre,
+                              self.box_rot, optimize=True)
+            excess = np.maximum(np.abs(local) - self.box_half, 0.0)
+            out[:, :, self.boxes] = _sq(excess) <= (reach * reach)[None, :, None]
+        for m, kind in enumerate(self.kind):
+            if kind != _BOX:
+                out[:, :, m] = self.distance(m, points) <= reach[None, :]
+        return out
 
     def _add(self, kind: int, centre: np.ndarray, rot: np.ndarray, size: np.ndarray,
              planes: np.ndarray | None, bound: float) -> None:
@@ -228,8 +247,10 @@ class SphereChecker(CheckerBase):
         self.parts = self._parts()
         self.request = fcl.CollisionRequest()
         self.distance_request = fcl.DistanceRequest()
-        self.apart = self._apart(pairs)
+        self.apart, tables = self._apart(pairs)
         pairs = [p for p in pairs if p not in self.apart]
+        # per checked pair, its table of cells proved apart (None: the spheres decide)
+        self.tables = [tables.get(p, tables.get((p[1], p[0]))) for p in pairs]
         self.pair_a = np.array([self.row[a] for a, _ in pairs], dtype=np.int64)
         self.pair_b = np.array([self.row[b] for _, b in pairs], dtype=np.int64)
         self.exact_checks = 0  # exact (fcl) link tests run so far (for reports)
@@ -252,79 +273,91 @@ class SphereChecker(CheckerBase):
             out.append(items)
         return out
 
-    def _apart(self, pairs: list[tuple[int, int]]) -> list[tuple[int, int]]:
+    def _apart(self, pairs: list[tuple[int, int]]) -> tuple[list[tuple[int, int]], dict]:
         """The pairs proved never to come within `SELF_CLEARANCE` at any configuration within
-        the limits: by their outer spheres (`never_touching`), else by exact distances over
-        the joints between them (`_exact_apart`). Cached beside the spheres (a pure function of
-        the spheres, the limits and the pairs)."""
+        the limits (by their outer spheres, `never_touching`, or by a `PairTable` all of whose
+        cells are apart), and the tables of the other pairs with at most two movable joints
+        between them. Cached beside the spheres (a pure function of the spheres, the limits
+        and the pairs)."""
         path = cache_root() / "spheres" / f"apart-{_apart_key(self, pairs)}.json"
         try:
             found = json.loads(path.read_text())
-            return [(int(a), int(c)) for a, c in found]
-        except (OSError, ValueError, TypeError):
+            apart = [(int(a), int(c)) for a, c in found["apart"]]
+            tables = {(int(t["a"]), int(t["c"])): PairTable.from_json(t) for t in found["tables"]}
+            return apart, tables
+        except (OSError, ValueError, TypeError, KeyError):
             pass
-        out = [p for p in pairs if self._never_touching(*p) or self._exact_apart(*p)]
+        apart, tables = [], {}
+        for pair in pairs:
+            if self._never_touching(*pair):
+                apart.append(pair)
+                continue
+            table = self._pair_table(*pair)
+            if table is None:
+                continue
+            if table.apart.all():
+                apart.append(pair)
+            elif table.apart.any():
+                tables[(table.a, table.c)] = table
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
             tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp")
-            tmp.write_text(json.dumps(out))
+            text = {"apart": apart, "tables": [t.to_json() for t in tables.values()]}
+            tmp.write_text(json.dumps(text))
             os.replace(tmp, path)
         except OSError:
             pass
-        return out
+        return apart, tables
 
-    def _exact_apart(self, a: int, c: int) -> bool:
-        """Branch and bound over the (at most two) movable joints between an ancestor link and
-        a descendant: the exact distance between the two links at a box's centre, less the
-        most the descendant's solids can move within the box (`rho_i` times the half width of
-        joint i, `rho_i` bounding how far its solids are from joint i's origin: the chain's
-        offsets after it plus its outer spheres' reach), above `SELF_CLEARANCE` proves the
-        box; a centre within the clearance refutes the pair; otherwise the box is halved along
-        its widest term. At most `EXACT_EVALUATIONS` distances, else not proved."""
+    def _pair_table(self, a: int, c: int) -> PairTable | None:
+        """The `PairTable` of a link and its ancestor with at most two movable (revolute or
+        continuous) joints between them, None for other pairs.
+
+        A box of joint values is proved apart when the exact distance between the two links
+        at its centre, less the most the descendant's solids can move within the box (`rho_i`
+        times the half width of joint i, `rho_i` bounding how far its solids are from joint
+        i's origin: the chain's offsets after it plus its outer spheres' reach), exceeds
+        `SELF_CLEARANCE`; other boxes are quartered (halved for one joint) down to the
+        table's cells, by levels with one batch of forward kinematics each."""
         model = self.kin.model
         if _chain(model, c, a) is not None:
             a, c = c, a
         chain = _chain(model, a, c)
         if chain is None or any(j.type == "prismatic" for j in chain):
-            return False
+            return None
         moving = [model.joints.index(j) for j in chain if j.type != "fixed"]
-        if len(moving) > 2:
-            return False
+        if not 1 <= len(moving) <= 2:
+            return None
         rc = self.row[c]
         ok = np.isfinite(self.outer_r[rc])
         reach = float((np.linalg.norm(self.outer_c[rc, ok], axis=1) + self.outer_r[rc, ok]).max())
         column = {j: k for k, j in enumerate(model.movable)}
-        cols = [column[j] for j in moving]
+        cols = tuple(column[j] for j in moving)
         rho = np.array([sum(float(np.linalg.norm(x.xyz)) for x in chain[chain.index(
             model.joints[j]) + 1:]) + reach for j in moving])
         home = np.clip(np.zeros(self.dof), self.lower, self.upper)
         lo = np.array([self.lower[k] for k in cols], dtype=float)
         hi = np.array([self.upper[k] for k in cols], dtype=float)
-        boxes = [(lo, hi)]
-        evaluations = 0
+        cells = TABLE_CELLS[len(cols)]
+        width = (hi - lo) / cells
+        apart = np.zeros((cells,) * len(cols), dtype=bool)
+        boxes = [(np.zeros(len(cols), dtype=np.int64), cells)]  # (first cell, cells per side)
         while boxes:
-            if evaluations + len(boxes) > EXACT_EVALUATIONS:
-                return False
-            evaluations += len(boxes)
             qs = np.repeat(home[None, :], len(boxes), axis=0)
-            for n, (blo, bhi) in enumerate(boxes):
-                qs[n, cols] = (blo + bhi) / 2
+            centres = np.array([lo + (first + size / 2) * width for first, size in boxes])
+            qs[:, cols] = centres
             frames = self.kin.link_transforms(qs)
             split = []
-            for n, (blo, bhi) in enumerate(boxes):
+            for n, (first, size) in enumerate(boxes):
                 gap = self._pair_distance(frames[n], self.row[a], rc)
-                if gap <= SELF_CLEARANCE:
-                    return False
-                moves = rho * (bhi - blo) / 2
-                if gap - moves.sum() > SELF_CLEARANCE:
-                    continue
-                k = int(np.argmax(moves))
-                mid = (blo[k] + bhi[k]) / 2
-                left_hi, right_lo = bhi.copy(), blo.copy()
-                left_hi[k], right_lo[k] = mid, mid
-                split += [(blo, left_hi), (right_lo, bhi)]
+                if gap - float(rho @ (size * width / 2)) > SELF_CLEARANCE:
+                    apart[tuple(slice(f, f + size) for f in first)] = True
+                elif size > 1:
+                    half = size // 2
+                    for corner in np.ndindex(*(2,) * len(cols)):
+                        split.append((first + half * np.array(corner), half))
             boxes = split
-        return True
+        return PairTable(a, c, cols, lo, hi, apart)
 
     def _pair_distance(self, frames: np.ndarray, ra: int, rc: int) -> float:
         """The exact distance between two links' solids (0 when they collide)."""
@@ -398,7 +431,7 @@ class SphereChecker(CheckerBase):
         pos = placed[:, :, :3, 3]  # (B, L, 3)
         undecided: list[tuple[np.ndarray, np.ndarray, int]] = []  # (states, rows, solid)
         self._scene(rot, pos, static, movable, undecided, rows=self.moving_row)
-        pending_self = self._self(rot, pos, static)
+        pending_self = self._self(qs, rot, pos, static)
         # exact checks, static solids first (a static hit makes the rest moot)
         undecided.sort(key=lambda item: self.scene.owner[item[2]] >= 0)
         for states, rows, m in undecided:
@@ -426,10 +459,11 @@ class SphereChecker(CheckerBase):
             return
         centre = pos + np.einsum("blij,lj->bli", rot, self.bound_c)  # (B, L, 3)
         live = np.flatnonzero(~static)
-        centre = centre[live]
+        columns = np.flatnonzero(rows)
+        close = np.zeros((len(live), len(rows), len(scene.owner)), dtype=bool)
+        close[:, columns] = scene.near(centre[live][:, columns], self.bound_r[columns] + CLEARANCE)
         for m in range(len(scene.owner)):
-            near = scene.distance(m, centre) <= self.bound_r[None, :] + CLEARANCE  # (B', L)
-            near[:, ~rows] = False
+            near = close[:, :, m]  # (B', L)
             if scene.owner[m] == _OBJECT:
                 near[:, self.hand_row] = False
             b, r = np.nonzero(near)
@@ -453,10 +487,10 @@ class SphereChecker(CheckerBase):
             if (~sure).any():
                 undecided.append((b[~sure], r[~sure], m))
 
-    def _self(self, rot: np.ndarray, pos: np.ndarray,
+    def _self(self, qs: np.ndarray, rot: np.ndarray, pos: np.ndarray,
               static: np.ndarray) -> list[tuple[int, int]]:
-        """Self-collision by spheres (in place on `static`); returns the undecided
-        (state, pair) combinations."""
+        """Self-collision by pair tables and spheres (in place on `static`); returns the
+        undecided (state, pair) combinations."""
         if not len(self.pair_a):
             return []
         a, c = self.pair_a, self.pair_b
@@ -464,6 +498,9 @@ class SphereChecker(CheckerBase):
         reach = self.bound_r[a] + self.bound_r[c] + SELF_CLEARANCE
         near = _sq(centre[:, a] - centre[:, c]) <= reach * reach
         near[static] = False
+        for p, table in enumerate(self.tables):
+            if table is not None:
+                near[:, p] &= ~table.lookup(qs)
         b, p = np.nonzero(near)
         if not len(b):
             return []
@@ -635,7 +672,46 @@ def never_touching(model: RobotModel, top: int, link: int, top_c: np.ndarray,
     return True
 
 
-EXACT_EVALUATIONS = 6000  # exact distance evaluations per pair at most (`_exact_apart`)
+TABLE_CELLS = {1: 1024, 2: 128}  # cells per joint of a `PairTable` (by movable joints)
+
+
+class PairTable:
+    """Which cells of the joint values of one self-collision pair are proved apart.
+
+    The pose of link `c` relative to its ancestor `a` depends only on the joints between
+    them (configuration columns `cols`), whose limits `lo`..`hi` are cut into equal cells;
+    `apart[i, j]` holds when no configuration in cell (i, j) brings the two links within
+    `SELF_CLEARANCE` (`SphereChecker._pair_table`). The other cells are left to the spheres."""
+
+    def __init__(self, a: int, c: int, cols: tuple[int, ...], lo: np.ndarray, hi: np.ndarray,
+                 apart: np.ndarray) -> None:
+        self.a, self.c, self.cols = a, c, tuple(cols)
+        self.lo, self.hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+        self.apart = np.asarray(apart, dtype=bool)
+
+    def lookup(self, qs: np.ndarray) -> np.ndarray:
+        """(B,) the states whose cell is proved apart (states beyond the limits: False)."""
+        cells = np.array(self.apart.shape)
+        inside = np.ones(len(qs), dtype=bool)
+        index = []
+        for k, col in enumerate(self.cols):
+            x = (qs[:, col] - self.lo[k]) / (self.hi[k] - self.lo[k]) * cells[k]
+            inside &= (x >= 0) & (x <= cells[k])
+            index.append(np.clip(x.astype(np.int64), 0, cells[k] - 1))
+        return self.apart[tuple(index)] & inside
+
+    def to_json(self) -> dict:
+        return {"a": self.a, "c": self.c, "cols": list(self.cols), "lo": self.lo.tolist(),
+                "hi": self.hi.tolist(), "shape": list(self.apart.shape),
+                "apart": np.packbits(self.apart.ravel()).tobytes().hex()}
+
+    @classmethod
+    def from_json(cls, data: dict) -> PairTable:
+        shape = tuple(int(n) for n in data["shape"])
+        bits = np.unpackbits(np.frombuffer(bytes.fromhex(data["apart"]), dtype=np.uint8))
+        apart = bits[: int(np.prod(shape))].astype(bool).reshape(shape)
+        return cls(int(data["a"]), int(data["c"]), tuple(data["cols"]), np.array(data["lo"]),
+                   np.array(data["hi"]), apart)
 
 
 def _apart_key(checker: SphereChecker, pairs: list[tuple[int, int]]) -> str:
@@ -643,5 +719,5 @@ def _apart_key(checker: SphereChecker, pairs: list[tuple[int, int]]) -> str:
     digest.update(Path(__file__).read_bytes())
     digest.update(checker.spheres.key.encode())
     digest.update(json.dumps([list(map(float, checker.lower)), list(map(float, checker.upper)),
-                              pairs, SELF_CLEARANCE, EXACT_EVALUATIONS]).encode())
+                              pairs, SELF_CLEARANCE, TABLE_CELLS[1], TABLE_CELLS[2]]).encode())
     return digest.hexdigest()[:40]
