@@ -43,7 +43,7 @@ from .collision import CheckerBase, ContactArrays
 from .fcl_backend import _tf, geom_geometries, scene_solids, self_collision_pairs
 from .geometry import LabelFunctions
 from .robot import Joint, Kinematics, RobotModel, _axis_rotations, rpy_matrix, transform
-from .spheres import FitSettings, SphereSet, hull_planes, load_or_fit
+from .spheres import FitSettings, SphereSet, convex_solids, hull_planes, load_or_fit
 from .world import World
 
 _STATIC, _OBJECT = -1, -2
@@ -103,14 +103,16 @@ class _Solids:
         self.box_centre = self.centres[self.boxes]
         self.box_rot = np.array([self.rot[m] for m in self.boxes]).reshape(-1, 3, 3)
         self.box_half = np.array([self.size[m] for m in self.boxes]).reshape(-1, 3)
+        self.boxes_aligned = bool(np.allclose(self.box_rot, np.eye(3), rtol=0, atol=0))
 
     def near(self, points: np.ndarray, reach: np.ndarray) -> np.ndarray:
         """(B, L, M): is `points` (B, L, 3) within `reach` (L,) of solid m (a lower bound of
         the distance, as `distance`)? The boxes in one pass."""
         out = np.empty(points.shape[:2] + (len(self.kind),), dtype=bool)
         if len(self.boxes):
-            local = np.einsum("blki,kij->blkj", points[:, :, None, :] - self.box_centre,
-                              self.box_rot, optimize=True)
+            local = points[:, :, None, :] - self.box_centre
+            if not self.boxes_aligned:
+                local = np.einsum("blki,kij->blkj", local, self.box_rot, optimize=True)
             excess = np.maximum(np.abs(local) - self.box_half, 0.0)
             out[:, :, self.boxes] = _sq(excess) <= (reach * reach)[None, :, None]
         for m, kind in enumerate(self.kind):
@@ -151,6 +153,17 @@ class _Solids:
         if self.kind[m] == _HULL:
             return self.distance(m, points) < 0.0
         return self.distance(m, points) < radii
+
+
+def _link_vertices(model: RobotModel, link: int) -> np.ndarray | None:
+    """The vertices of the convex hull of a link's solids (in its frame) when they are all
+    boxes and mesh hulls (so the link is inside it, and the vertices are points of its
+    solids); None for a link with spheres, capsules or cylinders."""
+    solids = convex_solids(model, link)
+    if not solids or any(s.kind not in ("hull", "box") for s in solids):
+        return None
+    _, verts = hull_planes(np.concatenate([s.vertices for s in solids]))
+    return np.ascontiguousarray(verts)
 
 
 def _sq(v: np.ndarray) -> np.ndarray:
@@ -239,6 +252,7 @@ class SphereChecker(CheckerBase):
             self.bound_r[r] = float((np.linalg.norm(c - mid, axis=1) + self.outer_r[r, ok]).max())
         self.coarse_c, self.coarse_r = _coarse(self.outer_c, self.outer_r, COARSE)
         self.frame_of = np.array([lk + 1 for lk in self.links], dtype=np.int64)
+        self.vertices = [_link_vertices(model, lk) for lk in self.links]
         hand = self.kin.hand_links
         self.hand_row = np.array([lk in hand for lk in self.links], dtype=bool)
         self.scene = _Solids(world)
@@ -457,7 +471,7 @@ class SphereChecker(CheckerBase):
         scene = self.scene
         if not len(scene.owner):
             return
-        centre = pos + np.einsum("blij,lj->bli", rot, self.bound_c)  # (B, L, 3)
+        centre = pos + np.matmul(rot, self.bound_c[:, :, None])[..., 0]  # (B, L, 3)
         live = np.flatnonzero(~static)
         columns = np.flatnonzero(rows)
         close = np.zeros((len(live), len(rows), len(scene.owner)), dtype=bool)
@@ -484,8 +498,55 @@ class SphereChecker(CheckerBase):
                     movable[b[sure]] |= np.int64(1) << owner
                 else:
                     static[b[sure]] = True
-            if (~sure).any():
-                undecided.append((b[~sure], r[~sure], m))
+            b, r = b[~sure], r[~sure]
+            pending = ~static[b] if owner < 0 else ~static[b] & (movable[b] >> owner & 1 == 0)
+            b, r = b[pending], r[pending]
+            if len(b) and scene.kind[m] in (_BOX, _HULL):
+                free, sure = self._vertex_test(b, r, m, rot, pos)
+                if sure.any():
+                    if owner >= 0:
+                        movable[b[sure]] |= np.int64(1) << owner
+                    else:
+                        static[b[sure]] = True
+                b, r = b[~free & ~sure], r[~free & ~sure]
+            if len(b):
+                undecided.append((b, r, m))
+
+    def _vertex_test(self, b: np.ndarray, r: np.ndarray, m: int, rot: np.ndarray,
+                     pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For (state, link) combinations against a box or a hull m, by the vertices of the
+        link's convex hulls (`_link_vertices`): `free` when all of them lie more than
+        `CLEARANCE` beyond one of the solid's face planes (so does every hull they span, the
+        link), `sure` when one of them is within `CLEARANCE` of a box or inside a hull (a
+        point of the link's solids)."""
+        scene = self.scene
+        free = np.zeros(len(b), dtype=bool)
+        sure = np.zeros(len(b), dtype=bool)
+        for row in np.unique(r).tolist():
+            verts = self.vertices[row]
+            if verts is None:
+                continue
+            pick = np.flatnonzero(r == row)
+            for lo in range(0, len(pick), 256):
+                ids = pick[lo:lo + 256]
+                states = b[ids]
+                if scene.kind[m] == _BOX:  # the vertices in the box's frame
+                    turn = rot[states, row].transpose(0, 2, 1) @ scene.rot[m]
+                    local = np.matmul(verts, turn) + (
+                        (pos[states, row] - scene.centre[m]) @ scene.rot[m])[:, None, :]
+                    half = scene.size[m] + CLEARANCE
+                    free[ids] = ((local.max(axis=1) < -half) | (local.min(axis=1) > half)).any(
+                        axis=1)
+                    excess = np.maximum(np.abs(local) - scene.size[m], 0.0)
+                    sure[ids] = (_sq(excess) < CLEARANCE * CLEARANCE).any(axis=1)
+                else:
+                    world = pos[states, row, None, :] + np.matmul(
+                        verts, rot[states, row].transpose(0, 2, 1))  # (n, V, 3)
+                    planes = scene.planes[m]
+                    signed = world @ planes[:, :3].T + planes[:, 3]  # (n, V, K)
+                    free[ids] = (signed.min(axis=1) > CLEARANCE).any(axis=1)
+                    sure[ids] = (signed.max(axis=2) < 0.0).any(axis=1)
+        return free, sure & ~free
 
     def _self(self, qs: np.ndarray, rot: np.ndarray, pos: np.ndarray,
               static: np.ndarray) -> list[tuple[int, int]]:
@@ -494,7 +555,7 @@ class SphereChecker(CheckerBase):
         if not len(self.pair_a):
             return []
         a, c = self.pair_a, self.pair_b
-        centre = pos + np.einsum("blij,lj->bli", rot, self.bound_c)
+        centre = pos + np.matmul(rot, self.bound_c[:, :, None])[..., 0]
         reach = self.bound_r[a] + self.bound_r[c] + SELF_CLEARANCE
         near = _sq(centre[:, a] - centre[:, c]) <= reach * reach
         near[static] = False
