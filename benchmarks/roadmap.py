@@ -3,6 +3,12 @@
     python benchmarks/roadmap.py [--vertices N] [--table-vertices N] [--skip-table]
                                  [--json OUT.json]
     python benchmarks/roadmap.py --world WORLD.toml [--vertices N] [--edge-vertices N]
+    (either form) [--against CHECKOUT]
+
+`--against CHECKOUT` (both modes): the collision-check rows are measured a second time, in
+the same run, with the code of another checkout (say `/work/main`; its `motion` and
+`sitcalc` first on the path, this script's measuring code), printed side by side with the
+ratio of this checkout's rate to the other's.
 
 `--world`: one world (URDF or generated), side by side in one run: a naive pybullet loop
 (resetJointState per joint, getClosestPoints per scene body, one configuration at a time),
@@ -40,6 +46,8 @@ from typing import Any
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
+if os.environ.get("CPMP_BENCH_CODE"):  # --against: this run measures another checkout's code
+    sys.path.insert(0, os.environ["CPMP_BENCH_CODE"])
 
 import numpy as np  # noqa: E402
 
@@ -188,7 +196,36 @@ def world_throughput(path: Path, edge_vertices: int) -> list[tuple[str, float]]:
     return rows
 
 
-def world_main(path: Path, vertices: int | None, edge_vertices: int) -> int:
+def other_rows(checkout: Path, world: Path | None, edge_vertices: int) -> dict[str, float]:
+    """The collision-check rows measured with another checkout's code (a subprocess)."""
+    command = [sys.executable, str(Path(__file__).resolve()), "--rows-only",
+               "--edge-vertices", str(edge_vertices)]
+    if world is not None:
+        command += ["--world", str(world)]
+    env = {**os.environ, "CPMP_BENCH_CODE": str(checkout.resolve())}
+    done = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
+    return dict(json.loads(done.stdout.strip().splitlines()[-1]))
+
+
+def print_rows(rows: list[tuple[str, float]], other: dict[str, float] | None,
+               checkout: Path | None) -> None:
+    naive = rows[-1][1]
+    head = f"{'collision checks':<72} {'states/s':>10} {'x naive':>8}"
+    if other is not None:
+        head += f" {'other':>10} {'x naive':>8} {'x other':>8}"
+        print(f"other: {checkout}")
+    print(head)
+    for label, rate in rows:
+        line = f"{label:<72} {rate:>10.0f} {rate / naive:>8.1f}"
+        if other is not None and label in other:
+            theirs = other[label]
+            their_naive = list(other.values())[-1]
+            line += f" {theirs:>10.0f} {theirs / their_naive:>8.1f} {rate / theirs:>8.2f}"
+        print(line)
+
+
+def world_main(path: Path, vertices: int | None, edge_vertices: int,
+               against: Path | None = None) -> int:
     from results import record
 
     from motion.world import load_world
@@ -196,10 +233,9 @@ def world_main(path: Path, vertices: int | None, edge_vertices: int) -> int:
     name = load_world(path).name
     rows = world_throughput(path, edge_vertices)
     naive = rows[-1][1]
+    other = other_rows(against, path, edge_vertices) if against is not None else None
     print(f"world {name} ({path})")
-    print(f"{'collision checks':<72} {'states/s':>10} {'x naive':>8}")
-    for label, rate in rows:
-        print(f"{label:<72} {rate:>10.0f} {rate / naive:>8.1f}")
+    print_rows(rows, other, against)
     build = fresh(path, vertices if vertices is not None else 2000)
     s = build["seconds"]
     print(f"build+extract, {build['vertices']} vertices, {build['edges']} edges: "
@@ -207,12 +243,14 @@ def world_main(path: Path, vertices: int | None, edge_vertices: int) -> int:
           f"split {s.get('split', 0):.1f}, extract {s['extract']:.2f}; "
           f"{build['cpu_seconds']:.1f} s CPU, load average {build['load_average']:.1f}); "
           f"peak RSS {build['peak_rss_mib']:.0f} MiB")
-    table = [{"case": label, "states_per_s": rate, "x_naive": rate / naive}
+    table = [{"case": label, "states_per_s": rate, "x_naive": rate / naive,
+              **({"other_states_per_s": other.get(label)} if other else {})}
              for label, rate in rows]
     table.append({"case": "build+extract", **build})
     out = record(f"roadmap_{name}", table,
                  settings={"world": str(path), "vertices": build["vertices"],
-                           "edge_vertices": edge_vertices})
+                           "edge_vertices": edge_vertices,
+                           "against": str(against) if against else None})
     print(f"written {out}")
     return 0
 
@@ -292,21 +330,29 @@ def main() -> int:
                         help="benchmark this world side by side (see above)")
     parser.add_argument("--edge-vertices", type=int, default=1000,
                         help="roadmap size whose edges --world checks (default 1000)")
+    parser.add_argument("--against", metavar="CHECKOUT", type=Path,
+                        help="measure the collision-check rows with this checkout's code too")
     parser.add_argument("--one", metavar="WORLD", help=argparse.SUPPRESS)
+    parser.add_argument("--rows-only", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
         print(json.dumps(one_build(args.one, args.vertices)))
         return 0
+    if args.rows_only:
+        rows = (world_throughput(args.world.resolve(), args.edge_vertices)
+                if args.world is not None else throughput())
+        print(json.dumps(rows))
+        return 0
     if args.world is not None:
-        return world_main(args.world.resolve(), args.vertices, args.edge_vertices)
+        return world_main(args.world.resolve(), args.vertices, args.edge_vertices, args.against)
     out: dict[str, Any] = {"cpus": len(os.sched_getaffinity(0))}
     if not args.skip_throughput:
         rows = throughput()
-        naive = rows[-1][1]
-        print(f"{'collision checks':<72} {'states/s':>10} {'x naive':>8}")
-        for name, rate in rows:
-            print(f"{name:<72} {rate:>10.0f} {rate / naive:>8.1f}")
+        other = other_rows(args.against, None, 0) if args.against is not None else None
+        print_rows(rows, other, args.against)
         out["throughput"] = {name: rate for name, rate in rows}
+        if other is not None:
+            out["throughput_other"] = other
         print()
     phone = fresh(PHONE, args.vertices)
     out["phone"] = phone

@@ -1,28 +1,36 @@
 """The batched collision backend for URDF robots: sphere filters, exact checks where undecided.
 
 For a batch of configurations it computes every link's world frame by numpy forward kinematics
-(`RobotModel.fk`) and then, for every (state, link, solid) combination:
+(`FastKinematics`, the frames of `RobotModel.fk`) and then, for every (state, link, solid)
+combination:
 
-1. **broad phase**: the link's bounding ball (around its outer spheres) against the solid's
-   bounding ball; apart means free;
+1. **broad phase**: the link's bounding ball (around its outer spheres) against the solid
+   (all boxes in one pass); apart means free;
 2. **outer spheres** (`motion.spheres`: their union contains the link's solids): if none of
    them meets the solid (exact distances to boxes, spheres and cylinders; for a convex hull
    the largest signed distance to its facet planes, a lower bound of the distance), the link
    does not touch it;
 3. **inner spheres** (each inside a convex solid of the link): if one meets the solid (for a
    hull: its centre inside it), the link touches it;
-4. otherwise python-fcl decides on the link's exact solids (the `fcl` backend's geometry).
+4. **vertices** (boxes and hulls): all of the link's hull vertices beyond one face plane of
+   the solid: free; one of them within the clearance: touching (`_vertex_test`);
+5. otherwise python-fcl decides on the link's exact solids (the `fcl` backend's geometry).
 
-A link counts as touching a solid when it comes within `CLEARANCE` (5 mm) of it, and another
+A link counts as touching a solid when it comes within `CLEARANCE` (3 mm) of it, and another
 link within `SELF_CLEARANCE` (2 mm): pybullet, which validates every decoded trajectory by
 replay, pads convex meshes by its collision margin, so a state that fcl finds a millimetre
-clear may touch in pybullet; the clearances keep the roadmap's free states free for both.
+clear may touch in pybullet; the clearances keep the roadmap's free states free for both
+(the differential test in tests/test_sphere_backend.py measures it).
 
 Self-collision is checked over the link pairs of `self_collision_pairs` (the URDF's
-parent/child pairs and the pairs touching in the home configuration excluded). So every
-state the `fcl` backend calls colliding is colliding here too; this backend also calls
-colliding the states within these clearances of contact. Labels are computed from the same
-frames (`LabelFunctions`).
+parent/child pairs and the pairs touching in the home configuration excluded) less the pairs
+proved never to come within `SELF_CLEARANCE` inside the joint limits (`never_touching` on the
+outer spheres, or a `PairTable` all of whose cells are apart); a pair with at most two
+movable joints between its links keeps its `PairTable`, and a state in a cell proved apart
+skips it. The remaining pairs go through the same stages (bounding balls, coarse balls,
+outer and inner spheres, python-fcl). So every state the `fcl` backend calls colliding is
+colliding here too; this backend also calls colliding the states within these clearances of
+contact. Labels are computed from the same frames (`LabelFunctions`).
 """
 
 from __future__ import annotations
@@ -47,7 +55,7 @@ from .spheres import FitSettings, SphereSet, convex_solids, hull_planes, load_or
 from .world import World
 
 _STATIC, _OBJECT = -1, -2
-CLEARANCE = 0.005  # metres a link must stay away from the scene's solids to be called free
+CLEARANCE = 0.003  # metres a link must stay away from the scene's solids to be called free
 SELF_CLEARANCE = 0.002  # metres between two checked links
 _BOX, _SPHERE, _CYLINDER, _HULL = 0, 1, 2, 3
 
@@ -110,11 +118,13 @@ class _Solids:
         the distance, as `distance`)? The boxes in one pass."""
         out = np.empty(points.shape[:2] + (len(self.kind),), dtype=bool)
         if len(self.boxes):
-            local = points[:, :, None, :] - self.box_centre
+            local = points[:, :, None, :] - self.box_centre  # (B, L, K, 3), then in place
             if not self.boxes_aligned:
                 local = np.einsum("blki,kij->blkj", local, self.box_rot, optimize=True)
-            excess = np.maximum(np.abs(local) - self.box_half, 0.0)
-            out[:, :, self.boxes] = _sq(excess) <= (reach * reach)[None, :, None]
+            np.abs(local, out=local)
+            local -= self.box_half
+            np.maximum(local, 0.0, out=local)
+            out[:, :, self.boxes] = _sq(local) <= (reach * reach)[None, :, None]
         for m, kind in enumerate(self.kind):
             if kind != _BOX:
                 out[:, :, m] = self.distance(m, points) <= reach[None, :]
@@ -164,6 +174,21 @@ def _link_vertices(model: RobotModel, link: int) -> np.ndarray | None:
         return None
     _, verts = hull_planes(np.concatenate([s.vertices for s in solids]))
     return np.ascontiguousarray(verts)
+
+
+def _matrix(rot: np.ndarray, pos: np.ndarray) -> np.ndarray:
+    out = np.eye(4)
+    out[:3, :3] = rot
+    out[:3, 3] = pos
+    return out
+
+
+def _matrices(rot: np.ndarray, pos: np.ndarray) -> np.ndarray:
+    out = np.zeros(rot.shape[:-2] + (4, 4))
+    out[..., :3, :3] = rot
+    out[..., :3, 3] = pos
+    out[..., 3, 3] = 1.0
+    return out
 
 
 def _sq(v: np.ndarray) -> np.ndarray:
@@ -253,6 +278,7 @@ class SphereChecker(CheckerBase):
         self.coarse_c, self.coarse_r = _coarse(self.outer_c, self.outer_r, COARSE)
         self.frame_of = np.array([lk + 1 for lk in self.links], dtype=np.int64)
         self.vertices = [_link_vertices(model, lk) for lk in self.links]
+        self.fast_fk = FastKinematics(self.kin)
         hand = self.kin.hand_links
         self.hand_row = np.array([lk in hand for lk in self.links], dtype=bool)
         self.scene = _Solids(world)
@@ -435,14 +461,13 @@ class SphereChecker(CheckerBase):
         return self._arrays(static, movable, labels)
 
     def _chunk(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        frames = self.kin.link_transforms(qs)
-        hand = frames[:, self.kin.hand_index + 1]
-        labels = self.labels.masks(hand[:, :3, 3] + hand[:, :3, :3] @ self.kin.hand_offset)
+        rot_all, pos_all = self.fast_fk(qs)
+        h = self.kin.hand_index + 1
+        labels = self.labels.masks(pos_all[:, h] + rot_all[:, h] @ self.kin.hand_offset)
         static = self.limits_violated(qs) | self._fixed_static
         movable = np.full(len(qs), self._fixed_movable, dtype=np.int64)
-        placed = frames[:, self.frame_of]
-        rot = placed[:, :, :3, :3]  # (B, L, 3, 3)
-        pos = placed[:, :, :3, 3]  # (B, L, 3)
+        rot = rot_all[:, self.frame_of]  # (B, L, 3, 3)
+        pos = pos_all[:, self.frame_of]  # (B, L, 3)
         undecided: list[tuple[np.ndarray, np.ndarray, int]] = []  # (states, rows, solid)
         self._scene(rot, pos, static, movable, undecided, rows=self.moving_row)
         pending_self = self._self(qs, rot, pos, static)
@@ -453,14 +478,14 @@ class SphereChecker(CheckerBase):
             for b, r in zip(states.tolist(), rows.tolist(), strict=True):
                 if static[b] or (owner >= 0 and movable[b] >> owner & 1):
                     continue
-                if self._exact_solid(frames[b, self.frame_of[r]], r, m):
+                if self._exact_solid(_matrix(rot[b, r], pos[b, r]), r, m):
                     if owner >= 0:
                         movable[b] |= 1 << owner
                     else:
                         static[b] = True
         for b, p in pending_self:
-            if not static[b] and self._exact_pair(frames[b], int(self.pair_a[p]),
-                                                  int(self.pair_b[p])):
+            if not static[b] and self._exact_pair(_matrices(rot_all[b], pos_all[b]),
+                                                  int(self.pair_a[p]), int(self.pair_b[p])):
                 static[b] = True
         return static, movable, labels
 
@@ -782,3 +807,49 @@ def _apart_key(checker: SphereChecker, pairs: list[tuple[int, int]]) -> str:
     digest.update(json.dumps([list(map(float, checker.lower)), list(map(float, checker.upper)),
                               pairs, SELF_CLEARANCE, TABLE_CELLS[1], TABLE_CELLS[2]]).encode())
     return digest.hexdigest()[:40]
+
+
+class FastKinematics:
+    """Forward kinematics of a URDF chain for a batch, as rotations and positions (the same
+    frames as `RobotModel.fk` with the robot's base, without 4x4 products): a joint's
+    frame is its parent's times its origin times its motion, a z-axis revolute joint's
+    rotation applied to the columns directly."""
+
+    def __init__(self, kin: Kinematics) -> None:
+        model = kin.model
+        column = {j: c for c, j in enumerate(model.movable)}
+        self.base = kin.base
+        self.joints = []
+        for j, joint in enumerate(model.joints):
+            origin = transform(joint.xyz, joint.rpy)
+            axis = np.asarray(joint.axis, dtype=float)
+            self.joints.append((joint.parent + 1, origin[:3, :3].copy(), origin[:3, 3].copy(),
+                                joint.type, axis, column.get(j, -1),
+                                bool(np.array_equal(axis, [0.0, 0.0, 1.0]))))
+        self.count = len(model.joints) + 1
+
+    def __call__(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(B, 1 + links, 3, 3) rotations and (B, 1 + links, 3) positions."""
+        count = len(qs)
+        rots = [np.broadcast_to(self.base[:3, :3], (count, 3, 3))]
+        poss = [np.broadcast_to(self.base[:3, 3], (count, 3))]
+        for parent, r0, t0, kind, axis, col, along_z in self.joints:
+            rp = np.ascontiguousarray(rots[parent]).reshape(-1, 3)  # (3B, 3): one BLAS call
+            position = poss[parent] + (rp @ t0).reshape(count, 3)
+            frame = (rp @ r0).reshape(count, 3, 3)
+            if kind in ("revolute", "continuous"):
+                angle = qs[:, col]
+                if along_z:
+                    c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
+                    turned = np.empty_like(frame)
+                    turned[:, :, 0] = c * frame[:, :, 0] + s * frame[:, :, 1]
+                    turned[:, :, 1] = c * frame[:, :, 1] - s * frame[:, :, 0]
+                    turned[:, :, 2] = frame[:, :, 2]
+                    frame = turned
+                else:
+                    frame = frame @ _axis_rotations(axis, angle)
+            elif kind == "prismatic":
+                position = position + (frame @ axis) * qs[:, col, None]
+            rots.append(frame)
+            poss.append(position)
+        return np.stack(rots, axis=1), np.stack(poss, axis=1)

@@ -166,3 +166,80 @@ def test_fast_is_conservative_on_random_states(path: Path) -> None:
 @pytest.mark.parametrize("path", WORLDS, ids=_ids)
 def test_fast_is_conservative_on_100k_random_states(path: Path) -> None:
     _check(differential(load_world(path), 100_000, seed=12))
+
+
+# --------------------------------------------------------------------------- pairs dropped
+
+
+def _hard_states(checker: object, count: int, seed: int) -> np.ndarray:
+    """Random states, a third of the joints at a limit (where links come closest)."""
+    rng = np.random.default_rng(seed)
+    lower, upper = np.asarray(checker.lower), np.asarray(checker.upper)  # type: ignore[attr-defined]
+    qs = rng.uniform(lower, upper, (count, len(lower)))
+    at = rng.random(qs.shape) < 0.33
+    ends = np.where(rng.random(qs.shape) < 0.5, lower, upper)
+    return np.where(at, ends, qs)
+
+
+@pytest.mark.parametrize("path", WORLDS, ids=_ids)
+def test_pairs_proved_apart_stay_apart(path: Path) -> None:
+    """The self-collision pairs the backend drops, and the table cells it skips, are more
+    than the self clearance apart by the exact distance at states near the joint limits."""
+    from motion.sphere_backend import SELF_CLEARANCE
+
+    checker = make_checker(load_world(path), "fast")
+    assert checker.apart  # type: ignore[attr-defined]
+    qs = _hard_states(checker, 400, seed=3)
+    frames = checker.kin.link_transforms(qs)  # type: ignore[attr-defined]
+    row = checker.row  # type: ignore[attr-defined]
+    for a, c in checker.apart:  # type: ignore[attr-defined]
+        for b in range(0, len(qs), 4):
+            gap = checker._pair_distance(frames[b], row[a], row[c])  # type: ignore[attr-defined]
+            assert gap > SELF_CLEARANCE, (a, c, qs[b])
+    tables = [t for t in checker.tables if t is not None]  # type: ignore[attr-defined]
+    for table in tables:
+        assert 0 < table.apart.mean() < 1
+        skipped = np.flatnonzero(table.lookup(qs))
+        assert len(skipped)
+        for b in skipped[:100]:
+            gap = checker._pair_distance(frames[b], row[table.a], row[table.c])  # type: ignore[attr-defined]
+            assert gap > SELF_CLEARANCE, (table.a, table.c, qs[b])
+    checker.close()
+
+
+def test_pair_proofs_are_cached(cache_dir: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The dropped pairs and the tables are written once and read back unchanged."""
+    from motion.sphere_backend import SphereChecker
+
+    for old in (cache_dir / "spheres").glob("apart-*.json"):
+        old.unlink()
+    first = make_checker(load_world(KUKA), "fast")
+    assert len(list((cache_dir / "spheres").glob("apart-*.json"))) == 1
+
+    def refuse(*_args: object) -> None:
+        raise AssertionError("the pair proofs were not read from the cache")
+
+    monkeypatch.setattr(SphereChecker, "_pair_table", refuse)
+    monkeypatch.setattr(SphereChecker, "_never_touching", refuse)
+    second = make_checker(load_world(KUKA), "fast")
+    assert second.apart == first.apart  # type: ignore[attr-defined]
+    for x, y in zip(first.tables, second.tables, strict=True):  # type: ignore[attr-defined]
+        assert (x is None) == (y is None)
+        if x is not None:
+            assert (x.a, x.c, x.cols) == (y.a, y.c, y.cols)
+            assert np.array_equal(x.apart, y.apart)
+    first.close()
+    second.close()
+
+
+@pytest.mark.parametrize("path", WORLDS, ids=_ids)
+def test_fast_kinematics_match_the_model(path: Path) -> None:
+    """The backend's forward kinematics give the frames of `RobotModel.fk`."""
+    from motion.sphere_backend import FastKinematics
+
+    kin = Kinematics(load_world(path).robot)
+    qs = np.random.default_rng(4).uniform(kin.robot.lower, kin.robot.upper, (64, kin.dof))
+    frames = kin.link_transforms(qs)
+    rot, pos = FastKinematics(kin)(qs)
+    assert np.allclose(rot, frames[:, :, :3, :3], atol=1e-12)
+    assert np.allclose(pos, frames[:, :, :3, 3], atol=1e-12)
