@@ -58,6 +58,7 @@ from .world import World
 
 START_TOLERANCE = 1e-6  # radians: the first waypoint must be the world's start configuration
 STILL_TOLERANCE = 1e-6  # radians: a step without shared effects must not move the robot
+BOX_SLACK = 1e-3  # metres: the replay's broadphase grows every box by this much
 
 
 @frozen
@@ -91,7 +92,14 @@ class PybulletReplay:
 
     It reuses the pybullet backend's loading (robot URDF with a fixed base, one static body per
     obstacle and object) and asks `getClosestPoints` for every pair within 0, without stopping
-    at the first contact, so a failure can say which link met which body."""
+    at the first contact, so a failure can say which link met which body.
+
+    A broadphase first: the scene bodies' axis-aligned boxes (pybullet's `getAABB`, which
+    contains each shape with its collision margin) are read once, the robot links' per
+    configuration, and the exact query runs only for a body (or a self-collision pair) whose
+    box overlaps a link's box, grown by `BOX_SLACK`. Two shapes in contact have overlapping
+    boxes, so the contacts named are exactly those of the query over every pair. The scene
+    bodies do not move during a replay; one that does must call `refresh_boxes`."""
 
     def __init__(self, world: World) -> None:
         from .pybullet_backend import PybulletChecker
@@ -114,6 +122,36 @@ class PybulletReplay:
             else:
                 obj = world.objects[index - n_obstacles]
                 self.bodies.append((body, "object", obj.name, None))
+        p = self.p
+        cid = self.checker.client
+        self.robot_links = tuple(
+            range(-1, p.getNumJoints(self.checker.body, physicsClientId=cid))
+        )
+        self.body_low = np.empty((len(self.bodies), 3))
+        self.body_high = np.empty((len(self.bodies), 3))
+        self.refresh_boxes()
+
+    def refresh_boxes(self) -> None:
+        """Read the scene bodies' boxes again (after a body moved)."""
+        p = self.p
+        cid = self.checker.client
+        for i, (body, _kind, _name, _condition) in enumerate(self.bodies):
+            low, high = p.getAABB(body, -1, physicsClientId=cid)
+            self.body_low[i] = low
+            self.body_high[i] = high
+        self.body_low -= BOX_SLACK
+        self.body_high += BOX_SLACK
+
+    def link_boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        """The robot links' boxes (rows in `robot_links` order) in the configuration last
+        `set`."""
+        p = self.p
+        cid = self.checker.client
+        robot = self.checker.body
+        boxes = [p.getAABB(robot, link, physicsClientId=cid) for link in self.robot_links]
+        low = np.array([box[0] for box in boxes])
+        high = np.array([box[1] for box in boxes])
+        return low, high
 
     def link_name(self, index: int) -> str:
         return self.root_name if index < 0 else self.link_names[index]
@@ -146,13 +184,25 @@ class PybulletReplay:
         robot = self.checker.body
         found: list[tuple[str, str, str, str | None]] = []
         seen: set[tuple[int, int]] = set()
-        for body, kind, name, condition in self.bodies:
+        low, high = self.link_boxes()
+        # near[link row, body]: the boxes overlap
+        near = np.all(
+            (low[:, None, :] <= self.body_high[None, :, :])
+            & (self.body_low[None, :, :] <= high[:, None, :]),
+            axis=2,
+        )
+        for index in np.flatnonzero(near.any(axis=0)).tolist():
+            body, kind, name, condition = self.bodies[index]
             for point in p.getClosestPoints(robot, body, 0.0, physicsClientId=cid):
                 if point[8] > 0.0 or (point[3], body) in seen:
                     continue
                 seen.add((point[3], body))
                 found.append((self.link_name(point[3]), kind, name, condition))
+        low -= BOX_SLACK
+        high += BOX_SLACK
         for a, b in self.checker.pairs:
+            if np.any(low[a + 1] > high[b + 1]) or np.any(low[b + 1] > high[a + 1]):
+                continue  # the links' boxes (row = link index + 1) do not overlap
             points = p.getClosestPoints(
                 robot, robot, 0.0, linkIndexA=a, linkIndexB=b, physicsClientId=cid
             )

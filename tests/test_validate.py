@@ -12,11 +12,12 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import sitcalc
 from motion.trajectory import Trajectory, Waypoint
-from motion.validate import ValidationReport, validate
+from motion.validate import PybulletReplay, ValidationReport, validate
 from motion.world import World, load_world
 from sitcalc.errors import ValidationError
 
@@ -341,3 +342,46 @@ def test_rejects_a_trajectory_timed_with_looser_limits_than_the_world(
     traj = timed_press_and_release(world)
     message = rejected(time_parameterize(replace(traj, timing=None), loose), theory, world)
     assert "timed with the velocity limits" in message
+
+
+def _every_pair_meets(replay: PybulletReplay) -> list[tuple[str, str, str, str | None]]:
+    """What the replay's `meets` names, asking pybullet about every body and every link pair
+    (no broadphase)."""
+    p, cid, robot = replay.p, replay.checker.client, replay.checker.body
+    found: list[tuple[str, str, str, str | None]] = []
+    seen: set[tuple[int, int]] = set()
+    for body, kind, name, condition in replay.bodies:
+        for point in p.getClosestPoints(robot, body, 0.0, physicsClientId=cid):
+            if point[8] > 0.0 or (point[3], body) in seen:
+                continue
+            seen.add((point[3], body))
+            found.append((replay.link_name(point[3]), kind, name, condition))
+    for a, b in replay.checker.pairs:
+        points = p.getClosestPoints(
+            robot, robot, 0.0, linkIndexA=a, linkIndexB=b, physicsClientId=cid
+        )
+        if any(point[8] <= 0.0 for point in points):
+            found.append((replay.link_name(a), "self", replay.link_name(b), None))
+    return found
+
+
+@pytest.mark.parametrize("example", [None, "phone/world.toml", "panda/world.toml"])
+def test_the_replay_broadphase_names_the_same_contacts_as_every_pair(
+    world: World, example: str | None
+) -> None:
+    # random configurations, many of them in collision: the broadphase must not lose one
+    if example is not None:
+        world = load_world(Path(__file__).resolve().parent.parent / "examples" / example)
+    rng = np.random.default_rng(7)
+    lower, upper = np.asarray(world.robot.lower), np.asarray(world.robot.upper)
+    replay = PybulletReplay(world)
+    try:
+        kinds: set[str] = set()
+        for q in rng.uniform(lower, upper, size=(300, len(lower))):
+            replay.set(q)
+            met = replay.meets()
+            assert met == _every_pair_meets(replay)
+            kinds.update(kind for _link, kind, _name, _condition in met)
+        assert kinds  # some configurations do meet something
+    finally:
+        replay.close()
