@@ -52,7 +52,7 @@ from sitcalc.theory import Theory
 from .collision import interpolate, make_checker
 from .geometry import LabelFunctions
 from .roadmap import start_configuration
-from .timing import Limits, minimum_duration
+from .timing import Limits, Sample, minimum_duration
 from .trajectory import Trajectory
 from .world import World
 
@@ -124,8 +124,12 @@ class PybulletReplay:
                 self.bodies.append((body, "object", obj.name, None))
         p = self.p
         cid = self.checker.client
-        self.robot_links = tuple(
-            range(-1, p.getNumJoints(self.checker.body, physicsClientId=cid))
+        self.robot_links = tuple(range(-1, p.getNumJoints(self.checker.body, physicsClientId=cid)))
+        rows = {link: row for row, link in enumerate(self.robot_links)}
+        pairs = list(self.checker.pairs)
+        self.pair_rows = (
+            np.array([rows[a] for a, _b in pairs], dtype=np.intp),
+            np.array([rows[b] for _a, b in pairs], dtype=np.intp),
         )
         self.body_low = np.empty((len(self.bodies), 3))
         self.body_high = np.empty((len(self.bodies), 3))
@@ -200,9 +204,10 @@ class PybulletReplay:
                 found.append((self.link_name(point[3]), kind, name, condition))
         low -= BOX_SLACK
         high += BOX_SLACK
-        for a, b in self.checker.pairs:
-            if np.any(low[a + 1] > high[b + 1]) or np.any(low[b + 1] > high[a + 1]):
-                continue  # the links' boxes (row = link index + 1) do not overlap
+        rows_a, rows_b = self.pair_rows  # the pairs' links' rows in the boxes
+        overlap = np.all((low[rows_a] <= high[rows_b]) & (low[rows_b] <= high[rows_a]), axis=1)
+        for index in np.flatnonzero(overlap).tolist():
+            a, b = self.checker.pairs[index]
             points = p.getClosestPoints(
                 robot, robot, 0.0, linkIndexA=a, linkIndexB=b, physicsClientId=cid
             )
@@ -768,54 +773,7 @@ def check_timing(traj: Trajectory, limits: Limits) -> int:
     samples = timing.samples
     if not samples:
         return 0
-    at_rest = set()
-    previous = None
-    for n, sample in enumerate(samples):
-        t = sample.t
-        sq, sv, sa = (np.asarray(x, dtype=float) for x in (sample.q, sample.qd, sample.qdd))
-        where = f"timing: sample {n} (t = {t:g} s)"
-        if sq.shape != q[0].shape or sv.shape != sq.shape or sa.shape != sq.shape:
-            raise ValidationError(
-                f"{where}: {len(sample.q)} joint values, the trajectory has {q.shape[1]}"
-            )
-        if t < -TIME_TOLERANCE or t > times[-1] + TIME_TOLERANCE:
-            raise ValidationError(f"{where}: outside the trajectory's 0 .. {times[-1]:g} s")
-        if previous is not None and t < previous.t - TIME_TOLERANCE:
-            raise ValidationError(f"{where}: time goes back from {previous.t:g} s")
-        if np.any(np.abs(sv) > vmax * (1 + LIMIT_TOLERANCE) + 1e-9):
-            raise ValidationError(
-                f"{where}: velocity {sv.tolist()} beyond the limits {vmax.tolist()}"
-            )
-        if np.any(np.abs(sa) > amax * (1 + LIMIT_TOLERANCE) + 1e-9):
-            raise ValidationError(
-                f"{where}: acceleration {sa.tolist()} beyond the limits {amax.tolist()}"
-            )
-        # the segment it is on: the last waypoint at or before t whose segment reaches t
-        k = int(np.searchsorted(times, t + TIME_TOLERANCE, side="right")) - 1
-        k = min(max(k, 0), len(q) - 1)
-        # (or the one before, for a sample a rounding before waypoint k's time)
-        off = min(
-            _distance_to_segment(sq, q[j], q[min(j + 1, len(q) - 1)]) for j in {max(k - 1, 0), k}
-        )
-        if off > PATH_TOLERANCE:
-            raise ValidationError(
-                f"{where}: {off:.3g} rad off the path between waypoints "
-                f"{k} and {min(k + 1, len(q) - 1)}"
-            )
-        for j in np.flatnonzero(np.abs(times - t) <= TIME_TOLERANCE).tolist():
-            if np.max(np.abs(sq - q[j])) <= PATH_TOLERANCE and not np.any(np.abs(sv) > 1e-6):
-                at_rest.add(j)
-        if previous is not None:
-            dt = t - previous.t
-            moved = sq - np.asarray(previous.q)
-            mean = dt * (sv + np.asarray(previous.qd)) / 2
-            slack = amax * dt * dt + PATH_TOLERANCE
-            if np.any(np.abs(moved - mean) > slack):
-                raise ValidationError(
-                    f"{where}: the positions do not follow the velocities "
-                    f"(moved {moved.tolist()} in {dt:g} s)"
-                )
-        previous = sample
+    at_rest = _check_samples(samples, times, q, vmax, amax)
     missing = sorted(set(range(len(q))) - at_rest)
     if missing:
         raise _fail_timing(
@@ -824,6 +782,113 @@ def check_timing(traj: Trajectory, limits: Limits) -> int:
             "no sample at rest at the waypoint (every waypoint is a corner of the path)",
         )
     return len(samples)
+
+
+def _check_sample(
+    n: int,
+    sample: Sample,
+    previous: Sample | None,
+    times: np.ndarray,
+    q: np.ndarray,
+    vmax: np.ndarray,
+    amax: np.ndarray,
+) -> None:
+    """Check sample `n` (after `previous`) on its own; raises `ValidationError`."""
+    t = sample.t
+    sq, sv, sa = (np.asarray(x, dtype=float) for x in (sample.q, sample.qd, sample.qdd))
+    where = f"timing: sample {n} (t = {t:g} s)"
+    if sq.shape != q[0].shape or sv.shape != sq.shape or sa.shape != sq.shape:
+        raise ValidationError(
+            f"{where}: {len(sample.q)} joint values, the trajectory has {q.shape[1]}"
+        )
+    if t < -TIME_TOLERANCE or t > times[-1] + TIME_TOLERANCE:
+        raise ValidationError(f"{where}: outside the trajectory's 0 .. {times[-1]:g} s")
+    if previous is not None and t < previous.t - TIME_TOLERANCE:
+        raise ValidationError(f"{where}: time goes back from {previous.t:g} s")
+    if np.any(np.abs(sv) > vmax * (1 + LIMIT_TOLERANCE) + 1e-9):
+        raise ValidationError(f"{where}: velocity {sv.tolist()} beyond the limits {vmax.tolist()}")
+    if np.any(np.abs(sa) > amax * (1 + LIMIT_TOLERANCE) + 1e-9):
+        raise ValidationError(
+            f"{where}: acceleration {sa.tolist()} beyond the limits {amax.tolist()}"
+        )
+    # the segment it is on: the last waypoint at or before t whose segment reaches t
+    k = int(np.searchsorted(times, t + TIME_TOLERANCE, side="right")) - 1
+    k = min(max(k, 0), len(q) - 1)
+    # (or the one before, for a sample a rounding before waypoint k's time)
+    off = min(_distance_to_segment(sq, q[j], q[min(j + 1, len(q) - 1)]) for j in {max(k - 1, 0), k})
+    if off > PATH_TOLERANCE:
+        raise ValidationError(
+            f"{where}: {off:.3g} rad off the path between waypoints "
+            f"{k} and {min(k + 1, len(q) - 1)}"
+        )
+    if previous is not None:
+        dt = t - previous.t
+        moved = sq - np.asarray(previous.q)
+        mean = dt * (sv + np.asarray(previous.qd)) / 2
+        slack = amax * dt * dt + PATH_TOLERANCE
+        if np.any(np.abs(moved - mean) > slack):
+            raise ValidationError(
+                f"{where}: the positions do not follow the velocities "
+                f"(moved {moved.tolist()} in {dt:g} s)"
+            )
+
+
+def _check_samples(
+    samples: Sequence[Sample],
+    times: np.ndarray,
+    q: np.ndarray,
+    vmax: np.ndarray,
+    amax: np.ndarray,
+) -> set[int]:
+    """Check every sample (`_check_sample`'s conditions, all samples at once; the first one
+    that fails is checked again on its own, which words the failure); the waypoints with a
+    sample at rest on them."""
+    dof = q.shape[1]
+    if any(len(s.q) != dof or len(s.qd) != dof or len(s.qdd) != dof for s in samples):
+        previous = None
+        for n, sample in enumerate(samples):
+            _check_sample(n, sample, previous, times, q, vmax, amax)
+            previous = sample
+    t = np.array([s.t for s in samples], dtype=float)
+    sq = np.array([s.q for s in samples], dtype=float)
+    sv = np.array([s.qd for s in samples], dtype=float)
+    sa = np.array([s.qdd for s in samples], dtype=float)
+    bad = (t < -TIME_TOLERANCE) | (t > times[-1] + TIME_TOLERANCE)
+    bad[1:] |= t[1:] < t[:-1] - TIME_TOLERANCE
+    bad |= np.any(np.abs(sv) > vmax * (1 + LIMIT_TOLERANCE) + 1e-9, axis=1)
+    bad |= np.any(np.abs(sa) > amax * (1 + LIMIT_TOLERANCE) + 1e-9, axis=1)
+    last = len(q) - 1
+    k = np.clip(np.searchsorted(times, t + TIME_TOLERANCE, side="right") - 1, 0, last)
+    before = np.maximum(k - 1, 0)
+    off = np.minimum(
+        _distances_to_segments(sq, q[before], q[np.minimum(before + 1, last)]),
+        _distances_to_segments(sq, q[k], q[np.minimum(k + 1, last)]),
+    )
+    # (a hair tighter than the tolerance: the sums round differently from _check_sample's)
+    bad |= off > PATH_TOLERANCE * (1 - 1e-9)
+    dt = t[1:] - t[:-1]
+    moved = sq[1:] - sq[:-1]
+    mean = dt[:, None] * (sv[1:] + sv[:-1]) / 2
+    slack = amax * dt[:, None] * dt[:, None] + PATH_TOLERANCE
+    bad[1:] |= np.any(np.abs(moved - mean) > slack, axis=1)
+    for n in np.flatnonzero(bad).tolist():
+        _check_sample(n, samples[n], samples[n - 1] if n else None, times, q, vmax, amax)
+    still = ~np.any(np.abs(sv) > 1e-6, axis=1)
+    at_rest: set[int] = set()
+    for j in range(len(q)):
+        on = (np.abs(times[j] - t) <= TIME_TOLERANCE) & still
+        if np.any(on & (np.max(np.abs(sq - q[j]), axis=1) <= PATH_TOLERANCE)):
+            at_rest.add(j)
+    return at_rest
+
+
+def _distances_to_segments(x: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """`_distance_to_segment` row by row."""
+    d = b - a
+    length = np.einsum("ij,ij->i", d, d)
+    dot = np.einsum("ij,ij->i", x - a, d)
+    s = np.clip(np.divide(dot, length, out=np.zeros_like(dot), where=length != 0), 0.0, 1.0)
+    return np.max(np.abs(x - (a + s[:, None] * d)), axis=1)
 
 
 def _distance_to_segment(x: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:

@@ -385,3 +385,60 @@ def test_the_replay_broadphase_names_the_same_contacts_as_every_pair(
         assert kinds  # some configurations do meet something
     finally:
         replay.close()
+
+
+def _one_by_one(timed: Trajectory, world: World) -> str | None:
+    """check_timing's verdict on the samples, checking them one at a time in order."""
+    from motion.timing import limits_of
+    from motion.validate import _check_sample
+
+    limits = limits_of(world)
+    times = np.asarray(timed.timing.times)
+    q = np.array([w.q for w in timed.waypoints])
+    vmax, amax = np.asarray(limits.velocity), np.asarray(limits.acceleration)
+    previous = None
+    try:
+        for n, sample in enumerate(timed.timing.samples):
+            _check_sample(n, sample, previous, times, q, vmax, amax)
+            previous = sample
+    except ValidationError as error:
+        return str(error)
+    return None
+
+
+def test_the_timing_check_of_all_samples_at_once_finds_the_first_bad_sample(
+    world: World,
+) -> None:
+    # random small and large disturbances of random samples: check_timing fails exactly
+    # when the one-by-one check does, at the same sample, with the same words
+    from dataclasses import replace
+
+    from motion.timing import limits_of
+    from motion.validate import check_timing
+
+    timed = timed_press_and_release(world)
+    samples = list(timed.timing.samples)
+    rng = np.random.default_rng(3)
+    verdicts: set[bool] = set()
+    for _ in range(200):
+        changed = list(samples)
+        for n in rng.choice(len(samples), size=rng.integers(1, 4), replace=False).tolist():
+            s = changed[n]
+            scale = float(rng.choice([1e-7, 1e-5, 1e-3, 0.1, 10.0]))
+            field = str(rng.choice(["t", "q", "qd", "qdd"]))
+            if field == "t":
+                changed[n] = replace(s, t=s.t + scale * float(rng.normal()))
+            else:
+                value = np.asarray(getattr(s, field)) + scale * rng.normal(size=len(s.q))
+                changed[n] = replace(s, **{field: tuple(value.tolist())})
+        bad = replace(timed, timing=replace(timed.timing, samples=tuple(changed)))
+        expected = _one_by_one(bad, world)
+        try:
+            check_timing(bad, limits_of(world))
+            got = None
+        except ValidationError as error:
+            got = str(error)
+        if expected is not None or got is None or "timing: sample" in got:
+            assert got == expected
+        verdicts.add(got is None)
+    assert verdicts == {True, False}
