@@ -231,8 +231,16 @@ def _names(mask: int, names: tuple[str, ...]) -> frozenset[str]:
 def _intern(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Distinct masks of `a` and `b` (0 first) and both arrays as indices into them."""
     both = np.concatenate([np.zeros(1, np.int64), a.astype(np.int64), b.astype(np.int64)])
-    masks, inverse = np.unique(both, return_inverse=True)
-    inverse = inverse.reshape(-1)
+    top = int(both.max())
+    if int(both.min()) >= 0 and top <= 4 * len(both) + 65536:
+        # small masks (the usual case): a table over 0..top instead of a sort, same answer
+        used = np.zeros(top + 1, dtype=bool)
+        used[both] = True
+        masks = np.flatnonzero(used)
+        inverse = (np.cumsum(used) - 1)[both]
+    else:
+        masks, inverse = np.unique(both, return_inverse=True)
+        inverse = inverse.reshape(-1)
     return masks, inverse[1:1 + len(a)], inverse[1 + len(a):]
 
 

@@ -357,3 +357,18 @@ def test_cli_errors_exit_2_without_traceback(tmp_path: Path, monkeypatch: pytest
     err = capsys.readouterr().err
     assert "joints" in err and "Traceback" not in err
     assert _cpmp(monkeypatch, "roadmap", str(bad), "--efspace", "-1") == 2
+
+
+@pytest.mark.parametrize("top", [2, 300, 1 << 40])
+def test_interning_masks_matches_a_sort(top: int) -> None:
+    # small masks go through a table, large ones through np.unique: the same answer
+    from motion.roadmap import _intern
+
+    rng = np.random.default_rng(top)
+    for n in (0, 1, 50, 5000):
+        a, b = rng.integers(0, top, n), rng.integers(0, top, 3 * n)
+        masks, ia, ib = _intern(a, b)
+        expected, inverse = np.unique(np.concatenate([[0], a, b]), return_inverse=True)
+        assert masks.tolist() == expected.tolist()
+        assert ia.tolist() == inverse[1 : 1 + n].tolist()
+        assert ib.tolist() == inverse[1 + n :].tolist()
