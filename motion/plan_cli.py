@@ -146,7 +146,6 @@ def _factored_module() -> Any:
 def run_plan(args: argparse.Namespace) -> int:
     from .cli import ray_context
     from .cpmp import diagnose, load_problem, plan
-    from .localplan import local_plan
     from .render import render_gif, show_gui
     from .timing import limits_of, time_parameterize
     from .trajectory import write_trajectory
@@ -221,6 +220,8 @@ def run_plan(args: argparse.Namespace) -> int:
     validation: dict[str, Any] | None = None
     traj = None
     if result.status is Status.PLAN_FOUND:
+        from .localplan import local_plan  # (scipy: only a found plan pays for importing it)
+
         _note("decoding the plan into a trajectory")
         t0 = time.perf_counter()
         traj, lp_stats = local_plan(problem, result, smooth=not args.no_smooth,
