@@ -927,9 +927,11 @@ def split_label_edges(
 
 
 def ompl_version() -> str:
-    try:
-        import ompl
+    """The installed OMPL's version, read from its package metadata (importing OMPL takes
+    tens of milliseconds, and its module has no `__version__`)."""
+    from importlib.metadata import PackageNotFoundError, version
 
-        return str(getattr(ompl, "__version__", "unknown"))
-    except ImportError:  # pragma: no cover
-        return "missing"
+    try:
+        return version("ompl")
+    except PackageNotFoundError:  # pragma: no cover - built without package metadata
+        return "unknown"
