@@ -149,7 +149,6 @@ def _factored_module() -> Any:
 def run_plan(args: argparse.Namespace) -> int:
     from .cli import ray_context
     from .cpmp import diagnose, load_problem, plan
-    from .localplan import local_plan
     from .render import render_gif, show_gui
     from .timing import limits_of, time_parameterize
     from .trajectory import write_trajectory
@@ -223,6 +222,8 @@ def run_plan(args: argparse.Namespace) -> int:
     validation: dict[str, Any] | None = None
     traj = None
     if result.status is Status.PLAN_FOUND:
+        from .localplan import local_plan  # (scipy: only a found plan pays for importing it)
+
         _note("decoding the plan into a trajectory")
         with timing("decode", seconds):
             traj, lp_stats = local_plan(problem, result, smooth=not args.no_smooth,

@@ -58,6 +58,7 @@ from .trajectory import Trajectory, Waypoint
 from .world import World
 
 START_TOLERANCE = 1e-6  # radians: the first waypoint must be the world's start configuration
+BOX_SLACK = 1e-3  # metres: the replay's broadphase grows every box by this much
 STILL_TOLERANCE = 1e-6  # radians: a step without shared effects must not move the robot
 
 
@@ -92,7 +93,14 @@ class PybulletReplay:
 
     It reuses the pybullet backend's loading (robot URDF with a fixed base, one static body per
     obstacle and object) and asks `getClosestPoints` for every pair within 0, without stopping
-    at the first contact, so a failure can say which link met which body."""
+    at the first contact, so a failure can say which link met which body.
+
+    A broadphase first: the scene bodies' axis-aligned boxes (pybullet's `getAABB`, which
+    contains each shape with its collision margin) are read once, the robot links' per
+    configuration, and the exact query runs only for a body (or a self-collision pair) whose
+    box overlaps a link's box, grown by `BOX_SLACK`. Two shapes in contact have overlapping
+    boxes, so the contacts named are exactly those of the query over every pair. The scene
+    bodies do not move during a replay; one that does must call `refresh_boxes`."""
 
     def __init__(self, world: World) -> None:
         from .pybullet_backend import PybulletChecker
@@ -115,6 +123,40 @@ class PybulletReplay:
             else:
                 obj = world.objects[index - n_obstacles]
                 self.bodies.append((body, "object", obj.name, None))
+        p = self.p
+        cid = self.checker.client
+        self.robot_links = tuple(range(-1, p.getNumJoints(self.checker.body, physicsClientId=cid)))
+        rows = {link: row for row, link in enumerate(self.robot_links)}
+        pairs = list(self.checker.pairs)
+        self.pair_rows = (
+            np.array([rows[a] for a, _b in pairs], dtype=np.intp),
+            np.array([rows[b] for _a, b in pairs], dtype=np.intp),
+        )
+        self.body_low = np.empty((len(self.bodies), 3))
+        self.body_high = np.empty((len(self.bodies), 3))
+        self.refresh_boxes()
+
+    def refresh_boxes(self) -> None:
+        """Read the scene bodies' boxes again (after a body moved)."""
+        p = self.p
+        cid = self.checker.client
+        for i, (body, _kind, _name, _condition) in enumerate(self.bodies):
+            low, high = p.getAABB(body, -1, physicsClientId=cid)
+            self.body_low[i] = low
+            self.body_high[i] = high
+        self.body_low -= BOX_SLACK
+        self.body_high += BOX_SLACK
+
+    def link_boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        """The robot links' boxes (rows in `robot_links` order) in the configuration last
+        `set`."""
+        p = self.p
+        cid = self.checker.client
+        robot = self.checker.body
+        boxes = [p.getAABB(robot, link, physicsClientId=cid) for link in self.robot_links]
+        low = np.array([box[0] for box in boxes])
+        high = np.array([box[1] for box in boxes])
+        return low, high
 
     def link_name(self, index: int) -> str:
         return self.root_name if index < 0 else self.link_names[index]
@@ -147,13 +189,26 @@ class PybulletReplay:
         robot = self.checker.body
         found: list[tuple[str, str, str, str | None]] = []
         seen: set[tuple[int, int]] = set()
-        for body, kind, name, condition in self.bodies:
+        low, high = self.link_boxes()
+        # near[link row, body]: the boxes overlap
+        near = np.all(
+            (low[:, None, :] <= self.body_high[None, :, :])
+            & (self.body_low[None, :, :] <= high[:, None, :]),
+            axis=2,
+        )
+        for index in np.flatnonzero(near.any(axis=0)).tolist():
+            body, kind, name, condition = self.bodies[index]
             for point in p.getClosestPoints(robot, body, 0.0, physicsClientId=cid):
                 if point[8] > 0.0 or (point[3], body) in seen:
                     continue
                 seen.add((point[3], body))
                 found.append((self.link_name(point[3]), kind, name, condition))
-        for a, b in self.checker.pairs:
+        low -= BOX_SLACK
+        high += BOX_SLACK
+        rows_a, rows_b = self.pair_rows  # the pairs' links' rows in the boxes
+        overlap = np.all((low[rows_a] <= high[rows_b]) & (low[rows_b] <= high[rows_a]), axis=1)
+        for index in np.flatnonzero(overlap).tolist():
+            a, b = self.checker.pairs[index]
             points = p.getClosestPoints(
                 robot, robot, 0.0, linkIndexA=a, linkIndexB=b, physicsClientId=cid
             )
@@ -713,11 +768,7 @@ def check_timing(traj: Trajectory, limits: Limits) -> int:
     samples = timing.samples
     if not samples:
         return 0
-    at_rest: set[int] = set()
-    previous = None
-    for n, sample in enumerate(samples):
-        _check_sample(n, sample, previous, times, q, vmax, amax, at_rest)
-        previous = sample
+    at_rest = _check_samples(samples, times, q, vmax, amax)
     missing = sorted(set(range(len(q))) - at_rest)
     if missing:
         raise _fail_timing(
@@ -760,10 +811,16 @@ def _check_segment_times(traj: Trajectory, times: np.ndarray, q: np.ndarray,
             )
 
 
-def _check_sample(n: int, sample: Sample, previous: Sample | None, times: np.ndarray,
-                  q: np.ndarray, vmax: np.ndarray, amax: np.ndarray, at_rest: set[int]) -> None:
-    """Sample `n` lies on the path, within the limits, after `previous` and consistent with
-    it; the waypoints it rests at are added to `at_rest`."""
+def _check_sample(
+    n: int,
+    sample: Sample,
+    previous: Sample | None,
+    times: np.ndarray,
+    q: np.ndarray,
+    vmax: np.ndarray,
+    amax: np.ndarray,
+) -> None:
+    """Check sample `n` (after `previous`) on its own; raises `ValidationError`."""
     t = sample.t
     sq, sv, sa = (np.asarray(x, dtype=float) for x in (sample.q, sample.qd, sample.qdd))
     where = f"timing: sample {n} (t = {t:g} s)"
@@ -776,9 +833,7 @@ def _check_sample(n: int, sample: Sample, previous: Sample | None, times: np.nda
     if previous is not None and t < previous.t - TIME_TOLERANCE:
         raise ValidationError(f"{where}: time goes back from {previous.t:g} s")
     if np.any(np.abs(sv) > vmax * (1 + LIMIT_TOLERANCE) + 1e-9):
-        raise ValidationError(
-            f"{where}: velocity {sv.tolist()} beyond the limits {vmax.tolist()}"
-        )
+        raise ValidationError(f"{where}: velocity {sv.tolist()} beyond the limits {vmax.tolist()}")
     if np.any(np.abs(sa) > amax * (1 + LIMIT_TOLERANCE) + 1e-9):
         raise ValidationError(
             f"{where}: acceleration {sa.tolist()} beyond the limits {amax.tolist()}"
@@ -787,17 +842,12 @@ def _check_sample(n: int, sample: Sample, previous: Sample | None, times: np.nda
     k = int(np.searchsorted(times, t + TIME_TOLERANCE, side="right")) - 1
     k = min(max(k, 0), len(q) - 1)
     # (or the one before, for a sample a rounding before waypoint k's time)
-    off = min(
-        _distance_to_segment(sq, q[j], q[min(j + 1, len(q) - 1)]) for j in {max(k - 1, 0), k}
-    )
+    off = min(_distance_to_segment(sq, q[j], q[min(j + 1, len(q) - 1)]) for j in {max(k - 1, 0), k})
     if off > PATH_TOLERANCE:
         raise ValidationError(
             f"{where}: {off:.3g} rad off the path between waypoints "
             f"{k} and {min(k + 1, len(q) - 1)}"
         )
-    for j in np.flatnonzero(np.abs(times - t) <= TIME_TOLERANCE).tolist():
-        if np.max(np.abs(sq - q[j])) <= PATH_TOLERANCE and not np.any(np.abs(sv) > 1e-6):
-            at_rest.add(j)
     if previous is not None:
         dt = t - previous.t
         moved = sq - np.asarray(previous.q)
@@ -808,6 +858,64 @@ def _check_sample(n: int, sample: Sample, previous: Sample | None, times: np.nda
                 f"{where}: the positions do not follow the velocities "
                 f"(moved {moved.tolist()} in {dt:g} s)"
             )
+
+
+def _check_samples(
+    samples: Sequence[Sample],
+    times: np.ndarray,
+    q: np.ndarray,
+    vmax: np.ndarray,
+    amax: np.ndarray,
+) -> set[int]:
+    """Check every sample (`_check_sample`'s conditions, all samples at once; the first one
+    that fails is checked again on its own, which words the failure); the waypoints with a
+    sample at rest on them."""
+    dof = q.shape[1]
+    if any(len(s.q) != dof or len(s.qd) != dof or len(s.qdd) != dof for s in samples):
+        previous = None
+        for n, sample in enumerate(samples):
+            _check_sample(n, sample, previous, times, q, vmax, amax)
+            previous = sample
+    t = np.array([s.t for s in samples], dtype=float)
+    sq = np.array([s.q for s in samples], dtype=float)
+    sv = np.array([s.qd for s in samples], dtype=float)
+    sa = np.array([s.qdd for s in samples], dtype=float)
+    bad = (t < -TIME_TOLERANCE) | (t > times[-1] + TIME_TOLERANCE)
+    bad[1:] |= t[1:] < t[:-1] - TIME_TOLERANCE
+    bad |= np.any(np.abs(sv) > vmax * (1 + LIMIT_TOLERANCE) + 1e-9, axis=1)
+    bad |= np.any(np.abs(sa) > amax * (1 + LIMIT_TOLERANCE) + 1e-9, axis=1)
+    last = len(q) - 1
+    k = np.clip(np.searchsorted(times, t + TIME_TOLERANCE, side="right") - 1, 0, last)
+    before = np.maximum(k - 1, 0)
+    off = np.minimum(
+        _distances_to_segments(sq, q[before], q[np.minimum(before + 1, last)]),
+        _distances_to_segments(sq, q[k], q[np.minimum(k + 1, last)]),
+    )
+    # (a hair tighter than the tolerance: the sums round differently from _check_sample's)
+    bad |= off > PATH_TOLERANCE * (1 - 1e-9)
+    dt = t[1:] - t[:-1]
+    moved = sq[1:] - sq[:-1]
+    mean = dt[:, None] * (sv[1:] + sv[:-1]) / 2
+    slack = amax * dt[:, None] * dt[:, None] + PATH_TOLERANCE
+    bad[1:] |= np.any(np.abs(moved - mean) > slack, axis=1)
+    for n in np.flatnonzero(bad).tolist():
+        _check_sample(n, samples[n], samples[n - 1] if n else None, times, q, vmax, amax)
+    still = ~np.any(np.abs(sv) > 1e-6, axis=1)
+    at_rest: set[int] = set()
+    for j in range(len(q)):
+        on = (np.abs(times[j] - t) <= TIME_TOLERANCE) & still
+        if np.any(on & (np.max(np.abs(sq - q[j]), axis=1) <= PATH_TOLERANCE)):
+            at_rest.add(j)
+    return at_rest
+
+
+def _distances_to_segments(x: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """`_distance_to_segment` row by row."""
+    d = b - a
+    length = np.einsum("ij,ij->i", d, d)
+    dot = np.einsum("ij,ij->i", x - a, d)
+    s = np.clip(np.divide(dot, length, out=np.zeros_like(dot), where=length != 0), 0.0, 1.0)
+    return np.max(np.abs(x - (a + s[:, None] * d)), axis=1)
 
 
 def _distance_to_segment(x: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:

@@ -12,12 +12,13 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import sitcalc
 from motion.errors import ValidationError
 from motion.trajectory import Trajectory, Waypoint
-from motion.validate import ValidationReport, validate
+from motion.validate import PybulletReplay, ValidationReport, validate
 from motion.world import World, load_world
 
 WORLD = """
@@ -341,3 +342,103 @@ def test_rejects_a_trajectory_timed_with_looser_limits_than_the_world(
     traj = timed_press_and_release(world)
     message = rejected(time_parameterize(replace(traj, timing=None), loose), theory, world)
     assert "timed with the velocity limits" in message
+
+
+def _every_pair_meets(replay: PybulletReplay) -> list[tuple[str, str, str, str | None]]:
+    """What the replay's `meets` names, asking pybullet about every body and every link pair
+    (no broadphase)."""
+    p, cid, robot = replay.p, replay.checker.client, replay.checker.body
+    found: list[tuple[str, str, str, str | None]] = []
+    seen: set[tuple[int, int]] = set()
+    for body, kind, name, condition in replay.bodies:
+        for point in p.getClosestPoints(robot, body, 0.0, physicsClientId=cid):
+            if point[8] > 0.0 or (point[3], body) in seen:
+                continue
+            seen.add((point[3], body))
+            found.append((replay.link_name(point[3]), kind, name, condition))
+    for a, b in replay.checker.pairs:
+        points = p.getClosestPoints(
+            robot, robot, 0.0, linkIndexA=a, linkIndexB=b, physicsClientId=cid
+        )
+        if any(point[8] <= 0.0 for point in points):
+            found.append((replay.link_name(a), "self", replay.link_name(b), None))
+    return found
+
+
+@pytest.mark.parametrize("example", [None, "phone/world.toml", "panda/world.toml"])
+def test_the_replay_broadphase_names_the_same_contacts_as_every_pair(
+    world: World, example: str | None
+) -> None:
+    # random configurations, many of them in collision: the broadphase must not lose one
+    if example is not None:
+        world = load_world(Path(__file__).resolve().parent.parent / "examples" / example)
+    rng = np.random.default_rng(7)
+    lower, upper = np.asarray(world.robot.lower), np.asarray(world.robot.upper)
+    replay = PybulletReplay(world)
+    try:
+        kinds: set[str] = set()
+        for q in rng.uniform(lower, upper, size=(300, len(lower))):
+            replay.set(q)
+            met = replay.meets()
+            assert met == _every_pair_meets(replay)
+            kinds.update(kind for _link, kind, _name, _condition in met)
+        assert kinds  # some configurations do meet something
+    finally:
+        replay.close()
+
+
+def _one_by_one(timed: Trajectory, world: World) -> str | None:
+    """check_timing's verdict on the samples, checking them one at a time in order."""
+    from motion.timing import limits_of
+    from motion.validate import _check_sample
+
+    limits = limits_of(world)
+    times = np.asarray(timed.timing.times)
+    q = np.array([w.q for w in timed.waypoints])
+    vmax, amax = np.asarray(limits.velocity), np.asarray(limits.acceleration)
+    previous = None
+    try:
+        for n, sample in enumerate(timed.timing.samples):
+            _check_sample(n, sample, previous, times, q, vmax, amax)
+            previous = sample
+    except ValidationError as error:
+        return str(error)
+    return None
+
+
+def test_the_timing_check_of_all_samples_at_once_finds_the_first_bad_sample(
+    world: World,
+) -> None:
+    # random small and large disturbances of random samples: check_timing fails exactly
+    # when the one-by-one check does, at the same sample, with the same words
+    from dataclasses import replace
+
+    from motion.timing import limits_of
+    from motion.validate import check_timing
+
+    timed = timed_press_and_release(world)
+    samples = list(timed.timing.samples)
+    rng = np.random.default_rng(3)
+    verdicts: set[bool] = set()
+    for _ in range(200):
+        changed = list(samples)
+        for n in rng.choice(len(samples), size=rng.integers(1, 4), replace=False).tolist():
+            s = changed[n]
+            scale = float(rng.choice([1e-7, 1e-5, 1e-3, 0.1, 10.0]))
+            field = str(rng.choice(["t", "q", "qd", "qdd"]))
+            if field == "t":
+                changed[n] = replace(s, t=s.t + scale * float(rng.normal()))
+            else:
+                value = np.asarray(getattr(s, field)) + scale * rng.normal(size=len(s.q))
+                changed[n] = replace(s, **{field: tuple(value.tolist())})
+        bad = replace(timed, timing=replace(timed.timing, samples=tuple(changed)))
+        expected = _one_by_one(bad, world)
+        try:
+            check_timing(bad, limits_of(world))
+            got = None
+        except ValidationError as error:
+            got = str(error)
+        if expected is not None or got is None or "timing: sample" in got:
+            assert got == expected
+        verdicts.add(got is None)
+    assert verdicts == {True, False}
