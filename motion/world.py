@@ -383,7 +383,8 @@ def _read_source(path: Path, chain: tuple[Path, ...] = ()) -> _Source:
     return _merge(base, source)
 
 
-_ARRAYS = ("obstacle", "object", "label")
+# "movable", "surface", "pose": the pick-and-place tables, read by motion/pickworld.py
+_ARRAYS = ("obstacle", "object", "label", "movable", "surface", "pose")
 
 
 def _merge(base: _Source, over: _Source) -> _Source:
@@ -1022,7 +1023,9 @@ def _limits(source: _Source, dof: int) -> JointLimits:
     return JointLimits(**values)
 
 
-_TOP_KEYS = ("robot", "obstacle", "object", "label", "roadmap", "limits", "name", "description")
+_TOP_KEYS = ("robot", "obstacle", "object", "label", "roadmap", "limits", "name", "description",
+             # the pick-and-place tables: motion.pickworld.load_pick_world reads them
+             "movable", "surface", "pose", "gripper")
 
 
 def load_world(path: str | Path) -> World:

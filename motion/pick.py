@@ -1,0 +1,589 @@
+"""Pick and place end to end: a theory with `at(O,P)` / `holding(O)`, a world with movable
+objects, the layered roadmap, the combined solve, decoding and the exact replay (docs/pick.md).
+
+    problem = load_pick_problem("examples/kitchen/kitchen.sc", "examples/kitchen/world.toml")
+    result = plan(problem)                   # motion.cpmp.CpmpResult, fewest actions first
+    decoded = decode(problem, result)        # a Trajectory and the layer of each situation
+    report = validate(problem, decoded)      # replayed in pybullet, held objects included
+
+The stages are those of `motion.cpmp` (docs/cpmp.md) with the roadmap replaced by the layers
+of `motion.picklayers`: their regions (prefixed by the layer: `r3` is the free layer's,
+`h1_r3` the first held layer's) and the grasp/release transitions between them are the motion
+facts; `encodings/pick.lp` ties the theory's `at(O,P)` to those transitions.
+"""
+
+from __future__ import annotations
+
+import heapq
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import sitcalc
+from sitcalc.errors import CpmpError, MotionError, ValidationError, WorldError
+from sitcalc.frozen import frozen
+from sitcalc.program import Program
+from sitcalc.resources import encoding_parts
+from sitcalc.result import Status
+from sitcalc.theory import Theory
+
+from .cpmp import CpmpResult, decode_motion, present_rules, resolve_goal
+from .extract import Extraction, asp_atom, asp_name, asp_string, extract
+from .picklayers import LayeredRoadmap, build_layers
+from .pickworld import PickWorld, load_pick_world
+from .roadmap import Settings
+from .trajectory import Trajectory, Waypoint
+
+_KEEP = frozenset({"occurs", "at", "use", "present", "sval"})
+DEFAULT_RESOLUTION = 0.01  # rad: the fine check of decoded segments and of the replay
+
+
+# --------------------------------------------------------------------------- the problem
+
+
+@dataclass(frozen=True, eq=False)
+class PickProblem:
+    theory: Theory
+    pick: PickWorld
+    layered: LayeredRoadmap
+    extractions: tuple[Extraction, ...]  # one per layer
+    backend: str = "fast"
+    seconds: tuple[tuple[str, float], ...] = ()
+
+    @property
+    def world(self) -> Any:
+        """The free layer's world: the robot, the obstacles, every (object, pose) obstacle."""
+        return self.layered.layers[0].layer.world
+
+    def stats(self) -> dict[str, Any]:
+        return {
+            "layers": [
+                {"layer": lr.layer.name or "free", "object": lr.layer.object,
+                 "grasp": lr.layer.grasp, "vertices": lr.roadmap.num_vertices,
+                 "edges": lr.roadmap.num_edges, "regions": len(ex.regions),
+                 "links": len(ex.links)}
+                for lr, ex in zip(self.layered.layers, self.extractions, strict=True)
+            ],
+            "poses": [p.name for p in self.pick.poses],
+            "grasp_configurations": len(self.layered.grasps),
+            "rejected_grasps": dict(self.layered.rejected),
+            "cache": self.layered.cache,
+            "seconds": dict(self.layered.seconds),
+        }
+
+
+def load_pick_problem(theory_path: str | Path, world_path: str | Path, *,
+                      backend: str = "fast", use_cache: bool = True,
+                      vertices: int | None = None, seed: int | None = None,
+                      progress: bool | None = None) -> PickProblem:
+    """Load the theory and the pick world, build (or load) the layers, extract their facts."""
+    seconds: list[tuple[str, float]] = []
+    t0 = time.perf_counter()
+    if not Path(theory_path).is_file():
+        raise CpmpError(f"{theory_path}: no such file")
+    theory = sitcalc.load(theory_path)
+    seconds.append(("load_theory", time.perf_counter() - t0))
+    t0 = time.perf_counter()
+    if not Path(world_path).is_file():
+        raise WorldError(f"no world file {str(world_path)!r}")
+    pick = load_pick_world(world_path)
+    if pick.world.labels:
+        raise WorldError(f"{world_path}: [[label]] beside [[movable]] objects is not supported "
+                         "yet (the shared atoms of a pick world are at(O,P) and holding(O))",
+                         pos=pick.world.labels[0].pos)
+    seconds.append(("load_world", time.perf_counter() - t0))
+    check_theory(theory, pick)
+    settings = Settings.from_world(pick.world, vertices=vertices, seed=seed)
+    t0 = time.perf_counter()
+    layered = build_layers(pick, settings, backend=backend, use_cache=use_cache,
+                           progress=progress)
+    seconds.append(("roadmap", time.perf_counter() - t0))
+    t0 = time.perf_counter()
+    extractions = []
+    for lr in layered.layers:
+        obstacles = [(o.name, o.condition_text or "") for o in lr.layer.world.movable_obstacles]
+        extractions.append(extract(lr.roadmap.graph(), obstacles, (), prune=False))
+    seconds.append(("extract", time.perf_counter() - t0))
+    return PickProblem(theory, pick, layered, tuple(extractions), backend, tuple(seconds))
+
+
+def check_theory(theory: Theory, pick: PickWorld) -> None:
+    """The theory's shared atoms must be the world's (`at(O,P)`, `holding(O)`), and s0 must
+    put every object at its world pose with the hand empty; otherwise a `WorldError`."""
+    from sitcalc.evaluate import initial_state
+
+    from .validate import shared_atoms
+
+    labeled = {asp_atom(a) for a in pick.atoms()}
+    needed = [asp_atom(a) for a in shared_atoms(theory)]
+    missing = [a for a in needed if a not in labeled]
+    if missing:
+        raise WorldError(f"{pick.world.file}: the world does not label {', '.join(missing)} "
+                         f"(shared in {theory.path}); a pick world labels at(O,P) for every "
+                         "object O and pose P it may rest at, and holding(O)")
+    for name in ("at", "holding"):
+        if not any(sig.name == name for sig in theory.shared):
+            raise WorldError(f"{theory.path}: a pick-and-place theory declares "
+                             f"'shared {name}(...)' (the world labels at(O,P) and holding(O))")
+    state = initial_state(theory)
+    true = {asp_atom(_atom(n, a)) for n, a in state.true} & labeled
+    expected = {asp_atom(f"at({m.name},{m.start})") for m in pick.movables}
+    if true != expected:
+        raise WorldError(f"s0 of {theory.path} does not fit {pick.world.file}: the world has "
+                         f"{{{', '.join(sorted(expected))}}}, s0 {{{', '.join(sorted(true))}}}")
+
+
+def _atom(name: str, args: Iterable[Any]) -> str:
+    args = tuple(args)
+    if not args:
+        return name
+    return f"{name}({','.join(str(getattr(a, 'name', a)) for a in args)})"
+
+
+# --------------------------------------------------------------------------- facts
+
+
+def layer_of_region(region: str) -> int:
+    """The layer index of a prefixed region id (`r3`: 0, `h2_r3`: 2)."""
+    if region.startswith("h"):
+        return int(region[1:region.index("_")])
+    return 0
+
+
+def pick_facts(problem: PickProblem) -> str:
+    """The motion facts of every layer (prefixed ids), the holding labels, the poses and the
+    grasp/release transitions (docs/pick.md)."""
+    pick, layered = problem.pick, problem.layered
+    out: list[str] = []
+    for m in pick.movables:
+        out.append(f"labeled(holding({m.name}))")
+        out.extend(f"pose_of({m.name},{p.name})" for p in pick.poses_of(m))
+    for o in problem.world.movable_obstacles:
+        out.append(f"movable({asp_name(o.name)})")
+        out.append(f"obstacle_when({asp_name(o.name)},{asp_string(o.condition_text or '')})")
+    for lr, ex in zip(layered.layers, problem.extractions, strict=True):
+        p = lr.layer.name
+        extra = [] if lr.layer.label is None else [asp_atom(lr.layer.label)]
+        for r in ex.regions:
+            out.append(f"region({p}{r.id})")
+            out.extend(f"region_label({p}{r.id},{a})" for a in sorted(set(r.label) | set(extra)))
+            out.extend(f"region_blocked({p}{r.id},{asp_name(o)})" for o in sorted(r.blocked))
+        for link in ex.links:
+            out.append(f"link({p}{link.a},{p}{link.b},{p}{link.id})")
+            out.append(f"link({p}{link.b},{p}{link.a},{p}{link.id})")
+            out.extend(f"link_needs_clear({p}{link.id},{asp_name(o)})"
+                       for o in sorted(link.needs_clear))
+    out.append(f"start_region({problem.extractions[0].start_region})")
+    for i, (g, v) in enumerate(zip(layered.grasps, layered.grasp_vertex, strict=True)):
+        free = problem.extractions[0].map.region_of(v)
+        lr = layered.layers[g.layer]
+        local = int(lr.local[v])
+        held = problem.extractions[g.layer].map.region_of(local) if local >= 0 else None
+        if free is None or held is None:
+            continue
+        held = f"{lr.layer.name}{held}"
+        atom = f"holding({g.object})"
+        out.append(f"transition(gp{i},{free},{held})")
+        out.append(f"trans_on(gp{i},{atom})")
+        out.append(f"grasp_trans(gp{i},{g.object},{g.pose},pick)")
+        out.append(f"transition(gr{i},{held},{free})")
+        out.append(f"trans_off(gr{i},{atom})")
+        out.append(f"grasp_trans(gr{i},{g.object},{g.pose},place)")
+    return "".join(f"{fact}.\n" for fact in out)
+
+
+def pick_program(problem: PickProblem, goal: Any = None) -> Program:
+    """The compiled theory + present/2 rules + the layered facts + cpmp.lp + pick.lp."""
+    from sitcalc.compile import Compiler
+
+    compiler = Compiler(problem.theory)
+    program = compiler.compile(goal)
+    program = program.merge(present_rules(problem.theory, problem.world, compiler))
+    program = program.add("base", pick_facts(problem))
+    for name in ("cpmp.lp", "pick.lp"):
+        for part, text in encoding_parts(name).items():
+            program = program.add(part, text)
+    return program
+
+
+# --------------------------------------------------------------------------- solving
+
+
+def plan(problem: PickProblem, goal: Any = None, *,
+         on_stage: Callable[[str], None] | None = None, **solve_options: Any) -> CpmpResult:
+    """A shortest plan of the theory the robot can realize, objects moved by pick and place.
+    `solve_options` are those of `sitcalc.solve_program`."""
+    from sitcalc.solver import goal_formula
+
+    seconds: list[tuple[str, float]] = []
+    t0 = time.perf_counter()
+    formula = resolve_goal(problem.theory, goal)
+    program = pick_program(problem, formula)
+    seconds.append(("compile", time.perf_counter() - t0))
+    if on_stage:
+        on_stage("solving")
+    t0 = time.perf_counter()
+    result = sitcalc.solve_program(program, theory=problem.theory,
+                                   goal=goal_formula(problem.theory, formula),
+                                   keep_atoms=_KEEP, **solve_options)
+    seconds.append(("solve", time.perf_counter() - t0))
+    start = problem.extractions[0].start_region
+    if result.status is not Status.PLAN_FOUND or result.plan is None:
+        return CpmpResult(result.status, None, result, start, seconds=tuple(seconds))
+    t0 = time.perf_counter()
+    steps, present, valuations = decode_motion(result.atoms[0], result.plan, start)
+    seconds.append(("decode_regions", time.perf_counter() - t0))
+    return CpmpResult(result.status, result.plan, result, start, steps, present, valuations,
+                      seconds=tuple(seconds))
+
+
+# --------------------------------------------------------------------------- decoding
+
+
+@frozen
+class Decoded:
+    """A decoded plan: the trajectory and, for each situation 0..n, the layer the robot is in
+    (which object it holds, by which grasp)."""
+
+    trajectory: Trajectory
+    layers: tuple[int, ...]
+    present: tuple[frozenset[str], ...]
+    raw_waypoints: int
+    removed_edges: int
+
+
+class _Decoder:
+    def __init__(self, problem: PickProblem, resolution: float, smooth: bool) -> None:
+        self.problem = problem
+        self.resolution = resolution
+        self.smooth = smooth
+        self.checkers: dict[int, Any] = {}
+        self.raw = 0
+        self.removed = 0
+
+    def checker(self, layer: int) -> Any:
+        if layer not in self.checkers:
+            from .collision import make_checker
+
+            world = self.problem.layered.layers[layer].layer.world
+            self.checkers[layer] = make_checker(world, self.problem.backend)
+        return self.checkers[layer]
+
+    def close(self) -> None:
+        for checker in self.checkers.values():
+            checker.close()
+
+    def usable(self, layer: int, valuation: frozenset[str], present: frozenset[str]
+               ) -> np.ndarray:
+        """Per vertex of the layer: its region is usable (label and obstacles)."""
+        lr = self.problem.layered.layers[layer]
+        ex = self.problem.extractions[layer]
+        extra = set() if lr.layer.label is None else {asp_atom(lr.layer.label)}
+        held = {asp_atom(a) for a in valuation if a.startswith("holding(")}
+        ok = np.array([set(r.label) | extra == held and not (set(r.blocked) & present)
+                       for r in ex.regions] + [False], dtype=bool)
+        return ok[ex.map.vertex_region]  # -1 (pruned) picks the final False
+
+    def segment_ok(self, layer: int, qa: np.ndarray, qb: np.ndarray,
+                   present: frozenset[str]) -> bool:
+        contact = self.checker(layer).edge_contacts(qa, qb, self.resolution)
+        return not contact.static and not (set(contact.movable) & present)
+
+    def path(self, layer: int, source: int, target: int, usable: np.ndarray,
+             present: frozenset[str]) -> list[int]:
+        """Shortest joint-space path in the layer (local ids) whose edges pass the fine
+        check; edges that fail it are removed and the search repeated."""
+        rm = self.problem.layered.layers[layer].roadmap
+        bits = {name: 1 << i for i, name in enumerate(rm.movable_names)}
+        mask = sum(bits.get(name, 0) for name in present)
+        edges = rm.edges
+        keep = (usable[edges[:, 0]] & usable[edges[:, 1]] & (rm.edge_changes == 0)
+                & ((rm.edge_movable & mask) == 0))
+        adjacency: dict[int, list[tuple[int, float]]] = {}
+        for (i, j) in edges[keep].tolist():
+            w = float(np.linalg.norm(rm.vertices[i] - rm.vertices[j]))
+            adjacency.setdefault(i, []).append((j, w))
+            adjacency.setdefault(j, []).append((i, w))
+        removed: set[tuple[int, int]] = set()
+        while True:
+            route = _dijkstra(adjacency, source, target, removed)
+            if route is None:
+                raise MotionError(f"decoding: no path in layer {layer} from vertex {source} to "
+                                  f"{target} (the facts promised one)")
+            bad = next(((a, b) for a, b in zip(route, route[1:], strict=False)
+                        if not self.segment_ok(layer, rm.vertices[a], rm.vertices[b], present)),
+                       None)
+            if bad is None:
+                return route
+            removed.add((min(bad), max(bad)))
+            self.removed += 1
+
+    def shortcut(self, layer: int, points: list[np.ndarray], present: frozenset[str]
+                 ) -> list[np.ndarray]:
+        if not self.smooth or len(points) < 3:
+            return points
+        out = [points[0]]
+        i = 0
+        while i < len(points) - 1:
+            j = len(points) - 1
+            while j > i + 1 and not self.segment_ok(layer, points[i], points[j], present):
+                j -= 1
+            out.append(points[j])
+            i = j
+        return out
+
+
+def _dijkstra(adjacency: dict[int, list[tuple[int, float]]], source: int, target: int,
+              removed: set[tuple[int, int]]) -> list[int] | None:
+    dist = {source: 0.0}
+    prev: dict[int, int] = {}
+    heap = [(0.0, source)]
+    while heap:
+        d, u = heapq.heappop(heap)
+        if u == target:
+            route = [u]
+            while route[-1] != source:
+                route.append(prev[route[-1]])
+            return route[::-1]
+        if d > dist.get(u, float("inf")):
+            continue
+        for v, w in adjacency.get(u, ()):
+            if (min(u, v), max(u, v)) in removed:
+                continue
+            nd = d + w
+            if nd < dist.get(v, float("inf")):
+                dist[v] = nd
+                prev[v] = u
+                heapq.heappush(heap, (nd, v))
+    return None
+
+
+def decode(problem: PickProblem, result: CpmpResult, *, resolution: float = DEFAULT_RESOLUTION,
+           smooth: bool = True, theory_path: str | None = None,
+           world_path: str | None = None) -> Decoded:
+    """The trajectory of a found plan: for each step that grasps or releases, a path in the
+    current layer to the grasp configuration (fine-checked, shortcut), then the layer
+    change there (two waypoints with the same configuration: the transition)."""
+    if result.plan is None:
+        raise MotionError("there is no plan to decode")
+    layered = problem.layered
+    decoder = _Decoder(problem, resolution, smooth)
+    grasp_of = {f"gp{i}": i for i in range(len(layered.grasps))}
+    grasp_of.update({f"gr{i}": i for i in range(len(layered.grasps))})
+    grasp_vertices = set(layered.grasp_vertex)
+    try:
+        current = 0  # shared vertex id (the start configuration is vertex 0)
+        verts = layered.layers[0].roadmap.vertices
+        waypoints = [Waypoint(tuple(float(x) for x in verts[0]), 0, None)]
+        labels = [tuple(sorted(result.valuations[0]))]
+        transitions: list[tuple[int, int, int]] = []
+        layers = [0]
+        for motion in result.steps:
+            k = motion.step
+            layer = layers[-1]
+            if motion.transition is None:
+                layers.append(layer)
+                continue
+            if motion.transition not in grasp_of:
+                raise MotionError(f"decoding: transition {motion.transition} is not a grasp")
+            index = grasp_of[motion.transition]
+            target = layered.grasp_vertex[index]
+            lr = layered.layers[layer]
+            usable = decoder.usable(layer, result.valuations[k - 1], result.present[k - 1])
+            route = decoder.path(layer, int(lr.local[current]), int(lr.local[target]), usable,
+                                 result.present[k - 1])
+            decoder.raw += len(route) - 1
+            points = [lr.roadmap.vertices[v] for v in route]
+            # The approach (pre-grasp -> grasp) and the retreat from the last grasp are kept
+            # as they are: the shortcut smooths the path between them.
+            head = 1 if current in grasp_vertices and len(points) > 2 else 0
+            tail = 1 if len(points) - head > 2 else 0
+            middle = decoder.shortcut(layer, points[head:len(points) - tail],
+                                      result.present[k - 1])
+            points = points[:head] + middle + points[len(points) - tail:]
+            for q in points[1:] or points[-1:]:
+                waypoints.append(Waypoint(tuple(float(x) for x in q), k, motion.action))
+                labels.append(tuple(sorted(result.valuations[k - 1])))
+            waypoints.append(Waypoint(waypoints[-1].q, k, motion.action))
+            labels.append(tuple(sorted(result.valuations[k])))
+            transitions.append((k, len(waypoints) - 2, len(waypoints) - 1))
+            current = target
+            layers.append(layer_of_region(motion.region))
+        traj = Trajectory(
+            joint_names=tuple(problem.world.robot.joint_names), waypoints=tuple(waypoints),
+            plan=tuple(result.plan), theory=theory_path or str(problem.theory.path),
+            world=world_path or str(problem.pick.world.file),
+            transitions=tuple(transitions), labels=tuple(labels))
+        return Decoded(traj, tuple(layers), tuple(result.present), decoder.raw,
+                       decoder.removed)
+    finally:
+        decoder.close()
+
+
+# --------------------------------------------------------------------------- replay
+
+
+@frozen
+class PickReport:
+    states: int  # interpolated states replayed
+    segments: int
+    grasps: int  # grasp and release transitions checked
+    max_grasp_error: float  # metres: the held object's replayed pose against its pose
+
+
+def validate(problem: PickProblem, decoded: Decoded, *,
+             resolution: float = DEFAULT_RESOLUTION) -> PickReport:
+    """Replay the trajectory in pybullet (`motion.validate.PybulletReplay`) in the world of
+    each situation's layer: the held object is a link of the robot there, so it moves with
+    the hand and is checked against the obstacles, the other objects where the theory puts
+    them and the robot itself. Also checked: the plan is executable in the theory and each
+    situation's layer holds what the theory says is held; every grasp and release happens with
+    the hand where the object is (the held object's replayed pose equals its pose `P`
+    within 1 mm). Raises `ValidationError` at the first failure."""
+    from .validate import PybulletReplay, situations
+
+    traj = decoded.trajectory
+    pick, layered = problem.pick, problem.layered
+    atoms = frozenset(pick.atoms())
+    sit = situations(problem.theory, problem.world, traj.plan, atoms)
+    n = len(traj.plan)
+    if len(decoded.layers) != n + 1:
+        raise ValidationError("the decoded layers do not cover the plan's situations")
+    for s in range(n + 1):
+        layer = layered.layers[decoded.layers[s]].layer
+        held = {a for a in sit.valuations[s] if a.startswith("holding(")}
+        want = set() if layer.label is None else {layer.label}
+        if held != want:
+            raise ValidationError(f"situation s{s}: the theory holds {sorted(held) or 'nothing'}"
+                                  f", the robot's layer {sorted(want) or 'nothing'}")
+    replays: dict[int, Any] = {}
+    sits = traj.situations()
+    arcs = {(i, j): step for step, i, j in traj.transitions}
+    states = grasps = 0
+    worst = 0.0
+    try:
+        def replay(layer: int) -> Any:
+            if layer not in replays:
+                replays[layer] = PybulletReplay(layered.layers[layer].layer.world)
+            return replays[layer]
+
+        qs = np.asarray([w.q for w in traj.waypoints], dtype=float)
+        for i in range(1, len(qs)):
+            if (i - 1, i) in arcs:
+                step = arcs[(i - 1, i)]
+                if not np.allclose(qs[i - 1], qs[i], atol=1e-12):
+                    raise ValidationError(f"step {step}: the robot moves while it grasps")
+                err = _check_grasp(problem, decoded, sit, step, qs[i], replay)
+                worst = max(worst, err)
+                grasps += 1
+                continue
+            s = sits[i]
+            layer = decoded.layers[s]
+            from .collision import interpolate
+
+            path = interpolate(qs[i - 1], qs[i], resolution)
+            rp = replay(layer)
+            present = sit.present[s]
+            lower = np.asarray(problem.world.robot.lower) - 1e-9
+            upper = np.asarray(problem.world.robot.upper) + 1e-9
+            for q in path:
+                states += 1
+                if np.any(q < lower) or np.any(q > upper):
+                    raise ValidationError(f"waypoint {i}: outside the joint limits")
+                rp.set(q)
+                for link, kind, name, _cond in rp.meets():
+                    where = f"segment {i - 1}-{i} (step {traj.waypoints[i].step}, s{s})"
+                    if kind == "static":
+                        raise ValidationError(f"{where}: {link} meets the obstacle {name!r}")
+                    if kind == "self":
+                        raise ValidationError(f"{where}: self-collision {link} - {name}")
+                    if kind == "movable" and name in present:
+                        raise ValidationError(f"{where}: {link} meets {name!r}, present in s{s}")
+                    if kind == "object":
+                        raise ValidationError(f"{where}: {link} touches the object {name!r}")
+    finally:
+        for rp in replays.values():
+            rp.close()
+    return PickReport(states, len(traj.waypoints) - 1, grasps, worst)
+
+
+def _check_grasp(problem: PickProblem, decoded: Decoded, sit: Any, step: int, q: np.ndarray,
+                 replay: Callable[[int], Any]) -> float:
+    """The held object's pose at the grasp (or release) of `step` against the pose the
+    theory takes it from (or puts it at)."""
+    pick = problem.pick
+    before, after = decoded.layers[step - 1], decoded.layers[step]
+    held_layer = after if after else before
+    layer = problem.layered.layers[held_layer].layer
+    if layer.object is None or (before and after):
+        raise ValidationError(f"step {step}: a transition that neither grasps nor releases")
+    movable = pick.movable(layer.object)
+    moved = [p for p in pick.poses_of(movable)
+             if (f"at({movable.name},{p.name})" in sit.valuations[step - 1])
+             != (f"at({movable.name},{p.name})" in sit.valuations[step])]
+    if len(moved) != 1:
+        raise ValidationError(f"step {step}: the theory does not move {movable.name} from or "
+                              "to one pose")
+    rp = replay(held_layer)
+    rp.set(q)
+    p = rp.p
+    link = rp.link_names.index(layer.held_link)
+    state = p.getLinkState(rp.checker.body, link, computeForwardKinematics=True,
+                           physicsClientId=rp.checker.client)
+    want = pick.object_matrix(movable, moved[0])
+    pos_err = float(np.linalg.norm(np.asarray(state[4]) - want[:3, 3]))
+    rot = np.asarray(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+    ang = float(np.arccos(np.clip((np.trace(rot.T @ want[:3, :3]) - 1) / 2, -1, 1)))
+    if pos_err > 1e-3 or ang > 1e-2:
+        raise ValidationError(f"step {step}: the hand holds {movable.name} {pos_err * 1000:.1f} "
+                              f"mm / {ang:.3f} rad away from its pose {moved[0].name}")
+    return pos_err
+
+
+# --------------------------------------------------------------------------- rendering
+
+
+def render_gif(problem: PickProblem, decoded: Decoded, path: str | Path, *, fps: int = 15,
+               size: tuple[int, int] = (480, 360), max_frames: int = 300) -> Path:
+    """A GIF of the trajectory: each frame drawn in its situation's layer (the held object
+    travels in the hand), the resting objects where the theory puts them."""
+    from PIL import Image
+
+    from .render import _Scene, camera, frame_plan
+
+    traj = decoded.trajectory
+    frames_plan = frame_plan(traj, max_frames)
+    scenes: dict[int, Any] = {}
+    try:
+        view, projection = camera(problem.world, size)
+        images = []
+        for f in range(len(frames_plan)):
+            s = int(frames_plan.situation[f])
+            layer = decoded.layers[s]
+            if layer not in scenes:
+                scenes[layer] = _Scene(problem.layered.layers[layer].layer.world)
+            scene = scenes[layer]
+            scene.pose(frames_plan.qs[f], decoded.present[s])
+            images.append(Image.fromarray(scene.image(size, view, projection)))
+    finally:
+        for scene in scenes.values():
+            scene.close()
+    target = Path(path)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        images[0].save(target, save_all=True, append_images=images[1:],
+                       duration=max(int(round(1000 / fps)), 20), loop=0)
+    except OSError as exc:
+        raise MotionError(f"cannot write {str(target)!r}: {exc.strerror or exc}") from None
+    return target
+
+
+__all__ = ["Decoded", "PickProblem", "PickReport", "check_theory", "decode", "layer_of_region",
+           "load_pick_problem", "pick_facts", "pick_program", "plan", "render_gif",
+           "validate"]
+
+
