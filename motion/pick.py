@@ -9,7 +9,8 @@ objects, the layered roadmap, the combined solve, decoding and the exact replay 
 The stages are those of `motion.cpmp` (docs/cpmp.md) with the roadmap replaced by the layers
 of `motion.picklayers`: their regions (prefixed by the layer: `r3` is the free layer's,
 `h1_r3` the first held layer's) and the grasp/release transitions between them are the motion
-facts; `encodings/pick.lp` ties the theory's `at(O,P)` to those transitions.
+facts; `encodings/pick.lp` combines them with the theory and ties the theory's `at(O,P)` to
+those transitions.
 """
 
 from __future__ import annotations
@@ -197,16 +198,15 @@ def pick_facts(problem: PickProblem) -> str:
 
 
 def pick_program(problem: PickProblem, goal: Any = None) -> Program:
-    """The compiled theory + present/2 rules + the layered facts + cpmp.lp + pick.lp."""
+    """The compiled theory + present/2 rules + the layered facts + encodings/pick.lp."""
     from sitcalc.compile import Compiler
 
     compiler = Compiler(problem.theory)
     program = compiler.compile(goal)
     program = program.merge(present_rules(problem.theory, problem.world, compiler))
     program = program.add("base", pick_facts(problem))
-    for name in ("cpmp.lp", "pick.lp"):
-        for part, text in encoding_parts(name).items():
-            program = program.add(part, text)
+    for part, text in encoding_parts("pick.lp").items():
+        program = program.add(part, text)
     return program
 
 
@@ -565,7 +565,8 @@ def render_gif(problem: PickProblem, decoded: Decoded, path: str | Path, *, fps:
             s = int(frames_plan.situation[f])
             layer = decoded.layers[s]
             if layer not in scenes:
-                scenes[layer] = _Scene(problem.layered.layers[layer].layer.world)
+                scenes[layer] = _colour(problem, layer, _Scene(
+                    problem.layered.layers[layer].layer.world))
             scene = scenes[layer]
             scene.pose(frames_plan.qs[f], decoded.present[s])
             images.append(Image.fromarray(scene.image(size, view, projection)))
@@ -580,6 +581,22 @@ def render_gif(problem: PickProblem, decoded: Decoded, path: str | Path, *, fps:
     except OSError as exc:
         raise MotionError(f"cannot write {str(target)!r}: {exc.strerror or exc}") from None
     return target
+
+
+def _colour(problem: PickProblem, layer: int, scene: Any) -> Any:
+    """Each object in its own colour, resting or held."""
+    pick = problem.pick
+    colours = {pick.obstacle_name(m, p): m.color for m in pick.movables for p in pick.poses}
+    for name, (body, _obstacle) in scene.movable.items():
+        if name in colours:
+            scene.p.changeVisualShape(body, -1, rgbaColor=colours[name],
+                                      physicsClientId=scene.client)
+    held = problem.layered.layers[layer].layer
+    if held.object is not None and held.held_link is not None:
+        link = scene.kin.model.links.index(held.held_link)
+        scene.p.changeVisualShape(scene.robot, link, rgbaColor=pick.movable(held.object).color,
+                                  physicsClientId=scene.client)
+    return scene
 
 
 __all__ = ["Decoded", "PickProblem", "PickReport", "check_theory", "decode", "layer_of_region",

@@ -120,6 +120,7 @@ class Movable:
     radius: float  # footprint radius about the origin (for spacing the sampled poses)
     color: tuple[float, float, float, float]
     pos: Pos | None = field(default=None, compare=False, hash=False, repr=False)
+    at_pos: Pos | None = field(default=None, compare=False, hash=False, repr=False)
 
 
 @frozen
@@ -232,11 +233,11 @@ def load_pick_world(path: str | Path, world: World | None = None) -> PickWorld:
         start = seen.get(m.start)
         if start is None:
             raise WorldError(f"[[movable]] {m.name}: 'at' must name a pose (a [[pose]] or a "
-                             f"sampled placement {', '.join(seen)}), not {m.start!r}",
-                             pos=m.pos)
+                             f"sampled placement: {', '.join(seen)}), not {m.start!r}",
+                             pos=m.at_pos)
         if start.surface not in m.surfaces:
             raise WorldError(f"[[movable]] {m.name}: its pose {m.start!r} is on "
-                             f"{start.surface!r}, not one of its surfaces", pos=m.pos)
+                             f"{start.surface!r}, not one of its surfaces", pos=m.at_pos)
     _check_start_overlap(pick)
     if len(pick.pose_obstacles()) + len(world.movable_obstacles) > 63:
         raise WorldError(f"{len(pick.pose_obstacles())} (object, pose) pairs: at most 63 "
@@ -421,7 +422,8 @@ def _movables(source: _Source, surfaces: tuple[Surface, ...], given: tuple[Place
         below, radius = _extent(shape)
         table.finish()
         out.append(Movable(name, shape, start, tuple(raw), grasps, below, radius,
-                           (color[0], color[1], color[2], 1.0), table.where()))
+                           (color[0], color[1], color[2], 1.0), table.where(),
+                           table.where("at")))
     return tuple(out)
 
 
@@ -540,4 +542,4 @@ def _check_start_overlap(pick: PickWorld) -> None:
         for b, pb in starts[i + 1:]:
             if pa.name == pb.name:
                 raise WorldError(f"[[movable]] {b.name}: starts at {pa.name!r} like {a.name!r}",
-                                 pos=b.pos)
+                                 pos=b.at_pos)

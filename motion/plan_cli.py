@@ -172,6 +172,12 @@ def run_plan(args: argparse.Namespace) -> int:
         silence_at_exit()
     except ImportError:  # pragma: no cover
         pass
+    from .pickworld import has_movables
+
+    if has_movables(args.world):  # pick and place: the layered roadmap (motion/pick_cli.py)
+        from .pick_cli import run_pick_plan
+
+        return run_pick_plan(args, clingo_args)
 
     t_start = time.perf_counter()
     _note("loading the theory and the world, building or loading the roadmap")

@@ -1,0 +1,130 @@
+"""`cpmp plan THEORY.sc WORLD.toml` for a world with movable objects (docs/pick.md).
+
+`motion.plan_cli.run_plan` hands a world with `[[movable]]` objects to `run_pick_plan`: the
+same options, stages and output (`--json`, `--out`, `--render`, `--plan-file`), with the
+layered roadmap of `motion.pick` in place of the single roadmap. Options that need the single
+roadmap (`--factored`, `--gui`, `--no-smooth` is kept) are refused with a message.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from typing import Any
+
+from sitcalc import progress
+from sitcalc.cli import (
+    UsageError,
+    all_models_result,
+    print_result,
+    remove_stale_plan_file,
+    solver_models,
+    write_plan_files,
+)
+from sitcalc.errors import CpmpError
+from sitcalc.result import Status
+
+
+def _note(text: str) -> None:
+    reporter = progress.current()
+    if reporter is not None:
+        reporter.stage(text)
+
+
+def run_pick_plan(args: argparse.Namespace, clingo_args: list[str] | None) -> int:
+    from .pick import decode, load_pick_problem, plan, render_gif, validate
+    from .timing import limits_of, time_parameterize
+    from .trajectory import write_trajectory
+
+    if args.factored:
+        raise UsageError("--factored: not available for worlds with movable objects")
+    if args.gui:
+        raise UsageError("--gui: not available for worlds with movable objects (use --render)")
+    t_start = time.perf_counter()
+    _note("loading the theory and the pick world, building or loading the layers")
+    problem = load_pick_problem(args.theory, args.world, backend=args.backend,
+                                use_cache=not args.no_cache, vertices=args.vertices)
+    seconds: dict[str, float] = dict(problem.seconds)
+    stats = problem.stats()
+
+    def on_step(step: Any) -> None:
+        reporter = progress.current()
+        if reporter is not None:
+            reporter.horizon(step)
+
+    options: dict[str, Any] = {"max_horizon": args.max_horizon,
+                               "min_horizon": args.min_horizon, "timeout": args.timeout,
+                               "models": solver_models(args.models), "on_step": on_step,
+                               "loop_check": not args.no_loop_check, "threads": args.threads}
+    if clingo_args:
+        options["clingo_args"] = clingo_args
+    _note(f"layers: {len(stats['layers'])}, grasp configurations: "
+          f"{stats['grasp_configurations']} (cache {stats['cache']}); solving")
+    result = plan(problem, args.goal, **options)
+    seconds.update(dict(result.seconds))
+    extra: dict[str, Any] = {
+        "trajectory": None,
+        "roadmap": stats,
+        "motion": {"start_region": result.start_region,
+                   "steps": [s.to_json() for s in result.steps]},
+    }
+    validation: dict[str, Any] | None = None
+    if result.status is Status.PLAN_FOUND:
+        _note("decoding the plan into a trajectory")
+        t0 = time.perf_counter()
+        decoded = decode(problem, result, smooth=not args.no_smooth,
+                         theory_path=args.theory, world_path=args.world)
+        seconds["decode"] = time.perf_counter() - t0
+        extra["localplan"] = {"waypoints": len(decoded.trajectory.waypoints),
+                              "roadmap_waypoints": decoded.raw_waypoints,
+                              "removed_edges": decoded.removed_edges,
+                              "layers": list(decoded.layers)}
+        _note("validating the trajectory by replay")
+        t0 = time.perf_counter()
+        report = validate(problem, decoded)  # raises ValidationError
+        seconds["validate"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        traj = time_parameterize(decoded.trajectory, limits_of(problem.world), rate=args.rate)
+        seconds["timing"] = time.perf_counter() - t0
+        validation = {"validated": True, "states": report.states, "grasps": report.grasps,
+                      "max_grasp_error": report.max_grasp_error,
+                      "duration": traj.timing.duration if traj.timing else None}
+        if args.plan_file:
+            extra["plan_file"] = write_plan_files(args.plan_file, [list(result.result.plan)],
+                                                  ipc=False)[0]
+        if args.out:
+            _note(f"writing {args.out}")
+            try:
+                write_trajectory(args.out, traj)
+            except OSError as error:
+                raise CpmpError(f"{args.out}: cannot write: {error.strerror or error}") from None
+            extra["trajectory"] = args.out
+        if args.render:
+            _note(f"rendering {args.render}")
+            t0 = time.perf_counter()
+            render_gif(problem, decoded, args.render)
+            seconds["render"] = time.perf_counter() - t0
+            extra["render"] = args.render
+    extra["validation"] = validation
+    if result.status is not Status.PLAN_FOUND and args.plan_file:
+        remove_stale_plan_file(args.plan_file)
+    seconds["total"] = time.perf_counter() - t_start
+    extra["seconds"] = {k: round(v, 4) for k, v in seconds.items()}
+    code = print_result(all_models_result(result.result, args.models), args, extra)
+    if not args.json:
+        out = sys.stdout
+        if validation is not None:
+            out.write(f"validated: yes ({validation['grasps']} grasps and releases, the held "
+                      f"object within {validation['max_grasp_error'] * 1000:.2f} mm)\n")
+        for key in ("trajectory", "render"):
+            if extra.get(key):
+                out.write(f"{key}: {extra[key]}\n")
+        layers = ", ".join(f"{lay['layer']} {lay['vertices']}v/{lay['regions']}r"
+                           for lay in stats["layers"])
+        out.write(f"layers: {layers}; grasp configurations {stats['grasp_configurations']} "
+                  f"(cache {stats['cache']})\n")
+        out.write("seconds: " + ", ".join(f"{k} {v:.2f}" for k, v in extra["seconds"].items())
+                  + "\n")
+        out.flush()
+    return code

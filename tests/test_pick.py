@@ -1,0 +1,240 @@
+"""Pick and place (issue 29): the world format, poses, grasps, the layered facts, the solve,
+decoding and the replay with held objects (motion/pickworld.py, picklayers.py, pick.py)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sitcalc.errors import ValidationError, WorldError
+
+ROOT = Path(__file__).resolve().parent.parent
+KITCHEN = ROOT / "examples" / "kitchen"
+SMALL = ROOT / "tests" / "pick" / "kitchen_small.toml"
+
+pytestmark = pytest.mark.usefixtures("cache_dir")
+
+
+# --------------------------------------------------------------------------- the world format
+
+
+def test_kitchen_poses_and_atoms() -> None:
+    from motion.pickworld import load_pick_world
+
+    pick = load_pick_world(KITCHEN / "world.toml")
+    names = [p.name for p in pick.poses]
+    assert names == ["a0", "table_1", "table_2", "table_3", "sink_1", "stove_1"]
+    assert [p.sampled for p in pick.poses] == [False] + [True] * 5
+    again = load_pick_world(KITCHEN / "world.toml")
+    assert again.poses == pick.poses  # sampled deterministically
+    for p in pick.poses:
+        assert pick.surface(p.surface).contains(p.xy)
+    table = [np.asarray(p.xy) for p in pick.poses if p.surface == "table"]
+    radius = max(m.radius for m in pick.movables)
+    for i in range(len(table)):
+        for j in range(i + 1, len(table)):
+            assert np.linalg.norm(table[i] - table[j]) >= 2 * radius
+    assert "at(a,sink_1)" in pick.atoms() and "holding(b)" in pick.atoms()
+    # an object at a pose stands on the surface, `clearance` above it
+    a = pick.movable("a")
+    z = pick.object_matrix(a, pick.pose("sink_1"))[2, 3]
+    assert z == pytest.approx(pick.surface("sink").top + 0.03 + pick.gripper.clearance)
+    obstacles = pick.pose_obstacles(exclude="a")
+    assert {o.condition_text for o in obstacles} == {f"at(b,{n})" for n in names}
+
+
+def test_sampled_poses_avoid_other_boxes() -> None:
+    from motion.pickworld import load_pick_world
+
+    pick = load_pick_world(KITCHEN / "world.toml")
+    sink, stove = pick.surface("sink"), pick.surface("stove")
+    for p in pick.poses:
+        if p.surface == "table":
+            assert not sink.contains(p.xy) and not stove.contains(p.xy)
+
+
+def test_generated_grasps() -> None:
+    from motion.pickworld import Gripper, generated_grasps
+    from motion.robot import transform
+    from motion.world import Shape
+
+    grasps = generated_grasps(Shape("box", size=(0.04, 0.1, 0.06)), Gripper(max_width=0.07))
+    # the fingers close along the hand's y: only sides up to 7 cm wide fit between them
+    assert set(grasps) == {"top_x", "side_py", "side_ny"}
+    for g in grasps.values():
+        obj_in_hand = transform(g.xyz, g.rpy)
+        # the grasp point (tcp, on the hand's z axis) is the object's centre
+        assert np.allclose(obj_in_hand[:3, 3], (0.0, 0.0, 0.105))
+    top = transform(grasps["top_x"].xyz, grasps["top_x"].rpy)
+    assert np.allclose(top[:3, 2], (0.0, 0.0, -1.0))  # the object's up is the hand's -z
+
+
+def _world(tmp_path: Path, body: str) -> Path:
+    text = f'extends = "{KITCHEN / "world.toml"}"\n' + body
+    path = tmp_path / "world.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("body", "line", "message"),
+    [
+        ('[[movable]]\nname = "c"\nshape = "box"\nsize = [0.04, 0.04, 0.06]\nat = "nowhere"\n',
+         6, "'at' must name a pose"),
+        ('[[movable]]\nname = "c"\nshape = "box"\nsize = [0.04, 0.04, 0.06]\nat = "sink_1"\n'
+         'grasps = ["sideways"]\n', 7, "unknown grasp 'sideways'"),
+        ('[[movable]]\nname = "c"\nshape = "box"\nsize = [0.04, 0.04, 0.06]\nat = "sink_1"\n'
+         'colour = [1, 0, 0]\n', 7, "unknown key 'colour'"),
+        ('[[surface]]\nname = "shelf"\nplacements = 1\n', 3, "no obstacle 'shelf'"),
+        ('[[surface]]\nname = "floor"\nplacements = 400\n', 2, "placements fit"),
+        ('[[pose]]\nname = "p9"\nsurface = "sink"\nxy = [2.0, 2.0]\n', 5,
+         "is not on the surface 'sink'"),
+        ('[[movable]]\nname = "c"\nshape = "box"\nsize = [0.2, 0.2, 0.06]\nat = "sink_1"\n', 4,
+         "no grasp fits the gripper"),
+        ('[gripper]\nfingers = { panda_finger_joint1 = 0.5 }\n', 3, "finger joint"),
+    ],
+)
+def test_world_errors_are_located(tmp_path: Path, body: str, line: int, message: str) -> None:
+    from motion.pickworld import load_pick_world
+
+    path = _world(tmp_path, body)
+    with pytest.raises(WorldError) as info:
+        load_pick_world(path)
+    assert message in str(info.value)
+    pos = info.value.pos
+    assert pos is not None and Path(pos.file) == path and pos.line == line
+
+
+def test_theory_must_fit_the_world(tmp_path: Path) -> None:
+    import sitcalc
+    from motion.pick import check_theory
+    from motion.pickworld import load_pick_world
+
+    pick = load_pick_world(KITCHEN / "world.toml")
+    text = (KITCHEN / "kitchen.sc").read_text().replace("initially at(a, a0).",
+                                                        "initially at(a, table_1).")
+    theory_path = KITCHEN / "_wrong_start.sc"
+    try:
+        theory_path.write_text(text)
+        with pytest.raises(WorldError, match="does not fit"):
+            check_theory(sitcalc.load(theory_path), pick)
+    finally:
+        theory_path.unlink()
+
+
+# --------------------------------------------------------------------------- grasps by IK
+
+
+def test_grasp_configurations_hold_the_object_at_its_pose() -> None:
+    from motion.collision import make_checker
+    from motion.pickworld import load_pick_world
+    from motion.picklayers import grasp_configurations, make_layers
+    from motion.validate import PybulletReplay
+
+    pick = load_pick_world(KITCHEN / "world.toml")
+    layers = make_layers(pick)
+    assert [lay.label for lay in layers] == [None, "holding(a)", "holding(b)"]
+    checkers = [make_checker(lay.world) for lay in layers]
+    try:
+        grasps, rejected = grasp_configurations(pick, layers, checkers, 0.05)
+        assert len(grasps) == 12 and sum(rejected.values()) == 0
+        g = next(g for g in grasps if g.object == "a" and g.pose == "sink_1")
+        replay = PybulletReplay(layers[g.layer].world)
+        try:
+            replay.set(np.asarray(g.q))
+            p = replay.p
+            link = replay.link_names.index(layers[g.layer].held_link)
+            state = p.getLinkState(replay.checker.body, link, computeForwardKinematics=True,
+                                   physicsClientId=replay.checker.client)
+            want = pick.object_matrix(pick.movable("a"), pick.pose("sink_1"))
+            assert np.linalg.norm(np.asarray(state[4]) - want[:3, 3]) < 1e-3
+            # the open fingers do not touch the block in the free layer
+            assert not checkers[0].contact(np.asarray(g.q)).movable & {"a_at_sink_1"}
+            assert np.max(np.abs(np.asarray(g.pre) - np.asarray(g.q))) <= 1.0
+        finally:
+            replay.close()
+    finally:
+        for c in checkers:
+            c.close()
+
+
+# --------------------------------------------------------------------------- end to end
+
+
+@pytest.fixture(scope="module")
+def small(cache_dir: Path):  # noqa: ANN201 - a PickProblem
+    from motion.pick import load_pick_problem
+
+    return load_pick_problem(KITCHEN / "kitchen.sc", SMALL, progress=False)
+
+
+def test_facts_of_the_layers(small) -> None:  # noqa: ANN001
+    from motion.pick import pick_facts
+
+    facts = pick_facts(small)
+    assert "labeled(holding(a))." in facts and "pose_of(b,stove_1)." in facts
+    assert "grasp_trans(gp0,a,a0,pick)." in facts
+    assert "obstacle_when(a_at_a0,\"at(a,a0)\")." in facts
+    held = [r for r in small.extractions[1].regions]
+    assert held and all(f"region_label(h1_{r.id},holding(a))." in facts for r in held)
+    # a held layer has no obstacles for its own object's poses
+    assert not any(o.name.startswith("a_at_") for o in small.layered.layers[1].layer.world
+                   .movable_obstacles)
+
+
+def test_goal_one_planned_decoded_replayed(small) -> None:  # noqa: ANN001
+    from motion.pick import decode, plan, validate
+
+    result = plan(small, max_horizon=10)
+    assert result.plan is not None and len(result.plan) == 8
+    assert result.plan[0] == "pick(b,stove_1)" and result.plan[-1] == "cook(a)"
+    decoded = decode(small, result)
+    holders = [small.layered.layers[i].layer.object for i in decoded.layers]
+    assert holders == [None, "b", None, "a", None, None, "a", None, None]
+    report = validate(small, decoded)
+    assert report.grasps == 6 and report.max_grasp_error < 1e-3 and report.states > 0
+
+    # the replay moves the block with the hand: a grasp where the block is not fails
+    traj = decoded.trajectory
+    _step, i, j = traj.transitions[0]
+    waypoints = list(traj.waypoints)
+    moved = tuple(q + (0.05 if k == 0 else 0.0) for k, q in enumerate(waypoints[i].q))
+    waypoints[i] = dataclasses.replace(waypoints[i], q=moved)
+    waypoints[j] = dataclasses.replace(waypoints[j], q=moved)
+    bad = dataclasses.replace(decoded, trajectory=dataclasses.replace(
+        traj, waypoints=tuple(waypoints)))
+    with pytest.raises(ValidationError, match="away from its pose|meets"):
+        validate(small, bad)
+    # and a layer that holds what the theory does not
+    wrong = dataclasses.replace(decoded, layers=(0,) * len(decoded.layers))
+    with pytest.raises(ValidationError, match="the theory holds"):
+        validate(small, wrong)
+
+
+def test_objects_move_only_in_the_hand(cache_dir: Path) -> None:
+    """teleport moves a block in the theory; no transition realizes it (encodings/pick.lp)."""
+    from motion.pick import load_pick_problem, plan
+
+    problem = load_pick_problem(ROOT / "tests" / "pick" / "teleport.sc", SMALL, progress=False)
+    result = plan(problem, max_horizon=4)
+    assert result.plan == ("pick(a,a0)", "place(a,table_2)")
+
+
+def test_cli_plan_json(small, tmp_path: Path) -> None:  # noqa: ANN001
+    out = tmp_path / "traj.json"
+    run = subprocess.run(
+        [sys.executable, "-m", "sitcalc.cli", "plan", str(KITCHEN / "kitchen.sc"), str(SMALL),
+         "--json", "--out", str(out)],
+        capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert run.returncode == 0, run.stderr
+    data = json.loads(run.stdout)
+    assert data["status"] == "PLAN_FOUND" and len(data["plan"]) == 8
+    assert data["validation"]["validated"] and data["validation"]["grasps"] == 6
+    traj = json.loads(out.read_text())
+    assert traj["plan"] == data["plan"] and len(traj["transitions"]) == 6
