@@ -133,8 +133,8 @@ def test_theory_must_fit_the_world(tmp_path: Path) -> None:
 
 def test_grasp_configurations_hold_the_object_at_its_pose() -> None:
     from motion.collision import make_checker
-    from motion.pickworld import load_pick_world
     from motion.picklayers import grasp_configurations, make_layers
+    from motion.pickworld import load_pick_world
     from motion.validate import PybulletReplay
 
     pick = load_pick_world(KITCHEN / "world.toml")
