@@ -15,7 +15,6 @@ those transitions.
 
 from __future__ import annotations
 
-import heapq
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -297,29 +296,37 @@ class _Decoder:
              present: frozenset[str]) -> list[int]:
         """Shortest joint-space path in the layer (local ids) whose edges pass the fine
         check; edges that fail it are removed and the search repeated."""
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import dijkstra
+
         rm = self.problem.layered.layers[layer].roadmap
         bits = {name: 1 << i for i, name in enumerate(rm.movable_names)}
         mask = sum(bits.get(name, 0) for name in present)
         edges = rm.edges
         keep = (usable[edges[:, 0]] & usable[edges[:, 1]] & (rm.edge_changes == 0)
                 & ((rm.edge_movable & mask) == 0))
-        adjacency: dict[int, list[tuple[int, float]]] = {}
-        for (i, j) in edges[keep].tolist():
-            w = float(np.linalg.norm(rm.vertices[i] - rm.vertices[j]))
-            adjacency.setdefault(i, []).append((j, w))
-            adjacency.setdefault(j, []).append((i, w))
-        removed: set[tuple[int, int]] = set()
+        ids = np.flatnonzero(keep)
+        weight = np.linalg.norm(rm.vertices[edges[ids, 0]] - rm.vertices[edges[ids, 1]], axis=1)
+        weight = np.maximum(weight, 1e-12)  # a zero weight would read as no edge
+        n = rm.num_vertices
         while True:
-            route = _dijkstra(adjacency, source, target, removed)
-            if route is None:
+            graph = coo_matrix((weight, (edges[ids, 0], edges[ids, 1])), shape=(n, n)).tocsr()
+            dist, prev = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
+            if not np.isfinite(dist[target]):
                 raise MotionError(f"decoding: no path in layer {layer} from vertex {source} to "
                                   f"{target} (the facts promised one)")
+            route = [target]
+            while route[-1] != source:
+                route.append(int(prev[route[-1]]))
+            route.reverse()
             bad = next(((a, b) for a, b in zip(route, route[1:], strict=False)
                         if not self.segment_ok(layer, rm.vertices[a], rm.vertices[b], present)),
                        None)
             if bad is None:
                 return route
-            removed.add((min(bad), max(bad)))
+            drop = np.flatnonzero(((edges[ids, 0] == bad[0]) & (edges[ids, 1] == bad[1]))
+                                  | ((edges[ids, 0] == bad[1]) & (edges[ids, 1] == bad[0])))
+            ids, weight = np.delete(ids, drop), np.delete(weight, drop)
             self.removed += 1
 
     def shortcut(self, layer: int, points: list[np.ndarray], present: frozenset[str]
@@ -335,31 +342,6 @@ class _Decoder:
             out.append(points[j])
             i = j
         return out
-
-
-def _dijkstra(adjacency: dict[int, list[tuple[int, float]]], source: int, target: int,
-              removed: set[tuple[int, int]]) -> list[int] | None:
-    dist = {source: 0.0}
-    prev: dict[int, int] = {}
-    heap = [(0.0, source)]
-    while heap:
-        d, u = heapq.heappop(heap)
-        if u == target:
-            route = [u]
-            while route[-1] != source:
-                route.append(prev[route[-1]])
-            return route[::-1]
-        if d > dist.get(u, float("inf")):
-            continue
-        for v, w in adjacency.get(u, ()):
-            if (min(u, v), max(u, v)) in removed:
-                continue
-            nd = d + w
-            if nd < dist.get(v, float("inf")):
-                dist[v] = nd
-                prev[v] = u
-                heapq.heappush(heap, (nd, v))
-    return None
 
 
 def decode(problem: PickProblem, result: CpmpResult, *, resolution: float = DEFAULT_RESOLUTION,
@@ -435,24 +417,87 @@ class PickReport:
     max_grasp_error: float  # metres: the held object's replayed pose against its pose
 
 
+class _Replay:
+    """The free layer's world in pybullet (`motion.validate.PybulletReplay`: the robot, the
+    obstacles, one body per object and pose) plus one body per object for when it is held,
+    put at the hand's pose times the grasp in every replayed state."""
+
+    def __init__(self, problem: PickProblem) -> None:
+        from .validate import PybulletReplay
+
+        self.base = PybulletReplay(problem.world)
+        self.p = self.base.p
+        self.cid = self.base.checker.client
+        self.robot = self.base.checker.body
+        checker = self.base.checker
+        self.hand_links = set(checker.hand_links)
+        self.held: dict[str, int] = {}
+        for m in problem.pick.movables:
+            self.held[m.name] = checker._static_body(m.shape, _Away())
+        self.bodies = {name: body for body, _kind, name, _c in self.base.bodies}
+
+    def hand(self) -> np.ndarray:
+        index = self.base.hand_index
+        state = self.p.getLinkState(self.robot, index, computeForwardKinematics=True,
+                                    physicsClientId=self.cid)
+        mat = np.eye(4)
+        mat[:3, :3] = np.asarray(self.p.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+        mat[:3, 3] = state[4]
+        return mat
+
+    def place(self, name: str, mat: np.ndarray) -> None:
+        from .robot import matrix_quaternion
+
+        self.p.resetBasePositionAndOrientation(self.held[name], mat[:3, 3].tolist(),
+                                               matrix_quaternion(mat[:3, :3]),
+                                               physicsClientId=self.cid)
+
+    def held_meets(self, name: str, present: frozenset[str]) -> list[str]:
+        """What the held object touches: static obstacles, present objects, robot links
+        other than the hand and its fingers."""
+        body = self.held[name]
+        out = []
+        for other, kind, oname, _c in self.base.bodies:
+            if kind == "movable" and oname not in present:
+                continue
+            if self.p.getClosestPoints(body, other, 0.0, physicsClientId=self.cid):
+                out.append(f"the obstacle {oname!r}")
+        for point in self.p.getClosestPoints(body, self.robot, 0.0, physicsClientId=self.cid):
+            if point[4] not in self.hand_links:
+                out.append(f"the robot's {self.base.link_name(point[4])}")
+        return out
+
+    def close(self) -> None:
+        self.base.close()
+
+
+class _Away:
+    xyz = (0.0, 0.0, -1000.0)
+    rpy = (0.0, 0.0, 0.0)
+
+
 def validate(problem: PickProblem, decoded: Decoded, *,
              resolution: float = DEFAULT_RESOLUTION) -> PickReport:
-    """Replay the trajectory in pybullet (`motion.validate.PybulletReplay`) in the world of
-    each situation's layer: the held object is a link of the robot there, so it moves with
-    the hand and is checked against the obstacles, the other objects where the theory puts
-    them and the robot itself. Also checked: the plan is executable in the theory and each
-    situation's layer holds what the theory says is held; every grasp and release happens with
-    the hand where the object is (the held object's replayed pose equals its pose `P`
-    within 1 mm). Raises `ValidationError` at the first failure."""
-    from .validate import PybulletReplay, situations
+    """Replay the trajectory in pybullet, held objects included (docs/pick.md, "Replay").
+
+    The plan must be executable in the theory; each situation's layer must hold what the
+    theory says is held. Every segment is replayed at `resolution` in its situation: no robot
+    link meets a static obstacle, an object the theory puts down, or another link; the held
+    object, a body of its own put at the hand's pose times the grasp in every state, meets no
+    obstacle, no object put down and no robot link but the hand's. At every grasp and release
+    the held object's pose must equal the pose the action names within 1 mm, so it is taken
+    from, and put down, where the theory says. Raises `ValidationError` at the first failure."""
+    from .collision import interpolate
+    from .robot import transform
+    from .validate import situations
 
     traj = decoded.trajectory
     pick, layered = problem.pick, problem.layered
-    atoms = frozenset(pick.atoms())
-    sit = situations(problem.theory, problem.world, traj.plan, atoms)
+    sit = situations(problem.theory, problem.world, traj.plan, frozenset(pick.atoms()))
     n = len(traj.plan)
     if len(decoded.layers) != n + 1:
         raise ValidationError("the decoded layers do not cover the plan's situations")
+    grip: list[tuple[str, np.ndarray] | None] = []
     for s in range(n + 1):
         layer = layered.layers[decoded.layers[s]].layer
         held = {a for a in sit.valuations[s] if a.startswith("holding(")}
@@ -460,43 +505,37 @@ def validate(problem: PickProblem, decoded: Decoded, *,
         if held != want:
             raise ValidationError(f"situation s{s}: the theory holds {sorted(held) or 'nothing'}"
                                   f", the robot's layer {sorted(want) or 'nothing'}")
-    replays: dict[int, Any] = {}
+        if layer.object is None:
+            grip.append(None)
+        else:
+            grasp = next(g for g in pick.movable(layer.object).grasps if g.name == layer.grasp)
+            grip.append((layer.object, transform(grasp.xyz, grasp.rpy)))
     sits = traj.situations()
     arcs = {(i, j): step for step, i, j in traj.transitions}
     states = grasps = 0
     worst = 0.0
+    lower = np.asarray(problem.world.robot.lower) - 1e-9
+    upper = np.asarray(problem.world.robot.upper) + 1e-9
+    replay = _Replay(problem)
     try:
-        def replay(layer: int) -> Any:
-            if layer not in replays:
-                replays[layer] = PybulletReplay(layered.layers[layer].layer.world)
-            return replays[layer]
-
         qs = np.asarray([w.q for w in traj.waypoints], dtype=float)
         for i in range(1, len(qs)):
             if (i - 1, i) in arcs:
                 step = arcs[(i - 1, i)]
                 if not np.allclose(qs[i - 1], qs[i], atol=1e-12):
                     raise ValidationError(f"step {step}: the robot moves while it grasps")
-                err = _check_grasp(problem, decoded, sit, step, qs[i], replay)
-                worst = max(worst, err)
+                worst = max(worst, _check_grasp(problem, sit, grip, step, qs[i], replay))
                 grasps += 1
                 continue
             s = sits[i]
-            layer = decoded.layers[s]
-            from .collision import interpolate
-
-            path = interpolate(qs[i - 1], qs[i], resolution)
-            rp = replay(layer)
             present = sit.present[s]
-            lower = np.asarray(problem.world.robot.lower) - 1e-9
-            upper = np.asarray(problem.world.robot.upper) + 1e-9
-            for q in path:
+            where = f"segment {i - 1}-{i} (step {traj.waypoints[i].step}, s{s})"
+            for q in interpolate(qs[i - 1], qs[i], resolution):
                 states += 1
                 if np.any(q < lower) or np.any(q > upper):
-                    raise ValidationError(f"waypoint {i}: outside the joint limits")
-                rp.set(q)
-                for link, kind, name, _cond in rp.meets():
-                    where = f"segment {i - 1}-{i} (step {traj.waypoints[i].step}, s{s})"
+                    raise ValidationError(f"{where}: outside the joint limits")
+                replay.base.set(q)
+                for link, kind, name, _cond in replay.base.meets():
                     if kind == "static":
                         raise ValidationError(f"{where}: {link} meets the obstacle {name!r}")
                     if kind == "self":
@@ -505,42 +544,40 @@ def validate(problem: PickProblem, decoded: Decoded, *,
                         raise ValidationError(f"{where}: {link} meets {name!r}, present in s{s}")
                     if kind == "object":
                         raise ValidationError(f"{where}: {link} touches the object {name!r}")
+                if grip[s] is not None:
+                    obj, hand_obj = grip[s]  # type: ignore[misc]
+                    replay.place(obj, replay.hand() @ hand_obj)
+                    met = replay.held_meets(obj, present)
+                    if met:
+                        raise ValidationError(f"{where}: the held {obj} meets {met[0]}")
     finally:
-        for rp in replays.values():
-            rp.close()
+        replay.close()
     return PickReport(states, len(traj.waypoints) - 1, grasps, worst)
 
 
-def _check_grasp(problem: PickProblem, decoded: Decoded, sit: Any, step: int, q: np.ndarray,
-                 replay: Callable[[int], Any]) -> float:
+def _check_grasp(problem: PickProblem, sit: Any, grip: list[tuple[str, np.ndarray] | None],
+                 step: int, q: np.ndarray, replay: _Replay) -> float:
     """The held object's pose at the grasp (or release) of `step` against the pose the
     theory takes it from (or puts it at)."""
     pick = problem.pick
-    before, after = decoded.layers[step - 1], decoded.layers[step]
-    held_layer = after if after else before
-    layer = problem.layered.layers[held_layer].layer
-    if layer.object is None or (before and after):
+    before, after = grip[step - 1], grip[step]
+    if (before is None) == (after is None):
         raise ValidationError(f"step {step}: a transition that neither grasps nor releases")
-    movable = pick.movable(layer.object)
+    obj, hand_obj = after if after is not None else before  # type: ignore[misc]
+    movable = pick.movable(obj)
     moved = [p for p in pick.poses_of(movable)
-             if (f"at({movable.name},{p.name})" in sit.valuations[step - 1])
-             != (f"at({movable.name},{p.name})" in sit.valuations[step])]
+             if (f"at({obj},{p.name})" in sit.valuations[step - 1])
+             != (f"at({obj},{p.name})" in sit.valuations[step])]
     if len(moved) != 1:
-        raise ValidationError(f"step {step}: the theory does not move {movable.name} from or "
-                              "to one pose")
-    rp = replay(held_layer)
-    rp.set(q)
-    p = rp.p
-    link = rp.link_names.index(layer.held_link)
-    state = p.getLinkState(rp.checker.body, link, computeForwardKinematics=True,
-                           physicsClientId=rp.checker.client)
+        raise ValidationError(f"step {step}: the theory does not move {obj} from or to one pose")
+    replay.base.set(q)
+    got = replay.hand() @ hand_obj
     want = pick.object_matrix(movable, moved[0])
-    pos_err = float(np.linalg.norm(np.asarray(state[4]) - want[:3, 3]))
-    rot = np.asarray(p.getMatrixFromQuaternion(state[5])).reshape(3, 3)
-    ang = float(np.arccos(np.clip((np.trace(rot.T @ want[:3, :3]) - 1) / 2, -1, 1)))
+    pos_err = float(np.linalg.norm(got[:3, 3] - want[:3, 3]))
+    ang = float(np.arccos(np.clip((np.trace(got[:3, :3].T @ want[:3, :3]) - 1) / 2, -1, 1)))
     if pos_err > 1e-3 or ang > 1e-2:
-        raise ValidationError(f"step {step}: the hand holds {movable.name} {pos_err * 1000:.1f} "
-                              f"mm / {ang:.3f} rad away from its pose {moved[0].name}")
+        raise ValidationError(f"step {step}: the hand holds {obj} {pos_err * 1000:.1f} mm / "
+                              f"{ang:.3f} rad away from its pose {moved[0].name}")
     return pos_err
 
 
