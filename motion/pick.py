@@ -584,37 +584,57 @@ def _check_grasp(problem: PickProblem, sit: Any, grip: list[tuple[str, np.ndarra
 # --------------------------------------------------------------------------- rendering
 
 
-def render_gif(problem: PickProblem, decoded: Decoded, path: str | Path, *, fps: int = 15,
-               size: tuple[int, int] = (480, 360), max_frames: int = 300) -> Path:
-    """A GIF of the trajectory: each frame drawn in its situation's layer (the held object
-    travels in the hand), the resting objects where the theory puts them."""
+def render_gif(problem: PickProblem, decoded: Decoded, path: str | Path, *,
+               size: tuple[int, int] = (640, 480), max_frames: int = 200) -> Path:
+    """A GIF of the trajectory (`motion.render`'s frames, caption bar and camera): each frame
+    drawn in its situation's layer, so the held object travels in the hand as a link of the
+    robot there; the resting objects where the theory puts them, each in its colour."""
     from PIL import Image
 
-    from .render import _Scene, camera, frame_plan
+    from .render import (
+        FPS,
+        _caption_bar,
+        _layout_sizes,
+        _Scene,
+        fit_camera,
+        frame_plan,
+        step_caption,
+    )
 
     traj = decoded.trajectory
-    frames_plan = frame_plan(traj, max_frames)
+    plan_frames = frame_plan(traj, max_frames)
+    bar, px, _tag = _layout_sizes(size, True)
+    view_size = (size[0], size[1] - bar)
+    cam = fit_camera(problem.world, view_size, plan_frames.qs)
+    n = len(traj.plan)
     scenes: dict[int, Any] = {}
+    images = []
     try:
-        view, projection = camera(problem.world, size)
-        images = []
-        for f in range(len(frames_plan)):
-            s = int(frames_plan.situation[f])
+        for f in range(len(plan_frames)):
+            s = int(plan_frames.situation[f])
             layer = decoded.layers[s]
             if layer not in scenes:
                 scenes[layer] = _colour(problem, layer, _Scene(
                     problem.layered.layers[layer].layer.world))
             scene = scenes[layer]
-            scene.pose(frames_plan.qs[f], decoded.present[s])
-            images.append(Image.fromarray(scene.image(size, view, projection)))
+            scene.pose(plan_frames.qs[f], decoded.present[s])
+            view = scene.image(view_size, cam.view, cam.projection)
+            step = int(plan_frames.step[f])
+            held = problem.layered.layers[layer].layer.label
+            caption = _caption_bar(size[0], bar, step_caption(traj, step),
+                                   f"holds: {held}" if held else "the hand is empty",
+                                   problem.pick.world.name, min(max(step, 0), n) / max(n, 1),
+                                   px)
+            images.append(Image.fromarray(np.concatenate([caption, view], axis=0)))
     finally:
         for scene in scenes.values():
             scene.close()
     target = Path(path)
+    durations = [max(int(round(1000 / FPS * h)), 20) for h in plan_frames.hold.tolist()]
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
-        images[0].save(target, save_all=True, append_images=images[1:],
-                       duration=max(int(round(1000 / fps)), 20), loop=0)
+        images[0].save(target, save_all=True, append_images=images[1:], duration=durations,
+                       loop=0)
     except OSError as exc:
         raise MotionError(f"cannot write {str(target)!r}: {exc.strerror or exc}") from None
     return target
