@@ -15,6 +15,8 @@ those transitions.
 
 from __future__ import annotations
 
+import heapq
+import math
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -296,37 +298,26 @@ class _Decoder:
              present: frozenset[str]) -> list[int]:
         """Shortest joint-space path in the layer (local ids) whose edges pass the fine
         check; edges that fail it are removed and the search repeated."""
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import dijkstra
-
         rm = self.problem.layered.layers[layer].roadmap
         bits = {name: 1 << i for i, name in enumerate(rm.movable_names)}
         mask = sum(bits.get(name, 0) for name in present)
         edges = rm.edges
         keep = (usable[edges[:, 0]] & usable[edges[:, 1]] & (rm.edge_changes == 0)
                 & ((rm.edge_movable & mask) == 0))
-        ids = np.flatnonzero(keep)
-        weight = np.linalg.norm(rm.vertices[edges[ids, 0]] - rm.vertices[edges[ids, 1]], axis=1)
-        weight = np.maximum(weight, 1e-12)  # a zero weight would read as no edge
-        n = rm.num_vertices
+        pairs = edges[keep]
+        weight = np.linalg.norm(rm.vertices[pairs[:, 0]] - rm.vertices[pairs[:, 1]], axis=1)
+        removed: set[tuple[int, int]] = set()
         while True:
-            graph = coo_matrix((weight, (edges[ids, 0], edges[ids, 1])), shape=(n, n)).tocsr()
-            dist, prev = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
-            if not np.isfinite(dist[target]):
+            route = _dijkstra(rm.num_vertices, pairs, weight, source, target, removed)
+            if route is None:
                 raise MotionError(f"decoding: no path in layer {layer} from vertex {source} to "
                                   f"{target} (the facts promised one)")
-            route = [target]
-            while route[-1] != source:
-                route.append(int(prev[route[-1]]))
-            route.reverse()
             bad = next(((a, b) for a, b in zip(route, route[1:], strict=False)
                         if not self.segment_ok(layer, rm.vertices[a], rm.vertices[b], present)),
                        None)
             if bad is None:
                 return route
-            drop = np.flatnonzero(((edges[ids, 0] == bad[0]) & (edges[ids, 1] == bad[1]))
-                                  | ((edges[ids, 0] == bad[1]) & (edges[ids, 1] == bad[0])))
-            ids, weight = np.delete(ids, drop), np.delete(weight, drop)
+            removed.add((min(bad), max(bad)))
             self.removed += 1
 
     def shortcut(self, layer: int, points: list[np.ndarray], present: frozenset[str]
@@ -342,6 +333,39 @@ class _Decoder:
             out.append(points[j])
             i = j
         return out
+
+
+def _dijkstra(n: int, pairs: np.ndarray, weight: np.ndarray, source: int, target: int,
+              removed: set[tuple[int, int]]) -> list[int] | None:
+    """Shortest path over undirected edges `pairs` (weights `weight`), without `removed`."""
+    both = np.concatenate([pairs, pairs[:, ::-1]])
+    w = np.concatenate([weight, weight])
+    order = np.argsort(both[:, 0], kind="stable")
+    heads, w = both[order, 1].tolist(), w[order].tolist()
+    start = np.searchsorted(both[order, 0], np.arange(n + 1)).tolist()
+    dist = [math.inf] * n
+    prev = [-1] * n
+    dist[source] = 0.0
+    heap = [(0.0, source)]
+    while heap:
+        d, u = heapq.heappop(heap)
+        if u == target:
+            route = [u]
+            while route[-1] != source:
+                route.append(prev[route[-1]])
+            return route[::-1]
+        if d > dist[u]:
+            continue
+        for k in range(start[u], start[u + 1]):
+            v = heads[k]
+            if (min(u, v), max(u, v)) in removed:
+                continue
+            nd = d + w[k]
+            if nd < dist[v]:
+                dist[v] = nd
+                prev[v] = u
+                heapq.heappush(heap, (nd, v))
+    return None
 
 
 def decode(problem: PickProblem, result: CpmpResult, *, resolution: float = DEFAULT_RESOLUTION,

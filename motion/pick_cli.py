@@ -11,12 +11,15 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 from sitcalc import progress
 from sitcalc.cli import (
     UsageError,
     all_models_result,
+    clingo_options,
+    expect_file,
     print_result,
     remove_stale_plan_file,
     solver_models,
@@ -32,11 +35,23 @@ def _note(text: str) -> None:
         reporter.stage(text)
 
 
-def run_pick_plan(args: argparse.Namespace, clingo_args: list[str] | None) -> int:
+def run_pick_plan(args: argparse.Namespace) -> int:
     from .pick import decode, load_pick_problem, plan, render_gif, validate
+    from .plan_cli import USAGE
+    from .quiet import silence_at_exit
     from .timing import limits_of, time_parameterize
     from .trajectory import write_trajectory
 
+    if args.min_horizon > args.max_horizon:
+        raise UsageError(
+            f"--min-horizon {args.min_horizon} is larger than --max-horizon {args.max_horizon}"
+        )
+    if not Path(args.theory).is_file():
+        raise CpmpError(f"{args.theory}: no such file")
+    expect_file(args.theory, "theory", USAGE)
+    expect_file(args.world, "world", USAGE)
+    clingo_args = clingo_options(args)
+    silence_at_exit()
     if args.factored:
         raise UsageError("--factored: not available for worlds with movable objects")
     if args.gui:

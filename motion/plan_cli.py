@@ -141,6 +141,13 @@ def _factored_module() -> Any:
 
 
 def run_plan(args: argparse.Namespace) -> int:
+    from .pickworld import has_movables
+
+    if Path(args.world).is_file() and has_movables(args.world):
+        # pick and place: the layered roadmap of motion/pick.py (motion/pick_cli.py)
+        from .pick_cli import run_pick_plan
+
+        return run_pick_plan(args)
     from .cpmp import diagnose, load_problem, plan
     from .localplan import local_plan
     from .render import render_gif, show_gui
@@ -172,12 +179,6 @@ def run_plan(args: argparse.Namespace) -> int:
         silence_at_exit()
     except ImportError:  # pragma: no cover
         pass
-    from .pickworld import has_movables
-
-    if has_movables(args.world):  # pick and place: the layered roadmap (motion/pick_cli.py)
-        from .pick_cli import run_pick_plan
-
-        return run_pick_plan(args, clingo_args)
 
     t_start = time.perf_counter()
     _note("loading the theory and the world, building or loading the roadmap")
