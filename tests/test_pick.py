@@ -92,7 +92,8 @@ def _world(tmp_path: Path, body: str) -> Path:
         ('[[movable]]\nname = "c"\nshape = "box"\nsize = [0.04, 0.04, 0.06]\nat = "sink_1"\n'
          'colour = [1, 0, 0]\n', 7, "unknown key 'colour'"),
         ('[[surface]]\nname = "shelf"\nplacements = 1\n', 3, "no obstacle 'shelf'"),
-        ('[[surface]]\nname = "floor"\nplacements = 400\n', 2, "placements fit"),
+        ('[[surface]]\nname = "bench"\nobstacle = "table"\nplacements = 400\n', 2,
+         "placements fit"),
         ('[[pose]]\nname = "p9"\nsurface = "sink"\nxy = [2.0, 2.0]\n', 5,
          "is not on the surface 'sink'"),
         ('[[movable]]\nname = "c"\nshape = "box"\nsize = [0.2, 0.2, 0.06]\nat = "sink_1"\n', 4,
