@@ -201,8 +201,12 @@ PICK_TABLES = ("movable", "surface", "pose", "gripper")
 
 
 def has_movables(path: str | Path) -> bool:
-    """Does the world file (or a file it extends) describe movable objects?"""
-    source = _read_source(Path(path))
+    """Does the world file (or a file it extends) describe movable objects? False for a file
+    that is not a readable world (the caller's own loading reports why)."""
+    try:
+        source = _read_source(Path(path))
+    except WorldError:
+        return False
     return bool(source.data.get("movable"))
 
 
