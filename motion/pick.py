@@ -33,7 +33,7 @@ from sitcalc.resources import encoding_parts
 from sitcalc.result import Status
 from sitcalc.theory import Theory
 
-from .cpmp import CpmpResult, decode_motion, present_rules, resolve_goal
+from .cpmp import CpmpResult, Diagnostics, decode_motion, present_rules, resolve_goal
 from .extract import Extraction, asp_atom, asp_name, asp_string, extract
 from .picklayers import LayeredRoadmap, build_layers
 from .pickworld import PickWorld, load_pick_world
@@ -234,12 +234,50 @@ def plan(problem: PickProblem, goal: Any = None, *,
     seconds.append(("solve", time.perf_counter() - t0))
     start = problem.extractions[0].start_region
     if result.status is not Status.PLAN_FOUND or result.plan is None:
-        return CpmpResult(result.status, None, result, start, seconds=tuple(seconds))
+        diagnostics = Diagnostics()
+        if result.status is not Status.TIMEOUT:
+            t0 = time.perf_counter()
+            diagnostics = _explain(problem, program, formula, solve_options)
+            seconds.append(("logic_only", time.perf_counter() - t0))
+        return CpmpResult(result.status, None, result, start, diagnostics=diagnostics,
+                          seconds=tuple(seconds))
     t0 = time.perf_counter()
     steps, present, valuations = decode_motion(result.atoms[0], result.plan, start)
     seconds.append(("decode_regions", time.perf_counter() - t0))
     return CpmpResult(result.status, result.plan, result, start, steps, present, valuations,
                       seconds=tuple(seconds))
+
+
+def _explain(problem: PickProblem, program: Program, formula: Any,
+             options: dict[str, Any]) -> Diagnostics:
+    """No plan with motion: the theory alone is solved; when it has a plan, the first step of
+    it the robot cannot realize is named (the plan fixed, grounded step by step)."""
+    from sitcalc.solver import Session
+
+    from .cpmp import fix_plan
+
+    keep = {k: v for k, v in options.items()
+            if k in ("max_horizon", "min_horizon", "timeout", "clingo_args", "threads")}
+    logic = sitcalc.solve(problem.theory, formula, **keep)
+    if logic.status is not Status.PLAN_FOUND or logic.plan is None:
+        return Diagnostics(logic_status=logic.status.value,
+                           message=f"the theory alone has no plan either ({logic.status.value})")
+    session = Session(fix_plan(program, logic.plan))
+    session.ground([("base", [])])
+    blocked = None
+    for t in range(1, len(logic.plan) + 1):
+        session.ground([("step", [t])])
+        if session.solve(models=1, keep=()).result == "UNSAT":
+            blocked = t
+            break
+    message = (f"the theory alone has a plan of {len(logic.plan)} actions; the motion side "
+               "blocks it")
+    action = None
+    if blocked is not None:
+        action = logic.plan[blocked - 1]
+        message += f": step {blocked}, {action}, cannot be realized by the robot"
+    return Diagnostics(logic_status=logic.status.value, logic_plan=tuple(logic.plan),
+                       blocked_step=blocked, blocked_action=action, message=message)
 
 
 # --------------------------------------------------------------------------- decoding

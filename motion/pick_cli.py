@@ -81,6 +81,7 @@ def run_pick_plan(args: argparse.Namespace) -> int:
     extra: dict[str, Any] = {
         "trajectory": None,
         "roadmap": stats,
+        "diagnostics": result.diagnostics.to_json(),
         "motion": {"start_region": result.start_region,
                    "steps": [s.to_json() for s in result.steps]},
     }
@@ -129,6 +130,8 @@ def run_pick_plan(args: argparse.Namespace) -> int:
     code = print_result(all_models_result(result.result, args.models), args, extra)
     if not args.json:
         out = sys.stdout
+        if result.diagnostics.message:
+            out.write(f"diagnosis: {result.diagnostics.message}\n")
         if validation is not None:
             out.write(f"validated: yes ({validation['grasps']} grasps and releases, the held "
                       f"object within {validation['max_grasp_error'] * 1000:.2f} mm)\n")

@@ -225,6 +225,10 @@ def test_objects_move_only_in_the_hand(cache_dir: Path) -> None:
     problem = load_pick_problem(ROOT / "tests" / "pick" / "teleport.sc", SMALL, progress=False)
     result = plan(problem, max_horizon=4)
     assert result.plan == ("pick(a,a0)", "place(a,table_2)")
+    # within one step only the theory has a plan: the diagnosis names the step motion refuses
+    short = plan(problem, max_horizon=1)
+    assert short.plan is None and short.diagnostics.logic_plan == ("teleport(a,a0,table_2)",)
+    assert short.diagnostics.blocked_step == 1
 
 
 def test_cli_plan_json(small, tmp_path: Path) -> None:  # noqa: ANN001
