@@ -2,8 +2,8 @@
 
 `motion.plan_cli.run_plan` hands a world with `[[movable]]` objects to `run_pick_plan`: the
 same options, stages and output (`--json`, `--out`, `--render`, `--plan-file`), with the
-layered roadmap of `motion.pick` in place of the single roadmap. Options that need the single
-roadmap (`--factored`, `--gui`, `--no-smooth` is kept) are refused with a message.
+layered roadmap of `motion.pick` in place of the single roadmap. `--factored` and `--gui`
+(which need the single roadmap) are refused with a message.
 """
 
 from __future__ import annotations
