@@ -128,13 +128,14 @@ class Gripper:
     """`tcp`: the grasp point in the hand frame (between the fingertips); `max_width`: the
     widest object side the fingers close on; `approach`: the pre-grasp distance (m) along the
     grasp's approach; `clearance`: how far above its surface an object rests (m, so a placed
-    object does not touch the surface); `ik_restarts`: IK attempts per pose and grasp;
+    object does not touch the surface; more than the fast backend's 5 mm clearance, within
+    which it calls a held object touching); `ik_restarts`: IK attempts per pose and grasp;
     `fingers`: joint values of the (open) fingers, by joint name."""
 
     tcp: tuple[float, float, float] = (0.0, 0.0, 0.105)
     max_width: float = 0.07
     approach: float = 0.08
-    clearance: float = 0.003
+    clearance: float = 0.008
     ik_restarts: int = 12
     fingers: tuple[tuple[str, float], ...] = ()
 
