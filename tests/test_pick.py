@@ -243,3 +243,34 @@ def test_cli_plan_json(small, tmp_path: Path) -> None:  # noqa: ANN001
     assert data["validation"]["validated"] and data["validation"]["grasps"] == 6
     traj = json.loads(out.read_text())
     assert traj["plan"] == data["plan"] and len(traj["transitions"]) == 6
+
+
+def test_given_grasps_and_other_shapes(tmp_path: Path) -> None:
+    from motion.pickworld import load_pick_world
+
+    path = _world(tmp_path, '''
+[[movable]]
+name = "can"
+shape = "cylinder"
+radius = 0.025
+length = 0.1
+at = "table_1"
+grasps = ["top"]
+
+[[movable]]
+name = "cube"
+shape = "mesh"
+mesh = "cube.obj"
+scale = 0.04
+at = "table_2"
+grasps = [{ name = "pinch", pos = [0.0, 0.0, 0.1], rpy = [3.141592653589793, 0.0, 0.0] }]
+''')
+    pick = load_pick_world(path)
+    can, cube = pick.movable("can"), pick.movable("cube")
+    assert [g.name for g in can.grasps] == ["top_x", "top_y"]
+    assert can.below == pytest.approx(0.05) and can.radius == pytest.approx(0.025)
+    assert [g.name for g in cube.grasps] == ["pinch"]
+    assert cube.grasps[0].xyz == (0.0, 0.0, 0.1) and cube.grasps[0].approach == (0.0, 0.0, 1.0)
+    assert cube.below == pytest.approx(0.02)  # pybullet_data's cube.obj spans -1 .. 1
+    z = pick.object_matrix(cube, pick.pose("table_2"))[2, 3]
+    assert z == pytest.approx(pick.surface("table").top + 0.02 + pick.gripper.clearance)
