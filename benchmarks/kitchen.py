@@ -1,6 +1,7 @@
 """The kitchen (pick and place, issue 29) as a user runs it, beside PDDLStream's anchor.
 
     python benchmarks/kitchen.py [--repeats N] [--skip-empty] [--goals 1,2]
+    python benchmarks/kitchen.py --layers [--vertices N]
 
 For each kitchen goal, the installed `cpmp plan THEORY WORLD --json` as a whole process:
 once with an empty roadmap cache (a fresh `CPMP_CACHE_DIR`), then `--repeats` times with the
@@ -8,7 +9,14 @@ cache filled (median). Printed: wall seconds, the stages the command reports (ro
 decode, validate), the plan length, and the ratios against PDDLStream's kuka example, which is
 not on the package index (it needs a build of its own planner): measured on a machine like
 this one at 0.42 s median planning and about 1.9 s wall in all. Results go to
-benchmarks/results/kitchen.json. No assertions: numbers to read.
+benchmarks/results/kitchen.json.
+
+`--layers`: how a held layer is checked (docs/pick.md), the choice measured: the kitchen's
+layers built without the cache once with each `held_check` of `motion.picklayers.build_layers`
+("full": the robot with the object attached; "attached": the attached object alone, the
+robot's contacts from the free layer), in this process: seconds of the held layers, CPU
+seconds in all, and the edges each keeps (what "attached" misses: the held object meeting the
+arm). Results go to benchmarks/results/kitchen_layers.json. No assertions: numbers to read.
 """
 
 from __future__ import annotations
@@ -61,13 +69,46 @@ def _run(theory: Path, world: Path, cache: Path) -> dict[str, Any]:
             "layers": data["roadmap"]["layers"]}
 
 
+def layers(vertices: int | None) -> int:
+    sys.path.insert(0, str(ROOT))
+    from motion.picklayers import HELD_CHECKS, build_layers
+    from motion.pickworld import load_pick_world
+    from motion.roadmap import Settings
+
+    pick = load_pick_world(KITCHEN / "world.toml")
+    settings = Settings.from_world(pick.world, vertices=vertices)
+    rows = []
+    for mode in HELD_CHECKS:
+        with tempfile.TemporaryDirectory(prefix="cpmp-layers-") as tmp:
+            os.environ["CPMP_CACHE_DIR"] = tmp
+            t0, c0 = time.perf_counter(), time.process_time()
+            built = build_layers(pick, settings, use_cache=False, progress=False,
+                                 held_check=mode)
+            rows.append({"held_check": mode, "wall": round(time.perf_counter() - t0, 2),
+                         "cpu": round(time.process_time() - c0, 2),
+                         "held_layers_s": round(dict(built.seconds)["held_roadmaps"], 2),
+                         "edges": [lr.roadmap.num_edges for lr in built.layers]})
+    print(f"{'held_check':10} {'held layers s':>13} {'wall s':>7} {'cpu s':>6}  edges per layer")
+    for r in rows:
+        print(f"{r['held_check']:10} {r['held_layers_s']:>13.2f} {r['wall']:>7.2f} "
+              f"{r['cpu']:>6.2f}  {r['edges']}")
+    path = record("kitchen_layers", rows, settings={"vertices": settings.vertices})
+    print(f"written {path.relative_to(ROOT)}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--layers", action="store_true",
+                        help="measure the held layers' two checks instead")
+    parser.add_argument("--vertices", type=int, default=None)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--skip-empty", action="store_true",
                         help="only the cached runs (the cache of the default directory)")
     parser.add_argument("--goals", default="1,2")
     args = parser.parse_args(argv)
+    if args.layers:
+        return layers(args.vertices)
     subprocess.run([sys.executable, "-m", "compileall", "-q", "sitcalc", "motion"], cwd=ROOT,
                    check=False)
     rows = []

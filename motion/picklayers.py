@@ -332,9 +332,21 @@ def _key(parts: list[Any]) -> str:
     return digest.hexdigest()
 
 
+HELD_CHECKS = ("full", "attached")
+
+
 def build_layers(pick: PickWorld, settings: Settings, *, backend: str = "fast",
-                 use_cache: bool = True, progress: bool | None = None) -> LayeredRoadmap:
-    """The layered roadmap of a pick world (from the cache when it is there)."""
+                 use_cache: bool = True, progress: bool | None = None,
+                 held_check: str = "full") -> LayeredRoadmap:
+    """The layered roadmap of a pick world (from the cache when it is there).
+
+    `held_check`: how a held layer re-checks the shared roadmap. "full" (the default): the
+    robot with the object attached, exactly. "attached" (measured in docs/pick.md, not used
+    by `cpmp plan`): only the attached object against the scene, the robot's own contacts
+    taken from the free layer; cheaper, but blind to the held object meeting the arm, which
+    the decoder and the replay then find."""
+    if held_check not in HELD_CHECKS:
+        raise MotionError(f"unknown held_check {held_check!r} ({', '.join(HELD_CHECKS)})")
     from . import cache
     from .collision import make_checker
 
@@ -344,7 +356,8 @@ def build_layers(pick: PickWorld, settings: Settings, *, backend: str = "fast",
     free_world = layers[0].world
     base_key = cache.cache_key(free_world, settings, backend)
     key = _key([base_key, [lay.world.content_key() for lay in layers], pick.gripper,
-                [(m.name, m.grasps) for m in pick.movables], [p for p in pick.poses]])
+                [(m.name, m.grasps) for m in pick.movables], [p for p in pick.poses],
+                held_check])
     seconds["layers"] = time.perf_counter() - t0
     meta_path = cache_root() / "roadmaps" / f"pick_{key}.json"
     if use_cache and meta_path.is_file():
@@ -373,7 +386,11 @@ def build_layers(pick: PickWorld, settings: Settings, *, backend: str = "fast",
         every = np.arange(free.num_vertices)
         out = [LayerRoadmap(layers[0], free, every, every)]
         for index in range(1, len(layers)):
-            out.append(_recheck(layers[index], free, checkers[index], settings, progress))
+            if held_check == "full":
+                out.append(_recheck(layers[index], free, checkers[index], settings, progress))
+            else:
+                out.append(_recheck_attached(layers[index], free, settings, backend,
+                                             progress))
         seconds["held_roadmaps"] = time.perf_counter() - t0
     finally:
         for checker in checkers:
@@ -465,6 +482,61 @@ def _recheck(layer: Layer, free: Roadmap, checker: Any, settings: Settings,
                       vertex_movable=vmov, edge_movable=emov[keep],
                       edge_changes=echanges[keep], label_atoms=tuple(arrays.label_atoms),
                       movable_names=tuple(arrays.movable_names), stats=stats, start=start)
+    return LayerRoadmap(layer, roadmap, base, local)
+
+
+def _attached_only(layer: Layer) -> World:
+    """The layer's world with collision geometry on the held object's link only (and no
+    self-collision): what the "attached" re-check sees."""
+    source = Path(layer.world.robot.urdf or "")
+    text = source.read_text(encoding="utf-8")
+    head, tail = text.split(f'<link name="{layer.held_link}">', 1)
+    head = re.sub(r"<collision>.*?</collision>", "", head, flags=re.S)
+    text = head + f'<link name="{layer.held_link}">' + tail
+    digest = hashlib.sha256(text.encode()).hexdigest()[:20]
+    path = cache_root() / "urdf" / f"attached_{digest}.urdf"
+    if not path.is_file():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text, encoding="utf-8")
+    robot = replace(layer.world.robot, urdf=str(path), self_collision=False)
+    return replace(layer.world, robot=robot)
+
+
+def _recheck_attached(layer: Layer, free: Roadmap, settings: Settings, backend: str,
+                      progress: bool | None) -> LayerRoadmap:
+    """The free roadmap re-checked for the attached object against the scene alone; the
+    robot's contacts with the other objects' poses come from the free layer's masks."""
+    from .collision import make_checker
+
+    checker = make_checker(_attached_only(layer), backend)
+    try:
+        arrays = checker.contact_arrays(free.vertices)
+        names = tuple(arrays.movable_names)
+        valid = ~np.asarray(arrays.static, dtype=bool)
+        base = np.flatnonzero(valid)
+        local = np.full(free.num_vertices, -1, dtype=np.int64)
+        local[base] = np.arange(len(base))
+        vertices = free.vertices[base]
+        vlab = np.asarray(arrays.labels, dtype=np.int64)[base]
+        vmov = (np.asarray(arrays.movable, dtype=np.int64)
+                | _remask(free.vertex_movable, free.movable_names, names))[base]
+        keep_v = (local[free.edges] >= 0).all(axis=1)
+        edges = local[free.edges[keep_v]]
+        robot_emov = _remask(free.edge_movable[keep_v], free.movable_names, names)
+        static, emov, echanges, states = check_edges(checker, vertices, edges, vlab, vmov,
+                                                     settings.resolution, progress)
+    finally:
+        checker.close()
+    keep = ~static
+    stats = BuildStats(settings.planner, free.stats.backend, len(free.vertices),
+                       int(np.count_nonzero(~valid)), len(edges), int(np.count_nonzero(static)),
+                       states, ())
+    start = int(local[free.start]) if local[free.start] >= 0 else 0
+    roadmap = Roadmap(settings=settings, vertices=np.ascontiguousarray(vertices),
+                      edges=np.ascontiguousarray(edges[keep]), vertex_labels=vlab,
+                      vertex_movable=vmov, edge_movable=(emov | robot_emov)[keep],
+                      edge_changes=echanges[keep], label_atoms=tuple(arrays.label_atoms),
+                      movable_names=names, stats=stats, start=start)
     return LayerRoadmap(layer, roadmap, base, local)
 
 
