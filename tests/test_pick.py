@@ -129,42 +129,6 @@ def test_theory_must_fit_the_world(tmp_path: Path) -> None:
         theory_path.unlink()
 
 
-# --------------------------------------------------------------------------- grasps by IK
-
-
-def test_grasp_configurations_hold_the_object_at_its_pose() -> None:
-    from motion.collision import make_checker
-    from motion.picklayers import grasp_configurations, make_layers
-    from motion.pickworld import load_pick_world
-    from motion.validate import PybulletReplay
-
-    pick = load_pick_world(KITCHEN / "world.toml")
-    layers = make_layers(pick)
-    assert [lay.label for lay in layers] == [None, "holding(a)", "holding(b)"]
-    checkers = [make_checker(lay.world) for lay in layers]
-    try:
-        grasps, rejected = grasp_configurations(pick, layers, checkers, 0.05)
-        assert len(grasps) == 12 and sum(rejected.values()) == 0
-        g = next(g for g in grasps if g.object == "a" and g.pose == "sink_1")
-        replay = PybulletReplay(layers[g.layer].world)
-        try:
-            replay.set(np.asarray(g.q))
-            p = replay.p
-            link = replay.link_names.index(layers[g.layer].held_link)
-            state = p.getLinkState(replay.checker.body, link, computeForwardKinematics=True,
-                                   physicsClientId=replay.checker.client)
-            want = pick.object_matrix(pick.movable("a"), pick.pose("sink_1"))
-            assert np.linalg.norm(np.asarray(state[4]) - want[:3, 3]) < 1e-3
-            # the open fingers do not touch the block in the free layer
-            assert not checkers[0].contact(np.asarray(g.q)).movable & {"a_at_sink_1"}
-            assert np.max(np.abs(np.asarray(g.pre) - np.asarray(g.q))) <= 1.0
-        finally:
-            replay.close()
-    finally:
-        for c in checkers:
-            c.close()
-
-
 # --------------------------------------------------------------------------- end to end
 
 
@@ -218,6 +182,7 @@ def test_goal_one_planned_decoded_replayed(small) -> None:  # noqa: ANN001
         validate(small, wrong)
 
 
+@pytest.mark.slow
 def test_objects_move_only_in_the_hand(cache_dir: Path) -> None:
     """teleport moves a block in the theory; no transition realizes it (encodings/pick.lp)."""
     from motion.pick import load_pick_problem, plan
@@ -231,6 +196,7 @@ def test_objects_move_only_in_the_hand(cache_dir: Path) -> None:
     assert short.diagnostics.blocked_step == 1
 
 
+@pytest.mark.slow
 def test_cli_plan_json(small, tmp_path: Path) -> None:  # noqa: ANN001
     out = tmp_path / "traj.json"
     run = subprocess.run(
@@ -274,3 +240,40 @@ grasps = [{ name = "pinch", pos = [0.0, 0.0, 0.1], rpy = [3.141592653589793, 0.0
     assert cube.below == pytest.approx(0.02)  # pybullet_data's cube.obj spans -1 .. 1
     z = pick.object_matrix(cube, pick.pose("table_2"))[2, 3]
     assert z == pytest.approx(pick.surface("table").top + 0.02 + pick.gripper.clearance)
+
+
+# --------------------------------------------------------------------------- grasps by IK
+# (after the end-to-end tests: the spheres of the held robots are fitted by then)
+
+
+def test_grasp_configurations_hold_the_object_at_its_pose() -> None:
+    from motion.collision import make_checker
+    from motion.picklayers import grasp_configurations, make_layers
+    from motion.pickworld import load_pick_world
+    from motion.validate import PybulletReplay
+
+    pick = load_pick_world(KITCHEN / "world.toml")
+    layers = make_layers(pick)
+    assert [lay.label for lay in layers] == [None, "holding(a)", "holding(b)"]
+    checkers = [make_checker(lay.world) for lay in layers]
+    try:
+        grasps, rejected = grasp_configurations(pick, layers, checkers, 0.05)
+        assert len(grasps) == 12 and sum(rejected.values()) == 0
+        g = next(g for g in grasps if g.object == "a" and g.pose == "sink_1")
+        replay = PybulletReplay(layers[g.layer].world)
+        try:
+            replay.set(np.asarray(g.q))
+            p = replay.p
+            link = replay.link_names.index(layers[g.layer].held_link)
+            state = p.getLinkState(replay.checker.body, link, computeForwardKinematics=True,
+                                   physicsClientId=replay.checker.client)
+            want = pick.object_matrix(pick.movable("a"), pick.pose("sink_1"))
+            assert np.linalg.norm(np.asarray(state[4]) - want[:3, 3]) < 1e-3
+            # the open fingers do not touch the block in the free layer
+            assert not checkers[0].contact(np.asarray(g.q)).movable & {"a_at_sink_1"}
+            assert np.max(np.abs(np.asarray(g.pre) - np.asarray(g.q))) <= 1.0
+        finally:
+            replay.close()
+    finally:
+        for c in checkers:
+            c.close()
