@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -57,14 +58,17 @@ def _cpmp() -> list[str]:
 
 def _run(theory: Path, world: Path, cache: Path) -> dict[str, Any]:
     env = dict(os.environ, CPMP_CACHE_DIR=str(cache))
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     run = subprocess.run([*_cpmp(), "plan", str(theory), str(world), "--json", "-q"],
                          capture_output=True, text=True, env=env, cwd=ROOT)
     wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     if run.returncode != 0:
         raise SystemExit(f"cpmp plan {theory.name} failed ({run.returncode}): {run.stderr}")
     data = json.loads(run.stdout)
-    return {"wall": wall, "seconds": data["seconds"], "plan": data["plan"],
+    return {"wall": wall, "cpu": cpu, "seconds": data["seconds"], "plan": data["plan"],
             "validated": bool(data["validation"] and data["validation"]["validated"]),
             "layers": data["roadmap"]["layers"]}
 
@@ -126,7 +130,9 @@ def main(argv: list[str] | None = None) -> int:
             "actions": len(cached[0]["plan"]),
             "validated": all(c["validated"] for c in cached),
             "empty_cache_wall": None if empty is None else round(empty["wall"], 2),
+            "empty_cache_cpu": None if empty is None else round(empty["cpu"], 2),
             "empty_cache_roadmap": None if empty is None else empty["seconds"].get("roadmap"),
+            "cached_cpu_median": round(statistics.median(c["cpu"] for c in cached), 3),
             "cached_wall_median": round(statistics.median(walls), 3),
             "cached_wall_min": round(min(walls), 3),
             "solve_median": round(solve, 3),
@@ -139,13 +145,16 @@ def main(argv: list[str] | None = None) -> int:
             "vs_pddlstream_planning": round(solve / PDDLSTREAM["planning"], 2),
         }
         rows.append(row)
-    print(f"{'case':36} {'actions':>7} {'empty s':>8} {'cached s':>9} {'solve s':>8} "
-          f"{'x wall':>7} {'x plan':>7}")
-    print(f"{'PDDLStream kuka (anchor, elsewhere)':36} {'':>7} {'':>8} "
-          f"{PDDLSTREAM['wall']:>9.2f} {PDDLSTREAM['planning']:>8.2f} {1:>7.2f} {1:>7.2f}")
+    print(f"{'case':36} {'actions':>7} {'empty s':>8} {'(cpu)':>6} {'cached s':>9} "
+          f"{'(cpu)':>6} {'solve s':>8} {'x wall':>7} {'x plan':>7}")
+    print(f"{'PDDLStream kuka (anchor, elsewhere)':36} {'':>7} {'':>8} {'':>6} "
+          f"{PDDLSTREAM['wall']:>9.2f} {'':>6} {PDDLSTREAM['planning']:>8.2f} {1:>7.2f} "
+          f"{1:>7.2f}")
     for r in rows:
         empty = "-" if r["empty_cache_wall"] is None else f"{r['empty_cache_wall']:.1f}"
-        print(f"{r['goal']:36} {r['actions']:>7} {empty:>8} {r['cached_wall_median']:>9.2f} "
+        ecpu = "-" if r["empty_cache_cpu"] is None else f"{r['empty_cache_cpu']:.1f}"
+        print(f"{r['goal']:36} {r['actions']:>7} {empty:>8} {ecpu:>6} "
+              f"{r['cached_wall_median']:>9.2f} {r['cached_cpu_median']:>6.2f} "
               f"{r['solve_median']:>8.2f} {r['vs_pddlstream_wall']:>7.2f} "
               f"{r['vs_pddlstream_planning']:>7.2f}")
     for r in rows:

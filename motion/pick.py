@@ -70,6 +70,8 @@ class PickProblem:
                  "links": len(ex.links)}
                 for lr, ex in zip(self.layered.layers, self.extractions, strict=True)
             ],
+            "regions": sum(len(ex.regions) for ex in self.extractions),
+            "transitions": 2 * len(self.layered.grasps),  # a grasp and a release each
             "poses": [p.name for p in self.pick.poses],
             "grasp_configurations": len(self.layered.grasps),
             "rejected_grasps": dict(self.layered.rejected),
