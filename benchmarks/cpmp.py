@@ -15,6 +15,9 @@ Cases (theory, world, what the outcome must be):
                  actions it cannot realize named;
 * `glasshouse`   examples/glasshouse: 7 actions through door d1 (the logic's 6-action plan
                  through d2 is refused by motion);
+* `kitchen`      examples/kitchen (pick and place, docs/pick.md): block a cooked, block b in
+                 the way on the stove, 8 actions; beside PDDLStream's kuka example (below);
+* `kitchen_three` the kitchen with three blocks rearranged in a cycle: 8 actions;
 * `readme`       the README's main command (phone with `--out` and `--render`) with an empty
                  roadmap cache: what a first-time user waits; not in the default set.
 
@@ -79,10 +82,33 @@ CASES = (
          "examples/phone/world_out_of_reach.toml", 17),
     Case("j2", "examples/phone/phone_motion.sc", "examples/phone/world_j2.toml", None),
     Case("glasshouse", "examples/glasshouse/glasshouse.sc", "examples/glasshouse/world.toml", 7),
+    Case("kitchen", "examples/kitchen/kitchen.sc", "examples/kitchen/world.toml", 8),
+    Case("kitchen_three", "examples/kitchen/kitchen_three.sc",
+         "examples/kitchen/world_three.toml", 8),
     Case("readme", "examples/phone/phone_motion.sc", "examples/phone/world.toml", 17,
          extra=("--out", "{tmp}/phone.json", "--render", "{tmp}/phone.gif"), cold=True),
 )
 DEFAULT_CASES = tuple(c.name for c in CASES if c.name != "readme")
+# PDDLStream's examples/pybullet/kuka (not on the package index: it needs a build of its own
+# planner), measured on a machine like this one: the kitchen cases are printed beside it.
+PDDLSTREAM = {"planning": 0.42, "wall": 1.9}  # median planning seconds, wall seconds in all
+
+
+def anchor(rows: Sequence[dict[str, Any]]) -> list[str]:
+    """The kitchen rows against PDDLStream's kuka example (our median / theirs)."""
+    out = []
+    for r in rows:
+        if not r["case"].startswith("kitchen") or r["checkout"] != "cpmp":
+            continue
+        if not out:
+            out.append(f"PDDLStream kuka (anchor, measured elsewhere): planning "
+                       f"{PDDLSTREAM['planning']:.2f} s median, wall {PDDLSTREAM['wall']:.1f} s")
+        solve = r.get("solve")
+        out.append(f"{r['case']}: wall {r['wall']:.2f} s ({r['wall'] / PDDLSTREAM['wall']:.2f}x), "
+                   f"cpu {_cell(r.get('cpu'))} s, solve {_cell(solve)} s"
+                   + (f" ({solve / PDDLSTREAM['planning']:.2f}x)" if solve else "")
+                   + f", cold {_cell(r.get('cold_wall'))} s")
+    return out
 # the stages before the roadmap is in memory
 BEFORE_ROADMAP = ("load_theory", "load_world", "roadmap")
 
@@ -299,12 +325,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"{case.name} ({rows[-1]['checkout']}): {rows[-1]['wall']:.2f} s",
                   file=sys.stderr, flush=True)
     print(format_table(rows))
-    for line in ratios(rows):
+    for line in ratios(rows) + anchor(rows):
         print(line)
     if not args.no_record:
         path = record("cpmp", rows, settings={
             "cases": names, "repeat": args.repeat, "vertices": args.vertices,
-            "max_horizon": args.max_horizon,
+            "max_horizon": args.max_horizon, "pddlstream_anchor": PDDLSTREAM,
             "prev": None if args.prev is None else str(args.prev)})
         print(f"results: {path.relative_to(REPO)}")
     return 0 if all(r["ok"] for r in rows) else 1
