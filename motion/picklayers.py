@@ -598,9 +598,5 @@ def _load(meta_path: Path, layers: tuple[Layer, ...], key: str) -> LayeredRoadma
         return None
 
 
-def object_pose_in_hand(grasp: Grasp) -> np.ndarray:
-    return transform(grasp.xyz, grasp.rpy)
-
-
 __all__ = ["GraspConfig", "Layer", "LayerRoadmap", "LayeredRoadmap", "build_layers",
-           "grasp_configurations", "held_urdf", "make_layers", "object_pose_in_hand"]
+           "grasp_configurations", "held_urdf", "make_layers"]

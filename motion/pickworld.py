@@ -198,9 +198,6 @@ class PickWorld:
 
 # --------------------------------------------------------------------------- loading
 
-PICK_TABLES = ("movable", "surface", "pose", "gripper")
-
-
 def has_movables(path: str | Path) -> bool:
     """Does the world file (or a file it extends) describe movable objects? False for a file
     that is not a readable world (the caller's own loading reports why)."""
