@@ -19,9 +19,9 @@ layers (the open fingers must not touch the object), with a *pre-grasp* configur
 
 All layers share one vertex set: the free layer's PRM roadmap plus the pre-grasp and grasp
 configurations (joined: grasp - pre-grasp - the k nearest roadmap vertices). A held layer
-re-checks those vertices and edges with its own checker (the choice measured against lazy
-checks of the attached geometry in docs/pick.md) and keeps the valid ones, so a
-vertex id means the same configuration in every layer and a grasp transition is a vertex id.
+re-checks those vertices and edges for the held object (against the scene and the arm; the
+robot's own contacts are the free layer's) and keeps the valid ones, so a vertex id means the
+same configuration in every layer and a grasp transition is a vertex id.
 Layers, grasp configurations and the re-checked roadmaps are cached like roadmaps.
 """
 
@@ -337,14 +337,14 @@ HELD_CHECKS = ("full", "attached")
 
 def build_layers(pick: PickWorld, settings: Settings, *, backend: str = "fast",
                  use_cache: bool = True, progress: bool | None = None,
-                 held_check: str = "full") -> LayeredRoadmap:
+                 held_check: str = "attached") -> LayeredRoadmap:
     """The layered roadmap of a pick world (from the cache when it is there).
 
-    `held_check`: how a held layer re-checks the shared roadmap. "full" (the default): the
-    robot with the object attached, exactly. "attached" (measured in docs/pick.md, not used
-    by `cpmp plan`): only the attached object against the scene, the robot's own contacts
-    taken from the free layer; cheaper, but blind to the held object meeting the arm, which
-    the decoder and the replay then find."""
+    `held_check`: how a held layer re-checks the shared roadmap. "attached" (the default):
+    the held object alone, against the scene and against the arm; the robot's own contacts
+    (with itself, the obstacles, the other objects) are the free layer's, which it shares.
+    "full": the robot with the object attached, every link again. Both give the same layer
+    (tests/test_pick.py compares them); benchmarks/kitchen.py measures the difference."""
     if held_check not in HELD_CHECKS:
         raise MotionError(f"unknown held_check {held_check!r} ({', '.join(HELD_CHECKS)})")
     from . import cache
@@ -487,7 +487,7 @@ def _recheck(layer: Layer, free: Roadmap, checker: Any, settings: Settings,
 
 def _attached_only(layer: Layer) -> World:
     """The layer's world with collision geometry on the held object's link only (and no
-    self-collision): what the "attached" re-check sees."""
+    self-collision): the held object against the scene."""
     source = Path(layer.world.robot.urdf or "")
     text = source.read_text(encoding="utf-8")
     head, tail = text.split(f'<link name="{layer.held_link}">', 1)
@@ -502,17 +502,31 @@ def _attached_only(layer: Layer) -> World:
     return replace(layer.world, robot=robot)
 
 
+def _held_against_arm(layer: Layer) -> World:
+    """The layer's robot alone (no obstacles) with every self-collision pair ignored but
+    those of the held object's link: the held object against the arm."""
+    model = parse_urdf(layer.world.robot.urdf or "")
+    links = [model.root, *model.links]
+    others = [name for name in links if name != layer.held_link]
+    ignore = tuple((a, b) for i, a in enumerate(others) for b in others[i + 1:])
+    robot = replace(layer.world.robot,
+                    self_collision_ignore=layer.world.robot.self_collision_ignore + ignore)
+    return replace(layer.world, robot=robot, obstacles=(), objects=(), labels=())
+
+
 def _recheck_attached(layer: Layer, free: Roadmap, settings: Settings, backend: str,
                       progress: bool | None) -> LayerRoadmap:
-    """The free roadmap re-checked for the attached object against the scene alone; the
-    robot's contacts with the other objects' poses come from the free layer's masks."""
+    """The free roadmap re-checked for the held object alone: against the scene, and against
+    the arm (the robot's own pairs and its contacts with the scene are the free layer's)."""
     from .collision import make_checker
 
     checker = make_checker(_attached_only(layer), backend)
+    arm = make_checker(_held_against_arm(layer), backend)
     try:
         arrays = checker.contact_arrays(free.vertices)
         names = tuple(arrays.movable_names)
-        valid = ~np.asarray(arrays.static, dtype=bool)
+        valid = ~(np.asarray(arrays.static, dtype=bool)
+                  | np.asarray(arm.contact_arrays(free.vertices).static, dtype=bool))
         base = np.flatnonzero(valid)
         local = np.full(free.num_vertices, -1, dtype=np.int64)
         local[base] = np.arange(len(base))
@@ -525,8 +539,13 @@ def _recheck_attached(layer: Layer, free: Roadmap, settings: Settings, backend: 
         robot_emov = _remask(free.edge_movable[keep_v], free.movable_names, names)
         static, emov, echanges, states = check_edges(checker, vertices, edges, vlab, vmov,
                                                      settings.resolution, progress)
+        zero = np.zeros(len(vertices), dtype=np.int64)
+        arm_static, _mov, _chg, _n = check_edges(arm, vertices, edges, zero, zero,
+                                                 settings.resolution, progress)
+        static = static | arm_static
     finally:
         checker.close()
+        arm.close()
     keep = ~static
     stats = BuildStats(settings.planner, free.stats.backend, len(free.vertices),
                        int(np.count_nonzero(~valid)), len(edges), int(np.count_nonzero(static)),

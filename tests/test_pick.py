@@ -277,3 +277,25 @@ def test_grasp_configurations_hold_the_object_at_its_pose() -> None:
     finally:
         for c in checkers:
             c.close()
+
+
+@pytest.mark.slow
+def test_held_layer_checks_agree(cache_dir: Path) -> None:
+    """The held object alone (against the scene and the arm) gives the layer the whole robot
+    with the object gives."""
+    from motion.picklayers import build_layers
+    from motion.pickworld import load_pick_world
+    from motion.roadmap import Settings
+
+    pick = load_pick_world(SMALL)
+    settings = Settings.from_world(pick.world, vertices=40)
+    full = build_layers(pick, settings, held_check="full", progress=False)
+    attached = build_layers(pick, settings, held_check="attached", progress=False)
+    for a, b in zip(full.layers, attached.layers, strict=True):
+        assert a.roadmap.movable_names == b.roadmap.movable_names
+        assert np.array_equal(a.base, b.base)
+        assert np.array_equal(a.roadmap.edges, b.roadmap.edges)
+        assert np.array_equal(a.roadmap.edge_movable, b.roadmap.edge_movable)
+        assert np.array_equal(a.roadmap.vertex_movable, b.roadmap.vertex_movable)
+    # the held layers do see the held object: it meets the other block's poses somewhere
+    assert any(int(np.count_nonzero(lr.roadmap.edge_movable)) for lr in attached.layers[1:])
