@@ -498,7 +498,40 @@ class _Replay:
         self.held: dict[str, int] = {}
         for m in problem.pick.movables:
             self.held[m.name] = checker._static_body(m.shape, _Away())
-        self.bodies = {name: body for body, _kind, name, _c in self.base.bodies}
+        self.kind = {body: (kind, name) for body, kind, name, _c in self.base.bodies}
+        self.links = [-1, *range(len(self.base.link_names))]
+
+    def _overlapping(self, body: int, link: int) -> set[int]:
+        """The bodies whose bounding boxes meet the link's (pybullet's broad phase; its boxes
+        include the collision margin, so every contact is among them)."""
+        lo, hi = self.p.getAABB(body, link, physicsClientId=self.cid)
+        found = self.p.getOverlappingObjects(lo, hi, physicsClientId=self.cid) or ()
+        return {b for b, _link in found}
+
+    def meets(self) -> list[tuple[str, str, str]]:
+        """What `PybulletReplay.meets` finds, asking `getClosestPoints` only about the pairs
+        whose bounding boxes overlap: (link, kind, name) for a body, (link, "self", link)."""
+        p, robot, cid = self.p, self.robot, self.cid
+        found: list[tuple[str, str, str]] = []
+        boxes = {link: p.getAABB(robot, link, physicsClientId=cid) for link in self.links}
+        for link in self.links:
+            for body in self._overlapping(robot, link):
+                if body not in self.kind:
+                    continue
+                points = p.getClosestPoints(robot, body, 0.0, linkIndexA=link,
+                                            physicsClientId=cid)
+                if any(point[8] <= 0.0 for point in points):
+                    kind, name = self.kind[body]
+                    found.append((self.base.link_name(link), kind, name))
+        for a, b in self.base.checker.pairs:
+            (alo, ahi), (blo, bhi) = boxes[a], boxes[b]
+            if any(alo[k] > bhi[k] or blo[k] > ahi[k] for k in range(3)):
+                continue
+            points = p.getClosestPoints(robot, robot, 0.0, linkIndexA=a, linkIndexB=b,
+                                        physicsClientId=cid)
+            if any(point[8] <= 0.0 for point in points):
+                found.append((self.base.link_name(a), "self", self.base.link_name(b)))
+        return found
 
     def hand(self) -> np.ndarray:
         index = self.base.hand_index
@@ -521,14 +554,18 @@ class _Replay:
         other than the hand and its fingers."""
         body = self.held[name]
         out = []
+        near = self._overlapping(body, -1)
         for other, kind, oname, _c in self.base.bodies:
-            if kind == "movable" and oname not in present:
+            if other not in near or (kind == "movable" and oname not in present):
                 continue
-            if self.p.getClosestPoints(body, other, 0.0, physicsClientId=self.cid):
+            points = self.p.getClosestPoints(body, other, 0.0, physicsClientId=self.cid)
+            if any(point[8] <= 0.0 for point in points):
                 out.append(f"the obstacle {oname!r}")
-        for point in self.p.getClosestPoints(body, self.robot, 0.0, physicsClientId=self.cid):
-            if point[4] not in self.hand_links:
-                out.append(f"the robot's {self.base.link_name(point[4])}")
+        if self.robot in near:
+            for point in self.p.getClosestPoints(body, self.robot, 0.0,
+                                                 physicsClientId=self.cid):
+                if point[8] <= 0.0 and point[4] not in self.hand_links:
+                    out.append(f"the robot's {self.base.link_name(point[4])}")
         return out
 
     def close(self) -> None:
@@ -599,7 +636,7 @@ def validate(problem: PickProblem, decoded: Decoded, *,
                 if np.any(q < lower) or np.any(q > upper):
                     raise ValidationError(f"{where}: outside the joint limits")
                 replay.base.set(q)
-                for link, kind, name, _cond in replay.base.meets():
+                for link, kind, name in replay.meets():
                     if kind == "static":
                         raise ValidationError(f"{where}: {link} meets the obstacle {name!r}")
                     if kind == "self":

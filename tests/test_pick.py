@@ -182,6 +182,27 @@ def test_goal_one_planned_decoded_replayed(small) -> None:  # noqa: ANN001
         validate(small, wrong)
 
 
+def test_replay_broad_phase_finds_what_every_pair_finds(small) -> None:  # noqa: ANN001
+    """The replay asks pybullet only about bodies whose bounding boxes overlap a link's; on
+    random configurations (some in contact) it finds what asking about every pair finds."""
+    from motion.pick import _Replay
+
+    replay = _Replay(small)
+    try:
+        rng = np.random.default_rng(7)
+        robot = small.world.robot
+        lower, upper = np.asarray(robot.lower), np.asarray(robot.upper)
+        met = 0
+        for q in lower + (upper - lower) * rng.random((120, len(lower))):
+            replay.base.set(q)
+            every = sorted((link, kind, name) for link, kind, name, _c in replay.base.meets())
+            assert sorted(replay.meets()) == every
+            met += bool(every)
+        assert met >= 5  # the comparison saw contacts
+    finally:
+        replay.close()
+
+
 @pytest.mark.slow
 def test_objects_move_only_in_the_hand(cache_dir: Path) -> None:
     """teleport moves a block in the theory; no transition realizes it (encodings/pick.lp)."""
