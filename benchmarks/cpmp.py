@@ -286,6 +286,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="another checkout, run side by side as cpmp-prev")
     parser.add_argument("--no-record", action="store_true",
                         help="do not write benchmarks/results/cpmp.json")
+    parser.add_argument("--record", default="cpmp", metavar="NAME",
+                        help="write benchmarks/results/NAME.json (default cpmp; the kitchen's "
+                        "rows: cpmp_kitchen)")
     args = parser.parse_args(argv)
     known = {c.name: c for c in CASES}
     names = [n.strip() for n in args.cases.split(",") if n.strip()]
@@ -328,7 +331,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     for line in ratios(rows) + anchor(rows):
         print(line)
     if not args.no_record:
-        path = record("cpmp", rows, settings={
+        path = record(args.record, rows, settings={
             "cases": names, "repeat": args.repeat, "vertices": args.vertices,
             "max_horizon": args.max_horizon, "pddlstream_anchor": PDDLSTREAM,
             "prev": None if args.prev is None else str(args.prev)})
