@@ -93,11 +93,10 @@ def held_urdf(world: World, movable: Movable, grasp: Grasp) -> tuple[Path, str]:
     text = re.sub(r'filename="([^"]+)"', absolute, text)
     link = f"held_{movable.name}"
     geometry = _geometry_xml(movable.shape)
-    r, g, b, a = movable.color
+    # no material: the renderer colours the link (so a colour changes no cache key)
     extra = (
         f'  <link name="{link}">\n'
-        f'    <visual><geometry>{geometry}</geometry>'
-        f'<material name="{link}_colour"><color rgba="{r} {g} {b} {a}"/></material></visual>\n'
+        f'    <visual><geometry>{geometry}</geometry></visual>\n'
         f'    <collision><geometry>{geometry}</geometry></collision>\n'
         f'    <inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" '
         f'iyz="0" izz="1e-4"/></inertial>\n'
