@@ -58,8 +58,11 @@ def run_pick_plan(args: argparse.Namespace) -> int:
         raise UsageError("--gui: not available for worlds with movable objects (use --render)")
     t_start = time.perf_counter()
     _note("loading the theory and the pick world, building or loading the layers")
-    problem = load_pick_problem(args.theory, args.world, backend=args.backend,
-                                use_cache=not args.no_cache, vertices=args.vertices)
+    from .cli import ray_context
+
+    with ray_context(args):  # --ray: the free roadmap's checks as Ray tasks (docs/ray.md)
+        problem = load_pick_problem(args.theory, args.world, backend=args.backend,
+                                    use_cache=not args.no_cache, vertices=args.vertices)
     seconds: dict[str, float] = dict(problem.seconds)
     stats = problem.stats()
 
