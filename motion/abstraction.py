@@ -41,13 +41,13 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 from sitcalc.frozen import frozen
 from sitcalc.program import Program
 
-from .extract import Extraction, Transition, asp_name
+from .extract import Extraction, Region, Transition, asp_name
 
 __all__ = [
     "Abstraction",
@@ -237,6 +237,108 @@ def _closure(
     return best
 
 
+def _usable_graph(
+    ex: Extraction,
+    index: Mapping[str, int],
+    usable: Sequence[bool],
+    allowed: Allowed | None,
+) -> tuple[list[list[tuple[int, Needs]]], list[list[Transition]], int, set[str]]:
+    """The links and transitions between usable regions (by region number), those
+    transitions `allowed` only; the number of transitions it does not allow, and the ids of
+    the transitions kept."""
+    links: list[list[tuple[int, Needs]]] = [[] for _ in ex.regions]
+    for link in ex.links:
+        a, b = index[link.a], index[link.b]
+        if usable[a] and usable[b]:
+            links[a].append((b, frozenset(link.needs_clear)))
+            links[b].append((a, frozenset(link.needs_clear)))
+    out_of: list[list[Transition]] = [[] for _ in ex.regions]
+    explained: dict[tuple[frozenset[str], frozenset[str]], bool] = {}
+    unexplained = 0
+    kept: set[str] = set()
+    for x in ex.transitions:
+        s, d = index[x.source], index[x.target]
+        if not (usable[s] and usable[d]):
+            continue
+        if allowed is not None:
+            change = (frozenset(x.on), frozenset(x.off))
+            if change not in explained:
+                explained[change] = allowed(*change)
+            if not explained[change]:
+                unexplained += 1
+                continue
+        out_of[s].append(x)
+        kept.add(x.id)
+    return links, out_of, unexplained, kept
+
+
+def _entry_moves(
+    start: int,
+    index: Mapping[str, int],
+    blocked: list[frozenset[str]],
+    links: list[list[tuple[int, Needs]]],
+    out_of: list[list[Transition]],
+    conditions: _Conditions,
+) -> dict[int, list[tuple[int, int]]]:
+    """The entry regions, reached from the start by moves (breadth first, conditions
+    ignored), each with its moves: (target region, condition id)."""
+    raw: dict[int, list[tuple[int, int]]] = {}
+    queue = deque([start])
+    seen = {start}
+    while queue:
+        r = queue.popleft()
+        moves: list[tuple[int, int]] = []
+        for s, ways in sorted(_closure(r, blocked, links).items()):
+            for x in out_of[s]:
+                d = index[x.target]
+                clear = frozenset(x.needs_clear)
+                for way in ways:
+                    moves.append((d, conditions.id(way | clear, clear)))
+                if d not in seen:
+                    seen.add(d)
+                    queue.append(d)
+        raw[r] = moves
+    return raw
+
+
+def _signature(moves: list[tuple[int, int]], part: Mapping[int, int],
+               conditions: _Conditions) -> tuple[tuple[int, tuple[int, ...]], ...]:
+    """A region's moves up to the partition `part`: per target block, the minimal
+    conditions."""
+    by_target: dict[int, set[int]] = {}
+    for d, cond in moves:
+        by_target.setdefault(part[d], set()).add(cond)
+    return tuple(sorted((c, conditions.minimal(ids)) for c, ids in by_target.items()))
+
+
+def _refine(
+    raw: Mapping[int, list[tuple[int, int]]],
+    entries: list[int],
+    regions: Sequence[Region],
+    blocked: Sequence[frozenset[str]],
+    conditions: _Conditions,
+    quotient: bool,
+) -> tuple[dict[int, int], int]:
+    """Partition refinement of the entry regions: label and blocked set, then the moves up
+    to the partition, to a fixpoint (each region its own block without `quotient`); the
+    partition and the number of rounds."""
+
+    def number(keys: Mapping[int, object]) -> dict[int, int]:
+        ids: dict[object, int] = {}
+        return {r: ids.setdefault(keys[r], len(ids)) for r in entries}  # entries ascending
+
+    if not quotient:
+        return {r: k for k, r in enumerate(entries)}, 0
+    part = number({r: (regions[r].label, blocked[r]) for r in entries})
+    rounds = 0
+    while True:
+        rounds += 1
+        new = number({r: (part[r], _signature(raw[r], part, conditions)) for r in entries})
+        if len(set(new.values())) == len(set(part.values())):
+            return part, rounds
+        part = new
+
+
 def abstract(
     extraction: Extraction,
     *,
@@ -258,74 +360,15 @@ def abstract(
     usable = [usable_set is None or r.label <= usable_set for r in regions]
     blocked = [frozenset(r.blocked) for r in regions]
 
-    links: list[list[tuple[int, Needs]]] = [[] for _ in regions]
-    for link in ex.links:
-        a, b = index[link.a], index[link.b]
-        if usable[a] and usable[b]:
-            links[a].append((b, frozenset(link.needs_clear)))
-            links[b].append((a, frozenset(link.needs_clear)))
-    out_of: list[list[Transition]] = [[] for _ in regions]
-    explained: dict[tuple[frozenset[str], frozenset[str]], bool] = {}
-    unexplained = 0
-    kept: set[str] = set()
-    for x in ex.transitions:
-        s, d = index[x.source], index[x.target]
-        if not (usable[s] and usable[d]):
-            continue
-        if allowed is not None:
-            change = (frozenset(x.on), frozenset(x.off))
-            if change not in explained:
-                explained[change] = allowed(*change)
-            if not explained[change]:
-                unexplained += 1
-                continue
-        out_of[s].append(x)
-        kept.add(x.id)
-
+    links, out_of, unexplained, kept = _usable_graph(ex, index, usable, allowed)
     start = index[ex.start_region]
     conditions = _Conditions()
-    # entry regions: reached from the start by moves (breadth first, conditions ignored)
-    raw: dict[int, list[tuple[int, int]]] = {}
-    queue = deque([start])
-    seen = {start}
-    while queue:
-        r = queue.popleft()
-        moves: list[tuple[int, int]] = []
-        for s, ways in sorted(_closure(r, blocked, links).items()):
-            for x in out_of[s]:
-                d = index[x.target]
-                clear = frozenset(x.needs_clear)
-                for way in ways:
-                    moves.append((d, conditions.id(way | clear, clear)))
-                if d not in seen:
-                    seen.add(d)
-                    queue.append(d)
-        raw[r] = moves
+    raw = _entry_moves(start, index, blocked, links, out_of, conditions)
     entries = sorted(raw)
-
-    # partition refinement: label and blocked set, then the moves up to the partition
-    def number(keys: Mapping[int, object]) -> dict[int, int]:
-        ids: dict[object, int] = {}
-        return {r: ids.setdefault(keys[r], len(ids)) for r in entries}  # entries ascending
-
-    if quotient:
-        part = number({r: (regions[r].label, blocked[r]) for r in entries})
-    else:
-        part = {r: k for k, r in enumerate(entries)}
-    rounds = 0
+    part, rounds = _refine(raw, entries, regions, blocked, conditions, quotient)
 
     def signature(r: int, part: Mapping[int, int]) -> tuple[tuple[int, tuple[int, ...]], ...]:
-        by_target: dict[int, set[int]] = {}
-        for d, cond in raw[r]:
-            by_target.setdefault(part[d], set()).add(cond)
-        return tuple(sorted((c, conditions.minimal(ids)) for c, ids in by_target.items()))
-
-    while quotient:
-        rounds += 1
-        new = number({r: (part[r], signature(r, part)) for r in entries})
-        if len(set(new.values())) == len(set(part.values())):
-            break
-        part = new
+        return _signature(raw[r], part, conditions)
 
     # classes in the order of their smallest region; moves from each class's first region
     members: dict[int, list[int]] = {}
@@ -364,16 +407,16 @@ def abstract(
                     )
                 )
     move_keys.sort(key=lambda k: k[:4])
-    moves = []
+    class_moves: list[Move] = []
     for k, (s, d, _b, _a, before, after) in enumerate(move_keys):
-        source, target = f"c{s}", f"c{d}"
-        moves.append(
+        src, dst = f"c{s}", f"c{d}"
+        class_moves.append(
             Move(
                 id=f"m{k}",
-                source=source,
-                target=target,
-                on=label_of[target] - label_of[source],
-                off=label_of[source] - label_of[target],
+                source=src,
+                target=dst,
+                on=label_of[dst] - label_of[src],
+                off=label_of[src] - label_of[dst],
                 before=before,
                 after=after,
             )
@@ -387,7 +430,7 @@ def abstract(
         unexplained_transitions=unexplained,
         entry_regions=len(entries),
         classes=len(classes),
-        moves=len(moves),
+        moves=len(class_moves),
         labels=len(labels),
         rounds=rounds,
         quotient=quotient,
@@ -395,7 +438,7 @@ def abstract(
     )
     return Abstraction(
         classes=tuple(classes),
-        moves=tuple(moves),
+        moves=tuple(class_moves),
         start=region_class[ex.start_region],
         atoms=ex.atoms,
         labels=labels,
@@ -478,27 +521,8 @@ def simulation_reduce(abstraction: Abstraction) -> Abstraction:
         group = {}
         for k in range(len(classes)):
             group[k] = min(j for j in range(len(classes)) if (k, j) in sim and (j, k) in sim)
-        merged: dict[int, set[tuple[int, Needs, Needs]]] = {}
-        for k, ms in moves.items():
-            merged.setdefault(group[k], set()).update((group[d], b, af) for d, b, af in ms)
-        kept: dict[int, list[tuple[int, Needs, Needs]]] = {}
-        for g, ms in merged.items():
-            kept[g] = [
-                m
-                for m in ms
-                if not any(
-                    o != m and (m[0], o[0]) in sim and o[1] <= m[1] and o[2] <= m[2] for o in ms
-                )
-            ]
-        start = group[cindex[a.start]]
-        reached = {start}
-        queue = deque([start])
-        while queue:
-            g = queue.popleft()
-            for d, _b, _af in kept[g]:
-                if d not in reached:
-                    reached.add(d)
-                    queue.append(d)
+        kept = _undominated_moves(moves, group, sim)
+        reached = _reached(group[cindex[a.start]], kept)
         total_before = len(a.moves)
         total_after = sum(len(kept[g]) for g in reached)
         if len(reached) == len(classes) and total_after == total_before:
@@ -529,6 +553,43 @@ def simulation_reduce(abstraction: Abstraction) -> Abstraction:
             seconds=abstraction.stats.seconds + time.perf_counter() - t0,
         ),
     )
+
+
+def _undominated_moves(
+    moves: Mapping[int, list[tuple[int, Needs, Needs]]],
+    group: Mapping[int, int],
+    sim: set[tuple[int, int]],
+) -> dict[int, list[tuple[int, Needs, Needs]]]:
+    """The moves of each group of simulation-equivalent classes (the union of its classes'
+    moves), without those another move of the group dominates (weaker conditions, into a
+    class that simulates the target)."""
+    merged: dict[int, set[tuple[int, Needs, Needs]]] = {}
+    for k, ms in moves.items():
+        merged.setdefault(group[k], set()).update((group[d], b, af) for d, b, af in ms)
+    kept: dict[int, list[tuple[int, Needs, Needs]]] = {}
+    for g, options in merged.items():
+        kept[g] = [
+            m
+            for m in options
+            if not any(
+                o != m and (m[0], o[0]) in sim and o[1] <= m[1] and o[2] <= m[2]
+                for o in options
+            )
+        ]
+    return kept
+
+
+def _reached(start: int, kept: Mapping[int, list[tuple[int, Needs, Needs]]]) -> set[int]:
+    """The groups reached from `start` by the kept moves."""
+    reached = {start}
+    queue = deque([start])
+    while queue:
+        g = queue.popleft()
+        for d, _b, _af in kept[g]:
+            if d not in reached:
+                reached.add(d)
+                queue.append(d)
+    return reached
 
 
 def _label_counts(classes: Iterable[RegionClass]) -> list[int]:

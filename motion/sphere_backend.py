@@ -1,46 +1,61 @@
 """The batched collision backend for URDF robots: sphere filters, exact checks where undecided.
 
 For a batch of configurations it computes every link's world frame by numpy forward kinematics
-(`RobotModel.fk`) and then, for every (state, link, solid) combination:
+(`FastKinematics`, the frames of `RobotModel.fk`) and then, for every (state, link, solid)
+combination:
 
-1. **broad phase**: the link's bounding ball (around its outer spheres) against the solid's
-   bounding ball; apart means free;
+1. **broad phase**: the link's bounding ball (around its outer spheres) against the solid
+   (all boxes in one pass); apart means free;
 2. **outer spheres** (`motion.spheres`: their union contains the link's solids): if none of
    them meets the solid (exact distances to boxes, spheres and cylinders; for a convex hull
    the largest signed distance to its facet planes, a lower bound of the distance), the link
    does not touch it;
 3. **inner spheres** (each inside a convex solid of the link): if one meets the solid (for a
    hull: its centre inside it), the link touches it;
-4. otherwise python-fcl decides on the link's exact solids (the `fcl` backend's geometry).
+4. **vertices** (boxes and hulls): all of the link's hull vertices beyond one face plane of
+   the solid: free; one of them within the clearance: touching (`_vertex_test`);
+5. otherwise python-fcl decides on the link's exact solids (the `fcl` backend's geometry).
 
-A link counts as touching a solid when it comes within `CLEARANCE` (5 mm) of it, and another
+A link counts as touching a solid when it comes within `CLEARANCE` (3 mm) of it, and another
 link within `SELF_CLEARANCE` (2 mm): pybullet, which validates every decoded trajectory by
 replay, pads convex meshes by its collision margin, so a state that fcl finds a millimetre
-clear may touch in pybullet; the clearances keep the roadmap's free states free for both.
+clear may touch in pybullet; the clearances keep the roadmap's free states free for both
+(the differential test in tests/test_sphere_backend.py measures it).
 
 Self-collision is checked over the link pairs of `self_collision_pairs` (the URDF's
-parent/child pairs and the pairs touching in the home configuration excluded). So every
-state the `fcl` backend calls colliding is colliding here too; this backend also calls
-colliding the states within these clearances of contact. Labels are computed from the same
-frames (`LabelFunctions`).
+parent/child pairs and the pairs touching in the home configuration excluded) less the pairs
+proved never to come within `SELF_CLEARANCE` inside the joint limits (`never_touching` on the
+outer spheres, or a `PairTable` all of whose cells are apart); a pair with at most two
+movable joints between its links keeps its `PairTable`, and a state in a cell proved apart
+skips it. The remaining pairs go through the same stages (bounding balls, coarse balls,
+outer and inner spheres, python-fcl). So every state the `fcl` backend calls colliding is
+colliding here too; this backend also calls colliding the states within these clearances of
+contact. Labels are computed from the same frames (`LabelFunctions`).
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
+import math
+import os
+from pathlib import Path
+
 import fcl
 import numpy as np
 
-from sitcalc.errors import MotionError
+from sitcalc.resources import cache_root
 
 from .collision import CheckerBase, ContactArrays
+from .errors import MotionError
 from .fcl_backend import _tf, geom_geometries, scene_solids, self_collision_pairs
 from .geometry import LabelFunctions
-from .robot import Kinematics, rpy_matrix, transform
-from .spheres import FitSettings, SphereSet, hull_planes, load_or_fit
+from .robot import Joint, Kinematics, RobotModel, _axis_rotations, rpy_matrix, transform
+from .spheres import FitSettings, SphereSet, convex_solids, hull_planes, load_or_fit
 from .world import World
 
 _STATIC, _OBJECT = -1, -2
-CLEARANCE = 0.005  # metres a link must stay away from the scene's solids to be called free
+CLEARANCE = 0.003  # metres a link must stay away from the scene's solids to be called free
 SELF_CLEARANCE = 0.002  # metres between two checked links
 _BOX, _SPHERE, _CYLINDER, _HULL = 0, 1, 2, 3
 
@@ -91,6 +106,29 @@ class _Solids:
         self.owner = np.array([s[2] for s in solids], dtype=np.int64)
         self.centres = np.array(self.centre).reshape(-1, 3)
         self.bounds = np.array(self.bound, dtype=float)
+        # the boxes as arrays, for a broad phase over all of them at once
+        self.boxes = np.array([m for m, k in enumerate(self.kind) if k == _BOX], dtype=np.int64)
+        self.box_centre = self.centres[self.boxes]
+        self.box_rot = np.array([self.rot[m] for m in self.boxes]).reshape(-1, 3, 3)
+        self.box_half = np.array([self.size[m] for m in self.boxes]).reshape(-1, 3)
+        self.boxes_aligned = bool(np.allclose(self.box_rot, np.eye(3), rtol=0, atol=0))
+
+    def near(self, points: np.ndarray, reach: np.ndarray) -> np.ndarray:
+        """(B, L, M): is `points` (B, L, 3) within `reach` (L,) of solid m (a lower bound of
+        the distance, as `distance`)? The boxes in one pass."""
+        out = np.empty(points.shape[:2] + (len(self.kind),), dtype=bool)
+        if len(self.boxes):
+            local = points[:, :, None, :] - self.box_centre  # (B, L, K, 3), then in place
+            if not self.boxes_aligned:
+                local = np.einsum("blki,kij->blkj", local, self.box_rot, optimize=True)
+            np.abs(local, out=local)
+            local -= self.box_half
+            np.maximum(local, 0.0, out=local)
+            out[:, :, self.boxes] = _sq(local) <= (reach * reach)[None, :, None]
+        for m, kind in enumerate(self.kind):
+            if kind != _BOX:
+                out[:, :, m] = self.distance(m, points) <= reach[None, :]
+        return out
 
     def _add(self, kind: int, centre: np.ndarray, rot: np.ndarray, size: np.ndarray,
              planes: np.ndarray | None, bound: float) -> None:
@@ -125,6 +163,32 @@ class _Solids:
         if self.kind[m] == _HULL:
             return self.distance(m, points) < 0.0
         return self.distance(m, points) < radii
+
+
+def _link_vertices(model: RobotModel, link: int) -> np.ndarray | None:
+    """The vertices of the convex hull of a link's solids (in its frame) when they are all
+    boxes and mesh hulls (so the link is inside it, and the vertices are points of its
+    solids); None for a link with spheres, capsules or cylinders."""
+    solids = convex_solids(model, link)
+    if not solids or any(s.kind not in ("hull", "box") for s in solids):
+        return None
+    _, verts = hull_planes(np.concatenate([s.vertices for s in solids]))
+    return np.ascontiguousarray(verts)
+
+
+def _matrix(rot: np.ndarray, pos: np.ndarray) -> np.ndarray:
+    out = np.eye(4)
+    out[:3, :3] = rot
+    out[:3, 3] = pos
+    return out
+
+
+def _matrices(rot: np.ndarray, pos: np.ndarray) -> np.ndarray:
+    out = np.zeros(rot.shape[:-2] + (4, 4))
+    out[..., :3, :3] = rot
+    out[..., :3, 3] = pos
+    out[..., 3, 3] = 1.0
+    return out
 
 
 def _sq(v: np.ndarray) -> np.ndarray:
@@ -213,24 +277,22 @@ class SphereChecker(CheckerBase):
             self.bound_r[r] = float((np.linalg.norm(c - mid, axis=1) + self.outer_r[r, ok]).max())
         self.coarse_c, self.coarse_r = _coarse(self.outer_c, self.outer_r, COARSE)
         self.frame_of = np.array([lk + 1 for lk in self.links], dtype=np.int64)
+        self.vertices = [_link_vertices(model, lk) for lk in self.links]
+        self.fast_fk = FastKinematics(self.kin)
         hand = self.kin.hand_links
         self.hand_row = np.array([lk in hand for lk in self.links], dtype=bool)
         self.scene = _Solids(world)
         pairs = [p for p in self_collision_pairs(world, self.kin)
                  if p[0] in self.row and p[1] in self.row]
-        self.pair_a = np.array([self.row[a] for a, _ in pairs], dtype=np.int64)
-        self.pair_b = np.array([self.row[b] for _, b in pairs], dtype=np.int64)
-        # exact solids of every link (fcl objects and their offsets in the link frame)
-        self.parts: list[list[tuple[fcl.CollisionObject, np.ndarray]]] = []
-        for link in self.links:
-            items = []
-            for geom in model.link_geoms(link):
-                for geometry in geom_geometries(geom):
-                    items.append((fcl.CollisionObject(geometry, fcl.Transform()),
-                                  transform(geom.xyz, geom.rpy)))
-            self.parts.append(items)
+        self.parts = self._parts()
         self.request = fcl.CollisionRequest()
         self.distance_request = fcl.DistanceRequest()
+        self.apart, tables = self._apart(pairs)
+        pairs = [p for p in pairs if p not in self.apart]
+        # per checked pair, its table of cells proved apart (None: the spheres decide)
+        self.tables = [tables.get(p, tables.get((p[1], p[0]))) for p in pairs]
+        self.pair_a = np.array([self.row[a] for a, _ in pairs], dtype=np.int64)
+        self.pair_b = np.array([self.row[b] for _, b in pairs], dtype=np.int64)
         self.exact_checks = 0  # exact (fcl) link tests run so far (for reports)
         # links fixed to the root do not move: their scene contacts are computed once
         self.moving_row = np.array([self._moves(lk) for lk in self.links], dtype=bool)
@@ -238,6 +300,126 @@ class SphereChecker(CheckerBase):
         if not self.moving_row.all():
             home = np.clip(np.zeros(self.dof), self.lower, self.upper)[None, :]
             self._fixed_static, self._fixed_movable = self._fixed(home)
+
+    def _parts(self) -> list[list[tuple[fcl.CollisionObject, np.ndarray]]]:
+        """The exact solids of every link (fcl objects and their offsets in the link frame)."""
+        out = []
+        for link in self.links:
+            items = []
+            for geom in self.kin.model.link_geoms(link):
+                for geometry in geom_geometries(geom):
+                    items.append((fcl.CollisionObject(geometry, fcl.Transform()),
+                                  transform(geom.xyz, geom.rpy)))
+            out.append(items)
+        return out
+
+    def _apart(self, pairs: list[tuple[int, int]]) -> tuple[list[tuple[int, int]], dict]:
+        """The pairs proved never to come within `SELF_CLEARANCE` at any configuration within
+        the limits (by their outer spheres, `never_touching`, or by a `PairTable` all of whose
+        cells are apart), and the tables of the other pairs with at most two movable joints
+        between them. Cached beside the spheres (a pure function of the spheres, the limits
+        and the pairs)."""
+        path = cache_root() / "spheres" / f"apart-{_apart_key(self, pairs)}.json"
+        try:
+            found = json.loads(path.read_text())
+            apart = [(int(a), int(c)) for a, c in found["apart"]]
+            tables = {(int(t["a"]), int(t["c"])): PairTable.from_json(t) for t in found["tables"]}
+            return apart, tables
+        except (OSError, ValueError, TypeError, KeyError):
+            pass
+        apart, tables = [], {}
+        for pair in pairs:
+            if self._never_touching(*pair):
+                apart.append(pair)
+                continue
+            table = self._pair_table(*pair)
+            if table is None:
+                continue
+            if table.apart.all():
+                apart.append(pair)
+            elif table.apart.any():
+                tables[(table.a, table.c)] = table
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp")
+            text = {"apart": apart, "tables": [t.to_json() for t in tables.values()]}
+            tmp.write_text(json.dumps(text))
+            os.replace(tmp, path)
+        except OSError:
+            pass
+        return apart, tables
+
+    def _pair_table(self, a: int, c: int) -> PairTable | None:
+        """The `PairTable` of a link and its ancestor with at most two movable (revolute or
+        continuous) joints between them, None for other pairs.
+
+        A box of joint values is proved apart when the exact distance between the two links
+        at its centre, less the most the descendant's solids can move within the box (`rho_i`
+        times the half width of joint i, `rho_i` bounding how far its solids are from joint
+        i's origin: the chain's offsets after it plus its outer spheres' reach), exceeds
+        `SELF_CLEARANCE`; other boxes are quartered (halved for one joint) down to the
+        table's cells, by levels with one batch of forward kinematics each."""
+        model = self.kin.model
+        if _chain(model, c, a) is not None:
+            a, c = c, a
+        chain = _chain(model, a, c)
+        if chain is None or any(j.type == "prismatic" for j in chain):
+            return None
+        moving = [model.joints.index(j) for j in chain if j.type != "fixed"]
+        if not 1 <= len(moving) <= 2:
+            return None
+        rc = self.row[c]
+        ok = np.isfinite(self.outer_r[rc])
+        reach = float((np.linalg.norm(self.outer_c[rc, ok], axis=1) + self.outer_r[rc, ok]).max())
+        column = {j: k for k, j in enumerate(model.movable)}
+        cols = tuple(column[j] for j in moving)
+        rho = np.array([sum(float(np.linalg.norm(x.xyz)) for x in chain[chain.index(
+            model.joints[j]) + 1:]) + reach for j in moving])
+        home = np.clip(np.zeros(self.dof), self.lower, self.upper)
+        lo = np.array([self.lower[k] for k in cols], dtype=float)
+        hi = np.array([self.upper[k] for k in cols], dtype=float)
+        cells = TABLE_CELLS[len(cols)]
+        width = (hi - lo) / cells
+        apart = np.zeros((cells,) * len(cols), dtype=bool)
+        boxes = [(np.zeros(len(cols), dtype=np.int64), cells)]  # (first cell, cells per side)
+        while boxes:
+            qs = np.repeat(home[None, :], len(boxes), axis=0)
+            centres = np.array([lo + (first + size / 2) * width for first, size in boxes])
+            qs[:, cols] = centres
+            frames = self.kin.link_transforms(qs)
+            split = []
+            for n, (first, size) in enumerate(boxes):
+                gap = self._pair_distance(frames[n], self.row[a], rc)
+                if gap - float(rho @ (size * width / 2)) > SELF_CLEARANCE:
+                    apart[tuple(slice(f, f + size) for f in first)] = True
+                elif size > 1:
+                    half = size // 2
+                    for corner in np.ndindex(*(2,) * len(cols)):
+                        split.append((first + half * np.array(corner), half))
+            boxes = split
+        return PairTable(a, c, cols, lo, hi, apart)
+
+    def _pair_distance(self, frames: np.ndarray, ra: int, rc: int) -> float:
+        """The exact distance between two links' solids (0 when they collide)."""
+        first = self._place(frames[self.frame_of[ra]], ra)
+        second = [(obj, _tf(frames[self.frame_of[rc]] @ offset)) for obj, offset in self.parts[rc]]
+        best = math.inf
+        for x in first:
+            for y, pose in second:
+                y.setTransform(pose)
+                if fcl.collide(x, y, self.request, fcl.CollisionResult()) > 0:
+                    return 0.0
+                best = min(best, fcl.distance(x, y, self.distance_request, fcl.DistanceResult()))
+        return best
+
+    def _never_touching(self, a: int, c: int) -> bool:
+        """Is the pair proved never to come within `SELF_CLEARANCE` (`never_touching`)?"""
+        if _chain(self.kin.model, c, a) is not None:
+            a, c = c, a
+        ra, rc = self.row[a], self.row[c]
+        return never_touching(self.kin.model, a, c, self.outer_c[ra], self.outer_r[ra],
+                              self.outer_c[rc], self.outer_r[rc], np.asarray(self.lower),
+                              np.asarray(self.upper), SELF_CLEARANCE)
 
     def _moves(self, link: int) -> bool:
         """Does the link's frame depend on the configuration?"""
@@ -279,17 +461,16 @@ class SphereChecker(CheckerBase):
         return self._arrays(static, movable, labels)
 
     def _chunk(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        frames = self.kin.link_transforms(qs)
-        hand = frames[:, self.kin.hand_index + 1]
-        labels = self.labels.masks(hand[:, :3, 3] + hand[:, :3, :3] @ self.kin.hand_offset)
+        rot_all, pos_all = self.fast_fk(qs)
+        h = self.kin.hand_index + 1
+        labels = self.labels.masks(pos_all[:, h] + rot_all[:, h] @ self.kin.hand_offset)
         static = self.limits_violated(qs) | self._fixed_static
         movable = np.full(len(qs), self._fixed_movable, dtype=np.int64)
-        placed = frames[:, self.frame_of]
-        rot = placed[:, :, :3, :3]  # (B, L, 3, 3)
-        pos = placed[:, :, :3, 3]  # (B, L, 3)
+        rot = rot_all[:, self.frame_of]  # (B, L, 3, 3)
+        pos = pos_all[:, self.frame_of]  # (B, L, 3)
         undecided: list[tuple[np.ndarray, np.ndarray, int]] = []  # (states, rows, solid)
         self._scene(rot, pos, static, movable, undecided, rows=self.moving_row)
-        pending_self = self._self(rot, pos, static)
+        pending_self = self._self(qs, rot, pos, static)
         # exact checks, static solids first (a static hit makes the rest moot)
         undecided.sort(key=lambda item: self.scene.owner[item[2]] >= 0)
         for states, rows, m in undecided:
@@ -297,14 +478,14 @@ class SphereChecker(CheckerBase):
             for b, r in zip(states.tolist(), rows.tolist(), strict=True):
                 if static[b] or (owner >= 0 and movable[b] >> owner & 1):
                     continue
-                if self._exact_solid(frames[b, self.frame_of[r]], r, m):
+                if self._exact_solid(_matrix(rot[b, r], pos[b, r]), r, m):
                     if owner >= 0:
                         movable[b] |= 1 << owner
                     else:
                         static[b] = True
         for b, p in pending_self:
-            if not static[b] and self._exact_pair(frames[b], int(self.pair_a[p]),
-                                                  int(self.pair_b[p])):
+            if not static[b] and self._exact_pair(_matrices(rot_all[b], pos_all[b]),
+                                                  int(self.pair_a[p]), int(self.pair_b[p])):
                 static[b] = True
         return static, movable, labels
 
@@ -315,12 +496,13 @@ class SphereChecker(CheckerBase):
         scene = self.scene
         if not len(scene.owner):
             return
-        centre = pos + np.einsum("blij,lj->bli", rot, self.bound_c)  # (B, L, 3)
+        centre = pos + np.matmul(rot, self.bound_c[:, :, None])[..., 0]  # (B, L, 3)
         live = np.flatnonzero(~static)
-        centre = centre[live]
+        columns = np.flatnonzero(rows)
+        close = np.zeros((len(live), len(rows), len(scene.owner)), dtype=bool)
+        close[:, columns] = scene.near(centre[live][:, columns], self.bound_r[columns] + CLEARANCE)
         for m in range(len(scene.owner)):
-            near = scene.distance(m, centre) <= self.bound_r[None, :] + CLEARANCE  # (B', L)
-            near[:, ~rows] = False
+            near = close[:, :, m]  # (B', L)
             if scene.owner[m] == _OBJECT:
                 near[:, self.hand_row] = False
             b, r = np.nonzero(near)
@@ -341,20 +523,70 @@ class SphereChecker(CheckerBase):
                     movable[b[sure]] |= np.int64(1) << owner
                 else:
                     static[b[sure]] = True
-            if (~sure).any():
-                undecided.append((b[~sure], r[~sure], m))
+            b, r = b[~sure], r[~sure]
+            pending = ~static[b] if owner < 0 else ~static[b] & (movable[b] >> owner & 1 == 0)
+            b, r = b[pending], r[pending]
+            if len(b) and scene.kind[m] in (_BOX, _HULL):
+                free, sure = self._vertex_test(b, r, m, rot, pos)
+                if sure.any():
+                    if owner >= 0:
+                        movable[b[sure]] |= np.int64(1) << owner
+                    else:
+                        static[b[sure]] = True
+                b, r = b[~free & ~sure], r[~free & ~sure]
+            if len(b):
+                undecided.append((b, r, m))
 
-    def _self(self, rot: np.ndarray, pos: np.ndarray,
+    def _vertex_test(self, b: np.ndarray, r: np.ndarray, m: int, rot: np.ndarray,
+                     pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For (state, link) combinations against a box or a hull m, by the vertices of the
+        link's convex hulls (`_link_vertices`): `free` when all of them lie more than
+        `CLEARANCE` beyond one of the solid's face planes (so does every hull they span, the
+        link), `sure` when one of them is within `CLEARANCE` of a box or inside a hull (a
+        point of the link's solids)."""
+        scene = self.scene
+        free = np.zeros(len(b), dtype=bool)
+        sure = np.zeros(len(b), dtype=bool)
+        for row in np.unique(r).tolist():
+            verts = self.vertices[row]
+            if verts is None:
+                continue
+            pick = np.flatnonzero(r == row)
+            for lo in range(0, len(pick), 256):
+                ids = pick[lo:lo + 256]
+                states = b[ids]
+                if scene.kind[m] == _BOX:  # the vertices in the box's frame
+                    turn = rot[states, row].transpose(0, 2, 1) @ scene.rot[m]
+                    local = np.matmul(verts, turn) + (
+                        (pos[states, row] - scene.centre[m]) @ scene.rot[m])[:, None, :]
+                    half = scene.size[m] + CLEARANCE
+                    free[ids] = ((local.max(axis=1) < -half) | (local.min(axis=1) > half)).any(
+                        axis=1)
+                    excess = np.maximum(np.abs(local) - scene.size[m], 0.0)
+                    sure[ids] = (_sq(excess) < CLEARANCE * CLEARANCE).any(axis=1)
+                else:
+                    world = pos[states, row, None, :] + np.matmul(
+                        verts, rot[states, row].transpose(0, 2, 1))  # (n, V, 3)
+                    planes = scene.planes[m]
+                    signed = world @ planes[:, :3].T + planes[:, 3]  # (n, V, K)
+                    free[ids] = (signed.min(axis=1) > CLEARANCE).any(axis=1)
+                    sure[ids] = (signed.max(axis=2) < 0.0).any(axis=1)
+        return free, sure & ~free
+
+    def _self(self, qs: np.ndarray, rot: np.ndarray, pos: np.ndarray,
               static: np.ndarray) -> list[tuple[int, int]]:
-        """Self-collision by spheres (in place on `static`); returns the undecided
-        (state, pair) combinations."""
+        """Self-collision by pair tables and spheres (in place on `static`); returns the
+        undecided (state, pair) combinations."""
         if not len(self.pair_a):
             return []
         a, c = self.pair_a, self.pair_b
-        centre = pos + np.einsum("blij,lj->bli", rot, self.bound_c)
+        centre = pos + np.matmul(rot, self.bound_c[:, :, None])[..., 0]
         reach = self.bound_r[a] + self.bound_r[c] + SELF_CLEARANCE
         near = _sq(centre[:, a] - centre[:, c]) <= reach * reach
         near[static] = False
+        for k, table in enumerate(self.tables):
+            if table is not None:
+                near[:, k] &= ~table.lookup(qs)
         b, p = np.nonzero(near)
         if not len(b):
             return []
@@ -428,3 +660,196 @@ class SphereChecker(CheckerBase):
                 if found < SELF_CLEARANCE:
                     return True
         return False
+
+
+GRID_SAMPLES = (1, 2048, 6400)  # joint-space samples per pair by later movable joints (0..2)
+
+
+def _chain(model: RobotModel, top: int, link: int) -> list[Joint] | None:
+    """The joints from link `top` down to link `link` (top first), or None when `top` is
+    not an ancestor of `link`."""
+    joints: list[Joint] = []
+    while link != top:
+        if link < 0:
+            return None
+        joints.append(model.joints[link])
+        link = model.joints[link].parent
+    return joints[::-1]
+
+
+def never_touching(model: RobotModel, top: int, link: int, top_c: np.ndarray,
+                   top_r: np.ndarray, link_c: np.ndarray, link_r: np.ndarray,
+                   lower: np.ndarray, upper: np.ndarray, clearance: float) -> bool:
+    """Is it proved that the outer spheres of links `top` (an ancestor) and `link` stay more
+    than `clearance` apart at every configuration within the limits?
+
+    Along the chain of joints from `top` to `link` (revolute, continuous or fixed; one
+    prismatic joint or more: not proved), the first movable joint is bounded over a full
+    turn: rotating about an axis keeps a point's height along it and its distance from it, so
+    two points are at least as far apart as their (height, distance) pairs, whatever that
+    joint's angle. The other movable joints (at most two) are sampled on a grid of cell
+    centres within their limits; a point whose frame sits `rho_i` from joint i's origin (at
+    most the sum of the chain's offsets after it plus the point's own offset) moves by at most
+    `rho_i` times the angle change, and the (height, distance) map moves by no more than the
+    point, so every configuration is within `sum_i rho_i * cell_i / 2` of a sample's."""
+    chain = _chain(model, top, link)
+    if chain is None or any(j.type == "prismatic" for j in chain):
+        return False
+    moving = [i for i, j in enumerate(chain) if j.type != "fixed"]
+    column = {j: c for c, j in enumerate(model.movable)}
+    fixed = np.eye(4)  # top frame -> the first movable joint's child frame at angle 0
+    for joint in chain[: moving[0] + 1 if moving else len(chain)]:
+        fixed = fixed @ transform(joint.xyz, joint.rpy)
+    top_local = (top_c - fixed[:3, 3]) @ fixed[:3, :3]  # top's centres in that frame
+    rest = chain[moving[0] + 1:] if moving else []
+    later = [j for j in rest if j.type != "fixed"]
+    if len(later) > 2:
+        return False
+    per = round(GRID_SAMPLES[len(later)] ** (1 / len(later))) if later else 1
+    grids, cells = [], []
+    for joint in later:
+        index = model.joints.index(joint)
+        lo, hi = float(lower[column[index]]), float(upper[column[index]])
+        if joint.type == "continuous":
+            lo, hi = -math.pi, math.pi
+        cell = (hi - lo) / per
+        grids.append(lo + (np.arange(per) + 0.5) * cell)
+        cells.append(cell)
+    samples = (np.stack(np.meshgrid(*grids, indexing="ij"), -1).reshape(-1, len(later))
+               if later else np.zeros((1, 0)))
+    frames = np.broadcast_to(np.eye(4), (len(samples), 4, 4)).copy()
+    error = np.zeros(len(link_c))
+    norm_c = np.linalg.norm(link_c, axis=1)
+    k = 0
+    for joint in rest:
+        local = np.broadcast_to(transform(joint.xyz, joint.rpy), (len(samples), 4, 4)).copy()
+        if joint.type != "fixed":
+            axis = np.asarray(joint.axis, dtype=float)
+            local[:, :3, :3] = local[:, :3, :3] @ _axis_rotations(axis / np.linalg.norm(axis),
+                                                                  samples[:, k])
+            offsets = sum(float(np.linalg.norm(j.xyz)) for j in rest[rest.index(joint) + 1:])
+            error = error + (offsets + norm_c) * cells[k] / 2
+            k += 1
+        frames = frames @ local
+    ok_t, ok_c = np.isfinite(top_r), np.isfinite(link_r)
+    top_local, top_r = top_local[ok_t], top_r[ok_t]
+    link_c, link_r, error = link_c[ok_c], link_r[ok_c], error[ok_c]
+    points = np.einsum("gij,sj->gsi", frames[:, :3, :3], link_c) + frames[:, None, :3, 3]
+    need = top_r[:, None] + link_r[None, :] + clearance  # (T, S)
+    if not moving:  # a rigid pair: the actual distance
+        gap = np.linalg.norm(points[0][None] - top_local[:, None], axis=-1)
+        return bool((gap > need).all())
+    first = chain[moving[0]]
+    axis = np.asarray(first.axis, dtype=float)
+    axis = axis / np.linalg.norm(axis)
+
+    def height_distance(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        h = p @ axis
+        return h, np.linalg.norm(p - h[..., None] * axis, axis=-1)
+
+    hc, dc = height_distance(points)  # (G, S)
+    ht, dt = height_distance(top_local)  # (T,)
+    need = need + error[None, :]
+    for lo in range(0, len(samples), 512):  # stop at the first sample that is too close
+        gap = np.hypot(hc[lo:lo + 512, None, :] - ht[None, :, None],
+                       dc[lo:lo + 512, None, :] - dt[None, :, None])  # (g, T, S)
+        if (gap <= need).any():
+            return False
+    return True
+
+
+TABLE_CELLS = {1: 1024, 2: 128}  # cells per joint of a `PairTable` (by movable joints)
+
+
+class PairTable:
+    """Which cells of the joint values of one self-collision pair are proved apart.
+
+    The pose of link `c` relative to its ancestor `a` depends only on the joints between
+    them (configuration columns `cols`), whose limits `lo`..`hi` are cut into equal cells;
+    `apart[i, j]` holds when no configuration in cell (i, j) brings the two links within
+    `SELF_CLEARANCE` (`SphereChecker._pair_table`). The other cells are left to the spheres."""
+
+    def __init__(self, a: int, c: int, cols: tuple[int, ...], lo: np.ndarray, hi: np.ndarray,
+                 apart: np.ndarray) -> None:
+        self.a, self.c, self.cols = a, c, tuple(cols)
+        self.lo, self.hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+        self.apart = np.asarray(apart, dtype=bool)
+
+    def lookup(self, qs: np.ndarray) -> np.ndarray:
+        """(B,) the states whose cell is proved apart (states beyond the limits: False)."""
+        cells = np.array(self.apart.shape)
+        inside = np.ones(len(qs), dtype=bool)
+        index = []
+        for k, col in enumerate(self.cols):
+            x = (qs[:, col] - self.lo[k]) / (self.hi[k] - self.lo[k]) * cells[k]
+            inside &= (x >= 0) & (x <= cells[k])
+            index.append(np.clip(x.astype(np.int64), 0, cells[k] - 1))
+        return self.apart[tuple(index)] & inside
+
+    def to_json(self) -> dict:
+        return {"a": self.a, "c": self.c, "cols": list(self.cols), "lo": self.lo.tolist(),
+                "hi": self.hi.tolist(), "shape": list(self.apart.shape),
+                "apart": np.packbits(self.apart.ravel()).tobytes().hex()}
+
+    @classmethod
+    def from_json(cls, data: dict) -> PairTable:
+        shape = tuple(int(n) for n in data["shape"])
+        bits = np.unpackbits(np.frombuffer(bytes.fromhex(data["apart"]), dtype=np.uint8))
+        apart = bits[: int(np.prod(shape))].astype(bool).reshape(shape)
+        return cls(int(data["a"]), int(data["c"]), tuple(data["cols"]), np.array(data["lo"]),
+                   np.array(data["hi"]), apart)
+
+
+def _apart_key(checker: SphereChecker, pairs: list[tuple[int, int]]) -> str:
+    digest = hashlib.sha256(b"apart 1")
+    digest.update(Path(__file__).read_bytes())
+    digest.update(checker.spheres.key.encode())
+    digest.update(json.dumps([list(map(float, checker.lower)), list(map(float, checker.upper)),
+                              pairs, SELF_CLEARANCE, TABLE_CELLS[1], TABLE_CELLS[2]]).encode())
+    return digest.hexdigest()[:40]
+
+
+class FastKinematics:
+    """Forward kinematics of a URDF chain for a batch, as rotations and positions (the same
+    frames as `RobotModel.fk` with the robot's base, without 4x4 products): a joint's
+    frame is its parent's times its origin times its motion, a z-axis revolute joint's
+    rotation applied to the columns directly."""
+
+    def __init__(self, kin: Kinematics) -> None:
+        model = kin.model
+        column = {j: c for c, j in enumerate(model.movable)}
+        self.base = kin.base
+        self.joints = []
+        for j, joint in enumerate(model.joints):
+            origin = transform(joint.xyz, joint.rpy)
+            axis = np.asarray(joint.axis, dtype=float)
+            self.joints.append((joint.parent + 1, origin[:3, :3].copy(), origin[:3, 3].copy(),
+                                joint.type, axis, column.get(j, -1),
+                                bool(np.array_equal(axis, [0.0, 0.0, 1.0]))))
+        self.count = len(model.joints) + 1
+
+    def __call__(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(B, 1 + links, 3, 3) rotations and (B, 1 + links, 3) positions."""
+        count = len(qs)
+        rots = [np.broadcast_to(self.base[:3, :3], (count, 3, 3))]
+        poss = [np.broadcast_to(self.base[:3, 3], (count, 3))]
+        for parent, r0, t0, kind, axis, col, along_z in self.joints:
+            rp = np.ascontiguousarray(rots[parent]).reshape(-1, 3)  # (3B, 3): one BLAS call
+            position = poss[parent] + (rp @ t0).reshape(count, 3)
+            frame = (rp @ r0).reshape(count, 3, 3)
+            if kind in ("revolute", "continuous"):
+                angle = qs[:, col]
+                if along_z:
+                    c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
+                    turned = np.empty_like(frame)
+                    turned[:, :, 0] = c * frame[:, :, 0] + s * frame[:, :, 1]
+                    turned[:, :, 1] = c * frame[:, :, 1] - s * frame[:, :, 0]
+                    turned[:, :, 2] = frame[:, :, 2]
+                    frame = turned
+                else:
+                    frame = frame @ _axis_rotations(axis, angle)
+            elif kind == "prismatic":
+                position = position + (frame @ axis) * qs[:, col, None]
+            rots.append(frame)
+            poss.append(position)
+        return np.stack(rots, axis=1), np.stack(poss, axis=1)
