@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 import sitcalc
-from sitcalc.errors import CpmpError, MotionError, ValidationError, WorldError
+from sitcalc.errors import CpmpError
 from sitcalc.frozen import frozen
 from sitcalc.program import Program
 from sitcalc.resources import encoding_parts
@@ -34,6 +34,7 @@ from sitcalc.result import Status
 from sitcalc.theory import Theory
 
 from .cpmp import CpmpResult, Diagnostics, decode_motion, present_rules, resolve_goal
+from .errors import MotionError, ValidationError, WorldError
 from .extract import Extraction, asp_atom, asp_name, asp_string, extract
 from .picklayers import LayeredRoadmap, build_layers
 from .pickworld import PickWorld, load_pick_world

@@ -37,10 +37,10 @@ from typing import Any
 
 import numpy as np
 
-from sitcalc.errors import MotionError
 from sitcalc.frozen import frozen
 from sitcalc.resources import cache_root
 
+from .errors import MotionError
 from .pickworld import Grasp, Movable, PickWorld
 from .roadmap import BuildStats, Roadmap, Settings, check_edges, start_configuration
 from .robot import matrix_quaternion, parse_urdf, resolve_urdf_resource, transform

@@ -32,9 +32,9 @@ from pathlib import Path
 import numpy as np
 
 from sitcalc.ast import Pos
-from sitcalc.errors import WorldError
 from sitcalc.frozen import frozen
 
+from .errors import WorldError
 from .robot import matrix_quaternion, rpy_matrix, transform
 from .world import (
     Obstacle,

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sitcalc.errors import ValidationError, WorldError
+from motion.errors import ValidationError, WorldError
 
 ROOT = Path(__file__).resolve().parent.parent
 KITCHEN = ROOT / "examples" / "kitchen"
