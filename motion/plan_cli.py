@@ -147,6 +147,13 @@ def _factored_module() -> Any:
 
 
 def run_plan(args: argparse.Namespace) -> int:
+    from .pickworld import has_movables
+
+    if Path(args.world).is_file() and has_movables(args.world):
+        # pick and place: the layered roadmap of motion/pick.py (motion/pick_cli.py)
+        from .pick_cli import run_pick_plan
+
+        return run_pick_plan(args)
     from .cli import ray_context
     from .cpmp import diagnose, load_problem, plan
     from .render import render_gif, show_gui

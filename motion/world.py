@@ -436,7 +436,8 @@ def _deep_nesting(text: str, file: str) -> Pos:
     return Pos(file, 1, 1)
 
 
-_ARRAYS = ("obstacle", "object", "label")
+# "movable", "surface", "pose": the pick-and-place tables, read by motion/pickworld.py
+_ARRAYS = ("obstacle", "object", "label", "movable", "surface", "pose")
 
 
 def _merge(base: _Source, over: _Source) -> _Source:
@@ -1112,7 +1113,9 @@ def _limits(source: _Source, dof: int) -> JointLimits:
     return JointLimits(**values)
 
 
-_TOP_KEYS = ("robot", "obstacle", "object", "label", "roadmap", "limits", "name", "description")
+_TOP_KEYS = ("robot", "obstacle", "object", "label", "roadmap", "limits", "name", "description",
+             # the pick-and-place tables: motion.pickworld.load_pick_world reads them
+             "movable", "surface", "pose", "gripper")
 
 
 def load_world(path: str | Path) -> World:
