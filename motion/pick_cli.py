@@ -110,7 +110,7 @@ def run_pick_plan(args: argparse.Namespace) -> int:
                       "max_grasp_error": report.max_grasp_error,
                       "duration": traj.timing.duration if traj.timing else None}
         if args.plan_file:
-            extra["plan_file"] = write_plan_files(args.plan_file, [list(result.result.plan)],
+            extra["plan_file"] = write_plan_files(args.plan_file, [list(result.result.plan or ())],
                                                   ipc=False)[0]
         if args.out:
             _note(f"writing {args.out}")

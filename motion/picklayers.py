@@ -130,7 +130,7 @@ def make_layers(pick: PickWorld) -> tuple[Layer, ...]:
     for movable in pick.movables:
         for grasp in movable.grasps:
             path, link = held_urdf(world, movable, grasp)
-            hand_links = ()
+            hand_links: tuple[str, ...] = ()
             if model is not None:
                 index = model.link_index(world.robot.hand)
                 hand_links = tuple(model.root if i < 0 else model.links[i]

@@ -346,7 +346,8 @@ def _extent(shape: Shape) -> tuple[float, float]:
         return shape.radius, shape.radius
     from .robot import load_mesh
 
-    points = np.asarray(load_mesh(shape.mesh)[0], dtype=float) * np.asarray(shape.scale)
+    assert shape.mesh is not None  # a mesh shape has its file (read_shape)
+    points = np.asarray(load_mesh(shape.mesh)[0], dtype=np.float64) * np.asarray(shape.scale)
     return float(-points[:, 2].min()), float(np.hypot(points[:, 0], points[:, 1]).max())
 
 
@@ -386,7 +387,8 @@ def generated_grasps(shape: Shape, gripper: Gripper) -> dict[str, Grasp]:
         mat[:3, :3] = rot_obj_hand
         mat[:3, 3] = origin
         inv = np.linalg.inv(mat)  # the object in the hand frame
-        out[name] = Grasp(name, tuple(float(v) for v in inv[:3, 3]),
+        gx, gy, gz = (float(v) for v in inv[:3, 3])
+        out[name] = Grasp(name, (gx, gy, gz),
                           _rpy(inv[:3, :3]), (0.0, 0.0, 1.0))
     return out
 
@@ -466,8 +468,8 @@ def _grasps(table: _Table, shape: Shape, gripper: Gripper) -> tuple[Grasp, ...]:
                              tuple(a / norm for a in approach)))  # type: ignore[arg-type]
         else:
             raise table.error("grasps", f"{table.title}: 'grasps' entries are names or tables")
-    names = [g.name for g in out]
-    if len(set(names)) != len(names):
+    grasp_names = [g.name for g in out]
+    if len(set(grasp_names)) != len(grasp_names):
         raise table.error("grasps", f"{table.title}: a grasp is named twice")
     if not out:
         raise table.error("grasps" if table.has("grasps") else "shape",
