@@ -23,7 +23,6 @@ from sitcalc.cli import (
     print_result,
     remove_stale_plan_file,
     solver_models,
-    write_plan_files,
 )
 from sitcalc.errors import CpmpError
 from sitcalc.result import Status
@@ -36,11 +35,11 @@ def _note(text: str) -> None:
 
 
 def run_pick_plan(args: argparse.Namespace) -> int:
+    from .outputs import write_plan_outputs
     from .pick import decode, load_pick_problem, plan, render_gif, validate
     from .plan_cli import USAGE
     from .quiet import silence_at_exit
     from .timing import limits_of, time_parameterize
-    from .trajectory import write_trajectory
 
     if args.min_horizon > args.max_horizon:
         raise UsageError(
@@ -109,16 +108,7 @@ def run_pick_plan(args: argparse.Namespace) -> int:
         validation = {"validated": True, "states": report.states, "grasps": report.grasps,
                       "max_grasp_error": report.max_grasp_error,
                       "duration": traj.timing.duration if traj.timing else None}
-        if args.plan_file:
-            extra["plan_file"] = write_plan_files(args.plan_file, [list(result.result.plan or ())],
-                                                  ipc=False)[0]
-        if args.out:
-            _note(f"writing {args.out}")
-            try:
-                write_trajectory(args.out, traj)
-            except OSError as error:
-                raise CpmpError(f"{args.out}: cannot write: {error.strerror or error}") from None
-            extra["trajectory"] = args.out
+        write_plan_outputs(args, result.result.plan, traj, extra)
         if args.render:
             _note(f"rendering {args.render}")
             t0 = time.perf_counter()

@@ -40,7 +40,6 @@ from sitcalc.cli import (
     print_result,
     remove_stale_plan_file,
     solver_models,
-    write_plan_files,
 )
 from sitcalc.errors import CpmpError
 from sitcalc.result import Status
@@ -156,9 +155,9 @@ def run_plan(args: argparse.Namespace) -> int:
         return run_pick_plan(args)
     from .cli import ray_context
     from .cpmp import diagnose, load_problem, plan
+    from .outputs import write_plan_outputs
     from .render import render_gif, show_gui
     from .timing import limits_of, time_parameterize
-    from .trajectory import write_trajectory
     from .validate import validate
 
     if args.min_horizon > args.max_horizon:
@@ -246,16 +245,7 @@ def run_plan(args: argparse.Namespace) -> int:
                       "label_changes": report.label_changes,
                       "resolution": report.resolution, "backend": report.backend,
                       "duration": report.duration, "samples": report.samples}
-        if args.plan_file:
-            extra["plan_file"] = write_plan_files(args.plan_file, [list(result.result.plan)],
-                                                  ipc=False)[0]
-        if args.out:
-            _note(f"writing {args.out}")
-            try:
-                write_trajectory(args.out, traj)
-            except OSError as error:
-                raise CpmpError(f"{args.out}: cannot write: {error.strerror or error}") from None
-            extra["trajectory"] = args.out
+        write_plan_outputs(args, result.result.plan, traj, extra)
         if args.render:
             _note(f"rendering {args.render}")
             _parent(args.render)
