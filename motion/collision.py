@@ -278,3 +278,26 @@ class CheckerBase:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+
+class ChunkedChecker(CheckerBase):
+    """A numpy backend: `contact_arrays` runs `_chunk` over slices of `CHUNK` states, so the
+    temporaries of a pass stay small whatever the batch."""
+
+    CHUNK = 8192  # states per numpy pass
+
+    def contact_arrays(self, qs: np.ndarray) -> ContactArrays:
+        qs = self._as_batch(qs)
+        count = len(qs)
+        static = np.empty(count, dtype=bool)
+        movable = np.empty(count, dtype=np.int64)
+        labels = np.empty(count, dtype=np.int64)
+        for lo in range(0, count, self.CHUNK):
+            hi = min(lo + self.CHUNK, count)
+            static[lo:hi], movable[lo:hi], labels[lo:hi] = self._chunk(qs[lo:hi])
+        return self._arrays(static, movable, labels)
+
+    def _chunk(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(static, movable, labels) of a slice of states."""
+        raise NotImplementedError  # pragma: no cover - abstract

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .collision import CheckerBase, ContactArrays
+from .collision import ChunkedChecker
 from .errors import MotionError
 from .robot import Kinematics, arm_segments, rpy_matrix
 from .world import World
@@ -345,7 +345,7 @@ def _overlap(lo: np.ndarray, hi: np.ndarray, olo: np.ndarray, ohi: np.ndarray) -
     return out
 
 
-class FastChecker(CheckerBase):
+class FastChecker(ChunkedChecker):
     """The vectorised numpy backend for generated arms (see the module docstring)."""
 
     def __init__(self, world: World, margin: float = 0.0) -> None:
@@ -393,17 +393,6 @@ class FastChecker(CheckerBase):
         return arm_segments(self.arm, self.base, qs)
 
     CHUNK = 8192  # states per numpy pass (keeps the temporaries in cache)
-
-    def contact_arrays(self, qs: np.ndarray) -> ContactArrays:
-        qs = self._as_batch(qs)
-        count = len(qs)
-        static = np.empty(count, dtype=bool)
-        movable = np.empty(count, dtype=np.int64)
-        labels = np.empty(count, dtype=np.int64)
-        for lo in range(0, count, self.CHUNK):
-            hi = min(lo + self.CHUNK, count)
-            static[lo:hi], movable[lo:hi], labels[lo:hi] = self._chunk(qs[lo:hi])
-        return self._arrays(static, movable, labels)
 
     def _chunk(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         count = len(qs)

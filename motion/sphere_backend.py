@@ -46,7 +46,7 @@ import numpy as np
 
 from sitcalc.resources import cache_root
 
-from .collision import CheckerBase, ContactArrays
+from .collision import ChunkedChecker
 from .errors import MotionError
 from .fcl_backend import _tf, geom_geometries, scene_solids, self_collision_pairs
 from .geometry import LabelFunctions
@@ -236,7 +236,7 @@ def _coarse(centres: np.ndarray, radii: np.ndarray, groups: int) -> tuple[np.nda
     return out_c, out_r
 
 
-class SphereChecker(CheckerBase):
+class SphereChecker(ChunkedChecker):
     """The batched sphere backend for URDF robots (see the module docstring)."""
 
     CHUNK = 4096  # states per numpy pass
@@ -448,17 +448,6 @@ class SphereChecker(CheckerBase):
         return bool(static[0]), int(movable[0])
 
     # ------------------------------------------------------------------ batches
-
-    def contact_arrays(self, qs: np.ndarray) -> ContactArrays:
-        qs = self._as_batch(qs)
-        count = len(qs)
-        static = np.empty(count, dtype=bool)
-        movable = np.empty(count, dtype=np.int64)
-        labels = np.empty(count, dtype=np.int64)
-        for lo in range(0, count, self.CHUNK):
-            hi = min(lo + self.CHUNK, count)
-            static[lo:hi], movable[lo:hi], labels[lo:hi] = self._chunk(qs[lo:hi])
-        return self._arrays(static, movable, labels)
 
     def _chunk(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         rot_all, pos_all = self.fast_fk(qs)
