@@ -106,13 +106,10 @@ def naive_pybullet_rate(world: Any, qs: np.ndarray, budget: float = 3.0) -> floa
     return done / elapsed
 
 
-def throughput() -> list[tuple[str, float]]:
+def _backend_rows(world: Any, rng: np.random.Generator) -> list[tuple[str, float]]:
+    """States per second of each backend's `contact_arrays` on random states of `world`."""
     from motion.collision import make_checker
-    from motion.roadmap import Settings, build_roadmap, check_edges
-    from motion.world import load_world
 
-    world = load_world(PHONE)
-    rng = np.random.default_rng(0)
     rows: list[tuple[str, float]] = []
     for backend in ("fast", "fcl", "pybullet"):
         checker = make_checker(world, backend)
@@ -122,6 +119,17 @@ def throughput() -> list[tuple[str, float]]:
         rows.append((f"{backend} backend, contact_arrays on random states",
                      _rate(lambda n, c=checker, q=qs: c.contact_arrays(q[:n]), size)))
         checker.close()
+    return rows
+
+
+def throughput() -> list[tuple[str, float]]:
+    from motion.collision import make_checker
+    from motion.roadmap import Settings, build_roadmap, check_edges
+    from motion.world import load_world
+
+    world = load_world(PHONE)
+    rng = np.random.default_rng(0)
+    rows = _backend_rows(world, rng)
     checker = make_checker(world, "fast")
     roadmap = build_roadmap(world, checker, Settings.from_world(world, vertices=4000),
                             progress=False, split=False)
@@ -173,15 +181,7 @@ def world_throughput(path: Path, edge_vertices: int) -> list[tuple[str, float]]:
 
     world = load_world(path)
     rng = np.random.default_rng(0)
-    rows: list[tuple[str, float]] = []
-    for backend in ("fast", "fcl", "pybullet"):
-        checker = make_checker(world, backend)
-        size = 4096 if backend == "fast" else 256
-        qs = rng.uniform(checker.lower, checker.upper, (size, checker.dof))
-        checker.contact_arrays(qs[:8])  # warm up
-        rows.append((f"{backend} backend, contact_arrays on random states",
-                     _rate(lambda n, c=checker, q=qs: c.contact_arrays(q[:n]), size)))
-        checker.close()
+    rows = _backend_rows(world, rng)
     checker = make_checker(world, "fast")
     roadmap = build_roadmap(world, checker, Settings.from_world(world, vertices=edge_vertices),
                             progress=False, split=False)
