@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from plan_command import run_plan_command
 
 import sitcalc
 from motion.errors import WorldError
@@ -275,22 +276,7 @@ def test_phone_sc_without_shared_fluents_plans_without_motion_steps(phone: Any) 
 # --------------------------------------------------------------------------- cpmp plan
 
 
-def _cpmp(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
-          *argv: str) -> tuple[int, str, str]:
-    from motion import plan_cli
-    from sitcalc import cli
-
-    class EntryPoint:
-        name = "plan"
-
-        def load(self) -> Any:
-            return plan_cli.register
-
-    monkeypatch.setattr(cli, "entry_points",
-                        lambda group: [EntryPoint()] if group == "cpmp.commands" else [])
-    code = cli.main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
+_cpmp = run_plan_command
 
 
 def test_cli_json_shape(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],

@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
 
 import pytest
+from plan_command import run_plan_command
 
 pytestmark = pytest.mark.usefixtures("cache_dir")
 
@@ -21,22 +21,7 @@ CASES = [
 ]
 
 
-def _cpmp(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
-          *argv: str) -> tuple[int, str, str]:
-    from motion import plan_cli
-    from sitcalc import cli
-
-    class EntryPoint:
-        name = "plan"
-
-        def load(self) -> Any:
-            return plan_cli.register
-
-    monkeypatch.setattr(cli, "entry_points",
-                        lambda group: [EntryPoint()] if group == "cpmp.commands" else [])
-    code = cli.main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
+_cpmp = run_plan_command
 
 
 @pytest.mark.parametrize(("theory", "world", "opener", "guarded", "others"), CASES,
