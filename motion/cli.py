@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from sitcalc import progress
-from sitcalc.cli import HELP_FORMAT, examples, expect_file
+from sitcalc.cli import HELP_FORMAT, count_argument, examples, expect_file
 from sitcalc.errors import CpmpError
 from sitcalc.sweep import add_ray_options, connected_cpus
 from sitcalc.timers import timing
@@ -40,16 +40,6 @@ def _cell(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a cell size in metres, got {text!r}") from None
     if not value > 0:
         raise argparse.ArgumentTypeError(f"the cell size must be positive, not {value:g}")
-    return value
-
-
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {value}")
     return value
 
 
@@ -85,7 +75,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--efspace", type=_cell, metavar="CELL",
                    help="also project to EF-Space with cubic hand cells of CELL metres")
     p.add_argument("--facts", metavar="OUT.lp", help="write the extracted facts to a file")
-    p.add_argument("--vertices", type=_count, metavar="N", help="override [roadmap] vertices")
+    p.add_argument("--vertices", type=count_argument, metavar="N",
+                   help="override [roadmap] vertices")
     p.add_argument("--seed", type=_integer, metavar="N", help="override [roadmap] seed")
     p.add_argument("--planner", choices=("prm", "prmstar", "lazyprm"),
                    help="override [roadmap] planner")

@@ -35,6 +35,7 @@ from sitcalc.cli import (
     add_solve_options,
     all_models_result,
     clingo_options,
+    count_argument,
     examples,
     expect_file,
     print_result,
@@ -49,16 +50,6 @@ from sitcalc.timers import timing
 from .errors import WorldError
 
 BACKENDS = ("fast", "pybullet", "fcl")
-
-
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {value}")
-    return value
 
 
 def _rate(text: str) -> float:
@@ -107,14 +98,15 @@ def register(subparsers: Any) -> None:
                    help="collision backend of the roadmap and the decoder (default: fast)")
     p.add_argument("--no-cache", action="store_true",
                    help="always build the roadmap; do not read or write the cache")
-    p.add_argument("--vertices", type=_count, metavar="N", help="override [roadmap] vertices")
+    p.add_argument("--vertices", type=count_argument, metavar="N",
+                   help="override [roadmap] vertices")
     p.add_argument("--no-smooth", action="store_true", help="keep the roadmap path as it is")
     p.add_argument("--no-loop-check", action="store_true",
                    help="skip the solver's loop-free termination test (faster on big roadmaps; "
                    "no UNSOLVABLE then, only NO_PLAN_WITHIN_HORIZON)")
     p.add_argument("--factored", action="store_true",
                    help="FactoredPlan over a tree decomposition (plans may be longer)")
-    p.add_argument("--depth", type=_count, default=2, metavar="N",
+    p.add_argument("--depth", type=count_argument, default=2, metavar="N",
                    help="with --factored: at most N interactions per node; depths 1..N are "
                    "tried in turn (default 2)")
     add_ray_options(p, "the roadmap's collision checks as Ray tasks, docs/ray.md")

@@ -64,6 +64,18 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def count_argument(text: str) -> int:
+    """An argparse type: a whole number of at least 1 (`--vertices`, `--depth`,
+    `--ray-workers`)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {value}")
+    return value
+
+
 def _at_least_one(text: str) -> int:
     value = _positive_int(text)
     if value < 1:

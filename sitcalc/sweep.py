@@ -31,6 +31,7 @@ import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Any, TypeVar
 
+from .cli import count_argument
 from .errors import CpmpError
 
 C = TypeVar("C")
@@ -100,21 +101,9 @@ def add_ray_options(parser: Any, what: str = "every case a Ray task") -> None:
         help=f"run on Ray ({what}): without ADDRESS a local Ray instance (or the cluster "
         "of $RAY_ADDRESS), with one (HOST:PORT, auto) that cluster; pip install 'cpmp[ray]'")
     parser.add_argument(
-        "--ray-workers", type=_positive, default=None, metavar="N",
+        "--ray-workers", type=count_argument, default=None, metavar="N",
         help="--ray without a cluster: the local instance's CPUs, i.e. worker processes "
         "(default: all of this machine's)")
-
-
-def _positive(text: str) -> int:
-    import argparse
-
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {value}")
-    return value
 
 
 def connected_cpus() -> int | None:
