@@ -14,7 +14,9 @@ Values of sorts are `str` (constants) or `int` (integers).
 
 from __future__ import annotations
 
-from dataclasses import field
+import functools
+from collections.abc import Iterator
+from dataclasses import field, fields, is_dataclass
 from enum import StrEnum
 
 from .frozen import frozen
@@ -436,3 +438,28 @@ class LegalQuery:
 
 
 Query = PlanQuery | HoldsQuery | LegalQuery
+
+
+# --------------------------------------------------------------------------- the walk
+
+
+@functools.cache
+def child_fields(cls: type) -> tuple[str, ...]:
+    """The fields of a node class other than its position (computed once a class)."""
+    return tuple(f.name for f in fields(cls) if f.name != "pos")
+
+
+def nodes(node: object) -> Iterator[object]:
+    """Every AST node under `node` (a node, or a tuple of nodes), `node` first, in the order
+    of the fields: the one walk of the checker and the REPL. Positions, names and numbers are
+    not nodes."""
+    if isinstance(node, tuple):
+        for item in node:
+            yield from nodes(item)
+        return
+    if isinstance(node, LEAF_TYPES) or isinstance(node, Pos) or not is_dataclass(node) \
+            or isinstance(node, type):
+        return
+    yield node
+    for name in child_fields(type(node)):
+        yield from nodes(getattr(node, name))

@@ -56,7 +56,7 @@ from __future__ import annotations
 import functools
 import itertools
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, fields, is_dataclass, replace
+from dataclasses import dataclass, is_dataclass, replace
 
 from .ast import (
     NOPOS,
@@ -102,6 +102,8 @@ from .ast import (
     Value,
     Var,
     VarDecl,
+    child_fields,
+    nodes,
 )
 from .errors import CheckError, CheckErrors
 from .frozen import frozen
@@ -973,7 +975,7 @@ class _Stmt:
         over (variables' domains, functional fluents' value sorts). The first such term of
         the statement is reported, innermost first."""
         try:
-            for item in _nodes(node):
+            for item in nodes(node):
                 if isinstance(item, Arith):
                     self._bounds(item)
         except _OutOfRange:
@@ -1028,7 +1030,7 @@ class _Stmt:
             return node  # (checked sets hold values only, never variables)
         changes = {}
         cls: type = type(node)
-        for name in _field_names(cls):
+        for name in child_fields(cls):
             value = getattr(node, name)
             if isinstance(value, str | Pos | SymbolKind | int | bool) or value is None:
                 continue
@@ -1394,7 +1396,7 @@ class _Checker:
             self._literals(checked, fact=fact)
         if len(self.errors) != before:
             # a value it may give is unknown: do not also say that it gives none
-            self.init_broken.update(n.name for n in _nodes(formula) if isinstance(n, App))
+            self.init_broken.update(n.name for n in nodes(formula) if isinstance(n, App))
 
     def _literals(self, f: Formula, *, fact: bool) -> None:
         if isinstance(f, And):
@@ -1619,24 +1621,6 @@ def _vars(node: object) -> Iterator[Var]:
     elif isinstance(node, Arith):
         yield from _vars(node.left)
         yield from _vars(node.right)
-
-
-@functools.cache
-def _field_names(cls: type) -> tuple[str, ...]:
-    return tuple(f.name for f in fields(cls))
-
-
-def _nodes(node: object) -> Iterator[object]:
-    """Every AST node under `node`."""
-    if isinstance(node, tuple):
-        for item in node:
-            yield from _nodes(item)
-        return
-    if isinstance(node, Pos) or not is_dataclass(node):
-        return
-    yield node
-    for f in fields(node):
-        yield from _nodes(getattr(node, f.name))
 
 
 def _unique_vars(variables: Iterable[Var]) -> list[Var]:

@@ -38,7 +38,6 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from dataclasses import fields, is_dataclass
 from importlib.metadata import entry_points
 from pathlib import Path
 from types import ModuleType
@@ -47,12 +46,10 @@ from typing import Any, Protocol, TextIO
 from .ast import (
     ActionDecl,
     App,
-    Fact,
     FluentDecl,
     Formula,
     HoldsQuery,
     Include,
-    Initially,
     LegalQuery,
     PlanQuery,
     Pos,
@@ -61,12 +58,14 @@ from .ast import (
     SortName,
     Statement,
     SymbolKind,
+    nodes,
 )
 from .errors import CheckErrors, CpmpError, SourceError, check_readable
 from .frozen import frozen
 from .result import QueryAnswer, Result, Status
 from .solver import IncrementalPlanner, goal_formula
 from .theory import Signature, Theory
+from .unparse import show_statement
 
 __all__ = [
     "INPUT",
@@ -219,19 +218,8 @@ def _values_text(values: Iterable[object]) -> str:
     return "{" + ", ".join(str(v) for v in values) + "}"
 
 
-def _walk(node: object) -> Iterator[object]:
-    yield node
-    if isinstance(node, tuple):
-        for item in node:
-            yield from _walk(item)
-    elif is_dataclass(node) and not isinstance(node, type):
-        for f in fields(node):
-            if f.name != "pos":
-                yield from _walk(getattr(node, f.name))
-
-
 def _mentions(node: object, name: str) -> bool:
-    for sub in _walk(node):
+    for sub in nodes(node):
         if isinstance(sub, App | SortName) and sub.name == name:
             return True
         if isinstance(sub, SortDecl | FluentDecl | RigidDecl | ActionDecl) and sub.name == name:
@@ -241,27 +229,6 @@ def _mentions(node: object, name: str) -> bool:
 
 def statement_text(stmt: Statement) -> str:
     """A statement in `.sc` syntax, as written (situations included), with its period."""
-    from .unparse import show_formula, show_sort, show_statement
-
-    def args(refs: Sequence[Any]) -> str:
-        return "(" + ", ".join(show_sort(r) for r in refs) + ")" if refs else ""
-
-    if isinstance(stmt, SortDecl):
-        return f"sort {stmt.name} = {show_sort(stmt.expr)}."
-    if isinstance(stmt, FluentDecl):
-        word = "shared" if stmt.shared else "fluent"
-        value = f" : {show_sort(stmt.value)}" if stmt.value is not None else ""
-        return f"{word} {stmt.name}{args(stmt.args)}{value}."
-    if isinstance(stmt, RigidDecl):
-        return f"rigid {stmt.name}{args(stmt.args)}."
-    if isinstance(stmt, ActionDecl):
-        return f"action {stmt.name}{args(stmt.args)}."
-    if isinstance(stmt, Fact):
-        return f"{show_formula(stmt.formula)}."
-    if isinstance(stmt, Initially):
-        return f"initially {show_formula(stmt.formula)}."
-    if isinstance(stmt, Include):
-        return f'include "{stmt.path}".'
     return show_statement(stmt) + "."
 
 
