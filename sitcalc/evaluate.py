@@ -58,7 +58,6 @@ from .ast import (
     App,
     Arith,
     Atom,
-    BoolConst,
     Compare,
     Do,
     Effect,
@@ -86,6 +85,7 @@ from .ast import (
 )
 from .errors import CheckError, QueryError
 from .frozen import frozen
+from .semantics import Semantics, bindings
 from .theory import GroundAtom, Signature, Theory
 
 __all__ = [
@@ -334,8 +334,8 @@ def initial_state(theory: Theory) -> State:
 # --------------------------------------------------------------------------- formulas
 
 
-class _Eval:
-    """Evaluates formulas and terms in one state."""
+class Evaluator(Semantics[bool]):
+    """Evaluates formulas (`semantics.Semantics`) and terms in one state."""
 
     __slots__ = ("ctx", "true", "values")
 
@@ -393,58 +393,54 @@ class _Eval:
         sig = self.ctx.sigs.get(app.name)
         return sig.kind if sig is not None else SymbolKind.CONSTANT
 
-    # ----------------------------------------------------------------- formulas
-    def formula(self, phi: Formula, env: Env) -> bool:
-        if isinstance(phi, Atom):
-            app = phi.term
-            kind = self._kind(app)
-            atom = (app.name, tuple(self.term(a, env) for a in app.args))
-            if kind == SymbolKind.FLUENT:
-                return atom in self.true
-            if kind == SymbolKind.RIGID:
-                return atom in self.ctx.rigid
-            raise CheckError(f"{app.name} is not a relational fluent or rigid", app.pos)
-        if isinstance(phi, BoolConst):
-            return phi.value
-        if isinstance(phi, Not):
-            return not self.formula(phi.body, env)
-        if isinstance(phi, And):
-            return all(self.formula(p, env) for p in phi.parts)
-        if isinstance(phi, Or):
-            return any(self.formula(p, env) for p in phi.parts)
-        if isinstance(phi, Implies):
-            return (not self.formula(phi.left, env)) or self.formula(phi.right, env)
-        if isinstance(phi, Iff):
-            return self.formula(phi.left, env) == self.formula(phi.right, env)
-        if isinstance(phi, Compare):
-            left = self.term(phi.left, env)
-            right = self.term(phi.right, env)
-            return _compare(phi.op, left, right, phi.pos)
-        if isinstance(phi, Member):
-            value = self.term(phi.term, env)
-            coll = phi.collection
-            if isinstance(coll, SetLit):
-                return any(value == self.term(item, env) for item in coll.items)
-            return value in self.ctx.theory.sort_map.get(coll.name, ())
-        if isinstance(phi, Quant):
-            names = [d.name for d in phi.vars]
-            domains = [_quant_domain(self.ctx, phi, d.name) for d in phi.vars]
-            bindings = _bindings(env, names, domains)
-            if phi.kind == "forall":
-                return all(self.formula(phi.body, b) for b in bindings)
-            if phi.kind == "exists":
-                return any(self.formula(phi.body, b) for b in bindings)
-            raise CheckError(f"unknown quantifier {phi.kind}", phi.pos)
-        raise CheckError(f"unexpected formula {phi!r}")  # pragma: no cover
+    # ----------------------------------------------------------------- the algebra
+    def constant(self, value: bool) -> bool:
+        return value
 
-    def closed(self, phi: Formula, env: Env) -> bool:
-        """`phi` with its free variables not in `env` universally quantified."""
-        free = [v for v in self.ctx.free_vars(phi) if v.name not in env]
-        if not free:
-            return self.formula(phi, env)
-        names = [v.name for v in free]
-        domains = [_var_domain(self.ctx, v) for v in free]
-        return all(self.formula(phi, b) for b in _bindings(env, names, domains))
+    def negate(self, value: bool) -> bool:
+        return not value
+
+    def conj(self, values: Iterable[bool]) -> bool:
+        return all(values)
+
+    def disj(self, values: Iterable[bool]) -> bool:
+        return any(values)
+
+    def equiv(self, left: bool, right: bool) -> bool:
+        return left == right
+
+    # ----------------------------------------------------------------- the leaves
+    def atom(self, phi: Atom, env: Env) -> bool:
+        app = phi.term
+        kind = self._kind(app)
+        atom = (app.name, tuple(self.term(a, env) for a in app.args))
+        if kind == SymbolKind.FLUENT:
+            return atom in self.true
+        if kind == SymbolKind.RIGID:
+            return atom in self.ctx.rigid
+        raise CheckError(f"{app.name} is not a relational fluent or rigid", app.pos)
+
+    def compare(self, phi: Compare, env: Env) -> bool:
+        left = self.term(phi.left, env)
+        right = self.term(phi.right, env)
+        return _compare(phi.op, left, right, phi.pos)
+
+    def member(self, phi: Member, env: Env) -> bool:
+        value = self.term(phi.term, env)
+        coll = phi.collection
+        if isinstance(coll, SetLit):
+            return any(value == self.term(item, env) for item in coll.items)
+        return value in self.ctx.theory.sort_map.get(coll.name, ())
+
+    # ----------------------------------------------------------------- domains
+    def free_vars(self, phi: Formula) -> tuple[Var, ...]:
+        return self.ctx.free_vars(phi)
+
+    def var_domain(self, var: Var) -> tuple[EnvValue, ...]:
+        return _var_domain(self.ctx, var)
+
+    def quant_domain(self, quant: Quant, name: str) -> tuple[EnvValue, ...]:
+        return _quant_domain(self.ctx, quant, name)
 
 
 def _compare(op: str, left: object, right: object, pos: Pos) -> bool:
@@ -463,14 +459,6 @@ def _compare(op: str, left: object, right: object, pos: Pos) -> bool:
     if op == ">=":
         return left >= right
     raise CheckError(f"unknown comparison {op}", pos)
-
-
-def _bindings(env: Env, names: Sequence[str], domains: Sequence[Sequence[EnvValue]]
-              ) -> Iterator[dict[str, EnvValue]]:
-    for combo in itertools.product(*domains):
-        bound = dict(env)
-        bound.update(zip(names, combo, strict=True))
-        yield bound
 
 
 def _var_domain(ctx: _Context, var: Var) -> tuple[EnvValue, ...]:
@@ -602,12 +590,12 @@ def holds(theory: Theory, formula: Formula, state: State, env: Env | None = None
     (`{"A": ("push", ("key1",))}`). Free variables not in `env` are universally quantified
     over their domains. Situation arguments in the formula are ignored.
     """
-    return _Eval(_context(theory), state).closed(formula, dict(env or {}))
+    return Evaluator(_context(theory), state).closed(formula, dict(env or {}))
 
 
 def goal_holds(theory: Theory, state: State, goal: Formula | None = None) -> bool:
     """`goal` (or the conjunction of the theory's goals; none means true) holds in `state`."""
-    ev = _Eval(_context(theory), state)
+    ev = Evaluator(_context(theory), state)
     if goal is not None:
         return ev.closed(goal, {})
     return all(ev.closed(g.formula, {}) for g in theory.goals)
@@ -615,7 +603,7 @@ def goal_holds(theory: Theory, state: State, goal: Formula | None = None) -> boo
 
 def violated_constraint(theory: Theory, state: State) -> int | None:
     """The index in `theory.constraints` of the first constraint false in `state`, or None."""
-    ev = _Eval(_context(theory), state)
+    ev = Evaluator(_context(theory), state)
     for index, constraint in enumerate(theory.constraints):
         if not ev.closed(constraint.formula, {}):
             return index
@@ -630,7 +618,7 @@ def constraints_hold(theory: Theory, state: State) -> bool:
 
 
 def _match(pattern: Sequence[Term], values: Sequence[EnvValue], env: dict[str, EnvValue],
-           ev: _Eval) -> bool:
+           ev: Evaluator) -> bool:
     """Bind the variables of argument patterns to ground values; False if they clash or a
     value lies outside a variable's range (`push(K) causes pressed(K)` with `K` in the
     intersection of button and key speaks only of the keys)."""
@@ -654,7 +642,7 @@ def _match(pattern: Sequence[Term], values: Sequence[EnvValue], env: dict[str, E
     return True
 
 
-def _possible(ev: _Eval, action: GroundAction) -> Failure | None:
+def _possible(ev: Evaluator, action: GroundAction) -> Failure | None:
     axiom = ev.ctx.poss.get(action[0])
     if axiom is None:
         return None
@@ -672,7 +660,7 @@ def _possible(ev: _Eval, action: GroundAction) -> Failure | None:
                    axiom.pos)
 
 
-def _ssa_successor(ev: _Eval, action: GroundAction, true: set[GroundAtom],
+def _ssa_successor(ev: Evaluator, action: GroundAction, true: set[GroundAtom],
                    values: dict[GroundAtom, Value]) -> Failure | None:
     ctx = ev.ctx
     for name, axiom in ctx.ssa.items():
@@ -713,7 +701,7 @@ def _ssa_successor(ev: _Eval, action: GroundAction, true: set[GroundAtom],
     return None
 
 
-def _effect_successor(ev: _Eval, action: GroundAction, true: set[GroundAtom],
+def _effect_successor(ev: Evaluator, action: GroundAction, true: set[GroundAtom],
                       values: dict[GroundAtom, Value]) -> Failure | None:
     ctx = ev.ctx
     adds: set[GroundAtom] = set()
@@ -726,7 +714,7 @@ def _effect_successor(ev: _Eval, action: GroundAction, true: set[GroundAtom],
         rest = [v for v in ctx.effect_vars(axiom) if v.name not in env0]
         names = [v.name for v in rest]
         domains = [_var_domain(ctx, v) for v in rest]
-        for env in _bindings(env0, names, domains):
+        for env in bindings(env0, names, domains):
             cond = axiom.condition
             if cond is not None and not ev.formula(cond, env):
                 continue
@@ -746,7 +734,7 @@ def _effect_successor(ev: _Eval, action: GroundAction, true: set[GroundAtom],
     return None
 
 
-def _apply_effect(ev: _Eval, action: GroundAction, eff: Effect, env: Env,
+def _apply_effect(ev: Evaluator, action: GroundAction, eff: Effect, env: Env,
                   adds: set[GroundAtom], dels: set[GroundAtom],
                   assigned: dict[GroundAtom, tuple[Value, Pos]]) -> Failure | None:
     """Record one effect of `action` under `env` in `adds`, `dels` or `assigned`, or say why
@@ -780,7 +768,7 @@ def progress(theory: Theory, state: State, action: GroundAction) -> State | Fail
     """The successor of `state` under `action`, or why the action is not executable there."""
     ctx = _context(theory)
     action = (action[0], tuple(action[1]))
-    ev = _Eval(ctx, state)
+    ev = Evaluator(ctx, state)
     failure = _possible(ev, action)
     if failure is not None:
         return failure
@@ -793,7 +781,7 @@ def progress(theory: Theory, state: State, action: GroundAction) -> State | Fail
     if failure is not None:
         return failure
     result = State.make(true, values)
-    after = _Eval(ctx, result)
+    after = Evaluator(ctx, result)
     for constraint in theory.constraints:
         if not after.closed(constraint.formula, {}):
             return Failure("constraint",

@@ -1,34 +1,28 @@
 """Partial evaluation of checked formulas into ground formulas (`formulas`).
 
 `evaluate` decides a formula in one state; the factored planner needs what is left of a
-formula when only some fluents are known. `Grounder` reads formulas as `evaluate` does
-(the same domains of variables and quantifiers, `evaluate.var_domain` and
-`evaluate.quant_domain`; the same matching of argument patterns), decides rigid atoms,
-comparisons, membership and the fluents in `known`, and keeps the other fluents as atoms.
-A term whose value depends on unknown functional fluents has *cases*: a value under a
-conjunction of assumed fluent values.
+formula when only some fluents are known. `Grounder` reads formulas as `evaluate` does: the
+same walk of the connectives and quantifiers (`semantics.Semantics`), the same domains of
+variables and quantifiers (`evaluate.var_domain`, `evaluate.quant_domain`), the same matching
+of argument patterns. It decides rigid atoms, comparisons, membership and the fluents in
+`known`, and keeps the other fluents as atoms. A term whose value depends on unknown
+functional fluents has *cases*: a value under a conjunction of assumed fluent values.
 """
 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any, NoReturn
 
 from ..ast import (
-    And,
     App,
     Arith,
     Atom,
-    BoolConst,
     Compare,
     Formula,
-    Iff,
-    Implies,
     Int,
     Member,
-    Not,
-    Or,
     Quant,
     SortName,
     SymbolKind,
@@ -37,6 +31,7 @@ from ..ast import (
 )
 from ..errors import SolveError
 from ..evaluate import free_vars, ground_actions, quant_domain, var_domain
+from ..semantics import Semantics
 from ..theory import Theory
 from .formulas import FALSE, GF, TRUE, GAtom, GEq, Key, g_and, g_not, g_or
 
@@ -80,9 +75,10 @@ def _pairs(left: Cases, right: Cases) -> list[tuple[Conds, Any, Any]]:
     return out
 
 
-class Grounder:
-    """Partial evaluation of checked formulas into ground formulas: rigid atoms, comparisons,
-    membership and the fluents in `known` are decided; the other fluents stay."""
+class Grounder(Semantics[GF]):
+    """Partial evaluation of checked formulas into ground formulas (`semantics.Semantics`):
+    rigid atoms, comparisons, membership and the fluents in `known` are decided; the other
+    fluents stay."""
 
     def __init__(self, theory: Theory, known: Mapping[Key, Any] | None = None) -> None:
         self.theory = theory
@@ -90,11 +86,6 @@ class Grounder:
         self.rigid = frozenset((n, tuple(a)) for n, a in theory.rigid_facts)
         self.known: Mapping[Key, Any] = known or {}
         self.actions = ground_actions(theory)
-        self._formulas: dict[type, Callable[[Any, Mapping[str, Any]], GF]] = {
-            BoolConst: self._bool, Atom: self._atom, Compare: self._compare,
-            Member: self._member, Not: self._not, And: self._and, Or: self._or,
-            Implies: self._implies, Iff: self._iff, Quant: self._quant,
-        }
 
     def kind(self, app: App) -> SymbolKind:
         if app.kind != SymbolKind.UNKNOWN:
@@ -151,17 +142,24 @@ class Grounder:
             out = nxt
         return out
 
-    # ----------------------------------------------------------------- formulas
-    def formula(self, phi: Formula, env: Mapping[str, Any]) -> GF:
-        handler = self._formulas.get(type(phi))
-        if handler is None:
-            raise SolveError(f"internal error: unexpected formula {phi!r}")
-        return handler(phi, env)
+    # ----------------------------------------------------------------- the algebra
+    def constant(self, value: bool) -> GF:
+        return TRUE if value else FALSE
 
-    def _bool(self, phi: BoolConst, env: Mapping[str, Any]) -> GF:
-        return TRUE if phi.value else FALSE
+    def negate(self, value: GF) -> GF:
+        return g_not(value)
 
-    def _atom(self, phi: Atom, env: Mapping[str, Any]) -> GF:
+    def conj(self, values: Iterable[GF]) -> GF:
+        return g_and(values)
+
+    def disj(self, values: Iterable[GF]) -> GF:
+        return g_or(values)
+
+    def equiv(self, left: GF, right: GF) -> GF:
+        return g_or([g_and([left, right]), g_and([g_not(left), g_not(right)])])
+
+    # ----------------------------------------------------------------- the leaves
+    def atom(self, phi: Atom, env: Mapping[str, Any]) -> GF:
         app = phi.term
         rigid = self.kind(app) == SymbolKind.RIGID
         parts = []
@@ -177,11 +175,11 @@ class Grounder:
             parts.append(g_and([conds_gf(conds), lit]))
         return g_or(parts)
 
-    def _compare(self, phi: Compare, env: Mapping[str, Any]) -> GF:
+    def compare(self, phi: Compare, env: Mapping[str, Any]) -> GF:
         pairs = _pairs(self.cases(phi.left, env), self.cases(phi.right, env))
         return g_or(conds_gf(c) for c, a, b in pairs if _compare(phi.op, a, b))
 
-    def _member(self, phi: Member, env: Mapping[str, Any]) -> GF:
+    def member(self, phi: Member, env: Mapping[str, Any]) -> GF:
         items: Cases
         if isinstance(phi.collection, SortName):
             items = [((), v) for v in set(self.theory.sort_map.get(phi.collection.name, ()))]
@@ -192,70 +190,20 @@ class Grounder:
         pairs = _pairs(self.cases(phi.term, env), items)
         return g_or(conds_gf(c) for c, a, b in pairs if a == b)
 
-    def _not(self, phi: Not, env: Mapping[str, Any]) -> GF:
-        return g_not(self.formula(phi.body, env))
+    # ----------------------------------------------------------------- domains
+    def free_vars(self, phi: Formula) -> tuple[Var, ...]:
+        return free_vars(phi)
 
-    def _and(self, phi: And, env: Mapping[str, Any]) -> GF:
-        out: list[GF] = []
-        for p in phi.parts:
-            g = self.formula(p, env)
-            if g == FALSE:
-                return FALSE
-            out.append(g)
-        return g_and(out)
-
-    def _or(self, phi: Or, env: Mapping[str, Any]) -> GF:
-        out: list[GF] = []
-        for p in phi.parts:
-            g = self.formula(p, env)
-            if g == TRUE:
-                return TRUE
-            out.append(g)
-        return g_or(out)
-
-    def _implies(self, phi: Implies, env: Mapping[str, Any]) -> GF:
-        return g_or([g_not(self.formula(phi.left, env)), self.formula(phi.right, env)])
-
-    def _iff(self, phi: Iff, env: Mapping[str, Any]) -> GF:
-        left = self.formula(phi.left, env)
-        right = self.formula(phi.right, env)
-        return g_or([g_and([left, right]), g_and([g_not(left), g_not(right)])])
-
-    def _quant(self, phi: Quant, env: Mapping[str, Any]) -> GF:
-        names = [d.name for d in phi.vars]
-        domains = [quant_domain(self.theory, phi, name) for name in names]
-        exists = phi.kind == "exists"
-        parts = []
-        for combo in itertools.product(*domains):
-            local = dict(env)
-            local.update(zip(names, combo, strict=True))
-            g = self.formula(phi.body, local)
-            if exists and g == TRUE:
-                return TRUE
-            if not exists and g == FALSE:
-                return FALSE
-            parts.append(g)
-        return g_or(parts) if exists else g_and(parts)
-
-    # ----------------------------------------------------------------- statements
     def var_domain(self, var: Var) -> tuple[Any, ...]:
         return var_domain(self.theory, var)
 
-    def closed(self, phi: Formula, env: Mapping[str, Any]) -> GF:
-        """`phi` with its free variables (not in env) universally quantified."""
-        rest = [v for v in free_vars(phi) if v.name not in env]
-        if not rest:
-            return self.formula(phi, env)
-        parts = []
-        for combo in itertools.product(*(self.var_domain(v) for v in rest)):
-            local = dict(env)
-            local.update(zip((v.name for v in rest), combo, strict=True))
-            g = self.formula(phi, local)
-            if g == FALSE:
-                return FALSE
-            parts.append(g)
-        return g_and(parts)
+    def quant_domain(self, quant: Quant, name: str) -> tuple[Any, ...]:
+        return quant_domain(self.theory, quant, name)
 
+    def unexpected(self, phi: object) -> NoReturn:
+        raise SolveError(f"internal error: unexpected formula {phi!r}")
+
+    # ----------------------------------------------------------------- statements
     def match(self, pattern: Sequence[Term], values: Sequence[Any], env: dict[str, Any]) -> bool:
         """Bind the variables of argument patterns to ground values (`evaluate`'s reading:
         a value outside a variable's range does not match)."""
