@@ -48,13 +48,12 @@ from __future__ import annotations
 
 import itertools
 import re
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Literal, cast
 
 from .ast import (
     S0,
-    And,
     App,
     Arith,
     Atom,
@@ -63,12 +62,8 @@ from .ast import (
     Effect,
     EffectAxiom,
     Formula,
-    Iff,
-    Implies,
     Int,
     Member,
-    Not,
-    Or,
     Pos,
     PossAxiom,
     Quant,
@@ -87,6 +82,7 @@ from .errors import CheckError, QueryError
 from .frozen import frozen
 from .semantics import Semantics, bindings
 from .theory import GroundAtom, Signature, Theory
+from .variables import free_vars, occurrences, term_vars, unique_vars
 
 __all__ = [
     "Env",
@@ -263,7 +259,7 @@ class _Context:
                 parts += term_vars(eff.fluent)
                 if eff.value is not None:
                     parts += term_vars(eff.value)
-            cached = _unique(parts)
+            cached = unique_vars(parts)
             self.free[key] = cached
         return cached
 
@@ -472,7 +468,7 @@ def _var_domain(ctx: _Context, var: Var) -> tuple[EnvValue, ...]:
 def _quant_domain(ctx: _Context, quant: Quant, name: str) -> tuple[EnvValue, ...]:
     """The domain of a quantified variable: from its occurrences in the body (the checker
     puts the intersection of sorts there), else from its written sort."""
-    for var in _occurrences(quant.body, name):
+    for var in occurrences(quant.body, name):
         if var.kind == "action":
             return ctx.actions
         if var.domain is not None:
@@ -510,74 +506,6 @@ def resolve_sort(theory: Theory, ref: SortRef) -> tuple[Value, ...]:
         for part in ref.parts:
             values.update(resolve_sort(theory, part))
     return tuple(sorted(values, key=_value_key))
-
-
-# --------------------------------------------------------------------------- free variables
-
-
-def _term_vars(term: Term) -> Iterator[Var]:
-    if isinstance(term, Var):
-        if term.kind != "situation":
-            yield term
-    elif isinstance(term, App):
-        for arg in term.args:
-            yield from _term_vars(arg)
-    elif isinstance(term, Arith):
-        yield from _term_vars(term.left)
-        yield from _term_vars(term.right)
-
-
-def _formula_vars(phi: Formula, bound: frozenset[str]) -> Iterator[Var]:
-    if isinstance(phi, Atom):
-        for v in _term_vars(phi.term):
-            if v.name not in bound:
-                yield v
-    elif isinstance(phi, Compare):
-        for side in (phi.left, phi.right):
-            for v in _term_vars(side):
-                if v.name not in bound:
-                    yield v
-    elif isinstance(phi, Member):
-        terms: list[Term] = [phi.term]
-        if isinstance(phi.collection, SetLit):
-            terms += list(phi.collection.items)
-        for t in terms:
-            for v in _term_vars(t):
-                if v.name not in bound:
-                    yield v
-    elif isinstance(phi, Not):
-        yield from _formula_vars(phi.body, bound)
-    elif isinstance(phi, And | Or):
-        for part in phi.parts:
-            yield from _formula_vars(part, bound)
-    elif isinstance(phi, Implies | Iff):
-        yield from _formula_vars(phi.left, bound)
-        yield from _formula_vars(phi.right, bound)
-    elif isinstance(phi, Quant):
-        yield from _formula_vars(phi.body, bound | {d.name for d in phi.vars})
-
-
-def _unique(vars_: Iterable[Var]) -> tuple[Var, ...]:
-    seen: dict[str, Var] = {}
-    for v in vars_:
-        if v.name not in seen or (seen[v.name].domain is None and v.domain is not None):
-            seen[v.name] = v
-    return tuple(seen.values())
-
-
-def free_vars(phi: Formula) -> tuple[Var, ...]:
-    """The free (non-situation) variables of a formula, first occurrence order."""
-    return _unique(_formula_vars(phi, frozenset()))
-
-
-def term_vars(term: Term) -> tuple[Var, ...]:
-    return _unique(_term_vars(term))
-
-
-def _occurrences(phi: Formula, name: str) -> Iterator[Var]:
-    for v in _formula_vars(phi, frozenset()):
-        if v.name == name:
-            yield v
 
 
 # --------------------------------------------------------------------------- public evaluation

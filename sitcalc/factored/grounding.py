@@ -30,9 +30,10 @@ from ..ast import (
     Var,
 )
 from ..errors import SolveError
-from ..evaluate import free_vars, ground_actions, quant_domain, var_domain
+from ..evaluate import ground_actions, quant_domain, var_domain
 from ..semantics import Semantics
 from ..theory import Theory
+from ..variables import free_vars
 from .formulas import FALSE, GF, TRUE, GAtom, GEq, Key, g_and, g_not, g_or
 
 __all__ = ["Cases", "Conds", "Grounder", "conds_gf", "merge"]

@@ -16,9 +16,10 @@ from typing import Any
 
 from ..ast import Effect as AstEffect
 from ..ast import EffectAxiom, Formula, SSAxiom, SymbolKind, Var
-from ..evaluate import atom_str, free_vars, ground_actions, ground_atoms, initial_state, term_vars
+from ..evaluate import atom_str, ground_actions, ground_atoms, initial_state
 from ..solver import goal_formula
 from ..theory import Theory
+from ..variables import free_vars, term_vars
 from .formulas import (
     FALSE,
     GF,
