@@ -1,4 +1,4 @@
-"""The `.sc` lexer (`parse._lex`) as a lark `Lexer`, for lark's own parser of grammar.lark.
+"""The `.sc` lexer (`lexer.lex`) as a lark `Lexer`, for lark's own parser of grammar.lark.
 
 lark runs only to build the parse tables (`lalr.py`) and to report syntax errors; a parse
 otherwise imports nothing of lark. The class is at module level because lark pickles it with
@@ -14,7 +14,7 @@ from lark.exceptions import UnexpectedCharacters
 from lark.lexer import Lexer
 
 from .lalr import Token, string_terminals
-from .parse import _BadCharacter, _lex
+from .lexer import BadCharacter, lex
 
 
 class LarkLexer(Lexer):
@@ -23,6 +23,6 @@ class LarkLexer(Lexer):
 
     def lex(self, data: str) -> Iterator[Token]:  # type: ignore[override]
         try:
-            yield from _lex(data, self.strings)
-        except _BadCharacter as bad:
+            yield from lex(data, self.strings)
+        except BadCharacter as bad:
             raise UnexpectedCharacters(data, bad.pos, bad.line, bad.column) from None

@@ -995,12 +995,13 @@ def test_grammar_lark_stands_alone_with_lark_s_own_lexer() -> None:
     same builder applied afterwards, give the same statements as the fast path."""
     from lark import Lark, Transformer, Tree
 
-    from sitcalc.parse import _GRAMMAR, _Builder
+    from sitcalc.build import Builder
+    from sitcalc.grammar import GRAMMAR
 
     class Apply(Transformer):  # type: ignore[type-arg]
         """The builder's method for each node of lark's parse tree, bottom-up."""
 
-        def __init__(self, builder: _Builder) -> None:
+        def __init__(self, builder: Builder) -> None:
             super().__init__(visit_tokens=False)
             self.builder = builder
 
@@ -1008,10 +1009,10 @@ def test_grammar_lark_stands_alone_with_lark_s_own_lexer() -> None:
             method = getattr(self.builder, data, None)
             return Tree(data, children) if method is None else method(children)
 
-    plain = Lark(_GRAMMAR.read_text(), parser="lalr", maybe_placeholders=True)
+    plain = Lark(GRAMMAR.read_text(), parser="lalr", maybe_placeholders=True)
     for path in EXAMPLE_FILES:
         text = path.read_text(encoding="utf-8")
-        builder = _Builder()
+        builder = Builder()
         builder.reset(str(path), text)
         statements = Apply(builder).transform(plain.parse(text))
         fast = parse_text(text, str(path)).statements
@@ -1080,7 +1081,7 @@ def test_a_parse_imports_no_lark_once_the_tables_are_cached(tmp_path: Path) -> N
 def test_a_lark_whose_internals_differ_still_parses(monkeypatch: pytest.MonkeyPatch) -> None:
     """If `lalr.build` cannot read lark's tables, lark's own parser parses everything."""
     from sitcalc import lalr
-    from sitcalc import parse as parse_module
+    from sitcalc import grammar as parse_module  # the parsers of grammar.lark
 
     def unreadable(parser: object) -> lalr.Tables:
         raise lalr.Unparsable("lark's internals differ")
