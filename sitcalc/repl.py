@@ -37,35 +37,35 @@ import shlex
 import sys
 import time
 import traceback
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from importlib.metadata import entry_points
-from pathlib import Path
 from types import ModuleType
 from typing import Any, Protocol, TextIO
 
-from .ast import (
-    ActionDecl,
-    App,
-    FluentDecl,
-    Formula,
-    HoldsQuery,
-    Include,
-    LegalQuery,
-    PlanQuery,
-    Pos,
-    RigidDecl,
-    SortDecl,
-    SortName,
-    Statement,
-    SymbolKind,
-    nodes,
-)
+from .ast import Formula, HoldsQuery, LegalQuery, PlanQuery, Statement
 from .errors import CheckErrors, CpmpError, SourceError, check_readable
 from .frozen import frozen
-from .result import QueryAnswer, Result, Status
+from .repl_input import (
+    EXIT_ERROR,
+    INPUT,
+    PlainReader,
+    Reader,
+    TerminalReader,
+    history_path,
+    read_loop,
+)
+from .repl_text import (
+    answer_line,
+    name_lines,
+    plural,
+    ranges_text,
+    result_lines,
+    strip_comments,
+    theory_lines,
+)
+from .result import QueryAnswer, Result
 from .solver import IncrementalPlanner, goal_formula
-from .theory import Signature, Theory
-from .unparse import show_statement
+from .theory import Theory
 
 __all__ = [
     "INPUT",
@@ -81,12 +81,8 @@ __all__ = [
     "run",
 ]
 
-INPUT = "<input>"  # the file name of text typed in the session
-EXIT_OK = 0
-EXIT_ERROR = 2
+
 WORLD_GROUP = "cpmp.repl_world"
-PROMPT = "cpmp> "
-CONTINUATION = "  ... "
 
 
 # --------------------------------------------------------------------------- engine modules
@@ -149,140 +145,6 @@ def open_world_plugin() -> WorldOpener:
         raise CpmpError(f"the world plug-in {found[0].value} cannot be loaded: "
                         f"{type(error).__name__}: {error}") from None
     return opener
-
-
-# --------------------------------------------------------------------------- text helpers
-
-def _scan(text: str) -> tuple[str, bool]:
-    """The text with comments blanked (strings kept), and whether it ends inside `/*`."""
-    out: list[str] = []
-    i, n = 0, len(text)
-    while i < n:
-        c = text[i]
-        if c == '"':
-            end = text.find('"', i + 1)
-            newline = text.find("\n", i + 1)
-            if end < 0 or (0 <= newline < end):
-                end = (newline if newline >= 0 else n) - 1
-            out.append(text[i:end + 1])
-            i = end + 1
-        elif c == "%":
-            end = text.find("\n", i)
-            i = n if end < 0 else end
-            out.append(" ")
-        elif text.startswith("/*", i):
-            end = text.find("*/", i + 2)
-            if end < 0:
-                return "".join(out), True
-            out.append(" " + "\n" * text.count("\n", i, end))
-            i = end + 2
-        else:
-            out.append(c)
-            i += 1
-    return "".join(out), False
-
-
-def strip_comments(text: str) -> str:
-    """The text with comments blanked (strings kept)."""
-    return _scan(text)[0]
-
-
-def is_complete(text: str) -> bool:
-    """Whether typed input is a whole command, query or statement set (ends with '.')."""
-    code, open_comment = _scan(text)
-    if open_comment:
-        return False
-    code = code.strip()
-    return not code or code.startswith(":") or code.endswith(".")
-
-
-def _ranges(values: Iterable[int]) -> str:
-    """`0..3, 5` for {0, 1, 2, 3, 5}."""
-    items = sorted(set(values))
-    out: list[str] = []
-    i = 0
-    while i < len(items):
-        j = i
-        while j + 1 < len(items) and items[j + 1] == items[j] + 1:
-            j += 1
-        out.append(str(items[i]) if i == j else f"{items[i]}..{items[j]}")
-        i = j + 1
-    return ", ".join(out)
-
-
-def _plural(n: int, word: str) -> str:
-    return f"{n} {word}" if n == 1 else f"{n} {word}s"
-
-
-def _values_text(values: Iterable[object]) -> str:
-    return "{" + ", ".join(str(v) for v in values) + "}"
-
-
-def _mentions(node: object, name: str) -> bool:
-    for sub in nodes(node):
-        if isinstance(sub, App | SortName) and sub.name == name:
-            return True
-        if isinstance(sub, SortDecl | FluentDecl | RigidDecl | ActionDecl) and sub.name == name:
-            return True
-    return False
-
-
-def statement_text(stmt: Statement) -> str:
-    """A statement in `.sc` syntax, as written (situations included), with its period."""
-    return show_statement(stmt) + "."
-
-
-def signature_text(sig: Signature) -> str:
-    """The declaration of a checked symbol."""
-    args = "(" + ", ".join(sig.arg_sorts) + ")" if sig.arg_sorts else ""
-    if sig.kind is SymbolKind.ACTION:
-        return f"action {sig.name}{args}."
-    if sig.kind is SymbolKind.RIGID:
-        return f"rigid {sig.name}{args}."
-    word = "shared" if sig.shared else "fluent"
-    value = f" : {sig.value_sort}" if sig.kind is SymbolKind.FUNCTIONAL else ""
-    return f"{word} {sig.name}{args}{value}."
-
-
-def _atom_text(atom: tuple[str, tuple[object, ...]]) -> str:
-    name, args = atom
-    return f"{name}({','.join(str(a) for a in args)})" if args else name
-
-
-def _where(stmt: Statement) -> str:
-    pos = getattr(stmt, "pos", None)
-    return f"   % {pos.file}:{pos.line}" if pos is not None and pos.line > 0 else ""
-
-
-def answer_line(answer: QueryAnswer) -> str:
-    """A projection/legality answer, in the words `cpmp query` prints."""
-    line = "true" if answer.answer else "false"
-    if answer.index is not None:
-        line += f" (action {answer.index}, {answer.action}: {answer.reason})"
-    elif answer.reason:
-        line += f" ({answer.reason})"
-    return line
-
-
-def result_lines(result: Result) -> list[str]:
-    """A plan result: the status and horizon, then each plan one action a line."""
-    if result.status is not Status.PLAN_FOUND:
-        return [f"{result.status.value}: {result.reason}" if result.reason
-                else result.status.value]
-    head = f"PLAN_FOUND (horizon {result.horizon})"
-    plans = result.plans
-    if len(plans) > 1:
-        head += f", {len(plans)} plans"
-    lines = [head]
-    for number, plan in enumerate(plans, start=1):
-        if len(plans) > 1:
-            lines.append(f"plan {number}:")
-        if not plan:
-            lines.append("  (the empty plan: the goal holds in s0)")
-        lines.extend(f"  {i}. {action}" for i, action in enumerate(plan, start=1))
-    if result.reason:
-        lines.append(f"note: {result.reason}")
-    return lines
 
 
 # --------------------------------------------------------------------------- the session
@@ -547,8 +409,8 @@ class Repl:
 
     @staticmethod
     def _summary(theory: Theory) -> str:
-        return (f"{_plural(len(theory.sorts), 'sort')}, {_plural(len(theory.fluents), 'fluent')}, "
-                f"{_plural(len(theory.actions), 'action')}")
+        return (f"{plural(len(theory.sorts), 'sort')}, {plural(len(theory.fluents), 'fluent')}, "
+                f"{plural(len(theory.actions), 'action')}")
 
     def symbols(self) -> list[str]:
         """The names completion offers: the theory's sorts, symbols, constants, keywords."""
@@ -619,7 +481,7 @@ class Repl:
         if self.typed:
             theory = extend(theory, tuple(self.typed), sources=((INPUT, "\n".join(self.lines)),))
         self._set_theory(theory)
-        extra = f" and {_plural(len(self.typed), 'typed statement')}" if self.typed else ""
+        extra = f" and {plural(len(self.typed), 'typed statement')}" if self.typed else ""
         self.say(f"reloaded {self.theory_path}{extra}: {self._summary(theory)}")
 
     def cmd_world(self, args: list[str]) -> None:
@@ -680,69 +542,7 @@ class Repl:
     def cmd_show(self, args: list[str]) -> None:
         if len(args) > 1:
             raise CpmpError("usage: :show [NAME]")
-        self.say(*(self._show_one(args[0]) if args else self._show_all()))
-
-    def _show_all(self) -> list[str]:
-        theory = self.theory
-        lines: list[str] = []
-        written = {s.name: s for s in theory.source.statements if isinstance(s, SortDecl)}
-        for name, values in theory.sorts:
-            decl = written.get(name)
-            lines.append(statement_text(decl) if decl is not None
-                         else f"sort {name} = {_values_text(values)}.")
-        lines.extend(signature_text(sig) for sig in theory.symbols)
-        if not lines:
-            lines.append("(the theory is empty)")
-        return lines
-
-    def _show_one(self, name: str) -> list[str]:
-        theory = self.theory
-        sorts = theory.sort_map
-        if name in sorts:
-            return self._show_sort(name)
-        sig = theory.symbol_map.get(name)
-        if sig is not None:
-            return self._show_symbol(sig)
-        if name in theory.constants:
-            member = [s for s, values in theory.sorts if name in values]
-            return [f"constant {name}, in " + (", ".join(member) if member else "no sort")]
-        candidates = list(sorts) + list(theory.symbol_map) + list(theory.constants)
-        close = difflib.get_close_matches(name, candidates, n=1)
-        hint = f"; did you mean {close[0]}?" if close else ""
-        raise CpmpError(f"{name} is not a sort, symbol or constant of the theory{hint}")
-
-    def _show_sort(self, name: str) -> list[str]:
-        """A sort's declaration, its values and the statements that mention it."""
-        statements = self.theory.source.statements
-        values = self.theory.sort_map[name]
-        decl = next((s for s in statements if isinstance(s, SortDecl) and s.name == name), None)
-        lines = [statement_text(decl) if decl is not None
-                 else f"sort {name} = {_values_text(values)}.",
-                 f"% values: {_values_text(values)}"]
-        users = [s for s in statements if not isinstance(s, SortDecl | Include)
-                 and _mentions(s, name)]
-        lines.extend(statement_text(s) + _where(s) for s in users)
-        return lines
-
-    def _show_symbol(self, sig: Signature) -> list[str]:
-        """A symbol's signature, the statements that mention it and what holds of it in s0."""
-        theory = self.theory
-        name = sig.name
-        lines = [signature_text(sig) + (f"   % {sig.pos.file}:{sig.pos.line}"
-                                        if sig.pos is not None else "")]
-        declarations = SortDecl | FluentDecl | RigidDecl | ActionDecl | Include
-        lines.extend(statement_text(s) + _where(s) for s in theory.source.statements
-                     if not isinstance(s, declarations) and _mentions(s, name))
-        if sig.kind is SymbolKind.FLUENT:
-            true = [_atom_text(a) for a in theory.init_true if a[0] == name]
-            lines.append("% true in s0: " + (", ".join(true) if true else "none"))
-        elif sig.kind is SymbolKind.FUNCTIONAL:
-            values = [f"{_atom_text(a)} = {v}" for a, v in theory.init_values if a[0] == name]
-            lines.append("% in s0: " + (", ".join(values) if values else "no value"))
-        elif sig.kind is SymbolKind.RIGID:
-            facts = [_atom_text(a) for a in theory.rigid_facts if a[0] == name]
-            lines.append("% facts: " + (", ".join(facts) if facts else "none"))
-        return lines
+        self.say(*(name_lines(self.theory, args[0]) if args else theory_lines(self.theory)))
 
     def cmd_program(self, args: list[str]) -> None:
         if args:
@@ -762,7 +562,7 @@ class Repl:
         theory = self.theory
         where = self.theory_path or "(no file)"
         lines = [f"theory: {where}: {self._summary(theory)}, "
-                 f"{_plural(len(self.typed), 'typed statement')}"]
+                 f"{plural(len(self.typed), 'typed statement')}"]
         planner = self.planner
         if self.query_text is not None:
             lines.append(f"query: {self.query_text}")
@@ -776,9 +576,9 @@ class Repl:
             steps = planner.grounded_steps
             parts = ["base"]
             if steps:
-                parts.append(f"step({_ranges(range(1, steps + 1))})")
+                parts.append(f"step({ranges_text(range(1, steps + 1))})")
             if planner.grounded_checks:
-                parts.append(f"check({_ranges(planner.grounded_checks)})")
+                parts.append(f"check({ranges_text(planner.grounded_checks)})")
             lines.append("grounded: " + ", ".join(parts))
             lines.append(f"ground calls: {planner.ground_calls}")
             lines.append(f"solve calls: {planner.solve_calls}")
@@ -861,161 +661,6 @@ _COMMANDS = (
     _Command("help", ":help", "this text", Repl.cmd_help),
     _Command("quit", ":quit", "leave (so does Ctrl-D)", Repl.cmd_quit),
 )
-
-
-# --------------------------------------------------------------------------- line reading
-
-
-class _Reader(Protocol):
-    def read(self, continuation: bool) -> str: ...
-
-
-class _PlainReader:
-    """Lines of a stream (a script piped in): no prompt, no escape codes."""
-
-    def __init__(self, stream: TextIO) -> None:
-        self.stream = stream
-        # Bytes that are not UTF-8 must not end the session (a strict text layer raises
-        # UnicodeDecodeError): read the bytes and keep bad ones as surrogates, which the
-        # loop reports as an error of that line.
-        buffer = getattr(stream, "buffer", None)
-        self.buffer = buffer if buffer is not None and hasattr(buffer, "readline") else None
-
-    def read(self, continuation: bool) -> str:
-        if self.buffer is not None:
-            data = self.buffer.readline()
-            if not data:
-                raise EOFError
-            line = data.decode("utf-8", "surrogateescape")
-        else:
-            line = self.stream.readline()
-            if not line:
-                raise EOFError
-        return line.rstrip("\r\n")
-
-
-_UNDECODED = re.compile("[\udc80-\udcff]")
-
-
-def _undecoded_error(line: str, number: int) -> SourceError | None:
-    """The error for a line with bytes that are not UTF-8 (read as surrogates), if any."""
-    match = _UNDECODED.search(line)
-    if match is None:
-        return None
-    byte = ord(match.group()) - 0xDC00
-    shown = _UNDECODED.sub("?", line).expandtabs(1)
-    return SourceError(f"this line is not UTF-8 text: byte 0x{byte:02x} cannot be read",
-                       Pos(INPUT, number, match.start() + 1), shown)
-
-
-def _starts_input(line: str) -> bool:
-    """Whether a line begins a command or a query (which no statement line can)."""
-    stripped = line.lstrip()
-    return stripped.startswith((":", "?-"))
-
-
-def history_path() -> Path:
-    """Where the history is kept between sessions: `$CPMP_HISTORY` or the cache directory."""
-    env = os.environ.get("CPMP_HISTORY")
-    if env:
-        return Path(env).expanduser()
-    cache = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(cache) / "cpmp" / "repl_history"
-
-
-class _TerminalReader:
-    """prompt_toolkit: line editing, persistent history, completion."""
-
-    def __init__(self, repl: Repl) -> None:
-        from prompt_toolkit import PromptSession
-        from prompt_toolkit.completion import Completer, Completion
-        from prompt_toolkit.document import Document
-        from prompt_toolkit.history import FileHistory, History, InMemoryHistory
-
-        class _Completer(Completer):
-            def get_completions(self, document: Document, complete_event: Any
-                                ) -> Iterator[Completion]:
-                text = document.text_before_cursor
-                words = text.split()
-                if (text.lstrip().startswith((":load", ":world")) and len(words) >= 1
-                        and (len(words) > 1 or text.endswith(" "))):
-                    arg = text.split(None, 1)[1] if len(words) > 1 else ""
-                    for path in repl.path_completions(arg):
-                        shown = os.path.basename(path.rstrip("/")) + path[len(path.rstrip("/")):]
-                        yield Completion(path, start_position=-len(arg), display=shown)
-                    return
-                match = re.search(r":?[A-Za-z0-9_]*$", text)
-                word = match.group() if match else ""
-                if ":" in word and not text.lstrip().startswith(":"):
-                    word = word.split(":")[-1]
-                for option in repl.completions(text):
-                    yield Completion(option, start_position=-len(word))
-
-        history: History
-        try:
-            path = history_path()
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.touch(exist_ok=True)
-            history = FileHistory(str(path))
-        except OSError:
-            history = InMemoryHistory()
-        self.session: Any = PromptSession(history=history, completer=_Completer(),
-                                          complete_while_typing=False)
-
-    def read(self, continuation: bool) -> str:
-        line: str = self.session.prompt(CONTINUATION if continuation else PROMPT)
-        return line
-
-
-def _loop(repl: Repl, reader: _Reader, strict: bool, interactive: bool) -> int:
-    pending: list[str] = []
-    first = 0
-    failed = False
-    while not repl.quit:
-        try:
-            line = reader.read(bool(pending))
-        except KeyboardInterrupt:  # Ctrl-C at the prompt: drop the unfinished input
-            pending = []
-            continue
-        except EOFError:
-            if pending:
-                failed |= not repl.execute("\n".join(pending), first)
-            if interactive:
-                repl.say("")
-            break
-        try:  # a Ctrl-C between two inputs must not end the session either
-            number = repl.read_line(line)
-            undecoded = _undecoded_error(line, number)
-            if undecoded is not None:  # the line and the input it belongs to are dropped
-                pending = []
-                repl.complain(undecoded.render())
-                failed = True
-                if strict:
-                    return EXIT_ERROR
-                continue
-            if pending and _starts_input(line) and not _scan("\n".join(pending))[1]:
-                # an unfinished input (no final '.') followed by a command or a query: the
-                # unfinished one is handled on its own, so the new line is not swallowed
-                text, pending = "\n".join(pending), []
-                if not repl.execute(text, first):
-                    failed = True
-                    if strict:
-                        return EXIT_ERROR
-            if not pending:
-                first = number
-            pending.append(line)
-            text = "\n".join(pending)
-            if not is_complete(text):
-                continue
-            pending = []
-            if not repl.execute(text, first):
-                failed = True
-                if strict:
-                    return EXIT_ERROR
-        except KeyboardInterrupt:
-            pending = []
-            repl.say("interrupted")
-    return EXIT_ERROR if failed and strict else EXIT_OK
 
 
 # --------------------------------------------------------------------------- command line
@@ -1104,8 +749,8 @@ def run(args: argparse.Namespace, *, stdin: TextIO | None = None, stdout: TextIO
     if args.world is not None:
         if not _startup(repl, lambda: repl.open_world(args.world), interactive) and args.strict:
             return EXIT_ERROR
-    reader: _Reader = _TerminalReader(repl) if interactive else _PlainReader(stdin)
-    return _loop(repl, reader, args.strict, interactive)
+    reader: Reader = TerminalReader(repl) if interactive else PlainReader(stdin)
+    return read_loop(repl, reader, args.strict, interactive)
 
 
 def _startup(repl: Repl, action: Callable[[], None], interactive: bool) -> bool:

@@ -1080,8 +1080,8 @@ def test_a_parse_imports_no_lark_once_the_tables_are_cached(tmp_path: Path) -> N
 
 def test_a_lark_whose_internals_differ_still_parses(monkeypatch: pytest.MonkeyPatch) -> None:
     """If `lalr.build` cannot read lark's tables, lark's own parser parses everything."""
-    from sitcalc import lalr
     from sitcalc import grammar as parse_module  # the parsers of grammar.lark
+    from sitcalc import lalr
 
     def unreadable(parser: object) -> lalr.Tables:
         raise lalr.Unparsable("lark's internals differ")

@@ -22,15 +22,13 @@ import sitcalc
 from sitcalc.ast import Formula
 from sitcalc.repl import (
     Repl,
-    _ranges,
     history_path,
-    is_complete,
     main,
     open_world_plugin,
     register,
     run,
-    strip_comments,
 )
+from sitcalc.repl_text import is_complete, ranges_text, strip_comments
 from sitcalc.result import Result, Stats, Status
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -588,7 +586,7 @@ def test_input_completeness() -> None:
     assert is_complete("fluent f. /* closed */")
     assert is_complete('include "a%b.sc".')
     assert strip_comments("a. % c\nb. /* x */") == "a.  \nb.  "
-    assert _ranges([0, 1, 2, 3, 5]) == "0..3, 5" and _ranges([4]) == "4"
+    assert ranges_text([0, 1, 2, 3, 5]) == "0..3, 5" and ranges_text([4]) == "4"
 
 
 def test_completion_of_commands_and_symbols() -> None:
