@@ -7,6 +7,7 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass, replace
 
+from .. import evaluate
 from ..ast import (
     ActionDecl,
     Always,
@@ -38,7 +39,6 @@ from ..ast import (
     nodes,
 )
 from ..errors import CheckError
-from ..evaluate import holds, initial_state
 from ..theory import GroundAtom, Signature, Theory
 from ..unparse import show_term as show
 from .messages import (
@@ -613,10 +613,10 @@ class Checker:
     def _constraints_in_s0(self, theory: Theory) -> None:
         if not theory.constraints:
             return
-        state = initial_state(theory)
+        state = evaluate.initial_state(theory)
         for constraint in theory.constraints:
             try:
-                ok = holds(theory, constraint.formula, state)
+                ok = evaluate.holds(theory, constraint.formula, state)
             except CheckError as error:  # pragma: no cover - a checked formula evaluates
                 self.errors.add(error.message, error.pos or constraint.pos)
                 continue
