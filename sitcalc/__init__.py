@@ -1,9 +1,9 @@
 """sitcalc: Situation Calculus Basic Action Theories, compiled to ASP and solved with clingo.
 
-The pipeline, one module a stage::
+The pipeline, one module or package a stage::
 
-    parse (grammar.lark, parse.py) -> AST (ast.py) -> check (check.py) -> Theory (theory.py)
-    -> compile (compile.py, encodings/sitcalc.lp) -> Program (program.py)
+    parse (grammar.lark, parse.py) -> AST (ast.py) -> check (check/) -> Theory (theory.py)
+    -> compile (compile/, encodings/sitcalc.lp) -> Program (program.py)
     -> solve (solver.py) -> decode (decode.py) -> Result (result.py)
 
 Quick use::

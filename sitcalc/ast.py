@@ -1,7 +1,7 @@
 """The typed AST of `.sc` theories: frozen dataclasses with tuples, every node with its position.
 
 The parser (`parse.py`) builds these nodes from the text and nothing else. The checker
-(`check.py`) returns a *checked* copy of the same nodes in which
+(`check/`) returns a *checked* copy of the same nodes in which
 
 * every `App` whose symbol is a fluent or rigid carries no situation among its `args`: the
   situation argument is moved to `App.sit` (`None` when it was suppressed);
@@ -24,7 +24,7 @@ from .frozen import frozen
 Value = str | int
 
 # The types of the field values that are not nodes (names, numbers, flags, absent parts):
-# what a walk over the AST (`parse._check_depth`, `compile.all_var_names`) does not enter.
+# what a walk over the AST (`parse._check_depth`, `compile.nodes.all_var_names`) does not enter.
 LEAF_TYPES: tuple[type, ...] = (str, int, float, bool, type(None))
 
 
