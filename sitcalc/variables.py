@@ -1,5 +1,8 @@
-"""The variables of checked formulas and terms: free variables (first occurrence order) and
-the occurrences of a quantified variable (where the checker put its domain)."""
+"""The variables of checked formulas and terms, for the evaluator, the factored planner and
+the compiler: every occurrence (`term_var_nodes`, `free_var_nodes`), free variables once
+each in first occurrence order (`free_vars`, `term_vars`), the occurrences of a quantified
+variable (where the checker put its domain). A formula's parts are read through
+`formula_terms` and `subformulas` only."""
 
 from __future__ import annotations
 
@@ -23,49 +26,62 @@ from .ast import (
     Var,
 )
 
-__all__ = ["free_vars", "occurrences", "term_vars", "unique_vars"]
+__all__ = ["formula_terms", "free_var_nodes", "free_vars", "occurrences", "subformulas",
+           "term_var_nodes", "term_vars", "unique_vars"]
 
 
-def _term_vars(term: Term) -> Iterator[Var]:
+def term_var_nodes(term: Term | None) -> Iterator[Var]:
+    """Object and action variables of a term, every occurrence (situation arguments are not
+    looked into)."""
     if isinstance(term, Var):
         if term.kind != "situation":
             yield term
     elif isinstance(term, App):
         for arg in term.args:
-            yield from _term_vars(arg)
+            yield from term_var_nodes(arg)
     elif isinstance(term, Arith):
-        yield from _term_vars(term.left)
-        yield from _term_vars(term.right)
+        yield from term_var_nodes(term.left)
+        yield from term_var_nodes(term.right)
 
 
-def _formula_vars(phi: Formula, bound: frozenset[str]) -> Iterator[Var]:
+def formula_terms(phi: Formula) -> Iterator[Term]:
+    """The terms of an atomic formula (none for a connective or quantifier)."""
     if isinstance(phi, Atom):
-        for v in _term_vars(phi.term):
-            if v.name not in bound:
-                yield v
+        yield phi.term
     elif isinstance(phi, Compare):
-        for side in (phi.left, phi.right):
-            for v in _term_vars(side):
-                if v.name not in bound:
-                    yield v
+        yield phi.left
+        yield phi.right
     elif isinstance(phi, Member):
-        terms: list[Term] = [phi.term]
+        yield phi.term
         if isinstance(phi.collection, SetLit):
-            terms += list(phi.collection.items)
-        for t in terms:
-            for v in _term_vars(t):
-                if v.name not in bound:
-                    yield v
-    elif isinstance(phi, Not):
-        yield from _formula_vars(phi.body, bound)
-    elif isinstance(phi, And | Or):
-        for part in phi.parts:
-            yield from _formula_vars(part, bound)
-    elif isinstance(phi, Implies | Iff):
-        yield from _formula_vars(phi.left, bound)
-        yield from _formula_vars(phi.right, bound)
-    elif isinstance(phi, Quant):
-        yield from _formula_vars(phi.body, bound | {d.name for d in phi.vars})
+            yield from phi.collection.items
+
+
+def subformulas(phi: Formula) -> tuple[Formula, ...]:
+    """The formulas directly under a connective or quantifier (none for an atomic one)."""
+    if isinstance(phi, Not):
+        return (phi.body,)
+    if isinstance(phi, And | Or):
+        return phi.parts
+    if isinstance(phi, Implies | Iff):
+        return (phi.left, phi.right)
+    if isinstance(phi, Quant):
+        return (phi.body,)
+    return ()
+
+
+def free_var_nodes(phi: Formula | None, bound: frozenset[str] = frozenset()) -> Iterator[Var]:
+    """The free (object and action) variables of `phi`, every occurrence in order."""
+    if phi is None:
+        return
+    for term in formula_terms(phi):
+        for var in term_var_nodes(term):
+            if var.name not in bound:
+                yield var
+    if isinstance(phi, Quant):
+        bound = bound | {d.name for d in phi.vars}
+    for sub in subformulas(phi):
+        yield from free_var_nodes(sub, bound)
 
 
 def unique_vars(vars_: Iterable[Var]) -> tuple[Var, ...]:
@@ -79,16 +95,16 @@ def unique_vars(vars_: Iterable[Var]) -> tuple[Var, ...]:
 
 def free_vars(phi: Formula) -> tuple[Var, ...]:
     """The free (non-situation) variables of a formula, first occurrence order."""
-    return unique_vars(_formula_vars(phi, frozenset()))
+    return unique_vars(free_var_nodes(phi))
 
 
 def term_vars(term: Term) -> tuple[Var, ...]:
     """The (non-situation) variables of a term, first occurrence order."""
-    return unique_vars(_term_vars(term))
+    return unique_vars(term_var_nodes(term))
 
 
 def occurrences(phi: Formula, name: str) -> Iterator[Var]:
     """The free occurrences of variable `name` in `phi`."""
-    for v in _formula_vars(phi, frozenset()):
+    for v in free_var_nodes(phi):
         if v.name == name:
             yield v

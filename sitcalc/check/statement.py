@@ -40,6 +40,7 @@ from ..ast import (
 )
 from ..parse import INT_MAX, INT_MIN
 from ..unparse import show_term as show
+from ..variables import term_var_nodes
 from .messages import (
     RESERVED,
     Domain,
@@ -646,16 +647,9 @@ class Stmt:
 # --------------------------------------------------------------------------- small helpers
 
 
-def object_vars(node: object) -> Iterator[Var]:
-    if isinstance(node, Var):
-        if node.kind == "object":
-            yield node
-    elif isinstance(node, App):
-        for a in node.args:
-            yield from object_vars(a)
-    elif isinstance(node, Arith):
-        yield from object_vars(node.left)
-        yield from object_vars(node.right)
+def object_vars(term: Term | None) -> Iterator[Var]:
+    """The object variables of a term, every occurrence."""
+    return (v for v in term_var_nodes(term) if v.kind == "object")
 
 
 def distinct_vars(variables: Iterable[Var]) -> list[Var]:

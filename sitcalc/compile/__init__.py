@@ -52,6 +52,7 @@ from ..errors import CheckError
 from ..program import PARTS, Program
 from ..theory import Signature, Theory
 from ..unparse import show_formula, show_statement, show_term
+from ..variables import free_var_nodes, term_var_nodes
 from .asp import (
     PREV,
     ZERO,
@@ -76,7 +77,7 @@ from .asp import (
     value_text,
 )
 from .formulas import FormulaCompiler
-from .nodes import fixed_parts, free_var_nodes, rule_comment, term_var_nodes, unique
+from .nodes import fixed_parts, rule_comment, unique
 from .rules import Stmt
 
 __all__ = ["AMO_PAIRWISE_MAX", "ASym", "Compiler", "T", "ZERO", "compile_text", "compile_theory",

@@ -36,6 +36,7 @@ from ..ast import (
 )
 from ..errors import CheckError
 from ..unparse import show_term
+from ..variables import free_var_nodes
 from .asp import (
     RELAXED_AUX_LIMIT,
     ZERO,
@@ -55,7 +56,7 @@ from .asp import (
     sort_values,
     tuple_count,
 )
-from .nodes import all_var_names, contains_iff, find_var, free_var_nodes, unique
+from .nodes import all_var_names, contains_iff, find_var, unique
 from .rules import Ctx, RuleWriter, Stmt, var_domain
 
 

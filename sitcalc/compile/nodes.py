@@ -5,30 +5,19 @@ subformulas, the comment above a statement's rules, the fixed encoding's parts.
 from __future__ import annotations
 
 import functools
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable
 from dataclasses import fields, is_dataclass
 
 from ..ast import (
     LEAF_TYPES,
-    And,
-    App,
-    Arith,
-    Atom,
-    Compare,
     Formula,
     Iff,
-    Implies,
-    Member,
-    Not,
-    Or,
     Pos,
-    Quant,
-    SetLit,
-    Term,
     Var,
     VarDecl,
 )
 from ..resources import encoding_parts
+from ..variables import free_var_nodes, subformulas
 
 # =========================================================================== AST helpers
 
@@ -59,57 +48,6 @@ def all_var_names(node: object) -> set[str]:
         if is_dataclass(item) and not isinstance(item, type):
             stack.extend(getattr(item, name) for name in _child_fields(type(item)))
     return names
-
-
-def term_var_nodes(term: Term | None) -> Iterator[Var]:
-    """Object and action variables of a term (situation arguments are not looked into)."""
-    if isinstance(term, Var):
-        if term.kind != "situation":
-            yield term
-    elif isinstance(term, App):
-        for arg in term.args:
-            yield from term_var_nodes(arg)
-    elif isinstance(term, Arith):
-        yield from term_var_nodes(term.left)
-        yield from term_var_nodes(term.right)
-
-
-def formula_terms(phi: Formula) -> Iterator[Term]:
-    if isinstance(phi, Atom):
-        yield phi.term
-    elif isinstance(phi, Compare):
-        yield phi.left
-        yield phi.right
-    elif isinstance(phi, Member):
-        yield phi.term
-        if isinstance(phi.collection, SetLit):
-            yield from phi.collection.items
-
-
-def subformulas(phi: Formula) -> tuple[Formula, ...]:
-    if isinstance(phi, Not):
-        return (phi.body,)
-    if isinstance(phi, And | Or):
-        return phi.parts
-    if isinstance(phi, Implies | Iff):
-        return (phi.left, phi.right)
-    if isinstance(phi, Quant):
-        return (phi.body,)
-    return ()
-
-
-def free_var_nodes(phi: Formula | None, bound: frozenset[str] = frozenset()) -> Iterator[Var]:
-    """The free (object and action) variables of `phi`, in order of occurrence."""
-    if phi is None:
-        return
-    for term in formula_terms(phi):
-        for var in term_var_nodes(term):
-            if var.name not in bound:
-                yield var
-    if isinstance(phi, Quant):
-        bound = bound | {d.name for d in phi.vars}
-    for sub in subformulas(phi):
-        yield from free_var_nodes(sub, bound)
 
 
 def find_var(phi: Formula, name: str) -> Var | None:
