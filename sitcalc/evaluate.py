@@ -81,7 +81,7 @@ from .ast import (
 from .errors import CheckError, QueryError
 from .frozen import frozen
 from .semantics import Semantics, bindings
-from .theory import GroundAtom, Signature, Theory
+from .theory import GroundAtom, Signature, Theory, atom_key, value_key
 from .variables import free_vars, occurrences, term_vars, unique_vars
 
 __all__ = [
@@ -111,19 +111,6 @@ GroundAction = GroundAtom  # ("push", ("key1",)), ("wait", ())
 EnvValue = Value | GroundAtom  # an object value, or a ground action for an action variable
 Env = Mapping[str, EnvValue]
 FailureKind = Literal["precondition", "constraint", "conflict"]
-
-
-def _value_key(value: object) -> tuple[int, int, str]:
-    if isinstance(value, bool):  # pragma: no cover - never a sort value
-        return (2, int(value), "")
-    if isinstance(value, int):
-        return (0, value, "")
-    return (1, 0, str(value))
-
-
-def atom_key(atom: GroundAtom) -> tuple[str, tuple[tuple[int, int, str], ...]]:
-    """A total order on ground atoms whose arguments mix constants and integers."""
-    return (atom[0], tuple(_value_key(v) for v in atom[1]))
 
 
 def _fmt_value(value: object) -> str:
@@ -505,7 +492,7 @@ def resolve_sort(theory: Theory, ref: SortRef) -> tuple[Value, ...]:
     elif isinstance(ref, UnionSort):
         for part in ref.parts:
             values.update(resolve_sort(theory, part))
-    return tuple(sorted(values, key=_value_key))
+    return tuple(sorted(values, key=value_key))
 
 
 # --------------------------------------------------------------------------- public evaluation

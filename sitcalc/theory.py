@@ -27,6 +27,21 @@ from .frozen import frozen
 GroundAtom = tuple[str, tuple[Value, ...]]  # ("pressed", ("key1",)), ("locked", ())
 
 
+def value_key(value: object) -> tuple[int, int, str]:
+    """The order of values everywhere (sorts, atoms, messages, the compiled program): integers
+    ascending, then constants by name."""
+    if isinstance(value, bool):  # pragma: no cover - never a sort value
+        return (2, int(value), "")
+    if isinstance(value, int):
+        return (0, value, "")
+    return (1, 0, str(value))
+
+
+def atom_key(atom: GroundAtom) -> tuple[str, tuple[tuple[int, int, str], ...]]:
+    """A total order on ground atoms whose arguments mix constants and integers."""
+    return (atom[0], tuple(value_key(v) for v in atom[1]))
+
+
 @frozen
 class Signature:
     """A declared fluent, rigid or action symbol."""

@@ -39,7 +39,7 @@ from ..ast import (
     nodes,
 )
 from ..errors import CheckError
-from ..theory import GroundAtom, Signature, Theory
+from ..theory import GroundAtom, Signature, Theory, atom_key
 from ..unparse import show_term as show
 from .messages import (
     ASP_RESERVED,
@@ -50,7 +50,6 @@ from .messages import (
     K,
     an,
     asp_reserved,
-    atom_key,
     atom_text,
     sort_text,
     sorted_values,

@@ -21,7 +21,7 @@ from ..ast import (
     Value,
 )
 from ..errors import CheckError, CheckErrors
-from ..theory import GroundAtom
+from ..theory import GroundAtom, value_key
 from ..unparse import show_term as show
 
 K = SymbolKind
@@ -51,12 +51,6 @@ Domain = frozenset[Value]
 # --------------------------------------------------------------------------- helpers
 
 
-def _value_key(value: Value) -> tuple[int, int, str]:
-    if isinstance(value, int):
-        return (0, value, "")
-    return (1, 0, value)
-
-
 def sorted_values(values: Iterable[Value]) -> tuple[Value, ...]:
     return _sorted_set(values if isinstance(values, frozenset) else frozenset(values))
 
@@ -64,11 +58,7 @@ def sorted_values(values: Iterable[Value]) -> tuple[Value, ...]:
 @functools.lru_cache(maxsize=4096)
 def _sorted_set(values: frozenset[Value]) -> tuple[Value, ...]:
     # the same domains recur in every statement of a theory: sort each one once
-    return tuple(sorted(values, key=_value_key))
-
-
-def atom_key(atom: GroundAtom) -> tuple[str, tuple[tuple[int, int, str], ...]]:
-    return (atom[0], tuple(_value_key(v) for v in atom[1]))
+    return tuple(sorted(values, key=value_key))
 
 
 def atom_text(atom: GroundAtom) -> str:

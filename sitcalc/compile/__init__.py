@@ -50,7 +50,7 @@ from ..ast import (
 )
 from ..errors import CheckError
 from ..program import PARTS, Program
-from ..theory import Signature, Theory
+from ..theory import Signature, Theory, atom_key
 from ..unparse import show_formula, show_statement, show_term
 from ..variables import free_var_nodes, term_var_nodes
 from .asp import (
@@ -64,7 +64,6 @@ from .asp import (
     Lit,
     Rule,
     T,
-    atom_key,
     fun,
     ground_text,
     negate,

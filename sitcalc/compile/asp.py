@@ -13,6 +13,7 @@ from typing import Literal
 from ..ast import Value
 from ..frozen import frozen
 from ..parse import INT_MAX
+from ..theory import value_key
 
 # =========================================================================== ASP terms
 
@@ -269,10 +270,6 @@ RELAXED_AUX_LIMIT = 1_000_000
 Dom = tuple[Value, ...] | ActionDom
 
 
-def value_key(value: Value) -> tuple[int, int, str]:
-    return (0, value, "") if isinstance(value, int) else (1, 0, value)
-
-
 def sort_values(values: Iterable[Value]) -> tuple[Value, ...]:
     return tuple(sorted(set(values), key=value_key))
 
@@ -405,10 +402,6 @@ def ground_text(atom: tuple[str, tuple[Value, ...]]) -> str:
     if not args:
         return name
     return f"{name}({','.join(value_text(a) for a in args)})"
-
-
-def atom_key(atom: tuple[str, tuple[Value, ...]]) -> tuple[str, tuple[tuple[int, int, str], ...]]:
-    return atom[0], tuple(value_key(v) for v in atom[1])
 
 
 def pool(values: Sequence[Value]) -> str:
