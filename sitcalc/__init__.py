@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from .ast import Formula, Query
-from .errors import CpmpError
+from .errors import CpmpError, check_readable, decode_utf8
 from .program import Program
 from .result import QueryAnswer, Result, Stats, Status
 from .theory import Theory
@@ -57,7 +57,6 @@ def load(path: str | Path) -> Theory:
     """Parse and check a `.sc` theory file (includes resolved relative to it). A missing or
     unreadable path, a directory or a pipe is a `SourceError` naming it."""
     from .check import check
-    from .errors import check_readable
     from .parse import parse_file
 
     if not isinstance(path, str | PathLike):
@@ -69,8 +68,6 @@ def load(path: str | Path) -> Theory:
 
 def _check_utf8(path: str | PathLike[str]) -> None:
     """A located error for a theory file that is not UTF-8 text (binary garbage, Latin-1)."""
-    from .errors import decode_utf8
-
     try:
         data = Path(path).read_bytes()
     except OSError:

@@ -24,7 +24,7 @@ from .errors import CpmpError, QueryError, SolveError
 from .evaluate import Failure, State, atom_str, ground_actions, progress
 from .program import Program
 from .result import QueryAnswer, Result
-from .solver import LOOPFREE, Session, query_atom
+from .solver import LOOPFREE, Session, query_atom, solve
 from .theory import GroundAtom, Theory
 
 __all__ = ["Replay", "execute_program", "holds", "legal", "query"]
@@ -50,7 +50,6 @@ def query(theory: Theory, text_or_query: str | Query, **solve_options: Any
         parsed = text_or_query
     if isinstance(parsed, PlanQuery):
         from .check import check_formula
-        from .solver import solve
 
         goal = check_formula(theory, parsed.goal, where="goal", text=text)
         return solve(theory, goal, **solve_options)
