@@ -76,8 +76,10 @@ def show_term(term: Term | None) -> str:
 SortNames = dict[frozenset[Value], str]
 
 
-def show_sort(ref: SortRef | None, sorts: SortNames | None = None) -> str:
-    """A sort as written; a value set that is a declared sort (`sorts`) by its name."""
+def show_sort(ref: SortRef | None, sorts: SortNames | None = None, *,
+              whole: bool = False) -> str:
+    """A sort as written; a value set that is a declared sort (`sorts`) by its name. A set of
+    more than 8 items is shortened (`{a, b, c, ..., y, z}`) unless `whole`."""
     if ref is None:
         return "?"
     if isinstance(ref, SortName):
@@ -90,12 +92,12 @@ def show_sort(ref: SortRef | None, sorts: SortNames | None = None) -> str:
             if name is not None:
                 return name
         items = [show_term(i) for i in ref.items]
-        if len(items) > 8:
+        if len(items) > 8 and not whole:
             items = items[:3] + ["..."] + items[-2:]
         return "{" + ", ".join(items) + "}"
     if isinstance(ref, RangeLit):
         return f"{ref.lo}..{ref.hi}"
-    return " + ".join(show_sort(p) for p in ref.parts)
+    return " + ".join(show_sort(p, whole=whole) for p in ref.parts)
 
 
 _PREC = {Iff: 1, Implies: 2, Or: 3, And: 4, Not: 5}

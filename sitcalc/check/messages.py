@@ -12,9 +12,7 @@ from ..ast import (
     App,
     Int,
     Pos,
-    RangeLit,
     SetLit,
-    SortName,
     SortRef,
     SymbolKind,
     Term,
@@ -22,7 +20,7 @@ from ..ast import (
 )
 from ..errors import CheckError, CheckErrors
 from ..theory import GroundAtom, value_key
-from ..unparse import show_term as show
+from ..unparse import show_sort
 
 K = SymbolKind
 RESERVED = frozenset({"s0", "do", "poss"})
@@ -76,14 +74,9 @@ def plural(n: int, word: str) -> str:
 
 
 def sort_text(ref: SortRef) -> str:
-    """How a sort was written: `button`, `{a, b}`, `0..3`, `button + level`."""
-    if isinstance(ref, SortName):
-        return ref.name
-    if isinstance(ref, RangeLit):
-        return f"{ref.lo}..{ref.hi}"
-    if isinstance(ref, SetLit):
-        return "{" + ", ".join(show(item) for item in ref.items) + "}"
-    return " + ".join(sort_text(part) for part in ref.parts)
+    """How a sort was written, every item of a set: `button`, `{a, b}`, `0..3`,
+    `button + level`."""
+    return show_sort(ref, whole=True)
 
 
 def _value_text(values: Iterable[Value]) -> str:
