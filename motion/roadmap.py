@@ -56,6 +56,7 @@ from sitcalc.timers import timing
 
 from .errors import MotionError
 from .extract import LabeledGraph
+from .prm import neighbour_counts, prior_neighbour_edges
 from .progress import Progress
 
 if TYPE_CHECKING:
@@ -624,6 +625,40 @@ def _grow_ompl(
 
 
 def _grow(
+    dof: int,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    settings: Settings,
+    source: _SampleSource,
+    inline: Callable[[np.ndarray, np.ndarray], bool] | None,
+    progress: bool | None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """PRM's graph over the first `settings.vertices` states `source` serves: vertices in
+    serving order (start first) and edges `i < j` sorted lexicographically.
+
+    With deferred edge checks (`inline` is None) the graph is computed in batch
+    (`motion.prm`: each vertex joined to its k nearest predecessors, exactly what OMPL's
+    growth offers); with inline checks OMPL grows it and its motion validator checks each
+    edge as PRM proposes it (`grow_with_ompl`).
+    """
+    if inline is not None:
+        return grow_with_ompl(dof, lower, upper, settings, source, inline, progress)
+    target = settings.vertices
+    bar = Progress(target, "roadmap: sampling", progress, unit="vertex")
+    try:
+        for count in range(target):
+            source.next()
+            if count & 4095 == 0:
+                bar.set(count)
+        bar.set(target)
+    finally:
+        bar.close()
+    served = np.asarray(source.served, dtype=float).reshape(-1, dof)
+    counts = neighbour_counts(len(served), settings.planner, settings.neighbours, dof)
+    return served, prior_neighbour_edges(served, counts)
+
+
+def grow_with_ompl(
     dof: int,
     lower: np.ndarray,
     upper: np.ndarray,

@@ -1,0 +1,122 @@
+"""PRM's graph in batch: every vertex joined to its k nearest predecessors.
+
+OMPL's `PRM::growRoadmap` adds milestones one at a time; each new milestone `m` is offered an
+edge to each of the k nearest milestones already in the roadmap (`KStrategy`: k fixed, the
+`neighbours` setting; `KStarStrategy` for PRM*: k = ceil((e + e/d) log n) with n the milestone
+count including `m`), and with the edge checks deferred every offer becomes an edge. So once
+the vertices and their order are known, the graph is a function of them alone:
+
+    edges = {(j, i) : j < i, j among the k(i) nearest of vertices[:i]}   (Euclidean distance)
+
+`prior_neighbour_edges` computes that set with scipy's k-d tree in blocks instead of one
+nearest-neighbour query per vertex from Python callbacks: for a block of vertices
+`[s, e)`, a tree over the prefix `vertices[:s]` gives each vertex's k nearest prefix vertices
+and so a radius that holds every nearer vertex; a tree over the block itself then finds the
+block's own predecessors within that radius. Merging the two candidate lists per vertex and
+keeping the k nearest is exact. tests/test_prm.py compares the result with OMPL's own growth.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+BLOCK = 4096  # vertices per block (the prefix tree is rebuilt once per block)
+FIRST = 256  # the first vertices are compared with each other directly
+
+
+def neighbour_counts(count: int, planner: str, neighbours: int, dof: int) -> np.ndarray:
+    """k(i) for vertices 0..count-1: how many predecessors each one is offered to."""
+    if planner == "prmstar":
+        constant = math.e + math.e / dof
+        n = np.arange(1, count + 1, dtype=np.float64)  # milestones, the new one included
+        k = np.ceil(constant * np.log(n)).astype(np.int64)
+    else:
+        k = np.full(count, int(neighbours), dtype=np.int64)
+    return np.minimum(k, np.arange(count, dtype=np.int64))  # vertex i has i predecessors
+
+
+def prior_neighbour_edges(points: np.ndarray, ks: np.ndarray) -> np.ndarray:
+    """Edges (j, i), j < i, from each vertex i to its ks[i] nearest among points[:i];
+    sorted lexicographically, int64 [E, 2]."""
+    points = np.ascontiguousarray(points, dtype=np.float64)
+    count = len(points)
+    parts: list[np.ndarray] = []
+    first = min(count, FIRST)
+    if first:
+        parts.append(_brute_block(points[:first], ks[:first]))
+    start = first
+    while start < count:
+        stop = min(count, start + min(start, BLOCK))
+        parts.append(_tree_block(points, start, stop, ks[start:stop]))
+        start = stop
+    edges = np.concatenate(parts) if parts else np.empty((0, 2), dtype=np.int64)
+    return edges[np.lexsort((edges[:, 1], edges[:, 0]))]
+
+
+def _brute_block(points: np.ndarray, ks: np.ndarray) -> np.ndarray:
+    """Vertices compared with all their predecessors directly (a small first block)."""
+    count = len(points)
+    rows, cols = np.tril_indices(count, -1)  # cols < rows
+    dist = _distance(points[rows], points[cols])
+    return _nearest(rows, cols, dist, ks, 0)
+
+
+def _tree_block(points: np.ndarray, start: int, stop: int, ks: np.ndarray) -> np.ndarray:
+    block = points[start:stop]
+    kmax = int(ks.max(initial=0))
+    if kmax == 0:
+        return np.empty((0, 2), dtype=np.int64)
+    width = min(kmax, start)
+    # an unbalanced tree builds and answers k-nearest queries faster on uniform samples
+    prefix = cKDTree(points[:start], balanced_tree=False, compact_nodes=False)
+    dist, index = prefix.query(block, k=width)
+    dist = dist.reshape(len(block), width)
+    index = index.reshape(len(block), width)
+    local = np.arange(len(block), dtype=np.int64)
+    # prefix candidates: the first ks[r] of each row (all of the prefix if ks[r] > start)
+    keep = np.arange(width)[None, :] < ks[:, None]
+    prefix_rows = np.broadcast_to(local[:, None], dist.shape)[keep]
+    prefix_cols = index[keep].astype(np.int64)
+    prefix_dist = _distance(block[prefix_rows], points[prefix_cols])
+    # block candidates: earlier vertices of the block no farther than the k-th prefix one
+    # (every earlier one when the prefix holds fewer than ks[r] vertices)
+    kth = dist[local, np.clip(ks - 1, 0, width - 1)]
+    radius = np.where(ks > width, np.inf, np.where(ks > 0, kth, -1.0))
+    found = cKDTree(block).query_ball_point(block, r=np.maximum(radius, 0.0),
+                                            return_sorted=False)
+    lengths = np.fromiter(map(len, found), dtype=np.int64, count=len(found))
+    flat = np.fromiter((j for hits in found for j in hits), dtype=np.int64,
+                       count=int(lengths.sum()))
+    rows = np.repeat(local, lengths)
+    earlier = (flat < rows) & (radius[rows] >= 0)
+    rows, flat = rows[earlier], flat[earlier]
+    block_dist = _distance(block[rows], block[flat])
+    all_rows = np.concatenate([prefix_rows, rows])
+    all_cols = np.concatenate([prefix_cols, flat + start])
+    all_dist = np.concatenate([prefix_dist, block_dist])
+    return _nearest(all_rows, all_cols, all_dist, ks, start)
+
+
+def _nearest(rows: np.ndarray, cols: np.ndarray, dist: np.ndarray, ks: np.ndarray,
+             offset: int) -> np.ndarray:
+    """Of the candidates (rows[c], cols[c]) at distance dist[c], keep per row the ks[row]
+    nearest; return (col, offset + row) pairs."""
+    order = np.lexsort((cols, dist, rows))
+    rows, cols = rows[order], cols[order]
+    starts = np.searchsorted(rows, rows, side="left")
+    rank = np.arange(len(rows)) - starts
+    keep = rank < ks[rows]
+    return np.stack([cols[keep], rows[keep] + offset], axis=1).astype(np.int64)
+
+
+def _distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Euclidean distance row by row, summed over the joints in order (as OMPL's
+    RealVectorStateSpace does)."""
+    total = np.zeros(len(a), dtype=np.float64)
+    for k in range(a.shape[1]):
+        diff = a[:, k] - b[:, k]
+        total += diff * diff
+    return np.sqrt(total)
