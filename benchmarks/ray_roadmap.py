@@ -20,7 +20,7 @@ Per run: the process's wall time, the build's stages (`sample`, `label`, `edges`
 they exclude Ray's start-up, which happens before the first stage), the roadmap's size and
 the load average. Ratios: 1 worker / 2 workers and local / 2 workers on the build stages and
 on the whole process. From the shard times of the 2-worker build (the CPU seconds
-of every task, summed, and the driver's CPU seconds during the build: OMPL's growth, drawing,
+of every task, summed, and the driver's CPU seconds during the build: the PRM graph, drawing,
 assembling, talking to Ray) it projects `T(N) = driver + tasks / N` for N worker CPUs with a
 core each; it also fits `T(N) = S + P / N` to the 1- and 2-worker wall times (meaningful on
 a quiet machine only). Written to benchmarks/results/ray_roadmap.json (results.py).

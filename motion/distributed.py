@@ -6,8 +6,9 @@
 
 Inside the block every roadmap build (`motion.roadmap.build_roadmap`, reached through the
 cache and the planner) sends its collision checks to Ray tasks (`RayShards`): the batches of
-sample candidates (kept `window` batches ahead of OMPL's growth, which stays on the driver),
-the roadmap's vertices, and the chunks of edges. The builder draws every random number, fixes
+sample candidates (kept ahead of their use: as many batches as the vertices still wanted need),
+the roadmap's vertices, and the chunks of edges; the driver computes the PRM graph
+(`motion.prm`, a second or two at 80,000 vertices). The builder draws every random number, fixes
 every batch and chunk and assembles the arrays, and a task only runs the module's per-batch
 function on what it is given, so the roadmap is the local build's, array for array (a test
 compares their hashes). The cache is read and written by the driver only.
@@ -226,7 +227,7 @@ class RayShards:
     def report(self) -> dict[str, Any]:
         """Shard times of the build: tasks run, their CPU seconds summed over the workers,
         and the CPU seconds of the builder's thread on the driver since the shards were made
-        (OMPL's growth, drawing, assembling, sending and receiving), and of the whole
+        (drawing, the PRM graph, assembling, splitting, sending and receiving), and of the whole
         driver process (Ray's own threads too)."""
         return {"cpus": self.cpus, "tasks": self.tasks,
                 "task_cpu_seconds": round(self.task_cpu, 3),

@@ -1,26 +1,31 @@
-"""The roadmap: OMPL's PRM / PRM* grown to a fixed vertex count, as plain numpy arrays.
+"""The roadmap: OMPL's PRM / PRM* graph at a fixed vertex count, as plain numpy arrays.
 
-`build_roadmap(world, checker)` returns a `Roadmap` (see its docstring for the arrays). The
-OMPL objects live only inside `_grow` and are released before it returns, so the bindings
-print no reference-leak warnings at exit.
+`build_roadmap(world, checker)` returns a `Roadmap` (see its docstring for the arrays).
 
 How the graph is built (and why it is still PRM):
 
-* OMPL's `PRM` (or `PRMstar`) grows the roadmap with `growRoadmapPtc` until it has exactly
-  `vertices` milestones: OMPL samples, finds the k nearest milestones (its GNAT) and adds an
+* OMPL's `PRM` (or `PRMstar`) grows a roadmap with `growRoadmapPtc` until it has exactly
+  `vertices` milestones: it samples, finds the k nearest milestones (its GNAT) and adds an
   edge to each one its motion validator accepts. Nothing else is added (no `solve`, so no
   expansion step).
-* Samples come from a Python `ValidStateSampler` that serves states from a buffer: uniform
-  candidates (numpy, seeded by `[roadmap] seed`) are checked 4096 at a time with one
-  `checker.contact_arrays` call and the valid ones (`not static`) are served in order. This is
-  rejection sampling, the distribution of OMPL's `UniformValidStateSampler`, with the validity
-  checks batched. The start configuration is served first, so it is vertex 0.
-* Edge checks are deferred: the motion validator accepts every candidate edge and all edges are
-  checked after the growth, in numpy batches over the interpolated states of many edges at
-  once (`motion.collision.interpolate`'s states). During `growRoadmap` PRM connects each new
-  milestone to its k nearest earlier milestones whatever their edges are, so deferring the
-  check gives exactly the graph that checking each edge inside the validator gives
-  (`edge_check="inline"` does that; a test compares the two).
+* Samples: uniform candidates (numpy, seeded by `[roadmap] seed`) are checked 4096 at a time
+  with one `checker.contact_arrays` call and the valid ones (`not static`) are taken in
+  drawing order. This is rejection sampling, the distribution of OMPL's
+  `UniformValidStateSampler`, with the validity checks batched. The start configuration
+  comes first, so it is vertex 0.
+* Edge checks are deferred: every candidate edge is accepted and all edges are checked
+  afterwards, in numpy batches over the interpolated states of many edges at once
+  (`motion.collision.interpolate`'s states). PRM connects each new milestone to its k nearest
+  earlier milestones whatever their edges are, so deferring the check gives exactly the graph
+  that checking each edge inside the validator gives.
+* With the checks deferred the graph depends on the vertices and their order only, so it is
+  computed in batch (`motion.prm`: each vertex joined to its k nearest predecessors, k-d
+  trees in blocks) rather than by OMPL one milestone at a time through Python callbacks; the
+  arrays are OMPL's (tests/test_prm.py compares them with OMPL's growth, and
+  `edge_check="inline"` lets OMPL grow the graph with its validator checking each edge, which
+  tests/test_motion_roadmap.py compares with the default). The OMPL objects of that path live
+  only inside `grow_with_ompl` and are released before it returns, so the bindings print no
+  reference-leak warnings at exit.
 * `lazyprm` (OMPL's LazyPRM is not in the Python bindings) is emulated honestly: the graph
   is grown over `vertices` samples that are not checked at all (vertices or edges), then
   everything is checked in batches and invalid vertices and edges are removed, which is
@@ -40,6 +45,7 @@ from __future__ import annotations
 import contextlib
 import gc
 import itertools
+import math
 import multiprocessing
 import os
 import traceback
@@ -67,6 +73,7 @@ PLANNERS = ("prm", "prmstar", "lazyprm")
 SAMPLE_BATCH = 4096
 LABEL_BATCH = 16384  # vertices per batch when the roadmap's vertices are labelled
 EDGE_BATCH_STATES = 131072  # interpolated states per collision batch (memory bound)
+MAX_AHEAD = 64  # sample batches on the shards at most (see _SampleSource._ahead)
 MAX_CHANGES = 2  # edge_changes saturates here: 2 means "two or more"
 
 
@@ -377,7 +384,7 @@ def build_roadmap(
         shards = factory(world, checker, backend, settings)
     lazy = settings.planner == "lazyprm"
     source = _SampleSource(checker, lower, upper, q0, settings.seed, filter_valid=not lazy,
-                           shards=shards)
+                           shards=shards, wanted=settings.vertices)
 
     inline: Callable[[np.ndarray, np.ndarray], bool] | None = None
     if edge_check == "inline" and not lazy:
@@ -451,8 +458,9 @@ class _SampleSource:
 
     def __init__(self, checker: CollisionChecker, lower: np.ndarray, upper: np.ndarray,
                  start: np.ndarray, seed: int, filter_valid: bool,
-                 shards: Shards | None = None) -> None:
+                 shards: Shards | None = None, wanted: int | None = None) -> None:
         self.checker = checker
+        self.wanted = wanted  # vertices the build will take (None: unknown)
         self.shards = shards if filter_valid else None
         self.ahead: deque[tuple[np.ndarray, Any]] = deque()  # batches on the shards
         self.lower = lower
@@ -474,10 +482,22 @@ class _SampleSource:
     def _draw(self) -> np.ndarray:
         return self.rng.uniform(self.lower, self.upper, size=(SAMPLE_BATCH, len(self.lower)))
 
+    def _ahead(self) -> int:
+        """Batches to keep on the shards: the window, or as many as the vertices still
+        wanted need at the acceptance rate seen so far (a round trip per few batches costs
+        more than checking a batch that is never used)."""
+        assert self.shards is not None
+        window = max(1, self.shards.window)
+        if self.wanted is None:
+            return window
+        rate = (self.drawn - self.rejected) / self.drawn if self.drawn > 1 else 0.5
+        missing = self.wanted - len(self.served)
+        return max(window, min(MAX_AHEAD, math.ceil(missing / (max(rate, 0.01) * SAMPLE_BATCH))))
+
     def _refill(self) -> None:
         if self.shards is not None:
-            # the same draws in the same order, checked `window` batches ahead of OMPL
-            while len(self.ahead) < max(1, self.shards.window):
+            # the same draws in the same order, checked ahead of their use
+            while len(self.ahead) < self._ahead():
                 batch = self._draw()
                 self.ahead.append((batch, self.shards.submit_states(batch)))
             qs, handle = self.ahead.popleft()

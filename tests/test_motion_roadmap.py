@@ -267,7 +267,7 @@ def test_no_ompl_leak_warnings_at_exit(tmp_path: Path) -> None:
         "    return real(qs)\n"
         "c.contact_arrays = failing\n"
         "try:\n"
-        "    build_roadmap(w, c, Settings(vertices=5000, seed=2))\n"
+        "    build_roadmap(w, c, Settings(vertices=5000, seed=2), edge_check='inline')\n"
         "except RuntimeError as error:\n"
         "    print('failed:', error)\n"
         "r = build_roadmap(w, make_checker(w, 'fast'), Settings(vertices=80, seed=2))\n"
