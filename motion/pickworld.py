@@ -36,19 +36,9 @@ from sitcalc.frozen import frozen
 
 from .errors import WorldError
 from .robot import matrix_quaternion, rpy_matrix, transform
-from .world import (
-    Obstacle,
-    Pose,
-    Shape,
-    World,
-    _array,
-    _read_source,
-    _shape,
-    _Source,
-    _subtable,
-    _Table,
-    load_world,
-)
+from .world import Obstacle, Pose, Shape, World, load_world
+from .world.load import read_shape
+from .world.reader import Source, Table, read_source, subtable, table_array
 
 GENERATED_GRASPS = ("top_x", "top_y", "side_px", "side_nx", "side_py", "side_ny")
 GRASP_GROUPS = {"top": ("top_x", "top_y"), "side": ("side_px", "side_nx", "side_py", "side_ny")}
@@ -202,7 +192,7 @@ def has_movables(path: str | Path) -> bool:
     """Does the world file (or a file it extends) describe movable objects? False for a file
     that is not a readable world (the caller's own loading reports why)."""
     try:
-        source = _read_source(Path(path))
+        source = read_source(Path(path))
     except WorldError:
         return False
     return bool(source.data.get("movable"))
@@ -213,12 +203,12 @@ def load_pick_world(path: str | Path, world: World | None = None) -> PickWorld:
     `load_world(path)`). Raises `WorldError` at the offending key."""
     path = Path(path)
     world = world or load_world(path)
-    source = _read_source(path)
+    source = read_source(path)
     gripper = _gripper(source, world)
     obstacles = {o.name: o for o in world.obstacles}
     surfaces = _surfaces(source, obstacles)
     names = {o.name for o in world.obstacles} | {o.name for o in world.objects}
-    movables_raw = _array(source, "movable")
+    movables_raw = table_array(source, "movable")
     if not movables_raw:
         raise WorldError("the world has no [[movable]] object", pos=Pos(source.file, 1, 1))
     given = _given_poses(source, surfaces)
@@ -248,11 +238,11 @@ def load_pick_world(path: str | Path, world: World | None = None) -> PickWorld:
     return pick
 
 
-def _gripper(source: _Source, world: World) -> Gripper:
-    data = _subtable(source, "gripper", False)
+def _gripper(source: Source, world: World) -> Gripper:
+    data = subtable(source, "gripper", False)
     if data is None:
         return Gripper()
-    table = _Table(source, ("gripper",), data, "[gripper]")
+    table = Table(source, ("gripper",), data, "[gripper]")
     fingers_raw = table.raw("fingers") if table.has("fingers") else {}
     if not isinstance(fingers_raw, dict):
         raise table.error("fingers", "[gripper]: 'fingers' must be a table {joint = value}")
@@ -278,17 +268,17 @@ def _gripper(source: _Source, world: World) -> Gripper:
     return gripper
 
 
-def _check_name(table: _Table, name: str) -> None:
+def _check_name(table: Table, name: str) -> None:
     if not _NAME.match(name):
         raise table.error("name", f"{table.title}: name {name!r} must start with a lower-case "
                           "letter and contain only letters, digits and '_' (it is a constant "
                           "of the theory)")
 
 
-def _surfaces(source: _Source, obstacles: dict[str, Obstacle]) -> tuple[Surface, ...]:
+def _surfaces(source: Source, obstacles: dict[str, Obstacle]) -> tuple[Surface, ...]:
     out: list[Surface] = []
-    for index, data in enumerate(_array(source, "surface")):
-        table = _Table(source, ("surface", index), data, f"[[surface]] #{index + 1}")
+    for index, data in enumerate(table_array(source, "surface")):
+        table = Table(source, ("surface", index), data, f"[[surface]] #{index + 1}")
         name = table.string("name")
         _check_name(table, name)
         if any(s.name == name for s in out):
@@ -317,11 +307,11 @@ def _surfaces(source: _Source, obstacles: dict[str, Obstacle]) -> tuple[Surface,
     return tuple(out)
 
 
-def _given_poses(source: _Source, surfaces: tuple[Surface, ...]) -> tuple[PlacePose, ...]:
+def _given_poses(source: Source, surfaces: tuple[Surface, ...]) -> tuple[PlacePose, ...]:
     by_name = {s.name: s for s in surfaces}
     out: list[PlacePose] = []
-    for index, data in enumerate(_array(source, "pose")):
-        table = _Table(source, ("pose", index), data, f"[[pose]] #{index + 1}")
+    for index, data in enumerate(table_array(source, "pose")):
+        table = Table(source, ("pose", index), data, f"[[pose]] #{index + 1}")
         name = table.string("name")
         _check_name(table, name)
         surface = table.string("surface")
@@ -401,19 +391,19 @@ def _rpy(rot: np.ndarray) -> tuple[float, float, float]:
     return tuple(float(v) for v in import_pybullet().getEulerFromQuaternion(quat))  # type: ignore[return-value]
 
 
-def _movables(source: _Source, surfaces: tuple[Surface, ...], given: tuple[PlacePose, ...],
+def _movables(source: Source, surfaces: tuple[Surface, ...], given: tuple[PlacePose, ...],
               gripper: Gripper, names: set[str]) -> tuple[Movable, ...]:
     out: list[Movable] = []
     # not the arm's orange or the hand's red (motion/render.py), so a held object shows
     palette = ((0.15, 0.35, 0.95, 1), (0.2, 0.75, 0.3, 1), (0.6, 0.3, 0.8, 1),
                (0.95, 0.85, 0.1, 1), (0.1, 0.75, 0.8, 1))
-    for index, data in enumerate(_array(source, "movable")):
-        table = _Table(source, ("movable", index), data, f"[[movable]] #{index + 1}")
+    for index, data in enumerate(table_array(source, "movable")):
+        table = Table(source, ("movable", index), data, f"[[movable]] #{index + 1}")
         name = table.string("name")
         _check_name(table, name)
         if name in names or any(m.name == name for m in out):
             raise table.error("name", f"{table.title}: the name {name!r} is used twice")
-        shape = _shape(table)
+        shape = read_shape(table)
         start = table.string("at")  # checked once the sampled poses are known
         all_surfaces = tuple(s.name for s in surfaces)
         raw = table.raw("surfaces") if table.has("surfaces") else list(all_surfaces)
@@ -432,7 +422,7 @@ def _movables(source: _Source, surfaces: tuple[Surface, ...], given: tuple[Place
     return tuple(out)
 
 
-def _grasps(table: _Table, shape: Shape, gripper: Gripper) -> tuple[Grasp, ...]:
+def _grasps(table: Table, shape: Shape, gripper: Gripper) -> tuple[Grasp, ...]:
     generated = generated_grasps(shape, gripper)
     raw = table.raw("grasps") if table.has("grasps") else ["top", "side"]
     if not isinstance(raw, list):
