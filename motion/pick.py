@@ -693,19 +693,13 @@ def render_gif(problem: PickProblem, decoded: Decoded, path: str | Path, *,
     robot there; the resting objects where the theory puts them, each in its colour."""
     from PIL import Image
 
-    from .render import (
-        FPS,
-        _caption_bar,
-        _layout_sizes,
-        _Scene,
-        fit_camera,
-        frame_plan,
-        step_caption,
-    )
+    from .render import FPS, fit_camera, frame_plan, step_caption
+    from .render.annotate import caption_bar, layout_sizes
+    from .render.scene import Scene
 
     traj = decoded.trajectory
     plan_frames = frame_plan(traj, max_frames)
-    bar, px, _tag = _layout_sizes(size, True)
+    bar, px, _tag = layout_sizes(size, True)
     view_size = (size[0], size[1] - bar)
     cam = fit_camera(problem.world, view_size, plan_frames.qs)
     n = len(traj.plan)
@@ -716,14 +710,14 @@ def render_gif(problem: PickProblem, decoded: Decoded, path: str | Path, *,
             s = int(plan_frames.situation[f])
             layer = decoded.layers[s]
             if layer not in scenes:
-                scenes[layer] = _colour(problem, layer, _Scene(
+                scenes[layer] = _colour(problem, layer, Scene(
                     problem.layered.layers[layer].layer.world))
             scene = scenes[layer]
             scene.pose(plan_frames.qs[f], decoded.present[s])
             view = scene.image(view_size, cam.view, cam.projection)
             step = int(plan_frames.step[f])
             held = problem.layered.layers[layer].layer.label
-            caption = _caption_bar(size[0], bar, step_caption(traj, step),
+            caption = caption_bar(size[0], bar, step_caption(traj, step),
                                    f"holds: {held}" if held else "the hand is empty",
                                    problem.pick.world.name, min(max(step, 0), n) / max(n, 1),
                                    px)

@@ -394,7 +394,7 @@ def _rpy(rot: np.ndarray) -> tuple[float, float, float]:
 def _movables(source: Source, surfaces: tuple[Surface, ...], given: tuple[PlacePose, ...],
               gripper: Gripper, names: set[str]) -> tuple[Movable, ...]:
     out: list[Movable] = []
-    # not the arm's orange or the hand's red (motion/render.py), so a held object shows
+    # not the arm's orange or the hand's red (motion/render/style.py), so a held object shows
     palette = ((0.15, 0.35, 0.95, 1), (0.2, 0.75, 0.3, 1), (0.6, 0.3, 0.8, 1),
                (0.95, 0.85, 0.1, 1), (0.1, 0.75, 0.8, 1))
     for index, data in enumerate(table_array(source, "movable")):

@@ -1,4 +1,4 @@
-"""Rendering (motion/render.py): GIFs and PNG frames from the headless TinyRenderer, with
+"""Rendering (motion/render/): GIFs and PNG frames from the headless TinyRenderer, with
 captions, name tags, held frames at label changes and a fitted camera."""
 
 from __future__ import annotations
@@ -16,9 +16,11 @@ from motion.render import (
     END_HOLD,
     HOLD,
     START_HOLD,
+    annotate,
     fit_camera,
     frame_plan,
     framed_points,
+    framing,
     render_frames,
     render_gif,
     show_gui,
@@ -172,7 +174,7 @@ def test_every_frame_is_captioned_with_its_step(world: World, theory: sitcalc.Th
     plan = frame_plan(traj)
     frames = render_frames(traj, world, size=SMALL, theory=theory)
     assert len(frames) == plan.frames and frames[0].shape == (SMALL[1], SMALL[0], 3)
-    bar, px, _ = render._layout_sizes(SMALL, True)
+    bar, px, _ = annotate.layout_sizes(SMALL, True)
     distinct = []
     f = 0
     for index in range(len(plan)):
@@ -183,7 +185,7 @@ def test_every_frame_is_captioned_with_its_step(world: World, theory: sitcalc.Th
     for index, frame in enumerate(distinct):
         step = int(plan.step[index])
         top = frame[:bar]
-        expected = render._caption_bar(
+        expected = annotate.caption_bar(
             SMALL[0],
             bar,
             step_caption(traj, step),
@@ -227,18 +229,18 @@ def test_objects_and_doors_are_tagged_by_name(world: World, theory: sitcalc.Theo
     traj = _press_release()
     frames = render_frames(traj, world, size=size, max_frames=8, theory=theory)
     bare = render_frames(traj, world, size=size, max_frames=8, theory=theory, annotate=False)
-    _, _, tag_px = render._layout_sizes(size, True)
-    font = render._font(tag_px)
+    _, _, tag_px = annotate.layout_sizes(size, True)
+    font = annotate.tag_font(tag_px)
     plan = frame_plan(traj, 8)
     start, touch = frames[0], frames[_shown_at(plan, _first_touch(plan))]
     for name in ("b1", "b2", "b3", "d1"):
-        assert _find(start, render._tag_image(name, font, render.TAG, True)), name
+        assert _find(start, annotate.tag_image(name, font, render.TAG, True)), name
     # at the touch, b1's tag is yellow; once open(d1) is done the door's tag says so
-    assert _find(touch, render._tag_image("b1", font, render.TAG_LIT, True))
-    assert not _find(touch, render._tag_image("b1", font, render.TAG, True))
-    assert _find(frames[-1], render._tag_image("d1 (absent)", font, render.TAG_GONE, True))
+    assert _find(touch, annotate.tag_image("b1", font, render.TAG_LIT, True))
+    assert not _find(touch, annotate.tag_image("b1", font, render.TAG, True))
+    assert _find(frames[-1], annotate.tag_image("d1 (absent)", font, render.TAG_GONE, True))
     # without annotations: no caption bar, no tags
-    assert not _find(bare[0], render._tag_image("b1", font, render.TAG, True))
+    assert not _find(bare[0], annotate.tag_image("b1", font, render.TAG, True))
     assert bare[0].shape == start.shape
 
 
@@ -359,8 +361,8 @@ def test_the_camera_looks_past_walls(tmp_path: Path) -> None:
     eye = -view[:3, :3].T @ view[:3, 3]
     wall = np.array([[-0.925, -1.5, 0.0], [-0.875, 1.5, 1.6]])
     looks = np.array([o.face()[0] for o in walled.objects], dtype=float)
-    assert render._hidden(eye, looks, wall[None]) == 0
-    assert render._hidden(np.array([-2.0, 0.0, 0.5]), looks[:1], wall[None]) == 1
+    assert framing.hidden_points(eye, looks, wall[None]) == 0
+    assert framing.hidden_points(np.array([-2.0, 0.0, 0.5]), looks[:1], wall[None]) == 1
 
 
 def test_png_frames_repeat_held_frames(world: World, tmp_path: Path) -> None:
@@ -410,10 +412,10 @@ def test_phone_world_renders_with_every_button_tagged() -> None:
     )
     frames = render_frames(traj, world, max_frames=2)
     assert frames[0].shape == (render.SIZE[1], render.SIZE[0], 3)
-    _, _, tag_px = render._layout_sizes(render.SIZE, True)
-    font = render._font(tag_px)
+    _, _, tag_px = annotate.layout_sizes(render.SIZE, True)
+    font = annotate.tag_font(tag_px)
     for obj in world.objects:
-        assert _find(frames[-1], render._tag_image(obj.name, font, render.TAG, True)), obj.name
+        assert _find(frames[-1], annotate.tag_image(obj.name, font, render.TAG, True)), obj.name
 
 
 def test_cpmp_plan_renders_the_glasshouse_apart_from_the_solve(
