@@ -39,7 +39,7 @@ from .extract import Extraction, asp_atom, asp_name, asp_string, extract
 from .picklayers import LayeredRoadmap, build_layers
 from .pickworld import PickWorld, load_pick_world
 from .roadmap import Settings
-from .trajectory import Trajectory, Waypoint
+from .trajectory import Held, Trajectory, Waypoint
 
 _KEEP = frozenset({"occurs", "at", "use", "present", "sval"})
 DEFAULT_RESOLUTION = 0.01  # rad: the fine check of decoded segments and of the replay
@@ -409,6 +409,15 @@ def _dijkstra(n: int, pairs: np.ndarray, weight: np.ndarray, source: int, target
     return None
 
 
+def _held(problem: PickProblem, layer: int) -> Held | None:
+    """What the hand holds in roadmap layer `layer` (0: the free layer, nothing)."""
+    spec = problem.layered.layers[layer].layer
+    if spec.object is None:
+        return None
+    grasp = next(g for g in problem.pick.movable(spec.object).grasps if g.name == spec.grasp)
+    return Held(spec.object, grasp.name, grasp.xyz, grasp.rpy)
+
+
 def decode(problem: PickProblem, result: CpmpResult, *, resolution: float = DEFAULT_RESOLUTION,
            smooth: bool = True, theory_path: str | None = None,
            world_path: str | None = None) -> Decoded:
@@ -429,6 +438,7 @@ def decode(problem: PickProblem, result: CpmpResult, *, resolution: float = DEFA
         labels = [tuple(sorted(result.valuations[0]))]
         transitions: list[tuple[int, int, int]] = []
         layers = [0]
+        held = [_held(problem, 0)]
         for motion in result.steps:
             k = motion.step
             layer = layers[-1]
@@ -455,16 +465,19 @@ def decode(problem: PickProblem, result: CpmpResult, *, resolution: float = DEFA
             for q in points[1:] or points[-1:]:
                 waypoints.append(Waypoint(tuple(float(x) for x in q), k, motion.action))
                 labels.append(tuple(sorted(result.valuations[k - 1])))
+                held.append(_held(problem, layer))
             waypoints.append(Waypoint(waypoints[-1].q, k, motion.action))
             labels.append(tuple(sorted(result.valuations[k])))
             transitions.append((k, len(waypoints) - 2, len(waypoints) - 1))
             current = target
             layers.append(layer_of_region(motion.region))
+            held.append(_held(problem, layers[-1]))
         traj = Trajectory(
             joint_names=tuple(problem.world.robot.joint_names), waypoints=tuple(waypoints),
             plan=tuple(result.plan), theory=theory_path or str(problem.theory.path),
             world=world_path or str(problem.pick.world.file),
-            transitions=tuple(transitions), labels=tuple(labels))
+            transitions=tuple(transitions), labels=tuple(labels),
+            held=tuple(held) if any(h is not None for h in held) else ())
         return Decoded(traj, tuple(layers), tuple(result.present), decoder.raw,
                        decoder.removed)
     finally:

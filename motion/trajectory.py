@@ -13,7 +13,8 @@ belongs to:
 Consecutive waypoints are joined by straight segments in joint space. `transitions` lists
 `(step, i, j)`: the waypoints `i` and `i + 1 == j` are the two ends of the roadmap transition
 arc of step `step`, where the label (the shared valuation) changes. Every other segment keeps
-the label. `labels` (optional) gives the shared atoms true at each waypoint. `timing`
+the label. `labels` (optional) gives the shared atoms true at each waypoint; `held`
+(optional, pick-and-place plans) the object the hand holds there and by which grasp. `timing`
 (optional, motion/timing.py) gives the time of each waypoint under the robot's velocity and
 acceleration limits, and samples for a controller.
 
@@ -49,6 +50,31 @@ class Waypoint:
 
 
 @frozen
+class Held:
+    """What the hand holds at a waypoint: `object`, by the grasp named `grasp`, whose `xyz`
+    and `rpy` place the object's frame in the hand link's frame (motion/pickworld.py's
+    Grasp)."""
+
+    object: str
+    grasp: str
+    xyz: tuple[float, float, float]
+    rpy: tuple[float, float, float]
+
+    def to_json(self) -> dict[str, Any]:
+        return {"object": self.object, "grasp": self.grasp, "xyz": list(self.xyz),
+                "rpy": list(self.rpy)}
+
+    @staticmethod
+    def from_json(data: Any) -> Held | None:
+        if data is None:
+            return None
+        xyz, rpy = (tuple(float(x) for x in data[key]) for key in ("xyz", "rpy"))
+        if len(xyz) != 3 or len(rpy) != 3:
+            raise ValueError("a held object's xyz and rpy have three numbers each")
+        return Held(str(data["object"]), str(data["grasp"]), xyz, rpy)  # type: ignore[arg-type]
+
+
+@frozen
 class Trajectory:
     joint_names: tuple[str, ...]
     waypoints: tuple[Waypoint, ...]
@@ -60,6 +86,8 @@ class Trajectory:
     labels: tuple[tuple[str, ...], ...] = field(default=())
     # optional: the waypoints in time (motion.timing.time_parameterize)
     timing: Timing | None = None
+    # optional: what the hand holds at each waypoint (empty: nothing is ever held)
+    held: tuple[Held | None, ...] = field(default=())
 
     def waypoints_of_step(self, step: int) -> tuple[int, ...]:
         """Indices of the waypoints tagged with `step`."""
@@ -100,6 +128,8 @@ class Trajectory:
             }
             if self.labels:
                 record["labels"] = list(self.labels[index])
+            if self.held and self.held[index] is not None:
+                record["held"] = self.held[index].to_json()  # type: ignore[union-attr]
             if times:
                 record["t"] = times[index]
             waypoints.append(record)
@@ -159,6 +189,8 @@ class Trajectory:
                 labels = tuple(tuple(str(a) for a in w["labels"]) for w in records)
             else:
                 labels = ()
+            held = (tuple(Held.from_json(w.get("held")) for w in records)
+                    if any(w.get("held") is not None for w in records) else ())
             return Trajectory(
                 joint_names=tuple(str(n) for n in data["joint_names"]),
                 waypoints=waypoints,
@@ -168,6 +200,7 @@ class Trajectory:
                 transitions=transitions,
                 labels=labels,
                 timing=_timing(data, records) if version >= 2 else None,
+                held=held,
             )
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             what = f"missing key {exc}" if isinstance(exc, KeyError) else str(exc)

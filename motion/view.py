@@ -4,9 +4,10 @@ The viewer is viser (a Python web server with a three.js client shipped in its w
 robot (its URDF's collision geometry, or the generated arm's capsules and hand), the static
 obstacles, the movable ones (shown only in the situations where their `present_while` holds),
 the buttons and switches (lit while a label that refers to them holds) with their names, the
-`hand_in` regions, and a panel with the caption of the current frame (plan step, action,
-time, the shared fluents that hold), a timeline slider over the frames, a step slider over the
-plan's steps, and a play switch.
+`hand_in` regions, the movable objects of a pick-and-place world (resting where the theory's
+`at(O,P)` puts them, or in the hand by the grasp the trajectory records), and a panel with
+the caption of the current frame (plan step, action, time, the shared fluents that hold), a
+timeline slider over the frames, a step slider over the plan's steps, and a play switch.
 
 Two parts: `ViewModel` is plain data (the frames, with their configuration, step and
 situation; captions; which obstacles are present and which objects are lit), computed from
@@ -84,12 +85,13 @@ def _resolve(path: str, traj_file: Path, what: str, option: str) -> Path:
 class ViewModel:
     """What the viewer shows, frame by frame (the module docstring)."""
 
-    def __init__(self, traj: Any, world: Any, theory: Any) -> None:
+    def __init__(self, traj: Any, world: Any, theory: Any, pick: Any = None) -> None:
         from .validate import shared_atoms, situations
 
         self.traj = traj
         self.world = world
         self.theory = theory
+        self.pick = pick  # motion.pickworld.PickWorld, or None
         if not traj.waypoints:
             raise CpmpError("the trajectory has no waypoints")
         if len(traj.waypoints[0].q) != world.robot.dof:
@@ -97,11 +99,15 @@ class ViewModel:
                 f"the trajectory has {len(traj.waypoints[0].q)} joints, the world's "
                 f"robot {world.robot.dof}"
             )
-        labeled = frozenset(shared_atoms(theory)) & frozenset(world.label_atoms)
+        atoms = frozenset(world.label_atoms) | frozenset(pick.atoms() if pick else ())
+        labeled = frozenset(shared_atoms(theory)) & atoms
         self.sit = situations(theory, world, traj.plan, labeled)
         self.n = len(traj.plan)
         self.frames = tuple(self._frames())
         self.first_frame = self._first_frames()
+        self._kin: Any = None
+        if pick is not None:
+            self._check_held()
 
     # ------------------------------------------------------------------ frames
 
@@ -193,6 +199,55 @@ class ViewModel:
             la.object for la in self.world.labels if la.kind == "hand_near" and la.atom in atoms
         )
 
+    # ------------------------------------------------------------------ pick and place
+
+    def _check_held(self) -> None:
+        """A pick-and-place trajectory must say what the hand holds wherever the theory
+        holds something (the grasp is not in the theory)."""
+        names = {m.name for m in self.pick.movables}
+        for index, w in enumerate(self.traj.waypoints):
+            holding = {a[len("holding("):-1] for a in self.traj.labels[index]
+                       if a.startswith("holding(")} if self.traj.labels else set()
+            held = self.traj.held[index] if self.traj.held else None
+            if holding and (held is None or held.object not in holding):
+                raise CpmpError(
+                    f"waypoint {index} (step {w.step}): the hand holds "
+                    f"{', '.join(sorted(holding))}, but the trajectory does not record the "
+                    "grasp (a file written before `held` was recorded: plan it again)")
+            if held is not None and held.object not in names:
+                raise CpmpError(f"waypoint {index}: the trajectory holds {held.object!r}, "
+                                "which is not a movable object of the world")
+
+    def object_poses(self, index: int) -> dict[str, Any]:
+        """The 4x4 world transform of every movable object in frame `index`: in the hand
+        (the hand link's frame times the recorded grasp) or resting at the pose the frame's
+        situation gives it (`at(O,P)`); an object neither held nor at a pose is left out."""
+        from .robot import Kinematics, transform
+
+        if self.pick is None:
+            return {}
+        frame = self.frames[index]
+        at = frame.waypoint if frame.waypoint is not None else frame.segment
+        held = self.traj.held[at] if self.traj.held else None
+        out: dict[str, Any] = {}
+        if held is not None:
+            if self._kin is None:
+                self._kin = Kinematics(self.world.robot)
+            import numpy as np
+
+            kin = self._kin
+            hand = kin.link_transforms(np.asarray(frame.q)[None, :])[0, kin.hand_index + 1]
+            out[held.object] = hand @ transform(held.xyz, held.rpy)
+        atoms = self.holding(index)
+        for movable in self.pick.movables:
+            if movable.name in out:
+                continue
+            for pose in self.pick.poses_of(movable):
+                if f"at({movable.name},{pose.name})" in atoms:
+                    out[movable.name] = self.pick.object_matrix(movable, pose)
+                    break
+        return out
+
     def caption(self, index: int) -> str:
         """The frame's caption (Markdown): the step and its action, where in time, what
         holds."""
@@ -248,6 +303,7 @@ def load_model(
     """Read the trajectory, its world and theory, and make the model."""
     import sitcalc
 
+    from .pickworld import has_movables, load_pick_world
     from .trajectory import read_trajectory
     from .world import load_world
 
@@ -267,7 +323,8 @@ def load_model(
         raise CpmpError(f"{theory_file}: no such file")
     world = load_world(world_file)
     theory = sitcalc.load(str(theory_file))
-    return ViewModel(traj, world, theory)
+    pick = load_pick_world(world_file, world) if has_movables(world_file) else None
+    return ViewModel(traj, world, theory, pick)
 
 
 # --------------------------------------------------------------------------- geometry
@@ -474,6 +531,18 @@ class Viewer:
                 anchor="center-center",
             )
 
+        self.movables: dict[str, Any] = {}
+        for index, movable in enumerate(model.pick.movables if model.pick else ()):
+            shape = movable.shape
+            vertices, faces = _mesh(
+                shape.kind, shape.size, shape.radius, shape.length, shape.mesh, shape.scale
+            )
+            color = tuple(int(round(255 * c)) for c in movable.color[:3])
+            self.movables[movable.name] = scene.add_mesh_simple(
+                f"/world/movable_{index}", vertices, faces, color=color, flat_shading=True,
+                visible=False,
+            )
+
         self.kin = Kinematics(world.robot)
         robot_model = self.kin.model
         self.links: list[Any] = []
@@ -545,6 +614,13 @@ class Viewer:
                 for name, (plain, on) in self.objects.items():
                     plain.visible = name not in lit
                     on.visible = name in lit
+                poses = model.object_poses(index)
+                for name, handle in self.movables.items():
+                    tf = poses.get(name)
+                    handle.visible = tf is not None
+                    if tf is not None:
+                        handle.position = tuple(tf[:3, 3])
+                        handle.wxyz = _wxyz(tf[:3, :3])
                 self.caption.content = model.caption(index)
             self._syncing = True
             try:

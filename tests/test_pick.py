@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from motion.errors import ValidationError, WorldError
+from sitcalc.errors import CpmpError
 
 ROOT = Path(__file__).resolve().parent.parent
 KITCHEN = ROOT / "examples" / "kitchen"
@@ -320,3 +321,80 @@ def test_held_layer_checks_agree(cache_dir: Path) -> None:
         assert np.array_equal(a.roadmap.vertex_movable, b.roadmap.vertex_movable)
     # the held layers do see the held object: it meets the other block's poses somewhere
     assert any(int(np.count_nonzero(lr.roadmap.edge_movable)) for lr in attached.layers[1:])
+
+
+def test_trajectory_records_the_grasp_and_the_view_shows_the_objects(small) -> None:  # noqa: ANN001
+    """The trajectory file says what the hand holds at every waypoint (and by which grasp);
+    `cpmp view`'s model puts each object in the hand or at its pose from that alone."""
+    from motion.pick import decode, plan
+    from motion.trajectory import Trajectory, dumps
+    from motion.view import ViewModel
+
+    decoded = decode(small, plan(small, max_horizon=10))
+    traj = decoded.trajectory
+    assert len(traj.held) == len(traj.waypoints)
+    for _step, i, j in traj.transitions:  # every transition grasps or releases
+        assert (traj.held[i] is None) != (traj.held[j] is None)
+    holders = [h.object if h else None for h in traj.held]
+    collapsed = [x for k, x in enumerate(holders) if k == 0 or x != holders[k - 1]]
+    assert collapsed == [None, "b", None, "a", None, "a", None]
+    again = Trajectory.from_json(json.loads(dumps(traj.to_json())))
+    assert again.held == traj.held and again == traj
+
+    pick = small.pick
+    model = ViewModel(again, small.world, small.theory, pick)
+    seen_moving = False
+    for index, frame in enumerate(model.frames):
+        poses = model.object_poses(index)
+        assert set(poses) == {"a", "b"}, index  # every object somewhere in every frame
+        if frame.waypoint is None:
+            continue
+        held = again.held[frame.waypoint]
+        for name, mat in poses.items():
+            movable = pick.movable(name)
+            resting = [p for p in pick.poses_of(movable)
+                       if np.allclose(mat[:3, 3], pick.object_matrix(movable, p)[:3, 3],
+                                      atol=1e-3)]
+            if held is None or held.object != name:
+                assert resting, (index, name)  # not in the hand: at one of its poses
+            else:
+                seen_moving |= not resting
+    assert seen_moving  # a held block travels between its poses
+    # at every grasp and release the held block is exactly at the pose the action names
+    for step, i, j in again.transitions:
+        action = again.plan[step - 1]
+        name, pose = action[action.index("(") + 1:-1].split(",")
+        at = pick.object_matrix(pick.movable(name), pick.pose(pose))
+        for w in (i, j):
+            frame = next(k for k, f in enumerate(model.frames) if f.waypoint == w)
+            assert np.allclose(model.object_poses(frame)[name][:3, 3], at[:3, 3], atol=1e-3)
+
+    # a pick trajectory that does not record its grasps is refused, with the waypoint
+    bare = dataclasses.replace(again, held=())
+    with pytest.raises(CpmpError, match="does not record the grasp"):
+        ViewModel(bare, small.world, small.theory, pick)
+
+
+
+def test_the_viewer_puts_the_blocks_where_the_model_says(small) -> None:  # noqa: ANN001
+    import socket
+
+    from motion.pick import decode, plan
+    from motion.view import Viewer, ViewModel
+
+    traj = decode(small, plan(small, max_horizon=10)).trajectory
+    model = ViewModel(traj, small.world, small.theory, small.pick)
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = int(s.getsockname()[1])
+    viewer = Viewer(model, port=port)
+    try:
+        assert set(viewer.movables) == {"a", "b"}
+        for index in (0, len(model.frames) // 3, len(model.frames) // 2, len(model.frames) - 1):
+            viewer.show(index)
+            for name, mat in model.object_poses(index).items():
+                handle = viewer.movables[name]
+                assert handle.visible
+                assert np.allclose(np.asarray(handle.position), mat[:3, 3], atol=1e-6)
+    finally:
+        viewer.stop()
