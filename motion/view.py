@@ -537,9 +537,10 @@ class Viewer:
             vertices, faces = _mesh(
                 shape.kind, shape.size, shape.radius, shape.length, shape.mesh, shape.scale
             )
-            color = tuple(int(round(255 * c)) for c in movable.color[:3])
+            red, green, blue = (int(round(255 * c)) for c in movable.color[:3])
             self.movables[movable.name] = scene.add_mesh_simple(
-                f"/world/movable_{index}", vertices, faces, color=color, flat_shading=True,
+                f"/world/movable_{index}", vertices, faces, color=(red, green, blue),
+                flat_shading=True,
                 visible=False,
             )
 
