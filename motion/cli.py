@@ -137,6 +137,8 @@ def run_roadmap(args: argparse.Namespace) -> int:
     from .collision import make_checker
     from .efspace import hand_positions, project
     from .extract import extract
+    from .pick_cli import run_pick_roadmap
+    from .pickworld import has_movables
     from .roadmap import Settings
     from .world import load_world
 
@@ -150,6 +152,8 @@ def run_roadmap(args: argparse.Namespace) -> int:
     if not Path(args.world).is_file():
         raise WorldError(f"no world file {args.world!r}")
     expect_file(args.world, "world", "cpmp roadmap WORLD.toml [--theory THEORY.sc]")
+    if has_movables(args.world):
+        return run_pick_roadmap(args)
     _note(f"loading {args.world}")
     world = load_world(args.world)
     coverage: dict[str, Any] | None = None

@@ -63,22 +63,28 @@ class PickProblem:
         return self.layered.layers[0].layer.world
 
     def stats(self) -> dict[str, Any]:
-        return {
-            "layers": [
-                {"layer": lr.layer.name or "free", "object": lr.layer.object,
-                 "grasp": lr.layer.grasp, "vertices": lr.roadmap.num_vertices,
-                 "edges": lr.roadmap.num_edges, "regions": len(ex.regions),
-                 "links": len(ex.links)}
-                for lr, ex in zip(self.layered.layers, self.extractions, strict=True)
-            ],
-            "regions": sum(len(ex.regions) for ex in self.extractions),
-            "transitions": 2 * len(self.layered.grasps),  # a grasp and a release each
-            "poses": [p.name for p in self.pick.poses],
-            "grasp_configurations": len(self.layered.grasps),
-            "rejected_grasps": dict(self.layered.rejected),
-            "cache": self.layered.cache,
-            "seconds": dict(self.layered.seconds),
-        }
+        return layer_stats(self.pick, self.layered, self.extractions)
+
+
+def layer_stats(pick: PickWorld, layered: LayeredRoadmap,
+                extractions: tuple[Extraction, ...]) -> dict[str, Any]:
+    """The sizes of a pick world's layers (`cpmp plan --json`'s and `cpmp roadmap`'s)."""
+    return {
+        "layers": [
+            {"layer": lr.layer.name or "free", "object": lr.layer.object,
+             "grasp": lr.layer.grasp, "vertices": lr.roadmap.num_vertices,
+             "edges": lr.roadmap.num_edges, "regions": len(ex.regions),
+             "links": len(ex.links)}
+            for lr, ex in zip(layered.layers, extractions, strict=True)
+        ],
+        "regions": sum(len(ex.regions) for ex in extractions),
+        "transitions": 2 * len(layered.grasps),  # a grasp and a release each
+        "poses": [p.name for p in pick.poses],
+        "grasp_configurations": len(layered.grasps),
+        "rejected_grasps": dict(layered.rejected),
+        "cache": layered.cache,
+        "seconds": dict(layered.seconds),
+    }
 
 
 def load_pick_problem(theory_path: str | Path, world_path: str | Path, *,
@@ -93,6 +99,17 @@ def load_pick_problem(theory_path: str | Path, world_path: str | Path, *,
     theory = sitcalc.load(theory_path)
     seconds.append(("load_theory", time.perf_counter() - t0))
     t0 = time.perf_counter()
+    pick = read_pick_world(world_path)
+    seconds.append(("load_world", time.perf_counter() - t0))
+    check_theory(theory, pick)
+    layered, extractions = build_pick_layers(pick, backend=backend, use_cache=use_cache,
+                                             vertices=vertices, seed=seed, progress=progress,
+                                             seconds=seconds)
+    return PickProblem(theory, pick, layered, extractions, backend, tuple(seconds))
+
+
+def read_pick_world(world_path: str | Path) -> PickWorld:
+    """The pick world of `world_path` (its robot, obstacles and movable objects)."""
     if not Path(world_path).is_file():
         raise WorldError(f"no world file {str(world_path)!r}")
     pick = load_pick_world(world_path)
@@ -100,20 +117,28 @@ def load_pick_problem(theory_path: str | Path, world_path: str | Path, *,
         raise WorldError(f"{world_path}: [[label]] beside [[movable]] objects is not supported "
                          "yet (the shared atoms of a pick world are at(O,P) and holding(O))",
                          pos=pick.world.labels[0].pos)
-    seconds.append(("load_world", time.perf_counter() - t0))
-    check_theory(theory, pick)
-    settings = Settings.from_world(pick.world, vertices=vertices, seed=seed)
+    return pick
+
+
+def build_pick_layers(pick: PickWorld, *, backend: str = "fast", use_cache: bool = True,
+                      vertices: int | None = None, seed: int | None = None,
+                      planner: str | None = None, progress: bool | None = None,
+                      seconds: list[tuple[str, float]] | None = None,
+                      ) -> tuple[LayeredRoadmap, tuple[Extraction, ...]]:
+    """Build (or load) the layered roadmap of `pick` and extract each layer's facts; the
+    stages' seconds are appended to `seconds`."""
+    settings = Settings.from_world(pick.world, vertices=vertices, seed=seed, planner=planner)
     t0 = time.perf_counter()
     layered = build_layers(pick, settings, backend=backend, use_cache=use_cache,
                            progress=progress)
-    seconds.append(("roadmap", time.perf_counter() - t0))
-    t0 = time.perf_counter()
+    t1 = time.perf_counter()
     extractions = []
     for lr in layered.layers:
         obstacles = [(o.name, o.condition_text or "") for o in lr.layer.world.movable_obstacles]
         extractions.append(extract(lr.roadmap.graph(), obstacles, (), prune=False))
-    seconds.append(("extract", time.perf_counter() - t0))
-    return PickProblem(theory, pick, layered, tuple(extractions), backend, tuple(seconds))
+    if seconds is not None:
+        seconds.extend([("roadmap", t1 - t0), ("extract", time.perf_counter() - t1)])
+    return layered, tuple(extractions)
 
 
 def check_theory(theory: Theory, pick: PickWorld) -> None:
@@ -162,15 +187,21 @@ def layer_of_region(region: str) -> int:
 def pick_facts(problem: PickProblem) -> str:
     """The motion facts of every layer (prefixed ids), the holding labels, the poses and the
     grasp/release transitions (docs/pick.md)."""
-    pick, layered = problem.pick, problem.layered
+    return layer_facts(problem.pick, problem.layered, problem.extractions)
+
+
+def layer_facts(pick: PickWorld, layered: LayeredRoadmap,
+                extractions: tuple[Extraction, ...]) -> str:
+    """`pick_facts` of a pick world's layers (no theory needed)."""
+    world = layered.layers[0].layer.world
     out: list[str] = []
     for m in pick.movables:
         out.append(f"labeled(holding({m.name}))")
         out.extend(f"pose_of({m.name},{p.name})" for p in pick.poses_of(m))
-    for o in problem.world.movable_obstacles:
+    for o in world.movable_obstacles:
         out.append(f"movable({asp_name(o.name)})")
         out.append(f"obstacle_when({asp_name(o.name)},{asp_string(o.condition_text or '')})")
-    for lr, ex in zip(layered.layers, problem.extractions, strict=True):
+    for lr, ex in zip(layered.layers, extractions, strict=True):
         p = lr.layer.name
         extra = [] if lr.layer.label is None else [asp_atom(lr.layer.label)]
         for r in ex.regions:
@@ -182,12 +213,12 @@ def pick_facts(problem: PickProblem) -> str:
             out.append(f"link({p}{link.b},{p}{link.a},{p}{link.id})")
             out.extend(f"link_needs_clear({p}{link.id},{asp_name(o)})"
                        for o in sorted(link.needs_clear))
-    out.append(f"start_region({problem.extractions[0].start_region})")
+    out.append(f"start_region({extractions[0].start_region})")
     for i, (g, v) in enumerate(zip(layered.grasps, layered.grasp_vertex, strict=True)):
-        free = problem.extractions[0].map.region_of(v)
+        free = extractions[0].map.region_of(v)
         lr = layered.layers[g.layer]
         local = int(lr.local[v])
-        held = problem.extractions[g.layer].map.region_of(local) if local >= 0 else None
+        held = extractions[g.layer].map.region_of(local) if local >= 0 else None
         if free is None or held is None:
             continue
         held = f"{lr.layer.name}{held}"

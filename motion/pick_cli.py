@@ -139,3 +139,77 @@ def run_pick_plan(args: argparse.Namespace) -> int:
                   + "\n")
         out.flush()
     return code
+
+
+def run_pick_roadmap(args: argparse.Namespace) -> int:
+    """`cpmp roadmap WORLD.toml` for a world with movable objects: build (or load) the
+    layered roadmap (the free layer and one per held object and grasp, the grasp
+    configurations) and print each layer's size; `--theory` checks the theory against the
+    world, `--facts` writes the layers' motion facts (what `cpmp plan` hands clingo beside
+    encodings/pick.lp)."""
+    import json
+
+    from .cli import ray_context
+    from .pick import build_pick_layers, check_theory, layer_facts, layer_stats, read_pick_world
+
+    for given, option in ((args.efspace, "--efspace"), (args.no_split or None, "--no-split")):
+        if given is not None:
+            raise UsageError(f"{option}: not available for worlds with movable objects")
+    t_start = time.perf_counter()
+    _note(f"loading {args.world}")
+    pick = read_pick_world(args.world)
+    coverage: dict[str, Any] | None = None
+    if args.theory:
+        if not Path(args.theory).is_file():
+            raise CpmpError(f"{args.theory}: no such file")
+        expect_file(args.theory, "theory", "cpmp roadmap WORLD.toml --theory THEORY.sc")
+        import sitcalc
+
+        theory = sitcalc.load(args.theory)
+        check_theory(theory, pick)
+        coverage = {"theory": str(theory.path), "shared_atoms": sorted(pick.atoms())}
+    _note("the layers: from the cache or built")
+    seconds: list[tuple[str, float]] = []
+    with ray_context(args):
+        layered, extractions = build_pick_layers(
+            pick, backend=args.backend, use_cache=not args.no_cache, vertices=args.vertices,
+            seed=args.seed, planner=args.planner, seconds=seconds)
+    if args.facts:
+        try:
+            Path(args.facts).parent.mkdir(parents=True, exist_ok=True)
+            Path(args.facts).write_text(layer_facts(pick, layered, extractions),
+                                        encoding="utf-8")
+        except OSError as error:
+            raise CpmpError(f"{args.facts}: cannot write: {error.strerror or error}") from None
+    report = {"world": pick.world.file, "name": pick.world.name,
+              "movables": [m.name for m in pick.movables],
+              **layer_stats(pick, layered, extractions),
+              "coverage": coverage, "facts": args.facts,
+              "stage_seconds": {k: round(v, 4) for k, v in seconds},
+              "total_seconds": round(time.perf_counter() - t_start, 4)}
+    if args.json:
+        sys.stdout.write(json.dumps(report) + "\n")
+    else:
+        sys.stdout.write(_roadmap_text(report))
+    sys.stdout.flush()
+    return 0
+
+
+def _roadmap_text(report: dict[str, Any]) -> str:
+    lines = [f"world: {report['world']} ({report['name']}): movable objects "
+             f"{', '.join(report['movables'])}; poses {', '.join(report['poses'])}"]
+    for layer in report["layers"]:
+        holds = ("holds nothing" if layer["object"] is None
+                 else f"holds {layer['object']} by {layer['grasp']}")
+        lines.append(f"layer {layer['layer']}: {holds}; vertices {layer['vertices']}, "
+                     f"edges {layer['edges']}, regions {layer['regions']}, "
+                     f"links {layer['links']}")
+    rejected = {why: n for why, n in report["rejected_grasps"].items() if n}
+    lines.append(f"grasp configurations: {report['grasp_configurations']} (cache "
+                 f"{report['cache']})" + (f"; rejected {rejected}" if rejected else ""))
+    if report["coverage"]:
+        lines.append(f"theory {report['coverage']['theory']}: fits the world")
+    if report["facts"]:
+        lines.append(f"facts: {report['facts']}")
+    lines.append(f"seconds: total {report['total_seconds']:.2f}")
+    return "\n".join(lines) + "\n"

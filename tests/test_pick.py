@@ -398,3 +398,29 @@ def test_the_viewer_puts_the_blocks_where_the_model_says(small) -> None:  # noqa
                 assert np.allclose(np.asarray(handle.position), mat[:3, 3], atol=1e-6)
     finally:
         viewer.stop()
+
+
+def test_cpmp_roadmap_builds_the_layers_of_a_pick_world(small, tmp_path: Path) -> None:  # noqa: ANN001
+    """`cpmp roadmap` on a world with movable objects: the layers `cpmp plan` uses (from the
+    cache the fixture filled), and with --facts exactly the facts the plan hands clingo."""
+    from motion.pick import pick_facts
+
+    facts = tmp_path / "layers.lp"
+    run = subprocess.run(
+        [sys.executable, "-m", "sitcalc.cli", "roadmap", str(SMALL), "--json",
+         "--theory", str(KITCHEN / "kitchen.sc"), "--facts", str(facts)],
+        capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert run.returncode == 0, run.stderr
+    report = json.loads(run.stdout)
+    assert report["cache"] == "hit"
+    assert [layer["object"] for layer in report["layers"]] == [
+        lr.layer.object for lr in small.layered.layers]
+    assert report["grasp_configurations"] == len(small.layered.grasps) > 0
+    assert facts.read_text(encoding="utf-8") == pick_facts(small)
+
+    refused = subprocess.run(
+        [sys.executable, "-m", "sitcalc.cli", "roadmap", str(SMALL), "--efspace", "0.1"],
+        capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert refused.returncode == 2
+    assert "--efspace: not available for worlds with movable objects" in refused.stderr
+    assert "Traceback" not in refused.stderr
