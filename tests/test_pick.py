@@ -328,7 +328,7 @@ def test_trajectory_records_the_grasp_and_the_view_shows_the_objects(small) -> N
     `cpmp view`'s model puts each object in the hand or at its pose from that alone."""
     from motion.pick import decode, plan
     from motion.trajectory import Trajectory, dumps
-    from motion.view import ViewModel
+    from motion.view.model import ViewModel
 
     decoded = decode(small, plan(small, max_horizon=10))
     traj = decoded.trajectory
@@ -380,7 +380,8 @@ def test_the_viewer_puts_the_blocks_where_the_model_says(small) -> None:  # noqa
     import socket
 
     from motion.pick import decode, plan
-    from motion.view import Viewer, ViewModel
+    from motion.view.model import ViewModel
+    from motion.view.viewer import Viewer
 
     traj = decode(small, plan(small, max_horizon=10)).trajectory
     model = ViewModel(traj, small.world, small.theory, small.pick)

@@ -53,7 +53,7 @@ def glass_traj(cache_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> Pat
 
 @pytest.fixture(scope="module")
 def model(glass_traj: Path) -> Any:
-    from motion.view import load_model
+    from motion.view.model import load_model
 
     return load_model(glass_traj)
 
@@ -91,7 +91,7 @@ def test_the_caption_names_the_step_the_action_and_what_holds(model: Any) -> Non
 def test_an_untimed_version_1_file_is_shown_too(glass_traj: Path, tmp_path: Path) -> None:
     import json
 
-    from motion.view import FRAME_RADIANS, load_model
+    from motion.view.model import FRAME_RADIANS, load_model
 
     data = json.loads(glass_traj.read_text())
     old = {
@@ -177,11 +177,11 @@ def _pixels(png: Path, test: Any) -> int:
     return int(np.count_nonzero(test(r, g, b)))
 
 
-def orange(r: Any, g: Any, b: Any) -> Any:  # the robot (motion.view.ROBOT_COLOR, shaded)
+def orange(r: Any, g: Any, b: Any) -> Any:  # the robot (motion.view.viewer.ROBOT_COLOR, shaded)
     return (r > 120) & (r - b > 90) & (g > 0.3 * r) & (g < 0.8 * r)
 
 
-def teal(r: Any, g: Any, b: Any) -> Any:  # movable obstacles (motion.view.MOVABLE_COLOR)
+def teal(r: Any, g: Any, b: Any) -> Any:  # movable obstacles (motion.view.viewer.MOVABLE_COLOR)
     return (g - r > 50) & (b - r > 50) & (abs(g - b) < 35)
 
 
