@@ -45,22 +45,32 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from sitcalc import factored as F
 from sitcalc.ast import And, App, BoolConst, Compare, Formula, Int, Or, PossAxiom, SymbolKind, Var
+from sitcalc.check import check_formula
 from sitcalc.errors import CpmpError, FactoredRefusal, SolveError
+from sitcalc.evaluate import atom_str, ground_actions, ground_atoms
+from sitcalc.factored import partition, solve_factored
 from sitcalc.frozen import frozen
+from sitcalc.parse import parse_formula
 from sitcalc.result import Result, Status
+from sitcalc.solver import GroundingTimeout, Session, query_atom
 from sitcalc.theory import GroundAtom, Theory
 
+from . import cpmp as C
 from .cpmp import (
     CpmpProblem,
     CpmpResult,
     Diagnostics,
     check_plan,
     diagnose,
+    make_problem,
     motion_program,
     shared_effects,
 )
-from .extract import Region
+from .errors import WorldError
+from .extract import Region, asp_atom, asp_name
+from .world import load_world
 
 __all__ = [
     "Alternative",
@@ -121,9 +131,9 @@ NO_MOTION = "(no motion)"
 
 def _shared_atoms(theory: Theory) -> dict[str, GroundAtom]:
     """The ground shared atoms: their clingo form (as the world labels them) -> the atom."""
-    from sitcalc.evaluate import atom_str, ground_atoms
 
-    from .extract import asp_atom
+
+
 
     out: dict[str, GroundAtom] = {}
     for sig in theory.shared:
@@ -134,7 +144,7 @@ def _shared_atoms(theory: Theory) -> dict[str, GroundAtom]:
 
 def _obstacle_texts(problem: CpmpProblem) -> dict[str, str]:
     """Movable obstacle name (as the world and its clingo form write it) -> present_while."""
-    from .extract import asp_name
+
 
     out: dict[str, str] = {}
     for obstacle in problem.world.movable_obstacles:
@@ -150,14 +160,12 @@ def _conj(parts: Iterable[str]) -> str:
 
 
 def _values_text(values: Iterable[tuple[GroundAtom, bool]]) -> list[str]:
-    from sitcalc.evaluate import atom_str
-
     return [atom_str(a) if v else f"~{atom_str(a)}" for a, v in values]
 
 
 def motion_guards(problem: CpmpProblem) -> tuple[MotionGuard, ...]:
     """The motion guard of every ground action with shared effects (module text)."""
-    from sitcalc.evaluate import atom_str, ground_actions
+
 
     atoms = _shared_atoms(problem.theory)
     labeled = set(problem.extraction.atoms)
@@ -198,7 +206,7 @@ def _motion_alternatives(
 ) -> list[Alternative]:
     """One alternative per distinct (source label, obstacles to clear) of the transitions
     that switch on and off only atoms in `may_on` and `may_off`."""
-    from sitcalc.evaluate import atom_str
+
 
     alternatives: list[Alternative] = []
     seen: set[tuple[Any, ...]] = set()
@@ -229,7 +237,7 @@ def _motion_alternatives(
 def _mutex(theory: Theory) -> tuple[frozenset[GroundAtom], ...]:
     """The theory's at-most-one invariants over ground atoms (sitcalc.factored finds them:
     true initially, kept by every action); none when the theory is too big to ground."""
-    from sitcalc import factored as F
+
 
     try:
         model = F.ground_model(theory, None)
@@ -250,9 +258,6 @@ def _implied_false(true_atoms: set[GroundAtom],
 
 
 def _checked(theory: Theory, text: str, action: str) -> Formula:
-    from sitcalc.check import check_formula
-    from sitcalc.parse import parse_formula
-
     try:
         return check_formula(theory, parse_formula(text, f"<motion guard of {action}>"),
                              where="a motion guard", text=text, free_vars=False)
@@ -276,7 +281,7 @@ def guarded_precondition(problem: CpmpProblem, guard: MotionGuard) -> str:
     evaluated* with those shared values (sitcalc.factored's grounder), so an alternative
     mentions only the fluents that matter from that source label (from the main room,
     `go(bean)` reads door d1, not d2)."""
-    from sitcalc import factored as F
+
 
     theory = problem.theory
     obstacles = _obstacle_texts(problem)
@@ -306,7 +311,7 @@ def motion_theory(problem: CpmpProblem,
     """BAT': the problem's theory with every guarded ground action's precondition replaced by
     `guarded_precondition` (a derived `Theory`; the file is not changed). Ground actions
     without shared effects keep their precondition."""
-    from sitcalc.evaluate import atom_str, ground_actions
+
 
     theory = problem.theory
     guards = motion_guards(problem) if guards is None else guards
@@ -372,9 +377,9 @@ def world_cliques(problem: CpmpProblem) -> tuple[frozenset[GroundAtom], ...]:
 def _condition_atoms(theory: Theory, text: str) -> frozenset[GroundAtom]:
     """The ground fluent atoms a present_while formula mentions (ground it with
     sitcalc.factored's grounder: quantifiers expanded)."""
-    from sitcalc import factored as F
-    from sitcalc.check import check_formula
-    from sitcalc.parse import parse_formula
+
+
+
 
     formula = check_formula(theory, parse_formula(text, "<present_while>"),
                             where="a present_while formula", text=text)
@@ -389,9 +394,9 @@ def partition_hook(theory: Theory, world_path: str | Path, *, vertices: int | No
                    backend: str = "fast") -> tuple[frozenset[GroundAtom], ...]:
     """The extra cliques `cpmp partition THEORY.sc WORLD.toml` adds (`world_cliques` of the
     world's roadmap, built or read from the cache)."""
-    from .cpmp import make_problem
-    from .errors import WorldError
-    from .world import load_world
+
+
+
 
     if not Path(world_path).is_file():
         raise WorldError(f"no world file {str(world_path)!r}")
@@ -405,9 +410,9 @@ def partition_world(theory: Theory, world_path: str | Path, *, heuristic: str = 
     """PartitionKBtoTree of BAT' (the theory with its motion guards) plus the world's
     cliques: the partition FactoredPlan with this world uses (`sitcalc.factored.Partition`).
     On the glasshouse, door d2 (which no transition needs) leaves the root."""
-    from .cpmp import make_problem
-    from .errors import WorldError
-    from .world import load_world
+
+
+
 
     if not Path(world_path).is_file():
         raise WorldError(f"no world file {str(world_path)!r}")
@@ -418,7 +423,7 @@ def partition_world(theory: Theory, world_path: str | Path, *, heuristic: str = 
 def partition_problem(problem: CpmpProblem, *, heuristic: str = "min-fill",
                       goal: Formula | str | None = None) -> Any:
     """`partition_world` of a loaded problem."""
-    from sitcalc.factored import partition
+
 
     cliques = world_cliques(problem)
     return partition(motion_theory(problem), heuristic=heuristic, goal=goal,
@@ -460,9 +465,9 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
     (how many ground actions got one), `motion_checked` (the plan was fixed in the motion
     encoding and realized), and, when it was not, `motion_blocked_step`; with a fallback,
     `factored_fallback` (the reason) and the monolithic plan."""
-    from sitcalc.factored import solve_factored
 
-    from . import cpmp as C
+
+
 
     if realizer not in ("direct", "clingo"):
         raise SolveError(f"unknown realizer {realizer!r}; expected direct or clingo")
@@ -573,8 +578,8 @@ def realize(problem: CpmpProblem, actions: Sequence[str]) -> tuple[int | None, l
     step t (1-based) cannot be realized. The same answer as `motion.cpmp.check_plan` plus
     the decoding solve (which ground the motion program to the plan's length twice):
     tests/test_factored_motion.py compares them."""
-    from . import cpmp as C
-    from .extract import asp_name
+
+
 
     refused, valuations, present = C.plan_states(problem, actions)
     if refused is not None:
@@ -603,9 +608,9 @@ def _realize(program: Any, actions: Sequence[str], deadline: float | None = None
     (`at/use/present/sval`, as text), or None when motion cannot realize the plan (or the
     deadline passed). `motion.cpmp.check_plan` and a second solve at the plan's length
     ground the program twice; this is the same model in one."""
-    from sitcalc.solver import GroundingTimeout, Session, query_atom
 
-    from . import cpmp as C
+
+
 
     n = len(actions)
     session = Session(C.fix_plan(program, actions))
@@ -633,7 +638,7 @@ def compare(problem: CpmpProblem, goal: Formula | str | None = None, *, depth: i
             **solve_options: Any) -> Mapping[str, Any]:
     """Monolithic vs factored on one problem: status, plan length, seconds (for the docs and
     the tests)."""
-    from . import cpmp as C
+
 
     diag = diagnose(problem)
     t0 = time.perf_counter()
