@@ -44,8 +44,8 @@ FORMAT = 1
 # The modules that decide what a roadmap contains (sampling, checking, geometry, models). Other
 # motion modules (extraction, planning, rendering, the command line) do not, and editing them
 # must not throw the cache away.
-CODE_MODULES = ("roadmap.py", "prm.py", "collision.py", "geometry.py", "robot.py", "world/__init__.py",
-                "world/model.py", "world/reader.py", "world/load.py",
+CODE_MODULES = ("roadmap.py", "prm.py", "collision.py", "geometry.py", "robot.py",
+                "world/__init__.py", "world/model.py", "world/reader.py", "world/load.py",
                 "fcl_backend.py", "pybullet_backend.py", "sphere_backend.py", "spheres.py")
 _ARRAYS = ("vertices", "edges", "vertex_labels", "vertex_movable", "edge_movable",
            "edge_changes")
