@@ -47,6 +47,7 @@ from dataclasses import dataclass
 from sitcalc.frozen import frozen
 from sitcalc.program import Program
 
+from . import facts as F
 from .extract import Extraction, Region, Transition, asp_name
 
 __all__ = [
@@ -142,20 +143,21 @@ class Abstraction:
         return f"v{self.labels.index(label)}"
 
     def facts(self) -> tuple[str, ...]:
-        """The facts encodings/cpmp.lp reads (docs/cpmp.md), without final periods."""
-        out = [f"labeled({atom})" for atom in self.atoms]
+        """The facts encodings/cpmp.lp reads (`motion.facts.COMPACT`, docs/cpmp.md), without
+        final periods."""
+        out = [F.LABELED.fact(atom) for atom in self.atoms]
         for k, label in enumerate(self.labels):
-            out.append(f"label(v{k})")
-            out.extend(f"label_atom(v{k},{atom})" for atom in sorted(label))
+            out.append(F.LABEL.fact(f"v{k}"))
+            out.extend(F.LABEL_ATOM.fact(f"v{k}", atom) for atom in sorted(label))
         for c in self.classes:
-            out.append(f"class({c.id})")
-            out.append(f"class_label({c.id},{self.label_id(c.label)})")
-            out.extend(f"class_blocked({c.id},{asp_name(o)})" for o in sorted(c.blocked))
-        out.append(f"start_class({self.start})")
+            out.append(F.CLASS.fact(c.id))
+            out.append(F.CLASS_LABEL.fact(c.id, self.label_id(c.label)))
+            out.extend(F.CLASS_BLOCKED.fact(c.id, asp_name(o)) for o in sorted(c.blocked))
+        out.append(F.START_CLASS.fact(self.start))
         for m in self.moves:
-            out.append(f"move({m.id},{m.source},{m.target})")
-            out.extend(f"move_before({m.id},{asp_name(o)})" for o in sorted(m.before))
-            out.extend(f"move_after({m.id},{asp_name(o)})" for o in sorted(m.after))
+            out.append(F.MOVE.fact(m.id, m.source, m.target))
+            out.extend(F.MOVE_BEFORE.fact(m.id, asp_name(o)) for o in sorted(m.before))
+            out.extend(F.MOVE_AFTER.fact(m.id, asp_name(o)) for o in sorted(m.after))
         return tuple(out)
 
     def text(self) -> str:

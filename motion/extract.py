@@ -38,6 +38,7 @@ import numpy as np
 from sitcalc.frozen import frozen
 from sitcalc.program import Program
 
+from . import facts as F
 from .errors import MotionError
 
 _CONSTANT = re.compile(r"[a-z][A-Za-z0-9_]*\Z")
@@ -204,33 +205,29 @@ class Extraction:
     stats: ExtractStats = field(compare=False)
 
     def facts(self) -> tuple[str, ...]:
-        """The facts in the vocabulary of docs/motion-facts.md, without final periods."""
-        out: list[str] = []
-        for atom in self.atoms:
-            out.append(f"labeled({atom})")
+        """The facts in the vocabulary of docs/motion-facts.md (`motion.facts`), without
+        final periods."""
+        out: list[str] = [F.LABELED.fact(atom) for atom in self.atoms]
         for name, condition in self.obstacles:
-            out.append(f"movable({asp_name(name)})")
-            out.append(f"obstacle_when({asp_name(name)},{asp_string(condition)})")
+            out.append(F.MOVABLE.fact(asp_name(name)))
+            out.append(F.OBSTACLE_WHEN.fact(asp_name(name), asp_string(condition)))
         for region in self.regions:
-            out.append(f"region({region.id})")
-            out.extend(f"region_label({region.id},{atom})" for atom in sorted(region.label))
-            out.extend(
-                f"region_blocked({region.id},{asp_name(o)})" for o in sorted(region.blocked)
-            )
-        out.append(f"start_region({self.start_region})")
+            out.append(F.REGION.fact(region.id))
+            out.extend(F.REGION_LABEL.fact(region.id, atom) for atom in sorted(region.label))
+            out.extend(F.REGION_BLOCKED.fact(region.id, asp_name(o))
+                       for o in sorted(region.blocked))
+        out.append(F.START_REGION.fact(self.start_region))
         for link in self.links:
-            out.append(f"link({link.a},{link.b},{link.id})")
-            out.append(f"link({link.b},{link.a},{link.id})")
-            out.extend(
-                f"link_needs_clear({link.id},{asp_name(o)})" for o in sorted(link.needs_clear)
-            )
+            out.append(F.LINK.fact(link.a, link.b, link.id))
+            out.append(F.LINK.fact(link.b, link.a, link.id))
+            out.extend(F.LINK_NEEDS_CLEAR.fact(link.id, asp_name(o))
+                       for o in sorted(link.needs_clear))
         for trans in self.transitions:
-            out.append(f"transition({trans.id},{trans.source},{trans.target})")
-            out.extend(f"trans_on({trans.id},{atom})" for atom in sorted(trans.on))
-            out.extend(f"trans_off({trans.id},{atom})" for atom in sorted(trans.off))
-            out.extend(
-                f"trans_needs_clear({trans.id},{asp_name(o)})" for o in sorted(trans.needs_clear)
-            )
+            out.append(F.TRANSITION.fact(trans.id, trans.source, trans.target))
+            out.extend(F.TRANS_ON.fact(trans.id, atom) for atom in sorted(trans.on))
+            out.extend(F.TRANS_OFF.fact(trans.id, atom) for atom in sorted(trans.off))
+            out.extend(F.TRANS_NEEDS_CLEAR.fact(trans.id, asp_name(o))
+                       for o in sorted(trans.needs_clear))
         return tuple(out)
 
     def text(self) -> str:

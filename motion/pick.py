@@ -33,6 +33,7 @@ from sitcalc.resources import encoding_parts
 from sitcalc.result import Status
 from sitcalc.theory import Theory
 
+from . import facts as F
 from .cpmp import CpmpResult, Diagnostics, decode_motion, present_rules, resolve_goal
 from .errors import MotionError, ValidationError, WorldError
 from .extract import Extraction, asp_atom, asp_name, asp_string, extract
@@ -192,28 +193,31 @@ def pick_facts(problem: PickProblem) -> str:
 
 def layer_facts(pick: PickWorld, layered: LayeredRoadmap,
                 extractions: tuple[Extraction, ...]) -> str:
-    """`pick_facts` of a pick world's layers (no theory needed)."""
+    """`pick_facts` of a pick world's layers (no theory needed): the extraction's
+    vocabulary with ids prefixed by the layer and `motion.facts.PICK`."""
     world = layered.layers[0].layer.world
     out: list[str] = []
     for m in pick.movables:
-        out.append(f"labeled(holding({m.name}))")
-        out.extend(f"pose_of({m.name},{p.name})" for p in pick.poses_of(m))
+        out.append(F.LABELED.fact(f"holding({m.name})"))
+        out.extend(F.POSE_OF.fact(m.name, p.name) for p in pick.poses_of(m))
     for o in world.movable_obstacles:
-        out.append(f"movable({asp_name(o.name)})")
-        out.append(f"obstacle_when({asp_name(o.name)},{asp_string(o.condition_text or '')})")
+        out.append(F.MOVABLE.fact(asp_name(o.name)))
+        out.append(F.OBSTACLE_WHEN.fact(asp_name(o.name), asp_string(o.condition_text or "")))
     for lr, ex in zip(layered.layers, extractions, strict=True):
         p = lr.layer.name
         extra = [] if lr.layer.label is None else [asp_atom(lr.layer.label)]
         for r in ex.regions:
-            out.append(f"region({p}{r.id})")
-            out.extend(f"region_label({p}{r.id},{a})" for a in sorted(set(r.label) | set(extra)))
-            out.extend(f"region_blocked({p}{r.id},{asp_name(o)})" for o in sorted(r.blocked))
+            out.append(F.REGION.fact(f"{p}{r.id}"))
+            out.extend(F.REGION_LABEL.fact(f"{p}{r.id}", a)
+                       for a in sorted(set(r.label) | set(extra)))
+            out.extend(F.REGION_BLOCKED.fact(f"{p}{r.id}", asp_name(o))
+                       for o in sorted(r.blocked))
         for link in ex.links:
-            out.append(f"link({p}{link.a},{p}{link.b},{p}{link.id})")
-            out.append(f"link({p}{link.b},{p}{link.a},{p}{link.id})")
-            out.extend(f"link_needs_clear({p}{link.id},{asp_name(o)})"
+            out.append(F.LINK.fact(f"{p}{link.a}", f"{p}{link.b}", f"{p}{link.id}"))
+            out.append(F.LINK.fact(f"{p}{link.b}", f"{p}{link.a}", f"{p}{link.id}"))
+            out.extend(F.LINK_NEEDS_CLEAR.fact(f"{p}{link.id}", asp_name(o))
                        for o in sorted(link.needs_clear))
-    out.append(f"start_region({extractions[0].start_region})")
+    out.append(F.START_REGION.fact(extractions[0].start_region))
     for i, (g, v) in enumerate(zip(layered.grasps, layered.grasp_vertex, strict=True)):
         free = extractions[0].map.region_of(v)
         lr = layered.layers[g.layer]
@@ -223,12 +227,12 @@ def layer_facts(pick: PickWorld, layered: LayeredRoadmap,
             continue
         held = f"{lr.layer.name}{held}"
         atom = f"holding({g.object})"
-        out.append(f"transition(gp{i},{free},{held})")
-        out.append(f"trans_on(gp{i},{atom})")
-        out.append(f"grasp_trans(gp{i},{g.object},{g.pose},pick)")
-        out.append(f"transition(gr{i},{held},{free})")
-        out.append(f"trans_off(gr{i},{atom})")
-        out.append(f"grasp_trans(gr{i},{g.object},{g.pose},place)")
+        out.append(F.TRANSITION.fact(f"gp{i}", free, held))
+        out.append(F.TRANS_ON.fact(f"gp{i}", atom))
+        out.append(F.GRASP_TRANS.fact(f"gp{i}", g.object, g.pose, "pick"))
+        out.append(F.TRANSITION.fact(f"gr{i}", held, free))
+        out.append(F.TRANS_OFF.fact(f"gr{i}", atom))
+        out.append(F.GRASP_TRANS.fact(f"gr{i}", g.object, g.pose, "place"))
     return "".join(f"{fact}.\n" for fact in out)
 
 
