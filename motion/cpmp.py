@@ -67,6 +67,7 @@ from sitcalc.resources import encoding_parts
 from sitcalc.result import Result, Status
 from sitcalc.theory import Theory
 
+from . import facts as F
 from .abstraction import Abstraction, abstract, simulation_reduce
 from .errors import MotionError, WorldError
 
@@ -100,7 +101,6 @@ __all__ = [
     "resolve_goal",
 ]
 
-_DECODE_ATOMS = frozenset({"occurs", "at", "use", "present", "sval"})
 
 
 # --------------------------------------------------------------------------- the analysis
@@ -829,13 +829,13 @@ def decode_motion(
         if len(args) != 2 or args[1].type != clingo.SymbolType.Number:
             continue
         t = args[1].number
-        if s.name == "at":
+        if F.AT.matches(s):
             at[t] = str(args[0])
-        elif s.name == "use":
+        elif F.USE.matches(s):
             use[t] = str(args[0])
-        elif s.name == "present" and t in present:
+        elif F.PRESENT.matches(s) and t in present:
             present[t].add(str(args[0]).strip('"'))
-        elif s.name == "sval" and t in sval:
+        elif F.SVAL.matches(s) and t in sval:
             sval[t].add(str(args[0]))
     if at and at.get(0) != start_region:
         raise SolveError(f"internal: the robot does not start in {start_region}")
@@ -1009,7 +1009,7 @@ def plan(
         program,
         theory=problem.analysis.theory,
         goal=goal_formula(problem.theory, formula),
-        keep_atoms=("present", "sval"),
+        keep_atoms=(F.PRESENT.name, F.SVAL.name),
         **solve_options,
     )
     seconds.append(("solve", time.perf_counter() - t0))

@@ -58,6 +58,7 @@ from sitcalc.solver import GroundingTimeout, Session, query_atom
 from sitcalc.theory import GroundAtom, Theory
 
 from . import cpmp as C
+from . import facts
 from .cpmp import (
     CpmpProblem,
     CpmpResult,
@@ -85,7 +86,6 @@ __all__ = [
     "world_cliques",
 ]
 
-_DECODE_ATOMS = frozenset({"occurs", "at", "use", "present", "sval"})
 _FACTORED_OPTIONS = ("max_horizon", "timeout", "clingo_args", "heuristic", "threads")
 
 
@@ -589,10 +589,10 @@ def realize(problem: CpmpProblem, actions: Sequence[str]) -> tuple[int | None, l
         return blocked, []
     n = len(actions)
     at = [problem.analysis.exact.start] + [s.region for s in steps]
-    atoms = [f"at({at[t]},{t})" for t in range(n + 1)]
-    atoms += [f"use({s.transition},{s.step})" for s in steps if s.transition is not None]
-    atoms += [f"present({asp_name(o)},{t})" for t in range(n + 1) for o in sorted(present[t])]
-    atoms += [f"sval({a},{t})" for t in range(n + 1) for a in sorted(valuations[t])]
+    atoms = [facts.AT.fact(at[t], t) for t in range(n + 1)]
+    atoms += [facts.USE.fact(s.transition, s.step) for s in steps if s.transition is not None]
+    atoms += [facts.PRESENT.fact(asp_name(o), t) for t in range(n + 1) for o in sorted(present[t])]
+    atoms += [facts.SVAL.fact(a, t) for t in range(n + 1) for a in sorted(valuations[t])]
     return None, atoms
 
 
@@ -622,7 +622,7 @@ def _realize(program: Any, actions: Sequence[str], deadline: float | None = None
     except GroundingTimeout as error:
         raise _RealizeTimeout(str(error)) from None
     session.assign(query_atom(n), True)
-    out = session.solve(models=1, keep=_DECODE_ATOMS, deadline=deadline)
+    out = session.solve(models=1, keep=facts.DECODE_ATOMS, deadline=deadline)
     if out.timed_out:
         raise _RealizeTimeout(f"solving the motion program at horizon {n}")
     if out.result != "SAT" or not out.models:

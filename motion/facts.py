@@ -14,6 +14,7 @@ it, and its tests.
 from __future__ import annotations
 
 import sys
+from typing import Any
 
 from sitcalc.frozen import frozen
 
@@ -33,6 +34,10 @@ class Predicate:
             raise TypeError(f"{self.name}/{len(self.args)} takes {len(self.args)} arguments, "
                             f"not {len(values)}")
         return f"{self.name}({','.join(str(v) for v in values)})"
+
+    def matches(self, symbol: Any) -> bool:
+        """Is the clingo symbol an atom of this predicate (name and arity)?"""
+        return bool(symbol.name == self.name and len(symbol.arguments) == len(self.args))
 
     @property
     def signature(self) -> str:
@@ -118,6 +123,18 @@ GRASP_TRANS = Predicate(
 PICK = (POSE_OF, GRASP_TRANS)
 
 
+# --------------------------------------------------------------------------- the answer
+
+AT = Predicate("at", ("R", "T"), "the robot is in region (class) `R` in state `T`",
+               "`Prealize`")
+USE = Predicate("use", ("X", "T"), "the action of step `T` is realized by transition (move) `X`")
+PRESENT = Predicate("present", ("O", "T"), "movable obstacle `O` is present in state `T`")
+SVAL = Predicate("sval", ("F", "T"), "the shared atom `F` is true in state `T`")
+
+ANSWER = (AT, USE, PRESENT, SVAL)  # what decoding reads of a plan's model
+DECODE_ATOMS = frozenset({"occurs", *(p.name for p in ANSWER)})  # the atoms a solve keeps
+
+
 # Written for whoever reads the facts (`cpmp roadmap --facts`), read by no encoding:
 # motion.cpmp.present_rules compiles `obstacle_when` into `present/2` rules itself, and the
 # classes are named by their `class_label`.
@@ -142,6 +159,7 @@ def main() -> int:
     sys.stdout.write("extraction (docs/motion-facts.md):\n\n" + table(EXTRACTION))
     sys.stdout.write("\ncompact abstraction (docs/cpmp.md):\n\n" + table(COMPACT, paper=False))
     sys.stdout.write("\npick and place (docs/pick.md):\n\n" + table(PICK, paper=False))
+    sys.stdout.write("\nthe answer (docs/cpmp.md):\n\n" + table(ANSWER))
     return 0
 
 

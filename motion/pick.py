@@ -42,7 +42,6 @@ from .pickworld import PickWorld, load_pick_world
 from .roadmap import Settings
 from .trajectory import Held, Trajectory, Waypoint
 
-_KEEP = frozenset({"occurs", "at", "use", "present", "sval"})
 DEFAULT_RESOLUTION = 0.01  # rad: the fine check of decoded segments and of the replay
 
 
@@ -268,7 +267,7 @@ def plan(problem: PickProblem, goal: Any = None, *,
     t0 = time.perf_counter()
     result = sitcalc.solve_program(program, theory=problem.theory,
                                    goal=goal_formula(problem.theory, formula),
-                                   keep_atoms=_KEEP, **solve_options)
+                                   keep_atoms=F.DECODE_ATOMS, **solve_options)
     seconds.append(("solve", time.perf_counter() - t0))
     start = problem.extractions[0].start_region
     if result.status is not Status.PLAN_FOUND or result.plan is None:
