@@ -33,15 +33,15 @@ from sitcalc.resources import encoding_parts
 from sitcalc.result import Status
 from sitcalc.theory import Theory
 
+from . import facts as F
 from .cpmp import CpmpResult, Diagnostics, decode_motion, present_rules, resolve_goal
 from .errors import MotionError, ValidationError, WorldError
 from .extract import Extraction, asp_atom, asp_name, asp_string, extract
 from .picklayers import LayeredRoadmap, build_layers
 from .pickworld import PickWorld, load_pick_world
 from .roadmap import Settings
-from .trajectory import Trajectory, Waypoint
+from .trajectory import Held, Trajectory, Waypoint
 
-_KEEP = frozenset({"occurs", "at", "use", "present", "sval"})
 DEFAULT_RESOLUTION = 0.01  # rad: the fine check of decoded segments and of the replay
 
 
@@ -63,22 +63,28 @@ class PickProblem:
         return self.layered.layers[0].layer.world
 
     def stats(self) -> dict[str, Any]:
-        return {
-            "layers": [
-                {"layer": lr.layer.name or "free", "object": lr.layer.object,
-                 "grasp": lr.layer.grasp, "vertices": lr.roadmap.num_vertices,
-                 "edges": lr.roadmap.num_edges, "regions": len(ex.regions),
-                 "links": len(ex.links)}
-                for lr, ex in zip(self.layered.layers, self.extractions, strict=True)
-            ],
-            "regions": sum(len(ex.regions) for ex in self.extractions),
-            "transitions": 2 * len(self.layered.grasps),  # a grasp and a release each
-            "poses": [p.name for p in self.pick.poses],
-            "grasp_configurations": len(self.layered.grasps),
-            "rejected_grasps": dict(self.layered.rejected),
-            "cache": self.layered.cache,
-            "seconds": dict(self.layered.seconds),
-        }
+        return layer_stats(self.pick, self.layered, self.extractions)
+
+
+def layer_stats(pick: PickWorld, layered: LayeredRoadmap,
+                extractions: tuple[Extraction, ...]) -> dict[str, Any]:
+    """The sizes of a pick world's layers (`cpmp plan --json`'s and `cpmp roadmap`'s)."""
+    return {
+        "layers": [
+            {"layer": lr.layer.name or "free", "object": lr.layer.object,
+             "grasp": lr.layer.grasp, "vertices": lr.roadmap.num_vertices,
+             "edges": lr.roadmap.num_edges, "regions": len(ex.regions),
+             "links": len(ex.links)}
+            for lr, ex in zip(layered.layers, extractions, strict=True)
+        ],
+        "regions": sum(len(ex.regions) for ex in extractions),
+        "transitions": 2 * len(layered.grasps),  # a grasp and a release each
+        "poses": [p.name for p in pick.poses],
+        "grasp_configurations": len(layered.grasps),
+        "rejected_grasps": dict(layered.rejected),
+        "cache": layered.cache,
+        "seconds": dict(layered.seconds),
+    }
 
 
 def load_pick_problem(theory_path: str | Path, world_path: str | Path, *,
@@ -93,6 +99,17 @@ def load_pick_problem(theory_path: str | Path, world_path: str | Path, *,
     theory = sitcalc.load(theory_path)
     seconds.append(("load_theory", time.perf_counter() - t0))
     t0 = time.perf_counter()
+    pick = read_pick_world(world_path)
+    seconds.append(("load_world", time.perf_counter() - t0))
+    check_theory(theory, pick)
+    layered, extractions = build_pick_layers(pick, backend=backend, use_cache=use_cache,
+                                             vertices=vertices, seed=seed, progress=progress,
+                                             seconds=seconds)
+    return PickProblem(theory, pick, layered, extractions, backend, tuple(seconds))
+
+
+def read_pick_world(world_path: str | Path) -> PickWorld:
+    """The pick world of `world_path` (its robot, obstacles and movable objects)."""
     if not Path(world_path).is_file():
         raise WorldError(f"no world file {str(world_path)!r}")
     pick = load_pick_world(world_path)
@@ -100,20 +117,28 @@ def load_pick_problem(theory_path: str | Path, world_path: str | Path, *,
         raise WorldError(f"{world_path}: [[label]] beside [[movable]] objects is not supported "
                          "yet (the shared atoms of a pick world are at(O,P) and holding(O))",
                          pos=pick.world.labels[0].pos)
-    seconds.append(("load_world", time.perf_counter() - t0))
-    check_theory(theory, pick)
-    settings = Settings.from_world(pick.world, vertices=vertices, seed=seed)
+    return pick
+
+
+def build_pick_layers(pick: PickWorld, *, backend: str = "fast", use_cache: bool = True,
+                      vertices: int | None = None, seed: int | None = None,
+                      planner: str | None = None, progress: bool | None = None,
+                      seconds: list[tuple[str, float]] | None = None,
+                      ) -> tuple[LayeredRoadmap, tuple[Extraction, ...]]:
+    """Build (or load) the layered roadmap of `pick` and extract each layer's facts; the
+    stages' seconds are appended to `seconds`."""
+    settings = Settings.from_world(pick.world, vertices=vertices, seed=seed, planner=planner)
     t0 = time.perf_counter()
     layered = build_layers(pick, settings, backend=backend, use_cache=use_cache,
                            progress=progress)
-    seconds.append(("roadmap", time.perf_counter() - t0))
-    t0 = time.perf_counter()
+    t1 = time.perf_counter()
     extractions = []
     for lr in layered.layers:
         obstacles = [(o.name, o.condition_text or "") for o in lr.layer.world.movable_obstacles]
         extractions.append(extract(lr.roadmap.graph(), obstacles, (), prune=False))
-    seconds.append(("extract", time.perf_counter() - t0))
-    return PickProblem(theory, pick, layered, tuple(extractions), backend, tuple(seconds))
+    if seconds is not None:
+        seconds.extend([("roadmap", t1 - t0), ("extract", time.perf_counter() - t1)])
+    return layered, tuple(extractions)
 
 
 def check_theory(theory: Theory, pick: PickWorld) -> None:
@@ -162,42 +187,51 @@ def layer_of_region(region: str) -> int:
 def pick_facts(problem: PickProblem) -> str:
     """The motion facts of every layer (prefixed ids), the holding labels, the poses and the
     grasp/release transitions (docs/pick.md)."""
-    pick, layered = problem.pick, problem.layered
+    return layer_facts(problem.pick, problem.layered, problem.extractions)
+
+
+def layer_facts(pick: PickWorld, layered: LayeredRoadmap,
+                extractions: tuple[Extraction, ...]) -> str:
+    """`pick_facts` of a pick world's layers (no theory needed): the extraction's
+    vocabulary with ids prefixed by the layer and `motion.facts.PICK`."""
+    world = layered.layers[0].layer.world
     out: list[str] = []
     for m in pick.movables:
-        out.append(f"labeled(holding({m.name}))")
-        out.extend(f"pose_of({m.name},{p.name})" for p in pick.poses_of(m))
-    for o in problem.world.movable_obstacles:
-        out.append(f"movable({asp_name(o.name)})")
-        out.append(f"obstacle_when({asp_name(o.name)},{asp_string(o.condition_text or '')})")
-    for lr, ex in zip(layered.layers, problem.extractions, strict=True):
+        out.append(F.LABELED.fact(f"holding({m.name})"))
+        out.extend(F.POSE_OF.fact(m.name, p.name) for p in pick.poses_of(m))
+    for o in world.movable_obstacles:
+        out.append(F.MOVABLE.fact(asp_name(o.name)))
+        out.append(F.OBSTACLE_WHEN.fact(asp_name(o.name), asp_string(o.condition_text or "")))
+    for lr, ex in zip(layered.layers, extractions, strict=True):
         p = lr.layer.name
         extra = [] if lr.layer.label is None else [asp_atom(lr.layer.label)]
         for r in ex.regions:
-            out.append(f"region({p}{r.id})")
-            out.extend(f"region_label({p}{r.id},{a})" for a in sorted(set(r.label) | set(extra)))
-            out.extend(f"region_blocked({p}{r.id},{asp_name(o)})" for o in sorted(r.blocked))
+            out.append(F.REGION.fact(f"{p}{r.id}"))
+            out.extend(F.REGION_LABEL.fact(f"{p}{r.id}", a)
+                       for a in sorted(set(r.label) | set(extra)))
+            out.extend(F.REGION_BLOCKED.fact(f"{p}{r.id}", asp_name(o))
+                       for o in sorted(r.blocked))
         for link in ex.links:
-            out.append(f"link({p}{link.a},{p}{link.b},{p}{link.id})")
-            out.append(f"link({p}{link.b},{p}{link.a},{p}{link.id})")
-            out.extend(f"link_needs_clear({p}{link.id},{asp_name(o)})"
+            out.append(F.LINK.fact(f"{p}{link.a}", f"{p}{link.b}", f"{p}{link.id}"))
+            out.append(F.LINK.fact(f"{p}{link.b}", f"{p}{link.a}", f"{p}{link.id}"))
+            out.extend(F.LINK_NEEDS_CLEAR.fact(f"{p}{link.id}", asp_name(o))
                        for o in sorted(link.needs_clear))
-    out.append(f"start_region({problem.extractions[0].start_region})")
+    out.append(F.START_REGION.fact(extractions[0].start_region))
     for i, (g, v) in enumerate(zip(layered.grasps, layered.grasp_vertex, strict=True)):
-        free = problem.extractions[0].map.region_of(v)
+        free = extractions[0].map.region_of(v)
         lr = layered.layers[g.layer]
         local = int(lr.local[v])
-        held = problem.extractions[g.layer].map.region_of(local) if local >= 0 else None
+        held = extractions[g.layer].map.region_of(local) if local >= 0 else None
         if free is None or held is None:
             continue
         held = f"{lr.layer.name}{held}"
         atom = f"holding({g.object})"
-        out.append(f"transition(gp{i},{free},{held})")
-        out.append(f"trans_on(gp{i},{atom})")
-        out.append(f"grasp_trans(gp{i},{g.object},{g.pose},pick)")
-        out.append(f"transition(gr{i},{held},{free})")
-        out.append(f"trans_off(gr{i},{atom})")
-        out.append(f"grasp_trans(gr{i},{g.object},{g.pose},place)")
+        out.append(F.TRANSITION.fact(f"gp{i}", free, held))
+        out.append(F.TRANS_ON.fact(f"gp{i}", atom))
+        out.append(F.GRASP_TRANS.fact(f"gp{i}", g.object, g.pose, "pick"))
+        out.append(F.TRANSITION.fact(f"gr{i}", held, free))
+        out.append(F.TRANS_OFF.fact(f"gr{i}", atom))
+        out.append(F.GRASP_TRANS.fact(f"gr{i}", g.object, g.pose, "place"))
     return "".join(f"{fact}.\n" for fact in out)
 
 
@@ -233,7 +267,7 @@ def plan(problem: PickProblem, goal: Any = None, *,
     t0 = time.perf_counter()
     result = sitcalc.solve_program(program, theory=problem.theory,
                                    goal=goal_formula(problem.theory, formula),
-                                   keep_atoms=_KEEP, **solve_options)
+                                   keep_atoms=F.DECODE_ATOMS, **solve_options)
     seconds.append(("solve", time.perf_counter() - t0))
     start = problem.extractions[0].start_region
     if result.status is not Status.PLAN_FOUND or result.plan is None:
@@ -409,6 +443,15 @@ def _dijkstra(n: int, pairs: np.ndarray, weight: np.ndarray, source: int, target
     return None
 
 
+def _held(problem: PickProblem, layer: int) -> Held | None:
+    """What the hand holds in roadmap layer `layer` (0: the free layer, nothing)."""
+    spec = problem.layered.layers[layer].layer
+    if spec.object is None:
+        return None
+    grasp = next(g for g in problem.pick.movable(spec.object).grasps if g.name == spec.grasp)
+    return Held(spec.object, grasp.name, grasp.xyz, grasp.rpy)
+
+
 def decode(problem: PickProblem, result: CpmpResult, *, resolution: float = DEFAULT_RESOLUTION,
            smooth: bool = True, theory_path: str | None = None,
            world_path: str | None = None) -> Decoded:
@@ -429,6 +472,7 @@ def decode(problem: PickProblem, result: CpmpResult, *, resolution: float = DEFA
         labels = [tuple(sorted(result.valuations[0]))]
         transitions: list[tuple[int, int, int]] = []
         layers = [0]
+        held = [_held(problem, 0)]
         for motion in result.steps:
             k = motion.step
             layer = layers[-1]
@@ -455,16 +499,19 @@ def decode(problem: PickProblem, result: CpmpResult, *, resolution: float = DEFA
             for q in points[1:] or points[-1:]:
                 waypoints.append(Waypoint(tuple(float(x) for x in q), k, motion.action))
                 labels.append(tuple(sorted(result.valuations[k - 1])))
+                held.append(_held(problem, layer))
             waypoints.append(Waypoint(waypoints[-1].q, k, motion.action))
             labels.append(tuple(sorted(result.valuations[k])))
             transitions.append((k, len(waypoints) - 2, len(waypoints) - 1))
             current = target
             layers.append(layer_of_region(motion.region))
+            held.append(_held(problem, layers[-1]))
         traj = Trajectory(
             joint_names=tuple(problem.world.robot.joint_names), waypoints=tuple(waypoints),
             plan=tuple(result.plan), theory=theory_path or str(problem.theory.path),
             world=world_path or str(problem.pick.world.file),
-            transitions=tuple(transitions), labels=tuple(labels))
+            transitions=tuple(transitions), labels=tuple(labels),
+            held=tuple(held) if any(h is not None for h in held) else ())
         return Decoded(traj, tuple(layers), tuple(result.present), decoder.raw,
                        decoder.removed)
     finally:
@@ -693,19 +740,13 @@ def render_gif(problem: PickProblem, decoded: Decoded, path: str | Path, *,
     robot there; the resting objects where the theory puts them, each in its colour."""
     from PIL import Image
 
-    from .render import (
-        FPS,
-        _caption_bar,
-        _layout_sizes,
-        _Scene,
-        fit_camera,
-        frame_plan,
-        step_caption,
-    )
+    from .render import FPS, fit_camera, frame_plan, step_caption
+    from .render.annotate import caption_bar, layout_sizes
+    from .render.scene import Scene
 
     traj = decoded.trajectory
     plan_frames = frame_plan(traj, max_frames)
-    bar, px, _tag = _layout_sizes(size, True)
+    bar, px, _tag = layout_sizes(size, True)
     view_size = (size[0], size[1] - bar)
     cam = fit_camera(problem.world, view_size, plan_frames.qs)
     n = len(traj.plan)
@@ -716,14 +757,14 @@ def render_gif(problem: PickProblem, decoded: Decoded, path: str | Path, *,
             s = int(plan_frames.situation[f])
             layer = decoded.layers[s]
             if layer not in scenes:
-                scenes[layer] = _colour(problem, layer, _Scene(
+                scenes[layer] = _colour(problem, layer, Scene(
                     problem.layered.layers[layer].layer.world))
             scene = scenes[layer]
             scene.pose(plan_frames.qs[f], decoded.present[s])
             view = scene.image(view_size, cam.view, cam.projection)
             step = int(plan_frames.step[f])
             held = problem.layered.layers[layer].layer.label
-            caption = _caption_bar(size[0], bar, step_caption(traj, step),
+            caption = caption_bar(size[0], bar, step_caption(traj, step),
                                    f"holds: {held}" if held else "the hand is empty",
                                    problem.pick.world.name, min(max(step, 0), n) / max(n, 1),
                                    px)
