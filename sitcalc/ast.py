@@ -1,7 +1,7 @@
 """The typed AST of `.sc` theories: frozen dataclasses with tuples, every node with its position.
 
 The parser (`parse.py`) builds these nodes from the text and nothing else. The checker
-(`check.py`) returns a *checked* copy of the same nodes in which
+(`check/`) returns a *checked* copy of the same nodes in which
 
 * every `App` whose symbol is a fluent or rigid carries no situation among its `args`: the
   situation argument is moved to `App.sit` (`None` when it was suppressed);
@@ -14,7 +14,9 @@ Values of sorts are `str` (constants) or `int` (integers).
 
 from __future__ import annotations
 
-from dataclasses import field
+import functools
+from collections.abc import Iterator
+from dataclasses import field, fields, is_dataclass
 from enum import StrEnum
 
 from .frozen import frozen
@@ -22,7 +24,7 @@ from .frozen import frozen
 Value = str | int
 
 # The types of the field values that are not nodes (names, numbers, flags, absent parts):
-# what a walk over the AST (`parse._check_depth`, `compile.all_var_names`) does not enter.
+# what a walk over the AST (`parse._check_depth`, `compile.nodes.all_var_names`) does not enter.
 LEAF_TYPES: tuple[type, ...] = (str, int, float, bool, type(None))
 
 
@@ -436,3 +438,28 @@ class LegalQuery:
 
 
 Query = PlanQuery | HoldsQuery | LegalQuery
+
+
+# --------------------------------------------------------------------------- the walk
+
+
+@functools.cache
+def child_fields(cls: type) -> tuple[str, ...]:
+    """The fields of a node class other than its position (computed once a class)."""
+    return tuple(f.name for f in fields(cls) if f.name != "pos")
+
+
+def nodes(node: object) -> Iterator[object]:
+    """Every AST node under `node` (a node, or a tuple of nodes), `node` first, in the order
+    of the fields: the one walk of the checker and the REPL. Positions, names and numbers are
+    not nodes."""
+    if isinstance(node, tuple):
+        for item in node:
+            yield from nodes(item)
+        return
+    if isinstance(node, LEAF_TYPES) or isinstance(node, Pos) or not is_dataclass(node) \
+            or isinstance(node, type):
+        return
+    yield node
+    for name in child_fields(type(node)):
+        yield from nodes(getattr(node, name))
