@@ -3,7 +3,7 @@
 For each plan step k whose action changes shared atoms, the result names the transition X
 that realizes it (`CpmpResult.steps`). The decoder
 
-1. searches the roadmap (Dijkstra over joint-space edge lengths, `Roadmap.adjacency()`) from
+1. searches the roadmap (A* over joint-space edge lengths, `motion.search`) from
    the current configuration to the start vertex of one of X's arcs
    (`ExtractionMap.transition_arcs[X]`), using only what is valid in state k-1: vertices of
    regions whose label is the valuation of k-1 and that no present obstacle blocks, edges
@@ -29,22 +29,21 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from sitcalc.frozen import frozen
 
 from .collision import interpolate, make_checker
 from .errors import MotionError
+from .search import Adjacency, shortest_path
 from .trajectory import Trajectory, Waypoint
 
 if TYPE_CHECKING:
     from .collision import CollisionChecker
     from .cpmp import CpmpProblem, CpmpResult
+    from .extract import Transition
 
 DEFAULT_RESOLUTION = 0.01  # radians between checked states (the validator's default)
 MAX_RETRIES = 200  # edges removed and searches repeated per step before giving up
-SEARCH_LIMIT = 1.0  # radians: the first bound of a step's search, doubled as needed
 
 
 @frozen
@@ -76,9 +75,8 @@ class _Decoder:
         rm = self.rm
         self.q = np.asarray(rm.vertices, dtype=float)
         edges = np.asarray(rm.edges, dtype=np.int64).reshape(-1, 2)
-        self.edge_from, self.edge_to = edges[:, 0], edges[:, 1]
-        self.edge_keys = self.edge_from * len(self.q) + self.edge_to  # sorted: edges are
-        self.edge_len = np.linalg.norm(self.q[edges[:, 0]] - self.q[edges[:, 1]], axis=1)
+        self.adjacency = Adjacency.of(len(self.q), edges)
+        self.edge_keys = edges[:, 0] * len(self.q) + edges[:, 1]  # sorted: edges are
         labels = np.asarray(rm.vertex_labels, dtype=np.int64)
         # same label at both ends and no change along: the edges of moves within a state
         # (they never leave a label, so a search from the robot stays in its valuation)
@@ -87,7 +85,8 @@ class _Decoder:
         self.edge_movable = np.asarray(rm.edge_movable, dtype=np.int64)
         self.removed = np.zeros(len(edges), dtype=bool)
         self.removed_count = 0
-        self._graphs: dict[int, csr_matrix] = {}  # present mask -> the search graph
+        self._allowed: dict[int, np.ndarray] = {}  # present mask -> the edges searched
+        self._into: dict[str, list[tuple[int, Transition]]] | None = None
         self.regions = {r.id: r for r in self.ex.regions}
         # bit masks in the checker's orders (they follow the world's, but do not rely on it)
         self.c_label_bit = {a: 1 << j for j, a in enumerate(checker.label_atoms)}
@@ -112,65 +111,42 @@ class _Decoder:
         if edge >= 0 and not self.removed[edge]:
             self.removed[edge] = True
             self.removed_count += 1
-            self._graphs.clear()
+            for allowed in self._allowed.values():
+                allowed[edge] = False
 
     # ------------------------------------------------------------------ search
 
-    def graph(self, present_mask: int) -> csr_matrix:
-        """The stable edges whose movable obstacles are absent (and that passed the fine
-        checks so far), weighted by joint-space length, in both directions (a directed
-        search then needs no conversion per call): one graph per set of obstacles."""
-        found = self._graphs.get(present_mask)
+    def allowed(self, present_mask: int) -> np.ndarray:
+        """The stable edges whose movable obstacles are absent and that passed the fine
+        checks so far: one mask per set of obstacles."""
+        found = self._allowed.get(present_mask)
         if found is None:
-            e0, e1 = self.edge_from, self.edge_to
-            allowed = (self.stable_label & ((self.edge_movable & present_mask) == 0)
-                       & ~self.removed)
-            n = len(self.q)
-            # a tiny floor keeps zero-length edges (coincident samples) from vanishing
-            weights = np.maximum(self.edge_len[allowed], 1e-12)
-            a, b = e0[allowed], e1[allowed]
-            found = csr_matrix((np.concatenate([weights, weights]),
-                                (np.concatenate([a, b]), np.concatenate([b, a]))), shape=(n, n))
-            self._graphs[present_mask] = found
+            found = (self.stable_label & ((self.edge_movable & present_mask) == 0)
+                     & ~self.removed)
+            self._allowed[present_mask] = found
         return found
 
     def search(self, source: int, present_mask: int,
                arcs: dict[int, list[tuple[int, int]]]) -> tuple[list[int], tuple[int, int]]:
-        """Dijkstra from `source` to the arc start with the least path + arc length, over the
-        stable edges whose obstacles are absent (scipy's csgraph). Stable edges keep the
+        """The path from `source` to the arc start with the least path + arc length, over the
+        stable edges whose obstacles are absent (A*, `motion.search`; among arcs of equal
+        total the smallest start vertex, then the first of its arcs). Stable edges keep the
         label, so the search stays among the vertices of the robot's valuation; the edges
-        of a region blocked by a present obstacle meet it and are left out.
-
-        The search is bounded (`limit`) and the bound doubled until the best arc found
-        costs no more than the bound: an arc beyond it would cost more, so the answer is
-        that of the unbounded search, found without settling the whole free region (most
-        of an 80,000-vertex roadmap) for every step."""
-        graph = self.graph(present_mask)
-        limit, reached = SEARCH_LIMIT, -1
-        while True:
-            dist, pred = dijkstra(graph, directed=True, indices=source,
-                                  return_predecessors=True, limit=limit)
-            best, best_arc = float("inf"), (-1, -1)
-            for v, pairs in sorted(arcs.items()):
-                if not np.isfinite(dist[v]):
-                    continue
-                for _, b in pairs:
-                    cost = dist[v] + float(np.linalg.norm(self.q[b] - self.q[v]))
-                    if cost < best:
-                        best, best_arc = cost, (v, b)
-            if best <= limit:  # an arc past the bound costs more (always, unbounded)
-                break
-            # a bound that reached no new vertex: maybe only long edges are left, search all
-            now = int(np.isfinite(dist).sum())
-            limit, reached = (np.inf if now == reached else 2 * limit), now
-        if best_arc[0] < 0:
+        of a region blocked by a present obstacle meet it and are left out."""
+        flat = [pair for pairs in arcs.values() for pair in pairs]
+        ends = np.asarray(flat, dtype=np.int64).reshape(-1, 2)
+        lengths = np.sqrt(((self.q[ends[:, 1]] - self.q[ends[:, 0]]) ** 2).sum(axis=1))
+        goals: dict[int, float] = {}
+        chosen: dict[int, tuple[int, int]] = {}
+        for (v, b), cost in zip(flat, lengths.tolist(), strict=True):
+            if v not in goals or cost < goals[v]:
+                goals[v], chosen[v] = cost, (v, b)
+        found = shortest_path(self.adjacency, self.q, source, goals, self.allowed(present_mask))
+        if found is None:
             raise MotionError("no roadmap path to a transition of the chosen move (the motion "
                               "facts and the roadmap disagree)")
-        path = [best_arc[0]]
-        while path[-1] != source:
-            path.append(int(pred[path[-1]]))
-        path.reverse()
-        return path, best_arc
+        path, goal, _ = found
+        return path, chosen[goal]
 
     def arcs_into(self, target: str, val_before: frozenset[str], present_before: frozenset[str],
                   present_after: frozenset[str]) -> dict[int, list[tuple[int, int]]]:
@@ -180,18 +156,33 @@ class _Decoder:
         of them is reachable from wherever in the source class the robot is)."""
         both = present_before | present_after
         both_mask = self._mask(self.r_movable_bit, both)
-        arcs: dict[int, list[tuple[int, int]]] = {}
-        for x in self.exact.transitions_into(self.ex, target):
+        pairs: list[tuple[int, int]] = []
+        edges: list[int] = []
+        for x in self._transitions_into(target):
             source = self.regions[x.source]
             if source.label != val_before or source.blocked & present_before \
                     or x.needs_clear & both:
                 continue
-            for a, b in self.ex.map.transition_arcs.get(x.id, ()):
-                e = self.edge_index(a, b)
-                if e >= 0 and (int(self.edge_movable[e]) & both_mask or self.removed[e]):
-                    continue
+            pairs.extend(self.ex.map.transition_arcs.get(x.id, ()))
+            edges.extend(self.ex.map.transition_edges.get(x.id, ()))
+        ids = np.asarray(edges, dtype=np.int64)
+        usable = ((self.edge_movable[ids] & both_mask) == 0) & ~self.removed[ids]
+        arcs: dict[int, list[tuple[int, int]]] = {}
+        for (a, b), ok in zip(pairs, usable.tolist(), strict=True):
+            if ok:
                 arcs.setdefault(a, []).append((a, b))
         return arcs
+
+    def _transitions_into(self, target: str) -> list[Transition]:
+        """`self.exact.transitions_into(self.ex, target)`, from an index built once."""
+        if self._into is None:
+            self._into = {}
+            for k, x in enumerate(self.ex.transitions):
+                if x.id in self.exact.transitions:
+                    self._into.setdefault(x.target, []).append((k, x))
+        found = [kx for r in self.exact.class_by_id(target).regions
+                 for kx in self._into.get(r, ())]
+        return [x for _, x in sorted(found, key=lambda kx: kx[0])]
 
     # ------------------------------------------------------------------ fine checks
 
