@@ -89,6 +89,7 @@ class CacheInfo:
     path: str | None
     seconds: float
     warning: str | None = None
+    key: str | None = None  # the cache key (None: caching disabled)
 
     @property
     def hit(self) -> bool:
@@ -247,7 +248,7 @@ def load_or_build(
             _warn(warning)
             found = None
         if found is not None:
-            return found, CacheInfo("hit", str(npz), time.perf_counter() - t0)
+            return found, CacheInfo("hit", str(npz), time.perf_counter() - t0, key=key)
     checker = make_checker()
     try:
         roadmap = build_roadmap(world, checker, settings, backend=backend, progress=progress)
@@ -261,4 +262,4 @@ def load_or_build(
             path = str(save(roadmap, key, root))
         except OSError as error:
             _warn(f"cannot write the roadmap cache under {(root or cache_root())}: {error}")
-    return roadmap, CacheInfo(status, path, time.perf_counter() - t0, warning)
+    return roadmap, CacheInfo(status, path, time.perf_counter() - t0, warning, key)

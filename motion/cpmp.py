@@ -301,6 +301,7 @@ class CpmpProblem:
     backend: str = "fast"
     seconds: tuple[tuple[str, float], ...] = ()  # load / roadmap / extract / abstract
     coverage: Mapping[str, Any] = field(default_factory=dict)
+    extraction_cache: str = "off"  # the extraction from the cache (motion/derived.py)?
 
     def roadmap_stats(self) -> dict[str, Any]:
         stats = self.extraction.stats
@@ -316,6 +317,7 @@ class CpmpProblem:
             "start_region": self.extraction.start_region,
             "abstraction": self.analysis.to_json(),
             "cache": None if self.cache is None else self.cache.status,
+            "extraction_cache": self.extraction_cache,
             "settings": self.roadmap.settings.to_json(),
             "backend": self.backend,
         }
@@ -377,7 +379,7 @@ def make_problem(
     from .cache import load_or_build
     from .cli import check_coverage
     from .collision import make_checker
-    from .extract import extract
+    from .derived import cached_extract
     from .roadmap import Settings
 
     coverage = check_coverage(theory, world)  # unlabeled shared atoms: an error, named
@@ -394,7 +396,8 @@ def make_problem(
     t_roadmap = time.perf_counter() - t0
     t0 = time.perf_counter()
     obstacles = [(o.name, o.condition_text or "") for o in world.movable_obstacles]
-    extraction = extract(roadmap.graph(), obstacles, world.label_atoms)
+    extraction, extraction_cache = cached_extract(roadmap.graph(), info, obstacles,
+                                                  world.label_atoms)
     t_extract = time.perf_counter() - t0
     analysis = analyse(theory, extraction, quotient=quotient)
     return CpmpProblem(
@@ -407,6 +410,7 @@ def make_problem(
         backend,
         (("roadmap", t_roadmap), ("extract", t_extract), ("abstract", analysis.seconds)),
         coverage,
+        extraction_cache,
     )
 
 

@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motion import cache
+from motion import cache, derived
 from motion.collision import make_checker
+from motion.extract import Extraction, extract
 from motion.roadmap import Roadmap, Settings
 from motion.world import World, load_world
 
@@ -172,3 +173,77 @@ def test_unwritable_cache_is_a_warning(world: World, tmp_path: Path,
     roadmap, info = cache.load_or_build(world, Counter(world), root=blocker)
     assert roadmap.num_vertices >= 150 and info.path is None
     assert "cannot write the roadmap cache" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- the extraction
+
+
+def same_extraction(a: Extraction, b: Extraction) -> bool:
+    ma, mb = a.map, b.map
+    return (
+        a == b  # regions, links, transitions, start region, atoms, obstacles
+        and ma.region_ids == mb.region_ids
+        and np.array_equal(ma.vertex_region, mb.vertex_region)
+        and dict(ma.link_edges) == dict(mb.link_edges)
+        and dict(ma.transition_edges) == dict(mb.transition_edges)
+        and dict(ma.transition_arcs) == dict(mb.transition_arcs)
+        and replace(a.stats, seconds=()) == replace(b.stats, seconds=())
+        and a.facts() == b.facts()
+    )
+
+
+def _extract_inputs(world: World) -> tuple[list[tuple[str, str]], tuple[str, ...]]:
+    return [(o.name, o.condition_text or "") for o in world.movable_obstacles], world.label_atoms
+
+
+def test_extraction_from_the_cache_equals_the_computed_one(world: World, tmp_path: Path) -> None:
+    roadmap, info = cache.load_or_build(world, Counter(world), root=tmp_path)
+    obstacles, atoms = _extract_inputs(world)
+    fresh = extract(roadmap.graph(), obstacles, atoms)
+    first, status1 = derived.cached_extract(roadmap.graph(), info, obstacles, atoms, tmp_path)
+    second, status2 = derived.cached_extract(roadmap.graph(), info, obstacles, atoms, tmp_path)
+    assert (status1, status2) == ("built", "hit")
+    assert fresh.links and fresh.transitions  # the door's link, the button's transitions
+    assert same_extraction(fresh, first) and same_extraction(fresh, second)
+    assert [name for name, _ in second.stats.seconds] == ["cache"]
+    # caching off: computed, nothing written
+    off, status = derived.cached_extract(roadmap.graph(), replace(info, key=None), obstacles,
+                                         atoms, tmp_path / "elsewhere")
+    assert status == "off" and same_extraction(fresh, off)
+    assert not (tmp_path / "elsewhere").exists()
+
+
+def test_extraction_key_follows_its_inputs(world: World, tmp_path: Path,
+                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    obstacles, atoms = _extract_inputs(world)
+    key = derived.extraction_key("k", obstacles, atoms)
+    assert derived.extraction_key("k", obstacles, atoms) == key
+    assert derived.extraction_key("other roadmap", obstacles, atoms) != key
+    assert derived.extraction_key("k", [("door", "door_open")], atoms) != key
+    assert derived.extraction_key("k", obstacles, ("touching(b2)",)) != key
+    monkeypatch.setattr(derived, "FORMAT", derived.FORMAT + 1)
+    derived._code.cache_clear()
+    try:
+        assert derived.extraction_key("k", obstacles, atoms) != key
+    finally:
+        monkeypatch.undo()
+        derived._code.cache_clear()
+
+
+@pytest.mark.parametrize("damage", [_corrupt_truncate, _corrupt_flip, _corrupt_sidecar,
+                                    _corrupt_zip_with_matching_checksum])
+def test_corrupt_extraction_is_recomputed_with_a_warning(
+        world: World, tmp_path: Path, damage: object,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    roadmap, info = cache.load_or_build(world, Counter(world), root=tmp_path)
+    obstacles, atoms = _extract_inputs(world)
+    fresh, _ = derived.cached_extract(roadmap.graph(), info, obstacles, atoms, tmp_path)
+    npz, _ = derived.paths_for(derived.extraction_key(info.key, obstacles, atoms), tmp_path)
+    damage(npz)  # type: ignore[operator]
+    capsys.readouterr()
+    again, status = derived.cached_extract(roadmap.graph(), info, obstacles, atoms, tmp_path)
+    err = capsys.readouterr().err
+    assert status == "rebuilt" and "warning" in err and str(npz) in err
+    assert same_extraction(fresh, again)
+    _, status = derived.cached_extract(roadmap.graph(), info, obstacles, atoms, tmp_path)
+    assert status == "hit" and capsys.readouterr().err == ""
