@@ -220,7 +220,7 @@ def run_plan(args: argparse.Namespace) -> int:
     validation: dict[str, Any] | None = None
     traj = None
     if result.status is Status.PLAN_FOUND:
-        from .localplan import local_plan  # (scipy: only a found plan pays for importing it)
+        from .localplan import local_plan
 
         _note("decoding the plan into a trajectory")
         with timing("decode", seconds):
