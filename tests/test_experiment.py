@@ -122,6 +122,75 @@ def test_rows_without_a_plan_say_why() -> None:
     assert "UNSOLVABLE" in cells and " no " in cells
 
 
+README_TEXT = """# A project
+
+Some text.
+
+<!-- experiment table: begin -->
+an old table
+| 1 | 2 |
+<!-- experiment table: end -->
+
+More text after.
+"""
+
+
+def test_replace_block_keeps_everything_outside_the_markers() -> None:
+    out = experiment.replace_block(README_TEXT, "new line\n\n| 3 | 4 |\n")
+    assert out == README_TEXT.replace("an old table\n| 1 | 2 |\n", "new line\n\n| 3 | 4 |\n")
+    assert experiment.replace_block(out, "new line\n\n| 3 | 4 |") == out  # idempotent
+    assert experiment.replace_block(README_TEXT, "") == README_TEXT.replace(
+        "an old table\n| 1 | 2 |\n", "")
+    for bad in ("no markers at all\n",
+                README_TEXT + experiment.BEGIN + "\n",  # two begins
+                README_TEXT.replace(experiment.END, "")):
+        with pytest.raises(ValueError, match="exactly one line"):
+            experiment.replace_block(bad, "x")
+    swapped = f"a\n{experiment.END}\nb\n{experiment.BEGIN}\nc\n"
+    with pytest.raises(ValueError, match="before"):
+        experiment.replace_block(swapped, "x")
+
+
+def test_write_readme_replaces_only_the_marked_block(tmp_path: Path,
+                                                     monkeypatch: pytest.MonkeyPatch,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    def fake_arm(joints: int, **_: object) -> object:
+        return experiment.Row(joints=joints, world=f"world_j{joints}.toml", vertices=100,
+                              plan_length=17, seconds=(("solve", 0.5),), validated=True,
+                              status="validated")
+
+    monkeypatch.setattr(experiment, "run_arm", fake_arm)
+    readme = tmp_path / "README.md"
+    readme.write_text(README_TEXT, encoding="utf-8")
+    code = experiment.main(["--joints", "3,5", "--write-readme", str(readme)])
+    assert code == 0
+    text = readme.read_text(encoding="utf-8")
+    before, rest = text.split(experiment.BEGIN + "\n")
+    inner, after = rest.split(experiment.END + "\n")
+    assert before == README_TEXT.split(experiment.BEGIN)[0]
+    assert after == README_TEXT.split(experiment.END + "\n")[1]
+    made, blank, *table = inner.splitlines()
+    assert made.startswith("Made by `python examples/phone/experiment.py --joints 3,5 ")
+    assert "load average" in made and blank == ""
+    assert table[0] == "| " + " | ".join(HEADER) + " |"
+    assert [line.split(" | ")[0] for line in table[2:]] == ["| 3", "| 5"]
+    assert "wrote the table" in capsys.readouterr().err
+    # a file without the markers is refused before any arm runs
+    other = tmp_path / "OTHER.md"
+    other.write_text("no markers\n", encoding="utf-8")
+    monkeypatch.setattr(experiment, "run_arm", lambda *a, **k: pytest.fail("ran an arm"))
+    with pytest.raises(SystemExit) as exit_info:
+        experiment.main(["--joints", "3", "--write-readme", str(other)])
+    assert exit_info.value.code == 2
+    assert other.read_text(encoding="utf-8") == "no markers\n"
+    assert "--write-readme" in capsys.readouterr().err
+
+
+def test_the_readme_has_the_markers() -> None:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert experiment.replace_block(text, "x") != text
+
+
 @pytest.mark.slow
 def test_every_arm_at_the_worlds_size(capsys: pytest.CaptureFixture[str]) -> None:
     code = experiment.main(["--joints", "2-9"])

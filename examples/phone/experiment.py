@@ -19,15 +19,24 @@ reason); the other arms still run.
     python examples/phone/experiment.py                     # 2..9 joints, the worlds' sizes
     python examples/phone/experiment.py --joints 3-5 --vertices 3000 --markdown
     python examples/phone/experiment.py --ray [ADDRESS]     # every arm a Ray task
+    python examples/phone/experiment.py --write-readme      # the table into README.md
+
+`--write-readme [FILE]` (default: the README.md of this checkout) replaces what stands between
+the lines `<!-- experiment table: begin -->` and `<!-- experiment table: end -->` with the
+markdown table and a line saying how it was made (command, date, commit, load average),
+leaving the rest of the file as it is; a file without the two markers is refused.
 
 Exit status: 0 when every arm either validated or has no plan, 1 when a stage failed with
-an error, 2 for bad options.
+an error, 2 for bad options (or a README without the markers).
 """
 
 from __future__ import annotations
 
 import argparse
+import datetime
 import functools
+import os
+import subprocess
 import sys
 import time
 from collections.abc import Sequence
@@ -38,6 +47,9 @@ from sitcalc.sweep import add_ray_options
 
 HERE = Path(__file__).resolve().parent
 THEORY = HERE / "phone_motion.sc"
+README = HERE.parent.parent / "README.md"
+BEGIN = "<!-- experiment table: begin -->"
+END = "<!-- experiment table: end -->"
 STAGES = ("roadmap", "extract", "solve", "decode", "validate")
 JOINTS = range(2, 10)
 MAX_HORIZON = 20
@@ -274,10 +286,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         "actions, and an arm that cannot reach a button would search on for a long time)",
     )
     parser.add_argument("--progress", action="store_true", help="show roadmap progress on stderr")
+    parser.add_argument("--write-readme", nargs="?", const=str(README), default=None,
+                        metavar="FILE", help="write the markdown table into FILE (default: "
+                        "README.md) between its experiment table markers")
     add_ray_options(parser, "every arm a Ray task, docs/ray.md")
     args = parser.parse_args(argv)
     if args.vertices is not None and args.vertices < 1:
         parser.error("--vertices must be at least 1")
+    if args.write_readme is not None:
+        try:  # refuse before the experiment runs, not after
+            replace_block(Path(args.write_readme).read_text(encoding="utf-8"), "")
+        except (OSError, ValueError) as error:
+            parser.error(f"--write-readme: {error}")
+    load_before = _load()
     from motion.quiet import silence_at_exit
 
     silence_at_exit()
@@ -302,7 +323,54 @@ def main(argv: Sequence[str] | None = None) -> int:
                                             workers=args.ray_workers, label="phone experiment",
                                             describe=lambda j: f"{j} joints")]
     print(format_table(rows, markdown=args.markdown))
+    if args.write_readme is not None:
+        command = "python examples/phone/experiment.py " + " ".join(
+            a for a in (argv if argv is not None else sys.argv[1:]))
+        made = (f"Made by `{command.strip()}` on {datetime.date.today().isoformat()} at "
+                f"{_commit()}, load average {load_before} at the start and {_load()} at the "
+                "end (2 cores):")
+        path = Path(args.write_readme)
+        text = replace_block(path.read_text(encoding="utf-8"),
+                             made + "\n\n" + format_table(rows, markdown=True))
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+        print(f"experiment.py: wrote the table into {path}", file=sys.stderr)
     return 1 if any(r.status == "error" for r in rows) else 0
+
+
+def replace_block(text: str, block: str) -> str:
+    """`text` with what stands between the marker lines BEGIN and END replaced by `block`
+    (the markers and everything outside them kept). ValueError when the markers are missing,
+    repeated or out of order."""
+    lines = text.splitlines(keepends=True)
+    begins = [i for i, line in enumerate(lines) if line.strip() == BEGIN]
+    ends = [i for i, line in enumerate(lines) if line.strip() == END]
+    if len(begins) != 1 or len(ends) != 1:
+        raise ValueError(f"the file needs exactly one line {BEGIN!r} and one line {END!r} "
+                         f"(found {len(begins)} and {len(ends)})")
+    b, e = begins[0], ends[0]
+    if e < b:
+        raise ValueError(f"{END!r} comes before {BEGIN!r}")
+    inner = block.strip("\n")
+    middle = [inner + "\n"] if inner else []
+    return "".join(lines[:b + 1] + middle + lines[e:])
+
+
+def _load() -> str:
+    try:
+        return f"{os.getloadavg()[0]:.1f}"
+    except OSError:  # pragma: no cover - no load average on this platform
+        return "unknown"
+
+
+def _commit() -> str:
+    try:
+        out = subprocess.run(["git", "-C", str(HERE), "rev-parse", "--short=12", "HEAD"],
+                             capture_output=True, text=True, timeout=10, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return "an unknown commit"
+    return out.stdout.strip() or "an unknown commit"
 
 
 if __name__ == "__main__":
