@@ -219,7 +219,7 @@ class _Segments:
 
 
 def _round(values: Sequence[float]) -> tuple[float, ...]:
-    return tuple(round(float(x), DIGITS) + 0.0 for x in values)
+    return tuple([round(float(x), DIGITS) + 0.0 for x in values])
 
 
 def time_parameterize(traj: Trajectory, limits: Limits, rate: float = DEFAULT_RATE) -> Trajectory:
