@@ -501,6 +501,10 @@ class _Replay:
             self.held[m.name] = checker._static_body(m.shape, _Away())
         self.kind = {body: (kind, name) for body, kind, name, _c in self.base.bodies}
         self.links = [-1, *range(len(self.base.link_names))]
+        rows = {link: row for row, link in enumerate(self.links)}
+        self.pairs = list(checker.pairs)
+        self.pair_a = np.array([rows[a] for a, _b in self.pairs], dtype=np.intp)
+        self.pair_b = np.array([rows[b] for _a, b in self.pairs], dtype=np.intp)
 
     def _overlapping(self, body: int, link: int) -> set[int]:
         """The bodies whose bounding boxes meet the link's (pybullet's broad phase; its boxes
@@ -514,7 +518,7 @@ class _Replay:
         whose bounding boxes overlap: (link, kind, name) for a body, (link, "self", link)."""
         p, robot, cid = self.p, self.robot, self.cid
         found: list[tuple[str, str, str]] = []
-        boxes = {link: p.getAABB(robot, link, physicsClientId=cid) for link in self.links}
+        boxes = [p.getAABB(robot, link, physicsClientId=cid) for link in self.links]
         for link in self.links:
             for body in self._overlapping(robot, link):
                 if body not in self.kind:
@@ -524,10 +528,12 @@ class _Replay:
                 if any(point[8] <= 0.0 for point in points):
                     kind, name = self.kind[body]
                     found.append((self.base.link_name(link), kind, name))
-        for a, b in self.base.checker.pairs:
-            (alo, ahi), (blo, bhi) = boxes[a], boxes[b]
-            if any(alo[k] > bhi[k] or blo[k] > ahi[k] for k in range(3)):
-                continue
+        low = np.array([box[0] for box in boxes])
+        high = np.array([box[1] for box in boxes])
+        ra, rb = self.pair_a, self.pair_b
+        overlap = np.all((low[ra] <= high[rb]) & (low[rb] <= high[ra]), axis=1)
+        for index in np.flatnonzero(overlap).tolist():  # the pairs whose boxes meet
+            a, b = self.pairs[index]
             points = p.getClosestPoints(robot, robot, 0.0, linkIndexA=a, linkIndexB=b,
                                         physicsClientId=cid)
             if any(point[8] <= 0.0 for point in points):
