@@ -362,23 +362,27 @@ def test_repl_world_plugin(phone: Any, tmp_path: Path) -> None:
 
 
 def test_the_same_inputs_give_the_same_waypoints(tmp_path: Path) -> None:
-    """Two whole `cpmp plan` processes with the same inputs and seed, under other hash seeds
-    (set iteration order), the first building the roadmap and the second reading it from
-    the cache: the same plan, the same steps and the same waypoints, to the last digit."""
+    """Whole `cpmp plan` processes with the same inputs and seed, under other hash seeds
+    (set iteration order), the first building the roadmap and its extraction, the second
+    reading both from the cache, the third with the cache off: the same plan, the same steps
+    and the same waypoints, to the last digit."""
     import os
     import subprocess
     import sys
 
     outs = []
-    for k, hash_seed in enumerate(("1", "2")):
+    for k, hash_seed in enumerate(("1", "2", "3")):
         env = dict(os.environ, CPMP_CACHE_DIR=str(tmp_path / "cache"), PYTHONHASHSEED=hash_seed)
         out = tmp_path / f"traj{k}.json"
         proc = subprocess.run(
             [sys.executable, "-m", "sitcalc", "plan", str(PHONE / "phone_motion.sc"),
-             str(PHONE / "world.toml"), "--vertices", "3000", "--json", "--out", str(out)],
+             str(PHONE / "world.toml"), "--vertices", "3000", "--json", "--out", str(out),
+             *(["--no-cache"] if k == 2 else [])],
             capture_output=True, text=True, timeout=600, env=env, cwd=ROOT)
         assert proc.returncode == 0, proc.stderr
         data = json.loads(proc.stdout)
-        assert data["roadmap"]["cache"] == ("built" if k == 0 else "hit"), data["roadmap"]["cache"]
+        status = ("built", "hit", "off")[k]
+        assert data["roadmap"]["cache"] == status, data["roadmap"]["cache"]
+        assert data["roadmap"]["extraction_cache"] == status
         outs.append((data["plan"], data["motion"], json.loads(out.read_text())["waypoints"]))
-    assert outs[0][2] and outs[0] == outs[1]
+    assert outs[0][2] and outs[0] == outs[1] == outs[2]
