@@ -328,7 +328,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             a for a in (argv if argv is not None else sys.argv[1:]))
         made = (f"Made by `{command.strip()}` on {datetime.date.today().isoformat()} at "
                 f"{_commit()}, load average {load_before} at the start and {_load()} at the "
-                "end (2 cores):")
+                f"end ({os.cpu_count()} cores):")
         path = Path(args.write_readme)
         text = replace_block(path.read_text(encoding="utf-8"),
                              made + "\n\n" + format_table(rows, markdown=True))
