@@ -106,29 +106,14 @@ class _Solids:
         self.owner = np.array([s[2] for s in solids], dtype=np.int64)
         self.centres = np.array(self.centre).reshape(-1, 3)
         self.bounds = np.array(self.bound, dtype=float)
-        # the boxes as arrays, for a broad phase over all of them at once
-        self.boxes = np.array([m for m, k in enumerate(self.kind) if k == _BOX], dtype=np.int64)
-        self.box_centre = self.centres[self.boxes]
-        self.box_rot = np.array([self.rot[m] for m in self.boxes]).reshape(-1, 3, 3)
-        self.box_half = np.array([self.size[m] for m in self.boxes]).reshape(-1, 3)
-        self.boxes_aligned = bool(np.allclose(self.box_rot, np.eye(3), rtol=0, atol=0))
-
-    def near(self, points: np.ndarray, reach: np.ndarray) -> np.ndarray:
-        """(B, L, M): is `points` (B, L, 3) within `reach` (L,) of solid m (a lower bound of
-        the distance, as `distance`)? The boxes in one pass."""
-        out = np.empty(points.shape[:2] + (len(self.kind),), dtype=bool)
-        if len(self.boxes):
-            local = points[:, :, None, :] - self.box_centre  # (B, L, K, 3), then in place
-            if not self.boxes_aligned:
-                local = np.einsum("blki,kij->blkj", local, self.box_rot, optimize=True)
-            np.abs(local, out=local)
-            local -= self.box_half
-            np.maximum(local, 0.0, out=local)
-            out[:, :, self.boxes] = _sq(local) <= (reach * reach)[None, :, None]
-        for m, kind in enumerate(self.kind):
-            if kind != _BOX:
-                out[:, :, m] = self.distance(m, points) <= reach[None, :]
-        return out
+        # as flat arrays for the compiled stages (`motion.sphere_kernel`)
+        self.kinds = np.array(self.kind, dtype=np.int64)
+        self.rots = np.array(self.rot).reshape(-1, 3, 3)
+        self.sizes = np.array(self.size).reshape(-1, 3)
+        counts = [len(p) for p in self.planes]
+        self.plane_hi = np.cumsum(counts, dtype=np.int64)
+        self.plane_lo = self.plane_hi - np.array(counts, dtype=np.int64)
+        self.all_planes = np.concatenate(self.planes + [np.zeros((0, 4))]).reshape(-1, 4)
 
     def _add(self, kind: int, centre: np.ndarray, rot: np.ndarray, size: np.ndarray,
              planes: np.ndarray | None, bound: float) -> None:
@@ -138,31 +123,6 @@ class _Solids:
         self.size.append(size)
         self.planes.append(planes if planes is not None else np.zeros((0, 4)))
         self.bound.append(bound)
-
-    def distance(self, m: int, points: np.ndarray) -> np.ndarray:
-        """A lower bound of the distance from `points` (..., 3) to solid m (exact for boxes,
-        spheres and cylinders; for a hull the largest signed facet distance)."""
-        kind = self.kind[m]
-        if kind == _HULL:
-            planes = self.planes[m]
-            return (points @ planes[:, :3].T + planes[:, 3]).max(axis=-1)
-        local = (points - self.centre[m]) @ self.rot[m]
-        size = self.size[m]
-        if kind == _BOX:
-            excess = np.maximum(np.abs(local) - size, 0.0)
-            return np.sqrt(np.einsum("...i,...i->...", excess, excess))
-        if kind == _SPHERE:
-            return np.linalg.norm(local, axis=-1) - size[0]
-        rho = np.sqrt(local[..., 0] ** 2 + local[..., 1] ** 2)
-        dr = np.maximum(rho - size[0], 0.0)
-        dz = np.maximum(np.abs(local[..., 2]) - size[1], 0.0)
-        return np.sqrt(dr * dr + dz * dz)
-
-    def inside(self, m: int, points: np.ndarray, radii: np.ndarray) -> np.ndarray:
-        """Balls that certainly meet solid m."""
-        if self.kind[m] == _HULL:
-            return self.distance(m, points) < 0.0
-        return self.distance(m, points) < radii
 
 
 def _link_vertices(model: RobotModel, link: int) -> np.ndarray | None:
@@ -189,11 +149,6 @@ def _matrices(rot: np.ndarray, pos: np.ndarray) -> np.ndarray:
     out[..., :3, 3] = pos
     out[..., 3, 3] = 1.0
     return out
-
-
-def _sq(v: np.ndarray) -> np.ndarray:
-    """Squared lengths over the last axis."""
-    return np.einsum("...i,...i->...", v, v)
 
 
 def _padded(links: np.ndarray, centres: np.ndarray, radii: np.ndarray,
@@ -297,6 +252,7 @@ class SphereChecker(ChunkedChecker):
         # links fixed to the root do not move: their scene contacts are computed once
         self.moving_row = np.array([self._moves(lk) for lk in self.links], dtype=bool)
         self._fixed_static, self._fixed_movable = False, 0
+        self._flat_geometry()
         if not self.moving_row.all():
             home = np.clip(np.zeros(self.dof), self.lower, self.upper)[None, :]
             self._fixed_static, self._fixed_movable = self._fixed(home)
@@ -430,192 +386,99 @@ class SphereChecker(ChunkedChecker):
             link = joints[link].parent
         return False
 
+    def _flat_geometry(self) -> None:
+        """The checker's geometry as flat arrays for `motion.sphere_kernel.check`."""
+        scene = self.scene
+        verts = [v if v is not None else np.zeros((0, 3)) for v in self.vertices]
+        counts = np.array([len(v) for v in verts], dtype=np.int64)
+        vhi = np.cumsum(counts)
+        tdim = np.zeros(len(self.tables), dtype=np.int64)
+        tcol = np.zeros((len(self.tables), 2), dtype=np.int64)
+        tlo, thi = np.zeros((len(self.tables), 2)), np.ones((len(self.tables), 2))
+        tshape = np.ones((len(self.tables), 2), dtype=np.int64)
+        toff = np.zeros(len(self.tables), dtype=np.int64)
+        bits: list[np.ndarray] = []
+        offset = 0
+        for k, table in enumerate(self.tables):
+            if table is None:
+                continue
+            n = len(table.cols)
+            tdim[k] = n
+            tcol[k, :n], tlo[k, :n], thi[k, :n] = table.cols, table.lo, table.hi
+            tshape[k, :n] = table.apart.shape
+            toff[k] = offset
+            bits.append(table.apart.ravel())
+            offset += table.apart.size
+        self._geometry = (
+            self.frame_of, scene.kinds, scene.centres, scene.rots, scene.sizes, scene.all_planes,
+            scene.plane_lo, scene.plane_hi, scene.owner, self.bound_c, self.bound_r,
+            self.coarse_c, self.coarse_r, self.outer_c, self.outer_r, self.inner_c, self.inner_r,
+            np.concatenate(verts + [np.zeros((0, 3))]), vhi - counts, vhi, self.hand_row,
+            CLEARANCE)
+        self._pairs = (self.pair_a, self.pair_b, tdim, tcol, tlo, thi, tshape, toff,
+                       np.concatenate(bits + [np.zeros(0, dtype=bool)]), SELF_CLEARANCE)
+        self._no_pairs = (self.pair_a[:0], self.pair_b[:0], *self._pairs[2:])
+
+    def _spheres(self, qs: np.ndarray, rot_all: np.ndarray, pos_all: np.ndarray,
+                 static: np.ndarray, movable: np.ndarray, rows: np.ndarray, pairs: tuple
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The compiled sphere stages on a batch, in place on `static` and `movable`; returns
+        the undecided (state, row, solid) and (state, pair) combinations."""
+        from .sphere_kernel import check
+
+        size = len(qs) * len(self.links) * len(self.scene.owner)
+        und = np.empty((3, size), dtype=np.int64)
+        pend = np.empty((2, len(qs) * len(pairs[0])), dtype=np.int64)
+        count, pending = check(qs, rot_all, pos_all, rows, *self._geometry, *pairs, static,
+                               movable, und[0], und[1], und[2], pend[0], pend[1])
+        return und[0, :count], und[1, :count], und[2, :count], pend[0, :pending], pend[1, :pending]
+
     def _fixed(self, home: np.ndarray) -> tuple[bool, int]:
-        frames = self.kin.link_transforms(home)
-        placed = frames[:, self.frame_of]
+        """The scene contacts of the links fixed to the root (at any configuration)."""
+        rot_all, pos_all = self.fast_fk(home)
         static, movable = np.zeros(1, dtype=bool), np.zeros(1, dtype=np.int64)
-        undecided: list = []
-        self._scene(placed[:, :, :3, :3], placed[:, :, :3, 3], static, movable, undecided,
-                    rows=~self.moving_row)
-        for _states, rows, m in undecided:
-            for r in rows.tolist():
-                if self._exact_solid(frames[0, self.frame_of[r]], r, m):
-                    owner = int(self.scene.owner[m])
-                    if owner >= 0:
-                        movable[0] |= 1 << owner
-                    else:
-                        static[0] = True
+        _, rows, solids, _, _ = self._spheres(home, rot_all, pos_all, static, movable,
+                                              ~self.moving_row, self._no_pairs)
+        for r, m in zip(rows.tolist(), solids.tolist(), strict=True):
+            frame = _matrix(rot_all[0, self.frame_of[r]], pos_all[0, self.frame_of[r]])
+            if self._exact_solid(frame, r, m):
+                owner = int(self.scene.owner[m])
+                if owner >= 0:
+                    movable[0] |= 1 << owner
+                else:
+                    static[0] = True
         return bool(static[0]), int(movable[0])
 
     # ------------------------------------------------------------------ batches
 
     def _chunk(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        qs = np.ascontiguousarray(qs, dtype=float)
         rot_all, pos_all = self.fast_fk(qs)
         h = self.kin.hand_index + 1
         labels = self.labels.masks(pos_all[:, h] + rot_all[:, h] @ self.kin.hand_offset)
         static = self.limits_violated(qs) | self._fixed_static
         movable = np.full(len(qs), self._fixed_movable, dtype=np.int64)
-        rot = rot_all[:, self.frame_of]  # (B, L, 3, 3)
-        pos = pos_all[:, self.frame_of]  # (B, L, 3)
-        undecided: list[tuple[np.ndarray, np.ndarray, int]] = []  # (states, rows, solid)
-        self._scene(rot, pos, static, movable, undecided, rows=self.moving_row)
-        pending_self = self._self(qs, rot, pos, static)
+        states, rows, solids, pair_states, pairs = self._spheres(
+            qs, rot_all, pos_all, static, movable, self.moving_row, self._pairs)
         # exact checks, static solids first (a static hit makes the rest moot)
-        undecided.sort(key=lambda item: self.scene.owner[item[2]] >= 0)
-        for states, rows, m in undecided:
+        owners = self.scene.owner[solids]
+        order = np.argsort(owners >= 0, kind="stable")
+        for b, r, m in zip(states[order].tolist(), rows[order].tolist(),
+                           solids[order].tolist(), strict=True):
             owner = int(self.scene.owner[m])
-            for b, r in zip(states.tolist(), rows.tolist(), strict=True):
-                if static[b] or (owner >= 0 and movable[b] >> owner & 1):
-                    continue
-                if self._exact_solid(_matrix(rot[b, r], pos[b, r]), r, m):
-                    if owner >= 0:
-                        movable[b] |= 1 << owner
-                    else:
-                        static[b] = True
-        for b, p in pending_self:
+            if static[b] or (owner >= 0 and movable[b] >> owner & 1):
+                continue
+            f = self.frame_of[r]
+            if self._exact_solid(_matrix(rot_all[b, f], pos_all[b, f]), r, m):
+                if owner >= 0:
+                    movable[b] |= 1 << owner
+                else:
+                    static[b] = True
+        for b, p in zip(pair_states.tolist(), pairs.tolist(), strict=True):
             if not static[b] and self._exact_pair(_matrices(rot_all[b], pos_all[b]),
                                                   int(self.pair_a[p]), int(self.pair_b[p])):
                 static[b] = True
         return static, movable, labels
-
-    def _scene(self, rot: np.ndarray, pos: np.ndarray, static: np.ndarray,
-               movable: np.ndarray, undecided: list, rows: np.ndarray) -> None:
-        """The links `rows` (a mask) against the scene, in place; the combinations the
-        spheres leave undecided are appended to `undecided`."""
-        scene = self.scene
-        if not len(scene.owner):
-            return
-        centre = pos + np.matmul(rot, self.bound_c[:, :, None])[..., 0]  # (B, L, 3)
-        live = np.flatnonzero(~static)
-        columns = np.flatnonzero(rows)
-        close = np.zeros((len(live), len(rows), len(scene.owner)), dtype=bool)
-        close[:, columns] = scene.near(centre[live][:, columns], self.bound_r[columns] + CLEARANCE)
-        for m in range(len(scene.owner)):
-            near = close[:, :, m]  # (B', L)
-            if scene.owner[m] == _OBJECT:
-                near[:, self.hand_row] = False
-            b, r = np.nonzero(near)
-            if not len(b):
-                continue
-            b = live[b]
-            outer = pos[b, r, None, :] + np.matmul(self.outer_c[r], rot[b, r].transpose(0, 2, 1))
-            hit = (scene.distance(m, outer) <= self.outer_r[r] + CLEARANCE).any(axis=1)
-            b, r = b[hit], r[hit]
-            if not len(b):
-                continue
-            inner = pos[b, r, None, :] + np.matmul(self.inner_c[r], rot[b, r].transpose(0, 2, 1))
-            radii = self.inner_r[r]
-            sure = (scene.inside(m, inner, radii) & np.isfinite(radii)).any(axis=1)
-            owner = int(scene.owner[m])
-            if sure.any():
-                if owner >= 0:
-                    movable[b[sure]] |= np.int64(1) << owner
-                else:
-                    static[b[sure]] = True
-            b, r = b[~sure], r[~sure]
-            pending = ~static[b] if owner < 0 else ~static[b] & (movable[b] >> owner & 1 == 0)
-            b, r = b[pending], r[pending]
-            if len(b) and scene.kind[m] in (_BOX, _HULL):
-                free, sure = self._vertex_test(b, r, m, rot, pos)
-                if sure.any():
-                    if owner >= 0:
-                        movable[b[sure]] |= np.int64(1) << owner
-                    else:
-                        static[b[sure]] = True
-                b, r = b[~free & ~sure], r[~free & ~sure]
-            if len(b):
-                undecided.append((b, r, m))
-
-    def _vertex_test(self, b: np.ndarray, r: np.ndarray, m: int, rot: np.ndarray,
-                     pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """For (state, link) combinations against a box or a hull m, by the vertices of the
-        link's convex hulls (`_link_vertices`): `free` when all of them lie more than
-        `CLEARANCE` beyond one of the solid's face planes (so does every hull they span, the
-        link), `sure` when one of them is within `CLEARANCE` of a box or inside a hull (a
-        point of the link's solids)."""
-        scene = self.scene
-        free = np.zeros(len(b), dtype=bool)
-        sure = np.zeros(len(b), dtype=bool)
-        for row in np.unique(r).tolist():
-            verts = self.vertices[row]
-            if verts is None:
-                continue
-            pick = np.flatnonzero(r == row)
-            for lo in range(0, len(pick), 256):
-                ids = pick[lo:lo + 256]
-                states = b[ids]
-                if scene.kind[m] == _BOX:  # the vertices in the box's frame
-                    turn = rot[states, row].transpose(0, 2, 1) @ scene.rot[m]
-                    local = np.matmul(verts, turn) + (
-                        (pos[states, row] - scene.centre[m]) @ scene.rot[m])[:, None, :]
-                    half = scene.size[m] + CLEARANCE
-                    free[ids] = ((local.max(axis=1) < -half) | (local.min(axis=1) > half)).any(
-                        axis=1)
-                    excess = np.maximum(np.abs(local) - scene.size[m], 0.0)
-                    sure[ids] = (_sq(excess) < CLEARANCE * CLEARANCE).any(axis=1)
-                else:
-                    world = pos[states, row, None, :] + np.matmul(
-                        verts, rot[states, row].transpose(0, 2, 1))  # (n, V, 3)
-                    planes = scene.planes[m]
-                    signed = world @ planes[:, :3].T + planes[:, 3]  # (n, V, K)
-                    free[ids] = (signed.min(axis=1) > CLEARANCE).any(axis=1)
-                    sure[ids] = (signed.max(axis=2) < 0.0).any(axis=1)
-        return free, sure & ~free
-
-    def _self(self, qs: np.ndarray, rot: np.ndarray, pos: np.ndarray,
-              static: np.ndarray) -> list[tuple[int, int]]:
-        """Self-collision by pair tables and spheres (in place on `static`); returns the
-        undecided (state, pair) combinations."""
-        if not len(self.pair_a):
-            return []
-        a, c = self.pair_a, self.pair_b
-        centre = pos + np.matmul(rot, self.bound_c[:, :, None])[..., 0]
-        reach = self.bound_r[a] + self.bound_r[c] + SELF_CLEARANCE
-        near = _sq(centre[:, a] - centre[:, c]) <= reach * reach
-        near[static] = False
-        for k, table in enumerate(self.tables):
-            if table is not None:
-                near[:, k] &= ~table.lookup(qs)
-        b, p = np.nonzero(near)
-        if not len(b):
-            return []
-        ra, rc = a[p], c[p]
-
-        def world(centres: np.ndarray, rows: np.ndarray) -> np.ndarray:
-            return pos[b, rows, None, :] + np.matmul(centres[rows], rot[b, rows].transpose(0, 2, 1))
-
-        # coarse balls first (they contain the links)
-        ga, gc = world(self.coarse_c, ra), world(self.coarse_c, rc)
-        limit = self.coarse_r[ra][:, :, None] + self.coarse_r[rc][:, None, :] + SELF_CLEARANCE
-        close = (_sq(ga[:, :, None] - gc[:, None]) <= limit * limit) & (limit > 0)
-        hit = close.any(axis=(1, 2))
-        b, p, ra, rc = b[hit], p[hit], ra[hit], rc[hit]
-        if not len(b):
-            return []
-        oa, oc = world(self.outer_c, ra), world(self.outer_c, rc)
-        # spheres of each link that reach the other's bounding ball (most do not)
-        ca, cc = centre[b, rc][:, None, :], centre[b, ra][:, None, :]
-        grow_a = self.outer_r[ra] + self.bound_r[rc][:, None] + SELF_CLEARANCE
-        reach_a = _sq(oa - ca) <= grow_a * grow_a
-        reach_a &= np.isfinite(self.outer_r[ra])
-        grow_c = self.outer_r[rc] + self.bound_r[ra][:, None] + SELF_CLEARANCE
-        reach_c = _sq(oc - cc) <= grow_c * grow_c
-        reach_c &= np.isfinite(self.outer_r[rc])
-        t, i, j = np.nonzero(reach_a[:, :, None] & reach_c[:, None, :])
-        limit = self.outer_r[ra[t], i] + self.outer_r[rc[t], j] + SELF_CLEARANCE
-        close = _sq(oa[t, i] - oc[t, j]) <= limit * limit
-        hit = np.zeros(len(b), dtype=bool)
-        hit[t[close]] = True
-        b, p, ra, rc = b[hit], p[hit], ra[hit], rc[hit]
-        if not len(b):
-            return []
-        ia = pos[b, ra, None, :] + np.matmul(self.inner_c[ra], rot[b, ra].transpose(0, 2, 1))
-        ic = pos[b, rc, None, :] + np.matmul(self.inner_c[rc], rot[b, rc].transpose(0, 2, 1))
-        dist = _sq(ia[:, :, None] - ic[:, None])
-        limit = self.inner_r[ra][:, :, None] + self.inner_r[rc][:, None, :]
-        sure = ((dist < limit * limit) & (limit > 0)).any(axis=(1, 2))
-        static[b[sure]] = True
-        return list(zip(b[~sure].tolist(), p[~sure].tolist(), strict=True))
 
     # ------------------------------------------------------------------ exact checks
 
@@ -800,45 +663,35 @@ def _apart_key(checker: SphereChecker, pairs: list[tuple[int, int]]) -> str:
 
 class FastKinematics:
     """Forward kinematics of a URDF chain for a batch, as rotations and positions (the same
-    frames as `RobotModel.fk` with the robot's base, without 4x4 products): a joint's
-    frame is its parent's times its origin times its motion, a z-axis revolute joint's
-    rotation applied to the columns directly."""
+    frames as `RobotModel.fk` with the robot's base, without 4x4 products): a joint's frame
+    is its parent's times its origin times its motion (`motion.sphere_kernel.kinematics`)."""
 
     def __init__(self, kin: Kinematics) -> None:
+        from . import sphere_kernel as sk
+
         model = kin.model
         column = {j: c for c, j in enumerate(model.movable)}
-        self.base = kin.base
-        self.joints = []
+        kinds = {"revolute": sk.REVOLUTE, "continuous": sk.REVOLUTE, "prismatic": sk.PRISMATIC}
+        count = len(model.joints)
+        self.base_r = np.ascontiguousarray(kin.base[:3, :3], dtype=float)
+        self.base_t = np.ascontiguousarray(kin.base[:3, 3], dtype=float)
+        self.parent = np.array([j.parent + 1 for j in model.joints], dtype=np.int64)
+        self.r0, self.t0 = np.zeros((count, 3, 3)), np.zeros((count, 3))
+        self.kind = np.array([kinds.get(j.type, sk.FIXED) for j in model.joints], dtype=np.int64)
+        self.axis = np.zeros((count, 3))
+        self.col = np.array([column.get(j, -1) for j in range(count)], dtype=np.int64)
         for j, joint in enumerate(model.joints):
             origin = transform(joint.xyz, joint.rpy)
-            axis = np.asarray(joint.axis, dtype=float)
-            self.joints.append((joint.parent + 1, origin[:3, :3].copy(), origin[:3, 3].copy(),
-                                joint.type, axis, column.get(j, -1),
-                                bool(np.array_equal(axis, [0.0, 0.0, 1.0]))))
-        self.count = len(model.joints) + 1
+            self.r0[j], self.t0[j] = origin[:3, :3], origin[:3, 3]
+            self.axis[j] = joint.axis  # unit (the URDF reader normalises it)
+        self.count = count + 1
+        self._run = sk.kinematics
 
     def __call__(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(B, 1 + links, 3, 3) rotations and (B, 1 + links, 3) positions."""
-        count = len(qs)
-        rots = [np.broadcast_to(self.base[:3, :3], (count, 3, 3))]
-        poss = [np.broadcast_to(self.base[:3, 3], (count, 3))]
-        for parent, r0, t0, kind, axis, col, along_z in self.joints:
-            rp = np.ascontiguousarray(rots[parent]).reshape(-1, 3)  # (3B, 3): one BLAS call
-            position = poss[parent] + (rp @ t0).reshape(count, 3)
-            frame = (rp @ r0).reshape(count, 3, 3)
-            if kind in ("revolute", "continuous"):
-                angle = qs[:, col]
-                if along_z:
-                    c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
-                    turned = np.empty_like(frame)
-                    turned[:, :, 0] = c * frame[:, :, 0] + s * frame[:, :, 1]
-                    turned[:, :, 1] = c * frame[:, :, 1] - s * frame[:, :, 0]
-                    turned[:, :, 2] = frame[:, :, 2]
-                    frame = turned
-                else:
-                    frame = frame @ _axis_rotations(axis, angle)
-            elif kind == "prismatic":
-                position = position + (frame @ axis) * qs[:, col, None]
-            rots.append(frame)
-            poss.append(position)
-        return np.stack(rots, axis=1), np.stack(poss, axis=1)
+        qs = np.ascontiguousarray(qs, dtype=float)
+        rots = np.empty((len(qs), self.count, 3, 3))
+        poss = np.empty((len(qs), self.count, 3))
+        self._run(qs, self.base_r, self.base_t, self.parent, self.r0, self.t0, self.kind,
+                  self.axis, self.col, rots, poss)
+        return rots, poss
