@@ -143,14 +143,6 @@ def _matrix(rot: np.ndarray, pos: np.ndarray) -> np.ndarray:
     return out
 
 
-def _matrices(rot: np.ndarray, pos: np.ndarray) -> np.ndarray:
-    out = np.zeros(rot.shape[:-2] + (4, 4))
-    out[..., :3, :3] = rot
-    out[..., :3, 3] = pos
-    out[..., 3, 3] = 1.0
-    return out
-
-
 def _padded(links: np.ndarray, centres: np.ndarray, radii: np.ndarray,
             order: list[int]) -> tuple[np.ndarray, np.ndarray]:
     """Spheres per link as (L, S, 3) centres and (L, S) radii, padded with radius -inf."""
@@ -475,8 +467,12 @@ class SphereChecker(ChunkedChecker):
                 else:
                     static[b] = True
         for b, p in zip(pair_states.tolist(), pairs.tolist(), strict=True):
-            if not static[b] and self._exact_pair(_matrices(rot_all[b], pos_all[b]),
-                                                  int(self.pair_a[p]), int(self.pair_b[p])):
+            if static[b]:
+                continue
+            ra, rc = int(self.pair_a[p]), int(self.pair_b[p])
+            fa, fc = self.frame_of[ra], self.frame_of[rc]
+            if self._exact_pair(_matrix(rot_all[b, fa], pos_all[b, fa]),
+                                _matrix(rot_all[b, fc], pos_all[b, fc]), ra, rc):
                 static[b] = True
         return static, movable, labels
 
@@ -500,10 +496,12 @@ class SphereChecker(ChunkedChecker):
                 return True
         return False
 
-    def _exact_pair(self, frames: np.ndarray, ra: int, rc: int) -> bool:
+    def _exact_pair(self, frame_a: np.ndarray, frame_c: np.ndarray, ra: int, rc: int) -> bool:
+        """Do link rows ra and rc (at world frames `frame_a`, `frame_c`) come within
+        `SELF_CLEARANCE` of each other (python-fcl)?"""
         self.exact_checks += 1
-        first = self._place(frames[self.frame_of[ra]], ra)
-        second = self._place(frames[self.frame_of[rc]], rc)
+        first = self._place(frame_a, ra)
+        second = self._place(frame_c, rc)
         for x in first:
             for y in second:
                 if fcl.collide(x, y, self.request, fcl.CollisionResult()) > 0:

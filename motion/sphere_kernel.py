@@ -55,17 +55,14 @@ def kinematics(qs, base_r, base_t, parent, r0, t0, kind, axis, col, rots, poss):
                 rots[b, 0, i, k] = base_r[i, k]
         for j in range(parent.shape[0]):
             p = parent[j]
-            for i in range(3):
-                acc = poss[b, p, i]
-                for k in range(3):
-                    acc += rots[b, p, i, k] * t0[j, k]
-                poss[b, j + 1, i] = acc
-                for m in range(3):
-                    acc = 0.0
-                    for k in range(3):
-                        acc += rots[b, p, i, k] * r0[j, k, m]
-                    rots[b, j + 1, i, m] = acc
-            if kind[j] == REVOLUTE:  # Rodrigues about the unit axis
+            a00, a01, a02 = rots[b, p, 0, 0], rots[b, p, 0, 1], rots[b, p, 0, 2]
+            a10, a11, a12 = rots[b, p, 1, 0], rots[b, p, 1, 1], rots[b, p, 1, 2]
+            a20, a21, a22 = rots[b, p, 2, 0], rots[b, p, 2, 1], rots[b, p, 2, 2]
+            x, y, z = t0[j, 0], t0[j, 1], t0[j, 2]
+            p0 = poss[b, p, 0] + a00 * x + a01 * y + a02 * z
+            p1 = poss[b, p, 1] + a10 * x + a11 * y + a12 * z
+            p2 = poss[b, p, 2] + a20 * x + a21 * y + a22 * z
+            if kind[j] == REVOLUTE:  # the origin's rotation times Rodrigues about the axis
                 angle = qs[b, col[j]]
                 c, s = math.cos(angle), math.sin(angle)
                 t = 1.0 - c
@@ -73,26 +70,70 @@ def kinematics(qs, base_r, base_t, parent, r0, t0, kind, axis, col, rots, poss):
                 m00, m01, m02 = t * x * x + c, t * x * y - s * z, t * x * z + s * y
                 m10, m11, m12 = t * x * y + s * z, t * y * y + c, t * y * z - s * x
                 m20, m21, m22 = t * x * z - s * y, t * y * z + s * x, t * z * z + c
-                for i in range(3):
-                    f0, f1, f2 = rots[b, j + 1, i, 0], rots[b, j + 1, i, 1], rots[b, j + 1, i, 2]
-                    rots[b, j + 1, i, 0] = f0 * m00 + f1 * m10 + f2 * m20
-                    rots[b, j + 1, i, 1] = f0 * m01 + f1 * m11 + f2 * m21
-                    rots[b, j + 1, i, 2] = f0 * m02 + f1 * m12 + f2 * m22
-            elif kind[j] == PRISMATIC:
+                n00 = r0[j, 0, 0] * m00 + r0[j, 0, 1] * m10 + r0[j, 0, 2] * m20
+                n01 = r0[j, 0, 0] * m01 + r0[j, 0, 1] * m11 + r0[j, 0, 2] * m21
+                n02 = r0[j, 0, 0] * m02 + r0[j, 0, 1] * m12 + r0[j, 0, 2] * m22
+                n10 = r0[j, 1, 0] * m00 + r0[j, 1, 1] * m10 + r0[j, 1, 2] * m20
+                n11 = r0[j, 1, 0] * m01 + r0[j, 1, 1] * m11 + r0[j, 1, 2] * m21
+                n12 = r0[j, 1, 0] * m02 + r0[j, 1, 1] * m12 + r0[j, 1, 2] * m22
+                n20 = r0[j, 2, 0] * m00 + r0[j, 2, 1] * m10 + r0[j, 2, 2] * m20
+                n21 = r0[j, 2, 0] * m01 + r0[j, 2, 1] * m11 + r0[j, 2, 2] * m21
+                n22 = r0[j, 2, 0] * m02 + r0[j, 2, 1] * m12 + r0[j, 2, 2] * m22
+            else:
+                n00, n01, n02 = r0[j, 0, 0], r0[j, 0, 1], r0[j, 0, 2]
+                n10, n11, n12 = r0[j, 1, 0], r0[j, 1, 1], r0[j, 1, 2]
+                n20, n21, n22 = r0[j, 2, 0], r0[j, 2, 1], r0[j, 2, 2]
+            q = j + 1
+            rots[b, q, 0, 0] = a00 * n00 + a01 * n10 + a02 * n20
+            rots[b, q, 0, 1] = a00 * n01 + a01 * n11 + a02 * n21
+            rots[b, q, 0, 2] = a00 * n02 + a01 * n12 + a02 * n22
+            rots[b, q, 1, 0] = a10 * n00 + a11 * n10 + a12 * n20
+            rots[b, q, 1, 1] = a10 * n01 + a11 * n11 + a12 * n21
+            rots[b, q, 1, 2] = a10 * n02 + a11 * n12 + a12 * n22
+            rots[b, q, 2, 0] = a20 * n00 + a21 * n10 + a22 * n20
+            rots[b, q, 2, 1] = a20 * n01 + a21 * n11 + a22 * n21
+            rots[b, q, 2, 2] = a20 * n02 + a21 * n12 + a22 * n22
+            if kind[j] == PRISMATIC:
                 d = qs[b, col[j]]
-                for i in range(3):
-                    acc = 0.0
-                    for k in range(3):
-                        acc += rots[b, j + 1, i, k] * axis[j, k]
-                    poss[b, j + 1, i] += acc * d
+                x, y, z = axis[j, 0] * d, axis[j, 1] * d, axis[j, 2] * d
+                p0 += rots[b, q, 0, 0] * x + rots[b, q, 0, 1] * y + rots[b, q, 0, 2] * z
+                p1 += rots[b, q, 1, 0] * x + rots[b, q, 1, 1] * y + rots[b, q, 1, 2] * z
+                p2 += rots[b, q, 2, 0] * x + rots[b, q, 2, 1] * y + rots[b, q, 2, 2] * z
+            poss[b, q, 0], poss[b, q, 1], poss[b, q, 2] = p0, p1, p2
 
 
 @_jit
-def _at(rots, poss, b, f, x, y, z):  # type: ignore[no-untyped-def]
-    """Frame f of state b applied to the point (x, y, z)."""
-    return (poss[b, f, 0] + rots[b, f, 0, 0] * x + rots[b, f, 0, 1] * y + rots[b, f, 0, 2] * z,
-            poss[b, f, 1] + rots[b, f, 1, 0] * x + rots[b, f, 1, 1] * y + rots[b, f, 1, 2] * z,
-            poss[b, f, 2] + rots[b, f, 2, 0] * x + rots[b, f, 2, 1] * y + rots[b, f, 2, 2] * z)
+def _frame(rots, poss, b, f):  # type: ignore[no-untyped-def]
+    """Frame f of state b as 12 numbers (rotation by rows, then position)."""
+    return (rots[b, f, 0, 0], rots[b, f, 0, 1], rots[b, f, 0, 2], rots[b, f, 1, 0],
+            rots[b, f, 1, 1], rots[b, f, 1, 2], rots[b, f, 2, 0], rots[b, f, 2, 1],
+            rots[b, f, 2, 2], poss[b, f, 0], poss[b, f, 1], poss[b, f, 2])
+
+
+@_jit
+def _apply(t, x, y, z):  # type: ignore[no-untyped-def]
+    """The frame `t` (`_frame`) applied to the point (x, y, z)."""
+    return (t[9] + t[0] * x + t[1] * y + t[2] * z, t[10] + t[3] * x + t[4] * y + t[5] * z,
+            t[11] + t[6] * x + t[7] * y + t[8] * z)
+
+
+@_jit
+def _box_gap(box, x, y, z):  # type: ignore[no-untyped-def]
+    """The squared distance from (x, y, z) to a box given as (centre, rotation by rows,
+    half extents)."""
+    d0, d1, d2 = x - box[0], y - box[1], z - box[2]
+    ex = max(abs(d0 * box[3] + d1 * box[6] + d2 * box[9]) - box[12], 0.0)
+    ey = max(abs(d0 * box[4] + d1 * box[7] + d2 * box[10]) - box[13], 0.0)
+    ez = max(abs(d0 * box[5] + d1 * box[8] + d2 * box[11]) - box[14], 0.0)
+    return ex * ex + ey * ey + ez * ez
+
+
+@_jit
+def _box(centre, rot, size, m):  # type: ignore[no-untyped-def]
+    """Box m as 15 numbers for `_box_gap`."""
+    return (centre[m, 0], centre[m, 1], centre[m, 2], rot[m, 0, 0], rot[m, 0, 1], rot[m, 0, 2],
+            rot[m, 1, 0], rot[m, 1, 1], rot[m, 1, 2], rot[m, 2, 0], rot[m, 2, 1], rot[m, 2, 2],
+            size[m, 0], size[m, 1], size[m, 2])
 
 
 @_jit
@@ -130,13 +171,14 @@ def _vertex_test(m, kind, centre, rot, size, planes, plo, phi, verts, v0, v1, ro
     """A link's hull vertices verts[v0:v1] (in its frame f) against box or hull m: 1 (free)
     when all lie more than `clearance` beyond one face plane of the solid, 2 (touching) when
     one lies within `clearance` of a box or inside a hull, else 0. `lowest`: scratch."""
+    t = _frame(rots, poss, b, f)
     if kind[m] == BOX:
         lo0 = lo1 = lo2 = np.inf
         hi0 = hi1 = hi2 = -np.inf
         near = False
         s0, s1, s2 = size[m, 0], size[m, 1], size[m, 2]
         for v in range(v0, v1):
-            wx, wy, wz = _at(rots, poss, b, f, verts[v, 0], verts[v, 1], verts[v, 2])
+            wx, wy, wz = _apply(t, verts[v, 0], verts[v, 1], verts[v, 2])
             d0, d1, d2 = wx - centre[m, 0], wy - centre[m, 1], wz - centre[m, 2]
             x = d0 * rot[m, 0, 0] + d1 * rot[m, 1, 0] + d2 * rot[m, 2, 0]
             y = d0 * rot[m, 0, 1] + d1 * rot[m, 1, 1] + d2 * rot[m, 2, 1]
@@ -155,7 +197,7 @@ def _vertex_test(m, kind, centre, rot, size, planes, plo, phi, verts, v0, v1, ro
         lowest[j] = np.inf
     inside = False
     for v in range(v0, v1):
-        wx, wy, wz = _at(rots, poss, b, f, verts[v, 0], verts[v, 1], verts[v, 2])
+        wx, wy, wz = _apply(t, verts[v, 0], verts[v, 1], verts[v, 2])
         highest = -np.inf
         for j in range(count):
             q = plo[m] + j
@@ -191,9 +233,9 @@ def _self_pair(ra, rc, rots, poss, frame_of, b, bound_c, bound_r, coarse_c, coar
                outer_c, outer_r, inner_c, inner_r, clearance, oa, oc, keep_a, keep_c):  # type: ignore[no-untyped-def]
     """Self-collision pair (ra, rc) of state b by spheres: 0 apart, 1 touching (inner spheres
     meet), 2 undecided. oa, oc, keep_a, keep_c: scratch."""
-    fa, fc = frame_of[ra], frame_of[rc]
-    ax, ay, az = _at(rots, poss, b, fa, bound_c[ra, 0], bound_c[ra, 1], bound_c[ra, 2])
-    cx, cy, cz = _at(rots, poss, b, fc, bound_c[rc, 0], bound_c[rc, 1], bound_c[rc, 2])
+    ta, tc = _frame(rots, poss, b, frame_of[ra]), _frame(rots, poss, b, frame_of[rc])
+    ax, ay, az = _apply(ta, bound_c[ra, 0], bound_c[ra, 1], bound_c[ra, 2])
+    cx, cy, cz = _apply(tc, bound_c[rc, 0], bound_c[rc, 1], bound_c[rc, 2])
     reach = bound_r[ra] + bound_r[rc] + clearance
     if (ax - cx) ** 2 + (ay - cy) ** 2 + (az - cz) ** 2 > reach * reach:
         return 0
@@ -202,13 +244,13 @@ def _self_pair(ra, rc, rots, poss, frame_of, b, bound_c, bound_r, coarse_c, coar
     for g in range(groups):
         if coarse_r[ra, g] == -np.inf:
             continue
-        x0, x1, x2 = _at(rots, poss, b, fa, coarse_c[ra, g, 0], coarse_c[ra, g, 1],
+        x0, x1, x2 = _apply(ta, coarse_c[ra, g, 0], coarse_c[ra, g, 1],
                          coarse_c[ra, g, 2])
         for h in range(groups):
             limit = coarse_r[ra, g] + coarse_r[rc, h] + clearance
             if not limit > 0:
                 continue
-            y0, y1, y2 = _at(rots, poss, b, fc, coarse_c[rc, h, 0], coarse_c[rc, h, 1],
+            y0, y1, y2 = _apply(tc, coarse_c[rc, h, 0], coarse_c[rc, h, 1],
                              coarse_c[rc, h, 2])
             if (x0 - y0) ** 2 + (x1 - y1) ** 2 + (x2 - y2) ** 2 <= limit * limit:
                 close = True
@@ -221,13 +263,13 @@ def _self_pair(ra, rc, rots, poss, frame_of, b, bound_c, bound_r, coarse_c, coar
     for i in range(count):
         keep_a[i] = keep_c[i] = False
         if outer_r[ra, i] != -np.inf:
-            oa[i, 0], oa[i, 1], oa[i, 2] = _at(rots, poss, b, fa, outer_c[ra, i, 0],
+            oa[i, 0], oa[i, 1], oa[i, 2] = _apply(ta, outer_c[ra, i, 0],
                                                outer_c[ra, i, 1], outer_c[ra, i, 2])
             grow = outer_r[ra, i] + bound_r[rc] + clearance
             keep_a[i] = (oa[i, 0] - cx) ** 2 + (oa[i, 1] - cy) ** 2 + (oa[i, 2] - cz) ** 2 \
                 <= grow * grow
         if outer_r[rc, i] != -np.inf:
-            oc[i, 0], oc[i, 1], oc[i, 2] = _at(rots, poss, b, fc, outer_c[rc, i, 0],
+            oc[i, 0], oc[i, 1], oc[i, 2] = _apply(tc, outer_c[rc, i, 0],
                                                outer_c[rc, i, 1], outer_c[rc, i, 2])
             grow = outer_r[rc, i] + bound_r[ra] + clearance
             keep_c[i] = (oc[i, 0] - ax) ** 2 + (oc[i, 1] - ay) ** 2 + (oc[i, 2] - az) ** 2 \
@@ -252,13 +294,13 @@ def _self_pair(ra, rc, rots, poss, frame_of, b, bound_c, bound_r, coarse_c, coar
     for i in range(count):
         if inner_r[ra, i] == -np.inf:
             continue
-        x0, x1, x2 = _at(rots, poss, b, fa, inner_c[ra, i, 0], inner_c[ra, i, 1],
+        x0, x1, x2 = _apply(ta, inner_c[ra, i, 0], inner_c[ra, i, 1],
                          inner_c[ra, i, 2])
         for j in range(count):
             limit = inner_r[ra, i] + inner_r[rc, j]
             if not limit > 0:
                 continue
-            y0, y1, y2 = _at(rots, poss, b, fc, inner_c[rc, j, 0], inner_c[rc, j, 1],
+            y0, y1, y2 = _apply(tc, inner_c[rc, j, 0], inner_c[rc, j, 1],
                              inner_c[rc, j, 2])
             if (x0 - y0) ** 2 + (x1 - y1) ** 2 + (x2 - y2) ** 2 < limit * limit:
                 return 1
@@ -271,14 +313,21 @@ def _scene_stages(b, r, f, m, rots, poss, kind, centre, rot, size, planes, plo, 
     """Link row r (frame f) of state b against solid m, past the broad phase: 0 apart (no
     outer sphere reaches it, or the hull vertices say so), 1 touching (an inner sphere meets
     it, or a hull vertex does), 2 undecided."""
+    t = _frame(rots, poss, b, f)
+    is_box = kind[m] == BOX
+    box = _box(centre, rot, size, m)
     hit = False
     for s in range(outer_r.shape[1]):
         radius = outer_r[r, s]
         if radius == -np.inf:
             continue
-        x, y, z = _at(rots, poss, b, f, outer_c[r, s, 0], outer_c[r, s, 1], outer_c[r, s, 2])
-        if _distance(m, kind, centre, rot, size, planes, plo, phi, x, y, z) <= radius + clearance:
-            hit = True
+        x, y, z = _apply(t, outer_c[r, s, 0], outer_c[r, s, 1], outer_c[r, s, 2])
+        reach = radius + clearance
+        if is_box:
+            hit = _box_gap(box, x, y, z) <= reach * reach
+        else:
+            hit = _distance(m, kind, centre, rot, size, planes, plo, phi, x, y, z) <= reach
+        if hit:
             break
     if not hit:
         return 0
@@ -286,11 +335,14 @@ def _scene_stages(b, r, f, m, rots, poss, kind, centre, rot, size, planes, plo, 
         radius = inner_r[r, s]
         if radius == -np.inf:
             continue
-        x, y, z = _at(rots, poss, b, f, inner_c[r, s, 0], inner_c[r, s, 1], inner_c[r, s, 2])
-        d = _distance(m, kind, centre, rot, size, planes, plo, phi, x, y, z)
-        if d < (0.0 if kind[m] == HULL else radius):
+        x, y, z = _apply(t, inner_c[r, s, 0], inner_c[r, s, 1], inner_c[r, s, 2])
+        if is_box:
+            if _box_gap(box, x, y, z) < radius * radius:
+                return 1
+        elif _distance(m, kind, centre, rot, size, planes, plo, phi, x, y, z) < (
+                0.0 if kind[m] == HULL else radius):
             return 1
-    if vhi[r] > vlo[r] and (kind[m] == BOX or kind[m] == HULL):
+    if vhi[r] > vlo[r] and (is_box or kind[m] == HULL):
         found = _vertex_test(m, kind, centre, rot, size, planes, plo, phi, verts, vlo[r], vhi[r],
                              rots, poss, b, f, clearance, lowest)
         return 0 if found == 1 else (1 if found == 2 else 2)
