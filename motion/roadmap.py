@@ -811,7 +811,15 @@ def _forked_chunk(bounds: tuple[int, int]) -> tuple[int, int, np.ndarray, np.nda
 
 def _check_chunk(job: _EdgeJob, first: int, stop: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(static, movable mask, label changes) of edges first..stop-1 from their interior
-    states (all False / 0 / 0 for edges without interior states)."""
+    states (all False / 0 / 0 for edges without interior states).
+
+    The states are checked coarse to fine (`bisection_ranks`: every edge's middle state
+    first, then the quarter points, ...), in rounds of one batch each over all the edges
+    still free: round 0 checks rank 0, round i ranks 2**(i-1) .. 2**i - 1. An edge drops out
+    as soon as one of its states is found static, so a colliding edge usually costs a few
+    states; an edge found free has had every state checked, and its movable mask and label
+    changes are those of all its states. For an edge found static they are 0 (every caller
+    drops such edges)."""
     size = stop - first
     static = np.zeros(size, dtype=bool)
     movable = np.zeros(size, dtype=np.int64)
@@ -826,16 +834,27 @@ def _check_chunk(job: _EdgeJob, first: int, stop: int) -> tuple[np.ndarray, np.n
     offsets = np.zeros(len(ids), dtype=np.int64)
     np.cumsum(counts[:-1], out=offsets[1:])
     k = np.arange(len(owner)) - offsets[owner] + 1  # 1 .. n-1 within its edge
-    t = k * (1.0 / job.steps[ids][owner])  # as np.linspace computes them
+    steps = job.steps[ids]
+    rank = bisection_ranks(steps)[steps[owner], k]
+    t = k * (1.0 / steps[owner])  # as np.linspace computes them
     a = job.vertices[u][owner]
     b = job.vertices[v][owner]
     states = a + t[:, None] * (b - a)
-    arrays = job.checker.contact_arrays(states)
-    s_static = np.asarray(arrays.static, dtype=bool)
-    s_movable = np.asarray(arrays.movable, dtype=np.int64)
-    s_labels = np.asarray(arrays.labels, dtype=np.int64)
-    static[local] = np.logical_or.reduceat(s_static, offsets)
-    movable[local] = np.bitwise_or.reduceat(s_movable, offsets)
+    s_movable = np.zeros(len(owner), dtype=np.int64)
+    s_labels = np.zeros(len(owner), dtype=np.int64)
+    hit = np.zeros(len(ids), dtype=bool)  # edges found static so far
+    low, high, top = 0, 1, int(rank.max())
+    while low <= top:
+        pick = np.flatnonzero((rank >= low) & (rank < high))
+        pick = pick[~hit[owner[pick]]]
+        if len(pick):
+            arrays = job.checker.contact_arrays(states[pick])
+            s_movable[pick] = np.asarray(arrays.movable, dtype=np.int64)
+            s_labels[pick] = np.asarray(arrays.labels, dtype=np.int64)
+            hit[owner[pick[np.asarray(arrays.static, dtype=bool)]]] = True
+        low, high = high, 2 * high
+    static[local] = hit
+    movable[local] = np.where(hit, 0, np.bitwise_or.reduceat(s_movable, offsets))
     # label sequence: label(u), interior states..., label(v); count the changes
     previous = np.empty_like(s_labels)
     previous[1:] = s_labels[:-1]
@@ -843,8 +862,30 @@ def _check_chunk(job: _EdgeJob, first: int, stop: int) -> tuple[np.ndarray, np.n
     flips = (s_labels != previous).astype(np.int64)
     last = s_labels[offsets + counts - 1]
     total = np.add.reduceat(flips, offsets) + (last != job.labels[v])
-    changes[local] = np.minimum(total, MAX_CHANGES).astype(np.int8)
+    changes[local] = np.where(hit, 0, np.minimum(total, MAX_CHANGES)).astype(np.int8)
     return static, movable, changes
+
+
+def bisection_ranks(steps: np.ndarray) -> np.ndarray:
+    """`ranks[n, k]` for 1 <= k < n <= max(steps): the position of interior state k of an
+    edge of n steps in coarse-to-fine order (the middle state first, then the middles of the
+    two halves, ..., breadth first; ties to the lower half)."""
+    top = int(steps.max())
+    ranks = np.zeros((top + 1, max(top, 1)), dtype=np.int64)
+    for n in np.unique(steps).tolist():
+        queue = [(0, n)]  # open intervals (lo, hi) of states not yet ranked
+        order = []
+        while queue:
+            nxt: list[tuple[int, int]] = []
+            for lo, hi in queue:
+                if hi - lo < 2:
+                    continue
+                mid = (lo + hi) // 2
+                order.append(mid)
+                nxt.extend(((lo, mid), (mid, hi)))
+            queue = nxt
+        ranks[n, order] = np.arange(len(order))
+    return ranks
 
 
 def split_label_edges(

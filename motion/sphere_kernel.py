@@ -7,25 +7,20 @@ stages the backend's docstring lists (`check`). What the stages cannot decide is
 Python. Every test here is the same inequality as the one its docstring names, so a state is
 called free only when a proof says so.
 
-numba compiles these functions on their first call (a few seconds) and caches the machine
-code (`cache=True`) under `$NUMBA_CACHE_DIR`, by default the CPMP cache's `numba` folder; a
-cache that cannot be written costs the compile on every run, never a failure. Only URDF
-robots use this module (the generated arm's backend, `motion.geometry`, does not import it).
+numba compiles these functions on their first call (seconds) and caches the machine code
+(`cache=True`) where numba puts it: `__pycache__` beside this file, else numba's per-user
+cache folder, or `$NUMBA_CACHE_DIR`. A cache that cannot be written costs the compile on
+every run, never a failure. Only URDF robots use this module (the generated arm's backend,
+`motion.geometry`, does not import it).
 """
 
 from __future__ import annotations
 
 import math
-import os
 from typing import Any
 
-from sitcalc.resources import cache_root
-
-if "NUMBA_CACHE_DIR" not in os.environ:  # numba reads it once, when it is first imported
-    os.environ["NUMBA_CACHE_DIR"] = str(cache_root() / "numba")
-
-import numba  # noqa: E402
-import numpy as np  # noqa: E402
+import numba
+import numpy as np
 
 BOX, SPHERE, CYLINDER, HULL = 0, 1, 2, 3  # solid kinds
 FIXED, REVOLUTE, PRISMATIC = 0, 1, 2  # joint kinds

@@ -372,3 +372,37 @@ def test_interning_masks_matches_a_sort(top: int) -> None:
         assert masks.tolist() == expected.tolist()
         assert ia.tolist() == inverse[1 : 1 + n].tolist()
         assert ib.tolist() == inverse[1 + n :].tolist()
+
+
+def test_bisection_ranks_order_every_interior_state_once() -> None:
+    """Coarse to fine: each edge's interior states ranked once, the middle one first, and
+    every state ranked after the two neighbours that bracket it at a coarser level."""
+    ranks = rm.bisection_ranks(np.array([1, 2, 3, 8, 13]))
+    for n in (2, 3, 8, 13):
+        assert sorted(ranks[n, 1:n].tolist()) == list(range(n - 1))
+        assert ranks[n, n // 2] == 0
+    assert ranks[8, 1:8].tolist() == [3, 1, 4, 0, 5, 2, 6]
+
+
+def test_colliding_edges_stop_early() -> None:
+    """An edge through the fake checker's disk is found static after fewer state checks than
+    it has states (its middle state collides first), and the result equals checking all."""
+    vertices = np.array([[0.1, 0.5], [0.9, 0.5], [0.1, 0.8], [0.9, 0.8]])
+    edges = np.array([[0, 1], [2, 3]])
+    labels = np.zeros(4, dtype=np.int64)
+
+    class Counting(FakeChecker):
+        def __init__(self) -> None:
+            super().__init__()
+            self.states = 0
+
+        def contact_arrays(self, qs: np.ndarray) -> ContactArrays:
+            self.states += len(self._as_batch(qs))
+            return super().contact_arrays(qs)
+
+    checker = Counting()
+    static, movable, _changes, states = check_edges(checker, vertices, edges, labels, labels,
+                                                    0.02, workers=1)
+    assert static.tolist() == [True, False]
+    assert movable.tolist() == [0, 1]  # the free edge crosses the door strip
+    assert states == 2 * 39 and checker.states == 39 + 1  # the first edge: its middle only

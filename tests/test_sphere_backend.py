@@ -243,3 +243,91 @@ def test_fast_kinematics_match_the_model(path: Path) -> None:
     rot, pos = FastKinematics(kin)(qs)
     assert np.allclose(rot, frames[:, :, :3, :3], atol=1e-12)
     assert np.allclose(pos, frames[:, :, :3, 3], atol=1e-12)
+
+
+# --------------------------------------------------------------------------- edges
+
+
+def _every_state(checker: object, vertices: np.ndarray, edges: np.ndarray, labels: np.ndarray,
+                 resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(static, movable, label changes) of each edge from all its interior states at once
+    (the definition `check_edges` must give, early exit or not)."""
+    from motion.collision import interpolate
+    from motion.roadmap import MAX_CHANGES
+
+    paths = [interpolate(vertices[i], vertices[j], resolution)[1:-1] for i, j in edges.tolist()]
+    arrays = checker.contact_arrays(np.concatenate(paths))  # type: ignore[attr-defined]
+    static, movable = np.asarray(arrays.static), np.asarray(arrays.movable)
+    seen = np.asarray(arrays.labels)
+    out = np.zeros(len(edges), dtype=bool), np.zeros(len(edges), np.int64), np.zeros(
+        len(edges), np.int64)
+    start = 0
+    for e, ((i, j), path) in enumerate(zip(edges.tolist(), paths, strict=True)):
+        ids = slice(start, start + len(path))
+        start += len(path)
+        seq = [int(labels[i]), *seen[ids].tolist(), int(labels[j])]
+        out[0][e] = bool(static[ids].any())
+        out[1][e] = int(np.bitwise_or.reduce(movable[ids])) if len(path) else 0
+        out[2][e] = min(MAX_CHANGES, sum(a != b for a, b in zip(seq, seq[1:], strict=False)))
+    return out
+
+
+@pytest.mark.parametrize("path", WORLDS, ids=_ids)
+def test_coarse_to_fine_edge_checks_decide_as_every_state(path: Path) -> None:
+    """`check_edges` (coarse to fine, an edge dropped at its first colliding state) decides
+    the same edges as checking every interior state, with the same movable masks and label
+    changes on the free ones; a few thousand edges between nearby free states, many of them
+    colliding."""
+    from motion.roadmap import check_edges
+
+    world = load_world(path)
+    checker = make_checker(world, "fast")
+    rng = np.random.default_rng(5)
+    qs = rng.uniform(checker.lower, checker.upper, (3000, checker.dof))
+    arrays = checker.contact_arrays(qs)
+    free = ~np.asarray(arrays.static)
+    vertices, vlab, vmov = (x[free][:400] for x in (qs, np.asarray(arrays.labels),
+                                                    np.asarray(arrays.movable)))
+    gaps = np.linalg.norm(vertices[:, None] - vertices[None], axis=2)
+    near = np.argsort(gaps, axis=1)[:, 1:6]  # five nearest and two random partners each
+    far = rng.integers(0, len(vertices), (len(vertices), 2))
+    pairs = np.stack([np.repeat(np.arange(len(vertices)), 7),
+                      np.concatenate([near, far], axis=1).ravel()], axis=1)
+    edges = np.unique(np.sort(pairs[pairs[:, 0] != pairs[:, 1]], axis=1), axis=0)
+    resolution = world.roadmap.resolution
+    static, movable, changes, states = check_edges(checker, vertices, edges, vlab, vmov,
+                                                   resolution, workers=1)
+    want_static, want_movable, want_changes = _every_state(checker, vertices, edges, vlab,
+                                                           resolution)
+    assert len(edges) > 1500 and states > 20_000, (len(edges), states)
+    assert 0.1 < want_static.mean() < 0.9, want_static.mean()  # many of each kind
+    assert np.array_equal(static, want_static)
+    free = ~static
+    ends = vmov[edges[:, 0]] | vmov[edges[:, 1]]
+    assert np.array_equal(movable[free], (want_movable | ends)[free])
+    assert np.array_equal(changes[free], want_changes[free])
+    checker.close()
+
+
+def test_kernel_runs_without_a_writable_cache(tmp_path: Path) -> None:
+    """numba's cache cannot be written: the kernels still compile and run."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import numpy as np\nfrom motion.collision import make_checker\n"
+            "from motion.world import load_world\n"
+            f"c = make_checker(load_world({str(KUKA)!r}), 'fast')\n"
+            "qs = np.random.default_rng(3).uniform(c.lower, c.upper, (64, c.dof))\n"
+            "print(''.join(str(int(s)) for s in c.contact_arrays(qs).static))\n")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "file" / "numba"),
+               CPMP_CACHE_DIR=os.environ.get("CPMP_CACHE_DIR", str(tmp_path)))
+    (tmp_path / "file").write_text("not a folder")
+    out = subprocess.run([sys.executable, "-c", code], env=env, cwd=ROOT, capture_output=True,
+                         text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    checker = make_checker(load_world(KUKA), "fast")
+    qs = np.random.default_rng(3).uniform(checker.lower, checker.upper, (64, checker.dof))
+    want = "".join(str(int(s)) for s in checker.contact_arrays(qs).static)
+    assert "1" in want and "0" in want
+    assert out.stdout.strip().splitlines()[-1] == want
