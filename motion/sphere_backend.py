@@ -608,7 +608,7 @@ def never_touching(model: RobotModel, top: int, link: int, top_c: np.ndarray,
     return True
 
 
-TABLE_CELLS = {1: 1024, 2: 128}  # cells per joint of a `PairTable` (by movable joints)
+TABLE_CELLS = {1: 1024, 2: 256}  # cells per joint of a `PairTable` (by movable joints)
 
 
 class PairTable:
