@@ -1,11 +1,10 @@
 """The batched collision backend for URDF robots: sphere filters, exact checks where undecided.
 
-For a batch of configurations it computes every link's world frame by numpy forward kinematics
-(`FastKinematics`, the frames of `RobotModel.fk`) and then, for every (state, link, solid)
-combination:
+For a batch of configurations it computes every link's world frame (`FastKinematics`, the
+frames of `RobotModel.fk`) and then, for every (state, link, solid) combination:
 
-1. **broad phase**: the link's bounding ball (around its outer spheres) against the solid
-   (all boxes in one pass); apart means free;
+1. **broad phase**: the link's bounding ball (around its outer spheres) against the solid;
+   apart means free;
 2. **outer spheres** (`motion.spheres`: their union contains the link's solids): if none of
    them meets the solid (exact distances to boxes, spheres and cylinders; for a convex hull
    the largest signed distance to its facet planes, a lower bound of the distance), the link
@@ -15,6 +14,10 @@ combination:
 4. **vertices** (boxes and hulls): all of the link's hull vertices beyond one face plane of
    the solid: free; one of them within the clearance: touching (`_vertex_test`);
 5. otherwise python-fcl decides on the link's exact solids (the `fcl` backend's geometry).
+
+Forward kinematics and stages 1-4 (and the sphere stages of self-collision below) run
+compiled, one state at a time (`motion.sphere_kernel`); this class prepares their arrays and
+runs the exact checks.
 
 A link counts as touching a solid when it comes within `CLEARANCE` (3 mm) of it, and another
 link within `SELF_CLEARANCE` (2 mm): pybullet, which validates every decoded trajectory by
@@ -186,7 +189,7 @@ def _coarse(centres: np.ndarray, radii: np.ndarray, groups: int) -> tuple[np.nda
 class SphereChecker(ChunkedChecker):
     """The batched sphere backend for URDF robots (see the module docstring)."""
 
-    CHUNK = 4096  # states per numpy pass
+    CHUNK = 4096  # states per pass (the frames of a pass stay in the CPU cache)
 
     def __init__(self, world: World, margin: float = 0.0,
                  settings: FitSettings | None = None) -> None:
