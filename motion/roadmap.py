@@ -815,7 +815,7 @@ def _check_chunk(job: _EdgeJob, first: int, stop: int) -> tuple[np.ndarray, np.n
 
     The states are checked coarse to fine (`bisection_ranks`: every edge's middle state
     first, then the quarter points, ...), in rounds of one batch each over all the edges
-    still free: round 0 checks rank 0, round i ranks 2**(i-1) .. 2**i - 1. An edge drops out
+    still free (`ROUNDS`: ranks 0, 1-3, 4-15, then the rest). An edge drops out
     as soon as one of its states is found static, so a colliding edge usually costs a few
     states; an edge found free has had every state checked, and its movable mask and label
     changes are those of all its states. For an edge found static they are 0 (every caller
@@ -843,16 +843,16 @@ def _check_chunk(job: _EdgeJob, first: int, stop: int) -> tuple[np.ndarray, np.n
     s_movable = np.zeros(len(owner), dtype=np.int64)
     s_labels = np.zeros(len(owner), dtype=np.int64)
     hit = np.zeros(len(ids), dtype=bool)  # edges found static so far
-    low, high, top = 0, 1, int(rank.max())
-    while low <= top:
-        pick = np.flatnonzero((rank >= low) & (rank < high))
+    order = np.argsort(rank, kind="stable")  # coarse to fine, edges in order within a rank
+    bounds = np.searchsorted(rank[order], ROUNDS + (int(rank.max()) + 1,))
+    for lo, hi in itertools.pairwise(bounds.tolist()):
+        pick = order[lo:hi]
         pick = pick[~hit[owner[pick]]]
         if len(pick):
             arrays = job.checker.contact_arrays(states[pick])
             s_movable[pick] = np.asarray(arrays.movable, dtype=np.int64)
             s_labels[pick] = np.asarray(arrays.labels, dtype=np.int64)
             hit[owner[pick[np.asarray(arrays.static, dtype=bool)]]] = True
-        low, high = high, 2 * high
     static[local] = hit
     movable[local] = np.where(hit, 0, np.bitwise_or.reduceat(s_movable, offsets))
     # label sequence: label(u), interior states..., label(v); count the changes
@@ -864,6 +864,9 @@ def _check_chunk(job: _EdgeJob, first: int, stop: int) -> tuple[np.ndarray, np.n
     total = np.add.reduceat(flips, offsets) + (last != job.labels[v])
     changes[local] = np.where(hit, 0, np.minimum(total, MAX_CHANGES)).astype(np.int8)
     return static, movable, changes
+
+
+ROUNDS = (0, 1, 4, 16)  # the first rank of each round of `_check_chunk` (the last: the rest)
 
 
 def bisection_ranks(steps: np.ndarray) -> np.ndarray:
