@@ -139,6 +139,30 @@ def _link_vertices(model: RobotModel, link: int) -> np.ndarray | None:
     return np.ascontiguousarray(verts)
 
 
+def _cached_vertices(model: RobotModel, links: list[int], key: str) -> list[np.ndarray | None]:
+    """`_link_vertices` of every link, from `<cache>/spheres/vertices-<key>.npz` when there
+    (the spheres' key covers the URDF's and its meshes' bytes; the hulls of the meshes take
+    seconds), else computed and written (a cache that cannot be written is skipped)."""
+    path = cache_root() / "spheres" / f"vertices-{key}.npz"
+    try:
+        with np.load(path) as data:
+            if [int(x) for x in data["links"]] == links:
+                return [data[f"v{row}"] if data[f"v{row}"].size else None
+                        for row in range(len(links))]
+    except (OSError, ValueError, KeyError):
+        pass
+    found = [_link_vertices(model, lk) for lk in links]
+    arrays = {f"v{row}": v if v is not None else np.zeros((0, 3)) for row, v in enumerate(found)}
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.npz")
+        np.savez(tmp, links=np.array(links, dtype=np.int64), **arrays)
+        os.replace(tmp, path)
+    except OSError:
+        pass
+    return found
+
+
 def _matrix(rot: np.ndarray, pos: np.ndarray) -> np.ndarray:
     out = np.eye(4)
     out[:3, :3] = rot
@@ -227,7 +251,7 @@ class SphereChecker(ChunkedChecker):
             self.bound_r[r] = float((np.linalg.norm(c - mid, axis=1) + self.outer_r[r, ok]).max())
         self.coarse_c, self.coarse_r = _coarse(self.outer_c, self.outer_r, COARSE)
         self.frame_of = np.array([lk + 1 for lk in self.links], dtype=np.int64)
-        self.vertices = [_link_vertices(model, lk) for lk in self.links]
+        self.vertices = _cached_vertices(model, self.links, self.spheres.key)
         self.fast_fk = FastKinematics(self.kin)
         hand = self.kin.hand_links
         self.hand_row = np.array([lk in hand for lk in self.links], dtype=bool)
