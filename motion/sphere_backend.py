@@ -43,6 +43,7 @@ import json
 import math
 import os
 from pathlib import Path
+from typing import Any
 
 import fcl
 import numpy as np
@@ -152,7 +153,8 @@ def _cached_vertices(model: RobotModel, links: list[int], key: str) -> list[np.n
     except (OSError, ValueError, KeyError):
         pass
     found = [_link_vertices(model, lk) for lk in links]
-    arrays = {f"v{row}": v if v is not None else np.zeros((0, 3)) for row, v in enumerate(found)}
+    arrays: dict[str, Any] = {f"v{row}": v if v is not None else np.zeros((0, 3))
+                              for row, v in enumerate(found)}
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.npz")
