@@ -34,7 +34,8 @@ import numpy as np
 from sitcalc.frozen import frozen
 from sitcalc.resources import cache_root
 
-from .roadmap import BuildStats, Roadmap, Settings, build_roadmap, ompl_version
+from .ompl_prm import ompl_version
+from .roadmap import BuildStats, Roadmap, Settings, build_roadmap
 
 if TYPE_CHECKING:
     from .collision import CollisionChecker
@@ -44,9 +45,10 @@ FORMAT = 1
 # The modules that decide what a roadmap contains (sampling, checking, geometry, models). Other
 # motion modules (extraction, planning, rendering, the command line) do not, and editing them
 # must not throw the cache away.
-CODE_MODULES = ("roadmap.py", "prm.py", "collision.py", "geometry.py", "robot.py",
-                "world/__init__.py", "world/model.py", "world/reader.py", "world/load.py",
-                "fcl_backend.py", "pybullet_backend.py", "sphere_backend.py", "spheres.py")
+CODE_MODULES = ("roadmap.py", "prm.py", "edges.py", "ompl_prm.py", "collision.py", "geometry.py",
+                "robot.py", "world/__init__.py", "world/model.py", "world/reader.py",
+                "world/load.py", "fcl_backend.py", "pybullet_backend.py", "sphere_backend.py",
+                "sphere_kernel.py", "spheres.py")
 _ARRAYS = ("vertices", "edges", "vertex_labels", "vertex_movable", "edge_movable",
            "edge_changes")
 

@@ -44,6 +44,7 @@ from sitcalc.frozen import frozen
 from sitcalc.sweep import cluster_cpus, connect
 
 from . import roadmap as R
+from .edges import EdgeJob, check_chunk
 from .errors import MotionError
 
 if TYPE_CHECKING:
@@ -161,9 +162,9 @@ def _states_task(key: str, box: list[Any], states: np.ndarray) -> tuple[Any, ...
 def _edges_task(key: str, box: list[Any], arrays: dict[str, np.ndarray], first: int,
                 stop: int) -> tuple[Any, ...]:
     t0 = time.process_time()
-    job = R._EdgeJob(worker_checker(key, box), arrays["vertices"], arrays["u"], arrays["v"],
+    job = EdgeJob(worker_checker(key, box), arrays["vertices"], arrays["u"], arrays["v"],
                      arrays["steps"], arrays["interior"], arrays["labels"])
-    return (first, stop, *R._check_chunk(job, first, stop), time.process_time() - t0)
+    return (first, stop, *check_chunk(job, first, stop), time.process_time() - t0)
 
 
 class RayShards:
@@ -196,7 +197,7 @@ class RayShards:
         self.task_cpu += cpu
         return static, labels, movable
 
-    def edge_chunks(self, job: R._EdgeJob, chunks: list[tuple[int, int]]
+    def edge_chunks(self, job: EdgeJob, chunks: list[tuple[int, int]]
                     ) -> Iterator[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]]:
         ray = self.ray
         arrays = ray.put({"vertices": job.vertices, "u": job.u, "v": job.v, "steps": job.steps,

@@ -43,12 +43,7 @@ it (the arrays record which ones it meets). An edge is valid when no interpolate
 from __future__ import annotations
 
 import contextlib
-import gc
-import itertools
 import math
-import multiprocessing
-import os
-import traceback
 from collections import deque
 from collections.abc import Callable, Iterator
 from contextvars import ContextVar
@@ -60,8 +55,10 @@ import numpy as np
 from sitcalc.frozen import frozen
 from sitcalc.timers import timing
 
+from .edges import EdgeJob, check_edges, split_label_edges
 from .errors import MotionError
 from .extract import LabeledGraph
+from .ompl_prm import grow_with_ompl
 from .prm import neighbour_counts, prior_neighbour_edges
 from .progress import Progress
 
@@ -72,9 +69,7 @@ if TYPE_CHECKING:
 PLANNERS = ("prm", "prmstar", "lazyprm")
 SAMPLE_BATCH = 4096
 LABEL_BATCH = 16384  # vertices per batch when the roadmap's vertices are labelled
-EDGE_BATCH_STATES = 131072  # interpolated states per collision batch (memory bound)
-MAX_AHEAD = 64  # sample batches on the shards at most (see _SampleSource._ahead)
-MAX_CHANGES = 2  # edge_changes saturates here: 2 means "two or more"
+MAX_AHEAD = 64  # sample batches on the shards at most (see SampleSource._ahead)
 
 
 @frozen
@@ -260,7 +255,7 @@ class Shards(Protocol):
 
     The builder decides everything that shapes the graph (the random draws, the batches, the
     chunks of edges, the order OMPL sees the samples in); a shard only runs the per-batch
-    functions of this module (`contact_columns`, `_check_chunk`) on the states it is given,
+    functions of this module (`contact_columns`, `check_chunk`) on the states it is given,
     so the roadmap is the same array for array as the local build's."""
 
     window: int  # sample batches kept in flight ahead of OMPL
@@ -270,7 +265,7 @@ class Shards(Protocol):
     def states_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
 
     def edge_chunks(
-        self, job: _EdgeJob, chunks: list[tuple[int, int]]
+        self, job: EdgeJob, chunks: list[tuple[int, int]]
     ) -> Iterator[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]]: ...
 
 
@@ -383,7 +378,7 @@ def build_roadmap(
     if shards is None and (factory := _SHARDS.get()) is not None:
         shards = factory(world, checker, backend, settings)
     lazy = settings.planner == "lazyprm"
-    source = _SampleSource(checker, lower, upper, q0, settings.seed, filter_valid=not lazy,
+    source = SampleSource(checker, lower, upper, q0, settings.seed, filter_valid=not lazy,
                            shards=shards, wanted=settings.vertices)
 
     inline: Callable[[np.ndarray, np.ndarray], bool] | None = None
@@ -453,7 +448,7 @@ def build_roadmap(
     )
 
 
-class _SampleSource:
+class SampleSource:
     """Serves the start configuration, then uniform samples (only valid ones unless lazy)."""
 
     def __init__(self, checker: CollisionChecker, lower: np.ndarray, upper: np.ndarray,
@@ -519,137 +514,12 @@ class _SampleSource:
         self.buffer = qs[::-1].tolist()  # pop() serves them in drawing order
 
 
-def _ompl_seed(seed: int) -> int:
-    """OMPL ignores seed 0; map any integer to 1..2^31-1."""
-    return seed % 2147483646 + 1
-
-
-def _grow_ompl(
-    keep: dict[str, Any],
-    failure: list[BaseException],
-    dof: int,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    settings: Settings,
-    source: _SampleSource,
-    inline: Callable[[np.ndarray, np.ndarray], bool] | None,
-    progress: bool | None,
-) -> tuple[np.ndarray, list[tuple[int, int]], int]:
-    from ompl import base as ob
-    from ompl import geometric as og
-    from ompl import util as ou
-
-    target = settings.vertices
-    ou.setLogLevel(ou.LOG_NONE)  # setSeed complains when an earlier build drew numbers
-    ou.RNG.setSeed(_ompl_seed(settings.seed))
-    ou.setLogLevel(ou.LOG_WARN)
-
-    space = ob.RealVectorStateSpace(dof)
-    bounds = ob.RealVectorBounds(dof)
-    for k in range(dof):
-        bounds.setLow(k, float(lower[k]))
-        bounds.setHigh(k, float(upper[k]))
-    space.setBounds(bounds)
-    si = ob.SpaceInformation(space)
-    keep.update(space=space, bounds=bounds, si=si)
-
-    checker = source.checker
-
-    def is_valid(state: Any) -> bool:  # used only if OMPL asks outside the sampler
-        q = np.array([state[k] for k in range(dof)])
-        return not bool(checker.contact_arrays(q[None, :]).static[0])
-
-    class BufferSampler(ob.ValidStateSampler):
-        def sample(self, state: Any) -> bool:
-            if failure:
-                return False
-            try:
-                q = source.next()
-            except BaseException as error:  # re-raised after the growth stops
-                failure.append(error)
-                return False
-            for k in range(dof):
-                state[k] = q[k]
-            return True
-
-        def sampleNear(self, state: Any, near: Any, distance: float) -> bool:  # noqa: N802
-            return False
-
-    class Validator(ob.MotionValidator):
-        def checkMotion(self, s1: Any, s2: Any) -> bool:  # noqa: N802
-            if inline is None or failure:
-                return True
-            try:
-                a = np.array([s1[k] for k in range(dof)])
-                b = np.array([s2[k] for k in range(dof)])
-                return inline(a, b)
-            except BaseException as error:
-                failure.append(error)
-                return False
-
-    samplers: list[Any] = []
-
-    def allocate(info: Any) -> Any:
-        sampler = BufferSampler(info)
-        samplers.append(sampler)
-        return sampler
-
-    si.setStateValidityChecker(is_valid)
-    si.setValidStateSamplerAllocator(allocate)
-    validator = Validator(si)
-    si.setMotionValidator(validator)
-    si.setup()
-    pdef = ob.ProblemDefinition(si)
-    if settings.planner == "prmstar":
-        planner = og.PRMstar(si)
-    else:
-        planner = og.PRM(si)
-        planner.setMaxNearestNeighbors(settings.neighbours)
-    planner.setProblemDefinition(pdef)
-    planner.setup()
-    keep.update(validator=validator, pdef=pdef, planner=planner, samplers=samplers)
-
-    bar = Progress(target, "roadmap: sampling", progress, unit="vertex")
-    keep["bar"] = bar
-
-    def done() -> bool:
-        count = planner.milestoneCount()
-        if count & 255 == 0:
-            bar.set(count)
-        return bool(failure) or count >= target
-
-    ptc = ob.PlannerTerminationCondition(done)
-    keep["ptc"] = ptc
-    planner.growRoadmapPtc(ptc)
-    bar.set(planner.milestoneCount())
-    bar.close()
-    if failure:
-        raise failure[0]
-    if planner.milestoneCount() != target:  # pragma: no cover - defensive
-        raise MotionError(
-            f"OMPL stopped at {planner.milestoneCount()} of {target} roadmap vertices"
-        )
-
-    data = ob.PlannerData(si)
-    keep["data"] = data
-    planner.getPlannerData(data)
-    count = data.numVertices()
-    coords = np.empty((count, dof))
-    for i in range(count):
-        state = data.getVertex(i).getState()
-        coords[i] = [state[k] for k in range(dof)]
-    pairs: list[tuple[int, int]] = []
-    for i in range(count):
-        pairs.extend((i, j) for j in data.getEdges(i) if i < j)
-    return coords, pairs, count
-
-
 def _grow(
     dof: int,
     lower: np.ndarray,
     upper: np.ndarray,
     settings: Settings,
-    source: _SampleSource,
+    source: SampleSource,
     inline: Callable[[np.ndarray, np.ndarray], bool] | None,
     progress: bool | None,
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -678,355 +548,5 @@ def _grow(
     return served, prior_neighbour_edges(served, counts)
 
 
-def grow_with_ompl(
-    dof: int,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    settings: Settings,
-    source: _SampleSource,
-    inline: Callable[[np.ndarray, np.ndarray], bool] | None,
-    progress: bool | None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Run OMPL's PRM growth; return vertices in serving order (start first) and edges
-    `i < j` in that numbering.
-
-    Every OMPL object is released before returning, on errors too: the objects live in
-    `_grow_ompl`'s frame and in `keep`; an exception's traceback would keep that frame (and
-    through the sampler, the planner) alive, so its frames' locals are cleared (the line
-    information stays) before it propagates.
-    """
-    from ompl import util as ou
-
-    target = settings.vertices
-    failure: list[BaseException] = []
-    keep: dict[str, Any] = {}
-    previous_level = ou.getLogLevel()
-    try:
-        coords, pairs, count = _grow_ompl(keep, failure, dof, lower, upper, settings, source,
-                                          inline, progress)
-    except BaseException as error:
-        traceback.clear_frames(error.__traceback__)
-        raise
-    finally:
-        for failed in failure:
-            traceback.clear_frames(failed.__traceback__)
-        failure.clear()
-        bar = keep.get("bar")
-        if bar is not None:
-            bar.close()
-        keep.clear()
-        gc.collect()
-        ou.setLogLevel(previous_level)
-
-    served = np.asarray(source.served, dtype=float).reshape(-1, dof)
-    if len(served) != target or count != target:
-        raise MotionError(
-            f"internal error: OMPL returned {count} vertices for {len(served)} samples"
-        )
-    # PlannerData numbers vertices in its own order: map them back to the serving order.
-    order = {row.tobytes(): k for k, row in enumerate(served)}
-    if len(order) != len(served):  # pragma: no cover - equal random floats
-        raise MotionError("internal error: two roadmap samples are identical")
-    try:
-        index = np.array([order[row.tobytes()] for row in coords], dtype=np.int64)
-    except KeyError:  # pragma: no cover - defensive
-        raise MotionError("internal error: OMPL returned a state that was never sampled") from None
-    edges = index[np.asarray(pairs, dtype=np.int64).reshape(-1, 2)]
-    edges = np.sort(edges, axis=1)
-    edges = edges[np.lexsort((edges[:, 1], edges[:, 0]))]
-    return served, edges
 
 
-# --------------------------------------------------------------------------- edge checks
-
-
-def check_edges(
-    checker: CollisionChecker,
-    vertices: np.ndarray,
-    edges: np.ndarray,
-    vertex_labels: np.ndarray,
-    vertex_movable: np.ndarray,
-    resolution: float,
-    progress: bool | None = None,
-    workers: int | None = None,
-    shards: Shards | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-    """Check every edge at `resolution` in batches of interpolated states.
-
-    The states of edge (i, j) are those of `motion.collision.interpolate`: `n + 1` evenly
-    spaced states with `n = max(1, ceil(max |q_j - q_i| / resolution))`; the end points are
-    the vertices (already checked), so only the `n - 1` interior states are checked here.
-    Returns `(static[E], movable_mask[E], changes[E], interior states checked)`.
-
-    Large jobs are split over `workers` forked processes (default: `$CPMP_WORKERS`, else the
-    usable CPUs, at most 2, when there are at least `PARALLEL_STATES` states); each batch is
-    checked by the same code either way, so the result does not depend on the split. With
-    `shards` the chunks run there instead (`Shards.edge_chunks`).
-    """
-    count = len(edges)
-    static = np.zeros(count, dtype=bool)
-    movable = np.zeros(count, dtype=np.int64)
-    changes = np.zeros(count, dtype=np.int8)
-    if count == 0:
-        return static, movable, changes, 0
-    u, v = edges[:, 0], edges[:, 1]
-    movable[:] = vertex_movable[u] | vertex_movable[v]
-    span = np.max(np.abs(vertices[v] - vertices[u]), axis=1)
-    steps = np.maximum(1, np.ceil(span / resolution - 1e-12)).astype(np.int64)
-    interior = steps - 1
-    total_states = int(interior.sum())
-    # Edges without interior states: the label changes at most once, between the ends.
-    changes[:] = (vertex_labels[u] != vertex_labels[v]).astype(np.int8)
-    cumulative = np.cumsum(interior)
-    chunks: list[tuple[int, int]] = []
-    start = 0
-    while start < count:
-        # a run of edges whose interior states fit in one batch (at least one edge)
-        base = int(cumulative[start - 1]) if start else 0
-        stop = int(np.searchsorted(cumulative, base + EDGE_BATCH_STATES, side="right"))
-        stop = min(max(stop, start + 1), count)
-        chunks.append((start, stop))
-        start = stop
-    job = _EdgeJob(checker, vertices, u, v, steps, interior, vertex_labels)
-    if shards is not None:
-        results = shards.edge_chunks(job, chunks)
-    else:
-        results = _run_chunks(job, chunks, _workers(workers, total_states))
-    with Progress(total_states, "roadmap: edges", progress, unit="state") as bar:
-        for first, stop, s_static, s_movable, s_changes in results:
-            ids = slice(first, stop)
-            static[ids] = s_static
-            movable[ids] |= s_movable
-            changes[ids] = np.where(interior[ids] > 0, s_changes, changes[ids])
-            bar.update(int(interior[ids].sum()))
-    return static, movable, changes, total_states
-
-
-PARALLEL_STATES = 1_000_000
-
-
-def _workers(requested: int | None, states: int) -> int:
-    if requested is None:
-        env = os.environ.get("CPMP_WORKERS", "").strip()
-        if env:
-            try:
-                requested = max(1, int(env))
-            except ValueError:
-                raise MotionError(f"CPMP_WORKERS must be a whole number, not {env!r}") from None
-        elif states >= PARALLEL_STATES:
-            try:
-                requested = min(2, len(os.sched_getaffinity(0)))
-            except AttributeError:  # pragma: no cover - not Linux
-                requested = min(2, os.cpu_count() or 1)
-        else:
-            requested = 1
-    if requested > 1 and "fork" not in multiprocessing.get_all_start_methods():
-        return 1  # pragma: no cover - no fork (Windows): serial
-    return max(1, requested)
-
-
-@dataclass(frozen=True, eq=False)
-class _EdgeJob:
-    checker: Any
-    vertices: np.ndarray
-    u: np.ndarray
-    v: np.ndarray
-    steps: np.ndarray
-    interior: np.ndarray
-    labels: np.ndarray
-
-
-_JOB: _EdgeJob | None = None  # the job forked workers inherit
-
-
-def _run_chunks(
-    job: _EdgeJob, chunks: list[tuple[int, int]], workers: int
-) -> Iterator[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]]:
-    if workers <= 1 or len(chunks) < 2:
-        for first, stop in chunks:
-            yield (first, stop, *_check_chunk(job, first, stop))
-        return
-    global _JOB
-    from concurrent.futures import ProcessPoolExecutor
-
-    _JOB = job
-    try:
-        context = multiprocessing.get_context("fork")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            yield from pool.map(_forked_chunk, chunks)
-    finally:
-        _JOB = None
-
-
-def _forked_chunk(bounds: tuple[int, int]) -> tuple[int, int, np.ndarray, np.ndarray, np.ndarray]:
-    assert _JOB is not None
-    first, stop = bounds
-    return (first, stop, *_check_chunk(_JOB, first, stop))
-
-
-def _check_chunk(job: _EdgeJob, first: int, stop: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(static, movable mask, label changes) of edges first..stop-1 from their interior
-    states (all False / 0 / 0 for edges without interior states).
-
-    The states are checked coarse to fine (`bisection_ranks`: every edge's middle state
-    first, then the quarter points, ...), in rounds of one batch each over all the edges
-    still free (`ROUNDS`: ranks 0, 1-3, 4-15, then the rest). An edge drops out
-    as soon as one of its states is found static, so a colliding edge usually costs a few
-    states; an edge found free has had every state checked, and its movable mask and label
-    changes are those of all its states. For an edge found static they are 0 (every caller
-    drops such edges)."""
-    size = stop - first
-    static = np.zeros(size, dtype=bool)
-    movable = np.zeros(size, dtype=np.int64)
-    changes = np.zeros(size, dtype=np.int8)
-    local = np.flatnonzero(job.interior[first:stop] > 0)
-    if len(local) == 0:
-        return static, movable, changes
-    ids = local + first
-    u, v = job.u[ids], job.v[ids]
-    counts = job.interior[ids]
-    owner = np.repeat(np.arange(len(ids)), counts)  # chunk-local edge of each state
-    offsets = np.zeros(len(ids), dtype=np.int64)
-    np.cumsum(counts[:-1], out=offsets[1:])
-    k = np.arange(len(owner)) - offsets[owner] + 1  # 1 .. n-1 within its edge
-    steps = job.steps[ids]
-    rank = bisection_ranks(steps)[steps[owner], k]
-    t = k * (1.0 / steps[owner])  # as np.linspace computes them
-    a = job.vertices[u][owner]
-    b = job.vertices[v][owner]
-    states = a + t[:, None] * (b - a)
-    s_movable = np.zeros(len(owner), dtype=np.int64)
-    s_labels = np.zeros(len(owner), dtype=np.int64)
-    hit = np.zeros(len(ids), dtype=bool)  # edges found static so far
-    order = np.argsort(rank, kind="stable")  # coarse to fine, edges in order within a rank
-    bounds = np.searchsorted(rank[order], ROUNDS + (int(rank.max()) + 1,))
-    for lo, hi in itertools.pairwise(bounds.tolist()):
-        pick = order[lo:hi]
-        pick = pick[~hit[owner[pick]]]
-        if len(pick):
-            arrays = job.checker.contact_arrays(states[pick])
-            s_movable[pick] = np.asarray(arrays.movable, dtype=np.int64)
-            s_labels[pick] = np.asarray(arrays.labels, dtype=np.int64)
-            hit[owner[pick[np.asarray(arrays.static, dtype=bool)]]] = True
-    static[local] = hit
-    movable[local] = np.where(hit, 0, np.bitwise_or.reduceat(s_movable, offsets))
-    # label sequence: label(u), interior states..., label(v); count the changes
-    previous = np.empty_like(s_labels)
-    previous[1:] = s_labels[:-1]
-    previous[offsets] = job.labels[u]
-    flips = (s_labels != previous).astype(np.int64)
-    last = s_labels[offsets + counts - 1]
-    total = np.add.reduceat(flips, offsets) + (last != job.labels[v])
-    changes[local] = np.where(hit, 0, np.minimum(total, MAX_CHANGES)).astype(np.int8)
-    return static, movable, changes
-
-
-ROUNDS = (0, 1, 4, 16)  # the first rank of each round of `_check_chunk` (the last: the rest)
-
-
-def bisection_ranks(steps: np.ndarray) -> np.ndarray:
-    """`ranks[n, k]` for 1 <= k < n <= max(steps): the position of interior state k of an
-    edge of n steps in coarse-to-fine order (the middle state first, then the middles of the
-    two halves, ..., breadth first; ties to the lower half)."""
-    top = int(steps.max())
-    ranks = np.zeros((top + 1, max(top, 1)), dtype=np.int64)
-    for n in np.unique(steps).tolist():
-        queue = [(0, n)]  # open intervals (lo, hi) of states not yet ranked
-        order = []
-        while queue:
-            nxt: list[tuple[int, int]] = []
-            for lo, hi in queue:
-                if hi - lo < 2:
-                    continue
-                mid = (lo + hi) // 2
-                order.append(mid)
-                nxt.extend(((lo, mid), (mid, hi)))
-            queue = nxt
-        ranks[n, order] = np.arange(len(order))
-    return ranks
-
-
-def split_label_edges(
-    checker: CollisionChecker,
-    vertices: np.ndarray,
-    vlab: np.ndarray,
-    vmov: np.ndarray,
-    edges: np.ndarray,
-    emov: np.ndarray,
-    echanges: np.ndarray,
-    resolution: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
-    """Split every valid edge whose label changes more than once along it.
-
-    Such an edge passes through a valuation that neither end point has (the hand brushes a
-    button on the way), so no single action explains it. Its checked states are grouped in
-    runs of equal labels; the middle state of every run between the first and the last one
-    becomes a new vertex, and the edge is replaced by the chain through them. Every new vertex
-    is a checked, collision-free state of the edge; the new edges are checked again at
-    `resolution` (their own interpolation), and one that still changes its label more than
-    once stays in the graph marked so (extraction drops it). New vertices get ids after the
-    existing ones, in edge order; edges are re-sorted.
-    """
-    from .collision import interpolate
-
-    ambiguous = np.flatnonzero(echanges >= MAX_CHANGES)
-    if len(ambiguous) == 0:
-        return vertices, vlab, vmov, edges, emov, echanges, 0
-    paths = [interpolate(vertices[edges[e, 0]], vertices[edges[e, 1]], resolution)
-             for e in ambiguous]
-    interior = np.concatenate([p[1:-1] for p in paths])
-    labels = np.asarray(checker.contact_arrays(interior).labels, dtype=np.int64)
-    new_states: list[np.ndarray] = []
-    chains: list[tuple[int, ...]] = []
-    offset = 0
-    next_id = len(vertices)
-    for e, path in zip(ambiguous.tolist(), paths, strict=True):
-        count = len(path) - 2
-        u, v = int(edges[e, 0]), int(edges[e, 1])
-        sequence = [int(vlab[u]), *labels[offset:offset + count].tolist(), int(vlab[v])]
-        offset += count
-        starts = [0] + [k for k in range(1, len(sequence)) if sequence[k] != sequence[k - 1]]
-        ends = starts[1:] + [len(sequence)]
-        chain = [u]
-        for first, stop in list(zip(starts, ends, strict=True))[1:-1]:
-            new_states.append(path[(first + stop - 1) // 2])
-            chain.append(next_id)
-            next_id += 1
-        chain.append(v)
-        chains.append(tuple(chain))
-    if not new_states:  # pragma: no cover - an ambiguous edge always has a middle run
-        return vertices, vlab, vmov, edges, emov, echanges, 0
-    added = np.asarray(new_states, dtype=float)
-    arrays = checker.contact_arrays(added)
-    keep_added = ~np.asarray(arrays.static, dtype=bool)  # checked states: always True
-    vertices = np.concatenate([vertices, added])
-    vlab = np.concatenate([vlab, np.asarray(arrays.labels, dtype=np.int64)])
-    vmov = np.concatenate([vmov, np.asarray(arrays.movable, dtype=np.int64)])
-    pairs = np.asarray(
-        [(min(a, b), max(a, b)) for chain in chains for a, b in itertools.pairwise(chain)],
-        dtype=np.int64,
-    )
-    bad = np.flatnonzero(~keep_added) + len(vertices) - len(added)
-    if len(bad):  # pragma: no cover - defensive: drop edges to a state found static
-        pairs = pairs[~np.isin(pairs, bad).any(axis=1)]
-    p_static, p_mov, p_changes, _ = check_edges(checker, vertices, pairs, vlab, vmov, resolution,
-                                                workers=1)
-    pairs, p_mov, p_changes = pairs[~p_static], p_mov[~p_static], p_changes[~p_static]
-    keep = np.ones(len(edges), dtype=bool)
-    keep[ambiguous] = False
-    edges = np.concatenate([edges[keep], pairs])
-    emov = np.concatenate([emov[keep], p_mov])
-    echanges = np.concatenate([echanges[keep], p_changes])
-    order = np.lexsort((edges[:, 1], edges[:, 0]))
-    return vertices, vlab, vmov, edges[order], emov[order], echanges[order], len(ambiguous)
-
-
-def ompl_version() -> str:
-    """The installed OMPL's version, read from its package metadata (importing OMPL takes
-    tens of milliseconds, and its module has no `__version__`)."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("ompl")
-    except PackageNotFoundError:  # pragma: no cover - built without package metadata
-        return "unknown"

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from motion import edges
 from motion import roadmap as rm
 from motion.collision import CheckerBase, ContactArrays
 from motion.errors import MotionError
@@ -184,7 +185,7 @@ def test_settings_are_validated() -> None:
 def test_parallel_edge_checks_equal_serial(fake_roadmap: rm.Roadmap,
                                            monkeypatch: pytest.MonkeyPatch) -> None:
     r = fake_roadmap
-    monkeypatch.setattr(rm, "EDGE_BATCH_STATES", 500)  # many chunks
+    monkeypatch.setattr(edges, "EDGE_BATCH_STATES", 500)  # many chunks
     args = (FakeChecker(), r.vertices, r.edges, r.vertex_labels, r.vertex_movable, 0.01)
     serial = check_edges(*args, workers=1)
     forked = check_edges(*args, workers=2)
@@ -377,7 +378,7 @@ def test_interning_masks_matches_a_sort(top: int) -> None:
 def test_bisection_ranks_order_every_interior_state_once() -> None:
     """Coarse to fine: each edge's interior states ranked once, the middle one first, and
     every state ranked after the two neighbours that bracket it at a coarser level."""
-    ranks = rm.bisection_ranks(np.array([1, 2, 3, 8, 13]))
+    ranks = edges.bisection_ranks(np.array([1, 2, 3, 8, 13]))
     for n in (2, 3, 8, 13):
         assert sorted(ranks[n, 1:n].tolist()) == list(range(n - 1))
         assert ranks[n, n // 2] == 0

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from motion import roadmap as rm
+from motion.ompl_prm import grow_with_ompl
 from motion.prm import neighbour_counts, prior_neighbour_edges
 
 
@@ -26,8 +27,8 @@ def _ompl_graph(planner: str, count: int, dof: int, neighbours: int,
                 seed: int) -> tuple[np.ndarray, np.ndarray]:
     lower, upper = -np.pi * np.ones(dof), np.pi * np.ones(dof)
     settings = rm.Settings(planner=planner, vertices=count, neighbours=neighbours, seed=seed)
-    source = rm._SampleSource(_Free(dof), lower, upper, np.zeros(dof), seed, True)
-    return rm.grow_with_ompl(dof, lower, upper, settings, source, None, False)
+    source = rm.SampleSource(_Free(dof), lower, upper, np.zeros(dof), seed, True)
+    return grow_with_ompl(dof, lower, upper, settings, source, None, False)
 
 
 @pytest.mark.parametrize(("planner", "count", "dof", "neighbours"), [

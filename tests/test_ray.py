@@ -131,6 +131,7 @@ def ray_cluster() -> Iterator[str]:
 
 def test_sharded_roadmap_equals_local(ray_cluster: str, monkeypatch: pytest.MonkeyPatch) -> None:
     """Small batches and chunks, so that many tasks run (out of order) on both workers."""
+    from motion import edges
     from motion import roadmap as R
     from motion.collision import make_checker
     from motion.distributed import RayShards
@@ -138,7 +139,7 @@ def test_sharded_roadmap_equals_local(ray_cluster: str, monkeypatch: pytest.Monk
 
     monkeypatch.setattr(R, "SAMPLE_BATCH", 512)
     monkeypatch.setattr(R, "LABEL_BATCH", 256)
-    monkeypatch.setattr(R, "EDGE_BATCH_STATES", 4096)
+    monkeypatch.setattr(edges, "EDGE_BATCH_STATES", 4096)
     world = load_world(PHONE)
     checker = make_checker(world, "fast")
     settings = R.Settings.from_world(world, vertices=1200)

@@ -253,7 +253,7 @@ def _every_state(checker: object, vertices: np.ndarray, edges: np.ndarray, label
     """(static, movable, label changes) of each edge from all its interior states at once
     (the definition `check_edges` must give, early exit or not)."""
     from motion.collision import interpolate
-    from motion.roadmap import MAX_CHANGES
+    from motion.edges import MAX_CHANGES
 
     paths = [interpolate(vertices[i], vertices[j], resolution)[1:-1] for i, j in edges.tolist()]
     arrays = checker.contact_arrays(np.concatenate(paths))  # type: ignore[attr-defined]
