@@ -186,7 +186,7 @@ def test_goal_one_planned_decoded_replayed(small) -> None:  # noqa: ANN001
 def test_replay_broad_phase_finds_what_every_pair_finds(small) -> None:  # noqa: ANN001
     """The replay asks pybullet only about bodies whose bounding boxes overlap a link's; on
     random configurations (some in contact) it finds what asking about every pair finds."""
-    from motion.pick import _Replay
+    from motion.pick_replay import _Replay
 
     replay = _Replay(small)
     try:
