@@ -390,7 +390,7 @@ def test_the_replay_broadphase_names_the_same_contacts_as_every_pair(
 def _one_by_one(timed: Trajectory, world: World) -> str | None:
     """check_timing's verdict on the samples, checking them one at a time in order."""
     from motion.timing import limits_of
-    from motion.validate import _check_sample
+    from motion.timing_check import _check_sample
 
     limits = limits_of(world)
     times = np.asarray(timed.timing.times)
