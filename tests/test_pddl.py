@@ -1038,23 +1038,29 @@ def test_landmark_cuts_are_disjoint_and_named_like_the_theory() -> None:
             assert terms & actions, (name, index, terms)
 
 
-def test_landmarks_keep_the_better_of_two_tie_breakings(monkeypatch: pytest.MonkeyPatch
-                                                        ) -> None:
-    """LM-cut runs with ties between preconditions of equal h_max going to the greatest and
-    to the least atom, and keeps the higher value: typed_transport gives 8 and 9."""
-    runs: list[tuple[bool, int | None]] = []
+def test_landmarks_keep_the_best_of_four_tie_breakings(monkeypatch: pytest.MonkeyPatch
+                                                       ) -> None:
+    """LM-cut runs with ties between preconditions of equal h_max going to the greatest atom,
+    then with the other tie-breakings of `LMCUT_TIES`, and keeps the highest value:
+    typed_transport gives 8 with the greatest atom and 9 with the least."""
+    runs: list[tuple[tuple[bool, bool, int], int | None]] = []
     lmcut = pddl_lmcut._lmcut_cuts
 
     def spy(*args: object, **kwargs: object) -> tuple[int | None, list[list[int]]]:
         value, cuts = lmcut(*args, **kwargs)  # type: ignore[arg-type]
-        runs.append((bool(kwargs.get("greatest", True)), value))
+        ties = (bool(kwargs.get("greatest", True)), bool(kwargs.get("fresh", False)),
+                int(kwargs.get("achievers", 0)))  # type: ignore[call-overload]
+        runs.append((ties, value))
         return value, cuts
 
     monkeypatch.setattr(pddl_lmcut, "_lmcut_cuts", spy)
     domain, problem = files("typed_transport")
     marks = pddl.landmarks(domain, problem)
-    assert runs == [(True, 8), (False, 9)]
-    assert marks.value == len(marks.cuts) == 9 <= sim.shortest_plan_length(domain, problem)
+    assert [ties for ties, _value in runs] == [(True, False, 0), *pddl_lmcut.LMCUT_TIES]
+    assert runs[0][1] == 8 and (False, False, 1) in pddl_lmcut.LMCUT_TIES
+    assert runs[pddl_lmcut.LMCUT_TIES.index((False, False, 1)) + 1][1] == 9
+    assert marks.value == max(value or 0 for _ties, value in runs) == 9
+    assert marks.value == len(marks.cuts) <= sim.shortest_plan_length(domain, problem)
     seen: set[tuple[str, tuple[str, ...]]] = set()
     for cut in marks.cuts:
         assert not seen & set(cut)
@@ -1063,6 +1069,24 @@ def test_landmarks_keep_the_better_of_two_tie_breakings(monkeypatch: pytest.Monk
     runs.clear()
     assert pddl.landmarks(domain, problem, time_limit=0.0).value == 1
     assert len(runs) == 1
+
+
+def test_landmarks_prefer_fresh_subgoals_in_visitall() -> None:
+    """Cutting behind a subgoal no earlier cut has lowered: in the visitall test task the
+    greatest-atom tie-breaking gives 7 and the fresh one 8 (each cell's entries a cut), and
+    every value is admissible."""
+    domain, problem = files("visitall")
+    prepared = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
+    _ok, goal = pddl_relaxed._required(prepared.goal, {}, prepared.static)
+    assert prepared.ground is not None
+    relaxed = [(g.pre | g.effects[0].cond, frozenset(g.effects[0].adds))
+               for g in prepared.ground if len(g.effects) == 1 and g.effects[0].adds]
+    assert len(relaxed) == len(prepared.ground)
+    greatest = pddl_lmcut._lmcut_cuts(prepared.init, goal, relaxed)[0]
+    fresh = pddl_lmcut._lmcut_cuts(prepared.init, goal, relaxed, fresh=True)[0]
+    assert (greatest, fresh) == (7, 8)
+    shortest = sim.shortest_plan_length(domain, problem)
+    assert shortest is not None and pddl.landmarks(domain, problem).value == 8 <= shortest
 
 
 @needs_ipc

@@ -22,7 +22,8 @@ if TYPE_CHECKING:
 
 def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
                 actions: Sequence[tuple[frozenset[GAtom], frozenset[GAtom]]],
-                deadline: float | None = None, greatest: bool = True
+                deadline: float | None = None, greatest: bool = True,
+                fresh: bool = False, achievers: int = 0
                 ) -> tuple[int | None, list[list[int]]]:
     """LM-cut (Helmert & Domshlak 2009) with unit costs for relaxed actions (pre, adds): its
     value (None when the goal is relaxed-unreachable) and its cuts: each cut is a list of
@@ -31,14 +32,21 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
     costs the cuts are pairwise disjoint, so their number is the value. Past `deadline` (a
     `time.perf_counter()` value) it stops with the cuts found so far: each is a landmark
     already, so their number is still an admissible bound. Of an action's preconditions of
-    maximal h_max, the cut goes behind the greatest atom (`greatest`) or the least: either
-    is LM-cut, and which gives the higher value depends on the task."""
+    maximal h_max, the cut goes behind the greatest atom (`greatest`) or the least; before
+    that, with `fresh`, behind one whose h_max no earlier cut has lowered (the goal's next
+    cut then goes behind a subgoal not cut yet rather than one whose achievers are free
+    already: visitall's LM-cut becomes the number of unvisited cells), and with
+    `achievers` -1 (+1) behind one with the fewest (most) achievers. Each is LM-cut, and
+    which gives the higher value depends on the task."""
     task = _IntTask(init, goal, actions, greatest)
     n, sources, goal_id, index = task.n, task.sources, task.goal_id, task.index
     pre, add, by_pre, by_add = task.pre, task.add, task.by_pre, task.by_add
     cost = [1] * (len(pre) - 1) + [0]
+    # the achiever preference as a field of the sort key, below h_max and `fresh`
+    rank = [(1 << 20) + achievers * min(len(adders), (1 << 20) - 1) for adders in by_add]
     cuts: list[list[int]] = []
     total = 0
+    first: list[int] = []  # h_max before the first cut
     while True:
         if deadline is not None and total and time.perf_counter() > deadline:
             return total, cuts
@@ -50,7 +58,10 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
         # precondition choice: a precondition of maximal h_max (only applicable actions
         # have one that matters: the others are in no cut and move no atom into a zone; an
         # applicable action's preconditions all have a value); -1 for the others
-        key = [(value << 30) + a for a, value in enumerate(h)]
+        if not cuts:
+            first = h
+        key = [(value << 52) + ((fresh and value == first[a]) << 51) + (rank[a] << 30) + a
+               for a, value in enumerate(h)]
         choice = [max(p, key=key.__getitem__) if w == 0 else -1
                   for p, w in zip(pre, waiting, strict=True)]
         zone, zone_atoms = _goal_zone(n, goal_id, by_add, choice, cost)
@@ -71,6 +82,10 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
 
 
 _UNREACHED = 1 << 60
+# the tie-breakings (greatest, fresh, achievers) `landmarks` runs after the default one
+# (greatest atom first); with it the best four of twelve by the sum of LM-cut values over the
+# 187 tasks of the two IPC suites with a relaxed plan (2,162; 2,063 with greatest and least)
+LMCUT_TIES = ((True, True, 0), (False, False, 1), (False, False, -1))
 
 
 class _IntTask:
@@ -218,11 +233,16 @@ def _landmarks_of(prepared: _Prepared, deadline: float | None) -> Landmarks:
     reachable, goal_atoms = _required(goal, {}, static)
     if not reachable:
         return Landmarks()
-    # both tie-breakings, and the higher value: neither dominates on the benchmark suites
-    # (visitall p04: 15 against 6; openstacks p04: 7 against 11), and a second run is cheap
+    # four tie-breakings, and the highest value: none dominates on the benchmark suites
+    # (openstacks p01: 14 by the greatest atom, 21 by the fewest achievers, optimum 23;
+    # visitall problem05-full: 18, 24 with fresh subgoals first, optimum 24), and the runs
+    # are cheap next to solving
     value, cuts = _lmcut_cuts(init, goal_atoms, relaxed, deadline)
-    if value and (deadline is None or time.perf_counter() < deadline):
-        other, other_cuts = _lmcut_cuts(init, goal_atoms, relaxed, deadline, greatest=False)
+    for greatest, fresh, achievers in LMCUT_TIES:
+        if not value or (deadline is not None and time.perf_counter() >= deadline):
+            break
+        other, other_cuts = _lmcut_cuts(init, goal_atoms, relaxed, deadline, greatest=greatest,
+                                        fresh=fresh, achievers=achievers)
         if other is not None and other > value:
             value, cuts = other, other_cuts
     if not value:
