@@ -1041,8 +1041,9 @@ def test_landmark_cuts_are_disjoint_and_named_like_the_theory() -> None:
 def test_landmarks_keep_the_best_of_four_tie_breakings(monkeypatch: pytest.MonkeyPatch
                                                        ) -> None:
     """LM-cut runs with ties between preconditions of equal h_max going to the greatest atom,
-    then with the other tie-breakings of `LMCUT_TIES`, and keeps the highest value:
-    typed_transport gives 8 with the greatest atom and 9 with the least."""
+    then with the other tie-breakings of `LMCUT_TIES` (the least atom first, so no bound is
+    below the two runs used before), and keeps the highest value: typed_transport gives 8
+    with the greatest atom and 9 with the least."""
     runs: list[tuple[tuple[bool, bool, int], int | None]] = []
     lmcut = pddl_lmcut._lmcut_cuts
 
@@ -1057,8 +1058,7 @@ def test_landmarks_keep_the_best_of_four_tie_breakings(monkeypatch: pytest.Monke
     domain, problem = files("typed_transport")
     marks = pddl.landmarks(domain, problem)
     assert [ties for ties, _value in runs] == [(True, False, 0), *pddl_lmcut.LMCUT_TIES]
-    assert runs[0][1] == 8 and (False, False, 1) in pddl_lmcut.LMCUT_TIES
-    assert runs[pddl_lmcut.LMCUT_TIES.index((False, False, 1)) + 1][1] == 9
+    assert runs[0][1] == 8 and runs[1] == ((False, False, 0), 9)  # the least atom first
     assert marks.value == max(value or 0 for _ties, value in runs) == 9
     assert marks.value == len(marks.cuts) <= sim.shortest_plan_length(domain, problem)
     seen: set[tuple[str, tuple[str, ...]]] = set()

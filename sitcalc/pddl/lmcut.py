@@ -83,9 +83,11 @@ def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
 
 _UNREACHED = 1 << 60
 # the tie-breakings (greatest, fresh, achievers) `landmarks` runs after the default one
-# (greatest atom first); with it the best four of twelve by the sum of LM-cut values over the
-# 187 tasks of the two IPC suites with a relaxed plan (2,162; 2,063 with greatest and least)
-LMCUT_TIES = ((True, True, 0), (False, False, 1), (False, False, -1))
+# (greatest atom first): the least atom, so that no bound is below the two runs used before,
+# and the three that with the default one are the best four of twelve by the sum of LM-cut
+# values over the 187 tasks of the two IPC suites with a relaxed plan (2,162 against 2,063
+# for greatest and least alone; 2,163 with all five)
+LMCUT_TIES = ((False, False, 0), (True, True, 0), (False, False, 1), (False, False, -1))
 
 
 class _IntTask:
@@ -233,7 +235,7 @@ def _landmarks_of(prepared: _Prepared, deadline: float | None) -> Landmarks:
     reachable, goal_atoms = _required(goal, {}, static)
     if not reachable:
         return Landmarks()
-    # four tie-breakings, and the highest value: none dominates on the benchmark suites
+    # five tie-breakings, and the highest value: none dominates on the benchmark suites
     # (openstacks p01: 14 by the greatest atom, 21 by the fewest achievers, optimum 23;
     # visitall problem05-full: 18, 24 with fresh subgoals first, optimum 24), and the runs
     # are cheap next to solving
