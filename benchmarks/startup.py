@@ -81,11 +81,11 @@ from sitcalc.compile import compile_theory
 from sitcalc.parse import parse_text
 try:  # the front end as a package (550fedd on)
     from sitcalc.pddl import lmcut, read, relaxed, write
-    read_task, prepare = read.read_task, relaxed._prepare
-    Writer, landmarks_of = write._Writer, lmcut._landmarks_of
+    read_task, prepare = read.read_task, relaxed.prepare
+    Writer, landmarks_of = write.Writer, lmcut.landmarks_of
 except ImportError:  # one module before it
     import sitcalc.pddl as P
-    read_task, prepare, Writer, landmarks_of = P.read_task, P._prepare, P._Writer, P._landmarks_of
+    read_task, prepare, Writer, landmarks_of = P.read_task, P.prepare, P.Writer, P.landmarks_of
 # what load_pddl passes to check in this tree
 SPARED = "constraints_in_s0" in inspect.signature(check).parameters
 CHECK = {"constraints_in_s0": False} if SPARED else {}

@@ -27,7 +27,7 @@ from sitcalc.pddl import lmcut as pddl_lmcut
 from sitcalc.pddl import load as pddl_load
 from sitcalc.pddl import relaxed as pddl_relaxed
 from sitcalc.pddl.read import _Reader
-from sitcalc.pddl.simplify import _Action, _simplify_task
+from sitcalc.pddl.simplify import Action, simplify_task
 from sitcalc.result import Status
 
 HERE = Path(__file__).parent
@@ -272,7 +272,7 @@ def test_stats_count_the_search_work_the_same_in_every_run() -> None:
     assert first == second
 
 
-def _brute_relaxed(actions: Sequence[_Action], static: dict[str, frozenset[tuple[str, ...]]],
+def _brute_relaxed(actions: Sequence[Action], static: dict[str, frozenset[tuple[str, ...]]],
                    init: frozenset[tuple[str, tuple[str, ...]]]
                    ) -> set[tuple[str, tuple[str, ...]]]:
     """The names of the relaxed-ground actions, by trying every binding of every action's
@@ -296,7 +296,7 @@ def _brute_relaxed(actions: Sequence[_Action], static: dict[str, frozenset[tuple
                 if not all(args in static[pred] if pred in static else (pred, args) in reached
                            for pred, args in ground):
                     continue
-                possible, _pre = pddl_relaxed._required(action.pre, env, static)
+                possible, _pre = pddl_relaxed.required_atoms(action.pre, env, static)
                 if not possible:
                     continue
                 names.add((action.name, values))
@@ -304,7 +304,7 @@ def _brute_relaxed(actions: Sequence[_Action], static: dict[str, frozenset[tuple
                     evars = [v for v, _ in eff.vars]
                     for more in product(*(sorted(d) for _, d in eff.vars)):
                         inner = {**env, **dict(zip(evars, more, strict=True))}
-                        fires, cond = pddl_relaxed._required(eff.cond, inner, static)
+                        fires, cond = pddl_relaxed.required_atoms(eff.cond, inner, static)
                         if not fires or not cond <= reached:
                             continue
                         for lit in eff.literals:
@@ -322,7 +322,7 @@ def test_relaxed_grounding_finds_what_trying_every_binding_finds(name: str) -> N
     """The join (atoms indexed by the positions earlier atoms bind, static atoms first) grounds
     exactly the actions a brute-force fixpoint over all parameter bindings does."""
     task = pddl.read_task(*files(name))
-    prepared = pddl_relaxed._prepare(task, True)
+    prepared = pddl_relaxed.prepare(task, True)
     ground = pddl_relaxed._ground_relaxed(prepared.actions, prepared.static, prepared.init)
     expected = _brute_relaxed(prepared.actions, prepared.static, prepared.init)
     assert ground and {g.name for g in ground} == expected
@@ -331,7 +331,7 @@ def test_relaxed_grounding_finds_what_trying_every_binding_finds(name: str) -> N
 @needs_ipc
 def test_grounding_for_invariants_has_a_deterministic_work_limit() -> None:
     task = pddl.read_task(IPC / "blocks" / "domain.pddl", IPC / "blocks" / "probBLOCKS-4-0.pddl")
-    actions, _goal, static_names, _notes = _simplify_task(task, True)
+    actions, _goal, static_names, _notes = simplify_task(task, True)
     static = {p: frozenset(a for n, a in task.init if n == p) for p in static_names}
     assert len(pddl_relaxed._ground_relaxed(actions, static, task.init)) == 40
     with pytest.raises(pddl_relaxed._TooBig):
@@ -372,7 +372,7 @@ def _mutexes_hold(domain: Path, problem: Path) -> tuple[int, int]:
     precondition is possible in one. (0, 0) when the task has too many states."""
     from sitcalc.pddl.mutexes import h2_mutexes
 
-    prepared = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
+    prepared = pddl_relaxed.prepare(pddl.read_task(domain, problem), True)
     states = _all_reachable_states(domain, problem)
     if states is None or prepared.relaxed is None or prepared.ground is None:
         return 0, 0
@@ -454,7 +454,7 @@ def _same_block_twice(line: str) -> bool:
 def test_h2_mutexes_have_a_work_limit() -> None:
     from sitcalc.pddl.mutexes import h2_mutexes
 
-    prepared = pddl_relaxed._prepare(pddl.read_task(*files("gripper2")), True)
+    prepared = pddl_relaxed.prepare(pddl.read_task(*files("gripper2")), True)
     assert prepared.relaxed is not None
     assert h2_mutexes(prepared.relaxed, prepared.init)
     assert h2_mutexes(prepared.relaxed, prepared.init, work=3) is None
@@ -467,13 +467,13 @@ def test_actions_no_reachable_state_allows_are_left_out() -> None:
     the plan stays as short."""
     domain = HERE.parent / "benchmarks" / "domains" / "trucks" / "domain.pddl"
     problem = domain.parent / "p02.pddl"
-    prepared = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
+    prepared = pddl_relaxed.prepare(pddl.read_task(domain, problem), True)
     assert prepared.relaxed is not None and prepared.ground is not None
     assert len(prepared.ground) < len(prepared.relaxed)
-    unpruned = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
+    unpruned = pddl_relaxed.prepare(pddl.read_task(domain, problem), True)
     unpruned.__dict__["ground"] = unpruned.relaxed  # the analyses over every instance
-    assert pddl_lmcut._landmarks_of(unpruned, None).value == 7
-    assert pddl_lmcut._landmarks_of(prepared, None).value == 8
+    assert pddl_lmcut.landmarks_of(unpruned, None).value == 7
+    assert pddl_lmcut.landmarks_of(prepared, None).value == 8
     optimal = 8  # benchmarks/domains/optimal.tsv (a breadth-first search takes a minute)
     result = pddl.solve_pddl(domain, problem)
     assert result.status is Status.PLAN_FOUND and result.horizon == optimal
@@ -719,7 +719,7 @@ def test_relevance_stays_off_where_a_left_out_step_could_matter(tmp_path: Path,
     domain.write_text("(define (domain d) (:requirements :adl) (:predicates (dirty) (done))"
                       f" {text})")
     problem.write_text("(define (problem p) (:domain d) (:init (dirty)) (:goal (done)))")
-    prepared = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
+    prepared = pddl_relaxed.prepare(pddl.read_task(domain, problem), True)
     assert prepared.ground is not None and relevant_actions(prepared) is None
     assert pddl.solve_pddl(domain, problem).horizon == 2 == \
         sim.shortest_plan_length(domain, problem)
@@ -735,7 +735,7 @@ def test_relevance_reads_atomic_preconditions_off_the_grounding(
 
     compared = 0
     for domain, problem in pddl_tasks():
-        prepared = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
+        prepared = pddl_relaxed.prepare(pddl.read_task(domain, problem), True)
         fast = relevance.relevant_actions(prepared)
         with monkeypatch.context() as m:
             m.setattr(relevance, "_atomic", lambda pre, static: False)
@@ -751,7 +751,7 @@ def test_relevance_gives_up_past_its_work_limit(monkeypatch: pytest.MonkeyPatch)
     from sitcalc.pddl import relevance
 
     domain, problem = files("relevance")
-    prepared = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
+    prepared = pddl_relaxed.prepare(pddl.read_task(domain, problem), True)
     assert relevance.relevant_actions(prepared) is not None
     monkeypatch.setattr(relevance, "WORK_LIMIT", 5)
     assert relevance.relevant_actions(prepared) is None
@@ -772,7 +772,7 @@ def test_no_shortest_plan_has_an_irrelevant_step(domain: Path, problem: Path) ->
     theories = {n: pddl.load_pddl(domain, problem, symmetry=False, relevance=n)
                 for n in (False, True)}
     programs = {n: compile_theory(t).text() for n, t in theories.items()}
-    prepared = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
+    prepared = pddl_relaxed.prepare(pddl.read_task(domain, problem), True)
     useful = relevant_actions(prepared)
     assert useful is not None and prepared.ground is not None
     assert len(useful) < len(prepared.ground)
@@ -898,7 +898,7 @@ def test_relevance_keeps_the_optimum_of_random_strips_tasks(tmp_path: Path) -> N
         domain, problem = tmp_path / f"d{tried}.pddl", tmp_path / f"p{tried}.pddl"
         _random_strips(rng, domain, problem)
         optimal = sim.shortest_plan_length(domain, problem)
-        prepared = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
+        prepared = pddl_relaxed.prepare(pddl.read_task(domain, problem), True)
         useful = relevant_actions(prepared)
         if (optimal is None or optimal < 2 or useful is None or prepared.ground is None
                 or len(useful) == len(prepared.ground)):
@@ -1076,8 +1076,8 @@ def test_landmarks_prefer_fresh_subgoals_in_visitall() -> None:
     greatest-atom tie-breaking gives 7 and the fresh one 8 (each cell's entries a cut), and
     every value is admissible."""
     domain, problem = files("visitall")
-    prepared = pddl_relaxed._prepare(pddl.read_task(domain, problem), True)
-    _ok, goal = pddl_relaxed._required(prepared.goal, {}, prepared.static)
+    prepared = pddl_relaxed.prepare(pddl.read_task(domain, problem), True)
+    _ok, goal = pddl_relaxed.required_atoms(prepared.goal, {}, prepared.static)
     assert prepared.ground is not None
     relaxed = [(g.pre | g.effects[0].cond, frozenset(g.effects[0].adds))
                for g in prepared.ground if len(g.effects) == 1 and g.effects[0].adds]

@@ -18,11 +18,11 @@ from ..frozen import frozen
 
 if TYPE_CHECKING:
     from .model import GAtom
-    from .relaxed import _GroundAction, _GroundEffect
+    from .relaxed import GroundAction, GroundEffect
 
 
 @frozen
-class _Part:
+class Part:
     """One predicate of an invariant group, with the argument positions of the group's
     parameters and the one it counts over."""
 
@@ -31,14 +31,14 @@ class _Part:
     counted: int | None  # the one argument position the group ranges over, if any
 
 
-Invariant = tuple[_Part, ...]
+Invariant = tuple[Part, ...]
 
 # A candidate that fails is refined from its first few unbalanced adds (of different
 # predicates or actions): one of them may only be balanced by a part the others cannot give.
 REFINE_FROM = 3
 
 
-def _group_positions(inv: Invariant) -> dict[str, list[tuple[int, ...]]]:
+def group_positions(inv: Invariant) -> dict[str, list[tuple[int, ...]]]:
     """The invariant's parameter positions in the atoms of each of its predicates (a part
     each, in the order of the parts)."""
     positions: dict[str, list[tuple[int, ...]]] = {}
@@ -47,17 +47,17 @@ def _group_positions(inv: Invariant) -> dict[str, list[tuple[int, ...]]]:
     return positions
 
 
-def _group_keys(positions: Mapping[str, Sequence[tuple[int, ...]]], atom: GAtom
+def invariant_group_keys(positions: Mapping[str, Sequence[tuple[int, ...]]], atom: GAtom
                 ) -> list[tuple[str, ...]]:
     """The values `atom` gives the invariant's parameters, one per part it instantiates
-    (`positions` from `_group_positions`)."""
+    (`positions` from `group_positions`)."""
     args = atom[1]
     return [tuple(args[i] for i in params) for params in positions.get(atom[0], ())]
 
 
-def _check_invariant(inv: Invariant, ground: Sequence[_GroundAction], init: Iterable[GAtom],
+def _check_invariant(inv: Invariant, ground: Sequence[GroundAction], init: Iterable[GAtom],
                      adders: Mapping[str, Sequence[int]]
-                     ) -> tuple[bool, list[tuple[_GroundAction, _GroundEffect, GAtom]]]:
+                     ) -> tuple[bool, list[tuple[GroundAction, GroundEffect, GAtom]]]:
     """(holds in init and is preserved by every action, the first `REFINE_FROM` unbalanced
     adds: all that a refinement looks at). `adders`, the positions in `ground` of the
     actions that add an atom of each predicate, limits the check to the actions that can add
@@ -70,7 +70,7 @@ def _check_invariant(inv: Invariant, ground: Sequence[_GroundAction], init: Iter
             count[key] = count.get(key, 0) + 1
             if count[key] > 1:
                 return False, []
-    unbalanced: list[tuple[_GroundAction, _GroundEffect, GAtom]] = []
+    unbalanced: list[tuple[GroundAction, GroundEffect, GAtom]] = []
     positions = groups.positions
     actions = [ground[i] for i in sorted({i for p in positions for i in adders.get(p, ())})]
     for action in actions:
@@ -86,13 +86,13 @@ class _Groups:
     actions)."""
 
     def __init__(self, inv: Invariant) -> None:
-        self.positions = _group_positions(inv)
+        self.positions = group_positions(inv)
         self._cached: dict[GAtom, list[tuple[str, ...]]] = {}
 
     def keys(self, atom: GAtom) -> list[tuple[str, ...]]:
         found = self._cached.get(atom)
         if found is None:
-            found = self._cached[atom] = _group_keys(self.positions, atom)
+            found = self._cached[atom] = invariant_group_keys(self.positions, atom)
         return found
 
     def heavy(self, atoms: Iterable[GAtom]) -> bool:
@@ -108,8 +108,8 @@ class _Groups:
         return False
 
 
-def _check_action(action: _GroundAction, groups: _Groups,
-                  unbalanced: list[tuple[_GroundAction, _GroundEffect, GAtom]]) -> bool:
+def _check_action(action: GroundAction, groups: _Groups,
+                  unbalanced: list[tuple[GroundAction, GroundEffect, GAtom]]) -> bool:
     """Append the adds of `action` that no required atom of their group balances to
     `unbalanced` (stopping at `REFINE_FROM` of them); False when the action adds two atoms
     of one group at once (the invariant fails)."""
@@ -130,8 +130,8 @@ def _check_action(action: _GroundAction, groups: _Groups,
     return True
 
 
-def _unbalanced_adds(action: _GroundAction, effects: list[_GroundEffect], groups: _Groups,
-                     unbalanced: list[tuple[_GroundAction, _GroundEffect, GAtom]]) -> None:
+def _unbalanced_adds(action: GroundAction, effects: list[GroundEffect], groups: _Groups,
+                     unbalanced: list[tuple[GroundAction, GroundEffect, GAtom]]) -> None:
     keys, positions = groups.keys, groups.positions
     all_adds = {a for eff in effects for a in eff.adds}
     certain_dels = {a for eff in effects if not eff.conditional for a in eff.dels}
@@ -149,11 +149,11 @@ def _unbalanced_adds(action: _GroundAction, effects: list[_GroundEffect], groups
                         return
 
 
-def _refinements(inv: Invariant, action: _GroundAction, eff: _GroundEffect, atom: GAtom,
+def _refinements(inv: Invariant, action: GroundAction, eff: GroundEffect, atom: GAtom,
                  fluents: Mapping[str, int]) -> list[Invariant]:
     """Candidates with one more part: a predicate the action requires and deletes, mapped so
     that it would balance the unbalanced add of `atom`."""
-    key = _group_keys(_group_positions(inv), atom)[0]
+    key = invariant_group_keys(group_positions(inv), atom)[0]
     dels = {a for e in action.effects if not e.conditional for a in e.dels} | set(eff.dels)
     out = []
     have = {p.pred for p in inv}
@@ -168,12 +168,12 @@ def _refinements(inv: Invariant, action: _GroundAction, eff: _GroundEffect, atom
             rest = [j for j in range(len(args)) if j not in params]
             if len(rest) > 1:
                 continue
-            part = _Part(pred, tuple(params), rest[0] if rest else None)
+            part = Part(pred, tuple(params), rest[0] if rest else None)
             out.append(tuple(sorted(inv + (part,), key=lambda p: (p.pred, p.params))))
     return out
 
 
-def find_invariants(ground: Sequence[_GroundAction], init: Iterable[GAtom],
+def find_invariants(ground: Sequence[GroundAction], init: Iterable[GAtom],
                     fluents: Mapping[str, int], max_candidates: int = 300,
                     work: int = 3_000_000) -> list[Invariant]:
     """Verified at-most-one invariants (each a tuple of parts), in a deterministic order, of
@@ -185,7 +185,7 @@ def find_invariants(ground: Sequence[_GroundAction], init: Iterable[GAtom],
     for pred, arity in fluents.items():
         for counted in range(arity):
             params = tuple(j for j in range(arity) if j != counted)
-            queue.append((_Part(pred, params, counted),))
+            queue.append((Part(pred, params, counted),))
     seen = set(queue)
     adders: dict[str, list[int]] = {}
     for i, action in enumerate(ground):

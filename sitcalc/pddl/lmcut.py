@@ -13,11 +13,11 @@ from typing import TYPE_CHECKING
 from ..frozen import frozen
 from .model import FFalse
 from .read import read_task
-from .relaxed import _prepare, _required
+from .relaxed import prepare, required_atoms
 
 if TYPE_CHECKING:
     from .model import GAtom
-    from .relaxed import _Prepared
+    from .relaxed import Prepared
 
 
 def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],
@@ -207,11 +207,11 @@ def landmarks(domain_path: str | Path, problem_path: str | Path, *,
     """LM-cut on the delete relaxation of the task (see `Landmarks`). With `time_limit`
     (seconds), LM-cut stops after it with the cuts found so far (fewer, all valid)."""
     deadline = None if time_limit is None else time.perf_counter() + time_limit
-    prepared = _prepare(read_task(domain_path, problem_path), True)
-    return _landmarks_of(prepared, deadline)
+    prepared = prepare(read_task(domain_path, problem_path), True)
+    return landmarks_of(prepared, deadline)
 
 
-def _landmarks_of(prepared: _Prepared, deadline: float | None) -> Landmarks:
+def landmarks_of(prepared: Prepared, deadline: float | None) -> Landmarks:
     """`landmarks` of a prepared task (sort inference on: the actions `load_pddl` uses)."""
     goal, static, init = prepared.goal, prepared.static, prepared.init
     if isinstance(goal, FFalse):
@@ -232,7 +232,7 @@ def _landmarks_of(prepared: _Prepared, deadline: float | None) -> Landmarks:
         else:
             continue
         owner.append(g.name)
-    reachable, goal_atoms = _required(goal, {}, static)
+    reachable, goal_atoms = required_atoms(goal, {}, static)
     if not reachable:
         return Landmarks()
     # five tie-breakings, and the highest value: none dominates on the benchmark suites

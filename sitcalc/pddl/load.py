@@ -13,12 +13,12 @@ from ..errors import CheckErrors, CpmpError, SourceError, TranslationError
 from ..frozen import frozen
 from .names import NameMap
 from .read import read_task
-from .relaxed import _prepare
-from .write import Translation, _Writer
+from .relaxed import prepare
+from .write import Translation, Writer
 
 if TYPE_CHECKING:
     from ..theory import Theory
-    from .relaxed import _Prepared
+    from .relaxed import Prepared
 
 
 def translate_full(domain_path: str | Path, problem_path: str | Path, *,
@@ -37,8 +37,8 @@ def translate_full(domain_path: str | Path, problem_path: str | Path, *,
     stderr).
     """
     task = read_task(domain_path, problem_path)
-    prepared = _prepare(task, infer_sorts)
-    writer = _Writer(prepared, str(domain_path), str(problem_path), invariants, symmetry,
+    prepared = prepare(task, infer_sorts)
+    writer = Writer(prepared, str(domain_path), str(problem_path), invariants, symmetry,
                      noops, relevance, reachable)
     text, names = writer.write()
     sink = warn if warn is not None else (lambda line: sys.stderr.write(line + "\n"))
@@ -73,7 +73,7 @@ class _Loaded:
 
     theory: object
     names: NameMap
-    prepared: _Prepared | None = None
+    prepared: Prepared | None = None
     files: tuple[str, str] = ("", "")
 
 
@@ -124,8 +124,8 @@ def _loaded(theory: object) -> _Loaded | None:
     return entry if entry is not None and entry.theory is theory else None
 
 
-def _prepared_for(theory: object, domain_path: str | Path, problem_path: str | Path
-                  ) -> _Prepared | None:
+def prepared_for(theory: object, domain_path: str | Path, problem_path: str | Path
+                  ) -> Prepared | None:
     """The prepared task `load_pddl` made `theory` from, if it was these very files."""
     entry = _loaded(theory)
     if entry is None or entry.files != _task_key(domain_path, problem_path):

@@ -25,7 +25,7 @@ from ..frozen import frozen
 
 if TYPE_CHECKING:
     from .model import GAtom
-    from .relaxed import _GroundAction
+    from .relaxed import GroundAction
 
 # Action evaluations (an action looked at in a pass, each of its effects counted) the fixpoint
 # may take; past it no mutex is reported (fewer mutexes are still sound, none is simplest).
@@ -52,7 +52,7 @@ def _bits(mask: int) -> Iterator[int]:
         mask ^= low
 
 
-def _rules(ground: Sequence[_GroundAction], number: dict[GAtom, int]) -> list[_Rule]:
+def _rules(ground: Sequence[GroundAction], number: dict[GAtom, int]) -> list[_Rule]:
     def index(atom: GAtom) -> int:
         return number.setdefault(atom, len(number))
 
@@ -86,7 +86,7 @@ def _rules(ground: Sequence[_GroundAction], number: dict[GAtom, int]) -> list[_R
     return rules
 
 
-def h2_mutexes(ground: Sequence[_GroundAction], init: Iterable[GAtom],
+def h2_mutexes(ground: Sequence[GroundAction], init: Iterable[GAtom],
                work: int = WORK_LIMIT) -> list[tuple[GAtom, GAtom]] | None:
     """The mutex pairs (p, q) of reachable atoms, each once, in a deterministic order; None
     when the fixpoint would take more than `work` action evaluations. `ground` is a relaxed

@@ -15,13 +15,13 @@ RESERVED = frozenset(
 )
 
 
-def _sc_name(name: str) -> str:
+def sc_name(name: str) -> str:
     text = name.lower().replace("-", "_")
     text = re.sub(r"[^a-z0-9_]", "_", text)
     return text
 
 
-class _Names:
+class Names:
     """One namespace of `.sc` names: deterministic, collision-free, keyword-free."""
 
     def __init__(self) -> None:
@@ -33,7 +33,7 @@ class _Names:
         key = (category, pddl)
         if key in self.by_key:
             return self.by_key[key]
-        base = _sc_name(pddl)
+        base = sc_name(pddl)
         if not base or not base[0].isalpha():
             base = prefix + base
         suffix = suffix or category
@@ -49,8 +49,8 @@ class _Names:
         return candidate
 
 
-def _var_name(pddl: str, taken: set[str]) -> str:
-    base = _sc_name(pddl)
+def var_name(pddl: str, taken: set[str]) -> str:
+    base = sc_name(pddl)
     base = base[0].upper() + base[1:] if base and base[0].isalpha() else "V" + base
     candidate = base
     number = 2

@@ -1,5 +1,5 @@
 """The relaxed-reachability grounding of a simplified task (positive atoms of top-level
-conjunctions only) and the `_Prepared` task that the invariants, the no-op analysis, the
+conjunctions only) and the `Prepared` task that the invariants, the no-op analysis, the
 relevance analysis and LM-cut all start from."""
 
 from __future__ import annotations
@@ -15,15 +15,15 @@ from typing import TYPE_CHECKING
 from ..frozen import frozen
 from .model import FAtom, FEq, FFalse, FNot, FQuant, FTrue, atoms_of, conjuncts
 from .mutexes import h2_mutexes
-from .simplify import _simplify_task
+from .simplify import simplify_task
 
 if TYPE_CHECKING:
     from .model import Formula, GAtom, Task, Term
-    from .simplify import _Action
+    from .simplify import Action
 
 
 @frozen
-class _GroundEffect:
+class GroundEffect:
     """One effect of a relaxed-ground action: its certain condition, adds and deletes."""
 
     cond: frozenset[GAtom]  # fluent atoms certainly true when the effect fires
@@ -33,11 +33,11 @@ class _GroundEffect:
 
 
 @frozen
-class _GroundAction:
+class GroundAction:
     """A relaxed-ground action: the atoms its precondition certainly needs, and its effects."""
 
     pre: frozenset[GAtom]  # fluent atoms the precondition certainly requires
-    effects: tuple[_GroundEffect, ...]
+    effects: tuple[GroundEffect, ...]
     name: GAtom = ("", ())  # the PDDL action name and its arguments
 
 
@@ -45,11 +45,11 @@ class _TooBig(Exception):
     pass
 
 
-def _term_value(term: Term, env: Mapping[str, str]) -> str:
+def term_value(term: Term, env: Mapping[str, str]) -> str:
     return env[term[1]] if term[0] == "?" else term[1]
 
 
-def _static_truth(f: Formula, env: Mapping[str, str],
+def static_truth(f: Formula, env: Mapping[str, str],
                   static: Mapping[str, frozenset[tuple[str, ...]]]) -> bool | None:
     """True/False when `f` is decided by static facts and equality alone, else None."""
     if isinstance(f, FTrue):
@@ -57,16 +57,16 @@ def _static_truth(f: Formula, env: Mapping[str, str],
     if isinstance(f, FFalse):
         return False
     if isinstance(f, FAtom) and f.pred in static:
-        return tuple(_term_value(a, env) for a in f.args) in static[f.pred]
+        return tuple(term_value(a, env) for a in f.args) in static[f.pred]
     if isinstance(f, FEq):
-        return _term_value(f.left, env) == _term_value(f.right, env)
+        return term_value(f.left, env) == term_value(f.right, env)
     if isinstance(f, FNot):
-        inner = _static_truth(f.body, env, static)
+        inner = static_truth(f.body, env, static)
         return None if inner is None else not inner
     return None
 
 
-def _required(f: Formula, env: Mapping[str, str],
+def required_atoms(f: Formula, env: Mapping[str, str],
               static: Mapping[str, frozenset[tuple[str, ...]]]
               ) -> tuple[bool, frozenset[GAtom]]:
     """(can be true, fluent atoms it certainly requires) of a ground formula. A universal
@@ -81,25 +81,25 @@ def _required(f: Formula, env: Mapping[str, str],
                 continue
             for values in itertools.product(*domains):
                 inner = {**env, **dict(zip(names, values, strict=True))}
-                possible, needed = _required(c.body, inner, static)
+                possible, needed = required_atoms(c.body, inner, static)
                 if not possible:
                     return False, frozenset()
                 atoms |= needed
             continue
-        truth = _static_truth(c, env, static)
+        truth = static_truth(c, env, static)
         if truth is False:
             return False, frozenset()
         if truth is None and isinstance(c, FAtom):
-            atoms.add((c.pred, tuple(_term_value(a, env) for a in c.args)))
+            atoms.add((c.pred, tuple(term_value(a, env) for a in c.args)))
     return True, frozenset(atoms)
 
 
-_FORALL_LIMIT = 10_000  # instances of a universal quantifier `_required` expands
+_FORALL_LIMIT = 10_000  # instances of a universal quantifier `required_atoms` expands
 
 
-def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[tuple[str, ...]]],
+def _ground_relaxed(actions: Sequence[Action], static: Mapping[str, frozenset[tuple[str, ...]]],
                     init: Iterable[GAtom], limit: int = 20_000,
-                    work: int = 1_000_000) -> list[_GroundAction]:
+                    work: int = 1_000_000) -> list[GroundAction]:
     """The ground actions relaxed reachability allows (positive fluent atoms of the
     precondition's top conjunction must be reachable; everything else is ignored, which
     over-approximates). Raises _TooBig past `limit` ground actions or `work` bindings
@@ -107,7 +107,7 @@ def _ground_relaxed(actions: Sequence[_Action], static: Mapping[str, frozenset[t
     budget = work
     reached: set[GAtom] = set(init)
     facts = _Facts(static, reached)
-    done: dict[tuple[str, tuple[str, ...]], _GroundAction] = {}
+    done: dict[tuple[str, tuple[str, ...]], GroundAction] = {}
     # semi-naive at the level of predicates: an action is enumerated again only when a
     # predicate it reads (in its precondition or an effect condition) got new atoms since
     version: dict[str, int] = {}
@@ -182,7 +182,7 @@ class _Facts:
             bisect.insort(index.setdefault(tuple(args[k] for k in positions), []), args)
 
 
-def _bindings(action: _Action, facts: _Facts,
+def _bindings(action: Action, facts: _Facts,
               static: Mapping[str, frozenset[tuple[str, ...]]]) -> Iterator[dict[str, str]]:
     """The bindings of the action's parameters under which every atom of its precondition's
     top conjunction is in `facts` (a join, static atoms and the longest first)."""
@@ -207,7 +207,7 @@ def _bindings(action: _Action, facts: _Facts,
             return
         atom = atoms[i]
         positions = known[i]
-        key = tuple(_term_value(atom.args[k], env) for k in positions)
+        key = tuple(term_value(atom.args[k], env) for k in positions)
         for fact in tuple(matching(atom.pred, positions, key)):
             new = dict(env)
             for (kind, name), value in zip(atom.args, fact, strict=True):
@@ -227,11 +227,11 @@ def _bindings(action: _Action, facts: _Facts,
     yield from extend(0, {})
 
 
-def _ground_action(action: _Action, env: dict[str, str], key: tuple[str, tuple[str, ...]],
-                   static: Mapping[str, frozenset[tuple[str, ...]]]) -> _GroundAction | None:
+def _ground_action(action: Action, env: dict[str, str], key: tuple[str, tuple[str, ...]],
+                   static: Mapping[str, frozenset[tuple[str, ...]]]) -> GroundAction | None:
     """The action under `env` with its static parts evaluated; None when they make its
     precondition false."""
-    possible, pre = _required(action.pre, env, static)
+    possible, pre = required_atoms(action.pre, env, static)
     if not possible:
         return None
     effects = []
@@ -239,25 +239,25 @@ def _ground_action(action: _Action, env: dict[str, str], key: tuple[str, tuple[s
         names = [v for v, _ in eff.vars]
         for values in itertools.product(*(sorted(d) for _, d in eff.vars)):
             inner = {**env, **dict(zip(names, values, strict=True))}
-            fires, cond = _required(eff.cond, inner, static)
+            fires, cond = required_atoms(eff.cond, inner, static)
             if not fires:
                 continue
-            adds = tuple((x.pred, tuple(_term_value(a, inner) for a in x.args))
+            adds = tuple((x.pred, tuple(term_value(a, inner) for a in x.args))
                          for x in eff.literals if x.positive)
-            dels = tuple((x.pred, tuple(_term_value(a, inner) for a in x.args))
+            dels = tuple((x.pred, tuple(term_value(a, inner) for a in x.args))
                          for x in eff.literals if not x.positive)
             conditional = bool(eff.vars) or not isinstance(eff.cond, FTrue)
-            effects.append(_GroundEffect(cond, adds, dels, conditional))
-    return _GroundAction(pre, tuple(effects), key)
+            effects.append(GroundEffect(cond, adds, dels, conditional))
+    return GroundAction(pre, tuple(effects), key)
 
 
 @dataclass
-class _Prepared:
+class Prepared:
     """A task read and simplified, with its relaxed grounding (computed once): what the
     translation's invariants and LM-cut both start from."""
 
     task: Task
-    actions: list[_Action]
+    actions: list[Action]
     goal: Formula
     static_names: set[str]
     notes: list[str]
@@ -265,7 +265,7 @@ class _Prepared:
     init: frozenset[GAtom]  # the atoms of the initial state that are not static
 
     @functools.cached_property
-    def relaxed(self) -> list[_GroundAction] | None:
+    def relaxed(self) -> list[GroundAction] | None:
         """The relaxed grounding (`_ground_relaxed`), or None when it is too big."""
         try:
             return _ground_relaxed(self.actions, self.static, self.init)
@@ -296,7 +296,7 @@ class _Prepared:
         return None
 
     @functools.cached_property
-    def ground(self) -> list[_GroundAction] | None:
+    def ground(self) -> list[GroundAction] | None:
         """The relaxed grounding without the actions that no reachable state allows: those
         whose certain precondition holds an h^2 mutex pair. What the analyses start from
         (each holds for the reachable states, which only these actions lead through)."""
@@ -305,8 +305,8 @@ class _Prepared:
         return [g for g in self.relaxed if self.mutex_among(g.pre) is None]
 
 
-def _prepare(task: Task, infer_sorts: bool) -> _Prepared:
-    actions, goal, static_names, notes = _simplify_task(task, infer_sorts)
+def prepare(task: Task, infer_sorts: bool) -> Prepared:
+    actions, goal, static_names, notes = simplify_task(task, infer_sorts)
     static = {p: frozenset(args for name, args in task.init if name == p) for p in static_names}
     init = frozenset(a for a in task.init if a[0] not in static)
-    return _Prepared(task, actions, goal, static_names, notes, static, init)
+    return Prepared(task, actions, goal, static_names, notes, static, init)

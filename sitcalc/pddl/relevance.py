@@ -22,12 +22,12 @@ from collections.abc import Iterable, Mapping
 from typing import TYPE_CHECKING
 
 from .model import FAnd, FAtom, FEq, FFalse, FImply, FNot, FOr, FQuant, FTrue, atoms_of, conjuncts
-from .relaxed import _static_truth, _term_value
+from .relaxed import static_truth, term_value
 
 if TYPE_CHECKING:
     from .model import Formula, GAtom
-    from .relaxed import _Prepared
-    from .simplify import _Action
+    from .relaxed import Prepared
+    from .simplify import Action
 
 # Instances of a quantifier `_mentioned` expands; past it, every atom of the quantifier's
 # fluents counts as mentioned (fewer actions found irrelevant, never a wrong one).
@@ -69,14 +69,14 @@ def _mentioned(f: Formula, env: Mapping[str, str], static: Mapping[str, frozense
         raise _OutOfWork
     if isinstance(f, FAtom):
         if f.pred not in static:
-            atoms.add((f.pred, tuple(_term_value(a, env) for a in f.args)))
+            atoms.add((f.pred, tuple(term_value(a, env) for a in f.args)))
     elif isinstance(f, FNot):
         _mentioned(f.body, env, static, atoms, wild, work)
     elif isinstance(f, FAnd | FOr):
         for p in f.parts:
             _mentioned(p, env, static, atoms, wild, work)
     elif isinstance(f, FImply):
-        if _static_truth(f.left, env, static) is not False:  # else the right side is idle
+        if static_truth(f.left, env, static) is not False:  # else the right side is idle
             _mentioned(f.left, env, static, atoms, wild, work)
             _mentioned(f.right, env, static, atoms, wild, work)
     elif isinstance(f, FQuant):
@@ -104,7 +104,7 @@ def _atomic(pre: Formula, static: Iterable[str]) -> bool:
     return True
 
 
-def relevant_actions(prepared: _Prepared) -> frozenset[GAtom] | None:
+def relevant_actions(prepared: Prepared) -> frozenset[GAtom] | None:
     """The relevant actions of the relaxed grounding, as (PDDL action name, arguments), or
     None when the analysis does not apply: a precondition or the goal reads a fluent
     negatively, an effect's condition reads a fluent, the grounding was too big, or the
@@ -115,7 +115,7 @@ def relevant_actions(prepared: _Prepared) -> frozenset[GAtom] | None:
         return None
 
 
-def _relevant(prepared: _Prepared, work: list[int]) -> frozenset[GAtom] | None:
+def _relevant(prepared: Prepared, work: list[int]) -> frozenset[GAtom] | None:
     ground = prepared.ground
     static = prepared.static
     if ground is None or not _analysable(prepared):
@@ -160,7 +160,7 @@ def _relevant(prepared: _Prepared, work: list[int]) -> frozenset[GAtom] | None:
     return frozenset(g.name for g, keep in zip(ground, chosen, strict=True) if keep)
 
 
-def _analysable(prepared: _Prepared) -> bool:
+def _analysable(prepared: Prepared) -> bool:
     """The goal and every precondition read fluents positively only, and effect conditions
     read static predicates only: what the analysis assumes."""
     static = prepared.static
@@ -174,7 +174,7 @@ def _analysable(prepared: _Prepared) -> bool:
     return True
 
 
-def _needed_by(action: _Action, args: tuple[str, ...],
+def _needed_by(action: Action, args: tuple[str, ...],
                static: Mapping[str, frozenset[tuple[str, ...]]],
                wild: set[str], work: list[int]) -> set[GAtom]:
     """The atoms the precondition of `action` with `args` mentions (predicates it reads

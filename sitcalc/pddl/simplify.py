@@ -181,7 +181,7 @@ class _Simplifier:
 
 
 @dataclass
-class _Action:
+class Action:
     """An action after simplification: ranges are object sets."""
 
     name: str
@@ -208,7 +208,7 @@ def _simplify_effect(simp: _Simplifier, eff: CondEffect,
     return CondEffect(tuple((v, inner[v]) for v in names if v in used), cond, eff.literals)
 
 
-def _simplify_task(task: Task, infer: bool) -> tuple[list[_Action], Formula, set[str],
+def simplify_task(task: Task, infer: bool) -> tuple[list[Action], Formula, set[str],
                                                       list[str]]:
     """Simplified actions, goal, the set of static predicates, notes for the header."""
     changed: set[str] = set()
@@ -220,7 +220,7 @@ def _simplify_task(task: Task, infer: bool) -> tuple[list[_Action], Formula, set
     static = {p: frozenset(args for name, args in task.init if name == p) for p in static_names}
     simp = _Simplifier(static, infer)
     notes: list[str] = []
-    actions: list[_Action] = []
+    actions: list[Action] = []
     for action in task.actions:
         env = dict(action.params)
         simp.narrow([p for p, _ in action.params], action.pre, env)
@@ -234,7 +234,7 @@ def _simplify_task(task: Task, infer: bool) -> tuple[list[_Action], Formula, set
             continue
         effects = [e for e in (_simplify_effect(simp, eff, env) for eff in action.effects)
                    if e is not None]
-        actions.append(_Action(action.name, [(p, env[p]) for p, _ in action.params], pre,
+        actions.append(Action(action.name, [(p, env[p]) for p, _ in action.params], pre,
                                merge_effects(effects)))
     goal = simp.formula(task.goal, {})
     return actions, goal, static_names, notes

@@ -11,9 +11,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import SolveError
-from .lmcut import _landmarks_of, landmarks
-from .load import _prepared_for, load_pddl, name_map_of
-from .relaxed import _required
+from .lmcut import landmarks, landmarks_of
+from .load import load_pddl, name_map_of, prepared_for
+from .relaxed import required_atoms
 
 if TYPE_CHECKING:
     from ..program import Program
@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     from .lmcut import Landmarks
     from .model import GAtom
     from .names import NameMap
-    from .relaxed import _Prepared
+    from .relaxed import Prepared
 
 
 # The landmark count is required at horizons with at most this many steps more than landmarks
@@ -91,10 +91,10 @@ LANDMARK_SECONDS = 30.0
 MAX_HORIZON = 200
 
 
-def _goal_mutex(prepared: _Prepared) -> tuple[GAtom, GAtom] | None:
+def _goal_mutex(prepared: Prepared) -> tuple[GAtom, GAtom] | None:
     """Two atoms the goal certainly requires that h^2 proves never true together
-    (`_Prepared.mutexes`), if there are such."""
-    possible, needed = _required(prepared.goal, {}, prepared.static)
+    (`Prepared.mutexes`), if there are such."""
+    possible, needed = required_atoms(prepared.goal, {}, prepared.static)
     return prepared.mutex_among(needed) if possible else None
 
 
@@ -135,14 +135,14 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     # LM-cut gets a fifth of the time limit (at most LANDMARK_SECONDS): stopped early it
     # gives fewer landmarks and a lower bound that is still admissible
     budget = LANDMARK_SECONDS if timeout is None else min(LANDMARK_SECONDS, timeout / 5)
-    prepared = _prepared_for(theory, domain_path, problem_path)
+    prepared = prepared_for(theory, domain_path, problem_path)
     clash = _goal_mutex(prepared) if prepared is not None else None
     if clash is not None:
         return _unsolvable_goal(clash, time.perf_counter() - started)
     if prepared is None:
         marks = landmarks(domain_path, problem_path, time_limit=budget)
     else:  # the task as the translation read and ground it (not read a second time)
-        marks = _landmarks_of(prepared, time.perf_counter() + budget)
+        marks = landmarks_of(prepared, time.perf_counter() + budget)
     if "min_horizon" not in options:
         # an idle step changes nothing in a translated task: plans may end before the
         # horizon and the search skips ahead (solver.IncrementalPlanner, idle_end); a given

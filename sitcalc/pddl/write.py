@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..frozen import frozen
-from .invariants import _group_keys, _group_positions, find_invariants
+from .invariants import find_invariants, group_positions, invariant_group_keys
 from .model import (
     TRUE,
     CondEffect,
@@ -31,15 +31,15 @@ from .model import (
     conjuncts,
     variables,
 )
-from .names import NameMap, _Names, _sc_name, _var_name
+from .names import NameMap, Names, sc_name, var_name
 from .noops import noop_cases
 from .relevance import relevant_actions
 
 if TYPE_CHECKING:
-    from .invariants import Invariant, _Part
+    from .invariants import Invariant, Part
     from .model import Formula, GAtom, Term
-    from .relaxed import _Prepared
-    from .simplify import _Action
+    from .relaxed import Prepared
+    from .simplify import Action
 
 
 @frozen
@@ -54,15 +54,15 @@ class Translation:
     notes: tuple[str, ...]
     predicates: tuple[tuple[str, str], ...] = ()  # PDDL predicate -> its .sc fluent/rigid
     # the task read, simplified and relaxed-ground (with sort inference), for LM-cut
-    prepared: _Prepared | None = field(default=None, repr=False, compare=False)
+    prepared: Prepared | None = field(default=None, repr=False, compare=False)
 
 
-# The most h^2 mutex pairs the translation writes (`_Writer._mutex_lines`).
+# The most h^2 mutex pairs the translation writes (`Writer._mutex_lines`).
 MAX_MUTEX_PAIRS = 10_000
 
 
-class _Writer:
-    def __init__(self, prepared: _Prepared, domain_file: str, problem_file: str,
+class Writer:
+    def __init__(self, prepared: Prepared, domain_file: str, problem_file: str,
                  invariants: bool = True, symmetry: bool = False,
                  noops: bool = False, relevance: bool = False,
                  reachable: bool = False) -> None:
@@ -90,7 +90,7 @@ class _Writer:
         self.notes = list(notes)
         self.domain_file = domain_file
         self.problem_file = problem_file
-        self.names = _Names()
+        self.names = Names()
         # usage sets per predicate position
         self.usage: dict[str, list[list[frozenset[str]]]] = {}
         self.read: set[str] = set()
@@ -181,7 +181,7 @@ class _Writer:
         entries += [("act", a.name, "a_") for a in self.actions]
         entries += [("obj", o, "o_") for o in self.task.objects]
         for category, name, prefix in entries:
-            if _sc_name(name) == name and name[0].isalpha() and name not in self.names.taken:
+            if sc_name(name) == name and name[0].isalpha() and name not in self.names.taken:
                 self.names.get(category, name, prefix)
         for category, name, prefix in entries:
             self.names.get(category, name, prefix)
@@ -325,7 +325,7 @@ class _Writer:
             inner = dict(vmap)
             decls = []
             for v, objs in f.vars:
-                name = _var_name(v, taken)
+                name = var_name(v, taken)
                 inner[v] = name
                 decls.append(f"{name}: {self.sort_of(objs, f'{self.context}_{v}')}")
             universal = (f.kind == "forall") == positive  # an auxiliary predicate
@@ -514,7 +514,7 @@ class _Writer:
         paired = {o for pair in pairs for o in pair}
         fluents = [p for p in self.task.predicates if p in self.read and p not in self.static]
         members = {p: [self._sort_members(s) for s in pred_sorts[p]] for p in fluents}
-        plans: list[tuple[_Action, int, frozenset[str]]] = []
+        plans: list[tuple[Action, int, frozenset[str]]] = []
         for a in self.actions:
             for i, (_p, dom) in enumerate(a.params):
                 cls = dom & paired
@@ -554,7 +554,7 @@ class _Writer:
                     self._symmetry_clause(a, i, dom, rigid, fluents, members, paired,
                                           self.reach_guards.get(a.name)))
 
-    def _symmetry_params(self, a: _Action, index: int, dom: frozenset[str]) -> list[int]:
+    def _symmetry_params(self, a: Action, index: int, dom: frozenset[str]) -> list[int]:
         """The parameters a symmetry clause mentions: the one it is for, and the earlier ones
         that can take an interchangeable object (`O != Y`)."""
         paired = {o for pair in self.symmetric_pairs for o in pair}
@@ -563,7 +563,7 @@ class _Writer:
 
     # ----------------------------------------------------------------- reachable instances
 
-    def _aux_params(self, a: _Action) -> Iterator[set[str]]:
+    def _aux_params(self, a: Action) -> Iterator[set[str]]:
         """For each auxiliary predicate the compiler makes of the action's `poss` and effect
         axioms (a universal quantifier, or a negated existential one: the compiler collects
         their counterexamples), the action parameters it ranges over."""
@@ -651,14 +651,14 @@ class _Writer:
             self.relevance_guards[a.name] = (rigid, positive)
         return lines
 
-    def _symmetry_clause(self, a: _Action, index: int, dom: frozenset[str], rigid: str,
+    def _symmetry_clause(self, a: Action, index: int, dom: frozenset[str], rigid: str,
                          fluents: Sequence[str], members: Mapping[str, list[frozenset[str]]],
                          paired: frozenset[str] | set[str], guard: _Guard | None = None
                          ) -> str:
         taken = {"S"}
-        vmap = {p: _var_name(p, taken) for p, _ in a.params}
+        vmap = {p: var_name(p, taken) for p, _ in a.params}
         x = vmap[a.params[index][0]]
-        o = _var_name("o", taken)
+        o = var_name("o", taken)
         cls = dom & frozenset(paired)
         conds = [f"{rigid}({o}, {x})"]
         mentioned = {a.params[j][0] for j in self._symmetry_params(a, index, dom)}
@@ -691,7 +691,7 @@ class _Writer:
                 left.append(o if lab == "O" else x)
                 right.append(x if lab == "O" else o)
                 continue
-            v = _var_name("v", taken)
+            v = var_name("v", taken)
             names.append(v)
             decls.append(f"{v}: {self.sort_of(members[k], f'{p}_arg{k + 1}')}")
             if k in q:
@@ -720,7 +720,7 @@ class _Writer:
             k = len(inv[0].params)
             params = ["X", "Y", "Z", "W"][:k] if k <= 4 else [f"X{i + 1}" for i in range(k)]
 
-            def atom(part: _Part, counted: str, params: list[str] = params) -> str:
+            def atom(part: Part, counted: str, params: list[str] = params) -> str:
                 args: list[Term] = [("?", "")] * self.task.predicates[part.pred].arity
                 for value, position in zip(params, part.params, strict=True):
                     args[position] = ("?", value)
@@ -757,12 +757,12 @@ class _Writer:
         if not pairs:
             return []
         groups: dict[GAtom, set[tuple[int, tuple[str, ...]]]] = {}
-        positions = [_group_positions(inv) for inv in self.invariants]
+        positions = [group_positions(inv) for inv in self.invariants]
 
         def group_keys(atom: GAtom) -> set[tuple[int, tuple[str, ...]]]:
             if atom not in groups:
                 groups[atom] = {(k, key) for k, pos in enumerate(positions)
-                                for key in _group_keys(pos, atom)}
+                                for key in invariant_group_keys(pos, atom)}
             return groups[atom]
 
         objects: dict[tuple[str, int], frozenset[str]] = {}  # of each fluent position
@@ -838,11 +838,11 @@ class _Writer:
                 return self.task.type_objects(t)
         raise AssertionError(name)
 
-    def _action_text(self, a: _Action, pred_sorts: Mapping[str, list[str]]) -> list[str]:
+    def _action_text(self, a: Action, pred_sorts: Mapping[str, list[str]]) -> list[str]:
         self.context = a.name
         out = [f"% {a.name}"]
         taken = {"S"}
-        vmap = {p: _var_name(p, taken) for p, _ in a.params}
+        vmap = {p: var_name(p, taken) for p, _ in a.params}
         name = self.names.get("act", a.name, "a_")
         head = f"{name}({', '.join(vmap[p] for p, _ in a.params)})" if a.params else name
         inside = self._poss_text(a, head, vmap, taken, out)
@@ -852,7 +852,7 @@ class _Writer:
         out.append("")
         return out
 
-    def _poss_text(self, a: _Action, head: str, vmap: dict[str, str], taken: set[str],
+    def _poss_text(self, a: Action, head: str, vmap: dict[str, str], taken: set[str],
                    out: list[str]) -> tuple[_Guard, str] | None:
         """Append the comments and the precondition axiom of `a` to `out`; the
         reachable-instance guard the precondition's formula sits inside (or None)."""
@@ -882,7 +882,7 @@ class _Writer:
             out.append(f"poss({head}, S) <-> {self.formula(a.pre, dict(vmap), set(taken))}.")
         return inside
 
-    def _reach_guard(self, a: _Action, vmap: dict[str, str], out: list[str]
+    def _reach_guard(self, a: Action, vmap: dict[str, str], out: list[str]
                      ) -> tuple[list[str], tuple[_Guard, str] | None]:
         """The reachable-instance guard of `a` as the precondition's first conjuncts and the
         guard its formula sits inside; its comment appended to `out`."""
@@ -896,7 +896,7 @@ class _Writer:
                       if reach.rigid else "relaxed reachability allows none that matters"))
         return first, inside
 
-    def _relevance_guard(self, a: _Action, vmap: dict[str, str], out: list[str]) -> str | None:
+    def _relevance_guard(self, a: Action, vmap: dict[str, str], out: list[str]) -> str | None:
         """The relevance guard of `a` (None: all its instances may help); its comment
         appended to `out`."""
         relevance = self.relevance_guards.get(a.name)
@@ -909,7 +909,7 @@ class _Writer:
                       f"those {'in' if positive else 'not in'} {rigid}"))
         return "false" if not rigid else f"{'' if positive else '~'}{rigid}({args})"
 
-    def _effect_text(self, a: _Action, eff: CondEffect, head: str, vmap: dict[str, str],
+    def _effect_text(self, a: Action, eff: CondEffect, head: str, vmap: dict[str, str],
                      taken: set[str], env: dict[str, frozenset[str]],
                      pred_sorts: Mapping[str, list[str]],
                      inside: tuple[_Guard, str] | None) -> str:
@@ -925,7 +925,7 @@ class _Writer:
         if only_cond:
             cond = FQuant("exists", only_cond, cond)
         for v, _objs in free:
-            emap[v] = _var_name(v, etaken)
+            emap[v] = var_name(v, etaken)
         guards: list[str] = []
         for v, objs in free:
             implied = self._implied_range(v, eff, pred_sorts)
@@ -970,7 +970,7 @@ class _Writer:
 
 @frozen
 class _Guard:
-    """An action's reachable-instance guard (`_Writer._reachable`): its rigid ("" when no
+    """An action's reachable-instance guard (`Writer._reachable`): its rigid ("" when no
     instance is listed), how many instances it lists, and the size of each parameter's
     sort."""
 
@@ -982,7 +982,7 @@ class _Guard:
         """Whether rules over these parameters' sorts would be larger than the list."""
         return math.prod(self.sizes.get(v, 1) for v in set(variables)) > self.count
 
-    def atom(self, a: _Action, vmap: Mapping[str, str]) -> str:
+    def atom(self, a: Action, vmap: Mapping[str, str]) -> str:
         return f"{self.rigid}({', '.join(vmap[p] for p, _ in a.params)})"
 
 
