@@ -108,7 +108,7 @@ def paths_for(key: str, root: Path | None = None) -> tuple[Path, Path]:
     return directory / f"{key}.npz", directory / f"{key}.json"
 
 
-def _file_sha256(path: Path) -> tuple[str, int]:
+def file_sha256(path: Path) -> tuple[str, int]:
     digest = hashlib.sha256()
     size = 0
     with open(path, "rb") as handle:
@@ -134,7 +134,7 @@ def save(roadmap: Roadmap, key: str, root: Path | None = None) -> Path:
     tmp = npz.with_name(f".{npz.stem}.{os.getpid()}.tmp.npz")
     arrays = {name: getattr(roadmap, name) for name in _ARRAYS}
     np.savez(tmp, meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8), **arrays)
-    digest, size = _file_sha256(tmp)
+    digest, size = file_sha256(tmp)
     os.replace(tmp, npz)
     tmp_side = sidecar.with_name(f".{sidecar.stem}.{os.getpid()}.tmp.json")
     tmp_side.write_text(
@@ -159,7 +159,7 @@ def load(key: str, root: Path | None = None) -> Roadmap | None:
         raise CorruptCache(f"its checksum file is unreadable: {error}") from None
     if not isinstance(side, dict) or side.get("format") != FORMAT or side.get("key") != key:
         raise CorruptCache("its checksum file does not match")
-    digest, size = _file_sha256(npz)
+    digest, size = file_sha256(npz)
     if size != side.get("size"):
         raise CorruptCache(f"it is truncated ({size} of {side.get('size')} bytes)")
     if digest != side.get("sha256"):
@@ -220,7 +220,7 @@ def _from_arrays(meta: dict[str, Any], arrays: dict[str, np.ndarray], key: str) 
     return roadmap
 
 
-def _warn(message: str) -> None:
+def warn(message: str) -> None:
     sys.stderr.write(f"cpmp: warning: {message}\n")
     sys.stderr.flush()
 
@@ -248,7 +248,7 @@ def load_or_build(
             found = load(key, root)
         except CorruptCache as error:
             warning = f"roadmap cache {npz} is unusable ({error}); rebuilding it"
-            _warn(warning)
+            warn(warning)
             found = None
         if found is not None:
             return found, CacheInfo("hit", str(npz), time.perf_counter() - t0, key=key)
@@ -264,5 +264,5 @@ def load_or_build(
         try:
             path = str(save(roadmap, key, root))
         except OSError as error:
-            _warn(f"cannot write the roadmap cache under {(root or cache_root())}: {error}")
+            warn(f"cannot write the roadmap cache under {(root or cache_root())}: {error}")
     return roadmap, CacheInfo(status, path, time.perf_counter() - t0, warning, key)

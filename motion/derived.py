@@ -32,7 +32,7 @@ import numpy as np
 
 from sitcalc.resources import cache_root
 
-from .cache import CacheInfo, CorruptCache, _file_sha256, _warn
+from .cache import CacheInfo, CorruptCache, file_sha256, warn
 from .extract import (
     Extraction,
     ExtractionMap,
@@ -85,7 +85,7 @@ def cached_extract(graph: LabeledGraph, info: CacheInfo | None,
         if found is not None and len(found.map.vertex_region) != graph.num_vertices:
             raise CorruptCache("it belongs to a roadmap of another size")
     except CorruptCache as error:
-        _warn(f"extraction cache {npz} is unusable ({error}); recomputing it")
+        warn(f"extraction cache {npz} is unusable ({error}); recomputing it")
         found, status = None, "rebuilt"
     if found is not None:
         seconds = (("cache", time.perf_counter() - t0),)
@@ -94,7 +94,7 @@ def cached_extract(graph: LabeledGraph, info: CacheInfo | None,
     try:
         save(extraction, key, root)
     except OSError as error:
-        _warn(f"cannot write the extraction cache under {npz.parent}: {error}")
+        warn(f"cannot write the extraction cache under {npz.parent}: {error}")
     return extraction, status
 
 
@@ -147,7 +147,7 @@ def save(extraction: Extraction, key: str, root: Path | None = None) -> Path:
     }
     tmp = npz.with_name(f".{npz.stem}.{os.getpid()}.tmp.npz")
     np.savez(tmp, meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8), **arrays)
-    digest, size = _file_sha256(tmp)
+    digest, size = file_sha256(tmp)
     os.replace(tmp, npz)
     tmp_side = sidecar.with_name(f".{sidecar.stem}.{os.getpid()}.tmp.json")
     tmp_side.write_text(json.dumps({"format": FORMAT, "key": key, "size": size,
@@ -170,7 +170,7 @@ def load(key: str, root: Path | None = None) -> Extraction | None:
         raise CorruptCache(f"its checksum file is unreadable: {error}") from None
     if not isinstance(side, dict) or side.get("format") != FORMAT or side.get("key") != key:
         raise CorruptCache("its checksum file does not match")
-    digest, size = _file_sha256(npz)
+    digest, size = file_sha256(npz)
     if size != side.get("size") or digest != side.get("sha256"):
         raise CorruptCache("its size or checksum does not match")
     try:

@@ -103,7 +103,7 @@ def geom_geometries(geom: Geom) -> list[fcl.CollisionGeometry]:
     return mesh_geometries(geom.mesh, geom.scale)
 
 
-def _tf(matrix: np.ndarray) -> fcl.Transform:
+def fcl_tf(matrix: np.ndarray) -> fcl.Transform:
     return fcl.Transform(np.ascontiguousarray(matrix[:3, :3]), np.ascontiguousarray(matrix[:3, 3]))
 
 
@@ -167,11 +167,11 @@ def scene_solids(world: World) -> list[tuple[fcl.CollisionObject, int, int]]:
         owner = movable.index(obstacle.name) if obstacle.movable else _Owner.STATIC
         matrix = transform(obstacle.pose.xyz, obstacle.pose.rpy)
         for geometry in shape_geometries(obstacle.shape):
-            solids.append((fcl.CollisionObject(geometry, _tf(matrix)), id(geometry), owner))
+            solids.append((fcl.CollisionObject(geometry, fcl_tf(matrix)), id(geometry), owner))
     for obj in world.objects:
         geometry = fcl.Box(*obj.size)
         matrix = transform(obj.pose.xyz, obj.pose.rpy)
-        solids.append((fcl.CollisionObject(geometry, _tf(matrix)), id(geometry), _Owner.OBJECT))
+        solids.append((fcl.CollisionObject(geometry, fcl_tf(matrix)), id(geometry), _Owner.OBJECT))
     return solids
 
 
@@ -191,7 +191,7 @@ class MeshPairs:
                 world_verts = verts @ rot.T + np.asarray(obstacle.pose.xyz)
                 lo.append(world_verts.min(axis=0))
                 hi.append(world_verts.max(axis=0))
-                self.objects.append(fcl.CollisionObject(_convex(verts, tris), _tf(matrix)))
+                self.objects.append(fcl.CollisionObject(_convex(verts, tris), fcl_tf(matrix)))
                 owners.append(owner)
         self.owner = np.array(owners, dtype=np.int64)
         self.lo = np.array(lo).reshape(-1, 3)
@@ -267,7 +267,7 @@ def self_collision_pairs(
 
     def objects(i: int) -> list[fcl.CollisionObject]:
         return [
-            fcl.CollisionObject(geometry, _tf(frames[i + 1] @ transform(g.xyz, g.rpy)))
+            fcl.CollisionObject(geometry, fcl_tf(frames[i + 1] @ transform(g.xyz, g.rpy)))
             for g in model.link_geoms(i)
             for geometry in geom_geometries(g)
         ]

@@ -584,7 +584,7 @@ def _save(meta_path: Path, layered: LayeredRoadmap, key: str) -> None:
         tmp.write_text(json.dumps(meta), encoding="utf-8")
         tmp.replace(meta_path)
     except OSError as error:
-        cache._warn(f"cannot write the pick-and-place cache: {error}")
+        cache.warn(f"cannot write the pick-and-place cache: {error}")
 
 
 def _load(meta_path: Path, layers: tuple[Layer, ...], key: str) -> LayeredRoadmap | None:
@@ -612,7 +612,7 @@ def _load(meta_path: Path, layers: tuple[Layer, ...], key: str) -> LayeredRoadma
                               tuple(meta["pre_vertex"]), tuple(sorted(meta["rejected"].items())),
                               "hit", ())
     except (OSError, ValueError, KeyError, TypeError, cache.CorruptCache) as error:
-        cache._warn(f"the pick-and-place cache {meta_path} is unusable ({error}); rebuilding it")
+        cache.warn(f"the pick-and-place cache {meta_path} is unusable ({error}); rebuilding it")
         return None
 
 

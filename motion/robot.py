@@ -89,7 +89,7 @@ def matrix_quaternion(rot: np.ndarray) -> tuple[float, float, float, float]:
     return (float(x), float(y), float(z), float(w))
 
 
-def _axis_rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
+def axis_rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
     """Batched Rodrigues: rotations (B, 3, 3) about the unit `axis` by `angles` (B,)."""
     x, y, z = axis
     c = np.cos(angles)
@@ -202,7 +202,7 @@ class RobotModel:
             parent = out[:, joint.parent + 1]
             local = np.broadcast_to(transform(joint.xyz, joint.rpy), (count, 4, 4)).copy()
             if joint.type in ("revolute", "continuous"):
-                rot = _axis_rotations(np.asarray(joint.axis), qs[:, column[j]])
+                rot = axis_rotations(np.asarray(joint.axis), qs[:, column[j]])
                 local[:, :3, :3] = local[:, :3, :3] @ rot
             elif joint.type == "prismatic":
                 shift = qs[:, column[j], None] * np.asarray(joint.axis)[None, :]

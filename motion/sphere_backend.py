@@ -52,9 +52,9 @@ from sitcalc.resources import cache_root
 
 from .collision import ChunkedChecker
 from .errors import MotionError
-from .fcl_backend import _tf, geom_geometries, scene_solids, self_collision_pairs
+from .fcl_backend import fcl_tf, geom_geometries, scene_solids, self_collision_pairs
 from .geometry import LabelFunctions
-from .robot import Joint, Kinematics, RobotModel, _axis_rotations, rpy_matrix, transform
+from .robot import Joint, Kinematics, RobotModel, axis_rotations, rpy_matrix, transform
 from .spheres import FitSettings, SphereSet, convex_solids, hull_planes, load_or_fit
 from .world import World
 
@@ -379,7 +379,8 @@ class SphereChecker(ChunkedChecker):
     def _pair_distance(self, frames: np.ndarray, ra: int, rc: int) -> float:
         """The exact distance between two links' solids (0 when they collide)."""
         first = self._place(frames[self.frame_of[ra]], ra)
-        second = [(obj, _tf(frames[self.frame_of[rc]] @ offset)) for obj, offset in self.parts[rc]]
+        frame = frames[self.frame_of[rc]]
+        second = [(obj, fcl_tf(frame @ offset)) for obj, offset in self.parts[rc]]
         best = math.inf
         for x in first:
             for y, pose in second:
@@ -510,7 +511,7 @@ class SphereChecker(ChunkedChecker):
     def _place(self, frame: np.ndarray, row: int) -> list[fcl.CollisionObject]:
         out = []
         for obj, offset in self.parts[row]:
-            obj.setTransform(_tf(frame @ offset))
+            obj.setTransform(fcl_tf(frame @ offset))
             out.append(obj)
         return out
 
@@ -604,7 +605,7 @@ def never_touching(model: RobotModel, top: int, link: int, top_c: np.ndarray,
         local = np.broadcast_to(transform(joint.xyz, joint.rpy), (len(samples), 4, 4)).copy()
         if joint.type != "fixed":
             axis = np.asarray(joint.axis, dtype=float)
-            local[:, :3, :3] = local[:, :3, :3] @ _axis_rotations(axis / np.linalg.norm(axis),
+            local[:, :3, :3] = local[:, :3, :3] @ axis_rotations(axis / np.linalg.norm(axis),
                                                                   samples[:, k])
             offsets = sum(float(np.linalg.norm(j.xyz)) for j in rest[rest.index(joint) + 1:])
             error = error + (offsets + norm_c) * cells[k] / 2
