@@ -105,17 +105,23 @@ def start_head(cpus: int) -> tuple[subprocess.Popen[bytes], str]:
     port = free_port()
     address = f"127.0.0.1:{port}"
     temp = tempfile.mkdtemp(prefix="cpmp-ray-bench-")
+    log = open(Path(temp) / "head.log", "wb")  # noqa: SIM115 - the head writes it while it runs
     head = subprocess.Popen(
         [ray, "start", "--head", "--block", f"--port={port}", f"--num-cpus={cpus}",
-         f"--ray-client-server-port={free_port()}",
          "--include-dashboard=false", "--disable-usage-stats", f"--temp-dir={temp}"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        stdout=subprocess.DEVNULL, stderr=log, start_new_session=True)
     probe = [sys.executable, "-c",
              f"import ray; ray.init(address={address!r}, logging_level='ERROR'); "
              "print(ray.cluster_resources().get('CPU'))"]
     deadline = time.time() + 180
     while time.time() < deadline:
-        done = subprocess.run(probe, capture_output=True, text=True)
+        if head.poll() is not None:  # the head stopped: say why instead of probing on
+            reason = (Path(temp) / "head.log").read_text(errors="replace").strip()
+            raise SystemExit(f"`ray start --head` failed:\n{reason[-2000:]}")
+        try:
+            done = subprocess.run(probe, capture_output=True, text=True, timeout=60)
+        except subprocess.TimeoutExpired:
+            continue
         if done.returncode == 0:
             return head, address
         time.sleep(2)
