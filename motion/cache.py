@@ -131,18 +131,24 @@ def save(roadmap: Roadmap, key: str, root: Path | None = None) -> Path:
         "movable_names": list(roadmap.movable_names),
         "start": roadmap.start,
     }
+    write_checked(npz, sidecar, key, meta, {name: getattr(roadmap, name) for name in _ARRAYS})
+    return npz
+
+
+def write_checked(npz: Path, sidecar: Path, key: str, meta: dict[str, Any],
+                  arrays: dict[str, Any], fmt: int = FORMAT) -> None:
+    """Write `meta` and `arrays` to `npz` and its size and SHA-256 to `sidecar`, each file
+    atomically (a temporary file replaced), so a reader never sees half a file."""
     tmp = npz.with_name(f".{npz.stem}.{os.getpid()}.tmp.npz")
-    arrays = {name: getattr(roadmap, name) for name in _ARRAYS}
     np.savez(tmp, meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8), **arrays)
     digest, size = file_sha256(tmp)
     os.replace(tmp, npz)
     tmp_side = sidecar.with_name(f".{sidecar.stem}.{os.getpid()}.tmp.json")
     tmp_side.write_text(
-        json.dumps({"format": FORMAT, "key": key, "size": size, "sha256": digest}),
+        json.dumps({"format": fmt, "key": key, "size": size, "sha256": digest}),
         encoding="utf-8",
     )
     os.replace(tmp_side, sidecar)
-    return npz
 
 
 def load(key: str, root: Path | None = None) -> Roadmap | None:
@@ -151,19 +157,7 @@ def load(key: str, root: Path | None = None) -> Roadmap | None:
     npz, sidecar = paths_for(key, root)
     if not npz.exists():
         return None
-    try:
-        side = json.loads(sidecar.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise CorruptCache("its checksum file is missing") from None
-    except (OSError, ValueError) as error:
-        raise CorruptCache(f"its checksum file is unreadable: {error}") from None
-    if not isinstance(side, dict) or side.get("format") != FORMAT or side.get("key") != key:
-        raise CorruptCache("its checksum file does not match")
-    digest, size = file_sha256(npz)
-    if size != side.get("size"):
-        raise CorruptCache(f"it is truncated ({size} of {side.get('size')} bytes)")
-    if digest != side.get("sha256"):
-        raise CorruptCache("its checksum does not match")
+    verify_checked(npz, sidecar, key)
     try:
         with np.load(npz, allow_pickle=False) as data:
             meta = json.loads(bytes(data["meta"]).decode())
@@ -171,6 +165,23 @@ def load(key: str, root: Path | None = None) -> Roadmap | None:
     except (zipfile.BadZipFile, KeyError, ValueError, OSError, EOFError) as error:
         raise CorruptCache(f"it cannot be read: {error}") from None
     return _from_arrays(meta, arrays, key)
+
+
+def verify_checked(npz: Path, sidecar: Path, key: str, fmt: int = FORMAT) -> None:
+    """Raise `CorruptCache` unless `sidecar` names `key` and `npz`'s size and SHA-256."""
+    try:
+        side = json.loads(sidecar.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise CorruptCache("its checksum file is missing") from None
+    except (OSError, ValueError) as error:
+        raise CorruptCache(f"its checksum file is unreadable: {error}") from None
+    if not isinstance(side, dict) or side.get("format") != fmt or side.get("key") != key:
+        raise CorruptCache("its checksum file does not match")
+    digest, size = file_sha256(npz)
+    if size != side.get("size"):
+        raise CorruptCache(f"it is truncated ({size} of {side.get('size')} bytes)")
+    if digest != side.get("sha256"):
+        raise CorruptCache("its checksum does not match")
 
 
 def _from_arrays(meta: dict[str, Any], arrays: dict[str, np.ndarray], key: str) -> Roadmap:

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import time
 import zipfile
 from collections.abc import Iterable, Sequence
@@ -32,7 +31,7 @@ import numpy as np
 
 from sitcalc.resources import cache_root
 
-from .cache import CacheInfo, CorruptCache, file_sha256, warn
+from .cache import CacheInfo, CorruptCache, verify_checked, warn, write_checked
 from .extract import (
     Extraction,
     ExtractionMap,
@@ -145,14 +144,7 @@ def save(extraction: Extraction, key: str, root: Path | None = None) -> Path:
         "transition_arcs": np.asarray(arc_flat, dtype=np.int64).reshape(-1, 2),
         "arc_bounds": np.asarray(arc_bounds, dtype=np.int64),
     }
-    tmp = npz.with_name(f".{npz.stem}.{os.getpid()}.tmp.npz")
-    np.savez(tmp, meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8), **arrays)
-    digest, size = file_sha256(tmp)
-    os.replace(tmp, npz)
-    tmp_side = sidecar.with_name(f".{sidecar.stem}.{os.getpid()}.tmp.json")
-    tmp_side.write_text(json.dumps({"format": FORMAT, "key": key, "size": size,
-                                    "sha256": digest}), encoding="utf-8")
-    os.replace(tmp_side, sidecar)
+    write_checked(npz, sidecar, key, meta, arrays, FORMAT)
     return npz
 
 
@@ -162,17 +154,7 @@ def load(key: str, root: Path | None = None) -> Extraction | None:
     npz, sidecar = paths_for(key, root)
     if not npz.exists():
         return None
-    try:
-        side = json.loads(sidecar.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise CorruptCache("its checksum file is missing") from None
-    except (OSError, ValueError) as error:
-        raise CorruptCache(f"its checksum file is unreadable: {error}") from None
-    if not isinstance(side, dict) or side.get("format") != FORMAT or side.get("key") != key:
-        raise CorruptCache("its checksum file does not match")
-    digest, size = file_sha256(npz)
-    if size != side.get("size") or digest != side.get("sha256"):
-        raise CorruptCache("its size or checksum does not match")
+    verify_checked(npz, sidecar, key, FORMAT)
     try:
         with np.load(npz, allow_pickle=False) as data:
             meta = json.loads(bytes(data["meta"]).decode())
