@@ -21,7 +21,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 BLOCK = 4096  # vertices per block (the prefix tree is rebuilt once per block)
 FIRST = 256  # the first vertices are compared with each other directly
@@ -65,6 +64,10 @@ def _brute_block(points: np.ndarray, ks: np.ndarray) -> np.ndarray:
 
 
 def _tree_block(points: np.ndarray, start: int, stop: int, ks: np.ndarray) -> np.ndarray:
+    # scipy.spatial takes half a second to import: only a build pays it, not a plan that
+    # reads its roadmap from the cache
+    from scipy.spatial import cKDTree
+
     block = points[start:stop]
     kmax = int(ks.max(initial=0))
     if kmax == 0:
