@@ -156,14 +156,8 @@ def run_roadmap(args: argparse.Namespace) -> int:
         return run_pick_roadmap(args)
     _note(f"loading {args.world}")
     world = load_world(args.world)
-    coverage: dict[str, Any] | None = None
-    if args.theory:
-        if not Path(args.theory).is_file():
-            raise CpmpError(f"{args.theory}: no such file")
-        expect_file(args.theory, "theory", "cpmp roadmap WORLD.toml --theory THEORY.sc")
-        import sitcalc
-
-        coverage = check_coverage(sitcalc.load(args.theory), world)
+    theory = theory_option(args)
+    coverage = None if theory is None else check_coverage(theory, world)
     settings = Settings.from_world(
         world, vertices=args.vertices, seed=args.seed, planner=args.planner,
         split=False if args.no_split else None,
@@ -214,11 +208,7 @@ def run_roadmap(args: argparse.Namespace) -> int:
         program = extraction.add_to(Program())
         facts_text = program.part_text("base")
     if args.facts:
-        try:
-            Path(args.facts).parent.mkdir(parents=True, exist_ok=True)
-            Path(args.facts).write_text(facts_text + "\n", encoding="utf-8")
-        except OSError as error:
-            raise CpmpError(f"{args.facts}: cannot write: {error.strerror or error}") from None
+        write_facts(args.facts, facts_text + "\n")
     seconds["total"] = time.perf_counter() - t_total
     report = _report(args, world, roadmap, info, extraction, coverage, ef_data, seconds)
     if args.json:
@@ -227,6 +217,27 @@ def run_roadmap(args: argparse.Namespace) -> int:
         sys.stdout.write(_text(report))
     sys.stdout.flush()
     return 0
+
+
+def theory_option(args: argparse.Namespace) -> Any:
+    """The checked theory of `cpmp roadmap --theory THEORY.sc`, or None without one."""
+    if not args.theory:
+        return None
+    if not Path(args.theory).is_file():
+        raise CpmpError(f"{args.theory}: no such file")
+    expect_file(args.theory, "theory", "cpmp roadmap WORLD.toml --theory THEORY.sc")
+    import sitcalc
+
+    return sitcalc.load(args.theory)
+
+
+def write_facts(path: str, text: str) -> None:
+    """`cpmp roadmap --facts OUT.lp`: the facts written, the folder made if needed."""
+    try:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).write_text(text, encoding="utf-8")
+    except OSError as error:
+        raise CpmpError(f"{path}: cannot write: {error.strerror or error}") from None
 
 
 def ray_context(args: argparse.Namespace) -> Any:

@@ -149,7 +149,7 @@ def run_pick_roadmap(args: argparse.Namespace) -> int:
     encodings/pick.lp)."""
     import json
 
-    from .cli import ray_context
+    from .cli import ray_context, theory_option, write_facts
     from .pick import build_pick_layers, check_theory, layer_facts, layer_stats, read_pick_world
 
     for given, option in ((args.efspace, "--efspace"), (args.no_split or None, "--no-split")):
@@ -159,13 +159,8 @@ def run_pick_roadmap(args: argparse.Namespace) -> int:
     _note(f"loading {args.world}")
     pick = read_pick_world(args.world)
     coverage: dict[str, Any] | None = None
-    if args.theory:
-        if not Path(args.theory).is_file():
-            raise CpmpError(f"{args.theory}: no such file")
-        expect_file(args.theory, "theory", "cpmp roadmap WORLD.toml --theory THEORY.sc")
-        import sitcalc
-
-        theory = sitcalc.load(args.theory)
+    theory = theory_option(args)
+    if theory is not None:
         check_theory(theory, pick)
         coverage = {"theory": str(theory.path), "shared_atoms": sorted(pick.atoms())}
     _note("the layers: from the cache or built")
@@ -175,12 +170,7 @@ def run_pick_roadmap(args: argparse.Namespace) -> int:
             pick, backend=args.backend, use_cache=not args.no_cache, vertices=args.vertices,
             seed=args.seed, planner=args.planner, seconds=seconds)
     if args.facts:
-        try:
-            Path(args.facts).parent.mkdir(parents=True, exist_ok=True)
-            Path(args.facts).write_text(layer_facts(pick, layered, extractions),
-                                        encoding="utf-8")
-        except OSError as error:
-            raise CpmpError(f"{args.facts}: cannot write: {error.strerror or error}") from None
+        write_facts(args.facts, layer_facts(pick, layered, extractions))
     report = {"world": pick.world.file, "name": pick.world.name,
               "movables": [m.name for m in pick.movables],
               **layer_stats(pick, layered, extractions),
