@@ -211,17 +211,9 @@ class Extraction:
         for name, condition in self.obstacles:
             out.append(F.MOVABLE.fact(asp_name(name)))
             out.append(F.OBSTACLE_WHEN.fact(asp_name(name), asp_string(condition)))
-        for region in self.regions:
-            out.append(F.REGION.fact(region.id))
-            out.extend(F.REGION_LABEL.fact(region.id, atom) for atom in sorted(region.label))
-            out.extend(F.REGION_BLOCKED.fact(region.id, asp_name(o))
-                       for o in sorted(region.blocked))
+        out.extend(self.region_facts())
         out.append(F.START_REGION.fact(self.start_region))
-        for link in self.links:
-            out.append(F.LINK.fact(link.a, link.b, link.id))
-            out.append(F.LINK.fact(link.b, link.a, link.id))
-            out.extend(F.LINK_NEEDS_CLEAR.fact(link.id, asp_name(o))
-                       for o in sorted(link.needs_clear))
+        out.extend(self.link_facts())
         for trans in self.transitions:
             out.append(F.TRANSITION.fact(trans.id, trans.source, trans.target))
             out.extend(F.TRANS_ON.fact(trans.id, atom) for atom in sorted(trans.on))
@@ -229,6 +221,28 @@ class Extraction:
             out.extend(F.TRANS_NEEDS_CLEAR.fact(trans.id, asp_name(o))
                        for o in sorted(trans.needs_clear))
         return tuple(out)
+
+    def region_facts(self, prefix: str = "", label: tuple[str, ...] = ()) -> list[str]:
+        """The regions' facts, their ids prefixed by `prefix` and `label`'s atoms added to
+        every region's label (pick and place writes each layer so, motion.pick.layer_facts)."""
+        out: list[str] = []
+        for region in self.regions:
+            rid = f"{prefix}{region.id}"
+            out.append(F.REGION.fact(rid))
+            out.extend(F.REGION_LABEL.fact(rid, atom)
+                       for atom in sorted(set(region.label) | set(label)))
+            out.extend(F.REGION_BLOCKED.fact(rid, asp_name(o)) for o in sorted(region.blocked))
+        return out
+
+    def link_facts(self, prefix: str = "") -> list[str]:
+        """The links' facts (both directions), their ids prefixed by `prefix`."""
+        out: list[str] = []
+        for link in self.links:
+            a, b, lid = (f"{prefix}{x}" for x in (link.a, link.b, link.id))
+            out.append(F.LINK.fact(a, b, lid))
+            out.append(F.LINK.fact(b, a, lid))
+            out.extend(F.LINK_NEEDS_CLEAR.fact(lid, asp_name(o)) for o in sorted(link.needs_clear))
+        return out
 
     def text(self) -> str:
         """The facts as one ASP text, with the paper's names in comments."""

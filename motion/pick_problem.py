@@ -184,19 +184,9 @@ def layer_facts(pick: PickWorld, layered: LayeredRoadmap,
         out.append(F.MOVABLE.fact(asp_name(o.name)))
         out.append(F.OBSTACLE_WHEN.fact(asp_name(o.name), asp_string(o.condition_text or "")))
     for lr, ex in zip(layered.layers, extractions, strict=True):
-        p = lr.layer.name
-        extra = [] if lr.layer.label is None else [asp_atom(lr.layer.label)]
-        for r in ex.regions:
-            out.append(F.REGION.fact(f"{p}{r.id}"))
-            out.extend(F.REGION_LABEL.fact(f"{p}{r.id}", a)
-                       for a in sorted(set(r.label) | set(extra)))
-            out.extend(F.REGION_BLOCKED.fact(f"{p}{r.id}", asp_name(o))
-                       for o in sorted(r.blocked))
-        for link in ex.links:
-            out.append(F.LINK.fact(f"{p}{link.a}", f"{p}{link.b}", f"{p}{link.id}"))
-            out.append(F.LINK.fact(f"{p}{link.b}", f"{p}{link.a}", f"{p}{link.id}"))
-            out.extend(F.LINK_NEEDS_CLEAR.fact(f"{p}{link.id}", asp_name(o))
-                       for o in sorted(link.needs_clear))
+        label = () if lr.layer.label is None else (asp_atom(lr.layer.label),)
+        out.extend(ex.region_facts(lr.layer.name, label))
+        out.extend(ex.link_facts(lr.layer.name))
     out.append(F.START_REGION.fact(extractions[0].start_region))
     for i, (g, v) in enumerate(zip(layered.grasps, layered.grasp_vertex, strict=True)):
         free = extractions[0].map.region_of(v)
