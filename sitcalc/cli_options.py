@@ -80,7 +80,8 @@ def solver_models(models: int) -> int:
     return ALL_MODELS if models == 0 else models
 
 
-def _seconds(text: str) -> float:
+def seconds_argument(text: str) -> float:
+    """An argparse type: a positive number of seconds (`--timeout`, `cpmp view --seconds`)."""
     try:
         value = float(text)
     except ValueError:
@@ -254,7 +255,7 @@ def add_solve_options(parser: argparse.ArgumentParser, pddl: bool = False) -> No
                             help=f"the longest plan looked for (default {DEFAULT_MAX_HORIZON})")
     parser.add_argument("--min-horizon", type=_positive_int, default=0, metavar="N",
                         help="plans at least this long (PDDL: also every horizon in turn)")
-    parser.add_argument("--timeout", type=_seconds, default=None, metavar="S",
+    parser.add_argument("--timeout", type=seconds_argument, default=None, metavar="S",
                         help="wall-clock seconds for the whole solve")
     parser.add_argument("--models", type=_models, default=1, metavar="N",
                         help="N different plans of the shortest length; 0: all of them "

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from sitcalc.cli_options import seconds_argument
 from sitcalc.errors import CpmpError
 
 
@@ -17,16 +18,6 @@ def _port(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a port number, got {text!r}") from None
     if not 1 <= value <= 65535:
         raise argparse.ArgumentTypeError(f"a port is 1 to 65535, not {value}")
-    return value
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text}")
     return value
 
 
@@ -83,7 +74,7 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument(
         "--seconds",
-        type=_positive,
+        type=seconds_argument,
         default=None,
         metavar="S",
         help="stop after S seconds (default: serve until Ctrl-C)",
