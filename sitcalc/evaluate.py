@@ -82,7 +82,7 @@ from .errors import CheckError, QueryError
 from .frozen import frozen
 from .semantics import Semantics, bindings
 from .theory import GroundAtom, Signature, Theory, atom_key, value_key
-from .variables import free_vars, occurrences, term_vars, unique_vars
+from .variables import effect_vars, free_vars, occurrences
 
 __all__ = [
     "Env",
@@ -239,14 +239,7 @@ class _Context:
         key = id(axiom)
         cached = self.free.get(key)
         if cached is None:
-            parts: list[Var] = []
-            if axiom.condition is not None:
-                parts += free_vars(axiom.condition)
-            for eff in axiom.effects:
-                parts += term_vars(eff.fluent)
-                if eff.value is not None:
-                    parts += term_vars(eff.value)
-            cached = unique_vars(parts)
+            cached = effect_vars(axiom)
             self.free[key] = cached
         return cached
 

@@ -14,6 +14,7 @@ from .ast import (
     Arith,
     Atom,
     Compare,
+    EffectAxiom,
     Formula,
     Iff,
     Implies,
@@ -26,8 +27,8 @@ from .ast import (
     Var,
 )
 
-__all__ = ["formula_terms", "free_var_nodes", "free_vars", "occurrences", "subformulas",
-           "term_var_nodes", "term_vars", "unique_vars"]
+__all__ = ["effect_vars", "formula_terms", "free_var_nodes", "free_vars", "occurrences",
+           "subformulas", "term_var_nodes", "term_vars", "unique_vars"]
 
 
 def term_var_nodes(term: Term | None) -> Iterator[Var]:
@@ -91,6 +92,19 @@ def unique_vars(vars_: Iterable[Var]) -> tuple[Var, ...]:
         if v.name not in seen or (seen[v.name].domain is None and v.domain is not None):
             seen[v.name] = v
     return tuple(seen.values())
+
+
+def effect_vars(axiom: EffectAxiom) -> tuple[Var, ...]:
+    """Every variable of an effect axiom (its condition, then its effects' fluents and
+    values), one a name as `unique_vars` keeps them."""
+    parts: list[Var] = []
+    if axiom.condition is not None:
+        parts += free_vars(axiom.condition)
+    for eff in axiom.effects:
+        parts += term_vars(eff.fluent)
+        if eff.value is not None:
+            parts += term_vars(eff.value)
+    return unique_vars(parts)
 
 
 def free_vars(phi: Formula) -> tuple[Var, ...]:

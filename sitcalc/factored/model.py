@@ -19,7 +19,7 @@ from ..ast import EffectAxiom, Formula, SSAxiom, SymbolKind, Var
 from ..evaluate import atom_str, ground_actions, ground_atoms, initial_state
 from ..solver import goal_formula
 from ..theory import Theory
-from ..variables import free_vars, term_vars
+from ..variables import effect_vars
 from .formulas import (
     FALSE,
     GF,
@@ -65,21 +65,6 @@ class GroundModel:
     constraints: list[GF]
     goal: list[GF]  # ground goal conjuncts
     mutex: list[frozenset[Key]] = field(default_factory=list)  # at most one true in each
-
-
-def _effect_vars(axiom: EffectAxiom) -> list[Var]:
-    seen: dict[str, Var] = {}
-    parts: list[Var] = []
-    if axiom.condition is not None:
-        parts += free_vars(axiom.condition)
-    for eff in axiom.effects:
-        parts += term_vars(eff.fluent)
-        if eff.value is not None:
-            parts += term_vars(eff.value)
-    for v in parts:
-        if v.name not in seen or (seen[v.name].domain is None and v.domain is not None):
-            seen[v.name] = v
-    return list(seen.values())
 
 
 class _ActionGrounder:
@@ -132,7 +117,7 @@ class _ActionGrounder:
         env0: dict[str, Any] = {}
         if not self.gr.match(eax.action.args, args, env0):
             return
-        rest = [v for v in _effect_vars(eax) if v.name not in env0]
+        rest = [v for v in effect_vars(eax) if v.name not in env0]
         for combo in itertools.product(*(self.gr.var_domain(v) for v in rest)):
             env = dict(env0)
             env.update(zip((v.name for v in rest), combo, strict=True))
