@@ -3,6 +3,7 @@ includes, syntax errors, queries, the example theories."""
 
 from __future__ import annotations
 
+import gc
 import re
 import time
 from pathlib import Path
@@ -972,18 +973,26 @@ def _big_theory(lines: int) -> str:
 
 def test_parsing_time_grows_linearly_with_the_theory() -> None:
     """5 times the lines take about 5 times the CPU, not 25 (a quadratic parser): a ratio of
-    two runs on the same machine, so its speed and load do not matter."""
+    two runs on the same machine, so its speed and load do not matter. The cyclic garbage
+    collector is off while timing: its full collections walk every object the test session
+    holds, so with it on the ratio measured the size of the session's heap, not the parser."""
     parse_text("sort warm = {up}.")  # the parser is built once, on first use
 
     def cpu(lines: int) -> float:
         text = _big_theory(lines)
-        started = time.process_time()
-        theory = parse_text(text)
+        gc.collect()
+        gc.disable()
+        try:
+            started = time.process_time()
+            theory = parse_text(text)
+            spent = time.process_time() - started
+        finally:
+            gc.enable()
         assert len(theory.statements) == lines + 3
-        return time.process_time() - started
+        return spent
 
-    small = min(cpu(1000) for _ in range(2))
-    large = min(cpu(5000) for _ in range(2))
+    small = min(cpu(1000) for _ in range(3))
+    large = min(cpu(5000) for _ in range(3))
     assert large < 12 * small, f"{large:.3f} s of CPU for 5000 lines, {small:.3f} s for 1000"
 
 
