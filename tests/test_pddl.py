@@ -23,6 +23,7 @@ from sample_theories import pddl_tasks
 
 from sitcalc import pddl
 from sitcalc.errors import CpmpError, ParseError
+from sitcalc.pddl import commute as pddl_commute
 from sitcalc.pddl import lmcut as pddl_lmcut
 from sitcalc.pddl import load as pddl_load
 from sitcalc.pddl import relaxed as pddl_relaxed
@@ -1141,6 +1142,100 @@ def test_landmark_constraints_keep_every_plan(name: str) -> None:
             assert _plans_at(marked.text(), horizon, idle_end) == without, (horizon, idle_end)
             compared += bool(without)
     assert compared > 0
+
+
+def _commuting_program(domain: Path, problem: Path, symmetry: bool
+                       ) -> tuple[str, str, bool]:
+    """The compiled program of a task without and with the commuting-step constraints
+    (`encodings/commute.lp`), and whether any action got an index."""
+    from sitcalc.compile import compile_theory
+
+    theory = pddl.load_pddl(domain, problem, symmetry=symmetry)
+    plain = compile_theory(theory)
+    prepared = pddl_load.prepared_for(theory, domain, problem)
+    assert prepared is not None
+    ordered = pddl.commute_program(plain, prepared, theory)
+    return plain.text(), ordered.text(), "co_idx(" in ordered.text()
+
+
+def _has_reordering(plan: frozenset[str], program: str, horizon: int) -> bool:
+    """Whether `program` has a plan of `horizon` steps with the same actions as `plan` (as
+    many times each), in some order."""
+    import clingo
+
+    actions = [s[len("occurs("):s.rindex(",")] for s in plan]
+    pins = "\n".join(f":- #count{{ T : occurs({a},T) }} != {actions.count(a)}."
+                     for a in sorted(set(actions)))
+    ctl = clingo.Control(["--warn=none"])
+    ctl.add(program)
+    ctl.add("pin", [], pins)
+    ctl.ground([("base", []), ("pin", [])]
+               + [(part, [clingo.Number(k)]) for k in range(1, horizon + 1)
+                  for part in ("step", "check")])
+    ctl.assign_external(clingo.Function("query", [clingo.Number(horizon)]), True)
+    return bool(ctl.solve().satisfiable)
+
+
+def _commuted_plans(name: str, symmetry: bool) -> tuple[set[frozenset[str]] | None,
+                                                          set[frozenset[str]] | None,
+                                                          str, int]:
+    """The plans of optimal length of a task without and with the commuting-step
+    constraints (None past `_PLAN_LIMIT`), the constrained program and the length."""
+    domain, problem = files(name)
+    optimal = sim.shortest_plan_length(domain, problem)
+    assert optimal is not None
+    horizon = max(optimal, 1)
+    plain, ordered, _indexed = _commuting_program(domain, problem, symmetry)
+    return _plans_at(plain, horizon, False), _plans_at(ordered, horizon, False), ordered, horizon
+
+
+@pytest.mark.parametrize("name", SMALL)
+def test_commuting_steps_keep_a_reordering_of_every_plan(name: str) -> None:
+    """At the optimal length, the plans with the commuting-step constraints are plans
+    without them, and every plan without them has a reordering of its actions among them
+    (without symmetry breaking, which renames objects); with symmetry breaking too, some
+    optimal plan is left."""
+    for symmetry in (False, True):
+        without, kept, ordered, horizon = _commuted_plans(name, symmetry)
+        if without is None or kept is None:
+            continue
+        assert kept and kept <= without
+        if not symmetry:
+            for plan in without - kept:
+                assert _has_reordering(plan, ordered, horizon), sorted(plan)
+
+
+def test_commuting_steps_leave_out_plans() -> None:
+    """Where independent actions can be swapped, the constraints keep fewer plans."""
+    for name, before, after in (("transport", 36, 6), ("gripper2", 144, 36),
+                                ("two_classes", 48, 8), ("noprec", 12, 1)):
+        without, kept, _ordered, _horizon = _commuted_plans(name, False)
+        assert without is not None and kept is not None
+        assert (len(without), len(kept)) == (before, after), name
+
+
+def test_commute_facts_name_reads_and_writes_of_each_ground_action() -> None:
+    domain, problem = files("gripper2")
+    theory = pddl.load_pddl(domain, problem)
+    prepared = pddl_load.prepared_for(theory, domain, problem)
+    assert prepared is not None and prepared.ground
+    mapping = pddl.name_map_of(theory)
+    facts = pddl_commute.commute_facts(prepared, pddl_load.predicate_names(theory),
+                                       {p: s for s, p in mapping.objects},
+                                       {p: s for s, p in mapping.actions})
+    indexes = re.findall(r"co_idx\(([^ ]+),(\d+)\)\.", facts)
+    assert sorted(int(i) for _a, i in indexes) == list(range(1, len(indexes) + 1))
+    assert len(indexes) == len(prepared.ground)
+    for ground in prepared.ground:
+        name = ground.name[0].replace("-", "_")
+        term = f"{name}({','.join(ground.name[1])})"
+        for atom in ground.pre:
+            text = f"{atom[0].replace('-', '_')}({','.join(atom[1])})"
+            assert f"co_read({term},{text})." in facts
+        for effect in ground.effects:
+            for atom in (*effect.adds, *effect.dels):
+                text = f"{atom[0].replace('-', '_')}({','.join(atom[1])})"
+                assert f"co_write({term},{text})." in facts
 
 
 @pytest.mark.parametrize("name", SMALL)

@@ -21,6 +21,7 @@ One module a stage (docs/pddl.md has the details of each):
       noops        parameter equalities that make an action change nothing
       relevance    the ground actions that can help reach the goal (the others left out)
       lmcut        LM-cut: a lower bound on plan length and disjoint action landmarks
+      commute      which ground actions commute: one order of adjacent independent steps
     names      `.sc` names for PDDL names, and back (`NameMap`)
     write      the `.sc` theory text
     load       `translate`, `load_pddl` (text -> parse -> check), plans back to PDDL
@@ -76,6 +77,7 @@ from .solve import (
     LANDMARK_SECONDS,
     LANDMARK_SLACK,
     MAX_HORIZON,
+    commute_program,
     landmark_facts,
     landmark_program,
     named_cuts,
@@ -111,6 +113,7 @@ __all__ = [
     "Task",
     "Term",
     "Translation",
+    "commute_program",
     "is_pddl",
     "landmark_facts",
     "landmark_program",

@@ -75,6 +75,7 @@ class _Loaded:
     names: NameMap
     prepared: Prepared | None = None
     files: tuple[str, str] = ("", "")
+    predicates: tuple[tuple[str, str], ...] = ()  # PDDL predicate -> its .sc name
 
 
 # load_pddl's theories by id (the entry holds the theory, so the id stays its own)
@@ -111,7 +112,7 @@ def load_pddl(domain_path: str | Path, problem_path: str | Path, *,
     except (SourceError, CheckErrors) as error:  # the translation's bug, not the user's
         raise TranslationError(str(domain_path), str(problem_path), error) from error
     _remember(_Loaded(theory, translation.names, translation.prepared,
-                      _task_key(domain_path, problem_path)))
+                      _task_key(domain_path, problem_path), translation.predicates))
     return theory
 
 
@@ -131,6 +132,12 @@ def prepared_for(theory: object, domain_path: str | Path, problem_path: str | Pa
     if entry is None or entry.files != _task_key(domain_path, problem_path):
         return None
     return entry.prepared
+
+
+def predicate_names(theory: object) -> dict[str, str]:
+    """PDDL predicate -> `.sc` name, for a theory `load_pddl` made (else empty)."""
+    entry = _loaded(theory)
+    return dict(entry.predicates) if entry is not None else {}
 
 
 def _remember(entry: _Loaded) -> None:

@@ -11,8 +11,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import SolveError
+from .commute import commute_facts
 from .lmcut import landmarks, landmarks_of
-from .load import load_pddl, name_map_of, prepared_for
+from .load import load_pddl, name_map_of, predicate_names, prepared_for
 from .relaxed import required_atoms
 
 if TYPE_CHECKING:
@@ -82,6 +83,37 @@ def _with_cuts(program: Program, cuts: Sequence[Sequence[str]]) -> Program:
     return program.add("step", parts["step"]).add("check", parts["check"])
 
 
+def commute_program(program: Program, prepared: Prepared, theory: Theory) -> Program:
+    """`program` with the constraints of `encodings/commute.lp` (one order of adjacent
+    independent actions) for the ground actions of `prepared`, named as in `theory`."""
+    from ..resources import encoding_parts
+
+    mapping = name_map_of(theory)
+    facts = commute_facts(prepared, predicate_names(theory),
+                          {pddl: sc for sc, pddl in mapping.objects},
+                          {pddl: sc for sc, pddl in mapping.actions})
+    if not facts:
+        return program
+    parts = encoding_parts("commute.lp")
+    return program.add("base", parts["base"] + facts + "\n").add("step", parts["step"])
+
+
+# clingo's configuration for PDDL tasks with one solver thread (unless the caller gives
+# one): `trendy`, tuned for industrial SAT problems, needs fewer conflicts than the default
+# (`tweety`) to refute the horizons below the optimum (docs/pddl.md, "Solver configuration").
+PDDL_CONFIGURATION = "trendy"
+
+
+def _clingo_args(options: dict[str, Any]) -> list[str]:
+    """The caller's clingo arguments, with `PDDL_CONFIGURATION` first unless they or
+    `threads` (a portfolio of configurations) choose otherwise."""
+    args = list(options.get("clingo_args", ()))
+    if options.get("threads", 1) != 1 or any(
+            a.startswith(("--configuration", "--parallel-mode", "-t")) for a in args):
+        return args
+    return [f"--configuration={PDDL_CONFIGURATION}", *args]
+
+
 LANDMARK_SECONDS = 30.0
 
 
@@ -110,7 +142,7 @@ def _unsolvable_goal(clash: tuple[GAtom, GAtom], seconds: float) -> Result:
 
 def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
                theory: Theory | None = None, use_landmarks: bool = True,
-               **options: Any) -> Result:
+               commute: bool = True, **options: Any) -> Result:
     """A shortest plan of a PDDL task, as `cpmp solve DOMAIN PROBLEM` finds it.
 
     The theory (`load_pddl`, or `theory` when already loaded) is compiled, and LM-cut of the
@@ -151,9 +183,12 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
         if options["idle_end"]:  # it grounds no loop-freedom rules unless it tests
             options.setdefault("max_horizon", MAX_HORIZON)
         options["min_horizon"] = min(marks.value, options.get("max_horizon", 50))
+    options["clingo_args"] = _clingo_args(options)
     program = compile_theory(theory)
     cuts = named_cuts(marks, theory) if use_landmarks else []
     program = _with_cuts(program, cuts)
+    if commute and prepared is not None and options.get("models", 1) == 1:
+        program = commute_program(program, prepared, theory)
     result = solve_program(program, theory, goal=goal_formula(theory), started=started,
                            **options)
     extra = result.stats.extra + (("lower_bound", marks.value), ("landmarks", len(cuts)))
