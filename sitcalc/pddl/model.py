@@ -3,24 +3,111 @@ small formula helpers."""
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
+from typing import Protocol
 
 from ..ast import Pos
 from ..frozen import frozen
+from .names import var_name
 
 # Terms of formulas: ("?", name) is a variable, ("c", name) an object.
 Term = tuple[str, str]
+
+
+class Printer(Protocol):
+    """What `Formula.sc` writes through: the translation's names for atoms, terms and
+    sorts (`write.Writer`)."""
+
+    context: str
+
+    def term(self, t: Term, vmap: Mapping[str, str]) -> str: ...
+
+    def atom(self, pred: str, args: tuple[Term, ...], vmap: Mapping[str, str]) -> str: ...
+
+    def sort_of(self, objs: frozenset[str], hint: str) -> str: ...
+
+
+class Guard(Protocol):
+    """An action's reachable-instance guard as `Formula.sc` reads it (`guards.Guard`)."""
+
+    def needed(self, variables: Iterable[str]) -> bool: ...
+
+
+# A guard and its atom in the names of the variable map (`Formula.sc`).
+GuardAtom = tuple[Guard, str]
+
+Env = Mapping[str, frozenset[str]]  # a variable -> the objects it ranges over
+
+
+# Every formula node carries its own operations (one definition a node):
+#   free_vars()                the free variables
+#   atoms()                    every atom, a quantified variable marked ("q", name)
+#   scoped_atoms(env)          every atom with the ranges of the variables in its scope
+#   rename(mapping)            objects renamed (a swap of two objects, say)
+#   aux_quantifiers(params, positive)
+#                              the action parameters of each quantifier the compiler turns
+#                              into an auxiliary predicate (`forall`, or `exists` in a
+#                              negative position)
+#   sc(printer, vmap, taken, ctx, guard, positive)
+#                              its `.sc` text; ctx is the precedence of the context
+#                              (0 <->, 1 ->, 2 |, 3 &, 4 ~ and atoms)
+
+
+def _term_vars(terms: Iterable[Term]) -> set[str]:
+    return {name for kind, name in terms if kind == "?"}
+
+
+def _rename_term(t: Term, mapping: Mapping[str, str]) -> Term:
+    return ("c", mapping[t[1]]) if t[0] == "c" and t[1] in mapping else t
 
 
 @frozen
 class FTrue:
     """A condition that always holds (the empty `(and)`, a folded static atom)."""
 
+    def free_vars(self) -> set[str]:
+        return set()
+
+    def atoms(self) -> Iterator[tuple[str, tuple[Term, ...]]]:
+        return iter(())
+
+    def scoped_atoms(self, env: Env) -> Iterator[tuple[FAtom, Env]]:
+        return iter(())
+
+    def rename(self, mapping: Mapping[str, str]) -> Formula:
+        return self
+
+    def aux_quantifiers(self, params: set[str], positive: bool) -> Iterator[set[str]]:
+        return iter(())
+
+    def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
+           guard: GuardAtom | None = None, positive: bool = True) -> str:
+        return "true"
+
 
 @frozen
 class FFalse:
     """A condition that cannot hold (a folded static atom, unequal constants)."""
+
+    def free_vars(self) -> set[str]:
+        return set()
+
+    def atoms(self) -> Iterator[tuple[str, tuple[Term, ...]]]:
+        return iter(())
+
+    def scoped_atoms(self, env: Env) -> Iterator[tuple[FAtom, Env]]:
+        return iter(())
+
+    def rename(self, mapping: Mapping[str, str]) -> Formula:
+        return self
+
+    def aux_quantifiers(self, params: set[str], positive: bool) -> Iterator[set[str]]:
+        return iter(())
+
+    def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
+           guard: GuardAtom | None = None, positive: bool = True) -> str:
+        return "false"
 
 
 @frozen
@@ -30,6 +117,25 @@ class FAtom:
     pred: str
     args: tuple[Term, ...]
 
+    def free_vars(self) -> set[str]:
+        return _term_vars(self.args)
+
+    def atoms(self) -> Iterator[tuple[str, tuple[Term, ...]]]:
+        yield (self.pred, self.args)
+
+    def scoped_atoms(self, env: Env) -> Iterator[tuple[FAtom, Env]]:
+        yield (self, env)
+
+    def rename(self, mapping: Mapping[str, str]) -> Formula:
+        return FAtom(self.pred, tuple(_rename_term(t, mapping) for t in self.args))
+
+    def aux_quantifiers(self, params: set[str], positive: bool) -> Iterator[set[str]]:
+        return iter(())
+
+    def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
+           guard: GuardAtom | None = None, positive: bool = True) -> str:
+        return printer.atom(self.pred, self.args, vmap)
+
 
 @frozen
 class FEq:
@@ -38,12 +144,52 @@ class FEq:
     left: Term
     right: Term
 
+    def free_vars(self) -> set[str]:
+        return _term_vars((self.left, self.right))
+
+    def atoms(self) -> Iterator[tuple[str, tuple[Term, ...]]]:
+        return iter(())
+
+    def scoped_atoms(self, env: Env) -> Iterator[tuple[FAtom, Env]]:
+        return iter(())
+
+    def rename(self, mapping: Mapping[str, str]) -> Formula:
+        return FEq(_rename_term(self.left, mapping), _rename_term(self.right, mapping))
+
+    def aux_quantifiers(self, params: set[str], positive: bool) -> Iterator[set[str]]:
+        return iter(())
+
+    def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
+           guard: GuardAtom | None = None, positive: bool = True, op: str = "=") -> str:
+        return f"{printer.term(self.left, vmap)} {op} {printer.term(self.right, vmap)}"
+
 
 @frozen
 class FNot:
     """`(not body)`."""
 
     body: Formula
+
+    def free_vars(self) -> set[str]:
+        return self.body.free_vars()
+
+    def atoms(self) -> Iterator[tuple[str, tuple[Term, ...]]]:
+        return self.body.atoms()
+
+    def scoped_atoms(self, env: Env) -> Iterator[tuple[FAtom, Env]]:
+        return self.body.scoped_atoms(env)
+
+    def rename(self, mapping: Mapping[str, str]) -> Formula:
+        return FNot(self.body.rename(mapping))
+
+    def aux_quantifiers(self, params: set[str], positive: bool) -> Iterator[set[str]]:
+        return self.body.aux_quantifiers(params, not positive)
+
+    def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
+           guard: GuardAtom | None = None, positive: bool = True) -> str:
+        if isinstance(self.body, FEq):
+            return self.body.sc(printer, vmap, taken, op="!=")
+        return "~" + self.body.sc(printer, vmap, taken, 4, guard, not positive)
 
 
 @frozen
@@ -52,12 +198,58 @@ class FAnd:
 
     parts: tuple[Formula, ...]
 
+    def free_vars(self) -> set[str]:
+        return set().union(*(p.free_vars() for p in self.parts))
+
+    def atoms(self) -> Iterator[tuple[str, tuple[Term, ...]]]:
+        for p in self.parts:
+            yield from p.atoms()
+
+    def scoped_atoms(self, env: Env) -> Iterator[tuple[FAtom, Env]]:
+        for p in self.parts:
+            yield from p.scoped_atoms(env)
+
+    def rename(self, mapping: Mapping[str, str]) -> Formula:
+        return FAnd(tuple(p.rename(mapping) for p in self.parts))
+
+    def aux_quantifiers(self, params: set[str], positive: bool) -> Iterator[set[str]]:
+        for p in self.parts:
+            yield from p.aux_quantifiers(params, positive)
+
+    def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
+           guard: GuardAtom | None = None, positive: bool = True) -> str:
+        text = " & ".join(p.sc(printer, vmap, taken, 4, guard, positive) for p in self.parts)
+        return f"({text})" if ctx > 3 else text
+
 
 @frozen
 class FOr:
     """`(or part ...)`."""
 
     parts: tuple[Formula, ...]
+
+    def free_vars(self) -> set[str]:
+        return set().union(*(p.free_vars() for p in self.parts))
+
+    def atoms(self) -> Iterator[tuple[str, tuple[Term, ...]]]:
+        for p in self.parts:
+            yield from p.atoms()
+
+    def scoped_atoms(self, env: Env) -> Iterator[tuple[FAtom, Env]]:
+        for p in self.parts:
+            yield from p.scoped_atoms(env)
+
+    def rename(self, mapping: Mapping[str, str]) -> Formula:
+        return FOr(tuple(p.rename(mapping) for p in self.parts))
+
+    def aux_quantifiers(self, params: set[str], positive: bool) -> Iterator[set[str]]:
+        for p in self.parts:
+            yield from p.aux_quantifiers(params, positive)
+
+    def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
+           guard: GuardAtom | None = None, positive: bool = True) -> str:
+        text = " | ".join(p.sc(printer, vmap, taken, 3, guard, positive) for p in self.parts)
+        return f"({text})" if ctx > 2 else text
 
 
 @frozen
@@ -67,6 +259,30 @@ class FImply:
     left: Formula
     right: Formula
 
+    def free_vars(self) -> set[str]:
+        return self.left.free_vars() | self.right.free_vars()
+
+    def atoms(self) -> Iterator[tuple[str, tuple[Term, ...]]]:
+        yield from self.left.atoms()
+        yield from self.right.atoms()
+
+    def scoped_atoms(self, env: Env) -> Iterator[tuple[FAtom, Env]]:
+        yield from self.left.scoped_atoms(env)
+        yield from self.right.scoped_atoms(env)
+
+    def rename(self, mapping: Mapping[str, str]) -> Formula:
+        return FImply(self.left.rename(mapping), self.right.rename(mapping))
+
+    def aux_quantifiers(self, params: set[str], positive: bool) -> Iterator[set[str]]:
+        yield from self.left.aux_quantifiers(params, not positive)
+        yield from self.right.aux_quantifiers(params, positive)
+
+    def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
+           guard: GuardAtom | None = None, positive: bool = True) -> str:
+        text = (self.left.sc(printer, vmap, taken, 2, guard, not positive) + " -> "
+                + self.right.sc(printer, vmap, taken, 2, guard, positive))
+        return f"({text})" if ctx > 1 else text
+
 
 @frozen
 class FQuant:
@@ -75,6 +291,52 @@ class FQuant:
     kind: str  # "forall" | "exists"
     vars: tuple[tuple[str, frozenset[str]], ...]  # variable -> its objects
     body: Formula
+
+    def free_vars(self) -> set[str]:
+        return self.body.free_vars() - {v for v, _ in self.vars}
+
+    def atoms(self) -> Iterator[tuple[str, tuple[Term, ...]]]:
+        bound = {v for v, _ in self.vars}
+        for pred, args in self.body.atoms():
+            yield (pred, tuple(("q", a[1]) if a[0] == "?" and a[1] in bound else a
+                               for a in args))
+
+    def scoped_atoms(self, env: Env) -> Iterator[tuple[FAtom, Env]]:
+        inner = dict(env)
+        inner.update(self.vars)
+        return self.body.scoped_atoms(inner)
+
+    def rename(self, mapping: Mapping[str, str]) -> Formula:
+        return FQuant(self.kind, self.vars, self.body.rename(mapping))
+
+    def aux_quantifiers(self, params: set[str], positive: bool) -> Iterator[set[str]]:
+        if (self.kind == "forall") == positive:
+            yield self.free_vars() & params
+        yield from self.body.aux_quantifiers(params, positive)
+
+    def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
+           guard: GuardAtom | None = None, positive: bool = True) -> str:
+        """With `guard` (an action's reachable-instance guard and its atom in `vmap`'s
+        names), a quantifier the compiler makes an auxiliary predicate of gets the guard
+        inside where its parameters range over more than the listed instances: `forall V.
+        G -> f`, `exists V. G & f` (the same formula where G holds, as it does wherever the
+        action is possible)."""
+        inner = dict(vmap)
+        decls = []
+        for v, objs in self.vars:
+            name = var_name(v, taken)
+            inner[v] = name
+            decls.append(f"{name}: {printer.sort_of(objs, f'{printer.context}_{v}')}")
+        universal = (self.kind == "forall") == positive  # an auxiliary predicate
+        if guard is not None and universal and guard[0].needed(self.free_vars()):
+            glue = " -> " if self.kind == "forall" else " & "
+            body = guard[1] + glue + self.body.sc(printer, inner, taken,
+                                                  2 if self.kind == "forall" else 4,
+                                                  guard, positive)
+        else:
+            body = self.body.sc(printer, inner, taken, 0, guard, positive)
+        text = f"{self.kind} {', '.join(decls)}. " + body
+        return f"({text})" if ctx > 0 else text
 
 
 Formula = FTrue | FFalse | FAtom | FEq | FNot | FAnd | FOr | FImply | FQuant
@@ -173,43 +435,14 @@ class Task:
 
 def variables(f: Formula) -> set[str]:
     """Free variables of a formula."""
-    if isinstance(f, FAtom):
-        return {a[1] for a in f.args if a[0] == "?"}
-    if isinstance(f, FEq):
-        return {a[1] for a in (f.left, f.right) if a[0] == "?"}
-    if isinstance(f, FNot):
-        return variables(f.body)
-    if isinstance(f, FAnd | FOr):
-        out: set[str] = set()
-        for p in f.parts:
-            out |= variables(p)
-        return out
-    if isinstance(f, FImply):
-        return variables(f.left) | variables(f.right)
-    if isinstance(f, FQuant):
-        return variables(f.body) - {v for v, _ in f.vars}
-    return set()
+    return f.free_vars()
 
 
 def atoms_of(f: Formula) -> Iterator[tuple[str, tuple[Term, ...]]]:
     """Every atom of the formula, at any depth, as (predicate, arguments); a variable that a
     quantifier inside the formula binds is marked `("q", name)`, so that the `?` arguments
     are the formula's free variables."""
-    if isinstance(f, FAtom):
-        yield (f.pred, f.args)
-    elif isinstance(f, FNot):
-        yield from atoms_of(f.body)
-    elif isinstance(f, FAnd | FOr):
-        for p in f.parts:
-            yield from atoms_of(p)
-    elif isinstance(f, FImply):
-        yield from atoms_of(f.left)
-        yield from atoms_of(f.right)
-    elif isinstance(f, FQuant):
-        bound = {v for v, _ in f.vars}
-        for pred, args in atoms_of(f.body):
-            yield (pred, tuple(("q", a[1]) if a[0] == "?" and a[1] in bound else a
-                               for a in args))
+    return f.atoms()
 
 
 def conjuncts(f: Formula) -> list[Formula]:

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator, Sequence
 
 from ..frozen import frozen
 
@@ -89,3 +90,9 @@ class NameMap:
             (actions if match.group(1) == "action" else objects).append(
                 (match.group(2), match.group(3)))
         return NameMap(tuple(actions), tuple(objects)) if found else None
+
+
+def chunks(items: Sequence[str], size: int) -> Iterator[Sequence[str]]:
+    """`items` in runs of `size` (facts written a few to a line)."""
+    for i in range(0, len(items), size):
+        yield items[i:i + size]
