@@ -27,6 +27,7 @@ from sitcalc.pddl import commute as pddl_commute
 from sitcalc.pddl import lmcut as pddl_lmcut
 from sitcalc.pddl import load as pddl_load
 from sitcalc.pddl import relaxed as pddl_relaxed
+from sitcalc.pddl import solve as pddl_solve
 from sitcalc.pddl.read import _Reader
 from sitcalc.pddl.simplify import Action, simplify_task
 from sitcalc.result import Status
@@ -1246,6 +1247,37 @@ def test_solve_pddl_with_landmarks_is_optimal(name: str) -> None:
     ipc = pddl.plan_to_ipc(result.plan or (), pddl.load_pddl(domain, problem))
     assert sim.validate(domain, problem, ipc).valid
     assert result.horizon == sim.shortest_plan_length(domain, problem)
+
+
+@pytest.mark.parametrize("name", SMALL)
+def test_the_second_pass_is_optimal(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """With a first pass stopped at its first conflict, the second pass (commuting steps,
+    another configuration) searches on from the horizons the first refuted, and below the
+    plan it found: still a valid, shortest plan."""
+    monkeypatch.setattr(pddl_solve, "FIRST_PASS_CONFLICTS", 1)
+    domain, problem = files(name)
+    result = pddl.solve_pddl(domain, problem, timeout=60, max_horizon=30)
+    assert result.status is Status.PLAN_FOUND, result.reason
+    ipc = pddl.plan_to_ipc(result.plan or (), pddl.load_pddl(domain, problem))
+    assert sim.validate(domain, problem, ipc).valid
+    assert result.horizon == sim.shortest_plan_length(domain, problem)
+    stopped = [s for s in result.stats.steps if s.result == "UNKNOWN"]
+    extra = dict(result.stats.extra)
+    assert ("first_pass_conflicts" in extra) == bool(stopped)
+
+
+def test_the_second_pass_runs_where_a_call_needs_more_conflicts(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(pddl_solve, "FIRST_PASS_CONFLICTS", 1)
+    for name in ("gripper2", "transport", "two_classes"):
+        domain, problem = files(name)
+        result = pddl.solve_pddl(domain, problem, timeout=60, max_horizon=30)
+        assert result.status is Status.PLAN_FOUND, result.reason
+        assert "first_pass_conflicts" in dict(result.stats.extra), name
+    monkeypatch.setattr(pddl_solve, "FIRST_PASS_CONFLICTS", 10**9)
+    domain, problem = files("gripper2")
+    result = pddl.solve_pddl(domain, problem, timeout=60, max_horizon=30)
+    assert "first_pass_conflicts" not in dict(result.stats.extra)
 
 
 @pytest.mark.parametrize("name", SMALL)

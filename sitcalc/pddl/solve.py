@@ -98,20 +98,69 @@ def commute_program(program: Program, prepared: Prepared, theory: Theory) -> Pro
     return program.add("base", parts["base"] + facts + "\n").add("step", parts["step"])
 
 
-# clingo's configuration for PDDL tasks with one solver thread (unless the caller gives
-# one): `trendy`, tuned for industrial SAT problems, needs fewer conflicts than the default
-# (`tweety`) to refute the horizons below the optimum (docs/pddl.md, "Solver configuration").
-PDDL_CONFIGURATION = "trendy"
+# The two passes of `solve_pddl` (docs/pddl.md, "Two passes"): the first stops a solve call
+# after this many conflicts (clingo's --solve-limit, per call), the second, with the
+# commuting-step constraints, runs in clingo's `trendy` configuration.
+FIRST_PASS_CONFLICTS = 10_000
+SECOND_PASS_CONFIGURATION = "trendy"
 
 
-def _clingo_args(options: dict[str, Any]) -> list[str]:
-    """The caller's clingo arguments, with `PDDL_CONFIGURATION` first unless they or
-    `threads` (a portfolio of configurations) choose otherwise."""
-    args = list(options.get("clingo_args", ()))
-    if options.get("threads", 1) != 1 or any(
-            a.startswith(("--configuration", "--parallel-mode", "-t")) for a in args):
-        return args
-    return [f"--configuration={PDDL_CONFIGURATION}", *args]
+def _two_passes(options: dict[str, Any]) -> bool:
+    """Whether `solve_pddl` may solve in two passes: plans of at most t steps from its own
+    lower bound, one model, one solver thread, no clingo arguments of the caller's."""
+    return (bool(options.get("idle_end")) and options.get("models", 1) == 1
+            and options.get("threads", 1) == 1 and not options.get("clingo_args"))
+
+
+def _refuted(result: Result) -> int:
+    """The longest horizon the (plans of at most t steps) search refuted: no plan has that
+    many steps or fewer."""
+    return max((s.horizon for s in result.stats.steps if s.result == "UNSAT"), default=0)
+
+
+def _stopped_by_limit(result: Result, started: float, timeout: float | None) -> bool:
+    """Whether the first pass ended at its conflict limit (not at the time limit)."""
+    from ..result import Status
+
+    if result.status is not Status.TIMEOUT or not result.stats.steps:
+        return False
+    if timeout is not None and time.perf_counter() - started >= timeout:
+        return False
+    return result.stats.steps[-1].result == "UNKNOWN"
+
+
+def _merged(first: Result, second: Result, seconds: float) -> Result:
+    """`second` with the work of `first` counted in its statistics."""
+    stats = dataclasses.replace(
+        second.stats, steps=first.stats.steps + second.stats.steps,
+        ground_seconds=first.stats.ground_seconds + second.stats.ground_seconds,
+        solve_seconds=first.stats.solve_seconds + second.stats.solve_seconds,
+        total_seconds=seconds,
+        extra=second.stats.extra + (("first_pass_conflicts", first.stats.conflicts),))
+    return dataclasses.replace(second, stats=stats)
+
+
+def _second_pass(first: Result, program: Program, prepared: Prepared, theory: Theory,
+                 started: float, options: dict[str, Any]) -> Result:
+    """The search again, from the horizon after the longest one `first` refuted, with the
+    commuting-step constraints and `SECOND_PASS_CONFIGURATION`; below the plan `first`
+    found (not proven shortest), if it found one: no plan in between proves that one
+    shortest."""
+    from ..result import Status
+    from ..solver import goal_formula, solve_program
+
+    options = dict(options)
+    options["min_horizon"] = max(options["min_horizon"], _refuted(first) + 1)
+    found = first.plan
+    if found is not None:
+        options["max_horizon"] = len(found) - 1
+    options["clingo_args"] = [f"--configuration={SECOND_PASS_CONFIGURATION}"]
+    second = solve_program(commute_program(program, prepared, theory), theory,
+                           goal=goal_formula(theory), started=started, **options)
+    if found is not None and second.status is Status.NO_PLAN_WITHIN_HORIZON:
+        second = dataclasses.replace(first, status=Status.PLAN_FOUND, reason="",
+                                     stats=second.stats)
+    return _merged(first, second, time.perf_counter() - started)
 
 
 LANDMARK_SECONDS = 30.0
@@ -142,7 +191,7 @@ def _unsolvable_goal(clash: tuple[GAtom, GAtom], seconds: float) -> Result:
 
 def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
                theory: Theory | None = None, use_landmarks: bool = True,
-               commute: bool = True, **options: Any) -> Result:
+               two_passes: bool = True, **options: Any) -> Result:
     """A shortest plan of a PDDL task, as `cpmp solve DOMAIN PROBLEM` finds it.
 
     The theory (`load_pddl`, or `theory` when already loaded) is compiled, and LM-cut of the
@@ -151,7 +200,13 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     which let clingo refute horizons shorter than the optimum by counting. Both hold for
     every plan, so the plan is as short as without them. The other options are those of
     `sitcalc.solve_program` (timeout counts from this call); `max_horizon` defaults to
-    `MAX_HORIZON` (200) for the at-most-t search (no `min_horizon`, one model), else 50."""
+    `MAX_HORIZON` (200) for the at-most-t search (no `min_horizon`, one model), else 50.
+
+    With `two_passes` (and plans of at most t steps from LM-cut's value, one model, one
+    thread, no `clingo_args`), a solve call that takes more than `FIRST_PASS_CONFLICTS`
+    conflicts ends the first pass; the second searches on from the horizons the first
+    refuted, with the commuting-step constraints (`encodings/commute.lp`) in clingo's
+    `SECOND_PASS_CONFIGURATION`. Both keep every plan length, so the plan is shortest."""
     from ..compile import compile_theory
     from ..solver import goal_formula, solve_program
 
@@ -183,13 +238,16 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
         if options["idle_end"]:  # it grounds no loop-freedom rules unless it tests
             options.setdefault("max_horizon", MAX_HORIZON)
         options["min_horizon"] = min(marks.value, options.get("max_horizon", 50))
-    options["clingo_args"] = _clingo_args(options)
     program = compile_theory(theory)
     cuts = named_cuts(marks, theory) if use_landmarks else []
     program = _with_cuts(program, cuts)
-    if commute and prepared is not None and options.get("models", 1) == 1:
-        program = commute_program(program, prepared, theory)
+    passes = two_passes and prepared is not None and _two_passes(options)
+    first_options = dict(options)
+    if passes:
+        first_options["clingo_args"] = [f"--solve-limit={FIRST_PASS_CONFLICTS}"]
     result = solve_program(program, theory, goal=goal_formula(theory), started=started,
-                           **options)
+                           **first_options)
+    if passes and prepared is not None and _stopped_by_limit(result, started, timeout):
+        result = _second_pass(result, program, prepared, theory, started, options)
     extra = result.stats.extra + (("lower_bound", marks.value), ("landmarks", len(cuts)))
     return dataclasses.replace(result, stats=dataclasses.replace(result.stats, extra=extra))
