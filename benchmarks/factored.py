@@ -18,13 +18,13 @@ With a world (`--world`): the same family with `at(room)` a shared fluent and a 
 world per (shape, k) (`gen_glasshouse.world`: a hand on an x-y gantry starting in room r1,
 the rooms an icicle plot of the room tree, every room's door a movable plate, walls between
 rooms that are not parent and child). Each row runs the
-monolithic `motion.cpmp.plan` and the factored `motion.factored.plan` on the same problem
-(the roadmap is built once and cached: `--cache DIR`, default a directory under /tmp), then
-decodes both plans into trajectories and validates them by replay (motion/validate.py), as
-`cpmp plan` and `cpmp plan --factored` do. Seconds are planning only (the roadmap and the
+monolithic `motion.planning.cpmp.plan` and the factored `motion.planning.factored.plan` on the same
+problem (the roadmap is built once and cached: `--cache DIR`, default a directory under /tmp), then
+decodes both plans into trajectories and validates them by replay (motion/validation/validate.py),
+as `cpmp plan` and `cpmp plan --factored` do. Seconds are planning only (the roadmap and the
 replay are not in them); `logic` is the factored planner's solve of BAT' alone; `rules` of
 the factored planner sums the logic programs of its nodes (its realization by motion,
-`motion.factored.realize`, grounds no program). Roadmaps: max(--vertices, --per-room x k)
+`motion.planning.factored.realize`, grounds no program). Roadmaps: max(--vertices, --per-room x k)
 vertices asked.
 
     python benchmarks/factored.py --world --k 2 3 4 5 6 7 8 10 12 14 16 --timeout 120
@@ -49,7 +49,7 @@ from results import record  # noqa: E402
 
 import sitcalc  # noqa: E402
 from sitcalc.factored import solve_factored  # noqa: E402
-from sitcalc.sweep import add_ray_options, run_cases  # noqa: E402
+from sitcalc.tools.sweep import add_ray_options, run_cases  # noqa: E402
 
 
 def measure(path: Path, depth: int, timeout: float, max_horizon: int) -> dict[str, Any]:
@@ -80,11 +80,11 @@ def measure(path: Path, depth: int, timeout: float, max_horizon: int) -> dict[st
 def measure_world(theory_path: Path, world_path: Path, depth: int, timeout: float,
                   max_horizon: int) -> dict[str, Any]:
     """Monolithic vs factored with the world: plan, decode, validate (both)."""
-    from motion import factored as MF
-    from motion.cpmp import diagnose, load_problem
-    from motion.cpmp import plan as plan_mono
-    from motion.localplan import local_plan
-    from motion.validate import validate
+    from motion.decoding.localplan import local_plan
+    from motion.planning import factored as MF
+    from motion.planning.cpmp import diagnose, load_problem
+    from motion.planning.cpmp import plan as plan_mono
+    from motion.validation.validate import validate
 
     t0 = time.perf_counter()
     problem = load_problem(theory_path, world_path)
@@ -177,7 +177,7 @@ def run_rows(args: argparse.Namespace, intro: str, head: str,
             return {"shape": shape, "k": k, **measure_row(shape, k, tmp)}
 
     cases = [(shape, k) for shape in args.shape for k in args.k]
-    # --ray: every (shape, k) a Ray task (sitcalc.sweep), the rows in the same order
+    # --ray: every (shape, k) a Ray task (sitcalc.tools.sweep), the rows in the same order
     for _, row in run_cases(case, cases, ray=args.ray, workers=args.ray_workers,
                             paths=[str(HERE)], label="factored",
                             describe=lambda c: f"{c[0]} k={c[1]}"):

@@ -30,7 +30,7 @@ For every instance of the suite (default `../shared/benchmarks/ipc` relative to 
               `PYTHONPATH`), side by side with `cpmp` (ratio cpmp/prev): what a change
               buys, under the same noise (a separate run of each drifts by tens of
               percent); not in the default set;
-* `baseline`  the same incremental loop (`sitcalc.solver.solve_program`) on the hand-written
+* `baseline`  the same incremental loop (`sitcalc.solving.solver.solve_program`) on the hand-written
               plasp-style STRIPS encoding `benchmarks/strips_baseline.lp`, with instance facts
               from a relaxed-reachability grounding in this file (STRIPS instances only);
 * `fd`        Fast Downward, `astar(lmcut())` (the driver shipped in `up-fast-downward`);
@@ -86,7 +86,7 @@ DEFAULT_PLANNERS = tuple(p for p in PLANNERS if p not in ("cpmp-norel", "cpmp-pr
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(HERE))
 
-from sitcalc.sweep import add_ray_options, run_cases  # noqa: E402
+from sitcalc.tools.sweep import add_ray_options, run_cases  # noqa: E402
 
 # =========================================================================== instances
 
@@ -308,8 +308,8 @@ def strips_facts(domain: Path, problem: Path) -> tuple[str, dict[str, str], dict
 
 
 def baseline_program(facts: str) -> Any:
-    from sitcalc.program import Program
-    from sitcalc.resources import split_parts
+    from sitcalc.compile.program import Program
+    from sitcalc.compile.resources import split_parts
 
     program = Program()
     for part, body in split_parts((HERE / "strips_baseline.lp").read_text()).items():
@@ -325,7 +325,7 @@ def worker(kind: str, domain: str, problem: str, timeout: float, clingo_args: li
     start = time.perf_counter()
     out: dict[str, Any] = {"status": "ERROR"}
     from sitcalc.errors import CpmpError
-    from sitcalc.solver import solve, solve_program
+    from sitcalc.solving.solver import solve, solve_program
 
     try:
         if kind in ("cpmp", "cpmp-t2", "cpmp-lb", "cpmp-plain", "cpmp-norel"):
@@ -573,10 +573,13 @@ def tree_env(tree: Path) -> dict[str, str]:
 
 
 # Run in a child: where `sitcalc` and the encodings it reads come from (as
-# `sitcalc.resources` finds them: the package `cpmp_encodings`, else the source tree's).
+# `sitcalc.compile.resources` finds them: the package `cpmp_encodings`, else the source tree's).
 _PROBE = """
 import importlib.util, sitcalc
-from sitcalc import resources
+try:
+    from sitcalc.compile import resources
+except ImportError:  # a checkout from before the package layout
+    from sitcalc import resources
 spec = importlib.util.find_spec("cpmp_encodings")
 places = list(spec.submodule_search_locations or []) if spec else []
 print(sitcalc.__file__)
@@ -1049,7 +1052,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         check_against_fd(inst, runs)
         return runs
 
-    # --ray: every instance a Ray task (sitcalc.sweep), the results in the suite's order
+    # --ray: every instance a Ray task (sitcalc.tools.sweep), the results in the suite's order
     for inst, runs in run_cases(measure, instances, ray=args.ray, workers=args.ray_workers,
                                 paths=[str(HERE)], label="ipc",
                                 describe=lambda i: f"{i.domain_name}/{i.name}"):

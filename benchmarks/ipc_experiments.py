@@ -5,7 +5,7 @@
 
 Each instance is translated as `load_pddl` does (invariants and symmetry breaking; `--plain`
 for neither), parsed, checked and compiled once (the fixed costs are printed),
-then solved in this process by `sitcalc.solver.solve_program` once per variant. A variant is
+then solved in this process by `sitcalc.solving.solver.solve_program` once per variant. A variant is
 `+`-joined tokens:
 
 * `default`        the solver's defaults;
@@ -215,8 +215,8 @@ def _to_sc(term: str, names: Names) -> str:
 def run_variant(variant: str, inst: ipc.Instance, program: Any, theory: Any, names: Names,
                 timeout: float, sim_task: Any) -> dict[str, Any]:
     from sitcalc import pddl
-    from sitcalc.resources import split_parts
-    from sitcalc.solver import solve_program
+    from sitcalc.compile.resources import split_parts
+    from sitcalc.solving.solver import solve_program
 
     start = time.perf_counter()
     tokens = [t for t in variant.split("+") if t and t != "default"]
@@ -283,7 +283,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from sitcalc import pddl
     from sitcalc.check import check
     from sitcalc.compile import compile_theory
-    from sitcalc.parse import parse_text
+    from sitcalc.language.parse import parse_text
 
     instances = ipc.find_instances(args.suite,
                                    args.domains.split(",") if args.domains else None,

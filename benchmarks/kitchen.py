@@ -3,8 +3,8 @@
     python benchmarks/kitchen.py [--vertices N]
 
 The kitchen's layers (examples/kitchen/world.toml) are built without the cache once with each
-`held_check` of `motion.picklayers.build_layers`: "full" (what `cpmp plan` uses: the robot with
-the object attached, re-checked exactly) and "attached" (the attached object alone against the
+`held_check` of `motion.pickplace.layers.build_layers`: "full" (what `cpmp plan` uses: the robot
+with the object attached, re-checked exactly) and "attached" (the attached object alone against the
 scene, the robot's own contacts taken from the free layer). Printed: seconds of the held
 layers, wall and CPU seconds of the whole build, and the edges each layer keeps (what
 "attached" keeps more: edges where the held object meets the arm). Results go to
@@ -36,9 +36,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--vertices", type=int, default=None,
                         help="roadmap vertices (default: the world's)")
     args = parser.parse_args(argv)
-    from motion.picklayers import HELD_CHECKS, build_layers
-    from motion.pickworld import load_pick_world
-    from motion.roadmap import Settings
+    from motion.pickplace.layers import HELD_CHECKS, build_layers
+    from motion.pickplace.world import load_pick_world
+    from motion.roadmaps.roadmap import Settings
 
     pick = load_pick_world(WORLD)
     settings = Settings.from_world(pick.world, vertices=args.vertices)

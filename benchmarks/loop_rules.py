@@ -5,7 +5,7 @@
 
 Each instance is loaded, given its LM-cut bound and landmark constraints and compiled as
 `cpmp solve D P` does (`sitcalc.pddl`), once; then it is solved in this process by
-`sitcalc.solver.solve_program` with plans of at most t steps, the variants interleaved:
+`sitcalc.solving.solver.solve_program` with plans of at most t steps, the variants interleaved:
 
 * `lazy`   the program as compiled: `loop(t)` is its own part, ground only when a termination
            test runs (docs/asp.md);
@@ -38,8 +38,8 @@ VARIANTS = ("lazy", "eager")
 def main(argv: Sequence[str] | None = None) -> int:
     from sitcalc import pddl
     from sitcalc.compile import compile_theory
-    from sitcalc.program import Program
-    from sitcalc.solver import goal_formula, solve_program
+    from sitcalc.compile.program import Program
+    from sitcalc.solving.solver import goal_formula, solve_program
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--suite", type=Path, default=ipc.DEFAULT_SUITE)

@@ -72,7 +72,7 @@ def _rate(fn: Any, count: int, budget: float = 3.0) -> float:
 def naive_pybullet_rate(world: Any, qs: np.ndarray, budget: float = 3.0) -> float:
     """One configuration at a time: resetJointState per joint, then contact queries."""
     from motion.quiet import import_pybullet, silenced
-    from motion.robot import Kinematics, matrix_quaternion, robot_urdf_path, rpy_matrix
+    from motion.world.robot import Kinematics, matrix_quaternion, robot_urdf_path, rpy_matrix
 
     p = import_pybullet()
     with silenced((1, 2)):
@@ -108,7 +108,7 @@ def naive_pybullet_rate(world: Any, qs: np.ndarray, budget: float = 3.0) -> floa
 
 def _backend_rows(world: Any, rng: np.random.Generator) -> list[tuple[str, float]]:
     """States per second of each backend's `contact_arrays` on random states of `world`."""
-    from motion.collision import make_checker
+    from motion.checkers import make_checker
 
     rows: list[tuple[str, float]] = []
     for backend in ("fast", "fcl", "pybullet"):
@@ -123,8 +123,8 @@ def _backend_rows(world: Any, rng: np.random.Generator) -> list[tuple[str, float
 
 
 def throughput() -> list[tuple[str, float]]:
-    from motion.collision import make_checker
-    from motion.roadmap import Settings, build_roadmap, check_edges
+    from motion.checkers import make_checker
+    from motion.roadmaps.roadmap import Settings, build_roadmap, check_edges
     from motion.world import load_world
 
     world = load_world(PHONE)
@@ -151,7 +151,7 @@ def naive_world_rate(world: Any, qs: np.ndarray, budget: float = 3.0) -> float:
     """The loop a user writes for any world: the scene loaded once (as the pybullet
     backend loads it), then per configuration resetJointState for every joint and
     getClosestPoints(robot, body, 0) for every scene body."""
-    from motion.pybullet_backend import PybulletChecker
+    from motion.checkers.pybullet_backend import PybulletChecker
 
     checker = PybulletChecker(world)
     p, cid, robot = checker.p, checker.client, checker.body
@@ -175,8 +175,8 @@ def naive_world_rate(world: Any, qs: np.ndarray, budget: float = 3.0) -> float:
 
 
 def world_throughput(path: Path, edge_vertices: int) -> list[tuple[str, float]]:
-    from motion.collision import make_checker
-    from motion.roadmap import Settings, build_roadmap, check_edges
+    from motion.checkers import make_checker
+    from motion.roadmaps.roadmap import Settings, build_roadmap, check_edges
     from motion.world import load_world
 
     world = load_world(path)
@@ -260,9 +260,9 @@ def world_main(path: Path, vertices: int | None, edge_vertices: int,
 
 def one_build(world_path: str, vertices: int | None) -> dict[str, Any]:
     """Build (no cache) and extract in this process; report seconds and peak memory."""
-    from motion.collision import make_checker
-    from motion.extract import extract
-    from motion.roadmap import Settings, build_roadmap
+    from motion.checkers import make_checker
+    from motion.extraction.extract import extract
+    from motion.roadmaps.roadmap import Settings, build_roadmap
     from motion.world import load_world
 
     t0 = time.perf_counter()

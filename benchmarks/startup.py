@@ -12,8 +12,8 @@ median:
 
 * `python`       `python -c pass`: the interpreter and `site`;
 * `clingo`       `python -c "import clingo"`;
-* `imports`      the modules `cpmp solve` imports for a PDDL task (`sitcalc.cli`, the
-                 `sitcalc.pddl` package, `sitcalc.parse`, `.check`, `.compile`, `.solver`,
+* `imports`      the modules `cpmp solve` imports for a PDDL task (`sitcalc.tools.cli`, the
+                 `sitcalc.pddl` package, `sitcalc.language.parse`, `.check`, `.compile`, `.solver`,
                  clingo among them), timed in the child;
 * `dataclasses`  of that, the time Python spends creating dataclasses (the child times
                  `dataclasses._process_class`);
@@ -45,8 +45,12 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 DEFAULT_SUITE = ROOT.parent / "shared" / "benchmarks" / "ipc"
 DEFAULT_INSTANCES = ("miconic/s1-0", "logistics00/probLOGISTICS-4-0", "blocks/probBLOCKS-9-0")
-IMPORTS = ("sitcalc.cli", "sitcalc.pddl", "sitcalc.parse", "sitcalc.check", "sitcalc.compile",
-           "sitcalc.solver")
+IMPORTS = ("sitcalc.tools.cli", "sitcalc.pddl", "sitcalc.language.parse", "sitcalc.check",
+           "sitcalc.compile", "sitcalc.solving.solver")
+# the same modules in a checkout from before the package layout (a --baseline may be one)
+FLAT = {"sitcalc.tools.cli": "sitcalc.cli",  # flat layout
+        "sitcalc.language.parse": "sitcalc.parse",  # flat layout
+        "sitcalc.solving.solver": "sitcalc.solver"}  # flat layout
 STAGES = ("read", "simplify", "relaxed", "write", "parse", "check", "lmcut", "compile")
 STAGE_CALLS = 3  # calls of the stages in each child, after one not counted; the best is kept
 
@@ -65,7 +69,10 @@ def timed(*args, **kwargs):
 dataclasses._process_class = timed
 start = time.perf_counter()
 for name in MODULES:
-    __import__(name)
+    try:
+        __import__(name)
+    except ModuleNotFoundError:
+        __import__(FLAT[name])
 seconds = time.perf_counter() - start
 import sitcalc
 print(json.dumps({"imports": seconds, "dataclasses": spent[0], "classes": spent[1],
@@ -78,7 +85,10 @@ import inspect, json, sys, time
 import sitcalc
 from sitcalc.check import check
 from sitcalc.compile import compile_theory
-from sitcalc.parse import parse_text
+try:
+    from sitcalc.language.parse import parse_text
+except ImportError:  # a checkout from before the package layout
+    from sitcalc.parse import parse_text  # flat layout
 try:  # the front end as a package (550fedd on)
     from sitcalc.pddl import lmcut, read, relaxed, write
     read_task, prepare = read.read_task, relaxed.prepare
@@ -157,7 +167,7 @@ def measure(trees: Sequence[Tree], instances: Sequence[tuple[str, Path, Path]],
         rows.setdefault(name, [[] for _ in trees])[index].append(value)
 
     # the children's code reads these constants, set in front of it
-    imports_code = f"MODULES = {IMPORTS!r}\n" + IMPORT_CHILD
+    imports_code = f"MODULES = {IMPORTS!r}\nFLAT = {FLAT!r}\n" + IMPORT_CHILD
     stage_code = f"STAGES = {STAGES!r}\n" + STAGE_CHILD
     for run in range(runs):
         order = list(enumerate(trees))

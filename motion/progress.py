@@ -1,7 +1,7 @@
 """Progress bars for the long motion stages, on stderr only.
 
 `enabled=None` (the default) follows the running command's progress options
-(`sitcalc.progress`: a live bar on a terminal, plain lines at every tenth otherwise, nothing
+(`sitcalc.tools.progress`: a live bar on a terminal, plain lines at every tenth otherwise, nothing
 with `--quiet`); outside a command, a bar is shown only when stderr is a terminal, so library
 calls, pipes and tests stay clean. `enabled=True` asks for a live bar anyway, `False` for none.
 tqdm draws the live bars; without it they silently disappear.
@@ -12,7 +12,7 @@ from __future__ import annotations
 import sys
 from types import TracebackType
 
-from sitcalc import progress as _progress
+from sitcalc.tools import progress as _progress
 
 
 def wanted(enabled: bool | None) -> bool:
@@ -27,7 +27,7 @@ def wanted(enabled: bool | None) -> bool:
 
 
 class Progress:
-    """A context manager around a bar (`sitcalc.progress.Bar`); `set(n)` jumps to an
+    """A context manager around a bar (`sitcalc.tools.progress.Bar`); `set(n)` jumps to an
     absolute count."""
 
     def __init__(self, total: int, desc: str, enabled: bool | None = None, unit: str = "it"):

@@ -27,11 +27,11 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-from .ast import Formula, Query
-from .errors import CpmpError, check_readable, decode_utf8
-from .program import Program
-from .result import QueryAnswer, Result, Stats, Status
-from .theory import Theory
+from sitcalc.check.theory import Theory
+from sitcalc.compile.program import Program
+from sitcalc.errors import CpmpError, check_readable, decode_utf8
+from sitcalc.language.ast import Formula, Query
+from sitcalc.solving.result import QueryAnswer, Result, Stats, Status
 
 __all__ = [
     "CpmpError",
@@ -56,8 +56,8 @@ __version__ = "0.1.0"
 def load(path: str | Path) -> Theory:
     """Parse and check a `.sc` theory file (includes resolved relative to it). A missing or
     unreadable path, a directory or a pipe is a `SourceError` naming it."""
-    from .check import check
-    from .parse import parse_file
+    from sitcalc.check import check
+    from sitcalc.language.parse import parse_file
 
     if not isinstance(path, str | PathLike):
         raise TypeError(f"sitcalc.load expects a file path, not {path!r}")
@@ -77,15 +77,15 @@ def _check_utf8(path: str | PathLike[str]) -> None:
 
 def loads(text: str, file: str = "<string>") -> Theory:
     """Parse and check a theory given as text."""
-    from .check import check
-    from .parse import parse_text
+    from sitcalc.check import check
+    from sitcalc.language.parse import parse_text
 
     return check(parse_text(text, file))
 
 
 def compile_program(theory: Theory, goal: Formula | str | None = None) -> Program:
     """The theory compiled to ASP (parts base, step(t), check(t)), ready to extend."""
-    from .compile import compile_theory
+    from sitcalc.compile import compile_theory
 
     return compile_theory(theory, _goal(theory, goal))
 
@@ -98,21 +98,21 @@ def compile_text(theory: Theory, goal: Formula | str | None = None) -> str:
 def solve(theory: Theory, goal: Formula | str | None = None, **options: Any) -> Result:
     """A shortest plan for `goal` (default: the theory's goals). Options: max_horizon,
     min_horizon, timeout, models, clingo_args, on_step."""
-    from .solver import solve as _solve
+    from sitcalc.solving.solver import solve as _solve
 
     return _solve(theory, goal, **options)
 
 
 def solve_program(program: Program, **options: Any) -> Result:
     """Solve an (extended) program with the incremental horizon loop."""
-    from .solver import solve_program as _solve_program
+    from sitcalc.solving.solver import solve_program as _solve_program
 
     return _solve_program(program, **options)
 
 
 def query(theory: Theory, text: str | Query, **options: Any) -> QueryAnswer | Result:
     """Answer `holds(PHI, do([...], s0))`, `legal(do([...], s0))` or plan for a goal."""
-    from .queries import query as _query
+    from sitcalc.solving.queries import query as _query
 
     return _query(theory, text, **options)
 
@@ -120,7 +120,7 @@ def query(theory: Theory, text: str | Query, **options: Any) -> QueryAnswer | Re
 def _goal(theory: Theory, goal: Formula | str | None) -> Formula | None:
     if goal is None or not isinstance(goal, str):
         return goal
-    from .check import check_formula
-    from .parse import parse_formula
+    from sitcalc.check import check_formula
+    from sitcalc.language.parse import parse_formula
 
     return check_formula(theory, parse_formula(goal), where="goal")

@@ -1,5 +1,5 @@
 """`python -m sitcalc` behaves as `cpmp`."""
 
-from .cli import main
+from sitcalc.tools.cli import main
 
 raise SystemExit(main())

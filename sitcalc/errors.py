@@ -15,7 +15,7 @@ import os
 import stat
 from dataclasses import dataclass
 
-from .ast import Pos
+from sitcalc.language.ast import Pos
 
 
 class CpmpError(Exception):

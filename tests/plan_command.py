@@ -10,8 +10,8 @@ import pytest
 def run_plan_command(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
                      *argv: str) -> tuple[int, str, str]:
     """`cpmp ARGV...` with the `plan` subcommand registered: (exit code, stdout, stderr)."""
-    from motion import plan_cli
-    from sitcalc import cli
+    from motion.tools import plan_cli
+    from sitcalc.tools import cli
 
     class EntryPoint:
         name = "plan"

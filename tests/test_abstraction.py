@@ -1,4 +1,4 @@
-"""The compact abstraction (motion/abstraction.py) does not change which plans exist.
+"""The compact abstraction (motion/extraction/abstraction.py) does not change which plans exist.
 
 Three planners are compared on small random worlds (seeded random labeled graphs, extracted
 as a roadmap is, with a theory of buttons and a gate that a door's state makes present):
@@ -6,12 +6,12 @@ as a roadmap is, with a theory of buttons and a gate that a door's state makes p
 * an independent breadth-first oracle over (theory state, region of the *extraction*) that
   follows docs/cpmp.md literally: within a state the robot moves through usable regions and
   crossable links, then one transition realizes an action that changes the shared atoms;
-* `motion.cpmp.plan` with the compact abstraction (simulation-reduced exact quotient);
+* `motion.planning.cpmp.plan` with the compact abstraction (simulation-reduced exact quotient);
 * the same with every entry region a class of its own (`quotient=False`).
 
 They must agree on whether a plan exists and on the shortest length, every plan found must
-be realized by `motion.cpmp.realize` and accepted step by step by clingo (`check_plan`), and
-UNSOLVABLE must never be answered where the oracle finds a plan. tests/test_cpmp.py does the
+be realized by `motion.planning.cpmp.realize` and accepted step by step by clingo (`check_plan`),
+and UNSOLVABLE must never be answered where the oracle finds a plan. tests/test_cpmp.py does the
 same on the example worlds.
 """
 
@@ -26,8 +26,8 @@ import numpy as np
 import pytest
 
 import sitcalc
-import sitcalc.solver
-from sitcalc.result import Status
+import sitcalc.solving.solver
+from sitcalc.solving.result import Status
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -73,7 +73,7 @@ class _Obstacle:
 
 @dataclass(frozen=True)
 class _World:
-    """What motion/cpmp.py reads of a world when the roadmap is given."""
+    """What motion/planning/cpmp.py reads of a world when the roadmap is given."""
 
     file: str = "<random world>"
     label_atoms: tuple[str, ...] = ATOMS
@@ -85,7 +85,7 @@ def random_graph(seed: int) -> Any:
     """A labeled graph: mostly free vertices, islands of one button, a few touching two
     buttons or the unshared b4, some vertices inside the gate; edges that change the label
     once, a few twice (dropped) and a few crossing the gate."""
-    from motion.extract import LabeledGraph
+    from motion.extraction.extract import LabeledGraph
 
     rng = np.random.default_rng(seed)
     n = int(rng.integers(25, 60))
@@ -115,9 +115,9 @@ def random_graph(seed: int) -> Any:
 
 
 def problem_of(theory: Any, graph: Any, quotient: bool = True) -> Any:
-    from motion.cli import check_coverage
-    from motion.cpmp import CpmpProblem, analyse
-    from motion.extract import extract
+    from motion.extraction.extract import extract
+    from motion.extraction.shared import check_coverage
+    from motion.planning.cpmp import CpmpProblem, analyse
 
     world = _World()
     extraction = extract(graph, [("gate", "~opened(d)")], ATOMS)
@@ -130,7 +130,8 @@ def oracle(problem: Any, goal: str) -> int | None:
     """The shortest plan's length by breadth-first search over (state, region) of the
     extraction (module docstring), or None when no plan exists at all."""
     from sitcalc.check import check_formula
-    from sitcalc.evaluate import (
+    from sitcalc.language.parse import parse_formula
+    from sitcalc.progression.evaluate import (
         atom_str,
         goal_holds,
         ground_actions,
@@ -138,7 +139,6 @@ def oracle(problem: Any, goal: str) -> int | None:
         initial_state,
         progress,
     )
-    from sitcalc.parse import parse_formula
 
     theory, ex = problem.theory, problem.extraction
     shared = {s.name for s in theory.shared}
@@ -168,7 +168,7 @@ def oracle(problem: Any, goal: str) -> int | None:
         return r.label == valuation(state) and not (r.blocked & present(state))
 
     actions = ground_actions(theory)
-    goal_formula = sitcalc.solver.parse_goal(theory, goal)
+    goal_formula = sitcalc.solving.solver.parse_goal(theory, goal)
     start = (initial_state(theory), ex.start_region)
     assert ok(ex.start_region, start[0])
     depth = {start: 0}
@@ -208,7 +208,7 @@ def oracle(problem: Any, goal: str) -> int | None:
 
 
 def _agree(problem: Any, goal: str, expected: int | None) -> Any:
-    from motion.cpmp import check_plan, plan, realize
+    from motion.planning.cpmp import check_plan, plan, realize
 
     result = plan(problem, goal, max_horizon=MAX_HORIZON)
     if expected is not None and expected <= MAX_HORIZON:
@@ -263,7 +263,7 @@ def _extraction(regions: list[tuple[str, frozenset[str], frozenset[str]]],
                 transitions: list[tuple[str, str, frozenset[str]]],
                 links: list[tuple[str, str, frozenset[str]]] = ()) -> Any:
     """An Extraction written by hand (the map is not needed by the abstraction)."""
-    from motion.extract import Extraction, ExtractStats, Link, Region, Transition
+    from motion.extraction.extract import Extraction, ExtractStats, Link, Region, Transition
 
     by_id = {}
     rs = []
@@ -286,7 +286,7 @@ NONE = frozenset()
 
 
 def test_islands_of_one_button_merge_and_pockets_are_little_brothers() -> None:
-    from motion.abstraction import abstract, simulation_reduce
+    from motion.extraction.abstraction import abstract, simulation_reduce
 
     # r0 the main free region; r1, r2 islands of button a; r3 a pocket only r2 reaches; r4
     # an island of b from r0
@@ -307,7 +307,7 @@ def test_islands_of_one_button_merge_and_pockets_are_little_brothers() -> None:
 
 
 def test_moves_keep_the_minimal_obstacle_conditions() -> None:
-    from motion.abstraction import abstract
+    from motion.extraction.abstraction import abstract
 
     gate, door = frozenset({"gate"}), frozenset({"door"})
     # r0 -> r1 (same label) through a link needing the gate or through r2 (inside the door
@@ -330,7 +330,7 @@ def test_moves_keep_the_minimal_obstacle_conditions() -> None:
 
 
 def test_filters_drop_unshared_labels_and_unexplained_changes() -> None:
-    from motion.abstraction import abstract
+    from motion.extraction.abstraction import abstract
 
     both = A | B
     ex = _extraction(
@@ -348,8 +348,8 @@ def test_filters_drop_unshared_labels_and_unexplained_changes() -> None:
 
 
 def test_abstraction_is_deterministic() -> None:
-    from motion.abstraction import abstract, simulation_reduce
-    from motion.extract import extract
+    from motion.extraction.abstraction import abstract, simulation_reduce
+    from motion.extraction.extract import extract
 
     for seed in range(3):
         ex = extract(random_graph(seed), [("gate", "~opened(d)")], ATOMS)

@@ -12,7 +12,10 @@ from pathlib import Path
 
 import pytest
 
-from sitcalc.ast import (
+from sitcalc.check import check, check_action, check_formula, extend
+from sitcalc.check.theory import Theory
+from sitcalc.errors import CheckError, CheckErrors
+from sitcalc.language.ast import (
     S0,
     ActionDecl,
     And,
@@ -42,10 +45,13 @@ from sitcalc.ast import (
     Var,
     VarDecl,
 )
-from sitcalc.check import check, check_action, check_formula, extend
-from sitcalc.errors import CheckError, CheckErrors
-from sitcalc.parse import parse_file, parse_formula, parse_statements, parse_term, parse_text
-from sitcalc.theory import Theory
+from sitcalc.language.parse import (
+    parse_file,
+    parse_formula,
+    parse_statements,
+    parse_term,
+    parse_text,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 BAD = sorted((ROOT / "tests" / "theories" / "bad").glob("*.sc"))

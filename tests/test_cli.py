@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from sample_theories import LIGHTS
 
-from sitcalc.cli import main
+from sitcalc.tools.cli import main
 
 STUCK = """\
 fluent a.
@@ -205,12 +205,12 @@ def test_a_builtin_command_loads_no_plugin_and_a_plugin_command_only_its_own() -
     theory = root / "examples" / "blocks" / "blocks_effects.sc"
     probe = (
         "import sys\n"
-        "from sitcalc.cli import main\n"
+        "from sitcalc.tools.cli import main\n"
         "try:\n"
         "    main(sys.argv[1:])\n"
         "finally:\n"
         "    print('LOADED', sorted(m for m in sys.modules if m.startswith(('motion', "
-        "'sitcalc.partition_cli', 'sitcalc.repl'))))\n"
+        "'sitcalc.tools.partition_cli', 'sitcalc.tools.repl'))))\n"
     )
 
     def loaded(*args: str) -> str:
@@ -220,14 +220,14 @@ def test_a_builtin_command_loads_no_plugin_and_a_plugin_command_only_its_own() -
 
     assert loaded("check", str(theory)) == "LOADED []"
     only_partition = loaded("partition", str(theory))
-    assert "sitcalc.partition_cli" in only_partition and "motion" not in only_partition
+    assert "sitcalc.tools.partition_cli" in only_partition and "motion" not in only_partition
     everything = loaded("--help")
-    assert "sitcalc.partition_cli" in everything and "sitcalc.repl" in everything
+    assert "sitcalc.tools.partition_cli" in everything and "sitcalc.tools.repl" in everything
 
 
 def test_an_internal_error_is_one_line_and_a_traceback_only_with_cpmp_debug(
         lights: Path, capsys, monkeypatch: pytest.MonkeyPatch) -> None:
-    from sitcalc import cli
+    from sitcalc.tools import cli
 
     def broken(args: object) -> int:
         raise RuntimeError("boom")
@@ -248,7 +248,7 @@ def test_builtin_commands_names_exactly_the_commands_cli_defines(
     `build_parser` defines itself, before any plugin."""
     import argparse
 
-    from sitcalc import cli
+    from sitcalc.tools import cli
 
     monkeypatch.setattr(cli, "entry_points", lambda group: [])
     parser = cli.build_parser()
@@ -265,12 +265,12 @@ def test_a_builtin_command_run_as_the_process_collects_garbage_less_often(
     import subprocess
     import sys
 
-    from sitcalc import cli
+    from sitcalc.tools import cli
 
     before = gc.get_threshold()
     assert cli.main(["check", str(lights)]) == 0
     assert gc.get_threshold() == before
-    probe = ("import gc, sys, sitcalc.cli as c\n"
+    probe = ("import gc, sys, sitcalc.tools.cli as c\n"
              "sys.argv = ['cpmp', 'check', sys.argv[1]]\n"
              "real_exit = c.os._exit\n"
              "def report(code):\n"

@@ -17,13 +17,13 @@ from pathlib import Path
 import clingo
 import pytest
 
-from sitcalc.ast import Always, BoolConst
 from sitcalc.check import check, check_formula
+from sitcalc.check.theory import Theory
 from sitcalc.compile import compile_text, compile_theory, fixed_parts
-from sitcalc.evaluate import State, holds
-from sitcalc.parse import parse_formula, parse_text
-from sitcalc.program import Program
-from sitcalc.theory import Theory
+from sitcalc.compile.program import Program
+from sitcalc.language.ast import Always, BoolConst
+from sitcalc.language.parse import parse_formula, parse_text
+from sitcalc.progression.evaluate import State, holds
 
 # --------------------------------------------------------------------------- helpers
 
@@ -172,7 +172,8 @@ def test_compilation_is_deterministic() -> None:
 def test_compilation_does_not_depend_on_hash_seeds(tmp_path: Path) -> None:
     source = tmp_path / "phone.sc"
     source.write_text(PHONE + "\n" + BLOCKS_SSA.replace("goal", "always true. %"))
-    script = ("import sys; from sitcalc.parse import parse_file; from sitcalc.check import check;"
+    script = ("import sys; from sitcalc.language.parse import parse_file;"
+              " from sitcalc.check import check;"
               " from sitcalc.compile import compile_text;"
               " sys.stdout.write(compile_text(check(parse_file(sys.argv[1]))))")
     outputs = set()
@@ -718,8 +719,8 @@ def test_a_conjunctive_precondition_becomes_constraints_on_occurs() -> None:
 
 def test_inlined_preconditions_give_the_same_plans_as_the_oracle() -> None:
     from sitcalc import solve
-    from sitcalc.evaluate import execute
-    from sitcalc.oracle import shortest_plan
+    from sitcalc.progression.evaluate import execute
+    from sitcalc.progression.oracle import shortest_plan
 
     th = theory(INLINE.replace("goal holding(a).", "goal holding(a) & holding(b)."))
     result = solve(th, models=5, timeout=30)

@@ -2,7 +2,7 @@
 
 Every theory here is small enough to reason about by hand: the expected plan lengths were
 worked out from the contract's text, and clingo (`sitcalc.solve`) and the reference
-interpreter (`sitcalc.oracle.shortest_plan`) must both give them. Errors are checked for
+interpreter (`sitcalc.progression.oracle.shortest_plan`) must both give them. Errors are checked for
 `file:line:column`, message, source line and caret. Regressions of bugs found this way are
 marked with what was wrong.
 """
@@ -18,12 +18,12 @@ import pytest
 
 import sitcalc
 from sitcalc.check import check_formula
+from sitcalc.check.theory import Theory
 from sitcalc.errors import CpmpError, ParseError
-from sitcalc.evaluate import execute, goal_holds
-from sitcalc.oracle import shortest_plan
-from sitcalc.parse import MAX_DEPTH, parse_formula
-from sitcalc.result import Status
-from sitcalc.theory import Theory
+from sitcalc.language.parse import MAX_DEPTH, parse_formula
+from sitcalc.progression.evaluate import execute, goal_holds
+from sitcalc.progression.oracle import shortest_plan
+from sitcalc.solving.result import Status
 
 ROOT = Path(__file__).resolve().parent.parent
 

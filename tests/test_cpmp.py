@@ -1,4 +1,4 @@
-"""CPMP: the combination T(ATM, BAT) (encodings/cpmp.lp, motion/cpmp.py) and `cpmp plan`.
+"""CPMP: the combination T(ATM, BAT) (encodings/cpmp.lp, motion/planning/cpmp.py) and `cpmp plan`.
 
 Roadmaps are small (3000-5000 vertices) and cached for the session under pytest's base
 temporary directory, shared with tests/test_localplan.py.
@@ -15,7 +15,7 @@ from plan_command import run_plan_command
 
 import sitcalc
 from motion.errors import WorldError
-from sitcalc.result import Status
+from sitcalc.solving.result import Status
 
 ROOT = Path(__file__).resolve().parent.parent
 PHONE = ROOT / "examples" / "phone"
@@ -27,21 +27,21 @@ pytestmark = pytest.mark.usefixtures("cache_dir")  # tests/conftest.py
 
 @pytest.fixture(scope="module")
 def phone(cache_dir: Path) -> Any:
-    from motion.cpmp import load_problem
+    from motion.planning.cpmp import load_problem
 
     return load_problem(PHONE / "phone_motion.sc", PHONE / "world.toml", vertices=3000)
 
 
 @pytest.fixture(scope="module")
 def phone_result(phone: Any) -> Any:
-    from motion.cpmp import plan
+    from motion.planning.cpmp import plan
 
     return plan(phone)
 
 
 @pytest.fixture(scope="module")
 def glass(cache_dir: Path) -> Any:
-    from motion.cpmp import load_problem
+    from motion.planning.cpmp import load_problem
 
     return load_problem(GLASS / "glasshouse.sc", GLASS / "world.toml", vertices=5000)
 
@@ -61,7 +61,7 @@ goal pressed(out_of_reach).
 
 @pytest.fixture(scope="module")
 def out_of_reach(cache_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> Any:
-    from motion.cpmp import load_problem
+    from motion.planning.cpmp import load_problem
 
     theory = tmp_path_factory.mktemp("oor") / "oor.sc"
     theory.write_text(OUT_OF_REACH_THEORY)
@@ -110,8 +110,8 @@ def test_phone_with_motion_realizes_every_push(phone: Any, phone_result: Any) ->
 
 
 def test_phone_plan_validates_by_replay(phone: Any, phone_result: Any) -> None:
-    from motion import validate
-    from motion.localplan import local_plan
+    from motion.decoding.localplan import local_plan
+    from motion.validation import validate
 
     traj, _ = local_plan(phone, phone_result)
     report = validate.validate(traj, phone.theory, phone.world)
@@ -120,7 +120,7 @@ def test_phone_plan_validates_by_replay(phone: Any, phone_result: Any) -> None:
 
 
 def test_present_rules_come_from_present_while(glass: Any) -> None:
-    from motion.cpmp import motion_program
+    from motion.planning.cpmp import motion_program
 
     program = motion_program(glass)
     base, step = program.part_text("base"), program.part_text("step")
@@ -133,7 +133,7 @@ def test_present_rules_come_from_present_while(glass: Any) -> None:
 
 
 def test_glasshouse_goes_through_the_reachable_door(glass: Any) -> None:
-    from motion.cpmp import plan
+    from motion.planning.cpmp import plan
 
     r = plan(glass)
     assert r.status is Status.PLAN_FOUND
@@ -151,7 +151,7 @@ def test_glasshouse_goes_through_the_reachable_door(glass: Any) -> None:
 def test_glasshouse_logic_plan_has_no_downward_solution(glass: Any) -> None:
     """The paper's missing downward solution: the logic-only plan goes through d2, which the
     arm cannot reach; fixing that plan in the motion encoding is unsatisfiable."""
-    from motion.cpmp import check_plan
+    from motion.planning.cpmp import check_plan
 
     logic = sitcalc.solve(glass.theory)
     assert logic.status is Status.PLAN_FOUND and len(logic.plan) == 6
@@ -160,7 +160,7 @@ def test_glasshouse_logic_plan_has_no_downward_solution(glass: Any) -> None:
     assert blocked is not None
     assert logic.plan[blocked - 1] == "go(bean)"
     # and the motion plan itself passes the same check
-    from motion.cpmp import plan
+    from motion.planning.cpmp import plan
 
     assert check_plan(glass, plan(glass).plan) is None
 
@@ -169,7 +169,7 @@ def test_glasshouse_logic_plan_has_no_downward_solution(glass: Any) -> None:
 
 
 def test_out_of_reach_button_is_an_invalidated_action(out_of_reach: Any) -> None:
-    from motion.cpmp import diagnose, plan
+    from motion.planning.cpmp import diagnose, plan
 
     diag = diagnose(out_of_reach)
     names = [a.action for a in diag.invalidated]
@@ -189,7 +189,7 @@ def test_out_of_reach_goal_is_unsolvable_before_the_combined_search(out_of_reach
                                                                     ) -> None:
     """push(out_of_reach) switches on an atom no transition switches on: it is left out of
     the theory clingo compiles, and relaxed reachability answers before any horizon."""
-    from motion.cpmp import plan
+    from motion.planning.cpmp import plan
 
     assert [a.action for a in out_of_reach.analysis.impossible] == ["push(out_of_reach)"]
     r = plan(out_of_reach)
@@ -204,7 +204,7 @@ def test_no_plan_names_the_step_no_transition_realizes(tmp_path: Path, out_of_re
     """The logic plan presses key1 and key2 without releasing them (the hand cannot touch
     two buttons at once) before out_of_reach: the step to blame is push(out_of_reach), not
     the second push, where the robot is stuck first in that plan."""
-    from motion.cpmp import make_problem, plan
+    from motion.planning.cpmp import make_problem, plan
 
     theory_path = tmp_path / "three.sc"
     theory_path.write_text(
@@ -235,7 +235,7 @@ def test_the_quotient_keeps_the_plans_of_the_example_worlds(theory: str, world: 
                                                             vertices: int) -> None:
     """With and without the quotient (every entry region a class of its own): the same
     status, the same plan length, and each plan realized by the other abstraction too."""
-    from motion.cpmp import check_plan, load_problem, plan, realize, reanalyse
+    from motion.planning.cpmp import check_plan, load_problem, plan, realize, reanalyse
 
     examples = ROOT / "examples"
     compact = load_problem(examples / theory, examples / world, vertices=vertices)
@@ -254,7 +254,7 @@ def test_the_quotient_keeps_the_plans_of_the_example_worlds(theory: str, world: 
 
 
 def test_unlabeled_shared_atom_is_an_error_naming_it(tmp_path: Path) -> None:
-    from motion.cpmp import make_problem
+    from motion.planning.cpmp import make_problem
     from motion.world import load_world
 
     theory = sitcalc.loads("sort button = {key1, nowhere}.\nshared touching(button).\n"
@@ -265,7 +265,7 @@ def test_unlabeled_shared_atom_is_an_error_naming_it(tmp_path: Path) -> None:
 
 def test_phone_sc_without_shared_fluents_plans_without_motion_steps(phone: Any) -> None:
     """A theory that shares nothing: every action leaves the robot where it is."""
-    from motion.cpmp import make_problem, plan
+    from motion.planning.cpmp import make_problem, plan
 
     problem = make_problem(sitcalc.load(PHONE / "phone.sc"), phone.world, vertices=3000)
     r = plan(problem)
@@ -296,7 +296,7 @@ def test_cli_json_shape(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureF
         assert stage in data["seconds"]
     if "validate" in data["seconds"]:
         assert data["validation"]["validated"] is True
-    from motion.trajectory import read_trajectory
+    from motion.decoding.trajectory import read_trajectory
 
     traj = read_trajectory(out_file)
     assert traj.plan == tuple(data["plan"])
@@ -348,8 +348,8 @@ def test_cli_errors_exit_2_without_traceback(monkeypatch: pytest.MonkeyPatch,
 
 
 def test_repl_world_plugin(phone: Any, tmp_path: Path) -> None:
-    from motion.repl_world import open_world
-    from sitcalc.solver import parse_goal
+    from motion.tools.repl_world import open_world
+    from sitcalc.solving.solver import parse_goal
 
     world_file = tmp_path / "small.toml"  # the phone world with the test's roadmap size
     world_file.write_text(f'extends = "{PHONE / "world.toml"}"\n[roadmap]\nvertices = 3000\n')

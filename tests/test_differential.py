@@ -28,13 +28,13 @@ from strategies import (
 )
 
 from sitcalc.check import check, check_formula
-from sitcalc.evaluate import execute, goal_holds, holds
-from sitcalc.oracle import OracleResult, shortest_plan
-from sitcalc.parse import parse_formula, parse_text
-from sitcalc.queries import query
-from sitcalc.result import QueryAnswer, Status
-from sitcalc.solver import solve
-from sitcalc.theory import Theory
+from sitcalc.check.theory import Theory
+from sitcalc.language.parse import parse_formula, parse_text
+from sitcalc.progression.evaluate import execute, goal_holds, holds
+from sitcalc.progression.oracle import OracleResult, shortest_plan
+from sitcalc.solving.queries import query
+from sitcalc.solving.result import QueryAnswer, Status
+from sitcalc.solving.solver import solve
 
 MAX_DEPTH = 12
 MAX_STATES = 3000

@@ -199,7 +199,7 @@ _GLOBS = re.compile(r"[*?]|(^|\s)~")  # globs and ~, outside quotes
 
 def _in_process(command: str) -> list[str] | None:
     """The arguments of a plain `cpmp ...` command (no pipe, redirection, expansion or
-    second command), which runs in this process: the same `sitcalc.cli.main` the console
+    second command), which runs in this process: the same `sitcalc.tools.cli.main` the console
     script calls, without the 0.3-1 s of a fresh interpreter. Anything else runs in bash."""
     unquoted = re.sub(r"'[^']*'", "", command)
     if (
@@ -223,7 +223,7 @@ def _shell(command: str, cwd: Path) -> tuple[int, str, str]:
     """Run a command as a reader would type it: its exit status, stdout and stderr."""
     args = _in_process(command)
     if args is not None:
-        from sitcalc.cli import main
+        from sitcalc.tools.cli import main
 
         out, err = io.StringIO(), io.StringIO()
         with pytest.MonkeyPatch.context() as mp:

@@ -13,8 +13,8 @@ import pytest
 
 import sitcalc
 from sitcalc.errors import CpmpError, SourceError
-from sitcalc.oracle import shortest_plan
-from sitcalc.result import Status
+from sitcalc.progression.oracle import shortest_plan
+from sitcalc.solving.result import Status
 
 INT_MAX = 2**31 - 1
 INT_MIN = -(2**31)

@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 
 import sitcalc
-from sitcalc.evaluate import (
+from sitcalc.check.theory import GroundAtom, Theory
+from sitcalc.progression.evaluate import (
     State,
     execute,
     goal_holds,
@@ -18,10 +19,9 @@ from sitcalc.evaluate import (
     initial_state,
     progress,
 )
-from sitcalc.oracle import OracleResult, shortest_plan
-from sitcalc.result import Status
-from sitcalc.solver import solve
-from sitcalc.theory import GroundAtom, Theory
+from sitcalc.progression.oracle import OracleResult, shortest_plan
+from sitcalc.solving.result import Status
+from sitcalc.solving.solver import solve
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "examples"

@@ -15,11 +15,11 @@ import pytest
 
 import sitcalc
 from sitcalc import factored as F
-from sitcalc.cli import main
 from sitcalc.errors import CpmpError
-from sitcalc.evaluate import execute, goal_holds
-from sitcalc.partition_cli import register, run_partition
-from sitcalc.result import Status
+from sitcalc.progression.evaluate import execute, goal_holds
+from sitcalc.solving.result import Status
+from sitcalc.tools.cli import main
+from sitcalc.tools.partition_cli import register, run_partition
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -249,7 +249,7 @@ def test_cpmp_partition_json(capsys: pytest.CaptureFixture[str]) -> None:
 def test_cpmp_partition_errors_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                       monkeypatch: pytest.MonkeyPatch) -> None:
     # through the cli's error handling: no traceback, exit 2
-    import sitcalc.cli as cli
+    import sitcalc.tools.cli as cli
 
     def fake_entry_points(group: str) -> list[object]:
         class Entry:

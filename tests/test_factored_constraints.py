@@ -17,12 +17,12 @@ import pytest
 import sitcalc
 from sitcalc import factored as F
 from sitcalc.errors import SolveError
-from sitcalc.evaluate import execute, goal_holds
 from sitcalc.factored import explicit
 from sitcalc.factored.explicit import Explicit
 from sitcalc.factored.node import ENVC, LAST
 from sitcalc.factored.search import Planner
-from sitcalc.result import Status
+from sitcalc.progression.evaluate import execute, goal_holds
+from sitcalc.solving.result import Status
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))

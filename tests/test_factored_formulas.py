@@ -15,7 +15,7 @@ from sitcalc.check import check
 from sitcalc.compile import compile_theory
 from sitcalc.factored.formulas import GAnd, GAtom, GEq, GNot, GOr, g_eval, val_gf
 from sitcalc.factored.search import Planner
-from sitcalc.parse import parse_text
+from sitcalc.language.parse import parse_text
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))

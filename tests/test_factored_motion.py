@@ -1,4 +1,4 @@
-"""Factored planning with a world (motion/factored.py): BAT' (motion guards), the world's
+"""Factored planning with a world (motion/planning/factored.py): BAT' (motion guards), the world's
 partition, FactoredPlan checked against the motion encoding, decoded, validated by replay,
 and `cpmp plan --factored` / `cpmp partition THEORY WORLD`.
 
@@ -15,8 +15,8 @@ from typing import Any
 import pytest
 
 from sitcalc.errors import SolveError
-from sitcalc.evaluate import execute
-from sitcalc.result import Status
+from sitcalc.progression.evaluate import execute
+from sitcalc.solving.result import Status
 
 ROOT = Path(__file__).resolve().parent.parent
 PHONE = ROOT / "examples" / "phone"
@@ -28,14 +28,14 @@ pytestmark = pytest.mark.usefixtures("cache_dir")  # tests/conftest.py
 
 @pytest.fixture(scope="module")
 def glass(cache_dir: Path) -> Any:
-    from motion.cpmp import load_problem
+    from motion.planning.cpmp import load_problem
 
     return load_problem(GLASS / "glasshouse.sc", GLASS / "world.toml", vertices=5000)
 
 
 @pytest.fixture(scope="module")
 def phone(cache_dir: Path) -> Any:
-    from motion.cpmp import load_problem
+    from motion.planning.cpmp import load_problem
 
     return load_problem(PHONE / "phone_motion.sc", PHONE / "world.toml", vertices=3000)
 
@@ -50,8 +50,8 @@ def glass_world(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _validate(problem: Any, result: Any) -> Any:
-    from motion.localplan import local_plan
-    from motion.validate import validate
+    from motion.decoding.localplan import local_plan
+    from motion.validation.validate import validate
 
     traj, _ = local_plan(problem, result)
     return validate(traj, problem.theory, problem.world)
@@ -61,7 +61,7 @@ def _validate(problem: Any, result: Any) -> Any:
 
 
 def test_glasshouse_guards_follow_the_transitions(glass: Any) -> None:
-    from motion.factored import guarded_precondition, motion_guards
+    from motion.planning.factored import guarded_precondition, motion_guards
 
     guards = {g.action: g for g in motion_guards(glass)}
     assert set(guards) == {"go(bean)", "go(main)", "go(small)"}
@@ -77,7 +77,7 @@ def test_glasshouse_guards_follow_the_transitions(glass: Any) -> None:
 
 def test_bat_prime_refuses_the_logic_plan_through_d2(glass: Any) -> None:
     import sitcalc
-    from motion.factored import motion_theory
+    from motion.planning.factored import motion_theory
 
     logic = sitcalc.solve(glass.theory)
     assert logic.status is Status.PLAN_FOUND and "open(d2)" in logic.plan
@@ -92,8 +92,8 @@ def test_bat_prime_refuses_the_logic_plan_through_d2(glass: Any) -> None:
 
 
 def test_out_of_reach_actions_only_run_without_motion(cache_dir: Path, tmp_path: Path) -> None:
-    from motion.cpmp import diagnose, load_problem
-    from motion.factored import motion_guards, plan
+    from motion.planning.cpmp import diagnose, load_problem
+    from motion.planning.factored import motion_guards, plan
 
     theory = tmp_path / "oor.sc"
     theory.write_text("sort button = {key1, out_of_reach}.\nshared touching(button).\n"
@@ -115,7 +115,7 @@ def test_out_of_reach_actions_only_run_without_motion(cache_dir: Path, tmp_path:
 
 
 def test_world_partition_reflects_the_rooms(glass: Any) -> None:
-    from motion.factored import partition_problem, world_cliques
+    from motion.planning.factored import partition_problem, world_cliques
 
     cliques = world_cliques(glass)
     d2 = ("door_open", ("d2",))
@@ -140,7 +140,7 @@ def test_cpmp_partition_with_a_world(capsys: pytest.CaptureFixture[str],
     """`cpmp partition THEORY WORLD` prints the partition FactoredPlan uses with the world
     (found through the entry point cpmp.partition_world): door d2, which no transition
     needs, leaves the root."""
-    from sitcalc.partition_cli import run_partition
+    from sitcalc.tools.partition_cli import run_partition
 
     args = argparse.Namespace(theory=str(GLASS / "glasshouse.sc"), world=str(glass_world),
                               heuristic="min-fill", goal=None, json=True)
@@ -157,8 +157,8 @@ def test_cpmp_partition_with_a_world(capsys: pytest.CaptureFixture[str],
 
 
 def test_glasshouse_factored_plan_goes_through_d1_and_validates(glass: Any) -> None:
-    from motion.cpmp import plan as mono_plan
-    from motion.factored import plan
+    from motion.planning.cpmp import plan as mono_plan
+    from motion.planning.factored import plan
 
     mono = mono_plan(glass)
     r = plan(glass)
@@ -176,8 +176,8 @@ def test_glasshouse_factored_plan_goes_through_d1_and_validates(glass: Any) -> N
 
 
 def test_phone_factored_plan_validates(phone: Any) -> None:
-    from motion.cpmp import plan as mono_plan
-    from motion.factored import plan
+    from motion.planning.cpmp import plan as mono_plan
+    from motion.planning.factored import plan
 
     mono = mono_plan(phone)
     r = plan(phone)
@@ -193,7 +193,7 @@ def test_unrealizable_factored_plan_is_reported_or_falls_back(
         glass: Any, monkeypatch: pytest.MonkeyPatch) -> None:
     """When the motion check refuses the factored plan, the result names the step; with
     fallback=True the monolithic plan is returned and the fallback recorded."""
-    import motion.factored as MF
+    import motion.planning.factored as MF
 
     monkeypatch.setattr(MF, "realize", lambda problem, actions: (2, []))
     r = MF.plan(glass)
@@ -208,8 +208,8 @@ def test_unrealizable_factored_plan_is_reported_or_falls_back(
 
 def test_cli_plan_factored(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
                            tmp_path: Path, glass: Any) -> None:
-    from motion import plan_cli
-    from sitcalc import cli
+    from motion.tools import plan_cli
+    from sitcalc.tools import cli
 
     class EntryPoint:
         name = "plan"
@@ -241,10 +241,10 @@ def test_cli_plan_factored(monkeypatch: pytest.MonkeyPatch, capsys: pytest.Captu
 
 
 def _clingo_realization(problem: Any, actions: tuple[str, ...]) -> tuple[int | None, Any]:
-    """check_plan and the decoding solve of motion.cpmp (the clingo way)."""
+    """check_plan and the decoding solve of motion.planning.cpmp (the clingo way)."""
     import sitcalc
-    from motion import cpmp as C
-    from sitcalc.solver import goal_formula
+    from motion.planning import cpmp as C
+    from sitcalc.solving.solver import goal_formula
 
     program = C.motion_program(problem)
     blocked = C.check_plan(problem, actions, program)
@@ -261,8 +261,8 @@ def _clingo_realization(problem: Any, actions: tuple[str, ...]) -> tuple[int | N
 @pytest.mark.parametrize("which", ["glass", "phone"])
 def test_direct_realizer_agrees_with_the_motion_program(which: str, request: Any) -> None:
     import sitcalc
-    from motion import cpmp as C
-    from motion.factored import realize
+    from motion.planning import cpmp as C
+    from motion.planning.factored import realize
 
     problem = request.getfixturevalue(which)
     mono = C.plan(problem)
@@ -293,7 +293,7 @@ def test_direct_realizer_agrees_with_the_motion_program(which: str, request: Any
 
 
 def test_direct_realization_validates_by_replay(glass: Any) -> None:
-    from motion.factored import plan
+    from motion.planning.factored import plan
 
     for realizer in ("direct", "clingo"):
         r = plan(glass, realizer=realizer)
@@ -304,7 +304,7 @@ def test_direct_realization_validates_by_replay(glass: Any) -> None:
 
 
 def test_depths_are_tried_in_turn(glass: Any) -> None:
-    from motion.factored import plan
+    from motion.planning.factored import plan
 
     r = plan(glass, depth=2)
     assert r.status is Status.PLAN_FOUND

@@ -11,7 +11,7 @@ from typing import Any
 
 import pytest
 
-from sitcalc.result import Status
+from sitcalc.solving.result import Status
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -22,7 +22,7 @@ pytestmark = pytest.mark.usefixtures("cache_dir")  # tests/conftest.py
 
 
 def problem_of(tmp: Path, k: int, shape: str) -> Any:
-    from motion.cpmp import load_problem
+    from motion.planning.cpmp import load_problem
 
     theory, world = write_world(k, shape, tmp, vertices=max(400, 60 * k))
     return load_problem(theory, world)
@@ -46,11 +46,11 @@ def test_layout_rooms_touch_only_their_parent_through_doors() -> None:
 
 @pytest.mark.parametrize(("shape", "k"), [("chain", 5), ("tree", 6)])
 def test_generated_world_both_planners_validate(tmp_path: Path, shape: str, k: int) -> None:
-    from motion import factored as MF
-    from motion.cpmp import diagnose
-    from motion.cpmp import plan as mono_plan
-    from motion.localplan import local_plan
-    from motion.validate import validate
+    from motion.decoding.localplan import local_plan
+    from motion.planning import factored as MF
+    from motion.planning.cpmp import diagnose
+    from motion.planning.cpmp import plan as mono_plan
+    from motion.validation.validate import validate
 
     problem = problem_of(tmp_path, k, shape)
     diag = diagnose(problem)
@@ -68,7 +68,7 @@ def test_generated_world_both_planners_validate(tmp_path: Path, shape: str, k: i
 
 
 def test_world_does_not_widen_the_tree(tmp_path: Path) -> None:
-    from motion.factored import partition_problem
+    from motion.planning.factored import partition_problem
 
     widths = {k: partition_problem(problem_of(tmp_path, k, "chain")).width for k in (6, 10)}
     assert widths[6] == widths[10] <= 6, widths

@@ -1,5 +1,5 @@
-"""The motion facts are defined once (motion/facts.py): every fact the extraction, the compact
-abstraction and pick and place write is one of the definitions, with its arity, and the
+"""The motion facts are defined once (motion/extraction/facts.py): every fact the extraction, the
+compact abstraction and pick and place write is one of the definitions, with its arity, and the
 documents' vocabulary tables are the definitions printed."""
 
 from __future__ import annotations
@@ -12,9 +12,9 @@ from pathlib import Path
 import pytest
 
 import sitcalc
-from motion import facts as F
-from motion.cpmp import analyse
-from motion.extract import extract
+from motion.extraction import facts as F
+from motion.extraction.extract import extract
+from motion.planning.cpmp import analyse
 from tests.test_abstraction import ATOMS, THEORY, random_graph
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -43,7 +43,7 @@ def _check(facts: tuple[str, ...] | list[str], vocabulary: tuple[F.Predicate, ..
         match = _FACT.match(fact)
         assert match, fact
         name = match.group(1)
-        assert name in known, f"{fact}: not a fact of motion/facts.py"
+        assert name in known, f"{fact}: not a fact of motion/extraction/facts.py"
         assert _arity(match.group(2)) == known[name], fact
         seen.add(name)
     return seen
@@ -74,14 +74,14 @@ def test_the_documents_show_the_definitions() -> None:
     assert F.table(F.EXTRACTION) in (docs / "motion-facts.md").read_text(encoding="utf-8")
     assert F.table(F.COMPACT, paper=False) in (docs / "cpmp.md").read_text(encoding="utf-8")
     assert F.table(F.PICK, paper=False) in (docs / "pick.md").read_text(encoding="utf-8")
-    printed = subprocess.run([sys.executable, "-m", "motion.facts"], capture_output=True,
+    printed = subprocess.run([sys.executable, "-m", "motion.extraction.facts"], capture_output=True,
                              text=True, check=True, cwd=ROOT).stdout
     assert F.table(F.COMPACT, paper=False) in printed
 
 
 def test_every_defined_fact_is_read_by_an_encoding() -> None:
     """No definition is dead: each predicate appears in an encoding (cpmp.lp, pick.lp), but
-    the three that are there for the reader of the facts (motion.facts.UNREAD)."""
+    the three that are there for the reader of the facts (motion.extraction.facts.UNREAD)."""
     text = "".join(p.read_text(encoding="utf-8") for p in (ROOT / "encodings").glob("*.lp"))
     unread = {p.name for p in {*F.EXTRACTION, *F.COMPACT, *F.PICK}
               if not re.search(rf"\b{p.name}\(", text)}

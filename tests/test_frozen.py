@@ -8,8 +8,8 @@ from dataclasses import dataclass, field
 
 import pytest
 
-from sitcalc import ast
 from sitcalc.frozen import frozen
+from sitcalc.language import ast
 
 
 @frozen

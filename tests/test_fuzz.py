@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 from sample_theories import pddl_tasks
 
-from sitcalc.cli import main
+from sitcalc.tools.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 PDDL_TOKEN = re.compile(r"\(|\)|[^\s()]+")

@@ -26,7 +26,7 @@ from sample_theories import LIGHTS
 
 import sitcalc
 from sitcalc import CpmpError, Status
-from sitcalc.cli import main
+from sitcalc.tools.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 PHONE = ROOT / "examples" / "phone" / "phone.sc"
@@ -121,7 +121,7 @@ def error_json(proc: subprocess.CompletedProcess[str]) -> dict[str, Any]:
 
 
 def progress_only(stderr: str, command: str = "solve") -> bool:
-    """stderr holds progress lines (sitcalc.progress: plain lines off a terminal) and nothing
+    """stderr holds progress lines (sitcalc.tools.progress: plain lines off a terminal) and nothing
     else."""
     return all(line.startswith(f"cpmp {command}: ") for line in stderr.splitlines())
 
@@ -140,7 +140,7 @@ def test_a_builtin_command_leaves_at_once_with_all_its_output(
         lights: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """A built-in command ends the process with `os._exit` (no interpreter teardown): every
     byte written to a pipe still arrives, and the exit code is the command's."""
-    from sitcalc.cli import main
+    from sitcalc.tools.cli import main
 
     for argv, code in [(["compile", str(lights)], 0), (["solve", str(lights), "--json"], 0),
                        (["solve", str(lights), "--max-horizon", "1"], 1)]:
@@ -236,7 +236,7 @@ def test_timeout_ends_a_long_solve_or_grounding(tmp_path: Path, text: str) -> No
 def test_api_timeout_while_solving_says_so() -> None:
     """The pigeons ground to horizon 11 first, without a deadline; then only the solve can
     meet the time-out, however fast the machine."""
-    from sitcalc.solver import IncrementalPlanner
+    from sitcalc.solving.solver import IncrementalPlanner
 
     theory = sitcalc.loads(PIGEONS)
     planner = IncrementalPlanner(sitcalc.compile_program(theory), theory)
@@ -400,7 +400,7 @@ def test_deeply_nested_input_is_a_clear_error(tmp_path: Path, lights: Path) -> N
 
 
 def test_recursion_and_memory_errors_name_the_input() -> None:
-    from sitcalc import cli
+    from sitcalc.tools import cli
 
     with cli._stage("t.sc", "reading and checking the theory"):
         assert cli._where() + "x" + cli._doing() == \
@@ -412,7 +412,7 @@ def test_grounding_explosion_is_a_timeout_not_a_hang(tmp_path: Path) -> None:
     # a million values in a sort (the most a range may have, parse.MAX_RANGE; a larger one
     # is refused before anything is ground): checking and grounding take long, --timeout
     # bounds them
-    from sitcalc.parse import MAX_RANGE
+    from sitcalc.language.parse import MAX_RANGE
 
     path = write(tmp_path, "huge.sc", f"sort n = 1..{MAX_RANGE}.\nfluent p(n).\naction a(n).\n"
                  "a(X) causes p(X).\ngoal p(3).\n")

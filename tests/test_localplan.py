@@ -1,10 +1,11 @@
-"""LocalMotionPlan (motion/localplan.py) and the trajectory format (motion/trajectory.py).
+"""LocalMotionPlan (motion/decoding/localplan.py) and the trajectory format
+(motion/decoding/trajectory.py).
 
 The decoded trajectories are checked here with the fast collision checker at a fine
 resolution, independently of how the decoder searched: every segment between consecutive
 waypoints is free in the state it belongs to and keeps that state's label, except the
-transition arcs, where the label changes exactly once. (motion/validate.py replays them in
-pybullet as well; see tests/test_cpmp.py.)
+transition arcs, where the label changes exactly once. (motion/validation/validate.py replays them
+in pybullet as well; see tests/test_cpmp.py.)
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 import pytest
 
 from sitcalc.errors import CpmpError
-from sitcalc.result import Status
+from sitcalc.solving.result import Status
 
 ROOT = Path(__file__).resolve().parent.parent
 PHONE = ROOT / "examples" / "phone"
@@ -28,7 +29,7 @@ pytestmark = pytest.mark.usefixtures("cache_dir")  # tests/conftest.py
 
 
 def _solved(theory: Path, world: Path, vertices: int) -> tuple[Any, Any]:
-    from motion.cpmp import load_problem, plan
+    from motion.planning.cpmp import load_problem, plan
 
     problem = load_problem(theory, world, vertices=vertices)
     result = plan(problem)
@@ -47,7 +48,8 @@ def glass(cache_dir: Path) -> tuple[Any, Any]:
 
 
 def _check_trajectory(problem: Any, result: Any, traj: Any) -> None:
-    from motion.collision import interpolate, make_checker
+    from motion.checkers import make_checker
+    from motion.checkers.collision import interpolate
 
     checker = make_checker(problem.world, "fast")
     bit = {a: 1 << j for j, a in enumerate(checker.label_atoms)}
@@ -86,7 +88,7 @@ def _check_trajectory(problem: Any, result: Any, traj: Any) -> None:
 
 
 def test_phone_trajectory_is_valid_and_labels_change_at_transitions(phone: Any) -> None:
-    from motion.localplan import local_plan
+    from motion.decoding.localplan import local_plan
 
     problem, result = phone
     traj, stats = local_plan(problem, result)
@@ -99,7 +101,7 @@ def test_phone_trajectory_is_valid_and_labels_change_at_transitions(phone: Any) 
 
 def test_glasshouse_trajectory_keeps_still_for_actions_without_shared_effects(glass: Any
                                                                               ) -> None:
-    from motion.localplan import local_plan
+    from motion.decoding.localplan import local_plan
 
     problem, result = glass
     traj, _ = local_plan(problem, result)
@@ -110,7 +112,7 @@ def test_glasshouse_trajectory_keeps_still_for_actions_without_shared_effects(gl
 
 
 def test_smoothing_shortens_without_leaving_validity(phone: Any) -> None:
-    from motion.localplan import local_plan
+    from motion.decoding.localplan import local_plan
 
     problem, result = phone
     raw, raw_stats = local_plan(problem, result, smooth=False)
@@ -125,8 +127,8 @@ def test_smoothing_shortens_without_leaving_validity(phone: Any) -> None:
 
 
 def test_trajectory_round_trip_and_bad_files(phone: Any, tmp_path: Path) -> None:
-    from motion.localplan import local_plan
-    from motion.trajectory import read_trajectory, write_trajectory
+    from motion.decoding.localplan import local_plan
+    from motion.decoding.trajectory import read_trajectory, write_trajectory
 
     problem, result = phone
     traj, _ = local_plan(problem, result)
@@ -144,7 +146,7 @@ def test_trajectory_round_trip_and_bad_files(phone: Any, tmp_path: Path) -> None
 def test_no_plan_cannot_be_decoded(phone: Any) -> None:
     from dataclasses import replace
 
-    from motion.localplan import local_plan
+    from motion.decoding.localplan import local_plan
 
     problem, result = phone
     with pytest.raises(CpmpError, match="no plan"):

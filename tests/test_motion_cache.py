@@ -1,4 +1,5 @@
-"""The roadmap cache (motion/cache.py): hits, keys, and corrupt files rebuilt with a warning."""
+"""The roadmap cache (motion/roadmaps/cache.py): hits, keys, and corrupt files rebuilt with a
+warning."""
 
 from __future__ import annotations
 
@@ -8,10 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motion import cache, derived
-from motion.collision import make_checker
-from motion.extract import Extraction, extract
-from motion.roadmap import Roadmap, Settings
+from motion.checkers import make_checker
+from motion.extraction import derived
+from motion.extraction.extract import Extraction, extract
+from motion.roadmaps import cache
+from motion.roadmaps.roadmap import Roadmap, Settings
 from motion.world import World, load_world
 
 WORLD = """\

@@ -11,16 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motion.collision import (
-    CollisionChecker,
-    Contact,
-    ContactArrays,
-    interpolate,
-    make_checker,
-)
+from motion.checkers import make_checker
+from motion.checkers.collision import CollisionChecker, Contact, ContactArrays, interpolate
 from motion.errors import MotionError
-from motion.robot import Kinematics, arm_segments
 from motion.world import World, load_world
+from motion.world.robot import Kinematics, arm_segments
 
 ROOT = Path(__file__).resolve().parent.parent
 PHONE = ROOT / "examples" / "phone"
@@ -434,7 +429,7 @@ def test_checker_errors() -> None:
 
 
 def test_fast_is_the_sphere_backend_for_urdf(tmp_path: Path) -> None:
-    from motion.sphere_backend import SphereChecker
+    from motion.checkers.sphere_backend import SphereChecker
 
     text = URDF_WORLD.format(urdf="kuka_iiwa/model.urdf", hand="lbr_iiwa_link_7")
     world = load_world(write(tmp_path, text))
@@ -447,7 +442,7 @@ def test_fast_is_the_sphere_backend_for_urdf(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("joints", [2, 5, 9])
 def test_fk_matches_pybullet_for_generated_arms(tmp_path: Path, joints: int) -> None:
-    from motion.pybullet_backend import PybulletChecker
+    from motion.checkers.pybullet_backend import PybulletChecker
 
     source = (PHONE / f"world_j{joints}.toml").read_text(encoding="utf-8")
     text = source.replace('extends = "world.toml"', f'extends = "{PHONE / "world.toml"}"')
@@ -476,7 +471,7 @@ def test_fk_matches_pybullet_for_generated_arms(tmp_path: Path, joints: int) -> 
 
 
 def test_fk_matches_pybullet_for_kuka(tmp_path: Path) -> None:
-    from motion.pybullet_backend import PybulletChecker
+    from motion.checkers.pybullet_backend import PybulletChecker
 
     text = URDF_WORLD.format(urdf="kuka_iiwa/model.urdf", hand="lbr_iiwa_link_7")
     text = text.replace("[robot]", "[robot]\nbase = [0.1, 0.2, 0.0]\nbase_yaw = 0.7")
@@ -534,7 +529,7 @@ def _run(code: str) -> subprocess.CompletedProcess[str]:
 def test_pybullet_prints_nothing() -> None:
     code = (
         "from motion.world import load_world\n"
-        "from motion.collision import make_checker\n"
+        "from motion.checkers import make_checker\n"
         "w = load_world('examples/phone/world.toml')\n"
         "c = make_checker(w, 'pybullet')\n"
         "c.contact([0.0] * 5)\n"

@@ -1,4 +1,4 @@
-"""FindActionFromMP (motion/extract.py) and EF-Space (motion/efspace.py)."""
+"""FindActionFromMP (motion/extraction/extract.py) and EF-Space (motion/roadmaps/efspace.py)."""
 
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from motion import efspace
 from motion.errors import MotionError
-from motion.extract import LabeledGraph, asp_atom, components, extract
-from sitcalc.program import Program
+from motion.extraction.extract import LabeledGraph, asp_atom, components, extract
+from motion.roadmaps import efspace
+from sitcalc.compile.program import Program
 
 ROOT = Path(__file__).resolve().parent.parent
 B1 = frozenset({"touching(b1)"})
@@ -217,8 +217,8 @@ def test_efspace_keeps_facts_and_lifts_the_map(seed: int) -> None:
 
 
 def _build(path: Path, vertices: int) -> tuple[object, object, object]:
-    from motion.collision import make_checker
-    from motion.roadmap import Settings, build_roadmap
+    from motion.checkers import make_checker
+    from motion.roadmaps.roadmap import Settings, build_roadmap
     from motion.world import load_world
 
     world = load_world(path)

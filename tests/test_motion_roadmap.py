@@ -1,4 +1,5 @@
-"""The roadmap builder (motion/roadmap.py) and the `cpmp roadmap` command (motion/cli.py).
+"""The roadmap builder (motion/roadmaps/roadmap.py) and the `cpmp roadmap` command
+(motion/tools/roadmap_cli.py).
 
 Most tests use a fake 2-DOF checker (a point in the unit square with a disk obstacle, a door
 strip and two label boxes) so they exercise the builder, not the geometry.
@@ -15,11 +16,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motion import edges
-from motion import roadmap as rm
-from motion.collision import CheckerBase, ContactArrays
+from motion.checkers.collision import CheckerBase, ContactArrays
 from motion.errors import MotionError
-from motion.roadmap import Settings, build_roadmap, check_edges
+from motion.roadmaps import edges
+from motion.roadmaps import roadmap as rm
+from motion.roadmaps.roadmap import Settings, build_roadmap, check_edges
 from motion.world import RoadmapSettings
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -256,8 +257,8 @@ def test_no_ompl_leak_warnings_at_exit(tmp_path: Path) -> None:
     world.write_text(SMALL_WORLD, encoding="utf-8")
     code = (
         "from motion.world import load_world\n"
-        "from motion.collision import make_checker\n"
-        "from motion.roadmap import build_roadmap, Settings\n"
+        "from motion.checkers import make_checker\n"
+        "from motion.roadmaps.roadmap import build_roadmap, Settings\n"
         f"w = load_world({str(world)!r})\n"
         "c = make_checker(w, 'fast')\n"
         "real, calls = c.contact_arrays, []\n"
@@ -286,13 +287,13 @@ class _Entry:
     name = "roadmap"
 
     def load(self):  # noqa: ANN201
-        from motion.cli import register
+        from motion.tools.roadmap_cli import register
 
         return register
 
 
 def _cpmp(monkeypatch: pytest.MonkeyPatch, *argv: str) -> int:
-    import sitcalc.cli as cli
+    import sitcalc.tools.cli as cli
 
     original = cli.entry_points
     monkeypatch.setattr(
@@ -363,7 +364,7 @@ def test_cli_errors_exit_2_without_traceback(tmp_path: Path, monkeypatch: pytest
 @pytest.mark.parametrize("top", [2, 300, 1 << 40])
 def test_interning_masks_matches_a_sort(top: int) -> None:
     # small masks go through a table, large ones through np.unique: the same answer
-    from motion.roadmap import _intern
+    from motion.roadmaps.roadmap import _intern
 
     rng = np.random.default_rng(top)
     for n in (0, 1, 50, 5000):

@@ -1,14 +1,16 @@
-"""Unit tests of the reference interpreter (`sitcalc.evaluate`) and the BFS oracle."""
+"""Unit tests of the reference interpreter (`sitcalc.progression.evaluate`) and the BFS oracle."""
 
 from __future__ import annotations
 
 import pytest
 
 import sitcalc
-from sitcalc.ast import Formula
 from sitcalc.check import check_formula
+from sitcalc.check.theory import Theory
 from sitcalc.errors import QueryError
-from sitcalc.evaluate import (
+from sitcalc.language.ast import Formula
+from sitcalc.language.parse import parse_formula
+from sitcalc.progression.evaluate import (
     Failure,
     State,
     action_str,
@@ -21,9 +23,7 @@ from sitcalc.evaluate import (
     progress,
     violated_constraint,
 )
-from sitcalc.oracle import shortest_plan
-from sitcalc.parse import parse_formula
-from sitcalc.theory import Theory
+from sitcalc.progression.oracle import shortest_plan
 
 PHONE = """
 sort button = {key1, key2, unlock, call}.

@@ -1,5 +1,5 @@
-"""Tests of the parser (sitcalc/parse.py, sitcalc/grammar.lark): text -> AST, positions,
-includes, syntax errors, queries, the example theories."""
+"""Tests of the parser (sitcalc/language/parse.py, sitcalc/language/grammar.lark): text -> AST,
+positions, includes, syntax errors, queries, the example theories."""
 
 from __future__ import annotations
 
@@ -12,7 +12,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sitcalc.ast import (
+from sitcalc.errors import CpmpError, IncludeError, ParseError, QueryError, SourceError
+from sitcalc.language.ast import (
     S0,
     ActionDecl,
     Always,
@@ -53,8 +54,7 @@ from sitcalc.ast import (
     Var,
     VarDecl,
 )
-from sitcalc.errors import CpmpError, IncludeError, ParseError, QueryError, SourceError
-from sitcalc.parse import (
+from sitcalc.language.parse import (
     parse_file,
     parse_formula,
     parse_query,
@@ -1004,8 +1004,8 @@ def test_grammar_lark_stands_alone_with_lark_s_own_lexer() -> None:
     same builder applied afterwards, give the same statements as the fast path."""
     from lark import Lark, Transformer, Tree
 
-    from sitcalc.build import Builder
-    from sitcalc.grammar import GRAMMAR
+    from sitcalc.language.build import Builder
+    from sitcalc.language.grammar import GRAMMAR
 
     class Apply(Transformer):  # type: ignore[type-arg]
         """The builder's method for each node of lark's parse tree, bottom-up."""
@@ -1074,8 +1074,9 @@ def test_a_parse_imports_no_lark_once_the_tables_are_cached(tmp_path: Path) -> N
     bad.write_text("fluent on\naction flip.\n")
     env = {**os.environ, "CPMP_CACHE_DIR": str(tmp_path / "cache")}
     env.pop("CPMP_NO_PARSER_CACHE", None)
-    script = ("import sys\nfrom sitcalc.parse import parse_file\nfrom sitcalc.errors import "
-              "ParseError\nparse_file(sys.argv[1])\nprint('lark' in sys.modules)\n"
+    script = ("import sys\nfrom sitcalc.language.parse import parse_file\n"
+              "from sitcalc.errors import ParseError\nparse_file(sys.argv[1])\n"
+              "print('lark' in sys.modules)\n"
               "try:\n    parse_file(sys.argv[2])\nexcept ParseError as e:\n    print(e)\n")
     runs = [subprocess.run([sys.executable, "-c", script, str(theory), str(bad)], env=env,
                            capture_output=True, text=True, timeout=120) for _ in range(2)]
@@ -1089,8 +1090,8 @@ def test_a_parse_imports_no_lark_once_the_tables_are_cached(tmp_path: Path) -> N
 
 def test_a_lark_whose_internals_differ_still_parses(monkeypatch: pytest.MonkeyPatch) -> None:
     """If `lalr.build` cannot read lark's tables, lark's own parser parses everything."""
-    from sitcalc import grammar as parse_module  # the parsers of grammar.lark
-    from sitcalc import lalr
+    from sitcalc.language import grammar as parse_module
+    from sitcalc.language import lalr
 
     def unreadable(parser: object) -> lalr.Tables:
         raise lalr.Unparsable("lark's internals differ")

@@ -28,7 +28,7 @@ from sitcalc.pddl import load as pddl_load
 from sitcalc.pddl import relaxed as pddl_relaxed
 from sitcalc.pddl.read import _Reader
 from sitcalc.pddl.simplify import Action, simplify_task
-from sitcalc.result import Status
+from sitcalc.solving.result import Status
 
 HERE = Path(__file__).parent
 DOMAINS = HERE / "pddl"
@@ -60,7 +60,7 @@ def files(name: str) -> tuple[Path, Path]:
 
 
 def solve_pddl(domain: Path, problem: Path, **options: object) -> tuple[list[str], int | None]:
-    from sitcalc.solver import solve
+    from sitcalc.solving.solver import solve
 
     theory = pddl.load_pddl(domain, problem, **options)  # type: ignore[arg-type]
     result = solve(theory, max_horizon=30, timeout=60)
@@ -202,8 +202,8 @@ def test_invariants_are_not_claimed_when_an_add_is_unbalanced() -> None:
 def test_invariants_hold_in_every_reachable_state(name: str) -> None:
     """Every claimed invariant holds in every state reachable in the theory without them,
     and the invariants remove no optimal plan (the oracle counts them)."""
-    from sitcalc import evaluate
-    from sitcalc.oracle import shortest_plan
+    from sitcalc.progression import evaluate
+    from sitcalc.progression.oracle import shortest_plan
 
     domain, problem = files(name)
     theory = pddl.load_pddl(domain, problem, symmetry=False)
@@ -229,9 +229,9 @@ def test_the_invariants_the_checker_is_spared_hold_in_the_initial_state(
         monkeypatch: pytest.MonkeyPatch) -> None:
     """load_pddl checks its translation without evaluating the state invariants in s0 (their
     induction starts there); the checker's own evaluation agrees on every task."""
-    from sitcalc import evaluate
     from sitcalc.check import check
-    from sitcalc.parse import parse_text
+    from sitcalc.language.parse import parse_text
+    from sitcalc.progression import evaluate
 
     tasks = pddl_tasks()
     assert len(tasks) > 30
@@ -495,7 +495,7 @@ def test_a_goal_that_needs_a_mutex_pair_is_unsolvable_at_once(
     """A ball in both rooms: the horizons would each be refuted, but proving that no plan
     of any length exists took the search past two minutes; h^2 says so before any
     grounding, and names the two atoms."""
-    from sitcalc.cli import main
+    from sitcalc.tools.cli import main
 
     domain, problem = files("gripper2")
     other = tmp_path / "both.pddl"
@@ -536,7 +536,7 @@ def test_translate_is_faithful_and_load_breaks_symmetry() -> None:
 
 @pytest.mark.parametrize("name", ["symblocks", "gripper2"])
 def test_symmetry_breaking_keeps_the_optimum(name: str) -> None:
-    from sitcalc.oracle import shortest_plan
+    from sitcalc.progression.oracle import shortest_plan
 
     domain, problem = files(name)
     broken = shortest_plan(pddl.load_pddl(domain, problem, symmetry=True))
@@ -809,7 +809,7 @@ def test_goal_option_plans_without_what_was_read_off_the_problems_goal(
     guards read off the problem's goal, its plan is as short as a breadth-first search for
     G finds (with them the courier's p2 could not move, and gripper's ball2 waited for the
     balls before it)."""
-    from sitcalc.cli import main
+    from sitcalc.tools.cli import main
 
     domain, problem = files(name)
     text = problem.read_text()
@@ -923,7 +923,7 @@ def test_min_horizon_keeps_the_steps_that_change_nothing(
                       " :effect (and (at ?t) (not (at ?f)))))")
     problem.write_text("(define (problem p) (:domain walk) (:objects a b)"
                        " (:init (at a)) (:goal (at b)))")
-    from sitcalc.cli import main
+    from sitcalc.tools.cli import main
 
     assert pddl.solve_pddl(domain, problem).horizon == 1
     result = pddl.solve_pddl(domain, problem, min_horizon=2, max_horizon=5)
@@ -977,7 +977,7 @@ def _plan_terms(plan: Sequence[str]) -> set[tuple[str, tuple[str, ...]]]:
 def test_every_plan_hits_every_landmark(name: str) -> None:
     """The cuts are landmarks: plans found without them (no symmetry breaking, several
     models, the optimal length and one more) each do an action of every cut."""
-    from sitcalc.solver import solve
+    from sitcalc.solving.solver import solve
 
     domain, problem = files(name)
     marks = pddl.landmarks(domain, problem)
@@ -1298,7 +1298,7 @@ def test_baseline_encoding_solves_a_strips_instance() -> None:
     sys.path.insert(0, str(HERE.parent / "benchmarks"))
     import ipc
 
-    from sitcalc.solver import solve_program
+    from sitcalc.solving.solver import solve_program
 
     domain, problem = IPC / "blocks" / "domain.pddl", IPC / "blocks" / "probBLOCKS-4-1.pddl"
     facts, steps, sizes = ipc.strips_facts(domain, problem)
@@ -1327,7 +1327,7 @@ def test_round_trip_plans_are_valid_and_shortest(name: str, infer: bool, invaria
 
 
 def test_unsolvable_problem_is_reported(tmp_path: Path) -> None:
-    from sitcalc.solver import solve
+    from sitcalc.solving.solver import solve
 
     domain, _ = files("house")
     problem = tmp_path / "p.pddl"
@@ -1487,8 +1487,8 @@ def test_a_translation_that_does_not_check_is_reported_as_a_bug(
         monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
     # a translation bug must not read as an error in a file that does not exist: the message
     # names both PDDL files, says it is cpmp's bug and how to write the translated theory
-    from sitcalc.cli import main
     from sitcalc.errors import TranslationError
+    from sitcalc.tools.cli import main
 
     real = pddl.translate_full
 
@@ -1633,7 +1633,7 @@ def test_plan_to_ipc_uses_pddl_names() -> None:
 
 def test_plan_to_ipc_reads_the_map_from_a_theory() -> None:
     from sitcalc.check import check
-    from sitcalc.parse import parse_text
+    from sitcalc.language.parse import parse_text
 
     domain, problem = files("names")
     direct = pddl.load_pddl(domain, problem)
@@ -1717,7 +1717,7 @@ def test_every_shipped_ipc_instance_translates_and_checks() -> None:
 def test_cli_starts_pddl_solving_at_the_lm_cut_bound(capsys: pytest.CaptureFixture[str]) -> None:
     import json as _json
 
-    from sitcalc.cli import main
+    from sitcalc.tools.cli import main
 
     blocks = IPC / "blocks"
     code = main(["solve", str(blocks / "domain.pddl"), str(blocks / "probBLOCKS-7-1.pddl"),
@@ -1733,7 +1733,7 @@ def test_cli_adds_landmark_constraints_unless_told_not_to(
         capsys: pytest.CaptureFixture[str]) -> None:
     import json as _json
 
-    from sitcalc.cli import main
+    from sitcalc.tools.cli import main
 
     logistics = IPC / "logistics00"
     files = [str(logistics / "domain.pddl"), str(logistics / "probLOGISTICS-4-2.pddl")]
@@ -1774,7 +1774,7 @@ def test_cli_pddl_looks_for_plans_longer_than_50_steps_by_default(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     import json as _json
 
-    from sitcalc import cli
+    from sitcalc.tools import cli
 
     files = _line(tmp_path, 56)
     code = cli.main(["solve", *files, "--json"])
@@ -1821,7 +1821,7 @@ def test_solve_pddl_reads_and_grounds_the_task_once(name: str,
     # a theory load_pddl did not make (parsed from the translation's text) gets LM-cut's own
     # reading of the task
     from sitcalc.check import check
-    from sitcalc.parse import parse_text
+    from sitcalc.language.parse import parse_text
 
     text = pddl.translate(domain, problem, symmetry=True)
     other = check(parse_text(text, pddl.sc_file_name(problem)))
@@ -1878,8 +1878,8 @@ def test_a_weak_lower_bound_is_climbed_faster_and_the_plan_stays_shortest(
     (solver.IDLE_GROWTH), so a plan is found after fewer refuted horizons than one every
     IDLE_SKIP; the plan is then proven shortest by refuting one step less, and is as short
     as a breadth-first search finds."""
-    from sitcalc import solver
-    from sitcalc.solver import IDLE_SKIP
+    from sitcalc.solving import solver
+    from sitcalc.solving.solver import IDLE_SKIP
 
     domain, problem = files("outandback")
     cheap = pddl.solve_pddl(domain, problem, timeout=120)  # every refutation cheap

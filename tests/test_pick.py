@@ -1,5 +1,5 @@
 """Pick and place (issue 29): the world format, poses, grasps, the layered facts, the solve,
-decoding and the replay with held objects (motion/pickworld.py, picklayers.py, pick.py)."""
+decoding and the replay with held objects (motion/pickplace/world.py, picklayers.py, pick.py)."""
 
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ pytestmark = pytest.mark.usefixtures("cache_dir")
 
 
 def test_kitchen_poses_and_atoms() -> None:
-    from motion.pickworld import load_pick_world
+    from motion.pickplace.world import load_pick_world
 
     pick = load_pick_world(KITCHEN / "world.toml")
     names = [p.name for p in pick.poses]
@@ -51,7 +51,7 @@ def test_kitchen_poses_and_atoms() -> None:
 
 
 def test_sampled_poses_avoid_other_boxes() -> None:
-    from motion.pickworld import load_pick_world
+    from motion.pickplace.world import load_pick_world
 
     pick = load_pick_world(KITCHEN / "world.toml")
     sink, stove = pick.surface("sink"), pick.surface("stove")
@@ -61,9 +61,9 @@ def test_sampled_poses_avoid_other_boxes() -> None:
 
 
 def test_generated_grasps() -> None:
-    from motion.pickworld import Gripper, generated_grasps
-    from motion.robot import transform
+    from motion.pickplace.world import Gripper, generated_grasps
     from motion.world import Shape
+    from motion.world.robot import transform
 
     grasps = generated_grasps(Shape("box", size=(0.04, 0.1, 0.06)), Gripper(max_width=0.07))
     # the fingers close along the hand's y: only sides up to 7 cm wide fit between them
@@ -103,7 +103,7 @@ def _world(tmp_path: Path, body: str) -> Path:
     ],
 )
 def test_world_errors_are_located(tmp_path: Path, body: str, line: int, message: str) -> None:
-    from motion.pickworld import load_pick_world
+    from motion.pickplace.world import load_pick_world
 
     path = _world(tmp_path, body)
     with pytest.raises(WorldError) as info:
@@ -115,8 +115,8 @@ def test_world_errors_are_located(tmp_path: Path, body: str, line: int, message:
 
 def test_theory_must_fit_the_world(tmp_path: Path) -> None:
     import sitcalc
-    from motion.pick import check_theory
-    from motion.pickworld import load_pick_world
+    from motion.pickplace.pick import check_theory
+    from motion.pickplace.world import load_pick_world
 
     pick = load_pick_world(KITCHEN / "world.toml")
     text = (KITCHEN / "kitchen.sc").read_text().replace("initially at(a, a0).",
@@ -135,13 +135,13 @@ def test_theory_must_fit_the_world(tmp_path: Path) -> None:
 
 @pytest.fixture(scope="module")
 def small(cache_dir: Path):  # noqa: ANN201 - a PickProblem
-    from motion.pick import load_pick_problem
+    from motion.pickplace.pick import load_pick_problem
 
     return load_pick_problem(KITCHEN / "kitchen.sc", SMALL, progress=False)
 
 
 def test_facts_of_the_layers(small) -> None:  # noqa: ANN001
-    from motion.pick import pick_facts
+    from motion.pickplace.pick import pick_facts
 
     facts = pick_facts(small)
     assert "labeled(holding(a))." in facts and "pose_of(b,stove_1)." in facts
@@ -155,7 +155,7 @@ def test_facts_of_the_layers(small) -> None:  # noqa: ANN001
 
 
 def test_goal_one_planned_decoded_replayed(small) -> None:  # noqa: ANN001
-    from motion.pick import decode, plan, validate
+    from motion.pickplace.pick import decode, plan, validate
 
     result = plan(small, max_horizon=10)
     assert result.plan is not None and len(result.plan) == 8
@@ -186,7 +186,7 @@ def test_goal_one_planned_decoded_replayed(small) -> None:  # noqa: ANN001
 def test_replay_broad_phase_finds_what_every_pair_finds(small) -> None:  # noqa: ANN001
     """The replay asks pybullet only about bodies whose bounding boxes overlap a link's; on
     random configurations (some in contact) it finds what asking about every pair finds."""
-    from motion.pick_replay import _Replay
+    from motion.pickplace.replay import _Replay
 
     replay = _Replay(small)
     try:
@@ -207,7 +207,7 @@ def test_replay_broad_phase_finds_what_every_pair_finds(small) -> None:  # noqa:
 @pytest.mark.slow
 def test_objects_move_only_in_the_hand(cache_dir: Path) -> None:
     """teleport moves a block in the theory; no transition realizes it (encodings/pick.lp)."""
-    from motion.pick import load_pick_problem, plan
+    from motion.pickplace.pick import load_pick_problem, plan
 
     problem = load_pick_problem(ROOT / "tests" / "pick" / "teleport.sc", SMALL, progress=False)
     result = plan(problem, max_horizon=4)
@@ -222,7 +222,7 @@ def test_objects_move_only_in_the_hand(cache_dir: Path) -> None:
 def test_cli_plan_json(small, tmp_path: Path) -> None:  # noqa: ANN001
     out = tmp_path / "traj.json"
     run = subprocess.run(
-        [sys.executable, "-m", "sitcalc.cli", "plan", str(KITCHEN / "kitchen.sc"), str(SMALL),
+        [sys.executable, "-m", "sitcalc.tools.cli", "plan", str(KITCHEN / "kitchen.sc"), str(SMALL),
          "--json", "--out", str(out)],
         capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert run.returncode == 0, run.stderr
@@ -234,7 +234,7 @@ def test_cli_plan_json(small, tmp_path: Path) -> None:  # noqa: ANN001
 
 
 def test_given_grasps_and_other_shapes(tmp_path: Path) -> None:
-    from motion.pickworld import load_pick_world
+    from motion.pickplace.world import load_pick_world
 
     path = _world(tmp_path, '''
 [[movable]]
@@ -269,10 +269,10 @@ grasps = [{ name = "pinch", pos = [0.0, 0.0, 0.1], rpy = [3.141592653589793, 0.0
 
 
 def test_grasp_configurations_hold_the_object_at_its_pose() -> None:
-    from motion.collision import make_checker
-    from motion.picklayers import grasp_configurations, make_layers
-    from motion.pickworld import load_pick_world
-    from motion.validate import PybulletReplay
+    from motion.checkers import make_checker
+    from motion.pickplace.layers import grasp_configurations, make_layers
+    from motion.pickplace.world import load_pick_world
+    from motion.validation.validate import PybulletReplay
 
     pick = load_pick_world(KITCHEN / "world.toml")
     layers = make_layers(pick)
@@ -305,9 +305,9 @@ def test_grasp_configurations_hold_the_object_at_its_pose() -> None:
 def test_held_layer_checks_agree(cache_dir: Path) -> None:
     """The held object alone (against the scene and the arm) gives the layer the whole robot
     with the object gives."""
-    from motion.picklayers import build_layers
-    from motion.pickworld import load_pick_world
-    from motion.roadmap import Settings
+    from motion.pickplace.layers import build_layers
+    from motion.pickplace.world import load_pick_world
+    from motion.roadmaps.roadmap import Settings
 
     pick = load_pick_world(SMALL)
     settings = Settings.from_world(pick.world, vertices=40)
@@ -326,8 +326,8 @@ def test_held_layer_checks_agree(cache_dir: Path) -> None:
 def test_trajectory_records_the_grasp_and_the_view_shows_the_objects(small) -> None:  # noqa: ANN001
     """The trajectory file says what the hand holds at every waypoint (and by which grasp);
     `cpmp view`'s model puts each object in the hand or at its pose from that alone."""
-    from motion.pick import decode, plan
-    from motion.trajectory import Trajectory, dumps
+    from motion.decoding.trajectory import Trajectory, dumps
+    from motion.pickplace.pick import decode, plan
     from motion.view.model import ViewModel
 
     decoded = decode(small, plan(small, max_horizon=10))
@@ -379,7 +379,7 @@ def test_trajectory_records_the_grasp_and_the_view_shows_the_objects(small) -> N
 def test_the_viewer_puts_the_blocks_where_the_model_says(small) -> None:  # noqa: ANN001
     import socket
 
-    from motion.pick import decode, plan
+    from motion.pickplace.pick import decode, plan
     from motion.view.model import ViewModel
     from motion.view.viewer import Viewer
 
@@ -404,11 +404,11 @@ def test_the_viewer_puts_the_blocks_where_the_model_says(small) -> None:  # noqa
 def test_cpmp_roadmap_builds_the_layers_of_a_pick_world(small, tmp_path: Path) -> None:  # noqa: ANN001
     """`cpmp roadmap` on a world with movable objects: the layers `cpmp plan` uses (from the
     cache the fixture filled), and with --facts exactly the facts the plan hands clingo."""
-    from motion.pick import pick_facts
+    from motion.pickplace.pick import pick_facts
 
     facts = tmp_path / "layers.lp"
     run = subprocess.run(
-        [sys.executable, "-m", "sitcalc.cli", "roadmap", str(SMALL), "--json",
+        [sys.executable, "-m", "sitcalc.tools.cli", "roadmap", str(SMALL), "--json",
          "--theory", str(KITCHEN / "kitchen.sc"), "--facts", str(facts)],
         capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert run.returncode == 0, run.stderr
@@ -420,7 +420,7 @@ def test_cpmp_roadmap_builds_the_layers_of_a_pick_world(small, tmp_path: Path) -
     assert facts.read_text(encoding="utf-8") == pick_facts(small)
 
     refused = subprocess.run(
-        [sys.executable, "-m", "sitcalc.cli", "roadmap", str(SMALL), "--efspace", "0.1"],
+        [sys.executable, "-m", "sitcalc.tools.cli", "roadmap", str(SMALL), "--efspace", "0.1"],
         capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert refused.returncode == 2
     assert "--efspace: not available for worlds with movable objects" in refused.stderr

@@ -1,13 +1,13 @@
-"""PRM's graph in batch (motion/prm.py) against OMPL's own growth of the same vertices."""
+"""PRM's graph in batch (motion/roadmaps/prm.py) against OMPL's own growth of the same vertices."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from motion import roadmap as rm
-from motion.ompl_prm import grow_with_ompl
-from motion.prm import neighbour_counts, prior_neighbour_edges
+from motion.roadmaps import roadmap as rm
+from motion.roadmaps.ompl_prm import grow_with_ompl
+from motion.roadmaps.prm import neighbour_counts, prior_neighbour_edges
 
 
 class _Free:

@@ -6,13 +6,13 @@ import importlib.util
 
 import pytest
 
+from sitcalc.check.theory import Theory
 from sitcalc.errors import CpmpError
-from sitcalc.result import QueryAnswer, Result, Status
-from sitcalc.theory import Theory
+from sitcalc.solving.result import QueryAnswer, Result, Status
 
 pytestmark = pytest.mark.skipif(
     not all(importlib.util.find_spec(m) is not None
-            for m in ("sitcalc.parse", "sitcalc.check", "sitcalc.compile")),
+            for m in ("sitcalc.language.parse", "sitcalc.check", "sitcalc.compile")),
     reason="parser/checker/compiler absent",
 )
 
@@ -41,13 +41,13 @@ SECOND_CONSTRAINT = 14
 @pytest.fixture(scope="module")
 def theory() -> Theory:
     from sitcalc.check import check
-    from sitcalc.parse import parse_text
+    from sitcalc.language.parse import parse_text
 
     return check(parse_text(LIGHTS, "lights.sc"))
 
 
 def ask(theory: Theory, text: str) -> QueryAnswer:
-    from sitcalc.queries import query
+    from sitcalc.solving.queries import query
 
     answer = query(theory, text)
     assert isinstance(answer, QueryAnswer)
@@ -140,7 +140,7 @@ def test_legal_value_out_of_sort_and_conflicting_values(theory: Theory) -> None:
 
 
 def test_legal_agrees_with_the_reference_interpreter(theory: Theory) -> None:
-    from sitcalc.evaluate import execute
+    from sitcalc.progression.evaluate import execute
 
     sequences = [
         ["toggle(l1)", "toggle(l3)", "toggle(l1)", "toggle(l2)", "up", "up"],
@@ -162,7 +162,7 @@ def test_legal_agrees_with_the_reference_interpreter(theory: Theory) -> None:
 
 
 def test_plan_query_returns_a_result(theory: Theory) -> None:
-    from sitcalc.queries import query
+    from sitcalc.solving.queries import query
 
     result = query(theory, "?- on(l3) & level = 1.", max_horizon=5)
     assert isinstance(result, Result)
@@ -187,8 +187,8 @@ def test_bad_queries_raise_located_errors(theory: Theory, text: str, message: st
 
 
 def test_parsed_query_objects_are_accepted(theory: Theory) -> None:
-    from sitcalc.parse import parse_query
-    from sitcalc.queries import query
+    from sitcalc.language.parse import parse_query
+    from sitcalc.solving.queries import query
 
     answer = query(theory, parse_query("legal(do([toggle(l3)], s0))"))
     assert isinstance(answer, QueryAnswer) and answer.index == 0

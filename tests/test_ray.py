@@ -57,7 +57,8 @@ def test_sitcalc_and_motion_never_import_ray() -> None:
         "            importlib.import_module(info.name)\n"
         "        except ImportError:\n"
         "            pass  # an optional dependency of that module (not ray: see below)\n"
-        "import sitcalc.sweep, motion.distributed, motion.cli, motion.plan_cli\n"
+        "import sitcalc.tools.sweep, motion.roadmaps.distributed\n"
+        "import motion.tools.roadmap_cli, motion.tools.plan_cli\n"
         "print(sorted(m for m in sys.modules if m == 'ray' or m.startswith('ray.')))\n"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -83,8 +84,8 @@ pos = [0.6, 0.0, 0.4]
 def test_world_package_rebuilt_elsewhere(tmp_path: Path) -> None:
     """A worker on another machine gets the URDF and its meshes as bytes, writes them to a
     folder of its own, and its checker answers as the driver's does."""
-    from motion.collision import make_checker
-    from motion.distributed import WorldPackage, materialize, world_files
+    from motion.checkers import make_checker
+    from motion.roadmaps.distributed import WorldPackage, materialize, world_files
     from motion.world import load_world
 
     (tmp_path / "w.toml").write_text(URDF_WORLD)
@@ -103,7 +104,7 @@ def test_world_package_rebuilt_elsewhere(tmp_path: Path) -> None:
 
 
 def test_missing_ray_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
-    from sitcalc.sweep import SweepError, run_cases
+    from sitcalc.tools.sweep import SweepError, run_cases
 
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray -> ImportError
     with pytest.raises(SweepError, match=r"cpmp\[ray\]"):
@@ -118,7 +119,7 @@ def test_missing_ray_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
 def ray_cluster() -> Iterator[str]:
     """A local Ray instance with two worker CPUs; yields its address."""
     ray = pytest.importorskip("ray")
-    from sitcalc.sweep import connect
+    from sitcalc.tools.sweep import connect
 
     if ray.is_initialized():
         ray.shutdown()
@@ -131,10 +132,10 @@ def ray_cluster() -> Iterator[str]:
 
 def test_sharded_roadmap_equals_local(ray_cluster: str, monkeypatch: pytest.MonkeyPatch) -> None:
     """Small batches and chunks, so that many tasks run (out of order) on both workers."""
-    from motion import edges
-    from motion import roadmap as R
-    from motion.collision import make_checker
-    from motion.distributed import RayShards
+    from motion.checkers import make_checker
+    from motion.roadmaps import edges
+    from motion.roadmaps import roadmap as R
+    from motion.roadmaps.distributed import RayShards
     from motion.world import load_world
 
     monkeypatch.setattr(R, "SAMPLE_BATCH", 512)
@@ -154,9 +155,9 @@ def test_sharded_roadmap_equals_local(ray_cluster: str, monkeypatch: pytest.Monk
 
 @pytest.mark.slow
 def test_sharded_lazyprm_equals_local(ray_cluster: str) -> None:
-    from motion import roadmap as R
-    from motion.collision import make_checker
-    from motion.distributed import ray_roadmaps
+    from motion.checkers import make_checker
+    from motion.roadmaps import roadmap as R
+    from motion.roadmaps.distributed import ray_roadmaps
     from motion.world import load_world
 
     world = load_world(PHONE)
@@ -197,9 +198,9 @@ def test_cli_roadmap_on_the_cluster_writes_the_cache_once(ray_cluster: str,
                                                           tmp_path: Path) -> None:
     """`cpmp roadmap --ray ADDRESS` joins the cluster; the driver writes one cache entry,
     the same arrays as a local build's; a second run loads it without Ray."""
-    from motion.cache import load
-    from motion.collision import make_checker
-    from motion.roadmap import Settings, build_roadmap
+    from motion.checkers import make_checker
+    from motion.roadmaps.cache import load
+    from motion.roadmaps.roadmap import Settings, build_roadmap
     from motion.world import load_world
 
     env = {**os.environ, "CPMP_CACHE_DIR": str(tmp_path / "cache")}
@@ -238,7 +239,7 @@ def test_a_killed_worker_does_not_lose_its_case(ray_cluster: str, tmp_path: Path
                                                 capfd: pytest.CaptureFixture[str]) -> None:
     from ray import cloudpickle
 
-    from sitcalc.sweep import run_cases
+    from sitcalc.tools.sweep import run_cases
 
     cloudpickle.register_pickle_by_value(sys.modules[__name__])
     cases = [(str(tmp_path / "marker"), k) for k in range(6)]
@@ -289,7 +290,7 @@ def test_a_case_failing_every_time_stops_the_sweep_naming_it(
         ray_cluster: str, capfd: pytest.CaptureFixture[str]) -> None:
     from ray import cloudpickle
 
-    from sitcalc.sweep import SweepError, run_cases
+    from sitcalc.tools.sweep import SweepError, run_cases
 
     cloudpickle.register_pickle_by_value(sys.modules[__name__])
     with pytest.raises(SweepError, match=r"case 2 failed 3 times; last: ValueError: case 2"):

@@ -11,6 +11,7 @@ from PIL import Image
 
 import sitcalc
 from motion import render
+from motion.decoding.trajectory import Trajectory, Waypoint
 from motion.errors import MotionError
 from motion.render import (
     END_HOLD,
@@ -26,7 +27,6 @@ from motion.render import (
     show_gui,
     step_caption,
 )
-from motion.trajectory import Trajectory, Waypoint
 from motion.world import World, load_world
 from tests.test_validate import AT_B1, AT_B3, START, THEORY, WORLD
 
@@ -203,8 +203,8 @@ def test_every_frame_is_captioned_with_its_step(world: World, theory: sitcalc.Th
 
 def _holds_line(world: World, plan, index: int) -> str:  # type: ignore[no-untyped-def]
     """The caption's second line for frame `index`: the labels true at its configuration."""
-    from motion.geometry import LabelFunctions
-    from motion.robot import Kinematics
+    from motion.checkers.geometry import LabelFunctions
+    from motion.world.robot import Kinematics
 
     labels = LabelFunctions(world)
     truth = labels.truth(Kinematics(world.robot).hand_points(plan.qs[index][None, :]))[0]
@@ -424,7 +424,7 @@ def test_cpmp_plan_renders_the_glasshouse_apart_from_the_solve(
     capsys: pytest.CaptureFixture[str],
     tmp_path: Path,
 ) -> None:
-    from motion.trajectory import read_trajectory
+    from motion.decoding.trajectory import read_trajectory
     from tests.test_cpmp import GLASS, _cpmp
 
     gif, traj_file = tmp_path / "glass.gif", tmp_path / "glass.json"

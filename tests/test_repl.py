@@ -19,8 +19,9 @@ import pytest
 from sample_theories import LIGHTS
 
 import sitcalc
-from sitcalc.ast import Formula
-from sitcalc.repl import (
+from sitcalc.language.ast import Formula
+from sitcalc.solving.result import Result, Stats, Status
+from sitcalc.tools.repl import (
     Repl,
     history_path,
     main,
@@ -28,8 +29,7 @@ from sitcalc.repl import (
     register,
     run,
 )
-from sitcalc.repl_text import is_complete, ranges_text, strip_comments
-from sitcalc.result import Result, Stats, Status
+from sitcalc.tools.repl_text import is_complete, ranges_text, strip_comments
 
 ROOT = Path(__file__).resolve().parent.parent
 PHONE = ROOT / "examples" / "phone" / "phone.sc"
@@ -304,7 +304,7 @@ def test_next_after_step_and_models(lights: Path) -> None:
 
 
 def test_the_repl_plans_on_the_solvers_incremental_planner(lights: Path) -> None:
-    from sitcalc.solver import IncrementalPlanner
+    from sitcalc.solving.solver import IncrementalPlanner
 
     repl = new_repl(lights)
     feed(repl, "?- on(l1) & on(l2).")
@@ -516,7 +516,7 @@ class FakeWorld:
 
 def test_world_without_the_plugin(lights: Path, tmp_path: Path,
                                   monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr("sitcalc.repl.entry_points", lambda group: [])
+    monkeypatch.setattr("sitcalc.tools.repl.entry_points", lambda group: [])
     world = tmp_path / "world.toml"
     world.write_text("")
     code, out, err = session(f":world {world}\n:world\n", lights)
@@ -538,7 +538,7 @@ def test_world_plugin_entry_point(monkeypatch: pytest.MonkeyPatch) -> None:
         seen.append(group)
         return [EntryPoint()]
 
-    monkeypatch.setattr("sitcalc.repl.entry_points", fake_entry_points)
+    monkeypatch.setattr("sitcalc.tools.repl.entry_points", fake_entry_points)
     assert open_world_plugin() is FakeWorld and seen == ["cpmp.repl_world"]
 
 
@@ -619,7 +619,7 @@ def test_register_adds_the_repl_command() -> None:
 
 
 def test_piped_subprocess_has_no_prompt_or_escape_codes(lights: Path) -> None:
-    code = "from sitcalc.repl import main; raise SystemExit(main())"
+    code = "from sitcalc.tools.repl import main; raise SystemExit(main())"
     proc = subprocess.run([sys.executable, "-c", code, str(lights)], input="?- on(l2).\n",
                           capture_output=True, text=True, timeout=60, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
@@ -640,7 +640,7 @@ def test_terminal_session_with_completion_and_ctrl_c(tmp_path: Path) -> None:
     pigeons.write_text(PIGEONS)
     env = dict(os.environ, CPMP_HISTORY=str(tmp_path / "history"),
                PROMPT_TOOLKIT_NO_CPR="1", TERM="xterm", COLUMNS="100", LINES="40")
-    code = "from sitcalc.repl import main; raise SystemExit(main())"
+    code = "from sitcalc.tools.repl import main; raise SystemExit(main())"
     pid, fd = pty.fork()
     if pid == 0:  # the child: the REPL on the pty
         os.chdir(ROOT)
@@ -725,11 +725,11 @@ def test_terminal_session_with_completion_and_ctrl_c(tmp_path: Path) -> None:
 
 def test_cpmp_repl_through_the_cli_plugin_mechanism(lights: Path, monkeypatch: pytest.MonkeyPatch,
                                                     capsys: pytest.CaptureFixture[str]) -> None:
-    import sitcalc.cli as cli
+    import sitcalc.tools.cli as cli
 
     class EntryPoint:
         name = "repl"
-        value = "sitcalc.repl:register"
+        value = "sitcalc.tools.repl:register"
 
         def load(self) -> Any:
             return register

@@ -1,4 +1,5 @@
-"""motion/search.py: the decoders' A* against a plain Dijkstra on random roadmap-like graphs."""
+"""motion/decoding/search.py: the decoders' A* against a plain Dijkstra on random roadmap-like
+graphs."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from motion.search import Adjacency, _stable_order, shortest_path
+from motion.decoding.search import Adjacency, _stable_order, shortest_path
 
 
 def random_graph(seed: int, n: int = 300, dof: int = 3, degree: int = 6

@@ -13,7 +13,10 @@ from dataclasses import replace
 import clingo
 import pytest
 
-from sitcalc.ast import (
+from sitcalc.check.theory import Signature, Theory
+from sitcalc.compile.program import Program
+from sitcalc.errors import SolveError
+from sitcalc.language.ast import (
     And,
     App,
     Atom,
@@ -24,17 +27,14 @@ from sitcalc.ast import (
     SymbolKind,
     TheoryFile,
 )
-from sitcalc.decode import decode_plan, decode_state
-from sitcalc.errors import SolveError
-from sitcalc.program import Program
-from sitcalc.result import Status, StepStats
-from sitcalc.solver import (
+from sitcalc.solving.decode import decode_plan, decode_state
+from sitcalc.solving.result import Status, StepStats
+from sitcalc.solving.solver import (
     IncrementalPlanner,
     changeable_fluents,
     solve_program,
     static_goal_fluents,
 )
-from sitcalc.theory import Signature, Theory
 
 # --------------------------------------------------------------------------- a graph walk
 
@@ -377,7 +377,7 @@ def test_decode_state_reads_holds_and_val_at_one_step() -> None:
 
 HAVE_PIPELINE = all(
     importlib.util.find_spec(name) is not None
-    for name in ("sitcalc.parse", "sitcalc.check", "sitcalc.compile")
+    for name in ("sitcalc.language.parse", "sitcalc.check", "sitcalc.compile")
 )
 needs_pipeline = pytest.mark.skipif(not HAVE_PIPELINE, reason="parser/checker/compiler absent")
 
@@ -430,14 +430,14 @@ goal b | level = 2.
 
 def load(text: str, file: str = "test.sc") -> Theory:
     from sitcalc.check import check
-    from sitcalc.parse import parse_text
+    from sitcalc.language.parse import parse_text
 
     return check(parse_text(text, file))
 
 
 @needs_pipeline
 def test_theory_shortest_plan_and_goal_text() -> None:
-    from sitcalc.solver import solve
+    from sitcalc.solving.solver import solve
 
     theory = load(LIGHTS)
     result = solve(theory)
@@ -449,7 +449,7 @@ def test_theory_shortest_plan_and_goal_text() -> None:
 
 @needs_pipeline
 def test_theory_models_and_min_horizon() -> None:
-    from sitcalc.solver import solve
+    from sitcalc.solving.solver import solve
 
     theory = load(LIGHTS)
     result = solve(theory, models=5)
@@ -462,7 +462,7 @@ def test_theory_models_and_min_horizon() -> None:
 
 @needs_pipeline
 def test_theory_unsolvable_by_the_loop_free_test() -> None:
-    from sitcalc.solver import solve
+    from sitcalc.solving.solver import solve
 
     result = solve(load(COUNTER))
     assert result.status is Status.UNSOLVABLE, result.reason
@@ -474,7 +474,7 @@ def test_theory_unsolvable_by_the_loop_free_test() -> None:
 
 @needs_pipeline
 def test_theory_unsolvable_by_relaxed_reachability() -> None:
-    from sitcalc.solver import solve
+    from sitcalc.solving.solver import solve
 
     theory = load("fluent a. fluent b. action flip. flip causes a. goal b.\n")
     result = solve(theory)
@@ -506,7 +506,7 @@ def test_theory_unsolvable_by_the_static_goal_test() -> None:
 
 @needs_pipeline
 def test_theory_timeout_and_no_plan_within_horizon() -> None:
-    from sitcalc.solver import solve
+    from sitcalc.solving.solver import solve
 
     theory = load(LADDER)
     assert solve(theory, max_horizon=10).status is Status.NO_PLAN_WITHIN_HORIZON
@@ -518,7 +518,7 @@ def test_theory_timeout_and_no_plan_within_horizon() -> None:
 
 @needs_pipeline
 def test_theory_stats() -> None:
-    from sitcalc.solver import solve
+    from sitcalc.solving.solver import solve
 
     result = solve(load(LIGHTS))
     stats = result.stats
@@ -667,7 +667,7 @@ def test_loop_free_tests_stay_within_their_budget(monkeypatch: pytest.MonkeyPatc
     """The budget counts clasp's conflicts and choices, not seconds: the same program gets
     the same tests and the same answer however loaded the machine (issue 25: one thread
     answered UNSOLVABLE at 47, at 48, or NO_PLAN_WITHIN_HORIZON)."""
-    import sitcalc.solver as solver
+    import sitcalc.solving.solver as solver
 
     # the clock is not read for the budget: seconds that grow without end change nothing
     monkeypatch.setattr(solver.SolveOutcome, "seconds", property(lambda self: 1e9,
@@ -699,7 +699,7 @@ def test_keep_atoms_returns_the_plans_model_atoms() -> None:
 
 def _idle_solve(text: str, **options: object) -> object:
     from sitcalc.compile import compile_theory
-    from sitcalc.solver import goal_formula, solve_program
+    from sitcalc.solving.solver import goal_formula, solve_program
 
     theory = load(text)
     return solve_program(compile_theory(theory), theory, goal=goal_formula(theory),
@@ -748,7 +748,7 @@ def test_idle_end_unsolvable_and_no_plan_within_horizon() -> None:
 def test_idle_end_time_out_after_a_plan_returns_it_unproven(
         monkeypatch: pytest.MonkeyPatch) -> None:
     # the deadline falls while a plan found is being proven shortest: TIMEOUT, with that plan
-    from sitcalc.solver import IncrementalPlanner, SolveOutcome
+    from sitcalc.solving.solver import IncrementalPlanner, SolveOutcome
 
     real = IncrementalPlanner._solve_query
     found: list[int] = []
@@ -791,7 +791,7 @@ def test_idle_end_refuses_what_it_cannot_do() -> None:
 @needs_pipeline
 def test_loop_rules_are_ground_only_once_the_termination_test_runs() -> None:
     from sitcalc.compile import compile_theory
-    from sitcalc.solver import goal_formula
+    from sitcalc.solving.solver import goal_formula
 
     theory = load(LADDER)
     program = compile_theory(theory)
@@ -831,7 +831,7 @@ def test_loop_rules_are_ground_only_once_the_termination_test_runs() -> None:
 @needs_pipeline
 def test_loop_rules_stop_at_their_limit_and_the_tests_with_them(
         monkeypatch: pytest.MonkeyPatch) -> None:
-    from sitcalc import solver
+    from sitcalc.solving import solver
 
     # COUNTER has no plan; with idle_end the test at 2 proves it (below, unlimited)
     assert _idle_solve(COUNTER).status is Status.UNSOLVABLE
@@ -859,8 +859,8 @@ def test_loop_rules_stop_at_their_limit_and_the_tests_with_them(
 @needs_pipeline
 def test_a_deadline_while_grounding_the_loop_rules_is_a_timeout(
         monkeypatch: pytest.MonkeyPatch) -> None:
-    from sitcalc import solver
     from sitcalc.compile import compile_theory
+    from sitcalc.solving import solver
 
     theory = load(COUNTER)
     planner = IncrementalPlanner(compile_theory(theory), theory, goal=solver.goal_formula(theory),

@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motion.collision import make_checker
+from motion.checkers import make_checker
+from motion.checkers.spheres import FitSettings, convex_solids, covers, fit_robot, load_or_fit
 from motion.errors import MotionError
-from motion.robot import Kinematics
-from motion.spheres import FitSettings, convex_solids, covers, fit_robot, load_or_fit
 from motion.world import World, load_world
+from motion.world.robot import Kinematics
 
 pytestmark = pytest.mark.usefixtures("cache_dir")
 
@@ -70,7 +70,7 @@ def test_fit_of_primitives(tmp_path: Path) -> None:
 </robot>""",
         encoding="utf-8",
     )
-    from motion.robot import parse_urdf
+    from motion.world.robot import parse_urdf
 
     model = parse_urdf(tmp_path / "r.urdf")
     spheres = fit_robot(model, FitSettings(tolerance=0.005, limit=16))
@@ -98,7 +98,7 @@ def test_fit_is_cached_by_content_and_settings(tmp_path: Path) -> None:
     first = load_or_fit(model, FitSettings(tolerance=0.02, limit=4), root=tmp_path)
     files = list((tmp_path / "spheres").glob("*.npz"))
     assert len(files) == 1 and first.key in files[0].name
-    from motion import spheres as module
+    from motion.checkers import spheres as module
 
     module._MEMORY.clear()  # read it back from disk
     again = load_or_fit(model, FitSettings(tolerance=0.02, limit=4), root=tmp_path)
@@ -185,7 +185,7 @@ def _hard_states(checker: object, count: int, seed: int) -> np.ndarray:
 def test_pairs_proved_apart_stay_apart(path: Path) -> None:
     """The self-collision pairs the backend drops, and the table cells it skips, are more
     than the self clearance apart by the exact distance at states near the joint limits."""
-    from motion.sphere_backend import SELF_CLEARANCE
+    from motion.checkers.sphere_backend import SELF_CLEARANCE
 
     checker = make_checker(load_world(path), "fast")
     assert checker.apart  # type: ignore[attr-defined]
@@ -209,7 +209,7 @@ def test_pairs_proved_apart_stay_apart(path: Path) -> None:
 
 def test_pair_proofs_are_cached(cache_dir: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """The dropped pairs and the tables are written once and read back unchanged."""
-    from motion.sphere_backend import SphereChecker
+    from motion.checkers.sphere_backend import SphereChecker
 
     for old in (cache_dir / "spheres").glob("apart-*.json"):
         old.unlink()
@@ -235,7 +235,7 @@ def test_pair_proofs_are_cached(cache_dir: Path, monkeypatch: pytest.MonkeyPatch
 @pytest.mark.parametrize("path", WORLDS, ids=_ids)
 def test_fast_kinematics_match_the_model(path: Path) -> None:
     """The backend's forward kinematics give the frames of `RobotModel.fk`."""
-    from motion.sphere_backend import FastKinematics
+    from motion.checkers.sphere_backend import FastKinematics
 
     kin = Kinematics(load_world(path).robot)
     qs = np.random.default_rng(4).uniform(kin.robot.lower, kin.robot.upper, (64, kin.dof))
@@ -252,8 +252,8 @@ def _every_state(checker: object, vertices: np.ndarray, edges: np.ndarray, label
                  resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(static, movable, label changes) of each edge from all its interior states at once
     (the definition `check_edges` must give, early exit or not)."""
-    from motion.collision import interpolate
-    from motion.edges import MAX_CHANGES
+    from motion.checkers.collision import interpolate
+    from motion.roadmaps.edges import MAX_CHANGES
 
     paths = [interpolate(vertices[i], vertices[j], resolution)[1:-1] for i, j in edges.tolist()]
     arrays = checker.contact_arrays(np.concatenate(paths))  # type: ignore[attr-defined]
@@ -278,7 +278,7 @@ def test_coarse_to_fine_edge_checks_decide_as_every_state(path: Path) -> None:
     the same edges as checking every interior state, with the same movable masks and label
     changes on the free ones; a few thousand edges between nearby free states, many of them
     colliding."""
-    from motion.roadmap import check_edges
+    from motion.roadmaps.roadmap import check_edges
 
     world = load_world(path)
     checker = make_checker(world, "fast")
@@ -315,7 +315,7 @@ def test_kernel_runs_without_a_writable_cache(tmp_path: Path) -> None:
     import subprocess
     import sys
 
-    code = ("import numpy as np\nfrom motion.collision import make_checker\n"
+    code = ("import numpy as np\nfrom motion.checkers import make_checker\n"
             "from motion.world import load_world\n"
             f"c = make_checker(load_world({str(KUKA)!r}), 'fast')\n"
             "qs = np.random.default_rng(3).uniform(c.lower, c.upper, (64, c.dof))\n"

@@ -1,5 +1,5 @@
-"""Time parameterization (motion/timing.py) and the trajectory file's versions
-(motion/trajectory.py): limits from the world, the URDF or the defaults; rest-to-rest
+"""Time parameterization (motion/decoding/timing.py) and the trajectory file's versions
+(motion/decoding/trajectory.py): limits from the world, the URDF or the defaults; rest-to-rest
 profiles that keep to each segment within the limits; samples for a controller; version 2
 written with keyed records, version 1 still read, later versions refused."""
 
@@ -13,8 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motion.errors import WorldError
-from motion.timing import (
+from motion.decoding.timing import (
     DEFAULT_ACCELERATION,
     DEFAULT_VELOCITY,
     Limits,
@@ -22,7 +21,8 @@ from motion.timing import (
     minimum_duration,
     time_parameterize,
 )
-from motion.trajectory import Trajectory, Waypoint, read_trajectory, write_trajectory
+from motion.decoding.trajectory import Trajectory, Waypoint, read_trajectory, write_trajectory
+from motion.errors import WorldError
 from motion.world import load_world
 from sitcalc.errors import CpmpError
 

@@ -1,5 +1,5 @@
-"""Validation by replay (motion/validate.py): correct trajectories pass, every kind of wrong one
-is rejected with the step, the action and the waypoint.
+"""Validation by replay (motion/validation/validate.py): correct trajectories pass, every kind of
+wrong one is rejected with the step, the action and the waypoint.
 
 The world: a 3-joint arm (yaw, two pitches; links 0.3, 0.4, 0.3 m) at the origin. With yaw 0
 and pitch 1.2 the hand is 1 cm in front of button b1 (east): `touching(b1)`. Yaw -pi/2 does the
@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 
 import sitcalc
+from motion.decoding.trajectory import Trajectory, Waypoint
 from motion.errors import ValidationError
-from motion.trajectory import Trajectory, Waypoint
-from motion.validate import PybulletReplay, ValidationReport, validate
+from motion.validation.validate import PybulletReplay, ValidationReport, validate
 from motion.world import World, load_world
 
 WORLD = """
@@ -256,7 +256,7 @@ def test_the_fast_backend_screens_and_still_names_the_obstacle(
 def test_trajectory_files_round_trip_through_validation(
     theory: sitcalc.Theory, world: World, tmp_path: Path
 ) -> None:
-    from motion.trajectory import read_trajectory, write_trajectory
+    from motion.decoding.trajectory import read_trajectory, write_trajectory
 
     traj = trajectory(["press(b1)"], [(START, 0), (AT_B1, 1)], [(1, 0, 1)])
     write_trajectory(tmp_path / "t.json", traj)
@@ -264,11 +264,11 @@ def test_trajectory_files_round_trip_through_validation(
 
 
 # --------------------------------------------------------------------------- timing
-# (motion/timing.py, validate.check_timing)
+# (motion/decoding/timing.py, validate.check_timing)
 
 
 def timed_press_and_release(world: World, rate: float = 100.0) -> Trajectory:
-    from motion.timing import limits_of, time_parameterize
+    from motion.decoding.timing import limits_of, time_parameterize
 
     traj = trajectory(
         ["press(b1)", "release(b1)"],
@@ -335,7 +335,7 @@ def test_rejects_a_trajectory_timed_with_looser_limits_than_the_world(
 ) -> None:
     from dataclasses import replace
 
-    from motion.timing import limits_of, time_parameterize
+    from motion.decoding.timing import limits_of, time_parameterize
 
     loose = limits_of(world)
     loose = replace(loose, velocity=tuple(v * 3 for v in loose.velocity))
@@ -389,8 +389,8 @@ def test_the_replay_broadphase_names_the_same_contacts_as_every_pair(
 
 def _one_by_one(timed: Trajectory, world: World) -> str | None:
     """check_timing's verdict on the samples, checking them one at a time in order."""
-    from motion.timing import limits_of
-    from motion.timing_check import _check_sample
+    from motion.decoding.timing import limits_of
+    from motion.validation.timing_check import _check_sample
 
     limits = limits_of(world)
     times = np.asarray(timed.timing.times)
@@ -413,8 +413,8 @@ def test_the_timing_check_of_all_samples_at_once_finds_the_first_bad_sample(
     # when the one-by-one check does, at the same sample, with the same words
     from dataclasses import replace
 
-    from motion.timing import limits_of
-    from motion.validate import check_timing
+    from motion.decoding.timing import limits_of
+    from motion.validation.validate import check_timing
 
     timed = timed_press_and_release(world)
     samples = list(timed.timing.samples)

@@ -43,7 +43,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from sitcalc.sweep import add_ray_options
+from sitcalc.tools.sweep import add_ray_options
 
 HERE = Path(__file__).resolve().parent
 THEORY = HERE / "phone_motion.sc"
@@ -113,9 +113,9 @@ def run_arm(
 
     stage = "roadmap"
     try:
-        from motion.cpmp import diagnose, load_problem, plan, shared_effects
-        from motion.localplan import local_plan
-        from motion.validate import validate
+        from motion.decoding.localplan import local_plan
+        from motion.planning.cpmp import diagnose, load_problem, plan, shared_effects
+        from motion.validation.validate import validate
 
         problem = load_problem(
             theory, world, use_cache=use_cache, vertices=vertices, progress=progress
@@ -316,8 +316,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             if sys.stderr.isatty():
                 print(f"phone experiment: {joints} joints ...", file=sys.stderr, flush=True)
             rows.append(arm(joints))
-    else:  # every arm a Ray task; progress and retries on this driver (sitcalc.sweep)
-        from sitcalc.sweep import run_cases
+    else:  # every arm a Ray task; progress and retries on this driver (sitcalc.tools.sweep)
+        from sitcalc.tools.sweep import run_cases
 
         rows = [row for _, row in run_cases(arm, args.joints, ray=args.ray,
                                             workers=args.ray_workers, label="phone experiment",

@@ -50,29 +50,29 @@ The package: `plan` (which frames, captions, situations), `framing` (the camera)
 (GIF, PNG frames, the GUI window), `style` (size, timing, colours).
 """
 
-from .framing import (
+from motion.render.framing import (
     Camera,
     camera,
     fit_camera,
     framed_points,
     scene_bounds,
 )
-from .output import (
+from motion.render.output import (
     has_display,
     render_gif,
     show_gui,
 )
-from .painter import (
+from motion.render.painter import (
     render_frames,
 )
-from .plan import (
+from motion.render.plan import (
     FramePlan,
     frame_plan,
     present_obstacles,
     step_caption,
     waypoint_situations,
 )
-from .style import (
+from motion.render.style import (
     END_HOLD,
     FPS,
     FRAME_STEP,

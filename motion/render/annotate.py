@@ -8,11 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from sitcalc.frozen import frozen
-
-from ..world import Shape, World
-from .framing import Camera, box_bounds, box_corners
-from .style import (
+from motion.render.framing import Camera, box_bounds, box_corners
+from motion.render.style import (
     BAR,
     BAR_DIM,
     BAR_TEXT,
@@ -24,6 +21,8 @@ from .style import (
     TAG_REGION,
     TAG_TEXT,
 )
+from motion.world import Shape, World
+from sitcalc.frozen import frozen
 
 
 @functools.lru_cache(maxsize=16)

@@ -9,13 +9,12 @@ from typing import Any
 
 import numpy as np
 
+from motion.quiet import import_pybullet
+from motion.render.style import AZIMUTHS, ELEVATIONS, FOV, MARGIN, SIDE_ANGLE
+from motion.world import Shape, World
+from motion.world.robot import Kinematics, rpy_matrix
 from sitcalc.errors import CpmpError
 from sitcalc.frozen import frozen
-
-from ..quiet import import_pybullet
-from ..robot import Kinematics, rpy_matrix
-from ..world import Shape, World
-from .style import AZIMUTHS, ELEVATIONS, FOV, MARGIN, SIDE_ANGLE
 
 
 def box_bounds(shape: Shape, xyz: Sequence[float], rpy: Sequence[float]) -> np.ndarray:
@@ -30,7 +29,7 @@ def box_bounds(shape: Shape, xyz: Sequence[float], rpy: Sequence[float]) -> np.n
         half = np.array([shape.radius, shape.radius, shape.length / 2])
     else:
         try:
-            from ..robot import load_mesh
+            from motion.world.robot import load_mesh
 
             vertices, _ = load_mesh(shape.mesh or "")
             vertices = vertices * np.asarray(shape.scale)
@@ -69,7 +68,7 @@ def _geom_points(geom: Any) -> tuple[np.ndarray, float]:
         axis = rot[:, 2] * geom.length / 2
         return np.array([centre - axis, centre + axis]), float(geom.radius)
     try:
-        from ..robot import load_mesh
+        from motion.world.robot import load_mesh
 
         vertices, _ = load_mesh(geom.mesh or "")
         points = (vertices * np.asarray(geom.scale)) @ rot.T + centre
@@ -270,7 +269,7 @@ def fit_camera(world: World, size: tuple[int, int], qs: np.ndarray | None = None
     tan_x = tan_y * aspect
     fit_x, fit_y = tan_x * (1 - 2 * MARGIN), tan_y * (1 - 2 * MARGIN)
     kin = Kinematics(world.robot)
-    from ..roadmap import start_configuration
+    from motion.roadmaps.roadmap import start_configuration
 
     configurations = [start_configuration(world)]
     if qs is not None and len(qs):

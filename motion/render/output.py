@@ -11,16 +11,15 @@ from typing import Any
 
 import numpy as np
 
-from sitcalc.theory import Theory
-
-from ..errors import MotionError
-from ..trajectory import Trajectory
-from ..world import World
-from .framing import scene_bounds
-from .painter import make_painter
-from .plan import frame_plan, present_obstacles
-from .scene import Scene
-from .style import FPS, MAX_FRAMES, SIZE
+from motion.decoding.trajectory import Trajectory
+from motion.errors import MotionError
+from motion.render.framing import scene_bounds
+from motion.render.painter import make_painter
+from motion.render.plan import frame_plan, present_obstacles
+from motion.render.scene import Scene
+from motion.render.style import FPS, MAX_FRAMES, SIZE
+from motion.world import World
+from sitcalc.check.theory import Theory
 
 
 def _targets(path: Path | str) -> tuple[str, Path]:

@@ -5,16 +5,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from sitcalc.theory import Theory
-
-from ..errors import MotionError
-from ..trajectory import Trajectory
-from ..world import World
-from .annotate import Tag, caption_bar, layout_sizes, layout_tags, make_tags, paste_image
-from .framing import fit_camera, framed_points
-from .plan import FramePlan, frame_plan, present_obstacles, step_caption
-from .scene import Scene
-from .style import MAX_FRAMES, SIZE
+from motion.decoding.trajectory import Trajectory
+from motion.errors import MotionError
+from motion.render.annotate import (
+    Tag,
+    caption_bar,
+    layout_sizes,
+    layout_tags,
+    make_tags,
+    paste_image,
+)
+from motion.render.framing import fit_camera, framed_points
+from motion.render.plan import FramePlan, frame_plan, present_obstacles, step_caption
+from motion.render.scene import Scene
+from motion.render.style import MAX_FRAMES, SIZE
+from motion.world import World
+from sitcalc.check.theory import Theory
 
 
 class _Painter:

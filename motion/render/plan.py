@@ -8,14 +8,13 @@ from pathlib import Path
 
 import numpy as np
 
+from motion.decoding.trajectory import Trajectory
+from motion.errors import MotionError
+from motion.render.style import END_HOLD, FRAME_STEP, HOLD, MAX_FRAMES, START_HOLD
+from motion.world import World
+from sitcalc.check.theory import Theory
 from sitcalc.errors import CpmpError
 from sitcalc.frozen import frozen
-from sitcalc.theory import Theory
-
-from ..errors import MotionError
-from ..trajectory import Trajectory
-from ..world import World
-from .style import END_HOLD, FRAME_STEP, HOLD, MAX_FRAMES, START_HOLD
 
 
 @frozen
@@ -43,7 +42,7 @@ class FramePlan:
 
 def waypoint_situations(traj: Trajectory) -> list[int]:
     """The situation index of each waypoint: step 0 in s0; a waypoint of step k in s(k-1) up
-    to the step's transition and in s(k) after it (motion/trajectory.py)."""
+    to the step's transition and in s(k) after it (motion/decoding/trajectory.py)."""
     after = {step: j for step, _i, j in traj.transitions}
     n = len(traj.plan)
     out = []
@@ -196,9 +195,8 @@ def present_obstacles(
     theory = _load_theory(traj, theory)
     if theory is None or not world.movable_obstacles:
         return [everything] * (n + 1)
-    from sitcalc.evaluate import execute, holds
-
-    from ..validate import obstacle_conditions
+    from motion.validation.validate import obstacle_conditions
+    from sitcalc.progression.evaluate import execute, holds
 
     try:
         conditions = obstacle_conditions(theory, world)

@@ -7,13 +7,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..errors import MotionError
-from ..geometry import LabelFunctions
-from ..quiet import import_pybullet, silenced
-from ..robot import Kinematics, matrix_quaternion, robot_urdf_path, rpy_matrix
-from ..world import Obstacle, Shape, World
-from .framing import Camera, box_bounds, box_corners, is_floor
-from .style import ARM, AWAY, BUTTON, DOOR, FLOOR, GREY, HAND, LIGHT, OBJECT, PRESSED
+from motion.checkers.geometry import LabelFunctions
+from motion.errors import MotionError
+from motion.quiet import import_pybullet, silenced
+from motion.render.framing import Camera, box_bounds, box_corners, is_floor
+from motion.render.style import ARM, AWAY, BUTTON, DOOR, FLOOR, GREY, HAND, LIGHT, OBJECT, PRESSED
+from motion.world import Obstacle, Shape, World
+from motion.world.robot import Kinematics, matrix_quaternion, robot_urdf_path, rpy_matrix
 
 
 class Scene:

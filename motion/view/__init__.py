@@ -12,7 +12,7 @@ timeline slider over the frames, a step slider over the plan's steps, and a play
 Two parts: `ViewModel` is plain data (the frames, with their configuration, step and
 situation; captions; which obstacles are present and which objects are lit), computed from
 the trajectory, the world and the theory with the semantics the validator replays
-(`motion.validate.situations`); `serve` shows a model with viser.
+(`motion.validation.validate.situations`); `serve` shows a model with viser.
 
     cpmp view TRAJ.json [--world WORLD.toml] [--theory THEORY.sc] [--host H] [--port N]
               [--step K] [--seconds S] [--open]
@@ -26,6 +26,6 @@ The package: `model` (`ViewModel`, plain data, numpy), `viewer` (`Viewer`, viser
 not load them).
 """
 
-from .command import register, run_view
+from motion.view.command import register, run_view
 
 __all__ = ["register", "run_view"]

@@ -7,8 +7,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from sitcalc.cli_options import seconds_argument
 from sitcalc.errors import CpmpError
+from sitcalc.tools.cli_options import seconds_argument
 
 
 def _port(text: str) -> int:
@@ -33,7 +33,7 @@ def _step(text: str) -> int:
 
 def register(subparsers: Any) -> None:
     """Add the `view` subcommand (entry point of the group `cpmp.commands`)."""
-    from sitcalc.cli import HELP_FORMAT, examples
+    from sitcalc.tools.cli import HELP_FORMAT, examples
 
     p = subparsers.add_parser(
         "view",
@@ -86,7 +86,7 @@ def register(subparsers: Any) -> None:
 
 
 def run_view(args: argparse.Namespace) -> int:
-    from sitcalc.cli import expect_file
+    from sitcalc.tools.cli import expect_file
 
     if not Path(args.trajectory).is_file():
         raise CpmpError(f"{args.trajectory}: no such file")
@@ -102,8 +102,8 @@ def run_view(args: argparse.Namespace) -> int:
         raise CpmpError(
             "cpmp view needs viser: pip install viser (or the project's 'view' extra)"
         ) from None
-    from .model import load_model
-    from .viewer import Viewer
+    from motion.view.model import load_model
+    from motion.view.viewer import Viewer
 
     model = load_model(args.trajectory, args.world, args.theory)
     if args.step > model.n:

@@ -9,14 +9,13 @@ from typing import Any
 import numpy as np
 
 import sitcalc
+from motion.decoding.trajectory import read_trajectory
+from motion.pickplace.world import has_movables, load_pick_world
+from motion.validation.validate import shared_atoms, situations
+from motion.world import load_world
+from motion.world.robot import Kinematics, transform
 from sitcalc.errors import CpmpError
 from sitcalc.frozen import frozen
-
-from ..pickworld import has_movables, load_pick_world
-from ..robot import Kinematics, transform
-from ..trajectory import read_trajectory
-from ..validate import shared_atoms, situations
-from ..world import load_world
 
 FRAME_SECONDS = 0.05  # a timed trajectory: one frame every 50 ms of its time
 FRAME_RADIANS = 0.05  # an untimed one: one frame every 0.05 rad of the largest joint move
@@ -60,7 +59,7 @@ class ViewModel:
         self.traj = traj
         self.world = world
         self.theory = theory
-        self.pick = pick  # motion.pickworld.PickWorld, or None
+        self.pick = pick  # motion.pickplace.world.PickWorld, or None
         if not traj.waypoints:
             raise CpmpError("the trajectory has no waypoints")
         if len(traj.waypoints[0].q) != world.robot.dof:

@@ -14,10 +14,9 @@ import numpy as np
 import trimesh
 import viser
 
+from motion.view.model import FRAME_SECONDS, ViewModel
+from motion.world.robot import Kinematics, load_mesh, matrix_quaternion, transform
 from sitcalc.errors import CpmpError
-
-from ..robot import Kinematics, load_mesh, matrix_quaternion, transform
-from .model import FRAME_SECONDS, ViewModel
 
 ROBOT_COLOR = (240, 130, 20)
 HAND_COLOR = (200, 60, 20)

@@ -14,8 +14,8 @@ The package: `model` (the frozen dataclasses and the accepted ranges), `reader` 
 text with positions, `extends`, typed tables), `load` (each section read, `load_world`).
 """
 
-from .load import load_world
-from .model import (
+from motion.world.load import load_world
+from motion.world.model import (
     ANGLE,
     COORDINATE,
     DISTANCE,

@@ -9,12 +9,8 @@ from dataclasses import fields, is_dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from sitcalc.ast import Pos
-from sitcalc.errors import CpmpError
-
-from ..errors import MotionError, WorldError
-from ..robot import parse_urdf, rpy_matrix
-from .model import (
+from motion.errors import MotionError, WorldError
+from motion.world.model import (
     ANGLE,
     DISTANCE,
     EFSPACE,
@@ -41,7 +37,18 @@ from .model import (
     World,
     WorldObject,
 )
-from .reader import Source, Table, read_pose, read_source, resolve_file, subtable, table_array
+from motion.world.reader import (
+    Source,
+    Table,
+    read_pose,
+    read_source,
+    resolve_file,
+    subtable,
+    table_array,
+)
+from motion.world.robot import parse_urdf, rpy_matrix
+from sitcalc.errors import CpmpError
+from sitcalc.language.ast import Pos
 
 
 def _robot(source: Source) -> Robot:
@@ -265,7 +272,7 @@ def _parse_condition(text: str, table: Table) -> Any:
     """Parse a `present_while` formula with the theory parser when it is available; its
     positions (and a syntax error's) point into the world file."""
     try:
-        from sitcalc import parse as sc_parse
+        from sitcalc.language import parse as sc_parse
     except ImportError:
         return None
     parse_formula: Callable[..., Any] | None = getattr(sc_parse, "parse_formula", None)
@@ -441,7 +448,7 @@ def _limits(source: Source, dof: int) -> JointLimits:
 
 
 _TOP_KEYS = ("robot", "obstacle", "object", "label", "roadmap", "limits", "name", "description",
-             # the pick-and-place tables: motion.pickworld.load_pick_world reads them
+             # the pick-and-place tables: motion.pickplace.world.load_pick_world reads them
              "movable", "surface", "pose", "gripper")
 
 

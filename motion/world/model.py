@@ -9,10 +9,9 @@ from dataclasses import asdict, field
 from pathlib import Path
 from typing import Any
 
-from sitcalc.ast import Pos
+from motion.world.robot import parse_urdf, rpy_matrix
 from sitcalc.frozen import frozen
-
-from ..robot import parse_urdf, rpy_matrix
+from sitcalc.language.ast import Pos
 
 SCHEMA_VERSION = 1
 PLANNERS = ("prm", "prmstar", "lazyprm")
@@ -188,7 +187,7 @@ class RoadmapSettings:
 class JointLimits:
     """`[limits]`: per joint (configuration order) the largest speed (rad/s, m/s for a
     prismatic joint), acceleration (per s²) and jerk (per s³) of a timed trajectory
-    (motion/timing.py); None where the world gives none. Not part of the content key: they
+    (motion/decoding/timing.py); None where the world gives none. Not part of the content key: they
     change no roadmap."""
 
     velocity: tuple[float, ...] | None = None

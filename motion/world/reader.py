@@ -14,11 +14,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from sitcalc.ast import Pos
+from motion.errors import WorldError
+from motion.world.model import ANGLE, COORDINATE, Pose, Vec3
 from sitcalc.errors import decode_utf8
-
-from ..errors import WorldError
-from .model import ANGLE, COORDINATE, Pose, Vec3
+from sitcalc.language.ast import Pos
 
 # --------------------------------------------------------------------------- positions
 
@@ -161,7 +160,7 @@ def _deep_nesting(text: str, file: str) -> Pos:
     return Pos(file, 1, 1)
 
 
-# "movable", "surface", "pose": the pick-and-place tables, read by motion/pickworld.py
+# "movable", "surface", "pose": the pick-and-place tables, read by motion/pickplace/world.py
 _ARRAYS = ("obstacle", "object", "label", "movable", "surface", "pose")
 
 

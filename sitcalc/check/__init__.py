@@ -56,13 +56,13 @@ The package: `messages` (names, values, located errors), `tables` (sorts and sym
 
 from __future__ import annotations
 
-from ..ast import App, Formula, Statement, Term, TheoryFile
-from ..theory import Theory
-from ..unparse import show_term as show
-from .checker import Checker
-from .messages import EVERYTHING
-from .statement import Stmt, all_vars
-from .tables import Tables
+from sitcalc.check.checker import Checker
+from sitcalc.check.messages import EVERYTHING
+from sitcalc.check.statement import Stmt, all_vars
+from sitcalc.check.tables import Tables
+from sitcalc.check.theory import Theory
+from sitcalc.language.ast import App, Formula, Statement, Term, TheoryFile
+from sitcalc.language.unparse import show_term as show
 
 __all__ = ["check", "check_action", "check_formula", "extend"]
 

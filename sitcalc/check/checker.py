@@ -7,8 +7,24 @@ from __future__ import annotations
 import itertools
 from dataclasses import dataclass, replace
 
-from .. import evaluate
-from ..ast import (
+from sitcalc.check.messages import (
+    ASP_RESERVED,
+    MAX_LISTED,
+    RESERVED,
+    Domain,
+    Errors,
+    K,
+    an,
+    asp_reserved,
+    atom_text,
+    sort_text,
+    sorted_values,
+)
+from sitcalc.check.statement import ARG, CMP, Stmt, distinct_vars, ground_value, object_vars
+from sitcalc.check.tables import Position, SortEval, SortInfo, SymInfo, Tables
+from sitcalc.check.theory import GroundAtom, Signature, Theory, atom_key
+from sitcalc.errors import CheckError
+from sitcalc.language.ast import (
     ActionDecl,
     Always,
     And,
@@ -38,24 +54,8 @@ from ..ast import (
     Var,
     nodes,
 )
-from ..errors import CheckError
-from ..theory import GroundAtom, Signature, Theory, atom_key
-from ..unparse import show_term as show
-from .messages import (
-    ASP_RESERVED,
-    MAX_LISTED,
-    RESERVED,
-    Domain,
-    Errors,
-    K,
-    an,
-    asp_reserved,
-    atom_text,
-    sort_text,
-    sorted_values,
-)
-from .statement import ARG, CMP, Stmt, distinct_vars, ground_value, object_vars
-from .tables import Position, SortEval, SortInfo, SymInfo, Tables
+from sitcalc.language.unparse import show_term as show
+from sitcalc.progression import evaluate
 
 # --------------------------------------------------------------------------- the checker
 

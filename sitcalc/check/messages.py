@@ -7,7 +7,9 @@ from __future__ import annotations
 import functools
 from collections.abc import Iterable
 
-from ..ast import (
+from sitcalc.check.theory import GroundAtom, value_key
+from sitcalc.errors import CheckError, CheckErrors
+from sitcalc.language.ast import (
     NOPOS,
     App,
     Int,
@@ -18,9 +20,7 @@ from ..ast import (
     Term,
     Value,
 )
-from ..errors import CheckError, CheckErrors
-from ..theory import GroundAtom, value_key
-from ..unparse import show_sort
+from sitcalc.language.unparse import show_sort
 
 K = SymbolKind
 RESERVED = frozenset({"s0", "do", "poss"})

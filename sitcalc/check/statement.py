@@ -9,7 +9,19 @@ from collections.abc import Iterable, Iterator
 from dataclasses import is_dataclass, replace
 from typing import TYPE_CHECKING
 
-from ..ast import (
+from sitcalc.check.messages import (
+    RESERVED,
+    Domain,
+    K,
+    OutOfRange,
+    an,
+    set_of,
+    sort_text,
+    sorted_values,
+    suggest,
+)
+from sitcalc.check.tables import Position, SymInfo
+from sitcalc.language.ast import (
     NOPOS,
     S0,
     And,
@@ -38,24 +50,12 @@ from ..ast import (
     child_fields,
     nodes,
 )
-from ..parse import INT_MAX, INT_MIN
-from ..unparse import show_term as show
-from ..variables import term_var_nodes
-from .messages import (
-    RESERVED,
-    Domain,
-    K,
-    OutOfRange,
-    an,
-    set_of,
-    sort_text,
-    sorted_values,
-    suggest,
-)
-from .tables import Position, SymInfo
+from sitcalc.language.parse import INT_MAX, INT_MIN
+from sitcalc.language.unparse import show_term as show
+from sitcalc.language.variables import term_var_nodes
 
 if TYPE_CHECKING:
-    from .checker import Checker
+    from sitcalc.check.checker import Checker
 
 
 # --------------------------------------------------------------------------- variables

@@ -7,7 +7,20 @@ from __future__ import annotations
 from collections.abc import Iterator
 from dataclasses import dataclass
 
-from ..ast import (
+from sitcalc.check.messages import (
+    ASP_RESERVED,
+    KIND_WORD,
+    RESERVED,
+    Domain,
+    Errors,
+    an,
+    asp_reserved,
+    plural,
+    suggest,
+)
+from sitcalc.check.theory import Theory
+from sitcalc.frozen import frozen
+from sitcalc.language.ast import (
     App,
     Int,
     Pos,
@@ -21,21 +34,8 @@ from ..ast import (
     Value,
     Var,
 )
-from ..frozen import frozen
-from ..parse import MAX_RANGE
-from ..theory import Theory
-from ..unparse import show_term as show
-from .messages import (
-    ASP_RESERVED,
-    KIND_WORD,
-    RESERVED,
-    Domain,
-    Errors,
-    an,
-    asp_reserved,
-    plural,
-    suggest,
-)
+from sitcalc.language.parse import MAX_RANGE
+from sitcalc.language.unparse import show_term as show
 
 # --------------------------------------------------------------------------- tables
 

@@ -32,28 +32,8 @@ import functools
 from collections.abc import Iterator, Sequence
 from dataclasses import replace
 
-from ..ast import (
-    Always,
-    And,
-    BoolConst,
-    Compare,
-    EffectAxiom,
-    Formula,
-    Not,
-    Or,
-    PossAxiom,
-    Quant,
-    SSAxiom,
-    SymbolKind,
-    Var,
-    VarDecl,
-)
-from ..errors import CheckError
-from ..program import PARTS, Program
-from ..theory import Signature, Theory, atom_key
-from ..unparse import show_formula, show_statement, show_term
-from ..variables import free_var_nodes, term_var_nodes
-from .asp import (
+from sitcalc.check.theory import Signature, Theory, atom_key
+from sitcalc.compile.asp import (
     PREV,
     ZERO,
     ActionDom,
@@ -75,9 +55,29 @@ from .asp import (
     value_set,
     value_text,
 )
-from .formulas import FormulaCompiler
-from .nodes import fixed_parts, rule_comment, unique
-from .rules import Stmt
+from sitcalc.compile.formulas import FormulaCompiler
+from sitcalc.compile.nodes import fixed_parts, rule_comment, unique
+from sitcalc.compile.program import PARTS, Program
+from sitcalc.compile.rules import Stmt
+from sitcalc.errors import CheckError
+from sitcalc.language.ast import (
+    Always,
+    And,
+    BoolConst,
+    Compare,
+    EffectAxiom,
+    Formula,
+    Not,
+    Or,
+    PossAxiom,
+    Quant,
+    SSAxiom,
+    SymbolKind,
+    Var,
+    VarDecl,
+)
+from sitcalc.language.unparse import show_formula, show_statement, show_term
+from sitcalc.language.variables import free_var_nodes, term_var_nodes
 
 __all__ = ["AMO_PAIRWISE_MAX", "ASym", "Compiler", "T", "ZERO", "compile_text", "compile_theory",
            "fixed_parts", "pos", "show_formula", "show_term"]

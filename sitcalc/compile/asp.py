@@ -10,10 +10,10 @@ import re
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from typing import Literal
 
-from ..ast import Value
-from ..frozen import frozen
-from ..parse import INT_MAX
-from ..theory import value_key
+from sitcalc.check.theory import value_key
+from sitcalc.frozen import frozen
+from sitcalc.language.ast import Value
+from sitcalc.language.parse import INT_MAX
 
 # =========================================================================== ASP terms
 

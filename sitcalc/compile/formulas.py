@@ -7,7 +7,29 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 
-from ..ast import (
+from sitcalc.compile.asp import (
+    RELAXED_AUX_LIMIT,
+    ZERO,
+    ABin,
+    ActionDom,
+    ASym,
+    ATerm,
+    AVar,
+    Lit,
+    T,
+    aux_key,
+    cmp,
+    fold_compare,
+    fun,
+    negate,
+    pos,
+    sort_values,
+    tuple_count,
+)
+from sitcalc.compile.nodes import all_var_names, contains_iff, find_var, unique
+from sitcalc.compile.rules import Ctx, RuleWriter, Stmt, var_domain
+from sitcalc.errors import CheckError
+from sitcalc.language.ast import (
     S0,
     And,
     App,
@@ -34,30 +56,8 @@ from ..ast import (
     Value,
     Var,
 )
-from ..errors import CheckError
-from ..unparse import show_term
-from ..variables import free_var_nodes
-from .asp import (
-    RELAXED_AUX_LIMIT,
-    ZERO,
-    ABin,
-    ActionDom,
-    ASym,
-    ATerm,
-    AVar,
-    Lit,
-    T,
-    aux_key,
-    cmp,
-    fold_compare,
-    fun,
-    negate,
-    pos,
-    sort_values,
-    tuple_count,
-)
-from .nodes import all_var_names, contains_iff, find_var, unique
-from .rules import Ctx, RuleWriter, Stmt, var_domain
+from sitcalc.language.unparse import show_term
+from sitcalc.language.variables import free_var_nodes
 
 
 class FormulaCompiler(RuleWriter):

@@ -8,7 +8,8 @@ import functools
 from collections.abc import Iterable
 from dataclasses import fields, is_dataclass
 
-from ..ast import (
+from sitcalc.compile.resources import encoding_parts
+from sitcalc.language.ast import (
     LEAF_TYPES,
     Formula,
     Iff,
@@ -16,8 +17,7 @@ from ..ast import (
     Var,
     VarDecl,
 )
-from ..resources import encoding_parts
-from ..variables import free_var_nodes, subformulas
+from sitcalc.language.variables import free_var_nodes, subformulas
 
 # =========================================================================== AST helpers
 

@@ -8,11 +8,8 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Literal
 
-from ..ast import Pos, Value, Var
-from ..errors import CheckError
-from ..program import PARTS
-from ..theory import Signature, Theory
-from .asp import (
+from sitcalc.check.theory import Signature, Theory
+from sitcalc.compile.asp import (
     ACTIONS,
     VAR_RE,
     ActionDom,
@@ -37,7 +34,10 @@ from .asp import (
     used_rules,
     value_set,
 )
-from .nodes import unique
+from sitcalc.compile.nodes import unique
+from sitcalc.compile.program import PARTS
+from sitcalc.errors import CheckError
+from sitcalc.language.ast import Pos, Value, Var
 
 # =========================================================================== the compiler
 

@@ -21,13 +21,24 @@ action can change. A theory the search cannot take on at all (`Options.ground_li
 
 from __future__ import annotations
 
-from .formulas import FALSE, GF, TRUE, Key, g_and, g_atoms, g_not, g_or, g_show, g_subst
-from .grounding import Grounder
-from .model import GroundAction, GroundModel, ground_model
-from .options import DEFAULT, HEURISTICS, GiveUp, Options
-from .partitioning import MotionHook, Partition, PartNode, partition
-from .solve import solve_factored
-from .tree import Tree, decompose
+from sitcalc.factored.formulas import (
+    FALSE,
+    GF,
+    TRUE,
+    Key,
+    g_and,
+    g_atoms,
+    g_not,
+    g_or,
+    g_show,
+    g_subst,
+)
+from sitcalc.factored.grounding import Grounder
+from sitcalc.factored.model import GroundAction, GroundModel, ground_model
+from sitcalc.factored.options import DEFAULT, HEURISTICS, GiveUp, Options
+from sitcalc.factored.partitioning import MotionHook, Partition, PartNode, partition
+from sitcalc.factored.solve import solve_factored
+from sitcalc.factored.tree import Tree, decompose
 
 __all__ = [
     "DEFAULT",

@@ -16,10 +16,10 @@ import itertools
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
-from .formulas import FALSE, GF, GAtom, Key, g_and, g_eval, g_not, g_or, val_gf
-from .model import GroundAction
-from .options import GiveUp
-from .tree import Tree
+from sitcalc.factored.formulas import FALSE, GF, GAtom, Key, g_and, g_eval, g_not, g_or, val_gf
+from sitcalc.factored.model import GroundAction
+from sitcalc.factored.options import GiveUp
+from sitcalc.factored.tree import Tree
 
 __all__ = ["env_conditions", "valuations"]
 

@@ -13,10 +13,10 @@ import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any
 
-from ..errors import SolveError
-from .formulas import g_and
-from .node import NodeModel
-from .options import NodeTimeout
+from sitcalc.errors import SolveError
+from sitcalc.factored.formulas import g_and
+from sitcalc.factored.node import NodeModel
+from sitcalc.factored.options import NodeTimeout
 
 __all__ = ["Explicit", "Signature", "explicit_system"]
 

@@ -16,11 +16,11 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
-from ..ast import And, App, Atom, BoolConst, Compare, Formula, Int, Not, Or, Term
-from ..errors import SolveError
-from ..evaluate import atom_str
-from ..frozen import frozen
-from ..unparse import show_grouped
+from sitcalc.errors import SolveError
+from sitcalc.frozen import frozen
+from sitcalc.language.ast import And, App, Atom, BoolConst, Compare, Formula, Int, Not, Or, Term
+from sitcalc.language.unparse import show_grouped
+from sitcalc.progression.evaluate import atom_str
 
 __all__ = [
     "FALSE",

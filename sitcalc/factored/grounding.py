@@ -15,7 +15,10 @@ import itertools
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, NoReturn
 
-from ..ast import (
+from sitcalc.check.theory import Theory
+from sitcalc.errors import SolveError
+from sitcalc.factored.formulas import FALSE, GF, TRUE, GAtom, GEq, Key, g_and, g_not, g_or
+from sitcalc.language.ast import (
     App,
     Arith,
     Atom,
@@ -29,12 +32,9 @@ from ..ast import (
     Term,
     Var,
 )
-from ..errors import SolveError
-from ..evaluate import ground_actions, quant_domain, var_domain
-from ..semantics import Semantics
-from ..theory import Theory
-from ..variables import free_vars
-from .formulas import FALSE, GF, TRUE, GAtom, GEq, Key, g_and, g_not, g_or
+from sitcalc.language.semantics import Semantics
+from sitcalc.language.variables import free_vars
+from sitcalc.progression.evaluate import ground_actions, quant_domain, var_domain
 
 __all__ = ["Cases", "Conds", "Grounder", "conds_gf", "merge"]
 

@@ -14,13 +14,8 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..ast import Effect as AstEffect
-from ..ast import EffectAxiom, Formula, SSAxiom, SymbolKind, Var
-from ..evaluate import atom_str, ground_actions, ground_atoms, initial_state
-from ..solver import goal_formula
-from ..theory import Theory
-from ..variables import effect_vars
-from .formulas import (
+from sitcalc.check.theory import Theory
+from sitcalc.factored.formulas import (
     FALSE,
     GF,
     TRUE,
@@ -34,8 +29,13 @@ from .formulas import (
     g_not,
     g_or,
 )
-from .grounding import Grounder, conds_gf
-from .options import DEFAULT, GiveUp, Options
+from sitcalc.factored.grounding import Grounder, conds_gf
+from sitcalc.factored.options import DEFAULT, GiveUp, Options
+from sitcalc.language.ast import Effect as AstEffect
+from sitcalc.language.ast import EffectAxiom, Formula, SSAxiom, SymbolKind, Var
+from sitcalc.language.variables import effect_vars
+from sitcalc.progression.evaluate import atom_str, ground_actions, ground_atoms, initial_state
+from sitcalc.solving.solver import goal_formula
 
 __all__ = ["Effect", "GroundAction", "GroundModel", "ground_model", "mutex_groups"]
 

@@ -16,7 +16,30 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..ast import (
+from sitcalc.check import check
+from sitcalc.check.theory import Theory
+from sitcalc.errors import CpmpError, SolveError
+from sitcalc.factored.env import env_conditions, valuations
+from sitcalc.factored.formulas import (
+    FALSE,
+    GF,
+    TRUE,
+    GAtom,
+    GEq,
+    Key,
+    g_and,
+    g_atoms,
+    g_not,
+    g_or,
+    g_subst,
+    val_gf,
+    value_term,
+)
+from sitcalc.factored.model import Effect as GroundEffect
+from sitcalc.factored.options import Options
+from sitcalc.factored.tree import Tree
+from sitcalc.frozen import frozen
+from sitcalc.language.ast import (
     ActionDecl,
     Always,
     And,
@@ -40,30 +63,7 @@ from ..ast import (
     TheoryFile,
     Var,
 )
-from ..check import check
-from ..errors import CpmpError, SolveError
-from ..frozen import frozen
-from ..theory import Theory
-from ..unparse import show_statement
-from .env import env_conditions, valuations
-from .formulas import (
-    FALSE,
-    GF,
-    TRUE,
-    GAtom,
-    GEq,
-    Key,
-    g_and,
-    g_atoms,
-    g_not,
-    g_or,
-    g_subst,
-    val_gf,
-    value_term,
-)
-from .model import Effect as GroundEffect
-from .options import Options
-from .tree import Tree
+from sitcalc.language.unparse import show_statement
 
 __all__ = ["ENVC", "LAST", "Act", "Behaviour", "Context", "NodeModel", "NodeResult",
            "Segment", "expand", "node_model"]

@@ -3,7 +3,7 @@ and the two reasons it stops early."""
 
 from __future__ import annotations
 
-from ..frozen import frozen
+from sitcalc.frozen import frozen
 
 __all__ = ["GiveUp", "NodeTimeout", "Options", "HEURISTICS", "DEFAULT"]
 

@@ -7,16 +7,16 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
-from ..ast import Formula
-from ..errors import SolveError
-from ..evaluate import atom_str, ground_atoms
-from ..frozen import frozen
-from ..solver import parse_goal
-from ..theory import GroundAtom, Theory
-from .formulas import Key, g_show
-from .model import GroundModel, ground_model
-from .options import DEFAULT, GiveUp, Options
-from .tree import Tree, decompose
+from sitcalc.check.theory import GroundAtom, Theory
+from sitcalc.errors import SolveError
+from sitcalc.factored.formulas import Key, g_show
+from sitcalc.factored.model import GroundModel, ground_model
+from sitcalc.factored.options import DEFAULT, GiveUp, Options
+from sitcalc.factored.tree import Tree, decompose
+from sitcalc.frozen import frozen
+from sitcalc.language.ast import Formula
+from sitcalc.progression.evaluate import atom_str, ground_atoms
+from sitcalc.solving.solver import parse_goal
 
 __all__ = ["MotionHook", "PartNode", "Partition", "atom_order", "partition", "resolve_goal"]
 

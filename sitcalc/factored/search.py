@@ -20,19 +20,27 @@ from typing import Any
 
 import clingo
 
-from ..compile import compile_theory
-from ..decode import decode_plan
-from ..errors import SolveError
-from ..evaluate import State, execute
-from ..program import Program
-from ..result import Result, Status
-from ..solver import LOOPFREE, Session, goal_formula, query_atom, solve_program
-from ..theory import Theory
-from .explicit import Explicit, Signature, explicit_system
-from .formulas import GF, Key, g_and, g_subst
-from .node import Behaviour, Context, NodeModel, NodeResult, Segment, expand, node_model
-from .options import DEFAULT, NodeTimeout, Options
-from .tree import Tree
+from sitcalc.check.theory import Theory
+from sitcalc.compile import compile_theory
+from sitcalc.compile.program import Program
+from sitcalc.errors import SolveError
+from sitcalc.factored.explicit import Explicit, Signature, explicit_system
+from sitcalc.factored.formulas import GF, Key, g_and, g_subst
+from sitcalc.factored.node import (
+    Behaviour,
+    Context,
+    NodeModel,
+    NodeResult,
+    Segment,
+    expand,
+    node_model,
+)
+from sitcalc.factored.options import DEFAULT, NodeTimeout, Options
+from sitcalc.factored.tree import Tree
+from sitcalc.progression.evaluate import State, execute
+from sitcalc.solving.decode import decode_plan
+from sitcalc.solving.result import Result, Status
+from sitcalc.solving.solver import LOOPFREE, Session, goal_formula, query_atom, solve_program
 
 __all__ = ["Planner"]
 

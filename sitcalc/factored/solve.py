@@ -6,19 +6,19 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
-from ..ast import Formula
-from ..errors import FactoredRefusal, SolveError
-from ..evaluate import execute, goal_holds
-from ..result import Result, Stats, Status
-from ..solver import goal_formula, with_threads
-from ..solver import solve as solve_mono
-from ..theory import Theory
-from .formulas import FALSE
-from .model import ground_model
-from .options import DEFAULT, GiveUp, NodeTimeout, Options
-from .partitioning import resolve_goal
-from .search import Planner
-from .tree import Tree, decompose
+from sitcalc.check.theory import Theory
+from sitcalc.errors import FactoredRefusal, SolveError
+from sitcalc.factored.formulas import FALSE
+from sitcalc.factored.model import ground_model
+from sitcalc.factored.options import DEFAULT, GiveUp, NodeTimeout, Options
+from sitcalc.factored.partitioning import resolve_goal
+from sitcalc.factored.search import Planner
+from sitcalc.factored.tree import Tree, decompose
+from sitcalc.language.ast import Formula
+from sitcalc.progression.evaluate import execute, goal_holds
+from sitcalc.solving.result import Result, Stats, Status
+from sitcalc.solving.solver import goal_formula, with_threads
+from sitcalc.solving.solver import solve as solve_mono
 
 __all__ = ["solve_factored"]
 

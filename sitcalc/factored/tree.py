@@ -15,10 +15,10 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import SolveError
-from .formulas import GF, Key, g_atoms
-from .model import GroundAction, GroundModel
-from .options import DEFAULT, HEURISTICS, Options
+from sitcalc.errors import SolveError
+from sitcalc.factored.formulas import GF, Key, g_atoms
+from sitcalc.factored.model import GroundAction, GroundModel
+from sitcalc.factored.options import DEFAULT, HEURISTICS, Options
 
 __all__ = ["Tree", "decompose", "sink"]
 

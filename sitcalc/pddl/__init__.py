@@ -40,9 +40,16 @@ Mapping:
 
 from __future__ import annotations
 
-from .lmcut import Landmarks, landmarks, lower_bound
-from .load import load_pddl, name_map_of, plan_to_ipc, sc_file_name, translate, translate_full
-from .model import (
+from sitcalc.pddl.lmcut import Landmarks, landmarks, lower_bound
+from sitcalc.pddl.load import (
+    load_pddl,
+    name_map_of,
+    plan_to_ipc,
+    sc_file_name,
+    translate,
+    translate_full,
+)
+from sitcalc.pddl.model import (
     FALSE,
     TRUE,
     ActionDef,
@@ -62,9 +69,9 @@ from .model import (
     Task,
     Term,
 )
-from .names import NameMap
-from .noops import noop_cases
-from .read import (
+from sitcalc.pddl.names import NameMap
+from sitcalc.pddl.noops import noop_cases
+from sitcalc.pddl.read import (
     IGNORED_REQUIREMENTS,
     KNOWN_UNSUPPORTED,
     SUPPORTED_REQUIREMENTS,
@@ -72,7 +79,7 @@ from .read import (
     read_sexprs,
     read_task,
 )
-from .solve import (
+from sitcalc.pddl.solve import (
     LANDMARK_SECONDS,
     LANDMARK_SLACK,
     MAX_HORIZON,
@@ -81,7 +88,7 @@ from .solve import (
     named_cuts,
     solve_pddl,
 )
-from .write import Translation
+from sitcalc.pddl.write import Translation
 
 __all__ = [
     "FALSE",

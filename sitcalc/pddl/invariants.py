@@ -14,11 +14,11 @@ import itertools
 from collections.abc import Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING
 
-from ..frozen import frozen
+from sitcalc.frozen import frozen
 
 if TYPE_CHECKING:
-    from .model import GAtom
-    from .relaxed import GroundAction, GroundEffect
+    from sitcalc.pddl.model import GAtom
+    from sitcalc.pddl.relaxed import GroundAction, GroundEffect
 
 
 @frozen

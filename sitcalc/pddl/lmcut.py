@@ -10,14 +10,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..frozen import frozen
-from .model import FFalse
-from .read import read_task
-from .relaxed import prepare, required_atoms
+from sitcalc.frozen import frozen
+from sitcalc.pddl.model import FFalse
+from sitcalc.pddl.read import read_task
+from sitcalc.pddl.relaxed import prepare, required_atoms
 
 if TYPE_CHECKING:
-    from .model import GAtom
-    from .relaxed import Prepared
+    from sitcalc.pddl.model import GAtom
+    from sitcalc.pddl.relaxed import Prepared
 
 
 def _lmcut_cuts(init: frozenset[GAtom], goal: frozenset[GAtom],

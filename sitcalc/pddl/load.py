@@ -9,16 +9,16 @@ from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..errors import CheckErrors, CpmpError, SourceError, TranslationError
-from ..frozen import frozen
-from .names import NameMap
-from .read import read_task
-from .relaxed import prepare
-from .write import Translation, Writer
+from sitcalc.errors import CheckErrors, CpmpError, SourceError, TranslationError
+from sitcalc.frozen import frozen
+from sitcalc.pddl.names import NameMap
+from sitcalc.pddl.read import read_task
+from sitcalc.pddl.relaxed import prepare
+from sitcalc.pddl.write import Translation, Writer
 
 if TYPE_CHECKING:
-    from ..theory import Theory
-    from .relaxed import Prepared
+    from sitcalc.check.theory import Theory
+    from sitcalc.pddl.relaxed import Prepared
 
 
 def translate_full(domain_path: str | Path, problem_path: str | Path, *,
@@ -97,8 +97,8 @@ def load_pddl(domain_path: str | Path, problem_path: str | Path, *,
     and `cpmp solve --min-horizon` do). Symmetry breaking and relevance are read off the
     problem's goal: to plan for another goal, load with `symmetry=False, relevance=False`
     (`cpmp solve D P --goal G` and `cpmp compile D P --goal G` do)."""
-    from ..check import check
-    from ..parse import parse_text
+    from sitcalc.check import check
+    from sitcalc.language.parse import parse_text
 
     translation = translate_full(domain_path, problem_path, infer_sorts=infer_sorts,
                                  invariants=invariants, symmetry=symmetry, noops=noops,

@@ -6,8 +6,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
-from ..ast import Pos
-from ..frozen import frozen
+from sitcalc.frozen import frozen
+from sitcalc.language.ast import Pos
 
 # Terms of formulas: ("?", name) is a variable, ("c", name) an object.
 Term = tuple[str, str]

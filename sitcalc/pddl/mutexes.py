@@ -21,11 +21,11 @@ from __future__ import annotations
 from collections.abc import Iterable, Iterator, Sequence
 from typing import TYPE_CHECKING
 
-from ..frozen import frozen
+from sitcalc.frozen import frozen
 
 if TYPE_CHECKING:
-    from .model import GAtom
-    from .relaxed import GroundAction
+    from sitcalc.pddl.model import GAtom
+    from sitcalc.pddl.relaxed import GroundAction
 
 # Action evaluations (an action looked at in a pass, each of its effects counted) the fixpoint
 # may take; past it no mutex is reported (fewer mutexes are still sound, none is simplest).

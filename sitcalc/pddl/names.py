@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import re
 
-from ..frozen import frozen
+from sitcalc.frozen import frozen
 
 # Words that may not be used as `.sc` names (keywords, reserved situation symbols, and a few
 # words the ASP back end or the query language treats specially).

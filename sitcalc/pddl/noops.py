@@ -13,10 +13,10 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, TypeAlias
 
-from .model import FAtom, FEq, FNot, FTrue, conjuncts
+from sitcalc.pddl.model import FAtom, FEq, FNot, FTrue, conjuncts
 
 if TYPE_CHECKING:
-    from .model import CondEffect, Formula, Term
+    from sitcalc.pddl.model import CondEffect, Formula, Term
 
 
 NOOP_CASE_LIMIT = 256  # combinations of matching atoms looked at, per action

@@ -12,10 +12,10 @@ from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..ast import Pos
-from ..errors import CpmpError, ParseError
-from ..frozen import frozen
-from .model import (
+from sitcalc.errors import CpmpError, ParseError
+from sitcalc.frozen import frozen
+from sitcalc.language.ast import Pos
+from sitcalc.pddl.model import (
     TRUE,
     ActionDef,
     CondEffect,
@@ -34,7 +34,7 @@ from .model import (
 )
 
 if TYPE_CHECKING:
-    from .model import Formula, Term
+    from sitcalc.pddl.model import Formula, Term
 
 
 SUPPORTED_REQUIREMENTS = (

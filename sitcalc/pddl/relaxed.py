@@ -12,14 +12,14 @@ from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from ..frozen import frozen
-from .model import FAtom, FEq, FFalse, FNot, FQuant, FTrue, atoms_of, conjuncts
-from .mutexes import h2_mutexes
-from .simplify import simplify_task
+from sitcalc.frozen import frozen
+from sitcalc.pddl.model import FAtom, FEq, FFalse, FNot, FQuant, FTrue, atoms_of, conjuncts
+from sitcalc.pddl.mutexes import h2_mutexes
+from sitcalc.pddl.simplify import simplify_task
 
 if TYPE_CHECKING:
-    from .model import Formula, GAtom, Task, Term
-    from .simplify import Action
+    from sitcalc.pddl.model import Formula, GAtom, Task, Term
+    from sitcalc.pddl.simplify import Action
 
 
 @frozen

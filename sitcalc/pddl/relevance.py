@@ -21,13 +21,25 @@ import math
 from collections.abc import Iterable, Mapping
 from typing import TYPE_CHECKING
 
-from .model import FAnd, FAtom, FEq, FFalse, FImply, FNot, FOr, FQuant, FTrue, atoms_of, conjuncts
-from .relaxed import static_truth, term_value
+from sitcalc.pddl.model import (
+    FAnd,
+    FAtom,
+    FEq,
+    FFalse,
+    FImply,
+    FNot,
+    FOr,
+    FQuant,
+    FTrue,
+    atoms_of,
+    conjuncts,
+)
+from sitcalc.pddl.relaxed import static_truth, term_value
 
 if TYPE_CHECKING:
-    from .model import Formula, GAtom
-    from .relaxed import Prepared
-    from .simplify import Action
+    from sitcalc.pddl.model import Formula, GAtom
+    from sitcalc.pddl.relaxed import Prepared
+    from sitcalc.pddl.simplify import Action
 
 # Instances of a quantifier `_mentioned` expands; past it, every atom of the quantifier's
 # fluents counts as mentioned (fewer actions found irrelevant, never a wrong one).

@@ -9,7 +9,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from .model import (
+from sitcalc.pddl.model import (
     FALSE,
     TRUE,
     CondEffect,
@@ -31,7 +31,7 @@ from .model import (
 )
 
 if TYPE_CHECKING:
-    from .model import Formula, Task
+    from sitcalc.pddl.model import Formula, Task
 
 
 class _Simplifier:

@@ -10,19 +10,19 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..errors import SolveError
-from .lmcut import landmarks, landmarks_of
-from .load import load_pddl, name_map_of, prepared_for
-from .relaxed import required_atoms
+from sitcalc.errors import SolveError
+from sitcalc.pddl.lmcut import landmarks, landmarks_of
+from sitcalc.pddl.load import load_pddl, name_map_of, prepared_for
+from sitcalc.pddl.relaxed import required_atoms
 
 if TYPE_CHECKING:
-    from ..program import Program
-    from ..result import Result
-    from ..theory import Theory
-    from .lmcut import Landmarks
-    from .model import GAtom
-    from .names import NameMap
-    from .relaxed import Prepared
+    from sitcalc.check.theory import Theory
+    from sitcalc.compile.program import Program
+    from sitcalc.pddl.lmcut import Landmarks
+    from sitcalc.pddl.model import GAtom
+    from sitcalc.pddl.names import NameMap
+    from sitcalc.pddl.relaxed import Prepared
+    from sitcalc.solving.result import Result
 
 
 # The landmark count is required at horizons with at most this many steps more than landmarks
@@ -72,7 +72,7 @@ def landmark_program(program: Program, marks: Landmarks,
 
 
 def _with_cuts(program: Program, cuts: Sequence[Sequence[str]]) -> Program:
-    from ..resources import encoding_parts
+    from sitcalc.compile.resources import encoding_parts
 
     facts = _facts_of_cuts(cuts)
     if not facts:
@@ -99,7 +99,7 @@ def _goal_mutex(prepared: Prepared) -> tuple[GAtom, GAtom] | None:
 
 
 def _unsolvable_goal(clash: tuple[GAtom, GAtom], seconds: float) -> Result:
-    from ..result import Result, Stats, Status
+    from sitcalc.solving.result import Result, Stats, Status
 
     p, q = (f"({' '.join((a[0], *a[1]))})" for a in clash)
     reason = (f"the goal needs {p} and {q} together, and no reachable state has both "
@@ -120,8 +120,8 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     every plan, so the plan is as short as without them. The other options are those of
     `sitcalc.solve_program` (timeout counts from this call); `max_horizon` defaults to
     `MAX_HORIZON` (200) for the at-most-t search (no `min_horizon`, one model), else 50."""
-    from ..compile import compile_theory
-    from ..solver import goal_formula, solve_program
+    from sitcalc.compile import compile_theory
+    from sitcalc.solving.solver import goal_formula, solve_program
 
     if "goal" in options:
         raise SolveError("solve_pddl plans for the problem's goal; for another goal, load the "

@@ -13,9 +13,9 @@ from dataclasses import field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..frozen import frozen
-from .invariants import find_invariants, group_positions, invariant_group_keys
-from .model import (
+from sitcalc.frozen import frozen
+from sitcalc.pddl.invariants import find_invariants, group_positions, invariant_group_keys
+from sitcalc.pddl.model import (
     TRUE,
     CondEffect,
     FAnd,
@@ -31,15 +31,15 @@ from .model import (
     conjuncts,
     variables,
 )
-from .names import NameMap, Names, sc_name, var_name
-from .noops import noop_cases
-from .relevance import relevant_actions
+from sitcalc.pddl.names import NameMap, Names, sc_name, var_name
+from sitcalc.pddl.noops import noop_cases
+from sitcalc.pddl.relevance import relevant_actions
 
 if TYPE_CHECKING:
-    from .invariants import Invariant, Part
-    from .model import Formula, GAtom, Term
-    from .relaxed import Prepared
-    from .simplify import Action
+    from sitcalc.pddl.invariants import Invariant, Part
+    from sitcalc.pddl.model import Formula, GAtom, Term
+    from sitcalc.pddl.relaxed import Prepared
+    from sitcalc.pddl.simplify import Action
 
 
 @frozen

@@ -1,0 +1,295 @@
+"""Roadmap collision checks as Ray tasks: `cpmp roadmap WORLD --ray [ADDRESS]`.
+
+    from motion.roadmaps.distributed import ray_roadmaps
+    with ray_roadmaps(address=""):          # "" = a local Ray instance, or $RAY_ADDRESS
+        roadmap, info = load_or_build(world, make_checker, settings)
+
+Inside the block every roadmap build (`motion.roadmaps.roadmap.build_roadmap`, reached through the
+cache and the planner) sends its collision checks to Ray tasks (`RayShards`): the batches of
+sample candidates (kept ahead of their use: as many batches as the vertices still wanted need),
+the roadmap's vertices, and the chunks of edges; the driver computes the PRM graph
+(`motion.roadmaps.prm`, a second or two at 80,000 vertices). The builder draws every random number,
+fixes every batch and chunk and assembles the arrays, and a task only runs the module's per-batch
+function on what it is given, so the roadmap is the local build's, array for array (a test
+compares their hashes). The cache is read and written by the driver only.
+
+What is sent to the workers: once per build, a `WorldPackage` (the loaded `World`, the
+collision backend and margin, and the bytes of every file the world names: the robot's URDF,
+its collision meshes, obstacle meshes), then per task a batch of states, or the edge arrays
+(vertices, end points, steps and vertex labels; put in Ray's object store once) and a chunk's
+bounds. A worker whose file system does not hold those files at the same paths with the same
+bytes (another machine) writes them to a temporary folder and loads the world from there.
+Each worker process makes its checker once per world and keeps it.
+
+Ray is optional (`pip install 'cpmp[ray]'`) and imported only here and in `sitcalc.tools.sweep`,
+inside functions.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import hashlib
+import os
+import tempfile
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from motion.errors import MotionError
+from motion.roadmaps import roadmap as R
+from motion.roadmaps.edges import EdgeJob, check_chunk
+from sitcalc.errors import CpmpError
+from sitcalc.frozen import frozen
+from sitcalc.tools.sweep import cluster_cpus, connect
+
+if TYPE_CHECKING:
+    from motion.checkers.collision import CollisionChecker
+    from motion.world import World
+
+WINDOW_PER_CPU = 2  # sample batches in flight per CPU of the cluster
+
+
+@frozen
+class WorldPackage:
+    """What a worker needs to check states of `world` as the driver does."""
+
+    world: World
+    backend: str
+    margin: float
+    files: tuple[tuple[str, bytes], ...]  # (absolute path on the driver, its bytes)
+    key: str  # identifies world, backend, margin and files
+
+    @classmethod
+    def of(cls, world: World, backend: str = "fast", margin: float = 0.0) -> WorldPackage:
+        names = world_files(world)
+        files = tuple((name, Path(name).read_bytes()) for name in names)
+        digest = hashlib.sha256(world.content_key().encode())
+        digest.update(f"{backend}|{margin!r}".encode())
+        return cls(world, backend, float(margin), files, digest.hexdigest()[:24])
+
+
+def world_files(world: World) -> tuple[str, ...]:
+    """Every file the world's geometry reads: the URDF, its meshes, obstacle meshes."""
+    names: list[str] = []
+    if world.robot.urdf is not None:
+        from motion.world.robot import parse_urdf
+
+        names.append(world.robot.urdf)
+        model = parse_urdf(world.robot.urdf)
+        for geoms in (model.root_geoms, *model.geoms):
+            names.extend(g.mesh for g in geoms if g.mesh is not None)
+    for obstacle in world.obstacles:
+        if obstacle.shape.mesh is not None:
+            names.append(obstacle.shape.mesh)
+    return tuple(sorted(set(names)))
+
+
+def _same_bytes(name: str, data: bytes) -> bool:
+    try:
+        return Path(name).read_bytes() == data
+    except OSError:
+        return False
+
+
+def materialize(package: WorldPackage, root: Path | None = None, force: bool = False) -> World:
+    """The package's world, loadable here: as it is when every file is at its path with the
+    same bytes (and not `force`), else with its files written under `root` (default a
+    folder of the temporary directory named by the package's key) in the same layout
+    (relative to their common folder, so that a URDF finds its meshes) and the world's paths
+    pointing there."""
+    if not package.files or (not force and all(_same_bytes(n, d) for n, d in package.files)):
+        return package.world
+    base = Path(root) if root is not None else Path(tempfile.gettempdir()) / (
+        f"cpmp-ray-{package.key}")
+    common = Path(os.path.commonpath([str(Path(n).parent) for n, _ in package.files]))
+    moved: dict[str, str] = {}
+    for name, data in package.files:
+        target = base / Path(name).relative_to(common)
+        if not _same_bytes(str(target), data):
+            target.parent.mkdir(parents=True, exist_ok=True)
+            partial = target.with_name(target.name + f".{os.getpid()}.part")
+            partial.write_bytes(data)
+            partial.replace(target)  # atomic: two workers of one node may write it at once
+        moved[name] = str(target)
+    world = package.world
+    robot = world.robot
+    if robot.urdf is not None:
+        robot = dataclasses.replace(robot, urdf=moved[robot.urdf])
+    obstacles = tuple(
+        dataclasses.replace(o, shape=dataclasses.replace(o.shape, mesh=moved[o.shape.mesh]))
+        if o.shape.mesh is not None else o
+        for o in world.obstacles
+    )
+    return dataclasses.replace(world, robot=robot, obstacles=obstacles)
+
+
+_CHECKERS: dict[str, Any] = {}  # per worker process: package key -> checker
+
+
+def worker_checker(key: str, box: list[Any]) -> CollisionChecker:
+    """This process's checker for the package of `key` (`box` holds a reference to the
+    package in Ray's object store; it is fetched only the first time, then kept)."""
+    checker = _CHECKERS.get(key)
+    if checker is None:
+        import ray
+
+        from motion.checkers import make_checker
+
+        package = box[0] if isinstance(box[0], WorldPackage) else ray.get(box[0])
+        checker = make_checker(materialize(package), package.backend, margin=package.margin)
+        _CHECKERS[key] = checker
+    return checker
+
+
+# --------------------------------------------------------------------------- the tasks
+
+
+# Each task also returns its CPU seconds (the checker's construction included), the shard
+# times `RayShards.report` sums up.
+
+
+def _states_task(key: str, box: list[Any], states: np.ndarray) -> tuple[Any, ...]:
+    t0 = time.process_time()
+    columns = R.contact_columns(worker_checker(key, box), states)
+    return (*columns, time.process_time() - t0)
+
+
+def _edges_task(key: str, box: list[Any], arrays: dict[str, np.ndarray], first: int,
+                stop: int) -> tuple[Any, ...]:
+    t0 = time.process_time()
+    job = EdgeJob(worker_checker(key, box), arrays["vertices"], arrays["u"], arrays["v"],
+                     arrays["steps"], arrays["interior"], arrays["labels"])
+    return (first, stop, *check_chunk(job, first, stop), time.process_time() - t0)
+
+
+class RayShards:
+    """`motion.roadmaps.roadmap.Shards` on Ray: one task per batch of states or chunk of edges. Ray
+    runs a task again when its worker dies (`max_retries`); the answers do not depend on
+    which worker computes them."""
+
+    def __init__(self, world: World, backend: str = "fast", margin: float = 0.0,
+                 address: str = "", workers: int | None = None, retries: int = 3) -> None:
+        self.ray = ray = connect(address, workers)
+        self.cpus = cluster_cpus(ray)
+        self.window = WINDOW_PER_CPU * self.cpus
+        package = WorldPackage.of(world, backend, margin)
+        self.key = package.key
+        self.box = [ray.put(package)]  # in a list: tasks fetch it only when they need it
+        self.tasks = 0
+        self.task_cpu = 0.0  # CPU seconds the tasks took, summed over the workers
+        self.driver_cpu0 = time.thread_time()  # the builder's thread (not Ray's threads)
+        self.process_cpu0 = time.process_time()
+        options = {"num_cpus": 1, "max_retries": retries}
+        self._states = ray.remote(**options)(_states_task)
+        self._edges = ray.remote(**options)(_edges_task)
+
+    def submit_states(self, states: np.ndarray) -> Any:
+        return self._states.remote(self.key, self.box, np.ascontiguousarray(states))
+
+    def states_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        static, labels, movable, cpu = self._get(handle)
+        self.tasks += 1
+        self.task_cpu += cpu
+        return static, labels, movable
+
+    def edge_chunks(self, job: EdgeJob, chunks: list[tuple[int, int]]
+                    ) -> Iterator[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]]:
+        ray = self.ray
+        arrays = ray.put({"vertices": job.vertices, "u": job.u, "v": job.v, "steps": job.steps,
+                          "interior": job.interior, "labels": job.labels})
+        pending = [self._edges.remote(self.key, self.box, arrays, first, stop)
+                   for first, stop in chunks]
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            *result, cpu = self._get(ready[0])
+            self.tasks += 1
+            self.task_cpu += cpu
+            yield tuple(result)  # type: ignore[misc]
+
+    def _get(self, ref: Any) -> Any:
+        """A task's answer; a task that failed on every try is a `MotionError` (or the
+        `CpmpError` it raised), with one line saying why, not Ray's remote traceback."""
+        try:
+            return self.ray.get(ref)
+        except self.ray.exceptions.RayError as error:
+            cause = getattr(error, "cause", None)
+            if isinstance(cause, CpmpError):
+                raise cause from None
+            reason = str(cause if isinstance(cause, BaseException) else error).strip()
+            raise MotionError("a roadmap check on Ray failed: "
+                              f"{type(cause or error).__name__}: "
+                              f"{reason.splitlines()[0] if reason else ''}") from None
+
+    def report(self) -> dict[str, Any]:
+        """Shard times of the build: tasks run, their CPU seconds summed over the workers,
+        and the CPU seconds of the builder's thread on the driver since the shards were made
+        (drawing, the PRM graph, assembling, splitting, sending and receiving), and of the whole
+        driver process (Ray's own threads too)."""
+        return {"cpus": self.cpus, "tasks": self.tasks,
+                "task_cpu_seconds": round(self.task_cpu, 3),
+                "driver_cpu_seconds": round(time.thread_time() - self.driver_cpu0, 3),
+                "driver_process_cpu_seconds": round(time.process_time() - self.process_cpu0,
+                                                    3)}
+
+
+def _backend_of(checker: CollisionChecker, backend: str) -> str:
+    if backend:
+        return backend
+    name = type(checker).__name__
+    return {"FastChecker": "fast", "FclChecker": "fcl", "PybulletChecker": "pybullet"}.get(
+        name, "fast")
+
+
+MIN_VERTICES = 10_000  # smaller roadmaps are built here: Ray's start costs more than it saves
+
+
+def min_vertices() -> int:
+    """`$CPMP_RAY_MIN_VERTICES`, else MIN_VERTICES: the smallest roadmap sent to Ray."""
+    text = os.environ.get("CPMP_RAY_MIN_VERTICES", "").strip()
+    if not text:
+        return MIN_VERTICES
+    try:
+        return max(0, int(text))
+    except ValueError:
+        raise MotionError(f"CPMP_RAY_MIN_VERTICES must be a whole number, not {text!r}") from None
+
+
+@contextlib.contextmanager
+def ray_roadmaps(address: str = "", workers: int | None = None) -> Iterator[None]:
+    """Build every roadmap inside the block with its checks on Ray (module docstring).
+    `address`: "" starts a local instance (`workers` CPUs, default all) unless
+    `$RAY_ADDRESS` is set; else the cluster to join. Connects at the first build of at
+    least `min_vertices()` vertices; a smaller one is built here, as without Ray (the
+    forked edge checks included), and `last_report()` says so."""
+
+    def factory(world: World, checker: CollisionChecker, backend: str,
+                settings: R.Settings) -> RayShards | None:
+        smallest = min_vertices()
+        if settings.vertices < smallest:
+            BUILDS.append({"used": False, "reason": f"{settings.vertices} vertices < "
+                           f"{smallest} (CPMP_RAY_MIN_VERTICES): built here"})
+            return None
+        shards = RayShards(world, _backend_of(checker, backend),
+                           float(getattr(checker, "margin", 0.0) or 0.0), address, workers)
+        BUILDS.append(shards)
+        return shards
+
+    with R.sharded(factory):
+        yield
+
+
+# every build made inside `ray_roadmaps`, in order: its shards, or why it was built here
+BUILDS: list[RayShards | dict[str, Any]] = []
+
+
+def last_report() -> dict[str, Any] | None:
+    """`RayShards.report()` (with `used: True`) of the last build made inside
+    `ray_roadmaps`, or why it did not use Ray; None when no build was made."""
+    if not BUILDS:
+        return None
+    last = BUILDS[-1]
+    return last if isinstance(last, dict) else {"used": True, **last.report()}

@@ -1,0 +1,311 @@
+"""The roadmap's edge checks: every edge at the resolution, in batches of interpolated
+states (coarse to fine, an edge dropped at its first colliding state), over forked
+processes or `Shards`; and the splitting of edges whose label changes more than once."""
+
+from __future__ import annotations
+
+import itertools
+import multiprocessing
+import os
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from motion.errors import MotionError
+from motion.progress import Progress
+
+if TYPE_CHECKING:
+    from motion.checkers.collision import CollisionChecker
+    from motion.roadmaps.roadmap import Shards
+
+
+EDGE_BATCH_STATES = 131072  # interpolated states per collision batch (memory bound)
+MAX_CHANGES = 2  # edge_changes saturates here: 2 means "two or more"
+
+
+# --------------------------------------------------------------------------- edge checks
+
+
+def check_edges(
+    checker: CollisionChecker,
+    vertices: np.ndarray,
+    edges: np.ndarray,
+    vertex_labels: np.ndarray,
+    vertex_movable: np.ndarray,
+    resolution: float,
+    progress: bool | None = None,
+    workers: int | None = None,
+    shards: Shards | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Check every edge at `resolution` in batches of interpolated states.
+
+    The states of edge (i, j) are those of `motion.checkers.collision.interpolate`: `n + 1` evenly
+    spaced states with `n = max(1, ceil(max |q_j - q_i| / resolution))`; the end points are
+    the vertices (already checked), so only the `n - 1` interior states are checked here.
+    Returns `(static[E], movable_mask[E], changes[E], interior states checked)`.
+
+    Large jobs are split over `workers` forked processes (default: `$CPMP_WORKERS`, else the
+    usable CPUs, at most 2, when there are at least `PARALLEL_STATES` states); each batch is
+    checked by the same code either way, so the result does not depend on the split. With
+    `shards` the chunks run there instead (`Shards.edge_chunks`).
+    """
+    count = len(edges)
+    static = np.zeros(count, dtype=bool)
+    movable = np.zeros(count, dtype=np.int64)
+    changes = np.zeros(count, dtype=np.int8)
+    if count == 0:
+        return static, movable, changes, 0
+    u, v = edges[:, 0], edges[:, 1]
+    movable[:] = vertex_movable[u] | vertex_movable[v]
+    span = np.max(np.abs(vertices[v] - vertices[u]), axis=1)
+    steps = np.maximum(1, np.ceil(span / resolution - 1e-12)).astype(np.int64)
+    interior = steps - 1
+    total_states = int(interior.sum())
+    # Edges without interior states: the label changes at most once, between the ends.
+    changes[:] = (vertex_labels[u] != vertex_labels[v]).astype(np.int8)
+    cumulative = np.cumsum(interior)
+    chunks: list[tuple[int, int]] = []
+    start = 0
+    while start < count:
+        # a run of edges whose interior states fit in one batch (at least one edge)
+        base = int(cumulative[start - 1]) if start else 0
+        stop = int(np.searchsorted(cumulative, base + EDGE_BATCH_STATES, side="right"))
+        stop = min(max(stop, start + 1), count)
+        chunks.append((start, stop))
+        start = stop
+    job = EdgeJob(checker, vertices, u, v, steps, interior, vertex_labels)
+    if shards is not None:
+        results = shards.edge_chunks(job, chunks)
+    else:
+        results = _run_chunks(job, chunks, _workers(workers, total_states))
+    with Progress(total_states, "roadmap: edges", progress, unit="state") as bar:
+        for first, stop, s_static, s_movable, s_changes in results:
+            ids = slice(first, stop)
+            static[ids] = s_static
+            movable[ids] |= s_movable
+            changes[ids] = np.where(interior[ids] > 0, s_changes, changes[ids])
+            bar.update(int(interior[ids].sum()))
+    return static, movable, changes, total_states
+
+
+PARALLEL_STATES = 1_000_000
+
+
+def _workers(requested: int | None, states: int) -> int:
+    if requested is None:
+        env = os.environ.get("CPMP_WORKERS", "").strip()
+        if env:
+            try:
+                requested = max(1, int(env))
+            except ValueError:
+                raise MotionError(f"CPMP_WORKERS must be a whole number, not {env!r}") from None
+        elif states >= PARALLEL_STATES:
+            try:
+                requested = min(2, len(os.sched_getaffinity(0)))
+            except AttributeError:  # pragma: no cover - not Linux
+                requested = min(2, os.cpu_count() or 1)
+        else:
+            requested = 1
+    if requested > 1 and "fork" not in multiprocessing.get_all_start_methods():
+        return 1  # pragma: no cover - no fork (Windows): serial
+    return max(1, requested)
+
+
+@dataclass(frozen=True, eq=False)
+class EdgeJob:
+    checker: Any
+    vertices: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    steps: np.ndarray
+    interior: np.ndarray
+    labels: np.ndarray
+
+
+_JOB: EdgeJob | None = None  # the job forked workers inherit
+
+
+def _run_chunks(
+    job: EdgeJob, chunks: list[tuple[int, int]], workers: int
+) -> Iterator[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]]:
+    if workers <= 1 or len(chunks) < 2:
+        for first, stop in chunks:
+            yield (first, stop, *check_chunk(job, first, stop))
+        return
+    global _JOB
+    from concurrent.futures import ProcessPoolExecutor
+
+    _JOB = job
+    try:
+        context = multiprocessing.get_context("fork")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+            yield from pool.map(_forked_chunk, chunks)
+    finally:
+        _JOB = None
+
+
+def _forked_chunk(bounds: tuple[int, int]) -> tuple[int, int, np.ndarray, np.ndarray, np.ndarray]:
+    assert _JOB is not None
+    first, stop = bounds
+    return (first, stop, *check_chunk(_JOB, first, stop))
+
+
+def check_chunk(job: EdgeJob, first: int, stop: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(static, movable mask, label changes) of edges first..stop-1 from their interior
+    states (all False / 0 / 0 for edges without interior states).
+
+    The states are checked coarse to fine (`bisection_ranks`: every edge's middle state
+    first, then the quarter points, ...), in rounds of one batch each over all the edges
+    still free (`ROUNDS`: ranks 0, 1-3, 4-15, then the rest). An edge drops out
+    as soon as one of its states is found static, so a colliding edge usually costs a few
+    states; an edge found free has had every state checked, and its movable mask and label
+    changes are those of all its states. For an edge found static they are 0 (every caller
+    drops such edges)."""
+    size = stop - first
+    static = np.zeros(size, dtype=bool)
+    movable = np.zeros(size, dtype=np.int64)
+    changes = np.zeros(size, dtype=np.int8)
+    local = np.flatnonzero(job.interior[first:stop] > 0)
+    if len(local) == 0:
+        return static, movable, changes
+    ids = local + first
+    u, v = job.u[ids], job.v[ids]
+    counts = job.interior[ids]
+    owner = np.repeat(np.arange(len(ids)), counts)  # chunk-local edge of each state
+    offsets = np.zeros(len(ids), dtype=np.int64)
+    np.cumsum(counts[:-1], out=offsets[1:])
+    k = np.arange(len(owner)) - offsets[owner] + 1  # 1 .. n-1 within its edge
+    steps = job.steps[ids]
+    rank = bisection_ranks(steps)[steps[owner], k]
+    t = k * (1.0 / steps[owner])  # as np.linspace computes them
+    a = job.vertices[u][owner]
+    b = job.vertices[v][owner]
+    states = a + t[:, None] * (b - a)
+    s_movable = np.zeros(len(owner), dtype=np.int64)
+    s_labels = np.zeros(len(owner), dtype=np.int64)
+    hit = np.zeros(len(ids), dtype=bool)  # edges found static so far
+    order = np.argsort(rank, kind="stable")  # coarse to fine, edges in order within a rank
+    bounds = np.searchsorted(rank[order], ROUNDS + (int(rank.max()) + 1,))
+    for lo, hi in itertools.pairwise(bounds.tolist()):
+        pick = order[lo:hi]
+        pick = pick[~hit[owner[pick]]]
+        if len(pick):
+            arrays = job.checker.contact_arrays(states[pick])
+            s_movable[pick] = np.asarray(arrays.movable, dtype=np.int64)
+            s_labels[pick] = np.asarray(arrays.labels, dtype=np.int64)
+            hit[owner[pick[np.asarray(arrays.static, dtype=bool)]]] = True
+    static[local] = hit
+    movable[local] = np.where(hit, 0, np.bitwise_or.reduceat(s_movable, offsets))
+    # label sequence: label(u), interior states..., label(v); count the changes
+    previous = np.empty_like(s_labels)
+    previous[1:] = s_labels[:-1]
+    previous[offsets] = job.labels[u]
+    flips = (s_labels != previous).astype(np.int64)
+    last = s_labels[offsets + counts - 1]
+    total = np.add.reduceat(flips, offsets) + (last != job.labels[v])
+    changes[local] = np.where(hit, 0, np.minimum(total, MAX_CHANGES)).astype(np.int8)
+    return static, movable, changes
+
+
+ROUNDS = (0, 1, 4, 16)  # the first rank of each round of `check_chunk` (the last: the rest)
+
+
+def bisection_ranks(steps: np.ndarray) -> np.ndarray:
+    """`ranks[n, k]` for 1 <= k < n <= max(steps): the position of interior state k of an
+    edge of n steps in coarse-to-fine order (the middle state first, then the middles of the
+    two halves, ..., breadth first; ties to the lower half)."""
+    top = int(steps.max())
+    ranks = np.zeros((top + 1, max(top, 1)), dtype=np.int64)
+    for n in np.unique(steps).tolist():
+        queue = [(0, n)]  # open intervals (lo, hi) of states not yet ranked
+        order = []
+        while queue:
+            nxt: list[tuple[int, int]] = []
+            for lo, hi in queue:
+                if hi - lo < 2:
+                    continue
+                mid = (lo + hi) // 2
+                order.append(mid)
+                nxt.extend(((lo, mid), (mid, hi)))
+            queue = nxt
+        ranks[n, order] = np.arange(len(order))
+    return ranks
+
+
+def split_label_edges(
+    checker: CollisionChecker,
+    vertices: np.ndarray,
+    vlab: np.ndarray,
+    vmov: np.ndarray,
+    edges: np.ndarray,
+    emov: np.ndarray,
+    echanges: np.ndarray,
+    resolution: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+    """Split every valid edge whose label changes more than once along it.
+
+    Such an edge passes through a valuation that neither end point has (the hand brushes a
+    button on the way), so no single action explains it. Its checked states are grouped in
+    runs of equal labels; the middle state of every run between the first and the last one
+    becomes a new vertex, and the edge is replaced by the chain through them. Every new vertex
+    is a checked, collision-free state of the edge; the new edges are checked again at
+    `resolution` (their own interpolation), and one that still changes its label more than
+    once stays in the graph marked so (extraction drops it). New vertices get ids after the
+    existing ones, in edge order; edges are re-sorted.
+    """
+    from motion.checkers.collision import interpolate
+
+    ambiguous = np.flatnonzero(echanges >= MAX_CHANGES)
+    if len(ambiguous) == 0:
+        return vertices, vlab, vmov, edges, emov, echanges, 0
+    paths = [interpolate(vertices[edges[e, 0]], vertices[edges[e, 1]], resolution)
+             for e in ambiguous]
+    interior = np.concatenate([p[1:-1] for p in paths])
+    labels = np.asarray(checker.contact_arrays(interior).labels, dtype=np.int64)
+    new_states: list[np.ndarray] = []
+    chains: list[tuple[int, ...]] = []
+    offset = 0
+    next_id = len(vertices)
+    for e, path in zip(ambiguous.tolist(), paths, strict=True):
+        count = len(path) - 2
+        u, v = int(edges[e, 0]), int(edges[e, 1])
+        sequence = [int(vlab[u]), *labels[offset:offset + count].tolist(), int(vlab[v])]
+        offset += count
+        starts = [0] + [k for k in range(1, len(sequence)) if sequence[k] != sequence[k - 1]]
+        ends = starts[1:] + [len(sequence)]
+        chain = [u]
+        for first, stop in list(zip(starts, ends, strict=True))[1:-1]:
+            new_states.append(path[(first + stop - 1) // 2])
+            chain.append(next_id)
+            next_id += 1
+        chain.append(v)
+        chains.append(tuple(chain))
+    if not new_states:  # pragma: no cover - an ambiguous edge always has a middle run
+        return vertices, vlab, vmov, edges, emov, echanges, 0
+    added = np.asarray(new_states, dtype=float)
+    arrays = checker.contact_arrays(added)
+    keep_added = ~np.asarray(arrays.static, dtype=bool)  # checked states: always True
+    vertices = np.concatenate([vertices, added])
+    vlab = np.concatenate([vlab, np.asarray(arrays.labels, dtype=np.int64)])
+    vmov = np.concatenate([vmov, np.asarray(arrays.movable, dtype=np.int64)])
+    pairs = np.asarray(
+        [(min(a, b), max(a, b)) for chain in chains for a, b in itertools.pairwise(chain)],
+        dtype=np.int64,
+    )
+    bad = np.flatnonzero(~keep_added) + len(vertices) - len(added)
+    if len(bad):  # pragma: no cover - defensive: drop edges to a state found static
+        pairs = pairs[~np.isin(pairs, bad).any(axis=1)]
+    p_static, p_mov, p_changes, _ = check_edges(checker, vertices, pairs, vlab, vmov, resolution,
+                                                workers=1)
+    pairs, p_mov, p_changes = pairs[~p_static], p_mov[~p_static], p_changes[~p_static]
+    keep = np.ones(len(edges), dtype=bool)
+    keep[ambiguous] = False
+    edges = np.concatenate([edges[keep], pairs])
+    emov = np.concatenate([emov[keep], p_mov])
+    echanges = np.concatenate([echanges[keep], p_changes])
+    order = np.lexsort((edges[:, 1], edges[:, 0]))
+    return vertices, vlab, vmov, edges[order], emov[order], echanges[order], len(ambiguous)
+
+
