@@ -1,5 +1,5 @@
 % CPMP: the combination T(ATM, BAT) of a compiled theory (docs/asp.md) with the compact
-% abstraction of a roadmap (motion/abstraction.py, docs/cpmp.md). motion/cpmp.py splits this
+% abstraction of a roadmap (motion/extraction/abstraction.py, docs/cpmp.md). motion/planning/cpmp.py splits this
 % file at its #program lines and appends each section to the same part of the compiled
 % program, together with the abstraction's facts (base) and the rules present(O,T) compiled
 % from every movable obstacle's present_while formula (base for T=0, step for T=t).
@@ -29,7 +29,7 @@ off_label(L,0) :- label(L), sval(F,0), not label_atom(L,F).
 blocked(C,0) :- class_blocked(C,O), present(O,0).
 ok(C,0) :- class_label(C,L), not off_label(L,0), not blocked(C,0).
 
-% The robot starts in the start class (motion/cpmp.py reports an error before solving when
+% The robot starts in the start class (motion/planning/cpmp.py reports an error before solving when
 % it is not usable in s0).
 at(C,0) :- start_class(C).
 
@@ -65,7 +65,7 @@ realized(t) :- not changed(t), at(C,t-1), ok(C,t).
 % The only constraint: the action of step t must be realized.
 :- occurs(A,t), not realized(t).
 
-% A fixed plan (motion/cpmp.py checks a plan step by step this way).
+% A fixed plan (motion/planning/cpmp.py checks a plan step by step this way).
 :- plan_step(A,t), not occurs(A,t).
 
 #show at(C,t) : at(C,t).

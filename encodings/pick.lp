@@ -1,5 +1,5 @@
 % Pick and place (docs/pick.md): the combination of a compiled theory with the layered
-% roadmap of a pick world (motion/picklayers.py, motion/pick.py). motion/pick.py splits this
+% roadmap of a pick world (motion/pickplace/layers.py, motion/pickplace/pick.py). motion/pickplace/pick.py splits this
 % file at its #program lines and appends each section to the same part of the compiled
 % program, with the layered facts (base) and the present(O,T) rules of every (object, pose)
 % obstacle (present while at(O,P)).
@@ -36,7 +36,7 @@ ok(R,0) :- region(R), not mismatch(R,0), not blocked(R,0).
 link_blocked(L,0) :- link_needs_clear(L,O), present(O,0).
 trans_blocked(X,0) :- trans_needs_clear(X,O), present(O,0).
 
-% The robot starts in the start region (motion/cpmp.py reports an error before solving when
+% The robot starts in the start region (motion/planning/cpmp.py reports an error before solving when
 % that region is not usable in s0).
 at(R,0) :- start_region(R).
 
@@ -77,7 +77,7 @@ realized(t) :- not changed(t), at(R,t-1), ok(R,t).
 % The only constraint: the action of step t must be realized.
 :- occurs(A,t), not realized(t).
 
-% A fixed plan (motion/cpmp.py decodes a found plan and checks a logic-only plan this way).
+% A fixed plan (motion/planning/cpmp.py decodes a found plan and checks a logic-only plan this way).
 :- plan_step(A,t), not occurs(A,t).
 
 #show at(R,t) : at(R,t).
