@@ -480,3 +480,33 @@ def test_partition_announces_its_stages(capsys) -> None:
     code, out, err = run(["partition", "-q", str(root / "examples/glasshouse/glasshouse.sc")],
                          capsys)
     assert code == 0 and err == ""
+
+
+def test_whole_number_options_share_one_type_and_its_messages() -> None:
+    import argparse
+
+    from sitcalc.tools.cli_options import count_argument, whole_number
+
+    port = whole_number(1, 65535, "a port number")
+    assert port("8080") == 8080
+    for text, message in (("x", "expected a port number, got 'x'"),
+                          ("0", "expected a port number from 1 to 65535, got 0"),
+                          ("65536", "from 1 to 65535, got 65536")):
+        with pytest.raises(argparse.ArgumentTypeError, match=message):
+            port(text)
+    assert count_argument("1") == 1
+    with pytest.raises(argparse.ArgumentTypeError, match="expected a number >= 1, got 0"):
+        count_argument("0")
+    assert whole_number()("-7") == -7
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["view", "plan.json", "--port", "70000"], "--port: expected a port number from 1 to 65535"),
+    (["view", "plan.json", "--step", "-1"], "--step: expected a number >= 0, got -1"),
+    (["roadmap", "world.toml", "--seed", "1.5"], "--seed: expected a whole number, got '1.5'"),
+    (["repl", "--models", "0"], "--models: expected a number >= 1, got 0"),
+])
+def test_bad_whole_numbers_are_usage_errors(argv: list[str], words: str,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(argv) == 2
+    assert words in capsys.readouterr().err

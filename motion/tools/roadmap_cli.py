@@ -27,6 +27,7 @@ from motion.tools.options import ray_context, theory_option, write_facts
 from sitcalc.timers import timing
 from sitcalc.tools import progress
 from sitcalc.tools.cli import HELP_FORMAT, count_argument, examples, expect_file
+from sitcalc.tools.cli_options import whole_number
 from sitcalc.tools.sweep import add_ray_options, connected_cpus
 
 BACKENDS = ("fast", "pybullet", "fcl")
@@ -40,13 +41,6 @@ def _cell(text: str) -> float:
     if not value > 0:
         raise argparse.ArgumentTypeError(f"the cell size must be positive, not {value:g}")
     return value
-
-
-def _integer(text: str) -> int:
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
 
 
 def register(subparsers: Any) -> None:
@@ -76,7 +70,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--facts", metavar="OUT.lp", help="write the extracted facts to a file")
     p.add_argument("--vertices", type=count_argument, metavar="N",
                    help="override [roadmap] vertices")
-    p.add_argument("--seed", type=_integer, metavar="N", help="override [roadmap] seed")
+    p.add_argument("--seed", type=whole_number(), metavar="N", help="override [roadmap] seed")
     p.add_argument("--planner", choices=("prm", "prmstar", "lazyprm"),
                    help="override [roadmap] planner")
     p.add_argument("--no-split", action="store_true",

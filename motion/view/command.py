@@ -8,27 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from sitcalc.errors import CpmpError
-from sitcalc.tools.cli_options import seconds_argument
-
-
-def _port(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a port number, got {text!r}") from None
-    if not 1 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"a port is 1 to 65535, not {value}")
-    return value
-
-
-def _step(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a step number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a step >= 0, got {value}")
-    return value
+from sitcalc.tools.cli_options import seconds_argument, whole_number
 
 
 def register(subparsers: Any) -> None:
@@ -61,13 +41,13 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument(
         "--port",
-        type=_port,
+        type=whole_number(1, 65535, "a port number"),
         default=8080,
         help="the port to serve on (default 8080; the next free one if taken)",
     )
     p.add_argument(
         "--step",
-        type=_step,
+        type=whole_number(0, what="a step number"),
         default=0,
         metavar="K",
         help="show plan step K first (default 0, the start)",

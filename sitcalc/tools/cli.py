@@ -39,7 +39,6 @@ from sitcalc.tools.cli_options import (
     CommandParser,
     UsageError,
     add_solve_options,
-    at_least_one,
     check_all_readable,
     check_theory_files,
     clingo_options,
@@ -377,7 +376,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
                         "plan, as IPC '(move a b)' lines")
     p.add_argument("--factored", action="store_true",
                    help="FactoredPlan over a tree decomposition (plans may be longer)")
-    p.add_argument("--depth", type=at_least_one, default=2, metavar="N",
+    p.add_argument("--depth", type=count_argument, default=2, metavar="N",
                    help="with --factored: interactions per node (default 2)")
     p.add_argument("--no-landmarks", action="store_true",
                    help="PDDL: no LM-cut landmark constraints (docs/pddl.md)")

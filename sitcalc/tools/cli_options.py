@@ -37,38 +37,34 @@ class CommandParser(argparse.ArgumentParser):
 # --------------------------------------------------------------------------- helpers
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {value}")
-    return value
+def whole_number(minimum: int | None = None, maximum: int | None = None,
+                 what: str = "a whole number") -> Callable[[str], int]:
+    """An argparse type: an integer within [minimum, maximum] (either bound optional), its
+    errors naming `what` was expected and the value given."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if maximum is not None and minimum is not None and not minimum <= value <= maximum:
+            raise argparse.ArgumentTypeError(
+                f"expected {what} from {minimum} to {maximum}, got {value}")
+        if minimum is not None and value < minimum:
+            raise argparse.ArgumentTypeError(f"expected a number >= {minimum}, got {value}")
+        return value
+
+    parse.__name__ = what.replace(" ", "_")
+    return parse
 
 
-def count_argument(text: str) -> int:
-    """An argparse type: a whole number of at least 1 (`--vertices`, `--depth`,
-    `--ray-workers`)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {value}")
-    return value
+_non_negative = whole_number(0)
+# a whole number of at least 1 (`--vertices`, `--depth`, `--ray-workers`, `--threads`)
+count_argument = whole_number(1)
 
 
-def at_least_one(text: str) -> int:
-    value = _positive_int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError("expected a number >= 1")
-    return value
-
-
-def _models(text: str) -> int:
-    """`--models N`: N >= 1 plans, or 0 for all (as clingo's `--models 0`)."""
-    return _positive_int(text)
+# `--models N`: N >= 1 plans, or 0 for all (as clingo's `--models 0`)
+_models = whole_number(0)
 
 
 # `--models 0`: every plan of the shortest length (clingo's own 0; the solver takes a count)
@@ -245,15 +241,15 @@ def add_solve_options(parser: argparse.ArgumentParser, pddl: bool = False) -> No
                              "syntax with a '; cost = N (unit cost)' line, as Fast Downward's "
                              "sas_plan; with --models N > 1 FILE.1 .. FILE.N)")
     if pddl:
-        parser.add_argument("--max-horizon", type=_positive_int, default=None, metavar="N",
+        parser.add_argument("--max-horizon", type=_non_negative, default=None, metavar="N",
                             help=f"the longest plan looked for (default "
                                  f"{DEFAULT_MAX_HORIZON}; PDDL without --goal, --min-horizon "
                                  "or --models: 200)")
     else:
-        parser.add_argument("--max-horizon", type=_positive_int, default=DEFAULT_MAX_HORIZON,
+        parser.add_argument("--max-horizon", type=_non_negative, default=DEFAULT_MAX_HORIZON,
                             metavar="N",
                             help=f"the longest plan looked for (default {DEFAULT_MAX_HORIZON})")
-    parser.add_argument("--min-horizon", type=_positive_int, default=0, metavar="N",
+    parser.add_argument("--min-horizon", type=_non_negative, default=0, metavar="N",
                         help="plans at least this long (PDDL: also every horizon in turn)")
     parser.add_argument("--timeout", type=seconds_argument, default=None, metavar="S",
                         help="wall-clock seconds for the whole solve")
@@ -316,7 +312,7 @@ def remove_stale_plan_file(path: str) -> None:
 def _threads(text: str) -> int:
     from sitcalc.solving.solver import MAX_THREADS
 
-    value = at_least_one(text)
+    value = count_argument(text)
     if value > MAX_THREADS:
         raise argparse.ArgumentTypeError(f"at most {MAX_THREADS} threads, not {value}")
     return value

@@ -48,6 +48,7 @@ from sitcalc.frozen import frozen
 from sitcalc.language.ast import Formula, HoldsQuery, LegalQuery, PlanQuery, Statement
 from sitcalc.solving.result import QueryAnswer, Result
 from sitcalc.solving.solver import IncrementalPlanner, goal_formula
+from sitcalc.tools.cli_options import count_argument, whole_number
 from sitcalc.tools.repl_input import (
     EXIT_ERROR,
     INPUT,
@@ -666,32 +667,15 @@ _COMMANDS = (
 # --------------------------------------------------------------------------- command line
 
 
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {value}")
-    return value
-
-
-def _at_least_one(text: str) -> int:
-    value = _count(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError("expected a number >= 1")
-    return value
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("theory", nargs="?", metavar="THEORY.sc", help="the theory to start with")
     parser.add_argument("world", nargs="?", metavar="WORLD.toml",
                         help="a world for the motion plug-in (like :world)")
-    parser.add_argument("--max-horizon", type=_count, default=50, metavar="N",
+    parser.add_argument("--max-horizon", type=whole_number(0), default=50, metavar="N",
                         help="largest horizon of ?- queries in auto mode (default 50)")
-    parser.add_argument("--horizon", type=_count, default=None, metavar="N",
+    parser.add_argument("--horizon", type=whole_number(0), default=None, metavar="N",
                         help="plan only at exactly N steps (like :horizon N)")
-    parser.add_argument("--models", type=_at_least_one, default=1, metavar="N",
+    parser.add_argument("--models", type=count_argument, default=1, metavar="N",
                         help="plans to find in each solve (like :models N)")
     parser.add_argument("--strict", action="store_true",
                         help="stop at the first error, with exit code 2 (for scripts)")
