@@ -160,50 +160,56 @@ class Trajectory:
     @staticmethod
     def from_json(data: dict[str, Any], file: str = "<trajectory>") -> Trajectory:
         try:
-            if data.get("format", FORMAT) != FORMAT:
-                raise ValueError(f"not a {FORMAT} file (format {data.get('format')!r})")
-            version = data.get("version", 1)
-            if not isinstance(version, int) or isinstance(version, bool):
-                raise ValueError(f"version {version!r} is not a whole number")
-            if version > VERSION:
-                raise CpmpError(
-                    f"{file}: trajectory format version {version} was written by a newer cpmp; "
-                    f"this one reads versions {', '.join(map(str, READS))}"
-                )
-            if version < 1:
-                raise ValueError(f"unknown version {version}")
+            version = _version(data, file)
             records = data["waypoints"]
-            waypoints = tuple(
-                Waypoint(
-                    q=tuple(float(x) for x in w["q"]),
-                    step=int(w["step"]),
-                    action=None if w.get("action") is None else str(w["action"]),
-                )
-                for w in records
-            )
-            transitions = tuple(_transition(t) for t in data.get("transitions", []))
-            if version == 1:
-                labels = tuple(tuple(str(a) for a in lab) for lab in data.get("labels", []))
-            elif records and all("labels" in w for w in records):
-                labels = tuple(tuple(str(a) for a in w["labels"]) for w in records)
-            else:
-                labels = ()
-            held = (tuple(Held.from_json(w.get("held")) for w in records)
-                    if any(w.get("held") is not None for w in records) else ())
             return Trajectory(
                 joint_names=tuple(str(n) for n in data["joint_names"]),
-                waypoints=waypoints,
+                waypoints=tuple(_waypoint(w) for w in records),
                 plan=tuple(str(a) for a in data["plan"]),
                 theory=str(data.get("theory", "")),
                 world=str(data.get("world", "")),
-                transitions=transitions,
-                labels=labels,
+                transitions=tuple(_transition(t) for t in data.get("transitions", [])),
+                labels=_labels(version, data, records),
                 timing=_timing(data, records) if version >= 2 else None,
-                held=held,
+                held=(tuple(Held.from_json(w.get("held")) for w in records)
+                      if any(w.get("held") is not None for w in records) else ()),
             )
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             what = f"missing key {exc}" if isinstance(exc, KeyError) else str(exc)
             raise CpmpError(f"{file}: not a valid trajectory file: {what}") from exc
+
+
+def _version(data: dict[str, Any], file: str) -> int:
+    """The file's format version, one this cpmp reads (a newer one is named as such)."""
+    if data.get("format", FORMAT) != FORMAT:
+        raise ValueError(f"not a {FORMAT} file (format {data.get('format')!r})")
+    version = data.get("version", 1)
+    if not isinstance(version, int) or isinstance(version, bool):
+        raise ValueError(f"version {version!r} is not a whole number")
+    if version > VERSION:
+        raise CpmpError(
+            f"{file}: trajectory format version {version} was written by a newer cpmp; "
+            f"this one reads versions {', '.join(map(str, READS))}"
+        )
+    if version < 1:
+        raise ValueError(f"unknown version {version}")
+    return version
+
+
+def _waypoint(record: dict[str, Any]) -> Waypoint:
+    action = record.get("action")
+    return Waypoint(q=tuple(float(x) for x in record["q"]), step=int(record["step"]),
+                    action=None if action is None else str(action))
+
+
+def _labels(version: int, data: dict[str, Any],
+            records: list[dict[str, Any]]) -> tuple[tuple[str, ...], ...]:
+    """The labels true at each waypoint: a top-level list in version 1, per waypoint later."""
+    if version == 1:
+        return tuple(tuple(str(a) for a in lab) for lab in data.get("labels", []))
+    if records and all("labels" in w for w in records):
+        return tuple(tuple(str(a) for a in w["labels"]) for w in records)
+    return ()
 
 
 def _transition(record: Any) -> tuple[int, int, int]:
