@@ -25,13 +25,13 @@ import itertools
 from collections.abc import Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING
 
-from .model import FTrue, atoms_of
-from .relaxed import term_value
+from sitcalc.pddl.model import FTrue, atoms_of
+from sitcalc.pddl.relaxed import term_value
 
 if TYPE_CHECKING:
-    from .model import Formula, GAtom
-    from .relaxed import GroundAction, Prepared
-    from .simplify import Action
+    from sitcalc.pddl.model import Formula, GAtom
+    from sitcalc.pddl.relaxed import GroundAction, Prepared
+    from sitcalc.pddl.simplify import Action
 
 # The most ground actions the facts are written for (their size grows with the actions'
 # atoms; beyond this the solver's own search does without).

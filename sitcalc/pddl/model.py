@@ -7,9 +7,9 @@ from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from ..ast import Pos
-from ..frozen import frozen
-from .names import var_name
+from sitcalc.frozen import frozen
+from sitcalc.language.ast import Pos
+from sitcalc.pddl.names import var_name
 
 # Terms of formulas: ("?", name) is a variable, ("c", name) an object.
 Term = tuple[str, str]

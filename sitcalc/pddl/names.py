@@ -6,7 +6,7 @@ from __future__ import annotations
 import re
 from collections.abc import Iterator, Sequence
 
-from ..frozen import frozen
+from sitcalc.frozen import frozen
 
 # Words that may not be used as `.sc` names (keywords, reserved situation symbols, and a few
 # words the ASP back end or the query language treats specially).

@@ -10,20 +10,20 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..errors import SolveError
-from .commute import commute_facts
-from .lmcut import landmarks, landmarks_of
-from .load import load_pddl, name_map_of, predicate_names, prepared_for
-from .relaxed import required_atoms
+from sitcalc.errors import SolveError
+from sitcalc.pddl.commute import commute_facts
+from sitcalc.pddl.lmcut import landmarks, landmarks_of
+from sitcalc.pddl.load import load_pddl, name_map_of, predicate_names, prepared_for
+from sitcalc.pddl.relaxed import required_atoms
 
 if TYPE_CHECKING:
-    from ..program import Program
-    from ..result import Result
-    from ..theory import Theory
-    from .lmcut import Landmarks
-    from .model import GAtom
-    from .names import NameMap
-    from .relaxed import Prepared
+    from sitcalc.check.theory import Theory
+    from sitcalc.compile.program import Program
+    from sitcalc.pddl.lmcut import Landmarks
+    from sitcalc.pddl.model import GAtom
+    from sitcalc.pddl.names import NameMap
+    from sitcalc.pddl.relaxed import Prepared
+    from sitcalc.solving.result import Result
 
 
 # The landmark count is required at horizons with at most this many steps more than landmarks
@@ -73,7 +73,7 @@ def landmark_program(program: Program, marks: Landmarks,
 
 
 def _with_cuts(program: Program, cuts: Sequence[Sequence[str]]) -> Program:
-    from ..resources import encoding_parts
+    from sitcalc.compile.resources import encoding_parts
 
     facts = _facts_of_cuts(cuts)
     if not facts:
@@ -86,7 +86,7 @@ def _with_cuts(program: Program, cuts: Sequence[Sequence[str]]) -> Program:
 def commute_program(program: Program, prepared: Prepared, theory: Theory) -> Program:
     """`program` with the constraints of `encodings/commute.lp` (one order of adjacent
     independent actions) for the ground actions of `prepared`, named as in `theory`."""
-    from ..resources import encoding_parts
+    from sitcalc.compile.resources import encoding_parts
 
     mapping = name_map_of(theory)
     facts = commute_facts(prepared, predicate_names(theory),
@@ -120,7 +120,7 @@ def _refuted(result: Result) -> int:
 
 def _stopped_by_limit(result: Result, started: float, timeout: float | None) -> bool:
     """Whether the first pass ended at its conflict limit (not at the time limit)."""
-    from ..result import Status
+    from sitcalc.solving.result import Status
 
     if result.status is not Status.TIMEOUT or not result.stats.steps:
         return False
@@ -146,8 +146,8 @@ def _second_pass(first: Result, program: Program, prepared: Prepared, theory: Th
     commuting-step constraints and `SECOND_PASS_CONFIGURATION`; below the plan `first`
     found (not proven shortest), if it found one: no plan in between proves that one
     shortest."""
-    from ..result import Status
-    from ..solver import goal_formula, solve_program
+    from sitcalc.solving.result import Status
+    from sitcalc.solving.solver import goal_formula, solve_program
 
     options = dict(options)
     options["min_horizon"] = max(options["min_horizon"], _refuted(first) + 1)
@@ -180,7 +180,7 @@ def _goal_mutex(prepared: Prepared) -> tuple[GAtom, GAtom] | None:
 
 
 def _unsolvable_goal(clash: tuple[GAtom, GAtom], seconds: float) -> Result:
-    from ..result import Result, Stats, Status
+    from sitcalc.solving.result import Result, Stats, Status
 
     p, q = (f"({' '.join((a[0], *a[1]))})" for a in clash)
     reason = (f"the goal needs {p} and {q} together, and no reachable state has both "
@@ -207,8 +207,8 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     conflicts ends the first pass; the second searches on from the horizons the first
     refuted, with the commuting-step constraints (`encodings/commute.lp`) in clingo's
     `SECOND_PASS_CONFIGURATION`. Both keep every plan length, so the plan is shortest."""
-    from ..compile import compile_theory
-    from ..solver import goal_formula, solve_program
+    from sitcalc.compile import compile_theory
+    from sitcalc.solving.solver import goal_formula, solve_program
 
     if "goal" in options:
         raise SolveError("solve_pddl plans for the problem's goal; for another goal, load the "

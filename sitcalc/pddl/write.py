@@ -11,8 +11,8 @@ from dataclasses import field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..frozen import frozen
-from .model import (
+from sitcalc.frozen import frozen
+from sitcalc.pddl.model import (
     TRUE,
     CondEffect,
     FAnd,
@@ -23,18 +23,24 @@ from .model import (
     atoms_of,
     conjuncts,
 )
-from .names import NameMap, Names, chunks, sc_name, var_name
-from .noops import noop_cases
-from .relevance import relevant_actions
-from .write_guards import Guard, reach_guard, reachable_decls, relevance_decls, relevance_guard
-from .write_invariants import invariant_lines
-from .write_symmetry import symmetry_decls, symmetry_texts
+from sitcalc.pddl.names import NameMap, Names, chunks, sc_name, var_name
+from sitcalc.pddl.noops import noop_cases
+from sitcalc.pddl.relevance import relevant_actions
+from sitcalc.pddl.write_guards import (
+    Guard,
+    reach_guard,
+    reachable_decls,
+    relevance_decls,
+    relevance_guard,
+)
+from sitcalc.pddl.write_invariants import invariant_lines
+from sitcalc.pddl.write_symmetry import symmetry_decls, symmetry_texts
 
 if TYPE_CHECKING:
-    from .invariants import Invariant
-    from .model import Formula, Term
-    from .relaxed import Prepared
-    from .simplify import Action
+    from sitcalc.pddl.invariants import Invariant
+    from sitcalc.pddl.model import Formula, Term
+    from sitcalc.pddl.relaxed import Prepared
+    from sitcalc.pddl.simplify import Action
 
 
 @frozen

@@ -9,13 +9,13 @@ from collections.abc import Iterable, Iterator, Mapping
 from collections.abc import Set as AbstractSet
 from typing import TYPE_CHECKING
 
-from ..frozen import frozen
-from .names import chunks
-from .write_symmetry import symmetry_params
+from sitcalc.frozen import frozen
+from sitcalc.pddl.names import chunks
+from sitcalc.pddl.write_symmetry import symmetry_params
 
 if TYPE_CHECKING:
-    from .simplify import Action
-    from .write import Writer
+    from sitcalc.pddl.simplify import Action
+    from sitcalc.pddl.write import Writer
 
 
 @frozen

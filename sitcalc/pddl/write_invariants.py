@@ -6,13 +6,13 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
-from .invariants import find_invariants, group_positions, invariant_group_keys
-from .names import chunks
+from sitcalc.pddl.invariants import find_invariants, group_positions, invariant_group_keys
+from sitcalc.pddl.names import chunks
 
 if TYPE_CHECKING:
-    from .invariants import Part
-    from .model import GAtom, Term
-    from .write import Writer
+    from sitcalc.pddl.invariants import Part
+    from sitcalc.pddl.model import GAtom, Term
+    from sitcalc.pddl.write import Writer
 
 # The most h^2 mutex pairs the translation writes (`_mutex_lines`).
 MAX_MUTEX_PAIRS = 10_000

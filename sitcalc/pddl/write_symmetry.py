@@ -8,13 +8,13 @@ import itertools
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
-from .model import conjuncts
-from .names import chunks, var_name
+from sitcalc.pddl.model import conjuncts
+from sitcalc.pddl.names import chunks, var_name
 
 if TYPE_CHECKING:
-    from .simplify import Action
-    from .write import Writer
-    from .write_guards import Guard
+    from sitcalc.pddl.simplify import Action
+    from sitcalc.pddl.write import Writer
+    from sitcalc.pddl.write_guards import Guard
 
 
 def symmetric_pairs(w: Writer, limit: int = 2000) -> list[tuple[str, str]]:
