@@ -1250,13 +1250,15 @@ def test_solve_pddl_with_landmarks_is_optimal(name: str) -> None:
 
 
 @pytest.mark.parametrize("name", SMALL)
-def test_the_second_pass_is_optimal(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
-    """With a first pass stopped at its first conflict, the second pass (commuting steps,
-    another configuration) searches on from the horizons the first refuted, and below the
-    plan it found: still a valid, shortest plan."""
+@pytest.mark.parametrize("commute", [False, True])
+def test_the_second_pass_is_optimal(name: str, commute: bool,
+                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """With a first pass stopped at its first conflict, the second pass (another
+    configuration, with or without the commuting steps) searches on from the horizons the
+    first refuted, and below the plan it found: still a valid, shortest plan."""
     monkeypatch.setattr(pddl_solve, "FIRST_PASS_CONFLICTS", 1)
     domain, problem = files(name)
-    result = pddl.solve_pddl(domain, problem, timeout=60, max_horizon=30)
+    result = pddl.solve_pddl(domain, problem, timeout=60, max_horizon=30, commute=commute)
     assert result.status is Status.PLAN_FOUND, result.reason
     ipc = pddl.plan_to_ipc(result.plan or (), pddl.load_pddl(domain, problem))
     assert sim.validate(domain, problem, ipc).valid

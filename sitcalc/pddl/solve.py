@@ -98,9 +98,9 @@ def commute_program(program: Program, prepared: Prepared, theory: Theory) -> Pro
     return program.add("base", parts["base"] + facts + "\n").add("step", parts["step"])
 
 
-# The two passes of `solve_pddl` (docs/pddl.md, "Two passes"): the first stops a solve call
-# after this many conflicts (clingo's --solve-limit, per call), the second, with the
-# commuting-step constraints, runs in clingo's `trendy` configuration.
+# The two passes of `solve_pddl` (docs/pddl.md, "Commuting steps and two passes"): the first
+# stops a solve call after this many conflicts (clingo's --solve-limit, per call), the
+# second runs in clingo's `trendy` configuration.
 FIRST_PASS_CONFLICTS = 10_000
 SECOND_PASS_CONFIGURATION = "trendy"
 
@@ -141,11 +141,11 @@ def _merged(first: Result, second: Result, seconds: float) -> Result:
 
 
 def _second_pass(first: Result, program: Program, prepared: Prepared, theory: Theory,
-                 started: float, options: dict[str, Any]) -> Result:
-    """The search again, from the horizon after the longest one `first` refuted, with the
-    commuting-step constraints and `SECOND_PASS_CONFIGURATION`; below the plan `first`
-    found (not proven shortest), if it found one: no plan in between proves that one
-    shortest."""
+                 started: float, options: dict[str, Any], commute: bool) -> Result:
+    """The search again, from the horizon after the longest one `first` refuted, in
+    `SECOND_PASS_CONFIGURATION` (with `commute`, with the commuting-step constraints);
+    below the plan `first` found (not proven shortest), if it found one: no plan in between
+    proves that one shortest."""
     from sitcalc.solving.result import Status
     from sitcalc.solving.solver import goal_formula, solve_program
 
@@ -155,8 +155,10 @@ def _second_pass(first: Result, program: Program, prepared: Prepared, theory: Th
     if found is not None:
         options["max_horizon"] = len(found) - 1
     options["clingo_args"] = [f"--configuration={SECOND_PASS_CONFIGURATION}"]
-    second = solve_program(commute_program(program, prepared, theory), theory,
-                           goal=goal_formula(theory), started=started, **options)
+    if commute:
+        program = commute_program(program, prepared, theory)
+    second = solve_program(program, theory, goal=goal_formula(theory), started=started,
+                           **options)
     if found is not None and second.status is Status.NO_PLAN_WITHIN_HORIZON:
         second = dataclasses.replace(first, status=Status.PLAN_FOUND, reason="",
                                      stats=second.stats)
@@ -191,7 +193,7 @@ def _unsolvable_goal(clash: tuple[GAtom, GAtom], seconds: float) -> Result:
 
 def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
                theory: Theory | None = None, use_landmarks: bool = True,
-               two_passes: bool = True, **options: Any) -> Result:
+               two_passes: bool = True, commute: bool = False, **options: Any) -> Result:
     """A shortest plan of a PDDL task, as `cpmp solve DOMAIN PROBLEM` finds it.
 
     The theory (`load_pddl`, or `theory` when already loaded) is compiled, and LM-cut of the
@@ -205,8 +207,9 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     With `two_passes` (and plans of at most t steps from LM-cut's value, one model, one
     thread, no `clingo_args`), a solve call that takes more than `FIRST_PASS_CONFLICTS`
     conflicts ends the first pass; the second searches on from the horizons the first
-    refuted, with the commuting-step constraints (`encodings/commute.lp`) in clingo's
-    `SECOND_PASS_CONFIGURATION`. Both keep every plan length, so the plan is shortest."""
+    refuted, in clingo's `SECOND_PASS_CONFIGURATION`, and with `commute` with the
+    commuting-step constraints (`encodings/commute.lp`). Both keep every plan length, so the
+    plan is shortest."""
     from sitcalc.compile import compile_theory
     from sitcalc.solving.solver import goal_formula, solve_program
 
@@ -248,6 +251,6 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     result = solve_program(program, theory, goal=goal_formula(theory), started=started,
                            **first_options)
     if passes and prepared is not None and _stopped_by_limit(result, started, timeout):
-        result = _second_pass(result, program, prepared, theory, started, options)
+        result = _second_pass(result, program, prepared, theory, started, options, commute)
     extra = result.stats.extra + (("lower_bound", marks.value), ("landmarks", len(cuts)))
     return dataclasses.replace(result, stats=dataclasses.replace(result.stats, extra=extra))
