@@ -1,5 +1,5 @@
-% Commuting steps (docs/pddl.md, "Commuting steps"). The caller adds the facts in base
-% (sitcalc/pddl/commute.py): co_idx(A,I), the index I of ground action A (1..N), co_max(N),
+% Commuting steps (docs/pddl.md, "Commuting steps and two passes"). The caller adds the
+% facts in base (sitcalc/pddl/commute.py): co_idx(A,I), the index I of ground action A (1..N), co_max(N),
 % and co_read(A,F) / co_write(A,F), the fluents A reads (precondition, effect conditions)
 % and writes (effects). Two actions are independent when neither writes a fluent the other
 % reads or writes: both orders of them are executable in the same states and reach the

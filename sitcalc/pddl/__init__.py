@@ -23,9 +23,11 @@ One module a stage (docs/pddl.md has the details of each):
       lmcut        LM-cut: a lower bound on plan length and disjoint action landmarks
       commute      which ground actions commute: one order of adjacent independent steps
     names      `.sc` names for PDDL names, and back (`NameMap`)
-    write      the `.sc` theory text
+    write      the `.sc` theory text (write_symmetry, write_guards, write_invariants: its
+               symmetry clauses, instance guards and `always` statements)
     load       `translate`, `load_pddl` (text -> parse -> check), plans back to PDDL
-    solve      `solve_pddl`: compile, add landmarks, solve from the LM-cut value
+    solve      `solve_pddl`: compile, add landmarks, solve from the LM-cut value (in two
+               passes where a solve call is hard)
 
 Mapping:
 * types -> sorts (a supertype is the union of its subtypes), objects and constants -> members;
