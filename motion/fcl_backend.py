@@ -9,10 +9,15 @@ this module.
 
 from __future__ import annotations
 
+import hashlib
+import os
 from collections.abc import Iterable, Sequence
+from pathlib import Path
 
 import fcl
 import numpy as np
+
+from sitcalc.resources import cache_root
 
 from .collision import CheckerBase, ContactArrays
 from .errors import MotionError
@@ -35,15 +40,31 @@ _Z = np.array([0.0, 0.0, 1.0])
 
 
 _HULLS: dict[tuple, list[tuple[np.ndarray, np.ndarray]]] = {}
+_HULL_FORMAT = 1  # bump when the hulls' file layout or their computation changes
 
 
 def convex_hulls(path: str, scale: Sequence[float]) -> list[tuple[np.ndarray, np.ndarray]]:
     """Vertices (V, 3) and triangles (T, 3) of the convex hull of each part of a scaled mesh
-    file (`load_mesh_parts`: pybullet's split of an OBJ file into shapes)."""
+    file (`load_mesh_parts`: pybullet's split of an OBJ file into shapes).
+
+    Kept in memory and on disk (`hulls/<hash>.npz` in the cache, keyed by the file's bytes and
+    the scale): a run that finds them there neither parses the mesh nor imports scipy (half a
+    second of a cached `cpmp plan` on a URDF robot)."""
     key = (path, tuple(scale))
     found = _HULLS.get(key)
     if found is not None:
         return found
+    stored = _hull_file(path, scale)
+    hulls = _read_hulls(stored) if stored is not None else None
+    if hulls is None:
+        hulls = _compute_hulls(path, scale)
+        if stored is not None:
+            _write_hulls(stored, hulls)
+    _HULLS[key] = hulls
+    return hulls
+
+
+def _compute_hulls(path: str, scale: Sequence[float]) -> list[tuple[np.ndarray, np.ndarray]]:
     from scipy.spatial import ConvexHull, QhullError
 
     hulls = []
@@ -62,8 +83,43 @@ def convex_hulls(path: str, scale: Sequence[float]) -> list[tuple[np.ndarray, np
         hulls.append((verts[used], remap[hull.simplices]))
     if not hulls:
         raise MotionError(f"mesh {path!r} has no 3-d convex hull (is it flat?)")
-    _HULLS[key] = hulls
     return hulls
+
+
+def _hull_file(path: str, scale: Sequence[float]) -> Path | None:
+    """Where the hulls of the mesh at `path` (scaled) are cached; None when it cannot be read
+    (`load_mesh_parts` then says why)."""
+    try:
+        data = Path(path).read_bytes()
+    except OSError:
+        return None
+    digest = hashlib.sha256(data)
+    digest.update(repr((_HULL_FORMAT, Path(path).suffix.lower(),
+                        tuple(float(s) for s in scale))).encode())
+    return cache_root() / "hulls" / f"{digest.hexdigest()[:24]}.npz"
+
+
+def _read_hulls(stored: Path) -> list[tuple[np.ndarray, np.ndarray]] | None:
+    try:
+        with np.load(stored) as data:
+            count = int(data["count"])
+            return [(data[f"v{i}"].astype(float), data[f"t{i}"].astype(np.int64))
+                    for i in range(count)]
+    except (OSError, ValueError, KeyError):
+        return None
+
+
+def _write_hulls(stored: Path, hulls: list[tuple[np.ndarray, np.ndarray]]) -> None:
+    arrays: dict[str, np.ndarray] = {"count": np.array(len(hulls))}
+    for i, (verts, tris) in enumerate(hulls):
+        arrays[f"v{i}"], arrays[f"t{i}"] = verts, tris
+    try:
+        stored.parent.mkdir(parents=True, exist_ok=True)
+        tmp = stored.with_name(f".{stored.stem}.{os.getpid()}.tmp.npz")
+        np.savez(tmp, **arrays)
+        os.replace(tmp, stored)
+    except OSError:  # a cache that cannot be written costs the hulls' computation next time
+        pass
 
 
 def _convex(verts: np.ndarray, tris: np.ndarray) -> fcl.Convex:

@@ -59,7 +59,9 @@ class PybulletChecker(CheckerBase):
                 basePosition=robot.base.xyz,
                 baseOrientation=orientation,
                 useFixedBase=True,
-                flags=p.URDF_USE_IMPLICIT_CYLINDER,
+                # collision shapes only: the visual meshes cost most of the load (the Panda's
+                # 0.2 s of 0.23 s) and no check reads them
+                flags=p.URDF_USE_IMPLICIT_CYLINDER | p.URDF_IGNORE_VISUAL_SHAPES,
                 physicsClientId=cid,
             )
         if self.body < 0:

@@ -442,6 +442,38 @@ def test_fast_is_the_sphere_backend_for_urdf(tmp_path: Path) -> None:
         assert isinstance(checker, SphereChecker) and checker.dof == 7
 
 
+def test_mesh_hulls_are_cached_on_disk(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A mesh's convex hulls are computed once and read back from the cache (a cached run
+    imports no scipy for them); another scale or changed file bytes compute them anew, and a
+    damaged cache file is recomputed."""
+    from motion import fcl_backend
+
+    monkeypatch.setenv("CPMP_CACHE_DIR", str(tmp_path / "cache"))
+    mesh = tmp_path / "tet.obj"
+    mesh.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 0.1 0.1 0.1\n"
+                    "f 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n")
+    monkeypatch.setattr(fcl_backend, "_HULLS", {})
+    first = fcl_backend.convex_hulls(str(mesh), (2.0, 2.0, 2.0))
+    assert len(first[0][0]) == 4  # the inner vertex is not on the hull
+    stored = list((tmp_path / "cache" / "hulls").glob("*.npz"))
+    assert len(stored) == 1
+
+    def no_hulls(*_args: object) -> None:
+        raise AssertionError("recomputed")
+
+    monkeypatch.setattr(fcl_backend, "_HULLS", {})
+    with monkeypatch.context() as mp:
+        mp.setattr(fcl_backend, "_compute_hulls", no_hulls)
+        again = fcl_backend.convex_hulls(str(mesh), (2.0, 2.0, 2.0))
+    assert [(v.tolist(), t.tolist()) for v, t in again] == [
+        (v.tolist(), t.tolist()) for v, t in first]
+    fcl_backend.convex_hulls(str(mesh), (1.0, 1.0, 1.0))  # another scale: another file
+    assert len(list((tmp_path / "cache" / "hulls").glob("*.npz"))) == 2
+    stored[0].write_bytes(b"not an npz file")
+    monkeypatch.setattr(fcl_backend, "_HULLS", {})
+    assert np.allclose(fcl_backend.convex_hulls(str(mesh), (2.0, 2.0, 2.0))[0][0], first[0][0])
+
+
 # --------------------------------------------------------------------------- kinematics
 
 
