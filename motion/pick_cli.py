@@ -37,6 +37,7 @@ def _note(text: str) -> None:
 def run_pick_plan(args: argparse.Namespace) -> int:
     from .outputs import write_plan_outputs
     from .pick import decode, load_pick_problem, plan, render_gif, validate
+    from .pick_scene import PickScene
     from .plan_cli import USAGE
     from .quiet import silence_at_exit
     from .timing import limits_of, time_parameterize
@@ -91,17 +92,18 @@ def run_pick_plan(args: argparse.Namespace) -> int:
     if result.status is Status.PLAN_FOUND:
         _note("decoding the plan into a trajectory")
         t0 = time.perf_counter()
-        decoded = decode(problem, result, smooth=not args.no_smooth,
-                         theory_path=args.theory, world_path=args.world)
-        seconds["decode"] = time.perf_counter() - t0
-        extra["localplan"] = {"waypoints": len(decoded.trajectory.waypoints),
-                              "roadmap_waypoints": decoded.raw_waypoints,
-                              "removed_edges": decoded.removed_edges,
-                              "layers": list(decoded.layers)}
-        _note("validating the trajectory by replay")
-        t0 = time.perf_counter()
-        report = validate(problem, decoded)  # raises ValidationError
-        seconds["validate"] = time.perf_counter() - t0
+        with PickScene(problem) as scene:  # the decoder checks in the scene the replay uses
+            decoded = decode(problem, result, smooth=not args.no_smooth,
+                             theory_path=args.theory, world_path=args.world, scene=scene)
+            seconds["decode"] = time.perf_counter() - t0
+            extra["localplan"] = {"waypoints": len(decoded.trajectory.waypoints),
+                                  "roadmap_waypoints": decoded.raw_waypoints,
+                                  "removed_edges": decoded.removed_edges,
+                                  "layers": list(decoded.layers)}
+            _note("validating the trajectory by replay")
+            t0 = time.perf_counter()
+            report = validate(problem, decoded, scene=scene)  # raises ValidationError
+            seconds["validate"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         traj = time_parameterize(decoded.trajectory, limits_of(problem.world), rate=args.rate)
         seconds["timing"] = time.perf_counter() - t0

@@ -1,21 +1,22 @@
 """Decoding a pick-and-place plan (`decode`): per grasping or releasing step a path in the
-current layer to the grasp configuration, fine-checked and shortcut, then the layer change
-(docs/pick.md, "Decoding")."""
+current layer to the grasp configuration, fine-checked in the replay's scene (`PickScene`)
+and shortcut, then the layer change (docs/pick.md, "Decoding")."""
 
 from __future__ import annotations
 
 import heapq
 import math
-from typing import Any
 
 import numpy as np
 
 from sitcalc.frozen import frozen
 
+from .collision import interpolate
 from .cpmp import CpmpResult
 from .errors import MotionError
 from .extract import asp_atom
 from .pick_problem import DEFAULT_RESOLUTION, PickProblem, layer_of_region
+from .pick_scene import PickScene, grip_of
 from .trajectory import Held, Trajectory, Waypoint
 
 # --------------------------------------------------------------------------- decoding
@@ -34,25 +35,15 @@ class Decoded:
 
 
 class _Decoder:
-    def __init__(self, problem: PickProblem, resolution: float, smooth: bool) -> None:
+    def __init__(self, problem: PickProblem, scene: PickScene, resolution: float,
+                 smooth: bool) -> None:
         self.problem = problem
+        self.scene = scene
         self.resolution = resolution
         self.smooth = smooth
-        self.checkers: dict[int, Any] = {}
+        self.grips = [grip_of(problem, i) for i in range(len(problem.layered.layers))]
         self.raw = 0
         self.removed = 0
-
-    def checker(self, layer: int) -> Any:
-        if layer not in self.checkers:
-            from .collision import make_checker
-
-            world = self.problem.layered.layers[layer].layer.world
-            self.checkers[layer] = make_checker(world, self.problem.backend)
-        return self.checkers[layer]
-
-    def close(self) -> None:
-        for checker in self.checkers.values():
-            checker.close()
 
     def usable(self, layer: int, valuation: frozenset[str], present: frozenset[str]
                ) -> np.ndarray:
@@ -67,8 +58,9 @@ class _Decoder:
 
     def segment_ok(self, layer: int, qa: np.ndarray, qb: np.ndarray,
                    present: frozenset[str]) -> bool:
-        contact = self.checker(layer).edge_contacts(qa, qb, self.resolution)
-        return not contact.static and not (set(contact.movable) & present)
+        """The segment passes the replay's test (`PickScene.fault`) at every state."""
+        states = interpolate(qa, qb, self.resolution)
+        return self.scene.segment_free(states, present, self.grips[layer])
 
     def path(self, layer: int, source: int, target: int, usable: np.ndarray,
              present: frozenset[str]) -> list[int]:
@@ -155,14 +147,17 @@ def _held(problem: PickProblem, layer: int) -> Held | None:
 
 def decode(problem: PickProblem, result: CpmpResult, *, resolution: float = DEFAULT_RESOLUTION,
            smooth: bool = True, theory_path: str | None = None,
-           world_path: str | None = None) -> Decoded:
+           world_path: str | None = None, scene: PickScene | None = None) -> Decoded:
     """The trajectory of a found plan: for each step that grasps or releases, a path in the
     current layer to the grasp configuration (fine-checked, shortcut), then the layer
-    change there (two waypoints with the same configuration: the transition)."""
+    change there (two waypoints with the same configuration: the transition). Segments are
+    checked in `scene` (the replay's `PickScene`; a new one when None), at `resolution`."""
     if result.plan is None:
         raise MotionError("there is no plan to decode")
     layered = problem.layered
-    decoder = _Decoder(problem, resolution, smooth)
+    own = scene is None
+    scene = scene if scene is not None else PickScene(problem)
+    decoder = _Decoder(problem, scene, resolution, smooth)
     grasp_of = {f"gp{i}": i for i in range(len(layered.grasps))}
     grasp_of.update({f"gr{i}": i for i in range(len(layered.grasps))})
     grasp_vertices = set(layered.grasp_vertex)
@@ -216,4 +211,5 @@ def decode(problem: PickProblem, result: CpmpResult, *, resolution: float = DEFA
         return Decoded(traj, tuple(layers), tuple(result.present), decoder.raw,
                        decoder.removed)
     finally:
-        decoder.close()
+        if own:
+            scene.close()

@@ -183,12 +183,54 @@ def test_goal_one_planned_decoded_replayed(small) -> None:  # noqa: ANN001
         validate(small, wrong)
 
 
+def test_decoder_checks_in_the_replay_scene(small) -> None:  # noqa: ANN001
+    """The decoder fine-checks its segments with the replay's test (`PickScene.fault`), the
+    held object included: a place the scene refuses only while block a is held makes the
+    decoder route around it, and the replay in that scene accepts the new trajectory while it
+    refuses the first one."""
+    from motion.collision import interpolate
+    from motion.pick import decode, plan, validate
+    from motion.pick_scene import PickScene
+
+    result = plan(small, max_horizon=10)
+    first = decode(small, result)
+    traj = first.trajectory
+    sits = traj.situations()
+    ends = {k for _step, a, b in traj.transitions for k in (a, b)}
+    # a segment in the hand holding a, off the approaches and retreats (a grasp's only way)
+    held_a = [i for i in range(1, len(traj.waypoints))
+              if small.layered.layers[first.layers[sits[i]]].layer.object == "a"
+              and i not in ends and i - 1 not in ends]
+    i = held_a[0]
+    centre = (np.asarray(traj.waypoints[i - 1].q) + np.asarray(traj.waypoints[i].q)) / 2
+    with PickScene(small) as scene:
+        fault = scene.fault
+
+        def blocked(q, present, grip):  # noqa: ANN001, ANN202
+            if grip is not None and grip[0] == "a" and np.linalg.norm(q - centre) < 0.05:
+                return "the test's forbidden place"
+            return fault(q, present, grip)
+
+        scene.fault = blocked  # type: ignore[method-assign]
+        with pytest.raises(ValidationError, match="forbidden place"):
+            validate(small, first, scene=scene)
+        second = decode(small, result, scene=scene)
+        assert second.trajectory.waypoints != traj.waypoints
+        validate(small, second, scene=scene)
+        qs = [np.asarray(w.q) for w in second.trajectory.waypoints]
+        situation = second.trajectory.situations()
+        held = [k for k in range(1, len(qs))
+                if small.layered.layers[second.layers[situation[k]]].layer.object == "a"]
+        assert held and all(np.linalg.norm(q - centre) >= 0.05 for k in held
+                            for q in interpolate(qs[k - 1], qs[k], 0.01))
+
+
 def test_replay_broad_phase_finds_what_every_pair_finds(small) -> None:  # noqa: ANN001
     """The replay asks pybullet only about bodies whose bounding boxes overlap a link's; on
     random configurations (some in contact) it finds what asking about every pair finds."""
-    from motion.pick_replay import _Replay
+    from motion.pick_scene import PickScene
 
-    replay = _Replay(small)
+    replay = PickScene(small)
     try:
         rng = np.random.default_rng(7)
         robot = small.world.robot

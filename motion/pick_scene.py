@@ -1,0 +1,171 @@
+"""The pick world in pybullet (`PickScene`): where decoded segments are checked and where the
+trajectory is replayed (docs/pick.md, "Decoding" and "Replay").
+
+One scene serves both: the decoder fine-checks every segment it keeps with `fault`, the
+same test the replay applies to every state, so a decoded trajectory is checked by the engine
+that validates it, and a plan run loads the robot into pybullet once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .pick_problem import PickProblem
+
+Grip = tuple[str, np.ndarray] | None  # the held object and its hand-from-object transform
+
+
+class PickScene:
+    """The free layer's world in pybullet (`motion.validate.PybulletReplay`: the robot, the
+    obstacles, one body per object and pose) plus one body per object for when it is held,
+    put at the hand's pose times the grasp in every checked state."""
+
+    def __init__(self, problem: PickProblem) -> None:
+        from .validate import PybulletReplay
+
+        self.base = PybulletReplay(problem.world)
+        self.p = self.base.p
+        self.cid = self.base.checker.client
+        self.robot = self.base.checker.body
+        checker = self.base.checker
+        self.hand_links = set(checker.hand_links)
+        self.held: dict[str, int] = {}
+        for m in problem.pick.movables:
+            self.held[m.name] = checker._static_body(m.shape, _Away())
+        self.kind = {body: (kind, name) for body, kind, name, _c in self.base.bodies}
+        self.links = [-1, *range(len(self.base.link_names))]
+        rows = {link: row for row, link in enumerate(self.links)}
+        self.pairs = list(checker.pairs)
+        self.pair_a = np.array([rows[a] for a, _b in self.pairs], dtype=np.intp)
+        self.pair_b = np.array([rows[b] for _a, b in self.pairs], dtype=np.intp)
+        self.lower = np.asarray(problem.world.robot.lower, dtype=float) - 1e-9
+        self.upper = np.asarray(problem.world.robot.upper, dtype=float) + 1e-9
+
+    def __enter__(self) -> PickScene:
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self.close()
+
+    def fault(self, q: np.ndarray, present: frozenset[str], grip: Grip) -> str | None:
+        """What makes configuration `q` invalid in a situation with the movable obstacles
+        `present` and the hand holding `grip` (None: nothing), or None: outside the joint
+        limits; a robot link meeting a static obstacle, a present object, another link, or
+        touching an object (button); the held object meeting an obstacle, a present object or
+        a robot link but the hand's."""
+        if np.any(q < self.lower) or np.any(q > self.upper):
+            return "outside the joint limits"
+        self.base.set(q)
+        for link, kind, name in self.meets():
+            if kind == "static":
+                return f"{link} meets the obstacle {name!r}"
+            if kind == "self":
+                return f"self-collision {link} - {name}"
+            if kind == "movable" and name in present:
+                return f"{link} meets {name!r}, which is present"
+            if kind == "object":
+                return f"{link} touches the object {name!r}"
+        if grip is not None:
+            obj, hand_obj = grip
+            self.place(obj, self.hand() @ hand_obj)
+            met = self.held_meets(obj, present)
+            if met:
+                return f"the held {obj} meets {met[0]}"
+        return None
+
+    def segment_free(self, states: Sequence[np.ndarray] | np.ndarray,
+                     present: frozenset[str], grip: Grip) -> bool:
+        """Every state of a segment (`motion.collision.interpolate`) passes `fault`."""
+        return all(self.fault(q, present, grip) is None for q in states)
+
+    def _overlapping(self, low: Sequence[float], high: Sequence[float]) -> set[int]:
+        """The bodies whose bounding boxes meet the box `low`..`high` (pybullet's broad
+        phase; its boxes include the collision margin, so every contact is among them)."""
+        found = self.p.getOverlappingObjects(low, high, physicsClientId=self.cid) or ()
+        return {b for b, _link in found}
+
+    def meets(self) -> list[tuple[str, str, str]]:
+        """What `PybulletReplay.meets` finds, asking `getClosestPoints` only about the pairs
+        whose bounding boxes overlap: (link, kind, name) for a body, (link, "self", link)."""
+        p, robot, cid = self.p, self.robot, self.cid
+        found: list[tuple[str, str, str]] = []
+        boxes = [p.getAABB(robot, link, physicsClientId=cid) for link in self.links]
+        for link, (lo, hi) in zip(self.links, boxes, strict=True):
+            for body in self._overlapping(lo, hi):
+                if body not in self.kind:
+                    continue
+                points = p.getClosestPoints(robot, body, 0.0, linkIndexA=link,
+                                            physicsClientId=cid)
+                if any(point[8] <= 0.0 for point in points):
+                    kind, name = self.kind[body]
+                    found.append((self.base.link_name(link), kind, name))
+        low = np.array([box[0] for box in boxes])
+        high = np.array([box[1] for box in boxes])
+        ra, rb = self.pair_a, self.pair_b
+        overlap = np.all((low[ra] <= high[rb]) & (low[rb] <= high[ra]), axis=1)
+        for index in np.flatnonzero(overlap).tolist():  # the pairs whose boxes meet
+            a, b = self.pairs[index]
+            points = p.getClosestPoints(robot, robot, 0.0, linkIndexA=a, linkIndexB=b,
+                                        physicsClientId=cid)
+            if any(point[8] <= 0.0 for point in points):
+                found.append((self.base.link_name(a), "self", self.base.link_name(b)))
+        return found
+
+    def hand(self) -> np.ndarray:
+        """The hand link's world frame in the configuration last set."""
+        index = self.base.hand_index
+        state = self.p.getLinkState(self.robot, index, computeForwardKinematics=True,
+                                    physicsClientId=self.cid)
+        mat = np.eye(4)
+        mat[:3, :3] = np.asarray(self.p.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+        mat[:3, 3] = state[4]
+        return mat
+
+    def place(self, name: str, mat: np.ndarray) -> None:
+        from .robot import matrix_quaternion
+
+        self.p.resetBasePositionAndOrientation(self.held[name], mat[:3, 3].tolist(),
+                                               matrix_quaternion(mat[:3, :3]),
+                                               physicsClientId=self.cid)
+
+    def held_meets(self, name: str, present: frozenset[str]) -> list[str]:
+        """What the held object touches: static obstacles, present objects, robot links
+        other than the hand and its fingers."""
+        body = self.held[name]
+        out = []
+        near = self._overlapping(*self.p.getAABB(body, -1, physicsClientId=self.cid))
+        for other, kind, oname, _c in self.base.bodies:
+            if other not in near or (kind == "movable" and oname not in present):
+                continue
+            points = self.p.getClosestPoints(body, other, 0.0, physicsClientId=self.cid)
+            if any(point[8] <= 0.0 for point in points):
+                out.append(f"the obstacle {oname!r}")
+        if self.robot in near:
+            for point in self.p.getClosestPoints(body, self.robot, 0.0,
+                                                 physicsClientId=self.cid):
+                if point[8] <= 0.0 and point[4] not in self.hand_links:
+                    out.append(f"the robot's {self.base.link_name(point[4])}")
+        return out
+
+    def close(self) -> None:
+        self.base.close()
+
+
+def grip_of(problem: PickProblem, layer: int) -> Grip:
+    """What the hand holds in roadmap layer `layer`: the object and the grasp's transform
+    (hand link to object), or None in the free layer."""
+    from .robot import transform
+
+    spec = problem.layered.layers[layer].layer
+    if spec.object is None:
+        return None
+    grasp = next(g for g in problem.pick.movable(spec.object).grasps if g.name == spec.grasp)
+    return spec.object, transform(grasp.xyz, grasp.rpy)
+
+
+class _Away:
+    xyz = (0.0, 0.0, -1000.0)
+    rpy = (0.0, 0.0, 0.0)
+
