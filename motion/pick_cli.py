@@ -3,7 +3,7 @@
 `motion.plan_cli.run_plan` hands a world with `[[movable]]` objects to `run_pick_plan`: the
 same options, stages and output (`--json`, `--out`, `--render`, `--plan-file`), with the
 layered roadmap of `motion.pick` in place of the single roadmap. `--factored` and `--gui`
-(which need the single roadmap) are refused with a message.
+(which need the single roadmap) are refused with a message saying why (exit 2).
 """
 
 from __future__ import annotations
@@ -53,9 +53,14 @@ def run_pick_plan(args: argparse.Namespace) -> int:
     clingo_args = clingo_options(args)
     silence_at_exit()
     if args.factored:
-        raise UsageError("--factored: not available for worlds with movable objects")
+        raise UsageError("--factored: not available for worlds with movable objects: factored "
+                         "planning splits the theory over the facts of one roadmap, and pick "
+                         "and place plans over several layers (one per held object and grasp) "
+                         "joined by grasps; plan without --factored")
     if args.gui:
-        raise UsageError("--gui: not available for worlds with movable objects (use --render)")
+        raise UsageError("--gui: not available for worlds with movable objects: the GUI "
+                         "replays one roadmap's world and cannot carry a held object in the "
+                         "hand; use --render GIF, or --out TRAJ.json and `cpmp view TRAJ.json`")
     t_start = time.perf_counter()
     _note("loading the theory and the pick world, building or loading the layers")
     from .cli import ray_context

@@ -275,6 +275,21 @@ def test_cli_plan_json(small, tmp_path: Path) -> None:  # noqa: ANN001
     assert traj["plan"] == data["plan"] and len(traj["transitions"]) == 6
 
 
+@pytest.mark.parametrize("option, why", [
+    ("--factored", "several layers (one per held object and grasp)"),
+    ("--gui", "cannot carry a held object in the hand"),
+])
+def test_plan_refuses_factored_and_gui_on_pick_worlds(option: str, why: str) -> None:
+    """Refused before anything is built, with the reason, exit 2, no traceback."""
+    run = subprocess.run(
+        [sys.executable, "-m", "sitcalc.cli", "plan", str(KITCHEN / "kitchen.sc"), str(SMALL),
+         option], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert run.returncode == 2
+    assert f"{option}: not available for worlds with movable objects" in run.stderr
+    assert why in run.stderr and "Traceback" not in run.stderr
+    assert run.stdout == ""
+
+
 def test_given_grasps_and_other_shapes(tmp_path: Path) -> None:
     from motion.pickworld import load_pick_world
 
