@@ -214,12 +214,7 @@ class Extraction:
         out.extend(self.region_facts())
         out.append(F.START_REGION.fact(self.start_region))
         out.extend(self.link_facts())
-        for trans in self.transitions:
-            out.append(F.TRANSITION.fact(trans.id, trans.source, trans.target))
-            out.extend(F.TRANS_ON.fact(trans.id, atom) for atom in sorted(trans.on))
-            out.extend(F.TRANS_OFF.fact(trans.id, atom) for atom in sorted(trans.off))
-            out.extend(F.TRANS_NEEDS_CLEAR.fact(trans.id, asp_name(o))
-                       for o in sorted(trans.needs_clear))
+        out.extend(self.transition_facts())
         return tuple(out)
 
     def region_facts(self, prefix: str = "", label: tuple[str, ...] = ()) -> list[str]:
@@ -242,6 +237,19 @@ class Extraction:
             out.append(F.LINK.fact(a, b, lid))
             out.append(F.LINK.fact(b, a, lid))
             out.extend(F.LINK_NEEDS_CLEAR.fact(lid, asp_name(o)) for o in sorted(link.needs_clear))
+        return out
+
+    def transition_facts(self, prefix: str = "") -> list[str]:
+        """The label transitions' facts, their ids (and regions') prefixed by `prefix`."""
+        out: list[str] = []
+        for trans in self.transitions:
+            tid = f"{prefix}{trans.id}"
+            out.append(F.TRANSITION.fact(tid, f"{prefix}{trans.source}",
+                                         f"{prefix}{trans.target}"))
+            out.extend(F.TRANS_ON.fact(tid, atom) for atom in sorted(trans.on))
+            out.extend(F.TRANS_OFF.fact(tid, atom) for atom in sorted(trans.off))
+            out.extend(F.TRANS_NEEDS_CLEAR.fact(tid, asp_name(o))
+                       for o in sorted(trans.needs_clear))
         return out
 
     def text(self) -> str:

@@ -1,6 +1,7 @@
 """Decoding a pick-and-place plan (`decode`): per grasping or releasing step a path in the
 current layer to the grasp configuration, fine-checked in the replay's scene (`PickScene`)
-and shortcut, then the layer change (docs/pick.md, "Decoding")."""
+and shortcut, then the layer change; per step that changes a `[[label]]` atom a path to one
+of the label transition's edges and over it (docs/pick.md, "Decoding")."""
 
 from __future__ import annotations
 
@@ -42,6 +43,10 @@ class _Decoder:
         self.resolution = resolution
         self.smooth = smooth
         self.grips = [grip_of(problem, i) for i in range(len(problem.layered.layers))]
+        # the atoms a region's label speaks of: what the hand holds, the world's [[label]]s
+        self.region_atoms = {asp_atom(f"holding({m.name})") for m in problem.pick.movables}
+        self.label_atoms = frozenset(asp_atom(a) for a in problem.pick.world.label_atoms)
+        self.region_atoms |= self.label_atoms
         self.raw = 0
         self.removed = 0
 
@@ -51,21 +56,26 @@ class _Decoder:
         lr = self.problem.layered.layers[layer]
         ex = self.problem.extractions[layer]
         extra = set() if lr.layer.label is None else {asp_atom(lr.layer.label)}
-        held = {asp_atom(a) for a in valuation if a.startswith("holding(")}
-        ok = np.array([set(r.label) | extra == held and not (set(r.blocked) & present)
+        want = {asp_atom(a) for a in valuation} & self.region_atoms
+        ok = np.array([set(r.label) | extra == want and not (set(r.blocked) & present)
                        for r in ex.regions] + [False], dtype=bool)
         return ok[ex.map.vertex_region]  # -1 (pruned) picks the final False
 
-    def segment_ok(self, layer: int, qa: np.ndarray, qb: np.ndarray,
-                   present: frozenset[str]) -> bool:
-        """The segment passes the replay's test (`PickScene.fault`) at every state."""
-        states = interpolate(qa, qb, self.resolution)
-        return self.scene.segment_free(states, present, self.grips[layer])
+    def world_labels(self, valuation: frozenset[str]) -> frozenset[str]:
+        """The world's `[[label]]` atoms true in a valuation (ASP atoms)."""
+        return frozenset(asp_atom(a) for a in valuation) & self.label_atoms
 
-    def path(self, layer: int, source: int, target: int, usable: np.ndarray,
-             present: frozenset[str]) -> list[int]:
-        """Shortest joint-space path in the layer (local ids) whose edges pass the fine
-        check; edges that fail it are removed and the search repeated."""
+    def segment_ok(self, layer: int, qa: np.ndarray, qb: np.ndarray, present: frozenset[str],
+                   labels: tuple[frozenset[str], frozenset[str]]) -> bool:
+        """The segment passes the replay's test (`PickScene.segment_fault`): no contact, the
+        `[[label]]` atoms `labels[0]`, then `labels[1]`."""
+        states = interpolate(qa, qb, self.resolution)
+        return self.scene.segment_free(states, present, self.grips[layer], labels)
+
+    def path(self, layer: int, source: int, targets: set[int], usable: np.ndarray,
+             present: frozenset[str], labels: frozenset[str]) -> list[int]:
+        """Shortest joint-space path in the layer (local ids) to one of `targets` whose edges
+        pass the fine check; edges that fail it are removed and the search repeated."""
         rm = self.problem.layered.layers[layer].roadmap
         bits = {name: 1 << i for i, name in enumerate(rm.movable_names)}
         mask = sum(bits.get(name, 0) for name in present)
@@ -76,36 +86,64 @@ class _Decoder:
         weight = np.linalg.norm(rm.vertices[pairs[:, 0]] - rm.vertices[pairs[:, 1]], axis=1)
         removed: set[tuple[int, int]] = set()
         while True:
-            route = _dijkstra(rm.num_vertices, pairs, weight, source, target, removed)
+            route = _dijkstra(rm.num_vertices, pairs, weight, source, targets, removed)
             if route is None:
                 raise MotionError(f"decoding: no path in layer {layer} from vertex {source} to "
-                                  f"{target} (the facts promised one)")
+                                  f"{sorted(targets)[:5]} (the facts promised one)")
             bad = next(((a, b) for a, b in zip(route, route[1:], strict=False)
-                        if not self.segment_ok(layer, rm.vertices[a], rm.vertices[b], present)),
+                        if not self.segment_ok(layer, rm.vertices[a], rm.vertices[b], present,
+                                               (labels, labels))),
                        None)
             if bad is None:
                 return route
             removed.add((min(bad), max(bad)))
             self.removed += 1
 
-    def shortcut(self, layer: int, points: list[np.ndarray], present: frozenset[str]
-                 ) -> list[np.ndarray]:
+    def label_crossing(self, layer: int, transition: str, source: int, usable: np.ndarray,
+                       present: frozenset[str],
+                       labels: tuple[frozenset[str], frozenset[str]]) -> tuple[list[int], int]:
+        """A path in the layer from `source` to the first end of one of the label
+        transition's edges, and that edge's other end (local ids), the edge fine-checked with
+        the obstacles of both states (`present`)."""
+        name = self.problem.layered.layers[layer].layer.name
+        ex = self.problem.extractions[layer]
+        local = transition[len(name):] if transition.startswith(name) else transition
+        arcs = ex.map.transition_arcs.get(local)
+        if not arcs:
+            raise MotionError(f"decoding: transition {transition} is not one of layer "
+                              f"{layer}'s")
+        rm = self.problem.layered.layers[layer].roadmap
+        targets = {int(a) for a, _b in arcs}
+        while targets:
+            route = self.path(layer, source, targets, usable, present, labels[0])
+            end = route[-1]
+            for a, b in arcs:
+                if int(a) == end and self.segment_ok(layer, rm.vertices[a], rm.vertices[b],
+                                                     present, labels):
+                    return route, int(b)
+            targets.discard(end)
+        raise MotionError(f"decoding: no edge of transition {transition} passes the fine check")
+
+    def shortcut(self, layer: int, points: list[np.ndarray], present: frozenset[str],
+                 labels: frozenset[str]) -> list[np.ndarray]:
         if not self.smooth or len(points) < 3:
             return points
         out = [points[0]]
         i = 0
         while i < len(points) - 1:
             j = len(points) - 1
-            while j > i + 1 and not self.segment_ok(layer, points[i], points[j], present):
+            while j > i + 1 and not self.segment_ok(layer, points[i], points[j], present,
+                                                    (labels, labels)):
                 j -= 1
             out.append(points[j])
             i = j
         return out
 
 
-def _dijkstra(n: int, pairs: np.ndarray, weight: np.ndarray, source: int, target: int,
+def _dijkstra(n: int, pairs: np.ndarray, weight: np.ndarray, source: int, targets: set[int],
               removed: set[tuple[int, int]]) -> list[int] | None:
-    """Shortest path over undirected edges `pairs` (weights `weight`), without `removed`."""
+    """Shortest path to one of `targets` over undirected edges `pairs` (weights `weight`),
+    without `removed`."""
     both = np.concatenate([pairs, pairs[:, ::-1]])
     w = np.concatenate([weight, weight])
     order = np.argsort(both[:, 0], kind="stable")
@@ -117,7 +155,7 @@ def _dijkstra(n: int, pairs: np.ndarray, weight: np.ndarray, source: int, target
     heap = [(0.0, source)]
     while heap:
         d, u = heapq.heappop(heap)
-        if u == target:
+        if u in targets:
             route = [u]
             while route[-1] != source:
                 route.append(prev[route[-1]])
@@ -175,31 +213,41 @@ def decode(problem: PickProblem, result: CpmpResult, *, resolution: float = DEFA
             if motion.transition is None:
                 layers.append(layer)
                 continue
-            if motion.transition not in grasp_of:
-                raise MotionError(f"decoding: transition {motion.transition} is not a grasp")
-            index = grasp_of[motion.transition]
-            target = layered.grasp_vertex[index]
             lr = layered.layers[layer]
-            usable = decoder.usable(layer, result.valuations[k - 1], result.present[k - 1])
-            route = decoder.path(layer, int(lr.local[current]), int(lr.local[target]), usable,
-                                 result.present[k - 1])
+            before, after = result.present[k - 1], result.present[k]
+            usable = decoder.usable(layer, result.valuations[k - 1], before)
+            source = int(lr.local[current])
+            was = decoder.world_labels(result.valuations[k - 1])
+            if motion.transition in grasp_of:  # a grasp or a release: the layer changes there
+                index = grasp_of[motion.transition]
+                route = decoder.path(layer, source, {int(lr.local[layered.grasp_vertex[index]])},
+                                     usable, before, was)
+                crossing = None
+            else:  # a [[label]] atom's change: over one of the transition's edges
+                route, crossing = decoder.label_crossing(
+                    layer, motion.transition, source, usable, before | after,
+                    (was, decoder.world_labels(result.valuations[k])))
             decoder.raw += len(route) - 1
             points = [lr.roadmap.vertices[v] for v in route]
             # The approach (pre-grasp -> grasp) and the retreat from the last grasp are kept
             # as they are: the shortcut smooths the path between them.
             head = 1 if current in grasp_vertices and len(points) > 2 else 0
-            tail = 1 if len(points) - head > 2 else 0
-            middle = decoder.shortcut(layer, points[head:len(points) - tail],
-                                      result.present[k - 1])
+            tail = 1 if crossing is None and len(points) - head > 2 else 0
+            middle = decoder.shortcut(layer, points[head:len(points) - tail], before, was)
             points = points[:head] + middle + points[len(points) - tail:]
             for q in points[1:] or points[-1:]:
                 waypoints.append(Waypoint(tuple(float(x) for x in q), k, motion.action))
                 labels.append(tuple(sorted(result.valuations[k - 1])))
                 held.append(_held(problem, layer))
-            waypoints.append(Waypoint(waypoints[-1].q, k, motion.action))
+            if crossing is None:
+                waypoints.append(Waypoint(waypoints[-1].q, k, motion.action))
+                current = layered.grasp_vertex[grasp_of[motion.transition]]
+            else:
+                q = lr.roadmap.vertices[crossing]
+                waypoints.append(Waypoint(tuple(float(x) for x in q), k, motion.action))
+                current = int(lr.base[crossing])
             labels.append(tuple(sorted(result.valuations[k])))
             transitions.append((k, len(waypoints) - 2, len(waypoints) - 1))
-            current = target
             layers.append(layer_of_region(motion.region))
             held.append(_held(problem, layers[-1]))
         traj = Trajectory(

@@ -86,6 +86,7 @@ def load_pick_problem(theory_path: str | Path, world_path: str | Path, *,
     layered, extractions = build_pick_layers(pick, backend=backend, use_cache=use_cache,
                                              vertices=vertices, seed=seed, progress=progress,
                                              seconds=seconds)
+    check_start_labels(theory, pick, extractions[0])
     return PickProblem(theory, pick, layered, extractions, backend, tuple(seconds))
 
 
@@ -93,12 +94,7 @@ def read_pick_world(world_path: str | Path) -> PickWorld:
     """The pick world of `world_path` (its robot, obstacles and movable objects)."""
     if not Path(world_path).is_file():
         raise WorldError(f"no world file {str(world_path)!r}")
-    pick = load_pick_world(world_path)
-    if pick.world.labels:
-        raise WorldError(f"{world_path}: [[label]] beside [[movable]] objects is not supported "
-                         "yet (the shared atoms of a pick world are at(O,P) and holding(O))",
-                         pos=pick.world.labels[0].pos)
-    return pick
+    return load_pick_world(world_path)
 
 
 def build_pick_layers(pick: PickWorld, *, backend: str = "fast", use_cache: bool = True,
@@ -123,8 +119,9 @@ def build_pick_layers(pick: PickWorld, *, backend: str = "fast", use_cache: bool
 
 
 def check_theory(theory: Theory, pick: PickWorld) -> None:
-    """The theory's shared atoms must be the world's (`at(O,P)`, `holding(O)`), and s0 must
-    put every object at its world pose with the hand empty; otherwise a `WorldError`."""
+    """The theory's shared atoms must be the world's (`at(O,P)`, `holding(O)`, its
+    `[[label]]` atoms), and s0 must put every object at its world pose with the hand empty;
+    otherwise a `WorldError`."""
     from sitcalc.evaluate import initial_state
 
     from .validate import shared_atoms
@@ -135,17 +132,37 @@ def check_theory(theory: Theory, pick: PickWorld) -> None:
     if missing:
         raise WorldError(f"{pick.world.file}: the world does not label {', '.join(missing)} "
                          f"(shared in {theory.path}); a pick world labels at(O,P) for every "
-                         "object O and pose P it may rest at, and holding(O)")
+                         "object O and pose P it may rest at, holding(O), and the atoms of "
+                         "its [[label]] entries")
     for name in ("at", "holding"):
         if not any(sig.name == name for sig in theory.shared):
             raise WorldError(f"{theory.path}: a pick-and-place theory declares "
                              f"'shared {name}(...)' (the world labels at(O,P) and holding(O))")
     state = initial_state(theory)
-    true = {asp_atom(_atom(n, a)) for n, a in state.true} & labeled
+    objects = {asp_atom(a) for a in pick.atoms() if a.startswith(("at(", "holding("))}
+    true = {asp_atom(_atom(n, a)) for n, a in state.true} & objects
     expected = {asp_atom(f"at({m.name},{m.start})") for m in pick.movables}
     if true != expected:
         raise WorldError(f"s0 of {theory.path} does not fit {pick.world.file}: the world has "
                          f"{{{', '.join(sorted(expected))}}}, s0 {{{', '.join(sorted(true))}}}")
+
+
+def check_start_labels(theory: Theory, pick: PickWorld, free: Extraction) -> None:
+    """The world's `[[label]]` atoms true at the robot's start configuration (its start
+    region's label) must be those s0 makes true; otherwise a `WorldError`."""
+    from sitcalc.evaluate import initial_state
+
+    world = {asp_atom(a) for a in pick.world.label_atoms}
+    if not world:
+        return
+    state = initial_state(theory)
+    true = {asp_atom(_atom(n, a)) for n, a in state.true} & world
+    start = next(r for r in free.regions if r.id == free.start_region)
+    at_start = set(start.label) & world
+    if true != at_start:
+        raise WorldError(f"s0 of {theory.path} does not fit {pick.world.file}: at the robot's "
+                         f"start configuration the world labels {{{', '.join(sorted(at_start))}}}"
+                         f" true, s0 {{{', '.join(sorted(true))}}}")
 
 
 def _atom(name: str, args: Iterable[Any]) -> str:
@@ -180,6 +197,7 @@ def layer_facts(pick: PickWorld, layered: LayeredRoadmap,
     for m in pick.movables:
         out.append(F.LABELED.fact(f"holding({m.name})"))
         out.extend(F.POSE_OF.fact(m.name, p.name) for p in pick.poses_of(m))
+    out.extend(F.LABELED.fact(asp_atom(a)) for a in world.label_atoms)
     for o in world.movable_obstacles:
         out.append(F.MOVABLE.fact(asp_name(o.name)))
         out.append(F.OBSTACLE_WHEN.fact(asp_name(o.name), asp_string(o.condition_text or "")))
@@ -187,6 +205,7 @@ def layer_facts(pick: PickWorld, layered: LayeredRoadmap,
         label = () if lr.layer.label is None else (asp_atom(lr.layer.label),)
         out.extend(ex.region_facts(lr.layer.name, label))
         out.extend(ex.link_facts(lr.layer.name))
+        out.extend(ex.transition_facts(lr.layer.name))  # the [[label]] atoms' changes
     out.append(F.START_REGION.fact(extractions[0].start_region))
     for i, (g, v) in enumerate(zip(layered.grasps, layered.grasp_vertex, strict=True)):
         free = extractions[0].map.region_of(v)

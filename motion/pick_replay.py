@@ -10,6 +10,7 @@ import numpy as np
 from sitcalc.frozen import frozen
 
 from .errors import ValidationError
+from .extract import asp_atom
 from .pick_decode import Decoded
 from .pick_problem import DEFAULT_RESOLUTION, PickProblem
 from .pick_scene import Grip, PickScene, grip_of
@@ -34,7 +35,9 @@ def validate(problem: PickProblem, decoded: Decoded, *,
     theory says is held. Every segment is replayed at `resolution` in its situation: no robot
     link meets a static obstacle, an object the theory puts down, or another link; the held
     object, a body of its own put at the hand's pose times the grasp in every state, meets no
-    obstacle, no object put down and no robot link but the hand's. At every grasp and release
+    obstacle, no object put down and no robot link but the hand's; the world's `[[label]]`
+    atoms are the situation's (changing once on a label transition's segment, and only
+    there: `PickScene.segment_fault`). At every grasp and release
     the held object's pose must equal the pose the action names within 1 mm, so it is taken
     from, and put down, where the theory says. Raises `ValidationError` at the first failure.
     `scene`: the `PickScene` to replay in (the one the decoder checked in; else a new one)."""
@@ -60,12 +63,14 @@ def validate(problem: PickProblem, decoded: Decoded, *,
     arcs = {(i, j): step for step, i, j in traj.transitions}
     states = grasps = 0
     worst = 0.0
+    world_atoms = frozenset(asp_atom(a) for a in pick.world.label_atoms)
+    labels = [frozenset(asp_atom(a) for a in v) & world_atoms for v in sit.valuations]
     replay = scene if scene is not None else PickScene(problem)
     try:
         qs = np.asarray([w.q for w in traj.waypoints], dtype=float)
         for i in range(1, len(qs)):
-            if (i - 1, i) in arcs:
-                step = arcs[(i - 1, i)]
+            step = arcs.get((i - 1, i))
+            if step is not None and decoded.layers[step - 1] != decoded.layers[step]:
                 if not np.allclose(qs[i - 1], qs[i], atol=1e-12):
                     raise ValidationError(f"step {step}: the robot moves while it grasps")
                 worst = max(worst, _check_grasp(problem, sit, grip, step, qs[i], replay))
@@ -73,15 +78,35 @@ def validate(problem: PickProblem, decoded: Decoded, *,
                 continue
             s = sits[i]
             where = f"segment {i - 1}-{i} (step {traj.waypoints[i].step}, s{s})"
-            for q in interpolate(qs[i - 1], qs[i], resolution):
-                states += 1
-                fault = replay.fault(q, sit.present[s], grip[s])
-                if fault is not None:
-                    raise ValidationError(f"{where}: {fault}")
+            states_here = interpolate(qs[i - 1], qs[i], resolution)
+            if step is None:
+                fault = replay.segment_fault(states_here, sit.present[s], grip[s],
+                                             (labels[s], labels[s]))
+            else:  # a [[label]] atom's change: the labels switch once, here
+                present = sit.present[step - 1] | sit.present[step]
+                fault = replay.segment_fault(states_here, present, grip[step],
+                                             (labels[step - 1], labels[step]))
+            states += len(states_here)
+            if fault is not None:
+                raise ValidationError(f"{where}: {fault}")
+        _check_label_steps(traj, sit, labels, arcs)
     finally:
         if scene is None:
             replay.close()
     return PickReport(states, len(traj.waypoints) - 1, grasps, worst)
+
+
+def _check_label_steps(traj: Any, sit: Any, labels: list[frozenset[str]],
+                       arcs: dict[tuple[int, int], int]) -> None:
+    """Every plan step that changes a `[[label]]` atom has its transition in the trajectory
+    (where the replay saw the labels change)."""
+    crossed = set(arcs.values())
+    for k in range(1, len(labels)):
+        if labels[k] != labels[k - 1] and k not in crossed:
+            raise ValidationError(f"plan step {k} ({traj.plan[k - 1]}) changes the labels "
+                                  f"{{{', '.join(sorted(labels[k - 1]))}}} to "
+                                  f"{{{', '.join(sorted(labels[k]))}}}, the trajectory has no "
+                                  "transition for it")
 
 
 def _check_grasp(problem: PickProblem, sit: Any, grip: list[Grip], step: int,

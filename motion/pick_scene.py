@@ -40,6 +40,11 @@ class PickScene:
         self.pairs = list(checker.pairs)
         self.pair_a = np.array([rows[a] for a, _b in self.pairs], dtype=np.intp)
         self.pair_b = np.array([rows[b] for _a, b in self.pairs], dtype=np.intp)
+        from .extract import asp_atom
+        from .geometry import LabelFunctions
+
+        self.labels = LabelFunctions(problem.world)
+        self.label_atoms = [asp_atom(a) for a in problem.world.label_atoms]
         self.lower = np.asarray(problem.world.robot.lower, dtype=float) - 1e-9
         self.upper = np.asarray(problem.world.robot.upper, dtype=float) + 1e-9
 
@@ -75,10 +80,45 @@ class PickScene:
                 return f"the held {obj} meets {met[0]}"
         return None
 
+    def labels_here(self) -> frozenset[str]:
+        """The world's `[[label]]` atoms true in the configuration last set (its labeling
+        functions at pybullet's hand point), as ASP atoms."""
+        if not self.label_atoms:
+            return frozenset()
+        truth = self.labels.truth(self.base.hand_point()[None, :])[0]
+        return frozenset(a for a, t in zip(self.label_atoms, truth.tolist(), strict=True) if t)
+
+    def segment_fault(self, states: Sequence[np.ndarray] | np.ndarray,
+                      present: frozenset[str], grip: Grip,
+                      labels: tuple[frozenset[str], frozenset[str]] = (frozenset(), frozenset()),
+                      ) -> str | None:
+        """The first state of a segment (`motion.collision.interpolate`) that fails `fault`,
+        or whose `[[label]]` atoms are not `labels[0]` up to some state and `labels[1]` from
+        it on (one change, the moment a label transition's action happens; equal: no change),
+        as a message; None when the segment passes."""
+        before, after = labels
+        switched = before == after
+        for j, q in enumerate(states):
+            fault = self.fault(q, present, grip)
+            if fault is None and self.label_atoms:
+                seen = self.labels_here()
+                if seen == after:
+                    switched = True
+                elif seen != before or switched:
+                    fault = (f"the labels are {{{', '.join(sorted(seen))}}}, the theory's "
+                             f"{{{', '.join(sorted(after if switched else before))}}}")
+            if fault is not None:
+                return f"state {j + 1} of {len(states)}: {fault}"
+        if not switched:
+            return f"the labels do not change to {{{', '.join(sorted(after))}}}"
+        return None
+
     def segment_free(self, states: Sequence[np.ndarray] | np.ndarray,
-                     present: frozenset[str], grip: Grip) -> bool:
-        """Every state of a segment (`motion.collision.interpolate`) passes `fault`."""
-        return all(self.fault(q, present, grip) is None for q in states)
+                     present: frozenset[str], grip: Grip,
+                     labels: tuple[frozenset[str], frozenset[str]] = (frozenset(), frozenset()),
+                     ) -> bool:
+        """`segment_fault` finds nothing."""
+        return self.segment_fault(states, present, grip, labels) is None
 
     def _overlapping(self, low: Sequence[float], high: Sequence[float]) -> set[int]:
         """The bodies whose bounding boxes meet the box `low`..`high` (pybullet's broad

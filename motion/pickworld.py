@@ -165,10 +165,11 @@ class PickWorld:
         return f"{movable.name}_at_{pose.name}"
 
     def atoms(self) -> tuple[str, ...]:
-        """Every shared atom the world labels: `at(O,P)` for the poses O may rest at, and
-        `holding(O)`."""
+        """Every shared atom the world labels: `at(O,P)` for the poses O may rest at,
+        `holding(O)`, and the atoms of its `[[label]]` entries."""
         out = [f"at({m.name},{p.name})" for m in self.movables for p in self.poses_of(m)]
         out.extend(f"holding({m.name})" for m in self.movables)
+        out.extend(self.world.label_atoms)
         return tuple(out)
 
     def pose_obstacles(self, exclude: str | None = None) -> tuple[Obstacle, ...]:

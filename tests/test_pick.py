@@ -225,6 +225,63 @@ def test_decoder_checks_in_the_replay_scene(small) -> None:  # noqa: ANN001
                             for q in interpolate(qs[k - 1], qs[k], 0.01))
 
 
+LABELS = ROOT / "tests" / "pick" / "kitchen_labels.toml"
+
+
+def test_labels_beside_movable_objects(cache_dir: Path) -> None:
+    """A [[label]] atom of a pick world (hand_in(back)) is a shared fluent like the
+    non-pick worlds' ones: its label transitions are facts of every layer, the plan reaches
+    and withdraws the hand, the decoder crosses the transitions, and the replay checks the
+    labels in every state."""
+    from motion.pick import decode, load_pick_problem, pick_facts, plan, validate
+    from motion.robot import Kinematics
+
+    problem = load_pick_problem(ROOT / "tests" / "pick" / "wave.sc", LABELS, progress=False)
+    facts = pick_facts(problem)
+    assert "labeled(hand_in(back))." in facts
+    assert "trans_on(x0,hand_in(back))." in facts and "trans_on(h1_x" in facts  # every layer
+    result = plan(problem, max_horizon=8)
+    assert result.plan is not None and len(result.plan) == 5
+    assert {"reach(back)", "wave(back)", "withdraw(back)"} <= set(result.plan)
+    decoded = decode(problem, result)
+    report = validate(problem, decoded)
+    assert report.grasps == 2
+    traj = decoded.trajectory
+    kin = Kinematics(problem.world.robot)
+    behind = [bool(kin.hand_points(np.asarray([w.q]))[0][0] < -0.2) for w in traj.waypoints]
+    sits = traj.situations()
+    for i, (w, b) in enumerate(zip(traj.waypoints, behind, strict=True)):
+        assert b == ("hand_in(back)" in result.valuations[sits[i]]), (i, w.step)
+    steps = {k for k, _i, _j in traj.transitions}
+    assert {result.plan.index("reach(back)") + 1, result.plan.index("withdraw(back)") + 1} <= steps
+
+    # a trajectory whose hand does not get behind the robot fails the replay's label check
+    k = result.plan.index("reach(back)") + 1
+    _k, i, j = next(t for t in traj.transitions if t[0] == k)
+    waypoints = list(traj.waypoints)
+    stay = waypoints[i].q
+    for m in range(j, len(waypoints)):
+        if sits[m] == k:
+            waypoints[m] = dataclasses.replace(waypoints[m], q=stay)
+    bad = dataclasses.replace(decoded, trajectory=dataclasses.replace(
+        traj, waypoints=tuple(waypoints)))
+    with pytest.raises(ValidationError, match="labels"):
+        validate(problem, bad)
+
+
+def test_labels_must_fit_the_start(cache_dir: Path, tmp_path: Path) -> None:
+    """s0 putting the hand behind the robot, where the world's start configuration is not:
+    a located error before solving."""
+    from motion.pick import load_pick_problem
+
+    theory = tmp_path / "wave.sc"
+    text = (ROOT / "tests" / "pick" / "wave.sc").read_text()
+    text = text.replace('include "../../examples', f'include "{ROOT}/examples')
+    theory.write_text(text + "initially hand_in(back).\n")
+    with pytest.raises(WorldError, match="start configuration the world labels"):
+        load_pick_problem(theory, LABELS, progress=False)
+
+
 def test_replay_broad_phase_finds_what_every_pair_finds(small) -> None:  # noqa: ANN001
     """The replay asks pybullet only about bodies whose bounding boxes overlap a link's; on
     random configurations (some in contact) it finds what asking about every pair finds."""
