@@ -6,9 +6,9 @@ up and puts down:
 * `[[surface]]`: the top face of a box obstacle on which objects may rest, with `placements`
   stable poses sampled on it (the paper's `Pstable`, made finite): `table_1`, `table_2`, ...
 * `[[pose]]`: poses given by name (an object's initial pose, a spot a goal names);
-* `[[movable]]`: an object (box, cylinder, sphere or mesh), its initial pose (`at`, a pose
-  name), the surfaces it may rest on and its grasps (generated for boxes and cylinders: top
-  and side grasps, or given as transforms);
+* `[[movable]]`: an object (box, cylinder, sphere or mesh, or a URDF file's one collision
+  element), its initial pose (`at`, a pose name), the surfaces it may rest on and its grasps
+  (generated for boxes and cylinders: top and side grasps, or given as transforms);
 * `[gripper]`: the hand's grasp point (between the fingertips) and how grasps are made.
 
 Every pose is a constant the theory can name: `at(O, P)` (object `O` rests at pose `P`) and
@@ -404,7 +404,7 @@ def _movables(source: Source, surfaces: tuple[Surface, ...], given: tuple[PlaceP
         _check_name(table, name)
         if name in names or any(m.name == name for m in out):
             raise table.error("name", f"{table.title}: the name {name!r} is used twice")
-        shape = read_shape(table)
+        shape = urdf_shape(table) if table.has("urdf") else read_shape(table)
         start = table.string("at")  # checked once the sampled poses are known
         all_surfaces = tuple(s.name for s in surfaces)
         raw = table.raw("surfaces") if table.has("surfaces") else list(all_surfaces)
@@ -421,6 +421,50 @@ def _movables(source: Source, surfaces: tuple[Surface, ...], given: tuple[PlaceP
                            (color[0], color[1], color[2], 1.0), table.where(),
                            table.where("at")))
     return tuple(out)
+
+
+def urdf_shape(table: Table) -> Shape:
+    """The shape of a movable given as a URDF file (`urdf`, found like a mesh file): its one
+    link's one collision element (box, sphere, cylinder or mesh), as a shape with its frame at
+    the element's origin. The element's rotation must keep the shape upright: a box may be
+    turned by quarter turns (its size permuted), a cylinder only about its axis, a mesh not
+    at all (a sphere any way)."""
+    from .errors import MotionError
+    from .robot import parse_urdf
+    from .world.reader import resolve_file
+
+    if table.has("shape"):
+        raise table.error("urdf", f"{table.title}: give 'shape' or 'urdf', not both")
+    path = resolve_file(table, "urdf", "URDF file")
+    try:
+        model = parse_urdf(path)
+    except MotionError as exc:
+        raise table.error("urdf", f"{table.title}: {exc}") from None
+    geoms = [(link, g) for link in range(-1, len(model.links)) for g in model.link_geoms(link)]
+    where = f"{table.title}: the URDF {Path(path).name!r}"
+    if len(geoms) != 1:
+        raise table.error("urdf", f"{where} has {len(geoms)} collision elements; a movable's "
+                                  "URDF has one link with one collision element")
+    geom = geoms[0][1]
+    rot = rpy_matrix(geom.rpy)
+    axis_aligned = np.allclose(np.abs(rot), np.round(np.abs(rot)), atol=1e-6)
+    if geom.kind == "box":
+        if not axis_aligned:
+            raise table.error("urdf", f"{where}: its box is not turned by quarter turns")
+        size = np.abs(rot) @ np.asarray(geom.size, dtype=float)
+        return Shape("box", size=(float(size[0]), float(size[1]), float(size[2])))
+    if geom.kind == "sphere":
+        return Shape("sphere", radius=geom.radius)
+    if geom.kind == "cylinder":
+        if not np.allclose(np.abs(rot[:, 2]), (0.0, 0.0, 1.0), atol=1e-6):
+            raise table.error("urdf", f"{where}: its cylinder does not stand upright")
+        return Shape("cylinder", radius=geom.radius, length=geom.length)
+    if geom.kind == "mesh" and geom.mesh is not None:
+        if not np.allclose(rot, np.eye(3), atol=1e-9):
+            raise table.error("urdf", f"{where}: its mesh is rotated (give the mesh itself)")
+        return Shape("mesh", mesh=geom.mesh, scale=geom.scale)
+    raise table.error("urdf", f"{where}: a {geom.kind} collision element is not supported "
+                              "(box, sphere, cylinder or mesh)")
 
 
 def _grasps(table: Table, shape: Shape, gripper: Gripper) -> tuple[Grasp, ...]:

@@ -378,6 +378,68 @@ grasps = [{ name = "pinch", pos = [0.0, 0.0, 0.1], rpy = [3.141592653589793, 0.0
     assert z == pytest.approx(pick.surface("table").top + 0.02 + pick.gripper.clearance)
 
 
+def test_objects_given_as_urdf_files(tmp_path: Path) -> None:
+    """A movable given by a URDF file (pybullet_data's small objects): its one collision
+    element is its shape, upright, with generated grasps as for a primitive."""
+    from motion.pickworld import load_pick_world
+
+    path = _world(tmp_path, '''
+[[movable]]
+name = "cube"
+urdf = "cube_small.urdf"
+at = "table_1"
+
+[[movable]]
+name = "brick"
+urdf = "lego/lego.urdf"
+at = "table_2"
+
+[[movable]]
+name = "ball"
+urdf = "sphere_small.urdf"
+at = "table_3"
+grasps = [{ name = "pinch", pos = [0.0, 0.0, 0.105], rpy = [3.141592653589793, 0.0, 0.0] }]
+''')
+    pick = load_pick_world(path)
+    cube, brick, ball = (pick.movable(n) for n in ("cube", "brick", "ball"))
+    assert cube.shape.kind == "box" and cube.shape.size == pytest.approx((0.05, 0.05, 0.05))
+    assert "top_x" in [g.name for g in cube.grasps] and cube.below == pytest.approx(0.025)
+    # lego.urdf turns its 0.032 x 0.023 x 0.032 box a quarter turn about x: it lies flat
+    assert brick.shape.size == pytest.approx((0.032, 0.032, 0.023), abs=1e-6)
+    assert ball.shape.kind == "sphere" and ball.shape.radius == pytest.approx(0.03)
+
+
+@pytest.mark.parametrize(("body", "message"), [
+    ('urdf = "kuka_iiwa/model.urdf"\n', "collision elements; a movable's URDF has one link"),
+    ('urdf = "cube_small.urdf"\nshape = "box"\nsize = [0.04, 0.04, 0.04]\n',
+     "give 'shape' or 'urdf', not both"),
+    ('urdf = "no_such_object.urdf"\n', "URDF file 'no_such_object.urdf' not found"),
+])
+def test_urdf_object_errors_are_located(tmp_path: Path, body: str, message: str) -> None:
+    from motion.pickworld import load_pick_world
+
+    path = _world(tmp_path, f'[[movable]]\nname = "c"\nat = "table_1"\n{body}')
+    with pytest.raises(WorldError) as info:
+        load_pick_world(path)
+    assert message in str(info.value)
+    pos = info.value.pos
+    assert pos is not None and Path(pos.file) == path and pos.line == 5  # the urdf key
+
+
+def test_urdf_object_picked_and_placed(cache_dir: Path) -> None:
+    """pybullet_data's cube_small.urdf as a third object: picked from the table, put in the
+    sink, the replay carrying it in the hand."""
+    from motion.pick import decode, load_pick_problem, plan, validate
+
+    problem = load_pick_problem(ROOT / "tests" / "pick" / "urdf.sc",
+                                ROOT / "tests" / "pick" / "kitchen_urdf.toml", progress=False)
+    result = plan(problem, max_horizon=4)
+    assert result.plan == ("pick(c,table_2)", "place(c,sink_1)")
+    decoded = decode(problem, result)
+    assert [h.object for h in decoded.trajectory.held if h is not None][:1] == ["c"]
+    assert validate(problem, decoded).grasps == 2
+
+
 # --------------------------------------------------------------------------- grasps by IK
 # (after the end-to-end tests: the spheres of the held robots are fitted by then)
 
