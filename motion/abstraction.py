@@ -89,6 +89,7 @@ class Move:
     off: frozenset[str]
     before: frozenset[str]
     after: frozenset[str]
+    tag: str = ""  # the tag of the transitions it crosses (`abstract`'s `tags`), or ""
 
 
 @frozen
@@ -158,6 +159,8 @@ class Abstraction:
             out.append(F.MOVE.fact(m.id, m.source, m.target))
             out.extend(F.MOVE_BEFORE.fact(m.id, asp_name(o)) for o in sorted(m.before))
             out.extend(F.MOVE_AFTER.fact(m.id, asp_name(o)) for o in sorted(m.after))
+            if m.tag:
+                out.append(F.MOVE_TAG.fact(m.id, m.tag))
         return tuple(out)
 
     def text(self) -> str:
@@ -185,20 +188,23 @@ _HEADER = """\
 
 
 class _Conditions:
-    """Interned (before, after) pairs of obstacle sets, with "below" (componentwise subset)
+    """Interned (before, after) pairs of obstacle sets with the tag of the transition crossed
+    (`abstract`'s `tags`; "" for most), with "below" (componentwise subset, the same tag)
     decided once per pair of ids."""
 
     def __init__(self) -> None:
-        self.ids: dict[tuple[Needs, Needs], int] = {}
+        self.ids: dict[tuple[Needs, Needs, str], int] = {}
         self.pairs: list[tuple[Needs, Needs]] = []
+        self.tags: list[str] = []
         self._below: dict[tuple[int, int], bool] = {}
 
-    def id(self, before: Needs, after: Needs) -> int:
-        key = (before, after)
+    def id(self, before: Needs, after: Needs, tag: str = "") -> int:
+        key = (before, after, tag)
         found = self.ids.get(key)
         if found is None:
             found = self.ids[key] = len(self.pairs)
-            self.pairs.append(key)
+            self.pairs.append((before, after))
+            self.tags.append(tag)
         return found
 
     def below(self, i: int, j: int) -> bool:
@@ -206,7 +212,7 @@ class _Conditions:
         found = self._below.get(key)
         if found is None:
             (a1, b1), (a2, b2) = self.pairs[i], self.pairs[j]
-            found = self._below[key] = a1 <= a2 and b1 <= b2
+            found = self._below[key] = a1 <= a2 and b1 <= b2 and self.tags[i] == self.tags[j]
         return found
 
     def minimal(self, ids: set[int]) -> tuple[int, ...]:
@@ -281,9 +287,11 @@ def _entry_moves(
     links: list[list[tuple[int, Needs]]],
     out_of: list[list[Transition]],
     conditions: _Conditions,
+    tags: Mapping[str, str],
 ) -> dict[int, list[tuple[int, int]]]:
     """The entry regions, reached from the start by moves (breadth first, conditions
-    ignored), each with its moves: (target region, condition id)."""
+    ignored), each with its moves: (target region, condition id, the tag of its transition
+    included)."""
     raw: dict[int, list[tuple[int, int]]] = {}
     queue = deque([start])
     seen = {start}
@@ -294,8 +302,9 @@ def _entry_moves(
             for x in out_of[s]:
                 d = index[x.target]
                 clear = frozenset(x.needs_clear)
+                tag = tags.get(x.id, "")
                 for way in ways:
-                    moves.append((d, conditions.id(way | clear, clear)))
+                    moves.append((d, conditions.id(way | clear, clear, tag)))
                 if d not in seen:
                     seen.add(d)
                     queue.append(d)
@@ -347,13 +356,18 @@ def abstract(
     usable_atoms: Iterable[str] | None = None,
     allowed: Allowed | None = None,
     quotient: bool = True,
+    tags: Mapping[str, str] | None = None,
 ) -> Abstraction:
     """The compact abstraction of `extraction` (module docstring).
 
     `usable_atoms`: the labeled atoms the theory shares (a region whose label holds another
     is never usable); None: all. `allowed(on, off)`: whether some action can switch exactly
     these atoms on and off; None: every label change is allowed. `quotient=False` keeps every
-    entry region as a class of its own (the same moves, no merging: for comparisons)."""
+    entry region as a class of its own (the same moves, no merging: for comparisons).
+    `tags`: transition id -> an ASP term; moves over transitions of different tags are never
+    merged (nor one dropped for the other), and each keeps its tag (`Move.tag`, the fact
+    `move_tag(M, G)`): pick and place tags its grasps `grasp(B,P,pick|place)`, which the
+    pose rules of encodings/pick.lp read."""
     t0 = time.perf_counter()
     ex = extraction
     regions = ex.regions
@@ -365,7 +379,7 @@ def abstract(
     links, out_of, unexplained, kept = _usable_graph(ex, index, usable, allowed)
     start = index[ex.start_region]
     conditions = _Conditions()
-    raw = _entry_moves(start, index, blocked, links, out_of, conditions)
+    raw = _entry_moves(start, index, blocked, links, out_of, conditions, tags or {})
     entries = sorted(raw)
     part, rounds = _refine(raw, entries, regions, blocked, conditions, quotient)
 
@@ -404,13 +418,14 @@ def abstract(
                         int(class_id[target][1:]),
                         sorted(before),
                         sorted(after),
+                        conditions.tags[cond],
                         before,
                         after,
                     )
                 )
-    move_keys.sort(key=lambda k: k[:4])
+    move_keys.sort(key=lambda k: k[:5])
     class_moves: list[Move] = []
-    for k, (s, d, _b, _a, before, after) in enumerate(move_keys):
+    for k, (s, d, _b, _a, tag, before, after) in enumerate(move_keys):
         src, dst = f"c{s}", f"c{d}"
         class_moves.append(
             Move(
@@ -421,6 +436,7 @@ def abstract(
                 off=label_of[src] - label_of[dst],
                 before=before,
                 after=after,
+                tag=tag,
             )
         )
     labels = tuple(dict.fromkeys(c.label for c in classes))
@@ -506,7 +522,11 @@ def simulation_reduce(abstraction: Abstraction) -> Abstraction:
     * classes the start no longer reaches are dropped; repeated until nothing changes.
 
     A class of the result no longer promises that every one of its regions has each move,
-    so the exact quotient stays the one a plan is decoded with (`motion.cpmp.realize`)."""
+    so the exact quotient stays the one a plan is decoded with (`motion.cpmp.realize`).
+    An abstraction with tagged moves (`abstract`'s `tags`) is returned as it is: the
+    simulation does not know tags."""
+    if any(m.tag for m in abstraction.moves):
+        return abstraction
     t0 = time.perf_counter()
     a = abstraction
     rounds = 0

@@ -115,12 +115,12 @@ COMPACT = (LABELED, LABEL, LABEL_ATOM, CLASS, CLASS_LABEL, CLASS_BLOCKED, START_
 # --------------------------------------------------------------------------- pick and place
 
 POSE_OF = Predicate("pose_of", ("B", "P"), "object `B` may rest at pose `P`")
-GRASP_TRANS = Predicate(
-    "grasp_trans", ("X", "B", "P", "pick|place"),
-    "transition `X` between the free layer and `B`'s held layer grasps `B` at pose `P` "
-    "(`pick`) or releases it there (`place`)")
+MOVE_TAG = Predicate(
+    "move_tag", ("M", "grasp(B,P,pick|place)"),
+    "move `M` grasps object `B` at pose `P` (`pick`: into `B`'s held layer) or releases it "
+    "there (`place`)")
 
-PICK = (POSE_OF, GRASP_TRANS)
+PICK = (POSE_OF, MOVE_TAG)
 
 
 # --------------------------------------------------------------------------- the answer
@@ -136,9 +136,12 @@ DECODE_ATOMS = frozenset({"occurs", *(p.name for p in ANSWER)})  # the atoms a s
 
 
 # Written for whoever reads the facts (`cpmp roadmap --facts`), read by no encoding:
-# motion.cpmp.present_rules compiles `obstacle_when` into `present/2` rules itself, and the
-# classes are named by their `class_label`.
-UNREAD = (MOVABLE, OBSTACLE_WHEN, CLASS)
+# motion.cpmp.present_rules compiles `obstacle_when` into `present/2` rules itself, the
+# classes are named by their `class_label`, and the extraction's vocabulary (the paper's
+# motion facts) is what the compact abstraction clingo reads is computed from (pick and
+# place's layers included: encodings/pick.lp reads the abstraction too).
+UNREAD = (MOVABLE, OBSTACLE_WHEN, CLASS, REGION, REGION_LABEL, REGION_BLOCKED, START_REGION,
+          LINK, LINK_NEEDS_CLEAR, TRANSITION, TRANS_ON, TRANS_OFF, TRANS_NEEDS_CLEAR)
 
 
 def table(predicates: tuple[Predicate, ...], paper: bool = True) -> str:

@@ -72,7 +72,7 @@ def plan(problem: PickProblem, goal: Any = None, *,
                                    goal=goal_formula(problem.theory, formula),
                                    keep_atoms=F.DECODE_ATOMS, **solve_options)
     seconds.append(("solve", time.perf_counter() - t0))
-    start = problem.extractions[0].start_region
+    start = problem.abstraction.start  # the class of the start region
     if result.status is not Status.PLAN_FOUND or result.plan is None:
         diagnostics = Diagnostics()
         if result.status is not Status.TIMEOUT:

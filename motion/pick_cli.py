@@ -158,6 +158,7 @@ def run_pick_roadmap(args: argparse.Namespace) -> int:
 
     from .cli import ray_context, theory_option, write_facts
     from .pick import build_pick_layers, check_theory, layer_facts, layer_stats, read_pick_world
+    from .pick_problem import pick_abstraction
 
     for given, option in ((args.efspace, "--efspace"), (args.no_split or None, "--no-split")):
         if given is not None:
@@ -176,11 +177,13 @@ def run_pick_roadmap(args: argparse.Namespace) -> int:
         layered, extractions = build_pick_layers(
             pick, backend=args.backend, use_cache=not args.no_cache, vertices=args.vertices,
             seed=args.seed, planner=args.planner, seconds=seconds)
+    abstraction = pick_abstraction(pick, layered, extractions, theory)
     if args.facts:
-        write_facts(args.facts, layer_facts(pick, layered, extractions))
+        write_facts(args.facts, layer_facts(pick, abstraction))
     report = {"world": pick.world.file, "name": pick.world.name,
               "movables": [m.name for m in pick.movables],
               **layer_stats(pick, layered, extractions),
+              "abstraction": abstraction.stats.to_json(),
               "coverage": coverage, "facts": args.facts,
               "stage_seconds": {k: round(v, 4) for k, v in seconds},
               "total_seconds": round(time.perf_counter() - t_start, 4)}

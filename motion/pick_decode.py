@@ -16,7 +16,7 @@ from .collision import interpolate
 from .cpmp import CpmpResult
 from .errors import MotionError
 from .extract import asp_atom
-from .pick_problem import DEFAULT_RESOLUTION, PickProblem, layer_of_region
+from .pick_problem import DEFAULT_RESOLUTION, PickProblem
 from .pick_scene import PickScene, grip_of
 from .trajectory import Held, Trajectory, Waypoint
 
@@ -99,19 +99,21 @@ class _Decoder:
             removed.add((min(bad), max(bad)))
             self.removed += 1
 
-    def label_crossing(self, layer: int, transition: str, source: int, usable: np.ndarray,
+    def label_crossing(self, layer: int, target_class: str, source: int, usable: np.ndarray,
                        present: frozenset[str],
                        labels: tuple[frozenset[str], frozenset[str]]) -> tuple[list[int], int]:
-        """A path in the layer from `source` to the first end of one of the label
-        transition's edges, and that edge's other end (local ids), the edge fine-checked with
-        the obstacles of both states (`present`)."""
+        """For a move that switches `[[label]]` atoms into class `target_class`: a path in the
+        layer from `source` to the first end of an edge of one of the layer's label
+        transitions into the class, and that edge's other end (local ids), the edge
+        fine-checked with the obstacles of both states (`present`)."""
         name = self.problem.layered.layers[layer].layer.name
         ex = self.problem.extractions[layer]
-        local = transition[len(name):] if transition.startswith(name) else transition
-        arcs = ex.map.transition_arcs.get(local)
+        regions = set(self.problem.abstraction.class_by_id(target_class).regions)
+        arcs = [arc for x in ex.transitions if f"{name}{x.target}" in regions
+                for arc in ex.map.transition_arcs.get(x.id, ())]
         if not arcs:
-            raise MotionError(f"decoding: transition {transition} is not one of layer "
-                              f"{layer}'s")
+            raise MotionError(f"decoding: no transition of layer {layer} leads into "
+                              f"{target_class}")
         rm = self.problem.layered.layers[layer].roadmap
         targets = {int(a) for a, _b in arcs}
         while targets:
@@ -122,7 +124,30 @@ class _Decoder:
                                                      present, labels):
                     return route, int(b)
             targets.discard(end)
-        raise MotionError(f"decoding: no edge of transition {transition} passes the fine check")
+        raise MotionError(f"decoding: no edge into {target_class} passes the fine check")
+
+    def grasps_for(self, layer: int, tag: str, target_class: str) -> list[int]:
+        """The grasp configurations a move tagged `tag` (`grasp(B,P,pick|place)`) from layer
+        `layer` into `target_class` may use: of that object and pose, their transition out of
+        this layer ending in a region of the class."""
+        obj, pose, kind = tag[len("grasp("):-1].split(",")
+        layered, ex = self.problem.layered, self.problem.extractions
+        regions = set(self.problem.abstraction.class_by_id(target_class).regions)
+        out = []
+        for i, (g, v) in enumerate(zip(layered.grasps, layered.grasp_vertex, strict=True)):
+            if g.object != obj or g.pose != pose:
+                continue
+            held = layered.layers[g.layer]
+            local = int(held.local[v])
+            if local < 0:
+                continue
+            free_region = ex[0].map.region_of(v)
+            held_region = f"{held.layer.name}{ex[g.layer].map.region_of(local)}"
+            if kind == "pick" and layer == 0 and held_region in regions:
+                out.append(i)
+            elif kind == "place" and layer == g.layer and free_region in regions:
+                out.append(i)
+        return out
 
     def shortcut(self, layer: int, points: list[np.ndarray], present: frozenset[str],
                  labels: frozenset[str]) -> list[np.ndarray]:
@@ -196,8 +221,7 @@ def decode(problem: PickProblem, result: CpmpResult, *, resolution: float = DEFA
     own = scene is None
     scene = scene if scene is not None else PickScene(problem)
     decoder = _Decoder(problem, scene, resolution, smooth)
-    grasp_of = {f"gp{i}": i for i in range(len(layered.grasps))}
-    grasp_of.update({f"gr{i}": i for i in range(len(layered.grasps))})
+    moves = {m.id: m for m in problem.abstraction.moves}
     grasp_vertices = set(layered.grasp_vertex)
     try:
         current = 0  # shared vertex id (the start configuration is vertex 0)
@@ -218,14 +242,17 @@ def decode(problem: PickProblem, result: CpmpResult, *, resolution: float = DEFA
             usable = decoder.usable(layer, result.valuations[k - 1], before)
             source = int(lr.local[current])
             was = decoder.world_labels(result.valuations[k - 1])
-            if motion.transition in grasp_of:  # a grasp or a release: the layer changes there
-                index = grasp_of[motion.transition]
-                route = decoder.path(layer, source, {int(lr.local[layered.grasp_vertex[index]])},
-                                     usable, before, was)
+            move = moves[motion.transition]
+            if move.tag:  # a grasp or a release: the layer changes there
+                candidates = decoder.grasps_for(layer, move.tag, move.target)
+                at = {int(lr.local[layered.grasp_vertex[i]]): i for i in candidates}
+                route = decoder.path(layer, source, set(at), usable, before, was)
+                grasp: int | None = at[route[-1]]
                 crossing = None
-            else:  # a [[label]] atom's change: over one of the transition's edges
+            else:  # a [[label]] atom's change: over one of a transition's edges
+                grasp = None
                 route, crossing = decoder.label_crossing(
-                    layer, motion.transition, source, usable, before | after,
+                    layer, move.target, source, usable, before | after,
                     (was, decoder.world_labels(result.valuations[k])))
             decoder.raw += len(route) - 1
             points = [lr.roadmap.vertices[v] for v in route]
@@ -239,16 +266,18 @@ def decode(problem: PickProblem, result: CpmpResult, *, resolution: float = DEFA
                 waypoints.append(Waypoint(tuple(float(x) for x in q), k, motion.action))
                 labels.append(tuple(sorted(result.valuations[k - 1])))
                 held.append(_held(problem, layer))
-            if crossing is None:
+            if grasp is not None:
                 waypoints.append(Waypoint(waypoints[-1].q, k, motion.action))
-                current = layered.grasp_vertex[grasp_of[motion.transition]]
+                current = layered.grasp_vertex[grasp]
+                layers.append(layered.grasps[grasp].layer if layer == 0 else 0)
             else:
+                assert crossing is not None
                 q = lr.roadmap.vertices[crossing]
                 waypoints.append(Waypoint(tuple(float(x) for x in q), k, motion.action))
                 current = int(lr.base[crossing])
+                layers.append(layer)
             labels.append(tuple(sorted(result.valuations[k])))
             transitions.append((k, len(waypoints) - 2, len(waypoints) - 1))
-            layers.append(layer_of_region(motion.region))
             held.append(_held(problem, layers[-1]))
         traj = Trajectory(
             joint_names=tuple(problem.world.robot.joint_names), waypoints=tuple(waypoints),

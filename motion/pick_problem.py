@@ -1,13 +1,16 @@
-"""A pick-and-place problem: the theory, the pick world, its layered roadmap and each layer's
-extracted facts (`load_pick_problem`), and the facts clingo reads (`pick_facts`)."""
+"""A pick-and-place problem: the theory, the pick world, its layered roadmap, each layer's
+extracted facts and the compact abstraction of all of them (`load_pick_problem`), and the
+facts clingo reads (`pick_facts`)."""
 
 from __future__ import annotations
 
 import time
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 import sitcalc
 from sitcalc.errors import CpmpError
@@ -16,9 +19,19 @@ from sitcalc.resources import encoding_parts
 from sitcalc.theory import Theory
 
 from . import facts as F
+from .abstraction import Abstraction, abstract
 from .cpmp import present_rules
 from .errors import WorldError
-from .extract import Extraction, asp_atom, asp_name, asp_string, extract
+from .extract import (
+    Extraction,
+    ExtractionMap,
+    ExtractStats,
+    Transition,
+    asp_atom,
+    asp_name,
+    asp_string,
+    extract,
+)
 from .picklayers import LayeredRoadmap, build_layers
 from .pickworld import PickWorld, load_pick_world
 from .roadmap import Settings
@@ -35,6 +48,7 @@ class PickProblem:
     pick: PickWorld
     layered: LayeredRoadmap
     extractions: tuple[Extraction, ...]  # one per layer
+    abstraction: Abstraction  # of all layers, the grasps tagged (`pick_abstraction`)
     backend: str = "fast"
     seconds: tuple[tuple[str, float], ...] = ()
 
@@ -44,7 +58,9 @@ class PickProblem:
         return self.layered.layers[0].layer.world
 
     def stats(self) -> dict[str, Any]:
-        return layer_stats(self.pick, self.layered, self.extractions)
+        out = layer_stats(self.pick, self.layered, self.extractions)
+        out["abstraction"] = self.abstraction.stats.to_json()
+        return out
 
 
 def layer_stats(pick: PickWorld, layered: LayeredRoadmap,
@@ -87,7 +103,11 @@ def load_pick_problem(theory_path: str | Path, world_path: str | Path, *,
                                              vertices=vertices, seed=seed, progress=progress,
                                              seconds=seconds)
     check_start_labels(theory, pick, extractions[0])
-    return PickProblem(theory, pick, layered, extractions, backend, tuple(seconds))
+    t0 = time.perf_counter()
+    abstraction = pick_abstraction(pick, layered, extractions, theory)
+    seconds.append(("abstract", time.perf_counter() - t0))
+    return PickProblem(theory, pick, layered, extractions, abstraction, backend,
+                       tuple(seconds))
 
 
 def read_pick_world(world_path: str | Path) -> PickWorld:
@@ -183,30 +203,48 @@ def layer_of_region(region: str) -> int:
 
 
 def pick_facts(problem: PickProblem) -> str:
-    """The motion facts of every layer (prefixed ids), the holding labels, the poses and the
-    grasp/release transitions (docs/pick.md)."""
-    return layer_facts(problem.pick, problem.layered, problem.extractions)
+    """The facts clingo reads beside encodings/cpmp.lp and encodings/pick.lp: the compact
+    abstraction of all layers (grasps tagged) and the poses (docs/pick.md)."""
+    return layer_facts(problem.pick, problem.abstraction)
 
 
-def layer_facts(pick: PickWorld, layered: LayeredRoadmap,
-                extractions: tuple[Extraction, ...]) -> str:
-    """`pick_facts` of a pick world's layers (no theory needed): the extraction's
-    vocabulary with ids prefixed by the layer and `motion.facts.PICK`."""
-    world = layered.layers[0].layer.world
-    out: list[str] = []
+def layer_facts(pick: PickWorld, abstraction: Abstraction) -> str:
+    """`pick_facts` of a pick world's layers and their abstraction: the vocabulary of
+    docs/cpmp.md (`motion.facts.COMPACT`) and `motion.facts.PICK`."""
+    out: list[str] = list(abstraction.facts())
     for m in pick.movables:
-        out.append(F.LABELED.fact(f"holding({m.name})"))
         out.extend(F.POSE_OF.fact(m.name, p.name) for p in pick.poses_of(m))
-    out.extend(F.LABELED.fact(asp_atom(a)) for a in world.label_atoms)
-    for o in world.movable_obstacles:
+    for o in (*pick.world.movable_obstacles, *pick.pose_obstacles()):
         out.append(F.MOVABLE.fact(asp_name(o.name)))
         out.append(F.OBSTACLE_WHEN.fact(asp_name(o.name), asp_string(o.condition_text or "")))
+    return "".join(f"{fact}.\n" for fact in out)
+
+
+def grasp_tag(obj: str, pose: str, kind: str) -> str:
+    """The tag of a grasp (`kind` "pick") or release ("place") transition: what
+    encodings/pick.lp's pose rules read of a move (`move_tag(M, grasp(B,P,pick))`)."""
+    return f"grasp({obj},{pose},{kind})"
+
+
+def combined_extraction(pick: PickWorld, layered: LayeredRoadmap,
+                        extractions: tuple[Extraction, ...]
+                        ) -> tuple[Extraction, dict[str, str]]:
+    """Every layer's regions, links and label transitions as one extraction (ids prefixed by
+    the layer, a held layer's regions labelled `holding(O)` too), with a grasp transition
+    `gp<i>` and a release `gr<i>` per grasp configuration between the free layer's region
+    there and the held layer's; and the grasps' tags (`grasp_tag`). It has no roadmap map of
+    its own: decoding reads each layer's extraction."""
+    regions, links, transitions = [], [], []
     for lr, ex in zip(layered.layers, extractions, strict=True):
-        label = () if lr.layer.label is None else (asp_atom(lr.layer.label),)
-        out.extend(ex.region_facts(lr.layer.name, label))
-        out.extend(ex.link_facts(lr.layer.name))
-        out.extend(ex.transition_facts(lr.layer.name))  # the [[label]] atoms' changes
-    out.append(F.START_REGION.fact(extractions[0].start_region))
+        name = lr.layer.name
+        extra = frozenset() if lr.layer.label is None else frozenset({asp_atom(lr.layer.label)})
+        regions += [replace(r, id=f"{name}{r.id}", label=frozenset(r.label) | extra)
+                    for r in ex.regions]
+        links += [replace(k, id=f"{name}{k.id}", a=f"{name}{k.a}", b=f"{name}{k.b}")
+                  for k in ex.links]
+        transitions += [replace(x, id=f"{name}{x.id}", source=f"{name}{x.source}",
+                                target=f"{name}{x.target}") for x in ex.transitions]
+    tags: dict[str, str] = {}
     for i, (g, v) in enumerate(zip(layered.grasps, layered.grasp_vertex, strict=True)):
         free = extractions[0].map.region_of(v)
         lr = layered.layers[g.layer]
@@ -215,24 +253,56 @@ def layer_facts(pick: PickWorld, layered: LayeredRoadmap,
         if free is None or held is None:
             continue
         held = f"{lr.layer.name}{held}"
-        atom = f"holding({g.object})"
-        out.append(F.TRANSITION.fact(f"gp{i}", free, held))
-        out.append(F.TRANS_ON.fact(f"gp{i}", atom))
-        out.append(F.GRASP_TRANS.fact(f"gp{i}", g.object, g.pose, "pick"))
-        out.append(F.TRANSITION.fact(f"gr{i}", held, free))
-        out.append(F.TRANS_OFF.fact(f"gr{i}", atom))
-        out.append(F.GRASP_TRANS.fact(f"gr{i}", g.object, g.pose, "place"))
-    return "".join(f"{fact}.\n" for fact in out)
+        atom = frozenset({asp_atom(f"holding({g.object})")})
+        none: frozenset[str] = frozenset()
+        transitions.append(Transition(f"gp{i}", free, held, atom, none, none, 1))
+        transitions.append(Transition(f"gr{i}", held, free, none, atom, none, 1))
+        tags[f"gp{i}"] = grasp_tag(g.object, g.pose, "pick")
+        tags[f"gr{i}"] = grasp_tag(g.object, g.pose, "place")
+    atoms = tuple(dict.fromkeys([asp_atom(f"holding({m.name})") for m in pick.movables]
+                                + [asp_atom(a) for a in pick.world.label_atoms]))
+    ids = tuple(r.id for r in regions)
+    first = extractions[0]
+    stats = ExtractStats(
+        vertices=first.stats.vertices, edges=sum(e.stats.edges for e in extractions),
+        regions=len(regions), links=len(links), link_edges=sum(k.edges for k in links),
+        transitions=len(transitions), transition_edges=sum(x.edges for x in transitions),
+        internal_edges=sum(e.stats.internal_edges for e in extractions),
+        ambiguous_edges=sum(e.stats.ambiguous_edges for e in extractions),
+        pruned_regions=sum(e.stats.pruned_regions for e in extractions), per_atom=(),
+        seconds=())
+    empty = ExtractionMap(ids, np.full(0, -1, dtype=np.int64), {}, {}, {})
+    combined = Extraction(tuple(regions), tuple(links), tuple(transitions), first.start_region,
+                          atoms, first.obstacles, empty, stats)
+    return combined, tags
+
+
+def pick_abstraction(pick: PickWorld, layered: LayeredRoadmap,
+                     extractions: tuple[Extraction, ...], theory: Theory | None = None
+                     ) -> Abstraction:
+    """The compact abstraction (docs/cpmp.md) of all layers together (`combined_extraction`),
+    moves over grasps and releases kept apart by their tags (object, pose, pick or place):
+    with `theory`, the regions whose labels hold an atom it does not share are unusable."""
+    from .validate import shared_atoms
+
+    combined, tags = combined_extraction(pick, layered, extractions)
+    usable = None
+    if theory is not None:
+        usable = set(shared_atoms(theory)) & set(combined.atoms)
+    return abstract(combined, usable_atoms=usable, tags=tags)
 
 
 def pick_program(problem: PickProblem, goal: Any = None) -> Program:
-    """The compiled theory + present/2 rules + the layered facts + encodings/pick.lp."""
+    """The compiled theory + present/2 rules + the facts (`pick_facts`) + encodings/cpmp.lp
+    (the combination over the abstraction, as for every world) + encodings/pick.lp (the
+    poses)."""
     from sitcalc.compile import Compiler
 
     compiler = Compiler(problem.theory)
     program = compiler.compile(goal)
     program = program.merge(present_rules(problem.theory, problem.world, compiler))
     program = program.add("base", pick_facts(problem))
-    for part, text in encoding_parts("pick.lp").items():
-        program = program.add(part, text)
+    for name in ("cpmp.lp", "pick.lp"):
+        for part, text in encoding_parts(name).items():
+            program = program.add(part, text)
     return program

@@ -329,6 +329,31 @@ def test_moves_keep_the_minimal_obstacle_conditions() -> None:
     assert abstract(ex).region_class["r0"] != abstract(ex).region_class["r1"]
 
 
+def test_tagged_transitions_keep_their_moves_apart() -> None:
+    """Two transitions into the same island under the same conditions are one move; tagged
+    differently (pick and place: which object, which pose) they are two, each with its tag,
+    neither dropped for the other, and the tag is a fact; the regions they lead from stay
+    apart when their tagged moves differ."""
+    from motion.abstraction import abstract, simulation_reduce
+
+    ex = _extraction(
+        [("r0", NONE, NONE), ("r1", A, NONE), ("r2", NONE, NONE)],
+        [("r0", "r1", NONE), ("r2", "r1", NONE), ("r1", "r0", NONE), ("r1", "r2", NONE)],
+        [("r0", "r2", NONE)],
+    )
+    plain = abstract(ex)
+    into = [m for m in plain.moves if m.target == plain.region_class["r1"]]
+    assert len(into) == 1 and into[0].tag == ""
+    tags = {"x0": "grasp(b,p0,pick)", "x1": "grasp(b,p1,pick)"}
+    tagged = abstract(ex, tags=tags)
+    into = [m for m in tagged.moves if m.target == tagged.region_class["r1"]]
+    assert sorted(m.tag for m in into) == ["grasp(b,p0,pick)", "grasp(b,p1,pick)"]
+    assert all(m.before == NONE and m.after == NONE for m in into)
+    facts = tagged.facts()
+    assert {f"move_tag({m.id},{m.tag})" for m in into} <= set(facts)
+    assert simulation_reduce(tagged) is tagged  # the simulation does not know tags
+
+
 def test_filters_drop_unshared_labels_and_unexplained_changes() -> None:
     from motion.abstraction import abstract
 

@@ -81,7 +81,7 @@ def test_the_documents_show_the_definitions() -> None:
 
 def test_every_defined_fact_is_read_by_an_encoding() -> None:
     """No definition is dead: each predicate appears in an encoding (cpmp.lp, pick.lp), but
-    the three that are there for the reader of the facts (motion.facts.UNREAD)."""
+    those that are there for the reader of the facts (motion.facts.UNREAD)."""
     text = "".join(p.read_text(encoding="utf-8") for p in (ROOT / "encodings").glob("*.lp"))
     unread = {p.name for p in {*F.EXTRACTION, *F.COMPACT, *F.PICK}
               if not re.search(rf"\b{p.name}\(", text)}

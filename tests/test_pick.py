@@ -142,13 +142,29 @@ def small(cache_dir: Path):  # noqa: ANN201 - a PickProblem
 
 def test_facts_of_the_layers(small) -> None:  # noqa: ANN001
     from motion.pick import pick_facts
+    from motion.pick_problem import combined_extraction
 
     facts = pick_facts(small)
     assert "labeled(holding(a))." in facts and "pose_of(b,stove_1)." in facts
-    assert "grasp_trans(gp0,a,a0,pick)." in facts
     assert "obstacle_when(a_at_a0,\"at(a,a0)\")." in facts
-    held = [r for r in small.extractions[1].regions]
-    assert held and all(f"region_label(h1_{r.id},holding(a))." in facts for r in held)
+    # clingo reads the compact abstraction of all layers (encodings/cpmp.lp's facts), the
+    # grasps and releases tagged by object and pose
+    a = small.abstraction
+    assert f"start_class({a.start})." in facts and "region(" not in facts
+    tags = {m.tag for m in a.moves if m.tag}
+    assert {"grasp(a,a0,pick)", "grasp(b,stove_1,pick)", "grasp(a,sink_1,place)"} <= tags
+    assert all(f"move_tag({m.id},{m.tag})." in facts for m in a.moves if m.tag)
+    for m in a.moves:  # a tagged move picks up (or puts down) the object it names
+        obj = m.tag[len("grasp("):].split(",")[0] if m.tag else None
+        if m.tag.endswith(",pick)"):
+            assert m.on == {f"holding({obj})"} and not m.off
+        elif m.tag.endswith(",place)"):
+            assert m.off == {f"holding({obj})"} and not m.on
+        else:
+            assert not m.on and not m.off  # no [[label]]s: only grasps change labels
+    combined, _tags = combined_extraction(small.pick, small.layered, small.extractions)
+    held = [r for r in combined.regions if r.id.startswith("h1_")]
+    assert held and all("holding(a)" in r.label for r in held)
     # a held layer has no obstacles for its own object's poses
     assert not any(o.name.startswith("a_at_") for o in small.layered.layers[1].layer.world
                    .movable_obstacles)
@@ -239,7 +255,12 @@ def test_labels_beside_movable_objects(cache_dir: Path) -> None:
     problem = load_pick_problem(ROOT / "tests" / "pick" / "wave.sc", LABELS, progress=False)
     facts = pick_facts(problem)
     assert "labeled(hand_in(back))." in facts
-    assert "trans_on(x0,hand_in(back))." in facts and "trans_on(h1_x" in facts  # every layer
+    back = frozenset({"hand_in(back)"})
+    switches = [m for m in problem.abstraction.moves if back in (m.on, m.off)]
+    # reached and left with the hand empty and holding each block (every layer's transitions)
+    holding = {next((a for a in problem.abstraction.class_by_id(m.source).label
+                     if a.startswith("holding(")), None) for m in switches}
+    assert holding == {None, "holding(a)", "holding(b)"}
     result = plan(problem, max_horizon=8)
     assert result.plan is not None and len(result.plan) == 5
     assert {"reach(back)", "wave(back)", "withdraw(back)"} <= set(result.plan)
