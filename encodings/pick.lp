@@ -1,5 +1,5 @@
 % Pick and place (docs/pick.md): the poses of the objects, joined to the combination of a
-% compiled theory with the layered roadmap of a pick world. motion/pick.py splits this file
+% compiled theory with the layered roadmap of a pick world. motion/pickplace/pick.py splits this file
 % at its #program lines and appends each section to the same part of the compiled program,
 % after encodings/cpmp.lp: the combination itself (at/2, use/2, ok/2, realized/1, ...) is
 % that encoding's, over the compact abstraction of all layers together (motion/

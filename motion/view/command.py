@@ -7,33 +7,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from sitcalc.cli_options import seconds_argument
 from sitcalc.errors import CpmpError
-
-
-def _port(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a port number, got {text!r}") from None
-    if not 1 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"a port is 1 to 65535, not {value}")
-    return value
-
-
-def _step(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a step number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a step >= 0, got {value}")
-    return value
+from sitcalc.tools.cli_options import seconds_argument, whole_number
 
 
 def register(subparsers: Any) -> None:
     """Add the `view` subcommand (entry point of the group `cpmp.commands`)."""
-    from sitcalc.cli import HELP_FORMAT, examples
+    from sitcalc.tools.cli import HELP_FORMAT, examples
 
     p = subparsers.add_parser(
         "view",
@@ -61,13 +41,13 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument(
         "--port",
-        type=_port,
+        type=whole_number(1, 65535, "a port number"),
         default=8080,
         help="the port to serve on (default 8080; the next free one if taken)",
     )
     p.add_argument(
         "--step",
-        type=_step,
+        type=whole_number(0, what="a step number"),
         default=0,
         metavar="K",
         help="show plan step K first (default 0, the start)",
@@ -86,7 +66,7 @@ def register(subparsers: Any) -> None:
 
 
 def run_view(args: argparse.Namespace) -> int:
-    from sitcalc.cli import expect_file
+    from sitcalc.tools.cli import expect_file
 
     if not Path(args.trajectory).is_file():
         raise CpmpError(f"{args.trajectory}: no such file")
@@ -102,8 +82,8 @@ def run_view(args: argparse.Namespace) -> int:
         raise CpmpError(
             "cpmp view needs viser: pip install viser (or the project's 'view' extra)"
         ) from None
-    from .model import load_model
-    from .viewer import Viewer
+    from motion.view.model import load_model
+    from motion.view.viewer import Viewer
 
     model = load_model(args.trajectory, args.world, args.theory)
     if args.step > model.n:
