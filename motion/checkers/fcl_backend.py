@@ -39,7 +39,7 @@ _Z = np.array([0.0, 0.0, 1.0])
 
 
 _HULLS: dict[tuple, list[tuple[np.ndarray, np.ndarray]]] = {}
-_HULL_FORMAT = 1  # bump when the hulls' file layout or their computation changes
+_HULL_FORMAT = 2  # bump when the hulls' file layout or their computation changes
 
 
 def convex_hulls(path: str, scale: Sequence[float]) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -99,23 +99,21 @@ def _hull_file(path: str, scale: Sequence[float]) -> Path | None:
 
 
 def _read_hulls(stored: Path) -> list[tuple[np.ndarray, np.ndarray]] | None:
-    try:
+    try:  # arr_0, arr_1: the first part's vertices and triangles, and so on
         with np.load(stored) as data:
-            count = int(data["count"])
-            return [(data[f"v{i}"].astype(float), data[f"t{i}"].astype(np.int64))
+            count = len(data.files) // 2
+            return [(data[f"arr_{2 * i}"].astype(float), data[f"arr_{2 * i + 1}"].astype(np.int64))
                     for i in range(count)]
     except (OSError, ValueError, KeyError):
         return None
 
 
 def _write_hulls(stored: Path, hulls: list[tuple[np.ndarray, np.ndarray]]) -> None:
-    arrays: dict[str, np.ndarray] = {"count": np.array(len(hulls))}
-    for i, (verts, tris) in enumerate(hulls):
-        arrays[f"v{i}"], arrays[f"t{i}"] = verts, tris
+    arrays = [a for verts, tris in hulls for a in (verts, tris)]
     try:
         stored.parent.mkdir(parents=True, exist_ok=True)
         tmp = stored.with_name(f".{stored.stem}.{os.getpid()}.tmp.npz")
-        np.savez(tmp, **arrays)
+        np.savez(tmp, *arrays)
         os.replace(tmp, stored)
     except OSError:  # a cache that cannot be written costs the hulls' computation next time
         pass

@@ -93,9 +93,9 @@ class PickScene:
                       labels: tuple[frozenset[str], frozenset[str]] = (frozenset(), frozenset()),
                       ) -> str | None:
         """The first state of a segment (`motion.checkers.collision.interpolate`) that fails
-        `fault`, or whose `[[label]]` atoms are not `labels[0]` up to some state and `labels[1]` from
-        it on (one change, the moment a label transition's action happens; equal: no change),
-        as a message; None when the segment passes."""
+        `fault`, or whose `[[label]]` atoms are not `labels[0]` up to some state and
+        `labels[1]` from it on (one change, the moment a label transition's action happens;
+        equal: no change), as a message; None when the segment passes."""
         before, after = labels
         switched = before == after
         for j, q in enumerate(states):

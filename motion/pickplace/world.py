@@ -31,11 +31,18 @@ from pathlib import Path
 
 import numpy as np
 
-from motion.errors import WorldError
+from motion.errors import MotionError, WorldError
 from motion.world import Obstacle, Pose, Shape, World, load_world
 from motion.world.load import read_shape
-from motion.world.reader import Source, Table, read_source, subtable, table_array
-from motion.world.robot import matrix_quaternion, rpy_matrix, transform
+from motion.world.reader import (
+    Source,
+    Table,
+    read_source,
+    resolve_file,
+    subtable,
+    table_array,
+)
+from motion.world.robot import matrix_quaternion, parse_urdf, rpy_matrix, transform
 from sitcalc.frozen import frozen
 from sitcalc.language.ast import Pos
 
@@ -428,10 +435,6 @@ def urdf_shape(table: Table) -> Shape:
     the element's origin. The element's rotation must keep the shape upright: a box may be
     turned by quarter turns (its size permuted), a cylinder only about its axis, a mesh not
     at all (a sphere any way)."""
-    from motion.pickplace.errors import MotionError
-    from motion.pickplace.robot import parse_urdf
-    from motion.pickplace.world.reader import resolve_file
-
     if table.has("shape"):
         raise table.error("urdf", f"{table.title}: give 'shape' or 'urdf', not both")
     path = resolve_file(table, "urdf", "URDF file")
