@@ -35,8 +35,10 @@ what clingo reads: classes/moves).
 With `--prev DIR` every case also runs in that checkout (`cpmp-prev`, imported through
 `PYTHONPATH` from its own folder, on its own example files; refused, as by ipc.py, when a
 child there would read `sitcalc` or the encodings from elsewhere: with this checkout
-installed in editable mode, link them in the other, `ln -s encodings cpmp_encodings`), in
-rounds with this one, and
+installed in editable mode, link them in the other, `ln -s encodings cpmp_encodings`; a
+checkout of another package layout also needs its own `cpmp.commands` entry points: a
+`cpmp-0.1.0.dist-info` folder in it with its pyproject's), with a cache folder of its own
+(`$CPMP_CACHE_DIR/cpmp-prev`), in rounds with this one, and
 the table gives the ratio of the medians (this/prev). Results go to
 benchmarks/results/cpmp.json (`benchmarks/results.py`). Exit status: 1 when an outcome is
 not the expected one.
@@ -57,6 +59,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from sitcalc.compile.resources import cache_root
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
@@ -135,9 +139,14 @@ class Run:
 
 
 def _env(tree: Path | None, cache: Path | None) -> dict[str, str]:
+    """The child's environment: `cache` as its cache, else this checkout's; `cpmp-prev` has
+    a cache of its own (a subfolder), since cached files (pickled fits, layers) name the
+    modules of the code that wrote them, which another checkout may not have."""
     env = dict(os.environ) if tree is None else tree_env(tree)
     if cache is not None:
         env["CPMP_CACHE_DIR"] = str(cache)
+    elif tree is not None:
+        env["CPMP_CACHE_DIR"] = str(cache_root() / "cpmp-prev")
     return env
 
 
