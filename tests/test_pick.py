@@ -303,6 +303,43 @@ def test_labels_must_fit_the_start(cache_dir: Path, tmp_path: Path) -> None:
         load_pick_problem(theory, LABELS, progress=False)
 
 
+@pytest.mark.parametrize(("where", "label", "fault"), [
+    ("hand", True, None),
+    ("hand", False, "the hand touches the object 'knob', which no hand_near label names"),
+    ("link4", True, "touches the object 'knob', which no hand_near label names"),
+])
+def test_scene_lets_the_hand_touch_labelled_objects(tmp_path: Path, where: str, label: bool,
+                                                    fault: str | None) -> None:
+    """The scene's test (decoding and the replay) is the validator's: only the hand may
+    touch an object ([[object]], a button), and only one a hand_near label names."""
+    from types import SimpleNamespace
+
+    from motion.pickplace.scene import PickScene
+    from motion.pickplace.world import load_pick_world
+    from motion.world.robot import Kinematics
+
+    plain = load_pick_world(KITCHEN / "world.toml").world
+    kin = Kinematics(plain.robot)
+    start = np.asarray(plain.robot.start)
+    frames = kin.link_transforms(start[None])[0]
+    index = kin.hand_index if where == "hand" else kin.model.links.index("panda_link4")
+    # in the hand: 5 cm out from its flange (the gripper's body), clear of the wrist
+    x, y, z = (frames[index + 1] @ np.array([0.0, 0.0, 0.05 if where == "hand" else 0.0, 1.0]))[:3]
+    body = (f'[[object]]\nname = "knob"\npos = [{x}, {y}, {z}]\nsize = [0.02, 0.02, 0.02]\n'
+            'normal = [-1.0, 0.0, 0.0]\n')
+    if label:
+        body += '[[label]]\natom = "touching(knob)"\nkind = "hand_near"\nobject = "knob"\n'
+    world = load_pick_world(_world(tmp_path, body)).world
+    problem = SimpleNamespace(world=world, pick=SimpleNamespace(movables=()))
+    with PickScene(problem) as scene:  # type: ignore[arg-type]
+        found = scene.fault(start, frozenset(), None)
+    if where == "hand":
+        assert found == fault
+    else:  # an arm link (link 4, or link 3 beside it) may not touch it even so
+        assert found is not None and fault is not None and found.endswith(fault)
+        assert found.startswith(("panda_link3", "panda_link4"))
+
+
 def test_replay_broad_phase_finds_what_every_pair_finds(small) -> None:  # noqa: ANN001
     """The replay asks pybullet only about bodies whose bounding boxes overlap a link's; on
     random configurations (some in contact) it finds what asking about every pair finds."""

@@ -44,6 +44,10 @@ class PickScene:
         from motion.extraction.extract import asp_atom
 
         self.labels = LabelFunctions(problem.world)
+        # the hand (and the links below it) may touch the objects a hand_near label names
+        self.hand_names = frozenset(self.base.link_name(i) for i in checker.hand_links)
+        self.touchable = frozenset(label.object for label in problem.world.labels
+                                   if label.kind == "hand_near")
         self.label_atoms = [asp_atom(a) for a in problem.world.label_atoms]
         self.lower = np.asarray(problem.world.robot.lower, dtype=float) - 1e-9
         self.upper = np.asarray(problem.world.robot.upper, dtype=float) + 1e-9
@@ -58,8 +62,9 @@ class PickScene:
         """What makes configuration `q` invalid in a situation with the movable obstacles
         `present` and the hand holding `grip` (None: nothing), or None: outside the joint
         limits; a robot link meeting a static obstacle, a present object, another link, or
-        touching an object (button); the held object meeting an obstacle, a present object or
-        a robot link but the hand's."""
+        touching an object (button) unless it is the hand and a `hand_near` label names the
+        object (as in `motion.validation.validate`); the held object meeting an obstacle, a
+        present object or a robot link but the hand's."""
         if np.any(q < self.lower) or np.any(q > self.upper):
             return "outside the joint limits"
         self.base.set(q)
@@ -70,8 +75,9 @@ class PickScene:
                 return f"self-collision {link} - {name}"
             if kind == "movable" and name in present:
                 return f"{link} meets {name!r}, which is present"
-            if kind == "object":
-                return f"{link} touches the object {name!r}"
+            if kind == "object" and (link not in self.hand_names or name not in self.touchable):
+                which = "the hand" if link in self.hand_names else link
+                return f"{which} touches the object {name!r}, which no hand_near label names"
         if grip is not None:
             obj, hand_obj = grip
             self.place(obj, self.hand() @ hand_obj)
