@@ -32,7 +32,6 @@ from motion.pickplace.problem import (
     build_pick_layers,
     check_theory,
     layer_facts,
-    layer_of_region,
     layer_stats,
     load_pick_problem,
     pick_facts,
@@ -45,7 +44,7 @@ from sitcalc.compile.program import Program
 from sitcalc.solving.result import Status
 
 __all__ = ["DEFAULT_RESOLUTION", "Decoded", "PickProblem", "PickReport", "build_pick_layers",
-           "check_theory", "decode", "layer_facts", "layer_of_region", "layer_stats",
+           "check_theory", "decode", "layer_facts", "layer_stats",
            "load_pick_problem", "pick_facts", "pick_program", "plan", "read_pick_world",
            "render_gif", "validate"]
 

@@ -193,13 +193,6 @@ def _atom(name: str, args: Iterable[Any]) -> str:
 # --------------------------------------------------------------------------- facts
 
 
-def layer_of_region(region: str) -> int:
-    """The layer index of a prefixed region id (`r3`: 0, `h2_r3`: 2)."""
-    if region.startswith("h"):
-        return int(region[1:region.index("_")])
-    return 0
-
-
 def pick_facts(problem: PickProblem) -> str:
     """The facts clingo reads beside encodings/cpmp.lp and encodings/pick.lp: the compact
     abstraction of all layers (grasps tagged) and the poses (docs/pick.md)."""
