@@ -4,7 +4,7 @@ The pipeline, one module or package a stage::
 
     parse (grammar.lark, parse.py) -> AST (ast.py) -> check (check/) -> Theory (theory.py)
     -> compile (compile/, encodings/sitcalc.lp) -> Program (program.py)
-    -> solve (solver.py) -> decode (decode.py) -> Result (result.py)
+    -> solve (solving/: solver.py, planner.py) -> decode (decode.py) -> Result (result.py)
 
 Quick use::
 

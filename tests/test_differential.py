@@ -7,7 +7,7 @@ checker are exercised too. For each theory:
 * every plan clingo returns (also with `models=3`) is executable and reaches the goal, the
   plans are different, and there are as many as the oracle counts (up to 3);
 * when the oracle exhausted the reachable states without a plan, clingo says UNSOLVABLE
-  (solver.py's loop-free test is complete once the horizon reaches the number of reachable
+  (planner.py's loop-free test is complete once the horizon reaches the number of reachable
   states) and never PLAN_FOUND; UNSOLVABLE is never claimed when a plan exists;
 * `legal(...)` and `holds(...)` queries agree with `evaluate.execute` on random sequences.
 """

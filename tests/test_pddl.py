@@ -1873,19 +1873,19 @@ def test_a_many_parameter_action_is_ground_for_its_reachable_instances() -> None
 def test_a_weak_lower_bound_is_climbed_faster_and_the_plan_stays_shortest(
         monkeypatch: pytest.MonkeyPatch) -> None:
     """outandback: LM-cut sees only the way out (12 of the optimum 23). Far above the bound,
-    once refuting is hard (solver.IDLE_HARD conflicts; here every refutation counts as
+    once refuting is hard (planner.IDLE_HARD conflicts; here every refutation counts as
     hard, the task being small), the horizon grows by half the distance climbed
-    (solver.IDLE_GROWTH), so a plan is found after fewer refuted horizons than one every
+    (planner.IDLE_GROWTH), so a plan is found after fewer refuted horizons than one every
     IDLE_SKIP; the plan is then proven shortest by refuting one step less, and is as short
     as a breadth-first search finds."""
-    from sitcalc.solving import solver
-    from sitcalc.solving.solver import IDLE_SKIP
+    from sitcalc.solving import planner
+    from sitcalc.solving.planner import IDLE_SKIP
 
     domain, problem = files("outandback")
     cheap = pddl.solve_pddl(domain, problem, timeout=120)  # every refutation cheap
     assert [s.horizon for s in cheap.stats.steps] == [12, 14, 16, 18, 20, 22, 24, 23]
     assert cheap.horizon == 23
-    monkeypatch.setattr(solver, "IDLE_HARD", -1)
+    monkeypatch.setattr(planner, "IDLE_HARD", -1)
     optimal = sim.shortest_plan_length(domain, problem)
     result = pddl.solve_pddl(domain, problem, timeout=120)
     assert result.status is Status.PLAN_FOUND and result.horizon == optimal == 23

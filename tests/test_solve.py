@@ -667,6 +667,7 @@ def test_loop_free_tests_stay_within_their_budget(monkeypatch: pytest.MonkeyPatc
     """The budget counts clasp's conflicts and choices, not seconds: the same program gets
     the same tests and the same answer however loaded the machine (issue 25: one thread
     answered UNSOLVABLE at 47, at 48, or NO_PLAN_WITHIN_HORIZON)."""
+    import sitcalc.solving.horizons as horizons
     import sitcalc.solving.solver as solver
 
     # the clock is not read for the budget: seconds that grow without end change nothing
@@ -674,15 +675,15 @@ def test_loop_free_tests_stay_within_their_budget(monkeypatch: pytest.MonkeyPatc
                                                                  lambda self, v: None))
     assert solve_program(walk(CYCLE + "target(d)."), max_horizon=6).status is Status.UNSOLVABLE
 
-    monkeypatch.setattr(solver, "LOOP_BUDGET", 0.0)
-    monkeypatch.setattr(solver, "LOOP_SLACK", -1)
+    monkeypatch.setattr(horizons, "LOOP_BUDGET", 0.0)
+    monkeypatch.setattr(horizons, "LOOP_SLACK", -1)
     # no budget at all (below any effort, even none): only the test at horizon 0 runs
     result = solve_program(walk(CYCLE + "target(d)."), max_horizon=6)
     extra = dict(result.stats.extra)
     assert extra["loopfree_checks"] == 1
     assert extra["loopfree_skipped"] == 6  # horizons 1..6; horizon 0 is always tested
     assert result.status is Status.NO_PLAN_WITHIN_HORIZON  # sound: only the proof is lost
-    monkeypatch.setattr(solver, "LOOP_SLACK", 1e9)
+    monkeypatch.setattr(horizons, "LOOP_SLACK", 1e9)
     assert solve_program(walk(CYCLE + "target(d)."), max_horizon=6).status is Status.UNSOLVABLE
 
 
@@ -831,13 +832,13 @@ def test_loop_rules_are_ground_only_once_the_termination_test_runs() -> None:
 @needs_pipeline
 def test_loop_rules_stop_at_their_limit_and_the_tests_with_them(
         monkeypatch: pytest.MonkeyPatch) -> None:
-    from sitcalc.solving import solver
+    from sitcalc.solving import horizons
 
     # COUNTER has no plan; with idle_end the test at 2 proves it (below, unlimited)
     assert _idle_solve(COUNTER).status is Status.UNSOLVABLE
     # a limit below what loop(1..2) would have: no test runs, nothing of loop(t) is ground,
     # and the search ends at its horizon, unproven (skipping a test is sound)
-    monkeypatch.setattr(solver, "LOOP_RULES_LIMIT", 1)
+    monkeypatch.setattr(horizons, "LOOP_RULES_LIMIT", 1)
     result = _idle_solve(COUNTER, max_horizon=12)
     assert result.status is Status.NO_PLAN_WITHIN_HORIZON
     extra = dict(result.stats.extra)
@@ -849,7 +850,7 @@ def test_loop_rules_stop_at_their_limit_and_the_tests_with_them(
 
     planner = IncrementalPlanner(compile_theory(theory), idle_end=True)
     per_pair = planner._loop_rules(1)  # the estimate for one pair of states
-    monkeypatch.setattr(solver, "LOOP_RULES_LIMIT", 3 * per_pair)  # loop(1..2) only
+    monkeypatch.setattr(horizons, "LOOP_RULES_LIMIT", 3 * per_pair)  # loop(1..2) only
     result = planner.search(12)
     loops = [part for part in planner.ground_log if part.startswith("loop")]
     assert loops == ["loop(1)", "loop(2)"]
