@@ -1,6 +1,7 @@
 """The architecture as the tree shows it: no import cycles among the modules of sitcalc and
 motion (imports inside functions count: a lazy import hides a cycle, it does not remove it),
-sitcalc never imports motion, and the README's layout names every package."""
+sitcalc never imports motion, the README's layout names every package, no module is over
+800 lines (one known exception, named) and no module takes a `_private` name from another."""
 
 from __future__ import annotations
 
@@ -123,3 +124,80 @@ def test_the_readme_layout_names_every_package() -> None:
         if not re.search(pattern, layout, re.MULTILINE):
             missing.append("/".join(parts))
     assert missing == [], f"README's layout does not name {missing}"
+
+
+# Modules of at most this many lines: a longer one holds more than one concern (issue 28).
+MAX_MODULE_LINES = 800
+# The one known exception: the PDDL writer, split by its own helper; remove it from here
+# when that lands.
+LONG_MODULES = {"sitcalc/pddl/write.py"}
+
+
+def test_no_module_is_over_the_line_limit() -> None:
+    long = sorted(
+        f"{path.relative_to(ROOT).as_posix()} ({lines} lines)"
+        for path in _modules().values()
+        if (lines := len(path.read_text(encoding="utf-8").splitlines())) > MAX_MODULE_LINES
+        and path.relative_to(ROOT).as_posix() not in LONG_MODULES
+    )
+    assert long == [], f"modules over {MAX_MODULE_LINES} lines: {long}"
+
+
+def _is_private(name: str) -> bool:
+    return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+
+
+def private_imports(module: str, source: str, modules: set[str]) -> list[str]:
+    """The `_private` names `module` takes from another project module: `from M import _x`,
+    and `M._x` where `M` is a module it imported (`import M [as m]`, `from P import M`).
+    Imports inside functions and `if TYPE_CHECKING:` blocks count too."""
+    tree = ast.parse(source)
+    found: list[str] = []
+    aliases: dict[str, str] = {}  # local name -> the project module it stands for
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name in modules and alias.name != module:
+                    if alias.asname:
+                        aliases[alias.asname] = alias.name
+                    elif "." not in alias.name:
+                        aliases[alias.name] = alias.name
+        elif isinstance(node, ast.ImportFrom) and node.module in modules and not node.level:
+            if node.module == module:
+                continue
+            for alias in node.names:
+                if _is_private(alias.name):
+                    found.append(f"{module}: from {node.module} import {alias.name}")
+                elif f"{node.module}.{alias.name}" in modules:
+                    aliases[alias.asname or alias.name] = f"{node.module}.{alias.name}"
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+                and node.value.id in aliases and _is_private(node.attr)):
+            found.append(f"{module}: {aliases[node.value.id]}.{node.attr}")
+    return sorted(set(found))
+
+
+def test_no_module_imports_a_private_name_from_another() -> None:
+    modules = _modules()
+    found = [line for name, path in sorted(modules.items())
+             for line in private_imports(name, path.read_text(encoding="utf-8"), set(modules))]
+    assert found == [], "private names used across modules: " + "; ".join(found)
+
+
+def test_the_private_import_finder_finds_them() -> None:
+    modules = {"a", "a.b", "c"}
+    source = """
+import c
+import a.b as ab
+from a import b
+from a.b import _hidden, shown, __version__
+
+def f():
+    from c import _lazy
+    return c._x, ab._y, b._z, c.public, _own
+"""
+    assert private_imports("m", source, modules) == [
+        "m: a.b._y", "m: a.b._z", "m: c._x",
+        "m: from a.b import _hidden", "m: from c import _lazy",
+    ]
+    assert private_imports("c", "from c import _self\n", modules) == []
