@@ -3,9 +3,10 @@
 `evaluate` decides a formula in one state; the factored planner needs what is left of a
 formula when only some fluents are known. `Grounder` reads formulas as `evaluate` does: the
 same walk of the connectives and quantifiers (`semantics.Semantics`), the same domains of
-variables and quantifiers (`evaluate.var_domain`, `evaluate.quant_domain`), the same matching
-of argument patterns. It decides rigid atoms, comparisons, membership and the fluents in
-`known`, and keeps the other fluents as atoms. A term whose value depends on unknown
+variables and quantifiers (`evaluate.var_domain`, `evaluate.quant_domain`), the same values
+of comparisons and arithmetic and the same matching of argument patterns (`semantics`). It
+decides rigid atoms, comparisons, membership and the fluents in `known`, and keeps the other
+fluents as atoms. A term whose value depends on unknown
 functional fluents has *cases*: a value under a conjunction of assumed fluent values.
 """
 
@@ -32,7 +33,14 @@ from sitcalc.language.ast import (
     Term,
     Var,
 )
-from sitcalc.language.semantics import Semantics
+from sitcalc.language.semantics import (
+    NO_VALUE,
+    Semantics,
+    arith_value,
+    compare_values,
+    match_args,
+    symbol_kind,
+)
 from sitcalc.language.variables import free_vars
 from sitcalc.progression.evaluate import ground_actions, quant_domain, var_domain
 
@@ -54,16 +62,6 @@ def merge(a: Conds, b: Conds) -> Conds | None:
 
 def conds_gf(conds: Conds) -> GF:
     return g_and(GEq(k, v) for k, v in conds)
-
-
-def _compare(op: str, a: Any, b: Any) -> bool:
-    if op == "=":
-        return bool(a == b)
-    if op == "!=":
-        return bool(a != b)
-    if not isinstance(a, int) or not isinstance(b, int):
-        return False
-    return {"<": a < b, "<=": a <= b, ">": a > b, ">=": a >= b}.get(op, False)
 
 
 def _pairs(left: Cases, right: Cases) -> list[tuple[Conds, Any, Any]]:
@@ -89,10 +87,7 @@ class Grounder(Semantics[GF]):
         self.actions = ground_actions(theory)
 
     def kind(self, app: App) -> SymbolKind:
-        if app.kind != SymbolKind.UNKNOWN:
-            return app.kind
-        sig = self.sigs.get(app.name)
-        return sig.kind if sig is not None else SymbolKind.CONSTANT
+        return symbol_kind(app, self.sigs)
 
     # ----------------------------------------------------------------- terms
     def cases(self, term: Term, env: Mapping[str, Any]) -> Cases:
@@ -104,10 +99,10 @@ class Grounder(Semantics[GF]):
             return [((), env[term.name])]
         if isinstance(term, App):
             return self._app_cases(term, env)
-        if isinstance(term, Arith):
-            return [(c, a + b if term.op == "+" else a - b)
-                    for c, a, b in _pairs(self.cases(term.left, env), self.cases(term.right, env))
-                    if isinstance(a, int) and isinstance(b, int)]
+        if isinstance(term, Arith):  # no case where the value is undefined (non-integers)
+            pairs = _pairs(self.cases(term.left, env), self.cases(term.right, env))
+            return [(c, value) for c, a, b in pairs
+                    if (value := arith_value(term.op, a, b)) is not None]
         raise SolveError(f"internal error: unexpected term {term!r}")
 
     def _app_cases(self, term: App, env: Mapping[str, Any]) -> Cases:
@@ -178,7 +173,8 @@ class Grounder(Semantics[GF]):
 
     def compare(self, phi: Compare, env: Mapping[str, Any]) -> GF:
         pairs = _pairs(self.cases(phi.left, env), self.cases(phi.right, env))
-        return g_or(conds_gf(c) for c, a, b in pairs if _compare(phi.op, a, b))
+        # an undefined comparison (an ordering of non-integers) is false
+        return g_or(conds_gf(c) for c, a, b in pairs if compare_values(phi.op, a, b))
 
     def member(self, phi: Member, env: Mapping[str, Any]) -> GF:
         items: Cases
@@ -206,19 +202,10 @@ class Grounder(Semantics[GF]):
 
     # ----------------------------------------------------------------- statements
     def match(self, pattern: Sequence[Term], values: Sequence[Any], env: dict[str, Any]) -> bool:
-        """Bind the variables of argument patterns to ground values (`evaluate`'s reading:
-        a value outside a variable's range does not match)."""
-        if len(pattern) != len(values):
-            return False
-        for term, value in zip(pattern, values, strict=True):
-            if isinstance(term, Var):
-                if term.domain is not None and term.kind == "object" and value not in term.domain:
-                    return False
-                if term.name in env and env[term.name] != value:
-                    return False
-                env[term.name] = value
-            else:
-                cases = self.cases(term, env)
-                if len(cases) != 1 or cases[0][0] or cases[0][1] != value:
-                    return False
-        return True
+        """Bind the variables of argument patterns to ground values (`semantics.match_args`,
+        as `evaluate` does); an argument matches only with one value under no assumption."""
+        return match_args(pattern, values, env, self._single_value)
+
+    def _single_value(self, term: Term, env: Mapping[str, Any]) -> Any:
+        cases = self.cases(term, env)
+        return cases[0][1] if len(cases) == 1 and not cases[0][0] else NO_VALUE

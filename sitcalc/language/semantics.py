@@ -13,17 +13,25 @@ the leaves (atoms, comparisons, membership) and the domains of variables. Two re
 `conj` and `disj` take their operands lazily and stop at the first that decides them, so
 a reading's short-circuit is the same everywhere (`a -> b` does not read `b` when `a` is
 false). A new formula node is one handler here plus its leaf in the readings, if it is one.
+
+The leaves' operations on values are defined here once too, for both readings: what a
+comparison (`compare_values`) and arithmetic (`arith_value`) give, the kind of an
+application (`symbol_kind`), and how an axiom's argument patterns bind to ground values
+(`match_args`). Where they are undefined (an ordering of non-integers) they say so (None)
+and each reading decides: the evaluator reports an error, the grounder reads false.
 """
 
 from __future__ import annotations
 
 import itertools
+import operator
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from typing import Any, Generic, NoReturn, TypeVar
+from typing import Any, Final, Generic, NoReturn, Protocol, TypeVar
 
 from sitcalc.errors import CheckError
 from sitcalc.language.ast import (
     And,
+    App,
     Atom,
     BoolConst,
     Compare,
@@ -34,10 +42,21 @@ from sitcalc.language.ast import (
     Not,
     Or,
     Quant,
+    SymbolKind,
+    Term,
     Var,
 )
 
-__all__ = ["Semantics", "bindings"]
+__all__ = [
+    "NO_VALUE",
+    "ORDERINGS",
+    "Semantics",
+    "arith_value",
+    "bindings",
+    "compare_values",
+    "match_args",
+    "symbol_kind",
+]
 
 R = TypeVar("R")
 
@@ -156,3 +175,76 @@ _HANDLERS: dict[type, Callable[[Any, Any, Mapping[str, Any]], Any]] = {
     Member: lambda s, phi, env: s.member(phi, env),
     Quant: Semantics._quant,
 }
+
+
+# --------------------------------------------------------------------------- the leaves' values
+
+ORDERINGS: Final[Mapping[str, Callable[[int, int], bool]]] = {
+    "<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge,
+}
+
+
+def compare_values(op: str, left: object, right: object) -> bool | None:
+    """`left op right`: `=` and `!=` on any values, the orderings (`ORDERINGS`) on integers;
+    None where that is undefined (an ordering of non-integers, an unknown operator)."""
+    if op == "=":
+        return left == right
+    if op == "!=":
+        return left != right
+    order = ORDERINGS.get(op)
+    if order is None or not isinstance(left, int) or not isinstance(right, int):
+        return None
+    return order(left, right)
+
+
+def arith_value(op: str, left: object, right: object) -> int | None:
+    """`left op right` for `+` and `-` on integers; None where that is undefined."""
+    if not isinstance(left, int) or not isinstance(right, int):
+        return None
+    if op == "+":
+        return left + right
+    if op == "-":
+        return left - right
+    return None
+
+
+class Declared(Protocol):
+    """A symbol's declaration as `symbol_kind` reads it (`check.theory.Signature`)."""
+
+    @property
+    def kind(self) -> SymbolKind: ...
+
+
+def symbol_kind(app: App, sigs: Mapping[str, Declared]) -> SymbolKind:
+    """The kind of an application: the checker's, else its symbol's declaration's (an
+    undeclared name is a constant)."""
+    if app.kind != SymbolKind.UNKNOWN:
+        return app.kind
+    sig = sigs.get(app.name)
+    return sig.kind if sig is not None else SymbolKind.CONSTANT
+
+
+NO_VALUE: Final = object()  # what `match_args`'s `value_of` gives a term without one value
+
+
+def match_args(pattern: Sequence[Term], values: Sequence[Any], env: dict[str, Any],
+               value_of: Callable[[Term, Mapping[str, Any]], Any]) -> bool:
+    """Bind the variables of argument patterns to ground values (into `env`); False if the
+    lengths differ, a variable is bound to another value, a value lies outside a variable's
+    range (`push(K) causes pressed(K)` with `K` in the intersection of button and key speaks
+    only of the keys), or an argument that is not a variable has another value (`value_of`:
+    its value under `env`, or NO_VALUE when it has none)."""
+    if len(pattern) != len(values):
+        return False
+    for term, value in zip(pattern, values, strict=True):
+        if isinstance(term, Var):
+            if term.domain is not None and term.kind == "object" and value not in term.domain:
+                return False  # the variable ranges over the intersection of its sorts
+            if term.name in env:
+                if env[term.name] != value:
+                    return False
+            else:
+                env[term.name] = value
+        elif value_of(term, env) != value:
+            return False
+    return True

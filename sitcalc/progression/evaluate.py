@@ -81,7 +81,15 @@ from sitcalc.language.ast import (
     Value,
     Var,
 )
-from sitcalc.language.semantics import Semantics, bindings
+from sitcalc.language.semantics import (
+    NO_VALUE,
+    Semantics,
+    arith_value,
+    bindings,
+    compare_values,
+    match_args,
+    symbol_kind,
+)
 from sitcalc.language.variables import effect_vars, free_vars, occurrences
 
 __all__ = [
@@ -330,7 +338,7 @@ class Evaluator(Semantics[bool]):
             except KeyError:
                 raise CheckError(f"variable {term.name} is not bound", term.pos) from None
         if isinstance(term, App):
-            kind = self._kind(term)
+            kind = symbol_kind(term, self.ctx.sigs)
             if kind == SymbolKind.CONSTANT:
                 if term.args:
                     raise CheckError(f"{term.name} is not a function symbol", term.pos)
@@ -351,23 +359,16 @@ class Evaluator(Semantics[bool]):
         if isinstance(term, Arith):
             left = self.term(term.left, env)
             right = self.term(term.right, env)
+            value = arith_value(term.op, left, right)
+            if value is not None:
+                return value
             if not isinstance(left, int) or not isinstance(right, int):
                 raise CheckError(f"arithmetic on non-integers {left!r} {term.op} {right!r}",
                                  term.pos)
-            if term.op == "+":
-                return left + right
-            if term.op == "-":
-                return left - right
             raise CheckError(f"unknown arithmetic operator {term.op}", term.pos)
         if isinstance(term, S0 | Do):
             raise CheckError("a situation term cannot stand here", term.pos)
         raise CheckError(f"unexpected term {term!r}")  # pragma: no cover
-
-    def _kind(self, app: App) -> SymbolKind:
-        if app.kind != SymbolKind.UNKNOWN:
-            return app.kind
-        sig = self.ctx.sigs.get(app.name)
-        return sig.kind if sig is not None else SymbolKind.CONSTANT
 
     # ----------------------------------------------------------------- the algebra
     def constant(self, value: bool) -> bool:
@@ -388,7 +389,7 @@ class Evaluator(Semantics[bool]):
     # ----------------------------------------------------------------- the leaves
     def atom(self, phi: Atom, env: Env) -> bool:
         app = phi.term
-        kind = self._kind(app)
+        kind = symbol_kind(app, self.ctx.sigs)
         atom = (app.name, tuple(self.term(a, env) for a in app.args))
         if kind == SymbolKind.FLUENT:
             return atom in self.true
@@ -399,7 +400,12 @@ class Evaluator(Semantics[bool]):
     def compare(self, phi: Compare, env: Env) -> bool:
         left = self.term(phi.left, env)
         right = self.term(phi.right, env)
-        return _compare(phi.op, left, right, phi.pos)
+        value = compare_values(phi.op, left, right)
+        if value is not None:
+            return value
+        if not isinstance(left, int) or not isinstance(right, int):
+            raise CheckError(f"{phi.op} compares non-integers {left!r} and {right!r}", phi.pos)
+        raise CheckError(f"unknown comparison {phi.op}", phi.pos)
 
     def member(self, phi: Member, env: Env) -> bool:
         value = self.term(phi.term, env)
@@ -417,24 +423,6 @@ class Evaluator(Semantics[bool]):
 
     def quant_domain(self, quant: Quant, name: str) -> tuple[EnvValue, ...]:
         return _quant_domain(self.ctx, quant, name)
-
-
-def _compare(op: str, left: object, right: object, pos: Pos) -> bool:
-    if op == "=":
-        return left == right
-    if op == "!=":
-        return left != right
-    if not isinstance(left, int) or not isinstance(right, int):
-        raise CheckError(f"{op} compares non-integers {left!r} and {right!r}", pos)
-    if op == "<":
-        return left < right
-    if op == "<=":
-        return left <= right
-    if op == ">":
-        return left > right
-    if op == ">=":
-        return left >= right
-    raise CheckError(f"unknown comparison {op}", pos)
 
 
 def _var_domain(ctx: _Context, var: Var) -> tuple[EnvValue, ...]:
@@ -527,27 +515,16 @@ def constraints_hold(theory: Theory, state: State) -> bool:
 
 def _match(pattern: Sequence[Term], values: Sequence[EnvValue], env: dict[str, EnvValue],
            ev: Evaluator) -> bool:
-    """Bind the variables of argument patterns to ground values; False if they clash or a
-    value lies outside a variable's range (`push(K) causes pressed(K)` with `K` in the
-    intersection of button and key speaks only of the keys)."""
-    if len(pattern) != len(values):
-        return False
-    for term, value in zip(pattern, values, strict=True):
-        if isinstance(term, Var):
-            if term.domain is not None and term.kind == "object" and value not in term.domain:
-                return False  # the variable ranges over the intersection of its sorts
-            if term.name in env:
-                if env[term.name] != value:
-                    return False
-            else:
-                env[term.name] = value
-        else:
-            try:
-                if ev.term(term, env) != value:
-                    return False
-            except CheckError:
-                return False
-    return True
+    """Bind the variables of argument patterns to ground values (`semantics.match_args`); an
+    argument without a value in this state (an error evaluating it) does not match."""
+
+    def value_of(term: Term, bound: Mapping[str, EnvValue]) -> object:
+        try:
+            return ev.term(term, bound)
+        except CheckError:
+            return NO_VALUE
+
+    return match_args(pattern, values, env, value_of)
 
 
 def _possible(ev: Evaluator, action: GroundAction) -> Failure | None:
