@@ -35,7 +35,8 @@ from sitcalc.language.ast import (
 from sitcalc.progression.evaluate import Failure, State, atom_str, ground_actions, progress
 from sitcalc.solving.decode import STATE_ATOMS, decode_state
 from sitcalc.solving.result import QueryAnswer, Result
-from sitcalc.solving.solver import LOOPFREE, Session, query_atom, solve
+from sitcalc.solving.session import LOOPFREE, Session, query_atom
+from sitcalc.solving.solver import solve
 
 __all__ = ["Replay", "execute_program", "holds", "legal", "query"]
 
