@@ -59,7 +59,9 @@ class PybulletChecker(CheckerBase):
                 basePosition=robot.base.xyz,
                 baseOrientation=orientation,
                 useFixedBase=True,
-                flags=p.URDF_USE_IMPLICIT_CYLINDER,
+                # collision shapes only: the visual meshes cost most of the load (the Panda's
+                # 0.2 s of 0.23 s) and no check reads them
+                flags=p.URDF_USE_IMPLICIT_CYLINDER | p.URDF_IGNORE_VISUAL_SHAPES,
                 physicsClientId=cid,
             )
         if self.body < 0:
@@ -119,9 +121,11 @@ class PybulletChecker(CheckerBase):
         )
 
     def _set(self, q: np.ndarray) -> None:
-        p = self.p
-        for value, joint in zip(q.tolist(), self.joint_ids, strict=True):
-            p.resetJointState(self.body, joint, value, physicsClientId=self.client)
+        if len(q) != len(self.joint_ids):
+            raise MotionError(f"{len(q)} joint values for {len(self.joint_ids)} joints")
+        # one call for every joint (a quarter of the time of one resetJointState per joint)
+        self.p.resetJointStatesMultiDof(self.body, self.joint_ids, [[v] for v in q.tolist()],
+                                        physicsClientId=self.client)
 
     def _check(self) -> tuple[bool, int]:
         p = self.p

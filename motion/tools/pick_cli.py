@@ -3,7 +3,7 @@
 `motion.tools.plan_cli.run_plan` hands a world with `[[movable]]` objects to `run_pick_plan`: the
 same options, stages and output (`--json`, `--out`, `--render`, `--plan-file`), with the
 layered roadmap of `motion.pickplace.pick` in place of the single roadmap. `--factored` and `--gui`
-(which need the single roadmap) are refused with a message.
+(which need the single roadmap) are refused with a message saying why (exit 2).
 """
 
 from __future__ import annotations
@@ -37,6 +37,7 @@ def _note(text: str) -> None:
 def run_pick_plan(args: argparse.Namespace) -> int:
     from motion.decoding.timing import limits_of, time_parameterize
     from motion.pickplace.pick import decode, load_pick_problem, plan, render_gif, validate
+    from motion.pickplace.scene import PickScene
     from motion.quiet import silence_at_exit
     from motion.tools.options import USAGE
     from motion.tools.outputs import write_plan_outputs
@@ -52,9 +53,14 @@ def run_pick_plan(args: argparse.Namespace) -> int:
     clingo_args = clingo_options(args)
     silence_at_exit()
     if args.factored:
-        raise UsageError("--factored: not available for worlds with movable objects")
+        raise UsageError("--factored: not available for worlds with movable objects: factored "
+                         "planning splits the theory over the facts of one roadmap, and pick "
+                         "and place plans over several layers (one per held object and grasp) "
+                         "joined by grasps; plan without --factored")
     if args.gui:
-        raise UsageError("--gui: not available for worlds with movable objects (use --render)")
+        raise UsageError("--gui: not available for worlds with movable objects: the GUI "
+                         "replays one roadmap's world and cannot carry a held object in the "
+                         "hand; use --render GIF, or --out TRAJ.json and `cpmp view TRAJ.json`")
     t_start = time.perf_counter()
     _note("loading the theory and the pick world, building or loading the layers")
     from motion.tools.options import ray_context
@@ -91,17 +97,18 @@ def run_pick_plan(args: argparse.Namespace) -> int:
     if result.status is Status.PLAN_FOUND:
         _note("decoding the plan into a trajectory")
         t0 = time.perf_counter()
-        decoded = decode(problem, result, smooth=not args.no_smooth,
-                         theory_path=args.theory, world_path=args.world)
-        seconds["decode"] = time.perf_counter() - t0
-        extra["localplan"] = {"waypoints": len(decoded.trajectory.waypoints),
-                              "roadmap_waypoints": decoded.raw_waypoints,
-                              "removed_edges": decoded.removed_edges,
-                              "layers": list(decoded.layers)}
-        _note("validating the trajectory by replay")
-        t0 = time.perf_counter()
-        report = validate(problem, decoded)  # raises ValidationError
-        seconds["validate"] = time.perf_counter() - t0
+        with PickScene(problem) as scene:  # the decoder checks in the scene the replay uses
+            decoded = decode(problem, result, smooth=not args.no_smooth,
+                             theory_path=args.theory, world_path=args.world, scene=scene)
+            seconds["decode"] = time.perf_counter() - t0
+            extra["localplan"] = {"waypoints": len(decoded.trajectory.waypoints),
+                                  "roadmap_waypoints": decoded.raw_waypoints,
+                                  "removed_edges": decoded.removed_edges,
+                                  "layers": list(decoded.layers)}
+            _note("validating the trajectory by replay")
+            t0 = time.perf_counter()
+            report = validate(problem, decoded, scene=scene)  # raises ValidationError
+            seconds["validate"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         traj = time_parameterize(decoded.trajectory, limits_of(problem.world), rate=args.rate)
         seconds["timing"] = time.perf_counter() - t0
@@ -156,6 +163,7 @@ def run_pick_roadmap(args: argparse.Namespace) -> int:
         layer_stats,
         read_pick_world,
     )
+    from motion.pickplace.problem import pick_abstraction
     from motion.tools.options import ray_context, theory_option, write_facts
 
     for given, option in ((args.efspace, "--efspace"), (args.no_split or None, "--no-split")):
@@ -175,11 +183,13 @@ def run_pick_roadmap(args: argparse.Namespace) -> int:
         layered, extractions = build_pick_layers(
             pick, backend=args.backend, use_cache=not args.no_cache, vertices=args.vertices,
             seed=args.seed, planner=args.planner, seconds=seconds)
+    abstraction = pick_abstraction(pick, layered, extractions, theory)
     if args.facts:
-        write_facts(args.facts, layer_facts(pick, layered, extractions))
+        write_facts(args.facts, layer_facts(pick, abstraction))
     report = {"world": pick.world.file, "name": pick.world.name,
               "movables": [m.name for m in pick.movables],
               **layer_stats(pick, layered, extractions),
+              "abstraction": abstraction.stats.to_json(),
               "coverage": coverage, "facts": args.facts,
               "stage_seconds": {k: round(v, 4) for k, v in seconds},
               "total_seconds": round(time.perf_counter() - t_start, 4)}
