@@ -13,6 +13,7 @@ import numpy as np
 from motion.checkers.collision import interpolate
 from motion.decoding.trajectory import Held, Trajectory, Waypoint
 from motion.errors import MotionError
+from motion.extraction.abstraction import Move
 from motion.extraction.extract import asp_atom
 from motion.pickplace.problem import DEFAULT_RESOLUTION, PickProblem
 from motion.pickplace.scene import PickScene, grip_of
@@ -237,30 +238,8 @@ def decode(problem: PickProblem, result: CpmpResult, *, resolution: float = DEFA
                 layers.append(layer)
                 continue
             lr = layered.layers[layer]
-            before, after = result.present[k - 1], result.present[k]
-            usable = decoder.usable(layer, result.valuations[k - 1], before)
-            source = int(lr.local[current])
-            was = decoder.world_labels(result.valuations[k - 1])
-            move = moves[motion.transition]
-            if move.tag:  # a grasp or a release: the layer changes there
-                candidates = decoder.grasps_for(layer, move.tag, move.target)
-                at = {int(lr.local[layered.grasp_vertex[i]]): i for i in candidates}
-                route = decoder.path(layer, source, set(at), usable, before, was)
-                grasp: int | None = at[route[-1]]
-                crossing = None
-            else:  # a [[label]] atom's change: over one of a transition's edges
-                grasp = None
-                route, crossing = decoder.label_crossing(
-                    layer, move.target, source, usable, before | after,
-                    (was, decoder.world_labels(result.valuations[k])))
-            decoder.raw += len(route) - 1
-            points = [lr.roadmap.vertices[v] for v in route]
-            # The approach (pre-grasp -> grasp) and the retreat from the last grasp are kept
-            # as they are: the shortcut smooths the path between them.
-            head = 1 if current in grasp_vertices and len(points) > 2 else 0
-            tail = 1 if crossing is None and len(points) - head > 2 else 0
-            middle = decoder.shortcut(layer, points[head:len(points) - tail], before, was)
-            points = points[:head] + middle + points[len(points) - tail:]
+            points, grasp, crossing = _step_points(decoder, problem, result, k, layer, current,
+                                                   moves[motion.transition], grasp_vertices)
             for q in points[1:] or points[-1:]:
                 waypoints.append(Waypoint(tuple(float(x) for x in q), k, motion.action))
                 labels.append(tuple(sorted(result.valuations[k - 1])))
@@ -289,3 +268,36 @@ def decode(problem: PickProblem, result: CpmpResult, *, resolution: float = DEFA
     finally:
         if own:
             scene.close()
+
+
+def _step_points(decoder: _Decoder, problem: PickProblem, result: CpmpResult, k: int,
+                 layer: int, current: int, move: Move,
+                 grasp_vertices: set[int]) -> tuple[list[np.ndarray], int | None, int | None]:
+    """Step `k`'s path in layer `layer` from the shared vertex `current`, smoothed: to a
+    grasp configuration of the move's tag (a grasp or release; the grasp's index returned)
+    or over one of the edges that change a [[label]] atom (the crossing vertex returned)."""
+    layered = problem.layered
+    lr = layered.layers[layer]
+    before, after = result.present[k - 1], result.present[k]
+    usable = decoder.usable(layer, result.valuations[k - 1], before)
+    source = int(lr.local[current])
+    was = decoder.world_labels(result.valuations[k - 1])
+    grasp: int | None = None
+    crossing: int | None = None
+    if move.tag:  # a grasp or a release: the layer changes there
+        candidates = decoder.grasps_for(layer, move.tag, move.target)
+        at = {int(lr.local[layered.grasp_vertex[i]]): i for i in candidates}
+        route = decoder.path(layer, source, set(at), usable, before, was)
+        grasp = at[route[-1]]
+    else:  # a [[label]] atom's change: over one of a transition's edges
+        route, crossing = decoder.label_crossing(
+            layer, move.target, source, usable, before | after,
+            (was, decoder.world_labels(result.valuations[k])))
+    decoder.raw += len(route) - 1
+    points = [lr.roadmap.vertices[v] for v in route]
+    # The approach (pre-grasp -> grasp) and the retreat from the last grasp are kept as they
+    # are: the shortcut smooths the path between them.
+    head = 1 if current in grasp_vertices and len(points) > 2 else 0
+    tail = 1 if crossing is None and len(points) - head > 2 else 0
+    middle = decoder.shortcut(layer, points[head:len(points) - tail], before, was)
+    return points[:head] + middle + points[len(points) - tail:], grasp, crossing

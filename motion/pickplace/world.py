@@ -28,6 +28,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -470,6 +471,8 @@ def urdf_shape(table: Table) -> Shape:
 
 
 def _grasps(table: Table, shape: Shape, gripper: Gripper) -> tuple[Grasp, ...]:
+    """An object's grasps: generated ones by name (`top`, `side`, or one of
+    `GENERATED_GRASPS`) and given ones as tables; the default is top and side."""
     generated = generated_grasps(shape, gripper)
     raw = table.raw("grasps") if table.has("grasps") else ["top", "side"]
     if not isinstance(raw, list):
@@ -477,32 +480,9 @@ def _grasps(table: Table, shape: Shape, gripper: Gripper) -> tuple[Grasp, ...]:
     out: list[Grasp] = []
     for item in raw:
         if isinstance(item, str):
-            names = GRASP_GROUPS.get(item, (item,))
-            if any(n not in GENERATED_GRASPS for n in names):
-                raise table.error("grasps", f"{table.title}: unknown grasp {item!r} (generated "
-                                  f"ones: top, side, {', '.join(GENERATED_GRASPS)}; or a table "
-                                  "{name, pos, rpy})")
-            out.extend(generated[n] for n in names if n in generated)
+            out.extend(_named_grasps(table, item, generated))
         elif isinstance(item, dict):
-            keys = set(item) - {"name", "pos", "rpy", "approach"}
-            if keys or "name" not in item or "pos" not in item:
-                raise table.error("grasps", f"{table.title}: a given grasp is a table "
-                                  "{name, pos, rpy, approach} (pos: the object in the hand frame)")
-            try:
-                xyz = tuple(float(v) for v in item["pos"])
-                rpy = tuple(float(v) for v in item.get("rpy", (0, 0, 0)))
-                approach = tuple(float(v) for v in item.get("approach", (0, 0, 1)))
-            except (TypeError, ValueError):
-                raise table.error("grasps", f"{table.title}: grasp {item['name']!r}: pos, rpy and "
-                                  "approach are 3 numbers each") from None
-            if len(xyz) != 3 or len(rpy) != 3 or len(approach) != 3:
-                raise table.error("grasps", f"{table.title}: grasp {item['name']!r}: pos, rpy "
-                                  "and approach are 3 numbers each")
-            norm = math.sqrt(sum(a * a for a in approach))
-            if norm == 0:
-                raise table.error("grasps", f"{table.title}: grasp approach must not be zero")
-            out.append(Grasp(str(item["name"]), xyz, rpy,  # type: ignore[arg-type]
-                             tuple(a / norm for a in approach)))  # type: ignore[arg-type]
+            out.append(_given_grasp(table, item))
         else:
             raise table.error("grasps", f"{table.title}: 'grasps' entries are names or tables")
     grasp_names = [g.name for g in out]
@@ -516,6 +496,41 @@ def _grasps(table: Table, shape: Shape, gripper: Gripper) -> tuple[Grasp, ...]:
         if not _NAME.match(g.name):
             raise table.error("grasps", f"{table.title}: grasp name {g.name!r} must be lower-case")
     return tuple(out)
+
+
+def _named_grasps(table: Table, item: str, generated: dict[str, Grasp]) -> list[Grasp]:
+    """The generated grasps a name stands for (a group such as `top`, or one grasp); those
+    the gripper cannot close on are left out."""
+    names = GRASP_GROUPS.get(item, (item,))
+    if any(n not in GENERATED_GRASPS for n in names):
+        raise table.error("grasps", f"{table.title}: unknown grasp {item!r} (generated "
+                          f"ones: top, side, {', '.join(GENERATED_GRASPS)}; or a table "
+                          "{name, pos, rpy})")
+    return [generated[n] for n in names if n in generated]
+
+
+def _given_grasp(table: Table, item: dict[str, Any]) -> Grasp:
+    """A grasp given as a table {name, pos, rpy, approach}: the object's pose in the hand
+    frame and the direction the hand approaches it from (normalised)."""
+    keys = set(item) - {"name", "pos", "rpy", "approach"}
+    if keys or "name" not in item or "pos" not in item:
+        raise table.error("grasps", f"{table.title}: a given grasp is a table "
+                          "{name, pos, rpy, approach} (pos: the object in the hand frame)")
+    try:
+        xyz = tuple(float(v) for v in item["pos"])
+        rpy = tuple(float(v) for v in item.get("rpy", (0, 0, 0)))
+        approach = tuple(float(v) for v in item.get("approach", (0, 0, 1)))
+    except (TypeError, ValueError):
+        raise table.error("grasps", f"{table.title}: grasp {item['name']!r}: pos, rpy and "
+                          "approach are 3 numbers each") from None
+    if len(xyz) != 3 or len(rpy) != 3 or len(approach) != 3:
+        raise table.error("grasps", f"{table.title}: grasp {item['name']!r}: pos, rpy "
+                          "and approach are 3 numbers each")
+    norm = math.sqrt(sum(a * a for a in approach))
+    if norm == 0:
+        raise table.error("grasps", f"{table.title}: grasp approach must not be zero")
+    return Grasp(str(item["name"]), xyz, rpy,  # type: ignore[arg-type]
+                 tuple(a / norm for a in approach))  # type: ignore[arg-type]
 
 
 def _blocked(xy: np.ndarray, radius: float, bottom: float, height: float,
