@@ -142,13 +142,29 @@ def small(cache_dir: Path):  # noqa: ANN201 - a PickProblem
 
 def test_facts_of_the_layers(small) -> None:  # noqa: ANN001
     from motion.pickplace.pick import pick_facts
+    from motion.pickplace.problem import combined_extraction
 
     facts = pick_facts(small)
     assert "labeled(holding(a))." in facts and "pose_of(b,stove_1)." in facts
-    assert "grasp_trans(gp0,a,a0,pick)." in facts
     assert "obstacle_when(a_at_a0,\"at(a,a0)\")." in facts
-    held = [r for r in small.extractions[1].regions]
-    assert held and all(f"region_label(h1_{r.id},holding(a))." in facts for r in held)
+    # clingo reads the compact abstraction of all layers (encodings/cpmp.lp's facts), the
+    # grasps and releases tagged by object and pose
+    a = small.abstraction
+    assert f"start_class({a.start})." in facts and "region(" not in facts
+    tags = {m.tag for m in a.moves if m.tag}
+    assert {"grasp(a,a0,pick)", "grasp(b,stove_1,pick)", "grasp(a,sink_1,place)"} <= tags
+    assert all(f"move_tag({m.id},{m.tag})." in facts for m in a.moves if m.tag)
+    for m in a.moves:  # a tagged move picks up (or puts down) the object it names
+        obj = m.tag[len("grasp("):].split(",")[0] if m.tag else None
+        if m.tag.endswith(",pick)"):
+            assert m.on == {f"holding({obj})"} and not m.off
+        elif m.tag.endswith(",place)"):
+            assert m.off == {f"holding({obj})"} and not m.on
+        else:
+            assert not m.on and not m.off  # no [[label]]s: only grasps change labels
+    combined, _tags = combined_extraction(small.pick, small.layered, small.extractions)
+    held = [r for r in combined.regions if r.id.startswith("h1_")]
+    assert held and all("holding(a)" in r.label for r in held)
     # a held layer has no obstacles for its own object's poses
     assert not any(o.name.startswith("a_at_") for o in small.layered.layers[1].layer.world
                    .movable_obstacles)
@@ -183,12 +199,153 @@ def test_goal_one_planned_decoded_replayed(small) -> None:  # noqa: ANN001
         validate(small, wrong)
 
 
+def test_decoder_checks_in_the_replay_scene(small) -> None:  # noqa: ANN001
+    """The decoder fine-checks its segments with the replay's test (`PickScene.fault`), the
+    held object included: a place the scene refuses only while block a is held makes the
+    decoder route around it, and the replay in that scene accepts the new trajectory while it
+    refuses the first one."""
+    from motion.checkers.collision import interpolate
+    from motion.pickplace.pick import decode, plan, validate
+    from motion.pickplace.scene import PickScene
+
+    result = plan(small, max_horizon=10)
+    first = decode(small, result)
+    traj = first.trajectory
+    sits = traj.situations()
+    ends = {k for _step, a, b in traj.transitions for k in (a, b)}
+    # a segment in the hand holding a, off the approaches and retreats (a grasp's only way)
+    held_a = [i for i in range(1, len(traj.waypoints))
+              if small.layered.layers[first.layers[sits[i]]].layer.object == "a"
+              and i not in ends and i - 1 not in ends]
+    i = held_a[0]
+    centre = (np.asarray(traj.waypoints[i - 1].q) + np.asarray(traj.waypoints[i].q)) / 2
+    with PickScene(small) as scene:
+        fault = scene.fault
+
+        def blocked(q, present, grip):  # noqa: ANN001, ANN202
+            if grip is not None and grip[0] == "a" and np.linalg.norm(q - centre) < 0.05:
+                return "the test's forbidden place"
+            return fault(q, present, grip)
+
+        scene.fault = blocked  # type: ignore[method-assign]
+        with pytest.raises(ValidationError, match="forbidden place"):
+            validate(small, first, scene=scene)
+        second = decode(small, result, scene=scene)
+        assert second.trajectory.waypoints != traj.waypoints
+        validate(small, second, scene=scene)
+        qs = [np.asarray(w.q) for w in second.trajectory.waypoints]
+        situation = second.trajectory.situations()
+        held = [k for k in range(1, len(qs))
+                if small.layered.layers[second.layers[situation[k]]].layer.object == "a"]
+        assert held and all(np.linalg.norm(q - centre) >= 0.05 for k in held
+                            for q in interpolate(qs[k - 1], qs[k], 0.01))
+
+
+LABELS = ROOT / "tests" / "pick" / "kitchen_labels.toml"
+
+
+def test_labels_beside_movable_objects(cache_dir: Path) -> None:
+    """A [[label]] atom of a pick world (hand_in(back)) is a shared fluent like the
+    non-pick worlds' ones: its label transitions are facts of every layer, the plan reaches
+    and withdraws the hand, the decoder crosses the transitions, and the replay checks the
+    labels in every state."""
+    from motion.pickplace.pick import decode, load_pick_problem, pick_facts, plan, validate
+    from motion.world.robot import Kinematics
+
+    problem = load_pick_problem(ROOT / "tests" / "pick" / "wave.sc", LABELS, progress=False)
+    facts = pick_facts(problem)
+    assert "labeled(hand_in(back))." in facts
+    back = frozenset({"hand_in(back)"})
+    switches = [m for m in problem.abstraction.moves if back in (m.on, m.off)]
+    # reached and left with the hand empty and holding each block (every layer's transitions)
+    holding = {next((a for a in problem.abstraction.class_by_id(m.source).label
+                     if a.startswith("holding(")), None) for m in switches}
+    assert holding == {None, "holding(a)", "holding(b)"}
+    result = plan(problem, max_horizon=8)
+    assert result.plan is not None and len(result.plan) == 5
+    assert {"reach(back)", "wave(back)", "withdraw(back)"} <= set(result.plan)
+    decoded = decode(problem, result)
+    report = validate(problem, decoded)
+    assert report.grasps == 2
+    traj = decoded.trajectory
+    kin = Kinematics(problem.world.robot)
+    behind = [bool(kin.hand_points(np.asarray([w.q]))[0][0] < -0.2) for w in traj.waypoints]
+    sits = traj.situations()
+    for i, (w, b) in enumerate(zip(traj.waypoints, behind, strict=True)):
+        assert b == ("hand_in(back)" in result.valuations[sits[i]]), (i, w.step)
+    steps = {k for k, _i, _j in traj.transitions}
+    assert {result.plan.index("reach(back)") + 1, result.plan.index("withdraw(back)") + 1} <= steps
+
+    # a trajectory whose hand does not get behind the robot fails the replay's label check
+    k = result.plan.index("reach(back)") + 1
+    _k, i, j = next(t for t in traj.transitions if t[0] == k)
+    waypoints = list(traj.waypoints)
+    stay = waypoints[i].q
+    for m in range(j, len(waypoints)):
+        if sits[m] == k:
+            waypoints[m] = dataclasses.replace(waypoints[m], q=stay)
+    bad = dataclasses.replace(decoded, trajectory=dataclasses.replace(
+        traj, waypoints=tuple(waypoints)))
+    with pytest.raises(ValidationError, match="labels"):
+        validate(problem, bad)
+
+
+def test_labels_must_fit_the_start(cache_dir: Path, tmp_path: Path) -> None:
+    """s0 putting the hand behind the robot, where the world's start configuration is not:
+    a located error before solving."""
+    from motion.pickplace.pick import load_pick_problem
+
+    theory = tmp_path / "wave.sc"
+    text = (ROOT / "tests" / "pick" / "wave.sc").read_text()
+    text = text.replace('include "../../examples', f'include "{ROOT}/examples')
+    theory.write_text(text + "initially hand_in(back).\n")
+    with pytest.raises(WorldError, match="start configuration the world labels"):
+        load_pick_problem(theory, LABELS, progress=False)
+
+
+@pytest.mark.parametrize(("where", "label", "fault"), [
+    ("hand", True, None),
+    ("hand", False, "the hand touches the object 'knob', which no hand_near label names"),
+    ("link4", True, "touches the object 'knob', which no hand_near label names"),
+])
+def test_scene_lets_the_hand_touch_labelled_objects(tmp_path: Path, where: str, label: bool,
+                                                    fault: str | None) -> None:
+    """The scene's test (decoding and the replay) is the validator's: only the hand may
+    touch an object ([[object]], a button), and only one a hand_near label names."""
+    from types import SimpleNamespace
+
+    from motion.pickplace.scene import PickScene
+    from motion.pickplace.world import load_pick_world
+    from motion.world.robot import Kinematics
+
+    plain = load_pick_world(KITCHEN / "world.toml").world
+    kin = Kinematics(plain.robot)
+    start = np.asarray(plain.robot.start)
+    frames = kin.link_transforms(start[None])[0]
+    index = kin.hand_index if where == "hand" else kin.model.links.index("panda_link4")
+    # in the hand: 5 cm out from its flange (the gripper's body), clear of the wrist
+    x, y, z = (frames[index + 1] @ np.array([0.0, 0.0, 0.05 if where == "hand" else 0.0, 1.0]))[:3]
+    body = (f'[[object]]\nname = "knob"\npos = [{x}, {y}, {z}]\nsize = [0.02, 0.02, 0.02]\n'
+            'normal = [-1.0, 0.0, 0.0]\n')
+    if label:
+        body += '[[label]]\natom = "touching(knob)"\nkind = "hand_near"\nobject = "knob"\n'
+    world = load_pick_world(_world(tmp_path, body)).world
+    problem = SimpleNamespace(world=world, pick=SimpleNamespace(movables=()))
+    with PickScene(problem) as scene:  # type: ignore[arg-type]
+        found = scene.fault(start, frozenset(), None)
+    if where == "hand":
+        assert found == fault
+    else:  # an arm link (link 4, or link 3 beside it) may not touch it even so
+        assert found is not None and fault is not None and found.endswith(fault)
+        assert found.startswith(("panda_link3", "panda_link4"))
+
+
 def test_replay_broad_phase_finds_what_every_pair_finds(small) -> None:  # noqa: ANN001
     """The replay asks pybullet only about bodies whose bounding boxes overlap a link's; on
     random configurations (some in contact) it finds what asking about every pair finds."""
-    from motion.pickplace.replay import _Replay
+    from motion.pickplace.scene import PickScene
 
-    replay = _Replay(small)
+    replay = PickScene(small)
     try:
         rng = np.random.default_rng(7)
         robot = small.world.robot
@@ -233,6 +390,21 @@ def test_cli_plan_json(small, tmp_path: Path) -> None:  # noqa: ANN001
     assert traj["plan"] == data["plan"] and len(traj["transitions"]) == 6
 
 
+@pytest.mark.parametrize("option, why", [
+    ("--factored", "several layers (one per held object and grasp)"),
+    ("--gui", "cannot carry a held object in the hand"),
+])
+def test_plan_refuses_factored_and_gui_on_pick_worlds(option: str, why: str) -> None:
+    """Refused before anything is built, with the reason, exit 2, no traceback."""
+    run = subprocess.run(
+        [sys.executable, "-m", "sitcalc.tools.cli", "plan", str(KITCHEN / "kitchen.sc"), str(SMALL),
+         option], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert run.returncode == 2
+    assert f"{option}: not available for worlds with movable objects" in run.stderr
+    assert why in run.stderr and "Traceback" not in run.stderr
+    assert run.stdout == ""
+
+
 def test_given_grasps_and_other_shapes(tmp_path: Path) -> None:
     from motion.pickplace.world import load_pick_world
 
@@ -262,6 +434,68 @@ grasps = [{ name = "pinch", pos = [0.0, 0.0, 0.1], rpy = [3.141592653589793, 0.0
     assert cube.below == pytest.approx(0.02)  # pybullet_data's cube.obj spans -1 .. 1
     z = pick.object_matrix(cube, pick.pose("table_2"))[2, 3]
     assert z == pytest.approx(pick.surface("table").top + 0.02 + pick.gripper.clearance)
+
+
+def test_objects_given_as_urdf_files(tmp_path: Path) -> None:
+    """A movable given by a URDF file (pybullet_data's small objects): its one collision
+    element is its shape, upright, with generated grasps as for a primitive."""
+    from motion.pickplace.world import load_pick_world
+
+    path = _world(tmp_path, '''
+[[movable]]
+name = "cube"
+urdf = "cube_small.urdf"
+at = "table_1"
+
+[[movable]]
+name = "brick"
+urdf = "lego/lego.urdf"
+at = "table_2"
+
+[[movable]]
+name = "ball"
+urdf = "sphere_small.urdf"
+at = "table_3"
+grasps = [{ name = "pinch", pos = [0.0, 0.0, 0.105], rpy = [3.141592653589793, 0.0, 0.0] }]
+''')
+    pick = load_pick_world(path)
+    cube, brick, ball = (pick.movable(n) for n in ("cube", "brick", "ball"))
+    assert cube.shape.kind == "box" and cube.shape.size == pytest.approx((0.05, 0.05, 0.05))
+    assert "top_x" in [g.name for g in cube.grasps] and cube.below == pytest.approx(0.025)
+    # lego.urdf turns its 0.032 x 0.023 x 0.032 box a quarter turn about x: it lies flat
+    assert brick.shape.size == pytest.approx((0.032, 0.032, 0.023), abs=1e-6)
+    assert ball.shape.kind == "sphere" and ball.shape.radius == pytest.approx(0.03)
+
+
+@pytest.mark.parametrize(("body", "message"), [
+    ('urdf = "kuka_iiwa/model.urdf"\n', "collision elements; a movable's URDF has one link"),
+    ('urdf = "cube_small.urdf"\nshape = "box"\nsize = [0.04, 0.04, 0.04]\n',
+     "give 'shape' or 'urdf', not both"),
+    ('urdf = "no_such_object.urdf"\n', "URDF file 'no_such_object.urdf' not found"),
+])
+def test_urdf_object_errors_are_located(tmp_path: Path, body: str, message: str) -> None:
+    from motion.pickplace.world import load_pick_world
+
+    path = _world(tmp_path, f'[[movable]]\nname = "c"\nat = "table_1"\n{body}')
+    with pytest.raises(WorldError) as info:
+        load_pick_world(path)
+    assert message in str(info.value)
+    pos = info.value.pos
+    assert pos is not None and Path(pos.file) == path and pos.line == 5  # the urdf key
+
+
+def test_urdf_object_picked_and_placed(cache_dir: Path) -> None:
+    """pybullet_data's cube_small.urdf as a third object: picked from the table, put in the
+    sink, the replay carrying it in the hand."""
+    from motion.pickplace.pick import decode, load_pick_problem, plan, validate
+
+    problem = load_pick_problem(ROOT / "tests" / "pick" / "urdf.sc",
+                                ROOT / "tests" / "pick" / "kitchen_urdf.toml", progress=False)
+    result = plan(problem, max_horizon=4)
+    assert result.plan == ("pick(c,table_2)", "place(c,sink_1)")
+    decoded = decode(problem, result)
+    assert [h.object for h in decoded.trajectory.held if h is not None][:1] == ["c"]
+    assert validate(problem, decoded).grasps == 2
 
 
 # --------------------------------------------------------------------------- grasps by IK
