@@ -25,8 +25,7 @@ import itertools
 from collections.abc import Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING
 
-from sitcalc.pddl.model import FTrue, atoms_of
-from sitcalc.pddl.relaxed import term_value
+from sitcalc.pddl.model import FTrue, atoms_of, term_value
 
 if TYPE_CHECKING:
     from sitcalc.pddl.model import Formula, GAtom

@@ -34,6 +34,17 @@ class Guard(Protocol):
     def needed(self, variables: Iterable[str]) -> bool: ...
 
 
+class Simplifier(Protocol):
+    """What `Formula.simplified` asks about static atoms, equalities and quantifiers
+    (`simplify._Simplifier`)."""
+
+    def atom(self, f: FAtom, env: Env) -> Formula: ...
+
+    def equality(self, f: FEq, env: Env) -> Formula: ...
+
+    def quantifier(self, f: FQuant, env: Env) -> Formula: ...
+
+
 # A guard and its atom in the names of the variable map (`Formula.sc`).
 GuardAtom = tuple[Guard, str]
 
@@ -52,6 +63,16 @@ Env = Mapping[str, frozenset[str]]  # a variable -> the objects it ranges over
 #   sc(printer, vmap, taken, ctx, guard, positive)
 #                              its `.sc` text; ctx is the precedence of the context
 #                              (0 <->, 1 ->, 2 |, 3 &, 4 ~ and atoms)
+#   static_value(env, static)  True/False when static facts and equality alone decide it
+#                              under a binding of its variables to objects, else None
+#   reads_positively(static, positive)
+#                              every fluent atom under an even number of negations
+#   simplified(simp, env)      static atoms evaluated, ranges narrowed, constants folded
+
+
+def term_value(term: Term, env: Mapping[str, str]) -> str:
+    """The object a term stands for under a binding of the variables."""
+    return env[term[1]] if term[0] == "?" else term[1]
 
 
 def _term_vars(terms: Iterable[Term]) -> set[str]:
@@ -84,6 +105,16 @@ class FTrue:
     def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
            guard: GuardAtom | None = None, positive: bool = True) -> str:
         return "true"
+    def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
+                     ) -> bool | None:
+        return True
+
+    def reads_positively(self, static: Iterable[str], positive: bool = True) -> bool:
+        return True
+
+    def simplified(self, simp: Simplifier, env: Env) -> Formula:
+        return self
+
 
 
 @frozen
@@ -108,6 +139,16 @@ class FFalse:
     def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
            guard: GuardAtom | None = None, positive: bool = True) -> str:
         return "false"
+    def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
+                     ) -> bool | None:
+        return False
+
+    def reads_positively(self, static: Iterable[str], positive: bool = True) -> bool:
+        return True
+
+    def simplified(self, simp: Simplifier, env: Env) -> Formula:
+        return self
+
 
 
 @frozen
@@ -135,6 +176,18 @@ class FAtom:
     def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
            guard: GuardAtom | None = None, positive: bool = True) -> str:
         return printer.atom(self.pred, self.args, vmap)
+    def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
+                     ) -> bool | None:
+        if self.pred not in static:
+            return None
+        return tuple(term_value(a, env) for a in self.args) in static[self.pred]
+
+    def reads_positively(self, static: Iterable[str], positive: bool = True) -> bool:
+        return positive or self.pred in static
+
+    def simplified(self, simp: Simplifier, env: Env) -> Formula:
+        return simp.atom(self, env)
+
 
 
 @frozen
@@ -162,6 +215,16 @@ class FEq:
     def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
            guard: GuardAtom | None = None, positive: bool = True, op: str = "=") -> str:
         return f"{printer.term(self.left, vmap)} {op} {printer.term(self.right, vmap)}"
+    def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
+                     ) -> bool | None:
+        return term_value(self.left, env) == term_value(self.right, env)
+
+    def reads_positively(self, static: Iterable[str], positive: bool = True) -> bool:
+        return True
+
+    def simplified(self, simp: Simplifier, env: Env) -> Formula:
+        return simp.equality(self, env)
+
 
 
 @frozen
@@ -190,6 +253,17 @@ class FNot:
         if isinstance(self.body, FEq):
             return self.body.sc(printer, vmap, taken, op="!=")
         return "~" + self.body.sc(printer, vmap, taken, 4, guard, not positive)
+    def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
+                     ) -> bool | None:
+        inner = self.body.static_value(env, static)
+        return None if inner is None else not inner
+
+    def reads_positively(self, static: Iterable[str], positive: bool = True) -> bool:
+        return self.body.reads_positively(static, not positive)
+
+    def simplified(self, simp: Simplifier, env: Env) -> Formula:
+        return mk_not(self.body.simplified(simp, env))
+
 
 
 @frozen
@@ -220,6 +294,16 @@ class FAnd:
            guard: GuardAtom | None = None, positive: bool = True) -> str:
         text = " & ".join(p.sc(printer, vmap, taken, 4, guard, positive) for p in self.parts)
         return f"({text})" if ctx > 3 else text
+    def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
+                     ) -> bool | None:
+        return None
+
+    def reads_positively(self, static: Iterable[str], positive: bool = True) -> bool:
+        return all(p.reads_positively(static, positive) for p in self.parts)
+
+    def simplified(self, simp: Simplifier, env: Env) -> Formula:
+        return mk_and(p.simplified(simp, env) for p in self.parts)
+
 
 
 @frozen
@@ -250,6 +334,16 @@ class FOr:
            guard: GuardAtom | None = None, positive: bool = True) -> str:
         text = " | ".join(p.sc(printer, vmap, taken, 3, guard, positive) for p in self.parts)
         return f"({text})" if ctx > 2 else text
+    def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
+                     ) -> bool | None:
+        return None
+
+    def reads_positively(self, static: Iterable[str], positive: bool = True) -> bool:
+        return all(p.reads_positively(static, positive) for p in self.parts)
+
+    def simplified(self, simp: Simplifier, env: Env) -> Formula:
+        return mk_or(p.simplified(simp, env) for p in self.parts)
+
 
 
 @frozen
@@ -282,6 +376,25 @@ class FImply:
         text = (self.left.sc(printer, vmap, taken, 2, guard, not positive) + " -> "
                 + self.right.sc(printer, vmap, taken, 2, guard, positive))
         return f"({text})" if ctx > 1 else text
+    def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
+                     ) -> bool | None:
+        return None
+
+    def reads_positively(self, static: Iterable[str], positive: bool = True) -> bool:
+        return (self.left.reads_positively(static, not positive)
+                and self.right.reads_positively(static, positive))
+
+    def simplified(self, simp: Simplifier, env: Env) -> Formula:
+        left = self.left.simplified(simp, env)
+        right = self.right.simplified(simp, env)
+        if isinstance(left, FTrue):
+            return right
+        if isinstance(left, FFalse) or isinstance(right, FTrue):
+            return TRUE
+        if isinstance(right, FFalse):
+            return mk_not(left)
+        return FImply(left, right)
+
 
 
 @frozen
@@ -337,6 +450,16 @@ class FQuant:
             body = self.body.sc(printer, inner, taken, 0, guard, positive)
         text = f"{self.kind} {', '.join(decls)}. " + body
         return f"({text})" if ctx > 0 else text
+    def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
+                     ) -> bool | None:
+        return None
+
+    def reads_positively(self, static: Iterable[str], positive: bool = True) -> bool:
+        return self.body.reads_positively(static, positive)
+
+    def simplified(self, simp: Simplifier, env: Env) -> Formula:
+        return simp.quantifier(self, env)
+
 
 
 Formula = FTrue | FFalse | FAtom | FEq | FNot | FAnd | FOr | FImply | FQuant

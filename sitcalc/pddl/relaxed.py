@@ -13,12 +13,12 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from sitcalc.frozen import frozen
-from sitcalc.pddl.model import FAtom, FEq, FFalse, FNot, FQuant, FTrue, atoms_of, conjuncts
+from sitcalc.pddl.model import FAtom, FQuant, FTrue, atoms_of, conjuncts, term_value
 from sitcalc.pddl.mutexes import h2_mutexes
 from sitcalc.pddl.simplify import simplify_task
 
 if TYPE_CHECKING:
-    from sitcalc.pddl.model import Formula, GAtom, Task, Term
+    from sitcalc.pddl.model import Formula, GAtom, Task
     from sitcalc.pddl.simplify import Action
 
 
@@ -45,25 +45,10 @@ class _TooBig(Exception):
     pass
 
 
-def term_value(term: Term, env: Mapping[str, str]) -> str:
-    return env[term[1]] if term[0] == "?" else term[1]
-
-
 def static_truth(f: Formula, env: Mapping[str, str],
                   static: Mapping[str, frozenset[tuple[str, ...]]]) -> bool | None:
     """True/False when `f` is decided by static facts and equality alone, else None."""
-    if isinstance(f, FTrue):
-        return True
-    if isinstance(f, FFalse):
-        return False
-    if isinstance(f, FAtom) and f.pred in static:
-        return tuple(term_value(a, env) for a in f.args) in static[f.pred]
-    if isinstance(f, FEq):
-        return term_value(f.left, env) == term_value(f.right, env)
-    if isinstance(f, FNot):
-        inner = static_truth(f.body, env, static)
-        return None if inner is None else not inner
-    return None
+    return f.static_value(env, static)
 
 
 def required_atoms(f: Formula, env: Mapping[str, str],

@@ -25,16 +25,15 @@ from sitcalc.pddl.model import (
     FAnd,
     FAtom,
     FEq,
-    FFalse,
     FImply,
     FNot,
     FOr,
     FQuant,
-    FTrue,
     atoms_of,
     conjuncts,
+    term_value,
 )
-from sitcalc.pddl.relaxed import static_truth, term_value
+from sitcalc.pddl.relaxed import static_truth
 
 if TYPE_CHECKING:
     from sitcalc.pddl.model import Formula, GAtom
@@ -51,24 +50,6 @@ WORK_LIMIT = 2_000_000
 
 class _OutOfWork(Exception):
     pass
-
-
-def _reads_positively(f: Formula, static: Iterable[str], positive: bool = True) -> bool:
-    """Whether every fluent atom of `f` occurs under an even number of negations (static
-    atoms and equalities may occur under either)."""
-    if isinstance(f, FAtom):
-        return positive or f.pred in static
-    if isinstance(f, FNot):
-        return _reads_positively(f.body, static, not positive)
-    if isinstance(f, FAnd | FOr):
-        return all(_reads_positively(p, static, positive) for p in f.parts)
-    if isinstance(f, FImply):
-        return (_reads_positively(f.left, static, not positive)
-                and _reads_positively(f.right, static, positive))
-    if isinstance(f, FQuant):
-        return _reads_positively(f.body, static, positive)
-    assert isinstance(f, FTrue | FFalse | FEq)
-    return True
 
 
 def _mentioned(f: Formula, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
@@ -176,10 +157,10 @@ def _analysable(prepared: Prepared) -> bool:
     """The goal and every precondition read fluents positively only, and effect conditions
     read static predicates only: what the analysis assumes."""
     static = prepared.static
-    if not _reads_positively(prepared.goal, static):
+    if not prepared.goal.reads_positively(static):
         return False
     for a in prepared.actions:
-        if not _reads_positively(a.pre, static):
+        if not a.pre.reads_positively(static):
             return False
         if any(pred not in static for e in a.effects for pred, _args in atoms_of(e.cond)):
             return False

@@ -13,20 +13,15 @@ from sitcalc.pddl.model import (
     FALSE,
     TRUE,
     CondEffect,
-    FAnd,
     FAtom,
     FEq,
     FFalse,
     FImply,
     FNot,
-    FOr,
     FQuant,
     FTrue,
     conjuncts,
     merge_effects,
-    mk_and,
-    mk_not,
-    mk_or,
     variables,
 )
 
@@ -43,42 +38,21 @@ class _Simplifier:
 
     # a formula, with the ranges of the variables in scope
     def formula(self, f: Formula, env: Mapping[str, frozenset[str]]) -> Formula:
-        if isinstance(f, FTrue | FFalse):
-            return f
-        if isinstance(f, FAtom):
-            facts = self.static.get(f.pred)
-            if facts is None:
-                return f
-            if all(a[0] == "c" for a in f.args):
-                return TRUE if tuple(a[1] for a in f.args) in facts else FALSE
-            if not any(self._consistent(f, t, env) for t in facts):
-                return FALSE
-            if self._entailed(f, env):
-                return TRUE
-            return f
-        if isinstance(f, FEq):
-            return self._equality(f, env)
-        if isinstance(f, FNot):
-            return mk_not(self.formula(f.body, env))
-        if isinstance(f, FAnd):
-            return mk_and(self.formula(p, env) for p in f.parts)
-        if isinstance(f, FOr):
-            return mk_or(self.formula(p, env) for p in f.parts)
-        if isinstance(f, FImply):
-            left = self.formula(f.left, env)
-            right = self.formula(f.right, env)
-            if isinstance(left, FTrue):
-                return right
-            if isinstance(left, FFalse) or isinstance(right, FTrue):
-                return TRUE
-            if isinstance(right, FFalse):
-                return mk_not(left)
-            return FImply(left, right)
-        if isinstance(f, FQuant):
-            return self._quant(f, env)
-        raise AssertionError(f)
+        return f.simplified(self, env)
 
-    def _equality(self, f: FEq, env: Mapping[str, frozenset[str]]) -> Formula:
+    def atom(self, f: FAtom, env: Mapping[str, frozenset[str]]) -> Formula:
+        facts = self.static.get(f.pred)
+        if facts is None:
+            return f
+        if all(a[0] == "c" for a in f.args):
+            return TRUE if tuple(a[1] for a in f.args) in facts else FALSE
+        if not any(self._consistent(f, t, env) for t in facts):
+            return FALSE
+        if self._entailed(f, env):
+            return TRUE
+        return f
+
+    def equality(self, f: FEq, env: Mapping[str, frozenset[str]]) -> Formula:
         left, right = f.left, f.right
         if left == right:
             return TRUE
@@ -159,7 +133,7 @@ class _Simplifier:
                         env[var] = frozenset(new)
                         changed = True
 
-    def _quant(self, f: FQuant, env: Mapping[str, frozenset[str]]) -> Formula:
+    def quantifier(self, f: FQuant, env: Mapping[str, frozenset[str]]) -> Formula:
         inner = dict(env)
         inner.update(f.vars)
         names = [v for v, _ in f.vars]
