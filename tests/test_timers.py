@@ -21,3 +21,13 @@ def test_timing_records_nothing_for_a_block_that_raises() -> None:
     with pytest.raises(ValueError), timing("parse", seconds):
         raise ValueError("bad input")
     assert seconds == {}
+
+
+def test_timing_appends_to_a_list_in_the_order_the_stages_ran() -> None:
+    seconds: list[tuple[str, float]] = [("load", 0.5)]
+    with timing("solve", seconds):
+        pass
+    with timing("solve", seconds):
+        pass
+    assert [name for name, _ in seconds] == ["load", "solve", "solve"]
+    assert all(spent >= 0.0 for _, spent in seconds)

@@ -29,7 +29,6 @@ then sorted keys.
 from __future__ import annotations
 
 import re
-import time
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
@@ -39,6 +38,7 @@ from motion.errors import MotionError
 from motion.extraction import facts as F
 from sitcalc.compile.program import Program
 from sitcalc.frozen import frozen
+from sitcalc.timers import timing
 
 _CONSTANT = re.compile(r"[a-z][A-Za-z0-9_]*\Z")
 
@@ -327,115 +327,113 @@ def extract(
     """FindActionFromMP over a labeled graph; `obstacles` are (name, condition text) pairs of
     the movable-state obstacles, `atoms` every shared atom the world labels."""
     seconds: dict[str, float] = {}
-    t0 = time.perf_counter()
-    n = graph.num_vertices
-    if n == 0:
-        raise MotionError("the roadmap has no vertices")
-    if not 0 <= graph.start < n:
-        raise MotionError(f"start vertex {graph.start} is not in the roadmap")
-    label_atoms = [tuple(sorted(asp_atom(a) for a in s)) for s in graph.label_sets]
-    obstacle_names = [tuple(sorted(s)) for s in graph.obstacle_sets]
-    all_atoms = sorted({a for s in label_atoms for a in s} | {asp_atom(a) for a in atoms or ()})
-    lab = np.asarray(graph.vertex_label, dtype=np.int64)
-    mov = np.asarray(graph.vertex_movable, dtype=np.int64)
-    edges = np.asarray(graph.edges, dtype=np.int64).reshape(-1, 2)
-    emov = np.asarray(graph.edge_movable, dtype=np.int64)
-    changes = np.asarray(graph.edge_changes, dtype=np.int64)
-    u, v = edges[:, 0], edges[:, 1]
-    lu, lv = lab[u], lab[v]
-    seconds["label"] = time.perf_counter() - t0
+    with timing("label", seconds):
+        n = graph.num_vertices
+        if n == 0:
+            raise MotionError("the roadmap has no vertices")
+        if not 0 <= graph.start < n:
+            raise MotionError(f"start vertex {graph.start} is not in the roadmap")
+        label_atoms = [tuple(sorted(asp_atom(a) for a in s)) for s in graph.label_sets]
+        obstacle_names = [tuple(sorted(s)) for s in graph.obstacle_sets]
+        all_atoms = sorted({a for s in label_atoms for a in s} | {asp_atom(a) for a in atoms or ()})
+        lab = np.asarray(graph.vertex_label, dtype=np.int64)
+        mov = np.asarray(graph.vertex_movable, dtype=np.int64)
+        edges = np.asarray(graph.edges, dtype=np.int64).reshape(-1, 2)
+        emov = np.asarray(graph.edge_movable, dtype=np.int64)
+        changes = np.asarray(graph.edge_changes, dtype=np.int64)
+        u, v = edges[:, 0], edges[:, 1]
+        lu, lv = lab[u], lab[v]
 
     # Pstable: regions are the components of the stable edges.
-    t0 = time.perf_counter()
-    same = (lu == lv) & (changes == 0)
-    stable = same & (mov[u] == mov[v]) & (emov == mov[u])
-    root = components(n, u[stable], v[stable])
-    roots, component = np.unique(root, return_inverse=True)
-    component = component.reshape(-1)
-    ru, rv = component[u], component[v]
-    conditional = same & ~stable
-    link_mask = conditional & (ru != rv)
-    internal = int(np.count_nonzero(conditional & (ru == rv)))
-    trans_mask = (changes == 1) & (lu != lv)
-    ambiguous = int(np.count_nonzero(~(same | trans_mask)))
+    with timing("contract", seconds):
+        same = (lu == lv) & (changes == 0)
+        stable = same & (mov[u] == mov[v]) & (emov == mov[u])
+        root = components(n, u[stable], v[stable])
+        roots, component = np.unique(root, return_inverse=True)
+        component = component.reshape(-1)
+        ru, rv = component[u], component[v]
+        conditional = same & ~stable
+        link_mask = conditional & (ru != rv)
+        internal = int(np.count_nonzero(conditional & (ru == rv)))
+        trans_mask = (changes == 1) & (lu != lv)
+        ambiguous = int(np.count_nonzero(~(same | trans_mask)))
 
-    # Prune regions unreachable from the start region (through any link or transition).
-    keep = np.ones(len(roots), dtype=bool)
-    if prune:
-        moves = link_mask | trans_mask
-        reach = components(len(roots), ru[moves], rv[moves])
-        keep = reach == reach[component[graph.start]]
-    new_index = np.full(len(roots), -1, dtype=np.int64)
-    new_index[keep] = np.arange(int(np.count_nonzero(keep)))
-    vertex_region = new_index[component]
-    region_ids = tuple(f"r{k}" for k in range(int(np.count_nonzero(keep))))
-    kept_roots = roots[keep]
-    sizes = np.bincount(vertex_region[vertex_region >= 0], minlength=len(region_ids))
-    regions = tuple(
-        Region(
-            id=region_ids[k],
-            label=frozenset(label_atoms[int(lab[r])]),
-            blocked=frozenset(obstacle_names[int(mov[r])]),
-            size=int(sizes[k]),
+        # Prune regions unreachable from the start region (through any link or transition).
+        keep = np.ones(len(roots), dtype=bool)
+        if prune:
+            moves = link_mask | trans_mask
+            reach = components(len(roots), ru[moves], rv[moves])
+            keep = reach == reach[component[graph.start]]
+        new_index = np.full(len(roots), -1, dtype=np.int64)
+        new_index[keep] = np.arange(int(np.count_nonzero(keep)))
+        vertex_region = new_index[component]
+        region_ids = tuple(f"r{k}" for k in range(int(np.count_nonzero(keep))))
+        kept_roots = roots[keep]
+        sizes = np.bincount(vertex_region[vertex_region >= 0], minlength=len(region_ids))
+        regions = tuple(
+            Region(
+                id=region_ids[k],
+                label=frozenset(label_atoms[int(lab[r])]),
+                blocked=frozenset(obstacle_names[int(mov[r])]),
+                size=int(sizes[k]),
+            )
+            for k, r in enumerate(kept_roots)
         )
-        for k, r in enumerate(kept_roots)
-    )
-    ru, rv = vertex_region[u], vertex_region[v]
-    link_mask &= (ru >= 0) & (rv >= 0)
-    trans_mask &= (ru >= 0) & (rv >= 0)
+        ru, rv = vertex_region[u], vertex_region[v]
+        link_mask &= (ru >= 0) & (rv >= 0)
+        trans_mask &= (ru >= 0) & (rv >= 0)
 
-    # Pmove, conditional: links grouped by (region pair, obstacles crossed).
-    edge_ids = np.arange(len(edges), dtype=np.int64)
-    lidx = edge_ids[link_mask]
-    lkeys = np.stack(
-        [np.minimum(ru[lidx], rv[lidx]), np.maximum(ru[lidx], rv[lidx]), emov[lidx]], axis=1
-    )
-    lgroups, linverse = _group(lkeys)
-    lmembers = _members(linverse, len(lgroups), lidx)
-    links = tuple(
-        Link(
-            id=f"l{k}",
-            a=region_ids[int(a)],
-            b=region_ids[int(b)],
-            needs_clear=frozenset(obstacle_names[int(o)]),
-            edges=len(lmembers[k]),
+        # Pmove, conditional: links grouped by (region pair, obstacles crossed).
+        edge_ids = np.arange(len(edges), dtype=np.int64)
+        lidx = edge_ids[link_mask]
+        lkeys = np.stack(
+            [np.minimum(ru[lidx], rv[lidx]), np.maximum(ru[lidx], rv[lidx]), emov[lidx]], axis=1
         )
-        for k, (a, b, o) in enumerate(lgroups)
-    )
-    link_edges = {f"l{k}": tuple(int(e) for e in lmembers[k]) for k in range(len(links))}
+        lgroups, linverse = _group(lkeys)
+        lmembers = _members(linverse, len(lgroups), lidx)
+        links = tuple(
+            Link(
+                id=f"l{k}",
+                a=region_ids[int(a)],
+                b=region_ids[int(b)],
+                needs_clear=frozenset(obstacle_names[int(o)]),
+                edges=len(lmembers[k]),
+            )
+            for k, (a, b, o) in enumerate(lgroups)
+        )
+        link_edges = {f"l{k}": tuple(int(e) for e in lmembers[k]) for k in range(len(links))}
 
-    # Transitions, one per direction, grouped by (source, target, obstacles crossed).
-    tidx = edge_ids[trans_mask]
-    t_src = np.concatenate([ru[tidx], rv[tidx]])
-    t_dst = np.concatenate([rv[tidx], ru[tidx]])
-    t_obs = np.concatenate([emov[tidx], emov[tidx]])
-    t_edge = np.concatenate([tidx, tidx])
-    t_from = np.concatenate([u[tidx], v[tidx]])
-    t_to = np.concatenate([v[tidx], u[tidx]])
-    tgroups, tinverse = _group(np.stack([t_src, t_dst, t_obs], axis=1))
-    rows = np.arange(len(t_edge))
-    tmembers = _members(tinverse, len(tgroups), rows)
-    transitions = []
-    transition_edges: dict[str, tuple[int, ...]] = {}
-    transition_arcs: dict[str, tuple[tuple[int, int], ...]] = {}
-    for k, (s, d, o) in enumerate(tgroups):
-        source, target = regions[int(s)], regions[int(d)]
-        tid = f"x{k}"
-        transitions.append(Transition(
-            id=tid,
-            source=source.id,
-            target=target.id,
-            on=target.label - source.label,
-            off=source.label - target.label,
-            needs_clear=frozenset(obstacle_names[int(o)]),
-            edges=len(tmembers[k]),
-        ))
-        members = tmembers[k]
-        transition_edges[tid] = tuple(int(e) for e in t_edge[members])
-        transition_arcs[tid] = tuple(
-            (int(a), int(b)) for a, b in zip(t_from[members], t_to[members], strict=True)
-        )
-    seconds["contract"] = time.perf_counter() - t0
+        # Transitions, one per direction, grouped by (source, target, obstacles crossed).
+        tidx = edge_ids[trans_mask]
+        t_src = np.concatenate([ru[tidx], rv[tidx]])
+        t_dst = np.concatenate([rv[tidx], ru[tidx]])
+        t_obs = np.concatenate([emov[tidx], emov[tidx]])
+        t_edge = np.concatenate([tidx, tidx])
+        t_from = np.concatenate([u[tidx], v[tidx]])
+        t_to = np.concatenate([v[tidx], u[tidx]])
+        tgroups, tinverse = _group(np.stack([t_src, t_dst, t_obs], axis=1))
+        rows = np.arange(len(t_edge))
+        tmembers = _members(tinverse, len(tgroups), rows)
+        transitions = []
+        transition_edges: dict[str, tuple[int, ...]] = {}
+        transition_arcs: dict[str, tuple[tuple[int, int], ...]] = {}
+        for k, (s, d, o) in enumerate(tgroups):
+            source, target = regions[int(s)], regions[int(d)]
+            tid = f"x{k}"
+            transitions.append(Transition(
+                id=tid,
+                source=source.id,
+                target=target.id,
+                on=target.label - source.label,
+                off=source.label - target.label,
+                needs_clear=frozenset(obstacle_names[int(o)]),
+                edges=len(tmembers[k]),
+            ))
+            members = tmembers[k]
+            transition_edges[tid] = tuple(int(e) for e in t_edge[members])
+            transition_arcs[tid] = tuple(
+                (int(a), int(b)) for a, b in zip(t_from[members], t_to[members], strict=True)
+            )
 
     per_atom = []
     switched = [frozenset(label_atoms[int(a)]) ^ frozenset(label_atoms[int(b)])

@@ -45,6 +45,7 @@ from motion.world import Shape, World
 from motion.world.robot import matrix_quaternion, parse_urdf, resolve_urdf_resource, transform
 from sitcalc.compile.resources import cache_root
 from sitcalc.frozen import frozen
+from sitcalc.timers import timing
 
 CODE_MODULES = ("motion.pickplace.world", "motion.pickplace.layers")
 
@@ -347,14 +348,13 @@ def build_layers(pick: PickWorld, settings: Settings, *, backend: str = "fast",
     from motion.roadmaps import cache
 
     seconds: dict[str, float] = {}
-    t0 = time.perf_counter()
-    layers = make_layers(pick)
-    free_world = layers[0].world
-    base_key = cache.cache_key(free_world, settings, backend)
-    key = _key([base_key, [lay.world.content_key() for lay in layers], pick.gripper,
-                [(m.name, m.grasps) for m in pick.movables], [p for p in pick.poses],
-                held_check])
-    seconds["layers"] = time.perf_counter() - t0
+    with timing("layers", seconds):
+        layers = make_layers(pick)
+        free_world = layers[0].world
+        base_key = cache.cache_key(free_world, settings, backend)
+        key = _key([base_key, [lay.world.content_key() for lay in layers], pick.gripper,
+                    [(m.name, m.grasps) for m in pick.movables], [p for p in pick.poses],
+                    held_check])
     meta_path = cache_root() / "roadmaps" / f"pick_{key}.json"
     if use_cache and meta_path.is_file():
         t0 = time.perf_counter()
@@ -364,30 +364,25 @@ def build_layers(pick: PickWorld, settings: Settings, *, backend: str = "fast",
             return replace(found, seconds=tuple(seconds.items()))
     checkers: list[Any] = []
     try:
-        t0 = time.perf_counter()
-        checkers = [make_checker(lay.world, backend) for lay in layers]
-        seconds["checkers"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        base, _info = cache.load_or_build(free_world, lambda: make_checker(free_world, backend),
-                                          settings, backend=backend, use_cache=use_cache,
-                                          progress=progress)
-        seconds["free_roadmap"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        grasps, rejected = grasp_configurations(pick, layers, checkers, settings.resolution)
-        seconds["grasps"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        free, grasp_vertex, pre_vertex = _augment(base, grasps, checkers[0], settings, progress)
-        seconds["seeds"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        every = np.arange(free.num_vertices)
-        out = [LayerRoadmap(layers[0], free, every, every)]
-        for index in range(1, len(layers)):
-            if held_check == "full":
-                out.append(_recheck(layers[index], free, checkers[index], settings, progress))
-            else:
-                out.append(_recheck_attached(layers[index], free, settings, backend,
-                                             progress))
-        seconds["held_roadmaps"] = time.perf_counter() - t0
+        with timing("checkers", seconds):
+            checkers = [make_checker(lay.world, backend) for lay in layers]
+        with timing("free_roadmap", seconds):
+            base, _info = cache.load_or_build(free_world, lambda: make_checker(free_world, backend),
+                                              settings, backend=backend, use_cache=use_cache,
+                                              progress=progress)
+        with timing("grasps", seconds):
+            grasps, rejected = grasp_configurations(pick, layers, checkers, settings.resolution)
+        with timing("seeds", seconds):
+            free, grasp_vertex, pre_vertex = _augment(base, grasps, checkers[0], settings, progress)
+        with timing("held_roadmaps", seconds):
+            every = np.arange(free.num_vertices)
+            out = [LayerRoadmap(layers[0], free, every, every)]
+            for index in range(1, len(layers)):
+                if held_check == "full":
+                    out.append(_recheck(layers[index], free, checkers[index], settings, progress))
+                else:
+                    out.append(_recheck_attached(layers[index], free, settings, backend,
+                                                 progress))
     finally:
         for checker in checkers:
             checker.close()

@@ -15,7 +15,6 @@ those transitions.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -42,6 +41,7 @@ from motion.pickplace.replay import PickReport, validate
 from motion.planning.cpmp import CpmpResult, Diagnostics, decode_motion, resolve_goal
 from sitcalc.compile.program import Program
 from sitcalc.solving.result import Status
+from sitcalc.timers import timing
 
 __all__ = ["DEFAULT_RESOLUTION", "Decoded", "PickProblem", "PickReport", "build_pick_layers",
            "check_theory", "decode", "layer_facts", "layer_stats",
@@ -59,29 +59,25 @@ def plan(problem: PickProblem, goal: Any = None, *,
     from sitcalc.solving.solver import goal_formula
 
     seconds: list[tuple[str, float]] = []
-    t0 = time.perf_counter()
-    formula = resolve_goal(problem.theory, goal)
-    program = pick_program(problem, formula)
-    seconds.append(("compile", time.perf_counter() - t0))
+    with timing("compile", seconds):
+        formula = resolve_goal(problem.theory, goal)
+        program = pick_program(problem, formula)
     if on_stage:
         on_stage("solving")
-    t0 = time.perf_counter()
-    result = sitcalc.solve_program(program, theory=problem.theory,
-                                   goal=goal_formula(problem.theory, formula),
-                                   keep_atoms=F.DECODE_ATOMS, **solve_options)
-    seconds.append(("solve", time.perf_counter() - t0))
+    with timing("solve", seconds):
+        result = sitcalc.solve_program(program, theory=problem.theory,
+                                       goal=goal_formula(problem.theory, formula),
+                                       keep_atoms=F.DECODE_ATOMS, **solve_options)
     start = problem.abstraction.start  # the class of the start region
     if result.status is not Status.PLAN_FOUND or result.plan is None:
         diagnostics = Diagnostics()
         if result.status is not Status.TIMEOUT:
-            t0 = time.perf_counter()
-            diagnostics = _explain(problem, program, formula, solve_options)
-            seconds.append(("logic_only", time.perf_counter() - t0))
+            with timing("logic_only", seconds):
+                diagnostics = _explain(problem, program, formula, solve_options)
         return CpmpResult(result.status, None, result, start, diagnostics=diagnostics,
                           seconds=tuple(seconds))
-    t0 = time.perf_counter()
-    steps, present, valuations = decode_motion(result.atoms[0], result.plan, start)
-    seconds.append(("decode_regions", time.perf_counter() - t0))
+    with timing("decode_regions", seconds):
+        steps, present, valuations = decode_motion(result.atoms[0], result.plan, start)
     return CpmpResult(result.status, result.plan, result, start, steps, present, valuations,
                       seconds=tuple(seconds))
 

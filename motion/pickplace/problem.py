@@ -34,6 +34,7 @@ from sitcalc.check.theory import Theory
 from sitcalc.compile.program import Program
 from sitcalc.compile.resources import encoding_parts
 from sitcalc.errors import CpmpError
+from sitcalc.timers import timing
 
 DEFAULT_RESOLUTION = 0.01  # rad: the fine check of decoded segments and of the replay
 
@@ -89,22 +90,19 @@ def load_pick_problem(theory_path: str | Path, world_path: str | Path, *,
                       progress: bool | None = None) -> PickProblem:
     """Load the theory and the pick world, build (or load) the layers, extract their facts."""
     seconds: list[tuple[str, float]] = []
-    t0 = time.perf_counter()
-    if not Path(theory_path).is_file():
-        raise CpmpError(f"{theory_path}: no such file")
-    theory = sitcalc.load(theory_path)
-    seconds.append(("load_theory", time.perf_counter() - t0))
-    t0 = time.perf_counter()
-    pick = read_pick_world(world_path)
-    seconds.append(("load_world", time.perf_counter() - t0))
+    with timing("load_theory", seconds):
+        if not Path(theory_path).is_file():
+            raise CpmpError(f"{theory_path}: no such file")
+        theory = sitcalc.load(theory_path)
+    with timing("load_world", seconds):
+        pick = read_pick_world(world_path)
     check_theory(theory, pick)
     layered, extractions = build_pick_layers(pick, backend=backend, use_cache=use_cache,
                                              vertices=vertices, seed=seed, progress=progress,
                                              seconds=seconds)
     check_start_labels(theory, pick, extractions[0])
-    t0 = time.perf_counter()
-    abstraction = pick_abstraction(pick, layered, extractions, theory)
-    seconds.append(("abstract", time.perf_counter() - t0))
+    with timing("abstract", seconds):
+        abstraction = pick_abstraction(pick, layered, extractions, theory)
     return PickProblem(theory, pick, layered, extractions, abstraction, backend,
                        tuple(seconds))
 

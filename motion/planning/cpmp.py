@@ -41,7 +41,6 @@ program.py (`motion_program`: step 3), diagnostics.py (`diagnose`), realize.py (
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Mapping
 from dataclasses import field, replace
 from typing import Any
@@ -72,6 +71,7 @@ from sitcalc.errors import SolveError
 from sitcalc.frozen import frozen
 from sitcalc.language.ast import Formula
 from sitcalc.solving.result import Result, Status
+from sitcalc.timers import timing
 
 __all__ = [
     "CpmpProblem",
@@ -143,41 +143,37 @@ def plan(
     from sitcalc.solving.solver import goal_formula
 
     seconds: list[tuple[str, float]] = []
-    t0 = time.perf_counter()
-    diag = diagnostics if diagnostics is not None else diagnose(problem)
-    formula = resolve_goal(problem.theory, goal)
-    program = motion_program(problem, formula, abstraction=abstraction)
-    seconds.append(("compile", time.perf_counter() - t0))
+    with timing("compile", seconds):
+        diag = diagnostics if diagnostics is not None else diagnose(problem)
+        formula = resolve_goal(problem.theory, goal)
+        program = motion_program(problem, formula, abstraction=abstraction)
     if on_stage:
         on_stage("solving")
-    t0 = time.perf_counter()
-    result = sitcalc.solve_program(
-        program,
-        theory=problem.analysis.theory,
-        goal=goal_formula(problem.theory, formula),
-        keep_atoms=(F.PRESENT.name, F.SVAL.name),
-        **solve_options,
-    )
-    seconds.append(("solve", time.perf_counter() - t0))
+    with timing("solve", seconds):
+        result = sitcalc.solve_program(
+            program,
+            theory=problem.analysis.theory,
+            goal=goal_formula(problem.theory, formula),
+            keep_atoms=(F.PRESENT.name, F.SVAL.name),
+            **solve_options,
+        )
     start = problem.analysis.exact.start
     if result.status is not Status.PLAN_FOUND or result.plan is None:
-        t0 = time.perf_counter()
-        result = _motion_reason(problem, result)
-        if result.status is not Status.TIMEOUT:
-            diag = _explain(problem, formula, diag, solve_options)
-        seconds.append(("logic_only", time.perf_counter() - t0))
+        with timing("logic_only", seconds):
+            result = _motion_reason(problem, result)
+            if result.status is not Status.TIMEOUT:
+                diag = _explain(problem, formula, diag, solve_options)
         return CpmpResult(
             result.status, None, result, start, diagnostics=diag, seconds=tuple(seconds)
         )
-    t0 = time.perf_counter()
-    _, present, valuations = decode_motion(result.atoms[0], result.plan, start)
-    blocked, steps = realize(problem, result.plan, valuations, present)
-    if blocked is not None:
-        raise SolveError(
-            f"internal: the plan clingo found cannot be realized at step "
-            f"{blocked} on the exact quotient: {' '.join(result.plan)}"
-        )
-    seconds.append(("decode_regions", time.perf_counter() - t0))
+    with timing("decode_regions", seconds):
+        _, present, valuations = decode_motion(result.atoms[0], result.plan, start)
+        blocked, steps = realize(problem, result.plan, valuations, present)
+        if blocked is not None:
+            raise SolveError(
+                f"internal: the plan clingo found cannot be realized at step "
+                f"{blocked} on the exact quotient: {' '.join(result.plan)}"
+            )
     return CpmpResult(
         result.status, result.plan, result, start, steps, present, valuations, diag, tuple(seconds)
     )

@@ -82,6 +82,7 @@ from sitcalc.language.parse import parse_formula
 from sitcalc.progression.evaluate import atom_str, ground_actions, ground_atoms
 from sitcalc.solving.result import Result, Status
 from sitcalc.solving.solver import GroundingTimeout, Session, query_atom
+from sitcalc.timers import timing
 
 __all__ = [
     "Alternative",
@@ -482,35 +483,33 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
     if realizer not in ("direct", "clingo"):
         raise SolveError(f"unknown realizer {realizer!r}; expected direct or clingo")
     seconds: list[tuple[str, float]] = []
-    t0 = time.perf_counter()
-    diag = diagnostics if diagnostics is not None else diagnose(problem)
-    formula = C.resolve_goal(problem.theory, goal)
-    guards = motion_guards(problem)
-    derived = motion_theory(problem, guards)
-    seconds.append(("bat_prime", time.perf_counter() - t0))
-    t0 = time.perf_counter()
-    options = {k: v for k, v in solve_options.items() if k in _FACTORED_OPTIONS}
-    # depth 1, 2, ... up to `depth` (deepen=True): the first depth with a plan; a shallower
-    # search is much cheaper where it suffices (the generated chain worlds), and it fails
-    # fast where it does not (the glasshouse needs depth 2)
-    depths = list(range(min(1, depth), depth + 1)) if deepen else [depth]
-    tried: list[int] = []
-    deadline = _deadline(solve_options)
-    for d in depths:
-        if deadline is not None:
-            options["timeout"] = max(deadline - time.perf_counter(), 0.001)
-        try:
-            logic = solve_factored(derived, formula, depth=d, **options)
-        except FactoredRefusal as refusal:  # no depth changes it
-            if not fallback:
-                raise
+    with timing("bat_prime", seconds):
+        diag = diagnostics if diagnostics is not None else diagnose(problem)
+        formula = C.resolve_goal(problem.theory, goal)
+        guards = motion_guards(problem)
+        derived = motion_theory(problem, guards)
+    with timing("factored", seconds):
+        options = {k: v for k, v in solve_options.items() if k in _FACTORED_OPTIONS}
+        # depth 1, 2, ... up to `depth` (deepen=True): the first depth with a plan; a shallower
+        # search is much cheaper where it suffices (the generated chain worlds), and it fails
+        # fast where it does not (the glasshouse needs depth 2)
+        depths = list(range(min(1, depth), depth + 1)) if deepen else [depth]
+        tried: list[int] = []
+        deadline = _deadline(solve_options)
+        for d in depths:
+            if deadline is not None:
+                options["timeout"] = max(deadline - time.perf_counter(), 0.001)
+            try:
+                logic = solve_factored(derived, formula, depth=d, **options)
+            except FactoredRefusal as refusal:  # no depth changes it
+                if not fallback:
+                    raise
+                tried.append(d)
+                logic = Result(Status.NO_PLAN_WITHIN_HORIZON, reason=str(refusal))
+                break
             tried.append(d)
-            logic = Result(Status.NO_PLAN_WITHIN_HORIZON, reason=str(refusal))
-            break
-        tried.append(d)
-        if logic.status in (Status.PLAN_FOUND, Status.TIMEOUT, Status.UNSOLVABLE):
-            break
-    seconds.append(("factored", time.perf_counter() - t0))
+            if logic.status in (Status.PLAN_FOUND, Status.TIMEOUT, Status.UNSOLVABLE):
+                break
     start = problem.analysis.exact.start
     info: dict[str, Any] = {"motion_guards": len(guards),
             "motion_invalidated": [g.action for g in guards if g.invalidated],
@@ -518,9 +517,8 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
 
     def give_up(result: Result, reason: str) -> CpmpResult:
         if fallback and result.status is not Status.TIMEOUT:
-            t1 = time.perf_counter()
-            mono = C.plan(problem, formula, diagnostics=diag, **solve_options)
-            seconds.append(("fallback", time.perf_counter() - t1))
+            with timing("fallback", seconds):
+                mono = C.plan(problem, formula, diagnostics=diag, **solve_options)
             merged = _with_extra(mono.result, reason=f"factored planning failed ({reason}); "
                                  "monolithic plan", factored_fallback=reason, **info)
             return replace(mono, result=merged, seconds=tuple(seconds) + mono.seconds)
@@ -564,14 +562,13 @@ def plan(problem: CpmpProblem, goal: Formula | str | None = None, *,
                   "in that state)")
         return give_up(_with_extra(logic, motion_blocked_step=blocked,
                                    motion_blocked_action=actions[blocked - 1]), reason)
-    t0 = time.perf_counter()
-    assert atoms is not None
-    _, present, valuations = C.decode_motion(atoms, actions, start)
-    unrealized, steps = C.realize(problem, actions, valuations, present)
-    if unrealized is not None:
-        raise SolveError(f"internal: the factored plan is realized by the motion program but "
-                         f"not on the exact quotient at step {unrealized}: {' '.join(actions)}")
-    seconds.append(("decode_regions", time.perf_counter() - t0))
+    with timing("decode_regions", seconds):
+        assert atoms is not None
+        _, present, valuations = C.decode_motion(atoms, actions, start)
+        unrealized, steps = C.realize(problem, actions, valuations, present)
+        if unrealized is not None:
+            raise SolveError(f"internal: the factored plan is realized by the motion program but "
+                             f"not on the exact quotient at step {unrealized}: {' '.join(actions)}")
     result = _with_extra(logic, motion_checked=True, **info)
     return CpmpResult(Status.PLAN_FOUND, actions, result, start, steps, present, valuations,
                       diag, tuple(seconds))

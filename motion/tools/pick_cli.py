@@ -16,6 +16,7 @@ from typing import Any
 
 from sitcalc.errors import CpmpError
 from sitcalc.solving.result import Status
+from sitcalc.timers import timing
 from sitcalc.tools import progress
 from sitcalc.tools.cli import (
     UsageError,
@@ -106,21 +107,18 @@ def run_pick_plan(args: argparse.Namespace) -> int:
                                   "removed_edges": decoded.removed_edges,
                                   "layers": list(decoded.layers)}
             _note("validating the trajectory by replay")
-            t0 = time.perf_counter()
-            report = validate(problem, decoded, scene=scene)  # raises ValidationError
-            seconds["validate"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        traj = time_parameterize(decoded.trajectory, limits_of(problem.world), rate=args.rate)
-        seconds["timing"] = time.perf_counter() - t0
+            with timing("validate", seconds):
+                report = validate(problem, decoded, scene=scene)  # raises ValidationError
+        with timing("timing", seconds):
+            traj = time_parameterize(decoded.trajectory, limits_of(problem.world), rate=args.rate)
         validation = {"validated": True, "states": report.states, "grasps": report.grasps,
                       "max_grasp_error": report.max_grasp_error,
                       "duration": traj.timing.duration if traj.timing else None}
         write_plan_outputs(args, result.result.plan, traj, extra)
         if args.render:
             _note(f"rendering {args.render}")
-            t0 = time.perf_counter()
-            render_gif(problem, decoded, args.render)
-            seconds["render"] = time.perf_counter() - t0
+            with timing("render", seconds):
+                render_gif(problem, decoded, args.render)
             extra["render"] = args.render
     extra["validation"] = validation
     if result.status is not Status.PLAN_FOUND and args.plan_file:
