@@ -344,39 +344,24 @@ def _scene_stages(b, r, f, m, rots, poss, kind, centre, rot, size, planes, plo, 
     return 2
 
 
-@_jit
-def check(qs, rots, poss, rows, frame_of, kind, centre, rot, size, planes, plo, phi, owner,
-          bound_c, bound_r, coarse_c, coarse_r, outer_c, outer_r, inner_c, inner_r,
-          verts, vlo, vhi, hand_row, clearance, pair_a, pair_b, tdim, tcol, tlo, thi, tshape,
-          toff, bits, self_clearance, static, movable, und_b, und_r, und_m, pend_b, pend_p):  # type: ignore[no-untyped-def]
-    """The sphere stages for a batch, in place on `static` and `movable`: the link rows
-    `rows` (a mask) against every solid (bounding ball, then `_scene_stages`), then the
-    self-collision pairs (bounding balls, table, then `_self_pair`) of the states still free.
-    Returns (undecided scene combinations, undecided pairs): the first entries of
-    `und_b/und_r/und_m` and of `pend_b/pend_p`.
+BLOCK = 64  # states per pass of check's two stages
 
-    The bounding-ball tests, which nearly every combination stops at, are written out here
-    (a call passing arrays costs more than such a test)."""
+
+@_jit
+def _scene(lo, hi, rows, frame_of, kind, centre, rot, size, planes, plo, phi, owner, bound_r,
+           outer_c, outer_r, inner_c, inner_r, verts, vlo, vhi, hand_row, clearance, rots, poss,
+           mid, static, movable, und_b, und_r, und_m, count):  # type: ignore[no-untyped-def]
+    """The link rows of states lo..hi-1 against every solid: the bounding ball (written out: nearly
+    every combination stops there), then `_scene_stages`. Marks `static` / `movable` and
+    appends what stays undecided at `count`; returns the new count."""
     lowest = np.empty(planes.shape[0] + 1)
-    spheres = outer_r.shape[1]
-    oa, oc = np.empty((spheres, 3)), np.empty((spheres, 3))
-    keep_a, keep_c = np.empty(spheres, dtype=np.bool_), np.empty(spheres, dtype=np.bool_)
-    links = rows.shape[0]
-    mid = np.empty((links, 3))  # this state's bounding-ball centres
-    count, pending = 0, 0
-    for b in range(qs.shape[0]):
-        for r in range(links):
-            f = frame_of[r]
-            cx, cy, cz = bound_c[r, 0], bound_c[r, 1], bound_c[r, 2]
-            for i in range(3):
-                mid[r, i] = (poss[b, f, i] + rots[b, f, i, 0] * cx + rots[b, f, i, 1] * cy
-                             + rots[b, f, i, 2] * cz)
-        for r in range(links):
+    for b in range(lo, hi):
+        for r in range(rows.shape[0]):
             if static[b]:
                 break
             if not rows[r]:
                 continue
-            mx, my, mz = mid[r, 0], mid[r, 1], mid[r, 2]
+            mx, my, mz = mid[b - lo, r, 0], mid[b - lo, r, 1], mid[b - lo, r, 2]
             reach = bound_r[r] + clearance
             for m in range(kind.shape[0]):
                 if static[b]:
@@ -407,14 +392,29 @@ def check(qs, rots, poss, rows, frame_of, kind, centre, rot, size, planes, plo, 
                 elif found == 2:
                     und_b[count], und_r[count], und_m[count] = b, r, m
                     count += 1
+    return count
+
+
+@_jit
+def _self(lo, hi, qs, rots, poss, frame_of, mid, bound_c, bound_r, coarse_c, coarse_r, outer_c,
+          outer_r, inner_c, inner_r, pair_a, pair_b, tdim, tcol, tlo, thi, tshape, toff, bits,
+          self_clearance, static, pend_b, pend_p, pending):  # type: ignore[no-untyped-def]
+    """The self-collision pairs of the states lo..hi-1 still free: bounding balls, the table, then
+    `_self_pair`. Marks `static` and lists the pairs left to the exact check (none for a state
+    found colliding: it needs no exact pair check) at `pending`; returns the new count."""
+    spheres = outer_r.shape[1]
+    oa, oc = np.empty((spheres, 3)), np.empty((spheres, 3))
+    keep_a, keep_c = np.empty(spheres, dtype=np.bool_), np.empty(spheres, dtype=np.bool_)
+    for b in range(lo, hi):
         first = pending
         for k in range(pair_a.shape[0]):
             if static[b]:
                 break
             ra, rc = pair_a[k], pair_b[k]
             reach = bound_r[ra] + bound_r[rc] + self_clearance
-            if ((mid[ra, 0] - mid[rc, 0]) ** 2 + (mid[ra, 1] - mid[rc, 1]) ** 2
-                    + (mid[ra, 2] - mid[rc, 2]) ** 2) > reach * reach:
+            i = b - lo
+            if ((mid[i, ra, 0] - mid[i, rc, 0]) ** 2 + (mid[i, ra, 1] - mid[i, rc, 1]) ** 2
+                    + (mid[i, ra, 2] - mid[i, rc, 2]) ** 2) > reach * reach:
                 continue  # the bounding balls are apart
             if tdim[k] and _table_apart(qs, b, k, tdim, tcol, tlo, thi, tshape, toff, bits):
                 continue
@@ -427,5 +427,36 @@ def check(qs, rots, poss, rows, frame_of, kind, centre, rot, size, planes, plo, 
                 pend_b[pending], pend_p[pending] = b, k
                 pending += 1
         if static[b]:
-            pending = first  # a state found colliding needs no exact pair check
+            pending = first
+    return pending
+
+
+@_jit
+def check(qs, rots, poss, rows, frame_of, kind, centre, rot, size, planes, plo, phi, owner,
+          bound_c, bound_r, coarse_c, coarse_r, outer_c, outer_r, inner_c, inner_r,
+          verts, vlo, vhi, hand_row, clearance, pair_a, pair_b, tdim, tcol, tlo, thi, tshape,
+          toff, bits, self_clearance, static, movable, und_b, und_r, und_m, pend_b, pend_p):  # type: ignore[no-untyped-def]
+    """The sphere stages for a batch, in place on `static` and `movable`: the link rows
+    `rows` (a mask) against every solid (`_scene`), then the self-collision pairs (`_self`)
+    of the states still free. Returns (undecided scene combinations, undecided pairs): the
+    first entries of `und_b/und_r/und_m` and of `pend_b/pend_p`, in the order of the states."""
+    links = rows.shape[0]
+    mid = np.empty((BLOCK, links, 3))  # a block's bounding-ball centres
+    count, pending = 0, 0
+    for lo in range(0, qs.shape[0], BLOCK):  # blocks of states whose frames stay in cache
+        hi = min(lo + BLOCK, qs.shape[0])
+        for b in range(lo, hi):
+            for r in range(links):
+                f = frame_of[r]
+                cx, cy, cz = bound_c[r, 0], bound_c[r, 1], bound_c[r, 2]
+                for i in range(3):
+                    mid[b - lo, r, i] = (poss[b, f, i] + rots[b, f, i, 0] * cx
+                                         + rots[b, f, i, 1] * cy + rots[b, f, i, 2] * cz)
+        count = _scene(lo, hi, rows, frame_of, kind, centre, rot, size, planes, plo, phi, owner,
+                       bound_r, outer_c, outer_r, inner_c, inner_r, verts, vlo, vhi, hand_row,
+                       clearance, rots, poss, mid, static, movable, und_b, und_r, und_m, count)
+        pending = _self(lo, hi, qs, rots, poss, frame_of, mid, bound_c, bound_r, coarse_c,
+                        coarse_r, outer_c, outer_r, inner_c, inner_r, pair_a, pair_b, tdim, tcol,
+                        tlo, thi, tshape, toff, bits, self_clearance, static, pend_b, pend_p,
+                        pending)
     return count, pending
