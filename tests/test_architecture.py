@@ -201,3 +201,41 @@ def f():
         "m: from a.b import _hidden", "m: from c import _lazy",
     ]
     assert private_imports("c", "from c import _self\n", modules) == []
+
+
+MAX_COMPLEXITY = 25
+
+
+def _functions(source: str) -> list[tuple[str, int]]:
+    """(name, complexity) of every function, method and closure in `source` (radon)."""
+    from radon.complexity import cc_visit
+
+    out: list[tuple[str, int]] = []
+    todo = list(cc_visit(source))
+    while todo:
+        block = todo.pop()
+        if hasattr(block, "methods"):  # a class: its methods and inner classes
+            todo.extend(block.methods)
+            todo.extend(getattr(block, "inner_classes", []))
+            continue
+        out.append((block.fullname, block.complexity))
+        todo.extend(getattr(block, "closures", []))
+    return out
+
+
+def test_no_function_above_the_complexity_limit() -> None:
+    over = [f"{name}.{function} ({complexity})"
+            for name, path in sorted(_modules().items())
+            for function, complexity in _functions(path.read_text(encoding="utf-8"))
+            if complexity > MAX_COMPLEXITY]
+    assert over == [], f"functions above complexity {MAX_COMPLEXITY}: {over}"
+
+
+def test_the_complexity_measure_sees_methods_and_closures() -> None:
+    branches = "".join(f"        if x == {i}:\n            return {i}\n" for i in range(30))
+    source = ("class C:\n    def m(self, x):\n" + branches + "        return -1\n"
+              "def outer():\n    def inner(x):\n" + branches + "        return -1\n"
+              "    return inner\n")
+    found = dict(_functions(source))
+    assert found["C.m"] == 31
+    assert max(found.values()) == 31 and len([c for c in found.values() if c == 31]) == 2
