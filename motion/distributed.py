@@ -44,7 +44,7 @@ from sitcalc.frozen import frozen
 from sitcalc.sweep import cluster_cpus, connect
 
 from . import roadmap as R
-from .edges import EdgeJob, check_chunk
+from .edges import EdgePiece, check_piece
 from .errors import MotionError
 
 if TYPE_CHECKING:
@@ -150,27 +150,73 @@ def worker_checker(key: str, box: list[Any]) -> CollisionChecker:
 
 
 # Each task also returns its CPU seconds (the checker's construction included), the shard
-# times `RayShards.report` sums up.
+# times `RayShards.report` sums up. Answers travel compact (`pack_columns`, `pack_edges`):
+# static flags bit-packed, masks in the narrowest unsigned type that holds them.
+
+
+def narrow(masks: np.ndarray) -> np.ndarray:
+    """Non-negative int64 masks in the smallest unsigned type that holds them all."""
+    top = int(masks.max(initial=0))
+    if int(masks.min(initial=0)) < 0:
+        return masks
+    for kind in (np.uint8, np.uint16, np.uint32):
+        if top <= np.iinfo(kind).max:
+            return masks.astype(kind)
+    return masks
+
+
+def pack_columns(static: np.ndarray, labels: np.ndarray, movable: np.ndarray
+                 ) -> tuple[Any, ...]:
+    """`contact_columns`' answer in few bytes: the labels and masks of the valid states."""
+    keep = ~static
+    return np.packbits(static), len(static), narrow(labels[keep]), narrow(movable[keep])
+
+
+def unpack_columns(packed: tuple[Any, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    bits, count, valid_labels, valid_movable = packed
+    static = np.unpackbits(bits, count=count).astype(bool)
+    labels = np.zeros(count, dtype=np.int64)
+    movable = np.zeros(count, dtype=np.int64)
+    labels[~static] = valid_labels
+    movable[~static] = valid_movable
+    return static, labels, movable
+
+
+def pack_edges(static: np.ndarray, movable: np.ndarray, changes: np.ndarray
+               ) -> tuple[Any, ...]:
+    return np.packbits(static), len(static), narrow(movable), changes
+
+
+def unpack_edges(packed: tuple[Any, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    bits, count, movable, changes = packed
+    return (np.unpackbits(bits, count=count).astype(bool), movable.astype(np.int64),
+            changes)
+
+
+def _samples_task(key: str, box: list[Any], state: dict[str, Any], lower: np.ndarray,
+                  upper: np.ndarray, count: int) -> tuple[Any, ...]:
+    t0 = time.process_time()
+    checker = worker_checker(key, box)
+    columns = R.contact_columns(checker, R.draw_from(state, lower, upper, count))
+    return pack_columns(*columns), time.process_time() - t0
 
 
 def _states_task(key: str, box: list[Any], states: np.ndarray) -> tuple[Any, ...]:
     t0 = time.process_time()
     columns = R.contact_columns(worker_checker(key, box), states)
-    return (*columns, time.process_time() - t0)
+    return pack_columns(*columns), time.process_time() - t0
 
 
-def _edges_task(key: str, box: list[Any], arrays: dict[str, np.ndarray], first: int,
-                stop: int) -> tuple[Any, ...]:
+def _edges_task(key: str, box: list[Any], part: EdgePiece) -> tuple[Any, ...]:
     t0 = time.process_time()
-    job = EdgeJob(worker_checker(key, box), arrays["vertices"], arrays["u"], arrays["v"],
-                     arrays["steps"], arrays["interior"], arrays["labels"])
-    return (first, stop, *check_chunk(job, first, stop), time.process_time() - t0)
+    answer = check_piece(worker_checker(key, box), part)
+    return pack_edges(*answer), time.process_time() - t0
 
 
 class RayShards:
-    """`motion.roadmap.Shards` on Ray: one task per batch of states or chunk of edges. Ray
-    runs a task again when its worker dies (`max_retries`); the answers do not depend on
-    which worker computes them."""
+    """`motion.roadmap.Shards` on Ray: one task per batch of samples or states or piece of
+    edges. Ray runs a task again when its worker dies (`max_retries`); the answers do not
+    depend on which worker computes them."""
 
     def __init__(self, world: World, backend: str = "fast", margin: float = 0.0,
                  address: str = "", workers: int | None = None, retries: int = 3) -> None:
@@ -185,31 +231,42 @@ class RayShards:
         self.driver_cpu0 = time.thread_time()  # the builder's thread (not Ray's threads)
         self.process_cpu0 = time.process_time()
         options = {"num_cpus": 1, "max_retries": retries}
+        self._samples = ray.remote(**options)(_samples_task)
         self._states = ray.remote(**options)(_states_task)
         self._edges = ray.remote(**options)(_edges_task)
+
+    def submit_samples(self, state: dict[str, Any], lower: np.ndarray, upper: np.ndarray,
+                       count: int) -> Any:
+        return self._samples.remote(self.key, self.box, state, lower, upper, count)
 
     def submit_states(self, states: np.ndarray) -> Any:
         return self._states.remote(self.key, self.box, np.ascontiguousarray(states))
 
     def states_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        static, labels, movable, cpu = self._get(handle)
+        return unpack_columns(self._answer(handle))
+
+    def submit_edges(self, part: EdgePiece) -> Any:
+        return self._edges.remote(self.key, self.box, part)
+
+    def edges_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return unpack_edges(self._answer(handle))
+
+    def ready(self, handles: list[Any], wait: bool) -> list[Any]:
+        if not handles:
+            return []
+        done: list[Any] = []
+        if wait:
+            done, handles = self.ray.wait(handles, num_returns=1)
+        if handles:
+            more, _ = self.ray.wait(handles, num_returns=len(handles), timeout=0)
+            done.extend(more)
+        return done
+
+    def _answer(self, handle: Any) -> Any:
+        packed, cpu = self._get(handle)
         self.tasks += 1
         self.task_cpu += cpu
-        return static, labels, movable
-
-    def edge_chunks(self, job: EdgeJob, chunks: list[tuple[int, int]]
-                    ) -> Iterator[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]]:
-        ray = self.ray
-        arrays = ray.put({"vertices": job.vertices, "u": job.u, "v": job.v, "steps": job.steps,
-                          "interior": job.interior, "labels": job.labels})
-        pending = [self._edges.remote(self.key, self.box, arrays, first, stop)
-                   for first, stop in chunks]
-        while pending:
-            ready, pending = ray.wait(pending, num_returns=1)
-            *result, cpu = self._get(ready[0])
-            self.tasks += 1
-            self.task_cpu += cpu
-            yield tuple(result)  # type: ignore[misc]
+        return packed
 
     def _get(self, ref: Any) -> Any:
         """A task's answer; a task that failed on every try is a `MotionError` (or the

@@ -59,25 +59,15 @@ def check_edges(
         return static, movable, changes, 0
     u, v = edges[:, 0], edges[:, 1]
     movable[:] = vertex_movable[u] | vertex_movable[v]
-    span = np.max(np.abs(vertices[v] - vertices[u]), axis=1)
-    steps = np.maximum(1, np.ceil(span / resolution - 1e-12)).astype(np.int64)
+    steps = edge_steps(vertices[u], vertices[v], resolution)
     interior = steps - 1
     total_states = int(interior.sum())
     # Edges without interior states: the label changes at most once, between the ends.
     changes[:] = (vertex_labels[u] != vertex_labels[v]).astype(np.int8)
-    cumulative = np.cumsum(interior)
-    chunks: list[tuple[int, int]] = []
-    start = 0
-    while start < count:
-        # a run of edges whose interior states fit in one batch (at least one edge)
-        base = int(cumulative[start - 1]) if start else 0
-        stop = int(np.searchsorted(cumulative, base + EDGE_BATCH_STATES, side="right"))
-        stop = min(max(stop, start + 1), count)
-        chunks.append((start, stop))
-        start = stop
+    chunks = chunk_bounds(interior)
     job = EdgeJob(checker, vertices, u, v, steps, interior, vertex_labels)
     if shards is not None:
-        results = shards.edge_chunks(job, chunks)
+        results = _shard_chunks(shards, job, chunks)
     else:
         results = _run_chunks(job, chunks, _workers(workers, total_states))
     with Progress(total_states, "roadmap: edges", progress, unit="state") as bar:
@@ -88,6 +78,76 @@ def check_edges(
             changes[ids] = np.where(interior[ids] > 0, s_changes, changes[ids])
             bar.update(int(interior[ids].sum()))
     return static, movable, changes, total_states
+
+
+def edge_steps(a: np.ndarray, b: np.ndarray, resolution: float) -> np.ndarray:
+    """The steps `n` of the edges from states `a[e]` to `b[e]`: `max(1, ceil(max |b - a| /
+    resolution))`, as `motion.collision.interpolate` takes them."""
+    if len(a) == 0:
+        return np.zeros(0, dtype=np.int64)
+    span = np.max(np.abs(b - a), axis=1)
+    return np.maximum(1, np.ceil(span / resolution - 1e-12)).astype(np.int64)
+
+
+def chunk_bounds(interior: np.ndarray, size: int | None = None) -> list[tuple[int, int]]:
+    """Runs `(first, stop)` of consecutive edges whose interior states fit in one batch of
+    `size` (default EDGE_BATCH_STATES; at least one edge per run)."""
+    size = EDGE_BATCH_STATES if size is None else size
+    count = len(interior)
+    cumulative = np.cumsum(interior)
+    chunks: list[tuple[int, int]] = []
+    start = 0
+    while start < count:
+        base = int(cumulative[start - 1]) if start else 0
+        stop = int(np.searchsorted(cumulative, base + size, side="right"))
+        stop = min(max(stop, start + 1), count)
+        chunks.append((start, stop))
+        start = stop
+    return chunks
+
+
+def piece(job: EdgeJob, ids: np.ndarray | slice) -> EdgePiece:
+    """The edges `ids` of `job` as a self-contained piece (their end states, steps and end
+    labels), what a shard is sent to check them."""
+    u, v = job.u[ids], job.v[ids]
+    return EdgePiece(np.ascontiguousarray(job.vertices[u]), np.ascontiguousarray(job.vertices[v]),
+                     job.steps[ids], job.labels[u], job.labels[v])
+
+
+@dataclass(frozen=True, eq=False)
+class EdgePiece:
+    """Edges given by their end states `a[e]`, `b[e]` (steps and end labels too)."""
+
+    a: np.ndarray
+    b: np.ndarray
+    steps: np.ndarray
+    label_a: np.ndarray
+    label_b: np.ndarray
+
+    def job(self, checker: CollisionChecker) -> EdgeJob:
+        """As an `EdgeJob` of its own: edge e from vertex e to vertex n + e."""
+        n = len(self.a)
+        ends = np.arange(n, dtype=np.int64)
+        return EdgeJob(checker, np.concatenate([self.a, self.b]), ends, ends + n, self.steps,
+                       self.steps - 1, np.concatenate([self.label_a, self.label_b]))
+
+
+def check_piece(checker: CollisionChecker, part: EdgePiece
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`check_chunk` of every edge of `part`: per edge, the answers do not depend on the
+    edges it is checked with (each state is checked on its own), so a piece gives what the
+    same edges give in any chunk."""
+    return check_chunk(part.job(checker), 0, len(part.a))
+
+
+def _shard_chunks(shards: Shards, job: EdgeJob, chunks: list[tuple[int, int]]
+                  ) -> Iterator[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]]:
+    handles = {shards.submit_edges(piece(job, slice(first, stop))): (first, stop)
+               for first, stop in chunks}
+    while handles:
+        for handle in shards.ready(list(handles), wait=True):
+            first, stop = handles.pop(handle)
+            yield (first, stop, *shards.edges_result(handle))
 
 
 PARALLEL_STATES = 1_000_000

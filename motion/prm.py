@@ -41,18 +41,33 @@ def prior_neighbour_edges(points: np.ndarray, ks: np.ndarray) -> np.ndarray:
     """Edges (j, i), j < i, from each vertex i to its ks[i] nearest among points[:i];
     sorted lexicographically, int64 [E, 2]."""
     points = np.ascontiguousarray(points, dtype=np.float64)
-    count = len(points)
-    parts: list[np.ndarray] = []
+    parts = [block_edges(points, start, stop, ks) for start, stop in blocks(len(points))]
+    edges = np.concatenate(parts) if parts else np.empty((0, 2), dtype=np.int64)
+    return edges[np.lexsort((edges[:, 1], edges[:, 0]))]
+
+
+def blocks(count: int) -> list[tuple[int, int]]:
+    """The blocks `[start, stop)` of vertices whose edges are computed together: the first
+    FIRST vertices, then blocks that at most double the prefix, BLOCK vertices at most."""
+    bounds: list[tuple[int, int]] = []
     first = min(count, FIRST)
     if first:
-        parts.append(_brute_block(points[:first], ks[:first]))
+        bounds.append((0, first))
     start = first
     while start < count:
         stop = min(count, start + min(start, BLOCK))
-        parts.append(_tree_block(points, start, stop, ks[start:stop]))
+        bounds.append((start, stop))
         start = stop
-    edges = np.concatenate(parts) if parts else np.empty((0, 2), dtype=np.int64)
-    return edges[np.lexsort((edges[:, 1], edges[:, 0]))]
+    return bounds
+
+
+def block_edges(points: np.ndarray, start: int, stop: int, ks: np.ndarray) -> np.ndarray:
+    """The edges (j, i) of the vertices i of block `[start, stop)` (one of `blocks`) to their
+    ks[i] nearest predecessors; they depend on `points[:stop]` only, so a block's edges can
+    be computed as soon as its vertices are known (`motion.roadmap` on shards does)."""
+    if start == 0:
+        return _brute_block(points[:stop], ks[:stop])
+    return _tree_block(points, start, stop, ks[start:stop])
 
 
 def _brute_block(points: np.ndarray, ks: np.ndarray) -> np.ndarray:

@@ -55,11 +55,17 @@ import numpy as np
 from sitcalc.frozen import frozen
 from sitcalc.timers import timing
 
-from .edges import EdgeJob, check_edges, split_label_edges
+from .edges import (
+    EdgePiece,
+    check_edges,
+    chunk_bounds,
+    edge_steps,
+    split_label_edges,
+)
 from .errors import MotionError
 from .extract import LabeledGraph
 from .ompl_prm import grow_with_ompl
-from .prm import neighbour_counts, prior_neighbour_edges
+from .prm import block_edges, blocks, neighbour_counts, prior_neighbour_edges
 from .progress import Progress
 
 if TYPE_CHECKING:
@@ -254,19 +260,31 @@ class Shards(Protocol):
     """Somewhere else to run the roadmap's collision checks (`motion.distributed`: Ray tasks).
 
     The builder decides everything that shapes the graph (the random draws, the batches, the
-    chunks of edges, the order OMPL sees the samples in); a shard only runs the per-batch
-    functions of this module (`contact_columns`, `check_chunk`) on the states it is given,
-    so the roadmap is the same array for array as the local build's."""
+    edges and their order); a shard only runs the per-batch functions of this module and
+    `motion.edges` (`draw`, `contact_columns`, `check_piece`) on what it is given, so the
+    roadmap is the same array for array as the local build's. A handle is whatever `submit_*`
+    returns; `ready` says which have their answer."""
 
-    window: int  # sample batches kept in flight ahead of OMPL
+    window: int  # tasks worth keeping in flight (sample batches ahead, edge pieces)
 
-    def submit_states(self, states: np.ndarray) -> Any: ...  # -> a handle
+    def submit_samples(self, state: dict[str, Any], lower: np.ndarray, upper: np.ndarray,
+                       count: int) -> Any: ...  # `draw` from that generator state, checked
 
-    def states_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+    def submit_states(self, states: np.ndarray) -> Any: ...
 
-    def edge_chunks(
-        self, job: EdgeJob, chunks: list[tuple[int, int]]
-    ) -> Iterator[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]]: ...
+    def states_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`contact_columns` of the states (labels and movable masks are 0 where static)."""
+        ...
+
+    def submit_edges(self, part: EdgePiece) -> Any: ...
+
+    def edges_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`check_piece` of the piece."""
+        ...
+
+    def ready(self, handles: list[Any], wait: bool) -> list[Any]:
+        """The handles whose answers are in (at least one when `wait`)."""
+        ...
 
 
 ShardFactory = Callable[["World", "CollisionChecker", str, Settings], "Shards | None"]
@@ -386,32 +404,18 @@ def build_roadmap(
         def inline(a: np.ndarray, b: np.ndarray) -> bool:
             return not checker.edge_contacts(a, b, settings.resolution).static
 
-    with timing("sample", seconds):
-        vertices, edges = _grow(dof, lower, upper, settings, source, inline, progress)
+    if shards is not None and inline is None and not lazy:
+        # every check on the shards, each as soon as it can be made (see _grow_on_shards)
+        grown = _grow_on_shards(settings, source, shards, first, progress, seconds)
+    else:
+        grown = _grow_and_check(checker, settings, source, shards, inline, progress, workers,
+                                seconds)
+    vertices, vlab, vmov, edges, estatic, emov, echanges, states, samples, rejected_samples = (
+        grown)
     attempted = len(edges)
-
-    with timing("label", seconds):
-        static, vlab, vmov = _columns(checker, vertices, shards)
-        samples, rejected_samples = source.drawn, source.rejected
-        if lazy:
-            samples = len(vertices)
-            rejected_samples = int(np.count_nonzero(static))
-            keep = ~static
-            index = np.full(len(vertices), -1, dtype=np.int64)
-            index[keep] = np.arange(int(np.count_nonzero(keep)))
-            edges = index[edges]
-            edges = edges[(edges >= 0).all(axis=1)] if len(edges) else edges
-            vertices, vlab, vmov = vertices[keep], vlab[keep], vmov[keep]
-        elif static.any():  # pragma: no cover - the sampler only serves valid states
-            raise MotionError("internal error: a roadmap vertex is in collision")
-
-    with timing("edges", seconds):
-        estatic, emov, echanges, states = check_edges(
-            checker, vertices, edges, vlab, vmov, settings.resolution, progress, workers, shards
-        )
-        keep_edges = ~estatic
-        rejected_edges = int(np.count_nonzero(estatic))
-        edges, emov, echanges = edges[keep_edges], emov[keep_edges], echanges[keep_edges]
+    rejected_edges = int(np.count_nonzero(estatic))
+    keep_edges = ~estatic
+    edges, emov, echanges = edges[keep_edges], emov[keep_edges], echanges[keep_edges]
 
     split_edges = split_vertices = 0
     if settings.split if split is None else split:
@@ -448,8 +452,213 @@ def build_roadmap(
     )
 
 
+Grown = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+              np.ndarray, int, int, int]
+# vertices, their labels and movable masks, edges, per edge static / movable / changes,
+# interior states checked, samples drawn, samples rejected
+
+
+def _grow_and_check(checker: CollisionChecker, settings: Settings, source: SampleSource,
+                    shards: Shards | None, inline: Callable[[np.ndarray, np.ndarray], bool]
+                    | None, progress: bool | None, workers: int | None,
+                    seconds: dict[str, float]) -> Grown:
+    """The graph (`_grow`), then the vertices' labels, then every edge (`check_edges`)."""
+    dof = int(checker.dof)
+    lazy = settings.planner == "lazyprm"
+    with timing("sample", seconds):
+        vertices, edges = _grow(dof, source.lower, source.upper, settings, source, inline,
+                                progress)
+    with timing("label", seconds):
+        static, vlab, vmov = _columns(checker, vertices, shards)
+        samples, rejected_samples = source.drawn, source.rejected
+        if lazy:
+            samples = len(vertices)
+            rejected_samples = int(np.count_nonzero(static))
+            keep = ~static
+            index = np.full(len(vertices), -1, dtype=np.int64)
+            index[keep] = np.arange(int(np.count_nonzero(keep)))
+            edges = index[edges]
+            edges = edges[(edges >= 0).all(axis=1)] if len(edges) else edges
+            vertices, vlab, vmov = vertices[keep], vlab[keep], vmov[keep]
+        elif static.any():  # pragma: no cover - the sampler only serves valid states
+            raise MotionError("internal error: a roadmap vertex is in collision")
+    with timing("edges", seconds):
+        estatic, emov, echanges, states = check_edges(
+            checker, vertices, edges, vlab, vmov, settings.resolution, progress, workers, shards
+        )
+    return (vertices, vlab, vmov, edges, estatic, emov, echanges, states, samples,
+            rejected_samples)
+
+
+def _grow_on_shards(settings: Settings, source: SampleSource, shards: Shards, first: Any,
+                    progress: bool | None, seconds: dict[str, float]) -> Grown:
+    """`_grow_and_check` with every check on `shards`, each sent as soon as it can be: the
+    sample batches ahead of their use (their checks also give the vertices' labels and
+    movable masks, so the vertices are not checked again), the graph's edges block by block
+    of `motion.prm.blocks` as soon as a block's vertices are in (its edges depend on
+    them alone), and each run of edges that fills a batch of states to the shards at once
+    (`EdgeFeed`), while the driver samples on. Every answer is a function of its own state
+    or edge, so the arrays are `_grow_and_check`'s (tests/test_ray.py compares hashes)."""
+    target = settings.vertices
+    dof = len(source.lower)
+    ks = neighbour_counts(target, settings.planner, settings.neighbours, dof)
+    points = np.empty((target, dof), dtype=np.float64)
+    labels = np.empty(target, dtype=np.int64)
+    movable = np.empty(target, dtype=np.int64)
+    points[0] = source.next()
+    labels[0] = int(np.asarray(first.labels)[0])
+    movable[0] = int(np.asarray(first.movable)[0])
+    count = 1
+    feed = EdgeFeed(shards, points, labels, movable, settings.resolution, int(ks.sum()))
+    todo = deque(blocks(target))
+    with timing("sample", seconds):
+        bar = Progress(target, "roadmap: sampling", progress, unit="vertex")
+        try:
+            while True:
+                while todo and todo[0][1] <= count:
+                    start, stop = todo.popleft()
+                    feed.add(block_edges(points, start, stop, ks))
+                if count >= target:
+                    break
+                qs, lab, mov = source.next_rows()
+                take = min(len(qs), target - count)
+                points[count:count + take] = qs[:take]
+                labels[count:count + take] = lab[:take]
+                movable[count:count + take] = mov[:take]
+                count += take
+                bar.set(count)
+                feed.collect(wait=False)
+        finally:
+            bar.close()
+    with timing("edges", seconds):
+        edges, static, emov, changes, states = feed.finish(progress)
+    return (points, labels, movable, edges, static, emov, changes, states, source.drawn,
+            source.rejected)
+
+
+class EdgeFeed:
+    """The edges of a graph that grows block by block, checked on shards as they come:
+    `add` a block's edges, `collect` the answers that are in (sending more), `finish` waits
+    for the rest and returns everything in the graph's order (edges sorted)."""
+
+    def __init__(self, shards: Shards, points: np.ndarray, labels: np.ndarray,
+                 movable: np.ndarray, resolution: float, total: int) -> None:
+        self.shards = shards
+        self.points, self.labels, self.movable = points, labels, movable
+        self.resolution = resolution
+        self.edges = np.empty((total, 2), dtype=np.int64)
+        self.steps = np.empty(total, dtype=np.int64)
+        self.static = np.zeros(total, dtype=bool)
+        self.emov = np.zeros(total, dtype=np.int64)
+        self.changes = np.zeros(total, dtype=np.int8)
+        self.count = 0  # edges added
+        self.waiting: list[np.ndarray] = []  # ids of edges with interior states, not sent
+        self.waiting_states = 0
+        self.pieces: deque[np.ndarray] = deque()  # cut, not sent
+        self.pending: dict[Any, np.ndarray] = {}  # handle -> ids
+        self.done_states = 0
+        self.bar: Progress | None = None
+
+    def add(self, edges: np.ndarray) -> None:
+        first, stop = self.count, self.count + len(edges)
+        if stop > len(self.edges):  # pragma: no cover - k nearest means k edges per vertex
+            raise MotionError("internal error: the graph has more edges than neighbours")
+        self.edges[first:stop] = edges
+        u, v = edges[:, 0], edges[:, 1]
+        steps = edge_steps(self.points[u], self.points[v], self.resolution)
+        self.steps[first:stop] = steps
+        self.emov[first:stop] = self.movable[u] | self.movable[v]
+        self.changes[first:stop] = self.labels[u] != self.labels[v]
+        self.count = stop
+        inner = np.flatnonzero(steps > 1) + first
+        if len(inner):
+            self.waiting.append(inner)
+            self.waiting_states += int((self.steps[inner] - 1).sum())
+        self._cut(final=False)
+        self._send()
+
+    def _cut(self, final: bool) -> None:
+        """The waiting edges in runs of a batch of states (`chunk_bounds`), the last run
+        kept back for more edges unless `final`."""
+        if not self.waiting or (not final and self.waiting_states < edge_batch_states()):
+            return
+        ids = np.concatenate(self.waiting)
+        runs = chunk_bounds(self.steps[ids] - 1)
+        if not final and len(runs) > 1:
+            rest = runs.pop()[0]
+            self.waiting = [ids[rest:]]
+            self.waiting_states = int((self.steps[ids[rest:]] - 1).sum())
+        else:
+            self.waiting, self.waiting_states = [], 0
+        self.pieces.extend(ids[a:b] for a, b in runs)
+
+    def _send(self) -> None:
+        while self.pieces and len(self.pending) < max(2, self.shards.window):
+            ids = self.pieces.popleft()
+            u, v = self.edges[ids, 0], self.edges[ids, 1]
+            part = EdgePiece(self.points[u], self.points[v], self.steps[ids], self.labels[u],
+                             self.labels[v])
+            self.pending[self.shards.submit_edges(part)] = ids
+
+    def collect(self, wait: bool) -> None:
+        if not self.pending:
+            return
+        for handle in self.shards.ready(list(self.pending), wait):
+            ids = self.pending.pop(handle)
+            static, movable, changes = self.shards.edges_result(handle)
+            self.static[ids] = static
+            self.emov[ids] |= movable
+            self.changes[ids] = changes
+            states = int((self.steps[ids] - 1).sum())
+            self.done_states += states
+            if self.bar is not None:
+                self.bar.update(states)
+        self._send()
+
+    def finish(self, progress: bool | None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+        """(edges, static, movable, changes, interior states), the edges sorted."""
+        if self.count != len(self.edges):  # pragma: no cover - see add
+            raise MotionError("internal error: the graph has fewer edges than neighbours")
+        self._cut(final=True)
+        self._send()
+        total = int((self.steps - 1).sum())
+        with Progress(total, "roadmap: edges", progress, unit="state") as bar:
+            bar.update(self.done_states)
+            self.bar = bar
+            while self.pending:
+                self.collect(wait=True)
+            self.bar = None
+        order = np.lexsort((self.edges[:, 1], self.edges[:, 0]))
+        return (self.edges[order], self.static[order], self.emov[order], self.changes[order],
+                total)
+
+
+def edge_batch_states() -> int:
+    from . import edges
+
+    return int(edges.EDGE_BATCH_STATES)
+
+
+def draw(rng: np.random.Generator, lower: np.ndarray, upper: np.ndarray,
+         count: int) -> np.ndarray:
+    """A batch of `count` uniform candidates (what `SampleSource` draws)."""
+    return rng.uniform(lower, upper, size=(count, len(lower)))
+
+
+def draw_from(state: dict[str, Any], lower: np.ndarray, upper: np.ndarray,
+              count: int) -> np.ndarray:
+    """`draw` with a generator in `state` (`rng.bit_generator.state`): the batch the
+    generator drew from there, without sending it (a shard draws its batch itself)."""
+    bits = getattr(np.random, str(state["bit_generator"]))()
+    bits.state = state
+    return draw(np.random.Generator(bits), lower, upper, count)
+
+
 class SampleSource:
-    """Serves the start configuration, then uniform samples (only valid ones unless lazy)."""
+    """Serves the start configuration, then uniform samples (only valid ones unless lazy):
+    one at a time (`next`) or a batch's valid ones at once with their labels and movable
+    masks (`next_rows`, on shards)."""
 
     def __init__(self, checker: CollisionChecker, lower: np.ndarray, upper: np.ndarray,
                  start: np.ndarray, seed: int, filter_valid: bool,
@@ -464,18 +673,31 @@ class SampleSource:
         self.filter_valid = filter_valid
         self.buffer: list[list[float]] = [start.tolist()]
         self.served: list[list[float]] = []
+        self.taken = 0  # states served so far
+        self.batch: tuple[np.ndarray, np.ndarray | None, np.ndarray | None] | None = None
         self.drawn = 1
         self.rejected = 0
 
     def next(self) -> list[float]:
         while not self.buffer:
             self._refill()
+            assert self.batch is not None
+            self.buffer = self.batch[0][::-1].tolist()  # pop() serves them in drawing order
         q = self.buffer.pop()
         self.served.append(q)
+        self.taken += 1
         return q
 
-    def _draw(self) -> np.ndarray:
-        return self.rng.uniform(self.lower, self.upper, size=(SAMPLE_BATCH, len(self.lower)))
+    def next_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The valid states of the next batch with their labels and movable masks (from the
+        shards' checks; once the start configuration has been served by `next`)."""
+        assert not self.buffer and self.shards is not None
+        self._refill()
+        assert self.batch is not None
+        qs, labels, movable = self.batch
+        assert labels is not None and movable is not None
+        self.taken += len(qs)
+        return qs, labels, movable
 
     def _ahead(self) -> int:
         """Batches to keep on the shards: the window, or as many as the vertices still
@@ -486,32 +708,37 @@ class SampleSource:
         if self.wanted is None:
             return window
         rate = (self.drawn - self.rejected) / self.drawn if self.drawn > 1 else 0.5
-        missing = self.wanted - len(self.served)
+        missing = self.wanted - self.taken
         return max(window, min(MAX_AHEAD, math.ceil(missing / (max(rate, 0.01) * SAMPLE_BATCH))))
 
     def _refill(self) -> None:
+        labels = movable = None
         if self.shards is not None:
             # the same draws in the same order, checked ahead of their use
             while len(self.ahead) < self._ahead():
-                batch = self._draw()
-                self.ahead.append((batch, self.shards.submit_states(batch)))
+                state = self.rng.bit_generator.state
+                batch = draw(self.rng, self.lower, self.upper, SAMPLE_BATCH)
+                handle = self.shards.submit_samples(state, self.lower, self.upper, len(batch))
+                self.ahead.append((batch, handle))
             qs, handle = self.ahead.popleft()
         else:
-            qs = self._draw()
+            qs = draw(self.rng, self.lower, self.upper, SAMPLE_BATCH)
         self.drawn += len(qs)
         if self.filter_valid:
             if self.shards is not None:
-                static = self.shards.states_result(handle)[0]
+                static, labels, movable = self.shards.states_result(handle)
             else:
                 static = np.asarray(self.checker.contact_arrays(qs).static, dtype=bool)
             self.rejected += int(np.count_nonzero(static))
             qs = qs[~static]
-            if self.drawn > 200 * SAMPLE_BATCH and len(self.served) + len(qs) <= 1:
+            if labels is not None and movable is not None:
+                labels, movable = labels[~static], movable[~static]
+            if self.drawn > 200 * SAMPLE_BATCH and self.taken + len(qs) <= 1:
                 raise MotionError(
                     f"no collision-free configuration in {self.drawn} samples: the robot "
                     "collides everywhere (check the obstacles, limits and self-collision)"
                 )
-        self.buffer = qs[::-1].tolist()  # pop() serves them in drawing order
+        self.batch = (qs, labels, movable)
 
 
 def _grow(
