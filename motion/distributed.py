@@ -5,21 +5,24 @@
         roadmap, info = load_or_build(world, make_checker, settings)
 
 Inside the block every roadmap build (`motion.roadmap.build_roadmap`, reached through the
-cache and the planner) sends its collision checks to Ray tasks (`RayShards`): the batches of
-sample candidates (kept ahead of their use: as many batches as the vertices still wanted need),
-the roadmap's vertices, and the chunks of edges; the driver computes the PRM graph
-(`motion.prm`, a second or two at 80,000 vertices). The builder draws every random number, fixes
-every batch and chunk and assembles the arrays, and a task only runs the module's per-batch
-function on what it is given, so the roadmap is the local build's, array for array (a test
-compares their hashes). The cache is read and written by the driver only.
+cache and the planner) sends its collision checks to Ray tasks (`RayShards`), each as soon
+as it can be made (`motion.roadmap._grow_on_shards`): the batches of sample candidates (kept
+ahead of their use, as many as the vertices still wanted need), and the PRM graph's edges
+block by block while the driver samples on, in pieces of a batch of states. The builder
+draws every random number, fixes every batch and assembles the arrays; a task only runs the
+per-batch functions of `motion.roadmap` / `motion.edges` on what it is given, and every
+answer is a function of its own state or edge, so the roadmap is the local build's, array for
+array (a test compares their hashes). The cache is read and written by the driver only.
 
 What is sent to the workers: once per build, a `WorldPackage` (the loaded `World`, the
 collision backend and margin, and the bytes of every file the world names: the robot's URDF,
-its collision meshes, obstacle meshes), then per task a batch of states, or the edge arrays
-(vertices, end points, steps and vertex labels; put in Ray's object store once) and a chunk's
-bounds. A worker whose file system does not hold those files at the same paths with the same
-bytes (another machine) writes them to a temporary folder and loads the world from there.
-Each worker process makes its checker once per world and keeps it.
+its collision meshes, obstacle meshes); then per sample task the generator's state (the task
+draws the batch itself, the same floats as the driver), per edge task its edges' end states,
+steps and end labels (`motion.edges.EdgePiece`). Answers come back bit-packed (static flags)
+with their masks in the narrowest unsigned type. A worker whose file system does not hold the
+world's files at the same paths with the same bytes (another machine) writes them to a
+temporary folder and loads the world from there. Each worker process makes its checker once
+per world and keeps it.
 
 Ray is optional (`pip install 'cpmp[ray]'`) and imported only here and in `sitcalc.sweep`,
 inside functions.

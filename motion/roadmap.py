@@ -31,9 +31,12 @@ How the graph is built (and why it is still PRM):
   everything is checked in batches and invalid vertices and edges are removed, which is
   LazyPRM's roadmap once fully validated. It has fewer than `vertices` valid vertices.
 
-* Every collision check runs on fixed batches (samples, vertex labels, edge chunks), here or
-  on `Shards` (`motion.distributed`: Ray tasks, `cpmp roadmap --ray`), which run the same
-  per-batch functions; the builder draws, orders and assembles, so the graph is the same.
+* Every collision check runs here or on `Shards` (`motion.distributed`: Ray tasks, `cpmp
+  roadmap --ray`), which run the same per-batch functions; the builder draws, orders and
+  assembles. On shards each check is sent as soon as it can be made (`_grow_on_shards`): the
+  graph's edges block by block while sampling goes on, the vertices' labels taken from
+  their sample checks. Each state's and each edge's answer depends on it alone, not on the
+  batch it is checked in, so the graph and its arrays are the same.
 
 A vertex is valid when its contact is not `static`; movable-state obstacles do not invalidate
 it (the arrays record which ones it meets). An edge is valid when no interpolated state is
@@ -700,16 +703,18 @@ class SampleSource:
         return qs, labels, movable
 
     def _ahead(self) -> int:
-        """Batches to keep on the shards: the window, or as many as the vertices still
-        wanted need at the acceptance rate seen so far (a round trip per few batches costs
-        more than checking a batch that is never used)."""
+        """Batches to keep on the shards: the window when the vertices wanted are not
+        known, else as many as the vertices still wanted need at the acceptance rate seen
+        so far and one more (MAX_AHEAD at most): a round trip per few batches costs more
+        than checking a batch that is never used, but the workers have edges to check
+        meanwhile, so more than that is waste."""
         assert self.shards is not None
-        window = max(1, self.shards.window)
         if self.wanted is None:
-            return window
+            return max(1, self.shards.window)
         rate = (self.drawn - self.rejected) / self.drawn if self.drawn > 1 else 0.5
         missing = self.wanted - self.taken
-        return max(window, min(MAX_AHEAD, math.ceil(missing / (max(rate, 0.01) * SAMPLE_BATCH))))
+        needed = math.ceil(missing / (max(rate, 0.01) * SAMPLE_BATCH))
+        return max(1, min(MAX_AHEAD, needed + 1))
 
     def _refill(self) -> None:
         labels = movable = None

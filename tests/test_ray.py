@@ -111,6 +111,72 @@ def test_missing_ray_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
     assert list(run_cases(abs, [-1, 2])) == [(-1, 1), (2, 2)]  # serial: no Ray needed
 
 
+class InlineShards:
+    """`Shards` that answer here, in the order opposite to the asking and a few at a time:
+    the build that streams its checks to shards, without Ray."""
+
+    window = 3
+
+    def __init__(self, checker: Any) -> None:
+        self.checker = checker
+        self.answers: dict[int, Any] = {}
+        self.asked = 0
+
+    def _keep(self, answer: Any) -> int:
+        self.asked += 1
+        self.answers[self.asked] = answer
+        return self.asked
+
+    def submit_samples(self, state: Any, lower: Any, upper: Any, count: int) -> int:
+        from motion import roadmap as R
+
+        return self._keep(R.contact_columns(self.checker, R.draw_from(state, lower, upper,
+                                                                      count)))
+
+    def submit_states(self, states: Any) -> int:
+        from motion import roadmap as R
+
+        return self._keep(R.contact_columns(self.checker, states))
+
+    def submit_edges(self, part: Any) -> int:
+        from motion.edges import check_piece
+
+        return self._keep(check_piece(self.checker, part))
+
+    def states_result(self, handle: int) -> Any:
+        return self.answers.pop(handle)
+
+    edges_result = states_result
+
+    def ready(self, handles: list[int], wait: bool) -> list[int]:
+        return sorted(handles, reverse=True)[:2]
+
+
+@pytest.mark.parametrize("planner", ["prm", "prmstar"])
+def test_streamed_build_equals_local(planner: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """On shards the graph's edges are checked block by block as the samples come in, in
+    pieces cut differently from the local build's chunks, answered out of order; the
+    arrays are the same."""
+    from motion import edges
+    from motion import roadmap as R
+    from motion.collision import make_checker
+    from motion.world import load_world
+
+    monkeypatch.setattr(R, "SAMPLE_BATCH", 512)
+    monkeypatch.setattr(edges, "EDGE_BATCH_STATES", 3000)
+    world = load_world(PHONE)
+    checker = make_checker(world, "fast")
+    settings = R.Settings.from_world(world, vertices=1500, planner=planner, seed=5)
+    local = R.build_roadmap(world, checker, settings, progress=False, workers=1)
+    shards = InlineShards(checker)
+    streamed = R.build_roadmap(world, checker, settings, progress=False, shards=shards)
+    # every answer taken but a sample batch or two drawn ahead and not needed
+    assert shards.asked > 20 and len(shards.answers) <= 2
+    assert local.stats.rejected_edges > 0 and local.stats.split_edges > 0
+    assert digest(streamed) == digest(local)
+    assert counts(streamed) == counts(local)
+
+
 # --------------------------------------------------------------------------- with Ray
 
 
