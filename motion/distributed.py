@@ -196,30 +196,40 @@ def unpack_edges(packed: tuple[Any, ...]) -> tuple[np.ndarray, np.ndarray, np.nd
             changes)
 
 
-def _samples_task(key: str, box: list[Any], state: dict[str, Any], lower: np.ndarray,
-                  upper: np.ndarray, count: int) -> tuple[Any, ...]:
-    t0 = time.process_time()
-    checker = worker_checker(key, box)
-    columns = R.contact_columns(checker, R.draw_from(state, lower, upper, count))
-    return pack_columns(*columns), time.process_time() - t0
+class Checker:
+    """The Ray actor of `RayShards` (one per CPU of the cluster, each in a worker process of
+    its own): it holds the checker of one world package and answers the checks. Calls to an
+    actor go to its process directly and wait there in order, so an actor starts its next
+    check as soon as it has answered one, without a round trip to the driver between them.
+    Every call names the world package (`key`, and `box`, its reference in a list: fetched
+    only at the actor's first check, see `worker_checker`; an actor started again after its
+    process died fetches it again). Each answer also carries the CPU seconds it took (the
+    checker's construction included), the shard times `RayShards.report` sums up; answers
+    travel compact (`pack_columns`, `pack_edges`)."""
 
+    def samples(self, key: str, box: list[Any], state: dict[str, Any], lower: np.ndarray,
+                upper: np.ndarray, count: int) -> tuple[Any, ...]:
+        t0 = time.process_time()
+        checker = worker_checker(key, box)
+        columns = R.contact_columns(checker, R.draw_from(state, lower, upper, count))
+        return pack_columns(*columns), time.process_time() - t0
 
-def _states_task(key: str, box: list[Any], states: np.ndarray) -> tuple[Any, ...]:
-    t0 = time.process_time()
-    columns = R.contact_columns(worker_checker(key, box), states)
-    return pack_columns(*columns), time.process_time() - t0
+    def states(self, key: str, box: list[Any], states: np.ndarray) -> tuple[Any, ...]:
+        t0 = time.process_time()
+        columns = R.contact_columns(worker_checker(key, box), states)
+        return pack_columns(*columns), time.process_time() - t0
 
-
-def _edges_task(key: str, box: list[Any], part: EdgePiece) -> tuple[Any, ...]:
-    t0 = time.process_time()
-    answer = check_piece(worker_checker(key, box), part)
-    return pack_edges(*answer), time.process_time() - t0
+    def edges(self, key: str, box: list[Any], part: EdgePiece) -> tuple[Any, ...]:
+        t0 = time.process_time()
+        answer = check_piece(worker_checker(key, box), part)
+        return pack_edges(*answer), time.process_time() - t0
 
 
 class RayShards:
-    """`motion.roadmap.Shards` on Ray: one task per batch of samples or states or piece of
-    edges. Ray runs a task again when its worker dies (`max_retries`); the answers do not
-    depend on which worker computes them."""
+    """`motion.roadmap.Shards` on Ray: a `Checker` actor per CPU of the cluster, each check
+    sent to the actor with the least work waiting (in states to check). An actor whose
+    process dies is started again and its calls run again (`retries` times); the answers do
+    not depend on which actor computes them."""
 
     def __init__(self, world: World, backend: str = "fast", margin: float = 0.0,
                  address: str = "", workers: int | None = None, retries: int = 3) -> None:
@@ -233,40 +243,63 @@ class RayShards:
         self.task_cpu = 0.0  # CPU seconds the tasks took, summed over the workers
         self.driver_cpu0 = time.thread_time()  # the builder's thread (not Ray's threads)
         self.process_cpu0 = time.process_time()
-        options = {"num_cpus": 1, "max_retries": retries}
-        self._samples = ray.remote(**options)(_samples_task)
-        self._states = ray.remote(**options)(_states_task)
-        self._edges = ray.remote(**options)(_edges_task)
+        actor = ray.remote(num_cpus=1, max_restarts=retries, max_task_retries=retries)(Checker)
+        self.actors = [actor.remote() for _ in range(self.cpus)]
+        self.waiting = [0] * self.cpus  # states sent to each actor, not known to be done
+        self.running: dict[Any, tuple[int, int]] = {}  # call -> (actor, states)
+
+    def _call(self, method: str, states: int, *args: Any) -> Any:
+        self._seen(list(self.running), 0)
+        index = min(range(len(self.actors)), key=self.waiting.__getitem__)
+        ref = getattr(self.actors[index], method).remote(self.key, self.box, *args)
+        self.waiting[index] += states
+        self.running[ref] = (index, states)
+        return ref
+
+    def _seen(self, refs: list[Any], timeout: float | None) -> list[Any]:
+        """The calls of `refs` that are done (waiting up to `timeout` for the first)."""
+        if not refs:
+            return []
+        done: list[Any] = []
+        if timeout is None:
+            done, refs = self.ray.wait(refs, num_returns=1)
+        if refs:
+            more, _ = self.ray.wait(refs, num_returns=len(refs), timeout=0)
+            done.extend(more)
+        for ref in done:
+            index, states = self.running.pop(ref, (0, 0))
+            self.waiting[index] -= states
+        return done
 
     def submit_samples(self, state: dict[str, Any], lower: np.ndarray, upper: np.ndarray,
                        count: int) -> Any:
-        return self._samples.remote(self.key, self.box, state, lower, upper, count)
+        return self._call("samples", count, state, lower, upper, count)
 
     def submit_states(self, states: np.ndarray) -> Any:
-        return self._states.remote(self.key, self.box, np.ascontiguousarray(states))
+        return self._call("states", len(states), np.ascontiguousarray(states))
 
     def states_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return unpack_columns(self._answer(handle))
 
     def submit_edges(self, part: EdgePiece) -> Any:
-        return self._edges.remote(self.key, self.box, part)
+        return self._call("edges", int((part.steps - 1).sum()), part)
 
     def edges_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return unpack_edges(self._answer(handle))
 
     def ready(self, handles: list[Any], wait: bool) -> list[Any]:
-        if not handles:
-            return []
-        done: list[Any] = []
-        if wait:
-            done, handles = self.ray.wait(handles, num_returns=1)
-        if handles:
-            more, _ = self.ray.wait(handles, num_returns=len(handles), timeout=0)
-            done.extend(more)
-        return done
+        return self._seen(handles, None if wait else 0)
+
+    def close(self) -> None:
+        """Stop the actors (the build is done): their CPUs are the cluster's again."""
+        for actor in self.actors:
+            self.ray.kill(actor)
+        self.actors = []
 
     def _answer(self, handle: Any) -> Any:
         packed, cpu = self._get(handle)
+        index, states = self.running.pop(handle, (0, 0))
+        self.waiting[index] -= states
         self.tasks += 1
         self.task_cpu += cpu
         return packed

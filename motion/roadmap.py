@@ -289,6 +289,10 @@ class Shards(Protocol):
         """The handles whose answers are in (at least one when `wait`)."""
         ...
 
+    def close(self) -> None:
+        """The build is done with them (called for the shards of a `sharded` factory)."""
+        ...
+
 
 ShardFactory = Callable[["World", "CollisionChecker", str, Settings], "Shards | None"]
 _SHARDS: ContextVar[ShardFactory | None] = ContextVar("cpmp_roadmap_shards", default=None)
@@ -384,8 +388,6 @@ def build_roadmap(
     if edge_check not in ("deferred", "inline"):
         raise MotionError(f"unknown edge_check {edge_check!r}")
     dof = int(checker.dof)
-    lower = np.asarray(checker.lower, dtype=float)
-    upper = np.asarray(checker.upper, dtype=float)
     q0 = start_configuration(world) if start is None else np.asarray(start, dtype=float)
     if q0.shape != (dof,):
         raise MotionError(f"start configuration {q0.tolist()} does not have {dof} joint values")
@@ -395,9 +397,25 @@ def build_roadmap(
             f"the start configuration {[round(x, 4) for x in q0.tolist()]} is in collision "
             "(a static obstacle, self-collision, a non-hand contact or outside the joint limits)"
         )
-    seconds: dict[str, float] = {}
     if shards is None and (factory := _SHARDS.get()) is not None:
-        shards = factory(world, checker, backend, settings)
+        made = factory(world, checker, backend, settings)
+        if made is not None:
+            try:
+                return _build(world, checker, settings, backend, progress, edge_check, q0,
+                              first, workers, split, made)
+            finally:
+                made.close()
+    return _build(world, checker, settings, backend, progress, edge_check, q0, first, workers,
+                  split, shards)
+
+
+def _build(world: World, checker: CollisionChecker, settings: Settings, backend: str,
+           progress: bool | None, edge_check: str, q0: np.ndarray, first: Any,
+           workers: int | None, split: bool | None, shards: Shards | None) -> Roadmap:
+    """`build_roadmap` once its arguments are checked, with `shards` or here."""
+    lower = np.asarray(checker.lower, dtype=float)
+    upper = np.asarray(checker.upper, dtype=float)
+    seconds: dict[str, float] = {}
     lazy = settings.planner == "lazyprm"
     source = SampleSource(checker, lower, upper, q0, settings.seed, filter_valid=not lazy,
                            shards=shards, wanted=settings.vertices)

@@ -151,6 +151,9 @@ class InlineShards:
     def ready(self, handles: list[int], wait: bool) -> list[int]:
         return sorted(handles, reverse=True)[:2]
 
+    def close(self) -> None:
+        self.answers.clear()
+
 
 @pytest.mark.parametrize("planner", ["prm", "prmstar"])
 def test_streamed_build_equals_local(planner: str, monkeypatch: pytest.MonkeyPatch) -> None:
