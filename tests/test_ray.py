@@ -223,6 +223,42 @@ def test_sharded_roadmap_equals_local(ray_cluster: str, monkeypatch: pytest.Monk
 
 
 @pytest.mark.slow
+def test_a_checker_killed_mid_build_loses_nothing(ray_cluster: str,
+                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    """A `Checker` actor killed while it has checks waiting is started again by Ray and its
+    checks run again: the roadmap is the local build's, and the killed actor answered."""
+    import ray
+
+    from motion.checkers import make_checker
+    from motion.roadmaps import edges
+    from motion.roadmaps import roadmap as R
+    from motion.roadmaps.distributed import RayShards
+    from motion.world import load_world
+
+    monkeypatch.setattr(R, "SAMPLE_BATCH", 512)
+    monkeypatch.setattr(edges, "EDGE_BATCH_STATES", 4096)
+    world = load_world(PHONE)
+    checker = make_checker(world, "fast")
+    settings = R.Settings.from_world(world, vertices=1200, seed=2)
+    local = R.build_roadmap(world, checker, settings, progress=False, workers=1)
+    shards = RayShards(world, "fast")
+    submit, sent = shards.submit_edges, []
+
+    def submit_then_kill(part: Any) -> Any:
+        sent.append(submit(part))
+        if len(sent) == 3:  # the first actor has pieces waiting: kill it (Ray restarts it)
+            ray.kill(shards.actors[0], no_restart=False)
+        return sent[-1]
+
+    monkeypatch.setattr(shards, "submit_edges", submit_then_kill)
+    remote = R.build_roadmap(world, checker, settings, progress=False, shards=shards)
+    assert len(sent) > 6
+    assert digest(remote) == digest(local) and counts(remote) == counts(local)
+    pid = ray.get(shards.actors[0].__ray_call__.remote(lambda self: os.getpid()))
+    assert isinstance(pid, int)  # the restarted actor is alive and answers
+
+
+@pytest.mark.slow
 def test_sharded_lazyprm_equals_local(ray_cluster: str) -> None:
     from motion.checkers import make_checker
     from motion.roadmaps import roadmap as R
