@@ -54,7 +54,9 @@ if TYPE_CHECKING:
     from motion.checkers.collision import CollisionChecker
     from motion.world import World
 
-WINDOW_PER_CPU = 2  # sample batches in flight per CPU of the cluster
+WINDOW_PER_CPU = 2  # checks in flight per CPU of the cluster (edge pieces; samples when
+# the vertices wanted are not known)
+REFRESH_SECONDS = 0.02  # how often a submission looks for calls done (for the balance)
 
 
 @frozen
@@ -247,9 +249,13 @@ class RayShards:
         self.actors = [actor.remote() for _ in range(self.cpus)]
         self.waiting = [0] * self.cpus  # states sent to each actor, not known to be done
         self.running: dict[Any, tuple[int, int]] = {}  # call -> (actor, states)
+        self.refreshed = 0.0  # when `running` was last checked for calls done
 
     def _call(self, method: str, states: int, *args: Any) -> Any:
-        self._seen(list(self.running), 0)
+        now = time.perf_counter()
+        if now - self.refreshed > REFRESH_SECONDS:  # not at every call of a burst
+            self._seen(list(self.running), 0)
+            self.refreshed = now
         index = min(range(len(self.actors)), key=self.waiting.__getitem__)
         ref = getattr(self.actors[index], method).remote(self.key, self.box, *args)
         self.waiting[index] += states
