@@ -21,8 +21,9 @@ they exclude Ray's start-up, which happens before the first stage), the roadmap'
 the load average. Ratios: 1 worker / 2 workers and local / 2 workers on the build stages and
 on the whole process. From the shard times of the 2-worker build (the CPU seconds
 of every task, summed, and the driver's CPU seconds during the build: the PRM graph, drawing,
-assembling, talking to Ray) it projects `T(N) = driver + tasks / N` for N worker CPUs with a
-core each; it also fits `T(N) = S + P / N` to the 1- and 2-worker wall times (meaningful on
+assembling, talking to Ray) it projects the build's time with N worker CPUs of a core each:
+between `max(driver, tasks / N)` (the driver works while the workers check) and `driver +
+tasks / N`; it also fits `T(N) = S + P / N` to the 1- and 2-worker wall times (meaningful on
 a quiet machine only). Written to benchmarks/results/ray_roadmap.json (results.py).
 With `--repeat N` each run is made N times, round after round, and the median kept.
 """
@@ -214,9 +215,12 @@ def main() -> int:
         print(f"shard times (2 workers): {shard.get('tasks')} tasks, {tasks:.1f} CPU s on the "
               f"workers, {driver:.1f} CPU s on the driver; the local build: "
               f"{local['process_cpu']:.1f} CPU s in all")
-        projection = {n: driver + tasks / n for n in (1, 2, 4, 8, 16, 32, 64)}
-        print("projection T(N) = driver + tasks / N (a core each, no network):"
-              + "".join(f"  N={n}: {t:.1f} s" for n, t in projection.items()))
+        # the driver's work runs while the workers check (the build streams its checks):
+        # with a core per worker T(N) lies between max(driver, tasks / N) and their sum
+        projection = {n: (max(driver, tasks / n), driver + tasks / n)
+                      for n in (1, 2, 4, 8, 16, 32, 64)}
+        print("projection max(driver, tasks/N) .. driver + tasks/N (a core each, no network):"
+              + "".join(f"  N={n}: {lo:.1f}-{hi:.1f} s" for n, (lo, hi) in projection.items()))
         rows.append({"vertices_asked": args.vertices, "run": "fit", "serial": serial,
                      "parallel": parallel, "driver_cpu": driver, "task_cpu": tasks,
                      "projection": projection,
