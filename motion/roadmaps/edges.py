@@ -49,7 +49,7 @@ def check_edges(
     Large jobs are split over `workers` forked processes (default: `$CPMP_WORKERS`, else the
     usable CPUs, at most 2, when there are at least `PARALLEL_STATES` states); each batch is
     checked by the same code either way, so the result does not depend on the split. With
-    `shards` the chunks run there instead (`Shards.edge_chunks`).
+    `shards` the chunks run there instead (`Shards.submit_edges`, as `EdgePiece`s).
     """
     count = len(edges)
     static = np.zeros(count, dtype=bool)
