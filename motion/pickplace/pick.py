@@ -32,7 +32,6 @@ from motion.pickplace.problem import (
     build_pick_layers,
     check_theory,
     layer_facts,
-    layer_of_region,
     layer_stats,
     load_pick_problem,
     pick_facts,
@@ -45,7 +44,7 @@ from sitcalc.compile.program import Program
 from sitcalc.solving.result import Status
 
 __all__ = ["DEFAULT_RESOLUTION", "Decoded", "PickProblem", "PickReport", "build_pick_layers",
-           "check_theory", "decode", "layer_facts", "layer_of_region", "layer_stats",
+           "check_theory", "decode", "layer_facts", "layer_stats",
            "load_pick_problem", "pick_facts", "pick_program", "plan", "read_pick_world",
            "render_gif", "validate"]
 
@@ -71,7 +70,7 @@ def plan(problem: PickProblem, goal: Any = None, *,
                                    goal=goal_formula(problem.theory, formula),
                                    keep_atoms=F.DECODE_ATOMS, **solve_options)
     seconds.append(("solve", time.perf_counter() - t0))
-    start = problem.extractions[0].start_region
+    start = problem.abstraction.start  # the class of the start region
     if result.status is not Status.PLAN_FOUND or result.plan is None:
         diagnostics = Diagnostics()
         if result.status is not Status.TIMEOUT:
