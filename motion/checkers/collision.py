@@ -33,12 +33,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
+from motion.checkers.geometry import LabelFunctions
 from motion.errors import MotionError
+from motion.world.robot import Kinematics
 from sitcalc.frozen import frozen
+
+if TYPE_CHECKING:
+    from motion.world import World
 
 BACKENDS = ("fast", "fcl", "pybullet")
 
@@ -178,6 +183,19 @@ class CheckerBase:
     upper: tuple[float, ...]
     movable_names: tuple[str, ...]
     label_atoms: tuple[str, ...]
+
+    def _bind(self, world: World, margin: float) -> None:
+        """What every backend keeps of its world: the world and the margin, the robot's
+        kinematics and joint limits, the names its answers use, the labeling functions."""
+        self.world = world
+        self.margin = margin
+        self.kin = Kinematics(world.robot)
+        self.dof = self.kin.dof
+        self.lower = world.robot.lower
+        self.upper = world.robot.upper
+        self.movable_names = world.movable_names
+        self.label_atoms = world.label_atoms
+        self.labels = LabelFunctions(world)
 
     def contact_arrays(self, qs: np.ndarray) -> ContactArrays:  # pragma: no cover - abstract
         raise NotImplementedError

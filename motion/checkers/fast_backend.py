@@ -9,7 +9,6 @@ import numpy as np
 
 from motion.checkers.collision import ChunkedChecker
 from motion.checkers.geometry import (
-    LabelFunctions,
     Scene,
     segment_box_distance,
     segment_cylinder_distance,
@@ -17,7 +16,7 @@ from motion.checkers.geometry import (
     segment_segment_distance,
 )
 from motion.world import World
-from motion.world.robot import Kinematics, arm_segments
+from motion.world.robot import arm_segments
 
 if TYPE_CHECKING:
     from motion.checkers.fcl_backend import MeshPairs
@@ -39,17 +38,10 @@ class FastChecker(ChunkedChecker):
         arm = world.robot.generated
         if arm is None:
             raise ValueError("the fast backend needs a generated arm")
-        self.world = world
         self.arm = arm
-        self.margin = margin
-        self.kin = Kinematics(world.robot)
+        self._bind(world, margin)
         self.base = self.kin.base
         self.dof = arm.joints
-        self.lower = world.robot.lower
-        self.upper = world.robot.upper
-        self.movable_names = world.movable_names
-        self.label_atoms = world.label_atoms
-        self.labels = LabelFunctions(world)
         self.scene = Scene(world)
         radii = np.array(arm.link_radii + (arm.hand_radius,), dtype=float)
         self.radii = np.maximum(radii + margin, 0.0)

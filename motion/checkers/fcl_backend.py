@@ -18,7 +18,6 @@ import fcl
 import numpy as np
 
 from motion.checkers.collision import CheckerBase, ContactArrays
-from motion.checkers.geometry import LabelFunctions
 from motion.errors import MotionError
 from motion.world import Obstacle, Shape, World
 from motion.world.robot import (
@@ -351,15 +350,7 @@ class FclChecker(CheckerBase):
     """python-fcl backend (see the module docstring)."""
 
     def __init__(self, world: World, margin: float = 0.0) -> None:
-        self.world = world
-        self.margin = margin
-        self.kin = Kinematics(world.robot)
-        self.dof = self.kin.dof
-        self.lower = world.robot.lower
-        self.upper = world.robot.upper
-        self.movable_names = world.movable_names
-        self.label_atoms = world.label_atoms
-        self.labels = LabelFunctions(world)
+        self._bind(world, margin)
         arm = world.robot.generated
         if arm is None and margin != 0.0:
             raise MotionError("the fcl backend supports a collision margin for generated arms only")

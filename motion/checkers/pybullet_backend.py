@@ -13,11 +13,10 @@ import numpy as np
 
 from motion.checkers.collision import CheckerBase, ContactArrays
 from motion.checkers.fcl_backend import self_collision_pairs
-from motion.checkers.geometry import LabelFunctions
 from motion.errors import MotionError
 from motion.quiet import import_pybullet, silenced
 from motion.world import Shape, World
-from motion.world.robot import Kinematics, matrix_quaternion, robot_urdf_path, rpy_matrix
+from motion.world.robot import matrix_quaternion, robot_urdf_path, rpy_matrix
 
 _OWNER_STATIC = -1
 _OWNER_OBJECT = -2
@@ -27,15 +26,7 @@ class PybulletChecker(CheckerBase):
     def __init__(self, world: World, margin: float = 0.0) -> None:
         self.p = import_pybullet()
         p = self.p
-        self.world = world
-        self.margin = margin
-        self.kin = Kinematics(world.robot)
-        self.dof = self.kin.dof
-        self.lower = world.robot.lower
-        self.upper = world.robot.upper
-        self.movable_names = world.movable_names
-        self.label_atoms = world.label_atoms
-        self.labels = LabelFunctions(world)
+        self._bind(world, margin)
         self.client = -1
         with silenced((1, 2)):
             self.client = p.connect(p.DIRECT)

@@ -50,7 +50,6 @@ import numpy as np
 
 from motion.checkers.collision import ChunkedChecker
 from motion.checkers.fcl_backend import fcl_tf, geom_geometries, scene_solids, self_collision_pairs
-from motion.checkers.geometry import LabelFunctions
 from motion.checkers.spheres import FitSettings, SphereSet, convex_solids, hull_planes, load_or_fit
 from motion.errors import MotionError
 from motion.world import World
@@ -222,15 +221,8 @@ class SphereChecker(ChunkedChecker):
             raise MotionError("the sphere backend is for URDF robots")
         if margin != 0.0:
             raise MotionError("the sphere backend has no collision margin")
-        self.world = world
-        self.kin = Kinematics(world.robot)
+        self._bind(world, margin)
         model = self.kin.model
-        self.dof = self.kin.dof
-        self.lower = world.robot.lower
-        self.upper = world.robot.upper
-        self.movable_names = world.movable_names
-        self.label_atoms = world.label_atoms
-        self.labels = LabelFunctions(world)
         self.spheres: SphereSet = load_or_fit(model, settings)
         # the links with collision geometry, as rows
         self.links = [lk for lk in range(-1, len(model.links)) if model.link_geoms(lk)]
