@@ -510,3 +510,16 @@ def test_bad_whole_numbers_are_usage_errors(argv: list[str], words: str,
                                             capsys: pytest.CaptureFixture[str]) -> None:
     assert main(argv) == 2
     assert words in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["plan", "t.sc", "w.toml", "--rate", "-1"], "--rate: expected a rate in Hz >= 0, got -1"),
+    (["plan", "t.sc", "w.toml", "--rate", "inf"], "--rate: expected a rate in Hz >= 0, got inf"),
+    (["roadmap", "w.toml", "--efspace", "0"], "--efspace: expected a cell size in metres > 0"),
+    (["solve", "t.sc", "--timeout", "nan"], "--timeout: expected a number of seconds > 0"),
+    (["view", "p.json", "--seconds", "x"], "--seconds: expected a number of seconds, got 'x'"),
+])
+def test_bad_numbers_are_usage_errors(argv: list[str], words: str,
+                                      capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(argv) == 2
+    assert words in capsys.readouterr().err

@@ -50,19 +50,10 @@ from sitcalc.tools.cli import (
     remove_stale_plan_file,
     solver_models,
 )
+from sitcalc.tools.cli_options import number_argument
 from sitcalc.tools.sweep import add_ray_options
 
 BACKENDS = ("fast", "pybullet", "fcl")
-
-
-def _rate(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a rate in Hz, got {text!r}") from None
-    if not value >= 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a rate >= 0 Hz, got {text}")
-    return value
 
 
 def register(subparsers: Any) -> None:
@@ -89,7 +80,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--out", metavar="TRAJ.json",
                    help="write the timed trajectory (JSON, docs/cpmp.md 'Trajectory file'); "
                    "the folder is made if needed")
-    p.add_argument("--rate", type=_rate, default=DEFAULT_RATE, metavar="HZ",
+    p.add_argument("--rate", type=number_argument("a rate in Hz", zero=True),
+                   default=DEFAULT_RATE, metavar="HZ",
                    help=f"samples a second written with the trajectory (default "
                    f"{DEFAULT_RATE:g}; 0: waypoint times only)")
     p.add_argument("--render", metavar="OUT.gif", help="render the trajectory to a GIF")

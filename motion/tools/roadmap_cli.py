@@ -27,20 +27,10 @@ from motion.tools.options import ray_context, theory_option, write_facts
 from sitcalc.timers import timing
 from sitcalc.tools import progress
 from sitcalc.tools.cli import HELP_FORMAT, count_argument, examples, expect_file
-from sitcalc.tools.cli_options import whole_number
+from sitcalc.tools.cli_options import number_argument, whole_number
 from sitcalc.tools.sweep import add_ray_options, connected_cpus
 
 BACKENDS = ("fast", "pybullet", "fcl")
-
-
-def _cell(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a cell size in metres, got {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"the cell size must be positive, not {value:g}")
-    return value
 
 
 def register(subparsers: Any) -> None:
@@ -65,7 +55,7 @@ def register(subparsers: Any) -> None:
                    help="collision backend (default: fast)")
     p.add_argument("--no-cache", action="store_true", help="always build; do not read or "
                    "write the roadmap cache")
-    p.add_argument("--efspace", type=_cell, metavar="CELL",
+    p.add_argument("--efspace", type=number_argument("a cell size in metres"), metavar="CELL",
                    help="also project to EF-Space with cubic hand cells of CELL metres")
     p.add_argument("--facts", metavar="OUT.lp", help="write the extracted facts to a file")
     p.add_argument("--vertices", type=count_argument, metavar="N",

@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import re
 import sys
 from collections.abc import Callable, Sequence
@@ -76,15 +77,28 @@ def solver_models(models: int) -> int:
     return ALL_MODELS if models == 0 else models
 
 
-def seconds_argument(text: str) -> float:
-    """An argparse type: a positive number of seconds (`--timeout`, `cpmp view --seconds`)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text}")
-    return value
+def number_argument(what: str, *, zero: bool = False,
+                    infinite: bool = False) -> Callable[[str], float]:
+    """An argparse type: a number above 0 (at least 0 with `zero`), finite unless `infinite`
+    (`inf` then means no bound), its errors naming `what` was expected."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if (math.isnan(value) or value < 0 or (value == 0 and not zero)
+                or (math.isinf(value) and not infinite)):
+            bound = ">= 0" if zero else "> 0"
+            raise argparse.ArgumentTypeError(f"expected {what} {bound}, got {text}")
+        return value
+
+    parse.__name__ = what.replace(" ", "_")
+    return parse
+
+
+# `--timeout` (`inf`: none), `cpmp view --seconds`
+seconds_argument = number_argument("a number of seconds", infinite=True)
 
 
 def counted(n: int, word: str) -> str:
