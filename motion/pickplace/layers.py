@@ -453,9 +453,7 @@ def _recheck(layer: Layer, free: Roadmap, checker: Any, settings: Settings,
     """The free roadmap's vertices and edges, checked again in `layer`."""
     arrays = checker.contact_arrays(free.vertices)
     valid = ~np.asarray(arrays.static, dtype=bool)
-    base = np.flatnonzero(valid)
-    local = np.full(free.num_vertices, -1, dtype=np.int64)
-    local[base] = np.arange(len(base))
+    base, local = _subset(free, valid)
     vertices = free.vertices[base]
     vlab = np.asarray(arrays.labels, dtype=np.int64)[base]
     vmov = np.asarray(arrays.movable, dtype=np.int64)[base]
@@ -463,16 +461,37 @@ def _recheck(layer: Layer, free: Roadmap, checker: Any, settings: Settings,
     edges = edges[(edges >= 0).all(axis=1)] if len(edges) else edges.reshape(-1, 2)
     static, emov, echanges, states = check_edges(checker, vertices, edges, vlab, vmov,
                                                  settings.resolution, progress)
+    return _layer_roadmap(layer, free, settings, valid, base, local, edges, vlab, vmov,
+                          (static, emov, echanges, states), tuple(arrays.label_atoms),
+                          tuple(arrays.movable_names))
+
+
+def _subset(free: Roadmap, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The free roadmap's vertices still valid in a layer: their ids (`base`), and each free
+    vertex's id in the layer (`local`, -1 where it is not valid)."""
+    base = np.flatnonzero(valid)
+    local = np.full(free.num_vertices, -1, dtype=np.int64)
+    local[base] = np.arange(len(base))
+    return base, local
+
+
+def _layer_roadmap(layer: Layer, free: Roadmap, settings: Settings, valid: np.ndarray,
+                   base: np.ndarray, local: np.ndarray, edges: np.ndarray, vlab: np.ndarray,
+                   vmov: np.ndarray, checked: tuple[np.ndarray, np.ndarray, np.ndarray, int],
+                   label_atoms: tuple[str, ...], names: tuple[str, ...]) -> LayerRoadmap:
+    """A layer's roadmap from its vertex subset and its checked edges (`checked`: static,
+    movable masks, label changes, states checked), the edges found static left out."""
+    static, emov, echanges, states = checked
     keep = ~static
     stats = BuildStats(settings.planner, free.stats.backend, len(free.vertices),
                        int(np.count_nonzero(~valid)), len(edges), int(np.count_nonzero(static)),
                        states, ())
     start = int(local[free.start]) if local[free.start] >= 0 else 0
-    roadmap = Roadmap(settings=settings, vertices=np.ascontiguousarray(vertices),
+    roadmap = Roadmap(settings=settings, vertices=np.ascontiguousarray(free.vertices[base]),
                       edges=np.ascontiguousarray(edges[keep]), vertex_labels=vlab,
                       vertex_movable=vmov, edge_movable=emov[keep],
-                      edge_changes=echanges[keep], label_atoms=tuple(arrays.label_atoms),
-                      movable_names=tuple(arrays.movable_names), stats=stats, start=start)
+                      edge_changes=echanges[keep], label_atoms=label_atoms,
+                      movable_names=names, stats=stats, start=start)
     return LayerRoadmap(layer, roadmap, base, local)
 
 
@@ -518,9 +537,7 @@ def _recheck_attached(layer: Layer, free: Roadmap, settings: Settings, backend: 
         names = tuple(arrays.movable_names)
         valid = ~(np.asarray(arrays.static, dtype=bool)
                   | np.asarray(arm.contact_arrays(free.vertices).static, dtype=bool))
-        base = np.flatnonzero(valid)
-        local = np.full(free.num_vertices, -1, dtype=np.int64)
-        local[base] = np.arange(len(base))
+        base, local = _subset(free, valid)
         vertices = free.vertices[base]
         vlab = np.asarray(arrays.labels, dtype=np.int64)[base]
         vmov = (np.asarray(arrays.movable, dtype=np.int64)
@@ -537,17 +554,9 @@ def _recheck_attached(layer: Layer, free: Roadmap, settings: Settings, backend: 
     finally:
         checker.close()
         arm.close()
-    keep = ~static
-    stats = BuildStats(settings.planner, free.stats.backend, len(free.vertices),
-                       int(np.count_nonzero(~valid)), len(edges), int(np.count_nonzero(static)),
-                       states, ())
-    start = int(local[free.start]) if local[free.start] >= 0 else 0
-    roadmap = Roadmap(settings=settings, vertices=np.ascontiguousarray(vertices),
-                      edges=np.ascontiguousarray(edges[keep]), vertex_labels=vlab,
-                      vertex_movable=vmov, edge_movable=(emov | robot_emov)[keep],
-                      edge_changes=echanges[keep], label_atoms=tuple(arrays.label_atoms),
-                      movable_names=names, stats=stats, start=start)
-    return LayerRoadmap(layer, roadmap, base, local)
+    return _layer_roadmap(layer, free, settings, valid, base, local, edges, vlab, vmov,
+                          (static, emov | robot_emov, echanges, states),
+                          tuple(arrays.label_atoms), names)
 
 
 # --------------------------------------------------------------------------- cache
