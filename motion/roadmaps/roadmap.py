@@ -631,7 +631,7 @@ class SampleSource:
         if self.shards is not None:
             # the same draws in the same order, checked ahead of their use
             while len(self.ahead) < self._ahead():
-                state = self.rng.bit_generator.state
+                state = dict(self.rng.bit_generator.state)
                 batch = draw(self.rng, self.lower, self.upper, SAMPLE_BATCH)
                 handle = self.shards.submit_samples(state, self.lower, self.upper, len(batch))
                 self.ahead.append((batch, handle))
