@@ -112,6 +112,75 @@ def test_missing_ray_is_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
     assert list(run_cases(abs, [-1, 2])) == [(-1, 1), (2, 2)]  # serial: no Ray needed
 
 
+class InlineShards:
+    """`Shards` that answer here, in the order opposite to the asking and a few at a time:
+    the build that streams its checks to shards, without Ray."""
+
+    window = 3
+
+    def __init__(self, checker: Any) -> None:
+        self.checker = checker
+        self.answers: dict[int, Any] = {}
+        self.asked = 0
+
+    def _keep(self, answer: Any) -> int:
+        self.asked += 1
+        self.answers[self.asked] = answer
+        return self.asked
+
+    def submit_samples(self, state: Any, lower: Any, upper: Any, count: int) -> int:
+        from motion.roadmaps import roadmap as R
+
+        return self._keep(R.contact_columns(self.checker, R.draw_from(state, lower, upper,
+                                                                      count)))
+
+    def submit_states(self, states: Any) -> int:
+        from motion.roadmaps import roadmap as R
+
+        return self._keep(R.contact_columns(self.checker, states))
+
+    def submit_edges(self, part: Any) -> int:
+        from motion.roadmaps.edges import check_piece
+
+        return self._keep(check_piece(self.checker, part))
+
+    def states_result(self, handle: int) -> Any:
+        return self.answers.pop(handle)
+
+    edges_result = states_result
+
+    def ready(self, handles: list[int], wait: bool) -> list[int]:
+        return sorted(handles, reverse=True)[:2]
+
+    def close(self) -> None:
+        self.answers.clear()
+
+
+@pytest.mark.parametrize("planner", ["prm", "prmstar"])
+def test_streamed_build_equals_local(planner: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """On shards the graph's edges are checked block by block as the samples come in, in
+    pieces cut differently from the local build's chunks, answered out of order; the
+    arrays are the same."""
+    from motion.checkers import make_checker
+    from motion.roadmaps import edges
+    from motion.roadmaps import roadmap as R
+    from motion.world import load_world
+
+    monkeypatch.setattr(R, "SAMPLE_BATCH", 512)
+    monkeypatch.setattr(edges, "EDGE_BATCH_STATES", 3000)
+    world = load_world(PHONE)
+    checker = make_checker(world, "fast")
+    settings = R.Settings.from_world(world, vertices=1500, planner=planner, seed=5)
+    local = R.build_roadmap(world, checker, settings, progress=False, workers=1)
+    shards = InlineShards(checker)
+    streamed = R.build_roadmap(world, checker, settings, progress=False, shards=shards)
+    # every answer taken but a sample batch or two drawn ahead and not needed
+    assert shards.asked > 20 and len(shards.answers) <= 2
+    assert local.stats.rejected_edges > 0 and local.stats.split_edges > 0
+    assert digest(streamed) == digest(local)
+    assert counts(streamed) == counts(local)
+
+
 # --------------------------------------------------------------------------- with Ray
 
 
@@ -151,6 +220,42 @@ def test_sharded_roadmap_equals_local(ray_cluster: str, monkeypatch: pytest.Monk
     assert remote.num_edges > 5000 and remote.stats.edge_states > 10 * 4096
     assert digest(remote) == digest(local)
     assert counts(remote) == counts(local)
+
+
+@pytest.mark.slow
+def test_a_checker_killed_mid_build_loses_nothing(ray_cluster: str,
+                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    """A `Checker` actor killed while it has checks waiting is started again by Ray and its
+    checks run again: the roadmap is the local build's, and the killed actor answered."""
+    import ray
+
+    from motion.checkers import make_checker
+    from motion.roadmaps import edges
+    from motion.roadmaps import roadmap as R
+    from motion.roadmaps.distributed import RayShards
+    from motion.world import load_world
+
+    monkeypatch.setattr(R, "SAMPLE_BATCH", 512)
+    monkeypatch.setattr(edges, "EDGE_BATCH_STATES", 4096)
+    world = load_world(PHONE)
+    checker = make_checker(world, "fast")
+    settings = R.Settings.from_world(world, vertices=1200, seed=2)
+    local = R.build_roadmap(world, checker, settings, progress=False, workers=1)
+    shards = RayShards(world, "fast")
+    submit, sent = shards.submit_edges, []
+
+    def submit_then_kill(part: Any) -> Any:
+        sent.append(submit(part))
+        if len(sent) == 3:  # the first actor has pieces waiting: kill it (Ray restarts it)
+            ray.kill(shards.actors[0], no_restart=False)
+        return sent[-1]
+
+    monkeypatch.setattr(shards, "submit_edges", submit_then_kill)
+    remote = R.build_roadmap(world, checker, settings, progress=False, shards=shards)
+    assert len(sent) > 6
+    assert digest(remote) == digest(local) and counts(remote) == counts(local)
+    pid = ray.get(shards.actors[0].__ray_call__.remote(lambda self: os.getpid()))
+    assert isinstance(pid, int)  # the restarted actor is alive and answers
 
 
 @pytest.mark.slow

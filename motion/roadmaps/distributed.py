@@ -4,22 +4,26 @@
     with ray_roadmaps(address=""):          # "" = a local Ray instance, or $RAY_ADDRESS
         roadmap, info = load_or_build(world, make_checker, settings)
 
-Inside the block every roadmap build (`motion.roadmaps.roadmap.build_roadmap`, reached through the
-cache and the planner) sends its collision checks to Ray tasks (`RayShards`): the batches of
-sample candidates (kept ahead of their use: as many batches as the vertices still wanted need),
-the roadmap's vertices, and the chunks of edges; the driver computes the PRM graph
-(`motion.roadmaps.prm`, a second or two at 80,000 vertices). The builder draws every random number,
-fixes every batch and chunk and assembles the arrays, and a task only runs the module's per-batch
-function on what it is given, so the roadmap is the local build's, array for array (a test
-compares their hashes). The cache is read and written by the driver only.
+Inside the block every roadmap build (`motion.roadmaps.roadmap.build_roadmap`, reached
+through the cache and the planner) sends its collision checks to Ray (`RayShards`), each as
+soon as it can be made (`motion.roadmaps.roadmap._grow_on_shards`): the batches of sample
+candidates (kept ahead of their use, as many as the vertices still wanted need), and the PRM
+graph's edges block by block while the driver samples on, in pieces of a batch of states.
+The builder draws every random number, fixes every batch and assembles the arrays; a worker
+only runs the per-batch functions of `motion.roadmaps.roadmap` / `motion.roadmaps.edges` on
+what it is given, and every answer is a function of its own state or edge, so the roadmap is
+the local build's, array for array (a test compares their hashes). The cache is read and
+written by the driver only.
 
 What is sent to the workers: once per build, a `WorldPackage` (the loaded `World`, the
 collision backend and margin, and the bytes of every file the world names: the robot's URDF,
-its collision meshes, obstacle meshes), then per task a batch of states, or the edge arrays
-(vertices, end points, steps and vertex labels; put in Ray's object store once) and a chunk's
-bounds. A worker whose file system does not hold those files at the same paths with the same
-bytes (another machine) writes them to a temporary folder and loads the world from there.
-Each worker process makes its checker once per world and keeps it.
+its collision meshes, obstacle meshes); then per sample batch the generator's state (the
+worker draws the batch itself, the same floats as the driver), per piece of edges their end
+states, steps and end labels (`motion.roadmaps.edges.EdgePiece`). Answers come back
+bit-packed (static flags) with their masks in the narrowest unsigned type. A worker whose file
+system does not hold the world's files at the same paths with the same bytes (another
+machine) writes them to a temporary folder and loads the world from there. Each worker (a
+`Checker` actor) makes its checker once per world and keeps it.
 
 Ray is optional (`pip install 'cpmp[ray]'`) and imported only here and in `sitcalc.tools.sweep`,
 inside functions.
@@ -41,7 +45,7 @@ import numpy as np
 
 from motion.errors import MotionError
 from motion.roadmaps import roadmap as R
-from motion.roadmaps.edges import EdgeJob, check_chunk
+from motion.roadmaps.edges import EdgePiece, check_piece
 from sitcalc.errors import CpmpError
 from sitcalc.frozen import frozen
 from sitcalc.tools.sweep import cluster_cpus, connect
@@ -50,7 +54,9 @@ if TYPE_CHECKING:
     from motion.checkers.collision import CollisionChecker
     from motion.world import World
 
-WINDOW_PER_CPU = 2  # sample batches in flight per CPU of the cluster
+WINDOW_PER_CPU = 2  # checks in flight per CPU of the cluster (edge pieces; samples when
+# the vertices wanted are not known)
+REFRESH_SECONDS = 0.02  # how often a submission looks for calls done (for the balance)
 
 
 @frozen
@@ -149,27 +155,83 @@ def worker_checker(key: str, box: list[Any]) -> CollisionChecker:
 
 
 # Each task also returns its CPU seconds (the checker's construction included), the shard
-# times `RayShards.report` sums up.
+# times `RayShards.report` sums up. Answers travel compact (`pack_columns`, `pack_edges`):
+# static flags bit-packed, masks in the narrowest unsigned type that holds them.
 
 
-def _states_task(key: str, box: list[Any], states: np.ndarray) -> tuple[Any, ...]:
-    t0 = time.process_time()
-    columns = R.contact_columns(worker_checker(key, box), states)
-    return (*columns, time.process_time() - t0)
+def narrow(masks: np.ndarray) -> np.ndarray:
+    """Non-negative int64 masks in the smallest unsigned type that holds them all."""
+    top = int(masks.max(initial=0))
+    if int(masks.min(initial=0)) < 0:
+        return masks
+    for kind in (np.uint8, np.uint16, np.uint32):
+        if top <= np.iinfo(kind).max:
+            return masks.astype(kind)
+    return masks
 
 
-def _edges_task(key: str, box: list[Any], arrays: dict[str, np.ndarray], first: int,
-                stop: int) -> tuple[Any, ...]:
-    t0 = time.process_time()
-    job = EdgeJob(worker_checker(key, box), arrays["vertices"], arrays["u"], arrays["v"],
-                     arrays["steps"], arrays["interior"], arrays["labels"])
-    return (first, stop, *check_chunk(job, first, stop), time.process_time() - t0)
+def pack_columns(static: np.ndarray, labels: np.ndarray, movable: np.ndarray
+                 ) -> tuple[Any, ...]:
+    """`contact_columns`' answer in few bytes: the labels and masks of the valid states."""
+    keep = ~static
+    return np.packbits(static), len(static), narrow(labels[keep]), narrow(movable[keep])
+
+
+def unpack_columns(packed: tuple[Any, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    bits, count, valid_labels, valid_movable = packed
+    static = np.unpackbits(bits, count=count).astype(bool)
+    labels = np.zeros(count, dtype=np.int64)
+    movable = np.zeros(count, dtype=np.int64)
+    labels[~static] = valid_labels
+    movable[~static] = valid_movable
+    return static, labels, movable
+
+
+def pack_edges(static: np.ndarray, movable: np.ndarray, changes: np.ndarray
+               ) -> tuple[Any, ...]:
+    return np.packbits(static), len(static), narrow(movable), changes
+
+
+def unpack_edges(packed: tuple[Any, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    bits, count, movable, changes = packed
+    return (np.unpackbits(bits, count=count).astype(bool), movable.astype(np.int64),
+            changes)
+
+
+class Checker:
+    """The Ray actor of `RayShards` (one per CPU of the cluster, each in a worker process of
+    its own): it holds the checker of one world package and answers the checks. Calls to an
+    actor go to its process directly and wait there in order, so an actor starts its next
+    check as soon as it has answered one, without a round trip to the driver between them.
+    Every call names the world package (`key`, and `box`, its reference in a list: fetched
+    only at the actor's first check, see `worker_checker`; an actor started again after its
+    process died fetches it again). Each answer also carries the CPU seconds it took (the
+    checker's construction included), the shard times `RayShards.report` sums up; answers
+    travel compact (`pack_columns`, `pack_edges`)."""
+
+    def samples(self, key: str, box: list[Any], state: dict[str, Any], lower: np.ndarray,
+                upper: np.ndarray, count: int) -> tuple[Any, ...]:
+        t0 = time.process_time()
+        checker = worker_checker(key, box)
+        columns = R.contact_columns(checker, R.draw_from(state, lower, upper, count))
+        return pack_columns(*columns), time.process_time() - t0
+
+    def states(self, key: str, box: list[Any], states: np.ndarray) -> tuple[Any, ...]:
+        t0 = time.process_time()
+        columns = R.contact_columns(worker_checker(key, box), states)
+        return pack_columns(*columns), time.process_time() - t0
+
+    def edges(self, key: str, box: list[Any], part: EdgePiece) -> tuple[Any, ...]:
+        t0 = time.process_time()
+        answer = check_piece(worker_checker(key, box), part)
+        return pack_edges(*answer), time.process_time() - t0
 
 
 class RayShards:
-    """`motion.roadmaps.roadmap.Shards` on Ray: one task per batch of states or chunk of edges. Ray
-    runs a task again when its worker dies (`max_retries`); the answers do not depend on
-    which worker computes them."""
+    """`motion.roadmaps.roadmap.Shards` on Ray: a `Checker` actor per CPU of the cluster,
+    each check sent to the actor with the least work waiting (in states to check). An actor whose
+    process dies is started again and its calls run again (`retries` times); the answers do
+    not depend on which actor computes them."""
 
     def __init__(self, world: World, backend: str = "fast", margin: float = 0.0,
                  address: str = "", workers: int | None = None, retries: int = 3) -> None:
@@ -183,32 +245,70 @@ class RayShards:
         self.task_cpu = 0.0  # CPU seconds the tasks took, summed over the workers
         self.driver_cpu0 = time.thread_time()  # the builder's thread (not Ray's threads)
         self.process_cpu0 = time.process_time()
-        options = {"num_cpus": 1, "max_retries": retries}
-        self._states = ray.remote(**options)(_states_task)
-        self._edges = ray.remote(**options)(_edges_task)
+        actor = ray.remote(num_cpus=1, max_restarts=retries, max_task_retries=retries)(Checker)
+        self.actors = [actor.remote() for _ in range(self.cpus)]
+        self.waiting = [0] * self.cpus  # states sent to each actor, not known to be done
+        self.running: dict[Any, tuple[int, int]] = {}  # call -> (actor, states)
+        self.refreshed = 0.0  # when `running` was last checked for calls done
+
+    def _call(self, method: str, states: int, *args: Any) -> Any:
+        now = time.perf_counter()
+        if now - self.refreshed > REFRESH_SECONDS:  # not at every call of a burst
+            self._seen(list(self.running), 0)
+            self.refreshed = now
+        index = min(range(len(self.actors)), key=self.waiting.__getitem__)
+        ref = getattr(self.actors[index], method).remote(self.key, self.box, *args)
+        self.waiting[index] += states
+        self.running[ref] = (index, states)
+        return ref
+
+    def _seen(self, refs: list[Any], timeout: float | None) -> list[Any]:
+        """The calls of `refs` that are done (waiting up to `timeout` for the first)."""
+        if not refs:
+            return []
+        done: list[Any] = []
+        if timeout is None:
+            done, refs = self.ray.wait(refs, num_returns=1)
+        if refs:
+            more, _ = self.ray.wait(refs, num_returns=len(refs), timeout=0)
+            done.extend(more)
+        for ref in done:
+            index, states = self.running.pop(ref, (0, 0))
+            self.waiting[index] -= states
+        return done
+
+    def submit_samples(self, state: dict[str, Any], lower: np.ndarray, upper: np.ndarray,
+                       count: int) -> Any:
+        return self._call("samples", count, state, lower, upper, count)
 
     def submit_states(self, states: np.ndarray) -> Any:
-        return self._states.remote(self.key, self.box, np.ascontiguousarray(states))
+        return self._call("states", len(states), np.ascontiguousarray(states))
 
     def states_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        static, labels, movable, cpu = self._get(handle)
+        return unpack_columns(self._answer(handle))
+
+    def submit_edges(self, part: EdgePiece) -> Any:
+        return self._call("edges", int((part.steps - 1).sum()), part)
+
+    def edges_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return unpack_edges(self._answer(handle))
+
+    def ready(self, handles: list[Any], wait: bool) -> list[Any]:
+        return self._seen(handles, None if wait else 0)
+
+    def close(self) -> None:
+        """Stop the actors (the build is done): their CPUs are the cluster's again."""
+        for actor in self.actors:
+            self.ray.kill(actor)
+        self.actors = []
+
+    def _answer(self, handle: Any) -> Any:
+        packed, cpu = self._get(handle)
+        index, states = self.running.pop(handle, (0, 0))
+        self.waiting[index] -= states
         self.tasks += 1
         self.task_cpu += cpu
-        return static, labels, movable
-
-    def edge_chunks(self, job: EdgeJob, chunks: list[tuple[int, int]]
-                    ) -> Iterator[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]]:
-        ray = self.ray
-        arrays = ray.put({"vertices": job.vertices, "u": job.u, "v": job.v, "steps": job.steps,
-                          "interior": job.interior, "labels": job.labels})
-        pending = [self._edges.remote(self.key, self.box, arrays, first, stop)
-                   for first, stop in chunks]
-        while pending:
-            ready, pending = ray.wait(pending, num_returns=1)
-            *result, cpu = self._get(ready[0])
-            self.tasks += 1
-            self.task_cpu += cpu
-            yield tuple(result)  # type: ignore[misc]
+        return packed
 
     def _get(self, ref: Any) -> Any:
         """A task's answer; a task that failed on every try is a `MotionError` (or the

@@ -31,9 +31,12 @@ How the graph is built (and why it is still PRM):
   everything is checked in batches and invalid vertices and edges are removed, which is
   LazyPRM's roadmap once fully validated. It has fewer than `vertices` valid vertices.
 
-* Every collision check runs on fixed batches (samples, vertex labels, edge chunks), here or
-  on `Shards` (`motion.roadmaps.distributed`: Ray tasks, `cpmp roadmap --ray`), which run the same
-  per-batch functions; the builder draws, orders and assembles, so the graph is the same.
+* Every collision check runs here or on `Shards` (`motion.roadmaps.distributed`: Ray tasks, `cpmp
+  roadmap --ray`), which run the same per-batch functions; the builder draws, orders and
+  assembles. On shards each check is sent as soon as it can be made (`_grow_on_shards`): the
+  graph's edges block by block while sampling goes on, the vertices' labels taken from
+  their sample checks. Each state's and each edge's answer depends on it alone, not on the
+  batch it is checked in, so the graph and its arrays are the same.
 
 A vertex is valid when its contact is not `static`; movable-state obstacles do not invalidate
 it (the arrays record which ones it meets). An edge is valid when no interpolated state is
@@ -55,14 +58,16 @@ import numpy as np
 from motion.errors import MotionError
 from motion.extraction.extract import LabeledGraph
 from motion.progress import Progress
-from motion.roadmaps.edges import EdgeJob, check_edges, split_label_edges
+from motion.roadmaps.edges import check_edges, split_label_edges
+from motion.roadmaps.feed import EdgeFeed
 from motion.roadmaps.ompl_prm import grow_with_ompl
-from motion.roadmaps.prm import neighbour_counts, prior_neighbour_edges
+from motion.roadmaps.prm import block_edges, blocks, neighbour_counts, prior_neighbour_edges
 from sitcalc.frozen import frozen
 from sitcalc.timers import timing
 
 if TYPE_CHECKING:
     from motion.checkers.collision import CollisionChecker
+    from motion.roadmaps.edges import EdgePiece
     from motion.world import World
 
 PLANNERS = ("prm", "prmstar", "lazyprm")
@@ -254,19 +259,35 @@ class Shards(Protocol):
     tasks).
 
     The builder decides everything that shapes the graph (the random draws, the batches, the
-    chunks of edges, the order OMPL sees the samples in); a shard only runs the per-batch
-    functions of this module (`contact_columns`, `check_chunk`) on the states it is given,
-    so the roadmap is the same array for array as the local build's."""
+    edges and their order); a shard only runs the per-batch functions of this module and
+    `motion.roadmaps.edges` (`draw`, `contact_columns`, `check_piece`) on what it is given, so the
+    roadmap is the same array for array as the local build's. A handle is whatever `submit_*`
+    returns; `ready` says which have their answer."""
 
-    window: int  # sample batches kept in flight ahead of OMPL
+    window: int  # tasks worth keeping in flight (sample batches ahead, edge pieces)
 
-    def submit_states(self, states: np.ndarray) -> Any: ...  # -> a handle
+    def submit_samples(self, state: dict[str, Any], lower: np.ndarray, upper: np.ndarray,
+                       count: int) -> Any: ...  # `draw` from that generator state, checked
 
-    def states_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+    def submit_states(self, states: np.ndarray) -> Any: ...
 
-    def edge_chunks(
-        self, job: EdgeJob, chunks: list[tuple[int, int]]
-    ) -> Iterator[tuple[int, int, np.ndarray, np.ndarray, np.ndarray]]: ...
+    def states_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`contact_columns` of the states (labels and movable masks are 0 where static)."""
+        ...
+
+    def submit_edges(self, part: EdgePiece) -> Any: ...
+
+    def edges_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`check_piece` of the piece."""
+        ...
+
+    def ready(self, handles: list[Any], wait: bool) -> list[Any]:
+        """The handles whose answers are in (at least one when `wait`)."""
+        ...
+
+    def close(self) -> None:
+        """The build is done with them (called for the shards of a `sharded` factory)."""
+        ...
 
 
 ShardFactory = Callable[["World", "CollisionChecker", str, Settings], "Shards | None"]
@@ -363,8 +384,6 @@ def build_roadmap(
     if edge_check not in ("deferred", "inline"):
         raise MotionError(f"unknown edge_check {edge_check!r}")
     dof = int(checker.dof)
-    lower = np.asarray(checker.lower, dtype=float)
-    upper = np.asarray(checker.upper, dtype=float)
     q0 = start_configuration(world) if start is None else np.asarray(start, dtype=float)
     if q0.shape != (dof,):
         raise MotionError(f"start configuration {q0.tolist()} does not have {dof} joint values")
@@ -374,9 +393,25 @@ def build_roadmap(
             f"the start configuration {[round(x, 4) for x in q0.tolist()]} is in collision "
             "(a static obstacle, self-collision, a non-hand contact or outside the joint limits)"
         )
-    seconds: dict[str, float] = {}
     if shards is None and (factory := _SHARDS.get()) is not None:
-        shards = factory(world, checker, backend, settings)
+        made = factory(world, checker, backend, settings)
+        if made is not None:
+            try:
+                return _build(world, checker, settings, backend, progress, edge_check, q0,
+                              first, workers, split, made)
+            finally:
+                made.close()
+    return _build(world, checker, settings, backend, progress, edge_check, q0, first, workers,
+                  split, shards)
+
+
+def _build(world: World, checker: CollisionChecker, settings: Settings, backend: str,
+           progress: bool | None, edge_check: str, q0: np.ndarray, first: Any,
+           workers: int | None, split: bool | None, shards: Shards | None) -> Roadmap:
+    """`build_roadmap` once its arguments are checked, with `shards` or here."""
+    lower = np.asarray(checker.lower, dtype=float)
+    upper = np.asarray(checker.upper, dtype=float)
+    seconds: dict[str, float] = {}
     lazy = settings.planner == "lazyprm"
     source = SampleSource(checker, lower, upper, q0, settings.seed, filter_valid=not lazy,
                            shards=shards, wanted=settings.vertices)
@@ -386,32 +421,18 @@ def build_roadmap(
         def inline(a: np.ndarray, b: np.ndarray) -> bool:
             return not checker.edge_contacts(a, b, settings.resolution).static
 
-    with timing("sample", seconds):
-        vertices, edges = _grow(dof, lower, upper, settings, source, inline, progress)
+    if shards is not None and inline is None and not lazy:
+        # every check on the shards, each as soon as it can be made (see _grow_on_shards)
+        grown = _grow_on_shards(settings, source, shards, first, progress, seconds)
+    else:
+        grown = _grow_and_check(checker, settings, source, shards, inline, progress, workers,
+                                seconds)
+    vertices, vlab, vmov, edges, estatic, emov, echanges, states, samples, rejected_samples = (
+        grown)
     attempted = len(edges)
-
-    with timing("label", seconds):
-        static, vlab, vmov = _columns(checker, vertices, shards)
-        samples, rejected_samples = source.drawn, source.rejected
-        if lazy:
-            samples = len(vertices)
-            rejected_samples = int(np.count_nonzero(static))
-            keep = ~static
-            index = np.full(len(vertices), -1, dtype=np.int64)
-            index[keep] = np.arange(int(np.count_nonzero(keep)))
-            edges = index[edges]
-            edges = edges[(edges >= 0).all(axis=1)] if len(edges) else edges
-            vertices, vlab, vmov = vertices[keep], vlab[keep], vmov[keep]
-        elif static.any():  # pragma: no cover - the sampler only serves valid states
-            raise MotionError("internal error: a roadmap vertex is in collision")
-
-    with timing("edges", seconds):
-        estatic, emov, echanges, states = check_edges(
-            checker, vertices, edges, vlab, vmov, settings.resolution, progress, workers, shards
-        )
-        keep_edges = ~estatic
-        rejected_edges = int(np.count_nonzero(estatic))
-        edges, emov, echanges = edges[keep_edges], emov[keep_edges], echanges[keep_edges]
+    rejected_edges = int(np.count_nonzero(estatic))
+    keep_edges = ~estatic
+    edges, emov, echanges = edges[keep_edges], emov[keep_edges], echanges[keep_edges]
 
     split_edges = split_vertices = 0
     if settings.split if split is None else split:
@@ -448,8 +469,109 @@ def build_roadmap(
     )
 
 
+Grown = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+              np.ndarray, int, int, int]
+# vertices, their labels and movable masks, edges, per edge static / movable / changes,
+# interior states checked, samples drawn, samples rejected
+
+
+def _grow_and_check(checker: CollisionChecker, settings: Settings, source: SampleSource,
+                    shards: Shards | None, inline: Callable[[np.ndarray, np.ndarray], bool]
+                    | None, progress: bool | None, workers: int | None,
+                    seconds: dict[str, float]) -> Grown:
+    """The graph (`_grow`), then the vertices' labels, then every edge (`check_edges`)."""
+    dof = int(checker.dof)
+    lazy = settings.planner == "lazyprm"
+    with timing("sample", seconds):
+        vertices, edges = _grow(dof, source.lower, source.upper, settings, source, inline,
+                                progress)
+    with timing("label", seconds):
+        static, vlab, vmov = _columns(checker, vertices, shards)
+        samples, rejected_samples = source.drawn, source.rejected
+        if lazy:
+            samples = len(vertices)
+            rejected_samples = int(np.count_nonzero(static))
+            keep = ~static
+            index = np.full(len(vertices), -1, dtype=np.int64)
+            index[keep] = np.arange(int(np.count_nonzero(keep)))
+            edges = index[edges]
+            edges = edges[(edges >= 0).all(axis=1)] if len(edges) else edges
+            vertices, vlab, vmov = vertices[keep], vlab[keep], vmov[keep]
+        elif static.any():  # pragma: no cover - the sampler only serves valid states
+            raise MotionError("internal error: a roadmap vertex is in collision")
+    with timing("edges", seconds):
+        estatic, emov, echanges, states = check_edges(
+            checker, vertices, edges, vlab, vmov, settings.resolution, progress, workers, shards
+        )
+    return (vertices, vlab, vmov, edges, estatic, emov, echanges, states, samples,
+            rejected_samples)
+
+
+def _grow_on_shards(settings: Settings, source: SampleSource, shards: Shards, first: Any,
+                    progress: bool | None, seconds: dict[str, float]) -> Grown:
+    """`_grow_and_check` with every check on `shards`, each sent as soon as it can be: the
+    sample batches ahead of their use (their checks also give the vertices' labels and
+    movable masks, so the vertices are not checked again), the graph's edges block by block
+    of `motion.roadmaps.prm.blocks` as soon as a block's vertices are in (its edges depend on
+    them alone), and each run of edges that fills a batch of states to the shards at once
+    (`EdgeFeed`), while the driver samples on. Every answer is a function of its own state
+    or edge, so the arrays are `_grow_and_check`'s (tests/test_ray.py compares hashes)."""
+    target = settings.vertices
+    dof = len(source.lower)
+    ks = neighbour_counts(target, settings.planner, settings.neighbours, dof)
+    points = np.empty((target, dof), dtype=np.float64)
+    labels = np.empty(target, dtype=np.int64)
+    movable = np.empty(target, dtype=np.int64)
+    points[0] = source.next()
+    labels[0] = int(np.asarray(first.labels)[0])
+    movable[0] = int(np.asarray(first.movable)[0])
+    count = 1
+    feed = EdgeFeed(shards, points, labels, movable, settings.resolution, int(ks.sum()))
+    todo = deque(blocks(target))
+    with timing("sample", seconds):
+        bar = Progress(target, "roadmap: sampling", progress, unit="vertex")
+        try:
+            while True:
+                while todo and todo[0][1] <= count:
+                    start, stop = todo.popleft()
+                    feed.add(block_edges(points, start, stop, ks))
+                if count >= target:
+                    break
+                qs, lab, mov = source.next_rows()
+                take = min(len(qs), target - count)
+                points[count:count + take] = qs[:take]
+                labels[count:count + take] = lab[:take]
+                movable[count:count + take] = mov[:take]
+                count += take
+                bar.set(count)
+                feed.collect(wait=False)
+        finally:
+            bar.close()
+    with timing("edges", seconds):
+        edges, static, emov, changes, states = feed.finish(progress)
+    return (points, labels, movable, edges, static, emov, changes, states, source.drawn,
+            source.rejected)
+
+
+def draw(rng: np.random.Generator, lower: np.ndarray, upper: np.ndarray,
+         count: int) -> np.ndarray:
+    """A batch of `count` uniform candidates (what `SampleSource` draws)."""
+    return rng.uniform(lower, upper, size=(count, len(lower)))
+
+
+def draw_from(state: dict[str, Any], lower: np.ndarray, upper: np.ndarray,
+              count: int) -> np.ndarray:
+    """`draw` with a generator in `state` (`rng.bit_generator.state`): the batch the
+    generator drew from there, without sending it (a shard draws its batch itself)."""
+    bits = getattr(np.random, str(state["bit_generator"]))()
+    bits.state = state
+    return draw(np.random.Generator(bits), lower, upper, count)
+
+
 class SampleSource:
-    """Serves the start configuration, then uniform samples (only valid ones unless lazy)."""
+    """Serves the start configuration, then uniform samples (only valid ones unless lazy):
+    one at a time (`next`) or a batch's valid ones at once with their labels and movable
+    masks (`next_rows`, on shards)."""
 
     def __init__(self, checker: CollisionChecker, lower: np.ndarray, upper: np.ndarray,
                  start: np.ndarray, seed: int, filter_valid: bool,
@@ -464,54 +586,74 @@ class SampleSource:
         self.filter_valid = filter_valid
         self.buffer: list[list[float]] = [start.tolist()]
         self.served: list[list[float]] = []
+        self.taken = 0  # states served so far
+        self.batch: tuple[np.ndarray, np.ndarray | None, np.ndarray | None] | None = None
         self.drawn = 1
         self.rejected = 0
 
     def next(self) -> list[float]:
         while not self.buffer:
             self._refill()
+            assert self.batch is not None
+            self.buffer = self.batch[0][::-1].tolist()  # pop() serves them in drawing order
         q = self.buffer.pop()
         self.served.append(q)
+        self.taken += 1
         return q
 
-    def _draw(self) -> np.ndarray:
-        return self.rng.uniform(self.lower, self.upper, size=(SAMPLE_BATCH, len(self.lower)))
+    def next_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The valid states of the next batch with their labels and movable masks (from the
+        shards' checks; once the start configuration has been served by `next`)."""
+        assert not self.buffer and self.shards is not None
+        self._refill()
+        assert self.batch is not None
+        qs, labels, movable = self.batch
+        assert labels is not None and movable is not None
+        self.taken += len(qs)
+        return qs, labels, movable
 
     def _ahead(self) -> int:
-        """Batches to keep on the shards: the window, or as many as the vertices still
-        wanted need at the acceptance rate seen so far (a round trip per few batches costs
-        more than checking a batch that is never used)."""
+        """Batches to keep on the shards: the window when the vertices wanted are not
+        known, else as many as the vertices still wanted need at the acceptance rate seen
+        so far and one more (MAX_AHEAD at most): a round trip per few batches costs more
+        than checking a batch that is never used, but the workers have edges to check
+        meanwhile, so more than that is waste."""
         assert self.shards is not None
-        window = max(1, self.shards.window)
         if self.wanted is None:
-            return window
+            return max(1, self.shards.window)
         rate = (self.drawn - self.rejected) / self.drawn if self.drawn > 1 else 0.5
-        missing = self.wanted - len(self.served)
-        return max(window, min(MAX_AHEAD, math.ceil(missing / (max(rate, 0.01) * SAMPLE_BATCH))))
+        missing = self.wanted - self.taken
+        needed = math.ceil(missing / (max(rate, 0.01) * SAMPLE_BATCH))
+        return max(1, min(MAX_AHEAD, needed + 1))
 
     def _refill(self) -> None:
+        labels = movable = None
         if self.shards is not None:
             # the same draws in the same order, checked ahead of their use
             while len(self.ahead) < self._ahead():
-                batch = self._draw()
-                self.ahead.append((batch, self.shards.submit_states(batch)))
+                state = dict(self.rng.bit_generator.state)
+                batch = draw(self.rng, self.lower, self.upper, SAMPLE_BATCH)
+                handle = self.shards.submit_samples(state, self.lower, self.upper, len(batch))
+                self.ahead.append((batch, handle))
             qs, handle = self.ahead.popleft()
         else:
-            qs = self._draw()
+            qs = draw(self.rng, self.lower, self.upper, SAMPLE_BATCH)
         self.drawn += len(qs)
         if self.filter_valid:
             if self.shards is not None:
-                static = self.shards.states_result(handle)[0]
+                static, labels, movable = self.shards.states_result(handle)
             else:
                 static = np.asarray(self.checker.contact_arrays(qs).static, dtype=bool)
             self.rejected += int(np.count_nonzero(static))
             qs = qs[~static]
-            if self.drawn > 200 * SAMPLE_BATCH and len(self.served) + len(qs) <= 1:
+            if labels is not None and movable is not None:
+                labels, movable = labels[~static], movable[~static]
+            if self.drawn > 200 * SAMPLE_BATCH and self.taken + len(qs) <= 1:
                 raise MotionError(
                     f"no collision-free configuration in {self.drawn} samples: the robot "
                     "collides everywhere (check the obstacles, limits and self-collision)"
                 )
-        self.buffer = qs[::-1].tolist()  # pop() serves them in drawing order
+        self.batch = (qs, labels, movable)
 
 
 def _grow(
