@@ -21,10 +21,13 @@ One module a stage (docs/pddl.md has the details of each):
       noops        parameter equalities that make an action change nothing
       relevance    the ground actions that can help reach the goal (the others left out)
       lmcut        LM-cut: a lower bound on plan length and disjoint action landmarks
+      commute      which ground actions commute: one order of adjacent independent steps
     names      `.sc` names for PDDL names, and back (`NameMap`)
-    write      the `.sc` theory text
+    write      the `.sc` theory text (write_symmetry, write_guards, write_invariants: its
+               symmetry clauses, instance guards and `always` statements)
     load       `translate`, `load_pddl` (text -> parse -> check), plans back to PDDL
-    solve      `solve_pddl`: compile, add landmarks, solve from the LM-cut value
+    solve      `solve_pddl`: compile, add landmarks, solve from the LM-cut value (in two
+               passes where a solve call is hard)
 
 Mapping:
 * types -> sorts (a supertype is the union of its subtypes), objects and constants -> members;
@@ -83,6 +86,7 @@ from sitcalc.pddl.solve import (
     LANDMARK_SECONDS,
     LANDMARK_SLACK,
     MAX_HORIZON,
+    commute_program,
     landmark_facts,
     landmark_program,
     named_cuts,
@@ -118,6 +122,7 @@ __all__ = [
     "Task",
     "Term",
     "Translation",
+    "commute_program",
     "is_pddl",
     "landmark_facts",
     "landmark_program",
