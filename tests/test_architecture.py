@@ -1,7 +1,9 @@
 """The architecture as the tree shows it: no import cycles among the modules of sitcalc and
 motion (imports inside functions count: a lazy import hides a cycle, it does not remove it),
-sitcalc never imports motion, the README's layout names every package, no module is over
-800 lines (one known exception, named) and no module takes a `_private` name from another."""
+sitcalc never imports motion, the README's layout names every package, no module is over 800
+lines, no module takes a `_private` name from another, and no function is more complex than
+a reader can hold (radon's cyclomatic complexity at most 25; ruff's C901, which counts lower,
+holds the same limit in .ci/run)."""
 
 from __future__ import annotations
 
@@ -128,9 +130,6 @@ def test_the_readme_layout_names_every_package() -> None:
 
 # Modules of at most this many lines: a longer one holds more than one concern (issue 28).
 MAX_MODULE_LINES = 800
-# The one known exception: the PDDL writer, split by its own helper; remove it from here
-# when that lands.
-LONG_MODULES = {"sitcalc/pddl/write.py"}
 
 
 def test_no_module_is_over_the_line_limit() -> None:
@@ -138,7 +137,6 @@ def test_no_module_is_over_the_line_limit() -> None:
         f"{path.relative_to(ROOT).as_posix()} ({lines} lines)"
         for path in _modules().values()
         if (lines := len(path.read_text(encoding="utf-8").splitlines())) > MAX_MODULE_LINES
-        and path.relative_to(ROOT).as_posix() not in LONG_MODULES
     )
     assert long == [], f"modules over {MAX_MODULE_LINES} lines: {long}"
 
