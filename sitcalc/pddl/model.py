@@ -3,6 +3,8 @@ small formula helpers."""
 
 from __future__ import annotations
 
+import itertools
+import math
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -68,6 +70,31 @@ Env = Mapping[str, frozenset[str]]  # a variable -> the objects it ranges over
 #   reads_positively(static, positive)
 #                              every fluent atom under an even number of negations
 #   simplified(simp, env)      static atoms evaluated, ranges narrowed, constants folded
+#   mentioned(env, static, found)
+#                              the ground fluent atoms it mentions under a binding, into
+#                              `found` (a `Mentions`: relevance analysis)
+
+
+class OutOfWork(Exception):
+    """A walk of `Formula.mentioned` has used up its budget of nodes."""
+
+
+class Mentions:
+    """What `Formula.mentioned` collects: the ground fluent atoms a formula mentions, the
+    fluents it reads under a quantifier of more than `expand_limit` instances (`wild`: all
+    their atoms count), and the walk's budget of nodes (`budget[0]`, shared between walks;
+    `OutOfWork` when it runs out)."""
+
+    def __init__(self, budget: list[int], expand_limit: int, wild: set[str]) -> None:
+        self.atoms: set[GAtom] = set()
+        self.wild = wild
+        self.budget = budget
+        self.expand_limit = expand_limit
+
+    def visit(self) -> None:
+        self.budget[0] -= 1
+        if self.budget[0] < 0:
+            raise OutOfWork
 
 
 def term_value(term: Term, env: Mapping[str, str]) -> str:
@@ -115,6 +142,9 @@ class FTrue:
     def simplified(self, simp: Simplifier, env: Env) -> Formula:
         return self
 
+    def mentioned(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
+                  found: Mentions) -> None:
+        found.visit()
 
 
 @frozen
@@ -149,6 +179,9 @@ class FFalse:
     def simplified(self, simp: Simplifier, env: Env) -> Formula:
         return self
 
+    def mentioned(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
+                  found: Mentions) -> None:
+        found.visit()
 
 
 @frozen
@@ -188,6 +221,11 @@ class FAtom:
     def simplified(self, simp: Simplifier, env: Env) -> Formula:
         return simp.atom(self, env)
 
+    def mentioned(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
+                  found: Mentions) -> None:
+        found.visit()
+        if self.pred not in static:
+            found.atoms.add((self.pred, tuple(term_value(a, env) for a in self.args)))
 
 
 @frozen
@@ -225,6 +263,9 @@ class FEq:
     def simplified(self, simp: Simplifier, env: Env) -> Formula:
         return simp.equality(self, env)
 
+    def mentioned(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
+                  found: Mentions) -> None:
+        found.visit()
 
 
 @frozen
@@ -264,6 +305,10 @@ class FNot:
     def simplified(self, simp: Simplifier, env: Env) -> Formula:
         return mk_not(self.body.simplified(simp, env))
 
+    def mentioned(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
+                  found: Mentions) -> None:
+        found.visit()
+        self.body.mentioned(env, static, found)
 
 
 @frozen
@@ -304,6 +349,11 @@ class FAnd:
     def simplified(self, simp: Simplifier, env: Env) -> Formula:
         return mk_and(p.simplified(simp, env) for p in self.parts)
 
+    def mentioned(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
+                  found: Mentions) -> None:
+        found.visit()
+        for p in self.parts:
+            p.mentioned(env, static, found)
 
 
 @frozen
@@ -344,6 +394,11 @@ class FOr:
     def simplified(self, simp: Simplifier, env: Env) -> Formula:
         return mk_or(p.simplified(simp, env) for p in self.parts)
 
+    def mentioned(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
+                  found: Mentions) -> None:
+        found.visit()
+        for p in self.parts:
+            p.mentioned(env, static, found)
 
 
 @frozen
@@ -395,6 +450,12 @@ class FImply:
             return mk_not(left)
         return FImply(left, right)
 
+    def mentioned(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
+                  found: Mentions) -> None:
+        found.visit()
+        if self.left.static_value(env, static) is not False:  # else the right side is idle
+            self.left.mentioned(env, static, found)
+            self.right.mentioned(env, static, found)
 
 
 @frozen
@@ -460,6 +521,17 @@ class FQuant:
     def simplified(self, simp: Simplifier, env: Env) -> Formula:
         return simp.quantifier(self, env)
 
+    def mentioned(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
+                  found: Mentions) -> None:
+        found.visit()
+        names = [v for v, _ in self.vars]
+        domains = [sorted(d) for _, d in self.vars]
+        if math.prod(len(d) for d in domains) > found.expand_limit:
+            found.wild.update(pred for pred, _args in atoms_of(self.body) if pred not in static)
+            return
+        for values in itertools.product(*domains):
+            inner = {**env, **dict(zip(names, values, strict=True))}
+            self.body.mentioned(inner, static, found)
 
 
 Formula = FTrue | FFalse | FAtom | FEq | FNot | FAnd | FOr | FImply | FQuant

@@ -16,71 +16,30 @@ deadline the goal does not ask for, are such instances.
 
 from __future__ import annotations
 
-import itertools
-import math
 from collections.abc import Iterable, Mapping
 from typing import TYPE_CHECKING
 
 from sitcalc.pddl.model import (
-    FAnd,
     FAtom,
     FEq,
-    FImply,
     FNot,
-    FOr,
-    FQuant,
+    Mentions,
+    OutOfWork,
     atoms_of,
     conjuncts,
-    term_value,
 )
-from sitcalc.pddl.relaxed import static_truth
 
 if TYPE_CHECKING:
     from sitcalc.pddl.model import Formula, GAtom
     from sitcalc.pddl.relaxed import Prepared
     from sitcalc.pddl.simplify import Action
 
-# Instances of a quantifier `_mentioned` expands; past it, every atom of the quantifier's
+# Instances of a quantifier `Formula.mentioned` expands; past it, every atom of the quantifier's
 # fluents counts as mentioned (fewer actions found irrelevant, never a wrong one).
 EXPAND_LIMIT = 10_000
 # Formula nodes `relevant_actions` visits in all; past it the analysis is given up (a count,
 # not a time, so that the translation stays deterministic).
 WORK_LIMIT = 2_000_000
-
-
-class _OutOfWork(Exception):
-    pass
-
-
-def _mentioned(f: Formula, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
-               atoms: set[GAtom], wild: set[str], work: list[int]) -> None:
-    """Add to `atoms` the ground fluent atoms `f` mentions under `env`; a quantifier with
-    more than `EXPAND_LIMIT` instances adds its fluents to `wild` (all their atoms). Each
-    node visited costs one unit of `work`; raises _OutOfWork when none is left."""
-    work[0] -= 1
-    if work[0] < 0:
-        raise _OutOfWork
-    if isinstance(f, FAtom):
-        if f.pred not in static:
-            atoms.add((f.pred, tuple(term_value(a, env) for a in f.args)))
-    elif isinstance(f, FNot):
-        _mentioned(f.body, env, static, atoms, wild, work)
-    elif isinstance(f, FAnd | FOr):
-        for p in f.parts:
-            _mentioned(p, env, static, atoms, wild, work)
-    elif isinstance(f, FImply):
-        if static_truth(f.left, env, static) is not False:  # else the right side is idle
-            _mentioned(f.left, env, static, atoms, wild, work)
-            _mentioned(f.right, env, static, atoms, wild, work)
-    elif isinstance(f, FQuant):
-        names = [v for v, _ in f.vars]
-        domains = [sorted(d) for _, d in f.vars]
-        if math.prod(len(d) for d in domains) > EXPAND_LIMIT:
-            wild.update(pred for pred, _args in atoms_of(f.body) if pred not in static)
-            return
-        for values in itertools.product(*domains):
-            inner = {**env, **dict(zip(names, values, strict=True))}
-            _mentioned(f.body, inner, static, atoms, wild, work)
 
 
 def _atomic(pre: Formula, static: Iterable[str]) -> bool:
@@ -104,7 +63,7 @@ def relevant_actions(prepared: Prepared) -> frozenset[GAtom] | None:
     preconditions to read have more than `WORK_LIMIT` nodes in all."""
     try:
         return _relevant(prepared, [WORK_LIMIT])
-    except _OutOfWork:
+    except OutOfWork:
         return None
 
 
@@ -115,9 +74,10 @@ def _relevant(prepared: Prepared, work: list[int]) -> frozenset[GAtom] | None:
         return None
     actions = {a.name: a for a in prepared.actions}
     atomic = {a.name: _atomic(a.pre, static) for a in prepared.actions}
-    relevant: set[GAtom] = set()
     wild: set[str] = set()
-    _mentioned(prepared.goal, {}, static, relevant, wild, work)
+    goal = Mentions(work, EXPAND_LIMIT, wild)
+    prepared.goal.mentioned({}, static, goal)
+    relevant = goal.atoms
     adders: dict[GAtom, list[int]] = {}
     for i, g in enumerate(ground):
         for eff in g.effects:
@@ -146,7 +106,7 @@ def _relevant(prepared: Prepared, work: list[int]) -> frozenset[GAtom] | None:
                 needed: Iterable[GAtom] = ground[i].pre
                 work[0] -= len(ground[i].pre) + 1  # about the nodes the walk would visit
                 if work[0] < 0:
-                    raise _OutOfWork
+                    raise OutOfWork
             else:
                 needed = _needed_by(actions[name], args, static, wild, work)
             pending += [atom for atom in needed if atom not in seen]
@@ -173,6 +133,6 @@ def _needed_by(action: Action, args: tuple[str, ...],
     """The atoms the precondition of `action` with `args` mentions (predicates it reads
     under a quantifier go to `wild`)."""
     env = dict(zip((p for p, _ in action.params), args, strict=True))
-    mentioned: set[GAtom] = set()
-    _mentioned(action.pre, env, static, mentioned, wild, work)
-    return mentioned
+    found = Mentions(work, EXPAND_LIMIT, wild)
+    action.pre.mentioned(env, static, found)
+    return found.atoms
