@@ -386,3 +386,21 @@ def test_the_same_inputs_give_the_same_waypoints(tmp_path: Path) -> None:
         assert data["roadmap"]["extraction_cache"] == status
         outs.append((data["plan"], data["motion"], json.loads(out.read_text())["waypoints"]))
     assert outs[0][2] and outs[0] == outs[1] == outs[2]
+
+
+def test_effects_of_a_narrower_variable_speak_only_of_its_sort() -> None:
+    """`push(K) causes lit(K)` with K a key says nothing of push(other): the effect analysis
+    matches action arguments with the variable's range, as the evaluator does."""
+    from motion.planning.effects import shared_effects, unconditional_effects
+
+    theory = sitcalc.loads(
+        "sort button = {k1, k2, b3}.\n"
+        "sort key = {k1, k2}.\n"
+        "shared lit(key).\n"
+        "action push(button).\n"
+        "push(K) causes lit(K).  % K fills a button and a key: it ranges over the keys\n"
+        "initially forall K: key. ~lit(K).\n"
+        "goal lit(k1).\n")
+    for effects in (unconditional_effects(theory), shared_effects(theory)):
+        assert effects["push(k1)"] == (frozenset({"lit(k1)"}), frozenset())
+        assert "push(b3)" not in effects

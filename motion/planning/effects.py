@@ -12,6 +12,7 @@ from typing import Any
 from motion.errors import MotionError
 from sitcalc.check.theory import Theory
 from sitcalc.language.ast import App, Arith, BoolConst, Effect, Int, Var
+from sitcalc.language.semantics import NO_VALUE, match_args
 
 
 def unconditional_effects(theory: Theory) -> dict[str, tuple[frozenset[str], frozenset[str]]]:
@@ -87,7 +88,7 @@ def _ground_effects(
             continue
         for name, args in by_name.get(axiom.action.name, ()):
             env: dict[str, Any] = {}
-            if not _match(axiom.action.args, args, env):
+            if not match_args(axiom.action.args, args, env, _value_of):
                 continue
             _instance_effects(effects, env, atom_text(name, args), on, off)
     actions = set(on) | set(off)
@@ -116,18 +117,9 @@ def _instance_effects(effects: list[Effect], env: dict[str, Any], action: str,
             (on if effect.positive else off).setdefault(action, set()).add(atom)
 
 
-def _match(patterns: tuple[Any, ...], values: tuple[Any, ...], env: dict[str, Any]) -> bool:
-    if len(patterns) != len(values):
-        return False
-    for pattern, value in zip(patterns, values, strict=True):
-        if isinstance(pattern, Var):
-            if pattern.name in env and env[pattern.name] != value:
-                return False
-            env[pattern.name] = value
-            continue
-        try:
-            if _eval_term(pattern, env) != value:
-                return False
-        except KeyError:
-            return False
-    return True
+def _value_of(term: Any, env: Mapping[str, Any]) -> Any:
+    """A pattern argument's value under `env` (`match_args`), NO_VALUE where it has none."""
+    try:
+        return _eval_term(term, env)
+    except KeyError:
+        return NO_VALUE
