@@ -7,7 +7,7 @@ import itertools
 import math
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import ClassVar, Protocol
 
 from sitcalc.frozen import frozen
 from sitcalc.language.ast import Pos
@@ -132,6 +132,7 @@ class FTrue:
     def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
            guard: GuardAtom | None = None, positive: bool = True) -> str:
         return "true"
+
     def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
                      ) -> bool | None:
         return True
@@ -169,6 +170,7 @@ class FFalse:
     def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
            guard: GuardAtom | None = None, positive: bool = True) -> str:
         return "false"
+
     def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
                      ) -> bool | None:
         return False
@@ -209,6 +211,7 @@ class FAtom:
     def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
            guard: GuardAtom | None = None, positive: bool = True) -> str:
         return printer.atom(self.pred, self.args, vmap)
+
     def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
                      ) -> bool | None:
         if self.pred not in static:
@@ -253,6 +256,7 @@ class FEq:
     def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
            guard: GuardAtom | None = None, positive: bool = True, op: str = "=") -> str:
         return f"{printer.term(self.left, vmap)} {op} {printer.term(self.right, vmap)}"
+
     def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
                      ) -> bool | None:
         return term_value(self.left, env) == term_value(self.right, env)
@@ -294,6 +298,7 @@ class FNot:
         if isinstance(self.body, FEq):
             return self.body.sc(printer, vmap, taken, op="!=")
         return "~" + self.body.sc(printer, vmap, taken, 4, guard, not positive)
+
     def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
                      ) -> bool | None:
         inner = self.body.static_value(env, static)
@@ -311,11 +316,14 @@ class FNot:
         self.body.mentioned(env, static, found)
 
 
-@frozen
-class FAnd:
-    """`(and part ...)`."""
+class _Junction:
+    """What `and` and `or` share: their parts, and every walk over them in order. The two
+    differ in the connective and its precedence (`sc`), the constructor (`rename`) and how a
+    simplified list of parts is joined (`simplified`)."""
 
     parts: tuple[Formula, ...]
+    _OP: ClassVar[str]
+    _PREC: ClassVar[int]  # the `sc` context from which on the junction is bracketed, minus 1
 
     def free_vars(self) -> set[str]:
         return set().union(*(p.free_vars() for p in self.parts))
@@ -327,78 +335,59 @@ class FAnd:
     def scoped_atoms(self, env: Env) -> Iterator[tuple[FAtom, Env]]:
         for p in self.parts:
             yield from p.scoped_atoms(env)
+
+    def aux_quantifiers(self, params: set[str], positive: bool) -> Iterator[set[str]]:
+        for p in self.parts:
+            yield from p.aux_quantifiers(params, positive)
+
+    def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
+           guard: GuardAtom | None = None, positive: bool = True) -> str:
+        text = f" {self._OP} ".join(p.sc(printer, vmap, taken, self._PREC + 1, guard, positive)
+                                    for p in self.parts)
+        return f"({text})" if ctx > self._PREC else text
+
+    def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
+                     ) -> bool | None:
+        return None
+
+    def reads_positively(self, static: Iterable[str], positive: bool = True) -> bool:
+        return all(p.reads_positively(static, positive) for p in self.parts)
+
+    def mentioned(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
+                  found: Mentions) -> None:
+        found.visit()
+        for p in self.parts:
+            p.mentioned(env, static, found)
+
+
+@frozen
+class FAnd(_Junction):
+    """`(and part ...)`."""
+
+    parts: tuple[Formula, ...]
+    _OP: ClassVar[str] = "&"
+    _PREC: ClassVar[int] = 3
 
     def rename(self, mapping: Mapping[str, str]) -> Formula:
         return FAnd(tuple(p.rename(mapping) for p in self.parts))
 
-    def aux_quantifiers(self, params: set[str], positive: bool) -> Iterator[set[str]]:
-        for p in self.parts:
-            yield from p.aux_quantifiers(params, positive)
-
-    def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
-           guard: GuardAtom | None = None, positive: bool = True) -> str:
-        text = " & ".join(p.sc(printer, vmap, taken, 4, guard, positive) for p in self.parts)
-        return f"({text})" if ctx > 3 else text
-    def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
-                     ) -> bool | None:
-        return None
-
-    def reads_positively(self, static: Iterable[str], positive: bool = True) -> bool:
-        return all(p.reads_positively(static, positive) for p in self.parts)
-
     def simplified(self, simp: Simplifier, env: Env) -> Formula:
         return mk_and(p.simplified(simp, env) for p in self.parts)
 
-    def mentioned(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
-                  found: Mentions) -> None:
-        found.visit()
-        for p in self.parts:
-            p.mentioned(env, static, found)
-
 
 @frozen
-class FOr:
+class FOr(_Junction):
     """`(or part ...)`."""
 
     parts: tuple[Formula, ...]
-
-    def free_vars(self) -> set[str]:
-        return set().union(*(p.free_vars() for p in self.parts))
-
-    def atoms(self) -> Iterator[tuple[str, tuple[Term, ...]]]:
-        for p in self.parts:
-            yield from p.atoms()
-
-    def scoped_atoms(self, env: Env) -> Iterator[tuple[FAtom, Env]]:
-        for p in self.parts:
-            yield from p.scoped_atoms(env)
+    _OP: ClassVar[str] = "|"
+    _PREC: ClassVar[int] = 2
 
     def rename(self, mapping: Mapping[str, str]) -> Formula:
         return FOr(tuple(p.rename(mapping) for p in self.parts))
 
-    def aux_quantifiers(self, params: set[str], positive: bool) -> Iterator[set[str]]:
-        for p in self.parts:
-            yield from p.aux_quantifiers(params, positive)
-
-    def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
-           guard: GuardAtom | None = None, positive: bool = True) -> str:
-        text = " | ".join(p.sc(printer, vmap, taken, 3, guard, positive) for p in self.parts)
-        return f"({text})" if ctx > 2 else text
-    def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
-                     ) -> bool | None:
-        return None
-
-    def reads_positively(self, static: Iterable[str], positive: bool = True) -> bool:
-        return all(p.reads_positively(static, positive) for p in self.parts)
-
     def simplified(self, simp: Simplifier, env: Env) -> Formula:
         return mk_or(p.simplified(simp, env) for p in self.parts)
-
-    def mentioned(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
-                  found: Mentions) -> None:
-        found.visit()
-        for p in self.parts:
-            p.mentioned(env, static, found)
 
 
 @frozen
@@ -431,6 +420,7 @@ class FImply:
         text = (self.left.sc(printer, vmap, taken, 2, guard, not positive) + " -> "
                 + self.right.sc(printer, vmap, taken, 2, guard, positive))
         return f"({text})" if ctx > 1 else text
+
     def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
                      ) -> bool | None:
         return None
@@ -511,6 +501,7 @@ class FQuant:
             body = self.body.sc(printer, inner, taken, 0, guard, positive)
         text = f"{self.kind} {', '.join(decls)}. " + body
         return f"({text})" if ctx > 0 else text
+
     def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
                      ) -> bool | None:
         return None
