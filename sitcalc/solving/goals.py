@@ -16,18 +16,12 @@ from sitcalc.language.ast import (
     BoolConst,
     Compare,
     Formula,
-    Iff,
-    Implies,
-    Member,
-    Not,
-    Or,
-    Quant,
-    SetLit,
     SSAxiom,
     SymbolKind,
     Term,
     Var,
 )
+from sitcalc.language.variables import formula_terms, subformulas
 
 
 def goal_formula(theory: Theory, goal: Formula | None = None) -> Formula:
@@ -95,26 +89,10 @@ def _term_apps(term: Term) -> Iterable[App]:
 
 
 def _formula_apps(phi: Formula) -> Iterable[App]:
-    if isinstance(phi, Atom):
-        yield from _term_apps(phi.term)
-    elif isinstance(phi, Compare):
-        yield from _term_apps(phi.left)
-        yield from _term_apps(phi.right)
-    elif isinstance(phi, Member):
-        yield from _term_apps(phi.term)
-        if isinstance(phi.collection, SetLit):
-            for item in phi.collection.items:
-                yield from _term_apps(item)
-    elif isinstance(phi, Not):
-        yield from _formula_apps(phi.body)
-    elif isinstance(phi, And | Or):
-        for part in phi.parts:
-            yield from _formula_apps(part)
-    elif isinstance(phi, Implies | Iff):
-        yield from _formula_apps(phi.left)
-        yield from _formula_apps(phi.right)
-    elif isinstance(phi, Quant):
-        yield from _formula_apps(phi.body)
+    for term in formula_terms(phi):
+        yield from _term_apps(term)
+    for sub in subformulas(phi):
+        yield from _formula_apps(sub)
 
 
 def static_goal_fluents(theory: Theory, goal: Formula) -> tuple[str, ...] | None:
