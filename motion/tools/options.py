@@ -1,15 +1,17 @@
 """What the motion commands (`cpmp roadmap`, `cpmp plan`, and both on pick-and-place worlds)
 share: the `--theory` and `--facts` options of `cpmp roadmap`, `--ray`'s context, the plan
-command's usage line."""
+command's usage line and the end of its run."""
 
 from __future__ import annotations
 
 import argparse
+import time
 from pathlib import Path
 from typing import Any
 
 from sitcalc.errors import CpmpError
-from sitcalc.tools.cli import expect_file
+from sitcalc.solving.result import Status
+from sitcalc.tools.cli import all_models_result, expect_file, print_result, remove_stale_plan_file
 
 USAGE = "cpmp plan THEORY.sc WORLD.toml"
 
@@ -45,3 +47,15 @@ def ray_context(args: argparse.Namespace) -> Any:
     from motion.roadmaps.distributed import ray_roadmaps
 
     return ray_roadmaps(args.ray, getattr(args, "ray_workers", None))
+
+
+def finish_plan(result: Any, args: argparse.Namespace, extra: dict[str, Any],
+                seconds: dict[str, float], started: float) -> int:
+    """The end of a `cpmp plan` run, on any world: without a plan, a plan file of an earlier
+    run removed; the stages' seconds and the total (since `started`) in the report; the
+    result printed (`--json`: the whole report). Returns the exit code."""
+    if result.status is not Status.PLAN_FOUND and args.plan_file:
+        remove_stale_plan_file(args.plan_file)
+    seconds["total"] = time.perf_counter() - started
+    extra["seconds"] = {k: round(v, 4) for k, v in seconds.items()}
+    return print_result(all_models_result(result.result, args.models), args, extra)

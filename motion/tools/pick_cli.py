@@ -14,17 +14,15 @@ import time
 from pathlib import Path
 from typing import Any
 
+from motion.tools.options import USAGE, finish_plan, ray_context, theory_option, write_facts
 from sitcalc.errors import CpmpError
 from sitcalc.solving.result import Status
 from sitcalc.timers import timing
 from sitcalc.tools import progress
 from sitcalc.tools.cli import (
     UsageError,
-    all_models_result,
     clingo_options,
     expect_file,
-    print_result,
-    remove_stale_plan_file,
     solver_models,
 )
 
@@ -40,7 +38,6 @@ def run_pick_plan(args: argparse.Namespace) -> int:
     from motion.pickplace.pick import decode, load_pick_problem, plan, render_gif, validate
     from motion.pickplace.scene import PickScene
     from motion.quiet import silence_at_exit
-    from motion.tools.options import USAGE
     from motion.tools.outputs import write_plan_outputs
 
     if args.min_horizon > args.max_horizon:
@@ -64,8 +61,6 @@ def run_pick_plan(args: argparse.Namespace) -> int:
                          "hand; use --render GIF, or --out TRAJ.json and `cpmp view TRAJ.json`")
     t_start = time.perf_counter()
     _note("loading the theory and the pick world, building or loading the layers")
-    from motion.tools.options import ray_context
-
     with ray_context(args):  # --ray: the free roadmap's checks as Ray tasks (docs/ray.md)
         problem = load_pick_problem(args.theory, args.world, backend=args.backend,
                                     use_cache=not args.no_cache, vertices=args.vertices)
@@ -121,11 +116,7 @@ def run_pick_plan(args: argparse.Namespace) -> int:
                 render_gif(problem, decoded, args.render)
             extra["render"] = args.render
     extra["validation"] = validation
-    if result.status is not Status.PLAN_FOUND and args.plan_file:
-        remove_stale_plan_file(args.plan_file)
-    seconds["total"] = time.perf_counter() - t_start
-    extra["seconds"] = {k: round(v, 4) for k, v in seconds.items()}
-    code = print_result(all_models_result(result.result, args.models), args, extra)
+    code = finish_plan(result, args, extra, seconds, t_start)
     if not args.json:
         out = sys.stdout
         if result.diagnostics.message:
@@ -162,7 +153,6 @@ def run_pick_roadmap(args: argparse.Namespace) -> int:
         read_pick_world,
     )
     from motion.pickplace.problem import pick_abstraction
-    from motion.tools.options import ray_context, theory_option, write_facts
 
     for given, option in ((args.efspace, "--efspace"), (args.no_split or None, "--no-split")):
         if given is not None:

@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from motion.errors import WorldError
-from motion.tools.options import USAGE
+from motion.tools.options import USAGE, finish_plan, ray_context
 from sitcalc.errors import CpmpError
 from sitcalc.solving.result import Status
 from sitcalc.timers import timing
@@ -41,13 +41,10 @@ from sitcalc.tools.cli import (
     HELP_FORMAT,
     UsageError,
     add_solve_options,
-    all_models_result,
     clingo_options,
     count_argument,
     examples,
     expect_file,
-    print_result,
-    remove_stale_plan_file,
     solver_models,
 )
 from sitcalc.tools.cli_options import number_argument
@@ -140,7 +137,6 @@ def run_plan(args: argparse.Namespace) -> int:
     from motion.decoding.timing import limits_of, time_parameterize
     from motion.planning.cpmp import diagnose, load_problem, plan
     from motion.render import render_gif, show_gui
-    from motion.tools.options import ray_context
     from motion.tools.outputs import write_plan_outputs
     from motion.validation.validate import validate
 
@@ -239,11 +235,7 @@ def run_plan(args: argparse.Namespace) -> int:
         if args.gui:
             show_gui(traj, problem.world, theory=problem.theory)
     extra["validation"] = validation
-    if result.status is not Status.PLAN_FOUND and args.plan_file:
-        remove_stale_plan_file(args.plan_file)
-    seconds["total"] = time.perf_counter() - t_start
-    extra["seconds"] = {k: round(v, 4) for k, v in seconds.items()}
-    code = print_result(all_models_result(result.result, args.models), args, extra)
+    code = finish_plan(result, args, extra, seconds, t_start)
     if not args.json:
         _print_text(result, extra)
     return code
