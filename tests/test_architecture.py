@@ -208,7 +208,9 @@ def _functions(source: str) -> list[tuple[str, int]]:
     """(name, complexity) of every function, method and closure in `source` (radon)."""
     from radon.complexity import cc_visit
 
-    out: list[tuple[str, int]] = []
+    # radon lists a top-level class's methods both in the class and beside it; an inner
+    # class's methods only in the class: each block is counted once, by where it starts
+    found: dict[tuple[str, int], int] = {}
     todo = list(cc_visit(source))
     while todo:
         block = todo.pop()
@@ -216,9 +218,9 @@ def _functions(source: str) -> list[tuple[str, int]]:
             todo.extend(block.methods)
             todo.extend(getattr(block, "inner_classes", []))
             continue
-        out.append((block.fullname, block.complexity))
+        found[(block.fullname, block.lineno)] = block.complexity
         todo.extend(getattr(block, "closures", []))
-    return out
+    return [(name, complexity) for (name, _line), complexity in sorted(found.items())]
 
 
 def test_no_function_above_the_complexity_limit() -> None:
@@ -234,6 +236,6 @@ def test_the_complexity_measure_sees_methods_and_closures() -> None:
     source = ("class C:\n    def m(self, x):\n" + branches + "        return -1\n"
               "def outer():\n    def inner(x):\n" + branches + "        return -1\n"
               "    return inner\n")
-    found = dict(_functions(source))
-    assert found["C.m"] == 31
-    assert max(found.values()) == 31 and len([c for c in found.values() if c == 31]) == 2
+    found = _functions(source)
+    assert ("C.m", 31) in found
+    assert [c for _name, c in found].count(31) == 2 and len(found) == 3  # m, outer, inner
