@@ -129,3 +129,50 @@ def test_ast_nodes_ignore_positions() -> None:
     assert hash(ast.Var("X", here)) == hash(ast.Var("X", there))
     assert ast.Var("X") != ast.Var("Y")
     assert ast.Var.__eq__.__qualname__ == "Var.__eq__"
+
+
+class Plain(Point):
+    """A subclass that is not a dataclass: its own attributes may be set, its fields not."""
+
+
+def test_setattr_and_delattr_agree_with_dataclass() -> None:
+    @dataclass(frozen=True)
+    class BaseDC:
+        x: int
+
+    class PlainDC(BaseDC):
+        pass
+
+    for ours, theirs in ((Point(1), BaseDC(1)), (Plain(1), PlainDC(1))):
+        for obj in (ours, theirs):
+            with pytest.raises(dataclasses.FrozenInstanceError, match="cannot assign to field 'x'"):
+                obj.x = 2  # type: ignore[misc]
+            with pytest.raises(dataclasses.FrozenInstanceError, match="cannot delete field 'x'"):
+                del obj.x  # type: ignore[misc]
+    for obj in (Point(1), BaseDC(1)):  # an instance of the class itself: nothing can be set
+        with pytest.raises(dataclasses.FrozenInstanceError, match="'other'"):
+            obj.other = 1  # type: ignore[attr-defined]
+    for obj in (Plain(1), PlainDC(1)):  # a plain subclass's own attributes can
+        obj.other = 1  # type: ignore[attr-defined]
+        assert obj.other == 1  # type: ignore[attr-defined]
+        del obj.other  # type: ignore[attr-defined]
+        assert not hasattr(obj, "other")
+    assert Point.__setattr__.__qualname__ == "Point.__setattr__"
+    assert Point3.__delattr__.__qualname__ == "Point3.__delattr__"
+
+
+def test_the_dataclasses_hook_is_put_back() -> None:
+    import sys
+
+    from sitcalc import frozen as module
+
+    if sys.version_info < (3, 13):
+        # made here, without exec: the closure's code is frozen.py's
+        assert Point.__setattr__.__code__.co_filename == module.__file__
+        assert dataclasses._frozen_get_del_attr is not module._frozen_set_del  # type: ignore[attr-defined]
+
+    @dataclass(frozen=True)
+    class After:
+        x: int
+
+    assert After.__setattr__.__code__.co_filename != module.__file__
