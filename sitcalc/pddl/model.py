@@ -7,7 +7,7 @@ import itertools
 import math
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
-from typing import ClassVar, Protocol
+from typing import ClassVar, Protocol, Self
 
 from sitcalc.frozen import frozen
 from sitcalc.language.ast import Pos
@@ -110,9 +110,9 @@ def _rename_term(t: Term, mapping: Mapping[str, str]) -> Term:
     return ("c", mapping[t[1]]) if t[0] == "c" and t[1] in mapping else t
 
 
-@frozen
-class FTrue:
-    """A condition that always holds (the empty `(and)`, a folded static atom)."""
+class _Constant:
+    """What `FTrue` and `FFalse` share: no variables, atoms or quantifiers, nothing to
+    rename or simplify, and a positive reading."""
 
     def free_vars(self) -> set[str]:
         return set()
@@ -123,11 +123,26 @@ class FTrue:
     def scoped_atoms(self, env: Env) -> Iterator[tuple[FAtom, Env]]:
         return iter(())
 
-    def rename(self, mapping: Mapping[str, str]) -> Formula:
+    def rename(self, mapping: Mapping[str, str]) -> Self:
         return self
 
     def aux_quantifiers(self, params: set[str], positive: bool) -> Iterator[set[str]]:
         return iter(())
+
+    def reads_positively(self, static: Iterable[str], positive: bool = True) -> bool:
+        return True
+
+    def simplified(self, simp: Simplifier, env: Env) -> Self:
+        return self
+
+    def mentioned(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
+                  found: Mentions) -> None:
+        found.visit()
+
+
+@frozen
+class FTrue(_Constant):
+    """A condition that always holds (the empty `(and)`, a folded static atom)."""
 
     def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
            guard: GuardAtom | None = None, positive: bool = True) -> str:
@@ -137,35 +152,10 @@ class FTrue:
                      ) -> bool | None:
         return True
 
-    def reads_positively(self, static: Iterable[str], positive: bool = True) -> bool:
-        return True
-
-    def simplified(self, simp: Simplifier, env: Env) -> Formula:
-        return self
-
-    def mentioned(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
-                  found: Mentions) -> None:
-        found.visit()
-
 
 @frozen
-class FFalse:
+class FFalse(_Constant):
     """A condition that cannot hold (a folded static atom, unequal constants)."""
-
-    def free_vars(self) -> set[str]:
-        return set()
-
-    def atoms(self) -> Iterator[tuple[str, tuple[Term, ...]]]:
-        return iter(())
-
-    def scoped_atoms(self, env: Env) -> Iterator[tuple[FAtom, Env]]:
-        return iter(())
-
-    def rename(self, mapping: Mapping[str, str]) -> Formula:
-        return self
-
-    def aux_quantifiers(self, params: set[str], positive: bool) -> Iterator[set[str]]:
-        return iter(())
 
     def sc(self, printer: Printer, vmap: dict[str, str], taken: set[str], ctx: int = 0,
            guard: GuardAtom | None = None, positive: bool = True) -> str:
@@ -174,16 +164,6 @@ class FFalse:
     def static_value(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]]
                      ) -> bool | None:
         return False
-
-    def reads_positively(self, static: Iterable[str], positive: bool = True) -> bool:
-        return True
-
-    def simplified(self, simp: Simplifier, env: Env) -> Formula:
-        return self
-
-    def mentioned(self, env: Mapping[str, str], static: Mapping[str, frozenset[tuple[str, ...]]],
-                  found: Mentions) -> None:
-        found.visit()
 
 
 @frozen
