@@ -377,6 +377,16 @@ class HorizonControl:
                            atoms)
         return self.last
 
+    def _settled(self, models: int, limit: float | None) -> Result | None:
+        """The answer of an operation that cannot search (`search`, `solve_at`): the
+        TIMEOUT of an abandoned grounding, or UNSOLVABLE once that is proven; None when the
+        planner can go on."""
+        if self._stuck is not None:
+            return self._stuck_result(models, limit)
+        if self._proof is not None:
+            return self._unsolvable(models)
+        return None
+
     def _unsolvable(self, models: int) -> Result:
         assert self._proof is not None
         reason, extra = self._proof

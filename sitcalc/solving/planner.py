@@ -129,10 +129,9 @@ class IncrementalPlanner(HorizonControl):
         validate_models(models)
         self.interrupted = None
         deadline, limit = self._deadline(timeout)
-        if self._stuck is not None:
-            return self._stuck_result(models, limit)
-        if self._proof is not None:
-            return self._unsolvable(models)
+        settled = self._settled(models, limit)
+        if settled is not None:
+            return settled
         if self.idle_end:
             self._idle_only("search", models)
             return self._search_idle(max_horizon, deadline, limit)
@@ -350,10 +349,9 @@ class IncrementalPlanner(HorizonControl):
         self._idle_only("solve_at")
         self.interrupted = None
         deadline, limit = self._deadline(timeout)
-        if self._stuck is not None:
-            return self._stuck_result(models, limit)
-        if self._proof is not None:
-            return self._unsolvable(models)
+        settled = self._settled(models, limit)
+        if settled is not None:
+            return settled
         if self._expired(deadline):
             return self._timed_out(models, limit, horizon, "grounding")
         try:
