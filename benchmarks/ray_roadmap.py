@@ -20,8 +20,9 @@ Per run: the process's wall time, the build's stages (`sample`, `label`, `edges`
 they exclude Ray's start-up, which happens before the first stage), the roadmap's size and
 the load average. Ratios: 1 worker / 2 workers and local / 2 workers on the build stages and
 on the whole process. From the shard times of the 2-worker build (the CPU seconds
-of every task, summed, and the driver's CPU seconds during the build: the PRM graph, drawing,
-assembling, talking to Ray) it projects the build's time with N worker CPUs of a core each:
+of every task, summed, and the driver's CPU seconds during the build: drawing, sharing the
+vertices, talking to Ray, assembling; the PRM graph and the split edges are planned on the
+workers) it projects the build's time with N worker CPUs of a core each:
 between `max(driver, tasks / N)` (the driver works while the workers check) and `driver +
 tasks / N`; it also fits `T(N) = S + P / N` to the 1- and 2-worker wall times (meaningful on
 a quiet machine only). Written to benchmarks/results/ray_roadmap.json (results.py).

@@ -11,9 +11,12 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -144,10 +147,20 @@ class InlineShards:
 
         return self._keep(check_piece(self.checker, part))
 
+    def share(self, rows: Any, labels: Any, movable: Any) -> Any:
+        return rows.copy(), labels.copy(), movable.copy()
+
+    def submit_graph(self, shared: list[Any], piece: Any, states: int) -> int:
+        from motion.roadmaps.feed import check_graph_piece
+
+        points, labels, movable = (np.concatenate([run[i] for run in shared]) for i in range(3))
+        assert len(points) >= piece.stop
+        return self._keep(check_graph_piece(self.checker, points, labels, movable, piece))
+
     def states_result(self, handle: int) -> Any:
         return self.answers.pop(handle)
 
-    edges_result = states_result
+    edges_result = graph_result = states_result
 
     def ready(self, handles: list[int], wait: bool) -> list[int]:
         return sorted(handles, reverse=True)[:2]
@@ -156,11 +169,13 @@ class InlineShards:
         self.answers.clear()
 
 
-@pytest.mark.parametrize("planner", ["prm", "prmstar"])
-def test_streamed_build_equals_local(planner: str, monkeypatch: pytest.MonkeyPatch) -> None:
-    """On shards the graph's edges are checked block by block as the samples come in, in
-    pieces cut differently from the local build's chunks, answered out of order; the
-    arrays are the same."""
+@pytest.mark.parametrize(("planner", "split"), [("prm", True), ("prmstar", True),
+                                                ("prm", False)])
+def test_streamed_build_equals_local(planner: str, split: bool,
+                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    """On shards the graph is computed and checked block by block as the samples come in,
+    in pieces of vertices (the splits of their edges planned there too), answered out of
+    order; the arrays are the same."""
     from motion.checkers import make_checker
     from motion.roadmaps import edges
     from motion.roadmaps import roadmap as R
@@ -170,15 +185,44 @@ def test_streamed_build_equals_local(planner: str, monkeypatch: pytest.MonkeyPat
     monkeypatch.setattr(edges, "EDGE_BATCH_STATES", 3000)
     world = load_world(PHONE)
     checker = make_checker(world, "fast")
-    settings = R.Settings.from_world(world, vertices=1500, planner=planner, seed=5)
+    settings = R.Settings.from_world(world, vertices=1500, planner=planner, seed=5,
+                                     split=split)
     local = R.build_roadmap(world, checker, settings, progress=False, workers=1)
     shards = InlineShards(checker)
     streamed = R.build_roadmap(world, checker, settings, progress=False, shards=shards)
     # every answer taken but a sample batch or two drawn ahead and not needed
     assert shards.asked > 20 and len(shards.answers) <= 2
-    assert local.stats.rejected_edges > 0 and local.stats.split_edges > 0
+    assert local.stats.rejected_edges > 0 and (local.stats.split_edges > 0) == split
     assert digest(streamed) == digest(local)
     assert counts(streamed) == counts(local)
+
+
+def test_splits_planned_in_pieces_are_the_splits_planned_at_once() -> None:
+    """Each piece plans the splits of its own edges; joined and put in edge order they are
+    the splits of all the edges planned together (so `apply_splits` gives one graph)."""
+    from motion.checkers import make_checker
+    from motion.roadmaps import roadmap as R
+    from motion.roadmaps.edges import MAX_CHANGES, Splits, plan_splits
+    from motion.world import load_world
+
+    world = load_world(PHONE)
+    checker = make_checker(world, "fast")
+    settings = R.Settings.from_world(world, vertices=1500, seed=5, split=False)
+    rm = R.build_roadmap(world, checker, settings, progress=False, workers=1)
+    pairs = rm.edges[rm.edge_changes >= MAX_CHANGES]
+    assert len(pairs) > 4
+
+    def plan(some: np.ndarray) -> Splits:
+        return plan_splits(checker, rm.vertices, rm.vertex_labels, rm.vertex_movable, some,
+                           settings.resolution)
+
+    whole = plan(pairs)
+    ids = np.concatenate([np.arange(1, len(pairs), 2), np.arange(0, len(pairs), 2)])
+    joined = Splits.join([plan(pairs[1::2]), plan(pairs[0::2])], rm.dof)
+    ordered = joined.select(np.argsort(ids))
+    assert int(whole.count.sum()) > len(pairs) - 1
+    for name in ("count", "states", "labels", "movable", "bad", "static", "emov", "changes"):
+        assert np.array_equal(getattr(ordered, name), getattr(whole, name)), name
 
 
 # --------------------------------------------------------------------------- with Ray
@@ -242,15 +286,15 @@ def test_a_checker_killed_mid_build_loses_nothing(ray_cluster: str,
     settings = R.Settings.from_world(world, vertices=1200, seed=2)
     local = R.build_roadmap(world, checker, settings, progress=False, workers=1)
     shards = RayShards(world, "fast")
-    submit, sent = shards.submit_edges, []
+    submit, sent = shards.submit_graph, []
 
-    def submit_then_kill(part: Any) -> Any:
-        sent.append(submit(part))
-        if len(sent) == 3:  # the first actor has pieces waiting: kill it (Ray restarts it)
-            ray.kill(shards.actors[0], no_restart=False)
+    def submit_then_kill(shared: Any, piece: Any, states: int) -> Any:
+        sent.append(submit(shared, piece, states))
+        if len(sent) == 3:  # the first actor has pieces waiting: kill it (Ray restarts it,
+            ray.kill(shards.actors[0], no_restart=False)  # it fetches the vertices again)
         return sent[-1]
 
-    monkeypatch.setattr(shards, "submit_edges", submit_then_kill)
+    monkeypatch.setattr(shards, "submit_graph", submit_then_kill)
     remote = R.build_roadmap(world, checker, settings, progress=False, shards=shards)
     assert len(sent) > 6
     assert digest(remote) == digest(local) and counts(remote) == counts(local)
@@ -282,6 +326,41 @@ def _cpmp(*args: str, env: dict[str, str]) -> subprocess.CompletedProcess[str]:
     env = {**env, "CPMP_RAY_MIN_VERTICES": env.get("CPMP_RAY_MIN_VERTICES", "0")}
     return subprocess.run([sys.executable, "-m", "sitcalc", *args], capture_output=True,
                           text=True, cwd=ROOT, env=env, timeout=600)
+
+
+def _processes_mentioning(text: str) -> list[str]:
+    found = []
+    for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
+        try:
+            words = cmdline.read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:  # the process ended meanwhile
+            continue
+        if text in words:
+            found.append(words)
+    return found
+
+
+@pytest.mark.slow
+def test_cli_with_its_own_ray_instance_leaves_nothing_running(tmp_path: Path) -> None:
+    """`cpmp roadmap --ray` without an address starts a local Ray instance; the process
+    leaves at once after the command (cli._leave_ray), but only after Ray's shutdown, so
+    its output is whole and none of the instance's processes outlives it."""
+    pytest.importorskip("ray")
+    root = Path(tempfile.mkdtemp(prefix="cr", dir="/tmp"))  # short: Ray's socket paths
+    try:
+        env = {**os.environ, "CPMP_CACHE_DIR": str(tmp_path / "cache"), "RAY_TMPDIR": str(root)}
+        env.pop("RAY_ADDRESS", None)
+        done = _cpmp("roadmap", str(PHONE), "--vertices", "300", "--no-cache", "--json", "-q",
+                     "--ray", "--ray-workers", "1", env=env)
+        assert done.returncode == 0, done.stderr
+        report = json.loads(done.stdout)
+        assert report["ray"]["used"] and report["ray_cpus"] == 1
+        deadline = time.monotonic() + 30
+        while _processes_mentioning(str(root)) and time.monotonic() < deadline:
+            time.sleep(0.5)
+        assert _processes_mentioning(str(root)) == []
+    finally:
+        shutil.rmtree(root, ignore_errors=True)
 
 
 def test_a_small_roadmap_with_ray_is_built_here_without_ray(tmp_path: Path) -> None:

@@ -5,25 +5,30 @@
         roadmap, info = load_or_build(world, make_checker, settings)
 
 Inside the block every roadmap build (`motion.roadmaps.roadmap.build_roadmap`, reached
-through the cache and the planner) sends its collision checks to Ray (`RayShards`), each as
-soon as it can be made (`motion.roadmaps.roadmap._grow_on_shards`): the batches of sample
-candidates (kept ahead of their use, as many as the vertices still wanted need), and the PRM
-graph's edges block by block while the driver samples on, in pieces of a batch of states.
-The builder draws every random number, fixes every batch and assembles the arrays; a worker
-only runs the per-batch functions of `motion.roadmaps.roadmap` / `motion.roadmaps.edges` on
-what it is given, and every answer is a function of its own state or edge, so the roadmap is
-the local build's, array for array (a test compares their hashes). The cache is read and
-written by the driver only.
+through the cache and the planner) sends its collision checks and its PRM graph to Ray
+(`RayShards`), each as soon as it can be made (`motion.roadmaps.roadmap._grow_on_shards`):
+the batches of sample candidates (kept ahead of their use, as many as the vertices still
+wanted need), and the graph block by block while the driver samples on, in pieces of
+vertices whose edges a worker computes, checks and (for those that brush a label) plans
+the splits of, in one call (`motion.roadmaps.feed.check_graph_piece`). The builder draws
+every random number, fixes every batch, block and piece and assembles the arrays; a worker
+only runs the per-batch functions of `motion.roadmaps.roadmap` / `motion.roadmaps.feed` on
+what it is given, and every answer is a function of its own state, vertex or edge, so the
+roadmap is the local build's, array for array (a test compares their hashes). The cache is
+read and written by the driver only.
 
 What is sent to the workers: once per build, a `WorldPackage` (the loaded `World`, the
 collision backend and margin, and the bytes of every file the world names: the robot's URDF,
-its collision meshes, obstacle meshes); then per sample batch the generator's state (the
-worker draws the batch itself, the same floats as the driver), per piece of edges their end
-states, steps and end labels (`motion.roadmaps.edges.EdgePiece`). Answers come back
-bit-packed (static flags) with their masks in the narrowest unsigned type. A worker whose file
-system does not hold the world's files at the same paths with the same bytes (another
-machine) writes them to a temporary folder and loads the world from there. Each worker (a
-`Checker` actor) makes its checker once per world and keeps it.
+its collision meshes, obstacle meshes); per sample batch the generator's state (the worker
+draws the batch itself, the same floats as the driver); each run of valid samples the driver
+takes, once, into Ray's object store (`RayShards.share`: the states, labels and movable
+masks; each worker fetches each run once and keeps it); per graph piece its bounds (a few
+numbers) and the references of the runs it needs. Answers come back compact: static flags
+bit-packed, masks and the edges' other ends in the narrowest unsigned type, and the
+splits' new vertices and chain checks. A worker whose file system does not hold the
+world's files at the same paths with the same bytes (another machine) writes them to a
+temporary folder and loads the world from there. Each worker (a `Checker` actor) makes its
+checker once per world and keeps it.
 
 Ray is optional (`pip install 'cpmp[ray]'`) and imported only here and in `sitcalc.tools.sweep`,
 inside functions.
@@ -45,7 +50,8 @@ import numpy as np
 
 from motion.errors import MotionError
 from motion.roadmaps import roadmap as R
-from motion.roadmaps.edges import EdgePiece, check_piece
+from motion.roadmaps.edges import EdgePiece, Splits, check_piece
+from motion.roadmaps.feed import GraphPiece, PieceAnswer, check_graph_piece
 from sitcalc.errors import CpmpError
 from sitcalc.frozen import frozen
 from sitcalc.tools.sweep import cluster_cpus, connect
@@ -198,6 +204,17 @@ def unpack_edges(packed: tuple[Any, ...]) -> tuple[np.ndarray, np.ndarray, np.nd
             changes)
 
 
+def pack_graph(cols: np.ndarray, static: np.ndarray, movable: np.ndarray, changes: np.ndarray,
+               states: int, splits: Splits | None) -> tuple[Any, ...]:
+    return (narrow(cols), *pack_edges(static, movable, changes), states, splits)
+
+
+def unpack_graph(packed: tuple[Any, ...]) -> PieceAnswer:
+    cols, *edges, states, splits = packed
+    static, movable, changes = unpack_edges(tuple(edges))
+    return cols.astype(np.int64), static, movable, changes, int(states), splits
+
+
 class Checker:
     """The Ray actor of `RayShards` (one per CPU of the cluster, each in a worker process of
     its own): it holds the checker of one world package and answers the checks. Calls to an
@@ -205,9 +222,17 @@ class Checker:
     check as soon as it has answered one, without a round trip to the driver between them.
     Every call names the world package (`key`, and `box`, its reference in a list: fetched
     only at the actor's first check, see `worker_checker`; an actor started again after its
-    process died fetches it again). Each answer also carries the CPU seconds it took (the
-    checker's construction included), the shard times `RayShards.report` sums up; answers
-    travel compact (`pack_columns`, `pack_edges`)."""
+    process died fetches it again). A graph piece names the runs of vertices it needs (their
+    references, in order): the actor fetches the runs it has not seen and keeps them for its
+    next pieces (one started again fetches them all again). Each answer also carries the CPU
+    seconds it took (the checker's construction included), the shard times
+    `RayShards.report` sums up; answers travel compact (`pack_columns`, `pack_edges`,
+    `pack_graph`)."""
+
+    def __init__(self) -> None:
+        self.runs: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # shared vertices
+        self.arrays = (np.empty((0, 0)), np.empty(0, np.int64), np.empty(0, np.int64))
+        self.trees: dict[int, Any] = {}  # the last block's prefix tree (`block_edges`)
 
     def samples(self, key: str, box: list[Any], state: dict[str, Any], lower: np.ndarray,
                 upper: np.ndarray, count: int) -> tuple[Any, ...]:
@@ -225,6 +250,26 @@ class Checker:
         t0 = time.process_time()
         answer = check_piece(worker_checker(key, box), part)
         return pack_edges(*answer), time.process_time() - t0
+
+    def graph(self, key: str, box: list[Any], shared: list[Any], piece: GraphPiece
+              ) -> tuple[Any, ...]:
+        t0 = time.process_time()
+        checker = worker_checker(key, box)
+        points, labels, movable = self._vertices(shared)
+        answer = check_graph_piece(checker, points, labels, movable, piece, self.trees)
+        return pack_graph(*answer), time.process_time() - t0
+
+    def _vertices(self, shared: list[Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The build's vertices of the runs `shared` (references in the object store, in
+        order): each run fetched once by this actor, the arrays kept and extended."""
+        if len(shared) > len(self.runs):
+            import ray
+
+            self.runs.extend(ray.get(shared[len(self.runs):]))
+            self.arrays = (np.concatenate([run[0] for run in self.runs]),
+                           np.concatenate([run[1] for run in self.runs]).astype(np.int64),
+                           np.concatenate([run[2] for run in self.runs]).astype(np.int64))
+        return self.arrays
 
 
 class RayShards:
@@ -293,6 +338,15 @@ class RayShards:
     def edges_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return unpack_edges(self._answer(handle))
 
+    def share(self, rows: np.ndarray, labels: np.ndarray, movable: np.ndarray) -> Any:
+        return self.ray.put((np.ascontiguousarray(rows), narrow(labels), narrow(movable)))
+
+    def submit_graph(self, shared: list[Any], piece: GraphPiece, states: int) -> Any:
+        return self._call("graph", states, shared, piece)
+
+    def graph_result(self, handle: Any) -> PieceAnswer:
+        return unpack_graph(self._answer(handle))
+
     def ready(self, handles: list[Any], wait: bool) -> list[Any]:
         return self._seen(handles, None if wait else 0)
 
@@ -327,8 +381,8 @@ class RayShards:
     def report(self) -> dict[str, Any]:
         """Shard times of the build: tasks run, their CPU seconds summed over the workers,
         and the CPU seconds of the builder's thread on the driver since the shards were made
-        (drawing, the PRM graph, assembling, splitting, sending and receiving), and of the whole
-        driver process (Ray's own threads too)."""
+        (drawing, sharing the vertices, sending and receiving, assembling the arrays and the
+        split edges), and of the whole driver process (Ray's own threads too)."""
         return {"cpus": self.cpus, "tasks": self.tasks,
                 "task_cpu_seconds": round(self.task_cpu, 3),
                 "driver_cpu_seconds": round(time.thread_time() - self.driver_cpu0, 3),

@@ -313,59 +313,149 @@ def split_label_edges(
     is a checked, collision-free state of the edge; the new edges are checked again at
     `resolution` (their own interpolation), and one that still changes its label more than
     once stays in the graph marked so (extraction drops it). New vertices get ids after the
-    existing ones, in edge order; edges are re-sorted.
+    existing ones, in edge order; edges are re-sorted. (`plan_splits`, then `apply_splits`:
+    on shards each piece's edges are planned where they are checked.)
     """
-    from motion.checkers.collision import interpolate
-
     ambiguous = np.flatnonzero(echanges >= MAX_CHANGES)
     if len(ambiguous) == 0:
         return vertices, vlab, vmov, edges, emov, echanges, 0
-    paths = [interpolate(vertices[edges[e, 0]], vertices[edges[e, 1]], resolution)
-             for e in ambiguous]
-    interior = np.concatenate([p[1:-1] for p in paths])
+    splits = plan_splits(checker, vertices, vlab, vmov, edges[ambiguous], resolution)
+    return apply_splits(vertices, vlab, vmov, edges, emov, echanges, splits)
+
+
+@dataclass(frozen=True, eq=False)
+class Splits:
+    """The splits of some edges (`plan_splits`), each a function of its edge alone: edge e
+    gets `count[e]` new vertices (their states, labels, movable masks and static flags, in
+    chain order) and `count[e] + 1` chain edges (u, n1), (n1, n2), ..., (v, n_last) with
+    their `check_edges` answers (static, movable, changes)."""
+
+    count: np.ndarray  # int64 [A]
+    states: np.ndarray  # float64 [sum count, dof]
+    labels: np.ndarray  # int64 [sum count]
+    movable: np.ndarray  # int64 [sum count]
+    bad: np.ndarray  # bool [sum count]: static (never: they are checked states)
+    static: np.ndarray  # bool [sum count + A]
+    emov: np.ndarray  # int64 [sum count + A]
+    changes: np.ndarray  # int8 [sum count + A]
+
+    def select(self, order: np.ndarray) -> Splits:
+        """The splits of the edges `order` (indices into this one's edges), in that order."""
+        chain = self.count + 1
+        state_ids = _runs(np.concatenate([[0], np.cumsum(self.count)[:-1]]).astype(np.int64),
+                          self.count, order)
+        chain_ids = _runs(np.concatenate([[0], np.cumsum(chain)[:-1]]).astype(np.int64),
+                          chain, order)
+        return Splits(self.count[order], self.states[state_ids], self.labels[state_ids],
+                      self.movable[state_ids], self.bad[state_ids], self.static[chain_ids],
+                      self.emov[chain_ids], self.changes[chain_ids])
+
+    @staticmethod
+    def join(parts: list[Splits], dof: int) -> Splits:
+        if not parts:
+            return Splits(np.zeros(0, np.int64), np.zeros((0, dof)), np.zeros(0, np.int64),
+                          np.zeros(0, np.int64), np.zeros(0, bool), np.zeros(0, bool),
+                          np.zeros(0, np.int64), np.zeros(0, np.int8))
+        fields = ("count", "states", "labels", "movable", "bad", "static", "emov", "changes")
+        return Splits(*(np.concatenate([getattr(p, f) for p in parts]) for f in fields))
+
+
+def _runs(starts: np.ndarray, lengths: np.ndarray, order: np.ndarray) -> np.ndarray:
+    """The indices `starts[e] .. starts[e] + lengths[e] - 1` for e in `order`, in order."""
+    sizes = lengths[order]
+    base = np.repeat(starts[order] - np.concatenate([[0], np.cumsum(sizes)[:-1]]), sizes)
+    return (base + np.arange(int(sizes.sum()))).astype(np.int64)
+
+
+def plan_splits(checker: CollisionChecker, vertices: np.ndarray, vlab: np.ndarray,
+                vmov: np.ndarray, pairs: np.ndarray, resolution: float) -> Splits:
+    """The splits of the edges `pairs` (`split_label_edges`): their new vertices and chain
+    edges, checked, each edge's a function of its end states and their labels alone."""
+    from motion.checkers.collision import interpolate
+
+    count = len(pairs)
+    paths = [interpolate(vertices[u], vertices[v], resolution) for u, v in pairs.tolist()]
+    interior = (np.concatenate([p[1:-1] for p in paths]) if count
+                else np.zeros((0, vertices.shape[1])))
     labels = np.asarray(checker.contact_arrays(interior).labels, dtype=np.int64)
     new_states: list[np.ndarray] = []
-    chains: list[tuple[int, ...]] = []
+    counts = np.zeros(count, dtype=np.int64)
     offset = 0
-    next_id = len(vertices)
-    for e, path in zip(ambiguous.tolist(), paths, strict=True):
-        count = len(path) - 2
-        u, v = int(edges[e, 0]), int(edges[e, 1])
-        sequence = [int(vlab[u]), *labels[offset:offset + count].tolist(), int(vlab[v])]
-        offset += count
+    for e, ((u, v), path) in enumerate(zip(pairs.tolist(), paths, strict=True)):
+        inner = len(path) - 2
+        sequence = [int(vlab[u]), *labels[offset:offset + inner].tolist(), int(vlab[v])]
+        offset += inner
         starts = [0] + [k for k in range(1, len(sequence)) if sequence[k] != sequence[k - 1]]
         ends = starts[1:] + [len(sequence)]
-        chain = [u]
         for first, stop in list(zip(starts, ends, strict=True))[1:-1]:
             new_states.append(path[(first + stop - 1) // 2])
-            chain.append(next_id)
-            next_id += 1
-        chain.append(v)
-        chains.append(tuple(chain))
-    if not new_states:  # pragma: no cover - an ambiguous edge always has a middle run
-        return vertices, vlab, vmov, edges, emov, echanges, 0
-    added = np.asarray(new_states, dtype=float)
+            counts[e] += 1
+    added = np.asarray(new_states, dtype=float).reshape(-1, vertices.shape[1])
     arrays = checker.contact_arrays(added)
-    keep_added = ~np.asarray(arrays.static, dtype=bool)  # checked states: always True
-    vertices = np.concatenate([vertices, added])
-    vlab = np.concatenate([vlab, np.asarray(arrays.labels, dtype=np.int64)])
-    vmov = np.concatenate([vmov, np.asarray(arrays.movable, dtype=np.int64)])
-    pairs = np.asarray(
-        [(min(a, b), max(a, b)) for chain in chains for a, b in itertools.pairwise(chain)],
-        dtype=np.int64,
-    )
-    bad = np.flatnonzero(~keep_added) + len(vertices) - len(added)
+    bad = np.asarray(arrays.static, dtype=bool)
+    added_labels = np.asarray(arrays.labels, dtype=np.int64)
+    added_movable = np.asarray(arrays.movable, dtype=np.int64)
+    # the chains over local ids: ends u as e, v as count + e, the new states after them, each
+    # chain edge in the direction its global ids give it (min first: new ids are the
+    # largest, so the last edge runs from v to the last new vertex)
+    us, vs = pairs.reshape(-1, 2).T
+    local = np.concatenate([vertices[us], vertices[vs], added])
+    local_labels = np.concatenate([vlab[us], vlab[vs], added_labels])
+    local_movable = np.concatenate([vmov[us], vmov[vs], added_movable])
+    chains: list[tuple[int, int]] = []
+    next_id = 2 * count
+    for e in range(count):
+        nodes = list(range(next_id, next_id + int(counts[e])))
+        next_id += len(nodes)
+        if not nodes:  # pragma: no cover - an ambiguous edge always has a middle run
+            chains.append((e, count + e))
+            continue
+        chains.append((e, nodes[0]))
+        chains.extend(itertools.pairwise(nodes))
+        chains.append((count + e, nodes[-1]))
+    chain_pairs = np.asarray(chains, dtype=np.int64).reshape(-1, 2)
+    static, emov, changes, _ = check_edges(checker, local, chain_pairs, local_labels,
+                                           local_movable, resolution, workers=1)
+    return Splits(counts, added, added_labels, added_movable, bad, static, emov, changes)
+
+
+def apply_splits(
+    vertices: np.ndarray,
+    vlab: np.ndarray,
+    vmov: np.ndarray,
+    edges: np.ndarray,
+    emov: np.ndarray,
+    echanges: np.ndarray,
+    splits: Splits,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+    """`split_label_edges` with its splits planned: `splits` are those of the edges with
+    `echanges >= MAX_CHANGES`, in edge order."""
+    ambiguous = np.flatnonzero(echanges >= MAX_CHANGES)
+    if len(ambiguous) != len(splits.count):  # pragma: no cover - planned from the same edges
+        raise MotionError("internal error: the edge splits do not match the edges")
+    if len(ambiguous) == 0:
+        return vertices, vlab, vmov, edges, emov, echanges, 0
+    base = len(vertices)
+    pairs: list[tuple[int, int]] = []
+    next_id = base
+    for e, c in zip(ambiguous.tolist(), splits.count.tolist(), strict=True):
+        chain = [int(edges[e, 0]), *range(next_id, next_id + c), int(edges[e, 1])]
+        next_id += c
+        pairs.extend((min(a, b), max(a, b)) for a, b in itertools.pairwise(chain))
+    pair_array = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    vertices = np.concatenate([vertices, splits.states])
+    vlab = np.concatenate([vlab, splits.labels])
+    vmov = np.concatenate([vmov, splits.movable])
+    keep_pairs = ~splits.static
+    bad = np.flatnonzero(splits.bad) + base
     if len(bad):  # pragma: no cover - defensive: drop edges to a state found static
-        pairs = pairs[~np.isin(pairs, bad).any(axis=1)]
-    p_static, p_mov, p_changes, _ = check_edges(checker, vertices, pairs, vlab, vmov, resolution,
-                                                workers=1)
-    pairs, p_mov, p_changes = pairs[~p_static], p_mov[~p_static], p_changes[~p_static]
+        keep_pairs &= ~np.isin(pair_array, bad).any(axis=1)
     keep = np.ones(len(edges), dtype=bool)
     keep[ambiguous] = False
-    edges = np.concatenate([edges[keep], pairs])
-    emov = np.concatenate([emov[keep], p_mov])
-    echanges = np.concatenate([echanges[keep], p_changes])
-    order = np.lexsort((edges[:, 1], edges[:, 0]))
+    edges = np.concatenate([edges[keep], pair_array[keep_pairs]])
+    emov = np.concatenate([emov[keep], splits.emov[keep_pairs]])
+    echanges = np.concatenate([echanges[keep], splits.changes[keep_pairs]])
+    from motion.roadmaps.prm import pair_order
+
+    order = pair_order(edges[:, 0], edges[:, 1], len(vertices))
     return vertices, vlab, vmov, edges[order], emov[order], echanges[order], len(ambiguous)
-
-

@@ -34,9 +34,11 @@ How the graph is built (and why it is still PRM):
 * Every collision check runs here or on `Shards` (`motion.roadmaps.distributed`: Ray tasks, `cpmp
   roadmap --ray`), which run the same per-batch functions; the builder draws, orders and
   assembles. On shards each check is sent as soon as it can be made (`_grow_on_shards`): the
-  graph's edges block by block while sampling goes on, the vertices' labels taken from
-  their sample checks. Each state's and each edge's answer depends on it alone, not on the
-  batch it is checked in, so the graph and its arrays are the same.
+  graph block by block while sampling goes on, each piece of a block's vertices joined to
+  their predecessors, checked and its label-brushing edges' splits planned by a shard in one
+  call, the vertices' labels taken from their sample checks. Each state's, vertex's and
+  edge's answer depends on it alone, not on the batch it is computed in, so the graph and its
+  arrays are the same.
 
 A vertex is valid when its contact is not `static`; movable-state obstacles do not invalidate
 it (the arrays record which ones it meets). An edge is valid when no interpolated state is
@@ -58,16 +60,17 @@ import numpy as np
 from motion.errors import MotionError
 from motion.extraction.extract import LabeledGraph
 from motion.progress import Progress
-from motion.roadmaps.edges import check_edges, split_label_edges
-from motion.roadmaps.feed import EdgeFeed
+from motion.roadmaps.edges import apply_splits, check_edges, split_label_edges
+from motion.roadmaps.feed import GraphFeed
 from motion.roadmaps.ompl_prm import grow_with_ompl
-from motion.roadmaps.prm import block_edges, blocks, neighbour_counts, prior_neighbour_edges
+from motion.roadmaps.prm import blocks, neighbour_counts, prior_neighbour_edges
 from sitcalc.frozen import frozen
 from sitcalc.timers import timing
 
 if TYPE_CHECKING:
     from motion.checkers.collision import CollisionChecker
-    from motion.roadmaps.edges import EdgePiece
+    from motion.roadmaps.edges import EdgePiece, Splits
+    from motion.roadmaps.feed import GraphPiece, PieceAnswer
     from motion.world import World
 
 PLANNERS = ("prm", "prmstar", "lazyprm")
@@ -259,12 +262,13 @@ class Shards(Protocol):
     tasks).
 
     The builder decides everything that shapes the graph (the random draws, the batches, the
-    edges and their order); a shard only runs the per-batch functions of this module and
-    `motion.roadmaps.edges` (`draw`, `contact_columns`, `check_piece`) on what it is given, so the
-    roadmap is the same array for array as the local build's. A handle is whatever `submit_*`
+    blocks and pieces of vertices, the order of the edges); a shard only runs the per-batch
+    functions of this module, `motion.roadmaps.edges` and `motion.roadmaps.feed` (`draw`,
+    `contact_columns`, `check_piece`, `check_graph_piece`) on what it is given, so the roadmap
+    is the same array for array as the local build's. A handle is whatever `submit_*`
     returns; `ready` says which have their answer."""
 
-    window: int  # tasks worth keeping in flight (sample batches ahead, edge pieces)
+    window: int  # tasks worth keeping in flight (sample batches ahead, graph pieces)
 
     def submit_samples(self, state: dict[str, Any], lower: np.ndarray, upper: np.ndarray,
                        count: int) -> Any: ...  # `draw` from that generator state, checked
@@ -279,6 +283,21 @@ class Shards(Protocol):
 
     def edges_result(self, handle: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """`check_piece` of the piece."""
+        ...
+
+    def share(self, rows: np.ndarray, labels: np.ndarray, movable: np.ndarray) -> Any:
+        """Keep the next vertices of the build (with their labels and movable masks) where
+        every shard can read them; the handle names them in `submit_graph`."""
+        ...
+
+    def submit_graph(self, shared: list[Any], piece: GraphPiece, states: int) -> Any:
+        """`check_graph_piece` of the piece over the vertices of `shared` (the handles of
+        `share` in order, holding at least `piece.stop` vertices); `states`: a guess of the
+        interior states it checks (for the balance)."""
+        ...
+
+    def graph_result(self, handle: Any) -> PieceAnswer:
+        """`check_graph_piece`'s answer."""
         ...
 
     def ready(self, handles: list[Any], wait: bool) -> list[Any]:
@@ -421,26 +440,31 @@ def _build(world: World, checker: CollisionChecker, settings: Settings, backend:
         def inline(a: np.ndarray, b: np.ndarray) -> bool:
             return not checker.edge_contacts(a, b, settings.resolution).static
 
+    splitting = settings.split if split is None else split
     if shards is not None and inline is None and not lazy:
         # every check on the shards, each as soon as it can be made (see _grow_on_shards)
-        grown = _grow_on_shards(settings, source, shards, first, progress, seconds)
+        grown = _grow_on_shards(settings, source, shards, first, progress, seconds, splitting)
     else:
         grown = _grow_and_check(checker, settings, source, shards, inline, progress, workers,
                                 seconds)
-    vertices, vlab, vmov, edges, estatic, emov, echanges, states, samples, rejected_samples = (
-        grown)
+    (vertices, vlab, vmov, edges, estatic, emov, echanges, states, samples, rejected_samples,
+     planned) = grown
     attempted = len(edges)
     rejected_edges = int(np.count_nonzero(estatic))
     keep_edges = ~estatic
     edges, emov, echanges = edges[keep_edges], emov[keep_edges], echanges[keep_edges]
 
     split_edges = split_vertices = 0
-    if settings.split if split is None else split:
+    if splitting:
         with timing("split", seconds):
             before = len(vertices)
-            vertices, vlab, vmov, edges, emov, echanges, split_edges = split_label_edges(
-                checker, vertices, vlab, vmov, edges, emov, echanges, settings.resolution
-            )
+            if planned is None:
+                vertices, vlab, vmov, edges, emov, echanges, split_edges = split_label_edges(
+                    checker, vertices, vlab, vmov, edges, emov, echanges, settings.resolution
+                )
+            else:  # planned on the shards with the edges
+                vertices, vlab, vmov, edges, emov, echanges, split_edges = apply_splits(
+                    vertices, vlab, vmov, edges, emov, echanges, planned)
             split_vertices = len(vertices) - before
     stats = BuildStats(
         planner=settings.planner,
@@ -470,9 +494,9 @@ def _build(world: World, checker: CollisionChecker, settings: Settings, backend:
 
 
 Grown = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-              np.ndarray, int, int, int]
+              np.ndarray, int, int, int, "Splits | None"]
 # vertices, their labels and movable masks, edges, per edge static / movable / changes,
-# interior states checked, samples drawn, samples rejected
+# interior states checked, samples drawn, samples rejected, the splits planned on shards
 
 
 def _grow_and_check(checker: CollisionChecker, settings: Settings, source: SampleSource,
@@ -504,18 +528,20 @@ def _grow_and_check(checker: CollisionChecker, settings: Settings, source: Sampl
             checker, vertices, edges, vlab, vmov, settings.resolution, progress, workers, shards
         )
     return (vertices, vlab, vmov, edges, estatic, emov, echanges, states, samples,
-            rejected_samples)
+            rejected_samples, None)
 
 
 def _grow_on_shards(settings: Settings, source: SampleSource, shards: Shards, first: Any,
-                    progress: bool | None, seconds: dict[str, float]) -> Grown:
-    """`_grow_and_check` with every check on `shards`, each sent as soon as it can be: the
-    sample batches ahead of their use (their checks also give the vertices' labels and
-    movable masks, so the vertices are not checked again), the graph's edges block by block
-    of `motion.roadmaps.prm.blocks` as soon as a block's vertices are in (its edges depend on
-    them alone), and each run of edges that fills a batch of states to the shards at once
-    (`EdgeFeed`), while the driver samples on. Every answer is a function of its own state
-    or edge, so the arrays are `_grow_and_check`'s (tests/test_ray.py compares hashes)."""
+                    progress: bool | None, seconds: dict[str, float], split: bool) -> Grown:
+    """`_grow_and_check` with the checks and the graph on `shards`, each sent as soon as it
+    can be: the sample batches ahead of their use (their checks also give the vertices'
+    labels and movable masks, so the vertices are not checked again), the valid samples
+    shared with the shards as they are taken, and each block of `motion.roadmaps.prm.blocks`
+    as soon as its vertices are in (its edges depend on them alone), in pieces whose edges a
+    shard computes and checks in one call (`GraphFeed`), while the driver samples on. Every
+    answer is a function of its own state or edge, so the arrays are `_grow_and_check`'s
+    (tests/test_ray.py compares hashes). With `split`, the shards also plan the splits of
+    the edges they check (`motion.roadmaps.edges.plan_splits`)."""
     target = settings.vertices
     dof = len(source.lower)
     ks = neighbour_counts(target, settings.planner, settings.neighbours, dof)
@@ -526,31 +552,37 @@ def _grow_on_shards(settings: Settings, source: SampleSource, shards: Shards, fi
     labels[0] = int(np.asarray(first.labels)[0])
     movable[0] = int(np.asarray(first.movable)[0])
     count = 1
-    feed = EdgeFeed(shards, points, labels, movable, settings.resolution, int(ks.sum()))
+    feed = GraphFeed(shards, ks, settings.planner, settings.neighbours, settings.resolution,
+                     split, dof)
+    feed.share(points[:1], labels[:1], movable[:1])
     todo = deque(blocks(target))
     with timing("sample", seconds):
         bar = Progress(target, "roadmap: sampling", progress, unit="vertex")
         try:
             while True:
                 while todo and todo[0][1] <= count:
-                    start, stop = todo.popleft()
-                    feed.add(block_edges(points, start, stop, ks))
+                    feed.add_block(*todo.popleft())
                 if count >= target:
                     break
+                # take in the pieces answered while the next sample batch is checked, so
+                # that the workers always have pieces waiting
+                batch = source.next_handle()
+                while not feed.collect(wait=True, also=batch):
+                    pass
                 qs, lab, mov = source.next_rows()
                 take = min(len(qs), target - count)
                 points[count:count + take] = qs[:take]
                 labels[count:count + take] = lab[:take]
                 movable[count:count + take] = mov[:take]
+                feed.share(qs[:take], lab[:take], mov[:take])
                 count += take
                 bar.set(count)
-                feed.collect(wait=False)
         finally:
             bar.close()
     with timing("edges", seconds):
-        edges, static, emov, changes, states = feed.finish(progress)
+        edges, static, emov, changes, states, splits = feed.finish(progress)
     return (points, labels, movable, edges, static, emov, changes, states, source.drawn,
-            source.rejected)
+            source.rejected, splits)
 
 
 def draw(rng: np.random.Generator, lower: np.ndarray, upper: np.ndarray,
@@ -626,15 +658,25 @@ class SampleSource:
         needed = math.ceil(missing / (max(rate, 0.01) * SAMPLE_BATCH))
         return max(1, min(MAX_AHEAD, needed + 1))
 
+    def next_handle(self) -> Any:
+        """The shards' handle of the batch `next_rows` serves next (sent now if it was not)."""
+        assert self.shards is not None
+        self._send_ahead()
+        return self.ahead[0][1]
+
+    def _send_ahead(self) -> None:
+        # the same draws in the same order, checked ahead of their use
+        assert self.shards is not None
+        while len(self.ahead) < self._ahead():
+            state = dict(self.rng.bit_generator.state)
+            batch = draw(self.rng, self.lower, self.upper, SAMPLE_BATCH)
+            handle = self.shards.submit_samples(state, self.lower, self.upper, len(batch))
+            self.ahead.append((batch, handle))
+
     def _refill(self) -> None:
         labels = movable = None
         if self.shards is not None:
-            # the same draws in the same order, checked ahead of their use
-            while len(self.ahead) < self._ahead():
-                state = dict(self.rng.bit_generator.state)
-                batch = draw(self.rng, self.lower, self.upper, SAMPLE_BATCH)
-                handle = self.shards.submit_samples(state, self.lower, self.upper, len(batch))
-                self.ahead.append((batch, handle))
+            self._send_ahead()
             qs, handle = self.ahead.popleft()
         else:
             qs = draw(self.rng, self.lower, self.upper, SAMPLE_BATCH)

@@ -444,7 +444,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     in clingo's worker thread, instead of waiting for it, and after a built-in command: these
     leave no file open and no `atexit` work but that wait, and the interpreter's teardown
     (freeing clingo's program and every module) took 13-27 ms of a 0.1-0.6 s `cpmp solve`.
-    Plugins (the motion layer, the REPL) exit normally."""
+    Plugins (the motion layer, the REPL) exit normally, unless the command used Ray
+    (`cpmp roadmap --ray`, `cpmp plan --ray`): then the process leaves Ray first
+    (`ray.shutdown`, which also stops a local instance it started) and then at once,
+    without the teardown of Ray's, pybullet's and OMPL's modules (`_leave_ray`)."""
     words = list(sys.argv[1:] if argv is None else argv)
     if argv is None and words and words[0] in BUILTIN_COMMANDS:
         _batch_gc()
@@ -453,9 +456,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         _flush()
         from sitcalc.solving.solver import grounding_in_progress
 
-        if grounding_in_progress() or (words and words[0] in BUILTIN_COMMANDS):
+        if grounding_in_progress() or (words and words[0] in BUILTIN_COMMANDS) \
+                or _leave_ray():
+            _flush()
             os._exit(code)
     return code
+
+
+def _leave_ray() -> bool:
+    """Disconnect from Ray if this process is connected (the module is looked up, never
+    imported: Ray stays optional); whether it was. After a Ray build Ray's shutdown takes
+    about 0.3 s, and the interpreter's teardown that `os._exit` then skips (Ray's threads,
+    pybullet, OMPL) took about 0.6 s more."""
+    ray = sys.modules.get("ray")
+    if ray is None or not ray.is_initialized():
+        return False
+    try:
+        ray.shutdown()
+    except Exception:  # noqa: BLE001 - the process leaves anyway; the cluster drops it
+        pass
+    return True
 
 
 # Allocations between two young-generation collections of the cyclic garbage collector in a
