@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from sitcalc.errors import SolveError
+from sitcalc.pddl.astar import BoundSearch, BoundStatus, SearchBound, available
 from sitcalc.pddl.commute import commute_facts
 from sitcalc.pddl.lmcut import landmarks, landmarks_of
 from sitcalc.pddl.load import load_pddl, name_map_of, predicate_names, prepared_for
@@ -141,20 +142,28 @@ def _merged(first: Result, second: Result, seconds: float) -> Result:
 
 
 def _second_pass(first: Result, program: Program, prepared: Prepared, theory: Theory,
-                 started: float, options: dict[str, Any], commute: bool) -> Result:
-    """The search again, from the horizon after the longest one `first` refuted, in
-    `SECOND_PASS_CONFIGURATION` (with `commute`, with the commuting-step constraints);
-    below the plan `first` found (not proven shortest), if it found one: no plan in between
-    proves that one shortest."""
+                 started: float, options: dict[str, Any], commute: bool, bound: int = 0,
+                 solved: bool = False) -> Result:
+    """The search again, from the horizon after the longest one `first` refuted (or from
+    `bound`, a lower bound on the plan length, if greater), in `SECOND_PASS_CONFIGURATION`
+    (with `commute`, with the commuting-step constraints) unless `solved` (the bound is the
+    optimum of the state-space search: a SAT call, which clingo's default configuration
+    answers best); below the plan `first` found
+    (not proven shortest), if it found one: no plan in between proves that one shortest."""
     from sitcalc.solving.result import Status
     from sitcalc.solving.solver import goal_formula, solve_program
 
     options = dict(options)
-    options["min_horizon"] = max(options["min_horizon"], _refuted(first) + 1)
     found = first.plan
+    if found is not None and bound >= len(found):  # no plan is shorter: it is shortest
+        stats = dataclasses.replace(first.stats, total_seconds=time.perf_counter() - started)
+        return dataclasses.replace(first, status=Status.PLAN_FOUND, reason="", stats=stats)
+    options["min_horizon"] = min(max(options["min_horizon"], _refuted(first) + 1, bound),
+                                 options["max_horizon"])
     if found is not None:
         options["max_horizon"] = len(found) - 1
-    options["clingo_args"] = [f"--configuration={SECOND_PASS_CONFIGURATION}"]
+    if not solved:  # a plan of `bound` steps exists: the first pass's configuration finds
+        options["clingo_args"] = [f"--configuration={SECOND_PASS_CONFIGURATION}"]  # plans
     if commute:
         program = commute_program(program, prepared, theory)
     second = solve_program(program, theory, goal=goal_formula(theory), started=started,
@@ -166,6 +175,55 @@ def _second_pass(first: Result, program: Program, prepared: Prepared, theory: Th
 
 
 LANDMARK_SECONDS = 30.0
+
+# The state-space bound (`astar.BoundSearch`, beside the first pass): it begins once the
+# solve has run `SEARCH_DELAY` seconds (the small tasks are solved by then, and never load
+# numba); when the first pass stops, the second waits for it at most `SEARCH_SHARE` of the
+# time left (`SEARCH_SECONDS` without a time limit).
+SEARCH_DELAY = 1.0
+SEARCH_SHARE = 0.5
+SEARCH_SECONDS = 60.0
+
+
+def _after_first_pass(first: Result, program: Program, prepared: Prepared, theory: Theory,
+                      started: float, options: dict[str, Any], commute: bool,
+                      search: BoundSearch | None) -> Result:
+    """The second pass, from the state-space bound when there is one (UNSOLVABLE when the
+    search expanded every reachable state); its statistics in the result's."""
+    timeout = options.get("timeout")
+    if search is None:
+        return _second_pass(first, program, prepared, theory, started, options, commute)
+    wait = SEARCH_SECONDS if timeout is None else \
+        SEARCH_SHARE * (timeout - (time.perf_counter() - started))
+    bound = search.result(wait)
+    if bound.status is BoundStatus.NO_PLAN:
+        result = _no_plan(first, bound, time.perf_counter() - started)
+    else:
+        solved = bound.status is BoundStatus.SOLVED and bound.exact and not commute
+        result = _second_pass(first, program, prepared, theory, started, options, commute,
+                              max(bound.value, search.current()), solved)
+    return _with_extra(result, _bound_stats(bound))
+
+
+def _bound_stats(bound: SearchBound) -> tuple[tuple[str, object], ...]:
+    return (("search_bound", bound.value), ("search_status", bound.status.value),
+            ("search_expanded", bound.expanded), ("search_seconds", round(bound.seconds, 3)))
+
+
+def _with_extra(result: Result, extra: tuple[tuple[str, object], ...]) -> Result:
+    stats = dataclasses.replace(result.stats, extra=result.stats.extra + extra)
+    return dataclasses.replace(result, stats=stats)
+
+
+def _no_plan(first: Result, bound: SearchBound, seconds: float) -> Result:
+    """UNSOLVABLE: the state-space search expanded every reachable state."""
+    from sitcalc.solving.result import Status
+
+    stats = dataclasses.replace(first.stats, total_seconds=seconds)
+    return dataclasses.replace(first, status=Status.UNSOLVABLE, horizon=None, plans=(),
+                               atoms=(), stats=stats,
+                               reason=f"no plan: {bound.reason} (A* over the task's "
+                                      "reachable states, docs/pddl.md)")
 
 
 # The longest plan `solve_pddl` looks for by default with plans of at most t steps (the
@@ -193,7 +251,8 @@ def _unsolvable_goal(clash: tuple[GAtom, GAtom], seconds: float) -> Result:
 
 def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
                theory: Theory | None = None, use_landmarks: bool = True,
-               two_passes: bool = True, commute: bool = False, **options: Any) -> Result:
+               two_passes: bool = True, commute: bool = False, search_bound_on: bool = True,
+               **options: Any) -> Result:
     """A shortest plan of a PDDL task, as `cpmp solve DOMAIN PROBLEM` finds it.
 
     The theory (`load_pddl`, or `theory` when already loaded) is compiled, and LM-cut of the
@@ -246,11 +305,21 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     program = _with_cuts(program, cuts)
     passes = two_passes and prepared is not None and _two_passes(options)
     first_options = dict(options)
-    if passes:
+    search: BoundSearch | None = None
+    if passes and prepared is not None:
         first_options["clingo_args"] = [f"--solve-limit={FIRST_PASS_CONFLICTS}"]
-    result = solve_program(program, theory, goal=goal_formula(theory), started=started,
-                           **first_options)
-    if passes and prepared is not None and _stopped_by_limit(result, started, timeout):
-        result = _second_pass(result, program, prepared, theory, started, options, commute)
+        if available() and search_bound_on:
+            search = BoundSearch(prepared, SEARCH_SECONDS if timeout is None else timeout,
+                                 delay=SEARCH_DELAY)
+            first_options["lower_bound"] = search.current
+    try:
+        result = solve_program(program, theory, goal=goal_formula(theory), started=started,
+                               **first_options)
+        if passes and prepared is not None and _stopped_by_limit(result, started, timeout):
+            result = _after_first_pass(result, program, prepared, theory, started, options,
+                                       commute, search)
+    finally:
+        if search is not None:
+            search.stop()
     extra = result.stats.extra + (("lower_bound", marks.value), ("landmarks", len(cuts)))
     return dataclasses.replace(result, stats=dataclasses.replace(result.stats, extra=extra))

@@ -72,7 +72,8 @@ class HorizonControl:
                  on_step: Callable[[StepStats], None] | None = None,
                  clingo_args: Sequence[str] = (), loop_check: bool = True,
                  keep_atoms: Sequence[str] = (), started: float | None = None,
-                 idle_end: bool = False, threads: int = 1) -> None:
+                 idle_end: bool = False, threads: int = 1,
+                 lower_bound: Callable[[], int] | None = None) -> None:
         validate_min_horizon(min_horizon)
         clingo_args = with_threads(clingo_args, threads)
         if idle_end and "idle_end" not in program.part_text("step"):
@@ -90,6 +91,9 @@ class HorizonControl:
         self.deadline = self.start + timeout if timeout is not None else None
         self.program = program
         self.min_horizon = min_horizon
+        # a lower bound on the plan length that may rise while the search runs (another
+        # thread's proof: pddl.solve_pddl's A*), read between two solve calls with idle_end
+        self.lower_bound = lower_bound
         self.on_step = on_step
         self.loop_check = loop_check
         self.keep_atoms = frozenset(keep_atoms)  # predicates copied into Result.atoms

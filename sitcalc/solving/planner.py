@@ -242,9 +242,13 @@ class IncrementalPlanner(HorizonControl):
         low = self.min_horizon - 1  # every plan is longer than low (the caller's bound)
         t = min(self.min_horizon, max_horizon)
         best: tuple[int, SolveOutcome] | None = None
+        best_length = 0
         if self.static is not None:
             t = 0  # the static-goal test reads horizon 0
         while True:
+            low, t = self._vouched(low, t, max_horizon)
+            if best is not None and best_length - 1 <= low:
+                return self._found_plans(best[0], best[1], models)
             stopped = self._reach(t, self._query_behind, deadline, limit, models)
             if stopped is not None:
                 return self._with_best(stopped, best, low)
@@ -254,7 +258,7 @@ class IncrementalPlanner(HorizonControl):
             if outcome.result == "SAT":
                 self._found.add(t)
                 length = len(decode_plan(outcome.models[0], t, idle_end=True))
-                best = (t, outcome)
+                best, best_length = (t, outcome), length
                 if length - 1 <= low:
                     return self._found_plans(t, outcome, models)
                 t = length - 1
@@ -282,6 +286,16 @@ class IncrementalPlanner(HorizonControl):
             skip = IDLE_SKIP if outcome.conflicts <= IDLE_HARD else \
                 max(IDLE_SKIP, (t - self.min_horizon) // IDLE_GROWTH)
             t = min(max(t + skip, self.min_horizon), max_horizon)
+
+    def _vouched(self, low: int, t: int, max_horizon: int) -> tuple[int, int]:
+        """`low` and the next horizon `t` raised to the caller's `lower_bound` as it stands
+        now (no plan is shorter than it): every plan is longer than `low`."""
+        if self.lower_bound is None or self.static is not None and t == 0:
+            return low, t
+        vouched = self.lower_bound() - 1
+        if vouched <= low:
+            return low, t
+        return vouched, min(max(t, vouched + 1), max_horizon)
 
     def _with_best(self, stopped: Result, best: tuple[int, SolveOutcome] | None,
                    low: int) -> Result:

@@ -1,0 +1,318 @@
+"""A lower bound on the plan length from a state-space search: A* with LM-cut over the
+relaxed grounding of a task (`Prepared.ground`), compiled with numba (`astar_kernel`).
+
+This is what `solve_pddl` does where the horizon search is hard (a solve call past the first
+pass's conflict limit): clingo refutes a horizon by exhausting every plan of that many steps,
+which costs most just below the optimum when LM-cut's bound is weak (driverlog p02: bound 13,
+optimum 19, 160,239 conflicts to refute 18 steps); A* with the same heuristic proves the
+bound by expanding the states of least f (6,000 states there). The search is over the
+actions' certain preconditions, their effects and the goal's certain atoms: every real
+transition is one of its transitions, so its shortest path is never longer than the shortest
+plan. Its answer is therefore always a lower bound (the shortest plan's length itself when
+the task is STRIPS, whose preconditions are all certain), and clingo still finds and checks
+the plan, from that horizon. Tasks with conditional effects are not searched.
+
+Without numba (the `search` extra) or a relaxed grounding, `search_bound` answers SKIPPED.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import importlib.util
+import threading
+import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+from sitcalc.frozen import frozen
+from sitcalc.pddl.model import FAtom, FEq, FNot, Formula, FTrue, conjuncts
+from sitcalc.pddl.relaxed import required_atoms
+
+if TYPE_CHECKING:
+    from sitcalc.pddl.relaxed import GAtom, Prepared
+
+
+class BoundStatus(enum.Enum):
+    """How the search ended."""
+
+    SOLVED = "solved"  # a goal state reached: `value` is the searched system's optimum
+    STOPPED = "stopped"  # out of time or memory: `value` is the greatest least f seen
+    NO_PLAN = "no plan"  # every reachable state expanded, none a goal: the task has no plan
+    SKIPPED = "skipped"  # not searched (`reason` says why)
+
+
+@frozen
+class SearchBound:
+    """What `search_bound` found: a lower bound on the length of every plan."""
+
+    status: BoundStatus
+    value: int = 0
+    expanded: int = 0
+    states: int = 0
+    seconds: float = 0.0
+    reason: str = ""
+    # whether the searched transitions are the task's own (STRIPS: every precondition and
+    # the goal conjunctions of atoms and equalities); then SOLVED's value is the optimum
+    exact: bool = False
+
+
+# Memory for the search's arrays (states, hash table, open list), and the most expansions
+# between two looks at the clock.
+MEMORY_BYTES = 1 << 30
+CHUNK_EXPANSIONS = 100_000
+
+
+def available() -> bool:
+    """Whether numba and numpy are installed (the `search` extra)."""
+    return all(importlib.util.find_spec(m) is not None for m in ("numba", "numpy"))
+
+
+def search_bound(prepared: Prepared, seconds: float, memory: int = MEMORY_BYTES,
+                 stop: threading.Event | None = None,
+                 progress: Callable[[int], None] | None = None) -> SearchBound:
+    """A* with LM-cut from the initial state for at most `seconds` (and `memory` bytes of
+    arrays), or until `stop` is set; the bound it proves (module docstring). `progress` is
+    called with the bound proven so far, about ten times a second."""
+    started = time.perf_counter()
+    if not available():
+        return SearchBound(BoundStatus.SKIPPED, reason="numba is not installed")
+    task = _arrays(prepared)
+    if isinstance(task, str):
+        return SearchBound(BoundStatus.SKIPPED, reason=task)
+    bound = _run(task, _Limits(started + seconds, memory, stop, progress), started)
+    return dataclasses.replace(bound, exact=_exact(prepared))
+
+
+class BoundSearch:
+    """`search_bound` in a thread of its own, begun after `delay` seconds (at once when
+    `result` is asked for first): numba's loops leave Python's lock free, so it runs beside
+    clingo's solving on another core. `value` is the bound proven so far (0 before any);
+    `result` waits for the answer, `stop` ends the search early (its bound stays valid)."""
+
+    def __init__(self, prepared: Prepared, seconds: float, delay: float = 0.0,
+                 memory: int = MEMORY_BYTES) -> None:
+        self.value = 0
+        self._prepared, self._seconds, self._delay, self._memory = (prepared, seconds, delay,
+                                                                   memory)
+        self._stop, self._go = threading.Event(), threading.Event()
+        self._answer = SearchBound(BoundStatus.SKIPPED, reason="not begun: the solve ended "
+                                                                "first")
+        self._thread = threading.Thread(target=self._work, name="cpmp-astar", daemon=True)
+        self._thread.start()
+
+    def _work(self) -> None:
+        self._go.wait(self._delay)
+        if self._stop.is_set():
+            return
+        self._answer = search_bound(self._prepared, self._seconds, self._memory, self._stop,
+                                    self._progress)
+        if self._answer.status is BoundStatus.SOLVED:
+            self._progress(self._answer.value)
+
+    def _progress(self, value: int) -> None:
+        self.value = max(self.value, value)
+
+    def current(self) -> int:
+        """The bound proven so far (0 before any): no plan is shorter."""
+        return self.value
+
+    def result(self, wait: float) -> SearchBound:
+        """The search's answer, after at most `wait` more seconds of it; if it is still
+        running then, it is stopped and the answer is the bound proven so far (STOPPED)."""
+        self._go.set()
+        self._thread.join(max(0.0, wait))
+        if not self._thread.is_alive():
+            return self._answer
+        self.stop()
+        return SearchBound(BoundStatus.STOPPED, self.value, reason="out of time")
+
+    def stop(self) -> None:
+        """End the search: the thread ends at its next look (within a tenth of a second of
+        searching; loading numba, which it may be doing, is not cut short). Not waited for:
+        the solve that asks is done with it."""
+        self._stop.set()
+        self._go.set()
+
+
+def _exact(prepared: Prepared) -> bool:
+    """Whether the certain atoms of every precondition and of the goal are all of it: each
+    a conjunction of atoms, (in)equalities and truth (what grounding decides)."""
+    def plain(f: Formula) -> bool:
+        return all(isinstance(part, FAtom | FEq | FTrue)
+                   or (isinstance(part, FNot) and isinstance(part.body, FEq))
+                   for part in conjuncts(f))
+
+    return plain(prepared.goal) and all(plain(a.pre) for a in prepared.actions)
+
+
+def _arrays(prepared: Prepared) -> dict[str, Any] | str:
+    """The task as the kernel's arrays, or why it cannot be searched."""
+    import numpy as np
+
+    ground = prepared.ground
+    if ground is None:
+        return "no relaxed grounding (too big)"
+    possible, goal_atoms = required_atoms(prepared.goal, {}, prepared.static)
+    if not possible:
+        return "the goal is statically false"
+    number: dict[GAtom, int] = {}
+
+    def ids(atoms: Any) -> list[int]:
+        return [number.setdefault(a, len(number)) for a in atoms]
+
+    init = ids(sorted(prepared.init))
+    actions: list[tuple[list[int], list[int], list[int]]] = []
+    for g in ground:
+        if any(e.conditional for e in g.effects):
+            return "conditional effects"
+        adds = {a for e in g.effects for a in ids(e.adds)}
+        dels = {a for e in g.effects for a in ids(e.dels)} - adds  # add after delete
+        actions.append((ids(sorted(g.pre)), sorted(adds), sorted(dels)))
+    goal = ids(sorted(goal_atoms))
+    n = len(number)
+    words = max(1, (n + 63) // 64)
+
+    def mask(atoms: list[int]) -> Any:
+        row = np.zeros(words, dtype=np.uint64)
+        for a in atoms:
+            row[a >> 6] |= np.uint64(1) << np.uint64(a & 63)
+        return row
+
+    def masks(which: int) -> Any:
+        return np.array([mask(a[which]) for a in actions], dtype=np.uint64).reshape(
+            len(actions), words)
+
+    every = [*actions, (goal or [], [n + 1], [])]  # the goal action last
+    pre_lists = [pre or [n] for pre, _, _ in every]
+    add_lists = [adds for _, adds, _ in every]
+    pre_ptr, pre_idx = _csr(pre_lists)
+    add_ptr, add_idx = _csr(add_lists)
+    preof_ptr, preof_idx = _csr(_inverse(pre_lists, n + 2))
+    addof_ptr, addof_idx = _csr(_inverse(add_lists, n + 2))
+    return {
+        "n": n, "words": words, "init": mask(init), "goal": mask(goal),
+        "premask": masks(0), "addmask": masks(1), "delmask": masks(2),
+        "pre_ptr": pre_ptr, "preof_ptr": preof_ptr, "preof_idx": preof_idx,
+        "add_ptr": add_ptr, "add_idx": add_idx, "addof_ptr": addof_ptr,
+        "addof_idx": addof_idx, "pushes": len(pre_idx) + len(add_idx) + n + 2 + len(every),
+    }
+
+
+def _csr(lists: list[list[int]]) -> tuple[Any, Any]:
+    import numpy as np
+
+    ptr = np.zeros(len(lists) + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum([len(x) for x in lists])
+    flat = np.array([v for x in lists for v in x], dtype=np.int64)
+    return ptr, flat
+
+
+def _inverse(lists: list[list[int]], size: int) -> list[list[int]]:
+    """For each atom, the actions whose list holds it."""
+    out: list[list[int]] = [[] for _ in range(size)]
+    for o, atoms in enumerate(lists):
+        for a in atoms:
+            out[a].append(o)
+    return out
+
+
+def state_bytes(words: int, states: int) -> int:
+    """Bytes of the arrays for `states` states: a state's words and g, two hash slots and
+    two open entries of two words each."""
+    return states * (8 * words + 8 + 2 * 8 + 2 * 16)
+
+
+# The states the arrays hold at first; they double as the search needs (`_Arrays.grow`).
+FIRST_STATES = 1 << 14
+
+
+class _Arrays:
+    """The search's growing arrays: states, their g, the hash table, the open list."""
+
+    def __init__(self, words: int, actions: int) -> None:
+        import numpy as np
+
+        self.np = np
+        self.cap = max(FIRST_STATES, 2 * actions)
+        self.states = np.zeros((self.cap, words), dtype=np.uint64)
+        self.g = np.zeros(self.cap, dtype=np.int64)
+        self.table = np.zeros(2 * self.cap, dtype=np.int64)
+        self.okeys = np.zeros(2 * self.cap, dtype=np.int64)
+        self.ovals = np.zeros(2 * self.cap, dtype=np.int64)
+
+    def grow(self, count: int, memory: int) -> bool:
+        """Twice the room (the first `count` states kept, rehashed); False past `memory`."""
+        np = self.np
+        words = self.states.shape[1]
+        if state_bytes(words, 2 * self.cap) > memory:
+            return False
+        from sitcalc.pddl.astar_kernel import rehash
+
+        self.cap *= 2
+        self.states = np.concatenate([self.states, np.zeros_like(self.states)])
+        self.g = np.concatenate([self.g, np.zeros_like(self.g)])
+        self.okeys = np.concatenate([self.okeys, np.zeros_like(self.okeys)])
+        self.ovals = np.concatenate([self.ovals, np.zeros_like(self.ovals)])
+        self.table = np.zeros(2 * self.cap, dtype=np.int64)
+        rehash(self.states, count, self.table)
+        return True
+
+
+@dataclasses.dataclass(frozen=True)
+class _Limits:
+    deadline: float
+    memory: int
+    stop: threading.Event | None
+    progress: Callable[[int], None] | None
+
+
+def _run(task: dict[str, Any], limits: _Limits, started: float) -> SearchBound:
+    import numpy as np
+
+    from sitcalc.pddl.astar_kernel import INF, astar_run, lmcut, slot
+
+    n, words = task["n"], task["words"]
+    actions = len(task["pre_ptr"]) - 1
+    scratch_i = np.zeros((6, max(actions, n + 2)), dtype=np.int64)
+    scratch_b = np.zeros(actions, dtype=np.bool_)
+    hkeys = np.zeros(task["pushes"], dtype=np.int64)
+    hvals = np.zeros(task["pushes"], dtype=np.int64)
+    child = np.zeros(words, dtype=np.uint64)
+    arrays = (n, task["pre_ptr"], task["preof_ptr"], task["preof_idx"], task["add_ptr"],
+              task["add_idx"], task["addof_ptr"], task["addof_idx"])
+    h0 = lmcut(task["init"], *arrays, *scratch_i, scratch_b, hkeys, hvals)
+    if h0 >= INF:
+        return SearchBound(BoundStatus.NO_PLAN, states=1,
+                           seconds=time.perf_counter() - started,
+                           reason="the goal is not reachable even with deletes ignored")
+    room = _Arrays(words, len(task["premask"]))
+    room.states[0] = task["init"]
+    room.table[slot(room.states, room.table, task["init"])] = 1
+    meta = np.array([1, 1, 0, -1, h0], dtype=np.int64)
+    room.okeys[0], room.ovals[0] = h0 * (1 << 20), 0
+    chunk = 64
+    while True:
+        begun = time.perf_counter()
+        code = astar_run(meta, chunk, task["goal"], task["premask"], task["addmask"],
+                           task["delmask"], *arrays, room.states, room.g, room.table,
+                           room.okeys, room.ovals, scratch_i, scratch_b, hkeys, hvals, child)
+        now = time.perf_counter()
+        if code == 3 and room.grow(int(meta[0]), limits.memory):
+            code = 0
+        if limits.progress is not None:
+            limits.progress(int(meta[4]))
+        if code != 0 or now >= limits.deadline or (limits.stop and limits.stop.is_set()):
+            break
+        # about a tenth of a second between two looks at the clock
+        chunk = max(16, min(CHUNK_EXPANSIONS, int(chunk * 0.1 / max(now - begun, 1e-4))))
+    seconds = time.perf_counter() - started
+    expanded, count = int(meta[2]), int(meta[0])
+    if code == 1:
+        return SearchBound(BoundStatus.SOLVED, int(meta[3]), expanded, count, seconds)
+    if code == 2:
+        return SearchBound(BoundStatus.NO_PLAN, 0, expanded, count, seconds,
+                           "every reachable state was expanded and none is a goal state")
+    why = "out of memory" if code == 3 else "stopped" if limits.stop and limits.stop.is_set() \
+        else "out of time"
+    return SearchBound(BoundStatus.STOPPED, int(meta[4]), expanded, count, seconds, why)
