@@ -137,9 +137,27 @@ def test_the_second_pass_starts_at_the_bound(name: str, monkeypatch: pytest.Monk
     assert sim.validate(domain, problem, ipc).valid
     if "first_pass_conflicts" in extra or "search_status" in extra:
         assert extra["search_status"] == "solved" and extra["search_bound"] == shortest
-        second = [s.horizon for s in result.stats.steps][len(
-            [s for s in result.stats.steps if s.result != "UNKNOWN"]):]
-        assert all(h >= shortest for h in second)
+        steps = [(s.horizon, s.result) for s in result.stats.steps]
+        stopped = steps.index(next(s for s in steps if s[1] == "UNKNOWN"))
+        assert all(h >= shortest for h, _ in steps[stopped + 1:])  # the second pass's
+
+
+def test_a_shortest_plan_of_the_search_is_checked_by_the_theory(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Where the theory's own progression executes the search's plan to the goal, it is
+    the answer (no further solve call); where the symmetry breaking rules it out, clingo
+    finds one of the same length. Both are valid and shortest."""
+    monkeypatch.setattr(pddl_solve, "FIRST_PASS_CONFLICTS", 1)
+    sources = set()
+    for name in ("gripper2", "transport", "drivers", "hanoi", "ferry", "visitall"):
+        domain, problem = files(name)
+        result = pddl.solve_pddl(domain, problem, timeout=60, max_horizon=30)
+        assert result.status is Status.PLAN_FOUND, result.reason
+        ipc = pddl.plan_to_ipc(result.plan or (), pddl.load_pddl(domain, problem))
+        assert sim.validate(domain, problem, ipc).valid
+        assert result.horizon == sim.shortest_plan_length(domain, problem)
+        sources.add(dict(result.stats.extra).get("plan_from", "clingo"))
+    assert "search" in sources
 
 
 def test_no_plan_from_the_search_ends_the_solve(monkeypatch: pytest.MonkeyPatch) -> None:

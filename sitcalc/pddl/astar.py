@@ -55,6 +55,9 @@ class SearchBound:
     # whether the searched transitions are the task's own (STRIPS: every precondition and
     # the goal conjunctions of atoms and equalities); then SOLVED's value is the optimum
     exact: bool = False
+    # SOLVED: the ground actions of a shortest path found (PDDL names and arguments); a
+    # shortest plan when `exact`
+    plan: tuple[GAtom, ...] = ()
 
 
 # Memory for the search's arrays (states, hash table, open list), and the most expansions
@@ -80,8 +83,10 @@ def search_bound(prepared: Prepared, seconds: float, memory: int = MEMORY_BYTES,
     task = _arrays(prepared)
     if isinstance(task, str):
         return SearchBound(BoundStatus.SKIPPED, reason=task)
-    bound = _run(task, _Limits(started + seconds, memory, stop, progress), started)
-    return dataclasses.replace(bound, exact=_exact(prepared))
+    bound, path = _run(task, _Limits(started + seconds, memory, stop, progress), started)
+    ground = prepared.ground or []
+    return dataclasses.replace(bound, exact=_exact(prepared),
+                               plan=tuple(ground[o].name for o in path))
 
 
 class BoundSearch:
@@ -218,9 +223,9 @@ def _inverse(lists: list[list[int]], size: int) -> list[list[int]]:
 
 
 def state_bytes(words: int, states: int) -> int:
-    """Bytes of the arrays for `states` states: a state's words and g, two hash slots and
-    two open entries of two words each."""
-    return states * (8 * words + 8 + 2 * 8 + 2 * 16)
+    """Bytes of the arrays for `states` states: a state's words, g, parent and action, two
+    hash slots and two open entries of two words each."""
+    return states * (8 * words + 3 * 8 + 2 * 8 + 2 * 16)
 
 
 # The states the arrays hold at first; they double as the search needs (`_Arrays.grow`).
@@ -237,6 +242,8 @@ class _Arrays:
         self.cap = max(FIRST_STATES, 2 * actions)
         self.states = np.zeros((self.cap, words), dtype=np.uint64)
         self.g = np.zeros(self.cap, dtype=np.int64)
+        self.parent = np.zeros(self.cap, dtype=np.int64)
+        self.via = np.zeros(self.cap, dtype=np.int64)
         self.table = np.zeros(2 * self.cap, dtype=np.int64)
         self.okeys = np.zeros(2 * self.cap, dtype=np.int64)
         self.ovals = np.zeros(2 * self.cap, dtype=np.int64)
@@ -252,6 +259,8 @@ class _Arrays:
         self.cap *= 2
         self.states = np.concatenate([self.states, np.zeros_like(self.states)])
         self.g = np.concatenate([self.g, np.zeros_like(self.g)])
+        self.parent = np.concatenate([self.parent, np.zeros_like(self.parent)])
+        self.via = np.concatenate([self.via, np.zeros_like(self.via)])
         self.okeys = np.concatenate([self.okeys, np.zeros_like(self.okeys)])
         self.ovals = np.concatenate([self.ovals, np.zeros_like(self.ovals)])
         self.table = np.zeros(2 * self.cap, dtype=np.int64)
@@ -267,7 +276,18 @@ class _Limits:
     progress: Callable[[int], None] | None
 
 
-def _run(task: dict[str, Any], limits: _Limits, started: float) -> SearchBound:
+def _path(room: _Arrays, goal: int) -> list[int]:
+    """The actions from the initial state (number 0) to state `goal`."""
+    path = []
+    while goal != 0:
+        path.append(int(room.via[goal]))
+        goal = int(room.parent[goal])
+    return path[::-1]
+
+
+def _run(task: dict[str, Any], limits: _Limits, started: float
+         ) -> tuple[SearchBound, list[int]]:
+    """The search (`search_bound`) and, SOLVED, the actions of its path."""
     import numpy as np
 
     from sitcalc.pddl.astar_kernel import INF, astar_run, lmcut, slot
@@ -285,18 +305,19 @@ def _run(task: dict[str, Any], limits: _Limits, started: float) -> SearchBound:
     if h0 >= INF:
         return SearchBound(BoundStatus.NO_PLAN, states=1,
                            seconds=time.perf_counter() - started,
-                           reason="the goal is not reachable even with deletes ignored")
+                           reason="the goal is not reachable even with deletes ignored"), []
     room = _Arrays(words, len(task["premask"]))
     room.states[0] = task["init"]
     room.table[slot(room.states, room.table, task["init"])] = 1
-    meta = np.array([1, 1, 0, -1, h0], dtype=np.int64)
+    meta = np.array([1, 1, 0, -1, h0, -1], dtype=np.int64)
     room.okeys[0], room.ovals[0] = h0 * (1 << 20), 0
     chunk = 64
     while True:
         begun = time.perf_counter()
         code = astar_run(meta, chunk, task["goal"], task["premask"], task["addmask"],
-                           task["delmask"], *arrays, room.states, room.g, room.table,
-                           room.okeys, room.ovals, scratch_i, scratch_b, hkeys, hvals, child)
+                         task["delmask"], *arrays, room.states, room.g, room.parent, room.via,
+                         room.table, room.okeys, room.ovals, scratch_i, scratch_b, hkeys,
+                         hvals, child)
         now = time.perf_counter()
         if code == 3 and room.grow(int(meta[0]), limits.memory):
             code = 0
@@ -309,10 +330,11 @@ def _run(task: dict[str, Any], limits: _Limits, started: float) -> SearchBound:
     seconds = time.perf_counter() - started
     expanded, count = int(meta[2]), int(meta[0])
     if code == 1:
-        return SearchBound(BoundStatus.SOLVED, int(meta[3]), expanded, count, seconds)
+        return (SearchBound(BoundStatus.SOLVED, int(meta[3]), expanded, count, seconds),
+                _path(room, int(meta[5])))
     if code == 2:
         return SearchBound(BoundStatus.NO_PLAN, 0, expanded, count, seconds,
-                           "every reachable state was expanded and none is a goal state")
+                           "every reachable state was expanded and none is a goal state"), []
     why = "out of memory" if code == 3 else "stopped" if limits.stop and limits.stop.is_set() \
         else "out of time"
-    return SearchBound(BoundStatus.STOPPED, int(meta[4]), expanded, count, seconds, why)
+    return SearchBound(BoundStatus.STOPPED, int(meta[4]), expanded, count, seconds, why), []

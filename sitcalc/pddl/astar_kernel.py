@@ -213,17 +213,18 @@ def slot(states: Any, table: Any, state: Any) -> Any:
 @_jit
 def astar_run(meta: Any, budget: int, goal: Any, premask: Any, addmask: Any, delmask: Any,
               n: int, pre_ptr: Any, preof_ptr: Any, preof_idx: Any, add_ptr: Any,
-              add_idx: Any, addof_ptr: Any, addof_idx: Any, states: Any, g: Any, table: Any,
-              okeys: Any, ovals: Any, scratch_i: Any, scratch_b: Any, hkeys: Any, hvals: Any,
-              child: Any) -> int:
-    """A* with LM-cut on unit costs, resumable: `meta` holds [states, open entries,
-    expansions, goal's g (-1), greatest least f seen]; the first state (index 0) and its open
-    entry are put there by the caller. Expands at most `budget` states; returns 0 (budget
-    used up, call again), 1 (a goal state popped: its g is the optimum), 2 (the open list ran
-    empty: no plan) or 3 (the arrays may not hold the successors of one more expansion:
-    `grow` them and call again). Reopens a state reached by a
-    shorter path, so the least f on the open list is a lower bound on the plan length even
-    though LM-cut is not consistent."""
+              add_idx: Any, addof_ptr: Any, addof_idx: Any, states: Any, g: Any, parent: Any,
+              via: Any, table: Any, okeys: Any, ovals: Any, scratch_i: Any, scratch_b: Any,
+              hkeys: Any, hvals: Any, child: Any) -> int:
+    """A* with LM-cut on unit costs, resumable. `meta` holds [states, open entries,
+    expansions, the goal's g (-1), the greatest least f seen, the goal state]; `parent` and
+    `via` give each state's predecessor and action on the shortest path found to it. The
+    caller puts the first state (number 0) and its open entry there. Expands at most
+    `budget` states; returns 0 (budget used up: call again), 1 (a goal state popped: its g
+    is the optimum), 2 (the open list ran empty: no plan) or 3 (the arrays may not hold the
+    successors of one more expansion: `grow` them and call again). A state reached by a
+    shorter path is opened again, so the least f on the open list is a lower bound on the
+    plan length even though LM-cut is not consistent."""
     cost, hm, count, pcf, zone, stack = (scratch_i[0], scratch_i[1], scratch_i[2],
                                          scratch_i[3], scratch_i[4], scratch_i[5])
     incut = scratch_b
@@ -253,6 +254,7 @@ def astar_run(meta: Any, budget: int, goal: Any, premask: Any, addmask: Any, del
                 break
         if at_goal:
             meta[3] = gs
+            meta[5] = s
             return 1
         done += 1
         meta[2] += 1
@@ -277,6 +279,8 @@ def astar_run(meta: Any, budget: int, goal: Any, premask: Any, addmask: Any, del
                 table[i] = t + 1
                 meta[0] = t + 1
             g[t] = gs + 1
+            parent[t] = s
+            via[t] = o
             h = lmcut(child, n, pre_ptr, preof_ptr, preof_idx, add_ptr, add_idx, addof_ptr,
                       addof_idx, cost, hm, count, pcf, zone, stack, incut, hkeys, hvals)
             if h >= INF:

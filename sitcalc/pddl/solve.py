@@ -200,9 +200,43 @@ def _after_first_pass(first: Result, program: Program, prepared: Prepared, theor
         result = _no_plan(first, bound, time.perf_counter() - started)
     else:
         solved = bound.status is BoundStatus.SOLVED and bound.exact and not commute
-        result = _second_pass(first, program, prepared, theory, started, options, commute,
-                              max(bound.value, search.current()), solved)
+        checked = _checked_plan(first, bound, theory, started) if solved else None
+        result = checked or _second_pass(first, program, prepared, theory, started, options,
+                                         commute, max(bound.value, search.current()), solved)
     return _with_extra(result, _bound_stats(bound))
+
+
+def sc_plan(plan: Sequence[GAtom], theory: Theory) -> tuple[str, ...]:
+    """Ground PDDL actions as the `.sc` action terms of `theory` (`load_pddl`'s names)."""
+    mapping = name_map_of(theory)
+    actions = {pddl: sc for sc, pddl in mapping.actions}
+    objects = {pddl: sc for sc, pddl in mapping.objects}
+    terms = []
+    for name, args in plan:
+        term = actions.get(name, name)
+        if args:
+            term += "(" + ",".join(objects.get(a, a) for a in args) + ")"
+        terms.append(term)
+    return tuple(terms)
+
+
+def _checked_plan(first: Result, bound: SearchBound, theory: Theory, started: float
+                  ) -> Result | None:
+    """The search's shortest plan (`bound.exact`: a plan of the task, of the optimal
+    length) as the result, if the theory's own progression (`sitcalc.progression`) executes
+    it and reaches the goal; None if not (the symmetry breaking can rule it out: another
+    plan of the same length is then clingo's to find)."""
+    from sitcalc.progression.evaluate import execute, goal_holds
+    from sitcalc.solving.result import Status
+
+    plan = sc_plan(bound.plan, theory)
+    run = execute(theory, plan)
+    if run.failure is not None or not goal_holds(theory, run.states[-1]):
+        return None
+    stats = dataclasses.replace(first.stats, total_seconds=time.perf_counter() - started,
+                                extra=first.stats.extra + (("plan_from", "search"),))
+    return dataclasses.replace(first, status=Status.PLAN_FOUND, horizon=len(plan),
+                               plans=(plan,), atoms=(), reason="", stats=stats)
 
 
 def _bound_stats(bound: SearchBound) -> tuple[tuple[str, object], ...]:
