@@ -160,6 +160,37 @@ def test_a_shortest_plan_of_the_search_is_checked_by_the_theory(
     assert "search" in sources
 
 
+@pytest.mark.parametrize("name", ["gripper2", "two_classes", "noprec", "emptyprec"])
+def test_a_plan_is_put_in_the_order_the_symmetry_breaking_allows(name: str) -> None:
+    """A plan with two interchangeable objects swapped from the start is still a plan of
+    the task (their initial states alike here: hanoi's pegs, for one, differ), but the
+    theory's lex-leader clauses refuse it; `symmetric_order` swaps them
+    back where a step is refused, and the theory then runs it to the goal."""
+    from sitcalc.pddl.load import symmetric_pairs_of
+    from sitcalc.progression.evaluate import execute, goal_holds
+
+    domain, problem = files(name)
+    theory = pddl.load_pddl(domain, problem)
+    pairs = symmetric_pairs_of(theory)
+    assert pairs, name
+    prepared = prepared_for(theory, domain, problem)
+    assert prepared is not None
+    bound = astar.search_bound(prepared, 60.0)
+    refused = 0
+    for a, b in pairs:
+        swapped = [pddl_solve._swap(step, a, b) for step in bound.plan]
+        ipc = [f"({' '.join((n, *args))})" for n, args in swapped]
+        assert sim.validate(domain, problem, ipc).valid  # a plan of the task ...
+        if execute(theory, pddl_solve.sc_plan(swapped, theory)).failure is None:
+            continue  # (the swap changes no step the clauses read)
+        refused += 1  # ... that the theory refuses, and allows reordered
+        ordered = pddl_solve.symmetric_order(swapped, theory)
+        run = execute(theory, pddl_solve.sc_plan(ordered, theory))
+        assert run.failure is None and goal_holds(theory, run.states[-1])
+        assert len(ordered) == len(swapped)
+    assert refused > 0
+
+
 def test_no_plan_from_the_search_ends_the_solve(monkeypatch: pytest.MonkeyPatch) -> None:
     """The search's NO_PLAN is the solve's UNSOLVABLE, with the search's reason."""
     monkeypatch.setattr(pddl_solve, "FIRST_PASS_CONFLICTS", 1)

@@ -49,7 +49,8 @@ def translate_full(domain_path: str | Path, problem_path: str | Path, *,
     predicates = tuple((p, writer.names.get("pred", p, "p_")) for p in task.predicates
                        if p in writer.read)
     return Translation(text, names, tuple(task.warnings), static_read, tuple(writer.notes),
-                       predicates, prepared if infer_sorts else None)
+                       predicates, prepared if infer_sorts else None,
+                       tuple(writer.symmetric_pairs))
 
 
 def translate(domain_path: str | Path, problem_path: str | Path, *,
@@ -76,6 +77,7 @@ class _Loaded:
     prepared: Prepared | None = None
     files: tuple[str, str] = ("", "")
     predicates: tuple[tuple[str, str], ...] = ()  # PDDL predicate -> its .sc name
+    symmetric: tuple[tuple[str, str], ...] = ()  # Translation.symmetric
 
 
 # load_pddl's theories by id (the entry holds the theory, so the id stays its own)
@@ -112,7 +114,8 @@ def load_pddl(domain_path: str | Path, problem_path: str | Path, *,
     except (SourceError, CheckErrors) as error:  # the translation's bug, not the user's
         raise TranslationError(str(domain_path), str(problem_path), error) from error
     _remember(_Loaded(theory, translation.names, translation.prepared,
-                      _task_key(domain_path, problem_path), translation.predicates))
+                      _task_key(domain_path, problem_path), translation.predicates,
+                      translation.symmetric))
     return theory
 
 
@@ -132,6 +135,13 @@ def prepared_for(theory: object, domain_path: str | Path, problem_path: str | Pa
     if entry is None or entry.files != _task_key(domain_path, problem_path):
         return None
     return entry.prepared
+
+
+def symmetric_pairs_of(theory: object) -> tuple[tuple[str, str], ...]:
+    """The interchangeable objects (PDDL names) whose order the symmetry breaking of a
+    theory `load_pddl` made imposes (none for another theory)."""
+    entry = _loaded(theory)
+    return entry.symmetric if entry is not None else ()
 
 
 def predicate_names(theory: object) -> dict[str, str]:

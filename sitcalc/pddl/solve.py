@@ -14,7 +14,13 @@ from sitcalc.errors import SolveError
 from sitcalc.pddl.astar import BoundSearch, BoundStatus, SearchBound, available
 from sitcalc.pddl.commute import commute_facts
 from sitcalc.pddl.lmcut import landmarks, landmarks_of
-from sitcalc.pddl.load import load_pddl, name_map_of, predicate_names, prepared_for
+from sitcalc.pddl.load import (
+    load_pddl,
+    name_map_of,
+    predicate_names,
+    prepared_for,
+    symmetric_pairs_of,
+)
 from sitcalc.pddl.relaxed import required_atoms
 
 if TYPE_CHECKING:
@@ -223,20 +229,56 @@ def sc_plan(plan: Sequence[GAtom], theory: Theory) -> tuple[str, ...]:
 def _checked_plan(first: Result, bound: SearchBound, theory: Theory, started: float
                   ) -> Result | None:
     """The search's shortest plan (`bound.exact`: a plan of the task, of the optimal
-    length) as the result, if the theory's own progression (`sitcalc.progression`) executes
-    it and reaches the goal; None if not (the symmetry breaking can rule it out: another
-    plan of the same length is then clingo's to find)."""
+    length) as the result, put in the order the symmetry breaking asks for
+    (`symmetric_order`) and then executed to the goal by the theory's own progression
+    (`sitcalc.progression`); None where that fails (clingo finds a plan of that length)."""
     from sitcalc.progression.evaluate import execute, goal_holds
     from sitcalc.solving.result import Status
 
-    plan = sc_plan(bound.plan, theory)
-    run = execute(theory, plan)
+    plan = symmetric_order(list(bound.plan), theory)
+    terms = sc_plan(plan, theory)
+    run = execute(theory, terms)
     if run.failure is not None or not goal_holds(theory, run.states[-1]):
         return None
     stats = dataclasses.replace(first.stats, total_seconds=time.perf_counter() - started,
                                 extra=first.stats.extra + (("plan_from", "search"),))
-    return dataclasses.replace(first, status=Status.PLAN_FOUND, horizon=len(plan),
-                               plans=(plan,), atoms=(), reason="", stats=stats)
+    return dataclasses.replace(first, status=Status.PLAN_FOUND, horizon=len(terms),
+                               plans=(terms,), atoms=(), reason="", stats=stats)
+
+
+def symmetric_order(plan: list[GAtom], theory: Theory) -> list[GAtom]:
+    """`plan` rewritten as the symmetry breaking's proof does (docs/pddl.md, "Symmetry
+    breaking"): at the first step the theory does not allow, the rest of the plan with two
+    interchangeable objects swapped, if that allows the step (the state there is one the
+    swap leaves unchanged, so the rest stays a plan), until every step is allowed or no
+    swap helps (then the plan as far as it got). Each swap puts a smaller object first."""
+    from sitcalc.progression.evaluate import Failure, initial_state, parse_ground_action, progress
+
+    pairs = symmetric_pairs_of(theory)
+
+    def step(state: Any, action: GAtom) -> Any:
+        return progress(theory, state, parse_ground_action(sc_plan([action], theory)[0],
+                                                           theory))
+
+    state = initial_state(theory)
+    for i in range(len(plan)):
+        nxt = step(state, plan[i])
+        if isinstance(nxt, Failure):
+            for a, b in pairs:
+                if a in plan[i][1] or b in plan[i][1]:
+                    nxt = step(state, _swap(plan[i], a, b))
+                    if not isinstance(nxt, Failure):
+                        plan = plan[:i] + [_swap(x, a, b) for x in plan[i:]]
+                        break
+            if isinstance(nxt, Failure):
+                return plan
+        state = nxt
+    return plan
+
+
+def _swap(step: GAtom, a: str, b: str) -> GAtom:
+    name, args = step
+    return name, tuple(b if x == a else a if x == b else x for x in args)
 
 
 def _bound_stats(bound: SearchBound) -> tuple[tuple[str, object], ...]:

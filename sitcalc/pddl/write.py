@@ -56,6 +56,8 @@ class Translation:
     predicates: tuple[tuple[str, str], ...] = ()  # PDDL predicate -> its .sc fluent/rigid
     # the task read, simplified and relaxed-ground (with sort inference), for LM-cut
     prepared: Prepared | None = field(default=None, repr=False, compare=False)
+    # the interchangeable objects the symmetry breaking orders (PDDL names, first < second)
+    symmetric: tuple[tuple[str, str], ...] = ()
 
 
 class Writer:
