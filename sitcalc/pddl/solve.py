@@ -344,7 +344,11 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     conflicts ends the first pass; the second searches on from the horizons the first
     refuted, in clingo's `SECOND_PASS_CONFIGURATION`, and with `commute` with the
     commuting-step constraints (`encodings/commute.lp`). Both keep every plan length, so the
-    plan is shortest."""
+    plan is shortest. With `search_bound_on` (and numba installed), A* with LM-cut runs
+    beside the first pass once it has taken `SEARCH_DELAY` seconds (`astar.BoundSearch`):
+    the first pass skips to its bound, and the second starts from it, or answers with its
+    plan where that is shortest and the theory executes it (docs/pddl.md, "The state-space
+    bound")."""
     from sitcalc.compile import compile_theory
     from sitcalc.solving.solver import goal_formula, solve_program
 
