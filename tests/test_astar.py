@@ -191,6 +191,30 @@ def test_a_plan_is_put_in_the_order_the_symmetry_breaking_allows(name: str) -> N
     assert refused > 0
 
 
+def test_the_at_most_t_search_skips_to_a_rising_lower_bound() -> None:
+    """`solve_program(..., lower_bound=)` is read between solve calls: a bound that rises
+    to the optimum after the first call makes the search skip there (no horizon between is
+    solved), and the plan is the shortest one."""
+    from sitcalc.compile import compile_theory
+    from sitcalc.solving.solver import goal_formula, solve_program
+
+    domain, problem = files("gripper2")
+    theory = pddl.load_pddl(domain, problem)
+    shortest = sim.shortest_plan_length(domain, problem)
+    program = compile_theory(theory)
+    calls: list[int] = []
+
+    def bound() -> int:
+        calls.append(1)
+        return 1 if len(calls) == 1 else shortest
+
+    result = solve_program(program, theory, goal=goal_formula(theory), idle_end=True,
+                           max_horizon=30, min_horizon=1, lower_bound=bound)
+    assert result.status is Status.PLAN_FOUND and result.horizon == shortest
+    assert [s.horizon for s in result.stats.steps] == [1, shortest]
+    assert len(calls) >= 2
+
+
 def test_no_plan_from_the_search_ends_the_solve(monkeypatch: pytest.MonkeyPatch) -> None:
     """The search's NO_PLAN is the solve's UNSOLVABLE, with the search's reason."""
     monkeypatch.setattr(pddl_solve, "FIRST_PASS_CONFLICTS", 1)
