@@ -223,9 +223,9 @@ def _inverse(lists: list[list[int]], size: int) -> list[list[int]]:
 
 
 def state_bytes(words: int, states: int) -> int:
-    """Bytes of the arrays for `states` states: a state's words, g, parent and action, two
-    hash slots and two open entries of two words each."""
-    return states * (8 * words + 3 * 8 + 2 * 8 + 2 * 16)
+    """Bytes of the arrays for `states` states: a state's words, g, h, parent and action,
+    two hash slots and two open entries of two words each."""
+    return states * (8 * words + 4 * 8 + 2 * 8 + 2 * 16)
 
 
 # The states the arrays hold at first; they double as the search needs (`_Arrays.grow`).
@@ -242,6 +242,7 @@ class _Arrays:
         self.cap = max(FIRST_STATES, 2 * actions)
         self.states = np.zeros((self.cap, words), dtype=np.uint64)
         self.g = np.zeros(self.cap, dtype=np.int64)
+        self.h = np.zeros(self.cap, dtype=np.int64)
         self.parent = np.zeros(self.cap, dtype=np.int64)
         self.via = np.zeros(self.cap, dtype=np.int64)
         self.table = np.zeros(2 * self.cap, dtype=np.int64)
@@ -259,6 +260,7 @@ class _Arrays:
         self.cap *= 2
         self.states = np.concatenate([self.states, np.zeros_like(self.states)])
         self.g = np.concatenate([self.g, np.zeros_like(self.g)])
+        self.h = np.concatenate([self.h, np.zeros_like(self.h)])
         self.parent = np.concatenate([self.parent, np.zeros_like(self.parent)])
         self.via = np.concatenate([self.via, np.zeros_like(self.via)])
         self.okeys = np.concatenate([self.okeys, np.zeros_like(self.okeys)])
@@ -294,7 +296,9 @@ def _run(task: dict[str, Any], limits: _Limits, started: float
 
     n, words = task["n"], task["words"]
     actions = len(task["pre_ptr"]) - 1
-    scratch_i = np.zeros((6, max(actions, n + 2)), dtype=np.int64)
+    # cost, h^max, count, pcf, zone, stack (atoms or actions) and the buckets' heads (one
+    # per h^max value: at most the number of actions)
+    scratch_i = np.zeros((7, max(actions, n) + 2), dtype=np.int64)
     scratch_b = np.zeros(actions, dtype=np.bool_)
     hkeys = np.zeros(task["pushes"], dtype=np.int64)
     hvals = np.zeros(task["pushes"], dtype=np.int64)
@@ -308,6 +312,7 @@ def _run(task: dict[str, Any], limits: _Limits, started: float
                            reason="the goal is not reachable even with deletes ignored"), []
     room = _Arrays(words, len(task["premask"]))
     room.states[0] = task["init"]
+    room.h[0] = h0
     room.table[slot(room.states, room.table, task["init"])] = 1
     meta = np.array([1, 1, 0, -1, h0, -1], dtype=np.int64)
     room.okeys[0], room.ovals[0] = h0 * (1 << 20), 0
@@ -315,9 +320,9 @@ def _run(task: dict[str, Any], limits: _Limits, started: float
     while True:
         begun = time.perf_counter()
         code = astar_run(meta, chunk, task["goal"], task["premask"], task["addmask"],
-                         task["delmask"], *arrays, room.states, room.g, room.parent, room.via,
-                         room.table, room.okeys, room.ovals, scratch_i, scratch_b, hkeys,
-                         hvals, child)
+                         task["delmask"], *arrays, room.states, room.g, room.h, room.parent,
+                         room.via, room.table, room.okeys, room.ovals, scratch_i, scratch_b,
+                         hkeys, hvals, child)
         now = time.perf_counter()
         if code == 3 and room.grow(int(meta[0]), limits.memory):
             code = 0

@@ -71,11 +71,13 @@ def _heap_pop(keys: Any, vals: Any, size: int) -> int:
 
 @_jit
 def _hmax(state: Any, n: int, pre_ptr: Any, preof_ptr: Any, preof_idx: Any, add_ptr: Any,
-          add_idx: Any, cost: Any, hm: Any, count: Any, pcf: Any, hkeys: Any, hvals: Any
-          ) -> int:
-    """h^max of every atom from `state` under the action costs `cost` (Dijkstra over atoms),
-    with each reached action's precondition choice (`pcf`: its precondition reached last,
-    one of greatest h^max); h^max of the goal atom."""
+          add_idx: Any, cost: Any, hm: Any, count: Any, pcf: Any, head: Any, nxt: Any,
+          item: Any) -> int:
+    """h^max of every atom from `state` under the action costs `cost`, with each reached
+    action's precondition choice (`pcf`: its precondition reached last, one of greatest
+    h^max); h^max of the goal atom. Dijkstra over atoms with a bucket per value (Dial):
+    the costs are small integers, and no value exceeds the number of actions. `head` has a
+    slot per value (-1: empty); `nxt` and `item` hold the buckets' entries."""
     atoms = n + 2
     actions = pre_ptr.shape[0] - 1
     for a in range(atoms):
@@ -83,36 +85,51 @@ def _hmax(state: Any, n: int, pre_ptr: Any, preof_ptr: Any, preof_idx: Any, add_
     for o in range(actions):
         count[o] = pre_ptr[o + 1] - pre_ptr[o]
         pcf[o] = -1
-    size = 0
-    for a in range(n):
-        if (state[a >> 6] >> np.uint64(a & 63)) & np.uint64(1):
+    entries = 0
+    top = 0
+    head[0] = -1
+    for a in range(n + 1):
+        if a == n or (state[a >> 6] >> np.uint64(a & 63)) & np.uint64(1):
             hm[a] = 0
-            size = _heap_push(hkeys, hvals, size, 0, a)
-    hm[n] = 0
-    size = _heap_push(hkeys, hvals, size, 0, n)
-    while size > 0:
-        c, a = hkeys[0], hvals[0]
-        size = _heap_pop(hkeys, hvals, size)
-        if c > hm[a]:
+            item[entries] = a
+            nxt[entries] = head[0]
+            head[0] = entries
+            entries += 1
+    v = 0
+    while v <= top:
+        e = head[v]
+        if e < 0:
+            v += 1
             continue
+        head[v] = nxt[e]
+        a = item[e]
+        if hm[a] != v:
+            continue  # reached more cheaply since
         for k in range(preof_ptr[a], preof_ptr[a + 1]):
             o = preof_idx[k]
             count[o] -= 1
             if count[o] == 0:
                 pcf[o] = a
-                reached = c + cost[o]
+                reached = v + cost[o]
                 for j in range(add_ptr[o], add_ptr[o + 1]):
                     b = add_idx[j]
                     if reached < hm[b]:
                         hm[b] = reached
-                        size = _heap_push(hkeys, hvals, size, reached, b)
+                        while top < reached:  # open the buckets up to this value
+                            top += 1
+                            head[top] = -1
+                        item[entries] = b
+                        nxt[entries] = head[reached]
+                        head[reached] = entries
+                        entries += 1
     return hm[n + 1]
 
 
 @_jit
 def lmcut(state: Any, n: int, pre_ptr: Any, preof_ptr: Any, preof_idx: Any, add_ptr: Any,
           add_idx: Any, addof_ptr: Any, addof_idx: Any, cost: Any, hm: Any, count: Any,
-          pcf: Any, zone: Any, stack: Any, incut: Any, hkeys: Any, hvals: Any) -> int:
+          pcf: Any, zone: Any, stack: Any, head: Any, incut: Any, hkeys: Any, hvals: Any
+          ) -> int:
     """LM-cut of `state` with unit action costs (`INF` for a dead end): h^max's
     justification graph is cut between the atoms reachable from the state and the goal zone
     (atoms that reach the goal atom by zero-cost edges), the cut's least cost is added to the
@@ -124,7 +141,7 @@ def lmcut(state: Any, n: int, pre_ptr: Any, preof_ptr: Any, preof_idx: Any, add_
     cost[actions - 1] = 0  # the goal action
     value = 0
     goal_cost = _hmax(state, n, pre_ptr, preof_ptr, preof_idx, add_ptr, add_idx, cost, hm,
-                      count, pcf, hkeys, hvals)
+                      count, pcf, head, hkeys, hvals)
     if goal_cost >= INF:
         return INF
     while goal_cost > 0:
@@ -182,7 +199,7 @@ def lmcut(state: Any, n: int, pre_ptr: Any, preof_ptr: Any, preof_idx: Any, add_
             cost[o] -= least
             incut[o] = False
         goal_cost = _hmax(state, n, pre_ptr, preof_ptr, preof_idx, add_ptr, add_idx, cost,
-                          hm, count, pcf, hkeys, hvals)
+                          hm, count, pcf, head, hkeys, hvals)
     return value
 
 
@@ -213,20 +230,22 @@ def slot(states: Any, table: Any, state: Any) -> Any:
 @_jit
 def astar_run(meta: Any, budget: int, goal: Any, premask: Any, addmask: Any, delmask: Any,
               n: int, pre_ptr: Any, preof_ptr: Any, preof_idx: Any, add_ptr: Any,
-              add_idx: Any, addof_ptr: Any, addof_idx: Any, states: Any, g: Any, parent: Any,
-              via: Any, table: Any, okeys: Any, ovals: Any, scratch_i: Any, scratch_b: Any,
-              hkeys: Any, hvals: Any, child: Any) -> int:
+              add_idx: Any, addof_ptr: Any, addof_idx: Any, states: Any, g: Any, hval: Any,
+              parent: Any, via: Any, table: Any, okeys: Any, ovals: Any, scratch_i: Any,
+              scratch_b: Any, hkeys: Any, hvals: Any, child: Any) -> int:
     """A* with LM-cut on unit costs, resumable. `meta` holds [states, open entries,
-    expansions, the goal's g (-1), the greatest least f seen, the goal state]; `parent` and
-    `via` give each state's predecessor and action on the shortest path found to it. The
+    expansions, the goal's g (-1), the greatest least f seen, the goal state]; `hval` each
+    state's LM-cut (-1 until it is popped: deferred evaluation), `parent` and `via` its
+    predecessor and action on the shortest path found to it. The
     caller puts the first state (number 0) and its open entry there. Expands at most
     `budget` states; returns 0 (budget used up: call again), 1 (a goal state popped: its g
     is the optimum), 2 (the open list ran empty: no plan) or 3 (the arrays may not hold the
     successors of one more expansion: `grow` them and call again). A state reached by a
     shorter path is opened again, so the least f on the open list is a lower bound on the
     plan length even though LM-cut is not consistent."""
-    cost, hm, count, pcf, zone, stack = (scratch_i[0], scratch_i[1], scratch_i[2],
-                                         scratch_i[3], scratch_i[4], scratch_i[5])
+    cost, hm, count, pcf, zone, stack, head = (scratch_i[0], scratch_i[1], scratch_i[2],
+                                               scratch_i[3], scratch_i[4], scratch_i[5],
+                                               scratch_i[6])
     incut = scratch_b
     words = goal.shape[0]
     actions = premask.shape[0]
@@ -245,6 +264,15 @@ def astar_run(meta: Any, budget: int, goal: Any, premask: Any, addmask: Any, del
         gs = f * depth - key
         if gs > g[s]:
             continue  # a stale entry: reached by a shorter path since
+        if hval[s] < 0:  # pushed with its parent's estimate: LM-cut now, once per state
+            hval[s] = lmcut(states[s], n, pre_ptr, preof_ptr, preof_idx, add_ptr, add_idx,
+                            addof_ptr, addof_idx, cost, hm, count, pcf, zone, stack, head,
+                            incut, hkeys, hvals)
+            if hval[s] >= INF:
+                continue
+            if gs + hval[s] > f:
+                meta[1] = _heap_push(okeys, ovals, meta[1], (gs + hval[s]) * depth - gs, s)
+                continue
         if f > meta[4]:
             meta[4] = f
         at_goal = True
@@ -278,13 +306,15 @@ def astar_run(meta: Any, budget: int, goal: Any, premask: Any, addmask: Any, del
                     states[t, w] = child[w]
                 table[i] = t + 1
                 meta[0] = t + 1
+                hval[t] = -1
+            if hval[t] >= INF:
+                continue  # a dead end
             g[t] = gs + 1
             parent[t] = s
             via[t] = o
-            h = lmcut(child, n, pre_ptr, preof_ptr, preof_idx, add_ptr, add_idx, addof_ptr,
-                      addof_idx, cost, hm, count, pcf, zone, stack, incut, hkeys, hvals)
-            if h >= INF:
-                continue
+            # LM-cut is evaluated when the state is popped (deferred): until then, the
+            # parent's value less one (one step changes the optimum by at most one)
+            h = hval[t] if hval[t] >= 0 else max(hval[s] - 1, 0)
             meta[1] = _heap_push(okeys, ovals, meta[1], (gs + 1 + h) * depth - (gs + 1), t)
     return 0
 
