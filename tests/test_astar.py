@@ -4,12 +4,10 @@ by another package) and used by `solve_pddl`'s second pass."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
-from types import ModuleType
 
 import pytest
+from pddl_oracle import files, sim
 
 from sitcalc import pddl
 from sitcalc.pddl import astar
@@ -20,29 +18,10 @@ from sitcalc.solving.result import Status
 
 pytest.importorskip("numba")
 
-HERE = Path(__file__).resolve().parent
-DOMAINS = HERE / "pddl"
 # tasks without conditional effects (the search skips those), STRIPS and ADL
 TASKS = ["transport", "gripper2", "names", "symblocks", "ferry", "hanoi", "visitall",
          "two_classes", "drivers", "storage_types", "noprec", "emptyprec", "sweep", "house",
          "outandback", "relevance", "costs"]
-
-
-def _sim() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("pddl_sim",
-                                                  HERE.parent / "benchmarks" / "pddl_sim.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["pddl_sim"] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-sim = _sim()
-
-
-def files(name: str) -> tuple[Path, Path]:
-    return DOMAINS / name / "domain.pddl", DOMAINS / name / "p1.pddl"
 
 
 def bound_of(domain: Path, problem: Path, seconds: float = 60.0) -> astar.SearchBound:

@@ -9,16 +9,15 @@ a breadth-first search over the same semantics.
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import itertools
 import random
 import re
 import sys
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from types import ModuleType
 
 import pytest
+from pddl_oracle import files, sim
 from sample_theories import pddl_tasks
 
 from sitcalc import pddl
@@ -42,23 +41,6 @@ SMALL = ["briefcase", "transport", "house", "gripper2", "costs", "names", "symbl
          "miconic_adl", "ferry", "hanoi", "visitall", "sweep", "typed_transport",
          "cost_functions", "two_classes", "drivers", "storage_types", "noprec", "emptyprec",
          "adl_types", "no_requirements"]
-
-
-def _load_sim() -> ModuleType:
-    path = HERE.parent / "benchmarks" / "pddl_sim.py"
-    spec = importlib.util.spec_from_file_location("pddl_sim", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["pddl_sim"] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-sim = _load_sim()
-
-
-def files(name: str) -> tuple[Path, Path]:
-    return DOMAINS / name / "domain.pddl", DOMAINS / name / "p1.pddl"
 
 
 def solve_pddl(domain: Path, problem: Path, **options: object) -> tuple[list[str], int | None]:

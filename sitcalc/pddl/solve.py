@@ -162,7 +162,9 @@ def _second_pass(first: Result, program: Program, prepared: Prepared, theory: Th
     options = dict(options)
     found = first.plan
     if found is not None and bound >= len(found):  # no plan is shorter: it is shortest
-        stats = dataclasses.replace(first.stats, total_seconds=time.perf_counter() - started)
+        stats = dataclasses.replace(first.stats, total_seconds=time.perf_counter() - started,
+                                    extra=first.stats.extra + (
+                                        ("first_pass_conflicts", first.stats.conflicts),))
         return dataclasses.replace(first, status=Status.PLAN_FOUND, reason="", stats=stats)
     options["min_horizon"] = min(max(options["min_horizon"], _refuted(first) + 1, bound),
                                  options["max_horizon"])
@@ -241,7 +243,9 @@ def _checked_plan(first: Result, bound: SearchBound, theory: Theory, started: fl
     if run.failure is not None or not goal_holds(theory, run.states[-1]):
         return None
     stats = dataclasses.replace(first.stats, total_seconds=time.perf_counter() - started,
-                                extra=first.stats.extra + (("plan_from", "search"),))
+                                extra=first.stats.extra + (
+                                    ("first_pass_conflicts", first.stats.conflicts),
+                                    ("plan_from", "search")))
     return dataclasses.replace(first, status=Status.PLAN_FOUND, horizon=len(terms),
                                plans=(terms,), atoms=(), reason="", stats=stats)
 
