@@ -204,6 +204,15 @@ def lmcut(state: Any, n: int, pre_ptr: Any, preof_ptr: Any, preof_idx: Any, add_
 
 
 @_jit
+def _holds(state: Any, atoms: Any) -> bool:
+    """Whether every atom of the mask `atoms` is in `state`."""
+    for w in range(state.shape[0]):
+        if state[w] & atoms[w] != atoms[w]:
+            return False
+    return True
+
+
+@_jit
 def slot(states: Any, table: Any, state: Any) -> Any:
     """The index in `table` where `state` is (its number + 1 there) or would go (0 there)."""
     words = state.shape[0]
@@ -275,24 +284,14 @@ def astar_run(meta: Any, budget: int, goal: Any, premask: Any, addmask: Any, del
                 continue
         if f > meta[4]:
             meta[4] = f
-        at_goal = True
-        for w in range(words):
-            if states[s, w] & goal[w] != goal[w]:
-                at_goal = False
-                break
-        if at_goal:
+        if _holds(states[s], goal):
             meta[3] = gs
             meta[5] = s
             return 1
         done += 1
         meta[2] += 1
         for o in range(actions):
-            fits = True
-            for w in range(words):
-                if states[s, w] & premask[o, w] != premask[o, w]:
-                    fits = False
-                    break
-            if not fits:
+            if not _holds(states[s], premask[o]):
                 continue
             for w in range(words):
                 child[w] = (states[s, w] & ~delmask[o, w]) | addmask[o, w]
