@@ -7,9 +7,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from pddl_oracle import files, sim
+from pddl_oracle import assert_shortest, files, sim
 
 from sitcalc import pddl
+from sitcalc.check.theory import Theory
 from sitcalc.pddl import astar
 from sitcalc.pddl import solve as pddl_solve
 from sitcalc.pddl.astar import BoundStatus
@@ -131,12 +132,15 @@ def test_a_shortest_plan_of_the_search_is_checked_by_the_theory(
     for name in ("gripper2", "transport", "drivers", "hanoi", "ferry", "visitall"):
         domain, problem = files(name)
         result = pddl.solve_pddl(domain, problem, timeout=60, max_horizon=30)
-        assert result.status is Status.PLAN_FOUND, result.reason
-        ipc = pddl.plan_to_ipc(result.plan or (), pddl.load_pddl(domain, problem))
-        assert sim.validate(domain, problem, ipc).valid
-        assert result.horizon == sim.shortest_plan_length(domain, problem)
+        assert_shortest(result, domain, problem)
         sources.add(dict(result.stats.extra).get("plan_from", "clingo"))
     assert "search" in sources
+
+
+def sc_terms(plan: list[tuple[str, tuple[str, ...]]], theory: Theory) -> tuple[str, ...]:
+    terms = pddl_solve.sc_plan(plan, theory)
+    assert terms is not None
+    return terms
 
 
 @pytest.mark.parametrize("name", ["gripper2", "two_classes", "noprec", "emptyprec"])
@@ -160,11 +164,11 @@ def test_a_plan_is_put_in_the_order_the_symmetry_breaking_allows(name: str) -> N
         swapped = [pddl_solve._swap(step, a, b) for step in bound.plan]
         ipc = [f"({' '.join((n, *args))})" for n, args in swapped]
         assert sim.validate(domain, problem, ipc).valid  # a plan of the task ...
-        if execute(theory, pddl_solve.sc_plan(swapped, theory)).failure is None:
+        if execute(theory, sc_terms(swapped, theory)).failure is None:
             continue  # (the swap changes no step the clauses read)
         refused += 1  # ... that the theory refuses, and allows reordered
-        ordered = pddl_solve.symmetric_order(swapped, theory)
-        run = execute(theory, pddl_solve.sc_plan(ordered, theory))
+        ordered, _ = pddl_solve.symmetric_order(swapped, theory)
+        run = execute(theory, sc_terms(ordered, theory))
         assert run.failure is None and goal_holds(theory, run.states[-1])
         assert len(ordered) == len(swapped)
     assert refused > 0

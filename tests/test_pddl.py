@@ -17,7 +17,7 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import pytest
-from pddl_oracle import files, sim
+from pddl_oracle import assert_shortest, files, sim
 from sample_theories import pddl_tasks
 
 from sitcalc import pddl
@@ -1225,10 +1225,7 @@ def test_commute_facts_name_reads_and_writes_of_each_ground_action() -> None:
 def test_solve_pddl_with_landmarks_is_optimal(name: str) -> None:
     domain, problem = files(name)
     result = pddl.solve_pddl(domain, problem, timeout=60, max_horizon=30)
-    assert result.status is Status.PLAN_FOUND, result.reason
-    ipc = pddl.plan_to_ipc(result.plan or (), pddl.load_pddl(domain, problem))
-    assert sim.validate(domain, problem, ipc).valid
-    assert result.horizon == sim.shortest_plan_length(domain, problem)
+    assert_shortest(result, domain, problem)
 
 
 @pytest.mark.parametrize("name", SMALL)
@@ -1241,10 +1238,7 @@ def test_the_second_pass_is_optimal(name: str, commute: bool,
     monkeypatch.setattr(pddl_solve, "FIRST_PASS_CONFLICTS", 1)
     domain, problem = files(name)
     result = pddl.solve_pddl(domain, problem, timeout=60, max_horizon=30, commute=commute)
-    assert result.status is Status.PLAN_FOUND, result.reason
-    ipc = pddl.plan_to_ipc(result.plan or (), pddl.load_pddl(domain, problem))
-    assert sim.validate(domain, problem, ipc).valid
-    assert result.horizon == sim.shortest_plan_length(domain, problem)
+    assert_shortest(result, domain, problem)
     stopped = [s for s in result.stats.steps if s.result == "UNKNOWN"]
     extra = dict(result.stats.extra)
     assert ("first_pass_conflicts" in extra) == bool(stopped)
@@ -1268,11 +1262,8 @@ def test_the_second_pass_runs_where_a_call_needs_more_conflicts(
 def test_solve_pddl_with_two_threads_is_optimal(name: str) -> None:
     domain, problem = files(name)
     result = pddl.solve_pddl(domain, problem, timeout=60, max_horizon=30, threads=2)
-    assert result.status is Status.PLAN_FOUND, result.reason
     assert dict(result.stats.extra)["threads"] == 2
-    ipc = pddl.plan_to_ipc(result.plan or (), pddl.load_pddl(domain, problem))
-    assert sim.validate(domain, problem, ipc).valid
-    assert result.horizon == sim.shortest_plan_length(domain, problem)
+    assert_shortest(result, domain, problem)
 
 
 @needs_ipc

@@ -92,12 +92,12 @@ def search_bound(prepared: Prepared, seconds: float, memory: int = MEMORY_BYTES,
 class BoundSearch:
     """`search_bound` in a thread of its own, begun after `delay` seconds (at once when
     `result` is asked for first): numba's loops leave Python's lock free, so it runs beside
-    clingo's solving on another core. `value` is the bound proven so far (0 before any);
+    clingo's solving on another core. `current` is the bound proven so far (0 before any);
     `result` waits for the answer, `stop` ends the search early (its bound stays valid)."""
 
     def __init__(self, prepared: Prepared, seconds: float, delay: float = 0.0,
                  memory: int = MEMORY_BYTES) -> None:
-        self.value = 0
+        self._value = 0
         self._prepared, self._seconds, self._delay, self._memory = (prepared, seconds, delay,
                                                                    memory)
         self._stop, self._go = threading.Event(), threading.Event()
@@ -116,11 +116,11 @@ class BoundSearch:
             self._progress(self._answer.value)
 
     def _progress(self, value: int) -> None:
-        self.value = max(self.value, value)
+        self._value = max(self._value, value)
 
     def current(self) -> int:
         """The bound proven so far (0 before any): no plan is shorter."""
-        return self.value
+        return self._value
 
     def result(self, wait: float) -> SearchBound:
         """The search's answer, after at most `wait` more seconds of it; if it is still
@@ -130,7 +130,7 @@ class BoundSearch:
         if not self._thread.is_alive():
             return self._answer
         self.stop()
-        return SearchBound(BoundStatus.STOPPED, self.value, reason="out of time")
+        return SearchBound(BoundStatus.STOPPED, self._value, reason="out of time")
 
     def stop(self) -> None:
         """End the search: the thread ends at its next look (within a tenth of a second of

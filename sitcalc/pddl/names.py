@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import functools
 import re
 from collections.abc import Iterator, Sequence
 
@@ -74,6 +75,21 @@ class NameMap:
 
     def obj(self, sc: str) -> str:
         return dict(self.objects).get(sc, sc)
+
+    def sc_action(self, name: str, args: Sequence[str]) -> str | None:
+        """The `.sc` term of the ground PDDL action `name` with `args` (`move(a,b)`), the
+        inverse of `action` and `obj`; None when the map has no such action."""
+        actions, objects = self._to_sc
+        sc = actions.get(name)
+        if sc is None or not args:
+            return sc
+        return f"{sc}({','.join(objects.get(a, a) for a in args)})"
+
+    @functools.cached_property
+    def _to_sc(self) -> tuple[dict[str, str], dict[str, str]]:
+        """PDDL -> `.sc` names of the actions and of the objects."""
+        return ({pddl: sc for sc, pddl in self.actions},
+                {pddl: sc for sc, pddl in self.objects})
 
     def header_lines(self) -> list[str]:
         lines = [f"%@pddl action {sc} {pddl}" for sc, pddl in self.actions]

@@ -8,10 +8,10 @@ import dataclasses
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 from sitcalc.errors import SolveError
-from sitcalc.pddl.astar import BoundSearch, BoundStatus, SearchBound, available
+from sitcalc.pddl.astar import BoundSearch, BoundStatus, SearchBound
 from sitcalc.pddl.commute import commute_facts
 from sitcalc.pddl.lmcut import landmarks, landmarks_of
 from sitcalc.pddl.load import (
@@ -30,6 +30,7 @@ if TYPE_CHECKING:
     from sitcalc.pddl.model import GAtom
     from sitcalc.pddl.names import NameMap
     from sitcalc.pddl.relaxed import Prepared
+    from sitcalc.progression.evaluate import State
     from sitcalc.solving.result import Result
 
 
@@ -44,19 +45,11 @@ def named_cuts(marks: Landmarks, names: NameMap | Theory | None) -> list[list[st
     cannot name is left out whole: fewer landmarks are still sound, a landmark missing one
     of its actions would not be."""
     mapping = name_map_of(names)
-    action_of = {pddl_name: sc for sc, pddl_name in mapping.actions}
-    object_of = {pddl_name: sc for sc, pddl_name in mapping.objects}
     cuts: list[list[str]] = []
     for cut in marks.cuts:
-        terms = []
-        for name, args in cut:
-            sc = action_of.get(name)
-            if sc is None:
-                break
-            objs = [object_of.get(a, a) for a in args]
-            terms.append(f"{sc}({','.join(objs)})" if objs else sc)
-        else:
-            cuts.append(terms)
+        terms = [mapping.sc_action(name, args) for name, args in cut]
+        if None not in terms:
+            cuts.append([t for t in terms if t is not None])
     return cuts
 
 
@@ -154,8 +147,8 @@ def _second_pass(first: Result, program: Program, prepared: Prepared, theory: Th
     `bound`, a lower bound on the plan length, if greater), in `SECOND_PASS_CONFIGURATION`
     (with `commute`, with the commuting-step constraints) unless `solved` (the bound is the
     optimum of the state-space search: a SAT call, which clingo's default configuration
-    answers best); below the plan `first` found
-    (not proven shortest), if it found one: no plan in between proves that one shortest."""
+    answers best); below the plan `first` found (not proven shortest), if it found one: no
+    plan in between proves that one shortest."""
     from sitcalc.solving.result import Status
     from sitcalc.solving.solver import goal_formula, solve_program
 
@@ -210,37 +203,30 @@ def _after_first_pass(first: Result, program: Program, prepared: Prepared, theor
         solved = bound.status is BoundStatus.SOLVED and bound.exact and not commute
         checked = _checked_plan(first, bound, theory, started) if solved else None
         result = checked or _second_pass(first, program, prepared, theory, started, options,
-                                         commute, max(bound.value, search.current()), solved)
+                                         commute, bound.value, solved)
     return _with_extra(result, _bound_stats(bound))
 
 
-def sc_plan(plan: Sequence[GAtom], theory: Theory) -> tuple[str, ...]:
-    """Ground PDDL actions as the `.sc` action terms of `theory` (`load_pddl`'s names)."""
+def sc_plan(plan: Sequence[GAtom], theory: Theory) -> tuple[str, ...] | None:
+    """Ground PDDL actions as the `.sc` action terms of `theory` (`load_pddl`'s names);
+    None if one has no `.sc` name."""
     mapping = name_map_of(theory)
-    actions = {pddl: sc for sc, pddl in mapping.actions}
-    objects = {pddl: sc for sc, pddl in mapping.objects}
-    terms = []
-    for name, args in plan:
-        term = actions.get(name, name)
-        if args:
-            term += "(" + ",".join(objects.get(a, a) for a in args) + ")"
-        terms.append(term)
-    return tuple(terms)
+    terms = tuple(mapping.sc_action(name, args) for name, args in plan)
+    return None if None in terms else cast("tuple[str, ...]", terms)
 
 
 def _checked_plan(first: Result, bound: SearchBound, theory: Theory, started: float
                   ) -> Result | None:
     """The search's shortest plan (`bound.exact`: a plan of the task, of the optimal
     length) as the result, put in the order the symmetry breaking asks for
-    (`symmetric_order`) and then executed to the goal by the theory's own progression
-    (`sitcalc.progression`); None where that fails (clingo finds a plan of that length)."""
-    from sitcalc.progression.evaluate import execute, goal_holds
+    (`symmetric_order`), if the theory's own progression (`sitcalc.progression`) then runs
+    it to the goal; None where that fails (clingo finds a plan of that length)."""
+    from sitcalc.progression.evaluate import goal_holds
     from sitcalc.solving.result import Status
 
-    plan = symmetric_order(list(bound.plan), theory)
+    plan, last = symmetric_order(list(bound.plan), theory)
     terms = sc_plan(plan, theory)
-    run = execute(theory, terms)
-    if run.failure is not None or not goal_holds(theory, run.states[-1]):
+    if terms is None or last is None or not goal_holds(theory, last):
         return None
     stats = dataclasses.replace(first.stats, total_seconds=time.perf_counter() - started,
                                 extra=first.stats.extra + (
@@ -250,34 +236,38 @@ def _checked_plan(first: Result, bound: SearchBound, theory: Theory, started: fl
                                plans=(terms,), atoms=(), reason="", stats=stats)
 
 
-def symmetric_order(plan: list[GAtom], theory: Theory) -> list[GAtom]:
+def symmetric_order(plan: list[GAtom], theory: Theory) -> tuple[list[GAtom], State | None]:
     """`plan` rewritten as the symmetry breaking's proof does (docs/pddl.md, "Symmetry
     breaking"): at the first step the theory does not allow, the rest of the plan with two
     interchangeable objects swapped, if that allows the step (the state there is one the
-    swap leaves unchanged, so the rest stays a plan), until every step is allowed or no
-    swap helps (then the plan as far as it got). Each swap puts a smaller object first."""
+    swap leaves unchanged, so the rest stays a plan). Each swap puts a smaller object
+    first. The plan and the state the theory's progression reaches with it, or the plan as
+    far as it got and None where no swap helps."""
     from sitcalc.progression.evaluate import Failure, initial_state, parse_ground_action, progress
 
     pairs = symmetric_pairs_of(theory)
+    mapping = name_map_of(theory)
 
-    def step(state: Any, action: GAtom) -> Any:
-        return progress(theory, state, parse_ground_action(sc_plan([action], theory)[0],
-                                                           theory))
+    def step(state: State, action: GAtom) -> State | None:
+        term = mapping.sc_action(*action)
+        nxt = None if term is None else progress(theory, state,
+                                                 parse_ground_action(term, theory))
+        return None if isinstance(nxt, Failure) else nxt
 
     state = initial_state(theory)
     for i in range(len(plan)):
         nxt = step(state, plan[i])
-        if isinstance(nxt, Failure):
+        if nxt is None:
             for a, b in pairs:
                 if a in plan[i][1] or b in plan[i][1]:
                     nxt = step(state, _swap(plan[i], a, b))
-                    if not isinstance(nxt, Failure):
+                    if nxt is not None:
                         plan = plan[:i] + [_swap(x, a, b) for x in plan[i:]]
                         break
-            if isinstance(nxt, Failure):
-                return plan
+            if nxt is None:
+                return plan, None
         state = nxt
-    return plan
+    return plan, state
 
 
 def _swap(step: GAtom, a: str, b: str) -> GAtom:
@@ -392,7 +382,7 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     search: BoundSearch | None = None
     if passes and prepared is not None:
         first_options["clingo_args"] = [f"--solve-limit={FIRST_PASS_CONFLICTS}"]
-        if available() and search_bound_on:
+        if search_bound_on:  # (without numba the search answers SKIPPED at once)
             search = BoundSearch(prepared, SEARCH_SECONDS if timeout is None else timeout,
                                  delay=SEARCH_DELAY)
             first_options["lower_bound"] = search.current

@@ -290,7 +290,7 @@ class IncrementalPlanner(HorizonControl):
     def _vouched(self, low: int, t: int, max_horizon: int) -> tuple[int, int]:
         """`low` and the next horizon `t` raised to the caller's `lower_bound` as it stands
         now (no plan is shorter than it): every plan is longer than `low`."""
-        if self.lower_bound is None or self.static is not None and t == 0:
+        if self.lower_bound is None or (self.static is not None and t == 0):
             return low, t
         vouched = self.lower_bound() - 1
         if vouched <= low:
