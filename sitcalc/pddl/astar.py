@@ -238,7 +238,6 @@ class _Arrays:
     def __init__(self, words: int, actions: int) -> None:
         import numpy as np
 
-        self.np = np
         self.cap = max(FIRST_STATES, 2 * actions)
         self.states = np.zeros((self.cap, words), dtype=np.uint64)
         self.g = np.zeros(self.cap, dtype=np.int64)
@@ -251,20 +250,16 @@ class _Arrays:
 
     def grow(self, count: int, memory: int) -> bool:
         """Twice the room (the first `count` states kept, rehashed); False past `memory`."""
-        np = self.np
-        words = self.states.shape[1]
-        if state_bytes(words, 2 * self.cap) > memory:
-            return False
+        import numpy as np
+
         from sitcalc.pddl.astar_kernel import rehash
 
+        if state_bytes(self.states.shape[1], 2 * self.cap) > memory:
+            return False
         self.cap *= 2
-        self.states = np.concatenate([self.states, np.zeros_like(self.states)])
-        self.g = np.concatenate([self.g, np.zeros_like(self.g)])
-        self.h = np.concatenate([self.h, np.zeros_like(self.h)])
-        self.parent = np.concatenate([self.parent, np.zeros_like(self.parent)])
-        self.via = np.concatenate([self.via, np.zeros_like(self.via)])
-        self.okeys = np.concatenate([self.okeys, np.zeros_like(self.okeys)])
-        self.ovals = np.concatenate([self.ovals, np.zeros_like(self.ovals)])
+        for name in ("states", "g", "h", "parent", "via", "okeys", "ovals"):
+            old = getattr(self, name)
+            setattr(self, name, np.concatenate([old, np.zeros_like(old)]))
         self.table = np.zeros(2 * self.cap, dtype=np.int64)
         rehash(self.states, count, self.table)
         return True
@@ -292,7 +287,7 @@ def _run(task: dict[str, Any], limits: _Limits, started: float
     """The search (`search_bound`) and, SOLVED, the actions of its path."""
     import numpy as np
 
-    from sitcalc.pddl.astar_kernel import INF, astar_run, lmcut, slot
+    from sitcalc.pddl.astar_kernel import DEPTH, INF, astar_run, lmcut, slot
 
     n, words = task["n"], task["words"]
     actions = len(task["pre_ptr"]) - 1
@@ -315,7 +310,7 @@ def _run(task: dict[str, Any], limits: _Limits, started: float
     room.h[0] = h0
     room.table[slot(room.states, room.table, task["init"])] = 1
     meta = np.array([1, 1, 0, -1, h0, -1], dtype=np.int64)
-    room.okeys[0], room.ovals[0] = h0 * (1 << 20), 0
+    room.okeys[0], room.ovals[0] = h0 * DEPTH, 0  # the open list's key of f = h0, g = 0
     chunk = 64
     while True:
         begun = time.perf_counter()

@@ -21,6 +21,8 @@ import numba
 import numpy as np
 
 INF = 1 << 40
+# The open list's key of a state: f * DEPTH - g (least f first, then the deepest).
+DEPTH = 1 << 20
 
 
 def _jit(fn: Callable[..., Any]) -> Any:
@@ -258,7 +260,7 @@ def astar_run(meta: Any, budget: int, goal: Any, premask: Any, addmask: Any, del
     incut = scratch_b
     words = goal.shape[0]
     actions = premask.shape[0]
-    depth = np.int64(1 << 20)  # key = f * depth - g: least f first, then deepest
+    depth = np.int64(DEPTH)
     done = 0
     while done < budget:
         size = meta[1]
