@@ -128,6 +128,73 @@ def _hmax(state: Any, n: int, pre_ptr: Any, preof_ptr: Any, preof_idx: Any, add_
 
 
 @_jit
+def _goal_zone(n: int, addof_ptr: Any, addof_idx: Any, cost: Any, pcf: Any, zone: Any,
+               stack: Any) -> None:
+    """LM-cut's goal zone (`zone` 2, the other atoms 0): backwards from the goal atom over
+    zero-cost justification edges."""
+    for a in range(n + 2):
+        zone[a] = 0
+    zone[n + 1] = 2
+    top = 1
+    stack[0] = n + 1
+    while top > 0:
+        top -= 1
+        b = stack[top]
+        for k in range(addof_ptr[b], addof_ptr[b + 1]):
+            o = addof_idx[k]
+            p = pcf[o]
+            if cost[o] == 0 and p >= 0 and zone[p] != 2:
+                zone[p] = 2
+                stack[top] = p
+                top += 1
+
+
+@_jit
+def _cut(state: Any, n: int, preof_ptr: Any, preof_idx: Any, add_ptr: Any, add_idx: Any,
+         cost: Any, pcf: Any, zone: Any, stack: Any, incut: Any, out: Any) -> Any:
+    """LM-cut's cut, into `out`: the zone before the goal zone (`zone` 1) forwards from the
+    state, and the actions from it into the goal zone. An action into the goal zone is in
+    the cut and its other effects are not before the zone (as in Fast Downward: a smaller
+    cut, still a landmark, since reaching them takes that action). The cut's size and its
+    least cost."""
+    top = 0
+    for a in range(n + 1):
+        if a == n or (state[a >> 6] >> np.uint64(a & 63)) & np.uint64(1):
+            if zone[a] == 0:
+                zone[a] = 1
+                stack[top] = a
+                top += 1
+    cut = 0
+    least = INF
+    while top > 0:
+        top -= 1
+        a = stack[top]
+        for k in range(preof_ptr[a], preof_ptr[a + 1]):
+            o = preof_idx[k]
+            if pcf[o] != a:
+                continue
+            into = False
+            for j in range(add_ptr[o], add_ptr[o + 1]):
+                if zone[add_idx[j]] == 2:
+                    into = True
+                    break
+            if into:
+                if not incut[o]:
+                    incut[o] = True
+                    out[cut] = o
+                    cut += 1
+                    least = min(least, cost[o])
+                continue
+            for j in range(add_ptr[o], add_ptr[o + 1]):
+                b = add_idx[j]
+                if zone[b] == 0:
+                    zone[b] = 1
+                    stack[top] = b
+                    top += 1
+    return cut, least
+
+
+@_jit
 def lmcut(state: Any, n: int, pre_ptr: Any, preof_ptr: Any, preof_idx: Any, add_ptr: Any,
           add_idx: Any, addof_ptr: Any, addof_idx: Any, cost: Any, hm: Any, count: Any,
           pcf: Any, zone: Any, stack: Any, head: Any, incut: Any, hkeys: Any, hvals: Any
@@ -147,52 +214,9 @@ def lmcut(state: Any, n: int, pre_ptr: Any, preof_ptr: Any, preof_idx: Any, add_
     if goal_cost >= INF:
         return INF
     while goal_cost > 0:
-        for a in range(n + 2):
-            zone[a] = 0
-        # the goal zone (2): backwards from the goal atom over zero-cost justification edges
-        zone[n + 1] = 2
-        top = 1
-        stack[0] = n + 1
-        while top > 0:
-            top -= 1
-            b = stack[top]
-            for k in range(addof_ptr[b], addof_ptr[b + 1]):
-                o = addof_idx[k]
-                p = pcf[o]
-                if cost[o] == 0 and p >= 0 and zone[p] != 2:
-                    zone[p] = 2
-                    stack[top] = p
-                    top += 1
-        # the zone before the goal (1): forwards from the state without entering the goal
-        # zone; the actions leaving it into the goal zone are the cut
-        top = 0
-        for a in range(n + 1):
-            if a == n or (state[a >> 6] >> np.uint64(a & 63)) & np.uint64(1):
-                if zone[a] == 0:
-                    zone[a] = 1
-                    stack[top] = a
-                    top += 1
-        cut = 0
-        least = INF
-        while top > 0:
-            top -= 1
-            a = stack[top]
-            for k in range(preof_ptr[a], preof_ptr[a + 1]):
-                o = preof_idx[k]
-                if pcf[o] != a:
-                    continue
-                for j in range(add_ptr[o], add_ptr[o + 1]):
-                    b = add_idx[j]
-                    if zone[b] == 0:
-                        zone[b] = 1
-                        stack[top] = b
-                        top += 1
-                    elif zone[b] == 2 and not incut[o]:
-                        incut[o] = True
-                        hvals[cut] = o  # the heap is free between two h^max runs
-                        cut += 1
-                        if cost[o] < least:
-                            least = cost[o]
+        _goal_zone(n, addof_ptr, addof_idx, cost, pcf, zone, stack)
+        cut, least = _cut(state, n, preof_ptr, preof_idx, add_ptr, add_idx, cost, pcf, zone,
+                          stack, incut, hvals)
         if cut == 0 or least <= 0:  # pragma: no cover - not for a correct h^max
             return value
         value += least
