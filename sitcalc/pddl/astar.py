@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any
 
 from sitcalc.frozen import frozen
 from sitcalc.pddl.model import FAtom, FEq, FNot, Formula, FTrue, conjuncts
-from sitcalc.pddl.relaxed import required_atoms
+from sitcalc.pddl.relaxed import required_literals
 
 if TYPE_CHECKING:
     from sitcalc.pddl.relaxed import GAtom, Prepared
@@ -91,9 +91,10 @@ def search_bound(prepared: Prepared, seconds: float, memory: int = MEMORY_BYTES,
 
 class BoundSearch:
     """`search_bound` in a thread of its own, begun after `delay` seconds (at once when
-    `result` is asked for first): numba's loops leave Python's lock free, so it runs beside
-    clingo's solving on another core. `current` is the bound proven so far (0 before any);
-    `result` waits for the answer, `stop` ends the search early (its bound stays valid)."""
+    `begin` or `result` is called first): numba's loops leave Python's lock free, so it
+    runs beside clingo's solving on another core. `current` is the bound proven so far (0
+    before any), `decided` whether the answer settles the task; `result` waits for the
+    answer, `stop` ends the search early (its bound stays valid)."""
 
     def __init__(self, prepared: Prepared, seconds: float, delay: float = 0.0,
                  memory: int = MEMORY_BYTES) -> None:
@@ -114,6 +115,17 @@ class BoundSearch:
                                     self._progress)
         if self._answer.status is BoundStatus.SOLVED:
             self._progress(self._answer.value)
+
+    def begin(self) -> None:
+        """Search now, without waiting out the delay."""
+        self._go.set()
+
+    def decided(self) -> bool:
+        """Whether the search has answered for the task: a shortest plan (SOLVED, `exact`)
+        or none (NO_PLAN). Then nobody needs to search on."""
+        answer = self._answer
+        return answer.status is BoundStatus.NO_PLAN or (answer.status is BoundStatus.SOLVED
+                                                         and answer.exact)
 
     def _progress(self, value: int) -> None:
         self._value = max(self._value, value)
@@ -141,11 +153,12 @@ class BoundSearch:
 
 
 def _exact(prepared: Prepared) -> bool:
-    """Whether the certain atoms of every precondition and of the goal are all of it: each
-    a conjunction of atoms, (in)equalities and truth (what grounding decides)."""
+    """Whether the certain literals of every precondition and of the goal are all of it:
+    each a conjunction of atoms, negated atoms, (in)equalities and truth (what grounding
+    decides)."""
     def plain(f: Formula) -> bool:
         return all(isinstance(part, FAtom | FEq | FTrue)
-                   or (isinstance(part, FNot) and isinstance(part.body, FEq))
+                   or (isinstance(part, FNot) and isinstance(part.body, FAtom | FEq))
                    for part in conjuncts(f))
 
     return plain(prepared.goal) and all(plain(a.pre) for a in prepared.actions)
@@ -158,23 +171,34 @@ def _arrays(prepared: Prepared) -> dict[str, Any] | str:
     ground = prepared.ground
     if ground is None:
         return "no relaxed grounding (too big)"
-    possible, goal_atoms = required_atoms(prepared.goal, {}, prepared.static)
+    possible, goal_atoms, goal_barred = required_literals(prepared.goal, {}, prepared.static)
     if not possible:
         return "the goal is statically false"
+    if any(e.conditional for g in ground for e in g.effects):
+        return "conditional effects"
     number: dict[GAtom, int] = {}
 
     def ids(atoms: Any) -> list[int]:
         return [number.setdefault(a, len(number)) for a in atoms]
 
-    init = ids(sorted(prepared.init))
+    # an atom a precondition or the goal needs false has a complement that is true exactly
+    # when the atom is not (the positive form Fast Downward's variables give it): then
+    # LM-cut counts what makes it false, and the kernel tests atoms only
+    barred = sorted(goal_barred.union(*(g.neg for g in ground)))
+    complement = {a: ("@not", (a[0], *a[1])) for a in barred}
+    init = ids(sorted(prepared.init)) + ids(complement[a] for a in barred
+                                            if a not in prepared.init)
     actions: list[tuple[list[int], list[int], list[int]]] = []
     for g in ground:
-        if any(e.conditional for e in g.effects):
-            return "conditional effects"
-        adds = {a for e in g.effects for a in ids(e.adds)}
-        dels = {a for e in g.effects for a in ids(e.dels)} - adds  # add after delete
-        actions.append((ids(sorted(g.pre)), sorted(adds), sorted(dels)))
-    goal = ids(sorted(goal_atoms))
+        added = {a for e in g.effects for a in e.adds}
+        deleted = {a for e in g.effects for a in e.dels} - added  # add after delete
+        adds = ids(sorted(added)) + ids(complement[a] for a in sorted(deleted)
+                                        if a in complement)
+        dels = ids(sorted(deleted)) + ids(complement[a] for a in sorted(added)
+                                          if a in complement)
+        pre = ids(sorted(g.pre)) + ids(complement[a] for a in sorted(g.neg))
+        actions.append((pre, sorted(set(adds)), sorted(set(dels))))
+    goal = ids(sorted(goal_atoms)) + ids(complement[a] for a in sorted(goal_barred))
     n = len(number)
     words = max(1, (n + 63) // 64)
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from sitcalc.frozen import frozen
-from sitcalc.pddl.model import FAtom, FQuant, FTrue, atoms_of, conjuncts, term_value
+from sitcalc.pddl.model import FAtom, FNot, FQuant, FTrue, atoms_of, conjuncts, term_value
 from sitcalc.pddl.mutexes import h2_mutexes
 from sitcalc.pddl.simplify import simplify_task
 
@@ -39,6 +39,7 @@ class GroundAction:
     pre: frozenset[GAtom]  # fluent atoms the precondition certainly requires
     effects: tuple[GroundEffect, ...]
     name: GAtom = ("", ())  # the PDDL action name and its arguments
+    neg: frozenset[GAtom] = frozenset()  # fluent atoms it certainly requires false
 
 
 class _TooBig(Exception):
@@ -57,7 +58,17 @@ def required_atoms(f: Formula, env: Mapping[str, str],
     """(can be true, fluent atoms it certainly requires) of a ground formula. A universal
     quantifier in the top conjunction counts as the conjunction of its instances (up to
     `_FORALL_LIMIT` of them; a larger one requires nothing)."""
+    possible, atoms, _ = required_literals(f, env, static)
+    return possible, atoms
+
+
+def required_literals(f: Formula, env: Mapping[str, str],
+                      static: Mapping[str, frozenset[tuple[str, ...]]]
+                      ) -> tuple[bool, frozenset[GAtom], frozenset[GAtom]]:
+    """`required_atoms`, and the fluent atoms the formula certainly requires false (its
+    top conjunction's negated atoms)."""
     atoms: set[GAtom] = set()
+    negated: set[GAtom] = set()
     for c in conjuncts(f):
         if isinstance(c, FQuant) and c.kind == "forall":
             names = [v for v, _ in c.vars]
@@ -66,17 +77,20 @@ def required_atoms(f: Formula, env: Mapping[str, str],
                 continue
             for values in itertools.product(*domains):
                 inner = {**env, **dict(zip(names, values, strict=True))}
-                possible, needed = required_atoms(c.body, inner, static)
+                possible, needed, barred = required_literals(c.body, inner, static)
                 if not possible:
-                    return False, frozenset()
+                    return False, frozenset(), frozenset()
                 atoms |= needed
+                negated |= barred
             continue
         truth = static_truth(c, env, static)
         if truth is False:
-            return False, frozenset()
+            return False, frozenset(), frozenset()
         if truth is None and isinstance(c, FAtom):
             atoms.add((c.pred, tuple(term_value(a, env) for a in c.args)))
-    return True, frozenset(atoms)
+        elif truth is None and isinstance(c, FNot) and isinstance(c.body, FAtom):
+            negated.add((c.body.pred, tuple(term_value(a, env) for a in c.body.args)))
+    return True, frozenset(atoms), frozenset(negated)
 
 
 _FORALL_LIMIT = 10_000  # instances of a universal quantifier `required_atoms` expands
@@ -216,7 +230,7 @@ def _ground_action(action: Action, env: dict[str, str], key: tuple[str, tuple[st
                    static: Mapping[str, frozenset[tuple[str, ...]]]) -> GroundAction | None:
     """The action under `env` with its static parts evaluated; None when they make its
     precondition false."""
-    possible, pre = required_atoms(action.pre, env, static)
+    possible, pre, neg = required_literals(action.pre, env, static)
     if not possible:
         return None
     effects = []
@@ -233,7 +247,7 @@ def _ground_action(action: Action, env: dict[str, str], key: tuple[str, tuple[st
                          for x in eff.literals if not x.positive)
             conditional = bool(eff.vars) or not isinstance(eff.cond, FTrue)
             effects.append(GroundEffect(cond, adds, dels, conditional))
-    return GroundAction(pre, tuple(effects), key)
+    return GroundAction(pre, tuple(effects), key, neg)
 
 
 @dataclass
