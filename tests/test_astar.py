@@ -31,6 +31,14 @@ def bound_of(domain: Path, problem: Path, seconds: float = 60.0) -> astar.Search
     return astar.search_bound(prepared, seconds)
 
 
+class Answered(astar.BoundSearch):
+    """A `BoundSearch` that has its answer before the solve begins (the race decided)."""
+
+    def __init__(self, *args: object, **options: object) -> None:
+        super().__init__(*args, **{**options, "delay": 0.0})  # type: ignore[arg-type]
+        self.result(60.0)
+
+
 @pytest.mark.parametrize("name", TASKS)
 def test_the_bound_is_the_shortest_plan_length(name: str) -> None:
     """Solved, the search's value is never above the optimum the breadth-first search finds,
@@ -95,6 +103,33 @@ def test_a_task_without_plan_is_proven_so(tmp_path: Path) -> None:
     assert sim.shortest_plan_length(tmp_path / "d.pddl", tmp_path / "p.pddl") is None
 
 
+def test_negative_preconditions_and_goals_are_searched_exactly(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """An atom a precondition or the goal needs false gets a complement atom (true exactly
+    when it is false): the search is exact, LM-cut counts the steps that make an atom
+    false, and the plan is valid and shortest."""
+    (tmp_path / "d.pddl").write_text("""(define (domain lamps) (:requirements :strips
+        :negative-preconditions)
+      (:predicates (on ?l) (broken ?l) (fuse))
+      (:action switch-on :parameters (?l) :precondition (and (not (on ?l)) (not (broken ?l)))
+        :effect (on ?l))
+      (:action switch-off :parameters (?l) :precondition (on ?l) :effect (not (on ?l)))
+      (:action blow :parameters (?l) :precondition (and (on ?l) (fuse))
+        :effect (and (broken ?l) (not (fuse)))))""")
+    (tmp_path / "p.pddl").write_text("""(define (problem p) (:domain lamps)
+      (:objects a b c) (:init (on b) (on c) (fuse))
+      (:goal (and (on a) (not (on b)) (not (on c)) (broken c) (not (fuse)))))""")
+    domain, problem = tmp_path / "d.pddl", tmp_path / "p.pddl"
+    bound = bound_of(domain, problem)
+    shortest = sim.shortest_plan_length(domain, problem)
+    assert bound.status is BoundStatus.SOLVED and bound.exact
+    assert bound.value == shortest == 4
+    monkeypatch.setattr(pddl_solve, "BoundSearch", Answered)
+    result = pddl.solve_pddl(domain, problem, timeout=60, max_horizon=30)
+    assert_shortest(result, domain, problem)
+    assert dict(result.stats.extra)["plan_from"] == "search"
+
+
 def test_conditional_effects_are_not_searched() -> None:
     for name in ("miconic_adl", "briefcase", "typed_transport"):
         bound = bound_of(*files(name))
@@ -102,24 +137,35 @@ def test_conditional_effects_are_not_searched() -> None:
 
 
 @pytest.mark.parametrize("name", ["gripper2", "transport", "drivers", "hanoi"])
-def test_the_second_pass_starts_at_the_bound(name: str, monkeypatch: pytest.MonkeyPatch
-                                             ) -> None:
-    """A first pass stopped at its first conflict calls the search; its bound (here the
-    optimum) is where the second pass starts, and the plan is still valid and shortest."""
+def test_the_second_pass_races_the_search(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A first pass stopped at its first conflict is followed by a second pass that races
+    the search, which begins at once: whichever answers first, the plan is valid and
+    shortest, and the search's statistics are in the result's; where the search won, its
+    bound is the optimum."""
     monkeypatch.setattr(pddl_solve, "FIRST_PASS_CONFLICTS", 1)
     domain, problem = files(name)
     result = pddl.solve_pddl(domain, problem, timeout=60, max_horizon=30)
-    assert result.status is Status.PLAN_FOUND, result.reason
+    assert_shortest(result, domain, problem)
     extra = dict(result.stats.extra)
-    shortest = sim.shortest_plan_length(domain, problem)
-    assert result.horizon == shortest
-    ipc = pddl.plan_to_ipc(result.plan or (), pddl.load_pddl(domain, problem))
-    assert sim.validate(domain, problem, ipc).valid
-    if "first_pass_conflicts" in extra or "search_status" in extra:
-        assert extra["search_status"] == "solved" and extra["search_bound"] == shortest
-        steps = [(s.horizon, s.result) for s in result.stats.steps]
-        stopped = steps.index(next(s for s in steps if s[1] == "UNKNOWN"))
-        assert all(h >= shortest for h, _ in steps[stopped + 1:])  # the second pass's
+    if "first_pass_conflicts" in extra:
+        assert "search_status" in extra
+        if extra.get("plan_from") == "search":
+            assert extra["search_status"] == "solved"
+            assert extra["search_bound"] == result.horizon
+
+
+@pytest.mark.parametrize("name", ["gripper2", "hanoi", "drivers"])
+def test_a_shortest_plan_from_the_search_ends_the_first_pass(
+        name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A search that has answered stops clingo's first pass (`solve_program`'s `abandon`)
+    before it solves a horizon: the plan is the search's, valid and shortest."""
+    monkeypatch.setattr(pddl_solve, "BoundSearch", Answered)
+    domain, problem = files(name)
+    result = pddl.solve_pddl(domain, problem, timeout=60, max_horizon=30)
+    assert_shortest(result, domain, problem)
+    extra = dict(result.stats.extra)
+    assert extra["plan_from"] == "search" and extra["search_status"] == "solved"
+    assert not result.stats.steps  # no solve call
 
 
 def test_a_shortest_plan_of_the_search_is_checked_by_the_theory(
@@ -198,9 +244,50 @@ def test_the_at_most_t_search_skips_to_a_rising_lower_bound() -> None:
     assert len(calls) >= 2
 
 
+def _pigeons(folder: Path, pigeons: int = 11) -> tuple[Path, Path]:
+    """More pigeons than holes: no plan, and clingo needs far longer than the tests wait
+    to refute `pigeons` steps (without the symmetry breaking)."""
+    (folder / "d.pddl").write_text("""(define (domain pigeons) (:requirements :strips)
+      (:predicates (free ?h) (out ?p) (in ?p ?h))
+      (:action put :parameters (?p ?h) :precondition (and (out ?p) (free ?h))
+        :effect (and (in ?p ?h) (not (out ?p)) (not (free ?h)))))""")
+    birds = [f"p{i}" for i in range(pigeons)]
+    holes = [f"h{i}" for i in range(pigeons - 1)]
+    init = " ".join([f"(out {b})" for b in birds] + [f"(free {h})" for h in holes])
+    goal = " ".join(f"(not (out {b}))" for b in birds)
+    (folder / "p.pddl").write_text(f"(define (problem ph) (:domain pigeons) (:objects "
+                                   f"{' '.join(birds + holes)}) (:init {init}) "
+                                   f"(:goal (and {goal})))")
+    return folder / "d.pddl", folder / "p.pddl"
+
+
+def test_a_bound_that_rises_during_a_solve_call_gives_it_up(tmp_path: Path) -> None:
+    """`lower_bound` is read while clingo solves too: once it refutes the horizon being
+    solved, that call is given up and the search goes on from the bound; `abandon` then
+    stops it (TIMEOUT, "stopped"). Counted in calls, not seconds: clingo refutes neither
+    horizon in the time the test takes."""
+    from sitcalc.compile import compile_theory
+    from sitcalc.solving.solver import goal_formula, solve_program
+
+    theory = pddl.load_pddl(*_pigeons(tmp_path), symmetry=False)
+    calls: list[int] = []
+
+    def bound() -> int:
+        calls.append(1)
+        return 0 if len(calls) <= 3 else 12  # rises while horizon 11 is solved
+
+    result = solve_program(compile_theory(theory), theory, goal=goal_formula(theory),
+                           idle_end=True, min_horizon=11, max_horizon=20, timeout=120,
+                           lower_bound=bound, abandon=lambda: len(calls) > 8)
+    assert result.status is Status.TIMEOUT
+    assert result.reason == "stopped at horizon 12: the caller had its answer"
+    assert [(s.horizon, s.result) for s in result.stats.steps] == [(11, "UNKNOWN"),
+                                                                   (12, "UNKNOWN")]
+
+
 def test_no_plan_from_the_search_ends_the_solve(monkeypatch: pytest.MonkeyPatch) -> None:
     """The search's NO_PLAN is the solve's UNSOLVABLE, with the search's reason."""
-    monkeypatch.setattr(pddl_solve, "FIRST_PASS_CONFLICTS", 1)
+    monkeypatch.setattr(pddl_solve, "BoundSearch", Answered)
     monkeypatch.setattr(astar, "search_bound", lambda *args: astar.SearchBound(
         BoundStatus.NO_PLAN, 0, 5, 9, 0.1, "every reachable state was expanded"))
     domain, problem = files("gripper2")

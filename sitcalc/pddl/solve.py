@@ -177,26 +177,32 @@ def _second_pass(first: Result, program: Program, prepared: Prepared, theory: Th
 
 LANDMARK_SECONDS = 30.0
 
-# The state-space bound (`astar.BoundSearch`, beside the first pass): it begins once the
+# The state-space bound (`astar.BoundSearch`, beside the clingo passes): it begins once the
 # solve has run `SEARCH_DELAY` seconds (the small tasks are solved by then, and never load
-# numba); when the first pass stops, the second waits for it at most `SEARCH_SHARE` of the
-# time left (`SEARCH_SECONDS` without a time limit).
+# numba), and searches for at most the time limit (`SEARCH_SECONDS` without one).
 SEARCH_DELAY = 1.0
-SEARCH_SHARE = 0.5
 SEARCH_SECONDS = 60.0
 
 
 def _after_first_pass(first: Result, program: Program, prepared: Prepared, theory: Theory,
                       started: float, options: dict[str, Any], commute: bool,
                       search: BoundSearch | None) -> Result:
-    """The second pass, from the state-space bound when there is one (UNSOLVABLE when the
-    search expanded every reachable state); its statistics in the result's."""
-    timeout = options.get("timeout")
+    """The second pass, racing the state-space search when there is one: clingo skips to the
+    search's bound as it rises, and stops once the search has answered (a shortest plan, or
+    none: UNSOLVABLE); the search's statistics in the result's."""
+    from sitcalc.solving.result import Status
+
     if search is None:
         return _second_pass(first, program, prepared, theory, started, options, commute)
-    wait = SEARCH_SECONDS if timeout is None else \
-        SEARCH_SHARE * (timeout - (time.perf_counter() - started))
-    bound = search.result(wait)
+    search.begin()  # the task is hard for clingo: the search need not wait any longer
+    if not search.decided():
+        racing = dict(options, lower_bound=search.current, abandon=search.decided)
+        second = _second_pass(first, program, prepared, theory, started, racing, commute,
+                              search.current())
+        if second.status is not Status.TIMEOUT or not search.decided():
+            return _with_extra(second, _bound_stats(search.result(0.0)))
+        first = _with_steps_of(first, second)
+    bound = search.result(0.0)
     if bound.status is BoundStatus.NO_PLAN:
         result = _no_plan(first, bound, time.perf_counter() - started)
     else:
@@ -205,6 +211,15 @@ def _after_first_pass(first: Result, program: Program, prepared: Prepared, theor
         result = checked or _second_pass(first, program, prepared, theory, started, options,
                                          commute, bound.value, solved)
     return _with_extra(result, _bound_stats(bound))
+
+
+def _with_steps_of(first: Result, other: Result) -> Result:
+    """`first` with the solve calls of `other` (a pass the search's answer cut short) in
+    its statistics."""
+    stats = dataclasses.replace(
+        first.stats, steps=first.stats.steps + other.stats.steps[len(first.stats.steps):],
+        ground_seconds=other.stats.ground_seconds, solve_seconds=other.stats.solve_seconds)
+    return dataclasses.replace(first, stats=stats)
 
 
 def sc_plan(plan: Sequence[GAtom], theory: Theory) -> tuple[str, ...] | None:
@@ -344,6 +359,7 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
     plan where that is shortest and the theory executes it (docs/pddl.md, "The state-space
     bound")."""
     from sitcalc.compile import compile_theory
+    from sitcalc.solving.result import Status
     from sitcalc.solving.solver import goal_formula, solve_program
 
     if "goal" in options:
@@ -386,10 +402,14 @@ def solve_pddl(domain_path: str | Path, problem_path: str | Path, *,
             search = BoundSearch(prepared, SEARCH_SECONDS if timeout is None else timeout,
                                  delay=SEARCH_DELAY)
             first_options["lower_bound"] = search.current
+            # a shortest plan from the search (or its proof of none) ends the first pass
+            first_options["abandon"] = search.decided
     try:
         result = solve_program(program, theory, goal=goal_formula(theory), started=started,
                                **first_options)
-        if passes and prepared is not None and _stopped_by_limit(result, started, timeout):
+        decided = search is not None and result.status is Status.TIMEOUT and search.decided()
+        if passes and prepared is not None and (decided or
+                                                _stopped_by_limit(result, started, timeout)):
             result = _after_first_pass(result, program, prepared, theory, started, options,
                                        commute, search)
     finally:

@@ -73,7 +73,8 @@ class HorizonControl:
                  clingo_args: Sequence[str] = (), loop_check: bool = True,
                  keep_atoms: Sequence[str] = (), started: float | None = None,
                  idle_end: bool = False, threads: int = 1,
-                 lower_bound: Callable[[], int] | None = None) -> None:
+                 lower_bound: Callable[[], int] | None = None,
+                 abandon: Callable[[], bool] | None = None) -> None:
         validate_min_horizon(min_horizon)
         clingo_args = with_threads(clingo_args, threads)
         if idle_end and "idle_end" not in program.part_text("step"):
@@ -94,6 +95,9 @@ class HorizonControl:
         # a lower bound on the plan length that may rise while the search runs (another
         # thread's proof: pddl.solve_pddl's A*), read between two solve calls with idle_end
         self.lower_bound = lower_bound
+        # the caller's word to stop (asked while clingo solves and between two horizons):
+        # another thread answered (pddl.solve_pddl's A* found a shortest plan)
+        self.abandon = abandon
         self.on_step = on_step
         self.loop_check = loop_check
         self.keep_atoms = frozenset(keep_atoms)  # predicates copied into Result.atoms
@@ -238,11 +242,12 @@ class HorizonControl:
     # ---- solving
 
     def _solve(self, horizon: int, *, models: int = 1, keep: Iterable[str] = PLAN_ATOMS,
-               deadline: float | None = None, project: bool = False) -> SolveOutcome:
+               deadline: float | None = None, project: bool = False,
+               give_up: Callable[[], bool] | None = None) -> SolveOutcome:
         start = time.perf_counter()
         try:
             outcome = self.session.solve(models=models, keep=keep, deadline=deadline,
-                                         project=project)
+                                         project=project, give_up=give_up)
         except KeyboardInterrupt:
             self.solve_calls += 1
             self.solve_seconds += time.perf_counter() - start
@@ -253,12 +258,15 @@ class HorizonControl:
         return outcome
 
     def _solve_query(self, t: int, models: int, deadline: float | None) -> SolveOutcome:
-        """Solve with `query(t)` true: one step of the statistics."""
+        """Solve with `query(t)` true: one step of the statistics. The call gives up
+        (`SolveOutcome.given_up`) once the caller abandons the search or, with `idle_end`,
+        once its `lower_bound` refutes `t` (no plan has `t` steps or fewer)."""
         query = query_atom(t)
         self.session.assign(query, True)
         try:
             outcome = self._solve(t, models=models, deadline=deadline, project=models > 1,
-                                  keep=PLAN_ATOMS | self.keep_atoms)
+                                  keep=PLAN_ATOMS | self.keep_atoms,
+                                  give_up=self._give_up(t))
         finally:
             self.session.assign(query, False)
             self.horizon = t
@@ -269,6 +277,19 @@ class HorizonControl:
         if self.on_step is not None:
             self.on_step(step)
         return outcome
+
+    def _give_up(self, t: int) -> Callable[[], bool] | None:
+        """When a solve call of query(`t`) is no longer worth finishing (None: never)."""
+        abandon = self.abandon
+        bound = self.lower_bound if self.idle_end else None
+        if abandon is None and bound is None:
+            return None
+        return lambda: (abandon is not None and abandon()) or \
+            (bound is not None and bound() > t)
+
+    def abandoned(self) -> bool:
+        """Whether the caller asked the search to stop (`abandon`)."""
+        return self.abandon is not None and self.abandon()
 
     def _within_loop_budget(self) -> bool:
         """The loop-free test runs while its total effort (conflicts plus choices) stays
@@ -421,8 +442,14 @@ class HorizonControl:
                  outcome: SolveOutcome) -> Result:
         if outcome.timed_out:
             return self._timed_out(models, timeout, t, "solving")
+        if outcome.given_up:
+            return self._stopped(models, t)
         return self._finish(Status.TIMEOUT, f"clingo stopped without an answer at horizon {t} "
                                             "(a search limit in clingo_args?)", models)
+
+    def _stopped(self, models: int, t: int) -> Result:
+        return self._finish(Status.TIMEOUT, f"stopped at horizon {t}: the caller had its "
+                                            "answer", models)
 
     @staticmethod
     def _expired(deadline: float | None) -> bool:

@@ -216,6 +216,8 @@ class IncrementalPlanner(HorizonControl):
         """Ground what horizon `t` needs (`ground`: `_move_to` or `_query_behind`) and check
         its query: the TIMEOUT to return if the deadline passed before or during that, else
         None."""
+        if self.abandoned():
+            return self._stopped(models, t)
         if t > 0 and self._expired(deadline):
             return self._timed_out(models, limit, t, "grounding")
         try:
@@ -253,6 +255,8 @@ class IncrementalPlanner(HorizonControl):
             if stopped is not None:
                 return self._with_best(stopped, best, low)
             outcome = self._solve_query(t, models, deadline)
+            if outcome.given_up and not self.abandoned():
+                continue  # the caller's bound refuted t meanwhile: on from it (`_vouched`)
             if outcome.result == "UNKNOWN":
                 return self._with_best(self._unknown(models, limit, t, outcome), best, low)
             if outcome.result == "SAT":

@@ -18,7 +18,7 @@ import signal
 import threading
 import time
 from collections import deque
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, cast
 
@@ -74,7 +74,8 @@ def _parts_text(parts: Sequence[tuple[str, Sequence[int]]]) -> str:
 @dataclass
 class SolveOutcome:
     """One solve call: "SAT", "UNSAT" or "UNKNOWN", the copied models, seconds, and whether
-    the deadline cut it short."""
+    the deadline (`timed_out`) or the caller (`given_up`: `Session.solve`'s `give_up`) cut
+    it short."""
 
     result: str
     models: list[list[clingo.Symbol]] = field(default_factory=list)
@@ -82,6 +83,7 @@ class SolveOutcome:
     timed_out: bool = False
     conflicts: int = 0  # clasp's conflicts and decisions in this call (all threads)
     choices: int = 0
+    given_up: bool = False
 
 
 class Session:
@@ -234,9 +236,11 @@ class Session:
 
     def solve(self, *, models: int = 1, keep: Iterable[str] = PLAN_ATOMS,
               deadline: float | None = None, project: bool = False,
-              assumptions: Sequence[tuple[clingo.Symbol, bool]] = ()) -> SolveOutcome:
+              assumptions: Sequence[tuple[clingo.Symbol, bool]] = (),
+              give_up: Callable[[], bool] | None = None) -> SolveOutcome:
         """Solve once; copy the atoms named in `keep` out of each model (at most `models`,
-        0 for all). The deadline (a `time.perf_counter()` value) cancels the search."""
+        0 for all). The deadline (a `time.perf_counter()` value) cancels the search, and so
+        does `give_up` (asked about every `_POLL` seconds) once it answers True."""
         self.ensure_usable()
         keep = frozenset(keep)
         config = cast(clingo.Configuration, self.ctl.configuration.solve)
@@ -251,7 +255,7 @@ class Session:
                 copied.append([])
 
         start = time.perf_counter()
-        timed_out = False
+        timed_out = given_up = False
         # Ctrl-C while clingo solves: in the main thread its SIGINT only sets a flag that the
         # wait loop reads, so the KeyboardInterrupt is raised once the solve is cancelled and
         # its handle closed. Raised anywhere inside (in ctl.solve, before the handle exists)
@@ -267,13 +271,16 @@ class Session:
                         if deadline is None:
                             if handle.wait(_POLL):
                                 break
-                            continue
-                        remaining = deadline - time.perf_counter()
-                        if remaining <= 0 or handle.wait(min(_POLL, remaining)):
+                        else:
+                            remaining = deadline - time.perf_counter()
+                            if remaining <= 0 or handle.wait(min(_POLL, remaining)):
+                                break
+                        if give_up is not None and give_up():
+                            given_up = True
                             break
                     if not handle.wait(0):
                         handle.cancel()
-                        timed_out = not stop.raised
+                        timed_out = not stop.raised and not given_up
                 except KeyboardInterrupt:
                     handle.cancel()
                     raise
@@ -293,7 +300,7 @@ class Session:
             status = "UNKNOWN"
         conflicts, choices = self._effort()
         return SolveOutcome(status, copied, seconds, timed_out and status != "UNSAT",
-                            conflicts, choices)
+                            conflicts, choices, given_up and status == "UNKNOWN")
 
     def _effort(self) -> tuple[int, int]:
         """The conflicts and choices of the last solve call (clingo's solving statistics, a

@@ -76,6 +76,7 @@ def solve_program(
     idle_end: bool = False,
     threads: int = 1,
     lower_bound: Callable[[], int] | None = None,
+    abandon: Callable[[], bool] | None = None,
 ) -> Result:
     """A shortest plan of `program` of length in `min_horizon..max_horizon`: one
     `IncrementalPlanner.search`.
@@ -96,10 +97,14 @@ def solve_program(
     the plan is still a shortest one. `threads=N` (N > 1) runs clingo's portfolio of N
     differently configured solvers in parallel (`--parallel-mode=N`), the first to answer
     wins; the plan is still a shortest one, but which of them is found may vary from run to
-    run. `lower_bound` (with `idle_end`) is called between two solve calls: a bound on the
+    run. `lower_bound` (with `idle_end`) is read before each solve call and while clingo
+    solves: a bound on the
     plan length the caller vouches for that may rise meanwhile (another thread's proof,
     `pddl.solve_pddl`'s A*); the search skips to it, and ends once the best plan found is
-    that short.
+    that short; a solve call it refutes meanwhile is given up. `abandon`, asked while
+    clingo solves and before each horizon, ends the search once it answers True (TIMEOUT,
+    "stopped at horizon t": the caller has its answer from elsewhere, `pddl.solve_pddl`'s
+    A* a shortest plan).
 
     With a `timeout`, the call returns within about `session._POLL` seconds of it, even while clingo
     grounds a big step (the grounding then finishes in a background thread).
@@ -109,7 +114,7 @@ def solve_program(
                                  timeout=timeout, on_step=on_step, clingo_args=clingo_args,
                                  loop_check=loop_check, keep_atoms=keep_atoms,
                                  started=started, idle_end=idle_end, threads=threads,
-                                 lower_bound=lower_bound)
+                                 lower_bound=lower_bound, abandon=abandon)
     return planner.search(max_horizon, models=models)
 
 
