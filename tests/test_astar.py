@@ -285,6 +285,51 @@ def test_a_bound_that_rises_during_a_solve_call_gives_it_up(tmp_path: Path) -> N
                                                                    (12, "UNKNOWN")]
 
 
+def test_the_search_runs_in_a_child_process_or_a_thread(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Beside the solve the search runs in a forked process where it can (none before the
+    delay is over), else in a thread: the same answer either way."""
+    domain, problem = files("gripper2")
+    prepared = prepared_for(pddl.load_pddl(domain, problem), domain, problem)
+    assert prepared is not None
+    waiting = astar.BoundSearch(prepared, 60.0, delay=3600.0)
+    assert waiting.current() == 0 and not waiting.decided()
+    assert waiting._runner is None  # not forked within the delay
+    waiting.stop()
+    forked = astar.BoundSearch(prepared, 60.0).result(60.0)
+    monkeypatch.setattr(astar._Child, "possible", staticmethod(lambda: False))
+    search = astar.BoundSearch(prepared, 60.0)
+    threaded = search.result(60.0)
+    assert isinstance(search._runner, astar._Thread)
+    assert forked.status is threaded.status is BoundStatus.SOLVED
+    assert (forked.value, forked.plan) == (threaded.value, threaded.plan)
+
+
+def test_a_stopped_search_leaves_no_process(tmp_path: Path) -> None:
+    """The forked search is killed and reaped when the solve stops it, and a Ctrl-C is
+    not its to handle (it ignores SIGINT)."""
+    import os
+    import signal
+    import time
+
+    domain, problem = _pigeons(tmp_path)  # no plan, and far too many states to see all
+    prepared = prepared_for(pddl.load_pddl(domain, problem), domain, problem)
+    assert prepared is not None
+    search = astar.BoundSearch(prepared, 600.0)
+    search.begin()
+    runner = search._runner
+    assert isinstance(runner, astar._Child)
+    pid = runner._pid
+    os.kill(pid, signal.SIGINT)
+    time.sleep(0.2)
+    os.kill(pid, 0)  # still there
+    assert not search.decided()
+    search.stop()
+    assert pid not in astar._CHILDREN
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)
+
+
 def test_no_plan_from_the_search_ends_the_solve(monkeypatch: pytest.MonkeyPatch) -> None:
     """The search's NO_PLAN is the solve's UNSOLVABLE, with the search's reason."""
     monkeypatch.setattr(pddl_solve, "BoundSearch", Answered)

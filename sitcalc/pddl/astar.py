@@ -17,13 +17,17 @@ Without numba (the `search` extra) or a relaxed grounding, `search_bound` answer
 
 from __future__ import annotations
 
+import atexit
 import dataclasses
 import enum
 import importlib.util
+import os
+import signal
+import sys
 import threading
 import time
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 from sitcalc.frozen import frozen
 from sitcalc.pddl.model import FAtom, FEq, FNot, Formula, FTrue, conjuncts
@@ -31,6 +35,12 @@ from sitcalc.pddl.relaxed import required_literals
 
 if TYPE_CHECKING:
     from sitcalc.pddl.relaxed import GAtom, Prepared
+
+
+class Flag(Protocol):
+    """A stop flag: `threading.Event`, or `multiprocessing`'s across a fork."""
+
+    def is_set(self) -> bool: ...
 
 
 class BoundStatus(enum.Enum):
@@ -72,7 +82,7 @@ def available() -> bool:
 
 
 def search_bound(prepared: Prepared, seconds: float, memory: int = MEMORY_BYTES,
-                 stop: threading.Event | None = None,
+                 stop: Flag | None = None,
                  progress: Callable[[int], None] | None = None) -> SearchBound:
     """A* with LM-cut from the initial state for at most `seconds` (and `memory` bytes of
     arrays), or until `stop` is set; the bound it proves (module docstring). `progress` is
@@ -90,66 +100,232 @@ def search_bound(prepared: Prepared, seconds: float, memory: int = MEMORY_BYTES,
 
 
 class BoundSearch:
-    """`search_bound` in a thread of its own, begun after `delay` seconds (at once when
-    `begin` or `result` is called first): numba's loops leave Python's lock free, so it
-    runs beside clingo's solving on another core. `current` is the bound proven so far (0
-    before any), `decided` whether the answer settles the task; `result` waits for the
-    answer, `stop` ends the search early (its bound stays valid)."""
+    """`search_bound` beside the solve, begun after `delay` seconds (at once when `begin`
+    or `result` is called first). Where the platform forks, in a process of its own
+    (`_Child`), forked at the first call of a method once the delay is over: numba's
+    start-up (about a second of Python and LLVM) then takes nothing from the solve, and a
+    solve done within the delay never forks. Elsewhere, or where other threads run then, in
+    a thread (`_Thread`: numba's loops leave Python's lock free, so the search itself runs
+    beside clingo on another core). `current` is the bound proven so far (0 before any),
+    `decided` whether the answer settles the task; `result` waits for the answer, `stop`
+    ends the search early (its bound stays valid)."""
 
     def __init__(self, prepared: Prepared, seconds: float, delay: float = 0.0,
                  memory: int = MEMORY_BYTES) -> None:
-        self._value = 0
-        self._prepared, self._seconds, self._delay, self._memory = (prepared, seconds, delay,
-                                                                   memory)
-        self._stop, self._go = threading.Event(), threading.Event()
         self._answer = SearchBound(BoundStatus.SKIPPED, reason="not begun: the solve ended "
                                                                 "first")
-        self._thread = threading.Thread(target=self._work, name="cpmp-astar", daemon=True)
-        self._thread.start()
+        self._answered = self._stopped = False
+        self._job = (prepared, seconds, memory)
+        self._start_at = time.perf_counter() + delay
+        self._runner: _Child | _Thread | None = None
+        if not hasattr(os, "fork"):
+            self._runner = _Thread(prepared, seconds, delay, memory)
 
-    def _work(self) -> None:
-        self._go.wait(self._delay)
-        if self._stop.is_set():
-            return
-        self._answer = search_bound(self._prepared, self._seconds, self._memory, self._stop,
-                                    self._progress)
-        if self._answer.status is BoundStatus.SOLVED:
-            self._progress(self._answer.value)
+    def _started(self, now: bool = False) -> _Child | _Thread | None:
+        """The runner, started first if it is time (`now`: at once): forked, or a thread
+        where other threads run."""
+        if self._runner is None and not self._stopped and \
+                (now or time.perf_counter() >= self._start_at):
+            prepared, seconds, memory = self._job
+            self._runner = _Child(prepared, seconds, memory) if _Child.possible() else \
+                _Thread(prepared, seconds, 0.0, memory)
+        return self._runner
 
     def begin(self) -> None:
         """Search now, without waiting out the delay."""
-        self._go.set()
+        self._start_at = 0.0
+        runner = self._started(now=True)
+        if isinstance(runner, _Thread):
+            runner.go.set()
+
+    def _take(self, wait: float = 0.0) -> bool:
+        """Whether the answer is in (waiting at most `wait` seconds for it)."""
+        runner = self._started()
+        if not self._answered and runner is not None:
+            answer = runner.answer(wait)
+            if answer is not None:
+                self._answer, self._answered = answer, True
+        return self._answered
 
     def decided(self) -> bool:
         """Whether the search has answered for the task: a shortest plan (SOLVED, `exact`)
         or none (NO_PLAN). Then nobody needs to search on."""
+        if not self._take():
+            return False
         answer = self._answer
         return answer.status is BoundStatus.NO_PLAN or (answer.status is BoundStatus.SOLVED
                                                          and answer.exact)
 
-    def _progress(self, value: int) -> None:
-        self._value = max(self._value, value)
-
     def current(self) -> int:
         """The bound proven so far (0 before any): no plan is shorter."""
-        return self._value
+        if self._take() and self._answer.status is BoundStatus.SOLVED:
+            return self._answer.value
+        return 0 if self._runner is None else self._runner.bound()
 
     def result(self, wait: float) -> SearchBound:
         """The search's answer, after at most `wait` more seconds of it; if it is still
         running then, it is stopped and the answer is the bound proven so far (STOPPED)."""
-        self._go.set()
-        self._thread.join(max(0.0, wait))
-        if not self._thread.is_alive():
+        self.begin()
+        if self._take(max(0.0, wait)):
             return self._answer
+        bound = self.current()
         self.stop()
-        return SearchBound(BoundStatus.STOPPED, self._value, reason="out of time")
+        return SearchBound(BoundStatus.STOPPED, bound, reason="out of time")
 
     def stop(self) -> None:
-        """End the search: the thread ends at its next look (within a tenth of a second of
-        searching; loading numba, which it may be doing, is not cut short). Not waited for:
-        the solve that asks is done with it."""
+        """End the search (a process at once; a thread at its next look, within a tenth of a
+        second of searching, not while it loads numba). Not waited for: the solve that asks
+        is done with it."""
+        self._stopped = True
+        if self._runner is not None:
+            self._runner.stop()
+
+
+class _Thread:
+    """`search_bound` in a daemon thread of this process."""
+
+    def __init__(self, prepared: Prepared, seconds: float, delay: float, memory: int) -> None:
+        self.go, self._stop = threading.Event(), threading.Event()
+        self._value = 0
+        self._answer: SearchBound | None = None
+        self._thread = threading.Thread(target=self._work, args=(prepared, seconds, delay,
+                                                                 memory),
+                                        name="cpmp-astar", daemon=True)
+        self._thread.start()
+
+    def _work(self, prepared: Prepared, seconds: float, delay: float, memory: int) -> None:
+        self.go.wait(delay)
+        if not self._stop.is_set():
+            self._answer = search_bound(prepared, seconds, memory, self._stop, self._progress)
+
+    def _progress(self, value: int) -> None:
+        self._value = max(self._value, value)
+
+    def bound(self) -> int:
+        return self._value
+
+    def answer(self, wait: float) -> SearchBound | None:
+        if wait > 0:
+            self._thread.join(wait)
+        return self._answer
+
+    def stop(self) -> None:
         self._stop.set()
-        self._go.set()
+        self.go.set()
+
+
+class _Child:
+    """`search_bound` in a forked process: it shares the parent's memory as it was (the
+    prepared task is not copied or sent), reports its bound through a shared page and its
+    answer (pickled) through a pipe, and is killed when the solve is done with it (or
+    leaves by itself once its parent is gone)."""
+
+    @staticmethod
+    def possible() -> bool:
+        """Forking is safe here: the platform forks and no other thread runs (a thread
+        holding a lock at the fork would leave it held in the child)."""
+        return hasattr(os, "fork") and threading.active_count() == 1
+
+    def __init__(self, prepared: Prepared, seconds: float, memory: int) -> None:
+        import mmap
+
+        self._shared = mmap.mmap(-1, 8)
+        self._answer_read, answer_write = os.pipe()
+        for stream in (sys.stdout, sys.stderr):  # nothing buffered for the child to repeat
+            stream.flush()
+        self._pid = os.fork()
+        if self._pid == 0:  # pragma: no cover - the child (coverage does not follow forks)
+            os.close(self._answer_read)
+            _child_search(prepared, seconds, memory, self._shared, answer_write)
+        os.close(answer_write)
+        self._data = bytearray()
+        _CHILDREN.add(self._pid)
+
+    def bound(self) -> int:
+        return int.from_bytes(self._shared[:8], "little", signed=True)
+
+    def answer(self, wait: float) -> SearchBound | None:
+        import pickle
+        import select
+
+        if self._answer_read < 0:
+            return None
+        while select.select([self._answer_read], [], [], wait)[0]:
+            chunk = os.read(self._answer_read, 1 << 16)
+            if not chunk:  # the child is done: its answer whole, or none (it died)
+                os.close(self._answer_read)
+                self._answer_read = -1
+                self._reap()
+                try:
+                    answer: SearchBound = pickle.loads(bytes(self._data))
+                except (pickle.UnpicklingError, EOFError, ValueError):
+                    return None
+                return answer
+            self._data += chunk
+            wait = 1.0  # the rest follows at once
+        return None
+
+    def stop(self) -> None:
+        if self._pid in _CHILDREN:
+            try:
+                os.kill(self._pid, signal.SIGKILL)
+            except ProcessLookupError:  # pragma: no cover - already gone
+                pass
+            self._reap()
+        if self._answer_read >= 0:
+            os.close(self._answer_read)
+            self._answer_read = -1
+
+    def _reap(self) -> None:
+        if self._pid in _CHILDREN:
+            _CHILDREN.discard(self._pid)
+            try:
+                os.waitpid(self._pid, 0)
+            except ChildProcessError:  # pragma: no cover - reaped elsewhere
+                pass
+
+
+# the searching children still alive (killed at exit if a solve did not stop its own)
+_CHILDREN: set[int] = set()
+
+
+@atexit.register
+def _kill_children() -> None:  # pragma: no cover - runs at interpreter exit
+    for pid in list(_CHILDREN):
+        try:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+        except OSError:
+            pass
+    _CHILDREN.clear()
+
+
+def _child_search(prepared: Prepared, seconds: float, memory: int, shared: Any,
+                  answer: int) -> None:  # pragma: no cover - in the child
+    """The forked process of `_Child`: searches, puts its bound into the shared page as it
+    rises and its answer into the pipe, and leaves (without the parent's exit handlers).
+    Ctrl-C is the parent's to handle."""
+    import pickle
+
+    code = 0
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        parent = os.getppid()
+
+        def progress(bound: int) -> None:
+            if os.getppid() != parent:  # the parent is gone: nobody reads the answer
+                os._exit(0)
+            shared[:8] = max(bound, int.from_bytes(shared[:8], "little", signed=True)
+                             ).to_bytes(8, "little", signed=True)
+
+        data = pickle.dumps(search_bound(prepared, seconds, memory, None, progress))
+        view = memoryview(data)
+        while view:
+            view = view[os.write(answer, view):]
+    except BaseException:
+        code = 1
+    finally:
+        os._exit(code)
 
 
 def _exact(prepared: Prepared) -> bool:
@@ -293,7 +469,7 @@ class _Arrays:
 class _Limits:
     deadline: float
     memory: int
-    stop: threading.Event | None
+    stop: Flag | None
     progress: Callable[[int], None] | None
 
 
