@@ -27,7 +27,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any
 
 from sitcalc.frozen import frozen
 from sitcalc.pddl.model import FAtom, FEq, FNot, Formula, FTrue, conjuncts
@@ -35,12 +35,6 @@ from sitcalc.pddl.relaxed import required_literals
 
 if TYPE_CHECKING:
     from sitcalc.pddl.relaxed import GAtom, Prepared
-
-
-class Flag(Protocol):
-    """A stop flag: `threading.Event`, or `multiprocessing`'s across a fork."""
-
-    def is_set(self) -> bool: ...
 
 
 class BoundStatus(enum.Enum):
@@ -82,7 +76,7 @@ def available() -> bool:
 
 
 def search_bound(prepared: Prepared, seconds: float, memory: int = MEMORY_BYTES,
-                 stop: Flag | None = None,
+                 stop: threading.Event | None = None,
                  progress: Callable[[int], None] | None = None) -> SearchBound:
     """A* with LM-cut from the initial state for at most `seconds` (and `memory` bytes of
     arrays), or until `stop` is set; the bound it proves (module docstring). `progress` is
@@ -222,8 +216,9 @@ class _Child:
 
     @staticmethod
     def possible() -> bool:
-        """Forking is safe here: the platform forks and no other thread runs (a thread
-        holding a lock at the fork would leave it held in the child)."""
+        """Forking is safe here: the platform forks and no other Python thread runs (one
+        holding a lock at the fork would leave it held in the child). clingo's own solving
+        threads may run: the child calls nothing of clingo's."""
         return hasattr(os, "fork") and threading.active_count() == 1
 
     def __init__(self, prepared: Prepared, seconds: float, memory: int) -> None:
@@ -469,7 +464,7 @@ class _Arrays:
 class _Limits:
     deadline: float
     memory: int
-    stop: Flag | None
+    stop: threading.Event | None
     progress: Callable[[int], None] | None
 
 

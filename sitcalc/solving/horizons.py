@@ -92,11 +92,12 @@ class HorizonControl:
         self.deadline = self.start + timeout if timeout is not None else None
         self.program = program
         self.min_horizon = min_horizon
-        # a lower bound on the plan length that may rise while the search runs (another
-        # thread's proof: pddl.solve_pddl's A*), read between two solve calls with idle_end
+        # a lower bound on the plan length that may rise while the search runs (proven
+        # elsewhere: pddl.solve_pddl's A*), read with idle_end before each solve call and
+        # while clingo solves
         self.lower_bound = lower_bound
-        # the caller's word to stop (asked while clingo solves and between two horizons):
-        # another thread answered (pddl.solve_pddl's A* found a shortest plan)
+        # the caller's word to stop (asked while clingo solves and before each horizon):
+        # it has its answer from elsewhere (pddl.solve_pddl's A* found a shortest plan)
         self.abandon = abandon
         self.on_step = on_step
         self.loop_check = loop_check
