@@ -93,6 +93,35 @@ def search_bound(prepared: Prepared, seconds: float, memory: int = MEMORY_BYTES,
                                plan=tuple(ground[o].name for o in path))
 
 
+# The forked search is started this many seconds before its delay is over, to load numba
+# (`warm_up`) in the meantime.
+WARM_UP = 0.5
+
+
+def warm_up() -> None:
+    """numba and the kernel's machine code loaded (from its cache), by a search of a task of
+    one step: most of a search's fixed cost."""
+    if not available():
+        return
+    import numpy as np
+
+    # one atom, one action that adds it, the goal that needs it (and the goal action)
+    pre_lists, add_lists = [[1], [0]], [[0], [2]]
+    pre_ptr, pre_idx = _csr(pre_lists)
+    add_ptr, add_idx = _csr(add_lists)
+    preof_ptr, preof_idx = _csr(_inverse(pre_lists, 3))
+    addof_ptr, addof_idx = _csr(_inverse(add_lists, 3))
+    one = np.ones((1, 1), dtype=np.uint64)
+    task = {"n": 1, "words": 1, "init": np.zeros(1, dtype=np.uint64), "goal": one[0],
+            "premask": np.zeros((1, 1), dtype=np.uint64), "addmask": one,
+            "delmask": np.zeros((1, 1), dtype=np.uint64), "pre_ptr": pre_ptr,
+            "preof_ptr": preof_ptr, "preof_idx": preof_idx, "add_ptr": add_ptr,
+            "add_idx": add_idx, "addof_ptr": addof_ptr, "addof_idx": addof_idx,
+            "pushes": len(pre_idx) + len(add_idx) + 3 + 2}
+    _run(task, _Limits(time.perf_counter() + 60.0, MEMORY_BYTES, None, None),
+         time.perf_counter())
+
+
 class BoundSearch:
     """`search_bound` beside the solve, begun after `delay` seconds (at once when `begin`
     or `result` is called first). Where the platform forks, in a process of its own
@@ -118,18 +147,20 @@ class BoundSearch:
     def _started(self, now: bool = False) -> _Child | _Thread | None:
         """The runner, started first if it is time (`now`: at once): forked, or a thread
         where other threads run."""
+        clock = time.perf_counter()
         if self._runner is None and not self._stopped and \
-                (now or time.perf_counter() >= self._start_at):
+                (now or clock >= self._start_at - WARM_UP):
             prepared, seconds, memory = self._job
-            self._runner = _Child(prepared, seconds, memory) if _Child.possible() else \
-                _Thread(prepared, seconds, 0.0, memory)
+            wait = 0.0 if now else max(0.0, self._start_at - clock)
+            self._runner = _Child(prepared, seconds, memory, wait) if _Child.possible() else \
+                _Thread(prepared, seconds, wait, memory)
         return self._runner
 
     def begin(self) -> None:
         """Search now, without waiting out the delay."""
         self._start_at = 0.0
         runner = self._started(now=True)
-        if isinstance(runner, _Thread):
+        if runner is not None:
             runner.go.set()
 
     def _take(self, wait: float = 0.0) -> bool:
@@ -221,18 +252,22 @@ class _Child:
         threads may run: the child calls nothing of clingo's."""
         return hasattr(os, "fork") and threading.active_count() == 1
 
-    def __init__(self, prepared: Prepared, seconds: float, memory: int) -> None:
+    def __init__(self, prepared: Prepared, seconds: float, memory: int, wait: float) -> None:
         import mmap
 
         self._shared = mmap.mmap(-1, 8)
         self._answer_read, answer_write = os.pipe()
+        go_read, go_write = os.pipe()
+        self.go = _Go(go_write)
         for stream in (sys.stdout, sys.stderr):  # nothing buffered for the child to repeat
             stream.flush()
         self._pid = os.fork()
         if self._pid == 0:  # pragma: no cover - the child (coverage does not follow forks)
             os.close(self._answer_read)
-            _child_search(prepared, seconds, memory, self._shared, answer_write)
+            os.close(go_write)
+            _child_search(prepared, seconds, memory, self._shared, answer_write, go_read, wait)
         os.close(answer_write)
+        os.close(go_read)
         self._data = bytearray()
         _CHILDREN.add(self._pid)
 
@@ -270,6 +305,7 @@ class _Child:
         if self._answer_read >= 0:
             os.close(self._answer_read)
             self._answer_read = -1
+        self.go.close()
 
     def _reap(self) -> None:
         if self._pid in _CHILDREN:
@@ -278,6 +314,26 @@ class _Child:
                 os.waitpid(self._pid, 0)
             except ChildProcessError:  # pragma: no cover - reaped elsewhere
                 pass
+
+
+class _Go:
+    """The parent's end of a child's go-ahead pipe: `set` starts its search now."""
+
+    def __init__(self, fd: int) -> None:
+        self._fd = fd
+
+    def set(self) -> None:
+        if self._fd >= 0:
+            try:
+                os.write(self._fd, b"g")
+            except OSError:  # pragma: no cover - the child is gone
+                pass
+            self.close()
+
+    def close(self) -> None:
+        if self._fd >= 0:
+            os.close(self._fd)
+            self._fd = -1
 
 
 # the searching children still alive (killed at exit if a solve did not stop its own)
@@ -296,16 +352,21 @@ def _kill_children() -> None:  # pragma: no cover - runs at interpreter exit
 
 
 def _child_search(prepared: Prepared, seconds: float, memory: int, shared: Any,
-                  answer: int) -> None:  # pragma: no cover - in the child
-    """The forked process of `_Child`: searches, puts its bound into the shared page as it
-    rises and its answer into the pipe, and leaves (without the parent's exit handlers).
-    Ctrl-C is the parent's to handle."""
+                  answer: int, go: int, wait: float) -> None:  # pragma: no cover - in the child
+    """The forked process of `_Child`: loads numba (`warm_up`), waits `wait` seconds or for
+    the go-ahead, searches, puts its bound into the shared page as it rises and its answer
+    into the pipe, and leaves (without the parent's exit handlers). Ctrl-C is the parent's
+    to handle."""
     import pickle
+    import select
 
     code = 0
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         parent = os.getppid()
+        until = time.perf_counter() + wait
+        warm_up()
+        select.select([go], [], [], max(0.0, until - time.perf_counter()))
 
         def progress(bound: int) -> None:
             if os.getppid() != parent:  # the parent is gone: nobody reads the answer
