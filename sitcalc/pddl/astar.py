@@ -101,35 +101,20 @@ WARM_UP = 0.5
 def warm_up() -> None:
     """numba and the kernel's machine code loaded (from its cache), by a search of a task of
     one step: most of a search's fixed cost."""
-    if not available():
-        return
-    import numpy as np
-
-    # one atom, one action that adds it, the goal that needs it (and the goal action)
-    pre_lists, add_lists = [[1], [0]], [[0], [2]]
-    pre_ptr, pre_idx = _csr(pre_lists)
-    add_ptr, add_idx = _csr(add_lists)
-    preof_ptr, preof_idx = _csr(_inverse(pre_lists, 3))
-    addof_ptr, addof_idx = _csr(_inverse(add_lists, 3))
-    one = np.ones((1, 1), dtype=np.uint64)
-    task = {"n": 1, "words": 1, "init": np.zeros(1, dtype=np.uint64), "goal": one[0],
-            "premask": np.zeros((1, 1), dtype=np.uint64), "addmask": one,
-            "delmask": np.zeros((1, 1), dtype=np.uint64), "pre_ptr": pre_ptr,
-            "preof_ptr": preof_ptr, "preof_idx": preof_idx, "add_ptr": add_ptr,
-            "add_idx": add_idx, "addof_ptr": addof_ptr, "addof_idx": addof_idx,
-            "pushes": len(pre_idx) + len(add_idx) + 3 + 2}
-    _run(task, _Limits(time.perf_counter() + 60.0, MEMORY_BYTES, None, None),
-         time.perf_counter())
+    if available():  # one atom, one action that adds it, the goal that needs it
+        _run(_kernel_task(1, [], [([], [0], [])], [0]),
+             _Limits(time.perf_counter() + 60.0, MEMORY_BYTES, None, None),
+             time.perf_counter())
 
 
 class BoundSearch:
     """`search_bound` beside the solve, begun after `delay` seconds (at once when `begin`
     or `result` is called first). Where the platform forks, in a process of its own
-    (`_Child`), forked at the first call of a method once the delay is over: numba's
-    start-up (about a second of Python and LLVM) then takes nothing from the solve, and a
-    solve done within the delay never forks. Elsewhere, or where other threads run then, in
-    a thread (`_Thread`: numba's loops leave Python's lock free, so the search itself runs
-    beside clingo on another core). `current` is the bound proven so far (0 before any),
+    (`_Child`), forked at the first call of a method from `WARM_UP` seconds before the
+    delay is over, which loads numba meanwhile: numba's start-up (about a second of Python
+    and LLVM) then takes nothing from the solve, and a solve done by then never forks.
+    Elsewhere, or where other threads run then, in a thread (`_Thread`: numba's loops leave
+    Python's lock free, so the search itself runs beside clingo on another core). `current` is the bound proven so far (0 before any),
     `decided` whether the answer settles the task; `result` waits for the answer, `stop`
     ends the search early (its bound stays valid)."""
 
@@ -398,8 +383,6 @@ def _exact(prepared: Prepared) -> bool:
 
 def _arrays(prepared: Prepared) -> dict[str, Any] | str:
     """The task as the kernel's arrays, or why it cannot be searched."""
-    import numpy as np
-
     ground = prepared.ground
     if ground is None:
         return "no relaxed grounding (too big)"
@@ -431,7 +414,15 @@ def _arrays(prepared: Prepared) -> dict[str, Any] | str:
         pre = ids(sorted(g.pre)) + ids(complement[a] for a in sorted(g.neg))
         actions.append((pre, sorted(set(adds)), sorted(set(dels))))
     goal = ids(sorted(goal_atoms)) + ids(complement[a] for a in sorted(goal_barred))
-    n = len(number)
+    return _kernel_task(len(number), init, actions, goal)
+
+
+def _kernel_task(n: int, init: list[int], actions: list[tuple[list[int], list[int], list[int]]],
+                 goal: list[int]) -> dict[str, Any]:
+    """The kernel's arrays of a task over atoms 0..n-1: the initial state's atoms, each
+    action's (preconditions, adds, deletes), the goal's atoms."""
+    import numpy as np
+
     words = max(1, (n + 63) // 64)
 
     def mask(atoms: list[int]) -> Any:
