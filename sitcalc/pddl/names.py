@@ -85,6 +85,17 @@ class NameMap:
             return sc
         return f"{sc}({','.join(objects.get(a, a) for a in args)})"
 
+    def sc_actions(self, actions: Sequence[tuple[str, Sequence[str]]]
+                   ) -> tuple[str, ...] | None:
+        """`sc_action` of each ground PDDL action, or None if one has no `.sc` term."""
+        terms = []
+        for name, args in actions:
+            term = self.sc_action(name, args)
+            if term is None:
+                return None
+            terms.append(term)
+        return tuple(terms)
+
     @functools.cached_property
     def _to_sc(self) -> tuple[dict[str, str], dict[str, str]]:
         """PDDL -> `.sc` names of the actions and of the objects."""

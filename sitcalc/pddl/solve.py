@@ -8,7 +8,7 @@ import dataclasses
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, Any
 
 from sitcalc.errors import SolveError
 from sitcalc.pddl.astar import BoundSearch, BoundStatus, SearchBound
@@ -47,9 +47,9 @@ def named_cuts(marks: Landmarks, names: NameMap | Theory | None) -> list[list[st
     mapping = name_map_of(names)
     cuts: list[list[str]] = []
     for cut in marks.cuts:
-        terms = [mapping.sc_action(name, args) for name, args in cut]
-        if None not in terms:
-            cuts.append([t for t in terms if t is not None])
+        terms = mapping.sc_actions(cut)
+        if terms is not None:
+            cuts.append(list(terms))
     return cuts
 
 
@@ -225,9 +225,7 @@ def _with_steps_of(first: Result, other: Result) -> Result:
 def sc_plan(plan: Sequence[GAtom], theory: Theory) -> tuple[str, ...] | None:
     """Ground PDDL actions as the `.sc` action terms of `theory` (`load_pddl`'s names);
     None if one has no `.sc` name."""
-    mapping = name_map_of(theory)
-    terms = tuple(mapping.sc_action(name, args) for name, args in plan)
-    return None if None in terms else cast("tuple[str, ...]", terms)
+    return name_map_of(theory).sc_actions(plan)
 
 
 def _checked_plan(first: Result, bound: SearchBound, theory: Theory, started: float
