@@ -114,9 +114,10 @@ class BoundSearch:
     delay is over, which loads numba meanwhile: numba's start-up (about a second of Python
     and LLVM) then takes nothing from the solve, and a solve done by then never forks.
     Elsewhere, or where other threads run then, in a thread (`_Thread`: numba's loops leave
-    Python's lock free, so the search itself runs beside clingo on another core). `current` is the bound proven so far (0 before any),
-    `decided` whether the answer settles the task; `result` waits for the answer, `stop`
-    ends the search early (its bound stays valid)."""
+    Python's lock free, so the search itself runs beside clingo on another core).
+    `current` is the bound proven so far (0 before any), `decided` whether the answer
+    settles the task; `result` waits for the answer, `stop` ends the search early (its
+    bound stays valid)."""
 
     def __init__(self, prepared: Prepared, seconds: float, delay: float = 0.0,
                  memory: int = MEMORY_BYTES) -> None:
