@@ -3,11 +3,10 @@ semantics they are checked with (benchmarks/pddl_sim.py, loaded once as `pddl_si
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
-from types import ModuleType
 from typing import Any
+
+from scripts import load_script
 
 from sitcalc import pddl
 from sitcalc.solving.result import Status
@@ -16,19 +15,7 @@ HERE = Path(__file__).parent
 DOMAINS = HERE / "pddl"
 
 
-def _load_sim() -> ModuleType:
-    if "pddl_sim" in sys.modules:
-        return sys.modules["pddl_sim"]
-    path = HERE.parent / "benchmarks" / "pddl_sim.py"
-    spec = importlib.util.spec_from_file_location("pddl_sim", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["pddl_sim"] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-sim = _load_sim()
+sim = load_script("pddl_sim", HERE.parent / "benchmarks" / "pddl_sim.py")
 
 
 def files(name: str) -> tuple[Path, Path]:

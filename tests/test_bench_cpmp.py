@@ -3,27 +3,18 @@
 
 from __future__ import annotations
 
-import importlib.util
 import sys
 from pathlib import Path
 from typing import Any
 
 import pytest
+from scripts import load_script
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _module() -> Any:
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    spec = importlib.util.spec_from_file_location("bench_cpmp", ROOT / "benchmarks" / "cpmp.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["bench_cpmp"] = module  # dataclasses look their module up
-    spec.loader.exec_module(module)
-    return module
-
-
-bench = _module()
+sys.path.insert(0, str(ROOT / "benchmarks"))
+bench = load_script("bench_cpmp", ROOT / "benchmarks" / "cpmp.py")
 
 
 def test_bad_options_exit_2(capsys: pytest.CaptureFixture[str]) -> None:

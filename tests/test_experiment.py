@@ -4,27 +4,16 @@ the options, and a failing stage as a row rather than a crash."""
 from __future__ import annotations
 
 import argparse
-import importlib.util
-import sys
 from pathlib import Path
-from types import ModuleType
 
 import pytest
+from scripts import load_script
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPT = ROOT / "examples" / "phone" / "experiment.py"
 
 
-def _module() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("phone_experiment", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["phone_experiment"] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-experiment = _module()
+experiment = load_script("phone_experiment", SCRIPT)
 
 HEADER = [
     "joints",
